@@ -1,0 +1,91 @@
+# JACO2 actuator controllers on a CAN bus -- the one entry point.
+#
+#   make run     the main job (simulated arm, host, telemetry, live view)
+#   make test    installs what is missing, builds everything, runs every suite
+#   make help    lists every target
+#
+# Build outputs go to build/, binaries to build/bin/. Each area keeps its own
+# rules in a fragment (firmware/firmware.mk, host/host.mk, ...), included below.
+
+SHELL        := /bin/bash
+.DEFAULT_GOAL := all
+
+BUILD        := build
+BIN          := $(BUILD)/bin
+GEN          := $(BUILD)/gen
+OBJ          := $(BUILD)/obj
+TBIN         := $(BUILD)/tests
+VENV         := $(BUILD)/venv
+CACHE        := $(BUILD)/cache
+PY           := $(VENV)/bin/python
+
+CC           := gcc
+CXX          := g++
+
+WARN         := -Wall -Wextra -Werror -Wconversion -Wsign-conversion \
+                -Wdouble-promotion -Wshadow
+# Every host build of the project is instrumented: the suites run what is built.
+SAN          := -fsanitize=address,undefined -fno-sanitize-recover=all \
+                -fno-omit-frame-pointer
+# Control rate of the firmware core (ticks per second), set per build.
+FW_TICK_HZ   ?= 1000
+
+CFLAGS_FW    := -std=c11 $(WARN) -g -O1 $(SAN) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+                -Ifirmware/include -I$(GEN)
+CXXFLAGS_HOST := -std=c++17 $(WARN) -g -O1 $(SAN)
+LDFLAGS_SAN  := $(SAN)
+
+CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
+CHECK_LIBS   := $(shell pkg-config --libs check 2>/dev/null)
+
+# Filled in by the fragments: binaries that `make all` builds, unit-test
+# programs (each one is a suite of `make test`).
+ALL_TARGETS  :=
+UNIT_TESTS   :=
+
+include firmware/firmware.mk
+include tests/tests.mk
+-include $(wildcard firmware/*/rules.mk host/rules.mk sim/rules.mk)
+
+.PHONY: help all deps test run bench firmware-arm lint clean distclean
+
+help:
+	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
+	@echo "make test          install what is missing, build everything, run every suite"
+	@echo "make all           build everything (host builds use ASan + UBSan)"
+	@echo "make deps          install what is missing (Debian packages, the project's venv)"
+	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
+	@echo "make lint          cppcheck and clang-tidy on firmware/"
+	@echo "make bench         benchmarks (figures, never pass/fail)"
+	@echo "make clean         remove build outputs (keeps build/venv and build/cache)"
+	@echo "make distclean     remove all of build/"
+	@echo ""
+	@echo "variables: FW_TICK_HZ=$(FW_TICK_HZ) (firmware control rate)"
+
+deps:
+	@.ci/deps.sh
+
+all: $(ALL_TARGETS) $(UNIT_TESTS)
+
+# One line per suite, then the total. The suites are listed in tests/suites.txt
+# plus every unit-test program.
+test:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all firmware-arm-build
+	@tests/run_suites.sh $(UNIT_TESTS)
+
+run:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all
+	@host/scripts/run.sh
+
+bench:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all
+	@tests/bench/run.sh
+
+clean:
+	rm -rf $(BIN) $(GEN) $(OBJ) $(TBIN) $(BUILD)/arm $(BUILD)/vcan-out
+
+distclean:
+	rm -rf $(BUILD)

@@ -1,0 +1,59 @@
+# firmware/: the portable C11 core (firmware/core, public API in
+# firmware/include) built for the host, with sanitizers, as a static library
+# that the unit tests and the simulated boards link; and the Cortex-M4F build.
+
+FW_SRC   := $(wildcard firmware/core/*.c)
+FW_OBJ   := $(patsubst firmware/core/%.c,$(OBJ)/fw/%.o,$(FW_SRC))
+FW_LIB   := $(BUILD)/lib/libfwcore.a
+# Generated headers/sources the core needs (the object dictionary fragment adds
+# to this); every core object waits for them.
+FW_GEN   ?=
+
+ALL_TARGETS += $(FW_LIB)
+
+$(OBJ)/fw/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_FW) -Ifirmware/core -c $< -o $@
+
+$(FW_LIB): $(FW_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	ar rcs $@ $^
+
+# ---- Cortex-M4F -------------------------------------------------------------
+ARM_CC     := arm-none-eabi-gcc
+ARM_SIZE   := arm-none-eabi-size
+ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections \
+              $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core -I$(GEN)
+ARM        := $(BUILD)/arm
+ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC))
+ARM_BOARD  := firmware/boards/qemu-mps2
+ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c)
+ARM_BOBJ   := $(patsubst $(ARM_BOARD)/%.c,$(ARM)/board/%.o,$(ARM_BSRC))
+ARM_ELF    := $(ARM)/fw-mps2-an386.elf
+
+$(ARM)/obj/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
+$(ARM)/board/%.o: $(ARM_BOARD)/%.c $(wildcard firmware/include/*.h) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
+$(ARM)/libfwcore.a: $(ARM_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	arm-none-eabi-ar rcs $@ $^
+
+# The image: the core linked with the qemu board (semihosting console) for the
+# mps2-an386 machine (Cortex-M4F). It must not contain malloc or free.
+$(ARM_ELF): $(ARM_BOBJ) $(ARM)/libfwcore.a $(ARM_BOARD)/mps2-an386.ld
+	$(ARM_CC) $(ARM_CPU) -specs=rdimon.specs -T $(ARM_BOARD)/mps2-an386.ld \
+	  -Wl,--gc-sections -Wl,-Map,$(ARM)/fw.map $(ARM_BOBJ) $(ARM)/libfwcore.a -lm -o $@
+
+.PHONY: firmware-arm-build
+firmware-arm-build: $(ARM)/libfwcore.a $(ARM_ELF)
+
+firmware-arm: firmware-arm-build
+	@tests/tools/arm_size.sh $(ARM)/libfwcore.a $(ARM_ELF)
