@@ -38,6 +38,13 @@ LDFLAGS_SAN  := $(SAN)
 CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 CHECK_LIBS   := $(shell pkg-config --libs check 2>/dev/null)
 
+# LCM comes from the `lcm` wheel in the project's venv (no pkg-config file):
+# headers, liblcm.a, lcm-gen and lcm-spy live under its site-packages.
+LCM_SP       := $(firstword $(wildcard $(VENV)/lib/python3*/site-packages))
+LCM_CFLAGS   := -I$(LCM_SP)/include
+LCM_LIBS     := $(LCM_SP)/lib/liblcm.a $(shell pkg-config --libs glib-2.0 2>/dev/null) -lpthread
+LCM_GEN      := $(LCM_SP)/bin/lcm-gen
+
 # Filled in by the fragments: binaries that `make all` builds, unit-test
 # programs (each one is a suite of `make test`).
 ALL_TARGETS  :=
@@ -76,13 +83,16 @@ test:
 
 run:
 	@.ci/deps.sh
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory all firmware-arm-build
 	@host/scripts/run.sh
 
 bench:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all
 	@tests/bench/run.sh
+
+lint: $(FW_GEN)
+	@tests/tools/lint.sh
 
 clean:
 	rm -rf $(BIN) $(GEN) $(OBJ) $(TBIN) $(BUILD)/arm $(BUILD)/vcan-out

@@ -49,7 +49,7 @@ $(ARM)/libfwcore.a: $(ARM_OBJ)
 # The image: the core linked with the qemu board (semihosting console) for the
 # mps2-an386 machine (Cortex-M4F). It must not contain malloc or free.
 $(ARM_ELF): $(ARM_BOBJ) $(ARM)/libfwcore.a $(ARM_BOARD)/mps2-an386.ld
-	$(ARM_CC) $(ARM_CPU) -specs=rdimon.specs -T $(ARM_BOARD)/mps2-an386.ld \
+	$(ARM_CC) $(ARM_CPU) -nostartfiles -specs=nano.specs -specs=nosys.specs -T $(ARM_BOARD)/mps2-an386.ld \
 	  -Wl,--gc-sections -Wl,-Map,$(ARM)/fw.map $(ARM_BOBJ) $(ARM)/libfwcore.a -lm -o $@
 
 .PHONY: firmware-arm-build

@@ -1,0 +1,67 @@
+"""LCM smoke test: one message each way between the Python module and the C
+library, kept on the machine (ttl=0, on lo, in the caller's network namespace).
+
+Run by tests/lcm/run.sh inside its own network namespace."""
+import os
+import subprocess
+import time
+
+import lcm
+import pytest
+
+URL = os.environ.get("JACO2_LCM_URL", "udpm://239.255.76.67:7667?ttl=0")
+ECHO = os.path.join(os.path.dirname(__file__), "..", "..", "build", "tests", "lcm_echo")
+
+
+def _wait_for(lc, channel, timeout_s):
+    got = []
+    sub = lc.subscribe(channel, lambda ch, data: got.append((ch, data)))
+    try:
+        deadline = time.monotonic() + timeout_s
+        while not got and time.monotonic() < deadline:
+            lc.handle_timeout(100)
+    finally:
+        lc.unsubscribe(sub)
+    return got
+
+
+def test_url_keeps_traffic_on_the_machine():
+    assert "ttl=0" in URL
+
+
+def test_python_publishes_and_receives_its_own_message():
+    lc = lcm.LCM(URL)
+    got = []
+    sub = lc.subscribe("JACO2_SMOKE_SELF", lambda ch, data: got.append(data))
+    lc.publish("JACO2_SMOKE_SELF", b"\x01\x02\x03")
+    deadline = time.monotonic() + 3
+    while not got and time.monotonic() < deadline:
+        lc.handle_timeout(100)
+    lc.unsubscribe(sub)
+    assert got == [b"\x01\x02\x03"]
+
+
+def test_c_library_answers_python():
+    echo = subprocess.Popen([ECHO, URL, "JACO2_SMOKE_REQ", "JACO2_SMOKE_REP", "1"],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert echo.stdout.readline().strip() == "ready"
+        lc = lcm.LCM(URL)
+        got = []
+        sub = lc.subscribe("JACO2_SMOKE_REP", lambda ch, data: got.append(data))
+        payload = bytes(range(64))
+        deadline = time.monotonic() + 5
+        while not got and time.monotonic() < deadline:
+            lc.publish("JACO2_SMOKE_REQ", payload)
+            lc.handle_timeout(200)
+        lc.unsubscribe(sub)
+        assert got and got[0] == payload[::-1]
+        assert echo.wait(timeout=5) == 0
+    finally:
+        if echo.poll() is None:
+            echo.kill()
+
+
+def test_bad_url_is_refused():
+    with pytest.raises(Exception):
+        lcm.LCM("nosuchprovider://nowhere")

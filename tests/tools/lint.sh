@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# make lint: cppcheck and clang-tidy over firmware/ (core, include, boards).
+# Any finding fails. Prints a closing "N passed, N failed" (one per tool) so
+# it also runs as a suite of make test.
+set -u
+cd "$(dirname "$0")/../.."
+mapfile -t srcs < <(find firmware -name '*.c' | sort)
+pass=0 fail=0
+inc=(-Ifirmware/include -Ifirmware/core -Ibuild/gen)
+
+echo "== cppcheck ($(cppcheck --version)) on ${#srcs[@]} files"
+if cppcheck --quiet --error-exitcode=1 --std=c11 --enable=warning,style,performance,portability \
+     --inline-suppr --suppress=missingIncludeSystem --suppress=unusedFunction \
+     -DFW_CFG_TICK_HZ=1000 "${inc[@]}" "${srcs[@]}"; then
+  pass=$((pass + 1)); echo "cppcheck: no findings"
+else
+  fail=$((fail + 1)); echo "cppcheck: findings above"
+fi
+
+echo "== clang-tidy ($(clang-tidy --version | grep -m1 -o 'version [0-9.]*'))"
+host_srcs=() arm_srcs=()
+for f in "${srcs[@]}"; do
+  case $f in firmware/boards/qemu-mps2/*) arm_srcs+=("$f") ;; *) host_srcs+=("$f") ;; esac
+done
+tidy_ok=1
+if [ ${#host_srcs[@]} -gt 0 ]; then
+  clang-tidy --quiet "${host_srcs[@]}" -- -std=c11 -DFW_CFG_TICK_HZ=1000 "${inc[@]}" || tidy_ok=0
+fi
+if [ ${#arm_srcs[@]} -gt 0 ]; then
+  # The qemu board is Cortex-M code (inline asm): check it for that target.
+  clang-tidy --quiet "${arm_srcs[@]}" -- -std=c11 --target=arm-none-eabi -mcpu=cortex-m4 -mthumb \
+    -mfloat-abi=hard -ffreestanding -nostdlibinc -isystem /usr/lib/arm-none-eabi/include \
+    -DFW_CFG_TICK_HZ=1000 "${inc[@]}" || tidy_ok=0
+fi
+if [ $tidy_ok -eq 1 ]; then pass=$((pass + 1)); echo "clang-tidy: no findings"; else fail=$((fail + 1)); echo "clang-tidy: findings above"; fi
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
