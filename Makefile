@@ -52,7 +52,7 @@ UNIT_TESTS   :=
 
 include firmware/firmware.mk
 include tests/tests.mk
--include $(wildcard firmware/*/rules.mk host/rules.mk sim/rules.mk)
+-include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)
 
 .PHONY: help all deps test run bench firmware-arm lint clean distclean
 
