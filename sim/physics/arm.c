@@ -1,0 +1,312 @@
+/*
+ * arm.c -- forward kinematics, gravity, load inertia and accelerometers of
+ * the arm (see arm.h; the numbers are explained in docs/simulation.md).
+ */
+#include "arm.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+/* The seed's lengths (m) and masses (kg). */
+#define SEED_D1 0.2755
+#define SEED_D2 0.4100
+#define SEED_D3 0.2073
+#define SEED_D4 0.0741
+#define SEED_D5 0.0741
+#define SEED_D6 0.1600
+#define SEED_E2 0.0098
+#define SEED_M0 0.64
+#define SEED_M1 0.60
+#define SEED_M2 0.57
+#define SEED_M3 0.60
+#define SEED_M4 0.37
+#define SEED_M5 0.37
+#define SEED_M6 0.37
+#define SEED_MH 0.68
+/* "From joint 6 to center of mass of the hand: ~8.5 cm" */
+#define SEED_HAND_COM 0.085
+
+/* Radii of gyration (engineering choice, docs/simulation.md): about a
+ * third of each module's housing diameter. */
+#define GYR_BIG 0.025
+#define GYR_SMALL 0.020
+#define GYR_HAND 0.040
+
+static void v3(double v[3], double x, double y, double z)
+{
+    v[0] = x;
+    v[1] = y;
+    v[2] = z;
+}
+
+void sp_arm_model_default(sp_arm_model_t *m)
+{
+    memset(m, 0, sizeof *m);
+    const double aa = 30.0 * PI / 180.0;
+    const double ca = cos(aa), sa = sin(aa), s2a = sin(2.0 * aa);
+    m->D1 = SEED_D1;
+    m->D2 = SEED_D2;
+    m->D3 = SEED_D3;
+    m->D4 = SEED_D4;
+    m->D5 = SEED_D5;
+    m->D6 = SEED_D6;
+    m->e2 = SEED_E2;
+    m->aa = aa;
+    const double d4b = SEED_D3 + sa / s2a * SEED_D4;
+    const double d5b = sa / s2a * SEED_D4 + sa / s2a * SEED_D5;
+    const double d6b = sa / s2a * SEED_D5 + SEED_D6;
+    const double alpha[SP_ARM_JOINTS] = {PI / 2.0, PI, PI / 2.0, 2.0 * aa, 2.0 * aa, PI};
+    const double a[SP_ARM_JOINTS] = {0.0, SEED_D2, 0.0, 0.0, 0.0, 0.0};
+    const double d[SP_ARM_JOINTS] = {SEED_D1, 0.0, -SEED_E2, -d4b, -d5b, -d6b};
+    const double sign[SP_ARM_JOINTS] = {-1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
+        m->alpha[i] = alpha[i];
+        m->a[i] = a[i];
+        m->d[i] = d[i];
+        m->sign[i] = sign[i];
+    }
+    /* Distances from an axis intersection of the wrist to the actuator
+     * centres on either side: the 60-degree bends are isosceles, so
+     * J4-O4 = O4-J5 = D4 / (2 cos aa) (= sa/s2a * D4), likewise for D5. */
+    const double r4 = SEED_D4 / (2.0 * ca);
+    const double r5 = SEED_D5 / (2.0 * ca);
+    const double s4 = sin(alpha[3]), c4 = cos(alpha[3]);
+    const double s5 = sin(alpha[4]), c5 = cos(alpha[4]);
+
+    /* actuator centres J_i in DH frame i */
+    v3(m->act_pos_m[0], 0.0, -SEED_D1 / 2.0, 0.0); /* on the base axis, mid-height */
+    v3(m->act_pos_m[1], -SEED_D2, 0.0, 0.0);      /* shoulder = O1 */
+    v3(m->act_pos_m[2], 0.0, SEED_E2, 0.0);       /* elbow = O2 */
+    v3(m->act_pos_m[3], 0.0, r4 * s4, r4 * c4);   /* end of the forearm */
+    v3(m->act_pos_m[4], 0.0, r5 * s5, r5 * c5);   /* first wrist bend */
+    v3(m->act_pos_m[5], 0.0, 0.0, -SEED_D6);      /* second wrist bend */
+
+    /* bodies: module i spans J_i .. J_(i+1), centre of mass at the middle;
+     * module 6 at J6 (it ends in the hand), the hand 8.5 cm beyond J6 */
+    const double mass[SP_ARM_BODIES] = {SEED_M1, SEED_M2, SEED_M3, SEED_M4,
+                                        SEED_M5, SEED_M6, SEED_MH};
+    const double gyr[SP_ARM_BODIES] = {GYR_BIG, GYR_BIG, GYR_BIG, GYR_SMALL,
+                                       GYR_SMALL, GYR_SMALL, GYR_HAND};
+    const unsigned frame[SP_ARM_BODIES] = {1u, 2u, 3u, 4u, 5u, 6u, 6u};
+    for (unsigned b = 0; b < SP_ARM_BODIES; b++) {
+        m->mass_kg[b] = mass[b];
+        m->gyration_m[b] = gyr[b];
+        m->frame[b] = frame[b];
+    }
+    v3(m->com_m[0], 0.0, -SEED_D1 / 2.0, 0.0);
+    v3(m->com_m[1], -SEED_D2 / 2.0, 0.0, 0.0);
+    v3(m->com_m[2], 0.0, SEED_E2 / 2.0, -SEED_D3 / 2.0);
+    v3(m->com_m[3], 0.0, r4 * s4 / 2.0, r4 * (c4 - 1.0) / 2.0);
+    v3(m->com_m[4], 0.0, r5 * s5 / 2.0, r5 * (c5 - 1.0) / 2.0);
+    v3(m->com_m[5], 0.0, 0.0, -SEED_D6);
+    v3(m->com_m[6], 0.0, 0.0, -(SEED_D6 - SEED_HAND_COM));
+    m->base_mass_kg = SEED_M0;
+
+    /* actuator frames A_i in DH frame i: z_A = sign * z_(i-1), which in
+     * frame i is (0, sin alpha_i, cos alpha_i); x_A = x_i; y_A = z_A x x_A */
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
+        const double s = sin(alpha[i]), c = cos(alpha[i]), k = sign[i];
+        const double xa[3] = {1.0, 0.0, 0.0};
+        const double ya[3] = {0.0, k * c, -k * s};
+        const double za[3] = {0.0, k * s, k * c};
+        for (unsigned r = 0; r < 3; r++) {
+            m->act_rot[i][r][0] = xa[r];
+            m->act_rot[i][r][1] = ya[r];
+            m->act_rot[i][r][2] = za[r];
+        }
+    }
+    m->g_m_s2 = SP_ARM_G;
+}
+
+void sp_arm_dh_from_arm(const double Q[SP_ARM_JOINTS], double q[SP_ARM_JOINTS])
+{
+    q[0] = -Q[0];
+    q[1] = Q[1] - PI / 2.0;
+    q[2] = Q[2] + PI / 2.0;
+    q[3] = Q[3];
+    q[4] = Q[4] - PI;
+    q[5] = Q[5] + PI / 2.0;
+}
+
+void sp_arm_arm_from_dh(const double q[SP_ARM_JOINTS], double Q[SP_ARM_JOINTS])
+{
+    Q[0] = -q[0];
+    Q[1] = q[1] + PI / 2.0;
+    Q[2] = q[2] - PI / 2.0;
+    Q[3] = q[3];
+    Q[4] = q[4] + PI;
+    Q[5] = q[5] - PI / 2.0;
+}
+
+/* ---- small vector algebra -------------------------------------------------- */
+
+static void cross(const double a[3], const double b[3], double c[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    v3(c, x, y, z);
+}
+
+static double dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* out = pose applied to a point given in that frame */
+static void apply(const sp_arm_pose_t *t, const double v[3], double out[3])
+{
+    double o[3];
+    for (unsigned r = 0; r < 3; r++)
+        o[r] = t->r[r][0] * v[0] + t->r[r][1] * v[1] + t->r[r][2] * v[2] + t->p[r];
+    memcpy(out, o, sizeof o);
+}
+
+static bool all_finite(const double *v, unsigned n)
+{
+    for (unsigned k = 0; k < n; k++)
+        if (!isfinite(v[k]))
+            return false;
+    return true;
+}
+
+/* ---- kinematics -------------------------------------------------------------- */
+
+static void fk_frames(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
+                      sp_arm_pose_t f[SP_ARM_JOINTS + 1])
+{
+    double q[SP_ARM_JOINTS];
+    sp_arm_dh_from_arm(Q, q);
+    memset(&f[0], 0, sizeof f[0]);
+    f[0].r[0][0] = f[0].r[1][1] = f[0].r[2][2] = 1.0;
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
+        /* local transform Rz(q) Tz(d) Tx(a) Rx(alpha):
+         *   [ct -st*ca  st*sa  a*ct]
+         *   [st  ct*ca -ct*sa  a*st]
+         *   [0   sa     ca     d   ] */
+        const double ct = cos(q[i]), st = sin(q[i]);
+        const double ca = cos(m->alpha[i]), sa = sin(m->alpha[i]);
+        const double l[3][3] = {{ct, -st * ca, st * sa}, {st, ct * ca, -ct * sa}, {0.0, sa, ca}};
+        const double lp[3] = {m->a[i] * ct, m->a[i] * st, m->d[i]};
+        const sp_arm_pose_t *p = &f[i];
+        sp_arm_pose_t *n = &f[i + 1];
+        for (unsigned r = 0; r < 3; r++) {
+            for (unsigned c = 0; c < 3; c++)
+                n->r[r][c] = p->r[r][0] * l[0][c] + p->r[r][1] * l[1][c] + p->r[r][2] * l[2][c];
+            n->p[r] = p->r[r][0] * lp[0] + p->r[r][1] * lp[1] + p->r[r][2] * lp[2] + p->p[r];
+        }
+    }
+}
+
+sp_err_t sp_arm_fk(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
+                   sp_arm_pose_t frames[SP_ARM_JOINTS + 1])
+{
+    if (m == NULL || Q == NULL || frames == NULL)
+        return SP_ERR_NULL;
+    if (!all_finite(Q, SP_ARM_JOINTS))
+        return SP_ERR_NOT_FINITE;
+    fk_frames(m, Q, frames);
+    return SP_OK;
+}
+
+static void zaxis(const sp_arm_pose_t *f, double z[3]) { v3(z, f->r[0][2], f->r[1][2], f->r[2][2]); }
+
+sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
+                     const double vel[SP_ARM_JOINTS], const double acc[SP_ARM_JOINTS],
+                     sp_arm_state_t *s)
+{
+    if (m == NULL || Q == NULL || s == NULL)
+        return SP_ERR_NULL;
+    if (!all_finite(Q, SP_ARM_JOINTS) || (vel != NULL && !all_finite(vel, SP_ARM_JOINTS)) ||
+        (acc != NULL && !all_finite(acc, SP_ARM_JOINTS)))
+        return SP_ERR_NOT_FINITE;
+    fk_frames(m, Q, s->frame);
+
+    /* centres of mass, potential energy */
+    s->potential_J = 0.0;
+    for (unsigned b = 0; b < SP_ARM_BODIES; b++) {
+        apply(&s->frame[m->frame[b]], m->com_m[b], s->com_m[b]);
+        s->potential_J += m->mass_kg[b] * m->g_m_s2 * s->com_m[b][2];
+    }
+
+    /* gravity torque and load inertia of joint i (about z_(i-1) through
+     * O_(i-1)), from every body distal to it */
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
+        double z[3];
+        zaxis(&s->frame[i], z);
+        const double *o = s->frame[i].p;
+        double tau = 0.0, inertia = 0.0;
+        for (unsigned b = 0; b < SP_ARM_BODIES; b++) {
+            if (m->frame[b] < i + 1u)
+                continue;
+            double r[3] = {s->com_m[b][0] - o[0], s->com_m[b][1] - o[1], s->com_m[b][2] - o[2]};
+            const double fg[3] = {0.0, 0.0, -m->mass_kg[b] * m->g_m_s2};
+            double t[3];
+            cross(r, fg, t);
+            tau += dot(t, z);
+            const double along = dot(r, z);
+            double perp2 = dot(r, r) - along * along;
+            if (perp2 < 0.0)
+                perp2 = 0.0;
+            inertia += m->mass_kg[b] * (perp2 + m->gyration_m[b] * m->gyration_m[b]);
+        }
+        s->gravity_Nm[i] = m->sign[i] * tau;
+        s->inertia_kgm2[i] = inertia;
+    }
+
+    /* accelerometers: angular velocity / acceleration of each link and the
+     * acceleration of each frame origin, propagated from the base */
+    double w[3] = {0.0, 0.0, 0.0}, al[3] = {0.0, 0.0, 0.0}, ao[3] = {0.0, 0.0, 0.0};
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
+        const double qd = vel != NULL ? m->sign[i] * vel[i] : 0.0;
+        const double qdd = acc != NULL ? m->sign[i] * acc[i] : 0.0;
+        double z[3], t[3];
+        zaxis(&s->frame[i], z);
+        cross(w, z, t); /* w_(i-1) x z */
+        for (unsigned k = 0; k < 3; k++) {
+            al[k] += qdd * z[k] + qd * t[k];
+            w[k] += qd * z[k];
+        }
+        /* origin O_(i+1) of frame i+1, a point of link i+1 */
+        const double r[3] = {s->frame[i + 1].p[0] - s->frame[i].p[0],
+                             s->frame[i + 1].p[1] - s->frame[i].p[1],
+                             s->frame[i + 1].p[2] - s->frame[i].p[2]};
+        double ar[3], wr[3], wwr[3];
+        cross(al, r, ar);
+        cross(w, r, wr);
+        cross(w, wr, wwr);
+        for (unsigned k = 0; k < 3; k++)
+            ao[k] += ar[k] + wwr[k];
+        /* the actuator centre J_(i+1) on the same link */
+        double jp[3];
+        apply(&s->frame[i + 1], m->act_pos_m[i], jp);
+        memcpy(s->act_pos_m[i], jp, sizeof jp);
+        const double rj[3] = {jp[0] - s->frame[i + 1].p[0], jp[1] - s->frame[i + 1].p[1],
+                              jp[2] - s->frame[i + 1].p[2]};
+        double aj[3], wj[3], wwj[3];
+        cross(al, rj, aj);
+        cross(w, rj, wj);
+        cross(w, wj, wwj);
+        /* specific force = acceleration - gravity, gravity = (0, 0, -g) */
+        const double f[3] = {ao[0] + aj[0] + wwj[0], ao[1] + aj[1] + wwj[1],
+                             ao[2] + aj[2] + wwj[2] + m->g_m_s2};
+        double ra[3][3];
+        sp_arm_actuator_rot(m, s, i, ra);
+        for (unsigned c = 0; c < 3; c++)
+            s->accel_m_s2[i][c] = ra[0][c] * f[0] + ra[1][c] * f[1] + ra[2][c] * f[2];
+    }
+    return SP_OK;
+}
+
+void sp_arm_actuator_rot(const sp_arm_model_t *m, const sp_arm_state_t *s, unsigned i,
+                         double r[3][3])
+{
+    const sp_arm_pose_t *f = &s->frame[i + 1u];
+    for (unsigned a = 0; a < 3; a++)
+        for (unsigned c = 0; c < 3; c++)
+            r[a][c] = f->r[a][0] * m->act_rot[i][0][c] + f->r[a][1] * m->act_rot[i][1][c] +
+                      f->r[a][2] * m->act_rot[i][2][c];
+}
