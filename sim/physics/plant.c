@@ -55,7 +55,7 @@ sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p)
     d.current_tau_s = 0.5e-3;
     d.temp_noise_C = 0.0;
     d.torque_noise_Nm = 0.0;
-    d.max_substep_us = 500u;
+    d.max_substep_us = 1000u;
     d.has_stops = false;
     d.stop_min_rad = -HUGE_VAL;
     d.stop_max_rad = HUGE_VAL;
