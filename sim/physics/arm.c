@@ -73,51 +73,42 @@ void sp_arm_model_default(sp_arm_model_t *m)
      * J4-O4 = O4-J5 = D4 / (2 cos aa) (= sa/s2a * D4), likewise for D5. */
     const double r4 = SEED_D4 / (2.0 * ca);
     const double r5 = SEED_D5 / (2.0 * ca);
-    const double s4 = sin(alpha[3]), c4 = cos(alpha[3]);
-    const double s5 = sin(alpha[4]), c5 = cos(alpha[4]);
 
-    /* actuator centres J_i in DH frame i */
-    v3(m->act_pos_m[0], 0.0, -SEED_D1 / 2.0, 0.0); /* on the base axis, mid-height */
-    v3(m->act_pos_m[1], -SEED_D2, 0.0, 0.0);      /* shoulder = O1 */
-    v3(m->act_pos_m[2], 0.0, SEED_E2, 0.0);       /* elbow = O2 */
-    v3(m->act_pos_m[3], 0.0, r4 * s4, r4 * c4);   /* end of the forearm */
-    v3(m->act_pos_m[4], 0.0, r5 * s5, r5 * c5);   /* first wrist bend */
-    v3(m->act_pos_m[5], 0.0, 0.0, -SEED_D6);      /* second wrist bend */
+    /* actuator centres J_i, on joint i's axis, in DH frame i-1 (the frame
+     * of the link that carries actuator i's housing) */
+    v3(m->act_pos_m[0], 0.0, 0.0, SEED_D1 / 2.0); /* in the base, mid-height */
+    v3(m->act_pos_m[1], 0.0, 0.0, 0.0);           /* shoulder = O1 */
+    v3(m->act_pos_m[2], 0.0, 0.0, 0.0);           /* elbow = O2 */
+    v3(m->act_pos_m[3], 0.0, 0.0, -SEED_D3);      /* end of the forearm */
+    v3(m->act_pos_m[4], 0.0, 0.0, -r4);           /* first wrist bend */
+    v3(m->act_pos_m[5], 0.0, 0.0, -r5);           /* second wrist bend */
 
-    /* bodies: module i spans J_i .. J_(i+1), centre of mass at the middle;
-     * module 6 at J6 (it ends in the hand), the hand 8.5 cm beyond J6 */
+    /* bodies: module i lumped at the centre J_i of actuator i, rigid with
+     * link i-1 (a mass on joint i's axis gives joint i no torque whichever
+     * side carries it); the hand 8.5 cm beyond J6 along the tool axis. The
+     * same table as the host's kinematics (docs/kinematics.md). */
     const double mass[SP_ARM_BODIES] = {SEED_M1, SEED_M2, SEED_M3, SEED_M4,
                                         SEED_M5, SEED_M6, SEED_MH};
     const double gyr[SP_ARM_BODIES] = {GYR_BIG, GYR_BIG, GYR_BIG, GYR_SMALL,
                                        GYR_SMALL, GYR_SMALL, GYR_HAND};
-    const unsigned frame[SP_ARM_BODIES] = {1u, 2u, 3u, 4u, 5u, 6u, 6u};
     for (unsigned b = 0; b < SP_ARM_BODIES; b++) {
         m->mass_kg[b] = mass[b];
         m->gyration_m[b] = gyr[b];
-        m->frame[b] = frame[b];
+        m->frame[b] = b; /* module b+1 rides on link b; the hand on link 6 */
+        if (b < SP_ARM_JOINTS)
+            memcpy(m->com_m[b], m->act_pos_m[b], sizeof m->com_m[b]);
     }
-    v3(m->com_m[0], 0.0, -SEED_D1 / 2.0, 0.0);
-    v3(m->com_m[1], -SEED_D2 / 2.0, 0.0, 0.0);
-    v3(m->com_m[2], 0.0, SEED_E2 / 2.0, -SEED_D3 / 2.0);
-    v3(m->com_m[3], 0.0, r4 * s4 / 2.0, r4 * (c4 - 1.0) / 2.0);
-    v3(m->com_m[4], 0.0, r5 * s5 / 2.0, r5 * (c5 - 1.0) / 2.0);
-    v3(m->com_m[5], 0.0, 0.0, -SEED_D6);
-    v3(m->com_m[6], 0.0, 0.0, -(SEED_D6 - SEED_HAND_COM));
+    m->frame[SP_ARM_HAND] = 6u;
+    v3(m->com_m[SP_ARM_HAND], 0.0, 0.0, -(SEED_D6 - SEED_HAND_COM));
     m->base_mass_kg = SEED_M0;
 
-    /* actuator frames A_i in DH frame i: z_A = sign * z_(i-1), which in
-     * frame i is (0, sin alpha_i, cos alpha_i); x_A = x_i; y_A = z_A x x_A */
-    for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
-        const double s = sin(alpha[i]), c = cos(alpha[i]), k = sign[i];
-        const double xa[3] = {1.0, 0.0, 0.0};
-        const double ya[3] = {0.0, k * c, -k * s};
-        const double za[3] = {0.0, k * s, k * c};
-        for (unsigned r = 0; r < 3; r++) {
-            m->act_rot[i][r][0] = xa[r];
-            m->act_rot[i][r][1] = ya[r];
-            m->act_rot[i][r][2] = za[r];
-        }
-    }
+    /* actuator frames A_i: the axes of DH frame i-1 (z along joint i's
+     * axis, x = x_(i-1)); kept as data so that a board mounted otherwise
+     * is one table entry */
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++)
+        for (unsigned r = 0; r < 3; r++)
+            for (unsigned c = 0; c < 3; c++)
+                m->act_rot[i][r][c] = r == c ? 1.0 : 0.0;
     m->g_m_s2 = SP_ARM_G;
 }
 
@@ -258,34 +249,16 @@ sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
     }
 
     /* accelerometers: angular velocity / acceleration of each link and the
-     * acceleration of each frame origin, propagated from the base */
+     * acceleration of each frame origin, propagated from the base; the
+     * accelerometer of joint i rides on link i-1 at J_i */
     double w[3] = {0.0, 0.0, 0.0}, al[3] = {0.0, 0.0, 0.0}, ao[3] = {0.0, 0.0, 0.0};
     for (unsigned i = 0; i < SP_ARM_JOINTS; i++) {
-        const double qd = vel != NULL ? m->sign[i] * vel[i] : 0.0;
-        const double qdd = acc != NULL ? m->sign[i] * acc[i] : 0.0;
-        double z[3], t[3];
-        zaxis(&s->frame[i], z);
-        cross(w, z, t); /* w_(i-1) x z */
-        for (unsigned k = 0; k < 3; k++) {
-            al[k] += qdd * z[k] + qd * t[k];
-            w[k] += qd * z[k];
-        }
-        /* origin O_(i+1) of frame i+1, a point of link i+1 */
-        const double r[3] = {s->frame[i + 1].p[0] - s->frame[i].p[0],
-                             s->frame[i + 1].p[1] - s->frame[i].p[1],
-                             s->frame[i + 1].p[2] - s->frame[i].p[2]};
-        double ar[3], wr[3], wwr[3];
-        cross(al, r, ar);
-        cross(w, r, wr);
-        cross(w, wr, wwr);
-        for (unsigned k = 0; k < 3; k++)
-            ao[k] += ar[k] + wwr[k];
-        /* the actuator centre J_(i+1) on the same link */
+        /* the sensor of joint i+1, on link i (w, al, ao are link i's) */
         double jp[3];
-        apply(&s->frame[i + 1], m->act_pos_m[i], jp);
+        apply(&s->frame[i], m->act_pos_m[i], jp);
         memcpy(s->act_pos_m[i], jp, sizeof jp);
-        const double rj[3] = {jp[0] - s->frame[i + 1].p[0], jp[1] - s->frame[i + 1].p[1],
-                              jp[2] - s->frame[i + 1].p[2]};
+        const double rj[3] = {jp[0] - s->frame[i].p[0], jp[1] - s->frame[i].p[1],
+                              jp[2] - s->frame[i].p[2]};
         double aj[3], wj[3], wwj[3];
         cross(al, rj, aj);
         cross(w, rj, wj);
@@ -297,6 +270,27 @@ sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
         sp_arm_actuator_rot(m, s, i, ra);
         for (unsigned c = 0; c < 3; c++)
             s->accel_m_s2[i][c] = ra[0][c] * f[0] + ra[1][c] * f[1] + ra[2][c] * f[2];
+
+        /* joint i+1 turns link i+1 about z_i through O_i */
+        const double qd = vel != NULL ? m->sign[i] * vel[i] : 0.0;
+        const double qdd = acc != NULL ? m->sign[i] * acc[i] : 0.0;
+        double z[3], t[3];
+        zaxis(&s->frame[i], z);
+        cross(w, z, t); /* w_i x z_i */
+        for (unsigned k = 0; k < 3; k++) {
+            al[k] += qdd * z[k] + qd * t[k];
+            w[k] += qd * z[k];
+        }
+        /* origin O_(i+1), a point of link i+1 */
+        const double r[3] = {s->frame[i + 1].p[0] - s->frame[i].p[0],
+                             s->frame[i + 1].p[1] - s->frame[i].p[1],
+                             s->frame[i + 1].p[2] - s->frame[i].p[2]};
+        double ar[3], wr[3], wwr[3];
+        cross(al, r, ar);
+        cross(w, r, wr);
+        cross(w, wr, wwr);
+        for (unsigned k = 0; k < 3; k++)
+            ao[k] += ar[k] + wwr[k];
     }
     return SP_OK;
 }
@@ -304,7 +298,7 @@ sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
 void sp_arm_actuator_rot(const sp_arm_model_t *m, const sp_arm_state_t *s, unsigned i,
                          double r[3][3])
 {
-    const sp_arm_pose_t *f = &s->frame[i + 1u];
+    const sp_arm_pose_t *f = &s->frame[i];
     for (unsigned a = 0; a < 3; a++)
         for (unsigned c = 0; c < 3; c++)
             r[a][c] = f->r[a][0] * m->act_rot[i][0][c] + f->r[a][1] * m->act_rot[i][1][c] +

@@ -20,16 +20,16 @@
  * (the seed prints alpha = 2*pi for joints 4 and 5: a misprint of 2*aa, the
  * 60-degree wrist; see docs/decisions.md). Joint i turns about z_(i-1).
  *
- * Bodies. Module i (mass m_i, i = 1..6) is the rigid body joint i moves
- * (DH link i: actuator i with the structure out to actuator i+1); mH is the
- * hand (moves with joint 6); m0 is the base (fixed). Centres of mass are
- * listed in docs/simulation.md and in sp_arm_model_default().
+ * Bodies (the host's table, docs/kinematics.md). Module i (mass m_i,
+ * i = 1..6: actuator i with its share of the tubes; m1..m3 are the big
+ * actuators, m4..m6 the small) is lumped at the centre J_i of actuator i on
+ * joint i's axis, rigid with link i-1; the hand (mH) 8.5 cm beyond J6 along
+ * the tool axis, rigid with link 6; m0 (the base) never moves.
  *
- * Actuator frame A_i (the firmware's actuator frame, fw_accel.h): fixed to
- * module i (the actuator's housing), origin at the actuator's centre J_i on
- * the joint i axis, z_A along the joint i axis pointing so that a positive
- * arm rotation Q_i is counter-clockwise about +z_A (z_A = -z0 for joint 1,
- * z_(i-1) for the others), x_A = x_i of the DH frame i, y_A = z_A x x_A.
+ * Actuator frame A_i: rigid with link i-1 (actuator i's housing), origin
+ * J_i, axes those of DH frame i-1: z_A along joint i's axis. For joints 2-6
+ * a positive arm rotation Q_i is counter-clockwise about +z_A; for joint 1
+ * it is clockwise (Q1 = -q1), z_A pointing up (the host's convention).
  *
  * Torques are in the arm's convention: tau_i is the generalised force on
  * Q_i, positive when it pushes Q_i up; gravity's is -dV/dQ_i.
@@ -54,7 +54,7 @@ typedef struct sp_arm_model {
     double d[SP_ARM_JOINTS];
     /* the seed's lengths (m) and wrist angle (rad), kept for reference */
     double D1, D2, D3, D4, D5, D6, e2, aa;
-    /* bodies: mass (kg), the DH frame the body is fixed to (1..6), the
+    /* bodies: mass (kg), the DH frame the body is fixed to (0..6), the
      * centre of mass in that frame (m), radius of gyration (m) for an
      * isotropic rotational inertia m*k^2 about the centre of mass */
     double mass_kg[SP_ARM_BODIES];
@@ -62,8 +62,8 @@ typedef struct sp_arm_model {
     double com_m[SP_ARM_BODIES][3];
     double gyration_m[SP_ARM_BODIES];
     double base_mass_kg; /* m0, fixed: no joint carries it */
-    /* actuator i: centre J_i in DH frame i (m), and the rotation of A_i
-     * in DH frame i (columns x_A, y_A, z_A) */
+    /* actuator i: centre J_i in DH frame i-1 (m), and the rotation of A_i
+     * in DH frame i-1 (columns x_A, y_A, z_A) */
     double act_pos_m[SP_ARM_JOINTS][3];
     double act_rot[SP_ARM_JOINTS][3][3];
     /* +1 or -1: Q_i turns about +z_(i-1) (sign of dq_i/dQ_i) */

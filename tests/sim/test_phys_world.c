@@ -54,7 +54,7 @@ START_TEST(reset_pose_holds_still_unpowered)
     }
     double a[3];
     ck_assert_int_eq(sp_world_accel(&w, 1, a), SP_OK);
-    ck_assert_double_eq_tol(a[2], -SP_ARM_G, 1e-9); /* joint 1: z_A points down */
+    ck_assert_double_eq_tol(a[2], SP_ARM_G, 1e-9); /* joint 1: the base frame, z up */
     ck_assert_int_eq(sp_world_accel(&w, 7, a), SP_ERR_RANGE);
     ck_assert_ptr_null(sp_world_plant(&w, 10));
     ck_assert_int_eq(sp_world_set_external(&w, 0, 1.0), SP_ERR_RANGE);
@@ -84,7 +84,7 @@ START_TEST(torque_sensors_read_gravity_and_zero_at_seed_pose)
     const double poses[3][6] = {{0, 180, 180, 0, 0, 180},  /* torque-zero pose */
                                 {0, 230, 150, 40, 70, 180},
                                 {0, 260, 120, 90, 200, 10}};
-    double prev2 = 0.0;
+    double zero2 = 0.0;
     for (int k = 0; k < 3; k++) {
         double q[6];
         deg6(q, poses[k]);
@@ -106,9 +106,10 @@ START_TEST(torque_sensors_read_gravity_and_zero_at_seed_pose)
         }
         /* moving the arm out changes joint 2's reading as gravity predicts */
         double t2 = sp_plant_torque_sensor_Nm(sp_world_plant(&w, 2));
-        if (k > 0)
-            ck_assert(fabs(t2 - prev2) > 1.0);
-        prev2 = t2;
+        if (k == 0)
+            zero2 = t2;
+        else
+            ck_assert(fabs(t2 - zero2) > 1.0);
     }
 }
 END_TEST
