@@ -1,0 +1,210 @@
+/*
+ * test_board_loop.c -- the firmware core on the simulated board, loop
+ * closed through the physics: nine actuators (six joints, three fingers)
+ * ticked at the core's rate, the world stepped after each tick. One
+ * actuator of each type is driven; the speed cap and the current cap hold.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fw_actuator.h"
+#include "sim_board.h"
+#include "unit.h"
+
+#define PI 3.14159265358979323846
+#define DEG (PI / 180.0)
+
+typedef struct rig {
+    sp_world_t world;
+    sb_board_t board[SP_WORLD_NODES];
+    fw_actuator_t act[SP_WORLD_NODES];
+    uint32_t now_us;
+} rig_t;
+
+static rig_t R; /* large: static storage of the test program */
+
+static void rig_start(const double pose_deg[6])
+{
+    double q[6];
+    for (int i = 0; i < 6; i++)
+        q[i] = pose_deg[i] * DEG;
+    memset(&R, 0, sizeof R);
+    ck_assert_int_eq(sp_world_init(&R.world, q, NULL, 25.0, 11u), SP_OK);
+    R.now_us = 1000u;
+    for (unsigned n = 1; n <= SP_WORLD_NODES; n++) {
+        sb_board_t *b = &R.board[n - 1];
+        ck_assert_int_eq(sb_board_init(b, &R.world, n, 5u), SP_OK);
+        sb_board_set_time(b, R.now_us);
+        fw_hal_t hal;
+        sb_board_hal(b, &hal);
+        fw_actuator_cfg_t cfg;
+        ck_assert_int_eq(fw_actuator_config_default(&cfg, (uint8_t)n), FW_OK);
+        ck_assert_int_eq(fw_actuator_init(&R.act[n - 1], &cfg, &hal, R.now_us), FW_OK);
+        ck_assert_int_eq(fw_actuator_enable(&R.act[n - 1], R.now_us), FW_OK);
+    }
+}
+
+/* one control period: every node ticks, then the physics advances */
+static void rig_tick(void)
+{
+    for (unsigned n = 0; n < SP_WORLD_NODES; n++) {
+        sb_board_set_time(&R.board[n], R.now_us);
+        fw_actuator_tick(&R.act[n], R.now_us);
+    }
+    sp_world_step(&R.world, FW_CFG_TICK_US);
+    R.now_us += FW_CFG_TICK_US;
+}
+
+static void check_no_faults(void)
+{
+    for (unsigned n = 0; n < SP_WORLD_NODES; n++)
+        ck_assert_msg(fw_actuator_faults(&R.act[n]) == 0u, "node %u faults 0x%x", n + 1u,
+                      fw_actuator_faults(&R.act[n]));
+}
+
+static const double RESET[6] = {180, 180, 180, 180, 180, 180};
+
+START_TEST(arm_holds_still_at_reset)
+{
+    rig_start(RESET);
+    for (int k = 0; k < 3000; k++)
+        rig_tick();
+    check_no_faults();
+    for (unsigned j = 1; j <= 6; j++) {
+        sp_plant_t *pl = sp_world_plant(&R.world, j);
+        ck_assert_double_eq_tol(pl->pos_rad / DEG, 180.0, 0.05);
+        /* the firmware's filtered accelerometer: 1 g */
+        float a[3];
+        fw_accel_read_m_s2(&R.act[j - 1].accel, a);
+        double x = (double)a[0], y = (double)a[1], z = (double)a[2];
+        double n = sqrt(x * x + y * y + z * z);
+        ck_assert_double_eq_tol(n, SP_ARM_G, 0.05);
+    }
+}
+END_TEST
+
+/* Drive node from its start by delta_deg; the plant's speed (deg/s) never
+ * exceeds the type's cap and reaches it during the cruise. */
+static void speed_cap_case(unsigned node, double start_deg, double delta_deg, double cap_deg_s,
+                           int ticks)
+{
+    double pose[6];
+    memcpy(pose, RESET, sizeof pose);
+    if (node <= 6)
+        pose[node - 1] = start_deg;
+    rig_start(pose);
+    fw_actuator_t *a = &R.act[node - 1];
+    int32_t target = (int32_t)lround((start_deg + delta_deg) * 1000.0);
+    ck_assert_int_eq(fw_actuator_set_target(a, target, R.now_us), FW_OK);
+    sp_plant_t *pl = sp_world_plant(&R.world, node);
+    double vmax = 0.0;
+    for (int k = 0; k < ticks; k++) {
+        rig_tick();
+        double v = fabs(pl->vel_rad_s) / DEG;
+        if (v > vmax)
+            vmax = v;
+    }
+    check_no_faults();
+    ck_assert_msg(vmax <= cap_deg_s * 1.02, "node %u: %.2f deg/s over the %.0f cap", node, vmax,
+                  cap_deg_s);
+    ck_assert_msg(vmax >= cap_deg_s * 0.95, "node %u: only %.2f deg/s", node, vmax);
+    /* settles on the target: within 0.2 deg (joints), 5 deg of the finger
+     * motor (0.014 mm; its encoder counts 0.7 deg) */
+    ck_assert_double_eq_tol(pl->pos_rad / DEG, start_deg + delta_deg, node <= 6 ? 0.2 : 5.0);
+}
+
+START_TEST(big_joint_moves_at_its_speed_cap)
+{
+    /* joint 2 from upright 60 degrees forward: gravity grows on the way */
+    speed_cap_case(2, 180.0, 60.0, 36.0, 3000);
+}
+END_TEST
+
+START_TEST(small_joint_moves_at_its_speed_cap)
+{
+    speed_cap_case(5, 180.0, 90.0, 48.0, 3000);
+}
+END_TEST
+
+START_TEST(finger_closes_at_its_speed_cap)
+{
+    speed_cap_case(8, 0.0, 6000.0, 10800.0, 1500);
+}
+END_TEST
+
+START_TEST(finger_stalls_on_object_at_current_cap)
+{
+    rig_start(RESET);
+    const unsigned node = 7;
+    sp_plant_t *pl = sp_world_plant(&R.world, node);
+    const double obj = sp_finger_rad_from_mm(9.0);
+    ck_assert_int_eq(sp_plant_set_object(pl, true, obj), SP_OK);
+    fw_actuator_t *a = &R.act[node - 1];
+    ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
+    double imax = 0.0;
+    for (int k = 0; k < 3000; k++) {
+        rig_tick();
+        double i = fabs(sp_plant_current_A(pl));
+        if (i > imax)
+            imax = i;
+    }
+    ck_assert_uint_eq(fw_actuator_faults(a), 0u);
+    ck_assert_double_eq_tol(pl->pos_rad, obj, 1e-9);          /* position stopped */
+    ck_assert_double_eq_tol(sp_plant_current_A(pl), 1.4, 0.03); /* current at the cap, held */
+    ck_assert(imax <= 1.4 * 1.01);
+    ck_assert(fw_actuator_limits(a) & (FW_LIMIT_CURRENT | FW_LIMIT_STALL));
+}
+END_TEST
+
+START_TEST(joint_pushed_beyond_its_strength_stays_at_current_cap)
+{
+    rig_start(RESET);
+    /* 31 N*m on joint 3 (its cap gives 28.8): the firmware can only hold
+     * the current at 1.5 A and the joint yields, slowly enough that the
+     * supply still controls the current (back-driven faster than the
+     * no-load speed, the winding would regenerate past any command) */
+    ck_assert_int_eq(sp_world_set_external(&R.world, 3, -31.0), SP_OK);
+    sp_plant_t *pl = sp_world_plant(&R.world, 3);
+    double imax = 0.0;
+    int32_t cmd_max = 0;
+    bool at_cap = false;
+    for (int k = 0; k < 300; k++) {
+        rig_tick();
+        if (fw_actuator_limits(&R.act[2]) & FW_LIMIT_CURRENT)
+            at_cap = true;
+        double i = fabs(sp_plant_current_A(pl));
+        if (i > imax)
+            imax = i;
+        if (abs(R.board[2].last_output_mA) > cmd_max)
+            cmd_max = abs(R.board[2].last_output_mA);
+        if (fw_actuator_faults(&R.act[2]) != 0u)
+            break;
+    }
+    ck_assert_int_le(cmd_max, 1500);
+    ck_assert(imax <= 1.5 * 1.01);
+    ck_assert(imax >= 1.5 * 0.97);
+    ck_assert(at_cap); /* the firmware said so */
+    ck_assert(pl->pos_rad < 179.0 * DEG);
+    /* yielding, it eventually leaves its following window: the firmware
+     * latches that fault, if nothing else */
+    ck_assert_uint_eq(fw_actuator_faults(&R.act[2]) & ~FW_FAULT_FOLLOWING, 0u);
+}
+END_TEST
+
+static Suite *board_loop_suite(void)
+{
+    Suite *s = suite_create("board_loop");
+    TCase *c = tcase_create("loop");
+    tcase_set_timeout(c, 120);
+    tcase_add_test(c, arm_holds_still_at_reset);
+    tcase_add_test(c, big_joint_moves_at_its_speed_cap);
+    tcase_add_test(c, small_joint_moves_at_its_speed_cap);
+    tcase_add_test(c, finger_closes_at_its_speed_cap);
+    tcase_add_test(c, finger_stalls_on_object_at_current_cap);
+    tcase_add_test(c, joint_pushed_beyond_its_strength_stays_at_current_cap);
+    suite_add_tcase(s, c);
+    return s;
+}
+
+UNIT_MAIN(board_loop_suite)
