@@ -192,6 +192,43 @@ START_TEST(joint_pushed_beyond_its_strength_stays_at_current_cap)
 }
 END_TEST
 
+START_TEST(stalled_finger_heats_into_derating)
+{
+    /* a finger squeezing an object at 1.4 A heats; at the firmware's
+     * 70 degC estimate the derating lowers the cap, and the plant's winding
+     * settles below 80 degC: the firmware's estimate (sensor + its I^2
+     * model) follows the plant's winding */
+    rig_start(RESET);
+    const unsigned node = 9;
+    sp_plant_t *pl = sp_world_plant(&R.world, node);
+    ck_assert_int_eq(sp_plant_set_object(pl, true, sp_finger_rad_from_mm(12.0)), SP_OK);
+    fw_actuator_t *a = &R.act[node - 1];
+    ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
+    bool derated = false;
+    double tw_max = 0.0, est_err = 0.0;
+    for (int k = 0; k < 150000; k++) { /* 150 s */
+        sb_board_set_time(&R.board[node - 1], R.now_us);
+        fw_actuator_tick(a, R.now_us); /* the other nodes rest unpowered */
+        sp_world_step(&R.world, FW_CFG_TICK_US);
+        R.now_us += FW_CFG_TICK_US;
+        if (fw_actuator_limits(a) & FW_LIMIT_DERATING)
+            derated = true;
+        double tw = sp_plant_winding_C(pl);
+        if (tw > tw_max)
+            tw_max = tw;
+        double e = fabs((double)a->thermal.winding_dC / 10.0 - tw);
+        if (k > 1000 && e > est_err)
+            est_err = e;
+    }
+    ck_assert(derated);
+    ck_assert(fw_actuator_derated_cap_mA(a) < 1400);
+    ck_assert(sp_plant_current_A(pl) < 1.3);
+    ck_assert(tw_max > 70.0 && tw_max < 80.0);
+    ck_assert_msg(est_err < 4.0, "firmware estimate off by %.1f K", est_err);
+    ck_assert_uint_eq(fw_actuator_faults(a), 0u);
+}
+END_TEST
+
 static Suite *board_loop_suite(void)
 {
     Suite *s = suite_create("board_loop");
@@ -203,6 +240,7 @@ static Suite *board_loop_suite(void)
     tcase_add_test(c, finger_closes_at_its_speed_cap);
     tcase_add_test(c, finger_stalls_on_object_at_current_cap);
     tcase_add_test(c, joint_pushed_beyond_its_strength_stays_at_current_cap);
+    tcase_add_test(c, stalled_finger_heats_into_derating);
     suite_add_tcase(s, c);
     return s;
 }
