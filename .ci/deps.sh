@@ -43,21 +43,22 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # The virtualenv: made from Debian's python3, refreshed when the requirements change.
-VENV=build/venv
-REQ=tests/requirements.txt
+VENV=${JACO2_VENV:-build/venv}
+REQ=${JACO2_REQUIREMENTS:-tests/requirements.txt}
 STAMP=$VENV/.requirements
 if [ ! -f "$STAMP" ] || ! cmp -s "$REQ" "$STAMP"; then
   PYTHON=/usr/bin/python3
   [ -x "$PYTHON" ] || PYTHON=$(command -v python3) || die "no python3 found; install python3 and python3-venv"
   if [ ! -x "$VENV/bin/python" ]; then
     echo "deps: creating the virtualenv $VENV"
-    mkdir -p build
+    mkdir -p "$(dirname "$VENV")"
     "$PYTHON" -m venv "$VENV" || die "could not create $VENV with $PYTHON -m venv (is python3-venv installed?)"
   fi
   echo "deps: installing Python packages from $REQ into $VENV"
-  if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$REQ" >build/pip.log 2>&1; then
-    tail -n 20 build/pip.log >&2
-    die "pip could not install the packages of $REQ (log above, whole log in build/pip.log).
+  piplog=$VENV/pip.log
+  if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$REQ" >"$piplog" 2>&1; then
+    tail -n 20 "$piplog" >&2
+    die "pip could not install the packages of $REQ (log above, whole log in $piplog).
   check the network (PyPI must be reachable), then run make again."
   fi
   cp "$REQ" "$STAMP"
