@@ -216,8 +216,9 @@ sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
         return SP_ERR_NOT_FINITE;
     fk_frames(m, Q, s->frame);
 
-    /* centres of mass, potential energy */
-    s->potential_J = 0.0;
+    /* centres of mass, potential energy (the base's m0 at the height of
+     * actuator 1 included: a constant, so that V is the whole arm's) */
+    s->potential_J = m->base_mass_kg * m->g_m_s2 * m->act_pos_m[0][2];
     for (unsigned b = 0; b < SP_ARM_BODIES; b++) {
         apply(&s->frame[m->frame[b]], m->com_m[b], s->com_m[b]);
         s->potential_J += m->mass_kg[b] * m->g_m_s2 * s->com_m[b][2];

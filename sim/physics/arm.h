@@ -43,6 +43,10 @@
 /* Moving bodies: modules 1..6 and the hand (index 6). */
 #define SP_ARM_BODIES 7
 #define SP_ARM_HAND 6
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 /* Standard gravity, m/s^2. */
 #define SP_ARM_G 9.80665
 
@@ -111,5 +115,9 @@ sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double arm_rad[SP_ARM_JOINTS
 /* Rotation of the actuator frame A_i in the base, from a state (i 0..5). */
 void sp_arm_actuator_rot(const sp_arm_model_t *m, const sp_arm_state_t *s, unsigned i,
                          double r[3][3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SP_ARM_H */

@@ -45,6 +45,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Result of every function that may refuse: 0 is success. */
 typedef enum sp_err {
     SP_OK = 0,
@@ -235,5 +239,9 @@ bool sp_plant_at_stop(const sp_plant_t *pl);
 /* Finger conversions: finger motor angle (rad) <-> finger travel (mm). */
 double sp_finger_mm_from_rad(double rad);
 double sp_finger_rad_from_mm(double mm);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SP_PLANT_H */

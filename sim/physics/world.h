@@ -15,6 +15,10 @@
 #include "arm.h"
 #include "plant.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SP_WORLD_NODES 9
 #define SP_WORLD_FINGERS 3
 
@@ -46,5 +50,9 @@ void sp_world_step(sp_world_t *w, uint32_t dt_us);
 
 /* Accelerometer of joint 1..6 in its actuator frame (m/s^2); SP_ERR_RANGE. */
 sp_err_t sp_world_accel(const sp_world_t *w, unsigned joint, double out[3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SP_WORLD_H */
