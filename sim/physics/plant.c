@@ -413,7 +413,7 @@ void sp_plant_step(sp_plant_t *pl, uint32_t dt_us)
     if (dt_us == 0u)
         return;
     const uint32_t maxs = pl->p.max_substep_us;
-    const uint32_t nsub = (dt_us + maxs - 1u) / maxs;
+    const uint32_t nsub = dt_us / maxs + (dt_us % maxs != 0u ? 1u : 0u); /* no overflow */
     const double h = (double)dt_us * 1e-6 / (double)nsub;
     const double k_cur = 1.0 - exp(-h / pl->p.current_tau_s);
     for (uint32_t k = 0; k < nsub; k++)

@@ -38,6 +38,13 @@
  *
  * Costs: sp_plant_step() is O(number of sub-steps), a few dozen flops each;
  * the readouts are O(1) and read what the last step sampled.
+ *
+ * Contracts: every sp_plant_t pointer must point at an instance that
+ * sp_plant_init() accepted (functions returning sp_err_t also answer
+ * SP_ERR_NULL where documented; the others do not check). Functions that
+ * take a value refuse NaN and infinities with SP_ERR_NOT_FINITE and change
+ * nothing then. One instance is not re-entrant; distinct instances are
+ * independent (no shared state).
  */
 #ifndef SP_PLANT_H
 #define SP_PLANT_H

@@ -514,6 +514,28 @@ START_TEST(sensor_noise_is_seeded)
 }
 END_TEST
 
+START_TEST(long_steps_are_cut_into_substeps)
+{
+    /* one step of an hour (close to the 2^32 us limit) equals many small
+     * ones for a plant resting on its stop and heating */
+    sp_plant_t a = make(SP_TYPE_FINGER, 0.0), b = make(SP_TYPE_FINGER, 0.0);
+    a.p.max_substep_us = b.p.max_substep_us = 100000u;
+    sp_plant_set_object(&a, true, 0.0);
+    sp_plant_set_object(&b, true, 0.0);
+    sp_plant_enable(&a, true);
+    sp_plant_enable(&b, true);
+    sp_plant_set_current(&a, 0.5);
+    sp_plant_set_current(&b, 0.5);
+    sp_plant_step(&a, 4294900000u); /* dt + sub-step would overflow 32 bits */
+    for (int k = 0; k < 4294; k++)
+        sp_plant_step(&b, 1000000u);
+    sp_plant_step(&b, 900000u);
+    ck_assert_double_eq_tol(sp_plant_winding_C(&a), sp_plant_winding_C(&b), 1e-6);
+    ck_assert(sp_plant_winding_C(&a) > 30.0);
+    ck_assert_uint_eq(a.time_us, 4294900000u);
+}
+END_TEST
+
 static Suite *phys_plant_suite(void)
 {
     Suite *s = suite_create("phys_plant");
@@ -536,6 +558,7 @@ static Suite *phys_plant_suite(void)
     tcase_add_test(c, resistance_rises_with_temperature);
     tcase_add_test(c, torque_sensor_reads_motion_and_offset);
     tcase_add_test(c, sensor_noise_is_seeded);
+    tcase_add_test(c, long_steps_are_cut_into_substeps);
     suite_add_tcase(s, c);
     return s;
 }
