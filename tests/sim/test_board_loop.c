@@ -229,6 +229,41 @@ START_TEST(stalled_finger_heats_into_derating)
 }
 END_TEST
 
+START_TEST(torque_zero_at_seed_pose_then_gravity_reads)
+{
+    /* at the seed's torque-zero pose the joints' torque sensors read only
+     * their offsets; the firmware's zero procedure removes them; moving
+     * the arm out, joint 2's reading follows the gravity the kinematics
+     * predicts (the holding torque dV/dQ = -gravity) */
+    const double zero_pose[6] = {0, 180, 180, 0, 0, 180};
+    rig_start(zero_pose);
+    for (int k = 0; k < 500; k++)
+        rig_tick();
+    for (unsigned j = 1; j <= 6; j++) {
+        fw_actuator_t *a = &R.act[j - 1];
+        int32_t before = fw_actuator_torque_mNm(a);
+        int32_t off = (int32_t)lround(sp_world_plant(&R.world, j)->p.torque_offset_Nm * 1000.0);
+        ck_assert_int_le(abs(before - off), 5);          /* the offset alone */
+        ck_assert_int_eq(fw_actuator_zero_torque(a), FW_OK);
+        for (int k = 0; k < 50; k++)
+            rig_tick();
+        ck_assert_int_le(abs(fw_actuator_torque_mNm(a)), 5); /* zero after the procedure */
+    }
+    /* off the pose the firmware refuses to zero */
+    fw_actuator_t *a2 = &R.act[1];
+    ck_assert_int_eq(fw_actuator_set_target(a2, 230000, R.now_us), FW_OK);
+    for (int k = 0; k < 4000; k++)
+        rig_tick();
+    check_no_faults();
+    ck_assert_int_eq(fw_actuator_zero_torque(a2), FW_ERR_POSITION);
+    double expect_mNm = -R.world.arm.gravity_Nm[1] * 1000.0;
+    ck_assert(fabs(expect_mNm) > 5000.0); /* 50 deg out: several N*m */
+    ck_assert_msg(fabs((double)fw_actuator_torque_mNm(a2) - expect_mNm) < 0.02 * fabs(expect_mNm),
+                  "joint 2 reads %d mNm, gravity predicts %.0f", fw_actuator_torque_mNm(a2),
+                  expect_mNm);
+}
+END_TEST
+
 static Suite *board_loop_suite(void)
 {
     Suite *s = suite_create("board_loop");
@@ -241,6 +276,7 @@ static Suite *board_loop_suite(void)
     tcase_add_test(c, finger_stalls_on_object_at_current_cap);
     tcase_add_test(c, joint_pushed_beyond_its_strength_stays_at_current_cap);
     tcase_add_test(c, stalled_finger_heats_into_derating);
+    tcase_add_test(c, torque_zero_at_seed_pose_then_gravity_reads);
     suite_add_tcase(s, c);
     return s;
 }
