@@ -134,7 +134,19 @@ typedef struct fw_actuator {
     bool enabled;
     bool timed_out;             /* command timeout stop in progress/held */
     bool started;               /* first tick seen */
+    bool holding;               /* reference held back by a stall */
+    /* consecutive failed reads per sensor (a sensor fault latches at
+     * FW_ACTUATOR_SENSOR_FAIL_TICKS) */
+    uint8_t enc_fail;
+    uint8_t cur_fail;
+    uint8_t temp_fail;
+    uint8_t accel_fail;
+    uint8_t torque_fail;
 } fw_actuator_t;
+
+/* Consecutive failed (or implausible) reads of one sensor that latch its
+ * fault; one or two are counted (fw_actuator_counters_t) and ridden out. */
+#define FW_ACTUATOR_SENSOR_FAIL_TICKS 3u
 
 /* ---- set-up ------------------------------------------------------------ */
 

@@ -31,7 +31,8 @@ typedef struct fw_torque {
 /* Start with an offset (from storage, or 0) and a range (> 0, asserts). */
 void fw_torque_init(fw_torque_t *tq, int32_t offset_mNm, int32_t range_mNm, uint32_t sample_hz);
 
-/* Feed one raw sample; returns false (and marks failed) when out of range. */
+/* Feed one raw sample; returns false (sample ignored) when out of range; the
+ * caller decides when repeated failures mark the sensor failed. */
 bool fw_torque_update(fw_torque_t *tq, int32_t raw_mNm);
 
 /* Mark a failed read. */

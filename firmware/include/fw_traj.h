@@ -18,6 +18,7 @@
 #ifndef FW_TRAJ_H
 #define FW_TRAJ_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "fw_types.h"
@@ -40,6 +41,13 @@ void fw_traj_init(fw_traj_t *tr, int32_t pos_mdeg);
  * |a| <= amax_mdeg_s2 (both > 0; asserts). Returns FW_TRAJ_* flags. */
 uint32_t fw_traj_step(fw_traj_t *tr, int32_t target_mdeg, float vmax_mdeg_s,
                       float amax_mdeg_s2, float dt_s);
+
+/* The same with hard_stop: the target is a position limit and must not be
+ * passed even when it is closer than the stopping distance at amax (a limit
+ * narrowed or an acceleration limit lowered in motion): the braking may then
+ * exceed amax. fw_traj_step() is this with hard_stop = false. */
+uint32_t fw_traj_step_bounded(fw_traj_t *tr, int32_t target_mdeg, float vmax_mdeg_s,
+                              float amax_mdeg_s2, float dt_s, bool hard_stop);
 
 /* Where the reference comes to rest braking at amax from now (mdeg,
  * rounded toward the direction of motion). */

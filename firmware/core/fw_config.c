@@ -1,0 +1,139 @@
+/*
+ * fw_config.c -- the per-type and per-node tables of the vendor's
+ * specification (constant data) and their look-up functions.
+ */
+#include "fw_config.h"
+
+#include <stddef.h>
+
+/* Finger speed cap: 30 mm/s of finger travel through the finger motor,
+ * 6800 deg per 18.9 mm: 30 * 6 800 000 / 18.9 = 10 793 650.8 mdeg/s, rounded
+ * down so the cap never exceeds 30 mm/s (docs/decisions.md: the seed's
+ * "10800 deg/s" is the same figure rounded; its "600 RPM" is not). */
+#define FINGER_SPEED_CAP_MDEG_S 10793650
+
+/* Reference plants (docs/firmware.md): acceleration per mA of current, in
+ * mdeg/s^2 per mA. The default gains place the velocity loop at 150 rad/s
+ * and its integral zero at 30 rad/s on these plants; the position loop at
+ * 20 /s; the feed-forward is the inverse plant gain. */
+#define BIG_ACC_PER_MA 1000.0f
+#define SMALL_ACC_PER_MA 1500.0f
+#define FINGER_ACC_PER_MA 300000.0f
+#define VEL_BW_RAD_S 150.0f
+#define VEL_ZERO_RAD_S 30.0f
+#define POS_GAIN_1_S 20.0f
+
+static const fw_type_params_t type_table[FW_TYPE_COUNT] = {
+    [FW_TYPE_BIG] = {
+        .type = FW_TYPE_BIG,
+        .speed_cap_mdeg_s = 36000,
+        .current_cap_mA = 1500,
+        .temp_max_dC = FW_CFG_TEMP_MAX_DC,
+        .accel_default_mdeg_s2 = 144000,
+        .accel_max_mdeg_s2 = 720000,
+        .following_window_mdeg = 5000,
+        .stall_window_mdeg = 1000,
+        .still_speed_mdeg_s = 500,
+        .torque_range_mNm = 60000,
+        .kp_pos_1_s = POS_GAIN_1_S,
+        .kv_mA_per_mdeg_s = VEL_BW_RAD_S / BIG_ACC_PER_MA,
+        .ki_mA_per_mdeg = VEL_BW_RAD_S * VEL_ZERO_RAD_S / BIG_ACC_PER_MA,
+        .kff_mA_per_mdeg_s2 = 1.0f / BIG_ACC_PER_MA,
+    },
+    [FW_TYPE_SMALL] = {
+        .type = FW_TYPE_SMALL,
+        .speed_cap_mdeg_s = 48000,
+        .current_cap_mA = 1600,
+        .temp_max_dC = FW_CFG_TEMP_MAX_DC,
+        .accel_default_mdeg_s2 = 192000,
+        .accel_max_mdeg_s2 = 960000,
+        .following_window_mdeg = 5000,
+        .stall_window_mdeg = 1000,
+        .still_speed_mdeg_s = 500,
+        .torque_range_mNm = 30000,
+        .kp_pos_1_s = POS_GAIN_1_S,
+        .kv_mA_per_mdeg_s = VEL_BW_RAD_S / SMALL_ACC_PER_MA,
+        .ki_mA_per_mdeg = VEL_BW_RAD_S * VEL_ZERO_RAD_S / SMALL_ACC_PER_MA,
+        .kff_mA_per_mdeg_s2 = 1.0f / SMALL_ACC_PER_MA,
+    },
+    [FW_TYPE_FINGER] = {
+        .type = FW_TYPE_FINGER,
+        .speed_cap_mdeg_s = FINGER_SPEED_CAP_MDEG_S,
+        .current_cap_mA = 1400,
+        .temp_max_dC = FW_CFG_TEMP_MAX_DC,
+        .accel_default_mdeg_s2 = FINGER_SPEED_CAP_MDEG_S * 4,
+        .accel_max_mdeg_s2 = FINGER_SPEED_CAP_MDEG_S * 20,
+        .following_window_mdeg = 1000000,
+        .stall_window_mdeg = 200000,
+        .still_speed_mdeg_s = 50000,
+        .torque_range_mNm = 10000,
+        .kp_pos_1_s = POS_GAIN_1_S,
+        .kv_mA_per_mdeg_s = VEL_BW_RAD_S / FINGER_ACC_PER_MA,
+        .ki_mA_per_mdeg = VEL_BW_RAD_S * VEL_ZERO_RAD_S / FINGER_ACC_PER_MA,
+        .kff_mA_per_mdeg_s2 = 1.0f / FINGER_ACC_PER_MA,
+    },
+};
+
+/* The seed's software position limits (mdeg), node 1..9. */
+static const int32_t seed_min[FW_NODE_INDEX_MAX] = {
+    -10000000, 50000, 19000, -10000000, -10000000, -10000000, 0, 0, 0};
+static const int32_t seed_max[FW_NODE_INDEX_MAX] = {
+    10000000, 310000, 341000, 10000000, 10000000, 10000000,
+    FW_FINGER_TRAVEL_MDEG, FW_FINGER_TRAVEL_MDEG, FW_FINGER_TRAVEL_MDEG};
+
+/* The seed's torque-zero pose (mdeg): [*, 180, 180, 0, 0, 180], with
+ * [180, 180, 180, 180, 180, 180] also "good". */
+static const int32_t zero_pose[FW_NODE_INDEX_MAX][2] = {
+    {0, 0}, {180000, 0}, {180000, 0}, {0, 180000}, {0, 180000}, {180000, 0},
+    {0, 0}, {0, 0}, {0, 0}};
+static const uint8_t zero_pose_count[FW_NODE_INDEX_MAX] = {0, 1, 1, 2, 2, 1, 0, 0, 0};
+
+const fw_type_params_t *fw_config_type_params(fw_actuator_type_t type)
+{
+    FW_ASSERT((unsigned)type < (unsigned)FW_TYPE_COUNT);
+    return &type_table[type];
+}
+
+static bool node_valid(uint8_t node_index)
+{
+    return node_index >= FW_NODE_INDEX_MIN && node_index <= FW_NODE_INDEX_MAX;
+}
+
+fw_err_t fw_config_node_type(uint8_t node_index, fw_actuator_type_t *type)
+{
+    FW_ASSERT(type != NULL);
+    if (!node_valid(node_index)) {
+        return FW_ERR_INVALID;
+    }
+    if (node_index <= 3u) {
+        *type = FW_TYPE_BIG;
+    } else if (node_index <= 6u) {
+        *type = FW_TYPE_SMALL;
+    } else {
+        *type = FW_TYPE_FINGER;
+    }
+    return FW_OK;
+}
+
+fw_err_t fw_config_seed_limits(uint8_t node_index, int32_t *min_mdeg, int32_t *max_mdeg)
+{
+    FW_ASSERT(min_mdeg != NULL && max_mdeg != NULL);
+    if (!node_valid(node_index)) {
+        return FW_ERR_INVALID;
+    }
+    *min_mdeg = seed_min[node_index - 1u];
+    *max_mdeg = seed_max[node_index - 1u];
+    return FW_OK;
+}
+
+fw_err_t fw_config_torque_zero_pose(uint8_t node_index, int32_t pose_mdeg[2], uint8_t *count)
+{
+    FW_ASSERT(pose_mdeg != NULL && count != NULL);
+    if (!node_valid(node_index)) {
+        return FW_ERR_INVALID;
+    }
+    pose_mdeg[0] = zero_pose[node_index - 1u][0];
+    pose_mdeg[1] = zero_pose[node_index - 1u][1];
+    *count = zero_pose_count[node_index - 1u];
+    return FW_OK;
+}

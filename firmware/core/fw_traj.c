@@ -1,0 +1,155 @@
+/*
+ * fw_traj.c -- bounded-velocity, bounded-acceleration reference that comes
+ * to rest exactly on its target.
+ */
+#include "fw_traj.h"
+
+#include <stddef.h>
+
+static float absf(float x) { return x < 0.0f ? -x : x; }
+
+/* Largest int32 not above x, for |x| well inside the int32 range. */
+static int32_t floor_i32(float x)
+{
+    int32_t i = (int32_t)x;
+    if ((float)i > x) {
+        i -= 1;
+    }
+    return i;
+}
+
+void fw_traj_init(fw_traj_t *tr, int32_t pos_mdeg)
+{
+    FW_ASSERT(tr != NULL);
+    tr->pos_mdeg = pos_mdeg;
+    tr->frac_mdeg = 0.0f;
+    tr->vel_mdeg_s = 0.0f;
+    tr->acc_mdeg_s2 = 0.0f;
+}
+
+void fw_traj_hold(fw_traj_t *tr)
+{
+    FW_ASSERT(tr != NULL);
+    tr->vel_mdeg_s = 0.0f;
+    tr->acc_mdeg_s2 = 0.0f;
+}
+
+float fw_traj_offset_from(const fw_traj_t *tr, int32_t base_mdeg)
+{
+    FW_ASSERT(tr != NULL);
+    return (float)((int64_t)tr->pos_mdeg - (int64_t)base_mdeg) + tr->frac_mdeg;
+}
+
+static void land(fw_traj_t *tr, int32_t target_mdeg)
+{
+    tr->pos_mdeg = target_mdeg;
+    tr->frac_mdeg = 0.0f;
+    tr->vel_mdeg_s = 0.0f;
+}
+
+uint32_t fw_traj_step_bounded(fw_traj_t *tr, int32_t target_mdeg, float vmax_mdeg_s,
+                              float amax_mdeg_s2, float dt_s, bool hard_stop)
+{
+    FW_ASSERT(tr != NULL);
+    FW_ASSERT(vmax_mdeg_s > 0.0f && amax_mdeg_s2 > 0.0f && dt_s > 0.0f);
+
+    const float v = tr->vel_mdeg_s;
+    const float dv = amax_mdeg_s2 * dt_s;
+    const float gap = fw_traj_offset_from(tr, target_mdeg) * -1.0f;
+    uint32_t flags = 0u;
+
+    /* At rest on the target (within what one step of acceleration moves). */
+    if (absf(v) <= dv && absf(gap) <= 0.5f * dv * dt_s + 1e-3f) {
+        land(tr, target_mdeg);
+        tr->acc_mdeg_s2 = 0.0f;
+        return FW_TRAJ_AT_TARGET;
+    }
+
+    const float dir = gap > 0.0f ? 1.0f : -1.0f;
+    const float speed = v * dir; /* > 0 when moving toward the target */
+    const float dist = gap * dir;
+    float vn;
+    bool braking = false;
+
+    if (speed <= 0.0f) {
+        /* at rest or moving away: accelerate toward the target */
+        vn = v + dir * dv;
+    } else if (speed * speed >= 2.0f * amax_mdeg_s2 * (dist - speed * dt_s)) {
+        /* the braking point: decelerate so as to stop on the target */
+        float ab = (speed * speed) / (2.0f * dist);
+        if (!hard_stop && ab > 1.5f * amax_mdeg_s2) {
+            /* the target jumped closer than the stopping distance: brake at
+             * the limit and pass it (it is approached again afterwards) */
+            ab = amax_mdeg_s2;
+        } else {
+            braking = true;
+        }
+        float s = speed - ab * dt_s;
+        vn = dir * (s > 0.0f ? s : 0.0f);
+    } else {
+        vn = v + dir * dv;
+    }
+
+    /* speed cap: never above vmax; a cap lowered in motion is reached by
+     * braking at the acceleration limit */
+    if (vn > vmax_mdeg_s) {
+        vn = (v > vmax_mdeg_s && v - dv > vmax_mdeg_s) ? v - dv : vmax_mdeg_s;
+        flags |= FW_TRAJ_AT_SPEED_CAP;
+    } else if (vn < -vmax_mdeg_s) {
+        vn = (v < -vmax_mdeg_s && v + dv < -vmax_mdeg_s) ? v + dv : -vmax_mdeg_s;
+        flags |= FW_TRAJ_AT_SPEED_CAP;
+    }
+    if (absf(vn) >= vmax_mdeg_s * 0.999f) {
+        flags |= FW_TRAJ_AT_SPEED_CAP;
+    }
+
+    const float dp = 0.5f * (v + vn) * dt_s;
+    if (speed > 0.0f && dp * dir >= dist && (braking || absf(vn) <= 2.0f * dv)) {
+        /* arriving: land on the target, never past it */
+        tr->acc_mdeg_s2 = -v / dt_s;
+        land(tr, target_mdeg);
+        return flags | FW_TRAJ_AT_TARGET;
+    }
+
+    const float f = tr->frac_mdeg + dp;
+    const int32_t whole = floor_i32(f);
+    tr->pos_mdeg += whole;
+    tr->frac_mdeg = f - (float)whole;
+    if (tr->frac_mdeg >= 1.0f) { /* rounding at the edge */
+        tr->pos_mdeg += 1;
+        tr->frac_mdeg = 0.0f;
+    } else if (tr->frac_mdeg < 0.0f) {
+        tr->frac_mdeg = 0.0f;
+    }
+    tr->acc_mdeg_s2 = (vn - v) / dt_s;
+    tr->vel_mdeg_s = vn;
+    return flags;
+}
+
+uint32_t fw_traj_step(fw_traj_t *tr, int32_t target_mdeg, float vmax_mdeg_s, float amax_mdeg_s2,
+                      float dt_s)
+{
+    return fw_traj_step_bounded(tr, target_mdeg, vmax_mdeg_s, amax_mdeg_s2, dt_s, false);
+}
+
+int32_t fw_traj_stop_point(const fw_traj_t *tr, float amax_mdeg_s2)
+{
+    FW_ASSERT(tr != NULL);
+    FW_ASSERT(amax_mdeg_s2 > 0.0f);
+    const float v = tr->vel_mdeg_s;
+    const float d = v * absf(v) / (2.0f * amax_mdeg_s2) + tr->frac_mdeg;
+    const float lim = 2.0e9f;
+    const float dc = d > lim ? lim : (d < -lim ? -lim : d);
+    int32_t whole = floor_i32(dc);
+    if (v > 0.0f && (float)whole < dc) {
+        whole += 1; /* round toward the direction of motion */
+    }
+    const int64_t p = (int64_t)tr->pos_mdeg + (int64_t)whole;
+    if (p > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (p < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)p;
+}
