@@ -11,6 +11,8 @@
 #define DT_S (1.0f / (float)FW_CFG_TICK_HZ)
 /* cut-off of the velocity estimate (Hz) */
 #define VEL_LPF_HZ 200.0f
+/* cut-off of the slow estimate used to tell "still" and "stalled" */
+#define VEL_SLOW_LPF_HZ 10.0f
 /* longest step the thermal model takes at once (a late tick) */
 #define THERMAL_DT_MAX_US 1000000u
 /* bounds of the supervision times */
@@ -198,6 +200,7 @@ fw_err_t fw_actuator_init(fw_actuator_t *act, const fw_actuator_cfg_t *cfg, cons
     act->hal = *hal;
     act->last_refusal = FW_OK;
     act->vel_alpha = DT_S / (1.0f / (6.28318531f * VEL_LPF_HZ) + DT_S);
+    act->vel_slow_alpha = DT_S / (1.0f / (6.28318531f * VEL_SLOW_LPF_HZ) + DT_S);
     act->cap_mA = cfg->current_cap_mA;
     act->last_tick_us = now_us;
     act->last_cmd_us = now_us;
@@ -282,6 +285,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         const float dt = dt_us > 0u ? (float)dt_us * 1.0e-6f : DT_S;
         const float v_raw = (float)((int64_t)act->pos_mdeg - (int64_t)act->prev_pos_mdeg) / dt;
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
+        act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
     }
 
     /* current */
@@ -354,7 +358,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
 /* still: slow, and (enabled) a reference at rest, for still_time */
 static void track_still(fw_actuator_t *act, uint32_t now_us)
 {
-    const bool slow = absf(act->vel_mdeg_s) < (float)act->cfg.still_speed_mdeg_s &&
+    const bool slow = absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s &&
                       (!act->enabled || act->traj.vel_mdeg_s == 0.0f);
     if (!slow) {
         act->still = false;
@@ -426,7 +430,8 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     }
 
     /* position limits (the ratchet follows the reference back in) */
-    fw_limits_track(&act->limits, act->traj.pos_mdeg);
+    fw_limits_track(&act->limits,
+                    act->traj.frac_mdeg > 0.0f ? act->traj.pos_mdeg + 1 : act->traj.pos_mdeg);
     if (limits_outside_ratchet(&act->limits)) {
         lim |= FW_LIMIT_OUTSIDE;
     }
@@ -495,7 +500,7 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     }
 
     /* stall: at the cap, not moving, for stall_time */
-    if (clipped && absf(act->vel_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
+    if (clipped && absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
         if (!act->stall_over) {
             act->stall_over = true;
             act->stall_since_us = now_us;

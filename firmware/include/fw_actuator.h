@@ -112,6 +112,8 @@ typedef struct fw_actuator {
     int32_t prev_pos_mdeg;
     float vel_mdeg_s;           /* estimated (filtered) */
     float vel_alpha;
+    float vel_slow_mdeg_s;      /* slower estimate for still / stall (10 Hz) */
+    float vel_slow_alpha;
     int32_t current_mA;         /* measured */
     int32_t current_cmd_mA;     /* sent to the HAL */
     int32_t cap_mA;             /* effective current cap of the last tick */
