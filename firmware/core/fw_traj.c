@@ -74,20 +74,36 @@ uint32_t fw_traj_step_bounded(fw_traj_t *tr, int32_t target_mdeg, float vmax_mde
     if (speed <= 0.0f) {
         /* at rest or moving away: accelerate toward the target */
         vn = v + dir * dv;
-    } else if (speed * speed >= 2.0f * amax_mdeg_s2 * (dist - speed * dt_s)) {
-        /* the braking point: decelerate so as to stop on the target */
-        float ab = (speed * speed) / (2.0f * dist);
-        if (!hard_stop && ab > 1.5f * amax_mdeg_s2) {
-            /* the target jumped closer than the stopping distance: brake at
-             * the limit and pass it (it is approached again afterwards) */
-            ab = amax_mdeg_s2;
-        } else {
-            braking = true;
-        }
-        float s = speed - ab * dt_s;
-        vn = dir * (s > 0.0f ? s : 0.0f);
     } else {
-        vn = v + dir * dv;
+        /* moving toward the target: accelerate (or cruise at the cap) if
+         * braking at amax from the next step still stops on the target;
+         * else keep the speed if that is still feasible; else brake now */
+        float s_acc = speed + dv;
+        if (s_acc > vmax_mdeg_s) {
+            s_acc = speed > vmax_mdeg_s ? speed : vmax_mdeg_s;
+        }
+        const float two_a = 2.0f * amax_mdeg_s2;
+        const float d_acc = dist - 0.5f * (speed + s_acc) * dt_s;
+        const float d_cru = dist - speed * dt_s;
+        if (d_acc > 0.0f && s_acc * s_acc <= two_a * d_acc) {
+            vn = dir * s_acc;
+        } else if (d_cru > 0.0f && speed * speed <= two_a * d_cru) {
+            vn = v;
+        } else {
+            /* the braking point: a constant deceleration that stops exactly
+             * on the target (with trapezoidal integration it stays constant
+             * from step to step) */
+            float ab = (speed * speed) / (2.0f * dist);
+            if (!hard_stop && ab > 1.5f * amax_mdeg_s2) {
+                /* the target jumped closer than the stopping distance: brake
+                 * at the limit and pass it (approached again afterwards) */
+                ab = amax_mdeg_s2;
+            } else {
+                braking = true;
+            }
+            const float sn = speed - ab * dt_s;
+            vn = dir * (sn > 0.0f ? sn : 0.0f);
+        }
     }
 
     /* speed cap: never above vmax; a cap lowered in motion is reached by
@@ -104,7 +120,7 @@ uint32_t fw_traj_step_bounded(fw_traj_t *tr, int32_t target_mdeg, float vmax_mde
     }
 
     const float dp = 0.5f * (v + vn) * dt_s;
-    if (speed > 0.0f && dp * dir >= dist && (braking || absf(vn) <= 2.0f * dv)) {
+    if (speed > 0.0f && dp * dir >= dist && (braking || speed <= dv)) {
         /* arriving: land on the target, never past it */
         tr->acc_mdeg_s2 = -v / dt_s;
         land(tr, target_mdeg);
