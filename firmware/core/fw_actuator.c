@@ -5,7 +5,6 @@
 #include "fw_actuator.h"
 
 #include <stddef.h>
-#include <string.h>
 
 /* nominal control period */
 #define DT_S (1.0f / (float)FW_CFG_TICK_HZ)
@@ -99,7 +98,7 @@ fw_err_t fw_actuator_config_default(fw_actuator_cfg_t *cfg, uint8_t node_index)
         return FW_ERR_INVALID;
     }
     const fw_type_params_t *tp = fw_config_type_params(type);
-    memset(cfg, 0, sizeof(*cfg));
+    *cfg = (fw_actuator_cfg_t){0};
     cfg->node_index = node_index;
     cfg->type = type;
     cfg->pos_min_mdeg = min_mdeg;
@@ -194,7 +193,7 @@ fw_err_t fw_actuator_init(fw_actuator_t *act, const fw_actuator_cfg_t *cfg, cons
     if (err != FW_OK) {
         return err;
     }
-    memset(act, 0, sizeof(*act));
+    *act = (fw_actuator_t){0};
     act->cfg = *cfg;
     act->type = fw_config_type_params(cfg->type);
     act->hal = *hal;
@@ -815,7 +814,9 @@ static uint32_t get_u32(const uint8_t *p)
  * of everything before it; little-endian. */
 static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8_t rec[CALIB_LEN])
 {
-    memset(rec, 0, CALIB_LEN);
+    for (unsigned k = 0; k < CALIB_LEN; k++) {
+        rec[k] = 0u;
+    }
     put_u32(&rec[0], CALIB_MAGIC);
     rec[4] = (uint8_t)CALIB_VERSION;
     rec[6] = (uint8_t)CALIB_LEN;
@@ -823,9 +824,11 @@ static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8
         const uint16_t o = (uint16_t)cal->offset[i];
         rec[8u + 2u * i] = (uint8_t)o;
         rec[9u + 2u * i] = (uint8_t)(o >> 8);
-        uint32_t g;
-        memcpy(&g, &cal->gain[i], sizeof(g));
-        put_u32(&rec[14u + 4u * i], g);
+        const union {
+            float f;
+            uint32_t u;
+        } g = {.f = cal->gain[i]};
+        put_u32(&rec[14u + 4u * i], g.u);
         rec[26u + i] = cal->map[i];
         rec[29u + i] = (uint8_t)cal->sign[i];
     }
@@ -842,8 +845,11 @@ static bool calib_decode(const uint8_t rec[CALIB_LEN], fw_accel_cal_t *cal, int3
     for (unsigned i = 0; i < 3u; i++) {
         cal->offset[i] = (int16_t)(uint16_t)((unsigned)rec[8u + 2u * i] |
                                              ((unsigned)rec[9u + 2u * i] << 8));
-        const uint32_t g = get_u32(&rec[14u + 4u * i]);
-        memcpy(&cal->gain[i], &g, sizeof(g));
+        const union {
+            uint32_t u;
+            float f;
+        } g = {.u = get_u32(&rec[14u + 4u * i])};
+        cal->gain[i] = g.f;
         cal->map[i] = rec[26u + i];
         cal->sign[i] = (int8_t)rec[29u + i];
     }

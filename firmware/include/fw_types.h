@@ -6,8 +6,8 @@
  * Errors come in three kinds in this core:
  *   - a broken contract (NULL instance, a HAL without a mandatory function,
  *     an out-of-range index the caller had to check) is FW_ASSERT, which a
- *     build may override (default: trap, i.e. a hard fault on Cortex-M and
- *     SIGILL on a host);
+ *     build may override (default: trap, i.e. a
+ *     hard fault on Cortex-M and SIGILL on a host);
  *   - a request the core refuses (a value too high, too low, not allowed in
  *     the present state) returns a negative fw_err_t, 0 being FW_OK; the
  *     actuator also remembers the last refusal (fw_actuator_last_refusal());
@@ -65,25 +65,31 @@ typedef enum fw_actuator_type {
 /* "big", "small", "finger"; "?" outside the enum. */
 const char *fw_type_name(fw_actuator_type_t type);
 
-/* Assertion for broken contracts. Override by defining FW_ASSERT(cond)
- * before including any core header (for example with -DFW_ASSERT(c)=...). */
-#ifndef FW_ASSERT
+/* Assertion for broken contracts. A build overrides it by defining
+ * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
+#if !defined(FW_ASSERT)
+/* The default: trap (undefined instruction: HardFault on Cortex-M, SIGILL on
+ * a host). fw_assert_trap_ does not return, so code after a failed FW_ASSERT
+ * is known to be unreachable. */
 #if defined(__GNUC__) || defined(__clang__)
-#define FW_ASSERT(cond)                                                        \
-    do {                                                                       \
-        if (!(cond)) {                                                         \
-            __builtin_trap();                                                  \
-        }                                                                      \
-    } while (0)
+static inline _Noreturn void fw_assert_trap_(void)
+{
+    __builtin_trap();
+}
 #else
+/* Other compilers (and static analysers): the C library's abort(). */
+#include <stdlib.h>
+static inline _Noreturn void fw_assert_trap_(void)
+{
+    abort();
+}
+#endif
 #define FW_ASSERT(cond)                                                        \
     do {                                                                       \
         if (!(cond)) {                                                         \
-            for (;;) {                                                         \
-            }                                                                  \
+            fw_assert_trap_();                                                 \
         }                                                                      \
     } while (0)
-#endif
 #endif
 
 #endif /* FW_TYPES_H */
