@@ -1,0 +1,20 @@
+# firmware/core-bench: the per-tick cost of the firmware core. The core is
+# built once more, without sanitizers, at -O2 (what a board would ship), and
+# linked into a small driver that tests/bench/bench_fw_tick.sh runs under
+# valgrind --tool=callgrind.
+
+FWB_DIR   := $(BUILD)/bench/fwcore
+FWB_OBJ   := $(patsubst firmware/core/%.c,$(FWB_DIR)/%.o,$(FW_SRC))
+FWB_BIN   := $(BIN)/fw_tick_bench
+FWB_FLAGS := -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+             -Ifirmware/include -Ifirmware/core -I$(GEN)
+
+ALL_TARGETS += $(FWB_BIN)
+
+$(FWB_DIR)/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(CC) $(FWB_FLAGS) -c $< -o $@
+
+$(FWB_BIN): firmware/core-bench/fw_tick_bench.c $(FWB_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(FWB_FLAGS) $< $(FWB_OBJ) -o $@
