@@ -272,7 +272,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
     if (ok && (act->faults & FW_FAULT_ENCODER) == 0u) {
         const float dt_s = (float)dt_us * 1.0e-6f;
         const float max_step = 20.0f * (float)act->type->speed_cap_mdeg_s * dt_s + 100.0f;
-        const float step = (float)((int64_t)p - (int64_t)act->pos_mdeg);
+        const float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
         ok = absf(step) <= max_step;
     }
     if (sensor_failed(&act->enc_fail, &act->counters.encoder_errors, ok)) {
@@ -282,7 +282,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         act->prev_pos_mdeg = act->pos_mdeg;
         act->pos_mdeg = p;
         const float dt = dt_us > 0u ? (float)dt_us * 1.0e-6f : DT_S;
-        const float v_raw = (float)((int64_t)act->pos_mdeg - (int64_t)act->prev_pos_mdeg) / dt;
+        const float v_raw = (float)fw_sub_sat_i32(act->pos_mdeg, act->prev_pos_mdeg) / dt;
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
         act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
     }
@@ -764,8 +764,8 @@ fw_err_t fw_actuator_zero_torque(fw_actuator_t *act)
         (void)fw_config_torque_zero_pose(act->cfg.node_index, pose, &n);
         bool at_pose = n == 0u;
         for (uint8_t k = 0u; k < n && k < 2u; k++) {
-            const int64_t d = (int64_t)act->pos_mdeg - (int64_t)pose[k];
-            if (abs_i32(fold_mdeg((int32_t)(d % 360000))) <= FW_ACTUATOR_ZERO_POSE_TOL_MDEG) {
+            const int32_t d = fw_sub_sat_i32(act->pos_mdeg % 360000, pose[k]);
+            if (abs_i32(fold_mdeg(d)) <= FW_ACTUATOR_ZERO_POSE_TOL_MDEG) {
                 at_pose = true;
             }
         }

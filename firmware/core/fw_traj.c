@@ -37,7 +37,7 @@ void fw_traj_hold(fw_traj_t *tr)
 float fw_traj_offset_from(const fw_traj_t *tr, int32_t base_mdeg)
 {
     FW_ASSERT(tr != NULL);
-    return (float)((int64_t)tr->pos_mdeg - (int64_t)base_mdeg) + tr->frac_mdeg;
+    return (float)fw_sub_sat_i32(tr->pos_mdeg, base_mdeg) + tr->frac_mdeg;
 }
 
 static void land(fw_traj_t *tr, int32_t target_mdeg)
@@ -160,12 +160,6 @@ int32_t fw_traj_stop_point(const fw_traj_t *tr, float amax_mdeg_s2)
     if (v > 0.0f && (float)whole < dc) {
         whole += 1; /* round toward the direction of motion */
     }
-    const int64_t p = (int64_t)tr->pos_mdeg + (int64_t)whole;
-    if (p > INT32_MAX) {
-        return INT32_MAX;
-    }
-    if (p < INT32_MIN) {
-        return INT32_MIN;
-    }
-    return (int32_t)p;
+    /* pos + whole, saturated */
+    return fw_sub_sat_i32(tr->pos_mdeg, whole == INT32_MIN ? INT32_MAX : -whole);
 }

@@ -65,6 +65,19 @@ typedef enum fw_actuator_type {
 /* "big", "small", "finger"; "?" outside the enum. */
 const char *fw_type_name(fw_actuator_type_t type);
 
+/* a - b, saturated at the int32 range (no 64-bit arithmetic: on a
+ * Cortex-M4 a 64-bit conversion to float is a library call). */
+static inline int32_t fw_sub_sat_i32(int32_t a, int32_t b)
+{
+    if (b > 0 && a < INT32_MIN + b) {
+        return INT32_MIN;
+    }
+    if (b < 0 && a > INT32_MAX + b) {
+        return INT32_MAX;
+    }
+    return a - b;
+}
+
 /* Assertion for broken contracts. A build overrides it by defining
  * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
 #if !defined(FW_ASSERT)
