@@ -809,6 +809,12 @@ static uint32_t get_u32(const uint8_t *p)
            ((uint32_t)p[3] << 24);
 }
 
+/* the bits of a float (type punning through a union is defined in C11) */
+typedef union {
+    float f;
+    uint32_t u;
+} f32_bits_t;
+
 /* Record: magic u32, version u16, length u16, 3 x i16 accel offsets,
  * 3 x f32 gains, 3 x u8 map, 3 x i8 sign, i32 torque offset, u32 CRC-32
  * of everything before it; little-endian. */
@@ -824,10 +830,8 @@ static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8
         const uint16_t o = (uint16_t)cal->offset[i];
         rec[8u + 2u * i] = (uint8_t)o;
         rec[9u + 2u * i] = (uint8_t)(o >> 8);
-        const union {
-            float f;
-            uint32_t u;
-        } g = {.f = cal->gain[i]};
+        f32_bits_t g;
+        g.f = cal->gain[i];
         put_u32(&rec[14u + 4u * i], g.u);
         rec[26u + i] = cal->map[i];
         rec[29u + i] = (uint8_t)cal->sign[i];
@@ -845,10 +849,8 @@ static bool calib_decode(const uint8_t rec[CALIB_LEN], fw_accel_cal_t *cal, int3
     for (unsigned i = 0; i < 3u; i++) {
         cal->offset[i] = (int16_t)(uint16_t)((unsigned)rec[8u + 2u * i] |
                                              ((unsigned)rec[9u + 2u * i] << 8));
-        const union {
-            uint32_t u;
-            float f;
-        } g = {.u = get_u32(&rec[14u + 4u * i])};
+        f32_bits_t g;
+        g.u = get_u32(&rec[14u + 4u * i]);
         cal->gain[i] = g.f;
         cal->map[i] = rec[26u + i];
         cal->sign[i] = (int8_t)rec[29u + i];
