@@ -123,6 +123,7 @@ fw_err_t fw_actuator_config_default(fw_actuator_cfg_t *cfg, uint8_t node_index)
     fw_accel_cal_identity(&cfg->accel_cal);
     cfg->torque_offset_mNm = 0;
     cfg->torque_zero_check_pose = true;
+    cfg->accel_stuck_check = true;
     return FW_OK;
 }
 
@@ -325,7 +326,9 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         if (sensor_failed(&act->accel_fail, &act->counters.accel_errors, ok)) {
             faults |= FW_FAULT_ACCEL;
         }
-        if (ok && (fw_accel_update(&act->accel, raw) & (FW_ACCEL_STUCK | FW_ACCEL_SATURATED)) != 0u) {
+        const uint32_t bad =
+            act->cfg.accel_stuck_check ? (FW_ACCEL_STUCK | FW_ACCEL_SATURATED) : FW_ACCEL_SATURATED;
+        if (ok && (fw_accel_update(&act->accel, raw) & bad) != 0u) {
             faults |= FW_FAULT_ACCEL;
         }
     }
@@ -907,6 +910,15 @@ int32_t fw_actuator_ref_velocity_mdeg_s(const fw_actuator_t *act)
     return round_i32(act->traj.vel_mdeg_s);
 }
 int32_t fw_actuator_target_mdeg(const fw_actuator_t *act) { return act->target_mdeg; }
+int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act)
+{
+    return act->eff_target_mdeg;
+}
+bool fw_actuator_target_reached(const fw_actuator_t *act)
+{
+    return act->enabled && act->traj.vel_mdeg_s == 0.0f && act->traj.frac_mdeg == 0.0f &&
+           act->traj.pos_mdeg == act->eff_target_mdeg;
+}
 int32_t fw_actuator_current_mA(const fw_actuator_t *act) { return act->current_mA; }
 int32_t fw_actuator_current_cmd_mA(const fw_actuator_t *act) { return act->current_cmd_mA; }
 int32_t fw_actuator_current_cap_mA(const fw_actuator_t *act) { return act->cap_mA; }

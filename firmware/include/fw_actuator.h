@@ -77,6 +77,9 @@ typedef struct fw_actuator_cfg {
     fw_accel_cal_t accel_cal;
     int32_t torque_offset_mNm;   /* initial zero offset */
     bool torque_zero_check_pose; /* require the seed's zero pose (default on) */
+    bool accel_stuck_check;      /* fault a stuck accelerometer (default on; a
+                                    simulated sensor must then add >= 1 LSB of
+                                    noise, as a real one has) */
 } fw_actuator_cfg_t;
 
 /* Counters of runtime anomalies (never reset by the core; they wrap). */
@@ -261,6 +264,11 @@ int32_t fw_actuator_velocity_mdeg_s(const fw_actuator_t *act); /* estimated */
 int32_t fw_actuator_reference_mdeg(const fw_actuator_t *act);  /* trajectory */
 int32_t fw_actuator_ref_velocity_mdeg_s(const fw_actuator_t *act);
 int32_t fw_actuator_target_mdeg(const fw_actuator_t *act);     /* as commanded */
+int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act); /* after the limits */
+/* Enabled, and the reference at rest on the effective target (the position
+ * may still be settling: compare fw_actuator_position_mdeg() with a window
+ * for CiA 402 "target reached"). */
+bool fw_actuator_target_reached(const fw_actuator_t *act);
 int32_t fw_actuator_current_mA(const fw_actuator_t *act);      /* measured */
 int32_t fw_actuator_current_cmd_mA(const fw_actuator_t *act);  /* to the HAL */
 int32_t fw_actuator_current_cap_mA(const fw_actuator_t *act);  /* effective cap */

@@ -163,7 +163,12 @@ START_TEST(test_target_inside_reached_exactly)
     ck_assert_int_eq(fw_actuator_set_target(&act, 30000, fk.now_us), FW_OK);
     fake_hal_run(&fk, &act, SEC(2.5));
     ck_assert_int_eq(fw_actuator_reference_mdeg(&act), 30000);
+    ck_assert(fw_actuator_target_reached(&act));
+    ck_assert_int_eq(fw_actuator_effective_target_mdeg(&act), 30000);
     ck_assert_int_le(absi(fw_actuator_position_mdeg(&act) - 30000), 5);
+    fw_actuator_set_target(&act, 40000, fk.now_us);
+    fake_hal_step(&fk, &act);
+    ck_assert(!fw_actuator_target_reached(&act));
     ck_assert_uint_eq(fw_actuator_limits(&act) & (FW_LIMIT_POS_MAX | FW_LIMIT_POS_MIN), 0);
 }
 END_TEST
@@ -680,6 +685,24 @@ START_TEST(test_accel_through_hal_and_stuck_fault)
 }
 END_TEST
 
+START_TEST(test_accel_stuck_check_can_be_off)
+{
+    fake_hal_init(&fk, 0);
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, 4);
+    cfg.accel_stuck_check = false;
+    fake_hal_plant(&fk, cfg.type, 0);
+    fk.accel_noise = false; /* a noiseless simulated sensor */
+    const fw_hal_t h = fake_hal_table(&fk, true);
+    ck_assert_int_eq(fw_actuator_init(&act, &cfg, &h, fk.now_us), FW_OK);
+    fake_hal_run(&fk, &act, 3 * FW_CFG_ACCEL_STUCK_SAMPLES);
+    ck_assert_int_eq(fw_actuator_faults(&act), 0);
+    fk.accel_raw[0] = -32768; /* saturation is still checked */
+    fake_hal_run(&fk, &act, FW_CFG_ACCEL_SAT_SAMPLES + 1);
+    ck_assert(fw_actuator_faults(&act) & FW_FAULT_ACCEL);
+}
+END_TEST
+
 START_TEST(test_accel_saturated_fault)
 {
     setup_node(5, 0, true);
@@ -886,6 +909,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_temp_sensor_failure);
     tcase_add_test(tc, test_accel_through_hal_and_stuck_fault);
     tcase_add_test(tc, test_accel_saturated_fault);
+    tcase_add_test(tc, test_accel_stuck_check_can_be_off);
     tcase_add_test(tc, test_accel_cal_through_actuator);
     tcase_add_test(tc, test_zero_torque_only_when_still);
     tcase_add_test(tc, test_zero_torque_needs_zero_pose);
