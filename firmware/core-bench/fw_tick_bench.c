@@ -88,7 +88,7 @@ __attribute__((noinline)) void ref_copy(fw_actuator_t *dst, const fw_actuator_t 
 
 static int usage(void)
 {
-    fprintf(stderr, "usage: fw_tick_bench big|small|finger|copy N\n"
+    (void)fprintf(stderr, "usage: fw_tick_bench big|small|finger|copy N\n"
                     "Examples:\n  fw_tick_bench big 100000\n  fw_tick_bench copy 100000\n");
     return 1;
 }
@@ -146,7 +146,7 @@ int main(int argc, char **argv)
     if (fw_actuator_config_default(&cfg, node) != FW_OK ||
         fw_actuator_init(&act, &cfg, &hal, now) != FW_OK ||
         fw_actuator_enable(&act, now) != FW_OK) {
-        fprintf(stderr, "fw_tick_bench: set-up failed\n");
+        (void)fprintf(stderr, "fw_tick_bench: set-up failed\n");
         return 1;
     }
 
