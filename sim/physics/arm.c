@@ -102,13 +102,15 @@ void sp_arm_model_default(sp_arm_model_t *m)
     v3(m->com_m[SP_ARM_HAND], 0.0, 0.0, -(SEED_D6 - SEED_HAND_COM));
     m->base_mass_kg = SEED_M0;
 
-    /* actuator frames A_i: the axes of DH frame i-1 (z along joint i's
-     * axis, x = x_(i-1)); kept as data so that a board mounted otherwise
-     * is one table entry */
+    /* actuator frames A_i (docs/firmware.md, "actuator frame A"): z_A along
+     * joint i's axis with a positive Q_i counter-clockwise about it, i.e.
+     * z_A = sign_i * z_(i-1); x_A = x_(i-1); y_A = z_A x x_A. For joints 2-6
+     * that is DH frame i-1 itself; for joint 1 (Q1 = -q1) frame 0 turned by
+     * pi about x0. Kept as data: a board mounted otherwise is one entry. */
     for (unsigned i = 0; i < SP_ARM_JOINTS; i++)
         for (unsigned r = 0; r < 3; r++)
             for (unsigned c = 0; c < 3; c++)
-                m->act_rot[i][r][c] = r == c ? 1.0 : 0.0;
+                m->act_rot[i][r][c] = r != c ? 0.0 : (r == 0u ? 1.0 : sign[i]);
     m->g_m_s2 = SP_ARM_G;
 }
 

@@ -26,10 +26,12 @@
  * joint i's axis, rigid with link i-1; the hand (mH) 8.5 cm beyond J6 along
  * the tool axis, rigid with link 6; m0 (the base) never moves.
  *
- * Actuator frame A_i: rigid with link i-1 (actuator i's housing), origin
- * J_i, axes those of DH frame i-1: z_A along joint i's axis. For joints 2-6
- * a positive arm rotation Q_i is counter-clockwise about +z_A; for joint 1
- * it is clockwise (Q1 = -q1), z_A pointing up (the host's convention).
+ * Actuator frame A_i (the firmware's, docs/firmware.md): rigid with link
+ * i-1 (actuator i's housing), origin J_i, z_A along joint i's axis pointing
+ * so that a positive arm rotation Q_i is counter-clockwise about +z_A,
+ * x_A = x_(i-1), y_A = z_A x x_A. For joints 2-6 these are the axes of DH
+ * frame i-1; for joint 1 (Q1 = -q1: clockwise about z0, which points up)
+ * z_A points down: frame 0 turned by pi about x0.
  *
  * Torques are in the arm's convention: tau_i is the generalised force on
  * Q_i, positive when it pushes Q_i up; gravity's is -dV/dQ_i.

@@ -166,9 +166,8 @@ END_TEST
 
 START_TEST(positive_rotation_is_ccw_about_actuator_z)
 {
-    /* turning Q_i by +d moves a distal point by d * s_i * z_A x (p - J_i):
-     * counter-clockwise about z_A for joints 2-6, clockwise for joint 1
-     * (Q1 = -q1, z_A up) */
+    /* turning Q_i by +d moves a distal point by d * z_A x (p - J_i): a
+     * positive rotation is counter-clockwise about the actuator's z_A */
     double Q[6];
     for (int k = 0; k < 30; k++) {
         random_pose(Q);
@@ -181,9 +180,7 @@ START_TEST(positive_rotation_is_ccw_about_actuator_z)
             sp_arm_state_t s1 = eval(Qh);
             double ra[3][3];
             sp_arm_actuator_rot(&M, &s0, i, ra);
-            const double sg = M.sign[i];
-            ck_assert(i == 0 ? sg < 0 : sg > 0);
-            const double z[3] = {sg * ra[0][2], sg * ra[1][2], sg * ra[2][2]};
+            const double z[3] = {ra[0][2], ra[1][2], ra[2][2]};
             const double *p = s0.frame[6].p, *j = s0.act_pos_m[i];
             const double r[3] = {p[0] - j[0], p[1] - j[1], p[2] - j[2]};
             const double v[3] = {z[1] * r[2] - z[2] * r[1], z[2] * r[0] - z[0] * r[2],
@@ -344,12 +341,13 @@ START_TEST(accelerometers_read_1g_up_when_still)
             }
         }
     }
-    /* at the reset pose: joint 1 (base frame, z up) reads +1 g on z, joint
-     * 4 (axis along the forearm, frame 3's z points down) -1 g on z, joint 2
+    /* at the reset pose: joint 1 (z_A down: Q1 turns clockwise seen from
+     * above) reads -1 g on z, joint 4 (axis along the upright forearm,
+     * positive Q4 clockwise seen from above) -1 g on z, joint 2
      * (horizontal axis) nothing on z */
     pose_deg(Q, 180, 180, 180, 180, 180, 180);
     sp_arm_state_t s = eval(Q);
-    ck_assert_double_eq_tol(s.accel_m_s2[0][2], 9.80665, 1e-9);
+    ck_assert_double_eq_tol(s.accel_m_s2[0][2], -9.80665, 1e-9);
     ck_assert_double_eq_tol(s.accel_m_s2[3][2], -9.80665, 1e-9);
     ck_assert_double_eq_tol(s.accel_m_s2[1][2], 0.0, 1e-9);
 }

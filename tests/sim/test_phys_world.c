@@ -54,7 +54,7 @@ START_TEST(reset_pose_holds_still_unpowered)
     }
     double a[3];
     ck_assert_int_eq(sp_world_accel(&w, 1, a), SP_OK);
-    ck_assert_double_eq_tol(a[2], SP_ARM_G, 1e-9); /* joint 1: the base frame, z up */
+    ck_assert_double_eq_tol(a[2], -SP_ARM_G, 1e-9); /* joint 1: z_A points down */
     ck_assert_int_eq(sp_world_accel(&w, 7, a), SP_ERR_RANGE);
     ck_assert_ptr_null(sp_world_plant(&w, 10));
     ck_assert_int_eq(sp_world_set_external(&w, 0, 1.0), SP_ERR_RANGE);
