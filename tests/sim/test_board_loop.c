@@ -14,6 +14,8 @@
 
 #define PI 3.14159265358979323846
 #define DEG (PI / 180.0)
+/* control periods in a span of simulated time (whatever FW_TICK_HZ) */
+#define TICKS(seconds) ((int)((seconds) * (double)FW_CFG_TICK_HZ))
 
 typedef struct rig {
     sp_world_t world;
@@ -68,7 +70,7 @@ static const double RESET[6] = {180, 180, 180, 180, 180, 180};
 START_TEST(arm_holds_still_at_reset)
 {
     rig_start(RESET);
-    for (int k = 0; k < 3000; k++)
+    for (int k = 0; k < TICKS(3.0); k++)
         rig_tick();
     check_no_faults();
     for (unsigned j = 1; j <= 6; j++) {
@@ -117,19 +119,19 @@ static void speed_cap_case(unsigned node, double start_deg, double delta_deg, do
 START_TEST(big_joint_moves_at_its_speed_cap)
 {
     /* joint 2 from upright 60 degrees forward: gravity grows on the way */
-    speed_cap_case(2, 180.0, 60.0, 36.0, 3000);
+    speed_cap_case(2, 180.0, 60.0, 36.0, TICKS(3.0));
 }
 END_TEST
 
 START_TEST(small_joint_moves_at_its_speed_cap)
 {
-    speed_cap_case(5, 180.0, 90.0, 48.0, 3000);
+    speed_cap_case(5, 180.0, 90.0, 48.0, TICKS(3.0));
 }
 END_TEST
 
 START_TEST(finger_closes_at_its_speed_cap)
 {
-    speed_cap_case(8, 0.0, 6000.0, 10800.0, 1500);
+    speed_cap_case(8, 0.0, 6000.0, 10800.0, TICKS(1.5));
 }
 END_TEST
 
@@ -143,7 +145,7 @@ START_TEST(finger_stalls_on_object_at_current_cap)
     fw_actuator_t *a = &R.act[node - 1];
     ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
     double imax = 0.0;
-    for (int k = 0; k < 3000; k++) {
+    for (int k = 0; k < TICKS(3.0); k++) {
         rig_tick();
         double i = fabs(sp_plant_current_A(pl));
         if (i > imax)
@@ -169,7 +171,7 @@ START_TEST(joint_pushed_beyond_its_strength_stays_at_current_cap)
     double imax = 0.0;
     int32_t cmd_max = 0;
     bool at_cap = false;
-    for (int k = 0; k < 300; k++) {
+    for (int k = 0; k < TICKS(0.3); k++) {
         rig_tick();
         if (fw_actuator_limits(&R.act[2]) & FW_LIMIT_CURRENT)
             at_cap = true;
@@ -206,7 +208,7 @@ START_TEST(stalled_finger_heats_into_derating)
     ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
     bool derated = false;
     double tw_max = 0.0, est_err = 0.0;
-    for (int k = 0; k < 150000; k++) { /* 150 s */
+    for (int k = 0; k < TICKS(150.0); k++) {
         sb_board_set_time(&R.board[node - 1], R.now_us);
         fw_actuator_tick(a, R.now_us); /* the other nodes rest unpowered */
         sp_world_step(&R.world, FW_CFG_TICK_US);
@@ -217,7 +219,7 @@ START_TEST(stalled_finger_heats_into_derating)
         if (tw > tw_max)
             tw_max = tw;
         double e = fabs((double)a->thermal.winding_dC / 10.0 - tw);
-        if (k > 1000 && e > est_err)
+        if (k > TICKS(1.0) && e > est_err)
             est_err = e;
     }
     ck_assert(derated);
@@ -237,7 +239,7 @@ START_TEST(torque_zero_at_seed_pose_then_gravity_reads)
      * predicts (the holding torque dV/dQ = -gravity) */
     const double zero_pose[6] = {0, 180, 180, 0, 0, 180};
     rig_start(zero_pose);
-    for (int k = 0; k < 500; k++)
+    for (int k = 0; k < TICKS(0.5); k++)
         rig_tick();
     for (unsigned j = 1; j <= 6; j++) {
         fw_actuator_t *a = &R.act[j - 1];
@@ -245,14 +247,14 @@ START_TEST(torque_zero_at_seed_pose_then_gravity_reads)
         int32_t off = (int32_t)lround(sp_world_plant(&R.world, j)->p.torque_offset_Nm * 1000.0);
         ck_assert_int_le(abs(before - off), 5);          /* the offset alone */
         ck_assert_int_eq(fw_actuator_zero_torque(a), FW_OK);
-        for (int k = 0; k < 50; k++)
+        for (int k = 0; k < TICKS(0.05); k++)
             rig_tick();
         ck_assert_int_le(abs(fw_actuator_torque_mNm(a)), 5); /* zero after the procedure */
     }
     /* off the pose the firmware refuses to zero */
     fw_actuator_t *a2 = &R.act[1];
     ck_assert_int_eq(fw_actuator_set_target(a2, 230000, R.now_us), FW_OK);
-    for (int k = 0; k < 4000; k++)
+    for (int k = 0; k < TICKS(4.0); k++)
         rig_tick();
     check_no_faults();
     ck_assert_int_eq(fw_actuator_zero_torque(a2), FW_ERR_POSITION);
