@@ -331,14 +331,15 @@ static void substep(sp_plant_t *pl, double h, double k_cur)
     const double j = n * n * p->rotor_inertia_kgm2 + p->output_inertia_kgm2 + pl->load_inertia_kgm2;
     const double r = sp_plant_resistance_ohm(pl);
 
-    /* current loop, within the supply voltage against the back-EMF */
-    if (!pl->enabled) {
-        pl->current_A = 0.0;
-    } else {
-        double i = pl->current_A + (pl->cmd_A - pl->current_A) * k_cur;
-        double emf = p->kt_Nm_A * n * pl->vel_rad_s;
-        double imax = (p->supply_V - emf) / r;
-        double imin = (-p->supply_V - emf) / r;
+    /* current: the loop follows the command within the supply voltage
+     * against the back-EMF; with the power stage off the bridge's
+     * free-wheeling diodes still conduct once the back-EMF exceeds the
+     * supply (the winding brakes a joint back-driven that fast) */
+    {
+        double i = pl->enabled ? pl->current_A + (pl->cmd_A - pl->current_A) * k_cur : 0.0;
+        const double emf = p->kt_Nm_A * n * pl->vel_rad_s;
+        const double imax = (p->supply_V - emf) / r;
+        const double imin = (-p->supply_V - emf) / r;
         if (i > imax)
             i = imax;
         if (i < imin)

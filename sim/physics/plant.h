@@ -25,7 +25,10 @@
  *   output stops there and the stop carries the torque that pushes into it.
  *   Current: the board's current loop follows the command with a first-order
  *   lag, within what the supply voltage allows against the back-EMF:
- *   |R*i + Ke*omega_motor| <= V_supply (Ke = Kt in SI units).
+ *   |R*i + Ke*omega_motor| <= V_supply (Ke = Kt in SI units). With the power
+ *   stage off the command is 0, and the bridge's diodes still conduct once
+ *   |Ke*omega_motor| > V_supply: a joint back-driven past its no-load speed
+ *   is braked by its own winding.
  *   Thermal, two nodes: winding (C_w) --R_wh-- housing (C_h) --R_ha-- ambient,
  *   heated by i^2 * R(T_w), R(T) = R_25 * (1 + alpha_Cu * (T - 25)).
  *   Temperature sensor: between winding and housing,
@@ -176,8 +179,9 @@ sp_err_t sp_plant_check_params(const sp_plant_params_t *p);
 sp_err_t sp_plant_init(sp_plant_t *pl, const sp_plant_params_t *p, double pos_rad,
                        double ambient_C, uint64_t seed);
 
-/* Power stage on/off. Off: the winding is open, the current is 0 at once
- * and the output is free (back-drive through friction). */
+/* Power stage on/off. Off: no current is driven (0 at once) and the output
+ * is free (back-drive through friction), up to the speed where the
+ * back-EMF exceeds the supply and the diodes conduct. */
 void sp_plant_enable(sp_plant_t *pl, bool on);
 
 /* Current command in A (the board's current loop follows it). A non-finite

@@ -209,8 +209,12 @@ START_TEST(backdrive_through_friction_when_unpowered)
         ck_assert_double_eq_tol(sp_plant_torque_sensor_Nm(&pl),
                                 -0.9 * pl.p.stiction_Nm + pl.p.torque_offset_Nm, 1e-12);
         /* beyond it: the output turns the way the torque pushes, up to the
-         * speed where viscous friction takes the rest */
-        double tq = -3.0 * pl.p.stiction_Nm;
+         * speed where viscous friction takes the rest (chosen below the
+         * no-load speed, where the unpowered winding carries no current) */
+        const double w_nl = pl.p.supply_V / (pl.p.kt_Nm_A * pl.p.gear_ratio);
+        double tq = -(pl.p.stiction_Nm + 0.5 * pl.p.viscous_Nms_rad * w_nl);
+        if (t == SP_TYPE_FINGER)
+            tq = -3.0 * pl.p.stiction_Nm;
         sp_plant_set_load(&pl, j, tq);
         for (int k = 0; k < 5000; k++)
             sp_plant_step(&pl, 1000);
@@ -219,6 +223,7 @@ START_TEST(backdrive_through_friction_when_unpowered)
             ck_assert(sp_plant_at_stop(&pl)); /* back-driven fully open */
         } else {
             double w_ss = (tq + pl.p.coulomb_Nm) / pl.p.viscous_Nms_rad;
+            ck_assert(fabs(w_ss) < w_nl);
             ck_assert_double_eq_tol(pl.vel_rad_s, w_ss, 0.01 * fabs(w_ss));
         }
         ck_assert_double_eq(sp_plant_current_A(&pl), 0.0);
@@ -270,7 +275,9 @@ START_TEST(energy_conserved_without_friction)
     sp_plant_params_t p = params(SP_TYPE_BIG);
     p.coulomb_Nm = p.stiction_Nm = p.viscous_Nms_rad = 0.0;
     sp_plant_t pl;
-    ck_assert_int_eq(sp_plant_init(&pl, &p, 0.5, 25.0, 1), SP_OK);
+    /* peak speed 0.1 * 2 pi rad/s, below the no-load speed (no diode
+     * braking) */
+    ck_assert_int_eq(sp_plant_init(&pl, &p, 0.1, 25.0, 1), SP_OK);
     double k = sp_plant_inertia_kgm2(&pl) * 4.0 * PI * PI;
     double e0 = spring_energy(&pl, k), rise, end;
     spring_run(&pl, k, 10000, &rise, &end); /* ten periods */
@@ -536,6 +543,34 @@ START_TEST(long_steps_are_cut_into_substeps)
 }
 END_TEST
 
+START_TEST(unpowered_winding_brakes_beyond_no_load_speed)
+{
+    /* a big joint back-driven hard with the power stage off: once the
+     * back-EMF exceeds the supply the diodes conduct and the winding
+     * brakes, holding the speed near the no-load speed V / (Kt N) */
+    sp_plant_t pl = make(SP_TYPE_BIG, 0.0);
+    const double w_nl = pl.p.supply_V / (pl.p.kt_Nm_A * pl.p.gear_ratio);
+    sp_plant_set_load(&pl, 1.0, -15.0); /* a horizontal upper arm's gravity */
+    double i_max = 0.0;
+    for (int k = 0; k < 3000; k++) {
+        sp_plant_step(&pl, 1000);
+        if (pl.current_A > i_max)
+            i_max = pl.current_A;
+    }
+    /* without the diodes it would reach (15 - 1) / 1.5 = 9.3 rad/s; with
+     * them, 15 - tau_c - b w - N Kt (N Kt w - V) / R = 0 */
+    const double nk = pl.p.gear_ratio * pl.p.kt_Nm_A, r = sp_plant_resistance_ohm(&pl);
+    const double w_ss = (15.0 - pl.p.coulomb_Nm + nk * pl.p.supply_V / r) /
+                        (pl.p.viscous_Nms_rad + nk * nk / r);
+    ck_assert(w_ss > w_nl && w_ss < 1.2 * w_nl);
+    ck_assert_double_eq_tol(-pl.vel_rad_s, w_ss, 0.001 * w_ss);
+    /* the braking current opposes the motion */
+    ck_assert_double_eq_tol(pl.current_A, (nk * w_ss - pl.p.supply_V) / r, 0.01);
+    ck_assert(i_max > 0.3);
+    ck_assert(!pl.enabled);
+}
+END_TEST
+
 static Suite *phys_plant_suite(void)
 {
     Suite *s = suite_create("phys_plant");
@@ -559,6 +594,7 @@ static Suite *phys_plant_suite(void)
     tcase_add_test(c, torque_sensor_reads_motion_and_offset);
     tcase_add_test(c, sensor_noise_is_seeded);
     tcase_add_test(c, long_steps_are_cut_into_substeps);
+    tcase_add_test(c, unpowered_winding_brakes_beyond_no_load_speed);
     suite_add_tcase(s, c);
     return s;
 }
