@@ -1,0 +1,222 @@
+/*
+ * cli.cpp -- subcommand table, argument parsing and JSON for `jaco2`.
+ * No I/O here (see cli.hpp).
+ */
+#include "cli.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace jaco2::cli {
+
+const Command kCommands[] = {
+    {"fk", "--deg|--rad Q1 Q2 Q3 Q4 Q5 Q6 [--frames] [--ignore-limits]",
+     "forward kinematics: pose of the hand's centre in the base frame (JSON)", cmd_fk},
+    {"gravity", "--deg|--rad Q1 Q2 Q3 Q4 Q5 Q6 [--ignore-limits]",
+     "gravity torque each joint holds at a pose, N.m (JSON)", cmd_gravity},
+    {"accel", "--deg|--rad Q1 Q2 Q3 Q4 Q5 Q6 [--ignore-limits]",
+     "what each joint's accelerometer reads at rest at a pose, m/s^2 (JSON)", cmd_accel},
+};
+const std::size_t kNumCommands = sizeof kCommands / sizeof kCommands[0];
+
+const Command *find_command(const char *name)
+{
+    for (std::size_t i = 0; i < kNumCommands; ++i) {
+        if (std::strcmp(kCommands[i].name, name) == 0) {
+            return &kCommands[i];
+        }
+    }
+    return nullptr;
+}
+
+std::string command_names()
+{
+    std::string s;
+    for (std::size_t i = 0; i < kNumCommands; ++i) {
+        if (i > 0) {
+            s += ", ";
+        }
+        s += kCommands[i].name;
+    }
+    return s;
+}
+
+bool parse_number(const char *text, double &value)
+{
+    if (text == nullptr || *text == '\0') {
+        return false;
+    }
+    errno = 0;
+    char *end = nullptr;
+    const double v = std::strtod(text, &end);
+    if (end == text || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
+        return false;
+    }
+    value = v;
+    return true;
+}
+
+bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs &out,
+                      std::string &error)
+{
+    out = JointArgs{};
+    int i = 1;
+    while (i < argc) {
+        const std::string a = argv[i];
+        if (a == "-h" || a == "--help") {
+            out.help = true;
+            return true;
+        }
+        if (a == "--ignore-limits") {
+            out.ignore_limits = true;
+            ++i;
+            continue;
+        }
+        if (a == "--frames" && allow_frames) {
+            out.frames = true;
+            ++i;
+            continue;
+        }
+        if (a == "--deg" || a == "--rad") {
+            if (out.have_angles) {
+                error = "joint angles given twice (one --deg or --rad only)";
+                return false;
+            }
+            int n = 0;
+            while (n < 6 && i + 1 + n < argc) {
+                double v = 0.0;
+                const char *t = argv[i + 1 + n];
+                if (!parse_number(t, v)) {
+                    /* An option after fewer than six numbers is a count
+                     * problem; anything else is a bad number. */
+                    if (t[0] == '-' && t[1] == '-') {
+                        break;
+                    }
+                    error = "joint " + std::to_string(n + 1) + " angle '" + t +
+                            "' is not a finite number";
+                    return false;
+                }
+                const Eigen::Index k = static_cast<Eigen::Index>(n);
+                if (a == "--deg") {
+                    out.q_arm_deg(k) = v;
+                    out.q_arm_rad(k) = v * kin::kDegToRad;
+                } else {
+                    out.q_arm_rad(k) = v;
+                    out.q_arm_deg(k) = v * kin::kRadToDeg;
+                }
+                ++n;
+            }
+            if (n < 6) {
+                error = "expected 6 joint angles after " + a + ", got " + std::to_string(n);
+                return false;
+            }
+            out.have_angles = true;
+            i += 7;
+            continue;
+        }
+        double dummy = 0.0;
+        if (parse_number(a.c_str(), dummy)) {
+            error = "unexpected number '" + a + "' (six angles follow --deg or --rad, no more)";
+        } else {
+            error = "unknown option '" + a + "'";
+        }
+        return false;
+    }
+    if (!out.have_angles) {
+        error = "missing joint angles (--deg Q1 .. Q6 or --rad Q1 .. Q6)";
+        return false;
+    }
+    return true;
+}
+
+std::string json_number(double v)
+{
+    if (v == 0.0) {
+        v = 0.0; /* no "-0" */
+    }
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.12g", v);
+    return buf;
+}
+
+std::string limits_message(const kin::Model &model, const kin::Vector6d &q_arm_deg)
+{
+    const int j = kin::first_joint_outside_limits(model, q_arm_deg);
+    if (j < 0) {
+        return "";
+    }
+    const kin::JointLimits &l = model.limits[static_cast<std::size_t>(j)];
+    return "joint " + std::to_string(j + 1) + " at " + json_number(q_arm_deg(j)) +
+           " deg is outside its software limits [" + json_number(l.min_deg) + ", " +
+           json_number(l.max_deg) + "] deg";
+}
+
+namespace {
+
+std::string vec3(const Eigen::Vector3d &v)
+{
+    return "[" + json_number(v.x()) + ", " + json_number(v.y()) + ", " + json_number(v.z()) + "]";
+}
+
+std::string pose_fields(const Eigen::Isometry3d &X)
+{
+    const Eigen::Matrix3d R = X.linear();
+    Eigen::Quaterniond q(R);
+    q.normalize();
+    if (q.w() < 0.0) {
+        q.coeffs() = -q.coeffs();
+    }
+    std::string s = "\"position_m\": " + vec3(X.translation());
+    s += ", \"quaternion_xyzw\": [" + json_number(q.x()) + ", " + json_number(q.y()) + ", " +
+         json_number(q.z()) + ", " + json_number(q.w()) + "]";
+    s += ", \"rotation\": [" + vec3(R.row(0).transpose()) + ", " + vec3(R.row(1).transpose()) +
+         ", " + vec3(R.row(2).transpose()) + "]";
+    return s;
+}
+
+std::string vec6(const kin::Vector6d &v)
+{
+    std::string s = "[";
+    for (Eigen::Index i = 0; i < 6; ++i) {
+        s += (i > 0 ? ", " : "") + json_number(v(i));
+    }
+    return s + "]";
+}
+
+} // namespace
+
+std::string fk_json(const kin::Data &data, bool frames)
+{
+    std::string s = "{" + pose_fields(data.X_BT);
+    if (frames) {
+        s += ", \"frames\": [";
+        for (std::size_t i = 1; i <= kin::kNumJoints; ++i) {
+            s += (i > 1 ? ", {" : "{") + pose_fields(data.X_Bi[i]) + "}";
+        }
+        s += "]";
+    }
+    return s + "}";
+}
+
+std::string gravity_json(const kin::Data &data)
+{
+    return "{\"joint_angles_deg\": " + vec6(kin::deg_from_rad(data.q_arm_rad)) +
+           ", \"tau_g_Nm\": " + vec6(data.tau_g_Nm) + "}";
+}
+
+std::string accel_json(const kin::Data &data)
+{
+    std::string s = "{\"frame\": \"joint i reads in DH frame i-1 (z along joint i's axis)\", "
+                    "\"accel_at_rest_m_s2\": [";
+    for (std::size_t i = 0; i < kin::kNumJoints; ++i) {
+        s += (i > 0 ? ", " : "") + vec3(data.accel_at_rest_m_s2[i]);
+    }
+    return s + "]}";
+}
+
+} // namespace jaco2::cli

@@ -1,0 +1,214 @@
+/*
+ * jaco2_kin.cpp -- the seed's JACO2 model and its kinematics and statics.
+ * Derivations and the choices behind the numbers: docs/kinematics.md.
+ */
+#include "jaco2_kin.hpp"
+
+#include <cmath>
+
+namespace jaco2::kin {
+
+Model make_model()
+{
+    Model m{};
+    /* Seed, "Robot length values (meters)". */
+    m.D1_m = 0.2755;  /* base to elbow (base to shoulder axis) */
+    m.D2_m = 0.4100;  /* arm length */
+    m.D3_m = 0.2073;  /* front arm length */
+    m.D4_m = 0.0741;  /* first wrist length */
+    m.D5_m = 0.0741;  /* second wrist length */
+    m.D6_m = 0.1600;  /* wrist to centre of the hand */
+    m.e2_m = 0.0098;  /* joint 3-4 lateral offset */
+
+    /* Seed, "Alternate parameters". */
+    m.aa_rad = 30.0 * kPi / 180.0;
+    const double sa = std::sin(m.aa_rad);
+    const double s2a = std::sin(2.0 * m.aa_rad);
+    m.d4b_m = m.D3_m + sa / s2a * m.D4_m;
+    m.d5b_m = sa / s2a * m.D4_m + sa / s2a * m.D5_m;
+    m.d6b_m = sa / s2a * m.D5_m + m.D6_m;
+    m.hand_com_from_joint6_m = 0.085;
+
+    /* Seed, "Classic DH parameters", read as classic (distal) DH:
+     * alpha_i, a_i in the columns the seed heads alpha(i-1), a(i-1). Rows 4
+     * and 5 print alpha = 2*pi; it is 2*aa = 60 degrees (docs/decisions.md). */
+    m.dh = {{
+        {kPi / 2.0, 0.0, m.D1_m},
+        {kPi, m.D2_m, 0.0},
+        {kPi / 2.0, 0.0, -m.e2_m},
+        {2.0 * m.aa_rad, 0.0, -m.d4b_m},
+        {2.0 * m.aa_rad, 0.0, -m.d5b_m},
+        {kPi, 0.0, -m.d6b_m},
+    }};
+
+    /* Seed: Q1(JACO2) = -Q1(DH), Q2(JACO2) = Q2(DH) + 90, Q3(JACO2) = Q3(DH) - 90,
+     * Q4(JACO2) = Q4(DH), Q5(JACO2) = Q5(DH) + 180, Q6(JACO2) = Q6(DH) - 90;
+     * solved for the DH angle: q_dh = sign * q_arm + offset. */
+    m.angle_map = {{
+        {-1.0, 0.0},
+        {1.0, -90.0 * kDegToRad},
+        {1.0, 90.0 * kDegToRad},
+        {1.0, 0.0},
+        {1.0, -180.0 * kDegToRad},
+        {1.0, 90.0 * kDegToRad},
+    }};
+
+    /* Seed: software position limits and "Maximum Command/sec" (big actuators
+     * 1-3: 36 deg/s, small actuators 4-6: 48 deg/s). */
+    m.limits = {{
+        {-10000.0, 10000.0, 36.0},
+        {50.0, 310.0, 36.0},
+        {19.0, 341.0, 36.0},
+        {-10000.0, 10000.0, 48.0},
+        {-10000.0, 10000.0, 48.0},
+        {-10000.0, 10000.0, 48.0},
+    }};
+
+    /* Seed, "Inertial parameters". Each module i is lumped at the centre of
+     * its actuator, on joint i's axis (docs/kinematics.md, "Masses"):
+     *   W1 on joint 1's axis inside the base,
+     *   W2 = origin of frame 1 (shoulder),
+     *   W3 = origin of frame 3 (elbow: where the forearm axis meets joint 3's),
+     *   W4 on the forearm axis, D3 from the elbow,
+     *   W5 on joint 5's axis, sa/s2a*D4 from the origin of frame 4,
+     *   W6 on joint 6's axis, sa/s2a*D5 from the origin of frame 5,
+     *   the hand's centre of mass 8.5 cm beyond W6 along joint 6's axis. */
+    const double w = sa / s2a;
+    m.masses = {{
+        {"m0", 0.64, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
+        {"m1", 0.60, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
+        {"m2", 0.57, 1, Eigen::Vector3d(0.0, 0.0, 0.0)},
+        {"m3", 0.60, 3, Eigen::Vector3d(0.0, 0.0, 0.0)},
+        {"m4", 0.37, 3, Eigen::Vector3d(0.0, 0.0, -m.D3_m)},
+        {"m5", 0.37, 4, Eigen::Vector3d(0.0, 0.0, -w * m.D4_m)},
+        {"m6", 0.37, 5, Eigen::Vector3d(0.0, 0.0, -w * m.D5_m)},
+        {"mH", 0.68, 6, Eigen::Vector3d(0.0, 0.0, -(m.D6_m - m.hand_com_from_joint6_m))},
+    }};
+
+    m.g_B_m_s2 = Eigen::Vector3d(0.0, 0.0, -kStandardGravity_m_s2);
+    return m;
+}
+
+Vector6d dh_from_arm(const Model &model, const Vector6d &q_arm_rad)
+{
+    Vector6d q;
+    for (Eigen::Index i = 0; i < 6; ++i) {
+        const AngleMap &am = model.angle_map[static_cast<std::size_t>(i)];
+        q(i) = am.sign * q_arm_rad(i) + am.offset_rad;
+    }
+    return q;
+}
+
+Vector6d arm_from_dh(const Model &model, const Vector6d &q_dh_rad)
+{
+    Vector6d q;
+    for (Eigen::Index i = 0; i < 6; ++i) {
+        const AngleMap &am = model.angle_map[static_cast<std::size_t>(i)];
+        q(i) = am.sign * (q_dh_rad(i) - am.offset_rad);
+    }
+    return q;
+}
+
+Vector6d rad_from_deg(const Vector6d &q_deg) { return q_deg * kDegToRad; }
+
+Vector6d deg_from_rad(const Vector6d &q_rad) { return q_rad * kRadToDeg; }
+
+int first_joint_outside_limits(const Model &model, const Vector6d &q_arm_deg)
+{
+    for (Eigen::Index i = 0; i < 6; ++i) {
+        const JointLimits &l = model.limits[static_cast<std::size_t>(i)];
+        /* Written so that NaN fails the test. */
+        if (!(q_arm_deg(i) >= l.min_deg && q_arm_deg(i) <= l.max_deg)) {
+            return static_cast<int>(i);
+        }
+    }
+    return -1;
+}
+
+Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad)
+{
+    const double ct = std::cos(theta_rad), st = std::sin(theta_rad);
+    const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
+    /* Rz(theta) Tz(d) Tx(a) Rx(alpha), multiplied out. */
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    Eigen::Matrix3d R;
+    R << ct, -st * ca, st * sa,
+         st, ct * ca, -ct * sa,
+         0.0, sa, ca;
+    X.linear() = R;
+    X.translation() = Eigen::Vector3d(row.a_m * ct, row.a_m * st, row.d_m);
+    return X;
+}
+
+void forward_kinematics(const Model &model, Data &data, const Vector6d &q_arm_rad)
+{
+    data.q_arm_rad = q_arm_rad;
+    data.q_dh_rad = dh_from_arm(model, q_arm_rad);
+    data.X_Bi[0] = Eigen::Isometry3d::Identity();
+    for (std::size_t i = 0; i < kNumJoints; ++i) {
+        data.X_Bi[i + 1] =
+            data.X_Bi[i] * dh_transform(model.dh[i], data.q_dh_rad(static_cast<Eigen::Index>(i)));
+    }
+    data.X_BT = data.X_Bi[kNumJoints];
+}
+
+void tool_jacobian(const Model &model, Data &data)
+{
+    const Eigen::Vector3d p_BT = data.X_BT.translation();
+    for (std::size_t j = 0; j < kNumJoints; ++j) {
+        /* Joint j+1 turns about the z axis of frame j, in its own positive
+         * direction sign * z. */
+        const Eigen::Vector3d axis_B =
+            model.angle_map[j].sign * data.X_Bi[j].linear().col(2);
+        const Eigen::Vector3d p_Bj = data.X_Bi[j].translation();
+        const Eigen::Index c = static_cast<Eigen::Index>(j);
+        data.J_BT.block<3, 1>(0, c) = axis_B.cross(p_BT - p_Bj);
+        data.J_BT.block<3, 1>(3, c) = axis_B;
+    }
+}
+
+Eigen::Vector3d mass_position_B(const Model &model, const Data &data, std::size_t k)
+{
+    const PointMass &pm = model.masses[k];
+    return data.X_Bi[pm.frame] * pm.p_FC_m;
+}
+
+void gravity_torques(const Model &model, Data &data)
+{
+    /* dV/dq_j = -sum over the masses moved by joint j+1 of
+     *           m_k g_B . (axis_j x (p_BCk - p_Bj)). */
+    for (std::size_t j = 0; j < kNumJoints; ++j) {
+        const Eigen::Vector3d axis_B =
+            model.angle_map[j].sign * data.X_Bi[j].linear().col(2);
+        const Eigen::Vector3d p_Bj = data.X_Bi[j].translation();
+        double tau = 0.0;
+        for (std::size_t k = 0; k < kNumMasses; ++k) {
+            /* A mass rigid with frame f moves with joints 1..f. */
+            if (model.masses[k].frame <= j) {
+                continue;
+            }
+            const Eigen::Vector3d r = mass_position_B(model, data, k) - p_Bj;
+            tau -= model.masses[k].mass_kg * model.g_B_m_s2.dot(axis_B.cross(r));
+        }
+        data.tau_g_Nm(static_cast<Eigen::Index>(j)) = tau;
+    }
+}
+
+void accelerometers_at_rest(const Model &model, Data &data)
+{
+    const Eigen::Vector3d f_B = -model.g_B_m_s2;
+    for (std::size_t j = 0; j < kNumJoints; ++j) {
+        data.accel_at_rest_m_s2[j] = data.X_Bi[j].linear().transpose() * f_B;
+    }
+}
+
+double potential_energy_J(const Model &model, const Data &data)
+{
+    double v = 0.0;
+    for (std::size_t k = 0; k < kNumMasses; ++k) {
+        v -= model.masses[k].mass_kg * model.g_B_m_s2.dot(mass_position_B(model, data, k));
+    }
+    return v;
+}
+
+} // namespace jaco2::kin

@@ -1,0 +1,182 @@
+/*
+ * jaco2_kin.hpp -- kinematics and statics of the JACO2 6-DOF arm.
+ *
+ * Every number comes from the vendor's advanced specification guide (the
+ * seed): lengths D1..D6 and e2, the 30-degree wrist angle aa, the classic DH
+ * table, the conversion between DH angles and the arm's own angles, the
+ * module masses m0..m6 and mH, the joint limits and the speed caps. The
+ * reasoning behind every choice the seed leaves open (the misprinted alpha of
+ * rows 4 and 5, which DH convention, where each centre of mass sits, which
+ * frame an accelerometer reads in) is in docs/kinematics.md and
+ * docs/decisions.md.
+ *
+ * Structure (the pinocchio split of model and data):
+ *   - Model: the constant description of the arm, made once by make_model().
+ *   - Data:  the per-call workspace (fixed-size Eigen types, no heap), filled
+ *            by the free functions below.
+ *   - Frames are named in Drake's monogram notation: X_BF is the pose of frame
+ *     F in the base frame B, p_BF the position of F's origin in B, R_BF its
+ *     rotation, J_BT the Jacobian of the tool frame T in B.
+ *
+ * Frames. B is DH frame 0: origin at the bottom of the base on joint 1's
+ * axis, z up along joint 1's axis. Frame i (1..6) is DH frame i, rigid with
+ * link i (the link joint i moves); its z axis is the axis of joint i+1. The
+ * tool frame T is DH frame 6: its origin is the centre of the hand, its z axis
+ * points out of the hand along joint 6's axis.
+ *
+ * Angles. Every function takes the arm's own joint angles q (radians, the
+ * angles the actuators report, see arm_from_dh()/dh_from_arm(), the ONE place
+ * where the seed's conversion lives), and every derivative (Jacobian, gravity
+ * torque) is with respect to those angles, positive in each actuator's own
+ * positive direction. Angles are not wrapped: joints 1, 4, 5, 6 turn over
+ * many turns (limits of +-10000 degrees) and trigonometry does not care.
+ *
+ * Cost: forward_kinematics() is 6 small 4x4 products (well under a
+ * microsecond on a desktop core, see `make bench`); nothing allocates.
+ * Thread safety: a Model is immutable and may be shared; a Data belongs to
+ * one caller at a time.
+ */
+#ifndef JACO2_KIN_HPP
+#define JACO2_KIN_HPP
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+
+namespace jaco2::kin {
+
+constexpr std::size_t kNumJoints = 6;
+/* Point masses of the model: m0..m6 and the hand mH. */
+constexpr std::size_t kNumMasses = 8;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegToRad = kPi / 180.0;
+constexpr double kRadToDeg = 180.0 / kPi;
+/* Standard gravity (m/s^2). */
+constexpr double kStandardGravity_m_s2 = 9.80665;
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+/* One row of the classic DH table: the transform from frame i-1 to frame i is
+ * Rz(theta_i) * Tz(d_i) * Tx(a_i) * Rx(alpha_i), theta_i the DH joint angle. */
+struct DhRow {
+    double alpha_rad;
+    double a_m;
+    double d_m;
+};
+
+/* q_dh = sign * q_arm + offset (and q_arm = sign * (q_dh - offset), sign is
+ * +1 or -1). This is the seed's table "transformation from DH algorithm to
+ * JACO2 physical angles", solved for the DH angle. */
+struct AngleMap {
+    double sign;
+    double offset_rad;
+};
+
+/* Software position limits and the speed cap of one joint, in the arm's own
+ * angles (degrees, as the seed gives them). */
+struct JointLimits {
+    double min_deg;
+    double max_deg;
+    double speed_cap_deg_s;
+};
+
+/* A lumped mass, rigid with DH frame `frame` (0..6), at p_FC (metres, in that
+ * frame). */
+struct PointMass {
+    const char *name;
+    double mass_kg;
+    std::size_t frame;
+    Eigen::Vector3d p_FC_m;
+};
+
+/* The constant description of the arm. make_model() returns the seed's arm;
+ * a caller may change g_B_m_s2 (an arm mounted on a wall or upside down)
+ * before use, nothing else needs to change. */
+struct Model {
+    /* The seed's lengths (metres). */
+    double D1_m, D2_m, D3_m, D4_m, D5_m, D6_m, e2_m;
+    /* The wrist angle aa (30 degrees) and the derived offsets along the wrist
+     * axes: d4b = D3 + sa/s2a*D4, d5b = sa/s2a*(D4 + D5), d6b = sa/s2a*D5 + D6. */
+    double aa_rad, d4b_m, d5b_m, d6b_m;
+    /* Distance from joint 6 to the hand's centre of mass (seed: ~8.5 cm). */
+    double hand_com_from_joint6_m;
+    std::array<DhRow, kNumJoints> dh;
+    std::array<AngleMap, kNumJoints> angle_map;
+    std::array<JointLimits, kNumJoints> limits;
+    /* m0 (base), m1..m6 (the modules, one actuator each), mH (the hand). */
+    std::array<PointMass, kNumMasses> masses;
+    /* Gravity in the base frame (m/s^2); default (0, 0, -9.80665). */
+    Eigen::Vector3d g_B_m_s2;
+};
+
+/* The per-call workspace. Fields are valid after the call named beside them
+ * (each of the later calls needs forward_kinematics() of the same q first). */
+struct Data {
+    Vector6d q_arm_rad;                        /* forward_kinematics() */
+    Vector6d q_dh_rad;                         /* forward_kinematics() */
+    /* X_Bi[i]: pose of DH frame i in B, i = 0..6 (X_Bi[0] is the identity). */
+    std::array<Eigen::Isometry3d, kNumJoints + 1> X_Bi; /* forward_kinematics() */
+    Eigen::Isometry3d X_BT;                    /* forward_kinematics() */
+    /* Geometric Jacobian of the tool frame, expressed in B: rows 0..2 the
+     * linear velocity of T's origin, rows 3..5 the angular velocity of T;
+     * column j for the arm's joint j+1 (d/dq_arm). */
+    Matrix6d J_BT;                             /* tool_jacobian() */
+    /* Generalized gravity force dV/dq_arm (N.m): the torque each actuator
+     * must produce, in its own positive direction, to hold the pose still. */
+    Vector6d tau_g_Nm;                         /* gravity_torques() */
+    /* What joint i+1's accelerometer reads at rest (m/s^2): the specific
+     * force -g, expressed in DH frame i (the frame of the link that carries
+     * the joint's housing; its z axis is the joint's own axis). */
+    std::array<Eigen::Vector3d, kNumJoints> accel_at_rest_m_s2; /* accelerometers_at_rest() */
+};
+
+/* The seed's arm. */
+Model make_model();
+
+/* ---- The conversion between the arm's angles and DH angles (ONE place) ---- */
+
+/* DH angles (rad) of the arm's own angles (rad). */
+Vector6d dh_from_arm(const Model &model, const Vector6d &q_arm_rad);
+/* The arm's own angles (rad) of DH angles (rad). Exact inverse of dh_from_arm. */
+Vector6d arm_from_dh(const Model &model, const Vector6d &q_dh_rad);
+
+/* Degrees <-> radians, element-wise. */
+Vector6d rad_from_deg(const Vector6d &q_deg);
+Vector6d deg_from_rad(const Vector6d &q_rad);
+
+/* Index (0..5) of the first joint whose angle (the arm's own, degrees) lies
+ * outside its software limits, or -1 if all are within. NaN is outside. */
+int first_joint_outside_limits(const Model &model, const Vector6d &q_arm_deg);
+
+/* ---- Algorithms ---- */
+
+/* Fills data.q_arm_rad, q_dh_rad, X_Bi[0..6] and X_BT for the arm's own
+ * angles q_arm_rad. */
+void forward_kinematics(const Model &model, Data &data, const Vector6d &q_arm_rad);
+
+/* Fills data.J_BT from data.X_Bi. Precondition: forward_kinematics(). */
+void tool_jacobian(const Model &model, Data &data);
+
+/* Fills data.tau_g_Nm from data.X_Bi and model.masses/g_B_m_s2.
+ * Precondition: forward_kinematics(). */
+void gravity_torques(const Model &model, Data &data);
+
+/* Fills data.accel_at_rest_m_s2 (arm at rest: the accelerometers see only
+ * gravity). Precondition: forward_kinematics(). */
+void accelerometers_at_rest(const Model &model, Data &data);
+
+/* Position of mass k (0..kNumMasses-1) in B. Precondition: forward_kinematics(). */
+Eigen::Vector3d mass_position_B(const Model &model, const Data &data, std::size_t k);
+
+/* Potential energy of the arm in gravity (J), V = -sum m_k g_B . p_BCk.
+ * Precondition: forward_kinematics(). */
+double potential_energy_J(const Model &model, const Data &data);
+
+/* The classic DH transform of one row for the DH joint angle theta. */
+Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad);
+
+} // namespace jaco2::kin
+
+#endif /* JACO2_KIN_HPP */
