@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Suite of the `jaco2` command as an operator runs it: the JSON of
+# `jaco2 fk` against the poses derived by hand in docs/kinematics.md, gravity
+# at the DH-figure pose, usage on stderr, exit 1 with a named problem on every
+# kind of bad argument. Prints "N passed, N failed".
+set -u
+cd "$(dirname "$0")/../.."
+J=${JACO2:-build/bin/jaco2}
+pass=0
+fail=0
+ok()  { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; }
+
+# check_json NAME PYTHON-EXPR ARGS... : runs jaco2 ARGS, parses stdout as JSON
+# into `d` and asserts the expression (math available); exit status must be 0.
+check_json() {
+  local name=$1 expr=$2; shift 2
+  local out rc
+  out=$("$J" "$@" 2>/tmp/jaco2_cli_err.$$); rc=$?
+  if [ $rc -ne 0 ]; then bad "$name (exit $rc: $(cat /tmp/jaco2_cli_err.$$))"; return; fi
+  if python3 -c '
+import json, math, sys
+d = json.loads(sys.argv[1])
+ok = eval(sys.argv[2], {"math": math, "d": d, "near": lambda a, b, t=1e-6: all(abs(x - y) <= t for x, y in zip(a, b)) and len(a) == len(b)})
+sys.exit(0 if ok else 1)' "$out" "$expr"; then ok "$name"; else bad "$name: $out"; fi
+}
+
+# check_usage NAME WANT_RC STDERR_PATTERN ARGS... : exit status and a message.
+check_usage() {
+  local name=$1 want=$2 pat=$3; shift 3
+  local out err rc
+  out=$("$J" "$@" 2>/tmp/jaco2_cli_err.$$); rc=$?
+  err=$(cat /tmp/jaco2_cli_err.$$)
+  if [ $rc -ne "$want" ]; then bad "$name: exit $rc, want $want ($err)"; return; fi
+  if ! grep -qE -- "$pat" <<<"$err"; then bad "$name: stderr lacks /$pat/: $err"; return; fi
+  if [ -n "$out" ]; then bad "$name: printed on stdout: $out"; return; fi
+  ok "$name"
+}
+
+c=0.8660254037844386
+# Reset pose [180]*6 (docs/kinematics.md, pose A).
+check_json "fk reset position" 'near(d["position_m"], [0.0, 0.2595142, 0.8769725])' \
+  fk --deg 180 180 180 180 180 180
+check_json "fk reset rotation" "all(near(r, w, 1e-9) for r, w in zip(d['rotation'], [[0,1,0],[0.5,0,$c],[$c,0,-0.5]]))" \
+  fk --deg 180 180 180 180 180 180
+# Quaternion: unit, w >= 0, and the same rotation as the matrix.
+check_json "fk quaternion matches rotation" '
+(lambda x, y, z, w, R: abs(x*x + y*y + z*z + w*w - 1) < 1e-12 and w >= 0 and
+ all(abs(a - b) < 1e-9 for a, b in zip(
+   [1 - 2*(y*y + z*z), 2*(x*y - z*w), 2*(x*z + y*w),
+    2*(x*y + z*w), 1 - 2*(x*x + z*z), 2*(y*z - x*w),
+    2*(x*z - y*w), 2*(y*z + x*w), 1 - 2*(x*x + y*y)], sum(R, []))))(*d["quaternion_xyzw"], d["rotation"])' \
+  fk --deg 275 167.5 57.5 240 82.5 75
+# The DH-figure pose [180, 270, 90, 180, 180, 0] (pose B).
+check_json "fk DH-figure position" 'near(d["position_m"], [0.41, 0.2595142, 0.0840275])' \
+  fk --deg 180 270 90 180 180 0
+check_json "fk DH-figure rotation" "all(near(r, w, 1e-9) for r, w in zip(d['rotation'], [[0,1,0],[-0.5,0,$c],[$c,0,0.5]]))" \
+  fk --deg 180 270 90 180 180 0
+# The torque-zero pose [*, 180, 180, 0, 0, 180] (pose C): hand straight up.
+check_json "fk torque-zero pose" 'near(d["position_m"], [0.0, -0.0643, 1.1811451]) and near([r[2] for r in d["rotation"]], [0, 0, 1], 1e-9)' \
+  fk --deg 180 180 180 0 0 180
+check_json "fk radians = degrees" 'near(d["position_m"], [0.41, 0.2595142, 0.0840275])' \
+  fk --rad 3.141592653589793 4.71238898038469 1.5707963267948966 3.141592653589793 3.141592653589793 0
+check_json "fk --frames gives frames 1..6" 'len(d["frames"]) == 6 and near(d["frames"][5]["position_m"], d["position_m"], 1e-12) and near(d["frames"][1]["position_m"], [0.41, 0, 0.2755])' \
+  fk --deg 180 270 90 180 180 0 --frames
+check_json "gravity at DH-figure pose" 'near(d["tau_g_Nm"], [0, -9.6095, 0, 0, 0, 0], 1e-4)' \
+  gravity --deg 180 270 90 180 180 0
+check_json "gravity free at torque-zero pose" 'max(abs(t) for t in d["tau_g_Nm"]) < 1e-9' \
+  gravity --deg 37 180 180 0 0 180
+check_json "accel joint 1 reads +g" 'near(d["accel_at_rest_m_s2"][0], [0, 0, 9.80665], 1e-9)' \
+  accel --deg 180 270 90 180 180 0
+check_json "--ignore-limits computes anyway" 'len(d["position_m"]) == 3' \
+  fk --deg 180 20 180 180 180 180 --ignore-limits
+
+check_usage "--help on stderr with examples" 0 '^Examples:' --help
+check_usage "fk --help on stderr with examples" 0 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
+check_usage "no arguments" 1 '^Usage: jaco2 SUBCOMMAND'
+check_usage "unknown subcommand lists the available" 1 "unknown subcommand 'status' \\(available: fk, gravity, accel" status
+check_usage "five angles" 1 'expected 6 joint angles after --deg, got 5' fk --deg 1 2 3 4 5
+check_usage "seven angles" 1 "unexpected number '7'" fk --deg 180 180 180 180 180 180 7
+check_usage "not a number" 1 "joint 4 angle 'abc' is not a finite number" fk --deg 180 180 180 abc 180 180
+check_usage "nan refused" 1 "joint 1 angle 'nan' is not a finite number" fk --deg nan 180 180 180 180 180
+check_usage "no angles" 1 'missing joint angles' fk
+check_usage "unknown option" 1 "unknown option '--fast'" fk --fast --deg 1 2 3 4 5 6
+check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its software limits \[50, 310\] deg' \
+  fk --deg 180 20 180 180 180 180
+check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its software limits \[19, 341\] deg' \
+  gravity --deg 180 180 342 180 180 180
+
+rm -f /tmp/jaco2_cli_err.$$
+echo "@@ jaco2 fk reset: $("$J" fk --deg 180 180 180 180 180 180 | python3 -c 'import json,sys; print([round(v, 4) + 0.0 for v in json.load(sys.stdin)["position_m"]], "m")')"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,171 @@
+/*
+ * test_cli_args.cpp -- Check suite of the I/O-free parts of `jaco2`
+ * (host/cli/cli.hpp): the subcommand table, the argument parser, the limits
+ * message and the JSON.
+ */
+#include "cli.hpp"
+#include "unit.h"
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace cli = jaco2::cli;
+namespace kin = jaco2::kin;
+
+namespace {
+
+/* Runs the parser on a space-free word list. */
+bool parse(std::vector<std::string> words, cli::JointArgs &out, std::string &error,
+           bool frames = true)
+{
+    std::vector<char *> argv;
+    for (std::string &w : words) {
+        argv.push_back(w.data());
+    }
+    argv.push_back(nullptr);
+    return cli::parse_joint_args(static_cast<int>(words.size()), argv.data(), frames, out, error);
+}
+
+} // namespace
+
+/* ck_assert_str_eq keeps its pointers past the full expression, so a
+ * temporary std::string must be held first. */
+#define ASSERT_STR(expr, want)                                                 \
+    do {                                                                       \
+        const std::string got_ = (expr);                                       \
+        ck_assert_str_eq(got_.c_str(), want);                                  \
+    } while (0)
+
+START_TEST(table_lists_and_finds)
+{
+    ck_assert_ptr_nonnull(cli::find_command("fk"));
+    ck_assert_ptr_nonnull(cli::find_command("gravity"));
+    ck_assert_ptr_nonnull(cli::find_command("accel"));
+    ck_assert_ptr_null(cli::find_command("fly"));
+    ck_assert_ptr_null(cli::find_command(""));
+    ASSERT_STR(cli::command_names(), "fk, gravity, accel");
+    for (std::size_t i = 0; i < cli::kNumCommands; ++i) {
+        ck_assert(cli::kCommands[i].run != nullptr);
+        ck_assert_int_gt(static_cast<int>(std::strlen(cli::kCommands[i].summary)), 0);
+    }
+}
+END_TEST
+
+START_TEST(numbers_strict)
+{
+    double v = 0.0;
+    ck_assert(cli::parse_number("180", v) && v == 180.0);
+    ck_assert(cli::parse_number("-10.5", v) && v == -10.5);
+    ck_assert(cli::parse_number("1e2", v) && v == 100.0);
+    ck_assert(!cli::parse_number("", v));
+    ck_assert(!cli::parse_number("12x", v));
+    ck_assert(!cli::parse_number("abc", v));
+    ck_assert(!cli::parse_number("nan", v));
+    ck_assert(!cli::parse_number("inf", v));
+    ck_assert(!cli::parse_number("1e999", v));
+    ck_assert(!cli::parse_number(" ", v));
+}
+END_TEST
+
+START_TEST(parses_degrees_and_radians)
+{
+    cli::JointArgs a;
+    std::string e;
+    ck_assert_msg(parse({"fk", "--deg", "180", "270", "90", "180", "180", "0"}, a, e), "%s", e.c_str());
+    ck_assert(a.have_angles && !a.frames && !a.ignore_limits && !a.help);
+    ck_assert_double_eq_tol(a.q_arm_deg(1), 270.0, 1e-12);
+    ck_assert_double_eq_tol(a.q_arm_rad(1), 1.5 * kin::kPi, 1e-12);
+    ck_assert_msg(parse({"fk", "--frames", "--rad", "1", "2", "3", "-4", "5", "6", "--ignore-limits"},
+                        a, e), "%s", e.c_str());
+    ck_assert(a.frames && a.ignore_limits);
+    ck_assert_double_eq_tol(a.q_arm_rad(3), -4.0, 1e-12);
+    ck_assert_double_eq_tol(a.q_arm_deg(3), -4.0 * kin::kRadToDeg, 1e-9);
+    ck_assert(parse({"fk", "--help"}, a, e) && a.help);
+    ck_assert(parse({"fk", "-h", "garbage"}, a, e) && a.help);
+}
+END_TEST
+
+START_TEST(bad_arguments_are_named)
+{
+    cli::JointArgs a;
+    std::string e;
+    ck_assert(!parse({"fk"}, a, e));
+    ASSERT_STR(e, "missing joint angles (--deg Q1 .. Q6 or --rad Q1 .. Q6)");
+    ck_assert(!parse({"fk", "--deg", "1", "2", "3", "4", "5"}, a, e));
+    ASSERT_STR(e, "expected 6 joint angles after --deg, got 5");
+    ck_assert(!parse({"fk", "--deg", "1", "2", "--frames"}, a, e));
+    ASSERT_STR(e, "expected 6 joint angles after --deg, got 2");
+    ck_assert(!parse({"fk", "--deg", "1", "2", "x3", "4", "5", "6"}, a, e));
+    ASSERT_STR(e, "joint 3 angle 'x3' is not a finite number");
+    ck_assert(!parse({"fk", "--deg", "1", "2", "3", "4", "5", "6", "7"}, a, e));
+    ASSERT_STR(e, "unexpected number '7' (six angles follow --deg or --rad, no more)");
+    ck_assert(!parse({"fk", "--deg", "1", "2", "3", "4", "5", "6", "--rad", "1", "2", "3", "4", "5", "6"},
+                     a, e));
+    ASSERT_STR(e, "joint angles given twice (one --deg or --rad only)");
+    ck_assert(!parse({"fk", "--verbose", "--deg", "1", "2", "3", "4", "5", "6"}, a, e));
+    ASSERT_STR(e, "unknown option '--verbose'");
+    /* --frames only where the subcommand takes it. */
+    ck_assert(!parse({"gravity", "--frames", "--deg", "1", "2", "3", "4", "5", "6"}, a, e, false));
+    ASSERT_STR(e, "unknown option '--frames'");
+}
+END_TEST
+
+START_TEST(limits_message_names_joint_and_range)
+{
+    const kin::Model m = kin::make_model();
+    kin::Vector6d q;
+    q << 180, 180, 180, 180, 180, 180;
+    ASSERT_STR(cli::limits_message(m, q), "");
+    q(1) = 20;
+    ASSERT_STR(cli::limits_message(m, q),
+                     "joint 2 at 20 deg is outside its software limits [50, 310] deg");
+    q(1) = 180;
+    q(2) = 345.5;
+    ASSERT_STR(cli::limits_message(m, q),
+                     "joint 3 at 345.5 deg is outside its software limits [19, 341] deg");
+}
+END_TEST
+
+START_TEST(json_has_the_documented_fields)
+{
+    ASSERT_STR(cli::json_number(-0.0), "0");
+    ASSERT_STR(cli::json_number(0.41), "0.41");
+    ASSERT_STR(cli::json_number(-9.5), "-9.5");
+    const kin::Model m = kin::make_model();
+    kin::Data d;
+    kin::Vector6d q;
+    q << 180, 270, 90, 180, 180, 0;
+    kin::forward_kinematics(m, d, kin::rad_from_deg(q));
+    const std::string j = cli::fk_json(d, false);
+    ck_assert_msg(j.rfind("{\"position_m\": [0.41, 0.259514064606, 0.0840275175796], "
+                          "\"quaternion_xyzw\": [", 0) == 0, "%s", j.c_str());
+    ck_assert_msg(j.find("\"rotation\": [[") != std::string::npos, "%s", j.c_str());
+    ck_assert_msg(j.find("frames") == std::string::npos, "%s", j.c_str());
+    const std::string jf = cli::fk_json(d, true);
+    std::size_t n = 0;
+    for (std::size_t p = jf.find("position_m"); p != std::string::npos; p = jf.find("position_m", p + 1)) {
+        ++n;
+    }
+    ck_assert_int_eq(static_cast<int>(n), 7); /* the tool and frames 1..6 */
+    kin::gravity_torques(m, d);
+    const std::string g = cli::gravity_json(d);
+    ck_assert_msg(g.find("\"tau_g_Nm\": [0, -9.609536335") != std::string::npos, "%s", g.c_str());
+}
+END_TEST
+
+static Suite *cli_args_suite(void)
+{
+    Suite *s = suite_create("cli_args");
+    TCase *tc = tcase_create("cli_args");
+    tcase_add_test(tc, table_lists_and_finds);
+    tcase_add_test(tc, numbers_strict);
+    tcase_add_test(tc, parses_degrees_and_radians);
+    tcase_add_test(tc, bad_arguments_are_named);
+    tcase_add_test(tc, limits_message_names_joint_and_range);
+    tcase_add_test(tc, json_has_the_documented_fields);
+    suite_add_tcase(s, tc);
+    return s;
+}
+
+UNIT_MAIN(cli_args_suite)
