@@ -194,6 +194,19 @@ void gravity_torques(const Model &model, Data &data)
     }
 }
 
+Eigen::Vector3d gravity_moment_B(const Model &model, const Data &data, std::size_t j)
+{
+    const Eigen::Vector3d p_Bj = data.X_Bi[j].translation();
+    Eigen::Vector3d M = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < kNumMasses; ++k) {
+        if (model.masses[k].frame <= j) {
+            continue;
+        }
+        M += (mass_position_B(model, data, k) - p_Bj).cross(model.masses[k].mass_kg * model.g_B_m_s2);
+    }
+    return M;
+}
+
 void accelerometers_at_rest(const Model &model, Data &data)
 {
     const Eigen::Vector3d f_B = -model.g_B_m_s2;

@@ -163,6 +163,12 @@ void tool_jacobian(const Model &model, Data &data);
  * Precondition: forward_kinematics(). */
 void gravity_torques(const Model &model, Data &data);
 
+/* Moment (N.m, in B) of the weight of everything joint j+1 (j = 0..5) carries,
+ * about the origin of frame j (a point on that joint's axis). Its component
+ * along the joint's axis is -tau_g(j); the rest bends the actuator (the
+ * seed's "perpendicular torques"). Precondition: forward_kinematics(). */
+Eigen::Vector3d gravity_moment_B(const Model &model, const Data &data, std::size_t j);
+
 /* Fills data.accel_at_rest_m_s2 (arm at rest: the accelerometers see only
  * gravity). Precondition: forward_kinematics(). */
 void accelerometers_at_rest(const Model &model, Data &data);

@@ -444,6 +444,37 @@ START_TEST(gravity_free_at_reset_pose)
 }
 END_TEST
 
+/* The seed prefers [*, 180, 180, 0, 0, 180] because it "also limits
+ * perpendicular torques": the bending part of the weight's moment on every
+ * actuator is smaller there than at the reset pose, and the axial part
+ * (the gravity torque) is -tau_g. */
+START_TEST(torque_zero_pose_limits_perpendicular_torques)
+{
+    const Model m = kin::make_model();
+    Data a = fk_deg(m, deg6(180, 180, 180, 180, 180, 180));
+    Data c = fk_deg(m, deg6(180, 180, 180, 0, 0, 180));
+    kin::gravity_torques(m, a);
+    kin::gravity_torques(m, c);
+    for (std::size_t j = 0; j < 6; ++j) {
+        const Eigen::Vector3d za = a.X_Bi[j].linear().col(2), zc = c.X_Bi[j].linear().col(2);
+        const Eigen::Vector3d Ma = kin::gravity_moment_B(m, a, j), Mc = kin::gravity_moment_B(m, c, j);
+        const double perp_a = (Ma - Ma.dot(za) * za).norm(), perp_c = (Mc - Mc.dot(zc) * zc).norm();
+        ck_assert_msg(perp_c < perp_a, "joint %zu: bending %.3f N.m at torque-zero, %.3f at reset",
+                      j + 1, perp_c, perp_a);
+    }
+    std::mt19937 rng(41);
+    for (int n = 0; n < 100; ++n) {
+        Data d = fk_deg(m, random_pose_deg(rng));
+        kin::gravity_torques(m, d);
+        for (std::size_t j = 0; j < kin::kNumJoints; ++j) {
+            const Eigen::Vector3d axis = m.angle_map[j].sign * d.X_Bi[j].linear().col(2);
+            ck_assert_double_eq_tol(kin::gravity_moment_B(m, d, j).dot(axis),
+                                    -d.tau_g_Nm(static_cast<Eigen::Index>(j)), 1e-12);
+        }
+    }
+}
+END_TEST
+
 /* Figure-4 pose by hand: upper arm horizontal along +x, everything beyond
  * joint 2 in the plane x = D2, so tau2 = -g * D2 * (m3 + m4 + m5 + m6 + mH)
  * and every other joint sees none. */
@@ -543,6 +574,7 @@ static Suite *kin_suite(void)
     tcase_add_test(tc, gravity_free_at_torque_zero_pose);
     tcase_add_test(tc, gravity_free_at_reset_pose);
     tcase_add_test(tc, gravity_at_dh_figure_pose_by_hand);
+    tcase_add_test(tc, torque_zero_pose_limits_perpendicular_torques);
     tcase_add_test(tc, accelerometers_read_gravity_up);
     tcase_add_test(tc, fk_agrees_with_kdl);
     suite_add_tcase(s, tc);
