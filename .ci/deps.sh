@@ -16,6 +16,7 @@ DEB_PKGS=(
   cppcheck clang-tidy valgrind               # lint, benchmarks
   python3 python3-venv                       # the project's virtualenv
   default-jre-headless                       # lcm-spy
+  openjdk-17-jdk-headless                    # javac: the LCM types jar for lcm-spy
 )
 
 die() { echo "deps: $*" >&2; exit 1; }

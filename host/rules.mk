@@ -47,6 +47,7 @@ $(JACO2_BIN): $(HOST_OBJ)/cli/main.o $(CLI_OBJ) $(KIN_LIB)
 HOST_TEST_SRC := $(wildcard tests/host/test_*.cpp)
 HOST_TESTS    := $(patsubst tests/host/%.cpp,$(TBIN)/host/%,$(HOST_TEST_SRC))
 UNIT_TESTS    += $(HOST_TESTS)
+HOST_TEST_LIBS :=
 KDL_LIBS      := $(shell pkg-config --libs orocos-kdl 2>/dev/null || echo -lorocos-kdl)
 
 $(HOST_OBJ)/tests/%.o: tests/host/%.cpp
@@ -55,6 +56,79 @@ $(HOST_OBJ)/tests/%.o: tests/host/%.cpp
 
 $(HOST_TESTS): $(TBIN)/host/%: $(HOST_OBJ)/tests/%.o $(CLI_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) $^ $(KDL_LIBS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	$(CXX) $(CXXFLAGS_HOST) $(filter %.o %.a,$^) $(HOST_TEST_LIBS) $(KDL_LIBS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 -include $(wildcard $(HOST_OBJ)/*/*.d $(HOST_OBJ)/*/*/*.d)
+
+# ---- LCM types (host/lcmtypes/*.lcm) ----------------------------------------
+# lcm-gen, liblcm and lcm.jar come from the `lcm` wheel in the project's venv
+# (site-packages/{bin,include,lib,share/java}). One run of lcm-gen writes all
+# four languages under build/gen/lcmtypes/{c,cpp,python,java}; the Java
+# classes are compiled into build/gen/lcmtypes/jaco2_lcmtypes.jar for lcm-spy.
+# Generated code says "DO NOT MODIFY"; it is rebuilt, never edited.
+#
+# Warnings: the generated C sources are compiled with our flags minus
+# -Wsign-conversion and -Wconversion (lcm-gen's code mixes int and size_t);
+# the generated C++ headers and LCM's own headers are included with -isystem,
+# so the code that includes them keeps every warning as an error.
+LCM_SITE     := $(firstword $(wildcard $(VENV)/lib/python3*/site-packages))
+LCM_GEN_BIN  := $(LCM_SITE)/bin/lcm-gen
+LCM_INC      := -isystem $(LCM_SITE)/include
+LCM_LIBS     := $(LCM_SITE)/lib/liblcm.a $(shell pkg-config --libs glib-2.0 2>/dev/null) -lpthread
+LCM_JAR      := $(LCM_SITE)/share/java/lcm.jar
+LCM_SRC      := $(wildcard host/lcmtypes/*.lcm)
+LCM_OUT      := $(GEN)/lcmtypes
+LCM_STAMP    := $(LCM_OUT)/.stamp
+LCM_TYPES    := $(patsubst host/lcmtypes/%.lcm,%,$(LCM_SRC))
+LCM_C_SRC    := $(patsubst %,$(LCM_OUT)/c/jaco2_%.c,$(LCM_TYPES))
+LCM_C_OBJ    := $(patsubst $(LCM_OUT)/c/%.c,$(OBJ)/lcmtypes/%.o,$(LCM_C_SRC))
+LCM_C_LIB    := $(BUILD)/lib/libjaco2lcm.a
+LCM_TYPES_JAR := $(LCM_OUT)/jaco2_lcmtypes.jar
+LCM_CXX_INC  := -isystem $(LCM_OUT)/cpp $(LCM_INC)
+CFLAGS_LCMGEN := $(filter-out -Wconversion -Wsign-conversion,$(CFLAGS_FW))
+
+ALL_TARGETS  += $(LCM_C_LIB) $(LCM_TYPES_JAR)
+
+$(LCM_STAMP): $(LCM_SRC)
+	@test -x $(LCM_GEN_BIN) || { echo "no lcm-gen in $(VENV) (run make deps)" >&2; exit 1; }
+	rm -rf $(LCM_OUT)/c $(LCM_OUT)/cpp $(LCM_OUT)/python $(LCM_OUT)/java
+	mkdir -p $(LCM_OUT)/c $(LCM_OUT)/cpp $(LCM_OUT)/python $(LCM_OUT)/java
+	$(LCM_GEN_BIN) -c --c-cpath $(LCM_OUT)/c --c-hpath $(LCM_OUT)/c \
+	  -x --cpp-std c++11 --cpp-hpath $(LCM_OUT)/cpp \
+	  -p --ppath $(LCM_OUT)/python -j --jpath $(LCM_OUT)/java $(LCM_SRC)
+	touch $@
+
+$(LCM_C_SRC): $(LCM_STAMP)
+
+$(OBJ)/lcmtypes/%.o: $(LCM_OUT)/c/%.c $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_LCMGEN) -I$(LCM_OUT)/c $(LCM_INC) -c $< -o $@
+
+$(LCM_C_LIB): $(LCM_C_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	ar rcs $@ $^
+
+$(LCM_TYPES_JAR): $(LCM_STAMP)
+	rm -rf $(LCM_OUT)/classes
+	mkdir -p $(LCM_OUT)/classes
+	javac -nowarn -encoding UTF-8 -cp $(LCM_JAR) -d $(LCM_OUT)/classes $(LCM_OUT)/java/jaco2/*.java
+	jar cf $@ -C $(LCM_OUT)/classes .
+
+# The C++ suite of the types includes the generated headers.
+$(HOST_OBJ)/tests/test_lcmtypes.o: $(LCM_STAMP)
+$(HOST_OBJ)/tests/test_lcmtypes.o: HOST_CXXFLAGS += $(LCM_CXX_INC) -I$(LCM_OUT)/c
+$(TBIN)/host/test_lcmtypes: $(LCM_C_LIB)
+$(TBIN)/host/test_lcmtypes: HOST_TEST_LIBS += $(LCM_C_LIB) $(LCM_LIBS)
+
+# A helper of the Python suite: one encoded message per type, from C and C++.
+LCM_SAMPLE   := $(TBIN)/host/lcm_sample
+ALL_TARGETS  += $(LCM_SAMPLE)
+
+$(HOST_OBJ)/tests/lcm_sample.o: tests/host/lcm_sample.cpp $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) $(LCM_CXX_INC) -I$(LCM_OUT)/c -c $< -o $@
+
+$(LCM_SAMPLE): $(HOST_OBJ)/tests/lcm_sample.o $(LCM_C_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) $^ $(LCM_LIBS) $(LDFLAGS_SAN) -o $@
