@@ -132,3 +132,12 @@ $(HOST_OBJ)/tests/lcm_sample.o: tests/host/lcm_sample.cpp $(LCM_STAMP)
 $(LCM_SAMPLE): $(HOST_OBJ)/tests/lcm_sample.o $(LCM_C_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $^ $(LCM_LIBS) $(LDFLAGS_SAN) -o $@
+
+# ---- Benchmark (make bench; tests/bench/bench_fk.sh builds it) --------------
+# -O2 without sanitizers on both sides: timing an instrumented build is
+# meaningless. Not part of `all`.
+BENCH_FK     := $(BUILD)/bench/bench_fk
+
+$(BENCH_FK): tests/bench/bench_fk.cpp $(KIN_SRC) $(wildcard host/kin/*.hpp)
+	@mkdir -p $(@D)
+	$(CXX) -std=c++17 $(WARN) -O2 -DNDEBUG $(HOST_INC) tests/bench/bench_fk.cpp $(KIN_SRC) $(KDL_LIBS) -o $@
