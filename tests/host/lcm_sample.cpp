@@ -93,7 +93,8 @@ template <typename S> void fill_status(S &s)
     s.bus_errors = 3;
 }
 
-const char kText[] = "node 3 (joint 3) fault: over-temperature 81.2 \xc2\xb0" "C";
+/* ASCII: LCM's Java code (lcm-spy) reads a string byte by byte. */
+const char kText[] = "node 3 (joint 3) fault: over-temperature 81.2 degC";
 
 } // namespace
 

@@ -174,7 +174,7 @@ def test_c_and_cxx_encode_what_python_decodes():
     e = decode(jaco2.event_t, rows["event_t"][0])
     assert (e.kind, e.node_id, e.emcy_error_code, e.error_register) == (e.KIND_FAULT, 3, 0x4310, 9)
     assert e.emcy_data == bytes([1, 2, 3, 0xFE, 0xFF])
-    assert e.text == "node 3 (joint 3) fault: over-temperature 81.2 \u00b0C"
+    assert e.text == "node 3 (joint 3) fault: over-temperature 81.2 degC"
 
     c = decode(jaco2.command_t, rows["command_t"][0])
     assert (c.seq, c.kind, c.speed_fraction) == (7, c.KIND_MOVE_JOINTS, 0.5)
@@ -188,3 +188,49 @@ def test_java_jar_for_lcm_spy():
         names = set(jar.namelist())
     for name in TYPE_NAMES:
         assert "jaco2/%s.class" % name in names
+
+
+JAVA_DECODER = r"""
+import jaco2.*;
+import java.io.*;
+
+public class DecodeSample {
+    static byte[] hex(String s) {
+        byte[] b = new byte[s.length() / 2];
+        for (int i = 0; i < b.length; i++)
+            b[i] = (byte) Integer.parseInt(s.substring(2 * i, 2 * i + 2), 16);
+        return b;
+    }
+    public static void main(String[] a) throws IOException {
+        PrintStream out = new PrintStream(new FileOutputStream(FileDescriptor.out), true, "UTF-8");
+        arm_status_t s = new arm_status_t(hex(a[0]));
+        event_t e = new event_t(hex(a[1]));
+        command_t c = new command_t(hex(a[2]));
+        out.println(s.utime + " " + s.joint_position_deg[5] + " " + s.joint_accel_m_s2[4][2]
+            + " " + s.node_nmt_state[8] + " " + s.bus_frames_rx);
+        out.println(e.node_id + " " + e.emcy_error_code + " " + e.text);
+        out.println(c.seq + " " + c.joint_target_deg[5] + " " + c.joint_mask[1]);
+    }
+}
+"""
+
+
+def test_java_decodes_what_c_encodes(tmp_path):
+    """The classes lcm-spy loads read the bytes the host's C/C++ code writes."""
+    import shutil
+    import site
+
+    if not shutil.which("javac"):
+        pytest.fail("javac missing (openjdk-17-jdk-headless, see .ci/deps.sh)")
+    lcm_jar = os.path.join(site.getsitepackages()[0], "share", "java", "lcm.jar")
+    cp = os.pathsep.join([lcm_jar, os.path.join(GEN, "jaco2_lcmtypes.jar"), str(tmp_path)])
+    (tmp_path / "DecodeSample.java").write_text(JAVA_DECODER)
+    subprocess.run(["javac", "-nowarn", "-cp", cp, "-d", str(tmp_path), str(tmp_path / "DecodeSample.java")],
+                   check=True)
+    rows = samples()
+    out = subprocess.run(["java", "-cp", cp, "DecodeSample"] + [rows[n][0].hex() for n in
+                         ("arm_status_t", "event_t", "command_t")],
+                         check=True, capture_output=True, text=True, encoding="utf-8").stdout.splitlines()
+    assert out[0] == "1700000000123456 185.0 4.2 -1 123456789012"
+    assert out[1] == "3 17168 node 3 (joint 3) fault: over-temperature 81.2 degC"
+    assert out[2] == "7 140.0 false"
