@@ -58,6 +58,20 @@ $(HOST_TESTS): $(TBIN)/host/%: $(HOST_OBJ)/tests/%.o $(CLI_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $(filter %.o %.a,$^) $(HOST_TEST_LIBS) $(KDL_LIBS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
+# C suites of the host's C interfaces (tests/host/test_*.c): compiled as C11
+# with the firmware's flags, linked by g++ (the library underneath is C++).
+HOST_CTEST_SRC := $(wildcard tests/host/test_*.c)
+HOST_CTESTS    := $(patsubst tests/host/%.c,$(TBIN)/host/%,$(HOST_CTEST_SRC))
+UNIT_TESTS     += $(HOST_CTESTS)
+
+$(HOST_OBJ)/ctests/%.o: tests/host/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_FW) -MMD -MP $(CHECK_CFLAGS) -Ihost/kin -Itests/unit -c $< -o $@
+
+$(HOST_CTESTS): $(TBIN)/host/%: $(HOST_OBJ)/ctests/%.o $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) $^ $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
 -include $(wildcard $(HOST_OBJ)/*/*.d $(HOST_OBJ)/*/*/*.d)
 
 # ---- LCM types (host/lcmtypes/*.lcm) ----------------------------------------

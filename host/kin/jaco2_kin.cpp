@@ -64,6 +64,10 @@ Model make_model()
         {-10000.0, 10000.0, 48.0},
     }};
 
+    /* Seed: "Software position limitations of fingers" and the fingers'
+     * "Maximum Command/sec". */
+    m.finger = {0.0, 18.9, 30.0, 6800.0 / 18.9};
+
     /* Seed, "Inertial parameters". Each module i is lumped at the centre of
      * its actuator, on joint i's axis (docs/kinematics.md, "Masses"):
      *   W1 on joint 1's axis inside the base,

@@ -82,6 +82,17 @@ struct JointLimits {
     double speed_cap_deg_s;
 };
 
+/* Position limits and speed cap of a finger. The seed gives the travel both
+ * as 0..18.9 mm and 0..6800 degrees of the finger's motor, and the speed cap
+ * as 30 mm/s and 10800 deg/s: 30 mm/s * 6800/18.9 deg/mm = 10794 deg/s, the
+ * same cap. (Its "600 RPM" = 3600 deg/s matches neither; not used here.) */
+struct FingerLimits {
+    double min_mm;
+    double max_mm;
+    double speed_cap_mm_s;
+    double motor_deg_per_mm;
+};
+
 /* A lumped mass, rigid with DH frame `frame` (0..6), at p_FC (metres, in that
  * frame). */
 struct PointMass {
@@ -105,6 +116,8 @@ struct Model {
     std::array<DhRow, kNumJoints> dh;
     std::array<AngleMap, kNumJoints> angle_map;
     std::array<JointLimits, kNumJoints> limits;
+    /* The three fingers share one set of limits. */
+    FingerLimits finger;
     /* m0 (base), m1..m6 (the modules, one actuator each), mH (the hand). */
     std::array<PointMass, kNumMasses> masses;
     /* Gravity in the base frame (m/s^2); default (0, 0, -9.80665). */

@@ -103,6 +103,9 @@ START_TEST(model_has_seed_numbers)
     ck_assert_double_eq_tol(m.limits[2].max_deg, 341.0, 1e-12);
     ck_assert_double_eq_tol(m.limits[0].speed_cap_deg_s, 36.0, 1e-12);
     ck_assert_double_eq_tol(m.limits[5].speed_cap_deg_s, 48.0, 1e-12);
+    /* Fingers: 0..18.9 mm = 0..6800 deg; 30 mm/s is the seed's 10800 deg/s to 0.1 %. */
+    ck_assert_double_eq_tol(m.finger.max_mm * m.finger.motor_deg_per_mm, 6800.0, 1e-9);
+    ck_assert_double_eq_tol(m.finger.speed_cap_mm_s * m.finger.motor_deg_per_mm / 10800.0, 1.0, 1e-3);
 }
 END_TEST
 
