@@ -76,7 +76,7 @@ $(HOST_CTESTS): $(TBIN)/host/%: $(HOST_OBJ)/ctests/%.o $(KIN_LIB)
 
 # ---- LCM types (host/lcmtypes/*.lcm) ----------------------------------------
 # lcm-gen, liblcm and lcm.jar come from the `lcm` wheel in the project's venv
-# (site-packages/{bin,include,lib,share/java}). One run of lcm-gen writes all
+# (site-packages/{bin,include,lib,share/java}; variables of the top Makefile). One run of lcm-gen writes all
 # four languages under build/gen/lcmtypes/{c,cpp,python,java}; the Java
 # classes are compiled into build/gen/lcmtypes/jaco2_lcmtypes.jar for lcm-spy.
 # Generated code says "DO NOT MODIFY"; it is rebuilt, never edited.
@@ -85,11 +85,10 @@ $(HOST_CTESTS): $(TBIN)/host/%: $(HOST_OBJ)/ctests/%.o $(KIN_LIB)
 # -Wsign-conversion and -Wconversion (lcm-gen's code mixes int and size_t);
 # the generated C++ headers and LCM's own headers are included with -isystem,
 # so the code that includes them keeps every warning as an error.
-LCM_SITE     := $(firstword $(wildcard $(VENV)/lib/python3*/site-packages))
-LCM_GEN_BIN  := $(LCM_SITE)/bin/lcm-gen
-LCM_INC      := -isystem $(LCM_SITE)/include
-LCM_LIBS     := $(LCM_SITE)/lib/liblcm.a $(shell pkg-config --libs glib-2.0 2>/dev/null) -lpthread
-LCM_JAR      := $(LCM_SITE)/share/java/lcm.jar
+# LCM_SP, LCM_GEN and LCM_LIBS come from the top Makefile (the wheel's
+# site-packages). LCM's headers are included as system headers here.
+LCM_INC      := -isystem $(LCM_SP)/include
+LCM_JAR      := $(LCM_SP)/share/java/lcm.jar
 LCM_SRC      := $(wildcard host/lcmtypes/*.lcm)
 LCM_OUT      := $(GEN)/lcmtypes
 LCM_STAMP    := $(LCM_OUT)/.stamp
@@ -104,10 +103,10 @@ CFLAGS_LCMGEN := $(filter-out -Wconversion -Wsign-conversion,$(CFLAGS_FW))
 ALL_TARGETS  += $(LCM_C_LIB) $(LCM_TYPES_JAR)
 
 $(LCM_STAMP): $(LCM_SRC)
-	@test -x $(LCM_GEN_BIN) || { echo "no lcm-gen in $(VENV) (run make deps)" >&2; exit 1; }
+	@test -x "$(LCM_GEN)" || { echo "no lcm-gen in $(VENV) (run make deps)" >&2; exit 1; }
 	rm -rf $(LCM_OUT)/c $(LCM_OUT)/cpp $(LCM_OUT)/python $(LCM_OUT)/java
 	mkdir -p $(LCM_OUT)/c $(LCM_OUT)/cpp $(LCM_OUT)/python $(LCM_OUT)/java
-	$(LCM_GEN_BIN) -c --c-cpath $(LCM_OUT)/c --c-hpath $(LCM_OUT)/c \
+	$(LCM_GEN) -c --c-cpath $(LCM_OUT)/c --c-hpath $(LCM_OUT)/c \
 	  -x --cpp-std c++11 --cpp-hpath $(LCM_OUT)/cpp \
 	  -p --ppath $(LCM_OUT)/python -j --jpath $(LCM_OUT)/java $(LCM_SRC)
 	touch $@
