@@ -211,7 +211,7 @@ std::string gravity_json(const kin::Data &data)
 
 std::string accel_json(const kin::Data &data)
 {
-    std::string s = "{\"frame\": \"joint i reads in DH frame i-1 (z along joint i's axis)\", "
+    std::string s = "{\"frame\": \"actuator frame A of each joint (z along its positive axis)\", "
                     "\"accel_at_rest_m_s2\": [";
     for (std::size_t i = 0; i < kin::kNumJoints; ++i) {
         s += (i > 0 ? ", " : "") + vec3(data.accel_at_rest_m_s2[i]);

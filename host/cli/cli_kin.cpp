@@ -104,7 +104,8 @@ int cmd_accel(int argc, char **argv)
     JointArgs args;
     const int rc = prepare(argc, argv,
                            "Prints what each joint's accelerometer reads with the arm at rest\n"
-                           "(m/s^2; joint i reads in DH frame i-1, whose z is joint i's axis).",
+                           "(m/s^2, in each actuator's frame A: fixed to its housing, z along the joint's\n"
+                           "positive axis; docs/kinematics.md).",
                            false, model, data, args);
     if (rc >= 0) {
         return rc;

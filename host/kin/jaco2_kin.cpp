@@ -211,11 +211,22 @@ Eigen::Vector3d gravity_moment_B(const Model &model, const Data &data, std::size
     return M;
 }
 
+Eigen::Matrix3d actuator_rotation_B(const Model &model, const Data &data, std::size_t j)
+{
+    const double s = model.angle_map[j].sign;
+    const Eigen::Matrix3d R = data.X_Bi[j].linear();
+    Eigen::Matrix3d R_BA;
+    R_BA.col(0) = R.col(0);
+    R_BA.col(1) = s * R.col(1);
+    R_BA.col(2) = s * R.col(2);
+    return R_BA;
+}
+
 void accelerometers_at_rest(const Model &model, Data &data)
 {
     const Eigen::Vector3d f_B = -model.g_B_m_s2;
     for (std::size_t j = 0; j < kNumJoints; ++j) {
-        data.accel_at_rest_m_s2[j] = data.X_Bi[j].linear().transpose() * f_B;
+        data.accel_at_rest_m_s2[j] = actuator_rotation_B(model, data, j).transpose() * f_B;
     }
 }
 

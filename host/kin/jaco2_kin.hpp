@@ -140,8 +140,8 @@ struct Data {
      * must produce, in its own positive direction, to hold the pose still. */
     Vector6d tau_g_Nm;                         /* gravity_torques() */
     /* What joint i+1's accelerometer reads at rest (m/s^2): the specific
-     * force -g, expressed in DH frame i (the frame of the link that carries
-     * the joint's housing; its z axis is the joint's own axis). */
+     * force -g, expressed in the joint's actuator frame A (see
+     * actuator_rotation_B()). */
     std::array<Eigen::Vector3d, kNumJoints> accel_at_rest_m_s2; /* accelerometers_at_rest() */
 };
 
@@ -181,6 +181,15 @@ void gravity_torques(const Model &model, Data &data);
  * along the joint's axis is -tau_g(j); the rest bends the actuator (the
  * seed's "perpendicular torques"). Precondition: forward_kinematics(). */
 Eigen::Vector3d gravity_moment_B(const Model &model, const Data &data, std::size_t j);
+
+/* Orientation in B of the actuator frame A of joint j+1 (j = 0..5), the frame
+ * its accelerometer reads in (firmware/include/fw_accel.h): fixed to the
+ * actuator's housing, i.e. to link j (DH frame j), with z_A along the
+ * joint's axis pointing so that the joint's positive rotation is
+ * counter-clockwise about it (z_A = sign * z_j), x_A = x_j, y_A = z_A x x_A.
+ * So A = DH frame j for joints 2..6 and DH frame 0 turned by pi about x for
+ * joint 1 (Q1 = -q1 DH). Precondition: forward_kinematics(). */
+Eigen::Matrix3d actuator_rotation_B(const Model &model, const Data &data, std::size_t j);
 
 /* Fills data.accel_at_rest_m_s2 (arm at rest: the accelerometers see only
  * gravity). Precondition: forward_kinematics(). */

@@ -23,7 +23,8 @@ extern "C" {
  *   tau_g_Nm[6]                 torque each joint holds against gravity, in
  *                               its own positive direction;
  *   accel_m_s2[6][3]            what joint i's accelerometer reads at rest,
- *                               in DH frame i-1.
+ *                               in its actuator frame A (fw_accel.h;
+ *                               docs/kinematics.md).
  * Returns 0, or -1 if q_arm_rad is NULL or holds a non-finite angle (the
  * outputs are then untouched). */
 int jaco2_kin_at_rest(const double q_arm_rad[6], double p_BT_m[3], double quat_BT_xyzw[4],

@@ -67,7 +67,7 @@ check_json "gravity at DH-figure pose" 'near(d["tau_g_Nm"], [0, -9.6095, 0, 0, 0
   gravity --deg 180 270 90 180 180 0
 check_json "gravity free at torque-zero pose" 'max(abs(t) for t in d["tau_g_Nm"]) < 1e-9' \
   gravity --deg 37 180 180 0 0 180
-check_json "accel joint 1 reads +g" 'near(d["accel_at_rest_m_s2"][0], [0, 0, 9.80665], 1e-9)' \
+check_json "accel joint 1 reads -g (its z_A points down)" 'near(d["accel_at_rest_m_s2"][0], [0, 0, -9.80665], 1e-9) and near(d["accel_at_rest_m_s2"][3], [0, 0, 9.80665], 1e-9)' \
   accel --deg 180 270 90 180 180 0
 check_json "--ignore-limits computes anyway" 'len(d["position_m"]) == 3' \
   fk --deg 180 20 180 180 180 180 --ignore-limits

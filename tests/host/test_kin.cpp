@@ -505,13 +505,19 @@ START_TEST(accelerometers_read_gravity_up)
     for (int n = 0; n < 100; ++n) {
         Data d = fk_deg(m, random_pose_deg(rng));
         kin::accelerometers_at_rest(m, d);
-        /* Joint 1 sits in the base: always +g along z. */
-        assert_vec_near(d.accel_at_rest_m_s2[0], Eigen::Vector3d(0, 0, kin::kStandardGravity_m_s2),
+        kin::tool_jacobian(m, d);
+        /* Joint 1 sits in the base and turns positive about -z (Q1 = -q1):
+         * its z_A points down, so it always reads -g along z_A. */
+        assert_vec_near(d.accel_at_rest_m_s2[0], Eigen::Vector3d(0, 0, -kin::kStandardGravity_m_s2),
                         1e-12, "joint 1 accelerometer");
         for (std::size_t j = 0; j < kin::kNumJoints; ++j) {
+            const Eigen::Matrix3d R_BA = kin::actuator_rotation_B(m, d, j);
+            ck_assert_double_eq_tol(R_BA.determinant(), 1.0, 1e-12);
+            /* z_A is the joint's positive axis, the Jacobian's angular column. */
+            assert_vec_near(R_BA.col(2), d.J_BT.block<3, 1>(3, static_cast<Eigen::Index>(j)), 1e-12, "z_A");
             ck_assert_double_eq_tol(d.accel_at_rest_m_s2[j].norm(), kin::kStandardGravity_m_s2, 1e-12);
             /* Back in the base frame it points up. */
-            assert_vec_near(d.X_Bi[j].linear() * d.accel_at_rest_m_s2[j],
+            assert_vec_near(R_BA * d.accel_at_rest_m_s2[j],
                             Eigen::Vector3d(0, 0, kin::kStandardGravity_m_s2), 1e-12, "up");
         }
     }

@@ -23,7 +23,7 @@ START_TEST(dh_figure_pose)
     ck_assert(quat[3] >= 0.0);
     ck_assert_double_eq_tol(tau[1], -9.6095, 1e-4);
     ck_assert_double_eq_tol(tau[0], 0.0, 1e-12);
-    ck_assert_double_eq_tol(acc[0][2], 9.80665, 1e-12);
+    ck_assert_double_eq_tol(acc[0][2], -9.80665, 1e-12); /* joint 1's z_A points down */
     /* Frame 3's z points up at this pose (the forearm hangs along -z3). */
     ck_assert_double_eq_tol(acc[3][2], 9.80665, 1e-12);
 }
