@@ -136,8 +136,8 @@ bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs 
 
 std::string json_number(double v)
 {
-    if (v == 0.0) {
-        v = 0.0; /* no "-0" */
+    if (std::fabs(v) < 1e-12) {
+        v = 0.0; /* no "-0", no 6e-17 */
     }
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.12g", v);

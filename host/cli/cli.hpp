@@ -82,7 +82,9 @@ std::string gravity_json(const kin::Data &data);
  * (accelerometers_at_rest() done). */
 std::string accel_json(const kin::Data &data);
 
-/* One number as JSON: 12 significant digits, -0 printed as 0. */
+/* One number as JSON: 12 significant digits; a magnitude below 1e-12 (the
+ * rounding noise of the trigonometry, a picometre or a nano-degree here)
+ * and -0 print as 0. */
 std::string json_number(double v);
 
 /* The subcommands of this file set (cli_kin.cpp). */

@@ -130,6 +130,8 @@ END_TEST
 START_TEST(json_has_the_documented_fields)
 {
     ASSERT_STR(cli::json_number(-0.0), "0");
+    ASSERT_STR(cli::json_number(6.1e-17), "0");
+    ASSERT_STR(cli::json_number(-2e-12), "-2e-12");
     ASSERT_STR(cli::json_number(0.41), "0.41");
     ASSERT_STR(cli::json_number(-9.5), "-9.5");
     const kin::Model m = kin::make_model();
