@@ -31,10 +31,11 @@
  * positive direction. Angles are not wrapped: joints 1, 4, 5, 6 turn over
  * many turns (limits of +-10000 degrees) and trigonometry does not care.
  *
- * Cost: forward_kinematics() is 6 small 4x4 products (well under a
- * microsecond on a desktop core, see `make bench`); nothing allocates.
- * Thread safety: a Model is immutable and may be shared; a Data belongs to
- * one caller at a time.
+ * Cost: forward_kinematics() is 6 DH transforms and products, about 0.27 us
+ * at -O2 on this project's machine (1.2-1.3x faster than orocos KDL on the
+ * same chain; tool_jacobian() adds a few ns; `make bench`). Nothing
+ * allocates. Thread safety: treat a Model as constant after make_model() and
+ * share it freely; a Data belongs to one caller at a time.
  */
 #ifndef JACO2_KIN_HPP
 #define JACO2_KIN_HPP
