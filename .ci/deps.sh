@@ -11,7 +11,7 @@ DEB_PKGS=(
   libeigen3-dev liborocos-kdl-dev            # kinematics, and a peer to compare with
   libglib2.0-dev                             # LCM's C library needs glib
   can-utils iproute2 util-linux kmod         # candump/cansend, ip, unshare
-  qemu-system-x86 busybox-static cpio xz-utils zstd  # the vcan runner's guest
+  qemu-system-x86 busybox-static cpio xz-utils zstd binutils  # the vcan runner's guest (docs/vcan.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm  # Cortex-M4F build
   cppcheck clang-tidy valgrind               # lint, benchmarks
   python3 python3-venv                       # the project's virtualenv

@@ -29,13 +29,13 @@ options:
   --timeout S     stop after S seconds in all (default 600; boot included): status 124
   --env NAME      pass the caller's variable NAME to CMD (repeatable)
   --env NAME=VAL  set NAME=VAL for CMD (repeatable)
-  --route R       auto (default), native or qemu (also: VCAN_ROUTE=R)
+  --route R       auto (default), native or qemu (also: VCAN_FORCE_ROUTE=R)
   --keep          keep the run directory build/vcan-out/<id>/ (console log...)
   -h, --help      this text
 
 CMD gets VCAN_ROUTE, VCAN_KERNEL and VCAN_OUT (a writable directory of this run;
 with the qemu route the host's files are read-only, /tmp is a tmpfs).
-qemu route tuning: VCAN_MEM (MiB, default 1024), VCAN_SMP (default 2),
+qemu route tuning: VCAN_MEM (MiB, default 1024), VCAN_SMP (default 1),
 VCAN_BOOT_TIMEOUT (s, default 120), VCAN_KERNEL_PKG (default: what
 linux-image-amd64 depends on).
 
@@ -63,7 +63,7 @@ elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 
 # ---- arguments --------------------------------------------------------------
 TIMEOUT=600
-ROUTE=${VCAN_ROUTE:-auto}
+ROUTE=${VCAN_FORCE_ROUTE:-auto}
 KEEP=0
 ENV_NAMES=()
 ENV_SETS=()
@@ -93,7 +93,7 @@ done
 [[ $TIMEOUT =~ ^[0-9]+$ ]] && [ "$TIMEOUT" -gt 0 ] ||
 	{ echo "vcan: --timeout wants a whole number of seconds > 0, not '$TIMEOUT'" >&2; exit 2; }
 case $ROUTE in auto | native | qemu) ;; *)
-	echo "vcan: --route (or VCAN_ROUTE) is auto, native or qemu, not '$ROUTE'" >&2; exit 2 ;;
+	echo "vcan: --route (or VCAN_FORCE_ROUTE) is auto, native or qemu, not '$ROUTE'" >&2; exit 2 ;;
 esac
 for n in "${ENV_NAMES[@]}" "${ENV_SETS[@]%%=*}"; do
 	[[ $n =~ ^[A-Za-z_][A-Za-z0-9_]*$ ]] ||
@@ -255,7 +255,8 @@ ensure_initramfs() {
 	local kver key tmp m bb
 	kver=$(cat "$KDIR/version")
 	bb=$(command -v busybox) || die "busybox not found; install busybox-static (apt-get install busybox-static)"
-	file -L "$bb" 2>/dev/null | grep -q 'statically linked' ||
+	# The initramfs has no libraries: busybox must be the static build.
+	! readelf -l "$bb" 2>/dev/null | grep -q 'program interpreter' ||
 		die "$bb is not statically linked; install busybox-static (apt-get install busybox-static)"
 	key=$( {
 		cat "$HERE/guest-init.sh"
@@ -333,13 +334,13 @@ console_tail() {
 }
 
 run_qemu() {
-	local qemu t0 tboot tend kver out_fd status rc booted=0 limit
+	local qemu t0 tboot tend kver out_fd status rc booted=0 limit qrc=
 	qemu=$(command -v qemu-system-x86_64) ||
 		die "qemu-system-x86_64 not found; install it: apt-get install qemu-system-x86 (or run make deps)"
 	mkdir -p "$CACHE" "$OUTBASE" || die "cannot create $CACHE or $OUTBASE"
 	t0=$(now)
 	# One builder of the cache at a time; concurrent runs wait here.
-	exec 8>"$CACHE/.lock"
+	exec 8>>"$CACHE/.lock" || die "cannot write $CACHE/.lock (the cache must be writable)"
 	flock 8 || die "cannot lock $CACHE/.lock"
 	ensure_kernel
 	ensure_initramfs
@@ -357,8 +358,11 @@ run_qemu() {
 	: >"$RUN/status"
 	trap 'cleanup_qemu; echo "vcan: interrupted (run directory: $RUN)" >&2; exit 130' INT TERM HUP
 
-	"$qemu" -accel tcg -cpu "${VCAN_CPU:-max}" -m "${VCAN_MEM:-1024}" -smp "${VCAN_SMP:-2}" \
-		-bios /usr/share/qemu/qboot.rom -nographic -no-reboot -monitor none -serial "file:$RUN/console.log" -nic none \
+	# qboot (a minimal firmware) starts the kernel sooner than SeaBIOS.
+	local bios=()
+	[ -f /usr/share/qemu/qboot.rom ] && bios=(-bios /usr/share/qemu/qboot.rom)
+	"$qemu" -accel tcg -cpu max -m "${VCAN_MEM:-1024}" -smp "${VCAN_SMP:-1}" \
+		"${bios[@]}" -nographic -no-reboot -monitor none -serial "file:$RUN/console.log" -nic none \
 		-kernel "$kimg" -initrd "$INITRD" \
 		-append "console=ttyS0 $([ -n "${VCAN_DEBUG:-}" ] && echo "vcan.debug loglevel=7" || echo "quiet loglevel=1") panic=-1 rdinit=/init" \
 		-virtfs "local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap" \
@@ -395,6 +399,7 @@ run_qemu() {
 		cleanup_qemu
 	else
 		wait "$QPID"
+		qrc=$?
 		QPID=
 	fi
 	tend=$(now)
@@ -407,7 +412,11 @@ run_qemu() {
 	exec {out_fd}<&-
 	trap - INT TERM HUP
 
-	status=$(grep -m1 '^failed ' "$RUN/status" 2>/dev/null | cut -d' ' -f2-)
+	# Why the guest gave up: its status file, else its console.
+	status=$(grep -a -m1 '^failed ' "$RUN/status" 2>/dev/null | cut -d' ' -f2-)
+	[ -n "$status" ] || status=$(grep -a -m1 -o 'vcan-guest: FAILED: .*' "$RUN/console.log" 2>/dev/null |
+		sed 's/^vcan-guest: FAILED: //' | tr -d '\r')
+	[ -n "$status" ] || status=$(grep -a -m1 -o 'Kernel panic - .*' "$RUN/console.log" 2>/dev/null | tr -d '\r')
 	if [ "$booted" -eq 0 ]; then
 		if [ -n "$status" ]; then
 			echo "vcan: the guest did not boot: $status" >&2
@@ -416,7 +425,9 @@ run_qemu() {
 		elif [ "$why" = timeout ]; then
 			echo "vcan: the guest did not boot within --timeout $TIMEOUT s" >&2
 		else
-			echo "vcan: the guest stopped before it booted (qemu: $(tail -n 3 "$RUN/qemu.log" | tr '\n' ' '))" >&2
+			echo "vcan: the guest stopped before it booted (qemu exit status ${qrc:-?}; $(tail -n 3 "$RUN/qemu.log" | tr '\n' ' '))" >&2
+			[ -s "$RUN/console.log" ] ||
+				echo "  the guest's console stayed empty: the kernel did not start (memory: VCAN_MEM=${VCAN_MEM:-1024} MiB)" >&2
 		fi
 		console_tail
 		echo "vcan: run directory kept: $RUN (debugging: docs/vcan.md)" >&2
