@@ -26,7 +26,8 @@ route 224.0.0.0/4 (LCM), cwd the project's root; prints
 "@@ vcan: route=... kernel=..." first, then CMD's output; exits with CMD's status.
 
 options:
-  --timeout S     stop after S seconds in all (default 600; boot included): status 124
+  --timeout S     stop after S seconds (default 600; boot included, a first
+                  download not): status 124
   --env NAME      pass the caller's variable NAME to CMD (repeatable)
   --env NAME=VAL  set NAME=VAL for CMD (repeatable)
   --route R       auto (default), native or qemu (also: VCAN_FORCE_ROUTE=R)
@@ -58,8 +59,25 @@ die() {
 	exit "$RC_RUNNER"
 }
 
-now() { date +%s.%N; }
-elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
+# Time in microseconds, and a difference in seconds, without a process (the
+# wait loop below runs them several times a second).
+now() { echo "${EPOCHREALTIME//[.,]/}"; }
+elapsed() {
+	local d=$((($2 - $1) / 100000))
+	echo "$((d / 10)).$((d % 10))"
+}
+# A pause without a process: a read that times out on a pipe nobody writes.
+exec {PAUSE_FD}<> <(:)
+pause() { read -r -t "$1" -u "$PAUSE_FD" _ 2>/dev/null; }
+# The guest's line "booted <kernel>" in the status file, or nothing.
+booted_kernel() {
+	local w k
+	[ -s "$1" ] || return 1
+	while read -r w k _; do
+		[ "$w" = booted ] && { echo "$k"; return 0; }
+	done <"$1"
+	return 1
+}
 
 # ---- arguments --------------------------------------------------------------
 TIMEOUT=600
@@ -95,6 +113,10 @@ done
 case $ROUTE in auto | native | qemu) ;; *)
 	echo "vcan: --route (or VCAN_FORCE_ROUTE) is auto, native or qemu, not '$ROUTE'" >&2; exit 2 ;;
 esac
+for v in VCAN_MEM VCAN_SMP VCAN_BOOT_TIMEOUT; do
+	[ -z "${!v:-}" ] || [[ ${!v} =~ ^[1-9][0-9]*$ ]] ||
+		{ echo "vcan: $v wants a whole number > 0, not '${!v}'" >&2; exit 2; }
+done
 for n in "${ENV_NAMES[@]}" "${ENV_SETS[@]%%=*}"; do
 	[[ $n =~ ^[A-Za-z_][A-Za-z0-9_]*$ ]] ||
 		{ echo "vcan: --env wants NAME or NAME=VALUE, not '$n'" >&2; exit 2; }
@@ -204,7 +226,6 @@ ensure_kernel() {
 	if [ -z "$deb" ]; then
 		echo "vcan: downloading the guest kernel $pkg (once; kept in $CACHE)" >&2
 		if ! (cd "$CACHE" && apt-get download "$pkg") >"$CACHE/download.log" 2>&1; then
-			tail -n 5 "$CACHE/download.log" >&2
 			die "could not download the guest kernel $pkg (log: $CACHE/download.log).
   retry: (cd $CACHE && apt-get download $pkg)   then run this again"
 		fi
@@ -334,7 +355,7 @@ console_tail() {
 }
 
 run_qemu() {
-	local qemu t0 tboot tend kver out_fd status rc booted=0 limit qrc=
+	local qemu t0 tprep tboot tend kver out_fd status rc booted=0 limit qrc=
 	qemu=$(command -v qemu-system-x86_64) ||
 		die "qemu-system-x86_64 not found; install it: apt-get install qemu-system-x86 (or run make deps)"
 	mkdir -p "$CACHE" "$OUTBASE" || die "cannot create $CACHE or $OUTBASE"
@@ -346,6 +367,7 @@ run_qemu() {
 	ensure_initramfs
 	flock -u 8
 	exec 8>&-
+	tprep=$(now)
 	kver=$(cat "$KDIR/version")
 	local kimg=$KDIR/vmlinuz
 	[ -s "$KDIR/vmlinux" ] && kimg=$KDIR/vmlinux
@@ -372,28 +394,27 @@ run_qemu() {
 
 	exec {out_fd}<"$RUN/out.log"
 	local boot_limit=${VCAN_BOOT_TIMEOUT:-120}
-	limit=$(awk -v a="$t0" -v t="$TIMEOUT" 'BEGIN { printf "%.3f", a + t }')
-	local boot_deadline
-	boot_deadline=$(awk -v a="$t0" -v t="$boot_limit" 'BEGIN { printf "%.3f", a + t }')
+	limit=$((tprep + TIMEOUT * 1000000))
+	local boot_deadline=$((tprep + boot_limit * 1000000)) gk
 	local why=
 	while kill -0 "$QPID" 2>/dev/null; do
-		if [ "$booted" -eq 0 ] && grep -q '^booted ' "$RUN/status" 2>/dev/null; then
+		if [ "$booted" -eq 0 ] && gk=$(booted_kernel "$RUN/status"); then
 			booted=1
 			tboot=$(now)
-			echo "@@ vcan: route=qemu kernel=$(awk '$1 == "booted" { print $2; exit }' "$RUN/status")"
+			echo "@@ vcan: route=qemu kernel=$gk"
 		fi
 		[ "$booted" -eq 1 ] && cat <&"$out_fd"
 		local tn
 		tn=$(now)
-		if [ "$booted" -eq 0 ] && awk -v a="$tn" -v b="$boot_deadline" 'BEGIN { exit !(a > b) }'; then
+		if [ "$booted" -eq 0 ] && [ "$tn" -gt "$boot_deadline" ]; then
 			why=boot
 			break
 		fi
-		if awk -v a="$tn" -v b="$limit" 'BEGIN { exit !(a > b) }'; then
+		if [ "$tn" -gt "$limit" ]; then
 			why=timeout
 			break
 		fi
-		sleep 0.1
+		pause 0.1
 	done
 	if [ -n "$why" ]; then
 		cleanup_qemu
@@ -403,10 +424,10 @@ run_qemu() {
 		QPID=
 	fi
 	tend=$(now)
-	if [ "$booted" -eq 0 ] && grep -q '^booted ' "$RUN/status" 2>/dev/null; then
+	if [ "$booted" -eq 0 ] && gk=$(booted_kernel "$RUN/status"); then
 		booted=1
 		tboot=$tend
-		echo "@@ vcan: route=qemu kernel=$(awk '$1 == "booted" { print $2; exit }' "$RUN/status")"
+		echo "@@ vcan: route=qemu kernel=$gk"
 	fi
 	[ "$booted" -eq 1 ] && cat <&"$out_fd"
 	exec {out_fd}<&-
@@ -445,7 +466,7 @@ run_qemu() {
 	fi
 	rc=$(cat "$RUN/rc")
 	[[ $rc =~ ^[0-9]+$ ]] || die "the guest sent back a bad exit status '$rc' (run directory: $RUN)"
-	echo "vcan: route qemu, kernel $kver: boot $(elapsed "$t0" "$tboot") s, command $(elapsed "$tboot" "$tend") s, whole run $(elapsed "$t0" "$tend") s" >&2
+	echo "vcan: route qemu, kernel $kver: cache $(elapsed "$t0" "$tprep") s, boot $(elapsed "$tprep" "$tboot") s, command $(elapsed "$tboot" "$tend") s, whole run $(elapsed "$t0" "$tend") s" >&2
 	if [ "$KEEP" -eq 1 ] || [ "$rc" -ne 0 ]; then
 		echo "vcan: run directory kept: $RUN" >&2
 	else
