@@ -51,6 +51,26 @@ with can.Bus(interface="socketcan", channel="vcan1", fd=True) as bus:
            and msg.is_fd and msg.bitrate_switch and bytes(msg.data) == FD64[:48],
            "cansend of a CAN FD frame (48 bytes, BRS) -> python-can receives it", repr(msg))
 
+# Periodic sending: python-can's socketcan interface hands it to the kernel's
+# broadcast manager (can-bcm); another socket sees the frames come.
+with can.Bus(interface="socketcan", channel="vcan0",
+             can_filters=[{"can_id": 0x5C5, "can_mask": 0x7FF, "extended": False}]) as rx, \
+        can.Bus(interface="socketcan", channel="vcan0") as tx:
+    task = tx.send_periodic(can.Message(arbitration_id=0x5C5, is_extended_id=False,
+                                        data=b"\x01\x02\x03"), period=0.02)
+    seen = []
+    deadline = time.monotonic() + 10.0
+    while len(seen) < 3 and time.monotonic() < deadline:
+        msg = rx.recv(timeout=1.0)
+        if msg is not None:
+            seen.append(msg)
+    task.stop()
+    bcm = type(task).__module__ + "." + type(task).__name__
+    report(len(seen) == 3 and all(bytes(m.data) == b"\x01\x02\x03" for m in seen)
+           and "socketcan" in bcm,
+           "python-can send_periodic through can-bcm: 3 periodic frames seen",
+           f"{len(seen)} frames, task {bcm}")
+
 # LCM on lo: needs the multicast route; ttl=0 keeps it on this machine.
 got = []
 lc = lcm.LCM("udpm://239.255.76.67:7667?ttl=0")

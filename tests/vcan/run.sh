@@ -167,11 +167,11 @@ run_native() {
 # Modules, in load order: sharing the host's files (virtio, 9p), then CAN.
 MODULES=(virtio_ring virtio virtio_pci_legacy_dev virtio_pci_modern_dev virtio_pci
 	netfs fscache 9pnet 9pnet_virtio 9p
-	can can-raw can-dev vcan)
+	can can-raw can-bcm can-gw can-isotp can-dev vcan vxcan)
 # Where those modules live in the package (tar patterns).
 MODULE_DIRS=(kernel/drivers/virtio kernel/fs/netfs kernel/fs/fscache kernel/net/9p
 	kernel/fs/9p kernel/net/can kernel/drivers/net/can/vcan.ko
-	kernel/drivers/net/can/dev)
+	kernel/drivers/net/can/vxcan.ko kernel/drivers/net/can/dev)
 
 kernel_pkg_name() {
 	apt-cache depends linux-image-amd64 2>/dev/null |
@@ -199,30 +199,48 @@ extract_vmlinux() {
 	readelf -n "$out" 2>/dev/null | grep -q 'Unknown note type: (0x00000012)'
 }
 
+# Whether an unpacked kernel has every module of MODULES (the list may grow:
+# then the kernel is unpacked again from its .deb).
+has_modules() {
+	local m
+	for m in "${MODULES[@]}"; do
+		[ -f "$1/modules/$m.ko" ] || return 1
+	done
+}
+
 # Finds or fetches the kernel; sets KDIR (build/cache/vcan/kernel-<version>).
 ensure_kernel() {
-	local pkg deb tmp kver found m f
+	local pkg deb= tmp kver found kd m f
 	found=$(find "$CACHE" -maxdepth 2 -path "$CACHE/kernel-*/ready" 2>/dev/null | sort -V | tail -n 1)
 	if [ -z "${VCAN_KERNEL_PKG:-}" ] && [ -n "$found" ]; then
-		KDIR=$(dirname "$found")
-		return 0
+		kd=$(dirname "$found")
+		if has_modules "$kd"; then
+			KDIR=$kd
+			return 0
+		fi
+		# Unpacked before the module list grew: unpack its .deb again.
+		f=$(cat "$kd/package" 2>/dev/null)
+		[ -n "$f" ] && [ -f "$CACHE/$f" ] && deb=$CACHE/$f
 	fi
-	pkg=${VCAN_KERNEL_PKG:-$(kernel_pkg_name)}
-	if [ -z "$pkg" ]; then
-		# Fresh machine: the apt lists are empty.
-		[ "$(id -u)" -eq 0 ] ||
-			die "the apt lists know no linux-image-amd64; run as root: apt-get update   (then run this again)"
-		echo "vcan: apt-get update (to find Debian's kernel package)" >&2
-		apt-get update -qq >"$CACHE/apt-update.log" 2>&1 ||
-			die "apt-get update failed (log: $CACHE/apt-update.log); retry: apt-get update"
-		pkg=$(kernel_pkg_name)
-		[ -n "$pkg" ] || die "apt knows no linux-image-amd64 even after apt-get update; check /etc/apt/sources.list"
+	if [ -z "$deb" ]; then
+		pkg=${VCAN_KERNEL_PKG:-$(kernel_pkg_name)}
+		if [ -z "$pkg" ]; then
+			# Fresh machine: the apt lists are empty.
+			[ "$(id -u)" -eq 0 ] ||
+				die "the apt lists know no linux-image-amd64; run as root: apt-get update   (then run this again)"
+			echo "vcan: apt-get update (to find Debian's kernel package)" >&2
+			apt-get update -qq >"$CACHE/apt-update.log" 2>&1 ||
+				die "apt-get update failed (log: $CACHE/apt-update.log); retry: apt-get update"
+			pkg=$(kernel_pkg_name)
+			[ -n "$pkg" ] || die "apt knows no linux-image-amd64 even after apt-get update; check /etc/apt/sources.list"
+		fi
+		if [ -n "${VCAN_KERNEL_PKG:-}" ] && [ -f "$CACHE/kernel-${pkg#linux-image-}/ready" ] &&
+			has_modules "$CACHE/kernel-${pkg#linux-image-}"; then
+			KDIR=$CACHE/kernel-${pkg#linux-image-}
+			return 0
+		fi
+		deb=$(find "$CACHE" -maxdepth 1 -name "${pkg}_*.deb" 2>/dev/null | sort -V | tail -n 1)
 	fi
-	if [ -n "${VCAN_KERNEL_PKG:-}" ] && [ -f "$CACHE/kernel-${pkg#linux-image-}/ready" ]; then
-		KDIR=$CACHE/kernel-${pkg#linux-image-}
-		return 0
-	fi
-	deb=$(find "$CACHE" -maxdepth 1 -name "${pkg}_*.deb" 2>/dev/null | sort -V | tail -n 1)
 	if [ -z "$deb" ]; then
 		echo "vcan: downloading the guest kernel $pkg (once; kept in $CACHE)" >&2
 		if ! (cd "$CACHE" && apt-get download "$pkg") >"$CACHE/download.log" 2>&1; then

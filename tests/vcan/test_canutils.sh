@@ -177,7 +177,7 @@ fi
 
 # ---- the project's Python on the bus -------------------------------------------------
 if [ -x "$PY" ]; then
-	if dump_start "$work/py" vcan0 vcan1; then
+	if dump_start "$work/py" vcan0,5C5~7FF vcan1; then  # (not the periodic frames)
 		"$PY" tests/vcan/canutils_py.py >"$work/py.out" 2>&1
 		echo "py_rc=$?" >>"$work/py.out"
 		dump_stop "$work/py"
