@@ -74,6 +74,12 @@ mount -t sysfs sysfs "$NEW/sys" || fail "mount sysfs in the chroot"
 mount -t devtmpfs devtmpfs "$NEW/dev" || fail "mount devtmpfs in the chroot"
 mkdir -p "$NEW/dev/pts" "$NEW/dev/shm" 2>/dev/null
 mount -t devpts -o newinstance,ptmxmode=0666 devpts "$NEW/dev/pts" || fail "mount devpts in the chroot"
+# What udev would add: /dev/fd (bash's process substitution) and friends.
+ln -sf /proc/self/fd "$NEW/dev/fd"
+ln -sf /proc/self/fd/0 "$NEW/dev/stdin"
+ln -sf /proc/self/fd/1 "$NEW/dev/stdout"
+ln -sf /proc/self/fd/2 "$NEW/dev/stderr"
+ln -sf pts/ptmx "$NEW/dev/ptmx" 2>/dev/null
 mount -t tmpfs -o mode=1777 tmpfs "$NEW/dev/shm" || fail "mount /dev/shm in the chroot"
 for d in /tmp /run /var/tmp; do
 	if [ -d "$NEW$d" ]; then

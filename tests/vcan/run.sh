@@ -68,7 +68,8 @@ elapsed() {
 }
 # A pause without a process: a read that times out on a pipe nobody writes.
 exec {PAUSE_FD}<> <(:)
-pause() { read -r -t "$1" -u "$PAUSE_FD" _ 2>/dev/null; }
+# (no redirection here: a trap that runs while read waits would inherit it)
+pause() { read -r -t "$1" -u "$PAUSE_FD" _; }
 # The guest's line "booted <kernel>" in the status file, or nothing.
 booted_kernel() {
 	local w k
@@ -152,7 +153,7 @@ run_native() {
 	local envs=(VCAN_ROUTE=native "VCAN_KERNEL=$(uname -r)" "VCAN_OUT=$run" "VCAN_ROOT=$ROOT")
 	[ ${#ENV_SETS[@]} -gt 0 ] && envs+=("${ENV_SETS[@]}")
 	t0=$(now)
-	timeout -k 5 "$TIMEOUT" env "${envs[@]}" unshare -n -- bash -c "$NATIVE_SETUP" vcan-native "$@" </dev/null
+	timeout -k 5 "$TIMEOUT" env "${envs[@]}" unshare --net --pid --fork --kill-child --mount-proc -- bash -c "$NATIVE_SETUP" vcan-native "$@" </dev/null
 	rc=$?
 	t1=$(now)
 	if [ "$rc" -eq 124 ]; then
