@@ -65,9 +65,11 @@ mount -t 9p -o trans=virtio,version=9p2000.L,rw,msize=262144 vcanout "$OUT" ||
 OUT_MOUNTED=1
 step "9p mounted"
 [ -r "$OUT/guest.conf" ] || fail "no guest.conf in the run directory"
-# guest.conf sets RUN_DIR (the run directory's path on the host).
+# guest.conf sets RUN_DIR (the run directory's path on the host) and
+# PROJECT_ROOT.
 . "$OUT/guest.conf"
 [ -n "${RUN_DIR:-}" ] && [ -d "$NEW$RUN_DIR" ] || fail "run directory ${RUN_DIR:-?} not visible in the host's /"
+[ -n "${PROJECT_ROOT:-}" ] && [ -d "$NEW$PROJECT_ROOT" ] || fail "project ${PROJECT_ROOT:-?} not visible in the host's /"
 
 mount -t proc proc "$NEW/proc" || fail "mount proc in the chroot"
 mount -t sysfs sysfs "$NEW/sys" || fail "mount sysfs in the chroot"
@@ -82,9 +84,18 @@ ln -sf /proc/self/fd/2 "$NEW/dev/stderr"
 ln -sf pts/ptmx "$NEW/dev/ptmx" 2>/dev/null
 mount -t tmpfs -o mode=1777 tmpfs "$NEW/dev/shm" || fail "mount /dev/shm in the chroot"
 for d in /tmp /run /var/tmp; do
-	if [ -d "$NEW$d" ]; then
+	[ -d "$NEW$d" ] || continue
+	case $PROJECT_ROOT/ in
+	"$d"/*)
+		# The project lives under it (say /tmp/x): keep it visible on the tmpfs.
+		mkdir -p /keep
+		mount --bind "$NEW$PROJECT_ROOT" /keep || fail "bind $PROJECT_ROOT aside"
 		mount -t tmpfs -o mode=1777 tmpfs "$NEW$d" || fail "mount a tmpfs on $d"
-	fi
+		mkdir -p "$NEW$PROJECT_ROOT" && mount --move /keep "$NEW$PROJECT_ROOT" ||
+			fail "put $PROJECT_ROOT back on the tmpfs of $d"
+		;;
+	*) mount -t tmpfs -o mode=1777 tmpfs "$NEW$d" || fail "mount a tmpfs on $d" ;;
+	esac
 done
 mount --bind "$OUT" "$NEW$RUN_DIR" || fail "bind the run directory to $RUN_DIR"
 

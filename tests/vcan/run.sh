@@ -392,8 +392,10 @@ run_qemu() {
 	[ -s "$KDIR/vmlinux" ] && kimg=$KDIR/vmlinux
 
 	RUN=$(mktemp -d "$OUTBASE/$(date +%H%M%S).XXXXXX") || die "cannot create a run directory in $OUTBASE"
-	case $RUN in *[[:space:]]*) die "the project's path has white space ($RUN): the guest cannot use it" ;; esac
-	printf 'RUN_DIR=%s\n' "$RUN" >"$RUN/guest.conf"
+	# guest.conf is read by the guest's shell: plain path characters only.
+	[[ $RUN =~ ^[A-Za-z0-9_./+@,:=-]+$ ]] ||
+		die "the project's path ($ROOT) has characters the guest's set-up does not take (white space, quotes, \$ ...): move or link it to a plain path"
+	printf 'RUN_DIR=%s\nPROJECT_ROOT=%s\n' "$RUN" "$ROOT" >"$RUN/guest.conf"
 	write_cmd_script "$RUN" "$kver" "$@"
 	: >"$RUN/out.log"
 	: >"$RUN/status"
