@@ -6,8 +6,8 @@
 #   tests/vcan/run.sh [OPTIONS] [--] CMD [ARGS...]
 #
 # Two routes give the bus (docs/vcan.md tells the whole story):
-#   native  the host's kernel can create a vcan: CMD runs in a network
-#           namespace of its own (unshare -n), so runs never see each other.
+#   native  the host's kernel can create a vcan: CMD runs in network and PID
+#           namespaces of its own (unshare), so runs never see each other.
 #   qemu    it cannot (no CAN in the kernel): Debian's own kernel boots under
 #           qemu (TCG) with the host's / shared read-only over 9p, loads the
 #           CAN modules and runs CMD in a chroot of the host's files.
@@ -38,7 +38,8 @@ CMD gets VCAN_ROUTE, VCAN_KERNEL and VCAN_OUT (a writable directory of this run;
 with the qemu route the host's files are read-only, /tmp is a tmpfs).
 qemu route tuning: VCAN_MEM (MiB, default 1024), VCAN_SMP (default 1),
 VCAN_BOOT_TIMEOUT (s, default 120), VCAN_KERNEL_PKG (default: what
-linux-image-amd64 depends on).
+linux-image-amd64 depends on), VCAN_DEBUG=1 (kernel messages and the guest's
+steps in build/vcan-out/<id>/console.log; with --keep). See docs/vcan.md.
 
 examples:
   tests/vcan/run.sh build/tests/test_vcan
@@ -133,16 +134,15 @@ native_possible() {
 }
 
 # The bus set-up inside the namespace (same as the qemu guest's).
-NATIVE_SETUP='set -e
-ip link set lo up
-ip route add 224.0.0.0/4 dev lo
+NATIVE_SETUP='fail() { echo "vcan: native route: $* failed" >&2; exit 125; }
+ip link set lo up || fail "ip link set lo up"
+ip route add 224.0.0.0/4 dev lo || fail "ip route add 224.0.0.0/4 dev lo"
 for i in vcan0 vcan1; do
-	ip link add dev "$i" type vcan
-	ip link set "$i" mtu 72
-	ip link set "$i" up
+	ip link add dev "$i" type vcan || fail "ip link add dev $i type vcan"
+	ip link set "$i" mtu 72 || fail "ip link set $i mtu 72"
+	ip link set "$i" up || fail "ip link set $i up"
 done
-set +e
-cd "$VCAN_ROOT" || exit 125
+cd "$VCAN_ROOT" || fail "cd $VCAN_ROOT"
 exec "$@"'
 
 run_native() {
@@ -160,7 +160,11 @@ run_native() {
 		echo "vcan: timed out after $TIMEOUT s: $1 did not finish (route native)" >&2
 	fi
 	echo "vcan: route native, whole run $(elapsed "$t0" "$t1") s" >&2
-	[ "$KEEP" -eq 1 ] && echo "vcan: run directory kept: $run" >&2 || rm -rf "$run"
+	if [ "$KEEP" -eq 1 ] || [ "$rc" -ne 0 ]; then
+		echo "vcan: run directory kept: $run" >&2
+	else
+		rm -rf "$run"
+	fi
 	exit "$rc"
 }
 
