@@ -19,7 +19,7 @@
  * Optional functions (NULL = not fitted): temperature_read, accel_read,
  * torque_read, can_send, can_receive, time_us, critical_enter/exit,
  * nvm_read/nvm_write. Without a temperature sensor the thermal model runs
- * on its own from FW_THERMAL ambient (see fw_thermal.h); without an
+ * on its own from the configured ambient (fw_thermal_params_t); without an
  * accelerometer or torque sensor those readings stay 0 and the related
  * commands are refused with FW_ERR_NO_HAL.
  *
