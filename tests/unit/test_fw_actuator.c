@@ -871,6 +871,103 @@ START_TEST(test_disable_turns_output_off)
 }
 END_TEST
 
+/* ---- invariants under random commands ------------------------------------ */
+
+static uint32_t rnd_state;
+static uint32_t rnd(void)
+{
+    rnd_state = rnd_state * 1664525u + 1013904223u;
+    return rnd_state >> 8;
+}
+static int32_t rnd_range(int32_t lo, int32_t hi)
+{
+    return lo + (int32_t)(rnd() % (uint32_t)(hi - lo + 1));
+}
+
+/* Random targets, limits, caps, enables, resets, faults injected: whatever
+ * the sequence, the current sent never exceeds the effective cap (nor the
+ * type's), the reference never leaves the limits it had when inside, the
+ * output is never on with a fault latched, and every refusal is one of the
+ * enum's codes. */
+START_TEST(test_random_commands_keep_invariants)
+{
+    const uint8_t node = (uint8_t)(1 + _i % 9);
+    rnd_state = 12345u + (uint32_t)_i;
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, node);
+    const fw_type_params_t *tp = fw_config_type_params(cfg.type);
+    const int32_t start = (cfg.pos_min_mdeg / 2 + cfg.pos_max_mdeg / 2);
+    setup_node(node, start, true);
+    unsigned enabled_ticks = 0;
+    unsigned moving_ticks = 0;
+    for (unsigned k = 0; k < SEC(6); k++) {
+        const uint32_t r = rnd() % 1000u;
+        fw_err_t e = FW_OK;
+        int32_t mn;
+        int32_t mx;
+        fw_actuator_pos_limits(&act, &mn, &mx);
+        const int32_t span = mx - mn;
+        if (r < 20) {
+            e = fw_actuator_set_target(&act, rnd_range(mn - span / 4, mx + span / 4), fk.now_us);
+        } else if (r < 23) {
+            const int32_t a = rnd_range(cfg.pos_min_mdeg, cfg.pos_max_mdeg);
+            const int32_t b = rnd_range(cfg.pos_min_mdeg, cfg.pos_max_mdeg);
+            e = fw_actuator_set_pos_limits(&act, a < b ? a : b, a < b ? b : a);
+        } else if (r < 26) {
+            e = fw_actuator_set_speed_cap(&act, rnd_range(-10, tp->speed_cap_mdeg_s + 10));
+        } else if (r < 29) {
+            e = fw_actuator_set_current_cap(&act, rnd_range(-10, tp->current_cap_mA + 10));
+        } else if (r < 31) {
+            e = fw_actuator_set_accel_limit(&act, rnd_range(0, tp->accel_max_mdeg_s2 + 1));
+        } else if (r < 36) {
+            (void)fw_actuator_fault_reset(&act);
+            e = fw_actuator_enable(&act, fk.now_us);
+        } else if (r < 37) {
+            fw_actuator_disable(&act);
+        } else if (r < 40) {
+            fw_actuator_stop(&act);
+        } else if (r < 41) {
+            e = fw_actuator_zero_torque(&act);
+        } else if (r < 42) {
+            fk.temp_dC = (int16_t)rnd_range(200, 810);
+        } else if (r < 44) {
+            fk.enc_rc = (rnd() % 4u) == 0u ? FW_ERR_HAL : FW_OK;
+        } else if (r < 45) {
+            fk.plant.load_mdeg_s2 = (double)rnd_range(-2000000, 2000000) * tp->speed_cap_mdeg_s / 36000.0;
+        } else if (r < 46) {
+            e = fw_actuator_set_cmd_timeout(&act, (uint32_t)rnd_range(0, 300000), fk.now_us);
+        }
+        ck_assert_int_le(e, 0);
+        ck_assert_int_ge(e, FW_ERR_SENSOR);
+        ck_assert_str_ne(fw_err_str(e), "FW_ERR_?");
+
+        const bool inside_before = !fw_limits_outside(&act.limits, fw_actuator_reference_mdeg(&act));
+        fw_actuator_pos_limits(&act, &mn, &mx);
+        fk.max_abs_out_mA = 0;
+        fake_hal_step(&fk, &act);
+        ck_assert_int_le(fk.max_abs_out_mA, tp->current_cap_mA);
+        ck_assert_int_le(absi(fw_actuator_current_cmd_mA(&act)), fw_actuator_current_cap_mA(&act));
+        ck_assert_int_le(fw_actuator_current_cap_mA(&act), fw_actuator_derated_cap_mA(&act));
+        if (fw_actuator_faults(&act) != 0u) {
+            ck_assert(!fk.out_enabled);
+            ck_assert_int_eq(fk.out_mA, 0);
+            ck_assert(!fw_actuator_is_enabled(&act));
+        }
+        if (fw_actuator_is_enabled(&act) && inside_before) {
+            ck_assert_int_ge(fw_actuator_reference_mdeg(&act), mn);
+            ck_assert_int_le(fw_actuator_reference_mdeg(&act), mx);
+        }
+        ck_assert_int_le(absi(fw_actuator_ref_velocity_mdeg_s(&act)), tp->speed_cap_mdeg_s);
+        enabled_ticks += fw_actuator_is_enabled(&act) ? 1u : 0u;
+        moving_ticks += fw_actuator_ref_velocity_mdeg_s(&act) != 0 ? 1u : 0u;
+    }
+    /* the sequence did exercise the drive: it moved, and it refused things */
+    ck_assert_uint_gt(enabled_ticks, SEC(0.5));
+    ck_assert_uint_gt(moving_ticks, SEC(0.2));
+    ck_assert_uint_gt(fw_actuator_counters(&act)->refusals, 0);
+}
+END_TEST
+
 static Suite *fw_actuator_suite(void)
 {
     Suite *s = suite_create("fw_actuator");
@@ -919,6 +1016,10 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_nine_instances_independent);
     tcase_add_test(tc, test_disable_turns_output_off);
     suite_add_tcase(s, tc);
+    TCase *tr = tcase_create("random");
+    tcase_set_timeout(tr, 120);
+    tcase_add_loop_test(tr, test_random_commands_keep_invariants, 0, 18);
+    suite_add_tcase(s, tr);
     return s;
 }
 
