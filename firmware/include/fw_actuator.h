@@ -185,7 +185,9 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us);
 /* New position target (mdeg). Refreshes the command timeout. A target beyond
  * a limit is accepted and clipped (the actuator goes to the limit, stops
  * there, FW_LIMIT_POS_MIN/MAX). Refused: FW_ERR_FAULT while a fault is
- * latched, FW_ERR_AWAY when outside the range and leading further away. */
+ * latched, FW_ERR_AWAY when outside the range and leading further away.
+ * While disabled the target is stored, but fw_actuator_enable() replaces it
+ * with the measured position (the drive never jumps when powered). */
 fw_err_t fw_actuator_set_target(fw_actuator_t *act, int32_t target_mdeg, uint32_t now_us);
 
 /* "Still alive" from the master without a new target (refreshes the

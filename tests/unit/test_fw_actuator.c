@@ -432,7 +432,7 @@ START_TEST(test_over_temp_fault_latches_and_needs_cooling)
 }
 END_TEST
 
-START_TEST(test_i2r_heating_reaches_fault)
+START_TEST(test_i2r_heating_derates_before_fault)
 {
     /* the model alone (sensor at 60 degC) heats the winding under a held
      * stall current: derating must bring the current down before 80 degC */
@@ -992,7 +992,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_joint_stall_against_obstacle);
     tcase_add_test(tc, test_derating_lowers_cap);
     tcase_add_test(tc, test_over_temp_fault_latches_and_needs_cooling);
-    tcase_add_test(tc, test_i2r_heating_reaches_fault);
+    tcase_add_test(tc, test_i2r_heating_derates_before_fault);
     tcase_add_test(tc, test_thermal_params_safe_bounds);
     tcase_add_test(tc, test_following_error_faults);
     tcase_add_test(tc, test_backdriven_faults_following);
