@@ -87,7 +87,10 @@ typedef struct fw_hal {
 
     /* Raw accelerometer counts of the chip's three axes, in the chip's own
      * axis order and sign; the core maps them into the actuator frame with
-     * the calibration (fw_accel.h). Full scale is +-32767 counts. */
+     * the calibration (fw_accel.h). Full scale is +-32767 counts. Called
+     * every tick: return the latest sample; a sensor whose output rate is
+     * below the tick rate repeats samples, which count toward "stuck"
+     * (FW_CFG_ACCEL_STUCK_SAMPLES ticks, 1 s by default). */
     fw_err_t (*accel_read)(void *ctx, int16_t raw[3]);
 
     /* Output torque measured by the actuator's torque sensor in mNm, before

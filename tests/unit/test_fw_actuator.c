@@ -2,6 +2,7 @@
  * test_fw_actuator.c -- the actuator's rules end to end, closed loop on the
  * reference plant of each type (tests/unit/support/plant.c).
  */
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -968,6 +969,25 @@ START_TEST(test_random_commands_keep_invariants)
 }
 END_TEST
 
+/* ---- broken contracts are assertions (trap) ------------------------------- */
+
+START_TEST(test_init_without_encoder_traps)
+{
+    fake_hal_init(&fk, 0);
+    fw_hal_t h = fake_hal_table(&fk, true);
+    h.encoder_read = NULL; /* a mandatory HAL function missing */
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, 1);
+    (void)fw_actuator_init(&act, &cfg, &h, 0);
+}
+END_TEST
+
+START_TEST(test_null_instance_traps)
+{
+    fw_actuator_tick(NULL, 0);
+}
+END_TEST
+
 static Suite *fw_actuator_suite(void)
 {
     Suite *s = suite_create("fw_actuator");
@@ -1016,6 +1036,10 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_nine_instances_independent);
     tcase_add_test(tc, test_disable_turns_output_off);
     suite_add_tcase(s, tc);
+    TCase *ta = tcase_create("contracts");
+    tcase_add_test_raise_signal(ta, test_init_without_encoder_traps, SIGILL);
+    tcase_add_test_raise_signal(ta, test_null_instance_traps, SIGILL);
+    suite_add_tcase(s, ta);
     TCase *tr = tcase_create("random");
     tcase_set_timeout(tr, 120);
     tcase_add_loop_test(tr, test_random_commands_keep_invariants, 0, 18);
