@@ -9,7 +9,7 @@
 /* nominal control period */
 #define DT_S (1.0f / (float)FW_CFG_TICK_HZ)
 /* cut-off of the velocity estimate (Hz) */
-#define VEL_LPF_HZ 200.0f
+#define VEL_LPF_HZ 100.0f
 /* cut-off of the slow estimate used to tell "still" and "stalled" */
 #define VEL_SLOW_LPF_HZ 10.0f
 /* longest step the thermal model takes at once (a late tick) */

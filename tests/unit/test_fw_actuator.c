@@ -226,6 +226,52 @@ START_TEST(test_limits_narrow_never_widen_past_seed)
 }
 END_TEST
 
+START_TEST(test_narrowed_while_disabled_outside_only_moves_back)
+{
+    setup_node(1, 50000, true);
+    fw_actuator_disable(&act);
+    /* disabled, a range that excludes where the joint is, is accepted */
+    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, -20000, 20000), FW_OK);
+    fake_hal_step(&fk, &act);
+    ck_assert(fw_actuator_limits(&act) & FW_LIMIT_OUTSIDE);
+    ck_assert_int_eq(fw_actuator_enable(&act, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(&act, 60000, fk.now_us), FW_ERR_AWAY);
+    ck_assert_int_eq(fw_actuator_set_target(&act, 0, fk.now_us), FW_OK);
+    int32_t prev = fw_actuator_reference_mdeg(&act);
+    for (unsigned k = 0; k < SEC(3); k++) {
+        fake_hal_step(&fk, &act);
+        ck_assert_int_le(fw_actuator_reference_mdeg(&act), prev);
+        prev = fw_actuator_reference_mdeg(&act);
+    }
+    ck_assert_int_le(absi(fw_actuator_position_mdeg(&act)), 10);
+    ck_assert_uint_eq(fw_actuator_limits(&act) & FW_LIMIT_OUTSIDE, 0);
+}
+END_TEST
+
+START_TEST(test_thermal_model_without_sensor)
+{
+    /* no temperature sensor: the model runs on the configured ambient */
+    fake_hal_init(&fk, 0);
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, 1);
+    cfg.thermal.tau_ms = 1000;
+    cfg.thermal.rise_dC_per_A2 = 200;
+    fake_hal_plant(&fk, cfg.type, 0);
+    fk.plant.wall_on = true;
+    fk.plant.wall_mdeg = 1000.0;
+    const fw_hal_t h = fake_hal_table(&fk, false);
+    ck_assert_int_eq(fw_actuator_init(&act, &cfg, &h, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_enable(&act, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_temperature_dC(&act), 250);
+    fw_actuator_set_target(&act, 50000, fk.now_us);
+    fake_hal_run(&fk, &act, SEC(5));
+    /* 1.5 A held: 45 degC of rise over 25 degC ambient */
+    ck_assert_int_gt(fw_actuator_winding_temp_dC(&act), 250 + 400);
+    ck_assert_int_lt(fw_actuator_winding_temp_dC(&act), 250 + 460);
+    ck_assert_int_eq(fw_actuator_faults(&act), 0);
+}
+END_TEST
+
 START_TEST(test_narrow_in_motion_refused_when_it_cannot_stop)
 {
     setup_node(1, 0, true);
@@ -1004,6 +1050,8 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_powered_up_outside_only_moves_back);
     tcase_add_test(tc, test_limits_narrow_never_widen_past_seed);
     tcase_add_test(tc, test_narrow_in_motion_refused_when_it_cannot_stop);
+    tcase_add_test(tc, test_narrowed_while_disabled_outside_only_moves_back);
+    tcase_add_test(tc, test_thermal_model_without_sensor);
     tcase_add_test(tc, test_speed_cap_big);
     tcase_add_test(tc, test_speed_cap_small);
     tcase_add_test(tc, test_speed_cap_finger_30mm_s);
