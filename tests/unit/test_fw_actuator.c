@@ -1034,6 +1034,31 @@ START_TEST(test_null_instance_traps)
 }
 END_TEST
 
+START_TEST(test_hal_call_pattern)
+{
+    /* one output_set per tick, the power stage switched only on changes,
+     * one encoder read per tick */
+    setup_node(4, 0, true);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    const unsigned set0 = fk.n_output_set;
+    const unsigned enc0 = fk.n_encoder_reads;
+    const unsigned off0 = fk.n_enable_off;
+    fw_actuator_set_target(&act, 20000, fk.now_us);
+    fake_hal_run(&fk, &act, 500);
+    ck_assert_uint_eq(fk.n_output_set - set0, 500);
+    ck_assert_uint_eq(fk.n_encoder_reads - enc0, 500);
+    ck_assert_uint_eq(fk.n_accel_reads, 500);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    ck_assert_uint_eq(fk.n_enable_off, off0);
+    fw_actuator_disable(&act);
+    ck_assert_uint_eq(fk.n_enable_off, off0 + 1);
+    fake_hal_run(&fk, &act, 100);
+    ck_assert_uint_eq(fk.n_enable_off, off0 + 1);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    ck_assert_int_eq(fk.out_mA, 0);
+}
+END_TEST
+
 static Suite *fw_actuator_suite(void)
 {
     Suite *s = suite_create("fw_actuator");
@@ -1083,6 +1108,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_calib_save_load_round_trip);
     tcase_add_test(tc, test_nine_instances_independent);
     tcase_add_test(tc, test_disable_turns_output_off);
+    tcase_add_test(tc, test_hal_call_pattern);
     suite_add_tcase(s, tc);
     TCase *ta = tcase_create("contracts");
     tcase_add_test_raise_signal(ta, test_init_without_encoder_traps, SIGILL);
