@@ -21,7 +21,8 @@
  *
  * Time: now_us is a free-running uint32 microsecond counter that wraps at
  * 2^32 (71.6 min); the core only ever uses differences (now - then, modulo
- * 2^32), so every interval below 35 minutes is measured correctly. Ticks
+ * 2^32), so every interval below 35 minutes is measured correctly; now_us
+ * must not go backwards (pass one clock to every call). Ticks
  * are expected every FW_CFG_TICK_US; the control loop uses that nominal
  * period, the thermal model and the timeouts use the measured one.
  *
