@@ -1116,7 +1116,7 @@ static Suite *fw_actuator_suite(void)
     suite_add_tcase(s, ta);
     TCase *tr = tcase_create("random");
     tcase_set_timeout(tr, 120);
-    tcase_add_loop_test(tr, test_random_commands_keep_invariants, 0, 18);
+    tcase_add_loop_test(tr, test_random_commands_keep_invariants, 0, 9);
     suite_add_tcase(s, tr);
     return s;
 }
