@@ -21,7 +21,8 @@
  *
  * Time: now_us is a free-running uint32 microsecond counter that wraps at
  * 2^32 (71.6 min); the core only ever uses differences (now - then, modulo
- * 2^32), so every interval below 35 minutes is measured correctly. Ticks
+ * 2^32), so every interval below 35 minutes is measured correctly; now_us
+ * must not go backwards (pass one clock to every call). Ticks
  * are expected every FW_CFG_TICK_US; the control loop uses that nominal
  * period, the thermal model and the timeouts use the measured one.
  *
@@ -185,7 +186,9 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us);
 /* New position target (mdeg). Refreshes the command timeout. A target beyond
  * a limit is accepted and clipped (the actuator goes to the limit, stops
  * there, FW_LIMIT_POS_MIN/MAX). Refused: FW_ERR_FAULT while a fault is
- * latched, FW_ERR_AWAY when outside the range and leading further away. */
+ * latched, FW_ERR_AWAY when outside the range and leading further away.
+ * While disabled the target is stored, but fw_actuator_enable() replaces it
+ * with the measured position (the drive never jumps when powered). */
 fw_err_t fw_actuator_set_target(fw_actuator_t *act, int32_t target_mdeg, uint32_t now_us);
 
 /* "Still alive" from the master without a new target (refreshes the

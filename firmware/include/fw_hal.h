@@ -19,7 +19,7 @@
  * Optional functions (NULL = not fitted): temperature_read, accel_read,
  * torque_read, can_send, can_receive, time_us, critical_enter/exit,
  * nvm_read/nvm_write. Without a temperature sensor the thermal model runs
- * on its own from FW_THERMAL ambient (see fw_thermal.h); without an
+ * on its own from the configured ambient (fw_thermal_params_t); without an
  * accelerometer or torque sensor those readings stay 0 and the related
  * commands are refused with FW_ERR_NO_HAL.
  *
@@ -87,7 +87,10 @@ typedef struct fw_hal {
 
     /* Raw accelerometer counts of the chip's three axes, in the chip's own
      * axis order and sign; the core maps them into the actuator frame with
-     * the calibration (fw_accel.h). Full scale is +-32767 counts. */
+     * the calibration (fw_accel.h). Full scale is +-32767 counts. Called
+     * every tick: return the latest sample; a sensor whose output rate is
+     * below the tick rate repeats samples, which count toward "stuck"
+     * (FW_CFG_ACCEL_STUCK_SAMPLES ticks, 1 s by default). */
     fw_err_t (*accel_read)(void *ctx, int16_t raw[3]);
 
     /* Output torque measured by the actuator's torque sensor in mNm, before
