@@ -43,17 +43,9 @@ START_TEST(same_frames_gravity_accelerometers_energy)
             /* the host gives the holding torque dV/dQ, the simulator the
              * generalised force of gravity -dV/dQ */
             e_tau = std::fmax(e_tau, std::fabs(d.tau_g_Nm[static_cast<Eigen::Index>(i)] + s.gravity_Nm[i]));
-            /* the same specific force in the base: the host expresses it
-             * in DH frame i-1, the simulator in the firmware's actuator
-             * frame (which differs for joint 1 only, z down) */
-            double ra[3][3];
-            sp_arm_actuator_rot(&m, &s, static_cast<unsigned>(i), ra);
-            const Eigen::Vector3d f_host = d.X_Bi[i].linear() * d.accel_at_rest_m_s2[i];
-            for (int r = 0; r < 3; r++) {
-                double f_sim = ra[r][0] * s.accel_m_s2[i][0] + ra[r][1] * s.accel_m_s2[i][1] +
-                               ra[r][2] * s.accel_m_s2[i][2];
-                e_acc = std::fmax(e_acc, std::fabs(f_host[r] - f_sim));
-            }
+            /* both in the firmware's actuator frame A_i (joint 1: z down) */
+            for (int c = 0; c < 3; c++)
+                e_acc = std::fmax(e_acc, std::fabs(d.accel_at_rest_m_s2[i][c] - s.accel_m_s2[i][c]));
         }
         e_v = std::fmax(e_v, std::fabs(kin::potential_energy_J(mk, d) - s.potential_J));
     }
