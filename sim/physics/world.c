@@ -3,6 +3,7 @@
  */
 #include "world.h"
 
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
@@ -57,7 +58,7 @@ sp_err_t sp_world_set_external(sp_world_t *w, unsigned joint, double torque_Nm)
         return SP_ERR_NULL;
     if (joint < 1u || joint > SP_ARM_JOINTS)
         return SP_ERR_RANGE;
-    if (torque_Nm != torque_Nm || torque_Nm - torque_Nm != 0.0)
+    if (!isfinite(torque_Nm))
         return SP_ERR_NOT_FINITE;
     w->external_Nm[joint - 1u] = torque_Nm;
     (void)sp_plant_set_load(&w->plant[joint - 1u], w->arm.inertia_kgm2[joint - 1u],
