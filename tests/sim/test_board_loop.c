@@ -266,6 +266,29 @@ START_TEST(torque_zero_at_seed_pose_then_gravity_reads)
 }
 END_TEST
 
+START_TEST(move_past_joint2_limit_stops_at_limit)
+{
+    /* target 330 deg on joint 2 (seed: 50..310): the firmware clips it,
+     * the arm stops at 310 deg, short of the mechanical stop at 315 */
+    rig_start(RESET);
+    fw_actuator_t *a = &R.act[1];
+    ck_assert_int_eq(fw_actuator_set_target(a, 330000, R.now_us), FW_OK);
+    sp_plant_t *pl = sp_world_plant(&R.world, 2);
+    double xmax = 0.0;
+    for (int k = 0; k < TICKS(6.0); k++) {
+        rig_tick();
+        if (pl->pos_rad > xmax)
+            xmax = pl->pos_rad;
+    }
+    check_no_faults();
+    ck_assert_double_eq_tol(pl->pos_rad / DEG, 310.0, 0.2);
+    ck_assert(xmax / DEG < 310.5);
+    ck_assert(!sp_plant_at_stop(pl));
+    ck_assert(fw_actuator_limits(a) & FW_LIMIT_POS_MAX);
+    ck_assert(fabs(R.world.arm.gravity_Nm[1]) > 5.0); /* held against gravity there */
+}
+END_TEST
+
 static Suite *board_loop_suite(void)
 {
     Suite *s = suite_create("board_loop");
@@ -279,6 +302,7 @@ static Suite *board_loop_suite(void)
     tcase_add_test(c, joint_pushed_beyond_its_strength_stays_at_current_cap);
     tcase_add_test(c, stalled_finger_heats_into_derating);
     tcase_add_test(c, torque_zero_at_seed_pose_then_gravity_reads);
+    tcase_add_test(c, move_past_joint2_limit_stops_at_limit);
     suite_add_tcase(s, c);
     return s;
 }
