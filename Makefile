@@ -30,7 +30,9 @@ SAN          := -fsanitize=address,undefined -fno-sanitize-recover=all \
 # Control rate of the firmware core (ticks per second), set per build.
 FW_TICK_HZ   ?= 1000
 
-CFLAGS_FW    := -std=c11 $(WARN) -g -O1 $(SAN) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+# Floating-point contraction is off on every target, so that the host build
+# and the Cortex-M4F build of the core compute bit-identical results.
+CFLAGS_FW    := -std=c11 $(WARN) -g -O1 $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
                 -Ifirmware/include -I$(GEN)
 CXXFLAGS_HOST := -std=c++17 $(WARN) -g -O1 $(SAN)
 LDFLAGS_SAN  := $(SAN)

@@ -11,7 +11,7 @@ FW_GEN   ?=
 
 ALL_TARGETS += $(FW_LIB)
 
-$(OBJ)/fw/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN)
+$(OBJ)/fw/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_FW) -Ifirmware/core -c $< -o $@
 
@@ -24,22 +24,27 @@ $(FW_LIB): $(FW_OBJ)
 ARM_CC     := arm-none-eabi-gcc
 ARM_SIZE   := arm-none-eabi-size
 ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections \
+ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -ffp-contract=off \
               $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core -I$(GEN)
 ARM        := $(BUILD)/arm
 ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC))
 ARM_BOARD  := firmware/boards/qemu-mps2
-ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c)
-ARM_BOBJ   := $(patsubst $(ARM_BOARD)/%.c,$(ARM)/board/%.o,$(ARM_BSRC))
+# The board, and the core's scenario its main runs (firmware/selftest).
+ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c
+ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf
 
-$(ARM)/obj/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN)
+$(ARM)/obj/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 
 $(ARM)/board/%.o: $(ARM_BOARD)/%.c $(wildcard firmware/include/*.h) $(FW_GEN)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
+
+$(ARM)/board/%.o: firmware/selftest/%.c $(wildcard firmware/include/*.h firmware/selftest/*.h) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
 
 $(ARM)/libfwcore.a: $(ARM_OBJ)
 	@mkdir -p $(@D)

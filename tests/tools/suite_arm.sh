@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Suite "firmware_arm": the Cortex-M4F build of the firmware core.
 #  1. its footprint, and no heap functions in the image (tests/tools/arm_size.sh);
-#  2. the image runs under qemu-system-arm (mps2-an386) and its own checks pass.
+#  2. the image runs under qemu-system-arm (mps2-an386): the core's scenario
+#     (firmware/selftest) breaks no rule on the Cortex-M4F;
+#  3. the host build of the same scenario prints the same lines, bit for bit
+#     (same positions, currents and per-tick output hashes).
 set -u
 cd "$(dirname "$0")/../.."
 ARM=build/arm
@@ -20,6 +23,14 @@ if [ $rc -eq 0 ]; then
 else
   fail=$((fail + 1)); echo "FAIL: the qemu image exited with status $rc"
 fi
-echo "@@ $(echo "$out" | grep -m1 -E 'checks|FPU' || echo 'no output from the image')"
+host=$(build/tests/fw_scenario_host 2>&1); hrc=$?
+arm_lines=$(echo "$out" | grep '^node ')
+if [ $hrc -eq 0 ] && [ -n "$arm_lines" ] && [ "$arm_lines" = "$host" ]; then
+  pass=$((pass + 1))
+  echo "@@ the core's scenario: $(echo "$arm_lines" | wc -l) actuators, Cortex-M4F (qemu) and host x86-64 agree bit for bit"
+else
+  fail=$((fail + 1)); echo "FAIL: the host build and the Cortex-M4F build disagree (host exit $hrc):"
+  diff <(echo "$host") <(echo "$arm_lines")
+fi
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -1,0 +1,211 @@
+/* fw_scenario.c -- see fw_scenario.h. */
+#include "fw_scenario.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "fw_actuator.h"
+
+/* A rigid load on a motor: current -> torque -> acceleration, viscous
+ * friction; the same float operations on every target (the build turns off
+ * floating-point contraction, so no target fuses a multiply-add). */
+typedef struct plant {
+    float pos_mdeg;
+    float vel_mdeg_s;
+    int32_t cmd_mA;
+    bool on;
+    float accel_per_mA; /* mdeg/s^2 per mA */
+    float damping;      /* 1/s */
+    uint32_t noise;     /* LCG state: 1 LSB of accelerometer noise, as a real chip has */
+} plant_t;
+
+static fw_err_t p_encoder(void *ctx, int32_t *pos_mdeg)
+{
+    const plant_t *p = ctx;
+    *pos_mdeg = (int32_t)p->pos_mdeg;
+    return FW_OK;
+}
+
+static fw_err_t p_current(void *ctx, int32_t *mA)
+{
+    const plant_t *p = ctx;
+    *mA = p->on ? p->cmd_mA : 0;
+    return FW_OK;
+}
+
+static fw_err_t p_temperature(void *ctx, int16_t *dC)
+{
+    (void)ctx;
+    *dC = 300; /* 30.0 degC */
+    return FW_OK;
+}
+
+static fw_err_t p_accel(void *ctx, int16_t raw[3])
+{
+    plant_t *p = ctx;
+    for (unsigned k = 0; k < 3u; k++) {
+        p->noise = p->noise * 1664525u + 1013904223u;
+        raw[k] = (int16_t)((p->noise >> 30) & 1u); /* 0 or 1 LSB */
+    }
+    raw[2] = (int16_t)(raw[2] + 16384); /* 1 g at +-2 g full scale */
+    return FW_OK;
+}
+
+static fw_err_t p_torque(void *ctx, int32_t *mNm)
+{
+    (void)ctx;
+    *mNm = 120;
+    return FW_OK;
+}
+
+static void p_output(void *ctx, int32_t mA)
+{
+    plant_t *p = ctx;
+    p->cmd_mA = mA;
+}
+
+static void p_enable(void *ctx, bool on)
+{
+    plant_t *p = ctx;
+    p->on = on;
+}
+
+static void plant_step(plant_t *p, float dt_s)
+{
+    float cmd = p->on ? (float)p->cmd_mA : 0.0f;
+    float acc = cmd * p->accel_per_mA - p->damping * p->vel_mdeg_s;
+    p->vel_mdeg_s += acc * dt_s;
+    p->pos_mdeg += p->vel_mdeg_s * dt_s;
+}
+
+static uint32_t fnv1a(uint32_t h, int32_t v)
+{
+    uint32_t u = (uint32_t)v;
+    for (unsigned i = 0; i < 4u; i++) {
+        h ^= (u >> (8u * i)) & 0xFFu;
+        h *= 16777619u;
+    }
+    return h;
+}
+
+/* Appends text or a decimal number to a line buffer (no C library). */
+typedef struct line {
+    char buf[160];
+    size_t n;
+} line_t;
+
+static void put_s(line_t *l, const char *s)
+{
+    while (*s != '\0' && l->n + 1u < sizeof l->buf) {
+        l->buf[l->n++] = *s++;
+    }
+    l->buf[l->n] = '\0';
+}
+
+static void put_u(line_t *l, uint32_t v, unsigned base)
+{
+    char tmp[12];
+    unsigned k = 0;
+    do {
+        uint32_t d = v % base;
+        tmp[k++] = (char)(d < 10u ? '0' + d : 'a' + (d - 10u));
+        v /= base;
+    } while (v != 0u && k < sizeof tmp);
+    while (k > 0u && l->n + 1u < sizeof l->buf) {
+        l->buf[l->n++] = tmp[--k];
+    }
+    l->buf[l->n] = '\0';
+}
+
+static void put_i(line_t *l, int32_t v)
+{
+    if (v < 0) {
+        put_s(l, "-");
+        put_u(l, 0u - (uint32_t)v, 10u);
+    } else {
+        put_u(l, (uint32_t)v, 10u);
+    }
+}
+
+int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
+{
+    int broken = 0;
+    const float dt_s = 1.0f / (float)FW_CFG_TICK_HZ;
+    for (uint8_t node = 1; node <= 9u; node++) {
+        fw_actuator_cfg_t cfg;
+        (void)fw_actuator_config_default(&cfg, node);
+        bool finger = node >= 7u;
+        /* The reference plants the core's default gains are tuned on
+         * (docs/firmware.md): 1000 / 1500 / 300000 mdeg/s^2 per mA, 0.2 s. */
+        plant_t plant = {
+            .pos_mdeg = finger ? 1000000.0f : 180000.0f,
+            .accel_per_mA = finger ? 300000.0f : (node <= 3u ? 1000.0f : 1500.0f),
+            .damping = 5.0f,
+            .noise = node,
+        };
+        fw_hal_t hal = {
+            .ctx = &plant,
+            .encoder_read = p_encoder,
+            .current_read = p_current,
+            .temperature_read = p_temperature,
+            .accel_read = p_accel,
+            .torque_read = p_torque,
+            .output_set = p_output,
+            .output_enable = p_enable,
+        };
+        fw_actuator_t act;
+        uint32_t now = 1000u;
+        line_t l = {.n = 0};
+        if (fw_actuator_init(&act, &cfg, &hal, now) != FW_OK || fw_actuator_enable(&act, now) != FW_OK) {
+            put_s(&l, "node ");
+            put_u(&l, node, 10u);
+            put_s(&l, ": init/enable refused");
+            emit(user, l.buf);
+            broken++;
+            continue;
+        }
+        int32_t lo = 0, hi = 0;
+        fw_actuator_pos_limits(&act, &lo, &hi);
+        /* Past the upper limit (joints with +-10000 deg: 90 deg up). */
+        int32_t far = hi < 10000000 ? hi + 20000 : 270000;
+        int32_t back = finger ? 2000000 : 150000;
+        uint32_t h = 2166136261u;
+        int32_t peak_speed = 0, peak_current = 0;
+        bool outside = false;
+        for (uint32_t t = 0; t < ticks; t++) {
+            if (t % 100u == 0u) {
+                (void)fw_actuator_set_target(&act, t < (ticks * 2u) / 3u ? far : back, now);
+            }
+            fw_actuator_tick(&act, now);
+            plant_step(&plant, dt_s);
+            now += 1000000u / FW_CFG_TICK_HZ;
+            int32_t pos = fw_actuator_position_mdeg(&act);
+            int32_t v = fw_actuator_ref_velocity_mdeg_s(&act);
+            int32_t i = fw_actuator_current_cmd_mA(&act);
+            h = fnv1a(fnv1a(h, pos), i);
+            peak_speed = v < 0 ? (-v > peak_speed ? -v : peak_speed) : (v > peak_speed ? v : peak_speed);
+            peak_current = i < 0 ? (-i > peak_current ? -i : peak_current) : (i > peak_current ? i : peak_current);
+            outside = outside || pos < lo - 500 || pos > hi + 500;
+        }
+        bool ok = !outside && peak_speed <= fw_actuator_speed_cap_mdeg_s(&act) &&
+                  peak_current <= cfg.current_cap_mA && fw_actuator_faults(&act) == 0u;
+        broken += ok ? 0 : 1;
+        put_s(&l, "node ");
+        put_u(&l, node, 10u);
+        put_s(&l, ": pos_mdeg=");
+        put_i(&l, fw_actuator_position_mdeg(&act));
+        put_s(&l, " peak_speed_mdeg_s=");
+        put_i(&l, peak_speed);
+        put_s(&l, " peak_current_mA=");
+        put_i(&l, peak_current);
+        put_s(&l, " limits=0x");
+        put_u(&l, fw_actuator_limits(&act), 16u);
+        put_s(&l, " faults=0x");
+        put_u(&l, fw_actuator_faults(&act), 16u);
+        put_s(&l, " hash=");
+        put_u(&l, h, 16u);
+        put_s(&l, ok ? " ok" : " BROKEN");
+        emit(user, l.buf);
+    }
+    return broken;
+}
