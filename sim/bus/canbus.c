@@ -1,0 +1,589 @@
+/*
+ * canbus.c -- the frame transport: SocketCAN raw sockets and the simulated
+ * bus's Unix socket behind one API (canbus.h).
+ */
+#include "canbus.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <net/if.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+#include <linux/can/raw.h>
+
+#include "canbits.h"
+#include "simbus_proto.h"
+
+#define WELCOME_TIMEOUT_MS 5000
+#define CTL_TIMEOUT_MS 10000
+
+struct canbus {
+    enum canbus_kind kind;
+    int fd;
+    int fd_capable;
+    int lockstep_bus;
+    enum canbus_lockstep ls;
+    uint32_t epoch;
+    uint32_t client_id;
+    uint64_t time_ns;
+    char spec[CANBUS_PATH_MAX + 16];
+    char err[256];
+};
+
+static void seterr(char *err, size_t errlen, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void seterr(char *err, size_t errlen, const char *fmt, ...)
+{
+    if (!err || errlen == 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, errlen, fmt, ap);
+    va_end(ap);
+}
+
+static uint64_t realtime_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+static uint64_t mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u;
+}
+
+int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
+                      size_t errlen)
+{
+    static const char expect[] = "expected socketcan:IFNAME or sim:PATH";
+    memset(out, 0, sizeof(*out));
+    if (!spec || !*spec) {
+        seterr(err, errlen, "empty bus spec: %s", expect);
+        return -EINVAL;
+    }
+    const char *colon = strchr(spec, ':');
+    if (!colon) {
+        seterr(err, errlen, "bad bus spec '%s': %s", spec, expect);
+        return -EINVAL;
+    }
+    size_t klen = (size_t)(colon - spec);
+    const char *rest = colon + 1;
+    size_t rlen = strlen(rest);
+    if (klen == 9 && strncmp(spec, "socketcan", 9) == 0) {
+        if (rlen == 0) {
+            seterr(err, errlen, "bad bus spec '%s': missing interface name after 'socketcan:'", spec);
+            return -EINVAL;
+        }
+        if (rlen >= CANBUS_IFNAME_MAX) {
+            seterr(err, errlen, "bad bus spec '%s': interface name is %zu characters, at most %d allowed",
+                   spec, rlen, CANBUS_IFNAME_MAX - 1);
+            return -EINVAL;
+        }
+        for (size_t i = 0; i < rlen; i++) {
+            unsigned char c = (unsigned char)rest[i];
+            if (c <= ' ' || c == '/' || c == ':' || c >= 0x7F) {
+                seterr(err, errlen, "bad bus spec '%s': character '%c' not allowed in an interface name",
+                       spec, c > ' ' && c < 0x7F ? c : '?');
+                return -EINVAL;
+            }
+        }
+        out->kind = CANBUS_SOCKETCAN;
+    } else if (klen == 3 && strncmp(spec, "sim", 3) == 0) {
+        if (rlen == 0) {
+            seterr(err, errlen, "bad bus spec '%s': missing socket path after 'sim:'", spec);
+            return -EINVAL;
+        }
+        if (rlen >= CANBUS_PATH_MAX) {
+            seterr(err, errlen, "bad bus spec '%s': socket path is %zu bytes, at most %d allowed",
+                   spec, rlen, CANBUS_PATH_MAX - 1);
+            return -EINVAL;
+        }
+        out->kind = CANBUS_SIM;
+    } else {
+        seterr(err, errlen, "bad bus spec '%s': unknown transport '%.*s' (%s)", spec,
+               (int)klen, spec, expect);
+        return -EINVAL;
+    }
+    memcpy(out->target, rest, rlen + 1);
+    return 0;
+}
+
+int canbus_check_frame(const void *frame, size_t size, int fd_capable,
+                       char *err, size_t errlen)
+{
+    struct canbits bits;
+    const struct canfd_frame *f = frame;
+    if (!frame) {
+        seterr(err, errlen, "no frame");
+        return -EINVAL;
+    }
+    if (size == CAN_MTU) {
+        if (f->len > CAN_MAX_DLEN) {
+            seterr(err, errlen, "classic frame with %u data bytes (at most 8)", f->len);
+            return -EINVAL;
+        }
+    } else if (size == CANFD_MTU) {
+        if (!fd_capable) {
+            seterr(err, errlen, "CAN FD frame on a bus without CAN FD");
+            return -EINVAL;
+        }
+        if (f->len > CANFD_MAX_DLEN) {
+            seterr(err, errlen, "CAN FD frame with %u data bytes (at most 64)", f->len);
+            return -EINVAL;
+        }
+        if (canbits_fd_dlc(f->len) < 0) {
+            seterr(err, errlen, "CAN FD frame with %u data bytes: not a DLC length (0-8, 12, 16, 20, 24, 32, 48, 64)",
+                   f->len);
+            return -EINVAL;
+        }
+        if (f->can_id & CAN_RTR_FLAG) {
+            seterr(err, errlen, "CAN FD has no remote frames");
+            return -EINVAL;
+        }
+    } else {
+        seterr(err, errlen, "frame size %zu: expected %d (can_frame) or %d (canfd_frame)",
+               size, (int)CAN_MTU, (int)CANFD_MTU);
+        return -EINVAL;
+    }
+    if (f->can_id & CAN_ERR_FLAG) {
+        seterr(err, errlen, "error frames cannot be sent");
+        return -EINVAL;
+    }
+    if (!(f->can_id & CAN_EFF_FLAG) && (f->can_id & CAN_EFF_MASK) > CAN_SFF_MASK) {
+        seterr(err, errlen, "identifier 0x%X needs the extended format (CAN_EFF_FLAG)",
+               f->can_id & CAN_EFF_MASK);
+        return -EINVAL;
+    }
+    if (canbits_frame(f, size == CANFD_MTU, &bits) != 0) {
+        seterr(err, errlen, "frame cannot be sent");
+        return -EINVAL;
+    }
+    return 0;
+}
+
+/* ---- SocketCAN --------------------------------------------------------- */
+
+static int open_socketcan(struct canbus *b, const char *ifname,
+                          const struct canbus_opts *o, char *err, size_t errlen)
+{
+    int s = socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+    if (s < 0) {
+        int e = errno;
+        seterr(err, errlen, "socketcan:%s: socket(PF_CAN): %s%s", ifname, strerror(e),
+               e == EAFNOSUPPORT ? " (this kernel has no SocketCAN; use sim:PATH, "
+                                   "or tests/vcan/run.sh for a vcan)" : "");
+        return -e;
+    }
+    unsigned idx = if_nametoindex(ifname);
+    if (idx == 0) {
+        int e = errno;
+        if (e == ENODEV || e == ENXIO)
+            seterr(err, errlen, "socketcan:%s: no such interface (%s)", ifname, strerror(e));
+        else
+            seterr(err, errlen, "socketcan:%s: if_nametoindex: %s", ifname, strerror(e));
+        close(s);
+        return -e;
+    }
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof(ifr));
+    strncpy(ifr.ifr_name, ifname, IFNAMSIZ - 1);
+    int fdcap = 0;
+    if (ioctl(s, SIOCGIFMTU, &ifr) == 0 && ifr.ifr_mtu == CANFD_MTU && !o->no_fd) {
+        int one = 1;
+        if (setsockopt(s, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &one, sizeof(one)) == 0)
+            fdcap = 1;
+    }
+    if (o->recv_own) {
+        int one = 1;
+        setsockopt(s, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &one, sizeof(one));
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof(addr));
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)idx;
+    if (bind(s, (struct sockaddr *)&addr, sizeof(addr)) < 0) {
+        int e = errno;
+        seterr(err, errlen, "socketcan:%s: bind: %s", ifname, strerror(e));
+        close(s);
+        return -e;
+    }
+    b->fd = s;
+    b->fd_capable = fdcap;
+    return 0;
+}
+
+/* ---- simulated bus ------------------------------------------------------ */
+
+static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
+                    uint64_t t, const void *payload, size_t len)
+{
+    uint8_t buf[SBP_MSG_MAX];
+    struct sbp_hdr h;
+    if (len > SBP_TEXT_MAX)
+        return -EMSGSIZE;
+    memset(&h, 0, sizeof(h));
+    h.type = type;
+    h.flags = flags;
+    h.len = (uint16_t)len;
+    h.epoch = epoch;
+    h.time_ns = t;
+    memcpy(buf, &h, sizeof(h));
+    if (len)
+        memcpy(buf + sizeof(h), payload, len);
+    for (;;) {
+        ssize_t r = send(fd, buf, sizeof(h) + len, MSG_NOSIGNAL);
+        if (r >= 0)
+            return 0;
+        if (errno != EINTR)
+            return -errno;
+    }
+}
+
+/* Reads one message within timeout_ms (-1 forever). >0 size, 0 timeout. */
+static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
+{
+    struct pollfd p = {.fd = fd, .events = POLLIN};
+    for (;;) {
+        int r = poll(&p, 1, timeout_ms);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0)
+            return -errno;
+        if (r == 0)
+            return 0;
+        ssize_t n = recv(fd, buf, cap, 0);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0)
+            return -errno;
+        if (n == 0)
+            return -EPIPE;
+        if ((size_t)n < sizeof(struct sbp_hdr))
+            return -EPROTO;
+        return (int)n;
+    }
+}
+
+static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
+                       struct sbp_welcome *w, char *err, size_t errlen)
+{
+    int s = socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+    if (s < 0) {
+        int e = errno;
+        seterr(err, errlen, "sim:%s: socket(AF_UNIX): %s", path, strerror(e));
+        return -e;
+    }
+    struct sockaddr_un a;
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    strncpy(a.sun_path, path, sizeof(a.sun_path) - 1);
+    if (connect(s, (struct sockaddr *)&a, sizeof(a)) < 0) {
+        int e = errno;
+        seterr(err, errlen, "sim:%s: connect: %s%s", path, strerror(e),
+               (e == ENOENT || e == ECONNREFUSED) ? " (is jaco2-bus running there?)" : "");
+        close(s);
+        return -e;
+    }
+    struct sbp_hello h;
+    memset(&h, 0, sizeof(h));
+    h.version = SBP_VERSION;
+    h.role = role;
+    h.lockstep = (uint32_t)o->lockstep;
+    h.recv_own = o->recv_own ? 1u : 0u;
+    if (o->name && *o->name)
+        strncpy(h.name, o->name, sizeof(h.name) - 1);
+    else
+        snprintf(h.name, sizeof(h.name), "pid%ld", (long)getpid());
+    int r = send_msg(s, SBP_HELLO, 0, 0, 0, &h, sizeof(h));
+    if (r < 0) {
+        seterr(err, errlen, "sim:%s: send: %s", path, strerror(-r));
+        close(s);
+        return r;
+    }
+    uint8_t buf[SBP_MSG_MAX];
+    uint64_t deadline = mono_ms() + WELCOME_TIMEOUT_MS;
+    for (;;) {
+        uint64_t now = mono_ms();
+        int left = now >= deadline ? 0 : (int)(deadline - now);
+        r = recv_msg(s, buf, sizeof(buf), left);
+        if (r == 0) {
+            seterr(err, errlen, "sim:%s: no answer from the bus within %d s", path,
+                   WELCOME_TIMEOUT_MS / 1000);
+            close(s);
+            return -ETIMEDOUT;
+        }
+        if (r < 0) {
+            seterr(err, errlen, "sim:%s: %s", path,
+                   r == -EPIPE ? "the bus closed the connection" : strerror(-r));
+            close(s);
+            return r;
+        }
+        struct sbp_hdr hd;
+        memcpy(&hd, buf, sizeof(hd));
+        if (hd.type == SBP_ERROR) {
+            seterr(err, errlen, "sim:%s: refused: %.*s", path, (int)hd.len,
+                   (const char *)buf + sizeof(hd));
+            close(s);
+            return -ECONNREFUSED;
+        }
+        if (hd.type == SBP_WELCOME && hd.len >= sizeof(*w)) {
+            memcpy(w, buf + sizeof(hd), sizeof(*w));
+            return s;
+        }
+    }
+}
+
+canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
+                      char *err, size_t errlen)
+{
+    struct canbus_spec sp;
+    struct canbus_opts o;
+    memset(&o, 0, sizeof(o));
+    if (opts)
+        o = *opts;
+    if (canbus_spec_parse(spec, &sp, err, errlen) != 0)
+        return NULL;
+    if (o.name && strlen(o.name) >= CANBUS_NAME_MAX) {
+        seterr(err, errlen, "%s: client name '%s' too long (at most %d characters)", spec,
+               o.name, CANBUS_NAME_MAX - 1);
+        return NULL;
+    }
+    struct canbus *b = calloc(1, sizeof(*b));
+    if (!b) {
+        seterr(err, errlen, "%s: out of memory", spec);
+        return NULL;
+    }
+    b->kind = sp.kind;
+    b->fd = -1;
+    snprintf(b->spec, sizeof(b->spec), "%s", spec);
+    if (sp.kind == CANBUS_SOCKETCAN) {
+        if (open_socketcan(b, sp.target, &o, err, errlen) != 0) {
+            free(b);
+            return NULL;
+        }
+        return b;
+    }
+    struct sbp_welcome w;
+    int s = sim_connect(sp.target, SBP_ROLE_NODE, &o, &w, err, errlen);
+    if (s < 0) {
+        free(b);
+        return NULL;
+    }
+    if (w.version != SBP_VERSION) {
+        seterr(err, errlen, "%s: bus speaks protocol version %u, this client %u", spec,
+               w.version, SBP_VERSION);
+        close(s);
+        free(b);
+        return NULL;
+    }
+    b->fd = s;
+    b->fd_capable = w.fd != 0;
+    b->lockstep_bus = w.lockstep != 0;
+    b->ls = o.lockstep;
+    b->client_id = w.client_id;
+    b->time_ns = w.time_ns;
+    return b;
+}
+
+void canbus_close(canbus_t *bus)
+{
+    if (!bus)
+        return;
+    if (bus->fd >= 0)
+        close(bus->fd);
+    free(bus);
+}
+
+int canbus_fd(const canbus_t *bus) { return bus->fd; }
+int canbus_fd_capable(const canbus_t *bus) { return bus->fd_capable; }
+enum canbus_kind canbus_kind(const canbus_t *bus) { return bus->kind; }
+int canbus_is_lockstep(const canbus_t *bus) { return bus->lockstep_bus; }
+uint32_t canbus_client_id(const canbus_t *bus) { return bus->client_id; }
+const char *canbus_error(const canbus_t *bus) { return bus->err; }
+
+uint64_t canbus_time_ns(const canbus_t *bus)
+{
+    if (bus->kind == CANBUS_SIM && bus->lockstep_bus)
+        return bus->time_ns;
+    return realtime_ns();
+}
+
+int canbus_send(canbus_t *bus, const void *frame, size_t size)
+{
+    char why[160];
+    if (canbus_check_frame(frame, size, bus->fd_capable, why, sizeof(why)) != 0) {
+        seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, why);
+        return -EINVAL;
+    }
+    if (bus->kind == CANBUS_SOCKETCAN) {
+        for (;;) {
+            ssize_t r = write(bus->fd, frame, size);
+            if (r == (ssize_t)size)
+                return 0;
+            if (r < 0 && errno == EINTR)
+                continue;
+            int e = r < 0 ? errno : EIO;
+            seterr(bus->err, sizeof(bus->err), "%s: write: %s", bus->spec, strerror(e));
+            return -e;
+        }
+    }
+    struct canfd_frame f;
+    memset(&f, 0, sizeof(f));
+    memcpy(&f, frame, size);
+    int r = send_msg(bus->fd, SBP_FRAME, size == CANFD_MTU ? SBP_F_FD : 0, bus->epoch,
+                     0, &f, size);
+    if (r < 0)
+        seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
+    return r;
+}
+
+int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
+                struct canbus_meta *meta)
+{
+    if (bus->kind == CANBUS_SOCKETCAN) {
+        struct pollfd p = {.fd = bus->fd, .events = POLLIN};
+        for (;;) {
+            int r = poll(&p, 1, timeout_ms);
+            if (r < 0 && errno == EINTR)
+                continue;
+            if (r < 0) {
+                int e = errno;
+                seterr(bus->err, sizeof(bus->err), "%s: poll: %s", bus->spec, strerror(e));
+                return -e;
+            }
+            if (r == 0)
+                return 0;
+            memset(out, 0, sizeof(*out));
+            ssize_t n = read(bus->fd, out, sizeof(*out));
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n < 0) {
+                int e = errno;
+                seterr(bus->err, sizeof(bus->err), "%s: read: %s", bus->spec, strerror(e));
+                return -e;
+            }
+            if (n != CAN_MTU && n != CANFD_MTU) {
+                seterr(bus->err, sizeof(bus->err), "%s: read: incomplete frame (%zd bytes)",
+                       bus->spec, n);
+                return -EPROTO;
+            }
+            if (meta) {
+                meta->time_ns = realtime_ns();
+                meta->from = 0;
+            }
+            return (int)n;
+        }
+    }
+    uint8_t buf[SBP_MSG_MAX];
+    uint64_t deadline = timeout_ms < 0 ? 0 : mono_ms() + (uint64_t)timeout_ms;
+    for (;;) {
+        int left = -1;
+        if (timeout_ms >= 0) {
+            uint64_t now = mono_ms();
+            left = now >= deadline ? 0 : (int)(deadline - now);
+        }
+        int r = recv_msg(bus->fd, buf, sizeof(buf), left);
+        if (r == 0)
+            return 0;
+        if (r < 0) {
+            seterr(bus->err, sizeof(bus->err), "%s: %s", bus->spec,
+                   r == -EPIPE ? "the bus went away" : strerror(-r));
+            return r;
+        }
+        struct sbp_hdr h;
+        memcpy(&h, buf, sizeof(h));
+        if (h.epoch > bus->epoch)
+            bus->epoch = h.epoch;
+        if (h.type == SBP_FRAME) {
+            size_t size = (h.flags & SBP_F_FD) ? CANFD_MTU : CAN_MTU;
+            if (h.len != size)
+                continue;
+            memset(out, 0, sizeof(*out));
+            memcpy(out, buf + sizeof(h), size);
+            if (bus->lockstep_bus)
+                bus->time_ns = h.time_ns;
+            if (meta) {
+                meta->time_ns = h.time_ns;
+                meta->from = h.from;
+            }
+            return (int)size;
+        }
+        if (h.type == SBP_TICK) {
+            bus->time_ns = h.time_ns;
+            if (meta) {
+                meta->time_ns = h.time_ns;
+                meta->from = 0;
+            }
+            return CANBUS_TICK;
+        }
+        if (h.type == SBP_ERROR) {
+            seterr(bus->err, sizeof(bus->err), "%s: the bus refused: %.*s", bus->spec,
+                   (int)h.len, (const char *)buf + sizeof(h));
+            continue;
+        }
+    }
+}
+
+int canbus_done(canbus_t *bus, uint64_t until_ns)
+{
+    if (bus->kind != CANBUS_SIM || !bus->lockstep_bus || bus->ls == CANBUS_LS_NONE)
+        return 0;
+    int r = send_msg(bus->fd, SBP_DONE, 0, bus->epoch, until_ns, NULL, 0);
+    if (r < 0)
+        seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
+    return r;
+}
+
+int canbus_ctl(const char *path, const char *command, char *reply, size_t replylen)
+{
+    struct canbus_opts o;
+    struct sbp_welcome w;
+    memset(&o, 0, sizeof(o));
+    o.name = "ctl";
+    size_t clen = strlen(command);
+    if (clen == 0 || clen >= SBP_TEXT_MAX) {
+        seterr(reply, replylen, "control command is %s", clen ? "too long" : "empty");
+        return -EINVAL;
+    }
+    int s = sim_connect(path, SBP_ROLE_CTL, &o, &w, reply, replylen);
+    if (s < 0)
+        return s;
+    int r = send_msg(s, SBP_CTL, 0, 0, 0, command, clen);
+    if (r < 0) {
+        seterr(reply, replylen, "sim:%s: send: %s", path, strerror(-r));
+        close(s);
+        return r;
+    }
+    uint8_t buf[SBP_MSG_MAX];
+    uint64_t deadline = mono_ms() + CTL_TIMEOUT_MS;
+    for (;;) {
+        uint64_t now = mono_ms();
+        int left = now >= deadline ? 0 : (int)(deadline - now);
+        r = recv_msg(s, buf, sizeof(buf), left);
+        if (r <= 0) {
+            seterr(reply, replylen, "sim:%s: %s", path,
+                   r == 0 ? "no answer to the control command" : strerror(-r));
+            close(s);
+            return r == 0 ? -ETIMEDOUT : r;
+        }
+        struct sbp_hdr h;
+        memcpy(&h, buf, sizeof(h));
+        if (h.type != SBP_REPLY)
+            continue;
+        seterr(reply, replylen, "%.*s", (int)h.len, (const char *)buf + sizeof(h));
+        close(s);
+        return strncmp((const char *)buf + sizeof(h), "error:", 6) == 0 ? 1 : 0;
+    }
+}

@@ -1,0 +1,163 @@
+/*
+ * canbus.h -- the one frame transport of the project: every process (nodes,
+ * host, tools) sends and receives CAN frames through it, on a SocketCAN
+ * interface or on the simulated bus (build/bin/jaco2-bus), chosen by a spec:
+ *
+ *   socketcan:IFNAME   a SocketCAN raw socket on IFNAME (vcan0, can0 ...);
+ *                      CAN FD is enabled where the interface's MTU allows
+ *   sim:PATH           the simulated bus serving the Unix socket PATH
+ *
+ * Frames are the structs SocketCAN carries (<linux/can.h>): a classic frame
+ * is a struct can_frame (CAN_MTU bytes), an FD frame a struct canfd_frame
+ * (CANFD_MTU bytes); as with a raw socket, the size says which it is.
+ *
+ * On the simulated bus with a lockstep clock, a participant (opts.lockstep)
+ * advances virtual time by saying it is done until a time T
+ * (canbus_done()); docs/simbus.md gives the protocol. A typical node loop:
+ *
+ *     uint64_t t = canbus_time_ns(bus);
+ *     for (;;) {
+ *         step(t);                              // may canbus_send()
+ *         canbus_done(bus, t + period_ns);      // "done with this step"
+ *         int r;
+ *         while ((r = canbus_recv(bus, &f, -1, &meta)) > 1)
+ *             handle(&f, r);                    // may send; then done again:
+ *         ...                                   //   canbus_done(bus, t + period_ns)
+ *         t = meta.time_ns;                     // r == CANBUS_TICK
+ *     }
+ *
+ * Errors: functions returning int give 0 (or a size) on success and a
+ * negative errno on failure; canbus_error() then says what failed in words.
+ * Not thread-safe per handle; distinct handles are independent.
+ */
+#ifndef SIM_CANBUS_H
+#define SIM_CANBUS_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <linux/can.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum canbus_kind { CANBUS_SOCKETCAN = 1, CANBUS_SIM = 2 };
+
+#define CANBUS_NAME_MAX 32  /* client names on the sim bus, incl. NUL */
+#define CANBUS_PATH_MAX 108 /* sizeof(sockaddr_un.sun_path) */
+#define CANBUS_IFNAME_MAX 16 /* IFNAMSIZ */
+
+struct canbus_spec {
+    enum canbus_kind kind;
+    char target[CANBUS_PATH_MAX]; /* interface name or socket path */
+};
+
+/*
+ * Parses `spec` without any I/O. Returns 0, or -EINVAL with a message in
+ * err (e.g. "bad bus spec 'foo': expected socketcan:IFNAME or sim:PATH").
+ */
+int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
+                      size_t errlen);
+
+/* Lockstep participation on the simulated bus (ignored on SocketCAN). */
+enum canbus_lockstep {
+    CANBUS_LS_NONE = 0,      /* never holds virtual time back */
+    CANBUS_LS_WAKE_ON_RX = 1,/* participant, woken by each frame and at T */
+    CANBUS_LS_WAKE_AT_T = 2, /* participant, woken only when T is reached */
+};
+
+struct canbus_opts {
+    const char *name;   /* client name on the sim bus (log, ctl cut NAME);
+                           NULL: "pid<PID>"; ties in arbitration of equal IDs
+                           are broken by name, so give distinct names */
+    enum canbus_lockstep lockstep;
+    int recv_own;       /* also receive the frames this handle sent */
+    int no_fd;          /* socketcan: do not enable CAN FD */
+};
+
+typedef struct canbus canbus_t;
+
+/*
+ * Opens the bus named by `spec`. opts may be NULL (defaults: zeroes).
+ * Returns a handle, or NULL with the reason in err, naming the spec and the
+ * failing call with strerror text ("socketcan:vcan9: no such interface",
+ * "sim:/tmp/x: connect: No such file or directory (is jaco2-bus running?)").
+ */
+canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
+                      char *err, size_t errlen);
+void canbus_close(canbus_t *bus);
+
+/* A descriptor that polls readable when canbus_recv() has something. */
+int canbus_fd(const canbus_t *bus);
+
+/* Whether the bus carries CAN FD frames (sim: configured; socketcan: MTU). */
+int canbus_fd_capable(const canbus_t *bus);
+
+/* Bus kind, and (sim) whether the bus runs a lockstep clock. */
+enum canbus_kind canbus_kind(const canbus_t *bus);
+int canbus_is_lockstep(const canbus_t *bus);
+
+/*
+ * Queues one frame: `size` is CAN_MTU (struct can_frame) or CANFD_MTU
+ * (struct canfd_frame). Blocks while the transport's queue is full.
+ * Returns 0; -EINVAL for a malformed frame (classic len > 8, FD len not a
+ * DLC length, FD on a bus without FD, bad size); -EMSGSIZE is not used;
+ * -ENOBUFS, -EPIPE, ... from the transport.
+ */
+int canbus_send(canbus_t *bus, const void *frame, size_t size);
+
+#define CANBUS_TICK 1 /* canbus_recv(): lockstep time reached T, no frame */
+
+struct canbus_meta {
+    uint64_t time_ns;  /* bus time of the event: sim lockstep: virtual ns
+                          since the bus started; otherwise CLOCK_REALTIME ns */
+    uint32_t from;     /* sim: sender's client number; socketcan: 0 */
+};
+
+/*
+ * Waits up to timeout_ms (-1: forever, 0: poll) for a frame. Returns the
+ * frame's size (CAN_MTU or CANFD_MTU; the frame in *out, meta filled if
+ * non-NULL), CANBUS_TICK (lockstep: the time given to canbus_done() was
+ * reached; meta->time_ns is it), 0 on timeout, or a negative errno
+ * (-EPIPE: the bus went away).
+ */
+int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
+                struct canbus_meta *meta);
+
+/*
+ * Lockstep participant: done with everything up to `until_ns`; the bus may
+ * advance virtual time until then (or until a frame wakes this client, in
+ * CANBUS_LS_WAKE_ON_RX). Must follow every wake-up (a received frame or a
+ * CANBUS_TICK) for time to go on. No-op (0) elsewhere.
+ */
+int canbus_done(canbus_t *bus, uint64_t until_ns);
+
+/* Current bus time: lockstep: the last virtual time seen; else REALTIME. */
+uint64_t canbus_time_ns(const canbus_t *bus);
+
+/* This client's number on the sim bus (0 on socketcan). */
+uint32_t canbus_client_id(const canbus_t *bus);
+
+/* The last error of this handle, in words ("" if none). */
+const char *canbus_error(const canbus_t *bus);
+
+/*
+ * Checks a frame for `size` and the bus's FD capability, without I/O.
+ * Returns 0 or -EINVAL with the reason in err.
+ */
+int canbus_check_frame(const void *frame, size_t size, int fd_capable,
+                       char *err, size_t errlen);
+
+/*
+ * Sends one control command (e.g. "load", "drop 10 42") to the sim bus at
+ * `path` and puts its text answer in reply. Returns 0 if the bus accepted
+ * the command, 1 if it answered with an error ("error: ..."), or a
+ * negative errno (message in reply).
+ */
+int canbus_ctl(const char *path, const char *command, char *reply,
+               size_t replylen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SIM_CANBUS_H */

@@ -1,0 +1,1044 @@
+/*
+ * jaco2-bus -- the simulated CAN bus: a server on a Unix SOCK_SEQPACKET
+ * socket that carries SocketCAN frames between its clients with the timing
+ * of a real bus (simbus_core.h), a real-time or lockstep clock, fault
+ * injection on command, load figures and a candump-format log.
+ *
+ *   jaco2-bus [options] PATH          serve the bus at PATH
+ *   jaco2-bus ctl PATH COMMAND...     send one control command
+ *
+ * docs/simbus.md describes the design, the protocol and the commands.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/timerfd.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "canbus.h"
+#include "canlog.h"
+#include "simbus_core.h"
+#include "simbus_proto.h"
+
+#define MAX_CONNS (SBC_MAX_CLIENTS + 16)
+#define SLOT_BYTES (sizeof(struct sbp_hdr) + sizeof(struct canfd_frame))
+#define OUTQ_MAX_RT (1u << 16)
+#define OUTQ_MAX_LS (1u << 20)
+#define NS 1000000000ull
+
+static const char *prg = "jaco2-bus";
+
+struct slot {
+    uint16_t len;
+    uint8_t buf[SLOT_BYTES];
+};
+
+struct conn {
+    int used;
+    int fd;
+    int hello;
+    uint32_t role;
+    int core_id;      /* slot in the core (node role), -1 otherwise */
+    uint32_t lockstep;/* enum canbus_lockstep */
+    int recv_own;
+    int cut;
+    int waiting;      /* lockstep: done until `until` */
+    uint64_t until;
+    uint32_t epoch;
+    char name[SBC_NAME_MAX];
+    struct slot *q;
+    uint32_t q_head, q_len, q_cap;
+    int want_out;
+    uint64_t rx, rx_overflow;
+};
+
+struct server {
+    struct sbc core;
+    struct sbc_cfg cfg;
+    int lockstep;
+    unsigned wait_clients;
+    unsigned participants_seen;
+    int started;
+    uint64_t tv;        /* lockstep virtual time, ns */
+    uint64_t mono0, real0;
+    uint64_t wall_start;
+    int lfd, ep, tfd, sfd;
+    struct conn c[MAX_CONNS];
+    FILE *log;
+    char ifname[CANBUS_IFNAME_MAX];
+    int print_load;
+    uint64_t printed_window;
+    int exit_idle;
+    int had_node;
+    uint64_t stop_at;
+    int quit;
+    const char *path;
+    uint64_t seed;
+};
+
+static uint64_t clock_ns(clockid_t id)
+{
+    struct timespec ts;
+    clock_gettime(id, &ts);
+    return (uint64_t)ts.tv_sec * NS + (uint64_t)ts.tv_nsec;
+}
+
+/* Bus time of the core (mono ns in real time, virtual ns in lockstep). */
+static uint64_t core_now(const struct server *s)
+{
+    return s->lockstep ? s->tv : clock_ns(CLOCK_MONOTONIC);
+}
+
+/* What clients and the log see: virtual ns, or CLOCK_REALTIME ns. */
+static uint64_t shown_time(const struct server *s, uint64_t t)
+{
+    return s->lockstep ? t : s->real0 + (t - s->mono0);
+}
+
+/* ---- output to clients -------------------------------------------------- */
+
+static void conn_watch(struct server *s, struct conn *c, int out)
+{
+    if (c->want_out == out)
+        return;
+    struct epoll_event ev = {.events = EPOLLIN | (out ? EPOLLOUT : 0u)};
+    ev.data.u32 = (uint32_t)(c - s->c);
+    epoll_ctl(s->ep, EPOLL_CTL_MOD, c->fd, &ev);
+    c->want_out = out;
+}
+
+static void conn_flush(struct server *s, struct conn *c)
+{
+    while (c->q_len) {
+        struct slot *sl = &c->q[c->q_head];
+        ssize_t r = send(c->fd, sl->buf, sl->len, MSG_DONTWAIT | MSG_NOSIGNAL);
+        if (r < 0) {
+            if (errno == EINTR)
+                continue;
+            if (errno == EAGAIN || errno == EWOULDBLOCK)
+                break;
+            c->q_len = 0; /* gone; the hang-up is handled by the poll loop */
+            break;
+        }
+        c->q_head = (c->q_head + 1u) % c->q_cap;
+        c->q_len--;
+    }
+    conn_watch(s, c, c->q_len != 0);
+}
+
+static void conn_queue(struct server *s, struct conn *c, const struct sbp_hdr *h,
+                       const void *payload)
+{
+    uint32_t max = s->lockstep ? OUTQ_MAX_LS : OUTQ_MAX_RT;
+    if (c->q_len >= max) {
+        c->rx_overflow++;
+        return;
+    }
+    if (c->q_len == c->q_cap) {
+        uint32_t ncap = c->q_cap ? c->q_cap * 2u : 64u;
+        struct slot *n = malloc(ncap * sizeof(*n));
+        if (!n) {
+            c->rx_overflow++;
+            return;
+        }
+        for (uint32_t i = 0; i < c->q_len; i++)
+            n[i] = c->q[(c->q_head + i) % c->q_cap];
+        free(c->q);
+        c->q = n;
+        c->q_cap = ncap;
+        c->q_head = 0;
+    }
+    struct slot *sl = &c->q[(c->q_head + c->q_len) % c->q_cap];
+    memcpy(sl->buf, h, sizeof(*h));
+    if (h->len)
+        memcpy(sl->buf + sizeof(*h), payload, h->len);
+    sl->len = (uint16_t)(sizeof(*h) + h->len);
+    c->q_len++;
+}
+
+/* Text answers (ctl, errors) go out at once; a full socket loses them. */
+static void send_text(struct conn *c, uint8_t type, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void send_text(struct conn *c, uint8_t type, const char *fmt, ...)
+{
+    uint8_t buf[SBP_MSG_MAX];
+    struct sbp_hdr h;
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf((char *)buf + sizeof(h), SBP_TEXT_MAX, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        n = 0;
+    if (n >= (int)SBP_TEXT_MAX)
+        n = SBP_TEXT_MAX - 1;
+    memset(&h, 0, sizeof(h));
+    h.type = type;
+    h.len = (uint16_t)n;
+    memcpy(buf, &h, sizeof(h));
+    (void)send(c->fd, buf, sizeof(h) + (size_t)n, MSG_DONTWAIT | MSG_NOSIGNAL);
+}
+
+static int is_participant(const struct conn *c)
+{
+    return c->used && c->hello && c->role == SBP_ROLE_NODE &&
+           c->lockstep != CANBUS_LS_NONE;
+}
+
+static void wake(struct conn *c, struct sbp_hdr *h)
+{
+    c->epoch++;
+    c->waiting = 0;
+    h->epoch = c->epoch;
+}
+
+/* ---- the core's deliveries ---------------------------------------------- */
+
+static void on_deliver(void *ctx, const struct sbc_delivery *d)
+{
+    struct server *s = ctx;
+    uint64_t t = shown_time(s, d->t);
+    if (s->log) {
+        char line[CANLOG_LINE_MAX];
+        canlog_line(line, sizeof(line), t, s->ifname, &d->fr.f, d->fr.fd);
+        fputs(line, s->log);
+    }
+    size_t size = d->fr.fd ? CANFD_MTU : CAN_MTU;
+    for (int i = 0; i < MAX_CONNS; i++) {
+        struct conn *c = &s->c[i];
+        if (!c->used || !c->hello || c->role != SBP_ROLE_NODE || c->cut)
+            continue;
+        if (c->core_id == d->fr.client && !c->recv_own)
+            continue;
+        struct sbp_hdr h;
+        memset(&h, 0, sizeof(h));
+        h.type = SBP_FRAME;
+        h.flags = d->fr.fd ? SBP_F_FD : 0;
+        h.len = (uint16_t)size;
+        h.time_ns = t;
+        h.from = d->fr.client;
+        h.epoch = c->epoch;
+        if (s->lockstep && c->lockstep == CANBUS_LS_WAKE_ON_RX)
+            wake(c, &h);
+        c->rx++;
+        conn_queue(s, c, &h, &d->fr.f);
+    }
+}
+
+/* ---- load figures -------------------------------------------------------- */
+
+static double load_pct(const struct sbc_window *w)
+{
+    return (double)w->busy_ns * 100.0 / (double)NS;
+}
+
+static void print_load_lines(struct server *s, uint64_t now)
+{
+    if (!s->print_load)
+        return;
+    uint64_t w = (now - s->core.t0) / NS;
+    if (w == 0 || (s->printed_window != SBC_NEVER && w - 1 <= s->printed_window))
+        return;
+    struct sbc_window l = sbc_load(&s->core, now);
+    printf(" %s@%-7" PRIu32 " %6" PRIu64 " %8" PRIu64 " %7" PRIu64 " %6.2f%%  (second %" PRIu64 ")\n",
+           s->ifname, s->cfg.bitrate, l.frames, l.bits, l.payload_bits, load_pct(&l), w - 1);
+    fflush(stdout);
+    s->printed_window = w - 1;
+    if (s->log)
+        fflush(s->log);
+}
+
+/* ---- control commands ----------------------------------------------------- */
+
+static int parse_u64(const char *t, uint64_t *v)
+{
+    char *e;
+    errno = 0;
+    if (!t || !*t || *t == '-')
+        return -1;
+    unsigned long long x = strtoull(t, &e, 0);
+    if (errno || *e)
+        return -1;
+    *v = x;
+    return 0;
+}
+
+/* "12.5" -> 125000 ppm; 0..100 */
+static int parse_pct(const char *t, uint32_t *ppm)
+{
+    char *e;
+    errno = 0;
+    if (!t || !*t)
+        return -1;
+    double x = strtod(t, &e);
+    if (errno || *e || !(x >= 0.0) || x > 100.0)
+        return -1;
+    *ppm = (uint32_t)(x * 10000.0 + 0.5);
+    return 0;
+}
+
+static int find_clients(struct server *s, const char *who, int *out, int max)
+{
+    int n = 0;
+    uint64_t id;
+    int by_id = who[0] == '#' && parse_u64(who + 1, &id) == 0;
+    for (int i = 0; i < MAX_CONNS && n < max; i++) {
+        struct conn *c = &s->c[i];
+        if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
+            continue;
+        if (by_id ? (uint64_t)c->core_id == id : strcmp(c->name, who) == 0)
+            out[n++] = i;
+    }
+    return n;
+}
+
+static void ctl_command(struct server *s, struct conn *cc, char *cmd)
+{
+    char *argv[8];
+    int argc = 0;
+    for (char *tok = strtok(cmd, " \t\n"); tok && argc < 8; tok = strtok(NULL, " \t\n"))
+        argv[argc++] = tok;
+    if (argc == 0) {
+        send_text(cc, SBP_REPLY, "error: empty command (try: help)");
+        return;
+    }
+    const char *c0 = argv[0];
+    uint64_t now = core_now(s);
+    struct sbc_faults *f = &s->core.faults;
+    if (!strcmp(c0, "help")) {
+        send_text(cc, SBP_REPLY,
+                  "commands:\n"
+                  "  load                 load of the last complete second\n"
+                  "  stats                totals and per-client counters\n"
+                  "  clients              connected clients\n"
+                  "  time                 bus time\n"
+                  "  drop PCT [SEED]      lose PCT %% of frames\n"
+                  "  corrupt PCT [SEED]   flip one bit in PCT %% of frames\n"
+                  "  delay US             deliver every frame US microseconds late\n"
+                  "  cut NAME|#ID         cut a client off the bus\n"
+                  "  uncut NAME|#ID       reconnect it\n"
+                  "  seed N               reseed the fault generator\n"
+                  "  clear                no faults\n"
+                  "  quit                 stop the bus");
+    } else if (!strcmp(c0, "load")) {
+        struct sbc_window l = sbc_load(&s->core, now);
+        send_text(cc, SBP_REPLY,
+                  "load %.2f%% frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
+                  " second %" PRId64 " bitrate %" PRIu32,
+                  load_pct(&l), l.frames, l.bits, l.payload_bits,
+                  l.index == SBC_NEVER ? (int64_t)-1 : (int64_t)l.index, s->cfg.bitrate);
+    } else if (!strcmp(c0, "stats")) {
+        char buf[SBP_TEXT_MAX];
+        const struct sbc_totals *t = &s->core.tot;
+        double el = (double)(now - s->core.t0) / (double)NS;
+        int o = snprintf(buf, sizeof(buf),
+                         "frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
+                         " busy_ns %" PRIu64 " elapsed_s %.6f mean_load %.2f%%\n"
+                         "delivered %" PRIu64 " dropped %" PRIu64 " corrupted %" PRIu64
+                         " cut_discarded %" PRIu64 " invalid %" PRIu64 " queue_full %" PRIu64,
+                         t->frames, t->bits, t->payload_bits, t->busy_ns, el,
+                         el > 0 ? (double)t->busy_ns * 100.0 / (double)(now - s->core.t0) : 0.0,
+                         t->delivered, t->dropped, t->corrupted, t->cut_discarded,
+                         t->invalid, t->queue_full);
+        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 160; i++) {
+            struct conn *c = &s->c[i];
+            if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
+                continue;
+            const struct sbc_client *k = &s->core.clients[c->core_id];
+            o += snprintf(buf + o, sizeof(buf) - (size_t)o,
+                          "\nclient #%d %s tx %" PRIu64 " rx %" PRIu64 " lost_arbitration %" PRIu64
+                          " rx_overflow %" PRIu64 "%s",
+                          c->core_id, c->name, k->tx, c->rx, k->lost_arbitration,
+                          c->rx_overflow, c->cut ? " CUT" : "");
+        }
+        send_text(cc, SBP_REPLY, "%s", buf);
+    } else if (!strcmp(c0, "clients")) {
+        char buf[SBP_TEXT_MAX];
+        int o = 0;
+        buf[0] = '\0';
+        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 100; i++) {
+            struct conn *c = &s->c[i];
+            if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
+                continue;
+            o += snprintf(buf + o, sizeof(buf) - (size_t)o, "%s#%d %s%s%s", o ? "\n" : "",
+                          c->core_id, c->name,
+                          c->lockstep == CANBUS_LS_NONE ? "" :
+                          c->waiting ? " waiting" : " running",
+                          c->cut ? " cut" : "");
+        }
+        send_text(cc, SBP_REPLY, "%s", o ? buf : "no clients");
+    } else if (!strcmp(c0, "time")) {
+        send_text(cc, SBP_REPLY, "time_ns %" PRIu64 " %s", shown_time(s, now),
+                  s->lockstep ? "lockstep" : "realtime");
+    } else if (!strcmp(c0, "drop") || !strcmp(c0, "corrupt")) {
+        uint32_t ppm;
+        uint64_t seed = 0;
+        if (argc < 2 || argc > 3 || parse_pct(argv[1], &ppm) != 0 ||
+            (argc == 3 && parse_u64(argv[2], &seed) != 0)) {
+            send_text(cc, SBP_REPLY, "error: usage: %s PERCENT [SEED] (PERCENT 0..100)", c0);
+            return;
+        }
+        if (c0[0] == 'd')
+            f->drop_ppm = ppm;
+        else
+            f->corrupt_ppm = ppm;
+        if (argc == 3)
+            sbc_set_seed(&s->core, seed);
+        send_text(cc, SBP_REPLY, "ok %s %.4f%%", c0, (double)ppm / 10000.0);
+    } else if (!strcmp(c0, "delay")) {
+        uint64_t us;
+        if (argc != 2 || parse_u64(argv[1], &us) != 0 || us > 10000000u) {
+            send_text(cc, SBP_REPLY, "error: usage: delay MICROSECONDS (0..10000000)");
+            return;
+        }
+        f->delay_ns = us * 1000u;
+        send_text(cc, SBP_REPLY, "ok delay %" PRIu64 " us", us);
+    } else if (!strcmp(c0, "cut") || !strcmp(c0, "uncut")) {
+        int ids[MAX_CONNS];
+        if (argc != 2) {
+            send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
+            return;
+        }
+        int n = find_clients(s, argv[1], ids, MAX_CONNS);
+        if (n == 0) {
+            send_text(cc, SBP_REPLY, "error: no client '%s' (see: clients)", argv[1]);
+            return;
+        }
+        int cut = c0[0] == 'c';
+        for (int i = 0; i < n; i++) {
+            s->c[ids[i]].cut = cut;
+            sbc_client_cut(&s->core, s->c[ids[i]].core_id, cut);
+        }
+        send_text(cc, SBP_REPLY, "ok %s %d client%s", c0, n, n == 1 ? "" : "s");
+    } else if (!strcmp(c0, "seed")) {
+        uint64_t seed;
+        if (argc != 2 || parse_u64(argv[1], &seed) != 0) {
+            send_text(cc, SBP_REPLY, "error: usage: seed N");
+            return;
+        }
+        sbc_set_seed(&s->core, seed);
+        send_text(cc, SBP_REPLY, "ok seed %" PRIu64, seed);
+    } else if (!strcmp(c0, "clear")) {
+        f->drop_ppm = 0;
+        f->corrupt_ppm = 0;
+        f->delay_ns = 0;
+        for (int i = 0; i < MAX_CONNS; i++)
+            if (s->c[i].used && s->c[i].cut) {
+                s->c[i].cut = 0;
+                sbc_client_cut(&s->core, s->c[i].core_id, 0);
+            }
+        send_text(cc, SBP_REPLY, "ok clear");
+    } else if (!strcmp(c0, "quit")) {
+        send_text(cc, SBP_REPLY, "ok quit");
+        s->quit = 1;
+    } else {
+        send_text(cc, SBP_REPLY, "error: unknown command '%s' (try: help)", c0);
+    }
+}
+
+/* ---- connections ------------------------------------------------------------ */
+
+static void conn_close(struct server *s, struct conn *c)
+{
+    if (c->core_id >= 0)
+        sbc_client_remove(&s->core, c->core_id);
+    epoll_ctl(s->ep, EPOLL_CTL_DEL, c->fd, NULL);
+    close(c->fd);
+    free(c->q);
+    memset(c, 0, sizeof(*c));
+    c->core_id = -1;
+    if (s->exit_idle && s->had_node) {
+        for (int i = 0; i < MAX_CONNS; i++)
+            if (s->c[i].used && s->c[i].role == SBP_ROLE_NODE)
+                return;
+        s->quit = 1;
+    }
+}
+
+static void accept_all(struct server *s)
+{
+    for (;;) {
+        int fd = accept4(s->lfd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+        if (fd < 0)
+            return;
+        int slot = -1;
+        for (int i = 0; i < MAX_CONNS; i++)
+            if (!s->c[i].used) {
+                slot = i;
+                break;
+            }
+        if (slot < 0) {
+            struct conn tmp = {.fd = fd};
+            send_text(&tmp, SBP_ERROR, "bus full (%d connections)", MAX_CONNS);
+            close(fd);
+            continue;
+        }
+        struct conn *c = &s->c[slot];
+        memset(c, 0, sizeof(*c));
+        c->used = 1;
+        c->fd = fd;
+        c->core_id = -1;
+        struct epoll_event ev = {.events = EPOLLIN};
+        ev.data.u32 = (uint32_t)slot;
+        epoll_ctl(s->ep, EPOLL_CTL_ADD, fd, &ev);
+    }
+}
+
+static void handle_hello(struct server *s, struct conn *c, const uint8_t *p, size_t len)
+{
+    struct sbp_hello h;
+    if (len < sizeof(h)) {
+        send_text(c, SBP_ERROR, "hello of %zu bytes, expected %zu", len, sizeof(h));
+        conn_close(s, c);
+        return;
+    }
+    memcpy(&h, p, sizeof(h));
+    h.name[sizeof(h.name) - 1] = '\0';
+    if (h.version != SBP_VERSION) {
+        send_text(c, SBP_ERROR, "protocol version %u, this bus speaks %u", h.version, SBP_VERSION);
+        conn_close(s, c);
+        return;
+    }
+    if (h.role != SBP_ROLE_NODE && h.role != SBP_ROLE_CTL) {
+        send_text(c, SBP_ERROR, "unknown role %u", h.role);
+        conn_close(s, c);
+        return;
+    }
+    c->role = h.role;
+    c->lockstep = h.role == SBP_ROLE_NODE && h.lockstep <= CANBUS_LS_WAKE_AT_T ? h.lockstep : 0;
+    if (!s->lockstep)
+        c->lockstep = CANBUS_LS_NONE;
+    c->recv_own = h.recv_own != 0;
+    memcpy(c->name, h.name, sizeof(c->name));
+    if (h.role == SBP_ROLE_NODE) {
+        c->core_id = sbc_client_add(&s->core, c->name);
+        if (c->core_id < 0) {
+            send_text(c, SBP_ERROR, "bus full (%d clients)", SBC_MAX_CLIENTS);
+            conn_close(s, c);
+            return;
+        }
+        s->had_node = 1;
+        if (c->lockstep != CANBUS_LS_NONE)
+            s->participants_seen++;
+    }
+    c->hello = 1;
+    struct sbp_welcome w;
+    memset(&w, 0, sizeof(w));
+    w.version = SBP_VERSION;
+    w.client_id = c->core_id < 0 ? 0u : (uint32_t)c->core_id;
+    w.lockstep = (uint32_t)s->lockstep;
+    w.fd = (uint32_t)s->cfg.fd;
+    w.bitrate = s->cfg.bitrate;
+    w.dbitrate = s->cfg.dbitrate;
+    w.time_ns = shown_time(s, core_now(s));
+    struct sbp_hdr hd;
+    memset(&hd, 0, sizeof(hd));
+    hd.type = SBP_WELCOME;
+    hd.len = sizeof(w);
+    hd.time_ns = w.time_ns;
+    conn_queue(s, c, &hd, &w);
+    conn_flush(s, c);
+}
+
+static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, size_t n,
+                       uint64_t now)
+{
+    struct sbp_hdr h;
+    memcpy(&h, buf, sizeof(h));
+    const uint8_t *p = buf + sizeof(h);
+    size_t len = n - sizeof(h);
+    if (h.len != len) {
+        send_text(c, SBP_ERROR, "message length %u in a %zu-byte packet", h.len, n);
+        return;
+    }
+    if (!c->hello) {
+        if (h.type != SBP_HELLO) {
+            send_text(c, SBP_ERROR, "the first message must be a hello");
+            conn_close(s, c);
+            return;
+        }
+        handle_hello(s, c, p, len);
+        return;
+    }
+    switch (h.type) {
+    case SBP_FRAME: {
+        int fd = (h.flags & SBP_F_FD) != 0;
+        struct canfd_frame f;
+        size_t size = fd ? CANFD_MTU : CAN_MTU;
+        if (c->role != SBP_ROLE_NODE || len != size) {
+            send_text(c, SBP_ERROR, "frame message of %zu bytes, expected %zu", len, size);
+            return;
+        }
+        memset(&f, 0, sizeof(f));
+        memcpy(&f, p, size);
+        char why[160];
+        if (canbus_check_frame(&f, size, s->cfg.fd, why, sizeof(why)) != 0) {
+            s->core.tot.invalid++;
+            send_text(c, SBP_ERROR, "frame refused: %s", why);
+            return;
+        }
+        int r = sbc_submit(&s->core, c->core_id, &f, fd, now);
+        if (r == -ENOBUFS)
+            send_text(c, SBP_ERROR, "transmit queue full (%u frames)", s->core.cfg.queue_max);
+        else if (r < 0)
+            send_text(c, SBP_ERROR, "frame refused: %s", strerror(-r));
+        break;
+    }
+    case SBP_DONE:
+        if (is_participant(c) && h.epoch == c->epoch) {
+            c->waiting = 1;
+            c->until = h.time_ns;
+        }
+        break;
+    case SBP_CTL: {
+        char cmd[SBP_TEXT_MAX + 1];
+        memcpy(cmd, p, len);
+        cmd[len] = '\0';
+        ctl_command(s, c, cmd);
+        break;
+    }
+    default:
+        send_text(c, SBP_ERROR, "unknown message type %u", h.type);
+        break;
+    }
+}
+
+static void conn_read(struct server *s, struct conn *c, uint64_t now)
+{
+    uint8_t buf[SBP_MSG_MAX + 1];
+    for (int k = 0; k < 256 && c->used; k++) {
+        ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+            return;
+        if (n <= 0) {
+            conn_close(s, c);
+            return;
+        }
+        if ((size_t)n < sizeof(struct sbp_hdr) || (size_t)n > SBP_MSG_MAX) {
+            send_text(c, SBP_ERROR, "malformed message of %zd bytes", n);
+            continue;
+        }
+        handle_msg(s, c, buf, (size_t)n, now);
+    }
+}
+
+/* ---- lockstep ------------------------------------------------------------------ */
+
+static int all_waiting(const struct server *s)
+{
+    if (!s->started)
+        return 0;
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (is_participant(&s->c[i]) && !s->c[i].waiting)
+            return 0;
+    return 1;
+}
+
+/* One lockstep time point; 0 when there is nothing to advance to. */
+static int lockstep_step(struct server *s)
+{
+    sbc_run(&s->core, s->tv, 1, on_deliver, s);
+    uint64_t next = sbc_next_event(&s->core);
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (is_participant(&s->c[i]) && s->c[i].until < next)
+            next = s->c[i].until;
+    if (next == SBC_NEVER)
+        return 0;
+    if (next < s->tv)
+        next = s->tv;
+    if (s->stop_at && next > s->stop_at) {
+        s->tv = s->stop_at;
+        print_load_lines(s, s->tv);
+        s->quit = 1;
+        return 0;
+    }
+    s->tv = next;
+    sbc_run(&s->core, s->tv, 0, on_deliver, s);
+    for (int i = 0; i < MAX_CONNS; i++) {
+        struct conn *c = &s->c[i];
+        if (is_participant(c) && c->waiting && c->until <= s->tv) {
+            struct sbp_hdr h;
+            memset(&h, 0, sizeof(h));
+            h.type = SBP_TICK;
+            h.time_ns = s->tv;
+            wake(c, &h);
+            conn_queue(s, c, &h, NULL);
+        }
+    }
+    print_load_lines(s, s->tv);
+    return 1;
+}
+
+/* ---- setup ----------------------------------------------------------------------- */
+
+static int listen_at(const char *path)
+{
+    struct sockaddr_un a;
+    if (strlen(path) >= sizeof(a.sun_path)) {
+        fprintf(stderr, "%s: %s: socket path too long (at most %zu bytes)\n", prg, path,
+                sizeof(a.sun_path) - 1);
+        return -1;
+    }
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    strcpy(a.sun_path, path);
+    struct stat st;
+    if (lstat(path, &st) == 0) {
+        if (!S_ISSOCK(st.st_mode)) {
+            fprintf(stderr, "%s: %s exists and is not a socket\n", prg, path);
+            return -1;
+        }
+        int t = socket(AF_UNIX, SOCK_SEQPACKET, 0);
+        if (t >= 0 && connect(t, (struct sockaddr *)&a, sizeof(a)) == 0) {
+            fprintf(stderr, "%s: %s: a bus is already running there\n", prg, path);
+            close(t);
+            return -1;
+        }
+        if (t >= 0)
+            close(t);
+        unlink(path); /* stale socket of a bus that is gone */
+    }
+    int s = socket(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (s < 0) {
+        perror("socket");
+        return -1;
+    }
+    if (bind(s, (struct sockaddr *)&a, sizeof(a)) < 0) {
+        fprintf(stderr, "%s: bind %s: %s\n", prg, path, strerror(errno));
+        close(s);
+        return -1;
+    }
+    if (listen(s, 64) < 0) {
+        perror("listen");
+        close(s);
+        return -1;
+    }
+    return s;
+}
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "%s - the simulated CAN bus of the JACO2 project.\n\n"
+            "Usage: %s [options] PATH\n"
+            "       %s ctl PATH COMMAND [ARGS...]\n\n"
+            "Serves a CAN bus on the Unix socket PATH; clients open it as sim:PATH.\n\n"
+            "Options:\n"
+            "         -b <bitrate>   nominal bitrate in bit/s (default 1000000)\n"
+            "         -D <dbitrate>  CAN FD with this data bitrate (default: classic only)\n"
+            "         -F             CAN FD without a faster data phase (dbitrate = bitrate)\n"
+            "         -l             lockstep clock: virtual time advances when every\n"
+            "                        participant is done (default: real time)\n"
+            "         -n <count>     lockstep: hold time at 0 until <count> participants joined\n"
+            "         -u <seconds>   lockstep: stop when virtual time reaches <seconds>\n"
+            "         -L <file>      candump-format log of every delivered frame\n"
+            "         -i <ifname>    interface name written in the log (default sim0)\n"
+            "         -S             print the load of every second (canbusload style)\n"
+            "         -s <seed>      seed of the fault generator (default 1)\n"
+            "         -d <percent>   drop this share of frames from the start\n"
+            "         -c <percent>   corrupt this share of frames from the start\n"
+            "         -x             exit when the last client has left\n"
+            "         -h             this text\n\n"
+            "Control commands (%s ctl PATH help): load, stats, clients, time,\n"
+            "drop, corrupt, delay, cut, uncut, seed, clear, quit.\n\n"
+            "Examples:\n\n"
+            "  %s /tmp/jaco2.bus &\n"
+            "  %s -l -n 10 -L run.log -u 5 /tmp/jaco2.bus\n"
+            "  %s -D 5000000 -S /tmp/jaco2.bus\n"
+            "  %s ctl /tmp/jaco2.bus drop 5 42\n"
+            "  jaco2-bus-bridge sim:/tmp/jaco2.bus socketcan:vcan0 & candump vcan0\n",
+            prg, prg, prg, prg, prg, prg, prg, prg);
+}
+
+static int ctl_main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage();
+        return 1;
+    }
+    char cmd[SBP_TEXT_MAX];
+    size_t o = 0;
+    for (int i = 1; i < argc; i++) {
+        int r = snprintf(cmd + o, sizeof(cmd) - o, "%s%s", i > 1 ? " " : "", argv[i]);
+        if (r < 0 || (size_t)r >= sizeof(cmd) - o) {
+            fprintf(stderr, "%s ctl: command too long\n", prg);
+            return 1;
+        }
+        o += (size_t)r;
+    }
+    char reply[SBP_TEXT_MAX];
+    int r = canbus_ctl(argv[0], cmd, reply, sizeof(reply));
+    if (r < 0) {
+        fprintf(stderr, "%s ctl: %s\n", prg, reply);
+        return 1;
+    }
+    if (r > 0) {
+        fprintf(stderr, "%s ctl: %s\n", prg, reply);
+        return 1;
+    }
+    printf("%s\n", reply);
+    return 0;
+}
+
+static int parse_u32_opt(const char *name, const char *t, uint32_t *v)
+{
+    uint64_t x;
+    if (parse_u64(t, &x) != 0 || x > UINT32_MAX) {
+        fprintf(stderr, "%s: bad %s '%s'\n", prg, name, t);
+        return -1;
+    }
+    *v = (uint32_t)x;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static struct server srv;
+    struct server *s = &srv;
+    uint32_t drop = 0, corr = 0;
+    const char *logpath = NULL;
+    double until_s = 0.0;
+
+    if (argc >= 2 && !strcmp(argv[1], "ctl"))
+        return ctl_main(argc - 2, argv + 2);
+
+    memset(s, 0, sizeof(*s));
+    s->cfg.bitrate = 1000000;
+    s->seed = 1;
+    s->printed_window = SBC_NEVER;
+    strcpy(s->ifname, "sim0");
+    for (int i = 0; i < MAX_CONNS; i++)
+        s->c[i].core_id = -1;
+
+    int opt;
+    while ((opt = getopt(argc, argv, "b:D:Fln:u:L:i:Ss:d:c:xh")) != -1) {
+        switch (opt) {
+        case 'b':
+            if (parse_u32_opt("bitrate", optarg, &s->cfg.bitrate) != 0)
+                return 1;
+            break;
+        case 'D':
+            if (parse_u32_opt("data bitrate", optarg, &s->cfg.dbitrate) != 0)
+                return 1;
+            s->cfg.fd = 1;
+            break;
+        case 'F':
+            s->cfg.fd = 1;
+            break;
+        case 'l':
+            s->lockstep = 1;
+            break;
+        case 'n': {
+            uint32_t n;
+            if (parse_u32_opt("client count", optarg, &n) != 0 || n > SBC_MAX_CLIENTS) {
+                fprintf(stderr, "%s: -n: at most %d clients\n", prg, SBC_MAX_CLIENTS);
+                return 1;
+            }
+            s->wait_clients = n;
+            break;
+        }
+        case 'u': {
+            char *e;
+            until_s = strtod(optarg, &e);
+            if (*e || !(until_s > 0.0) || until_s > 1e6) {
+                fprintf(stderr, "%s: bad stop time '%s' (seconds > 0)\n", prg, optarg);
+                return 1;
+            }
+            break;
+        }
+        case 'L':
+            logpath = optarg;
+            break;
+        case 'i':
+            if (strlen(optarg) == 0 || strlen(optarg) >= CANBUS_IFNAME_MAX || strchr(optarg, ' ')) {
+                fprintf(stderr, "%s: bad interface name '%s'\n", prg, optarg);
+                return 1;
+            }
+            strcpy(s->ifname, optarg);
+            break;
+        case 'S':
+            s->print_load = 1;
+            break;
+        case 's':
+            if (parse_u64(optarg, &s->seed) != 0) {
+                fprintf(stderr, "%s: bad seed '%s'\n", prg, optarg);
+                return 1;
+            }
+            break;
+        case 'd':
+        case 'c':
+            if (parse_pct(optarg, opt == 'd' ? &drop : &corr) != 0) {
+                fprintf(stderr, "%s: bad percentage '%s' (0..100)\n", prg, optarg);
+                return 1;
+            }
+            break;
+        case 'x':
+            s->exit_idle = 1;
+            break;
+        case 'h':
+            usage();
+            return 0;
+        default:
+            usage();
+            return 1;
+        }
+    }
+    if (optind != argc - 1) {
+        usage();
+        return 1;
+    }
+    s->path = argv[optind];
+    if ((s->wait_clients || until_s > 0.0) && !s->lockstep) {
+        fprintf(stderr, "%s: -n and -u need the lockstep clock (-l)\n", prg);
+        return 1;
+    }
+    s->stop_at = (uint64_t)(until_s * 1e9 + 0.5);
+
+    s->mono0 = clock_ns(CLOCK_MONOTONIC);
+    s->real0 = clock_ns(CLOCK_REALTIME);
+    s->wall_start = s->mono0;
+    if (sbc_init(&s->core, &s->cfg, s->lockstep ? 0 : s->mono0) != 0) {
+        fprintf(stderr, "%s: bad bitrates: nominal %" PRIu32 " (1..1000000), data %" PRIu32
+                        " (nominal..15000000)\n", prg, s->cfg.bitrate, s->cfg.dbitrate);
+        return 1;
+    }
+    s->cfg = s->core.cfg;
+    sbc_set_seed(&s->core, s->seed);
+    s->core.faults.drop_ppm = drop;
+    s->core.faults.corrupt_ppm = corr;
+    s->started = s->participants_seen >= s->wait_clients;
+
+    if (logpath) {
+        s->log = fopen(logpath, "w");
+        if (!s->log) {
+            fprintf(stderr, "%s: %s: %s\n", prg, logpath, strerror(errno));
+            return 1;
+        }
+    }
+    s->lfd = listen_at(s->path);
+    if (s->lfd < 0)
+        return 1;
+
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGHUP);
+    sigprocmask(SIG_BLOCK, &mask, NULL);
+    signal(SIGPIPE, SIG_IGN);
+    s->sfd = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+    s->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+    s->ep = epoll_create1(EPOLL_CLOEXEC);
+    if (s->sfd < 0 || s->tfd < 0 || s->ep < 0) {
+        perror("signalfd/timerfd/epoll");
+        return 1;
+    }
+    struct epoll_event ev = {.events = EPOLLIN};
+    ev.data.u32 = MAX_CONNS;
+    epoll_ctl(s->ep, EPOLL_CTL_ADD, s->lfd, &ev);
+    ev.data.u32 = MAX_CONNS + 1;
+    epoll_ctl(s->ep, EPOLL_CTL_ADD, s->sfd, &ev);
+    ev.data.u32 = MAX_CONNS + 2;
+    epoll_ctl(s->ep, EPOLL_CTL_ADD, s->tfd, &ev);
+
+    fprintf(stderr, "%s: serving sim:%s, %s, %" PRIu32 " bit/s%s, %s clock\n", prg, s->path,
+            s->cfg.fd ? "CAN FD" : "classic CAN", s->cfg.bitrate,
+            s->cfg.fd ? (s->cfg.dbitrate != s->cfg.bitrate ? " (data phase faster)" : " (no BRS speed-up)") : "",
+            s->lockstep ? "lockstep" : "real-time");
+
+    while (!s->quit) {
+        int timeout = -1;
+        if (s->lockstep && all_waiting(s))
+            timeout = 0;
+        struct epoll_event evs[64];
+        int n = epoll_wait(s->ep, evs, 64, timeout);
+        if (n < 0 && errno != EINTR) {
+            perror("epoll_wait");
+            break;
+        }
+        uint64_t now = core_now(s);
+        for (int i = 0; i < n; i++) {
+            uint32_t k = evs[i].data.u32;
+            if (k == MAX_CONNS) {
+                accept_all(s);
+            } else if (k == MAX_CONNS + 1) {
+                struct signalfd_siginfo si;
+                while (read(s->sfd, &si, sizeof(si)) == (ssize_t)sizeof(si))
+                    s->quit = 1;
+            } else if (k == MAX_CONNS + 2) {
+                uint64_t x;
+                while (read(s->tfd, &x, sizeof(x)) == (ssize_t)sizeof(x))
+                    ;
+            } else if (k < MAX_CONNS && s->c[k].used) {
+                struct conn *c = &s->c[k];
+                if (evs[i].events & EPOLLOUT)
+                    conn_flush(s, c);
+                if (evs[i].events & (EPOLLIN | EPOLLHUP | EPOLLERR))
+                    conn_read(s, c, now);
+            }
+        }
+        if (s->lockstep) {
+            if (!s->started && s->participants_seen >= s->wait_clients)
+                s->started = 1;
+            for (int k = 0; k < 4096 && !s->quit && all_waiting(s); k++)
+                if (!lockstep_step(s))
+                    break;
+        } else {
+            now = core_now(s);
+            sbc_run(&s->core, now, 1, on_deliver, s);
+            print_load_lines(s, now);
+            uint64_t next = sbc_next_event(&s->core);
+            if (s->print_load) {
+                uint64_t w = (now - s->core.t0) / NS + 1;
+                uint64_t tb = s->core.t0 + w * NS;
+                if (tb < next)
+                    next = tb;
+            }
+            struct itimerspec its;
+            memset(&its, 0, sizeof(its));
+            if (next != SBC_NEVER) {
+                if (next <= now)
+                    next = now + 1;
+                its.it_value.tv_sec = (time_t)(next / NS);
+                its.it_value.tv_nsec = (long)(next % NS);
+            }
+            timerfd_settime(s->tfd, TFD_TIMER_ABSTIME, &its, NULL);
+        }
+        for (int i = 0; i < MAX_CONNS; i++)
+            if (s->c[i].used && s->c[i].q_len)
+                conn_flush(s, &s->c[i]);
+    }
+
+    uint64_t end = core_now(s);
+    double wall = (double)(clock_ns(CLOCK_MONOTONIC) - s->wall_start) / 1e9;
+    const struct sbc_totals *t = &s->core.tot;
+    double el = (double)(end - s->core.t0) / 1e9;
+    fprintf(stderr, "%s: %" PRIu64 " frames, %" PRIu64 " bits, mean load %.2f%% over %.3f s of bus time",
+            prg, t->frames, t->bits, el > 0 ? (double)t->busy_ns / (el * 1e7) : 0.0, el);
+    if (s->lockstep)
+        fprintf(stderr, " in %.3f s of real time (%.1fx real time)", wall,
+                wall > 0 ? el / wall : 0.0);
+    fprintf(stderr, "\n");
+    if (s->log)
+        fclose(s->log);
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (s->c[i].used)
+            conn_close(s, &s->c[i]);
+    unlink(s->path);
+    sbc_free(&s->core);
+    return 0;
+}

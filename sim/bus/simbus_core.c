@@ -1,0 +1,343 @@
+/*
+ * simbus_core.c -- arbitration, timing, faults and load of the simulated
+ * bus (simbus_core.h).
+ */
+#include "simbus_core.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define WINDOW_NS 1000000000ull
+#define DEFAULT_QUEUE 4096u
+
+static uint64_t splitmix64(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/* Uniform in [0, 1000000). */
+static uint32_t draw_ppm(struct sbc *b)
+{
+    return (uint32_t)(splitmix64(&b->faults.rng) % 1000000u);
+}
+
+void sbc_set_seed(struct sbc *b, uint64_t seed)
+{
+    b->faults.rng = seed;
+}
+
+int sbc_init(struct sbc *b, const struct sbc_cfg *cfg, uint64_t t0)
+{
+    memset(b, 0, sizeof(*b));
+    b->cfg = *cfg;
+    if (b->cfg.bitrate == 0)
+        b->cfg.bitrate = 1000000;
+    if (b->cfg.dbitrate == 0)
+        b->cfg.dbitrate = b->cfg.bitrate;
+    if (b->cfg.queue_max == 0)
+        b->cfg.queue_max = DEFAULT_QUEUE;
+    if (b->cfg.bitrate > 1000000 || b->cfg.dbitrate < b->cfg.bitrate ||
+        b->cfg.dbitrate > 15000000)
+        return -EINVAL;
+    b->t0 = t0;
+    b->busy_until = t0;
+    b->cur.index = 0;
+    b->last.index = SBC_NEVER;
+    return 0;
+}
+
+void sbc_free(struct sbc *b)
+{
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+        free(b->clients[i].q);
+    free(b->dl);
+    memset(b, 0, sizeof(*b));
+}
+
+int sbc_client_add(struct sbc *b, const char *name)
+{
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (c->used)
+            continue;
+        memset(c, 0, sizeof(*c));
+        c->used = 1;
+        strncpy(c->name, name ? name : "", SBC_NAME_MAX - 1);
+        return i;
+    }
+    return -ENOSPC;
+}
+
+void sbc_client_remove(struct sbc *b, int id)
+{
+    if (id < 0 || id >= SBC_MAX_CLIENTS)
+        return;
+    free(b->clients[id].q);
+    memset(&b->clients[id], 0, sizeof(b->clients[id]));
+}
+
+void sbc_client_cut(struct sbc *b, int id, int cut)
+{
+    if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
+        return;
+    struct sbc_client *c = &b->clients[id];
+    c->cut = cut != 0;
+    if (c->cut) {
+        b->tot.cut_discarded += c->q_len;
+        c->q_len = 0;
+        c->q_head = 0;
+    }
+}
+
+int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
+               uint64_t now)
+{
+    struct canbits bits;
+    if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
+        return -EINVAL;
+    if ((fd && !b->cfg.fd) || canbits_frame(f, fd, &bits) != 0) {
+        b->tot.invalid++;
+        return -EINVAL;
+    }
+    struct sbc_client *c = &b->clients[id];
+    if (c->cut) {
+        b->tot.cut_discarded++;
+        return 0;
+    }
+    if (c->q_len >= b->cfg.queue_max) {
+        b->tot.queue_full++;
+        return -ENOBUFS;
+    }
+    if (c->q_len == c->q_cap) {
+        uint32_t ncap = c->q_cap ? c->q_cap * 2u : 16u;
+        struct sbc_frame *nq = malloc(ncap * sizeof(*nq));
+        if (!nq)
+            return -ENOMEM;
+        for (uint32_t i = 0; i < c->q_len; i++)
+            nq[i] = c->q[(c->q_head + i) % c->q_cap];
+        free(c->q);
+        c->q = nq;
+        c->q_cap = ncap;
+        c->q_head = 0;
+    }
+    struct sbc_frame *slot = &c->q[(c->q_head + c->q_len) % c->q_cap];
+    memset(slot, 0, sizeof(*slot));
+    memcpy(&slot->f, f, fd ? sizeof(struct canfd_frame) : sizeof(struct can_frame));
+    if (!fd) {
+        /* a classic frame: only can_id, len and 8 data bytes count */
+        slot->f.flags = 0;
+        slot->f.__res0 = 0;
+        slot->f.__res1 = 0;
+    }
+    slot->fd = (uint8_t)(fd != 0);
+    slot->client = (uint8_t)id;
+    slot->t_submit = now;
+    slot->seq = b->seq++;
+    c->q_len++;
+    return 0;
+}
+
+uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd)
+{
+    uint32_t id = f->can_id;
+    uint64_t rtr = (!fd && (id & CAN_RTR_FLAG)) ? 1u : 0u;
+    if (id & CAN_EFF_FLAG) {
+        uint64_t base = (id >> 18) & 0x7FFu, ext = id & 0x3FFFFu;
+        /* base, SRR (1), IDE (1), extension, RTR */
+        return base << 21 | 1ull << 20 | 1ull << 19 | ext << 1 | rtr;
+    }
+    /* base, RTR, IDE (0); nothing after: a base frame has decided by then */
+    return (uint64_t)(id & CAN_SFF_MASK) << 21 | rtr << 20;
+}
+
+/* Earliest submit time among queue heads, or SBC_NEVER. */
+static uint64_t earliest_head(const struct sbc *b)
+{
+    uint64_t t = SBC_NEVER;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        const struct sbc_client *c = &b->clients[i];
+        if (c->used && c->q_len && c->q[c->q_head].t_submit < t)
+            t = c->q[c->q_head].t_submit;
+    }
+    return t;
+}
+
+static uint64_t arbitration_time(const struct sbc *b)
+{
+    uint64_t h = earliest_head(b);
+    if (h == SBC_NEVER)
+        return SBC_NEVER;
+    return h > b->busy_until ? h : b->busy_until;
+}
+
+uint64_t sbc_next_event(const struct sbc *b)
+{
+    uint64_t t = arbitration_time(b);
+    if (b->dl_len && b->dl[0].t < t)
+        t = b->dl[0].t;
+    return t;
+}
+
+static void window_add(struct sbc *b, uint64_t t, const struct canbits *bits,
+                       uint64_t busy_ns, uint32_t payload)
+{
+    uint64_t w = (t - b->t0) / WINDOW_NS;
+    if (w != b->cur.index) {
+        if (w == b->cur.index + 1) {
+            b->last = b->cur;
+        } else {
+            memset(&b->last, 0, sizeof(b->last));
+            b->last.index = w - 1;
+        }
+        memset(&b->cur, 0, sizeof(b->cur));
+        b->cur.index = w;
+    }
+    b->cur.frames++;
+    b->cur.bits += bits->total_bits;
+    b->cur.payload_bits += payload * 8u;
+    b->cur.busy_ns += busy_ns;
+}
+
+struct sbc_window sbc_load(const struct sbc *b, uint64_t now)
+{
+    struct sbc_window z;
+    uint64_t w = now >= b->t0 ? (now - b->t0) / WINDOW_NS : 0;
+    memset(&z, 0, sizeof(z));
+    z.index = w ? w - 1 : SBC_NEVER;
+    if (w == b->cur.index + 1)
+        return b->cur;
+    if (w == b->cur.index && b->last.index == w - 1 && w > 0)
+        return b->last;
+    return z;
+}
+
+static int dl_push(struct sbc *b, const struct sbc_delivery *d)
+{
+    if (b->dl_len == b->dl_cap) {
+        uint32_t ncap = b->dl_cap ? b->dl_cap * 2u : 16u;
+        struct sbc_delivery *n = realloc(b->dl, ncap * sizeof(*n));
+        if (!n)
+            return -ENOMEM;
+        b->dl = n;
+        b->dl_cap = ncap;
+    }
+    uint32_t i = b->dl_len;
+    while (i > 0 && (b->dl[i - 1].t > d->t ||
+                     (b->dl[i - 1].t == d->t && b->dl[i - 1].seq > d->seq))) {
+        b->dl[i] = b->dl[i - 1];
+        i--;
+    }
+    b->dl[i] = *d;
+    b->dl_len++;
+    return 0;
+}
+
+/* Does client a's head beat client c's head (a is the current best)? */
+static int beats(const struct sbc *b, int cand, int best)
+{
+    const struct sbc_frame *x = &b->clients[cand].q[b->clients[cand].q_head];
+    const struct sbc_frame *y = &b->clients[best].q[b->clients[best].q_head];
+    uint64_t kx = sbc_arbitration_key(&x->f, x->fd);
+    uint64_t ky = sbc_arbitration_key(&y->f, y->fd);
+    if (kx != ky)
+        return kx < ky;
+    /* the same identifier from two nodes (a fault on a real bus): decide
+     * by client name, then slot, so that lockstep runs stay deterministic */
+    int n = strcmp(b->clients[cand].name, b->clients[best].name);
+    if (n != 0)
+        return n < 0;
+    return cand < best;
+}
+
+static void corrupt(struct sbc *b, struct canfd_frame *f)
+{
+    uint64_t r = splitmix64(&b->faults.rng);
+    if (f->len > 0) {
+        unsigned bit = (unsigned)(r % (f->len * 8u));
+        f->data[bit / 8u] ^= (uint8_t)(0x80u >> (bit % 8u));
+    } else if (f->can_id & CAN_EFF_FLAG) {
+        f->can_id ^= 1u << (r % 29u);
+    } else {
+        f->can_id ^= 1u << (r % 11u);
+    }
+}
+
+static void arbitrate(struct sbc *b, uint64_t t)
+{
+    int best = -1;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (!c->used || !c->q_len || c->q[c->q_head].t_submit > t)
+            continue;
+        if (best < 0 || beats(b, i, best))
+            best = i;
+    }
+    if (best < 0)
+        return;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (i != best && c->used && c->q_len && c->q[c->q_head].t_submit <= t)
+            c->lost_arbitration++;
+    }
+    struct sbc_client *w = &b->clients[best];
+    struct sbc_delivery d;
+    memset(&d, 0, sizeof(d));
+    d.fr = w->q[w->q_head];
+    w->q_head = (w->q_head + 1u) % w->q_cap;
+    w->q_len--;
+    w->tx++;
+
+    canbits_frame(&d.fr.f, d.fr.fd, &d.bits);
+    uint64_t dur = canbits_ns(d.bits.nominal_bits, d.bits.data_bits,
+                              b->cfg.bitrate, b->cfg.dbitrate);
+    uint64_t ifs = canbits_ns(CANBITS_IFS_BITS, 0, b->cfg.bitrate, b->cfg.dbitrate);
+    d.t_start = t;
+    d.t = t + dur - ifs + b->faults.delay_ns;
+    d.seq = d.fr.seq;
+    b->busy_until = t + dur;
+
+    b->tot.frames++;
+    b->tot.bits += d.bits.total_bits;
+    b->tot.payload_bits += d.fr.f.len * 8u;
+    b->tot.busy_ns += dur;
+    window_add(b, t + dur - ifs, &d.bits, dur, d.fr.f.len);
+
+    if (b->faults.drop_ppm && draw_ppm(b) < b->faults.drop_ppm) {
+        b->tot.dropped++;
+        return;
+    }
+    if (b->faults.corrupt_ppm && draw_ppm(b) < b->faults.corrupt_ppm) {
+        corrupt(b, &d.fr.f);
+        d.corrupted = 1;
+        b->tot.corrupted++;
+    }
+    if (dl_push(b, &d) != 0)
+        b->tot.dropped++;
+}
+
+void sbc_run(struct sbc *b, uint64_t now, int arbitrate_now,
+             sbc_deliver_fn deliver, void *ctx)
+{
+    for (;;) {
+        uint64_t td = b->dl_len ? b->dl[0].t : SBC_NEVER;
+        uint64_t ta = arbitration_time(b);
+        if (td != SBC_NEVER && td <= ta) {
+            if (td > now)
+                break;
+            struct sbc_delivery d = b->dl[0];
+            memmove(&b->dl[0], &b->dl[1], (b->dl_len - 1u) * sizeof(b->dl[0]));
+            b->dl_len--;
+            b->tot.delivered++;
+            if (deliver)
+                deliver(ctx, &d);
+            continue;
+        }
+        if (ta == SBC_NEVER || ta > now || (ta == now && !arbitrate_now))
+            break;
+        arbitrate(b, ta);
+    }
+}

@@ -1,0 +1,157 @@
+/*
+ * simbus_core.h -- the simulated bus itself, without I/O: per-client
+ * transmit queues, ID arbitration, frame timing from canbits, delivery at
+ * the end of each frame's EOF, fault injection, load accounting.
+ *
+ * Time is passed in (ns on the bus's own clock); the caller (jaco2-bus)
+ * owns the sockets and the clock. Same calls in the same order give the
+ * same deliveries: the fault generator is a seeded splitmix64.
+ *
+ * Model (docs/simbus.md):
+ *  - each client has a FIFO transmit queue (like a SocketCAN netdev
+ *    queue); the heads of all queues waiting when the bus goes idle (or
+ *    when a frame arrives at an idle bus) arbitrate, the lowest arbitration
+ *    field wins, the others keep waiting;
+ *  - a frame occupies the bus for its exact stuffed length including the
+ *    3-bit intermission; receivers get it at the end of its EOF (3 bit
+ *    times before the bus is free), plus any injected delay;
+ *  - load: bits, frames and busy time per 1 s window of bus time.
+ */
+#ifndef SIM_SIMBUS_CORE_H
+#define SIM_SIMBUS_CORE_H
+
+#include <stdint.h>
+#include <linux/can.h>
+
+#include "canbits.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SBC_MAX_CLIENTS 64
+#define SBC_NAME_MAX 32
+#define SBC_NEVER UINT64_MAX
+
+struct sbc_cfg {
+    uint32_t bitrate;   /* nominal bit/s (default 1000000) */
+    uint32_t dbitrate;  /* FD data bit/s (0: same as bitrate) */
+    int fd;             /* bus carries CAN FD frames */
+    uint32_t queue_max; /* per-client transmit queue length (0: 4096) */
+};
+
+struct sbc_frame {
+    struct canfd_frame f;
+    uint8_t fd;
+    uint8_t client;
+    uint64_t t_submit;
+    uint64_t seq;
+};
+
+struct sbc_delivery {
+    uint64_t t;          /* bus time the receivers get it */
+    uint64_t t_start;    /* start of its SOF */
+    uint64_t seq;
+    struct sbc_frame fr;
+    struct canbits bits;
+    uint8_t corrupted;
+};
+
+struct sbc_window {
+    uint64_t index;   /* window number: (t - t0) / 1 s */
+    uint64_t frames;
+    uint64_t bits;
+    uint64_t payload_bits;
+    uint64_t busy_ns;
+};
+
+struct sbc_totals {
+    uint64_t frames;       /* frames that went on the wire */
+    uint64_t bits;
+    uint64_t payload_bits;
+    uint64_t busy_ns;
+    uint64_t delivered;
+    uint64_t dropped;      /* lost by injected drop */
+    uint64_t corrupted;
+    uint64_t cut_discarded;/* sent by a cut-off client, never on the wire */
+    uint64_t invalid;      /* refused by sbc_submit */
+    uint64_t queue_full;
+};
+
+struct sbc_client {
+    int used;
+    int cut;
+    char name[SBC_NAME_MAX];
+    struct sbc_frame *q; /* ring */
+    uint32_t q_head, q_len, q_cap;
+    uint64_t tx, lost_arbitration;
+};
+
+struct sbc_faults {
+    uint32_t drop_ppm;     /* share of frames dropped, parts per million */
+    uint32_t corrupt_ppm;  /* share of frames with one bit flipped */
+    uint64_t delay_ns;     /* added to every delivery */
+    uint64_t rng;          /* splitmix64 state */
+};
+
+typedef void (*sbc_deliver_fn)(void *ctx, const struct sbc_delivery *d);
+
+struct sbc {
+    struct sbc_cfg cfg;
+    struct sbc_client clients[SBC_MAX_CLIENTS];
+    struct sbc_faults faults;
+    uint64_t t0;
+    uint64_t busy_until;
+    uint64_t seq;
+    struct sbc_delivery *dl; /* in flight, sorted by (t, seq) */
+    uint32_t dl_len, dl_cap;
+    struct sbc_window cur, last;
+    struct sbc_totals tot;
+};
+
+/* 0, or -EINVAL (bitrate 0 or > 1 Mbit/s nominal, data rate < nominal,
+ * data rate > 15 Mbit/s). */
+int sbc_init(struct sbc *b, const struct sbc_cfg *cfg, uint64_t t0);
+void sbc_free(struct sbc *b);
+
+/* A new client slot (id >= 0) or -ENOSPC. */
+int sbc_client_add(struct sbc *b, const char *name);
+/* Frees the slot; its queued frames never go on the wire. */
+void sbc_client_remove(struct sbc *b, int id);
+/* Cut one client off the bus (1) or reconnect it (0); its queue is flushed. */
+void sbc_client_cut(struct sbc *b, int id, int cut);
+
+/*
+ * Queues a frame of client `id` submitted at `now`. Returns 0; -EINVAL for
+ * a frame this bus cannot carry (FD on a classic bus, bad length, error
+ * frame...); -ENOBUFS when the client's queue is full. A cut-off client's
+ * frames are accepted and discarded (counted).
+ */
+int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
+               uint64_t now);
+
+/* Time of the next thing to happen, or SBC_NEVER. */
+uint64_t sbc_next_event(const struct sbc *b);
+
+/*
+ * Runs the bus up to `now`: deliveries with t <= now (deliver() for each,
+ * in order) and arbitration rounds at t < now, and at t == now too if
+ * `arbitrate_now` (lockstep holds that back until every participant has
+ * queued what it will queue at `now`).
+ */
+void sbc_run(struct sbc *b, uint64_t now, int arbitrate_now,
+             sbc_deliver_fn deliver, void *ctx);
+
+/* Load of the last complete 1 s window as of `now`. */
+struct sbc_window sbc_load(const struct sbc *b, uint64_t now);
+
+/* Fault settings. ppm in 0..1000000. */
+void sbc_set_seed(struct sbc *b, uint64_t seed);
+
+/* Arbitration field of a frame as a number: lower wins (exposed for tests). */
+uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SIM_SIMBUS_CORE_H */

@@ -1,0 +1,62 @@
+/*
+ * simbus_proto.h -- messages on the simulated bus's Unix SOCK_SEQPACKET
+ * socket (one message per packet; docs/simbus.md describes the protocol).
+ * Both ends are on the same machine: native byte order, no padding games
+ * (fixed-size fields, checked by static asserts).
+ */
+#ifndef SIM_SIMBUS_PROTO_H
+#define SIM_SIMBUS_PROTO_H
+
+#include <stdint.h>
+#include <linux/can.h>
+
+#define SBP_VERSION 1u
+
+enum sbp_type {
+    SBP_HELLO = 1,   /* c->s: struct sbp_hello (first message) */
+    SBP_WELCOME = 2, /* s->c: struct sbp_welcome */
+    SBP_FRAME = 3,   /* c->s: frame to send; s->c: frame delivered */
+    SBP_DONE = 4,    /* c->s: lockstep: done until hdr.time_ns (hdr.epoch) */
+    SBP_TICK = 5,    /* s->c: lockstep: time reached hdr.time_ns */
+    SBP_CTL = 6,     /* c->s: control command, text */
+    SBP_REPLY = 7,   /* s->c: its answer, text ("error: ..." on failure) */
+    SBP_ERROR = 8,   /* s->c: a message was refused, text */
+};
+
+#define SBP_F_FD 0x01u /* SBP_FRAME: the frame is a CAN FD frame */
+
+struct sbp_hdr {
+    uint8_t type;
+    uint8_t flags;
+    uint16_t len;     /* bytes after the header */
+    uint32_t epoch;   /* lockstep wake-up counter of this client */
+    uint64_t time_ns; /* bus time of the event */
+    uint32_t from;    /* SBP_FRAME s->c: sender's client number */
+    uint32_t pad;
+};
+_Static_assert(sizeof(struct sbp_hdr) == 24, "sbp_hdr layout");
+
+enum sbp_role { SBP_ROLE_NODE = 0, SBP_ROLE_CTL = 1 };
+
+struct sbp_hello {
+    uint32_t version;
+    uint32_t role;
+    uint32_t lockstep; /* enum canbus_lockstep */
+    uint32_t recv_own;
+    char name[32];
+};
+
+struct sbp_welcome {
+    uint32_t version;
+    uint32_t client_id;
+    uint32_t lockstep; /* the bus runs a lockstep clock */
+    uint32_t fd;       /* the bus carries CAN FD */
+    uint32_t bitrate;
+    uint32_t dbitrate;
+    uint64_t time_ns;  /* bus time now */
+};
+
+#define SBP_TEXT_MAX 8192
+#define SBP_MSG_MAX (sizeof(struct sbp_hdr) + SBP_TEXT_MAX)
+
+#endif /* SIM_SIMBUS_PROTO_H */
