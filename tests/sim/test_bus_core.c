@@ -1,0 +1,343 @@
+/*
+ * test_bus_core.c -- arbitration, delivery timing, faults and load of the
+ * simulated bus (sim/bus/simbus_core.h), driven with a virtual clock.
+ */
+#include <errno.h>
+#include <string.h>
+
+#include "simbus_core.h"
+#include "unit.h"
+
+#define MAXD 4096
+struct rec {
+    int n;
+    struct sbc_delivery d[MAXD];
+};
+static struct rec R;
+static struct sbc B;
+
+static void on_d(void *ctx, const struct sbc_delivery *d)
+{
+    struct rec *r = ctx;
+    if (r->n < MAXD)
+        r->d[r->n++] = *d;
+}
+
+static struct canfd_frame fr(uint32_t id, uint8_t len, uint8_t fill)
+{
+    struct canfd_frame f;
+    memset(&f, 0, sizeof(f));
+    f.can_id = id;
+    f.len = len;
+    memset(f.data, fill, len);
+    return f;
+}
+
+static uint64_t bits_ns(uint32_t id, uint8_t len, uint8_t fill)
+{
+    struct canfd_frame f = fr(id, len, fill);
+    struct canbits b;
+    canbits_frame(&f, 0, &b);
+    return canbits_ns(b.nominal_bits, b.data_bits, 1000000, 1000000);
+}
+
+static void setup(void)
+{
+    struct sbc_cfg c = {.bitrate = 1000000};
+    memset(&R, 0, sizeof(R));
+    ck_assert_int_eq(sbc_init(&B, &c, 0), 0);
+}
+
+static void teardown(void)
+{
+    sbc_free(&B);
+}
+
+static void run_all(void)
+{
+    for (int k = 0; k < 100000; k++) {
+        uint64_t t = sbc_next_event(&B);
+        if (t == SBC_NEVER)
+            break;
+        sbc_run(&B, t, 1, on_d, &R);
+    }
+}
+
+START_TEST(lowest_id_wins)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b"), c = sbc_client_add(&B, "c");
+    struct canfd_frame f3 = fr(0x300, 2, 0x11), f1 = fr(0x100, 2, 0x22), f2 = fr(0x200, 2, 0x33);
+    ck_assert_int_eq(sbc_submit(&B, a, &f3, 0, 1000), 0);
+    ck_assert_int_eq(sbc_submit(&B, b, &f1, 0, 1000), 0);
+    ck_assert_int_eq(sbc_submit(&B, c, &f2, 0, 1000), 0);
+    run_all();
+    ck_assert_int_eq(R.n, 3);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x100);
+    ck_assert_uint_eq(R.d[1].fr.f.can_id, 0x200);
+    ck_assert_uint_eq(R.d[2].fr.f.can_id, 0x300);
+    /* back to back: each starts when the previous one's IFS ends */
+    ck_assert_uint_eq(R.d[0].t_start, 1000);
+    ck_assert_uint_eq(R.d[1].t_start, 1000 + bits_ns(0x100, 2, 0x22));
+    ck_assert_uint_eq(B.clients[a].lost_arbitration, 2);
+    ck_assert_uint_eq(B.clients[c].lost_arbitration, 1);
+    ck_assert_uint_eq(B.clients[b].lost_arbitration, 0);
+}
+END_TEST
+
+START_TEST(delivery_at_end_of_eof)
+{
+    int a = sbc_client_add(&B, "a");
+    struct canfd_frame f = fr(0x000, 0, 0);
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 5000), 0);
+    /* 53 bits at 1 Mbit/s: EOF ends 50 us after SOF, the bus is free at 53 */
+    sbc_run(&B, 5000 + 49999, 1, on_d, &R);
+    ck_assert_int_eq(R.n, 0);
+    sbc_run(&B, 5000 + 50000, 1, on_d, &R);
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(R.d[0].t, 55000);
+    ck_assert_uint_eq(B.busy_until, 58000);
+}
+END_TEST
+
+START_TEST(busy_bus_makes_frames_wait)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b"), c = sbc_client_add(&B, "c");
+    struct canfd_frame big = fr(0x700, 8, 0xA5), hi = fr(0x600, 1, 1), lo = fr(0x050, 1, 2);
+    ck_assert_int_eq(sbc_submit(&B, a, &big, 0, 0), 0);
+    sbc_run(&B, 0, 1, on_d, &R); /* 0x700 goes on the idle bus at once */
+    ck_assert_int_eq(sbc_submit(&B, b, &hi, 0, 10000), 0);
+    ck_assert_int_eq(sbc_submit(&B, c, &lo, 0, 60000), 0); /* later, but lower id */
+    run_all();
+    ck_assert_int_eq(R.n, 3);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x700);
+    ck_assert_uint_eq(R.d[1].fr.f.can_id, 0x050);
+    ck_assert_uint_eq(R.d[2].fr.f.can_id, 0x600);
+    ck_assert_uint_eq(R.d[1].t_start, bits_ns(0x700, 8, 0xA5));
+}
+END_TEST
+
+START_TEST(arbitration_field_order)
+{
+    struct canfd_frame std = fr(0x123, 0, 0), rtr = fr(0x123 | CAN_RTR_FLAG, 0, 0);
+    struct canfd_frame ext = fr(CAN_EFF_FLAG | (0x123u << 18), 0, 0);
+    struct canfd_frame ext2 = fr(CAN_EFF_FLAG | (0x122u << 18) | 0x3FFFF, 0, 0);
+    /* data beats remote, base beats extended of the same base id */
+    ck_assert_uint_lt(sbc_arbitration_key(&std, 0), sbc_arbitration_key(&rtr, 0));
+    ck_assert_uint_lt(sbc_arbitration_key(&rtr, 0), sbc_arbitration_key(&ext, 0));
+    /* the base identifier decides first */
+    ck_assert_uint_lt(sbc_arbitration_key(&ext2, 0), sbc_arbitration_key(&std, 0));
+}
+END_TEST
+
+START_TEST(fifo_per_client)
+{
+    int a = sbc_client_add(&B, "a");
+    struct canfd_frame x = fr(0x300, 1, 1), y = fr(0x100, 1, 2);
+    ck_assert_int_eq(sbc_submit(&B, a, &x, 0, 0), 0);
+    ck_assert_int_eq(sbc_submit(&B, a, &y, 0, 0), 0);
+    run_all();
+    ck_assert_int_eq(R.n, 2);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x300);
+    ck_assert_uint_eq(R.d[1].fr.f.can_id, 0x100);
+}
+END_TEST
+
+START_TEST(same_id_tie_broken_by_name)
+{
+    int z = sbc_client_add(&B, "zeta"), a = sbc_client_add(&B, "alpha");
+    struct canfd_frame f1 = fr(0x100, 1, 1), f2 = fr(0x100, 1, 2);
+    ck_assert_int_eq(sbc_submit(&B, z, &f1, 0, 0), 0);
+    ck_assert_int_eq(sbc_submit(&B, a, &f2, 0, 0), 0);
+    run_all();
+    ck_assert_int_eq(R.d[0].fr.client, a);
+    ck_assert_int_eq(R.d[1].fr.client, z);
+}
+END_TEST
+
+START_TEST(hold_arbitration_at_now)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b");
+    struct canfd_frame hi = fr(0x200, 0, 0), lo = fr(0x100, 0, 0);
+    ck_assert_int_eq(sbc_submit(&B, a, &hi, 0, 100), 0);
+    sbc_run(&B, 100, 0, on_d, &R); /* lockstep: not yet, others may queue at 100 */
+    ck_assert_uint_eq(sbc_next_event(&B), 100);
+    ck_assert_int_eq(sbc_submit(&B, b, &lo, 0, 100), 0);
+    run_all();
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x100);
+}
+END_TEST
+
+START_TEST(drop_is_seeded_and_counted)
+{
+    int a = sbc_client_add(&B, "a");
+    B.faults.drop_ppm = 250000;
+    sbc_set_seed(&B, 42);
+    for (int i = 0; i < 2000; i++) {
+        struct canfd_frame f = fr(0x100, 1, (uint8_t)i);
+        ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), 0);
+    }
+    run_all();
+    ck_assert_uint_eq(B.tot.frames, 2000);
+    ck_assert_uint_eq(B.tot.dropped + (uint64_t)R.n, 2000);
+    ck_assert_uint_gt(B.tot.dropped, 400); /* 500 expected; 5 sigma ~ 97 */
+    ck_assert_uint_lt(B.tot.dropped, 600);
+    /* the same seed loses the same frames */
+    uint8_t first[8];
+    for (int i = 0; i < 8; i++)
+        first[i] = R.d[i].fr.f.data[0];
+    int n1 = R.n;
+    sbc_free(&B);
+    setup();
+    a = sbc_client_add(&B, "a");
+    B.faults.drop_ppm = 250000;
+    sbc_set_seed(&B, 42);
+    for (int i = 0; i < 2000; i++) {
+        struct canfd_frame f = fr(0x100, 1, (uint8_t)i);
+        sbc_submit(&B, a, &f, 0, 0);
+    }
+    run_all();
+    ck_assert_int_eq(R.n, n1);
+    for (int i = 0; i < 8; i++)
+        ck_assert_uint_eq(R.d[i].fr.f.data[0], first[i]);
+}
+END_TEST
+
+START_TEST(corrupt_flips_one_bit)
+{
+    int a = sbc_client_add(&B, "a");
+    B.faults.corrupt_ppm = 1000000;
+    for (int i = 0; i < 50; i++) {
+        struct canfd_frame f = fr(0x100, 8, 0);
+        sbc_submit(&B, a, &f, 0, 0);
+    }
+    run_all();
+    ck_assert_int_eq(R.n, 50);
+    for (int i = 0; i < 50; i++) {
+        int ones = 0;
+        for (int k = 0; k < 8; k++)
+            ones += __builtin_popcount(R.d[i].fr.f.data[k]);
+        ck_assert_int_eq(ones, 1);
+        ck_assert(R.d[i].corrupted);
+        ck_assert_uint_eq(R.d[i].fr.f.can_id, 0x100);
+    }
+    ck_assert_uint_eq(B.tot.corrupted, 50);
+}
+END_TEST
+
+START_TEST(delay_moves_delivery)
+{
+    int a = sbc_client_add(&B, "a");
+    B.faults.delay_ns = 250000;
+    struct canfd_frame f = fr(0x000, 0, 0);
+    sbc_submit(&B, a, &f, 0, 0);
+    run_all();
+    ck_assert_uint_eq(R.d[0].t, 50000 + 250000);
+    ck_assert_uint_eq(B.busy_until, 53000); /* the wire is not held longer */
+}
+END_TEST
+
+START_TEST(cut_client_never_transmits)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b");
+    struct canfd_frame f = fr(0x100, 1, 1), g = fr(0x200, 1, 2);
+    sbc_submit(&B, a, &f, 0, 0);
+    sbc_client_cut(&B, a, 1);   /* queued frame goes too */
+    sbc_submit(&B, a, &f, 0, 0);
+    sbc_submit(&B, b, &g, 0, 0);
+    run_all();
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x200);
+    ck_assert_uint_eq(B.tot.cut_discarded, 2);
+    sbc_client_cut(&B, a, 0);
+    sbc_submit(&B, a, &f, 0, 1000000);
+    run_all();
+    ck_assert_int_eq(R.n, 2);
+}
+END_TEST
+
+START_TEST(load_per_second)
+{
+    int a = sbc_client_add(&B, "a");
+    uint64_t per = bits_ns(0x000, 0, 0); /* 53 us */
+    /* 1000 frames in second 0, one every ms */
+    for (int i = 0; i < 1000; i++) {
+        struct canfd_frame f = fr(0x000, 0, 0);
+        sbc_submit(&B, a, &f, 0, (uint64_t)i * 1000000u / 1000u * 1000u);
+        sbc_run(&B, (uint64_t)i * 1000000u, 1, on_d, &R);
+    }
+    run_all();
+    struct sbc_window w = sbc_load(&B, 1500000000u);
+    ck_assert_uint_eq(w.index, 0);
+    ck_assert_uint_eq(w.frames, 1000);
+    ck_assert_uint_eq(w.bits, 53000);
+    ck_assert_uint_eq(w.busy_ns, 1000 * per);
+    /* two seconds later nothing happened in the last second */
+    w = sbc_load(&B, 3500000000u);
+    ck_assert_uint_eq(w.frames, 0);
+    ck_assert_uint_eq(B.tot.bits, 53000);
+}
+END_TEST
+
+START_TEST(bad_submissions)
+{
+    int a = sbc_client_add(&B, "a");
+    struct canfd_frame f = fr(0x100, 0, 0);
+    f.len = 9;
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), -EINVAL);
+    f.len = 8;
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 1, 0), -EINVAL); /* FD on a classic bus */
+    ck_assert_int_eq(sbc_submit(&B, 99, &f, 0, 0), -EINVAL);
+    ck_assert_uint_eq(B.tot.invalid, 2);
+    B.cfg.queue_max = 3;
+    for (int i = 0; i < 3; i++)
+        ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), 0);
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), -ENOBUFS);
+    struct sbc bad;
+    struct sbc_cfg c = {.bitrate = 2000000};
+    ck_assert_int_eq(sbc_init(&bad, &c, 0), -EINVAL);
+    c.bitrate = 500000;
+    c.dbitrate = 250000;
+    ck_assert_int_eq(sbc_init(&bad, &c, 0), -EINVAL);
+}
+END_TEST
+
+START_TEST(fd_brs_timing)
+{
+    struct sbc_cfg c = {.bitrate = 1000000, .dbitrate = 5000000, .fd = 1};
+    sbc_free(&B);
+    ck_assert_int_eq(sbc_init(&B, &c, 0), 0);
+    int a = sbc_client_add(&B, "a");
+    struct canfd_frame f = fr(0x000, 0, 0);
+    f.flags = CANFD_BRS;
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 1, 0), 0);
+    run_all();
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(B.busy_until, 38400); /* 32 bits at 1M + 32 at 5M */
+    ck_assert_uint_eq(R.d[0].t, 38400 - 3000);
+}
+END_TEST
+
+static Suite *bus_core_suite(void)
+{
+    Suite *s = suite_create("bus_core");
+    TCase *t = tcase_create("core");
+    tcase_add_checked_fixture(t, setup, teardown);
+    tcase_add_test(t, lowest_id_wins);
+    tcase_add_test(t, delivery_at_end_of_eof);
+    tcase_add_test(t, busy_bus_makes_frames_wait);
+    tcase_add_test(t, arbitration_field_order);
+    tcase_add_test(t, fifo_per_client);
+    tcase_add_test(t, same_id_tie_broken_by_name);
+    tcase_add_test(t, hold_arbitration_at_now);
+    tcase_add_test(t, drop_is_seeded_and_counted);
+    tcase_add_test(t, corrupt_flips_one_bit);
+    tcase_add_test(t, delay_moves_delivery);
+    tcase_add_test(t, cut_client_never_transmits);
+    tcase_add_test(t, load_per_second);
+    tcase_add_test(t, bad_submissions);
+    tcase_add_test(t, fd_brs_timing);
+    suite_add_tcase(s, t);
+    return s;
+}
+
+UNIT_MAIN(bus_core_suite)
