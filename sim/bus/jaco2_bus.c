@@ -1021,6 +1021,10 @@ int main(int argc, char **argv)
         for (int i = 0; i < MAX_CONNS; i++)
             if (s->c[i].used && s->c[i].q_len)
                 conn_flush(s, &s->c[i]);
+        /* real time: the log follows the bus (tail -f, tests); lockstep
+         * flushes once per second of virtual time and at the end */
+        if (s->log && !s->lockstep)
+            fflush(s->log);
     }
 
     uint64_t end = core_now(s);

@@ -76,8 +76,14 @@ void sbc_client_remove(struct sbc *b, int id)
 {
     if (id < 0 || id >= SBC_MAX_CLIENTS)
         return;
-    free(b->clients[id].q);
-    memset(&b->clients[id], 0, sizeof(b->clients[id]));
+    struct sbc_client *c = &b->clients[id];
+    if (c->used && c->q_len > 0 && !c->cut) {
+        /* like a closed SocketCAN socket: what it queued still goes out */
+        c->closing = 1;
+        return;
+    }
+    free(c->q);
+    memset(c, 0, sizeof(*c));
 }
 
 void sbc_client_cut(struct sbc *b, int id, int cut)
@@ -104,6 +110,8 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
         return -EINVAL;
     }
     struct sbc_client *c = &b->clients[id];
+    if (c->closing)
+        return -EINVAL;
     if (c->cut) {
         b->tot.cut_discarded++;
         return 0;
@@ -290,6 +298,10 @@ static void arbitrate(struct sbc *b, uint64_t t)
     w->q_head = (w->q_head + 1u) % w->q_cap;
     w->q_len--;
     w->tx++;
+    if (w->closing && w->q_len == 0) {
+        free(w->q);
+        memset(w, 0, sizeof(*w));
+    }
 
     canbits_frame(&d.fr.f, d.fr.fd, &d.bits);
     uint64_t dur = canbits_ns(d.bits.nominal_bits, d.bits.data_bits,

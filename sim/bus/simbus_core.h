@@ -81,6 +81,7 @@ struct sbc_totals {
 struct sbc_client {
     int used;
     int cut;
+    int closing;       /* removed, still sending what it had queued */
     char name[SBC_NAME_MAX];
     struct sbc_frame *q; /* ring */
     uint32_t q_head, q_len, q_cap;
@@ -116,7 +117,8 @@ void sbc_free(struct sbc *b);
 
 /* A new client slot (id >= 0) or -ENOSPC. */
 int sbc_client_add(struct sbc *b, const char *name);
-/* Frees the slot; its queued frames never go on the wire. */
+/* Frees the slot once the frames it queued have gone on the wire (a cut
+ * client's are gone already). */
 void sbc_client_remove(struct sbc *b, int id);
 /* Cut one client off the bus (1) or reconnect it (0); its queue is flushed. */
 void sbc_client_cut(struct sbc *b, int id, int cut);

@@ -255,6 +255,21 @@ START_TEST(cut_client_never_transmits)
 }
 END_TEST
 
+START_TEST(closed_client_frames_still_go_out)
+{
+    int a = sbc_client_add(&B, "a");
+    struct canfd_frame f = fr(0x100, 1, 1);
+    for (int i = 0; i < 3; i++)
+        ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), 0);
+    sbc_client_remove(&B, a);
+    ck_assert_int_eq(sbc_submit(&B, a, &f, 0, 0), -EINVAL);
+    ck_assert_int_ne(sbc_client_add(&B, "b"), a); /* slot still busy */
+    run_all();
+    ck_assert_int_eq(R.n, 3);
+    ck_assert(!B.clients[a].used); /* freed once its queue is empty */
+}
+END_TEST
+
 START_TEST(load_per_second)
 {
     int a = sbc_client_add(&B, "a");
@@ -333,6 +348,7 @@ static Suite *bus_core_suite(void)
     tcase_add_test(t, corrupt_flips_one_bit);
     tcase_add_test(t, delay_moves_delivery);
     tcase_add_test(t, cut_client_never_transmits);
+    tcase_add_test(t, closed_client_frames_still_go_out);
     tcase_add_test(t, load_per_second);
     tcase_add_test(t, bad_submissions);
     tcase_add_test(t, fd_brs_timing);

@@ -1,0 +1,166 @@
+#!/usr/bin/env bash
+# The simulated bus end to end: build/bin/jaco2-bus with real clients over
+# its Unix socket -- delivery, arbitration, lockstep determinism, faults and
+# control commands, the bridge, bad input. Closing line: "N passed, N failed".
+set -u
+cd "$(dirname "$0")/../.."
+BUS=build/bin/jaco2-bus
+BRIDGE=build/bin/jaco2-bus-bridge
+TR=build/tests/simbus_traffic
+T=$(mktemp -d /tmp/simbus-suite.XXXXXX)
+pass=0
+fail=0
+pids=()
+cleanup() {
+	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+	wait 2>/dev/null
+	rm -rf "$T"
+}
+trap cleanup EXIT
+
+ok() { pass=$((pass + 1)); echo "PASS $1"; }
+ko() { fail=$((fail + 1)); echo "FAIL $1: $2"; }
+# expect NAME COND_CMD... : passes when the command succeeds
+expect() { local n=$1; shift; if "$@"; then ok "$n"; else ko "$n" "$*"; fi; }
+
+# start_bus NAME ARGS... : runs the bus on $T/NAME.sock, waits for its socket
+start_bus() {
+	local name=$1; shift
+	"$BUS" "$@" "$T/$name.sock" 2>"$T/$name.err" &
+	local pid=$!
+	pids+=("$pid")
+	for _ in $(seq 100); do [ -S "$T/$name.sock" ] && break; sleep 0.05; done
+	eval "${name}_pid=$pid"
+}
+wait_pid() { # wait_pid PID SECONDS
+	for _ in $(seq $(($2 * 20))); do kill -0 "$1" 2>/dev/null || { wait "$1" 2>/dev/null; return 0; }; sleep 0.05; done
+	return 1
+}
+
+# --- real-time delivery --------------------------------------------------------
+start_bus rt -L "$T/rt.log"
+"$TR" -b "sim:$T/rt.sock" -n listener -c 0 -w 1500 2>"$T/listener.err" &
+lp=$!
+sleep 0.3
+"$TR" -b "sim:$T/rt.sock" -n talker -c 50 -p 2000 -l r -w 100 2>"$T/talker.err"
+wait "$lp"
+expect "realtime: every frame reaches the other client" grep -q "listener: sent 0 received 50" "$T/listener.err"
+expect "realtime: the log holds every frame" test "$(grep -c ' sim0 100#' "$T/rt.log" 2>/dev/null || echo 0)" = 50
+# the sender does not get its own frames back (SocketCAN's default)
+expect "realtime: no echo to the sender" grep -q "talker: sent 50 received 0" "$T/talker.err"
+stats=$("$BUS" ctl "$T/rt.sock" stats)
+expect "ctl stats counts the frames" grep -q "^frames 50 " <<<"$stats"
+load=$("$BUS" ctl "$T/rt.sock" load)
+expect "ctl load answers" grep -qE '^load [0-9.]+% frames [0-9]+ bits [0-9]+' <<<"$load"
+
+# --- control commands and bad input ----------------------------------------------
+out=$("$BUS" ctl "$T/rt.sock" frobnicate 2>&1); rc=$?
+expect "ctl: unknown command is refused" test "$rc" = 1
+expect "ctl: ... with a clear message" grep -q "unknown command 'frobnicate'" <<<"$out"
+out=$("$BUS" ctl "$T/rt.sock" drop 150 2>&1); rc=$?
+expect "ctl: drop 150 is refused" bash -c "[ $rc = 1 ] && grep -q 'PERCENT 0..100' <<<\"\$0\"" "$out"
+out=$("$BUS" ctl "$T/rt.sock" cut nobody 2>&1); rc=$?
+expect "ctl: cut of an unknown client is refused" bash -c "[ $rc = 1 ] && grep -q \"no client 'nobody'\" <<<\"\$0\"" "$out"
+out=$("$BUS" ctl "$T/nope.sock" load 2>&1); rc=$?
+expect "ctl: no bus there" bash -c "[ $rc = 1 ] && grep -q 'connect: No such file' <<<\"\$0\"" "$out"
+out=$("$TR" -b "sim:$T/rt.sock" -n fd -f -c 1 2>&1); rc=$?
+expect "an FD frame on a classic bus is refused" bash -c "[ $rc = 1 ] && grep -q 'CAN FD frame on a bus without CAN FD' <<<\"\$0\"" "$out"
+out=$("$TR" -b "bogus" -c 1 2>&1); rc=$?
+expect "a bad spec is refused" bash -c "[ $rc = 1 ] && grep -q \"bad bus spec 'bogus'\" <<<\"\$0\"" "$out"
+out=$("$BUS" "$T/rt.sock" 2>&1); rc=$?
+expect "a second bus on the same socket is refused" bash -c "[ $rc = 1 ] && grep -q 'already running' <<<\"\$0\"" "$out"
+out=$("$BUS" -b 2000000 "$T/x.sock" 2>&1); rc=$?
+expect "a 2 Mbit/s nominal rate is refused" bash -c "[ $rc = 1 ] && grep -q 'bad bitrates' <<<\"\$0\"" "$out"
+out=$("$BUS" 2>&1); rc=$?
+expect "no PATH: usage, status 1" bash -c "[ $rc = 1 ] && grep -q 'Examples:' <<<\"\$0\"" "$out"
+
+# cut a node off: it neither sends nor receives
+"$TR" -b "sim:$T/rt.sock" -n victim -i 0x300 -c 100 -p 5000 -w 300 2>"$T/victim.err" &
+vp=$!
+"$TR" -b "sim:$T/rt.sock" -n other -i 0x310 -c 100 -p 5000 -w 300 2>"$T/other.err" &
+op=$!
+sleep 0.2
+"$BUS" ctl "$T/rt.sock" cut victim >/dev/null
+wait "$vp" "$op"
+"$BUS" ctl "$T/rt.sock" clear >/dev/null
+nv=$(grep -c ' sim0 300#' "$T/rt.log"); no=$(grep -c ' sim0 310#' "$T/rt.log")
+expect "cut: the victim stops sending ($nv of 100 on the bus)" test "$nv" -lt 90
+expect "cut: the others go on (310: $no of 100)" test "$no" = 100
+expect "cut: the victim hears less ($(cat "$T/victim.err"))" \
+	bash -c "! grep -q 'received 100' '$T/victim.err'"
+
+# delay: a round trip through a responder takes 2 x the delay at least
+"$TR" -b "sim:$T/rt.sock" -n echo -r 200:201 -c 0 -w 2500 2>/dev/null &
+ep=$!
+sleep 0.2
+"$BUS" ctl "$T/rt.sock" delay 20000 >/dev/null
+ping=$("$TR" -b "sim:$T/rt.sock" -n pinger -i 0x200 -x 5 -q 2>&1)
+"$BUS" ctl "$T/rt.sock" delay 0 >/dev/null
+med=$(sed -n 's/.*median \([0-9.]*\).*/\1/p' <<<"$ping")
+expect "delay 20 ms: round trip ${med:-?} us >= 40000" awk -v m="${med:-0}" 'BEGIN { exit !(m >= 40000) }'
+kill "$ep" 2>/dev/null; wait "$ep" 2>/dev/null
+
+# drop 100 %: nothing arrives, the bus still carries the frames
+"$BUS" ctl "$T/rt.sock" drop 100 7 >/dev/null
+"$TR" -b "sim:$T/rt.sock" -n l2 -c 0 -w 600 2>"$T/l2.err" &
+l2=$!
+sleep 0.1
+"$TR" -b "sim:$T/rt.sock" -n t2 -i 0x400 -c 10 -p 1000 -q
+wait "$l2"
+expect "drop 100: no frame arrives" grep -q "received 0" "$T/l2.err"
+expect "drop 100: counted" grep -qE "dropped 10 " <<<"$("$BUS" ctl "$T/rt.sock" stats)"
+"$BUS" ctl "$T/rt.sock" quit >/dev/null
+expect "ctl quit stops the bus" wait_pid "$rt_pid" 5
+
+# --- lockstep ------------------------------------------------------------------------
+lockstep_run() { # lockstep_run NAME SEED
+	start_bus "$1" -l -n 3 -x -s "$2" -d 5 -c 5 -L "$T/$1.log"
+	"$TR" -b "sim:$T/$1.sock" -L -n resp -r 100:101 -c 0 -w 50 -q &
+	local a=$!
+	"$TR" -b "sim:$T/$1.sock" -L -n node1 -i 0x100 -k 3 -c 2000 -p 500 -l r -s 11 -q &
+	local b=$!
+	"$TR" -b "sim:$T/$1.sock" -L -n node2 -i 0x080 -k 5 -c 2000 -p 333 -l r -s 12 -w 10 -q
+	wait "$a" "$b"
+	wait_pid "$(eval echo "\$${1}_pid")" 10
+}
+lockstep_run ls1 99
+lockstep_run ls2 99
+lockstep_run ls3 100
+n1=$(wc -l <"$T/ls1.log")
+expect "lockstep: the run carried frames ($n1)" test "$n1" -gt 3000
+expect "lockstep: two runs, byte-identical logs" cmp -s "$T/ls1.log" "$T/ls2.log"
+expect "lockstep: another fault seed, another log" bash -c "! cmp -s '$T/ls1.log' '$T/ls3.log'"
+speed=$(sed -n 's/.*(\([0-9.]*\)x real time).*/\1/p' "$T/ls1.err")
+echo "@@ simbus lockstep: $(sed -n 's/^jaco2-bus: //p' "$T/ls1.err" | tail -1)"
+expect "lockstep: faster than real time (${speed:-?}x)" awk -v s="${speed:-0}" 'BEGIN { exit !(s > 1) }'
+
+# arbitration and timing end to end: two nodes send at virtual time 0
+start_bus arb -l -n 2 -x -L "$T/arb.log"
+"$TR" -b "sim:$T/arb.sock" -L -n hi -i 0x200 -l 0 -c 1 -p 1000 -q &
+a=$!
+"$TR" -b "sim:$T/arb.sock" -L -n lo -i 0x000 -l 0 -c 1 -p 1000 -q
+wait "$a"; wait_pid "$arb_pid" 5
+# 000# is 53 bits: received at 50 us; 200# starts at 53 us and is 53 + 2
+# stuff bits... exactly what canbits says: check the first line and order
+expect "lockstep: 000# wins and arrives at 50 us" test "$(head -1 "$T/arb.log")" = "(0.000050) sim0 000#"
+expect "lockstep: 200# waits for it" grep -q ' sim0 200#$' <<<"$(sed -n 2p "$T/arb.log")"
+
+# --- CAN FD bus and the bridge (sim -> sim) ----------------------------------------------
+start_bus fda -D 5000000 -L "$T/fda.log"
+start_bus fdb -D 5000000 -L "$T/fdb.log"
+"$BRIDGE" "sim:$T/fda.sock" "sim:$T/fdb.sock" 2>"$T/bridge.err" &
+bp=$!
+pids+=("$bp")
+sleep 0.3
+"$TR" -b "sim:$T/fda.sock" -n fdtalker -f -B -l r -c 30 -p 1000 -w 200 -q
+"$TR" -b "sim:$T/fdb.sock" -n back -i 0x7F0 -c 5 -p 1000 -w 200 -q
+sleep 0.2
+kill "$bp"; wait "$bp" 2>/dev/null
+expect "FD: BRS frames in the log" test "$(grep -c '##1' "$T/fda.log")" = 30
+expect "bridge: A's frames on B" test "$(grep -c '##1' "$T/fdb.log")" = 30
+expect "bridge: B's frames back on A" test "$(grep -c ' sim0 7F0#' "$T/fda.log")" = 5
+expect "bridge: reports its counts" grep -q "30 frames sim:.* (0 refused), 5 frames back" "$T/bridge.err"
+"$BUS" ctl "$T/fda.sock" quit >/dev/null; "$BUS" ctl "$T/fdb.sock" quit >/dev/null
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
