@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# "The simulated bus's load figure agrees with can-utils' canbusload -e on
+# the same traffic": plays traffic on jaco2-bus (real-time clock, 1 Mbit/s),
+# copies it with jaco2-bus-bridge onto a real vcan0 (tests/vcan/run.sh gives
+# one, in a qemu guest where this kernel has no CAN) and compares what
+# `canbusload -e vcan0@1000000` counted with the bus's own figures:
+# frames and bits must be equal, and so the load over the run.
+#
+#   tests/sim/simbus_canbusload.sh            (runs itself on a vcan)
+#   tests/sim/simbus_canbusload.sh --inner    (on a host that has vcan0)
+#
+# canbusload (can-utils 2020.11, Debian 12) sums per frame, in its exact
+# mode, the stuffed length of SOF..CRC plus 13 bits (CRC delimiter, ACK,
+# ACK delimiter, EOF, intermission) -- the definition of sim/bus/canbits.c
+# for classic data frames. (It counts data bytes for remote frames too, so
+# the traffic here has none; docs/simbus.md.) It prints one line per
+# second; the sums of its lines cover the whole run.
+set -u
+cd "$(dirname "$0")/../.."
+if [ "${1:-}" != --inner ]; then
+	exec tests/vcan/run.sh --timeout 400 -- tests/sim/simbus_canbusload.sh --inner
+fi
+
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); echo "PASS $1"; }
+ko() { fail=$((fail + 1)); echo "FAIL $1"; }
+T=$(mktemp -d /tmp/cbl.XXXXXX)
+pids=()
+trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null' EXIT
+
+if ! ip link show vcan0 >/dev/null 2>&1; then
+	echo "no vcan0 here"; echo "0 passed, 1 failed"; exit 1
+fi
+build/bin/jaco2-bus -L "$T/bus.log" -S -i vcan0 "$T/bus.sock" >"$T/bus.load" 2>"$T/bus.err" &
+pids+=($!)
+for _ in $(seq 100); do [ -S "$T/bus.sock" ] && break; sleep 0.1; done
+build/bin/jaco2-bus-bridge -1 "sim:$T/bus.sock" socketcan:vcan0 2>"$T/bridge.err" &
+bp=$!
+pids+=("$bp")
+canbusload -e vcan0@1000000 >"$T/cbl.out" 2>&1 &
+cp=$!
+pids+=("$cp")
+candump -L -n 2300 vcan0 >"$T/candump.log" 2>&1 &
+dp=$!
+pids+=("$dp")
+sleep 2
+
+# the same traffic canbusload watches: base and extended identifiers,
+# random lengths and payloads
+build/tests/simbus_traffic -b "sim:$T/bus.sock" -n base -i 0x100 -k 37 -l r -s 5 -c 1500 -p 400 -q &
+a=$!
+build/tests/simbus_traffic -b "sim:$T/bus.sock" -n ext -e -i 0x1234567 -k 11 -l r -s 6 -c 800 -p 700 -q
+wait "$a"
+sleep 3 # canbusload prints every second: let it print the last of the traffic
+# candump -n 2300 ends by itself once it has seen every frame
+for _ in $(seq 50); do kill -0 "$dp" 2>/dev/null || break; sleep 0.1; done
+kill "$cp" "$dp" "$bp" 2>/dev/null
+wait "$cp" "$dp" "$bp" 2>/dev/null
+stats=$(build/bin/jaco2-bus ctl "$T/bus.sock" stats)
+build/bin/jaco2-bus ctl "$T/bus.sock" quit >/dev/null
+
+bus_frames=$(sed -n 's/^frames \([0-9]*\) .*/\1/p' <<<"$stats")
+bus_bits=$(sed -n 's/^frames [0-9]* bits \([0-9]*\) .*/\1/p' <<<"$stats")
+read -r cbl_frames cbl_bits cbl_lines cbl_peak <<<"$(awk '$1 ~ /^vcan0@/ { f += $2; b += $3; n++; p = $5 + 0 > p ? $5 + 0 : p }
+	END { print f + 0, b + 0, n + 0, p + 0 }' "$T/cbl.out")"
+read -r bus_lines bus_peak <<<"$(awk '$1 ~ /^vcan0@/ { n++; p = $5 + 0 > p ? $5 + 0 : p } END { print n + 0, p + 0 }' "$T/bus.load")"
+dump=$(grep -c ' vcan0 ' "$T/candump.log")
+echo "bus:        $bus_frames frames, $bus_bits bits"
+echo "canbusload: $cbl_frames frames, $cbl_bits bits in $cbl_lines one-second lines"
+echo "candump:    $dump frames"
+echo "--- canbusload -e:"; grep vcan0 "$T/cbl.out" | grep -v ' 0%$' | head -8
+echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -8
+[ "${bus_frames:-0}" -eq 2300 ] && ok "the bus carried the 2300 frames" || ko "the bus carried ${bus_frames:-?} frames, not 2300"
+[ "$dump" -eq 2300 ] && ok "candump saw them all on vcan0" || ko "candump saw $dump frames"
+[ "$cbl_frames" -eq "${bus_frames:-0}" ] && ok "canbusload counted the same frames ($cbl_frames)" ||
+	ko "canbusload counted $cbl_frames frames, the bus ${bus_frames:-?}"
+[ "$cbl_bits" -eq "${bus_bits:-0}" ] && ok "canbusload -e counted the same bits ($cbl_bits)" ||
+	ko "canbusload -e counted $cbl_bits bits, the bus ${bus_bits:-?}"
+# load over the run: both figures are bits / (1 Mbit/s x seconds) -- equal bits
+# give equal load; the per-second lines differ only by where the seconds fall
+awk -v a="$cbl_bits" -v b="${bus_bits:-0}" 'BEGIN { exit !(a == b && a > 0) }' &&
+	ok "load agrees: $(awk -v b="$cbl_bits" 'BEGIN { printf "%.4f", b / 1e6 }') s of bus time per the two" ||
+	ko "load disagrees"
+echo "@@ simbus vs canbusload -e: bus $bus_frames frames $bus_bits bits, canbusload $cbl_frames frames $cbl_bits bits (peak second: bus ${bus_peak}%, canbusload ${cbl_peak}%)"
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
