@@ -14,6 +14,7 @@
 #include <fcntl.h>
 #include <getopt.h>
 #include <inttypes.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -38,6 +39,7 @@
 #define OUTQ_MAX_RT (1u << 16)
 #define OUTQ_MAX_LS (1u << 20)
 #define NS 1000000000ull
+#define SPIN_NS 50000ull /* lockstep: yield-spin this long before sleeping */
 
 static const char *prg = "jaco2-bus";
 
@@ -965,7 +967,18 @@ int main(int argc, char **argv)
         if (s->lockstep && all_waiting(s))
             timeout = 0;
         struct epoll_event evs[64];
-        int n = epoll_wait(s->ep, evs, 64, timeout);
+        int n = 0;
+        if (s->lockstep && timeout < 0) {
+            /* lockstep hands the turn back and forth: a short yield-spin
+             * before sleeping saves the wake-up latency of an idle CPU,
+             * which otherwise dominates a step (docs/simbus.md) */
+            uint64_t until = clock_ns(CLOCK_MONOTONIC) + SPIN_NS;
+            while ((n = epoll_wait(s->ep, evs, 64, 0)) == 0 &&
+                   clock_ns(CLOCK_MONOTONIC) < until)
+                sched_yield();
+        }
+        if (n == 0)
+            n = epoll_wait(s->ep, evs, 64, timeout);
         if (n < 0 && errno != EINTR) {
             perror("epoll_wait");
             break;

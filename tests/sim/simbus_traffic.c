@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "canbus.h"
+#include "canbits.h"
 #include "canlog.h"
 
 static uint64_t rng;
@@ -182,6 +183,17 @@ static int run_ping(const struct cfg *c, canbus_t *b)
         }
     }
     qsort(rtt, (size_t)got, sizeof(*rtt), cmp_u64);
+    {
+        /* wire time of the ping and its answer at 1 Mbit/s (classic) */
+        struct canfd_frame f;
+        struct canbits b1, b2;
+        rng = 1;
+        make_frame(c, 0, &f);
+        canbits_frame(&f, c->fd, &b1);
+        f.can_id += 1;
+        canbits_frame(&f, c->fd, &b2);
+        printf("wire_us_at_1M ping %u reply %u\n", b1.total_bits - 3u, b2.total_bits - 3u);
+    }
     if (got)
         printf("rtt_us n %ld min %.1f median %.1f p99 %.1f\n", got, (double)rtt[0] / 1e3,
                (double)rtt[got / 2] / 1e3, (double)rtt[(got * 99) / 100] / 1e3);
