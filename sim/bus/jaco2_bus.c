@@ -64,6 +64,7 @@ struct conn {
     struct slot *q;
     uint32_t q_head, q_len, q_cap;
     int want_out;
+    int throttled;    /* not read while its transmit queue is full */
     uint64_t rx, rx_overflow;
 };
 
@@ -112,14 +113,37 @@ static uint64_t shown_time(const struct server *s, uint64_t t)
 
 /* ---- output to clients -------------------------------------------------- */
 
+static void conn_epoll(struct server *s, struct conn *c)
+{
+    struct epoll_event ev = {.events = (c->throttled ? 0u : (uint32_t)EPOLLIN) |
+                                       (c->want_out ? (uint32_t)EPOLLOUT : 0u)};
+    ev.data.u32 = (uint32_t)(c - s->c);
+    epoll_ctl(s->ep, EPOLL_CTL_MOD, c->fd, &ev);
+}
+
 static void conn_watch(struct server *s, struct conn *c, int out)
 {
     if (c->want_out == out)
         return;
-    struct epoll_event ev = {.events = EPOLLIN | (out ? EPOLLOUT : 0u)};
-    ev.data.u32 = (uint32_t)(c - s->c);
-    epoll_ctl(s->ep, EPOLL_CTL_MOD, c->fd, &ev);
     c->want_out = out;
+    conn_epoll(s, c);
+}
+
+/* Real time: a client whose transmit queue is full is not read until it
+ * has room again, so its sends block like a blocking SocketCAN write. */
+static int queue_full(const struct server *s, const struct conn *c)
+{
+    if (s->lockstep || c->core_id < 0)
+        return 0;
+    return s->core.clients[c->core_id].q_len >= s->core.cfg.queue_max;
+}
+
+static void conn_throttle(struct server *s, struct conn *c, int on)
+{
+    if (c->throttled == on)
+        return;
+    c->throttled = on;
+    conn_epoll(s, c);
 }
 
 static void conn_flush(struct server *s, struct conn *c)
@@ -621,6 +645,10 @@ static void conn_read(struct server *s, struct conn *c, uint64_t now)
 {
     uint8_t buf[SBP_MSG_MAX + 1];
     for (int k = 0; k < 256 && c->used; k++) {
+        if (queue_full(s, c)) {
+            conn_throttle(s, c, 1);
+            return;
+        }
         ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
         if (n < 0 && errno == EINTR)
             continue;
@@ -913,6 +941,8 @@ int main(int argc, char **argv)
     s->mono0 = clock_ns(CLOCK_MONOTONIC);
     s->real0 = clock_ns(CLOCK_REALTIME);
     s->wall_start = s->mono0;
+    /* lockstep cannot hold a client back (it would never say DONE) */
+    s->cfg.queue_max = s->lockstep ? (1u << 20) : 4096u;
     if (sbc_init(&s->core, &s->cfg, s->lockstep ? 0 : s->mono0) != 0) {
         fprintf(stderr, "%s: bad bitrates: nominal %" PRIu32 " (1..1000000), data %" PRIu32
                         " (nominal..15000000)\n", prg, s->cfg.bitrate, s->cfg.dbitrate);
@@ -1013,6 +1043,9 @@ int main(int argc, char **argv)
         } else {
             now = core_now(s);
             sbc_run(&s->core, now, 1, on_deliver, s);
+            for (int i = 0; i < MAX_CONNS; i++)
+                if (s->c[i].used && s->c[i].throttled && !queue_full(s, &s->c[i]))
+                    conn_throttle(s, &s->c[i], 0);
             print_load_lines(s, now);
             uint64_t next = sbc_next_event(&s->core);
             if (s->print_load) {
