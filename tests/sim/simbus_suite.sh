@@ -109,6 +109,16 @@ sleep 0.1
 wait "$l2"
 expect "drop 100: no frame arrives" grep -q "received 0" "$T/l2.err"
 expect "drop 100: counted" grep -qE "dropped 10 " <<<"$("$BUS" ctl "$T/rt.sock" stats)"
+"$BUS" ctl "$T/rt.sock" clear >/dev/null
+
+# backpressure: a sender faster than the wire blocks instead of losing frames
+"$TR" -b "sim:$T/rt.sock" -n sink -c 0 -w 4000 2>"$T/sink.err" &
+sk=$!
+sleep 0.2
+"$TR" -b "sim:$T/rt.sock" -n flood -i 0x500 -c 20000 -p 0 -l 8 -q
+wait "$sk"
+expect "backpressure: 20000 frames sent back to back all arrive" grep -q "received 20000" "$T/sink.err"
+expect "backpressure: no queue overflow" grep -qE "queue_full 0$" <<<"$("$BUS" ctl "$T/rt.sock" stats | sed -n 2p)"
 "$BUS" ctl "$T/rt.sock" quit >/dev/null
 expect "ctl quit stops the bus" wait_pid "$rt_pid" 5
 
@@ -133,6 +143,16 @@ expect "lockstep: another fault seed, another log" bash -c "! cmp -s '$T/ls1.log
 speed=$(sed -n 's/.*(\([0-9.]*\)x real time).*/\1/p' "$T/ls1.err")
 echo "@@ simbus lockstep: $(sed -n 's/^jaco2-bus: //p' "$T/ls1.err" | tail -1)"
 expect "lockstep: faster than real time (${speed:-?}x)" awk -v s="${speed:-0}" 'BEGIN { exit !(s > 1) }'
+
+# a participant woken only at its own times still gets every frame
+start_bus wt -l -n 2 -x -L "$T/wt.log"
+"$TR" -b "sim:$T/wt.sock" -A -n late -i 0x700 -c 10 -p 100000 2>"$T/late.err" &
+a=$!
+"$TR" -b "sim:$T/wt.sock" -L -n quick -i 0x100 -c 500 -p 1000 -w 10 -q
+wait "$a"; wait_pid "$wt_pid" 5
+expect "lockstep: a WAKE_AT_T participant reads every frame at its ticks" grep -q "late: sent 10 received 500" "$T/late.err"
+expect "lockstep: a WAKE_AT_T participant runs alongside ($(grep -c ' 700#' "$T/wt.log") of 10)" test "$(grep -c ' 700#' "$T/wt.log")" = 10
+"$TR" -b "sim:$T/wt.sock" -n x -c 0 2>/dev/null # nothing: the bus is gone
 
 # arbitration and timing end to end: two nodes send at virtual time 0
 start_bus arb -l -n 2 -x -L "$T/arb.log"

@@ -10,7 +10,8 @@
  * ID .. ID+IDS-1 in turn, LEN data bytes (r: 0..8 at random) from a PRNG
  * seeded with SEED; -f FD frames (-B with BRS), -e extended identifiers.
  * -L joins the lockstep clock as a participant (a frame every PERIOD_US of
- * virtual time). -r IN:OUT answers each frame IN with a frame OUT carrying
+ * virtual time); -A the same, woken only at its period (frames wait in
+ * its socket until then). -r IN:OUT answers each frame IN with a frame OUT carrying
  * the same data. -w keeps receiving LINGER_MS after the last frame. -P
  * prints received frames (candump log lines) on stdout. -x N: ping mode:
  * N round trips ID -> (responder) -> ID+1, round-trip times on stdout.
@@ -50,7 +51,7 @@ struct cfg {
     const char *spec, *name;
     long count, period_us, ids, len, linger_ms, ping;
     uint32_t id, reply_in, reply_out;
-    int fd, brs, ext, lockstep, print, quiet, reply;
+    int fd, brs, ext, lockstep, print, quiet, reply, wake_at_t;
 };
 
 static long sent, received, replied;
@@ -129,7 +130,11 @@ static int run_lockstep(const struct cfg *c, canbus_t *b)
                         r == 0 ? "no tick within 30 s" : canbus_error(b));
                 return 1;
             }
-            if (on_frame(c, b, &f, r, &m) != 0 || canbus_done(b, until) != 0)
+            if (on_frame(c, b, &f, r, &m) != 0)
+                return 1;
+            /* a frame woke us (WAKE_ON_RX): done again; frames read while
+             * running (WAKE_AT_T) need no answer */
+            if (!c->wake_at_t && canbus_done(b, until) != 0)
                 return 1;
         }
     }
@@ -257,7 +262,7 @@ int main(int argc, char **argv)
     c.name = "traffic";
     uint64_t seed = 1;
     int opt;
-    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:Lr:w:Px:q")) != -1) {
+    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:LAr:w:Px:q")) != -1) {
         switch (opt) {
         case 'b': c.spec = optarg; break;
         case 'n': c.name = optarg; break;
@@ -271,6 +276,7 @@ int main(int argc, char **argv)
         case 'e': c.ext = 1; break;
         case 's': seed = (uint64_t)num(optarg, "seed"); break;
         case 'L': c.lockstep = 1; break;
+        case 'A': c.lockstep = 1; c.wake_at_t = 1; break;
         case 'r':
             if (sscanf(optarg, "%" SCNx32 ":%" SCNx32, &c.reply_in, &c.reply_out) != 2) {
                 fprintf(stderr, "simbus_traffic: bad -r '%s' (IN:OUT in hex)\n", optarg);
@@ -295,7 +301,8 @@ int main(int argc, char **argv)
     struct canbus_opts o;
     memset(&o, 0, sizeof(o));
     o.name = c.name;
-    o.lockstep = c.lockstep ? CANBUS_LS_WAKE_ON_RX : CANBUS_LS_NONE;
+    o.lockstep = !c.lockstep ? CANBUS_LS_NONE
+                 : c.wake_at_t ? CANBUS_LS_WAKE_AT_T : CANBUS_LS_WAKE_ON_RX;
     char err[256];
     canbus_t *b = canbus_open(c.spec, &o, err, sizeof(err));
     if (!b) {
