@@ -8,6 +8,7 @@
 #include <fcntl.h>
 #include <net/if.h>
 #include <poll.h>
+#include <sched.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -251,10 +252,26 @@ static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
     }
 }
 
-/* Reads one message within timeout_ms (-1 forever). >0 size, 0 timeout. */
-static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
+/* Reads one message within timeout_ms (-1 forever). >0 size, 0 timeout.
+ * `spin`: yield-spin up to SPIN_US before sleeping (lockstep participants:
+ * the bus answers within microseconds, an idle CPU wakes up in tens). */
+#define SPIN_US 50u
+static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int timeout_ms, int spin)
 {
     struct pollfd p = {.fd = fd, .events = POLLIN};
+    if (spin && timeout_ms != 0) {
+        struct timespec a, b;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        for (;;) {
+            if (poll(&p, 1, 0) > 0)
+                break;
+            clock_gettime(CLOCK_MONOTONIC, &b);
+            long us = (long)(b.tv_sec - a.tv_sec) * 1000000L + (b.tv_nsec - a.tv_nsec) / 1000L;
+            if (us >= (long)SPIN_US)
+                break;
+            sched_yield();
+        }
+    }
     for (;;) {
         int r = poll(&p, 1, timeout_ms);
         if (r < 0 && errno == EINTR)
@@ -274,6 +291,11 @@ static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
             return -EPROTO;
         return (int)n;
     }
+}
+
+static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
+{
+    return recv_msg_spin(fd, buf, cap, timeout_ms, 0);
 }
 
 static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
@@ -494,7 +516,8 @@ int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
             uint64_t now = mono_ms();
             left = now >= deadline ? 0 : (int)(deadline - now);
         }
-        int r = recv_msg(bus->fd, buf, sizeof(buf), left);
+        int r = recv_msg_spin(bus->fd, buf, sizeof(buf), left,
+                              bus->lockstep_bus && bus->ls != CANBUS_LS_NONE);
         if (r == 0)
             return 0;
         if (r < 0) {
