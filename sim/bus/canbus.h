@@ -20,11 +20,15 @@
  *         step(t);                              // may canbus_send()
  *         canbus_done(bus, t + period_ns);      // "done with this step"
  *         int r;
- *         while ((r = canbus_recv(bus, &f, -1, &meta)) > 1)
- *             handle(&f, r);                    // may send; then done again:
- *         ...                                   //   canbus_done(bus, t + period_ns)
- *         t = meta.time_ns;                     // r == CANBUS_TICK
+ *         while ((r = canbus_recv(bus, &f, -1, &meta)) > CANBUS_TICK) {
+ *             handle(&f, r);                    // may canbus_send()
+ *             if (WAKE_ON_RX)                   // each frame woke us:
+ *                 canbus_done(bus, t + period_ns);  // done again
+ *         }
+ *         t = meta.time_ns;                     // r == CANBUS_TICK: t + period
  *     }
+ *
+ * Frames delivered up to T are read before the CANBUS_TICK of T.
  *
  * Errors: functions returning int give 0 (or a size) on success and a
  * negative errno on failure; canbus_error() then says what failed in words.
