@@ -768,26 +768,26 @@ static void usage(void)
             "       %s ctl PATH COMMAND [ARGS...]\n\n"
             "Serves a CAN bus on the Unix socket PATH; clients open it as sim:PATH.\n\n"
             "Options:\n"
-            "         -b <bitrate>   nominal bitrate in bit/s (default 1000000)\n"
-            "         -D <dbitrate>  CAN FD with this data bitrate (default: classic only)\n"
-            "         -F             CAN FD without a faster data phase (dbitrate = bitrate)\n"
-            "         -l             lockstep clock: virtual time advances when every\n"
-            "                        participant is done (default: real time)\n"
-            "         -n <count>     lockstep: hold time at 0 until <count> participants joined\n"
-            "         -u <seconds>   lockstep: stop when virtual time reaches <seconds>\n"
-            "         -L <file>      candump-format log of every delivered frame\n"
-            "         -i <ifname>    interface name written in the log (default sim0)\n"
-            "         -S             print the load of every second (canbusload style)\n"
-            "         -s <seed>      seed of the fault generator (default 1)\n"
-            "         -d <percent>   drop this share of frames from the start\n"
-            "         -c <percent>   corrupt this share of frames from the start\n"
-            "         -x             exit when the last client has left\n"
-            "         -h             this text\n\n"
+            "  -b, --bitrate <bps>     nominal bitrate in bit/s (default 1000000)\n"
+            "  -D, --dbitrate <bps>    CAN FD with this data bitrate (default: classic only)\n"
+            "  -F, --fd                CAN FD without a faster data phase (dbitrate = bitrate)\n"
+            "  -l, --lockstep          lockstep clock: virtual time advances when every\n"
+            "                          participant is done (default: real time)\n"
+            "  -n, --clients <count>   lockstep: hold time at 0 until <count> participants joined\n"
+            "  -u, --until <seconds>   lockstep: stop when virtual time reaches <seconds>\n"
+            "  -L, --log <file>        candump-format log of every delivered frame\n"
+            "  -i, --ifname <name>     interface name written in the log (default sim0)\n"
+            "  -S, --load              print the load of every second (canbusload style)\n"
+            "  -s, --seed <seed>       seed of the fault generator (default 1)\n"
+            "  -d, --drop <percent>    drop this share of frames from the start\n"
+            "  -c, --corrupt <percent> corrupt this share of frames from the start\n"
+            "  -x, --exit-idle         exit when the last client has left\n"
+            "  -h, --help              this text\n\n"
             "Control commands (%s ctl PATH help): load, stats, clients, time,\n"
             "drop, corrupt, delay, cut, uncut, seed, clear, quit.\n\n"
             "Examples:\n\n"
             "  %s /tmp/jaco2.bus &\n"
-            "  %s -l -n 10 -L run.log -u 5 /tmp/jaco2.bus\n"
+            "  %s --lockstep --clients 10 --log run.log --until 5 /tmp/jaco2.bus\n"
             "  %s -D 5000000 -S /tmp/jaco2.bus\n"
             "  %s ctl /tmp/jaco2.bus drop 5 42\n"
             "  jaco2-bus-bridge sim:/tmp/jaco2.bus socketcan:vcan0 & candump vcan0\n",
@@ -854,8 +854,17 @@ int main(int argc, char **argv)
     for (int i = 0; i < MAX_CONNS; i++)
         s->c[i].core_id = -1;
 
+    static const struct option longopts[] = {
+        {"bitrate", required_argument, NULL, 'b'}, {"dbitrate", required_argument, NULL, 'D'},
+        {"fd", no_argument, NULL, 'F'},            {"lockstep", no_argument, NULL, 'l'},
+        {"clients", required_argument, NULL, 'n'}, {"until", required_argument, NULL, 'u'},
+        {"log", required_argument, NULL, 'L'},     {"ifname", required_argument, NULL, 'i'},
+        {"load", no_argument, NULL, 'S'},          {"seed", required_argument, NULL, 's'},
+        {"drop", required_argument, NULL, 'd'},    {"corrupt", required_argument, NULL, 'c'},
+        {"exit-idle", no_argument, NULL, 'x'},     {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
     int opt;
-    while ((opt = getopt(argc, argv, "b:D:Fln:u:L:i:Ss:d:c:xh")) != -1) {
+    while ((opt = getopt_long(argc, argv, "b:D:Fln:u:L:i:Ss:d:c:xh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'b':
             if (parse_u32_opt("bitrate", optarg, &s->cfg.bitrate) != 0)

@@ -35,7 +35,7 @@ fi
 build/bin/jaco2-bus -L "$T/bus.log" -S -i vcan0 "$T/bus.sock" >"$T/bus.load" 2>"$T/bus.err" &
 pids+=($!)
 for _ in $(seq 100); do [ -S "$T/bus.sock" ] && break; sleep 0.1; done
-build/bin/jaco2-bus-bridge -1 "sim:$T/bus.sock" socketcan:vcan0 2>"$T/bridge.err" &
+build/bin/jaco2-bus-bridge "sim:$T/bus.sock" socketcan:vcan0 2>"$T/bridge.err" &
 bp=$!
 pids+=("$bp")
 canbusload -e vcan0@1000000 >"$T/cbl.out" 2>&1 &
@@ -48,16 +48,26 @@ sleep 2
 
 # the same traffic canbusload watches: base and extended identifiers,
 # random lengths and payloads
-build/tests/simbus_traffic -b "sim:$T/bus.sock" -n base -i 0x100 -k 37 -l r -s 5 -c 1500 -p 400 -q &
+# random lengths and payloads, steady for 5 s so that the full seconds of
+# both tools see the same load whatever the phase of their seconds
+build/tests/simbus_traffic -b "sim:$T/bus.sock" -n base -i 0x100 -k 37 -l r -s 5 -c 1500 -p 3333 -q &
 a=$!
-build/tests/simbus_traffic -b "sim:$T/bus.sock" -n ext -e -i 0x1234567 -k 11 -l r -s 6 -c 800 -p 700 -q
+build/tests/simbus_traffic -b "sim:$T/bus.sock" -n ext -e -i 0x1234567 -k 11 -l r -s 6 -c 800 -p 6250 -q
 wait "$a"
 sleep 3 # canbusload prints every second: let it print the last of the traffic
 # candump -n 2300 ends by itself once it has seen every frame
 for _ in $(seq 50); do kill -0 "$dp" 2>/dev/null || break; sleep 0.1; done
-kill "$cp" "$dp" "$bp" 2>/dev/null
-wait "$cp" "$dp" "$bp" 2>/dev/null
+kill "$cp" "$dp" 2>/dev/null
+wait "$cp" "$dp" 2>/dev/null
 stats=$(build/bin/jaco2-bus ctl "$T/bus.sock" stats)
+# and back: a frame sent on vcan0 by cansend reaches the simulated bus
+build/tests/simbus_traffic -b "sim:$T/bus.sock" -n watcher -c 0 -w 3000 -P -q >"$T/watcher.out" 2>&1 &
+wp=$!
+sleep 0.5
+cansend vcan0 5A5#C0FFEE
+wait "$wp"
+kill "$bp" 2>/dev/null
+wait "$bp" 2>/dev/null
 build/bin/jaco2-bus ctl "$T/bus.sock" quit >/dev/null
 
 bus_frames=$(sed -n 's/^frames \([0-9]*\) .*/\1/p' <<<"$stats")
@@ -66,13 +76,23 @@ read -r cbl_frames cbl_bits cbl_lines cbl_peak <<<"$(awk '$1 ~ /^vcan0@/ { f += 
 	END { print f + 0, b + 0, n + 0, p + 0 }' "$T/cbl.out")"
 read -r bus_lines bus_peak <<<"$(awk '$1 ~ /^vcan0@/ { n++; p = $5 + 0 > p ? $5 + 0 : p } END { print n + 0, p + 0 }' "$T/bus.load")"
 dump=$(grep -c ' vcan0 ' "$T/candump.log")
+# the per-second figures: median over the full seconds (first and last
+# seconds with traffic are partial for one tool or the other)
+med() { awk '$1 ~ /^vcan0@/ && $2 > 0 { v[n++] = $5 + 0 } END {
+	if (n < 3) { print -1; exit } m = 0; for (i = 1; i < n - 1; i++) w[m++] = v[i]
+	for (i = 0; i < m; i++) for (j = i + 1; j < m; j++) if (w[j] < w[i]) { t = w[i]; w[i] = w[j]; w[j] = t }
+	print w[int(m / 2)] }' "$1"; }
+cbl_med=$(med "$T/cbl.out")
+bus_med=$(med "$T/bus.load")
 echo "bus:        $bus_frames frames, $bus_bits bits"
 echo "canbusload: $cbl_frames frames, $cbl_bits bits in $cbl_lines one-second lines"
 echo "candump:    $dump frames"
-echo "--- canbusload -e:"; grep vcan0 "$T/cbl.out" | grep -v ' 0%$' | head -8
-echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -8
+echo "--- canbusload -e:"; grep vcan0 "$T/cbl.out" | grep -v ' 0%$' | head -12
+echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -12
 [ "${bus_frames:-0}" -eq 2300 ] && ok "the bus carried the 2300 frames" || ko "the bus carried ${bus_frames:-?} frames, not 2300"
 [ "$dump" -eq 2300 ] && ok "candump saw them all on vcan0" || ko "candump saw $dump frames"
+grep -q ' 5A5#C0FFEE$' "$T/watcher.out" && ok "bridge back: cansend on vcan0 reaches a sim client" ||
+	ko "bridge back: the cansend frame did not reach the sim bus"
 [ "$cbl_frames" -eq "${bus_frames:-0}" ] && ok "canbusload counted the same frames ($cbl_frames)" ||
 	ko "canbusload counted $cbl_frames frames, the bus ${bus_frames:-?}"
 [ "$cbl_bits" -eq "${bus_bits:-0}" ] && ok "canbusload -e counted the same bits ($cbl_bits)" ||
@@ -82,6 +102,11 @@ echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -8
 awk -v a="$cbl_bits" -v b="${bus_bits:-0}" 'BEGIN { exit !(a == b && a > 0) }' &&
 	ok "load agrees: $(awk -v b="$cbl_bits" 'BEGIN { printf "%.4f", b / 1e6 }') s of bus time per the two" ||
 	ko "load disagrees"
-echo "@@ simbus vs canbusload -e: bus $bus_frames frames $bus_bits bits, canbusload $cbl_frames frames $cbl_bits bits (peak second: bus ${bus_peak}%, canbusload ${cbl_peak}%)"
+# Per second, the two count a frame in the second they see it: the bus when
+# it ends on the wire, canbusload when it reads it -- under the qemu route
+# (TCG) a descheduled canbusload reads a backlog late, so its seconds are
+# reported, not compared (the sums above are exact).
+echo "per second (median of full seconds): bus ${bus_med}%, canbusload ${cbl_med}% (integer)"
+echo "@@ simbus vs canbusload -e: bus $bus_frames frames $bus_bits bits, canbusload $cbl_frames frames $cbl_bits bits ; per second: bus ${bus_med}%, canbusload ${cbl_med}%"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
