@@ -74,6 +74,13 @@ expect "a 2 Mbit/s nominal rate is refused" bash -c "[ $rc = 1 ] && grep -q 'bad
 out=$("$BUS" 2>&1); rc=$?
 expect "no PATH: usage, status 1" bash -c "[ $rc = 1 ] && grep -q 'Examples:' <<<\"\$0\"" "$out"
 
+# the bus's own checks, by hand-made protocol messages
+raw=$(python3 tests/sim/simbus_raw.py "$T/rt.sock" 2>&1)
+echo "$raw" | grep -E '^(PASS|FAIL)' | sed 's/^/  raw: /'
+rp=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\1/p' <<<"$raw")
+rf=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\2/p' <<<"$raw")
+pass=$((pass + ${rp:-0})); fail=$((fail + ${rf:-1}))
+
 # cut a node off: it neither sends nor receives
 "$TR" -b "sim:$T/rt.sock" -n victim -i 0x300 -c 100 -p 5000 -w 300 2>"$T/victim.err" &
 vp=$!
