@@ -148,17 +148,19 @@ expect "lockstep: the run carried frames ($n1)" test "$n1" -gt 3000
 expect "lockstep: two runs, byte-identical logs" cmp -s "$T/ls1.log" "$T/ls2.log"
 expect "lockstep: another fault seed, another log" bash -c "! cmp -s '$T/ls1.log' '$T/ls3.log'"
 echo "@@ simbus lockstep, dense (4000 frames/s, 3 processes): $(sed -n 's/^jaco2-bus: //p' "$T/ls1.err" | tail -1)"
-# speed at a control loop's pace: three processes stepping every 1 ms
-# (one frame each per step, one of them answered), 2 s of virtual time
+# speed at a control loop's pace: three processes stepping every 1 ms,
+# woken at their steps (CANBUS_LS_WAKE_AT_T, what docs/simbus.md advises
+# for nodes), one frame each per step, one of them answered at the next
+# step; 2 s of virtual time
 start_bus sp -l -n 3 -x
-"$TR" -b "sim:$T/sp.sock" -L -n echo -r 100:101 -c 2000 -i 0x300 -p 1000 -q &
+"$TR" -b "sim:$T/sp.sock" -A -n echo -r 100:101 -c 2000 -i 0x300 -p 1000 -q &
 a=$!
-"$TR" -b "sim:$T/sp.sock" -L -n n1 -i 0x100 -c 2000 -p 1000 -q &
+"$TR" -b "sim:$T/sp.sock" -A -n n1 -i 0x100 -c 2000 -p 1000 -q &
 b=$!
-"$TR" -b "sim:$T/sp.sock" -L -n n2 -i 0x200 -c 2000 -p 1000 -q
+"$TR" -b "sim:$T/sp.sock" -A -n n2 -i 0x200 -c 2000 -p 1000 -q
 wait "$a" "$b"; wait_pid "$sp_pid" 10
 speed=$(sed -n 's/.*(\([0-9.]*\)x real time).*/\1/p' "$T/sp.err")
-echo "@@ simbus lockstep, 1 ms steps (3 processes): $(sed -n 's/^jaco2-bus: //p' "$T/sp.err" | tail -1)"
+echo "@@ simbus lockstep, 1 ms steps (3 processes, woken at their steps): $(sed -n 's/^jaco2-bus: //p' "$T/sp.err" | tail -1)"
 expect "lockstep: faster than real time at 1 ms steps (${speed:-?}x)" awk -v s="${speed:-0}" 'BEGIN { exit !(s > 1) }'
 
 # a participant woken only at its own times still gets every frame
