@@ -690,7 +690,7 @@ static int lockstep_step(struct server *s)
         return 0;
     if (next < s->tv)
         next = s->tv;
-    if (s->stop_at && next > s->stop_at) {
+    if (s->stop_at && next >= s->stop_at) {
         s->tv = s->stop_at;
         print_load_lines(s, s->tv);
         s->quit = 1;

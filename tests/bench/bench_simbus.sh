@@ -22,7 +22,7 @@ echo "raw unix round trip:     $raw"
 
 # 2. latency through the bus (real time, 1 Mbit/s): ping -> echo -> back
 start_bus lat
-"$TR" -b "sim:$T/lat.sock" -n echo -r 200:201 -c 0 -w 15000 -q &
+"$TR" -b "sim:$T/lat.sock" -n echo -r 200:201 -c 0 -w 15000 -q 2>/dev/null &
 sleep 0.3
 ping=$("$TR" -b "sim:$T/lat.sock" -n ping -i 0x200 -l 8 -x 2000 -q)
 "$BUS" ctl "$T/lat.sock" quit >/dev/null
@@ -65,3 +65,17 @@ frames=$(sed -n 's/^\([0-9]*\) frames.*/\1/p' <<<"$line")
 awk -v f="$frames" -v a="$t0" -v b="$t1" -v l="$line" 'BEGIN {
 	printf "lockstep, 3 participants: %.0f frames/s of real time (%s)\n", f / (b - a), l }'
 echo "machine load while measuring: $(cut -d' ' -f1-3 /proc/loadavg) (2 cores shared; lockstep speed follows it)"
+
+# 5. the arm's shape: nine node processes and a host, 1 ms steps, each
+#    sending one 2-byte frame per step (~66 % load), woken at their steps
+start_bus arm -l -n 10 -x
+t0=$(now)
+for n in 1 2 3 4 5 6 7 8 9; do
+	"$TR" -b "sim:$T/arm.sock" -A -n "node$n" -i $((0x180 + n)) -l 2 -c 2000 -p 1000 -q &
+done
+"$TR" -b "sim:$T/arm.sock" -A -n host -i 0x080 -l 2 -c 2000 -p 1000 -q
+wait
+t1=$(now)
+sleep 0.3
+line=$(sed -n 's/^jaco2-bus: //p' "$T/arm.err" | tail -1)
+echo "lockstep, 9 nodes + host at 1 ms: $line"
