@@ -559,6 +559,43 @@ int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
     }
 }
 
+int canbus_filter_match(const struct can_filter *f, size_t n, canid_t id)
+{
+    for (size_t i = 0; i < n; i++) {
+        canid_t mask = f[i].can_mask & ~(canid_t)CAN_ERR_FLAG;
+        canid_t fid = f[i].can_id & ~(canid_t)CAN_INV_FILTER;
+        int m = (id & mask) == (fid & mask);
+        if (f[i].can_id & CAN_INV_FILTER)
+            m = !m;
+        if (m)
+            return 1;
+    }
+    return 0;
+}
+
+int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n)
+{
+    if (n > CANBUS_FILTER_MAX || (n > 0 && !f)) {
+        seterr(bus->err, sizeof(bus->err), "%s: %zu filters, at most %d", bus->spec, n,
+               CANBUS_FILTER_MAX);
+        return -EINVAL;
+    }
+    if (bus->kind == CANBUS_SOCKETCAN) {
+        if (setsockopt(bus->fd, SOL_CAN_RAW, CAN_RAW_FILTER, n ? f : NULL,
+                       (socklen_t)(n * sizeof(*f))) < 0) {
+            int e = errno;
+            seterr(bus->err, sizeof(bus->err), "%s: setsockopt(CAN_RAW_FILTER): %s", bus->spec,
+                   strerror(e));
+            return -e;
+        }
+        return 0;
+    }
+    int r = send_msg(bus->fd, SBP_FILTER, 0, bus->epoch, 0, f, n * sizeof(*f));
+    if (r < 0)
+        seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
+    return r;
+}
+
 int canbus_done(canbus_t *bus, uint64_t until_ns)
 {
     if (bus->kind != CANBUS_SIM || !bus->lockstep_bus || bus->ls == CANBUS_LS_NONE)

@@ -136,6 +136,23 @@ int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
  */
 int canbus_done(canbus_t *bus, uint64_t until_ns);
 
+#define CANBUS_FILTER_MAX 32
+
+/*
+ * Receive filters, with SocketCAN's CAN_RAW_FILTER meaning: a frame is
+ * received if, for one of the n filters, (frame.can_id & can_mask) ==
+ * (can_id & can_mask), or, with CAN_INV_FILTER set in a filter's can_id,
+ * if it does not match. Masks may include CAN_EFF_FLAG and CAN_RTR_FLAG.
+ * n == 0: receive nothing. Default (never called): receive everything.
+ * On the sim bus the bus itself filters, so a lockstep participant is not
+ * woken by frames it would not receive. Returns 0; -EINVAL for n >
+ * CANBUS_FILTER_MAX; transport errors.
+ */
+int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n);
+
+/* Whether a frame id passes the filters (the rule above; pure). */
+int canbus_filter_match(const struct can_filter *f, size_t n, canid_t id);
+
 /* Current bus time: lockstep: the last virtual time seen; else REALTIME. */
 uint64_t canbus_time_ns(const canbus_t *bus);
 

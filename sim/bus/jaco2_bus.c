@@ -65,6 +65,9 @@ struct conn {
     uint32_t q_head, q_len, q_cap;
     int want_out;
     int throttled;    /* not read while its transmit queue is full */
+    int filtered;     /* receive filters set (else: everything) */
+    uint32_t nfilters;
+    struct can_filter filters[CANBUS_FILTER_MAX];
     uint64_t rx, rx_overflow;
 };
 
@@ -247,6 +250,8 @@ static void on_deliver(void *ctx, const struct sbc_delivery *d)
         if (!c->used || !c->hello || c->role != SBP_ROLE_NODE || c->cut)
             continue;
         if (c->core_id == d->fr.client && !c->recv_own)
+            continue;
+        if (c->filtered && !canbus_filter_match(c->filters, c->nfilters, d->fr.f.can_id))
             continue;
         struct sbp_hdr h;
         memset(&h, 0, sizeof(h));
@@ -627,6 +632,17 @@ static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, siz
             c->waiting = 1;
             c->until = h.time_ns;
         }
+        break;
+    case SBP_FILTER:
+        if (c->role != SBP_ROLE_NODE || len % sizeof(struct can_filter) != 0 ||
+            len / sizeof(struct can_filter) > CANBUS_FILTER_MAX) {
+            send_text(c, SBP_ERROR, "filter message of %zu bytes: up to %d struct can_filter",
+                      len, CANBUS_FILTER_MAX);
+            return;
+        }
+        c->nfilters = (uint32_t)(len / sizeof(struct can_filter));
+        memcpy(c->filters, p, len);
+        c->filtered = 1;
         break;
     case SBP_CTL: {
         char cmd[SBP_TEXT_MAX + 1];

@@ -135,7 +135,10 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
     struct sbc_frame *slot = &c->q[(c->q_head + c->q_len) % c->q_cap];
     memset(slot, 0, sizeof(*slot));
     memcpy(&slot->f, f, fd ? sizeof(struct canfd_frame) : sizeof(struct can_frame));
-    if (!fd) {
+    if (fd) {
+        /* only BRS and ESI are on the wire; SocketCAN may add CANFD_FDF */
+        slot->f.flags &= (uint8_t)(CANFD_BRS | CANFD_ESI);
+    } else {
         /* a classic frame: only can_id, len and 8 data bytes count */
         slot->f.flags = 0;
         slot->f.__res0 = 0;

@@ -21,6 +21,7 @@ enum sbp_type {
     SBP_CTL = 6,     /* c->s: control command, text */
     SBP_REPLY = 7,   /* s->c: its answer, text ("error: ..." on failure) */
     SBP_ERROR = 8,   /* s->c: a message was refused, text */
+    SBP_FILTER = 9,  /* c->s: receive filters, n x struct can_filter */
 };
 
 #define SBP_F_FD 0x01u /* SBP_FRAME: the frame is a CAN FD frame */

@@ -63,7 +63,7 @@ stats=$(build/bin/jaco2-bus ctl "$T/bus.sock" stats)
 # and back: a frame sent on vcan0 by cansend reaches the simulated bus
 build/tests/simbus_traffic -b "sim:$T/bus.sock" -n watcher -c 0 -w 3000 -P -q >"$T/watcher.out" 2>&1 &
 wp=$!
-sleep 0.5
+for _ in $(seq 50); do build/bin/jaco2-bus ctl "$T/bus.sock" clients | grep -q watcher && break; sleep 0.1; done
 cansend vcan0 5A5#C0FFEE
 wait "$wp"
 kill "$bp" 2>/dev/null
@@ -91,8 +91,24 @@ echo "--- canbusload -e:"; grep vcan0 "$T/cbl.out" | grep -v ' 0%$' | head -12
 echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -12
 [ "${bus_frames:-0}" -eq 2300 ] && ok "the bus carried the 2300 frames" || ko "the bus carried ${bus_frames:-?} frames, not 2300"
 [ "$dump" -eq 2300 ] && ok "candump saw them all on vcan0" || ko "candump saw $dump frames"
+# the transport's socketcan side: receive filters, CAN FD on a 72-byte MTU
+build/tests/simbus_traffic -b socketcan:vcan0 -n sc -F 5A6:7FF -c 0 -w 4000 -P -q >"$T/sc.out" 2>&1 &
+scp=$!
+candump -L -n 1 vcan0,042:7FF >"$T/fd.log" 2>&1 &
+fdp=$!
+sleep 2 # (ASan start-up under TCG is slow)
+cansend vcan0 123#01
+cansend vcan0 5A6#02
+build/tests/simbus_traffic -b socketcan:vcan0 -n fdsend -i 0x42 -f -B -l 12 -c 1 -q
+wait "$scp"
+for _ in $(seq 30); do kill -0 "$fdp" 2>/dev/null || break; sleep 0.1; done
+kill "$fdp" 2>/dev/null
+grep -q ' 5A6#02$' "$T/sc.out" && ! grep -q '123#01' "$T/sc.out" &&
+	ok "socketcan: the filter passes 5A6 and holds back 123" || ko "socketcan filter: $(cat "$T/sc.out")"
+grep -qE ' vcan0 042##[13579BDF]' "$T/fd.log" && ok "socketcan: a CAN FD frame with BRS goes out ($(cut -d' ' -f3 "$T/fd.log"))" ||
+	ko "socketcan FD: $(cat "$T/fd.log")"
 grep -q ' 5A5#C0FFEE$' "$T/watcher.out" && ok "bridge back: cansend on vcan0 reaches a sim client" ||
-	ko "bridge back: the cansend frame did not reach the sim bus"
+	ko "bridge back: the cansend frame did not reach the sim bus: $(cat "$T/watcher.out")"
 [ "$cbl_frames" -eq "${bus_frames:-0}" ] && ok "canbusload counted the same frames ($cbl_frames)" ||
 	ko "canbusload counted $cbl_frames frames, the bus ${bus_frames:-?}"
 [ "$cbl_bits" -eq "${bus_bits:-0}" ] && ok "canbusload -e counted the same bits ($cbl_bits)" ||

@@ -53,6 +53,14 @@ expect "ctl stats counts the frames" grep -q "^frames 50 " <<<"$stats"
 load=$("$BUS" ctl "$T/rt.sock" load)
 expect "ctl load answers" grep -qE '^load [0-9.]+% frames [0-9]+ bits [0-9]+' <<<"$load"
 
+# receive filters: a listener of 0x100..0x10F only
+"$TR" -b "sim:$T/rt.sock" -n picky -F 100:7F0 -c 0 -w 800 -P 2>"$T/picky.err" >"$T/picky.out" &
+pk=$!
+sleep 0.2
+"$TR" -b "sim:$T/rt.sock" -n mixed -i 0x0F8 -k 32 -c 64 -p 500 -q
+wait "$pk"
+expect "filters: only 0x100..0x10F arrive (32 of 64)" bash -c "grep -q 'received 32' '$T/picky.err' && ! grep -qvE ' 10[0-9A-F]#' '$T/picky.out'"
+
 # --- control commands and bad input ----------------------------------------------
 out=$("$BUS" ctl "$T/rt.sock" frobnicate 2>&1); rc=$?
 expect "ctl: unknown command is refused" test "$rc" = 1

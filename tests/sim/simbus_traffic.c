@@ -15,6 +15,7 @@
  * the same data. -w keeps receiving LINGER_MS after the last frame. -P
  * prints received frames (candump log lines) on stdout. -x N: ping mode:
  * N round trips ID -> (responder) -> ID+1, round-trip times on stdout.
+ * -F ID:MASK (hex, repeatable) receives only matching frames (canbus_set_filters).
  * Closing line on stderr: "sent N received M replied R".
  */
 #define _GNU_SOURCE
@@ -52,6 +53,8 @@ struct cfg {
     long count, period_us, ids, len, linger_ms, ping;
     uint32_t id, reply_in, reply_out;
     int fd, brs, ext, lockstep, print, quiet, reply, wake_at_t;
+    struct can_filter filt[8];
+    size_t nfilt;
 };
 
 static long sent, received, replied;
@@ -262,7 +265,7 @@ int main(int argc, char **argv)
     c.name = "traffic";
     uint64_t seed = 1;
     int opt;
-    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:LAr:w:Px:q")) != -1) {
+    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:LAr:w:Px:qF:")) != -1) {
         switch (opt) {
         case 'b': c.spec = optarg; break;
         case 'n': c.name = optarg; break;
@@ -288,6 +291,14 @@ int main(int argc, char **argv)
         case 'P': c.print = 1; break;
         case 'x': c.ping = num(optarg, "ping count"); break;
         case 'q': c.quiet = 1; break;
+        case 'F':
+            if (c.nfilt >= 8 || sscanf(optarg, "%" SCNx32 ":%" SCNx32, &c.filt[c.nfilt].can_id,
+                                       &c.filt[c.nfilt].can_mask) != 2) {
+                fprintf(stderr, "simbus_traffic: bad -F '%s' (ID:MASK in hex, at most 8)\n", optarg);
+                return 1;
+            }
+            c.nfilt++;
+            break;
         default:
             fprintf(stderr, "simbus_traffic: see the comment at the top of tests/sim/simbus_traffic.c\n");
             return 1;
@@ -307,6 +318,10 @@ int main(int argc, char **argv)
     canbus_t *b = canbus_open(c.spec, &o, err, sizeof(err));
     if (!b) {
         fprintf(stderr, "simbus_traffic: %s\n", err);
+        return 1;
+    }
+    if (c.nfilt && canbus_set_filters(b, c.filt, c.nfilt) != 0) {
+        fprintf(stderr, "simbus_traffic: %s\n", canbus_error(b));
         return 1;
     }
     int rc;

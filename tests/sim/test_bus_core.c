@@ -323,10 +323,11 @@ START_TEST(fd_brs_timing)
     ck_assert_int_eq(sbc_init(&B, &c, 0), 0);
     int a = sbc_client_add(&B, "a");
     struct canfd_frame f = fr(0x000, 0, 0);
-    f.flags = CANFD_BRS;
+    f.flags = CANFD_BRS | CANFD_FDF; /* SocketCAN marks FD frames with FDF */
     ck_assert_int_eq(sbc_submit(&B, a, &f, 1, 0), 0);
     run_all();
     ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(R.d[0].fr.f.flags, CANFD_BRS); /* only what is on the wire */
     ck_assert_uint_eq(B.busy_until, 38400); /* 32 bits at 1M + 32 at 5M */
     ck_assert_uint_eq(R.d[0].t, 38400 - 3000);
 }

@@ -138,6 +138,28 @@ START_TEST(candump_parse_round_trip)
 }
 END_TEST
 
+START_TEST(filters_like_socketcan)
+{
+    struct can_filter f[3] = {
+        {.can_id = 0x180, .can_mask = 0x780},                 /* 0x180..0x1FF */
+        {.can_id = 0x000, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG}, /* NMT, base only */
+        {.can_id = 0x700 | CAN_INV_FILTER, .can_mask = 0x700}, /* all but 0x7xx */
+    };
+    ck_assert(canbus_filter_match(f, 1, 0x185));
+    ck_assert(canbus_filter_match(f, 1, 0x1FF));
+    ck_assert(!canbus_filter_match(f, 1, 0x200));
+    ck_assert(canbus_filter_match(f, 2, 0x000));
+    ck_assert(!canbus_filter_match(f + 1, 1, CAN_EFF_FLAG | 0x000)); /* extended 0: no */
+    ck_assert(canbus_filter_match(f + 2, 1, 0x123));
+    ck_assert(!canbus_filter_match(f + 2, 1, 0x701));
+    ck_assert(!canbus_filter_match(f, 0, 0x185)); /* no filter: nothing */
+    /* a mask without the flags matches base and extended alike */
+    struct can_filter any = {.can_id = 0x5, .can_mask = 0xF};
+    ck_assert(canbus_filter_match(&any, 1, 0x15));
+    ck_assert(canbus_filter_match(&any, 1, CAN_EFF_FLAG | 0x12345));
+}
+END_TEST
+
 START_TEST(open_missing_sim_bus)
 {
     canbus_t *b = canbus_open("sim:/nonexistent/jaco2.bus", NULL, err, sizeof(err));
@@ -185,6 +207,7 @@ static Suite *bus_spec_suite(void)
     tcase_add_test(t, frame_checks);
     tcase_add_test(t, candump_text);
     tcase_add_test(t, candump_parse_round_trip);
+    tcase_add_test(t, filters_like_socketcan);
     tcase_add_test(t, open_missing_sim_bus);
     tcase_add_test(t, open_bad_spec);
     tcase_add_test(t, open_missing_socketcan);
