@@ -2,6 +2,7 @@
  * canbus.c -- the frame transport: SocketCAN raw sockets and the simulated
  * bus's Unix socket behind one API (canbus.h).
  */
+#define _GNU_SOURCE /* ppoll */
 #include "canbus.h"
 
 #include <errno.h>
@@ -35,6 +36,8 @@ struct canbus {
     uint32_t epoch;
     uint32_t client_id;
     uint64_t time_ns;
+    uint64_t tick_at;  /* local ticks: when canbus_recv() says CANBUS_TICK */
+    int tick_pending;
     char spec[CANBUS_PATH_MAX + 16];
     char err[256];
 };
@@ -252,14 +255,31 @@ static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
     }
 }
 
+/* poll() with a timeout in ns (< 0: forever). */
+static int poll_ns(struct pollfd *p, int64_t timeout_ns)
+{
+    if (timeout_ns < 0)
+        return ppoll(p, 1, NULL, NULL);
+    struct timespec ts = {.tv_sec = (time_t)(timeout_ns / 1000000000),
+                          .tv_nsec = (long)(timeout_ns % 1000000000)};
+    return ppoll(p, 1, &ts, NULL);
+}
+
+static uint64_t mono_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
 /* Reads one message within timeout_ms (-1 forever). >0 size, 0 timeout.
  * `spin`: yield-spin up to SPIN_US before sleeping (lockstep participants:
  * the bus answers within microseconds, an idle CPU wakes up in tens). */
 #define SPIN_US 50u
-static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int timeout_ms, int spin)
+static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns, int spin)
 {
     struct pollfd p = {.fd = fd, .events = POLLIN};
-    if (spin && timeout_ms != 0) {
+    if (spin && timeout_ns != 0) {
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
         for (;;) {
@@ -273,7 +293,7 @@ static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int timeout_ms, int s
         }
     }
     for (;;) {
-        int r = poll(&p, 1, timeout_ms);
+        int r = poll_ns(&p, timeout_ns);
         if (r < 0 && errno == EINTR)
             continue;
         if (r < 0)
@@ -295,7 +315,7 @@ static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int timeout_ms, int s
 
 static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
 {
-    return recv_msg_spin(fd, buf, cap, timeout_ms, 0);
+    return recv_msg_spin(fd, buf, cap, timeout_ms < 0 ? -1 : (int64_t)timeout_ms * 1000000, 0);
 }
 
 static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
@@ -471,13 +491,13 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     return r;
 }
 
-int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
-                struct canbus_meta *meta)
+static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
+                      struct canbus_meta *meta)
 {
     if (bus->kind == CANBUS_SOCKETCAN) {
         struct pollfd p = {.fd = bus->fd, .events = POLLIN};
         for (;;) {
-            int r = poll(&p, 1, timeout_ms);
+            int r = poll_ns(&p, timeout_ns);
             if (r < 0 && errno == EINTR)
                 continue;
             if (r < 0) {
@@ -509,12 +529,12 @@ int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
         }
     }
     uint8_t buf[SBP_MSG_MAX];
-    uint64_t deadline = timeout_ms < 0 ? 0 : mono_ms() + (uint64_t)timeout_ms;
+    uint64_t deadline = timeout_ns < 0 ? 0 : mono_ns() + (uint64_t)timeout_ns;
     for (;;) {
-        int left = -1;
-        if (timeout_ms >= 0) {
-            uint64_t now = mono_ms();
-            left = now >= deadline ? 0 : (int)(deadline - now);
+        int64_t left = -1;
+        if (timeout_ns >= 0) {
+            uint64_t now = mono_ns();
+            left = now >= deadline ? 0 : (int64_t)(deadline - now);
         }
         int r = recv_msg_spin(bus->fd, buf, sizeof(buf), left,
                               bus->lockstep_bus && bus->ls != CANBUS_LS_NONE);
@@ -559,6 +579,44 @@ int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
     }
 }
 
+/* The tick of canbus_done() comes from the bus only for lockstep
+ * participants; everywhere else this handle keeps it on the local clock. */
+static int local_ticks(const canbus_t *bus)
+{
+    return !(bus->kind == CANBUS_SIM && bus->lockstep_bus && bus->ls != CANBUS_LS_NONE);
+}
+
+int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
+                struct canbus_meta *meta)
+{
+    int64_t tmo = timeout_ms < 0 ? -1 : (int64_t)timeout_ms * 1000000;
+    if (!local_ticks(bus) || !bus->tick_pending)
+        return recv_inner(bus, out, tmo, meta);
+    uint64_t end = tmo < 0 ? 0 : mono_ns() + (uint64_t)tmo;
+    for (;;) {
+        uint64_t now = realtime_ns();
+        if (now >= bus->tick_at) {
+            bus->tick_pending = 0;
+            if (meta) {
+                meta->time_ns = bus->tick_at; /* the time asked for: no drift */
+                meta->from = 0;
+            }
+            return CANBUS_TICK;
+        }
+        int64_t left = (int64_t)(bus->tick_at - now);
+        if (tmo >= 0) {
+            uint64_t m = mono_ns();
+            if (m >= end)
+                return 0;
+            if ((int64_t)(end - m) < left)
+                left = (int64_t)(end - m);
+        }
+        int r = recv_inner(bus, out, left, meta);
+        if (r != 0)
+            return r;
+    }
+}
+
 int canbus_filter_match(const struct can_filter *f, size_t n, canid_t id)
 {
     for (size_t i = 0; i < n; i++) {
@@ -598,8 +656,11 @@ int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n)
 
 int canbus_done(canbus_t *bus, uint64_t until_ns)
 {
-    if (bus->kind != CANBUS_SIM || !bus->lockstep_bus || bus->ls == CANBUS_LS_NONE)
+    if (local_ticks(bus)) {
+        bus->tick_at = until_ns;
+        bus->tick_pending = 1;
         return 0;
+    }
     int r = send_msg(bus->fd, SBP_DONE, 0, bus->epoch, until_ns, NULL, 0);
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));

@@ -122,17 +122,20 @@ struct canbus_meta {
  * Waits up to timeout_ms (-1: forever, 0: poll) for a frame. Returns the
  * frame's size (CAN_MTU or CANFD_MTU; the frame in *out, meta filled if
  * non-NULL), CANBUS_TICK (lockstep: the time given to canbus_done() was
- * reached; meta->time_ns is it), 0 on timeout, or a negative errno
+ * reached; meta->time_ns is that time), 0 on timeout, or a negative errno
  * (-EPIPE: the bus went away).
  */
 int canbus_recv(canbus_t *bus, struct canfd_frame *out, int timeout_ms,
                 struct canbus_meta *meta);
 
 /*
- * Lockstep participant: done with everything up to `until_ns`; the bus may
- * advance virtual time until then (or until a frame wakes this client, in
- * CANBUS_LS_WAKE_ON_RX). Must follow every wake-up (a received frame or a
- * CANBUS_TICK) for time to go on. No-op (0) elsewhere.
+ * Done with everything up to `until_ns` (a time on canbus_time_ns()'s
+ * clock); canbus_recv() returns CANBUS_TICK once that time is reached.
+ * Lockstep participant: the bus may advance virtual time until then (or
+ * until a frame wakes this client, in CANBUS_LS_WAKE_ON_RX); must follow
+ * every wake-up (a received frame or a CANBUS_TICK) for time to go on.
+ * Elsewhere (real time, SocketCAN) the handle keeps the tick itself on
+ * CLOCK_REALTIME, so the same node loop runs on every bus and clock.
  */
 int canbus_done(canbus_t *bus, uint64_t until_ns);
 

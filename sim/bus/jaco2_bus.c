@@ -694,6 +694,19 @@ static int all_waiting(const struct server *s)
     return 1;
 }
 
+/* Everyone is waiting and there is a time to advance to. */
+static int can_advance(const struct server *s)
+{
+    if (!all_waiting(s))
+        return 0;
+    if (sbc_next_event(&s->core) != SBC_NEVER)
+        return 1;
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (is_participant(&s->c[i]))
+            return 1;
+    return 0;
+}
+
 /* One lockstep time point; 0 when there is nothing to advance to. */
 static int lockstep_step(struct server *s)
 {
@@ -1019,7 +1032,7 @@ int main(int argc, char **argv)
 
     while (!s->quit) {
         int timeout = -1;
-        if (s->lockstep && all_waiting(s))
+        if (s->lockstep && can_advance(s))
             timeout = 0;
         struct epoll_event evs[64];
         int n = 0;

@@ -53,6 +53,12 @@ expect "ctl stats counts the frames" grep -q "^frames 50 " <<<"$stats"
 load=$("$BUS" ctl "$T/rt.sock" load)
 expect "ctl load answers" grep -qE '^load [0-9.]+% frames [0-9]+ bits [0-9]+' <<<"$load"
 
+# the lockstep loop (canbus_done + CANBUS_TICK) on a real-time bus: ticks
+# kept by the library on the wall clock, 20 steps of 10 ms
+"$TR" -b "sim:$T/rt.sock" -A -n stepper -i 0x321 -c 20 -p 10000 -q
+span=$(awk '/ sim0 321#/ { t = substr($1, 2, length($1) - 2) + 0; if (!n++) a = t; b = t } END { printf "%d", (b - a) * 1000 }' "$T/rt.log")
+expect "local ticks: 20 steps of 10 ms span ${span} ms (190 expected)" awk -v s="$span" 'BEGIN { exit !(s >= 185 && s <= 260) }'
+
 # receive filters: a listener of 0x100..0x10F only
 "$TR" -b "sim:$T/rt.sock" -n picky -F 100:7F0 -c 0 -w 800 -P 2>"$T/picky.err" >"$T/picky.out" &
 pk=$!
@@ -94,8 +100,9 @@ pass=$((pass + ${rp:-0})); fail=$((fail + ${rf:-1}))
 vp=$!
 "$TR" -b "sim:$T/rt.sock" -n other -i 0x310 -c 100 -p 5000 -w 300 2>"$T/other.err" &
 op=$!
-sleep 0.2
-"$BUS" ctl "$T/rt.sock" cut victim >/dev/null
+for _ in $(seq 50); do "$BUS" ctl "$T/rt.sock" clients | grep -q victim && break; sleep 0.05; done
+out=$("$BUS" ctl "$T/rt.sock" cut victim)
+expect "cut: accepted ($out)" test "$out" = "ok cut 1 client"
 wait "$vp" "$op"
 "$BUS" ctl "$T/rt.sock" clear >/dev/null
 nv=$(grep -c ' sim0 300#' "$T/rt.log"); no=$(grep -c ' sim0 310#' "$T/rt.log")
@@ -114,6 +121,16 @@ ping=$("$TR" -b "sim:$T/rt.sock" -n pinger -i 0x200 -x 5 -q 2>&1)
 med=$(sed -n 's/.*median \([0-9.]*\).*/\1/p' <<<"$ping")
 expect "delay 20 ms: round trip ${med:-?} us >= 40000" awk -v m="${med:-0}" 'BEGIN { exit !(m >= 40000) }'
 kill "$ep" 2>/dev/null; wait "$ep" 2>/dev/null
+
+# an idle lockstep bus sleeps (no busy loop once the last participant left)
+start_bus idle -l
+"$TR" -b "sim:$T/idle.sock" -A -n brief -c 5 -p 1000 -q
+sleep 0.5
+cpu0=$(awk '{ print $14 + $15 }' "/proc/$idle_pid/stat")
+sleep 1
+cpu1=$(awk '{ print $14 + $15 }' "/proc/$idle_pid/stat")
+expect "lockstep: an idle bus uses no CPU ($((cpu1 - cpu0)) ticks in 1 s)" test $((cpu1 - cpu0)) -le 5
+"$BUS" ctl "$T/idle.sock" quit >/dev/null
 
 # drop 100 %: nothing arrives, the bus still carries the frames
 "$BUS" ctl "$T/rt.sock" drop 100 7 >/dev/null

@@ -10,7 +10,8 @@
  * ID .. ID+IDS-1 in turn, LEN data bytes (r: 0..8 at random) from a PRNG
  * seeded with SEED; -f FD frames (-B with BRS), -e extended identifiers.
  * -L joins the lockstep clock as a participant (a frame every PERIOD_US of
- * virtual time); -A the same, woken only at its period (frames wait in
+ * virtual time; on a real-time bus the same loop runs on canbus_done()'s
+ * local ticks); -A the same, woken only at its period (frames wait in
  * its socket until then). -r IN:OUT answers each frame IN with a frame OUT carrying
  * the same data. -w keeps receiving LINGER_MS after the last frame. -P
  * prints received frames (candump log lines) on stdout. -x N: ping mode:
@@ -327,8 +328,8 @@ int main(int argc, char **argv)
     int rc;
     if (c.ping)
         rc = run_ping(&c, b);
-    else if (c.lockstep && canbus_is_lockstep(b))
-        rc = run_lockstep(&c, b);
+    else if (c.lockstep)
+        rc = run_lockstep(&c, b); /* on a real-time bus too: local ticks */
     else
         rc = run_realtime(&c, b);
     fflush(stdout);
