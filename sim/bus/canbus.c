@@ -9,7 +9,6 @@
 #include <fcntl.h>
 #include <net/if.h>
 #include <poll.h>
-#include <sched.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -272,26 +271,12 @@ static uint64_t mono_ns(void)
     return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
 }
 
-/* Reads one message within timeout_ms (-1 forever). >0 size, 0 timeout.
- * `spin`: yield-spin up to SPIN_US before sleeping (lockstep participants:
- * the bus answers within microseconds, an idle CPU wakes up in tens). */
-#define SPIN_US 50u
-static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns, int spin)
+/* Reads one message within timeout_ns (< 0: forever). >0 size, 0 timeout.
+ * (No spinning before sleeping here: with ten processes on two cores,
+ * spinning clients slowed the bus down; measured, docs/simbus.md.) */
+static int recv_msg_ns(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns)
 {
     struct pollfd p = {.fd = fd, .events = POLLIN};
-    if (spin && timeout_ns != 0) {
-        struct timespec a, b;
-        clock_gettime(CLOCK_MONOTONIC, &a);
-        for (;;) {
-            if (poll(&p, 1, 0) > 0)
-                break;
-            clock_gettime(CLOCK_MONOTONIC, &b);
-            long us = (long)(b.tv_sec - a.tv_sec) * 1000000L + (b.tv_nsec - a.tv_nsec) / 1000L;
-            if (us >= (long)SPIN_US)
-                break;
-            sched_yield();
-        }
-    }
     for (;;) {
         int r = poll_ns(&p, timeout_ns);
         if (r < 0 && errno == EINTR)
@@ -315,7 +300,7 @@ static int recv_msg_spin(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns, i
 
 static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
 {
-    return recv_msg_spin(fd, buf, cap, timeout_ms < 0 ? -1 : (int64_t)timeout_ms * 1000000, 0);
+    return recv_msg_ns(fd, buf, cap, timeout_ms < 0 ? -1 : (int64_t)timeout_ms * 1000000);
 }
 
 static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
@@ -536,8 +521,7 @@ static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns
             uint64_t now = mono_ns();
             left = now >= deadline ? 0 : (int64_t)(deadline - now);
         }
-        int r = recv_msg_spin(bus->fd, buf, sizeof(buf), left,
-                              bus->lockstep_bus && bus->ls != CANBUS_LS_NONE);
+        int r = recv_msg_ns(bus->fd, buf, sizeof(buf), left);
         if (r == 0)
             return 0;
         if (r < 0) {
