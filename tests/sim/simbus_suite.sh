@@ -188,6 +188,22 @@ speed=$(sed -n 's/.*(\([0-9.]*\)x real time).*/\1/p' "$T/sp.err")
 echo "@@ simbus lockstep, 1 ms steps (3 processes, woken at their steps): $(sed -n 's/^jaco2-bus: //p' "$T/sp.err" | tail -1)"
 expect "lockstep: faster than real time at 1 ms steps (${speed:-?}x)" awk -v s="${speed:-0}" 'BEGIN { exit !(s > 1) }'
 
+# a participant killed mid-run stops holding time: the others go on
+start_bus kill -l -n 2 -x -L "$T/kill.log"
+"$TR" -b "sim:$T/kill.sock" -L -n doomed -i 0x600 -c 1000000 -p 1000 -q 2>/dev/null &
+dp=$!
+"$TR" -b "sim:$T/kill.sock" -L -n survivor -i 0x100 -c 3000 -p 1000 -q 2>"$T/survivor.err" &
+sv=$!
+for _ in $(seq 100); do
+	t=$("$BUS" ctl "$T/kill.sock" time 2>/dev/null | awk '{ print $2 + 0 }')
+	[ "${t:-0}" -gt 200000000 ] && break; sleep 0.05
+done
+kill -9 "$dp"; wait "$dp" 2>/dev/null
+wait_pid "$sv" 20; rc=$?
+expect "lockstep: after a participant is killed the survivor finishes" test "$rc" = 0
+wait_pid "$kill_pid" 5
+expect "lockstep: ... all its 3000 frames on the bus" test "$(grep -c ' 100#' "$T/kill.log")" = 3000
+
 # a participant woken only at its own times still gets every frame
 start_bus wt -l -n 2 -x -L "$T/wt.log"
 "$TR" -b "sim:$T/wt.sock" -A -n late -i 0x700 -c 10 -p 100000 2>"$T/late.err" &
