@@ -54,6 +54,14 @@ build/tests/simbus_traffic -b "sim:$T/bus.sock" -n base -i 0x100 -k 37 -l r -s 5
 a=$!
 build/tests/simbus_traffic -b "sim:$T/bus.sock" -n ext -e -i 0x1234567 -k 11 -l r -s 6 -c 800 -p 6250 -q
 wait "$a"
+# The senders are done, but on a loaded machine (a qemu guest on a busy host)
+# the bus may still be working through its backlog in real time: wait until it
+# has carried every frame (or 60 s) before reading the tools' counts.
+for _ in $(seq 600); do
+	carried=$(build/bin/jaco2-bus ctl "$T/bus.sock" stats | sed -n 's/^frames \([0-9]*\) .*/\1/p')
+	[ "${carried:-0}" -ge 2300 ] && break
+	sleep 0.1
+done
 sleep 3 # canbusload prints every second: let it print the last of the traffic
 # candump -n 2300 ends by itself once it has seen every frame
 for _ in $(seq 50); do kill -0 "$dp" 2>/dev/null || break; sleep 0.1; done
