@@ -1,0 +1,489 @@
+/* co_node.c -- CiA 301 node: NMT slave, heartbeat, SYNC, EMCY, object access
+ * with the communication objects' checks (see co_node.h). SDO server in
+ * co_sdo.c, PDOs in co_pdo.c. */
+#include <string.h>
+
+#include "co_internal.h"
+
+#define COB_NMT       0x000u
+#define COB_HB_BASE   0x700u
+#define COB_SDO_RX    0x600u
+#define COB_SDO_TX    0x580u
+
+static void app_event(co_node_t *node, co_event_t ev, uint32_t arg)
+{
+    if (node->cfg.app.event != NULL) {
+        node->cfg.app.event(node->cfg.app.ctx, node, ev, arg);
+    }
+}
+
+void co_node_send(co_node_t *node, const co_frame_t *frame)
+{
+    if (node->cfg.send(node->cfg.send_ctx, frame) < 0) {
+        node->cnt.tx_failed++;
+    }
+}
+
+bool co_cob_restricted(uint32_t id)
+{
+    return id == 0x000u || (id >= 0x001u && id <= 0x07Fu) || (id >= 0x101u && id <= 0x180u) ||
+           (id >= 0x581u && id <= 0x5FFu) || (id >= 0x601u && id <= 0x67Fu) ||
+           (id >= 0x6E0u && id <= 0x6FFu) || (id >= 0x701u && id <= 0x7FFu);
+}
+
+/* ---- heartbeat consumer configuration --------------------------------------- */
+static void hb_configure(co_node_t *node, unsigned slot)
+{
+    uint32_t v = co_od_get_at(&node->od, 0x1016, (uint8_t)(slot + 1u));
+    co_hb_consumer_t *c = &node->hb[slot];
+    c->node_id = (uint8_t)(v >> 16);
+    c->time_ms = (uint16_t)v;
+    c->active = false;
+    if (c->lost) {
+        c->lost = false;
+    }
+}
+
+static bool any_hb_lost(const co_node_t *node)
+{
+    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+        if (node->hb[i].lost) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* ---- communication reset / boot-up ------------------------------------------ */
+static void set_nmt(co_node_t *node, co_nmt_state_t s)
+{
+    co_nmt_state_t old = node->nmt;
+    node->nmt = s;
+    if (s == CO_NMT_OPERATIONAL && old != CO_NMT_OPERATIONAL) {
+        co_pdo_start(node);
+    }
+    if (s != old) {
+        app_event(node, CO_EV_NMT_STATE, (uint32_t)s);
+    }
+}
+
+static void comm_init(co_node_t *node)
+{
+    co_sdo_init(node);
+    co_pdo_init(node);
+    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+        node->hb[i].lost = false;
+        hb_configure(node, i);
+    }
+    node->q_head = 0;
+    node->q_len = 0;
+    node->emcy_sent_once = false;
+    node->hb_last_tx_us = node->now_us;
+    node->od.ram.x1001_00 = co_emcy_register(node);
+}
+
+static void bootup(co_node_t *node)
+{
+    node->nmt = CO_NMT_BOOTUP;
+    comm_init(node);
+    co_frame_t f = {.id = COB_HB_BASE + node->od.node_id, .len = 1, .data = {0}};
+    co_node_send(node, &f);
+    node->hb_last_tx_us = node->now_us;
+    set_nmt(node, CO_NMT_PRE_OPERATIONAL);
+}
+
+co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us)
+{
+    if (node == NULL || cfg == NULL || cfg->send == NULL || cfg->node_id < 1u ||
+        cfg->node_id > 127u || cfg->kind >= CO_OD_KINDS) {
+        return CO_ERR_ARG;
+    }
+    memset(node, 0, sizeof *node);
+    node->cfg = *cfg;
+    node->now_us = now_us;
+    co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
+    bootup(node);
+    return CO_OK;
+}
+
+co_nmt_state_t co_node_nmt(const co_node_t *node) { return node->nmt; }
+
+static void reset_comm(co_node_t *node)
+{
+    app_event(node, CO_EV_RESET_COMM, 0);
+    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x1000u, 0x1FFFu);
+    bootup(node);
+}
+
+static void reset_node(co_node_t *node)
+{
+    app_event(node, CO_EV_RESET_NODE, 0);
+    node->n_active = 0;
+    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x0000u, 0xFFFFu);
+    bootup(node);
+}
+
+/* ---- NMT ----------------------------------------------------------------------- */
+static void nmt_rx(co_node_t *node, const co_frame_t *f)
+{
+    if (f->len != 2u) {
+        node->cnt.nmt_bad_len++;
+        return;
+    }
+    if (f->data[1] != 0u && f->data[1] != node->od.node_id) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    switch (f->data[0]) {
+    case CO_NMT_CS_START: set_nmt(node, CO_NMT_OPERATIONAL); break;
+    case CO_NMT_CS_STOP: set_nmt(node, CO_NMT_STOPPED); break;
+    case CO_NMT_CS_PREOP: set_nmt(node, CO_NMT_PRE_OPERATIONAL); break;
+    case CO_NMT_CS_RESET_NODE: reset_node(node); break;
+    case CO_NMT_CS_RESET_COMM: reset_comm(node); break;
+    default: node->cnt.nmt_bad_len++; break;  /* unknown command: counted */
+    }
+}
+
+/* ---- heartbeat consumer ------------------------------------------------------- */
+static bool hb_rx(co_node_t *node, const co_frame_t *f)
+{
+    uint8_t from = (uint8_t)(f->id - COB_HB_BASE);
+    bool consumed = false;
+    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+        co_hb_consumer_t *c = &node->hb[i];
+        if (c->node_id != from || c->time_ms == 0u) {
+            continue;
+        }
+        consumed = true;
+        if (f->len != 1u) {
+            node->cnt.hb_bad_len++;
+            continue;
+        }
+        c->active = true;
+        c->last_us = node->now_us;
+        if (c->lost) {
+            c->lost = false;
+            if (!any_hb_lost(node)) {
+                co_emcy_clear(node, CO_EMCY_HB_LOSS);
+            }
+            app_event(node, CO_EV_HB_RESUMED, from);
+        }
+    }
+    return consumed;
+}
+
+static void hb_process(co_node_t *node)
+{
+    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+        co_hb_consumer_t *c = &node->hb[i];
+        if (!c->active || c->time_ms == 0u) {
+            continue;
+        }
+        if (node->now_us - c->last_us > (uint32_t)c->time_ms * 1000u) {
+            c->active = false;   /* monitoring resumes with the next heartbeat */
+            c->lost = true;
+            (void)co_emcy_raise(node, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, c->node_id);
+            app_event(node, CO_EV_HB_LOSS, c->node_id);
+        }
+    }
+    uint16_t period = node->od.ram.x1017_00;
+    if (period != 0u && node->nmt != CO_NMT_BOOTUP &&
+        node->now_us - node->hb_last_tx_us >= (uint32_t)period * 1000u) {
+        co_frame_t f = {.id = COB_HB_BASE + node->od.node_id, .len = 1,
+                        .data = {(uint8_t)node->nmt}};
+        co_node_send(node, &f);
+        node->hb_last_tx_us = node->now_us;
+    }
+}
+
+/* ---- EMCY ----------------------------------------------------------------------- */
+uint8_t co_emcy_register(const co_node_t *node)
+{
+    uint8_t er = 0;
+    for (unsigned i = 0; i < node->n_active; i++) {
+        er |= node->active[i].er_bits;
+    }
+    if (node->n_active != 0u) {
+        er |= 0x01u;
+    }
+    return er;
+}
+
+bool co_emcy_active(const co_node_t *node, uint16_t code)
+{
+    for (unsigned i = 0; i < node->n_active; i++) {
+        if (node->active[i].code == code) {
+            return true;
+        }
+    }
+    return false;
+}
+
+static void emcy_queue(co_node_t *node, uint16_t code, uint8_t er, uint8_t mfr)
+{
+    if (node->q_len >= CO_CFG_EMCY_QUEUE) {
+        node->cnt.emcy_dropped++;
+        return;
+    }
+    co_emcy_frame_t *q = &node->queue[(node->q_head + node->q_len) % CO_CFG_EMCY_QUEUE];
+    q->code = code;
+    q->er = er;
+    memset(q->mfr, 0, sizeof q->mfr);
+    q->mfr[0] = mfr;
+    node->q_len++;
+}
+
+static void emcy_process(co_node_t *node)
+{
+    uint32_t cob = node->od.ram.x1014_00;
+    if ((cob & 0x80000000u) != 0u) {
+        node->q_len = 0;   /* EMCY not valid: nothing is sent */
+        return;
+    }
+    if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {
+        return;
+    }
+    uint32_t inhibit_us = (uint32_t)node->od.ram.x1015_00 * 100u;
+    while (node->q_len != 0u) {
+        if (node->emcy_sent_once && node->now_us - node->emcy_last_tx_us < inhibit_us) {
+            return;
+        }
+        const co_emcy_frame_t *q = &node->queue[node->q_head];
+        co_frame_t f = {.id = cob & 0x7FFu, .len = 8,
+                        .data = {(uint8_t)q->code, (uint8_t)(q->code >> 8), q->er, q->mfr[0],
+                                 q->mfr[1], q->mfr[2], q->mfr[3], q->mfr[4]}};
+        co_node_send(node, &f);
+        node->emcy_last_tx_us = node->now_us;
+        node->emcy_sent_once = true;
+        node->q_head = (uint8_t)((node->q_head + 1u) % CO_CFG_EMCY_QUEUE);
+        node->q_len--;
+    }
+}
+
+co_err_t co_emcy_raise(co_node_t *node, uint16_t code, uint8_t er_bits, uint8_t mfr_code)
+{
+    if (co_emcy_active(node, code)) {
+        return CO_OK;
+    }
+    co_err_t rc = CO_OK;
+    if (node->n_active < CO_CFG_EMCY_ACTIVE) {
+        node->active[node->n_active].code = code;
+        node->active[node->n_active].er_bits = er_bits;
+        node->n_active++;
+    } else {
+        rc = CO_ERR_FULL;
+        node->cnt.emcy_dropped++;
+    }
+    /* History 0x1003: newest in sub 1. */
+    co_od_ram_t *r = &node->od.ram;
+    uint32_t *h[CO_OD_ERROR_HISTORY] = {&r->x1003_01, &r->x1003_02, &r->x1003_03, &r->x1003_04,
+                                        &r->x1003_05, &r->x1003_06, &r->x1003_07, &r->x1003_08};
+    for (unsigned i = CO_OD_ERROR_HISTORY - 1u; i > 0u; i--) {
+        *h[i] = *h[i - 1u];
+    }
+    *h[0] = (uint32_t)code | ((uint32_t)mfr_code << 16);
+    if (r->x1003_00 < CO_OD_ERROR_HISTORY) {
+        r->x1003_00++;
+    }
+    uint8_t er = co_emcy_register(node);
+    if (rc != CO_OK) {
+        er |= (uint8_t)(er_bits | 0x01u);
+    }
+    r->x1001_00 = er;
+    emcy_queue(node, code, er, mfr_code);
+    emcy_process(node);
+    return rc;
+}
+
+void co_emcy_clear(co_node_t *node, uint16_t code)
+{
+    for (unsigned i = 0; i < node->n_active; i++) {
+        if (node->active[i].code == code) {
+            node->active[i] = node->active[node->n_active - 1u];
+            node->n_active--;
+            uint8_t er = co_emcy_register(node);
+            node->od.ram.x1001_00 = er;
+            emcy_queue(node, CO_EMCY_NONE, er, 0);
+            emcy_process(node);
+            return;
+        }
+    }
+}
+
+/* ---- object access ---------------------------------------------------------------- */
+static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32_t v)
+{
+    switch (e->index) {
+    case 0x1003:
+        return v == 0u ? 0u : CO_SDO_AB_VALUE_RANGE;
+    case 0x1005:
+        return (v & 0x7FFFF800u) != 0u ? CO_SDO_AB_VALUE_RANGE : 0u;
+    case 0x1014: {
+        uint32_t cur = node->od.ram.x1014_00;
+        if ((v & 0x7FFFF800u) != 0u) {
+            return CO_SDO_AB_VALUE_RANGE;
+        }
+        if ((v & 0x80000000u) == 0u) {
+            if ((cur & 0x80000000u) == 0u && (cur & 0x7FFu) != (v & 0x7FFu)) {
+                return CO_SDO_AB_VALUE_RANGE;  /* change the ID while not valid only */
+            }
+            if (co_cob_restricted(v & 0x7FFu)) {
+                return CO_SDO_AB_VALUE_RANGE;
+            }
+        }
+        return 0;
+    }
+    case 0x1016: {
+        uint8_t id = (uint8_t)(v >> 16);
+        uint16_t t = (uint16_t)v;
+        if ((v >> 24) != 0u || id > 127u) {
+            return CO_SDO_AB_VALUE_RANGE;
+        }
+        if (id == 0u || t == 0u) {
+            return 0;
+        }
+        for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+            if (i + 1u != e->sub && node->hb[i].node_id == id && node->hb[i].time_ms != 0u) {
+                return CO_SDO_AB_PARAM_INCOMPAT;  /* one node watched twice */
+            }
+        }
+        return 0;
+    }
+    default:
+        break;
+    }
+    if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
+        return co_pdo_check_write(node, e, v);
+    }
+    return 0;
+}
+
+static void comm_written(co_node_t *node, const co_od_entry_t *e)
+{
+    if (e->index == 0x1003u) {
+        co_od_ram_t *r = &node->od.ram;
+        r->x1003_00 = 0;
+        r->x1003_01 = r->x1003_02 = r->x1003_03 = r->x1003_04 = 0;
+        r->x1003_05 = r->x1003_06 = r->x1003_07 = r->x1003_08 = 0;
+    } else if (e->index == 0x1016u && e->sub >= 1u) {
+        hb_configure(node, e->sub - 1u);
+        if (!any_hb_lost(node)) {
+            co_emcy_clear(node, CO_EMCY_HB_LOSS);
+        }
+    } else if (e->index == 0x1017u) {
+        node->hb_last_tx_us = node->now_us;
+    } else if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
+        co_pdo_written(node, e);
+    }
+}
+
+uint32_t co_node_read(co_node_t *node, const co_od_entry_t *e, uint8_t *buf, size_t cap,
+                      size_t *len)
+{
+    *len = 0;
+    if ((e->attr & CO_OD_ATTR_R) == 0u) {
+        return CO_SDO_AB_WRITE_ONLY;
+    }
+    size_t n = co_od_read(&node->od, e, buf, cap);
+    if (n == 0u) {
+        return CO_SDO_AB_GENERAL;
+    }
+    *len = n;
+    return 0;
+}
+
+uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *data, size_t len)
+{
+    if ((e->attr & CO_OD_ATTR_W) == 0u || e->offset == CO_OD_NO_RAM) {
+        return CO_SDO_AB_READ_ONLY;
+    }
+    if (len > e->size) {
+        return CO_SDO_AB_LEN_HIGH;
+    }
+    if (len < e->size) {
+        return CO_SDO_AB_LEN_LOW;
+    }
+    uint32_t v = co_od_decode(data, len);
+    uint32_t ab = co_od_check_range(&node->od, e, v);
+    if (ab == 0u) {
+        if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
+            ab = comm_check_write(node, e, v);
+        } else if (node->cfg.app.check_write != NULL) {
+            ab = node->cfg.app.check_write(node->cfg.app.ctx, node, e, v);
+        }
+    }
+    if (ab != 0u) {
+        return ab;
+    }
+    co_od_set(&node->od, e, v);
+    if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
+        comm_written(node, e);
+    }
+    if (node->cfg.app.written != NULL) {
+        node->cfg.app.written(node->cfg.app.ctx, node, e);
+    }
+    return 0;
+}
+
+/* ---- dispatch -------------------------------------------------------------------- */
+void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
+{
+    node->now_us = now_us;
+    node->cnt.rx_frames++;
+    uint32_t id = f->id;
+    if (f->len > 8u || id > 0x7FFu) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    if (id == COB_NMT) {
+        nmt_rx(node, f);
+        return;
+    }
+    if (id >= COB_HB_BASE + 1u && id <= COB_HB_BASE + 127u && id != COB_HB_BASE + node->od.node_id) {
+        if (!hb_rx(node, f)) {
+            node->cnt.rx_ignored++;
+        }
+        return;
+    }
+    if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    uint32_t sync = node->od.ram.x1005_00;
+    if (id == (sync & 0x7FFu)) {
+        if (f->len > 1u) {
+            node->cnt.sync_bad_len++;
+            return;
+        }
+        if (node->nmt == CO_NMT_OPERATIONAL) {
+            co_pdo_sync(node);
+            app_event(node, CO_EV_SYNC, 0);
+        }
+        return;
+    }
+    if (id == COB_SDO_RX + node->od.node_id) {
+        co_sdo_rx(node, f);
+        return;
+    }
+    if (node->nmt == CO_NMT_OPERATIONAL) {
+        for (unsigned n = 0; n < CO_N_PDO; n++) {
+            uint32_t cob = co_od_get_at(&node->od, (uint16_t)(0x1400u + n), 1);
+            if ((cob & 0x80000000u) == 0u && (cob & 0x7FFu) == id) {
+                co_pdo_rx(node, n, f);
+                return;
+            }
+        }
+    }
+    node->cnt.rx_ignored++;
+}
+
+void co_node_process(co_node_t *node, uint32_t now_us)
+{
+    node->now_us = now_us;
+    hb_process(node);
+    co_sdo_process(node);
+    if (node->nmt == CO_NMT_OPERATIONAL) {
+        co_pdo_process(node);
+    }
+    emcy_process(node);
+}

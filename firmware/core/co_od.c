@@ -1,0 +1,185 @@
+/* co_od.c -- object dictionary lookup and typed access (see co_od.h). */
+#include "co_od.h"
+
+#include <string.h>
+
+#include "co_od_table.h"
+
+size_t co_od_count(void) { return CO_OD_N_ENTRIES; }
+
+const co_od_entry_t *co_od_at(size_t i)
+{
+    return i < CO_OD_N_ENTRIES ? &co_od_table[i] : NULL;
+}
+
+const co_od_entry_t *co_od_find(uint16_t index, uint8_t sub, uint32_t *abort)
+{
+    size_t lo = 0, hi = CO_OD_N_ENTRIES;
+    uint32_t key = ((uint32_t)index << 8) | sub;
+    bool index_seen = false;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        const co_od_entry_t *e = &co_od_table[mid];
+        uint32_t k = ((uint32_t)e->index << 8) | e->sub;
+        if (e->index == index) {
+            index_seen = true;
+        }
+        if (k == key) {
+            return e;
+        }
+        if (k < key) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    if (!index_seen) {
+        /* The search may have skipped the index's other entries: look at the
+         * neighbours of the insertion point. */
+        if (lo < CO_OD_N_ENTRIES && co_od_table[lo].index == index) {
+            index_seen = true;
+        }
+        if (lo > 0 && co_od_table[lo - 1].index == index) {
+            index_seen = true;
+        }
+    }
+    if (abort != NULL) {
+        *abort = index_seen ? CO_SDO_AB_NO_SUB : CO_SDO_AB_NO_OBJECT;
+    }
+    return NULL;
+}
+
+uint32_t co_od_factory(const co_od_entry_t *e, uint8_t kind, uint8_t node_id)
+{
+    uint32_t v = e->def[kind < CO_OD_KINDS ? kind : 0];
+    for (size_t i = 0; i < CO_OD_N_NODE_DEFAULTS; i++) {
+        const co_od_node_default_t *d = &co_od_node_defaults[i];
+        if (d->node_id == node_id && d->index == e->index && d->sub == e->sub) {
+            v = d->value;
+        }
+    }
+    if ((e->attr & CO_OD_ATTR_NODEID) != 0u) {
+        v += node_id;
+    }
+    return v;
+}
+
+void co_od_reset(co_od_t *od, uint8_t kind, uint8_t node_id, uint16_t first, uint16_t last)
+{
+    od->kind = kind < CO_OD_KINDS ? kind : 0u;
+    od->node_id = node_id;
+    for (size_t i = 0; i < CO_OD_N_ENTRIES; i++) {
+        const co_od_entry_t *e = &co_od_table[i];
+        if (e->index >= first && e->index <= last && e->offset != CO_OD_NO_RAM) {
+            co_od_set(od, e, co_od_factory(e, od->kind, node_id));
+        }
+    }
+}
+
+uint32_t co_od_get(const co_od_t *od, const co_od_entry_t *e)
+{
+    if (e->offset == CO_OD_NO_RAM) {
+        return 0;
+    }
+    const uint8_t *p = (const uint8_t *)&od->ram + e->offset;
+    switch (e->size) {
+    case 1: return *p;
+    case 2: { uint16_t v; memcpy(&v, p, sizeof v); return v; }
+    case 4: { uint32_t v; memcpy(&v, p, sizeof v); return v; }
+    default: return 0;
+    }
+}
+
+int64_t co_od_to_int(const co_od_entry_t *e, uint32_t value)
+{
+    switch (e->type) {
+    case CO_OD_INTEGER8: return (int8_t)(uint8_t)value;
+    case CO_OD_INTEGER16: return (int16_t)(uint16_t)value;
+    case CO_OD_INTEGER32: return (int32_t)value;
+    case CO_OD_UNSIGNED8: return (uint8_t)value;
+    case CO_OD_UNSIGNED16: return (uint16_t)value;
+    case CO_OD_BOOLEAN: return (uint8_t)value;
+    default: return value;
+    }
+}
+
+int64_t co_od_get_int(const co_od_t *od, const co_od_entry_t *e)
+{
+    return co_od_to_int(e, co_od_get(od, e));
+}
+
+void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value)
+{
+    if (e->offset == CO_OD_NO_RAM) {
+        return;
+    }
+    uint8_t *p = (uint8_t *)&od->ram + e->offset;
+    switch (e->size) {
+    case 1: *p = (uint8_t)value; break;
+    case 2: { uint16_t v = (uint16_t)value; memcpy(p, &v, sizeof v); break; }
+    case 4: memcpy(p, &value, sizeof value); break;
+    default: break;
+    }
+}
+
+uint32_t co_od_get_at(const co_od_t *od, uint16_t index, uint8_t sub)
+{
+    const co_od_entry_t *e = co_od_find(index, sub, NULL);
+    return e != NULL ? co_od_get(od, e) : 0u;
+}
+
+bool co_od_set_at(co_od_t *od, uint16_t index, uint8_t sub, uint32_t value)
+{
+    const co_od_entry_t *e = co_od_find(index, sub, NULL);
+    if (e == NULL || e->offset == CO_OD_NO_RAM) {
+        return false;
+    }
+    co_od_set(od, e, value);
+    return true;
+}
+
+uint32_t co_od_check_range(const co_od_t *od, const co_od_entry_t *e, uint32_t value)
+{
+    int64_t v = co_od_to_int(e, value);
+    if (e->size < 4 && e->type != CO_OD_INTEGER8 && e->type != CO_OD_INTEGER16 &&
+        (value >> (8u * e->size)) != 0u) {
+        return CO_SDO_AB_VALUE_HIGH;
+    }
+    if (v < e->low) {
+        return CO_SDO_AB_VALUE_LOW;
+    }
+    if (v > e->high[od->kind < CO_OD_KINDS ? od->kind : 0]) {
+        return CO_SDO_AB_VALUE_HIGH;
+    }
+    return 0;
+}
+
+size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_t cap)
+{
+    if (e->offset == CO_OD_NO_RAM) {
+        const char *s = e->str[od->kind < CO_OD_KINDS ? od->kind : 0];
+        size_t n = s != NULL ? strlen(s) : 0;
+        if (n > cap) {
+            return 0;
+        }
+        memcpy(buf, s, n);
+        return n;
+    }
+    if (e->size > cap) {
+        return 0;
+    }
+    uint32_t v = co_od_get(od, e);
+    for (size_t i = 0; i < e->size; i++) {
+        buf[i] = (uint8_t)(v >> (8u * i));
+    }
+    return e->size;
+}
+
+uint32_t co_od_decode(const uint8_t *buf, size_t len)
+{
+    uint32_t v = 0;
+    for (size_t i = 0; i < len && i < 4; i++) {
+        v |= (uint32_t)buf[i] << (8u * i);
+    }
+    return v;
+}

@@ -1,0 +1,36 @@
+# firmware/od/: the object dictionary's one source of truth (jaco2_od.py) and
+# its generator. make builds from it the C tables of the firmware
+# (build/gen/co_od_gen.h, co_od_table.h), the EDS files and docs/protocol.md
+# (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
+# docs/protocol.md must equal them: suite od_generated, `make od-update`).
+
+OD_PY      := python3
+OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in
+OD_HDRS    := $(GEN)/co_od_gen.h $(GEN)/co_od_table.h
+OD_KINDS   := big small finger
+OD_EDS_GEN := $(patsubst %,$(GEN)/od/eds/jaco2_%.eds,$(OD_KINDS))
+OD_DOC_GEN := $(GEN)/od/protocol.md
+OD_EDS     := $(patsubst %,firmware/od/eds/jaco2_%.eds,$(OD_KINDS))
+
+FW_GEN += $(OD_HDRS)
+# firmware.mk read its pattern rules (and their $(FW_GEN) prerequisite) before
+# this fragment was included, so the objects' dependency on the generated
+# headers is stated here as well.
+$(FW_OBJ) $(ARM_OBJ) $(ARM_BOBJ): $(OD_HDRS)
+
+$(GEN)/co_od_table.h: $(GEN)/co_od_gen.h
+$(GEN)/co_od_gen.h: $(OD_SRC)
+	@mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_od.py --c $(GEN)
+
+$(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC)
+	@mkdir -p $(GEN)/od/eds
+	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
+
+ALL_TARGETS += $(OD_HDRS) $(OD_EDS_GEN) $(OD_DOC_GEN)
+
+.PHONY: od-update
+od-update: $(OD_EDS_GEN) $(OD_DOC_GEN)
+	@mkdir -p firmware/od/eds docs
+	cp $(OD_EDS_GEN) firmware/od/eds/
+	cp $(OD_DOC_GEN) docs/protocol.md
