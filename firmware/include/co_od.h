@@ -62,6 +62,7 @@ typedef enum co_od_type {
 #define CO_SDO_AB_VALUE_LOW       0x06090032u
 #define CO_SDO_AB_MAX_LT_MIN      0x06090036u
 #define CO_SDO_AB_GENERAL         0x08000000u
+#define CO_SDO_AB_STORE           0x08000020u
 #define CO_SDO_AB_DEVICE_STATE    0x08000022u
 
 /* One sub-object. */

@@ -1,0 +1,259 @@
+/* test_co_pdo.c -- PDOs: default mapping, SYNC and event-driven transmission,
+ * remapping over SDO with the CiA 301 checks, RPDO robustness. */
+#include <check.h>
+
+#include "co_fake.h"
+#include "unit.h"
+
+static co_node_t node;
+static fake_bus_t bus;
+static int written_6040;
+static int ev_rpdo_timeout;
+
+static void on_written(void *ctx, co_node_t *n, const co_od_entry_t *e)
+{
+    (void)ctx;
+    (void)n;
+    written_6040 += e->index == 0x6040;
+}
+
+static void on_event(void *ctx, co_node_t *n, co_event_t ev, uint32_t arg)
+{
+    (void)ctx;
+    (void)n;
+    (void)arg;
+    ev_rpdo_timeout += ev == CO_EV_RPDO_TIMEOUT;
+}
+
+static void setup(void)
+{
+    written_6040 = 0;
+    ev_rpdo_timeout = 0;
+    co_app_t app = {.written = on_written, .event = on_event};
+    node_up(&node, &bus, 4, CO_OD_KIND_SMALL, &app);
+}
+
+static void sync_at(uint32_t now)
+{
+    co_frame_t f = {.id = 0x80, .len = 0};
+    co_node_rx(&node, &f, now);
+}
+
+START_TEST(no_pdo_before_operational)
+{
+    node.od.ram.x6064_00 = 1234;
+    fake_clear(&bus);
+    sync_at(10);
+    co_node_process(&node, 20);
+    ck_assert_int_eq(fake_count(&bus, 0x184), 0);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 0);
+}
+END_TEST
+
+START_TEST(event_tpdo1_on_start_change_and_timer)
+{
+    node.od.ram.x6041_00 = 0x0250;
+    fake_clear(&bus);
+    nmt(&node, CO_NMT_CS_START, 4, 1000);
+    co_node_process(&node, 1000);
+    const co_frame_t *f = fake_last(&bus, 0x184);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 3);
+    ck_assert_uint_eq(f->data[0] | (f->data[1] << 8), 0x0250);
+    ck_assert_uint_eq(f->data[2], 8);   /* 0x6061 */
+    fake_clear(&bus);
+    co_node_process(&node, 2000);
+    ck_assert_int_eq(fake_count(&bus, 0x184), 0);   /* no change, no timer yet */
+    node.od.ram.x6041_00 = 0x0231;
+    co_node_process(&node, 3000);
+    ck_assert_int_eq(fake_count(&bus, 0x184), 1);   /* change */
+    fake_clear(&bus);
+    for (uint32_t t = 3000; t <= 103000; t += 1000) {
+        co_node_process(&node, t);
+    }
+    ck_assert_int_eq(fake_count(&bus, 0x184), 1);   /* 100 ms event timer */
+}
+END_TEST
+
+START_TEST(sync_tpdos)
+{
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    node.od.ram.x6064_00 = (uint32_t)-5000;
+    node.od.ram.x606C_00 = 250;
+    fake_clear(&bus);
+    for (int i = 0; i < 20; i++) {
+        sync_at((uint32_t)(1000 * (i + 1)));
+    }
+    ck_assert_int_eq(fake_count(&bus, 0x284), 20);   /* type 1 */
+    ck_assert_int_eq(fake_count(&bus, 0x384), 20);
+    ck_assert_int_eq(fake_count(&bus, 0x484), 2);    /* type 10 */
+    const co_frame_t *f = fake_last(&bus, 0x284);
+    ck_assert_uint_eq(f->len, 8);
+    ck_assert_int_eq((int32_t)co_od_decode(f->data, 4), -5000);
+    ck_assert_int_eq((int32_t)co_od_decode(&f->data[4], 4), 250);
+    f = fake_last(&bus, 0x484);
+    ck_assert_uint_eq(f->len, 7);
+    /* A SYNC with a counter byte is taken; a longer one is counted. */
+    co_frame_t s = {.id = 0x80, .len = 1, .data = {3}};
+    fake_clear(&bus);
+    co_node_rx(&node, &s, 30000);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 1);
+    s.len = 2;
+    co_node_rx(&node, &s, 31000);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 1);
+    ck_assert_uint_eq(node.cnt.sync_bad_len, 1);
+}
+END_TEST
+
+START_TEST(rpdo_event_and_sync)
+{
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_frame_t r1 = {.id = 0x204, .len = 3, .data = {0x06, 0x00, 0x01}};
+    co_node_rx(&node, &r1, 10);
+    ck_assert_uint_eq(node.od.ram.x6040_00, 6);
+    ck_assert_uint_eq(node.od.ram.x6060_00, 1);
+    ck_assert_int_eq(written_6040, 1);
+    co_frame_t r2 = {.id = 0x304, .len = 4, .data = {0x10, 0x27, 0, 0}};
+    co_node_rx(&node, &r2, 20);
+    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);   /* waits for SYNC */
+    sync_at(30);
+    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 10000);
+}
+END_TEST
+
+START_TEST(rpdo_shorter_than_mapping_is_not_applied)
+{
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    co_frame_t r1 = {.id = 0x204, .len = 2, .data = {0x0F, 0x00}};
+    co_node_rx(&node, &r1, 10);
+    ck_assert_uint_eq(node.od.ram.x6040_00, 0);
+    ck_assert_int_eq(written_6040, 0);
+    ck_assert_uint_eq(node.cnt.rpdo_short, 1);
+    const co_frame_t *em = fake_last(&bus, 0x84);
+    ck_assert_ptr_nonnull(em);
+    ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0x8210);
+    /* A good one clears it; a longer one is applied and counted. */
+    co_frame_t ok = {.id = 0x204, .len = 8, .data = {0x06, 0x00, 0x08, 9, 9, 9, 9, 9}};
+    co_node_rx(&node, &ok, 20);
+    ck_assert_uint_eq(node.od.ram.x6040_00, 6);
+    ck_assert_uint_eq(node.cnt.rpdo_long, 1);
+    ck_assert(!co_emcy_active(&node, 0x8210));
+}
+END_TEST
+
+START_TEST(rpdo_remap_and_apply)
+{
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    /* Map 0x6040 + 0x6073 into RPDO1; 0x6073 = 2000 is out of range. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x80000204u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 0, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x60400010u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 2, 0x60730010u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 2, 0x607A0020u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 2, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x00000204u, 4, 1), 0);
+    co_frame_t r = {.id = 0x204, .len = 6, .data = {0x0F, 0, 0x20, 0x4E, 0, 0}};
+    co_node_rx(&node, &r, 10);
+    ck_assert_uint_eq(node.od.ram.x6040_00, 0x0F);
+    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 20000);
+}
+END_TEST
+
+START_TEST(remap_procedure_and_checks)
+{
+    /* Mapping of a valid PDO cannot change. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 1), CO_SDO_AB_UNSUPPORTED);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x60410010u, 4, 1), CO_SDO_AB_UNSUPPORTED);
+    /* The COB-ID cannot change while valid. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0x40000290u, 4, 1), CO_SDO_AB_VALUE_RANGE);
+    /* 29-bit IDs refused; restricted IDs refused. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0xA0000284u, 4, 1), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0x80000284u, 4, 1), 0);
+    /* Entries while sub 0 != 0: refused. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x60410010u, 4, 1), CO_SDO_AB_UNSUPPORTED);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x10000020u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x12340020u, 4, 1), CO_SDO_AB_NO_OBJECT);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x60410020u, 4, 1), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x60410010u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 2, 0x60640020u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 3, 0x606C0020u, 4, 1), 0);
+    /* 16 + 32 + 32 bits > 64: refused; 9 entries: too high. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 3, 1, 1), CO_SDO_AB_MAP_LEN);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 9, 1, 1), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 2, 1, 1), 0);
+    /* Transmission types 241..253 refused; inhibit time writable while not valid. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 2, 252, 1, 1), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 2, 2, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0x40000291u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 3, 10, 2, 1), CO_SDO_AB_VALUE_RANGE);
+    nmt(&node, CO_NMT_CS_START, 4, 2);
+    node.od.ram.x6041_00 = 0x1234;
+    node.od.ram.x6064_00 = 77;
+    fake_clear(&bus);
+    sync_at(10);
+    ck_assert_int_eq(fake_count(&bus, 0x291), 0);
+    sync_at(20);
+    const co_frame_t *f = fake_last(&bus, 0x291);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 6);
+    ck_assert_uint_eq(f->data[0] | (f->data[1] << 8), 0x1234);
+    ck_assert_uint_eq(co_od_decode(&f->data[2], 4), 77);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 0);
+}
+END_TEST
+
+START_TEST(tpdo_inhibit_time)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0xC0000184u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 3, 100, 2, 0), 0);   /* 10 ms */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 5, 0, 2, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0x40000184u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    for (uint32_t t = 0; t < 50000; t += 1000) {
+        node.od.ram.x6041_00 = (uint16_t)t;   /* changes every call */
+        co_node_process(&node, t);
+    }
+    ck_assert_int_eq(fake_count(&bus, 0x184), 5);
+}
+END_TEST
+
+START_TEST(rpdo_deadline_raises_emcy_once)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 5, 50, 2, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_frame_t r1 = {.id = 0x204, .len = 3, .data = {0x06, 0x00, 0x08}};
+    co_node_rx(&node, &r1, 1000);
+    fake_clear(&bus);
+    for (uint32_t t = 1000; t < 200000; t += 1000) {
+        co_node_process(&node, t);
+    }
+    ck_assert_int_eq(ev_rpdo_timeout, 1);
+    ck_assert(co_emcy_active(&node, 0x8250));
+    ck_assert_int_eq(fake_count(&bus, 0x84), 1);
+    co_node_rx(&node, &r1, 200000);
+    ck_assert(!co_emcy_active(&node, 0x8250));
+}
+END_TEST
+
+static Suite *co_pdo_suite(void)
+{
+    Suite *s = suite_create("co_pdo");
+    TCase *t = tcase_create("pdo");
+    tcase_add_checked_fixture(t, setup, NULL);
+    tcase_add_test(t, no_pdo_before_operational);
+    tcase_add_test(t, event_tpdo1_on_start_change_and_timer);
+    tcase_add_test(t, sync_tpdos);
+    tcase_add_test(t, rpdo_event_and_sync);
+    tcase_add_test(t, rpdo_shorter_than_mapping_is_not_applied);
+    tcase_add_test(t, rpdo_remap_and_apply);
+    tcase_add_test(t, remap_procedure_and_checks);
+    tcase_add_test(t, tpdo_inhibit_time);
+    tcase_add_test(t, rpdo_deadline_raises_emcy_once);
+    suite_add_tcase(s, t);
+    return s;
+}
+
+UNIT_MAIN(co_pdo_suite)
