@@ -33,10 +33,12 @@ HW_VERSION = "any (HAL)"
 
 # Seed: "Maximum repetitive Current" 1.5 A / 1.6 A / 1.4 A.
 RATED_CURRENT_MA = {"big": 1500, "small": 1600, "finger": 1400}
-# Seed: 6 RPM / 8 RPM; fingers 10 800 deg/s of the finger motor = 1800 rpm
-# (the seed's "600RPM" contradicts its own 10 800 deg/s; docs/decisions.md).
-MAX_SPEED_RPM = {"big": 6, "small": 8, "finger": 1800}
-MAX_SPEED_MDEG_S = {"big": 36000, "small": 48000, "finger": 10800000}
+# Seed: 6 RPM / 8 RPM; fingers 30 mm/s = 10 793 650 mdeg/s of the finger
+# motor (the core's cap), i.e. 1798.9 rpm, rounded down so that 0x6080 never
+# allows more than the cap (the seed's "600RPM" contradicts its own
+# 10 800 deg/s; docs/decisions.md).
+MAX_SPEED_RPM = {"big": 6, "small": 8, "finger": 1798}
+MAX_SPEED_MDEG_S = {"big": 36000, "small": 48000, "finger": 10793650}
 # Seed position limits, 0.001 deg.  Kind defaults are those of the kind's first
 # node; NODE_DEFAULTS overrides joints 2 and 3.
 POS_MIN = {"big": -10000000, "small": -10000000, "finger": 0}
@@ -262,10 +264,10 @@ OBJECTS = [
         var(2, "Max position limit", INTEGER32, "rw", dict(POS_MAX), unit="0.001 deg"),
     ], desc="may be narrowed, never widened past the factory values; min <= max"),
     VAR(0x6080, "Max motor speed", UNSIGNED32, "rw", dict(MAX_SPEED_RPM),
-        low=0, high=dict(MAX_SPEED_RPM), unit="rpm",
+        low=1, high=dict(MAX_SPEED_RPM), unit="rpm",
         desc="of the output (fingers: of the finger motor); may be lowered only"),
     VAR(0x6081, "Profile velocity", UNSIGNED32, "rw", dict(MAX_SPEED_MDEG_S),
-        low=0, high=dict(MAX_SPEED_MDEG_S), unit="0.001 deg/s",
+        low=1, high=dict(MAX_SPEED_MDEG_S), unit="0.001 deg/s",
         desc="profile position mode; limited by 0x6080 at run time"),
     VAR(0x6502, "Supported drive modes", UNSIGNED32, "ro", 0x00000081,
         desc="bit 0 profile position, bit 7 cyclic synchronous position"),

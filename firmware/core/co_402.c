@@ -1,0 +1,589 @@
+/* co_402.c -- CiA 402 drive on top of the firmware core and the CiA 301
+ * node (see co_402.h). */
+#include "co_402.h"
+
+#include <string.h>
+
+/* ---- EMCY mapping of the core's faults and limits -------------------------- */
+typedef struct emcy_map {
+    bool fault;          /* from the fault mask (else the limit mask) */
+    uint32_t bits;
+    uint16_t code;
+    uint8_t er;
+} emcy_map_t;
+
+#define SENSOR_FAULTS FW_FAULT_SENSORS
+#define KNOWN_FAULTS (FW_FAULT_OVER_TEMP | FW_FAULT_OVER_CURRENT | FW_FAULT_FOLLOWING | SENSOR_FAULTS)
+
+static const emcy_map_t emcy_table[] = {
+    {true, FW_FAULT_OVER_TEMP, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER},
+    {true, FW_FAULT_OVER_CURRENT, CO_EMCY_OVER_CURRENT, CO_EMCY_OVER_CURRENT_ER},
+    {true, FW_FAULT_FOLLOWING, CO_EMCY_FOLLOWING, CO_EMCY_FOLLOWING_ER},
+    {true, SENSOR_FAULTS, CO_EMCY_SENSOR, CO_EMCY_SENSOR_ER},
+    {true, FW_FAULT_ALL & ~KNOWN_FAULTS, CO_EMCY_GENERIC, CO_EMCY_GENERIC_ER},
+    {false, FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE, CO_EMCY_POS_LIMIT,
+     CO_EMCY_POS_LIMIT_ER},
+    {false, FW_LIMIT_SPEED, CO_EMCY_SPEED_LIMIT, CO_EMCY_SPEED_LIMIT_ER},
+    {false, FW_LIMIT_CURRENT, CO_EMCY_CURRENT_LIMIT, CO_EMCY_CURRENT_LIMIT_ER},
+    {false, FW_LIMIT_STALL, CO_EMCY_STALL, CO_EMCY_STALL_ER},
+    {false, FW_LIMIT_DERATING, CO_EMCY_DERATING, CO_EMCY_DERATING_ER},
+    {false, FW_LIMIT_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT_ER},
+};
+#define N_MAP (sizeof emcy_table / sizeof emcy_table[0])
+_Static_assert(N_MAP <= CO_402_N_EMCY, "CO_402_N_EMCY too small");
+
+static uint8_t lowest_code(uint32_t mask)
+{
+    for (uint8_t i = 0; i < 32u; i++) {
+        if ((mask & (1u << i)) != 0u) {
+            return i;
+        }
+    }
+    return 0xFF;
+}
+
+static void emcy_update(co_402_t *d)
+{
+    uint32_t faults = fw_actuator_faults(&d->act);
+    uint32_t limits = fw_actuator_limits(&d->act);
+    for (unsigned i = 0; i < N_MAP; i++) {
+        const emcy_map_t *m = &emcy_table[i];
+        uint32_t hit = (m->fault ? faults : limits) & m->bits;
+        bool want = hit != 0u;
+        bool on = (d->emcy_on & (1u << i)) != 0u;
+        if (want == on) {
+            d->emcy_stable[i] = 0;
+            continue;
+        }
+        if (!m->fault && ++d->emcy_stable[i] < CO_402_LIMIT_DEBOUNCE_TICKS) {
+            continue;
+        }
+        d->emcy_stable[i] = 0;
+        if (want) {
+            (void)co_emcy_raise(&d->node, m->code, m->er, lowest_code(hit));
+            d->emcy_on |= 1u << i;
+        } else {
+            co_emcy_clear(&d->node, m->code);
+            d->emcy_on &= ~(1u << i);
+        }
+    }
+}
+
+/* ---- helpers ------------------------------------------------------------------ */
+uint8_t co_402_kind_of(uint8_t node_id)
+{
+    if (node_id >= 1u && node_id <= 3u) {
+        return CO_OD_KIND_BIG;
+    }
+    if (node_id >= 4u && node_id <= 6u) {
+        return CO_OD_KIND_SMALL;
+    }
+    if (node_id >= 7u && node_id <= 9u) {
+        return CO_OD_KIND_FINGER;
+    }
+    return 0xFF;
+}
+
+static uint32_t abort_of(fw_err_t e)
+{
+    switch (e) {
+    case FW_OK: return 0;
+    case FW_ERR_TOO_HIGH: return CO_SDO_AB_VALUE_HIGH;
+    case FW_ERR_TOO_LOW: return CO_SDO_AB_VALUE_LOW;
+    case FW_ERR_INVALID:
+    case FW_ERR_AWAY: return CO_SDO_AB_VALUE_RANGE;
+    case FW_ERR_STATE:
+    case FW_ERR_FAULT:
+    case FW_ERR_MOVING:
+    case FW_ERR_POSITION:
+    case FW_ERR_TOO_HOT: return CO_SDO_AB_DEVICE_STATE;
+    default: return CO_SDO_AB_STORE;
+    }
+}
+
+static int32_t clamp16(int64_t v)
+{
+    return v > 32767 ? 32767 : (v < -32768 ? -32768 : (int32_t)v);
+}
+
+static int8_t mode(const co_402_t *d) { return (int8_t)d->node.od.ram.x6060_00; }
+
+/* Speed cap of the core from 0x6080 (rpm of the output = 6000 mdeg/s). */
+static int32_t speed_cap_of_rpm(const co_402_t *d, uint32_t rpm)
+{
+    int64_t cap = (int64_t)rpm * 6000;
+    int64_t type_cap = d->act.type->speed_cap_mdeg_s;
+    return (int32_t)(cap > type_cap ? type_cap : cap);
+}
+
+static void enable(co_402_t *d)
+{
+    if (fw_actuator_enable(&d->act, d->now_us) == FW_OK) {
+        /* The drive holds where it is: the target object follows. */
+        d->node.od.ram.x607A_00 = (uint32_t)fw_actuator_position_mdeg(&d->act);
+        d->pp_ack = false;
+        d->state = CO_402_OPERATION_ENABLED;
+        (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.x6080_00));
+    }
+}
+
+static void power_off(co_402_t *d, co_402_state_t next)
+{
+    fw_actuator_disable(&d->act);
+    d->state = next;
+}
+
+static void quick_stop(co_402_t *d)
+{
+    int16_t opt = (int16_t)d->node.od.ram.x605A_00;
+    if (opt == 0) {
+        power_off(d, CO_402_SWITCH_ON_DISABLED);
+        return;
+    }
+    fw_actuator_stop(&d->act);
+    d->qs_stay = opt >= 5;
+    d->state = CO_402_QUICK_STOP_ACTIVE;
+}
+
+static bool stopped(const co_402_t *d)
+{
+    return fw_actuator_ref_velocity_mdeg_s(&d->act) == 0;
+}
+
+/* ---- controlword ---------------------------------------------------------------- */
+static void apply_cw(co_402_t *d, uint16_t cw, bool reset_edge)
+{
+    bool shutdown = (cw & 0x87u) == 0x06u;
+    bool switch_on = (cw & 0x8Fu) == 0x07u;
+    bool enable_op = (cw & 0x8Fu) == 0x0Fu;
+    bool disable_v = (cw & 0x82u) == 0x00u;
+    bool qstop = (cw & 0x86u) == 0x02u;
+    switch (d->state) {
+    case CO_402_SWITCH_ON_DISABLED:
+        if (shutdown) {
+            d->state = CO_402_READY_TO_SWITCH_ON;
+        }
+        break;
+    case CO_402_READY_TO_SWITCH_ON:
+        if (switch_on || enable_op) {
+            d->state = CO_402_SWITCHED_ON;       /* 3 */
+            if (enable_op) {
+                enable(d);                        /* 3 then 4 */
+            }
+        } else if (disable_v || qstop) {
+            d->state = CO_402_SWITCH_ON_DISABLED; /* 7 */
+        }
+        break;
+    case CO_402_SWITCHED_ON:
+        if (enable_op) {
+            enable(d);                            /* 4 */
+        } else if (shutdown) {
+            d->state = CO_402_READY_TO_SWITCH_ON; /* 6 */
+        } else if (disable_v || qstop) {
+            d->state = CO_402_SWITCH_ON_DISABLED; /* 10 */
+        }
+        break;
+    case CO_402_OPERATION_ENABLED:
+        if (switch_on) {
+            power_off(d, CO_402_SWITCHED_ON);     /* 5 */
+        } else if (shutdown) {
+            power_off(d, CO_402_READY_TO_SWITCH_ON); /* 8 */
+        } else if (disable_v) {
+            power_off(d, CO_402_SWITCH_ON_DISABLED); /* 9 */
+        } else if (qstop) {
+            quick_stop(d);                        /* 11 */
+        }
+        break;
+    case CO_402_QUICK_STOP_ACTIVE:
+        if (disable_v) {
+            power_off(d, CO_402_SWITCH_ON_DISABLED); /* 12 */
+        } else if (enable_op && d->qs_stay) {
+            d->state = CO_402_OPERATION_ENABLED;  /* 16 */
+        }
+        break;
+    case CO_402_FAULT:
+        if (reset_edge) {
+            d->comm_fault = false;
+            if (fw_actuator_fault_reset(&d->act) == FW_OK) {
+                d->state = CO_402_SWITCH_ON_DISABLED; /* 15 */
+            }
+        }
+        break;
+    default:
+        break;
+    }
+}
+
+static void pp_setpoint(co_402_t *d, uint16_t cw, uint16_t old)
+{
+    if (mode(d) != CO_402_MODE_PP || d->state != CO_402_OPERATION_ENABLED) {
+        d->pp_ack = false;
+        return;
+    }
+    if ((cw & 0x0100u) != 0u) {
+        fw_actuator_stop(&d->act);               /* halt */
+    }
+    if ((cw & 0x10u) == 0u) {
+        d->pp_ack = false;
+        return;
+    }
+    if ((old & 0x10u) != 0u) {
+        return;                                   /* no rising edge */
+    }
+    int64_t target = (int32_t)d->node.od.ram.x607A_00;
+    if ((cw & 0x40u) != 0u) {
+        target += fw_actuator_position_mdeg(&d->act);   /* relative */
+    }
+    if (target > INT32_MAX) {
+        target = INT32_MAX;
+    } else if (target < INT32_MIN) {
+        target = INT32_MIN;
+    }
+    int32_t cap = speed_cap_of_rpm(d, d->node.od.ram.x6080_00);
+    int32_t pv = (int32_t)(d->node.od.ram.x6081_00 > (uint32_t)cap ? (uint32_t)cap
+                                                                   : d->node.od.ram.x6081_00);
+    (void)fw_actuator_set_speed_cap(&d->act, pv);
+    if (fw_actuator_set_target(&d->act, (int32_t)target, d->now_us) == FW_OK) {
+        d->pp_ack = true;
+    } else {
+        d->cnt.targets_refused++;
+    }
+}
+
+/* ---- automatic transitions --------------------------------------------------- */
+static void sm_auto(co_402_t *d)
+{
+    uint32_t faults = fw_actuator_faults(&d->act);
+    if ((faults != 0u || d->comm_fault) && d->state != CO_402_FAULT_REACTION_ACTIVE &&
+        d->state != CO_402_FAULT) {
+        d->state = CO_402_FAULT_REACTION_ACTIVE;  /* 13 */
+        d->reaction_stop = false;
+        int16_t opt = (int16_t)d->node.od.ram.x605E_00;
+        if (faults == 0u && opt != 0 && fw_actuator_is_enabled(&d->act)) {
+            fw_actuator_stop(&d->act);            /* the output may stay on: stop first */
+            d->reaction_stop = true;
+        }
+    }
+    switch (d->state) {
+    case CO_402_FAULT_REACTION_ACTIVE:
+        if (!d->reaction_stop || stopped(d) || fw_actuator_faults(&d->act) != 0u) {
+            power_off(d, CO_402_FAULT);           /* 14 */
+        }
+        break;
+    case CO_402_QUICK_STOP_ACTIVE:
+        if (!d->qs_stay && stopped(d)) {
+            power_off(d, CO_402_SWITCH_ON_DISABLED); /* 12 */
+        }
+        break;
+    case CO_402_NOT_READY:
+        d->state = CO_402_SWITCH_ON_DISABLED;     /* 1 */
+        break;
+    default:
+        break;
+    }
+    if (d->state != CO_402_FAULT && d->state != CO_402_FAULT_REACTION_ACTIVE) {
+        apply_cw(d, d->cw, false);                /* the controlword is a level */
+    }
+}
+
+/* ---- statusword and reported objects ------------------------------------------ */
+uint16_t co_402_statusword(const co_402_t *d)
+{
+    static const uint16_t base[] = {
+        [CO_402_NOT_READY] = 0x0000,
+        [CO_402_SWITCH_ON_DISABLED] = CO_402_SW_SO_DISABLED,
+        [CO_402_READY_TO_SWITCH_ON] = CO_402_SW_READY | CO_402_SW_QUICK_STOP | CO_402_SW_VOLTAGE,
+        [CO_402_SWITCHED_ON] = CO_402_SW_READY | CO_402_SW_SWITCHED_ON | CO_402_SW_QUICK_STOP |
+                               CO_402_SW_VOLTAGE,
+        [CO_402_OPERATION_ENABLED] = CO_402_SW_READY | CO_402_SW_SWITCHED_ON |
+                                     CO_402_SW_OP_ENABLED | CO_402_SW_QUICK_STOP |
+                                     CO_402_SW_VOLTAGE,
+        [CO_402_QUICK_STOP_ACTIVE] = CO_402_SW_READY | CO_402_SW_SWITCHED_ON |
+                                     CO_402_SW_OP_ENABLED | CO_402_SW_VOLTAGE,
+        [CO_402_FAULT_REACTION_ACTIVE] = CO_402_SW_READY | CO_402_SW_SWITCHED_ON |
+                                         CO_402_SW_OP_ENABLED | CO_402_SW_FAULT,
+        [CO_402_FAULT] = CO_402_SW_FAULT,
+    };
+    uint16_t sw = (uint16_t)(base[d->state] | CO_402_SW_REMOTE);
+    uint32_t limits = fw_actuator_limits(&d->act);
+    uint32_t faults = fw_actuator_faults(&d->act);
+    bool running = d->state == CO_402_OPERATION_ENABLED || d->state == CO_402_QUICK_STOP_ACTIVE;
+    if (limits != 0u) {
+        sw |= CO_402_SW_LIMIT;
+    }
+    if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT)) != 0u) {
+        sw |= CO_402_SW_WARNING;
+    }
+    if (running) {
+        int64_t err = (int64_t)fw_actuator_target_mdeg(&d->act) - fw_actuator_position_mdeg(&d->act);
+        if (err < 0) {
+            err = -err;
+        }
+        if (err <= CO_402_TARGET_WINDOW_MDEG && stopped(d)) {
+            sw |= CO_402_SW_TARGET;
+        }
+    }
+    if (mode(d) == CO_402_MODE_CSP) {
+        if (d->state == CO_402_OPERATION_ENABLED &&
+            (limits & (FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE)) == 0u) {
+            sw |= CO_402_SW_OMS12;                /* target position followed */
+        }
+    } else if (d->pp_ack) {
+        sw |= CO_402_SW_OMS12;                    /* set-point acknowledge */
+    }
+    if ((faults & FW_FAULT_FOLLOWING) != 0u) {
+        sw |= CO_402_SW_OMS13;
+    }
+    return sw;
+}
+
+static void update_od(co_402_t *d)
+{
+    co_od_ram_t *r = &d->node.od.ram;
+    const fw_actuator_t *a = &d->act;
+    r->x6041_00 = co_402_statusword(d);
+    r->x6061_00 = r->x6060_00;
+    r->x6062_00 = (uint32_t)fw_actuator_reference_mdeg(a);
+    r->x6064_00 = (uint32_t)fw_actuator_position_mdeg(a);
+    r->x606C_00 = (uint32_t)fw_actuator_velocity_mdeg_s(a);
+    uint32_t rated = r->x6075_00 != 0u ? r->x6075_00 : 1u;
+    uint32_t rated_t = r->x6076_00 != 0u ? r->x6076_00 : 1u;
+    r->x6078_00 = (uint16_t)clamp16((int64_t)fw_actuator_current_mA(a) * 1000 / (int64_t)rated);
+    r->x6077_00 = (uint16_t)clamp16((int64_t)fw_actuator_torque_mNm(a) * 1000 / (int64_t)rated_t);
+    r->x2010_00 = (uint16_t)fw_actuator_winding_temp_dC(a);
+    r->x2011_00 = (uint16_t)clamp16((int64_t)fw_actuator_derated_cap_mA(a) * 1000 / (int64_t)rated);
+    int32_t acc[3];
+    fw_actuator_accel_mm_s2(a, acc);
+    r->x2020_01 = (uint16_t)clamp16(acc[0]);
+    r->x2020_02 = (uint16_t)clamp16(acc[1]);
+    r->x2020_03 = (uint16_t)clamp16(acc[2]);
+    uint32_t faults = fw_actuator_faults(a);
+    uint16_t code = 0;
+    if (faults != 0u) {
+        for (unsigned i = 0; i < N_MAP; i++) {
+            if (emcy_table[i].fault && (faults & emcy_table[i].bits) != 0u) {
+                code = emcy_table[i].code;
+                break;
+            }
+        }
+    } else if (d->comm_fault) {
+        code = d->comm_fault_code;
+    }
+    r->x603F_00 = code;
+}
+
+/* ---- hooks of the node ---------------------------------------------------------- */
+static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, uint32_t v)
+{
+    co_402_t *d = ctx;
+    (void)node;
+    int64_t sv = co_od_to_int(e, v);
+    switch (e->index) {
+    case 0x6060:
+        return (sv == CO_402_MODE_PP || sv == CO_402_MODE_CSP) ? 0u : CO_SDO_AB_VALUE_RANGE;
+    case 0x605A:
+        return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
+    case 0x607D: {
+        const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
+        int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
+        int32_t min = (int32_t)d->node.od.ram.x607D_01;
+        int32_t max = (int32_t)d->node.od.ram.x607D_02;
+        if (e->sub == 1u) {
+            if (sv < factory) {
+                return CO_SDO_AB_VALUE_LOW;       /* widening past the factory value */
+            }
+            if (sv >= max) {
+                return CO_SDO_AB_MAX_LT_MIN;
+            }
+            min = (int32_t)sv;
+        } else {
+            if (sv > factory) {
+                return CO_SDO_AB_VALUE_HIGH;
+            }
+            if (sv <= min) {
+                return CO_SDO_AB_MAX_LT_MIN;
+            }
+            max = (int32_t)sv;
+        }
+        fw_err_t rc = fw_actuator_set_pos_limits(&d->act, min, max);
+        return rc == FW_ERR_INVALID ? CO_SDO_AB_MAX_LT_MIN : abort_of(rc);
+    }
+    case 0x6080:
+        return abort_of(fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, v)));
+    case 0x6073: {
+        int64_t mA = (int64_t)d->node.od.ram.x6075_00 * v / 1000;
+        return abort_of(fw_actuator_set_current_cap(&d->act, (int32_t)mA));
+    }
+    case 0x2030:
+        return abort_of(fw_actuator_zero_torque(&d->act));
+    default:
+        return 0;
+    }
+}
+
+static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
+{
+    co_402_t *d = ctx;
+    switch (e->index) {
+    case 0x6040: {
+        uint16_t cw = node->od.ram.x6040_00;
+        uint16_t old = d->cw;
+        bool edge = (cw & 0x80u) != 0u && (old & 0x80u) == 0u;
+        d->cw = cw;
+        apply_cw(d, cw, edge);
+        pp_setpoint(d, cw, old);
+        break;
+    }
+    case 0x6060:
+        node->od.ram.x6061_00 = node->od.ram.x6060_00;
+        d->pp_ack = false;
+        if (mode(d) == CO_402_MODE_CSP) {
+            (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, node->od.ram.x6080_00));
+        }
+        break;
+    case 0x607A:
+        if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
+            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.x607A_00, d->now_us) != FW_OK) {
+                d->cnt.targets_refused++;
+            }
+        }
+        break;
+    default:
+        break;
+    }
+    update_od(d);
+}
+
+static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
+{
+    co_402_t *d = ctx;
+    (void)arg;
+    switch (ev) {
+    case CO_EV_HB_LOSS: {
+        int16_t opt = (int16_t)node->od.ram.x6007_00;
+        if (opt == 1) {
+            d->comm_fault = true;
+            d->comm_fault_code = CO_EMCY_HB_LOSS;
+        } else if (opt == 2) {
+            if (d->state == CO_402_READY_TO_SWITCH_ON || d->state == CO_402_SWITCHED_ON ||
+                d->state == CO_402_OPERATION_ENABLED || d->state == CO_402_QUICK_STOP_ACTIVE) {
+                power_off(d, CO_402_SWITCH_ON_DISABLED);
+            }
+        } else if (opt == 3 && d->state == CO_402_OPERATION_ENABLED) {
+            quick_stop(d);
+        }
+        break;
+    }
+    case CO_EV_RESET_NODE: {
+        /* The application restarts: a fresh actuator, drive switched off. */
+        fw_actuator_cfg_t cfg = d->act.cfg;
+        fw_actuator_disable(&d->act);
+        (void)fw_actuator_init(&d->act, &cfg, &d->hal, d->now_us);
+        d->state = CO_402_SWITCH_ON_DISABLED;
+        d->cw = 0;
+        d->comm_fault = false;
+        d->pp_ack = false;
+        d->emcy_on = 0;
+        memset(d->emcy_stable, 0, sizeof d->emcy_stable);
+        break;
+    }
+    default:
+        break;
+    }
+}
+
+static int send_glue(void *ctx, const co_frame_t *f)
+{
+    co_402_t *d = ctx;
+    fw_can_frame_t ff;
+    memset(&ff, 0, sizeof ff);
+    ff.id = f->id;
+    ff.len = f->len;
+    memcpy(ff.data, f->data, f->len <= 8u ? f->len : 8u);
+    return d->hal.can_send(d->hal.ctx, &ff) == FW_OK ? 0 : -1;
+}
+
+/* ---- public ---------------------------------------------------------------------- */
+co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us)
+{
+    uint8_t kind = co_402_kind_of(node_id);
+    if (d == NULL || hal == NULL || hal->can_send == NULL || kind == 0xFFu) {
+        return CO_ERR_ARG;
+    }
+    memset(d, 0, sizeof *d);
+    d->hal = *hal;
+    d->now_us = now_us;
+    fw_actuator_cfg_t cfg;
+    if (fw_actuator_config_default(&cfg, node_id) != FW_OK ||
+        fw_actuator_init(&d->act, &cfg, hal, now_us) != FW_OK) {
+        return CO_ERR_ARG;
+    }
+    co_node_cfg_t ncfg = {
+        .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
+        .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event},
+    };
+    d->state = CO_402_NOT_READY;
+    co_err_t rc = co_node_init(&d->node, &ncfg, now_us);
+    if (rc != CO_OK) {
+        return rc;
+    }
+    /* The core's caps follow the factory values of the objects. */
+    (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.x6080_00));
+    d->state = CO_402_SWITCH_ON_DISABLED;
+    update_od(d);
+    return CO_OK;
+}
+
+void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
+{
+    d->now_us = now_us;
+    if ((f->flags & (FW_CAN_FLAG_EXT | FW_CAN_FLAG_RTR | FW_CAN_FLAG_FD | FW_CAN_FLAG_ERR)) != 0u ||
+        f->len > 8u) {
+        d->cnt.rx_not_classic++;
+        return;
+    }
+    co_frame_t cf = {.id = f->id, .len = f->len};
+    memcpy(cf.data, f->data, f->len);
+    co_node_rx(&d->node, &cf, now_us);
+}
+
+void co_402_tick(co_402_t *d, uint32_t now_us)
+{
+    d->now_us = now_us;
+    if (d->hal.can_receive != NULL) {
+        fw_can_frame_t f;
+        for (int i = 0; i < 64; i++) {
+            int got = d->hal.can_receive(d->hal.ctx, &f);
+            if (got < 0) {
+                d->cnt.rx_errors++;
+                break;
+            }
+            if (got == 0) {
+                break;
+            }
+            co_402_rx(d, &f, now_us);
+        }
+    }
+    fw_actuator_tick(&d->act, now_us);
+    sm_auto(d);
+    update_od(d);
+    emcy_update(d);
+    co_node_process(&d->node, now_us);
+}
+
+co_402_state_t co_402_state(const co_402_t *d) { return d->state; }
+
+const char *co_402_state_name(co_402_state_t s)
+{
+    switch (s) {
+    case CO_402_NOT_READY: return "NOT READY TO SWITCH ON";
+    case CO_402_SWITCH_ON_DISABLED: return "SWITCH ON DISABLED";
+    case CO_402_READY_TO_SWITCH_ON: return "READY TO SWITCH ON";
+    case CO_402_SWITCHED_ON: return "SWITCHED ON";
+    case CO_402_OPERATION_ENABLED: return "OPERATION ENABLED";
+    case CO_402_QUICK_STOP_ACTIVE: return "QUICK STOP ACTIVE";
+    case CO_402_FAULT_REACTION_ACTIVE: return "FAULT REACTION ACTIVE";
+    case CO_402_FAULT: return "FAULT";
+    default: return "?";
+    }
+}

@@ -1,0 +1,451 @@
+/* test_co_402.c -- the CiA 402 drive on the firmware core: state machine,
+ * modes, limits as abort codes, EMCY for faults and limits, robustness. The
+ * actuator runs on a small plant (acceleration proportional to current). */
+#include <check.h>
+#include <string.h>
+
+#include "co_402.h"
+#include "unit.h"
+
+typedef struct plant {
+    float pos_mdeg, vel_mdeg_s, acc_per_mA;
+    int32_t cmd_mA;
+    bool on;
+    bool encoder_fail;
+    co_frame_t tx[512];
+    int ntx;
+    fw_can_frame_t rx[16];
+    int nrx;
+} plant_t;
+
+static plant_t pl;
+static co_402_t d;
+static uint32_t now;
+
+static fw_err_t p_send(void *ctx, const fw_can_frame_t *f)
+{
+    plant_t *p = ctx;
+    if (p->ntx < 512) {
+        co_frame_t c = {.id = f->id, .len = f->len};
+        memcpy(c.data, f->data, f->len);
+        p->tx[p->ntx++] = c;
+    }
+    return FW_OK;
+}
+static int p_recv(void *ctx, fw_can_frame_t *f)
+{
+    plant_t *p = ctx;
+    if (p->nrx == 0) {
+        return 0;
+    }
+    *f = p->rx[0];
+    memmove(&p->rx[0], &p->rx[1], sizeof p->rx[0] * (size_t)(--p->nrx));
+    return 1;
+}
+static fw_err_t p_enc(void *ctx, int32_t *v)
+{
+    plant_t *p = ctx;
+    if (p->encoder_fail) {
+        return FW_ERR_SENSOR;
+    }
+    *v = (int32_t)p->pos_mdeg;
+    return FW_OK;
+}
+static fw_err_t p_cur(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA; return FW_OK; }
+static void p_out(void *ctx, int32_t mA) { ((plant_t *)ctx)->cmd_mA = mA; }
+static void p_en(void *ctx, bool on) { ((plant_t *)ctx)->on = on; }
+
+static void run_ms(uint32_t ms)
+{
+    for (uint32_t i = 0; i < ms; i++) {
+        float dt = 0.001f;
+        float i_mA = pl.on ? (float)pl.cmd_mA : 0.0f;
+        pl.vel_mdeg_s += pl.acc_per_mA * i_mA * dt - pl.vel_mdeg_s * 2.0f * dt;
+        pl.pos_mdeg += pl.vel_mdeg_s * dt;
+        now += 1000;
+        co_402_tick(&d, now);
+    }
+}
+
+static void start(uint8_t id, float pos_mdeg)
+{
+    memset(&pl, 0, sizeof pl);
+    pl.pos_mdeg = pos_mdeg;
+    pl.acc_per_mA = id <= 3 ? 1000.0f : (id <= 6 ? 1500.0f : 300000.0f);
+    now = 1000;
+    fw_hal_t hal = {.ctx = &pl, .can_send = p_send, .can_receive = p_recv, .encoder_read = p_enc,
+                    .current_read = p_cur, .output_set = p_out, .output_enable = p_en};
+    ck_assert_int_eq(co_402_init(&d, id, &hal, now), CO_OK);
+    run_ms(2);
+}
+
+static void put(uint32_t id, uint8_t len, const uint8_t *data)
+{
+    fw_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.len = len;
+    if (len != 0u) {
+        memcpy(f.data, data, len);
+    }
+    pl.rx[pl.nrx++] = f;
+}
+
+/* SDO expedited write through the bus; returns the abort code or 0. */
+static uint32_t sdo_w(uint16_t idx, uint8_t sub, uint32_t v, unsigned len)
+{
+    uint8_t b[8] = {(uint8_t)(0x23u | ((4u - len) << 2)), (uint8_t)idx, (uint8_t)(idx >> 8), sub,
+                    (uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16), (uint8_t)(v >> 24)};
+    pl.ntx = 0;
+    put(0x600u + d.node.od.node_id, 8, b);
+    run_ms(1);
+    for (int i = pl.ntx - 1; i >= 0; i--) {
+        if (pl.tx[i].id == 0x580u + d.node.od.node_id) {
+            return pl.tx[i].data[0] == 0x80 ? co_od_decode(&pl.tx[i].data[4], 4) : 0u;
+        }
+    }
+    ck_abort_msg("no SDO answer");
+    return 1;
+}
+
+static void cw(uint16_t v) { ck_assert_uint_eq(sdo_w(0x6040, 0, v, 2), 0); run_ms(2); }
+
+static void to_enabled(void)
+{
+    cw(0x06);
+    ck_assert_int_eq(co_402_state(&d), CO_402_READY_TO_SWITCH_ON);
+    cw(0x07);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCHED_ON);
+    cw(0x0F);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+}
+
+static int count_emcy(uint16_t code)
+{
+    int c = 0;
+    for (int i = 0; i < pl.ntx; i++) {
+        if (pl.tx[i].id == 0x80u + d.node.od.node_id &&
+            (pl.tx[i].data[0] | (pl.tx[i].data[1] << 8)) == code) {
+            c++;
+        }
+    }
+    return c;
+}
+
+START_TEST(init_refuses_bad_node)
+{
+    fw_hal_t hal = {.ctx = &pl, .can_send = p_send, .encoder_read = p_enc, .current_read = p_cur,
+                    .output_set = p_out, .output_enable = p_en};
+    ck_assert_int_eq(co_402_init(&d, 0, &hal, 0), CO_ERR_ARG);
+    ck_assert_int_eq(co_402_init(&d, 10, &hal, 0), CO_ERR_ARG);
+    hal.can_send = NULL;
+    ck_assert_int_eq(co_402_init(&d, 1, &hal, 0), CO_ERR_ARG);
+    ck_assert_uint_eq(co_402_kind_of(9), CO_OD_KIND_FINGER);
+}
+END_TEST
+
+START_TEST(od_factory_limits_equal_the_cores)
+{
+    for (uint8_t id = 1; id <= 9; id++) {
+        start(id, 180000.0f);
+        int32_t mn, mx;
+        ck_assert_int_eq(fw_config_seed_limits(id, &mn, &mx), FW_OK);
+        ck_assert_int_eq((int32_t)d.node.od.ram.x607D_01, mn);
+        ck_assert_int_eq((int32_t)d.node.od.ram.x607D_02, mx);
+        const fw_type_params_t *tp = fw_config_type_params(d.act.cfg.type);
+        ck_assert_int_eq((int32_t)d.node.od.ram.x6075_00, tp->current_cap_mA);
+        /* 0x6080 (rpm) never allows more than the core's cap, and is within 1 rpm of it. */
+        int64_t cap = (int64_t)d.node.od.ram.x6080_00 * 6000;
+        ck_assert_int_le(cap, tp->speed_cap_mdeg_s);
+        ck_assert_int_gt(cap + 6000, tp->speed_cap_mdeg_s);
+    }
+}
+END_TEST
+
+START_TEST(boot_state_and_statusword)
+{
+    start(1, 180000.0f);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x4F, 0x40);
+    ck_assert_uint_eq(d.node.od.ram.x6061_00, 8);
+    ck_assert_int_eq((int32_t)d.node.od.ram.x6064_00, 180000);
+}
+END_TEST
+
+START_TEST(state_machine_walk)
+{
+    start(1, 180000.0f);
+    to_enabled();
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x27);
+    ck_assert(pl.on);
+    cw(0x07);   /* disable operation: 5 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCHED_ON);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x23);
+    ck_assert(!pl.on);
+    cw(0x06);   /* 6 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_READY_TO_SWITCH_ON);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x21);
+    cw(0x00);   /* 7 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    /* Switch on + enable operation at once from ready to switch on: 3 + 4. */
+    cw(0x06);
+    cw(0x0F);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    cw(0x06);   /* 8 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_READY_TO_SWITCH_ON);
+    cw(0x07);
+    cw(0x0F);
+    cw(0x00);   /* 9 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert(!pl.on);
+    /* Enable operation from switch on disabled does nothing. */
+    cw(0x0F);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+}
+END_TEST
+
+START_TEST(quick_stop_options)
+{
+    start(1, 180000.0f);
+    to_enabled();
+    cw(0x0B);   /* quick stop, option 2: stop, then switch on disabled */
+    run_ms(400);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert(!pl.on);
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 6, 2), 0);
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 3, 2), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 7, 2), CO_SDO_AB_VALUE_HIGH);
+    to_enabled();
+    cw(0x0B);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x07);
+    run_ms(400);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);   /* option 6 stays */
+    cw(0x0F);   /* 16 */
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 0, 2), 0);
+    cw(0x0B);   /* option 0: output off at once */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+}
+END_TEST
+
+START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
+{
+    start(2, 300000.0f);   /* joint 2: 50 ... 310 deg */
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    to_enabled();
+    pl.ntx = 0;
+    /* Target 320 deg (past 310) through RPDO2 (applied on SYNC). */
+    int32_t tgt = 320000;
+    uint8_t r2[4] = {(uint8_t)tgt, (uint8_t)(tgt >> 8), (uint8_t)(tgt >> 16), (uint8_t)(tgt >> 24)};
+    put(0x302, 4, r2);
+    run_ms(1);
+    ck_assert_int_ne((int32_t)fw_actuator_target_mdeg(&d.act), tgt);   /* not before SYNC */
+    put(0x80, 0, NULL);
+    run_ms(1);
+    ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), tgt);
+    int32_t maxpos = 0;
+    for (int i = 0; i < 100; i++) {
+        run_ms(10);
+        int32_t p = (int32_t)d.node.od.ram.x6064_00;
+        maxpos = p > maxpos ? p : maxpos;
+    }
+    ck_assert_int_le(maxpos, 310000);
+    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 309000);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert_int_eq(count_emcy(0x8612), 1);
+    ck_assert(co_emcy_active(&d.node, 0x8612));
+    ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x20, 0);
+    /* Back inside: the limit clears, EMCY 0x0000. */
+    tgt = 300000;
+    uint8_t r3[4] = {(uint8_t)tgt, (uint8_t)(tgt >> 8), (uint8_t)(tgt >> 16), (uint8_t)(tgt >> 24)};
+    put(0x302, 4, r3);
+    put(0x80, 0, NULL);
+    run_ms(1000);
+    ck_assert(!co_emcy_active(&d.node, 0x8612));
+    ck_assert_int_ge(count_emcy(0x0000), 1);
+    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, 301000);
+}
+END_TEST
+
+START_TEST(position_limit_writes)
+{
+    start(2, 180000.0f);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, 40000, 4), CO_SDO_AB_VALUE_LOW);    /* widening */
+    ck_assert_uint_eq(sdo_w(0x607D, 2, 320000, 4), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, 310000, 4), CO_SDO_AB_MAX_LT_MIN);  /* min >= max */
+    ck_assert_uint_eq(sdo_w(0x607D, 2, 50000, 4), CO_SDO_AB_MAX_LT_MIN);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, 60000, 4), 0);                       /* narrowing */
+    ck_assert_uint_eq(sdo_w(0x607D, 2, 300000, 4), 0);
+    int32_t mn, mx;
+    fw_actuator_pos_limits(&d.act, &mn, &mx);
+    ck_assert_int_eq(mn, 60000);
+    ck_assert_int_eq(mx, 300000);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, 50000, 4), 0);                       /* back to factory */
+}
+END_TEST
+
+START_TEST(caps_and_manufacturer_objects)
+{
+    start(4, 180000.0f);
+    ck_assert_uint_eq(sdo_w(0x6080, 0, 9, 4), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_w(0x6080, 0, 0, 4), CO_SDO_AB_VALUE_LOW);
+    ck_assert_uint_eq(sdo_w(0x6080, 0, 4, 4), 0);
+    ck_assert_int_eq(fw_actuator_speed_cap_mdeg_s(&d.act), 24000);
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 500, 2), 0);
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 1001, 2), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_w(0x6060, 0, 3, 1), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_w(0x6060, 0, 1, 1), 0);
+    run_ms(1);
+    ck_assert_uint_eq(d.node.od.ram.x6061_00, 1);
+    /* No torque sensor on this HAL: zeroing is refused. */
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), CO_SDO_AB_STORE);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 2, 1), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(d.node.od.ram.x2011_00, 1000);
+    ck_assert_int_gt((int16_t)d.node.od.ram.x2010_00, 0);
+}
+END_TEST
+
+START_TEST(profile_position_move)
+{
+    start(4, 180000.0f);
+    ck_assert_uint_eq(sdo_w(0x6060, 0, 1, 1), 0);
+    ck_assert_uint_eq(sdo_w(0x6081, 0, 20000, 4), 0);
+    to_enabled();
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 190000, 4), 0);
+    cw(0x1F);   /* new set-point */
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    ck_assert_int_le(fw_actuator_speed_cap_mdeg_s(&d.act), 20000);
+    cw(0x0F);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    run_ms(1500);
+    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 189500);
+    ck_assert_int_le((int32_t)d.node.od.ram.x6064_00, 190500);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);
+    /* Relative move of -5 deg. */
+    ck_assert_uint_eq(sdo_w(0x607A, 0, (uint32_t)-5000, 4), 0);
+    cw(0x5F);
+    run_ms(1500);
+    ck_assert_int_le((int32_t)d.node.od.ram.x6064_00, 185600);
+}
+END_TEST
+
+START_TEST(fault_and_reset)
+{
+    start(5, 180000.0f);
+    to_enabled();
+    pl.ntx = 0;
+    pl.encoder_fail = true;
+    run_ms(20);
+    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x4F, 0x08);
+    ck_assert(!pl.on);
+    ck_assert_int_eq(count_emcy(0x7300), 1);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x7300);
+    ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x80, 0);
+    /* Reset while the cause is there: stays in fault. */
+    cw(0x00);
+    cw(0x80);
+    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
+    pl.encoder_fail = false;
+    run_ms(5);
+    cw(0x80);   /* no rising edge: nothing */
+    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
+    cw(0x00);
+    cw(0x80);   /* rising edge */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    run_ms(2);
+    ck_assert_int_ge(count_emcy(0x0000), 1);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.x1001_00, 0);
+    to_enabled();
+}
+END_TEST
+
+START_TEST(heartbeat_loss_reaction)
+{
+    start(1, 180000.0f);
+    to_enabled();
+    uint8_t hb = 0x05;
+    put(0x77F, 1, &hb);   /* the host's heartbeat, 500 ms watched */
+    run_ms(400);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    run_ms(400);
+    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);   /* 0x6007 = 1 */
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);
+    put(0x77F, 1, &hb);
+    cw(0x00);
+    cw(0x80);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+}
+END_TEST
+
+START_TEST(bad_frames_do_not_move)
+{
+    start(1, 180000.0f);
+    uint8_t nmt[2] = {1, 1};
+    put(0, 2, nmt);
+    run_ms(1);
+    to_enabled();
+    int32_t before = fw_actuator_target_mdeg(&d.act);
+    uint8_t junk[8] = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+    put(0x301, 3, junk);          /* RPDO2 shorter than its mapping */
+    put(0x80, 0, NULL);
+    put(0x201, 1, junk);          /* RPDO1 short */
+    put(0x601, 4, junk);          /* SDO short */
+    put(0x123, 8, junk);          /* unknown */
+    fw_can_frame_t ext;
+    memset(&ext, 0, sizeof ext);
+    ext.id = 0x301;
+    ext.flags = FW_CAN_FLAG_EXT;
+    ext.len = 4;
+    pl.rx[pl.nrx++] = ext;        /* extended frame */
+    run_ms(50);
+    ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), before);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_uint_eq(d.node.cnt.rpdo_short, 2);
+    ck_assert_uint_eq(d.node.cnt.sdo_bad_len, 1);
+    ck_assert_uint_eq(d.cnt.rx_not_classic, 1);
+}
+END_TEST
+
+START_TEST(reset_node_restarts_the_drive)
+{
+    start(1, 180000.0f);
+    to_enabled();
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 300, 2), 0);
+    uint8_t nmt[2] = {0x81, 1};
+    put(0, 2, nmt);
+    run_ms(2);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert(!pl.on);
+    ck_assert_uint_eq(d.node.od.ram.x6073_00, 1000);
+    ck_assert_int_eq(fw_actuator_current_cap_mA(&d.act) <= 1500, 1);
+}
+END_TEST
+
+static Suite *co_402_suite(void)
+{
+    Suite *s = suite_create("co_402");
+    TCase *t = tcase_create("drive");
+    tcase_set_timeout(t, 30);
+    tcase_add_test(t, init_refuses_bad_node);
+    tcase_add_test(t, od_factory_limits_equal_the_cores);
+    tcase_add_test(t, boot_state_and_statusword);
+    tcase_add_test(t, state_machine_walk);
+    tcase_add_test(t, quick_stop_options);
+    tcase_add_test(t, csp_moves_under_sync_and_stops_at_the_limit);
+    tcase_add_test(t, position_limit_writes);
+    tcase_add_test(t, caps_and_manufacturer_objects);
+    tcase_add_test(t, profile_position_move);
+    tcase_add_test(t, fault_and_reset);
+    tcase_add_test(t, heartbeat_loss_reaction);
+    tcase_add_test(t, bad_frames_do_not_move);
+    tcase_add_test(t, reset_node_restarts_the_drive);
+    suite_add_tcase(s, t);
+    return s;
+}
+
+UNIT_MAIN(co_402_suite)
