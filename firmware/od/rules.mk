@@ -34,3 +34,5 @@ od-update: $(OD_EDS_GEN) $(OD_DOC_GEN)
 	@mkdir -p firmware/od/eds docs
 	cp $(OD_EDS_GEN) firmware/od/eds/
 	cp $(OD_DOC_GEN) docs/protocol.md
+
+include firmware/boards/linux-node/node.mk
