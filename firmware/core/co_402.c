@@ -380,7 +380,9 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     int64_t sv = co_od_to_int(e, v);
     switch (e->index) {
     case 0x6060:
-        return (sv == CO_402_MODE_PP || sv == CO_402_MODE_CSP) ? 0u : CO_SDO_AB_VALUE_RANGE;
+        /* 0: "no mode change" (a master's PDO that carries no mode). */
+        return (sv == 0 || sv == CO_402_MODE_PP || sv == CO_402_MODE_CSP) ? 0u
+                                                                           : CO_SDO_AB_VALUE_RANGE;
     case 0x605A:
         return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x607D: {
@@ -435,6 +437,10 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         break;
     }
     case 0x6060:
+        if (node->od.ram.x6060_00 == 0u) {
+            node->od.ram.x6060_00 = node->od.ram.x6061_00;   /* no mode change */
+            break;
+        }
         node->od.ram.x6061_00 = node->od.ram.x6060_00;
         d->pp_ack = false;
         if (mode(d) == CO_402_MODE_CSP) {

@@ -244,7 +244,7 @@ OBJECTS = [
         desc="0 output off, 1/2 controlled stop then output off; faults that demand "
              "output off (over-temperature, over-current, sensor) always turn it off"),
     VAR(0x6060, "Modes of operation", INTEGER8, "rw", 8, pdo=True,
-        desc="1 profile position, 8 cyclic synchronous position"),
+        desc="1 profile position, 8 cyclic synchronous position, 0 no mode change"),
     VAR(0x6061, "Modes of operation display", INTEGER8, "ro", 8, pdo=True),
     VAR(0x6062, "Position demand value", INTEGER32, "ro", 0, pdo=True, unit="0.001 deg"),
     VAR(0x6064, "Position actual value", INTEGER32, "ro", 0, pdo=True, unit="0.001 deg"),

@@ -1,0 +1,128 @@
+"""Interop suite: our nodes (build/bin/jaco2-node, processes on vcan0) against
+the independent CANopen master of the `canopen` package (PyPI) over python-can.
+
+Run through the vcan runner (tests/suites.txt):
+    tests/vcan/run.sh -- build/venv/bin/python -m pytest -q -p no:cacheprovider tests/interop
+"""
+import os
+import signal
+import subprocess
+import time
+
+import can
+import canopen
+import pytest
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+NODE_BIN = os.path.join(ROOT, "build", "bin", "jaco2-node")
+EDS_DIR = os.path.join(ROOT, "firmware", "od", "eds")
+CHANNEL = os.environ.get("INTEROP_CHANNEL", "vcan0")
+KIND = {1: "big", 2: "big", 3: "big", 4: "small", 5: "small", 6: "small",
+        7: "finger", 8: "finger", 9: "finger"}
+START_POS_DEG = {2: 300.0}   # joint 2 starts near its 310 deg limit
+
+
+def eds_path(node_id):
+    return os.path.join(EDS_DIR, f"jaco2_{KIND[node_id]}.eds")
+
+
+class NodeProcs:
+    def __init__(self):
+        self.procs = {}
+
+    def start(self, node_id, pos_deg=None):
+        args = [NODE_BIN, "--bus", f"socketcan:{CHANNEL}", "--id", str(node_id)]
+        pos = pos_deg if pos_deg is not None else START_POS_DEG.get(node_id)
+        if pos is not None:
+            args += ["--pos", str(pos)]
+        self.procs[node_id] = subprocess.Popen(args, stdout=subprocess.DEVNULL,
+                                               stderr=subprocess.PIPE)
+
+    def only(self, network, *ids):
+        """Exactly these nodes run (the machine is small: few at a time);
+        returns when each started one has sent its boot-up."""
+        for nid in list(self.procs):
+            if nid not in ids:
+                p = self.procs.pop(nid)
+                p.send_signal(signal.SIGTERM)
+                code = p.wait(timeout=10)
+                assert code == 0, f"node {nid} exited with {code}"
+        boots = set()
+
+        def on_boot(can_id, data, timestamp):
+            if bytes(data) == b"\x00":
+                boots.add(can_id - 0x700)
+
+        new = [nid for nid in ids if nid not in self.procs]
+        for nid in new:
+            network.subscribe(0x700 + nid, on_boot)
+            self.start(nid)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and not set(new) <= boots:
+            time.sleep(0.02)
+        for nid in new:
+            network.unsubscribe(0x700 + nid, on_boot)
+        assert set(new) <= boots, f"no boot-up from {sorted(set(new) - boots)}"
+
+    def signal(self, node_id, sig):
+        self.procs[node_id].send_signal(sig)
+
+    def stop_all(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        codes = {}
+        for nid, p in self.procs.items():
+            try:
+                codes[nid] = p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes[nid] = "killed"
+        return codes
+
+
+@pytest.fixture(scope="session")
+def network():
+    net = canopen.Network()
+    net.connect(interface="socketcan", channel=CHANNEL)
+    yield net
+    net.disconnect()
+
+
+@pytest.fixture(scope="session")
+def nodes(network):
+    """The node processes; each test says which ones it needs (nodes.only)."""
+    procs = NodeProcs()
+    yield procs
+    codes = procs.stop_all()
+    assert all(c == 0 for c in codes.values()), f"nodes exited with {codes}"
+
+
+class Raw:
+    """Raw SDO frames to and from one node (for the cases a master never sends)."""
+
+    def __init__(self, network, node_id):
+        self.network = network
+        self.node_id = node_id
+        self.rx = []
+        network.subscribe(0x580 + node_id, self._on)
+
+    def _on(self, can_id, data, timestamp):
+        self.rx.append(bytes(data))
+
+    def send(self, data, wait=1.0):
+        self.rx.clear()
+        self.network.send_message(0x600 + self.node_id, bytes(data))
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline and not self.rx:
+            time.sleep(0.002)
+        return self.rx[0] if self.rx else None
+
+    def wait(self, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not self.rx:
+            time.sleep(0.01)
+        return self.rx[0] if self.rx else None
+
+    def close(self):
+        self.network.unsubscribe(0x580 + self.node_id, self._on)

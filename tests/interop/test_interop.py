@@ -1,0 +1,363 @@
+"""Our nodes against the `canopen` package: EDS, NMT, heartbeat, SDO and its
+abort codes, PDO mapping, CiA 402 with BaseNode402, CSP under SYNC, the
+position limit, a fault and its reset."""
+import logging
+import signal
+import struct
+import time
+
+import canopen
+import pytest
+from canopen.profiles.p402 import BaseNode402
+from canopen.sdo import SdoAbortedError
+
+from conftest import KIND, Raw, eds_path
+
+
+def remote(network, nid, cls=canopen.RemoteNode):
+    if nid in network:
+        del network[nid]
+    node = cls(nid, eds_path(nid))
+    node.sdo.RESPONSE_TIMEOUT = 2.0   # a loaded machine under qemu (TCG) answers late
+    network.add_node(node)
+    return node
+
+
+def u32(v):
+    return struct.pack("<I", v & 0xFFFFFFFF)
+
+
+# ---- EDS ---------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["big", "small", "finger"])
+def test_eds_imports_without_warnings(kind, caplog):
+    caplog.set_level(logging.DEBUG, logger="canopen")
+    od = canopen.import_od(f"firmware/od/eds/jaco2_{kind}.eds", 1)
+    bad = [r for r in caplog.records if r.levelno >= logging.WARNING]
+    assert bad == []
+    assert od[0x1000].default == 0x00020192
+    assert od.device_information.nr_of_RXPDO == 4 and od.device_information.nr_of_TXPDO == 4
+
+
+LIVE = {0x1001, 0x1003, 0x603F}   # change at run time besides the reported (TPDO-only) values
+
+
+@pytest.mark.parametrize("nid", [1, 4, 7])
+def test_eds_matches_the_node(network, nodes, nid):
+    nodes.only(network, nid)
+    node = remote(network, nid)
+    checked = 0
+    for obj in node.object_dictionary.values():
+        members = obj.values() if hasattr(obj, "values") else [obj]
+        for var in members:
+            if "r" not in var.access_type and var.access_type != "const":
+                continue
+            if var.index in LIVE or (var.pdo_mappable and var.access_type == "ro"):
+                continue
+            got = node.sdo.upload(var.index, var.subindex)
+            want = var.encode_raw(var.default)
+            assert got == want, f"0x{var.index:04X}:{var.subindex} node {nid}: {got!r} != {want!r}"
+            checked += 1
+    assert checked > 100
+
+
+def test_node_specific_factory_limits(network, nodes):
+    """Joints 2 and 3 carry the seed's own limits (EDS comment of the big kind)."""
+    nodes.only(network, 2, 3)
+    for nid, (lo, hi) in {2: (50000, 310000), 3: (19000, 341000)}.items():
+        node = remote(network, nid)
+        assert node.sdo[0x607D][1].raw == lo
+        assert node.sdo[0x607D][2].raw == hi
+
+
+# ---- NMT and heartbeat -------------------------------------------------------------
+def test_nmt_and_heartbeat(network, nodes):
+    nodes.only(network, 5)
+    node = remote(network, 5)
+    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+    node.nmt.state = "OPERATIONAL"
+    time.sleep(0.25)
+    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "OPERATIONAL"
+    node.nmt.state = "STOPPED"
+    time.sleep(0.25)
+    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "STOPPED"
+    node.sdo.RESPONSE_TIMEOUT = 0.3
+    with pytest.raises(canopen.SdoCommunicationError):
+        node.sdo.upload(0x1000, 0)   # a stopped node answers no SDO
+    node.sdo.RESPONSE_TIMEOUT = 1.0
+    node.sdo.MAX_RETRIES = 1
+    node.nmt.state = "PRE-OPERATIONAL"
+    time.sleep(0.25)
+    node.sdo[0x1017].raw = 50
+    t0 = time.monotonic()
+    for _ in range(5):
+        node.nmt.wait_for_heartbeat(timeout=1.0)
+    period = (time.monotonic() - t0) / 5
+    assert 0.02 < period < 0.3
+    node.nmt.state = "RESET COMMUNICATION"
+    node.nmt.wait_for_bootup(timeout=2.0)
+    assert node.sdo[0x1017].raw == 100
+    node.sdo[0x6073].raw = 600
+    node.nmt.state = "RESET"
+    node.nmt.wait_for_bootup(timeout=2.0)
+    assert node.sdo[0x6073].raw == 1000
+    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+
+
+# ---- SDO ------------------------------------------------------------------------------
+def test_sdo_reads_and_writes(network, nodes):
+    nodes.only(network, 4)
+    node = remote(network, 4)
+    assert node.sdo[0x1000].raw == 0x00020192
+    assert node.sdo[0x1008].raw == "JACO2 small actuator (58 mm, joints 4-6)"   # segmented
+    assert node.sdo[0x1018][2].raw == 2
+    assert node.sdo[0x6075].raw == 1600
+    assert node.sdo[0x6502].raw == 0x81
+    node.sdo[0x6073].raw = 800
+    assert node.sdo[0x6073].raw == 800
+    node.sdo.download(0x607A, 0, struct.pack("<i", 123456), force_segment=True)
+    assert node.sdo[0x607A].raw == 123456
+    node.sdo[0x6073].raw = 1000
+
+
+ABORTS = [
+    ("object does not exist", "ul", 0x1234, 0, None, 0x06020000),
+    ("sub-index does not exist", "ul", 0x1018, 9, None, 0x06090011),
+    ("read-only", "dl", 0x1000, 0, u32(1), 0x06010002),
+    ("write-only", "ul", 0x2030, 0, None, 0x06010001),
+    ("length too high", "dl", 0x6073, 0, u32(1), 0x06070012),
+    ("length too low", "dl", 0x607A, 0, b"\x01\x00", 0x06070013),
+    ("value too high", "dl", 0x6073, 0, struct.pack("<H", 1001), 0x06090031),
+    ("value too low", "dl", 0x6007, 0, struct.pack("<h", -1), 0x06090032),
+    ("value range", "dl", 0x1003, 0, b"\x02", 0x06090030),
+    ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", 10000001), 0x06090031),
+    ("min above max", "dl", 0x607D, 1, struct.pack("<i", 9999999), 0x06090036),
+    ("torque zero without sensor", "dl", 0x2030, 0, b"\x01", 0x08000020),
+]
+
+
+@pytest.mark.parametrize("what,op,index,sub,data,code", ABORTS, ids=[a[0] for a in ABORTS])
+def test_sdo_abort_codes(network, nodes, what, op, index, sub, data, code):
+    nodes.only(network, 1)
+    node = remote(network, 1)
+    with pytest.raises(SdoAbortedError) as e:
+        if op == "ul":
+            node.sdo.upload(index, sub)
+        else:
+            node.sdo.download(index, sub, data)
+    assert e.value.code == code
+
+
+def _abort(frame):
+    assert frame is not None and frame[0] == 0x80, frame
+    return struct.unpack_from("<I", frame, 4)[0]
+
+
+def test_sdo_protocol_aborts(network, nodes):
+    nodes.only(network, 6)
+    raw = Raw(network, 6)
+    try:
+        # invalid command specifier
+        assert _abort(raw.send([0xE0, 0x00, 0x10, 0, 0, 0, 0, 0])) == 0x05040001
+        # toggle bit: segmented upload of 0x1008, then two segments with t = 0
+        assert raw.send([0x40, 0x08, 0x10, 0, 0, 0, 0, 0])[0] == 0x41
+        assert raw.send([0x60, 0, 0, 0, 0, 0, 0, 0])[0] & 0xE0 == 0x00
+        assert _abort(raw.send([0x60, 0, 0, 0, 0, 0, 0, 0])) == 0x05030000
+        # length mismatch: 4 bytes announced, 2 sent as the last segment
+        assert raw.send([0x21, 0x7A, 0x60, 0, 4, 0, 0, 0])[0] == 0x60
+        assert _abort(raw.send([0x0B, 1, 2, 0, 0, 0, 0, 0])) == 0x06070010
+        # request while another is in flight
+        assert raw.send([0x40, 0x08, 0x10, 0, 0, 0, 0, 0])[0] == 0x41
+        assert _abort(raw.send([0x40, 0x00, 0x10, 0, 0, 0, 0, 0])) == 0x05040001
+        # broken off half-way: the server times out
+        assert raw.send([0x21, 0x7A, 0x60, 0, 4, 0, 0, 0])[0] == 0x60
+        raw.rx.clear()
+        frame = raw.wait(3.0)
+        assert _abort(frame) == 0x05040000
+        # a short SDO frame is not answered; the server still works
+        assert raw.send([0x40, 0x00, 0x10, 0], wait=0.3) is None
+        ok = raw.send([0x40, 0x00, 0x10, 0, 0, 0, 0, 0])
+        assert ok[0] == 0x43 and struct.unpack_from("<I", ok, 4)[0] == 0x00020192
+    finally:
+        raw.close()
+
+
+# ---- PDO mapping -------------------------------------------------------------------------
+def test_pdo_mapping_read_and_change(network, nodes):
+    nodes.only(network, 9)
+    node = remote(network, 9)
+    node.nmt.state = "PRE-OPERATIONAL"
+    node.tpdo.read()
+    node.rpdo.read()
+    assert [v.index for v in node.tpdo[1].map] == [0x6041, 0x6061]
+    assert [v.index for v in node.tpdo[2].map] == [0x6064, 0x606C]
+    assert [v.index for v in node.rpdo[1].map] == [0x6040, 0x6060]
+    assert node.tpdo[1].cob_id == 0x189 and node.tpdo[1].enabled
+    # Remap TPDO4: statusword + position on every 2nd SYNC.
+    node.tpdo[4].clear()
+    node.tpdo[4].add_variable(0x6041)
+    node.tpdo[4].add_variable(0x6064)
+    node.tpdo[4].trans_type = 2
+    node.tpdo[4].enabled = True
+    node.tpdo[4].save()
+    assert node.sdo[0x1A03][0].raw == 2
+    assert node.sdo[0x1A03][1].raw == 0x60410010
+    assert node.sdo[0x1A03][2].raw == 0x60640020
+    assert node.sdo[0x1803][2].raw == 2
+    node.nmt.state = "OPERATIONAL"
+    network.sync.transmit()
+    network.sync.transmit()
+    assert node.tpdo[4].wait_for_reception(timeout=1.0) is not None
+    assert node.tpdo[4]["Position actual value"].raw == 0
+    # The standard checks.
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x1A03][0].raw = 0          # PDO still valid
+    assert e.value.code == 0x06010000
+    node.sdo[0x1803][1].raw = 0xC0000489
+    node.sdo[0x1A03][0].raw = 0
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x1A03][1].raw = 0x10000020  # device type: not mappable
+    assert e.value.code == 0x06040041
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x1A03][1].raw = 0x60410020  # wrong length
+    assert e.value.code == 0x06040043
+    node.sdo[0x1A03][1].raw = 0x60640020
+    node.sdo[0x1A03][2].raw = 0x606C0020
+    node.sdo[0x1A03][3].raw = 0x60410010
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x1A03][0].raw = 3           # 80 bits
+    assert e.value.code == 0x06040042
+    node.nmt.state = "RESET COMMUNICATION"
+    node.nmt.wait_for_bootup(timeout=2.0)
+    assert node.sdo[0x1A03][0].raw == 4        # factory mapping back
+
+
+# ---- CiA 402 -------------------------------------------------------------------------------
+def drive(network, nid):
+    node = remote(network, nid, BaseNode402)
+    # A loaded machine under qemu (TCG): give the state changes time.
+    node.TIMEOUT_SWITCH_STATE_FINAL = 5.0
+    node.TIMEOUT_SWITCH_STATE_SINGLE = 2.0
+    node.TIMEOUT_CHECK_TPDO = 1.0
+    node.TIMEOUT_RESET_FAULT = 2.0
+    node.nmt.state = "PRE-OPERATIONAL"
+    node.setup_402_state_machine()
+    node.nmt.state = "OPERATIONAL"
+    deadline = time.monotonic() + 2
+    while node.state != "SWITCH ON DISABLED" and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return node
+
+
+@pytest.mark.parametrize("nid", range(1, 10))
+def test_base_node_402_enable_and_back(network, nodes, nid):
+    nodes.only(network, nid)
+    node = drive(network, nid)
+    assert node.state == "SWITCH ON DISABLED"
+    assert node.is_op_mode_supported("CYCLIC SYNCHRONOUS POSITION")
+    assert node.is_op_mode_supported("PROFILED POSITION")
+    assert not node.is_op_mode_supported("HOMING")
+    node.state = "OPERATION ENABLED"
+    assert node.state == "OPERATION ENABLED"
+    assert node.sdo[0x6041].raw & 0x6F == 0x27
+    node.state = "SWITCH ON DISABLED"
+    assert node.state == "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_csp_move_under_sync(network, nodes):
+    nodes.only(network, 4)
+    node = drive(network, 4)
+    node.state = "OPERATION ENABLED"
+    start = node.sdo[0x6064].raw
+    target = start + 5000
+    network.sync.start(0.01)
+    try:
+        node.rpdo[2]["Target position"].raw = target
+        node.rpdo[2].start(0.01)
+        deadline = time.monotonic() + 3
+        pos = start
+        while time.monotonic() < deadline:
+            node.tpdo[2].wait_for_reception(timeout=0.5)
+            pos = node.tpdo[2]["Position actual value"].raw
+            if abs(pos - target) < 200:
+                break
+        assert abs(pos - target) < 500, (start, pos, target)
+        node.rpdo[2].stop()
+    finally:
+        network.sync.stop()
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_target_past_the_limit_stops_there(network, nodes):
+    nodes.only(network, 2)
+    node = drive(network, 2)          # joint 2: 50 ... 310 deg, starts at 300
+    node.emcy.reset()
+    node.state = "OPERATION ENABLED"
+    network.sync.start(0.01)
+    try:
+        node.rpdo[2]["Target position"].raw = 330000
+        node.rpdo[2].start(0.01)
+        err = node.emcy.wait(0x8612, timeout=3.0)
+        assert err is not None and err.code == 0x8612
+        assert err.register & 0x20
+        highest = 0
+        deadline = time.monotonic() + 1.5
+        while time.monotonic() < deadline:
+            node.tpdo[2].wait_for_reception(timeout=0.5)
+            highest = max(highest, node.tpdo[2]["Position actual value"].raw)
+        assert 309000 <= highest <= 310000
+        assert node.sdo[0x6041].raw & 0x0800       # internal limit active
+        node.rpdo[2]["Target position"].raw = 300000
+        cleared = node.emcy.wait(0x0000, timeout=3.0)
+        assert cleared is not None
+        node.rpdo[2].stop()
+    finally:
+        network.sync.stop()
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_fault_and_reset(network, nodes):
+    nodes.only(network, 3)
+    node = drive(network, 3)
+    node.emcy.reset()
+    node.state = "OPERATION ENABLED"
+    nodes.signal(3, signal.SIGUSR1)        # the plant's encoder fails
+    err = node.emcy.wait(0x7300, timeout=2.0)
+    assert err is not None and err.register & 0x80
+    deadline = time.monotonic() + 2
+    while node.state != "FAULT" and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert node.state == "FAULT"
+    assert node.sdo[0x603F].raw == 0x7300
+    assert node.sdo[0x1003][1].raw & 0xFFFF == 0x7300
+    nodes.signal(3, signal.SIGUSR1)        # encoder back
+    time.sleep(0.1)
+    node.reset_from_fault()
+    assert node.state == "OPERATION ENABLED"
+    assert node.sdo[0x1001].raw == 0
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_heartbeat_loss_faults_the_drive(network, nodes):
+    nodes.only(network, 8)
+    node = drive(network, 8)
+    node.emcy.reset()
+    node.state = "OPERATION ENABLED"
+    for _ in range(3):                     # the host (node 0x7F) beats, then stops
+        network.send_message(0x77F, b"\x05")
+        time.sleep(0.1)
+    err = node.emcy.wait(0x8130, timeout=2.0)
+    assert err is not None and err.register & 0x10
+    deadline = time.monotonic() + 2
+    while node.state != "FAULT" and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert node.state == "FAULT"
+    network.send_message(0x77F, b"\x05")
+    node.reset_from_fault()
+    assert node.state == "OPERATION ENABLED"
+    node.state = "SWITCH ON DISABLED"
+    node.sdo[0x1016][1].raw = 0             # stop watching before the host goes quiet again
+    node.nmt.state = "PRE-OPERATIONAL"
