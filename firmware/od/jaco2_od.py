@@ -119,6 +119,14 @@ TPDO_DEFAULT = [
 PDO_MAX_ENTRIES = 8
 
 
+def _mapping_record(index, name, subs):
+    """A PDO mapping parameter: a RECORD (CiA 301) whose sub-index 0, the
+    number of mapped objects, is writable."""
+    o = RECORD(index, name, subs)
+    o["subs"][0].update(name="Number of mapped objects", access="rw")
+    return o
+
+
 def _rpdo_objects():
     objs = []
     for n, p in enumerate(RPDO_DEFAULT):
@@ -135,8 +143,7 @@ def _rpdo_objects():
         subs = [var(i + 1, f"Mapped object {i + 1}", UNSIGNED32, "rw",
                     p["map"][i] if i < len(p["map"]) else 0)
                 for i in range(PDO_MAX_ENTRIES)]
-        o = ARRAY(0x1600 + n, f"RPDO{n + 1} mapping parameter", subs, sub0_access="rw")
-        o["subs"][0]["name"] = "Number of mapped objects"
+        o = _mapping_record(0x1600 + n, f"RPDO{n + 1} mapping parameter", subs)
         o["subs"][0]["default"] = len(p["map"])
         o["subs"][0]["high"] = PDO_MAX_ENTRIES
         objs.append(o)
@@ -159,8 +166,7 @@ def _tpdo_objects():
         subs = [var(i + 1, f"Mapped object {i + 1}", UNSIGNED32, "rw",
                     p["map"][i] if i < len(p["map"]) else 0)
                 for i in range(PDO_MAX_ENTRIES)]
-        o = ARRAY(0x1A00 + n, f"TPDO{n + 1} mapping parameter", subs, sub0_access="rw")
-        o["subs"][0]["name"] = "Number of mapped objects"
+        o = _mapping_record(0x1A00 + n, f"TPDO{n + 1} mapping parameter", subs)
         o["subs"][0]["default"] = len(p["map"])
         o["subs"][0]["high"] = PDO_MAX_ENTRIES
         objs.append(o)

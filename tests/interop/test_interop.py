@@ -4,6 +4,7 @@ position limit, a fault and its reset."""
 import logging
 import signal
 import struct
+import threading
 import time
 
 import canopen
@@ -130,7 +131,7 @@ ABORTS = [
     ("value too low", "dl", 0x6007, 0, struct.pack("<h", -1), 0x06090032),
     ("value range", "dl", 0x1003, 0, b"\x02", 0x06090030),
     ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", 10000001), 0x06090031),
-    ("min above max", "dl", 0x607D, 1, struct.pack("<i", 9999999), 0x06090036),
+    ("min not below max", "dl", 0x607D, 1, struct.pack("<i", 10000000), 0x06090036),
     ("torque zero without sensor", "dl", 0x2030, 0, b"\x01", 0x08000020),
 ]
 
@@ -232,6 +233,30 @@ def test_pdo_mapping_read_and_change(network, nodes):
 
 
 # ---- CiA 402 -------------------------------------------------------------------------------
+class Cyclic:
+    """SYNC and an RPDO every period, sent from a thread (python-can's cyclic
+    sending needs the can-bcm module, which the vcan guest does not load)."""
+
+    def __init__(self, network, pdo, period=0.01):
+        self.network, self.pdo, self.period = network, pdo, period
+        self.stop_ev = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        while not self.stop_ev.is_set():
+            self.pdo.transmit()
+            self.network.sync.transmit()
+            self.stop_ev.wait(self.period)
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop_ev.set()
+        self.thread.join()
+
+
 def drive(network, nid):
     node = remote(network, nid, BaseNode402)
     # A loaded machine under qemu (TCG): give the state changes time.
@@ -270,11 +295,9 @@ def test_csp_move_under_sync(network, nodes):
     node.state = "OPERATION ENABLED"
     start = node.sdo[0x6064].raw
     target = start + 5000
-    network.sync.start(0.01)
-    try:
-        node.rpdo[2]["Target position"].raw = target
-        node.rpdo[2].start(0.01)
-        deadline = time.monotonic() + 3
+    node.rpdo[2]["Target position"].raw = target
+    with Cyclic(network, node.rpdo[2]):
+        deadline = time.monotonic() + 5
         pos = start
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
@@ -282,9 +305,9 @@ def test_csp_move_under_sync(network, nodes):
             if abs(pos - target) < 200:
                 break
         assert abs(pos - target) < 500, (start, pos, target)
-        node.rpdo[2].stop()
-    finally:
-        network.sync.stop()
+        assert node.tpdo[3].wait_for_reception(timeout=1.0) is not None   # current, torque, temperature
+        assert 0 < node.tpdo[3]["Temperature"].raw < 800   # 0.1 degC, below 80 degC
+        assert node.tpdo[3]["Derated current cap"].raw == 1000
     node.state = "SWITCH ON DISABLED"
     node.nmt.state = "PRE-OPERATIONAL"
 
@@ -294,26 +317,21 @@ def test_target_past_the_limit_stops_there(network, nodes):
     node = drive(network, 2)          # joint 2: 50 ... 310 deg, starts at 300
     node.emcy.reset()
     node.state = "OPERATION ENABLED"
-    network.sync.start(0.01)
-    try:
-        node.rpdo[2]["Target position"].raw = 330000
-        node.rpdo[2].start(0.01)
-        err = node.emcy.wait(0x8612, timeout=3.0)
+    node.rpdo[2]["Target position"].raw = 330000
+    with Cyclic(network, node.rpdo[2]):
+        err = node.emcy.wait(0x8612, timeout=5.0)
         assert err is not None and err.code == 0x8612
         assert err.register & 0x20
         highest = 0
-        deadline = time.monotonic() + 1.5
+        deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
         assert 309000 <= highest <= 310000
         assert node.sdo[0x6041].raw & 0x0800       # internal limit active
         node.rpdo[2]["Target position"].raw = 300000
-        cleared = node.emcy.wait(0x0000, timeout=3.0)
+        cleared = node.emcy.wait(0x0000, timeout=5.0)
         assert cleared is not None
-        node.rpdo[2].stop()
-    finally:
-        network.sync.stop()
     node.state = "SWITCH ON DISABLED"
     node.nmt.state = "PRE-OPERATIONAL"
 
