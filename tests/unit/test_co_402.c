@@ -2,6 +2,7 @@
  * modes, limits as abort codes, EMCY for faults and limits, robustness. The
  * actuator runs on a small plant (acceleration proportional to current). */
 #include <check.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "co_402.h"
@@ -426,6 +427,64 @@ START_TEST(reset_node_restarts_the_drive)
 }
 END_TEST
 
+
+START_TEST(every_core_fault_has_its_emcy)
+{
+    static const struct { uint32_t bit; uint16_t code; uint8_t er; } map[] = {
+        {FW_FAULT_OVER_TEMP, 0x4310, 0x08},      {FW_FAULT_OVER_CURRENT, 0x2310, 0x02},
+        {FW_FAULT_FOLLOWING, 0x8611, 0x20},      {FW_FAULT_ENCODER, 0x7300, 0x80},
+        {FW_FAULT_CURRENT_SENSOR, 0x7300, 0x80}, {FW_FAULT_TEMP_SENSOR, 0x7300, 0x80},
+        {FW_FAULT_ACCEL, 0x7300, 0x80},          {FW_FAULT_TORQUE_SENSOR, 0x7300, 0x80},
+    };
+    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
+        start(4, 180000.0f);
+        to_enabled();
+        pl.ntx = 0;
+        d.act.faults |= map[i].bit;   /* the API cannot latch a fault on demand */
+        run_ms(2);
+        ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
+        ck_assert_int_eq(count_emcy(map[i].code), 1);
+        ck_assert_uint_eq(d.node.od.ram.x603F_00, map[i].code);
+        ck_assert_uint_eq(d.node.od.ram.x1001_00, (uint8_t)(map[i].er | 0x01u));
+        ck_assert_uint_eq(d.node.od.ram.x1003_01 & 0xFFFFu, map[i].code);
+        if (map[i].bit == FW_FAULT_FOLLOWING) {
+            ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS13, 0);
+        }
+    }
+}
+END_TEST
+
+START_TEST(speed_cap_and_stall_limits_report)
+{
+    start(1, 180000.0f);
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    to_enabled();
+    pl.ntx = 0;
+    /* A long CSP move runs at the speed cap: bit 11, EMCY 0x8400, cleared at the end. */
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 200000, 4), 0);
+    run_ms(300);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert(co_emcy_active(&d.node, 0x8400));
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x606C_00), 36000 + 2000);
+    run_ms(1500);
+    ck_assert(!co_emcy_active(&d.node, 0x8400));
+    ck_assert_int_ge(count_emcy(0x0000), 1);
+    /* Blocked output: current held at the cap, then stall. */
+    pl.acc_per_mA = 0.0f;
+    pl.vel_mdeg_s = 0.0f;
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 210000, 4), 0);
+    run_ms(600);
+    ck_assert(co_emcy_active(&d.node, 0x2311));
+    ck_assert(co_emcy_active(&d.node, 0x2312));
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* a limit, not a fault */
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & (CO_402_SW_LIMIT | CO_402_SW_WARNING),
+                      0);
+    ck_assert_int_le(abs((int16_t)d.node.od.ram.x6078_00), 1000);   /* never past 0x6075 */
+}
+END_TEST
+
 static Suite *co_402_suite(void)
 {
     Suite *s = suite_create("co_402");
@@ -444,6 +503,8 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, heartbeat_loss_reaction);
     tcase_add_test(t, bad_frames_do_not_move);
     tcase_add_test(t, reset_node_restarts_the_drive);
+    tcase_add_test(t, every_core_fault_has_its_emcy);
+    tcase_add_test(t, speed_cap_and_stall_limits_report);
     suite_add_tcase(s, t);
     return s;
 }
