@@ -5,12 +5,13 @@
 #include "fw_actuator.h"
 
 #include <stddef.h>
-#include <string.h>
 
 /* nominal control period */
 #define DT_S (1.0f / (float)FW_CFG_TICK_HZ)
 /* cut-off of the velocity estimate (Hz) */
 #define VEL_LPF_HZ 200.0f
+/* cut-off of the slow estimate used to tell "still" and "stalled" */
+#define VEL_SLOW_LPF_HZ 10.0f
 /* longest step the thermal model takes at once (a late tick) */
 #define THERMAL_DT_MAX_US 1000000u
 /* bounds of the supervision times */
@@ -97,7 +98,7 @@ fw_err_t fw_actuator_config_default(fw_actuator_cfg_t *cfg, uint8_t node_index)
         return FW_ERR_INVALID;
     }
     const fw_type_params_t *tp = fw_config_type_params(type);
-    memset(cfg, 0, sizeof(*cfg));
+    *cfg = (fw_actuator_cfg_t){0};
     cfg->node_index = node_index;
     cfg->type = type;
     cfg->pos_min_mdeg = min_mdeg;
@@ -122,6 +123,7 @@ fw_err_t fw_actuator_config_default(fw_actuator_cfg_t *cfg, uint8_t node_index)
     fw_accel_cal_identity(&cfg->accel_cal);
     cfg->torque_offset_mNm = 0;
     cfg->torque_zero_check_pose = true;
+    cfg->accel_stuck_check = true;
     return FW_OK;
 }
 
@@ -192,12 +194,13 @@ fw_err_t fw_actuator_init(fw_actuator_t *act, const fw_actuator_cfg_t *cfg, cons
     if (err != FW_OK) {
         return err;
     }
-    memset(act, 0, sizeof(*act));
+    *act = (fw_actuator_t){0};
     act->cfg = *cfg;
     act->type = fw_config_type_params(cfg->type);
     act->hal = *hal;
     act->last_refusal = FW_OK;
     act->vel_alpha = DT_S / (1.0f / (6.28318531f * VEL_LPF_HZ) + DT_S);
+    act->vel_slow_alpha = DT_S / (1.0f / (6.28318531f * VEL_SLOW_LPF_HZ) + DT_S);
     act->cap_mA = cfg->current_cap_mA;
     act->last_tick_us = now_us;
     act->last_cmd_us = now_us;
@@ -270,7 +273,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
     if (ok && (act->faults & FW_FAULT_ENCODER) == 0u) {
         const float dt_s = (float)dt_us * 1.0e-6f;
         const float max_step = 20.0f * (float)act->type->speed_cap_mdeg_s * dt_s + 100.0f;
-        const float step = (float)((int64_t)p - (int64_t)act->pos_mdeg);
+        const float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
         ok = absf(step) <= max_step;
     }
     if (sensor_failed(&act->enc_fail, &act->counters.encoder_errors, ok)) {
@@ -280,8 +283,9 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         act->prev_pos_mdeg = act->pos_mdeg;
         act->pos_mdeg = p;
         const float dt = dt_us > 0u ? (float)dt_us * 1.0e-6f : DT_S;
-        const float v_raw = (float)((int64_t)act->pos_mdeg - (int64_t)act->prev_pos_mdeg) / dt;
+        const float v_raw = (float)fw_sub_sat_i32(act->pos_mdeg, act->prev_pos_mdeg) / dt;
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
+        act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
     }
 
     /* current */
@@ -322,7 +326,9 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         if (sensor_failed(&act->accel_fail, &act->counters.accel_errors, ok)) {
             faults |= FW_FAULT_ACCEL;
         }
-        if (ok && (fw_accel_update(&act->accel, raw) & (FW_ACCEL_STUCK | FW_ACCEL_SATURATED)) != 0u) {
+        const uint32_t bad =
+            act->cfg.accel_stuck_check ? (FW_ACCEL_STUCK | FW_ACCEL_SATURATED) : FW_ACCEL_SATURATED;
+        if (ok && (fw_accel_update(&act->accel, raw) & bad) != 0u) {
             faults |= FW_FAULT_ACCEL;
         }
     }
@@ -354,7 +360,7 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
 /* still: slow, and (enabled) a reference at rest, for still_time */
 static void track_still(fw_actuator_t *act, uint32_t now_us)
 {
-    const bool slow = absf(act->vel_mdeg_s) < (float)act->cfg.still_speed_mdeg_s &&
+    const bool slow = absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s &&
                       (!act->enabled || act->traj.vel_mdeg_s == 0.0f);
     if (!slow) {
         act->still = false;
@@ -426,7 +432,8 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     }
 
     /* position limits (the ratchet follows the reference back in) */
-    fw_limits_track(&act->limits, act->traj.pos_mdeg);
+    fw_limits_track(&act->limits,
+                    act->traj.frac_mdeg > 0.0f ? act->traj.pos_mdeg + 1 : act->traj.pos_mdeg);
     if (limits_outside_ratchet(&act->limits)) {
         lim |= FW_LIMIT_OUTSIDE;
     }
@@ -495,7 +502,7 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     }
 
     /* stall: at the cap, not moving, for stall_time */
-    if (clipped && absf(act->vel_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
+    if (clipped && absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
         if (!act->stall_over) {
             act->stall_over = true;
             act->stall_since_us = now_us;
@@ -760,8 +767,8 @@ fw_err_t fw_actuator_zero_torque(fw_actuator_t *act)
         (void)fw_config_torque_zero_pose(act->cfg.node_index, pose, &n);
         bool at_pose = n == 0u;
         for (uint8_t k = 0u; k < n && k < 2u; k++) {
-            const int64_t d = (int64_t)act->pos_mdeg - (int64_t)pose[k];
-            if (abs_i32(fold_mdeg((int32_t)(d % 360000))) <= FW_ACTUATOR_ZERO_POSE_TOL_MDEG) {
+            const int32_t d = fw_sub_sat_i32(act->pos_mdeg % 360000, pose[k]);
+            if (abs_i32(fold_mdeg(d)) <= FW_ACTUATOR_ZERO_POSE_TOL_MDEG) {
                 at_pose = true;
             }
         }
@@ -805,12 +812,20 @@ static uint32_t get_u32(const uint8_t *p)
            ((uint32_t)p[3] << 24);
 }
 
+/* the bits of a float (type punning through a union is defined in C11) */
+typedef union {
+    float f;
+    uint32_t u;
+} f32_bits_t;
+
 /* Record: magic u32, version u16, length u16, 3 x i16 accel offsets,
  * 3 x f32 gains, 3 x u8 map, 3 x i8 sign, i32 torque offset, u32 CRC-32
  * of everything before it; little-endian. */
 static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8_t rec[CALIB_LEN])
 {
-    memset(rec, 0, CALIB_LEN);
+    for (unsigned k = 0; k < CALIB_LEN; k++) {
+        rec[k] = 0u;
+    }
     put_u32(&rec[0], CALIB_MAGIC);
     rec[4] = (uint8_t)CALIB_VERSION;
     rec[6] = (uint8_t)CALIB_LEN;
@@ -818,9 +833,9 @@ static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8
         const uint16_t o = (uint16_t)cal->offset[i];
         rec[8u + 2u * i] = (uint8_t)o;
         rec[9u + 2u * i] = (uint8_t)(o >> 8);
-        uint32_t g;
-        memcpy(&g, &cal->gain[i], sizeof(g));
-        put_u32(&rec[14u + 4u * i], g);
+        f32_bits_t g;
+        g.f = cal->gain[i];
+        put_u32(&rec[14u + 4u * i], g.u);
         rec[26u + i] = cal->map[i];
         rec[29u + i] = (uint8_t)cal->sign[i];
     }
@@ -837,8 +852,9 @@ static bool calib_decode(const uint8_t rec[CALIB_LEN], fw_accel_cal_t *cal, int3
     for (unsigned i = 0; i < 3u; i++) {
         cal->offset[i] = (int16_t)(uint16_t)((unsigned)rec[8u + 2u * i] |
                                              ((unsigned)rec[9u + 2u * i] << 8));
-        const uint32_t g = get_u32(&rec[14u + 4u * i]);
-        memcpy(&cal->gain[i], &g, sizeof(g));
+        f32_bits_t g;
+        g.u = get_u32(&rec[14u + 4u * i]);
+        cal->gain[i] = g.f;
         cal->map[i] = rec[26u + i];
         cal->sign[i] = (int8_t)rec[29u + i];
     }
@@ -894,6 +910,15 @@ int32_t fw_actuator_ref_velocity_mdeg_s(const fw_actuator_t *act)
     return round_i32(act->traj.vel_mdeg_s);
 }
 int32_t fw_actuator_target_mdeg(const fw_actuator_t *act) { return act->target_mdeg; }
+int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act)
+{
+    return act->eff_target_mdeg;
+}
+bool fw_actuator_target_reached(const fw_actuator_t *act)
+{
+    return act->enabled && act->traj.vel_mdeg_s == 0.0f && act->traj.frac_mdeg == 0.0f &&
+           act->traj.pos_mdeg == act->eff_target_mdeg;
+}
 int32_t fw_actuator_current_mA(const fw_actuator_t *act) { return act->current_mA; }
 int32_t fw_actuator_current_cmd_mA(const fw_actuator_t *act) { return act->current_cmd_mA; }
 int32_t fw_actuator_current_cap_mA(const fw_actuator_t *act) { return act->cap_mA; }
