@@ -319,7 +319,10 @@ uint16_t co_402_statusword(const co_402_t *d)
         if (err < 0) {
             err = -err;
         }
-        if (err <= CO_402_TARGET_WINDOW_MDEG && stopped(d)) {
+        /* Reached: at rest on the target as commanded (a target clipped at a
+         * limit is not reached; bit 11 says why). */
+        if (err <= CO_402_TARGET_WINDOW_MDEG && fw_actuator_target_reached(&d->act) &&
+            fw_actuator_effective_target_mdeg(&d->act) == fw_actuator_target_mdeg(&d->act)) {
             sw |= CO_402_SW_TARGET;
         }
     }

@@ -256,6 +256,7 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     ck_assert_int_le(maxpos, 310000);
     ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 309000);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);   /* clipped: not reached */
     ck_assert_int_eq(count_emcy(0x8612), 1);
     ck_assert(co_emcy_active(&d.node, 0x8612));
     ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x20, 0);
