@@ -26,7 +26,7 @@ void co_node_send(co_node_t *node, const co_frame_t *frame)
 
 bool co_cob_restricted(uint32_t id)
 {
-    return id == 0x000u || (id >= 0x001u && id <= 0x07Fu) || (id >= 0x101u && id <= 0x180u) ||
+    return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) ||
            (id >= 0x581u && id <= 0x5FFu) || (id >= 0x601u && id <= 0x67Fu) ||
            (id >= 0x6E0u && id <= 0x6FFu) || (id >= 0x701u && id <= 0x7FFu);
 }

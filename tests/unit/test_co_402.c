@@ -486,6 +486,42 @@ START_TEST(speed_cap_and_stall_limits_report)
 }
 END_TEST
 
+
+/* Random frames on the node's own identifiers: nothing crashes (ASan/UBSan
+ * watch), the actuator stays within its limits and caps, the SDO server
+ * keeps answering. */
+START_TEST(random_frames_keep_the_invariants)
+{
+    start(2, 180000.0f);
+    uint32_t seed = 12345u;
+    static const uint32_t ids[] = {0x000, 0x080, 0x202, 0x302, 0x402, 0x502, 0x602, 0x77F, 0x702,
+                                   0x082, 0x182, 0x7FF};
+    for (int i = 0; i < 20000; i++) {
+        seed = seed * 1664525u + 1013904223u;
+        fw_can_frame_t f;
+        memset(&f, 0, sizeof f);
+        f.id = (seed >> 28) < 12u ? ids[seed >> 28] : ((seed >> 8) & 0x7FFu);
+        f.len = (uint8_t)((seed >> 4) % 9u);
+        for (int b = 0; b < 8; b++) {
+            seed = seed * 1664525u + 1013904223u;
+            f.data[b] = (uint8_t)(seed >> 24);
+        }
+        if (f.id == 0x000 && (f.data[0] == 0x81 || f.data[0] == 0x82) && (i & 7) != 0) {
+            f.data[0] = 0x01;   /* keep resets rare so the drive gets somewhere */
+        }
+        pl.rx[pl.nrx++] = f;
+        run_ms(1);
+        int32_t p = fw_actuator_position_mdeg(&d.act);
+        ck_assert_int_ge(p, 50000 - 1000);
+        ck_assert_int_le(p, 310000 + 1000);
+        ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), 1500);
+    }
+    /* The server still answers. */
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 900, 2), 0);
+    ck_assert_uint_gt(d.node.cnt.rx_frames, 10000);
+}
+END_TEST
+
 static Suite *co_402_suite(void)
 {
     Suite *s = suite_create("co_402");
@@ -506,6 +542,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, reset_node_restarts_the_drive);
     tcase_add_test(t, every_core_fault_has_its_emcy);
     tcase_add_test(t, speed_cap_and_stall_limits_report);
+    tcase_add_test(t, random_frames_keep_the_invariants);
     suite_add_tcase(s, t);
     return s;
 }
