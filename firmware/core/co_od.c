@@ -49,9 +49,19 @@ const co_od_entry_t *co_od_find(uint16_t index, uint8_t sub, uint32_t *abort)
     return NULL;
 }
 
+int64_t co_od_low(const co_od_entry_t *e) { return co_od_ranges[e->range].low; }
+
+int64_t co_od_high(const co_od_entry_t *e, uint8_t kind)
+{
+    return co_od_ranges[e->range].high[kind < CO_OD_KINDS ? kind : 0];
+}
+
 uint32_t co_od_factory(const co_od_entry_t *e, uint8_t kind, uint8_t node_id)
 {
-    uint32_t v = e->def[kind < CO_OD_KINDS ? kind : 0];
+    if (e->offset == CO_OD_NO_RAM) {
+        return 0;
+    }
+    uint32_t v = co_od_values[e->value][kind < CO_OD_KINDS ? kind : 0];
     for (size_t i = 0; i < CO_OD_N_NODE_DEFAULTS; i++) {
         const co_od_node_default_t *d = &co_od_node_defaults[i];
         if (d->node_id == node_id && d->index == e->index && d->sub == e->sub) {
@@ -145,10 +155,10 @@ uint32_t co_od_check_range(const co_od_t *od, const co_od_entry_t *e, uint32_t v
         (value >> (8u * e->size)) != 0u) {
         return CO_SDO_AB_VALUE_HIGH;
     }
-    if (v < e->low) {
+    if (v < co_od_low(e)) {
         return CO_SDO_AB_VALUE_LOW;
     }
-    if (v > e->high[od->kind < CO_OD_KINDS ? od->kind : 0]) {
+    if (v > co_od_high(e, od->kind)) {
         return CO_SDO_AB_VALUE_HIGH;
     }
     return 0;
@@ -157,7 +167,7 @@ uint32_t co_od_check_range(const co_od_t *od, const co_od_entry_t *e, uint32_t v
 size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_t cap)
 {
     if (e->offset == CO_OD_NO_RAM) {
-        const char *s = e->str[od->kind < CO_OD_KINDS ? od->kind : 0];
+        const char *s = co_od_strings[e->value][od->kind < CO_OD_KINDS ? od->kind : 0];
         size_t n = s != NULL ? strlen(s) : 0;
         if (n > cap) {
             return 0;

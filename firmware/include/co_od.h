@@ -65,7 +65,8 @@ typedef enum co_od_type {
 #define CO_SDO_AB_STORE           0x08000020u
 #define CO_SDO_AB_DEVICE_STATE    0x08000022u
 
-/* One sub-object. */
+/* One sub-object. Its range, factory values and string value live in shared
+ * tables (co_od_low(), co_od_high(), co_od_factory(), co_od_read()). */
 typedef struct co_od_entry {
     uint16_t index;
     uint8_t sub;
@@ -73,11 +74,15 @@ typedef struct co_od_entry {
     uint8_t attr;                      /* CO_OD_ATTR_* */
     uint8_t size;                      /* bytes (strings: longest value) */
     uint16_t offset;                   /* into co_od_ram_t, or CO_OD_NO_RAM */
-    int64_t low;                       /* lowest value a write may set */
-    int64_t high[CO_OD_KINDS];         /* highest value, per kind */
-    uint32_t def[CO_OD_KINDS];         /* factory value (bit pattern), per kind */
-    const char *str[CO_OD_KINDS];      /* value of a constant string, per kind */
+    uint8_t range;                     /* row of the range table */
+    uint8_t value;                     /* row of the factory-value (or string) table */
 } co_od_entry_t;
+
+/* The values a write may set, per kind (rows of a shared table). */
+typedef struct co_od_range {
+    int64_t low;
+    int64_t high[CO_OD_KINDS];
+} co_od_range_t;
 
 /* A factory value that differs between nodes of one kind. */
 typedef struct co_od_node_default {
@@ -108,7 +113,11 @@ const co_od_entry_t *co_od_find(uint16_t index, uint8_t sub, uint32_t *abort);
  * Precondition: kind < CO_OD_KINDS, 1 <= node_id <= 127. */
 void co_od_reset(co_od_t *od, uint8_t kind, uint8_t node_id, uint16_t first, uint16_t last);
 
-/* The factory value of e for a node (bit pattern). */
+/* Lowest and highest value a write may set (kind: CO_OD_KIND_*). */
+int64_t co_od_low(const co_od_entry_t *e);
+int64_t co_od_high(const co_od_entry_t *e, uint8_t kind);
+
+/* The factory value of e for a node (bit pattern; 0 for a string). */
 uint32_t co_od_factory(const co_od_entry_t *e, uint8_t kind, uint8_t node_id);
 
 /* Raw value of a numeric entry as a bit pattern, zero-extended (0 for a

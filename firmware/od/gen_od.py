@@ -116,7 +116,15 @@ def gen_c(outdir):
          "/* Included by firmware/core/co_od.c only. */",
          "#ifndef CO_OD_TABLE_H", "#define CO_OD_TABLE_H", "",
          "#include <stddef.h>", '#include "co_od.h"', ""]
-    t.append("static const co_od_entry_t co_od_table[CO_OD_N_ENTRIES] = {")
+    # Ranges, factory values and strings are shared tables (flash): an entry
+    # holds their indices.
+    ranges, values, strings, rows = [], [], [], []
+
+    def intern(table, item):
+        if item not in table:
+            table.append(item)
+        return table.index(item)
+
     for o, s in ents:
         cname, size, _, _ = TYPES[s["type"]]
         attr = []
@@ -130,22 +138,44 @@ def gen_c(outdir):
         defs = [default_bits(s, k) for k in od.KINDS]
         if any(d[1] for d in defs):
             attr.append("CO_OD_ATTR_NODEID")
-        lo, hi = type_range(s["type"]) if size else (0, 0)
-        low = s["low"] if s["low"] is not None else lo
-        high = s["high"] if s["high"] is not None else hi
-        highs = [kind_value(high, k) for k in od.KINDS]
         if size == 0:
-            strs = [kind_value(s["default"], k) for k in od.KINDS]
-            strv = "{" + ", ".join('"%s"' % x for x in strs) + "}"
+            strs = tuple(kind_value(s["default"], k) for k in od.KINDS)
+            value = intern(strings, strs)
+            rng = intern(ranges, (0, (0,) * len(od.KINDS)))
             off = "CO_OD_NO_RAM"
             size = max(len(x) for x in strs)
         else:
-            strv = "{NULL, NULL, NULL}"
+            lo, hi = type_range(s["type"])
+            low = s["low"] if s["low"] is not None else lo
+            high = s["high"] if s["high"] is not None else hi
+            rng = intern(ranges, (low, tuple(kind_value(high, k) for k in od.KINDS)))
+            value = intern(values, tuple(d[0] for d in defs))
             off = f"(uint16_t)offsetof(co_od_ram_t, x{o['index']:04X}_{s['sub']:02X})"
-        t.append(f"    {{0x{o['index']:04X}u, 0x{s['sub']:02X}u, {cname}, "
-                 f"{' | '.join(attr) or '0'}, {size}u, {off},\n"
-                 f"     {low}LL, {{{', '.join(str(h) + 'LL' for h in highs)}}}, "
-                 f"{{{', '.join('0x%08Xu' % d[0] for d in defs)}}}, {strv}}},")
+        rows.append(f"    {{0x{o['index']:04X}u, 0x{s['sub']:02X}u, {cname}, "
+                    f"{' | '.join(attr) or '0'}, {size}u, {off}, {rng}u, {value}u}},")
+    if len(ranges) > 255 or len(values) > 255 or len(strings) > 255:
+        raise SystemExit("gen_od: more than 255 distinct ranges, values or strings")
+    t.append(f"#define CO_OD_N_RANGES  {len(ranges)}u")
+    t.append(f"#define CO_OD_N_VALUES  {len(values)}u")
+    t.append(f"#define CO_OD_N_STRINGS {len(strings)}u")
+    t.append("")
+    t.append("static const co_od_range_t co_od_ranges[CO_OD_N_RANGES] = {")
+    for low, highs in ranges:
+        t.append(f"    {{{low}LL, {{{', '.join(str(h) + 'LL' for h in highs)}}}}},")
+    t.append("};")
+    t.append("")
+    t.append("static const uint32_t co_od_values[CO_OD_N_VALUES][CO_OD_KINDS] = {")
+    for v in values:
+        t.append("    {" + ", ".join("0x%08Xu" % x for x in v) + "},")
+    t.append("};")
+    t.append("")
+    t.append("static const char *const co_od_strings[CO_OD_N_STRINGS][CO_OD_KINDS] = {")
+    for v in strings:
+        t.append("    {" + ", ".join('"%s"' % x for x in v) + "},")
+    t.append("};")
+    t.append("")
+    t.append("static const co_od_entry_t co_od_table[CO_OD_N_ENTRIES] = {")
+    t.extend(rows)
     t.append("};")
     t.append("")
     t.append("/* Factory values that differ between nodes of one kind. */")
