@@ -13,6 +13,8 @@ void co_pdo_rx(co_node_t *node, unsigned n, const co_frame_t *frame);
 void co_pdo_sync(co_node_t *node);
 void co_pdo_process(co_node_t *node);
 void co_pdo_start(co_node_t *node);
+/* The valid RPDO received on identifier id, if any. */
+bool co_pdo_rpdo_of(const co_node_t *node, uint32_t id, unsigned *n);
 /* Checks a write to a PDO communication or mapping entry (0 or abort code). */
 uint32_t co_pdo_check_write(co_node_t *node, const co_od_entry_t *e, uint32_t value);
 void co_pdo_written(co_node_t *node, const co_od_entry_t *e);

@@ -466,12 +466,10 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
         return;
     }
     if (node->nmt == CO_NMT_OPERATIONAL) {
-        for (unsigned n = 0; n < CO_N_PDO; n++) {
-            uint32_t cob = co_od_get_at(&node->od, (uint16_t)(0x1400u + n), 1);
-            if ((cob & 0x80000000u) == 0u && (cob & 0x7FFu) == id) {
-                co_pdo_rx(node, n, f);
-                return;
-            }
+        unsigned n;
+        if (co_pdo_rpdo_of(node, id, &n)) {
+            co_pdo_rx(node, n, f);
+            return;
         }
     }
     node->cnt.rx_ignored++;

@@ -26,10 +26,51 @@ static bool any_rpdo_timed_out(const co_node_t *node)
     return false;
 }
 
+/* Resolves the parameters of one PDO from the OD. */
+static void compile(co_node_t *node, bool tx, unsigned n)
+{
+    co_pdo_cfg_t *c = tx ? &node->tpdo[n].cfg : &node->rpdo[n].cfg;
+    uint32_t comm = (tx ? TPDO_COMM : RPDO_COMM) + n;
+    uint32_t map = (tx ? TPDO_MAP : RPDO_MAP) + n;
+    memset(c, 0, sizeof *c);
+    c->cob = get(node, comm, 1);
+    c->type = (uint8_t)get(node, comm, 2);
+    c->inhibit = tx ? (uint16_t)get(node, comm, 3) : 0u;
+    c->event_ms = (uint16_t)get(node, comm, 5);
+    uint32_t count = get(node, map, 0);
+    size_t len = 0;
+    for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
+        uint32_t m = get(node, map, i);
+        const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
+        if (e == NULL || len + e->size > 8u) {
+            break;   /* cannot happen after the write checks; an unusable rest is dropped */
+        }
+        c->map[c->n++] = e;
+        len += e->size;
+    }
+    c->len = (uint8_t)len;
+}
+
 void co_pdo_init(co_node_t *node)
 {
     memset(node->tpdo, 0, sizeof node->tpdo);
     memset(node->rpdo, 0, sizeof node->rpdo);
+    for (unsigned n = 0; n < CO_N_PDO; n++) {
+        compile(node, true, n);
+        compile(node, false, n);
+    }
+}
+
+bool co_pdo_rpdo_of(const co_node_t *node, uint32_t id, unsigned *n)
+{
+    for (unsigned i = 0; i < CO_N_PDO; i++) {
+        uint32_t cob = node->rpdo[i].cfg.cob;
+        if ((cob & PDO_INVALID) == 0u && (cob & 0x7FFu) == id) {
+            *n = i;
+            return true;
+        }
+    }
+    return false;
 }
 
 void co_pdo_start(co_node_t *node)
@@ -129,39 +170,24 @@ void co_pdo_written(co_node_t *node, const co_od_entry_t *e)
     unsigned n = e->index & 0x3u;
     if (e->index >= TPDO_COMM) {
         memset(&node->tpdo[n], 0, sizeof node->tpdo[n]);
+        compile(node, true, n);
         node->tpdo[n].pending = true;
     } else {
         bool was = node->rpdo[n].timed_out;
         memset(&node->rpdo[n], 0, sizeof node->rpdo[n]);
+        compile(node, false, n);
         if (was && !any_rpdo_timed_out(node)) {
             co_emcy_clear(node, CO_EMCY_RPDO_TIMEOUT);
         }
     }
 }
 
-/* Mapped length in bytes of a PDO (entries already checked). */
-static size_t mapped_len(const co_node_t *node, uint32_t map)
-{
-    size_t bits = 0;
-    uint32_t count = get(node, map, 0);
-    for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
-        bits += get(node, map, i) & 0xFFu;
-    }
-    return bits / 8u;
-}
-
 static size_t tpdo_pack(co_node_t *node, unsigned n, uint8_t out[8])
 {
-    uint32_t map = TPDO_MAP + n;
-    uint32_t count = get(node, map, 0);
+    const co_pdo_cfg_t *c = &node->tpdo[n].cfg;
     size_t len = 0;
-    for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
-        uint32_t m = get(node, map, i);
-        const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
-        if (e == NULL || len + e->size > 8u) {
-            break;
-        }
-        len += co_od_read(&node->od, e, &out[len], 8u - len);
+    for (uint8_t i = 0; i < c->n; i++) {
+        len += co_od_read(&node->od, c->map[i], &out[len], 8u - len);
     }
     return len;
 }
@@ -169,7 +195,7 @@ static size_t tpdo_pack(co_node_t *node, unsigned n, uint8_t out[8])
 static void tpdo_send(co_node_t *node, unsigned n, const uint8_t *data, size_t len)
 {
     co_tpdo_t *t = &node->tpdo[n];
-    co_frame_t f = {.id = get(node, TPDO_COMM + n, 1) & 0x7FFu, .len = (uint8_t)len};
+    co_frame_t f = {.id = t->cfg.cob & 0x7FFu, .len = (uint8_t)len};
     memcpy(f.data, data, len);
     co_node_send(node, &f);
     memcpy(t->last, data, len);
@@ -181,19 +207,12 @@ static void tpdo_send(co_node_t *node, unsigned n, const uint8_t *data, size_t l
 
 static void rpdo_apply(co_node_t *node, unsigned n, const uint8_t *data)
 {
-    uint32_t map = RPDO_MAP + n;
-    uint32_t count = get(node, map, 0);
-    const co_od_entry_t *ents[CO_OD_PDO_MAX_ENTRIES];
+    const co_pdo_cfg_t *c = &node->rpdo[n].cfg;
     uint32_t vals[CO_OD_PDO_MAX_ENTRIES];
     size_t pos = 0;
     /* All or nothing: every value is checked before any is stored. */
-    for (uint8_t i = 0; i < count && i < CO_OD_PDO_MAX_ENTRIES; i++) {
-        uint32_t m = get(node, map, (uint8_t)(i + 1u));
-        const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
-        if (e == NULL || pos + e->size > 8u) {
-            node->cnt.rpdo_refused++;
-            return;
-        }
+    for (uint8_t i = 0; i < c->n; i++) {
+        const co_od_entry_t *e = c->map[i];
         uint32_t v = co_od_decode(&data[pos], e->size);
         pos += e->size;
         uint32_t ab = co_od_check_range(&node->od, e, v);
@@ -204,13 +223,12 @@ static void rpdo_apply(co_node_t *node, unsigned n, const uint8_t *data)
             node->cnt.rpdo_refused++;
             return;
         }
-        ents[i] = e;
         vals[i] = v;
     }
-    for (uint8_t i = 0; i < count && i < CO_OD_PDO_MAX_ENTRIES; i++) {
-        co_od_set(&node->od, ents[i], vals[i]);
+    for (uint8_t i = 0; i < c->n; i++) {
+        co_od_set(&node->od, c->map[i], vals[i]);
         if (node->cfg.app.written != NULL) {
-            node->cfg.app.written(node->cfg.app.ctx, node, ents[i]);
+            node->cfg.app.written(node->cfg.app.ctx, node, c->map[i]);
         }
     }
 }
@@ -218,7 +236,7 @@ static void rpdo_apply(co_node_t *node, unsigned n, const uint8_t *data)
 void co_pdo_rx(co_node_t *node, unsigned n, const co_frame_t *f)
 {
     co_rpdo_t *r = &node->rpdo[n];
-    size_t need = mapped_len(node, RPDO_MAP + n);
+    size_t need = r->cfg.len;
     if (f->len < need) {
         node->cnt.rpdo_short++;
         (void)co_emcy_raise(node, CO_EMCY_PDO_LENGTH, CO_EMCY_PDO_LENGTH_ER, (uint8_t)(n + 1u));
@@ -236,8 +254,7 @@ void co_pdo_rx(co_node_t *node, unsigned n, const co_frame_t *f)
             co_emcy_clear(node, CO_EMCY_RPDO_TIMEOUT);
         }
     }
-    uint32_t type = get(node, RPDO_COMM + n, 2);
-    if (type <= 240u) {
+    if (r->cfg.type <= 240u) {
         memcpy(r->sync_data, f->data, 8);
         r->sync_len = f->len;
         r->sync_pending = true;
@@ -249,20 +266,18 @@ void co_pdo_rx(co_node_t *node, unsigned n, const co_frame_t *f)
 void co_pdo_sync(co_node_t *node)
 {
     for (unsigned n = 0; n < CO_N_PDO; n++) {
-        uint32_t cob = get(node, TPDO_COMM + n, 1);
-        if ((cob & PDO_INVALID) != 0u) {
+        co_tpdo_t *t = &node->tpdo[n];
+        if ((t->cfg.cob & PDO_INVALID) != 0u) {
             continue;
         }
-        uint32_t type = get(node, TPDO_COMM + n, 2);
-        co_tpdo_t *t = &node->tpdo[n];
         uint8_t data[8];
-        if (type == 0u) {
+        if (t->cfg.type == 0u) {
             size_t len = tpdo_pack(node, n, data);
             if (!t->sent_once || len != t->last_len || memcmp(data, t->last, len) != 0) {
                 tpdo_send(node, n, data, len);
             }
-        } else if (type <= 240u) {
-            if (++t->sync_count >= type) {
+        } else if (t->cfg.type <= 240u) {
+            if (++t->sync_count >= t->cfg.type) {
                 t->sync_count = 0;
                 size_t len = tpdo_pack(node, n, data);
                 tpdo_send(node, n, data, len);
@@ -281,17 +296,15 @@ void co_pdo_sync(co_node_t *node)
 void co_pdo_process(co_node_t *node)
 {
     for (unsigned n = 0; n < CO_N_PDO; n++) {
-        uint32_t cob = get(node, TPDO_COMM + n, 1);
-        uint32_t type = get(node, TPDO_COMM + n, 2);
-        if ((cob & PDO_INVALID) != 0u || type < 254u) {
+        co_tpdo_t *t = &node->tpdo[n];
+        if ((t->cfg.cob & PDO_INVALID) != 0u || t->cfg.type < 254u) {
             continue;
         }
-        co_tpdo_t *t = &node->tpdo[n];
         uint8_t data[8];
         size_t len = tpdo_pack(node, n, data);
         uint32_t since = node->now_us - t->last_tx_us;
-        uint32_t event_us = get(node, TPDO_COMM + n, 5) * 1000u;
-        uint32_t inhibit_us = get(node, TPDO_COMM + n, 3) * 100u;
+        uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
+        uint32_t inhibit_us = (uint32_t)t->cfg.inhibit * 100u;
         bool changed = !t->sent_once || t->pending || len != t->last_len ||
                        memcmp(data, t->last, len) != 0;
         bool timer = event_us != 0u && since >= event_us;
@@ -301,9 +314,8 @@ void co_pdo_process(co_node_t *node)
     }
     for (unsigned n = 0; n < CO_N_PDO; n++) {
         co_rpdo_t *r = &node->rpdo[n];
-        uint32_t cob = get(node, RPDO_COMM + n, 1);
-        uint32_t event_us = get(node, RPDO_COMM + n, 5) * 1000u;
-        if ((cob & PDO_INVALID) != 0u || event_us == 0u || !r->monitoring || r->timed_out) {
+        uint32_t event_us = (uint32_t)r->cfg.event_ms * 1000u;
+        if ((r->cfg.cob & PDO_INVALID) != 0u || event_us == 0u || !r->monitoring || r->timed_out) {
             continue;
         }
         if (node->now_us - r->last_rx_us > event_us) {

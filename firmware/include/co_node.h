@@ -153,7 +153,20 @@ typedef struct co_sdo_server {
     uint8_t buf[CO_CFG_SDO_BUF];
 } co_sdo_server_t;
 
+/* A PDO's parameters as the OD holds them, resolved when they change (so a
+ * tick needs no look-up). */
+typedef struct co_pdo_cfg {
+    uint32_t cob;          /* 0x14xx/0x18xx sub 1 */
+    uint8_t type;          /* sub 2 */
+    uint16_t inhibit;      /* sub 3 (TPDO), 100 us */
+    uint16_t event_ms;     /* sub 5 */
+    uint8_t n;             /* mapped entries resolved */
+    uint8_t len;           /* their bytes */
+    const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
+} co_pdo_cfg_t;
+
 typedef struct co_tpdo {
+    co_pdo_cfg_t cfg;
     uint8_t sync_count;
     bool pending;          /* an event waits for the inhibit time / the next SYNC */
     bool sent_once;
@@ -163,6 +176,7 @@ typedef struct co_tpdo {
 } co_tpdo_t;
 
 typedef struct co_rpdo {
+    co_pdo_cfg_t cfg;
     bool sync_pending;     /* received, to be applied on the next SYNC */
     uint8_t sync_len;
     uint8_t sync_data[8];
