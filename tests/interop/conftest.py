@@ -29,20 +29,24 @@ def eds_path(node_id):
 class NodeProcs:
     def __init__(self):
         self.procs = {}
+        self.tick_us = {}
 
-    def start(self, node_id, pos_deg=None):
+    def start(self, node_id, pos_deg=None, tick_us=None):
         args = [NODE_BIN, "--bus", f"socketcan:{CHANNEL}", "--id", str(node_id)]
+        if tick_us is not None:
+            args += ["--tick-us", str(tick_us)]
         pos = pos_deg if pos_deg is not None else START_POS_DEG.get(node_id)
         if pos is not None:
             args += ["--pos", str(pos)]
+        self.tick_us[node_id] = tick_us
         self.procs[node_id] = subprocess.Popen(args, stdout=subprocess.DEVNULL,
                                                stderr=subprocess.PIPE)
 
-    def only(self, network, *ids):
+    def only(self, network, *ids, tick_us=None):
         """Exactly these nodes run (the machine is small: few at a time);
         returns when each started one has sent its boot-up."""
         for nid in list(self.procs):
-            if nid not in ids:
+            if nid not in ids or tick_us != self.tick_us.get(nid):
                 p = self.procs.pop(nid)
                 p.send_signal(signal.SIGTERM)
                 code = p.wait(timeout=10)
@@ -56,7 +60,7 @@ class NodeProcs:
         new = [nid for nid in ids if nid not in self.procs]
         for nid in new:
             network.subscribe(0x700 + nid, on_boot)
-            self.start(nid)
+            self.start(nid, tick_us=tick_us)
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline and not set(new) <= boots:
             time.sleep(0.02)

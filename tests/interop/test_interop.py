@@ -379,3 +379,29 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     node.state = "SWITCH ON DISABLED"
     node.sdo[0x1016][1].raw = 0             # stop watching before the host goes quiet again
     node.nmt.state = "PRE-OPERATIONAL"
+
+
+# ---- the whole arm on one bus ----------------------------------------------------------------
+def test_nine_nodes_share_the_bus(network, nodes):
+    """All nine at once. No motion here, so the nodes tick every 10 ms: nine
+    sanitized 1 kHz loops under qemu (TCG) on this machine starve each other."""
+    nodes.only(network, *range(1, 10), tick_us=10000)
+    code = {"big": 1, "small": 2, "finger": 3}
+    remotes = {nid: remote(network, nid) for nid in range(1, 10)}
+    for nid, node in remotes.items():
+        assert node.sdo[0x1018][2].raw == code[KIND[nid]]
+        assert node.sdo[0x1018][4].raw == nid          # serial number = node ID here
+    network.nmt.state = "OPERATIONAL"                  # broadcast (node ID 0)
+    for nid, node in remotes.items():
+        deadline = time.monotonic() + 3
+        state = None
+        while time.monotonic() < deadline and state != "OPERATIONAL":
+            state = node.nmt.wait_for_heartbeat(timeout=1.0)
+        assert state == "OPERATIONAL", nid
+    network.nmt.state = "PRE-OPERATIONAL"
+    for nid, node in remotes.items():
+        deadline = time.monotonic() + 3
+        state = None
+        while time.monotonic() < deadline and state != "PRE-OPERATIONAL":
+            state = node.nmt.wait_for_heartbeat(timeout=1.0)
+        assert state == "PRE-OPERATIONAL", nid

@@ -238,6 +238,51 @@ START_TEST(rpdo_deadline_raises_emcy_once)
 }
 END_TEST
 
+
+START_TEST(acyclic_synchronous_tpdo_sends_on_change_only)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1802, 1, 0xC0000384u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1802, 2, 0, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1802, 1, 0x40000384u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    sync_at(1000);
+    ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* first SYNC: sent */
+    sync_at(2000);
+    ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* nothing changed */
+    node.od.ram.x2010_00 = 420;
+    co_node_process(&node, 2500);
+    ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* waits for the SYNC */
+    sync_at(3000);
+    ck_assert_int_eq(fake_count(&bus, 0x384), 2);
+}
+END_TEST
+
+START_TEST(sync_and_emcy_cob_id_checks)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1005, 0, 0x40000080u, 4, 0), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1005, 0, 0x20000080u, 4, 0), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1005, 0, 0x00000081u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    sync_at(1000);                                   /* 0x080 is no longer SYNC */
+    ck_assert_int_eq(fake_count(&bus, 0x284), 0);
+    co_frame_t s = {.id = 0x81, .len = 0};
+    co_node_rx(&node, &s, 2000);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 1);
+    /* EMCY: the ID changes only while not valid; not valid = silent. */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x90u, 4, 0), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x80000084u, 4, 0), 0);
+    fake_clear(&bus);
+    co_emcy_raise(&node, 0x1000, 1, 0);
+    ck_assert_int_eq(fake_count(&bus, 0x84), 0);
+    ck_assert_uint_eq(node.od.ram.x1001_00, 1);     /* the register still says so */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x000000A4u, 4, 0), 0);
+    co_emcy_raise(&node, 0x2310, 2, 0);
+    ck_assert_int_eq(fake_count(&bus, 0xA4), 1);
+}
+END_TEST
+
 static Suite *co_pdo_suite(void)
 {
     Suite *s = suite_create("co_pdo");
@@ -252,6 +297,8 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, remap_procedure_and_checks);
     tcase_add_test(t, tpdo_inhibit_time);
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
+    tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
+    tcase_add_test(t, sync_and_emcy_cob_id_checks);
     suite_add_tcase(s, t);
     return s;
 }

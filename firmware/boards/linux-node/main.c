@@ -5,7 +5,8 @@
  *   jaco2-node --bus socketcan:vcan0 --id 3
  *
  * SIGINT/SIGTERM stop it cleanly; SIGUSR1 toggles an encoder failure of the
- * plant (to exercise faults from the outside).
+ * plant (to exercise faults from the outside). Exit status 0 after a clean
+ * stop, 1 on bad arguments or when the bus cannot be opened.
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -41,7 +42,9 @@ static void usage(FILE *f, const char *prog)
             "  -i, --id N         node ID: 1-6 joints 1-6, 7-9 fingers 1-3\n"
             "  -p, --pos DEG      start position of the output in degrees\n"
             "                     (default 180; fingers 0)\n"
-            "  -t, --tick-us US   control period in microseconds (default %d)\n"
+            "  -t, --tick-us US   control period in microseconds (default %d, the build's;\n"
+            "                     the core's control assumes it: another period only\n"
+            "                     for runs without motion, e.g. many nodes on a slow host)\n"
             "  -v, --verbose      print state changes on stderr\n"
             "  -h, --help         this text\n"
             "\n"
@@ -123,7 +126,7 @@ int main(int argc, char **argv)
 
     hal_socketcan_t can;
     if (hal_socketcan_open(&can, bus + 10) != 0) {
-        return 2;   /* perror printed */
+        return 1;   /* perror printed */
     }
     plant_t plant;
     plant_init(&plant, (uint8_t)id, pos_deg * 1000.0);
@@ -142,7 +145,7 @@ int main(int argc, char **argv)
     if (co_402_init(&node, (uint8_t)id, &hal, mono_us()) != CO_OK) {
         fprintf(stderr, "%s: node %ld could not start\n", argv[0], id);
         hal_socketcan_close(&can);
-        return 2;
+        return 1;
     }
     if (verbose) {
         fprintf(stderr, "jaco2-node %ld on %s: %s\n", id, bus + 10,
