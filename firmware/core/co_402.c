@@ -281,9 +281,9 @@ static void sm_auto(co_402_t *d)
     default:
         break;
     }
-    if (d->state != CO_402_FAULT && d->state != CO_402_FAULT_REACTION_ACTIVE) {
-        apply_cw(d, d->cw, false);                /* the controlword is a level */
-    }
+    /* Commands act when the controlword is received (SDO or RPDO), not as a
+     * level here: a quick stop or power-off caused by 0x6007 must not be
+     * undone by the controlword the master last sent. */
 }
 
 /* ---- statusword and reported objects ------------------------------------------ */

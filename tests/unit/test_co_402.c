@@ -522,6 +522,29 @@ START_TEST(random_frames_keep_the_invariants)
 }
 END_TEST
 
+
+START_TEST(heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword)
+{
+    start(1, 180000.0f);
+    ck_assert_uint_eq(sdo_w(0x6007, 0, 3, 2), 0);   /* quick stop */
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 6, 2), 0);   /* ... and stay in quick stop active */
+    to_enabled();
+    uint8_t hb = 0x05;
+    put(0x77F, 1, &hb);
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    run_ms(500);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    cw(0x0F);                                       /* a new command re-enables */
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_uint_eq(sdo_w(0x6007, 0, 2, 2), 0);   /* disable voltage */
+    put(0x77F, 1, &hb);
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert(!pl.on);
+}
+END_TEST
+
 static Suite *co_402_suite(void)
 {
     Suite *s = suite_create("co_402");
@@ -543,6 +566,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, every_core_fault_has_its_emcy);
     tcase_add_test(t, speed_cap_and_stall_limits_report);
     tcase_add_test(t, random_frames_keep_the_invariants);
+    tcase_add_test(t, heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword);
     suite_add_tcase(s, t);
     return s;
 }
