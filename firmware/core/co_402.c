@@ -444,6 +444,9 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
             node->od.ram.x6060_00 = node->od.ram.x6061_00;   /* no mode change */
             break;
         }
+        if (node->od.ram.x6061_00 == node->od.ram.x6060_00) {
+            break;   /* the same mode again (an RPDO that carries it): nothing changes */
+        }
         node->od.ram.x6061_00 = node->od.ram.x6060_00;
         d->pp_ack = false;
         if (mode(d) == CO_402_MODE_CSP) {

@@ -264,6 +264,7 @@ def drive(network, nid):
     node.TIMEOUT_SWITCH_STATE_SINGLE = 2.0
     node.TIMEOUT_CHECK_TPDO = 1.0
     node.TIMEOUT_RESET_FAULT = 2.0
+    node.TIMEOUT_SWITCH_OP_MODE = 2.0
     node.nmt.state = "PRE-OPERATIONAL"
     node.setup_402_state_machine()
     node.nmt.state = "OPERATIONAL"
@@ -378,6 +379,33 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     assert node.state == "OPERATION ENABLED"
     node.state = "SWITCH ON DISABLED"
     node.sdo[0x1016][1].raw = 0             # stop watching before the host goes quiet again
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_profile_position_move(network, nodes):
+    nodes.only(network, 5)
+    node = drive(network, 5)
+    node.op_mode = "PROFILED POSITION"            # through RPDO1, confirmed by TPDO1
+    assert node.op_mode == "PROFILED POSITION"
+    assert node.sdo[0x6061].raw == 1
+    node.state = "OPERATION ENABLED"
+    start = node.sdo[0x6064].raw
+    node.sdo[0x6081].raw = 24000                  # 24 deg/s
+    node.sdo[0x607A].raw = start - 6000
+    node.controlword = 0x1F                       # new set-point
+    deadline = time.monotonic() + 2
+    while not node.sdo[0x6041].raw & 0x1000 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert node.sdo[0x6041].raw & 0x1000          # set-point acknowledged
+    node.controlword = 0x0F
+    deadline = time.monotonic() + 5
+    while not node.sdo[0x6041].raw & 0x0400 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert node.sdo[0x6041].raw & 0x0400          # target reached
+    assert abs(node.sdo[0x6064].raw - (start - 6000)) <= 500
+    node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+    assert node.sdo[0x6061].raw == 8
+    node.state = "SWITCH ON DISABLED"
     node.nmt.state = "PRE-OPERATIONAL"
 
 

@@ -319,6 +319,9 @@ START_TEST(profile_position_move)
     ck_assert_uint_eq(sdo_w(0x607A, 0, 190000, 4), 0);
     cw(0x1F);   /* new set-point */
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    ck_assert_uint_eq(sdo_w(0x6060, 0, 1, 1), 0);   /* the same mode again keeps the set-point */
+    run_ms(1);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
     ck_assert_int_le(fw_actuator_speed_cap_mdeg_s(&d.act), 20000);
     cw(0x0F);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
