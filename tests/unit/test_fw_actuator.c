@@ -2,6 +2,7 @@
  * test_fw_actuator.c -- the actuator's rules end to end, closed loop on the
  * reference plant of each type (tests/unit/support/plant.c).
  */
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -225,6 +226,52 @@ START_TEST(test_limits_narrow_never_widen_past_seed)
 }
 END_TEST
 
+START_TEST(test_narrowed_while_disabled_outside_only_moves_back)
+{
+    setup_node(1, 50000, true);
+    fw_actuator_disable(&act);
+    /* disabled, a range that excludes where the joint is, is accepted */
+    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, -20000, 20000), FW_OK);
+    fake_hal_step(&fk, &act);
+    ck_assert(fw_actuator_limits(&act) & FW_LIMIT_OUTSIDE);
+    ck_assert_int_eq(fw_actuator_enable(&act, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(&act, 60000, fk.now_us), FW_ERR_AWAY);
+    ck_assert_int_eq(fw_actuator_set_target(&act, 0, fk.now_us), FW_OK);
+    int32_t prev = fw_actuator_reference_mdeg(&act);
+    for (unsigned k = 0; k < SEC(3); k++) {
+        fake_hal_step(&fk, &act);
+        ck_assert_int_le(fw_actuator_reference_mdeg(&act), prev);
+        prev = fw_actuator_reference_mdeg(&act);
+    }
+    ck_assert_int_le(absi(fw_actuator_position_mdeg(&act)), 10);
+    ck_assert_uint_eq(fw_actuator_limits(&act) & FW_LIMIT_OUTSIDE, 0);
+}
+END_TEST
+
+START_TEST(test_thermal_model_without_sensor)
+{
+    /* no temperature sensor: the model runs on the configured ambient */
+    fake_hal_init(&fk, 0);
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, 1);
+    cfg.thermal.tau_ms = 1000;
+    cfg.thermal.rise_dC_per_A2 = 200;
+    fake_hal_plant(&fk, cfg.type, 0);
+    fk.plant.wall_on = true;
+    fk.plant.wall_mdeg = 1000.0;
+    const fw_hal_t h = fake_hal_table(&fk, false);
+    ck_assert_int_eq(fw_actuator_init(&act, &cfg, &h, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_enable(&act, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_temperature_dC(&act), 250);
+    fw_actuator_set_target(&act, 50000, fk.now_us);
+    fake_hal_run(&fk, &act, SEC(5));
+    /* 1.5 A held: 45 degC of rise over 25 degC ambient */
+    ck_assert_int_gt(fw_actuator_winding_temp_dC(&act), 250 + 400);
+    ck_assert_int_lt(fw_actuator_winding_temp_dC(&act), 250 + 460);
+    ck_assert_int_eq(fw_actuator_faults(&act), 0);
+}
+END_TEST
+
 START_TEST(test_narrow_in_motion_refused_when_it_cannot_stop)
 {
     setup_node(1, 0, true);
@@ -432,7 +479,7 @@ START_TEST(test_over_temp_fault_latches_and_needs_cooling)
 }
 END_TEST
 
-START_TEST(test_i2r_heating_reaches_fault)
+START_TEST(test_i2r_heating_derates_before_fault)
 {
     /* the model alone (sensor at 60 degC) heats the winding under a held
      * stall current: derating must bring the current down before 80 degC */
@@ -871,6 +918,147 @@ START_TEST(test_disable_turns_output_off)
 }
 END_TEST
 
+/* ---- invariants under random commands ------------------------------------ */
+
+static uint32_t rnd_state;
+static uint32_t rnd(void)
+{
+    rnd_state = rnd_state * 1664525u + 1013904223u;
+    return rnd_state >> 8;
+}
+static int32_t rnd_range(int32_t lo, int32_t hi)
+{
+    return lo + (int32_t)(rnd() % (uint32_t)(hi - lo + 1));
+}
+
+/* Random targets, limits, caps, enables, resets, faults injected: whatever
+ * the sequence, the current sent never exceeds the effective cap (nor the
+ * type's), the reference never leaves the limits it had when inside, the
+ * output is never on with a fault latched, and every refusal is one of the
+ * enum's codes. */
+START_TEST(test_random_commands_keep_invariants)
+{
+    const uint8_t node = (uint8_t)(1 + _i % 9);
+    rnd_state = 12345u + (uint32_t)_i;
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, node);
+    const fw_type_params_t *tp = fw_config_type_params(cfg.type);
+    const int32_t start = (cfg.pos_min_mdeg / 2 + cfg.pos_max_mdeg / 2);
+    setup_node(node, start, true);
+    unsigned enabled_ticks = 0;
+    unsigned moving_ticks = 0;
+    for (unsigned k = 0; k < SEC(6); k++) {
+        const uint32_t r = rnd() % 1000u;
+        fw_err_t e = FW_OK;
+        int32_t mn;
+        int32_t mx;
+        fw_actuator_pos_limits(&act, &mn, &mx);
+        const int32_t span = mx - mn;
+        if (r < 20) {
+            e = fw_actuator_set_target(&act, rnd_range(mn - span / 4, mx + span / 4), fk.now_us);
+        } else if (r < 23) {
+            const int32_t a = rnd_range(cfg.pos_min_mdeg, cfg.pos_max_mdeg);
+            const int32_t b = rnd_range(cfg.pos_min_mdeg, cfg.pos_max_mdeg);
+            e = fw_actuator_set_pos_limits(&act, a < b ? a : b, a < b ? b : a);
+        } else if (r < 26) {
+            e = fw_actuator_set_speed_cap(&act, rnd_range(-10, tp->speed_cap_mdeg_s + 10));
+        } else if (r < 29) {
+            e = fw_actuator_set_current_cap(&act, rnd_range(-10, tp->current_cap_mA + 10));
+        } else if (r < 31) {
+            e = fw_actuator_set_accel_limit(&act, rnd_range(0, tp->accel_max_mdeg_s2 + 1));
+        } else if (r < 36) {
+            (void)fw_actuator_fault_reset(&act);
+            e = fw_actuator_enable(&act, fk.now_us);
+        } else if (r < 37) {
+            fw_actuator_disable(&act);
+        } else if (r < 40) {
+            fw_actuator_stop(&act);
+        } else if (r < 41) {
+            e = fw_actuator_zero_torque(&act);
+        } else if (r < 42) {
+            fk.temp_dC = (int16_t)rnd_range(200, 810);
+        } else if (r < 44) {
+            fk.enc_rc = (rnd() % 4u) == 0u ? FW_ERR_HAL : FW_OK;
+        } else if (r < 45) {
+            fk.plant.load_mdeg_s2 = (double)rnd_range(-2000000, 2000000) * tp->speed_cap_mdeg_s / 36000.0;
+        } else if (r < 46) {
+            e = fw_actuator_set_cmd_timeout(&act, (uint32_t)rnd_range(0, 300000), fk.now_us);
+        }
+        ck_assert_int_le(e, 0);
+        ck_assert_int_ge(e, FW_ERR_SENSOR);
+        ck_assert_str_ne(fw_err_str(e), "FW_ERR_?");
+
+        const bool inside_before = !fw_limits_outside(&act.limits, fw_actuator_reference_mdeg(&act));
+        fw_actuator_pos_limits(&act, &mn, &mx);
+        fk.max_abs_out_mA = 0;
+        fake_hal_step(&fk, &act);
+        ck_assert_int_le(fk.max_abs_out_mA, tp->current_cap_mA);
+        ck_assert_int_le(absi(fw_actuator_current_cmd_mA(&act)), fw_actuator_current_cap_mA(&act));
+        ck_assert_int_le(fw_actuator_current_cap_mA(&act), fw_actuator_derated_cap_mA(&act));
+        if (fw_actuator_faults(&act) != 0u) {
+            ck_assert(!fk.out_enabled);
+            ck_assert_int_eq(fk.out_mA, 0);
+            ck_assert(!fw_actuator_is_enabled(&act));
+        }
+        if (fw_actuator_is_enabled(&act) && inside_before) {
+            ck_assert_int_ge(fw_actuator_reference_mdeg(&act), mn);
+            ck_assert_int_le(fw_actuator_reference_mdeg(&act), mx);
+        }
+        ck_assert_int_le(absi(fw_actuator_ref_velocity_mdeg_s(&act)), tp->speed_cap_mdeg_s);
+        enabled_ticks += fw_actuator_is_enabled(&act) ? 1u : 0u;
+        moving_ticks += fw_actuator_ref_velocity_mdeg_s(&act) != 0 ? 1u : 0u;
+    }
+    /* the sequence did exercise the drive: it moved, and it refused things */
+    ck_assert_uint_gt(enabled_ticks, SEC(0.5));
+    ck_assert_uint_gt(moving_ticks, SEC(0.2));
+    ck_assert_uint_gt(fw_actuator_counters(&act)->refusals, 0);
+}
+END_TEST
+
+/* ---- broken contracts are assertions (trap) ------------------------------- */
+
+START_TEST(test_init_without_encoder_traps)
+{
+    fake_hal_init(&fk, 0);
+    fw_hal_t h = fake_hal_table(&fk, true);
+    h.encoder_read = NULL; /* a mandatory HAL function missing */
+    fw_actuator_cfg_t cfg;
+    fw_actuator_config_default(&cfg, 1);
+    (void)fw_actuator_init(&act, &cfg, &h, 0);
+}
+END_TEST
+
+START_TEST(test_null_instance_traps)
+{
+    fw_actuator_tick(NULL, 0);
+}
+END_TEST
+
+START_TEST(test_hal_call_pattern)
+{
+    /* one output_set per tick, the power stage switched only on changes,
+     * one encoder read per tick */
+    setup_node(4, 0, true);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    const unsigned set0 = fk.n_output_set;
+    const unsigned enc0 = fk.n_encoder_reads;
+    const unsigned off0 = fk.n_enable_off;
+    fw_actuator_set_target(&act, 20000, fk.now_us);
+    fake_hal_run(&fk, &act, 500);
+    ck_assert_uint_eq(fk.n_output_set - set0, 500);
+    ck_assert_uint_eq(fk.n_encoder_reads - enc0, 500);
+    ck_assert_uint_eq(fk.n_accel_reads, 500);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    ck_assert_uint_eq(fk.n_enable_off, off0);
+    fw_actuator_disable(&act);
+    ck_assert_uint_eq(fk.n_enable_off, off0 + 1);
+    fake_hal_run(&fk, &act, 100);
+    ck_assert_uint_eq(fk.n_enable_off, off0 + 1);
+    ck_assert_uint_eq(fk.n_enable_on, 1);
+    ck_assert_int_eq(fk.out_mA, 0);
+}
+END_TEST
+
 static Suite *fw_actuator_suite(void)
 {
     Suite *s = suite_create("fw_actuator");
@@ -887,6 +1075,8 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_powered_up_outside_only_moves_back);
     tcase_add_test(tc, test_limits_narrow_never_widen_past_seed);
     tcase_add_test(tc, test_narrow_in_motion_refused_when_it_cannot_stop);
+    tcase_add_test(tc, test_narrowed_while_disabled_outside_only_moves_back);
+    tcase_add_test(tc, test_thermal_model_without_sensor);
     tcase_add_test(tc, test_speed_cap_big);
     tcase_add_test(tc, test_speed_cap_small);
     tcase_add_test(tc, test_speed_cap_finger_30mm_s);
@@ -895,7 +1085,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_joint_stall_against_obstacle);
     tcase_add_test(tc, test_derating_lowers_cap);
     tcase_add_test(tc, test_over_temp_fault_latches_and_needs_cooling);
-    tcase_add_test(tc, test_i2r_heating_reaches_fault);
+    tcase_add_test(tc, test_i2r_heating_derates_before_fault);
     tcase_add_test(tc, test_thermal_params_safe_bounds);
     tcase_add_test(tc, test_following_error_faults);
     tcase_add_test(tc, test_backdriven_faults_following);
@@ -918,7 +1108,16 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_calib_save_load_round_trip);
     tcase_add_test(tc, test_nine_instances_independent);
     tcase_add_test(tc, test_disable_turns_output_off);
+    tcase_add_test(tc, test_hal_call_pattern);
     suite_add_tcase(s, tc);
+    TCase *ta = tcase_create("contracts");
+    tcase_add_test_raise_signal(ta, test_init_without_encoder_traps, SIGILL);
+    tcase_add_test_raise_signal(ta, test_null_instance_traps, SIGILL);
+    suite_add_tcase(s, ta);
+    TCase *tr = tcase_create("random");
+    tcase_set_timeout(tr, 120);
+    tcase_add_loop_test(tr, test_random_commands_keep_invariants, 0, 9);
+    suite_add_tcase(s, tr);
     return s;
 }
 
