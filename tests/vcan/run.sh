@@ -6,8 +6,8 @@
 #   tests/vcan/run.sh [OPTIONS] [--] CMD [ARGS...]
 #
 # Two routes give the bus (docs/vcan.md tells the whole story):
-#   native  the host's kernel can create a vcan: CMD runs in a network
-#           namespace of its own (unshare -n), so runs never see each other.
+#   native  the host's kernel can create a vcan: CMD runs in network and PID
+#           namespaces of its own (unshare), so runs never see each other.
 #   qemu    it cannot (no CAN in the kernel): Debian's own kernel boots under
 #           qemu (TCG) with the host's / shared read-only over 9p, loads the
 #           CAN modules and runs CMD in a chroot of the host's files.
@@ -26,18 +26,20 @@ route 224.0.0.0/4 (LCM), cwd the project's root; prints
 "@@ vcan: route=... kernel=..." first, then CMD's output; exits with CMD's status.
 
 options:
-  --timeout S     stop after S seconds in all (default 600; boot included): status 124
+  --timeout S     stop after S seconds (default 600; boot included, a first
+                  download not): status 124
   --env NAME      pass the caller's variable NAME to CMD (repeatable)
   --env NAME=VAL  set NAME=VAL for CMD (repeatable)
-  --route R       auto (default), native or qemu (also: VCAN_ROUTE=R)
+  --route R       auto (default), native or qemu (also: VCAN_FORCE_ROUTE=R)
   --keep          keep the run directory build/vcan-out/<id>/ (console log...)
   -h, --help      this text
 
 CMD gets VCAN_ROUTE, VCAN_KERNEL and VCAN_OUT (a writable directory of this run;
 with the qemu route the host's files are read-only, /tmp is a tmpfs).
-qemu route tuning: VCAN_MEM (MiB, default 1024), VCAN_SMP (default 2),
+qemu route tuning: VCAN_MEM (MiB, default 1024), VCAN_SMP (default 1),
 VCAN_BOOT_TIMEOUT (s, default 120), VCAN_KERNEL_PKG (default: what
-linux-image-amd64 depends on).
+linux-image-amd64 depends on), VCAN_DEBUG=1 (kernel messages and the guest's
+steps in build/vcan-out/<id>/console.log; with --keep). See docs/vcan.md.
 
 examples:
   tests/vcan/run.sh build/tests/test_vcan
@@ -58,12 +60,30 @@ die() {
 	exit "$RC_RUNNER"
 }
 
-now() { date +%s.%N; }
-elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
+# Time in microseconds, and a difference in seconds, without a process (the
+# wait loop below runs them several times a second).
+now() { echo "${EPOCHREALTIME//[.,]/}"; }
+elapsed() {
+	local d=$((($2 - $1) / 100000))
+	echo "$((d / 10)).$((d % 10))"
+}
+# A pause without a process: a read that times out on a pipe nobody writes.
+exec {PAUSE_FD}<> <(:)
+# (no redirection here: a trap that runs while read waits would inherit it)
+pause() { read -r -t "$1" -u "$PAUSE_FD" _; }
+# The guest's line "booted <kernel>" in the status file, or nothing.
+booted_kernel() {
+	local w k
+	[ -s "$1" ] || return 1
+	while read -r w k _; do
+		[ "$w" = booted ] && { echo "$k"; return 0; }
+	done <"$1"
+	return 1
+}
 
 # ---- arguments --------------------------------------------------------------
 TIMEOUT=600
-ROUTE=${VCAN_ROUTE:-auto}
+ROUTE=${VCAN_FORCE_ROUTE:-auto}
 KEEP=0
 ENV_NAMES=()
 ENV_SETS=()
@@ -93,8 +113,12 @@ done
 [[ $TIMEOUT =~ ^[0-9]+$ ]] && [ "$TIMEOUT" -gt 0 ] ||
 	{ echo "vcan: --timeout wants a whole number of seconds > 0, not '$TIMEOUT'" >&2; exit 2; }
 case $ROUTE in auto | native | qemu) ;; *)
-	echo "vcan: --route (or VCAN_ROUTE) is auto, native or qemu, not '$ROUTE'" >&2; exit 2 ;;
+	echo "vcan: --route (or VCAN_FORCE_ROUTE) is auto, native or qemu, not '$ROUTE'" >&2; exit 2 ;;
 esac
+for v in VCAN_MEM VCAN_SMP VCAN_BOOT_TIMEOUT; do
+	[ -z "${!v:-}" ] || [[ ${!v} =~ ^[1-9][0-9]*$ ]] ||
+		{ echo "vcan: $v wants a whole number > 0, not '${!v}'" >&2; exit 2; }
+done
 for n in "${ENV_NAMES[@]}" "${ENV_SETS[@]%%=*}"; do
 	[[ $n =~ ^[A-Za-z_][A-Za-z0-9_]*$ ]] ||
 		{ echo "vcan: --env wants NAME or NAME=VALUE, not '$n'" >&2; exit 2; }
@@ -110,16 +134,15 @@ native_possible() {
 }
 
 # The bus set-up inside the namespace (same as the qemu guest's).
-NATIVE_SETUP='set -e
-ip link set lo up
-ip route add 224.0.0.0/4 dev lo
+NATIVE_SETUP='fail() { echo "vcan: native route: $* failed" >&2; exit 125; }
+ip link set lo up || fail "ip link set lo up"
+ip route add 224.0.0.0/4 dev lo || fail "ip route add 224.0.0.0/4 dev lo"
 for i in vcan0 vcan1; do
-	ip link add dev "$i" type vcan
-	ip link set "$i" mtu 72
-	ip link set "$i" up
+	ip link add dev "$i" type vcan || fail "ip link add dev $i type vcan"
+	ip link set "$i" mtu 72 || fail "ip link set $i mtu 72"
+	ip link set "$i" up || fail "ip link set $i up"
 done
-set +e
-cd "$VCAN_ROOT" || exit 125
+cd "$VCAN_ROOT" || fail "cd $VCAN_ROOT"
 exec "$@"'
 
 run_native() {
@@ -130,14 +153,18 @@ run_native() {
 	local envs=(VCAN_ROUTE=native "VCAN_KERNEL=$(uname -r)" "VCAN_OUT=$run" "VCAN_ROOT=$ROOT")
 	[ ${#ENV_SETS[@]} -gt 0 ] && envs+=("${ENV_SETS[@]}")
 	t0=$(now)
-	timeout -k 5 "$TIMEOUT" env "${envs[@]}" unshare -n -- bash -c "$NATIVE_SETUP" vcan-native "$@" </dev/null
+	timeout -k 5 "$TIMEOUT" env "${envs[@]}" unshare --net --pid --fork --kill-child --mount-proc -- bash -c "$NATIVE_SETUP" vcan-native "$@" </dev/null
 	rc=$?
 	t1=$(now)
 	if [ "$rc" -eq 124 ]; then
 		echo "vcan: timed out after $TIMEOUT s: $1 did not finish (route native)" >&2
 	fi
 	echo "vcan: route native, whole run $(elapsed "$t0" "$t1") s" >&2
-	[ "$KEEP" -eq 1 ] && echo "vcan: run directory kept: $run" >&2 || rm -rf "$run"
+	if [ "$KEEP" -eq 1 ] || [ "$rc" -ne 0 ]; then
+		echo "vcan: run directory kept: $run" >&2
+	else
+		rm -rf "$run"
+	fi
 	exit "$rc"
 }
 
@@ -145,11 +172,11 @@ run_native() {
 # Modules, in load order: sharing the host's files (virtio, 9p), then CAN.
 MODULES=(virtio_ring virtio virtio_pci_legacy_dev virtio_pci_modern_dev virtio_pci
 	netfs fscache 9pnet 9pnet_virtio 9p
-	can can-raw can-dev vcan)
+	can can-raw can-bcm can-gw can-isotp can-dev vcan vxcan)
 # Where those modules live in the package (tar patterns).
 MODULE_DIRS=(kernel/drivers/virtio kernel/fs/netfs kernel/fs/fscache kernel/net/9p
 	kernel/fs/9p kernel/net/can kernel/drivers/net/can/vcan.ko
-	kernel/drivers/net/can/dev)
+	kernel/drivers/net/can/vxcan.ko kernel/drivers/net/can/dev)
 
 kernel_pkg_name() {
 	apt-cache depends linux-image-amd64 2>/dev/null |
@@ -177,34 +204,51 @@ extract_vmlinux() {
 	readelf -n "$out" 2>/dev/null | grep -q 'Unknown note type: (0x00000012)'
 }
 
+# Whether an unpacked kernel has every module of MODULES (the list may grow:
+# then the kernel is unpacked again from its .deb).
+has_modules() {
+	local m
+	for m in "${MODULES[@]}"; do
+		[ -f "$1/modules/$m.ko" ] || return 1
+	done
+}
+
 # Finds or fetches the kernel; sets KDIR (build/cache/vcan/kernel-<version>).
 ensure_kernel() {
-	local pkg deb tmp kver found m f
+	local pkg deb= tmp kver found kd m f
 	found=$(find "$CACHE" -maxdepth 2 -path "$CACHE/kernel-*/ready" 2>/dev/null | sort -V | tail -n 1)
 	if [ -z "${VCAN_KERNEL_PKG:-}" ] && [ -n "$found" ]; then
-		KDIR=$(dirname "$found")
-		return 0
+		kd=$(dirname "$found")
+		if has_modules "$kd"; then
+			KDIR=$kd
+			return 0
+		fi
+		# Unpacked before the module list grew: unpack its .deb again.
+		f=$(cat "$kd/package" 2>/dev/null)
+		[ -n "$f" ] && [ -f "$CACHE/$f" ] && deb=$CACHE/$f
 	fi
-	pkg=${VCAN_KERNEL_PKG:-$(kernel_pkg_name)}
-	if [ -z "$pkg" ]; then
-		# Fresh machine: the apt lists are empty.
-		[ "$(id -u)" -eq 0 ] ||
-			die "the apt lists know no linux-image-amd64; run as root: apt-get update   (then run this again)"
-		echo "vcan: apt-get update (to find Debian's kernel package)" >&2
-		apt-get update -qq >"$CACHE/apt-update.log" 2>&1 ||
-			die "apt-get update failed (log: $CACHE/apt-update.log); retry: apt-get update"
-		pkg=$(kernel_pkg_name)
-		[ -n "$pkg" ] || die "apt knows no linux-image-amd64 even after apt-get update; check /etc/apt/sources.list"
+	if [ -z "$deb" ]; then
+		pkg=${VCAN_KERNEL_PKG:-$(kernel_pkg_name)}
+		if [ -z "$pkg" ]; then
+			# Fresh machine: the apt lists are empty.
+			[ "$(id -u)" -eq 0 ] ||
+				die "the apt lists know no linux-image-amd64; run as root: apt-get update   (then run this again)"
+			echo "vcan: apt-get update (to find Debian's kernel package)" >&2
+			apt-get update -qq >"$CACHE/apt-update.log" 2>&1 ||
+				die "apt-get update failed (log: $CACHE/apt-update.log); retry: apt-get update"
+			pkg=$(kernel_pkg_name)
+			[ -n "$pkg" ] || die "apt knows no linux-image-amd64 even after apt-get update; check /etc/apt/sources.list"
+		fi
+		if [ -n "${VCAN_KERNEL_PKG:-}" ] && [ -f "$CACHE/kernel-${pkg#linux-image-}/ready" ] &&
+			has_modules "$CACHE/kernel-${pkg#linux-image-}"; then
+			KDIR=$CACHE/kernel-${pkg#linux-image-}
+			return 0
+		fi
+		deb=$(find "$CACHE" -maxdepth 1 -name "${pkg}_*.deb" 2>/dev/null | sort -V | tail -n 1)
 	fi
-	if [ -n "${VCAN_KERNEL_PKG:-}" ] && [ -f "$CACHE/kernel-${pkg#linux-image-}/ready" ]; then
-		KDIR=$CACHE/kernel-${pkg#linux-image-}
-		return 0
-	fi
-	deb=$(find "$CACHE" -maxdepth 1 -name "${pkg}_*.deb" 2>/dev/null | sort -V | tail -n 1)
 	if [ -z "$deb" ]; then
 		echo "vcan: downloading the guest kernel $pkg (once; kept in $CACHE)" >&2
 		if ! (cd "$CACHE" && apt-get download "$pkg") >"$CACHE/download.log" 2>&1; then
-			tail -n 5 "$CACHE/download.log" >&2
 			die "could not download the guest kernel $pkg (log: $CACHE/download.log).
   retry: (cd $CACHE && apt-get download $pkg)   then run this again"
 		fi
@@ -255,7 +299,8 @@ ensure_initramfs() {
 	local kver key tmp m bb
 	kver=$(cat "$KDIR/version")
 	bb=$(command -v busybox) || die "busybox not found; install busybox-static (apt-get install busybox-static)"
-	file -L "$bb" 2>/dev/null | grep -q 'statically linked' ||
+	# The initramfs has no libraries: busybox must be the static build.
+	! readelf -l "$bb" 2>/dev/null | grep -q 'program interpreter' ||
 		die "$bb is not statically linked; install busybox-static (apt-get install busybox-static)"
 	key=$( {
 		cat "$HERE/guest-init.sh"
@@ -333,32 +378,38 @@ console_tail() {
 }
 
 run_qemu() {
-	local qemu t0 tboot tend kver out_fd status rc booted=0 limit
+	local qemu t0 tprep tboot tend kver out_fd status rc booted=0 limit qrc=
 	qemu=$(command -v qemu-system-x86_64) ||
 		die "qemu-system-x86_64 not found; install it: apt-get install qemu-system-x86 (or run make deps)"
 	mkdir -p "$CACHE" "$OUTBASE" || die "cannot create $CACHE or $OUTBASE"
 	t0=$(now)
 	# One builder of the cache at a time; concurrent runs wait here.
-	exec 8>"$CACHE/.lock"
+	exec 8>>"$CACHE/.lock" || die "cannot write $CACHE/.lock (the cache must be writable)"
 	flock 8 || die "cannot lock $CACHE/.lock"
 	ensure_kernel
 	ensure_initramfs
 	flock -u 8
 	exec 8>&-
+	tprep=$(now)
 	kver=$(cat "$KDIR/version")
 	local kimg=$KDIR/vmlinuz
 	[ -s "$KDIR/vmlinux" ] && kimg=$KDIR/vmlinux
 
 	RUN=$(mktemp -d "$OUTBASE/$(date +%H%M%S).XXXXXX") || die "cannot create a run directory in $OUTBASE"
-	case $RUN in *[[:space:]]*) die "the project's path has white space ($RUN): the guest cannot use it" ;; esac
-	printf 'RUN_DIR=%s\n' "$RUN" >"$RUN/guest.conf"
+	# guest.conf is read by the guest's shell: plain path characters only.
+	[[ $RUN =~ ^[A-Za-z0-9_./+@,:=-]+$ ]] ||
+		die "the project's path ($ROOT) has characters the guest's set-up does not take (white space, quotes, \$ ...): move or link it to a plain path"
+	printf 'RUN_DIR=%s\nPROJECT_ROOT=%s\n' "$RUN" "$ROOT" >"$RUN/guest.conf"
 	write_cmd_script "$RUN" "$kver" "$@"
 	: >"$RUN/out.log"
 	: >"$RUN/status"
 	trap 'cleanup_qemu; echo "vcan: interrupted (run directory: $RUN)" >&2; exit 130' INT TERM HUP
 
-	"$qemu" -accel tcg -cpu "${VCAN_CPU:-max}" -m "${VCAN_MEM:-1024}" -smp "${VCAN_SMP:-2}" \
-		-bios /usr/share/qemu/qboot.rom -nographic -no-reboot -monitor none -serial "file:$RUN/console.log" -nic none \
+	# qboot (a minimal firmware) starts the kernel sooner than SeaBIOS.
+	local bios=()
+	[ -f /usr/share/qemu/qboot.rom ] && bios=(-bios /usr/share/qemu/qboot.rom)
+	"$qemu" -accel tcg -cpu max -m "${VCAN_MEM:-1024}" -smp "${VCAN_SMP:-1}" \
+		"${bios[@]}" -nographic -no-reboot -monitor none -serial "file:$RUN/console.log" -nic none \
 		-kernel "$kimg" -initrd "$INITRD" \
 		-append "console=ttyS0 $([ -n "${VCAN_DEBUG:-}" ] && echo "vcan.debug loglevel=7" || echo "quiet loglevel=1") panic=-1 rdinit=/init" \
 		-virtfs "local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap" \
@@ -368,46 +419,50 @@ run_qemu() {
 
 	exec {out_fd}<"$RUN/out.log"
 	local boot_limit=${VCAN_BOOT_TIMEOUT:-120}
-	limit=$(awk -v a="$t0" -v t="$TIMEOUT" 'BEGIN { printf "%.3f", a + t }')
-	local boot_deadline
-	boot_deadline=$(awk -v a="$t0" -v t="$boot_limit" 'BEGIN { printf "%.3f", a + t }')
+	limit=$((tprep + TIMEOUT * 1000000))
+	local boot_deadline=$((tprep + boot_limit * 1000000)) gk
 	local why=
 	while kill -0 "$QPID" 2>/dev/null; do
-		if [ "$booted" -eq 0 ] && grep -q '^booted ' "$RUN/status" 2>/dev/null; then
+		if [ "$booted" -eq 0 ] && gk=$(booted_kernel "$RUN/status"); then
 			booted=1
 			tboot=$(now)
-			echo "@@ vcan: route=qemu kernel=$(awk '$1 == "booted" { print $2; exit }' "$RUN/status")"
+			echo "@@ vcan: route=qemu kernel=$gk"
 		fi
 		[ "$booted" -eq 1 ] && cat <&"$out_fd"
 		local tn
 		tn=$(now)
-		if [ "$booted" -eq 0 ] && awk -v a="$tn" -v b="$boot_deadline" 'BEGIN { exit !(a > b) }'; then
+		if [ "$booted" -eq 0 ] && [ "$tn" -gt "$boot_deadline" ]; then
 			why=boot
 			break
 		fi
-		if awk -v a="$tn" -v b="$limit" 'BEGIN { exit !(a > b) }'; then
+		if [ "$tn" -gt "$limit" ]; then
 			why=timeout
 			break
 		fi
-		sleep 0.1
+		pause 0.1
 	done
 	if [ -n "$why" ]; then
 		cleanup_qemu
 	else
 		wait "$QPID"
+		qrc=$?
 		QPID=
 	fi
 	tend=$(now)
-	if [ "$booted" -eq 0 ] && grep -q '^booted ' "$RUN/status" 2>/dev/null; then
+	if [ "$booted" -eq 0 ] && gk=$(booted_kernel "$RUN/status"); then
 		booted=1
 		tboot=$tend
-		echo "@@ vcan: route=qemu kernel=$(awk '$1 == "booted" { print $2; exit }' "$RUN/status")"
+		echo "@@ vcan: route=qemu kernel=$gk"
 	fi
 	[ "$booted" -eq 1 ] && cat <&"$out_fd"
 	exec {out_fd}<&-
 	trap - INT TERM HUP
 
-	status=$(grep -m1 '^failed ' "$RUN/status" 2>/dev/null | cut -d' ' -f2-)
+	# Why the guest gave up: its status file, else its console.
+	status=$(grep -a -m1 '^failed ' "$RUN/status" 2>/dev/null | cut -d' ' -f2-)
+	[ -n "$status" ] || status=$(grep -a -m1 -o 'vcan-guest: FAILED: .*' "$RUN/console.log" 2>/dev/null |
+		sed 's/^vcan-guest: FAILED: //' | tr -d '\r')
+	[ -n "$status" ] || status=$(grep -a -m1 -o 'Kernel panic - .*' "$RUN/console.log" 2>/dev/null | tr -d '\r')
 	if [ "$booted" -eq 0 ]; then
 		if [ -n "$status" ]; then
 			echo "vcan: the guest did not boot: $status" >&2
@@ -416,7 +471,9 @@ run_qemu() {
 		elif [ "$why" = timeout ]; then
 			echo "vcan: the guest did not boot within --timeout $TIMEOUT s" >&2
 		else
-			echo "vcan: the guest stopped before it booted (qemu: $(tail -n 3 "$RUN/qemu.log" | tr '\n' ' '))" >&2
+			echo "vcan: the guest stopped before it booted (qemu exit status ${qrc:-?}; $(tail -n 3 "$RUN/qemu.log" | tr '\n' ' '))" >&2
+			[ -s "$RUN/console.log" ] ||
+				echo "  the guest's console stayed empty: the kernel did not start (memory: VCAN_MEM=${VCAN_MEM:-1024} MiB)" >&2
 		fi
 		console_tail
 		echo "vcan: run directory kept: $RUN (debugging: docs/vcan.md)" >&2
@@ -434,7 +491,7 @@ run_qemu() {
 	fi
 	rc=$(cat "$RUN/rc")
 	[[ $rc =~ ^[0-9]+$ ]] || die "the guest sent back a bad exit status '$rc' (run directory: $RUN)"
-	echo "vcan: route qemu, kernel $kver: boot $(elapsed "$t0" "$tboot") s, command $(elapsed "$tboot" "$tend") s, whole run $(elapsed "$t0" "$tend") s" >&2
+	echo "vcan: route qemu, kernel $kver: cache $(elapsed "$t0" "$tprep") s, boot $(elapsed "$tprep" "$tboot") s, command $(elapsed "$tboot" "$tend") s, whole run $(elapsed "$t0" "$tend") s" >&2
 	if [ "$KEEP" -eq 1 ] || [ "$rc" -ne 0 ]; then
 		echo "vcan: run directory kept: $RUN" >&2
 	else
