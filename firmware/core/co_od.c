@@ -168,11 +168,16 @@ size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_
 {
     if (e->offset == CO_OD_NO_RAM) {
         const char *s = co_od_strings[e->value][od->kind < CO_OD_KINDS ? od->kind : 0];
-        size_t n = s != NULL ? strlen(s) : 0;
+        if (s == NULL) {
+            return 0;
+        }
+        size_t n = strlen(s);
         if (n > cap) {
             return 0;
         }
-        memcpy(buf, s, n);
+        for (size_t i = 0; i < n; i++) {
+            buf[i] = (uint8_t)s[i];   /* a VISIBLE_STRING travels without its terminator */
+        }
         return n;
     }
     if (e->size > cap) {

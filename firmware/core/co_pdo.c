@@ -146,8 +146,8 @@ uint32_t co_pdo_check_write(co_node_t *node, const co_od_entry_t *e, uint32_t v)
     uint32_t map = (tx ? TPDO_MAP : RPDO_MAP) + n;
     if (e->sub == 0u) {
         uint32_t bits = 0;
-        for (uint8_t i = 1; i <= v; i++) {
-            uint32_t m = get(node, map, i);
+        for (uint32_t i = 1; i <= v; i++) {
+            uint32_t m = get(node, map, (uint8_t)i);
             uint32_t ab = check_map(m, tx);
             if (ab != 0u) {
                 return ab;
@@ -207,12 +207,13 @@ static void tpdo_send(co_node_t *node, unsigned n, const uint8_t *data, size_t l
 
 static void rpdo_apply(co_node_t *node, unsigned n, const uint8_t *data)
 {
-    const co_pdo_cfg_t *c = &node->rpdo[n].cfg;
-    uint32_t vals[CO_OD_PDO_MAX_ENTRIES];
+    /* A copy: the application's hook runs between the two passes. */
+    const co_pdo_cfg_t c = node->rpdo[n].cfg;
+    uint32_t vals[CO_OD_PDO_MAX_ENTRIES] = {0};
     size_t pos = 0;
     /* All or nothing: every value is checked before any is stored. */
-    for (uint8_t i = 0; i < c->n; i++) {
-        const co_od_entry_t *e = c->map[i];
+    for (uint8_t i = 0; i < c.n; i++) {
+        const co_od_entry_t *e = c.map[i];
         uint32_t v = co_od_decode(&data[pos], e->size);
         pos += e->size;
         uint32_t ab = co_od_check_range(&node->od, e, v);
@@ -225,10 +226,10 @@ static void rpdo_apply(co_node_t *node, unsigned n, const uint8_t *data)
         }
         vals[i] = v;
     }
-    for (uint8_t i = 0; i < c->n; i++) {
-        co_od_set(&node->od, c->map[i], vals[i]);
+    for (uint8_t i = 0; i < c.n; i++) {
+        co_od_set(&node->od, c.map[i], vals[i]);
         if (node->cfg.app.written != NULL) {
-            node->cfg.app.written(node->cfg.app.ctx, node, c->map[i]);
+            node->cfg.app.written(node->cfg.app.ctx, node, c.map[i]);
         }
     }
 }

@@ -1,5 +1,5 @@
 /* hal_socketcan.c -- see hal_socketcan.h. */
-#define _GNU_SOURCE
+#define _GNU_SOURCE /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): POSIX and Linux APIs */
 #include "hal_socketcan.h"
 
 #include <errno.h>
@@ -23,9 +23,9 @@ int hal_socketcan_open(hal_socketcan_t *h, const char *ifname)
     }
     struct ifreq ifr;
     memset(&ifr, 0, sizeof ifr);
-    snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", ifname);
+    (void)snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", ifname);
     if (ioctl(h->fd, SIOCGIFINDEX, &ifr) < 0) {
-        fprintf(stderr, "%s: ", ifname);
+        (void)fprintf(stderr, "%s: ", ifname);
         perror("SIOCGIFINDEX");
         close(h->fd);
         return -1;

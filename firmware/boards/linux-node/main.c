@@ -8,7 +8,7 @@
  * plant (to exercise faults from the outside). Exit status 0 after a clean
  * stop, 1 on bad arguments or when the bus cannot be opened.
  */
-#define _GNU_SOURCE
+#define _GNU_SOURCE /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): POSIX and Linux APIs */
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -30,7 +30,7 @@ static void on_usr1(int sig) { (void)sig; fault_toggle = 1; }
 
 static void usage(FILE *f, const char *prog)
 {
-    fprintf(f,
+    (void)fprintf(f,
             "Usage: %s --bus socketcan:IFNAME --id N [options]\n"
             "\n"
             "One JACO2 actuator node: the firmware core with its CANopen (CiA 301 + 402)\n"
@@ -83,21 +83,21 @@ int main(int argc, char **argv)
         case 'i':
             id = strtol(optarg, &end, 10);
             if (*optarg == '\0' || *end != '\0' || id < 1 || id > 9) {
-                fprintf(stderr, "%s: bad node ID '%s' (1-9)\n", argv[0], optarg);
+                (void)fprintf(stderr, "%s: bad node ID '%s' (1-9)\n", argv[0], optarg);
                 return 1;
             }
             break;
         case 'p':
             pos_deg = strtod(optarg, &end);
             if (*optarg == '\0' || *end != '\0' || !isfinite(pos_deg)) {
-                fprintf(stderr, "%s: bad position '%s'\n", argv[0], optarg);
+                (void)fprintf(stderr, "%s: bad position '%s'\n", argv[0], optarg);
                 return 1;
             }
             break;
         case 't':
             tick_us = strtol(optarg, &end, 10);
             if (*optarg == '\0' || *end != '\0' || tick_us < 100 || tick_us > 100000) {
-                fprintf(stderr, "%s: bad tick '%s' (100-100000 us)\n", argv[0], optarg);
+                (void)fprintf(stderr, "%s: bad tick '%s' (100-100000 us)\n", argv[0], optarg);
                 return 1;
             }
             break;
@@ -107,17 +107,17 @@ int main(int argc, char **argv)
         }
     }
     if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", argv[0], argv[optind]);
+        (void)fprintf(stderr, "%s: unexpected argument '%s'\n", argv[0], argv[optind]);
         usage(stderr, argv[0]);
         return 1;
     }
     if (bus == NULL || id < 0) {
-        fprintf(stderr, "%s: --bus and --id are required\n", argv[0]);
+        (void)fprintf(stderr, "%s: --bus and --id are required\n", argv[0]);
         usage(stderr, argv[0]);
         return 1;
     }
     if (strncmp(bus, "socketcan:", 10) != 0 || bus[10] == '\0') {
-        fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME)\n", argv[0], bus);
+        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME)\n", argv[0], bus);
         return 1;
     }
     if (isnan(pos_deg)) {
@@ -143,12 +143,12 @@ int main(int argc, char **argv)
 
     static co_402_t node;   /* one instance, owned here */
     if (co_402_init(&node, (uint8_t)id, &hal, mono_us()) != CO_OK) {
-        fprintf(stderr, "%s: node %ld could not start\n", argv[0], id);
+        (void)fprintf(stderr, "%s: node %ld could not start\n", argv[0], id);
         hal_socketcan_close(&can);
         return 1;
     }
     if (verbose) {
-        fprintf(stderr, "jaco2-node %ld on %s: %s\n", id, bus + 10,
+        (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", id, bus + 10,
                 co_402_state_name(co_402_state(&node)));
     }
     struct timespec next;
@@ -159,7 +159,7 @@ int main(int argc, char **argv)
             fault_toggle = 0;
             plant.encoder_fail = !plant.encoder_fail;
             if (verbose) {
-                fprintf(stderr, "jaco2-node %ld: encoder %s\n", id,
+                (void)fprintf(stderr, "jaco2-node %ld: encoder %s\n", id,
                         plant.encoder_fail ? "failing" : "back");
             }
         }
@@ -167,7 +167,7 @@ int main(int argc, char **argv)
         co_402_tick(&node, mono_us());
         if (verbose && co_402_state(&node) != last) {
             last = co_402_state(&node);
-            fprintf(stderr, "jaco2-node %ld: %s\n", id, co_402_state_name(last));
+            (void)fprintf(stderr, "jaco2-node %ld: %s\n", id, co_402_state_name(last));
         }
         next.tv_nsec += tick_us * 1000;
         while (next.tv_nsec >= 1000000000L) {
@@ -180,7 +180,7 @@ int main(int argc, char **argv)
     fw_actuator_disable(&node.act);
     hal_socketcan_close(&can);
     if (verbose) {
-        fprintf(stderr, "jaco2-node %ld: stopped (tx failed %u, rx ignored %u)\n", id,
+        (void)fprintf(stderr, "jaco2-node %ld: stopped (tx failed %u, rx ignored %u)\n", id,
                 node.node.cnt.tx_failed, node.node.cnt.rx_ignored);
     }
     return 0;
