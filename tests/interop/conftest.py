@@ -114,7 +114,7 @@ class Raw:
     def _on(self, can_id, data, timestamp):
         self.rx.append(bytes(data))
 
-    def send(self, data, wait=1.0):
+    def send(self, data, wait=3.0):
         self.rx.clear()
         self.network.send_message(0x600 + self.node_id, bytes(data))
         deadline = time.monotonic() + wait

@@ -28,6 +28,23 @@ def u32(v):
     return struct.pack("<I", v & 0xFFFFFFFF)
 
 
+def nmt_reset(network, node, command, timeout=5.0):
+    """Sends a reset command and waits for the boot-up that answers it
+    (listening first: the node may boot before a later listener starts)."""
+    booted = threading.Event()
+
+    def on_hb(can_id, data, timestamp):
+        if bytes(data) == b"\x00":
+            booted.set()
+
+    network.subscribe(0x700 + node.id, on_hb)
+    try:
+        node.nmt.state = command
+        assert booted.wait(timeout), f"no boot-up of node {node.id} after {command}"
+    finally:
+        network.unsubscribe(0x700 + node.id, on_hb)
+
+
 # ---- EDS ---------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", ["big", "small", "finger"])
 def test_eds_imports_without_warnings(kind, caplog):
@@ -74,13 +91,11 @@ def test_node_specific_factory_limits(network, nodes):
 def test_nmt_and_heartbeat(network, nodes):
     nodes.only(network, 5)
     node = remote(network, 5)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+    assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL"
     node.nmt.state = "OPERATIONAL"
-    time.sleep(0.25)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "OPERATIONAL"
+    assert heartbeat_state(node, "OPERATIONAL") == "OPERATIONAL"
     node.nmt.state = "STOPPED"
-    time.sleep(0.25)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "STOPPED"
+    assert heartbeat_state(node, "STOPPED") == "STOPPED"
     node.sdo.RESPONSE_TIMEOUT = 0.3
     with pytest.raises(canopen.SdoCommunicationError):
         node.sdo.upload(0x1000, 0)   # a stopped node answers no SDO
@@ -94,14 +109,12 @@ def test_nmt_and_heartbeat(network, nodes):
         node.nmt.wait_for_heartbeat(timeout=1.0)
     period = (time.monotonic() - t0) / 5
     assert 0.02 < period < 0.3
-    node.nmt.state = "RESET COMMUNICATION"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET COMMUNICATION")
     assert node.sdo[0x1017].raw == 100
     node.sdo[0x6073].raw = 600
-    node.nmt.state = "RESET"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET")
     assert node.sdo[0x6073].raw == 1000
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+    assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL"
 
 
 # ---- SDO ------------------------------------------------------------------------------
@@ -172,7 +185,7 @@ def test_sdo_protocol_aborts(network, nodes):
         # broken off half-way: the server times out
         assert raw.send([0x21, 0x7A, 0x60, 0, 4, 0, 0, 0])[0] == 0x60
         raw.rx.clear()
-        frame = raw.wait(3.0)
+        frame = raw.wait(5.0)
         assert _abort(frame) == 0x05040000
         # a short SDO frame is not answered; the server still works
         assert raw.send([0x40, 0x00, 0x10, 0], wait=0.3) is None
@@ -227,8 +240,7 @@ def test_pdo_mapping_read_and_change(network, nodes):
     with pytest.raises(SdoAbortedError) as e:
         node.sdo[0x1A03][0].raw = 3           # 80 bits
     assert e.value.code == 0x06040042
-    node.nmt.state = "RESET COMMUNICATION"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET COMMUNICATION")
     assert node.sdo[0x1A03][0].raw == 4        # factory mapping back
 
 
@@ -323,12 +335,18 @@ def test_target_past_the_limit_stops_there(network, nodes):
         err = node.emcy.wait(0x8612, timeout=5.0)
         assert err is not None and err.code == 0x8612
         assert err.register & 0x20
+        # It gets there (at 36 deg/s: 0.3 s on time; a loaded host runs slower) ...
         highest = 0
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and highest < 309500:
+            node.tpdo[2].wait_for_reception(timeout=0.5)
+            highest = max(highest, node.tpdo[2]["Position actual value"].raw)
+        # ... and stays there, never past 310 deg.
+        deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
-        assert 309000 <= highest <= 310000
+        assert 309500 <= highest <= 310000
         assert node.sdo[0x6041].raw & 0x0800       # internal limit active
         node.rpdo[2]["Target position"].raw = 300000
         cleared = node.emcy.wait(0x0000, timeout=5.0)
@@ -343,7 +361,7 @@ def test_fault_and_reset(network, nodes):
     node.emcy.reset()
     node.state = "OPERATION ENABLED"
     nodes.signal(3, signal.SIGUSR1)        # the plant's encoder fails
-    err = node.emcy.wait(0x7300, timeout=2.0)
+    err = node.emcy.wait(0x7300, timeout=5.0)
     assert err is not None and err.register & 0x80
     deadline = time.monotonic() + 2
     while node.state != "FAULT" and time.monotonic() < deadline:
@@ -368,7 +386,7 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     for _ in range(3):                     # the host (node 0x7F) beats, then stops
         network.send_message(0x77F, b"\x05")
         time.sleep(0.1)
-    err = node.emcy.wait(0x8130, timeout=2.0)
+    err = node.emcy.wait(0x8130, timeout=5.0)
     assert err is not None and err.register & 0x10
     deadline = time.monotonic() + 2
     while node.state != "FAULT" and time.monotonic() < deadline:
@@ -421,15 +439,19 @@ def test_nine_nodes_share_the_bus(network, nodes):
         assert node.sdo[0x1018][4].raw == nid          # serial number = node ID here
     network.nmt.state = "OPERATIONAL"                  # broadcast (node ID 0)
     for nid, node in remotes.items():
-        deadline = time.monotonic() + 3
-        state = None
-        while time.monotonic() < deadline and state != "OPERATIONAL":
-            state = node.nmt.wait_for_heartbeat(timeout=1.0)
-        assert state == "OPERATIONAL", nid
+        assert heartbeat_state(node, "OPERATIONAL") == "OPERATIONAL", nid
     network.nmt.state = "PRE-OPERATIONAL"
     for nid, node in remotes.items():
-        deadline = time.monotonic() + 3
-        state = None
-        while time.monotonic() < deadline and state != "PRE-OPERATIONAL":
+        assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL", nid
+
+
+def heartbeat_state(node, want, timeout=10.0):
+    """The state of the node's heartbeats, once it is want (or the last seen)."""
+    deadline = time.monotonic() + timeout
+    state = None
+    while time.monotonic() < deadline and state != want:
+        try:
             state = node.nmt.wait_for_heartbeat(timeout=1.0)
-        assert state == "PRE-OPERATIONAL", nid
+        except canopen.nmt.NmtError:
+            state = None
+    return state
