@@ -263,7 +263,7 @@ def eds_var(s, kind):
 
 
 # ---- docs ----------------------------------------------------------------------
-def fmt_default(s):
+def fmt_default(o, s):
     vals = []
     for k in od.KINDS:
         v = kind_value(s["default"], k)
@@ -271,7 +271,7 @@ def fmt_default(s):
             vals.append(f"0x{v.offset:X} + node ID" if v.offset else "node ID")
         elif isinstance(v, str):
             vals.append(f'"{v}"')
-        elif s["type"] == od.UNSIGNED32 and v > 0xFFFF:
+        elif s["type"] == od.UNSIGNED32 and v > 0xFFFF and o["index"] < 0x2000:
             vals.append(f"0x{v:08X}")
         else:
             vals.append(str(v))
@@ -293,7 +293,7 @@ def gen_doc(path):
             his = "/".join(str(hi[k]) for k in od.KINDS) if isinstance(hi, dict) else str(hi)
             meaning = (meaning + "; " if meaning else "") + f"range {s['low']} ... {his}"
         rows.append(f"| 0x{o['index']:04X}:{s['sub']} | {name} | {TYPES[s['type']][2]} | "
-                    f"{s['access']} | {'yes' if s['pdo'] else ''} | {fmt_default(s)} | {meaning} |")
+                    f"{s['access']} | {'yes' if s['pdo'] else ''} | {fmt_default(o, s)} | {meaning} |")
     nd = ["| Node | Index:sub | Factory value |", "|---|---|---|"]
     for (n, i, s), v in sorted(od.NODE_DEFAULTS.items()):
         nd.append(f"| {n} | 0x{i:04X}:{s} | {v} |")
