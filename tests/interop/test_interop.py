@@ -145,7 +145,6 @@ ABORTS = [
     ("value range", "dl", 0x1003, 0, b"\x02", 0x06090030),
     ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", 10000001), 0x06090031),
     ("min not below max", "dl", 0x607D, 1, struct.pack("<i", 10000000), 0x06090036),
-    ("torque zero without sensor", "dl", 0x2030, 0, b"\x01", 0x08000020),
 ]
 
 
@@ -341,12 +340,14 @@ def test_target_past_the_limit_stops_there(network, nodes):
         while time.monotonic() < deadline and highest < 309500:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
-        # ... and stays there, never past 310 deg.
+        # ... and stays there: the demand never past 310 deg, the position
+        # within the core's 20 mdeg of it (docs/firmware.md).
         deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
-        assert 309500 <= highest <= 310000
+        assert 309500 <= highest <= 310020
+        assert node.sdo[0x6062].raw == 310000
         assert node.sdo[0x6041].raw & 0x0800       # internal limit active
         node.rpdo[2]["Target position"].raw = 300000
         cleared = node.emcy.wait(0x0000, timeout=5.0)
@@ -423,6 +424,25 @@ def test_profile_position_move(network, nodes):
     assert abs(node.sdo[0x6064].raw - (start - 6000)) <= 500
     node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
     assert node.sdo[0x6061].raw == 8
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_torque_zero_refused_unless_still(network, nodes):
+    nodes.only(network, 1)                        # joint 1: any position is a zero pose
+    node = drive(network, 1)
+    node.state = "OPERATION ENABLED"
+    time.sleep(0.5)
+    node.sdo[0x2030].raw = 1                      # still: accepted
+    start = node.sdo[0x6064].raw
+    node.sdo[0x6060].raw = 1
+    node.sdo[0x607A].raw = start + 20000
+    node.controlword = 0x1F
+    time.sleep(0.2)
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x2030].raw = 1                  # moving: refused
+    assert e.value.code == 0x08000022
+    node.controlword = 0x0F
     node.state = "SWITCH ON DISABLED"
     node.nmt.state = "PRE-OPERATIONAL"
 

@@ -52,6 +52,7 @@ static fw_err_t p_enc(void *ctx, int32_t *v)
     *v = (int32_t)p->pos_mdeg;
     return FW_OK;
 }
+static fw_err_t p_torque(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA * 10; return FW_OK; }
 static fw_err_t p_cur(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA; return FW_OK; }
 static void p_out(void *ctx, int32_t mA) { ((plant_t *)ctx)->cmd_mA = mA; }
 static void p_en(void *ctx, bool on) { ((plant_t *)ctx)->on = on; }
@@ -59,14 +60,19 @@ static void p_en(void *ctx, bool on) { ((plant_t *)ctx)->on = on; }
 static void run_ms(uint32_t ms)
 {
     for (uint32_t i = 0; i < ms; i++) {
-        float dt = 0.001f;
+        /* The core's reference plant: dv/dt = k i - v / 0.2 s, sub-stepped. */
+        float h = 0.0001f;
         float i_mA = pl.on ? (float)pl.cmd_mA : 0.0f;
-        pl.vel_mdeg_s += pl.acc_per_mA * i_mA * dt - pl.vel_mdeg_s * 2.0f * dt;
-        pl.pos_mdeg += pl.vel_mdeg_s * dt;
+        for (int k = 0; k < 10; k++) {
+            pl.vel_mdeg_s += (pl.acc_per_mA * i_mA - pl.vel_mdeg_s * 5.0f) * h;
+            pl.pos_mdeg += pl.vel_mdeg_s * h;
+        }
         now += 1000;
         co_402_tick(&d, now);
     }
 }
+
+static bool with_torque;
 
 static void start(uint8_t id, float pos_mdeg)
 {
@@ -75,7 +81,8 @@ static void start(uint8_t id, float pos_mdeg)
     pl.acc_per_mA = id <= 3 ? 1000.0f : (id <= 6 ? 1500.0f : 300000.0f);
     now = 1000;
     fw_hal_t hal = {.ctx = &pl, .can_send = p_send, .can_receive = p_recv, .encoder_read = p_enc,
-                    .current_read = p_cur, .output_set = p_out, .output_enable = p_en};
+                    .current_read = p_cur, .output_set = p_out, .output_enable = p_en,
+                    .torque_read = with_torque ? p_torque : NULL};
     ck_assert_int_eq(co_402_init(&d, id, &hal, now), CO_OK);
     run_ms(2);
 }
@@ -247,13 +254,17 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     put(0x80, 0, NULL);
     run_ms(1);
     ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), tgt);
-    int32_t maxpos = 0;
-    for (int i = 0; i < 100; i++) {
-        run_ms(10);
-        int32_t p = (int32_t)d.node.od.ram.x6064_00;
+    int32_t maxpos = 0, maxref = 0;
+    for (int i = 0; i < 1000; i++) {
+        run_ms(1);
+        int32_t p = (int32_t)d.node.od.ram.x6064_00, r = (int32_t)d.node.od.ram.x6062_00;
         maxpos = p > maxpos ? p : maxpos;
+        maxref = r > maxref ? r : maxref;
     }
-    ck_assert_int_le(maxpos, 310000);
+    /* The core's contract (docs/firmware.md): the reference never passes the
+     * limit, the actual position stays within 20 mdeg of it. */
+    ck_assert_int_le(maxref, 310000);
+    ck_assert_int_le(maxpos, 310000 + 20);
     ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 309000);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);   /* clipped: not reached */
@@ -548,6 +559,30 @@ START_TEST(heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword)
 }
 END_TEST
 
+
+START_TEST(torque_zero_only_when_still_and_at_the_pose)
+{
+    with_torque = true;
+    start(1, 180000.0f);                            /* joint 1: any position */
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(300);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), 0);   /* still: zeroed */
+    to_enabled();
+    run_ms(300);
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 200000, 4), 0);
+    run_ms(100);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), CO_SDO_AB_DEVICE_STATE);   /* moving */
+    start(2, 200000.0f);                            /* joint 2, away from 180 deg */
+    run_ms(300);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), CO_SDO_AB_DEVICE_STATE);   /* not at the pose */
+    start(2, 180000.0f);
+    run_ms(300);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), 0);
+    with_torque = false;
+}
+END_TEST
+
 static Suite *co_402_suite(void)
 {
     Suite *s = suite_create("co_402");
@@ -569,6 +604,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, every_core_fault_has_its_emcy);
     tcase_add_test(t, speed_cap_and_stall_limits_report);
     tcase_add_test(t, random_frames_keep_the_invariants);
+    tcase_add_test(t, torque_zero_only_when_still_and_at_the_pose);
     tcase_add_test(t, heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword);
     suite_add_tcase(s, t);
     return s;

@@ -122,6 +122,12 @@ static fw_err_t current_read(void *ctx, int32_t *mA)
     return FW_OK;
 }
 
+static fw_err_t torque_read(void *ctx, int32_t *mNm)
+{
+    *mNm = plant_torque_mNm(((hal_socketcan_t *)ctx)->plant);
+    return FW_OK;
+}
+
 static void output_set(void *ctx, int32_t mA) { ((hal_socketcan_t *)ctx)->plant->cmd_mA = mA; }
 static void output_enable(void *ctx, bool on) { ((hal_socketcan_t *)ctx)->plant->on = on; }
 
@@ -134,6 +140,7 @@ void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant)
     hal->can_receive = can_receive;
     hal->encoder_read = encoder_read;
     hal->current_read = current_read;
+    hal->torque_read = torque_read;
     hal->output_set = output_set;
     hal->output_enable = output_enable;
 }
