@@ -4,6 +4,8 @@
 
 #include "co_internal.h"
 
+_Static_assert(CO_OD_MAX_STRING <= CO_CFG_SDO_BUF, "CO_CFG_SDO_BUF must hold the longest string");
+
 /* Command specifiers (bits 5-7 of byte 0). */
 #define CCS_DL_SEGMENT   0u
 #define CCS_DL_INITIATE  1u

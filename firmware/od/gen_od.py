@@ -79,6 +79,14 @@ def default_bits(s, kind):
 
 
 # ---- C ----------------------------------------------------------------------
+def max_string():
+    n = 0
+    for o, s in entries():
+        if s["type"] == od.VISIBLE_STRING:
+            n = max([n] + [len(kind_value(s["default"], k)) for k in od.KINDS])
+    return n
+
+
 def gen_c(outdir):
     ents = entries()
     lines = [f"/* {BANNER}. */",
@@ -89,7 +97,8 @@ def gen_c(outdir):
              f"#define CO_OD_PDO_MAX_ENTRIES  {od.PDO_MAX_ENTRIES}u",
              f"#define CO_OD_HB_CONSUMERS     {od.HB_CONSUMERS}u",
              f"#define CO_OD_ERROR_HISTORY    {od.ERROR_HISTORY}u",
-             f"#define CO_OD_N_NODE_DEFAULTS  {len(od.NODE_DEFAULTS)}u", ""]
+             f"#define CO_OD_N_NODE_DEFAULTS  {len(od.NODE_DEFAULTS)}u",
+             f"#define CO_OD_MAX_STRING       {max_string()}u  /* longest string value, bytes */", ""]
     lines.append("/* Actuator kinds (index of the per-kind defaults). */")
     for i, k in enumerate(od.KINDS):
         lines.append(f"#define CO_OD_KIND_{k.upper():<8} {i}u")
