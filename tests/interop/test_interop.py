@@ -286,9 +286,13 @@ def drive(network, nid):
 
 
 @pytest.mark.parametrize("nid", range(1, 10))
-def test_base_node_402_enable_and_back(network, nodes, nid):
+def test_base_node_402_enable_and_back(network, nodes, nid, caplog):
     nodes.only(network, nid)
+    caplog.set_level(logging.WARNING, logger="canopen")
     node = drive(network, nid)
+    # The default PDOs carry what BaseNode402 looks for (controlword and mode
+    # in an RPDO, statusword and mode display in a TPDO): it warns of nothing.
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
     assert node.state == "SWITCH ON DISABLED"
     assert node.is_op_mode_supported("CYCLIC SYNCHRONOUS POSITION")
     assert node.is_op_mode_supported("PROFILED POSITION")
