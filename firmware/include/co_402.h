@@ -14,8 +14,9 @@
  *
  * What the objects mean (units: docs/protocol.md, generated with the object
  * dictionary):
- *   0x6040/0x6041  CiA 402 state machine; fault reset on the rising edge of
- *                  bit 7. Statusword bit 10 target reached, 11 internal limit
+ *   0x6040/0x6041  CiA 402 state machine; a command acts when the controlword
+ *                  is received (SDO or RPDO); fault reset on the rising edge
+ *                  of bit 7. Statusword bit 10 target reached, 11 internal limit
  *                  active (any limit of the core: position, speed, current,
  *                  stall, derating, command timeout, outside the range),
  *                  12 (CSP: following the target; PP: set-point acknowledge),
@@ -23,7 +24,7 @@
  *   0x6060/0x6061  1 profile position (new set-point on the rising edge of
  *                  bit 4, bit 6 relative, bit 8 halt; speed 0x6081 capped by
  *                  0x6080), 8 cyclic synchronous position (every write of
- *                  0x607A is a new target).
+ *                  0x607A is a new target); 0 written means no mode change.
  *   0x605A         quick stop: 0 output off; 1, 2 stop, then switch on
  *                  disabled; 5, 6 stop and stay in quick stop active.
  *   0x605E         fault reaction for faults that leave the output on (heart-
