@@ -103,12 +103,15 @@ def test_nmt_and_heartbeat(network, nodes):
     node.sdo.MAX_RETRIES = 1
     node.nmt.state = "PRE-OPERATIONAL"
     time.sleep(0.25)
-    node.sdo[0x1017].raw = 50
+    # 300 ms, three times the default (100 ms), so that a loaded host's
+    # latency cannot pass the old period off as the new one
+    node.sdo[0x1017].raw = 300
+    node.nmt.wait_for_heartbeat(timeout=2.0)
     t0 = time.monotonic()
     for _ in range(5):
-        node.nmt.wait_for_heartbeat(timeout=1.0)
+        node.nmt.wait_for_heartbeat(timeout=2.0)
     period = (time.monotonic() - t0) / 5
-    assert 0.02 < period < 0.3
+    assert 0.2 < period < 0.6
     nmt_reset(network, node, "RESET COMMUNICATION")
     assert node.sdo[0x1017].raw == 100
     node.sdo[0x6073].raw = 600
@@ -219,7 +222,7 @@ def test_pdo_mapping_read_and_change(network, nodes):
     node.nmt.state = "OPERATIONAL"
     network.sync.transmit()
     network.sync.transmit()
-    assert node.tpdo[4].wait_for_reception(timeout=1.0) is not None
+    assert node.tpdo[4].wait_for_reception(timeout=5.0) is not None
     assert node.tpdo[4]["Position actual value"].raw == 0
     # The standard checks.
     with pytest.raises(SdoAbortedError) as e:
@@ -321,7 +324,7 @@ def test_csp_move_under_sync(network, nodes):
             if abs(pos - target) < 200:
                 break
         assert abs(pos - target) < 500, (start, pos, target)
-        assert node.tpdo[3].wait_for_reception(timeout=1.0) is not None   # current, torque, temperature
+        assert node.tpdo[3].wait_for_reception(timeout=5.0) is not None   # current, torque, temperature
         assert 0 < node.tpdo[3]["Temperature"].raw < 800   # 0.1 degC, below 80 degC
         assert node.tpdo[3]["Derated current cap"].raw == 1000
     node.state = "SWITCH ON DISABLED"
