@@ -1,0 +1,78 @@
+/*
+ * fake_bus.h -- an in-memory bus with a simulated clock, for tests.
+ *
+ * The master under test sends through send(); every frame is logged and
+ * handed to each attached FakePeer (a scripted node), which may answer with
+ * inject(). receive() returns injected frames in order; when none is waiting it
+ * advances the simulated clock (to the timeout, or to the next wake-up a peer
+ * asked for, whichever is first) and lets the peers run. Time only moves inside
+ * receive() and advance(), so a test is deterministic and runs in no real time.
+ *
+ * Capacities are fixed: the receive queue holds kRxCap frames (inject beyond
+ * it counts an overflow), the log keeps the last kLogCap frames sent.
+ */
+#ifndef JACO2_CANOPEN_FAKE_BUS_H
+#define JACO2_CANOPEN_FAKE_BUS_H
+
+#include "bus.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace jaco2::canopen {
+
+class FakeBus;
+
+class FakePeer {
+public:
+    virtual ~FakePeer() = default;
+    /* A frame the master sent. */
+    virtual void on_frame(FakeBus &bus, const can_frame &f) = 0;
+    /* The clock reached now_us (called at every advance). */
+    virtual void on_time(FakeBus &bus, int64_t now_us) = 0;
+    /* The next time this peer wants on_time(), or INT64_MAX. */
+    virtual int64_t next_wake_us() const = 0;
+};
+
+class FakeBus final : public Bus, public Clock {
+public:
+    static constexpr size_t kRxCap = 1024;
+    static constexpr size_t kLogCap = 8192;
+    static constexpr size_t kMaxPeers = 16;
+
+    BusStatus send(const can_frame &f) override;
+    BusStatus receive(can_frame &f, int64_t timeout_us) override;
+    int fd() const override { return -1; }
+    int64_t now_us() override { return now_; }
+
+    bool attach(FakePeer &p);
+    /* A frame from the bus to the master (a peer's answer, or a test's). */
+    void inject(const can_frame &f);
+    /* Moves the clock forward, letting peers run. */
+    void advance(int64_t dt_us);
+
+    /* Frames the master sent, oldest first (the last kLogCap). */
+    size_t sent_count() const { return sent_total_ < kLogCap ? sent_total_ : kLogCap; }
+    const can_frame &sent(size_t i) const;
+    size_t sent_total() const { return sent_total_; }
+    void clear_log() { sent_total_ = 0; }
+    size_t rx_overflows() const { return rx_overflow_; }
+    /* When set, send() answers this status and drops the frame. */
+    void fail_sends(BusStatus s) { fail_ = s; }
+
+private:
+    void run_peers_until(int64_t t);
+    std::array<can_frame, kRxCap> rx_{};
+    size_t rx_head_ = 0, rx_len_ = 0, rx_overflow_ = 0;
+    std::array<can_frame, kLogCap> log_{};
+    size_t sent_total_ = 0;
+    std::array<FakePeer *, kMaxPeers> peers_{};
+    size_t npeers_ = 0;
+    int64_t now_ = 0;
+    BusStatus fail_ = BusStatus::ok;
+};
+
+}  // namespace jaco2::canopen
+
+#endif

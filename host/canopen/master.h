@@ -1,0 +1,293 @@
+/*
+ * master.h -- the CANopen master of the JACO2 arm (CiA 301 + CiA 402).
+ *
+ * One Master drives up to kMaxNodes nodes on one Bus: NMT master, boot-up
+ * detection, SDO client (sdo_client.h), heartbeat consumer per node and
+ * heartbeat producer (node ID 0x7F, watched by the nodes' 0x1016), EMCY
+ * consumer, SYNC producer, PDO configuration over SDO, RPDO encoding and TPDO
+ * decoding per the mapping the master configured itself (master_pdo_set()),
+ * the CiA 402 state machine of every drive, and the reaction to a lost node or
+ * a fault: a quick stop of every other drive, reported as an Event.
+ *
+ * Threading: single-threaded. Everything happens inside pump*() (and the SDO
+ * calls, which pump while they wait): frames are dispatched, timers run (SYNC
+ * cycle, heartbeat producer, heartbeat consumers). Time comes from the Clock.
+ *
+ * Memory: the Master holds fixed-size arrays only; nothing is allocated after
+ * construction, and nothing in the SYNC cycle allocates.
+ */
+#ifndef JACO2_CANOPEN_MASTER_H
+#define JACO2_CANOPEN_MASTER_H
+
+#include "bus.h"
+#include "protocol.h"
+#include "sdo_client.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace jaco2::canopen {
+
+constexpr size_t kMaxNodes = 9;
+constexpr size_t kPdoMaxEntries = 8;
+constexpr size_t kEventQueue = 64;
+constexpr size_t kTextLen = 200;
+
+enum class NodeKind : uint8_t { big_joint, small_joint, finger };
+/* The seed's assignment: nodes 1-3 big joints, 4-6 small joints, 7-9 fingers. */
+NodeKind node_kind(uint8_t node_id);
+const char *node_kind_text(NodeKind k);
+
+struct PdoEntry {
+    uint16_t index;
+    uint8_t sub;
+    uint8_t bits;
+};
+
+struct PdoDef {
+    bool enabled;
+    uint8_t ttype;   /* 1..240: every n-th SYNC (TPDO) / applied on SYNC (RPDO) */
+    uint8_t count;
+    std::array<PdoEntry, kPdoMaxEntries> e;
+};
+
+/* What the master maps on every node (docs/host.md, "PDO mapping"). */
+struct PdoSet {
+    std::array<PdoDef, 4> rpdo;
+    std::array<PdoDef, 4> tpdo;
+};
+const PdoSet &master_pdo_set();
+
+enum class EventType : uint8_t {
+    bootup,          /* a node sent its boot-up message */
+    node_lost,       /* heartbeat consumer timeout */
+    node_back,       /* a heartbeat after a loss */
+    emcy,            /* an EMCY message (code, error register) */
+    fault,           /* a drive went to fault */
+    quick_stop,      /* the master quick-stopped the other drives */
+    drive_enabled,   /* a drive reached operation enabled */
+    bringup_ok,
+    bringup_failed,
+    refused,         /* a request the master would not carry out */
+    info,            /* progress of a procedure (torque zero, ...) */
+};
+const char *event_type_text(EventType t);
+
+struct Event {
+    int64_t time_us;
+    EventType type;
+    uint8_t node;            /* 0 when the event concerns no single node */
+    uint16_t code;           /* EMCY / error code, 0 if none */
+    uint8_t error_register;
+    char text[kTextLen];     /* one line, human-readable, says which node and why */
+};
+
+/* What the master knows of one node. Positions in 0.001 deg, velocities in
+ * 0.001 deg/s, currents per mille of 0x6075, torque per mille of 0x6076,
+ * temperature 0.1 degC, accelerations mm/s^2 (issue 4 units). */
+struct NodeState {
+    uint8_t id = 0;
+    NodeKind kind = NodeKind::big_joint;
+    /* CiA 301 */
+    bool present = false;          /* boot-up, heartbeat or SDO answer seen */
+    bool lost = false;
+    bool booted = false;           /* boot-up message seen since last reset */
+    NmtState nmt = NmtState::unknown;
+    int64_t last_heartbeat_us = 0;
+    uint32_t device_type = 0, vendor_id = 0, product_code = 0, revision = 0, serial = 0;
+    bool pdo_configured = false;
+    Emcy last_emcy{};
+    uint32_t emcy_count = 0;
+    /* limits read from the node (0x607D, 0x6080) */
+    int32_t limit_min_mdeg = 0, limit_max_mdeg = 0;
+    uint32_t max_speed_rpm = 0;
+    bool limits_read = false;
+    /* state from the TPDOs */
+    bool have_state = false;       /* a TPDO carrying the statusword arrived */
+    uint16_t statusword = 0;
+    int8_t mode_display = 0;
+    int32_t position_mdeg = 0;
+    int32_t velocity_mdeg_s = 0;
+    int16_t current_permille = 0;
+    int16_t torque_permille = 0;
+    int16_t temperature_dC = 0;
+    uint16_t derated_cap_permille = 0;
+    uint16_t error_code = 0;
+    uint8_t error_register = 0;
+    std::array<int16_t, 3> accel_mm_s2{};
+    uint32_t tpdo_count = 0;
+    int64_t last_tpdo_us = 0;
+    DriveState drive = DriveState::not_ready;
+    /* command */
+    uint16_t controlword = 0;
+    int32_t target_mdeg = 0;
+    bool want_enabled = false;
+    bool quick_stopped = false;
+    uint8_t fault_resets = 0;
+};
+
+struct MasterConfig {
+    std::array<uint8_t, kMaxNodes> ids{{1, 2, 3, 4, 5, 6, 7, 8, 9}};
+    size_t count = 9;
+    int64_t sync_period_us = 10000;         /* 100 Hz */
+    uint16_t node_heartbeat_ms = 100;       /* written to each node's 0x1017 */
+    int64_t heartbeat_timeout_us = 350000;  /* node lost after this much silence */
+    uint16_t host_heartbeat_ms = 100;       /* the master's own heartbeat (0x77F) */
+    uint16_t node_watch_host_ms = 500;      /* written to each node's 0x1016 sub 1 */
+    int64_t sdo_timeout_us = 200000;
+    int64_t bootup_timeout_us = 2000000;    /* wait for boot-ups at bring-up */
+    int64_t enable_timeout_us = 2000000;    /* CiA 402 state machine to operation enabled */
+    bool probe_with_reset_comm = true;      /* NMT reset communication first */
+    uint32_t expected_device_type = kDeviceTypeServo402;
+    bool check_identity = true;
+    uint32_t expected_vendor_id = 0x00000000;
+    std::array<uint32_t, 3> expected_product{{1, 2, 3}};  /* per NodeKind */
+    uint8_t max_fault_resets = 3;
+};
+
+struct MasterStats {
+    uint32_t frames_rx = 0, frames_tx = 0, tx_errors = 0;
+    uint32_t unknown_frames = 0;     /* a COB-ID the master does not handle */
+    uint32_t pdo_short = 0;          /* a TPDO shorter than its mapping */
+    uint32_t pdo_unconfigured = 0;   /* a TPDO from a node the master did not map */
+    uint32_t sync_sent = 0;
+    uint32_t cycles_late = 0;        /* a SYNC more than one period late */
+    int64_t max_sync_lateness_us = 0;
+    uint64_t bits_tx = 0, bits_rx = 0;  /* estimated on-wire bits (bus load) */
+    uint32_t events_dropped = 0;
+};
+
+class Master;
+
+/* Called at every SYNC, before the RPDOs go out: the place to set targets.
+ * It must not call SDO services or pump (it runs inside pump). */
+class CycleHook {
+public:
+    virtual ~CycleHook() = default;
+    virtual void on_cycle(Master &m, int64_t now_us) = 0;
+};
+
+class Master final : public SdoTransport {
+public:
+    Master(Bus &bus, Clock &clock, const MasterConfig &cfg = MasterConfig{});
+
+    const MasterConfig &config() const { return cfg_; }
+    Clock &clock() { return clock_; }
+    SdoClient &sdo() { return sdo_; }
+    const MasterStats &stats() const { return stats_; }
+
+    /* ---- nodes ---- */
+    size_t node_count() const { return cfg_.count; }
+    NodeState &node_at(size_t i) { return nodes_[i]; }
+    const NodeState &node_at(size_t i) const { return nodes_[i]; }
+    NodeState *find(uint8_t id);
+    int index_of(uint8_t id) const;
+
+    /* ---- CiA 301 services ---- */
+    BusStatus nmt(NmtCommand cmd, uint8_t node);   /* node 0: all */
+    BusStatus send(const can_frame &f);
+    /* Receives and dispatches frames and runs the timers until the clock reaches
+     * now + duration_us. */
+    void pump(int64_t duration_us);
+    void pump_until(int64_t deadline_us);
+    void set_heartbeat_producer(bool on) { hb_producer_on_ = on; }
+
+    /* ---- PDO ---- */
+    /* Writes master_pdo_set() into the node over SDO (the node must be in
+     * pre-operational). The order per PDO: COB-ID with bit 31 (disabled),
+     * transmission type, mapping count 0, each mapping entry, mapping count,
+     * COB-ID without bit 31. Unused PDOs are left disabled. */
+    bool configure_pdos(uint8_t node, char *err, size_t cap);
+    /* Encodes RPDO n (1..4) of node index i from its command; false if unmapped. */
+    bool encode_rpdo(size_t i, unsigned n, can_frame &f) const;
+
+    /* ---- SYNC cycle ---- */
+    void start_cycle();
+    void stop_cycle() { cycling_ = false; }
+    bool cycling() const { return cycling_; }
+    void set_cycle_hook(CycleHook *h) { hook_ = h; }
+
+    /* ---- drives ---- */
+    /* Sets the CSP target of node index i (0.001 deg). Only honoured while the
+     * drive is operation enabled and the arm is not halted. */
+    void set_target(size_t i, int32_t target_mdeg);
+    bool all_enabled() const;
+    /* Quick stop of every drive but cause_node (0: all), with a reason. */
+    void quick_stop_all(uint8_t cause_node, const char *why);
+    bool halted() const { return halted_; }
+    const char *halt_reason() const { return halt_reason_; }
+    /* Monitor lost nodes and faults (set by bring_up when the arm runs). */
+    bool armed() const { return armed_; }
+
+    /* ---- bring-up (docs/host.md) ---- */
+    /* Boot-up or probe, device type and identity checks, heartbeat and PDO
+     * configuration, NMT start, SYNC cycle, every drive to operation enabled in
+     * CSP with its target set to its actual position first. On failure returns
+     * false with the reason in err, and leaves no drive enabled. */
+    bool bring_up(char *err, size_t cap);
+    /* Takes every drive to operation enabled (the cycle must run). */
+    bool enable_drives(int64_t timeout_us, char *err, size_t cap);
+
+    /* ---- events ---- */
+    bool pop_event(Event &e);
+    size_t events_pending() const { return ev_len_; }
+    void set_event_sink(void (*fn)(const Event &, void *), void *user)
+    {
+        sink_ = fn;
+        sink_user_ = user;
+    }
+    void post(EventType t, uint8_t node, uint16_t code, uint8_t reg, const char *fmt, ...)
+        __attribute__((format(printf, 6, 7)));
+
+    /* ---- SdoTransport ---- */
+    BusStatus sdo_send(const can_frame &f) override { return send(f); }
+    bool sdo_wait(uint8_t node, can_frame &out, int64_t timeout_us) override;
+
+private:
+    void dispatch(const can_frame &f, int64_t now);
+    void on_heartbeat(NodeState &n, uint8_t state, int64_t now);
+    void on_emcy(NodeState &n, const Emcy &e);
+    void on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now);
+    void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
+    void run_timers(int64_t now);
+    void do_cycle(int64_t now);
+    void step_drive(NodeState &n);
+    void pump_core(int64_t deadline_us, const bool *stop);
+    bool probe_nodes(char *err, size_t cap);
+    bool check_node(NodeState &n, char *err, size_t cap);
+    bool configure_node(NodeState &n, char *err, size_t cap);
+    bool sdo_check(const SdoResult &r, uint8_t node, uint16_t index, uint8_t sub, bool upload,
+                   char *err, size_t cap);
+
+    Bus &bus_;
+    Clock &clock_;
+    MasterConfig cfg_;
+    SdoClient sdo_;
+    std::array<NodeState, kMaxNodes> nodes_{};
+    MasterStats stats_{};
+
+    bool hb_producer_on_ = true;
+    int64_t next_hb_us_ = 0;
+    bool cycling_ = false;
+    int64_t next_sync_us_ = 0;
+    CycleHook *hook_ = nullptr;
+
+    bool armed_ = false;
+    bool halted_ = false;
+    char halt_reason_[kTextLen] = {};
+
+    /* the SDO answer being waited for */
+    uint8_t sdo_node_ = 0;
+    bool sdo_got_ = false;
+    can_frame sdo_frame_{};
+
+    std::array<Event, kEventQueue> ev_{};
+    size_t ev_head_ = 0, ev_len_ = 0;
+    void (*sink_)(const Event &, void *) = nullptr;
+    void *sink_user_ = nullptr;
+};
+
+}  // namespace jaco2::canopen
+
+#endif

@@ -1,0 +1,27 @@
+# host/canopen: the CANopen master library (C++17) and its Check suites
+# tests/host/test_master_*.cpp (scripted fake nodes in tests/host/support/).
+MASTER_SRC   := $(wildcard host/canopen/*.cpp)
+MASTER_OBJ   := $(patsubst host/canopen/%.cpp,$(OBJ)/host/canopen/%.o,$(MASTER_SRC))
+MASTER_LIB   := $(BUILD)/lib/libjaco2master.a
+MASTER_HDR   := $(wildcard host/canopen/*.h)
+MASTER_TSRC  := $(wildcard tests/host/test_master_*.cpp)
+MASTER_TSUP  := $(wildcard tests/host/support/*.cpp)
+MASTER_THDR  := $(wildcard tests/host/support/*.h)
+MASTER_TESTS := $(patsubst tests/host/%.cpp,$(TBIN)/%,$(MASTER_TSRC))
+
+ALL_TARGETS += $(MASTER_LIB)
+UNIT_TESTS  += $(MASTER_TESTS)
+
+$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) -Ihost -c $< -o $@
+
+$(MASTER_LIB): $(MASTER_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	ar rcs $@ $^
+
+$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) tests/unit/unit.h
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -Itests/unit -Itests/host/support $< \
+	  $(MASTER_TSUP) $(MASTER_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
