@@ -36,6 +36,7 @@ BusStatus FakeBus::send(const can_frame &f)
 {
     if (fail_ != BusStatus::ok) return fail_;
     log_[sent_total_ % kLogCap] = f;
+    log_t_[sent_total_ % kLogCap] = now_;
     sent_total_++;
     for (size_t i = 0; i < npeers_; i++) peers_[i]->on_frame(*this, f);
     return BusStatus::ok;
@@ -45,6 +46,12 @@ const can_frame &FakeBus::sent(size_t i) const
 {
     size_t first = sent_total_ < kLogCap ? 0 : sent_total_ - kLogCap;
     return log_[(first + i) % kLogCap];
+}
+
+int64_t FakeBus::sent_time_us(size_t i) const
+{
+    size_t first = sent_total_ < kLogCap ? 0 : sent_total_ - kLogCap;
+    return log_t_[(first + i) % kLogCap];
 }
 
 void FakeBus::inject(const can_frame &f)

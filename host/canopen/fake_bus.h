@@ -55,6 +55,8 @@ public:
     /* Frames the master sent, oldest first (the last kLogCap). */
     size_t sent_count() const { return sent_total_ < kLogCap ? sent_total_ : kLogCap; }
     const can_frame &sent(size_t i) const;
+    /* The simulated time at which sent(i) was sent. */
+    int64_t sent_time_us(size_t i) const;
     size_t sent_total() const { return sent_total_; }
     void clear_log() { sent_total_ = 0; }
     size_t rx_overflows() const { return rx_overflow_; }
@@ -66,6 +68,7 @@ private:
     std::array<can_frame, kRxCap> rx_{};
     size_t rx_head_ = 0, rx_len_ = 0, rx_overflow_ = 0;
     std::array<can_frame, kLogCap> log_{};
+    std::array<int64_t, kLogCap> log_t_{};
     size_t sent_total_ = 0;
     std::array<FakePeer *, kMaxPeers> peers_{};
     size_t npeers_ = 0;
