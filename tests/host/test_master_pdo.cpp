@@ -1,0 +1,213 @@
+/* test_master_pdo.cpp -- PDO configuration over SDO (the exact writes, in
+ * order), RPDO encoding and TPDO decoding per the master's own mapping. */
+#include "rig.h"
+#include "unit.h"
+
+#include "canopen/protocol.h"
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+using namespace jaco2::canopen;
+using fake::Rig;
+using fake::SdoWrite;
+
+namespace {
+
+struct W {
+    uint16_t index;
+    uint8_t sub;
+    uint32_t value;
+};
+
+/* The sequence docs/host.md promises, written out by hand for node n. */
+std::vector<W> expected_writes(uint8_t n)
+{
+    std::vector<W> w;
+    auto pdo = [&](uint16_t comm, uint16_t map, uint32_t cob, uint8_t tt,
+                   std::vector<uint32_t> entries) {
+        w.push_back({comm, 1, cob | 0x80000000u});
+        if (entries.empty()) return;
+        w.push_back({comm, 2, tt});
+        w.push_back({map, 0, 0});
+        for (size_t k = 0; k < entries.size(); k++)
+            w.push_back({map, static_cast<uint8_t>(k + 1), entries[k]});
+        w.push_back({map, 0, static_cast<uint32_t>(entries.size())});
+        w.push_back({comm, 1, cob});
+    };
+    pdo(0x1400, 0x1600, 0x200u + n, 1, {0x60400010, 0x607A0020});
+    pdo(0x1401, 0x1601, 0x300u + n, 1, {});
+    pdo(0x1402, 0x1602, 0x400u + n, 1, {});
+    pdo(0x1403, 0x1603, 0x500u + n, 1, {});
+    pdo(0x1800, 0x1A00, 0x40000180u + n, 1, {0x60410010, 0x60610008, 0x60640020});
+    pdo(0x1801, 0x1A01, 0x40000280u + n, 1, {0x606C0020, 0x60780010, 0x60770010});
+    pdo(0x1802, 0x1A02, 0x40000380u + n, 10, {0x20100010, 0x20110010, 0x603F0010, 0x10010008});
+    pdo(0x1803, 0x1A03, 0x40000480u + n, 10, {0x20200110, 0x20200210, 0x20200310});
+    return w;
+}
+
+}  // namespace
+
+START_TEST(configuration_writes_in_order)
+{
+    Rig r({5});
+    char err[256] = {};
+    ck_assert_msg(r.m().configure_pdos(5, err, sizeof err), "%s", err);
+    const auto want = expected_writes(5);
+    const auto &got = r.node(5).writes;
+    ck_assert_uint_eq(got.size(), want.size());
+    for (size_t i = 0; i < want.size(); i++) {
+        ck_assert_msg(got[i].index == want[i].index && got[i].sub == want[i].sub &&
+                          got[i].value == want[i].value,
+                      "write %zu: got 0x%04X:%02X = 0x%08X, want 0x%04X:%02X = 0x%08X", i,
+                      got[i].index, got[i].sub, got[i].value, want[i].index, want[i].sub,
+                      want[i].value);
+    }
+    ck_assert(r.m().find(5)->pdo_configured);
+}
+END_TEST
+
+START_TEST(configuration_failure_names_the_object)
+{
+    Rig r({4});
+    /* the node lacks mapping sub-index 3 of TPDO1 */
+    r.node(4).obj(0x1A00, 3)->writable = false;
+    char err[256] = {};
+    ck_assert(!r.m().configure_pdos(4, err, sizeof err));
+    ck_assert_str_eq(err, "node 4 0x1A00:03 download: aborted by the node: 0x06010002 "
+                          "Attempt to write a read only object");
+    ck_assert(!r.m().find(4)->pdo_configured);
+    ck_assert(!r.m().configure_pdos(42, err, sizeof err));
+    ck_assert_str_eq(err, "node 42 is not one of the master's nodes");
+}
+END_TEST
+
+START_TEST(tpdos_are_decoded_per_the_mapping)
+{
+    Rig r({1});
+    char err[256] = {};
+    r.m().pump(10000);
+    ck_assert(r.m().configure_pdos(1, err, sizeof err));
+    fake::FakeNode &n = r.node(1);
+    n.position_mdeg = -123456;
+    n.set(0x606C, 0, static_cast<uint32_t>(-7000));
+    n.set(0x6078, 0, static_cast<uint32_t>(-250) & 0xFFFF);
+    n.set(0x6077, 0, 42);
+    n.set(0x2010, 0, static_cast<uint32_t>(-55) & 0xFFFF);
+    n.set(0x2011, 0, 800);
+    n.set(0x2020, 3, static_cast<uint32_t>(-9810) & 0xFFFF);
+    n.set(0x1001, 0, 0x08);
+    n.drive = DriveState::switched_on;
+    r.m().nmt(NmtCommand::start, 1);
+    /* the fake node recomputes velocity from motion at each SYNC: keep still */
+    r.m().start_cycle();
+    r.m().pump(100000);   /* 10 SYNCs: TPDO3/4 once */
+    const NodeState *s = r.m().find(1);
+    ck_assert(s->have_state);
+    ck_assert_int_eq(s->position_mdeg, -123456);
+    /* the master does not want this drive enabled: disable voltage took it
+     * from switched on to switch on disabled, and the TPDO said so */
+    ck_assert_int_eq(s->statusword & 0x4F, 0x40);
+    ck_assert(s->drive == DriveState::switch_on_disabled);
+    ck_assert_int_eq(s->mode_display, 8);
+    ck_assert_int_eq(s->current_permille, -250);
+    ck_assert_int_eq(s->torque_permille, 42);
+    ck_assert_int_eq(s->temperature_dC, -55);
+    ck_assert_uint_eq(s->derated_cap_permille, 800);
+    ck_assert_int_eq(s->accel_mm_s2[0], 10);
+    ck_assert_int_eq(s->accel_mm_s2[1], -20);
+    ck_assert_int_eq(s->accel_mm_s2[2], -9810);
+    ck_assert_uint_eq(s->error_register, 0x08);
+    /* TPDO1+2 every SYNC, 3+4 every 10th */
+    ck_assert_uint_ge(s->tpdo_count, 2 * 9 + 2);
+    ck_assert_uint_eq(r.m().stats().pdo_short, 0);
+}
+END_TEST
+
+START_TEST(short_tpdo_is_counted_not_used)
+{
+    Rig r({2});
+    char err[256] = {};
+    ck_assert(r.m().configure_pdos(2, err, sizeof err));
+    can_frame f{};
+    f.can_id = 0x182;
+    f.can_dlc = 5;   /* the mapping needs 7 */
+    f.data[0] = 0x27;
+    r.bus.inject(f);
+    r.m().pump(1000);
+    ck_assert_uint_eq(r.m().stats().pdo_short, 1);
+    ck_assert(!r.m().find(2)->have_state);
+    /* a TPDO before the master mapped the node is not trusted either */
+    Rig r2({2});
+    f.can_dlc = 7;
+    r2.bus.inject(f);
+    r2.m().pump(1000);
+    ck_assert_uint_eq(r2.m().stats().pdo_unconfigured, 1);
+    ck_assert(!r2.m().find(2)->have_state);
+}
+END_TEST
+
+START_TEST(rpdo_encoding)
+{
+    Rig r({3});
+    NodeState &n = *r.m().find(3);
+    n.controlword = 0x000F;
+    n.target_mdeg = -2;
+    can_frame f{};
+    ck_assert(r.m().encode_rpdo(0, 1, f));
+    ck_assert_uint_eq(f.can_id, 0x203);
+    ck_assert_uint_eq(f.can_dlc, 6);
+    const uint8_t want[6] = {0x0F, 0x00, 0xFE, 0xFF, 0xFF, 0xFF};
+    ck_assert_mem_eq(f.data, want, 6);
+    ck_assert(!r.m().encode_rpdo(0, 2, f));   /* RPDO2 unused */
+    ck_assert(!r.m().encode_rpdo(0, 5, f));
+}
+END_TEST
+
+START_TEST(cycle_sends_rpdos_then_sync)
+{
+    Rig r({1, 2});
+    char err[256] = {};
+    r.m().pump(10000);
+    ck_assert(r.m().configure_pdos(1, err, sizeof err));
+    ck_assert(r.m().configure_pdos(2, err, sizeof err));
+    r.m().nmt(NmtCommand::start, 0);
+    r.m().start_cycle();
+    r.m().pump(300000);
+    r.bus.clear_log();
+    r.m().pump(50000);
+    /* per cycle: RPDO 0x201, RPDO 0x202, SYNC (state known, so RPDOs flow) */
+    std::vector<uint32_t> ids;
+    for (size_t i = 0; i < r.bus.sent_count(); i++) {
+        uint32_t id = r.bus.sent(i).can_id;
+        if (id == 0x201 || id == 0x202 || id == 0x080) ids.push_back(id);
+    }
+    ck_assert_uint_ge(ids.size(), 12);
+    for (size_t i = 0; i + 2 < ids.size(); i += 3) {
+        ck_assert_uint_eq(ids[i], 0x201);
+        ck_assert_uint_eq(ids[i + 1], 0x202);
+        ck_assert_uint_eq(ids[i + 2], 0x080);
+    }
+    /* nothing enabled yet: the controlword says disable voltage, the target
+     * follows the actual position */
+    ck_assert_uint_eq(r.m().find(1)->controlword, 0x0000);
+    ck_assert_int_eq(r.m().find(1)->target_mdeg, r.node(1).position_mdeg);
+}
+END_TEST
+
+static Suite *master_pdo_suite(void)
+{
+    Suite *s = suite_create("master_pdo");
+    TCase *tc = tcase_create("pdo");
+    tcase_add_test(tc, configuration_writes_in_order);
+    tcase_add_test(tc, configuration_failure_names_the_object);
+    tcase_add_test(tc, tpdos_are_decoded_per_the_mapping);
+    tcase_add_test(tc, short_tpdo_is_counted_not_used);
+    tcase_add_test(tc, rpdo_encoding);
+    tcase_add_test(tc, cycle_sends_rpdos_then_sync);
+    suite_add_tcase(s, tc);
+    return s;
+}
+
+UNIT_MAIN(master_pdo_suite)
