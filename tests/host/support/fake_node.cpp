@@ -56,7 +56,10 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
         }
     }
     pending_boot_ = boot_now;
-    if (!boot_now) nmt = NmtState::preop;   /* already running when the host starts */
+    if (!boot_now) {   /* already running when the host starts: heartbeats only */
+        nmt = NmtState::preop;
+        next_hb_ = 1000;
+    }
 }
 
 Obj *FakeNode::obj(uint16_t index, uint8_t sub)
