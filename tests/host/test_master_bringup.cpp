@@ -67,7 +67,9 @@ START_TEST(restart_of_the_host_never_moves_an_actuator)
     pos = 100000;
     for (auto &n : r.nodes) {
         ck_assert(!n->targets.empty());
-        for (int32_t t : n->targets) ck_assert_int_eq(t, pos);   /* never anything else */
+        size_t other = 0;
+        for (int32_t t : n->targets) other += t != pos;   /* never anything else */
+        ck_assert_uint_eq(other, 0);
         ck_assert_int_eq(n->position_mdeg, pos);
         pos += 11111;
     }
