@@ -3,6 +3,8 @@
 MASTER_SRC   := $(wildcard host/canopen/*.cpp)
 MASTER_OBJ   := $(patsubst host/canopen/%.cpp,$(OBJ)/host/canopen/%.o,$(MASTER_SRC))
 MASTER_LIB   := $(BUILD)/lib/libjaco2master.a
+# sim/bus/rules.mk builds it (included after this file, so named here).
+MASTER_SIMBUS := $(BUILD)/lib/libsimbus.a
 MASTER_HDR   := $(wildcard host/canopen/*.h)
 MASTER_TSRC  := $(wildcard tests/host/test_master_*.cpp)
 MASTER_TSUP  := $(wildcard tests/host/support/*.cpp)
@@ -12,16 +14,24 @@ MASTER_TESTS := $(patsubst tests/host/%.cpp,$(TBIN)/%,$(MASTER_TSRC))
 ALL_TARGETS += $(MASTER_LIB)
 UNIT_TESTS  += $(MASTER_TESTS)
 
-$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR)
+$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR) sim/bus/canbus.h
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) -Ihost -c $< -o $@
+	$(CXX) $(CXXFLAGS_HOST) -Ihost -Isim/bus -c $< -o $@
 
 $(MASTER_LIB): $(MASTER_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
 	ar rcs $@ $^
 
-$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) tests/unit/unit.h
+$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_SIMBUS) tests/unit/unit.h
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -Itests/unit -Itests/host/support $< \
-	  $(MASTER_TSUP) $(MASTER_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	  $(MASTER_TSUP) $(MASTER_LIB) $(MASTER_SIMBUS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
+# A small command-line entry point of the master (bring-up, moves, status,
+# torque zero) on any bus; the same code is callable as master_cli().
+MASTER_DEMO := $(BIN)/jaco2-master-demo
+ALL_TARGETS += $(MASTER_DEMO)
+$(MASTER_DEMO): host/canopen/tools/master_demo_main.cpp $(MASTER_LIB) $(MASTER_SIMBUS) $(MASTER_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) -Ihost $< $(MASTER_LIB) $(MASTER_SIMBUS) $(LDFLAGS_SAN) -o $@

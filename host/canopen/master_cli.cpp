@@ -1,0 +1,260 @@
+/* master_cli.cpp -- bring-up, moves, status and torque zero from the command line. */
+#include "master_cli.h"
+
+#include "arm.h"
+#include "canbus_bus.h"
+#include "master.h"
+
+#include <getopt.h>
+
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace jaco2::canopen {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+void usage(const char *prog)
+{
+    std::fprintf(stderr,
+                 "Usage: %s [options] COMMAND [ARGS]\n"
+                 "\n"
+                 "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
+                 "device type and identity checks, heartbeats, PDOs, CiA 402 to operation\n"
+                 "enabled in CSP), runs the SYNC cycle, then carries out COMMAND.\n"
+                 "Events and results are JSON lines on stdout.\n"
+                 "\n"
+                 "Commands:\n"
+                 "  up                    bring up and hold (until --hold runs out or Ctrl-C)\n"
+                 "  status                bring up, print every node's state, stop\n"
+                 "  move Q1 Q2 Q3 Q4 Q5 Q6   move the joints to these angles (deg)\n"
+                 "  joint N DEG           move joint N (1-6) or finger N (7-9) to DEG\n"
+                 "  reset                 joints to the reset position (180 deg)\n"
+                 "  fingers open|close\n"
+                 "  zero-torque           the torque-sensor zero procedure\n"
+                 "\n"
+                 "Options:\n"
+                 "  -b, --bus SPEC        socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
+                 "  -r, --rate HZ         SYNC rate (default 100)\n"
+                 "  -n, --nodes N         nodes 1..N (default 9)\n"
+                 "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
+                 "                        (default 0; `up` holds until Ctrl-C when not given)\n"
+                 "  -h, --help            this text\n"
+                 "\n"
+                 "Examples:\n"
+                 "  %s --bus socketcan:vcan0 up\n"
+                 "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
+                 "  %s joint 2 120 --hold 1\n",
+                 prog, prog, prog, prog);
+}
+
+void json_string(const char *s)
+{
+    std::putchar('"');
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\') std::printf("\\%c", *s);
+        else if (static_cast<unsigned char>(*s) < 0x20) std::printf("\\u%04x", *s);
+        else std::putchar(*s);
+    }
+    std::putchar('"');
+}
+
+void print_event(const Event &e, void *)
+{
+    std::printf("{\"utime\": %lld, \"event\": \"%s\", \"node\": %u, \"code\": %u, "
+                "\"error_register\": %u, \"text\": ",
+                static_cast<long long>(e.time_us), event_type_text(e.type), e.node, e.code,
+                e.error_register);
+    json_string(e.text);
+    std::printf("}\n");
+    std::fflush(stdout);
+}
+
+void print_status(const Master &m)
+{
+    std::printf("{\"status\": [");
+    for (size_t i = 0; i < m.node_count(); i++) {
+        const NodeState &n = m.node_at(i);
+        std::printf("%s{\"node\": %u, \"nmt\": \"%s\", \"drive\": \"%s\", \"statusword\": %u, "
+                    "\"mode\": %d, \"position_deg\": %.3f, \"velocity_deg_s\": %.3f, "
+                    "\"current_permille\": %d, \"torque_permille\": %d, \"temperature_C\": %.1f, "
+                    "\"derated_cap_permille\": %u, \"error_code\": %u, \"lost\": %s}",
+                    i ? ", " : "", n.id, nmt_state_text(n.nmt), drive_state_text(n.drive),
+                    n.statusword, n.mode_display, n.position_mdeg / 1000.0,
+                    n.velocity_mdeg_s / 1000.0, n.current_permille, n.torque_permille,
+                    n.temperature_dC / 10.0, n.derated_cap_permille, n.error_code,
+                    n.lost ? "true" : "false");
+    }
+    const MasterStats &s = m.stats();
+    std::printf("], \"sync_sent\": %u, \"frames_rx\": %u, \"frames_tx\": %u, \"cycles_late\": %u, "
+                "\"max_sync_lateness_us\": %lld, \"halted\": %s}\n",
+                s.sync_sent, s.frames_rx, s.frames_tx, s.cycles_late,
+                static_cast<long long>(s.max_sync_lateness_us), m.halted() ? "true" : "false");
+    std::fflush(stdout);
+}
+
+bool parse_double(const char *s, double &v)
+{
+    char *end = nullptr;
+    errno = 0;
+    v = std::strtod(s, &end);
+    return errno == 0 && end != s && *end == '\0' && std::isfinite(v);
+}
+
+/* Keeps the cycle running for sec seconds (sec < 0: until a signal). */
+void hold(Master &m, double sec)
+{
+    const int64_t end = sec < 0 ? INT64_MAX : m.clock().now_us() + static_cast<int64_t>(sec * 1e6);
+    while (!g_stop && m.clock().now_us() < end) m.pump(100000);
+}
+
+}  // namespace
+
+int master_cli(int argc, char **argv)
+{
+    const char *prog = argc > 0 ? argv[0] : "jaco2-master-demo";
+    const char *bus_spec = "socketcan:vcan0";
+    double rate = 100, hold_s = NAN;
+    long nodes = 9;
+    static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
+                                  {"rate", required_argument, nullptr, 'r'},
+                                  {"nodes", required_argument, nullptr, 'n'},
+                                  {"hold", required_argument, nullptr, 'H'},
+                                  {"help", no_argument, nullptr, 'h'},
+                                  {nullptr, 0, nullptr, 0}};
+    optind = 1;
+    int c;
+    while ((c = getopt_long(argc, argv, "+b:r:n:H:h", opts, nullptr)) != -1) {
+        double v = 0;
+        switch (c) {
+        case 'b': bus_spec = optarg; break;
+        case 'r':
+            if (!parse_double(optarg, v) || v < 1 || v > 1000) {
+                std::fprintf(stderr, "%s: --rate %s: expected 1..1000 Hz\n", prog, optarg);
+                return 1;
+            }
+            rate = v;
+            break;
+        case 'n':
+            if (!parse_double(optarg, v) || v < 1 || v > 9 || v != std::floor(v)) {
+                std::fprintf(stderr, "%s: --nodes %s: expected 1..9\n", prog, optarg);
+                return 1;
+            }
+            nodes = static_cast<long>(v);
+            break;
+        case 'H':
+            if (!parse_double(optarg, v) || v < 0) {
+                std::fprintf(stderr, "%s: --hold %s: expected seconds >= 0\n", prog, optarg);
+                return 1;
+            }
+            hold_s = v;
+            break;
+        case 'h': usage(prog); return 0;
+        default: usage(prog); return 1;
+        }
+    }
+    if (optind >= argc) {
+        usage(prog);
+        return 1;
+    }
+    const char *cmd = argv[optind];
+    char **args = argv + optind + 1;
+    const int nargs = argc - optind - 1;
+    /* Check the command's arguments before touching the bus. */
+    double q[6] = {};
+    double joint_deg = 0;
+    long joint_id = 0;
+    bool close = false;
+    if (!std::strcmp(cmd, "move")) {
+        if (nargs != 6) {
+            std::fprintf(stderr, "%s: move needs six angles in degrees\n", prog);
+            return 1;
+        }
+        for (int i = 0; i < 6; i++)
+            if (!parse_double(args[i], q[i])) {
+                std::fprintf(stderr, "%s: move: '%s' is not an angle\n", prog, args[i]);
+                return 1;
+            }
+    } else if (!std::strcmp(cmd, "joint")) {
+        double id = 0;
+        if (nargs != 2 || !parse_double(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
+            !parse_double(args[1], joint_deg)) {
+            std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees\n", prog);
+            return 1;
+        }
+        joint_id = static_cast<long>(id);
+    } else if (!std::strcmp(cmd, "fingers")) {
+        if (nargs != 1 || (std::strcmp(args[0], "open") && std::strcmp(args[0], "close"))) {
+            std::fprintf(stderr, "%s: fingers needs open or close\n", prog);
+            return 1;
+        }
+        close = !std::strcmp(args[0], "close");
+    } else if (std::strcmp(cmd, "up") && std::strcmp(cmd, "status") && std::strcmp(cmd, "reset") &&
+               std::strcmp(cmd, "zero-torque")) {
+        std::fprintf(stderr, "%s: unknown command '%s'\n", prog, cmd);
+        usage(prog);
+        return 1;
+    } else if (nargs != 0) {
+        std::fprintf(stderr, "%s: %s takes no arguments\n", prog, cmd);
+        return 1;
+    }
+
+    char err[kTextLen * 2] = {};
+    CanbusBus bus;
+    if (!bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err);
+        return 2;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    SteadyClock clock;
+    MasterConfig cfg;
+    cfg.count = static_cast<size_t>(nodes);
+    cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
+    Master m(bus, clock, cfg);
+    m.set_event_sink(print_event, nullptr);
+    jaco2::motion::Arm arm(m);
+    int rc = 0;
+    if (!m.bring_up(err, sizeof err)) {
+        std::fprintf(stderr, "%s: bring-up failed: %s\n", prog, err);
+        return 2;
+    }
+    bool ok = true;
+    if (!std::strcmp(cmd, "move")) {
+        jaco2::motion::Targets g = arm.commanded();
+        for (size_t i = 0; i < 6 && i < m.node_count(); i++) g[i] = q[i] * 1000.0;
+        ok = arm.move_to(g, err, sizeof err) && arm.wait_done(600000000, err, sizeof err);
+    } else if (!std::strcmp(cmd, "joint")) {
+        ok = arm.move_axis_deg(static_cast<uint8_t>(joint_id), joint_deg, err, sizeof err) &&
+             arm.wait_done(600000000, err, sizeof err);
+    } else if (!std::strcmp(cmd, "reset")) {
+        ok = arm.reset_position(err, sizeof err) && arm.wait_done(600000000, err, sizeof err);
+    } else if (!std::strcmp(cmd, "fingers")) {
+        ok = arm.fingers(close, err, sizeof err) && arm.wait_done(60000000, err, sizeof err);
+    } else if (!std::strcmp(cmd, "zero-torque")) {
+        jaco2::motion::TorqueZeroReport rep;
+        ok = arm.zero_torque(rep);
+        if (!ok) std::snprintf(err, sizeof err, "%.380s", rep.text);
+    }
+    if (!ok) {
+        std::fprintf(stderr, "%s: %s\n", prog, err);
+        rc = 2;
+    }
+    if (!std::strcmp(cmd, "up")) hold(m, std::isnan(hold_s) ? -1.0 : hold_s);
+    else if (!std::isnan(hold_s)) hold(m, hold_s);
+    print_status(m);
+    if (m.halted() && rc == 0) rc = 2;
+    /* Leave the drives stopped, not enabled without a master. */
+    if (!m.halted()) m.quick_stop_all(0, "host exiting");
+    m.pump(3 * cfg.sync_period_us);
+    return rc;
+}
+
+}  // namespace jaco2::canopen
