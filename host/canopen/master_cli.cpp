@@ -24,7 +24,7 @@ void on_signal(int) { g_stop = 1; }
 void usage(const char *prog)
 {
     std::fprintf(stderr,
-                 "Usage: %s [options] COMMAND [ARGS]\n"
+                 "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n"
                  "\n"
                  "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
                  "device type and identity checks, heartbeats, PDOs, CiA 402 to operation\n"
@@ -51,7 +51,7 @@ void usage(const char *prog)
                  "Examples:\n"
                  "  %s --bus socketcan:vcan0 up\n"
                  "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
-                 "  %s joint 2 120 --hold 1\n",
+                 "  %s --hold 1 joint 2 120\n",
                  prog, prog, prog, prog);
 }
 

@@ -1,0 +1,116 @@
+#!/usr/bin/env bash
+# End-to-end: nine jaco2-node processes (the firmware core and its CANopen
+# stack) on a real vcan0, brought up and driven by the host's CANopen master
+# (build/bin/jaco2-master-demo). Runs itself through tests/vcan/run.sh.
+#
+#   tests/e2e/e2e_master.sh            (what tests/suites.txt runs)
+#   tests/e2e/e2e_master.sh --inner    (already on a vcan0)
+#
+# Scenarios: bring-up of nine nodes; a multi-joint move that ends within
+# 1 deg of its goal; a refused out-of-range target; a restart of the host
+# that moves nothing; a killed node that quick-stops the rest with an event
+# naming it. Prints "N passed, N failed".
+set -u
+cd "$(dirname "$0")/../.."
+if [ "${1:-}" != "--inner" ]; then
+	exec tests/vcan/run.sh --timeout 900 -- tests/e2e/e2e_master.sh --inner
+fi
+
+BUS=socketcan:vcan0
+NODE=build/bin/jaco2-node
+MASTER=build/bin/jaco2-master-demo
+TMP=$(mktemp -d /tmp/e2e_master.XXXXXX)
+export ASAN_OPTIONS=detect_leaks=0
+pass=0
+fail=0
+declare -A PIDS
+
+ok()  { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; [ -n "${2:-}" ] && sed 's/^/     | /' "$2" | tail -n 25; }
+
+start_nodes() {
+	local id
+	for id in 1 2 3 4 5 6 7 8 9; do
+		"$NODE" --bus "$BUS" --id "$id" >"$TMP/node$id.log" 2>&1 &
+		PIDS[$id]=$!
+	done
+	sleep 1
+}
+stop_nodes() {
+	local id
+	for id in "${!PIDS[@]}"; do kill "${PIDS[$id]}" 2>/dev/null; done
+	for id in "${!PIDS[@]}"; do wait "${PIDS[$id]}" 2>/dev/null; done
+	PIDS=()
+}
+trap 'stop_nodes; rm -rf "$TMP"' EXIT
+
+# position_deg of node N in the last status line of a log
+pos() { grep '^{"status"' "$1" | tail -n 1 | "${PY:-python3}" -c '
+import json, sys
+s = json.loads(sys.stdin.read())["status"]
+print([n["position_deg"] for n in s if n["node"] == int(sys.argv[1])][0])' "$2"; }
+near() { "${PY:-python3}" -c 'import sys; sys.exit(0 if abs(float(sys.argv[1]) - float(sys.argv[2])) <= float(sys.argv[3]) else 1)' "$1" "$2" "$3"; }
+
+echo "@@ e2e_master: nine jaco2-node on vcan0, host master at 100 Hz"
+start_nodes
+
+# 1. bring-up of the nine nodes
+if "$MASTER" --bus "$BUS" status >"$TMP/up.log" 2>&1 &&
+	grep -q '"event": "bringup_ok"' "$TMP/up.log" &&
+	[ "$(grep '^{"status"' "$TMP/up.log" | grep -o '"drive": "operation enabled"' | wc -l)" = 9 ]; then
+	ok "bring-up: nine nodes operation enabled in CSP"
+else
+	bad "bring-up" "$TMP/up.log"
+fi
+
+# 2. a multi-joint move, ending at the goal on every joint
+if "$MASTER" --bus "$BUS" --hold 0.5 move 170 190 170 10 -10 170 >"$TMP/move.log" 2>&1; then
+	good=1
+	i=1
+	for g in 170 190 170 10 -10 170; do
+		p=$(pos "$TMP/move.log" $i) || { good=0; break; }
+		near "$p" "$g" 1.0 || { good=0; echo "     joint $i at $p, goal $g"; }
+		i=$((i + 1))
+	done
+	if [ $good = 1 ]; then ok "move: six joints at their goals (within 1 deg)"; else bad "move" "$TMP/move.log"; fi
+else
+	bad "move (exit status)" "$TMP/move.log"
+fi
+
+# 3. an out-of-range target is refused with a clear message
+"$MASTER" --bus "$BUS" joint 2 320 >"$TMP/refuse.log" 2>&1
+rc=$?
+if [ $rc = 2 ] && grep -q "refused: joint 2 target 320.000 deg is outside its software position limits 50.000 ... 310.000 deg" "$TMP/refuse.log"; then
+	ok "refusal: joint 2 at 320 deg refused"
+else
+	bad "refusal (rc=$rc)" "$TMP/refuse.log"
+fi
+
+# 4. a restart of the host moves nothing
+"$MASTER" --bus "$BUS" status >"$TMP/r1.log" 2>&1
+"$MASTER" --bus "$BUS" --hold 0.5 status >"$TMP/r2.log" 2>&1
+good=1
+for i in 1 2 3 4 5 6; do
+	a=$(pos "$TMP/r1.log" $i) && b=$(pos "$TMP/r2.log" $i) || { good=0; break; }
+	near "$a" "$b" 0.2 || { good=0; echo "     joint $i: $a then $b"; }
+done
+if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else bad "host restart" "$TMP/r2.log"; fi
+
+# 5. a killed node: the rest quick-stop, the event names it
+"$MASTER" --bus "$BUS" --hold 8 up >"$TMP/kill.log" 2>&1 &
+mpid=$!
+for _ in $(seq 1 100); do grep -q bringup_ok "$TMP/kill.log" && break; sleep 0.1; done
+sleep 0.5
+kill -9 "${PIDS[4]}" 2>/dev/null
+wait "$mpid"
+rc=$?
+if [ $rc = 2 ] && grep -q '"event": "node_lost", "node": 4' "$TMP/kill.log" &&
+	grep -q '"event": "quick_stop", "node": 4, .*"text": "quick stop of nodes 1 2 3 5 6 7 8 9: node 4 lost' "$TMP/kill.log"; then
+	ok "node loss: node 4 killed, quick stop of the others, event names node 4"
+else
+	bad "node loss (rc=$rc)" "$TMP/kill.log"
+fi
+grep -h '"event": "quick_stop"' "$TMP/kill.log" | head -n 1 | sed 's/^/@@ e2e_master: /' | cut -c1-160
+
+echo "e2e_master: $pass passed, $fail failed"
+[ $fail = 0 ]
