@@ -183,6 +183,13 @@ void Master::dispatch(const can_frame &f, int64_t now)
         if (node_id == sdo_node_ && !sdo_got_) {
             sdo_frame_ = f;
             sdo_got_ = true;
+        } else if (n) {
+            const size_t i = static_cast<size_t>(n - nodes_.data());
+            if (par_wait_[i] && !par_have_[i]) {
+                par_rx_[i] = f;
+                par_have_[i] = true;
+                if (--par_pending_ == 0) par_done_ = true;
+            }
         }
         return;
     }
@@ -509,6 +516,41 @@ bool Master::sdo_check(const SdoResult &r, uint8_t node, uint16_t index, uint8_t
     return false;
 }
 
+size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap)
+{
+    size_t k = 0;
+    auto add = [&](uint16_t index, uint8_t sub, uint8_t size, uint32_t value) {
+        if (k < cap) {
+            out[k].index = index;
+            out[k].sub = sub;
+            out[k].upload = false;
+            out[k].size = size;
+            out[k].value = value;
+        }
+        k++;
+    };
+    for (unsigned dir = 0; dir < 2; dir++) {
+        const bool tx = dir == 1;
+        for (unsigned p = 0; p < 4; p++) {
+            const PdoDef &d = tx ? kPdoSet.tpdo[p] : kPdoSet.rpdo[p];
+            const uint16_t comm = static_cast<uint16_t>((tx ? 0x1800 : 0x1400) + p);
+            const uint16_t map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + p);
+            uint32_t cob = (tx ? kCobTpdo1 : kCobRpdo1) + 0x100u * p + node;
+            if (tx) cob |= 0x40000000u;   /* no RTR */
+            add(comm, 1, 4, cob | 0x80000000u);   /* disabled while changed */
+            if (!d.enabled) continue;
+            add(comm, 2, 1, d.ttype);
+            add(map, 0, 1, 0);
+            for (uint8_t m = 0; m < d.count; m++)
+                add(map, static_cast<uint8_t>(m + 1), 4,
+                    pdo_map_entry(d.e[m].index, d.e[m].sub, d.e[m].bits));
+            add(map, 0, 1, d.count);
+            add(comm, 1, 4, cob);
+        }
+    }
+    return k;
+}
+
 bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
 {
     NodeState *n = find(node);
@@ -517,36 +559,57 @@ bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
         return false;
     }
     n->pdo_configured = false;
-    for (unsigned dir = 0; dir < 2; dir++) {
-        const bool tx = dir == 1;
-        for (unsigned k = 0; k < 4; k++) {
-            const PdoDef &d = tx ? kPdoSet.tpdo[k] : kPdoSet.rpdo[k];
-            const uint16_t comm = static_cast<uint16_t>((tx ? 0x1800 : 0x1400) + k);
-            const uint16_t map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + k);
-            uint32_t cob = (tx ? kCobTpdo1 : kCobRpdo1) + 0x100u * k + node;
-            if (tx) cob |= 0x40000000u;   /* no RTR */
-            SdoResult r = sdo_.write_u32(node, comm, 1, cob | 0x80000000u);
-            if (!sdo_check(r, node, comm, 1, false, err, cap)) return false;
-            if (!d.enabled) continue;
-            r = sdo_.write_u8(node, comm, 2, d.ttype);
-            if (!sdo_check(r, node, comm, 2, false, err, cap)) return false;
-            r = sdo_.write_u8(node, map, 0, 0);
-            if (!sdo_check(r, node, map, 0, false, err, cap)) return false;
-            for (uint8_t m = 0; m < d.count; m++) {
-                const PdoEntry &e = d.e[m];
-                r = sdo_.write_u32(node, map, static_cast<uint8_t>(m + 1),
-                                   pdo_map_entry(e.index, e.sub, e.bits));
-                if (!sdo_check(r, node, map, static_cast<uint8_t>(m + 1), false, err, cap))
-                    return false;
-            }
-            r = sdo_.write_u8(node, map, 0, d.count);
-            if (!sdo_check(r, node, map, 0, false, err, cap)) return false;
-            r = sdo_.write_u32(node, comm, 1, cob);
-            if (!sdo_check(r, node, comm, 1, false, err, cap)) return false;
-        }
+    std::array<SdoOp, 64> ops{};
+    const size_t count = pdo_config_ops(node, ops.data(), ops.size());
+    for (size_t k = 0; k < count && k < ops.size(); k++) {
+        uint8_t b[4];
+        put_le(b, ops[k].value, ops[k].size);
+        SdoResult r = sdo_.download(node, ops[k].index, ops[k].sub, b, ops[k].size);
+        if (!sdo_check(r, node, ops[k].index, ops[k].sub, false, err, cap)) return false;
     }
     n->pdo_configured = true;
     return true;
+}
+
+void Master::sdo_parallel(const uint8_t *ids, SdoOp *ops, SdoResult *results, size_t count)
+{
+    par_pending_ = 0;
+    par_done_ = false;
+    par_wait_.fill(false);
+    par_have_.fill(false);
+    std::array<int, kMaxNodes> slot{};
+    for (size_t k = 0; k < count; k++) {
+        results[k] = SdoResult{};
+        slot[k] = index_of(ids[k]);
+        if (slot[k] < 0 || par_wait_[static_cast<size_t>(slot[k])]) {
+            results[k].error = SdoError::bad_argument;
+            slot[k] = -1;
+            continue;
+        }
+        if (send(sdo_expedited_request(ids[k], ops[k])) != BusStatus::ok) {
+            results[k].error = SdoError::bus;
+            slot[k] = -1;
+            continue;
+        }
+        par_wait_[static_cast<size_t>(slot[k])] = true;
+        par_pending_++;
+    }
+    if (par_pending_ > 0) pump_core(clock_.now_us() + sdo_.timeout_us(), &par_done_);
+    for (size_t k = 0; k < count; k++) {
+        if (slot[k] < 0) continue;
+        const size_t i = static_cast<size_t>(slot[k]);
+        if (!par_have_[i]) {
+            results[k].error = SdoError::timeout;
+            results[k].abort_code = abort::timeout;
+            (void)send(sdo_abort_frame(ids[k], ops[k].index, ops[k].sub, abort::timeout));
+            continue;
+        }
+        results[k] = sdo_expedited_answer(par_rx_[i], ops[k]);
+        if (!results[k].ok() && results[k].error != SdoError::aborted && results[k].abort_code)
+            (void)send(sdo_abort_frame(ids[k], ops[k].index, ops[k].sub, results[k].abort_code));
+    }
+    par_wait_.fill(false);
+    par_pending_ = 0;
 }
 
 /* ---- drives --------------------------------------------------------------------- */
@@ -640,24 +703,47 @@ bool Master::probe_nodes(char *err, size_t cap)
     return true;
 }
 
-bool Master::check_node(NodeState &n, char *err, size_t cap)
+bool Master::parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t cap)
 {
-    SdoResult r = sdo_.read_u32(n.id, 0x1000, 0, n.device_type);
-    if (!sdo_check(r, n.id, 0x1000, 0, true, err, cap)) return false;
-    if (n.device_type != cfg_.expected_device_type) {
-        std::snprintf(err, cap,
-                      "node %u refused: device type 0x1000 = 0x%08X, expected 0x%08X (CiA 402 "
-                      "servo drive)",
-                      n.id, static_cast<unsigned>(n.device_type),
-                      static_cast<unsigned>(cfg_.expected_device_type));
-        return false;
+    std::array<uint8_t, kMaxNodes> ids{};
+    std::array<SdoResult, kMaxNodes> res{};
+    for (size_t i = 0; i < cfg_.count; i++) ids[i] = nodes_[i].id;
+    sdo_parallel(ids.data(), ops.data(), res.data(), cfg_.count);
+    for (size_t i = 0; i < cfg_.count; i++)
+        if (!sdo_check(res[i], ids[i], ops[i].index, ops[i].sub, ops[i].upload, err, cap))
+            return false;
+    return true;
+}
+
+bool Master::check_nodes(char *err, size_t cap)
+{
+    std::array<SdoOp, kMaxNodes> ops{};
+    for (size_t i = 0; i < cfg_.count; i++) ops[i] = SdoOp{0x1000, 0, true, 4, 0};
+    if (!parallel_step(ops, err, cap)) return false;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        NodeState &n = nodes_[i];
+        n.device_type = ops[i].value;
+        if (n.device_type != cfg_.expected_device_type) {
+            std::snprintf(err, cap,
+                          "node %u refused: device type 0x1000 = 0x%08X, expected 0x%08X (CiA 402 "
+                          "servo drive)",
+                          n.id, static_cast<unsigned>(n.device_type),
+                          static_cast<unsigned>(cfg_.expected_device_type));
+            return false;
+        }
     }
-    uint32_t *idv[4] = {&n.vendor_id, &n.product_code, &n.revision, &n.serial};
     for (uint8_t s = 1; s <= 4; s++) {
-        r = sdo_.read_u32(n.id, 0x1018, s, *idv[s - 1]);
-        if (!sdo_check(r, n.id, 0x1018, s, true, err, cap)) return false;
+        for (size_t i = 0; i < cfg_.count; i++) ops[i] = SdoOp{0x1018, s, true, 4, 0};
+        if (!parallel_step(ops, err, cap)) return false;
+        for (size_t i = 0; i < cfg_.count; i++) {
+            NodeState &n = nodes_[i];
+            uint32_t *idv[4] = {&n.vendor_id, &n.product_code, &n.revision, &n.serial};
+            *idv[s - 1] = ops[i].value;
+        }
     }
-    if (cfg_.check_identity) {
+    if (!cfg_.check_identity) return true;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        NodeState &n = nodes_[i];
         const uint32_t want = cfg_.expected_product[static_cast<size_t>(n.kind)];
         if (n.vendor_id != cfg_.expected_vendor_id || n.product_code != want) {
             std::snprintf(err, cap,
@@ -673,34 +759,57 @@ bool Master::check_node(NodeState &n, char *err, size_t cap)
     return true;
 }
 
-bool Master::configure_node(NodeState &n, char *err, size_t cap)
+bool Master::configure_nodes(char *err, size_t cap)
 {
-    SdoResult r;
-    r = sdo_.write_u32(n.id, 0x1016, 1,
-                       (static_cast<uint32_t>(kHostNodeId) << 16) | cfg_.node_watch_host_ms);
-    if (!sdo_check(r, n.id, 0x1016, 1, false, err, cap)) return false;
-    r = sdo_.write_u16(n.id, 0x1017, 0, cfg_.node_heartbeat_ms);
-    if (!sdo_check(r, n.id, 0x1017, 0, false, err, cap)) return false;
-    if (!configure_pdos(n.id, err, cap)) return false;
-    r = sdo_.write_i8(n.id, 0x6060, 0, kModeCsp);
-    if (!sdo_check(r, n.id, 0x6060, 0, false, err, cap)) return false;
-    r = sdo_.read_i32(n.id, 0x607D, 1, n.limit_min_mdeg);
-    if (!sdo_check(r, n.id, 0x607D, 1, true, err, cap)) return false;
-    r = sdo_.read_i32(n.id, 0x607D, 2, n.limit_max_mdeg);
-    if (!sdo_check(r, n.id, 0x607D, 2, true, err, cap)) return false;
-    r = sdo_.read_u32(n.id, 0x6080, 0, n.max_speed_rpm);
-    if (!sdo_check(r, n.id, 0x6080, 0, true, err, cap)) return false;
-    n.limits_read = true;
+    /* Every node gets the same list (values differ by node ID), so step k of
+     * every list runs on all nodes at once. */
+    constexpr size_t kOps = 64;
+    std::array<std::array<SdoOp, kOps>, kMaxNodes> list{};
+    size_t count = 0;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        NodeState &n = nodes_[i];
+        n.pdo_configured = false;
+        std::array<SdoOp, kOps> &l = list[i];
+        size_t k = 0;
+        l[k++] = SdoOp{0x1016, 1, false, 4,
+                       (static_cast<uint32_t>(kHostNodeId) << 16) | cfg_.node_watch_host_ms};
+        l[k++] = SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms};
+        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1);
+        l[k++] = SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)};
+        count = k;
+    }
+    std::array<SdoOp, kMaxNodes> ops{};
+    for (size_t k = 0; k < count; k++) {
+        for (size_t i = 0; i < cfg_.count; i++) ops[i] = list[i][k];
+        if (!parallel_step(ops, err, cap)) return false;
+    }
+    for (size_t i = 0; i < cfg_.count; i++) nodes_[i].pdo_configured = true;
+    /* limits, then the actual position */
+    const SdoOp reads[4] = {{0x607D, 1, true, 4, 0}, {0x607D, 2, true, 4, 0},
+                            {0x6080, 0, true, 4, 0}, {0x6064, 0, true, 4, 0}};
+    for (const SdoOp &rd : reads) {
+        for (size_t i = 0; i < cfg_.count; i++) ops[i] = rd;
+        if (!parallel_step(ops, err, cap)) return false;
+        for (size_t i = 0; i < cfg_.count; i++) {
+            NodeState &n = nodes_[i];
+            const uint32_t v = ops[i].value;
+            if (rd.index == 0x607D && rd.sub == 1) n.limit_min_mdeg = static_cast<int32_t>(v);
+            if (rd.index == 0x607D && rd.sub == 2) n.limit_max_mdeg = static_cast<int32_t>(v);
+            if (rd.index == 0x6080) n.max_speed_rpm = v;
+            if (rd.index == 0x6064) n.position_mdeg = static_cast<int32_t>(v);
+        }
+    }
     /* No jump on a (re)start: the target becomes the actual position before
      * anything can enable the drive. */
-    int32_t actual = 0;
-    r = sdo_.read_i32(n.id, 0x6064, 0, actual);
-    if (!sdo_check(r, n.id, 0x6064, 0, true, err, cap)) return false;
-    r = sdo_.write_i32(n.id, 0x607A, 0, actual);
-    if (!sdo_check(r, n.id, 0x607A, 0, false, err, cap)) return false;
-    n.position_mdeg = actual;
-    n.target_mdeg = actual;
-    n.controlword = cw::disable_voltage;
+    for (size_t i = 0; i < cfg_.count; i++)
+        ops[i] = SdoOp{0x607A, 0, false, 4, static_cast<uint32_t>(nodes_[i].position_mdeg)};
+    if (!parallel_step(ops, err, cap)) return false;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        NodeState &n = nodes_[i];
+        n.limits_read = true;
+        n.target_mdeg = n.position_mdeg;
+        n.controlword = cw::disable_voltage;
+    }
     return true;
 }
 
@@ -769,10 +878,11 @@ bool Master::bring_up(char *err, size_t cap)
     }
     char why[kTextLen] = {};
     bool ok = probe_nodes(why, sizeof why);
-    for (size_t i = 0; ok && i < cfg_.count; i++) ok = check_node(nodes_[i], why, sizeof why);
-    for (size_t i = 0; ok && i < cfg_.count; i++) {
-        if (!nodes_[i].booted) (void)nmt(NmtCommand::enter_preop, nodes_[i].id);
-        ok = configure_node(nodes_[i], why, sizeof why);
+    if (ok) ok = check_nodes(why, sizeof why);
+    if (ok) {
+        for (size_t i = 0; i < cfg_.count; i++)
+            if (!nodes_[i].booted) (void)nmt(NmtCommand::enter_preop, nodes_[i].id);
+        ok = configure_nodes(why, sizeof why);
     }
     if (ok) {
         for (size_t i = 0; i < cfg_.count; i++) (void)nmt(NmtCommand::start, nodes_[i].id);

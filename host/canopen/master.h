@@ -199,6 +199,14 @@ public:
      * transmission type, mapping count 0, each mapping entry, mapping count,
      * COB-ID without bit 31. Unused PDOs are left disabled. */
     bool configure_pdos(uint8_t node, char *err, size_t cap);
+    /* The SDO writes of configure_pdos() for node, in order; returns how many
+     * (at most cap). */
+    static size_t pdo_config_ops(uint8_t node, SdoOp *out, size_t cap);
+    /* Runs one expedited transfer on each of n distinct nodes at the same
+     * time (one request per node, answers collected together); results[k]
+     * gets each outcome. Timeouts and bad answers are aborted as the
+     * sequential client does. */
+    void sdo_parallel(const uint8_t *nodes, SdoOp *ops, SdoResult *results, size_t n);
     /* Encodes RPDO n (1..4) of node index i from its command; false if unmapped. */
     bool encode_rpdo(size_t i, unsigned n, can_frame &f) const;
 
@@ -255,8 +263,10 @@ private:
     void step_drive(NodeState &n);
     void pump_core(int64_t deadline_us, const bool *stop);
     bool probe_nodes(char *err, size_t cap);
-    bool check_node(NodeState &n, char *err, size_t cap);
-    bool configure_node(NodeState &n, char *err, size_t cap);
+    /* Step k of every node's list at once (all lists of one length). */
+    bool parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t cap);
+    bool check_nodes(char *err, size_t cap);
+    bool configure_nodes(char *err, size_t cap);
     bool sdo_check(const SdoResult &r, uint8_t node, uint16_t index, uint8_t sub, bool upload,
                    char *err, size_t cap);
 
@@ -281,6 +291,12 @@ private:
     uint8_t sdo_node_ = 0;
     bool sdo_got_ = false;
     can_frame sdo_frame_{};
+    /* parallel SDO: per node index */
+    std::array<bool, kMaxNodes> par_wait_{};
+    std::array<bool, kMaxNodes> par_have_{};
+    std::array<can_frame, kMaxNodes> par_rx_{};
+    size_t par_pending_ = 0;
+    bool par_done_ = false;
 
     std::array<Event, kEventQueue> ev_{};
     size_t ev_head_ = 0, ev_len_ = 0;

@@ -30,6 +30,58 @@ uint8_t cs_of(const can_frame &f) { return static_cast<uint8_t>(f.data[0] >> 5);
 
 }  // namespace
 
+can_frame sdo_expedited_request(uint8_t node, const SdoOp &op)
+{
+    if (op.upload) return request(node, kSdoCcsUploadInitiate << 5, op.index, op.sub);
+    const unsigned n = op.size >= 1 && op.size <= 4 ? op.size : 4u;
+    can_frame f = request(node, static_cast<uint8_t>((kSdoCcsDownloadInitiate << 5) |
+                                                     ((4u - n) << 2) | 0x03u),
+                          op.index, op.sub);
+    put_le(&f.data[4], op.value, n);
+    return f;
+}
+
+can_frame sdo_abort_frame(uint8_t node, uint16_t index, uint8_t sub, uint32_t code)
+{
+    can_frame a = request(node, static_cast<uint8_t>(kSdoCsAbort << 5), index, sub);
+    put_le(&a.data[4], code, 4);
+    return a;
+}
+
+SdoResult sdo_expedited_answer(const can_frame &f, SdoOp &op)
+{
+    SdoResult r;
+    if (f.can_dlc != 8) {
+        r.error = SdoError::malformed;
+        r.abort_code = abort::bad_command;
+        return r;
+    }
+    if (cs_of(f) == kSdoCsAbort) {
+        r.error = SdoError::aborted;
+        r.abort_code = get_le(&f.data[4], 4);
+        return r;
+    }
+    const uint8_t want = op.upload ? kSdoScsUploadInitiate : kSdoScsDownloadInitiate;
+    if (cs_of(f) != want || !same_mux(f, op.index, op.sub)) {
+        r.error = SdoError::malformed;
+        r.abort_code = abort::bad_command;
+        return r;
+    }
+    if (!op.upload) return r;
+    if ((f.data[0] & 0x02) == 0) {   /* segmented: not an expedited-sized object */
+        r.error = SdoError::size_mismatch;
+        r.abort_code = abort::length_mismatch;
+        return r;
+    }
+    const unsigned n = (f.data[0] & 0x01) ? 4u - ((f.data[0] >> 2) & 0x03u) : 4u;
+    if (n != op.size) {
+        r.error = SdoError::size_mismatch;
+        return r;
+    }
+    op.value = get_le(&f.data[4], n);
+    return r;
+}
+
 const char *sdo_error_text(SdoError e)
 {
     switch (e) {

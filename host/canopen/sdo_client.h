@@ -46,6 +46,25 @@ const char *sdo_error_text(SdoError e);
 void sdo_result_text(const SdoResult &r, uint8_t node, uint16_t index, uint8_t sub,
                      bool upload, char *buf, size_t cap);
 
+/* ---- expedited transfers as data, for several nodes at once ---- */
+
+/* One expedited transfer (at most 4 bytes). */
+struct SdoOp {
+    uint16_t index = 0;
+    uint8_t sub = 0;
+    bool upload = false;
+    uint8_t size = 4;      /* bytes written, or expected on upload */
+    uint32_t value = 0;    /* written, or read */
+};
+
+/* The request frame of op to node. */
+can_frame sdo_expedited_request(uint8_t node, const SdoOp &op);
+/* Checks the server's answer f to op; on a good upload stores the value in
+ * op.value. The result names what was wrong; abort_code is the code to send
+ * back (malformed, size) or the server's own (aborted). */
+SdoResult sdo_expedited_answer(const can_frame &f, SdoOp &op);
+can_frame sdo_abort_frame(uint8_t node, uint16_t index, uint8_t sub, uint32_t code);
+
 class SdoTransport {
 public:
     virtual ~SdoTransport() = default;

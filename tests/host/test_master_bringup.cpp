@@ -29,6 +29,15 @@ START_TEST(nine_nodes_come_up)
         const std::vector<uint16_t> want = {0x0000, 0x0006, 0x0007, 0x000F};
         ck_assert_uint_ge(n->controlwords.size(), want.size());
         for (size_t k = 0; k < want.size(); k++) ck_assert_uint_eq(n->controlwords[k], want[k]);
+        /* the PDO writes of bring-up are those of configure_pdos(), in order */
+        std::array<SdoOp, 64> ops{};
+        const size_t nops = Master::pdo_config_ops(n->id, ops.data(), ops.size());
+        size_t k = 0;
+        for (auto &w : n->writes)
+            if (k < nops && w.index == ops[k].index && w.sub == ops[k].sub && w.value == ops[k].value) k++;
+        ck_assert_uint_eq(k, nops);
+        ck_assert_uint_eq(nops, 43);
+        ck_assert_uint_eq(n->get(0x607A, 0), static_cast<uint32_t>(n->position_mdeg));
         const NodeState *s = r.m().find(n->id);
         ck_assert_uint_eq(s->device_type, 0x00020192);
         ck_assert_uint_eq(s->serial, n->id);

@@ -305,6 +305,44 @@ START_TEST(other_traffic_is_dispatched_while_waiting)
 }
 END_TEST
 
+START_TEST(parallel_transfers_on_several_nodes)
+{
+    Rig r({1, 2, 3});
+    r.m().pump(10000);
+    r.node(2).mute_sdo = true;
+    r.m().sdo().set_timeout_us(100000);
+    const uint8_t ids[3] = {1, 2, 3};
+    SdoOp ops[3] = {{0x1000, 0, true, 4, 0}, {0x1000, 0, true, 4, 0}, {0x1017, 0, false, 2, 77}};
+    SdoResult res[3];
+    const int64_t t0 = r.bus.now_us();
+    r.m().sdo_parallel(ids, ops, res, 3);
+    ck_assert(res[0].ok());
+    ck_assert_uint_eq(ops[0].value, 0x00020192);
+    ck_assert(res[1].error == SdoError::timeout);
+    ck_assert_uint_eq(r.node(2).aborts_received, 0);   /* muted: it did not even read it */
+    ck_assert(res[2].ok());
+    ck_assert_uint_eq(r.node(3).get(0x1017, 0), 77);
+    /* one timeout for all, not one per node */
+    ck_assert_int_le(r.bus.now_us() - t0, 101000);
+    /* the answers' checks are those of the sequential client */
+    r.node(2).mute_sdo = false;
+    r.node(3).malformed = true;
+    SdoOp ops2[3] = {{0x1234, 0, true, 4, 0}, {0x1018, 2, true, 4, 0}, {0x1000, 0, true, 4, 0}};
+    r.m().sdo_parallel(ids, ops2, res, 3);
+    ck_assert(res[0].error == SdoError::aborted);
+    ck_assert_uint_eq(res[0].abort_code, 0x06020000);
+    ck_assert(res[1].ok());
+    ck_assert_uint_eq(ops2[1].value, 1);
+    ck_assert(res[2].error == SdoError::malformed);
+    ck_assert_uint_eq(r.node(3).last_abort_code, 0x05040001);
+    /* a wrong size */
+    r.node(3).malformed = false;
+    SdoOp op3 = {0x1017, 0, true, 4, 0};   /* UNSIGNED16 read as 4 bytes */
+    r.m().sdo_parallel(&ids[2], &op3, res, 1);
+    ck_assert(res[0].error == SdoError::size_mismatch);
+}
+END_TEST
+
 static Suite *master_sdo_suite(void)
 {
     Suite *s = suite_create("master_sdo");
@@ -324,6 +362,7 @@ static Suite *master_sdo_suite(void)
     tcase_add_test(tc, value_larger_than_buffer);
     tcase_add_test(tc, bad_arguments_and_bus_failure);
     tcase_add_test(tc, other_traffic_is_dispatched_while_waiting);
+    tcase_add_test(tc, parallel_transfers_on_several_nodes);
     suite_add_tcase(s, tc);
     return s;
 }
