@@ -1,9 +1,11 @@
 /* master.cpp -- the CANopen master of the JACO2 arm. */
 #include "master.h"
 
+#include <chrono>
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <thread>
 
 namespace jaco2::canopen {
 
@@ -483,10 +485,8 @@ void Master::pump_core(int64_t deadline, const bool *stop)
                 dispatch(f, clock_.now_us());
         } else if (s != BusStatus::timeout) {
             /* a broken bus: do not spin; the timers will report lost nodes */
-            stats_.tx_errors++;
-            if (clock_.now_us() < wake && timeout > 1000) {
-                (void)bus_.receive(f, 1000);
-            }
+            stats_.rx_errors++;
+            std::this_thread::sleep_for(std::chrono::microseconds(timeout < 1000 ? timeout : 1000));
         }
     }
 }
@@ -709,6 +709,27 @@ bool Master::parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t 
     std::array<SdoResult, kMaxNodes> res{};
     for (size_t i = 0; i < cfg_.count; i++) ids[i] = nodes_[i].id;
     sdo_parallel(ids.data(), ops.data(), res.data(), cfg_.count);
+    /* A timeout is tried once more (a late answer on a busy bus is no reason
+     * to give up a bring-up); every other failure is final. */
+    std::array<uint8_t, kMaxNodes> rid{};
+    std::array<SdoOp, kMaxNodes> rop{};
+    std::array<SdoResult, kMaxNodes> rres{};
+    std::array<size_t, kMaxNodes> at{};
+    size_t nr = 0;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        if (res[i].error != SdoError::timeout) continue;
+        rid[nr] = ids[i];
+        rop[nr] = ops[i];
+        at[nr++] = i;
+    }
+    if (nr > 0) {
+        stats_.sdo_retries += static_cast<uint32_t>(nr);
+        sdo_parallel(rid.data(), rop.data(), rres.data(), nr);
+        for (size_t k = 0; k < nr; k++) {
+            ops[at[k]] = rop[k];
+            res[at[k]] = rres[k];
+        }
+    }
     for (size_t i = 0; i < cfg_.count; i++)
         if (!sdo_check(res[i], ids[i], ops[i].index, ops[i].sub, ops[i].upload, err, cap))
             return false;

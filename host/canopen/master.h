@@ -147,7 +147,7 @@ struct MasterConfig {
 };
 
 struct MasterStats {
-    uint32_t frames_rx = 0, frames_tx = 0, tx_errors = 0;
+    uint32_t frames_rx = 0, frames_tx = 0, tx_errors = 0, rx_errors = 0;
     uint32_t unknown_frames = 0;     /* a COB-ID the master does not handle */
     uint32_t pdo_short = 0;          /* a TPDO shorter than its mapping */
     uint32_t pdo_unconfigured = 0;   /* a TPDO from a node the master did not map */
@@ -156,6 +156,7 @@ struct MasterStats {
     int64_t max_sync_lateness_us = 0;
     uint64_t bits_tx = 0, bits_rx = 0;  /* estimated on-wire bits (bus load) */
     uint32_t events_dropped = 0;
+    uint32_t sdo_retries = 0;        /* bring-up transfers tried again after a timeout */
 };
 
 class Master;

@@ -44,6 +44,9 @@ void usage(const char *prog)
                  "  -b, --bus SPEC        socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
                  "  -r, --rate HZ         SYNC rate (default 100)\n"
                  "  -n, --nodes N         nodes 1..N (default 9)\n"
+                 "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"
+                 "  -T, --hb-timeout MS   a node is lost after MS without heartbeat (default 350)\n"
+                 "  -S, --sdo-timeout MS  SDO answer timeout (default 200)\n"
                  "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
                  "                        (default 0; `up` holds until Ctrl-C when not given)\n"
                  "  -h, --help            this text\n"
@@ -94,9 +97,9 @@ void print_status(const Master &m)
     }
     const MasterStats &s = m.stats();
     std::printf("], \"sync_sent\": %u, \"frames_rx\": %u, \"frames_tx\": %u, \"cycles_late\": %u, "
-                "\"max_sync_lateness_us\": %lld, \"halted\": %s}\n",
+                "\"max_sync_lateness_us\": %lld, \"sdo_retries\": %u, \"halted\": %s}\n",
                 s.sync_sent, s.frames_rx, s.frames_tx, s.cycles_late,
-                static_cast<long long>(s.max_sync_lateness_us), m.halted() ? "true" : "false");
+                static_cast<long long>(s.max_sync_lateness_us), s.sdo_retries, m.halted() ? "true" : "false");
     std::fflush(stdout);
 }
 
@@ -123,15 +126,19 @@ int master_cli(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     double rate = 100, hold_s = NAN;
     long nodes = 9;
+    double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
                                   {"hold", required_argument, nullptr, 'H'},
+                                  {"speed", required_argument, nullptr, 's'},
+                                  {"hb-timeout", required_argument, nullptr, 'T'},
+                                  {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
     int c;
-    while ((c = getopt_long(argc, argv, "+b:r:n:H:h", opts, nullptr)) != -1) {
+    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:h", opts, nullptr)) != -1) {
         double v = 0;
         switch (c) {
         case 'b': bus_spec = optarg; break;
@@ -155,6 +162,27 @@ int master_cli(int argc, char **argv)
                 return 1;
             }
             hold_s = v;
+            break;
+        case 's':
+            if (!parse_double(optarg, v) || v <= 0 || v > 1) {
+                std::fprintf(stderr, "%s: --speed %s: expected a fraction in (0, 1]\n", prog, optarg);
+                return 1;
+            }
+            speed = v;
+            break;
+        case 'T':
+            if (!parse_double(optarg, v) || v < 150 || v > 60000) {
+                std::fprintf(stderr, "%s: --hb-timeout %s: expected 150..60000 ms\n", prog, optarg);
+                return 1;
+            }
+            hb_timeout_ms = v;
+            break;
+        case 'S':
+            if (!parse_double(optarg, v) || v < 10 || v > 60000) {
+                std::fprintf(stderr, "%s: --sdo-timeout %s: expected 10..60000 ms\n", prog, optarg);
+                return 1;
+            }
+            sdo_timeout_ms = v;
             break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
@@ -218,9 +246,11 @@ int master_cli(int argc, char **argv)
     MasterConfig cfg;
     cfg.count = static_cast<size_t>(nodes);
     cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_timeout_ms * 1000.0);
+    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_timeout_ms * 1000.0);
     Master m(bus, clock, cfg);
     m.set_event_sink(print_event, nullptr);
-    jaco2::motion::Arm arm(m);
+    jaco2::motion::Arm arm(m, speed);
     int rc = 0;
     if (!m.bring_up(err, sizeof err)) {
         std::fprintf(stderr, "%s: bring-up failed: %s\n", prog, err);

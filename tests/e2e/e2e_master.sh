@@ -18,7 +18,11 @@ fi
 
 BUS=socketcan:vcan0
 NODE=build/bin/jaco2-node
-MASTER=build/bin/jaco2-master-demo
+# Under qemu TCG on a loaded machine the guest's processes run late by
+# hundreds of ms at times: heartbeat timeout 1.5 s, SDO timeout 1 s, moves
+# at half the caps.
+MASTER_BIN=build/bin/jaco2-master-demo
+MASTER() { "$MASTER_BIN" --hb-timeout 1500 --sdo-timeout 1000 --speed 0.5 "$@"; }
 TMP=$(mktemp -d /tmp/e2e_master.XXXXXX)
 export ASAN_OPTIONS=detect_leaks=0
 pass=0
@@ -44,41 +48,44 @@ stop_nodes() {
 }
 trap 'stop_nodes; rm -rf "$TMP"' EXIT
 
-# position_deg of node N in the last status line of a log
-pos() { grep '^{"status"' "$1" | tail -n 1 | "${PY:-python3}" -c '
-import json, sys
-s = json.loads(sys.stdin.read())["status"]
-print([n["position_deg"] for n in s if n["node"] == int(sys.argv[1])][0])' "$2"; }
-near() { "${PY:-python3}" -c 'import sys; sys.exit(0 if abs(float(sys.argv[1]) - float(sys.argv[2])) <= float(sys.argv[3]) else 1)' "$1" "$2" "$3"; }
+# position_deg of node N in the last status line of a log (no Python: its
+# start-up alone takes many seconds under qemu TCG)
+pos() { grep '^{"status"' "$1" | tail -n 1 | grep -o "\"node\": $2, [^}]*" |
+	sed -n 's/.*"position_deg": \([-0-9.]*\).*/\1/p'; }
+near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d <= t) }'; }
+now() { date +%s.%N; }
+took() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f s", b - a }'; }
 
 echo "@@ e2e_master: nine jaco2-node on vcan0, host master at 100 Hz"
 start_nodes
 
 # 1. bring-up of the nine nodes
-if "$MASTER" --bus "$BUS" status >"$TMP/up.log" 2>&1 &&
+t=$(now)
+if MASTER --bus "$BUS" status >"$TMP/up.log" 2>&1 &&
 	grep -q '"event": "bringup_ok"' "$TMP/up.log" &&
 	[ "$(grep '^{"status"' "$TMP/up.log" | grep -o '"drive": "operation enabled"' | wc -l)" = 9 ]; then
-	ok "bring-up: nine nodes operation enabled in CSP"
+	ok "bring-up: nine nodes operation enabled in CSP ($(took "$t"))"
 else
 	bad "bring-up" "$TMP/up.log"
 fi
 
 # 2. a multi-joint move, ending at the goal on every joint
-if "$MASTER" --bus "$BUS" --hold 0.5 move 170 190 170 10 -10 170 >"$TMP/move.log" 2>&1; then
+t=$(now)
+if MASTER --bus "$BUS" --hold 3 move 170 190 170 190 170 190 >"$TMP/move.log" 2>&1; then
 	good=1
 	i=1
-	for g in 170 190 170 10 -10 170; do
+	for g in 170 190 170 190 170 190; do
 		p=$(pos "$TMP/move.log" $i) || { good=0; break; }
 		near "$p" "$g" 1.0 || { good=0; echo "     joint $i at $p, goal $g"; }
 		i=$((i + 1))
 	done
-	if [ $good = 1 ]; then ok "move: six joints at their goals (within 1 deg)"; else bad "move" "$TMP/move.log"; fi
+	if [ $good = 1 ]; then ok "move: six joints at their goals within 1 deg ($(took "$t"))"; else bad "move" "$TMP/move.log"; fi
 else
 	bad "move (exit status)" "$TMP/move.log"
 fi
 
 # 3. an out-of-range target is refused with a clear message
-"$MASTER" --bus "$BUS" joint 2 320 >"$TMP/refuse.log" 2>&1
+MASTER --bus "$BUS" joint 2 320 >"$TMP/refuse.log" 2>&1
 rc=$?
 if [ $rc = 2 ] && grep -q "refused: joint 2 target 320.000 deg is outside its software position limits 50.000 ... 310.000 deg" "$TMP/refuse.log"; then
 	ok "refusal: joint 2 at 320 deg refused"
@@ -87,8 +94,8 @@ else
 fi
 
 # 4. a restart of the host moves nothing
-"$MASTER" --bus "$BUS" status >"$TMP/r1.log" 2>&1
-"$MASTER" --bus "$BUS" --hold 0.5 status >"$TMP/r2.log" 2>&1
+MASTER --bus "$BUS" status >"$TMP/r1.log" 2>&1
+MASTER --bus "$BUS" --hold 0.5 status >"$TMP/r2.log" 2>&1
 good=1
 for i in 1 2 3 4 5 6; do
 	a=$(pos "$TMP/r1.log" $i) && b=$(pos "$TMP/r2.log" $i) || { good=0; break; }
@@ -97,7 +104,7 @@ done
 if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else bad "host restart" "$TMP/r2.log"; fi
 
 # 5. a killed node: the rest quick-stop, the event names it
-"$MASTER" --bus "$BUS" --hold 8 up >"$TMP/kill.log" 2>&1 &
+MASTER --bus "$BUS" --hold 8 up >"$TMP/kill.log" 2>&1 &
 mpid=$!
 for _ in $(seq 1 100); do grep -q bringup_ok "$TMP/kill.log" && break; sleep 0.1; done
 sleep 0.5

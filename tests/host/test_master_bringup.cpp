@@ -157,6 +157,23 @@ START_TEST(wrong_identity_is_refused)
 }
 END_TEST
 
+START_TEST(a_late_sdo_answer_is_tried_again)
+{
+    Rig r;
+    r.node(3).ignore_sdo = 1;   /* the first request to node 3 goes unanswered */
+    r.node(8).ignore_sdo = 1;
+    char err[256] = {};
+    ck_assert_msg(r.m().bring_up(err, sizeof err), "%s", err);
+    ck_assert_uint_eq(r.m().stats().sdo_retries, 2);
+    /* but a node that never answers is a failure naming the object */
+    Rig r2;
+    r2.node(6).ignore_sdo = 4;   /* request, our abort, retry, abort */
+    ck_assert(!r2.m().bring_up(err, sizeof err));
+    ck_assert_str_eq(err, "node 6 0x1000:00 upload: no answer (timeout): 0x05040000 SDO protocol "
+                          "timed out");
+}
+END_TEST
+
 START_TEST(missing_node_is_named)
 {
     MasterConfig cfg;
@@ -278,6 +295,7 @@ static Suite *master_bringup_suite(void)
     tcase_add_test(tc, wrong_device_type_is_refused);
     tcase_add_test(tc, wrong_identity_is_refused);
     tcase_add_test(tc, missing_node_is_named);
+    tcase_add_test(tc, a_late_sdo_answer_is_tried_again);
     tcase_add_test(tc, node_loss_quick_stops_the_others);
     tcase_add_test(tc, fault_quick_stops_the_others);
     tcase_add_test(tc, a_limit_emcy_is_reported_without_a_stop);

@@ -266,6 +266,10 @@ void FakeNode::sdo_abort(FakeBus &bus, uint16_t index, uint8_t sub, uint32_t cod
 void FakeNode::sdo(FakeBus &bus, const can_frame &f)
 {
     if (mute_sdo) return;
+    if (ignore_sdo > 0) {
+        ignore_sdo--;
+        return;
+    }
     const uint8_t ccs = f.data[0] >> 5;
     const uint16_t index = static_cast<uint16_t>(get_le(&f.data[1], 2));
     const uint8_t sub = f.data[3];

@@ -58,6 +58,7 @@ public:
     /* ---- script ---- */
     bool alive = true;            /* false: the node is gone, no frame at all */
     bool mute_sdo = false;        /* no SDO answers */
+    int ignore_sdo = 0;           /* ignore the next N SDO requests */
     bool bad_toggle = false;      /* segmented answers carry the wrong toggle */
     bool malformed = false;       /* the initiate answer names another index */
     bool short_answer = false;    /* SDO answers with dlc 4 */
