@@ -47,6 +47,8 @@ void usage(const char *prog)
                  "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"
                  "  -T, --hb-timeout MS   a node is lost after MS without heartbeat (default 350)\n"
                  "  -S, --sdo-timeout MS  SDO answer timeout (default 200)\n"
+                 "  -W, --watch-host MS   nodes fault after MS without the host's heartbeat\n"
+                 "                        (their 0x1016; default 500)\n"
                  "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
                  "                        (default 0; `up` holds until Ctrl-C when not given)\n"
                  "  -h, --help            this text\n"
@@ -86,11 +88,11 @@ void print_status(const Master &m)
     for (size_t i = 0; i < m.node_count(); i++) {
         const NodeState &n = m.node_at(i);
         std::printf("%s{\"node\": %u, \"nmt\": \"%s\", \"drive\": \"%s\", \"statusword\": %u, "
-                    "\"mode\": %d, \"position_deg\": %.3f, \"velocity_deg_s\": %.3f, "
+                    "\"mode\": %d, \"target_deg\": %.3f, \"position_deg\": %.3f, \"velocity_deg_s\": %.3f, "
                     "\"current_permille\": %d, \"torque_permille\": %d, \"temperature_C\": %.1f, "
                     "\"derated_cap_permille\": %u, \"error_code\": %u, \"lost\": %s}",
                     i ? ", " : "", n.id, nmt_state_text(n.nmt), drive_state_text(n.drive),
-                    n.statusword, n.mode_display, n.position_mdeg / 1000.0,
+                    n.statusword, n.mode_display, n.target_mdeg / 1000.0, n.position_mdeg / 1000.0,
                     n.velocity_mdeg_s / 1000.0, n.current_permille, n.torque_permille,
                     n.temperature_dC / 10.0, n.derated_cap_permille, n.error_code,
                     n.lost ? "true" : "false");
@@ -126,7 +128,7 @@ int master_cli(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     double rate = 100, hold_s = NAN;
     long nodes = 9;
-    double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200;
+    double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200, watch_ms = 500;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
@@ -134,11 +136,12 @@ int master_cli(int argc, char **argv)
                                   {"speed", required_argument, nullptr, 's'},
                                   {"hb-timeout", required_argument, nullptr, 'T'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
+                                  {"watch-host", required_argument, nullptr, 'W'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
     int c;
-    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:h", opts, nullptr)) != -1) {
+    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:h", opts, nullptr)) != -1) {
         double v = 0;
         switch (c) {
         case 'b': bus_spec = optarg; break;
@@ -183,6 +186,13 @@ int master_cli(int argc, char **argv)
                 return 1;
             }
             sdo_timeout_ms = v;
+            break;
+        case 'W':
+            if (!parse_double(optarg, v) || v < 200 || v > 60000) {
+                std::fprintf(stderr, "%s: --watch-host %s: expected 200..60000 ms\n", prog, optarg);
+                return 1;
+            }
+            watch_ms = v;
             break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
@@ -248,6 +258,7 @@ int master_cli(int argc, char **argv)
     cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
     cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_timeout_ms * 1000.0);
     cfg.sdo_timeout_us = static_cast<int64_t>(sdo_timeout_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
     Master m(bus, clock, cfg);
     m.set_event_sink(print_event, nullptr);
     jaco2::motion::Arm arm(m, speed);

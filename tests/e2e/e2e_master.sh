@@ -19,10 +19,11 @@ fi
 BUS=socketcan:vcan0
 NODE=build/bin/jaco2-node
 # Under qemu TCG on a loaded machine the guest's processes run late by
-# hundreds of ms at times: heartbeat timeout 1.5 s, SDO timeout 1 s, moves
-# at half the caps.
+# hundreds of ms, at times seconds: node lost after 3 s, nodes watch the host
+# with 4 s, SDO timeout 1 s, moves at half the caps. (The defaults are 350 ms,
+# 500 ms, 200 ms and 95 %; the Check suites test those.)
 MASTER_BIN=build/bin/jaco2-master-demo
-MASTER() { "$MASTER_BIN" --hb-timeout 1500 --sdo-timeout 1000 --speed 0.5 "$@"; }
+MASTER() { "$MASTER_BIN" --hb-timeout 3000 --watch-host 4000 --sdo-timeout 1000 --speed 0.5 "$@"; }
 TMP=$(mktemp -d /tmp/e2e_master.XXXXXX)
 export ASAN_OPTIONS=detect_leaks=0
 pass=0
@@ -50,8 +51,10 @@ trap 'stop_nodes; rm -rf "$TMP"' EXIT
 
 # position_deg of node N in the last status line of a log (no Python: its
 # start-up alone takes many seconds under qemu TCG)
-pos() { grep '^{"status"' "$1" | tail -n 1 | grep -o "\"node\": $2, [^}]*" |
-	sed -n 's/.*"position_deg": \([-0-9.]*\).*/\1/p'; }
+pos() { field "$1" "$2" position_deg; }
+tgt() { field "$1" "$2" target_deg; }
+field() { grep '^{"status"' "$1" | tail -n 1 | grep -o "\"node\": $2, [^}]*" |
+	sed -n "s/.*\"$3\": \([-0-9.]*\).*/\1/p"; }
 near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d <= t) }'; }
 now() { date +%s.%N; }
 took() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f s", b - a }'; }
@@ -69,13 +72,16 @@ else
 	bad "bring-up" "$TMP/up.log"
 fi
 
-# 2. a multi-joint move, ending at the goal on every joint
+# 2. a multi-joint move: the master's targets end exactly at the goals, the
+#    actuators (the minimal board's plant) follow within 1 deg
 t=$(now)
-if MASTER --bus "$BUS" --hold 3 move 170 190 170 190 170 190 >"$TMP/move.log" 2>&1; then
+if MASTER --bus "$BUS" --hold 5 move 177 183 177 183 177 183 >"$TMP/move.log" 2>&1; then
 	good=1
 	i=1
-	for g in 170 190 170 190 170 190; do
-		p=$(pos "$TMP/move.log" $i) || { good=0; break; }
+	for g in 177 183 177 183 177 183; do
+		p=$(pos "$TMP/move.log" $i)
+		q=$(tgt "$TMP/move.log" $i)
+		near "$q" "$g" 0.0005 || { good=0; echo "     joint $i target $q, goal $g"; }
 		near "$p" "$g" 1.0 || { good=0; echo "     joint $i at $p, goal $g"; }
 		i=$((i + 1))
 	done
@@ -104,7 +110,7 @@ done
 if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else bad "host restart" "$TMP/r2.log"; fi
 
 # 5. a killed node: the rest quick-stop, the event names it
-MASTER --bus "$BUS" --hold 8 up >"$TMP/kill.log" 2>&1 &
+MASTER --bus "$BUS" --hold 10 up >"$TMP/kill.log" 2>&1 &
 mpid=$!
 for _ in $(seq 1 100); do grep -q bringup_ok "$TMP/kill.log" && break; sleep 0.1; done
 sleep 0.5
