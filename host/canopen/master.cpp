@@ -182,6 +182,20 @@ void Master::dispatch(const can_frame &f, int64_t now)
 
     if (fn == kCobSdoTx && node_id != 0) {
         if (n) n->present = true;
+        if (n && f.can_dlc == 8) {
+            const size_t i = static_cast<size_t>(n - nodes_.data());
+            const uint8_t scs = static_cast<uint8_t>(f.data[0] >> 5);
+            const uint32_t mux = 0x80000000u | (get_le(&f.data[1], 2) << 8) | f.data[3];
+            /* A late answer to a request that timed out, while another request
+             * is awaited; an answer naming the awaited object is taken (a
+             * retry of the same request accepts either copy). */
+            if (sdo_stale_mux_[i] != 0 && mux == sdo_stale_mux_[i] && mux != sdo_last_mux_[i] &&
+                (scs == kSdoScsUploadInitiate || scs == kSdoScsDownloadInitiate)) {
+                sdo_stale_mux_[i] = 0;
+                stats_.sdo_stale++;
+                return;
+            }
+        }
         if (node_id == sdo_node_ && !sdo_got_) {
             sdo_frame_ = f;
             sdo_got_ = true;
@@ -494,13 +508,40 @@ void Master::pump_core(int64_t deadline, const bool *stop)
 void Master::pump(int64_t duration_us) { pump_core(clock_.now_us() + duration_us, nullptr); }
 void Master::pump_until(int64_t deadline_us) { pump_core(deadline_us, nullptr); }
 
+void Master::note_sdo_request(const can_frame &f)
+{
+    const uint32_t id = f.can_id & CAN_SFF_MASK;
+    if ((id & 0x780) != kCobSdoRx || f.can_dlc != 8) return;
+    const int i = index_of(static_cast<uint8_t>(id & 0x7F));
+    if (i < 0) return;
+    const uint8_t ccs = static_cast<uint8_t>(f.data[0] >> 5);
+    if (ccs == kSdoCcsUploadInitiate || ccs == kSdoCcsDownloadInitiate)
+        sdo_last_mux_[static_cast<size_t>(i)] =
+            0x80000000u | (get_le(&f.data[1], 2) << 8) | f.data[3];
+}
+
+void Master::note_sdo_timeout(uint8_t node)
+{
+    const int i = index_of(node);
+    if (i >= 0) sdo_stale_mux_[static_cast<size_t>(i)] = sdo_last_mux_[static_cast<size_t>(i)];
+}
+
+BusStatus Master::sdo_send(const can_frame &f)
+{
+    note_sdo_request(f);
+    return send(f);
+}
+
 bool Master::sdo_wait(uint8_t node, can_frame &out, int64_t timeout_us)
 {
     sdo_node_ = node;
     sdo_got_ = false;
     pump_core(clock_.now_us() + timeout_us, &sdo_got_);
     sdo_node_ = 0;
-    if (!sdo_got_) return false;
+    if (!sdo_got_) {
+        note_sdo_timeout(node);
+        return false;
+    }
     out = sdo_frame_;
     sdo_got_ = false;
     return true;
@@ -586,7 +627,7 @@ void Master::sdo_parallel(const uint8_t *ids, SdoOp *ops, SdoResult *results, si
             slot[k] = -1;
             continue;
         }
-        if (send(sdo_expedited_request(ids[k], ops[k])) != BusStatus::ok) {
+        if (sdo_send(sdo_expedited_request(ids[k], ops[k])) != BusStatus::ok) {
             results[k].error = SdoError::bus;
             slot[k] = -1;
             continue;
@@ -599,6 +640,7 @@ void Master::sdo_parallel(const uint8_t *ids, SdoOp *ops, SdoResult *results, si
         if (slot[k] < 0) continue;
         const size_t i = static_cast<size_t>(slot[k]);
         if (!par_have_[i]) {
+            note_sdo_timeout(ids[k]);
             results[k].error = SdoError::timeout;
             results[k].abort_code = abort::timeout;
             (void)send(sdo_abort_frame(ids[k], ops[k].index, ops[k].sub, abort::timeout));

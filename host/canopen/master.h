@@ -157,6 +157,7 @@ struct MasterStats {
     uint64_t bits_tx = 0, bits_rx = 0;  /* estimated on-wire bits (bus load) */
     uint32_t events_dropped = 0;
     uint32_t sdo_retries = 0;        /* bring-up transfers tried again after a timeout */
+    uint32_t sdo_stale = 0;          /* late answers to timed-out requests, dropped */
 };
 
 class Master;
@@ -250,7 +251,7 @@ public:
         __attribute__((format(printf, 6, 7)));
 
     /* ---- SdoTransport ---- */
-    BusStatus sdo_send(const can_frame &f) override { return send(f); }
+    BusStatus sdo_send(const can_frame &f) override;
     bool sdo_wait(uint8_t node, can_frame &out, int64_t timeout_us) override;
 
 private:
@@ -298,6 +299,12 @@ private:
     std::array<can_frame, kMaxNodes> par_rx_{};
     size_t par_pending_ = 0;
     bool par_done_ = false;
+    /* the multiplexer (bit 31 | index << 8 | sub) of each node's last SDO
+     * initiate request, and of one that timed out: its late answer is dropped */
+    std::array<uint32_t, kMaxNodes> sdo_last_mux_{};
+    std::array<uint32_t, kMaxNodes> sdo_stale_mux_{};
+    void note_sdo_request(const can_frame &f);
+    void note_sdo_timeout(uint8_t node);
 
     std::array<Event, kEventQueue> ev_{};
     size_t ev_head_ = 0, ev_len_ = 0;

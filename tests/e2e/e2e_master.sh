@@ -112,9 +112,10 @@ if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else
 # 5. a killed node: the rest quick-stop, the event names it
 MASTER --bus "$BUS" --hold 10 up >"$TMP/kill.log" 2>&1 &
 mpid=$!
-for _ in $(seq 1 100); do grep -q bringup_ok "$TMP/kill.log" && break; sleep 0.1; done
+end=$((SECONDS + 120))
+while [ $SECONDS -lt $end ] && ! grep -q '"bringup_ok"\|"bringup_failed"' "$TMP/kill.log"; do sleep 0.2; done
 sleep 0.5
-kill -9 "${PIDS[4]}" 2>/dev/null
+if kill -9 "${PIDS[4]}"; then echo "     node 4 (pid ${PIDS[4]}) killed"; else echo "     kill of node 4 (pid ${PIDS[4]}) failed"; fi
 wait "$mpid"
 rc=$?
 if [ $rc = 2 ] && grep -q '"event": "node_lost", "node": 4' "$TMP/kill.log" &&

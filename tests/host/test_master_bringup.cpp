@@ -174,6 +174,20 @@ START_TEST(a_late_sdo_answer_is_tried_again)
 }
 END_TEST
 
+START_TEST(a_late_answer_after_a_retry_is_dropped)
+{
+    /* Node 6 answers its first request after the timeout: the master retries,
+     * and the stale answer that comes in during the next step is dropped. */
+    Rig r;
+    r.node(6).late_sdo = 1;
+    r.node(6).late_by_us = 250000;   /* timeout 200 ms */
+    char err[256] = {};
+    ck_assert_msg(r.m().bring_up(err, sizeof err), "%s", err);
+    ck_assert_uint_eq(r.m().stats().sdo_retries, 1);
+    ck_assert_uint_eq(r.m().stats().sdo_stale, 1);
+}
+END_TEST
+
 START_TEST(missing_node_is_named)
 {
     MasterConfig cfg;
@@ -296,6 +310,7 @@ static Suite *master_bringup_suite(void)
     tcase_add_test(tc, wrong_identity_is_refused);
     tcase_add_test(tc, missing_node_is_named);
     tcase_add_test(tc, a_late_sdo_answer_is_tried_again);
+    tcase_add_test(tc, a_late_answer_after_a_retry_is_dropped);
     tcase_add_test(tc, node_loss_quick_stops_the_others);
     tcase_add_test(tc, fault_quick_stops_the_others);
     tcase_add_test(tc, a_limit_emcy_is_reported_without_a_stop);

@@ -102,7 +102,13 @@ uint16_t FakeNode::statusword() const
 
 void FakeNode::send(FakeBus &bus, const can_frame &f)
 {
-    if (alive) bus.inject(f);
+    if (!alive) return;
+    if ((f.can_id & 0x780) == 0x580 && late_sdo > 0) {
+        late_sdo--;
+        late_.push_back({now_ + late_by_us, f});
+        return;
+    }
+    bus.inject(f);
 }
 
 void FakeNode::bootup(FakeBus &bus)
@@ -117,13 +123,23 @@ int64_t FakeNode::next_wake_us() const
 {
     if (!alive) return INT64_MAX;
     if (pending_boot_) return now_;
-    return next_hb_ > 0 ? next_hb_ : INT64_MAX;
+    int64_t w = next_hb_ > 0 ? next_hb_ : INT64_MAX;
+    for (auto &l : late_) w = l.first < w ? l.first : w;
+    return w;
 }
 
 void FakeNode::on_time(FakeBus &bus, int64_t now)
 {
     now_ = now;
     if (!alive) return;
+    for (size_t k = 0; k < late_.size();) {
+        if (late_[k].first <= now) {
+            bus.inject(late_[k].second);
+            late_.erase(late_.begin() + static_cast<long>(k));
+        } else {
+            k++;
+        }
+    }
     if (pending_boot_) {
         pending_boot_ = false;
         if (send_bootup_on_start) bootup(bus);

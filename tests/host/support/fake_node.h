@@ -59,6 +59,8 @@ public:
     bool alive = true;            /* false: the node is gone, no frame at all */
     bool mute_sdo = false;        /* no SDO answers */
     int ignore_sdo = 0;           /* ignore the next N SDO requests */
+    int late_sdo = 0;             /* answer the next N SDO requests late */
+    int64_t late_by_us = 0;
     bool bad_toggle = false;      /* segmented answers carry the wrong toggle */
     bool malformed = false;       /* the initiate answer names another index */
     bool short_answer = false;    /* SDO answers with dlc 4 */
@@ -90,6 +92,7 @@ private:
 
     std::vector<Obj> od_;
     int64_t now_ = 0;
+    std::vector<std::pair<int64_t, can_frame>> late_;
     int64_t next_hb_ = 0;
     bool pending_boot_ = false;
     /* SDO segmented transfer */
