@@ -751,15 +751,16 @@ bool Master::parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t 
     std::array<SdoResult, kMaxNodes> res{};
     for (size_t i = 0; i < cfg_.count; i++) ids[i] = nodes_[i].id;
     sdo_parallel(ids.data(), ops.data(), res.data(), cfg_.count);
-    /* A timeout is tried once more (a late answer on a busy bus is no reason
-     * to give up a bring-up); every other failure is final. */
+    /* A timeout or a malformed answer is tried once more (a late or garbled
+     * answer on a busy bus is no reason to give up a bring-up); an abort from
+     * the node and every other failure are final. */
     std::array<uint8_t, kMaxNodes> rid{};
     std::array<SdoOp, kMaxNodes> rop{};
     std::array<SdoResult, kMaxNodes> rres{};
     std::array<size_t, kMaxNodes> at{};
     size_t nr = 0;
     for (size_t i = 0; i < cfg_.count; i++) {
-        if (res[i].error != SdoError::timeout) continue;
+        if (res[i].error != SdoError::timeout && res[i].error != SdoError::malformed) continue;
         rid[nr] = ids[i];
         rop[nr] = ops[i];
         at[nr++] = i;
