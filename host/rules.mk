@@ -44,7 +44,7 @@ $(JACO2_BIN): $(HOST_OBJ)/cli/main.o $(CLI_OBJ) $(KIN_LIB)
 # Each one is a program of UNIT_TESTS, so `make test` runs it; it ends with
 # UNIT_MAIN() of tests/unit/unit.h. KDL is linked as an independent peer for
 # cross-checks.
-HOST_TEST_SRC := $(wildcard tests/host/test_*.cpp)
+HOST_TEST_SRC := $(filter-out tests/host/test_master_%,$(wildcard tests/host/test_*.cpp))  # test_master_*: host/canopen/rules.mk
 HOST_TESTS    := $(patsubst tests/host/%.cpp,$(TBIN)/host/%,$(HOST_TEST_SRC))
 UNIT_TESTS    += $(HOST_TESTS)
 HOST_TEST_LIBS :=

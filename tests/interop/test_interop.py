@@ -19,7 +19,7 @@ def remote(network, nid, cls=canopen.RemoteNode):
     if nid in network:
         del network[nid]
     node = cls(nid, eds_path(nid))
-    node.sdo.RESPONSE_TIMEOUT = 2.0   # a loaded machine under qemu (TCG) answers late
+    node.sdo.RESPONSE_TIMEOUT = 5.0   # a loaded machine under qemu (TCG) answers late
     network.add_node(node)
     return node
 
