@@ -19,3 +19,13 @@ $(BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
 	@mkdir -p $(@D)
 	$(CC) $(SIMLAUNCH_CFLAGS) $< $(BUILD)/lib/libsimphys.a $(SIMBUS_LIB) -lm $(LDFLAGS_SAN) -o $@
 endif
+
+# The integration scenarios' CANopen driver (tests/scenarios/), a lockstep
+# participant on the sim bus; predictions from the host's kinematics.
+ifneq ($(wildcard firmware/include/co_402.h),)
+ALL_TARGETS += $(TBIN)/scn_driver
+$(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(SIMBUS_LIB) $(KIN_LIB) $(SIMBUS_HDR) \
+                    host/kin/jaco2_kin_c.h
+	@mkdir -p $(@D)
+	$(CC) $(SIMBUS_CFLAGS) -Ihost/kin $< $(SIMBUS_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
+endif
