@@ -540,6 +540,11 @@ int main(int argc, char **argv)
     shm->period_us = (uint32_t)(1000000L / rate);
     shm->lockstep = (uint32_t)lockstep;
     shm->seed = seed;
+    if (!lockstep) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        shm->t0_ns = (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    }
     shm->n_faults = n_faults;
     memcpy(shm->fault, faults, sizeof faults[0] * n_faults);
     for (unsigned k = 0; k < SP_WORLD_NODES; k++) {

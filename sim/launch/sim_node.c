@@ -256,7 +256,7 @@ int main(int argc, char **argv)
         /* scheduled faults and environment, at bus time t */
         for (uint32_t i = 0; i < shm->n_faults && i < SIMSHM_MAX_FAULTS; i++) {
             const simshm_fault_t *f = &shm->fault[i];
-            if (f->node != k || (applied & (1u << i)) || t < f->at_ns)
+            if (f->node != k || (applied & (1u << i)) || t < shm->t0_ns + f->at_ns)
                 continue;
             applied |= 1u << i;
             if (f->kind == SIMSHM_FAULT_SENSOR) {
@@ -270,7 +270,7 @@ int main(int argc, char **argv)
                 (void)fprintf(stderr, "jaco2-sim-node %u: fault %s applied at %.3f s\n", k,
                               f->kind == SIMSHM_FAULT_CUT ? "cut" : "sensor", (double)t * 1e-9);
         }
-        if (!ambient_done && t >= me->ambient_at_ns) {
+        if (!ambient_done && t >= shm->t0_ns + me->ambient_at_ns) {
             ambient_done = 1;
             (void)sp_plant_set_ambient(pl, me->ambient2_C);
         }

@@ -34,7 +34,7 @@
 #include "world.h"
 
 #define SIMSHM_MAGIC 0x4A325348u /* "J2SH" */
-#define SIMSHM_VERSION 1u
+#define SIMSHM_VERSION 2u
 #define SIMSHM_MAX_FAULTS 16u
 
 /* One joint's published state after one step. */
@@ -54,7 +54,7 @@ typedef struct simshm_fault {
     uint32_t kind;     /* simshm_fault_kind */
     uint32_t node;     /* 1..9 */
     uint32_t arg;
-    uint64_t at_ns;    /* bus time from which it applies */
+    uint64_t at_ns;    /* from this long after the start (t0_ns) on */
 } simshm_fault_t;
 
 typedef struct simshm_node {
@@ -75,6 +75,8 @@ typedef struct simshm {
     uint32_t lockstep;    /* 1: the bus runs a lockstep clock */
     uint32_t n_faults;
     uint64_t seed;
+    uint64_t t0_ns;       /* bus time of the start: the origin of every @SEC
+                             (lockstep 0; real time the launch's CLOCK_REALTIME) */
     simshm_fault_t fault[SIMSHM_MAX_FAULTS];
     sp_world_t world0;    /* the world at the start (model, plants) */
     simshm_node_t node[SP_WORLD_NODES];

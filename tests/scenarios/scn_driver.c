@@ -159,7 +159,8 @@ static void wait_ms(unsigned ms)
         step();
 }
 
-static double t_s(void) { return (double)now_ns * 1e-9; }
+static uint64_t start_ns;
+static double t_s(void) { return (double)(now_ns - start_ns) * 1e-9; }
 
 /* Expedited SDO; returns the abort code (0 = done). */
 static uint32_t sdo_xfer(int node, uint8_t cmd, uint16_t idx, uint8_t sub, uint32_t val,
@@ -501,6 +502,7 @@ int main(int argc, char **argv)
         return 1;
     }
     now_ns = canbus_time_ns(bus) / PERIOD_NS * PERIOD_NS;
+    start_ns = now_ns;
     /* let the nodes boot (boot-up messages) */
     wait_ms(50);
     fn();
