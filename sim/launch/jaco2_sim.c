@@ -252,7 +252,7 @@ static unsigned nodes_alive(void)
     return n;
 }
 
-/* SIGTERM to every node, then (after 3 s) SIGKILL; then the bus. */
+/* SIGTERM to every node, then (after 10 s) SIGKILL; then the bus. */
 static void stop_all(int verbose)
 {
     int dummy;
@@ -260,7 +260,7 @@ static void stop_all(int verbose)
         if (node_pid[k] > 0)
             (void)kill(node_pid[k], SIGTERM);
     double t0 = mono_s();
-    while (nodes_alive() > 0 && mono_s() - t0 < 3.0) {
+    while (nodes_alive() > 0 && mono_s() - t0 < 10.0) {
         (void)reap(verbose, 1, &dummy);
         if (nodes_alive() > 0)
             (void)usleep(5000);

@@ -15,7 +15,7 @@ set -u
 cd "$(dirname "$0")/../.."
 mode=sim
 case "${1:-}" in
---vcan) exec tests/vcan/run.sh --timeout 900 --env SCENARIOS -- tests/scenarios/run.sh --inner ;;
+--vcan) VCAN_SMP=${VCAN_SMP:-2} exec tests/vcan/run.sh --timeout 900 --env SCENARIOS -- tests/scenarios/run.sh --inner ;;
 --inner) mode=vcan ;;
 "") ;;
 *) echo "usage: $0 [--vcan]" >&2; exit 2 ;;

@@ -171,7 +171,7 @@ static uint32_t sdo_xfer(int node, uint8_t cmd, uint16_t idx, uint8_t sub, uint3
     sdo_node = node;
     sdo_done = 0;
     send(0x600u + (uint32_t)node, d, 8);
-    for (int i = 0; i < 1000 && !sdo_done; i++)
+    for (int i = 0; i < 5000 && !sdo_done; i++)
         step();
     sdo_node = 0;
     if (!sdo_done)
@@ -503,8 +503,21 @@ int main(int argc, char **argv)
     }
     now_ns = canbus_time_ns(bus) / PERIOD_NS * PERIOD_NS;
     start_ns = now_ns;
-    /* let the nodes boot (boot-up messages) */
-    wait_ms(50);
+    /* every node's boot-up or heartbeat first (on a slow machine the nodes
+     * may still be starting when the driver is) */
+    for (int n = 1; n <= 9; n++)
+        rep[n].hb_state = -1;
+    for (unsigned i = 0;; i++) {
+        int all = 1;
+        for (int n = 1; n <= 9; n++)
+            all &= rep[n].hb_state >= 0;
+        if (all)
+            break;
+        if (i == 60000)
+            die("not every node is on the bus after 60 s");
+        step();
+    }
+    wait_ms(20);
     fn();
     (void)printf("%s: %d passed, %d failed\n", scn_name, passed, failed);
     canbus_close(bus);
