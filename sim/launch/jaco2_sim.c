@@ -583,7 +583,7 @@ int main(int argc, char **argv)
             if (verbose)
                 (void)fprintf(stderr, PROG ": using the bus already serving %s\n", spec.target);
         } else {
-            char busbin[PATH_MAX + 16], nbuf[16], ubuf[32], sbuf[32], dbuf[32];
+            char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[32];
             exe_path(busbin, sizeof busbin, "jaco2-bus");
             char *bargv[24];
             unsigned a = 0;

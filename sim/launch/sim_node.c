@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -226,6 +227,11 @@ int main(int argc, char **argv)
         return 1;
     }
 
+    /* room for the frames of a few periods even when this node runs late */
+    int rcv = 1 << 20;
+    if (setsockopt(canbus_fd(n.bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
+        (void)setsockopt(canbus_fd(n.bus), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_stop;
@@ -278,7 +284,7 @@ int main(int argc, char **argv)
         if (k <= SP_ARM_JOINTS) {
             double pos[SP_ARM_JOINTS], vel[SP_ARM_JOINTS], acc[SP_ARM_JOINTS];
             for (unsigned j = 0; j < SP_ARM_JOINTS; j++) {
-                simshm_slot_t s;
+                simshm_slot_t s = {0};
                 if (j + 1u == k || simshm_read(&shm->node[j], step - 1u, &s) != 0) {
                     /* own joint, or a joint whose node never published */
                     const sp_plant_t *pj = &w.plant[j];

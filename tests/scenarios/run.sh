@@ -27,6 +27,9 @@ ok() { pass=$((pass + 1)); echo "PASS $1"; }
 ko() { fail=$((fail + 1)); echo "FAIL $1"; }
 T=$(mktemp -d /tmp/scn.XXXXXX)
 SIM=build/bin/jaco2-sim
+# real time in the vcan guest (qemu TCG): the optimised build without
+# sanitizers, since nine sanitized 1 kHz nodes do not keep up there
+[ "$mode" = vcan ] && SIM=build/opt/bin/jaco2-sim
 DRV=build/tests/scn_driver
 launched=()
 cleanup() {
@@ -110,6 +113,18 @@ if [ "$mode" = sim ]; then
 	else
 		ko "seed 8 gave the same log as seed 7"
 	fi
+	# the bus loses a share of frames (seeded, from the start): the log holds
+	# what was delivered; the same seed loses the same frames
+	for r in 1 2; do
+		$SIM -b "sim:$T/drop$r.bus" -c lockstep -u 2 -f drop:50 -s 3 -L "$T/drop$r.log" 2>"$T/drop$r.err"
+	done
+	nd=$(wc -l <"$T/drop1.log")
+	if [ "$nd" -ge 60 ] && [ "$nd" -le 120 ] && cmp -s "$T/drop1.log" "$T/drop2.log"; then
+		ok "drop:50 (lockstep, 2 s): $nd of 180 heartbeats delivered, the same in two runs"
+	else
+		ko "drop:50: $nd of 180 frames delivered; runs equal: $(cmp "$T/drop1.log" "$T/drop2.log" 2>&1 || true)"
+	fi
+	grep -h 'real time' "$T/drop1.err" | grep jaco2-sim | sed 's/^/    /'
 fi
 
 # ---- process handling ----

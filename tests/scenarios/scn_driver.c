@@ -20,6 +20,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 
 #include "canbus.h"
 #include "jaco2_kin_c.h"
@@ -119,7 +120,7 @@ static void handle(const struct canfd_frame *f, const struct canbus_meta *m)
     }
 }
 
-static void send(uint32_t id, const uint8_t *data, uint8_t len)
+static void send_frame(uint32_t id, const uint8_t *data, uint8_t len)
 {
     struct can_frame f;
     memset(&f, 0, sizeof f);
@@ -150,7 +151,7 @@ static void step(void)
     now_ns = m.time_ns;
     step_count++;
     if (sync_every_ms > 0 && step_count % (uint64_t)sync_every_ms == 0)
-        send(0x080, NULL, 0);
+        send_frame(0x080, NULL, 0);
 }
 
 static void wait_ms(unsigned ms)
@@ -170,7 +171,7 @@ static uint32_t sdo_xfer(int node, uint8_t cmd, uint16_t idx, uint8_t sub, uint3
                     (uint8_t)(val >> 8), (uint8_t)(val >> 16), (uint8_t)(val >> 24)};
     sdo_node = node;
     sdo_done = 0;
-    send(0x600u + (uint32_t)node, d, 8);
+    send_frame(0x600u + (uint32_t)node, d, 8);
     for (int i = 0; i < 5000 && !sdo_done; i++)
         step();
     sdo_node = 0;
@@ -225,7 +226,7 @@ static int emcy_seen(int node, uint16_t code)
 static void start_and_enable(int node, int mode)
 {
     uint8_t nmt[2] = {0x01, (uint8_t)node};
-    send(0x000, nmt, 2);
+    send_frame(0x000, nmt, 2);
     step();
     sdo_write_ok(node, 0x6060, 0, (uint32_t)mode, 1);
     sdo_write_ok(node, 0x6040, 0, 0x06, 2);
@@ -501,6 +502,12 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "%s: %s\n", argv[0], err);
         return 1;
     }
+    /* a big receive buffer: every node's PDOs arrive at each SYNC, and on a
+     * slow machine the driver may be late reading them (an overflowing
+     * socket would lose SDO answers) */
+    int rcv = 8 << 20;
+    if (setsockopt(canbus_fd(bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
+        (void)setsockopt(canbus_fd(bus), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
     now_ns = canbus_time_ns(bus) / PERIOD_NS * PERIOD_NS;
     start_ns = now_ns;
     /* every node's boot-up or heartbeat first (on a slow machine the nodes
