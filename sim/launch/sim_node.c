@@ -252,6 +252,7 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "jaco2-sim-node %u: on %s, %s\n", k, spec,
                       co_402_state_name(co_402_state(&d)));
 
+    const int lockstep = canbus_is_lockstep(n.bus);
     uint32_t applied = 0; /* faults applied, bit per entry */
     uint32_t fail_mask = 0;
     int ambient_done = isnan(me->ambient2_C);
@@ -347,6 +348,19 @@ int main(int argc, char **argv)
         }
         if (r == CANBUS_TICK)
             t = meta.time_ns;
+        /* Off lockstep, a node running late gets its tick at once, before the
+         * frames waiting in its socket: take them now, or a node that stays
+         * behind would never see a frame. (Not in lockstep: what arrived at
+         * the same instant is read at the next step, whatever the order of
+         * the processes.) */
+        if (!lockstep) {
+            while ((r = canbus_recv(n.bus, &f, 0, &meta)) > CANBUS_TICK)
+                rx_push(&n, &f, r);
+            if (r < 0 && !stop_req) {
+                rc = 2;
+                break;
+            }
+        }
     }
     fw_actuator_disable(&d.act);
     atomic_store(&me->pid, 0);

@@ -149,6 +149,9 @@ static void step(void)
     if (r < 0)
         die("bus: %s", canbus_error(bus));
     now_ns = m.time_ns;
+    if (!canbus_is_lockstep(bus)) /* late: the tick came before the frames */
+        while ((r = canbus_recv(bus, &f, 0, &m)) > CANBUS_TICK)
+            handle(&f, &m);
     step_count++;
     if (sync_every_ms > 0 && step_count % (uint64_t)sync_every_ms == 0)
         send_frame(0x080, NULL, 0);
