@@ -286,7 +286,10 @@ int main(int argc, char **argv)
             double pos[SP_ARM_JOINTS], vel[SP_ARM_JOINTS], acc[SP_ARM_JOINTS];
             for (unsigned j = 0; j < SP_ARM_JOINTS; j++) {
                 simshm_slot_t s = {0};
-                if (j + 1u == k || simshm_read(&shm->node[j], step - 1u, &s) != 0) {
+                /* lockstep: exactly the state after the last step; real time:
+                 * the newest (another node may be ahead of this one) */
+                uint64_t upto = lockstep ? step - 1u : UINT64_MAX;
+                if (j + 1u == k || simshm_read(&shm->node[j], upto, &s) != 0) {
                     /* own joint, or a joint whose node never published */
                     const sp_plant_t *pj = &w.plant[j];
                     s.pos_rad = pj->pos_rad;

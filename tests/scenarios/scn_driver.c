@@ -309,7 +309,7 @@ static void speed_case(int node, int32_t from, int32_t to, double cap_deg_s)
     double vmax = 0;
     sdo_write_ok(node, 0x607A, 0, (uint32_t)to, 4);
     /* record (t, pos) from TPDO2 until arrival */
-    double ts[4000], ps[4000];
+    double ts[4000], ps[4000], vs[4000];
     unsigned n = 0;
     uint64_t last = 0;
     double dist = fabs((double)(to - from)) / 1000.0;
@@ -321,6 +321,7 @@ static void speed_case(int node, int32_t from, int32_t to, double cap_deg_s)
             ts[n] = (double)last * 1e-9;
             ps[n] = rep[node].pos_mdeg / 1000.0;
             double v = fabs(rep[node].vel_mdeg_s / 1000.0);
+            vs[n] = v;
             if (v > vmax)
                 vmax = v;
             n++;
@@ -337,18 +338,31 @@ static void speed_case(int node, int32_t from, int32_t to, double cap_deg_s)
         if (done <= 0.8)
             b = i;
     }
-    double cruise = b > a ? fabs(ps[b] - ps[a]) / (ts[b] - ts[a]) : 0.0;
-    double peak = 0;
-    for (unsigned i = 1; i < n; i++) {
-        double v = fabs(ps[i] - ps[i - 1]) / (ts[i] - ts[i - 1]);
-        if (v > peak)
-            peak = v;
+    double cruise = 0.0, peak = 0.0;
+    const char *how;
+    if (canbus_is_lockstep(bus)) {
+        /* virtual time is exact: speed from positions and report times */
+        how = "from positions over bus time";
+        cruise = b > a ? fabs(ps[b] - ps[a]) / (ts[b] - ts[a]) : 0.0;
+        for (unsigned i = 1; i < n; i++) {
+            double v = fabs(ps[i] - ps[i - 1]) / (ts[i] - ts[i - 1]);
+            if (v > peak)
+                peak = v;
+        }
+    } else {
+        /* real time: a node running late sends its reports in bursts, so
+         * arrival times say nothing about its speed; its own velocity
+         * (0x606C, measured over its control periods) does */
+        how = "node's 0x606C";
+        for (unsigned i = a; i <= b && b > a; i++)
+            cruise += vs[i] / (double)(b - a + 1u);
+        peak = vmax;
     }
     check(cruise >= 0.95 * cap_deg_s && cruise <= 1.02 * cap_deg_s,
-          "node %d cruises at %.3f deg/s (cap %.1f)", node, cruise, cap_deg_s);
+          "node %d cruises at %.3f deg/s (cap %.1f; %s)", node, cruise, cap_deg_s, how);
     check(peak <= 1.03 * cap_deg_s && vmax <= 1.03 * cap_deg_s,
-          "node %d never faster than its cap: peak %.3f deg/s between reports, %.3f reported",
-          node, peak, vmax);
+          "node %d never faster than its cap: peak %.3f deg/s (%s), %.3f reported", node, peak,
+          how, vmax);
     check(fabs(ps[n - 1] - to / 1000.0) < 0.2, "node %d arrives at %.3f deg (target %.3f)", node,
           ps[n - 1], to / 1000.0);
     check(emcy_seen(node, 0x8400), "node %d reported its speed held at the cap (EMCY 0x8400)",
@@ -455,11 +469,21 @@ static void scn_torque(void)
     /* out of the zero pose: 50 deg on joint 2, 40 on joint 3 */
     pp_move(2, 230000);
     pp_move(3, 220000);
-    wait_ms(3500);
-    double q[6] = {0, 230 * DEG, 220 * DEG, 0, 0, 180 * DEG}, tau[6];
+    wait_ms(1500);
+    /* settled: both on their targets and still for 1 s (on a slow machine
+     * the nodes may run behind the driver's clock) */
+    unsigned still = 0;
+    for (unsigned i = 0; i < 30000 && still < 1000; i++) {
+        step();
+        int ok2 = abs(rep[2].pos_mdeg - 230000) < 50 && abs(rep[2].vel_mdeg_s) < 100;
+        int ok3 = abs(rep[3].pos_mdeg - 220000) < 50 && abs(rep[3].vel_mdeg_s) < 100;
+        still = ok2 && ok3 ? still + 1u : 0u;
+    }
+    check(still >= 1000, "joints 2 and 3 settled at 230 and 220 deg (%.3f, %.3f)",
+          rep[2].pos_mdeg / 1000.0, rep[3].pos_mdeg / 1000.0);
+    double q[6], tau[6];
     for (int i = 0; i < 6; i++)
-        if (i != 1 && i != 2)
-            q[i] = (double)rep[i + 1].pos_mdeg / 1000.0 * DEG;
+        q[i] = (double)rep[i + 1].pos_mdeg / 1000.0 * DEG;
     if (jaco2_kin_at_rest(q, NULL, NULL, tau, NULL) != 0)
         die("kinematics refused the pose");
     for (int n = 2; n <= 3; n++) {
