@@ -129,9 +129,11 @@ fi
 
 # ---- process handling ----
 bus_arg() { if [ "$mode" = vcan ]; then echo socketcan:vcan0; else echo "sim:$T/$1.bus"; fi; }
-pids_of() { sed -n 's/.*pids //p' "$1" | head -1; }
+pids_of() { sed -n 's/.*pids //p' "$1" 2>/dev/null | head -1; }
 wait_pids() { for _ in $(seq 100); do [ -n "$(pids_of "$1")" ] && return 0; sleep 0.05; done; return 1; }
 alive_count() { local n=0; for p in $1; do kill -0 "$p" 2>/dev/null && n=$((n + 1)); done; echo $n; }
+# nine pids, or the checks below would pass on nothing
+nine() { [ "$(echo "$1" | wc -w)" = 9 ] || { ko "launcher did not list nine node pids: '$1'"; return 1; }; }
 
 # killing one node leaves the others running (and on the bus)
 b=$(bus_arg kill)
@@ -141,6 +143,7 @@ launched+=("$sp")
 wait_pids "$T/kill.err"
 sleep 1
 pids=$(pids_of "$T/kill.err")
+nine "$pids"
 p3=$(echo "$pids" | awk '{ print $3 }')
 kill -KILL "$p3"
 sleep 0.5
@@ -180,6 +183,7 @@ sp=$!
 wait_pids "$T/int.err"
 sleep 0.5
 pids=$(pids_of "$T/int.err")
+nine "$pids"
 kill -INT "$sp"
 wait "$sp"
 rc=$?
@@ -195,6 +199,7 @@ sp=$!
 wait_pids "$T/orphan.err"
 sleep 0.5
 pids=$(pids_of "$T/orphan.err")
+nine "$pids"
 kill -KILL "$sp"
 wait "$sp" 2>/dev/null
 for _ in $(seq 50); do [ "$(alive_count "$pids")" = 0 ] && break; sleep 0.1; done
