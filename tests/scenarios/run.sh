@@ -102,13 +102,23 @@ if [ "$mode" = sim ]; then
 	run_scn det1 torque "$T/det1.log" -s 7 >/dev/null
 	run_scn det2 torque "$T/det2.log" -s 7 >/dev/null
 	run_scn det3 torque "$T/det3.log" -s 8 >/dev/null
-	n1=$(wc -l <"$T/det1.log")
-	if [ "$n1" -gt 1000 ] && cmp -s "$T/det1.log" "$T/det2.log"; then
-		ok "two lockstep runs (seed 7) give byte-identical logs ($n1 frames)"
+	# After the driver has left, the nine nodes go on in lockstep until the
+	# launcher stops them, a real-time moment: compare what both logs hold,
+	# up to the earlier one's last time stamp (the driver's whole scenario).
+	last_ts() { tail -1 "$1" | sed 's/^(\([0-9.]*\)).*/\1/'; }
+	upto() { awk -v t="$2" '{ s = substr($1, 2, length($1) - 2) + 0; if (s < t) print }' "$1"; }
+	te=$(printf '%s\n%s\n' "$(last_ts "$T/det1.log")" "$(last_ts "$T/det2.log")" | sort -g | head -1)
+	upto "$T/det1.log" "$te" >"$T/det1.cut"
+	upto "$T/det2.log" "$te" >"$T/det2.cut"
+	upto "$T/det3.log" "$te" >"$T/det3.cut"
+	n1=$(wc -l <"$T/det1.cut")
+	host_end=$(grep -n ' 6[0-9A-F][0-9A-F]#' "$T/det1.log" | tail -1 | cut -d: -f1)
+	if [ "$n1" -gt 1000 ] && [ "$n1" -ge "${host_end:-999999}" ] && cmp -s "$T/det1.cut" "$T/det2.cut"; then
+		ok "two lockstep runs (seed 7) give byte-identical logs ($n1 frames up to ${te} s, the scenario's last request at line $host_end)"
 	else
-		ko "two lockstep runs differ or are short ($n1 frames): $(cmp "$T/det1.log" "$T/det2.log" 2>&1)"
+		ko "two lockstep runs differ or are short ($n1 frames up to $te s, last request at line ${host_end:-?}): $(cmp "$T/det1.cut" "$T/det2.cut" 2>&1)"
 	fi
-	if ! cmp -s "$T/det1.log" "$T/det3.log"; then
+	if ! cmp -s "$T/det1.cut" "$T/det3.cut"; then
 		ok "another seed gives another log"
 	else
 		ko "seed 8 gave the same log as seed 7"
