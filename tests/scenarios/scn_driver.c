@@ -313,7 +313,7 @@ static void speed_case(int node, int32_t from, int32_t to, double cap_deg_s)
     unsigned n = 0;
     uint64_t last = 0;
     double dist = fabs((double)(to - from)) / 1000.0;
-    unsigned budget = (unsigned)(dist / cap_deg_s * 1000.0) + 2500;
+    unsigned budget = (unsigned)(dist / cap_deg_s * 1000.0) + 6000; /* slack for a late node */
     for (unsigned i = 0; i < budget; i++) {
         step();
         if (rep[node].t2_ns != last && n < 4000) {
@@ -433,7 +433,16 @@ static void scn_limit(void)
     start_and_enable(2, 1);
     sync_every_ms = 10;
     pp_move(2, 330000);
-    wait_ms(6000);
+    wait_ms(3000);
+    /* until it has stopped (still for 1 s): a node running behind the
+     * driver's clock (real time on a slow machine) takes longer */
+    unsigned still = 0;
+    int32_t last = rep[2].pos_mdeg;
+    for (unsigned i = 0; i < 30000 && still < 1000; i++) {
+        step();
+        still = abs(rep[2].pos_mdeg - last) < 20 && abs(rep[2].vel_mdeg_s) < 100 ? still + 1u : 0u;
+        last = rep[2].pos_mdeg;
+    }
     double deg = rep[2].pos_mdeg / 1000.0;
     check(deg <= 310.05 && deg >= 309.5, "joint 2 stopped at its limit: %.3f deg (limit 310)", deg);
     check(emcy_seen(2, 0x8612), "reference limit reported (EMCY 0x8612)");
