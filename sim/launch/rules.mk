@@ -1,0 +1,53 @@
+# sim/launch/: build/bin/jaco2-sim (the launcher) and build/bin/jaco2-sim-node
+# (one node: firmware core + CANopen stack on the simulated board and physics).
+ifneq ($(wildcard firmware/include/co_402.h),)
+SIMLAUNCH_CFLAGS := $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -Isim/physics -Isim/board \
+                    -Isim/bus -Isim/launch
+SIMLAUNCH_DEP := $(wildcard sim/launch/*.h sim/bus/*.h sim/board/*.h sim/physics/*.h \
+                 firmware/include/*.h) $(FW_GEN)
+
+ALL_TARGETS += $(BIN)/jaco2-sim $(BIN)/jaco2-sim-node
+
+$(BIN)/jaco2-sim-node: sim/launch/sim_node.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
+                       $(BUILD)/lib/libsimphys.a $(FW_LIB) $(SIMBUS_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(SIMLAUNCH_CFLAGS) $< $(SIMBOARD_LIB) $(BUILD)/lib/libsimphys.a $(FW_LIB) \
+	  $(SIMBUS_LIB) -lm $(LDFLAGS_SAN) -o $@
+
+$(BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
+                  $(BUILD)/lib/libsimphys.a $(SIMBUS_LIB) | $(BIN)/jaco2-sim-node $(BIN)/jaco2-bus
+	@mkdir -p $(@D)
+	$(CC) $(SIMLAUNCH_CFLAGS) $< $(BUILD)/lib/libsimphys.a $(SIMBUS_LIB) -lm $(LDFLAGS_SAN) -o $@
+endif
+
+# The integration scenarios' CANopen driver (tests/scenarios/), a lockstep
+# participant on the sim bus; predictions from the host's kinematics.
+ifneq ($(wildcard firmware/include/co_402.h),)
+ALL_TARGETS += $(TBIN)/scn_driver
+$(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(SIMBUS_LIB) $(KIN_LIB) $(SIMBUS_HDR) \
+                    host/kin/jaco2_kin_c.h
+	@mkdir -p $(@D)
+	$(CC) $(SIMBUS_CFLAGS) -Ihost/kin $< $(SIMBUS_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
+endif
+
+# An optimised build of the simulator without sanitizers (build/opt/bin/),
+# for real-time runs on slow machines: nine sanitized nodes at 1 kHz do not
+# keep up in the vcan runner's qemu guest (docs/simulation.md, section 6).
+ifneq ($(wildcard firmware/include/co_402.h),)
+OPT_BIN := $(BUILD)/opt/bin
+OPT_CFLAGS := -std=gnu11 $(WARN) -Wno-stringop-truncation -O2 -g -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+              -Ifirmware/include -I$(GEN) -Isim/physics -Isim/board -Isim/bus -Isim/launch
+OPT_SIM_SRC := sim/board/sim_board.c $(wildcard sim/physics/*.c) $(wildcard firmware/core/*.c) \
+               sim/bus/canbus.c sim/bus/canbits.c sim/bus/canlog.c sim/bus/simbus_core.c
+ALL_TARGETS += $(OPT_BIN)/jaco2-sim $(OPT_BIN)/jaco2-sim-node $(OPT_BIN)/jaco2-bus
+
+$(OPT_BIN)/jaco2-sim-node: sim/launch/sim_node.c $(OPT_SIM_SRC) $(SIMLAUNCH_DEP)
+	@mkdir -p $(@D)
+	$(CC) $(OPT_CFLAGS) sim/launch/sim_node.c $(OPT_SIM_SRC) -lm -o $@
+$(OPT_BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(OPT_SIM_SRC) $(SIMLAUNCH_DEP)
+	@mkdir -p $(@D)
+	$(CC) $(OPT_CFLAGS) sim/launch/jaco2_sim.c $(OPT_SIM_SRC) -lm -o $@
+$(OPT_BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_SRC) $(SIMBUS_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(OPT_CFLAGS) sim/bus/jaco2_bus.c $(SIMBUS_SRC) -lm -o $@
+endif
