@@ -26,6 +26,10 @@ CLI_OBJ      := $(patsubst host/%.cpp,$(HOST_OBJ)/%.o,$(CLI_SRC))
 JACO2_BIN    := $(BIN)/jaco2
 
 ALL_TARGETS  += $(KIN_LIB) $(JACO2_BIN)
+# Libraries that subcommands from other fragments need (host/telemetry/rules.mk
+# adds the telemetry, the CANopen master, the bus transport and LCM), linked
+# after the objects of `jaco2` and of the suites that link the CLI's objects.
+CLI_LIBS     :=
 
 $(HOST_OBJ)/%.o: host/%.cpp
 	@mkdir -p $(@D)
@@ -38,13 +42,14 @@ $(KIN_LIB): $(KIN_OBJ)
 
 $(JACO2_BIN): $(HOST_OBJ)/cli/main.o $(CLI_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) $^ $(LDFLAGS_SAN) -o $@
+	$(CXX) $(CXXFLAGS_HOST) $^ $(CLI_LIBS) $(LDFLAGS_SAN) -o $@
 
 # ---- Check suites of the host (tests/host/test_*.cpp) -----------------------
 # Each one is a program of UNIT_TESTS, so `make test` runs it; it ends with
 # UNIT_MAIN() of tests/unit/unit.h. KDL is linked as an independent peer for
 # cross-checks.
-HOST_TEST_SRC := $(wildcard tests/host/test_*.cpp)
+# test_master_*.cpp are host/canopen/rules.mk's (they need tests/host/support).
+HOST_TEST_SRC := $(filter-out tests/host/test_master_%,$(wildcard tests/host/test_*.cpp))
 HOST_TESTS    := $(patsubst tests/host/%.cpp,$(TBIN)/host/%,$(HOST_TEST_SRC))
 UNIT_TESTS    += $(HOST_TESTS)
 HOST_TEST_LIBS :=
@@ -56,7 +61,7 @@ $(HOST_OBJ)/tests/%.o: tests/host/%.cpp
 
 $(HOST_TESTS): $(TBIN)/host/%: $(HOST_OBJ)/tests/%.o $(CLI_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) $(filter %.o %.a,$^) $(HOST_TEST_LIBS) $(KDL_LIBS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	$(CXX) $(CXXFLAGS_HOST) $(filter %.o %.a,$^) $(HOST_TEST_LIBS) $(CLI_LIBS) $(KDL_LIBS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # C suites of the host's C interfaces (tests/host/test_*.c): compiled as C11
 # with the firmware's flags, linked by g++ (the library underneath is C++).

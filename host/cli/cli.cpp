@@ -21,6 +21,17 @@ const Command kCommands[] = {
      "gravity torque each joint holds at a pose, N.m (JSON)", cmd_gravity},
     {"accel", "--deg|--rad Q1 Q2 Q3 Q4 Q5 Q6 [--ignore-limits]",
      "what each joint's accelerometer reads at rest at a pose, m/s^2 (JSON)", cmd_accel},
+    {"up", "[--bus SPEC] [--hold SEC]", "bring the arm up and hold it (events as JSON lines)", cmd_up},
+    {"status", "[--bus SPEC]", "bring the arm up, print every node's state (JSON)", cmd_status},
+    {"move", "Q1 Q2 Q3 Q4 Q5 Q6 [--bus SPEC]",
+     "move the six joints to these angles (deg), all arriving together", cmd_move},
+    {"joint", "N DEG [--bus SPEC]", "move joint N (1-6) or finger N (7-9) to DEG", cmd_joint},
+    {"reset", "[--bus SPEC]", "joints to the reset position (180 deg)", cmd_reset},
+    {"fingers", "open|close [--bus SPEC]", "open or close the three fingers", cmd_fingers},
+    {"zero-torque", "[--bus SPEC]", "the seed's torque-sensor zero procedure", cmd_zero_torque},
+    {"telemetry", "[--bus SPEC] [--lcm-url URL] [--accept-commands]",
+     "the host daemon: bring-up, SYNC cycle, arm status and events on LCM", cmd_telemetry},
+    {"monitor", "[--once] [--lcm-url URL]", "live terminal view of the LCM telemetry", cmd_monitor},
 };
 const std::size_t kNumCommands = sizeof kCommands / sizeof kCommands[0];
 

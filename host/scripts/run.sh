@@ -1,36 +1,158 @@
 #!/usr/bin/env bash
-# make run: the main job. Says what it runs, then runs as much of the system
-# as is built: the nine actuator nodes on a CAN bus, the host bringing the arm
-# up, telemetry on LCM and a live view. Ctrl-C stops everything it started.
+# make run: the main job. Starts the simulated arm (nine jaco2-node processes,
+# one per actuator), the host daemon `jaco2 telemetry` that brings the arm up
+# with the CANopen master and publishes it on LCM, and the live view
+# `jaco2 monitor`, on the best bus there is:
+#
+#   1. vcan0, when this kernel has SocketCAN (used as is, or created as root);
+#   2. else the project's simulated bus (jaco2-bus sim:PATH), when the nodes
+#      can use it (jaco2-node --bus sim:PATH);
+#   3. else a real vcan0 in Debian's kernel under qemu (tests/vcan/run.sh,
+#      docs/vcan.md): the same programs, run inside the guest; the live view
+#      prints plain lines there (no terminal in the guest).
+#
+# It says what it runs. Ctrl-C (SIGINT) or SIGTERM stops everything it started
+# and leaves nothing running. LCM stays on this machine (ttl=0) unless
+# LCM_DEFAULT_URL says otherwise.
+#
+#   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain]
+#
+# Environment: RUN_BUS_PATH (sim bus socket, default a fresh directory under
+# /tmp), VCAN_SMP (qemu route CPUs, default 2), RUN_QEMU_TIMEOUT (default 86400 s).
 set -u
-cd "$(dirname "$0")/../.."
-BIN=build/bin
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
+cd "$ROOT"
+BIN=$ROOT/build/bin
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0}
 
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  wait 2>/dev/null
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
-
-have() { [ -x "$BIN/$1" ]; }
-
-echo "make run: the JACO2 arm, simulated, on a CAN bus."
-echo "  simulated arm (build/bin/jaco2-sim) ...... $(have jaco2-sim && echo built || echo 'not built yet (simulator issue)')"
-echo "  actuator node (build/bin/jaco2-node) ..... $(have jaco2-node && echo built || echo 'not built yet (CANopen issue)')"
-echo "  host CLI      (build/bin/jaco2) .......... $(have jaco2 && echo built || echo 'not built yet (host issue)')"
-echo
-
-if have jaco2; then
-  echo "Forward kinematics of the seed's reset pose [180, 180, 180, 180, 180, 180] (jaco2 fk):"
-  "$BIN/jaco2" fk --deg 180 180 180 180 180 180
-  echo
+route=""
+duration=""
+plain=""
+inner=""
+while [ $# -gt 0 ]; do
+	case "$1" in
+	--route) route=${2:-}; shift 2 ;;
+	--duration) duration=${2:-}; shift 2 ;;
+	--plain) plain=--plain; shift ;;
+	--inner) inner=1; shift ;;
+	-h | --help)
+		sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'
+		exit 0
+		;;
+	*) echo "run.sh: unknown argument '$1' (--route vcan|sim|qemu, --duration SEC, --plain)" >&2; exit 1 ;;
+	esac
+done
+case "$route" in "" | vcan | sim | qemu) ;; *) echo "run.sh: --route '$route': expected vcan, sim or qemu" >&2; exit 1 ;; esac
+if [ -n "$duration" ] && ! [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]]; then
+	echo "run.sh: --duration '$duration': expected seconds" >&2
+	exit 1
 fi
 
-echo "The firmware core on a Cortex-M4F (qemu mps2-an386):"
-qemu-system-arm -M mps2-an386 -nographic -monitor none \
-  -semihosting-config enable=on,target=native -kernel build/arm/fw-mps2-an386.elf
+for b in jaco2 jaco2-node jaco2-bus; do
+	if [ ! -x "$BIN/$b" ]; then
+		echo "run.sh: $BIN/$b is not built (make all)" >&2
+		exit 2
+	fi
+done
+
+node_has_sim() { "$BIN/jaco2-node" --help 2>&1 | grep -q 'sim:'; }
+have_vcan() { ip link show vcan0 >/dev/null 2>&1; }
+
+created_vcan=""
+if [ -z "$route" ]; then
+	if have_vcan; then
+		route=vcan
+	elif [ "$(id -u)" = 0 ] && ip link add vcan0 type vcan 2>/dev/null; then
+		created_vcan=1
+		route=vcan
+	elif node_has_sim; then
+		route=sim
+	else
+		route=qemu
+	fi
+fi
+
+if [ "$route" = qemu ] && [ -z "$inner" ]; then
+	echo "make run: this kernel has no SocketCAN (no vcan0) and jaco2-node has no sim: bus yet,"
+	echo "  so the arm runs on a real vcan0 inside Debian's kernel under qemu (tests/vcan/run.sh)."
+	echo "  Ctrl-C stops the guest and everything in it."
+	args=(--inner --route vcan --plain)
+	[ -n "$duration" ] && args+=(--duration "$duration")
+	exec env VCAN_SMP="${VCAN_SMP:-2}" "$ROOT/tests/vcan/run.sh" --timeout "${RUN_QEMU_TIMEOUT:-86400}" \
+		--env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}"
+fi
+
+# ---- from here on: every process is ours, started below --------------------
+pids=()
+tmp=$(mktemp -d /tmp/jaco2-run.XXXXXX)
+cleanup() {
+	trap - INT TERM EXIT
+	local p left
+	for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
+	# up to 3 s to stop cleanly (the daemon quick-stops the drives first)
+	for _ in $(seq 30); do
+		left=0
+		for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && left=1; done
+		[ $left = 0 ] && break
+		sleep 0.1
+	done
+	for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
+	wait 2>/dev/null
+	[ -n "$created_vcan" ] && ip link del vcan0 2>/dev/null
+	rm -rf "$tmp"
+	echo "make run: stopped; nothing left running."
+}
+trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+case "$route" in
+vcan)
+	if ! have_vcan; then echo "run.sh: no vcan0 here" >&2; exit 2; fi
+	ip link set vcan0 up 2>/dev/null
+	bus=socketcan:vcan0
+	what="vcan0 (SocketCAN${created_vcan:+, created for this run}${inner:+, inside the qemu guest})"
+	;;
+sim)
+	sock=${RUN_BUS_PATH:-$tmp/jaco2.bus}
+	"$BIN/jaco2-bus" "$sock" >"$tmp/bus.log" 2>&1 &
+	pids+=($!)
+	for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
+	[ -S "$sock" ] || { echo "run.sh: jaco2-bus did not open $sock:"; cat "$tmp/bus.log"; exit 2; }
+	bus=sim:$sock
+	what="the simulated bus jaco2-bus $sock (1 Mbit/s, bit-accurate timing)"
+	;;
+esac
+
+# LCM needs a multicast route; say so rather than fail obscurely.
+if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
+	echo "run.sh: no route to 239.255.76.67 for LCM (as root: ip route add 224.0.0.0/4 dev lo)" >&2
+	exit 2
+fi
+
+echo "make run: the JACO2 arm, simulated, on $what"
+echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9)"
+echo "  host daemon          $BIN/jaco2 telemetry --bus $bus          (bring-up, SYNC 100 Hz, LCM)"
+[ -n "$inner" ] && echo "                       (--sdo-timeout 1000 --heartbeat-timeout 1000: everything is emulated here)"
+echo "  live view            $BIN/jaco2 monitor $plain"
+echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT"
+echo "                       (make spy decodes them; logs in $tmp)"
 echo
-echo "The bus, the host bring-up and the live telemetry view start here once the"
-echo "simulator and host issues land; nothing else is running."
+
+for id in 1 2 3 4 5 6 7 8 9; do
+	"$BIN/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
+	pids+=($!)
+done
+sleep 0.3
+# Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
+targs=()
+[ -n "$inner" ] && targs+=(--sdo-timeout 1000 --heartbeat-timeout 1000)
+"$BIN/jaco2" telemetry --bus "$bus" "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
+pids+=($!)
+
+margs=($plain)
+[ -n "$duration" ] && margs+=(--duration "$duration")
+"$BIN/jaco2" monitor "${margs[@]}" &
+mon=$!
+pids+=($mon)
+wait "$mon"

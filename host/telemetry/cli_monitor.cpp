@@ -1,0 +1,56 @@
+/*
+ * cli_monitor.cpp -- `jaco2 monitor [ARGS]`: the live terminal view of the
+ * telemetry, host/telemetry/jaco2_monitor.py, run with the project's Python
+ * (build/venv) and the generated LCM types (build/gen/lcmtypes/python) on its
+ * path. The project's root is found from this program's own path
+ * (ROOT/build/bin/jaco2).
+ */
+#include "cli.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace jaco2::cli {
+
+int cmd_monitor(int argc, char **argv)
+{
+    char exe[PATH_MAX] = {};
+    const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0) {
+        std::perror("jaco2 monitor: readlink /proc/self/exe");
+        return kExitFailure;
+    }
+    std::string root(exe, static_cast<std::size_t>(n));
+    for (int up = 0; up < 3; up++) {   /* ROOT/build/bin/jaco2 -> ROOT */
+        const std::size_t slash = root.rfind('/');
+        root = slash == std::string::npos || slash == 0 ? std::string("/") : root.substr(0, slash);
+    }
+    const std::string py = root + "/build/venv/bin/python";
+    const std::string script = root + "/host/telemetry/jaco2_monitor.py";
+    const std::string types = root + "/build/gen/lcmtypes/python";
+    if (access(py.c_str(), X_OK) != 0 || access(script.c_str(), R_OK) != 0) {
+        std::fprintf(stderr, "jaco2 monitor: needs %s and %s (make deps; make all)\n", py.c_str(),
+                     script.c_str());
+        return kExitFailure;
+    }
+    const char *old = std::getenv("PYTHONPATH");
+    const std::string path = old != nullptr && *old != '\0' ? types + ":" + old : types;
+    setenv("PYTHONPATH", path.c_str(), 1);
+    std::vector<std::string> all{py, script};
+    for (int i = 1; i < argc; i++) all.emplace_back(argv[i]);
+    std::vector<char *> av;
+    for (std::string &s : all) av.push_back(&s[0]);
+    av.push_back(nullptr);
+    execv(py.c_str(), av.data());
+    std::fprintf(stderr, "jaco2 monitor: exec %s: %s\n", py.c_str(), std::strerror(errno));
+    return kExitFailure;
+}
+
+}  // namespace jaco2::cli

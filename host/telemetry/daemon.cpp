@@ -1,0 +1,400 @@
+/*
+ * daemon.cpp -- `jaco2 telemetry`: brings the arm up with the CANopen master,
+ * runs the SYNC cycle and publishes the arm on LCM (docs/telemetry.md):
+ * JACO2_STATUS at every SYNC, JACO2_EVENT as things happen; listens on
+ * JACO2_COMMAND only with --accept-commands.
+ *
+ * One thread. The master pumps the bus; at every SYNC its cycle hook (the
+ * Arm's, chained here) samples the trajectory and this file publishes the
+ * status. Between pumps of 2 ms the LCM socket is polled for commands.
+ */
+#include "telemetry.hpp"
+
+#include "canopen/canbus_bus.h"
+#include "cli.hpp"
+
+#include <getopt.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cerrno>
+#include <cstdarg>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+
+namespace jaco2::cli {
+
+namespace {
+
+using canopen::Event;
+using canopen::EventType;
+using canopen::Master;
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+int64_t wall_us()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+void usage()
+{
+    std::fprintf(stderr,
+                 "Usage: jaco2 telemetry [options]\n"
+                 "\n"
+                 "The host daemon: brings the arm up with the CANopen master (boot-up, identity,\n"
+                 "heartbeats, PDOs, every drive to operation enabled in CSP), runs the SYNC cycle\n"
+                 "and publishes on LCM: JACO2_STATUS (jaco2.arm_status_t) at every SYNC,\n"
+                 "JACO2_EVENT (jaco2.event_t) as things happen (EMCY, node lost/back, faults,\n"
+                 "resets, quick stops, refusals). Events also go to stdout, one JSON per line.\n"
+                 "If the bring-up fails it is tried again every 2 s. Ctrl-C stops it; the\n"
+                 "drives are quick-stopped before it exits.\n"
+                 "\n"
+                 "Options:\n"
+                 "  -b, --bus SPEC         socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
+                 "  -r, --rate HZ          SYNC rate, 1..1000 (default 100)\n"
+                 "  -n, --nodes N          nodes 1..N (default 9)\n"
+                 "  -u, --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL, else\n"
+                 "                         udpm://239.255.76.67:7667?ttl=0: stays on this machine)\n"
+                 "  -c, --accept-commands  carry out jaco2.command_t from JACO2_COMMAND\n"
+                 "                         (off by default: LCM then only publishes)\n"
+                 "      --bitrate BPS      the bus bitrate for the load figure (default 1000000)\n"
+                 "  -d, --duration SEC     stop after SEC seconds (default: until Ctrl-C)\n"
+                 "      --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
+                 "      --heartbeat-timeout MS\n"
+                 "                         a node is lost after this much silence (default 350)\n"
+                 "  -q, --quiet            no event lines on stdout\n"
+                 "  -h, --help             this text\n"
+                 "\n"
+                 "Examples:\n"
+                 "  jaco2 telemetry --bus socketcan:vcan0\n"
+                 "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --accept-commands\n"
+                 "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
+}
+
+bool parse_range(const char *text, double lo, double hi, double &v)
+{
+    return parse_number(text, v) && v >= lo && v <= hi;
+}
+
+void print_json_string(const std::string &s)
+{
+    std::putchar('"');
+    for (char ch : s) {
+        if (ch == '"' || ch == '\\') std::printf("\\%c", ch);
+        else std::putchar(ch);
+    }
+    std::putchar('"');
+}
+
+class Daemon final : public canopen::CycleHook {
+public:
+    Daemon(Master &m, motion::Arm &arm, lcm::LCM &lcm, bool quiet)
+        : m_(m), arm_(arm), lcm_(lcm), quiet_(quiet)
+    {
+        m_.set_cycle_hook(this); /* after the Arm's constructor: chained below */
+        m_.set_event_sink(&Daemon::sink, this);
+    }
+
+    telemetry::StatusBuilder &builder() { return builder_; }
+    uint64_t published() const { return published_; }
+    uint64_t events() const { return events_; }
+
+    void on_cycle(Master &m, int64_t now_us) override
+    {
+        arm_.on_cycle(m, now_us);
+        const int64_t ut = wall_us();
+        builder_.build(m, arm_, ut, now_us, status_);
+        if (lcm_.publish(telemetry::kChannelStatus, &status_) == 0) published_++;
+        std::array<jaco2::event_t, telemetry::kNodes> evs;
+        const std::size_t n = mapper_.drive_changes(m, ut, evs);
+        for (std::size_t i = 0; i < n; i++) publish_event(evs[i]);
+    }
+
+    void publish_event(const jaco2::event_t &ev)
+    {
+        lcm_.publish(telemetry::kChannelEvent, &ev);
+        events_++;
+        if (quiet_) return;
+        std::printf("{\"utime\": %lld, \"kind\": %d, \"node\": %d, \"code\": %d, \"text\": ",
+                    static_cast<long long>(ev.utime), ev.kind, ev.node_id, ev.emcy_error_code);
+        print_json_string(ev.text);
+        std::printf("}\n");
+        std::fflush(stdout);
+    }
+
+    /* An event of the host itself (node 0). */
+    void host_event(int8_t kind, int64_t seq, const char *fmt, ...)
+        __attribute__((format(printf, 4, 5)))
+    {
+        char b[400];
+        va_list ap;
+        va_start(ap, fmt);
+        std::vsnprintf(b, sizeof b, fmt, ap);
+        va_end(ap);
+        jaco2::event_t ev{};
+        ev.utime = wall_us();
+        ev.kind = kind;
+        ev.command_seq = seq;
+        ev.text = telemetry::ascii(b);
+        publish_event(ev);
+    }
+
+    void on_command(const lcm::ReceiveBuffer *, const std::string &,
+                    const jaco2::command_t *c)
+    {
+        pending_ = *c;
+        have_pending_ = true;
+    }
+
+    /* Carries out the command received last (called from the main loop,
+     * never from inside the master's pump). */
+    void run_pending()
+    {
+        if (!have_pending_) return;
+        have_pending_ = false;
+        const jaco2::command_t c = pending_;
+        seq_ = c.seq;
+        const std::string why = telemetry::check_command(c, arm_, builder_.model());
+        if (!why.empty()) {
+            host_event(jaco2::event_t::KIND_REFUSED, c.seq, "refused: %s", why.c_str());
+            seq_ = 0;
+            return;
+        }
+        char err[400] = {};
+        bool ok = true;
+        const char *what = "";
+        switch (c.kind) {
+        case jaco2::command_t::KIND_MOVE_JOINTS:
+        case jaco2::command_t::KIND_MOVE_FINGERS:
+            what = c.kind == jaco2::command_t::KIND_MOVE_JOINTS ? "move joints" : "move fingers";
+            ok = arm_.move_to(telemetry::command_goal(c, arm_, builder_.model()), err, sizeof err);
+            break;
+        case jaco2::command_t::KIND_RESET_POSITION:
+            what = "reset position";
+            ok = arm_.reset_position(err, sizeof err);
+            break;
+        case jaco2::command_t::KIND_STOP:
+            what = "stop";
+            m_.quick_stop_all(0, "stop requested over LCM");
+            break;
+        case jaco2::command_t::KIND_ZERO_TORQUE: {
+            what = "zero torque";
+            host_event(jaco2::event_t::KIND_INFO, c.seq, "command %lld: zero torque started",
+                       static_cast<long long>(c.seq));
+            motion::TorqueZeroReport rep;
+            ok = arm_.zero_torque(rep);
+            std::snprintf(err, sizeof err, "%.390s", rep.text);
+            if (ok) host_event(jaco2::event_t::KIND_INFO, c.seq, "%s", rep.text);
+            break;
+        }
+        case jaco2::command_t::KIND_FAULT_RESET:
+            what = "fault reset (bring-up again)";
+            ok = m_.bring_up(err, sizeof err);
+            if (ok) builder_.rated().read(m_);
+            break;
+        default: break;
+        }
+        if (ok)
+            host_event(jaco2::event_t::KIND_INFO, c.seq, "command %lld accepted: %s",
+                       static_cast<long long>(c.seq), what);
+        else if (c.kind != jaco2::command_t::KIND_MOVE_JOINTS &&
+                 c.kind != jaco2::command_t::KIND_MOVE_FINGERS &&
+                 c.kind != jaco2::command_t::KIND_RESET_POSITION)
+            /* (the Arm posts its own refusal of a move, tagged with seq_) */
+            host_event(jaco2::event_t::KIND_REFUSED, c.seq, "command %lld (%s) failed: %s",
+                       static_cast<long long>(c.seq), what, err);
+        seq_ = 0;
+    }
+
+private:
+    static void sink(const Event &e, void *user)
+    {
+        auto *d = static_cast<Daemon *>(user);
+        if (e.type == EventType::emcy) {
+            if (e.node >= 1 && e.node <= telemetry::kNodes)
+                d->builder_.limits().on_emcy(static_cast<std::size_t>(e.node - 1u), e.code,
+                                             e.error_register);
+        }
+        d->publish_event(d->mapper_.map(d->m_, e, wall_us(), d->seq_));
+    }
+
+    Master &m_;
+    motion::Arm &arm_;
+    lcm::LCM &lcm_;
+    bool quiet_;
+    telemetry::StatusBuilder builder_;
+    telemetry::EventMapper mapper_;
+    jaco2::arm_status_t status_{};
+    jaco2::command_t pending_{};
+    bool have_pending_ = false;
+    int64_t seq_ = 0;
+    uint64_t published_ = 0, events_ = 0;
+};
+
+}  // namespace
+
+int cmd_telemetry(int argc, char **argv)
+{
+    const char *bus_spec = "socketcan:vcan0";
+    const char *url = std::getenv("LCM_DEFAULT_URL");
+    if (url == nullptr || *url == '\0') url = telemetry::kDefaultLcmUrl;
+    double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350;
+    bool accept = false, quiet = false;
+    static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
+                                  {"rate", required_argument, nullptr, 'r'},
+                                  {"nodes", required_argument, nullptr, 'n'},
+                                  {"lcm-url", required_argument, nullptr, 'u'},
+                                  {"accept-commands", no_argument, nullptr, 'c'},
+                                  {"bitrate", required_argument, nullptr, 'B'},
+                                  {"duration", required_argument, nullptr, 'd'},
+                                  {"quiet", no_argument, nullptr, 'q'},
+                                  {"sdo-timeout", required_argument, nullptr, 'S'},
+                                  {"heartbeat-timeout", required_argument, nullptr, 'T'},
+                                  {"help", no_argument, nullptr, 'h'},
+                                  {nullptr, 0, nullptr, 0}};
+    optind = 1;
+    opterr = 0;
+    int c;
+    while ((c = getopt_long(argc, argv, ":b:r:n:u:cd:qh", opts, nullptr)) != -1) {
+        switch (c) {
+        case 'b': bus_spec = optarg; break;
+        case 'u': url = optarg; break;
+        case 'c': accept = true; break;
+        case 'q': quiet = true; break;
+        case 'r':
+            if (!parse_range(optarg, 1, 1000, rate)) {
+                std::fprintf(stderr, "jaco2 telemetry: --rate '%s': expected 1..1000 Hz\n", optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'n':
+            if (!parse_range(optarg, 1, 9, nodes) || nodes != std::floor(nodes)) {
+                std::fprintf(stderr, "jaco2 telemetry: --nodes '%s': expected 1..9\n", optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'B':
+            if (!parse_range(optarg, 10000, 8e6, bitrate)) {
+                std::fprintf(stderr, "jaco2 telemetry: --bitrate '%s': expected 10000..8000000 bit/s\n",
+                             optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'd':
+            if (!parse_range(optarg, 0, 1e7, duration)) {
+                std::fprintf(stderr, "jaco2 telemetry: --duration '%s': expected seconds >= 0\n",
+                             optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'S':
+            if (!parse_range(optarg, 10, 60000, sdo_ms)) {
+                std::fprintf(stderr, "jaco2 telemetry: --sdo-timeout '%s': expected 10..60000 ms\n", optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'T':
+            if (!parse_range(optarg, 150, 60000, hb_ms)) {
+                std::fprintf(stderr, "jaco2 telemetry: --heartbeat-timeout '%s': expected 150..60000 ms "
+                                     "(the nodes beat every 100 ms)\n", optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'h': usage(); return kExitOk;
+        case ':':
+            std::fprintf(stderr, "jaco2 telemetry: %s needs a value (jaco2 telemetry --help)\n",
+                         argv[optind - 1]);
+            return kExitUsage;
+        default:
+            std::fprintf(stderr, "jaco2 telemetry: unknown option '%s' (jaco2 telemetry --help)\n",
+                         argv[optind - 1]);
+            return kExitUsage;
+        }
+    }
+    if (optind < argc) {
+        std::fprintf(stderr, "jaco2 telemetry: unexpected argument '%s' (jaco2 telemetry --help)\n",
+                     argv[optind]);
+        return kExitUsage;
+    }
+    if (std::strncmp(url, "udpm://", 7) != 0 && std::strncmp(url, "memq://", 7) != 0 &&
+        std::strncmp(url, "file://", 7) != 0 && std::strncmp(url, "tcpq://", 7) != 0) {
+        std::fprintf(stderr, "jaco2 telemetry: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
+                     url);
+        return kExitUsage;
+    }
+
+    lcm::LCM lcm(url);
+    if (!lcm.good()) {
+        std::fprintf(stderr, "jaco2 telemetry: LCM on '%s' failed (a multicast route? "
+                             "ip route add 224.0.0.0/4 dev lo)\n", url);
+        return kExitFailure;
+    }
+    char err[canopen::kTextLen * 2] = {};
+    canopen::CanbusBus bus;
+    if (!bus.open(bus_spec, "jaco2-telemetry", err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: %s\n", err);
+        return kExitFailure;
+    }
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+
+    canopen::SteadyClock clock;
+    canopen::MasterConfig cfg;
+    cfg.count = static_cast<std::size_t>(nodes);
+    cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
+    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
+    Master m(bus, clock, cfg);
+    motion::Arm arm(m);
+    Daemon d(m, arm, lcm, quiet);
+    d.builder().set_bitrate(bitrate);
+    if (accept) lcm.subscribe(telemetry::kChannelCommand, &Daemon::on_command, &d);
+    std::fprintf(stderr,
+                 "jaco2 telemetry: bus %s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
+                 bus_spec, cfg.count, rate, url,
+                 accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
+
+    const int64_t end_us =
+        duration < 0 ? INT64_MAX : clock.now_us() + static_cast<int64_t>(duration * 1e6);
+    bool up = false;
+    int64_t next_try = 0;
+    while (!g_stop && clock.now_us() < end_us) {
+        if (!up && clock.now_us() >= next_try) {
+            up = m.bring_up(err, sizeof err);
+            if (up) {
+                const std::size_t got = d.builder().rated().read(m);
+                d.host_event(jaco2::event_t::KIND_INFO, 0,
+                             "telemetry: arm up, rated current and torque read from %zu of %zu nodes",
+                             got, cfg.count);
+            } else {
+                next_try = clock.now_us() + 2000000;
+            }
+            continue;
+        }
+        m.pump(2000);
+        if (accept) {
+            (void)lcm.handleTimeout(0);
+            d.run_pending();
+        }
+    }
+    if (m.cycling()) {
+        if (!m.halted()) m.quick_stop_all(0, "host exiting");
+        m.pump(3 * cfg.sync_period_us);
+    }
+    std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
+                 static_cast<unsigned long long>(d.published()),
+                 static_cast<unsigned long long>(d.events()));
+    return up ? kExitOk : kExitFailure;
+}
+
+}  // namespace jaco2::cli

@@ -1,0 +1,168 @@
+/*
+ * telemetry.hpp -- the host's LCM telemetry (docs/telemetry.md): what the
+ * CANopen master knows of the arm, turned into jaco2.arm_status_t once per
+ * SYNC cycle and jaco2.event_t as things happen; jaco2.command_t checked
+ * before anything moves.
+ *
+ * Nothing here does I/O: the daemon (daemon.cpp, `jaco2 telemetry`) owns the
+ * bus, the Master, the Arm and the LCM instance and calls these pieces. The
+ * pieces are unit-tested on a Master over a FakeBus (tests/host/test_telemetry.cpp).
+ *
+ * Units: the master keeps the nodes' own units (0.001 deg, per mille of the
+ * rated current 0x6075 / rated torque 0x6076, 0.1 degC, mm/s^2); the LCM
+ * types carry SI-ish units named in every field (_deg, _A, _Nm, _degC,
+ * _m_s2). The rated values are the nodes' own (read over SDO after the
+ * bring-up, Rated::read()), the seed's until then.
+ */
+#ifndef JACO2_TELEMETRY_HPP
+#define JACO2_TELEMETRY_HPP
+
+#include "canopen/arm.h"
+#include "canopen/master.h"
+#include "jaco2_kin.hpp"
+
+#include <jaco2/arm_status_t.hpp>
+#include <jaco2/command_t.hpp>
+#include <jaco2/event_t.hpp>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace jaco2::telemetry {
+
+/* Channel names (docs/telemetry.md). */
+constexpr const char *kChannelStatus = "JACO2_STATUS";
+constexpr const char *kChannelEvent = "JACO2_EVENT";
+constexpr const char *kChannelCommand = "JACO2_COMMAND";
+/* Stays on the machine (ttl=0) unless the operator gives another URL. */
+constexpr const char *kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+constexpr std::size_t kJoints = 6;
+constexpr std::size_t kFingers = 3;
+constexpr std::size_t kNodes = 9;
+
+/* Rated current (0x6075, mA) and torque (0x6076, mNm) of nodes 1..9. */
+struct Rated {
+    std::array<uint32_t, kNodes> current_mA{};
+    std::array<uint32_t, kNodes> torque_mNm{};
+    std::array<bool, kNodes> from_node{};   /* read from the node, not the seed's */
+
+    /* The seed's values: 1500 mA / 30 Nm (joints 1-3), 1600 mA / 7 Nm (4-6),
+     * 1400 mA / 1 Nm (fingers), as the nodes' object dictionary has them. */
+    static Rated seed();
+    /* Reads 0x6075 and 0x6076 of every node of m over SDO (not from inside a
+     * cycle hook: it pumps). A failed read keeps the seed's value. Returns the
+     * number of nodes read. */
+    std::size_t read(canopen::Master &m);
+};
+
+/* Which LIMIT_* bits hold each node back. The nodes say "a limit holds"
+ * (statusword bit 11) and name it by EMCY when it has held for a while
+ * (0x8612 position, 0x8400 speed, 0x2311/0x2312 current, 0x4210 derating); an
+ * EMCY error reset (0x0000) names none, only the error register that remains.
+ * So a bit is set by its EMCY and by what the state shows (at the cap, at the
+ * software limit, cap below 100 %), and cleared when the state shows it gone:
+ * statusword bit 11 clear drops position, speed and current, the error
+ * register losing the bit class drops it, a cap back at 100 % drops thermal. */
+class LimitTracker {
+public:
+    void on_emcy(std::size_t node_index, uint16_t code, uint8_t error_register);
+    /* The bits of node index i now, from the EMCYs seen and its state. */
+    int32_t update(std::size_t node_index, const canopen::NodeState &n,
+                   const motion::AxisLimits &lim);
+
+private:
+    std::array<int32_t, kNodes> emcy_bits_{};
+};
+
+/* Bus load over a sliding window of about one second, from the master's own
+ * count of on-wire bits (sent and received: on CAN every node sees every
+ * frame). */
+class BusLoad {
+public:
+    explicit BusLoad(double bitrate_bps = 1e6) : bitrate_(bitrate_bps) {}
+    /* Adds a sample (now, total bits) and returns the load in percent over
+     * the window (0 until two samples span some time). */
+    double sample(int64_t now_us, uint64_t total_bits);
+
+private:
+    static constexpr std::size_t kRing = 256;
+    double bitrate_;
+    std::array<int64_t, kRing> t_{};
+    std::array<uint64_t, kRing> bits_{};
+    std::size_t head_ = 0, len_ = 0;
+};
+
+/* Fills arm_status_t from the master's state. */
+class StatusBuilder {
+public:
+    StatusBuilder();
+
+    Rated &rated() { return rated_; }
+    LimitTracker &limits() { return limits_; }
+    void set_bitrate(double bps) { load_ = BusLoad(bps); }
+
+    /* The whole message for one SYNC. utime_us is wall-clock time (the LCM
+     * convention), now_us the master's monotonic time (heartbeat ages). The
+     * end-effector pose is FK of the published joint positions. */
+    void build(const canopen::Master &m, const motion::Arm &arm, int64_t utime_us,
+               int64_t now_us, jaco2::arm_status_t &out);
+
+    const kin::Model &model() const { return model_; }
+
+private:
+    kin::Model model_;
+    kin::Data data_;
+    Rated rated_;
+    LimitTracker limits_;
+    BusLoad load_;
+};
+
+/* CiA 402 drive state / NMT state as the LCM constants. */
+int8_t lcm_drive_state(const canopen::NodeState &n);
+int8_t lcm_nmt_state(const canopen::NodeState &n);
+
+/* Turns master events into event_t, and watches the drive states for the
+ * ones the master does not post (a drive leaving FAULT). */
+class EventMapper {
+public:
+    /* The event_t of a master event. emcy_data comes from the node's last
+     * EMCY (the master stores it before posting). command_seq is the seq of
+     * the command being carried out (refusals), else 0. */
+    jaco2::event_t map(const canopen::Master &m, const canopen::Event &e, int64_t utime_us,
+                       int64_t command_seq) const;
+    /* KIND_FAULT_RESET events for drives that left FAULT since the last
+     * call; returns how many were written into out (at most kNodes). */
+    std::size_t drive_changes(const canopen::Master &m, int64_t utime_us,
+                              std::array<jaco2::event_t, kNodes> &out);
+
+private:
+    std::array<int8_t, kNodes> last_drive_{{-1, -1, -1, -1, -1, -1, -1, -1, -1}};
+};
+
+/* "joint 2", "finger 1": the actuator of a node ID. */
+std::string node_name(uint8_t node_id);
+
+/* Checks a command before it is carried out: kind known, speed_fraction in
+ * (0, 1], every masked target finite and within the actuator's limits (the
+ * node's, never wider than the seed's), at least one mask set for moves.
+ * Returns "" when it may go, else why not ("joint 2 target 20 deg is outside
+ * [50, 310] deg"). */
+std::string check_command(const jaco2::command_t &c, const motion::Arm &arm,
+                          const kin::Model &model);
+
+/* The goal of every axis (mdeg) for a checked KIND_MOVE_JOINTS or
+ * KIND_MOVE_FINGERS command: masked axes from the command, the others at
+ * what the arm commands now. */
+motion::Targets command_goal(const jaco2::command_t &c, const motion::Arm &arm,
+                             const kin::Model &model);
+
+/* A text as LCM strings carry it here: printable ASCII only (lcm-spy decodes
+ * byte per char); anything else becomes '?'. */
+std::string ascii(const char *text);
+
+}  // namespace jaco2::telemetry
+
+#endif
