@@ -17,6 +17,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
+#include <climits>
 #include <cstdarg>
 #include <cmath>
 #include <csignal>
@@ -69,6 +70,8 @@ void usage()
                  "      --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
                  "      --heartbeat-timeout MS\n"
                  "                         a node is lost after this much silence (default 350)\n"
+                 "      --host-watch MS    the nodes' watch of the host's heartbeat (0x1016;\n"
+                 "                         default 500)\n"
                  "  -q, --quiet            no event lines on stdout\n"
                  "  -h, --help             this text\n"
                  "\n"
@@ -146,11 +149,22 @@ public:
         publish_event(ev);
     }
 
-    void on_command(const lcm::ReceiveBuffer *, const std::string &,
-                    const jaco2::command_t *c)
+    /* LCM's C callback (the C++ wrapper's member-function subscription trips
+     * UBSan on a misaligned object inside lcm-cpp-impl.hpp): decodes one
+     * command_t; a message that does not decode is answered with a refusal. */
+    static void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
     {
-        pending_ = *c;
-        have_pending_ = true;
+        auto *d = static_cast<Daemon *>(user);
+        jaco2::command_t c;
+        if (rbuf->data_size > static_cast<uint32_t>(INT32_MAX) ||
+            c.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+            d->host_event(jaco2::event_t::KIND_REFUSED, 0,
+                          "refused: a JACO2_COMMAND message of %u bytes is not a jaco2.command_t",
+                          rbuf->data_size);
+            return;
+        }
+        d->pending_ = c;
+        d->have_pending_ = true;
     }
 
     /* Carries out the command received last (called from the main loop,
@@ -245,7 +259,7 @@ int cmd_telemetry(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     const char *url = std::getenv("LCM_DEFAULT_URL");
     if (url == nullptr || *url == '\0') url = telemetry::kDefaultLcmUrl;
-    double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350;
+    double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350, watch_ms = 500;
     bool accept = false, quiet = false;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
@@ -257,6 +271,7 @@ int cmd_telemetry(int argc, char **argv)
                                   {"quiet", no_argument, nullptr, 'q'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"heartbeat-timeout", required_argument, nullptr, 'T'},
+                                  {"host-watch", required_argument, nullptr, 'W'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
@@ -307,6 +322,13 @@ int cmd_telemetry(int argc, char **argv)
                 return kExitUsage;
             }
             break;
+        case 'W':
+            if (!parse_range(optarg, 200, 60000, watch_ms)) {
+                std::fprintf(stderr, "jaco2 telemetry: --host-watch '%s': expected 200..60000 ms "
+                                     "(the host beats every 100 ms)\n", optarg);
+                return kExitUsage;
+            }
+            break;
         case 'h': usage(); return kExitOk;
         case ':':
             std::fprintf(stderr, "jaco2 telemetry: %s needs a value (jaco2 telemetry --help)\n",
@@ -354,11 +376,17 @@ int cmd_telemetry(int argc, char **argv)
     cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
     cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
     cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
     Master m(bus, clock, cfg);
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, quiet);
     d.builder().set_bitrate(bitrate);
-    if (accept) lcm.subscribe(telemetry::kChannelCommand, &Daemon::on_command, &d);
+    if (accept &&
+        lcm_subscribe(lcm.getUnderlyingLCM(), telemetry::kChannelCommand, &Daemon::on_command, &d) ==
+            nullptr) {
+        std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", telemetry::kChannelCommand);
+        return kExitFailure;
+    }
     std::fprintf(stderr,
                  "jaco2 telemetry: bus %s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
                  bus_spec, cfg.count, rate, url,

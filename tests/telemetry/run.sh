@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Suite "telemetry_e2e": tests/telemetry/test_telemetry_e2e.py (pytest) on a
+# bus, in a network namespace of its own (lo up, the multicast route, ttl=0):
+#   - the simulated bus (jaco2-bus sim:PATH) when jaco2-node can use it:
+#     `unshare -n` on this machine;
+#   - else a real vcan0 through tests/vcan/run.sh (this kernel's if it has one,
+#     else Debian's under qemu; TELEM_SLOW=1 there: everything is emulated).
+set -u
+cd "$(dirname "$0")/../.."
+ROOT=$(pwd -P)
+PYTEST=(build/venv/bin/python -m pytest -q -p no:cacheprovider tests/telemetry/test_telemetry_e2e.py)
+
+if [ "${1:-}" = "--inner-vcan" ]; then
+	slow=0
+	[ "${VCAN_ROUTE:-}" = qemu ] && slow=1
+	echo "@@ telemetry_e2e: nine jaco2-node on vcan0 (${VCAN_ROUTE:-?} route), jaco2 telemetry, Python LCM subscriber"
+	exec env TELEM_BUS=socketcan:vcan0 TELEM_SLOW=$slow "${PYTEST[@]}"
+fi
+
+if build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then
+	exec unshare -n bash -c '
+	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "telemetry_e2e: could not set up lo in a network namespace"; exit 1; }
+	  d=$(mktemp -d /tmp/telem_e2e.XXXXXX)
+	  build/bin/jaco2-bus "$d/bus" >"$d/bus.log" 2>&1 & bp=$!
+	  for _ in $(seq 50); do [ -S "$d/bus" ] && break; sleep 0.1; done
+	  echo "@@ telemetry_e2e: nine jaco2-node on the simulated bus, jaco2 telemetry, Python LCM subscriber"
+	  TELEM_BUS=sim:$d/bus "$@"; rc=$?
+	  kill $bp 2>/dev/null; wait $bp 2>/dev/null; rm -rf "$d"; exit $rc
+	' telem "${PYTEST[@]}"
+fi
+exec env VCAN_SMP="${VCAN_SMP:-2}" tests/vcan/run.sh --timeout 600 -- "$ROOT/tests/telemetry/run.sh" --inner-vcan

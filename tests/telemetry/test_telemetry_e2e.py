@@ -1,0 +1,338 @@
+"""End to end: nine jaco2-node processes on a bus, the host daemon
+`jaco2 telemetry --accept-commands` bringing them up, and an LCM subscriber
+in Python (the generated types) decoding every channel: JACO2_STATUS,
+JACO2_EVENT and JACO2_COMMAND.
+
+Run by tests/telemetry/run.sh, which gives it a bus (TELEM_BUS: socketcan:vcan0
+or sim:PATH, the simulated bus then already running) and a network namespace of
+its own with the multicast route LCM needs. TELEM_SLOW=1 (the qemu route:
+everything emulated) gives the timeouts more room.
+
+The tests run in file order on one arm; the last one kills a node.
+"""
+import collections
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = ROOT / "build" / "bin"
+sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
+
+import lcm  # noqa: E402
+from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+
+BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
+SLOW = os.environ.get("TELEM_SLOW") == "1"
+URL = "udpm://239.255.76.67:7667?ttl=0"
+T = 3.0 if SLOW else 1.0  # time scale of every wait
+
+SEED_SPEED_CAP_DEG_S = [36.0, 36.0, 36.0, 48.0, 48.0, 48.0]
+SEED_FINGER_CAP_MM_S = 30.0
+SEED_RATED_A = [1.5, 1.5, 1.5, 1.6, 1.6, 1.6, 1.4, 1.4, 1.4]
+
+
+class Recorder:
+    """Every message of the three channels, decoded, with its arrival time."""
+
+    def __init__(self):
+        self.lc = lcm.LCM(URL)
+        self.status = collections.deque(maxlen=5000)
+        self.events = []
+        self.commands = []
+        self.lock = threading.Lock()
+        self.stop = False
+        self.lc.subscribe("JACO2_STATUS", self._on_status)
+        self.lc.subscribe("JACO2_EVENT", self._on_event)
+        self.lc.subscribe("JACO2_COMMAND", self._on_command)
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_status(self, _ch, data):
+        s = arm_status_t.decode(data)
+        with self.lock:
+            self.status.append((time.monotonic(), s))
+
+    def _on_event(self, _ch, data):
+        e = event_t.decode(data)
+        with self.lock:
+            self.events.append((time.monotonic(), e))
+
+    def _on_command(self, _ch, data):
+        c = command_t.decode(data)
+        with self.lock:
+            self.commands.append(c)
+
+    def _run(self):
+        while not self.stop:
+            self.lc.handle_timeout(50)
+
+    def latest(self):
+        with self.lock:
+            return self.status[-1][1] if self.status else None
+
+    def statuses_since(self, t0):
+        with self.lock:
+            return [s for (t, s) in self.status if t >= t0]
+
+    def events_since(self, t0):
+        with self.lock:
+            return [e for (t, e) in self.events if t >= t0]
+
+    def wait_for(self, pred, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            r = pred()
+            if r:
+                return r
+            time.sleep(0.02)
+        return pred()
+
+    def publish(self, c):
+        self.lc.publish("JACO2_COMMAND", c.encode())
+
+
+class System:
+    def __init__(self, rec, tmp):
+        self.rec = rec
+        self.tmp = tmp
+        self.nodes = {}
+        self.daemon = None
+        self.t_start = time.monotonic()
+        env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")
+        for nid in range(1, 10):
+            log = open(os.path.join(tmp, "node%d.log" % nid), "w")
+            self.nodes[nid] = subprocess.Popen(
+                [str(BIN / "jaco2-node"), "--bus", BUS, "--id", str(nid)],
+                stdout=log, stderr=subprocess.STDOUT, env=env)
+        time.sleep(0.3 * T)
+        args = [str(BIN / "jaco2"), "telemetry", "--bus", BUS, "--accept-commands", "--lcm-url", URL]
+        if SLOW:
+            args += ["--sdo-timeout", "1000", "--heartbeat-timeout", "1500", "--host-watch", "3000"]
+        self.daemon_log = os.path.join(tmp, "telemetry.log")
+        self.daemon = subprocess.Popen(args, stdout=open(self.daemon_log, "w"),
+                                       stderr=subprocess.STDOUT, env=env)
+
+    def log(self):
+        try:
+            return pathlib.Path(self.daemon_log).read_text()[-3000:]
+        except OSError:
+            return ""
+
+    def close(self):
+        procs = list(self.nodes.values()) + ([self.daemon] if self.daemon else [])
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        end = time.monotonic() + 5
+        for p in procs:
+            try:
+                p.wait(max(0.1, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def all_enabled(s):
+    return s is not None and all(d == arm_status_t.DRIVE_STATE_OPERATION_ENABLED
+                                 for d in list(s.joint_drive_state) + list(s.finger_drive_state))
+
+
+@pytest.fixture(scope="module")
+def arm():
+    rec = Recorder()  # listening before anything starts: every event is seen
+    # logs where they survive the run (the vcan runner's writable directory)
+    tmp = tempfile.mkdtemp(prefix="telem_e2e.", dir=os.environ.get("VCAN_OUT") or None)
+    sysm = System(rec, tmp)
+    ok = rec.wait_for(lambda: all_enabled(rec.latest()), 60 * T)
+    if not ok:
+        sysm.close()
+        rec.stop = True
+        pytest.fail("the arm did not come up (nine drives operation enabled) on %s:\n%s"
+                    % (BUS, sysm.log()))
+    # the daemon reads the rated values after the bring-up
+    rec.wait_for(lambda: any("rated current" in e.text for e in rec.events_since(0)), 10 * T)
+    yield sysm
+    sysm.close()
+    rec.stop = True
+
+
+def test_status_every_cycle_all_fields(arm):
+    rec = arm.rec
+    t0 = time.monotonic()
+    time.sleep(1.0 * T)
+    got = rec.statuses_since(t0)
+    span = 1.0 * T
+    # 100 Hz; the emulated guest keeps less than real time
+    assert len(got) >= (20 if SLOW else 60), "only %d JACO2_STATUS in %.1f s" % (len(got), span)
+    counts = [s.sync_count for s in got]
+    assert all(b > a for a, b in zip(counts, counts[1:])), "sync_count not increasing"
+    times = [s.utime for s in got]
+    assert all(b > a for a, b in zip(times, times[1:]))
+    assert abs(times[-1] / 1e6 - time.time()) < 5.0, "utime is not wall-clock microseconds"
+    s = got[-1]
+    assert s.cycle_period_us == 10000
+    assert list(s.node_nmt_state) == [arm_status_t.NMT_OPERATIONAL] * 9
+    assert all(0 <= a < 1000 for a in s.node_heartbeat_age_ms), list(s.node_heartbeat_age_ms)
+    for j in range(6):
+        assert s.joint_speed_cap_deg_s[j] == pytest.approx(SEED_SPEED_CAP_DEG_S[j], abs=1e-9)
+        assert s.joint_current_cap_A[j] == pytest.approx(SEED_RATED_A[j], abs=1e-9)  # cold: no derating
+        assert 0.0 < s.joint_temperature_degC[j] < 80.0
+        assert abs(s.joint_position_deg[j] - 180.0) < 20.0
+        assert abs(s.joint_current_A[j]) <= s.joint_current_cap_A[j] + 1e-9
+        assert s.joint_fault_code[j] == 0
+        assert s.joint_active_limits[j] & arm_status_t.LIMIT_THERMAL == 0
+        assert all(math.isfinite(v) for v in s.joint_accel_m_s2[j])
+        g = math.sqrt(sum(v * v for v in s.joint_accel_expected_m_s2[j]))
+        assert g == pytest.approx(9.80665, abs=1e-6), "expected accelerometer reading is not g at rest"
+        assert math.isfinite(s.joint_gravity_torque_Nm[j])
+        assert (s.joint_statusword[j] & 0xFFFF) & 0x6F == 0x27  # CiA 402: operation enabled
+    for f in range(3):
+        # 0x6080 is whole rpm of the finger motor: within 0.1 % of the seed's 30 mm/s
+        assert s.finger_speed_cap_mm_s[f] == pytest.approx(SEED_FINGER_CAP_MM_S, rel=1e-3)
+        assert s.finger_current_cap_A[f] == pytest.approx(SEED_RATED_A[6 + f], abs=1e-9)
+        assert -0.5 < s.finger_position_mm[f] < 19.0
+        assert s.finger_fault_code[f] == 0
+    assert 0.0 < s.bus_load_percent < 100.0
+    assert got[-1].bus_frames_rx > got[0].bus_frames_rx
+    assert got[-1].bus_frames_tx > got[0].bus_frames_tx
+    q = s.ee_quaternion_xyzw
+    assert math.sqrt(sum(v * v for v in q)) == pytest.approx(1.0, abs=1e-12)
+    assert q[3] >= 0.0
+
+
+def test_events_from_the_bring_up(arm):
+    evs = arm.rec.events_since(0)
+    booted = {e.node_id for e in evs if e.kind == event_t.KIND_NODE_RESET}
+    assert booted == set(range(1, 10)), "boot-up events of nodes %s" % sorted(booted)
+    assert any(e.kind == event_t.KIND_INFO and e.node_id == 0 and "bring-up done" in e.text for e in evs)
+    for e in evs:
+        assert e.text and all(32 <= ord(ch) < 127 for ch in e.text), repr(e.text)
+        assert 0 <= e.node_id <= 9
+        assert len(e.emcy_data) == 5
+
+
+def fk(q_deg):
+    out = subprocess.run([str(BIN / "jaco2"), "fk", "--deg"] + ["%.17g" % v for v in q_deg],
+                         capture_output=True, text=True, check=True,
+                         env=dict(os.environ, ASAN_OPTIONS="detect_leaks=0"))
+    return json.loads(out.stdout)
+
+
+def test_pose_matches_jaco2_fk_of_the_published_joints(arm):
+    checked = 0
+    seen = set()
+    for s in reversed(arm.rec.statuses_since(0)):
+        key = tuple(round(v, 6) for v in s.joint_position_deg)
+        if key in seen:
+            continue
+        seen.add(key)
+        d = fk(list(s.joint_position_deg))
+        for a, b in zip(s.ee_position_m, d["position_m"]):
+            assert a == pytest.approx(b, abs=1e-9)
+        for a, b in zip(s.ee_quaternion_xyzw, d["quaternion_xyzw"]):
+            assert a == pytest.approx(b, abs=1e-9)
+        checked += 1
+        if checked == 3:
+            break
+    assert checked >= 1
+
+
+def command(seq, kind, joints=None, fingers=None, speed=1.0):
+    c = command_t()
+    c.utime = int(time.time() * 1e6)
+    c.seq = seq
+    c.kind = kind
+    c.joint_target_deg = [0.0] * 6
+    c.joint_mask = [False] * 6
+    c.finger_target_mm = [0.0] * 3
+    c.finger_mask = [False] * 3
+    for j, v in (joints or {}).items():
+        c.joint_target_deg[j - 1] = float(v)
+        c.joint_mask[j - 1] = True
+    for f, v in (fingers or {}).items():
+        c.finger_target_mm[f - 1] = float(v)
+        c.finger_mask[f - 1] = True
+    c.speed_fraction = speed
+    return c
+
+
+def test_move_command_over_lcm_within_caps(arm):
+    rec = arm.rec
+    start = rec.latest()
+    goal = {1: start.joint_position_deg[0] - 6.0, 4: start.joint_position_deg[3] + 8.0}
+    t0 = time.monotonic()
+    rec.publish(command(101, command_t.KIND_MOVE_JOINTS, joints=goal, fingers=None))
+    acc = rec.wait_for(lambda: [e for e in rec.events_since(t0)
+                                if e.command_seq == 101 and e.kind == event_t.KIND_INFO], 5 * T)
+    assert acc, "no acceptance of command 101: %s" % [e.text for e in rec.events_since(t0)]
+    assert any(c.seq == 101 for c in rec.commands), "JACO2_COMMAND not decoded"
+
+    def arrived():
+        s = rec.latest()
+        return all(abs(s.joint_position_deg[j - 1] - g) < 0.5 for j, g in goal.items()) and \
+            all(abs(v) < 0.5 for v in s.joint_velocity_deg_s)
+    assert rec.wait_for(arrived, 20 * T), "joints at %s, goal %s" % (list(rec.latest().joint_position_deg), goal)
+    during = rec.statuses_since(t0)
+    for s in during:
+        for j in range(6):
+            assert abs(s.joint_velocity_deg_s[j]) <= s.joint_speed_cap_deg_s[j] * 1.05 + 0.5
+    # the other joints held
+    end = rec.latest()
+    for j in (2, 3, 5, 6):
+        assert abs(end.joint_position_deg[j - 1] - start.joint_position_deg[j - 1]) < 0.5
+
+
+def test_out_of_range_command_refused_with_reason(arm):
+    rec = arm.rec
+    before = rec.latest().joint_position_deg[1]
+    t0 = time.monotonic()
+    rec.publish(command(202, command_t.KIND_MOVE_JOINTS, joints={2: 20.0}))
+    ref = rec.wait_for(lambda: [e for e in rec.events_since(t0) if e.kind == event_t.KIND_REFUSED], 5 * T)
+    assert ref, "no refusal"
+    e = ref[0]
+    assert e.command_seq == 202
+    assert "joint 2" in e.text and "20" in e.text and "[50, 310]" in e.text, e.text
+    time.sleep(0.3 * T)
+    assert abs(rec.latest().joint_position_deg[1] - before) < 0.2
+    # a bad speed fraction and an unknown kind too
+    t1 = time.monotonic()
+    rec.publish(command(203, command_t.KIND_MOVE_JOINTS, joints={1: 180.0}, speed=1.5))
+    rec.publish(command(204, 99))
+    got = rec.wait_for(lambda: {e.command_seq for e in rec.events_since(t1)
+                                if e.kind == event_t.KIND_REFUSED} >= {203, 204}, 5 * T)
+    assert got, [e.text for e in rec.events_since(t1)]
+    texts = {e.command_seq: e.text for e in rec.events_since(t1) if e.kind == event_t.KIND_REFUSED}
+    assert "speed_fraction" in texts[203]
+    assert "unknown kind" in texts[204]
+
+
+def test_killed_node_quick_stops_the_rest_and_is_named(arm):
+    rec = arm.rec
+    victim = 3
+    t0 = time.monotonic()
+    arm.nodes[victim].send_signal(signal.SIGKILL)
+    arm.nodes[victim].wait()
+    lost = rec.wait_for(lambda: [e for e in rec.events_since(t0)
+                                 if e.kind == event_t.KIND_NODE_LOST and e.node_id == victim], 5 * T)
+    assert lost, "no NODE_LOST event for node %d: %s" % (victim, [e.text for e in rec.events_since(t0)])
+    assert "node 3" in lost[0].text and "joint 3" in lost[0].text
+    qs = rec.wait_for(lambda: [e for e in rec.events_since(t0) if e.kind == event_t.KIND_QUICK_STOP], 2 * T)
+    assert qs and qs[0].node_id == victim and "node 3" in qs[0].text, [e.text for e in rec.events_since(t0)]
+    others_stopped = rec.wait_for(lambda: all(
+        d != arm_status_t.DRIVE_STATE_OPERATION_ENABLED
+        for i, d in enumerate(list(rec.latest().joint_drive_state) + list(rec.latest().finger_drive_state))
+        if i != victim - 1), 3 * T)
+    s = rec.latest()
+    assert others_stopped, "drives still enabled: %s %s" % (list(s.joint_drive_state), list(s.finger_drive_state))
+    assert s.node_nmt_state[victim - 1] == arm_status_t.NMT_LOST
+    assert s.joint_drive_state[victim - 1] == arm_status_t.DRIVE_STATE_UNKNOWN
