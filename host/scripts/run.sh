@@ -133,7 +133,7 @@ fi
 echo "make run: the JACO2 arm, simulated, on $what"
 echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9)"
 echo "  host daemon          $BIN/jaco2 telemetry --bus $bus          (bring-up, SYNC 100 Hz, LCM)"
-[ -n "$inner" ] && echo "                       (--sdo-timeout 1000 --heartbeat-timeout 1500 --host-watch 3000: everything is emulated here)"
+[ -n "$inner" ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $BIN/jaco2 monitor $plain"
 echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT"
 echo "                       (make spy decodes them; logs in $tmp)"
@@ -146,7 +146,7 @@ done
 sleep 0.3
 # Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
 targs=()
-[ -n "$inner" ] && targs+=(--sdo-timeout 1000 --heartbeat-timeout 1500 --host-watch 3000)
+[ -n "$inner" ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
 "$BIN/jaco2" telemetry --bus "$bus" "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
 pids+=($!)
 

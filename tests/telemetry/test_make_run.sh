@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Suite "make_run": host/scripts/run.sh (what `make run` runs) started in the
+# background in a session of its own, on the bus it picks; checks that the
+# live view shows telemetry of nine enabled drives, sends SIGINT (Ctrl-C),
+# and checks that it exits and that no process of its session is left.
+# Then the same with SIGTERM. Prints "N passed, N failed".
+set -u
+cd "$(dirname "$0")/../.."
+pass=0
+fail=0
+ok()  { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; [ -n "${2:-}" ] && tail -n 30 "$2" | sed 's/^/     | /'; }
+TMP=$(mktemp -d /tmp/make_run.XXXXXX)
+trap 'rm -rf "$TMP"' EXIT
+WAIT_UP=${MAKE_RUN_WAIT:-300}
+
+left() { ps -o pid=,args= -s "$1" 2>/dev/null; }
+
+one_run() { # SIGNAL
+	local sig=$1 log=$TMP/run-$1.log sid t rc
+	setsid host/scripts/run.sh --plain >"$log" 2>&1 </dev/null &
+	sid=$!
+	t=0
+	while [ $t -lt "$WAIT_UP" ] && kill -0 "$sid" 2>/dev/null; do
+		grep -q '^status sync=.* enabled=9/9 ' "$log" && grep -q '^status .*bus_load=[1-9]' "$log" && break
+		sleep 1
+		t=$((t + 1))
+	done
+	if grep -q '^status sync=.* enabled=9/9 ' "$log"; then
+		ok "$sig: telemetry arrives (nine drives enabled) after ${t} s: $(grep -m1 '^make run: the JACO2' "$log" | cut -c1-90)"
+	else
+		bad "$sig: no telemetry of nine enabled drives within ${WAIT_UP} s" "$log"
+	fi
+	kill -s "$sig" "$sid" 2>/dev/null
+	t=0
+	while kill -0 "$sid" 2>/dev/null && [ $t -lt 300 ]; do sleep 0.1; t=$((t + 1)); done
+	if kill -0 "$sid" 2>/dev/null; then
+		bad "$sig: run.sh still running 30 s after the signal" "$log"
+		kill -KILL -- -"$sid" 2>/dev/null
+	else
+		wait "$sid" 2>/dev/null
+		rc=$?
+		ok "$sig: run.sh exited (status $rc) $((t / 10)).$((t % 10)) s after the signal"
+	fi
+	sleep 0.5
+	if [ -z "$(left "$sid")" ]; then
+		ok "$sig: no process of its session is left"
+	else
+		bad "$sig: processes left: $(left "$sid" | tr '\n' ';')"
+		kill -KILL -- -"$sid" 2>/dev/null
+	fi
+	grep -q 'nothing left running' "$log" && ok "$sig: says it stopped everything" ||
+		bad "$sig: no closing message" "$log"
+}
+
+echo "@@ make_run: host/scripts/run.sh started, telemetry checked, stopped by SIGINT and by SIGTERM"
+one_run INT
+one_run TERM
+echo "$pass passed, $fail failed"
+[ $fail = 0 ]
