@@ -66,6 +66,7 @@ help:
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
 	@echo "make bench         benchmarks (figures, never pass/fail)"
+	@echo "make spy          lcm-spy decoding every JACO2_* channel (needs a display)"
 	@echo "make clean         remove build outputs (keeps build/venv and build/cache)"
 	@echo "make distclean     remove all of build/"
 	@echo ""

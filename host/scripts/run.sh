@@ -78,8 +78,24 @@ if [ "$route" = qemu ] && [ -z "$inner" ]; then
 	echo "  Ctrl-C stops the guest and everything in it."
 	args=(--inner --route vcan --plain)
 	[ -n "$duration" ] && args+=(--duration "$duration")
-	exec env VCAN_SMP="${VCAN_SMP:-2}" "$ROOT/tests/vcan/run.sh" --timeout "${RUN_QEMU_TIMEOUT:-86400}" \
-		--env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}"
+	env VCAN_SMP="${VCAN_SMP:-2}" "$ROOT/tests/vcan/run.sh" --timeout "${RUN_QEMU_TIMEOUT:-86400}" \
+		--env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}" &
+	runner=$!
+	stop_guest() {
+		trap - INT TERM
+		# the runner stops qemu, the guest and all in it (TERM: a background job of
+		# this script starts with SIGINT ignored)
+		kill -TERM "$runner" 2>/dev/null
+		wait "$runner" 2>/dev/null
+		echo "make run: stopped; the qemu guest and everything in it are gone, nothing left running."
+		exit "$1"
+	}
+	trap 'stop_guest 130' INT
+	trap 'stop_guest 143' TERM
+	wait "$runner"
+	rc=$?
+	echo "make run: the guest has stopped (status $rc); nothing left running."
+	exit $rc
 fi
 
 # ---- from here on: every process is ours, started below --------------------
@@ -111,7 +127,7 @@ vcan)
 	if ! have_vcan; then echo "run.sh: no vcan0 here" >&2; exit 2; fi
 	ip link set vcan0 up 2>/dev/null
 	bus=socketcan:vcan0
-	what="vcan0 (SocketCAN${created_vcan:+, created for this run}${inner:+, inside the qemu guest})"
+	what="vcan0 (SocketCAN${created_vcan:+, created for this run}${VCAN_ROUTE:+, inside the $VCAN_ROUTE runner})"
 	;;
 sim)
 	sock=${RUN_BUS_PATH:-$tmp/jaco2.bus}
@@ -133,7 +149,7 @@ fi
 echo "make run: the JACO2 arm, simulated, on $what"
 echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9)"
 echo "  host daemon          $BIN/jaco2 telemetry --bus $bus          (bring-up, SYNC 100 Hz, LCM)"
-[ -n "$inner" ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
+[ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $BIN/jaco2 monitor $plain"
 echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT"
 echo "                       (make spy decodes them; logs in $tmp)"
@@ -146,7 +162,7 @@ done
 sleep 0.3
 # Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
 targs=()
-[ -n "$inner" ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
+[ "${VCAN_ROUTE:-}" = qemu ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
 "$BIN/jaco2" telemetry --bus "$bus" "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
 pids+=($!)
 

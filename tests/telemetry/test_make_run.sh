@@ -3,7 +3,10 @@
 # background in a session of its own, on the bus it picks; checks that the
 # live view shows telemetry of nine enabled drives, sends SIGINT (Ctrl-C),
 # and checks that it exits and that no process of its session is left.
-# Then the same with SIGTERM. Prints "N passed, N failed".
+# Then the same with SIGTERM. Where this kernel has no vcan, run.sh goes
+# through qemu: one SIGINT run here (the guest must go), then both signals
+# again inside the guest (tests/vcan/run.sh), where run.sh starts the nodes,
+# the daemon and the view itself. Prints "N passed, N failed".
 set -u
 cd "$(dirname "$0")/../.."
 pass=0
@@ -18,7 +21,12 @@ left() { ps -o pid=,args= -s "$1" 2>/dev/null; }
 
 one_run() { # SIGNAL
 	local sig=$1 log=$TMP/run-$1.log sid t rc
-	setsid host/scripts/run.sh --plain >"$log" 2>&1 </dev/null &
+	# In a session of its own, with SIGINT as a terminal's Ctrl-C finds it (a
+	# shell's background job would start with SIGINT ignored).
+	python3 -c 'import os, signal, sys
+signal.signal(signal.SIGINT, signal.SIG_DFL)
+os.setsid()
+os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </dev/null &
 	sid=$!
 	t=0
 	while [ $t -lt "$WAIT_UP" ] && kill -0 "$sid" 2>/dev/null; do
@@ -53,8 +61,24 @@ one_run() { # SIGNAL
 		bad "$sig: no closing message" "$log"
 }
 
-echo "@@ make_run: host/scripts/run.sh started, telemetry checked, stopped by SIGINT and by SIGTERM"
+if [ "${1:-}" = "--inner" ] || ip link show vcan0 >/dev/null 2>&1 ||
+	build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then
+	[ "${1:-}" = "--inner" ] && prefix="in the ${VCAN_ROUTE:-?} guest: " || prefix=""
+	echo "@@ make_run: ${prefix}host/scripts/run.sh started, telemetry checked, stopped by SIGINT and by SIGTERM"
+	one_run INT
+	one_run TERM
+	echo "$pass passed, $fail failed"
+	[ $fail = 0 ]
+	exit
+fi
+echo "@@ make_run: run.sh through qemu stopped by SIGINT; then SIGINT/SIGTERM inside the guest"
 one_run INT
-one_run TERM
-echo "$pass passed, $fail failed"
-[ $fail = 0 ]
+outer_pass=$pass outer_fail=$fail
+inner=$TMP/inner.log
+env VCAN_SMP="${VCAN_SMP:-2}" tests/vcan/run.sh --timeout 900 -- "$(pwd -P)/tests/telemetry/test_make_run.sh" --inner 2>&1 |
+	grep -v '^@@ ' | tee "$inner" | grep -E '^(ok|FAIL|     \|)'
+ip=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\1/p' "$inner")
+if=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\2/p' "$inner")
+[ -z "$ip" ] && { ip=0; if=1; echo "FAIL the guest run printed no result"; tail -n 20 "$inner"; }
+echo "$((outer_pass + ip)) passed, $((outer_fail + if)) failed"
+[ $((outer_fail + if)) = 0 ]

@@ -5,7 +5,8 @@
 //
 //   java -cp LCM_JAR:TYPES_JAR host/telemetry/java/SpyCheck.java jaco2.arm_status_t ...
 //
-// Prints one line per type; exits 1 if any is not found.
+// Prints one line per type and "N passed, N failed"; exits 1 if any is not
+// found (or none was named).
 public class SpyCheck {
     public static void main(String[] args) throws Exception {
         lcm.spy.LCMTypeDatabase db = new lcm.spy.LCMTypeDatabase();
@@ -18,6 +19,7 @@ public class SpyCheck {
             if (!ok) missing++;
             System.out.printf("%s %s (fingerprint 0x%016x)%n", ok ? "decodes" : "MISSING", name, fp);
         }
-        System.exit(missing == 0 ? 0 : 1);
+        System.out.printf("%d passed, %d failed%n", args.length - missing, missing);
+        System.exit(missing == 0 && args.length > 0 ? 0 : 1);
     }
 }
