@@ -75,7 +75,7 @@ check_json "--ignore-limits computes anyway" 'len(d["position_m"]) == 3' \
 check_usage "--help on stderr with examples" 0 '^Examples:' --help
 check_usage "fk --help on stderr with examples" 0 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
 check_usage "no arguments" 1 '^Usage: jaco2 SUBCOMMAND'
-check_usage "unknown subcommand lists the available" 1 "unknown subcommand 'status' \\(available: fk, gravity, accel" status
+check_usage "unknown subcommand lists the available" 1 "unknown subcommand 'fly' \\(available: fk, gravity, accel, up, status" fly
 check_usage "five angles" 1 'expected 6 joint angles after --deg, got 5' fk --deg 1 2 3 4 5
 check_usage "seven angles" 1 "unexpected number '7'" fk --deg 180 180 180 180 180 180 7
 check_usage "not a number" 1 "joint 4 angle 'abc' is not a finite number" fk --deg 180 180 180 abc 180 180
