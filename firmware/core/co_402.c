@@ -6,28 +6,28 @@
 
 /* ---- EMCY mapping of the core's faults and limits -------------------------- */
 typedef struct emcy_map {
-    bool fault;          /* from the fault mask (else the limit mask) */
     uint32_t bits;
     uint16_t code;
     uint8_t er;
+    bool fault;          /* from the fault mask (else the limit mask) */
 } emcy_map_t;
 
 #define SENSOR_FAULTS FW_FAULT_SENSORS
 #define KNOWN_FAULTS (FW_FAULT_OVER_TEMP | FW_FAULT_OVER_CURRENT | FW_FAULT_FOLLOWING | SENSOR_FAULTS)
 
 static const emcy_map_t emcy_table[] = {
-    {true, FW_FAULT_OVER_TEMP, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER},
-    {true, FW_FAULT_OVER_CURRENT, CO_EMCY_OVER_CURRENT, CO_EMCY_OVER_CURRENT_ER},
-    {true, FW_FAULT_FOLLOWING, CO_EMCY_FOLLOWING, CO_EMCY_FOLLOWING_ER},
-    {true, SENSOR_FAULTS, CO_EMCY_SENSOR, CO_EMCY_SENSOR_ER},
-    {true, FW_FAULT_ALL & ~KNOWN_FAULTS, CO_EMCY_GENERIC, CO_EMCY_GENERIC_ER},
-    {false, FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE, CO_EMCY_POS_LIMIT,
-     CO_EMCY_POS_LIMIT_ER},
-    {false, FW_LIMIT_SPEED, CO_EMCY_SPEED_LIMIT, CO_EMCY_SPEED_LIMIT_ER},
-    {false, FW_LIMIT_CURRENT, CO_EMCY_CURRENT_LIMIT, CO_EMCY_CURRENT_LIMIT_ER},
-    {false, FW_LIMIT_STALL, CO_EMCY_STALL, CO_EMCY_STALL_ER},
-    {false, FW_LIMIT_DERATING, CO_EMCY_DERATING, CO_EMCY_DERATING_ER},
-    {false, FW_LIMIT_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT_ER},
+    {FW_FAULT_OVER_TEMP, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, true},
+    {FW_FAULT_OVER_CURRENT, CO_EMCY_OVER_CURRENT, CO_EMCY_OVER_CURRENT_ER, true},
+    {FW_FAULT_FOLLOWING, CO_EMCY_FOLLOWING, CO_EMCY_FOLLOWING_ER, true},
+    {SENSOR_FAULTS, CO_EMCY_SENSOR, CO_EMCY_SENSOR_ER, true},
+    {FW_FAULT_ALL & ~KNOWN_FAULTS, CO_EMCY_GENERIC, CO_EMCY_GENERIC_ER, true},
+    {FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE, CO_EMCY_POS_LIMIT,
+     CO_EMCY_POS_LIMIT_ER, false},
+    {FW_LIMIT_SPEED, CO_EMCY_SPEED_LIMIT, CO_EMCY_SPEED_LIMIT_ER, false},
+    {FW_LIMIT_CURRENT, CO_EMCY_CURRENT_LIMIT, CO_EMCY_CURRENT_LIMIT_ER, false},
+    {FW_LIMIT_STALL, CO_EMCY_STALL, CO_EMCY_STALL_ER, false},
+    {FW_LIMIT_DERATING, CO_EMCY_DERATING, CO_EMCY_DERATING_ER, false},
+    {FW_LIMIT_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT_ER, false},
 };
 #define N_MAP (sizeof emcy_table / sizeof emcy_table[0])
 _Static_assert(N_MAP <= CO_402_N_EMCY, "CO_402_N_EMCY too small");
@@ -281,9 +281,9 @@ static void sm_auto(co_402_t *d)
     default:
         break;
     }
-    if (d->state != CO_402_FAULT && d->state != CO_402_FAULT_REACTION_ACTIVE) {
-        apply_cw(d, d->cw, false);                /* the controlword is a level */
-    }
+    /* Commands act when the controlword is received (SDO or RPDO), not as a
+     * level here: a quick stop or power-off caused by 0x6007 must not be
+     * undone by the controlword the master last sent. */
 }
 
 /* ---- statusword and reported objects ------------------------------------------ */
@@ -443,6 +443,9 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         if (node->od.ram.x6060_00 == 0u) {
             node->od.ram.x6060_00 = node->od.ram.x6061_00;   /* no mode change */
             break;
+        }
+        if (node->od.ram.x6061_00 == node->od.ram.x6060_00) {
+            break;   /* the same mode again (an RPDO that carries it): nothing changes */
         }
         node->od.ram.x6061_00 = node->od.ram.x6060_00;
         d->pp_ack = false;

@@ -79,6 +79,14 @@ def default_bits(s, kind):
 
 
 # ---- C ----------------------------------------------------------------------
+def max_string():
+    n = 0
+    for o, s in entries():
+        if s["type"] == od.VISIBLE_STRING:
+            n = max([n] + [len(kind_value(s["default"], k)) for k in od.KINDS])
+    return n
+
+
 def gen_c(outdir):
     ents = entries()
     lines = [f"/* {BANNER}. */",
@@ -89,7 +97,8 @@ def gen_c(outdir):
              f"#define CO_OD_PDO_MAX_ENTRIES  {od.PDO_MAX_ENTRIES}u",
              f"#define CO_OD_HB_CONSUMERS     {od.HB_CONSUMERS}u",
              f"#define CO_OD_ERROR_HISTORY    {od.ERROR_HISTORY}u",
-             f"#define CO_OD_N_NODE_DEFAULTS  {len(od.NODE_DEFAULTS)}u", ""]
+             f"#define CO_OD_N_NODE_DEFAULTS  {len(od.NODE_DEFAULTS)}u",
+             f"#define CO_OD_MAX_STRING       {max_string()}u  /* longest string value, bytes */", ""]
     lines.append("/* Actuator kinds (index of the per-kind defaults). */")
     for i, k in enumerate(od.KINDS):
         lines.append(f"#define CO_OD_KIND_{k.upper():<8} {i}u")
@@ -263,7 +272,7 @@ def eds_var(s, kind):
 
 
 # ---- docs ----------------------------------------------------------------------
-def fmt_default(s):
+def fmt_default(o, s):
     vals = []
     for k in od.KINDS:
         v = kind_value(s["default"], k)
@@ -271,7 +280,7 @@ def fmt_default(s):
             vals.append(f"0x{v.offset:X} + node ID" if v.offset else "node ID")
         elif isinstance(v, str):
             vals.append(f'"{v}"')
-        elif s["type"] == od.UNSIGNED32 and v > 0xFFFF:
+        elif s["type"] == od.UNSIGNED32 and v > 0xFFFF and o["index"] < 0x2000:
             vals.append(f"0x{v:08X}")
         else:
             vals.append(str(v))
@@ -293,7 +302,7 @@ def gen_doc(path):
             his = "/".join(str(hi[k]) for k in od.KINDS) if isinstance(hi, dict) else str(hi)
             meaning = (meaning + "; " if meaning else "") + f"range {s['low']} ... {his}"
         rows.append(f"| 0x{o['index']:04X}:{s['sub']} | {name} | {TYPES[s['type']][2]} | "
-                    f"{s['access']} | {'yes' if s['pdo'] else ''} | {fmt_default(s)} | {meaning} |")
+                    f"{s['access']} | {'yes' if s['pdo'] else ''} | {fmt_default(o, s)} | {meaning} |")
     nd = ["| Node | Index:sub | Factory value |", "|---|---|---|"]
     for (n, i, s), v in sorted(od.NODE_DEFAULTS.items()):
         nd.append(f"| {n} | 0x{i:04X}:{s} | {v} |")

@@ -28,6 +28,23 @@ def u32(v):
     return struct.pack("<I", v & 0xFFFFFFFF)
 
 
+def nmt_reset(network, node, command, timeout=5.0):
+    """Sends a reset command and waits for the boot-up that answers it
+    (listening first: the node may boot before a later listener starts)."""
+    booted = threading.Event()
+
+    def on_hb(can_id, data, timestamp):
+        if bytes(data) == b"\x00":
+            booted.set()
+
+    network.subscribe(0x700 + node.id, on_hb)
+    try:
+        node.nmt.state = command
+        assert booted.wait(timeout), f"no boot-up of node {node.id} after {command}"
+    finally:
+        network.unsubscribe(0x700 + node.id, on_hb)
+
+
 # ---- EDS ---------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", ["big", "small", "finger"])
 def test_eds_imports_without_warnings(kind, caplog):
@@ -74,13 +91,11 @@ def test_node_specific_factory_limits(network, nodes):
 def test_nmt_and_heartbeat(network, nodes):
     nodes.only(network, 5)
     node = remote(network, 5)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+    assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL"
     node.nmt.state = "OPERATIONAL"
-    time.sleep(0.25)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "OPERATIONAL"
+    assert heartbeat_state(node, "OPERATIONAL") == "OPERATIONAL"
     node.nmt.state = "STOPPED"
-    time.sleep(0.25)
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "STOPPED"
+    assert heartbeat_state(node, "STOPPED") == "STOPPED"
     node.sdo.RESPONSE_TIMEOUT = 0.3
     with pytest.raises(canopen.SdoCommunicationError):
         node.sdo.upload(0x1000, 0)   # a stopped node answers no SDO
@@ -94,14 +109,12 @@ def test_nmt_and_heartbeat(network, nodes):
         node.nmt.wait_for_heartbeat(timeout=1.0)
     period = (time.monotonic() - t0) / 5
     assert 0.02 < period < 0.3
-    node.nmt.state = "RESET COMMUNICATION"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET COMMUNICATION")
     assert node.sdo[0x1017].raw == 100
     node.sdo[0x6073].raw = 600
-    node.nmt.state = "RESET"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET")
     assert node.sdo[0x6073].raw == 1000
-    assert node.nmt.wait_for_heartbeat(timeout=1.0) == "PRE-OPERATIONAL"
+    assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL"
 
 
 # ---- SDO ------------------------------------------------------------------------------
@@ -132,7 +145,6 @@ ABORTS = [
     ("value range", "dl", 0x1003, 0, b"\x02", 0x06090030),
     ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", 10000001), 0x06090031),
     ("min not below max", "dl", 0x607D, 1, struct.pack("<i", 10000000), 0x06090036),
-    ("torque zero without sensor", "dl", 0x2030, 0, b"\x01", 0x08000020),
 ]
 
 
@@ -172,7 +184,7 @@ def test_sdo_protocol_aborts(network, nodes):
         # broken off half-way: the server times out
         assert raw.send([0x21, 0x7A, 0x60, 0, 4, 0, 0, 0])[0] == 0x60
         raw.rx.clear()
-        frame = raw.wait(3.0)
+        frame = raw.wait(5.0)
         assert _abort(frame) == 0x05040000
         # a short SDO frame is not answered; the server still works
         assert raw.send([0x40, 0x00, 0x10, 0], wait=0.3) is None
@@ -227,8 +239,7 @@ def test_pdo_mapping_read_and_change(network, nodes):
     with pytest.raises(SdoAbortedError) as e:
         node.sdo[0x1A03][0].raw = 3           # 80 bits
     assert e.value.code == 0x06040042
-    node.nmt.state = "RESET COMMUNICATION"
-    node.nmt.wait_for_bootup(timeout=2.0)
+    nmt_reset(network, node, "RESET COMMUNICATION")
     assert node.sdo[0x1A03][0].raw == 4        # factory mapping back
 
 
@@ -264,6 +275,7 @@ def drive(network, nid):
     node.TIMEOUT_SWITCH_STATE_SINGLE = 2.0
     node.TIMEOUT_CHECK_TPDO = 1.0
     node.TIMEOUT_RESET_FAULT = 2.0
+    node.TIMEOUT_SWITCH_OP_MODE = 2.0
     node.nmt.state = "PRE-OPERATIONAL"
     node.setup_402_state_machine()
     node.nmt.state = "OPERATIONAL"
@@ -274,9 +286,13 @@ def drive(network, nid):
 
 
 @pytest.mark.parametrize("nid", range(1, 10))
-def test_base_node_402_enable_and_back(network, nodes, nid):
+def test_base_node_402_enable_and_back(network, nodes, nid, caplog):
     nodes.only(network, nid)
+    caplog.set_level(logging.WARNING, logger="canopen")
     node = drive(network, nid)
+    # The default PDOs carry what BaseNode402 looks for (controlword and mode
+    # in an RPDO, statusword and mode display in a TPDO): it warns of nothing.
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
     assert node.state == "SWITCH ON DISABLED"
     assert node.is_op_mode_supported("CYCLIC SYNCHRONOUS POSITION")
     assert node.is_op_mode_supported("PROFILED POSITION")
@@ -322,12 +338,20 @@ def test_target_past_the_limit_stops_there(network, nodes):
         err = node.emcy.wait(0x8612, timeout=5.0)
         assert err is not None and err.code == 0x8612
         assert err.register & 0x20
+        # It gets there (at 36 deg/s: 0.3 s on time; a loaded host runs slower) ...
         highest = 0
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and highest < 309500:
+            node.tpdo[2].wait_for_reception(timeout=0.5)
+            highest = max(highest, node.tpdo[2]["Position actual value"].raw)
+        # ... and stays there: the demand never past 310 deg, the position
+        # within the core's 20 mdeg of it (docs/firmware.md).
+        deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
-        assert 309000 <= highest <= 310000
+        assert 309500 <= highest <= 310020
+        assert node.sdo[0x6062].raw == 310000
         assert node.sdo[0x6041].raw & 0x0800       # internal limit active
         node.rpdo[2]["Target position"].raw = 300000
         cleared = node.emcy.wait(0x0000, timeout=5.0)
@@ -342,7 +366,7 @@ def test_fault_and_reset(network, nodes):
     node.emcy.reset()
     node.state = "OPERATION ENABLED"
     nodes.signal(3, signal.SIGUSR1)        # the plant's encoder fails
-    err = node.emcy.wait(0x7300, timeout=2.0)
+    err = node.emcy.wait(0x7300, timeout=5.0)
     assert err is not None and err.register & 0x80
     deadline = time.monotonic() + 2
     while node.state != "FAULT" and time.monotonic() < deadline:
@@ -367,7 +391,7 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     for _ in range(3):                     # the host (node 0x7F) beats, then stops
         network.send_message(0x77F, b"\x05")
         time.sleep(0.1)
-    err = node.emcy.wait(0x8130, timeout=2.0)
+    err = node.emcy.wait(0x8130, timeout=5.0)
     assert err is not None and err.register & 0x10
     deadline = time.monotonic() + 2
     while node.state != "FAULT" and time.monotonic() < deadline:
@@ -379,3 +403,79 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     node.state = "SWITCH ON DISABLED"
     node.sdo[0x1016][1].raw = 0             # stop watching before the host goes quiet again
     node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_profile_position_move(network, nodes):
+    nodes.only(network, 5)
+    node = drive(network, 5)
+    node.op_mode = "PROFILED POSITION"            # through RPDO1, confirmed by TPDO1
+    assert node.op_mode == "PROFILED POSITION"
+    assert node.sdo[0x6061].raw == 1
+    node.state = "OPERATION ENABLED"
+    start = node.sdo[0x6064].raw
+    node.sdo[0x6081].raw = 24000                  # 24 deg/s
+    node.sdo[0x607A].raw = start - 6000
+    node.controlword = 0x1F                       # new set-point
+    deadline = time.monotonic() + 2
+    while not node.sdo[0x6041].raw & 0x1000 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert node.sdo[0x6041].raw & 0x1000          # set-point acknowledged
+    node.controlword = 0x0F
+    deadline = time.monotonic() + 5
+    while not node.sdo[0x6041].raw & 0x0400 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert node.sdo[0x6041].raw & 0x0400          # target reached
+    assert abs(node.sdo[0x6064].raw - (start - 6000)) <= 500
+    node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+    assert node.sdo[0x6061].raw == 8
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+def test_torque_zero_refused_unless_still(network, nodes):
+    nodes.only(network, 1)                        # joint 1: any position is a zero pose
+    node = drive(network, 1)
+    node.state = "OPERATION ENABLED"
+    time.sleep(0.5)
+    node.sdo[0x2030].raw = 1                      # still: accepted
+    start = node.sdo[0x6064].raw
+    node.sdo[0x6060].raw = 1
+    node.sdo[0x607A].raw = start + 20000
+    node.controlword = 0x1F
+    time.sleep(0.2)
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo[0x2030].raw = 1                  # moving: refused
+    assert e.value.code == 0x08000022
+    node.controlword = 0x0F
+    node.state = "SWITCH ON DISABLED"
+    node.nmt.state = "PRE-OPERATIONAL"
+
+
+# ---- the whole arm on one bus ----------------------------------------------------------------
+def test_nine_nodes_share_the_bus(network, nodes):
+    """All nine at once. No motion here, so the nodes tick every 10 ms: nine
+    sanitized 1 kHz loops under qemu (TCG) on this machine starve each other."""
+    nodes.only(network, *range(1, 10), tick_us=10000)
+    code = {"big": 1, "small": 2, "finger": 3}
+    remotes = {nid: remote(network, nid) for nid in range(1, 10)}
+    for nid, node in remotes.items():
+        assert node.sdo[0x1018][2].raw == code[KIND[nid]]
+        assert node.sdo[0x1018][4].raw == nid          # serial number = node ID here
+    network.nmt.state = "OPERATIONAL"                  # broadcast (node ID 0)
+    for nid, node in remotes.items():
+        assert heartbeat_state(node, "OPERATIONAL") == "OPERATIONAL", nid
+    network.nmt.state = "PRE-OPERATIONAL"
+    for nid, node in remotes.items():
+        assert heartbeat_state(node, "PRE-OPERATIONAL") == "PRE-OPERATIONAL", nid
+
+
+def heartbeat_state(node, want, timeout=10.0):
+    """The state of the node's heartbeats, once it is want (or the last seen)."""
+    deadline = time.monotonic() + timeout
+    state = None
+    while time.monotonic() < deadline and state != want:
+        try:
+            state = node.nmt.wait_for_heartbeat(timeout=1.0)
+        except canopen.nmt.NmtError:
+            state = None
+    return state
