@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# make run: the main job. Starts the simulated arm (nine jaco2-node processes,
-# one per actuator), the host daemon `jaco2 telemetry` that brings the arm up
+# make run: the main job. Starts the simulated arm (jaco2-sim: nine node
+# processes, firmware core + CANopen on the simulated board and the arm's
+# physics; without it, nine jaco2-node processes on a minimal plant), the host daemon `jaco2 telemetry` that brings the arm up
 # with the CANopen master and publishes it on LCM, and the live view
 # `jaco2 monitor`, on the best bus there is:
 #
@@ -55,7 +56,13 @@ for b in jaco2 jaco2-node jaco2-bus; do
 	fi
 done
 
-node_has_sim() { "$BIN/jaco2-node" --help 2>&1 | grep -q 'sim:'; }
+# The simulated arm: jaco2-sim (physics) where built, the optimised build first
+# (nine nodes at 1 kHz in real time), else the nine minimal jaco2-node.
+SIM=""
+for s in "$ROOT/build/opt/bin/jaco2-sim" "$BIN/jaco2-sim"; do [ -x "$s" ] && { SIM=$s; break; }; done
+BUSBIN=$BIN/jaco2-bus
+[ -x "$ROOT/build/opt/bin/jaco2-bus" ] && BUSBIN=$ROOT/build/opt/bin/jaco2-bus
+node_has_sim() { [ -n "$SIM" ] || "$BIN/jaco2-node" --help 2>&1 | grep -q 'sim:'; }
 have_vcan() { ip link show vcan0 >/dev/null 2>&1; }
 
 created_vcan=""
@@ -73,7 +80,7 @@ if [ -z "$route" ]; then
 fi
 
 if [ "$route" = qemu ] && [ -z "$inner" ]; then
-	echo "make run: this kernel has no SocketCAN (no vcan0) and jaco2-node has no sim: bus yet,"
+	echo "make run: this kernel has no SocketCAN (no vcan0) and no node program here takes a sim: bus,"
 	echo "  so the arm runs on a real vcan0 inside Debian's kernel under qemu (tests/vcan/run.sh)."
 	echo "  Ctrl-C stops the guest and everything in it."
 	args=(--inner --route vcan --plain)
@@ -131,7 +138,7 @@ vcan)
 	;;
 sim)
 	sock=${RUN_BUS_PATH:-$tmp/jaco2.bus}
-	"$BIN/jaco2-bus" "$sock" >"$tmp/bus.log" 2>&1 &
+	"$BUSBIN" "$sock" >"$tmp/bus.log" 2>&1 &
 	pids+=($!)
 	for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
 	[ -S "$sock" ] || { echo "run.sh: jaco2-bus did not open $sock:"; cat "$tmp/bus.log"; exit 2; }
@@ -147,7 +154,11 @@ if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
 fi
 
 echo "make run: the JACO2 arm, simulated, on $what"
-echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9)"
+if [ -n "$SIM" ]; then
+	echo "  simulated arm        $SIM --bus $bus   (nine node processes, IDs 1-6 joints, 7-9 fingers, physics)"
+else
+	echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9, minimal plant)"
+fi
 echo "  host daemon          $BIN/jaco2 telemetry --bus $bus          (bring-up, SYNC 100 Hz, LCM)"
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $BIN/jaco2 monitor $plain"
@@ -155,10 +166,15 @@ echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
 echo "                       (make spy decodes them; logs in $tmp)"
 echo
 
-for id in 1 2 3 4 5 6 7 8 9; do
-	"$BIN/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
+if [ -n "$SIM" ]; then
+	"$SIM" --bus "$bus" >"$tmp/sim.log" 2>&1 &
 	pids+=($!)
-done
+else
+	for id in 1 2 3 4 5 6 7 8 9; do
+		"$BIN/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
+		pids+=($!)
+	done
+fi
 sleep 0.3
 # Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
 targs=()
