@@ -54,8 +54,15 @@ for prog in "$@"; do
   run_one "$(basename "$prog")" "$prog"
 done
 
+declare -A seen_suite=()
 while read -r name cmd; do
   [[ -z ${name:-} || $name == \#* ]] && continue
+  # A name twice (a merge that kept both copies of a line) would run twice.
+  if [ -n "${seen_suite[$name]:-}" ]; then
+    echo "run_suites: suite '$name' is listed twice in tests/suites.txt; running it once"
+    continue
+  fi
+  seen_suite[$name]=1
   # shellcheck disable=SC2086
   run_one "$name" bash -c "$cmd"
 done < tests/suites.txt

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Suite "telemetry_e2e": tests/telemetry/test_telemetry_e2e.py (pytest) on a
 # bus, in a network namespace of its own (lo up, the multicast route, ttl=0):
+#   - with --sim: jaco2-sim (nine node processes with the arm's physics) on
+#     the simulated bus it starts (sim:PATH), in `unshare -n` on this machine;
 #   - the simulated bus (jaco2-bus sim:PATH) when jaco2-node can use it:
 #     `unshare -n` on this machine;
 #   - else a real vcan0 through tests/vcan/run.sh (this kernel's if it has one,
@@ -15,6 +17,18 @@ if [ "${1:-}" = "--inner-vcan" ]; then
 	[ "${VCAN_ROUTE:-}" = qemu ] && slow=1
 	echo "@@ telemetry_e2e: nine jaco2-node on vcan0 (${VCAN_ROUTE:-?} route), jaco2 telemetry, Python LCM subscriber"
 	exec env TELEM_BUS=socketcan:vcan0 TELEM_SLOW=$slow "${PYTEST[@]}"
+fi
+
+if [ "${1:-}" = "--sim" ]; then
+	sim=build/opt/bin/jaco2-sim
+	[ -x "$sim" ] || sim=build/bin/jaco2-sim
+	exec unshare -n bash -c '
+	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "telemetry_e2e: could not set up lo in a network namespace"; exit 1; }
+	  d=$(mktemp -d /tmp/telem_e2e.XXXXXX)
+	  echo "@@ telemetry_e2e: jaco2-sim (physics) on the simulated bus, jaco2 telemetry, Python LCM subscriber"
+	  TELEM_BUS=sim:$d/bus TELEM_SIM=$0 "$@"; rc=$?
+	  rm -rf "$d"; exit $rc
+	' "$ROOT/$sim" "${PYTEST[@]}"
 fi
 
 if build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then

@@ -32,6 +32,10 @@ import lcm  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
+# TELEM_SIM=PATH: the arm is jaco2-sim at PATH (nine node processes with the
+# arm's physics, which starts its own jaco2-bus for a sim: BUS); else nine
+# jaco2-node processes (minimal plant).
+SIM = os.environ.get("TELEM_SIM")
 SLOW = os.environ.get("TELEM_SLOW") == "1"
 URL = "udpm://239.255.76.67:7667?ttl=0"
 T = 3.0 if SLOW else 1.0  # time scale of every wait
@@ -101,19 +105,65 @@ class Recorder:
         self.lc.publish("JACO2_COMMAND", c.encode())
 
 
+class SimNode:
+    """One node process of jaco2-sim (its child, not ours): signal it by pid,
+    wait until jaco2-sim has reaped it."""
+
+    def __init__(self, pid):
+        self.pid = pid
+
+    def send_signal(self, sig):
+        os.kill(self.pid, sig)
+
+    def _gone(self):
+        try:
+            with open("/proc/%d/stat" % self.pid) as f:
+                return f.read().split(") ", 1)[1].startswith("Z")
+        except (OSError, IndexError):
+            return True
+
+    def poll(self):
+        return 0 if self._gone() else None
+
+    def wait(self, timeout=10.0):
+        end = time.monotonic() + timeout
+        while not self._gone():
+            if time.monotonic() > end:
+                raise subprocess.TimeoutExpired("node %d" % self.pid, timeout)
+            time.sleep(0.02)
+        return 0
+
+
 class System:
     def __init__(self, rec, tmp):
         self.rec = rec
         self.tmp = tmp
         self.nodes = {}
+        self.sim = None
         self.daemon = None
         self.t_start = time.monotonic()
         env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")
-        for nid in range(1, 10):
-            log = open(os.path.join(tmp, "node%d.log" % nid), "w")
-            self.nodes[nid] = subprocess.Popen(
-                [str(BIN / "jaco2-node"), "--bus", BUS, "--id", str(nid)],
-                stdout=log, stderr=subprocess.STDOUT, env=env)
+        if SIM:
+            sim_log = os.path.join(tmp, "sim.log")
+            self.sim = subprocess.Popen([SIM, "--bus", BUS], stdout=open(sim_log, "w"),
+                                        stderr=subprocess.STDOUT, env=env)
+            # "jaco2-sim: nine nodes on BUS (...), pids P1 ... P9"
+            end = time.monotonic() + 20 * T
+            pids = None
+            while pids is None and time.monotonic() < end and self.sim.poll() is None:
+                for line in pathlib.Path(sim_log).read_text().splitlines():
+                    if line.startswith("jaco2-sim: nine nodes") and ", pids " in line:
+                        pids = [int(x) for x in line.split(", pids ", 1)[1].split()]
+                time.sleep(0.05)
+            assert pids and len(pids) == 9, "jaco2-sim did not start nine nodes:\n" + \
+                pathlib.Path(sim_log).read_text()
+            self.nodes = {nid: SimNode(pid) for nid, pid in zip(range(1, 10), pids)}
+        else:
+            for nid in range(1, 10):
+                log = open(os.path.join(tmp, "node%d.log" % nid), "w")
+                self.nodes[nid] = subprocess.Popen(
+                    [str(BIN / "jaco2-node"), "--bus", BUS, "--id", str(nid)],
+                    stdout=log, stderr=subprocess.STDOUT, env=env)
         time.sleep(0.3 * T)
         args = [str(BIN / "jaco2"), "telemetry", "--bus", BUS, "--accept-commands", "--lcm-url", URL]
         if SLOW:
@@ -129,7 +179,9 @@ class System:
             return ""
 
     def close(self):
-        procs = list(self.nodes.values()) + ([self.daemon] if self.daemon else [])
+        # jaco2-sim stops its own nodes
+        procs = ([self.sim] if self.sim else list(self.nodes.values())) + \
+            ([self.daemon] if self.daemon else [])
         for p in procs:
             if p.poll() is None:
                 p.send_signal(signal.SIGTERM)
@@ -269,7 +321,9 @@ def command(seq, kind, joints=None, fingers=None, speed=1.0):
 def test_move_command_over_lcm_within_caps(arm):
     rec = arm.rec
     start = rec.latest()
-    goal = {1: start.joint_position_deg[0] - 6.0, 4: start.joint_position_deg[3] + 8.0}
+    # 4 deg on joint 1 and 30 deg on joint 4: alone, joint 1 would arrive about
+    # 0.7 s before joint 4; planned together, they arrive together
+    goal = {1: start.joint_position_deg[0] - 4.0, 4: start.joint_position_deg[3] + 30.0}
     t0 = time.monotonic()
     rec.publish(command(101, command_t.KIND_MOVE_JOINTS, joints=goal, fingers=None))
     acc = rec.wait_for(lambda: [e for e in rec.events_since(t0)
@@ -298,6 +352,17 @@ def test_move_command_over_lcm_within_caps(arm):
             v = abs(b.joint_position_deg[j] - a.joint_position_deg[j]) / ((b.utime - a.utime) * 1e-6)
             assert v <= cap * 1.1 + 0.5, "joint %d at %.1f deg/s over 0.5 s, cap %.1f" % (j + 1, v, cap)
         assert all(math.isfinite(s.joint_velocity_deg_s[j]) for s in during)
+    # the move ends together: each joint's first arrival within 0.3 deg of its goal
+    arrival = {}
+    for s_ in during:
+        for j, g in goal.items():
+            if j not in arrival and abs(s_.joint_position_deg[j - 1] - g) < 0.3:
+                arrival[j] = s_.utime
+    assert set(arrival) == set(goal), arrival
+    print("arrival difference %.3f s" % ((arrival[1] - arrival[4]) * 1e-6))
+    if not SLOW:  # under qemu the minimal nodes lag by more than the margin
+        assert abs(arrival[1] - arrival[4]) < 250000, \
+            "joint 1 arrived %.2f s after joint 4" % ((arrival[1] - arrival[4]) * 1e-6)
     # the other joints held
     end = rec.latest()
     for j in (2, 3, 5, 6):
