@@ -71,7 +71,9 @@ if [ "${1:-}" = "--inner" ] || ip link show vcan0 >/dev/null 2>&1 ||
 	[ $fail = 0 ]
 	exit
 fi
-echo "@@ make_run: run.sh through qemu stopped by SIGINT; then SIGINT/SIGTERM inside the guest"
+# Here run.sh itself picks its route (the simulated bus with jaco2-sim where
+# it is built, else qemu); inside the guest it takes the guest's vcan0.
+echo "@@ make_run: run.sh on the route it picks here (its 'ok INT' line names the bus) stopped by SIGINT; then on vcan0 inside the qemu guest, SIGINT and SIGTERM"
 one_run INT
 outer_pass=$pass outer_fail=$fail
 inner=$TMP/inner.log
