@@ -12,6 +12,17 @@ typedef struct emcy_map {
     bool fault;          /* from the fault mask (else the limit mask) */
 } emcy_map_t;
 
+/* A sag past a software limit while powered (the reference held at the limit,
+ * the load stronger than the current cap): bits of this layer, beside the
+ * core's limits (the core's position-limit bits shifted by 16, so that the
+ * EMCY's byte 3 is the core's limit code: 0 below min, 1 above max). */
+#define SAG_SHIFT 16u
+#define SAG_MIN (FW_LIMIT_POS_MIN << SAG_SHIFT)
+#define SAG_MAX (FW_LIMIT_POS_MAX << SAG_SHIFT)
+_Static_assert((FW_LIMIT_ALL >> SAG_SHIFT) == 0u, "the sag bits overlap the core's limits");
+_Static_assert((uint64_t)CO_OD_CMD_TIMEOUT_MAX_MS * 1000u == FW_CFG_CMD_TIMEOUT_MAX_US,
+               "0x2040's high limit (jaco2_od.py) differs from the core's maximum");
+
 #define SENSOR_FAULTS FW_FAULT_SENSORS
 #define KNOWN_FAULTS (FW_FAULT_OVER_TEMP | FW_FAULT_OVER_CURRENT | FW_FAULT_FOLLOWING | SENSOR_FAULTS)
 
@@ -28,6 +39,7 @@ static const emcy_map_t emcy_table[] = {
     {FW_LIMIT_STALL, CO_EMCY_STALL, CO_EMCY_STALL_ER, false},
     {FW_LIMIT_DERATING, CO_EMCY_DERATING, CO_EMCY_DERATING_ER, false},
     {FW_LIMIT_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT_ER, false},
+    {SAG_MIN | SAG_MAX, CO_EMCY_POS_SAG, CO_EMCY_POS_SAG_ER, false},
 };
 #define N_MAP (sizeof emcy_table / sizeof emcy_table[0])
 _Static_assert(N_MAP <= CO_402_N_EMCY, "CO_402_N_EMCY too small");
@@ -42,10 +54,30 @@ static uint8_t lowest_code(uint32_t mask)
     return 0xFF;
 }
 
+/* SAG_MIN / SAG_MAX: powered, and the actual position more than
+ * CO_402_SAG_MARGIN_MDEG past the software limit (0x607D). */
+static uint32_t sag_bits(const co_402_t *d)
+{
+    if (!fw_actuator_is_enabled(&d->act)) {
+        return 0;   /* unpowered outside the range: the core's FW_LIMIT_OUTSIDE */
+    }
+    int32_t min;
+    int32_t max;
+    fw_actuator_pos_limits(&d->act, &min, &max);
+    int64_t pos = fw_actuator_position_mdeg(&d->act);
+    if (pos < (int64_t)min - CO_402_SAG_MARGIN_MDEG) {
+        return SAG_MIN;
+    }
+    if (pos > (int64_t)max + CO_402_SAG_MARGIN_MDEG) {
+        return SAG_MAX;
+    }
+    return 0;
+}
+
 static void emcy_update(co_402_t *d)
 {
     uint32_t faults = fw_actuator_faults(&d->act);
-    uint32_t limits = fw_actuator_limits(&d->act);
+    uint32_t limits = fw_actuator_limits(&d->act) | sag_bits(d);
     for (unsigned i = 0; i < N_MAP; i++) {
         const emcy_map_t *m = &emcy_table[i];
         uint32_t hit = (m->fault ? faults : limits) & m->bits;
@@ -60,7 +92,8 @@ static void emcy_update(co_402_t *d)
         }
         d->emcy_stable[i] = 0;
         if (want) {
-            (void)co_emcy_raise(&d->node, m->code, m->er, lowest_code(hit));
+            (void)co_emcy_raise(&d->node, m->code, m->er,
+                                (uint8_t)(lowest_code(hit) % SAG_SHIFT));
             d->emcy_on |= 1u << i;
         } else {
             co_emcy_clear(&d->node, m->code);
@@ -198,7 +231,11 @@ static void apply_cw(co_402_t *d, uint16_t cw, bool reset_edge)
         if (disable_v) {
             power_off(d, CO_402_SWITCH_ON_DISABLED); /* 12 */
         } else if (enable_op && d->qs_stay) {
-            d->state = CO_402_OPERATION_ENABLED;  /* 16 */
+            /* 16: the drive goes on from where the stop left it (the core's
+             * target is the stop point; the object follows, no jump). */
+            d->node.od.ram.x607A_00 = (uint32_t)fw_actuator_target_mdeg(&d->act);
+            d->pp_ack = false;
+            d->state = CO_402_OPERATION_ENABLED;
         }
         break;
     case CO_402_FAULT:
@@ -311,7 +348,14 @@ uint16_t co_402_statusword(const co_402_t *d)
     if (limits != 0u) {
         sw |= CO_402_SW_LIMIT;
     }
-    if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT)) != 0u) {
+    uint32_t sag = sag_bits(d);
+    if (sag != 0u) {
+        sw |= CO_402_SW_LIMIT;
+    }
+    /* Warning: a limit that stops or weakens the drive, or a communication
+     * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
+    if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT)) != 0u ||
+        sag != 0u || co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
         sw |= CO_402_SW_WARNING;
     }
     if (running) {
@@ -371,6 +415,10 @@ static void update_od(co_402_t *d)
         }
     } else if (d->comm_fault) {
         code = d->comm_fault_code;
+    } else if (co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
+        code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
+    } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
+        code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
     }
     r->x603F_00 = code;
 }
@@ -421,6 +469,8 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     }
     case 0x2030:
         return abort_of(fw_actuator_zero_torque(&d->act));
+    case 0x2040:
+        return abort_of(fw_actuator_set_cmd_timeout(&d->act, v * 1000u, d->now_us));
     default:
         return 0;
     }
@@ -435,6 +485,7 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         uint16_t old = d->cw;
         bool edge = (cw & 0x80u) != 0u && (old & 0x80u) == 0u;
         d->cw = cw;
+        fw_actuator_command_refresh(&d->act, d->now_us);   /* 0x2040: the master is there */
         apply_cw(d, cw, edge);
         pp_setpoint(d, cw, old);
         break;
@@ -487,10 +538,15 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
         break;
     }
     case CO_EV_RESET_NODE: {
-        /* The application restarts: a fresh actuator, drive switched off. */
-        fw_actuator_cfg_t cfg = d->act.cfg;
+        /* The application restarts: a fresh actuator with the factory
+         * configuration (the objects go back to their factory values too),
+         * drive switched off. */
+        fw_actuator_cfg_t cfg;
         fw_actuator_disable(&d->act);
-        (void)fw_actuator_init(&d->act, &cfg, &d->hal, d->now_us);
+        if (fw_actuator_config_default(&cfg, node->od.node_id) != FW_OK) {
+            cfg = d->act.cfg;
+        }
+        (void)fw_actuator_init(&d->act, &cfg, &d->hal, d->now_us);   /* 0x6080: at enable */
         d->state = CO_402_SWITCH_ON_DISABLED;
         d->cw = 0;
         d->comm_fault = false;

@@ -26,13 +26,29 @@
  *                  0x6080), 8 cyclic synchronous position (every write of
  *                  0x607A is a new target); 0 written means no mode change.
  *   0x605A         quick stop: 0 output off; 1, 2 stop, then switch on
- *                  disabled; 5, 6 stop and stay in quick stop active.
+ *                  disabled; 5, 6 (default 6) stop and stay in quick stop
+ *                  active, powered, holding; controlword 0x000F goes back to
+ *                  operation enabled from where the stop left the drive (16).
  *   0x605E         fault reaction for faults that leave the output on (heart-
- *                  beat loss): 0 output off, 1, 2 controlled stop then off.
+ *                  beat loss with 0x6007 = 1): 0 output off, 1, 2 controlled
+ *                  stop then off. The core's faults (over-temperature, over-
+ *                  current, sensors, following error) turn the output off in
+ *                  the core's tick.
  *   0x6007         heartbeat loss: 0 nothing, 1 fault, 2 disable voltage,
- *                  3 quick stop.
- *   0x607D, 0x6080, 0x6073, 0x2030 are handed to the core, which refuses
- *   what its rules refuse; the refusal becomes the SDO abort code.
+ *                  3 (default) quick stop from operation enabled (0x605A);
+ *                  in any other state nothing changes. EMCY 0x8130 is sent
+ *                  with every option; while the heartbeat stays away 0x603F
+ *                  reads 0x8130 and statusword bit 7 (warning) is set; EMCY
+ *                  0x0000 when it returns (the drive stays where 0x6007 put it).
+ *   0x2040         command timeout, ms (0 off): no controlword or target within
+ *                  it while operation enabled: the core's controlled stop, then
+ *                  hold (EMCY 0x8A00, bits 7 and 11, 0x603F = 0x8A00); the next
+ *                  target resumes.
+ *   0x607D, 0x6080, 0x6073, 0x2030, 0x2040 are handed to the core, which
+ *   refuses what its rules refuse; the refusal becomes the SDO abort code.
+ *   A powered joint more than CO_402_SAG_MARGIN_MDEG past 0x607D (a load the
+ *   current cap cannot hold) raises EMCY 0x8613 (byte 3: 0 below, 1 above)
+ *   and statusword bits 7 and 11.
  *
  * Context: all calls from the control loop (not re-entrant). No heap.
  */
@@ -83,6 +99,11 @@ typedef enum co_402_state {
  * cleared): keeps a limit that flickers at its edge from flooding the bus. */
 #ifndef CO_402_LIMIT_DEBOUNCE_TICKS
 #define CO_402_LIMIT_DEBOUNCE_TICKS 20u
+#endif
+
+/* How far past 0x607D a powered joint must be to raise EMCY 0x8613, mdeg. */
+#ifndef CO_402_SAG_MARGIN_MDEG
+#define CO_402_SAG_MARGIN_MDEG 500
 #endif
 
 #define CO_402_N_EMCY 12u

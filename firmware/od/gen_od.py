@@ -2,6 +2,8 @@
 """Generates the object dictionary's products from firmware/od/jaco2_od.py.
 
     gen_od.py --c DIR        C header of the firmware: DIR/co_od_gen.h
+    gen_od.py --host DIR     C++ header of the host: DIR/jaco2_od_host.hpp (EMCY
+                             table with classes, error register bits, SDO aborts)
     gen_od.py --eds DIR      one EDS file per actuator kind: DIR/jaco2_<kind>.eds
     gen_od.py --doc FILE     docs/protocol.md (from firmware/od/protocol.md.in)
 
@@ -87,6 +89,78 @@ def max_string():
     return n
 
 
+def emcy_rows():
+    """The EMCY list, checked: unique names and codes, a known class each."""
+    names, codes = set(), set()
+    for name, code, er, cls, meaning, src in od.EMCY:
+        if name in names or code in codes:
+            raise SystemExit(f"gen_od: EMCY {name} 0x{code:04X} defined twice")
+        if cls not in od.EMCY_CLASSES:
+            raise SystemExit(f"gen_od: EMCY {name} has an unknown class {cls!r}")
+        names.add(name)
+        codes.add(code)
+    return od.EMCY
+
+
+def abort_rows(node_only=True):
+    """The SDO abort codes (those the node sends, or all), checked."""
+    names, codes = set(), set()
+    for name, code, text, when in od.SDO_ABORTS:
+        if name in names or code in codes:
+            raise SystemExit(f"gen_od: SDO abort {name} 0x{code:08X} defined twice")
+        names.add(name)
+        codes.add(code)
+    return [a for a in od.SDO_ABORTS if a[3] is not None or not node_only]
+
+
+def c_string(text):
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def gen_host(outdir):
+    L = [f"/* {BANNER}. */",
+         "/* The node's codes for the host: EMCY codes with their class, the error",
+         " * register bits, the SDO abort codes with their CiA 301 texts. */",
+         "#ifndef JACO2_OD_HOST_HPP", "#define JACO2_OD_HOST_HPP", "",
+         "#include <cstddef>", "#include <cstdint>", "",
+         "namespace jaco2::od {", "",
+         "/* What the drive does when it sends a code (firmware/od/jaco2_od.py):",
+         " * fault: it faults (this joint only); limit: a limit or a warning, it keeps",
+         " * running; comm: a communication event, it stops and holds, powered;",
+         " * unknown: a code not in this table. */",
+         "enum class EmcyClass : uint8_t { " + ", ".join(od.EMCY_CLASSES) + ", unknown };", "",
+         "struct EmcyCode {", "    uint16_t code;", "    uint8_t error_register;",
+         "    EmcyClass cls;", "    const char *name;", "    const char *text;", "};", "",
+         "inline constexpr EmcyCode kEmcyCodes[] = {"]
+    for name, code, er, cls, meaning, _src in emcy_rows():
+        L.append(f"    {{0x{code:04X}, 0x{er:02X}, EmcyClass::{cls}, {c_string(name.lower())}, "
+                 f"{c_string(meaning)}}},")
+    L += ["};", f"inline constexpr size_t kNEmcyCodes = {len(od.EMCY)};", ""]
+    L.append("namespace emcy {")
+    for name, code, *_ in emcy_rows():
+        L.append(f"constexpr uint16_t {name.lower()} = 0x{code:04X};")
+    L += ["}  // namespace emcy", ""]
+    L.append("/* Names of the error register bits (0x1001), bit 0 first. */")
+    L.append("inline constexpr const char *kErrorRegisterBits[8] = {"
+             + ", ".join(c_string(b) for b in od.ERROR_REGISTER_BITS) + "};")
+    L += ["", "struct SdoAbort {", "    uint32_t code;", "    bool node_sends;",
+          "    const char *name;", "    const char *text;", "};", "",
+          "/* CiA 301 abort codes; node_sends: the firmware sends it. */",
+          "inline constexpr SdoAbort kSdoAborts[] = {"]
+    for name, code, text, when in abort_rows(node_only=False):
+        L.append(f"    {{0x{code:08X}, {'true' if when is not None else 'false'}, "
+                 f"{c_string(name.lower())}, {c_string(text)}}},")
+    L += ["};", f"inline constexpr size_t kNSdoAborts = {len(od.SDO_ABORTS)};", ""]
+    L.append("namespace abort {")
+    for name, code, *_ in abort_rows(node_only=False):
+        L.append(f"constexpr uint32_t {name.lower()} = 0x{code:08X};")
+    L += ["}  // namespace abort", "",
+          f"/* Highest value of 0x2040 Command timeout, ms. */",
+          f"constexpr uint16_t kCmdTimeoutMaxMs = {od.CMD_TIMEOUT_MAX_MS};", "",
+          "}  // namespace jaco2::od", "", "#endif", ""]
+    write(os.path.join(outdir, "jaco2_od_host.hpp"), "\n".join(L))
+
+
 def gen_c(outdir):
     ents = entries()
     lines = [f"/* {BANNER}. */",
@@ -104,9 +178,16 @@ def gen_c(outdir):
         lines.append(f"#define CO_OD_KIND_{k.upper():<8} {i}u")
     lines.append("")
     lines.append("/* EMCY codes and the error register bits each one sets. */")
-    for name, code, er, meaning, _src in od.EMCY:
+    for name, code, er, _cls, meaning, _src in emcy_rows():
         lines.append(f"#define CO_EMCY_{name:<14} 0x{code:04X}u  /* {meaning} */")
         lines.append(f"#define CO_EMCY_{name + '_ER':<14} 0x{er:02X}u")
+    lines.append("")
+    lines.append("/* SDO abort codes the node sends (CiA 301). */")
+    for name, code, text, _when in abort_rows():
+        lines.append(f"#define CO_SDO_AB_{name:<16} 0x{code:08X}u  /* {text} */")
+    lines.append("")
+    lines.append("/* Highest value of 0x2040 Command timeout, ms. */")
+    lines.append(f"#define CO_OD_CMD_TIMEOUT_MAX_MS {od.CMD_TIMEOUT_MAX_MS}u")
     lines.append("")
     lines.append("/* Storage of every non-constant entry of one node (field x<index>_<sub>). */")
     lines.append("typedef struct co_od_ram {")
@@ -306,9 +387,12 @@ def gen_doc(path):
     nd = ["| Node | Index:sub | Factory value |", "|---|---|---|"]
     for (n, i, s), v in sorted(od.NODE_DEFAULTS.items()):
         nd.append(f"| {n} | 0x{i:04X}:{s} | {v} |")
-    emcy = ["| Code | Error register | Meaning | Raised by |", "|---|---|---|---|"]
-    for _name, code, er, meaning, src in od.EMCY:
-        emcy.append(f"| 0x{code:04X} | 0x{er:02X} | {meaning} | {src} |")
+    emcy = ["| Code | Error register | Class | Meaning | Raised by |", "|---|---|---|---|---|"]
+    for _name, code, er, cls, meaning, src in emcy_rows():
+        emcy.append(f"| 0x{code:04X} | 0x{er:02X} | {cls} | {meaning} | {src} |")
+    aborts = ["| Abort code | CiA 301 text | When the node sends it |", "|---|---|---|"]
+    for _name, code, text, when in abort_rows():
+        aborts.append(f"| 0x{code:08X} | {text} | {when} |")
     pdo = ["| PDO | COB-ID | Valid | Transmission | Mapping |", "|---|---|---|---|---|"]
 
     def maps(m):
@@ -324,6 +408,7 @@ def gen_doc(path):
             .replace("@OBJECTS@", "\n".join(rows))
             .replace("@NODE_DEFAULTS@", "\n".join(nd))
             .replace("@EMCY@", "\n".join(emcy))
+            .replace("@ABORTS@", "\n".join(aborts))
             .replace("@PDOS@", "\n".join(pdo)))
     write(path, text)
 
@@ -343,11 +428,14 @@ def main():
     ap.add_argument("--c", metavar="DIR")
     ap.add_argument("--eds", metavar="DIR")
     ap.add_argument("--doc", metavar="FILE")
+    ap.add_argument("--host", metavar="DIR")
     a = ap.parse_args()
-    if not (a.c or a.eds or a.doc):
-        ap.error("nothing to generate (give --c, --eds or --doc)")
+    if not (a.c or a.eds or a.doc or a.host):
+        ap.error("nothing to generate (give --c, --eds, --doc or --host)")
     if a.c:
         gen_c(a.c)
+    if a.host:
+        gen_host(a.host)
     if a.eds:
         gen_eds(a.eds)
     if a.doc:

@@ -182,7 +182,13 @@ def _error_field():
     return o
 
 
+# Bits of the error register 0x1001 (and of an EMCY frame's byte 2), bit 0 first.
+ERROR_REGISTER_BITS = ("generic", "current", "voltage", "temperature", "communication",
+                       "device-profile", "reserved", "manufacturer")
+
 HB_CONSUMERS = 4
+# 0x2040: the core's FW_CFG_CMD_TIMEOUT_MAX_US is 60 s.
+CMD_TIMEOUT_MAX_MS = 60000
 HOST_NODE_ID = 0x7F      # the host's CANopen master (docs/decisions.md)
 ERROR_HISTORY = 8
 
@@ -191,8 +197,8 @@ OBJECTS = [
     VAR(0x1000, "Device type", UNSIGNED32, "ro", 0x00020192,
         desc="CiA 402 drive profile (0x0192), servo drive (type 0x02)"),
     VAR(0x1001, "Error register", UNSIGNED8, "ro", 0, pdo=True,
-        desc="bit 0 generic, 1 current, 2 voltage, 3 temperature, 4 communication, "
-             "5 device profile, 7 manufacturer"),
+        desc="bit " + ", ".join(f"{i} {n}" for i, n in enumerate(ERROR_REGISTER_BITS)
+                                if n != "reserved")),
     _error_field(),
     VAR(0x1005, "COB-ID SYNC", UNSIGNED32, "rw", 0x00000080,
         desc="the node consumes SYNC; it never generates it (bit 30 refused)"),
@@ -236,14 +242,19 @@ OBJECTS = [
         desc="write 1 to take the present torque reading as zero; refused "
              "with 0x08000022 unless the actuator is still (and, for joints, at "
              "the seed's zero pose), 0x08000020 without a working torque sensor"),
+    VAR(0x2040, "Command timeout", UNSIGNED16, "rw", 0, low=0, high=CMD_TIMEOUT_MAX_MS,
+        unit="ms", desc="no new target (0x607A) within this time while operation enabled: "
+                        "controlled stop, then hold, EMCY 0x8A00, statusword bits 7 and 11; "
+                        "the next target resumes (0 = off)"),
     # ---- device profile (CiA 402) ---------------------------------------------
     VAR(0x603F, "Error code", UNSIGNED16, "ro", 0, pdo=True,
         desc="EMCY code of the latest active fault, 0 when none"),
-    VAR(0x6007, "Abort connection option code", INTEGER16, "rw", 1, low=0, high=3,
-        desc="reaction to heartbeat loss: 0 none, 1 fault, 2 disable voltage, 3 quick stop"),
+    VAR(0x6007, "Abort connection option code", INTEGER16, "rw", 3, low=0, high=3,
+        desc="reaction to heartbeat loss: 0 none, 1 fault, 2 disable voltage, 3 quick stop "
+             "(with 0x605A = 6: stop and hold, powered)"),
     VAR(0x6040, "Controlword", UNSIGNED16, "rw", 0, pdo=True),
     VAR(0x6041, "Statusword", UNSIGNED16, "ro", 0, pdo=True),
-    VAR(0x605A, "Quick stop option code", INTEGER16, "rw", 2, low=0, high=6,
+    VAR(0x605A, "Quick stop option code", INTEGER16, "rw", 6, low=0, high=6,
         desc="0 output off, 1/2 stop then switch on disabled, 5/6 stop and stay "
              "in quick stop active (3, 4 not supported)"),
     VAR(0x605E, "Fault reaction option code", INTEGER16, "rw", 2, low=0, high=2,
@@ -279,26 +290,104 @@ OBJECTS = [
         desc="bit 0 profile position, bit 7 cyclic synchronous position"),
 ]
 
-# EMCY codes the node sends: (code, error register bits, meaning, source).
-# The error register bits: 0x01 generic, 0x02 current, 0x04 voltage,
+# Classes of the EMCY codes: what the drive does, so that a master knows how to
+# react without a table of its own.
+#   fault  the drive faults (CiA 402 FAULT); only this joint is concerned
+#   limit  a limit or a warning: the drive keeps running (0x0000 too: an error
+#          went away)
+#   comm   a communication event: the drive stops on its ramp and holds, powered
+EMCY_CLASSES = ("fault", "limit", "comm")
+
+# EMCY codes the node sends: (name, code, error register bits, class, meaning,
+# source). The error register bits: 0x01 generic, 0x02 current, 0x04 voltage,
 # 0x08 temperature, 0x10 communication, 0x20 device profile, 0x80 manufacturer.
 EMCY = [
-    ("NONE", 0x0000, 0x00, "Error reset or no error", "an error cleared"),
-    ("GENERIC", 0x1000, 0x01, "Generic error", "a fault the table does not name"),
-    ("OVER_CURRENT", 0x2310, 0x02, "Continuous over-current", "core fault over_current"),
-    ("CURRENT_LIMIT", 0x2311, 0x02, "Current held at the cap", "core limit current"),
-    ("STALL", 0x2312, 0x02, "Stall: current at the cap, not moving", "core limit stall"),
-    ("DERATING", 0x4210, 0x08, "Thermal derating lowers the current cap", "core limit derating"),
-    ("OVER_TEMP", 0x4310, 0x08, "Excess temperature drive", "core fault over_temp"),
-    ("SENSOR", 0x7300, 0x80, "Sensor fault (byte 3: the core's fault code)",
+    ("NONE", 0x0000, 0x00, "limit", "Error reset or no error", "an error cleared"),
+    ("GENERIC", 0x1000, 0x01, "fault", "Generic error", "a fault the table does not name"),
+    ("OVER_CURRENT", 0x2310, 0x02, "fault", "Continuous over-current", "core fault over_current"),
+    ("CURRENT_LIMIT", 0x2311, 0x02, "limit", "Current held at the cap", "core limit current"),
+    ("STALL", 0x2312, 0x02, "limit", "Stall: current at the cap, not moving "
+     "(a finger gripping an object)", "core limit stall"),
+    ("DERATING", 0x4210, 0x08, "limit", "Thermal derating lowers the current cap",
+     "core limit derating"),
+    ("OVER_TEMP", 0x4310, 0x08, "fault", "Excess temperature drive", "core fault over_temp"),
+    ("SENSOR", 0x7300, 0x80, "fault", "Sensor fault (byte 3: the core's fault code)",
      "core faults encoder, current_sensor, temp_sensor, accel, torque_sensor"),
-    ("HB_LOSS", 0x8130, 0x10, "Heartbeat error", "heartbeat consumer 0x1016"),
-    ("PDO_LENGTH", 0x8210, 0x10, "PDO not processed due to length error", "RPDO shorter than its mapping"),
-    ("RPDO_TIMEOUT", 0x8250, 0x10, "RPDO timeout", "RPDO event timer (0x140x sub 5)"),
-    ("SPEED_LIMIT", 0x8400, 0x20, "Speed held at the cap", "core limit speed"),
-    ("FOLLOWING", 0x8611, 0x20, "Following error", "core fault following"),
-    ("POS_LIMIT", 0x8612, 0x20, "Reference limit (software position limit)",
+    ("HB_LOSS", 0x8130, 0x10, "comm", "Heartbeat error: quick stop, holding (0x6007)",
+     "heartbeat consumer 0x1016"),
+    ("PDO_LENGTH", 0x8210, 0x10, "limit", "PDO not processed due to length error",
+     "RPDO shorter than its mapping"),
+    ("RPDO_TIMEOUT", 0x8250, 0x10, "comm", "RPDO timeout", "RPDO event timer (0x140x sub 5)"),
+    ("SPEED_LIMIT", 0x8400, 0x20, "limit", "Speed held at the cap", "core limit speed"),
+    ("FOLLOWING", 0x8611, 0x20, "fault", "Following error", "core fault following"),
+    ("POS_LIMIT", 0x8612, 0x20, "limit", "Reference limit (software position limit)",
      "core limits pos_min, pos_max, outside"),
-    ("CMD_TIMEOUT", 0x8A00, 0x20, "Command timeout: controlled stop, holding",
-     "core limit cmd_timeout"),
+    ("POS_SAG", 0x8613, 0x20, "limit", "Position past a software limit while powered "
+     "(byte 3: 0 below 0x607D sub 1, 1 above sub 2)",
+     "position actual value more than 0.5 deg past 0x607D, drive enabled"),
+    ("CMD_TIMEOUT", 0x8A00, 0x20, "comm", "Command timeout: controlled stop, holding",
+     "core limit cmd_timeout (0x2040)"),
+]
+
+# SDO abort codes (CiA 301): (name, code, CiA 301 text, when the node sends it;
+# None: the node never sends it, only the host's SDO client uses or names it).
+# The firmware gets CO_SDO_AB_<name> for the codes it sends; the host the whole
+# table with texts.
+SDO_ABORTS = [
+    ("TOGGLE", 0x05030000, "Toggle bit not alternated", "toggle bit not alternated"),
+    ("TIMEOUT", 0x05040000, "SDO protocol timed out",
+     "no next segment of a segmented transfer within 1 s"),
+    ("COMMAND", 0x05040001, "Client/server command specifier not valid or unknown",
+     "unknown command specifier, block transfer, or a request other than the expected "
+     "segment during a segmented transfer"),
+    ("BLOCK_SIZE", 0x05040002, "Invalid block size", None),
+    ("SEQUENCE", 0x05040003, "Invalid sequence number", None),
+    ("CRC", 0x05040004, "CRC error", None),
+    ("OUT_OF_MEMORY", 0x05040005, "Out of memory", None),
+    ("UNSUPPORTED", 0x06010000, "Unsupported access to an object",
+     "PDO mapping written while the PDO is valid"),
+    ("WRITE_ONLY", 0x06010001, "Attempt to read a write only object",
+     "read of a write-only object"),
+    ("READ_ONLY", 0x06010002, "Attempt to write a read only object",
+     "write of a read-only or constant object"),
+    ("NO_OBJECT", 0x06020000, "Object does not exist in the object dictionary",
+     "object does not exist"),
+    ("NO_MAP", 0x06040041, "Object cannot be mapped to the PDO",
+     "object cannot be mapped to the PDO"),
+    ("MAP_LEN", 0x06040042,
+     "The number and length of the objects to be mapped would exceed PDO length",
+     "number and length of the mapped objects exceed the PDO length"),
+    ("PARAM_INCOMPAT", 0x06040043, "General parameter incompatibility reason",
+     "general parameter incompatibility (e.g. one node watched twice in 0x1016)"),
+    ("INTERNAL_INCOMPAT", 0x06040047, "General internal incompatibility in the device", None),
+    ("HARDWARE", 0x06060000, "Access failed due to a hardware error", None),
+    ("TYPE_LEN", 0x06070010,
+     "Data type does not match, length of service parameter does not match",
+     "data type does not match, length of service parameter does not match"),
+    ("LEN_HIGH", 0x06070012, "Data type does not match, length of service parameter too high",
+     "length too high"),
+    ("LEN_LOW", 0x06070013, "Data type does not match, length of service parameter too low",
+     "length too low"),
+    ("NO_SUB", 0x06090011, "Sub-index does not exist", "sub-index does not exist"),
+    ("VALUE_RANGE", 0x06090030, "Invalid value for parameter (download only)",
+     "invalid value (value range exceeded)"),
+    ("VALUE_HIGH", 0x06090031, "Value of parameter written too high (download only)",
+     "value too high (above the object's high limit)"),
+    ("VALUE_LOW", 0x06090032, "Value of parameter written too low (download only)",
+     "value too low (below the object's low limit)"),
+    ("MAX_LT_MIN", 0x06090036, "Maximum value is less than minimum value",
+     "0x607D: maximum not above minimum"),
+    ("NO_SDO_CONNECTION", 0x060A0023, "Resource not available: SDO connection", None),
+    ("GENERAL", 0x08000000, "General error", "general error"),
+    ("STORE", 0x08000020, "Data cannot be transferred or stored to the application",
+     "data cannot be transferred (0x2030 without a working torque sensor, a refusal of "
+     "the core without a closer code)"),
+    ("LOCAL_CONTROL", 0x08000021,
+     "Data cannot be transferred or stored to the application because of local control", None),
+    ("DEVICE_STATE", 0x08000022,
+     "Data cannot be transferred or stored to the application because of the present "
+     "device state", "data cannot be transferred because of the present device state"),
+    ("NO_OD", 0x08000023,
+     "Object dictionary dynamic generation fails or no object dictionary is present", None),
+    ("NO_DATA", 0x08000024, "No data available", None),
 ]

@@ -1,6 +1,8 @@
 # firmware/od/: the object dictionary's one source of truth (jaco2_od.py) and
 # its generator. make builds from it the C tables of the firmware
-# (build/gen/co_od_gen.h, co_od_table.h), the EDS files and docs/protocol.md
+# (build/gen/co_od_gen.h, co_od_table.h), the host's C++ header of the node's
+# codes (build/gen/jaco2_od_host.hpp: EMCY table with classes, error register
+# bits, SDO aborts; included by host/canopen/protocol.h), the EDS files and docs/protocol.md
 # (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
 # docs/protocol.md must equal them: suite od_generated, `make od-update`).
 
@@ -23,11 +25,17 @@ $(GEN)/co_od_gen.h: $(OD_SRC)
 	@mkdir -p $(@D)
 	$(OD_PY) firmware/od/gen_od.py --c $(GEN)
 
+# The host's header; host/rules.mk puts $(GEN) on the host's include path.
+OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp
+$(OD_HOST_HDR): $(OD_SRC)
+	@mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_od.py --host $(GEN)
+
 $(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC)
 	@mkdir -p $(GEN)/od/eds
 	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
 
-ALL_TARGETS += $(OD_HDRS) $(OD_EDS_GEN) $(OD_DOC_GEN)
+ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN)
 
 .PHONY: od-update
 od-update: $(OD_EDS_GEN) $(OD_DOC_GEN)

@@ -12,6 +12,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "jaco2_od_host.hpp"
+
 namespace jaco2::canopen {
 
 /* ---- COB-IDs of the pre-defined connection set ---------------------------- */
@@ -65,38 +67,12 @@ constexpr uint8_t kSdoScsDownloadSegment = 1;
 constexpr uint8_t kSdoScsUploadInitiate = 2;
 constexpr uint8_t kSdoScsDownloadInitiate = 3;
 
-/* Standard abort codes (CiA 301 table). */
-namespace abort {
-constexpr uint32_t toggle = 0x05030000;
-constexpr uint32_t timeout = 0x05040000;
-constexpr uint32_t bad_command = 0x05040001;
-constexpr uint32_t out_of_memory = 0x05040005;
-constexpr uint32_t unsupported = 0x06010000;
-constexpr uint32_t write_only = 0x06010001;
-constexpr uint32_t read_only = 0x06010002;
-constexpr uint32_t no_object = 0x06020000;
-constexpr uint32_t not_mappable = 0x06040041;
-constexpr uint32_t pdo_too_long = 0x06040042;
-constexpr uint32_t incompatible = 0x06040043;
-constexpr uint32_t hardware = 0x06060000;
-constexpr uint32_t length_mismatch = 0x06070010;
-constexpr uint32_t length_high = 0x06070012;
-constexpr uint32_t length_low = 0x06070013;
-constexpr uint32_t no_subindex = 0x06090011;
-constexpr uint32_t value_range = 0x06090030;
-constexpr uint32_t value_high = 0x06090031;
-constexpr uint32_t value_low = 0x06090032;
-constexpr uint32_t max_below_min = 0x06090036;
-constexpr uint32_t general = 0x08000000;
-constexpr uint32_t cannot_store = 0x08000020;
-constexpr uint32_t local_control = 0x08000021;
-constexpr uint32_t device_state = 0x08000022;
-constexpr uint32_t no_od = 0x08000023;
-constexpr uint32_t no_data = 0x08000024;
-}  // namespace abort
+/* Abort codes (CiA 301 table): generated from firmware/od/jaco2_od.py, the one
+ * source of the codes both sides use (build/gen/jaco2_od_host.hpp). */
+namespace abort = ::jaco2::od::abort;
 
 /* The standard text of an abort code ("Object does not exist in the object
- * dictionary"), or "Unknown abort code" for a code the standard does not list. */
+ * dictionary"), or "Unknown abort code" for a code the table does not list. */
 const char *sdo_abort_text(uint32_t code);
 
 /* ---- EMCY ------------------------------------------------------------------- */
@@ -109,11 +85,18 @@ struct Emcy {
 
 /* Decodes an EMCY frame (0x081..0x0FF, 8 bytes). False for any other frame. */
 bool emcy_decode(const can_frame &f, Emcy &out);
-/* The meaning of an EMCY code: this project's codes first, then the CiA 301
- * classes ("Current", "Temperature", "Communication", ...). */
+/* The meaning of an EMCY code from the node's table (generated), or
+ * "unknown EMCY code" for a code the table does not have. */
 const char *emcy_code_text(uint16_t code);
-/* True for the codes of a fault (the drive latches it, a quick stop of the rest
- * of the arm follows); false for limits and warnings, which only get reported. */
+/* What the drive does when it sends the code (firmware/od/jaco2_od.py):
+ * fault, limit (it keeps running), comm (it stops and holds, powered), or
+ * unknown for a code the table does not have. */
+using EmcyClass = ::jaco2::od::EmcyClass;
+EmcyClass emcy_class(uint16_t code);
+/* "fault", "limit", "comm", "unknown". */
+const char *emcy_class_text(EmcyClass c);
+/* True for the codes of class fault only: the drive has faulted. A code of
+ * another class, and an unknown code, is not a fault. */
 bool emcy_is_fault(uint16_t code);
 /* "generic current temperature" style text of the error register bits. */
 void error_register_text(uint8_t reg, char *buf, size_t cap);

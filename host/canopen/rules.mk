@@ -14,24 +14,25 @@ MASTER_TESTS := $(patsubst tests/host/%.cpp,$(TBIN)/%,$(MASTER_TSRC))
 ALL_TARGETS += $(MASTER_LIB)
 UNIT_TESTS  += $(MASTER_TESTS)
 
-$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR) sim/bus/canbus.h
+# protocol.h includes the generated $(OD_HOST_HDR) (firmware/od/rules.mk).
+$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR) sim/bus/canbus.h $(OD_HOST_HDR)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) -Ihost -Isim/bus -c $< -o $@
+	$(CXX) $(CXXFLAGS_HOST) -Ihost -Isim/bus -I$(GEN) -c $< -o $@
 
 $(MASTER_LIB): $(MASTER_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
 	ar rcs $@ $^
 
-$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_SIMBUS) tests/unit/unit.h
+$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_SIMBUS) tests/unit/unit.h $(OD_HOST_HDR)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -Itests/unit -Itests/host/support $< \
+	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -I$(GEN) -Itests/unit -Itests/host/support $< \
 	  $(MASTER_TSUP) $(MASTER_LIB) $(MASTER_SIMBUS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # A small command-line entry point of the master (bring-up, moves, status,
 # torque zero) on any bus; the same code is callable as master_cli().
 MASTER_DEMO := $(BIN)/jaco2-master-demo
 ALL_TARGETS += $(MASTER_DEMO)
-$(MASTER_DEMO): host/canopen/tools/master_demo_main.cpp $(MASTER_LIB) $(MASTER_SIMBUS) $(MASTER_HDR)
+$(MASTER_DEMO): host/canopen/tools/master_demo_main.cpp $(MASTER_LIB) $(MASTER_SIMBUS) $(MASTER_HDR) $(OD_HOST_HDR)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) -Ihost $< $(MASTER_LIB) $(MASTER_SIMBUS) $(LDFLAGS_SAN) -o $@
+	$(CXX) $(CXXFLAGS_HOST) -Ihost -I$(GEN) $< $(MASTER_LIB) $(MASTER_SIMBUS) $(LDFLAGS_SAN) -o $@

@@ -53,7 +53,7 @@ SdoResult sdo_expedited_answer(const can_frame &f, SdoOp &op)
     SdoResult r;
     if (f.can_dlc != 8) {
         r.error = SdoError::malformed;
-        r.abort_code = abort::bad_command;
+        r.abort_code = abort::command;
         return r;
     }
     if (cs_of(f) == kSdoCsAbort) {
@@ -64,13 +64,13 @@ SdoResult sdo_expedited_answer(const can_frame &f, SdoOp &op)
     const uint8_t want = op.upload ? kSdoScsUploadInitiate : kSdoScsDownloadInitiate;
     if (cs_of(f) != want || !same_mux(f, op.index, op.sub)) {
         r.error = SdoError::malformed;
-        r.abort_code = abort::bad_command;
+        r.abort_code = abort::command;
         return r;
     }
     if (!op.upload) return r;
     if ((f.data[0] & 0x02) == 0) {   /* segmented: not an expedited-sized object */
         r.error = SdoError::size_mismatch;
-        r.abort_code = abort::length_mismatch;
+        r.abort_code = abort::type_len;
         return r;
     }
     const unsigned n = (f.data[0] & 0x01) ? 4u - ((f.data[0] >> 2) & 0x03u) : 4u;
@@ -140,7 +140,7 @@ SdoResult SdoClient::upload(uint8_t node, uint16_t index, uint8_t sub, uint8_t *
         return fail(node, index, sub, SdoError::bus, 0);
     can_frame f{};
     if (!wait(node, f)) return fail(node, index, sub, SdoError::timeout, abort::timeout);
-    if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+    if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::command);
     if (cs_of(f) == kSdoCsAbort) {
         SdoResult r;
         r.error = SdoError::aborted;
@@ -149,7 +149,7 @@ SdoResult SdoClient::upload(uint8_t node, uint16_t index, uint8_t sub, uint8_t *
         return r;
     }
     if (cs_of(f) != kSdoScsUploadInitiate || !same_mux(f, index, sub))
-        return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+        return fail(node, index, sub, SdoError::malformed, abort::command);
 
     const bool expedited = (f.data[0] & 0x02) != 0;
     const bool sized = (f.data[0] & 0x01) != 0;
@@ -171,7 +171,7 @@ SdoResult SdoClient::upload(uint8_t node, uint16_t index, uint8_t sub, uint8_t *
         std::memset(&req.data[1], 0, 7);
         if (t_.sdo_send(req) != BusStatus::ok) return fail(node, index, sub, SdoError::bus, 0);
         if (!wait(node, f)) return fail(node, index, sub, SdoError::timeout, abort::timeout);
-        if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+        if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::command);
         if (cs_of(f) == kSdoCsAbort) {
             SdoResult r;
             r.error = SdoError::aborted;
@@ -180,7 +180,7 @@ SdoResult SdoClient::upload(uint8_t node, uint16_t index, uint8_t sub, uint8_t *
             return r;
         }
         if (cs_of(f) != kSdoScsUploadSegment)
-            return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+            return fail(node, index, sub, SdoError::malformed, abort::command);
         if (((f.data[0] >> 4) & 1u) != toggle)
             return fail(node, index, sub, SdoError::toggle, abort::toggle);
         size_t n = 7u - ((f.data[0] >> 1) & 0x07u);
@@ -219,7 +219,7 @@ SdoResult SdoClient::download(uint8_t node, uint16_t index, uint8_t sub, const u
     if (t_.sdo_send(req) != BusStatus::ok) return fail(node, index, sub, SdoError::bus, 0);
     can_frame f{};
     if (!wait(node, f)) return fail(node, index, sub, SdoError::timeout, abort::timeout);
-    if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+    if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::command);
     if (cs_of(f) == kSdoCsAbort) {
         SdoResult r;
         r.error = SdoError::aborted;
@@ -228,7 +228,7 @@ SdoResult SdoClient::download(uint8_t node, uint16_t index, uint8_t sub, const u
         return r;
     }
     if (cs_of(f) != kSdoScsDownloadInitiate || !same_mux(f, index, sub))
-        return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+        return fail(node, index, sub, SdoError::malformed, abort::command);
     if (len <= 4) return SdoResult{};
 
     uint8_t toggle = 0;
@@ -245,7 +245,7 @@ SdoResult SdoClient::download(uint8_t node, uint16_t index, uint8_t sub, const u
         std::memcpy(&seg.data[1], data + off, n);
         if (t_.sdo_send(seg) != BusStatus::ok) return fail(node, index, sub, SdoError::bus, 0);
         if (!wait(node, f)) return fail(node, index, sub, SdoError::timeout, abort::timeout);
-        if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+        if (f.can_dlc != 8) return fail(node, index, sub, SdoError::malformed, abort::command);
         if (cs_of(f) == kSdoCsAbort) {
             SdoResult r;
             r.error = SdoError::aborted;
@@ -254,7 +254,7 @@ SdoResult SdoClient::download(uint8_t node, uint16_t index, uint8_t sub, const u
             return r;
         }
         if (cs_of(f) != kSdoScsDownloadSegment)
-            return fail(node, index, sub, SdoError::malformed, abort::bad_command);
+            return fail(node, index, sub, SdoError::malformed, abort::command);
         if (((f.data[0] >> 4) & 1u) != toggle)
             return fail(node, index, sub, SdoError::toggle, abort::toggle);
         off += n;

@@ -258,7 +258,7 @@ START_TEST(fault_quick_stops_the_others)
     ck_assert_uint_eq(em->code, 0x4310);
     ck_assert_ptr_nonnull(qs);
     ck_assert_str_eq(qs->text, "quick stop of nodes 1 3 4 5 6 7 8 9: node 2 fault: EMCY 0x4310 "
-                               "Excess temperature device");
+                               "Excess temperature drive");
     for (auto &n : r.nodes) ck_assert(n->drive != DriveState::operation_enabled);
 }
 END_TEST

@@ -133,7 +133,7 @@ START_TEST(emcy_is_decoded)
     ck_assert_uint_eq(em->node, 6);
     ck_assert_uint_eq(em->code, 0x4310);
     ck_assert_uint_eq(em->error_register, 0x09);
-    ck_assert_str_eq(em->text, "node 6 EMCY 0x4310 Excess temperature device (error register "
+    ck_assert_str_eq(em->text, "node 6 EMCY 0x4310 Excess temperature drive (error register "
                                "0x09: generic temperature)");
     ck_assert_uint_eq(r.m().find(6)->last_emcy.vendor[0], 0xAA);
     ck_assert_uint_eq(r.m().find(6)->emcy_count, 1);
@@ -145,11 +145,11 @@ START_TEST(emcy_is_decoded)
     f.can_id = 0x080;   /* that is SYNC */
     ck_assert(!emcy_decode(f, e));
     ck_assert(emcy_is_fault(0x2310));
-    ck_assert(emcy_is_fault(0x8130));
+    ck_assert(!emcy_is_fault(0x8130));   /* comm: the drive stops and holds */
     ck_assert(!emcy_is_fault(0x8612));
     ck_assert(!emcy_is_fault(0x0000));
     ck_assert_str_eq(emcy_code_text(0x8612), "Reference limit (software position limit)");
-    ck_assert_str_eq(emcy_code_text(0x3210), "Voltage");
+    ck_assert_str_eq(emcy_code_text(0x3210), "unknown EMCY code");
     char reg[64];
     error_register_text(0x00, reg, sizeof reg);
     ck_assert_str_eq(reg, "none");

@@ -10,6 +10,7 @@
 
 typedef struct plant {
     float pos_mdeg, vel_mdeg_s, acc_per_mA;
+    float load_mdeg_s2;   /* a constant load (gravity), added to the acceleration */
     int32_t cmd_mA;
     bool on;
     bool encoder_fail;
@@ -64,7 +65,7 @@ static void run_ms(uint32_t ms)
         float h = 0.0001f;
         float i_mA = pl.on ? (float)pl.cmd_mA : 0.0f;
         for (int k = 0; k < 10; k++) {
-            pl.vel_mdeg_s += (pl.acc_per_mA * i_mA - pl.vel_mdeg_s * 5.0f) * h;
+            pl.vel_mdeg_s += (pl.acc_per_mA * i_mA + pl.load_mdeg_s2 - pl.vel_mdeg_s * 5.0f) * h;
             pl.pos_mdeg += pl.vel_mdeg_s * h;
         }
         now += 1000;
@@ -215,6 +216,10 @@ END_TEST
 START_TEST(quick_stop_options)
 {
     start(1, 180000.0f);
+    /* Factory values: heartbeat loss quick-stops, the quick stop holds. */
+    ck_assert_int_eq((int16_t)d.node.od.ram.x6007_00, 3);
+    ck_assert_int_eq((int16_t)d.node.od.ram.x605A_00, 6);
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 2, 2), 0);
     to_enabled();
     cw(0x0B);   /* quick stop, option 2: stop, then switch on disabled */
     run_ms(400);
@@ -382,19 +387,235 @@ END_TEST
 
 START_TEST(heartbeat_loss_reaction)
 {
-    start(1, 180000.0f);
+    /* Joint 2 under gravity (200 mA to hold), the factory options: the
+     * heartbeat's loss stops it on the ramp and holds it, powered. */
+    start(2, 200000.0f);
+    pl.load_mdeg_s2 = -200000.0f;
     to_enabled();
     uint8_t hb = 0x05;
     put(0x77F, 1, &hb);   /* the host's heartbeat, 500 ms watched */
-    run_ms(400);
+    run_ms(300);
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 230000, 4), 0);   /* moving when the host goes */
+    pl.ntx = 0;
+    run_ms(100);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_int_ne(fw_actuator_ref_velocity_mdeg_s(&d.act), 0);
+    run_ms(200);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert_int_eq(count_emcy(0x8130), 1);              /* the host is told */
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);    /* ... and 0x603F says why */
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x07);
+    int32_t stop = fw_actuator_target_mdeg(&d.act);
+    ck_assert_int_lt(stop, 230000);                       /* stopped short, on the ramp */
+    run_ms(2000);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert(pl.on);
+    ck_assert(fw_actuator_is_enabled(&d.act));
+    ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), stop);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 200);   /* held */
+    /* The heartbeat returns: the event clears, the drive keeps holding. */
+    pl.ntx = 0;
+    put(0x77F, 1, &hb);
+    run_ms(2);
+    ck_assert_int_eq(count_emcy(0x0000), 1);
+    ck_assert(!co_emcy_active(&d.node, 0x8130));
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    /* 16: enable operation goes on from the stop point, no jump. */
+    cw(0x0F);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_int_eq((int32_t)d.node.od.ram.x607A_00, stop);
+    ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), stop);
+    put(0x77F, 1, &hb);
+    run_ms(300);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 200);
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 210000, 4), 0);    /* and takes the next target */
+    put(0x77F, 1, &hb);
     run_ms(400);
-    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);   /* 0x6007 = 1 */
+    put(0x77F, 1, &hb);
+    run_ms(400);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 210000), 500);
+}
+END_TEST
+
+START_TEST(heartbeat_loss_outside_operation_switches_nothing)
+{
+    /* Switched on (no power on the output) and quick stop active: the loss is
+     * reported, the state stays. */
+    start(1, 180000.0f);
+    cw(0x06);
+    cw(0x07);
+    uint8_t hb = 0x05;
+    put(0x77F, 1, &hb);
+    pl.ntx = 0;
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCHED_ON);
+    ck_assert_int_eq(count_emcy(0x8130), 1);
+    cw(0x0F);
+    cw(0x0B);   /* quick stop, option 6: holding */
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    put(0x77F, 1, &hb);
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert(pl.on);
+    /* 0x6007 = 1 (fault) stays available, and does what it says. */
+    cw(0x0F);
+    ck_assert_uint_eq(sdo_w(0x6007, 0, 1, 2), 0);
+    put(0x77F, 1, &hb);
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);
     put(0x77F, 1, &hb);
     cw(0x00);
     cw(0x80);
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+}
+END_TEST
+
+START_TEST(command_timeout_object)
+{
+    start(1, 180000.0f);
+    ck_assert_uint_eq(d.node.od.ram.x2040_00, 0);
+    ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 0);
+    ck_assert_uint_eq(sdo_w(0x2040, 0, 60001, 2), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_w(0x2040, 0, 100, 4), CO_SDO_AB_LEN_HIGH);
+    ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 0);
+    ck_assert_uint_eq(sdo_w(0x2040, 0, 60000, 2), 0);
+    ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 60000000u);
+    ck_assert_uint_eq(sdo_w(0x2040, 0, 150, 2), 0);
+    ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 150000u);
+    uint8_t buf[4];
+    size_t n = 0;
+    ck_assert_uint_eq(co_node_read(&d.node, co_od_find(0x2040, 0, NULL), buf, sizeof buf, &n), 0);
+    ck_assert_uint_eq(n, 2);
+    ck_assert_uint_eq(co_od_decode(buf, n), 150);
+    /* A reset node brings the object and the core back to the factory value. */
+    uint8_t nmt[2] = {0x81, 1};
+    put(0, 2, nmt);
+    run_ms(2);
+    ck_assert_uint_eq(d.node.od.ram.x2040_00, 0);
+    ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 0);
+}
+END_TEST
+
+static void csp_target(int32_t t)
+{
+    uint8_t r2[4] = {(uint8_t)t, (uint8_t)(t >> 8), (uint8_t)(t >> 16), (uint8_t)(t >> 24)};
+    put(0x300u + d.node.od.node_id, 4, r2);
+    put(0x80, 0, NULL);
+}
+
+START_TEST(command_timeout_stops_holds_and_resumes)
+{
+    start(2, 180000.0f);
+    pl.load_mdeg_s2 = -200000.0f;
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    ck_assert_uint_eq(sdo_w(0x2040, 0, 100, 2), 0);
+    to_enabled();
+    /* The master streams targets every 10 ms, moving up. */
+    int32_t t = 180000;
+    for (int k = 0; k < 50; k++) {
+        t += 300;
+        csp_target(t);
+        run_ms(10);
+    }
+    ck_assert_uint_eq(fw_actuator_limits(&d.act) & FW_LIMIT_CMD_TIMEOUT, 0);
+    ck_assert_int_ne(fw_actuator_ref_velocity_mdeg_s(&d.act), 0);
+    /* ... and goes silent: a controlled stop, then the drive holds. */
+    pl.ntx = 0;
+    run_ms(100 + 50);
+    ck_assert_uint_ne(fw_actuator_limits(&d.act) & FW_LIMIT_CMD_TIMEOUT, 0);
+    run_ms(1000);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert(pl.on);
+    ck_assert_int_eq(count_emcy(0x8A00), 1);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8A00);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert_int_eq(fw_actuator_ref_velocity_mdeg_s(&d.act), 0);
+    int32_t held = (int32_t)d.node.od.ram.x6064_00;
+    ck_assert_int_le(held, t + 1000);
+    run_ms(1000);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - held), 200);   /* holding */
+    /* A new target resumes. */
+    csp_target(held + 2000);
+    for (int k = 0; k < 50; k++) {
+        run_ms(10);
+        csp_target(held + 2000);
+    }
+    ck_assert_uint_eq(fw_actuator_limits(&d.act) & FW_LIMIT_CMD_TIMEOUT, 0);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - (held + 2000)), 300);
+    run_ms(30);
+    ck_assert(!co_emcy_active(&d.node, 0x8A00));
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+}
+END_TEST
+
+START_TEST(sag_past_the_limit_raises_an_event)
+{
+    /* Joint 2 (limits 50 ... 310 deg) near its lower limit; its current cap
+     * is lowered below what the load needs: it sags past 50 deg, powered. */
+    start(2, 51000.0f);
+    pl.load_mdeg_s2 = -200000.0f;
+    to_enabled();
+    run_ms(500);
+    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 50800);
+    pl.ntx = 0;
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 100, 2), 0);   /* 150 mA: not enough */
+    bool sent = false;
+    for (int k = 0; k < 3000 && !sent; k++) {
+        run_ms(1);
+        sent = count_emcy(0x8613) > 0;
+    }
+    ck_assert(sent);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* still driving */
+    ck_assert(pl.on);
+    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, 50000 - CO_402_SAG_MARGIN_MDEG);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    for (int i = 0; i < pl.ntx; i++) {
+        if (pl.tx[i].id == 0x82u && pl.tx[i].data[0] == 0x13 && pl.tx[i].data[1] == 0x86) {
+            ck_assert_uint_eq(pl.tx[i].data[3], 0);   /* below the minimum */
+            ck_assert_uint_ne(pl.tx[i].data[2] & 0x20, 0);
+        }
+    }
+    /* The cap back: the joint climbs back inside, the event clears. */
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 1000, 2), 0);
+    run_ms(2);
+    if (co_402_state(&d) == CO_402_OPERATION_ENABLED) {
+        run_ms(1500);
+        ck_assert(!co_emcy_active(&d.node, 0x8613));
+    }
+}
+END_TEST
+
+START_TEST(finger_stall_is_not_a_fault)
+{
+    /* A finger closing on an object: current at the cap, not moving. */
+    start(7, 1000000.0f);
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    to_enabled();
+    pl.ntx = 0;
+    pl.acc_per_mA = 0.0f;   /* the object stops the finger */
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 5000000, 4), 0);
+    run_ms(1500);
+    ck_assert(co_emcy_active(&d.node, 0x2312));
+    ck_assert_int_eq(count_emcy(0x2312), 1);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert(pl.on);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
+    ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), 1400);
+    /* ... and the next move is accepted. */
+    pl.acc_per_mA = 300000.0f;
+    ck_assert_uint_eq(sdo_w(0x607A, 0, 900000, 4), 0);
+    run_ms(1500);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 900000), 5000);
 }
 END_TEST
 
@@ -599,6 +820,11 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, profile_position_move);
     tcase_add_test(t, fault_and_reset);
     tcase_add_test(t, heartbeat_loss_reaction);
+    tcase_add_test(t, heartbeat_loss_outside_operation_switches_nothing);
+    tcase_add_test(t, command_timeout_object);
+    tcase_add_test(t, command_timeout_stops_holds_and_resumes);
+    tcase_add_test(t, sag_past_the_limit_raises_an_event);
+    tcase_add_test(t, finger_stall_is_not_a_fault);
     tcase_add_test(t, bad_frames_do_not_move);
     tcase_add_test(t, reset_node_restarts_the_drive);
     tcase_add_test(t, every_core_fault_has_its_emcy);

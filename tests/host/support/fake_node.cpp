@@ -303,7 +303,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
         if (!o) {
             bool any = false;
             for (auto &x : od_) any = any || x.index == index;
-            return sdo_abort(bus, index, sub, any ? abort::no_subindex : abort::no_object);
+            return sdo_abort(bus, index, sub, any ? abort::no_sub : abort::no_object);
         }
         put_le(&r.data[1], malformed ? index + 1u : index, 2);
         r.data[3] = sub;
@@ -321,7 +321,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
         return send(bus, r);
     }
     if (ccs == 3) {   /* upload segment */
-        if (seg_ != up) return sdo_abort(bus, 0, 0, abort::bad_command);
+        if (seg_ != up) return sdo_abort(bus, 0, 0, abort::command);
         uint8_t t = (f.data[0] >> 4) & 1;
         if (t != seg_toggle_) return sdo_abort(bus, seg_index_, seg_sub_, abort::toggle);
         size_t n = seg_buf_.size() - seg_off_;
@@ -340,7 +340,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
         if (!o) {
             bool any = false;
             for (auto &x : od_) any = any || x.index == index;
-            return sdo_abort(bus, index, sub, any ? abort::no_subindex : abort::no_object);
+            return sdo_abort(bus, index, sub, any ? abort::no_sub : abort::no_object);
         }
         if (!o->writable) return sdo_abort(bus, index, sub, abort::read_only);
         const bool e = f.data[0] & 0x02, s = f.data[0] & 0x01;
@@ -349,7 +349,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
             if (o->size == 0) {
                 o->str.assign(reinterpret_cast<const char *>(&f.data[4]), n);
             } else {
-                if (n != o->size) return sdo_abort(bus, index, sub, abort::length_mismatch);
+                if (n != o->size) return sdo_abort(bus, index, sub, abort::type_len);
                 uint32_t v = get_le(&f.data[4], n);
                 if (index == 0x2030 && v == 1 && !still)
                     return sdo_abort(bus, index, sub, abort::device_state);
@@ -358,7 +358,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
                 writes.push_back(SdoWrite{index, sub, v, {}});
             }
         } else {
-            if (o->size != 0) return sdo_abort(bus, index, sub, abort::length_mismatch);
+            if (o->size != 0) return sdo_abort(bus, index, sub, abort::type_len);
             seg_ = down;
             seg_index_ = index;
             seg_sub_ = sub;
@@ -371,7 +371,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
         return send(bus, r);
     }
     if (ccs == 0) {   /* download segment */
-        if (seg_ != down) return sdo_abort(bus, 0, 0, abort::bad_command);
+        if (seg_ != down) return sdo_abort(bus, 0, 0, abort::command);
         uint8_t t = (f.data[0] >> 4) & 1;
         if (t != seg_toggle_) return sdo_abort(bus, seg_index_, seg_sub_, abort::toggle);
         size_t n = 7u - ((f.data[0] >> 1) & 7u);
@@ -386,7 +386,7 @@ void FakeNode::sdo(FakeBus &bus, const can_frame &f)
         }
         return send(bus, r);
     }
-    sdo_abort(bus, index, sub, abort::bad_command);
+    sdo_abort(bus, index, sub, abort::command);
 }
 
 void FakeNode::on_frame(FakeBus &bus, const can_frame &f)
