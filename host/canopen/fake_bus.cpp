@@ -38,6 +38,7 @@ BusStatus FakeBus::send(const can_frame &f)
     log_[sent_total_ % kLogCap] = f;
     log_t_[sent_total_ % kLogCap] = now_;
     sent_total_++;
+    if (lose()) return BusStatus::ok;
     for (size_t i = 0; i < npeers_; i++) peers_[i]->on_frame(*this, f);
     return BusStatus::ok;
 }
@@ -54,8 +55,20 @@ int64_t FakeBus::sent_time_us(size_t i) const
     return log_t_[(first + i) % kLogCap];
 }
 
+bool FakeBus::lose()
+{
+    if (drop_per_mille_ == 0) return false;
+    rng_ ^= rng_ << 13;   /* xorshift64 */
+    rng_ ^= rng_ >> 7;
+    rng_ ^= rng_ << 17;
+    if (rng_ % 1000 >= drop_per_mille_) return false;
+    dropped_++;
+    return true;
+}
+
 void FakeBus::inject(const can_frame &f)
 {
+    if (lose()) return;
     if (rx_len_ == kRxCap) {
         rx_overflow_++;
         return;

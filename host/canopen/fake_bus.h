@@ -62,6 +62,16 @@ public:
     size_t rx_overflows() const { return rx_overflow_; }
     /* When set, send() answers this status and drops the frame. */
     void fail_sends(BusStatus s) { fail_ = s; }
+    /* Frame loss: each frame, in either direction, is lost with probability
+     * per_mille / 1000, from a seeded generator (the same seed, the same
+     * losses). A lost frame sent by the master is logged but reaches no peer;
+     * a lost injected frame never reaches the master. 0 = none. */
+    void drop_frames(unsigned per_mille, uint64_t seed)
+    {
+        drop_per_mille_ = per_mille;
+        rng_ = seed ? seed : 1;
+    }
+    size_t dropped() const { return dropped_; }
 
 private:
     void run_peers_until(int64_t t);
@@ -74,6 +84,10 @@ private:
     size_t npeers_ = 0;
     int64_t now_ = 0;
     BusStatus fail_ = BusStatus::ok;
+    bool lose();
+    unsigned drop_per_mille_ = 0;
+    uint64_t rng_ = 1;
+    size_t dropped_ = 0;
 };
 
 }  // namespace jaco2::canopen

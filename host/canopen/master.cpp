@@ -1,6 +1,9 @@
 /* master.cpp -- the CANopen master of the JACO2 arm. */
 #include "master.h"
 
+#include "canbits.h"
+
+#include <algorithm>
 #include <chrono>
 #include <cstdarg>
 #include <cstdio>
@@ -35,8 +38,40 @@ const PdoSet kPdoSet = {
     }},
 };
 
-/* Estimated on-wire bits of a classic frame with an 11-bit ID, without stuffing. */
-uint32_t frame_bits(const can_frame &f) { return 47u + 8u * f.can_dlc; }
+/* The worst-case stuffed length of a base-format data frame of n bytes: the
+ * stuffed region SOF..CRC is 34 + 8 n bits, at most one stuff bit per four
+ * after the first (ISO 11898-1), then the 13 unstuffed tail bits. */
+uint32_t worst_frame_bits(unsigned n) { return 55u + 10u * n; }
+
+size_t pdo_bytes(const PdoDef &d)
+{
+    size_t bytes = 0;
+    for (size_t k = 0; k < d.count; k++) bytes += d.e[k].bits / 8u;
+    return bytes;
+}
+
+/* TEMPORARY (issue 9 merge): the lead replaces this with emcy_class() of the
+ * generated OD header (protocol.h). Until then the master's reaction per code:
+ * a fault of the drive, a limit / communication event (reported, no stop), or
+ * a code the project does not send (reported as unknown, no stop). */
+enum class EmcyReaction : uint8_t { none, fault, report, unknown };
+EmcyReaction emcy_reaction(uint16_t code)
+{
+    static const uint16_t kReport[] = {0x2311, 0x2312, 0x4210, 0x8130, 0x8210,
+                                       0x8250, 0x8400, 0x8612, 0x8A00};
+    static const uint16_t kFault[] = {0x1000, 0x2310, 0x4310, 0x7300, 0x8611};
+    if (code == 0) return EmcyReaction::none;
+    for (uint16_t c : kReport)
+        if (c == code) return EmcyReaction::report;
+    for (uint16_t c : kFault)
+        if (c == code) return emcy_is_fault(code) ? EmcyReaction::fault : EmcyReaction::report;
+    return EmcyReaction::unknown;
+}
+
+bool valid_heartbeat_state(uint8_t s)
+{
+    return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
+}
 
 uint32_t sign_extend(uint32_t raw, unsigned bits)
 {
@@ -66,6 +101,72 @@ const char *node_kind_text(NodeKind k)
 
 const PdoSet &master_pdo_set() { return kPdoSet; }
 
+uint32_t frame_wire_bits(const can_frame &f)
+{
+    canfd_frame cf{};
+    cf.can_id = f.can_id;
+    cf.len = f.can_dlc <= 8 ? f.can_dlc : 8;
+    std::memcpy(cf.data, f.data, cf.len);
+    canbits b{};
+    if (canbits_frame(&cf, 0, &b) != 0) return worst_frame_bits(cf.len);
+    return b.total_bits;
+}
+
+uint16_t master_cmd_timeout_ms(const MasterConfig &cfg)
+{
+    if (cfg.cmd_timeout_ms >= 0) return static_cast<uint16_t>(std::min(cfg.cmd_timeout_ms, 60000));
+    const int64_t five = 5 * cfg.sync_period_us / 1000;
+    return static_cast<uint16_t>(std::clamp<int64_t>(five, 50, 60000));
+}
+
+FrameBudget frame_budget(const MasterConfig &cfg)
+{
+    FrameBudget b;
+    const size_t count = cfg.count < kMaxNodes ? cfg.count : kMaxNodes;
+    /* per cycle, independent of the rate: PDOs (averaged over their
+     * transmission types) and the SYNC */
+    double pdo = 0;
+    for (unsigned dir = 0; dir < 2; dir++)
+        for (const PdoDef &d : dir ? kPdoSet.tpdo : kPdoSet.rpdo)
+            if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
+                pdo += static_cast<double>(worst_frame_bits(static_cast<unsigned>(pdo_bytes(d)))) /
+                       d.ttype;
+    const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
+    /* per second: the heartbeats, every frame exact (operational) */
+    double hb = 0;
+    if (cfg.node_heartbeat_ms > 0)
+        for (size_t i = 0; i < count; i++)
+            hb += frame_wire_bits(heartbeat_frame(cfg.ids[i], NmtState::operational)) * 1000.0 /
+                  cfg.node_heartbeat_ms;
+    if (cfg.host_heartbeat_ms > 0)
+        hb += frame_wire_bits(heartbeat_frame(kHostNodeId, NmtState::operational)) * 1000.0 /
+              cfg.host_heartbeat_ms;
+    const double bps = cfg.bitrate_bps > 0 ? cfg.bitrate_bps : 1.0;
+    b.rate_hz = cfg.sync_period_us > 0 ? 1e6 / static_cast<double>(cfg.sync_period_us) : 0;
+    b.bits_per_cycle = fixed + (b.rate_hz > 0 ? hb / b.rate_hz : 0);
+    b.load_percent = 100.0 * b.bits_per_cycle * b.rate_hz / bps;
+    const double room = kMaxLoadPercent / 100.0 * bps - hb;
+    b.max_rate_hz = room > 0 && fixed > 0 ? static_cast<uint32_t>(room / fixed) : 0;
+    return b;
+}
+
+bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap)
+{
+    const FrameBudget b = frame_budget(cfg);
+    if (b.load_percent <= kMaxLoadPercent) return true;
+    char rate[32];
+    if (cfg.bitrate_bps % 1000000 == 0)
+        std::snprintf(rate, sizeof rate, "%u Mbit/s", cfg.bitrate_bps / 1000000);
+    else
+        std::snprintf(rate, sizeof rate, "%g kbit/s", cfg.bitrate_bps / 1000.0);
+    std::snprintf(err, cap,
+                  "the cycle needs %.0f bits = %.1f %% of %s at %g Hz; the highest rate within "
+                  "%.0f %% is %u Hz",
+                  b.bits_per_cycle, b.load_percent, rate, b.rate_hz, kMaxLoadPercent,
+                  b.max_rate_hz);
+    return false;
+}
+
 const char *event_type_text(EventType t)
 {
     switch (t) {
@@ -80,6 +181,7 @@ const char *event_type_text(EventType t)
     case EventType::bringup_failed: return "bringup_failed";
     case EventType::refused: return "refused";
     case EventType::info: return "info";
+    case EventType::hold: return "hold";
     }
     return "?";
 }
@@ -93,6 +195,7 @@ Master::Master(Bus &bus, Clock &clock, const MasterConfig &cfg)
         nodes_[i].kind = node_kind(cfg_.ids[i]);
     }
     next_hb_us_ = clock_.now_us();
+    load_t0_us_ = next_hb_us_;
 }
 
 NodeState *Master::find(uint8_t id)
@@ -113,7 +216,8 @@ BusStatus Master::send(const can_frame &f)
     BusStatus s = bus_.send(f);
     if (s == BusStatus::ok) {
         stats_.frames_tx++;
-        stats_.bits_tx += frame_bits(f);
+        stats_.bits_tx += frame_wire_bits(f);
+        note_wire(f, clock_.now_us());
     } else {
         stats_.tx_errors++;
     }
@@ -131,6 +235,13 @@ BusStatus Master::nmt(NmtCommand cmd, uint8_t node)
             n.have_state = false;
         }
     }
+    /* The node's next heartbeat answers the command: believe it at once. */
+    const NmtState expect = cmd == NmtCommand::stop          ? NmtState::stopped
+                            : cmd == NmtCommand::enter_preop ? NmtState::preop
+                                                             : NmtState::unknown;
+    if (expect != NmtState::unknown)
+        for (size_t i = 0; i < cfg_.count; i++)
+            if (node == 0 || nodes_[i].id == node) nodes_[i].nmt_candidate = expect;
     return send(nmt_frame(cmd, node));
 }
 
@@ -170,12 +281,21 @@ bool Master::pop_event(Event &e)
 void Master::dispatch(const can_frame &f, int64_t now)
 {
     stats_.frames_rx++;
-    stats_.bits_rx += frame_bits(f);
+    if ((f.can_id & CAN_ERR_FLAG) == 0) {
+        stats_.bits_rx += frame_wire_bits(f);
+        note_wire(f, now);
+    }
     if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) {
         stats_.unknown_frames++;
         return;
     }
     const uint32_t id = f.can_id & CAN_SFF_MASK;
+    /* The bus delivers other stations' frames only (no echo of our own):
+     * an NMT command, a SYNC or a host heartbeat is another master's. */
+    if (id == kCobNmt || id == kCobSync || id == kCobHeartbeat + kHostNodeId) {
+        on_foreign(id, f);
+        return;
+    }
     const uint8_t node_id = static_cast<uint8_t>(id & 0x7F);
     const uint32_t fn = id & 0x780;
     NodeState *n = node_id ? find(node_id) : nullptr;
@@ -238,6 +358,11 @@ void Master::dispatch(const can_frame &f, int64_t now)
 
 void Master::on_heartbeat(NodeState &n, uint8_t state, int64_t now)
 {
+    /* A corrupted state byte is no news of the node: counted, ignored. */
+    if (!valid_heartbeat_state(state & 0x7F)) {
+        stats_.hb_invalid++;
+        return;
+    }
     const NmtState s = static_cast<NmtState>(state & 0x7F);
     n.last_heartbeat_us = now;
     n.present = true;
@@ -252,20 +377,52 @@ void Master::on_heartbeat(NodeState &n, uint8_t state, int64_t now)
         n.have_state = false;
         n.nmt = NmtState::preop;
         post(EventType::bootup, n.id, 0, 0, "node %u boot-up", n.id);
+        n.nmt_candidate = NmtState::unknown;
         if (armed_ && !halted_) {
             char why[kTextLen];
             std::snprintf(why, sizeof why, "node %u rebooted while running", n.id);
-            quick_stop_all(n.id, why);
+            hold_all(n.id, why);
         }
         return;
     }
     const NmtState before = n.nmt;
+    /* Leaving operational is believed when two heartbeats in a row say so
+     * (or the master asked for it): one odd state is not a reason to stop. */
+    if (before == NmtState::operational && s != NmtState::operational && n.nmt_candidate != s) {
+        n.nmt_candidate = s;
+        stats_.hb_unconfirmed++;
+        return;
+    }
+    n.nmt_candidate = NmtState::unknown;
     n.nmt = s;
     if (armed_ && !halted_ && before == NmtState::operational && s != NmtState::operational) {
         char why[kTextLen];
         std::snprintf(why, sizeof why, "node %u left operational (now %s)", n.id, nmt_state_text(s));
-        quick_stop_all(n.id, why);
+        hold_all(n.id, why);
     }
+}
+
+void Master::on_foreign(uint32_t id, const can_frame &f)
+{
+    stats_.foreign_master++;
+    if (foreign_seen_) return;
+    foreign_seen_ = true;
+    if (id == kCobHeartbeat + kHostNodeId)
+        std::snprintf(foreign_what_, sizeof foreign_what_, "heartbeat 0x%03X (node %u)",
+                      static_cast<unsigned>(id), kHostNodeId);
+    else if (id == kCobSync)
+        std::snprintf(foreign_what_, sizeof foreign_what_, "SYNC 0x080");
+    else if (f.can_dlc >= 2)
+        std::snprintf(foreign_what_, sizeof foreign_what_, "NMT 0x000 (command 0x%02X to node %u)",
+                      f.data[0], f.data[1]);
+    else
+        std::snprintf(foreign_what_, sizeof foreign_what_, "NMT 0x000");
+    if (!armed_) return;   /* bring-up refuses (listen_for_master) */
+    char why[kTextLen];
+    std::snprintf(why, sizeof why, "another CANopen master is on the bus: %.80s seen",
+                  foreign_what_);
+    if (!halted_) hold_all(0, why);
+    else post(EventType::info, 0, 0, 0, "%s; the arm already holds (%.80s)", why, halt_reason_);
 }
 
 void Master::on_emcy(NodeState &n, const Emcy &e)
@@ -274,14 +431,21 @@ void Master::on_emcy(NodeState &n, const Emcy &e)
     n.emcy_count++;
     char reg[96];
     error_register_text(e.error_register, reg, sizeof reg);
-    post(EventType::emcy, n.id, e.code, e.error_register,
-         "node %u EMCY 0x%04X %s (error register 0x%02X: %s)", n.id, e.code,
-         emcy_code_text(e.code), e.error_register, reg);
-    if (armed_ && !halted_ && e.code != 0 && emcy_is_fault(e.code)) {
+    const EmcyReaction r = emcy_reaction(e.code);
+    if (r == EmcyReaction::unknown)
+        post(EventType::emcy, n.id, e.code, e.error_register,
+             "node %u EMCY 0x%04X: unknown EMCY code 0x%04X (%s class; error register 0x%02X: "
+             "%s); no stop",
+             n.id, e.code, e.code, emcy_code_text(e.code), e.error_register, reg);
+    else
+        post(EventType::emcy, n.id, e.code, e.error_register,
+             "node %u EMCY 0x%04X %s (error register 0x%02X: %s)", n.id, e.code,
+             emcy_code_text(e.code), e.error_register, reg);
+    if (armed_ && !halted_ && r == EmcyReaction::fault) {
         char why[kTextLen];
         std::snprintf(why, sizeof why, "node %u fault: EMCY 0x%04X %s", n.id, e.code,
                       emcy_code_text(e.code));
-        quick_stop_all(n.id, why);
+        hold_all(n.id, why);
     }
 }
 
@@ -316,8 +480,7 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         stats_.pdo_unconfigured++;
         return;
     }
-    size_t bytes = 0;
-    for (size_t k = 0; k < d.count; k++) bytes += d.e[k].bits / 8u;
+    const size_t bytes = pdo_bytes(d);
     if (f.can_dlc < bytes) {
         stats_.pdo_short++;
         return;
@@ -345,14 +508,17 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
     } else if (n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active) {
         if (before == DriveState::fault || before == DriveState::fault_reaction_active) return;
         const uint16_t code = n.last_emcy.code ? n.last_emcy.code : n.error_code;
+        char what[96];
+        if (code)
+            std::snprintf(what, sizeof what, "error 0x%04X %s", code, emcy_code_text(code));
+        else
+            std::snprintf(what, sizeof what, "no error code received yet");
         post(EventType::fault, n.id, code, n.last_emcy.error_register,
-             "node %u drive fault (statusword 0x%04X, error 0x%04X %s)", n.id, n.statusword, code,
-             emcy_code_text(code));
+             "node %u drive fault (statusword 0x%04X, %s)", n.id, n.statusword, what);
         if (armed_ && !halted_) {
             char why[kTextLen];
-            std::snprintf(why, sizeof why, "node %u fault: 0x%04X %s", n.id, code,
-                          emcy_code_text(code));
-            quick_stop_all(n.id, why);
+            std::snprintf(why, sizeof why, "node %u fault: %s", n.id, what);
+            hold_all(n.id, why);
         }
     }
 }
@@ -377,7 +543,7 @@ void Master::run_timers(int64_t now)
                 char why[kTextLen];
                 std::snprintf(why, sizeof why, "node %u lost (no heartbeat for %lld ms)", n.id,
                               static_cast<long long>((now - n.last_heartbeat_us) / 1000));
-                quick_stop_all(n.id, why);
+                hold_all(n.id, why);
             }
         }
     }
@@ -392,21 +558,88 @@ void Master::run_timers(int64_t now)
         }
         do_cycle(now);
     }
+    /* the load figure: wire time over the last second */
+    if (now - load_t0_us_ >= 1000000) {
+        const int64_t now_ns = now * 1000;
+        const int64_t busy = wire_busy_us_ - std::max<int64_t>(0, wire_free_us_ - now_ns);
+        const double pct = 100.0 * static_cast<double>(busy - load_busy0_us_) /
+                           (1000.0 * static_cast<double>(now - load_t0_us_));
+        stats_.bus_load_percent = std::clamp(pct, 0.0, 100.0);
+        load_t0_us_ = now;
+        load_busy0_us_ = busy;
+    }
+}
+
+void Master::note_wire(const can_frame &f, int64_t now)
+{
+    /* Each frame occupies the wire for its exact length, ending when it was
+     * seen or, when frames were seen together (read in a burst), right after
+     * the one before: the timeline never overlaps, so the load is <= 100 %.
+     * (The *_us_ members of the wire timeline hold nanoseconds.) */
+    const uint32_t bps = cfg_.bitrate_bps ? cfg_.bitrate_bps : 1000000;
+    const int64_t d = static_cast<int64_t>(canbits_ns(frame_wire_bits(f), 0, bps, bps));
+    const int64_t start = std::max(wire_free_us_, now * 1000 - d);
+    wire_free_us_ = start + d;
+    wire_busy_us_ += d;
+}
+
+int64_t Master::next_due() const
+{
+    int64_t due = INT64_MAX;
+    if (hb_producer_on_ && cfg_.host_heartbeat_ms > 0) due = std::min(due, next_hb_us_);
+    if (cycling_) due = std::min(due, next_sync_us_);
+    for (size_t i = 0; i < cfg_.count; i++) {
+        const NodeState &n = nodes_[i];
+        if (!n.present || n.lost || n.last_heartbeat_us == 0) continue;
+        due = std::min(due, n.last_heartbeat_us + cfg_.heartbeat_timeout_us + 1);
+    }
+    return due;
+}
+
+void Master::check_stall(int64_t now)
+{
+    /* The timers ran this late: the master itself did not run (the process
+     * was stopped, the machine overloaded). Whatever waited on the bus has
+     * been read already; the heartbeat watch restarts from now instead of
+     * declaring nodes lost on a silence that was ours. */
+    const int64_t late = due_us_ > 0 && due_us_ != INT64_MAX ? now - due_us_ : 0;
+    if (late <= cfg_.heartbeat_timeout_us / 2) return;
+    stats_.host_stalls++;
+    if (late > stats_.longest_stall_us) stats_.longest_stall_us = late;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        NodeState &n = nodes_[i];
+        if (n.present && !n.lost && n.last_heartbeat_us != 0 && n.last_heartbeat_us < now)
+            n.last_heartbeat_us = now;
+    }
+    post(EventType::info, 0, 0, 0,
+         "the master stalled for %lld ms (host late): heartbeat watch restarted (%u stall(s), "
+         "longest %lld ms)",
+         static_cast<long long>(late / 1000), stats_.host_stalls,
+         static_cast<long long>(stats_.longest_stall_us / 1000));
+    if (armed_ && !halted_ && cycling_) {
+        char why[kTextLen];
+        std::snprintf(why, sizeof why, "the SYNC cycle stopped for %lld ms (the master stalled)",
+                      static_cast<long long>(late / 1000));
+        hold_all(0, why);
+    }
 }
 
 void Master::step_drive(NodeState &n)
 {
     if (!n.have_state) return;
     if (n.drive != DriveState::operation_enabled) n.target_mdeg = n.position_mdeg;
+    /* Held: quick stop in every state. From operation enabled it stops and
+     * holds (QUICK STOP ACTIVE, 0x605A = 6), in QUICK STOP ACTIVE it keeps
+     * holding, a fault ignores it; never disable voltage, which would let a
+     * powered joint go. */
     if (n.quick_stopped) {
-        n.controlword = n.drive == DriveState::operation_enabled ||
-                                n.drive == DriveState::quick_stop_active
-                            ? cw::quick_stop
-                            : cw::disable_voltage;
+        n.controlword = cw::quick_stop;
         return;
     }
     if (!n.want_enabled) {
-        n.controlword = cw::disable_voltage;
+        const bool powered = n.drive == DriveState::operation_enabled ||
+                             n.drive == DriveState::quick_stop_active;
+        n.controlword = powered ? cw::quick_stop : cw::disable_voltage;
         return;
     }
     switch (n.drive) {
@@ -424,7 +657,8 @@ void Master::step_drive(NodeState &n)
     case DriveState::ready_to_switch_on: n.controlword = cw::switch_on; break;
     case DriveState::switched_on:
     case DriveState::operation_enabled: n.controlword = cw::enable_operation; break;
-    case DriveState::quick_stop_active: n.controlword = cw::disable_voltage; break;
+    /* transition 16, the target already the actual position */
+    case DriveState::quick_stop_active: n.controlword = cw::enable_operation; break;
     }
 }
 
@@ -476,27 +710,22 @@ void Master::start_cycle()
 void Master::pump_core(int64_t deadline, const bool *stop)
 {
     for (;;) {
+        /* Every frame already waiting is read before the timers run: a master
+         * that was late must not judge the nodes on stale silence. */
+        can_frame f{};
+        while (!(stop && *stop) && bus_.receive(f, 0) == BusStatus::ok)
+            dispatch(f, clock_.now_us());
         int64_t now = clock_.now_us();
+        check_stall(now);
         run_timers(now);
+        due_us_ = next_due();
         if ((stop && *stop) || now >= deadline) return;
-        int64_t wake = deadline;
-        if (hb_producer_on_ && cfg_.host_heartbeat_ms > 0 && next_hb_us_ < wake) wake = next_hb_us_;
-        if (cycling_ && next_sync_us_ < wake) wake = next_sync_us_;
-        for (size_t i = 0; i < cfg_.count; i++) {
-            const NodeState &n = nodes_[i];
-            if (!n.present || n.lost || n.last_heartbeat_us == 0) continue;
-            int64_t t = n.last_heartbeat_us + cfg_.heartbeat_timeout_us + 1;
-            if (t < wake) wake = t;
-        }
+        const int64_t wake = std::min(deadline, due_us_);
         int64_t timeout = wake - now;
         if (timeout < 0) timeout = 0;
-        can_frame f{};
         BusStatus s = bus_.receive(f, timeout);
         if (s == BusStatus::ok) {
             dispatch(f, clock_.now_us());
-            /* drain what is already waiting before looking at the clock again */
-            while (!(stop && *stop) && bus_.receive(f, 0) == BusStatus::ok)
-                dispatch(f, clock_.now_us());
         } else if (s != BusStatus::timeout) {
             /* a broken bus: do not spin; the timers will report lost nodes */
             stats_.rx_errors++;
@@ -677,6 +906,16 @@ bool Master::all_enabled() const
 
 void Master::quick_stop_all(uint8_t cause, const char *why)
 {
+    stop_all(cause, why, EventType::quick_stop);
+}
+
+void Master::hold_all(uint8_t cause, const char *why)
+{
+    stop_all(cause, why, EventType::hold);
+}
+
+void Master::stop_all(uint8_t cause, const char *why, EventType t)
+{
     halted_ = true;
     std::snprintf(halt_reason_, sizeof halt_reason_, "%s", why);
     char list[64] = {};
@@ -684,15 +923,20 @@ void Master::quick_stop_all(uint8_t cause, const char *why)
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
         n.want_enabled = false;
-        if (n.id == cause) continue;
+        /* The cause gets the same quick stop, which switches nothing off: a
+         * drive in fault ignores it, a healthy one holds. */
         n.quick_stopped = true;
         n.target_mdeg = n.position_mdeg;
         step_drive(n);
+        if (n.id == cause) continue;
         int w = std::snprintf(list + len, sizeof list - len, "%s%u", len ? " " : "", n.id);
         if (w > 0 && static_cast<size_t>(w) < sizeof list - len) len += static_cast<size_t>(w);
     }
-    post(EventType::quick_stop, cause, 0, 0, "quick stop of nodes %s: %s", len ? list : "(none)",
-         why);
+    if (t == EventType::hold)
+        post(t, cause, 0, 0, "nodes %s hold (quick stop active, powered): %s",
+             len ? list : "(none)", why);
+    else
+        post(t, cause, 0, 0, "quick stop of nodes %s: %s", len ? list : "(none)", why);
     /* Send the quick stop now rather than at the next SYNC. */
     if (cycling_) {
         for (size_t i = 0; i < cfg_.count; i++) {
@@ -728,7 +972,12 @@ bool Master::probe_nodes(char *err, size_t cap)
         NodeState &n = nodes_[i];
         if (n.booted) continue;
         uint32_t dt = 0;
-        SdoResult r = sdo_.read_u32(n.id, 0x1000, 0, dt);
+        SdoResult r{};
+        for (unsigned k = 0; k <= cfg_.sdo_retries; k++) {
+            if (k) stats_.sdo_retries++;
+            r = sdo_.read_u32(n.id, 0x1000, 0, dt);
+            if (r.error != SdoError::timeout && r.error != SdoError::malformed) break;
+        }
         if (r.ok() || r.error == SdoError::aborted) {
             n.present = true;
             continue;
@@ -751,21 +1000,23 @@ bool Master::parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t 
     std::array<SdoResult, kMaxNodes> res{};
     for (size_t i = 0; i < cfg_.count; i++) ids[i] = nodes_[i].id;
     sdo_parallel(ids.data(), ops.data(), res.data(), cfg_.count);
-    /* A timeout or a malformed answer is tried once more (a late or garbled
-     * answer on a busy bus is no reason to give up a bring-up); an abort from
-     * the node and every other failure are final. */
-    std::array<uint8_t, kMaxNodes> rid{};
-    std::array<SdoOp, kMaxNodes> rop{};
-    std::array<SdoResult, kMaxNodes> rres{};
-    std::array<size_t, kMaxNodes> at{};
-    size_t nr = 0;
-    for (size_t i = 0; i < cfg_.count; i++) {
-        if (res[i].error != SdoError::timeout && res[i].error != SdoError::malformed) continue;
-        rid[nr] = ids[i];
-        rop[nr] = ops[i];
-        at[nr++] = i;
-    }
-    if (nr > 0) {
+    /* A timeout or a malformed answer is tried again, up to cfg_.sdo_retries
+     * times (a lost, late or garbled frame on a busy bus is no reason to give
+     * up a bring-up); an abort from the node and every other failure are
+     * final. */
+    for (unsigned attempt = 0; attempt < cfg_.sdo_retries; attempt++) {
+        std::array<uint8_t, kMaxNodes> rid{};
+        std::array<SdoOp, kMaxNodes> rop{};
+        std::array<SdoResult, kMaxNodes> rres{};
+        std::array<size_t, kMaxNodes> at{};
+        size_t nr = 0;
+        for (size_t i = 0; i < cfg_.count; i++) {
+            if (res[i].error != SdoError::timeout && res[i].error != SdoError::malformed) continue;
+            rid[nr] = ids[i];
+            rop[nr] = ops[i];
+            at[nr++] = i;
+        }
+        if (nr == 0) break;
         stats_.sdo_retries += static_cast<uint32_t>(nr);
         sdo_parallel(rid.data(), rop.data(), rres.data(), nr);
         for (size_t k = 0; k < nr; k++) {
@@ -838,6 +1089,8 @@ bool Master::configure_nodes(char *err, size_t cap)
         l[k++] = SdoOp{0x1016, 1, false, 4,
                        (static_cast<uint32_t>(kHostNodeId) << 16) | cfg_.node_watch_host_ms};
         l[k++] = SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms};
+        /* command timeout: no new command for this long = controlled stop, hold */
+        l[k++] = SdoOp{0x2040, 0, false, 2, master_cmd_timeout_ms(cfg_)};
         k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1);
         l[k++] = SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)};
         count = k;
@@ -868,11 +1121,16 @@ bool Master::configure_nodes(char *err, size_t cap)
     for (size_t i = 0; i < cfg_.count; i++)
         ops[i] = SdoOp{0x607A, 0, false, 4, static_cast<uint32_t>(nodes_[i].position_mdeg)};
     if (!parallel_step(ops, err, cap)) return false;
+    /* A defined controlword before the first SYNC: quick stop, which holds a
+     * drive found powered (QUICK STOP ACTIVE stays, operation enabled stops
+     * and holds) and leaves a disabled one as it is. Never a stale enable. */
+    for (size_t i = 0; i < cfg_.count; i++) ops[i] = SdoOp{0x6040, 0, false, 2, cw::quick_stop};
+    if (!parallel_step(ops, err, cap)) return false;
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
         n.limits_read = true;
         n.target_mdeg = n.position_mdeg;
-        n.controlword = cw::disable_voltage;
+        n.controlword = cw::quick_stop;
     }
     return true;
 }
@@ -928,6 +1186,70 @@ bool Master::enable_drives(int64_t timeout_us, char *err, size_t cap)
     return false;
 }
 
+bool Master::listen_for_master(char *err, size_t cap)
+{
+    /* Silent (no heartbeat of ours) so that a running master is not
+     * disturbed by a newcomer that will go away again. */
+    foreign_seen_ = false;
+    if (cfg_.listen_tenths == 0 || cfg_.host_heartbeat_ms == 0) return true;
+    const bool producer = hb_producer_on_;
+    hb_producer_on_ = false;
+    pump(static_cast<int64_t>(cfg_.host_heartbeat_ms) * 100 * cfg_.listen_tenths);
+    hb_producer_on_ = producer;
+    next_hb_us_ = clock_.now_us();
+    if (!foreign_seen_) return true;
+    std::snprintf(err, cap,
+                  "another CANopen master is on the bus: %.80s seen; send the command through the "
+                  "running daemon: see `jaco2 --help`",
+                  foreign_what_);
+    return false;
+}
+
+/* Sends cmd to every node whose NMT state is not want yet, again every
+ * cfg_.nmt_repeat_us (NMT is unconfirmed: the heartbeat is the answer), until
+ * all are there or the deadline passes. which: the nodes concerned (null: all). */
+static bool all_in(const std::array<NodeState, kMaxNodes> &nodes, size_t count, NmtState want,
+                   const bool *which)
+{
+    for (size_t i = 0; i < count; i++)
+        if ((!which || which[i]) && nodes[i].nmt != want) return false;
+    return true;
+}
+
+bool Master::nmt_confirmed(NmtCommand cmd, NmtState want, char *err, size_t cap)
+{
+    return nmt_confirmed_some(cmd, want, nullptr, err, cap);
+}
+
+bool Master::nmt_confirmed_some(NmtCommand cmd, NmtState want, const bool *which, char *err,
+                                size_t cap)
+{
+    const int64_t deadline = clock_.now_us() + cfg_.enable_timeout_us;
+    bool first = true;
+    while (!all_in(nodes_, cfg_.count, want, which)) {
+        if (clock_.now_us() >= deadline) {
+            for (size_t i = 0; i < cfg_.count; i++)
+                if ((!which || which[i]) && nodes_[i].nmt != want) {
+                    std::snprintf(err, cap, "node %u did not report %s after NMT %s (%lld ms)",
+                                  nodes_[i].id, nmt_state_text(want),
+                                  cmd == NmtCommand::start ? "start" : "enter pre-operational",
+                                  static_cast<long long>(cfg_.enable_timeout_us / 1000));
+                    return false;
+                }
+        }
+        for (size_t i = 0; i < cfg_.count; i++) {
+            if ((which && !which[i]) || nodes_[i].nmt == want) continue;
+            if (!first) stats_.nmt_repeats++;
+            (void)nmt(cmd, nodes_[i].id);
+        }
+        first = false;
+        const int64_t until = std::min(deadline, clock_.now_us() + cfg_.nmt_repeat_us);
+        while (clock_.now_us() < until && !all_in(nodes_, cfg_.count, want, which))
+            pump(std::min<int64_t>(cfg_.sync_period_us, until - clock_.now_us()));
+    }
+    return true;
+}
+
 bool Master::bring_up(char *err, size_t cap)
 {
     armed_ = false;
@@ -941,39 +1263,36 @@ bool Master::bring_up(char *err, size_t cap)
         n.lost = false;
     }
     char why[kTextLen] = {};
-    bool ok = probe_nodes(why, sizeof why);
+    bool ok = frame_budget_ok(cfg_, why, sizeof why);
+    if (ok) ok = listen_for_master(why, sizeof why);
+    if (ok) ok = probe_nodes(why, sizeof why);
     if (ok) ok = check_nodes(why, sizeof why);
     if (ok) {
-        for (size_t i = 0; i < cfg_.count; i++)
-            if (!nodes_[i].booted) (void)nmt(NmtCommand::enter_preop, nodes_[i].id);
-        ok = configure_nodes(why, sizeof why);
+        /* a node that missed the reset communication: to pre-operational */
+        std::array<bool, kMaxNodes> which{};
+        bool any = false;
+        for (size_t i = 0; i < cfg_.count; i++) {
+            which[i] = !nodes_[i].booted && nodes_[i].nmt != NmtState::preop;
+            any = any || which[i];
+        }
+        if (any)
+            ok = nmt_confirmed_some(NmtCommand::enter_preop, NmtState::preop, which.data(), why,
+                                    sizeof why);
     }
+    if (ok) ok = configure_nodes(why, sizeof why);
     if (ok) {
-        for (size_t i = 0; i < cfg_.count; i++) (void)nmt(NmtCommand::start, nodes_[i].id);
         start_cycle();
         /* The NMT state comes back with the next heartbeat; the TPDOs with the
-         * first SYNCs. */
-        const int64_t deadline = clock_.now_us() + cfg_.enable_timeout_us;
-        for (;;) {
-            bool all = true;
-            for (size_t i = 0; i < cfg_.count; i++)
-                if (nodes_[i].nmt != NmtState::operational) all = false;
-            if (all || clock_.now_us() >= deadline) break;
-            pump(cfg_.sync_period_us);
-        }
-        for (size_t i = 0; ok && i < cfg_.count; i++) {
-            if (nodes_[i].nmt != NmtState::operational) {
-                std::snprintf(why, sizeof why, "node %u did not report operational after NMT start",
-                              nodes_[i].id);
-                ok = false;
-            }
-        }
+         * first SYNCs. Drives found powered (QUICK STOP ACTIVE after a host
+         * that left, or still enabled) get quick stop, never disable voltage,
+         * until enable_drives() takes them on with transition 16. */
+        ok = nmt_confirmed(NmtCommand::start, NmtState::operational, why, sizeof why);
         if (ok) ok = enable_drives(cfg_.enable_timeout_us, why, sizeof why);
     }
     if (!ok) {
         for (size_t i = 0; i < cfg_.count; i++) nodes_[i].want_enabled = false;
         if (cycling_) {
-            quick_stop_all(0, why);
+            hold_all(0, why);
             pump(3 * cfg_.sync_period_us);
         }
         post(EventType::bringup_failed, 0, 0, 0, "bring-up failed: %s", why);
@@ -983,6 +1302,40 @@ bool Master::bring_up(char *err, size_t cap)
     armed_ = true;
     post(EventType::bringup_ok, 0, 0, 0, "bring-up done: %zu nodes operation enabled in CSP",
          cfg_.count);
+    return true;
+}
+
+bool Master::recover(char *err, size_t cap)
+{
+    /* A node that rebooted, left operational or is gone needs the whole
+     * bring-up (which sets targets to the actual positions again). */
+    bool whole = !armed_ || !cycling_;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        const NodeState &n = nodes_[i];
+        if (n.lost || n.nmt != NmtState::operational || !n.pdo_configured || !n.have_state)
+            whole = true;
+    }
+    if (whole) {
+        post(EventType::info, 0, 0, 0, "recover: bring-up again (%s)",
+             halted_ ? halt_reason_ : "the arm is not running");
+        return bring_up(err, cap);
+    }
+    const bool was_halted = halted_;
+    char before[kTextLen];
+    std::snprintf(before, sizeof before, "%s", halted_ ? halt_reason_ : "not halted");
+    halted_ = false;
+    halt_reason_[0] = '\0';
+    foreign_seen_ = false;
+    for (size_t i = 0; i < cfg_.count; i++) nodes_[i].target_mdeg = nodes_[i].position_mdeg;
+    char why[kTextLen] = {};
+    if (!enable_drives(cfg_.enable_timeout_us, why, sizeof why)) {
+        hold_all(0, why);
+        std::snprintf(err, cap, "recover failed: %s", why);
+        post(EventType::refused, 0, 0, 0, "%s", err);
+        return false;
+    }
+    post(EventType::info, 0, 0, 0, "recovered%s%s: every drive operation enabled",
+         was_halted ? " from " : "", was_halted ? before : "");
     return true;
 }
 

@@ -6,8 +6,12 @@
  * heartbeat producer (node ID 0x7F, watched by the nodes' 0x1016), EMCY
  * consumer, SYNC producer, PDO configuration over SDO, RPDO encoding and TPDO
  * decoding per the mapping the master configured itself (master_pdo_set()),
- * the CiA 402 state machine of every drive, and the reaction to a lost node or
- * a fault: a quick stop of every other drive, reported as an Event.
+ * the CiA 402 state machine of every drive, and the reactions of the safety
+ * table (docs/host.md, "Reactions and events"): a lost, rebooted or faulted
+ * node, a stalled cycle or a second master cancels the move and HOLDS every
+ * other drive (quick stop -> QUICK STOP ACTIVE, powered, 0x605A = 6), reported
+ * as an Event; limit and communication EMCYs and unknown codes are reported,
+ * never a stop. recover() takes the arm back to operation enabled.
  *
  * Threading: single-threaded. Everything happens inside pump*() (and the SDO
  * calls, which pump while they wait): frames are dispatched, timers run (SYNC
@@ -65,12 +69,13 @@ enum class EventType : uint8_t {
     node_back,       /* a heartbeat after a loss */
     emcy,            /* an EMCY message (code, error register) */
     fault,           /* a drive went to fault */
-    quick_stop,      /* the master quick-stopped the other drives */
+    quick_stop,      /* a requested stop: every drive quick-stopped and holding */
     drive_enabled,   /* a drive reached operation enabled */
     bringup_ok,
     bringup_failed,
     refused,         /* a request the master would not carry out */
     info,            /* progress of a procedure (torque zero, ...) */
+    hold,            /* an event stopped the arm: the other drives hold, powered */
 };
 const char *event_type_text(EventType t);
 
@@ -123,8 +128,9 @@ struct NodeState {
     uint16_t controlword = 0;
     int32_t target_mdeg = 0;
     bool want_enabled = false;
-    bool quick_stopped = false;
+    bool quick_stopped = false;    /* held: controlword quick stop (QUICK STOP ACTIVE) */
     uint8_t fault_resets = 0;
+    NmtState nmt_candidate = NmtState::unknown;   /* a first heartbeat leaving operational */
 };
 
 struct MasterConfig {
@@ -144,7 +150,46 @@ struct MasterConfig {
     uint32_t expected_vendor_id = 0x00000000;
     std::array<uint32_t, 3> expected_product{{1, 2, 3}};  /* per NodeKind */
     uint8_t max_fault_resets = 3;
+    /* A timed-out or garbled SDO transfer at bring-up is tried this many
+     * times more (a bring-up is ~400 transfers: at 5 % frame loss a try fails
+     * ~10 %, so 3 retries lose ~3.6 % of bring-ups and 5 retries 0.04 %);
+     * NMT commands (unconfirmed) are repeated every nmt_repeat_us until the
+     * node's heartbeat confirms them. */
+    uint8_t sdo_retries = 5;
+    int64_t nmt_repeat_us = 100000;
+    /* Written to every node's 0x2040 (ms, 0 = off); -1: 5 SYNC periods, at
+     * least 50 ms. */
+    int32_t cmd_timeout_ms = -1;
+    /* Bus bitrate for the frame budget and the load figure. */
+    uint32_t bitrate_bps = 1000000;
+    /* Listen this many host-heartbeat periods (x10) for another master before
+     * bring-up; 0 = do not listen. */
+    uint16_t listen_tenths = 25;
 };
+
+/* 0x2040 as bring-up writes it for cfg (ms). */
+uint16_t master_cmd_timeout_ms(const MasterConfig &cfg);
+
+/* The bus time of the SYNC cycle the master configures (docs/host.md, "Frame
+ * budget"): every RPDO and TPDO of master_pdo_set() at its transmission type
+ * for cfg.count nodes, the SYNC, and the heartbeats (nodes' and the master's)
+ * that fall into one cycle, averaged over the PDOs' common period. Frames whose
+ * every bit is known (SYNC, heartbeats in operational) count with their exact
+ * stuffed length (sim/bus/canbits.h); PDOs, whose data varies, with the
+ * worst-case stuffed length of their size (55 + 10 n bits). */
+struct FrameBudget {
+    double bits_per_cycle = 0;      /* at cfg's SYNC rate */
+    double load_percent = 0;        /* bits_per_cycle * rate / bitrate */
+    double rate_hz = 0;
+    uint32_t max_rate_hz = 0;       /* the highest whole rate within kMaxLoadPercent */
+};
+constexpr double kMaxLoadPercent = 90.0;
+FrameBudget frame_budget(const MasterConfig &cfg);
+/* False, with "the cycle needs N bits = X % of 1 Mbit/s at R Hz; the highest
+ * rate within 90 % is M Hz" in err, when the budget exceeds 90 %. */
+bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap);
+/* The exact on-wire bits of one classic frame (canbits_frame()). */
+uint32_t frame_wire_bits(const can_frame &f);
 
 struct MasterStats {
     uint32_t frames_rx = 0, frames_tx = 0, tx_errors = 0, rx_errors = 0;
@@ -158,6 +203,15 @@ struct MasterStats {
     uint32_t events_dropped = 0;
     uint32_t sdo_retries = 0;        /* bring-up transfers tried again after a timeout */
     uint32_t sdo_stale = 0;          /* late answers to timed-out requests, dropped */
+    uint32_t host_stalls = 0;        /* the master itself ran late by > half the hb timeout */
+    int64_t longest_stall_us = 0;
+    uint32_t hb_invalid = 0;         /* heartbeats with an invalid state byte, ignored */
+    uint32_t hb_unconfirmed = 0;     /* a single heartbeat leaving operational, not believed */
+    uint32_t nmt_repeats = 0;        /* NMT commands sent again (unconfirmed service) */
+    uint32_t foreign_master = 0;     /* frames of another master (0x000, 0x080, 0x77F) */
+    /* Wire time: every frame with its exact stuffed length, laid end to end
+     * on a timeline that never overlaps, over the last second: <= 100 %. */
+    double bus_load_percent = 0;
 };
 
 class Master;
@@ -223,8 +277,21 @@ public:
      * drive is operation enabled and the arm is not halted. */
     void set_target(size_t i, int32_t target_mdeg);
     bool all_enabled() const;
-    /* Quick stop of every drive but cause_node (0: all), with a reason. */
+    /* A requested stop (operator, host exiting): every drive quick stop ->
+     * QUICK STOP ACTIVE, holding powered; the move is cancelled, moves are
+     * refused until recover(). EventType::quick_stop. */
     void quick_stop_all(uint8_t cause_node, const char *why);
+    /* The reaction to an event: the move is cancelled, every drive but
+     * cause_node holds (as above); cause_node is left to its own reaction.
+     * EventType::hold names the cause and the nodes held. */
+    void hold_all(uint8_t cause_node, const char *why);
+    /* Clears the halt, fault-resets drives in fault, re-enables every drive
+     * (QUICK STOP ACTIVE -> enable operation, transition 16; switch on
+     * disabled -> shutdown, switch on, enable) with the target set to the
+     * actual position first. Nodes that rebooted or left operational get a
+     * whole bring_up(). True when every drive is operation enabled; false with
+     * the reason (the node that stays in fault named) in err. */
+    bool recover(char *err, size_t cap);
     bool halted() const { return halted_; }
     const char *halt_reason() const { return halt_reason_; }
     /* Monitor lost nodes and faults (set by bring_up when the arm runs). */
@@ -265,6 +332,15 @@ private:
     void step_drive(NodeState &n);
     void pump_core(int64_t deadline_us, const bool *stop);
     bool probe_nodes(char *err, size_t cap);
+    bool listen_for_master(char *err, size_t cap);
+    bool nmt_confirmed(NmtCommand cmd, NmtState want, char *err, size_t cap);
+    bool nmt_confirmed_some(NmtCommand cmd, NmtState want, const bool *which, char *err,
+                            size_t cap);
+    void on_foreign(uint32_t id, const can_frame &f);
+    void note_wire(const can_frame &f, int64_t now);
+    void check_stall(int64_t now);
+    int64_t next_due() const;
+    void stop_all(uint8_t cause, const char *why, EventType t);
     /* Step k of every node's list at once (all lists of one length). */
     bool parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t cap);
     bool check_nodes(char *err, size_t cap);
@@ -288,6 +364,15 @@ private:
     bool armed_ = false;
     bool halted_ = false;
     char halt_reason_[kTextLen] = {};
+    /* another master seen: what (one line), and while listening */
+    bool foreign_seen_ = false;
+    char foreign_what_[kTextLen] = {};
+    /* host stall watch: when the timers were next due */
+    int64_t due_us_ = 0;
+    /* wire time (stats_.bus_load_percent) */
+    int64_t wire_free_us_ = 0;      /* the end of the last frame on the timeline */
+    int64_t wire_busy_us_ = 0;      /* total busy time up to wire_free_us_ */
+    int64_t load_t0_us_ = 0, load_busy0_us_ = 0;
 
     /* the SDO answer being waited for */
     uint8_t sdo_node_ = 0;

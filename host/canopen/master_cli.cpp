@@ -47,11 +47,18 @@ void usage(const char *prog)
                  "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"
                  "  -T, --hb-timeout MS   a node is lost after MS without heartbeat (default 350)\n"
                  "  -S, --sdo-timeout MS  SDO answer timeout (default 200)\n"
-                 "  -W, --watch-host MS   nodes fault after MS without the host's heartbeat\n"
-                 "                        (their 0x1016; default 500)\n"
+                 "  -W, --watch-host MS   nodes stop and hold after MS without the host's\n"
+                 "                        heartbeat (their 0x1016; default 500)\n"
+                 "  -C, --cmd-timeout MS  nodes stop and hold after MS without a new command\n"
+                 "                        (their 0x2040; 0 = off; default 5 SYNC periods,\n"
+                 "                        at least 50)\n"
                  "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
                  "                        (default 0; `up` holds until Ctrl-C when not given)\n"
                  "  -h, --help            this text\n"
+                 "\n"
+                 "A rate whose cycle needs more than 90 %% of the bus is refused, with the\n"
+                 "highest rate that fits. On exit every drive is left in quick stop active:\n"
+                 "stopped, powered, holding; the next master takes over without a jump.\n"
                  "\n"
                  "Examples:\n"
                  "  %s --bus socketcan:vcan0 up\n"
@@ -99,9 +106,11 @@ void print_status(const Master &m)
     }
     const MasterStats &s = m.stats();
     std::printf("], \"sync_sent\": %u, \"frames_rx\": %u, \"frames_tx\": %u, \"cycles_late\": %u, "
-                "\"max_sync_lateness_us\": %lld, \"sdo_retries\": %u, \"halted\": %s}\n",
+                "\"max_sync_lateness_us\": %lld, \"sdo_retries\": %u, \"host_stalls\": %u, "
+                "\"bus_load_percent\": %.1f, \"halted\": %s}\n",
                 s.sync_sent, s.frames_rx, s.frames_tx, s.cycles_late,
-                static_cast<long long>(s.max_sync_lateness_us), s.sdo_retries, m.halted() ? "true" : "false");
+                static_cast<long long>(s.max_sync_lateness_us), s.sdo_retries, s.host_stalls,
+                s.bus_load_percent, m.halted() ? "true" : "false");
     std::fflush(stdout);
 }
 
@@ -129,6 +138,7 @@ int master_cli(int argc, char **argv)
     double rate = 100, hold_s = NAN;
     long nodes = 9;
     double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200, watch_ms = 500;
+    double cmd_timeout_ms = -1;   /* the master's default */
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
@@ -137,11 +147,12 @@ int master_cli(int argc, char **argv)
                                   {"hb-timeout", required_argument, nullptr, 'T'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"watch-host", required_argument, nullptr, 'W'},
+                                  {"cmd-timeout", required_argument, nullptr, 'C'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
     int c;
-    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:h", opts, nullptr)) != -1) {
+    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:C:h", opts, nullptr)) != -1) {
         double v = 0;
         switch (c) {
         case 'b': bus_spec = optarg; break;
@@ -194,6 +205,15 @@ int master_cli(int argc, char **argv)
             }
             watch_ms = v;
             break;
+        case 'C':
+            if (!parse_double(optarg, v) || v < 0 || v > 60000 || v != std::floor(v) ||
+                (v > 0 && v < 10)) {
+                std::fprintf(stderr, "%s: --cmd-timeout %s: expected 0 (off) or 10..60000 ms\n",
+                             prog, optarg);
+                return 1;
+            }
+            cmd_timeout_ms = v;
+            break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
         }
@@ -245,6 +265,18 @@ int master_cli(int argc, char **argv)
     }
 
     char err[kTextLen * 2] = {};
+    MasterConfig cfg;
+    cfg.count = static_cast<size_t>(nodes);
+    cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_timeout_ms * 1000.0);
+    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_timeout_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
+    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_timeout_ms);
+    /* the frame budget, before touching the bus */
+    if (!frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "%s: --rate %g: %s\n", prog, rate, err);
+        return 1;
+    }
     CanbusBus bus;
     if (!bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err);
@@ -253,12 +285,6 @@ int master_cli(int argc, char **argv)
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     SteadyClock clock;
-    MasterConfig cfg;
-    cfg.count = static_cast<size_t>(nodes);
-    cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
-    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_timeout_ms * 1000.0);
-    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_timeout_ms * 1000.0);
-    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
     Master m(bus, clock, cfg);
     m.set_event_sink(print_event, nullptr);
     jaco2::motion::Arm arm(m, speed);
@@ -292,9 +318,17 @@ int master_cli(int argc, char **argv)
     else if (!std::isnan(hold_s)) hold(m, hold_s);
     print_status(m);
     if (m.halted() && rc == 0) rc = 2;
-    /* Leave the drives stopped, not enabled without a master. */
+    /* Leave every drive holding: quick stop -> quick stop active (0x605A = 6),
+     * stopped and powered, until the next master takes over (targets = actual,
+     * enable operation: no jump). Never disable voltage: the arm would fall. */
     if (!m.halted()) m.quick_stop_all(0, "host exiting");
     m.pump(3 * cfg.sync_period_us);
+    std::fprintf(stderr, "%s: the arm holds at", prog);
+    for (size_t i = 0; i < m.node_count(); i++)
+        std::fprintf(stderr, "%s %u: %.1f", i ? "," : "", m.node_at(i).id,
+                     m.node_at(i).position_mdeg / 1000.0);
+    std::fprintf(stderr, " deg: drives powered in quick stop active; the next master takes over "
+                         "with no jump\n");
     return rc;
 }
 

@@ -377,6 +377,7 @@ int cmd_telemetry(int argc, char **argv)
     cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
     cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
     cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
+    cfg.bitrate_bps = static_cast<uint32_t>(bitrate);   /* the frame budget, the load figure */
     Master m(bus, clock, cfg);
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, quiet);

@@ -271,7 +271,8 @@ void StatusBuilder::build(const Master &m, const motion::Arm &arm, int64_t utime
     s.ee_quaternion_xyzw[3] = q.w();
 
     const canopen::MasterStats &st = m.stats();
-    s.bus_load_percent = load_.sample(now_us, st.bits_tx + st.bits_rx);
+    /* the master's wire time with exact stuffing, never above 100 % */
+    s.bus_load_percent = st.bus_load_percent;
     s.bus_frames_rx = st.frames_rx;
     s.bus_frames_tx = st.frames_tx;
     s.bus_errors = static_cast<int64_t>(st.tx_errors) + st.pdo_short;
@@ -312,7 +313,8 @@ event_t EventMapper::map(const Master &m, const canopen::Event &e, int64_t utime
     case EventType::node_lost: ev.kind = event_t::KIND_NODE_LOST; break;
     case EventType::node_back: ev.kind = event_t::KIND_NODE_BACK; break;
     case EventType::fault: ev.kind = event_t::KIND_FAULT; break;
-    case EventType::quick_stop: ev.kind = event_t::KIND_QUICK_STOP; break;
+    case EventType::quick_stop:
+    case EventType::hold: ev.kind = event_t::KIND_QUICK_STOP; break;
     case EventType::bootup: ev.kind = event_t::KIND_NODE_RESET; break;
     case EventType::refused:
         ev.kind = event_t::KIND_REFUSED;

@@ -25,8 +25,9 @@ START_TEST(nine_nodes_come_up)
         ck_assert_uint_eq(n->get(0x1017, 0), 100);
         ck_assert_uint_eq(n->get(0x1016, 1), 0x007F01F4);
         ck_assert_uint_eq(n->get(0x6060, 0), 8);
-        /* the drive went shutdown -> switch on -> enable operation */
-        const std::vector<uint16_t> want = {0x0000, 0x0006, 0x0007, 0x000F};
+        /* quick stop written before the cycle (holds nothing here: switch on
+         * disabled), then shutdown -> switch on -> enable operation */
+        const std::vector<uint16_t> want = {0x0002, 0x0000, 0x0006, 0x0007, 0x000F};
         ck_assert_uint_ge(n->controlwords.size(), want.size());
         for (size_t k = 0; k < want.size(); k++) ck_assert_uint_eq(n->controlwords[k], want[k]);
         /* the PDO writes of bring-up are those of configure_pdos(), in order */
@@ -167,7 +168,7 @@ START_TEST(a_late_sdo_answer_is_tried_again)
     ck_assert_uint_eq(r.m().stats().sdo_retries, 2);
     /* but a node that never answers is a failure naming the object */
     Rig r2;
-    r2.node(6).ignore_sdo = 4;   /* request, our abort, retry, abort */
+    r2.node(6).ignore_sdo = 12;   /* (request, our abort) x (1 + 5 retries) */
     ck_assert(!r2.m().bring_up(err, sizeof err));
     ck_assert_str_eq(err, "node 6 0x1000:00 upload: no answer (timeout): 0x05040000 SDO protocol "
                           "timed out");
@@ -202,7 +203,18 @@ START_TEST(missing_node_is_named)
 }
 END_TEST
 
-START_TEST(node_loss_quick_stops_the_others)
+/* After its last enable operation the drive got quick stop and nothing else:
+ * no disable voltage, shutdown, switch on or enable again (the controlwords
+ * are logged when they change). */
+static bool held_since_quick_stop(const fake::FakeNode &n)
+{
+    const auto &c = n.controlwords;
+    size_t k = c.size();
+    while (k > 0 && c[k - 1] != 0x000F) k--;
+    return k > 0 && k + 1 == c.size() && c.back() == 0x0002;
+}
+
+START_TEST(node_loss_holds_the_others)
 {
     Rig r;
     char err[256] = {};
@@ -216,21 +228,22 @@ START_TEST(node_loss_quick_stops_the_others)
     const Event *lost = nullptr, *qs = nullptr;
     for (auto &e : ev) {
         if (e.type == EventType::node_lost && !lost) lost = &e;
-        if (e.type == EventType::quick_stop && !qs) qs = &e;
+        if (e.type == EventType::hold && !qs) qs = &e;
+        ck_assert(e.type != EventType::quick_stop);
     }
     ck_assert_ptr_nonnull(lost);
     ck_assert_ptr_nonnull(qs);
     ck_assert_uint_eq(lost->node, 4);
     ck_assert_uint_eq(qs->node, 4);
-    ck_assert_str_eq(qs->text, "quick stop of nodes 1 2 3 5 6 7 8 9: node 4 lost (no heartbeat "
-                               "for 350 ms)");
+    ck_assert_str_eq(qs->text, "nodes 1 2 3 5 6 7 8 9 hold (quick stop active, powered): node 4 "
+                               "lost (no heartbeat for 350 ms)");
     ck_assert(r.m().halted());
+    r.m().pump(1000000);
     for (auto &n : r.nodes) {
         if (n->id == 4) continue;
-        ck_assert(n->drive != DriveState::operation_enabled);
-        bool qs_seen = false;
-        for (uint16_t c : n->controlwords) qs_seen = qs_seen || c == 0x0002;
-        ck_assert(qs_seen);
+        /* holding, powered: quick stop active, and nothing but quick stop since */
+        ck_assert(n->drive == DriveState::quick_stop_active);
+        ck_assert_msg(held_since_quick_stop(*n), "node %u", n->id);
     }
     /* targets are no longer accepted */
     r.m().set_target(0, 999999);
@@ -238,7 +251,7 @@ START_TEST(node_loss_quick_stops_the_others)
 }
 END_TEST
 
-START_TEST(fault_quick_stops_the_others)
+START_TEST(fault_holds_the_others)
 {
     Rig r;
     char err[256] = {};
@@ -251,15 +264,25 @@ START_TEST(fault_quick_stops_the_others)
     r.drain_events(&ev);
     const Event *qs = nullptr, *em = nullptr;
     for (auto &e : ev) {
-        if (e.type == EventType::quick_stop) qs = &e;
+        if (e.type == EventType::hold) qs = &e;
         if (e.type == EventType::emcy) em = &e;
     }
     ck_assert_ptr_nonnull(em);
     ck_assert_uint_eq(em->code, 0x4310);
     ck_assert_ptr_nonnull(qs);
-    ck_assert_str_eq(qs->text, "quick stop of nodes 1 3 4 5 6 7 8 9: node 2 fault: EMCY 0x4310 "
-                               "Excess temperature device");
-    for (auto &n : r.nodes) ck_assert(n->drive != DriveState::operation_enabled);
+    ck_assert_str_eq(qs->text, "nodes 1 3 4 5 6 7 8 9 hold (quick stop active, powered): node 2 "
+                               "fault: EMCY 0x4310 Excess temperature device");
+    r.m().pump(1000000);
+    for (auto &n : r.nodes) {
+        if (n->id == 2) {
+            /* left to its own reaction: no fault reset, nothing that switches off */
+            ck_assert(n->drive == DriveState::fault);
+            for (uint16_t c : n->controlwords) ck_assert_uint_ne(c & 0x80, 0x80);
+            continue;
+        }
+        ck_assert(n->drive == DriveState::quick_stop_active);
+        ck_assert_msg(held_since_quick_stop(*n), "node %u", n->id);
+    }
 }
 END_TEST
 
@@ -293,6 +316,9 @@ START_TEST(reboot_of_a_node_while_running_stops_the_arm)
     r.m().pump(20000);
     ck_assert(r.m().halted());
     ck_assert_str_eq(r.m().halt_reason(), "node 6 rebooted while running");
+    r.m().pump(500000);
+    for (auto &n : r.nodes)
+        if (n->id != 6) ck_assert_msg(held_since_quick_stop(*n), "node %u", n->id);
 }
 END_TEST
 
@@ -311,8 +337,8 @@ static Suite *master_bringup_suite(void)
     tcase_add_test(tc, missing_node_is_named);
     tcase_add_test(tc, a_late_sdo_answer_is_tried_again);
     tcase_add_test(tc, a_late_answer_after_a_retry_is_dropped);
-    tcase_add_test(tc, node_loss_quick_stops_the_others);
-    tcase_add_test(tc, fault_quick_stops_the_others);
+    tcase_add_test(tc, node_loss_holds_the_others);
+    tcase_add_test(tc, fault_holds_the_others);
     tcase_add_test(tc, a_limit_emcy_is_reported_without_a_stop);
     tcase_add_test(tc, reboot_of_a_node_while_running_stops_the_arm);
     suite_add_tcase(s, tc);

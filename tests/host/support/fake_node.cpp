@@ -34,6 +34,8 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
         V(0x2020, 1, 2, false, 10), V(0x2020, 2, 2, false, static_cast<uint32_t>(-20)),
         V(0x2020, 3, 2, false, 9810),
         V(0x2030, 0, 1, true, 0),
+        V(0x2040, 0, 2, true, 0),   /* command timeout, ms (0 = off) */
+        V(0x605A, 0, 2, true, 6),   /* quick stop option: stop, stay in QUICK STOP ACTIVE */
         V(0x603F, 0, 2, false, 0),
         V(0x6040, 0, 2, true, 0), V(0x6041, 0, 2, false, 0),
         V(0x6060, 0, 1, true, 8), V(0x6061, 0, 1, false, 8),
@@ -199,8 +201,8 @@ void FakeNode::apply_controlword(uint16_t cw)
             drive = DriveState::switched_on;
         break;
     case 0x0F:
-        if (drive == DriveState::switched_on) {
-            drive = DriveState::operation_enabled;
+        if (drive == DriveState::switched_on || drive == DriveState::quick_stop_active) {
+            drive = DriveState::operation_enabled;   /* 4, or 16 from quick stop active */
             target_ = static_cast<int32_t>(get(0x607A, 0));
         } else if (drive == DriveState::ready_to_switch_on) {
             drive = DriveState::switched_on;
@@ -240,7 +242,9 @@ void FakeNode::on_sync(FakeBus &bus)
         targets.push_back(target_);
         position_mdeg = target_;
     } else if (drive == DriveState::quick_stop_active) {
-        drive = DriveState::switch_on_disabled;   /* stops at once (option 2) */
+        /* option 6 (default): stopped, holding powered; 1-3: switch on disabled */
+        const uint32_t opt = get(0x605A, 0);
+        if (opt < 5 || opt > 8) drive = DriveState::switch_on_disabled;
     }
     still = position_mdeg == before;
     set(0x606C, 0, static_cast<uint32_t>((position_mdeg - before) * 100));
