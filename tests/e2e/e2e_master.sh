@@ -8,7 +8,7 @@
 #
 # Scenarios: bring-up of nine nodes; a multi-joint move that ends within
 # 1 deg of its goal; a refused out-of-range target; a restart of the host
-# that moves nothing; a killed node that quick-stops the rest with an event
+# that moves nothing; a killed node that makes the rest hold with an event
 # naming it. Prints "N passed, N failed".
 set -u
 cd "$(dirname "$0")/../.."
@@ -109,7 +109,7 @@ for i in 1 2 3 4 5 6; do
 done
 if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else bad "host restart" "$TMP/r2.log"; fi
 
-# 5. a killed node: the rest quick-stop, the event names it
+# 5. a killed node: the rest hold (quick stop active, powered), the event names it
 MASTER --bus "$BUS" --hold 10 up >"$TMP/kill.log" 2>&1 &
 mpid=$!
 end=$((SECONDS + 120))
@@ -119,12 +119,12 @@ if kill -9 "${PIDS[4]}"; then echo "     node 4 (pid ${PIDS[4]}) killed"; else e
 wait "$mpid"
 rc=$?
 if [ $rc = 2 ] && grep -q '"event": "node_lost", "node": 4' "$TMP/kill.log" &&
-	grep -q '"event": "quick_stop", "node": 4, .*"text": "quick stop of nodes 1 2 3 5 6 7 8 9: node 4 lost' "$TMP/kill.log"; then
-	ok "node loss: node 4 killed, quick stop of the others, event names node 4"
+	grep -q '"event": "hold", "node": 4, .*"text": "nodes 1 2 3 5 6 7 8 9 hold (quick stop active, powered): node 4 lost' "$TMP/kill.log"; then
+	ok "node loss: node 4 killed, the others hold, event names node 4"
 else
 	bad "node loss (rc=$rc)" "$TMP/kill.log"
 fi
-grep -h '"event": "quick_stop"' "$TMP/kill.log" | head -n 1 | sed 's/^/@@ e2e_master: /' | cut -c1-160
+grep -h '"event": "hold"' "$TMP/kill.log" | head -n 1 | sed 's/^/@@ e2e_master: /' | cut -c1-160
 
 echo "e2e_master: $pass passed, $fail failed"
 [ $fail = 0 ]
