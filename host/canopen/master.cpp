@@ -195,7 +195,8 @@ Master::Master(Bus &bus, Clock &clock, const MasterConfig &cfg)
         nodes_[i].kind = node_kind(cfg_.ids[i]);
     }
     next_hb_us_ = clock_.now_us();
-    load_t0_us_ = next_hb_us_;
+    load_t_[0] = next_hb_us_;
+    load_len_ = 1;
 }
 
 NodeState *Master::find(uint8_t id)
@@ -558,15 +559,20 @@ void Master::run_timers(int64_t now)
         }
         do_cycle(now);
     }
-    /* the load figure: wire time over the last second */
-    if (now - load_t0_us_ >= 1000000) {
-        const int64_t now_ns = now * 1000;
-        const int64_t busy = wire_busy_us_ - std::max<int64_t>(0, wire_free_us_ - now_ns);
-        const double pct = 100.0 * static_cast<double>(busy - load_busy0_us_) /
-                           (1000.0 * static_cast<double>(now - load_t0_us_));
-        stats_.bus_load_percent = std::clamp(pct, 0.0, 100.0);
-        load_t0_us_ = now;
-        load_busy0_us_ = busy;
+    /* the load figure: wire time over the last second, sampled every 100 ms */
+    if (now - load_t_[load_head_] >= 100000) {
+        const int64_t busy = wire_busy_us_ - std::max<int64_t>(0, wire_free_us_ - now * 1000);
+        load_head_ = (load_head_ + 1) % load_t_.size();
+        load_t_[load_head_] = now;
+        load_busy_[load_head_] = busy;
+        if (load_len_ < load_t_.size()) load_len_++;
+        const size_t oldest = (load_head_ + load_t_.size() + 1 - load_len_) % load_t_.size();
+        const int64_t dt = now - load_t_[oldest];
+        if (dt > 0) {
+            const double pct = 100.0 * static_cast<double>(busy - load_busy_[oldest]) /
+                               (1000.0 * static_cast<double>(dt));
+            stats_.bus_load_percent = std::clamp(pct, 0.0, 100.0);
+        }
     }
 }
 

@@ -210,7 +210,8 @@ struct MasterStats {
     uint32_t nmt_repeats = 0;        /* NMT commands sent again (unconfirmed service) */
     uint32_t foreign_master = 0;     /* frames of another master (0x000, 0x080, 0x77F) */
     /* Wire time: every frame with its exact stuffed length, laid end to end
-     * on a timeline that never overlaps, over the last second: <= 100 %. */
+     * on a timeline that never overlaps, over the last second (updated every
+     * 100 ms): <= 100 %. */
     double bus_load_percent = 0;
 };
 
@@ -372,7 +373,10 @@ private:
     /* wire time (stats_.bus_load_percent) */
     int64_t wire_free_us_ = 0;      /* the end of the last frame on the timeline */
     int64_t wire_busy_us_ = 0;      /* total busy time up to wire_free_us_ */
-    int64_t load_t0_us_ = 0, load_busy0_us_ = 0;
+    /* samples (time us, busy ns) every 100 ms: the window is the last second */
+    std::array<int64_t, 11> load_t_{};
+    std::array<int64_t, 11> load_busy_{};
+    size_t load_head_ = 0, load_len_ = 0;
 
     /* the SDO answer being waited for */
     uint8_t sdo_node_ = 0;
