@@ -318,18 +318,23 @@ int master_cli(int argc, char **argv)
     else if (!std::isnan(hold_s)) hold(m, hold_s);
     print_status(m);
     if (m.halted() && rc == 0) rc = 2;
+    master_exit_holding(m, prog, stderr);
+    return rc;
+}
+
+void master_exit_holding(Master &m, const char *prog, std::FILE *out)
+{
     /* Leave every drive holding: quick stop -> quick stop active (0x605A = 6),
      * stopped and powered, until the next master takes over (targets = actual,
      * enable operation: no jump). Never disable voltage: the arm would fall. */
     if (!m.halted()) m.quick_stop_all(0, "host exiting");
-    m.pump(3 * cfg.sync_period_us);
-    std::fprintf(stderr, "%s: the arm holds at", prog);
+    m.pump(3 * m.config().sync_period_us);
+    std::fprintf(out, "%s: the arm holds at", prog);
     for (size_t i = 0; i < m.node_count(); i++)
-        std::fprintf(stderr, "%s %u: %.1f", i ? "," : "", m.node_at(i).id,
+        std::fprintf(out, "%s %u: %.1f", i ? "," : "", m.node_at(i).id,
                      m.node_at(i).position_mdeg / 1000.0);
-    std::fprintf(stderr, " deg: drives powered in quick stop active; the next master takes over "
-                         "with no jump\n");
-    return rc;
+    std::fprintf(out, " deg: drives powered in quick stop active; the next master takes over "
+                      "with no jump\n");
 }
 
 }  // namespace jaco2::canopen

@@ -10,9 +10,19 @@
 #ifndef JACO2_CANOPEN_MASTER_CLI_H
 #define JACO2_CANOPEN_MASTER_CLI_H
 
+#include <cstdio>
+
 namespace jaco2::canopen {
 
+class Master;
+
 int master_cli(int argc, char **argv);
+
+/* How a master ends its run: every drive to quick stop active (unless the arm
+ * already holds), three cycles so that it goes out, and one line on out:
+ * "PROG: the arm holds at 1: 180.0, 2: 150.0, ... deg: drives powered in quick
+ * stop active; the next master takes over with no jump". */
+void master_exit_holding(Master &m, const char *prog, std::FILE *out);
 
 }  // namespace jaco2::canopen
 

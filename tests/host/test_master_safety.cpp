@@ -6,6 +6,7 @@
 #include "unit.h"
 
 #include "canopen/arm.h"
+#include "canopen/master_cli.h"
 #include "canopen/protocol.h"
 
 #include <climits>
@@ -258,6 +259,37 @@ START_TEST(host_exit_leaves_every_drive_holding)
 }
 END_TEST
 
+START_TEST(a_one_shot_command_ends_with_the_arm_holding)
+{
+    /* what `jaco2-master-demo joint 2 150` does after its move */
+    Rig r;
+    up(r);
+    jaco2::motion::Arm arm(r.m());
+    char err[256] = {};
+    ck_assert_msg(arm.move_axis_deg(2, 150.0, err, sizeof err), "%s", err);
+    ck_assert_msg(arm.wait_done(60000000, err, sizeof err), "%s", err);
+    char buf[512] = {};
+    std::FILE *out = fmemopen(buf, sizeof buf, "w");
+    ck_assert_ptr_nonnull(out);
+    master_exit_holding(r.m(), "demo", out);
+    std::fclose(out);
+    ck_assert_msg(std::strstr(buf, "demo: the arm holds at 1: 0.0, 2: 150.0, 3: 180.0,") == buf,
+                  "%s", buf);
+    ck_assert(std::strstr(buf, " deg: drives powered in quick stop active; the next master takes "
+                               "over with no jump\n") != nullptr);
+    for (auto &n : r.nodes) {
+        ck_assert_uint_eq(n->controlwords.back(), 0x0002);
+        ck_assert(n->drive == DriveState::quick_stop_active);
+    }
+    ck_assert_int_eq(r.node(2).position_mdeg, 150000);
+    /* the master is gone; joint 2 stays where it was put */
+    r.m().stop_cycle();
+    r.bus.advance(3000000);
+    ck_assert_int_eq(r.node(2).position_mdeg, 150000);
+    ck_assert(r.node(2).drive == DriveState::quick_stop_active);
+}
+END_TEST
+
 START_TEST(bring_up_takes_over_holding_drives_without_a_jump)
 {
     /* A previous host exited: the nodes run on, operational, in quick stop
@@ -498,6 +530,7 @@ static Suite *master_safety_suite(void)
     tcase_add_test(tc, recover_names_the_node_that_stays_in_fault);
     tcase_add_test(tc, recover_after_a_reboot_brings_up_again);
     tcase_add_test(tc, host_exit_leaves_every_drive_holding);
+    tcase_add_test(tc, a_one_shot_command_ends_with_the_arm_holding);
     tcase_add_test(tc, bring_up_takes_over_holding_drives_without_a_jump);
     tcase_add_test(tc, bring_up_survives_five_percent_frame_loss);
     tcase_add_test(tc, a_stalled_host_declares_no_node_lost);
