@@ -95,7 +95,8 @@ int cmd_accel(int argc, char **argv);
 /* The host's daemon and live view (host/telemetry/daemon.cpp, cli_monitor.cpp). */
 int cmd_telemetry(int argc, char **argv);
 int cmd_monitor(int argc, char **argv);
-/* The CANopen master's commands (host/telemetry/cli_master.cpp -> master_cli()). */
+/* The arm's commands (host/telemetry/cli_master.cpp): through a running daemon
+ * when one is heard on LCM, else the CANopen master itself (master_cli()). */
 int cmd_up(int argc, char **argv);
 int cmd_status(int argc, char **argv);
 int cmd_move(int argc, char **argv);
@@ -103,6 +104,7 @@ int cmd_joint(int argc, char **argv);
 int cmd_reset(int argc, char **argv);
 int cmd_fingers(int argc, char **argv);
 int cmd_zero_torque(int argc, char **argv);
+int cmd_recover(int argc, char **argv);
 
 } // namespace jaco2::cli
 

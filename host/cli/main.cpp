@@ -23,10 +23,16 @@ void usage()
     std::fprintf(stderr,
                  "\n`jaco2 SUBCOMMAND --help` describes one subcommand.\n"
                  "\n"
+                 "The arm's commands (up, status, move, joint, reset, fingers, zero-torque,\n"
+                 "recover) go through the daemon `jaco2 telemetry` when one runs (make run starts\n"
+                 "it with --accept-commands); without one they are the CANopen master themselves.\n"
+                 "\n"
                  "Examples:\n"
                  "  jaco2 fk --deg 180 180 180 180 180 180\n"
                  "  jaco2 fk --deg 180 270 90 180 180 0 --frames\n"
-                 "  jaco2 gravity --deg 0 270 90 180 180 0\n");
+                 "  jaco2 gravity --deg 0 270 90 180 180 0\n"
+                 "  jaco2 joint 2 150\n"
+                 "  jaco2 recover\n");
 }
 
 } // namespace

@@ -14,7 +14,9 @@
 #
 # It says what it runs. Ctrl-C (SIGINT) or SIGTERM stops everything it started
 # and leaves nothing running. LCM stays on this machine (ttl=0) unless
-# LCM_DEFAULT_URL says otherwise.
+# LCM_DEFAULT_URL says otherwise. The daemon takes commands
+# (--accept-commands): from another terminal of this machine, the arm's
+# commands (build/bin/jaco2 joint 2 150, ... recover) go through it.
 #
 #   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain]
 #
@@ -37,7 +39,7 @@ while [ $# -gt 0 ]; do
 	--plain) plain=--plain; shift ;;
 	--inner) inner=1; shift ;;
 	-h | --help)
-		sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'
+		sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'
 		exit 0
 		;;
 	*) echo "run.sh: unknown argument '$1' (--route vcan|sim|qemu, --duration SEC, --plain)" >&2; exit 1 ;;
@@ -159,11 +161,16 @@ if [ -n "$SIM" ]; then
 else
 	echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9, minimal plant)"
 fi
-echo "  host daemon          $BIN/jaco2 telemetry --bus $bus          (bring-up, SYNC 100 Hz, LCM)"
+echo "  host daemon          $BIN/jaco2 telemetry --bus $bus --accept-commands   (bring-up, SYNC 100 Hz, LCM)"
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $BIN/jaco2 monitor $plain"
-echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT"
+echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT, JACO2_COMMAND"
 echo "                       (make spy decodes them; logs in $tmp)"
+if [ "${VCAN_ROUTE:-}" = qemu ]; then
+	echo "  commands             only inside the guest: its LCM (ttl=0) does not leave it"
+else
+	echo "  commands             from another terminal of this machine: $BIN/jaco2 joint 2 150"
+fi
 echo
 
 if [ -n "$SIM" ]; then
@@ -179,7 +186,7 @@ sleep 0.3
 # Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
 targs=()
 [ "${VCAN_ROUTE:-}" = qemu ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
-"$BIN/jaco2" telemetry --bus "$bus" "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
+"$BIN/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
 pids+=($!)
 
 margs=($plain)

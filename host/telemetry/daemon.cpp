@@ -2,13 +2,18 @@
  * daemon.cpp -- `jaco2 telemetry`: brings the arm up with the CANopen master,
  * runs the SYNC cycle and publishes the arm on LCM (docs/telemetry.md):
  * JACO2_STATUS at every SYNC, JACO2_EVENT as things happen; listens on
- * JACO2_COMMAND only with --accept-commands.
+ * JACO2_COMMAND only with --accept-commands, and answers every command with
+ * events carrying its seq: refused, or accepted and later done or failed
+ * (docs/telemetry.md, "Commands"). The `jaco2` command line finds the daemon
+ * by its status (host_pid, host_bus, host_accepts_commands) and commands the
+ * arm through it (client.hpp).
  *
  * One thread. The master pumps the bus; at every SYNC its cycle hook (the
  * Arm's, chained here) samples the trajectory and this file publishes the
  * status. Between pumps of 2 ms the LCM socket is polled for commands.
  */
 #include "telemetry.hpp"
+#include "client.hpp"
 
 #include "canopen/canbus_bus.h"
 #include "cli.hpp"
@@ -25,6 +30,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <unistd.h>
 
 namespace jaco2::cli {
 
@@ -53,7 +59,8 @@ void usage()
                  "heartbeats, PDOs, every drive to operation enabled in CSP), runs the SYNC cycle\n"
                  "and publishes on LCM: JACO2_STATUS (jaco2.arm_status_t) at every SYNC,\n"
                  "JACO2_EVENT (jaco2.event_t) as things happen (EMCY, node lost/back, faults,\n"
-                 "resets, quick stops, refusals). Events also go to stdout, one JSON per line.\n"
+                 "resets, quick stops, the answers to commands). Events also go to stdout, one\n"
+                 "JSON per line.\n"
                  "If the bring-up fails it is tried again every 2 s. Ctrl-C stops it; the\n"
                  "drives are quick-stopped before it exits.\n"
                  "\n"
@@ -63,8 +70,10 @@ void usage()
                  "  -n, --nodes N          nodes 1..N (default 9)\n"
                  "  -u, --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL, else\n"
                  "                         udpm://239.255.76.67:7667?ttl=0: stays on this machine)\n"
-                 "  -c, --accept-commands  carry out jaco2.command_t from JACO2_COMMAND\n"
-                 "                         (off by default: LCM then only publishes)\n"
+                 "  -c, --accept-commands  carry out jaco2.command_t from JACO2_COMMAND: what\n"
+                 "                         `jaco2 joint 2 150` and the other arm commands send\n"
+                 "                         when they see this daemon (off by default: LCM then\n"
+                 "                         only publishes, and they refuse)\n"
                  "      --bitrate BPS      the bus bitrate for the load figure (default 1000000)\n"
                  "  -d, --duration SEC     stop after SEC seconds (default: until Ctrl-C)\n"
                  "      --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
@@ -78,6 +87,7 @@ void usage()
                  "Examples:\n"
                  "  jaco2 telemetry --bus socketcan:vcan0\n"
                  "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --accept-commands\n"
+                 "      (then, from another terminal: jaco2 joint 2 150)\n"
                  "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
 }
 
@@ -96,10 +106,20 @@ void print_json_string(const std::string &s)
     std::putchar('"');
 }
 
+/* How a move's end is judged (KIND_DONE): every axis it moves within this of
+ * its goal once the trajectory has ended, or this long after the end (then
+ * the answer names the axes that are short: an object, a limit). */
+constexpr double kArrivedJoint_mdeg = 500.0; /* 0.5 deg */
+constexpr double kArrivedFinger_mm = 0.1;
+constexpr int64_t kSettle_us = 2000000;
+/* Commands received and not yet carried out (one loop turn is 2 ms). */
+constexpr std::size_t kCommandQueue = 8;
+
 class Daemon final : public canopen::CycleHook {
 public:
-    Daemon(Master &m, motion::Arm &arm, lcm::LCM &lcm, bool quiet)
-        : m_(m), arm_(arm), lcm_(lcm), quiet_(quiet)
+    Daemon(Master &m, motion::Arm &arm, lcm::LCM &lcm, bool quiet, const std::string &bus,
+           bool accept)
+        : m_(m), arm_(arm), lcm_(lcm), quiet_(quiet), bus_(bus), accept_(accept)
     {
         m_.set_cycle_hook(this); /* after the Arm's constructor: chained below */
         m_.set_event_sink(&Daemon::sink, this);
@@ -114,6 +134,9 @@ public:
         arm_.on_cycle(m, now_us);
         const int64_t ut = wall_us();
         builder_.build(m, arm_, ut, now_us, status_);
+        status_.host_pid = static_cast<int32_t>(getpid());
+        status_.host_bus = bus_;
+        status_.host_accepts_commands = accept_;
         if (lcm_.publish(telemetry::kChannelStatus, &status_) == 0) published_++;
         std::array<jaco2::event_t, telemetry::kNodes> evs;
         const std::size_t n = mapper_.drive_changes(m, ut, evs);
@@ -125,8 +148,10 @@ public:
         lcm_.publish(telemetry::kChannelEvent, &ev);
         events_++;
         if (quiet_) return;
-        std::printf("{\"utime\": %lld, \"kind\": %d, \"node\": %d, \"code\": %d, \"text\": ",
-                    static_cast<long long>(ev.utime), ev.kind, ev.node_id, ev.emcy_error_code);
+        std::printf("{\"utime\": %lld, \"kind\": %d, \"node\": %d, \"code\": %d, \"command_seq\": %lld, "
+                    "\"text\": ",
+                    static_cast<long long>(ev.utime), ev.kind, ev.node_id, ev.emcy_error_code,
+                    static_cast<long long>(ev.command_seq));
         print_json_string(ev.text);
         std::printf("}\n");
         std::fflush(stdout);
@@ -151,7 +176,8 @@ public:
 
     /* LCM's C callback (the C++ wrapper's member-function subscription trips
      * UBSan on a misaligned object inside lcm-cpp-impl.hpp): decodes one
-     * command_t; a message that does not decode is answered with a refusal. */
+     * command_t and queues it; a message that does not decode, or one more
+     * than the queue holds, is answered with a refusal. */
     static void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
     {
         auto *d = static_cast<Daemon *>(user);
@@ -163,71 +189,159 @@ public:
                           rbuf->data_size);
             return;
         }
-        d->pending_ = c;
-        d->have_pending_ = true;
-    }
-
-    /* Carries out the command received last (called from the main loop,
-     * never from inside the master's pump). */
-    void run_pending()
-    {
-        if (!have_pending_) return;
-        have_pending_ = false;
-        const jaco2::command_t c = pending_;
-        seq_ = c.seq;
-        const std::string why = telemetry::check_command(c, arm_, builder_.model());
-        if (!why.empty()) {
-            host_event(jaco2::event_t::KIND_REFUSED, c.seq, "refused: %s", why.c_str());
-            seq_ = 0;
+        if (d->queued_ == kCommandQueue) {
+            d->host_event(jaco2::event_t::KIND_REFUSED, c.seq,
+                          "refused: command %lld: %zu commands are waiting already; send it again",
+                          static_cast<long long>(c.seq), kCommandQueue);
             return;
         }
-        char err[400] = {};
-        bool ok = true;
-        const char *what = "";
-        switch (c.kind) {
-        case jaco2::command_t::KIND_MOVE_JOINTS:
-        case jaco2::command_t::KIND_MOVE_FINGERS:
-            what = c.kind == jaco2::command_t::KIND_MOVE_JOINTS ? "move joints" : "move fingers";
-            ok = arm_.move_to(telemetry::command_goal(c, arm_, builder_.model()), err, sizeof err);
-            break;
-        case jaco2::command_t::KIND_RESET_POSITION:
-            what = "reset position";
-            ok = arm_.reset_position(err, sizeof err);
-            break;
-        case jaco2::command_t::KIND_STOP:
-            what = "stop";
-            m_.quick_stop_all(0, "stop requested over LCM");
-            break;
-        case jaco2::command_t::KIND_ZERO_TORQUE: {
-            what = "zero torque";
-            host_event(jaco2::event_t::KIND_INFO, c.seq, "command %lld: zero torque started",
-                       static_cast<long long>(c.seq));
-            motion::TorqueZeroReport rep;
-            ok = arm_.zero_torque(rep);
-            std::snprintf(err, sizeof err, "%.390s", rep.text);
-            if (ok) host_event(jaco2::event_t::KIND_INFO, c.seq, "%s", rep.text);
-            break;
+        d->queue_[(d->head_ + d->queued_++) % kCommandQueue] = c;
+    }
+
+    /* Carries out the commands received (called from the main loop, never
+     * from inside the master's pump). */
+    void run_pending()
+    {
+        while (queued_ > 0) {
+            const jaco2::command_t c = queue_[head_];
+            head_ = (head_ + 1) % kCommandQueue;
+            queued_--;
+            run(c);
         }
-        case jaco2::command_t::KIND_FAULT_RESET:
-            what = "fault reset (bring-up again)";
-            ok = m_.bring_up(err, sizeof err);
-            if (ok) builder_.rated().read(m_);
-            break;
-        default: break;
+    }
+
+    /* Answers the move under way with KIND_DONE once it has arrived, or
+     * KIND_FAILED when the arm stopped it (called from the main loop). */
+    void watch_move()
+    {
+        if (move_.seq == 0) return;
+        if (m_.halted()) {
+            end_move(jaco2::event_t::KIND_FAILED, "failed: the arm stopped (%s)", m_.halt_reason());
+            return;
         }
-        if (ok)
-            host_event(jaco2::event_t::KIND_INFO, c.seq, "command %lld accepted: %s",
-                       static_cast<long long>(c.seq), what);
-        else if (c.kind != jaco2::command_t::KIND_MOVE_JOINTS &&
-                 c.kind != jaco2::command_t::KIND_MOVE_FINGERS &&
-                 c.kind != jaco2::command_t::KIND_RESET_POSITION)
-            /* (the Arm posts its own refusal of a move, tagged with seq_) */
-            host_event(jaco2::event_t::KIND_REFUSED, c.seq, "command %lld (%s) failed: %s",
-                       static_cast<long long>(c.seq), what, err);
-        seq_ = 0;
+        if (arm_.moving()) return;
+        const int64_t now = m_.clock().now_us();
+        if (move_.ended_us == 0) move_.ended_us = now;
+        std::string where, shortfall;
+        for (std::size_t i = 0; i < m_.node_count() && i < motion::kAxes; i++) {
+            if (!move_.moves[i]) continue;
+            const canopen::NodeState &n = m_.node_at(i);
+            const bool finger = i >= telemetry::kJoints;
+            const double scale = finger ? 1000.0 * builder_.model().finger.motor_deg_per_mm : 1000.0;
+            const double at = n.position_mdeg / scale, goal = move_.goal[i] / scale;
+            const double tol = finger ? kArrivedFinger_mm : kArrivedJoint_mdeg / scale;
+            char b[120];
+            std::snprintf(b, sizeof b, "%s%s at %.2f %s (target %.2f)", where.empty() ? "" : ", ",
+                          telemetry::node_name(n.id).c_str(), at, finger ? "mm" : "deg", goal);
+            where += b;
+            if (std::fabs(at - goal) > tol) shortfall += shortfall.empty() ? telemetry::node_name(n.id)
+                                                                           : ", " + telemetry::node_name(n.id);
+        }
+        if (!shortfall.empty() && now - move_.ended_us < kSettle_us) return;
+        if (where.empty()) where = "nothing to move, already at the targets";
+        if (shortfall.empty())
+            end_move(jaco2::event_t::KIND_DONE, "done: arrived, %s", where.c_str());
+        else
+            end_move(jaco2::event_t::KIND_DONE,
+                     "done: the move ended; %s short of the target %.1f s later (held by an object "
+                     "or a limit?): %s",
+                     shortfall.c_str(), static_cast<double>(kSettle_us) * 1e-6, where.c_str());
     }
 
 private:
+    struct Move {
+        int64_t seq = 0;
+        const char *what = "";
+        motion::Targets goal{};
+        std::array<bool, motion::kAxes> moves{};
+        int64_t ended_us = 0;
+    };
+
+    /* The answer that ends the move under way: "command N (what) " + text. */
+    void end_move(int8_t kind, const char *fmt, ...) __attribute__((format(printf, 3, 4)))
+    {
+        char b[400];
+        va_list ap;
+        va_start(ap, fmt);
+        std::vsnprintf(b, sizeof b, fmt, ap);
+        va_end(ap);
+        host_event(kind, move_.seq, "command %lld (%s) %s", static_cast<long long>(move_.seq),
+                   move_.what, b);
+        move_ = Move{};
+    }
+
+    void run(const jaco2::command_t &c)
+    {
+        using jaco2::command_t;
+        using jaco2::event_t;
+        const long long seq = static_cast<long long>(c.seq);
+        const std::string why = telemetry::check_command(c, arm_, builder_.model());
+        if (!why.empty()) {
+            host_event(event_t::KIND_REFUSED, c.seq, "refused: %s", why.c_str());
+            return;
+        }
+        seq_ = c.seq; /* tags what the master posts meanwhile (the Arm's refusals) */
+        char err[400] = {};
+        switch (c.kind) {
+        case command_t::KIND_MOVE_JOINTS:
+        case command_t::KIND_MOVE_FINGERS:
+        case command_t::KIND_RESET_POSITION: {
+            const char *what = c.kind == command_t::KIND_MOVE_JOINTS    ? "move joints"
+                               : c.kind == command_t::KIND_MOVE_FINGERS ? "move fingers"
+                                                                        : "reset position";
+            const motion::Targets start = arm_.commanded();
+            const bool ok = c.kind == command_t::KIND_RESET_POSITION
+                                ? arm_.reset_position(err, sizeof err)
+                                : arm_.move_to(telemetry::command_goal(c, arm_, builder_.model()), err,
+                                               sizeof err);
+            if (!ok) break; /* the Arm has posted the refusal, tagged with seq_ */
+            if (move_.seq != 0)
+                end_move(event_t::KIND_FAILED, "failed: replaced by command %lld before it arrived", seq);
+            const motion::Trajectory &t = arm_.trajectory();
+            move_.seq = c.seq;
+            move_.what = what;
+            for (std::size_t i = 0; i < t.axes && i < motion::kAxes; i++) {
+                move_.goal[i] = t.goal(i);
+                move_.moves[i] = std::fabs(move_.goal[i] - start[i]) >= 1.0;
+            }
+            host_event(event_t::KIND_ACCEPTED, c.seq, "command %lld accepted: %s (%.1f s)", seq, what,
+                       t.duration_s);
+            break;
+        }
+        case command_t::KIND_STOP:
+            host_event(event_t::KIND_ACCEPTED, c.seq, "command %lld accepted: stop", seq);
+            m_.quick_stop_all(0, "stop requested over LCM");
+            host_event(event_t::KIND_DONE, c.seq, "command %lld (stop) done: every drive quick-stopped",
+                       seq);
+            break;
+        case command_t::KIND_ZERO_TORQUE: {
+            host_event(event_t::KIND_ACCEPTED, c.seq, "command %lld accepted: zero torque", seq);
+            motion::TorqueZeroReport rep;
+            const bool ok = arm_.zero_torque(rep);
+            host_event(ok ? event_t::KIND_DONE : event_t::KIND_FAILED, c.seq,
+                       "command %lld (zero torque) %s: %.300s", seq, ok ? "done" : "failed", rep.text);
+            break;
+        }
+        case command_t::KIND_FAULT_RESET: {
+            if (move_.seq != 0)
+                end_move(event_t::KIND_FAILED, "failed: interrupted by command %lld (recover)", seq);
+            host_event(event_t::KIND_ACCEPTED, c.seq,
+                       "command %lld accepted: recover (clear faults, re-enable every drive)", seq);
+            // recover(): merged from branch master
+            const bool ok = m_.bring_up(err, sizeof err);
+            if (ok) builder_.rated().read(m_);
+            if (ok)
+                host_event(event_t::KIND_DONE, c.seq,
+                           "command %lld (recover) done: every drive operation enabled", seq);
+            else
+                host_event(event_t::KIND_FAILED, c.seq, "command %lld (recover) failed: %s", seq, err);
+            break;
+        }
+        default: break; /* check_command() refused it */
+        }
+        seq_ = 0;
+    }
+
     static void sink(const Event &e, void *user)
     {
         auto *d = static_cast<Daemon *>(user);
@@ -243,11 +357,14 @@ private:
     motion::Arm &arm_;
     lcm::LCM &lcm_;
     bool quiet_;
+    std::string bus_;
+    bool accept_;
     telemetry::StatusBuilder builder_;
     telemetry::EventMapper mapper_;
     jaco2::arm_status_t status_{};
-    jaco2::command_t pending_{};
-    bool have_pending_ = false;
+    std::array<jaco2::command_t, kCommandQueue> queue_{};
+    std::size_t head_ = 0, queued_ = 0;
+    Move move_;
     int64_t seq_ = 0;
     uint64_t published_ = 0, events_ = 0;
 };
@@ -257,8 +374,7 @@ private:
 int cmd_telemetry(int argc, char **argv)
 {
     const char *bus_spec = "socketcan:vcan0";
-    const char *url = std::getenv("LCM_DEFAULT_URL");
-    if (url == nullptr || *url == '\0') url = telemetry::kDefaultLcmUrl;
+    const char *url = telemetry::default_lcm_url();
     double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350, watch_ms = 500;
     bool accept = false, quiet = false;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
@@ -345,8 +461,7 @@ int cmd_telemetry(int argc, char **argv)
                      argv[optind]);
         return kExitUsage;
     }
-    if (std::strncmp(url, "udpm://", 7) != 0 && std::strncmp(url, "memq://", 7) != 0 &&
-        std::strncmp(url, "file://", 7) != 0 && std::strncmp(url, "tcpq://", 7) != 0) {
+    if (!telemetry::lcm_url_ok(url)) {
         std::fprintf(stderr, "jaco2 telemetry: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
                      url);
         return kExitUsage;
@@ -379,7 +494,7 @@ int cmd_telemetry(int argc, char **argv)
     cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
     Master m(bus, clock, cfg);
     motion::Arm arm(m);
-    Daemon d(m, arm, lcm, quiet);
+    Daemon d(m, arm, lcm, quiet, telemetry::canonical_bus(bus_spec), accept);
     d.builder().set_bitrate(bitrate);
     if (accept &&
         lcm_subscribe(lcm.getUnderlyingLCM(), telemetry::kChannelCommand, &Daemon::on_command, &d) ==
@@ -413,6 +528,8 @@ int cmd_telemetry(int argc, char **argv)
         if (accept) {
             (void)lcm.handleTimeout(0);
             d.run_pending();
+            d.watch_move();
+            if (!up && m.armed()) up = true; /* a recover brought it up: no more tries */
         }
     }
     if (m.cycling()) {

@@ -35,8 +35,8 @@ DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 DRIVE = {-1: "unknown", 0: "not ready", 1: "sw-on dis", 2: "ready", 3: "switched on",
          4: "enabled", 5: "quick stop", 6: "fault react", 7: "FAULT"}
 NMT = {-1: "lost", 0: "boot-up", 4: "stopped", 5: "oper", 127: "pre-op"}
-EVENT_KIND = {1: "EMCY", 2: "NODE_LOST", 3: "NODE_BACK", 4: "FAULT", 5: "FAULT_RESET",
-              6: "NODE_RESET", 7: "QUICK_STOP", 8: "REFUSED", 9: "INFO"}
+# KIND_EMCY = 1 -> "EMCY": from the generated type, so that a new kind shows by name
+EVENT_KIND = {getattr(event_t, n): n[len("KIND_"):] for n in dir(event_t) if n.startswith("KIND_")}
 LIMITS = [(1, "min"), (2, "max"), (4, "speed"), (8, "current"), (16, "thermal")]
 
 
@@ -123,6 +123,10 @@ def screen(s, events, rate_hz, url):
                           math.sqrt(sum(a * a for a in s.joint_accel_expected_m_s2[i]))) for i in range(6)))
     out.append("bus  load %.1f %%   frames rx %d tx %d   errors %d" % (
         s.bus_load_percent, s.bus_frames_rx, s.bus_frames_tx, s.bus_errors))
+    out.append("host  pid %d  bus %s  commands %s" % (
+        s.host_pid, s.host_bus or "?",
+        "on: jaco2 joint 2 150 ... go through it" if s.host_accepts_commands
+        else "off (jaco2 telemetry --accept-commands)"))
     out.append("")
     out.append("recent events:")
     for e in list(events)[-10:]:

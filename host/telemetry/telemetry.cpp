@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 namespace jaco2::telemetry {
 
@@ -152,10 +153,9 @@ double BusLoad::sample(int64_t now_us, uint64_t total_bits)
 
 /* ---- state constants ------------------------------------------------------------- */
 
-int8_t lcm_drive_state(const NodeState &n)
+int8_t lcm_drive_state(DriveState d)
 {
-    if (!n.have_state || n.lost) return arm_status_t::DRIVE_STATE_UNKNOWN;
-    switch (n.drive) {
+    switch (d) {
     case DriveState::not_ready: return arm_status_t::DRIVE_STATE_NOT_READY;
     case DriveState::switch_on_disabled: return arm_status_t::DRIVE_STATE_SWITCH_ON_DISABLED;
     case DriveState::ready_to_switch_on: return arm_status_t::DRIVE_STATE_READY_TO_SWITCH_ON;
@@ -168,10 +168,15 @@ int8_t lcm_drive_state(const NodeState &n)
     return arm_status_t::DRIVE_STATE_UNKNOWN;
 }
 
-int8_t lcm_nmt_state(const NodeState &n)
+int8_t lcm_drive_state(const NodeState &n)
 {
-    if (n.lost) return arm_status_t::NMT_LOST;
-    switch (n.nmt) {
+    if (!n.have_state || n.lost) return arm_status_t::DRIVE_STATE_UNKNOWN;
+    return lcm_drive_state(n.drive);
+}
+
+int8_t lcm_nmt_state(NmtState s)
+{
+    switch (s) {
     case NmtState::bootup: return arm_status_t::NMT_BOOTUP;
     case NmtState::stopped: return arm_status_t::NMT_STOPPED;
     case NmtState::operational: return arm_status_t::NMT_OPERATIONAL;
@@ -179,6 +184,47 @@ int8_t lcm_nmt_state(const NodeState &n)
     case NmtState::unknown: break;
     }
     return arm_status_t::NMT_LOST; /* never heard */
+}
+
+int8_t lcm_nmt_state(const NodeState &n)
+{
+    return n.lost ? arm_status_t::NMT_LOST : lcm_nmt_state(n.nmt);
+}
+
+const char *drive_state_name(int8_t v)
+{
+    static const DriveState kAll[] = {DriveState::not_ready, DriveState::switch_on_disabled,
+                                      DriveState::ready_to_switch_on, DriveState::switched_on,
+                                      DriveState::operation_enabled, DriveState::quick_stop_active,
+                                      DriveState::fault_reaction_active, DriveState::fault};
+    for (DriveState d : kAll)
+        if (lcm_drive_state(d) == v) return canopen::drive_state_text(d);
+    return "unknown";
+}
+
+const char *nmt_state_name(int8_t v)
+{
+    static const NmtState kAll[] = {NmtState::bootup, NmtState::stopped, NmtState::operational,
+                                    NmtState::preop};
+    for (NmtState s : kAll)
+        if (lcm_nmt_state(s) == v) return canopen::nmt_state_text(s);
+    return "lost";
+}
+
+/* ---- LCM URL --------------------------------------------------------------------- */
+
+const char *default_lcm_url()
+{
+    const char *url = std::getenv("LCM_DEFAULT_URL");
+    return url != nullptr && *url != '\0' ? url : kDefaultLcmUrl;
+}
+
+bool lcm_url_ok(const char *url)
+{
+    static const char *const kProviders[] = {"udpm://", "tcpq://", "memq://", "file://"};
+    for (const char *p : kProviders)
+        if (std::strncmp(url, p, std::strlen(p)) == 0) return true;
+    return false;
 }
 
 /* ---- status ---------------------------------------------------------------------- */

@@ -39,6 +39,12 @@ constexpr const char *kChannelCommand = "JACO2_COMMAND";
 /* Stays on the machine (ttl=0) unless the operator gives another URL. */
 constexpr const char *kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
 
+/* $LCM_DEFAULT_URL when set, else kDefaultLcmUrl (the daemon, the command
+ * line and the monitor agree on it). */
+const char *default_lcm_url();
+/* A provider LCM has: udpm://, tcpq://, memq:// or file://. */
+bool lcm_url_ok(const char *url);
+
 constexpr std::size_t kJoints = 6;
 constexpr std::size_t kFingers = 3;
 constexpr std::size_t kNodes = 9;
@@ -123,6 +129,12 @@ private:
 /* CiA 402 drive state / NMT state as the LCM constants. */
 int8_t lcm_drive_state(const canopen::NodeState &n);
 int8_t lcm_nmt_state(const canopen::NodeState &n);
+int8_t lcm_drive_state(canopen::DriveState d);
+int8_t lcm_nmt_state(canopen::NmtState s);
+/* The master's words for an LCM drive / NMT constant ("operation enabled",
+ * "operational"); "unknown" / "lost" for DRIVE_STATE_UNKNOWN / NMT_LOST. */
+const char *drive_state_name(int8_t lcm_drive);
+const char *nmt_state_name(int8_t lcm_nmt);
 
 /* Turns master events into event_t, and watches the drive states for the
  * ones the master does not post (a drive leaving FAULT). */

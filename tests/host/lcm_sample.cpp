@@ -40,6 +40,8 @@ template <typename T> std::string cxx_hex(const T &m)
     return hex(buf);
 }
 
+const char kBus[] = "sim:/tmp/jaco2.bus";
+
 /* The same values in the C struct and the C++ class. */
 template <typename S> void fill_status(S &s)
 {
@@ -91,6 +93,9 @@ template <typename S> void fill_status(S &s)
     s.bus_frames_rx = 123456789012;
     s.bus_frames_tx = 98765;
     s.bus_errors = 3;
+    s.host_pid = 4242;
+    s.host_bus = const_cast<char *>(kBus); /* a char * in C, a std::string in C++ */
+    s.host_accepts_commands = 1;
 }
 
 /* ASCII: LCM's Java code (lcm-spy) reads a string byte by byte. */

@@ -123,7 +123,8 @@ def test_constants():
     assert (s.NMT_LOST, s.NMT_OPERATIONAL, s.NMT_PRE_OPERATIONAL) == (-1, 5, 127)
     e = jaco2.event_t
     kinds = [e.KIND_EMCY, e.KIND_NODE_LOST, e.KIND_NODE_BACK, e.KIND_FAULT, e.KIND_FAULT_RESET,
-             e.KIND_NODE_RESET, e.KIND_QUICK_STOP, e.KIND_REFUSED, e.KIND_INFO]
+             e.KIND_NODE_RESET, e.KIND_QUICK_STOP, e.KIND_REFUSED, e.KIND_INFO, e.KIND_ACCEPTED,
+             e.KIND_DONE, e.KIND_FAILED]
     assert len(set(kinds)) == len(kinds)
     c = jaco2.command_t
     ckinds = [c.KIND_MOVE_JOINTS, c.KIND_MOVE_FINGERS, c.KIND_RESET_POSITION, c.KIND_ZERO_TORQUE,
@@ -170,6 +171,7 @@ def test_c_and_cxx_encode_what_python_decodes():
     assert s.node_nmt_state == [5] * 8 + [-1] and s.node_heartbeat_age_ms[8] == 80
     assert s.ee_position_m == [0.41, 0.2595142, 0.0840275] and s.ee_quaternion_xyzw == [0, 0, 0, 1.0]
     assert s.bus_load_percent == 37.5 and s.bus_frames_rx == 123456789012 and s.bus_errors == 3
+    assert (s.host_pid, s.host_bus, s.host_accepts_commands) == (4242, "sim:/tmp/jaco2.bus", True)
 
     e = decode(jaco2.event_t, rows["event_t"][0])
     assert (e.kind, e.node_id, e.emcy_error_code, e.error_register) == (e.KIND_FAULT, 3, 0x4310, 9)

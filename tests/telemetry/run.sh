@@ -7,6 +7,9 @@
 #     `unshare -n` on this machine;
 #   - else a real vcan0 through tests/vcan/run.sh (this kernel's if it has one,
 #     else Debian's under qemu; TELEM_SLOW=1 there: everything is emulated).
+# Suite "telemetry_cli_daemon" (--cli): tests/telemetry/test_cli_daemon.py, the
+# `jaco2` command line beside the daemon, with jaco2-sim on the simulated bus
+# in `unshare -n` as --sim does.
 set -u
 cd "$(dirname "$0")/../.."
 ROOT=$(pwd -P)
@@ -19,16 +22,22 @@ if [ "${1:-}" = "--inner-vcan" ]; then
 	exec env TELEM_BUS=socketcan:vcan0 TELEM_SLOW=$slow "${PYTEST[@]}"
 fi
 
+if [ "${1:-}" = "--cli" ]; then
+	PYTEST=(build/venv/bin/python -m pytest -q -p no:cacheprovider tests/telemetry/test_cli_daemon.py)
+	set -- --sim
+	label="the jaco2 command line beside jaco2 telemetry --accept-commands, jaco2-sim (physics) on the simulated bus"
+fi
 if [ "${1:-}" = "--sim" ]; then
 	sim=build/opt/bin/jaco2-sim
 	[ -x "$sim" ] || sim=build/bin/jaco2-sim
 	exec unshare -n bash -c '
 	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "telemetry_e2e: could not set up lo in a network namespace"; exit 1; }
 	  d=$(mktemp -d /tmp/telem_e2e.XXXXXX)
-	  echo "@@ telemetry_e2e: jaco2-sim (physics) on the simulated bus, jaco2 telemetry, Python LCM subscriber"
-	  TELEM_BUS=sim:$d/bus TELEM_SIM=$0 "$@"; rc=$?
+	  echo "@@ $0"
+	  TELEM_BUS=sim:$d/bus TELEM_SIM=$1 "${@:2}"; rc=$?
 	  rm -rf "$d"; exit $rc
-	' "$ROOT/$sim" "${PYTEST[@]}"
+	' "${label:-telemetry_e2e: jaco2-sim (physics) on the simulated bus, jaco2 telemetry, Python LCM subscriber}" \
+	  "$ROOT/$sim" "${PYTEST[@]}"
 fi
 
 if build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then

@@ -10,7 +10,6 @@ everything emulated) gives the timeouts more room.
 
 The tests run in file order on one arm; the last one kills a node.
 """
-import collections
 import json
 import math
 import os
@@ -19,7 +18,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 import pytest
@@ -27,9 +25,10 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = ROOT / "build" / "bin"
 sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-import lcm  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+from telem_support import URL, Recorder, all_enabled, command  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
 # TELEM_SIM=PATH: the arm is jaco2-sim at PATH (nine node processes with the
@@ -37,72 +36,11 @@ BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
 # jaco2-node processes (minimal plant).
 SIM = os.environ.get("TELEM_SIM")
 SLOW = os.environ.get("TELEM_SLOW") == "1"
-URL = "udpm://239.255.76.67:7667?ttl=0"
 T = 3.0 if SLOW else 1.0  # time scale of every wait
 
 SEED_SPEED_CAP_DEG_S = [36.0, 36.0, 36.0, 48.0, 48.0, 48.0]
 SEED_FINGER_CAP_MM_S = 30.0
 SEED_RATED_A = [1.5, 1.5, 1.5, 1.6, 1.6, 1.6, 1.4, 1.4, 1.4]
-
-
-class Recorder:
-    """Every message of the three channels, decoded, with its arrival time."""
-
-    def __init__(self):
-        self.lc = lcm.LCM(URL)
-        self.status = collections.deque(maxlen=5000)
-        self.events = []
-        self.commands = []
-        self.lock = threading.Lock()
-        self.stop = False
-        self.lc.subscribe("JACO2_STATUS", self._on_status)
-        self.lc.subscribe("JACO2_EVENT", self._on_event)
-        self.lc.subscribe("JACO2_COMMAND", self._on_command)
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _on_status(self, _ch, data):
-        s = arm_status_t.decode(data)
-        with self.lock:
-            self.status.append((time.monotonic(), s))
-
-    def _on_event(self, _ch, data):
-        e = event_t.decode(data)
-        with self.lock:
-            self.events.append((time.monotonic(), e))
-
-    def _on_command(self, _ch, data):
-        c = command_t.decode(data)
-        with self.lock:
-            self.commands.append(c)
-
-    def _run(self):
-        while not self.stop:
-            self.lc.handle_timeout(50)
-
-    def latest(self):
-        with self.lock:
-            return self.status[-1][1] if self.status else None
-
-    def statuses_since(self, t0):
-        with self.lock:
-            return [s for (t, s) in self.status if t >= t0]
-
-    def events_since(self, t0):
-        with self.lock:
-            return [e for (t, e) in self.events if t >= t0]
-
-    def wait_for(self, pred, timeout):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            r = pred()
-            if r:
-                return r
-            time.sleep(0.02)
-        return pred()
-
-    def publish(self, c):
-        self.lc.publish("JACO2_COMMAND", c.encode())
 
 
 class SimNode:
@@ -192,11 +130,6 @@ class System:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
-
-
-def all_enabled(s):
-    return s is not None and all(d == arm_status_t.DRIVE_STATE_OPERATION_ENABLED
-                                 for d in list(s.joint_drive_state) + list(s.finger_drive_state))
 
 
 @pytest.fixture(scope="module")
@@ -299,25 +232,6 @@ def test_pose_matches_jaco2_fk_of_the_published_joints(arm):
     assert checked >= 1
 
 
-def command(seq, kind, joints=None, fingers=None, speed=1.0):
-    c = command_t()
-    c.utime = int(time.time() * 1e6)
-    c.seq = seq
-    c.kind = kind
-    c.joint_target_deg = [0.0] * 6
-    c.joint_mask = [False] * 6
-    c.finger_target_mm = [0.0] * 3
-    c.finger_mask = [False] * 3
-    for j, v in (joints or {}).items():
-        c.joint_target_deg[j - 1] = float(v)
-        c.joint_mask[j - 1] = True
-    for f, v in (fingers or {}).items():
-        c.finger_target_mm[f - 1] = float(v)
-        c.finger_mask[f - 1] = True
-    c.speed_fraction = speed
-    return c
-
-
 def test_move_command_over_lcm_within_caps(arm):
     rec = arm.rec
     start = rec.latest()
@@ -327,7 +241,7 @@ def test_move_command_over_lcm_within_caps(arm):
     t0 = time.monotonic()
     rec.publish(command(101, command_t.KIND_MOVE_JOINTS, joints=goal, fingers=None))
     acc = rec.wait_for(lambda: [e for e in rec.events_since(t0)
-                                if e.command_seq == 101 and e.kind == event_t.KIND_INFO], 5 * T)
+                                if e.command_seq == 101 and e.kind == event_t.KIND_ACCEPTED], 5 * T)
     assert acc, "no acceptance of command 101: %s" % [e.text for e in rec.events_since(t0)]
     assert any(c.seq == 101 for c in rec.commands), "JACO2_COMMAND not decoded"
 

@@ -1,0 +1,105 @@
+"""What the telemetry suites share: an LCM recorder of the three channels
+(the generated Python types), the command builder and a predicate on the
+status. Imported by test_telemetry_e2e.py and test_cli_daemon.py."""
+import collections
+import pathlib
+import sys
+import threading
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = ROOT / "build" / "bin"
+sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
+
+import lcm  # noqa: E402
+from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+
+# The suites run in a network namespace of their own: LCM on lo, ttl=0.
+URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+class Recorder:
+    """Every message of the three channels, decoded, with its arrival time."""
+
+    def __init__(self):
+        self.lc = lcm.LCM(URL)
+        self.status = collections.deque(maxlen=5000)
+        self.events = []
+        self.commands = []
+        self.lock = threading.Lock()
+        self.stop = False
+        self.lc.subscribe("JACO2_STATUS", self._on_status)
+        self.lc.subscribe("JACO2_EVENT", self._on_event)
+        self.lc.subscribe("JACO2_COMMAND", self._on_command)
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_status(self, _ch, data):
+        s = arm_status_t.decode(data)
+        with self.lock:
+            self.status.append((time.monotonic(), s))
+
+    def _on_event(self, _ch, data):
+        e = event_t.decode(data)
+        with self.lock:
+            self.events.append((time.monotonic(), e))
+
+    def _on_command(self, _ch, data):
+        try:
+            c = command_t.decode(data)
+        except ValueError:  # a suite's deliberately malformed message
+            return
+        with self.lock:
+            self.commands.append(c)
+
+    def _run(self):
+        while not self.stop:
+            self.lc.handle_timeout(50)
+
+    def latest(self):
+        with self.lock:
+            return self.status[-1][1] if self.status else None
+
+    def statuses_since(self, t0):
+        with self.lock:
+            return [s for (t, s) in self.status if t >= t0]
+
+    def events_since(self, t0):
+        with self.lock:
+            return [e for (t, e) in self.events if t >= t0]
+
+    def wait_for(self, pred, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            r = pred()
+            if r:
+                return r
+            time.sleep(0.02)
+        return pred()
+
+    def publish(self, c):
+        self.lc.publish("JACO2_COMMAND", c.encode())
+
+
+def all_enabled(s):
+    return s is not None and all(d == arm_status_t.DRIVE_STATE_OPERATION_ENABLED
+                                 for d in list(s.joint_drive_state) + list(s.finger_drive_state))
+
+
+def command(seq, kind, joints=None, fingers=None, speed=1.0):
+    c = command_t()
+    c.utime = int(time.time() * 1e6)
+    c.seq = seq
+    c.kind = kind
+    c.joint_target_deg = [0.0] * 6
+    c.joint_mask = [False] * 6
+    c.finger_target_mm = [0.0] * 3
+    c.finger_mask = [False] * 3
+    for j, v in (joints or {}).items():
+        c.joint_target_deg[j - 1] = float(v)
+        c.joint_mask[j - 1] = True
+    for f, v in (fingers or {}).items():
+        c.finger_target_mm[f - 1] = float(v)
+        c.finger_mask[f - 1] = True
+    c.speed_fraction = speed
+    return c

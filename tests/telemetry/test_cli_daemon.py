@@ -1,0 +1,248 @@
+"""The `jaco2` command line beside a running daemon (docs/telemetry.md,
+"Commands while a daemon runs"): jaco2-sim (nine node processes with the
+arm's physics) on the simulated bus with a candump log, the daemon
+`jaco2 telemetry --accept-commands`, an LCM recorder, and `jaco2 joint ...`,
+`jaco2 recover`, `jaco2 status` run beside them as an operator would.
+
+Asserted: the command goes through the daemon (its answers carry the
+command's seq), the bus sees no second master (no NMT frame after the
+daemon's bring-up, one bring-up), the joint arrives, a target out of range is
+refused naming the range, a malformed message is refused, `jaco2 recover`
+re-enables a stopped arm, a daemon without --accept-commands is named and
+refused without the bus being touched, and the line `make run` prints for
+commanding the arm works as printed.
+
+Run by tests/telemetry/run.sh --cli in a network namespace of its own (lo,
+the multicast route, LCM ttl=0). Every wait is on a condition, with room for
+a loaded machine. The tests run in file order on one arm.
+"""
+import json
+import os
+import pathlib
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from telem_support import BIN, ROOT, URL, Recorder, all_enabled, command  # noqa: E402
+from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+
+BUS = os.environ.get("TELEM_BUS", "")
+SIM = os.environ.get("TELEM_SIM", "")
+ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")
+JACO2 = str(BIN / "jaco2")
+NMT = re.compile(r" 000#")
+
+
+def jaco2(*args, timeout=180):
+    """Runs `jaco2 ARGS` as an operator does (the default LCM URL is the
+    suite's); returns (exit status, stdout, stderr)."""
+    p = subprocess.run([JACO2, *args], capture_output=True, text=True, timeout=timeout, env=ENV)
+    return p.returncode, p.stdout, p.stderr
+
+
+def answers(stdout):
+    return [json.loads(line) for line in stdout.splitlines() if line.startswith("{")]
+
+
+class Arm:
+    def __init__(self, rec, tmp):
+        self.rec = rec
+        self.tmp = tmp
+        self.buslog = os.path.join(tmp, "bus.log")
+        self.sim = subprocess.Popen([SIM, "--bus", BUS, "--log", self.buslog],
+                                    stdout=open(os.path.join(tmp, "sim.log"), "w"),
+                                    stderr=subprocess.STDOUT, env=ENV)
+        self.daemon = None
+        self.start_daemon(accept=True)
+
+    def start_daemon(self, accept):
+        # timeouts with room for a loaded machine: a false "node lost" is not this suite's subject
+        args = [JACO2, "telemetry", "--bus", BUS, "--lcm-url", URL,
+                "--heartbeat-timeout", "2000", "--host-watch", "3000"]
+        if accept:
+            args.append("--accept-commands")
+        self.daemon_log = os.path.join(self.tmp, "telemetry-%s.log" % ("accept" if accept else "off"))
+        t0 = time.monotonic()
+        self.daemon = subprocess.Popen(args, stdout=open(self.daemon_log, "w"),
+                                       stderr=subprocess.STDOUT, env=ENV)
+        pid = self.daemon.pid
+        up = self.rec.wait_for(lambda: (lambda s: all_enabled(s) and s.host_pid == pid)(self.rec.latest()), 90)
+        if not up:
+            pytest.fail("the daemon did not bring the arm up:\n" + self.log())
+        # the rated values are read just after the bring-up: then it is quiet
+        self.rec.wait_for(lambda: any("rated current" in e.text for e in self.rec.events_since(t0)), 20)
+
+    def stop_daemon(self):
+        if self.daemon and self.daemon.poll() is None:
+            self.daemon.send_signal(signal.SIGTERM)
+            self.daemon.wait(30)
+
+    def log(self):
+        try:
+            return pathlib.Path(self.daemon_log).read_text()[-3000:]
+        except OSError:
+            return ""
+
+    def nmt_frames(self):
+        with open(self.buslog) as f:
+            return sum(1 for line in f if NMT.search(line))
+
+    def bring_ups(self):
+        return sum(1 for e in self.rec.events_since(0)
+                   if e.kind == event_t.KIND_INFO and "bring-up done" in e.text)
+
+    def close(self):
+        self.stop_daemon()
+        if self.sim.poll() is None:
+            self.sim.send_signal(signal.SIGTERM)  # it stops its nodes and its bus
+            try:
+                self.sim.wait(20)
+            except subprocess.TimeoutExpired:
+                self.sim.kill()
+                self.sim.wait()
+
+
+@pytest.fixture(scope="module")
+def arm():
+    assert BUS.startswith("sim:") and SIM, "run through tests/telemetry/run.sh --cli"
+    rec = Recorder()
+    tmp = tempfile.mkdtemp(prefix="cli_daemon.")
+    a = Arm(rec, tmp)
+    yield a
+    a.close()
+    rec.stop = True
+
+
+def joint_deg(rec, j):
+    return rec.latest().joint_position_deg[j - 1]
+
+
+def test_joint_goes_through_the_daemon_never_a_second_master(arm):
+    rec = arm.rec
+    assert arm.bring_ups() == 1
+    nmt0 = arm.nmt_frames()
+    assert nmt0 > 0, "the bus log shows no bring-up"
+    t0 = time.monotonic()
+    rc, out, err = jaco2("joint", "2", "150")
+    assert rc == 0, (rc, out, err)
+    assert "sent to the daemon `jaco2 telemetry` (pid %d" % arm.daemon.pid in err, err
+    got = answers(out)
+    assert [a["event"] for a in got][:1] == ["accepted"] and got[-1]["event"] == "done", out
+    seq = got[0]["command_seq"]
+    assert seq > 0 and all(a["command_seq"] == seq for a in got if a["event"] in ("accepted", "done"))
+    # the daemon's own events carry the seq: accepted, then done
+    kinds = [e.kind for e in rec.events_since(t0) if e.command_seq == seq]
+    assert kinds == [event_t.KIND_ACCEPTED, event_t.KIND_DONE], kinds
+    assert rec.wait_for(lambda: abs(joint_deg(rec, 2) - 150.0) <= 0.5, 20), joint_deg(rec, 2)
+    # the same bus named explicitly: still through the daemon
+    rc, out, err = jaco2("joint", "2", "160", "--bus", BUS)
+    assert rc == 0 and "sent to the daemon" in err, (rc, out, err)
+    assert rec.wait_for(lambda: abs(joint_deg(rec, 2) - 160.0) <= 0.5, 20), joint_deg(rec, 2)
+    # nobody else reset the nodes: no NMT frame since the bring-up, one bring-up
+    assert arm.nmt_frames() == nmt0
+    assert arm.bring_ups() == 1
+    assert arm.daemon.poll() is None
+    assert all_enabled(rec.latest())
+
+
+def test_out_of_range_and_malformed_commands_are_refused_by_name(arm):
+    rec = arm.rec
+    before = joint_deg(rec, 2)
+    t0 = time.monotonic()
+    rc, out, err = jaco2("joint", "2", "320")
+    assert rc == 2, (rc, out, err)
+    assert "refused" in err and "joint 2 target 320 deg is outside [50, 310] deg" in err, err
+    got = answers(out)
+    assert [a["event"] for a in got] == ["refused"], out
+    seq = got[0]["command_seq"]
+    ev = [e for e in rec.events_since(t0) if e.command_seq == seq]
+    assert [e.kind for e in ev] == [event_t.KIND_REFUSED] and "[50, 310]" in ev[0].text
+    # a message that is no command_t: refused with a reason, the daemon carries on
+    t1 = time.monotonic()
+    rec.lc.publish("JACO2_COMMAND", b"\x01\x02not a command")
+    bad = rec.wait_for(lambda: [e for e in rec.events_since(t1) if e.kind == event_t.KIND_REFUSED], 10)
+    assert bad and "is not a jaco2.command_t" in bad[0].text, [e.text for e in rec.events_since(t1)]
+    assert abs(joint_deg(rec, 2) - before) < 0.5
+    assert arm.daemon.poll() is None and all_enabled(rec.latest())
+
+
+def test_recover_through_the_daemon(arm):
+    rec = arm.rec
+    t0 = time.monotonic()
+    rec.publish(command(301, command_t.KIND_STOP))
+    done = rec.wait_for(lambda: [e for e in rec.events_since(t0)
+                                 if e.command_seq == 301 and e.kind == event_t.KIND_DONE], 10)
+    assert done, [e.text for e in rec.events_since(t0)]
+    assert rec.wait_for(lambda: not all_enabled(rec.latest()), 10)
+    # a stopped arm refuses a move, and says why
+    rc, out, err = jaco2("joint", "2", "150")
+    assert rc == 2 and "not running" in err, (rc, out, err)
+    rc, out, err = jaco2("recover")
+    assert rc == 0, (rc, out, err)
+    got = answers(out)
+    mine = [a["event"] for a in got if a["command_seq"] == got[0]["command_seq"]]
+    assert mine == ["accepted", "done"], out
+    assert rec.wait_for(lambda: all_enabled(rec.latest()), 20)
+    # and the arm takes the next command
+    rc, out, err = jaco2("joint", "2", "150")
+    assert rc == 0, (rc, out, err)
+    assert rec.wait_for(lambda: abs(joint_deg(rec, 2) - 150.0) <= 0.5, 20), joint_deg(rec, 2)
+    assert arm.daemon.poll() is None
+
+
+def test_a_daemon_without_accept_commands_is_named_and_the_bus_untouched(arm):
+    rec = arm.rec
+    arm.stop_daemon()
+    arm.start_daemon(accept=False)
+    pid = arm.daemon.pid
+    assert rec.latest().host_accepts_commands is False
+    nmt0 = arm.nmt_frames()
+    rc, out, err = jaco2("joint", "2", "150")
+    assert rc == 2, (rc, out, err)
+    assert "pid %d" % pid in err and "--accept-commands" in err and "not touched" in err, err
+    assert out == ""
+    # read-only: the status comes through it all the same
+    rc, out, err = jaco2("status")
+    assert rc == 0, (rc, out, err)
+    st = json.loads(out)
+    assert st["daemon"]["pid"] == pid and st["daemon"]["accepts_commands"] is False
+    assert st["drives_enabled"] == 9 and len(st["status"]) == 9
+    assert arm.nmt_frames() == nmt0
+    assert arm.daemon.poll() is None
+
+
+def test_make_run_prints_a_command_that_works(arm):
+    arm.close()  # one daemon on this LCM at a time
+    log = os.path.join(arm.tmp, "run.log")
+    run = subprocess.Popen([sys.executable, "-c", "import os, signal, sys\n"
+                            "signal.signal(signal.SIGINT, signal.SIG_DFL)\nos.setsid()\n"
+                            "os.execv(sys.argv[1], sys.argv[1:])",
+                            str(ROOT / "host" / "scripts" / "run.sh"), "--plain"],
+                           stdout=open(log, "w"), stderr=subprocess.STDOUT, env=ENV,
+                           stdin=subprocess.DEVNULL)
+    try:
+        end = time.monotonic() + 120
+        text = ""
+        while time.monotonic() < end and run.poll() is None:
+            text = pathlib.Path(log).read_text()
+            if re.search(r"^status sync=.* enabled=9/9 ", text, re.M):
+                break
+            time.sleep(0.2)
+        m = re.search(r"^  commands +from another terminal of this machine: (.+)$", text, re.M)
+        assert m, "no command line printed:\n" + text[-2000:]
+        assert re.search(r"^status sync=.* enabled=9/9 ", text, re.M), text[-2000:]
+        argv = shlex.split(m.group(1))
+        p = subprocess.run(argv, capture_output=True, text=True, timeout=180, env=ENV)
+        assert p.returncode == 0 and "sent to the daemon" in p.stderr, (argv, p.returncode, p.stdout, p.stderr)
+        assert answers(p.stdout)[-1]["event"] == "done", p.stdout
+    finally:
+        run.send_signal(signal.SIGINT)
+        run.wait(30)
+    assert "nothing left running" in pathlib.Path(log).read_text()
