@@ -19,7 +19,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <string>
 #include <vector>
 
@@ -170,20 +169,6 @@ int as_master(const char *prog, const char *command, const Args &a)
     return canopen::master_cli(static_cast<int>(av.size() - 1), av.data());
 }
 
-int64_t monotonic_ms()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1000000;
-}
-
-int64_t wall_us()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 void print_line(const std::string &json)
 {
     std::printf("%s\n", json.c_str());
@@ -202,7 +187,7 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
                     const Args &a)
 {
     const std::string who = daemon_name(link.status());
-    c.seq = wall_us();
+    c.seq = telemetry::wall_us();
     c.utime = c.seq;
     if (!link.send(c)) {
         std::fprintf(stderr, "%s: could not send the command on LCM %s\n", prog, a.url.c_str());
@@ -210,7 +195,7 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
     }
     std::fprintf(stderr, "%s: command %lld sent to %s\n", prog, static_cast<long long>(c.seq),
                  who.c_str());
-    const int64_t t0 = monotonic_ms();
+    const int64_t t0 = telemetry::monotonic_ms();
     const auto timeout_ms = static_cast<int64_t>(a.timeout_s * 1000.0);
     bool accepted = false;
     for (;;) {
@@ -239,7 +224,7 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
             default: break;
             }
         }
-        const int64_t waited = monotonic_ms() - t0;
+        const int64_t waited = telemetry::monotonic_ms() - t0;
         if (link.silent_ms() > telemetry::kSilenceTimeoutMs) {
             std::fprintf(stderr, "%s: %s has been silent for %d s (no status, no event): it may have "
                                  "stopped; what command %lld did is unknown\n",
@@ -269,8 +254,10 @@ int run(const char *command, int argc, char **argv)
     Args a;
     if (!parse(prog.c_str(), argc, argv, a)) return kExitUsage;
     if (a.help) {
+        const Command *row = find_command(command);
         std::fprintf(stderr,
-                     "Usage: %s [ARGS] [options]\n"
+                     "Usage: %s %s [options]\n"
+                     "  %s\n"
                      "\n"
                      "With a daemon running (`jaco2 telemetry`, which make run starts), the command goes\n"
                      "through it and this never opens the bus: it listens %d ms for the daemon's\n"
@@ -295,7 +282,8 @@ int run(const char *command, int argc, char **argv)
                      "  jaco2 status\n"
                      "\n"
                      "When no daemon is heard, this command is the CANopen master itself%s:\n\n",
-                     prog.c_str(), telemetry::kLookForDaemonMs, telemetry::kDefaultLcmUrl,
+                     prog.c_str(), row != nullptr ? row->synopsis : "", row != nullptr ? row->summary : "",
+                     telemetry::kLookForDaemonMs, telemetry::kDefaultLcmUrl,
                      kDefaultTimeoutS,
                      std::strcmp(command, "recover") == 0
                          ? " (`recover` is then the bring-up, which clears faults and re-enables every "

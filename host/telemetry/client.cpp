@@ -26,13 +26,6 @@ bool number(const std::string &s, double &v)
     return errno == 0 && *end == '\0' && std::isfinite(v);
 }
 
-int64_t monotonic_ms()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1000000;
-}
-
 void json_text(std::string &out, const std::string &s)
 {
     out += '"';
@@ -60,6 +53,20 @@ std::string num(double v, const char *fmt = "%.3f")
 }
 
 }  // namespace
+
+int64_t wall_us()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+int64_t monotonic_ms()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1000000;
+}
 
 /* ---- requests -------------------------------------------------------------------- */
 

@@ -69,6 +69,11 @@ std::string event_json(const jaco2::event_t &e);
  * current, temperature and fault code, as one JSON object. */
 std::string status_json(const jaco2::arm_status_t &s);
 
+/* Wall-clock microseconds since the Unix epoch (LCM's utime), and a
+ * monotonic clock in milliseconds (timeouts). */
+int64_t wall_us();
+int64_t monotonic_ms();
+
 /* How many of the nine drives a status shows operation enabled. */
 int drives_enabled(const jaco2::arm_status_t &s);
 

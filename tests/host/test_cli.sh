@@ -82,6 +82,20 @@ check_usage "not a number" 1 "joint 4 angle 'abc' is not a finite number" fk --d
 check_usage "nan refused" 1 "joint 1 angle 'nan' is not a finite number" fk --deg nan 180 180 180 180 180
 check_usage "no angles" 1 'missing joint angles' fk
 check_usage "unknown option" 1 "unknown option '--fast'" fk --fast --deg 1 2 3 4 5 6
+# The arm's commands: their options are checked before LCM or a bus is touched.
+check_usage "--help names recover" 0 'recover +\[--bus SPEC\]' --help
+check_usage "--help shows a command through the daemon" 0 '^  jaco2 joint 2 150$' --help
+check_usage "joint --help: through a daemon, then the master's options" 0 \
+  'through it and this never opens the bus' joint --help
+check_usage "joint --help has the master's usage too" 0 '--watch-host MS' joint --help
+check_usage "recover --help says what it is without a daemon" 0 'recover. is then the bring-up' recover --help
+check_usage "--timeout not a number" 1 "--timeout 'soon': expected seconds > 0" joint 2 150 --timeout soon
+check_usage "--timeout zero" 1 "--timeout '0': expected seconds > 0" joint 2 150 --timeout=0
+check_usage "--lcm-url of another scheme" 1 "LCM URL 'http://x': expected udpm://" joint 2 150 --lcm-url http://x
+check_usage "--lcm-url without a value" 1 '--lcm-url needs a value' joint 2 150 --lcm-url
+check_usage "--bus without a value" 1 '--bus needs a value' move 180 180 180 180 180 180 --bus
+check_usage "unknown option of an arm command" 1 "jaco2 joint: unknown option '--fast'" joint 2 150 --fast
+check_usage "recover takes no arguments" 1 'jaco2 recover: recover takes no arguments' recover now
 check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its software limits \[50, 310\] deg' \
   fk --deg 180 20 180 180 180 180
 check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its software limits \[19, 341\] deg' \

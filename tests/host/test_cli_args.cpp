@@ -45,7 +45,7 @@ START_TEST(table_lists_and_finds)
     ck_assert_ptr_null(cli::find_command("fly"));
     ck_assert_ptr_null(cli::find_command(""));
     ASSERT_STR(cli::command_names(), "fk, gravity, accel, up, status, move, joint, reset, fingers, "
-                                     "zero-torque, telemetry, monitor");
+                                     "zero-torque, recover, telemetry, monitor");
     ck_assert_ptr_nonnull(cli::find_command("telemetry"));
     ck_assert_ptr_nonnull(cli::find_command("monitor"));
     for (std::size_t i = 0; i < cli::kNumCommands; ++i) {

@@ -41,8 +41,11 @@ START_TEST(status_cxx_to_c)
     ck_assert_double_eq_tol(c.bus_load_percent, 12.5, 1e-15);
     jaco2_arm_status_t_decode_cleanup(&c);
 
-    /* Truncated, and another type's bytes: refused. */
+    /* Truncated, and another type's bytes: refused. (LCM's C decoder has
+     * allocated the string host_bus before it runs out of bytes: freed here.) */
+    std::memset(&c, 0, sizeof c);
     ck_assert_int_lt(jaco2_arm_status_t_decode(buf.data(), 0, static_cast<int>(buf.size()) - 1, &c), 0);
+    jaco2_arm_status_t_decode_cleanup(&c);
     jaco2::command_t cmd{};
     std::vector<unsigned char> other(static_cast<std::size_t>(cmd.getEncodedSize()));
     cmd.encode(other.data(), 0, static_cast<int>(other.size()));

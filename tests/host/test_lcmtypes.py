@@ -65,6 +65,10 @@ def filled(cls):
     msg = cls()
     k = 0
     for name, typ, dims in zip(cls.__slots__, cls.__typenames__, cls.__dimensions__):
+        if typ == "boolean" and not dims:  # a lone flag: not its default (False)
+            setattr(msg, name, True)
+            k += 1
+            continue
         if typ == "byte":
             assert dims is not None and len(dims) == 1
             setattr(msg, name, bytes((k + i) % 256 for i in range(dims[0])))

@@ -145,6 +145,10 @@ def test_joint_goes_through_the_daemon_never_a_second_master(arm):
     rc, out, err = jaco2("joint", "2", "160", "--bus", BUS)
     assert rc == 0 and "sent to the daemon" in err, (rc, out, err)
     assert rec.wait_for(lambda: abs(joint_deg(rec, 2) - 160.0) <= 0.5, 20), joint_deg(rec, 2)
+    # --no-wait: back once accepted; the daemon finishes the move
+    rc, out, err = jaco2("move", "180", "170", "180", "180", "180", "180", "--no-wait")
+    assert rc == 0 and [a["event"] for a in answers(out)] == ["accepted"], (rc, out, err)
+    assert rec.wait_for(lambda: abs(joint_deg(rec, 2) - 170.0) <= 0.5, 20), joint_deg(rec, 2)
     # nobody else reset the nodes: no NMT frame since the bring-up, one bring-up
     assert arm.nmt_frames() == nmt0
     assert arm.bring_ups() == 1
