@@ -2,7 +2,8 @@
 #
 #   build/lib/libjaco2telemetry.a  master state -> jaco2.arm_status_t / event_t,
 #                                  command checks, `jaco2 telemetry` (daemon),
-#                                  `jaco2 monitor`, the master's commands under jaco2
+#                                  `jaco2 monitor`, the arm's commands under jaco2
+#                                  (through a running daemon, else the master)
 #   make spy                       lcm-spy with the generated types on its classpath
 #
 # Included by the top Makefile after host/rules.mk and host/canopen/rules.mk.
@@ -29,8 +30,8 @@ $(TELEM_LIB): $(TELEM_OBJ)
 
 $(JACO2_BIN) $(HOST_TESTS): $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_SIMBUS)
 
-# The suite of the telemetry pieces (tests/host/test_telemetry.cpp, one of
-# HOST_TESTS) includes the generated C++ types and the master's FakeBus.
+# The suite of the command line's client pieces (tests/host/test_telemetry.cpp,
+# one of HOST_TESTS) includes host/telemetry and the generated C++ types.
 $(HOST_OBJ)/tests/test_telemetry.o: HOST_CXXFLAGS += $(TELEM_INC) -Ihost/telemetry
 $(HOST_OBJ)/tests/test_telemetry.o: $(LCM_STAMP)
 

@@ -5,8 +5,9 @@
  * before anything moves.
  *
  * Nothing here does I/O: the daemon (daemon.cpp, `jaco2 telemetry`) owns the
- * bus, the Master, the Arm and the LCM instance and calls these pieces. The
- * pieces are unit-tested on a Master over a FakeBus (tests/host/test_telemetry.cpp).
+ * bus, the Master, the Arm and the LCM instance and calls these pieces. They
+ * are checked end to end by the telemetry suites (tests/telemetry/); the
+ * command line's pieces (client.hpp) by tests/host/test_telemetry.cpp.
  *
  * Units: the master keeps the nodes' own units (0.001 deg, per mille of the
  * rated current 0x6075 / rated torque 0x6076, 0.1 degC, mm/s^2); the LCM

@@ -1,0 +1,159 @@
+/*
+ * test_telemetry.cpp -- Check suite of the I/O-free pieces of the command
+ * line as a daemon's client (host/telemetry/client.hpp): what each arm
+ * command asks of the daemon, the bus comparison, the JSON of a status and
+ * of an event. The daemon path itself runs end to end in the suite
+ * telemetry_cli_daemon (tests/telemetry/test_cli_daemon.py).
+ */
+#include "client.hpp"
+#include "unit.h"
+
+#include <cstdlib>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace tel = jaco2::telemetry;
+using jaco2::arm_status_t;
+using jaco2::command_t;
+using jaco2::event_t;
+
+namespace {
+
+bool req(const std::string &sub, std::vector<std::string> ops, tel::Request &out)
+{
+    static const jaco2::kin::Model model = jaco2::kin::make_model();
+    return tel::make_request(sub, ops, 1.0, model, out);
+}
+
+/* ck_assert_str_eq keeps its pointers past the full expression: hold the
+ * strings first. */
+void same(const std::string &got, const std::string &want)
+{
+    ck_assert_str_eq(got.c_str(), want.c_str());
+}
+
+bool has(const std::string &s, const char *part) { return s.find(part) != std::string::npos; }
+
+}  // namespace
+
+START_TEST(joint_and_finger_requests)
+{
+    tel::Request r;
+    ck_assert(req("joint", {"2", "150"}, r));
+    ck_assert(r.type == tel::Request::Type::command);
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_MOVE_JOINTS);
+    for (int j = 0; j < 6; j++) ck_assert_int_eq(r.cmd.joint_mask[j], j == 1);
+    ck_assert_double_eq(r.cmd.joint_target_deg[1], 150.0);
+    ck_assert_double_eq(r.cmd.speed_fraction, 1.0);
+    /* finger 2 at 3400 deg of its motor: 6800 deg per 18.9 mm */
+    ck_assert(req("joint", {"8", "3400"}, r));
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_MOVE_FINGERS);
+    ck_assert(!r.cmd.finger_mask[0] && r.cmd.finger_mask[1] && !r.cmd.finger_mask[2]);
+    ck_assert_double_eq_tol(r.cmd.finger_target_mm[1], 9.45, 1e-12);
+    ck_assert(req("move", {"170", "190", "170", "10", "-10", "170"}, r));
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_MOVE_JOINTS);
+    for (int j = 0; j < 6; j++) ck_assert(r.cmd.joint_mask[j]);
+    ck_assert_double_eq(r.cmd.joint_target_deg[4], -10.0);
+    ck_assert(req("fingers", {"close"}, r));
+    for (int f = 0; f < 3; f++) {
+        ck_assert(r.cmd.finger_mask[f]);
+        ck_assert_double_eq_tol(r.cmd.finger_target_mm[f], 18.9, 1e-12);
+    }
+    ck_assert(req("fingers", {"open"}, r));
+    ck_assert_double_eq(r.cmd.finger_target_mm[0], 0.0);
+}
+END_TEST
+
+START_TEST(other_requests_and_bad_operands)
+{
+    tel::Request r;
+    ck_assert(req("recover", {}, r));
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_FAULT_RESET);
+    ck_assert(req("reset", {}, r));
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_RESET_POSITION);
+    ck_assert(req("zero-torque", {}, r));
+    ck_assert_int_eq(r.cmd.kind, command_t::KIND_ZERO_TORQUE);
+    ck_assert(req("status", {}, r) && r.type == tel::Request::Type::status);
+    ck_assert(req("up", {}, r) && r.type == tel::Request::Type::up);
+    /* what the master's own parser refuses: left to it */
+    ck_assert(!req("joint", {"10", "1"}, r));
+    ck_assert(!req("joint", {"0", "1"}, r));
+    ck_assert(!req("joint", {"2.5", "1"}, r));
+    ck_assert(!req("joint", {"2", "abc"}, r));
+    ck_assert(!req("joint", {"2", "nan"}, r));
+    ck_assert(!req("joint", {"2"}, r));
+    ck_assert(!req("move", {"1", "2", "3", "4", "5"}, r));
+    ck_assert(!req("fingers", {"ajar"}, r));
+    ck_assert(!req("reset", {"now"}, r));
+    ck_assert(!req("status", {"x"}, r));
+    ck_assert(!req("fly", {}, r));
+}
+END_TEST
+
+START_TEST(bus_specs_compare_resolved)
+{
+    same(tel::canonical_bus("socketcan:vcan0"), "socketcan:vcan0");
+    same(tel::canonical_bus("sim:/nonexistent/jaco2.bus"), "sim:/nonexistent/jaco2.bus");
+    char cwd[4096];
+    ck_assert_ptr_nonnull(getcwd(cwd, sizeof cwd));
+    same(tel::canonical_bus("sim:."), (std::string("sim:") + cwd));
+    same(tel::canonical_bus("sim:./"), tel::canonical_bus("sim:."));
+}
+END_TEST
+
+START_TEST(event_and_status_json)
+{
+    same(tel::event_kind_name(event_t::KIND_ACCEPTED), "accepted");
+    same(tel::event_kind_name(event_t::KIND_DONE), "done");
+    same(tel::event_kind_name(event_t::KIND_FAILED), "failed");
+    same(tel::event_kind_name(event_t::KIND_REFUSED), "refused");
+    same(tel::event_kind_name(99), "kind 99");
+
+    event_t e{};
+    e.utime = 5;
+    e.kind = event_t::KIND_REFUSED;
+    e.command_seq = 42;
+    e.text = "refused: \"x\"";
+    const std::string j = tel::event_json(e);
+    ck_assert_msg(j == "{\"utime\": 5, \"event\": \"refused\", \"node\": 0, \"code\": 0, "
+                       "\"command_seq\": 42, \"text\": \"refused: \\\"x\\\"\"}",
+                  "%s", j.c_str());
+
+    arm_status_t s{};
+    s.host_pid = 77;
+    s.host_bus = "sim:/tmp/b";
+    s.host_accepts_commands = true;
+    for (int i = 0; i < 6; i++) s.joint_drive_state[i] = arm_status_t::DRIVE_STATE_OPERATION_ENABLED;
+    for (int i = 0; i < 3; i++) s.finger_drive_state[i] = arm_status_t::DRIVE_STATE_QUICK_STOP_ACTIVE;
+    for (int i = 0; i < 9; i++) s.node_nmt_state[i] = arm_status_t::NMT_OPERATIONAL;
+    s.node_nmt_state[8] = arm_status_t::NMT_LOST;
+    s.finger_drive_state[2] = arm_status_t::DRIVE_STATE_UNKNOWN;
+    s.joint_position_deg[1] = 150.25;
+    ck_assert_int_eq(tel::drives_enabled(s), 6);
+    const std::string st = tel::status_json(s);
+    ck_assert_msg(has(st, "{\"daemon\": {\"pid\": 77, \"bus\": \"sim:/tmp/b\", \"accepts_commands\": true"),
+                  "%s", st.c_str());
+    ck_assert_msg(has(st, "\"node\": 2, \"name\": \"joint 2\", \"nmt\": \"operational\", "
+                          "\"drive\": \"operation enabled\", \"statusword\": 0, \"position_deg\": 150.250"),
+                  "%s", st.c_str());
+    ck_assert_msg(has(st, "\"name\": \"finger 1\", \"nmt\": \"operational\", \"drive\": \"quick stop active\""),
+                  "%s", st.c_str());
+    ck_assert_msg(has(st, "\"name\": \"finger 3\", \"nmt\": \"lost\", \"drive\": \"unknown\""), "%s", st.c_str());
+    ck_assert_msg(has(st, "\"drives_enabled\": 6}"), "%s", st.c_str());
+}
+END_TEST
+
+static Suite *telemetry_client_suite(void)
+{
+    Suite *s = suite_create("telemetry_client");
+    TCase *tc = tcase_create("telemetry_client");
+    tcase_add_test(tc, joint_and_finger_requests);
+    tcase_add_test(tc, other_requests_and_bad_operands);
+    tcase_add_test(tc, bus_specs_compare_resolved);
+    tcase_add_test(tc, event_and_status_json);
+    suite_add_tcase(s, tc);
+    return s;
+}
+
+UNIT_MAIN(telemetry_client_suite)
