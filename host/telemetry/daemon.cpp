@@ -318,6 +318,14 @@ private:
             break;
         }
         case command_t::KIND_FAULT_RESET: {
+            if (arm_.moving() && !m_.halted()) {
+                /* nothing to recover from, and the move would carry on after it */
+                host_event(event_t::KIND_REFUSED, c.seq,
+                           "refused: command %lld: recover while a move is under way (command %lld); "
+                           "wait for it to end",
+                           seq, static_cast<long long>(move_.seq));
+                break;
+            }
             if (move_.seq != 0)
                 end_move(event_t::KIND_FAILED, "failed: interrupted by command %lld (recover)", seq);
             host_event(event_t::KIND_ACCEPTED, c.seq,
