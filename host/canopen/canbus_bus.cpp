@@ -1,24 +1,58 @@
-/* canbus_bus.cpp -- the Master's Bus on sim/bus/canbus.h. */
+/* canbus_bus.cpp -- the Master's Bus on sim/bus/canbus.h: CanbusBus (system
+ * clock) and LockstepBus (a lockstep participant, virtual time). */
 #include "canbus_bus.h"
 
 #include "canbus.h"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace jaco2::canopen {
+
+namespace {
+
+canbus *open_bus(const char *spec, const char *client_name, canbus_lockstep ls, char *err,
+                 size_t cap)
+{
+    canbus_opts o{};
+    o.name = client_name;
+    o.lockstep = ls;
+    o.recv_own = 0;
+    o.no_fd = 1;
+    return canbus_open(spec, &o, err, cap);
+}
+
+BusStatus send_status(int r)
+{
+    if (r == 0) return BusStatus::ok;
+    if (r == -ENOBUFS || r == -EAGAIN) return BusStatus::full;
+    if (r == -EPIPE || r == -ENETDOWN || r == -ENODEV) return BusStatus::closed;
+    return BusStatus::error;
+}
+
+/* A received message of canbus_recv(): r is its answer. Classic frames go to
+ * f (true); FD frames are counted. */
+bool take_classic(int r, const canfd_frame &in, can_frame &f, uint32_t &fd_dropped)
+{
+    if (r != static_cast<int>(CAN_MTU)) {
+        fd_dropped++;
+        return false;
+    }
+    std::memcpy(&f, &in, sizeof f);
+    return true;
+}
+
+}  // namespace
+
+/* ---- CanbusBus: the system's clock -------------------------------------------- */
 
 CanbusBus::~CanbusBus() { close(); }
 
 bool CanbusBus::open(const char *spec, const char *client_name, char *err, size_t cap)
 {
     close();
-    canbus_opts o{};
-    o.name = client_name;
-    o.lockstep = CANBUS_LS_NONE;
-    o.recv_own = 0;
-    o.no_fd = 1;
-    bus_ = canbus_open(spec, &o, err, cap);
+    bus_ = open_bus(spec, client_name, CANBUS_LS_NONE, err, cap);
     return bus_ != nullptr;
 }
 
@@ -31,11 +65,7 @@ void CanbusBus::close()
 BusStatus CanbusBus::send(const can_frame &f)
 {
     if (!bus_) return BusStatus::closed;
-    int r = canbus_send(bus_, &f, CAN_MTU);
-    if (r == 0) return BusStatus::ok;
-    if (r == -ENOBUFS || r == -EAGAIN) return BusStatus::full;
-    if (r == -EPIPE || r == -ENETDOWN || r == -ENODEV) return BusStatus::closed;
-    return BusStatus::error;
+    return send_status(canbus_send(bus_, &f, CAN_MTU));
 }
 
 BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
@@ -51,18 +81,105 @@ BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
         if (r == 0 || r == CANBUS_TICK) return BusStatus::timeout;
         if (r == -EPIPE) return BusStatus::closed;
         if (r < 0) return r == -EINTR ? BusStatus::timeout : BusStatus::error;
-        if (r != static_cast<int>(CAN_MTU)) {
-            fd_dropped_++;
-            ms = 0;   /* do not wait again for the whole timeout */
-            continue;
-        }
-        std::memcpy(&f, &in, sizeof f);
-        return BusStatus::ok;
+        if (take_classic(r, in, f, fd_dropped_)) return BusStatus::ok;
+        ms = 0;   /* do not wait again for the whole timeout */
     }
 }
 
 int CanbusBus::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
 
 const char *CanbusBus::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
+
+/* ---- LockstepBus: a participant of the lockstep clock --------------------------- */
+
+LockstepBus::~LockstepBus() { close(); }
+
+bool LockstepBus::open(const char *spec, const char *client_name, char *err, size_t cap)
+{
+    close();
+    canbus_spec sp{};
+    if (canbus_spec_parse(spec, &sp, err, cap) != 0) return false;
+    if (sp.kind != CANBUS_SIM) {
+        std::snprintf(err, cap,
+                      "%s: the lockstep clock needs the simulated bus (sim:PATH, "
+                      "jaco2-sim -c lockstep -H 1); SocketCAN runs in real time",
+                      spec);
+        return false;
+    }
+    bus_ = open_bus(spec, client_name, CANBUS_LS_WAKE_ON_RX, err, cap);
+    if (!bus_) return false;
+    if (!canbus_is_lockstep(bus_)) {
+        std::snprintf(err, cap,
+                      "%s: this simulated bus runs in real time, not lockstep "
+                      "(start it with jaco2-sim -c lockstep -H 1, or jaco2-bus --lockstep)",
+                      spec);
+        close();
+        return false;
+    }
+    return true;
+}
+
+void LockstepBus::close()
+{
+    if (bus_) canbus_close(bus_);
+    bus_ = nullptr;
+    gone_ = false;
+    after_us_ = 0;
+}
+
+BusStatus LockstepBus::send(const can_frame &f)
+{
+    if (!bus_) return BusStatus::closed;
+    return send_status(canbus_send(bus_, &f, CAN_MTU));
+}
+
+int64_t LockstepBus::now_us()
+{
+    const int64_t bus_us = bus_ ? static_cast<int64_t>(canbus_time_ns(bus_) / 1000u) : 0;
+    return bus_us + after_us_;
+}
+
+BusStatus LockstepBus::gone(int64_t timeout_us)
+{
+    gone_ = true;
+    if (timeout_us > 0) after_us_ += timeout_us;
+    return BusStatus::closed;
+}
+
+BusStatus LockstepBus::receive(can_frame &f, int64_t timeout_us)
+{
+    if (!bus_) return BusStatus::closed;
+    if (gone_) return gone(timeout_us);
+    const bool wait = timeout_us > 0;
+    /* On whole microseconds (the master's clock), after the bus's time. */
+    const uint64_t until = wait ? static_cast<uint64_t>(now_us() + timeout_us) * 1000u : 0;
+    if (wait && canbus_done(bus_, until) != 0) return gone(timeout_us);
+    for (;;) {
+        canfd_frame in{};
+        canbus_meta meta{};
+        int r = canbus_recv(bus_, &in, wait ? -1 : 0, &meta);
+        if (r == 0) return BusStatus::timeout;   /* poll: nothing waiting */
+        if (r == -EPIPE) return gone(timeout_us);
+        if (r == -EINTR) {
+            if (!wait) return BusStatus::timeout;
+            continue;
+        }
+        if (r < 0) return BusStatus::error;
+        if (r == CANBUS_TICK) {
+            if (!wait || meta.time_ns >= until) return BusStatus::timeout;
+            /* the tick of an earlier deadline, sent before our last done():
+             * that done() was stale; say it again */
+            if (canbus_done(bus_, until) != 0) return gone(timeout_us);
+            continue;
+        }
+        if (take_classic(r, in, f, fd_dropped_)) return BusStatus::ok;
+        /* an FD frame woke us: done again with the same time */
+        if (wait && canbus_done(bus_, until) != 0) return gone(timeout_us);
+    }
+}
+
+int LockstepBus::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
+
+const char *LockstepBus::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
 
 }  // namespace jaco2::canopen

@@ -4,8 +4,16 @@
  * (the simulated bus, jaco2-bus). The host needs no change but the bus name.
  *
  * Only classic frames reach the master: CAN FD frames on the bus are counted
- * and dropped. On a lockstep simulated bus the master takes part as a
+ * and dropped. On a lockstep simulated bus a CanbusBus takes part as a
  * non-holding client (CANBUS_LS_NONE): it runs on the system clock.
+ *
+ * LockstepBus is the Bus and the Clock of a master that is a lockstep
+ * participant of the simulated bus (docs/simbus.md, "The lockstep protocol";
+ * jaco2-sim -c lockstep -H 1): its time is the bus's virtual time, and a
+ * receive with a timeout says "done until now + timeout", then waits for the
+ * next frame (ok) or for that time (timeout). Virtual time does not pass
+ * while the master works, so a slow host never misses a deadline and the
+ * same run gives the same frames.
  */
 #ifndef JACO2_CANOPEN_CANBUS_BUS_H
 #define JACO2_CANOPEN_CANBUS_BUS_H
@@ -42,6 +50,43 @@ public:
 private:
     struct canbus *bus_ = nullptr;
     uint32_t fd_dropped_ = 0;
+};
+
+class LockstepBus final : public Bus, public Clock {
+public:
+    LockstepBus() = default;
+    ~LockstepBus() override;
+    LockstepBus(const LockstepBus &) = delete;
+    LockstepBus &operator=(const LockstepBus &) = delete;
+
+    /* Opens spec as a lockstep participant (woken by every frame). Refuses,
+     * with the reason in err, anything but a simulated bus running the
+     * lockstep clock. */
+    bool open(const char *spec, const char *client_name, char *err, size_t cap);
+    void close();
+    bool is_open() const { return bus_ != nullptr; }
+
+    BusStatus send(const can_frame &f) override;
+    /* timeout_us <= 0: a frame already delivered, if any (time stands);
+     * otherwise done until now + timeout_us, then the next frame or that
+     * time (BusStatus::timeout, now_us() = that time exactly). */
+    BusStatus receive(can_frame &f, int64_t timeout_us) override;
+    int fd() const override;
+    /* The bus's virtual time (microseconds since the bus started). Once the
+     * bus has gone away, time goes on by the timeouts asked for, so that a
+     * master's timers still end (an exiting host's last pump). */
+    int64_t now_us() override;
+
+    const char *error() const;
+    uint32_t fd_frames_dropped() const { return fd_dropped_; }
+
+private:
+    BusStatus gone(int64_t timeout_us);
+
+    struct canbus *bus_ = nullptr;
+    uint32_t fd_dropped_ = 0;
+    bool gone_ = false;
+    int64_t after_us_ = 0;
 };
 
 }  // namespace jaco2::canopen

@@ -72,12 +72,18 @@ void usage()
                  "                         a node is lost after this much silence (default 350)\n"
                  "      --host-watch MS    the nodes' watch of the host's heartbeat (0x1016;\n"
                  "                         default 500)\n"
+                 "      --clock real|lockstep\n"
+                 "                         lockstep: the host is a participant of the simulated\n"
+                 "                         bus's lockstep clock (client \"host\"; jaco2-sim -c\n"
+                 "                         lockstep -H 1 waits for it), its time the bus's virtual\n"
+                 "                         time (sim:PATH only; default real)\n"
                  "  -q, --quiet            no event lines on stdout\n"
                  "  -h, --help             this text\n"
                  "\n"
                  "Examples:\n"
                  "  jaco2 telemetry --bus socketcan:vcan0\n"
                  "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --accept-commands\n"
+                 "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --clock lockstep --accept-commands\n"
                  "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
 }
 
@@ -260,7 +266,7 @@ int cmd_telemetry(int argc, char **argv)
     const char *url = std::getenv("LCM_DEFAULT_URL");
     if (url == nullptr || *url == '\0') url = telemetry::kDefaultLcmUrl;
     double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350, watch_ms = 500;
-    bool accept = false, quiet = false;
+    bool accept = false, quiet = false, lockstep = false;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
@@ -272,6 +278,7 @@ int cmd_telemetry(int argc, char **argv)
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"heartbeat-timeout", required_argument, nullptr, 'T'},
                                   {"host-watch", required_argument, nullptr, 'W'},
+                                  {"clock", required_argument, nullptr, 'C'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
@@ -329,6 +336,14 @@ int cmd_telemetry(int argc, char **argv)
                 return kExitUsage;
             }
             break;
+        case 'C':
+            if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
+                std::fprintf(stderr, "jaco2 telemetry: --clock '%s': expected real or lockstep\n",
+                             optarg);
+                return kExitUsage;
+            }
+            lockstep = std::strcmp(optarg, "lockstep") == 0;
+            break;
         case 'h': usage(); return kExitOk;
         case ':':
             std::fprintf(stderr, "jaco2 telemetry: %s needs a value (jaco2 telemetry --help)\n",
@@ -359,18 +374,31 @@ int cmd_telemetry(int argc, char **argv)
         return kExitFailure;
     }
     char err[canopen::kTextLen * 2] = {};
-    canopen::CanbusBus bus;
-    if (!bus.open(bus_spec, "jaco2-telemetry", err, sizeof err)) {
+    /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
+    canopen::CanbusBus rt_bus;
+    canopen::LockstepBus ls_bus;
+    canopen::SteadyClock steady;
+    canopen::Bus *busp = &rt_bus;
+    canopen::Clock *clockp = &steady;
+    if (lockstep) {
+        if (!ls_bus.open(bus_spec, "host", err, sizeof err)) {
+            std::fprintf(stderr, "jaco2 telemetry: --clock lockstep: %s\n", err);
+            return kExitUsage;
+        }
+        busp = &ls_bus;
+        clockp = &ls_bus;
+    } else if (!rt_bus.open(bus_spec, "jaco2-telemetry", err, sizeof err)) {
         std::fprintf(stderr, "jaco2 telemetry: %s\n", err);
         return kExitFailure;
     }
+    canopen::Bus &bus = *busp;
     struct sigaction sa {};
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
 
-    canopen::SteadyClock clock;
+    canopen::Clock &clock = *clockp;
     canopen::MasterConfig cfg;
     cfg.count = static_cast<std::size_t>(nodes);
     cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
@@ -388,8 +416,8 @@ int cmd_telemetry(int argc, char **argv)
         return kExitFailure;
     }
     std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
-                 bus_spec, cfg.count, rate, url,
+                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
+                 bus_spec, lockstep ? " (lockstep clock)" : "", cfg.count, rate, url,
                  accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
 
     const int64_t end_us =
@@ -411,7 +439,7 @@ int cmd_telemetry(int argc, char **argv)
         }
         m.pump(2000);
         if (accept) {
-            (void)lcm.handleTimeout(0);
+            (void)lcm.handleTimeout(0); /* never waits: in lockstep time stands meanwhile */
             d.run_pending();
         }
     }
