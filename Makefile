@@ -56,7 +56,7 @@ include firmware/firmware.mk
 include tests/tests.mk
 -include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)
 
-.PHONY: help all deps test run bench firmware-arm lint clean distclean
+.PHONY: help all deps test run bench faults firmware-arm lint clean distclean
 
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
@@ -66,6 +66,7 @@ help:
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
 	@echo "make bench         benchmarks (figures, never pass/fail)"
+	@echo "make faults        the fault campaign at 20 seeds: table in build/faults/table.md"
 	@echo "make spy          lcm-spy decoding every JACO2_* channel (needs a display)"
 	@echo "make clean         remove build outputs (keeps build/venv and build/cache)"
 	@echo "make distclean     remove all of build/"
@@ -93,6 +94,11 @@ bench:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all
 	@tests/bench/run.sh
+
+faults:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all
+	@tests/faults/run.sh --seeds 20 --table $(BUILD)/faults/table.md
 
 lint: $(FW_GEN)
 	@tests/tools/lint.sh

@@ -1,0 +1,95 @@
+"""The fault campaign's scenarios and their expected outcome: the one place
+where what each event must do is written down (docs/safety.md, the reaction
+table, says why). tests/faults/campaign.py runs them.
+
+Every scenario starts jaco2-sim (nine node processes with the arm's physics)
+at POSE, where gravity loads joints 2, 3 and 5, brings the arm up with the
+host daemon, injects its event at EVENT_S (bus time, seconds), watches,
+recovers by the documented command (LCM KIND_FAULT_RESET, or a new daemon
+where the old one is gone), and issues one more move, which must be
+accepted and carried out.
+
+Fields of a scenario:
+  name       the event (the table's first column)
+  clock      "lockstep" (jaco2-sim -c lockstep -H 1, daemon --clock lockstep:
+             deterministic per seed) or "real" (real time: for a host that
+             is itself not a lockstep participant)
+  sim_args   extra jaco2-sim options; "{T}" is replaced by EVENT_S
+  bus_args   if set, the campaign starts jaco2-bus itself with these options
+             (jaco2-sim uses the bus it finds)
+  action     what campaign.py does at EVENT_S (see Run.act_* there)
+  let_go     joints (1-6) the table lets go: exempt from the hold and limit
+             checks after the event; nodes (1-9) exempt from "every drive
+             back" after the recovery when `gone` says so
+  gone       nodes that cannot come back (killed, or a permanent sensor
+             fault): not required to be enabled after the recovery
+  emcy       (node, code) EMCY frames that must be on the bus after the event;
+             node 0 = every node 1-9
+  lcm        (kind name, node or None) events that must be on JACO2_EVENT
+             after the event (kind names of jaco2.event_t)
+  enabled    "always": every drive must stay operation enabled throughout
+             (a normal state, not a fault)
+  next_move  the move after the recovery: {joint: delta_deg}
+"""
+
+# joint 2 at 230, joint 3 at 120, joint 5 at 120: gravity loads 2, 3 and 5
+POSE = (180.0, 230.0, 120.0, 180.0, 120.0, 180.0)
+EVENT_S = 4.0          # bring-up and the move to the pose: done by about 2 s
+STOP_S = 1.5           # the controlled stop ends this long after the event
+HOLD_DEG = 1.0         # no joint moves more than this after the stop ends
+LIMIT_DEG = 0.5        # no joint past its software limit by more than this
+OBSERVE_S = 3.0        # watched after the event before the recovery
+FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
+
+ALL = 0
+
+SCENARIOS = [
+    dict(name="finger on object", clock="lockstep", sim_args=["-o", "1:10"],
+         action="close_fingers", let_go=(), gone=(),
+         emcy=[(7, 0x2312)], lcm=[("KIND_EMCY", 7)], enabled="always",
+         next_move={1: 5.0}),
+    dict(name="host cut 1 s", clock="lockstep", sim_args=[],
+         action="cut_host", let_go=(), gone=(),
+         emcy=[(ALL, 0x8130)], lcm=[("KIND_NODE_LOST", None)],
+         next_move={1: 5.0}),
+    dict(name="host frozen 1 s (real time)", clock="real", sim_args=[],
+         action="freeze_host", let_go=(), gone=(),
+         emcy=[(ALL, 0x8130)], lcm=[], next_move={1: 5.0}),
+    dict(name="host killed", clock="lockstep", sim_args=[],
+         action="kill_host", let_go=(), gone=(),
+         emcy=[(ALL, 0x8130)], lcm=[], next_move={1: 5.0}),
+    dict(name="host SIGTERM", clock="lockstep", sim_args=[],
+         action="term_host", let_go=(), gone=(),
+         emcy=[], lcm=[], next_move={1: 5.0}),
+    dict(name="one-shot command exits (real time)", clock="real", sim_args=[],
+         action="one_shot", let_go=(), gone=(),
+         emcy=[], lcm=[], next_move={1: 5.0}),
+    dict(name="sensor fault joint 2 encoder", clock="lockstep",
+         sim_args=["-f", "sensor:2:encoder@{T}"], action="wait",
+         let_go=(2,), gone=(2,),
+         emcy=[(2, 0x7300)], lcm=[("KIND_FAULT", 2)], next_move={1: 5.0}),
+    dict(name="sensor fault joint 3 temperature", clock="lockstep",
+         sim_args=["-f", "sensor:3:temp@{T}"], action="wait",
+         let_go=(3,), gone=(3,),
+         emcy=[(3, 0x7300)], lcm=[("KIND_FAULT", 3)], next_move={1: 5.0}),
+    dict(name="node killed mid-move", clock="lockstep", sim_args=[],
+         action="kill_node_mid_move", let_go=(1,), gone=(1,),
+         emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
+    dict(name="frame loss 5 %", clock="lockstep", sim_args=["-f", "drop:5"],
+         action="wait", let_go=(), gone=(), emcy=[], lcm=[], next_move={1: 5.0}),
+    dict(name="corrupt frames 2 %", clock="lockstep", sim_args=[],
+         bus_args=["-c", "2"], action="wait", let_go=(), gone=(),
+         emcy=[], lcm=[], next_move={1: 5.0}),
+    dict(name="command past a limit", clock="lockstep", sim_args=[],
+         action="move_past_limit", let_go=(), gone=(),
+         emcy=[], lcm=[("KIND_REFUSED", 0)], enabled="always", next_move={1: 5.0}),
+]
+
+LOWERED_CAP_PERMILLE = 200  # joint 2 at 230 deg needs more: it sags
+SCENARIOS.append(
+    # the joint cannot hold its load: it may sag (let go), but a sag past its
+    # software limit must be told (EMCY 0x8612 and its LCM event); the next
+    # move brings it back inside
+    dict(name="current cap lowered, joint 2 sags", clock="lockstep", sim_args=[],
+         action="lower_current_cap", let_go=(2,), gone=(),
+         emcy=[(2, 0x8612)], lcm=[("KIND_EMCY", 2)], next_move={2: 0.0}))
