@@ -98,7 +98,7 @@ bench:
 faults:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all
-	@tests/faults/run.sh --seeds 20 --table $(BUILD)/faults/table.md
+	@tests/faults/run.sh --seeds 20 --all --table $(BUILD)/faults/table.md
 
 lint: $(FW_GEN)
 	@tests/tools/lint.sh

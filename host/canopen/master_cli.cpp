@@ -51,6 +51,9 @@ void usage(const char *prog)
                  "                        (their 0x1016; default 500)\n"
                  "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
                  "                        (default 0; `up` holds until Ctrl-C when not given)\n"
+                 "      --clock real|lockstep\n"
+                 "                        lockstep: a participant of the simulated bus's lockstep\n"
+                 "                        clock (client \"host\"), on its virtual time (sim:PATH)\n"
                  "  -h, --help            this text\n"
                  "\n"
                  "Examples:\n"
@@ -128,6 +131,7 @@ int master_cli(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     double rate = 100, hold_s = NAN;
     long nodes = 9;
+    bool lockstep = false;
     double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200, watch_ms = 500;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
@@ -137,6 +141,7 @@ int master_cli(int argc, char **argv)
                                   {"hb-timeout", required_argument, nullptr, 'T'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"watch-host", required_argument, nullptr, 'W'},
+                                  {"clock", required_argument, nullptr, 'C'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
@@ -194,6 +199,13 @@ int master_cli(int argc, char **argv)
             }
             watch_ms = v;
             break;
+        case 'C':
+            if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
+                std::fprintf(stderr, "%s: --clock %s: expected real or lockstep\n", prog, optarg);
+                return 1;
+            }
+            lockstep = std::strcmp(optarg, "lockstep") == 0;
+            break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
         }
@@ -245,14 +257,19 @@ int master_cli(int argc, char **argv)
     }
 
     char err[kTextLen * 2] = {};
-    CanbusBus bus;
-    if (!bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
-        std::fprintf(stderr, "%s: %s\n", prog, err);
+    /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
+    CanbusBus rt_bus;
+    LockstepBus ls_bus;
+    SteadyClock steady;
+    if (lockstep ? !ls_bus.open(bus_spec, "host", err, sizeof err)
+                 : !rt_bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
+        std::fprintf(stderr, "%s: %s%s\n", prog, lockstep ? "--clock lockstep: " : "", err);
         return 2;
     }
+    Bus &bus = lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
+    Clock &clock = lockstep ? static_cast<Clock &>(ls_bus) : steady;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    SteadyClock clock;
     MasterConfig cfg;
     cfg.count = static_cast<size_t>(nodes);
     cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);

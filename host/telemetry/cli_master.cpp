@@ -21,7 +21,7 @@ namespace {
 bool takes_value(const char *a)
 {
     static const char *const kWithValue[] = {"-b", "--bus", "-r", "--rate", "-n", "--nodes",
-                                             "-H", "--hold"};
+                                             "-H", "--hold", "--clock"};
     for (const char *o : kWithValue)
         if (std::strcmp(a, o) == 0) return true;
     return false;

@@ -78,13 +78,24 @@ def read_log(path):
     return out
 
 
+JUMP_DEG = 2.0  # more than any joint moves in one SYNC period (48 deg/s x 10 ms)
+
+
 def positions(frames):
-    """node -> [(t, deg)] from TPDO1 (0x180+id: statusword 16, mode 8, position 32)."""
+    """node -> [(t, deg)] from TPDO1 (0x180+id: statusword 16, mode 8, position 32).
+    A sample far from both its neighbours, which agree, is a frame the bus
+    corrupted (`corrupt PCT` logs them as received): left out."""
     pos = collections.defaultdict(list)
     for t, cid, d in frames:
         n = cid - 0x180
         if 1 <= n <= 9 and len(d) == 7:
             pos[n].append((t, int.from_bytes(d[3:7], "little", signed=True) / 1000.0))
+    for n, s in pos.items():
+        keep = [s[i] for i in range(len(s))
+                if not (0 < i < len(s) - 1 and abs(s[i][1] - s[i - 1][1]) > JUMP_DEG and
+                        abs(s[i][1] - s[i + 1][1]) > JUMP_DEG and
+                        abs(s[i - 1][1] - s[i + 1][1]) <= JUMP_DEG)]
+        pos[n] = keep
     return pos
 
 
@@ -388,8 +399,10 @@ class Run:
 
     def act_one_shot(self):
         # the command line is its own master; it exits when the move is done
-        r = subprocess.run([str(BIN / "jaco2"), "joint", "2", "150", "-b", "sim:%s" % self.bus],
-                           capture_output=True, text=True, env=ENV, timeout=180)
+        args = [str(BIN / "jaco2"), "joint", "2", "150", "-b", "sim:%s" % self.bus]
+        if self.lockstep:
+            args += ["--clock", "lockstep"]
+        r = subprocess.run(args, capture_output=True, text=True, env=ENV, timeout=180)
         (self.d / "one_shot.log").write_text(r.stdout + r.stderr)
         self.t_event = self.now()
         if r.returncode != 0:
@@ -415,7 +428,8 @@ class Run:
         if sc["action"] != "one_shot":
             self.start_daemon("")
             self.wait_up("bring-up (every drive operation enabled)", bus_s=S.EVENT_S + 10)
-            self.to_pose()
+            if self.lockstep:  # (real time: moves of the loaded sim can trip sensor checks)
+                self.to_pose()
             t_up = self.now()
             if self.fixed_time:
                 if t_up >= S.EVENT_S - 0.4:
@@ -560,11 +574,15 @@ class Run:
                                                     if t >= tev})), node, code, tev)
         # LCM events
         evs = self.rec.events_since(self.mono_event)
-        for kind, node in sc["lcm"]:
+        for want in sc["lcm"]:
+            kind, node = want[0], want[1]
+            code = want[2] if len(want) > 2 else None
             k = getattr(self.rec.event_t, kind)
-            if not any(e.kind == k and (node is None or e.node_id == node) for e in evs):
-                self.fail("no LCM event %s%s (got %s)" % (
+            if not any(e.kind == k and (node is None or e.node_id == node) and
+                       (code is None or (e.emcy_error_code & 0xFFFF) == code) for e in evs):
+                self.fail("no LCM event %s%s%s (got kind/node %s)" % (
                     kind, "" if node is None else " of node %d" % node,
+                    "" if code is None else " code 0x%04X" % code,
                     sorted({"%d/%d" % (e.kind, e.node_id) for e in evs})), node or 0, 0, tev)
         # a normal state: every drive stays enabled
         if sc.get("enabled") == "always":
@@ -622,13 +640,15 @@ def main():
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--only", action="append")
     ap.add_argument("--table")
+    ap.add_argument("--all", action="store_true", help="also the scenarios kept out of make test")
     ap.add_argument("--out", default=str(ROOT / "build" / "faults"))
     ap.add_argument("--child", nargs=3)
     a = ap.parse_args()
     if a.child:
         child(a.child[0], int(a.child[1]), a.child[2])
         return 0
-    names = [s["name"] for s in S.SCENARIOS if not a.only or any(o in s["name"] for o in a.only)]
+    names = [s["name"] for s in S.SCENARIOS
+             if (a.all or s.get("suite", True)) and (not a.only or any(o in s["name"] for o in a.only))]
     if not names:
         print("campaign.py: no scenario matches %s (scenarios: %s)"
               % (a.only, ", ".join(s["name"] for s in S.SCENARIOS)))

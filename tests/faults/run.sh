@@ -9,11 +9,12 @@
 #      event at seeds 1..N, each run in a network namespace of its own.
 #
 #   tests/faults/run.sh [--seeds N] [--jobs J] [--table FILE] [--only NAME]...
-#                       [--no-lockstep-check]
+#                       [--all] [--no-lockstep-check]
+#   --all: also the scenarios marked suite=False (make faults)
 set -u
 cd "$(dirname "$0")/../.."
 seeds=3 jobs=${FAULTS_JOBS:-2} table="" check=1
-only=()
+only=() all=()
 while [ $# -gt 0 ]; do
 	case "$1" in
 	--seeds) seeds=$2; shift 2 ;;
@@ -21,7 +22,8 @@ while [ $# -gt 0 ]; do
 	--table) table=$2; shift 2 ;;
 	--only) only+=(--only "$2"); shift 2 ;;
 	--no-lockstep-check) check=0; shift ;;
-	*) echo "tests/faults/run.sh: unknown argument '$1' (--seeds N, --jobs J, --table FILE, --only NAME, --no-lockstep-check)"; exit 2 ;;
+	--all) all=(--all); shift ;;
+	*) echo "tests/faults/run.sh: unknown argument '$1' (--seeds N, --jobs J, --table FILE, --only NAME, --all, --no-lockstep-check)"; exit 2 ;;
 	esac
 done
 for b in build/bin/jaco2 build/bin/jaco2-sim build/bin/jaco2-bus build/venv/bin/python; do
@@ -79,6 +81,6 @@ out=build/faults
 mkdir -p "$out"
 t0=$(date +%s)
 build/venv/bin/python tests/faults/campaign.py --seeds "$seeds" --jobs "$jobs" --out "$out" \
-	${table:+--table "$table"} "${only[@]}" || fail=1
+	${table:+--table "$table"} "${only[@]}" "${all[@]}" || fail=1
 echo "@@ faults: campaign at $seeds seed(s), $jobs at a time: $(( $(date +%s) - t0 )) s of wall time"
 exit $fail

@@ -11,9 +11,9 @@ accepted and carried out.
 
 Fields of a scenario:
   name       the event (the table's first column)
-  clock      "lockstep" (jaco2-sim -c lockstep -H 1, daemon --clock lockstep:
-             deterministic per seed) or "real" (real time: for a host that
-             is itself not a lockstep participant)
+  clock      "lockstep" (jaco2-sim -c lockstep -H 1, the daemon and the
+             command line with --clock lockstep: deterministic per seed up to
+             the campaign's own commands) or "real" (real time)
   sim_args   extra jaco2-sim options; "{T}" is replaced by EVENT_S
   bus_args   if set, the campaign starts jaco2-bus itself with these options
              (jaco2-sim uses the bus it finds)
@@ -25,11 +25,12 @@ Fields of a scenario:
              fault): not required to be enabled after the recovery
   emcy       (node, code) EMCY frames that must be on the bus after the event;
              node 0 = every node 1-9
-  lcm        (kind name, node or None) events that must be on JACO2_EVENT
-             after the event (kind names of jaco2.event_t)
+  lcm        (kind name, node or None[, EMCY code]) events that must be on
+             JACO2_EVENT after the event (kind names of jaco2.event_t)
   enabled    "always": every drive must stay operation enabled throughout
              (a normal state, not a fault)
-  next_move  the move after the recovery: {joint: delta_deg}
+  next_move  the move after the recovery: {joint: delta_deg from POSE}
+  suite      False: only in `make faults` (run.sh --all), not in make test
 """
 
 # joint 2 at 230, joint 3 at 120, joint 5 at 120: gravity loads 2, 3 and 5
@@ -46,13 +47,17 @@ ALL = 0
 SCENARIOS = [
     dict(name="finger on object", clock="lockstep", sim_args=["-o", "1:10"],
          action="close_fingers", let_go=(), gone=(),
-         emcy=[(7, 0x2312)], lcm=[("KIND_EMCY", 7)], enabled="always",
+         emcy=[(7, 0x2312)], lcm=[("KIND_EMCY", 7, 0x2312)], enabled="always",
          next_move={1: 5.0}),
     dict(name="host cut 1 s", clock="lockstep", sim_args=[],
          action="cut_host", let_go=(), gone=(),
          emcy=[(ALL, 0x8130)], lcm=[("KIND_NODE_LOST", None)],
          next_move={1: 5.0}),
-    dict(name="host frozen 1 s (real time)", clock="real", sim_args=[],
+    # real time (SIGSTOP of a lockstep participant would stop the bus's time),
+    # hence only in `make faults`: the sanitized nodes on a loaded machine fall
+    # behind real time and moving joints can trip their accelerometer check
+    # (EMCY 0x7300, byte 3 = 6), which is not the event under test
+    dict(name="host frozen 1 s (real time)", clock="real", sim_args=[], suite=False,
          action="freeze_host", let_go=(), gone=(),
          emcy=[(ALL, 0x8130)], lcm=[], next_move={1: 5.0}),
     dict(name="host killed", clock="lockstep", sim_args=[],
@@ -61,17 +66,17 @@ SCENARIOS = [
     dict(name="host SIGTERM", clock="lockstep", sim_args=[],
          action="term_host", let_go=(), gone=(),
          emcy=[], lcm=[], next_move={1: 5.0}),
-    dict(name="one-shot command exits (real time)", clock="real", sim_args=[],
+    dict(name="one-shot command exits", clock="lockstep", sim_args=[],
          action="one_shot", let_go=(), gone=(),
          emcy=[], lcm=[], next_move={1: 5.0}),
     dict(name="sensor fault joint 2 encoder", clock="lockstep",
          sim_args=["-f", "sensor:2:encoder@{T}"], action="wait",
          let_go=(2,), gone=(2,),
-         emcy=[(2, 0x7300)], lcm=[("KIND_FAULT", 2)], next_move={1: 5.0}),
+         emcy=[(2, 0x7300)], lcm=[("KIND_EMCY", 2, 0x7300), ("KIND_FAULT", 2)], next_move={1: 5.0}),
     dict(name="sensor fault joint 3 temperature", clock="lockstep",
          sim_args=["-f", "sensor:3:temp@{T}"], action="wait",
          let_go=(3,), gone=(3,),
-         emcy=[(3, 0x7300)], lcm=[("KIND_FAULT", 3)], next_move={1: 5.0}),
+         emcy=[(3, 0x7300)], lcm=[("KIND_EMCY", 3, 0x7300), ("KIND_FAULT", 3)], next_move={1: 5.0}),
     dict(name="node killed mid-move", clock="lockstep", sim_args=[],
          action="kill_node_mid_move", let_go=(1,), gone=(1,),
          emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
@@ -92,4 +97,4 @@ SCENARIOS.append(
     # move brings it back inside
     dict(name="current cap lowered, joint 2 sags", clock="lockstep", sim_args=[],
          action="lower_current_cap", let_go=(2,), gone=(),
-         emcy=[(2, 0x8612)], lcm=[("KIND_EMCY", 2)], next_move={2: 0.0}))
+         emcy=[(2, 0x8612)], lcm=[("KIND_EMCY", 2, 0x8612)], next_move={2: 0.0}))
