@@ -282,7 +282,7 @@ class Run:
                 "-p", ",".join("%g" % q for q in S.POSE)]
         if self.lockstep:
             args += ["-c", "lockstep", "-H", "1", "-u", "60"]
-        if self.sc.get("bus_args"):
+        if self.sc.get("bus_args") is not None:
             bus_args = [str(sim_bin.parent / "jaco2-bus"), "-s", str(self.seed), "-L", str(self.log)]
             if self.lockstep:
                 bus_args += ["--lockstep", "--clients", "10", "--until", "60"]
@@ -392,6 +392,11 @@ class Run:
         os.kill(self.pids[0], signal.SIGKILL)
         self.t_event = self.now()
 
+    def act_corrupt(self):
+        # from the event to the recovery (the bus's generator, seeded)
+        self.ctl("corrupt", "%g" % S.CORRUPT_PCT, str(self.seed))
+        self.t_event = self.now()
+
     def act_lower_current_cap(self):
         # 0x6073 (per mille of 0x6075) of joint 2 lowered below what its load needs
         sdo_write(self.bus, 2, 0x6073, 0, S.LOWERED_CAP_PERMILLE, 2)
@@ -465,6 +470,8 @@ class Run:
 
     def recover(self):
         self.t_recover = self.now()
+        if self.sc["action"] == "corrupt":
+            self.ctl("corrupt", "0")
         if self.sc["action"] == "lower_current_cap":
             sdo_write(self.bus, 2, 0x6073, 0, 1000, 2)  # the cap back to the rated current
         self.mono_recover = time.monotonic()
@@ -529,9 +536,9 @@ class Run:
             return worst
         tev = self.t_event - t0
         t_stop = tev + S.STOP_S
-        # the hold lasts until the next move (the recovery must not move the arm)
-        t_end = self.t_move if self.t_move is not None else self.t_recover
-        t_end = t_end - t0 if t_end is not None else float("inf")
+        # the hold lasts until the next move (the recovery must not move the
+        # arm), to the end if the run ended before it
+        t_end = self.t_move - t0 if self.t_move is not None else float("inf")
         for j in JOINTS:
             samples = pos.get(j, [])
             lo, hi = lim[j]

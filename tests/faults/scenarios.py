@@ -15,7 +15,7 @@ Fields of a scenario:
              command line with --clock lockstep: deterministic per seed up to
              the campaign's own commands) or "real" (real time)
   sim_args   extra jaco2-sim options; "{T}" is replaced by EVENT_S
-  bus_args   if set, the campaign starts jaco2-bus itself with these options
+  bus_args   if given, the campaign starts jaco2-bus itself with these options
              (jaco2-sim uses the bus it finds)
   action     what campaign.py does at EVENT_S (see Run.act_* there)
   let_go     joints (1-6) the table lets go: exempt from the hold and limit
@@ -40,6 +40,7 @@ STOP_S = 1.5           # the controlled stop ends this long after the event
 HOLD_DEG = 1.0         # no joint moves more than this after the stop ends
 LIMIT_DEG = 0.5        # no joint past its software limit by more than this
 OBSERVE_S = 3.0        # watched after the event before the recovery
+CORRUPT_PCT = 2.0
 FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
 
 ALL = 0
@@ -82,8 +83,10 @@ SCENARIOS = [
          emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
     dict(name="frame loss 5 %", clock="lockstep", sim_args=["-f", "drop:5"],
          action="wait", let_go=(), gone=(), emcy=[], lcm=[], next_move={1: 5.0}),
+    # one data bit flipped in 2 % of the frames from the event to the recovery
+    # (after the bring-up: the SDO configuration cannot pass 2 % corruption)
     dict(name="corrupt frames 2 %", clock="lockstep", sim_args=[],
-         bus_args=["-c", "2"], action="wait", let_go=(), gone=(),
+         action="corrupt", let_go=(), gone=(),
          emcy=[], lcm=[], next_move={1: 5.0}),
     dict(name="command past a limit", clock="lockstep", sim_args=[],
          action="move_past_limit", let_go=(), gone=(),
