@@ -451,9 +451,19 @@ class Run:
         getattr(self, "act_" + sc["action"])()
         self.wait_bus(self.t_event + S.OBSERVE_S)
         if self.daemon is None:
-            self.start_daemon("2")  # a new master takes over
-            self.wait_up("a new daemon brings every drive up",
-                         nodes=[n for n in NODES if n not in sc["gone"]], bus_s=20.0)
+            # a new master takes over: its bring-up is done when it publishes
+            # the SYNC cycle's status with the nodes operational; the drives
+            # may still wait for the recovery command (quick stop active)
+            mono_new = time.monotonic()
+            self.start_daemon("2")
+            alive = [n for n in NODES if n not in sc["gone"]]
+            op = self.rec.arm_status_t.NMT_OPERATIONAL
+
+            def cycling():
+                ss = self.rec.statuses_between(mono_new, float("inf"))
+                return ss and all(ss[-1].node_nmt_state[n - 1] == op for n in alive)
+            self.wait(cycling, 20.0, "a new daemon's bring-up (status with nodes %s operational)"
+                      % alive)
         self.recover()
         self.next_move()
 
