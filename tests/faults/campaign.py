@@ -53,6 +53,12 @@ def software_limits():
     return lim
 
 
+def emcy_code(name):
+    """An EMCY code by its name in the OD source's EMCY list, or None."""
+    import jaco2_od as od
+    return next((e[1] for e in od.EMCY if e[0] == name), None)
+
+
 def rated_ma(node):
     import jaco2_od as od
     kind = next(k for k, ns in od.KIND_NODES.items() if node in ns)
@@ -467,6 +473,28 @@ class Run:
         self.recover()
         self.next_move()
 
+    def answer(self, seq, t0, final, what, bus_s=10.0):
+        """The daemon's answer to command seq: (True, text) once it is accepted
+        (final: done), (False, text) if refused or failed. Both answer styles:
+        INFO "command N accepted" (carried out at once), or KIND_ACCEPTED then
+        KIND_DONE / KIND_FAILED (docs/telemetry.md, "Commands")."""
+        et = self.rec.event_t
+        accepted = getattr(et, "KIND_ACCEPTED", None)
+        done = getattr(et, "KIND_DONE", None)
+        failed = getattr(et, "KIND_FAILED", None)
+
+        def verdict():
+            for e in self.rec.events_since(t0):
+                if e.command_seq != seq:
+                    continue
+                if e.kind in (et.KIND_REFUSED, failed):
+                    return (False, e.text)
+                if (e.kind == et.KIND_INFO and "accepted" in e.text) or e.kind == done or \
+                        (not final and e.kind == accepted):
+                    return (True, e.text)
+            return None
+        return self.wait(verdict, bus_s, "an answer to " + what)
+
     def to_pose(self):
         """The drives sag while they boot unpowered: back to POSE, then at rest."""
         self.send(SEQ_POSE, "KIND_MOVE_JOINTS", joints=dict(zip(JOINTS, S.POSE)))
@@ -486,14 +514,12 @@ class Run:
             sdo_write(self.bus, 2, 0x6073, 0, 1000, 2)  # the cap back to the rated current
         self.mono_recover = time.monotonic()
         self.send(SEQ_RECOVER, "KIND_FAULT_RESET")
-        ev = self.wait(lambda: [e for e in self.rec.events_since(self.mono_recover)
-                                if e.command_seq == SEQ_RECOVER and e.kind in
-                                (self.rec.event_t.KIND_INFO, self.rec.event_t.KIND_REFUSED)],
-                       10.0, "an answer to the recovery command (KIND_FAULT_RESET)")
+        ok, text = self.answer(SEQ_RECOVER, self.mono_recover, final=True,
+                               what="the recovery command (KIND_FAULT_RESET)")
         # a node that cannot come back (killed, a permanent sensor fault) may
         # make the recovery say so; every other drive must be back regardless
-        if any(e.kind == self.rec.event_t.KIND_REFUSED for e in ev) and not self.sc["gone"]:
-            self.fail("recovery refused: " + ev[0].text, 0, 0, self.t_recover)
+        if not ok and not self.sc["gone"]:
+            self.fail("recovery refused or failed: " + text, 0, 0, self.t_recover)
         nodes = [n for n in NODES if n not in self.sc["gone"]]
         try:
             self.wait_up("every drive back after the recovery", nodes=nodes, bus_s=5.0)
@@ -508,15 +534,12 @@ class Run:
         self.t_move = self.now()
         self.send(SEQ_MOVE, "KIND_MOVE_JOINTS", joints=goal)
         try:
-            ev = self.wait(lambda: [e for e in self.rec.events_since(t0)
-                                    if e.command_seq == SEQ_MOVE and e.kind in
-                                    (self.rec.event_t.KIND_INFO, self.rec.event_t.KIND_REFUSED)],
-                           5.0, "an answer to the next move")
+            ok, text = self.answer(SEQ_MOVE, t0, final=False, what="the next move")
         except Failed as e:
             self.fail(str(e), 0, 0, self.now())
             return
-        if any(e.kind == self.rec.event_t.KIND_REFUSED for e in ev):
-            self.fail("next move refused: " + ev[0].text, 0, 0, self.t_move)
+        if not ok:
+            self.fail("next move refused: " + text, 0, 0, self.t_move)
             return
 
         def arrived():
@@ -581,19 +604,27 @@ class Run:
                           j, dev, at)
         # EMCY on the bus
         em = emcys(frames)
-        for node, code in sc["emcy"]:
+        for node, name in sc["emcy"]:
+            code = emcy_code(name)
+            if code is None:
+                self.fail("EMCY %s is not in firmware/od/jaco2_od.py's EMCY list" % name, node, 0, tev)
+                continue
             want = list(NODES) if node == S.ALL else [node]
             missing = [n for n in want if not any(n2 == n and c == code and t >= tev
                                                   for t, n2, c in em)]
             if missing:
-                self.fail("no EMCY 0x%04X on the bus from node(s) %s (seen after the event: %s)"
-                          % (code, missing, sorted({"%d:%04X" % (n, c) for t, n, c in em
+                self.fail("no EMCY 0x%04X (%s) on the bus from node(s) %s (seen after the event: %s)"
+                          % (code, name, missing, sorted({"%d:%04X" % (n, c) for t, n, c in em
                                                     if t >= tev})), node, code, tev)
         # LCM events
         evs = self.rec.events_since(self.mono_event)
         for want in sc["lcm"]:
             kind, node = want[0], want[1]
-            code = want[2] if len(want) > 2 else None
+            code = emcy_code(want[2]) if len(want) > 2 else None
+            if len(want) > 2 and code is None:
+                self.fail("EMCY %s is not in firmware/od/jaco2_od.py's EMCY list" % want[2],
+                          node or 0, 0, tev)
+                continue
             k = getattr(self.rec.event_t, kind)
             if not any(e.kind == k and (node is None or e.node_id == node) and
                        (code is None or (e.emcy_error_code & 0xFFFF) == code) for e in evs):

@@ -23,9 +23,10 @@ Fields of a scenario:
              back" after the recovery when `gone` says so
   gone       nodes that cannot come back (killed, or a permanent sensor
              fault): not required to be enabled after the recovery
-  emcy       (node, code) EMCY frames that must be on the bus after the event;
-             node 0 = every node 1-9
-  lcm        (kind name, node or None[, EMCY code]) events that must be on
+  emcy       (node, EMCY name) EMCY frames that must be on the bus after the
+             event; node 0 = every node 1-9; the name is one of
+             firmware/od/jaco2_od.py's EMCY list (the one source of the codes)
+  lcm        (kind name, node or None[, EMCY name]) events that must be on
              JACO2_EVENT after the event (kind names of jaco2.event_t)
   enabled    "always": every drive must stay operation enabled throughout
              (a normal state, not a fault)
@@ -48,11 +49,11 @@ ALL = 0
 SCENARIOS = [
     dict(name="finger on object", clock="lockstep", sim_args=["-o", "1:10"],
          action="close_fingers", let_go=(), gone=(),
-         emcy=[(7, 0x2312)], lcm=[("KIND_EMCY", 7, 0x2312)], enabled="always",
+         emcy=[(7, "STALL")], lcm=[("KIND_EMCY", 7, "STALL")], enabled="always",
          next_move={1: 5.0}),
     dict(name="host cut 1 s", clock="lockstep", sim_args=[],
          action="cut_host", let_go=(), gone=(),
-         emcy=[(ALL, 0x8130)], lcm=[("KIND_NODE_LOST", None)],
+         emcy=[(ALL, "HB_LOSS")], lcm=[("KIND_NODE_LOST", None)],
          next_move={1: 5.0}),
     # real time (SIGSTOP of a lockstep participant would stop the bus's time),
     # hence only in `make faults`: the sanitized nodes on a loaded machine fall
@@ -60,10 +61,10 @@ SCENARIOS = [
     # (EMCY 0x7300, byte 3 = 6), which is not the event under test
     dict(name="host frozen 1 s (real time)", clock="real", sim_args=[], suite=False,
          action="freeze_host", let_go=(), gone=(),
-         emcy=[(ALL, 0x8130)], lcm=[], next_move={1: 5.0}),
+         emcy=[(ALL, "HB_LOSS")], lcm=[], next_move={1: 5.0}),
     dict(name="host killed", clock="lockstep", sim_args=[],
          action="kill_host", let_go=(), gone=(),
-         emcy=[(ALL, 0x8130)], lcm=[], next_move={1: 5.0}),
+         emcy=[(ALL, "HB_LOSS")], lcm=[], next_move={1: 5.0}),
     dict(name="host SIGTERM", clock="lockstep", sim_args=[],
          action="term_host", let_go=(), gone=(),
          emcy=[], lcm=[], next_move={1: 5.0}),
@@ -73,11 +74,11 @@ SCENARIOS = [
     dict(name="sensor fault joint 2 encoder", clock="lockstep",
          sim_args=["-f", "sensor:2:encoder@{T}"], action="wait",
          let_go=(2,), gone=(2,),
-         emcy=[(2, 0x7300)], lcm=[("KIND_EMCY", 2, 0x7300), ("KIND_FAULT", 2)], next_move={1: 5.0}),
+         emcy=[(2, "SENSOR")], lcm=[("KIND_EMCY", 2, "SENSOR"), ("KIND_FAULT", 2)], next_move={1: 5.0}),
     dict(name="sensor fault joint 3 temperature", clock="lockstep",
          sim_args=["-f", "sensor:3:temp@{T}"], action="wait",
          let_go=(3,), gone=(3,),
-         emcy=[(3, 0x7300)], lcm=[("KIND_EMCY", 3, 0x7300), ("KIND_FAULT", 3)], next_move={1: 5.0}),
+         emcy=[(3, "SENSOR")], lcm=[("KIND_EMCY", 3, "SENSOR"), ("KIND_FAULT", 3)], next_move={1: 5.0}),
     dict(name="node killed mid-move", clock="lockstep", sim_args=[],
          action="kill_node_mid_move", let_go=(1,), gone=(1,),
          emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
@@ -96,8 +97,8 @@ SCENARIOS = [
 LOWERED_CAP_PERMILLE = 200  # joint 2 at 230 deg needs more: it sags
 SCENARIOS.append(
     # the joint cannot hold its load: it may sag (let go), but a sag past its
-    # software limit must be told (EMCY 0x8612 and its LCM event); the next
+    # software limit must be told (EMCY POS_SAG and its LCM event); the next
     # move brings it back inside
     dict(name="current cap lowered, joint 2 sags", clock="lockstep", sim_args=[],
          action="lower_current_cap", let_go=(2,), gone=(),
-         emcy=[(2, 0x8612)], lcm=[("KIND_EMCY", 2, 0x8612)], next_move={2: 0.0}))
+         emcy=[(2, "POS_SAG")], lcm=[("KIND_EMCY", 2, "POS_SAG")], next_move={2: 0.0}))
