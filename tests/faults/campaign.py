@@ -581,7 +581,7 @@ class Run:
                 over = max(lo - q, q - hi)
                 if over > S.LIMIT_DEG:
                     self.fail("past its software limit [%g, %g] by %.2f deg" % (lo, hi, over),
-                              j, q, t)
+                              "joint %d" % j, q, t)
                     break
             if j in sc["let_go"]:
                 continue
@@ -592,7 +592,7 @@ class Run:
                 before = [q for t, q in samples if t <= tev]
                 ref = before[-1] if before else None
             if ref is None:
-                self.fail("no position on the bus around the event", j, 0, tev)
+                self.fail("no position on the bus around the event", "joint %d" % j, 0, tev)
                 continue
             dev, at = 0.0, None
             for t, q in samples:
@@ -601,7 +601,7 @@ class Run:
             worst = max(worst, dev)
             if dev > S.HOLD_DEG:
                 self.fail("moved %.2f deg from %.2f after the controlled stop" % (dev, ref),
-                          j, dev, at)
+                          "joint %d" % j, dev, at)
         # EMCY on the bus
         em = emcys(frames)
         for node, name in sc["emcy"]:
@@ -648,7 +648,7 @@ class Run:
                 peak = max(cur, key=lambda x: abs(x[1]), default=(tev, 0))
                 if abs(peak[1]) > 1000 * S.FINGER_CAP_MARGIN:
                     self.fail("finger current %.3f A above %.2f A" % (
-                        abs(peak[1]) * cap / 1e6, cap / 1000.0), f, peak[1], peak[0])
+                        abs(peak[1]) * cap / 1e6, cap / 1000.0), "node %d" % f, peak[1], peak[0])
         return worst
 
 
@@ -677,7 +677,8 @@ def child(name, seed, d):
 
 
 def fmt_fail(f):
-    who = " joint/node %s" % f["who"] if f["who"] else ""
+    who = (" (%s)" % f["who"] if isinstance(f["who"], str) else
+           " (node %d)" % f["who"] if f["who"] else "")
     at = " at %.3f s" % f["t"] if isinstance(f["t"], (int, float)) else ""
     return "%s%s%s" % (f["what"], who, at)
 
