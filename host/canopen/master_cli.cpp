@@ -54,6 +54,9 @@ void usage(const char *prog)
                  "                        at least 50)\n"
                  "  -H, --hold SEC        keep the cycle running SEC seconds after the command\n"
                  "                        (default 0; `up` holds until Ctrl-C when not given)\n"
+                 "      --clock real|lockstep\n"
+                 "                        lockstep: a participant of the simulated bus's lockstep\n"
+                 "                        clock (client \"host\"), on its virtual time (sim:PATH)\n"
                  "  -h, --help            this text\n"
                  "\n"
                  "A rate whose cycle needs more than 90 %% of the bus is refused, with the\n"
@@ -137,6 +140,7 @@ int master_cli(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     double rate = 100, hold_s = NAN;
     long nodes = 9;
+    bool lockstep = false;
     double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200, watch_ms = 500;
     double cmd_timeout_ms = -1;   /* the master's default */
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
@@ -148,6 +152,7 @@ int master_cli(int argc, char **argv)
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"watch-host", required_argument, nullptr, 'W'},
                                   {"cmd-timeout", required_argument, nullptr, 'C'},
+                                  {"clock", required_argument, nullptr, 'K'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
@@ -214,6 +219,13 @@ int master_cli(int argc, char **argv)
             }
             cmd_timeout_ms = v;
             break;
+        case 'K':
+            if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
+                std::fprintf(stderr, "%s: --clock %s: expected real or lockstep\n", prog, optarg);
+                return 1;
+            }
+            lockstep = std::strcmp(optarg, "lockstep") == 0;
+            break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
         }
@@ -277,14 +289,19 @@ int master_cli(int argc, char **argv)
         std::fprintf(stderr, "%s: --rate %g: %s\n", prog, rate, err);
         return 1;
     }
-    CanbusBus bus;
-    if (!bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
-        std::fprintf(stderr, "%s: %s\n", prog, err);
+    /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
+    CanbusBus rt_bus;
+    LockstepBus ls_bus;
+    SteadyClock steady;
+    if (lockstep ? !ls_bus.open(bus_spec, "host", err, sizeof err)
+                 : !rt_bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
+        std::fprintf(stderr, "%s: %s%s\n", prog, lockstep ? "--clock lockstep: " : "", err);
         return 2;
     }
+    Bus &bus = lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
+    Clock &clock = lockstep ? static_cast<Clock &>(ls_bus) : steady;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    SteadyClock clock;
     Master m(bus, clock, cfg);
     m.set_event_sink(print_event, nullptr);
     jaco2::motion::Arm arm(m, speed);

@@ -35,7 +35,8 @@ struct MasterOption {
 const MasterOption kMasterOptions[] = {
     {"-b", "--bus", true},         {"-r", "--rate", true},        {"-n", "--nodes", true},
     {"-H", "--hold", true},        {"-s", "--speed", true},       {"-T", "--hb-timeout", true},
-    {"-S", "--sdo-timeout", true}, {"-W", "--watch-host", true},  {"-h", "--help", false},
+    {"-S", "--sdo-timeout", true}, {"-W", "--watch-host", true},  {"-C", "--cmd-timeout", true},
+    {"--clock", "--clock", true},  {"-h", "--help", false},
 };
 
 /* The options of the daemon path. */
