@@ -24,12 +24,11 @@ _Static_assert((uint64_t)CO_OD_CMD_TIMEOUT_MAX_MS * 1000u == FW_CFG_CMD_TIMEOUT_
                "0x2040's high limit (jaco2_od.py) differs from the core's maximum");
 
 #define SENSOR_FAULTS FW_FAULT_SENSORS
-#define KNOWN_FAULTS (FW_FAULT_OVER_TEMP | FW_FAULT_OVER_CURRENT | FW_FAULT_FOLLOWING | SENSOR_FAULTS)
+#define KNOWN_FAULTS (FW_FAULT_OVER_TEMP | FW_FAULT_OVER_CURRENT | SENSOR_FAULTS)
 
 static const emcy_map_t emcy_table[] = {
     {FW_FAULT_OVER_TEMP, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, true},
     {FW_FAULT_OVER_CURRENT, CO_EMCY_OVER_CURRENT, CO_EMCY_OVER_CURRENT_ER, true},
-    {FW_FAULT_FOLLOWING, CO_EMCY_FOLLOWING, CO_EMCY_FOLLOWING_ER, true},
     {SENSOR_FAULTS, CO_EMCY_SENSOR, CO_EMCY_SENSOR_ER, true},
     {FW_FAULT_ALL & ~KNOWN_FAULTS, CO_EMCY_GENERIC, CO_EMCY_GENERIC_ER, true},
     {FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE, CO_EMCY_POS_LIMIT,
@@ -39,6 +38,7 @@ static const emcy_map_t emcy_table[] = {
     {FW_LIMIT_STALL, CO_EMCY_STALL, CO_EMCY_STALL_ER, false},
     {FW_LIMIT_DERATING, CO_EMCY_DERATING, CO_EMCY_DERATING_ER, false},
     {FW_LIMIT_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT, CO_EMCY_CMD_TIMEOUT_ER, false},
+    {FW_LIMIT_FOLLOWING, CO_EMCY_FOLLOWING, CO_EMCY_FOLLOWING_ER, false},
     {SAG_MIN | SAG_MAX, CO_EMCY_POS_SAG, CO_EMCY_POS_SAG_ER, false},
 };
 #define N_MAP (sizeof emcy_table / sizeof emcy_table[0])
@@ -233,7 +233,12 @@ static void apply_cw(co_402_t *d, uint16_t cw, bool reset_edge)
         } else if (enable_op && d->qs_stay) {
             /* 16: the drive goes on from where the stop left it (the core's
              * target is the stop point; the object follows, no jump). */
-            d->node.od.ram.x607A_00 = (uint32_t)fw_actuator_target_mdeg(&d->act);
+            int32_t at = fw_actuator_target_mdeg(&d->act);
+            d->node.od.ram.x607A_00 = (uint32_t)at;
+            /* ... which ends the core's hold (command timeout, following). */
+            if (fw_actuator_set_target(&d->act, at, d->now_us) != FW_OK) {
+                d->cnt.targets_refused++;
+            }
             d->pp_ack = false;
             d->state = CO_402_OPERATION_ENABLED;
         }
@@ -301,6 +306,14 @@ static void sm_auto(co_402_t *d)
             d->reaction_stop = true;
         }
     }
+    if (d->state == CO_402_OPERATION_ENABLED &&
+        (fw_actuator_limits(&d->act) & FW_LIMIT_FOLLOWING) != 0u) {
+        /* The drive could not follow: the core stops and holds it, powered;
+         * the drive holds in quick stop active whatever 0x605A says, until
+         * the master's enable operation (16). */
+        d->qs_stay = true;
+        d->state = CO_402_QUICK_STOP_ACTIVE;
+    }
     switch (d->state) {
     case CO_402_FAULT_REACTION_ACTIVE:
         if (!d->reaction_stop || stopped(d) || fw_actuator_faults(&d->act) != 0u) {
@@ -343,7 +356,6 @@ uint16_t co_402_statusword(const co_402_t *d)
     };
     uint16_t sw = (uint16_t)(base[d->state] | CO_402_SW_REMOTE);
     uint32_t limits = fw_actuator_limits(&d->act);
-    uint32_t faults = fw_actuator_faults(&d->act);
     bool running = d->state == CO_402_OPERATION_ENABLED || d->state == CO_402_QUICK_STOP_ACTIVE;
     if (limits != 0u) {
         sw |= CO_402_SW_LIMIT;
@@ -354,7 +366,8 @@ uint16_t co_402_statusword(const co_402_t *d)
     }
     /* Warning: a limit that stops or weakens the drive, or a communication
      * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
-    if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT)) != 0u ||
+    if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT |
+                   FW_LIMIT_FOLLOWING)) != 0u ||
         sag != 0u || co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
         sw |= CO_402_SW_WARNING;
     }
@@ -378,7 +391,7 @@ uint16_t co_402_statusword(const co_402_t *d)
     } else if (d->pp_ack) {
         sw |= CO_402_SW_OMS12;                    /* set-point acknowledge */
     }
-    if ((faults & FW_FAULT_FOLLOWING) != 0u) {
+    if ((limits & FW_LIMIT_FOLLOWING) != 0u) {
         sw |= CO_402_SW_OMS13;
     }
     return sw;
@@ -415,6 +428,8 @@ static void update_od(co_402_t *d)
         }
     } else if (d->comm_fault) {
         code = d->comm_fault_code;
+    } else if ((fw_actuator_limits(a) & FW_LIMIT_FOLLOWING) != 0u) {
+        code = CO_EMCY_FOLLOWING;   /* stopped and holding: it could not follow */
     } else if (co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
         code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
@@ -537,6 +552,13 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
         }
         break;
     }
+    case CO_EV_RPDO_TIMEOUT:
+        /* The master's PDOs stay away: a controlled stop, then hold, powered;
+         * the next target goes on (EMCY 0x8250 from the node). */
+        if (d->state == CO_402_OPERATION_ENABLED) {
+            fw_actuator_stop(&d->act);
+        }
+        break;
     case CO_EV_RESET_NODE: {
         /* The application restarts: a fresh actuator with the factory
          * configuration (the objects go back to their factory values too),

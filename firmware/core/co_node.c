@@ -80,6 +80,9 @@ static void comm_init(co_node_t *node)
     node->emcy_sent_once = false;
     node->hb_last_tx_us = node->now_us;
     node->od.ram.x1001_00 = co_emcy_register(node);
+    /* Monitoring starts again with the next heartbeat: a loss seen before a
+     * communication reset is over (EMCY 0x0000, sent once pre-operational). */
+    co_emcy_clear(node, CO_EMCY_HB_LOSS);
 }
 
 static void bootup(co_node_t *node)

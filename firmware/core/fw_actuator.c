@@ -54,6 +54,7 @@ static void go_passive(fw_actuator_t *act)
 {
     act->enabled = false;
     act->timed_out = false;
+    act->following_hold = false;
     act->holding = false;
     act->saturated = false;
     act->following_over = false;
@@ -468,20 +469,26 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
         lim |= FW_LIMIT_SPEED;
     }
 
-    /* following error */
+    /* following error: the drive cannot follow its reference (a load above
+     * the cap, a push). Output off would drop a joint under gravity: a
+     * controlled stop instead, then hold, powered, until a new target
+     * (docs/decisions.md). */
     const float err = fw_traj_offset_from(&act->traj, act->pos_mdeg);
     if (absf(err) > (float)act->cfg.following_window_mdeg) {
         if (!act->following_over) {
             act->following_over = true;
             act->following_since_us = now_us;
         }
-        if (time_reached(now_us, act->following_since_us, act->cfg.following_time_us)) {
-            latch(act, FW_FAULT_FOLLOWING);
-            act->limits_active = lim;
-            return;
+        if (!act->following_hold &&
+            time_reached(now_us, act->following_since_us, act->cfg.following_time_us)) {
+            act->following_hold = true;
+            act->target_mdeg = fw_traj_stop_point(&act->traj, amax);
         }
     } else {
         act->following_over = false;
+    }
+    if (act->following_hold) {
+        lim |= FW_LIMIT_FOLLOWING;
     }
 
     /* position/velocity control -> current command -> current cap */
@@ -544,6 +551,10 @@ fw_err_t fw_actuator_set_target(fw_actuator_t *act, int32_t target_mdeg, uint32_
     act->target_mdeg = target_mdeg;
     act->last_cmd_us = now_us;
     act->timed_out = false;
+    if (act->following_hold) {
+        act->following_hold = false;
+        act->following_over = false;   /* a fresh following time from here */
+    }
     return FW_OK;
 }
 
@@ -665,6 +676,7 @@ fw_err_t fw_actuator_enable(fw_actuator_t *act, uint32_t now_us)
     act->eff_target_mdeg = act->pos_mdeg;
     act->last_cmd_us = now_us;
     act->timed_out = false;
+    act->following_hold = false;
     act->holding = false;
     act->saturated = false;
     act->following_over = false;
@@ -729,7 +741,6 @@ fw_err_t fw_actuator_fault_reset(fw_actuator_t *act)
             why = FW_ERR_STATE;
         }
     }
-    f &= ~FW_FAULT_FOLLOWING; /* the drive is off: nothing follows any more */
     act->faults = f;
     return refuse(act, why);
 }

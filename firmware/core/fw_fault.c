@@ -11,13 +11,13 @@ static const char *const fault_names[FW_FAULT_CODE_COUNT] = {
 
 static const char *const limit_names[FW_LIMIT_CODE_COUNT] = {
     "pos_min", "pos_max", "speed_cap", "current_cap",
-    "derating", "stall", "cmd_timeout", "outside_range"};
+    "derating", "stall", "cmd_timeout", "outside_range", "following_error"};
 
 static const uint16_t fault_emcy[FW_FAULT_CODE_COUNT] = {
     0x4310u, 0x2310u, 0x8611u, 0x7305u, 0x5210u, 0x4210u, 0x7300u, 0x7300u};
 
 static const uint16_t limit_emcy[FW_LIMIT_CODE_COUNT] = {
-    0x8612u, 0x8612u, 0x0000u, 0x2310u, 0x4310u, 0x8400u, 0x8250u, 0x8612u};
+    0x8612u, 0x8612u, 0x0000u, 0x2310u, 0x4310u, 0x8400u, 0x8250u, 0x8612u, 0x8611u};
 
 const char *fw_fault_name(fw_fault_code_t code)
 {

@@ -20,7 +20,7 @@
  *                  active (any limit of the core: position, speed, current,
  *                  stall, derating, command timeout, outside the range),
  *                  12 (CSP: following the target; PP: set-point acknowledge),
- *                  13 following error.
+ *                  13 following error (the drive holds, see below).
  *   0x6060/0x6061  1 profile position (new set-point on the rising edge of
  *                  bit 4, bit 6 relative, bit 8 halt; speed 0x6081 capped by
  *                  0x6080), 8 cyclic synchronous position (every write of
@@ -32,8 +32,11 @@
  *   0x605E         fault reaction for faults that leave the output on (heart-
  *                  beat loss with 0x6007 = 1): 0 output off, 1, 2 controlled
  *                  stop then off. The core's faults (over-temperature, over-
- *                  current, sensors, following error) turn the output off in
- *                  the core's tick.
+ *                  current, sensors) turn the output off in the core's tick.
+ *   Following error (the core's limit FW_LIMIT_FOLLOWING): the core stops and
+ *   holds, powered; the drive goes from operation enabled to quick stop active
+ *   and stays there (whatever 0x605A says) with EMCY 0x8611, statusword bits
+ *   7, 11, 13 and 0x603F = 0x8611, until enable operation (16).
  *   0x6007         heartbeat loss: 0 nothing, 1 fault, 2 disable voltage,
  *                  3 (default) quick stop from operation enabled (0x605A);
  *                  in any other state nothing changes. EMCY 0x8130 is sent
@@ -44,6 +47,8 @@
  *                  it while operation enabled: the core's controlled stop, then
  *                  hold (EMCY 0x8A00, bits 7 and 11, 0x603F = 0x8A00); the next
  *                  target resumes.
+ *   RPDO timeout (0x140x sub 5): EMCY 0x8250 from the node; in operation
+ *                  enabled a controlled stop, then hold; the next target goes on.
  *   0x607D, 0x6080, 0x6073, 0x2030, 0x2040 are handed to the core, which
  *   refuses what its rules refuse; the refusal becomes the SDO abort code.
  *   A powered joint more than CO_402_SAG_MARGIN_MDEG past 0x607D (a load the

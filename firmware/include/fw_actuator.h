@@ -16,8 +16,8 @@
  *   sensors -> target -> position limits -> speed cap + acceleration limit
  *   (trajectory) -> position/velocity control -> current command ->
  *   current cap (lowered by thermal derating) -> HAL output
- * and the supervision (faults: over-temperature, over-current, following
- * error, sensor failures; limits: see fw_fault.h).
+ * and the supervision (faults: over-temperature, over-current, sensor
+ * failures; limits, among them the following error: see fw_fault.h).
  *
  * Time: now_us is a free-running uint32 microsecond counter that wraps at
  * 2^32 (71.6 min); the core only ever uses differences (now - then, modulo
@@ -139,6 +139,7 @@ typedef struct fw_actuator {
     bool saturated;             /* current clipped at the cap last tick */
     bool enabled;
     bool timed_out;             /* command timeout stop in progress/held */
+    bool following_hold;        /* following error: stop in progress/held */
     bool started;               /* first tick seen */
     bool holding;               /* reference held back by a stall */
     /* consecutive failed reads per sensor (a sensor fault latches at
@@ -183,7 +184,8 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us);
 
 /* ---- commands (refusal-returning) -------------------------------------- */
 
-/* New position target (mdeg). Refreshes the command timeout. A target beyond
+/* New position target (mdeg). Refreshes the command timeout and ends the hold
+ * of a command timeout or a following error. A target beyond
  * a limit is accepted and clipped (the actuator goes to the limit, stops
  * there, FW_LIMIT_POS_MIN/MAX). Refused: FW_ERR_FAULT while a fault is
  * latched, FW_ERR_AWAY when outside the range and leading further away.

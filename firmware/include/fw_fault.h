@@ -18,7 +18,8 @@
  *  Faults (fw_actuator_faults())            code  EMCY suggested
  *  FW_FAULT_OVER_TEMP       winding >= 80 degC   0  0x4310 excess temp, drive
  *  FW_FAULT_OVER_CURRENT    |i| > trip           1  0x2310 continuous over-current
- *  FW_FAULT_FOLLOWING       |ref - pos| > window 2  0x8611 following error
+ *  (code 2, FW_FAULT_FOLLOWING, is reserved: a following error is the limit
+ *   FW_LIMIT_FOLLOWING since issue 9; docs/decisions.md)
  *  FW_FAULT_ENCODER         encoder failed/jump  3  0x7305 incremental sensor 1
  *  FW_FAULT_CURRENT_SENSOR  current read failed  4  0x5210 measurement circuit
  *  FW_FAULT_TEMP_SENSOR     temp failed/implaus. 5  0x4210 temperature device (sensor)
@@ -37,10 +38,14 @@
  *                           controlled stop, hold
  *  FW_LIMIT_OUTSIDE         powered up outside   7  0x8612 reference limit
  *                           the range: only motion back accepted
+ *  FW_LIMIT_FOLLOWING       |ref - pos| > window 8  0x8611 following error
+ *                           for following_time:
+ *                           controlled stop, hold
  *
- * The command timeout is a limit, not a fault: the drive stops under
- * control and holds position (safe and recoverable by the next command);
- * a latched fault would drop the load of joints 2 and 3.
+ * The command timeout and the following error are limits, not faults: the
+ * drive stops under control and holds position, powered (safe and
+ * recoverable by the next target); a latched fault would drop the load of
+ * joints 2 and 3.
  */
 #ifndef FW_FAULT_H
 #define FW_FAULT_H
@@ -50,7 +55,7 @@
 typedef enum fw_fault_code {
     FW_FAULT_CODE_OVER_TEMP = 0,
     FW_FAULT_CODE_OVER_CURRENT = 1,
-    FW_FAULT_CODE_FOLLOWING = 2,
+    FW_FAULT_CODE_FOLLOWING = 2,   /* reserved: never latched (FW_LIMIT_FOLLOWING) */
     FW_FAULT_CODE_ENCODER = 3,
     FW_FAULT_CODE_CURRENT_SENSOR = 4,
     FW_FAULT_CODE_TEMP_SENSOR = 5,
@@ -68,7 +73,8 @@ typedef enum fw_limit_code {
     FW_LIMIT_CODE_STALL = 5,
     FW_LIMIT_CODE_CMD_TIMEOUT = 6,
     FW_LIMIT_CODE_OUTSIDE = 7,
-    FW_LIMIT_CODE_COUNT = 8
+    FW_LIMIT_CODE_FOLLOWING = 8,
+    FW_LIMIT_CODE_COUNT = 9
 } fw_limit_code_t;
 
 #define FW_FAULT_OVER_TEMP (1u << FW_FAULT_CODE_OVER_TEMP)
@@ -93,6 +99,7 @@ typedef enum fw_limit_code {
 #define FW_LIMIT_STALL (1u << FW_LIMIT_CODE_STALL)
 #define FW_LIMIT_CMD_TIMEOUT (1u << FW_LIMIT_CODE_CMD_TIMEOUT)
 #define FW_LIMIT_OUTSIDE (1u << FW_LIMIT_CODE_OUTSIDE)
+#define FW_LIMIT_FOLLOWING (1u << FW_LIMIT_CODE_FOLLOWING)
 #define FW_LIMIT_ALL ((1u << FW_LIMIT_CODE_COUNT) - 1u)
 
 /* Constant names ("over_temp", "pos_max", ...); "?" for an unknown code.

@@ -248,7 +248,8 @@ OBJECTS = [
                         "the next target resumes (0 = off)"),
     # ---- device profile (CiA 402) ---------------------------------------------
     VAR(0x603F, "Error code", UNSIGNED16, "ro", 0, pdo=True,
-        desc="EMCY code of the latest active fault, 0 when none"),
+        desc="EMCY code of the active fault, else of what holds the drive (0x8611 "
+             "following error, 0x8130 heartbeat lost, 0x8A00 command timeout), 0 when none"),
     VAR(0x6007, "Abort connection option code", INTEGER16, "rw", 3, low=0, high=3,
         desc="reaction to heartbeat loss: 0 none, 1 fault, 2 disable voltage, 3 quick stop "
              "(with 0x605A = 6: stop and hold, powered)"),
@@ -258,8 +259,9 @@ OBJECTS = [
         desc="0 output off, 1/2 stop then switch on disabled, 5/6 stop and stay "
              "in quick stop active (3, 4 not supported)"),
     VAR(0x605E, "Fault reaction option code", INTEGER16, "rw", 2, low=0, high=2,
-        desc="0 output off, 1/2 controlled stop then output off; faults that demand "
-             "output off (over-temperature, over-current, sensor) always turn it off"),
+        desc="faults that leave the output on (heartbeat loss with 0x6007 = 1): 0 output "
+             "off, 1/2 controlled stop then output off; faults that demand output off "
+             "(over-temperature, over-current, sensor) always turn it off"),
     VAR(0x6060, "Modes of operation", INTEGER8, "rw", 8, pdo=True,
         desc="1 profile position, 8 cyclic synchronous position, 0 no mode change"),
     VAR(0x6061, "Modes of operation display", INTEGER8, "ro", 8, pdo=True),
@@ -295,7 +297,9 @@ OBJECTS = [
 #   fault  the drive faults (CiA 402 FAULT); only this joint is concerned
 #   limit  a limit or a warning: the drive keeps running (0x0000 too: an error
 #          went away)
-#   comm   a communication event: the drive stops on its ramp and holds, powered
+#   comm   the drive stops on its ramp and holds, powered, until the master
+#          re-enables it: a communication event, or a following error (the
+#          drive could not follow; output off would drop the joint)
 EMCY_CLASSES = ("fault", "limit", "comm")
 
 # EMCY codes the node sends: (name, code, error register bits, class, meaning,
@@ -319,7 +323,8 @@ EMCY = [
      "RPDO shorter than its mapping"),
     ("RPDO_TIMEOUT", 0x8250, 0x10, "comm", "RPDO timeout", "RPDO event timer (0x140x sub 5)"),
     ("SPEED_LIMIT", 0x8400, 0x20, "limit", "Speed held at the cap", "core limit speed"),
-    ("FOLLOWING", 0x8611, 0x20, "fault", "Following error", "core fault following"),
+    ("FOLLOWING", 0x8611, 0x20, "comm", "Following error: controlled stop, holding",
+     "core limit following (quick stop active until enable operation)"),
     ("POS_LIMIT", 0x8612, 0x20, "limit", "Reference limit (software position limit)",
      "core limits pos_min, pos_max, outside"),
     ("POS_SAG", 0x8613, 0x20, "limit", "Position past a software limit while powered "

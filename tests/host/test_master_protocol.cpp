@@ -25,11 +25,12 @@ START_TEST(emcy_classes_from_the_generated_table)
     ck_assert(emcy_class(0x2310) == EmcyClass::fault);
     ck_assert(emcy_class(0x4310) == EmcyClass::fault);
     ck_assert(emcy_class(0x7300) == EmcyClass::fault);
-    ck_assert(emcy_class(0x8611) == EmcyClass::fault);
     ck_assert(emcy_is_fault(0x7300));
     /* Communication events: the drive stops and holds. */
     ck_assert(emcy_class(0x8130) == EmcyClass::comm);
     ck_assert(emcy_class(0x8A00) == EmcyClass::comm);
+    ck_assert(emcy_class(0x8611) == EmcyClass::comm);    /* following error: it holds */
+    ck_assert(emcy_class(0x8250) == EmcyClass::comm);
     ck_assert(!emcy_is_fault(0x8130));
     ck_assert(!emcy_is_fault(0x8A00));
 }
@@ -62,7 +63,7 @@ START_TEST(every_generated_code_has_a_class_and_a_text)
         ck_assert_uint_gt(std::strlen(e.text), 0);
         if (emcy_is_fault(e.code)) faults++;
     }
-    ck_assert_uint_eq(faults, 5);   /* generic, over-current, over-temp, sensor, following */
+    ck_assert_uint_eq(faults, 4);   /* generic, over-current, over-temp, sensor */
     ck_assert_str_eq(emcy_code_text(0x8612), "Reference limit (software position limit)");
     ck_assert_uint_eq(od::emcy::cmd_timeout, 0x8A00);
 }

@@ -474,6 +474,49 @@ START_TEST(heartbeat_loss_outside_operation_switches_nothing)
 }
 END_TEST
 
+START_TEST(nmt_commands_leave_the_power_alone)
+{
+    start(2, 200000.0f);
+    pl.load_mdeg_s2 = -200000.0f;
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    to_enabled();
+    /* Stopped, pre-operational, reset communication: the drive keeps holding. */
+    static const uint8_t cmds[] = {0x02, 0x80, 0x82, 0x01};
+    for (size_t i = 0; i < sizeof cmds; i++) {
+        uint8_t c[2] = {cmds[i], 0};
+        put(0, 2, c);
+        run_ms(300);
+        ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+        ck_assert(pl.on);
+        ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 200000), 200);
+    }
+    /* A heartbeat loss, then a communication reset: the drive holds in quick
+     * stop active, the loss is over (monitoring starts again). */
+    uint8_t hb = 0x05;
+    put(0x77F, 1, &hb);
+    run_ms(700);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);
+    pl.ntx = 0;
+    uint8_t rc[2] = {0x82, 0};
+    put(0, 2, rc);
+    run_ms(5);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert(pl.on);
+    ck_assert(!co_emcy_active(&d.node, 0x8130));
+    ck_assert_int_eq(count_emcy(0x0000), 1);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    /* Only the reset node switches off. */
+    uint8_t rn[2] = {0x81, 0};
+    put(0, 2, rn);
+    run_ms(2);
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    ck_assert(!pl.on);
+}
+END_TEST
+
 START_TEST(command_timeout_object)
 {
     start(1, 180000.0f);
@@ -555,6 +598,34 @@ START_TEST(command_timeout_stops_holds_and_resumes)
 }
 END_TEST
 
+START_TEST(rpdo_timeout_stops_and_holds)
+{
+    start(1, 180000.0f);
+    uint8_t nmt[2] = {1, 0};
+    put(0, 2, nmt);
+    run_ms(1);
+    ck_assert_uint_eq(sdo_w(0x1401, 5, 50, 2), 0);   /* RPDO2 deadline 50 ms */
+    to_enabled();
+    csp_target(220000);
+    run_ms(40);
+    ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), 220000);
+    pl.ntx = 0;
+    run_ms(100);
+    ck_assert_int_eq(count_emcy(0x8250), 1);
+    ck_assert_int_lt(fw_actuator_target_mdeg(&d.act), 200000);   /* the stop point */
+    run_ms(1500);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert(pl.on);
+    ck_assert_int_eq(fw_actuator_ref_velocity_mdeg_s(&d.act), 0);
+    for (int k = 0; k < 75; k++) {                                /* goes on */
+        csp_target(185000);
+        run_ms(20);
+    }
+    ck_assert(!co_emcy_active(&d.node, 0x8250));
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 185000), 300);
+}
+END_TEST
+
 START_TEST(sag_past_the_limit_raises_an_event)
 {
     /* Joint 2 (limits 50 ... 310 deg) near its lower limit; its current cap
@@ -589,6 +660,48 @@ START_TEST(sag_past_the_limit_raises_an_event)
         run_ms(1500);
         ck_assert(!co_emcy_active(&d.node, 0x8613));
     }
+}
+END_TEST
+
+START_TEST(following_error_holds_in_quick_stop_active)
+{
+    /* Joint 2 under gravity, its cap cut below the load: it cannot follow.
+     * The drive stops and holds, powered, in quick stop active, even with
+     * 0x605A = 2 (which would switch off after a requested quick stop). */
+    start(2, 180000.0f);
+    pl.load_mdeg_s2 = -200000.0f;
+    to_enabled();
+    ck_assert_uint_eq(sdo_w(0x605A, 0, 2, 2), 0);
+    run_ms(300);
+    pl.ntx = 0;
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 50, 2), 0);   /* 75 mA of the 200 needed */
+    for (int k = 0; k < 3000 && co_402_state(&d) == CO_402_OPERATION_ENABLED; k++) {
+        run_ms(1);
+    }
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    run_ms(500);
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert(pl.on);
+    ck_assert_int_ne(pl.cmd_mA, 0);
+    ck_assert_int_eq(count_emcy(0x8611), 1);
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8611);
+    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS13, 0);
+    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
+    /* The cap back and enable operation: the drive goes on from where it
+     * stopped (16) and climbs back to its stop point. */
+    int32_t stop = fw_actuator_target_mdeg(&d.act);
+    ck_assert_uint_eq(sdo_w(0x6073, 0, 1000, 2), 0);
+    run_ms(1000);   /* still holding: back at the stop point */
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 500);
+    cw(0x0F);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_int_eq((int32_t)d.node.od.ram.x607A_00, stop);
+    run_ms(1500);
+    ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 500);
+    ck_assert(!co_emcy_active(&d.node, 0x8611));
+    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
 }
 END_TEST
 
@@ -668,7 +781,7 @@ START_TEST(every_core_fault_has_its_emcy)
 {
     static const struct { uint32_t bit; uint16_t code; uint8_t er; } map[] = {
         {FW_FAULT_OVER_TEMP, 0x4310, 0x08},      {FW_FAULT_OVER_CURRENT, 0x2310, 0x02},
-        {FW_FAULT_FOLLOWING, 0x8611, 0x20},      {FW_FAULT_ENCODER, 0x7300, 0x80},
+        {FW_FAULT_ENCODER, 0x7300, 0x80},
         {FW_FAULT_CURRENT_SENSOR, 0x7300, 0x80}, {FW_FAULT_TEMP_SENSOR, 0x7300, 0x80},
         {FW_FAULT_ACCEL, 0x7300, 0x80},          {FW_FAULT_TORQUE_SENSOR, 0x7300, 0x80},
     };
@@ -683,9 +796,6 @@ START_TEST(every_core_fault_has_its_emcy)
         ck_assert_uint_eq(d.node.od.ram.x603F_00, map[i].code);
         ck_assert_uint_eq(d.node.od.ram.x1001_00, (uint8_t)(map[i].er | 0x01u));
         ck_assert_uint_eq(d.node.od.ram.x1003_01 & 0xFFFFu, map[i].code);
-        if (map[i].bit == FW_FAULT_FOLLOWING) {
-            ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS13, 0);
-        }
     }
 }
 END_TEST
@@ -822,9 +932,12 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, heartbeat_loss_reaction);
     tcase_add_test(t, heartbeat_loss_outside_operation_switches_nothing);
     tcase_add_test(t, command_timeout_object);
+    tcase_add_test(t, nmt_commands_leave_the_power_alone);
     tcase_add_test(t, command_timeout_stops_holds_and_resumes);
     tcase_add_test(t, sag_past_the_limit_raises_an_event);
+    tcase_add_test(t, rpdo_timeout_stops_and_holds);
     tcase_add_test(t, finger_stall_is_not_a_fault);
+    tcase_add_test(t, following_error_holds_in_quick_stop_active);
     tcase_add_test(t, bad_frames_do_not_move);
     tcase_add_test(t, reset_node_restarts_the_drive);
     tcase_add_test(t, every_core_fault_has_its_emcy);

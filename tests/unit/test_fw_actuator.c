@@ -527,10 +527,11 @@ END_TEST
 
 /* ---- following error, command timeout ------------------------------------- */
 
-START_TEST(test_following_error_faults)
+START_TEST(test_following_error_stops_and_holds_powered)
 {
     /* joint 2 holds against gravity; its cap is then cut below what the load
-     * needs: it sags away from the reference and must fault, not fall on */
+     * needs: it sags away from the reference. Output off would let it fall:
+     * the drive stops its reference and holds, powered, at the cap */
     setup_node(2, 180000, true);
     fk.plant.load_mdeg_s2 = 400000.0; /* 400 mA to hold */
     fake_hal_run(&fk, &act, SEC(1));
@@ -538,18 +539,27 @@ START_TEST(test_following_error_faults)
     ck_assert_int_eq(fw_actuator_faults(&act), 0);
     ck_assert_int_eq(fw_actuator_set_current_cap(&act, 100), FW_OK);
     unsigned k = 0;
-    while (k < SEC(2) && fw_actuator_faults(&act) == 0u) {
+    while (k < SEC(2) && (fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING) == 0u) {
         fake_hal_step(&fk, &act);
         k++;
     }
-    ck_assert(fw_actuator_faults(&act) & FW_FAULT_FOLLOWING);
-    ck_assert(!fk.out_enabled);
-    ck_assert_int_eq(fk.out_mA, 0);
-    /* it faulted as soon as the window (5 deg) was exceeded for 50 ms */
+    ck_assert(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING);
+    ck_assert_int_eq(fw_actuator_faults(&act), 0);
+    /* as soon as the window (5 deg) was exceeded for 50 ms */
     ck_assert_int_gt(fw_actuator_position_mdeg(&act), 180000 - 5000 - 3000);
     ck_assert_int_lt(fw_actuator_position_mdeg(&act), 180000 - 5000);
-    ck_assert_int_eq(fw_actuator_fault_reset(&act), FW_OK);
-    ck_assert_int_eq(fw_actuator_enable(&act, fk.now_us), FW_OK);
+    fake_hal_run(&fk, &act, SEC(0.5));
+    ck_assert(fk.out_enabled);                          /* never let go */
+    ck_assert(fw_actuator_is_enabled(&act));
+    ck_assert_int_le(absi(fk.out_mA), 100);             /* within the cap */
+    ck_assert_int_ne(fk.out_mA, 0);                     /* pushing against the load */
+    ck_assert_int_eq(fw_actuator_ref_velocity_mdeg_s(&act), 0);
+    ck_assert(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING);   /* held until a target */
+    /* the cap back, a new target: the hold ends, the joint climbs back */
+    ck_assert_int_eq(fw_actuator_set_current_cap(&act, 1500), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(&act, 180000, fk.now_us), FW_OK);
+    fake_hal_run(&fk, &act, SEC(0.02));
+    ck_assert_uint_eq(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING, 0);
 }
 END_TEST
 
@@ -567,13 +577,16 @@ START_TEST(test_blocked_output_is_a_stall_not_a_following_error)
 }
 END_TEST
 
-START_TEST(test_backdriven_faults_following)
+START_TEST(test_backdriven_holds_following)
 {
     setup_node(2, 180000, true);
     fake_hal_run(&fk, &act, SEC(0.2));
     fk.plant.load_mdeg_s2 = -5.0e6; /* pushed hard, beyond the cap */
     fake_hal_run(&fk, &act, SEC(2));
-    ck_assert(fw_actuator_faults(&act) & FW_FAULT_FOLLOWING);
+    ck_assert(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING);
+    ck_assert_int_eq(fw_actuator_faults(&act), 0);
+    ck_assert(fk.out_enabled);
+    ck_assert_int_le(absi(fk.out_mA), fw_actuator_current_cap_mA(&act));
 }
 END_TEST
 
@@ -1087,8 +1100,8 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_over_temp_fault_latches_and_needs_cooling);
     tcase_add_test(tc, test_i2r_heating_derates_before_fault);
     tcase_add_test(tc, test_thermal_params_safe_bounds);
-    tcase_add_test(tc, test_following_error_faults);
-    tcase_add_test(tc, test_backdriven_faults_following);
+    tcase_add_test(tc, test_following_error_stops_and_holds_powered);
+    tcase_add_test(tc, test_backdriven_holds_following);
     tcase_add_test(tc, test_blocked_output_is_a_stall_not_a_following_error);
     tcase_add_test(tc, test_cmd_timeout_controlled_stop_and_hold);
     tcase_add_test(tc, test_cmd_timeout_across_time_wrap);

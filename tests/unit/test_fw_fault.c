@@ -37,6 +37,10 @@ START_TEST(test_masks)
     ck_assert_int_eq(fw_fault_first(FW_FAULT_ACCEL | FW_FAULT_FOLLOWING), FW_FAULT_CODE_FOLLOWING);
     ck_assert_uint_eq(fw_fault_emcy_hint(FW_FAULT_CODE_OVER_TEMP), 0x4310);
     ck_assert_uint_eq(fw_fault_emcy_hint(FW_FAULT_CODE_FOLLOWING), 0x8611);
+    /* the following error is a limit: the drive holds (docs/decisions.md) */
+    ck_assert_str_eq(fw_limit_name(FW_LIMIT_CODE_FOLLOWING), "following_error");
+    ck_assert_uint_eq(fw_limit_emcy_hint(FW_LIMIT_CODE_FOLLOWING), 0x8611);
+    ck_assert_uint_eq(FW_LIMIT_ALL & FW_LIMIT_FOLLOWING, FW_LIMIT_FOLLOWING);
 }
 END_TEST
 
