@@ -246,7 +246,7 @@ OBJECTS = [
              "with 0x08000022 unless the actuator is still (and, for joints, at "
              "the seed's zero pose), 0x08000020 without a working torque sensor"),
     VAR(0x2040, "Command timeout", UNSIGNED16, "rw", 0, low=0, high=CMD_TIMEOUT_MAX_MS,
-        unit="ms", desc="no new target (0x607A) within this time while operation enabled: "
+        unit="ms", desc="no target (0x607A) nor controlword within this time while operation enabled: "
                         "controlled stop, then hold, EMCY 0x8A00, statusword bits 7 and 11; "
                         "the next target resumes (0 = off)"),
     # ---- device profile (CiA 402) ---------------------------------------------
