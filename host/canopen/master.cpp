@@ -622,9 +622,14 @@ void Master::check_stall(int64_t now)
          "longest %lld ms)",
          static_cast<long long>(late / 1000), stats_.host_stalls,
          static_cast<long long>(stats_.longest_stall_us / 1000));
-    if (armed_ && !halted_ && cycling_) {
+    /* A move was under way: its timing is gone (the nodes may have stopped
+     * on their command timeout, the trajectory ran on): cancel it and hold.
+     * At rest the targets are the positions and nothing is lost. */
+    const bool moving = last_target_change_us_ >= due_us_ - 2 * cfg_.sync_period_us;
+    if (armed_ && !halted_ && cycling_ && moving) {
         char why[kTextLen];
-        std::snprintf(why, sizeof why, "the SYNC cycle stopped for %lld ms (the master stalled)",
+        std::snprintf(why, sizeof why,
+                      "the SYNC cycle stopped for %lld ms during a move (the master stalled)",
                       static_cast<long long>(late / 1000));
         hold_all(0, why);
     }
@@ -896,6 +901,7 @@ void Master::set_target(size_t i, int32_t target_mdeg)
     if (i >= cfg_.count) return;
     NodeState &n = nodes_[i];
     if (halted_ || n.quick_stopped || n.drive != DriveState::operation_enabled) return;
+    if (n.target_mdeg != target_mdeg) last_target_change_us_ = clock_.now_us();
     n.target_mdeg = target_mdeg;
 }
 

@@ -368,8 +368,10 @@ private:
     /* another master seen: what (one line), and while listening */
     bool foreign_seen_ = false;
     char foreign_what_[kTextLen] = {};
-    /* host stall watch: when the timers were next due */
+    /* host stall watch: when the timers were next due; the last target change
+     * (a move under way) */
     int64_t due_us_ = 0;
+    int64_t last_target_change_us_ = INT64_MIN / 2;
     /* wire time (stats_.bus_load_percent) */
     int64_t wire_free_us_ = 0;      /* the end of the last frame on the timeline */
     int64_t wire_busy_us_ = 0;      /* total busy time up to wire_free_us_ */

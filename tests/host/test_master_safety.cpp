@@ -363,14 +363,35 @@ START_TEST(a_stalled_host_declares_no_node_lost)
     ck_assert(info);
     ck_assert_uint_eq(r.m().stats().host_stalls, 1);
     ck_assert_int_ge(r.m().stats().longest_stall_us, 990000);   /* 1 s - the 10 ms it was due in */
-    /* the cycle was interrupted: the move (if any) is cancelled, the arm holds */
-    ck_assert(r.m().halted());
-    ck_assert_msg(std::strstr(r.m().halt_reason(), "the SYNC cycle stopped for 99") ==
-                      r.m().halt_reason(),
-                  "%s", r.m().halt_reason());
+    /* at rest nothing was lost: the arm runs on */
+    ck_assert(!r.m().halted());
+    ck_assert(r.m().all_enabled());
     r.m().pump(1000000);
     for (auto &n : r.nodes) ck_assert(!r.m().find(n->id)->lost);
+}
+END_TEST
+
+START_TEST(a_host_stall_during_a_move_cancels_it_and_holds)
+{
+    Rig r;
+    up(r);
+    jaco2::motion::Arm arm(r.m());
     char err[256] = {};
+    ck_assert_msg(arm.move_axis_deg(1, 90.0, err, sizeof err), "%s", err);
+    r.m().pump(300000);
+    ck_assert(arm.moving());
+    r.bus.advance(1000000);   /* stalled in the middle of the move */
+    r.m().pump(100000);
+    ck_assert(r.m().halted());
+    ck_assert_msg(std::strstr(r.m().halt_reason(), "the SYNC cycle stopped for 99") ==
+                          r.m().halt_reason() &&
+                      std::strstr(r.m().halt_reason(), " ms during a move (the master stalled)"),
+                  "%s", r.m().halt_reason());
+    ck_assert(!arm.moving());
+    const int32_t at = r.node(1).position_mdeg;
+    r.m().pump(1000000);
+    ck_assert_int_eq(r.node(1).position_mdeg, at);   /* no jump to where the move would be */
+    ck_assert(r.node(1).drive == DriveState::quick_stop_active);
     ck_assert_msg(r.m().recover(err, sizeof err), "%s", err);
 }
 END_TEST
@@ -534,6 +555,7 @@ static Suite *master_safety_suite(void)
     tcase_add_test(tc, bring_up_takes_over_holding_drives_without_a_jump);
     tcase_add_test(tc, bring_up_survives_five_percent_frame_loss);
     tcase_add_test(tc, a_stalled_host_declares_no_node_lost);
+    tcase_add_test(tc, a_host_stall_during_a_move_cancels_it_and_holds);
     tcase_add_test(tc, a_second_master_is_refused_before_bring_up);
     tcase_add_test(tc, a_second_master_while_running_holds_the_arm);
     tcase_add_test(tc, command_timeout_is_written_at_bring_up);
