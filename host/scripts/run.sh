@@ -21,7 +21,8 @@
 #   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain]
 #
 # Environment: RUN_BUS_PATH (sim bus socket, default a fresh directory under
-# /tmp), VCAN_SMP (qemu route CPUs, default 2), RUN_QEMU_TIMEOUT (default 86400 s).
+# /tmp), VCAN_SMP (qemu route CPUs, default 2), RUN_QEMU_TIMEOUT (default 86400 s),
+# RUN_TELEMETRY_ARGS (more options for the daemon, e.g. --heartbeat-timeout 2000).
 set -u
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
 cd "$ROOT"
@@ -39,7 +40,7 @@ while [ $# -gt 0 ]; do
 	--plain) plain=--plain; shift ;;
 	--inner) inner=1; shift ;;
 	-h | --help)
-		sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'
+		sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'
 		exit 0
 		;;
 	*) echo "run.sh: unknown argument '$1' (--route vcan|sim|qemu, --duration SEC, --plain)" >&2; exit 1 ;;
@@ -186,6 +187,7 @@ sleep 0.3
 # Under qemu (TCG) everything runs emulated: give SDO answers and heartbeats more time.
 targs=()
 [ "${VCAN_ROUTE:-}" = qemu ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
+targs+=(${RUN_TELEMETRY_ARGS:-})
 "$BIN/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
 pids+=($!)
 

@@ -2,7 +2,6 @@
 #include "client.hpp"
 
 #include <cerrno>
-#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -233,9 +232,7 @@ void DaemonLink::on_status(const lcm_recv_buf_t *rbuf, const char *, void *user)
 {
     auto *d = static_cast<DaemonLink *>(user);
     arm_status_t s;
-    if (rbuf->data_size > static_cast<uint32_t>(INT32_MAX) ||
-        s.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0)
-        return;
+    if (!decode_message(rbuf, s)) return;
     d->status_ = s;
     d->have_status_ = true;
     d->last_heard_ms_ = monotonic_ms();
@@ -245,9 +242,7 @@ void DaemonLink::on_event(const lcm_recv_buf_t *rbuf, const char *, void *user)
 {
     auto *d = static_cast<DaemonLink *>(user);
     event_t e;
-    if (rbuf->data_size > static_cast<uint32_t>(INT32_MAX) ||
-        e.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0)
-        return;
+    if (!decode_message(rbuf, e)) return;
     d->events_.push_back(e);
     d->last_heard_ms_ = monotonic_ms();
 }

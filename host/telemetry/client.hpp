@@ -17,6 +17,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <climits>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -76,6 +77,13 @@ int64_t monotonic_ms();
 
 /* How many of the nine drives a status shows operation enabled. */
 int drives_enabled(const jaco2::arm_status_t &s);
+
+/* Decodes one LCM message of type T; false when it is not one. */
+template <typename T> bool decode_message(const lcm_recv_buf_t *rbuf, T &out)
+{
+    return rbuf->data_size <= static_cast<uint32_t>(INT32_MAX) &&
+           out.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+}
 
 /* The LCM side of the client: subscribed to JACO2_STATUS and JACO2_EVENT
  * from construction on, so that no answer is missed. */

@@ -177,8 +177,7 @@ public:
     {
         auto *d = static_cast<Daemon *>(user);
         jaco2::command_t c;
-        if (rbuf->data_size > static_cast<uint32_t>(INT32_MAX) ||
-            c.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+        if (!telemetry::decode_message(rbuf, c)) {
             d->host_event(jaco2::event_t::KIND_REFUSED, 0,
                           "refused: a JACO2_COMMAND message of %u bytes is not a jaco2.command_t",
                           rbuf->data_size);

@@ -81,6 +81,14 @@ class Recorder:
         self.lc.publish("JACO2_COMMAND", c.encode())
 
 
+def tail_of(path, n=3000):
+    """The last n characters of a log, or "" when it is not there."""
+    try:
+        return pathlib.Path(path).read_text()[-n:]
+    except OSError:
+        return ""
+
+
 def all_enabled(s):
     return s is not None and all(d == arm_status_t.DRIVE_STATE_OPERATION_ENABLED
                                  for d in list(s.joint_drive_state) + list(s.finger_drive_state))

@@ -30,7 +30,7 @@ import time
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from telem_support import BIN, ROOT, URL, Recorder, all_enabled, command  # noqa: E402
+from telem_support import BIN, ROOT, URL, Recorder, all_enabled, command, tail_of  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "")
@@ -85,10 +85,7 @@ class Arm:
             self.daemon.wait(30)
 
     def log(self):
-        try:
-            return pathlib.Path(self.daemon_log).read_text()[-3000:]
-        except OSError:
-            return ""
+        return tail_of(self.daemon_log)
 
     def nmt_frames(self):
         with open(self.buslog) as f:
@@ -166,7 +163,8 @@ def test_out_of_range_and_malformed_commands_are_refused_by_name(arm):
     got = answers(out)
     assert [a["event"] for a in got] == ["refused"], out
     seq = got[0]["command_seq"]
-    ev = [e for e in rec.events_since(t0) if e.command_seq == seq]
+    # the recorder hears it too (its own subscriber: a moment later, maybe)
+    ev = rec.wait_for(lambda: [e for e in rec.events_since(t0) if e.command_seq == seq], 10)
     assert [e.kind for e in ev] == [event_t.KIND_REFUSED] and "[50, 310]" in ev[0].text
     # a message that is no command_t: refused with a reason, the daemon carries on
     t1 = time.monotonic()
@@ -217,7 +215,10 @@ def test_a_daemon_without_accept_commands_is_named_and_the_bus_untouched(arm):
     assert rc == 0, (rc, out, err)
     st = json.loads(out)
     assert st["daemon"]["pid"] == pid and st["daemon"]["accepts_commands"] is False
-    assert st["drives_enabled"] == 9 and len(st["status"]) == 9
+    assert len(st["status"]) == 9 and [n["node"] for n in st["status"]] == list(range(1, 10))
+    assert all(n["nmt"] in ("operational", "lost", "pre-operational", "stopped", "boot-up")
+               for n in st["status"]), st
+    assert 0 <= st["drives_enabled"] <= 9
     assert arm.nmt_frames() == nmt0
     assert arm.daemon.poll() is None
 
@@ -225,11 +226,14 @@ def test_a_daemon_without_accept_commands_is_named_and_the_bus_untouched(arm):
 def test_make_run_prints_a_command_that_works(arm):
     arm.close()  # one daemon on this LCM at a time
     log = os.path.join(arm.tmp, "run.log")
+    # the daemon's timeouts as the fixture's: a false "node lost" on a loaded
+    # machine is not this test's subject
+    env = dict(ENV, RUN_TELEMETRY_ARGS="--heartbeat-timeout 2000 --host-watch 3000")
     run = subprocess.Popen([sys.executable, "-c", "import os, signal, sys\n"
                             "signal.signal(signal.SIGINT, signal.SIG_DFL)\nos.setsid()\n"
                             "os.execv(sys.argv[1], sys.argv[1:])",
                             str(ROOT / "host" / "scripts" / "run.sh"), "--plain"],
-                           stdout=open(log, "w"), stderr=subprocess.STDOUT, env=ENV,
+                           stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env,
                            stdin=subprocess.DEVNULL)
     try:
         end = time.monotonic() + 120

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
-from telem_support import URL, Recorder, all_enabled, command  # noqa: E402
+from telem_support import URL, Recorder, all_enabled, command, tail_of  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
 # TELEM_SIM=PATH: the arm is jaco2-sim at PATH (nine node processes with the
@@ -111,10 +111,7 @@ class System:
                                        stderr=subprocess.STDOUT, env=env)
 
     def log(self):
-        try:
-            return pathlib.Path(self.daemon_log).read_text()[-3000:]
-        except OSError:
-            return ""
+        return tail_of(self.daemon_log)
 
     def close(self):
         # jaco2-sim stops its own nodes
