@@ -50,24 +50,6 @@ size_t pdo_bytes(const PdoDef &d)
     return bytes;
 }
 
-/* TEMPORARY (issue 9 merge): the lead replaces this with emcy_class() of the
- * generated OD header (protocol.h). Until then the master's reaction per code:
- * a fault of the drive, a limit / communication event (reported, no stop), or
- * a code the project does not send (reported as unknown, no stop). */
-enum class EmcyReaction : uint8_t { none, fault, report, unknown };
-EmcyReaction emcy_reaction(uint16_t code)
-{
-    static const uint16_t kReport[] = {0x2311, 0x2312, 0x4210, 0x8130, 0x8210,
-                                       0x8250, 0x8400, 0x8612, 0x8A00};
-    static const uint16_t kFault[] = {0x1000, 0x2310, 0x4310, 0x7300, 0x8611};
-    if (code == 0) return EmcyReaction::none;
-    for (uint16_t c : kReport)
-        if (c == code) return EmcyReaction::report;
-    for (uint16_t c : kFault)
-        if (c == code) return emcy_is_fault(code) ? EmcyReaction::fault : EmcyReaction::report;
-    return EmcyReaction::unknown;
-}
-
 bool valid_heartbeat_state(uint8_t s)
 {
     return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
@@ -432,17 +414,17 @@ void Master::on_emcy(NodeState &n, const Emcy &e)
     n.emcy_count++;
     char reg[96];
     error_register_text(e.error_register, reg, sizeof reg);
-    const EmcyReaction r = emcy_reaction(e.code);
-    if (r == EmcyReaction::unknown)
+    /* The class comes from the one source of the codes (firmware/od/jaco2_od.py). */
+    const EmcyClass cls = emcy_class(e.code);
+    if (cls == EmcyClass::unknown)
         post(EventType::emcy, n.id, e.code, e.error_register,
-             "node %u EMCY 0x%04X: unknown EMCY code 0x%04X (%s class; error register 0x%02X: "
-             "%s); no stop",
-             n.id, e.code, e.code, emcy_code_text(e.code), e.error_register, reg);
+             "node %u EMCY 0x%04X: unknown EMCY code 0x%04X (error register 0x%02X: %s); no stop",
+             n.id, e.code, e.code, e.error_register, reg);
     else
         post(EventType::emcy, n.id, e.code, e.error_register,
              "node %u EMCY 0x%04X %s (error register 0x%02X: %s)", n.id, e.code,
              emcy_code_text(e.code), e.error_register, reg);
-    if (armed_ && !halted_ && r == EmcyReaction::fault) {
+    if (armed_ && !halted_ && cls == EmcyClass::fault) {
         char why[kTextLen];
         std::snprintf(why, sizeof why, "node %u fault: EMCY 0x%04X %s", n.id, e.code,
                       emcy_code_text(e.code));

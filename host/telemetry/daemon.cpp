@@ -16,6 +16,7 @@
 #include "client.hpp"
 
 #include "canopen/canbus_bus.h"
+#include "canopen/master_cli.h"
 #include "cli.hpp"
 
 #include <getopt.h>
@@ -56,8 +57,9 @@ void usage()
                  "JACO2_EVENT (jaco2.event_t) as things happen (EMCY, node lost/back, faults,\n"
                  "resets, quick stops, the answers to commands). Events also go to stdout, one\n"
                  "JSON per line.\n"
-                 "If the bring-up fails it is tried again every 2 s. Ctrl-C stops it; the\n"
-                 "drives are quick-stopped before it exits.\n"
+                 "If the bring-up fails it is tried again every 2 s. Ctrl-C stops it; every\n"
+                 "drive is left holding (quick stop active, powered) when it exits. A rate\n"
+                 "whose cycle needs more than 90 %% of the bus is refused.\n"
                  "\n"
                  "Options:\n"
                  "  -b, --bus SPEC         socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
@@ -76,6 +78,8 @@ void usage()
                  "                         a node is lost after this much silence (default 350)\n"
                  "      --host-watch MS    the nodes' watch of the host's heartbeat (0x1016;\n"
                  "                         default 500)\n"
+                 "      --cmd-timeout MS   the nodes stop and hold after MS without a new target\n"
+                 "                         (their 0x2040; 0 = off; default 5 SYNC periods, >= 50)\n"
                  "      --clock real|lockstep\n"
                  "                         lockstep: the host is a participant of the simulated\n"
                  "                         bus's lockstep clock (client \"host\"; jaco2-sim -c\n"
@@ -335,8 +339,7 @@ private:
                 end_move(event_t::KIND_FAILED, "failed: interrupted by command %lld (recover)", seq);
             host_event(event_t::KIND_ACCEPTED, c.seq,
                        "command %lld accepted: recover (clear faults, re-enable every drive)", seq);
-            // recover(): merged from branch master
-            const bool ok = m_.bring_up(err, sizeof err);
+            const bool ok = m_.recover(err, sizeof err);
             if (ok) builder_.rated().read(m_);
             if (ok)
                 host_event(event_t::KIND_DONE, c.seq,
@@ -384,6 +387,7 @@ int cmd_telemetry(int argc, char **argv)
     const char *bus_spec = "socketcan:vcan0";
     const char *url = telemetry::default_lcm_url();
     double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350, watch_ms = 500;
+    double cmd_ms = -1;   /* the master's default */
     bool accept = false, quiet = false, lockstep = false;
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
@@ -397,6 +401,7 @@ int cmd_telemetry(int argc, char **argv)
                                   {"heartbeat-timeout", required_argument, nullptr, 'T'},
                                   {"host-watch", required_argument, nullptr, 'W'},
                                   {"clock", required_argument, nullptr, 'C'},
+                                  {"cmd-timeout", required_argument, nullptr, 'K'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
@@ -451,6 +456,14 @@ int cmd_telemetry(int argc, char **argv)
             if (!parse_range(optarg, 200, 60000, watch_ms)) {
                 std::fprintf(stderr, "jaco2 telemetry: --host-watch '%s': expected 200..60000 ms "
                                      "(the host beats every 100 ms)\n", optarg);
+                return kExitUsage;
+            }
+            break;
+        case 'K':
+            if (!parse_range(optarg, 0, 60000, cmd_ms) || cmd_ms != std::floor(cmd_ms) ||
+                (cmd_ms > 0 && cmd_ms < 10)) {
+                std::fprintf(stderr, "jaco2 telemetry: --cmd-timeout '%s': expected 0 (off) or "
+                                     "10..60000 ms\n", optarg);
                 return kExitUsage;
             }
             break;
@@ -523,6 +536,11 @@ int cmd_telemetry(int argc, char **argv)
     cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
     cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
     cfg.bitrate_bps = static_cast<uint32_t>(bitrate);   /* the frame budget, the load figure */
+    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_ms);
+    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", rate, err);
+        return kExitUsage;
+    }
     Master m(bus, clock, cfg);
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, quiet, telemetry::canonical_bus(bus_spec), accept);
@@ -563,10 +581,7 @@ int cmd_telemetry(int argc, char **argv)
             if (!up && m.armed()) up = true; /* a recover brought it up: no more tries */
         }
     }
-    if (m.cycling()) {
-        if (!m.halted()) m.quick_stop_all(0, "host exiting");
-        m.pump(3 * cfg.sync_period_us);
-    }
+    if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
     std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
                  static_cast<unsigned long long>(d.published()),
                  static_cast<unsigned long long>(d.events()));
