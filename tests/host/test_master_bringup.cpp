@@ -271,7 +271,7 @@ START_TEST(fault_holds_the_others)
     ck_assert_uint_eq(em->code, 0x4310);
     ck_assert_ptr_nonnull(qs);
     ck_assert_str_eq(qs->text, "nodes 1 3 4 5 6 7 8 9 hold (quick stop active, powered): node 2 "
-                               "fault: EMCY 0x4310 Excess temperature device");
+                               "fault: EMCY 0x4310 Excess temperature drive");
     r.m().pump(1000000);
     for (auto &n : r.nodes) {
         if (n->id == 2) {

@@ -218,7 +218,7 @@ START_TEST(recover_names_the_node_that_stays_in_fault)
     char err[256] = {};
     ck_assert(!r.m().recover(err, sizeof err));
     ck_assert_str_eq(err, "recover failed: node 2 stays in fault after 3 fault reset(s) (error "
-                          "0x7300 Sensor fault)");
+                          "0x7300 Sensor fault (byte 3: the core's fault code))");
     /* the others hold again */
     ck_assert(r.m().halted());
     r.m().pump(200000);
