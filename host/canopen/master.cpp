@@ -468,13 +468,44 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         stats_.pdo_short++;
         return;
     }
+    /* Plausibility, before anything is stored: a statusword that changes the
+     * drive's state is believed when the next TPDO agrees, and a position
+     * farther from the last one than the node can move in the time between is
+     * dropped (a frame corrupted on the wire, which the CRC missed, must not
+     * stop the arm nor set a target). A real change costs one TPDO period. */
     size_t off = 0;
     bool has_sw = false;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
         const size_t nb = e.bits / 8u;
-        uint32_t raw = sign_extend(get_le(&f.data[off], nb), e.bits);
-        store(n, e.index, e.sub, raw);
+        const uint32_t raw = sign_extend(get_le(&f.data[off], nb), e.bits);
+        off += nb;
+        if (!n.have_state) continue;
+        if (e.index == 0x6041) {
+            const DriveState seen = drive_state(static_cast<uint16_t>(raw));
+            if (seen != n.drive && (!n.tpdo_pending || n.pending_drive != seen)) {
+                n.tpdo_pending = true;
+                n.pending_drive = seen;
+                stats_.tpdo_unconfirmed++;
+                return;
+            }
+        } else if (e.index == 0x6064 && n.limits_read && n.last_tpdo_us != 0) {
+            const int64_t dt_us = now > n.last_tpdo_us ? now - n.last_tpdo_us : 0;
+            /* 0x6080 rpm of the output = 6 000 mdeg/s per rpm, twice that, plus 1 deg */
+            const int64_t reach = 2 * 6000 * static_cast<int64_t>(n.max_speed_rpm) * dt_us / 1000000 +
+                                  1000;
+            const int64_t jump = static_cast<int64_t>(static_cast<int32_t>(raw)) - n.position_mdeg;
+            if (jump > reach || jump < -reach) {
+                stats_.tpdo_implausible++;
+                return;
+            }
+        }
+    }
+    off = 0;
+    for (size_t k = 0; k < d.count; k++) {
+        const PdoEntry &e = d.e[k];
+        const size_t nb = e.bits / 8u;
+        store(n, e.index, e.sub, sign_extend(get_le(&f.data[off], nb), e.bits));
         if (e.index == 0x6041) has_sw = true;
         off += nb;
     }
@@ -482,6 +513,7 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
     n.last_tpdo_us = now;
     if (!has_sw) return;
     n.have_state = true;
+    n.tpdo_pending = false;
     const DriveState before = n.drive;
     n.drive = drive_state(n.statusword);
     if (n.drive == before) return;

@@ -130,6 +130,11 @@ struct NodeState {
     bool want_enabled = false;
     bool quick_stopped = false;    /* held: controlword quick stop (QUICK STOP ACTIVE) */
     uint8_t fault_resets = 0;
+    /* A TPDO carrying the statusword whose drive state differs from the one
+     * believed is held here until the next one agrees (a frame corrupted on the
+     * wire must not change the master's view of a drive, nor its target). */
+    bool tpdo_pending = false;
+    DriveState pending_drive = DriveState::not_ready;
     NmtState nmt_candidate = NmtState::unknown;   /* a first heartbeat leaving operational */
 };
 
@@ -207,6 +212,8 @@ struct MasterStats {
     int64_t longest_stall_us = 0;
     uint32_t hb_invalid = 0;         /* heartbeats with an invalid state byte, ignored */
     uint32_t hb_unconfirmed = 0;     /* a single heartbeat leaving operational, not believed */
+    uint32_t tpdo_unconfirmed = 0;   /* a single TPDO changing a drive's state, not believed */
+    uint32_t tpdo_implausible = 0;   /* a TPDO position farther than the node can move, dropped */
     uint32_t nmt_repeats = 0;        /* NMT commands sent again (unconfirmed service) */
     uint32_t foreign_master = 0;     /* frames of another master (0x000, 0x080, 0x77F) */
     /* Wire time: every frame with its exact stuffed length, laid end to end

@@ -284,8 +284,10 @@ class Run:
             sim_bin = ROOT / "build/opt/bin/jaco2-sim"
         t_ev = "%g" % S.EVENT_S
         extra = [a.replace("{T}", t_ev) for a in self.sc.get("sim_args", [])]
-        args = [str(sim_bin), "-b", "sim:%s" % self.bus, "-s", str(self.seed),
-                "-p", ",".join("%g" % q for q in S.POSE)]
+        # The arm starts at its reset pose, where gravity has no moment on any
+        # joint: its drives boot unpowered, and at a loaded pose it would fall
+        # until the bring-up enables them. The daemon then moves it to POSE.
+        args = [str(sim_bin), "-b", "sim:%s" % self.bus, "-s", str(self.seed)]
         if self.lockstep:
             args += ["-c", "lockstep", "-H", "1", "-u", "60"]
         if self.sc.get("bus_args") is not None:
@@ -496,7 +498,7 @@ class Run:
         return self.wait(verdict, bus_s, "an answer to " + what)
 
     def to_pose(self):
-        """The drives sag while they boot unpowered: back to POSE, then at rest."""
+        """From the reset pose to POSE (gravity then loads joints 2, 3 and 5), then at rest."""
         self.send(SEQ_POSE, "KIND_MOVE_JOINTS", joints=dict(zip(JOINTS, S.POSE)))
 
         def there():
@@ -516,13 +518,32 @@ class Run:
         self.send(SEQ_RECOVER, "KIND_FAULT_RESET")
         ok, text = self.answer(SEQ_RECOVER, self.mono_recover, final=True,
                                what="the recovery command (KIND_FAULT_RESET)")
-        # a node that cannot come back (killed, a permanent sensor fault) may
-        # make the recovery say so; every other drive must be back regardless
-        if not ok and not self.sc["gone"]:
+        gone = self.sc["gone"]
+        if gone:
+            # A node that cannot come back (killed, a permanent sensor fault):
+            # the recovery fails naming it and every other drive holds again
+            # (docs/safety.md: the arm waits for the repair).
+            named = "node %d" % gone[0] in text or "node(s) %d" % gone[0] in text
+            if ok or not named:
+                self.fail("the recovery must fail naming node %d: %s" % (gone[0], text),
+                          0, 0, self.t_recover)
+
+            def holding():
+                st = self.rec.latest()
+                states = list(st.joint_drive_state) + list(st.finger_drive_state)
+                qsa = self.rec.arm_status_t.DRIVE_STATE_QUICK_STOP_ACTIVE
+                return all(states[n - 1] == qsa for n in NODES if n not in gone)
+            try:
+                self.wait(holding, 5.0, "every other drive holding after the failed recovery")
+            except Failed as e:
+                st = self.rec.latest()
+                states = list(st.joint_drive_state) + list(st.finger_drive_state) if st else []
+                self.fail("%s (drive states %s)" % (e, states), 0, 0, self.now())
+            return
+        if not ok:
             self.fail("recovery refused or failed: " + text, 0, 0, self.t_recover)
-        nodes = [n for n in NODES if n not in self.sc["gone"]]
         try:
-            self.wait_up("every drive back after the recovery", nodes=nodes, bus_s=5.0)
+            self.wait_up("every drive back after the recovery", bus_s=5.0)
         except Failed as e:
             s = self.rec.latest()
             states = list(s.joint_drive_state) + list(s.finger_drive_state) if s else []
@@ -537,6 +558,13 @@ class Run:
             ok, text = self.answer(SEQ_MOVE, t0, final=False, what="the next move")
         except Failed as e:
             self.fail(str(e), 0, 0, self.now())
+            return
+        gone = self.sc["gone"]
+        if gone:
+            # the arm holds until the repair: the move is refused, naming the node
+            if ok or "node %d" % gone[0] not in text:
+                self.fail("the next move must be refused naming node %d: %s" % (gone[0], text),
+                          0, 0, self.t_move)
             return
         if not ok:
             self.fail("next move refused: " + text, 0, 0, self.t_move)
