@@ -386,9 +386,13 @@ def test_fault_and_reset(network, nodes):
     node.nmt.state = "PRE-OPERATIONAL"
 
 
-def test_heartbeat_loss_faults_the_drive(network, nodes):
+def test_heartbeat_loss_stops_and_holds_the_drive(network, nodes):
+    """Factory 0x6007 = 3, 0x605A = 6: the drive quick-stops and holds, powered,
+    says why (EMCY 0x8130, 0x603F), and enable operation goes on (16)."""
     nodes.only(network, 8)
     node = drive(network, 8)
+    assert node.sdo[0x6007].raw == 3
+    assert node.sdo[0x605A].raw == 6
     node.emcy.reset()
     node.state = "OPERATION ENABLED"
     for _ in range(3):                     # the host (node 0x7F) beats, then stops
@@ -397,11 +401,22 @@ def test_heartbeat_loss_faults_the_drive(network, nodes):
     err = node.emcy.wait(0x8130, timeout=5.0)
     assert err is not None and err.register & 0x10
     deadline = time.monotonic() + 2
-    while node.state != "FAULT" and time.monotonic() < deadline:
+    while node.state != "QUICK STOP ACTIVE" and time.monotonic() < deadline:
         time.sleep(0.02)
-    assert node.state == "FAULT"
-    network.send_message(0x77F, b"\x05")
-    node.reset_from_fault()
+    assert node.state == "QUICK STOP ACTIVE"
+    assert node.sdo[0x603F].raw == 0x8130
+    assert node.sdo[0x6041].raw & 0x0080          # warning while the host is away
+    time.sleep(0.5)
+    assert node.state == "QUICK STOP ACTIVE"      # holding, powered
+    resets = sum(1 for e in node.emcy.log if e.code == 0x0000)
+    network.send_message(0x77F, b"\x05")          # the host is back: EMCY 0x0000
+    deadline = time.monotonic() + 5
+    while (sum(1 for e in node.emcy.log if e.code == 0x0000) == resets
+           and time.monotonic() < deadline):
+        time.sleep(0.02)
+    assert sum(1 for e in node.emcy.log if e.code == 0x0000) > resets
+    assert node.sdo[0x603F].raw == 0
+    node.state = "OPERATION ENABLED"               # transition 16
     assert node.state == "OPERATION ENABLED"
     node.state = "SWITCH ON DISABLED"
     node.sdo[0x1016][1].raw = 0             # stop watching before the host goes quiet again
