@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 namespace jaco2::motion {
 
@@ -46,8 +47,18 @@ bool Arm::move_to(const Targets &goal, char *err, size_t cap)
 {
     const size_t n = m_.node_count();
     if (m_.halted() || !m_.armed() || !m_.all_enabled()) {
+        char why[canopen::kTextLen] = "drives not all operation enabled:";
+        size_t len = std::strlen(why);
+        for (size_t i = 0; i < n; i++) {   /* name the drives that are not */
+            const NodeState &s = m_.node_at(i);
+            if (!s.lost && s.have_state && s.drive == DriveState::operation_enabled) continue;
+            const int w = std::snprintf(why + len, sizeof why - len, " node %u (%s)", s.id,
+                                        s.lost ? "lost" : canopen::drive_state_text(s.drive));
+            if (w < 0 || static_cast<size_t>(w) >= sizeof why - len) break;
+            len += static_cast<size_t>(w);
+        }
         std::snprintf(err, cap, "refused: the arm is not running (%s)",
-                      m_.halted() ? m_.halt_reason() : "drives not all operation enabled");
+                      m_.halted() ? m_.halt_reason() : why);
         m_.post(EventType::refused, 0, 0, 0, "%s", err);
         return false;
     }

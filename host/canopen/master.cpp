@@ -50,6 +50,13 @@ size_t pdo_bytes(const PdoDef &d)
     return bytes;
 }
 
+/* Its PDOs at every SYNC show a node alive whose heartbeats were lost on the
+ * wire (a few lost frames in a row): a node is lost only when both stop. */
+int64_t last_sign_of_life(const NodeState &n)
+{
+    return n.last_tpdo_us > n.last_heartbeat_us ? n.last_tpdo_us : n.last_heartbeat_us;
+}
+
 bool valid_heartbeat_state(uint8_t s)
 {
     return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
@@ -549,15 +556,17 @@ void Master::run_timers(int64_t now)
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
         if (!n.present || n.lost || n.last_heartbeat_us == 0) continue;
-        if (now - n.last_heartbeat_us > cfg_.heartbeat_timeout_us) {
+        if (now - last_sign_of_life(n) > cfg_.heartbeat_timeout_us) {
             n.lost = true;
             n.nmt = NmtState::unknown;
-            post(EventType::node_lost, n.id, 0, 0, "node %u lost: no heartbeat for %lld ms", n.id,
-                 static_cast<long long>((now - n.last_heartbeat_us) / 1000));
+            const long long silent_ms =
+                static_cast<long long>((now - last_sign_of_life(n)) / 1000);
+            post(EventType::node_lost, n.id, 0, 0, "node %u lost: no heartbeat or PDO for %lld ms",
+                 n.id, silent_ms);
             if (armed_ && !halted_) {
                 char why[kTextLen];
-                std::snprintf(why, sizeof why, "node %u lost (no heartbeat for %lld ms)", n.id,
-                              static_cast<long long>((now - n.last_heartbeat_us) / 1000));
+                std::snprintf(why, sizeof why, "node %u lost (no heartbeat or PDO for %lld ms)",
+                              n.id, silent_ms);
                 hold_all(n.id, why);
             }
         }
@@ -611,7 +620,7 @@ int64_t Master::next_due() const
     for (size_t i = 0; i < cfg_.count; i++) {
         const NodeState &n = nodes_[i];
         if (!n.present || n.lost || n.last_heartbeat_us == 0) continue;
-        due = std::min(due, n.last_heartbeat_us + cfg_.heartbeat_timeout_us + 1);
+        due = std::min(due, last_sign_of_life(n) + cfg_.heartbeat_timeout_us + 1);
     }
     return due;
 }

@@ -236,7 +236,7 @@ START_TEST(node_loss_holds_the_others)
     ck_assert_uint_eq(lost->node, 4);
     ck_assert_uint_eq(qs->node, 4);
     ck_assert_str_eq(qs->text, "nodes 1 2 3 5 6 7 8 9 hold (quick stop active, powered): node 4 "
-                               "lost (no heartbeat for 350 ms)");
+                               "lost (no heartbeat or PDO for 350 ms)");
     ck_assert(r.m().halted());
     r.m().pump(1000000);
     for (auto &n : r.nodes) {

@@ -96,7 +96,7 @@ START_TEST(heartbeat_loss_names_the_node)
     for (auto &e : ev)
         if (e.type == EventType::node_lost) {
             ck_assert_uint_eq(e.node, 4);
-            named = std::strncmp(e.text, "node 4 lost: no heartbeat for", 29) == 0;
+            named = std::strncmp(e.text, "node 4 lost: no heartbeat or PDO for", 36) == 0;
         }
     ck_assert(named);
     /* detected after the consumer time, within one heartbeat period more */

@@ -386,14 +386,14 @@ START_TEST(quick_stop_cancels_the_move)
     r.m().pump(1000000);
     r.node(6).alive = false;
     ck_assert(!arm.wait_done(20000000, err, sizeof err));
-    ck_assert_str_eq(err, "move stopped: node 6 lost (no heartbeat for 350 ms)");
+    ck_assert_str_eq(err, "move stopped: node 6 lost (no heartbeat or PDO for 350 ms)");
     ck_assert(!arm.moving());
     const int32_t at = r.node(1).position_mdeg;
     ck_assert(at > 0 && at < 300000);
     r.m().pump(1000000);
     ck_assert_int_eq(r.node(1).position_mdeg, at);   /* nothing more moves */
     ck_assert(!arm.move_to(g, err, sizeof err));
-    ck_assert_str_eq(err, "refused: the arm is not running (node 6 lost (no heartbeat for 350 ms))");
+    ck_assert_str_eq(err, "refused: the arm is not running (node 6 lost (no heartbeat or PDO for 350 ms))");
 }
 END_TEST
 
