@@ -30,9 +30,9 @@ for b in build/bin/jaco2 build/bin/jaco2-sim build/bin/jaco2-bus build/venv/bin/
 	[ -x "$b" ] || { echo "faults: $b is missing (make all)"; exit 1; }
 done
 export ASAN_OPTIONS=detect_leaks=0
-fail=0
-ok() { echo "ok: $*"; }
-ko() { echo "FAIL: $*"; fail=1; }
+fail=0 npass=0 nfail=0
+ok() { echo "ok: $*"; npass=$((npass + 1)); }
+ko() { echo "FAIL: $*"; fail=1; nfail=$((nfail + 1)); }
 
 # One lockstep bring-up: jaco2-sim until 5 s of bus time, the daemon joining.
 ls_run() {  # DIR SEED -> DIR/bus.log, DIR/sim.log; prints the wall time
@@ -81,6 +81,14 @@ out=build/faults
 mkdir -p "$out"
 t0=$(date +%s)
 build/venv/bin/python tests/faults/campaign.py --seeds "$seeds" --jobs "$jobs" --out "$out" \
-	${table:+--table "$table"} "${only[@]}" "${all[@]}" || fail=1
+	${table:+--table "$table"} "${only[@]}" "${all[@]}" | tee "$out/campaign.out"
+[ "${PIPESTATUS[0]}" = 0 ] || fail=1
 echo "@@ faults: campaign at $seeds seed(s), $jobs at a time: $(( $(date +%s) - t0 )) s of wall time"
+# every run counts: held ones passed, the others failed ("N runs, M held, ...")
+if read -r runs held < <(sed -n 's/^\([0-9]*\) runs, \([0-9]*\) held.*/\1 \2/p' "$out/campaign.out" | tail -1); then
+	npass=$((npass + held)) nfail=$((nfail + runs - held))
+else
+	nfail=$((nfail + 1)); fail=1; echo "FAIL: the campaign printed no count of its runs"
+fi
+echo "$npass passed, $nfail failed"
 exit $fail
