@@ -496,8 +496,12 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
                 stats_.tpdo_unconfirmed++;
                 return;
             }
-        } else if (e.index == 0x6064 && n.limits_read && n.last_tpdo_us != 0) {
-            const int64_t dt_us = now > n.last_tpdo_us ? now - n.last_tpdo_us : 0;
+        } else if (e.index == 0x6064 && n.limits_read && n.last_position_us != 0) {
+            /* from the last position taken (not the last TPDO of any number), so
+             * that a real jump is taken once the time since covers it; at most
+             * 10 s (no overflow below) */
+            int64_t dt_us = now > n.last_position_us ? now - n.last_position_us : 0;
+            if (dt_us > 10000000) dt_us = 10000000;
             /* 0x6080 rpm of the output = 6 000 mdeg/s per rpm, twice that, plus 1 deg */
             const int64_t reach = 2 * 6000 * static_cast<int64_t>(n.max_speed_rpm) * dt_us / 1000000 +
                                   1000;
@@ -514,6 +518,7 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         const size_t nb = e.bits / 8u;
         store(n, e.index, e.sub, sign_extend(get_le(&f.data[off], nb), e.bits));
         if (e.index == 0x6041) has_sw = true;
+        if (e.index == 0x6064) n.last_position_us = now;
         off += nb;
     }
     n.tpdo_count++;

@@ -123,6 +123,7 @@ struct NodeState {
     std::array<int16_t, 3> accel_mm_s2{};
     uint32_t tpdo_count = 0;
     int64_t last_tpdo_us = 0;
+    int64_t last_position_us = 0;  /* when 0x6064 was last taken from a TPDO */
     DriveState drive = DriveState::not_ready;
     /* command */
     uint16_t controlword = 0;

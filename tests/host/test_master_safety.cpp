@@ -536,6 +536,29 @@ START_TEST(load_figure_is_wire_time)
 }
 END_TEST
 
+/* A position farther than the node can move since the last one is dropped (a
+ * corrupted frame), but a real jump (a joint carried while it holds) is taken
+ * once the time since covers it: the master must not lose a node's TPDO1 for
+ * good (its statusword rides in it too). */
+START_TEST(a_real_position_jump_is_taken_in_time)
+{
+    Rig r;
+    up(r);
+    r.m().quick_stop_all(0, "test");
+    r.m().pump(100000);
+    ck_assert_int_eq(r.m().node_at(1).position_mdeg, 180000);
+    r.node(2).position_mdeg = 210000;   /* carried 30 deg */
+    r.m().pump(20000);
+    ck_assert_int_eq(r.m().node_at(1).position_mdeg, 180000);   /* not believed at once */
+    ck_assert_uint_gt(r.m().stats().tpdo_implausible, 0);
+    r.m().pump(1000000);   /* 6 rpm: 72 deg/s of reach after 1 s */
+    ck_assert_int_eq(r.m().node_at(1).position_mdeg, 210000);
+    r.node(2).drive = DriveState::fault;
+    r.m().pump(100000);
+    ck_assert(r.m().node_at(1).drive == DriveState::fault);   /* its statusword is read again */
+}
+END_TEST
+
 static Suite *master_safety_suite(void)
 {
     Suite *s = suite_create("master_safety");
@@ -562,6 +585,7 @@ static Suite *master_safety_suite(void)
     tcase_add_test(tc, exact_bits_of_the_known_frames);
     tcase_add_test(tc, budget_of_the_default_map);
     tcase_add_test(tc, load_figure_is_wire_time);
+    tcase_add_test(tc, a_real_position_jump_is_taken_in_time);
     suite_add_tcase(s, tc);
     return s;
 }
