@@ -732,11 +732,11 @@ def main():
         return 2
     runs = [(n, seed) for n in names for seed in range(1, a.seeds + 1)]
     out = pathlib.Path(a.out)
-    todo, active, results = list(runs), [], []
+    queued, active, results = list(runs), [], []
     t0 = time.monotonic()
-    while todo or active:
-        while todo and len(active) < a.jobs:
-            n, seed = todo.pop(0)
+    while queued or active:
+        while queued and len(active) < a.jobs:
+            n, seed = queued.pop(0)
             d = out / ("%s.s%d" % (re.sub(r"[^a-z0-9]+", "_", n.lower()).strip("_"), seed))
             subprocess.run(["rm", "-rf", str(d)])
             d.mkdir(parents=True)
