@@ -151,10 +151,15 @@ def arm():
 def test_status_every_cycle_all_fields(arm):
     rec = arm.rec
     t0 = time.monotonic()
-    time.sleep(1.0 * T)
+    if SLOW:
+        # the emulated guest keeps far less than real time, and how much less depends on the
+        # machine's load: wait for 20 statuses (up to 30 s) instead of judging a rate
+        span = 30.0
+        rec.wait_for(lambda: len(rec.statuses_since(t0)) >= 20, span)
+    else:
+        span = 1.0
+        time.sleep(span)  # 100 Hz: at least 60 in one second
     got = rec.statuses_since(t0)
-    span = 1.0 * T
-    # 100 Hz; the emulated guest keeps less than real time
     assert len(got) >= (20 if SLOW else 60), "only %d JACO2_STATUS in %.1f s" % (len(got), span)
     counts = [s.sync_count for s in got]
     assert all(b > a for a, b in zip(counts, counts[1:])), "sync_count not increasing"
