@@ -249,6 +249,8 @@ static void on_deliver(void *ctx, const struct sbc_delivery *d)
         struct conn *c = &s->c[i];
         if (!c->used || !c->hello || c->role != SBP_ROLE_NODE || c->cut)
             continue;
+        if (sbc_client_err_state(&s->core, c->core_id, d->t) == SBC_BUS_OFF)
+            continue; /* a controller in bus-off takes no part in the traffic */
         if (c->core_id == d->fr.client && !c->recv_own)
             continue;
         if (c->filtered && !canbus_filter_match(c->filters, c->nfilters, d->fr.f.can_id))
@@ -356,7 +358,9 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
                   "  clients              connected clients\n"
                   "  time                 bus time\n"
                   "  drop PCT [SEED]      lose PCT %% of frames\n"
-                  "  corrupt PCT [SEED]   flip one bit in PCT %% of frames\n"
+                  "  corrupt PCT [SEED]   a bit error in PCT %% of frames: error frame, sent again\n"
+                  "  garble PCT [SEED]    flip one bit in PCT %% of frames, the CRC missing it\n"
+                  "  txerr NAME|#ID PCT   a bit error in PCT %% of that client's frames\n"
                   "  delay US             deliver every frame US microseconds late\n"
                   "  cut NAME|#ID         cut a client off the bus\n"
                   "  uncut NAME|#ID       reconnect it\n"
@@ -377,22 +381,27 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
         int o = snprintf(buf, sizeof(buf),
                          "frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
                          " busy_ns %" PRIu64 " elapsed_s %.6f mean_load %.2f%%\n"
-                         "delivered %" PRIu64 " dropped %" PRIu64 " corrupted %" PRIu64
+                         "delivered %" PRIu64 " dropped %" PRIu64 " garbled %" PRIu64
+                         " error_frames %" PRIu64 " bus_off %" PRIu64 " bus_off_discarded %" PRIu64
                          " cut_discarded %" PRIu64 " invalid %" PRIu64 " queue_full %" PRIu64,
                          t->frames, t->bits, t->payload_bits, t->busy_ns, el,
                          el > 0 ? (double)t->busy_ns * 100.0 / (double)(now - s->core.t0) : 0.0,
-                         t->delivered, t->dropped, t->corrupted, t->cut_discarded,
-                         t->invalid, t->queue_full);
-        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 160; i++) {
+                         t->delivered, t->dropped, t->garbled, t->error_frames, t->bus_off,
+                         t->bus_off_discarded, t->cut_discarded, t->invalid, t->queue_full);
+        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 260; i++) {
             struct conn *c = &s->c[i];
             if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
                 continue;
+            enum sbc_err_state st = sbc_client_err_state(&s->core, c->core_id, now);
             const struct sbc_client *k = &s->core.clients[c->core_id];
             o += snprintf(buf + o, sizeof(buf) - (size_t)o,
                           "\nclient #%d %s tx %" PRIu64 " rx %" PRIu64 " lost_arbitration %" PRIu64
-                          " rx_overflow %" PRIu64 "%s",
+                          " rx_overflow %" PRIu64 " %s tec %u rec %u tx_errors %" PRIu64
+                          " rx_errors %" PRIu64 " bus_off %" PRIu64 "%s",
                           c->core_id, c->name, k->tx, c->rx, k->lost_arbitration,
-                          c->rx_overflow, c->cut ? " CUT" : "");
+                          c->rx_overflow, sbc_err_state_name(st), (unsigned)k->tec,
+                          (unsigned)k->rec, k->tx_errors, k->rx_errors, k->bus_off_count,
+                          c->cut ? " CUT" : "");
         }
         send_text(cc, SBP_REPLY, "%s", buf);
     } else if (!strcmp(c0, "clients")) {
@@ -413,7 +422,7 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
     } else if (!strcmp(c0, "time")) {
         send_text(cc, SBP_REPLY, "time_ns %" PRIu64 " %s", shown_time(s, now),
                   s->lockstep ? "lockstep" : "realtime");
-    } else if (!strcmp(c0, "drop") || !strcmp(c0, "corrupt")) {
+    } else if (!strcmp(c0, "drop") || !strcmp(c0, "corrupt") || !strcmp(c0, "garble")) {
         uint32_t ppm;
         uint64_t seed = 0;
         if (argc < 2 || argc > 3 || parse_pct(argv[1], &ppm) != 0 ||
@@ -423,11 +432,29 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
         }
         if (c0[0] == 'd')
             f->drop_ppm = ppm;
-        else
+        else if (c0[0] == 'c')
             f->corrupt_ppm = ppm;
+        else
+            f->garble_ppm = ppm;
         if (argc == 3)
             sbc_set_seed(&s->core, seed);
         send_text(cc, SBP_REPLY, "ok %s %.4f%%", c0, (double)ppm / 10000.0);
+    } else if (!strcmp(c0, "txerr")) {
+        int ids[MAX_CONNS];
+        uint32_t ppm;
+        if (argc != 3 || parse_pct(argv[2], &ppm) != 0) {
+            send_text(cc, SBP_REPLY, "error: usage: txerr NAME|#ID PERCENT (PERCENT 0..100)");
+            return;
+        }
+        int n = find_clients(s, argv[1], ids, MAX_CONNS);
+        if (n == 0) {
+            send_text(cc, SBP_REPLY, "error: no client '%s' (see: clients)", argv[1]);
+            return;
+        }
+        for (int i = 0; i < n; i++)
+            s->core.clients[s->c[ids[i]].core_id].tx_error_ppm = ppm;
+        send_text(cc, SBP_REPLY, "ok txerr %d client%s %.4f%%", n, n == 1 ? "" : "s",
+                  (double)ppm / 10000.0);
     } else if (!strcmp(c0, "delay")) {
         uint64_t us;
         if (argc != 2 || parse_u64(argv[1], &us) != 0 || us > 10000000u) {
@@ -464,7 +491,10 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
     } else if (!strcmp(c0, "clear")) {
         f->drop_ppm = 0;
         f->corrupt_ppm = 0;
+        f->garble_ppm = 0;
         f->delay_ns = 0;
+        for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+            s->core.clients[i].tx_error_ppm = 0;
         for (int i = 0; i < MAX_CONNS; i++)
             if (s->c[i].used && s->c[i].cut) {
                 s->c[i].cut = 0;
@@ -809,11 +839,12 @@ static void usage(void)
             "  -S, --load              print the load of every second (canbusload style)\n"
             "  -s, --seed <seed>       seed of the fault generator (default 1)\n"
             "  -d, --drop <percent>    drop this share of frames from the start\n"
-            "  -c, --corrupt <percent> corrupt this share of frames from the start\n"
+            "  -c, --corrupt <percent> bit errors in this share of frames from the start\n"
+            "                          (error frame, retransmission; ctl help: garble)\n"
             "  -x, --exit-idle         exit when the last client has left\n"
             "  -h, --help              this text\n\n"
             "Control commands (%s ctl PATH help): load, stats, clients, time,\n"
-            "drop, corrupt, delay, cut, uncut, seed, clear, quit.\n\n"
+            "drop, corrupt, garble, txerr, delay, cut, uncut, seed, clear, quit.\n\n"
             "Examples:\n\n"
             "  %s /tmp/jaco2.bus &\n"
             "  %s --lockstep --clients 10 --log run.log --until 5 /tmp/jaco2.bus\n"

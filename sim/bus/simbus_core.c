@@ -30,6 +30,38 @@ void sbc_set_seed(struct sbc *b, uint64_t seed)
     b->faults.rng = seed;
 }
 
+/* A bus-off client whose recovery time has passed is error active again. */
+static void recover_due(struct sbc_client *c, uint64_t now)
+{
+    if (c->bus_off && now >= c->bus_off_until) {
+        c->bus_off = 0;
+        c->tec = 0;
+        c->rec = 0;
+    }
+}
+
+enum sbc_err_state sbc_client_err_state(struct sbc *b, int id, uint64_t now)
+{
+    if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
+        return SBC_ERROR_ACTIVE;
+    struct sbc_client *c = &b->clients[id];
+    recover_due(c, now);
+    if (c->bus_off)
+        return SBC_BUS_OFF;
+    return (c->tec >= SBC_PASSIVE_AT || c->rec >= SBC_PASSIVE_AT) ? SBC_ERROR_PASSIVE
+                                                                  : SBC_ERROR_ACTIVE;
+}
+
+const char *sbc_err_state_name(enum sbc_err_state st)
+{
+    switch (st) {
+    case SBC_ERROR_ACTIVE: return "error-active";
+    case SBC_ERROR_PASSIVE: return "error-passive";
+    case SBC_BUS_OFF: return "bus-off";
+    }
+    return "?";
+}
+
 int sbc_init(struct sbc *b, const struct sbc_cfg *cfg, uint64_t t0)
 {
     memset(b, 0, sizeof(*b));
@@ -116,6 +148,12 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
         b->tot.cut_discarded++;
         return 0;
     }
+    recover_due(c, now);
+    if (c->bus_off) {
+        /* a controller in bus-off sends nothing until it has recovered */
+        b->tot.bus_off_discarded++;
+        return 0;
+    }
     if (c->q_len >= b->cfg.queue_max) {
         b->tot.queue_full++;
         return -ENOBUFS;
@@ -193,8 +231,8 @@ uint64_t sbc_next_event(const struct sbc *b)
     return t;
 }
 
-static void window_add(struct sbc *b, uint64_t t, const struct canbits *bits,
-                       uint64_t busy_ns, uint32_t payload)
+static void window_add(struct sbc *b, uint64_t t, uint64_t bits, uint64_t busy_ns,
+                       uint32_t payload, uint32_t frames)
 {
     uint64_t w = (t - b->t0) / WINDOW_NS;
     if (w != b->cur.index) {
@@ -207,8 +245,8 @@ static void window_add(struct sbc *b, uint64_t t, const struct canbits *bits,
         memset(&b->cur, 0, sizeof(b->cur));
         b->cur.index = w;
     }
-    b->cur.frames++;
-    b->cur.bits += bits->total_bits;
+    b->cur.frames += frames;
+    b->cur.bits += bits;
     b->cur.payload_bits += payload * 8u;
     b->cur.busy_ns += busy_ns;
 }
@@ -264,7 +302,7 @@ static int beats(const struct sbc *b, int cand, int best)
     return cand < best;
 }
 
-static void corrupt(struct sbc *b, struct canfd_frame *f)
+static void garble(struct sbc *b, struct canfd_frame *f)
 {
     uint64_t r = splitmix64(&b->faults.rng);
     if (f->len > 0) {
@@ -274,6 +312,83 @@ static void corrupt(struct sbc *b, struct canfd_frame *f)
         f->can_id ^= 1u << (r % 29u);
     } else {
         f->can_id ^= 1u << (r % 11u);
+    }
+}
+
+/* Is this attempt of client w's hit by a bit error? */
+static int bit_error(struct sbc *b, const struct sbc_client *w)
+{
+    int hit = 0;
+    if (b->faults.corrupt_ppm && draw_ppm(b) < b->faults.corrupt_ppm)
+        hit = 1;
+    if (w->tx_error_ppm && draw_ppm(b) < w->tx_error_ppm)
+        hit = 1;
+    return hit;
+}
+
+/* The clients that take part in the bus's traffic besides the transmitter
+ * (connected, not cut off, not bus-off) count a receive error (error != 0)
+ * or a good frame. */
+static void count_receivers(struct sbc *b, int tx, int error)
+{
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (i == tx || !c->used || c->cut || c->bus_off)
+            continue;
+        if (error) {
+            c->rx_errors++;
+            if (c->rec < 255u)
+                c->rec++;
+        } else if (c->rec >= SBC_PASSIVE_AT) {
+            c->rec = SBC_REC_PASSIVE_BACK;
+        } else if (c->rec > 0) {
+            c->rec--;
+        }
+    }
+}
+
+/*
+ * Client w's attempt started at t is destroyed by a bit error somewhere
+ * before its end of frame: an error frame follows, nobody receives it, the
+ * frame stays at the head of w's queue to be sent again. Its TEC goes up by
+ * 8; past 255 it is bus-off and its queue is lost.
+ */
+static void error_frame(struct sbc *b, int wi, uint64_t t, const struct canbits *bits,
+                        uint64_t dur)
+{
+    struct sbc_client *w = &b->clients[wi];
+    uint64_t tail = canbits_ns(CANBITS_IFS_BITS + SBC_EOF_BITS, 0, b->cfg.bitrate,
+                               b->cfg.dbitrate);
+    uint64_t span = dur > tail ? dur - tail : 1u;
+    uint64_t t_err = t + 1u + splitmix64(&b->faults.rng) % span;
+    uint64_t err_bits = SBC_ERROR_FRAME_BITS + CANBITS_IFS_BITS;
+    uint64_t end = t_err + canbits_ns((uint32_t)err_bits, 0, b->cfg.bitrate, b->cfg.dbitrate);
+    /* the wire time of the broken attempt in nominal bit times */
+    uint64_t sent_bits = (t_err - t) * b->cfg.bitrate / 1000000000ull;
+    if (sent_bits > bits->total_bits)
+        sent_bits = bits->total_bits;
+    b->busy_until = end;
+    b->tot.bits += sent_bits + err_bits;
+    b->tot.busy_ns += end - t;
+    b->tot.error_frames++;
+    window_add(b, end, sent_bits + err_bits, end - t, 0, 0);
+
+    w->tx_errors++;
+    w->tec = (uint16_t)(w->tec + SBC_TEC_ERROR);
+    count_receivers(b, wi, 1);
+    if (w->tec > SBC_BUS_OFF_ABOVE) {
+        w->bus_off = 1;
+        w->bus_off_count++;
+        b->tot.bus_off++;
+        w->bus_off_until = end + canbits_ns(SBC_RECOVERY_BITS, 0, b->cfg.bitrate,
+                                            b->cfg.dbitrate);
+        b->tot.bus_off_discarded += w->q_len;
+        w->q_len = 0;
+        w->q_head = 0;
+        if (w->closing) {
+            free(w->q);
+            memset(w, 0, sizeof(*w));
+        }
     }
 }
 
@@ -295,9 +410,22 @@ static void arbitrate(struct sbc *b, uint64_t t)
             c->lost_arbitration++;
     }
     struct sbc_client *w = &b->clients[best];
+    struct canbits bits;
+    canbits_frame(&w->q[w->q_head].f, w->q[w->q_head].fd, &bits);
+    uint64_t dur = canbits_ns(bits.nominal_bits, bits.data_bits,
+                              b->cfg.bitrate, b->cfg.dbitrate);
+    if (bit_error(b, w)) {
+        error_frame(b, best, t, &bits, dur);
+        return;
+    }
+    if (w->tec > 0)
+        w->tec--;
+    count_receivers(b, best, 0);
+
     struct sbc_delivery d;
     memset(&d, 0, sizeof(d));
     d.fr = w->q[w->q_head];
+    d.bits = bits;
     w->q_head = (w->q_head + 1u) % w->q_cap;
     w->q_len--;
     w->tx++;
@@ -306,9 +434,6 @@ static void arbitrate(struct sbc *b, uint64_t t)
         memset(w, 0, sizeof(*w));
     }
 
-    canbits_frame(&d.fr.f, d.fr.fd, &d.bits);
-    uint64_t dur = canbits_ns(d.bits.nominal_bits, d.bits.data_bits,
-                              b->cfg.bitrate, b->cfg.dbitrate);
     uint64_t ifs = canbits_ns(CANBITS_IFS_BITS, 0, b->cfg.bitrate, b->cfg.dbitrate);
     d.t_start = t;
     d.t = t + dur - ifs + b->faults.delay_ns;
@@ -319,16 +444,16 @@ static void arbitrate(struct sbc *b, uint64_t t)
     b->tot.bits += d.bits.total_bits;
     b->tot.payload_bits += d.fr.f.len * 8u;
     b->tot.busy_ns += dur;
-    window_add(b, t + dur - ifs, &d.bits, dur, d.fr.f.len);
+    window_add(b, t + dur - ifs, d.bits.total_bits, dur, d.fr.f.len, 1);
 
     if (b->faults.drop_ppm && draw_ppm(b) < b->faults.drop_ppm) {
         b->tot.dropped++;
         return;
     }
-    if (b->faults.corrupt_ppm && draw_ppm(b) < b->faults.corrupt_ppm) {
-        corrupt(b, &d.fr.f);
-        d.corrupted = 1;
-        b->tot.corrupted++;
+    if (b->faults.garble_ppm && draw_ppm(b) < b->faults.garble_ppm) {
+        garble(b, &d.fr.f);
+        d.garbled = 1;
+        b->tot.garbled++;
     }
     if (dl_push(b, &d) != 0)
         b->tot.dropped++;

@@ -15,7 +15,12 @@
  *  - a frame occupies the bus for its exact stuffed length including the
  *    3-bit intermission; receivers get it at the end of its EOF (3 bit
  *    times before the bus is free), plus any injected delay;
- *  - load: bits, frames and busy time per 1 s window of bus time.
+ *  - load: bits, frames and busy time per 1 s window of bus time;
+ *  - errors (ISO 11898-1 fault confinement): a frame hit by a bit error is
+ *    destroyed by an error frame, reaches nobody and is sent again by its
+ *    transmitter; each client keeps a transmit and a receive error counter
+ *    and is error active, error passive or bus-off (it neither sends nor
+ *    receives, and its queue is lost) until 128 x 11 bit times have passed.
  */
 #ifndef SIM_SIMBUS_CORE_H
 #define SIM_SIMBUS_CORE_H
@@ -50,12 +55,28 @@ struct sbc_frame {
 
 struct sbc_delivery {
     uint64_t t;          /* bus time the receivers get it */
-    uint64_t t_start;    /* start of its SOF */
+    uint64_t t_start;    /* start of its SOF (of the attempt that got through) */
     uint64_t seq;
     struct sbc_frame fr;
     struct canbits bits;
-    uint8_t corrupted;
+    uint8_t garbled;     /* a bit flipped that the CRC missed (garble_ppm) */
 };
+
+/* Fault-confinement state of a client (ISO 11898-1). */
+enum sbc_err_state { SBC_ERROR_ACTIVE = 0, SBC_ERROR_PASSIVE = 1, SBC_BUS_OFF = 2 };
+
+/* Counter limits and increments of ISO 11898-1's fault confinement. */
+#define SBC_TEC_ERROR 8u          /* a transmitter's counter per error */
+#define SBC_PASSIVE_AT 128u       /* error passive from this count on */
+#define SBC_BUS_OFF_ABOVE 255u    /* bus-off when the TEC passes it */
+#define SBC_REC_PASSIVE_BACK 119u /* a passive receiver's REC after a good frame */
+/* Bus-off recovery: 128 occurrences of 11 recessive bits. */
+#define SBC_RECOVERY_BITS (128u * 11u)
+/* An error frame: 6-bit flag, up to 6 more from the nodes that see the error
+ * late, 8-bit delimiter (the worst case is modelled). */
+#define SBC_ERROR_FRAME_BITS 20u
+/* End of frame: a bit error cannot hit its 7 recessive bits. */
+#define SBC_EOF_BITS 7u
 
 struct sbc_window {
     uint64_t index;   /* window number: (t - t0) / 1 s */
@@ -72,7 +93,10 @@ struct sbc_totals {
     uint64_t busy_ns;
     uint64_t delivered;
     uint64_t dropped;      /* lost by injected drop */
-    uint64_t corrupted;
+    uint64_t garbled;      /* delivered with a bit flipped (garble_ppm) */
+    uint64_t error_frames; /* attempts destroyed by a bit error, sent again */
+    uint64_t bus_off;      /* times a client went bus-off */
+    uint64_t bus_off_discarded; /* queued or sent while bus-off: lost */
     uint64_t cut_discarded;/* sent by a cut-off client, never on the wire */
     uint64_t invalid;      /* refused by sbc_submit */
     uint64_t queue_full;
@@ -86,11 +110,18 @@ struct sbc_client {
     struct sbc_frame *q; /* ring */
     uint32_t q_head, q_len, q_cap;
     uint64_t tx, lost_arbitration;
+    /* fault confinement */
+    uint32_t tx_error_ppm;   /* share of this client's attempts hit by a bit error */
+    uint16_t tec, rec;       /* transmit and receive error counters */
+    uint8_t bus_off;
+    uint64_t bus_off_until;  /* bus time its recovery ends */
+    uint64_t tx_errors, rx_errors, bus_off_count;
 };
 
 struct sbc_faults {
     uint32_t drop_ppm;     /* share of frames dropped, parts per million */
-    uint32_t corrupt_ppm;  /* share of frames with one bit flipped */
+    uint32_t corrupt_ppm;  /* share of frames hit by a bit error (detected, sent again) */
+    uint32_t garble_ppm;   /* share of frames delivered with one bit flipped */
     uint64_t delay_ns;     /* added to every delivery */
     uint64_t rng;          /* splitmix64 state */
 };
@@ -149,6 +180,11 @@ struct sbc_window sbc_load(const struct sbc *b, uint64_t now);
 
 /* Fault settings. ppm in 0..1000000. */
 void sbc_set_seed(struct sbc *b, uint64_t seed);
+
+/* A client's fault-confinement state at `now` (a bus-off whose recovery
+ * time has passed ends here: counters 0, error active). */
+enum sbc_err_state sbc_client_err_state(struct sbc *b, int id, uint64_t now);
+const char *sbc_err_state_name(enum sbc_err_state s);
 
 /* Arbitration field of a frame as a number: lower wins (exposed for tests). */
 uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd);

@@ -61,7 +61,9 @@ static void usage(FILE *f)
         "                               current, temp, accel, torque, nvm\n"
         "                             cut:NODE[@SEC]   the node's transceiver goes off\n"
         "                             drop:PCT         the bus loses PCT %% of frames\n"
-        "                                              (sim bus only)\n"
+        "                             corrupt:PCT      bit errors in PCT %% of frames: error\n"
+        "                                              frames, retransmission, error counters\n"
+        "                                              (both sim bus only, from the start)\n"
         "  -a, --ambient <[NODE:]C[@SEC]>  ambient air in degC: all actuators from the\n"
         "                           start (default 25), or around NODE from SEC on\n"
         "  -o, --object <F:MM>      an object between finger F (1-3) and the palm at MM\n"
@@ -298,7 +300,13 @@ int main(int argc, char **argv)
     long rate = FW_CFG_TICK_HZ, hosts = 0;
     int lockstep = 0, verbose = 0;
     double pose_deg[SP_ARM_JOINTS] = {180, 180, 180, 180, 180, 180};
-    double fingers_mm = 0.0, ambient = 25.0, until_s = 0.0, drop_pct = 0.0;
+    double fingers_mm = 0.0, ambient = 25.0, until_s = 0.0;
+    /* the bus's own faults, from the start: its option and ctl command share the name */
+    struct {
+        const char *name;
+        double pct;
+    } busf[] = {{"drop", 0.0}, {"corrupt", 0.0}};
+    const size_t n_busf = sizeof busf / sizeof busf[0];
     uint64_t seed = 1;
     simshm_fault_t faults[SIMSHM_MAX_FAULTS];
     unsigned n_faults = 0;
@@ -373,9 +381,14 @@ int main(int argc, char **argv)
                 return bad("fault", optarg);
             simshm_fault_t f = {0, 0, 0, at};
             long node;
-            if (strncmp(body, "drop:", 5) == 0) {
-                if (strchr(optarg, '@') || parse_double(body + 5, 0.0, 100.0, &drop_pct) != 0)
-                    return bad("fault (drop:PCT, 0-100, from the start)", optarg);
+            size_t bf = 0;
+            while (bf < n_busf && !(strncmp(body, busf[bf].name, strlen(busf[bf].name)) == 0 &&
+                                    body[strlen(busf[bf].name)] == ':'))
+                bf++;
+            if (bf < n_busf) {
+                if (strchr(optarg, '@') ||
+                    parse_double(body + strlen(busf[bf].name) + 1, 0.0, 100.0, &busf[bf].pct) != 0)
+                    return bad("fault (drop:PCT or corrupt:PCT, 0-100, from the start)", optarg);
                 break;
             } else if (strncmp(body, "cut:", 4) == 0) {
                 if (parse_long(body + 4, 1, 9, &node) != 0)
@@ -394,7 +407,8 @@ int main(int argc, char **argv)
                                optarg);
                 f.kind = SIMSHM_FAULT_SENSOR;
             } else {
-                return bad("fault (sensor:NODE:KIND[@SEC], cut:NODE[@SEC] or drop:PCT)", optarg);
+                return bad("fault (sensor:NODE:KIND[@SEC], cut:NODE[@SEC], drop:PCT or corrupt:PCT)",
+                           optarg);
             }
             if (n_faults == SIMSHM_MAX_FAULTS) {
                 (void)fprintf(stderr, PROG ": at most %u faults\n", SIMSHM_MAX_FAULTS);
@@ -481,11 +495,12 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, PROG ": --clock lockstep needs the simulated bus (--bus sim:PATH)\n");
         return 1;
     }
-    if (drop_pct > 0.0 && !is_sim) {
-        (void)fprintf(stderr, PROG ": --fault drop needs the simulated bus (--bus sim:PATH): a "
-                              "SocketCAN interface cannot lose frames on command\n");
-        return 1;
-    }
+    for (size_t bf = 0; bf < n_busf; bf++)
+        if (busf[bf].pct > 0.0 && !is_sim) {
+            (void)fprintf(stderr, PROG ": --fault %s needs the simulated bus (--bus sim:PATH): a "
+                                  "SocketCAN interface cannot do that on command\n", busf[bf].name);
+            return 1;
+        }
     if (hosts > 0 && !lockstep) {
         (void)fprintf(stderr, PROG ": --hosts only means something with --clock lockstep\n");
         return 1;
@@ -583,7 +598,7 @@ int main(int argc, char **argv)
             if (verbose)
                 (void)fprintf(stderr, PROG ": using the bus already serving %s\n", spec.target);
         } else {
-            char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[32];
+            char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[2][48];
             exe_path(busbin, sizeof busbin, "jaco2-bus");
             char *bargv[24];
             unsigned a = 0;
@@ -602,11 +617,12 @@ int main(int argc, char **argv)
             (void)snprintf(sbuf, sizeof sbuf, "%llu", (unsigned long long)seed);
             bargv[a++] = (char *)"--seed";
             bargv[a++] = sbuf;
-            if (drop_pct > 0.0) {
-                (void)snprintf(dbuf, sizeof dbuf, "%.9g", drop_pct);
-                bargv[a++] = (char *)"--drop";
-                bargv[a++] = dbuf;
-            }
+            for (size_t bf = 0; bf < n_busf; bf++)
+                if (busf[bf].pct > 0.0) {
+                    (void)snprintf(dbuf[bf], sizeof dbuf[bf], "--%s=%.9g", busf[bf].name,
+                                   busf[bf].pct);
+                    bargv[a++] = dbuf[bf];
+                }
             if (log_path) {
                 bargv[a++] = (char *)"--log";
                 bargv[a++] = (char *)log_path;
@@ -646,15 +662,16 @@ int main(int argc, char **argv)
                               lockstep ? "lockstep" : "real-time");
                 return 1;
             }
-            if (drop_pct > 0.0) {
-                char cmd[64];
-                (void)snprintf(cmd, sizeof cmd, "drop %.9g %llu", drop_pct,
-                               (unsigned long long)seed);
-                if (canbus_ctl(spec.target, cmd, reply, sizeof reply) != 0) {
-                    (void)fprintf(stderr, PROG ": %s: %s\n", cmd, reply);
-                    return 1;
+            for (size_t bf = 0; bf < n_busf; bf++)
+                if (busf[bf].pct > 0.0) {
+                    char cmd[64];
+                    (void)snprintf(cmd, sizeof cmd, "%s %.9g %llu", busf[bf].name, busf[bf].pct,
+                                   (unsigned long long)seed);
+                    if (canbus_ctl(spec.target, cmd, reply, sizeof reply) != 0) {
+                        (void)fprintf(stderr, PROG ": %s: %s\n", cmd, reply);
+                        return 1;
+                    }
                 }
-            }
         }
     }
 

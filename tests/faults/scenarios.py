@@ -84,18 +84,12 @@ SCENARIOS = [
          emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
     dict(name="frame loss 5 %", clock="lockstep", sim_args=["-f", "drop:5"],
          action="wait", let_go=(), gone=(), emcy=[], lcm=[], next_move={1: 5.0}),
-    # one data bit flipped in 2 % of the frames from the event to the recovery
-    # (after the bring-up: the SDO configuration cannot pass 2 % corruption)
-    # Only in `make faults`: the simulated bus's corruption delivers frames the
-    # CRC would have caught on a real bus; a controlword 0x000F whose bit 1 is
-    # flipped (0x000D) reads as "disable voltage" and switches a drive off for
-    # a cycle, which the node cannot tell from a real command (measured: 0.3 deg
-    # of sag each time). The master tolerates corrupted heartbeats and TPDOs; a
-    # real CAN error model (error frames, retransmission) belongs to the
-    # reliability issue.
-    dict(name="corrupt frames 2 %", clock="lockstep", sim_args=[], suite=False,
-         action="corrupt", let_go=(), gone=(),
-         emcy=[], lcm=[], next_move={1: 5.0}),
+    # bit errors in 2 % of the attempts from the start, bring-up included: each
+    # is destroyed by an error frame and sent again (docs/simbus.md, "Errors"),
+    # so nothing is lost but wire time; the transmitters' error counters stay
+    # low (8 up per error, 1 down per frame)
+    dict(name="bit errors 2 %", clock="lockstep", sim_args=["-f", "corrupt:2"],
+         action="wait", let_go=(), gone=(), emcy=[], lcm=[], next_move={1: 5.0}),
     dict(name="command past a limit", clock="lockstep", sim_args=[],
          action="move_past_limit", let_go=(), gone=(),
          emcy=[], lcm=[("KIND_REFUSED", 0)], enabled="always", next_move={1: 5.0}),

@@ -135,6 +135,17 @@ if [ "$mode" = sim ]; then
 		ko "drop:50: $nd of 180 frames delivered; runs equal: $(cmp "$T/drop1.log" "$T/drop2.log" 2>&1 || true)"
 	fi
 	grep -h 'real time' "$T/drop1.err" | grep jaco2-sim | sed 's/^/    /'
+	# bit errors: each hit frame is sent again, so every heartbeat arrives,
+	# later; the same seed gives the same log
+	for r in 1 2; do
+		$SIM -b "sim:$T/err$r.bus" -c lockstep -u 2 -f corrupt:20 -s 3 -L "$T/err$r.log" 2>"$T/err$r.err"
+	done
+	ne=$(wc -l <"$T/err1.log")
+	if [ "$ne" -ge 175 ] && cmp -s "$T/err1.log" "$T/err2.log" && ! cmp -s "$T/err1.log" "$T/drop1.log"; then
+		ok "corrupt:20 (lockstep, 2 s): $ne heartbeats delivered (retransmitted), the same in two runs"
+	else
+		ko "corrupt:20: $ne frames delivered; runs equal: $(cmp "$T/err1.log" "$T/err2.log" 2>&1 || true)"
+	fi
 fi
 
 # ---- process handling ----
@@ -267,6 +278,8 @@ check_bad "bad pose" -b sim:/tmp/x -p 1,2,3
 check_bad "bad clock" -b sim:/tmp/x -c fast
 check_bad "lockstep needs the simulated bus" -b socketcan:vcan0 -c lockstep
 check_bad "drop needs the simulated bus" -b socketcan:vcan0 -f drop:5
+check_bad "corrupt needs the simulated bus" -b socketcan:vcan0 -f corrupt:5
+check_bad "drop:PCT or corrupt:PCT, 0-100" -b sim:/tmp/x -f corrupt:150
 check_bad "bad fault" -b sim:/tmp/x -f sensor:3:magnet
 check_bad "bad fault" -b sim:/tmp/x -f cut:12
 check_bad "bad rate" -b sim:/tmp/x -r 7

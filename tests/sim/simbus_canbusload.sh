@@ -100,11 +100,18 @@ echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -12
 [ "${bus_frames:-0}" -eq 2300 ] && ok "the bus carried the 2300 frames" || ko "the bus carried ${bus_frames:-?} frames, not 2300"
 [ "$dump" -eq 2300 ] && ok "candump saw them all on vcan0" || ko "candump saw $dump frames"
 # the transport's socketcan side: receive filters, CAN FD on a 72-byte MTU
-build/tests/simbus_traffic -b socketcan:vcan0 -n sc -F 5A6:7FF -c 0 -w 4000 -P -q >"$T/sc.out" 2>&1 &
+build/tests/simbus_traffic -b socketcan:vcan0 -n sc -F 5A6:7FF -c 0 -w 8000 -P -q >"$T/sc.out" 2>&1 &
 scp=$!
 candump -L -n 1 vcan0,042:7FF >"$T/fd.log" 2>&1 &
 fdp=$!
-sleep 2 # (ASan start-up under TCG is slow)
+# wait until both listeners' filters are in the kernel (ASan start-up under TCG
+# is slow, and slower still on a loaded machine): /proc/net/can lists them
+for _ in $(seq 200); do
+	f=$(cat /proc/net/can/rcvlist_fil 2>/dev/null)
+	grep -qi '5a6' <<<"$f" && grep -qi '042' <<<"$f" && break
+	sleep 0.1
+done
+[ -r /proc/net/can/rcvlist_fil ] || sleep 2
 cansend vcan0 123#01
 cansend vcan0 5A6#02
 build/tests/simbus_traffic -b socketcan:vcan0 -n fdsend -i 0x42 -f -B -l 12 -c 1 -q

@@ -134,15 +134,50 @@ cpu1=$(awk '{ print $14 + $15 }' "/proc/$idle_pid/stat")
 expect "lockstep: an idle bus uses no CPU ($((cpu1 - cpu0)) ticks in 1 s)" test $((cpu1 - cpu0)) -le 5
 "$BUS" ctl "$T/idle.sock" quit >/dev/null
 
+# listen_to LISTENER LINGER_MS TALKER ID COUNT PERIOD_US: a listener on the
+# real-time bus hears a talker out ($T/LISTENER.err says what it received)
+listen_to() {
+	"$TR" -b "sim:$T/rt.sock" -n "$1" -c 0 -w "$2" 2>"$T/$1.err" &
+	local lp=$!
+	sleep 0.1
+	"$TR" -b "sim:$T/rt.sock" -n "$3" -i "$4" -c "$5" -p "$6" -q
+	wait "$lp"
+}
+
 # drop 100 %: nothing arrives, the bus still carries the frames
 "$BUS" ctl "$T/rt.sock" drop 100 7 >/dev/null
-"$TR" -b "sim:$T/rt.sock" -n l2 -c 0 -w 600 2>"$T/l2.err" &
-l2=$!
-sleep 0.1
-"$TR" -b "sim:$T/rt.sock" -n t2 -i 0x400 -c 10 -p 1000 -q
-wait "$l2"
+listen_to l2 600 t2 0x400 10 1000
 expect "drop 100: no frame arrives" grep -q "received 0" "$T/l2.err"
 expect "drop 100: counted" grep -qE "dropped 10 " <<<"$("$BUS" ctl "$T/rt.sock" stats)"
+"$BUS" ctl "$T/rt.sock" clear >/dev/null
+
+# bit errors (corrupt): error frames, retransmission, every frame arrives once
+"$BUS" ctl "$T/rt.sock" corrupt 5 11 >/dev/null
+listen_to l3 1500 t3 0x410 200 500
+expect "corrupt 5: every frame arrives" grep -q "received 200" "$T/l3.err"
+st3=$("$BUS" ctl "$T/rt.sock" stats)
+expect "corrupt 5: error frames counted" grep -qE "error_frames [1-9][0-9]* " <<<"$st3"
+expect "corrupt 5: nothing garbled, nothing more lost" grep -qE "dropped 10 garbled 0 " <<<"$st3"
+"$BUS" ctl "$T/rt.sock" clear >/dev/null
+# one client's transceiver fails (txerr): it goes bus-off again and again, little
+# of it arrives, the others' frames all do
+"$TR" -b "sim:$T/rt.sock" -n t4 -c 0 -w 3000 2>/dev/null &
+t4=$!
+for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q t4 && break; sleep 0.05; done
+expect "txerr: answered" grep -q "^ok txerr 1 client" <<<"$("$BUS" ctl "$T/rt.sock" txerr t4 100)"
+expect "txerr: bad percentage refused" grep -q "error: usage: txerr" <<<"$("$BUS" ctl "$T/rt.sock" txerr t4 150 2>&1)"
+expect "txerr: unknown client named" grep -q "no client 'nobody'" <<<"$("$BUS" ctl "$T/rt.sock" txerr nobody 10 2>&1)"
+kill "$t4" 2>/dev/null; wait "$t4" 2>/dev/null
+"$TR" -b "sim:$T/rt.sock" -n bad -i 0x450 -c 400 -p 1000 -q &
+bp=$!
+for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' bad' && break; sleep 0.01; done
+"$BUS" ctl "$T/rt.sock" txerr bad 100 >/dev/null
+"$TR" -b "sim:$T/rt.sock" -n good -i 0x430 -c 50 -p 2000 -q
+wait "$bp"
+st5=$("$BUS" ctl "$T/rt.sock" stats)
+expect "txerr 100: the client went bus-off" grep -qE " bus_off [1-9][0-9]* bus_off_discarded [1-9]" <<<"$st5"
+expect "txerr 100: the other client's 50 frames all arrived" test "$(grep -c ' sim0 430#' "$T/rt.log")" = 50
+expect "txerr 100: fewer than the failing client's 400 frames arrived" test "$(grep -c ' sim0 450#' "$T/rt.log")" -lt 400
 "$BUS" ctl "$T/rt.sock" clear >/dev/null
 
 # backpressure: a sender faster than the wire blocks instead of losing frames

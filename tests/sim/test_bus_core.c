@@ -202,10 +202,10 @@ START_TEST(drop_is_seeded_and_counted)
 }
 END_TEST
 
-START_TEST(corrupt_flips_one_bit)
+START_TEST(garble_flips_one_bit)
 {
     int a = sbc_client_add(&B, "a");
-    B.faults.corrupt_ppm = 1000000;
+    B.faults.garble_ppm = 1000000;
     for (int i = 0; i < 50; i++) {
         struct canfd_frame f = fr(0x100, 8, 0);
         sbc_submit(&B, a, &f, 0, 0);
@@ -217,10 +217,136 @@ START_TEST(corrupt_flips_one_bit)
         for (int k = 0; k < 8; k++)
             ones += __builtin_popcount(R.d[i].fr.f.data[k]);
         ck_assert_int_eq(ones, 1);
-        ck_assert(R.d[i].corrupted);
+        ck_assert(R.d[i].garbled);
         ck_assert_uint_eq(R.d[i].fr.f.can_id, 0x100);
     }
-    ck_assert_uint_eq(B.tot.corrupted, 50);
+    ck_assert_uint_eq(B.tot.garbled, 50);
+    ck_assert_uint_eq(B.tot.error_frames, 0);
+}
+END_TEST
+
+/* A bit error destroys the attempt: an error frame, nobody receives it, the
+ * transmitter sends it again; every frame arrives once, intact, in order. */
+START_TEST(bit_errors_are_retransmitted)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b");
+    B.faults.corrupt_ppm = 50000;
+    sbc_set_seed(&B, 7);
+    for (int i = 0; i < 2000; i++) {
+        struct canfd_frame f = fr(0x100, 8, (uint8_t)i);
+        sbc_submit(&B, a, &f, 0, 0);
+    }
+    run_all();
+    ck_assert_int_eq(R.n, 2000);
+    for (int i = 0; i < 2000; i++) {
+        ck_assert_uint_eq(R.d[i].fr.f.data[0], (uint8_t)i);
+        ck_assert_uint_eq(R.d[i].fr.f.data[7], (uint8_t)i);
+        ck_assert(!R.d[i].garbled);
+    }
+    /* 5 % of attempts fail: ~105 errors expected for 2000 frames; 5 sigma ~ 50.
+     * (Above 1 in 9 the TEC would climb: +8 per error, -1 per good frame.) */
+    uint64_t e = B.tot.error_frames;
+    ck_assert_uint_gt(e, 55);
+    ck_assert_uint_lt(e, 160);
+    ck_assert_uint_eq(B.clients[a].tx_errors, e);
+    ck_assert_uint_eq(B.clients[b].rx_errors, e);
+    ck_assert_uint_eq(B.tot.frames, 2000);
+    /* each failed attempt holds the wire: longer than 2000 clean frames,
+     * at most one whole frame plus an error frame and intermission each */
+    uint64_t clean = 0;
+    for (int i = 0; i < 2000; i++)
+        clean += bits_ns(0x100, 8, (uint8_t)i);
+    uint64_t per_err = bits_ns(0x100, 8, 0) + (SBC_ERROR_FRAME_BITS + CANBITS_IFS_BITS) * 1000u;
+    ck_assert_uint_gt(B.busy_until, clean);
+    ck_assert_uint_le(B.busy_until, clean + e * per_err);
+    ck_assert_uint_eq(B.tot.busy_ns, B.busy_until);
+    /* one error and seven good frames keep the TEC where it was */
+    ck_assert_uint_lt(B.clients[a].tec, SBC_PASSIVE_AT);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, B.busy_until), SBC_ERROR_ACTIVE);
+}
+END_TEST
+
+/* A transmitter whose every attempt fails: error passive at TEC 128 (the
+ * 16th error), bus-off past 255 (the 32nd): its queue is lost, it sends and
+ * receives nothing, and after 128 x 11 bit times it is back, counters 0. */
+START_TEST(failing_transmitter_goes_passive_then_bus_off_and_recovers)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b");
+    B.clients[a].tx_error_ppm = 1000000;
+    for (int i = 0; i < 3; i++) {
+        struct canfd_frame f = fr(0x100, 8, (uint8_t)i);
+        sbc_submit(&B, a, &f, 0, 0);
+    }
+    /* run attempt by attempt: after 16 errors, error passive */
+    for (int k = 0; k < 16; k++)
+        sbc_run(&B, sbc_next_event(&B), 1, on_d, &R);
+    ck_assert_uint_eq(B.clients[a].tec, 128);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, B.busy_until), SBC_ERROR_PASSIVE);
+    ck_assert_uint_eq(B.clients[b].rec, 16);
+    run_all();
+    ck_assert_int_eq(R.n, 0);
+    ck_assert_uint_eq(B.clients[a].tx_errors, 32);
+    ck_assert_uint_eq(B.tot.bus_off, 1);
+    ck_assert_uint_eq(B.tot.bus_off_discarded, 3);
+    uint64_t off = B.busy_until;
+    ck_assert_int_eq(sbc_client_err_state(&B, a, off), SBC_BUS_OFF);
+    /* b counted 32 receive errors and still gets through */
+    ck_assert_uint_eq(B.clients[b].rec, 32);
+    struct canfd_frame g = fr(0x200, 1, 9);
+    sbc_submit(&B, b, &g, 0, off);
+    struct canfd_frame f = fr(0x100, 1, 1);
+    sbc_submit(&B, a, &f, 0, off); /* bus-off: lost */
+    run_all();
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x200);
+    ck_assert_uint_eq(B.tot.bus_off_discarded, 4);
+    ck_assert_uint_eq(B.clients[b].rec, 32); /* a transmitter's REC stays */
+    /* recovery: 1408 bit times at 1 Mbit/s after the last error frame */
+    uint64_t back = off + SBC_RECOVERY_BITS * 1000u;
+    ck_assert_int_eq(sbc_client_err_state(&B, a, back - 1), SBC_BUS_OFF);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, back), SBC_ERROR_ACTIVE);
+    ck_assert_uint_eq(B.clients[a].tec, 0);
+    B.clients[a].tx_error_ppm = 0;
+    sbc_submit(&B, a, &f, 0, back);
+    run_all();
+    ck_assert_int_eq(R.n, 2);
+    ck_assert_uint_eq(R.d[1].fr.f.can_id, 0x100);
+    ck_assert_uint_eq(B.clients[b].rec, 31); /* a good frame received: one less */
+    /* a passive receiver (REC >= 128) goes back to 119 on a good frame */
+    B.clients[b].rec = 130;
+    ck_assert_int_eq(sbc_client_err_state(&B, b, B.busy_until), SBC_ERROR_PASSIVE);
+    sbc_submit(&B, a, &f, 0, B.busy_until);
+    run_all();
+    ck_assert_int_eq(R.n, 3);
+    ck_assert_uint_eq(B.clients[b].rec, SBC_REC_PASSIVE_BACK);
+    ck_assert_int_eq(sbc_client_err_state(&B, b, B.busy_until), SBC_ERROR_ACTIVE);
+}
+END_TEST
+
+/* The same seed gives the same errors at the same times. */
+START_TEST(bit_errors_are_seeded)
+{
+    uint64_t ends[2], errs[2];
+    for (int run = 0; run < 2; run++) {
+        if (run) {
+            sbc_free(&B);
+            setup();
+        }
+        int a = sbc_client_add(&B, "a");
+        sbc_client_add(&B, "b");
+        B.faults.corrupt_ppm = 100000;
+        sbc_set_seed(&B, 99);
+        for (int i = 0; i < 300; i++) {
+            struct canfd_frame f = fr(0x100 + (uint32_t)(i % 3), 4, (uint8_t)i);
+            sbc_submit(&B, a, &f, 0, (uint64_t)i * 20000u);
+        }
+        run_all();
+        ends[run] = B.busy_until;
+        errs[run] = B.tot.error_frames;
+    }
+    ck_assert_uint_gt(errs[0], 0);
+    ck_assert_uint_eq(errs[0], errs[1]);
+    ck_assert_uint_eq(ends[0], ends[1]);
 }
 END_TEST
 
@@ -346,7 +472,10 @@ static Suite *bus_core_suite(void)
     tcase_add_test(t, same_id_tie_broken_by_name);
     tcase_add_test(t, hold_arbitration_at_now);
     tcase_add_test(t, drop_is_seeded_and_counted);
-    tcase_add_test(t, corrupt_flips_one_bit);
+    tcase_add_test(t, garble_flips_one_bit);
+    tcase_add_test(t, bit_errors_are_retransmitted);
+    tcase_add_test(t, failing_transmitter_goes_passive_then_bus_off_and_recovers);
+    tcase_add_test(t, bit_errors_are_seeded);
     tcase_add_test(t, delay_moves_delivery);
     tcase_add_test(t, cut_client_never_transmits);
     tcase_add_test(t, closed_client_frames_still_go_out);
