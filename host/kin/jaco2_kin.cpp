@@ -129,10 +129,64 @@ int first_joint_outside_limits(const Model &model, const Vector6d &q_arm_deg)
     return -1;
 }
 
+namespace {
+/* pi/2 in three parts (33, 33 and 53 significant bits): k * kPio2Hi and
+ * k * kPio2Mid are exact for |k| < 2^20, so x - k * pi/2 keeps its precision
+ * (Cody and Waite's reduction). */
+constexpr double kPio2Hi = 1.5707963267341256;
+constexpr double kPio2Mid = 6.077100506303966e-11;
+constexpr double kPio2Lo = 2.0222662487959506e-21;
+constexpr double kTwoOverPi = 0.6366197723675814;
+/* Beyond this the reduction above loses digits: the C library takes over. */
+constexpr double kReduceMax = 1.0e5;
+} // namespace
+
+void sin_cos(double x, double &s, double &c)
+{
+    if (!(std::fabs(x) < kReduceMax)) { /* and NaN */
+        s = std::sin(x);
+        c = std::cos(x);
+        return;
+    }
+    const double k = std::nearbyint(x * kTwoOverPi);
+    const double r = ((x - k * kPio2Hi) - k * kPio2Mid) - k * kPio2Lo;
+    const double r2 = r * r;
+    /* Taylor series on |r| <= pi/4: the first term left out is below
+     * 5e-17 for sin (r^17/17!) and 3e-18 for cos (r^18/18!). */
+    const double ps =
+        -1.0 / 6.0 +
+        r2 * (1.0 / 120.0 +
+              r2 * (-1.0 / 5040.0 +
+                    r2 * (1.0 / 362880.0 +
+                          r2 * (-1.0 / 39916800.0 +
+                                r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0))))));
+    const double pc =
+        1.0 / 24.0 +
+        r2 * (-1.0 / 720.0 +
+              r2 * (1.0 / 40320.0 +
+                    r2 * (-1.0 / 3628800.0 +
+                          r2 * (1.0 / 479001600.0 +
+                                r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))));
+    const double sr = r + r * r2 * ps;
+    const double cr = (1.0 - 0.5 * r2) + r2 * r2 * pc;
+    switch (static_cast<long>(k) & 3) {
+    case 0: s = sr; c = cr; break;
+    case 1: s = cr; c = -sr; break;
+    case 2: s = -sr; c = -cr; break;
+    default: s = -cr; c = sr; break;
+    }
+}
+
+DhRow::DhRow(double alpha_rad, double a_m, double d_m)
+    : alpha_rad_(alpha_rad), a_m_(a_m), d_m_(d_m), cos_alpha_(std::cos(alpha_rad)),
+      sin_alpha_(std::sin(alpha_rad))
+{
+}
+
 Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad)
 {
     const double ct = std::cos(theta_rad), st = std::sin(theta_rad);
-    const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
+    const double ca = row.cos_alpha(), sa = row.sin_alpha();
     /* Rz(theta) Tz(d) Tx(a) Rx(alpha), multiplied out. */
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     Eigen::Matrix3d R;
@@ -140,7 +194,7 @@ Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad)
          st, ct * ca, -ct * sa,
          0.0, sa, ca;
     X.linear() = R;
-    X.translation() = Eigen::Vector3d(row.a_m * ct, row.a_m * st, row.d_m);
+    X.translation() = Eigen::Vector3d(row.a_m() * ct, row.a_m() * st, row.d_m());
     return X;
 }
 
@@ -149,9 +203,32 @@ void forward_kinematics(const Model &model, Data &data, const Vector6d &q_arm_ra
     data.q_arm_rad = q_arm_rad;
     data.q_dh_rad = dh_from_arm(model, q_arm_rad);
     data.X_Bi[0] = Eigen::Isometry3d::Identity();
+    /* X_Bi[i+1] = X_Bi[i] * Rz(theta) Tz(d) Tx(a) Rx(alpha), by columns and
+     * without the zeros and ones of the full product: with x, y, z the
+     * columns of X_Bi[i]'s rotation,
+     *   x' = ct x + st y,   u = -st x + ct y          (after Rz(theta))
+     *   y' = ca u + sa z,   z' = -sa u + ca z         (after Rx(alpha))
+     *   p' = p + d z + a x'
+     * 24 multiplications per joint for the rotation and 6 for the position,
+     * against 36 + 9 of a general product; one sin_cos() per joint. */
+    Eigen::Vector3d x(1.0, 0.0, 0.0), y(0.0, 1.0, 0.0), z(0.0, 0.0, 1.0), p(0.0, 0.0, 0.0);
     for (std::size_t i = 0; i < kNumJoints; ++i) {
-        data.X_Bi[i + 1] =
-            data.X_Bi[i] * dh_transform(model.dh[i], data.q_dh_rad(static_cast<Eigen::Index>(i)));
+        const DhRow &r = model.dh[i];
+        const double th = data.q_dh_rad(static_cast<Eigen::Index>(i));
+        double st, ct;
+        sin_cos(th, st, ct);
+        const Eigen::Vector3d xn = ct * x + st * y;
+        const Eigen::Vector3d u = ct * y - st * x;
+        p += r.d_m() * z + r.a_m() * xn;
+        y = r.cos_alpha() * u + r.sin_alpha() * z;
+        z = r.cos_alpha() * z - r.sin_alpha() * u;
+        x = xn;
+        Eigen::Isometry3d &X = data.X_Bi[i + 1];
+        X.matrix().setIdentity();
+        X.linear().col(0) = x;
+        X.linear().col(1) = y;
+        X.linear().col(2) = z;
+        X.translation() = p;
     }
     data.X_BT = data.X_Bi[kNumJoints];
 }

@@ -60,11 +60,26 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
 /* One row of the classic DH table: the transform from frame i-1 to frame i is
- * Rz(theta_i) * Tz(d_i) * Tx(a_i) * Rx(alpha_i), theta_i the DH joint angle. */
-struct DhRow {
-    double alpha_rad;
-    double a_m;
-    double d_m;
+ * Rz(theta_i) * Tz(d_i) * Tx(a_i) * Rx(alpha_i), theta_i the DH joint angle.
+ * The row keeps cos and sin of its constant alpha (forward_kinematics()
+ * needs them every call); its fields are set only through the constructor,
+ * so they cannot disagree. */
+class DhRow {
+public:
+    DhRow() = default;
+    DhRow(double alpha_rad, double a_m, double d_m);
+    double alpha_rad() const { return alpha_rad_; }
+    double a_m() const { return a_m_; }
+    double d_m() const { return d_m_; }
+    double cos_alpha() const { return cos_alpha_; }
+    double sin_alpha() const { return sin_alpha_; }
+
+private:
+    double alpha_rad_ = 0.0;
+    double a_m_ = 0.0;
+    double d_m_ = 0.0;
+    double cos_alpha_ = 1.0;
+    double sin_alpha_ = 0.0;
 };
 
 /* q_dh = sign * q_arm + offset (and q_arm = sign * (q_dh - offset), sign is
@@ -202,6 +217,12 @@ Eigen::Vector3d mass_position_B(const Model &model, const Data &data, std::size_
 /* Potential energy of the arm in gravity (J), V = -sum m_k g_B . p_BCk.
  * Precondition: forward_kinematics(). */
 double potential_energy_J(const Model &model, const Data &data);
+
+/* sin(x) and cos(x) at once: a reduction by pi/2 in three parts and Taylor
+ * series on [-pi/4, pi/4], within 2 ulp of std::sin and std::cos for
+ * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond; about a third
+ * of the cost of the library's sincos (make bench). */
+void sin_cos(double x, double &s, double &c);
 
 /* The classic DH transform of one row for the DH joint angle theta. */
 Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad);

@@ -48,7 +48,7 @@ int main(int argc, char **argv)
     KDL::Chain chain;
     for (const kin::DhRow &r : model.dh) {
         chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
-                                      KDL::Frame::DH(r.a_m, r.alpha_rad, r.d_m, 0.0)));
+                                      KDL::Frame::DH(r.a_m(), r.alpha_rad(), r.d_m(), 0.0)));
     }
     KDL::ChainFkSolverPos_recursive kdl_fk(chain);
     KDL::ChainJntToJacSolver kdl_jac(chain);

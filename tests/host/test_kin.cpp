@@ -83,6 +83,48 @@ void assert_mat_near(const Eigen::Matrix3d &got, const Eigen::Matrix3d &want, do
 
 /* ---- The model holds the seed's numbers -------------------------------- */
 
+/* kin::sin_cos against the C library: within 2 ulp on [-200, 200] rad (the
+ * DH angles of +-10000 deg joints reach 175 rad), relative near the zeros,
+ * exact signs at the quadrant boundaries, the library's own answer beyond
+ * 1e5 and for NaN and infinities. */
+START_TEST(sin_cos_agrees_with_the_library)
+{
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-200.0, 200.0);
+    const double ulp1 = std::numeric_limits<double>::epsilon();
+    for (int n = 0; n < 400000; ++n) {
+        const double x = u(rng);
+        double s, c;
+        kin::sin_cos(x, s, c);
+        const double es = std::fabs(s - std::sin(x)), ec = std::fabs(c - std::cos(x));
+        ck_assert_msg(es <= 2.0 * ulp1 && ec <= 2.0 * ulp1, "x = %.17g: sin off %g, cos off %g", x,
+                      es, ec);
+    }
+    /* near k * pi/2 the small one of the two is right relative to its size */
+    for (int k = -120; k <= 120; ++k) {
+        for (double d : {0.0, 1e-12, -1e-9, 3e-7, -1e-4}) {
+            const double x = k * (kin::kPi / 2.0) + d;
+            double s, c;
+            kin::sin_cos(x, s, c);
+            const double ls = std::sin(x), lc = std::cos(x);
+            ck_assert_msg(std::fabs(s - ls) <= 4.0 * ulp1 * std::max(std::fabs(ls), 1e-300) ||
+                              std::fabs(s - ls) <= 1e-300,
+                          "sin(%.17g) = %.17g, library %.17g", x, s, ls);
+            ck_assert_msg(std::fabs(c - lc) <= 4.0 * ulp1 * std::max(std::fabs(lc), 1e-300),
+                          "cos(%.17g) = %.17g, library %.17g", x, c, lc);
+        }
+    }
+    for (double x : {1.0e5, -3.0e7, 1.0e300, std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::quiet_NaN()}) {
+        double s, c;
+        kin::sin_cos(x, s, c);
+        const double ls = std::sin(x), lc = std::cos(x);
+        ck_assert(std::isnan(ls) ? std::isnan(s) : s == ls);
+        ck_assert(std::isnan(lc) ? std::isnan(c) : c == lc);
+    }
+}
+END_TEST
+
 START_TEST(model_has_seed_numbers)
 {
     const Model m = kin::make_model();
@@ -91,8 +133,8 @@ START_TEST(model_has_seed_numbers)
     ck_assert_double_eq_tol(m.d5b_m, L.d5b, 1e-12);
     ck_assert_double_eq_tol(m.d6b_m, L.d6b, 1e-12);
     /* Seed's table rows 4 and 5: alpha is 2*aa = 60 deg (decisions.md). */
-    ck_assert_double_eq_tol(m.dh[3].alpha_rad, kin::kPi / 3.0, 1e-12);
-    ck_assert_double_eq_tol(m.dh[4].alpha_rad, kin::kPi / 3.0, 1e-12);
+    ck_assert_double_eq_tol(m.dh[3].alpha_rad(), kin::kPi / 3.0, 1e-12);
+    ck_assert_double_eq_tol(m.dh[4].alpha_rad(), kin::kPi / 3.0, 1e-12);
     double total = 0.0;
     for (const kin::PointMass &pm : m.masses) {
         total += pm.mass_kg;
@@ -369,8 +411,9 @@ START_TEST(misprinted_wrist_would_be_degenerate)
 {
     const Model good = kin::make_model();
     Model bad = good;
-    bad.dh[3].alpha_rad = 2.0 * kin::kPi;
-    bad.dh[4].alpha_rad = 2.0 * kin::kPi;
+    for (std::size_t i : {std::size_t{3}, std::size_t{4}}) {
+        bad.dh[i] = kin::DhRow(2.0 * kin::kPi, bad.dh[i].a_m(), bad.dh[i].d_m());
+    }
     std::mt19937 rng(37);
     int full_rank = 0;
     for (int n = 0; n < 200; ++n) {
@@ -537,7 +580,7 @@ START_TEST(fk_agrees_with_kdl)
     KDL::Chain chain;
     for (const kin::DhRow &r : m.dh) {
         chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
-                                      KDL::Frame::DH(r.a_m, r.alpha_rad, r.d_m, 0.0)));
+                                      KDL::Frame::DH(r.a_m(), r.alpha_rad(), r.d_m(), 0.0)));
     }
     KDL::ChainFkSolverPos_recursive solver(chain);
     std::mt19937 rng(31);
@@ -569,6 +612,7 @@ static Suite *kin_suite(void)
     tcase_add_test(tc, model_has_seed_numbers);
     tcase_add_test(tc, dh_angles_of_seed_poses);
     tcase_add_test(tc, arm_dh_round_trip);
+    tcase_add_test(tc, sin_cos_agrees_with_the_library);
     tcase_add_test(tc, limits_name_the_first_joint_outside);
     tcase_add_test(tc, fk_reset_pose_by_hand);
     tcase_add_test(tc, fk_dh_figure_pose_by_hand);
