@@ -170,6 +170,14 @@ int canbits_frame(const struct canfd_frame *f, int is_fd, struct canbits *out)
     return 0;
 }
 
+uint32_t canbits_worst_bits(uint8_t len, int extended)
+{
+    if (len > CAN_MAX_DLEN)
+        return 0;
+    uint32_t stuffed = (extended ? 54u : 34u) + 8u * len;
+    return stuffed + (stuffed - 1u) / 4u + CANBITS_TAIL_BITS;
+}
+
 uint64_t canbits_ns(uint32_t nbits, uint32_t dbits, uint32_t nominal_bps,
                     uint32_t data_bps)
 {

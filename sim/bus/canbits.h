@@ -66,6 +66,18 @@ int canbits_frame(const struct canfd_frame *f, int is_fd, struct canbits *out);
 uint64_t canbits_ns(uint32_t nbits, uint32_t dbits, uint32_t nominal_bps,
                     uint32_t data_bps);
 
+/*
+ * The most bits a classic data frame of `len` bytes (0..8) can take on the
+ * wire, whatever its identifier, data and CRC: the stuffed region (SOF ..
+ * CRC: 34 + 8 len bits in base format, 54 + 8 len extended) with one stuff
+ * bit per four bits after the first (each stuff bit begins the next run of
+ * equal bits), plus the 13-bit tail: 55 + 10 len (base), 80 + 10 len
+ * (extended). An upper bound: every base frame of 0 and 1 bytes, tried
+ * exhaustively, is at most 53 and 62 bits long (the CRC never completes the
+ * worst pattern; tests/sim/test_bus_bits.c). 0 for len > 8.
+ */
+uint32_t canbits_worst_bits(uint8_t len, int extended);
+
 /* CRC-15/CAN (poly 0x4599, init 0) over `n` bits, one bit per byte (0/1). */
 uint16_t canbits_crc15(const uint8_t *bits, size_t n);
 

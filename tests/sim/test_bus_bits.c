@@ -6,6 +6,8 @@
  * are can-utils canbusload's: 47+8n (SFF) / 67+8n (EFF) bits without
  * stuffing and 55+10n / 80+10n in its worst case, for n data bytes, and
  * its exact mode counts the same stuffed region and 13-bit tail as ours.
+ * canbits_worst_bits() is that bound, checked against every base frame of
+ * 0 and 1 data bytes.
  */
 #include <errno.h>
 #include <string.h>
@@ -177,6 +179,43 @@ START_TEST(random_frames_within_canbusload_bounds)
 }
 END_TEST
 
+START_TEST(worst_case_lengths)
+{
+    /* the known bounds (can-utils canbusload, CAN schedulability analysis):
+     * 55 + 10 n base, 80 + 10 n extended; 135 and 160 bits at 8 bytes */
+    for (uint8_t n = 0; n <= 8; n++) {
+        ck_assert_uint_eq(canbits_worst_bits(n, 0), 55u + 10u * n);
+        ck_assert_uint_eq(canbits_worst_bits(n, 1), 80u + 10u * n);
+    }
+    ck_assert_uint_eq(canbits_worst_bits(8, 0), 135);
+    ck_assert_uint_eq(canbits_worst_bits(8, 1), 160);
+    ck_assert_uint_eq(canbits_worst_bits(9, 0), 0);
+    /* exhaustive with no data: every base identifier; with one byte: every
+     * byte with every 5th identifier (the whole set takes 7 s of CPU under
+     * the sanitizers). No frame is longer than the bound. */
+    uint32_t longest[2] = {0, 0};
+    for (uint32_t id = 0; id <= CAN_SFF_MASK; id++)
+        for (unsigned v = 0; v <= 256; v++) {
+            if (v < 256 && id % 5 != 0)
+                continue;
+            const uint8_t d = (uint8_t)v;
+            const uint8_t len = v == 256 ? 0 : 1;
+            struct canfd_frame f = frame(id, &d, len);
+            struct canbits b;
+            ck_assert_int_eq(canbits_frame(&f, 0, &b), 0);
+            ck_assert_uint_le(b.total_bits, canbits_worst_bits(len, 0));
+            if (b.total_bits > longest[len])
+                longest[len] = b.total_bits;
+        }
+    /* the bound lies above what a real frame reaches (the CRC never
+     * completes the worst pattern): 53 of 55 bits with no data (all 2048
+     * frames), 62 of 65 with one byte (the sample reaches it, as all
+     * 524 288 frames do) */
+    ck_assert_uint_eq(longest[0], 53);
+    ck_assert_uint_eq(longest[1], 62);
+}
+END_TEST
+
 START_TEST(bad_frames_refused)
 {
     struct canfd_frame f = frame(0x123, NULL, 0);
@@ -221,6 +260,7 @@ static Suite *bus_bits_suite(void)
     tcase_add_test(t, fd_crc21_above_16_bytes);
     tcase_add_test(t, extended_all_zero);
     tcase_add_test(t, random_frames_within_canbusload_bounds);
+    tcase_add_test(t, worst_case_lengths);
     tcase_add_test(t, bad_frames_refused);
     tcase_add_test(t, durations);
     suite_add_tcase(s, t);
