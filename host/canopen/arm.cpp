@@ -1,6 +1,7 @@
 /* arm.cpp -- planned moves, reset position, fingers, torque-sensor zeroing. */
 #include "arm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,8 +26,8 @@ AxisLimits Arm::limits(size_t i) const
     if (n.limits_read) {
         if (n.limit_min_mdeg > l.min_mdeg) l.min_mdeg = n.limit_min_mdeg;
         if (n.limit_max_mdeg < l.max_mdeg) l.max_mdeg = n.limit_max_mdeg;
-        /* 0x6080 in rpm of the output: 1 rpm = 6000 mdeg/s */
-        const double v = static_cast<double>(n.max_speed_rpm) * 6000.0;
+        const double v =
+            static_cast<double>(n.max_speed_rpm) * static_cast<double>(canopen::kMdegPerSecPerRpm);
         if (v < l.vmax_mdeg_s) {
             l.vmax_mdeg_s = v;
             l.amax_mdeg_s2 = v / kRampTime_s;
@@ -38,12 +39,16 @@ AxisLimits Arm::limits(size_t i) const
 Targets Arm::commanded() const
 {
     Targets t{};
-    for (size_t i = 0; i < m_.node_count() && i < kAxes; i++)
-        t[i] = m_.node_at(i).target_mdeg;
+    for (size_t i = 0; i < m_.node_count() && i < kAxes; i++) {
+        const AxisLimits l = limits(i);
+        t[i] = std::clamp(static_cast<double>(m_.node_at(i).target_mdeg), l.min_mdeg, l.max_mdeg);
+    }
     return t;
 }
 
-bool Arm::move_to(const Targets &goal, char *err, size_t cap)
+bool Arm::move_to(const Targets &goal, char *err, size_t cap) { return move_to(goal, frac_, err, cap); }
+
+bool Arm::move_to(const Targets &goal, double speed_fraction, char *err, size_t cap)
 {
     const size_t n = m_.node_count();
     if (m_.halted() || !m_.armed() || !m_.all_enabled()) {
@@ -71,7 +76,9 @@ bool Arm::move_to(const Targets &goal, char *err, size_t cap)
         ids[i] = m_.node_at(i).id;
     }
     Trajectory t;
-    PlanResult r = plan_move(start.data(), goal.data(), lim.data(), ids.data(), n, frac_, t);
+    /* at most the Arm's own fraction; one outside (0, 1] is the planner's to refuse */
+    const double frac = speed_fraction > frac_ && speed_fraction <= 1.0 ? frac_ : speed_fraction;
+    PlanResult r = plan_move(start.data(), goal.data(), lim.data(), ids.data(), n, frac, t);
     if (!r.ok()) {
         std::snprintf(err, cap, "%s", r.text);
         m_.post(EventType::refused, ids[r.axis], 0, 0, "%s", r.text);
@@ -96,12 +103,14 @@ bool Arm::move_axis_deg(uint8_t node_id, double goal_deg, char *err, size_t cap)
     return move_to(g, err, cap);
 }
 
-bool Arm::reset_position(char *err, size_t cap)
+bool Arm::reset_position(char *err, size_t cap) { return reset_position(frac_, err, cap); }
+
+bool Arm::reset_position(double speed_fraction, char *err, size_t cap)
 {
     Targets g = commanded();
     for (size_t i = 0; i < m_.node_count(); i++)
         if (m_.node_at(i).id <= 6) g[i] = 180000.0;
-    return move_to(g, err, cap);
+    return move_to(g, speed_fraction, err, cap);
 }
 
 bool Arm::fingers(bool close, char *err, size_t cap)

@@ -34,20 +34,27 @@ struct TorqueZeroReport {
 
 class Arm final : public canopen::CycleHook {
 public:
+    /* speed_fraction: the cruise speed of every move, as a fraction of each
+     * cap (planner.h); a move may ask for less, never for more. */
     explicit Arm(canopen::Master &m, double speed_fraction = 0.95);
+    double speed_fraction() const { return frac_; }
 
     /* Limits of node index i: the node's own (0x607D, 0x6080) when read at
      * bring-up, never wider than the seed's. */
     AxisLimits limits(size_t i) const;
 
-    /* Starts a move of every axis to goal (mdeg). False, with the reason in err
-     * and a "refused" event, when the arm is not running or a goal is outside
-     * the limits; nothing moves then. */
+    /* Starts a move of every axis to goal (mdeg) at the Arm's speed fraction,
+     * or at speed_fraction (0, 1] of each cap when that is slower (the Arm's
+     * fraction is the ceiling). False, with the reason in err and a "refused"
+     * event, when the arm is not running, a goal is outside the limits or the
+     * fraction outside (0, 1]; nothing moves then. */
     bool move_to(const Targets &goal_mdeg, char *err, size_t cap);
+    bool move_to(const Targets &goal_mdeg, double speed_fraction, char *err, size_t cap);
     /* Moves one axis (node ID), the others hold. */
     bool move_axis_deg(uint8_t node_id, double goal_deg, char *err, size_t cap);
     /* Joints 1-6 to 180 deg (the seed's reset position); fingers hold. */
     bool reset_position(char *err, size_t cap);
+    bool reset_position(double speed_fraction, char *err, size_t cap);
     /* Fingers fully open (0) or closed (the limit). */
     bool fingers(bool close, char *err, size_t cap);
     /* Pumps the master until the move ends (true) or the arm halts or the
@@ -55,7 +62,10 @@ public:
     bool wait_done(int64_t timeout_us, char *err, size_t cap);
     bool moving() const { return active_; }
     const Trajectory &trajectory() const { return traj_; }
-    /* The commanded position of every axis (mdeg). */
+    /* The commanded position of every axis (mdeg), clamped into its limits:
+     * what a move keeps for the axes it does not move (a finger resting an
+     * encoder count below 0 is kept at 0, never a reason to refuse the
+     * move). */
     Targets commanded() const;
 
     /* The seed's procedure: move to [q1, 180, 180, 0, 0, 180] deg, wait until

@@ -14,6 +14,8 @@ namespace jaco2::canopen {
 
 namespace {
 
+namespace emcy = ::jaco2::od::emcy;
+
 constexpr PdoEntry E(uint16_t index, uint8_t sub, uint8_t bits) { return PdoEntry{index, sub, bits}; }
 
 /* The master's mapping (docs/host.md). Both directions synchronous. */
@@ -38,10 +40,15 @@ const PdoSet kPdoSet = {
     }},
 };
 
-/* The worst-case stuffed length of a base-format data frame of n bytes: the
- * stuffed region SOF..CRC is 34 + 8 n bits, at most one stuff bit per four
- * after the first (ISO 11898-1), then the 13 unstuffed tail bits. */
-uint32_t worst_frame_bits(unsigned n) { return 55u + 10u * n; }
+/* A TPDO position farther from the last one taken than the node's speed cap
+ * (0x6080, read at bring-up) covers in the time between, times this, plus
+ * kReachSlackMdeg, is a corrupted frame: the factor covers the jitter of the
+ * TPDO's timing (a position sampled early, one taken late), the slack a
+ * drive at rest nudged by its controller or a push. */
+constexpr int64_t kReachFactor = 2;
+constexpr int64_t kReachSlackMdeg = 1000;
+/* The time the reach covers at most (no overflow below). */
+constexpr int64_t kReachMaxUs = 10000000;
 
 size_t pdo_bytes(const PdoDef &d)
 {
@@ -97,7 +104,7 @@ uint32_t frame_wire_bits(const can_frame &f)
     cf.len = f.can_dlc <= 8 ? f.can_dlc : 8;
     std::memcpy(cf.data, f.data, cf.len);
     canbits b{};
-    if (canbits_frame(&cf, 0, &b) != 0) return worst_frame_bits(cf.len);
+    if (canbits_frame(&cf, 0, &b) != 0) return canbits_worst_bits(cf.len, 0);
     return b.total_bits;
 }
 
@@ -118,7 +125,8 @@ FrameBudget frame_budget(const MasterConfig &cfg)
     for (unsigned dir = 0; dir < 2; dir++)
         for (const PdoDef &d : dir ? kPdoSet.tpdo : kPdoSet.rpdo)
             if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
-                pdo += static_cast<double>(worst_frame_bits(static_cast<unsigned>(pdo_bytes(d)))) /
+                pdo += static_cast<double>(
+                           canbits_worst_bits(static_cast<uint8_t>(pdo_bytes(d)), 0)) /
                        d.ttype;
     const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
     /* per second: the heartbeats, every frame exact (operational) */
@@ -435,8 +443,52 @@ void Master::on_emcy(NodeState &n, const Emcy &e)
         char why[kTextLen];
         std::snprintf(why, sizeof why, "node %u fault: EMCY 0x%04X %s", n.id, e.code,
                       emcy_code_text(e.code));
-        hold_all(n.id, why);
+        hold_all(n.id, why, e.code);
     }
+    if (cls == EmcyClass::comm) on_self_stop(n, e.code, clock_.now_us());
+}
+
+bool Master::moving(int64_t now) const
+{
+    return last_target_change_us_ >= now - 3 * cfg_.sync_period_us;
+}
+
+bool Master::own_silence(int64_t now) const
+{
+    const int64_t late = due_us_ > 0 && due_us_ != INT64_MAX ? now - due_us_ : 0;
+    if (late > cfg_.heartbeat_timeout_us / 2) return true;   /* check_stall() will see it */
+    const int64_t watch_us =
+        (static_cast<int64_t>(cfg_.node_watch_host_ms) + 2 * cfg_.host_heartbeat_ms) * 1000;
+    return now - last_stall_us_ <= watch_us;
+}
+
+void Master::on_self_stop(NodeState &n, uint16_t code, int64_t now)
+{
+    if (!armed_ || halted_) return;
+    const bool move = moving(now);
+    /* At rest a drive stopped for want of targets holds where it stands, and
+     * the next target (that position) resumes it: nothing to coordinate. */
+    if (!move && (code == emcy::cmd_timeout || code == emcy::rpdo_timeout)) return;
+    /* At rest, after the master's own silence, the nodes' heartbeat loss
+     * was the master's: it takes the drive back at its actual position
+     * (transition 16, no jump). Heard while the master beat on, it means the
+     * node did not hear the master: a bus problem, held below. */
+    if (!move && (code == emcy::hb_loss || code == 0) && own_silence(now)) {
+        post(EventType::info, n.id, code, 0,
+             "node %u holds after the master's own silence (%s): taken back at its actual "
+             "position",
+             n.id, code ? emcy_code_text(code) : "quick stop active");
+        return;
+    }
+    char what[120];
+    if (code)
+        std::snprintf(what, sizeof what, "EMCY 0x%04X %s", code, emcy_code_text(code));
+    else
+        std::snprintf(what, sizeof what, "quick stop active, no EMCY received");
+    char why[kTextLen];
+    std::snprintf(why, sizeof why, "node %u stopped on its own%s: %s", n.id,
+                  move ? " during a move" : "", what);
+    hold_all(n.id, why, code);
 }
 
 void Master::store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw)
@@ -498,13 +550,11 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
             }
         } else if (e.index == 0x6064 && n.limits_read && n.last_position_us != 0) {
             /* from the last position taken (not the last TPDO of any number), so
-             * that a real jump is taken once the time since covers it; at most
-             * 10 s (no overflow below) */
+             * that a real jump is taken once the time since covers it */
             int64_t dt_us = now > n.last_position_us ? now - n.last_position_us : 0;
-            if (dt_us > 10000000) dt_us = 10000000;
-            /* 0x6080 rpm of the output = 6 000 mdeg/s per rpm, twice that, plus 1 deg */
-            const int64_t reach = 2 * 6000 * static_cast<int64_t>(n.max_speed_rpm) * dt_us / 1000000 +
-                                  1000;
+            if (dt_us > kReachMaxUs) dt_us = kReachMaxUs;
+            const int64_t cap_mdeg_s = kMdegPerSecPerRpm * static_cast<int64_t>(n.max_speed_rpm);
+            const int64_t reach = kReachFactor * cap_mdeg_s * dt_us / 1000000 + kReachSlackMdeg;
             const int64_t jump = static_cast<int64_t>(static_cast<int32_t>(raw)) - n.position_mdeg;
             if (jump > reach || jump < -reach) {
                 stats_.tpdo_implausible++;
@@ -532,6 +582,10 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
     if (n.drive == DriveState::operation_enabled) {
         post(EventType::drive_enabled, n.id, 0, 0, "node %u operation enabled (mode %d)", n.id,
              n.mode_display);
+    } else if (n.drive == DriveState::quick_stop_active && before == DriveState::operation_enabled &&
+               n.want_enabled && !n.quick_stopped) {
+        /* stopped on its own, and its EMCY (if any) not heard: the same reaction */
+        on_self_stop(n, n.error_code, now);
     } else if (n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active) {
         if (before == DriveState::fault || before == DriveState::fault_reaction_active) return;
         const uint16_t code = n.last_emcy.code ? n.last_emcy.code : n.error_code;
@@ -639,6 +693,7 @@ void Master::check_stall(int64_t now)
     const int64_t late = due_us_ > 0 && due_us_ != INT64_MAX ? now - due_us_ : 0;
     if (late <= cfg_.heartbeat_timeout_us / 2) return;
     stats_.host_stalls++;
+    last_stall_us_ = now;
     if (late > stats_.longest_stall_us) stats_.longest_stall_us = late;
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
@@ -946,15 +1001,15 @@ bool Master::all_enabled() const
 
 void Master::quick_stop_all(uint8_t cause, const char *why)
 {
-    stop_all(cause, why, EventType::quick_stop);
+    stop_all(cause, why, EventType::quick_stop, 0);
 }
 
-void Master::hold_all(uint8_t cause, const char *why)
+void Master::hold_all(uint8_t cause, const char *why, uint16_t code)
 {
-    stop_all(cause, why, EventType::hold);
+    stop_all(cause, why, EventType::hold, code);
 }
 
-void Master::stop_all(uint8_t cause, const char *why, EventType t)
+void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code)
 {
     halted_ = true;
     std::snprintf(halt_reason_, sizeof halt_reason_, "%s", why);
@@ -973,10 +1028,10 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t)
         if (w > 0 && static_cast<size_t>(w) < sizeof list - len) len += static_cast<size_t>(w);
     }
     if (t == EventType::hold)
-        post(t, cause, 0, 0, "nodes %s hold (quick stop active, powered): %s",
+        post(t, cause, code, 0, "nodes %s hold (quick stop active, powered): %s",
              len ? list : "(none)", why);
     else
-        post(t, cause, 0, 0, "quick stop of nodes %s: %s", len ? list : "(none)", why);
+        post(t, cause, code, 0, "quick stop of nodes %s: %s", len ? list : "(none)", why);
     /* Send the quick stop now rather than at the next SYNC. */
     if (cycling_) {
         for (size_t i = 0; i < cfg_.count; i++) {

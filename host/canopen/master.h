@@ -10,8 +10,11 @@
  * table (docs/host.md, "Reactions and events"): a lost, rebooted or faulted
  * node, a stalled cycle or a second master cancels the move and HOLDS every
  * other drive (quick stop -> QUICK STOP ACTIVE, powered, 0x605A = 6), reported
- * as an Event; limit and communication EMCYs and unknown codes are reported,
- * never a stop. recover() takes the arm back to operation enabled.
+ * as an Event; so does a drive that stopped and holds on its own (an EMCY of
+ * class comm, or quick stop active it was not asked for), except where the
+ * stop needs nothing of the arm (Master::on_self_stop()); limit EMCYs and
+ * unknown codes are reported, never a stop. recover() takes the arm back to
+ * operation enabled.
  *
  * Threading: single-threaded. Everything happens inside pump*() (and the SDO
  * calls, which pump while they wait): frames are dispatched, timers run (SYNC
@@ -37,6 +40,8 @@ constexpr size_t kMaxNodes = 9;
 constexpr size_t kPdoMaxEntries = 8;
 constexpr size_t kEventQueue = 64;
 constexpr size_t kTextLen = 200;
+/* 0x6080 is in rpm of the output: 1 rpm = 360 deg / 60 s, in mdeg/s. */
+constexpr int64_t kMdegPerSecPerRpm = 360 * 1000 / 60;
 
 enum class NodeKind : uint8_t { big_joint, small_joint, finger };
 /* The seed's assignment: nodes 1-3 big joints, 4-6 small joints, 7-9 fingers. */
@@ -182,7 +187,8 @@ uint16_t master_cmd_timeout_ms(const MasterConfig &cfg);
  * that fall into one cycle, averaged over the PDOs' common period. Frames whose
  * every bit is known (SYNC, heartbeats in operational) count with their exact
  * stuffed length (sim/bus/canbits.h); PDOs, whose data varies, with the
- * worst-case stuffed length of their size (55 + 10 n bits). */
+ * worst-case stuffed length of their size (canbits_worst_bits(): 55 + 10 n
+ * bits). */
 struct FrameBudget {
     double bits_per_cycle = 0;      /* at cfg's SYNC rate */
     double load_percent = 0;        /* bits_per_cycle * rate / bitrate */
@@ -292,8 +298,9 @@ public:
     void quick_stop_all(uint8_t cause_node, const char *why);
     /* The reaction to an event: the move is cancelled, every drive but
      * cause_node holds (as above); cause_node is left to its own reaction.
-     * EventType::hold names the cause and the nodes held. */
-    void hold_all(uint8_t cause_node, const char *why);
+     * EventType::hold names the cause, its code (an EMCY code, 0 if none)
+     * and the nodes held. */
+    void hold_all(uint8_t cause_node, const char *why, uint16_t code = 0);
     /* Clears the halt, fault-resets drives in fault, re-enables every drive
      * (QUICK STOP ACTIVE -> enable operation, transition 16; switch on
      * disabled -> shutdown, switch on, enable) with the target set to the
@@ -334,6 +341,19 @@ private:
     void dispatch(const can_frame &f, int64_t now);
     void on_heartbeat(NodeState &n, uint8_t state, int64_t now);
     void on_emcy(NodeState &n, const Emcy &e);
+    /* A drive stopped and holds on its own: an EMCY of class comm (code), or
+     * a TPDO showing quick stop active the master did not ask for (code: its
+     * 0x603F). Holds the arm (docs/safety.md, "Drives that stop on their
+     * own"), except: a command or RPDO timeout at rest (the next target, its
+     * own position, resumes it), and a heartbeat loss (or the quick stop it
+     * causes) at rest when the master itself was silent (it takes the drive
+     * back at its actual position, transition 16). */
+    void on_self_stop(NodeState &n, uint16_t code, int64_t now);
+    /* A move is under way: a target changed within the last 3 SYNC periods. */
+    bool moving(int64_t now) const;
+    /* The master itself was silent long enough for the nodes to notice: its
+     * timers are late now, or it stalled within the nodes' host watch time. */
+    bool own_silence(int64_t now) const;
     void on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now);
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);
@@ -349,7 +369,7 @@ private:
     void note_wire(const can_frame &f, int64_t now);
     void check_stall(int64_t now);
     int64_t next_due() const;
-    void stop_all(uint8_t cause, const char *why, EventType t);
+    void stop_all(uint8_t cause, const char *why, EventType t, uint16_t code);
     /* Step k of every node's list at once (all lists of one length). */
     bool parallel_step(std::array<SdoOp, kMaxNodes> &ops, char *err, size_t cap);
     bool check_nodes(char *err, size_t cap);
@@ -380,6 +400,7 @@ private:
      * (a move under way) */
     int64_t due_us_ = 0;
     int64_t last_target_change_us_ = INT64_MIN / 2;
+    int64_t last_stall_us_ = INT64_MIN / 2;   /* when the last stall was seen */
     /* wire time (stats_.bus_load_percent) */
     int64_t wire_free_us_ = 0;      /* the end of the last frame on the timeline */
     int64_t wire_busy_us_ = 0;      /* total busy time up to wire_free_us_ */

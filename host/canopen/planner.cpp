@@ -110,10 +110,12 @@ PlanResult plan_move(const double *start, const double *goal, const AxisLimits *
             return r;
         }
     }
+    /* slowed down in time by 1/frac: speed x frac, acceleration x frac^2 */
+    const double afrac = frac * frac;
     double T = 0;
     for (size_t i = 0; i < n; i++) {
         const double t = min_time(std::fabs(goal[i] - start[i]), lim[i].vmax_mdeg_s * frac,
-                                  lim[i].amax_mdeg_s2);
+                                  lim[i].amax_mdeg_s2 * afrac);
         if (t > T) T = t;
     }
     out = Trajectory{};
@@ -124,7 +126,7 @@ PlanResult plan_move(const double *start, const double *goal, const AxisLimits *
         p.start_mdeg = start[i];
         p.dist_mdeg = goal[i] - start[i];
         const double d = std::fabs(p.dist_mdeg);
-        const double a = lim[i].amax_mdeg_s2;
+        const double a = lim[i].amax_mdeg_s2 * afrac;
         if (d == 0 || T == 0) continue;
         /* cruise speed v so that the trapezoid with acceleration a takes T:
          * d = v (T - v/a)  ->  v = (aT - sqrt(a^2 T^2 - 4 a d)) / 2 */

@@ -67,9 +67,11 @@ struct PlanResult {
     bool ok() const { return error == PlanError::ok; }
 };
 
-/* Plans a move of n axes (node IDs ids[i]) from start to goal within lim,
- * cruising at speed_fraction (0 < f <= 1) of each cap. Refuses a goal outside
- * [min, max] with a message naming the axis, the goal and the limits. */
+/* Plans a move of n axes (node IDs ids[i]) from start to goal within lim at
+ * speed_fraction f (0 < f <= 1): the move at full speed slowed down in time by
+ * 1/f -- speed caps times f, acceleration limits times f^2 -- so that it takes
+ * 1/f times as long along the same path. Refuses a goal outside [min, max]
+ * with a message naming the axis, the goal and the limits. */
 PlanResult plan_move(const double *start_mdeg, const double *goal_mdeg, const AxisLimits *lim,
                      const uint8_t *ids, size_t n, double speed_fraction, Trajectory &out);
 

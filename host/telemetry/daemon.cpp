@@ -294,10 +294,11 @@ private:
                                : c.kind == command_t::KIND_MOVE_FINGERS ? "move fingers"
                                                                         : "reset position";
             const motion::Targets start = arm_.commanded();
+            /* speed_fraction of each cap, at most the Arm's own (0.95) */
             const bool ok = c.kind == command_t::KIND_RESET_POSITION
-                                ? arm_.reset_position(err, sizeof err)
-                                : arm_.move_to(telemetry::command_goal(c, arm_, builder_.model()), err,
-                                               sizeof err);
+                                ? arm_.reset_position(c.speed_fraction, err, sizeof err)
+                                : arm_.move_to(telemetry::command_goal(c, arm_, builder_.model()),
+                                               c.speed_fraction, err, sizeof err);
             if (!ok) break; /* the Arm has posted the refusal, tagged with seq_ */
             if (move_.seq != 0)
                 end_move(event_t::KIND_FAILED, "failed: replaced by command %lld before it arrived", seq);
@@ -497,13 +498,27 @@ int cmd_telemetry(int argc, char **argv)
         return kExitUsage;
     }
 
+    /* The frame budget before LCM, the bus or any frame. */
+    canopen::MasterConfig cfg;
+    cfg.count = static_cast<std::size_t>(nodes);
+    cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
+    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
+    cfg.bitrate_bps = static_cast<uint32_t>(bitrate);   /* the frame budget, the load figure */
+    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_ms);
+    char err[canopen::kTextLen * 2] = {};
+    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", rate, err);
+        return kExitUsage;
+    }
+
     lcm::LCM lcm(url);
     if (!lcm.good()) {
         std::fprintf(stderr, "jaco2 telemetry: LCM on '%s' failed (a multicast route? "
                              "ip route add 224.0.0.0/4 dev lo)\n", url);
         return kExitFailure;
     }
-    char err[canopen::kTextLen * 2] = {};
     /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
     canopen::CanbusBus rt_bus;
     canopen::LockstepBus ls_bus;
@@ -529,18 +544,6 @@ int cmd_telemetry(int argc, char **argv)
     sigaction(SIGTERM, &sa, nullptr);
 
     canopen::Clock &clock = *clockp;
-    canopen::MasterConfig cfg;
-    cfg.count = static_cast<std::size_t>(nodes);
-    cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
-    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
-    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
-    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
-    cfg.bitrate_bps = static_cast<uint32_t>(bitrate);   /* the frame budget, the load figure */
-    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_ms);
-    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
-        std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", rate, err);
-        return kExitUsage;
-    }
     Master m(bus, clock, cfg);
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, quiet, telemetry::canonical_bus(bus_spec), accept);

@@ -100,6 +100,11 @@ check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its softwa
   fk --deg 180 20 180 180 180 180
 check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its software limits \[19, 341\] deg' \
   gravity --deg 180 180 342 180 180 180
+# the frame budget is judged before LCM or the bus is opened: the rate is
+# refused, not the bus
+check_usage "telemetry --rate 500 refused before the bus" 1 \
+  '^jaco2 telemetry: --rate 500: the cycle needs 3654 bits = 182.7 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 245 Hz$' \
+  telemetry --rate 500 --bus /nonexistent
 
 rm -f /tmp/jaco2_cli_err.$$
 echo "@@ jaco2 fk reset: $("$J" fk --deg 180 180 180 180 180 180 | python3 -c 'import json,sys; print([round(v, 4) + 0.0 for v in json.load(sys.stdin)["position_m"]], "m")')"

@@ -257,8 +257,11 @@ START_TEST(arm_move_ends_together_on_the_bus)
     for (size_t k = 1; k < last_change.size(); k++)
         ck_assert_uint_le(std::max(last_change[k], last_change[0]) -
                               std::min(last_change[k], last_change[0]), 1);
-    /* joint 4 is the slowest: 90 deg at 45.6 deg/s, ramps at 96 deg/s^2 */
-    ck_assert_double_eq_tol(arm.trajectory().duration_s, 90.0 / 45.6 + 45.6 / 96.0, 1e-6);
+    /* joint 4 is the slowest: 90 deg at full speed 48 deg/s, ramps at 96 deg/s^2,
+     * takes 90 / 48 + 48 / 96 = 2.375 s; at 0.95 (45.6 deg/s, ramps at
+     * 96 x 0.95^2 = 86.64 deg/s^2) 1 / 0.95 times that, 2.5 s */
+    ck_assert_double_eq_tol(arm.trajectory().duration_s, 90.0 / 45.6 + 45.6 / 86.64, 1e-6);
+    ck_assert_double_eq_tol(arm.trajectory().duration_s, 2.5, 1e-6);
     /* axes that were not asked to move never moved */
     size_t moved = 0;
     for (int32_t tv : r.nodes[1]->targets) moved += tv != 100000;
@@ -304,7 +307,86 @@ START_TEST(arm_uses_the_narrower_node_limits)
     ck_assert_double_eq(arm.limits(3).vmax_mdeg_s, 24000.0);
     ck_assert(!arm.move_axis_deg(1, 95.0, err, sizeof err));
     ck_assert_msg(arm.move_axis_deg(4, 48.0, err, sizeof err), "%s", err);
-    ck_assert_double_eq_tol(arm.trajectory().duration_s, 48.0 / 22.8 + 22.8 / 48.0, 1e-6);
+    /* 24 deg/s, ramps at 48 deg/s^2: 48 / 24 + 24 / 48 = 2.5 s at full speed */
+    ck_assert_double_eq_tol(arm.trajectory().duration_s, (48.0 / 24.0 + 24.0 / 48.0) / 0.95, 1e-6);
+}
+END_TEST
+
+/* The speed fraction slows the whole move down in time (issue 14: LCM's
+ * speed_fraction was validated, then ignored): at 0.1 a move takes 10 times
+ * as long as at 1.0, along the same path, under every cap. */
+START_TEST(speed_fraction_scales_the_move)
+{
+    Rig r;
+    for (auto &n : r.nodes) n->position_mdeg = n->id == 2 || n->id == 3 ? 100000 : 0;
+    char err[256] = {};
+    ck_assert_msg(r.m().bring_up(err, sizeof err), "%s", err);
+    Arm arm(r.m(), 1.0);
+    Targets g = arm.commanded();
+    g[0] = 130000;     /* joint 1: 130 deg */
+    g[1] = 150000;     /* joint 2: 50 deg */
+    ck_assert_msg(arm.move_to(g, 1.0, err, sizeof err), "%s", err);
+    const Trajectory full = arm.trajectory();
+    /* 130 deg at 36 deg/s with ramps of 72 deg/s^2: 130 / 36 + 0.5 */
+    ck_assert_double_eq_tol(full.duration_s, 130.0 / 36.0 + 0.5, 1e-9);
+    ck_assert_msg(arm.move_to(g, 0.1, err, sizeof err), "%s", err);
+    const Trajectory slow = arm.trajectory();
+    ck_assert_double_eq_tol(slow.duration_s, 10.0 * full.duration_s, 1e-6);
+    for (size_t i : {0u, 1u}) {
+        ck_assert_double_eq_tol(slow.p[i].v_mdeg_s, 0.1 * full.p[i].v_mdeg_s, 1e-6);
+        ck_assert_double_eq_tol(slow.p[i].a_mdeg_s2, 0.01 * full.p[i].a_mdeg_s2, 1e-6);
+        for (double t = 0; t <= full.duration_s; t += 0.05)   /* the same path */
+            ck_assert_double_eq_tol(slow.position(i, 10.0 * t), full.position(i, t), 1e-3);
+    }
+    /* the Arm's own fraction is the ceiling: an Arm at 0.5 asked for 1.0 moves at 0.5 */
+    Arm half(r.m(), 0.5);
+    ck_assert_msg(half.move_to(g, 1.0, err, sizeof err), "%s", err);
+    ck_assert_double_eq_tol(half.trajectory().duration_s, 2.0 * full.duration_s, 1e-6);
+    ck_assert_msg(half.move_to(g, 0.1, err, sizeof err), "%s", err);
+    ck_assert_double_eq_tol(half.trajectory().duration_s, 10.0 * full.duration_s, 1e-6);
+    /* a fraction outside (0, 1] is refused and nothing starts */
+    Arm idle(r.m(), 1.0);
+    ck_assert(!idle.move_to(g, 0.0, err, sizeof err));
+    ck_assert_str_eq(err, "bad move request (9 axes, speed fraction 0)");
+    ck_assert(!idle.move_to(g, 1.5, err, sizeof err));
+    ck_assert_str_eq(err, "bad move request (9 axes, speed fraction 1.5)");
+    ck_assert(!idle.moving());
+}
+END_TEST
+
+/* A move keeps the axes it does not move at their targets clamped into the
+ * limits: a finger resting one encoder count below 0 never refuses a move of
+ * a joint; a commanded axis past a limit still is refused, its range named. */
+START_TEST(unmoved_axes_keep_their_targets_clamped)
+{
+    Rig r;
+    for (auto &n : r.nodes) n->position_mdeg = n->id == 2 || n->id == 3 ? 100000 : 0;
+    r.node(8).position_mdeg = -703;    /* finger 2, one count below 0 */
+    r.node(3).position_mdeg = 341400;  /* joint 3, 0.4 deg above its 341 deg limit */
+    char err[256] = {};
+    ck_assert_msg(r.m().bring_up(err, sizeof err), "%s", err);
+    Arm arm(r.m());
+    ck_assert_int_eq(r.m().node_at(7).target_mdeg, -703);
+    const Targets c = arm.commanded();
+    ck_assert_double_eq(c[7], 0.0);
+    ck_assert_double_eq(c[2], 341000.0);
+    ck_assert_double_eq(c[1], 100000.0);
+    ck_assert_msg(arm.move_axis_deg(2, 120.0, err, sizeof err), "%s", err);
+    const Trajectory &t = arm.trajectory();
+    ck_assert_double_eq(t.goal(1), 120000.0);
+    ck_assert_double_eq(t.goal(7), 0.0);          /* into its range, from -0.703 deg */
+    ck_assert_double_eq(t.p[7].start_mdeg, -703.0);
+    ck_assert_double_eq(t.goal(2), 341000.0);
+    ck_assert_msg(arm.wait_done(10000000, err, sizeof err), "%s", err);
+    /* a commanded axis past a limit is refused, naming its range */
+    ck_assert(!arm.move_axis_deg(8, -1.0, err, sizeof err));
+    ck_assert_str_eq(err, "refused: finger 2 target -1.000 deg is outside its software position "
+                          "limits 0.000 ... 6800.000 deg");
+    ck_assert(!arm.move_axis_deg(3, 342.0, err, sizeof err));
+    ck_assert_str_eq(err, "refused: joint 3 target 342.000 deg is outside its software position "
+                          "limits 19.000 ... 341.000 deg");
+    /* the finger was brought into its range by the move */
+    ck_assert_int_eq(r.m().node_at(7).target_mdeg, 0);
 }
 END_TEST
 
@@ -411,6 +493,8 @@ static Suite *master_planner_suite(void)
     tcase_add_test(tc, arm_move_ends_together_on_the_bus);
     tcase_add_test(tc, arm_refuses_out_of_range_and_nothing_moves);
     tcase_add_test(tc, arm_uses_the_narrower_node_limits);
+    tcase_add_test(tc, speed_fraction_scales_the_move);
+    tcase_add_test(tc, unmoved_axes_keep_their_targets_clamped);
     tcase_add_test(tc, reset_position_and_fingers);
     tcase_add_test(tc, torque_zero_procedure);
     tcase_add_test(tc, torque_zero_reports_a_refusal);

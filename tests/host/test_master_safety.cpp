@@ -70,12 +70,11 @@ public:
 
 /* ---- reactions ---------------------------------------------------------------- */
 
-START_TEST(limit_and_comm_emcys_never_stop_the_arm)
+START_TEST(limit_emcys_never_stop_the_arm)
 {
     Rig r;
     up(r);
-    const uint16_t codes[] = {0x2312, 0x2311, 0x4210, 0x8400, 0x8612,
-                              0x8A00, 0x8130, 0x8250, 0x8210};
+    const uint16_t codes[] = {0x2312, 0x2311, 0x4210, 0x8400, 0x8612, 0x8613, 0x8210};
     for (uint16_t c : codes) {
         emcy(r, 7, c, 0x01);
         r.m().pump(30000);
@@ -88,12 +87,189 @@ START_TEST(limit_and_comm_emcys_never_stop_the_arm)
         ck_assert(e.type != EventType::hold && e.type != EventType::quick_stop);
         n += e.type == EventType::emcy;
     }
-    ck_assert_uint_eq(n, 9);
+    ck_assert_uint_eq(n, 7);
     ck_assert(r.m().all_enabled());
     /* the next move is accepted */
     jaco2::motion::Arm arm(r.m());
     char err[256] = {};
     ck_assert_msg(arm.move_axis_deg(7, 10.0, err, sizeof err), "%s", err);
+}
+END_TEST
+
+/* ---- drives that stop and hold on their own (EMCY class comm) ------------------ */
+
+/* Node 4 sends code mid-move: the move is cancelled, every other drive gets
+ * quick stop and holds, the hold event names node 4 and the code; recover()
+ * and the next move go on. */
+static void self_stop_mid_move(uint16_t code, const char *text)
+{
+    Rig r;
+    up(r);
+    jaco2::motion::Arm arm(r.m());
+    char err[256] = {};
+    jaco2::motion::Targets g = arm.commanded();
+    g[0] = 60000;
+    g[3] = 60000;
+    ck_assert_msg(arm.move_to(g, err, sizeof err), "%s", err);
+    r.m().pump(500000);
+    ck_assert(arm.moving());
+    r.drain_events();
+    emcy(r, 4, code, 0x20);
+    r.m().pump(30000);
+    ck_assert_msg(r.m().halted(), "0x%04X", code);
+    char want[200];
+    std::snprintf(want, sizeof want, "node 4 stopped on its own during a move: EMCY 0x%04X %s",
+                  code, text);
+    ck_assert_str_eq(r.m().halt_reason(), want);
+    ck_assert(!arm.moving());
+    std::vector<Event> ev;
+    r.drain_events(&ev);
+    bool held = false;
+    for (auto &e : ev)
+        if (e.type == EventType::hold) {
+            held = true;
+            ck_assert_uint_eq(e.node, 4);
+            ck_assert_uint_eq(e.code, code);
+            ck_assert_msg(std::strstr(e.text, "nodes 1 2 3 5 6 7 8 9 hold (quick stop active, "
+                                              "powered): node 4 stopped on its own") == e.text,
+                          "%s", e.text);
+        }
+    ck_assert(held);
+    r.m().pump(200000);
+    for (auto &n : r.nodes) {
+        if (n->id == 4) continue;
+        ck_assert_msg(n->drive == DriveState::quick_stop_active, "node %u", n->id);
+        ck_assert_msg(held_since_quick_stop(*n), "node %u", n->id);
+    }
+    /* the move does not go on: joint 1 stays where it stopped */
+    const int32_t at = r.node(1).position_mdeg;
+    ck_assert_int_gt(at, 0);
+    ck_assert_int_lt(at, 60000);
+    r.m().pump(1000000);
+    ck_assert_int_eq(r.node(1).position_mdeg, at);
+    /* moves are refused until recover(), which takes every drive back */
+    ck_assert(!arm.move_axis_deg(1, 10.0, err, sizeof err));
+    ck_assert_msg(r.m().recover(err, sizeof err), "%s", err);
+    ck_assert(r.m().all_enabled());
+    ck_assert_msg(arm.move_axis_deg(1, 10.0, err, sizeof err), "%s", err);
+}
+
+START_TEST(a_following_error_mid_move_holds_the_arm)
+{
+    self_stop_mid_move(0x8611, "Following error: controlled stop, holding");
+}
+END_TEST
+
+START_TEST(a_command_or_rpdo_timeout_mid_move_holds_the_arm)
+{
+    self_stop_mid_move(0x8A00, "Command timeout: controlled stop, holding");
+    self_stop_mid_move(0x8250, "RPDO timeout");
+}
+END_TEST
+
+START_TEST(a_heartbeat_loss_mid_move_holds_the_arm)
+{
+    self_stop_mid_move(0x8130, "Heartbeat error: quick stop, holding (0x6007)");
+}
+END_TEST
+
+START_TEST(command_and_rpdo_timeouts_at_rest_are_reported)
+{
+    /* the node holds where it stands; the next target (that position)
+     * resumes it: nothing to coordinate at rest */
+    Rig r;
+    up(r);
+    emcy(r, 3, 0x8A00, 0x20);
+    emcy(r, 5, 0x8250, 0x10);
+    r.m().pump(100000);
+    ck_assert_msg(!r.m().halted(), "%s", r.m().halt_reason());
+    const std::string ev = r.drain_events();
+    ck_assert_msg(ev.find("emcy: node 3 EMCY 0x8A00 Command timeout") != std::string::npos, "%s",
+                  ev.c_str());
+    ck_assert(ev.find("emcy: node 5 EMCY 0x8250 RPDO timeout") != std::string::npos);
+    ck_assert(ev.find("hold:") == std::string::npos);
+    ck_assert(r.m().all_enabled());
+}
+END_TEST
+
+START_TEST(a_following_error_at_rest_holds_the_arm)
+{
+    /* carried away from where it held (a push, a collision): wait for recover() */
+    Rig r;
+    up(r);
+    emcy(r, 2, 0x8611, 0x20);
+    r.m().pump(100000);
+    ck_assert(r.m().halted());
+    ck_assert_str_eq(r.m().halt_reason(),
+                     "node 2 stopped on its own: EMCY 0x8611 Following error: controlled stop, "
+                     "holding");
+    for (auto &n : r.nodes)
+        if (n->id != 2) ck_assert(n->drive == DriveState::quick_stop_active);
+}
+END_TEST
+
+START_TEST(a_heartbeat_loss_heard_while_the_master_beats_holds_the_arm)
+{
+    /* the master was there: node 7 did not hear it, a bus problem */
+    Rig r;
+    up(r);
+    emcy(r, 7, 0x8130, 0x10);
+    r.m().pump(100000);
+    ck_assert(r.m().halted());
+    ck_assert_str_eq(r.m().halt_reason(), "node 7 stopped on its own: EMCY 0x8130 Heartbeat "
+                                          "error: quick stop, holding (0x6007)");
+    char err[256] = {};
+    ck_assert_msg(r.m().recover(err, sizeof err), "%s", err);
+    ck_assert(r.m().all_enabled());
+}
+END_TEST
+
+START_TEST(a_heartbeat_loss_after_the_masters_own_stall_is_taken_back)
+{
+    /* the master did not run for 1 s at rest: every node lost its heartbeat
+     * and holds in quick stop active; on waking the master takes them back
+     * at their actual positions */
+    Rig r;
+    up(r);
+    r.bus.advance(1000000);
+    for (auto &n : r.nodes) {
+        n->drive = DriveState::quick_stop_active;
+        emcy(r, n->id, 0x8130, 0x10);
+    }
+    for (auto &n : r.nodes) n->targets.clear();
+    r.m().pump(300000);
+    ck_assert_msg(!r.m().halted(), "%s", r.m().halt_reason());
+    const std::string ev = r.drain_events();
+    ck_assert_msg(ev.find("info: node 4 holds after the master's own silence (Heartbeat error: "
+                          "quick stop, holding (0x6007)): taken back at its actual position") !=
+                      std::string::npos,
+                  "%s", ev.c_str());
+    ck_assert(r.m().all_enabled());
+    for (auto &n : r.nodes) {
+        ck_assert(n->drive == DriveState::operation_enabled);
+        for (int32_t t : n->targets) ck_assert_int_eq(t, n->position_mdeg);   /* no jump */
+    }
+}
+END_TEST
+
+START_TEST(quick_stop_active_on_its_own_without_an_emcy_holds_the_arm)
+{
+    /* its EMCY lost on the wire: two TPDOs saying quick stop active, which
+     * the master did not ask for, hold the arm the same way */
+    Rig r;
+    up(r);
+    can_frame f{};
+    f.can_id = 0x180u + 5;
+    f.can_dlc = 7;
+    put_le(f.data, 0x0207, 2);   /* quick stop active, remote */
+    f.data[2] = 8;
+    put_le(&f.data[3], static_cast<uint32_t>(r.node(5).position_mdeg), 4);
+    r.bus.inject(f);
+    r.bus.inject(f);
+    r.m().pump(30000);
+    ck_assert(r.m().halted());
+    ck_assert_str_eq(r.m().halt_reason(),
+                     "node 5 stopped on its own: quick stop active, no EMCY received");
 }
 END_TEST
 
@@ -564,7 +740,15 @@ static Suite *master_safety_suite(void)
     Suite *s = suite_create("master_safety");
     TCase *tc = tcase_create("safety");
     tcase_set_timeout(tc, 600);
-    tcase_add_test(tc, limit_and_comm_emcys_never_stop_the_arm);
+    tcase_add_test(tc, limit_emcys_never_stop_the_arm);
+    tcase_add_test(tc, a_following_error_mid_move_holds_the_arm);
+    tcase_add_test(tc, a_command_or_rpdo_timeout_mid_move_holds_the_arm);
+    tcase_add_test(tc, a_heartbeat_loss_mid_move_holds_the_arm);
+    tcase_add_test(tc, command_and_rpdo_timeouts_at_rest_are_reported);
+    tcase_add_test(tc, a_following_error_at_rest_holds_the_arm);
+    tcase_add_test(tc, a_heartbeat_loss_heard_while_the_master_beats_holds_the_arm);
+    tcase_add_test(tc, a_heartbeat_loss_after_the_masters_own_stall_is_taken_back);
+    tcase_add_test(tc, quick_stop_active_on_its_own_without_an_emcy_holds_the_arm);
     tcase_add_test(tc, an_unknown_emcy_code_is_reported_never_a_stop);
     tcase_add_test(tc, a_statusword_fault_holds_the_others);
     tcase_add_test(tc, left_operational_needs_two_heartbeats);
