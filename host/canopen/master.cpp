@@ -466,9 +466,12 @@ void Master::on_self_stop(NodeState &n, uint16_t code, int64_t now)
 {
     if (!armed_ || halted_) return;
     const bool move = moving(now);
-    /* At rest a drive stopped for want of targets holds where it stands, and
-     * the next target (that position) resumes it: nothing to coordinate. */
-    if (!move && (code == emcy::cmd_timeout || code == emcy::rpdo_timeout)) return;
+    /* A drive stopped for want of targets (5 SYNC periods without one: lost
+     * frames, a host a little late) resumes on the next target within its
+     * own caps, at rest or in a move: reported only. A longer gap is the
+     * master's stall, which holds the arm during a move (check_stall()); a
+     * hold here would stop the arm at every 50 ms hiccup of a loaded host. */
+    if (code == emcy::cmd_timeout || code == emcy::rpdo_timeout) return;
     /* At rest, after the master's own silence, the nodes' heartbeat loss
      * was the master's: it takes the drive back at its actual position
      * (transition 16, no jump). Heard while the master beat on, it means the

@@ -343,11 +343,12 @@ private:
     void on_emcy(NodeState &n, const Emcy &e);
     /* A drive stopped and holds on its own: an EMCY of class comm (code), or
      * a TPDO showing quick stop active the master did not ask for (code: its
-     * 0x603F). Holds the arm (docs/safety.md, "Drives that stop on their
-     * own"), except: a command or RPDO timeout at rest (the next target, its
-     * own position, resumes it), and a heartbeat loss (or the quick stop it
-     * causes) at rest when the master itself was silent (it takes the drive
-     * back at its actual position, transition 16). */
+     * 0x603F). Holds the arm (docs/host.md, "Drives that stop on their
+     * own"), except: a command or RPDO timeout (the next target resumes it
+     * within its caps; a longer gap is the master's stall), and a heartbeat
+     * loss (or the quick stop it causes) at rest when the master itself was
+     * silent (it takes the drive back at its actual position, transition
+     * 16). */
     void on_self_stop(NodeState &n, uint16_t code, int64_t now);
     /* A move is under way: a target changed within the last 3 SYNC periods. */
     bool moving(int64_t now) const;

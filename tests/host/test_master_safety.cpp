@@ -160,33 +160,39 @@ START_TEST(a_following_error_mid_move_holds_the_arm)
 }
 END_TEST
 
-START_TEST(a_command_or_rpdo_timeout_mid_move_holds_the_arm)
-{
-    self_stop_mid_move(0x8A00, "Command timeout: controlled stop, holding");
-    self_stop_mid_move(0x8250, "RPDO timeout");
-}
-END_TEST
-
 START_TEST(a_heartbeat_loss_mid_move_holds_the_arm)
 {
     self_stop_mid_move(0x8130, "Heartbeat error: quick stop, holding (0x6007)");
 }
 END_TEST
 
-START_TEST(command_and_rpdo_timeouts_at_rest_are_reported)
+START_TEST(command_and_rpdo_timeouts_are_reported_the_move_goes_on)
 {
-    /* the node holds where it stands; the next target (that position)
-     * resumes it: nothing to coordinate at rest */
+    /* the node resumes on the next target within its caps, at rest or in a
+     * move; a longer gap is the master's stall (its own test) */
     Rig r;
     up(r);
     emcy(r, 3, 0x8A00, 0x20);
     emcy(r, 5, 0x8250, 0x10);
     r.m().pump(100000);
     ck_assert_msg(!r.m().halted(), "%s", r.m().halt_reason());
+    jaco2::motion::Arm arm(r.m());
+    char err[256] = {};
+    ck_assert_msg(arm.move_axis_deg(1, 30.0, err, sizeof err), "%s", err);
+    r.m().pump(300000);
+    ck_assert(arm.moving());
+    emcy(r, 1, 0x8A00, 0x20);
+    emcy(r, 4, 0x8250, 0x10);
+    r.m().pump(30000);
+    ck_assert_msg(!r.m().halted(), "%s", r.m().halt_reason());
+    ck_assert(arm.moving());
+    ck_assert_msg(arm.wait_done(10000000, err, sizeof err), "%s", err);
+    ck_assert_int_eq(r.node(1).position_mdeg, 30000);
     const std::string ev = r.drain_events();
     ck_assert_msg(ev.find("emcy: node 3 EMCY 0x8A00 Command timeout") != std::string::npos, "%s",
                   ev.c_str());
     ck_assert(ev.find("emcy: node 5 EMCY 0x8250 RPDO timeout") != std::string::npos);
+    ck_assert(ev.find("emcy: node 1 EMCY 0x8A00 Command timeout") != std::string::npos);
     ck_assert(ev.find("hold:") == std::string::npos);
     ck_assert(r.m().all_enabled());
 }
@@ -742,9 +748,8 @@ static Suite *master_safety_suite(void)
     tcase_set_timeout(tc, 600);
     tcase_add_test(tc, limit_emcys_never_stop_the_arm);
     tcase_add_test(tc, a_following_error_mid_move_holds_the_arm);
-    tcase_add_test(tc, a_command_or_rpdo_timeout_mid_move_holds_the_arm);
     tcase_add_test(tc, a_heartbeat_loss_mid_move_holds_the_arm);
-    tcase_add_test(tc, command_and_rpdo_timeouts_at_rest_are_reported);
+    tcase_add_test(tc, command_and_rpdo_timeouts_are_reported_the_move_goes_on);
     tcase_add_test(tc, a_following_error_at_rest_holds_the_arm);
     tcase_add_test(tc, a_heartbeat_loss_heard_while_the_master_beats_holds_the_arm);
     tcase_add_test(tc, a_heartbeat_loss_after_the_masters_own_stall_is_taken_back);
