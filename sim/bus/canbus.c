@@ -303,6 +303,40 @@ static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
     return recv_msg_ns(fd, buf, cap, timeout_ms < 0 ? -1 : (int64_t)timeout_ms * 1000000);
 }
 
+/* Checks one message of n bytes (at least a header) that came from the bus:
+ * its header's length must be the bytes that came after it, and a frame
+ * must be a frame this bus carries (canbus_check_frame(): classic at most
+ * 8 bytes, FD a DLC length up to 64). Fills *h. Returns 0, or -EPROTO with
+ * the reason in why: the message is refused and nothing of it is used. */
+static int sbp_check_msg(const uint8_t *buf, size_t n, int fd_capable, struct sbp_hdr *h,
+                         char *why, size_t whylen)
+{
+    memcpy(h, buf, sizeof(*h));
+    size_t body = n - sizeof(*h);
+    if (h->len != body) {
+        seterr(why, whylen, "message of type %u says %u bytes follow its header, %zu came",
+               h->type, h->len, body);
+        return -EPROTO;
+    }
+    if (h->type == SBP_FRAME) {
+        size_t size = (h->flags & SBP_F_FD) ? CANFD_MTU : CAN_MTU;
+        if (body != size) {
+            seterr(why, whylen, "%s frame message of %zu bytes, expected %zu",
+                   size == CANFD_MTU ? "CAN FD" : "classic", body, size);
+            return -EPROTO;
+        }
+        struct canfd_frame f;
+        memset(&f, 0, sizeof(f));
+        memcpy(&f, buf + sizeof(*h), size);
+        char fwhy[160];
+        if (canbus_check_frame(&f, size, fd_capable, fwhy, sizeof(fwhy)) != 0) {
+            seterr(why, whylen, "frame refused: %s", fwhy);
+            return -EPROTO;
+        }
+    }
+    return 0;
+}
+
 static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
                        struct sbp_welcome *w, char *err, size_t errlen)
 {
@@ -358,7 +392,12 @@ static int sim_connect(const char *path, uint32_t role, const struct canbus_opts
             return r;
         }
         struct sbp_hdr hd;
-        memcpy(&hd, buf, sizeof(hd));
+        char why[160];
+        if (sbp_check_msg(buf, (size_t)r, 1, &hd, why, sizeof(why)) != 0) {
+            seterr(err, errlen, "sim:%s: malformed message from the bus: %s", path, why);
+            close(s);
+            return -EPROTO;
+        }
         if (hd.type == SBP_ERROR) {
             seterr(err, errlen, "sim:%s: refused: %.*s", path, (int)hd.len,
                    (const char *)buf + sizeof(hd));
@@ -530,13 +569,17 @@ static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns
             return r;
         }
         struct sbp_hdr h;
-        memcpy(&h, buf, sizeof(h));
+        char why[160];
+        if (sbp_check_msg(buf, (size_t)r, bus->fd_capable, &h, why, sizeof(why)) != 0) {
+            /* refused, the connection goes on; the reason stays in canbus_error() */
+            seterr(bus->err, sizeof(bus->err), "%s: malformed message from the bus refused: %s",
+                   bus->spec, why);
+            continue;
+        }
         if (h.epoch > bus->epoch)
             bus->epoch = h.epoch;
         if (h.type == SBP_FRAME) {
             size_t size = (h.flags & SBP_F_FD) ? CANFD_MTU : CAN_MTU;
-            if (h.len != size)
-                continue;
             memset(out, 0, sizeof(*out));
             memcpy(out, buf + sizeof(h), size);
             if (bus->lockstep_bus)
@@ -684,11 +727,16 @@ int canbus_ctl(const char *path, const char *command, char *reply, size_t replyl
             return r == 0 ? -ETIMEDOUT : r;
         }
         struct sbp_hdr h;
-        memcpy(&h, buf, sizeof(h));
+        char why[160];
+        if (sbp_check_msg(buf, (size_t)r, 1, &h, why, sizeof(why)) != 0) {
+            seterr(reply, replylen, "sim:%s: malformed message from the bus: %s", path, why);
+            close(s);
+            return -EPROTO;
+        }
         if (h.type != SBP_REPLY)
             continue;
         seterr(reply, replylen, "%.*s", (int)h.len, (const char *)buf + sizeof(h));
         close(s);
-        return strncmp((const char *)buf + sizeof(h), "error:", 6) == 0 ? 1 : 0;
+        return h.len >= 6 && memcmp(buf + sizeof(h), "error:", 6) == 0 ? 1 : 0;
     }
 }

@@ -1,0 +1,338 @@
+/*
+ * test_bus_proto.c -- the client side of the simulated bus's protocol
+ * (sim/bus/canbus.c) against a fake bus that sends hand-made messages:
+ * every length a message carries is checked against the bytes that came
+ * and the frame's kind; a bad message is refused with its reason in
+ * canbus_error() (or the answer of canbus_open()/canbus_ctl()), nothing
+ * past it is read, and the connection goes on.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "canbus.h"
+#include "simbus_proto.h"
+#include "unit.h"
+
+/* What the fake bus sends after the hello (each message raw, its header's
+ * len as given, so it may lie). */
+struct raw {
+    uint8_t type, flags;
+    uint16_t len;   /* what the header says */
+    size_t n;       /* the bytes that follow the header */
+    uint8_t body[SBP_TEXT_MAX];
+};
+
+#define SCRIPT_MAX 6
+struct script {
+    int welcome; /* send a welcome first */
+    int fd_bus;  /* the welcome says CAN FD */
+    int nmsg;
+    struct raw msg[SCRIPT_MAX];
+};
+
+static char dir[64], path[128], spec[160];
+
+static void raw_send(int fd, const struct raw *m)
+{
+    static uint8_t buf[SBP_MSG_MAX];
+    struct sbp_hdr h;
+    memset(&h, 0, sizeof(h));
+    h.type = m->type;
+    h.flags = m->flags;
+    h.len = m->len;
+    memcpy(buf, &h, sizeof(h));
+    memcpy(buf + sizeof(h), m->body, m->n);
+    ck_assert_int_eq(send(fd, buf, sizeof(h) + m->n, MSG_NOSIGNAL), (ssize_t)(sizeof(h) + m->n));
+}
+
+/* The fake bus: answers one connection with the script, then waits for
+ * the client to go. Returns its pid. */
+static pid_t fake_bus(const struct script *sc)
+{
+    strcpy(dir, "/tmp/bus-proto.XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(path, sizeof(path), "%s/bus.sock", dir);
+    snprintf(spec, sizeof(spec), "sim:%s", path);
+    int l = socket(AF_UNIX, SOCK_SEQPACKET, 0);
+    ck_assert_int_ge(l, 0);
+    struct sockaddr_un a;
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    strncpy(a.sun_path, path, sizeof(a.sun_path) - 1);
+    ck_assert_int_eq(bind(l, (struct sockaddr *)&a, sizeof(a)), 0);
+    ck_assert_int_eq(listen(l, 1), 0);
+    pid_t pid = fork();
+    ck_assert_int_ge(pid, 0);
+    if (pid == 0) {
+        int c = accept(l, NULL, NULL);
+        uint8_t in[SBP_MSG_MAX];
+        if (c < 0 || recv(c, in, sizeof(in), 0) <= 0)
+            _exit(1);
+        if (sc->welcome) {
+            struct raw w;
+            memset(&w, 0, sizeof(w));
+            struct sbp_welcome wb;
+            memset(&wb, 0, sizeof(wb));
+            wb.version = SBP_VERSION;
+            wb.client_id = 3;
+            wb.fd = sc->fd_bus ? 1u : 0u;
+            wb.bitrate = 1000000;
+            w.type = SBP_WELCOME;
+            w.len = sizeof(wb);
+            w.n = sizeof(wb);
+            memcpy(w.body, &wb, sizeof(wb));
+            raw_send(c, &w);
+        }
+        for (int i = 0; i < sc->nmsg; i++)
+            raw_send(c, &sc->msg[i]);
+        while (recv(c, in, sizeof(in), 0) > 0) {
+        }
+        _exit(0);
+    }
+    close(l);
+    return pid;
+}
+
+/* The fake bus ends once the client has gone (after canbus_close()). */
+static void fake_done(pid_t pid)
+{
+    int st = 0;
+    ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+    ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "fake bus status %d", st);
+    unlink(path);
+    rmdir(dir);
+}
+
+static void add_frame(struct script *sc, int fd, canid_t id, uint8_t len)
+{
+    struct raw *m = &sc->msg[sc->nmsg++];
+    struct canfd_frame f;
+    memset(&f, 0, sizeof(f));
+    f.can_id = id;
+    f.len = len;
+    memset(f.data, 0xA5, sizeof(f.data));
+    size_t size = fd ? CANFD_MTU : CAN_MTU;
+    m->type = SBP_FRAME;
+    m->flags = fd ? SBP_F_FD : 0;
+    m->len = (uint16_t)size;
+    m->n = size;
+    memcpy(m->body, &f, size);
+}
+
+/* A text message saying `len` bytes follow, with n bytes of 'x' (no NUL). */
+static void add_text(struct script *sc, uint8_t type, uint16_t len, size_t n)
+{
+    struct raw *m = &sc->msg[sc->nmsg++];
+    m->type = type;
+    m->len = len;
+    m->n = n;
+    memset(m->body, 'x', n);
+}
+
+static struct script sc;
+static char err[256];
+
+/* Opens the fake bus, receives one frame: it must be the good one (id
+ * 0x123) and the bad message before it refused with `why`. */
+static void expect_refused_then_good(int fd_bus, const char *why)
+{
+    pid_t pid = fake_bus(&sc);
+    canbus_t *b = canbus_open(spec, NULL, err, sizeof(err));
+    ck_assert_msg(b != NULL, "open: %s", err);
+    ck_assert_int_eq(canbus_fd_capable(b), fd_bus);
+    struct canfd_frame f;
+    struct canbus_meta m;
+    int r = canbus_recv(b, &f, 5000, &m);
+    ck_assert_int_eq(r, fd_bus ? CANFD_MTU : CAN_MTU);
+    ck_assert_uint_eq(f.can_id, 0x123);
+    ck_assert_uint_eq(f.len, fd_bus ? 12 : 2);
+    ck_assert_msg(strstr(canbus_error(b), "malformed message from the bus refused") &&
+                      strstr(canbus_error(b), why),
+                  "error '%s' lacks '%s'", canbus_error(b), why);
+    canbus_close(b);
+    fake_done(pid);
+}
+
+static void script_reset(int fd_bus)
+{
+    memset(&sc, 0, sizeof(sc));
+    sc.welcome = 1;
+    sc.fd_bus = fd_bus;
+}
+
+START_TEST(classic_frame_longer_than_8_is_refused)
+{
+    script_reset(0);
+    add_frame(&sc, 0, 0x7FF, 200);
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "classic frame with 200 data bytes (at most 8)");
+}
+END_TEST
+
+START_TEST(classic_frame_of_9_bytes_is_refused)
+{
+    script_reset(0);
+    add_frame(&sc, 0, 0x7FF, 9);
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "9 data bytes");
+}
+END_TEST
+
+START_TEST(fd_frame_not_a_dlc_length_is_refused)
+{
+    script_reset(1);
+    add_frame(&sc, 1, 0x7FF, 13);
+    add_frame(&sc, 1, 0x123, 12);
+    expect_refused_then_good(1, "13 data bytes: not a DLC length");
+}
+END_TEST
+
+START_TEST(fd_frame_longer_than_64_is_refused)
+{
+    script_reset(1);
+    add_frame(&sc, 1, 0x7FF, 200);
+    add_frame(&sc, 1, 0x123, 12);
+    expect_refused_then_good(1, "200 data bytes (at most 64)");
+}
+END_TEST
+
+START_TEST(fd_frame_on_a_classic_bus_is_refused)
+{
+    script_reset(0);
+    add_frame(&sc, 1, 0x7FF, 8);
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "CAN FD frame on a bus without CAN FD");
+}
+END_TEST
+
+START_TEST(frame_message_of_the_wrong_size_is_refused)
+{
+    script_reset(0);
+    add_text(&sc, SBP_FRAME, 40, 40); /* honest length, not a can_frame */
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "classic frame message of 40 bytes, expected 16");
+}
+END_TEST
+
+START_TEST(header_length_past_the_bytes_received_is_refused)
+{
+    script_reset(0);
+    add_frame(&sc, 0, 0x7FF, 8);
+    sc.msg[0].n = 10; /* says 16, 10 came */
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "says 16 bytes follow its header, 10 came");
+}
+END_TEST
+
+START_TEST(error_text_longer_than_received_is_not_read)
+{
+    /* the whole buffer full of text without a NUL, and a length of 0xFFFF:
+     * printing by the header's length would read past the buffer */
+    script_reset(0);
+    add_text(&sc, SBP_ERROR, 0xFFFF, SBP_TEXT_MAX);
+    add_frame(&sc, 0, 0x123, 2);
+    expect_refused_then_good(0, "says 65535 bytes follow its header, 8192 came");
+}
+END_TEST
+
+START_TEST(error_text_is_reported_with_its_own_length)
+{
+    script_reset(0);
+    struct raw *m = &sc.msg[sc.nmsg++];
+    m->type = SBP_ERROR;
+    memcpy(m->body, "frame refused: nope", 19);
+    m->n = 19;
+    m->len = 19;
+    add_frame(&sc, 0, 0x123, 2);
+    pid_t pid = fake_bus(&sc);
+    canbus_t *b = canbus_open(spec, NULL, err, sizeof(err));
+    ck_assert_msg(b != NULL, "open: %s", err);
+    struct canfd_frame f;
+    ck_assert_int_eq(canbus_recv(b, &f, 5000, NULL), CAN_MTU);
+    ck_assert_ptr_nonnull(strstr(canbus_error(b), "the bus refused: frame refused: nope"));
+    canbus_close(b);
+    fake_done(pid);
+}
+END_TEST
+
+START_TEST(refusal_at_connect_longer_than_received_is_not_read)
+{
+    memset(&sc, 0, sizeof(sc));
+    add_text(&sc, SBP_ERROR, 0xFFFF, SBP_TEXT_MAX);
+    pid_t pid = fake_bus(&sc);
+    canbus_t *b = canbus_open(spec, NULL, err, sizeof(err));
+    ck_assert_ptr_null(b);
+    ck_assert_msg(strstr(err, "malformed message from the bus: message of type 8 says 65535 bytes"),
+                  "error: %s", err);
+    fake_done(pid);
+}
+END_TEST
+
+START_TEST(welcome_with_a_lying_length_is_refused)
+{
+    memset(&sc, 0, sizeof(sc));
+    add_text(&sc, SBP_WELCOME, 0xFFFF, sizeof(struct sbp_welcome));
+    pid_t pid = fake_bus(&sc);
+    ck_assert_ptr_null(canbus_open(spec, NULL, err, sizeof(err)));
+    ck_assert_msg(strstr(err, "malformed message from the bus"), "error: %s", err);
+    fake_done(pid);
+}
+END_TEST
+
+START_TEST(ctl_reply_longer_than_received_is_not_read)
+{
+    script_reset(0);
+    add_text(&sc, SBP_REPLY, 0xFFFF, SBP_TEXT_MAX);
+    pid_t pid = fake_bus(&sc);
+    char reply[256];
+    ck_assert_int_eq(canbus_ctl(path, "load", reply, sizeof(reply)), -EPROTO);
+    ck_assert_msg(strstr(reply, "malformed message from the bus: message of type 7 says 65535"),
+                  "reply: %s", reply);
+    fake_done(pid);
+}
+END_TEST
+
+START_TEST(ctl_short_reply_is_not_an_error)
+{
+    script_reset(0);
+    struct raw *m = &sc.msg[sc.nmsg++];
+    m->type = SBP_REPLY;
+    memcpy(m->body, "ok", 2);
+    m->n = m->len = 2;
+    pid_t pid = fake_bus(&sc);
+    char reply[256];
+    ck_assert_int_eq(canbus_ctl(path, "load", reply, sizeof(reply)), 0);
+    ck_assert_str_eq(reply, "ok");
+    fake_done(pid);
+}
+END_TEST
+
+static Suite *bus_proto_suite(void)
+{
+    Suite *s = suite_create("bus_proto");
+    TCase *t = tcase_create("proto");
+    tcase_set_timeout(t, 30);
+    tcase_add_test(t, classic_frame_longer_than_8_is_refused);
+    tcase_add_test(t, classic_frame_of_9_bytes_is_refused);
+    tcase_add_test(t, fd_frame_not_a_dlc_length_is_refused);
+    tcase_add_test(t, fd_frame_longer_than_64_is_refused);
+    tcase_add_test(t, fd_frame_on_a_classic_bus_is_refused);
+    tcase_add_test(t, frame_message_of_the_wrong_size_is_refused);
+    tcase_add_test(t, header_length_past_the_bytes_received_is_refused);
+    tcase_add_test(t, error_text_longer_than_received_is_not_read);
+    tcase_add_test(t, error_text_is_reported_with_its_own_length);
+    tcase_add_test(t, refusal_at_connect_longer_than_received_is_not_read);
+    tcase_add_test(t, welcome_with_a_lying_length_is_refused);
+    tcase_add_test(t, ctl_reply_longer_than_received_is_not_read);
+    tcase_add_test(t, ctl_short_reply_is_not_an_error);
+    suite_add_tcase(s, t);
+    return s;
+}
+
+UNIT_MAIN(bus_proto_suite)
