@@ -26,9 +26,7 @@ void co_node_send(co_node_t *node, const co_frame_t *frame)
 
 bool co_cob_restricted(uint32_t id)
 {
-    return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) ||
-           (id >= 0x581u && id <= 0x5FFu) || (id >= 0x601u && id <= 0x67Fu) ||
-           (id >= 0x6E0u && id <= 0x6FFu) || (id >= 0x701u && id <= 0x7FFu);
+    return CO_COB_RESTRICTED(id);  /* jaco2_od.py RESTRICTED_CAN_IDS */
 }
 
 /* ---- heartbeat consumer configuration --------------------------------------- */
@@ -319,8 +317,9 @@ static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32
     switch (e->index) {
     case 0x1003:
         return v == 0u ? 0u : CO_SDO_AB_VALUE_RANGE;
-    case 0x1005:
-        return (v & 0x7FFFF800u) != 0u ? CO_SDO_AB_VALUE_RANGE : 0u;
+    case 0x1005:  /* a consumer only, 11-bit IDs; not an ID CiA 301 restricts */
+        return ((v & 0x7FFFF800u) != 0u || co_cob_restricted(v & 0x7FFu)) ? CO_SDO_AB_VALUE_RANGE
+                                                                          : 0u;
     case 0x1014: {
         uint32_t cur = node->od.ram.x1014_00;
         if ((v & 0x7FFFF800u) != 0u) {

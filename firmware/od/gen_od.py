@@ -186,6 +186,12 @@ def gen_c(outdir):
     for name, code, text, _when in abort_rows():
         lines.append(f"#define CO_SDO_AB_{name:<16} 0x{code:08X}u  /* {text} */")
     lines.append("")
+    lines.append("/* Whether a CAN-ID is one CiA 301 restricts (a COB-ID may not use it). */")
+    conds = [f"((id) == 0x{a:03X}u)" if a == b else f"((id) >= 0x{a:03X}u && (id) <= 0x{b:03X}u)"
+             for a, b, _what in od.RESTRICTED_CAN_IDS]
+    lines.append("#define CO_COB_RESTRICTED(id) \\")
+    lines.append("    (" + " || \\\n     ".join(conds) + ")")
+    lines.append("")
     lines.append("/* Highest value of 0x2040 Command timeout, ms. */")
     lines.append(f"#define CO_OD_CMD_TIMEOUT_MAX_MS {od.CMD_TIMEOUT_MAX_MS}u")
     lines.append("")
@@ -393,6 +399,9 @@ def gen_doc(path):
     aborts = ["| Abort code | CiA 301 text | When the node sends it |", "|---|---|---|"]
     for _name, code, text, when in abort_rows():
         aborts.append(f"| 0x{code:08X} | {text} | {when} |")
+    restricted = ["| CAN-IDs | Use |", "|---|---|"]
+    for a, b, what in od.RESTRICTED_CAN_IDS:
+        restricted.append(f"| 0x{a:03X} | {what} |" if a == b else f"| 0x{a:03X}–0x{b:03X} | {what} |")
     pdo = ["| PDO | COB-ID | Valid | Transmission | Mapping |", "|---|---|---|---|---|"]
 
     def maps(m):
@@ -409,6 +418,7 @@ def gen_doc(path):
             .replace("@NODE_DEFAULTS@", "\n".join(nd))
             .replace("@EMCY@", "\n".join(emcy))
             .replace("@ABORTS@", "\n".join(aborts))
+            .replace("@RESTRICTED@", "\n".join(restricted))
             .replace("@PDOS@", "\n".join(pdo)))
     write(path, text)
 

@@ -204,7 +204,8 @@ OBJECTS = [
                                 if n != "reserved")),
     _error_field(),
     VAR(0x1005, "COB-ID SYNC", UNSIGNED32, "rw", 0x00000080,
-        desc="the node consumes SYNC; it never generates it (bit 30 refused)"),
+        desc="the node consumes SYNC; it never generates it (bit 30 refused); "
+             "restricted CAN-IDs refused (see PDOs)"),
     VAR(0x1008, "Manufacturer device name", VISIBLE_STRING, "const",
         {k: KIND_TITLES[k] for k in KINDS}),
     VAR(0x1009, "Manufacturer hardware version", VISIBLE_STRING, "const", HW_VERSION),
@@ -335,6 +336,20 @@ EMCY = [
      "position actual value more than 0.5 deg past 0x607D, drive enabled"),
     ("CMD_TIMEOUT", 0x8A00, 0x20, "comm", "Command timeout: controlled stop, holding",
      "core limit cmd_timeout (0x2040)"),
+]
+
+# CAN-IDs CiA 301 restricts (first, last, what they are): no COB-ID the node
+# accepts (0x1005, 0x1014, PDO sub 1) may make it use one of them; such a write
+# is refused with VALUE_RANGE. The firmware gets CO_COB_RESTRICTED(id).
+RESTRICTED_CAN_IDS = [
+    (0x000, 0x000, "NMT"),
+    (0x001, 0x07F, "reserved"),
+    (0x101, 0x180, "reserved"),
+    (0x581, 0x5FF, "default SDO, server to client"),
+    (0x601, 0x67F, "default SDO, client to server"),
+    (0x6E0, 0x6FF, "reserved"),
+    (0x701, 0x77F, "NMT error control (heartbeat)"),
+    (0x780, 0x7FF, "reserved (LSS)"),
 ]
 
 # SDO abort codes (CiA 301): (name, code, CiA 301 text, when the node sends it;

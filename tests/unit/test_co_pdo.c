@@ -283,6 +283,48 @@ START_TEST(sync_and_emcy_cob_id_checks)
 }
 END_TEST
 
+/* CiA 301's restricted CAN-IDs (the ends of every range, and IDs this
+ * node uses itself: NMT, its SDO server, its heartbeat). */
+static const uint32_t restricted[] = {0x000, 0x001, 0x07F, 0x101, 0x180, 0x581, 0x584,
+                                      0x5FF, 0x601, 0x602, 0x604, 0x67F, 0x6E0, 0x6FF, 0x701,
+                                      0x702, 0x704, 0x77F, 0x780, 0x7FF};
+/* Their neighbours, which are allowed (0x181-0x1FF are TPDO1 IDs, not
+ * restricted: which node's PDO an ID may be is the integrator's choice). */
+static const uint32_t allowed[] = {0x080, 0x100, 0x181, 0x580, 0x600, 0x680, 0x6DF, 0x700};
+
+START_TEST(restricted_cob_ids_refused_on_every_writable_cob_id)
+{
+    for (unsigned i = 0; i < sizeof(restricted) / sizeof(restricted[0]); i++) {
+        uint32_t id = restricted[i];
+        ck_assert_msg(sdo_dl(&node, &bus, 0x1005, 0, id, 4, 0) == CO_SDO_AB_VALUE_RANGE,
+                      "0x1005 = 0x%03X accepted", (unsigned)id);
+        ck_assert_uint_eq(co_od_get_at(&node.od, 0x1005, 0), 0x80u);  /* unchanged */
+        /* EMCY, RPDO1, TPDO1: made not valid first (accepted), then valid with the ID */
+        const uint16_t obj[][2] = {{0x1014, 0}, {0x1400, 1}, {0x1800, 1}};
+        for (unsigned k = 0; k < 3; k++) {
+            uint32_t before = co_od_get_at(&node.od, obj[k][0], (uint8_t)obj[k][1]);
+            uint32_t off = 0x80000000u | (before & 0x7FFu);
+            ck_assert_uint_eq(sdo_dl(&node, &bus, obj[k][0], (uint8_t)obj[k][1], off, 4, 0), 0);
+            ck_assert_msg(sdo_dl(&node, &bus, obj[k][0], (uint8_t)obj[k][1], id, 4, 0) ==
+                              CO_SDO_AB_VALUE_RANGE,
+                          "0x%04X sub %u = 0x%03X accepted", obj[k][0], obj[k][1], (unsigned)id);
+            ck_assert_uint_eq(co_od_get_at(&node.od, obj[k][0], (uint8_t)obj[k][1]), off);
+            /* not valid, any ID may be stored (CiA 301) */
+            ck_assert_uint_eq(
+                sdo_dl(&node, &bus, obj[k][0], (uint8_t)obj[k][1], before, 4, 0), 0);
+        }
+    }
+    for (unsigned i = 0; i < sizeof(allowed) / sizeof(allowed[0]); i++) {
+        ck_assert_msg(sdo_dl(&node, &bus, 0x1005, 0, allowed[i], 4, 0) == 0,
+                      "0x1005 = 0x%03X refused", (unsigned)allowed[i]);
+        ck_assert_uint_eq(co_od_get_at(&node.od, 0x1005, 0), allowed[i]);
+    }
+    /* every refusal above came on 0x584 (sdo_dl checks): with 0x602 refused
+     * as SYNC, the SDO server still answers */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1005, 0, 0x80u, 4, 0), 0);
+}
+END_TEST
+
 static Suite *co_pdo_suite(void)
 {
     Suite *s = suite_create("co_pdo");
@@ -299,6 +341,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
+    tcase_add_test(t, restricted_cob_ids_refused_on_every_writable_cob_id);
     suite_add_tcase(s, t);
     return s;
 }
