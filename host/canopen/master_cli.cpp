@@ -132,7 +132,59 @@ void hold(Master &m, double sec)
     while (!g_stop && m.clock().now_us() < end) m.pump(100000);
 }
 
+/* The numeric options: letter, long name, range [lo, hi] (lo excluded when
+ * lo_open; 0 also allowed when zero_off), whole numbers only, unit. Every
+ * value is checked here, before it becomes a time or a count. */
+struct NumericOption {
+    int letter;
+    const char *name;
+    double lo, hi;
+    bool lo_open, zero_off, integer;
+    const char *unit;
+};
+const NumericOption kNumeric[] = {
+    {'r', "--rate", 1, 1000, false, false, false, "Hz"},
+    {'n', "--nodes", 1, 9, false, false, true, "nodes"},
+    {'H', "--hold", 0, kMaxHoldS, false, false, false, "s"},
+    {'s', "--speed", 0, 1, true, false, false, "of every speed cap"},
+    {'T', "--hb-timeout", 150, 60000, false, false, false, "ms"},
+    {'S', "--sdo-timeout", 10, 60000, false, false, false, "ms"},
+    {'W', "--watch-host", 200, 60000, false, false, false, "ms"},
+    {'C', "--cmd-timeout", 10, 60000, false, true, true, "ms"},
+};
+
 }  // namespace
+
+bool master_option_value(int letter, const char *text, double &value, char *err, std::size_t errlen)
+{
+    if (text == nullptr) text = "";
+    if (letter == 'K') {
+        if (std::strcmp(text, "lockstep") != 0 && std::strcmp(text, "real") != 0) {
+            std::snprintf(err, errlen, "--clock '%s': expected real or lockstep", text);
+            return false;
+        }
+        value = std::strcmp(text, "lockstep") == 0 ? 1 : 0;
+        return true;
+    }
+    for (const NumericOption &o : kNumeric) {
+        if (o.letter != letter) continue;
+        double v = 0;
+        const bool number = parse_double(text, v);
+        const bool in = v >= o.lo && v <= o.hi && !(o.lo_open && v <= o.lo);
+        if (number && (in || (o.zero_off && v == 0)) && !(o.integer && v != std::floor(v))) {
+            value = v;
+            return true;
+        }
+        char range[64];
+        std::snprintf(range, sizeof range, o.lo_open ? "(%.15g, %.15g]" : "%.15g..%.15g", o.lo, o.hi);
+        std::snprintf(err, errlen, "%s '%s': expected %s%s%s %s", o.name, text,
+                      o.integer ? "a whole number " : "", o.zero_off ? "0 (off) or " : "", range,
+                      o.unit);
+        return false;
+    }
+    std::snprintf(err, errlen, "-%c: not an option of the master", letter);
+    return false;
+}
 
 int master_cli(int argc, char **argv)
 {
@@ -159,73 +211,22 @@ int master_cli(int argc, char **argv)
     int c;
     while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:C:h", opts, nullptr)) != -1) {
         double v = 0;
+        char why[160];
+        if (c != 'b' && c != 'h' && c != '?' && !master_option_value(c, optarg, v, why, sizeof why)) {
+            std::fprintf(stderr, "%s: %s\n", prog, why);
+            return 1;
+        }
         switch (c) {
         case 'b': bus_spec = optarg; break;
-        case 'r':
-            if (!parse_double(optarg, v) || v < 1 || v > 1000) {
-                std::fprintf(stderr, "%s: --rate %s: expected 1..1000 Hz\n", prog, optarg);
-                return 1;
-            }
-            rate = v;
-            break;
-        case 'n':
-            if (!parse_double(optarg, v) || v < 1 || v > 9 || v != std::floor(v)) {
-                std::fprintf(stderr, "%s: --nodes %s: expected 1..9\n", prog, optarg);
-                return 1;
-            }
-            nodes = static_cast<long>(v);
-            break;
-        case 'H':
-            if (!parse_double(optarg, v) || v < 0) {
-                std::fprintf(stderr, "%s: --hold %s: expected seconds >= 0\n", prog, optarg);
-                return 1;
-            }
-            hold_s = v;
-            break;
-        case 's':
-            if (!parse_double(optarg, v) || v <= 0 || v > 1) {
-                std::fprintf(stderr, "%s: --speed %s: expected a fraction in (0, 1]\n", prog, optarg);
-                return 1;
-            }
-            speed = v;
-            break;
-        case 'T':
-            if (!parse_double(optarg, v) || v < 150 || v > 60000) {
-                std::fprintf(stderr, "%s: --hb-timeout %s: expected 150..60000 ms\n", prog, optarg);
-                return 1;
-            }
-            hb_timeout_ms = v;
-            break;
-        case 'S':
-            if (!parse_double(optarg, v) || v < 10 || v > 60000) {
-                std::fprintf(stderr, "%s: --sdo-timeout %s: expected 10..60000 ms\n", prog, optarg);
-                return 1;
-            }
-            sdo_timeout_ms = v;
-            break;
-        case 'W':
-            if (!parse_double(optarg, v) || v < 200 || v > 60000) {
-                std::fprintf(stderr, "%s: --watch-host %s: expected 200..60000 ms\n", prog, optarg);
-                return 1;
-            }
-            watch_ms = v;
-            break;
-        case 'C':
-            if (!parse_double(optarg, v) || v < 0 || v > 60000 || v != std::floor(v) ||
-                (v > 0 && v < 10)) {
-                std::fprintf(stderr, "%s: --cmd-timeout %s: expected 0 (off) or 10..60000 ms\n",
-                             prog, optarg);
-                return 1;
-            }
-            cmd_timeout_ms = v;
-            break;
-        case 'K':
-            if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
-                std::fprintf(stderr, "%s: --clock %s: expected real or lockstep\n", prog, optarg);
-                return 1;
-            }
-            lockstep = std::strcmp(optarg, "lockstep") == 0;
-            break;
+        case 'r': rate = v; break;
+        case 'n': nodes = static_cast<long>(v); break;
+        case 'H': hold_s = v; break;
+        case 's': speed = v; break;
+        case 'T': hb_timeout_ms = v; break;
+        case 'S': sdo_timeout_ms = v; break;
+        case 'W': watch_ms = v; break;
+        case 'C': cmd_timeout_ms = v; break;
+        case 'K': lockstep = v != 0; break;
         case 'h': usage(prog); return 0;
         default: usage(prog); return 1;
         }

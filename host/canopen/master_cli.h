@@ -10,6 +10,7 @@
 #ifndef JACO2_CANOPEN_MASTER_CLI_H
 #define JACO2_CANOPEN_MASTER_CLI_H
 
+#include <cstddef>
 #include <cstdio>
 
 namespace jaco2::canopen {
@@ -17,6 +18,18 @@ namespace jaco2::canopen {
 class Master;
 
 int master_cli(int argc, char **argv);
+
+/* The longest --hold, s (a longer hold is `up` without --hold: until Ctrl-C). */
+constexpr double kMaxHoldS = 1e6;
+
+/* Checks the value of one of master_cli()'s options with a value, named by
+ * its short letter (r, n, H, s, T, S, W, C; K for --clock: 1 lockstep, 0
+ * real) against its range. true with the number in value; false with the
+ * problem in err, naming the option and its range ("--hold '1e15': expected
+ * seconds 0..1000000"). The `jaco2` arm commands check with it before
+ * looking for a daemon. */
+bool master_option_value(int letter, const char *text, double &value, char *err,
+                         std::size_t errlen);
 
 /* How a master ends its run: every drive to quick stop active (unless the arm
  * already holds), three cycles so that it goes out, and one line on out:

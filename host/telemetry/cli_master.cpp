@@ -30,13 +30,13 @@ namespace {
  * master of our own (all but the bus do). */
 struct MasterOption {
     const char *shrt, *lng;
-    bool value;
+    int letter; /* master_cli()'s getopt letter (its value's check); 0: no value */
 };
 const MasterOption kMasterOptions[] = {
-    {"-b", "--bus", true},         {"-r", "--rate", true},        {"-n", "--nodes", true},
-    {"-H", "--hold", true},        {"-s", "--speed", true},       {"-T", "--hb-timeout", true},
-    {"-S", "--sdo-timeout", true}, {"-W", "--watch-host", true},  {"-C", "--cmd-timeout", true},
-    {"--clock", "--clock", true},  {"-h", "--help", false},
+    {"-b", "--bus", 'b'},         {"-r", "--rate", 'r'},        {"-n", "--nodes", 'n'},
+    {"-H", "--hold", 'H'},        {"-s", "--speed", 's'},       {"-T", "--hb-timeout", 'T'},
+    {"-S", "--sdo-timeout", 'S'}, {"-W", "--watch-host", 'W'},  {"-C", "--cmd-timeout", 'C'},
+    {"--clock", "--clock", 'K'},  {"-h", "--help", 0},
 };
 
 /* The options of the daemon path. */
@@ -44,6 +44,7 @@ constexpr const char *kOptUrl = "--lcm-url";
 constexpr const char *kOptTimeout = "--timeout";
 constexpr const char *kOptNoWait = "--no-wait";
 constexpr double kDefaultTimeoutS = 600; /* as the master's own wait for a move */
+constexpr double kMaxTimeoutS = 1e6;     /* the longest --timeout, s */
 
 /* A negative number is an operand (an angle), not an option. */
 bool is_option(const char *a)
@@ -70,6 +71,24 @@ void split_option(const std::string &a, std::string &name, std::string &value, b
             inline_value = true;
         }
     }
+}
+
+/* The value of option `name` given as the next argument (argv[i + 1]; i
+ * moves on to it); false, with a message that says how to give one, when
+ * there is none or the next argument is another option. */
+bool take_value(const char *prog, int argc, char **argv, int &i, const std::string &name,
+                std::string &value)
+{
+    if (i + 1 >= argc || is_option(argv[i + 1]) || std::strcmp(argv[i + 1], "--") == 0) {
+        const bool lng = name.rfind("--", 0) == 0;
+        std::fprintf(stderr, "%s: %s needs a value%s%s%s: %s VALUE or %s%sVALUE (%s --help)\n", prog,
+                     name.c_str(), i + 1 < argc ? " (got '" : "", i + 1 < argc ? argv[i + 1] : "",
+                     i + 1 < argc ? "', an option)" : "", name.c_str(), name.c_str(),
+                     lng ? "=" : "", prog);
+        return false;
+    }
+    value = argv[++i];
+    return true;
 }
 
 const MasterOption *master_option(const std::string &name)
@@ -107,18 +126,16 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
         std::string name, value;
         bool inl = false;
         split_option(s, name, value, inl);
-        if (name == kOptNoWait && !inl) {
+        if (name == kOptNoWait) {
+            if (inl) {
+                std::fprintf(stderr, "%s: %s takes no value (%s --help)\n", prog, name.c_str(), prog);
+                return false;
+            }
             a.wait = false;
             continue;
         }
         if (name == kOptUrl || name == kOptTimeout) {
-            if (!inl) {
-                if (i + 1 >= argc) {
-                    std::fprintf(stderr, "%s: %s needs a value (%s --help)\n", prog, name.c_str(), prog);
-                    return false;
-                }
-                value = argv[++i];
-            }
+            if (!inl && !take_value(prog, argc, argv, i, name, value)) return false;
             if (name == kOptUrl) {
                 if (!telemetry::lcm_url_ok(value.c_str())) {
                     std::fprintf(stderr, "%s: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
@@ -126,8 +143,10 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
                     return false;
                 }
                 a.url = value;
-            } else if (!parse_number(value.c_str(), a.timeout_s) || a.timeout_s <= 0) {
-                std::fprintf(stderr, "%s: --timeout '%s': expected seconds > 0\n", prog, value.c_str());
+            } else if (!parse_number(value.c_str(), a.timeout_s) || a.timeout_s <= 0 ||
+                       a.timeout_s > kMaxTimeoutS) {
+                std::fprintf(stderr, "%s: --timeout '%s': expected seconds > 0, at most %.15g\n", prog,
+                             value.c_str(), kMaxTimeoutS);
                 return false;
             }
             continue;
@@ -138,18 +157,23 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
             return false;
         }
         if (std::strcmp(o->lng, "--help") == 0) {
+            if (inl) {
+                std::fprintf(stderr, "%s: %s takes no value (%s --help)\n", prog, name.c_str(), prog);
+                return false;
+            }
             a.help = true;
             continue;
         }
-        a.master_opts.push_back(s);
-        if (o->value && !inl) {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "%s: %s needs a value (%s --help)\n", prog, s.c_str(), prog);
-                return false;
-            }
-            value = argv[++i];
-            a.master_opts.push_back(value);
+        if (!inl && !take_value(prog, argc, argv, i, name, value)) return false;
+        /* the value's range, before LCM or a bus is touched */
+        double v = 0;
+        char why[160];
+        if (std::strcmp(o->lng, "--bus") != 0 &&
+            !canopen::master_option_value(o->letter, value.c_str(), v, why, sizeof why)) {
+            std::fprintf(stderr, "%s: %s (%s --help)\n", prog, why, prog);
+            return false;
         }
+        a.master_opts.push_back(std::string(o->lng) + "=" + value);
         if (std::strcmp(o->lng, "--bus") == 0) a.bus = value;
         else a.own_master.emplace_back(o->lng);
     }

@@ -547,6 +547,18 @@ static void handle_hello(struct server *s, struct conn *c, const uint8_t *p, siz
         conn_close(s, c);
         return;
     }
+    if (h.role == SBP_ROLE_CTL) {
+        /* control (quit, cut, drop, corrupt ...) only from the bus's own user */
+        struct ucred cr;
+        socklen_t crl = sizeof(cr);
+        if (getsockopt(c->fd, SOL_SOCKET, SO_PEERCRED, &cr, &crl) != 0 ||
+            (cr.uid != geteuid() && cr.uid != 0)) {
+            send_text(c, SBP_ERROR, "control refused: uid %ld is not the bus's user (uid %ld)",
+                      crl == sizeof(cr) ? (long)cr.uid : -1L, (long)geteuid());
+            conn_close(s, c);
+            return;
+        }
+    }
     c->role = h.role;
     c->lockstep = h.role == SBP_ROLE_NODE && h.lockstep <= CANBUS_LS_WAKE_AT_T ? h.lockstep : 0;
     if (!s->lockstep)
@@ -645,6 +657,12 @@ static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, siz
         c->filtered = 1;
         break;
     case SBP_CTL: {
+        if (c->role != SBP_ROLE_CTL) {
+            /* a node's connection carries frames, never control */
+            send_text(c, SBP_ERROR, "control command refused: this connection is a node's; "
+                                    "control comes from a control client (jaco2-bus ctl PATH COMMAND)");
+            return;
+        }
         char cmd[SBP_TEXT_MAX + 1];
         memcpy(cmd, p, len);
         cmd[len] = '\0';
@@ -896,14 +914,25 @@ int main(int argc, char **argv)
     while ((opt = getopt_long(argc, argv, "b:D:Fln:u:L:i:Ss:d:c:xh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'b':
-            if (parse_u32_opt("bitrate", optarg, &s->cfg.bitrate) != 0)
+        case 'D': {
+            /* a rate of 0 would be taken for the default: refused, as is one
+             * past the bus's range */
+            uint32_t hi = opt == 'b' ? SBC_BITRATE_MAX : SBC_DBITRATE_MAX, v;
+            uint64_t x;
+            if (parse_u64(optarg, &x) != 0 || x == 0 || x > hi) {
+                fprintf(stderr, "%s: --%s '%s': expected 1..%" PRIu32 " bit/s\n", prg,
+                        opt == 'b' ? "bitrate" : "dbitrate", optarg, hi);
                 return 1;
+            }
+            v = (uint32_t)x;
+            if (opt == 'b') {
+                s->cfg.bitrate = v;
+            } else {
+                s->cfg.dbitrate = v;
+                s->cfg.fd = 1;
+            }
             break;
-        case 'D':
-            if (parse_u32_opt("data bitrate", optarg, &s->cfg.dbitrate) != 0)
-                return 1;
-            s->cfg.fd = 1;
-            break;
+        }
         case 'F':
             s->cfg.fd = 1;
             break;

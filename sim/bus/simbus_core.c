@@ -40,8 +40,8 @@ int sbc_init(struct sbc *b, const struct sbc_cfg *cfg, uint64_t t0)
         b->cfg.dbitrate = b->cfg.bitrate;
     if (b->cfg.queue_max == 0)
         b->cfg.queue_max = DEFAULT_QUEUE;
-    if (b->cfg.bitrate > 1000000 || b->cfg.dbitrate < b->cfg.bitrate ||
-        b->cfg.dbitrate > 15000000)
+    if (b->cfg.bitrate > SBC_BITRATE_MAX || b->cfg.dbitrate < b->cfg.bitrate ||
+        b->cfg.dbitrate > SBC_DBITRATE_MAX)
         return -EINVAL;
     b->t0 = t0;
     b->busy_until = t0;

@@ -110,8 +110,12 @@ struct sbc {
     struct sbc_totals tot;
 };
 
-/* 0, or -EINVAL (bitrate 0 or > 1 Mbit/s nominal, data rate < nominal,
- * data rate > 15 Mbit/s). */
+#define SBC_BITRATE_MAX 1000000u   /* highest nominal bitrate, bit/s */
+#define SBC_DBITRATE_MAX 15000000u /* highest FD data bitrate, bit/s */
+
+/* 0, or -EINVAL (bitrate > SBC_BITRATE_MAX nominal, data rate < nominal,
+ * data rate > SBC_DBITRATE_MAX); a bitrate of 0 is the default, 1 Mbit/s,
+ * a data bitrate of 0 the nominal one. */
 int sbc_init(struct sbc *b, const struct sbc_cfg *cfg, uint64_t t0);
 void sbc_free(struct sbc *b);
 

@@ -95,6 +95,37 @@ check_usage "--lcm-url of another scheme" 1 "LCM URL 'http://x': expected udpm:/
 check_usage "--lcm-url without a value" 1 '--lcm-url needs a value' joint 2 150 --lcm-url
 check_usage "--bus without a value" 1 '--bus needs a value' move 180 180 180 180 180 180 --bus
 check_usage "unknown option of an arm command" 1 "jaco2 joint: unknown option '--fast'" joint 2 150 --fast
+# Every option with a value takes it as the next argument or after '=' (-sVALUE
+# for the short ones); a missing value or an out-of-range number is named,
+# with the range, before LCM or a bus is touched (exit 1).
+check_usage "--hold 1e15 is out of range, named with its range" 1 \
+  "jaco2 up: --hold '1e15': expected 0\.\.1000000 s" up --hold 1e15 --bus sim:/nonexistent/bus
+check_usage "--hold=-1 is out of range" 1 "--hold '-1': expected 0\.\.1000000 s" up --hold=-1
+check_usage "--speed 5 names its range" 1 "--speed '5': expected \(0, 1\] of every speed cap" \
+  joint 2 150 --speed 5
+check_usage "-s0 names its range" 1 "--speed '0': expected \(0, 1\]" joint 2 150 -s0
+check_usage "-T 100 names its range" 1 "--hb-timeout '100': expected 150\.\.60000 ms" up -T 100
+check_usage "-S 5 names its range" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" up -S 5
+check_usage "-W 1e9 names its range" 1 "--watch-host '1e9': expected 200\.\.60000 ms" up -W 1e9
+check_usage "-r 0 names its range" 1 "--rate '0': expected 1\.\.1000 Hz" status -r 0
+check_usage "-n 3.5 is not a whole number" 1 "--nodes '3.5': expected a whole number 1\.\.9" status -n 3.5
+check_usage "-C 5 names its range" 1 "--cmd-timeout '5': expected a whole number 0 \(off\) or 10\.\.60000 ms" up -C 5
+check_usage "--clock fast" 1 "--clock 'fast': expected real or lockstep" up --clock fast
+check_usage "--timeout 1e300 names its range" 1 "--timeout '1e300': expected seconds > 0, at most 1000000" \
+  joint 2 150 --timeout 1e300
+check_usage "--hold followed by another option: a missing value, named" 1 \
+  "--hold needs a value \(got '--bus', an option\): --hold VALUE or --hold=VALUE" up --hold --bus sim:/x
+check_usage "-s at the end: a missing value, said how to give one" 1 "-s needs a value: -s VALUE or -sVALUE" \
+  joint 2 150 -s
+check_usage "--no-wait takes no value" 1 "--no-wait takes no value" joint 2 150 --no-wait=1
+# Accepted in both forms: the command gets as far as the (absent) bus (exit 2).
+for form in "--speed 0.5 -T 300 -S 100 -W 500 -H 1 -r 50 -n 9 -C 0 --clock real --bus" \
+            "--speed=0.5 --hb-timeout=300 --sdo-timeout=100 --watch-host=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \
+            "-s0.5 -T300 -S100 -W500 -H1 -r50 -n9 -C0 -b"; do
+  # shellcheck disable=SC2086
+  check_usage "options with values accepted: ${form%% *} ..." 2 "sim:/nonexistent/bus: connect: No such file" \
+    joint 2 150 $form sim:/nonexistent/bus --lcm-url memq://
+done
 check_usage "recover takes no arguments" 1 'jaco2 recover: recover takes no arguments' recover now
 check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its software limits \[50, 310\] deg' \
   fk --deg 180 20 180 180 180 180

@@ -6,9 +6,11 @@ message type, a short packet, a wrong protocol version.
 
     simbus_raw.py SOCKET_PATH      prints one line per check, exits 1 on a failure
 """
+import os
 import socket
 import struct
 import sys
+import tempfile
 
 HDR = struct.Struct("=BBHIQII")  # type flags len epoch time_ns from pad: 24 bytes
 HELLO, WELCOME, FRAME, DONE, TICK, CTL, REPLY, ERROR = range(1, 9)
@@ -36,12 +38,44 @@ def answer(s):
     return t, data[HDR.size:HDR.size + n].decode(errors="replace")
 
 
+def other_user_ctl(path):
+    """As user nobody, with the socket open to everyone: a control client is
+    refused by the bus itself. True when refused."""
+    d = os.path.dirname(os.path.abspath(path))
+    d_mode, s_mode = os.stat(d).st_mode & 0o777, os.stat(path).st_mode & 0o777
+    os.chmod(d, d_mode | 0o005)
+    os.chmod(path, 0o777)
+    try:
+        pid = os.fork()
+        if pid == 0:
+            try:
+                os.setgid(65534)
+                os.setuid(65534)
+                c = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+                c.settimeout(5)
+                c.connect(path)
+                c.send(hello(role=1, name=b"intruder"))
+                t, text = answer(c)
+                os._exit(0 if t == ERROR and "is not the bus's user" in text else 1)
+            except Exception as e:  # noqa: BLE001 -- any failure is a failed check
+                print("other user:", e)
+                os._exit(2)
+        _, st = os.waitpid(pid, 0)
+        return os.WIFEXITED(st) and os.WEXITSTATUS(st) == 0
+    finally:
+        os.chmod(path, s_mode)
+        os.chmod(d, d_mode)
+
+
 def main():
     path = sys.argv[1]
     fails = 0
 
+    checks = [0]
+
     def check(name, cond, got):
         nonlocal fails
+        checks[0] += 1
         print(("PASS " if cond else "FAIL ") + name + ("" if cond else f": got {got!r}"))
         fails += 0 if cond else 1
 
@@ -67,7 +101,30 @@ def main():
     s.send(msg(CTL, b"stats", length=99))
     t, text = answer(s)
     check("length field disagreeing with the packet refused", t == ERROR and "message length 99" in text, text)
+    # a node's connection cannot control the bus (quit, cut, drop ...)
+    s.send(msg(CTL, b"quit"))
+    t, text = answer(s)
+    check("a control command from a node's connection refused",
+          t == ERROR and "this connection is a node's" in text, text)
+    s.send(msg(CTL, b"drop 100"))
+    t, text = answer(s)
+    check("... every one of them", t == ERROR and "control command refused" in text, text)
     s.close()
+    # ... and the bus is still there, its faults untouched
+    c = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    c.settimeout(5)
+    c.connect(path)
+    c.send(hello(role=1, name=b"ctl"))
+    t, _ = answer(c)
+    c.send(msg(CTL, b"stats"))
+    t, text = answer(c)
+    check("the bus runs on, nothing dropped, after the refused commands",
+          t == REPLY and "dropped 0 " in text, text)
+    c.close()
+    if os.geteuid() == 0:
+        check("control from another user refused", other_user_ctl(path), "accepted")
+    else:
+        print("SKIP control from another user (needs root to be another user)")
 
     s = connect(path, version=7)
     t, text = answer(s)
@@ -81,7 +138,7 @@ def main():
     t, text = answer(s)
     check("a frame before hello refused", t == ERROR and "first message must be a hello" in text, text)
     s.close()
-    print(f"{9 - fails} passed, {fails} failed")
+    print(f"{checks[0] - fails} passed, {fails} failed")
     return 1 if fails else 0
 
 

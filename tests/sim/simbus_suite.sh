@@ -86,7 +86,15 @@ expect "a bad spec is refused" bash -c "[ $rc = 1 ] && grep -q \"bad bus spec 'b
 out=$("$BUS" "$T/rt.sock" 2>&1); rc=$?
 expect "a second bus on the same socket is refused" bash -c "[ $rc = 1 ] && grep -q 'already running' <<<\"\$0\"" "$out"
 out=$("$BUS" -b 2000000 "$T/x.sock" 2>&1); rc=$?
-expect "a 2 Mbit/s nominal rate is refused" bash -c "[ $rc = 1 ] && grep -q 'bad bitrates' <<<\"\$0\"" "$out"
+expect "a 2 Mbit/s nominal rate is refused" bash -c "[ $rc = 1 ] && grep -q \"bitrate '2000000': expected 1..1000000 bit/s\" <<<\"\$0\"" "$out"
+out=$("$BUS" -b 0 "$T/x.sock" 2>&1); rc=$?
+expect "a nominal rate of 0 is refused, not taken for 1 Mbit/s" bash -c "[ $rc = 1 ] && [ ! -e '$T/x.sock' ] && grep -q \"bitrate '0': expected 1..1000000 bit/s\" <<<\"\$0\"" "$out"
+out=$("$BUS" --dbitrate=0 "$T/x.sock" 2>&1); rc=$?
+expect "a data rate of 0 is refused" bash -c "[ $rc = 1 ] && grep -q \"dbitrate '0': expected 1..15000000 bit/s\" <<<\"\$0\"" "$out"
+out=$("$BUS" -D 20000000 "$T/x.sock" 2>&1); rc=$?
+expect "a 20 Mbit/s data rate is refused" bash -c "[ $rc = 1 ] && grep -q \"dbitrate '20000000': expected 1..15000000\" <<<\"\$0\"" "$out"
+out=$("$BUS" -D 500000 "$T/x.sock" 2>&1); rc=$?
+expect "a data rate below the nominal one is refused" bash -c "[ $rc = 1 ] && grep -q 'bad bitrates' <<<\"\$0\"" "$out"
 out=$("$BUS" 2>&1); rc=$?
 expect "no PATH: usage, status 1" bash -c "[ $rc = 1 ] && grep -q 'Examples:' <<<\"\$0\"" "$out"
 
