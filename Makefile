@@ -25,16 +25,19 @@ CXX          := g++
 WARN         := -Wall -Wextra -Werror -Wconversion -Wsign-conversion \
                 -Wdouble-promotion -Wshadow
 # Every host build of the project is instrumented: the suites run what is built.
+# The optimised build of what `make run` runs (build/opt/, below) is the same
+# rules again with SAN empty and OPTFLAGS at -O2.
 SAN          := -fsanitize=address,undefined -fno-sanitize-recover=all \
                 -fno-omit-frame-pointer
+OPTFLAGS     := -g -O1
 # Control rate of the firmware core (ticks per second), set per build.
 FW_TICK_HZ   ?= 1000
 
 # Floating-point contraction is off on every target, so that the host build
 # and the Cortex-M4F build of the core compute bit-identical results.
-CFLAGS_FW    := -std=c11 $(WARN) -g -O1 $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+CFLAGS_FW    := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
                 -Ifirmware/include -I$(GEN)
-CXXFLAGS_HOST := -std=c++17 $(WARN) -g -O1 $(SAN)
+CXXFLAGS_HOST := -std=c++17 $(WARN) $(OPTFLAGS) $(SAN)
 LDFLAGS_SAN  := $(SAN)
 
 CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
@@ -56,12 +59,36 @@ include firmware/firmware.mk
 include tests/tests.mk
 -include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)
 
+# ---- the optimised build: what `make run` runs ------------------------------
+# build/opt/bin/: the programs of the main job (the host daemon and live view
+# `jaco2`, the simulated arm `jaco2-sim` and its nodes, the minimal node
+# `jaco2-node`, the bus `jaco2-bus`) at -O2 without sanitizers, made by the
+# rules above in a make of their own (BUILD=build/opt, SAN empty): ASan's
+# quarantine grows a long-running process without bound, and nine sanitized
+# nodes at 1 kHz do not keep real time on a slow machine. The suites run the
+# sanitized builds; make_run, scenarios --vcan and telemetry --sim these.
+OPT_BUILD    := $(BUILD)/opt
+OPT_BIN      := $(OPT_BUILD)/bin
+OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus $(if $(wildcard firmware/include/co_402.h),jaco2-sim jaco2-sim-node)
+.PHONY: opt opt-programs
+ifeq ($(OPT_SUBMAKE),)
+ALL_TARGETS  += opt
+opt:
+	@$(MAKE) --no-print-directory OPT_SUBMAKE=1 BUILD=$(OPT_BUILD) VENV=$(VENV) CACHE=$(CACHE) \
+	  SAN= OPTFLAGS="-g -O2 -Wno-stringop-truncation" opt-programs
+$(addprefix $(OPT_BIN)/,$(OPT_PROGRAMS)): opt
+else
+opt-programs: $(addprefix $(BIN)/,$(OPT_PROGRAMS))
+	@echo "make opt: $(BIN) holds $(OPT_PROGRAMS) (-O2, no sanitizers)"
+endif
+
 .PHONY: help all deps test run bench faults firmware-arm lint clean distclean
 
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
 	@echo "make test          install what is missing, build everything, run every suite"
-	@echo "make all           build everything (host builds use ASan + UBSan)"
+	@echo "make all           build everything (host builds use ASan + UBSan; build/opt/bin: -O2)"
+	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"

@@ -12,6 +12,8 @@
 #      docs/vcan.md): the same programs, run inside the guest; the live view
 #      prints plain lines there (no terminal in the guest).
 #
+# It runs the optimised builds of build/opt/bin (make opt; -O2, no
+# sanitizers: an instrumented daemon grows without bound over a long run).
 # It says what it runs. Ctrl-C (SIGINT) or SIGTERM stops everything it started
 # and leaves nothing running. LCM stays on this machine (ttl=0) unless
 # LCM_DEFAULT_URL says otherwise. The daemon takes commands
@@ -26,7 +28,8 @@
 set -u
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
 cd "$ROOT"
-BIN=$ROOT/build/bin
+BIN=$ROOT/build/bin     # the operator's jaco2 (what the docs show)
+OPT=$ROOT/build/opt/bin # what runs here: optimised, not instrumented
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0}
 
 route=""
@@ -53,19 +56,18 @@ if [ -n "$duration" ] && ! [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]]; then
 fi
 
 for b in jaco2 jaco2-node jaco2-bus; do
-	if [ ! -x "$BIN/$b" ]; then
-		echo "run.sh: $BIN/$b is not built (make all)" >&2
+	if [ ! -x "$OPT/$b" ]; then
+		echo "run.sh: $OPT/$b is not built (make opt)" >&2
 		exit 2
 	fi
 done
 
-# The simulated arm: jaco2-sim (physics) where built, the optimised build first
-# (nine nodes at 1 kHz in real time), else the nine minimal jaco2-node.
+# The simulated arm: jaco2-sim (physics, nine nodes at 1 kHz) where built,
+# else the nine minimal jaco2-node.
 SIM=""
-for s in "$ROOT/build/opt/bin/jaco2-sim" "$BIN/jaco2-sim"; do [ -x "$s" ] && { SIM=$s; break; }; done
-BUSBIN=$BIN/jaco2-bus
-[ -x "$ROOT/build/opt/bin/jaco2-bus" ] && BUSBIN=$ROOT/build/opt/bin/jaco2-bus
-node_has_sim() { [ -n "$SIM" ] || "$BIN/jaco2-node" --help 2>&1 | grep -q 'sim:'; }
+[ -x "$OPT/jaco2-sim" ] && SIM=$OPT/jaco2-sim
+BUSBIN=$OPT/jaco2-bus
+node_has_sim() { [ -n "$SIM" ] || "$OPT/jaco2-node" --help 2>&1 | grep -q 'sim:'; }
 have_vcan() { ip link show vcan0 >/dev/null 2>&1; }
 
 created_vcan=""
@@ -160,11 +162,11 @@ echo "make run: the JACO2 arm, simulated, on $what"
 if [ -n "$SIM" ]; then
 	echo "  simulated arm        $SIM --bus $bus   (nine node processes, IDs 1-6 joints, 7-9 fingers, physics)"
 else
-	echo "  nine actuator nodes  $BIN/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9, minimal plant)"
+	echo "  nine actuator nodes  $OPT/jaco2-node --bus $bus --id 1..9   (joints 1-6, fingers 7-9, minimal plant)"
 fi
-echo "  host daemon          $BIN/jaco2 telemetry --bus $bus --accept-commands   (bring-up, SYNC 100 Hz, LCM)"
+echo "  host daemon          $OPT/jaco2 telemetry --bus $bus --accept-commands   (bring-up, SYNC 100 Hz, LCM)"
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
-echo "  live view            $BIN/jaco2 monitor $plain"
+echo "  live view            $OPT/jaco2 monitor $plain"
 echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT, JACO2_COMMAND"
 echo "                       (make spy decodes them; logs in $tmp)"
 if [ "${VCAN_ROUTE:-}" = qemu ]; then
@@ -179,7 +181,7 @@ if [ -n "$SIM" ]; then
 	pids+=($!)
 else
 	for id in 1 2 3 4 5 6 7 8 9; do
-		"$BIN/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
+		"$OPT/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
 		pids+=($!)
 	done
 fi
@@ -188,12 +190,12 @@ sleep 0.3
 targs=()
 [ "${VCAN_ROUTE:-}" = qemu ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
 targs+=(${RUN_TELEMETRY_ARGS:-})
-"$BIN/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
+"$OPT/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
 pids+=($!)
 
 margs=($plain)
 [ -n "$duration" ] && margs+=(--duration "$duration")
-"$BIN/jaco2" monitor "${margs[@]}" &
+"$OPT/jaco2" monitor "${margs[@]}" &
 mon=$!
 pids+=($mon)
 wait "$mon"

@@ -2,8 +2,9 @@
  * cli_monitor.cpp -- `jaco2 monitor [ARGS]`: the live terminal view of the
  * telemetry, host/telemetry/jaco2_monitor.py, run with the project's Python
  * (build/venv) and the generated LCM types (build/gen/lcmtypes/python) on its
- * path. The project's root is found from this program's own path
- * (ROOT/build/bin/jaco2).
+ * path. The build directory is this program's own path less bin/jaco2
+ * (ROOT/build/bin/jaco2, or the optimised ROOT/build/opt/bin/jaco2), the
+ * project's root the first directory above it that holds the view's script.
  */
 #include "cli.hpp"
 
@@ -27,14 +28,18 @@ int cmd_monitor(int argc, char **argv)
         std::perror("jaco2 monitor: readlink /proc/self/exe");
         return kExitFailure;
     }
-    std::string root(exe, static_cast<std::size_t>(n));
-    for (int up = 0; up < 3; up++) {   /* ROOT/build/bin/jaco2 -> ROOT */
-        const std::size_t slash = root.rfind('/');
-        root = slash == std::string::npos || slash == 0 ? std::string("/") : root.substr(0, slash);
-    }
+    const auto up = [](const std::string &p) {
+        const std::size_t slash = p.rfind('/');
+        return slash == std::string::npos || slash == 0 ? std::string("/") : p.substr(0, slash);
+    };
+    const std::string build = up(up(std::string(exe, static_cast<std::size_t>(n))));
+    const char *kScript = "/host/telemetry/jaco2_monitor.py";
+    std::string root = up(build);
+    for (int k = 0; k < 3 && root != "/" && access((root + kScript).c_str(), R_OK) != 0; k++)
+        root = up(root);
     const std::string py = root + "/build/venv/bin/python";
-    const std::string script = root + "/host/telemetry/jaco2_monitor.py";
-    const std::string types = root + "/build/gen/lcmtypes/python";
+    const std::string script = root + kScript;
+    const std::string types = build + "/gen/lcmtypes/python";
     if (access(py.c_str(), X_OK) != 0 || access(script.c_str(), R_OK) != 0) {
         std::fprintf(stderr, "jaco2 monitor: needs %s and %s (make deps; make all)\n", py.c_str(),
                      script.c_str());

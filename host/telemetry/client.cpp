@@ -1,7 +1,8 @@
 /* client.cpp -- the command line as a client of a running daemon (client.hpp). */
 #include "client.hpp"
 
-#include <cerrno>
+#include "cli.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,14 +17,8 @@ using jaco2::event_t;
 
 namespace {
 
-bool number(const std::string &s, double &v)
-{
-    if (s.empty()) return false;
-    char *end = nullptr;
-    errno = 0;
-    v = std::strtod(s.c_str(), &end);
-    return errno == 0 && *end == '\0' && std::isfinite(v);
-}
+/* A finite number, nothing trailing: the command line's own parser. */
+bool number(const std::string &s, double &v) { return cli::parse_number(s.c_str(), v); }
 
 void json_text(std::string &out, const std::string &s)
 {

@@ -1,6 +1,6 @@
 # sim/bus: the common frame transport (canbus.h), the simulated bus
 # (jaco2-bus), the bridge (jaco2-bus-bridge) and their tests.
-SIMBUS_CFLAGS := -std=gnu11 $(WARN) -g -O1 $(SAN) -Isim/bus
+SIMBUS_CFLAGS := -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/bus
 SIMBUS_LIB    := $(BUILD)/lib/libsimbus.a
 SIMBUS_SRC    := sim/bus/canbits.c sim/bus/canbus.c sim/bus/canlog.c sim/bus/simbus_core.c
 SIMBUS_OBJ    := $(patsubst sim/bus/%.c,$(OBJ)/simbus/%.o,$(SIMBUS_SRC))

@@ -30,24 +30,6 @@ $(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(SIMBUS_LIB) $(KIN_LIB) $(SIMB
 	$(CC) $(SIMBUS_CFLAGS) -Ihost/kin $< $(SIMBUS_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
 endif
 
-# An optimised build of the simulator without sanitizers (build/opt/bin/),
-# for real-time runs on slow machines: nine sanitized nodes at 1 kHz do not
-# keep up in the vcan runner's qemu guest (docs/simulation.md, section 6).
-ifneq ($(wildcard firmware/include/co_402.h),)
-OPT_BIN := $(BUILD)/opt/bin
-OPT_CFLAGS := -std=gnu11 $(WARN) -Wno-stringop-truncation -O2 -g -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
-              -Ifirmware/include -I$(GEN) -Isim/physics -Isim/board -Isim/bus -Isim/launch
-OPT_SIM_SRC := sim/board/sim_board.c $(wildcard sim/physics/*.c) $(wildcard firmware/core/*.c) \
-               sim/bus/canbus.c sim/bus/canbits.c sim/bus/canlog.c sim/bus/simbus_core.c
-ALL_TARGETS += $(OPT_BIN)/jaco2-sim $(OPT_BIN)/jaco2-sim-node $(OPT_BIN)/jaco2-bus
-
-$(OPT_BIN)/jaco2-sim-node: sim/launch/sim_node.c $(OPT_SIM_SRC) $(SIMLAUNCH_DEP)
-	@mkdir -p $(@D)
-	$(CC) $(OPT_CFLAGS) sim/launch/sim_node.c $(OPT_SIM_SRC) -lm -o $@
-$(OPT_BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(OPT_SIM_SRC) $(SIMLAUNCH_DEP)
-	@mkdir -p $(@D)
-	$(CC) $(OPT_CFLAGS) sim/launch/jaco2_sim.c $(OPT_SIM_SRC) -lm -o $@
-$(OPT_BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_SRC) $(SIMBUS_HDR)
-	@mkdir -p $(@D)
-	$(CC) $(OPT_CFLAGS) sim/bus/jaco2_bus.c $(SIMBUS_SRC) -lm -o $@
-endif
+# Its optimised build without sanitizers (build/opt/bin/jaco2-sim, for
+# real-time runs on slow machines: docs/simulation.md, section 6) is these
+# rules again, made by the top Makefile's `opt`.

@@ -5,7 +5,7 @@ SIMPHYS_SRC := $(wildcard sim/physics/*.c)
 SIMPHYS_OBJ := $(patsubst sim/physics/%.c,$(OBJ)/simphys/%.o,$(SIMPHYS_SRC))
 SIMPHYS_LIB := $(BUILD)/lib/libsimphys.a
 SIMPHYS_HDR := $(wildcard sim/physics/*.h)
-CFLAGS_SIM  := -std=c11 $(WARN) -g -O1 $(SAN) -Isim/physics
+CFLAGS_SIM  := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/physics
 
 ALL_TARGETS += $(SIMPHYS_LIB)
 

@@ -166,78 +166,43 @@ static void script_reset(int fd_bus)
     sc.fd_bus = fd_bus;
 }
 
-START_TEST(classic_frame_longer_than_8_is_refused)
-{
-    script_reset(0);
-    add_frame(&sc, 0, 0x7FF, 200);
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "classic frame with 200 data bytes (at most 8)");
-}
-END_TEST
-
-START_TEST(classic_frame_of_9_bytes_is_refused)
-{
-    script_reset(0);
-    add_frame(&sc, 0, 0x7FF, 9);
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "9 data bytes");
-}
-END_TEST
-
-START_TEST(fd_frame_not_a_dlc_length_is_refused)
-{
-    script_reset(1);
-    add_frame(&sc, 1, 0x7FF, 13);
-    add_frame(&sc, 1, 0x123, 12);
-    expect_refused_then_good(1, "13 data bytes: not a DLC length");
-}
-END_TEST
-
-START_TEST(fd_frame_longer_than_64_is_refused)
-{
-    script_reset(1);
-    add_frame(&sc, 1, 0x7FF, 200);
-    add_frame(&sc, 1, 0x123, 12);
-    expect_refused_then_good(1, "200 data bytes (at most 64)");
-}
-END_TEST
-
-START_TEST(fd_frame_on_a_classic_bus_is_refused)
-{
-    script_reset(0);
-    add_frame(&sc, 1, 0x7FF, 8);
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "CAN FD frame on a bus without CAN FD");
-}
-END_TEST
-
-START_TEST(frame_message_of_the_wrong_size_is_refused)
-{
-    script_reset(0);
-    add_text(&sc, SBP_FRAME, 40, 40); /* honest length, not a can_frame */
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "classic frame message of 40 bytes, expected 16");
-}
-END_TEST
-
-START_TEST(header_length_past_the_bytes_received_is_refused)
-{
-    script_reset(0);
-    add_frame(&sc, 0, 0x7FF, 8);
-    sc.msg[0].n = 10; /* says 16, 10 came */
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "says 16 bytes follow its header, 10 came");
-}
-END_TEST
-
-START_TEST(error_text_longer_than_received_is_not_read)
-{
+/* One bad message, then the good frame: each refused with its reason. */
+static const struct bad_case {
+    int fd_bus;         /* the bus carries CAN FD */
+    int fd;             /* the bad one is an FD frame message */
+    uint8_t len;        /* its data length */
+    int text;           /* instead a message of `n` bytes of text ... */
+    uint8_t type;       /* ... of this type */
+    uint16_t says;      /* ... whose header says this many */
+    size_t n;
+    size_t cut;         /* a frame message with only this many bytes (0: whole) */
+    const char *why;
+} bad_cases[] = {
+    {0, 0, 200, 0, 0, 0, 0, 0, "classic frame with 200 data bytes (at most 8)"},
+    {0, 0, 9, 0, 0, 0, 0, 0, "classic frame with 9 data bytes (at most 8)"},
+    {1, 1, 13, 0, 0, 0, 0, 0, "13 data bytes: not a DLC length"},
+    {1, 1, 200, 0, 0, 0, 0, 0, "200 data bytes (at most 64)"},
+    {0, 1, 8, 0, 0, 0, 0, 0, "CAN FD frame on a bus without CAN FD"},
+    {0, 0, 0, 1, SBP_FRAME, 40, 40, 0, "classic frame message of 40 bytes, expected 16"},
+    {0, 0, 8, 0, 0, 0, 0, 10, "says 16 bytes follow its header, 10 came"},
     /* the whole buffer full of text without a NUL, and a length of 0xFFFF:
      * printing by the header's length would read past the buffer */
-    script_reset(0);
-    add_text(&sc, SBP_ERROR, 0xFFFF, SBP_TEXT_MAX);
-    add_frame(&sc, 0, 0x123, 2);
-    expect_refused_then_good(0, "says 65535 bytes follow its header, 8192 came");
+    {0, 0, 0, 1, SBP_ERROR, 0xFFFF, SBP_TEXT_MAX, 0, "says 65535 bytes follow its header, 8192 came"},
+};
+
+START_TEST(bad_message_refused_then_the_good_frame)
+{
+    const struct bad_case *k = &bad_cases[_i];
+    script_reset(k->fd_bus);
+    if (k->text) {
+        add_text(&sc, k->type, k->says, k->n);
+    } else {
+        add_frame(&sc, k->fd, 0x7FF, k->len);
+        if (k->cut)
+            sc.msg[0].n = k->cut;
+    }
+    add_frame(&sc, k->fd_bus, 0x123, k->fd_bus ? 12 : 2);
+    expect_refused_then_good(k->fd_bus, k->why);
 }
 END_TEST
 
@@ -318,14 +283,8 @@ static Suite *bus_proto_suite(void)
     Suite *s = suite_create("bus_proto");
     TCase *t = tcase_create("proto");
     tcase_set_timeout(t, 30);
-    tcase_add_test(t, classic_frame_longer_than_8_is_refused);
-    tcase_add_test(t, classic_frame_of_9_bytes_is_refused);
-    tcase_add_test(t, fd_frame_not_a_dlc_length_is_refused);
-    tcase_add_test(t, fd_frame_longer_than_64_is_refused);
-    tcase_add_test(t, fd_frame_on_a_classic_bus_is_refused);
-    tcase_add_test(t, frame_message_of_the_wrong_size_is_refused);
-    tcase_add_test(t, header_length_past_the_bytes_received_is_refused);
-    tcase_add_test(t, error_text_longer_than_received_is_not_read);
+    tcase_add_loop_test(t, bad_message_refused_then_the_good_frame, 0,
+                        (int)(sizeof(bad_cases) / sizeof(bad_cases[0])));
     tcase_add_test(t, error_text_is_reported_with_its_own_length);
     tcase_add_test(t, refusal_at_connect_longer_than_received_is_not_read);
     tcase_add_test(t, welcome_with_a_lying_length_is_refused);
