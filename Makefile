@@ -131,7 +131,7 @@ lint: $(FW_GEN)
 	@tests/tools/lint.sh
 
 clean:
-	rm -rf $(BIN) $(GEN) $(OBJ) $(TBIN) $(BUILD)/arm $(BUILD)/vcan-out
+	rm -rf $(BIN) $(GEN) $(OBJ) $(TBIN) $(BUILD)/arm $(BUILD)/vcan-out $(OPT_BUILD)
 
 distclean:
 	rm -rf $(BUILD)

@@ -135,6 +135,16 @@ static void add_text(struct script *sc, uint8_t type, uint16_t len, size_t n)
     memset(m->body, 'x', n);
 }
 
+/* A text message whose header says its true length. */
+static void add_honest_text(struct script *sc, uint8_t type, const char *text)
+{
+    struct raw *m = &sc->msg[sc->nmsg++];
+    m->type = type;
+    m->n = strlen(text);
+    m->len = (uint16_t)m->n;
+    memcpy(m->body, text, m->n);
+}
+
 static struct script sc;
 static char err[256];
 
@@ -209,11 +219,7 @@ END_TEST
 START_TEST(error_text_is_reported_with_its_own_length)
 {
     script_reset(0);
-    struct raw *m = &sc.msg[sc.nmsg++];
-    m->type = SBP_ERROR;
-    memcpy(m->body, "frame refused: nope", 19);
-    m->n = 19;
-    m->len = 19;
+    add_honest_text(&sc, SBP_ERROR, "frame refused: nope");
     add_frame(&sc, 0, 0x123, 2);
     pid_t pid = fake_bus(&sc);
     canbus_t *b = canbus_open(spec, NULL, err, sizeof(err));
@@ -266,10 +272,7 @@ END_TEST
 START_TEST(ctl_short_reply_is_not_an_error)
 {
     script_reset(0);
-    struct raw *m = &sc.msg[sc.nmsg++];
-    m->type = SBP_REPLY;
-    memcpy(m->body, "ok", 2);
-    m->n = m->len = 2;
+    add_honest_text(&sc, SBP_REPLY, "ok");
     pid_t pid = fake_bus(&sc);
     char reply[256];
     ck_assert_int_eq(canbus_ctl(path, "load", reply, sizeof(reply)), 0);
