@@ -106,6 +106,7 @@ struct Args {
     std::string url;
     bool wait = true;
     double timeout_s = kDefaultTimeoutS;
+    double speed = 1.0;                    /* --speed: the move's fraction of every cap */
     bool help = false;
 };
 
@@ -175,6 +176,7 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
         }
         a.master_opts.push_back(std::string(o->lng) + "=" + value);
         if (std::strcmp(o->lng, "--bus") == 0) a.bus = value;
+        else if (std::strcmp(o->lng, "--speed") == 0) a.speed = v; /* either way: the move's */
         else a.own_master.emplace_back(o->lng);
     }
     return true;
@@ -292,7 +294,8 @@ int run(const char *command, int argc, char **argv)
                      "Exit 0 when done, 2 when refused or failed, or when the daemon takes no commands\n"
                      "(start it with --accept-commands). `status` prints the daemon's view of every\n"
                      "node; `up` says whether its drives are all enabled. Options that set up a master\n"
-                     "of our own (--rate, --nodes, --hold, --speed and the timeouts) are refused then.\n"
+                     "of our own (--rate, --nodes, --hold and the timeouts) are refused then; --speed F\n"
+                     "is the move's: F of every cap, at most the daemon's own fraction.\n"
                      "With --bus naming another bus than the daemon's, this is that bus's master.\n"
                      "\n"
                      "Options through a daemon:\n"
@@ -303,6 +306,7 @@ int run(const char *command, int argc, char **argv)
                      "Examples:\n"
                      "  jaco2 joint 2 150\n"
                      "  jaco2 move 180 170 180 180 180 180 --no-wait\n"
+                     "  jaco2 joint 2 170 --speed 0.3\n"
                      "  jaco2 recover\n"
                      "  jaco2 status\n"
                      "\n"
@@ -319,8 +323,8 @@ int run(const char *command, int argc, char **argv)
 
     const kin::Model model = kin::make_model();
     telemetry::Request req;
-    /* speed_fraction 1: at most each cap; the daemon moves at its own fraction */
-    if (!telemetry::make_request(command, a.operands, 1.0, model, req)) {
+    /* speed_fraction: --speed, else 1 (the daemon moves at most at its own fraction) */
+    if (!telemetry::make_request(command, a.operands, a.speed, model, req)) {
         if (std::strcmp(command, "recover") == 0) {
             std::fprintf(stderr, "%s: recover takes no arguments\n", prog.c_str());
             return kExitUsage;

@@ -153,6 +153,27 @@ def test_joint_goes_through_the_daemon_never_a_second_master(arm):
     assert all_enabled(rec.latest())
 
 
+def test_speed_goes_through_the_daemon(arm):
+    """--speed F is the move's own: the daemon moves at F of every cap (the
+    joint's peak speed about F x 48 deg/s, well below the daemon's default)."""
+    rec = arm.rec
+    start = joint_deg(rec, 4)
+    goal = start + 40.0 if start < 250.0 else start - 40.0
+    t0 = time.monotonic()
+    rc, out, err = jaco2("joint", "4", "%g" % goal, "--speed", "0.25")
+    assert rc == 0 and "sent to the daemon" in err, (rc, out, err)
+    assert [a["event"] for a in answers(out)][-1] == "done", out
+    assert rec.wait_for(lambda: abs(joint_deg(rec, 4) - goal) <= 0.5, 20), joint_deg(rec, 4)
+    cap = rec.latest().joint_speed_cap_deg_s[3]
+    peak = max(abs(s.joint_velocity_deg_s[3]) for s in rec.statuses_since(t0))
+    # a quarter of the cap, with room for the controller's overshoot; far below 0.95 x cap
+    assert 0.15 * cap < peak <= 0.35 * cap, "peak %.2f deg/s with cap %.2f" % (peak, cap)
+    # a fraction past (0, 1] is refused before anything is sent
+    rc, out, err = jaco2("joint", "4", "%g" % start, "--speed", "1.5")
+    assert rc == 1 and "--speed '1.5': expected (0, 1]" in err, (rc, out, err)
+    assert arm.daemon.poll() is None and all_enabled(rec.latest())
+
+
 def test_out_of_range_and_malformed_commands_are_refused_by_name(arm):
     rec = arm.rec
     before = joint_deg(rec, 2)
