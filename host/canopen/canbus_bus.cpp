@@ -12,17 +12,6 @@ namespace jaco2::canopen {
 
 namespace {
 
-canbus *open_bus(const char *spec, const char *client_name, canbus_lockstep ls, char *err,
-                 size_t cap)
-{
-    canbus_opts o{};
-    o.name = client_name;
-    o.lockstep = ls;
-    o.recv_own = 0;
-    o.no_fd = 1;
-    return canbus_open(spec, &o, err, cap);
-}
-
 BusStatus send_status(int r)
 {
     if (r == 0) return BusStatus::ok;
@@ -45,27 +34,44 @@ bool take_classic(int r, const canfd_frame &in, can_frame &f, uint32_t &fd_dropp
 
 }  // namespace
 
-/* ---- CanbusBus: the system's clock -------------------------------------------- */
+/* ---- CanbusPort: what both share ---------------------------------------------- */
 
-CanbusBus::~CanbusBus() { close(); }
+CanbusPort::~CanbusPort() { close_port(); }
 
-bool CanbusBus::open(const char *spec, const char *client_name, char *err, size_t cap)
+bool CanbusPort::open_port(const char *spec, const char *client_name, int lockstep, char *err,
+                           size_t cap)
 {
-    close();
-    bus_ = open_bus(spec, client_name, CANBUS_LS_NONE, err, cap);
+    close_port();
+    canbus_opts o{};
+    o.name = client_name;
+    o.lockstep = static_cast<canbus_lockstep>(lockstep);
+    o.recv_own = 0;
+    o.no_fd = 1;
+    bus_ = canbus_open(spec, &o, err, cap);
     return bus_ != nullptr;
 }
 
-void CanbusBus::close()
+void CanbusPort::close_port()
 {
     if (bus_) canbus_close(bus_);
     bus_ = nullptr;
 }
 
-BusStatus CanbusBus::send(const can_frame &f)
+BusStatus CanbusPort::send(const can_frame &f)
 {
     if (!bus_) return BusStatus::closed;
     return send_status(canbus_send(bus_, &f, CAN_MTU));
+}
+
+int CanbusPort::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
+
+const char *CanbusPort::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
+
+/* ---- CanbusBus: the system's clock -------------------------------------------- */
+
+bool CanbusBus::open(const char *spec, const char *client_name, char *err, size_t cap)
+{
+    return open_port(spec, client_name, CANBUS_LS_NONE, err, cap);
 }
 
 BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
@@ -86,13 +92,7 @@ BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
     }
 }
 
-int CanbusBus::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
-
-const char *CanbusBus::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
-
 /* ---- LockstepBus: a participant of the lockstep clock --------------------------- */
-
-LockstepBus::~LockstepBus() { close(); }
 
 bool LockstepBus::open(const char *spec, const char *client_name, char *err, size_t cap)
 {
@@ -106,8 +106,7 @@ bool LockstepBus::open(const char *spec, const char *client_name, char *err, siz
                       spec);
         return false;
     }
-    bus_ = open_bus(spec, client_name, CANBUS_LS_WAKE_ON_RX, err, cap);
-    if (!bus_) return false;
+    if (!open_port(spec, client_name, CANBUS_LS_WAKE_ON_RX, err, cap)) return false;
     if (!canbus_is_lockstep(bus_)) {
         std::snprintf(err, cap,
                       "%s: this simulated bus runs in real time, not lockstep "
@@ -121,16 +120,9 @@ bool LockstepBus::open(const char *spec, const char *client_name, char *err, siz
 
 void LockstepBus::close()
 {
-    if (bus_) canbus_close(bus_);
-    bus_ = nullptr;
+    close_port();
     gone_ = false;
     after_us_ = 0;
-}
-
-BusStatus LockstepBus::send(const can_frame &f)
-{
-    if (!bus_) return BusStatus::closed;
-    return send_status(canbus_send(bus_, &f, CAN_MTU));
 }
 
 int64_t LockstepBus::now_us()
@@ -177,9 +169,5 @@ BusStatus LockstepBus::receive(can_frame &f, int64_t timeout_us)
         if (wait && canbus_done(bus_, until) != 0) return gone(timeout_us);
     }
 }
-
-int LockstepBus::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
-
-const char *LockstepBus::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
 
 }  // namespace jaco2::canopen

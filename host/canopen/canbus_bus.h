@@ -27,64 +27,61 @@ struct canbus;
 
 namespace jaco2::canopen {
 
-class CanbusBus final : public Bus {
+/* What both share: the transport's handle, sending, its fd, its error, the
+ * count of dropped FD frames. */
+class CanbusPort : public Bus {
 public:
-    CanbusBus() = default;
-    ~CanbusBus() override;
-    CanbusBus(const CanbusBus &) = delete;
-    CanbusBus &operator=(const CanbusBus &) = delete;
+    CanbusPort() = default;
+    ~CanbusPort() override;
+    CanbusPort(const CanbusPort &) = delete;
+    CanbusPort &operator=(const CanbusPort &) = delete;
 
-    /* Opens spec; false with the transport's reason in err. */
-    bool open(const char *spec, const char *client_name, char *err, size_t cap);
-    void close();
     bool is_open() const { return bus_ != nullptr; }
-
     BusStatus send(const can_frame &f) override;
-    BusStatus receive(can_frame &f, int64_t timeout_us) override;
     int fd() const override;
-
     /* The transport's last error in words. */
     const char *error() const;
     uint32_t fd_frames_dropped() const { return fd_dropped_; }
 
-private:
+protected:
+    /* Opens spec as client_name with the given lockstep role (a
+     * canbus_lockstep); false with the transport's reason in err. */
+    bool open_port(const char *spec, const char *client_name, int lockstep, char *err, size_t cap);
+    void close_port();
+
     struct canbus *bus_ = nullptr;
     uint32_t fd_dropped_ = 0;
 };
 
-class LockstepBus final : public Bus, public Clock {
+class CanbusBus final : public CanbusPort {
 public:
-    LockstepBus() = default;
-    ~LockstepBus() override;
-    LockstepBus(const LockstepBus &) = delete;
-    LockstepBus &operator=(const LockstepBus &) = delete;
+    /* Opens spec; false with the transport's reason in err. */
+    bool open(const char *spec, const char *client_name, char *err, size_t cap);
+    void close() { close_port(); }
 
+    BusStatus receive(can_frame &f, int64_t timeout_us) override;
+};
+
+class LockstepBus final : public CanbusPort, public Clock {
+public:
     /* Opens spec as a lockstep participant (woken by every frame). Refuses,
      * with the reason in err, anything but a simulated bus running the
      * lockstep clock. */
     bool open(const char *spec, const char *client_name, char *err, size_t cap);
     void close();
-    bool is_open() const { return bus_ != nullptr; }
 
-    BusStatus send(const can_frame &f) override;
     /* timeout_us <= 0: a frame already delivered, if any (time stands);
      * otherwise done until now + timeout_us, then the next frame or that
      * time (BusStatus::timeout, now_us() = that time exactly). */
     BusStatus receive(can_frame &f, int64_t timeout_us) override;
-    int fd() const override;
     /* The bus's virtual time (microseconds since the bus started). Once the
      * bus has gone away, time goes on by the timeouts asked for, so that a
      * master's timers still end (an exiting host's last pump). */
     int64_t now_us() override;
 
-    const char *error() const;
-    uint32_t fd_frames_dropped() const { return fd_dropped_; }
-
 private:
     BusStatus gone(int64_t timeout_us);
 
-    struct canbus *bus_ = nullptr;
-    uint32_t fd_dropped_ = 0;
     bool gone_ = false;
     int64_t after_us_ = 0;
 };
