@@ -56,7 +56,7 @@ include firmware/firmware.mk
 include tests/tests.mk
 -include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)
 
-.PHONY: help all deps test run bench faults firmware-arm lint clean distclean
+.PHONY: help all deps test run bench faults faults-load firmware-arm lint clean distclean
 
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
@@ -66,7 +66,9 @@ help:
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
 	@echo "make bench         benchmarks (figures, never pass/fail)"
-	@echo "make faults        the fault campaign at 20 seeds: table in build/faults/table.md"
+	@echo "make faults        the fault campaign at 20 seeds, 100 bring-ups at 5 % frame loss:"
+	@echo "                   table in build/faults/table.md"
+	@echo "make faults-load   100 fault-free real-time runs under CPU load (~13 min): same table"
 	@echo "make spy          lcm-spy decoding every JACO2_* channel (needs a display)"
 	@echo "make clean         remove build outputs (keeps build/venv and build/cache)"
 	@echo "make distclean     remove all of build/"
@@ -98,7 +100,13 @@ bench:
 faults:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all
-	@tests/faults/run.sh --seeds 20 --all --table $(BUILD)/faults/table.md
+	@tests/faults/run.sh --seeds 20 --all --bringup 100 --load 0 --table $(BUILD)/faults/table.md
+
+faults-load:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all
+	@tests/faults/run.sh --seeds 0 --bringup 0 --load 100 --no-lockstep-check \
+		--table $(BUILD)/faults/table.md
 
 lint: $(FW_GEN)
 	@tests/tools/lint.sh

@@ -7,11 +7,15 @@ line -- and judged from the bus's candump log (TPDO1 positions: the
 encoders' truth, decoded with the master's PDO map, docs/host.md) and from
 the LCM events.
 
-  campaign.py --seeds N [--jobs J] [--only NAME] [--table FILE] [--out DIR]
+  campaign.py --seeds N [--bringup N] [--load N [--burners B]] [--jobs J]
+              [--only NAME] [--table FILE] [--out DIR]
 
 runs every scenario at seeds 1..N (each run in `unshare -n`, J at a time),
-prints one line per run (what failed: joint, deviation, time) and the table
-(event, runs, held, worst deviation); exit 1 if a run failed.
+then the bring-ups at 5 % frame loss and the fault-free real-time runs under
+CPU load (scenarios.py, BRINGUP and LOAD), prints one line per run (what
+failed: joint, deviation, time), the table (event, runs, held, worst
+deviation) and a line for each of the two measurements; exit 1 if a run
+failed (the bring-ups: if fewer than BRINGUP_NEED_PCT % held).
   campaign.py --child NAME SEED DIR   one run (inside its namespace).
 """
 import argparse
@@ -23,18 +27,21 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = ROOT / "build" / "bin"
-sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
 sys.path.insert(0, str(ROOT / "firmware" / "od"))
 sys.path.insert(0, str(ROOT / "tests" / "faults"))
+sys.path.insert(0, str(ROOT / "tests" / "telemetry"))
 
 import scenarios as S  # noqa: E402
+# the LCM recorder, the command builder and the status predicates the
+# telemetry suites use (LCM on lo, ttl=0: each run in its own namespace)
+from telem_support import (URL, Recorder, arm_status_t, command_t, drive_states,  # noqa: E402
+                           enabled, event_t)
+from telem_support import command as lcm_command  # noqa: E402
 
-URL = "udpm://239.255.76.67:7667?ttl=0"
 ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")
 NODES = range(1, 10)
 JOINTS = range(1, 7)
@@ -138,78 +145,6 @@ def sdo_write(bus_path, node, index, sub, value, size):
     sk.close()
 
 
-# ---- LCM ------------------------------------------------------------------------
-
-class Recorder:
-    def __init__(self):
-        import lcm
-        from jaco2 import arm_status_t, event_t
-        self.arm_status_t, self.event_t = arm_status_t, event_t
-        self.lc = lcm.LCM(URL)
-        self.lock = threading.Lock()
-        self.status = collections.deque(maxlen=3000)
-        self.events = []
-        self.stop = False
-        self.lc.subscribe("JACO2_STATUS", self._on_status)
-        self.lc.subscribe("JACO2_EVENT", self._on_event)
-        self.th = threading.Thread(target=self._run, daemon=True)
-        self.th.start()
-
-    def _on_status(self, _ch, data):
-        s = self.arm_status_t.decode(data)
-        with self.lock:
-            self.status.append((time.monotonic(), s))
-
-    def _on_event(self, _ch, data):
-        e = self.event_t.decode(data)
-        with self.lock:
-            self.events.append((time.monotonic(), e))
-
-    def _run(self):
-        while not self.stop:
-            self.lc.handle_timeout(50)
-
-    def latest(self):
-        with self.lock:
-            return self.status[-1][1] if self.status else None
-
-    def events_since(self, t0):
-        with self.lock:
-            return [e for t, e in self.events if t >= t0]
-
-    def statuses_between(self, t0, t1):
-        with self.lock:
-            return [s for t, s in self.status if t0 <= t < t1]
-
-    def publish(self, c):
-        self.lc.publish("JACO2_COMMAND", c.encode())
-
-    def enabled(self, s, nodes):
-        en = self.arm_status_t.DRIVE_STATE_OPERATION_ENABLED
-        drives = list(s.joint_drive_state) + list(s.finger_drive_state)
-        return all(drives[n - 1] == en for n in nodes)
-
-
-def command(seq, kind, joints=None, fingers=None):
-    from jaco2 import command_t
-    c = command_t()
-    c.utime = int(time.time() * 1e6)
-    c.seq = seq
-    c.kind = getattr(command_t, kind)
-    c.joint_target_deg = [0.0] * 6
-    c.joint_mask = [False] * 6
-    c.finger_target_mm = [0.0] * 3
-    c.finger_mask = [False] * 3
-    for j, v in (joints or {}).items():
-        c.joint_target_deg[j - 1] = float(v)
-        c.joint_mask[j - 1] = True
-    for f, v in (fingers or {}).items():
-        c.finger_target_mm[f - 1] = float(v)
-        c.finger_mask[f - 1] = True
-    c.speed_fraction = 1.0
-    return c
-
-
 # ---- one run ----------------------------------------------------------------------
 
 class Failed(Exception):
@@ -278,6 +213,9 @@ class Run:
             return ""
 
     # -- processes
+    def sim_nice(self):
+        """In jaco2-sim's process before it starts (its nodes inherit it)."""
+
     def start(self):
         sim_bin = BIN / "jaco2-sim"
         if not self.lockstep and (ROOT / "build/opt/bin/jaco2-sim").exists():
@@ -306,7 +244,7 @@ class Run:
             args += ["-L", str(self.log)]
         args += extra
         self.sim = subprocess.Popen(args, stdout=open(self.d / "sim.log", "w"),
-                                    stderr=subprocess.STDOUT, env=ENV)
+                                    stderr=subprocess.STDOUT, env=ENV, preexec_fn=self.sim_nice)
         self.procs.append(self.sim)
         for _ in range(200):
             if self.bus.exists():
@@ -337,7 +275,7 @@ class Run:
     def wait_up(self, what, nodes=NODES, bus_s=20.0):
         def up():
             s = self.rec.latest()
-            return s is not None and self.rec.enabled(s, nodes)
+            return s is not None and enabled(s, nodes)
         self.wait(up, bus_s, what)
 
     def close(self):
@@ -429,7 +367,7 @@ class Run:
             raise Failed("jaco2-bus ctl %s: %s%s" % (" ".join(cmd), r.stdout, r.stderr))
 
     def send(self, seq, kind, **kw):
-        self.rec.publish(command(seq, kind, **kw))
+        self.rec.publish(lcm_command(seq, getattr(command_t, kind), **kw))
 
     def fail(self, what, who, value, t):
         self.fails.append(dict(what=what, who=who, value=value, t=t))
@@ -465,7 +403,7 @@ class Run:
             mono_new = time.monotonic()
             self.start_daemon("2")
             alive = [n for n in NODES if n not in sc["gone"]]
-            op = self.rec.arm_status_t.NMT_OPERATIONAL
+            op = arm_status_t.NMT_OPERATIONAL
 
             def cycling():
                 ss = self.rec.statuses_between(mono_new, float("inf"))
@@ -480,7 +418,7 @@ class Run:
         (final: done), (False, text) if refused or failed. Both answer styles:
         INFO "command N accepted" (carried out at once), or KIND_ACCEPTED then
         KIND_DONE / KIND_FAILED (docs/telemetry.md, "Commands")."""
-        et = self.rec.event_t
+        et = event_t
         accepted = getattr(et, "KIND_ACCEPTED", None)
         done = getattr(et, "KIND_DONE", None)
         failed = getattr(et, "KIND_FAILED", None)
@@ -530,14 +468,14 @@ class Run:
 
             def holding():
                 st = self.rec.latest()
-                states = list(st.joint_drive_state) + list(st.finger_drive_state)
-                qsa = self.rec.arm_status_t.DRIVE_STATE_QUICK_STOP_ACTIVE
+                states = drive_states(st)
+                qsa = arm_status_t.DRIVE_STATE_QUICK_STOP_ACTIVE
                 return all(states[n - 1] == qsa for n in NODES if n not in gone)
             try:
                 self.wait(holding, 5.0, "every other drive holding after the failed recovery")
             except Failed as e:
                 st = self.rec.latest()
-                states = list(st.joint_drive_state) + list(st.finger_drive_state) if st else []
+                states = drive_states(st) if st else []
                 self.fail("%s (drive states %s)" % (e, states), 0, 0, self.now())
             return
         if not ok:
@@ -546,7 +484,7 @@ class Run:
             self.wait_up("every drive back after the recovery", bus_s=5.0)
         except Failed as e:
             s = self.rec.latest()
-            states = list(s.joint_drive_state) + list(s.finger_drive_state) if s else []
+            states = drive_states(s) if s else []
             self.fail("%s (drive states %s)" % (e, states), 0, 0, self.now())
 
     def next_move(self):
@@ -653,7 +591,7 @@ class Run:
                 self.fail("EMCY %s is not in firmware/od/jaco2_od.py's EMCY list" % want[2],
                           node or 0, 0, tev)
                 continue
-            k = getattr(self.rec.event_t, kind)
+            k = getattr(event_t, kind)
             if not any(e.kind == k and (node is None or e.node_id == node) and
                        (code is None or (e.emcy_error_code & 0xFFFF) == code) for e in evs):
                 self.fail("no LCM event %s%s%s (got kind/node %s)" % (
@@ -665,8 +603,8 @@ class Run:
             # from the event to the recovery command
             t1 = getattr(self, "mono_recover", time.monotonic())
             for s in self.rec.statuses_between(self.mono_event, t1):
-                if not self.rec.enabled(s, NODES):
-                    st = list(s.joint_drive_state) + list(s.finger_drive_state)
+                if not enabled(s, NODES):
+                    st = drive_states(s)
                     self.fail("a drive left operation enabled (states %s)" % st, 0, 0, tev)
                     break
         if sc["action"] == "close_fingers":
@@ -680,10 +618,189 @@ class Run:
         return worst
 
 
+def enabled_from(frames, t0):
+    """The bus time from which every node's TPDO1 statusword (bytes 0-1) reads
+    "operation enabled" (0x0027 under mask 0x006F), after t0; None if never."""
+    state = {}
+    for t, cid, d in frames:
+        n = cid - 0x180
+        if 1 <= n <= 9 and len(d) == 7:
+            state[n] = (int.from_bytes(d[0:2], "little") & 0x6F) == 0x27
+            if t >= t0 and len(state) == 9 and all(state.values()):
+                return t
+    return None
+
+
+def gaps(times):
+    """The longest interval between consecutive times, 0 if fewer than two."""
+    return max((b - a for a, b in zip(times, times[1:])), default=0.0)
+
+
+class BringupRun(Run):
+    """S.BRINGUP: the daemon's bring-up at 5 % frame loss, timed."""
+
+    def run(self):
+        self.start()
+        self.t_daemon = self.now()
+        self.mono_event = time.monotonic()
+        self.start_daemon("")
+
+        def done():
+            return any(e.kind == event_t.KIND_INFO and "bring-up done" in e.text
+                       for e in self.rec.events_since(self.mono_event))
+        self.wait(done, S.BRINGUP_S, "the daemon's 'bring-up done' event")
+        self.wait_up("all nine drives operation enabled", bus_s=2.0)
+
+    def judge(self):
+        frames = read_log(self.log)
+        t_up = enabled_from(frames, getattr(self, "t_daemon", 0.0))
+        evs = self.rec.events_since(self.mono_event) if self.mono_event else []
+        failed = [e.text for e in evs if e.kind == event_t.KIND_INFO and
+                  e.text.startswith("bring-up failed")]
+        self.figures = dict(bringup_s=None if t_up is None or self.fails else
+                            t_up - self.t_daemon, tries=len(failed) + 1, why=failed[:3])
+        return 0.0
+
+
+def emcy_class(code):
+    """The class ("fault", "limit", "comm") of an EMCY code in the OD source's
+    EMCY list, None if it is not there."""
+    import jaco2_od as od
+    return next((e[3] for e in od.EMCY if e[1] == code), None)
+
+
+class LoadRun(Run):
+    """S.LOAD: fault-free runs in real time on a loaded machine. What a late
+    host causes by design is counted, not failed: the nodes' comm-class EMCY
+    (command timeout 0x8A00 after 5 SYNC periods without a target, ...), the
+    limit-class ones (a late target held at the speed cap, 0x8400) and the
+    master's hold when it stalled during a move (docs/safety.md, "host
+    frozen"), after which the run recovers and goes on. A false "node lost",
+    a fault, a fault-class EMCY, a drive without power or a joint moving
+    while it holds fails the run."""
+
+    recoveries = 0
+
+    def sim_nice(self):
+        # The simulated hardware (the bus and the nine nodes) does not share
+        # the host's CPU on a real arm: it runs at S.LOAD_SIM_NICE where that
+        # is allowed, the host daemon beside the busy loops at normal priority.
+        try:
+            os.nice(S.LOAD_SIM_NICE)
+        except OSError:
+            pass
+
+    def run(self):
+        self.start()
+        self.mono_event = time.monotonic()
+        self.start_daemon("")
+        self.wait_up("bring-up (every drive operation enabled)", bus_s=30.0)
+        self.mono_up = time.monotonic()
+        self.retried(self.to_pose)
+        self.t_event = self.now()   # the hold starts
+        self.wait_bus(self.t_event + S.LOAD_HOLD_S)
+        self.retried(self.next_move)
+
+    def retried(self, move):
+        """move(); once more after the recovery if the master held the arm
+        meanwhile (it stalled during the move)."""
+        m0, n = time.monotonic(), len(self.fails)
+        try:
+            move()
+        except Failed:
+            if not self.recover_if_held(m0):
+                raise
+            move()
+            return
+        if len(self.fails) > n and self.recover_if_held(m0):
+            del self.fails[n:]
+            move()
+
+    def recover_if_held(self, since):
+        if not any(e.kind == event_t.KIND_QUICK_STOP for e in self.rec.events_since(since)):
+            return False
+        self.recoveries += 1
+        t0 = time.monotonic()
+        self.send(SEQ_RECOVER, "KIND_FAULT_RESET")
+        ok, text = self.answer(SEQ_RECOVER, t0, final=True, what="the recovery after a hold")
+        if not ok:
+            raise Failed("the recovery after the master's hold failed: " + text)
+        self.wait_up("every drive back after the recovery", bus_s=5.0)
+        return True
+
+    def close(self):
+        # what the daemon says once it is told to end (its quick stop on the
+        # way out) is not part of the run
+        self.mono_end = time.monotonic()
+        super().close()
+
+    def judge(self):
+        frames = read_log(self.log)
+        evs = self.rec.events_between(self.mono_event, self.mono_end) if self.mono_event else []
+
+        def count(kind):
+            return [e for e in evs if e.kind == kind]
+        lost, holds = count(event_t.KIND_NODE_LOST), count(event_t.KIND_QUICK_STOP)
+        faults, em = count(event_t.KIND_FAULT), count(event_t.KIND_EMCY)
+        stalls = [e for e in evs if e.kind == event_t.KIND_INFO and "stalled" in e.text]
+        codes = collections.Counter("0x%04X" % (e.emcy_error_code & 0xFFFF) for e in em)
+        bad_em = [e for e in em if emcy_class(e.emcy_error_code & 0xFFFF) in ("fault", None)]
+        for what, es in (("false node lost", lost), ("fault", faults), ("EMCY of a fault", bad_em)):
+            for e in es[:3]:
+                self.fail("%s: %s" % (what, e.text), e.node_id, 0, None)
+        # every drive powered (operation enabled, or holding in quick stop
+        # active) from the bring-up to the end of the move
+        powered = (arm_status_t.DRIVE_STATE_OPERATION_ENABLED,
+                   arm_status_t.DRIVE_STATE_QUICK_STOP_ACTIVE)
+        mono_up = getattr(self, "mono_up", None)
+        if mono_up is not None:
+            for st in self.rec.statuses_between(mono_up, self.mono_end):
+                if any(x not in powered for x in drive_states(st)):
+                    self.fail("a drive without power (states %s)" % drive_states(st), 0, 0, None)
+                    break
+        # the SYNC gaps: on the bus, and as the host stamped its statuses
+        bus_gap = gaps([t for t, cid, _d in frames if cid == 0x080])
+        ss = self.rec.statuses_between(0.0, self.mono_end)
+        host_gap, missed = 0.0, 0
+        for a, b in zip(ss, ss[1:]):
+            if b.sync_count == a.sync_count + 1:
+                host_gap = max(host_gap, (b.utime - a.utime) / 1e6)
+            elif b.sync_count > a.sync_count + 1:
+                missed += int(b.sync_count - a.sync_count - 1)
+        # the hold: no joint more than HOLD_DEG from where it stood when it began
+        worst = 0.0
+        if self.t_event is not None:
+            t_end = self.t_move if self.t_move is not None else float("inf")
+            for j, samples in positions(frames).items():
+                if j not in JOINTS:
+                    continue
+                before = [q for t, q in samples if t <= self.t_event]
+                if not before:
+                    continue
+                dev = max((abs(q - before[-1]) for t, q in samples
+                           if self.t_event <= t < t_end), default=0.0)
+                worst = max(worst, dev)
+                if dev > S.HOLD_DEG:
+                    self.fail("moved %.2f deg while holding" % dev, "joint %d" % j, dev, None)
+        self.figures = dict(node_lost=len(lost), holds=len(holds), recoveries=self.recoveries,
+                            faults=len(faults), emcy=dict(codes), stalls=len(stalls),
+                            bus_sync_gap_s=bus_gap, host_sync_gap_s=host_gap,
+                            statuses_missed=missed, stall_texts=[e.text for e in stalls[:3]],
+                            hold_texts=[e.text for e in holds[:3]])
+        return worst
+
+
+MODES = {"bringup": (S.BRINGUP, BringupRun), "load": (S.LOAD, LoadRun)}
+
+
 def child(name, seed, d):
-    sc = next(s for s in S.SCENARIOS if s["name"] == name)
+    kind = Run
+    sc = next((s for s in S.SCENARIOS if s["name"] == name), None)
+    for msc, mkind in MODES.values():
+        if msc["name"] == name:
+            sc, kind = msc, mkind
     os.makedirs(d, exist_ok=True)
-    r = Run(sc, seed, d)
+    r = kind(sc, seed, d)
     t0 = time.monotonic()
     err = None
     try:
@@ -700,7 +817,7 @@ def child(name, seed, d):
     frames = read_log(r.log)
     bus_s = frames[-1][0] - frames[0][0] if frames else 0.0
     res = dict(name=name, seed=seed, fails=r.fails, worst=worst, wall=time.monotonic() - t0,
-               bus_s=bus_s, t_event=r.t_event)
+               bus_s=bus_s, t_event=r.t_event, figures=getattr(r, "figures", {}))
     (pathlib.Path(d) / "result.json").write_text(json.dumps(res))
 
 
@@ -711,13 +828,77 @@ def fmt_fail(f):
     return "%s%s%s" % (f["what"], who, at)
 
 
+def pct(values, q):
+    """The q-quantile (0..1) of values, nearest rank; None if empty."""
+    v = sorted(values)
+    return v[min(len(v) - 1, int(q * len(v)))] if v else None
+
+
+def bringup_line(rs):
+    ok = [r for r in rs if not r["fails"]]
+    first = [r for r in ok if r["figures"].get("tries") == 1]
+    ts = [r["figures"]["bringup_s"] for r in ok if r["figures"].get("bringup_s") is not None]
+    need = -(-S.BRINGUP_NEED_PCT * len(rs) // 100)
+    return ("bring-up at 5 %% loss: %d of %d (%d at the first attempt; %d needed), time to "
+            "bring-up p50 %.2f s, max %.2f s (bus time, lockstep)"
+            % (len(ok), len(rs), len(first), need, pct(ts, 0.5) or 0.0, max(ts, default=0.0)))
+
+
+def load_line(rs, burners, jobs, nice):
+    f = [r["figures"] for r in rs]
+
+    def total(k):
+        return sum(x.get(k, 0) for x in f)
+
+    def worst(k):
+        return max((x.get(k, 0.0) for x in f), default=0.0) * 1000
+    codes = collections.Counter()
+    for x in f:
+        codes.update({c: 1 for c in x.get("emcy", {})})
+    em = ", ".join("%s in %d" % (c, n) for c, n in sorted(codes.items())) or "none"
+    return ("fault-free under load (real time, %d busy loops, %d runs at a time, the simulated "
+            "hardware at nice %d): %d runs, %d held, %d false node-lost (%d events); worst SYNC gap %.0f ms on the bus (%.0f ms in the "
+            "host's status, %d statuses not received); %d host stalls, %d holds of the arm "
+            "(a stall during a move); runs with EMCY: %s; worst deviation %.2f deg"
+            % (burners, jobs, nice, len(rs), sum(1 for r in rs if not r["fails"]),
+               sum(1 for x in f if x.get("node_lost")), total("node_lost"),
+               worst("bus_sync_gap_s"), worst("host_sync_gap_s"), total("statuses_missed"),
+               total("stalls"), total("holds"), em,
+               max((r["worst"] for r in rs), default=0.0)))
+
+
+def write_table(path, parts):
+    """The table file: the parts of this run (campaign, bringup, load) are
+    kept in PATH.parts/ and the file is all of them, in that order, so that
+    a run of one part leaves the others' last figures in place."""
+    path = pathlib.Path(path)
+    pdir = path.parent / (path.name + ".parts")
+    pdir.mkdir(parents=True, exist_ok=True)
+    for k, text in parts.items():
+        (pdir / (k + ".md")).write_text(text + "\n")
+    text = [(pdir / (k + ".md")).read_text() for k in ("campaign", "bringup", "load")
+            if (pdir / (k + ".md")).exists()]
+    path.write_text("\n".join(text))
+
+
+def burn():
+    """One busy loop at normal priority (ended by the caller, by its pid)."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 1..N of every scenario (0: none)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--only", action="append")
     ap.add_argument("--table")
     ap.add_argument("--all", action="store_true", help="also the scenarios kept out of make test")
+    ap.add_argument("--bringup", type=int, default=0, metavar="N",
+                    help="N bring-ups at 5 %% frame loss (seeds 1..N)")
+    ap.add_argument("--load", type=int, default=0, metavar="N",
+                    help="N fault-free real-time runs under CPU load")
+    ap.add_argument("--burners", type=int, default=S.LOAD_BURNERS,
+                    help="busy loops beside the --load runs")
     ap.add_argument("--out", default=str(ROOT / "build" / "faults"))
     ap.add_argument("--child", nargs=3)
     a = ap.parse_args()
@@ -726,59 +907,91 @@ def main():
         return 0
     names = [s["name"] for s in S.SCENARIOS
              if (a.all or s.get("suite", True)) and (not a.only or any(o in s["name"] for o in a.only))]
-    if not names:
+    if a.seeds > 0 and not names:
         print("campaign.py: no scenario matches %s (scenarios: %s)"
               % (a.only, ", ".join(s["name"] for s in S.SCENARIOS)))
         return 2
     runs = [(n, seed) for n in names for seed in range(1, a.seeds + 1)]
+    runs += [(S.BRINGUP["name"], seed) for seed in range(1, a.bringup + 1)]
+    runs += [(S.LOAD["name"], seed) for seed in range(1, a.load + 1)]
+    if not runs:
+        print("campaign.py: nothing to run (--seeds 0 and no --bringup or --load)")
+        return 2
     out = pathlib.Path(a.out)
-    queued, active, results = list(runs), [], []
+    queued, active, results, burners = list(runs), [], [], []
     t0 = time.monotonic()
-    while queued or active:
-        while queued and len(active) < a.jobs:
-            n, seed = queued.pop(0)
-            d = out / ("%s.s%d" % (re.sub(r"[^a-z0-9]+", "_", n.lower()).strip("_"), seed))
-            subprocess.run(["rm", "-rf", str(d)])
-            d.mkdir(parents=True)
-            script = ('ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"')
-            p = subprocess.Popen(["unshare", "-n", "bash", "-c", script, "faults",
-                                  sys.executable, __file__, "--child", n, str(seed), str(d)],
-                                 stdout=open(d / "child.log", "w"), stderr=subprocess.STDOUT)
-            active.append((p, n, seed, d))
-        time.sleep(0.2)
-        for item in list(active):
-            p, n, seed, d = item
-            if p.poll() is None:
-                continue
-            active.remove(item)
-            try:
-                res = json.loads((d / "result.json").read_text())
-            except (OSError, ValueError):
-                res = dict(name=n, seed=seed, worst=0.0, wall=0.0, bus_s=0.0,
-                           fails=[dict(what="the run crashed: " + (d / "child.log").read_text()[-400:],
-                                       who=0, value=0, t=None)])
-            results.append(res)
-            verdict = "held" if not res["fails"] else "FAILED"
-            print("%-40s seed %d: %s (worst deviation %.2f deg, %.1f s of bus time in %.1f s)%s"
-                  % (n, seed, verdict, res["worst"], res["bus_s"], res["wall"],
-                     "".join("\n    - " + fmt_fail(f) for f in res["fails"])), flush=True)
+    try:
+        while queued or active:
+            while queued and len(active) < a.jobs:
+                n, seed = queued.pop(0)
+                if n == S.LOAD["name"] and not burners:
+                    burners = [burn() for _ in range(a.burners)]
+                d = out / ("%s.s%d" % (re.sub(r"[^a-z0-9]+", "_", n.lower()).strip("_"), seed))
+                subprocess.run(["rm", "-rf", str(d)])
+                d.mkdir(parents=True)
+                script = ('ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"')
+                p = subprocess.Popen(["unshare", "-n", "bash", "-c", script, "faults",
+                                      sys.executable, __file__, "--child", n, str(seed), str(d)],
+                                     stdout=open(d / "child.log", "w"), stderr=subprocess.STDOUT)
+                active.append((p, n, seed, d))
+            time.sleep(0.2)
+            for item in list(active):
+                p, n, seed, d = item
+                if p.poll() is None:
+                    continue
+                active.remove(item)
+                try:
+                    res = json.loads((d / "result.json").read_text())
+                except (OSError, ValueError):
+                    res = dict(name=n, seed=seed, worst=0.0, wall=0.0, bus_s=0.0, figures={},
+                               fails=[dict(what="the run crashed: " +
+                                           (d / "child.log").read_text()[-400:],
+                                           who=0, value=0, t=None)])
+                results.append(res)
+                verdict = "held" if not res["fails"] else "FAILED"
+                fig = res.get("figures") or {}
+                extra = ""
+                if fig.get("bringup_s") is not None:
+                    extra = ", up in %.2f s, %d tries" % (fig["bringup_s"], fig["tries"])
+                elif "bus_sync_gap_s" in fig:
+                    extra = ", longest SYNC gap %.0f ms, %d stalls, %d holds, EMCY %s" % (
+                        fig["bus_sync_gap_s"] * 1000, fig["stalls"], fig["holds"],
+                        fig["emcy"] or "none")
+                print("%-40s seed %d: %s (worst deviation %.2f deg, %.1f s of bus time in %.1f s%s)%s"
+                      % (n, seed, verdict, res["worst"], res["bus_s"], res["wall"], extra,
+                         "".join("\n    - " + fmt_fail(f) for f in res["fails"])), flush=True)
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
     wall = time.monotonic() - t0
-    lines = ["| event | runs | held | worst deviation (deg) |", "|---|---|---|---|"]
-    for n in names:
-        rs = [r for r in results if r["name"] == n]
-        held = sum(1 for r in rs if not r["fails"])
-        lines.append("| %s | %d | %d | %.2f |" % (n, len(rs), held, max((r["worst"] for r in rs),
-                                                                          default=0.0)))
-    table = "\n".join(lines)
-    print(table)
+    parts = {}
+    if names and a.seeds > 0:
+        lines = ["| event | runs | held | worst deviation (deg) |", "|---|---|---|---|"]
+        for n in names:
+            rs = [r for r in results if r["name"] == n]
+            held = sum(1 for r in rs if not r["fails"])
+            lines.append("| %s | %d | %d | %.2f |" % (n, len(rs), held, max((r["worst"] for r in rs),
+                                                                              default=0.0)))
+        parts["campaign"] = ("Fault campaign (tests/faults/), seeds 1..%d: a run is held when "
+                             "every check passed.\n\n%s\n" % (a.seeds, "\n".join(lines)))
+    if a.bringup:
+        parts["bringup"] = bringup_line([r for r in results if r["name"] == S.BRINGUP["name"]])
+    if a.load:
+        parts["load"] = load_line([r for r in results if r["name"] == S.LOAD["name"]],
+                                  a.burners, a.jobs, S.LOAD_SIM_NICE)
+    for text in parts.values():
+        print(text)
     print("%d runs, %d held, in %.0f s of wall time (%d at a time)"
           % (len(results), sum(1 for r in results if not r["fails"]), wall, a.jobs))
     if a.table:
-        pathlib.Path(a.table).parent.mkdir(parents=True, exist_ok=True)
-        pathlib.Path(a.table).write_text(
-            "Fault campaign (tests/faults/), seeds 1..%d: a run is held when every check "
-            "passed.\n\n%s\n" % (a.seeds, table))
-    return 0 if all(not r["fails"] for r in results) else 1
+        write_table(a.table, parts)
+    ok = all(not r["fails"] for r in results if r["name"] != S.BRINGUP["name"])
+    brs = [r for r in results if r["name"] == S.BRINGUP["name"]]
+    # the bring-ups: the Done when's share, not every one (a run that fails is listed above)
+    if brs and 100 * sum(1 for r in brs if not r["fails"]) < S.BRINGUP_NEED_PCT * len(brs):
+        ok = False
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

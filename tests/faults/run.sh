@@ -1,31 +1,43 @@
 #!/usr/bin/env bash
-# Suite "faults" (make test: --seeds 3) and `make faults` (--seeds 20 --table):
+# Suite "faults" (make test: --seeds 3 --bringup 5 --load 3), `make faults`
+# (--seeds 20 --all --bringup 100 --table) and `make faults-load` (--seeds 0
+# --load 100 --table):
 #
 #   1. the lockstep host: jaco2-sim -c lockstep -H 1 with `jaco2 telemetry
 #      --clock lockstep` bringing the arm up, twice with seed 1 and once with
 #      seed 2: the two seed-1 bus logs must be byte-identical up to the
 #      shorter one's end, seed 2 must differ; the real-time factor is printed;
 #   2. the fault campaign (tests/faults/campaign.py, scenarios.py): every
-#      event at seeds 1..N, each run in a network namespace of its own.
+#      event at seeds 1..N, each run in a network namespace of its own;
+#   3. --bringup N: N lockstep bring-ups at 5 % frame loss (seeds 1..N), timed;
+#   4. --load N: N fault-free real-time runs beside busy loops (no node lost,
+#      no hold; the SYNC gaps measured).
 #
-#   tests/faults/run.sh [--seeds N] [--jobs J] [--table FILE] [--only NAME]...
-#                       [--all] [--no-lockstep-check]
-#   --all: also the scenarios marked suite=False (make faults)
+#   tests/faults/run.sh [--seeds N] [--bringup N] [--load N] [--burners B] [--jobs J]
+#                       [--table FILE] [--only NAME]... [--all] [--no-lockstep-check]
+#   --seeds 0: no event scenario; --all: also the scenarios marked suite=False;
+#   --bringup and --load are 5 and 3 unless given, 0 when --only is
 set -u
 cd "$(dirname "$0")/../.."
-seeds=3 jobs=${FAULTS_JOBS:-2} table="" check=1
+seeds=3 bringup="" load="" burners=() jobs=${FAULTS_JOBS:-2} table="" check=1
 only=() all=()
 while [ $# -gt 0 ]; do
 	case "$1" in
 	--seeds) seeds=$2; shift 2 ;;
+	--bringup) bringup=$2; shift 2 ;;
+	--load) load=$2; shift 2 ;;
+	--burners) burners=(--burners "$2"); shift 2 ;;
 	--jobs) jobs=$2; shift 2 ;;
 	--table) table=$2; shift 2 ;;
 	--only) only+=(--only "$2"); shift 2 ;;
 	--no-lockstep-check) check=0; shift ;;
 	--all) all=(--all); shift ;;
-	*) echo "tests/faults/run.sh: unknown argument '$1' (--seeds N, --jobs J, --table FILE, --only NAME, --all, --no-lockstep-check)"; exit 2 ;;
+	*) echo "tests/faults/run.sh: unknown argument '$1' (--seeds N, --bringup N, --load N, --burners B, --jobs J, --table FILE, --only NAME, --all, --no-lockstep-check)"; exit 2 ;;
 	esac
 done
+# the suite's bring-ups and load runs, unless --only picks scenarios
+[ -n "$bringup" ] || { [ ${#only[@]} -gt 0 ] && bringup=0 || bringup=5; }
+[ -n "$load" ] || { [ ${#only[@]} -gt 0 ] && load=0 || load=3; }
 for b in build/bin/jaco2 build/bin/jaco2-sim build/bin/jaco2-bus build/venv/bin/python; do
 	[ -x "$b" ] || { echo "faults: $b is missing (make all)"; exit 1; }
 done
@@ -80,10 +92,11 @@ fi
 out=build/faults
 mkdir -p "$out"
 t0=$(date +%s)
-build/venv/bin/python tests/faults/campaign.py --seeds "$seeds" --jobs "$jobs" --out "$out" \
+build/venv/bin/python tests/faults/campaign.py --seeds "$seeds" --bringup "$bringup" \
+	--load "$load" "${burners[@]}" --jobs "$jobs" --out "$out" \
 	${table:+--table "$table"} "${only[@]}" "${all[@]}" | tee "$out/campaign.out"
 [ "${PIPESTATUS[0]}" = 0 ] || fail=1
-echo "@@ faults: campaign at $seeds seed(s), $jobs at a time: $(( $(date +%s) - t0 )) s of wall time"
+echo "@@ faults: campaign at $seeds seed(s), $bringup bring-up(s), $load run(s) under load, $jobs at a time: $(( $(date +%s) - t0 )) s of wall time"
 # every run counts: held ones passed, the others failed ("N runs, M held, ...")
 if read -r runs held < <(sed -n 's/^\([0-9]*\) runs, \([0-9]*\) held.*/\1 \2/p' "$out/campaign.out" | tail -1); then
 	npass=$((npass + held)) nfail=$((nfail + runs - held))

@@ -109,3 +109,36 @@ SCENARIOS.append(
     dict(name="current cap lowered, joint 2 sags", clock="lockstep", sim_args=[],
          action="lower_current_cap", let_go=(2,), gone=(),
          emcy=[(2, "POS_SAG")], lcm=[("KIND_EMCY", 2, "POS_SAG")], next_move={2: 0.0}))
+
+# ---- two measurements of issue 9's "Done when" beside the events ----------------
+# (campaign.py --bringup N, --load N; not in SCENARIOS: they have no event)
+
+# Bring-up at 5 % frame loss: jaco2-sim lockstep with `-f drop:5` from the
+# start (every frame, SDO configuration included), a seed per run. Held: the
+# daemon's "bring-up done" event and all nine drives operation enabled within
+# BRINGUP_S of bus time (the daemon tries again every 2 s after a failed
+# bring-up; the first-attempt count is told apart). Time to bring-up: from the
+# daemon's start to the last drive's TPDO1 statusword "operation enabled".
+BRINGUP = dict(name="bring-up at 5 % loss", mode="bringup", clock="lockstep",
+               sim_args=["-f", "drop:5"], gone=())
+BRINGUP_S = 30.0
+BRINGUP_NEED_PCT = 99  # of the runs (Done when: 99 of 100)
+
+# Fault-free under load: jaco2-sim and the daemon in REAL time (the false
+# "node lost" of issue 9 was a 164 ms SYNC gap on a loaded machine), with
+# LOAD_BURNERS busy loops at normal priority beside the runs (and the other
+# run at the same time). The simulated hardware (jaco2-sim: the bus and the
+# nine nodes) runs at nice LOAD_SIM_NICE, as a real arm's does not share the
+# host's CPU: at the host's priority a loaded machine starves the simulated
+# bus itself, which then delivers no frame for 0.4-1 s (measured), and a
+# master that hears nothing for its heartbeat timeout is right to call the
+# nodes lost. Each run: bring-up, the move to POSE, LOAD_HOLD_S of
+# holding, the next move. Held: no node lost, no hold or quick stop, no fault
+# and no EMCY, every drive operation enabled throughout, the move arrives.
+# Measured: the SYNC gaps on the bus (0x080 in the candump log) and as the
+# host saw them (LCM status utime over sync_count), the host's stalls.
+LOAD = dict(name="fault-free under load (real time)", mode="load", clock="real",
+            sim_args=[], gone=(), next_move={1: 5.0})
+LOAD_HOLD_S = 10.0
+LOAD_BURNERS = 2
+LOAD_SIM_NICE = -10

@@ -1,6 +1,7 @@
 """What the telemetry suites share: an LCM recorder of the three channels
-(the generated Python types), the command builder and a predicate on the
-status. Imported by test_telemetry_e2e.py and test_cli_daemon.py."""
+(the generated Python types), the command builder and predicates on the
+status. Imported by test_telemetry_e2e.py, test_cli_daemon.py and the fault
+campaign (tests/faults/campaign.py)."""
 import collections
 import pathlib
 import sys
@@ -21,9 +22,10 @@ URL = "udpm://239.255.76.67:7667?ttl=0"
 class Recorder:
     """Every message of the three channels, decoded, with its arrival time."""
 
-    def __init__(self):
+    def __init__(self, keep=5000):
+        """keep: how many statuses are kept (the newest)."""
         self.lc = lcm.LCM(URL)
-        self.status = collections.deque(maxlen=5000)
+        self.status = collections.deque(maxlen=keep)
         self.events = []
         self.commands = []
         self.lock = threading.Lock()
@@ -64,9 +66,17 @@ class Recorder:
         with self.lock:
             return [s for (t, s) in self.status if t >= t0]
 
+    def statuses_between(self, t0, t1):
+        with self.lock:
+            return [s for (t, s) in self.status if t0 <= t < t1]
+
     def events_since(self, t0):
         with self.lock:
             return [e for (t, e) in self.events if t >= t0]
+
+    def events_between(self, t0, t1):
+        with self.lock:
+            return [e for (t, e) in self.events if t0 <= t < t1]
 
     def wait_for(self, pred, timeout):
         end = time.monotonic() + timeout
@@ -89,9 +99,19 @@ def tail_of(path, n=3000):
         return ""
 
 
+def drive_states(s):
+    """Nodes 1..9's DRIVE_STATE_* (joints, then fingers)."""
+    return list(s.joint_drive_state) + list(s.finger_drive_state)
+
+
+def enabled(s, nodes):
+    """Every one of nodes (1..9) operation enabled in status s."""
+    states = drive_states(s)
+    return all(states[n - 1] == arm_status_t.DRIVE_STATE_OPERATION_ENABLED for n in nodes)
+
+
 def all_enabled(s):
-    return s is not None and all(d == arm_status_t.DRIVE_STATE_OPERATION_ENABLED
-                                 for d in list(s.joint_drive_state) + list(s.finger_drive_state))
+    return s is not None and enabled(s, range(1, 10))
 
 
 def command(seq, kind, joints=None, fingers=None, speed=1.0):
