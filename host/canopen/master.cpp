@@ -223,6 +223,7 @@ BusStatus Master::nmt(NmtCommand cmd, uint8_t node)
             n.booted = false;
             n.pdo_configured = false;
             n.have_state = false;
+            n.last_heartbeat_us = 0; /* not watched until its boot-up: a reset node is silent */
         }
     }
     /* The node's next heartbeat answers the command: believe it at once. */
