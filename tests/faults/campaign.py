@@ -297,8 +297,10 @@ class Run:
         self.t_event = S.EVENT_S if self.fixed_time else self.now()
 
     def act_cut_host(self):
-        self.ctl("cut", "host")
+        # the time before the cut: in lockstep the bus runs on while the
+        # campaign asks (a loaded machine took 0.66 s of bus time)
         self.t_event = self.now()
+        self.ctl("cut", "host")
         self.wait_bus(self.t_event + 1.0)
         self.ctl("uncut", "host")
 
@@ -699,6 +701,7 @@ class LoadRun(Run):
         self.retried(self.to_pose)
         self.t_event = self.now()   # the hold starts
         self.wait_bus(self.t_event + S.LOAD_HOLD_S)
+        self.t_hold_end = self.now()  # (a move retried after a hold does not count)
         self.retried(self.next_move)
 
     def retried(self, move):
@@ -770,7 +773,7 @@ class LoadRun(Run):
         # the hold: no joint more than HOLD_DEG from where it stood when it began
         worst = 0.0
         if self.t_event is not None:
-            t_end = self.t_move if self.t_move is not None else float("inf")
+            t_end = getattr(self, "t_hold_end", float("inf"))
             for j, samples in positions(frames).items():
                 if j not in JOINTS:
                     continue
