@@ -340,9 +340,10 @@ class Run:
         os.kill(self.pids[0], signal.SIGKILL)
         self.t_event = self.now()
 
-    def act_corrupt(self):
-        # from the event to the recovery (the bus's generator, seeded)
-        self.ctl("corrupt", "%g" % S.CORRUPT_PCT, str(self.seed))
+    def act_txerr(self):
+        # a node's transmitter fails from the event to the recovery: every
+        # attempt of it a bit error, so it goes bus-off again and again
+        self.ctl("txerr", "node%d" % S.TXERR_NODE, "100")
         self.t_event = self.now()
 
     def act_lower_current_cap(self):
@@ -450,8 +451,8 @@ class Run:
 
     def recover(self):
         self.t_recover = self.now()
-        if self.sc["action"] == "corrupt":
-            self.ctl("corrupt", "0")
+        if self.sc["action"] == "txerr":
+            self.ctl("txerr", "node%d" % S.TXERR_NODE, "0")
         if self.sc["action"] == "lower_current_cap":
             sdo_write(self.bus, 2, 0x6073, 0, 1000, 2)  # the cap back to the rated current
         self.mono_recover = time.monotonic()

@@ -41,7 +41,7 @@ STOP_S = 1.5           # the controlled stop ends this long after the event
 HOLD_DEG = 1.0         # no joint moves more than this after the stop ends
 LIMIT_DEG = 0.5        # no joint past its software limit by more than this
 OBSERVE_S = 3.0        # watched after the event before the recovery
-CORRUPT_PCT = 2.0
+TXERR_NODE = 5         # the node whose transmitter fails (joint 5: loaded by gravity at POSE)
 FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
 
 ALL = 0
@@ -90,6 +90,13 @@ SCENARIOS = [
     # low (8 up per error, 1 down per frame)
     dict(name="bit errors 2 %", clock="lockstep", sim_args=["-f", "corrupt:2"],
          action="wait", let_go=(), gone=(), emcy=[], lcm=[], next_move={1: 5.0}),
+    # node 5's transmitter fails (every attempt a bit error): error passive,
+    # bus-off, recovery, bus-off again; the master hears nothing of it, calls
+    # it lost and holds the others; node 5 itself holds (it hears the master
+    # between its bus-offs); when the fault is gone the recovery brings it back
+    dict(name="node 5 transmitter fails (bus-off)", clock="lockstep", sim_args=[],
+         action="txerr", let_go=(), gone=(), emcy=[], lcm=[("KIND_NODE_LOST", 5)],
+         next_move={1: 5.0}),
     dict(name="command past a limit", clock="lockstep", sim_args=[],
          action="move_past_limit", let_go=(), gone=(),
          emcy=[], lcm=[("KIND_REFUSED", 0)], enabled="always", next_move={1: 5.0}),
