@@ -220,8 +220,8 @@ double potential_energy_J(const Model &model, const Data &data);
 
 /* sin(x) and cos(x) at once: a reduction by pi/2 in three parts and Taylor
  * series on [-pi/4, pi/4], within 2 ulp of std::sin and std::cos for
- * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond; about a third
- * of the cost of the library's sincos (make bench). */
+ * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond; on slowly
+ * varying arguments about 17 ns against the library's 22 ns here. */
 void sin_cos(double x, double &s, double &c);
 
 /* The classic DH transform of one row for the DH joint angle theta. */
