@@ -36,7 +36,8 @@ Fields of a scenario:
 
 # joint 2 at 230, joint 3 at 120, joint 5 at 120: gravity loads 2, 3 and 5
 POSE = (180.0, 230.0, 120.0, 180.0, 120.0, 180.0)
-EVENT_S = 4.0          # bring-up and the move to the pose: done by about 2 s
+EVENT_S = 5.0          # bring-up and the move to the pose: done by about 2-3 s; the campaign
+                       # is no lockstep participant, so a loaded machine delays its pose move
 STOP_S = 1.5           # the controlled stop ends this long after the event
 HOLD_DEG = 1.0         # no joint moves more than this after the stop ends
 LIMIT_DEG = 0.5        # no joint past its software limit by more than this
