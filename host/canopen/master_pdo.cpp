@@ -1,0 +1,317 @@
+/* master_pdo.cpp -- the master's PDO set (docs/host.md), its frame budget,
+ * its configuration over SDO, TPDO decoding (with its plausibility checks)
+ * and RPDO encoding. */
+#include "master.h"
+
+#include "canbits.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+namespace jaco2::canopen {
+
+namespace {
+
+constexpr PdoEntry E(uint16_t index, uint8_t sub, uint8_t bits) { return PdoEntry{index, sub, bits}; }
+
+/* The master's mapping (docs/host.md). Both directions synchronous. */
+const PdoSet kPdoSet = {
+    {{
+        /* RPDO1: controlword + target position, applied at the next SYNC */
+        PdoDef{true, 1, 2, {{E(0x6040, 0, 16), E(0x607A, 0, 32)}}},
+        PdoDef{false, 1, 0, {}},
+        PdoDef{false, 1, 0, {}},
+        PdoDef{false, 1, 0, {}},
+    }},
+    {{
+        /* TPDO1: statusword, mode display, position actual -- every SYNC */
+        PdoDef{true, 1, 3, {{E(0x6041, 0, 16), E(0x6061, 0, 8), E(0x6064, 0, 32)}}},
+        /* TPDO2: velocity actual, current actual, torque actual -- every SYNC */
+        PdoDef{true, 1, 3, {{E(0x606C, 0, 32), E(0x6078, 0, 16), E(0x6077, 0, 16)}}},
+        /* TPDO3: temperature, derated cap, error code, error register -- every 10th */
+        PdoDef{true, 10, 4,
+               {{E(0x2010, 0, 16), E(0x2011, 0, 16), E(0x603F, 0, 16), E(0x1001, 0, 8)}}},
+        /* TPDO4: accelerometer X, Y, Z -- every 10th SYNC */
+        PdoDef{true, 10, 3, {{E(0x2020, 1, 16), E(0x2020, 2, 16), E(0x2020, 3, 16)}}},
+    }},
+};
+
+/* A TPDO position farther from the last one taken than the node's speed cap
+ * (0x6080, read at bring-up) covers in the time between, times this, plus
+ * kReachSlackMdeg, is a corrupted frame: the factor covers the jitter of the
+ * TPDO's timing (a position sampled early, one taken late), the slack a
+ * drive at rest nudged by its controller or a push. */
+constexpr int64_t kReachFactor = 2;
+constexpr int64_t kReachSlackMdeg = 1000;
+/* The time the reach covers at most (no overflow below). */
+constexpr int64_t kReachMaxUs = 10000000;
+
+size_t pdo_bytes(const PdoDef &d)
+{
+    size_t bytes = 0;
+    for (size_t k = 0; k < d.count; k++) bytes += d.e[k].bits / 8u;
+    return bytes;
+}
+
+uint32_t sign_extend(uint32_t raw, unsigned bits)
+{
+    if (bits >= 32) return raw;
+    uint32_t m = 1u << (bits - 1);
+    return (raw ^ m) - m;
+}
+
+}  // namespace
+
+const PdoSet &master_pdo_set() { return kPdoSet; }
+
+uint32_t frame_wire_bits(const can_frame &f)
+{
+    canfd_frame cf{};
+    cf.can_id = f.can_id;
+    cf.len = f.can_dlc <= 8 ? f.can_dlc : 8;
+    std::memcpy(cf.data, f.data, cf.len);
+    canbits b{};
+    if (canbits_frame(&cf, 0, &b) != 0) return canbits_worst_bits(cf.len, 0);
+    return b.total_bits;
+}
+
+FrameBudget frame_budget(const MasterConfig &cfg)
+{
+    FrameBudget b;
+    const size_t count = cfg.count < kMaxNodes ? cfg.count : kMaxNodes;
+    /* per cycle, independent of the rate: PDOs (averaged over their
+     * transmission types) and the SYNC */
+    double pdo = 0;
+    for (unsigned dir = 0; dir < 2; dir++)
+        for (const PdoDef &d : dir ? kPdoSet.tpdo : kPdoSet.rpdo)
+            if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
+                pdo += static_cast<double>(
+                           canbits_worst_bits(static_cast<uint8_t>(pdo_bytes(d)), 0)) /
+                       d.ttype;
+    const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
+    /* per second: the heartbeats, every frame exact (operational) */
+    double hb = 0;
+    if (cfg.node_heartbeat_ms > 0)
+        for (size_t i = 0; i < count; i++)
+            hb += frame_wire_bits(heartbeat_frame(cfg.ids[i], NmtState::operational)) * 1000.0 /
+                  cfg.node_heartbeat_ms;
+    if (cfg.host_heartbeat_ms > 0)
+        hb += frame_wire_bits(heartbeat_frame(kHostNodeId, NmtState::operational)) * 1000.0 /
+              cfg.host_heartbeat_ms;
+    const double bps = cfg.bitrate_bps > 0 ? cfg.bitrate_bps : 1.0;
+    b.rate_hz = cfg.sync_period_us > 0 ? 1e6 / static_cast<double>(cfg.sync_period_us) : 0;
+    b.bits_per_cycle = fixed + (b.rate_hz > 0 ? hb / b.rate_hz : 0);
+    b.load_percent = 100.0 * b.bits_per_cycle * b.rate_hz / bps;
+    const double room = kMaxLoadPercent / 100.0 * bps - hb;
+    b.max_rate_hz = room > 0 && fixed > 0 ? static_cast<uint32_t>(room / fixed) : 0;
+    return b;
+}
+
+bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap)
+{
+    const FrameBudget b = frame_budget(cfg);
+    if (b.load_percent <= kMaxLoadPercent) return true;
+    char rate[32];
+    if (cfg.bitrate_bps % 1000000 == 0)
+        std::snprintf(rate, sizeof rate, "%u Mbit/s", cfg.bitrate_bps / 1000000);
+    else
+        std::snprintf(rate, sizeof rate, "%g kbit/s", cfg.bitrate_bps / 1000.0);
+    std::snprintf(err, cap,
+                  "the cycle needs %.0f bits = %.1f %% of %s at %g Hz; the highest rate within "
+                  "%.0f %% is %u Hz",
+                  b.bits_per_cycle, b.load_percent, rate, b.rate_hz, kMaxLoadPercent,
+                  b.max_rate_hz);
+    return false;
+}
+
+void Master::store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw)
+{
+    switch (index) {
+    case 0x6041: n.statusword = static_cast<uint16_t>(raw); break;
+    case 0x6061: n.mode_display = static_cast<int8_t>(raw); break;
+    case 0x6064: n.position_mdeg = static_cast<int32_t>(raw); break;
+    case 0x606C: n.velocity_mdeg_s = static_cast<int32_t>(raw); break;
+    case 0x6078: n.current_permille = static_cast<int16_t>(raw); break;
+    case 0x6077: n.torque_permille = static_cast<int16_t>(raw); break;
+    case 0x2010: n.temperature_dC = static_cast<int16_t>(raw); break;
+    case 0x2011: n.derated_cap_permille = static_cast<uint16_t>(raw); break;
+    case 0x603F: n.error_code = static_cast<uint16_t>(raw); break;
+    case 0x1001: n.error_register = static_cast<uint8_t>(raw); break;
+    case 0x2020:
+        if (sub >= 1 && sub <= 3) n.accel_mm_s2[sub - 1u] = static_cast<int16_t>(raw);
+        break;
+    default: break;
+    }
+}
+
+void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now)
+{
+    if (!n.pdo_configured) {
+        stats_.pdo_unconfigured++;
+        return;
+    }
+    const PdoDef &d = kPdoSet.tpdo[num - 1];
+    if (!d.enabled) {
+        stats_.pdo_unconfigured++;
+        return;
+    }
+    const size_t bytes = pdo_bytes(d);
+    if (f.can_dlc < bytes) {
+        stats_.pdo_short++;
+        return;
+    }
+    /* Plausibility, before anything is stored: a statusword that changes the
+     * drive's state is believed when the next TPDO agrees, and a position
+     * farther from the last one than the node can move in the time between is
+     * dropped (a frame corrupted on the wire, which the CRC missed, must not
+     * stop the arm nor set a target). A real change costs one TPDO period. */
+    size_t off = 0;
+    bool has_sw = false;
+    for (size_t k = 0; k < d.count; k++) {
+        const PdoEntry &e = d.e[k];
+        const size_t nb = e.bits / 8u;
+        const uint32_t raw = sign_extend(get_le(&f.data[off], nb), e.bits);
+        off += nb;
+        if (!n.have_state) continue;
+        if (e.index == 0x6041) {
+            const DriveState seen = drive_state(static_cast<uint16_t>(raw));
+            if (seen != n.drive && (!n.tpdo_pending || n.pending_drive != seen)) {
+                n.tpdo_pending = true;
+                n.pending_drive = seen;
+                stats_.tpdo_unconfirmed++;
+                return;
+            }
+        } else if (e.index == 0x6064 && n.limits_read && n.last_position_us != 0) {
+            /* from the last position taken (not the last TPDO of any number), so
+             * that a real jump is taken once the time since covers it */
+            int64_t dt_us = now > n.last_position_us ? now - n.last_position_us : 0;
+            if (dt_us > kReachMaxUs) dt_us = kReachMaxUs;
+            const int64_t cap_mdeg_s = kMdegPerSecPerRpm * static_cast<int64_t>(n.max_speed_rpm);
+            const int64_t reach = kReachFactor * cap_mdeg_s * dt_us / 1000000 + kReachSlackMdeg;
+            const int64_t jump = static_cast<int64_t>(static_cast<int32_t>(raw)) - n.position_mdeg;
+            if (jump > reach || jump < -reach) {
+                stats_.tpdo_implausible++;
+                return;
+            }
+        }
+    }
+    off = 0;
+    for (size_t k = 0; k < d.count; k++) {
+        const PdoEntry &e = d.e[k];
+        const size_t nb = e.bits / 8u;
+        store(n, e.index, e.sub, sign_extend(get_le(&f.data[off], nb), e.bits));
+        if (e.index == 0x6041) has_sw = true;
+        if (e.index == 0x6064) n.last_position_us = now;
+        off += nb;
+    }
+    n.tpdo_count++;
+    n.last_tpdo_us = now;
+    if (!has_sw) return;
+    n.have_state = true;
+    n.tpdo_pending = false;
+    const DriveState before = n.drive;
+    n.drive = drive_state(n.statusword);
+    if (n.drive == before) return;
+    if (n.drive == DriveState::operation_enabled) {
+        post(EventType::drive_enabled, n.id, 0, 0, "node %u operation enabled (mode %d)", n.id,
+             n.mode_display);
+    } else if (n.drive == DriveState::quick_stop_active && before == DriveState::operation_enabled &&
+               n.want_enabled && !n.quick_stopped) {
+        /* stopped on its own, and its EMCY (if any) not heard: the same reaction */
+        on_self_stop(n, n.error_code, now);
+    } else if (n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active) {
+        if (before == DriveState::fault || before == DriveState::fault_reaction_active) return;
+        const uint16_t code = n.last_emcy.code ? n.last_emcy.code : n.error_code;
+        char what[96];
+        if (code)
+            std::snprintf(what, sizeof what, "error 0x%04X %s", code, emcy_code_text(code));
+        else
+            std::snprintf(what, sizeof what, "no error code received yet");
+        post(EventType::fault, n.id, code, n.last_emcy.error_register,
+             "node %u drive fault (statusword 0x%04X, %s)", n.id, n.statusword, what);
+        if (armed_ && !halted_) {
+            char why[kTextLen];
+            std::snprintf(why, sizeof why, "node %u fault: %s", n.id, what);
+            hold_all(n.id, why);
+        }
+    }
+}
+
+bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
+{
+    if (num < 1 || num > 4 || i >= cfg_.count) return false;
+    const PdoDef &d = kPdoSet.rpdo[num - 1];
+    if (!d.enabled) return false;
+    const NodeState &n = nodes_[i];
+    f = can_frame{};
+    f.can_id = kCobRpdo1 + 0x100u * (num - 1) + n.id;
+    size_t off = 0;
+    for (size_t k = 0; k < d.count; k++) {
+        const PdoEntry &e = d.e[k];
+        uint32_t v = 0;
+        if (e.index == 0x6040) v = n.controlword;
+        else if (e.index == 0x607A) v = static_cast<uint32_t>(n.target_mdeg);
+        put_le(&f.data[off], v, e.bits / 8u);
+        off += e.bits / 8u;
+    }
+    f.can_dlc = static_cast<uint8_t>(off);
+    return true;
+}
+
+size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap)
+{
+    size_t k = 0;
+    auto add = [&](uint16_t index, uint8_t sub, uint8_t size, uint32_t value) {
+        if (k < cap) {
+            out[k].index = index;
+            out[k].sub = sub;
+            out[k].upload = false;
+            out[k].size = size;
+            out[k].value = value;
+        }
+        k++;
+    };
+    for (unsigned dir = 0; dir < 2; dir++) {
+        const bool tx = dir == 1;
+        for (unsigned p = 0; p < 4; p++) {
+            const PdoDef &d = tx ? kPdoSet.tpdo[p] : kPdoSet.rpdo[p];
+            const uint16_t comm = static_cast<uint16_t>((tx ? 0x1800 : 0x1400) + p);
+            const uint16_t map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + p);
+            uint32_t cob = (tx ? kCobTpdo1 : kCobRpdo1) + 0x100u * p + node;
+            if (tx) cob |= 0x40000000u;   /* no RTR */
+            add(comm, 1, 4, cob | 0x80000000u);   /* disabled while changed */
+            if (!d.enabled) continue;
+            add(comm, 2, 1, d.ttype);
+            add(map, 0, 1, 0);
+            for (uint8_t m = 0; m < d.count; m++)
+                add(map, static_cast<uint8_t>(m + 1), 4,
+                    pdo_map_entry(d.e[m].index, d.e[m].sub, d.e[m].bits));
+            add(map, 0, 1, d.count);
+            add(comm, 1, 4, cob);
+        }
+    }
+    return k;
+}
+
+bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
+{
+    NodeState *n = find(node);
+    if (!n) {
+        std::snprintf(err, cap, "node %u is not one of the master's nodes", node);
+        return false;
+    }
+    n->pdo_configured = false;
+    std::array<SdoOp, 64> ops{};
+    const size_t count = pdo_config_ops(node, ops.data(), ops.size());
+    for (size_t k = 0; k < count && k < ops.size(); k++) {
+        uint8_t b[4];
+        put_le(b, ops[k].value, ops[k].size);
+        SdoResult r = sdo_.download(node, ops[k].index, ops[k].sub, b, ops[k].size);
+        if (!sdo_check(r, node, ops[k].index, ops[k].sub, false, err, cap)) return false;
+    }
+    n->pdo_configured = true;
+    return true;
+}
+
+}  // namespace jaco2::canopen
