@@ -186,15 +186,27 @@ bool master_option_value(int letter, const char *text, double &value, char *err,
     return false;
 }
 
-int master_cli(int argc, char **argv)
-{
-    const char *prog = argc > 0 ? argv[0] : "jaco2-master-demo";
+namespace {
+
+/* What the command line asks for, checked before the bus is touched. */
+struct CliConfig {
+    const char *prog = "jaco2-master-demo";
     const char *bus_spec = "socketcan:vcan0";
     double rate = 100, hold_s = NAN;
     long nodes = 9;
     bool lockstep = false;
     double speed = 0.95, hb_timeout_ms = 350, sdo_timeout_ms = 200, watch_ms = 500;
     double cmd_timeout_ms = -1;   /* the master's default */
+    const char *cmd = "";
+    double q[6] = {};             /* move */
+    long joint_id = 0;            /* joint */
+    double joint_deg = 0;
+    bool close = false;           /* fingers */
+};
+
+/* The options into cfg. -1: go on; otherwise the exit status (0 after --help). */
+int parse_options(int argc, char **argv, CliConfig &cfg)
+{
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
@@ -213,131 +225,166 @@ int master_cli(int argc, char **argv)
         double v = 0;
         char why[160];
         if (c != 'b' && c != 'h' && c != '?' && !master_option_value(c, optarg, v, why, sizeof why)) {
-            std::fprintf(stderr, "%s: %s\n", prog, why);
+            std::fprintf(stderr, "%s: %s\n", cfg.prog, why);
             return 1;
         }
         switch (c) {
-        case 'b': bus_spec = optarg; break;
-        case 'r': rate = v; break;
-        case 'n': nodes = static_cast<long>(v); break;
-        case 'H': hold_s = v; break;
-        case 's': speed = v; break;
-        case 'T': hb_timeout_ms = v; break;
-        case 'S': sdo_timeout_ms = v; break;
-        case 'W': watch_ms = v; break;
-        case 'C': cmd_timeout_ms = v; break;
-        case 'K': lockstep = v != 0; break;
-        case 'h': usage(prog); return 0;
-        default: usage(prog); return 1;
+        case 'b': cfg.bus_spec = optarg; break;
+        case 'r': cfg.rate = v; break;
+        case 'n': cfg.nodes = static_cast<long>(v); break;
+        case 'H': cfg.hold_s = v; break;
+        case 's': cfg.speed = v; break;
+        case 'T': cfg.hb_timeout_ms = v; break;
+        case 'S': cfg.sdo_timeout_ms = v; break;
+        case 'W': cfg.watch_ms = v; break;
+        case 'C': cfg.cmd_timeout_ms = v; break;
+        case 'K': cfg.lockstep = v != 0; break;
+        case 'h': usage(cfg.prog); return 0;
+        default: usage(cfg.prog); return 1;
         }
     }
     if (optind >= argc) {
-        usage(prog);
+        usage(cfg.prog);
         return 1;
     }
-    const char *cmd = argv[optind];
-    char **args = argv + optind + 1;
-    const int nargs = argc - optind - 1;
-    /* Check the command's arguments before touching the bus. */
-    double q[6] = {};
-    double joint_deg = 0;
-    long joint_id = 0;
-    bool close = false;
+    return -1;
+}
+
+/* The command and its arguments into cfg: true, or false with the problem
+ * printed. */
+bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
+{
+    const char *cmd = cfg.cmd;
     if (!std::strcmp(cmd, "move")) {
         if (nargs != 6) {
             std::fprintf(stderr, "%s: move needs six angles in degrees\n", prog);
-            return 1;
+            return false;
         }
         for (int i = 0; i < 6; i++)
-            if (!parse_double(args[i], q[i])) {
+            if (!parse_double(args[i], cfg.q[i])) {
                 std::fprintf(stderr, "%s: move: '%s' is not an angle\n", prog, args[i]);
-                return 1;
+                return false;
             }
     } else if (!std::strcmp(cmd, "joint")) {
         double id = 0;
         if (nargs != 2 || !parse_double(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
-            !parse_double(args[1], joint_deg)) {
+            !parse_double(args[1], cfg.joint_deg)) {
             std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees\n", prog);
-            return 1;
+            return false;
         }
-        joint_id = static_cast<long>(id);
+        cfg.joint_id = static_cast<long>(id);
     } else if (!std::strcmp(cmd, "fingers")) {
         if (nargs != 1 || (std::strcmp(args[0], "open") && std::strcmp(args[0], "close"))) {
             std::fprintf(stderr, "%s: fingers needs open or close\n", prog);
-            return 1;
+            return false;
         }
-        close = !std::strcmp(args[0], "close");
+        cfg.close = !std::strcmp(args[0], "close");
     } else if (std::strcmp(cmd, "up") && std::strcmp(cmd, "status") && std::strcmp(cmd, "reset") &&
                std::strcmp(cmd, "zero-torque")) {
         std::fprintf(stderr, "%s: unknown command '%s'\n", prog, cmd);
         usage(prog);
-        return 1;
+        return false;
     } else if (nargs != 0) {
         std::fprintf(stderr, "%s: %s takes no arguments\n", prog, cmd);
-        return 1;
+        return false;
     }
+    return true;
+}
 
-    char err[kTextLen * 2] = {};
+MasterConfig master_config(const CliConfig &c)
+{
     MasterConfig cfg;
-    cfg.count = static_cast<size_t>(nodes);
-    cfg.sync_period_us = static_cast<int64_t>(1e6 / rate);
-    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_timeout_ms * 1000.0);
-    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_timeout_ms * 1000.0);
-    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
-    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_timeout_ms);
+    cfg.count = static_cast<size_t>(c.nodes);
+    cfg.sync_period_us = static_cast<int64_t>(1e6 / c.rate);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(c.hb_timeout_ms * 1000.0);
+    cfg.sdo_timeout_us = static_cast<int64_t>(c.sdo_timeout_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(c.watch_ms);
+    cfg.cmd_timeout_ms = static_cast<int32_t>(c.cmd_timeout_ms);
+    return cfg;
+}
+
+/* Carries out the command on an arm that is up: true, or false with err. */
+bool do_command(const CliConfig &c, Master &m, jaco2::motion::Arm &arm, char *err, size_t cap)
+{
+    const char *cmd = c.cmd;
+    if (!std::strcmp(cmd, "move")) {
+        jaco2::motion::Targets g = arm.commanded();
+        for (size_t i = 0; i < 6 && i < m.node_count(); i++) g[i] = c.q[i] * 1000.0;
+        return arm.move_to(g, err, cap) && arm.wait_done(600000000, err, cap);
+    }
+    if (!std::strcmp(cmd, "joint"))
+        return arm.move_axis_deg(static_cast<uint8_t>(c.joint_id), c.joint_deg, err, cap) &&
+               arm.wait_done(600000000, err, cap);
+    if (!std::strcmp(cmd, "reset"))
+        return arm.reset_position(err, cap) && arm.wait_done(600000000, err, cap);
+    if (!std::strcmp(cmd, "fingers"))
+        return arm.fingers(c.close, err, cap) && arm.wait_done(60000000, err, cap);
+    if (!std::strcmp(cmd, "zero-torque")) {
+        jaco2::motion::TorqueZeroReport rep;
+        const bool ok = arm.zero_torque(rep);
+        if (!ok) std::snprintf(err, cap, "%.380s", rep.text);
+        return ok;
+    }
+    return true;   /* up, status: the bring-up was the work */
+}
+
+/* Opens the bus, brings the arm up, carries out the command, leaves the arm
+ * holding; the exit status. */
+int run_master(const CliConfig &c)
+{
+    const char *prog = c.prog;
+    char err[kTextLen * 2] = {};
+    const MasterConfig cfg = master_config(c);
     /* the frame budget, before touching the bus */
     if (!frame_budget_ok(cfg, err, sizeof err)) {
-        std::fprintf(stderr, "%s: --rate %g: %s\n", prog, rate, err);
+        std::fprintf(stderr, "%s: --rate %g: %s\n", prog, c.rate, err);
         return 1;
     }
     /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
     CanbusBus rt_bus;
     LockstepBus ls_bus;
     SteadyClock steady;
-    if (lockstep ? !ls_bus.open(bus_spec, "host", err, sizeof err)
-                 : !rt_bus.open(bus_spec, "jaco2-master", err, sizeof err)) {
-        std::fprintf(stderr, "%s: %s%s\n", prog, lockstep ? "--clock lockstep: " : "", err);
+    if (c.lockstep ? !ls_bus.open(c.bus_spec, "host", err, sizeof err)
+                   : !rt_bus.open(c.bus_spec, "jaco2-master", err, sizeof err)) {
+        std::fprintf(stderr, "%s: %s%s\n", prog, c.lockstep ? "--clock lockstep: " : "", err);
         return 2;
     }
-    Bus &bus = lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
-    Clock &clock = lockstep ? static_cast<Clock &>(ls_bus) : steady;
+    Bus &bus = c.lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
+    Clock &clock = c.lockstep ? static_cast<Clock &>(ls_bus) : steady;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     Master m(bus, clock, cfg);
     m.set_event_sink(print_event, nullptr);
-    jaco2::motion::Arm arm(m, speed);
+    jaco2::motion::Arm arm(m, c.speed);
     int rc = 0;
     if (!m.bring_up(err, sizeof err)) {
         std::fprintf(stderr, "%s: bring-up failed: %s\n", prog, err);
         return 2;
     }
-    bool ok = true;
-    if (!std::strcmp(cmd, "move")) {
-        jaco2::motion::Targets g = arm.commanded();
-        for (size_t i = 0; i < 6 && i < m.node_count(); i++) g[i] = q[i] * 1000.0;
-        ok = arm.move_to(g, err, sizeof err) && arm.wait_done(600000000, err, sizeof err);
-    } else if (!std::strcmp(cmd, "joint")) {
-        ok = arm.move_axis_deg(static_cast<uint8_t>(joint_id), joint_deg, err, sizeof err) &&
-             arm.wait_done(600000000, err, sizeof err);
-    } else if (!std::strcmp(cmd, "reset")) {
-        ok = arm.reset_position(err, sizeof err) && arm.wait_done(600000000, err, sizeof err);
-    } else if (!std::strcmp(cmd, "fingers")) {
-        ok = arm.fingers(close, err, sizeof err) && arm.wait_done(60000000, err, sizeof err);
-    } else if (!std::strcmp(cmd, "zero-torque")) {
-        jaco2::motion::TorqueZeroReport rep;
-        ok = arm.zero_torque(rep);
-        if (!ok) std::snprintf(err, sizeof err, "%.380s", rep.text);
-    }
-    if (!ok) {
+    if (!do_command(c, m, arm, err, sizeof err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err);
         rc = 2;
     }
-    if (!std::strcmp(cmd, "up")) hold(m, std::isnan(hold_s) ? -1.0 : hold_s);
-    else if (!std::isnan(hold_s)) hold(m, hold_s);
+    if (!std::strcmp(c.cmd, "up")) hold(m, std::isnan(c.hold_s) ? -1.0 : c.hold_s);
+    else if (!std::isnan(c.hold_s)) hold(m, c.hold_s);
     print_status(m);
     if (m.halted() && rc == 0) rc = 2;
     master_exit_holding(m, prog, stderr);
     return rc;
+}
+
+}  // namespace
+
+int master_cli(int argc, char **argv)
+{
+    CliConfig cfg;
+    if (argc > 0) cfg.prog = argv[0];
+    const int rc = parse_options(argc, argv, cfg);
+    if (rc >= 0) return rc;
+    cfg.cmd = argv[optind];
+    /* Check the command's arguments before touching the bus. */
+    if (!parse_command(cfg.prog, argc - optind - 1, argv + optind + 1, cfg)) return 1;
+    return run_master(cfg);
 }
 
 void master_exit_holding(Master &m, const char *prog, std::FILE *out)
