@@ -96,11 +96,6 @@ void usage()
                  "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
 }
 
-bool parse_range(const char *text, double lo, double hi, double &v)
-{
-    return parse_number(text, v) && v >= lo && v <= hi;
-}
-
 void print_json_string(const std::string &s)
 {
     std::putchar('"');
@@ -381,15 +376,57 @@ private:
     uint64_t published_ = 0, events_ = 0;
 };
 
-}  // namespace
-
-int cmd_telemetry(int argc, char **argv)
-{
+/* What `jaco2 telemetry` is asked to do, checked before LCM or the bus. */
+struct DaemonConfig {
     const char *bus_spec = "socketcan:vcan0";
     const char *url = telemetry::default_lcm_url();
-    double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350, watch_ms = 500;
+    double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350,
+           watch_ms = 500;
     double cmd_ms = -1;   /* the master's default */
     bool accept = false, quiet = false, lockstep = false;
+};
+
+/* The numeric options: letter, name, range, whole numbers only, 0 also
+ * allowed (off), what the error message says is expected. */
+struct NumericOption {
+    int letter;
+    const char *name;
+    double lo, hi;
+    bool integer, zero_off;
+    const char *expected;
+    double DaemonConfig::*field;
+};
+const NumericOption kNumeric[] = {
+    {'r', "--rate", 1, 1000, false, false, "1..1000 Hz", &DaemonConfig::rate},
+    {'n', "--nodes", 1, 9, true, false, "1..9", &DaemonConfig::nodes},
+    {'B', "--bitrate", 10000, 8e6, false, false, "10000..8000000 bit/s", &DaemonConfig::bitrate},
+    {'d', "--duration", 0, 1e7, false, false, "seconds >= 0", &DaemonConfig::duration},
+    {'S', "--sdo-timeout", 10, 60000, false, false, "10..60000 ms", &DaemonConfig::sdo_ms},
+    {'T', "--heartbeat-timeout", 150, 60000, false, false,
+     "150..60000 ms (the nodes beat every 100 ms)", &DaemonConfig::hb_ms},
+    {'W', "--host-watch", 200, 60000, false, false, "200..60000 ms (the host beats every 100 ms)",
+     &DaemonConfig::watch_ms},
+    {'K', "--cmd-timeout", 10, 60000, true, true, "0 (off) or 10..60000 ms", &DaemonConfig::cmd_ms},
+};
+
+/* One numeric option's value into cfg: true, or false with the problem printed. */
+bool numeric_option(const NumericOption &o, const char *text, DaemonConfig &cfg)
+{
+    double v = 0;
+    const bool ok = parse_number(text, v) &&
+                    ((v >= o.lo && v <= o.hi) || (o.zero_off && v == 0)) &&
+                    !(o.integer && v != std::floor(v));
+    if (!ok) {
+        std::fprintf(stderr, "jaco2 telemetry: %s '%s': expected %s\n", o.name, text, o.expected);
+        return false;
+    }
+    cfg.*o.field = v;
+    return true;
+}
+
+/* The command line into cfg. -1: go on; otherwise the exit status. */
+int parse_daemon_options(int argc, char **argv, DaemonConfig &cfg)
+{
     static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
                                   {"rate", required_argument, nullptr, 'r'},
                                   {"nodes", required_argument, nullptr, 'n'},
@@ -409,72 +446,25 @@ int cmd_telemetry(int argc, char **argv)
     opterr = 0;
     int c;
     while ((c = getopt_long(argc, argv, ":b:r:n:u:cd:qh", opts, nullptr)) != -1) {
+        const NumericOption *num = nullptr;
+        for (const NumericOption &o : kNumeric)
+            if (o.letter == c) num = &o;
+        if (num) {
+            if (!numeric_option(*num, optarg, cfg)) return kExitUsage;
+            continue;
+        }
         switch (c) {
-        case 'b': bus_spec = optarg; break;
-        case 'u': url = optarg; break;
-        case 'c': accept = true; break;
-        case 'q': quiet = true; break;
-        case 'r':
-            if (!parse_range(optarg, 1, 1000, rate)) {
-                std::fprintf(stderr, "jaco2 telemetry: --rate '%s': expected 1..1000 Hz\n", optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'n':
-            if (!parse_range(optarg, 1, 9, nodes) || nodes != std::floor(nodes)) {
-                std::fprintf(stderr, "jaco2 telemetry: --nodes '%s': expected 1..9\n", optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'B':
-            if (!parse_range(optarg, 10000, 8e6, bitrate)) {
-                std::fprintf(stderr, "jaco2 telemetry: --bitrate '%s': expected 10000..8000000 bit/s\n",
-                             optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'd':
-            if (!parse_range(optarg, 0, 1e7, duration)) {
-                std::fprintf(stderr, "jaco2 telemetry: --duration '%s': expected seconds >= 0\n",
-                             optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'S':
-            if (!parse_range(optarg, 10, 60000, sdo_ms)) {
-                std::fprintf(stderr, "jaco2 telemetry: --sdo-timeout '%s': expected 10..60000 ms\n", optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'T':
-            if (!parse_range(optarg, 150, 60000, hb_ms)) {
-                std::fprintf(stderr, "jaco2 telemetry: --heartbeat-timeout '%s': expected 150..60000 ms "
-                                     "(the nodes beat every 100 ms)\n", optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'W':
-            if (!parse_range(optarg, 200, 60000, watch_ms)) {
-                std::fprintf(stderr, "jaco2 telemetry: --host-watch '%s': expected 200..60000 ms "
-                                     "(the host beats every 100 ms)\n", optarg);
-                return kExitUsage;
-            }
-            break;
-        case 'K':
-            if (!parse_range(optarg, 0, 60000, cmd_ms) || cmd_ms != std::floor(cmd_ms) ||
-                (cmd_ms > 0 && cmd_ms < 10)) {
-                std::fprintf(stderr, "jaco2 telemetry: --cmd-timeout '%s': expected 0 (off) or "
-                                     "10..60000 ms\n", optarg);
-                return kExitUsage;
-            }
-            break;
+        case 'b': cfg.bus_spec = optarg; break;
+        case 'u': cfg.url = optarg; break;
+        case 'c': cfg.accept = true; break;
+        case 'q': cfg.quiet = true; break;
         case 'C':
             if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
                 std::fprintf(stderr, "jaco2 telemetry: --clock '%s': expected real or lockstep\n",
                              optarg);
                 return kExitUsage;
             }
-            lockstep = std::strcmp(optarg, "lockstep") == 0;
+            cfg.lockstep = std::strcmp(optarg, "lockstep") == 0;
             break;
         case 'h': usage(); return kExitOk;
         case ':':
@@ -492,75 +482,36 @@ int cmd_telemetry(int argc, char **argv)
                      argv[optind]);
         return kExitUsage;
     }
-    if (!telemetry::lcm_url_ok(url)) {
+    if (!telemetry::lcm_url_ok(cfg.url)) {
         std::fprintf(stderr, "jaco2 telemetry: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
-                     url);
+                     cfg.url);
         return kExitUsage;
     }
+    return -1;
+}
 
-    /* The frame budget before LCM, the bus or any frame. */
+canopen::MasterConfig master_config(const DaemonConfig &d)
+{
     canopen::MasterConfig cfg;
-    cfg.count = static_cast<std::size_t>(nodes);
-    cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / rate));
-    cfg.sdo_timeout_us = static_cast<int64_t>(sdo_ms * 1000.0);
-    cfg.heartbeat_timeout_us = static_cast<int64_t>(hb_ms * 1000.0);
-    cfg.node_watch_host_ms = static_cast<uint16_t>(watch_ms);
-    cfg.bitrate_bps = static_cast<uint32_t>(bitrate);   /* the frame budget, the load figure */
-    cfg.cmd_timeout_ms = static_cast<int32_t>(cmd_ms);
+    cfg.count = static_cast<std::size_t>(d.nodes);
+    cfg.sync_period_us = static_cast<int64_t>(std::lround(1e6 / d.rate));
+    cfg.sdo_timeout_us = static_cast<int64_t>(d.sdo_ms * 1000.0);
+    cfg.heartbeat_timeout_us = static_cast<int64_t>(d.hb_ms * 1000.0);
+    cfg.node_watch_host_ms = static_cast<uint16_t>(d.watch_ms);
+    cfg.bitrate_bps = static_cast<uint32_t>(d.bitrate);   /* the frame budget, the load figure */
+    cfg.cmd_timeout_ms = static_cast<int32_t>(d.cmd_ms);
+    return cfg;
+}
+
+/* The daemon's loop until a signal or the duration: bring-up (tried again
+ * every 2 s until it succeeds), the master's pump, the commands received.
+ * True when the arm came up. */
+bool serve(const DaemonConfig &c, Master &m, Daemon &d, lcm::LCM &lcm)
+{
+    canopen::Clock &clock = m.clock();
     char err[canopen::kTextLen * 2] = {};
-    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
-        std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", rate, err);
-        return kExitUsage;
-    }
-
-    lcm::LCM lcm(url);
-    if (!lcm.good()) {
-        std::fprintf(stderr, "jaco2 telemetry: LCM on '%s' failed (a multicast route? "
-                             "ip route add 224.0.0.0/4 dev lo)\n", url);
-        return kExitFailure;
-    }
-    /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
-    canopen::CanbusBus rt_bus;
-    canopen::LockstepBus ls_bus;
-    canopen::SteadyClock steady;
-    canopen::Bus *busp = &rt_bus;
-    canopen::Clock *clockp = &steady;
-    if (lockstep) {
-        if (!ls_bus.open(bus_spec, "host", err, sizeof err)) {
-            std::fprintf(stderr, "jaco2 telemetry: --clock lockstep: %s\n", err);
-            return kExitUsage;
-        }
-        busp = &ls_bus;
-        clockp = &ls_bus;
-    } else if (!rt_bus.open(bus_spec, "jaco2-telemetry", err, sizeof err)) {
-        std::fprintf(stderr, "jaco2 telemetry: %s\n", err);
-        return kExitFailure;
-    }
-    canopen::Bus &bus = *busp;
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-
-    canopen::Clock &clock = *clockp;
-    Master m(bus, clock, cfg);
-    motion::Arm arm(m);
-    Daemon d(m, arm, lcm, quiet, telemetry::canonical_bus(bus_spec), accept);
-    d.builder().set_bitrate(bitrate);
-    if (accept &&
-        lcm_subscribe(lcm.getUnderlyingLCM(), telemetry::kChannelCommand, &Daemon::on_command, &d) ==
-            nullptr) {
-        std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", telemetry::kChannelCommand);
-        return kExitFailure;
-    }
-    std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
-                 bus_spec, lockstep ? " (lockstep clock)" : "", cfg.count, rate, url,
-                 accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
-
     const int64_t end_us =
-        duration < 0 ? INT64_MAX : clock.now_us() + static_cast<int64_t>(duration * 1e6);
+        c.duration < 0 ? INT64_MAX : clock.now_us() + static_cast<int64_t>(c.duration * 1e6);
     bool up = false;
     int64_t next_try = 0;
     while (!g_stop && clock.now_us() < end_us) {
@@ -570,25 +521,91 @@ int cmd_telemetry(int argc, char **argv)
                 const std::size_t got = d.builder().rated().read(m);
                 d.host_event(jaco2::event_t::KIND_INFO, 0,
                              "telemetry: arm up, rated current and torque read from %zu of %zu nodes",
-                             got, cfg.count);
+                             got, m.node_count());
             } else {
                 next_try = clock.now_us() + 2000000;
             }
             continue;
         }
         m.pump(2000);
-        if (accept) {
+        if (c.accept) {
             (void)lcm.handleTimeout(0); /* never waits: in lockstep time stands meanwhile */
             d.run_pending();
             d.watch_move();
             if (!up && m.armed()) up = true; /* a recover brought it up: no more tries */
         }
     }
+    return up;
+}
+
+/* LCM, the bus, the master, the daemon: set up, serve, leave the arm holding. */
+int run_daemon(const DaemonConfig &c)
+{
+    /* The frame budget before LCM, the bus or any frame. */
+    const canopen::MasterConfig cfg = master_config(c);
+    char err[canopen::kTextLen * 2] = {};
+    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", c.rate, err);
+        return kExitUsage;
+    }
+    lcm::LCM lcm(c.url);
+    if (!lcm.good()) {
+        std::fprintf(stderr, "jaco2 telemetry: LCM on '%s' failed (a multicast route? "
+                             "ip route add 224.0.0.0/4 dev lo)\n", c.url);
+        return kExitFailure;
+    }
+    /* The Bus and its Clock: the system's, or the lockstep bus's virtual time. */
+    canopen::CanbusBus rt_bus;
+    canopen::LockstepBus ls_bus;
+    canopen::SteadyClock steady;
+    canopen::Bus *busp = &rt_bus;
+    canopen::Clock *clockp = &steady;
+    if (c.lockstep) {
+        if (!ls_bus.open(c.bus_spec, "host", err, sizeof err)) {
+            std::fprintf(stderr, "jaco2 telemetry: --clock lockstep: %s\n", err);
+            return kExitUsage;
+        }
+        busp = &ls_bus;
+        clockp = &ls_bus;
+    } else if (!rt_bus.open(c.bus_spec, "jaco2-telemetry", err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: %s\n", err);
+        return kExitFailure;
+    }
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+
+    Master m(*busp, *clockp, cfg);
+    motion::Arm arm(m);
+    Daemon d(m, arm, lcm, c.quiet, telemetry::canonical_bus(c.bus_spec), c.accept);
+    d.builder().set_bitrate(c.bitrate);
+    if (c.accept &&
+        lcm_subscribe(lcm.getUnderlyingLCM(), telemetry::kChannelCommand, &Daemon::on_command, &d) ==
+            nullptr) {
+        std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", telemetry::kChannelCommand);
+        return kExitFailure;
+    }
+    std::fprintf(stderr,
+                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
+                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate, c.url,
+                 c.accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
+    const bool up = serve(c, m, d, lcm);
     if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
     std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
                  static_cast<unsigned long long>(d.published()),
                  static_cast<unsigned long long>(d.events()));
     return up ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+int cmd_telemetry(int argc, char **argv)
+{
+    DaemonConfig cfg;
+    const int rc = parse_daemon_options(argc, argv, cfg);
+    return rc >= 0 ? rc : run_daemon(cfg);
 }
 
 }  // namespace jaco2::cli
