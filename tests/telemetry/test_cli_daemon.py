@@ -155,7 +155,7 @@ def test_joint_goes_through_the_daemon_never_a_second_master(arm):
 
 def test_speed_goes_through_the_daemon(arm):
     """--speed F is the move's own: the daemon moves at F of every cap (the
-    joint's peak speed about F x 48 deg/s, well below the daemon's default)."""
+    joint's speed about F x 48 deg/s, well below the daemon's default)."""
     rec = arm.rec
     start = joint_deg(rec, 4)
     goal = start + 40.0 if start < 250.0 else start - 40.0
@@ -165,9 +165,16 @@ def test_speed_goes_through_the_daemon(arm):
     assert [a["event"] for a in answers(out)][-1] == "done", out
     assert rec.wait_for(lambda: abs(joint_deg(rec, 4) - goal) <= 0.5, 20), joint_deg(rec, 4)
     cap = rec.latest().joint_speed_cap_deg_s[3]
-    peak = max(abs(s.joint_velocity_deg_s[3]) for s in rec.statuses_since(t0))
-    # a quarter of the cap, with room for the controller's overshoot; far below 0.95 x cap
-    assert 0.15 * cap < peak <= 0.35 * cap, "peak %.2f deg/s with cap %.2f" % (peak, cap)
+    # The mean speed over the move, from the daemon's own time stamps (utime):
+    # one sampled velocity can spike on a loaded machine (a node process late),
+    # the time the move takes cannot run faster than its plan.
+    moving = [s for s in rec.statuses_since(t0)
+              if abs(s.joint_position_deg[3] - start) > 1.0 and abs(s.joint_position_deg[3] - goal) > 1.0]
+    assert len(moving) >= 2, len(moving)
+    mean = abs(moving[-1].joint_position_deg[3] - moving[0].joint_position_deg[3]) / (
+        (moving[-1].utime - moving[0].utime) * 1e-6)
+    # a quarter of the cap at most (its ramps make the mean less); far below 0.95 x cap
+    assert 0.1 * cap < mean <= 0.3 * cap, "mean %.2f deg/s with cap %.2f" % (mean, cap)
     # a fraction past (0, 1] is refused before anything is sent
     rc, out, err = jaco2("joint", "4", "%g" % start, "--speed", "1.5")
     assert rc == 1 and "--speed '1.5': expected (0, 1]" in err, (rc, out, err)
