@@ -337,6 +337,251 @@ static int find_clients(struct server *s, const char *who, int *out, int max)
     return n;
 }
 
+/* The control commands (jaco2-bus ctl): one function each, answered with
+ * one SBP_REPLY text; argv[0] is the command's name. */
+typedef void ctl_fn(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now);
+
+static ctl_fn ctl_help;
+
+static void ctl_load(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    struct sbc_window l = sbc_load(&s->core, now);
+    send_text(cc, SBP_REPLY,
+              "load %.2f%% frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
+              " second %" PRId64 " bitrate %" PRIu32,
+              load_pct(&l), l.frames, l.bits, l.payload_bits,
+              l.index == SBC_NEVER ? (int64_t)-1 : (int64_t)l.index, s->cfg.bitrate);
+}
+
+static void ctl_stats(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    char buf[SBP_TEXT_MAX];
+    const struct sbc_totals *t = &s->core.tot;
+    double el = (double)(now - s->core.t0) / (double)NS;
+    int o = snprintf(buf, sizeof(buf),
+                     "frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
+                     " busy_ns %" PRIu64 " elapsed_s %.6f mean_load %.2f%%\n"
+                     "delivered %" PRIu64 " dropped %" PRIu64 " garbled %" PRIu64
+                     " error_frames %" PRIu64 " bus_off %" PRIu64 " bus_off_discarded %" PRIu64
+                     " cut_discarded %" PRIu64 " invalid %" PRIu64 " queue_full %" PRIu64,
+                     t->frames, t->bits, t->payload_bits, t->busy_ns, el,
+                     el > 0 ? (double)t->busy_ns * 100.0 / (double)(now - s->core.t0) : 0.0,
+                     t->delivered, t->dropped, t->garbled, t->error_frames, t->bus_off,
+                     t->bus_off_discarded, t->cut_discarded, t->invalid, t->queue_full);
+    for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 260; i++) {
+        struct conn *c = &s->c[i];
+        if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
+            continue;
+        enum sbc_err_state st = sbc_client_err_state(&s->core, c->core_id, now);
+        const struct sbc_client *k = &s->core.clients[c->core_id];
+        o += snprintf(buf + o, sizeof(buf) - (size_t)o,
+                      "\nclient #%d %s tx %" PRIu64 " rx %" PRIu64 " lost_arbitration %" PRIu64
+                      " rx_overflow %" PRIu64 " %s tec %u rec %u tx_errors %" PRIu64
+                      " rx_errors %" PRIu64 " bus_off %" PRIu64 "%s",
+                      c->core_id, c->name, k->tx, c->rx, k->lost_arbitration,
+                      c->rx_overflow, sbc_err_state_name(st), (unsigned)k->tec,
+                      (unsigned)k->rec, k->tx_errors, k->rx_errors, k->bus_off_count,
+                      c->cut ? " CUT" : "");
+    }
+    send_text(cc, SBP_REPLY, "%s", buf);
+}
+
+static void ctl_clients(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    (void)now;
+    char buf[SBP_TEXT_MAX];
+    int o = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 100; i++) {
+        struct conn *c = &s->c[i];
+        if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
+            continue;
+        o += snprintf(buf + o, sizeof(buf) - (size_t)o, "%s#%d %s%s%s", o ? "\n" : "",
+                      c->core_id, c->name,
+                      c->lockstep == CANBUS_LS_NONE ? "" :
+                      c->waiting ? " waiting" : " running",
+                      c->cut ? " cut" : "");
+    }
+    send_text(cc, SBP_REPLY, "%s", o ? buf : "no clients");
+}
+
+static void ctl_time(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    send_text(cc, SBP_REPLY, "time_ns %" PRIu64 " %s", shown_time(s, now),
+              s->lockstep ? "lockstep" : "realtime");
+}
+
+/* drop, corrupt, garble */
+static void ctl_rate(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)now;
+    const char *c0 = argv[0];
+    struct sbc_faults *f = &s->core.faults;
+    uint32_t ppm;
+    uint64_t seed = 0;
+    if (argc < 2 || argc > 3 || parse_pct(argv[1], &ppm) != 0 ||
+        (argc == 3 && parse_u64(argv[2], &seed) != 0)) {
+        send_text(cc, SBP_REPLY, "error: usage: %s PERCENT [SEED] (PERCENT 0..100)", c0);
+        return;
+    }
+    if (c0[0] == 'd')
+        f->drop_ppm = ppm;
+    else if (c0[0] == 'c')
+        f->corrupt_ppm = ppm;
+    else
+        f->garble_ppm = ppm;
+    if (argc == 3)
+        sbc_set_seed(&s->core, seed);
+    send_text(cc, SBP_REPLY, "ok %s %.4f%%", c0, (double)ppm / 10000.0);
+}
+
+/* The clients argv[1] names (NAME or #ID) into ids: their count, or 0 with
+ * the error sent. */
+static int named_clients(struct server *s, struct conn *cc, const char *who, int ids[MAX_CONNS])
+{
+    int n = find_clients(s, who, ids, MAX_CONNS);
+    if (n == 0)
+        send_text(cc, SBP_REPLY, "error: no client '%s' (see: clients)", who);
+    return n;
+}
+
+static void ctl_txerr(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)now;
+    int ids[MAX_CONNS];
+    uint32_t ppm;
+    if (argc != 3 || parse_pct(argv[2], &ppm) != 0) {
+        send_text(cc, SBP_REPLY, "error: usage: txerr NAME|#ID PERCENT (PERCENT 0..100)");
+        return;
+    }
+    int n = named_clients(s, cc, argv[1], ids);
+    if (n == 0)
+        return;
+    for (int i = 0; i < n; i++)
+        s->core.clients[s->c[ids[i]].core_id].tx_error_ppm = ppm;
+    send_text(cc, SBP_REPLY, "ok txerr %d client%s %.4f%%", n, n == 1 ? "" : "s",
+              (double)ppm / 10000.0);
+}
+
+static void ctl_delay(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)now;
+    uint64_t us;
+    if (argc != 2 || parse_u64(argv[1], &us) != 0 || us > 10000000u) {
+        send_text(cc, SBP_REPLY, "error: usage: delay MICROSECONDS (0..10000000)");
+        return;
+    }
+    s->core.faults.delay_ns = us * 1000u;
+    send_text(cc, SBP_REPLY, "ok delay %" PRIu64 " us", us);
+}
+
+/* cut, uncut */
+static void ctl_cut(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)now;
+    const char *c0 = argv[0];
+    int ids[MAX_CONNS];
+    if (argc != 2) {
+        send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
+        return;
+    }
+    int n = named_clients(s, cc, argv[1], ids);
+    if (n == 0)
+        return;
+    int cut = c0[0] == 'c';
+    for (int i = 0; i < n; i++) {
+        s->c[ids[i]].cut = cut;
+        sbc_client_cut(&s->core, s->c[ids[i]].core_id, cut);
+    }
+    send_text(cc, SBP_REPLY, "ok %s %d client%s", c0, n, n == 1 ? "" : "s");
+}
+
+static void ctl_seed(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)now;
+    uint64_t seed;
+    if (argc != 2 || parse_u64(argv[1], &seed) != 0) {
+        send_text(cc, SBP_REPLY, "error: usage: seed N");
+        return;
+    }
+    sbc_set_seed(&s->core, seed);
+    send_text(cc, SBP_REPLY, "ok seed %" PRIu64, seed);
+}
+
+static void ctl_clear(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    (void)now;
+    struct sbc_faults *f = &s->core.faults;
+    f->drop_ppm = 0;
+    f->corrupt_ppm = 0;
+    f->garble_ppm = 0;
+    f->delay_ns = 0;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+        s->core.clients[i].tx_error_ppm = 0;
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (s->c[i].used && s->c[i].cut) {
+            s->c[i].cut = 0;
+            sbc_client_cut(&s->core, s->c[i].core_id, 0);
+        }
+    send_text(cc, SBP_REPLY, "ok clear");
+}
+
+static void ctl_quit(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)argc;
+    (void)argv;
+    (void)now;
+    send_text(cc, SBP_REPLY, "ok quit");
+    s->quit = 1;
+}
+
+static const struct ctl_cmd {
+    const char *name, *args, *what;
+    ctl_fn *fn;
+} ctl_cmds[] = {
+    {"help", "", "this list", ctl_help},
+    {"load", "", "load of the last complete second", ctl_load},
+    {"stats", "", "totals and per-client counters", ctl_stats},
+    {"clients", "", "connected clients", ctl_clients},
+    {"time", "", "bus time", ctl_time},
+    {"drop", "PCT [SEED]", "lose PCT % of frames", ctl_rate},
+    {"corrupt", "PCT [SEED]", "a bit error in PCT % of frames: error frame, sent again", ctl_rate},
+    {"garble", "PCT [SEED]", "flip one bit in PCT % of frames, the CRC missing it", ctl_rate},
+    {"txerr", "NAME|#ID PCT", "a bit error in PCT % of that client's frames", ctl_txerr},
+    {"delay", "US", "deliver every frame US microseconds late", ctl_delay},
+    {"cut", "NAME|#ID", "cut a client off the bus", ctl_cut},
+    {"uncut", "NAME|#ID", "reconnect it", ctl_cut},
+    {"seed", "N", "reseed the fault generator", ctl_seed},
+    {"clear", "", "no faults", ctl_clear},
+    {"quit", "", "stop the bus", ctl_quit},
+};
+
+static void ctl_help(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    (void)s;
+    (void)argc;
+    (void)argv;
+    (void)now;
+    char buf[SBP_TEXT_MAX];
+    int o = snprintf(buf, sizeof(buf), "commands:");
+    for (size_t i = 0; i < sizeof(ctl_cmds) / sizeof(ctl_cmds[0]) && o < (int)sizeof(buf); i++) {
+        char head[40];
+        snprintf(head, sizeof(head), "%s %s", ctl_cmds[i].name, ctl_cmds[i].args);
+        o += snprintf(buf + o, sizeof(buf) - (size_t)o, "\n  %-20s %s", head, ctl_cmds[i].what);
+    }
+    send_text(cc, SBP_REPLY, "%s", buf);
+}
+
 static void ctl_command(struct server *s, struct conn *cc, char *cmd)
 {
     char *argv[8];
@@ -347,166 +592,12 @@ static void ctl_command(struct server *s, struct conn *cc, char *cmd)
         send_text(cc, SBP_REPLY, "error: empty command (try: help)");
         return;
     }
-    const char *c0 = argv[0];
-    uint64_t now = core_now(s);
-    struct sbc_faults *f = &s->core.faults;
-    if (!strcmp(c0, "help")) {
-        send_text(cc, SBP_REPLY,
-                  "commands:\n"
-                  "  load                 load of the last complete second\n"
-                  "  stats                totals and per-client counters\n"
-                  "  clients              connected clients\n"
-                  "  time                 bus time\n"
-                  "  drop PCT [SEED]      lose PCT %% of frames\n"
-                  "  corrupt PCT [SEED]   a bit error in PCT %% of frames: error frame, sent again\n"
-                  "  garble PCT [SEED]    flip one bit in PCT %% of frames, the CRC missing it\n"
-                  "  txerr NAME|#ID PCT   a bit error in PCT %% of that client's frames\n"
-                  "  delay US             deliver every frame US microseconds late\n"
-                  "  cut NAME|#ID         cut a client off the bus\n"
-                  "  uncut NAME|#ID       reconnect it\n"
-                  "  seed N               reseed the fault generator\n"
-                  "  clear                no faults\n"
-                  "  quit                 stop the bus");
-    } else if (!strcmp(c0, "load")) {
-        struct sbc_window l = sbc_load(&s->core, now);
-        send_text(cc, SBP_REPLY,
-                  "load %.2f%% frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
-                  " second %" PRId64 " bitrate %" PRIu32,
-                  load_pct(&l), l.frames, l.bits, l.payload_bits,
-                  l.index == SBC_NEVER ? (int64_t)-1 : (int64_t)l.index, s->cfg.bitrate);
-    } else if (!strcmp(c0, "stats")) {
-        char buf[SBP_TEXT_MAX];
-        const struct sbc_totals *t = &s->core.tot;
-        double el = (double)(now - s->core.t0) / (double)NS;
-        int o = snprintf(buf, sizeof(buf),
-                         "frames %" PRIu64 " bits %" PRIu64 " payload_bits %" PRIu64
-                         " busy_ns %" PRIu64 " elapsed_s %.6f mean_load %.2f%%\n"
-                         "delivered %" PRIu64 " dropped %" PRIu64 " garbled %" PRIu64
-                         " error_frames %" PRIu64 " bus_off %" PRIu64 " bus_off_discarded %" PRIu64
-                         " cut_discarded %" PRIu64 " invalid %" PRIu64 " queue_full %" PRIu64,
-                         t->frames, t->bits, t->payload_bits, t->busy_ns, el,
-                         el > 0 ? (double)t->busy_ns * 100.0 / (double)(now - s->core.t0) : 0.0,
-                         t->delivered, t->dropped, t->garbled, t->error_frames, t->bus_off,
-                         t->bus_off_discarded, t->cut_discarded, t->invalid, t->queue_full);
-        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 260; i++) {
-            struct conn *c = &s->c[i];
-            if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
-                continue;
-            enum sbc_err_state st = sbc_client_err_state(&s->core, c->core_id, now);
-            const struct sbc_client *k = &s->core.clients[c->core_id];
-            o += snprintf(buf + o, sizeof(buf) - (size_t)o,
-                          "\nclient #%d %s tx %" PRIu64 " rx %" PRIu64 " lost_arbitration %" PRIu64
-                          " rx_overflow %" PRIu64 " %s tec %u rec %u tx_errors %" PRIu64
-                          " rx_errors %" PRIu64 " bus_off %" PRIu64 "%s",
-                          c->core_id, c->name, k->tx, c->rx, k->lost_arbitration,
-                          c->rx_overflow, sbc_err_state_name(st), (unsigned)k->tec,
-                          (unsigned)k->rec, k->tx_errors, k->rx_errors, k->bus_off_count,
-                          c->cut ? " CUT" : "");
-        }
-        send_text(cc, SBP_REPLY, "%s", buf);
-    } else if (!strcmp(c0, "clients")) {
-        char buf[SBP_TEXT_MAX];
-        int o = 0;
-        buf[0] = '\0';
-        for (int i = 0; i < MAX_CONNS && o < (int)sizeof(buf) - 100; i++) {
-            struct conn *c = &s->c[i];
-            if (!c->used || !c->hello || c->role != SBP_ROLE_NODE)
-                continue;
-            o += snprintf(buf + o, sizeof(buf) - (size_t)o, "%s#%d %s%s%s", o ? "\n" : "",
-                          c->core_id, c->name,
-                          c->lockstep == CANBUS_LS_NONE ? "" :
-                          c->waiting ? " waiting" : " running",
-                          c->cut ? " cut" : "");
-        }
-        send_text(cc, SBP_REPLY, "%s", o ? buf : "no clients");
-    } else if (!strcmp(c0, "time")) {
-        send_text(cc, SBP_REPLY, "time_ns %" PRIu64 " %s", shown_time(s, now),
-                  s->lockstep ? "lockstep" : "realtime");
-    } else if (!strcmp(c0, "drop") || !strcmp(c0, "corrupt") || !strcmp(c0, "garble")) {
-        uint32_t ppm;
-        uint64_t seed = 0;
-        if (argc < 2 || argc > 3 || parse_pct(argv[1], &ppm) != 0 ||
-            (argc == 3 && parse_u64(argv[2], &seed) != 0)) {
-            send_text(cc, SBP_REPLY, "error: usage: %s PERCENT [SEED] (PERCENT 0..100)", c0);
+    for (size_t i = 0; i < sizeof(ctl_cmds) / sizeof(ctl_cmds[0]); i++)
+        if (!strcmp(argv[0], ctl_cmds[i].name)) {
+            ctl_cmds[i].fn(s, cc, argc, argv, core_now(s));
             return;
         }
-        if (c0[0] == 'd')
-            f->drop_ppm = ppm;
-        else if (c0[0] == 'c')
-            f->corrupt_ppm = ppm;
-        else
-            f->garble_ppm = ppm;
-        if (argc == 3)
-            sbc_set_seed(&s->core, seed);
-        send_text(cc, SBP_REPLY, "ok %s %.4f%%", c0, (double)ppm / 10000.0);
-    } else if (!strcmp(c0, "txerr")) {
-        int ids[MAX_CONNS];
-        uint32_t ppm;
-        if (argc != 3 || parse_pct(argv[2], &ppm) != 0) {
-            send_text(cc, SBP_REPLY, "error: usage: txerr NAME|#ID PERCENT (PERCENT 0..100)");
-            return;
-        }
-        int n = find_clients(s, argv[1], ids, MAX_CONNS);
-        if (n == 0) {
-            send_text(cc, SBP_REPLY, "error: no client '%s' (see: clients)", argv[1]);
-            return;
-        }
-        for (int i = 0; i < n; i++)
-            s->core.clients[s->c[ids[i]].core_id].tx_error_ppm = ppm;
-        send_text(cc, SBP_REPLY, "ok txerr %d client%s %.4f%%", n, n == 1 ? "" : "s",
-                  (double)ppm / 10000.0);
-    } else if (!strcmp(c0, "delay")) {
-        uint64_t us;
-        if (argc != 2 || parse_u64(argv[1], &us) != 0 || us > 10000000u) {
-            send_text(cc, SBP_REPLY, "error: usage: delay MICROSECONDS (0..10000000)");
-            return;
-        }
-        f->delay_ns = us * 1000u;
-        send_text(cc, SBP_REPLY, "ok delay %" PRIu64 " us", us);
-    } else if (!strcmp(c0, "cut") || !strcmp(c0, "uncut")) {
-        int ids[MAX_CONNS];
-        if (argc != 2) {
-            send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
-            return;
-        }
-        int n = find_clients(s, argv[1], ids, MAX_CONNS);
-        if (n == 0) {
-            send_text(cc, SBP_REPLY, "error: no client '%s' (see: clients)", argv[1]);
-            return;
-        }
-        int cut = c0[0] == 'c';
-        for (int i = 0; i < n; i++) {
-            s->c[ids[i]].cut = cut;
-            sbc_client_cut(&s->core, s->c[ids[i]].core_id, cut);
-        }
-        send_text(cc, SBP_REPLY, "ok %s %d client%s", c0, n, n == 1 ? "" : "s");
-    } else if (!strcmp(c0, "seed")) {
-        uint64_t seed;
-        if (argc != 2 || parse_u64(argv[1], &seed) != 0) {
-            send_text(cc, SBP_REPLY, "error: usage: seed N");
-            return;
-        }
-        sbc_set_seed(&s->core, seed);
-        send_text(cc, SBP_REPLY, "ok seed %" PRIu64, seed);
-    } else if (!strcmp(c0, "clear")) {
-        f->drop_ppm = 0;
-        f->corrupt_ppm = 0;
-        f->garble_ppm = 0;
-        f->delay_ns = 0;
-        for (int i = 0; i < SBC_MAX_CLIENTS; i++)
-            s->core.clients[i].tx_error_ppm = 0;
-        for (int i = 0; i < MAX_CONNS; i++)
-            if (s->c[i].used && s->c[i].cut) {
-                s->c[i].cut = 0;
-                sbc_client_cut(&s->core, s->c[i].core_id, 0);
-            }
-        send_text(cc, SBP_REPLY, "ok clear");
-    } else if (!strcmp(c0, "quit")) {
-        send_text(cc, SBP_REPLY, "ok quit");
-        s->quit = 1;
-    } else {
-        send_text(cc, SBP_REPLY, "error: unknown command '%s' (try: help)", c0);
-    }
+    send_text(cc, SBP_REPLY, "error: unknown command '%s' (try: help)", argv[0]);
 }
 
 /* ---- connections ------------------------------------------------------------ */
@@ -913,25 +1004,111 @@ static int parse_u32_opt(const char *name, const char *t, uint32_t *v)
     return 0;
 }
 
-int main(int argc, char **argv)
+/* Options that do not live in the server: the fault rates and the log. */
+struct bus_opts {
+    uint32_t drop, corr;
+    const char *logpath;
+    double until_s;
+};
+
+/* -b and -D: a rate of 0 would be taken for the default: refused, as is one
+ * past the bus's range. */
+static int parse_rate(struct server *s, int opt, const char *arg)
 {
-    static struct server srv;
-    struct server *s = &srv;
-    uint32_t drop = 0, corr = 0;
-    const char *logpath = NULL;
-    double until_s = 0.0;
+    uint32_t hi = opt == 'b' ? SBC_BITRATE_MAX : SBC_DBITRATE_MAX;
+    uint64_t x;
+    if (parse_u64(arg, &x) != 0 || x == 0 || x > hi) {
+        fprintf(stderr, "%s: --%s '%s': expected 1..%" PRIu32 " bit/s\n", prg,
+                opt == 'b' ? "bitrate" : "dbitrate", arg, hi);
+        return -1;
+    }
+    if (opt == 'b') {
+        s->cfg.bitrate = (uint32_t)x;
+    } else {
+        s->cfg.dbitrate = (uint32_t)x;
+        s->cfg.fd = 1;
+    }
+    return 0;
+}
 
-    if (argc >= 2 && !strcmp(argv[1], "ctl"))
-        return ctl_main(argc - 2, argv + 2);
+/* One option into s or o: 0, or the exit status (1 on bad input, 0 after
+ * --help) with 'done' set. */
+static int parse_one(struct server *s, struct bus_opts *o, int opt, const char *arg, int *done)
+{
+    *done = 1;
+    switch (opt) {
+    case 'b':
+    case 'D':
+        if (parse_rate(s, opt, arg) != 0)
+            return 1;
+        break;
+    case 'F':
+        s->cfg.fd = 1;
+        break;
+    case 'l':
+        s->lockstep = 1;
+        break;
+    case 'n': {
+        uint32_t n;
+        if (parse_u32_opt("client count", arg, &n) != 0 || n > SBC_MAX_CLIENTS) {
+            fprintf(stderr, "%s: -n: at most %d clients\n", prg, SBC_MAX_CLIENTS);
+            return 1;
+        }
+        s->wait_clients = n;
+        break;
+    }
+    case 'u': {
+        char *e;
+        o->until_s = strtod(arg, &e);
+        if (*e || !(o->until_s > 0.0) || o->until_s > 1e6) {
+            fprintf(stderr, "%s: bad stop time '%s' (seconds > 0)\n", prg, arg);
+            return 1;
+        }
+        break;
+    }
+    case 'L':
+        o->logpath = arg;
+        break;
+    case 'i':
+        if (strlen(arg) == 0 || strlen(arg) >= CANBUS_IFNAME_MAX || strchr(arg, ' ')) {
+            fprintf(stderr, "%s: bad interface name '%s'\n", prg, arg);
+            return 1;
+        }
+        strcpy(s->ifname, arg);
+        break;
+    case 'S':
+        s->print_load = 1;
+        break;
+    case 's':
+        if (parse_u64(arg, &s->seed) != 0) {
+            fprintf(stderr, "%s: bad seed '%s'\n", prg, arg);
+            return 1;
+        }
+        break;
+    case 'd':
+    case 'c':
+        if (parse_pct(arg, opt == 'd' ? &o->drop : &o->corr) != 0) {
+            fprintf(stderr, "%s: bad percentage '%s' (0..100)\n", prg, arg);
+            return 1;
+        }
+        break;
+    case 'x':
+        s->exit_idle = 1;
+        break;
+    case 'h':
+        usage();
+        return 0;
+    default:
+        usage();
+        return 1;
+    }
+    *done = 0;
+    return 0;
+}
 
-    memset(s, 0, sizeof(*s));
-    s->cfg.bitrate = 1000000;
-    s->seed = 1;
-    s->printed_window = SBC_NEVER;
-    strcpy(s->ifname, "sim0");
-    for (int i = 0; i < MAX_CONNS; i++)
-        s->c[i].core_id = -1;
-
+/* The command line into s and o: -1 to go on, else the exit status. */
+static int parse_args(int argc, char **argv, struct server *s, struct bus_opts *o)
+{
     static const struct option longopts[] = {
         {"bitrate", required_argument, NULL, 'b'}, {"dbitrate", required_argument, NULL, 'D'},
         {"fd", no_argument, NULL, 'F'},            {"lockstep", no_argument, NULL, 'l'},
@@ -943,99 +1120,28 @@ int main(int argc, char **argv)
         {NULL, 0, NULL, 0}};
     int opt;
     while ((opt = getopt_long(argc, argv, "b:D:Fln:u:L:i:Ss:d:c:xh", longopts, NULL)) != -1) {
-        switch (opt) {
-        case 'b':
-        case 'D': {
-            /* a rate of 0 would be taken for the default: refused, as is one
-             * past the bus's range */
-            uint32_t hi = opt == 'b' ? SBC_BITRATE_MAX : SBC_DBITRATE_MAX, v;
-            uint64_t x;
-            if (parse_u64(optarg, &x) != 0 || x == 0 || x > hi) {
-                fprintf(stderr, "%s: --%s '%s': expected 1..%" PRIu32 " bit/s\n", prg,
-                        opt == 'b' ? "bitrate" : "dbitrate", optarg, hi);
-                return 1;
-            }
-            v = (uint32_t)x;
-            if (opt == 'b') {
-                s->cfg.bitrate = v;
-            } else {
-                s->cfg.dbitrate = v;
-                s->cfg.fd = 1;
-            }
-            break;
-        }
-        case 'F':
-            s->cfg.fd = 1;
-            break;
-        case 'l':
-            s->lockstep = 1;
-            break;
-        case 'n': {
-            uint32_t n;
-            if (parse_u32_opt("client count", optarg, &n) != 0 || n > SBC_MAX_CLIENTS) {
-                fprintf(stderr, "%s: -n: at most %d clients\n", prg, SBC_MAX_CLIENTS);
-                return 1;
-            }
-            s->wait_clients = n;
-            break;
-        }
-        case 'u': {
-            char *e;
-            until_s = strtod(optarg, &e);
-            if (*e || !(until_s > 0.0) || until_s > 1e6) {
-                fprintf(stderr, "%s: bad stop time '%s' (seconds > 0)\n", prg, optarg);
-                return 1;
-            }
-            break;
-        }
-        case 'L':
-            logpath = optarg;
-            break;
-        case 'i':
-            if (strlen(optarg) == 0 || strlen(optarg) >= CANBUS_IFNAME_MAX || strchr(optarg, ' ')) {
-                fprintf(stderr, "%s: bad interface name '%s'\n", prg, optarg);
-                return 1;
-            }
-            strcpy(s->ifname, optarg);
-            break;
-        case 'S':
-            s->print_load = 1;
-            break;
-        case 's':
-            if (parse_u64(optarg, &s->seed) != 0) {
-                fprintf(stderr, "%s: bad seed '%s'\n", prg, optarg);
-                return 1;
-            }
-            break;
-        case 'd':
-        case 'c':
-            if (parse_pct(optarg, opt == 'd' ? &drop : &corr) != 0) {
-                fprintf(stderr, "%s: bad percentage '%s' (0..100)\n", prg, optarg);
-                return 1;
-            }
-            break;
-        case 'x':
-            s->exit_idle = 1;
-            break;
-        case 'h':
-            usage();
-            return 0;
-        default:
-            usage();
-            return 1;
-        }
+        int done;
+        int rc = parse_one(s, o, opt, optarg, &done);
+        if (done)
+            return rc;
     }
     if (optind != argc - 1) {
         usage();
         return 1;
     }
     s->path = argv[optind];
-    if ((s->wait_clients || until_s > 0.0) && !s->lockstep) {
+    if ((s->wait_clients || o->until_s > 0.0) && !s->lockstep) {
         fprintf(stderr, "%s: -n and -u need the lockstep clock (-l)\n", prg);
         return 1;
     }
-    s->stop_at = (uint64_t)(until_s * 1e9 + 0.5);
+    s->stop_at = (uint64_t)(o->until_s * 1e9 + 0.5);
+    return -1;
+}
 
+/* The bus core, the log, the listening socket, signals, the timer and epoll:
+ * 0, or -1 with the problem printed. */
+static int setup(struct server *s, const struct bus_opts *o)
+{
     s->mono0 = clock_ns(CLOCK_MONOTONIC);
     s->real0 = clock_ns(CLOCK_REALTIME);
     s->wall_start = s->mono0;
@@ -1044,24 +1150,24 @@ int main(int argc, char **argv)
     if (sbc_init(&s->core, &s->cfg, s->lockstep ? 0 : s->mono0) != 0) {
         fprintf(stderr, "%s: bad bitrates: nominal %" PRIu32 " (1..1000000), data %" PRIu32
                         " (nominal..15000000)\n", prg, s->cfg.bitrate, s->cfg.dbitrate);
-        return 1;
+        return -1;
     }
     s->cfg = s->core.cfg;
     sbc_set_seed(&s->core, s->seed);
-    s->core.faults.drop_ppm = drop;
-    s->core.faults.corrupt_ppm = corr;
+    s->core.faults.drop_ppm = o->drop;
+    s->core.faults.corrupt_ppm = o->corr;
     s->started = s->participants_seen >= s->wait_clients;
 
-    if (logpath) {
-        s->log = fopen(logpath, "w");
+    if (o->logpath) {
+        s->log = fopen(o->logpath, "w");
         if (!s->log) {
-            fprintf(stderr, "%s: %s: %s\n", prg, logpath, strerror(errno));
-            return 1;
+            fprintf(stderr, "%s: %s: %s\n", prg, o->logpath, strerror(errno));
+            return -1;
         }
     }
     s->lfd = listen_at(s->path);
     if (s->lfd < 0)
-        return 1;
+        return -1;
 
     sigset_t mask;
     sigemptyset(&mask);
@@ -1075,7 +1181,7 @@ int main(int argc, char **argv)
     s->ep = epoll_create1(EPOLL_CLOEXEC);
     if (s->sfd < 0 || s->tfd < 0 || s->ep < 0) {
         perror("signalfd/timerfd/epoll");
-        return 1;
+        return -1;
     }
     struct epoll_event ev = {.events = EPOLLIN};
     ev.data.u32 = MAX_CONNS;
@@ -1084,54 +1190,90 @@ int main(int argc, char **argv)
     epoll_ctl(s->ep, EPOLL_CTL_ADD, s->sfd, &ev);
     ev.data.u32 = MAX_CONNS + 2;
     epoll_ctl(s->ep, EPOLL_CTL_ADD, s->tfd, &ev);
+    return 0;
+}
 
-    fprintf(stderr, "%s: serving sim:%s, %s, %" PRIu32 " bit/s%s, %s clock\n", prg, s->path,
-            s->cfg.fd ? "CAN FD" : "classic CAN", s->cfg.bitrate,
-            s->cfg.fd ? (s->cfg.dbitrate != s->cfg.bitrate ? " (data phase faster)" : " (no BRS speed-up)") : "",
-            s->lockstep ? "lockstep" : "real-time");
+/* Waits for the next events (lockstep: a short yield-spin first) and
+ * handles them: new clients, signals, the timer, client sockets. -1 when
+ * epoll failed. */
+static int handle_events(struct server *s)
+{
+    int timeout = -1;
+    if (s->lockstep && can_advance(s))
+        timeout = 0;
+    struct epoll_event evs[64];
+    int n = 0;
+    if (s->lockstep && timeout < 0) {
+        /* lockstep hands the turn back and forth: a short yield-spin
+         * before sleeping saves the wake-up latency of an idle CPU,
+         * which otherwise dominates a step (docs/simbus.md) */
+        uint64_t until = clock_ns(CLOCK_MONOTONIC) + SPIN_NS;
+        while ((n = epoll_wait(s->ep, evs, 64, 0)) == 0 && clock_ns(CLOCK_MONOTONIC) < until)
+            sched_yield();
+    }
+    if (n == 0)
+        n = epoll_wait(s->ep, evs, 64, timeout);
+    if (n < 0 && errno != EINTR) {
+        perror("epoll_wait");
+        return -1;
+    }
+    uint64_t now = core_now(s);
+    for (int i = 0; i < n; i++) {
+        uint32_t k = evs[i].data.u32;
+        if (k == MAX_CONNS) {
+            accept_all(s);
+        } else if (k == MAX_CONNS + 1) {
+            struct signalfd_siginfo si;
+            while (read(s->sfd, &si, sizeof(si)) == (ssize_t)sizeof(si))
+                s->quit = 1;
+        } else if (k == MAX_CONNS + 2) {
+            uint64_t x;
+            while (read(s->tfd, &x, sizeof(x)) == (ssize_t)sizeof(x))
+                ;
+        } else if (k < MAX_CONNS && s->c[k].used) {
+            struct conn *c = &s->c[k];
+            if (evs[i].events & EPOLLOUT)
+                conn_flush(s, c);
+            if (evs[i].events & (EPOLLIN | EPOLLHUP | EPOLLERR))
+                conn_read(s, c, now);
+        }
+    }
+    return 0;
+}
 
+/* Real time: runs the bus up to now, lets throttled clients go on, prints
+ * the load, and sets the timer to the bus's next event. */
+static void realtime_step(struct server *s)
+{
+    uint64_t now = core_now(s);
+    sbc_run(&s->core, now, 1, on_deliver, s);
+    for (int i = 0; i < MAX_CONNS; i++)
+        if (s->c[i].used && s->c[i].throttled && !queue_full(s, &s->c[i]))
+            conn_throttle(s, &s->c[i], 0);
+    print_load_lines(s, now);
+    uint64_t next = sbc_next_event(&s->core);
+    if (s->print_load) {
+        uint64_t w = (now - s->core.t0) / NS + 1;
+        uint64_t tb = s->core.t0 + w * NS;
+        if (tb < next)
+            next = tb;
+    }
+    struct itimerspec its;
+    memset(&its, 0, sizeof(its));
+    if (next != SBC_NEVER) {
+        if (next <= now)
+            next = now + 1;
+        its.it_value.tv_sec = (time_t)(next / NS);
+        its.it_value.tv_nsec = (long)(next % NS);
+    }
+    timerfd_settime(s->tfd, TFD_TIMER_ABSTIME, &its, NULL);
+}
+
+static void serve(struct server *s)
+{
     while (!s->quit) {
-        int timeout = -1;
-        if (s->lockstep && can_advance(s))
-            timeout = 0;
-        struct epoll_event evs[64];
-        int n = 0;
-        if (s->lockstep && timeout < 0) {
-            /* lockstep hands the turn back and forth: a short yield-spin
-             * before sleeping saves the wake-up latency of an idle CPU,
-             * which otherwise dominates a step (docs/simbus.md) */
-            uint64_t until = clock_ns(CLOCK_MONOTONIC) + SPIN_NS;
-            while ((n = epoll_wait(s->ep, evs, 64, 0)) == 0 &&
-                   clock_ns(CLOCK_MONOTONIC) < until)
-                sched_yield();
-        }
-        if (n == 0)
-            n = epoll_wait(s->ep, evs, 64, timeout);
-        if (n < 0 && errno != EINTR) {
-            perror("epoll_wait");
+        if (handle_events(s) != 0)
             break;
-        }
-        uint64_t now = core_now(s);
-        for (int i = 0; i < n; i++) {
-            uint32_t k = evs[i].data.u32;
-            if (k == MAX_CONNS) {
-                accept_all(s);
-            } else if (k == MAX_CONNS + 1) {
-                struct signalfd_siginfo si;
-                while (read(s->sfd, &si, sizeof(si)) == (ssize_t)sizeof(si))
-                    s->quit = 1;
-            } else if (k == MAX_CONNS + 2) {
-                uint64_t x;
-                while (read(s->tfd, &x, sizeof(x)) == (ssize_t)sizeof(x))
-                    ;
-            } else if (k < MAX_CONNS && s->c[k].used) {
-                struct conn *c = &s->c[k];
-                if (evs[i].events & EPOLLOUT)
-                    conn_flush(s, c);
-                if (evs[i].events & (EPOLLIN | EPOLLHUP | EPOLLERR))
-                    conn_read(s, c, now);
-            }
-        }
         if (s->lockstep) {
             if (!s->started && s->participants_seen >= s->wait_clients)
                 s->started = 1;
@@ -1139,28 +1281,7 @@ int main(int argc, char **argv)
                 if (!lockstep_step(s))
                     break;
         } else {
-            now = core_now(s);
-            sbc_run(&s->core, now, 1, on_deliver, s);
-            for (int i = 0; i < MAX_CONNS; i++)
-                if (s->c[i].used && s->c[i].throttled && !queue_full(s, &s->c[i]))
-                    conn_throttle(s, &s->c[i], 0);
-            print_load_lines(s, now);
-            uint64_t next = sbc_next_event(&s->core);
-            if (s->print_load) {
-                uint64_t w = (now - s->core.t0) / NS + 1;
-                uint64_t tb = s->core.t0 + w * NS;
-                if (tb < next)
-                    next = tb;
-            }
-            struct itimerspec its;
-            memset(&its, 0, sizeof(its));
-            if (next != SBC_NEVER) {
-                if (next <= now)
-                    next = now + 1;
-                its.it_value.tv_sec = (time_t)(next / NS);
-                its.it_value.tv_nsec = (long)(next % NS);
-            }
-            timerfd_settime(s->tfd, TFD_TIMER_ABSTIME, &its, NULL);
+            realtime_step(s);
         }
         for (int i = 0; i < MAX_CONNS; i++)
             if (s->c[i].used && s->c[i].q_len)
@@ -1170,7 +1291,11 @@ int main(int argc, char **argv)
         if (s->log && !s->lockstep)
             fflush(s->log);
     }
+}
 
+/* The closing line (frames, bits, load, speed), then everything closed. */
+static void finish(struct server *s)
+{
     uint64_t end = core_now(s);
     double wall = (double)(clock_ns(CLOCK_MONOTONIC) - s->wall_start) / 1e9;
     const struct sbc_totals *t = &s->core.tot;
@@ -1188,5 +1313,35 @@ int main(int argc, char **argv)
             conn_close(s, &s->c[i]);
     unlink(s->path);
     sbc_free(&s->core);
+}
+
+int main(int argc, char **argv)
+{
+    static struct server srv;
+    struct server *s = &srv;
+    struct bus_opts o = {0};
+
+    if (argc >= 2 && !strcmp(argv[1], "ctl"))
+        return ctl_main(argc - 2, argv + 2);
+
+    memset(s, 0, sizeof(*s));
+    s->cfg.bitrate = 1000000;
+    s->seed = 1;
+    s->printed_window = SBC_NEVER;
+    strcpy(s->ifname, "sim0");
+    for (int i = 0; i < MAX_CONNS; i++)
+        s->c[i].core_id = -1;
+
+    int rc = parse_args(argc, argv, s, &o);
+    if (rc >= 0)
+        return rc;
+    if (setup(s, &o) != 0)
+        return 1;
+    fprintf(stderr, "%s: serving sim:%s, %s, %" PRIu32 " bit/s%s, %s clock\n", prg, s->path,
+            s->cfg.fd ? "CAN FD" : "classic CAN", s->cfg.bitrate,
+            s->cfg.fd ? (s->cfg.dbitrate != s->cfg.bitrate ? " (data phase faster)" : " (no BRS speed-up)") : "",
+            s->lockstep ? "lockstep" : "real-time");
+    serve(s);
+    finish(s);
     return 0;
 }
