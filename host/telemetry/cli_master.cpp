@@ -275,51 +275,77 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
     }
 }
 
+/* --help: what this command does through a daemon, then the master's own help. */
+int help(const std::string &prog, const char *command, const Args &a)
+{
+    const Command *row = find_command(command);
+    std::fprintf(stderr,
+                 "Usage: %s %s [options]\n"
+                 "  %s\n"
+                 "\n"
+                 "With a daemon running (`jaco2 telemetry`, which make run starts), the command goes\n"
+                 "through it and this never opens the bus: it listens %d ms for the daemon's\n"
+                 "JACO2_STATUS on LCM, sends a jaco2.command_t on JACO2_COMMAND and prints the\n"
+                 "daemon's answers as JSON lines (accepted or refused, then done or failed) and what\n"
+                 "happens to the arm meanwhile. A move returns when the daemon reports it done.\n"
+                 "Exit 0 when done, 2 when refused or failed, or when the daemon takes no commands\n"
+                 "(start it with --accept-commands). `status` prints the daemon's view of every\n"
+                 "node; `up` says whether its drives are all enabled. Options that set up a master\n"
+                 "of our own (--rate, --nodes, --hold and the timeouts) are refused then; --speed F\n"
+                 "is the move's: F of every cap, at most the daemon's own fraction.\n"
+                 "With --bus naming another bus than the daemon's, this is that bus's master.\n"
+                 "\n"
+                 "Options through a daemon:\n"
+                 "      --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else %s)\n"
+                 "      --no-wait       return once the daemon has accepted the command\n"
+                 "      --timeout SEC   wait at most SEC for the end (default %g)\n"
+                 "\n"
+                 "Examples:\n"
+                 "  jaco2 joint 2 150\n"
+                 "  jaco2 move 180 170 180 180 180 180 --no-wait\n"
+                 "  jaco2 joint 2 170 --speed 0.3\n"
+                 "  jaco2 recover\n"
+                 "  jaco2 status\n"
+                 "\n"
+                 "When no daemon is heard, this command is the CANopen master itself%s:\n\n",
+                 prog.c_str(), row != nullptr ? row->synopsis : "", row != nullptr ? row->summary : "",
+                 telemetry::kLookForDaemonMs, telemetry::kDefaultLcmUrl,
+                 kDefaultTimeoutS,
+                 std::strcmp(command, "recover") == 0
+                     ? " (`recover` is then the bring-up, which clears faults and re-enables every "
+                       "drive at its actual position, and prints every node's state)"
+                     : "");
+    return as_master(prog.c_str(), std::strcmp(command, "recover") == 0 ? "status" : command, a);
+}
+
+/* status and up through a daemon: its view of the arm, and for up whether
+ * every drive it heard is enabled. */
+int answer_from_status(const std::string &prog, const telemetry::Request &req,
+                       const jaco2::arm_status_t &st, const std::string &who)
+{
+    print_line(telemetry::status_json(st));
+    if (req.type == telemetry::Request::Type::status) return kExitOk;
+    int heard = 0;
+    for (int8_t nmt : st.node_nmt_state) heard += nmt != jaco2::arm_status_t::NMT_LOST;
+    const int enabled = telemetry::drives_enabled(st);
+    if (heard > 0 && enabled == heard) {
+        std::fprintf(stderr, "%s: %s holds the arm up already (%d drives operation enabled); "
+                             "nothing to bring up\n",
+                     prog.c_str(), who.c_str(), enabled);
+        return kExitOk;
+    }
+    std::fprintf(stderr, "%s: %s runs the arm, but only %d of %d drives are operation enabled: "
+                         "jaco2 recover re-enables them\n",
+                 prog.c_str(), who.c_str(), enabled, heard);
+    return kExitFailure;
+}
+
 int run(const char *command, int argc, char **argv)
 {
     const std::string prog = std::string("jaco2 ") + command;
     Args a;
     if (!parse(prog.c_str(), argc, argv, a)) return kExitUsage;
-    if (a.help) {
-        const Command *row = find_command(command);
-        std::fprintf(stderr,
-                     "Usage: %s %s [options]\n"
-                     "  %s\n"
-                     "\n"
-                     "With a daemon running (`jaco2 telemetry`, which make run starts), the command goes\n"
-                     "through it and this never opens the bus: it listens %d ms for the daemon's\n"
-                     "JACO2_STATUS on LCM, sends a jaco2.command_t on JACO2_COMMAND and prints the\n"
-                     "daemon's answers as JSON lines (accepted or refused, then done or failed) and what\n"
-                     "happens to the arm meanwhile. A move returns when the daemon reports it done.\n"
-                     "Exit 0 when done, 2 when refused or failed, or when the daemon takes no commands\n"
-                     "(start it with --accept-commands). `status` prints the daemon's view of every\n"
-                     "node; `up` says whether its drives are all enabled. Options that set up a master\n"
-                     "of our own (--rate, --nodes, --hold and the timeouts) are refused then; --speed F\n"
-                     "is the move's: F of every cap, at most the daemon's own fraction.\n"
-                     "With --bus naming another bus than the daemon's, this is that bus's master.\n"
-                     "\n"
-                     "Options through a daemon:\n"
-                     "      --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else %s)\n"
-                     "      --no-wait       return once the daemon has accepted the command\n"
-                     "      --timeout SEC   wait at most SEC for the end (default %g)\n"
-                     "\n"
-                     "Examples:\n"
-                     "  jaco2 joint 2 150\n"
-                     "  jaco2 move 180 170 180 180 180 180 --no-wait\n"
-                     "  jaco2 joint 2 170 --speed 0.3\n"
-                     "  jaco2 recover\n"
-                     "  jaco2 status\n"
-                     "\n"
-                     "When no daemon is heard, this command is the CANopen master itself%s:\n\n",
-                     prog.c_str(), row != nullptr ? row->synopsis : "", row != nullptr ? row->summary : "",
-                     telemetry::kLookForDaemonMs, telemetry::kDefaultLcmUrl,
-                     kDefaultTimeoutS,
-                     std::strcmp(command, "recover") == 0
-                         ? " (`recover` is then the bring-up, which clears faults and re-enables every "
-                           "drive at its actual position, and prints every node's state)"
-                         : "");
-        return as_master(prog.c_str(), std::strcmp(command, "recover") == 0 ? "status" : command, a);
-    }
+    if (a.help) return help(prog, command, a);
 
     const kin::Model model = kin::make_model();
     telemetry::Request req;
@@ -365,23 +391,7 @@ int run(const char *command, int argc, char **argv)
                      prog.c_str(), list.c_str(), who.c_str(), a.own_master.size() > 1 ? "them" : "it");
         return kExitUsage;
     }
-    if (req.type != telemetry::Request::Type::command) {
-        print_line(telemetry::status_json(st));
-        if (req.type == telemetry::Request::Type::status) return kExitOk;
-        int heard = 0;
-        for (int8_t nmt : st.node_nmt_state) heard += nmt != jaco2::arm_status_t::NMT_LOST;
-        const int enabled = telemetry::drives_enabled(st);
-        if (heard > 0 && enabled == heard) {
-            std::fprintf(stderr, "%s: %s holds the arm up already (%d drives operation enabled); "
-                                 "nothing to bring up\n",
-                         prog.c_str(), who.c_str(), enabled);
-            return kExitOk;
-        }
-        std::fprintf(stderr, "%s: %s runs the arm, but only %d of %d drives are operation enabled: "
-                             "jaco2 recover re-enables them\n",
-                     prog.c_str(), who.c_str(), enabled, heard);
-        return kExitFailure;
-    }
+    if (req.type != telemetry::Request::Type::command) return answer_from_status(prog, req, st, who);
     if (!st.host_accepts_commands) {
         std::fprintf(stderr, "%s: %s runs the arm but takes no commands: it was started without "
                              "--accept-commands. Restart it with --accept-commands (make run does), or "
