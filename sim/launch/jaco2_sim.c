@@ -294,31 +294,231 @@ static void stop_all(int verbose)
 
 /* ---- main ---------------------------------------------------------------- */
 
-int main(int argc, char **argv)
-{
-    const char *bus_spec = NULL, *log_path = NULL;
-    long rate = FW_CFG_TICK_HZ, hosts = 0;
-    int lockstep = 0, verbose = 0;
-    double pose_deg[SP_ARM_JOINTS] = {180, 180, 180, 180, 180, 180};
-    double fingers_mm = 0.0, ambient = 25.0, until_s = 0.0;
-    /* the bus's own faults, from the start: its option and ctl command share the name */
-    struct {
-        const char *name;
-        double pct;
-    } busf[] = {{"drop", 0.0}, {"corrupt", 0.0}};
-    const size_t n_busf = sizeof busf / sizeof busf[0];
-    uint64_t seed = 1;
+/* The bus's own faults, from the start: the option and the bus's ctl command
+ * share the name. */
+static const char *const bus_fault_name[] = {"drop", "corrupt"};
+#define N_BUS_FAULTS (sizeof bus_fault_name / sizeof bus_fault_name[0])
+
+/* What the command line asks for. */
+struct sim_config {
+    const char *bus_spec, *log_path;
+    long rate, hosts;
+    int lockstep, verbose;
+    double pose_deg[SP_ARM_JOINTS];
+    double fingers_mm, ambient, until_s;
+    double bus_fault_pct[N_BUS_FAULTS];
+    uint64_t seed;
     simshm_fault_t faults[SIMSHM_MAX_FAULTS];
-    unsigned n_faults = 0;
+    unsigned n_faults;
     double amb2[SP_WORLD_NODES], object_mm[SP_WORLD_FINGERS];
     uint64_t amb2_at[SP_WORLD_NODES];
-    for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
-        amb2[k] = NAN;
-        amb2_at[k] = 0;
-    }
-    for (unsigned k = 0; k < SP_WORLD_FINGERS; k++)
-        object_mm[k] = NAN;
+    struct canbus_spec spec; /* of bus_spec */
+    int is_sim;
+};
 
+static void config_defaults(struct sim_config *c)
+{
+    memset(c, 0, sizeof *c);
+    c->rate = FW_CFG_TICK_HZ;
+    for (unsigned i = 0; i < SP_ARM_JOINTS; i++)
+        c->pose_deg[i] = 180.0;
+    c->ambient = 25.0;
+    c->seed = 1;
+    for (unsigned k = 0; k < SP_WORLD_NODES; k++)
+        c->amb2[k] = NAN;
+    for (unsigned k = 0; k < SP_WORLD_FINGERS; k++)
+        c->object_mm[k] = NAN;
+}
+
+/* Each option parser: -1 when taken, else the exit status (the problem printed). */
+
+static int parse_pose(struct sim_config *c, const char *arg)
+{
+    char buf[256];
+    if (strlen(arg) >= sizeof buf)
+        return bad("pose", arg);
+    strcpy(buf, arg);
+    unsigned n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (n == SP_ARM_JOINTS || parse_double(tok, -10000.0, 10000.0, &c->pose_deg[n]) != 0)
+            return bad("pose (six angles in degrees: Q1,...,Q6)", arg);
+        n++;
+    }
+    if (n != SP_ARM_JOINTS)
+        return bad("pose (six angles in degrees: Q1,...,Q6)", arg);
+    return -1;
+}
+
+static int parse_fault(struct sim_config *c, const char *arg)
+{
+    char body[128];
+    uint64_t at;
+    if (split_at(arg, body, sizeof body, &at) != 0)
+        return bad("fault", arg);
+    simshm_fault_t f = {0, 0, 0, at};
+    long node;
+    for (size_t bf = 0; bf < N_BUS_FAULTS; bf++) {
+        const size_t len = strlen(bus_fault_name[bf]);
+        if (strncmp(body, bus_fault_name[bf], len) != 0 || body[len] != ':')
+            continue;
+        if (strchr(arg, '@') || parse_double(body + len + 1, 0.0, 100.0, &c->bus_fault_pct[bf]) != 0)
+            return bad("fault (drop:PCT or corrupt:PCT, 0-100, from the start)", arg);
+        return -1;
+    }
+    if (strncmp(body, "cut:", 4) == 0) {
+        if (parse_long(body + 4, 1, 9, &node) != 0)
+            return bad("fault (cut:NODE[@SEC], NODE 1-9)", arg);
+        f.kind = SIMSHM_FAULT_CUT;
+    } else if (strncmp(body, "sensor:", 7) == 0) {
+        char *colon = strchr(body + 7, ':');
+        if (colon == NULL)
+            return bad("fault (sensor:NODE:KIND[@SEC])", arg);
+        *colon = '\0';
+        if (parse_long(body + 7, 1, 9, &node) != 0)
+            return bad("fault (sensor:NODE:KIND[@SEC], NODE 1-9)", arg);
+        f.arg = sensor_mask(colon + 1);
+        if (f.arg == 0)
+            return bad("fault (sensor kinds: encoder, current, temp, accel, torque, nvm)", arg);
+        f.kind = SIMSHM_FAULT_SENSOR;
+    } else {
+        return bad("fault (sensor:NODE:KIND[@SEC], cut:NODE[@SEC], drop:PCT or corrupt:PCT)", arg);
+    }
+    if (c->n_faults == SIMSHM_MAX_FAULTS) {
+        (void)fprintf(stderr, PROG ": at most %u faults\n", SIMSHM_MAX_FAULTS);
+        return 1;
+    }
+    f.node = (uint32_t)node;
+    c->faults[c->n_faults++] = f;
+    return -1;
+}
+
+static int parse_ambient(struct sim_config *c, const char *arg)
+{
+    char body[64];
+    uint64_t at;
+    if (split_at(arg, body, sizeof body, &at) != 0)
+        return bad("ambient", arg);
+    char *colon = strchr(body, ':');
+    double cdeg;
+    if (colon == NULL) {
+        if (strchr(arg, '@') || parse_double(body, -40.0, 200.0, &c->ambient) != 0)
+            return bad("ambient (-40..200 degC, or NODE:C[@SEC])", arg);
+        return -1;
+    }
+    *colon = '\0';
+    long node;
+    if (parse_long(body, 1, 9, &node) != 0 || parse_double(colon + 1, -40.0, 200.0, &cdeg) != 0)
+        return bad("ambient (NODE:C[@SEC], NODE 1-9, -40..200 degC)", arg);
+    c->amb2[node - 1] = cdeg;
+    c->amb2_at[node - 1] = at;
+    return -1;
+}
+
+static int parse_object(struct sim_config *c, const char *arg)
+{
+    long fnum;
+    double mm;
+    char buf[64];
+    const char *colon = strchr(arg, ':');
+    if (colon == NULL || (size_t)(colon - arg) >= sizeof buf)
+        return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
+    memcpy(buf, arg, (size_t)(colon - arg));
+    buf[colon - arg] = '\0';
+    if (parse_long(buf, 1, 3, &fnum) != 0 || parse_double(colon + 1, 0.0, 18.9, &mm) != 0)
+        return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
+    c->object_mm[fnum - 1] = mm;
+    return -1;
+}
+
+static int parse_option(struct sim_config *c, int opt, const char *arg)
+{
+    switch (opt) {
+    case 'b': {
+        struct canbus_spec sp;
+        char err[200];
+        if (canbus_spec_parse(arg, &sp, err, sizeof err) != 0) {
+            (void)fprintf(stderr, PROG ": %s\n", err);
+            return 1;
+        }
+        c->bus_spec = arg;
+        return -1;
+    }
+    case 'r':
+        if (parse_long(arg, 100, 20000, &c->rate) != 0 || 1000000L % c->rate != 0)
+            return bad("rate (100-20000 Hz, a whole number of microseconds per period)", arg);
+        return -1;
+    case 'c':
+        if (strcmp(arg, "real") == 0)
+            c->lockstep = 0;
+        else if (strcmp(arg, "lockstep") == 0)
+            c->lockstep = 1;
+        else
+            return bad("clock (real or lockstep)", arg);
+        return -1;
+    case 'p': return parse_pose(c, arg);
+    case 'g':
+        if (parse_double(arg, 0.0, 18.9, &c->fingers_mm) != 0)
+            return bad("finger travel (0-18.9 mm)", arg);
+        return -1;
+    case 'f': return parse_fault(c, arg);
+    case 'a': return parse_ambient(c, arg);
+    case 'o': return parse_object(c, arg);
+    case 'L': c->log_path = arg; return -1;
+    case 's': {
+        char *end;
+        errno = 0;
+        unsigned long long v = strtoull(arg, &end, 0);
+        if (*arg == '\0' || *end != '\0' || errno != 0 || arg[0] == '-')
+            return bad("seed", arg);
+        c->seed = v;
+        return -1;
+    }
+    case 'H':
+        if (parse_long(arg, 0, 32, &c->hosts) != 0)
+            return bad("hosts (0-32)", arg);
+        return -1;
+    case 'u':
+        if (parse_double(arg, 0.001, 1e6, &c->until_s) != 0)
+            return bad("until (seconds > 0)", arg);
+        return -1;
+    case 'v': c->verbose = 1; return -1;
+    case 'h': usage(stderr); return 0;
+    default: usage(stderr); return 1;
+    }
+}
+
+/* What only the options together can say is wrong. -1, or the exit status. */
+static int check_config(struct sim_config *c)
+{
+    if (c->bus_spec == NULL) {
+        (void)fprintf(stderr, PROG ": --bus is required\n");
+        usage(stderr);
+        return 1;
+    }
+    char err[256];
+    (void)canbus_spec_parse(c->bus_spec, &c->spec, err, sizeof err);
+    c->is_sim = c->spec.kind == CANBUS_SIM;
+    if (c->lockstep && !c->is_sim) {
+        (void)fprintf(stderr, PROG ": --clock lockstep needs the simulated bus (--bus sim:PATH)\n");
+        return 1;
+    }
+    for (size_t bf = 0; bf < N_BUS_FAULTS; bf++)
+        if (c->bus_fault_pct[bf] > 0.0 && !c->is_sim) {
+            (void)fprintf(stderr, PROG ": --fault %s needs the simulated bus (--bus sim:PATH): a "
+                                  "SocketCAN interface cannot do that on command\n",
+                          bus_fault_name[bf]);
+            return 1;
+        }
+    if (c->hosts > 0 && !c->lockstep) {
+        (void)fprintf(stderr, PROG ": --hosts only means something with --clock lockstep\n");
+        return 1;
+    }
+    return -1;
+}
+
+static int parse_args(int argc, char **argv, struct sim_config *c)
+{
     static const struct option opts[] = {
         {"bus", required_argument, NULL, 'b'},     {"rate", required_argument, NULL, 'r'},
         {"clock", required_argument, NULL, 'c'},   {"pose", required_argument, NULL, 'p'},
@@ -328,253 +528,343 @@ int main(int argc, char **argv)
         {"hosts", required_argument, NULL, 'H'},   {"until", required_argument, NULL, 'u'},
         {"verbose", no_argument, NULL, 'v'},       {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:vh", opts, NULL)) != -1) {
-        switch (c) {
-        case 'b': {
-            struct canbus_spec sp;
-            char err[200];
-            if (canbus_spec_parse(optarg, &sp, err, sizeof err) != 0) {
-                (void)fprintf(stderr, PROG ": %s\n", err);
-                return 1;
-            }
-            bus_spec = optarg;
-            break;
-        }
-        case 'r':
-            if (parse_long(optarg, 100, 20000, &rate) != 0 || 1000000L % rate != 0)
-                return bad("rate (100-20000 Hz, a whole number of microseconds per period)",
-                           optarg);
-            break;
-        case 'c':
-            if (strcmp(optarg, "real") == 0)
-                lockstep = 0;
-            else if (strcmp(optarg, "lockstep") == 0)
-                lockstep = 1;
-            else
-                return bad("clock (real or lockstep)", optarg);
-            break;
-        case 'p': {
-            char buf[256];
-            if (strlen(optarg) >= sizeof buf)
-                return bad("pose", optarg);
-            strcpy(buf, optarg);
-            unsigned n = 0;
-            char *save = NULL;
-            for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-                if (n == SP_ARM_JOINTS || parse_double(tok, -10000.0, 10000.0, &pose_deg[n]) != 0)
-                    return bad("pose (six angles in degrees: Q1,...,Q6)", optarg);
-                n++;
-            }
-            if (n != SP_ARM_JOINTS)
-                return bad("pose (six angles in degrees: Q1,...,Q6)", optarg);
-            break;
-        }
-        case 'g':
-            if (parse_double(optarg, 0.0, 18.9, &fingers_mm) != 0)
-                return bad("finger travel (0-18.9 mm)", optarg);
-            break;
-        case 'f': {
-            char body[128];
-            uint64_t at;
-            if (split_at(optarg, body, sizeof body, &at) != 0)
-                return bad("fault", optarg);
-            simshm_fault_t f = {0, 0, 0, at};
-            long node;
-            size_t bf = 0;
-            while (bf < n_busf && !(strncmp(body, busf[bf].name, strlen(busf[bf].name)) == 0 &&
-                                    body[strlen(busf[bf].name)] == ':'))
-                bf++;
-            if (bf < n_busf) {
-                if (strchr(optarg, '@') ||
-                    parse_double(body + strlen(busf[bf].name) + 1, 0.0, 100.0, &busf[bf].pct) != 0)
-                    return bad("fault (drop:PCT or corrupt:PCT, 0-100, from the start)", optarg);
-                break;
-            } else if (strncmp(body, "cut:", 4) == 0) {
-                if (parse_long(body + 4, 1, 9, &node) != 0)
-                    return bad("fault (cut:NODE[@SEC], NODE 1-9)", optarg);
-                f.kind = SIMSHM_FAULT_CUT;
-            } else if (strncmp(body, "sensor:", 7) == 0) {
-                char *colon = strchr(body + 7, ':');
-                if (colon == NULL)
-                    return bad("fault (sensor:NODE:KIND[@SEC])", optarg);
-                *colon = '\0';
-                if (parse_long(body + 7, 1, 9, &node) != 0)
-                    return bad("fault (sensor:NODE:KIND[@SEC], NODE 1-9)", optarg);
-                f.arg = sensor_mask(colon + 1);
-                if (f.arg == 0)
-                    return bad("fault (sensor kinds: encoder, current, temp, accel, torque, nvm)",
-                               optarg);
-                f.kind = SIMSHM_FAULT_SENSOR;
-            } else {
-                return bad("fault (sensor:NODE:KIND[@SEC], cut:NODE[@SEC], drop:PCT or corrupt:PCT)",
-                           optarg);
-            }
-            if (n_faults == SIMSHM_MAX_FAULTS) {
-                (void)fprintf(stderr, PROG ": at most %u faults\n", SIMSHM_MAX_FAULTS);
-                return 1;
-            }
-            f.node = (uint32_t)node;
-            faults[n_faults++] = f;
-            break;
-        }
-        case 'a': {
-            char body[64];
-            uint64_t at;
-            if (split_at(optarg, body, sizeof body, &at) != 0)
-                return bad("ambient", optarg);
-            char *colon = strchr(body, ':');
-            double cdeg;
-            if (colon == NULL) {
-                if (strchr(optarg, '@') || parse_double(body, -40.0, 200.0, &ambient) != 0)
-                    return bad("ambient (-40..200 degC, or NODE:C[@SEC])", optarg);
-                break;
-            }
-            *colon = '\0';
-            long node;
-            if (parse_long(body, 1, 9, &node) != 0 || parse_double(colon + 1, -40.0, 200.0, &cdeg) != 0)
-                return bad("ambient (NODE:C[@SEC], NODE 1-9, -40..200 degC)", optarg);
-            amb2[node - 1] = cdeg;
-            amb2_at[node - 1] = at;
-            break;
-        }
-        case 'o': {
-            long fnum;
-            double mm;
-            char buf[64];
-            const char *colon = strchr(optarg, ':');
-            if (colon == NULL || (size_t)(colon - optarg) >= sizeof buf)
-                return bad("object (F:MM, finger 1-3, 0-18.9 mm)", optarg);
-            memcpy(buf, optarg, (size_t)(colon - optarg));
-            buf[colon - optarg] = '\0';
-            if (parse_long(buf, 1, 3, &fnum) != 0 || parse_double(colon + 1, 0.0, 18.9, &mm) != 0)
-                return bad("object (F:MM, finger 1-3, 0-18.9 mm)", optarg);
-            object_mm[fnum - 1] = mm;
-            break;
-        }
-        case 'L': log_path = optarg; break;
-        case 's': {
-            char *end;
-            errno = 0;
-            unsigned long long v = strtoull(optarg, &end, 0);
-            if (*optarg == '\0' || *end != '\0' || errno != 0 || optarg[0] == '-')
-                return bad("seed", optarg);
-            seed = v;
-            break;
-        }
-        case 'H':
-            if (parse_long(optarg, 0, 32, &hosts) != 0)
-                return bad("hosts (0-32)", optarg);
-            break;
-        case 'u':
-            if (parse_double(optarg, 0.001, 1e6, &until_s) != 0)
-                return bad("until (seconds > 0)", optarg);
-            break;
-        case 'v': verbose = 1; break;
-        case 'h': usage(stderr); return 0;
-        default:
-            usage(stderr);
-            return 1;
-        }
+    int opt;
+    while ((opt = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:vh", opts, NULL)) != -1) {
+        int rc = parse_option(c, opt, optarg);
+        if (rc >= 0)
+            return rc;
     }
     if (optind < argc) {
         (void)fprintf(stderr, PROG ": unexpected argument '%s'\n", argv[optind]);
         usage(stderr);
         return 1;
     }
-    if (bus_spec == NULL) {
-        (void)fprintf(stderr, PROG ": --bus is required\n");
-        usage(stderr);
-        return 1;
-    }
-    struct canbus_spec spec;
-    char err[256];
-    (void)canbus_spec_parse(bus_spec, &spec, err, sizeof err);
-    const int is_sim = spec.kind == CANBUS_SIM;
-    if (lockstep && !is_sim) {
-        (void)fprintf(stderr, PROG ": --clock lockstep needs the simulated bus (--bus sim:PATH)\n");
-        return 1;
-    }
-    for (size_t bf = 0; bf < n_busf; bf++)
-        if (busf[bf].pct > 0.0 && !is_sim) {
-            (void)fprintf(stderr, PROG ": --fault %s needs the simulated bus (--bus sim:PATH): a "
-                                  "SocketCAN interface cannot do that on command\n", busf[bf].name);
-            return 1;
-        }
-    if (hosts > 0 && !lockstep) {
-        (void)fprintf(stderr, PROG ": --hosts only means something with --clock lockstep\n");
-        return 1;
-    }
+    return check_config(c);
+}
 
-    {
-        char self[PATH_MAX];
-        ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1u);
-        if (n <= 0) {
-            perror(PROG ": /proc/self/exe");
-            return 1;
-        }
-        self[n] = '\0';
-        char *slash = strrchr(self, '/');
-        *slash = '\0';
-        (void)snprintf(exe_dir, sizeof exe_dir, "%s", self);
+/* exe_dir: the folder of this program (the nodes and the bus are beside it). */
+static int find_exe_dir(void)
+{
+    char self[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1u);
+    if (n <= 0) {
+        perror(PROG ": /proc/self/exe");
+        return -1;
     }
+    self[n] = '\0';
+    char *slash = strrchr(self, '/');
+    *slash = '\0';
+    (void)snprintf(exe_dir, sizeof exe_dir, "%s", self);
+    return 0;
+}
 
-    /* ---- the shared segment ---- */
-    int mfd = memfd_create("jaco2-sim", 0);
-    if (mfd < 0 || ftruncate(mfd, (off_t)sizeof(simshm_t)) != 0) {
+/* The nodes' shared segment with the initial world in it: the segment, or
+ * NULL with the problem printed. *mfd: its file descriptor. */
+static simshm_t *make_segment(const struct sim_config *c, int *mfd)
+{
+    *mfd = memfd_create("jaco2-sim", 0);
+    if (*mfd < 0 || ftruncate(*mfd, (off_t)sizeof(simshm_t)) != 0) {
         perror(PROG ": memfd");
-        return 1;
+        return NULL;
     }
-    simshm_t *shm = mmap(NULL, sizeof(simshm_t), PROT_READ | PROT_WRITE, MAP_SHARED, mfd, 0);
+    simshm_t *shm = mmap(NULL, sizeof(simshm_t), PROT_READ | PROT_WRITE, MAP_SHARED, *mfd, 0);
     if (shm == MAP_FAILED) {
         perror(PROG ": mmap");
-        return 1;
+        return NULL;
     }
     memset(shm, 0, sizeof *shm);
     double pose_rad[SP_ARM_JOINTS], finger_rad[SP_WORLD_FINGERS];
     for (unsigned i = 0; i < SP_ARM_JOINTS; i++)
-        pose_rad[i] = pose_deg[i] * M_PI / 180.0;
+        pose_rad[i] = c->pose_deg[i] * M_PI / 180.0;
     for (unsigned i = 0; i < SP_WORLD_FINGERS; i++)
-        finger_rad[i] = sp_finger_rad_from_mm(fingers_mm);
-    sp_err_t e = sp_world_init(&shm->world0, pose_rad, finger_rad, ambient, seed);
+        finger_rad[i] = sp_finger_rad_from_mm(c->fingers_mm);
+    sp_err_t e = sp_world_init(&shm->world0, pose_rad, finger_rad, c->ambient, c->seed);
     if (e != SP_OK) {
         (void)fprintf(stderr, PROG ": the initial pose is not possible (%s: a joint beyond its "
                               "mechanical stop?)\n", sp_err_str(e));
-        return 1;
+        return NULL;
     }
     for (unsigned f = 0; f < SP_WORLD_FINGERS; f++) {
-        if (!isnan(object_mm[f]) && object_mm[f] < fingers_mm) {
+        if (!isnan(c->object_mm[f]) && c->object_mm[f] < c->fingers_mm) {
             (void)fprintf(stderr, PROG ": the object of finger %u (%.2f mm) is inside the finger's "
-                                  "start (%.2f mm)\n", f + 1u, object_mm[f], fingers_mm);
-            return 1;
+                                  "start (%.2f mm)\n", f + 1u, c->object_mm[f], c->fingers_mm);
+            return NULL;
         }
     }
     shm->magic = SIMSHM_MAGIC;
     shm->version = SIMSHM_VERSION;
     shm->size = (uint32_t)sizeof(simshm_t);
-    shm->period_us = (uint32_t)(1000000L / rate);
-    shm->lockstep = (uint32_t)lockstep;
-    shm->seed = seed;
-    if (!lockstep) {
+    shm->period_us = (uint32_t)(1000000L / c->rate);
+    shm->lockstep = (uint32_t)c->lockstep;
+    shm->seed = c->seed;
+    if (!c->lockstep) {
         struct timespec ts;
         clock_gettime(CLOCK_REALTIME, &ts);
         shm->t0_ns = (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
     }
-    shm->n_faults = n_faults;
-    memcpy(shm->fault, faults, sizeof faults[0] * n_faults);
+    shm->n_faults = c->n_faults;
+    memcpy(shm->fault, c->faults, sizeof c->faults[0] * c->n_faults);
     for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
         simshm_node_t *nd = &shm->node[k];
         const sp_plant_t *pl = &shm->world0.plant[k];
-        nd->ambient_C = ambient;
-        nd->ambient2_C = amb2[k];
-        nd->ambient_at_ns = amb2_at[k];
-        nd->object_rad = k >= SP_ARM_JOINTS && !isnan(object_mm[k - SP_ARM_JOINTS])
-                             ? sp_finger_rad_from_mm(object_mm[k - SP_ARM_JOINTS])
+        nd->ambient_C = c->ambient;
+        nd->ambient2_C = c->amb2[k];
+        nd->ambient_at_ns = c->amb2_at[k];
+        nd->object_rad = k >= SP_ARM_JOINTS && !isnan(c->object_mm[k - SP_ARM_JOINTS])
+                             ? sp_finger_rad_from_mm(c->object_mm[k - SP_ARM_JOINTS])
                              : (double)NAN;
         simshm_publish(nd, 0, pl->pos_rad, pl->vel_rad_s, pl->acc_rad_s2);
     }
+    return shm;
+}
 
-    /* ---- signals: handled through a signalfd ---- */
+/* Starts jaco2-bus on the sim path and waits for it to answer: 0, or -1. */
+static int spawn_bus(const struct sim_config *c, const sigset_t *oldmask)
+{
+    char reply[256];
+    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48];
+    exe_path(busbin, sizeof busbin, "jaco2-bus");
+    char *bargv[24];
+    unsigned a = 0;
+    bargv[a++] = busbin;
+    if (c->lockstep) {
+        bargv[a++] = (char *)"--lockstep";
+        (void)snprintf(nbuf, sizeof nbuf, "%ld", (long)SP_WORLD_NODES + c->hosts);
+        bargv[a++] = (char *)"--clients";
+        bargv[a++] = nbuf;
+        if (c->until_s > 0.0) {
+            (void)snprintf(ubuf, sizeof ubuf, "%.9g", c->until_s);
+            bargv[a++] = (char *)"--until";
+            bargv[a++] = ubuf;
+        }
+    }
+    (void)snprintf(sbuf, sizeof sbuf, "%llu", (unsigned long long)c->seed);
+    bargv[a++] = (char *)"--seed";
+    bargv[a++] = sbuf;
+    for (size_t bf = 0; bf < N_BUS_FAULTS; bf++)
+        if (c->bus_fault_pct[bf] > 0.0) {
+            (void)snprintf(dbuf[bf], sizeof dbuf[bf], "--%s=%.9g", bus_fault_name[bf],
+                           c->bus_fault_pct[bf]);
+            bargv[a++] = dbuf[bf];
+        }
+    if (c->log_path) {
+        bargv[a++] = (char *)"--log";
+        bargv[a++] = (char *)c->log_path;
+    }
+    bargv[a++] = (char *)c->spec.target;
+    bargv[a] = NULL;
+    bus_pid = spawn(bargv, oldmask);
+    if (bus_pid < 0)
+        return -1;
+    double t0 = mono_s();
+    while (canbus_ctl(c->spec.target, "time", reply, sizeof reply) != 0) {
+        int st;
+        if (waitpid(bus_pid, &st, WNOHANG) == bus_pid) {
+            (void)fprintf(stderr, PROG ": the bus did not start on %s\n", c->spec.target);
+            return -1;
+        }
+        if (mono_s() - t0 > 10.0) {
+            (void)fprintf(stderr, PROG ": the bus did not answer on %s\n", c->spec.target);
+            (void)kill(bus_pid, SIGKILL);
+            return -1;
+        }
+        (void)usleep(10000);
+    }
+    return 0;
+}
+
+/* A bus already serving the sim path: its clock must be the one asked for;
+ * it gets the bus faults asked for. 0, or -1. */
+static int use_running_bus(const struct sim_config *c)
+{
+    char err[256], reply[256];
+    canbus_t *probe = canbus_open(c->bus_spec, NULL, err, sizeof err);
+    if (probe == NULL) {
+        (void)fprintf(stderr, PROG ": %s\n", err);
+        return -1;
+    }
+    int ls = canbus_is_lockstep(probe);
+    canbus_close(probe);
+    if (ls != c->lockstep) {
+        (void)fprintf(stderr, PROG ": the bus on %s runs a %s clock, not the %s clock asked "
+                              "for\n", c->spec.target, ls ? "lockstep" : "real-time",
+                      c->lockstep ? "lockstep" : "real-time");
+        return -1;
+    }
+    for (size_t bf = 0; bf < N_BUS_FAULTS; bf++)
+        if (c->bus_fault_pct[bf] > 0.0) {
+            char cmd[64];
+            (void)snprintf(cmd, sizeof cmd, "%s %.9g %llu", bus_fault_name[bf], c->bus_fault_pct[bf],
+                           (unsigned long long)c->seed);
+            if (canbus_ctl(c->spec.target, cmd, reply, sizeof reply) != 0) {
+                (void)fprintf(stderr, PROG ": %s: %s\n", cmd, reply);
+                return -1;
+            }
+        }
+    return 0;
+}
+
+/* The simulated bus: the one serving the path, or one started here
+ * (*own_bus). SocketCAN needs nothing. 0, or -1. */
+static int start_bus(const struct sim_config *c, const sigset_t *oldmask, int *own_bus)
+{
+    *own_bus = 0;
+    if (!c->is_sim)
+        return 0;
+    char reply[256];
+    if (canbus_ctl(c->spec.target, "time", reply, sizeof reply) == 0) {
+        if (c->verbose)
+            (void)fprintf(stderr, PROG ": using the bus already serving %s\n", c->spec.target);
+        return use_running_bus(c);
+    }
+    if (spawn_bus(c, oldmask) != 0)
+        return -1;
+    *own_bus = 1;
+    return 0;
+}
+
+/* A logger where the bus cannot log itself (SocketCAN, a bus not started here). */
+struct logger {
+    canbus_t *bus;
+    FILE *f;
+    char ifname[CANBUS_PATH_MAX];
+};
+
+static int open_logger(const struct sim_config *c, int own_bus, struct logger *lg)
+{
+    char err[256];
+    memset(lg, 0, sizeof *lg);
+    strcpy(lg->ifname, "sim0");
+    if (!c->log_path || own_bus)
+        return 0;
+    struct canbus_opts lo = {.name = "jaco2-sim-log"};
+    lg->bus = canbus_open(c->bus_spec, &lo, err, sizeof err);
+    if (lg->bus == NULL) {
+        (void)fprintf(stderr, PROG ": %s\n", err);
+        return -1;
+    }
+    lg->f = fopen(c->log_path, "w");
+    if (lg->f == NULL) {
+        (void)fprintf(stderr, PROG ": %s: %s\n", c->log_path, strerror(errno));
+        canbus_close(lg->bus);
+        lg->bus = NULL;
+        return -1;
+    }
+    if (!c->is_sim)
+        memcpy(lg->ifname, c->spec.target, sizeof lg->ifname);
+    return 0;
+}
+
+/* Writes every frame waiting for the logger; a broken logger is closed. */
+static void drain_log(struct logger *lg)
+{
+    if (!lg->bus)
+        return;
+    struct canfd_frame f;
+    struct canbus_meta meta;
+    int r;
+    while ((r = canbus_recv(lg->bus, &f, 0, &meta)) > CANBUS_TICK) {
+        char line[CANLOG_LINE_MAX];
+        size_t len = canlog_line(line, sizeof line, meta.time_ns, lg->ifname, &f,
+                                 r == (int)CANFD_MTU);
+        (void)fwrite(line, 1, len, lg->f);
+    }
+    if (r < 0) {
+        (void)fprintf(stderr, PROG ": log: %s\n", canbus_error(lg->bus));
+        canbus_close(lg->bus);
+        lg->bus = NULL;
+    }
+}
+
+static int start_nodes(const struct sim_config *c, int mfd, const sigset_t *oldmask)
+{
+    char nodebin[PATH_MAX + 16], fdbuf[16];
+    exe_path(nodebin, sizeof nodebin, "jaco2-sim-node");
+    (void)snprintf(fdbuf, sizeof fdbuf, "%d", mfd);
+    for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
+        char idbuf[8];
+        (void)snprintf(idbuf, sizeof idbuf, "%u", k + 1u);
+        char *nargv[] = {nodebin, (char *)"--shm-fd", fdbuf, (char *)"--id", idbuf,
+                         (char *)"--bus", (char *)c->bus_spec, c->verbose ? (char *)"-v" : NULL,
+                         NULL};
+        node_pid[k] = spawn(nargv, oldmask);
+        if (node_pid[k] < 0)
+            return -1;
+    }
+    (void)fprintf(stderr, PROG ": nine nodes on %s (%s clock, %ld Hz), pids", c->bus_spec,
+                  c->lockstep ? "lockstep" : "real-time", c->rate);
+    for (unsigned k = 0; k < SP_WORLD_NODES; k++)
+        (void)fprintf(stderr, " %d", (int)node_pid[k]);
+    (void)fprintf(stderr, "\n");
+    return 0;
+}
+
+/* The steps of the node that got furthest. */
+static uint64_t max_steps(simshm_t *shm)
+{
+    uint64_t steps = 0;
+    for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
+        uint64_t s = atomic_load(&shm->node[k].steps);
+        steps = s > steps ? s : steps;
+    }
+    return steps;
+}
+
+/* Until a signal, the bus's end, every node's end or --until: reaps and
+ * reports ended processes, logs frames. The exit status. */
+static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own_bus,
+                     struct logger *lg, double wall0)
+{
+    int rc = 0, bus_status = 0, stop = 0;
+    while (!stop) {
+        struct pollfd pfd[2] = {{sfd, POLLIN, 0}, {lg->bus ? canbus_fd(lg->bus) : -1, POLLIN, 0}};
+        (void)poll(pfd, 2, 200);
+        struct signalfd_siginfo si;
+        while (read(sfd, &si, sizeof si) == (ssize_t)sizeof si) {
+            if (si.ssi_signo == SIGINT || si.ssi_signo == SIGTERM || si.ssi_signo == SIGHUP) {
+                if (c->verbose)
+                    (void)fprintf(stderr, PROG ": %s: stopping\n", strsignal((int)si.ssi_signo));
+                stop = 1;
+            }
+        }
+        if (reap(c->verbose, 0, &bus_status)) {
+            /* the bus ended: --until reached (lockstep), or it was stopped */
+            int ok = WIFEXITED(bus_status) && WEXITSTATUS(bus_status) == 0;
+            if (!ok)
+                rc = 1;
+            stop = 1;
+        }
+        if (nodes_alive() == 0 && !stop) {
+            (void)fprintf(stderr, PROG ": every node has ended\n");
+            rc = 1;
+            stop = 1;
+        }
+        drain_log(lg);
+        if (c->until_s > 0.0 && !c->lockstep && mono_s() - wall0 >= c->until_s)
+            stop = 1;
+        if (c->until_s > 0.0 && c->lockstep && !own_bus &&
+            (double)max_steps(shm) * (double)shm->period_us * 1e-6 >= c->until_s)
+            stop = 1;
+    }
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    static struct sim_config cfg;
+    struct sim_config *c = &cfg;
+    config_defaults(c);
+    int rc = parse_args(argc, argv, c);
+    if (rc >= 0)
+        return rc;
+    if (find_exe_dir() != 0)
+        return 1;
+    int mfd;
+    simshm_t *shm = make_segment(c, &mfd);
+    if (shm == NULL)
+        return 1;
+
+    /* signals: handled through a signalfd */
     sigset_t mask, oldmask;
     sigemptyset(&mask);
     sigaddset(&mask, SIGINT);
@@ -589,205 +879,30 @@ int main(int argc, char **argv)
     }
     (void)signal(SIGPIPE, SIG_IGN);
 
-    /* ---- the bus ---- */
-    int own_bus = 0;
-    if (is_sim) {
-        char reply[256];
-        int r = canbus_ctl(spec.target, "time", reply, sizeof reply);
-        if (r == 0) {
-            if (verbose)
-                (void)fprintf(stderr, PROG ": using the bus already serving %s\n", spec.target);
-        } else {
-            char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[2][48];
-            exe_path(busbin, sizeof busbin, "jaco2-bus");
-            char *bargv[24];
-            unsigned a = 0;
-            bargv[a++] = busbin;
-            if (lockstep) {
-                bargv[a++] = (char *)"--lockstep";
-                (void)snprintf(nbuf, sizeof nbuf, "%ld", (long)SP_WORLD_NODES + hosts);
-                bargv[a++] = (char *)"--clients";
-                bargv[a++] = nbuf;
-                if (until_s > 0.0) {
-                    (void)snprintf(ubuf, sizeof ubuf, "%.9g", until_s);
-                    bargv[a++] = (char *)"--until";
-                    bargv[a++] = ubuf;
-                }
-            }
-            (void)snprintf(sbuf, sizeof sbuf, "%llu", (unsigned long long)seed);
-            bargv[a++] = (char *)"--seed";
-            bargv[a++] = sbuf;
-            for (size_t bf = 0; bf < n_busf; bf++)
-                if (busf[bf].pct > 0.0) {
-                    (void)snprintf(dbuf[bf], sizeof dbuf[bf], "--%s=%.9g", busf[bf].name,
-                                   busf[bf].pct);
-                    bargv[a++] = dbuf[bf];
-                }
-            if (log_path) {
-                bargv[a++] = (char *)"--log";
-                bargv[a++] = (char *)log_path;
-            }
-            bargv[a++] = spec.target;
-            bargv[a] = NULL;
-            bus_pid = spawn(bargv, &oldmask);
-            if (bus_pid < 0)
-                return 1;
-            own_bus = 1;
-            double t0 = mono_s();
-            while (canbus_ctl(spec.target, "time", reply, sizeof reply) != 0) {
-                int st;
-                if (waitpid(bus_pid, &st, WNOHANG) == bus_pid) {
-                    (void)fprintf(stderr, PROG ": the bus did not start on %s\n", spec.target);
-                    return 1;
-                }
-                if (mono_s() - t0 > 10.0) {
-                    (void)fprintf(stderr, PROG ": the bus did not answer on %s\n", spec.target);
-                    (void)kill(bus_pid, SIGKILL);
-                    return 1;
-                }
-                (void)usleep(10000);
-            }
-        }
-        if (!own_bus) {
-            canbus_t *probe = canbus_open(bus_spec, NULL, err, sizeof err);
-            if (probe == NULL) {
-                (void)fprintf(stderr, PROG ": %s\n", err);
-                return 1;
-            }
-            int ls = canbus_is_lockstep(probe);
-            canbus_close(probe);
-            if (ls != lockstep) {
-                (void)fprintf(stderr, PROG ": the bus on %s runs a %s clock, not the %s clock asked "
-                                      "for\n", spec.target, ls ? "lockstep" : "real-time",
-                              lockstep ? "lockstep" : "real-time");
-                return 1;
-            }
-            for (size_t bf = 0; bf < n_busf; bf++)
-                if (busf[bf].pct > 0.0) {
-                    char cmd[64];
-                    (void)snprintf(cmd, sizeof cmd, "%s %.9g %llu", busf[bf].name, busf[bf].pct,
-                                   (unsigned long long)seed);
-                    if (canbus_ctl(spec.target, cmd, reply, sizeof reply) != 0) {
-                        (void)fprintf(stderr, PROG ": %s: %s\n", cmd, reply);
-                        return 1;
-                    }
-                }
-        }
+    int own_bus;
+    if (start_bus(c, &oldmask, &own_bus) != 0)
+        return 1;
+    struct logger lg;
+    if (open_logger(c, own_bus, &lg) != 0) {
+        stop_all(c->verbose);
+        return 1;
     }
-
-    /* a logger where the bus cannot log itself (SocketCAN, a bus not started here) */
-    canbus_t *logbus = NULL;
-    FILE *logf = NULL;
-    char ifname[CANBUS_PATH_MAX] = "sim0";
-    if (log_path && !own_bus) {
-        struct canbus_opts lo = {.name = "jaco2-sim-log"};
-        logbus = canbus_open(bus_spec, &lo, err, sizeof err);
-        if (logbus == NULL) {
-            (void)fprintf(stderr, PROG ": %s\n", err);
-            stop_all(verbose);
-            return 1;
-        }
-        logf = fopen(log_path, "w");
-        if (logf == NULL) {
-            (void)fprintf(stderr, PROG ": %s: %s\n", log_path, strerror(errno));
-            canbus_close(logbus);
-            stop_all(verbose);
-            return 1;
-        }
-        if (!is_sim)
-            memcpy(ifname, spec.target, sizeof ifname);
-    }
-
-    /* ---- the nodes ---- */
-    char nodebin[PATH_MAX + 16], fdbuf[16];
-    exe_path(nodebin, sizeof nodebin, "jaco2-sim-node");
-    (void)snprintf(fdbuf, sizeof fdbuf, "%d", mfd);
     double wall0 = mono_s();
-    for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
-        char idbuf[8];
-        (void)snprintf(idbuf, sizeof idbuf, "%u", k + 1u);
-        char *nargv[] = {nodebin, (char *)"--shm-fd", fdbuf, (char *)"--id", idbuf,
-                         (char *)"--bus", (char *)bus_spec, verbose ? (char *)"-v" : NULL, NULL};
-        node_pid[k] = spawn(nargv, &oldmask);
-        if (node_pid[k] < 0) {
-            stop_all(verbose);
-            return 1;
-        }
+    if (start_nodes(c, mfd, &oldmask) != 0) {
+        stop_all(c->verbose);
+        return 1;
     }
-    (void)fprintf(stderr, PROG ": nine nodes on %s (%s clock, %ld Hz), pids", bus_spec,
-                  lockstep ? "lockstep" : "real-time", rate);
-    for (unsigned k = 0; k < SP_WORLD_NODES; k++)
-        (void)fprintf(stderr, " %d", (int)node_pid[k]);
-    (void)fprintf(stderr, "\n");
-
-    /* ---- supervise ---- */
-    int rc = 0, bus_status = 0, stop = 0;
-    while (!stop) {
-        struct pollfd pfd[2] = {{sfd, POLLIN, 0}, {logbus ? canbus_fd(logbus) : -1, POLLIN, 0}};
-        int timeout = 200;
-        (void)poll(pfd, 2, timeout);
-        struct signalfd_siginfo si;
-        while (read(sfd, &si, sizeof si) == (ssize_t)sizeof si) {
-            if (si.ssi_signo == SIGINT || si.ssi_signo == SIGTERM || si.ssi_signo == SIGHUP) {
-                if (verbose)
-                    (void)fprintf(stderr, PROG ": %s: stopping\n", strsignal((int)si.ssi_signo));
-                stop = 1;
-            }
-        }
-        if (reap(verbose, 0, &bus_status)) {
-            /* the bus ended: --until reached (lockstep), or it was stopped */
-            int ok = WIFEXITED(bus_status) && WEXITSTATUS(bus_status) == 0;
-            if (!ok)
-                rc = 1;
-            stop = 1;
-        }
-        if (nodes_alive() == 0 && !stop) {
-            (void)fprintf(stderr, PROG ": every node has ended\n");
-            rc = 1;
-            stop = 1;
-        }
-        if (logbus) {
-            struct canfd_frame f;
-            struct canbus_meta meta;
-            int r;
-            while ((r = canbus_recv(logbus, &f, 0, &meta)) > CANBUS_TICK) {
-                char line[CANLOG_LINE_MAX];
-                size_t len = canlog_line(line, sizeof line, meta.time_ns, ifname, &f,
-                                         r == (int)CANFD_MTU);
-                (void)fwrite(line, 1, len, logf);
-            }
-            if (r < 0) {
-                (void)fprintf(stderr, PROG ": log: %s\n", canbus_error(logbus));
-                canbus_close(logbus);
-                logbus = NULL;
-            }
-        }
-        if (until_s > 0.0 && !lockstep && mono_s() - wall0 >= until_s)
-            stop = 1;
-        if (until_s > 0.0 && lockstep && !own_bus) {
-            uint64_t steps = 0;
-            for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
-                uint64_t s = atomic_load(&shm->node[k].steps);
-                steps = s > steps ? s : steps;
-            }
-            if ((double)steps * (double)shm->period_us * 1e-6 >= until_s)
-                stop = 1;
-        }
-    }
+    rc = supervise(c, shm, sfd, own_bus, &lg, wall0);
     double wall = mono_s() - wall0;
     /* simulated time: the steps of the node that got furthest (lockstep: the
      * bus's virtual time; real time: the nodes' steps since they started) */
-    uint64_t steps = 0;
-    for (unsigned k = 0; k < SP_WORLD_NODES; k++) {
-        uint64_t s = atomic_load(&shm->node[k].steps);
-        steps = s > steps ? s : steps;
-    }
-    stop_all(verbose);
-    if (logf)
-        (void)fclose(logf);
-    if (logbus)
-        canbus_close(logbus);
-    if (lockstep) {
+    uint64_t steps = max_steps(shm);
+    stop_all(c->verbose);
+    if (lg.f)
+        (void)fclose(lg.f);
+    if (lg.bus)
+        canbus_close(lg.bus);
+    if (c->lockstep) {
         double sim_s = (double)steps * (double)shm->period_us * 1e-6;
         (void)fprintf(stderr, PROG ": %.3f s of simulated time in %.3f s of real time (%.2fx real "
                               "time)\n", sim_s, wall, wall > 0 ? sim_s / wall : 0.0);
