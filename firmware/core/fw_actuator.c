@@ -263,12 +263,11 @@ static bool sensor_failed(uint8_t *fails, uint32_t *counter, bool ok)
     return *fails >= FW_ACTUATOR_SENSOR_FAIL_TICKS;
 }
 
-static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us)
+/* encoder: a failed read, or a jump no motion could make; the velocity
+ * estimates */
+static uint32_t read_encoder(fw_actuator_t *act, uint32_t dt_us)
 {
     const fw_hal_t *h = &act->hal;
-    uint32_t faults = 0u;
-
-    /* encoder: a failed read, or a jump no motion could make */
     int32_t p = 0;
     bool ok = h->encoder_read(h->ctx, &p) == FW_OK;
     if (ok && (act->faults & FW_FAULT_ENCODER) == 0u) {
@@ -277,9 +276,8 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         const float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
         ok = absf(step) <= max_step;
     }
-    if (sensor_failed(&act->enc_fail, &act->counters.encoder_errors, ok)) {
-        faults |= FW_FAULT_ENCODER;
-    }
+    const uint32_t faults =
+        sensor_failed(&act->enc_fail, &act->counters.encoder_errors, ok) ? FW_FAULT_ENCODER : 0u;
     if (ok) {
         act->prev_pos_mdeg = act->pos_mdeg;
         act->pos_mdeg = p;
@@ -288,23 +286,19 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
         act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
     }
+    return faults;
+}
 
-    /* current */
-    int32_t i = 0;
-    ok = h->current_read(h->ctx, &i) == FW_OK;
-    if (sensor_failed(&act->cur_fail, &act->counters.current_errors, ok)) {
-        faults |= FW_FAULT_CURRENT_SENSOR;
-    }
-    if (ok) {
-        act->current_mA = i;
-    }
-
-    /* temperature and the thermal model */
+/* temperature and the thermal model */
+static uint32_t read_temperature(fw_actuator_t *act, uint32_t dt_us)
+{
+    const fw_hal_t *h = &act->hal;
+    uint32_t faults = 0u;
     int16_t t = act->thermal.sensor_dC;
     if (h->temperature_read != NULL) {
         int16_t r = 0;
-        ok = h->temperature_read(h->ctx, &r) == FW_OK && r >= FW_THERMAL_SENSOR_MIN_DC &&
-             r <= FW_THERMAL_SENSOR_MAX_DC;
+        const bool ok = h->temperature_read(h->ctx, &r) == FW_OK &&
+                        r >= FW_THERMAL_SENSOR_MIN_DC && r <= FW_THERMAL_SENSOR_MAX_DC;
         if (sensor_failed(&act->temp_fail, &act->counters.temp_errors, ok)) {
             faults |= FW_FAULT_TEMP_SENSOR;
         }
@@ -319,11 +313,17 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
     if (act->thermal.over_temp) {
         faults |= FW_FAULT_OVER_TEMP;
     }
+    return faults;
+}
 
-    /* accelerometer */
+/* the accelerometer and the torque sensor, where fitted */
+static uint32_t read_accel_torque(fw_actuator_t *act)
+{
+    const fw_hal_t *h = &act->hal;
+    uint32_t faults = 0u;
     if (h->accel_read != NULL) {
         int16_t raw[3] = {0, 0, 0};
-        ok = h->accel_read(h->ctx, raw) == FW_OK;
+        const bool ok = h->accel_read(h->ctx, raw) == FW_OK;
         if (sensor_failed(&act->accel_fail, &act->counters.accel_errors, ok)) {
             faults |= FW_FAULT_ACCEL;
         }
@@ -333,28 +333,48 @@ static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us
             faults |= FW_FAULT_ACCEL;
         }
     }
-
-    /* torque sensor */
     if (h->torque_read != NULL) {
         int32_t tq = 0;
-        ok = h->torque_read(h->ctx, &tq) == FW_OK && fw_torque_update(&act->torque, tq);
+        const bool ok = h->torque_read(h->ctx, &tq) == FW_OK && fw_torque_update(&act->torque, tq);
         if (sensor_failed(&act->torque_fail, &act->counters.torque_errors, ok)) {
             faults |= FW_FAULT_TORQUE_SENSOR;
         }
     }
+    return faults;
+}
 
-    /* over-current on the measured current */
-    if (abs_i32(act->current_mA) > act->cfg.overcurrent_mA) {
-        if (!act->overcurrent_over) {
-            act->overcurrent_over = true;
-            act->overcurrent_since_us = now_us;
-        }
-        if (time_reached(now_us, act->overcurrent_since_us, act->cfg.overcurrent_time_us)) {
-            faults |= FW_FAULT_OVER_CURRENT;
-        }
-    } else {
+/* over-current on the measured current, for overcurrent_time */
+static uint32_t check_overcurrent(fw_actuator_t *act, uint32_t now_us)
+{
+    if (abs_i32(act->current_mA) <= act->cfg.overcurrent_mA) {
         act->overcurrent_over = false;
+        return 0u;
     }
+    if (!act->overcurrent_over) {
+        act->overcurrent_over = true;
+        act->overcurrent_since_us = now_us;
+    }
+    return time_reached(now_us, act->overcurrent_since_us, act->cfg.overcurrent_time_us)
+               ? FW_FAULT_OVER_CURRENT
+               : 0u;
+}
+
+static uint32_t read_sensors(fw_actuator_t *act, uint32_t now_us, uint32_t dt_us)
+{
+    const fw_hal_t *h = &act->hal;
+    uint32_t faults = read_encoder(act, dt_us);
+
+    int32_t i = 0;
+    const bool ok = h->current_read(h->ctx, &i) == FW_OK;
+    if (sensor_failed(&act->cur_fail, &act->counters.current_errors, ok)) {
+        faults |= FW_FAULT_CURRENT_SENSOR;
+    }
+    if (ok) {
+        act->current_mA = i;
+    }
+    faults |= read_temperature(act, dt_us);
+    faults |= read_accel_torque(act);
+    faults |= check_overcurrent(act, now_us);
     return faults;
 }
 
@@ -376,6 +396,119 @@ static void track_still(fw_actuator_t *act, uint32_t now_us)
 static bool limits_outside_ratchet(const fw_limits_t *l)
 {
     return l->hi_mdeg > l->max_mdeg || l->lo_mdeg < l->min_mdeg;
+}
+
+/* Passive: no current, the reference follows the actuator. */
+static void tick_passive(fw_actuator_t *act, uint32_t lim, uint32_t now_us)
+{
+    act->current_cmd_mA = 0;
+    act->hal.output_set(act->hal.ctx, 0);
+    fw_traj_init(&act->traj, act->pos_mdeg);
+    (void)fw_limits_set(&act->limits, act->limits.min_mdeg, act->limits.max_mdeg, act->pos_mdeg);
+    if (limits_outside_ratchet(&act->limits)) {
+        lim |= FW_LIMIT_OUTSIDE;
+    }
+    act->saturated = false;
+    track_still(act, now_us);
+    act->limits_active = lim;
+}
+
+/* The reference's step: position limits (the ratchet follows the reference
+ * back in), then the trajectory within the speed cap and the acceleration
+ * limit; a saturated drive that cannot follow does not run its reference
+ * further away (stall). The limit bits it met. */
+static uint32_t step_reference(fw_actuator_t *act, float vmax, float amax)
+{
+    uint32_t lim = 0u;
+    fw_limits_track(&act->limits,
+                    act->traj.frac_mdeg > 0.0f ? act->traj.pos_mdeg + 1 : act->traj.pos_mdeg);
+    if (limits_outside_ratchet(&act->limits)) {
+        lim |= FW_LIMIT_OUTSIDE;
+    }
+    const uint32_t clip = fw_limits_clamp(&act->limits, act->target_mdeg, &act->eff_target_mdeg);
+    lim |= clip;
+    const bool at_limit = clip != 0u || act->eff_target_mdeg == act->limits.hi_mdeg ||
+                          act->eff_target_mdeg == act->limits.lo_mdeg;
+
+    const float err_before = fw_traj_offset_from(&act->traj, act->pos_mdeg);
+    const fw_traj_t before = act->traj;
+    const uint32_t tf = fw_traj_step_bounded(&act->traj, act->eff_target_mdeg, vmax, amax, DT_S,
+                                             at_limit);
+    const float err_after = fw_traj_offset_from(&act->traj, act->pos_mdeg);
+    act->holding = false;
+    if (act->saturated && absf(err_after) > (float)act->cfg.stall_window_mdeg &&
+        absf(err_after) >= absf(err_before) &&
+        ((err_after > 0.0f) == (act->current_cmd_mA > 0))) {
+        act->traj = before;
+        fw_traj_hold(&act->traj);
+        act->holding = true;
+    }
+    /* last guard: the reference never leaves the effective range */
+    if (act->traj.pos_mdeg > act->limits.hi_mdeg ||
+        (act->traj.pos_mdeg == act->limits.hi_mdeg && act->traj.frac_mdeg > 0.0f)) {
+        fw_traj_init(&act->traj, act->limits.hi_mdeg);
+    } else if (act->traj.pos_mdeg < act->limits.lo_mdeg) {
+        fw_traj_init(&act->traj, act->limits.lo_mdeg);
+    }
+    if ((tf & FW_TRAJ_AT_SPEED_CAP) != 0u && !act->holding) {
+        lim |= FW_LIMIT_SPEED;
+    }
+    return lim;
+}
+
+/* Following error: the drive cannot follow its reference (a load above the
+ * cap, a push). Output off would drop a joint under gravity: a controlled
+ * stop instead, then hold, powered, until a new target (docs/decisions.md). */
+static uint32_t check_following(fw_actuator_t *act, float err, float amax, uint32_t now_us)
+{
+    if (absf(err) > (float)act->cfg.following_window_mdeg) {
+        if (!act->following_over) {
+            act->following_over = true;
+            act->following_since_us = now_us;
+        }
+        if (!act->following_hold &&
+            time_reached(now_us, act->following_since_us, act->cfg.following_time_us)) {
+            act->following_hold = true;
+            act->target_mdeg = fw_traj_stop_point(&act->traj, amax);
+        }
+    } else {
+        act->following_over = false;
+    }
+    return act->following_hold ? FW_LIMIT_FOLLOWING : 0u;
+}
+
+/* Position/velocity control -> current command within the cap; stall at the
+ * cap, not moving, for stall_time. Sets the output; the limit bits. */
+static uint32_t control_output(fw_actuator_t *act, float err, uint32_t now_us)
+{
+    uint32_t lim = 0u;
+    float i_mA = 0.0f;
+    const bool clipped =
+        fw_ctrl_step(&act->ctrl, &act->cfg.gains, err, act->traj.vel_mdeg_s, act->traj.acc_mdeg_s2,
+                     act->vel_mdeg_s, (float)act->cap_mA, DT_S, &i_mA);
+    int32_t cmd = round_i32(i_mA);
+    if (cmd > act->cap_mA) {
+        cmd = act->cap_mA;
+    } else if (cmd < -act->cap_mA) {
+        cmd = -act->cap_mA;
+    }
+    act->current_cmd_mA = cmd;
+    act->saturated = clipped;
+    if (clipped) {
+        lim |= FW_LIMIT_CURRENT;
+    }
+    if (clipped && absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
+        if (!act->stall_over) {
+            act->stall_over = true;
+            act->stall_since_us = now_us;
+        }
+        if (time_reached(now_us, act->stall_since_us, act->cfg.stall_time_us)) {
+            lim |= FW_LIMIT_STALL;
+        }
+    } else {
+        act->stall_over = false;
+    }
+    return lim;
 }
 
 void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
@@ -404,18 +537,7 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     act->cap_mA = derated < act->cfg.current_cap_mA ? derated : act->cfg.current_cap_mA;
 
     if (!act->enabled) {
-        /* passive: no current, the reference follows the actuator */
-        act->current_cmd_mA = 0;
-        act->hal.output_set(act->hal.ctx, 0);
-        fw_traj_init(&act->traj, act->pos_mdeg);
-        (void)fw_limits_set(&act->limits, act->limits.min_mdeg, act->limits.max_mdeg,
-                            act->pos_mdeg);
-        if (limits_outside_ratchet(&act->limits)) {
-            lim |= FW_LIMIT_OUTSIDE;
-        }
-        act->saturated = false;
-        track_still(act, now_us);
-        act->limits_active = lim;
+        tick_passive(act, lim, now_us);
         return;
     }
 
@@ -431,99 +553,13 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     if (act->timed_out) {
         lim |= FW_LIMIT_CMD_TIMEOUT;
     }
-
-    /* position limits (the ratchet follows the reference back in) */
-    fw_limits_track(&act->limits,
-                    act->traj.frac_mdeg > 0.0f ? act->traj.pos_mdeg + 1 : act->traj.pos_mdeg);
-    if (limits_outside_ratchet(&act->limits)) {
-        lim |= FW_LIMIT_OUTSIDE;
-    }
-    const uint32_t clip = fw_limits_clamp(&act->limits, act->target_mdeg, &act->eff_target_mdeg);
-    lim |= clip;
-    const bool at_limit = clip != 0u || act->eff_target_mdeg == act->limits.hi_mdeg ||
-                          act->eff_target_mdeg == act->limits.lo_mdeg;
-
-    /* trajectory: speed cap and acceleration limit; a saturated drive that
-     * cannot follow does not run its reference further away (stall) */
-    const float err_before = fw_traj_offset_from(&act->traj, act->pos_mdeg);
-    const fw_traj_t before = act->traj;
-    const uint32_t tf = fw_traj_step_bounded(&act->traj, act->eff_target_mdeg, vmax, amax, DT_S,
-                                             at_limit);
-    const float err_after = fw_traj_offset_from(&act->traj, act->pos_mdeg);
-    act->holding = false;
-    if (act->saturated && absf(err_after) > (float)act->cfg.stall_window_mdeg &&
-        absf(err_after) >= absf(err_before) &&
-        ((err_after > 0.0f) == (act->current_cmd_mA > 0))) {
-        act->traj = before;
-        fw_traj_hold(&act->traj);
-        act->holding = true;
-    }
-    /* last guard: the reference never leaves the effective range */
-    if (act->traj.pos_mdeg > act->limits.hi_mdeg ||
-        (act->traj.pos_mdeg == act->limits.hi_mdeg && act->traj.frac_mdeg > 0.0f)) {
-        fw_traj_init(&act->traj, act->limits.hi_mdeg);
-    } else if (act->traj.pos_mdeg < act->limits.lo_mdeg) {
-        fw_traj_init(&act->traj, act->limits.lo_mdeg);
-    }
-    if ((tf & FW_TRAJ_AT_SPEED_CAP) != 0u && !act->holding) {
-        lim |= FW_LIMIT_SPEED;
-    }
-
-    /* following error: the drive cannot follow its reference (a load above
-     * the cap, a push). Output off would drop a joint under gravity: a
-     * controlled stop instead, then hold, powered, until a new target
-     * (docs/decisions.md). */
+    lim |= step_reference(act, vmax, amax);
     const float err = fw_traj_offset_from(&act->traj, act->pos_mdeg);
-    if (absf(err) > (float)act->cfg.following_window_mdeg) {
-        if (!act->following_over) {
-            act->following_over = true;
-            act->following_since_us = now_us;
-        }
-        if (!act->following_hold &&
-            time_reached(now_us, act->following_since_us, act->cfg.following_time_us)) {
-            act->following_hold = true;
-            act->target_mdeg = fw_traj_stop_point(&act->traj, amax);
-        }
-    } else {
-        act->following_over = false;
-    }
-    if (act->following_hold) {
-        lim |= FW_LIMIT_FOLLOWING;
-    }
-
-    /* position/velocity control -> current command -> current cap */
-    float i_mA = 0.0f;
-    const bool clipped =
-        fw_ctrl_step(&act->ctrl, &act->cfg.gains, err, act->traj.vel_mdeg_s, act->traj.acc_mdeg_s2,
-                     act->vel_mdeg_s, (float)act->cap_mA, DT_S, &i_mA);
-    int32_t cmd = round_i32(i_mA);
-    if (cmd > act->cap_mA) {
-        cmd = act->cap_mA;
-    } else if (cmd < -act->cap_mA) {
-        cmd = -act->cap_mA;
-    }
-    act->current_cmd_mA = cmd;
-    act->saturated = clipped;
-    if (clipped) {
-        lim |= FW_LIMIT_CURRENT;
-    }
-
-    /* stall: at the cap, not moving, for stall_time */
-    if (clipped && absf(act->vel_slow_mdeg_s) < (float)act->cfg.still_speed_mdeg_s) {
-        if (!act->stall_over) {
-            act->stall_over = true;
-            act->stall_since_us = now_us;
-        }
-        if (time_reached(now_us, act->stall_since_us, act->cfg.stall_time_us)) {
-            lim |= FW_LIMIT_STALL;
-        }
-    } else {
-        act->stall_over = false;
-    }
-
+    lim |= check_following(act, err, amax, now_us);
+    lim |= control_output(act, err, now_us);
     track_still(act, now_us);
     act->limits_active = lim;
-    act->hal.output_set(act->hal.ctx, cmd);
+    act->hal.output_set(act->hal.ctx, act->current_cmd_mA);
 }
 
 /* ---- commands ------------------------------------------------------------ */
