@@ -55,6 +55,8 @@ LCM_GEN      := $(LCM_SP)/bin/lcm-gen
 ALL_TARGETS  :=
 UNIT_TESTS   :=
 
+# The reference plant's source list first: fragments read before sim/physics's use it.
+include sim/physics/ref_plant.mk
 include firmware/firmware.mk
 include tests/tests.mk
 -include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)

@@ -29,8 +29,9 @@ ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -ffp-c
 ARM        := $(BUILD)/arm
 ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC))
 ARM_BOARD  := firmware/boards/qemu-mps2
-# The board, and the core's scenario its main runs (firmware/selftest).
-ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c
+# The board, and the core's scenario its main runs (firmware/selftest) on the
+# reference plant (sim/physics/ref_plant.mk).
+ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c $(REFPLANT_SRC)
 ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf
 
@@ -42,9 +43,13 @@ $(ARM)/board/%.o: $(ARM_BOARD)/%.c $(wildcard firmware/include/*.h) $(FW_GEN)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
 
-$(ARM)/board/%.o: firmware/selftest/%.c $(wildcard firmware/include/*.h firmware/selftest/*.h) $(FW_GEN)
+$(ARM)/board/%.o: firmware/selftest/%.c $(wildcard firmware/include/*.h firmware/selftest/*.h) $(REFPLANT_HDR) $(FW_GEN)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
+	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest $(REFPLANT_INC) -c $< -o $@
+
+$(ARM)/board/%.o: $(dir $(REFPLANT_SRC))%.c $(REFPLANT_HDR) $(wildcard firmware/include/*.h)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) $(REFPLANT_INC) -c $< -o $@
 
 $(ARM)/libfwcore.a: $(ARM_OBJ)
 	@mkdir -p $(@D)

@@ -1,15 +1,16 @@
 # tests/: every tests/unit/test_*.c is one Check suite, linked against the
-# host build of the firmware core (with ASan + UBSan). tests/unit/unit.h gives
-# each suite the same closing line ("<suite>: N passed, N failed").
+# host build of the firmware core (with ASan + UBSan), with the reference plant
+# (sim/physics/ref_plant.mk). tests/unit/unit.h gives each suite the same
+# closing line ("<suite>: N passed, N failed").
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS += $(patsubst tests/unit/%.c,$(TBIN)/%,$(UNIT_SRC))
 UNIT_HELP  := $(wildcard tests/unit/*.h tests/unit/support/*.c)
 UNIT_SUPP  := $(wildcard tests/unit/support/*.c)
 
-$(TBIN)/test_%: tests/unit/test_%.c $(UNIT_HELP) $(FW_LIB)
+$(TBIN)/test_%: tests/unit/test_%.c $(UNIT_HELP) $(REFPLANT_SRC) $(REFPLANT_HDR) $(FW_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS_FW) $(CHECK_CFLAGS) -Ifirmware/core -Itests/unit $< $(UNIT_SUPP) \
-	  $(FW_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(CFLAGS_FW) $(CHECK_CFLAGS) -Ifirmware/core -Itests/unit $(REFPLANT_INC) $< $(UNIT_SUPP) \
+	  $(REFPLANT_SRC) $(FW_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # Programs the non-unit suites run (tests/suites.txt).
 TOOL_SRC   := $(wildcard tests/vcan/*.c)

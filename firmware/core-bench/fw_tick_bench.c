@@ -1,6 +1,7 @@
 /*
  * fw_tick_bench.c -- runs the firmware core's control tick many times for
- * one actuator type, on a minimal HAL with a simple plant, so that
+ * one actuator type, on a minimal HAL with the reference plant of the type
+ * (sim/physics/ref_plant.h), so that
  * valgrind --tool=callgrind --toggle-collect=fw_actuator_tick can count the
  * instructions of one tick (tests/bench/bench_fw_tick.sh).
  *
@@ -18,12 +19,12 @@
 #include <string.h>
 
 #include "fw_actuator.h"
+#include "ref_plant.h"
 
 typedef struct bench_hal {
-    double pos_mdeg;
-    double vel_mdeg_s;
-    double k_acc;
+    sp_ref_plant_t plant;
     int32_t out_mA;
+    int32_t torque_mNm; /* the plant's torque at out_mA, updated every tick */
     bool on;
     uint32_t noise;
 } bench_hal_t;
@@ -31,7 +32,7 @@ typedef struct bench_hal {
 static fw_err_t enc(void *ctx, int32_t *p)
 {
     const bench_hal_t *b = ctx;
-    *p = (int32_t)b->pos_mdeg;
+    *p = (int32_t)b->plant.pos_mdeg;
     return FW_OK;
 }
 
@@ -62,7 +63,7 @@ static fw_err_t accel(void *ctx, int16_t raw[3])
 static fw_err_t torque(void *ctx, int32_t *t)
 {
     const bench_hal_t *b = ctx;
-    *t = b->out_mA * 10;
+    *t = b->torque_mNm;
     return FW_OK;
 }
 
@@ -106,29 +107,26 @@ int main(int argc, char **argv)
     uint8_t node;
     int32_t a;
     int32_t b;
-    double k_acc;
     if (strcmp(argv[1], "big") == 0 || strcmp(argv[1], "copy") == 0) {
         node = 2;
         a = 150000;
         b = 190000;
-        k_acc = 1000.0;
     } else if (strcmp(argv[1], "small") == 0) {
         node = 5;
         a = 0;
         b = 50000;
-        k_acc = 1500.0;
     } else if (strcmp(argv[1], "finger") == 0) {
         node = 8;
         a = 1000000;
         b = 5000000;
-        k_acc = 300000.0;
     } else {
         return usage();
     }
 
     static bench_hal_t bh;
-    bh.pos_mdeg = (double)a;
-    bh.k_acc = k_acc;
+    fw_actuator_type_t type = FW_TYPE_BIG;
+    (void)fw_config_node_type(node, &type); /* node 2, 5 or 8 */
+    sp_ref_plant_init(&bh.plant, type, (double)a);
     bh.noise = 1u;
     fw_hal_t hal = {0};
     hal.ctx = &bh;
@@ -172,10 +170,8 @@ int main(int argc, char **argv)
         }
         now += FW_CFG_TICK_US;
         fw_actuator_tick(&act, now);
-        /* plant: acceleration proportional to current, viscous friction */
-        const double acc = bh.k_acc * (double)(bh.on ? bh.out_mA : 0) - bh.vel_mdeg_s / 0.2;
-        bh.vel_mdeg_s += acc * dt;
-        bh.pos_mdeg += bh.vel_mdeg_s * dt;
+        sp_ref_plant_step(&bh.plant, bh.on ? bh.out_mA : 0, dt);
+        bh.torque_mNm = sp_ref_plant_torque_mNm(&bh.plant, bh.out_mA);
         checksum += (double)fw_actuator_position_mdeg(&act);
     }
     printf("%s: %lu ticks, faults 0x%x, checksum %.0f, %zu bytes per instance\n", argv[1], n,

@@ -1,7 +1,7 @@
 # firmware/core-bench: the per-tick cost of the firmware core. The core is
 # built once more, without sanitizers, at -O2 (what a board would ship), and
-# linked into a small driver that tests/bench/bench_fw_tick.sh runs under
-# valgrind --tool=callgrind.
+# linked into a small driver (with the reference plant) that
+# tests/bench/bench_fw_tick.sh runs under valgrind --tool=callgrind.
 
 FWB_DIR   := $(BUILD)/bench/fwcore
 FWB_OBJ   := $(patsubst firmware/core/%.c,$(FWB_DIR)/%.o,$(FW_SRC))
@@ -15,6 +15,6 @@ $(FWB_DIR)/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/
 	@mkdir -p $(@D)
 	$(CC) $(FWB_FLAGS) -c $< -o $@
 
-$(FWB_BIN): firmware/core-bench/fw_tick_bench.c $(FWB_OBJ)
+$(FWB_BIN): firmware/core-bench/fw_tick_bench.c $(FWB_OBJ) $(REFPLANT_SRC) $(REFPLANT_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(FWB_FLAGS) $< $(FWB_OBJ) -o $@
+	$(CC) $(FWB_FLAGS) $(REFPLANT_INC) $< $(REFPLANT_SRC) $(FWB_OBJ) -o $@

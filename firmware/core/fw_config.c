@@ -6,19 +6,21 @@
 
 #include <stddef.h>
 
+#include "fw_refplant.h"
+
 /* Finger speed cap: 30 mm/s of finger travel through the finger motor,
  * 6800 deg per 18.9 mm: 30 * 6 800 000 / 18.9 = 10 793 650.8 mdeg/s, rounded
  * down so the cap never exceeds 30 mm/s (docs/decisions.md: the seed's
  * "10800 deg/s" is the same figure rounded; its "600 RPM" is not). */
 #define FINGER_SPEED_CAP_MDEG_S 10793650
 
-/* Reference plants (docs/firmware.md): acceleration per mA of current, in
- * mdeg/s^2 per mA. The default gains place the velocity loop at 150 rad/s
- * and its integral zero at 30 rad/s on these plants; the position loop at
- * 20 /s; the feed-forward is the inverse plant gain. */
-#define BIG_ACC_PER_MA 1000.0f
-#define SMALL_ACC_PER_MA 1500.0f
-#define FINGER_ACC_PER_MA 300000.0f
+/* Reference plants (docs/firmware.md, fw_refplant.h): acceleration per mA
+ * of current, in mdeg/s^2 per mA. The default gains place the velocity loop
+ * at 150 rad/s and its integral zero at 30 rad/s on these plants; the
+ * position loop at 20 /s; the feed-forward is the inverse plant gain. */
+#define BIG_ACC_PER_MA ((float)FW_REF_BIG_K_ACC)
+#define SMALL_ACC_PER_MA ((float)FW_REF_SMALL_K_ACC)
+#define FINGER_ACC_PER_MA ((float)FW_REF_FINGER_K_ACC)
 #define VEL_BW_RAD_S 150.0f
 #define VEL_ZERO_RAD_S 30.0f
 #define POS_GAIN_1_S 20.0f

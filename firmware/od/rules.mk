@@ -50,8 +50,8 @@ include firmware/boards/linux-node/node.mk
 CO_BENCH     := $(BIN)/co_tick_bench
 CO_BENCH_OBJ := $(patsubst firmware/core/%.c,$(BUILD)/bench/fwcore/%.o,$(FW_SRC))
 $(CO_BENCH_OBJ): $(OD_HDRS)
-$(CO_BENCH): tests/bench/co_tick_bench.c $(CO_BENCH_OBJ)
+$(CO_BENCH): tests/bench/co_tick_bench.c $(CO_BENCH_OBJ) $(REFPLANT_SRC) $(REFPLANT_HDR)
 	@mkdir -p $(@D)
 	$(CC) -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -I$(GEN) \
-	  $< $(CO_BENCH_OBJ) -lm -o $@
+	  $(REFPLANT_INC) $< $(REFPLANT_SRC) $(CO_BENCH_OBJ) -lm -o $@
 ALL_TARGETS += $(CO_BENCH)

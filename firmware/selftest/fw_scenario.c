@@ -5,24 +5,23 @@
 #include <stddef.h>
 
 #include "fw_actuator.h"
+#include "ref_plant.h"
 
-/* A rigid load on a motor: current -> torque -> acceleration, viscous
- * friction; the same float operations on every target (the build turns off
- * floating-point contraction, so no target fuses a multiply-add). */
+/* The reference plant of the actuator's type (sim/physics/ref_plant.h)
+ * behind a power stage; the same double operations on every target (the
+ * build turns off floating-point contraction, so no target fuses a
+ * multiply-add). */
 typedef struct plant {
-    float pos_mdeg;
-    float vel_mdeg_s;
+    sp_ref_plant_t ref;
     int32_t cmd_mA;
     bool on;
-    float accel_per_mA; /* mdeg/s^2 per mA */
-    float damping;      /* 1/s */
     uint32_t noise;     /* LCG state: 1 LSB of accelerometer noise, as a real chip has */
 } plant_t;
 
 static fw_err_t p_encoder(void *ctx, int32_t *pos_mdeg)
 {
     const plant_t *p = ctx;
-    *pos_mdeg = (int32_t)p->pos_mdeg;
+    *pos_mdeg = (int32_t)p->ref.pos_mdeg;
     return FW_OK;
 }
 
@@ -68,14 +67,6 @@ static void p_enable(void *ctx, bool on)
 {
     plant_t *p = ctx;
     p->on = on;
-}
-
-static void plant_step(plant_t *p, float dt_s)
-{
-    float cmd = p->on ? (float)p->cmd_mA : 0.0f;
-    float acc = cmd * p->accel_per_mA - p->damping * p->vel_mdeg_s;
-    p->vel_mdeg_s += acc * dt_s;
-    p->pos_mdeg += p->vel_mdeg_s * dt_s;
 }
 
 static uint32_t fnv1a(uint32_t h, int32_t v)
@@ -130,19 +121,15 @@ static void put_i(line_t *l, int32_t v)
 int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
 {
     int broken = 0;
-    const float dt_s = 1.0f / (float)FW_CFG_TICK_HZ;
+    const double dt_s = 1.0 / (double)FW_CFG_TICK_HZ;
     for (uint8_t node = 1; node <= 9u; node++) {
         fw_actuator_cfg_t cfg;
         (void)fw_actuator_config_default(&cfg, node);
         bool finger = node >= 7u;
-        /* The reference plants the core's default gains are tuned on
-         * (docs/firmware.md): 1000 / 1500 / 300000 mdeg/s^2 per mA, 0.2 s. */
-        plant_t plant = {
-            .pos_mdeg = finger ? 1000000.0f : 180000.0f,
-            .accel_per_mA = finger ? 300000.0f : (node <= 3u ? 1000.0f : 1500.0f),
-            .damping = 5.0f,
-            .noise = node,
-        };
+        /* The reference plant the core's default gains are tuned on
+         * (docs/firmware.md). */
+        plant_t plant = {.noise = node};
+        sp_ref_plant_init(&plant.ref, cfg.type, finger ? 1000000.0 : 180000.0);
         fw_hal_t hal = {
             .ctx = &plant,
             .encoder_read = p_encoder,
@@ -177,7 +164,7 @@ int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
                 (void)fw_actuator_set_target(&act, t < (ticks * 2u) / 3u ? far : back, now);
             }
             fw_actuator_tick(&act, now);
-            plant_step(&plant, dt_s);
+            sp_ref_plant_step(&plant.ref, plant.on ? plant.cmd_mA : 0, dt_s);
             now += 1000000u / FW_CFG_TICK_HZ;
             int32_t pos = fw_actuator_position_mdeg(&act);
             int32_t v = fw_actuator_ref_velocity_mdeg_s(&act);

@@ -1,11 +1,13 @@
 # sim/physics/: the simulated arm's physics (actuator plants, arm gravity,
-# inertia and accelerometers) as a host static library, and its Check suites
+# inertia and accelerometers) and the firmware's reference plant (ref_plant.c,
+# whose numbers are in firmware/include/fw_refplant.h; its source list is
+# sim/physics/ref_plant.mk) as a host static library, and its Check suites
 # tests/sim/test_phys_*.c (one program each, run by `make test`).
 SIMPHYS_SRC := $(wildcard sim/physics/*.c)
 SIMPHYS_OBJ := $(patsubst sim/physics/%.c,$(OBJ)/simphys/%.o,$(SIMPHYS_SRC))
 SIMPHYS_LIB := $(BUILD)/lib/libsimphys.a
-SIMPHYS_HDR := $(wildcard sim/physics/*.h)
-CFLAGS_SIM  := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/physics
+SIMPHYS_HDR := $(wildcard sim/physics/*.h) $(REFPLANT_HDR)
+CFLAGS_SIM  := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/physics -Ifirmware/include
 
 ALL_TARGETS += $(SIMPHYS_LIB)
 
@@ -32,7 +34,7 @@ SIMPHYS_BENCH := $(TBIN)/bench_simphys
 ALL_TARGETS += $(SIMPHYS_BENCH)
 $(SIMPHYS_BENCH): tests/bench/bench_simphys.c $(SIMPHYS_SRC) $(SIMPHYS_HDR)
 	@mkdir -p $(@D)
-	$(CC) -std=c11 $(WARN) -O2 -Isim/physics tests/bench/bench_simphys.c $(SIMPHYS_SRC) -lm -o $@
+	$(CC) -std=c11 $(WARN) -O2 -Isim/physics -Ifirmware/include tests/bench/bench_simphys.c $(SIMPHYS_SRC) -lm -o $@
 
 # Cross-check against the host's kinematics (C++), once host/kin is in the
 # tree: tests/sim/test_phys_xkin.cpp linked with both libraries.

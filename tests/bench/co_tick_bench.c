@@ -6,7 +6,8 @@
  * compares the instructions inside co_402_tick with those inside
  * fw_actuator_tick (the part of the tick that is the core's own).
  *
- *   co_tick_bench N      N ticks (a node 4, small actuator)
+ *   co_tick_bench N      N ticks (a node 4, small actuator, on the
+ *                        reference plant sim/physics/ref_plant.h)
  *
  * Prints the frames sent and a checksum so the work cannot be optimised away.
  */
@@ -15,9 +16,10 @@
 #include <string.h>
 
 #include "co_402.h"
+#include "ref_plant.h"
 
 typedef struct bench {
-    double pos, vel;
+    sp_ref_plant_t plant;
     int32_t out;
     bool on;
     unsigned long tx;
@@ -42,7 +44,7 @@ static int b_recv(void *ctx, fw_can_frame_t *f)
     *f = b->rx[--b->nrx];
     return 1;
 }
-static fw_err_t b_enc(void *ctx, int32_t *p) { *p = (int32_t)((bench_t *)ctx)->pos; return FW_OK; }
+static fw_err_t b_enc(void *ctx, int32_t *p) { *p = (int32_t)((bench_t *)ctx)->plant.pos_mdeg; return FW_OK; }
 static fw_err_t b_cur(void *ctx, int32_t *i) { *i = ((bench_t *)ctx)->out; return FW_OK; }
 static void b_out(void *ctx, int32_t mA) { ((bench_t *)ctx)->out = mA; }
 static void b_en(void *ctx, bool on) { ((bench_t *)ctx)->on = on; }
@@ -73,11 +75,14 @@ int main(int argc, char **argv)
     }
     static bench_t b;
     static co_402_t d;
-    b.pos = 180000.0;
+    const uint8_t node = 4;
+    fw_actuator_type_t type = FW_TYPE_SMALL;
+    (void)fw_config_node_type(node, &type);
+    sp_ref_plant_init(&b.plant, type, 180000.0);
     fw_hal_t hal = {.ctx = &b, .can_send = b_send, .can_receive = b_recv, .encoder_read = b_enc,
                     .current_read = b_cur, .output_set = b_out, .output_enable = b_en};
     uint32_t now = 0;
-    if (co_402_init(&d, 4, &hal, now) != CO_OK) {
+    if (co_402_init(&d, node, &hal, now) != CO_OK) {
         return 1;
     }
     uint8_t start[2] = {1, 4};
@@ -97,9 +102,7 @@ int main(int argc, char **argv)
                         (uint8_t)(tgt >> 24)};
         frame(&b, 0x80, 0, NULL);     /* taken second */
         frame(&b, 0x304, 4, t);       /* taken first */
-        double i_mA = b.on ? (double)b.out : 0.0;
-        b.vel += (1500.0 * i_mA - 2.0 * b.vel) * 0.001;
-        b.pos += b.vel * 0.001;
+        sp_ref_plant_step(&b.plant, b.on ? b.out : 0, 0.001);
         co_402_tick(&d, now += 1000);
     }
     printf("state %s, %lu frames sent, checksum %08x, position %d mdeg\n",

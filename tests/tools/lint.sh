@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# make lint: cppcheck and clang-tidy over firmware/ (core, include, boards).
+# make lint: cppcheck and clang-tidy over firmware/ (core, include, boards)
+# and the reference plant (sim/physics/ref_plant.c).
 # Any finding fails. Prints a closing "N passed, N failed" (one per tool) so
 # it also runs as a suite of make test.
 set -u
 cd "$(dirname "$0")/../.."
-mapfile -t srcs < <(find firmware -name '*.c' | sort)
+# firmware/ and the reference plant, which boards, self-test and benches build in
+mapfile -t srcs < <(find firmware -name '*.c' | sort; echo sim/physics/ref_plant.c)
 pass=0 fail=0
-inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Ibuild/gen)
+inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Isim/physics -Ibuild/gen)
 
 echo "== cppcheck ($(cppcheck --version)) on ${#srcs[@]} files"
 if cppcheck --quiet --error-exitcode=1 --std=c11 --enable=warning,style,performance,portability \

@@ -1,16 +1,16 @@
 /* test_co_402.c -- the CiA 402 drive on the firmware core: state machine,
  * modes, limits as abort codes, EMCY for faults and limits, robustness. The
- * actuator runs on a small plant (acceleration proportional to current). */
+ * actuator runs on the reference plant of its type (sim/physics/ref_plant.h). */
 #include <check.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "co_402.h"
+#include "ref_plant.h"
 #include "unit.h"
 
 typedef struct plant {
-    float pos_mdeg, vel_mdeg_s, acc_per_mA;
-    float load_mdeg_s2;   /* a constant load (gravity), added to the acceleration */
+    sp_ref_plant_t plant; /* .load_mdeg_s2: a constant load (gravity) */
     int32_t cmd_mA;
     bool on;
     bool encoder_fail;
@@ -50,7 +50,7 @@ static fw_err_t p_enc(void *ctx, int32_t *v)
     if (p->encoder_fail) {
         return FW_ERR_SENSOR;
     }
-    *v = (int32_t)p->pos_mdeg;
+    *v = (int32_t)p->plant.pos_mdeg;
     return FW_OK;
 }
 static fw_err_t p_torque(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA * 10; return FW_OK; }
@@ -61,13 +61,7 @@ static void p_en(void *ctx, bool on) { ((plant_t *)ctx)->on = on; }
 static void run_ms(uint32_t ms)
 {
     for (uint32_t i = 0; i < ms; i++) {
-        /* The core's reference plant: dv/dt = k i - v / 0.2 s, sub-stepped. */
-        float h = 0.0001f;
-        float i_mA = pl.on ? (float)pl.cmd_mA : 0.0f;
-        for (int k = 0; k < 10; k++) {
-            pl.vel_mdeg_s += (pl.acc_per_mA * i_mA + pl.load_mdeg_s2 - pl.vel_mdeg_s * 5.0f) * h;
-            pl.pos_mdeg += pl.vel_mdeg_s * h;
-        }
+        sp_ref_plant_step(&pl.plant, pl.on ? pl.cmd_mA : 0, 0.001);
         now += 1000;
         co_402_tick(&d, now);
     }
@@ -78,8 +72,9 @@ static bool with_torque;
 static void start(uint8_t id, float pos_mdeg)
 {
     memset(&pl, 0, sizeof pl);
-    pl.pos_mdeg = pos_mdeg;
-    pl.acc_per_mA = id <= 3 ? 1000.0f : (id <= 6 ? 1500.0f : 300000.0f);
+    fw_actuator_type_t type;
+    ck_assert_int_eq(fw_config_node_type(id, &type), FW_OK);
+    sp_ref_plant_init(&pl.plant, type, (double)pos_mdeg);
     now = 1000;
     fw_hal_t hal = {.ctx = &pl, .can_send = p_send, .can_receive = p_recv, .encoder_read = p_enc,
                     .current_read = p_cur, .output_set = p_out, .output_enable = p_en,
@@ -390,7 +385,7 @@ START_TEST(heartbeat_loss_reaction)
     /* Joint 2 under gravity (200 mA to hold), the factory options: the
      * heartbeat's loss stops it on the ramp and holds it, powered. */
     start(2, 200000.0f);
-    pl.load_mdeg_s2 = -200000.0f;
+    pl.plant.load_mdeg_s2 = 200000.0;
     to_enabled();
     uint8_t hb = 0x05;
     put(0x77F, 1, &hb);   /* the host's heartbeat, 500 ms watched */
@@ -477,7 +472,7 @@ END_TEST
 START_TEST(nmt_commands_leave_the_power_alone)
 {
     start(2, 200000.0f);
-    pl.load_mdeg_s2 = -200000.0f;
+    pl.plant.load_mdeg_s2 = 200000.0;
     uint8_t nmt[2] = {1, 0};
     put(0, 2, nmt);
     run_ms(1);
@@ -553,7 +548,7 @@ static void csp_target(int32_t t)
 START_TEST(command_timeout_stops_holds_and_resumes)
 {
     start(2, 180000.0f);
-    pl.load_mdeg_s2 = -200000.0f;
+    pl.plant.load_mdeg_s2 = 200000.0;
     uint8_t nmt[2] = {1, 0};
     put(0, 2, nmt);
     run_ms(1);
@@ -631,7 +626,7 @@ START_TEST(sag_past_the_limit_raises_an_event)
     /* Joint 2 (limits 50 ... 310 deg) near its lower limit; its current cap
      * is lowered below what the load needs: it sags past 50 deg, powered. */
     start(2, 51000.0f);
-    pl.load_mdeg_s2 = -200000.0f;
+    pl.plant.load_mdeg_s2 = 200000.0;
     to_enabled();
     run_ms(500);
     ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 50800);
@@ -669,7 +664,7 @@ START_TEST(following_error_holds_in_quick_stop_active)
      * The drive stops and holds, powered, in quick stop active, even with
      * 0x605A = 2 (which would switch off after a requested quick stop). */
     start(2, 180000.0f);
-    pl.load_mdeg_s2 = -200000.0f;
+    pl.plant.load_mdeg_s2 = 200000.0;
     to_enabled();
     ck_assert_uint_eq(sdo_w(0x605A, 0, 2, 2), 0);
     run_ms(300);
@@ -714,7 +709,7 @@ START_TEST(finger_stall_is_not_a_fault)
     run_ms(1);
     to_enabled();
     pl.ntx = 0;
-    pl.acc_per_mA = 0.0f;   /* the object stops the finger */
+    pl.plant.frozen = true;   /* the object stops the finger */
     ck_assert_uint_eq(sdo_w(0x607A, 0, 5000000, 4), 0);
     run_ms(1500);
     ck_assert(co_emcy_active(&d.node, 0x2312));
@@ -725,7 +720,7 @@ START_TEST(finger_stall_is_not_a_fault)
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
     ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), 1400);
     /* ... and the next move is accepted. */
-    pl.acc_per_mA = 300000.0f;
+    pl.plant.frozen = false;
     ck_assert_uint_eq(sdo_w(0x607A, 0, 900000, 4), 0);
     run_ms(1500);
     ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 900000), 5000);
@@ -818,8 +813,7 @@ START_TEST(speed_cap_and_stall_limits_report)
     ck_assert(!co_emcy_active(&d.node, 0x8400));
     ck_assert_int_ge(count_emcy(0x0000), 1);
     /* Blocked output: current held at the cap, then stall. */
-    pl.acc_per_mA = 0.0f;
-    pl.vel_mdeg_s = 0.0f;
+    pl.plant.frozen = true;
     ck_assert_uint_eq(sdo_w(0x607A, 0, 210000, 4), 0);
     run_ms(600);
     ck_assert(co_emcy_active(&d.node, 0x2311));

@@ -1,6 +1,6 @@
 /*
  * test_fw_actuator.c -- the actuator's rules end to end, closed loop on the
- * reference plant of each type (tests/unit/support/plant.c).
+ * reference plant of each type (sim/physics/ref_plant.h).
  */
 #include <signal.h>
 #include <stdlib.h>

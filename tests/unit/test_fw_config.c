@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include "fw_config.h"
+#include "fw_refplant.h"
 #include "unit.h"
 
 START_TEST(test_type_caps_from_seed)
@@ -28,6 +29,23 @@ START_TEST(test_type_caps_from_seed)
         ck_assert_int_eq(p->temp_max_dC, 800);
         ck_assert_int_le(p->accel_default_mdeg_s2, p->accel_max_mdeg_s2);
         ck_assert_int_lt(p->stall_window_mdeg, p->following_window_mdeg);
+    }
+}
+END_TEST
+
+/* The default gains come from the reference plant's k (fw_refplant.h): the
+ * feed-forward is 1/k, the velocity loop's P and I scale with 1/k. */
+START_TEST(test_gains_from_the_reference_plant)
+{
+    const double k[FW_TYPE_COUNT] = {FW_REF_BIG_K_ACC, FW_REF_SMALL_K_ACC, FW_REF_FINGER_K_ACC};
+    const fw_type_params_t *b = fw_config_type_params(FW_TYPE_BIG);
+    for (int t = 0; t < FW_TYPE_COUNT; t++) {
+        const fw_type_params_t *p = fw_config_type_params((fw_actuator_type_t)t);
+        ck_assert_double_eq_tol((double)p->kff_mA_per_mdeg_s2 * k[t], 1.0, 1e-6);
+        ck_assert_double_eq_tol((double)p->kv_mA_per_mdeg_s * k[t],
+                                (double)b->kv_mA_per_mdeg_s * k[0], 1e-4);
+        ck_assert_double_eq_tol((double)p->ki_mA_per_mdeg * k[t],
+                                (double)b->ki_mA_per_mdeg * k[0], 1e-3);
     }
 }
 END_TEST
@@ -92,6 +110,7 @@ static Suite *fw_config_suite(void)
     Suite *s = suite_create("fw_config");
     TCase *tc = tcase_create("seed");
     tcase_add_test(tc, test_type_caps_from_seed);
+    tcase_add_test(tc, test_gains_from_the_reference_plant);
     tcase_add_test(tc, test_node_types_and_limits);
     tcase_add_test(tc, test_torque_zero_pose);
     tcase_add_test(tc, test_tick_rate);

@@ -111,7 +111,7 @@ static fw_err_t encoder_read(void *ctx, int32_t *pos)
     if (h->plant->encoder_fail) {
         return FW_ERR_SENSOR;
     }
-    *pos = (int32_t)h->plant->pos_mdeg;
+    *pos = (int32_t)h->plant->ref.pos_mdeg;
     return FW_OK;
 }
 
@@ -124,7 +124,8 @@ static fw_err_t current_read(void *ctx, int32_t *mA)
 
 static fw_err_t torque_read(void *ctx, int32_t *mNm)
 {
-    *mNm = plant_torque_mNm(((hal_socketcan_t *)ctx)->plant);
+    const plant_t *p = ((hal_socketcan_t *)ctx)->plant;
+    *mNm = sp_ref_plant_torque_mNm(&p->ref, p->on ? p->cmd_mA : 0);
     return FW_OK;
 }
 

@@ -1,12 +1,22 @@
 /*
  * hal_socketcan.h -- the linux-node board's HAL: CAN through a SocketCAN raw
- * socket (non-blocking), the sensors and output through the plant (plant.h).
+ * socket (non-blocking), the sensors and output through the node's plant: the
+ * reference plant of its type (sim/physics/ref_plant.h) behind a power stage.
+ * Its torque sensor reads kt times the current; no temperature sensor (the
+ * core's thermal model runs alone) and no accelerometer.
  */
 #ifndef LINUX_NODE_HAL_SOCKETCAN_H
 #define LINUX_NODE_HAL_SOCKETCAN_H
 
 #include "fw_hal.h"
-#include "plant.h"
+#include "ref_plant.h"
+
+typedef struct plant {
+    sp_ref_plant_t ref;
+    int32_t cmd_mA;    /* last command of the core */
+    bool on;           /* power stage */
+    bool encoder_fail; /* injected fault (SIGUSR1) */
+} plant_t;
 
 typedef struct hal_socketcan {
     int fd;

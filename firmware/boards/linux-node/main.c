@@ -1,6 +1,6 @@
 /*
  * jaco2-node -- one JACO2 actuator node (the firmware core behind its
- * CANopen CiA 301/402 stack) on a Linux SocketCAN bus, with a trivial plant.
+ * CANopen CiA 301/402 stack) on a Linux SocketCAN bus, on the reference plant.
  *
  *   jaco2-node --bus socketcan:vcan0 --id 3
  *
@@ -20,7 +20,6 @@
 
 #include "co_402.h"
 #include "hal_socketcan.h"
-#include "plant.h"
 
 static volatile sig_atomic_t stop_req;
 static volatile sig_atomic_t fault_toggle;
@@ -128,8 +127,10 @@ int main(int argc, char **argv)
     if (hal_socketcan_open(&can, bus + 10) != 0) {
         return 1;   /* perror printed */
     }
-    plant_t plant;
-    plant_init(&plant, (uint8_t)id, pos_deg * 1000.0);
+    plant_t plant = {.on = false};
+    fw_actuator_type_t type = FW_TYPE_BIG;
+    (void)fw_config_node_type((uint8_t)id, &type); /* id checked above */
+    sp_ref_plant_init(&plant.ref, type, pos_deg * 1000.0);
     fw_hal_t hal;
     hal_socketcan_fill(&hal, &can, &plant);
 
@@ -163,7 +164,7 @@ int main(int argc, char **argv)
                         plant.encoder_fail ? "failing" : "back");
             }
         }
-        plant_step(&plant, (double)tick_us * 1e-6);
+        sp_ref_plant_step(&plant.ref, plant.on ? plant.cmd_mA : 0, (double)tick_us * 1e-6);
         co_402_tick(&node, mono_us());
         if (verbose && co_402_state(&node) != last) {
             last = co_402_state(&node);

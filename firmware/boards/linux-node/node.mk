@@ -1,12 +1,19 @@
 # firmware/boards/linux-node: build/bin/jaco2-node (included by firmware/od/rules.mk).
 NODE_DIR  := firmware/boards/linux-node
-NODE_SRC  := $(wildcard $(NODE_DIR)/*.c)
-NODE_OBJ  := $(patsubst $(NODE_DIR)/%.c,$(OBJ)/linux-node/%.o,$(NODE_SRC))
+# The board's sources and the reference plant (sim/physics/ref_plant.mk).
+NODE_SRC  := $(wildcard $(NODE_DIR)/*.c) $(REFPLANT_SRC)
+NODE_OBJ  := $(patsubst %.c,$(OBJ)/linux-node/%.o,$(notdir $(NODE_SRC)))
 NODE_BIN  := $(BIN)/jaco2-node
+NODE_DEP  := $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(REFPLANT_HDR) $(OD_HDRS)
+NODE_CC    = $(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) $(REFPLANT_INC)
 
-$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(OD_HDRS)
+$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(NODE_DEP)
 	@mkdir -p $(@D)
-	$(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) -c $< -o $@
+	$(NODE_CC) -c $< -o $@
+
+$(OBJ)/linux-node/%.o: $(dir $(REFPLANT_SRC))%.c $(NODE_DEP)
+	@mkdir -p $(@D)
+	$(NODE_CC) -c $< -o $@
 
 $(NODE_BIN): $(NODE_OBJ) $(FW_LIB)
 	@mkdir -p $(@D)

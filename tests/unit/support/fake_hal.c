@@ -155,7 +155,7 @@ fw_hal_t fake_hal_table(fake_hal_t *f, bool with_optional)
 
 void fake_hal_plant(fake_hal_t *f, fw_actuator_type_t type, int32_t pos_mdeg)
 {
-    plant_init(&f->plant, type, pos_mdeg);
+    sp_ref_plant_init(&f->plant, type, (double)pos_mdeg);
     f->plant_on = true;
     f->pos_mdeg = pos_mdeg;
 }
@@ -168,7 +168,7 @@ void fake_hal_step(fake_hal_t *f, fw_actuator_t *act)
     }
     fw_actuator_tick(act, f->now_us);
     if (f->plant_on) {
-        plant_step(&f->plant, f->out_enabled ? f->out_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
+        sp_ref_plant_step(&f->plant, f->out_enabled ? f->out_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
     }
 }
 

@@ -10,7 +10,7 @@
 #include <stdint.h>
 
 #include "fw_actuator.h"
-#include "plant.h"
+#include "ref_plant.h"
 
 typedef struct fake_hal {
     /* sensors, set by the test (or the plant) */
@@ -42,7 +42,7 @@ typedef struct fake_hal {
     /* time and plant */
     uint32_t now_us;
     bool plant_on;
-    plant_t plant;
+    sp_ref_plant_t plant; /* the reference plant of the type (sim/physics/ref_plant.h) */
     uint32_t dither;
 } fake_hal_t;
 
