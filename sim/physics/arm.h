@@ -35,6 +35,19 @@
  *
  * Torques are in the arm's convention: tau_i is the generalised force on
  * Q_i, positive when it pushes Q_i up; gravity's is -dV/dQ_i.
+ *
+ * Why the simulator has its own forward chain beside the host's (host/kin):
+ * this library is pure C11 (no C++ runtime, no Eigen, no heap), linked into
+ * every simulated node and evaluated on every physics step, and it needs
+ * what host/kin does not compute: each joint's load inertia, the bodies'
+ * positions and the accelerometers with the arm moving (host/kin gives them
+ * at rest). The two chains are held equal by tests/sim/test_phys_xkin.cpp:
+ * every DH frame 0..6, the tool frame, every actuator frame A_i and centre
+ * J_i, the C interface's frames (jaco2_kin_c.h), the bodies, the gravity
+ * torques, the accelerometers at rest and the potential energy, at random
+ * poses. One point differs, and the test holds it: J_3 (module 3) is O2
+ * here and O3 in host/kin, e2 = 9.8 mm apart along joint 3's axis, which no
+ * gravity torque sees (the axis stays horizontal).
  */
 #ifndef SP_ARM_H
 #define SP_ARM_H
