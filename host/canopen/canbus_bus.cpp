@@ -1,4 +1,4 @@
-/* canbus_bus.cpp -- the Master's Bus on sim/bus/canbus.h: CanbusBus (system
+/* canbus_bus.cpp -- the Master's Bus on firmware/can/canbus.h: CanbusBus (system
  * clock) and LockstepBus (a lockstep participant, virtual time). */
 #include "canbus_bus.h"
 

@@ -1,6 +1,6 @@
 /*
  * canbus_bus.h -- the Master's Bus on the project's frame transport
- * (sim/bus/canbus.h): "socketcan:IFNAME" (vcan0, can0, ...) or "sim:PATH"
+ * (firmware/can/canbus.h): "socketcan:IFNAME" (vcan0, can0, ...) or "sim:PATH"
  * (the simulated bus, jaco2-bus). The host needs no change but the bus name.
  *
  * Only classic frames reach the master: CAN FD frames on the bus are counted

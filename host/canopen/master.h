@@ -186,7 +186,7 @@ uint16_t master_cmd_timeout_ms(const MasterConfig &cfg);
  * for cfg.count nodes, the SYNC, and the heartbeats (nodes' and the master's)
  * that fall into one cycle, averaged over the PDOs' common period. Frames whose
  * every bit is known (SYNC, heartbeats in operational) count with their exact
- * stuffed length (sim/bus/canbits.h); PDOs, whose data varies, with the
+ * stuffed length (firmware/can/canbits.h); PDOs, whose data varies, with the
  * worst-case stuffed length of their size (canbits_worst_bits(): 55 + 10 n
  * bits). */
 struct FrameBudget {

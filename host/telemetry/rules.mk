@@ -12,13 +12,14 @@
 TELEM_SRC    := $(wildcard host/telemetry/*.cpp)
 TELEM_OBJ    := $(patsubst host/%.cpp,$(HOST_OBJ)/%.o,$(TELEM_SRC))
 TELEM_LIB    := $(BUILD)/lib/libjaco2telemetry.a
-# named here: host/canopen/rules.mk and sim/bus/rules.mk build them
+# named here: host/canopen/rules.mk builds it (firmware/can/rules.mk, included
+# before this file, the CAN library)
 TELEM_MASTER := $(BUILD)/lib/libjaco2master.a
-TELEM_SIMBUS := $(BUILD)/lib/libsimbus.a
-TELEM_INC    := -Ihost -Isim/bus $(LCM_CXX_INC)
+TELEM_CANLIB := $(CAN_LIB)
+TELEM_INC    := -Ihost $(CAN_INC) $(LCM_CXX_INC)
 
 ALL_TARGETS  += $(TELEM_LIB)
-CLI_LIBS     += $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_SIMBUS) $(KIN_LIB) $(LCM_LIBS)
+CLI_LIBS     += $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_CANLIB) $(KIN_LIB) $(LCM_LIBS)
 
 $(TELEM_OBJ): HOST_CXXFLAGS += $(TELEM_INC)
 $(TELEM_OBJ): $(LCM_STAMP) $(wildcard host/canopen/*.h) $(OD_HOST_HDR)
@@ -28,7 +29,7 @@ $(TELEM_LIB): $(TELEM_OBJ)
 	rm -f $@
 	ar rcs $@ $^
 
-$(JACO2_BIN) $(HOST_TESTS): $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_SIMBUS)
+$(JACO2_BIN) $(HOST_TESTS): $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_CANLIB)
 
 # The suite of the command line's client pieces (tests/host/test_telemetry.cpp,
 # one of HOST_TESTS) includes host/telemetry and the generated C++ types.

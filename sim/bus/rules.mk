@@ -1,10 +1,11 @@
-# sim/bus: the common frame transport (canbus.h), the simulated bus
-# (jaco2-bus), the bridge (jaco2-bus-bridge) and their tests.
-SIMBUS_CFLAGS := -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/bus
+# sim/bus: the simulated bus (jaco2-bus: the server of firmware/can's
+# simbus_proto.h, its core in libsimbus.a), the bridge (jaco2-bus-bridge) and
+# their tests. The frame transport itself is firmware/can (CAN_LIB).
+SIMBUS_CFLAGS := -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/bus $(CAN_INC)
 SIMBUS_LIB    := $(BUILD)/lib/libsimbus.a
-SIMBUS_SRC    := sim/bus/canbits.c sim/bus/canbus.c sim/bus/canlog.c sim/bus/simbus_core.c
+SIMBUS_SRC    := sim/bus/simbus_core.c
 SIMBUS_OBJ    := $(patsubst sim/bus/%.c,$(OBJ)/simbus/%.o,$(SIMBUS_SRC))
-SIMBUS_HDR    := $(wildcard sim/bus/*.h)
+SIMBUS_HDR    := $(wildcard sim/bus/*.h) $(CAN_HDR)
 
 ALL_TARGETS += $(SIMBUS_LIB) $(BIN)/jaco2-bus $(BIN)/jaco2-bus-bridge
 
@@ -17,26 +18,27 @@ $(SIMBUS_LIB): $(SIMBUS_OBJ)
 	rm -f $@
 	ar rcs $@ $^
 
-$(BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_LIB) $(SIMBUS_HDR)
+$(BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_LIB) $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(SIMBUS_CFLAGS) $< $(SIMBUS_LIB) $(LDFLAGS_SAN) -o $@
+	$(CC) $(SIMBUS_CFLAGS) $< $(SIMBUS_LIB) $(CAN_LIB) $(LDFLAGS_SAN) -o $@
 
-$(BIN)/jaco2-bus-bridge: sim/bus/bridge.c $(SIMBUS_LIB) $(SIMBUS_HDR)
+$(BIN)/jaco2-bus-bridge: sim/bus/bridge.c $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(SIMBUS_CFLAGS) $< $(SIMBUS_LIB) $(LDFLAGS_SAN) -o $@
+	$(CC) $(SIMBUS_CFLAGS) $< $(CAN_LIB) $(LDFLAGS_SAN) -o $@
 
-# Check suites: tests/sim/test_bus*.c against libsimbus.a.
+# Check suites: tests/sim/test_bus*.c (the bus core, and firmware/can's
+# transport, bit lengths and logs) against libsimbus.a and libjaco2can.a.
 SIMBUS_TSRC  := $(wildcard tests/sim/test_bus*.c)
 SIMBUS_TESTS := $(patsubst tests/sim/%.c,$(TBIN)/%,$(SIMBUS_TSRC))
 UNIT_TESTS   += $(SIMBUS_TESTS)
 
-$(SIMBUS_TESTS): $(TBIN)/%: tests/sim/%.c $(SIMBUS_LIB) $(SIMBUS_HDR) tests/unit/unit.h
+$(SIMBUS_TESTS): $(TBIN)/%: tests/sim/%.c $(SIMBUS_LIB) $(CAN_LIB) $(SIMBUS_HDR) tests/unit/unit.h
 	@mkdir -p $(@D)
-	$(CC) $(SIMBUS_CFLAGS) $(CHECK_CFLAGS) -Itests/unit $< $(SIMBUS_LIB) \
+	$(CC) $(SIMBUS_CFLAGS) $(CHECK_CFLAGS) -Itests/unit $< $(SIMBUS_LIB) $(CAN_LIB) \
 	  $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # Helper programs of the shell suites and the benchmark.
 ALL_TARGETS += $(TBIN)/simbus_traffic $(TBIN)/simbus_rawrtt
-$(TBIN)/simbus_traffic $(TBIN)/simbus_rawrtt: $(TBIN)/%: tests/sim/%.c $(SIMBUS_LIB) $(SIMBUS_HDR)
+$(TBIN)/simbus_traffic $(TBIN)/simbus_rawrtt: $(TBIN)/%: tests/sim/%.c $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(SIMBUS_CFLAGS) $< $(SIMBUS_LIB) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(SIMBUS_CFLAGS) $< $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@

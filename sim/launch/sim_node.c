@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "arm.h"
+#include "can_fw.h"
 #include "canbus.h"
 #include "co_402.h"
 #include "sim_board.h"
@@ -56,20 +57,7 @@ static fw_err_t node_can_send(void *ctx, const fw_can_frame_t *fr)
         return FW_OK; /* the transceiver is off the wire: the frame is lost */
     }
     struct canfd_frame f;
-    memset(&f, 0, sizeof f);
-    f.can_id = fr->id & ((fr->flags & FW_CAN_FLAG_EXT) ? CAN_EFF_MASK : CAN_SFF_MASK);
-    if (fr->flags & FW_CAN_FLAG_EXT)
-        f.can_id |= CAN_EFF_FLAG;
-    if (fr->flags & FW_CAN_FLAG_RTR)
-        f.can_id |= CAN_RTR_FLAG;
-    f.len = fr->len;
-    size_t size = CAN_MTU;
-    if (fr->flags & FW_CAN_FLAG_FD) {
-        size = CANFD_MTU;
-        if (fr->flags & FW_CAN_FLAG_BRS)
-            f.flags |= CANFD_BRS;
-    }
-    memcpy(f.data, fr->data, fr->len <= 64u ? fr->len : 64u);
+    size_t size = can_fw_to_frame(fr, &f);
     if (canbus_send(n->bus, &f, size) != 0) {
         n->tx_failed++;
         return FW_ERR_HAL;
@@ -96,26 +84,7 @@ static void rx_push(node_t *n, const struct canfd_frame *f, int size)
         n->rx_overflow++;
         return;
     }
-    fw_can_frame_t *fr = &n->rxq[(n->rx_head + n->rx_n) % RXQ];
-    memset(fr, 0, sizeof *fr);
-    fr->flags = 0;
-    if (f->can_id & CAN_EFF_FLAG) {
-        fr->flags |= FW_CAN_FLAG_EXT;
-        fr->id = f->can_id & CAN_EFF_MASK;
-    } else {
-        fr->id = f->can_id & CAN_SFF_MASK;
-    }
-    if (f->can_id & CAN_RTR_FLAG)
-        fr->flags |= FW_CAN_FLAG_RTR;
-    if (f->can_id & CAN_ERR_FLAG)
-        fr->flags |= FW_CAN_FLAG_ERR;
-    if (size == (int)CANFD_MTU) {
-        fr->flags |= FW_CAN_FLAG_FD;
-        if (f->flags & CANFD_BRS)
-            fr->flags |= FW_CAN_FLAG_BRS;
-    }
-    fr->len = f->len <= 64u ? f->len : 64u;
-    memcpy(fr->data, f->data, fr->len);
+    can_fw_from_frame(f, (size_t)size, &n->rxq[(n->rx_head + n->rx_n) % RXQ]);
     n->rx_n++;
 }
 

@@ -126,7 +126,7 @@ def currents(frames, node):
 
 def sdo_write(bus_path, node, index, sub, value, size):
     """One expedited SDO download (0x600+node) put on the simulated bus by a
-    raw client of its wire protocol (sim/bus/simbus_proto.h): the bus carries
+    raw client of its wire protocol (firmware/can/simbus_proto.h): the bus carries
     it like any frame; the node's answer goes to everyone."""
     import socket
     import struct

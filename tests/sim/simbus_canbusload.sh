@@ -11,7 +11,7 @@
 #
 # canbusload (can-utils 2020.11, Debian 12) sums per frame, in its exact
 # mode, the stuffed length of SOF..CRC plus 13 bits (CRC delimiter, ACK,
-# ACK delimiter, EOF, intermission) -- the definition of sim/bus/canbits.c
+# ACK delimiter, EOF, intermission) -- the definition of firmware/can/canbits.c
 # for classic data frames. (It counts data bytes for remote frames too, so
 # the traffic here has none; docs/simbus.md.) It prints one line per
 # second; the sums of its lines cover the whole run.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speaks the simulated bus's wire protocol (sim/bus/simbus_proto.h) by hand,
+"""Speaks the simulated bus's wire protocol (firmware/can/simbus_proto.h) by hand,
 to check that the bus itself refuses what the client library would never
 send: an oversize frame, a frame message of the wrong size, an unknown
 message type, a short packet, a wrong protocol version.

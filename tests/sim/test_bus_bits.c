@@ -1,5 +1,5 @@
 /*
- * test_bus_bits.c -- exact frame lengths (sim/bus/canbits.h).
+ * test_bus_bits.c -- exact frame lengths (firmware/can/canbits.h).
  *
  * The expected figures are derived by hand in docs/simbus.md ("Worked
  * frames"): the bit sequence written out, stuff bits marked. The bounds

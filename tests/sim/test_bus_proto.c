@@ -1,6 +1,6 @@
 /*
  * test_bus_proto.c -- the client side of the simulated bus's protocol
- * (sim/bus/canbus.c) against a fake bus that sends hand-made messages:
+ * (firmware/can/canbus.c) against a fake bus that sends hand-made messages:
  * every length a message carries is checked against the bytes that came
  * and the frame's kind; a bad message is refused with its reason in
  * canbus_error() (or the answer of canbus_open()/canbus_ctl()), nothing

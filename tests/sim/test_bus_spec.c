@@ -1,6 +1,6 @@
 /*
  * test_bus_spec.c -- bus specs, frame checks and the candump text format
- * of the frame transport (sim/bus/canbus.h, canlog.h); opening buses that
+ * of the frame transport (firmware/can/canbus.h, canlog.h); opening buses that
  * are not there.
  */
 #include <errno.h>

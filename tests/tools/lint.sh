@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# make lint: cppcheck and clang-tidy over firmware/ (core, include, boards).
+# make lint: cppcheck and clang-tidy over firmware/ (core, include, can, boards).
 # Any finding fails. Prints a closing "N passed, N failed" (one per tool) so
 # it also runs as a suite of make test.
 set -u
 cd "$(dirname "$0")/../.."
 mapfile -t srcs < <(find firmware -name '*.c' | sort)
 pass=0 fail=0
-inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Ibuild/gen)
+inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Ifirmware/can -Ibuild/gen)
 
 echo "== cppcheck ($(cppcheck --version)) on ${#srcs[@]} files"
 if cppcheck --quiet --error-exitcode=1 --std=c11 --enable=warning,style,performance,portability \

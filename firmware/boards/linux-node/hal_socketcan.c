@@ -3,46 +3,27 @@
 #include "hal_socketcan.h"
 
 #include <errno.h>
-#include <fcntl.h>
-#include <linux/can.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
-#include <unistd.h>
+
+#include "can_fw.h"
 
 int hal_socketcan_open(hal_socketcan_t *h, const char *ifname)
 {
     memset(h, 0, sizeof *h);
-    h->fd = socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (h->fd < 0) {
-        perror("socket(PF_CAN)");
-        return -1;
-    }
-    struct ifreq ifr;
-    memset(&ifr, 0, sizeof ifr);
-    (void)snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", ifname);
-    if (ioctl(h->fd, SIOCGIFINDEX, &ifr) < 0) {
-        (void)fprintf(stderr, "%s: ", ifname);
-        perror("SIOCGIFINDEX");
-        close(h->fd);
-        return -1;
-    }
-    struct sockaddr_can addr;
-    memset(&addr, 0, sizeof addr);
-    addr.can_family = AF_CAN;
-    addr.can_ifindex = ifr.ifr_ifindex;
-    if (bind(h->fd, (struct sockaddr *)&addr, sizeof addr) < 0) {
-        perror("bind");
-        close(h->fd);
-        return -1;
-    }
-    int fl = fcntl(h->fd, F_GETFL);
-    if (fl < 0 || fcntl(h->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
-        perror("fcntl");
-        close(h->fd);
+    char spec[CANBUS_IFNAME_MAX + 16];
+    (void)snprintf(spec, sizeof spec, "socketcan:%s", ifname);
+    /* Classic frames only (the core's); sends never wait on the bus. */
+    const struct canbus_opts o = {.name = "jaco2-node", .no_fd = 1, .nonblock = 1};
+    char err[256];
+    h->bus = canbus_open(spec, &o, err, sizeof err);
+    if (h->bus == NULL) {
+        int e = errno;
+        (void)fprintf(stderr, "jaco2-node: %s\n", err);
+        if (e == EAFNOSUPPORT) {
+            (void)fprintf(stderr, "jaco2-node: it needs SocketCAN; on the simulated bus run "
+                          "the simulated arm instead (build/bin/jaco2-sim; docs/vcan.md)\n");
+        }
         return -1;
     }
     return 0;
@@ -50,24 +31,16 @@ int hal_socketcan_open(hal_socketcan_t *h, const char *ifname)
 
 void hal_socketcan_close(hal_socketcan_t *h)
 {
-    if (h->fd >= 0) {
-        close(h->fd);
-        h->fd = -1;
-    }
+    canbus_close(h->bus);
+    h->bus = NULL;
 }
 
 static fw_err_t can_send(void *ctx, const fw_can_frame_t *f)
 {
     hal_socketcan_t *h = ctx;
-    struct can_frame cf;
-    memset(&cf, 0, sizeof cf);
-    cf.can_id = f->id & CAN_SFF_MASK;
-    if (f->flags & FW_CAN_FLAG_EXT) {
-        cf.can_id = (f->id & CAN_EFF_MASK) | CAN_EFF_FLAG;
-    }
-    cf.can_dlc = f->len <= 8u ? f->len : 8u;
-    memcpy(cf.data, f->data, cf.can_dlc);
-    if (write(h->fd, &cf, sizeof cf) != (ssize_t)sizeof cf) {
+    struct canfd_frame cf;
+    size_t size = can_fw_to_frame(f, &cf);
+    if (canbus_send(h->bus, &cf, size) != 0) {
         h->tx_errors++;
         return FW_ERR_HAL;
     }
@@ -77,30 +50,15 @@ static fw_err_t can_send(void *ctx, const fw_can_frame_t *f)
 static int can_receive(void *ctx, fw_can_frame_t *f)
 {
     hal_socketcan_t *h = ctx;
-    struct can_frame cf;
-    ssize_t n = read(h->fd, &cf, sizeof cf);
-    if (n < 0) {
-        return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : FW_ERR_HAL;
+    struct canfd_frame cf;
+    int n = canbus_recv(h->bus, &cf, 0, NULL);
+    if (n == 0) {
+        return 0;
     }
-    if (n != (ssize_t)sizeof cf) {
+    if (n < 0 || n == CANBUS_TICK) {
         return FW_ERR_HAL;
     }
-    memset(f, 0, sizeof *f);
-    f->flags = 0;
-    if (cf.can_id & CAN_EFF_FLAG) {
-        f->flags |= FW_CAN_FLAG_EXT;
-        f->id = cf.can_id & CAN_EFF_MASK;
-    } else {
-        f->id = cf.can_id & CAN_SFF_MASK;
-    }
-    if (cf.can_id & CAN_RTR_FLAG) {
-        f->flags |= FW_CAN_FLAG_RTR;
-    }
-    if (cf.can_id & CAN_ERR_FLAG) {
-        f->flags |= FW_CAN_FLAG_ERR;
-    }
-    f->len = cf.can_dlc <= 8 ? cf.can_dlc : 8;
-    memcpy(f->data, cf.data, f->len);
+    can_fw_from_frame(&cf, (size_t)n, f);
     return 1;
 }
 

@@ -1,20 +1,23 @@
 /*
- * hal_socketcan.h -- the linux-node board's HAL: CAN through a SocketCAN raw
- * socket (non-blocking), the sensors and output through the plant (plant.h).
+ * hal_socketcan.h -- the linux-node board's HAL: CAN through the project's
+ * CAN library on a SocketCAN interface (firmware/can/canbus.h; classic
+ * frames, sends that never wait), the sensors and output through the plant
+ * (plant.h).
  */
 #ifndef LINUX_NODE_HAL_SOCKETCAN_H
 #define LINUX_NODE_HAL_SOCKETCAN_H
 
+#include "canbus.h"
 #include "fw_hal.h"
 #include "plant.h"
 
 typedef struct hal_socketcan {
-    int fd;
+    canbus_t *bus;
     plant_t *plant;
     unsigned long tx_errors;
 } hal_socketcan_t;
 
-/* Opens and binds a raw CAN socket on ifname; 0, or -1 after perror. */
+/* Opens the bus socketcan:IFNAME; 0, or -1 after saying on stderr what failed. */
 int hal_socketcan_open(hal_socketcan_t *h, const char *ifname);
 void hal_socketcan_close(hal_socketcan_t *h);
 /* Fills the core's HAL table with this board's functions. */

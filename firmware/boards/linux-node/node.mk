@@ -4,12 +4,12 @@ NODE_SRC  := $(wildcard $(NODE_DIR)/*.c)
 NODE_OBJ  := $(patsubst $(NODE_DIR)/%.c,$(OBJ)/linux-node/%.o,$(NODE_SRC))
 NODE_BIN  := $(BIN)/jaco2-node
 
-$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(OD_HDRS)
+$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(OD_HDRS) $(CAN_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) -c $< -o $@
+	$(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) $(CAN_INC) -c $< -o $@
 
-$(NODE_BIN): $(NODE_OBJ) $(FW_LIB)
+$(NODE_BIN): $(NODE_OBJ) $(FW_LIB) $(CAN_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(NODE_OBJ) $(FW_LIB) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(NODE_OBJ) $(FW_LIB) $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@
 
 ALL_TARGETS += $(NODE_BIN)

@@ -8,8 +8,8 @@
  *   log line (1436509052.249713) vcan0 123#DEADBEEF
  * Pure functions, no I/O.
  */
-#ifndef SIM_CANLOG_H
-#define SIM_CANLOG_H
+#ifndef JACO2_CAN_CANLOG_H
+#define JACO2_CAN_CANLOG_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -39,4 +39,4 @@ int canlog_parse_frame(const char *s, struct canfd_frame *f);
 #ifdef __cplusplus
 }
 #endif
-#endif /* SIM_CANLOG_H */
+#endif /* JACO2_CAN_CANLOG_H */

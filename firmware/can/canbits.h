@@ -24,8 +24,8 @@
  *
  * All functions are pure (no I/O, no state) and cost O(frame bits).
  */
-#ifndef SIM_CANBITS_H
-#define SIM_CANBITS_H
+#ifndef JACO2_CAN_CANBITS_H
+#define JACO2_CAN_CANBITS_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -87,4 +87,4 @@ int canbits_fd_dlc(uint8_t len);
 #ifdef __cplusplus
 }
 #endif
-#endif /* SIM_CANBITS_H */
+#endif /* JACO2_CAN_CANBITS_H */

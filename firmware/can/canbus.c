@@ -2,7 +2,7 @@
  * canbus.c -- the frame transport: SocketCAN raw sockets and the simulated
  * bus's Unix socket behind one API (canbus.h).
  */
-#define _GNU_SOURCE /* ppoll */
+#define _GNU_SOURCE /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): ppoll */
 #include "canbus.h"
 
 #include <errno.h>
@@ -35,6 +35,7 @@ struct canbus {
     uint32_t epoch;
     uint32_t client_id;
     uint64_t time_ns;
+    int nonblock;      /* opts.nonblock: sends never wait */
     uint64_t tick_at;  /* local ticks: when canbus_recv() says CANBUS_TICK */
     int tick_pending;
     char spec[CANBUS_PATH_MAX + 16];
@@ -49,7 +50,8 @@ static void seterr(char *err, size_t errlen, const char *fmt, ...)
         return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): va_start() just above */
+    (void)vsnprintf(err, errlen, fmt, ap);
     va_end(ap);
 }
 
@@ -185,8 +187,8 @@ static int open_socketcan(struct canbus *b, const char *ifname,
     if (s < 0) {
         int e = errno;
         seterr(err, errlen, "socketcan:%s: socket(PF_CAN): %s%s", ifname, strerror(e),
-               e == EAFNOSUPPORT ? " (this kernel has no SocketCAN; use sim:PATH, "
-                                   "or tests/vcan/run.sh for a vcan)" : "");
+               e == EAFNOSUPPORT ? " (this kernel has no SocketCAN: use the simulated bus, "
+                                   "sim:PATH, or a vcan under qemu, tests/vcan/run.sh)" : "");
         return -e;
     }
     unsigned idx = if_nametoindex(ifname);
@@ -229,8 +231,9 @@ static int open_socketcan(struct canbus *b, const char *ifname,
 
 /* ---- simulated bus ------------------------------------------------------ */
 
-static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
-                    uint64_t t, const void *payload, size_t len)
+/* send_msg() with send(2)'s flags (MSG_DONTWAIT: -EAGAIN when full). */
+static int send_msg_flags(int fd, int msgflags, uint8_t type, uint8_t flags, uint32_t epoch,
+                          uint64_t t, const void *payload, size_t len)
 {
     uint8_t buf[SBP_MSG_MAX];
     struct sbp_hdr h;
@@ -246,12 +249,18 @@ static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
     if (len)
         memcpy(buf + sizeof(h), payload, len);
     for (;;) {
-        ssize_t r = send(fd, buf, sizeof(h) + len, MSG_NOSIGNAL);
+        ssize_t r = send(fd, buf, sizeof(h) + len, MSG_NOSIGNAL | msgflags);
         if (r >= 0)
             return 0;
         if (errno != EINTR)
             return -errno;
     }
+}
+
+static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
+                    uint64_t t, const void *payload, size_t len)
+{
+    return send_msg_flags(fd, 0, type, flags, epoch, t, payload, len);
 }
 
 /* poll() with a timeout in ns (< 0: forever). */
@@ -366,7 +375,7 @@ static int sim_connect(const char *path, uint32_t role, const struct canbus_opts
     if (o->name && *o->name)
         strncpy(h.name, o->name, sizeof(h.name) - 1);
     else
-        snprintf(h.name, sizeof(h.name), "pid%ld", (long)getpid());
+        (void)snprintf(h.name, sizeof(h.name), "pid%ld", (long)getpid());
     int r = send_msg(s, SBP_HELLO, 0, 0, 0, &h, sizeof(h));
     if (r < 0) {
         seterr(err, errlen, "sim:%s: send: %s", path, strerror(-r));
@@ -411,14 +420,16 @@ static int sim_connect(const char *path, uint32_t role, const struct canbus_opts
     }
 }
 
-canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
-                      char *err, size_t errlen)
+/* canbus_open() without errno: *e is the cause when NULL is returned. */
+static canbus_t *open_bus(const char *spec, const struct canbus_opts *opts,
+                          char *err, size_t errlen, int *e)
 {
     struct canbus_spec sp;
     struct canbus_opts o;
     memset(&o, 0, sizeof(o));
     if (opts)
         o = *opts;
+    *e = EINVAL;
     if (canbus_spec_parse(spec, &sp, err, errlen) != 0)
         return NULL;
     if (o.name && strlen(o.name) >= CANBUS_NAME_MAX) {
@@ -428,14 +439,18 @@ canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
     }
     struct canbus *b = calloc(1, sizeof(*b));
     if (!b) {
+        *e = ENOMEM;
         seterr(err, errlen, "%s: out of memory", spec);
         return NULL;
     }
     b->kind = sp.kind;
     b->fd = -1;
-    snprintf(b->spec, sizeof(b->spec), "%s", spec);
+    b->nonblock = o.nonblock != 0;
+    (void)snprintf(b->spec, sizeof(b->spec), "%s", spec);
     if (sp.kind == CANBUS_SOCKETCAN) {
-        if (open_socketcan(b, sp.target, &o, err, errlen) != 0) {
+        int r = open_socketcan(b, sp.target, &o, err, errlen);
+        if (r != 0) {
+            *e = -r;
             free(b);
             return NULL;
         }
@@ -444,10 +459,12 @@ canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
     struct sbp_welcome w;
     int s = sim_connect(sp.target, SBP_ROLE_NODE, &o, &w, err, errlen);
     if (s < 0) {
+        *e = -s;
         free(b);
         return NULL;
     }
     if (w.version != SBP_VERSION) {
+        *e = EPROTO;
         seterr(err, errlen, "%s: bus speaks protocol version %u, this client %u", spec,
                w.version, SBP_VERSION);
         close(s);
@@ -460,6 +477,16 @@ canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
     b->ls = o.lockstep;
     b->client_id = w.client_id;
     b->time_ns = w.time_ns;
+    return b;
+}
+
+canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
+                      char *err, size_t errlen)
+{
+    int e = 0;
+    canbus_t *b = open_bus(spec, opts, err, errlen, &e);
+    if (!b)
+        errno = e;
     return b;
 }
 
@@ -495,7 +522,8 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     }
     if (bus->kind == CANBUS_SOCKETCAN) {
         for (;;) {
-            ssize_t r = write(bus->fd, frame, size);
+            ssize_t r = bus->nonblock ? send(bus->fd, frame, size, MSG_DONTWAIT)
+                                      : write(bus->fd, frame, size);
             if (r == (ssize_t)size)
                 return 0;
             if (r < 0 && errno == EINTR)
@@ -508,8 +536,8 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     struct canfd_frame f;
     memset(&f, 0, sizeof(f));
     memcpy(&f, frame, size);
-    int r = send_msg(bus->fd, SBP_FRAME, size == CANFD_MTU ? SBP_F_FD : 0, bus->epoch,
-                     0, &f, size);
+    int r = send_msg_flags(bus->fd, bus->nonblock ? MSG_DONTWAIT : 0, SBP_FRAME,
+                           size == CANFD_MTU ? SBP_F_FD : 0, bus->epoch, 0, &f, size);
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
     return r;

@@ -4,8 +4,8 @@
  * Both ends are on the same machine: native byte order, no padding games
  * (fixed-size fields, checked by static asserts).
  */
-#ifndef SIM_SIMBUS_PROTO_H
-#define SIM_SIMBUS_PROTO_H
+#ifndef JACO2_CAN_SIMBUS_PROTO_H
+#define JACO2_CAN_SIMBUS_PROTO_H
 
 #include <stdint.h>
 #include <linux/can.h>
@@ -60,4 +60,4 @@ struct sbp_welcome {
 #define SBP_TEXT_MAX 8192
 #define SBP_MSG_MAX (sizeof(struct sbp_hdr) + SBP_TEXT_MAX)
 
-#endif /* SIM_SIMBUS_PROTO_H */
+#endif /* JACO2_CAN_SIMBUS_PROTO_H */

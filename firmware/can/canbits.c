@@ -116,10 +116,7 @@ int canbits_frame(const struct canfd_frame *f, int is_fd, struct canbits *out)
 
     if (!is_fd) {
         put(&bb, rtr ? 1u : 0u, 1);   /* RTR */
-        if (eff)
-            put(&bb, 0, 2);           /* r1, r0 */
-        else
-            put(&bb, 0, 2);           /* IDE (dominant: base), r0 */
+        put(&bb, 0, 2);               /* extended: r1, r0; base: IDE (dominant), r0 */
         put(&bb, dlc, 4);
         if (!rtr)
             for (unsigned i = 0; i < len; i++)

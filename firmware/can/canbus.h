@@ -34,8 +34,8 @@
  * negative errno on failure; canbus_error() then says what failed in words.
  * Not thread-safe per handle; distinct handles are independent.
  */
-#ifndef SIM_CANBUS_H
-#define SIM_CANBUS_H
+#ifndef JACO2_CAN_CANBUS_H
+#define JACO2_CAN_CANBUS_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -77,6 +77,9 @@ struct canbus_opts {
     enum canbus_lockstep lockstep;
     int recv_own;       /* also receive the frames this handle sent */
     int no_fd;          /* socketcan: do not enable CAN FD */
+    int nonblock;       /* canbus_send() never blocks: -EAGAIN when the
+                           transport's queue is full (a node's HAL, whose
+                           control period must not wait on the bus) */
 };
 
 typedef struct canbus canbus_t;
@@ -85,7 +88,8 @@ typedef struct canbus canbus_t;
  * Opens the bus named by `spec`. opts may be NULL (defaults: zeroes).
  * Returns a handle, or NULL with the reason in err, naming the spec and the
  * failing call with strerror text ("socketcan:vcan9: no such interface",
- * "sim:/tmp/x: connect: No such file or directory (is jaco2-bus running?)").
+ * "sim:/tmp/x: connect: No such file or directory (is jaco2-bus running?)");
+ * errno then holds the cause (EAFNOSUPPORT: the kernel has no SocketCAN).
  */
 canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
                       char *err, size_t errlen);
@@ -103,9 +107,10 @@ int canbus_is_lockstep(const canbus_t *bus);
 
 /*
  * Queues one frame: `size` is CAN_MTU (struct can_frame) or CANFD_MTU
- * (struct canfd_frame). Blocks while the transport's queue is full.
- * Returns 0; -EINVAL for a malformed frame (classic len > 8, FD len not a
- * DLC length, FD on a bus without FD, bad size); -EMSGSIZE is not used;
+ * (struct canfd_frame). Blocks while the transport's queue is full
+ * (opts.nonblock: returns -EAGAIN instead). Returns 0; -EINVAL for a
+ * malformed frame (classic len > 8, FD len not a DLC length, FD on a bus
+ * without FD, bad size); -EMSGSIZE is not used;
  * -ENOBUFS, -EPIPE, ... from the transport.
  */
 int canbus_send(canbus_t *bus, const void *frame, size_t size);
@@ -184,4 +189,4 @@ int canbus_ctl(const char *path, const char *command, char *reply,
 #ifdef __cplusplus
 }
 #endif
-#endif /* SIM_CANBUS_H */
+#endif /* JACO2_CAN_CANBUS_H */
