@@ -549,7 +549,9 @@ static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns
     if (bus->kind == CANBUS_SOCKETCAN) {
         struct pollfd p = {.fd = bus->fd, .events = POLLIN};
         for (;;) {
-            int r = poll_ns(&p, timeout_ns);
+            /* timeout 0 (a node's HAL, every tick): one non-blocking read
+             * and no poll, one system call when nothing is waiting */
+            int r = timeout_ns == 0 ? 1 : poll_ns(&p, timeout_ns);
             if (r < 0 && errno == EINTR)
                 continue;
             if (r < 0) {
@@ -560,9 +562,14 @@ static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns
             if (r == 0)
                 return 0;
             memset(out, 0, sizeof(*out));
-            ssize_t n = read(bus->fd, out, sizeof(*out));
+            ssize_t n = recv(bus->fd, out, sizeof(*out), MSG_DONTWAIT);
             if (n < 0 && errno == EINTR)
                 continue;
+            if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+                if (timeout_ns == 0)
+                    return 0;
+                continue; /* readable, then taken by no one else: poll again */
+            }
             if (n < 0) {
                 int e = errno;
                 seterr(bus->err, sizeof(bus->err), "%s: read: %s", bus->spec, strerror(e));
