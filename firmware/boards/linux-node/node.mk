@@ -4,8 +4,8 @@ NODE_DIR  := firmware/boards/linux-node
 NODE_SRC  := $(wildcard $(NODE_DIR)/*.c) $(REFPLANT_SRC)
 NODE_OBJ  := $(patsubst %.c,$(OBJ)/linux-node/%.o,$(notdir $(NODE_SRC)))
 NODE_BIN  := $(BIN)/jaco2-node
-NODE_DEP  := $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(REFPLANT_HDR) $(OD_HDRS)
-NODE_CC    = $(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) $(REFPLANT_INC)
+NODE_DEP  := $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(REFPLANT_HDR) $(OD_HDRS) $(CAN_HDR)
+NODE_CC    = $(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) $(REFPLANT_INC) $(CAN_INC)
 
 $(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(NODE_DEP)
 	@mkdir -p $(@D)
@@ -15,8 +15,8 @@ $(OBJ)/linux-node/%.o: $(dir $(REFPLANT_SRC))%.c $(NODE_DEP)
 	@mkdir -p $(@D)
 	$(NODE_CC) -c $< -o $@
 
-$(NODE_BIN): $(NODE_OBJ) $(FW_LIB)
+$(NODE_BIN): $(NODE_OBJ) $(FW_LIB) $(CAN_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(NODE_OBJ) $(FW_LIB) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(NODE_OBJ) $(FW_LIB) $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@
 
 ALL_TARGETS += $(NODE_BIN)
