@@ -36,7 +36,7 @@ FW_TICK_HZ   ?= 1000
 # Floating-point contraction is off on every target, so that the host build
 # and the Cortex-M4F build of the core compute bit-identical results.
 CFLAGS_FW    := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
-                -Ifirmware/include -I$(GEN)
+                -Ifirmware/include -Ifirmware/node -I$(GEN)
 CXXFLAGS_HOST := -std=c++17 $(WARN) $(OPTFLAGS) $(SAN)
 LDFLAGS_SAN  := $(SAN)
 

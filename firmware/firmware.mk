@@ -1,9 +1,14 @@
 # firmware/: the portable C11 core (firmware/core, public API in
-# firmware/include) built for the host, with sanitizers, as a static library
-# that the unit tests and the simulated boards link; and the Cortex-M4F build.
+# firmware/include) and the node main loop (firmware/node) built for the host,
+# with sanitizers, as a static library that the unit tests and the boards
+# link; and the Cortex-M4F build.
 
 FW_SRC   := $(wildcard firmware/core/*.c)
-FW_OBJ   := $(patsubst firmware/core/%.c,$(OBJ)/fw/%.o,$(FW_SRC))
+# The node main loop and its frame queues (firmware/node), in the same archive.
+FWNODE_SRC := $(wildcard firmware/node/*.c)
+FW_HDRS  := $(wildcard firmware/include/*.h firmware/core/*.h firmware/node/*.h)
+FW_OBJ   := $(patsubst firmware/core/%.c,$(OBJ)/fw/%.o,$(FW_SRC)) \
+            $(patsubst firmware/node/%.c,$(OBJ)/fw/%.o,$(FWNODE_SRC))
 FW_LIB   := $(BUILD)/lib/libfwcore.a
 # Generated headers/sources the core needs (the object dictionary fragment adds
 # to this); every core object waits for them.
@@ -11,9 +16,13 @@ FW_GEN   ?=
 
 ALL_TARGETS += $(FW_LIB)
 
-$(OBJ)/fw/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN) firmware/firmware.mk
+$(OBJ)/fw/%.o: firmware/core/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_FW) -Ifirmware/core -c $< -o $@
+
+$(OBJ)/fw/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_FW) -c $< -o $@
 
 $(FW_LIB): $(FW_OBJ)
 	@mkdir -p $(@D)
@@ -25,16 +34,22 @@ ARM_CC     := arm-none-eabi-gcc
 ARM_SIZE   := arm-none-eabi-size
 ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -ffp-contract=off \
-              $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core -I$(GEN)
+              $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core \
+              -Ifirmware/node -I$(GEN)
 ARM        := $(BUILD)/arm
-ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC))
+ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC)) \
+              $(patsubst firmware/node/%.c,$(ARM)/obj/%.o,$(FWNODE_SRC))
 ARM_BOARD  := firmware/boards/qemu-mps2
 # The board, and the core's scenario its main runs (firmware/selftest).
 ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c
 ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf
 
-$(ARM)/obj/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/*.h) $(FW_GEN) firmware/firmware.mk
+$(ARM)/obj/%.o: firmware/core/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
+$(ARM)/obj/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 

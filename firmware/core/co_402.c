@@ -590,18 +590,30 @@ static int send_glue(void *ctx, const co_frame_t *f)
     ff.id = f->id;
     ff.len = f->len;
     memcpy(ff.data, f->data, f->len <= 8u ? f->len : 8u);
-    return d->hal.can_send(d->hal.ctx, &ff) == FW_OK ? 0 : -1;
+    return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
 /* ---- public ---------------------------------------------------------------------- */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us)
 {
+    if (hal == NULL) {
+        return CO_ERR_ARG;
+    }
+    return co_402_init_tx(d, node_id, hal, hal->can_send, hal->ctx, now_us);
+}
+
+co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
+                        fw_err_t (*tx)(void *ctx, const fw_can_frame_t *frame), void *tx_ctx,
+                        uint32_t now_us)
+{
     uint8_t kind = co_402_kind_of(node_id);
-    if (d == NULL || hal == NULL || hal->can_send == NULL || kind == 0xFFu) {
+    if (d == NULL || hal == NULL || tx == NULL || kind == 0xFFu) {
         return CO_ERR_ARG;
     }
     memset(d, 0, sizeof *d);
     d->hal = *hal;
+    d->tx = tx;
+    d->tx_ctx = tx_ctx;
     d->now_us = now_us;
     fw_actuator_cfg_t cfg;
     if (fw_actuator_config_default(&cfg, node_id) != FW_OK ||

@@ -20,6 +20,7 @@ const char *fw_err_str(fw_err_t err)
     case FW_ERR_HAL: return "FW_ERR_HAL";
     case FW_ERR_NVM: return "FW_ERR_NVM";
     case FW_ERR_SENSOR: return "FW_ERR_SENSOR";
+    case FW_ERR_BUSY: return "FW_ERR_BUSY";
     default: return "FW_ERR_?";
     }
 }

@@ -135,6 +135,9 @@ typedef struct co_402 {
     uint8_t emcy_stable[CO_402_N_EMCY];
     uint32_t now_us;
     co_402_counters_t cnt;
+    /* Where the node's frames go: hal.can_send, or the node loop's TX queue. */
+    fw_err_t (*tx)(void *ctx, const fw_can_frame_t *frame);
+    void *tx_ctx;
 } co_402_t;
 
 /* Initialises the actuator (fw_actuator_config_default(node_id)), the node
@@ -142,6 +145,15 @@ typedef struct co_402 {
  * CO_ERR_ARG for a node ID outside 1..9 or a HAL without can_send; other
  * refusals of the core are returned as CO_ERR_ARG too. */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us);
+
+/* The same, with the node's frames sent through tx(tx_ctx, frame) instead of
+ * hal.can_send (which may then be NULL): the node loop (firmware/node) puts
+ * them into its TX queue. tx returns FW_OK, or FW_ERR_HAL when the frame is
+ * lost (the node counts it in node.cnt.tx_failed). The boot-up frame goes out
+ * through tx before this returns. CO_ERR_ARG for tx NULL too. */
+co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
+                        fw_err_t (*tx)(void *ctx, const fw_can_frame_t *frame), void *tx_ctx,
+                        uint32_t now_us);
 
 /* One received frame (when the board does not use hal.can_receive). */
 void co_402_rx(co_402_t *d, const fw_can_frame_t *frame, uint32_t now_us);

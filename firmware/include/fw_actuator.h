@@ -27,8 +27,8 @@
  * period, the thermal model and the timeouts use the measured one.
  *
  * Context: the functions of one instance are not re-entrant. Call them all
- * from one context (the control loop), or serialize them (the HAL's
- * critical sections). None calls the HAL from an interrupt by itself.
+ * from one context (the control loop: firmware/node's node loop), or
+ * serialize them. None calls the HAL from an interrupt by itself.
  * Every setter is O(1); the tick is O(1) (a few hundred float operations;
  * figure in docs/firmware.md).
  *

@@ -17,8 +17,7 @@
  * Mandatory functions (fw_actuator_init() asserts they are set):
  *   encoder_read, current_read, output_set, output_enable.
  * Optional functions (NULL = not fitted): temperature_read, accel_read,
- * torque_read, can_send, can_receive, time_us, critical_enter/exit,
- * nvm_read/nvm_write. Without a temperature sensor the thermal model runs
+ * torque_read, can_send, can_receive, time_us, nvm_read/nvm_write. Without a temperature sensor the thermal model runs
  * on its own from the configured ambient (fw_thermal_params_t); without an
  * accelerometer or torque sensor those readings stay 0 and the related
  * commands are refused with FW_ERR_NO_HAL.
@@ -64,11 +63,16 @@ typedef struct fw_hal {
     /* Passed back unchanged as the first argument of every function. */
     void *ctx;
 
-    /* CAN (used by the protocol layer, not by the control core).
-     * can_send queues one frame: FW_OK, or FW_ERR_HAL when the transmit
-     * queue is full or the controller is bus-off (the caller counts it).
+    /* CAN (used by the protocol layer, not by the control core; the node
+     * loop, firmware/node/node_loop.h, drains its TX queue into can_send).
+     * can_send hands one frame to the controller: FW_OK when taken;
+     * FW_ERR_BUSY when it cannot take one now (mailboxes full: the caller
+     * keeps the frame and tries again later); FW_ERR_HAL when the frame is
+     * lost (bus-off, a failed write: the caller counts it).
      * can_receive takes one received frame: 1 = a frame was written,
-     * 0 = none pending, negative fw_err_t on a controller error. */
+     * 0 = none pending, negative fw_err_t on a controller error. A board
+     * whose receive interrupt pushes into the node loop's RX queue
+     * (node_loop_rx) leaves it NULL. */
     fw_err_t (*can_send)(void *ctx, const fw_can_frame_t *frame);
     int (*can_receive)(void *ctx, fw_can_frame_t *frame);
 
@@ -111,12 +115,9 @@ typedef struct fw_hal {
      * board's main loop and the protocol layer read time the same way. */
     uint32_t (*time_us)(void *ctx);
 
-    /* Critical sections for the protocol layer and the board (the core's
-     * functions on one instance are not re-entrant; the caller serializes
-     * them). critical_enter returns a token (e.g. PRIMASK) that
-     * critical_exit restores; they nest. */
-    uint32_t (*critical_enter)(void *ctx);
-    void (*critical_exit)(void *ctx, uint32_t token);
+    /* No critical sections: the one hand-off between an interrupt and the
+     * main loop, the node loop's RX queue (firmware/node/canq.h), is
+     * lock-free; everything else runs in the main loop. */
 
     /* Non-volatile storage for calibration (accelerometer calibration,
      * torque zero): a private area of at least FW_HAL_NVM_MIN_SIZE bytes

@@ -45,8 +45,10 @@ typedef enum fw_err {
     FW_ERR_HAL = -11,      /* a HAL call failed               (SDO 0800 0020) */
     FW_ERR_NVM = -12,      /* stored calibration missing or corrupt (CRC,
                               version)                        (SDO 0800 0020) */
-    FW_ERR_SENSOR = -13    /* refused because the sensor involved has
+    FW_ERR_SENSOR = -13,   /* refused because the sensor involved has
                               failed                          (SDO 0800 0020) */
+    FW_ERR_BUSY = -14      /* the HAL cannot take it now, try again later
+                              (CAN transmit mailboxes full)   (SDO 0800 0020) */
 } fw_err_t;
 
 /* A short, constant name of an error code ("FW_ERR_TOO_HIGH"); never NULL

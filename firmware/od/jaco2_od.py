@@ -321,6 +321,8 @@ EMCY = [
     ("OVER_TEMP", 0x4310, 0x08, "fault", "Excess temperature drive", "core fault over_temp"),
     ("SENSOR", 0x7300, 0x80, "fault", "Sensor fault (byte 3: the core's fault code)",
      "core faults encoder, current_sensor, temp_sensor, accel, torque_sensor"),
+    ("CAN_OVERRUN", 0x8110, 0x10, "limit", "CAN overrun, frames lost (byte 3: 1 receive "
+     "queue, 2 transmit queue, 3 both)", "node loop firmware/node (RX or TX queue full)"),
     ("HB_LOSS", 0x8130, 0x10, "comm", "Heartbeat error: quick stop, holding (0x6007)",
      "heartbeat consumer 0x1016"),
     ("PDO_LENGTH", 0x8210, 0x10, "limit", "PDO not processed due to length error",

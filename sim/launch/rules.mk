@@ -4,7 +4,7 @@ ifneq ($(wildcard firmware/include/co_402.h),)
 SIMLAUNCH_CFLAGS := $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -Isim/physics -Isim/board \
                     -Isim/bus -Isim/launch
 SIMLAUNCH_DEP := $(wildcard sim/launch/*.h sim/bus/*.h sim/board/*.h sim/physics/*.h \
-                 firmware/include/*.h) $(FW_GEN)
+                 firmware/include/*.h firmware/node/*.h) $(FW_GEN)
 
 ALL_TARGETS += $(BIN)/jaco2-sim $(BIN)/jaco2-sim-node
 

@@ -7,9 +7,10 @@
  *
  * FD is the launcher's shared segment (simshm.h). Each control period the
  * node reads every joint's state of the last step from the segment,
- * evaluates the arm, runs co_402_tick() (frames received during the period
- * are handed over through hal.can_receive, as a controller's receive FIFO
- * would), steps its own plant and publishes it. SIGINT/SIGTERM: output off,
+ * evaluates the arm, runs the node loop's step (firmware/node/node_loop.h:
+ * the frames received during the period wait in its RX queue, as in a
+ * controller's receive FIFO; the frames sent wait in its TX queue until the
+ * step's end), steps its own plant and publishes it. SIGINT/SIGTERM: output off,
  * exit 0. Exit 1 on bad arguments or when the bus cannot be opened; 2 when
  * the bus goes away.
  */
@@ -28,21 +29,22 @@
 
 #include "arm.h"
 #include "canbus.h"
-#include "co_402.h"
+#include "node_loop.h"
 #include "sim_board.h"
 #include "simshm.h"
 #include "world.h"
 
-#define RXQ 512u
+#define RXQ 512u /* frames of a few periods even when this node runs late */
+#define TXQ 64u
 
 typedef struct node {
     sb_board_t board; /* first: the HAL's ctx is the board, and the node */
     canbus_t *bus;
     unsigned id;
     int cut;
-    fw_can_frame_t rxq[RXQ];
-    unsigned rx_head, rx_n;
-    unsigned long rx_overflow, tx_failed, tx_cut;
+    node_loop_t loop;
+    fw_can_frame_t rx_buf[RXQ], tx_buf[TXQ];
+    unsigned long tx_failed, tx_cut;
 } node_t;
 
 static volatile sig_atomic_t stop_req;
@@ -77,28 +79,13 @@ static fw_err_t node_can_send(void *ctx, const fw_can_frame_t *fr)
     return FW_OK;
 }
 
-static int node_can_receive(void *ctx, fw_can_frame_t *fr)
-{
-    node_t *n = (node_t *)ctx;
-    if (n->rx_n == 0u)
-        return 0;
-    *fr = n->rxq[n->rx_head];
-    n->rx_head = (n->rx_head + 1u) % RXQ;
-    n->rx_n--;
-    return 1;
-}
-
 static void rx_push(node_t *n, const struct canfd_frame *f, int size)
 {
     if (n->cut)
         return;
-    if (n->rx_n == RXQ) {
-        n->rx_overflow++;
-        return;
-    }
-    fw_can_frame_t *fr = &n->rxq[(n->rx_head + n->rx_n) % RXQ];
+    fw_can_frame_t frame;
+    fw_can_frame_t *fr = &frame;
     memset(fr, 0, sizeof *fr);
-    fr->flags = 0;
     if (f->can_id & CAN_EFF_FLAG) {
         fr->flags |= FW_CAN_FLAG_EXT;
         fr->id = f->can_id & CAN_EFF_MASK;
@@ -116,7 +103,7 @@ static void rx_push(node_t *n, const struct canfd_frame *f, int size)
     }
     fr->len = f->len <= 64u ? f->len : 64u;
     memcpy(fr->data, f->data, fr->len);
-    n->rx_n++;
+    (void)node_loop_rx(&n->loop, fr); /* a full queue counts it (EMCY 0x8110) */
 }
 
 static void usage(FILE *f, const char *prog)
@@ -204,7 +191,6 @@ int main(int argc, char **argv)
     sb_board_hal(&n.board, &hal);
     hal.ctx = &n; /* == &n.board */
     hal.can_send = node_can_send;
-    hal.can_receive = node_can_receive;
 
     char name[CANBUS_NAME_MAX];
     (void)snprintf(name, sizeof name, "node%u", k);
@@ -241,8 +227,10 @@ int main(int argc, char **argv)
     uint64_t t = canbus_time_ns(n.bus);
     t = (t + period_ns - 1u) / period_ns * period_ns; /* on the period grid */
     sb_board_set_time(&n.board, (uint32_t)(t / 1000u));
-    static co_402_t d;
-    if (co_402_init(&d, (uint8_t)k, &hal, (uint32_t)(t / 1000u)) != CO_OK) {
+    node_loop_cfg_t lcfg = {.node_id = (uint8_t)k, .hal = &hal, .rx_buf = n.rx_buf,
+                            .rx_cap = RXQ, .tx_buf = n.tx_buf, .tx_cap = TXQ};
+    co_402_t *d = &n.loop.drive;
+    if (node_loop_init(&n.loop, &lcfg, (uint32_t)(t / 1000u)) != CO_OK) {
         (void)fprintf(stderr, "jaco2-sim-node %u: the node could not start\n", k);
         canbus_close(n.bus);
         return 1;
@@ -250,13 +238,13 @@ int main(int argc, char **argv)
     atomic_store(&me->pid, (int32_t)getpid());
     if (verbose)
         (void)fprintf(stderr, "jaco2-sim-node %u: on %s, %s\n", k, spec,
-                      co_402_state_name(co_402_state(&d)));
+                      co_402_state_name(co_402_state(d)));
 
     const int lockstep = canbus_is_lockstep(n.bus);
     uint32_t applied = 0; /* faults applied, bit per entry */
     uint32_t fail_mask = 0;
     int ambient_done = isnan(me->ambient2_C);
-    co_402_state_t last = co_402_state(&d);
+    co_402_state_t last = co_402_state(d);
     int rc = 0;
     while (!stop_req) {
         const uint64_t step = t / period_ns + 1u; /* the same number in every node */
@@ -271,7 +259,7 @@ int main(int argc, char **argv)
                 sb_board_fail(&n.board, fail_mask);
             } else if (f->kind == SIMSHM_FAULT_CUT) {
                 n.cut = 1;
-                n.rx_n = 0;
+                node_loop_rx_flush(&n.loop);
             }
             if (verbose)
                 (void)fprintf(stderr, "jaco2-sim-node %u: fault %s applied at %.3f s\n", k,
@@ -310,14 +298,14 @@ int main(int argc, char **argv)
         }
         uint32_t now_us = (uint32_t)(t / 1000u);
         sb_board_set_time(&n.board, now_us);
-        co_402_tick(&d, now_us);
+        node_loop_step(&n.loop, now_us);
         sp_plant_step(pl, period_us);
         simshm_publish(me, step, pl->pos_rad, pl->vel_rad_s, pl->acc_rad_s2);
         atomic_store(&me->steps, step);
-        atomic_store(&me->state402, (uint32_t)co_402_state(&d));
-        atomic_store(&me->faults, fw_actuator_faults(&d.act));
-        if (verbose && co_402_state(&d) != last) {
-            last = co_402_state(&d);
+        atomic_store(&me->state402, (uint32_t)co_402_state(d));
+        atomic_store(&me->faults, fw_actuator_faults(&d->act));
+        if (verbose && co_402_state(d) != last) {
+            last = co_402_state(d);
             (void)fprintf(stderr, "jaco2-sim-node %u: %s at %.3f s\n", k, co_402_state_name(last),
                           (double)t * 1e-9);
         }
@@ -365,13 +353,13 @@ int main(int argc, char **argv)
             }
         }
     }
-    fw_actuator_disable(&d.act);
+    fw_actuator_disable(&d->act);
     atomic_store(&me->pid, 0);
     if (verbose)
         (void)fprintf(stderr,
-                      "jaco2-sim-node %u: stopped at %.3f s (rx overflow %lu, tx failed %lu, "
+                      "jaco2-sim-node %u: stopped at %.3f s (rx overflow %u, tx failed %lu, "
                       "cut %lu)\n",
-                      k, (double)t * 1e-9, n.rx_overflow, n.tx_failed, n.tx_cut);
+                      k, (double)t * 1e-9, canq_lost(&n.loop.rxq), n.tx_failed, n.tx_cut);
     canbus_close(n.bus);
     return rc;
 }

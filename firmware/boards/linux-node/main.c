@@ -18,8 +18,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "co_402.h"
 #include "hal_socketcan.h"
+#include "node_loop.h"
 #include "plant.h"
 
 static volatile sig_atomic_t stop_req;
@@ -141,19 +141,26 @@ int main(int argc, char **argv)
     sa.sa_handler = on_usr1;
     sigaction(SIGUSR1, &sa, NULL);
 
-    static co_402_t node;   /* one instance, owned here */
-    if (co_402_init(&node, (uint8_t)id, &hal, mono_us()) != CO_OK) {
+    /* One node loop (firmware/node): the socket's frames go into its RX
+     * queue, its TX queue drains into the socket. */
+    static fw_can_frame_t rx_buf[256], tx_buf[64];
+    static node_loop_t loop;   /* one instance, owned here */
+    node_loop_cfg_t lcfg = {.node_id = (uint8_t)id, .hal = &hal, .rx_buf = rx_buf,
+                            .rx_cap = 256, .tx_buf = tx_buf, .tx_cap = 64};
+    co_402_t *node = &loop.drive;
+    if (node_loop_init(&loop, &lcfg, mono_us()) != CO_OK) {
         (void)fprintf(stderr, "%s: node %ld could not start\n", argv[0], id);
         hal_socketcan_close(&can);
         return 1;
     }
     if (verbose) {
         (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", id, bus + 10,
-                co_402_state_name(co_402_state(&node)));
+                co_402_state_name(co_402_state(node)));
     }
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
-    co_402_state_t last = co_402_state(&node);
+    co_402_state_t last = co_402_state(node);
+    unsigned long rx_errors = 0;
     while (!stop_req) {
         if (fault_toggle) {
             fault_toggle = 0;
@@ -164,9 +171,19 @@ int main(int argc, char **argv)
             }
         }
         plant_step(&plant, (double)tick_us * 1e-6);
-        co_402_tick(&node, mono_us());
-        if (verbose && co_402_state(&node) != last) {
-            last = co_402_state(&node);
+        /* The socket reader: what fits in the RX queue (the rest waits in
+         * the socket for the next period). */
+        fw_can_frame_t f;
+        int got = 0;
+        while (node_loop_rx_free(&loop) > 0u && (got = hal.can_receive(hal.ctx, &f)) > 0) {
+            (void)node_loop_rx(&loop, &f);
+        }
+        if (got < 0) {
+            rx_errors++;
+        }
+        node_loop_step(&loop, mono_us());
+        if (verbose && co_402_state(node) != last) {
+            last = co_402_state(node);
             (void)fprintf(stderr, "jaco2-node %ld: %s\n", id, co_402_state_name(last));
         }
         next.tv_nsec += tick_us * 1000;
@@ -177,11 +194,13 @@ int main(int argc, char **argv)
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR && !stop_req) {
         }
     }
-    fw_actuator_disable(&node.act);
+    fw_actuator_disable(&node->act);
     hal_socketcan_close(&can);
     if (verbose) {
-        (void)fprintf(stderr, "jaco2-node %ld: stopped (tx failed %u, rx ignored %u)\n", id,
-                node.node.cnt.tx_failed, node.node.cnt.rx_ignored);
+        (void)fprintf(stderr,
+                "jaco2-node %ld: stopped (tx failed %u, rx ignored %u, rx errors %lu, "
+                "rx lost %u, tx lost %u)\n", id, loop.cnt.tx_failed, node->node.cnt.rx_ignored,
+                rx_errors, canq_lost(&loop.rxq), canq_lost(&loop.txq));
     }
     return 0;
 }
