@@ -36,7 +36,7 @@ FW_TICK_HZ   ?= 1000
 # Floating-point contraction is off on every target, so that the host build
 # and the Cortex-M4F build of the core compute bit-identical results.
 CFLAGS_FW    := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
-                -Ifirmware/include -Ifirmware/node -I$(GEN)
+                -Ifirmware/include -Ifirmware/canopen -Ifirmware/node -I$(GEN)
 CXXFLAGS_HOST := -std=c++17 $(WARN) $(OPTFLAGS) $(SAN)
 LDFLAGS_SAN  := $(SAN)
 
@@ -69,7 +69,7 @@ include tests/tests.mk
 # sanitized builds; make_run, scenarios --vcan and telemetry --sim these.
 OPT_BUILD    := $(BUILD)/opt
 OPT_BIN      := $(OPT_BUILD)/bin
-OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus $(if $(wildcard firmware/include/co_402.h),jaco2-sim jaco2-sim-node)
+OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus $(if $(wildcard firmware/canopen/co_402.h),jaco2-sim jaco2-sim-node)
 .PHONY: opt opt-programs
 ifeq ($(OPT_SUBMAKE),)
 ALL_TARGETS  += opt

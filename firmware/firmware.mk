@@ -1,13 +1,17 @@
 # firmware/: the portable C11 core (firmware/core, public API in
-# firmware/include) and the node main loop (firmware/node) built for the host,
-# with sanitizers, as a static library that the unit tests and the boards
-# link; and the Cortex-M4F build.
+# firmware/include), the CANopen stack (firmware/canopen) and the node main
+# loop (firmware/node) built for the host, with sanitizers, as a static library
+# that the unit tests and the boards link; and the Cortex-M4F build.
 
 FW_SRC   := $(wildcard firmware/core/*.c)
-# The node main loop and its frame queues (firmware/node), in the same archive.
+# The CANopen stack (firmware/canopen) and the node main loop with its frame
+# queues (firmware/node), in the same archive.
+FWCO_SRC := $(wildcard firmware/canopen/*.c)
 FWNODE_SRC := $(wildcard firmware/node/*.c)
-FW_HDRS  := $(wildcard firmware/include/*.h firmware/core/*.h firmware/node/*.h)
+FW_HDRS  := $(wildcard firmware/include/*.h firmware/core/*.h firmware/canopen/*.h \
+              firmware/node/*.h)
 FW_OBJ   := $(patsubst firmware/core/%.c,$(OBJ)/fw/%.o,$(FW_SRC)) \
+            $(patsubst firmware/canopen/%.c,$(OBJ)/fw/%.o,$(FWCO_SRC)) \
             $(patsubst firmware/node/%.c,$(OBJ)/fw/%.o,$(FWNODE_SRC))
 FW_LIB   := $(BUILD)/lib/libfwcore.a
 # Generated headers/sources the core needs (the object dictionary fragment adds
@@ -19,6 +23,10 @@ ALL_TARGETS += $(FW_LIB)
 $(OBJ)/fw/%.o: firmware/core/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_FW) -Ifirmware/core -c $< -o $@
+
+$(OBJ)/fw/%.o: firmware/canopen/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_FW) -c $< -o $@
 
 $(OBJ)/fw/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
@@ -35,9 +43,10 @@ ARM_SIZE   := arm-none-eabi-size
 ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -ffp-contract=off \
               $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core \
-              -Ifirmware/node -I$(GEN)
+              -Ifirmware/canopen -Ifirmware/node -I$(GEN)
 ARM        := $(BUILD)/arm
 ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC)) \
+              $(patsubst firmware/canopen/%.c,$(ARM)/obj/%.o,$(FWCO_SRC)) \
               $(patsubst firmware/node/%.c,$(ARM)/obj/%.o,$(FWNODE_SRC))
 ARM_BOARD  := firmware/boards/qemu-mps2
 # The board, and the core's scenario its main runs (firmware/selftest).
@@ -49,11 +58,15 @@ $(ARM)/obj/%.o: firmware/core/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 
+$(ARM)/obj/%.o: firmware/canopen/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
 $(ARM)/obj/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 
-$(ARM)/board/%.o: $(ARM_BOARD)/%.c $(wildcard firmware/include/*.h) $(FW_GEN)
+$(ARM)/board/%.o: $(ARM_BOARD)/%.c $(FW_HDRS) $(FW_GEN)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
 

@@ -15,6 +15,11 @@ $(FWB_DIR)/%.o: firmware/core/%.c $(wildcard firmware/include/*.h firmware/core/
 	@mkdir -p $(@D)
 	$(CC) $(FWB_FLAGS) -c $< -o $@
 
+# The CANopen stack, for tests/bench/co_tick_bench (firmware/od/rules.mk).
+$(FWB_DIR)/%.o: firmware/canopen/%.c $(FW_HDRS) $(FW_GEN)
+	@mkdir -p $(@D)
+	$(CC) $(FWB_FLAGS) -Ifirmware/canopen -c $< -o $@
+
 $(FWB_BIN): firmware/core-bench/fw_tick_bench.c $(FWB_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(FWB_FLAGS) $< $(FWB_OBJ) -o $@

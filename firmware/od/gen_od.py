@@ -207,9 +207,9 @@ def gen_c(outdir):
     lines += ["", "#endif /* CO_OD_GEN_H */", ""]
     hdr = "\n".join(lines)
 
-    # Table, included by firmware/core/co_od.c only.
+    # Table, included by firmware/canopen/co_od.c only.
     t = [f"/* {BANNER}. */",
-         "/* Included by firmware/core/co_od.c only. */",
+         "/* Included by firmware/canopen/co_od.c only. */",
          "#ifndef CO_OD_TABLE_H", "#define CO_OD_TABLE_H", "",
          "#include <stddef.h>", '#include "co_od.h"', ""]
     # Ranges, factory values and strings are shared tables (flash): an entry

@@ -48,10 +48,11 @@ include firmware/boards/linux-node/node.mk
 # Cost of the CANopen layer per tick (tests/bench/bench_canopen.sh): the core
 # and the stack at -O2 without sanitizers (the objects of firmware/core-bench).
 CO_BENCH     := $(BIN)/co_tick_bench
-CO_BENCH_OBJ := $(patsubst firmware/core/%.c,$(BUILD)/bench/fwcore/%.o,$(FW_SRC))
+CO_BENCH_OBJ := $(patsubst firmware/core/%.c,$(BUILD)/bench/fwcore/%.o,$(FW_SRC)) \
+                $(patsubst firmware/canopen/%.c,$(BUILD)/bench/fwcore/%.o,$(FWCO_SRC))
 $(CO_BENCH_OBJ): $(OD_HDRS)
 $(CO_BENCH): tests/bench/co_tick_bench.c $(CO_BENCH_OBJ)
 	@mkdir -p $(@D)
-	$(CC) -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -I$(GEN) \
-	  $< $(CO_BENCH_OBJ) -lm -o $@
+	$(CC) -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include \
+	  -Ifirmware/canopen -I$(GEN) $< $(CO_BENCH_OBJ) -lm -o $@
 ALL_TARGETS += $(CO_BENCH)

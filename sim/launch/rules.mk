@@ -1,10 +1,10 @@
 # sim/launch/: build/bin/jaco2-sim (the launcher) and build/bin/jaco2-sim-node
 # (one node: firmware core + CANopen stack on the simulated board and physics).
-ifneq ($(wildcard firmware/include/co_402.h),)
+ifneq ($(wildcard firmware/canopen/co_402.h),)
 SIMLAUNCH_CFLAGS := $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -Isim/physics -Isim/board \
                     -Isim/bus -Isim/launch
 SIMLAUNCH_DEP := $(wildcard sim/launch/*.h sim/bus/*.h sim/board/*.h sim/physics/*.h \
-                 firmware/include/*.h firmware/node/*.h) $(FW_GEN)
+                 firmware/include/*.h firmware/canopen/*.h firmware/node/*.h) $(FW_GEN)
 
 ALL_TARGETS += $(BIN)/jaco2-sim $(BIN)/jaco2-sim-node
 
@@ -22,7 +22,7 @@ endif
 
 # The integration scenarios' CANopen driver (tests/scenarios/), a lockstep
 # participant on the sim bus; predictions from the host's kinematics.
-ifneq ($(wildcard firmware/include/co_402.h),)
+ifneq ($(wildcard firmware/canopen/co_402.h),)
 ALL_TARGETS += $(TBIN)/scn_driver
 $(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(SIMBUS_LIB) $(KIN_LIB) $(SIMBUS_HDR) \
                     host/kin/jaco2_kin_c.h

@@ -6,7 +6,7 @@ set -u
 cd "$(dirname "$0")/../.."
 mapfile -t srcs < <(find firmware -name '*.c' | sort)
 pass=0 fail=0
-inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Ibuild/gen)
+inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/canopen -Ifirmware/node -Ifirmware/selftest -Ibuild/gen)
 
 echo "== cppcheck ($(cppcheck --version)) on ${#srcs[@]} files"
 if cppcheck --quiet --error-exitcode=1 --std=c11 --enable=warning,style,performance,portability \

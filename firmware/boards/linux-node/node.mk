@@ -4,7 +4,7 @@ NODE_SRC  := $(wildcard $(NODE_DIR)/*.c)
 NODE_OBJ  := $(patsubst $(NODE_DIR)/%.c,$(OBJ)/linux-node/%.o,$(NODE_SRC))
 NODE_BIN  := $(BIN)/jaco2-node
 
-$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(wildcard $(NODE_DIR)/*.h firmware/include/*.h firmware/node/*.h) $(OD_HDRS)
+$(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(wildcard $(NODE_DIR)/*.h firmware/include/*.h firmware/canopen/*.h firmware/node/*.h) $(OD_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) -c $< -o $@
 
