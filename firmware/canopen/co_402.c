@@ -92,11 +92,11 @@ static void emcy_update(co_402_t *d)
         }
         d->emcy_stable[i] = 0;
         if (want) {
-            (void)co_emcy_raise(&d->node, m->code, m->er,
+            (void)co_emcy_raise(&d->node.emcy, m->code, m->er,
                                 (uint8_t)(lowest_code(hit) % SAG_SHIFT));
             d->emcy_on |= 1u << i;
         } else {
-            co_emcy_clear(&d->node, m->code);
+            co_emcy_clear(&d->node.emcy, m->code);
             d->emcy_on &= ~(1u << i);
         }
     }
@@ -368,7 +368,7 @@ uint16_t co_402_statusword(const co_402_t *d)
      * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
     if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT |
                    FW_LIMIT_FOLLOWING)) != 0u ||
-        sag != 0u || co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
+        sag != 0u || co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
         sw |= CO_402_SW_WARNING;
     }
     if (running) {
@@ -430,7 +430,7 @@ static void update_od(co_402_t *d)
         code = d->comm_fault_code;
     } else if ((fw_actuator_limits(a) & FW_LIMIT_FOLLOWING) != 0u) {
         code = CO_EMCY_FOLLOWING;   /* stopped and holding: it could not follow */
-    } else if (co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
+    } else if (co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
         code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */

@@ -1,6 +1,6 @@
-/* co_node.c -- CiA 301 node: NMT slave, heartbeat, SYNC, EMCY, object access
+/* co_node.c -- CiA 301 node: NMT slave, heartbeat, SYNC, object access
  * with the communication objects' checks (see co_node.h). SDO server in
- * co_sdo.c, PDOs in co_pdo.c. */
+ * co_sdo.c, PDOs in co_pdo.c, the EMCY producer in co_emcy.c. */
 #include <string.h>
 
 #include "co_internal.h"
@@ -17,11 +17,19 @@ static void app_event(co_node_t *node, co_event_t ev, uint32_t arg)
     }
 }
 
-void co_node_send(co_node_t *node, const co_frame_t *frame)
+void co_node_send(co_node_t *node, const co_frame_t *frame) { co_tx_send(&node->tx, frame); }
+
+/* Time and NMT state as the EMCY producer needs them. */
+static void set_time(co_node_t *node, uint32_t now_us)
 {
-    if (node->cfg.send(node->cfg.send_ctx, frame) < 0) {
-        node->cnt.tx_failed++;
-    }
+    node->now_us = now_us;
+    node->emcy.now_us = now_us;
+}
+
+static void assign_nmt(co_node_t *node, co_nmt_state_t s)
+{
+    node->nmt = s;
+    node->emcy.may_send = s != CO_NMT_STOPPED && s != CO_NMT_BOOTUP;
 }
 
 bool co_cob_restricted(uint32_t id)
@@ -56,7 +64,7 @@ static bool any_hb_lost(const co_node_t *node)
 static void set_nmt(co_node_t *node, co_nmt_state_t s)
 {
     co_nmt_state_t old = node->nmt;
-    node->nmt = s;
+    assign_nmt(node, s);
     if (s == CO_NMT_OPERATIONAL && old != CO_NMT_OPERATIONAL) {
         co_pdo_start(node);
     }
@@ -73,19 +81,16 @@ static void comm_init(co_node_t *node)
         node->hb[i].lost = false;
         hb_configure(node, i);
     }
-    node->q_head = 0;
-    node->q_len = 0;
-    node->emcy_sent_once = false;
+    co_emcy_comm_reset(&node->emcy);
     node->hb_last_tx_us = node->now_us;
-    node->od.ram.x1001_00 = co_emcy_register(node);
     /* Monitoring starts again with the next heartbeat: a loss seen before a
      * communication reset is over (EMCY 0x0000, sent once pre-operational). */
-    co_emcy_clear(node, CO_EMCY_HB_LOSS);
+    co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
 }
 
 static void bootup(co_node_t *node)
 {
-    node->nmt = CO_NMT_BOOTUP;
+    assign_nmt(node, CO_NMT_BOOTUP);
     comm_init(node);
     co_frame_t f = {.id = COB_HB_BASE + node->od.node_id, .len = 1, .data = {0}};
     co_node_send(node, &f);
@@ -101,7 +106,9 @@ co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us
     }
     memset(node, 0, sizeof *node);
     node->cfg = *cfg;
-    node->now_us = now_us;
+    node->tx = (co_tx_t){.send = cfg->send, .ctx = cfg->send_ctx, .failed = &node->cnt.tx_failed};
+    co_emcy_init(&node->emcy, &node->od, &node->tx);
+    set_time(node, now_us);
     co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
     bootup(node);
     return CO_OK;
@@ -119,7 +126,7 @@ static void reset_comm(co_node_t *node)
 static void reset_node(co_node_t *node)
 {
     app_event(node, CO_EV_RESET_NODE, 0);
-    node->n_active = 0;
+    co_emcy_node_reset(&node->emcy);
     co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x0000u, 0xFFFFu);
     bootup(node);
 }
@@ -165,7 +172,7 @@ static bool hb_rx(co_node_t *node, const co_frame_t *f)
         if (c->lost) {
             c->lost = false;
             if (!any_hb_lost(node)) {
-                co_emcy_clear(node, CO_EMCY_HB_LOSS);
+                co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
             }
             app_event(node, CO_EV_HB_RESUMED, from);
         }
@@ -183,7 +190,7 @@ static void hb_process(co_node_t *node)
         if (node->now_us - c->last_us > (uint32_t)c->time_ms * 1000u) {
             c->active = false;   /* monitoring resumes with the next heartbeat */
             c->lost = true;
-            (void)co_emcy_raise(node, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, c->node_id);
+            (void)co_emcy_raise(&node->emcy, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, c->node_id);
             app_event(node, CO_EV_HB_LOSS, c->node_id);
         }
     }
@@ -194,120 +201,6 @@ static void hb_process(co_node_t *node)
                         .data = {(uint8_t)node->nmt}};
         co_node_send(node, &f);
         node->hb_last_tx_us = node->now_us;
-    }
-}
-
-/* ---- EMCY ----------------------------------------------------------------------- */
-uint8_t co_emcy_register(const co_node_t *node)
-{
-    uint8_t er = 0;
-    for (unsigned i = 0; i < node->n_active; i++) {
-        er |= node->active[i].er_bits;
-    }
-    if (node->n_active != 0u) {
-        er |= 0x01u;
-    }
-    return er;
-}
-
-bool co_emcy_active(const co_node_t *node, uint16_t code)
-{
-    for (unsigned i = 0; i < node->n_active; i++) {
-        if (node->active[i].code == code) {
-            return true;
-        }
-    }
-    return false;
-}
-
-static void emcy_queue(co_node_t *node, uint16_t code, uint8_t er, uint8_t mfr)
-{
-    if (node->q_len >= CO_CFG_EMCY_QUEUE) {
-        node->cnt.emcy_dropped++;
-        return;
-    }
-    co_emcy_frame_t *q = &node->queue[(node->q_head + node->q_len) % CO_CFG_EMCY_QUEUE];
-    q->code = code;
-    q->er = er;
-    memset(q->mfr, 0, sizeof q->mfr);
-    q->mfr[0] = mfr;
-    node->q_len++;
-}
-
-static void emcy_process(co_node_t *node)
-{
-    uint32_t cob = node->od.ram.x1014_00;
-    if ((cob & 0x80000000u) != 0u) {
-        node->q_len = 0;   /* EMCY not valid: nothing is sent */
-        return;
-    }
-    if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {
-        return;
-    }
-    uint32_t inhibit_us = (uint32_t)node->od.ram.x1015_00 * 100u;
-    while (node->q_len != 0u) {
-        if (node->emcy_sent_once && node->now_us - node->emcy_last_tx_us < inhibit_us) {
-            return;
-        }
-        const co_emcy_frame_t *q = &node->queue[node->q_head];
-        co_frame_t f = {.id = cob & 0x7FFu, .len = 8,
-                        .data = {(uint8_t)q->code, (uint8_t)(q->code >> 8), q->er, q->mfr[0],
-                                 q->mfr[1], q->mfr[2], q->mfr[3], q->mfr[4]}};
-        co_node_send(node, &f);
-        node->emcy_last_tx_us = node->now_us;
-        node->emcy_sent_once = true;
-        node->q_head = (uint8_t)((node->q_head + 1u) % CO_CFG_EMCY_QUEUE);
-        node->q_len--;
-    }
-}
-
-co_err_t co_emcy_raise(co_node_t *node, uint16_t code, uint8_t er_bits, uint8_t mfr_code)
-{
-    if (co_emcy_active(node, code)) {
-        return CO_OK;
-    }
-    co_err_t rc = CO_OK;
-    if (node->n_active < CO_CFG_EMCY_ACTIVE) {
-        node->active[node->n_active].code = code;
-        node->active[node->n_active].er_bits = er_bits;
-        node->n_active++;
-    } else {
-        rc = CO_ERR_FULL;
-        node->cnt.emcy_dropped++;
-    }
-    /* History 0x1003: newest in sub 1. */
-    co_od_ram_t *r = &node->od.ram;
-    uint32_t *h[CO_OD_ERROR_HISTORY] = {&r->x1003_01, &r->x1003_02, &r->x1003_03, &r->x1003_04,
-                                        &r->x1003_05, &r->x1003_06, &r->x1003_07, &r->x1003_08};
-    for (unsigned i = CO_OD_ERROR_HISTORY - 1u; i > 0u; i--) {
-        *h[i] = *h[i - 1u];
-    }
-    *h[0] = (uint32_t)code | ((uint32_t)mfr_code << 16);
-    if (r->x1003_00 < CO_OD_ERROR_HISTORY) {
-        r->x1003_00++;
-    }
-    uint8_t er = co_emcy_register(node);
-    if (rc != CO_OK) {
-        er |= (uint8_t)(er_bits | 0x01u);
-    }
-    r->x1001_00 = er;
-    emcy_queue(node, code, er, mfr_code);
-    emcy_process(node);
-    return rc;
-}
-
-void co_emcy_clear(co_node_t *node, uint16_t code)
-{
-    for (unsigned i = 0; i < node->n_active; i++) {
-        if (node->active[i].code == code) {
-            node->active[i] = node->active[node->n_active - 1u];
-            node->n_active--;
-            uint8_t er = co_emcy_register(node);
-            node->od.ram.x1001_00 = er;
-            emcy_queue(node, CO_EMCY_NONE, er, 0);
-            emcy_process(node);
-            return;
-        }
     }
 }
 
@@ -370,7 +263,7 @@ static void comm_written(co_node_t *node, const co_od_entry_t *e)
     } else if (e->index == 0x1016u && e->sub >= 1u) {
         hb_configure(node, e->sub - 1u);
         if (!any_hb_lost(node)) {
-            co_emcy_clear(node, CO_EMCY_HB_LOSS);
+            co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
         }
     } else if (e->index == 0x1017u) {
         node->hb_last_tx_us = node->now_us;
@@ -430,7 +323,7 @@ uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *d
 /* ---- dispatch -------------------------------------------------------------------- */
 void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
 {
-    node->now_us = now_us;
+    set_time(node, now_us);
     node->cnt.rx_frames++;
     uint32_t id = f->id;
     if (f->len > 8u || id > 0x7FFu) {
@@ -479,11 +372,11 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
 
 void co_node_process(co_node_t *node, uint32_t now_us)
 {
-    node->now_us = now_us;
+    set_time(node, now_us);
     hb_process(node);
     co_sdo_process(node);
     if (node->nmt == CO_NMT_OPERATIONAL) {
         co_pdo_process(node);
     }
-    emcy_process(node);
+    co_emcy_process(&node->emcy);
 }

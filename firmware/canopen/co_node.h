@@ -29,7 +29,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "co_emcy.h"
 #include "co_od.h"
+#include "co_types.h"
 
 /* ---- configuration ---------------------------------------------------------- */
 #ifndef CO_CFG_SDO_BUF
@@ -41,30 +43,9 @@
 #ifndef CO_CFG_SDO_TIMEOUT_US
 #define CO_CFG_SDO_TIMEOUT_US 1000000u  /* segmented transfer: next segment within */
 #endif
-#ifndef CO_CFG_EMCY_ACTIVE
-#define CO_CFG_EMCY_ACTIVE 8u           /* errors active at once */
-#endif
-#ifndef CO_CFG_EMCY_QUEUE
-#define CO_CFG_EMCY_QUEUE 8u            /* EMCY frames waiting for the inhibit time */
-#endif
 
 #define CO_N_PDO 4u
 
-/* Error codes of the functions below (0 is OK). */
-typedef enum co_err {
-    CO_OK = 0,
-    CO_ERR_ARG = -1,        /* bad argument (node ID, kind, NULL) */
-    CO_ERR_FULL = -2,       /* no room (active error list, EMCY queue) */
-    CO_ERR_STATE = -3       /* not allowed in the present NMT state */
-} co_err_t;
-
-/* NMT states; the values are the heartbeat's state byte. */
-typedef enum co_nmt_state {
-    CO_NMT_BOOTUP = 0x00,
-    CO_NMT_STOPPED = 0x04,
-    CO_NMT_OPERATIONAL = 0x05,
-    CO_NMT_PRE_OPERATIONAL = 0x7F
-} co_nmt_state_t;
 
 /* NMT command specifiers. */
 #define CO_NMT_CS_START      0x01u
@@ -73,12 +54,6 @@ typedef enum co_nmt_state {
 #define CO_NMT_CS_RESET_NODE 0x81u
 #define CO_NMT_CS_RESET_COMM 0x82u
 
-/* A classic CAN frame, 11-bit identifier. */
-typedef struct co_frame {
-    uint32_t id;
-    uint8_t len;
-    uint8_t data[8];
-} co_frame_t;
 
 /* Events told to the application. */
 typedef enum co_event {
@@ -93,8 +68,6 @@ typedef enum co_event {
 
 struct co_node;
 
-/* Sends one frame; returns 0 when queued, negative when it could not be. */
-typedef int (*co_send_fn)(void *ctx, const co_frame_t *frame);
 
 typedef struct co_app {
     void *ctx;
@@ -131,8 +104,7 @@ typedef struct co_counters {
     uint32_t rpdo_short;
     uint32_t rpdo_long;
     uint32_t rpdo_refused;     /* a mapped value refused by the range or the app */
-    uint32_t tx_failed;
-    uint32_t emcy_dropped;
+    uint32_t tx_failed;        /* (EMCY's own anomalies: node->emcy.dropped) */
 } co_counters_t;
 
 typedef enum co_sdo_state {
@@ -193,17 +165,6 @@ typedef struct co_hb_consumer {
     uint32_t last_us;
 } co_hb_consumer_t;
 
-typedef struct co_emcy_error {
-    uint16_t code;
-    uint8_t er_bits;
-} co_emcy_error_t;
-
-typedef struct co_emcy_frame {
-    uint16_t code;
-    uint8_t er;
-    uint8_t mfr[5];
-} co_emcy_frame_t;
-
 typedef struct co_node {
     co_od_t od;
     co_node_cfg_t cfg;
@@ -213,14 +174,10 @@ typedef struct co_node {
     co_rpdo_t rpdo[CO_N_PDO];
     co_hb_consumer_t hb[CO_OD_HB_CONSUMERS];
     uint32_t hb_last_tx_us;
-    co_emcy_error_t active[CO_CFG_EMCY_ACTIVE];
-    uint8_t n_active;
-    co_emcy_frame_t queue[CO_CFG_EMCY_QUEUE];
-    uint8_t q_head, q_len;
-    uint32_t emcy_last_tx_us;
-    bool emcy_sent_once;
+    co_emcy_t emcy;        /* the EMCY producer (co_emcy.h) */
     uint32_t now_us;       /* time of the last call */
     co_counters_t cnt;
+    co_tx_t tx;            /* cfg.send, counting into cnt.tx_failed */
 } co_node_t;
 
 /* Initialises the node: objects to factory values, boot-up message sent, NMT
@@ -246,17 +203,7 @@ uint32_t co_node_read(co_node_t *node, const co_od_entry_t *e, uint8_t *buf, siz
 uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *data,
                        size_t len);
 
-/* ---- EMCY ---------------------------------------------------------------------- */
-/* An error appears: when not already active, it is added to the active list
- * and to 0x1003, the error register is updated and an EMCY frame
- * [code, 0x1001, mfr_code, 0, 0, 0, 0] is queued. CO_ERR_FULL when the active
- * list is full (the EMCY is still sent; the error register still shows it). */
-co_err_t co_emcy_raise(co_node_t *node, uint16_t code, uint8_t er_bits, uint8_t mfr_code);
-/* An error disappears: removed from the active list, the error register
- * recomputed and EMCY 0x0000 queued with it. No-op when it was not active. */
-void co_emcy_clear(co_node_t *node, uint16_t code);
-bool co_emcy_active(const co_node_t *node, uint16_t code);
-/* The error register: OR of the active errors' bits, bit 0 when any. */
-uint8_t co_emcy_register(const co_node_t *node);
+/* EMCY: co_emcy_raise(&node->emcy, ...), co_emcy_clear, co_emcy_active,
+ * co_emcy_register (co_emcy.h). */
 
 #endif /* CO_NODE_H */

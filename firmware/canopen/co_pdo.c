@@ -177,7 +177,7 @@ void co_pdo_written(co_node_t *node, const co_od_entry_t *e)
         memset(&node->rpdo[n], 0, sizeof node->rpdo[n]);
         compile(node, false, n);
         if (was && !any_rpdo_timed_out(node)) {
-            co_emcy_clear(node, CO_EMCY_RPDO_TIMEOUT);
+            co_emcy_clear(&node->emcy, CO_EMCY_RPDO_TIMEOUT);
         }
     }
 }
@@ -240,19 +240,19 @@ void co_pdo_rx(co_node_t *node, unsigned n, const co_frame_t *f)
     size_t need = r->cfg.len;
     if (f->len < need) {
         node->cnt.rpdo_short++;
-        (void)co_emcy_raise(node, CO_EMCY_PDO_LENGTH, CO_EMCY_PDO_LENGTH_ER, (uint8_t)(n + 1u));
+        (void)co_emcy_raise(&node->emcy, CO_EMCY_PDO_LENGTH, CO_EMCY_PDO_LENGTH_ER, (uint8_t)(n + 1u));
         return;   /* not applied: nothing moves */
     }
     if (f->len > need) {
         node->cnt.rpdo_long++;
     }
-    co_emcy_clear(node, CO_EMCY_PDO_LENGTH);
+    co_emcy_clear(&node->emcy, CO_EMCY_PDO_LENGTH);
     r->last_rx_us = node->now_us;
     r->monitoring = true;
     if (r->timed_out) {
         r->timed_out = false;
         if (!any_rpdo_timed_out(node)) {
-            co_emcy_clear(node, CO_EMCY_RPDO_TIMEOUT);
+            co_emcy_clear(&node->emcy, CO_EMCY_RPDO_TIMEOUT);
         }
     }
     if (r->cfg.type <= 240u) {
@@ -321,7 +321,7 @@ void co_pdo_process(co_node_t *node)
         }
         if (node->now_us - r->last_rx_us > event_us) {
             r->timed_out = true;
-            (void)co_emcy_raise(node, CO_EMCY_RPDO_TIMEOUT, CO_EMCY_RPDO_TIMEOUT_ER,
+            (void)co_emcy_raise(&node->emcy, CO_EMCY_RPDO_TIMEOUT, CO_EMCY_RPDO_TIMEOUT_ER,
                                 (uint8_t)(n + 1u));
             if (node->cfg.app.event != NULL) {
                 node->cfg.app.event(node->cfg.app.ctx, node, CO_EV_RPDO_TIMEOUT, n);

@@ -89,10 +89,10 @@ static void report_overrun(node_loop_t *loop)
             loop->cnt.overruns++;
         }
         loop->overrun = true;
-        (void)co_emcy_raise(&loop->drive.node, CO_EMCY_CAN_OVERRUN, CO_EMCY_CAN_OVERRUN_ER, which);
+        (void)co_emcy_raise(&loop->drive.node.emcy, CO_EMCY_CAN_OVERRUN, CO_EMCY_CAN_OVERRUN_ER, which);
     } else if (loop->overrun) {
         loop->overrun = false;
-        co_emcy_clear(&loop->drive.node, CO_EMCY_CAN_OVERRUN);
+        co_emcy_clear(&loop->drive.node.emcy, CO_EMCY_CAN_OVERRUN);
     }
 }
 

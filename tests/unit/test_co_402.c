@@ -274,7 +274,7 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);   /* clipped: not reached */
     ck_assert_int_eq(count_emcy(0x8612), 1);
-    ck_assert(co_emcy_active(&d.node, 0x8612));
+    ck_assert(co_emcy_active(&d.node.emcy, 0x8612));
     ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x20, 0);
     /* Back inside: the limit clears, EMCY 0x0000. */
     tgt = 300000;
@@ -282,7 +282,7 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     put(0x302, 4, r3);
     put(0x80, 0, NULL);
     run_ms(1000);
-    ck_assert(!co_emcy_active(&d.node, 0x8612));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8612));
     ck_assert_int_ge(count_emcy(0x0000), 1);
     ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, 301000);
 }
@@ -419,7 +419,7 @@ START_TEST(heartbeat_loss_reaction)
     put(0x77F, 1, &hb);
     run_ms(2);
     ck_assert_int_eq(count_emcy(0x0000), 1);
-    ck_assert(!co_emcy_active(&d.node, 0x8130));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8130));
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
@@ -505,7 +505,7 @@ START_TEST(nmt_commands_leave_the_power_alone)
     run_ms(5);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
     ck_assert(pl.on);
-    ck_assert(!co_emcy_active(&d.node, 0x8130));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8130));
     ck_assert_int_eq(count_emcy(0x0000), 1);
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
     /* Only the reset node switches off. */
@@ -593,7 +593,7 @@ START_TEST(command_timeout_stops_holds_and_resumes)
     ck_assert_uint_eq(fw_actuator_limits(&d.act) & FW_LIMIT_CMD_TIMEOUT, 0);
     ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - (held + 2000)), 300);
     run_ms(30);
-    ck_assert(!co_emcy_active(&d.node, 0x8A00));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8A00));
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
 }
 END_TEST
@@ -621,7 +621,7 @@ START_TEST(rpdo_timeout_stops_and_holds)
         csp_target(185000);
         run_ms(20);
     }
-    ck_assert(!co_emcy_active(&d.node, 0x8250));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8250));
     ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 185000), 300);
 }
 END_TEST
@@ -658,7 +658,7 @@ START_TEST(sag_past_the_limit_raises_an_event)
     run_ms(2);
     if (co_402_state(&d) == CO_402_OPERATION_ENABLED) {
         run_ms(1500);
-        ck_assert(!co_emcy_active(&d.node, 0x8613));
+        ck_assert(!co_emcy_active(&d.node.emcy, 0x8613));
     }
 }
 END_TEST
@@ -700,7 +700,7 @@ START_TEST(following_error_holds_in_quick_stop_active)
     run_ms(1500);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
     ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 500);
-    ck_assert(!co_emcy_active(&d.node, 0x8611));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8611));
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
 }
 END_TEST
@@ -717,7 +717,7 @@ START_TEST(finger_stall_is_not_a_fault)
     pl.acc_per_mA = 0.0f;   /* the object stops the finger */
     ck_assert_uint_eq(sdo_w(0x607A, 0, 5000000, 4), 0);
     run_ms(1500);
-    ck_assert(co_emcy_active(&d.node, 0x2312));
+    ck_assert(co_emcy_active(&d.node.emcy, 0x2312));
     ck_assert_int_eq(count_emcy(0x2312), 1);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
     ck_assert(pl.on);
@@ -812,18 +812,18 @@ START_TEST(speed_cap_and_stall_limits_report)
     ck_assert_uint_eq(sdo_w(0x607A, 0, 200000, 4), 0);
     run_ms(300);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
-    ck_assert(co_emcy_active(&d.node, 0x8400));
+    ck_assert(co_emcy_active(&d.node.emcy, 0x8400));
     ck_assert_int_le(abs((int32_t)d.node.od.ram.x606C_00), 36000 + 2000);
     run_ms(1500);
-    ck_assert(!co_emcy_active(&d.node, 0x8400));
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8400));
     ck_assert_int_ge(count_emcy(0x0000), 1);
     /* Blocked output: current held at the cap, then stall. */
     pl.acc_per_mA = 0.0f;
     pl.vel_mdeg_s = 0.0f;
     ck_assert_uint_eq(sdo_w(0x607A, 0, 210000, 4), 0);
     run_ms(600);
-    ck_assert(co_emcy_active(&d.node, 0x2311));
-    ck_assert(co_emcy_active(&d.node, 0x2312));
+    ck_assert(co_emcy_active(&d.node.emcy, 0x2311));
+    ck_assert(co_emcy_active(&d.node.emcy, 0x2312));
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* a limit, not a fault */
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & (CO_402_SW_LIMIT | CO_402_SW_WARNING),
                       0);

@@ -185,7 +185,7 @@ END_TEST
 START_TEST(emcy_raise_history_and_clear)
 {
     fake_clear(&bus);
-    ck_assert_int_eq(co_emcy_raise(&node, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 0), CO_OK);
+    ck_assert_int_eq(co_emcy_raise(&node.emcy, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 0), CO_OK);
     const co_frame_t *em = fake_last(&bus, 0x83);
     ck_assert_ptr_nonnull(em);
     ck_assert_uint_eq(em->len, 8);
@@ -196,18 +196,18 @@ START_TEST(emcy_raise_history_and_clear)
     ck_assert_uint_eq(node.od.ram.x1003_01 & 0xFFFF, 0x4310);
     /* The same error again: no new frame. */
     fake_clear(&bus);
-    ck_assert_int_eq(co_emcy_raise(&node, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 0), CO_OK);
+    ck_assert_int_eq(co_emcy_raise(&node.emcy, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 0), CO_OK);
     ck_assert_int_eq(bus.n, 0);
-    co_emcy_raise(&node, CO_EMCY_POS_LIMIT, CO_EMCY_POS_LIMIT_ER, 1);
+    co_emcy_raise(&node.emcy, CO_EMCY_POS_LIMIT, CO_EMCY_POS_LIMIT_ER, 1);
     ck_assert_uint_eq(node.od.ram.x1001_00, 0x29);
     ck_assert_uint_eq(node.od.ram.x1003_01 & 0xFFFF, 0x8612);
     ck_assert_uint_eq(node.od.ram.x1003_02 & 0xFFFF, 0x4310);
     fake_clear(&bus);
-    co_emcy_clear(&node, CO_EMCY_OVER_TEMP);
+    co_emcy_clear(&node.emcy, CO_EMCY_OVER_TEMP);
     em = fake_last(&bus, 0x83);
     ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0);
     ck_assert_uint_eq(em->data[2], 0x21);
-    co_emcy_clear(&node, CO_EMCY_POS_LIMIT);
+    co_emcy_clear(&node.emcy, CO_EMCY_POS_LIMIT);
     ck_assert_uint_eq(node.od.ram.x1001_00, 0);
     /* 0x1003: write 0 clears, anything else is refused. */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1003, 0, 3, 1, 5), CO_SDO_AB_VALUE_RANGE);
@@ -221,8 +221,8 @@ START_TEST(emcy_inhibit_time_queues)
 {
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1015, 0, 100, 2, 0), 0);   /* 10 ms */
     fake_clear(&bus);
-    co_emcy_raise(&node, 0x1000, 1, 0);
-    co_emcy_raise(&node, 0x2310, 2, 0);
+    co_emcy_raise(&node.emcy, 0x1000, 1, 0);
+    co_emcy_raise(&node.emcy, 0x2310, 2, 0);
     ck_assert_int_eq(fake_count(&bus, 0x83), 1);
     co_node_process(&node, 5000);
     ck_assert_int_eq(fake_count(&bus, 0x83), 1);
@@ -236,7 +236,7 @@ START_TEST(emcy_waits_while_stopped)
 {
     nmt(&node, CO_NMT_CS_STOP, 3, 0);
     fake_clear(&bus);
-    co_emcy_raise(&node, 0x1000, 1, 0);
+    co_emcy_raise(&node.emcy, 0x1000, 1, 0);
     ck_assert_int_eq(fake_count(&bus, 0x83), 0);
     nmt(&node, CO_NMT_CS_PREOP, 3, 10);
     co_node_process(&node, 20);

@@ -138,7 +138,7 @@ START_TEST(rpdo_shorter_than_mapping_is_not_applied)
     co_node_rx(&node, &ok, 20);
     ck_assert_uint_eq(node.od.ram.x6040_00, 6);
     ck_assert_uint_eq(node.cnt.rpdo_long, 1);
-    ck_assert(!co_emcy_active(&node, 0x8210));
+    ck_assert(!co_emcy_active(&node.emcy, 0x8210));
 }
 END_TEST
 
@@ -231,10 +231,10 @@ START_TEST(rpdo_deadline_raises_emcy_once)
         co_node_process(&node, t);
     }
     ck_assert_int_eq(ev_rpdo_timeout, 1);
-    ck_assert(co_emcy_active(&node, 0x8250));
+    ck_assert(co_emcy_active(&node.emcy, 0x8250));
     ck_assert_int_eq(fake_count(&bus, 0x84), 1);
     co_node_rx(&node, &r1, 200000);
-    ck_assert(!co_emcy_active(&node, 0x8250));
+    ck_assert(!co_emcy_active(&node.emcy, 0x8250));
 }
 END_TEST
 
@@ -274,11 +274,11 @@ START_TEST(sync_and_emcy_cob_id_checks)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x90u, 4, 0), CO_SDO_AB_VALUE_RANGE);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x80000084u, 4, 0), 0);
     fake_clear(&bus);
-    co_emcy_raise(&node, 0x1000, 1, 0);
+    co_emcy_raise(&node.emcy, 0x1000, 1, 0);
     ck_assert_int_eq(fake_count(&bus, 0x84), 0);
     ck_assert_uint_eq(node.od.ram.x1001_00, 1);     /* the register still says so */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x000000A4u, 4, 0), 0);
-    co_emcy_raise(&node, 0x2310, 2, 0);
+    co_emcy_raise(&node.emcy, 0x2310, 2, 0);
     ck_assert_int_eq(fake_count(&bus, 0xA4), 1);
 }
 END_TEST

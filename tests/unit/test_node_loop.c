@@ -170,7 +170,7 @@ START_TEST(test_rx_overflow_counted_and_reported)
     ck_assert_uint_eq(e->data[0] | (e->data[1] << 8), 0x8110u);
     ck_assert_uint_eq(e->data[2] & 0x11u, 0x11u);    /* generic + communication */
     ck_assert_uint_eq(e->data[3], NODE_LOOP_LOST_RX);
-    ck_assert(co_emcy_active(&loop.drive.node, CO_EMCY_CAN_OVERRUN));
+    ck_assert(co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     ck_assert_uint_eq(loop.cnt.overruns, 1);
     /* a step without loss clears it: EMCY 0x0000 */
     b.n_sent = 0;
@@ -178,7 +178,7 @@ START_TEST(test_rx_overflow_counted_and_reported)
     e = last_id(0x080u + ID);
     ck_assert_ptr_nonnull(e);
     ck_assert_uint_eq(e->data[0] | (e->data[1] << 8), 0x0000u);
-    ck_assert(!co_emcy_active(&loop.drive.node, CO_EMCY_CAN_OVERRUN));
+    ck_assert(!co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     /* in the error history */
     ck_assert_uint_eq(loop.drive.node.od.ram.x1003_01 & 0xFFFFu, 0x8110u);
 }

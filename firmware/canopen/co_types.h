@@ -1,0 +1,52 @@
+/*
+ * co_types.h -- what every service of the CANopen stack shares: the error
+ * codes, the NMT states, the classic frame and the way out (co_tx_t).
+ */
+#ifndef CO_TYPES_H
+#define CO_TYPES_H
+
+#include <stdint.h>
+
+/* Error codes of the functions below (0 is OK). */
+typedef enum co_err {
+    CO_OK = 0,
+    CO_ERR_ARG = -1,        /* bad argument (node ID, kind, NULL) */
+    CO_ERR_FULL = -2,       /* no room (active error list, EMCY queue) */
+    CO_ERR_STATE = -3       /* not allowed in the present NMT state */
+} co_err_t;
+
+/* NMT states; the values are the heartbeat's state byte. */
+typedef enum co_nmt_state {
+    CO_NMT_BOOTUP = 0x00,
+    CO_NMT_STOPPED = 0x04,
+    CO_NMT_OPERATIONAL = 0x05,
+    CO_NMT_PRE_OPERATIONAL = 0x7F
+} co_nmt_state_t;
+
+/* A classic CAN frame, 11-bit identifier. */
+typedef struct co_frame {
+    uint32_t id;
+    uint8_t len;
+    uint8_t data[8];
+} co_frame_t;
+
+/* Sends one frame; returns 0 when queued, negative when it could not be. */
+typedef int (*co_send_fn)(void *ctx, const co_frame_t *frame);
+
+/* The way out of a node, shared by its services: the send function of the
+ * configuration and the node's counter of frames it refused. */
+typedef struct co_tx {
+    co_send_fn send;
+    void *ctx;
+    uint32_t *failed;
+} co_tx_t;
+
+/* Sends one frame through tx; a refusal is counted in *tx->failed. */
+static inline void co_tx_send(const co_tx_t *tx, const co_frame_t *frame)
+{
+    if (tx->send(tx->ctx, frame) < 0) {
+        (*tx->failed)++;
+    }
+}
+
+#endif /* CO_TYPES_H */
