@@ -37,29 +37,6 @@ bool co_cob_restricted(uint32_t id)
     return CO_COB_RESTRICTED(id);  /* jaco2_od.py RESTRICTED_CAN_IDS */
 }
 
-/* ---- heartbeat consumer configuration --------------------------------------- */
-static void hb_configure(co_node_t *node, unsigned slot)
-{
-    uint32_t v = co_od_get_at(&node->od, 0x1016, (uint8_t)(slot + 1u));
-    co_hb_consumer_t *c = &node->hb[slot];
-    c->node_id = (uint8_t)(v >> 16);
-    c->time_ms = (uint16_t)v;
-    c->active = false;
-    if (c->lost) {
-        c->lost = false;
-    }
-}
-
-static bool any_hb_lost(const co_node_t *node)
-{
-    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
-        if (node->hb[i].lost) {
-            return true;
-        }
-    }
-    return false;
-}
-
 /* ---- communication reset / boot-up ------------------------------------------ */
 static void set_nmt(co_node_t *node, co_nmt_state_t s)
 {
@@ -77,12 +54,8 @@ static void comm_init(co_node_t *node)
 {
     co_sdo_init(node);
     co_pdo_init(node);
-    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
-        node->hb[i].lost = false;
-        hb_configure(node, i);
-    }
+    co_hb_comm_reset(&node->hb, node->now_us);
     co_emcy_comm_reset(&node->emcy);
-    node->hb_last_tx_us = node->now_us;
     /* Monitoring starts again with the next heartbeat: a loss seen before a
      * communication reset is over (EMCY 0x0000, sent once pre-operational). */
     co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
@@ -92,9 +65,7 @@ static void bootup(co_node_t *node)
 {
     assign_nmt(node, CO_NMT_BOOTUP);
     comm_init(node);
-    co_frame_t f = {.id = COB_HB_BASE + node->od.node_id, .len = 1, .data = {0}};
-    co_node_send(node, &f);
-    node->hb_last_tx_us = node->now_us;
+    co_hb_bootup(&node->hb, node->now_us);
     set_nmt(node, CO_NMT_PRE_OPERATIONAL);
 }
 
@@ -108,6 +79,7 @@ co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us
     node->cfg = *cfg;
     node->tx = (co_tx_t){.send = cfg->send, .ctx = cfg->send_ctx, .failed = &node->cnt.tx_failed};
     co_emcy_init(&node->emcy, &node->od, &node->tx);
+    co_hb_init(&node->hb, &node->od, &node->tx);
     set_time(node, now_us);
     co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
     bootup(node);
@@ -152,56 +124,36 @@ static void nmt_rx(co_node_t *node, const co_frame_t *f)
     }
 }
 
-/* ---- heartbeat consumer ------------------------------------------------------- */
-static bool hb_rx(co_node_t *node, const co_frame_t *f)
+/* ---- heartbeat: the reactions to what co_hb reports ------------------------------ */
+static void hb_rx(co_node_t *node, const co_frame_t *f)
 {
     uint8_t from = (uint8_t)(f->id - COB_HB_BASE);
-    bool consumed = false;
-    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
-        co_hb_consumer_t *c = &node->hb[i];
-        if (c->node_id != from || c->time_ms == 0u) {
-            continue;
-        }
-        consumed = true;
-        if (f->len != 1u) {
-            node->cnt.hb_bad_len++;
-            continue;
-        }
-        c->active = true;
-        c->last_us = node->now_us;
-        if (c->lost) {
-            c->lost = false;
-            if (!any_hb_lost(node)) {
-                co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
-            }
-            app_event(node, CO_EV_HB_RESUMED, from);
-        }
+    unsigned r = co_hb_rx(&node->hb, from, f->len, node->now_us);
+    if ((r & CO_HB_CONSUMED) == 0u) {
+        node->cnt.rx_ignored++;
     }
-    return consumed;
+    if ((r & CO_HB_BAD_LEN) != 0u) {
+        node->cnt.hb_bad_len++;
+    }
+    if ((r & CO_HB_RESUMED) != 0u) {
+        if (!co_hb_any_lost(&node->hb)) {
+            co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
+        }
+        app_event(node, CO_EV_HB_RESUMED, from);
+    }
 }
 
 static void hb_process(co_node_t *node)
 {
+    unsigned lost = co_hb_timeouts(&node->hb, node->now_us);
     for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
-        co_hb_consumer_t *c = &node->hb[i];
-        if (!c->active || c->time_ms == 0u) {
-            continue;
-        }
-        if (node->now_us - c->last_us > (uint32_t)c->time_ms * 1000u) {
-            c->active = false;   /* monitoring resumes with the next heartbeat */
-            c->lost = true;
-            (void)co_emcy_raise(&node->emcy, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, c->node_id);
-            app_event(node, CO_EV_HB_LOSS, c->node_id);
+        if ((lost & (1u << i)) != 0u) {
+            uint8_t id = node->hb.slot[i].node_id;
+            (void)co_emcy_raise(&node->emcy, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, id);
+            app_event(node, CO_EV_HB_LOSS, id);
         }
     }
-    uint16_t period = node->od.ram.x1017_00;
-    if (period != 0u && node->nmt != CO_NMT_BOOTUP &&
-        node->now_us - node->hb_last_tx_us >= (uint32_t)period * 1000u) {
-        co_frame_t f = {.id = COB_HB_BASE + node->od.node_id, .len = 1,
-                        .data = {(uint8_t)node->nmt}};
-        co_node_send(node, &f);
-        node->hb_last_tx_us = node->now_us;
-    }
+    co_hb_produce(&node->hb, node->nmt, node->now_us);
 }
 
 /* ---- object access ---------------------------------------------------------------- */
@@ -228,22 +180,8 @@ static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32
         }
         return 0;
     }
-    case 0x1016: {
-        uint8_t id = (uint8_t)(v >> 16);
-        uint16_t t = (uint16_t)v;
-        if ((v >> 24) != 0u || id > 127u) {
-            return CO_SDO_AB_VALUE_RANGE;
-        }
-        if (id == 0u || t == 0u) {
-            return 0;
-        }
-        for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
-            if (i + 1u != e->sub && node->hb[i].node_id == id && node->hb[i].time_ms != 0u) {
-                return CO_SDO_AB_PARAM_INCOMPAT;  /* one node watched twice */
-            }
-        }
-        return 0;
-    }
+    case 0x1016:
+        return co_hb_check_write(&node->hb, e->sub, v);
     default:
         break;
     }
@@ -261,12 +199,12 @@ static void comm_written(co_node_t *node, const co_od_entry_t *e)
         r->x1003_01 = r->x1003_02 = r->x1003_03 = r->x1003_04 = 0;
         r->x1003_05 = r->x1003_06 = r->x1003_07 = r->x1003_08 = 0;
     } else if (e->index == 0x1016u && e->sub >= 1u) {
-        hb_configure(node, e->sub - 1u);
-        if (!any_hb_lost(node)) {
+        co_hb_configure(&node->hb, e->sub - 1u);
+        if (!co_hb_any_lost(&node->hb)) {
             co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
         }
     } else if (e->index == 0x1017u) {
-        node->hb_last_tx_us = node->now_us;
+        node->hb.last_tx_us = node->now_us;
     } else if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
         co_pdo_written(node, e);
     }
@@ -335,9 +273,7 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
         return;
     }
     if (id >= COB_HB_BASE + 1u && id <= COB_HB_BASE + 127u && id != COB_HB_BASE + node->od.node_id) {
-        if (!hb_rx(node, f)) {
-            node->cnt.rx_ignored++;
-        }
+        hb_rx(node, f);
         return;
     }
     if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {

@@ -30,6 +30,7 @@
 #include <stdint.h>
 
 #include "co_emcy.h"
+#include "co_hb.h"
 #include "co_od.h"
 #include "co_types.h"
 
@@ -157,14 +158,6 @@ typedef struct co_rpdo {
     uint32_t last_rx_us;
 } co_rpdo_t;
 
-typedef struct co_hb_consumer {
-    uint8_t node_id;       /* 0 = slot unused */
-    uint16_t time_ms;
-    bool active;           /* a first heartbeat was seen */
-    bool lost;
-    uint32_t last_us;
-} co_hb_consumer_t;
-
 typedef struct co_node {
     co_od_t od;
     co_node_cfg_t cfg;
@@ -172,8 +165,7 @@ typedef struct co_node {
     co_sdo_server_t sdo;
     co_tpdo_t tpdo[CO_N_PDO];
     co_rpdo_t rpdo[CO_N_PDO];
-    co_hb_consumer_t hb[CO_OD_HB_CONSUMERS];
-    uint32_t hb_last_tx_us;
+    co_hb_t hb;            /* heartbeat producer and consumers (co_hb.h) */
     co_emcy_t emcy;        /* the EMCY producer (co_emcy.h) */
     uint32_t now_us;       /* time of the last call */
     co_counters_t cnt;

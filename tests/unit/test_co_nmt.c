@@ -177,8 +177,8 @@ START_TEST(heartbeat_consumer_config_checks)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1016, 2, (0x80u << 16) | 100u, 4, 1),
                       CO_SDO_AB_VALUE_RANGE);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1016, 2, (0x10u << 16) | 100u, 4, 1), 0);
-    ck_assert_uint_eq(node.hb[1].node_id, 0x10);
-    ck_assert_uint_eq(node.hb[1].time_ms, 100);
+    ck_assert_uint_eq(node.hb.slot[1].node_id, 0x10);
+    ck_assert_uint_eq(node.hb.slot[1].time_ms, 100);
 }
 END_TEST
 
