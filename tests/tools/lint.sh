@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 # firmware/ and the reference plant, which boards, self-test and benches build in
 mapfile -t srcs < <(find firmware -name '*.c' | sort; echo sim/physics/ref_plant.c)
 pass=0 fail=0
-inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/selftest -Ifirmware/can -Isim/physics -Ibuild/gen)
+inc=(-Ifirmware/include -Ifirmware/core -Ifirmware/canopen -Ifirmware/node -Ifirmware/selftest -Ifirmware/can -Isim/physics -Ibuild/gen)
 
 echo "== cppcheck ($(cppcheck --version)) on ${#srcs[@]} files"
 if cppcheck --quiet --error-exitcode=1 --std=c11 --enable=warning,style,performance,portability \

@@ -4,7 +4,7 @@ NODE_DIR  := firmware/boards/linux-node
 NODE_SRC  := $(wildcard $(NODE_DIR)/*.c) $(REFPLANT_SRC)
 NODE_OBJ  := $(patsubst %.c,$(OBJ)/linux-node/%.o,$(notdir $(NODE_SRC)))
 NODE_BIN  := $(BIN)/jaco2-node
-NODE_DEP  := $(wildcard $(NODE_DIR)/*.h firmware/include/*.h) $(REFPLANT_HDR) $(OD_HDRS) $(CAN_HDR)
+NODE_DEP  := $(wildcard $(NODE_DIR)/*.h firmware/include/*.h firmware/canopen/*.h firmware/node/*.h) $(REFPLANT_HDR) $(OD_HDRS) $(CAN_HDR)
 NODE_CC    = $(CC) $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -I$(NODE_DIR) $(REFPLANT_INC) $(CAN_INC)
 
 $(OBJ)/linux-node/%.o: $(NODE_DIR)/%.c $(NODE_DEP)

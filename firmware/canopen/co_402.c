@@ -92,11 +92,11 @@ static void emcy_update(co_402_t *d)
         }
         d->emcy_stable[i] = 0;
         if (want) {
-            (void)co_emcy_raise(&d->node, m->code, m->er,
+            (void)co_emcy_raise(&d->node.emcy, m->code, m->er,
                                 (uint8_t)(lowest_code(hit) % SAG_SHIFT));
             d->emcy_on |= 1u << i;
         } else {
-            co_emcy_clear(&d->node, m->code);
+            co_emcy_clear(&d->node.emcy, m->code);
             d->emcy_on &= ~(1u << i);
         }
     }
@@ -368,7 +368,7 @@ uint16_t co_402_statusword(const co_402_t *d)
      * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
     if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT |
                    FW_LIMIT_FOLLOWING)) != 0u ||
-        sag != 0u || co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
+        sag != 0u || co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
         sw |= CO_402_SW_WARNING;
     }
     if (running) {
@@ -430,7 +430,7 @@ static void update_od(co_402_t *d)
         code = d->comm_fault_code;
     } else if ((fw_actuator_limits(a) & FW_LIMIT_FOLLOWING) != 0u) {
         code = CO_EMCY_FOLLOWING;   /* stopped and holding: it could not follow */
-    } else if (co_emcy_active(&d->node, CO_EMCY_HB_LOSS)) {
+    } else if (co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
         code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
@@ -590,18 +590,30 @@ static int send_glue(void *ctx, const co_frame_t *f)
     ff.id = f->id;
     ff.len = f->len;
     memcpy(ff.data, f->data, f->len <= 8u ? f->len : 8u);
-    return d->hal.can_send(d->hal.ctx, &ff) == FW_OK ? 0 : -1;
+    return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
 /* ---- public ---------------------------------------------------------------------- */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us)
 {
+    if (hal == NULL) {
+        return CO_ERR_ARG;
+    }
+    return co_402_init_tx(d, node_id, hal, hal->can_send, hal->ctx, now_us);
+}
+
+co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
+                        fw_err_t (*tx)(void *ctx, const fw_can_frame_t *frame), void *tx_ctx,
+                        uint32_t now_us)
+{
     uint8_t kind = co_402_kind_of(node_id);
-    if (d == NULL || hal == NULL || hal->can_send == NULL || kind == 0xFFu) {
+    if (d == NULL || hal == NULL || tx == NULL || kind == 0xFFu) {
         return CO_ERR_ARG;
     }
     memset(d, 0, sizeof *d);
     d->hal = *hal;
+    d->tx = tx;
+    d->tx_ctx = tx_ctx;
     d->now_us = now_us;
     fw_actuator_cfg_t cfg;
     if (fw_actuator_config_default(&cfg, node_id) != FW_OK ||

@@ -1,0 +1,318 @@
+/* co_node.c -- CiA 301 node: NMT slave, heartbeat, SYNC, object access
+ * with the communication objects' checks (see co_node.h). SDO server in
+ * co_sdo.c, PDOs in co_pdo.c, the EMCY producer in co_emcy.c. */
+#include <string.h>
+
+#include "co_internal.h"
+
+#define COB_NMT       0x000u
+#define COB_HB_BASE   0x700u
+#define COB_SDO_RX    0x600u
+#define COB_SDO_TX    0x580u
+
+static void app_event(co_node_t *node, co_event_t ev, uint32_t arg)
+{
+    if (node->cfg.app.event != NULL) {
+        node->cfg.app.event(node->cfg.app.ctx, node, ev, arg);
+    }
+}
+
+void co_node_send(co_node_t *node, const co_frame_t *frame) { co_tx_send(&node->tx, frame); }
+
+/* Time and NMT state as the EMCY producer needs them. */
+static void set_time(co_node_t *node, uint32_t now_us)
+{
+    node->now_us = now_us;
+    node->emcy.now_us = now_us;
+}
+
+static void assign_nmt(co_node_t *node, co_nmt_state_t s)
+{
+    node->nmt = s;
+    node->emcy.may_send = s != CO_NMT_STOPPED && s != CO_NMT_BOOTUP;
+}
+
+bool co_cob_restricted(uint32_t id)
+{
+    return CO_COB_RESTRICTED(id);  /* jaco2_od.py RESTRICTED_CAN_IDS */
+}
+
+/* ---- communication reset / boot-up ------------------------------------------ */
+static void set_nmt(co_node_t *node, co_nmt_state_t s)
+{
+    co_nmt_state_t old = node->nmt;
+    assign_nmt(node, s);
+    if (s == CO_NMT_OPERATIONAL && old != CO_NMT_OPERATIONAL) {
+        co_pdo_start(node);
+    }
+    if (s != old) {
+        app_event(node, CO_EV_NMT_STATE, (uint32_t)s);
+    }
+}
+
+static void comm_init(co_node_t *node)
+{
+    co_sdo_init(node);
+    co_pdo_init(node);
+    co_hb_comm_reset(&node->hb, node->now_us);
+    co_emcy_comm_reset(&node->emcy);
+    /* Monitoring starts again with the next heartbeat: a loss seen before a
+     * communication reset is over (EMCY 0x0000, sent once pre-operational). */
+    co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
+}
+
+static void bootup(co_node_t *node)
+{
+    assign_nmt(node, CO_NMT_BOOTUP);
+    comm_init(node);
+    co_hb_bootup(&node->hb, node->now_us);
+    set_nmt(node, CO_NMT_PRE_OPERATIONAL);
+}
+
+co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us)
+{
+    if (node == NULL || cfg == NULL || cfg->send == NULL || cfg->node_id < 1u ||
+        cfg->node_id > 127u || cfg->kind >= CO_OD_KINDS) {
+        return CO_ERR_ARG;
+    }
+    memset(node, 0, sizeof *node);
+    node->cfg = *cfg;
+    node->tx = (co_tx_t){.send = cfg->send, .ctx = cfg->send_ctx, .failed = &node->cnt.tx_failed};
+    co_emcy_init(&node->emcy, &node->od, &node->tx);
+    co_hb_init(&node->hb, &node->od, &node->tx);
+    set_time(node, now_us);
+    co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
+    bootup(node);
+    return CO_OK;
+}
+
+co_nmt_state_t co_node_nmt(const co_node_t *node) { return node->nmt; }
+
+static void reset_comm(co_node_t *node)
+{
+    app_event(node, CO_EV_RESET_COMM, 0);
+    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x1000u, 0x1FFFu);
+    bootup(node);
+}
+
+static void reset_node(co_node_t *node)
+{
+    app_event(node, CO_EV_RESET_NODE, 0);
+    co_emcy_node_reset(&node->emcy);
+    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x0000u, 0xFFFFu);
+    bootup(node);
+}
+
+/* ---- NMT ----------------------------------------------------------------------- */
+static void nmt_rx(co_node_t *node, const co_frame_t *f)
+{
+    if (f->len != 2u) {
+        node->cnt.nmt_bad_len++;
+        return;
+    }
+    if (f->data[1] != 0u && f->data[1] != node->od.node_id) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    switch (f->data[0]) {
+    case CO_NMT_CS_START: set_nmt(node, CO_NMT_OPERATIONAL); break;
+    case CO_NMT_CS_STOP: set_nmt(node, CO_NMT_STOPPED); break;
+    case CO_NMT_CS_PREOP: set_nmt(node, CO_NMT_PRE_OPERATIONAL); break;
+    case CO_NMT_CS_RESET_NODE: reset_node(node); break;
+    case CO_NMT_CS_RESET_COMM: reset_comm(node); break;
+    default: node->cnt.nmt_bad_len++; break;  /* unknown command: counted */
+    }
+}
+
+/* ---- heartbeat: the reactions to what co_hb reports ------------------------------ */
+static void hb_rx(co_node_t *node, const co_frame_t *f)
+{
+    uint8_t from = (uint8_t)(f->id - COB_HB_BASE);
+    unsigned r = co_hb_rx(&node->hb, from, f->len, node->now_us);
+    if ((r & CO_HB_CONSUMED) == 0u) {
+        node->cnt.rx_ignored++;
+    }
+    if ((r & CO_HB_BAD_LEN) != 0u) {
+        node->cnt.hb_bad_len++;
+    }
+    if ((r & CO_HB_RESUMED) != 0u) {
+        if (!co_hb_any_lost(&node->hb)) {
+            co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
+        }
+        app_event(node, CO_EV_HB_RESUMED, from);
+    }
+}
+
+static void hb_process(co_node_t *node)
+{
+    unsigned lost = co_hb_timeouts(&node->hb, node->now_us);
+    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+        if ((lost & (1u << i)) != 0u) {
+            uint8_t id = node->hb.slot[i].node_id;
+            (void)co_emcy_raise(&node->emcy, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, id);
+            app_event(node, CO_EV_HB_LOSS, id);
+        }
+    }
+    co_hb_produce(&node->hb, node->nmt, node->now_us);
+}
+
+/* ---- object access ---------------------------------------------------------------- */
+static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32_t v)
+{
+    switch (e->index) {
+    case 0x1003:
+        return v == 0u ? 0u : CO_SDO_AB_VALUE_RANGE;
+    case 0x1005:  /* a consumer only, 11-bit IDs; not an ID CiA 301 restricts */
+        return ((v & 0x7FFFF800u) != 0u || co_cob_restricted(v & 0x7FFu)) ? CO_SDO_AB_VALUE_RANGE
+                                                                          : 0u;
+    case 0x1014: {
+        uint32_t cur = node->od.ram.x1014_00;
+        if ((v & 0x7FFFF800u) != 0u) {
+            return CO_SDO_AB_VALUE_RANGE;
+        }
+        if ((v & 0x80000000u) == 0u) {
+            if ((cur & 0x80000000u) == 0u && (cur & 0x7FFu) != (v & 0x7FFu)) {
+                return CO_SDO_AB_VALUE_RANGE;  /* change the ID while not valid only */
+            }
+            if (co_cob_restricted(v & 0x7FFu)) {
+                return CO_SDO_AB_VALUE_RANGE;
+            }
+        }
+        return 0;
+    }
+    case 0x1016:
+        return co_hb_check_write(&node->hb, e->sub, v);
+    default:
+        break;
+    }
+    if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
+        return co_pdo_check_write(node, e, v);
+    }
+    return 0;
+}
+
+static void comm_written(co_node_t *node, const co_od_entry_t *e)
+{
+    if (e->index == 0x1003u) {
+        co_od_ram_t *r = &node->od.ram;
+        r->x1003_00 = 0;
+        r->x1003_01 = r->x1003_02 = r->x1003_03 = r->x1003_04 = 0;
+        r->x1003_05 = r->x1003_06 = r->x1003_07 = r->x1003_08 = 0;
+    } else if (e->index == 0x1016u && e->sub >= 1u) {
+        co_hb_configure(&node->hb, e->sub - 1u);
+        if (!co_hb_any_lost(&node->hb)) {
+            co_emcy_clear(&node->emcy, CO_EMCY_HB_LOSS);
+        }
+    } else if (e->index == 0x1017u) {
+        node->hb.last_tx_us = node->now_us;
+    } else if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
+        co_pdo_written(node, e);
+    }
+}
+
+uint32_t co_node_read(co_node_t *node, const co_od_entry_t *e, uint8_t *buf, size_t cap,
+                      size_t *len)
+{
+    *len = 0;
+    if ((e->attr & CO_OD_ATTR_R) == 0u) {
+        return CO_SDO_AB_WRITE_ONLY;
+    }
+    size_t n = co_od_read(&node->od, e, buf, cap);
+    if (n == 0u) {
+        return CO_SDO_AB_GENERAL;
+    }
+    *len = n;
+    return 0;
+}
+
+uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *data, size_t len)
+{
+    if ((e->attr & CO_OD_ATTR_W) == 0u || e->offset == CO_OD_NO_RAM) {
+        return CO_SDO_AB_READ_ONLY;
+    }
+    if (len > e->size) {
+        return CO_SDO_AB_LEN_HIGH;
+    }
+    if (len < e->size) {
+        return CO_SDO_AB_LEN_LOW;
+    }
+    uint32_t v = co_od_decode(data, len);
+    uint32_t ab = co_od_check_range(&node->od, e, v);
+    if (ab == 0u) {
+        if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
+            ab = comm_check_write(node, e, v);
+        } else if (node->cfg.app.check_write != NULL) {
+            ab = node->cfg.app.check_write(node->cfg.app.ctx, node, e, v);
+        }
+    }
+    if (ab != 0u) {
+        return ab;
+    }
+    co_od_set(&node->od, e, v);
+    if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
+        comm_written(node, e);
+    }
+    if (node->cfg.app.written != NULL) {
+        node->cfg.app.written(node->cfg.app.ctx, node, e);
+    }
+    return 0;
+}
+
+/* ---- dispatch -------------------------------------------------------------------- */
+void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
+{
+    set_time(node, now_us);
+    node->cnt.rx_frames++;
+    uint32_t id = f->id;
+    if (f->len > 8u || id > 0x7FFu) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    if (id == COB_NMT) {
+        nmt_rx(node, f);
+        return;
+    }
+    if (id >= COB_HB_BASE + 1u && id <= COB_HB_BASE + 127u && id != COB_HB_BASE + node->od.node_id) {
+        hb_rx(node, f);
+        return;
+    }
+    if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {
+        node->cnt.rx_ignored++;
+        return;
+    }
+    uint32_t sync = node->od.ram.x1005_00;
+    if (id == (sync & 0x7FFu)) {
+        if (f->len > 1u) {
+            node->cnt.sync_bad_len++;
+            return;
+        }
+        if (node->nmt == CO_NMT_OPERATIONAL) {
+            co_pdo_sync(node);
+            app_event(node, CO_EV_SYNC, 0);
+        }
+        return;
+    }
+    if (id == COB_SDO_RX + node->od.node_id) {
+        co_sdo_rx(node, f);
+        return;
+    }
+    if (node->nmt == CO_NMT_OPERATIONAL) {
+        unsigned n;
+        if (co_pdo_rpdo_of(node, id, &n)) {
+            co_pdo_rx(node, n, f);
+            return;
+        }
+    }
+    node->cnt.rx_ignored++;
+}
+
+void co_node_process(co_node_t *node, uint32_t now_us)
+{
+    set_time(node, now_us);
+    hb_process(node);
+    co_sdo_process(node);
+    if (node->nmt == CO_NMT_OPERATIONAL) {
+        co_pdo_process(node);
+    }
+    co_emcy_process(&node->emcy);
+}
