@@ -37,6 +37,9 @@ $(HOST_OBJ)/%.o: host/%.cpp
 	@mkdir -p $(@D)
 	$(CXX) $(HOST_CXXFLAGS) -c $< -o $@
 
+# The generated headers host code includes (firmware/od/rules.mk).
+$(KIN_OBJ) $(CLI_OBJ) $(HOST_OBJ)/cli/main.o: $(ARMSPEC_HDR) $(OD_HOST_HDR)
+
 $(KIN_LIB): $(KIN_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
@@ -78,6 +81,9 @@ $(HOST_OBJ)/ctests/%.o: tests/host/%.c
 $(HOST_CTESTS): $(TBIN)/host/%: $(HOST_OBJ)/ctests/%.o $(KIN_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $^ $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
+$(patsubst tests/host/%.cpp,$(HOST_OBJ)/tests/%.o,$(HOST_TEST_SRC)) \
+$(patsubst tests/host/%.c,$(HOST_OBJ)/ctests/%.o,$(HOST_CTEST_SRC)): $(ARMSPEC_HDR)
 
 -include $(wildcard $(HOST_OBJ)/*/*.d $(HOST_OBJ)/*/*/*.d)
 

@@ -6,11 +6,11 @@
 
 #include <stddef.h>
 
-/* Finger speed cap: 30 mm/s of finger travel through the finger motor,
- * 6800 deg per 18.9 mm: 30 * 6 800 000 / 18.9 = 10 793 650.8 mdeg/s, rounded
- * down so the cap never exceeds 30 mm/s (docs/decisions.md: the seed's
- * "10800 deg/s" is the same figure rounded; its "600 RPM" is not). */
-#define FINGER_SPEED_CAP_MDEG_S 10793650
+/* The caps and limits are the arm's numbers (JACO2_* of jaco2_arm.h,
+ * generated from firmware/od/jaco2_arm.py; docs/arm.md). The finger's speed
+ * cap is the largest whole rpm of the finger motor not above 30 mm/s, the
+ * same value as 0x6080 (docs/decisions.md). The acceleration limits follow
+ * from the speed caps: default cap / 0.25 s, highest cap / 0.05 s. */
 
 /* Reference plants (docs/firmware.md): acceleration per mA of current, in
  * mdeg/s^2 per mA. The default gains place the velocity loop at 150 rad/s
@@ -26,11 +26,11 @@
 static const fw_type_params_t type_table[FW_TYPE_COUNT] = {
     [FW_TYPE_BIG] = {
         .type = FW_TYPE_BIG,
-        .speed_cap_mdeg_s = 36000,
-        .current_cap_mA = 1500,
+        .speed_cap_mdeg_s = JACO2_BIG_SPEED_CAP_MDEG_S,
+        .current_cap_mA = JACO2_BIG_CURRENT_CAP_MA,
         .temp_max_dC = FW_CFG_TEMP_MAX_DC,
-        .accel_default_mdeg_s2 = 144000,
-        .accel_max_mdeg_s2 = 720000,
+        .accel_default_mdeg_s2 = JACO2_BIG_SPEED_CAP_MDEG_S * 4,
+        .accel_max_mdeg_s2 = JACO2_BIG_SPEED_CAP_MDEG_S * 20,
         .following_window_mdeg = 5000,
         .stall_window_mdeg = 1000,
         .still_speed_mdeg_s = 500,
@@ -42,11 +42,11 @@ static const fw_type_params_t type_table[FW_TYPE_COUNT] = {
     },
     [FW_TYPE_SMALL] = {
         .type = FW_TYPE_SMALL,
-        .speed_cap_mdeg_s = 48000,
-        .current_cap_mA = 1600,
+        .speed_cap_mdeg_s = JACO2_SMALL_SPEED_CAP_MDEG_S,
+        .current_cap_mA = JACO2_SMALL_CURRENT_CAP_MA,
         .temp_max_dC = FW_CFG_TEMP_MAX_DC,
-        .accel_default_mdeg_s2 = 192000,
-        .accel_max_mdeg_s2 = 960000,
+        .accel_default_mdeg_s2 = JACO2_SMALL_SPEED_CAP_MDEG_S * 4,
+        .accel_max_mdeg_s2 = JACO2_SMALL_SPEED_CAP_MDEG_S * 20,
         .following_window_mdeg = 5000,
         .stall_window_mdeg = 1000,
         .still_speed_mdeg_s = 500,
@@ -58,11 +58,11 @@ static const fw_type_params_t type_table[FW_TYPE_COUNT] = {
     },
     [FW_TYPE_FINGER] = {
         .type = FW_TYPE_FINGER,
-        .speed_cap_mdeg_s = FINGER_SPEED_CAP_MDEG_S,
-        .current_cap_mA = 1400,
+        .speed_cap_mdeg_s = JACO2_FINGER_SPEED_CAP_MDEG_S,
+        .current_cap_mA = JACO2_FINGER_CURRENT_CAP_MA,
         .temp_max_dC = FW_CFG_TEMP_MAX_DC,
-        .accel_default_mdeg_s2 = FINGER_SPEED_CAP_MDEG_S * 4,
-        .accel_max_mdeg_s2 = FINGER_SPEED_CAP_MDEG_S * 20,
+        .accel_default_mdeg_s2 = JACO2_FINGER_SPEED_CAP_MDEG_S * 4,
+        .accel_max_mdeg_s2 = JACO2_FINGER_SPEED_CAP_MDEG_S * 20,
         .following_window_mdeg = 1000000,
         .stall_window_mdeg = 200000,
         .still_speed_mdeg_s = 50000,
@@ -75,18 +75,13 @@ static const fw_type_params_t type_table[FW_TYPE_COUNT] = {
 };
 
 /* The seed's software position limits (mdeg), node 1..9. */
-static const int32_t seed_min[FW_NODE_INDEX_MAX] = {
-    -10000000, 50000, 19000, -10000000, -10000000, -10000000, 0, 0, 0};
-static const int32_t seed_max[FW_NODE_INDEX_MAX] = {
-    10000000, 310000, 341000, 10000000, 10000000, 10000000,
-    FW_FINGER_TRAVEL_MDEG, FW_FINGER_TRAVEL_MDEG, FW_FINGER_TRAVEL_MDEG};
+static const int32_t seed_min[FW_NODE_INDEX_MAX] = JACO2_POS_MIN_MDEG_BY_NODE;
+static const int32_t seed_max[FW_NODE_INDEX_MAX] = JACO2_POS_MAX_MDEG_BY_NODE;
 
 /* The seed's torque-zero pose (mdeg): [*, 180, 180, 0, 0, 180], with
  * [180, 180, 180, 180, 180, 180] also "good". */
-static const int32_t zero_pose[FW_NODE_INDEX_MAX][2] = {
-    {0, 0}, {180000, 0}, {180000, 0}, {0, 180000}, {0, 180000}, {180000, 0},
-    {0, 0}, {0, 0}, {0, 0}};
-static const uint8_t zero_pose_count[FW_NODE_INDEX_MAX] = {0, 1, 1, 2, 2, 1, 0, 0, 0};
+static const int32_t zero_pose[FW_NODE_INDEX_MAX][2] = JACO2_TORQUE_ZERO_POSE_MDEG_BY_NODE;
+static const uint8_t zero_pose_count[FW_NODE_INDEX_MAX] = JACO2_TORQUE_ZERO_POSE_COUNT_BY_NODE;
 
 const fw_type_params_t *fw_config_type_params(fw_actuator_type_t type)
 {

@@ -16,6 +16,8 @@
 #define FW_CONFIG_H
 
 #include "fw_types.h"
+/* The arm's numbers (JACO2_*), generated from firmware/od/jaco2_arm.py. */
+#include "jaco2_arm.h"
 
 /* ---- control rate ------------------------------------------------------ */
 
@@ -34,17 +36,17 @@
 /* Fault temperature: output off, latched. The seed's maximum; a build may
  * lower it, never raise it. */
 #ifndef FW_CFG_TEMP_MAX_DC
-#define FW_CFG_TEMP_MAX_DC 800
+#define FW_CFG_TEMP_MAX_DC JACO2_TEMP_MAX_DC
 #endif
-#if (FW_CFG_TEMP_MAX_DC > 800) || (FW_CFG_TEMP_MAX_DC < 500)
-#error "FW_CFG_TEMP_MAX_DC must be within 500..800 (50..80 degC, seed maximum)"
+#if (FW_CFG_TEMP_MAX_DC > JACO2_TEMP_MAX_DC) || (FW_CFG_TEMP_MAX_DC < 500)
+#error "FW_CFG_TEMP_MAX_DC must be within 500 .. JACO2_TEMP_MAX_DC (50 degC .. the seed maximum)"
 #endif
 
 /* Default temperature where derating starts (cap 100 % there, 0 % at the
  * fault temperature). Run-time settable within FW_THERMAL_START_MIN_DC ..
  * fault temperature - FW_THERMAL_SPAN_MIN_DC. */
 #ifndef FW_CFG_DERATE_START_DC
-#define FW_CFG_DERATE_START_DC 700
+#define FW_CFG_DERATE_START_DC JACO2_DERATE_START_DC
 #endif
 #if (FW_CFG_DERATE_START_DC < 400) || (FW_CFG_DERATE_START_DC > (FW_CFG_TEMP_MAX_DC - 20))
 #error "FW_CFG_DERATE_START_DC must be within 400 .. FW_CFG_TEMP_MAX_DC - 20"
@@ -53,7 +55,7 @@
 /* Default hysteresis: a fault reset is accepted only once the estimated
  * winding temperature is below FW_CFG_TEMP_MAX_DC - hysteresis. */
 #ifndef FW_CFG_TEMP_HYST_DC
-#define FW_CFG_TEMP_HYST_DC 100
+#define FW_CFG_TEMP_HYST_DC JACO2_TEMP_HYST_DC
 #endif
 #if (FW_CFG_TEMP_HYST_DC < 10) || (FW_CFG_TEMP_HYST_DC > 300)
 #error "FW_CFG_TEMP_HYST_DC must be within 10..300 (1..30 degC)"
@@ -61,7 +63,7 @@
 
 /* Default winding thermal time constant (ms) of the I^2R model. */
 #ifndef FW_CFG_THERMAL_TAU_MS
-#define FW_CFG_THERMAL_TAU_MS 30000
+#define FW_CFG_THERMAL_TAU_MS JACO2_THERMAL_TAU_MS
 #endif
 #if (FW_CFG_THERMAL_TAU_MS < 1000) || (FW_CFG_THERMAL_TAU_MS > 3600000)
 #error "FW_CFG_THERMAL_TAU_MS must be within 1000..3600000 (1 s .. 1 h)"
@@ -70,7 +72,7 @@
 /* Default steady-state winding rise above the sensor per A^2 (dC/A^2):
  * 80 = 8 degC at 1 A, 18 degC at 1.5 A. */
 #ifndef FW_CFG_THERMAL_RISE_DC_PER_A2
-#define FW_CFG_THERMAL_RISE_DC_PER_A2 80
+#define FW_CFG_THERMAL_RISE_DC_PER_A2 JACO2_THERMAL_RISE_DC_PER_A2
 #endif
 #if (FW_CFG_THERMAL_RISE_DC_PER_A2 < 0) || (FW_CFG_THERMAL_RISE_DC_PER_A2 > 1000)
 #error "FW_CFG_THERMAL_RISE_DC_PER_A2 must be within 0..1000"
@@ -170,15 +172,16 @@
 #define FW_NODE_INDEX_MAX 9u
 
 /* Finger travel: 0..18.9 mm is 0..6800 deg of the finger motor. */
-#define FW_FINGER_TRAVEL_UM 18900
-#define FW_FINGER_TRAVEL_MDEG 6800000
+#define FW_FINGER_TRAVEL_UM JACO2_FINGER_TRAVEL_UM
+#define FW_FINGER_TRAVEL_MDEG JACO2_FINGER_TRAVEL_MDEG
 
 /* Per-type figures. The speed, current and temperature figures are the
- * seed's maxima; the rest are this core's defaults derived from them (see
- * docs/firmware.md). */
+ * seed's maxima (JACO2_* of jaco2_arm.h, docs/arm.md); the rest are this
+ * core's defaults derived from them (see docs/firmware.md). */
 typedef struct fw_type_params {
     fw_actuator_type_t type;
-    int32_t speed_cap_mdeg_s;      /* seed: 36 deg/s, 48 deg/s, 30 mm/s */
+    int32_t speed_cap_mdeg_s;      /* seed: 36 deg/s, 48 deg/s; fingers 1798 rpm
+                                      of the finger motor, just below 30 mm/s */
     int32_t current_cap_mA;        /* seed: max repetitive current */
     int16_t temp_max_dC;           /* seed: 80 degC */
     int32_t accel_default_mdeg_s2; /* default acceleration limit (cap / 0.25 s) */

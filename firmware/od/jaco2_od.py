@@ -20,13 +20,19 @@ A default is an int, a string, a dict {kind: value}, or NodeId(offset) for
 between nodes of one kind (the joint-specific position limits of the seed).
 """
 
-KINDS = ("big", "small", "finger")          # index = co_od_kind_t
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import jaco2_arm as arm  # noqa: E402
+
+KINDS = arm.KINDS                           # index = co_od_kind_t
 KIND_TITLES = {
     "big": "JACO2 big actuator (75 mm, joints 1-3)",
     "small": "JACO2 small actuator (58 mm, joints 4-6)",
     "finger": "JACO2 finger actuator (fingers 1-3)",
 }
-KIND_NODES = {"big": (1, 2, 3), "small": (4, 5, 6), "finger": (7, 8, 9)}
+KIND_NODES = arm.KIND_NODES
 PRODUCT_CODE = {"big": 1, "small": 2, "finger": 3}
 VENDOR_NAME = "JACO2 project"
 VENDOR_ID = 0x00000000          # no CiA vendor ID assigned
@@ -34,25 +40,25 @@ REVISION = 0x00010000           # major 1, minor 0
 SW_VERSION = "1.0.0"
 HW_VERSION = "any (HAL)"
 
-# Seed: "Maximum repetitive Current" 1.5 A / 1.6 A / 1.4 A.
-RATED_CURRENT_MA = {"big": 1500, "small": 1600, "finger": 1400}
-# Seed: 6 RPM / 8 RPM; fingers 30 mm/s = 10 793 650 mdeg/s of the finger
-# motor (the core's cap), i.e. 1798.9 rpm, rounded down so that 0x6080 never
-# allows more than the cap (the seed's "600RPM" contradicts its own
-# 10 800 deg/s; docs/decisions.md).
-MAX_SPEED_RPM = {"big": 6, "small": 8, "finger": 1798}
-MAX_SPEED_MDEG_S = {"big": 36000, "small": 48000, "finger": 10793650}
+# The arm's numbers come from firmware/od/jaco2_arm.py (docs/arm.md).
+# 0x6075: the seed's maximum repetitive current, mA.
+RATED_CURRENT_MA = dict(arm.CURRENT_CAP_MA)
+# 0x6080 (rpm) and 0x6081 (mdeg/s): the speed caps, one value each (fingers:
+# the largest whole rpm not above 30 mm/s; docs/decisions.md).
+MAX_SPEED_RPM = dict(arm.SPEED_CAP_RPM)
+MAX_SPEED_MDEG_S = dict(arm.SPEED_CAP_MDEG_S)
 # Seed position limits, 0.001 deg.  Kind defaults are those of the kind's first
-# node; NODE_DEFAULTS overrides joints 2 and 3.
-POS_MIN = {"big": -10000000, "small": -10000000, "finger": 0}
-POS_MAX = {"big": 10000000, "small": 10000000, "finger": 6800000}
-NODE_DEFAULTS = {
-    (2, 0x607D, 1): 50000, (2, 0x607D, 2): 310000,
-    (3, 0x607D, 1): 19000, (3, 0x607D, 2): 341000,
-}
-# Rated torque (0x6076, mNm) that 0x6077 is relative to (not in the seed;
-# docs/decisions.md).
-RATED_TORQUE_MNM = {"big": 30000, "small": 7000, "finger": 1000}
+# node; NODE_DEFAULTS overrides the nodes whose limits differ (joints 2 and 3).
+POS_MIN = dict(arm.KIND_POS_MIN_MDEG)
+POS_MAX = dict(arm.KIND_POS_MAX_MDEG)
+NODE_DEFAULTS = {}
+for _n in arm.NODES:
+    for _sub, _tab, _kind_tab in ((1, arm.POS_MIN_MDEG, POS_MIN), (2, arm.POS_MAX_MDEG, POS_MAX)):
+        if _tab[_n] != _kind_tab[arm.kind_of(_n)]:
+            NODE_DEFAULTS[(_n, 0x607D, _sub)] = _tab[_n]
+# Rated torque (0x6076, mNm) that 0x6077 is relative to (not in the seed: a
+# project decision, docs/decisions.md).
+RATED_TORQUE_MNM = dict(arm.RATED_TORQUE_MNM)
 
 # Data types: CiA 301 codes.
 BOOLEAN, INTEGER8, INTEGER16, INTEGER32 = 0x01, 0x02, 0x03, 0x04

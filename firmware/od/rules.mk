@@ -5,10 +5,17 @@
 # bits, SDO aborts; included by host/canopen/protocol.h), the EDS files and docs/protocol.md
 # (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
 # docs/protocol.md must equal them: suite od_generated, `make od-update`).
+# The arm's numbers (firmware/od/jaco2_arm.py, which jaco2_od.py reads too)
+# give build/gen/jaco2_arm.h (JACO2_* macros for C and C++: firmware, host,
+# simulator, tests) and docs/arm.md (shipped, compared the same way).
 
 OD_PY      := python3
-OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in
-OD_HDRS    := $(GEN)/co_od_gen.h $(GEN)/co_od_table.h
+ARMSPEC_SRC := firmware/od/jaco2_arm.py firmware/od/gen_arm.py firmware/od/gen_od.py
+ARMSPEC_HDR := $(GEN)/jaco2_arm.h
+ARMSPEC_DOC_GEN := $(GEN)/od/arm.md
+OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in \
+              firmware/od/jaco2_arm.py
+OD_HDRS    := $(GEN)/co_od_gen.h $(GEN)/co_od_table.h $(ARMSPEC_HDR)
 OD_KINDS   := big small finger
 OD_EDS_GEN := $(patsubst %,$(GEN)/od/eds/jaco2_%.eds,$(OD_KINDS))
 OD_DOC_GEN := $(GEN)/od/protocol.md
@@ -19,6 +26,14 @@ FW_GEN += $(OD_HDRS)
 # this fragment was included, so the objects' dependency on the generated
 # headers is stated here as well.
 $(FW_OBJ) $(ARM_OBJ) $(ARM_BOBJ): $(OD_HDRS)
+
+$(ARMSPEC_HDR): $(ARMSPEC_SRC)
+	@mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_arm.py --c $(GEN)
+
+$(ARMSPEC_DOC_GEN): $(ARMSPEC_SRC)
+	@mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_arm.py --doc $@
 
 $(GEN)/co_od_table.h: $(GEN)/co_od_gen.h
 $(GEN)/co_od_gen.h: $(OD_SRC)
@@ -35,13 +50,14 @@ $(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC)
 	@mkdir -p $(GEN)/od/eds
 	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
 
-ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN)
+ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN)
 
 .PHONY: od-update
-od-update: $(OD_EDS_GEN) $(OD_DOC_GEN)
+od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN)
 	@mkdir -p firmware/od/eds docs
 	cp $(OD_EDS_GEN) firmware/od/eds/
 	cp $(OD_DOC_GEN) docs/protocol.md
+	cp $(ARMSPEC_DOC_GEN) docs/arm.md
 
 include firmware/boards/linux-node/node.mk
 

@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "jaco2_arm.h"
+
 namespace jaco2::motion {
 
 using canopen::DriveState;
@@ -107,9 +109,12 @@ bool Arm::reset_position(char *err, size_t cap) { return reset_position(frac_, e
 
 bool Arm::reset_position(double speed_fraction, char *err, size_t cap)
 {
+    static const int32_t kReset_mdeg[6] = JACO2_RESET_POSE_MDEG_BY_JOINT;
     Targets g = commanded();
-    for (size_t i = 0; i < m_.node_count(); i++)
-        if (m_.node_at(i).id <= 6) g[i] = 180000.0;
+    for (size_t i = 0; i < m_.node_count(); i++) {
+        const uint8_t id = m_.node_at(i).id;
+        if (id >= 1 && id <= 6) g[i] = kReset_mdeg[id - 1];
+    }
     return move_to(g, speed_fraction, err, cap);
 }
 
@@ -161,10 +166,10 @@ bool Arm::zero_torque(TorqueZeroReport &rep, int64_t timeout_us)
     char err[256] = {};
     Targets g = commanded();
     /* [q1, 180, 180, 0, 0, 180] deg; fingers hold */
-    static const double kPose_mdeg[6] = {NAN, 180000, 180000, 0, 0, 180000};
+    static const double kPose_deg[5] = JACO2_TORQUE_ZERO_POSE_DEG_J2_6;
     for (size_t i = 0; i < m_.node_count(); i++) {
         const uint8_t id = m_.node_at(i).id;
-        if (id >= 2 && id <= 6) g[i] = kPose_mdeg[id - 1];
+        if (id >= 2 && id <= 6) g[i] = kPose_deg[id - 2] * 1000.0;
     }
     if (!move_to(g, err, sizeof err) || !wait_done(timeout_us, err, sizeof err)) {
         std::snprintf(rep.text, sizeof rep.text, "torque zero: %s", err);

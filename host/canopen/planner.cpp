@@ -4,20 +4,20 @@
 #include <cmath>
 #include <cstdio>
 
+#include "jaco2_arm.h"
+
 namespace jaco2::motion {
 
 AxisLimits seed_limits(uint8_t id)
 {
+    static const int32_t kMin[] = JACO2_POS_MIN_MDEG_BY_NODE;
+    static const int32_t kMax[] = JACO2_POS_MAX_MDEG_BY_NODE;
     AxisLimits l{};
-    if (id >= 7) {
-        l = {0.0, 6800000.0, 10800000.0, 0};
-    } else if (id >= 4) {
-        l = {-10000000.0, 10000000.0, 48000.0, 0};
-    } else {
-        l = {-10000000.0, 10000000.0, 36000.0, 0};
-        if (id == 2) l.min_mdeg = 50000.0, l.max_mdeg = 310000.0;
-        if (id == 3) l.min_mdeg = 19000.0, l.max_mdeg = 341000.0;
-    }
+    if (id < 1 || id > kAxes) return l;
+    const int32_t vmax = id >= 7 ? JACO2_FINGER_SPEED_CAP_MDEG_S
+                         : id >= 4 ? JACO2_SMALL_SPEED_CAP_MDEG_S : JACO2_BIG_SPEED_CAP_MDEG_S;
+    l = {static_cast<double>(kMin[id - 1]), static_cast<double>(kMax[id - 1]),
+         static_cast<double>(vmax), 0};
     l.amax_mdeg_s2 = l.vmax_mdeg_s / kRampTime_s;
     return l;
 }

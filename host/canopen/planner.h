@@ -31,11 +31,10 @@ struct AxisLimits {
     double amax_mdeg_s2;   /* acceleration limit */
 };
 
-/* The seed's limits for node 1..9: position limits (joint 2: 50..310 deg,
- * joint 3: 19..341 deg, other joints +-10000 deg, fingers 0..6800 deg of the
- * finger motor), speed caps (36 deg/s joints 1-3, 48 deg/s joints 4-6,
- * 10800 deg/s finger motor), and this project's acceleration limit: the cap
- * reached in kRampTime_s (docs/decisions.md). */
+/* The seed's limits for node 1..9 (jaco2_arm.h, docs/arm.md): position
+ * limits, speed caps (fingers: 1798 rpm of the finger motor, just below
+ * 30 mm/s), and this project's acceleration limit: the cap reached in
+ * kRampTime_s (docs/decisions.md). All zero outside 1..9. */
 constexpr double kRampTime_s = 0.5;
 AxisLimits seed_limits(uint8_t node_id);
 /* "joint 3" or "finger 2" for node IDs 1..9. */

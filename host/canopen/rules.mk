@@ -15,7 +15,7 @@ ALL_TARGETS += $(MASTER_LIB)
 UNIT_TESTS  += $(MASTER_TESTS)
 
 # protocol.h includes the generated $(OD_HOST_HDR) (firmware/od/rules.mk).
-$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR) sim/bus/canbus.h $(OD_HOST_HDR)
+$(OBJ)/host/canopen/%.o: host/canopen/%.cpp $(MASTER_HDR) sim/bus/canbus.h $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) -Ihost -Isim/bus -I$(GEN) -c $< -o $@
 
@@ -24,7 +24,7 @@ $(MASTER_LIB): $(MASTER_OBJ)
 	rm -f $@
 	ar rcs $@ $^
 
-$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_SIMBUS) tests/unit/unit.h $(OD_HOST_HDR)
+$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_SIMBUS) tests/unit/unit.h $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -I$(GEN) -Itests/unit -Itests/host/support $< \
 	  $(MASTER_TSUP) $(MASTER_LIB) $(MASTER_SIMBUS) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@

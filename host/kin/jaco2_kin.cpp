@@ -6,28 +6,30 @@
 
 #include <cmath>
 
+#include "jaco2_arm.h"
+
 namespace jaco2::kin {
 
 Model make_model()
 {
     Model m{};
-    /* Seed, "Robot length values (meters)". */
-    m.D1_m = 0.2755;  /* base to elbow (base to shoulder axis) */
-    m.D2_m = 0.4100;  /* arm length */
-    m.D3_m = 0.2073;  /* front arm length */
-    m.D4_m = 0.0741;  /* first wrist length */
-    m.D5_m = 0.0741;  /* second wrist length */
-    m.D6_m = 0.1600;  /* wrist to centre of the hand */
-    m.e2_m = 0.0098;  /* joint 3-4 lateral offset */
+    /* Seed, "Robot length values (meters)" (jaco2_arm.h, docs/arm.md). */
+    m.D1_m = JACO2_D1_M;  /* base to elbow (base to shoulder axis) */
+    m.D2_m = JACO2_D2_M;  /* arm length */
+    m.D3_m = JACO2_D3_M;  /* front arm length */
+    m.D4_m = JACO2_D4_M;  /* first wrist length */
+    m.D5_m = JACO2_D5_M;  /* second wrist length */
+    m.D6_m = JACO2_D6_M;  /* wrist to centre of the hand */
+    m.e2_m = JACO2_E2_M;  /* joint 3-4 lateral offset */
 
     /* Seed, "Alternate parameters". */
-    m.aa_rad = 30.0 * kPi / 180.0;
+    m.aa_rad = JACO2_WRIST_ANGLE_DEG * kPi / 180.0;
     const double sa = std::sin(m.aa_rad);
     const double s2a = std::sin(2.0 * m.aa_rad);
     m.d4b_m = m.D3_m + sa / s2a * m.D4_m;
     m.d5b_m = sa / s2a * m.D4_m + sa / s2a * m.D5_m;
     m.d6b_m = sa / s2a * m.D5_m + m.D6_m;
-    m.hand_com_from_joint6_m = 0.085;
+    m.hand_com_from_joint6_m = JACO2_HAND_COM_FROM_J6_M;
 
     /* Seed, "Classic DH parameters", read as classic (distal) DH:
      * alpha_i, a_i in the columns the seed heads alpha(i-1), a(i-1). Rows 4
@@ -55,18 +57,17 @@ Model make_model()
 
     /* Seed: software position limits and "Maximum Command/sec" (big actuators
      * 1-3: 36 deg/s, small actuators 4-6: 48 deg/s). */
-    m.limits = {{
-        {-10000.0, 10000.0, 36.0},
-        {50.0, 310.0, 36.0},
-        {19.0, 341.0, 36.0},
-        {-10000.0, 10000.0, 48.0},
-        {-10000.0, 10000.0, 48.0},
-        {-10000.0, 10000.0, 48.0},
-    }};
+    static const int32_t kMin_mdeg[] = JACO2_POS_MIN_MDEG_BY_NODE;
+    static const int32_t kMax_mdeg[] = JACO2_POS_MAX_MDEG_BY_NODE;
+    for (std::size_t j = 0; j < 6; ++j)
+        m.limits[j] = {kMin_mdeg[j] / 1000.0, kMax_mdeg[j] / 1000.0,
+                       j < 3 ? JACO2_BIG_SPEED_CAP_DEG_S : JACO2_SMALL_SPEED_CAP_DEG_S};
 
     /* Seed: "Software position limitations of fingers" and the fingers'
      * "Maximum Command/sec". */
-    m.finger = {0.0, 18.9, 30.0, 6800.0 / 18.9};
+    const double deg_per_mm = JACO2_FINGER_TRAVEL_DEG / JACO2_FINGER_TRAVEL_MM;
+    m.finger = {JACO2_FINGER_POS_MIN_MDEG / 1000.0, JACO2_FINGER_TRAVEL_MM,
+                JACO2_FINGER_SPEED_CAP_DEG_S / deg_per_mm, deg_per_mm};
 
     /* Seed, "Inertial parameters". Each module i is lumped at the centre of
      * its actuator, on joint i's axis (docs/kinematics.md, "Masses"):
@@ -79,14 +80,14 @@ Model make_model()
      *   the hand's centre of mass 8.5 cm beyond W6 along joint 6's axis. */
     const double w = sa / s2a;
     m.masses = {{
-        {"m0", 0.64, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
-        {"m1", 0.60, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
-        {"m2", 0.57, 1, Eigen::Vector3d(0.0, 0.0, 0.0)},
-        {"m3", 0.60, 3, Eigen::Vector3d(0.0, 0.0, 0.0)},
-        {"m4", 0.37, 3, Eigen::Vector3d(0.0, 0.0, -m.D3_m)},
-        {"m5", 0.37, 4, Eigen::Vector3d(0.0, 0.0, -w * m.D4_m)},
-        {"m6", 0.37, 5, Eigen::Vector3d(0.0, 0.0, -w * m.D5_m)},
-        {"mH", 0.68, 6, Eigen::Vector3d(0.0, 0.0, -(m.D6_m - m.hand_com_from_joint6_m))},
+        {"m0", JACO2_M0_KG, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
+        {"m1", JACO2_M1_KG, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
+        {"m2", JACO2_M2_KG, 1, Eigen::Vector3d(0.0, 0.0, 0.0)},
+        {"m3", JACO2_M3_KG, 3, Eigen::Vector3d(0.0, 0.0, 0.0)},
+        {"m4", JACO2_M4_KG, 3, Eigen::Vector3d(0.0, 0.0, -m.D3_m)},
+        {"m5", JACO2_M5_KG, 4, Eigen::Vector3d(0.0, 0.0, -w * m.D4_m)},
+        {"m6", JACO2_M6_KG, 5, Eigen::Vector3d(0.0, 0.0, -w * m.D5_m)},
+        {"mH", JACO2_MH_KG, 6, Eigen::Vector3d(0.0, 0.0, -(m.D6_m - m.hand_com_from_joint6_m))},
     }};
 
     m.g_B_m_s2 = Eigen::Vector3d(0.0, 0.0, -kStandardGravity_m_s2);

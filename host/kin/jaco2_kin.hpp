@@ -99,9 +99,9 @@ struct JointLimits {
 };
 
 /* Position limits and speed cap of a finger. The seed gives the travel both
- * as 0..18.9 mm and 0..6800 degrees of the finger's motor, and the speed cap
- * as 30 mm/s and 10800 deg/s: 30 mm/s * 6800/18.9 deg/mm = 10794 deg/s, the
- * same cap. (Its "600 RPM" = 3600 deg/s matches neither; not used here.) */
+ * as 0..18.9 mm and 0..6800 degrees of the finger's motor, and the speed as
+ * 30 mm/s; the cap is the nodes' 1798 rpm of the finger motor, the largest
+ * whole rpm not above 30 mm/s (29.98 mm/s; docs/decisions.md, docs/arm.md). */
 struct FingerLimits {
     double min_mm;
     double max_mm;

@@ -21,7 +21,7 @@ ALL_TARGETS  += $(TELEM_LIB)
 CLI_LIBS     += $(TELEM_LIB) $(TELEM_MASTER) $(TELEM_SIMBUS) $(KIN_LIB) $(LCM_LIBS)
 
 $(TELEM_OBJ): HOST_CXXFLAGS += $(TELEM_INC)
-$(TELEM_OBJ): $(LCM_STAMP) $(wildcard host/canopen/*.h) $(OD_HOST_HDR)
+$(TELEM_OBJ): $(LCM_STAMP) $(wildcard host/canopen/*.h) $(OD_HOST_HDR) $(ARMSPEC_HDR)
 
 $(TELEM_LIB): $(TELEM_OBJ)
 	@mkdir -p $(@D)

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "jaco2_arm.h"
+
 namespace jaco2::telemetry {
 
 using canopen::DriveState;
@@ -46,8 +48,12 @@ Rated Rated::seed()
     Rated r;
     for (std::size_t i = 0; i < kNodes; i++) {
         const NodeKind k = canopen::node_kind(static_cast<uint8_t>(i + 1));
-        r.current_mA[i] = k == NodeKind::big_joint ? 1500u : k == NodeKind::small_joint ? 1600u : 1400u;
-        r.torque_mNm[i] = k == NodeKind::big_joint ? 30000u : k == NodeKind::small_joint ? 7000u : 1000u;
+        r.current_mA[i] = k == NodeKind::big_joint     ? JACO2_BIG_CURRENT_CAP_MA
+                          : k == NodeKind::small_joint ? JACO2_SMALL_CURRENT_CAP_MA
+                                                       : JACO2_FINGER_CURRENT_CAP_MA;
+        r.torque_mNm[i] = k == NodeKind::big_joint     ? JACO2_BIG_RATED_TORQUE_MNM
+                          : k == NodeKind::small_joint ? JACO2_SMALL_RATED_TORQUE_MNM
+                                                       : JACO2_FINGER_RATED_TORQUE_MNM;
     }
     return r;
 }

@@ -13,7 +13,7 @@
  * rated current 0x6075 / rated torque 0x6076, 0.1 degC, mm/s^2); the LCM
  * types carry SI-ish units named in every field (_deg, _A, _Nm, _degC,
  * _m_s2). The rated values are the nodes' own (read over SDO after the
- * bring-up, Rated::read()), the seed's until then.
+ * bring-up, Rated::read()), the factory values (jaco2_arm.h) until then.
  */
 #ifndef JACO2_TELEMETRY_HPP
 #define JACO2_TELEMETRY_HPP
@@ -54,13 +54,14 @@ constexpr std::size_t kNodes = 9;
 struct Rated {
     std::array<uint32_t, kNodes> current_mA{};
     std::array<uint32_t, kNodes> torque_mNm{};
-    std::array<bool, kNodes> from_node{};   /* read from the node, not the seed's */
+    std::array<bool, kNodes> from_node{};   /* read from the node, not the factory value */
 
-    /* The seed's values: 1500 mA / 30 Nm (joints 1-3), 1600 mA / 7 Nm (4-6),
-     * 1400 mA / 1 Nm (fingers), as the nodes' object dictionary has them. */
+    /* The factory values of the nodes' object dictionary (jaco2_arm.h,
+     * docs/arm.md): 0x6075, the seed's maximum repetitive current, and 0x6076,
+     * the rated torque, a project decision (not in the seed; docs/decisions.md). */
     static Rated seed();
     /* Reads 0x6075 and 0x6076 of every node of m over SDO (not from inside a
-     * cycle hook: it pumps). A failed read keeps the seed's value. Returns the
+     * cycle hook: it pumps). A failed read keeps the factory value. Returns the
      * number of nodes read. */
     std::size_t read(canopen::Master &m);
 };

@@ -8,26 +8,29 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "jaco2_arm.h"
+
 #define PI 3.14159265358979323846
 
-/* The seed's lengths (m) and masses (kg). */
-#define SEED_D1 0.2755
-#define SEED_D2 0.4100
-#define SEED_D3 0.2073
-#define SEED_D4 0.0741
-#define SEED_D5 0.0741
-#define SEED_D6 0.1600
-#define SEED_E2 0.0098
-#define SEED_M0 0.64
-#define SEED_M1 0.60
-#define SEED_M2 0.57
-#define SEED_M3 0.60
-#define SEED_M4 0.37
-#define SEED_M5 0.37
-#define SEED_M6 0.37
-#define SEED_MH 0.68
+/* The seed's lengths (m) and masses (kg): jaco2_arm.h, generated from
+ * firmware/od/jaco2_arm.py (docs/arm.md). */
+#define SEED_D1 JACO2_D1_M
+#define SEED_D2 JACO2_D2_M
+#define SEED_D3 JACO2_D3_M
+#define SEED_D4 JACO2_D4_M
+#define SEED_D5 JACO2_D5_M
+#define SEED_D6 JACO2_D6_M
+#define SEED_E2 JACO2_E2_M
+#define SEED_M0 JACO2_M0_KG
+#define SEED_M1 JACO2_M1_KG
+#define SEED_M2 JACO2_M2_KG
+#define SEED_M3 JACO2_M3_KG
+#define SEED_M4 JACO2_M4_KG
+#define SEED_M5 JACO2_M5_KG
+#define SEED_M6 JACO2_M6_KG
+#define SEED_MH JACO2_MH_KG
 /* "From joint 6 to center of mass of the hand: ~8.5 cm" */
-#define SEED_HAND_COM 0.085
+#define SEED_HAND_COM JACO2_HAND_COM_FROM_J6_M
 
 /* Radii of gyration (engineering choice, docs/simulation.md): about a
  * third of each module's housing diameter. */
@@ -45,7 +48,7 @@ static void v3(double v[3], double x, double y, double z)
 void sp_arm_model_default(sp_arm_model_t *m)
 {
     memset(m, 0, sizeof *m);
-    const double aa = 30.0 * PI / 180.0;
+    const double aa = JACO2_WRIST_ANGLE_DEG * PI / 180.0;
     const double ca = cos(aa), sa = sin(aa), s2a = sin(2.0 * aa);
     m->D1 = SEED_D1;
     m->D2 = SEED_D2;

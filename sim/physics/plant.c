@@ -61,9 +61,9 @@ sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p)
     d.stop_max_rad = HUGE_VAL;
     switch (type) {
     case SP_TYPE_BIG:
-        /* seed: 36 deg/s (6 RPM), 1.5 A */
-        d.speed_cap_rad_s = 36.0 * DEG;
-        d.current_cap_A = 1.5;
+        /* seed: 36 deg/s (6 RPM), 1.5 A (jaco2_arm.h) */
+        d.speed_cap_rad_s = JACO2_BIG_SPEED_CAP_DEG_S * DEG;
+        d.current_cap_A = JACO2_BIG_CURRENT_CAP_A;
         d.gear_ratio = 160.0;
         d.kt_Nm_A = 0.12;               /* 19.2 N*m/A at the output */
         d.rotor_inertia_kgm2 = 5.0e-6;  /* 0.128 kg*m^2 reflected */
@@ -82,8 +82,8 @@ sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p)
         break;
     case SP_TYPE_SMALL:
         /* seed: 48 deg/s (8 RPM), 1.6 A */
-        d.speed_cap_rad_s = 48.0 * DEG;
-        d.current_cap_A = 1.6;
+        d.speed_cap_rad_s = JACO2_SMALL_SPEED_CAP_DEG_S * DEG;
+        d.current_cap_A = JACO2_SMALL_CURRENT_CAP_A;
         d.gear_ratio = 100.0;
         d.kt_Nm_A = 0.05;               /* 5 N*m/A at the output */
         d.rotor_inertia_kgm2 = 3.0e-6;  /* 0.03 kg*m^2 reflected */
@@ -101,10 +101,10 @@ sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p)
         d.torque_offset_Nm = -0.30;
         break;
     case SP_TYPE_FINGER:
-        /* seed: 30 mm/s = 10800 deg/s of the finger motor, 1.4 A,
-         * travel 0..18.9 mm = 0..6800 deg */
-        d.speed_cap_rad_s = 10800.0 * DEG;
-        d.current_cap_A = 1.4;
+        /* the nodes' cap: 1798 rpm of the finger motor, just below the
+         * seed's 30 mm/s; 1.4 A; travel 0..18.9 mm = 0..6800 deg */
+        d.speed_cap_rad_s = JACO2_FINGER_SPEED_CAP_DEG_S * DEG;
+        d.current_cap_A = JACO2_FINGER_CURRENT_CAP_A;
         d.gear_ratio = 1.0;             /* the output is the finger motor */
         d.kt_Nm_A = 0.012;
         d.rotor_inertia_kgm2 = 1.5e-6;

@@ -55,6 +55,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "jaco2_arm.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -83,8 +85,8 @@ typedef enum sp_type {
 const char *sp_type_name(sp_type_t type);
 
 /* Finger travel (seed): 0..18.9 mm over 0..6800 deg of the finger motor. */
-#define SP_FINGER_TRAVEL_MM 18.9
-#define SP_FINGER_TRAVEL_DEG 6800.0
+#define SP_FINGER_TRAVEL_MM JACO2_FINGER_TRAVEL_MM
+#define SP_FINGER_TRAVEL_DEG JACO2_FINGER_TRAVEL_DEG
 
 /* Constant description of one actuator. sp_plant_default_params() fills it
  * from the seed and the documented engineering choices (docs/simulation.md);

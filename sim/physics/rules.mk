@@ -5,11 +5,11 @@ SIMPHYS_SRC := $(wildcard sim/physics/*.c)
 SIMPHYS_OBJ := $(patsubst sim/physics/%.c,$(OBJ)/simphys/%.o,$(SIMPHYS_SRC))
 SIMPHYS_LIB := $(BUILD)/lib/libsimphys.a
 SIMPHYS_HDR := $(wildcard sim/physics/*.h)
-CFLAGS_SIM  := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/physics
+CFLAGS_SIM  := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -Isim/physics -I$(GEN)
 
 ALL_TARGETS += $(SIMPHYS_LIB)
 
-$(OBJ)/simphys/%.o: sim/physics/%.c $(SIMPHYS_HDR)
+$(OBJ)/simphys/%.o: sim/physics/%.c $(SIMPHYS_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_SIM) -c $< -o $@
 
@@ -22,7 +22,8 @@ SIMPHYS_TEST_SRC := $(wildcard tests/sim/test_phys_*.c)
 SIMPHYS_TESTS    := $(patsubst tests/sim/%.c,$(TBIN)/%,$(SIMPHYS_TEST_SRC))
 UNIT_TESTS       += $(SIMPHYS_TESTS)
 
-$(TBIN)/test_phys_%: tests/sim/test_phys_%.c $(wildcard tests/sim/*.h) tests/unit/unit.h $(SIMPHYS_LIB)
+$(TBIN)/test_phys_%: tests/sim/test_phys_%.c $(wildcard tests/sim/*.h) tests/unit/unit.h $(SIMPHYS_LIB) \
+                     $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_SIM) $(CHECK_CFLAGS) -Itests/unit -Itests/sim $< $(SIMPHYS_LIB) \
 	  $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
@@ -30,9 +31,9 @@ $(TBIN)/test_phys_%: tests/sim/test_phys_%.c $(wildcard tests/sim/*.h) tests/uni
 # The benchmark's program: the same library built optimised, no sanitizers.
 SIMPHYS_BENCH := $(TBIN)/bench_simphys
 ALL_TARGETS += $(SIMPHYS_BENCH)
-$(SIMPHYS_BENCH): tests/bench/bench_simphys.c $(SIMPHYS_SRC) $(SIMPHYS_HDR)
+$(SIMPHYS_BENCH): tests/bench/bench_simphys.c $(SIMPHYS_SRC) $(SIMPHYS_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
-	$(CC) -std=c11 $(WARN) -O2 -Isim/physics tests/bench/bench_simphys.c $(SIMPHYS_SRC) -lm -o $@
+	$(CC) -std=c11 $(WARN) -O2 -Isim/physics -I$(GEN) tests/bench/bench_simphys.c $(SIMPHYS_SRC) -lm -o $@
 
 # Cross-check against the host's kinematics (C++), once host/kin is in the
 # tree: tests/sim/test_phys_xkin.cpp linked with both libraries.
@@ -42,6 +43,6 @@ UNIT_TESTS   += $(SIMPHYS_XKIN)
 $(SIMPHYS_XKIN): tests/sim/test_phys_xkin.cpp tests/unit/unit.h $(SIMPHYS_HDR) $(SIMPHYS_LIB) \
                  $(BUILD)/lib/libjaco2kin.a
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS_HOST) -Isim/physics -Ihost/kin -isystem /usr/include/eigen3 $(CHECK_CFLAGS) \
+	$(CXX) $(CXXFLAGS_HOST) -Isim/physics -I$(GEN) -Ihost/kin -isystem /usr/include/eigen3 $(CHECK_CFLAGS) \
 	  -Itests/unit $< $(SIMPHYS_LIB) $(BUILD)/lib/libjaco2kin.a $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 endif

@@ -5,6 +5,7 @@
  * derived by hand in docs/kinematics.md, the seed's gravity-free poses, and
  * agreement with orocos KDL built from the same DH table.
  */
+#include "jaco2_arm.h"
 #include "jaco2_kin.hpp"
 #include "unit.h"
 
@@ -56,10 +57,11 @@ Data fk_deg(const Model &m, const Vector6d &q_deg)
     return d;
 }
 
-/* The seed's lengths and the derived wrist offsets, computed here from the
- * seed's formulas (not taken from the model). */
+/* The seed's lengths (jaco2_arm.h) and the derived wrist offsets, computed
+ * here from the seed's formulas (not taken from the model). */
 struct Lengths {
-    double D1 = 0.2755, D2 = 0.4100, D3 = 0.2073, D4 = 0.0741, D5 = 0.0741, D6 = 0.16, e2 = 0.0098;
+    double D1 = JACO2_D1_M, D2 = JACO2_D2_M, D3 = JACO2_D3_M, D4 = JACO2_D4_M, D5 = JACO2_D5_M,
+           D6 = JACO2_D6_M, e2 = JACO2_E2_M;
     double w = std::sin(kin::kPi / 6.0) / std::sin(kin::kPi / 3.0);
     double d4b = D3 + w * D4, d5b = w * D4 + w * D5, d6b = w * D5 + D6;
 };
@@ -139,15 +141,19 @@ START_TEST(model_has_seed_numbers)
     for (const kin::PointMass &pm : m.masses) {
         total += pm.mass_kg;
     }
-    /* 0.64 + 0.60 + 0.57 + 0.60 + 3 * 0.37 + 0.68 */
+    /* the seed's eight masses add up to 4.20 kg */
     ck_assert_double_eq_tol(total, 4.20, 1e-12);
-    ck_assert_double_eq_tol(m.limits[1].min_deg, 50.0, 1e-12);
-    ck_assert_double_eq_tol(m.limits[2].max_deg, 341.0, 1e-12);
-    ck_assert_double_eq_tol(m.limits[0].speed_cap_deg_s, 36.0, 1e-12);
-    ck_assert_double_eq_tol(m.limits[5].speed_cap_deg_s, 48.0, 1e-12);
-    /* Fingers: 0..18.9 mm = 0..6800 deg; 30 mm/s is the seed's 10800 deg/s to 0.1 %. */
-    ck_assert_double_eq_tol(m.finger.max_mm * m.finger.motor_deg_per_mm, 6800.0, 1e-9);
-    ck_assert_double_eq_tol(m.finger.speed_cap_mm_s * m.finger.motor_deg_per_mm / 10800.0, 1.0, 1e-3);
+    ck_assert_double_eq_tol(m.limits[1].min_deg, JACO2_NODE2_POS_MIN_MDEG / 1000.0, 1e-12);
+    ck_assert_double_eq_tol(m.limits[2].max_deg, JACO2_NODE3_POS_MAX_MDEG / 1000.0, 1e-12);
+    ck_assert_double_eq_tol(m.limits[0].speed_cap_deg_s, JACO2_BIG_SPEED_CAP_RPM * 6.0, 1e-12);
+    ck_assert_double_eq_tol(m.limits[5].speed_cap_deg_s, JACO2_SMALL_SPEED_CAP_RPM * 6.0, 1e-12);
+    /* Fingers: 0..18.9 mm = 0..6800 deg of the motor; the cap is the nodes'
+     * (0x6080 rpm x 6 deg/s), not above the seed's 30 mm/s. */
+    ck_assert_double_eq_tol(m.finger.max_mm * m.finger.motor_deg_per_mm, JACO2_FINGER_TRAVEL_DEG, 1e-9);
+    ck_assert_double_eq_tol(m.finger.speed_cap_mm_s * m.finger.motor_deg_per_mm,
+                            JACO2_FINGER_SPEED_CAP_RPM * 6.0, 1e-9);
+    ck_assert(m.finger.speed_cap_mm_s <= JACO2_FINGER_SPEED_MM_S);
+    ck_assert(m.finger.speed_cap_mm_s > JACO2_FINGER_SPEED_MM_S * 0.999);
 }
 END_TEST
 

@@ -4,6 +4,7 @@
 #include "unit.h"
 
 #include "canopen/protocol.h"
+#include "jaco2_arm.h"
 
 #include <cstring>
 #include <string>
@@ -44,9 +45,10 @@ START_TEST(nine_nodes_come_up)
         ck_assert_uint_eq(s->serial, n->id);
         ck_assert(s->limits_read);
     }
-    ck_assert_int_eq(r.m().find(2)->limit_min_mdeg, 50000);
-    ck_assert_int_eq(r.m().find(3)->limit_max_mdeg, 341000);
-    ck_assert_uint_eq(r.m().find(8)->max_speed_rpm, 1800);
+    /* what the (fake) nodes hold, read over SDO */
+    ck_assert_int_eq(r.m().find(2)->limit_min_mdeg, JACO2_NODE2_POS_MIN_MDEG);
+    ck_assert_int_eq(r.m().find(3)->limit_max_mdeg, JACO2_NODE3_POS_MAX_MDEG);
+    ck_assert_uint_eq(r.m().find(8)->max_speed_rpm, JACO2_FINGER_SPEED_CAP_RPM);
     const std::string ev = r.drain_events();
     ck_assert(ev.find("bringup_ok: bring-up done: 9 nodes operation enabled in CSP") !=
               std::string::npos);

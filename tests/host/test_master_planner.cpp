@@ -6,6 +6,7 @@
 
 #include "canopen/arm.h"
 #include "canopen/planner.h"
+#include "jaco2_arm.h"
 
 #include <cmath>
 #include <cstdint>
@@ -65,19 +66,23 @@ std::vector<std::array<int32_t, kAxes>> sample(const Trajectory &t)
 
 START_TEST(seed_caps_and_limits)
 {
-    ck_assert_double_eq(seed_limits(1).vmax_mdeg_s, 36000.0);
-    ck_assert_double_eq(seed_limits(3).vmax_mdeg_s, 36000.0);
-    ck_assert_double_eq(seed_limits(4).vmax_mdeg_s, 48000.0);
-    ck_assert_double_eq(seed_limits(6).vmax_mdeg_s, 48000.0);
-    ck_assert_double_eq(seed_limits(7).vmax_mdeg_s, 10800000.0);
-    ck_assert_double_eq(seed_limits(2).min_mdeg, 50000.0);
-    ck_assert_double_eq(seed_limits(2).max_mdeg, 310000.0);
-    ck_assert_double_eq(seed_limits(3).min_mdeg, 19000.0);
-    ck_assert_double_eq(seed_limits(3).max_mdeg, 341000.0);
-    ck_assert_double_eq(seed_limits(1).max_mdeg, 10000000.0);
-    ck_assert_double_eq(seed_limits(5).min_mdeg, -10000000.0);
-    ck_assert_double_eq(seed_limits(9).max_mdeg, 6800000.0);
+    /* the nodes' caps: 0x6080 (rpm) x 6000 mdeg/s, the value the firmware caps at */
+    ck_assert_double_eq(seed_limits(1).vmax_mdeg_s, JACO2_BIG_SPEED_CAP_RPM * 6000.0);
+    ck_assert_double_eq(seed_limits(3).vmax_mdeg_s, JACO2_BIG_SPEED_CAP_RPM * 6000.0);
+    ck_assert_double_eq(seed_limits(4).vmax_mdeg_s, JACO2_SMALL_SPEED_CAP_RPM * 6000.0);
+    ck_assert_double_eq(seed_limits(6).vmax_mdeg_s, JACO2_SMALL_SPEED_CAP_RPM * 6000.0);
+    ck_assert_double_eq(seed_limits(7).vmax_mdeg_s, JACO2_FINGER_SPEED_CAP_RPM * 6000.0);
+    ck_assert_double_eq(seed_limits(7).vmax_mdeg_s, JACO2_FINGER_SPEED_CAP_MDEG_S);
+    ck_assert_double_eq(seed_limits(2).min_mdeg, JACO2_NODE2_POS_MIN_MDEG);
+    ck_assert_double_eq(seed_limits(2).max_mdeg, JACO2_NODE2_POS_MAX_MDEG);
+    ck_assert_double_eq(seed_limits(3).min_mdeg, JACO2_NODE3_POS_MIN_MDEG);
+    ck_assert_double_eq(seed_limits(3).max_mdeg, JACO2_NODE3_POS_MAX_MDEG);
+    ck_assert_double_eq(seed_limits(1).max_mdeg, JACO2_NODE1_POS_MAX_MDEG);
+    ck_assert_double_eq(seed_limits(5).min_mdeg, JACO2_NODE5_POS_MIN_MDEG);
+    ck_assert_double_eq(seed_limits(9).max_mdeg, JACO2_FINGER_TRAVEL_MDEG);
     ck_assert_double_eq(seed_limits(9).min_mdeg, 0.0);
+    ck_assert_double_eq(seed_limits(0).vmax_mdeg_s, 0.0);   /* no such node */
+    ck_assert_double_eq(seed_limits(10).vmax_mdeg_s, 0.0);
 }
 END_TEST
 
@@ -121,8 +126,8 @@ START_TEST(the_slowest_axis_sets_the_pace)
     ck_assert(plan_move(m.start.data(), m.goal.data(), m.lim.data(), m.ids.data(), kAxes, 1.0, t).ok());
     /* joint 1 at 36 deg/s, ramp 0.5 s: 90/36 + 0.5 = 3.0 s */
     ck_assert_double_eq_tol(t.duration_s, 3.0, 1e-9);
-    ck_assert_double_eq_tol(t.p[0].v_mdeg_s, 36000.0, 1e-6);
-    ck_assert(t.p[3].v_mdeg_s < 48000.0 * 0.8);   /* joint 4 slowed down */
+    ck_assert_double_eq_tol(t.p[0].v_mdeg_s, JACO2_BIG_SPEED_CAP_MDEG_S, 1e-6);
+    ck_assert(t.p[3].v_mdeg_s < JACO2_SMALL_SPEED_CAP_MDEG_S * 0.8);   /* joint 4 slowed down */
     ck_assert_double_eq_tol(t.p[3].v_mdeg_s * (t.duration_s - t.p[3].t_acc_s), 90000.0, 1e-6);
 }
 END_TEST
@@ -215,8 +220,8 @@ START_TEST(goals_outside_the_limits_are_refused)
     r = plan_move(m.start.data(), m.goal.data(), m.lim.data(), m.ids.data(), kAxes, 1.5, t);
     ck_assert(r.error == PlanError::bad_argument);
     /* the limits themselves at the edge are fine */
-    m.goal[1] = 50000;
-    m.goal[2] = 341000;
+    m.goal[1] = JACO2_NODE2_POS_MIN_MDEG;
+    m.goal[2] = JACO2_NODE3_POS_MAX_MDEG;
     ck_assert(plan_move(m.start.data(), m.goal.data(), m.lim.data(), m.ids.data(), kAxes, kFrac, t).ok());
 }
 END_TEST
@@ -362,21 +367,21 @@ START_TEST(unmoved_axes_keep_their_targets_clamped)
     Rig r;
     for (auto &n : r.nodes) n->position_mdeg = n->id == 2 || n->id == 3 ? 100000 : 0;
     r.node(8).position_mdeg = -703;    /* finger 2, one count below 0 */
-    r.node(3).position_mdeg = 341400;  /* joint 3, 0.4 deg above its 341 deg limit */
+    r.node(3).position_mdeg = (JACO2_NODE3_POS_MAX_MDEG + 400);  /* joint 3, 0.4 deg above its 341 deg limit */
     char err[256] = {};
     ck_assert_msg(r.m().bring_up(err, sizeof err), "%s", err);
     Arm arm(r.m());
     ck_assert_int_eq(r.m().node_at(7).target_mdeg, -703);
     const Targets c = arm.commanded();
     ck_assert_double_eq(c[7], 0.0);
-    ck_assert_double_eq(c[2], 341000.0);
+    ck_assert_double_eq(c[2], JACO2_NODE3_POS_MAX_MDEG);
     ck_assert_double_eq(c[1], 100000.0);
     ck_assert_msg(arm.move_axis_deg(2, 120.0, err, sizeof err), "%s", err);
     const Trajectory &t = arm.trajectory();
     ck_assert_double_eq(t.goal(1), 120000.0);
     ck_assert_double_eq(t.goal(7), 0.0);          /* into its range, from -0.703 deg */
     ck_assert_double_eq(t.p[7].start_mdeg, -703.0);
-    ck_assert_double_eq(t.goal(2), 341000.0);
+    ck_assert_double_eq(t.goal(2), JACO2_NODE3_POS_MAX_MDEG);
     ck_assert_msg(arm.wait_done(10000000, err, sizeof err), "%s", err);
     /* a commanded axis past a limit is refused, naming its range */
     ck_assert(!arm.move_axis_deg(8, -1.0, err, sizeof err));
@@ -404,7 +409,7 @@ START_TEST(reset_position_and_fingers)
     ck_assert(arm.fingers(true, err, sizeof err));
     ck_assert(arm.wait_done(5000000, err, sizeof err));
     r.m().pump(50000);
-    ck_assert_int_eq(r.node(8).position_mdeg, 6800000);
+    ck_assert_int_eq(r.node(8).position_mdeg, JACO2_FINGER_TRAVEL_MDEG);
     ck_assert(arm.fingers(false, err, sizeof err));
     ck_assert(arm.wait_done(5000000, err, sizeof err));
     r.m().pump(50000);

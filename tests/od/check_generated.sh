@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The shipped products of the object dictionary (firmware/od/eds/*.eds,
-# docs/protocol.md) must equal a fresh generation from firmware/od/jaco2_od.py.
-# `make od-update` refreshes them. Prints "N passed, N failed".
+# docs/protocol.md) and of the arm's numbers (docs/arm.md) must equal a fresh
+# generation from firmware/od/jaco2_od.py and firmware/od/jaco2_arm.py, and
+# the build's generated headers (build/gen/) must not be stale.
+# `make od-update` refreshes the shipped copies. Prints "N passed, N failed".
 set -u
 cd "$(dirname "$0")/../.."
 tmp=$(mktemp -d)
@@ -9,7 +11,7 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0
 fail=0
 if ! python3 firmware/od/gen_od.py --eds "$tmp/eds" --doc "$tmp/protocol.md" --c "$tmp/c" \
-     --host "$tmp/host"; then
+     --host "$tmp/host" || ! python3 firmware/od/gen_arm.py --c "$tmp/c" --doc "$tmp/arm.md"; then
   echo "od: the generator failed"
   echo "0 passed, 1 failed"
   exit 1
@@ -26,6 +28,14 @@ for k in big small finger; do
   check "$tmp/eds/jaco2_$k.eds" "firmware/od/eds/jaco2_$k.eds"
 done
 check "$tmp/protocol.md" docs/protocol.md
+check "$tmp/arm.md" docs/arm.md
+# The headers the build compiled against are those the sources give now (make
+# regenerates them; a stale one would mean a build that skipped the rule).
+for h in co_od_gen.h co_od_table.h jaco2_od_host.hpp jaco2_arm.h; do
+  if [ -f "build/gen/$h" ]; then
+    check "$tmp/$( [ "$h" = jaco2_od_host.hpp ] && echo host || echo c)/$h" "build/gen/$h"
+  fi
+done
 # The generated C header says it is generated.
 if grep -q "DO NOT EDIT" "$tmp/c/co_od_gen.h" && grep -q "DO NOT EDIT" "$tmp/c/co_od_table.h"; then
   pass=$((pass + 1)); echo "ok   generated C headers carry the do-not-edit banner"
@@ -57,12 +67,22 @@ else
 fi
 # A change of the source shows: the check can fail.
 sed 's/0x00020192/0x00020193/' firmware/od/jaco2_od.py >"$tmp/jaco2_od.py"
-cp firmware/od/gen_od.py firmware/od/protocol.md.in "$tmp/"
+cp firmware/od/gen_od.py firmware/od/protocol.md.in firmware/od/jaco2_arm.py "$tmp/"
 python3 "$tmp/gen_od.py" --eds "$tmp/eds2" >/dev/null
 if ! cmp -s "$tmp/eds2/jaco2_big.eds" firmware/od/eds/jaco2_big.eds; then
   pass=$((pass + 1)); echo "ok   a changed source gives a different EDS"
 else
   fail=$((fail + 1)); echo "FAIL a changed source gave the same EDS"
+fi
+# A changed number of the arm shows in the OD, the header and the page.
+sed 's/"1.6", "finger"/"1.7", "finger"/' firmware/od/jaco2_arm.py >"$tmp/jaco2_arm.py"
+cp firmware/od/gen_arm.py "$tmp/"
+python3 "$tmp/gen_od.py" --eds "$tmp/eds3" >/dev/null && python3 "$tmp/gen_arm.py" --c "$tmp/c3" --doc "$tmp/arm3.md"
+if grep -q '^DefaultValue=0x000006A4$' "$tmp/eds3/jaco2_small.eds" &&
+   grep -q '^#define JACO2_SMALL_CURRENT_CAP_MA 1700$' "$tmp/c3/jaco2_arm.h" && ! cmp -s "$tmp/arm3.md" docs/arm.md; then
+  pass=$((pass + 1)); echo "ok   a changed number of jaco2_arm.py reaches the EDS, the header and docs/arm.md"
+else
+  fail=$((fail + 1)); echo "FAIL a changed number of jaco2_arm.py did not reach the EDS, the header and docs/arm.md"
 fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -119,19 +119,19 @@ static void speed_cap_case(unsigned node, double start_deg, double delta_deg, do
 START_TEST(big_joint_moves_at_its_speed_cap)
 {
     /* joint 2 from upright 60 degrees forward: gravity grows on the way */
-    speed_cap_case(2, 180.0, 60.0, 36.0, TICKS(3.0));
+    speed_cap_case(2, 180.0, 60.0, JACO2_BIG_SPEED_CAP_DEG_S, TICKS(3.0));
 }
 END_TEST
 
 START_TEST(small_joint_moves_at_its_speed_cap)
 {
-    speed_cap_case(5, 180.0, 90.0, 48.0, TICKS(3.0));
+    speed_cap_case(5, 180.0, 90.0, JACO2_SMALL_SPEED_CAP_DEG_S, TICKS(3.0));
 }
 END_TEST
 
 START_TEST(finger_closes_at_its_speed_cap)
 {
-    speed_cap_case(8, 0.0, 6000.0, 10800.0, TICKS(1.5));
+    speed_cap_case(8, 0.0, 6000.0, JACO2_FINGER_SPEED_CAP_DEG_S, TICKS(1.5));
 }
 END_TEST
 
@@ -143,7 +143,7 @@ START_TEST(finger_stalls_on_object_at_current_cap)
     const double obj = sp_finger_rad_from_mm(9.0);
     ck_assert_int_eq(sp_plant_set_object(pl, true, obj), SP_OK);
     fw_actuator_t *a = &R.act[node - 1];
-    ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(a, JACO2_FINGER_TRAVEL_MDEG, R.now_us), FW_OK);
     double imax = 0.0;
     for (int k = 0; k < TICKS(3.0); k++) {
         rig_tick();
@@ -153,8 +153,8 @@ START_TEST(finger_stalls_on_object_at_current_cap)
     }
     ck_assert_uint_eq(fw_actuator_faults(a), 0u);
     ck_assert_double_eq_tol(pl->pos_rad, obj, 1e-9);          /* position stopped */
-    ck_assert_double_eq_tol(sp_plant_current_A(pl), 1.4, 0.03); /* current at the cap, held */
-    ck_assert(imax <= 1.4 * 1.01);
+    ck_assert_double_eq_tol(sp_plant_current_A(pl), JACO2_FINGER_CURRENT_CAP_A, 0.03); /* current at the cap, held */
+    ck_assert(imax <= JACO2_FINGER_CURRENT_CAP_A * 1.01);
     ck_assert(fw_actuator_limits(a) & (FW_LIMIT_CURRENT | FW_LIMIT_STALL));
 }
 END_TEST
@@ -183,9 +183,9 @@ START_TEST(joint_pushed_beyond_its_strength_stays_at_current_cap)
         if (fw_actuator_faults(&R.act[2]) != 0u)
             break;
     }
-    ck_assert_int_le(cmd_max, 1500);
-    ck_assert(imax <= 1.5 * 1.01);
-    ck_assert(imax >= 1.5 * 0.97);
+    ck_assert_int_le(cmd_max, JACO2_BIG_CURRENT_CAP_MA);
+    ck_assert(imax <= JACO2_BIG_CURRENT_CAP_A * 1.01);
+    ck_assert(imax >= JACO2_BIG_CURRENT_CAP_A * 0.97);
     ck_assert(at_cap); /* the firmware said so */
     ck_assert(pl->pos_rad < 179.0 * DEG);
     /* yielding, it eventually leaves its following window: the firmware
@@ -205,7 +205,7 @@ START_TEST(stalled_finger_heats_into_derating)
     sp_plant_t *pl = sp_world_plant(&R.world, node);
     ck_assert_int_eq(sp_plant_set_object(pl, true, sp_finger_rad_from_mm(12.0)), SP_OK);
     fw_actuator_t *a = &R.act[node - 1];
-    ck_assert_int_eq(fw_actuator_set_target(a, 6800000, R.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(a, JACO2_FINGER_TRAVEL_MDEG, R.now_us), FW_OK);
     bool derated = false;
     double tw_max = 0.0, est_err = 0.0;
     for (int k = 0; k < TICKS(150.0); k++) {
@@ -223,7 +223,7 @@ START_TEST(stalled_finger_heats_into_derating)
             est_err = e;
     }
     ck_assert(derated);
-    ck_assert(fw_actuator_derated_cap_mA(a) < 1400);
+    ck_assert(fw_actuator_derated_cap_mA(a) < JACO2_FINGER_CURRENT_CAP_MA);
     ck_assert(sp_plant_current_A(pl) < 1.3);
     ck_assert(tw_max > 70.0 && tw_max < 80.0);
     ck_assert_msg(est_err < 4.0, "firmware estimate off by %.1f K", est_err);

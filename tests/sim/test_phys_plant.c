@@ -45,7 +45,13 @@ static void pd_to(sp_plant_t *pl, double target, double kp, double kd)
 
 START_TEST(defaults_are_valid_and_follow_the_seed)
 {
-    const double speed[3] = {36.0, 48.0, 10800.0}, cap[3] = {1.5, 1.6, 1.4};
+    /* the nodes' caps (jaco2_arm.h): 0x6080 rpm x 6 deg/s, 0x6075 mA */
+    const int rpm[3] = JACO2_SPEED_CAP_RPM_BY_KIND, mA[3] = JACO2_CURRENT_CAP_MA_BY_KIND;
+    double speed[3], cap[3];
+    for (int t = 0; t < 3; t++) {
+        speed[t] = rpm[t] * 6.0;
+        cap[t] = mA[t] / 1000.0;
+    }
     for (int t = 0; t < SP_TYPE_COUNT; t++) {
         sp_plant_params_t p = params((sp_type_t)t);
         ck_assert_int_eq(sp_plant_check_params(&p), SP_OK);
@@ -359,10 +365,14 @@ END_TEST
 
 START_TEST(finger_travel_conversion)
 {
-    ck_assert_double_eq_tol(sp_finger_mm_from_rad(6800 * DEG), 18.9, 1e-12);
-    ck_assert_double_eq_tol(sp_finger_rad_from_mm(18.9) / DEG, 6800.0, 1e-9);
-    /* the seed's 30 mm/s is ~10800 deg/s of the finger motor */
-    ck_assert_double_eq_tol(sp_finger_rad_from_mm(30.0) / DEG, 10800.0, 30.0);
+    ck_assert_double_eq_tol(sp_finger_mm_from_rad(JACO2_FINGER_TRAVEL_DEG * DEG), JACO2_FINGER_TRAVEL_MM, 1e-12);
+    ck_assert_double_eq_tol(sp_finger_rad_from_mm(JACO2_FINGER_TRAVEL_MM) / DEG, JACO2_FINGER_TRAVEL_DEG, 1e-9);
+    ck_assert_double_eq_tol(sp_finger_mm_from_rad(JACO2_FINGER_TRAVEL_DEG * DEG / 2.0), JACO2_FINGER_TRAVEL_MM / 2.0,
+                            1e-12);
+    /* the seed's 30 mm/s is just above the cap, 1798 rpm of the finger motor */
+    const double mdeg_s_30 = sp_finger_rad_from_mm(JACO2_FINGER_SPEED_MM_S) / DEG * 1000.0;
+    ck_assert_int_eq((int)mdeg_s_30, JACO2_FINGER_30MM_S_MDEG_S);
+    ck_assert(mdeg_s_30 >= JACO2_FINGER_SPEED_CAP_MDEG_S && mdeg_s_30 < JACO2_FINGER_SPEED_CAP_MDEG_S + 6000);
 }
 END_TEST
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "co_402.h"
+#include "jaco2_arm.h"
 #include "unit.h"
 
 typedef struct plant {
@@ -268,9 +269,9 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     }
     /* The core's contract (docs/firmware.md): the reference never passes the
      * limit, the actual position stays within 20 mdeg of it. */
-    ck_assert_int_le(maxref, 310000);
-    ck_assert_int_le(maxpos, 310000 + 20);
-    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 309000);
+    ck_assert_int_le(maxref, JACO2_NODE2_POS_MAX_MDEG);
+    ck_assert_int_le(maxpos, JACO2_NODE2_POS_MAX_MDEG + 20);
+    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, JACO2_NODE2_POS_MAX_MDEG - 1000);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);   /* clipped: not reached */
     ck_assert_int_eq(count_emcy(0x8612), 1);
@@ -291,17 +292,17 @@ END_TEST
 START_TEST(position_limit_writes)
 {
     start(2, 180000.0f);
-    ck_assert_uint_eq(sdo_w(0x607D, 1, 40000, 4), CO_SDO_AB_VALUE_LOW);    /* widening */
-    ck_assert_uint_eq(sdo_w(0x607D, 2, 320000, 4), CO_SDO_AB_VALUE_HIGH);
-    ck_assert_uint_eq(sdo_w(0x607D, 1, 310000, 4), CO_SDO_AB_MAX_LT_MIN);  /* min >= max */
-    ck_assert_uint_eq(sdo_w(0x607D, 2, 50000, 4), CO_SDO_AB_MAX_LT_MIN);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, JACO2_NODE2_POS_MIN_MDEG - 10000, 4), CO_SDO_AB_VALUE_LOW);    /* widening */
+    ck_assert_uint_eq(sdo_w(0x607D, 2, JACO2_NODE2_POS_MAX_MDEG + 10000, 4), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_w(0x607D, 1, JACO2_NODE2_POS_MAX_MDEG, 4), CO_SDO_AB_MAX_LT_MIN);  /* min >= max */
+    ck_assert_uint_eq(sdo_w(0x607D, 2, JACO2_NODE2_POS_MIN_MDEG, 4), CO_SDO_AB_MAX_LT_MIN);
     ck_assert_uint_eq(sdo_w(0x607D, 1, 60000, 4), 0);                       /* narrowing */
     ck_assert_uint_eq(sdo_w(0x607D, 2, 300000, 4), 0);
     int32_t mn, mx;
     fw_actuator_pos_limits(&d.act, &mn, &mx);
     ck_assert_int_eq(mn, 60000);
     ck_assert_int_eq(mx, 300000);
-    ck_assert_uint_eq(sdo_w(0x607D, 1, 50000, 4), 0);                       /* back to factory */
+    ck_assert_uint_eq(sdo_w(0x607D, 1, JACO2_NODE2_POS_MIN_MDEG, 4), 0);                       /* back to factory */
 }
 END_TEST
 
@@ -645,7 +646,7 @@ START_TEST(sag_past_the_limit_raises_an_event)
     ck_assert(sent);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* still driving */
     ck_assert(pl.on);
-    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, 50000 - CO_402_SAG_MARGIN_MDEG);
+    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, JACO2_NODE2_POS_MIN_MDEG - CO_402_SAG_MARGIN_MDEG);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
     for (int i = 0; i < pl.ntx; i++) {
         if (pl.tx[i].id == 0x82u && pl.tx[i].data[0] == 0x13 && pl.tx[i].data[1] == 0x86) {
@@ -723,7 +724,7 @@ START_TEST(finger_stall_is_not_a_fault)
     ck_assert(pl.on);
     ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
     ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
-    ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), 1400);
+    ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), JACO2_FINGER_CURRENT_CAP_MA);
     /* ... and the next move is accepted. */
     pl.acc_per_mA = 300000.0f;
     ck_assert_uint_eq(sdo_w(0x607A, 0, 900000, 4), 0);
@@ -772,7 +773,7 @@ START_TEST(reset_node_restarts_the_drive)
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
     ck_assert(!pl.on);
     ck_assert_uint_eq(d.node.od.ram.x6073_00, 1000);
-    ck_assert_int_eq(fw_actuator_current_cap_mA(&d.act) <= 1500, 1);
+    ck_assert_int_eq(fw_actuator_current_cap_mA(&d.act) <= JACO2_BIG_CURRENT_CAP_MA, 1);
 }
 END_TEST
 
@@ -813,7 +814,7 @@ START_TEST(speed_cap_and_stall_limits_report)
     run_ms(300);
     ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
     ck_assert(co_emcy_active(&d.node, 0x8400));
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x606C_00), 36000 + 2000);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.x606C_00), JACO2_BIG_SPEED_CAP_MDEG_S + 2000);
     run_ms(1500);
     ck_assert(!co_emcy_active(&d.node, 0x8400));
     ck_assert_int_ge(count_emcy(0x0000), 1);
@@ -857,9 +858,9 @@ START_TEST(random_frames_keep_the_invariants)
         pl.rx[pl.nrx++] = f;
         run_ms(1);
         int32_t p = fw_actuator_position_mdeg(&d.act);
-        ck_assert_int_ge(p, 50000 - 1000);
-        ck_assert_int_le(p, 310000 + 1000);
-        ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), 1500);
+        ck_assert_int_ge(p, JACO2_NODE2_POS_MIN_MDEG - 1000);
+        ck_assert_int_le(p, JACO2_NODE2_POS_MAX_MDEG + 1000);
+        ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), JACO2_BIG_CURRENT_CAP_MA);
     }
     /* The server still answers. */
     ck_assert_uint_eq(sdo_w(0x6073, 0, 900, 2), 0);

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "co_od.h"
+#include "jaco2_arm.h"
 #include "unit.h"
 
 START_TEST(table_is_sorted_and_unique)
@@ -47,25 +48,27 @@ START_TEST(factory_values_per_kind_and_node)
     ck_assert_uint_eq(co_od_get_at(&od, 0x1200, 1), 0x602u);
     ck_assert_uint_eq(co_od_get_at(&od, 0x1800, 1), 0x40000182u);
     ck_assert_uint_eq(co_od_get_at(&od, 0x1402, 1), 0x80000402u);
-    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), 1500u);
-    ck_assert_uint_eq(co_od_get_at(&od, 0x6080, 0), 6u);
-    /* Seed: joint 2 is limited to 50 ... 310 deg. */
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), 50000);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), 310000);
+    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), JACO2_BIG_CURRENT_CAP_MA);
+    ck_assert_uint_eq(co_od_get_at(&od, 0x6080, 0), JACO2_BIG_SPEED_CAP_RPM);
+    /* Seed: joint 2 is limited to 50 ... 310 deg: a node-specific value of
+     * its kind's table. */
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), JACO2_NODE2_POS_MIN_MDEG);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), JACO2_NODE2_POS_MAX_MDEG);
     co_od_reset(&od, CO_OD_KIND_BIG, 3, 0, 0xFFFF);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), 19000);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), 341000);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), JACO2_NODE3_POS_MIN_MDEG);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), JACO2_NODE3_POS_MAX_MDEG);
     co_od_reset(&od, CO_OD_KIND_BIG, 1, 0, 0xFFFF);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), -10000000);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), 10000000);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), JACO2_NODE1_POS_MIN_MDEG);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), JACO2_NODE1_POS_MAX_MDEG);
+    ck_assert_int_ne(JACO2_NODE1_POS_MIN_MDEG, JACO2_NODE2_POS_MIN_MDEG); /* the case is real */
     co_od_reset(&od, CO_OD_KIND_SMALL, 5, 0, 0xFFFF);
-    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), 1600u);
-    ck_assert_uint_eq(co_od_get_at(&od, 0x6080, 0), 8u);
+    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), JACO2_SMALL_CURRENT_CAP_MA);
+    ck_assert_uint_eq(co_od_get_at(&od, 0x6080, 0), JACO2_SMALL_SPEED_CAP_RPM);
     ck_assert_uint_eq(co_od_get_at(&od, 0x1018, 2), 2u);
     co_od_reset(&od, CO_OD_KIND_FINGER, 8, 0, 0xFFFF);
-    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), 1400u);
+    ck_assert_uint_eq(co_od_get_at(&od, 0x6075, 0), JACO2_FINGER_CURRENT_CAP_MA);
     ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 1), 0);
-    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), 6800000);
+    ck_assert_int_eq((int32_t)co_od_get_at(&od, 0x607D, 2), JACO2_FINGER_TRAVEL_MDEG);
     ck_assert_uint_eq(co_od_get_at(&od, 0x6502, 0), 0x81u);
 }
 END_TEST

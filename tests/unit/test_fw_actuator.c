@@ -138,10 +138,10 @@ START_TEST(test_joint3_stops_at_min_full_speed)
         if (fw_actuator_position_mdeg(&act) < low) {
             low = fw_actuator_position_mdeg(&act);
         }
-        ck_assert_int_ge(fw_actuator_reference_mdeg(&act), 19000);
+        ck_assert_int_ge(fw_actuator_reference_mdeg(&act), JACO2_NODE3_POS_MIN_MDEG);
     }
-    ck_assert_int_ge(low, 19000 - 20);
-    ck_assert_int_le(absi(fw_actuator_position_mdeg(&act) - 19000), 20);
+    ck_assert_int_ge(low, JACO2_NODE3_POS_MIN_MDEG - 20);
+    ck_assert_int_le(absi(fw_actuator_position_mdeg(&act) - JACO2_NODE3_POS_MIN_MDEG), 20);
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_POS_MIN);
 }
 END_TEST
@@ -198,15 +198,15 @@ START_TEST(test_powered_up_outside_only_moves_back)
     /* back inside: the normal limits apply again */
     ck_assert_int_eq(fw_actuator_set_target(&act, 330000, fk.now_us), FW_OK);
     fake_hal_run(&fk, &act, SEC(5));
-    ck_assert_int_le(fw_actuator_position_mdeg(&act), 310000 + 20);
+    ck_assert_int_le(fw_actuator_position_mdeg(&act), JACO2_NODE2_POS_MAX_MDEG + 20);
 }
 END_TEST
 
 START_TEST(test_limits_narrow_never_widen_past_seed)
 {
     setup_node(2, 180000, true);
-    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 49999, 300000), FW_ERR_TOO_LOW);
-    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 60000, 310001), FW_ERR_TOO_HIGH);
+    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, JACO2_NODE2_POS_MIN_MDEG - 1, 300000), FW_ERR_TOO_LOW);
+    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 60000, JACO2_NODE2_POS_MAX_MDEG + 1), FW_ERR_TOO_HIGH);
     ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 200000, 200000), FW_ERR_INVALID);
     /* excluding where the actuator is, while enabled */
     ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 60000, 170000), FW_ERR_STATE);
@@ -217,12 +217,12 @@ START_TEST(test_limits_narrow_never_widen_past_seed)
     ck_assert_int_le(fw_actuator_position_mdeg(&act), 200000 + 20);
     ck_assert_int_ge(fw_actuator_position_mdeg(&act), 200000 - 20);
     /* widening back up to the seed's values is allowed */
-    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, 50000, 310000), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_pos_limits(&act, JACO2_NODE2_POS_MIN_MDEG, JACO2_NODE2_POS_MAX_MDEG), FW_OK);
     int32_t mn;
     int32_t mx;
     fw_actuator_pos_limits(&act, &mn, &mx);
-    ck_assert_int_eq(mn, 50000);
-    ck_assert_int_eq(mx, 310000);
+    ck_assert_int_eq(mn, JACO2_NODE2_POS_MIN_MDEG);
+    ck_assert_int_eq(mx, JACO2_NODE2_POS_MAX_MDEG);
 }
 END_TEST
 
@@ -344,20 +344,20 @@ static void check_speed_cap(uint8_t node, int32_t start, int32_t target, int32_t
 
 START_TEST(test_speed_cap_big)
 {
-    check_speed_cap(1, 0, 1000000, 36000);
+    check_speed_cap(1, 0, 1000000, JACO2_BIG_SPEED_CAP_MDEG_S);
 }
 END_TEST
 
 START_TEST(test_speed_cap_small)
 {
-    check_speed_cap(6, 0, -1000000, 48000);
+    check_speed_cap(6, 0, -1000000, JACO2_SMALL_SPEED_CAP_MDEG_S);
 }
 END_TEST
 
-START_TEST(test_speed_cap_finger_30mm_s)
+START_TEST(test_speed_cap_finger)
 {
-    /* 30 mm/s x 6800 deg / 18.9 mm */
-    check_speed_cap(7, 100000, 6800000, 10793650);
+    /* 1798 rpm of the finger motor, just below 30 mm/s (docs/decisions.md) */
+    check_speed_cap(7, 100000, JACO2_FINGER_TRAVEL_MDEG, JACO2_FINGER_SPEED_CAP_MDEG_S);
 }
 END_TEST
 
@@ -365,7 +365,7 @@ END_TEST
 
 START_TEST(test_current_never_above_cap)
 {
-    const int32_t caps[3] = {1500, 1600, 1400};
+    const int32_t caps[3] = JACO2_CURRENT_CAP_MA_BY_KIND;
     const uint8_t nodes[3] = {2, 4, 9};
     for (int t = 0; t < 3; t++) {
         const int32_t start = nodes[t] == 9 ? 3000000 : 180000;
@@ -393,17 +393,17 @@ START_TEST(test_stall_holds_at_cap_flagged)
     setup_node(7, 1000000, true);
     fk.plant.wall_on = true;
     fk.plant.wall_mdeg = 3000000.0;
-    ck_assert_int_eq(fw_actuator_set_target(&act, 6800000, fk.now_us), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_target(&act, JACO2_FINGER_TRAVEL_MDEG, fk.now_us), FW_OK);
     fake_hal_run(&fk, &act, SEC(2));
     ck_assert_int_eq(fw_actuator_faults(&act), 0); /* no following error */
     ck_assert(fw_actuator_is_enabled(&act));
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_STALL);
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_CURRENT);
-    ck_assert_int_eq(fk.out_mA, 1400); /* holds at the cap */
+    ck_assert_int_eq(fk.out_mA, JACO2_FINGER_CURRENT_CAP_MA); /* holds at the cap */
     ck_assert_int_le(fw_actuator_position_mdeg(&act), 3000000);
     fake_hal_run(&fk, &act, SEC(3));
     ck_assert_int_eq(fw_actuator_faults(&act), 0);
-    ck_assert_int_eq(fk.out_mA, 1400);
+    ck_assert_int_eq(fk.out_mA, JACO2_FINGER_CURRENT_CAP_MA);
     /* opening again clears the stall */
     ck_assert_int_eq(fw_actuator_set_target(&act, 1000000, fk.now_us), FW_OK);
     fake_hal_run(&fk, &act, SEC(1));
@@ -421,7 +421,7 @@ START_TEST(test_joint_stall_against_obstacle)
     fake_hal_run(&fk, &act, SEC(3));
     ck_assert_int_eq(fw_actuator_faults(&act), 0);
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_STALL);
-    ck_assert_int_eq(fk.out_mA, 1500);
+    ck_assert_int_eq(fk.out_mA, JACO2_BIG_CURRENT_CAP_MA);
 }
 END_TEST
 
@@ -432,7 +432,7 @@ START_TEST(test_derating_lowers_cap)
     setup_node(3, 180000, true);
     fk.temp_dC = 650;
     fake_hal_run(&fk, &act, 5);
-    ck_assert_int_eq(fw_actuator_derated_cap_mA(&act), 1500);
+    ck_assert_int_eq(fw_actuator_derated_cap_mA(&act), JACO2_BIG_CURRENT_CAP_MA);
     ck_assert_uint_eq(fw_actuator_limits(&act) & FW_LIMIT_DERATING, 0);
     fk.temp_dC = 750; /* halfway from 70 to 80 degC */
     fake_hal_run(&fk, &act, 5);
@@ -504,7 +504,7 @@ START_TEST(test_i2r_heating_derates_before_fault)
     ck_assert_int_lt(hottest, 800); /* and derating kept it below the fault */
     ck_assert_int_eq(fw_actuator_faults(&act), 0);
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_DERATING);
-    ck_assert_int_lt(fk.out_mA, 1500);
+    ck_assert_int_lt(fk.out_mA, JACO2_BIG_CURRENT_CAP_MA);
 }
 END_TEST
 
@@ -556,7 +556,7 @@ START_TEST(test_following_error_stops_and_holds_powered)
     ck_assert_int_eq(fw_actuator_ref_velocity_mdeg_s(&act), 0);
     ck_assert(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING);   /* held until a target */
     /* the cap back, a new target: the hold ends, the joint climbs back */
-    ck_assert_int_eq(fw_actuator_set_current_cap(&act, 1500), FW_OK);
+    ck_assert_int_eq(fw_actuator_set_current_cap(&act, JACO2_BIG_CURRENT_CAP_MA), FW_OK);
     ck_assert_int_eq(fw_actuator_set_target(&act, 180000, fk.now_us), FW_OK);
     fake_hal_run(&fk, &act, SEC(0.02));
     ck_assert_uint_eq(fw_actuator_limits(&act) & FW_LIMIT_FOLLOWING, 0);
@@ -993,7 +993,7 @@ START_TEST(test_random_commands_keep_invariants)
         } else if (r < 44) {
             fk.enc_rc = (rnd() % 4u) == 0u ? FW_ERR_HAL : FW_OK;
         } else if (r < 45) {
-            fk.plant.load_mdeg_s2 = (double)rnd_range(-2000000, 2000000) * tp->speed_cap_mdeg_s / 36000.0;
+            fk.plant.load_mdeg_s2 = (double)rnd_range(-2000000, 2000000) * tp->speed_cap_mdeg_s / JACO2_BIG_SPEED_CAP_MDEG_S;
         } else if (r < 46) {
             e = fw_actuator_set_cmd_timeout(&act, (uint32_t)rnd_range(0, 300000), fk.now_us);
         }
@@ -1092,7 +1092,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_thermal_model_without_sensor);
     tcase_add_test(tc, test_speed_cap_big);
     tcase_add_test(tc, test_speed_cap_small);
-    tcase_add_test(tc, test_speed_cap_finger_30mm_s);
+    tcase_add_test(tc, test_speed_cap_finger);
     tcase_add_test(tc, test_current_never_above_cap);
     tcase_add_test(tc, test_stall_holds_at_cap_flagged);
     tcase_add_test(tc, test_joint_stall_against_obstacle);

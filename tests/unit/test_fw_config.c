@@ -1,6 +1,9 @@
 /*
  * test_fw_config.c -- the seed's tables: caps, currents, temperatures,
- * position limits, node types, torque-zero pose.
+ * position limits, node types, torque-zero pose. The numbers come from
+ * jaco2_arm.h (generated from firmware/od/jaco2_arm.py); these tests hold
+ * the firmware's tables to them and check the relations between units
+ * that the generator computes (rpm and mdeg/s, A and mA, mm and motor deg).
  */
 #include <signal.h>
 
@@ -12,20 +15,35 @@ START_TEST(test_type_caps_from_seed)
     const fw_type_params_t *b = fw_config_type_params(FW_TYPE_BIG);
     const fw_type_params_t *s = fw_config_type_params(FW_TYPE_SMALL);
     const fw_type_params_t *f = fw_config_type_params(FW_TYPE_FINGER);
-    ck_assert_int_eq(b->speed_cap_mdeg_s, 36000); /* 36 deg/s = 6 RPM */
-    ck_assert_int_eq(s->speed_cap_mdeg_s, 48000); /* 48 deg/s = 8 RPM */
-    ck_assert_int_eq(b->speed_cap_mdeg_s, 6 * 360000 / 60);
-    ck_assert_int_eq(s->speed_cap_mdeg_s, 8 * 360000 / 60);
-    /* fingers: 30 mm/s through 6800 deg per 18.9 mm, never above it */
-    const double mm_s = (double)f->speed_cap_mdeg_s * 18.9 / 6800000.0;
-    ck_assert(mm_s <= 30.0 && mm_s > 29.9999);
-    ck_assert_int_eq(b->current_cap_mA, 1500);
-    ck_assert_int_eq(s->current_cap_mA, 1600);
-    ck_assert_int_eq(f->current_cap_mA, 1400);
+    ck_assert_int_eq(b->speed_cap_mdeg_s, JACO2_BIG_SPEED_CAP_MDEG_S);
+    ck_assert_int_eq(s->speed_cap_mdeg_s, JACO2_SMALL_SPEED_CAP_MDEG_S);
+    ck_assert_int_eq(f->speed_cap_mdeg_s, JACO2_FINGER_SPEED_CAP_MDEG_S);
+    /* every cap is a whole rpm (0x6080) of the output: 1 rpm = 360 000 mdeg / 60 s */
+    ck_assert_int_eq(b->speed_cap_mdeg_s, JACO2_BIG_SPEED_CAP_RPM * 360000 / 60);
+    ck_assert_int_eq(s->speed_cap_mdeg_s, JACO2_SMALL_SPEED_CAP_RPM * 360000 / 60);
+    ck_assert_int_eq(f->speed_cap_mdeg_s, JACO2_FINGER_SPEED_CAP_RPM * 360000 / 60);
+    /* and the seed's deg/s (joints) */
+    ck_assert_int_eq(b->speed_cap_mdeg_s, (int32_t)(JACO2_BIG_SPEED_CAP_DEG_S * 1000.0));
+    ck_assert_int_eq(s->speed_cap_mdeg_s, (int32_t)(JACO2_SMALL_SPEED_CAP_DEG_S * 1000.0));
+    /* fingers: the seed's mm/s through its mm-to-motor-degree travel, never
+     * above it, and the largest whole rpm that is not */
+    const double per_mm = JACO2_FINGER_TRAVEL_MDEG / JACO2_FINGER_TRAVEL_MM;
+    const double mm_s = (double)f->speed_cap_mdeg_s / per_mm;
+    const double mm_s_next = (double)(f->speed_cap_mdeg_s + 360000 / 60) / per_mm;
+    ck_assert(mm_s <= JACO2_FINGER_SPEED_MM_S);
+    ck_assert(mm_s_next > JACO2_FINGER_SPEED_MM_S);
+    ck_assert_int_le(f->speed_cap_mdeg_s, JACO2_FINGER_30MM_S_MDEG_S);
+    ck_assert_int_eq(b->current_cap_mA, JACO2_BIG_CURRENT_CAP_MA);
+    ck_assert_int_eq(s->current_cap_mA, JACO2_SMALL_CURRENT_CAP_MA);
+    ck_assert_int_eq(f->current_cap_mA, JACO2_FINGER_CURRENT_CAP_MA);
+    /* the seed's amperes, in mA */
+    ck_assert_int_eq(b->current_cap_mA, (int32_t)(JACO2_BIG_CURRENT_CAP_A * 1000.0 + 0.5));
+    ck_assert_int_eq(s->current_cap_mA, (int32_t)(JACO2_SMALL_CURRENT_CAP_A * 1000.0 + 0.5));
+    ck_assert_int_eq(f->current_cap_mA, (int32_t)(JACO2_FINGER_CURRENT_CAP_A * 1000.0 + 0.5));
     for (int t = 0; t < FW_TYPE_COUNT; t++) {
         const fw_type_params_t *p = fw_config_type_params((fw_actuator_type_t)t);
         ck_assert_int_eq(p->type, t);
-        ck_assert_int_eq(p->temp_max_dC, 800);
+        ck_assert_int_eq(p->temp_max_dC, JACO2_TEMP_MAX_DC);
         ck_assert_int_le(p->accel_default_mdeg_s2, p->accel_max_mdeg_s2);
         ck_assert_int_lt(p->stall_window_mdeg, p->following_window_mdeg);
     }
@@ -34,9 +52,8 @@ END_TEST
 
 START_TEST(test_node_types_and_limits)
 {
-    const int32_t lo[9] = {-10000000, 50000, 19000, -10000000, -10000000, -10000000, 0, 0, 0};
-    const int32_t hi[9] = {10000000, 310000, 341000, 10000000, 10000000, 10000000,
-                           6800000, 6800000, 6800000};
+    const int32_t lo[9] = JACO2_POS_MIN_MDEG_BY_NODE;
+    const int32_t hi[9] = JACO2_POS_MAX_MDEG_BY_NODE;
     for (uint8_t n = 1; n <= 9; n++) {
         fw_actuator_type_t t;
         ck_assert_int_eq(fw_config_node_type(n, &t), FW_OK);
@@ -46,6 +63,12 @@ START_TEST(test_node_types_and_limits)
         ck_assert_int_eq(fw_config_seed_limits(n, &mn, &mx), FW_OK);
         ck_assert_int_eq(mn, lo[n - 1]);
         ck_assert_int_eq(mx, hi[n - 1]);
+        ck_assert_int_lt(mn, mx);
+        if (n >= 7) { /* a finger: its whole travel, 0 mm ... 18.9 mm */
+            ck_assert_int_eq(mn, 0);
+            ck_assert_int_eq(mx, (int32_t)(JACO2_FINGER_TRAVEL_DEG * 1000.0));
+            ck_assert_int_eq(FW_FINGER_TRAVEL_UM, (int32_t)(JACO2_FINGER_TRAVEL_MM * 1000.0 + 0.5));
+        }
     }
     fw_actuator_type_t t;
     int32_t mn;

@@ -5,7 +5,15 @@
 #include <math.h>
 
 #include "fw_traj.h"
+#include "jaco2_arm.h"
 #include "unit.h"
+
+/* The big joint's speed cap and default acceleration (cap / 0.25 s), the
+ * finger's: the trajectory at the figures it runs with. */
+#define VMAX_BIG ((float)JACO2_BIG_SPEED_CAP_MDEG_S)
+#define AMAX_BIG (4.0f * VMAX_BIG)
+#define VMAX_FINGER ((float)JACO2_FINGER_SPEED_CAP_MDEG_S)
+#define AMAX_FINGER (4.0f * VMAX_FINGER)
 
 #define DT (1.0f / 1000.0f)
 
@@ -40,7 +48,7 @@ START_TEST(test_reaches_target_exactly)
 {
     fw_traj_t t;
     fw_traj_init(&t, 0);
-    const unsigned n = run_to(&t, 90000, 36000.0f, 144000.0f, 10000);
+    const unsigned n = run_to(&t, 90000, VMAX_BIG, AMAX_BIG, 10000);
     ck_assert_int_eq(t.pos_mdeg, 90000);
     ck_assert(t.frac_mdeg == 0.0f);
     ck_assert(t.vel_mdeg_s == 0.0f);
@@ -54,7 +62,7 @@ START_TEST(test_short_move_triangle)
 {
     fw_traj_t t;
     fw_traj_init(&t, 1000);
-    run_to(&t, 1000 - 2000, 36000.0f, 144000.0f, 10000);
+    run_to(&t, 1000 - 2000, VMAX_BIG, AMAX_BIG, 10000);
     ck_assert_int_eq(t.pos_mdeg, -1000);
     /* 2 deg never reaches the cap: peak sqrt(a d) = 16.97 deg/s */
 }
@@ -66,10 +74,10 @@ START_TEST(test_speed_flag)
     fw_traj_init(&t, 0);
     bool seen = false;
     for (int k = 0; k < 2000; k++) {
-        seen |= (fw_traj_step(&t, 1000000, 36000.0f, 144000.0f, DT) & FW_TRAJ_AT_SPEED_CAP) != 0u;
+        seen |= (fw_traj_step(&t, 1000000, VMAX_BIG, AMAX_BIG, DT) & FW_TRAJ_AT_SPEED_CAP) != 0u;
     }
     ck_assert(seen);
-    ck_assert(t.vel_mdeg_s == 36000.0f);
+    ck_assert(t.vel_mdeg_s == VMAX_BIG);
 }
 END_TEST
 
@@ -82,7 +90,7 @@ START_TEST(test_large_positions_keep_resolution)
     run_to(&t, 9999999, 7000.0f, 50000.0f, 100000);
     ck_assert_int_eq(t.pos_mdeg, 9999999);
     fw_traj_init(&t, -9999000);
-    run_to(&t, -9999000 + 12345, 36000.0f, 144000.0f, 100000);
+    run_to(&t, -9999000 + 12345, VMAX_BIG, AMAX_BIG, 100000);
     ck_assert_int_eq(t.pos_mdeg, -9999000 + 12345);
 }
 END_TEST
@@ -91,8 +99,8 @@ START_TEST(test_finger_scale)
 {
     fw_traj_t t;
     fw_traj_init(&t, 0);
-    run_to(&t, 6800000, 10793650.0f, 43174600.0f, 100000);
-    ck_assert_int_eq(t.pos_mdeg, 6800000);
+    run_to(&t, JACO2_FINGER_TRAVEL_MDEG, VMAX_FINGER, AMAX_FINGER, 100000);
+    ck_assert_int_eq(t.pos_mdeg, JACO2_FINGER_TRAVEL_MDEG);
 }
 END_TEST
 
@@ -101,10 +109,10 @@ START_TEST(test_target_reversal_is_smooth)
     fw_traj_t t;
     fw_traj_init(&t, 0);
     for (int k = 0; k < 1000; k++) {
-        fw_traj_step(&t, 100000, 36000.0f, 144000.0f, DT);
+        fw_traj_step(&t, 100000, VMAX_BIG, AMAX_BIG, DT);
     }
     ck_assert(t.vel_mdeg_s > 35000.0f);
-    run_to(&t, 0, 36000.0f, 144000.0f, 100000); /* checks dv per step; may pass 0 only downward */
+    run_to(&t, 0, VMAX_BIG, AMAX_BIG, 100000); /* checks dv per step; may pass 0 only downward */
     ck_assert_int_eq(t.pos_mdeg, 0);
 }
 END_TEST
@@ -114,17 +122,17 @@ START_TEST(test_target_jump_closer_passes_then_returns)
     fw_traj_t t;
     fw_traj_init(&t, 0);
     for (int k = 0; k < 1000; k++) {
-        fw_traj_step(&t, 100000, 36000.0f, 144000.0f, DT);
+        fw_traj_step(&t, 100000, VMAX_BIG, AMAX_BIG, DT);
     }
     const int32_t here = t.pos_mdeg;
-    const int32_t stop = fw_traj_stop_point(&t, 144000.0f);
+    const int32_t stop = fw_traj_stop_point(&t, AMAX_BIG);
     ck_assert_int_ge(stop, here + 4400); /* 36^2 / (2 * 144) = 4.5 deg */
     ck_assert_int_le(stop, here + 4600);
     int32_t peak = here;
     float v_prev = t.vel_mdeg_s;
     for (int k = 0; k < 5000; k++) {
-        fw_traj_step(&t, here + 1000, 36000.0f, 144000.0f, DT);
-        ck_assert(absf(t.vel_mdeg_s - v_prev) <= 144000.0f * DT * 1.001f + 1e-3f);
+        fw_traj_step(&t, here + 1000, VMAX_BIG, AMAX_BIG, DT);
+        ck_assert(absf(t.vel_mdeg_s - v_prev) <= AMAX_BIG * DT * 1.001f + 1e-3f);
         v_prev = t.vel_mdeg_s;
         if (t.pos_mdeg > peak) {
             peak = t.pos_mdeg;
@@ -140,11 +148,11 @@ START_TEST(test_hard_stop_never_passes)
     fw_traj_t t;
     fw_traj_init(&t, 0);
     for (int k = 0; k < 1000; k++) {
-        fw_traj_step(&t, 100000, 36000.0f, 144000.0f, DT);
+        fw_traj_step(&t, 100000, VMAX_BIG, AMAX_BIG, DT);
     }
     const int32_t lim = t.pos_mdeg + 1000; /* closer than the stopping distance */
     for (int k = 0; k < 2000; k++) {
-        fw_traj_step_bounded(&t, lim, 36000.0f, 144000.0f, DT, true);
+        fw_traj_step_bounded(&t, lim, VMAX_BIG, AMAX_BIG, DT, true);
         ck_assert_int_le(t.pos_mdeg, lim);
     }
     ck_assert_int_eq(t.pos_mdeg, lim);
@@ -156,13 +164,13 @@ START_TEST(test_lower_cap_in_motion_brakes_at_amax)
     fw_traj_t t;
     fw_traj_init(&t, 0);
     for (int k = 0; k < 1000; k++) {
-        fw_traj_step(&t, 1000000, 36000.0f, 144000.0f, DT);
+        fw_traj_step(&t, 1000000, VMAX_BIG, AMAX_BIG, DT);
     }
     float v_prev = t.vel_mdeg_s;
     for (int k = 0; k < 1000; k++) {
-        fw_traj_step(&t, 1000000, 10000.0f, 144000.0f, DT);
+        fw_traj_step(&t, 1000000, 10000.0f, AMAX_BIG, DT);
         ck_assert(t.vel_mdeg_s <= v_prev);
-        ck_assert(v_prev - t.vel_mdeg_s <= 144000.0f * DT * 1.001f);
+        ck_assert(v_prev - t.vel_mdeg_s <= AMAX_BIG * DT * 1.001f);
         v_prev = t.vel_mdeg_s;
     }
     ck_assert(t.vel_mdeg_s == 10000.0f);
@@ -175,12 +183,12 @@ START_TEST(test_stop_point_at_rest_and_hold)
     fw_traj_init(&t, -42);
     ck_assert_int_eq(fw_traj_stop_point(&t, 1000.0f), -42);
     for (int k = 0; k < 100; k++) {
-        fw_traj_step(&t, -100000, 36000.0f, 144000.0f, DT);
+        fw_traj_step(&t, -100000, VMAX_BIG, AMAX_BIG, DT);
     }
-    ck_assert_int_lt(fw_traj_stop_point(&t, 144000.0f), t.pos_mdeg);
+    ck_assert_int_lt(fw_traj_stop_point(&t, AMAX_BIG), t.pos_mdeg);
     fw_traj_hold(&t);
     ck_assert(t.vel_mdeg_s == 0.0f);
-    ck_assert_int_le(fw_traj_stop_point(&t, 144000.0f), t.pos_mdeg + 1);
+    ck_assert_int_le(fw_traj_stop_point(&t, AMAX_BIG), t.pos_mdeg + 1);
 }
 END_TEST
 

@@ -4,6 +4,8 @@
 #include <climits>
 #include <cstring>
 
+#include "jaco2_arm.h"
+
 using namespace jaco2::canopen;
 
 namespace fake {
@@ -16,10 +18,10 @@ Obj S(uint16_t i, uint8_t s, bool w, const std::string &str) { return Obj{i, s, 
 FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
 {
     const uint32_t product = id >= 7 ? 3 : id >= 4 ? 2 : 1;
-    int32_t lo = id >= 7 ? 0 : -10000000, hi = id >= 7 ? 6800000 : 10000000;
-    if (id == 2) { lo = 50000; hi = 310000; }
-    if (id == 3) { lo = 19000; hi = 341000; }
-    const uint32_t rpm = id >= 7 ? 1800 : id >= 4 ? 8 : 6;
+    /* the factory values of a real node of this ID (jaco2_arm.h) */
+    static const int32_t kMin[] = JACO2_POS_MIN_MDEG_BY_NODE, kMax[] = JACO2_POS_MAX_MDEG_BY_NODE;
+    const int32_t lo = id >= 1 && id <= 9 ? kMin[id - 1] : 0, hi = id >= 1 && id <= 9 ? kMax[id - 1] : 0;
+    const uint32_t rpm = id >= 7 ? JACO2_FINGER_SPEED_CAP_RPM : id >= 4 ? JACO2_SMALL_SPEED_CAP_RPM : JACO2_BIG_SPEED_CAP_RPM;
     od_ = {
         V(0x1000, 0, 4, false, kDeviceTypeServo402),
         V(0x1001, 0, 1, false, 0),
