@@ -25,9 +25,9 @@ endif
 ifneq ($(wildcard firmware/include/co_402.h),)
 ALL_TARGETS += $(TBIN)/scn_driver
 $(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(SIMBUS_LIB) $(KIN_LIB) $(SIMBUS_HDR) \
-                    host/kin/jaco2_kin_c.h
+                    host/kin/jaco2_kin_c.h $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(SIMBUS_CFLAGS) -Ihost/kin $< $(SIMBUS_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(SIMBUS_CFLAGS) -Ihost/kin -I$(GEN) $< $(SIMBUS_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
 endif
 
 # Its optimised build without sanitizers (build/opt/bin/jaco2-sim, for

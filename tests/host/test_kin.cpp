@@ -535,7 +535,8 @@ START_TEST(gravity_at_dh_figure_pose_by_hand)
     const Model m = kin::make_model();
     Data d = fk_deg(m, deg6(180, 270, 90, 180, 180, 0));
     kin::gravity_torques(m, d);
-    const double want2 = -kin::kStandardGravity_m_s2 * 0.41 * (0.60 + 3 * 0.37 + 0.68);
+    const double want2 = -kin::kStandardGravity_m_s2 * JACO2_D2_M *
+                         (JACO2_M3_KG + JACO2_M4_KG + JACO2_M5_KG + JACO2_M6_KG + JACO2_MH_KG);
     ck_assert_double_eq_tol(d.tau_g_Nm(1), want2, 1e-12);
     ck_assert_double_eq_tol(d.tau_g_Nm(1), -9.6095, 1e-4);
     for (Eigen::Index j : {0, 2, 3, 4, 5}) {

@@ -3,6 +3,7 @@
  * (host/kin/jaco2_kin_c.h), compiled as C11 like the simulator that uses it.
  * The values are those derived by hand in docs/kinematics.md.
  */
+#include "jaco2_arm.h"
 #include "jaco2_kin_c.h"
 #include "unit.h"
 
@@ -15,7 +16,7 @@ START_TEST(dh_figure_pose)
     const double q[6] = {180 * DEG, 270 * DEG, 90 * DEG, 180 * DEG, 180 * DEG, 0};
     double p[3], quat[4], tau[6], acc[6][3];
     ck_assert_int_eq(jaco2_kin_at_rest(q, p, quat, tau, acc), 0);
-    ck_assert_double_eq_tol(p[0], 0.41, 1e-6);
+    ck_assert_double_eq_tol(p[0], JACO2_D2_M, 1e-6);
     ck_assert_double_eq_tol(p[1], 0.2595142, 1e-6);
     ck_assert_double_eq_tol(p[2], 0.0840275, 1e-6);
     ck_assert_double_eq_tol(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3],
@@ -37,7 +38,7 @@ START_TEST(frames_and_nulls)
     ck_assert_double_eq_tol(p[2], 0.0, 1e-15);
     ck_assert_double_eq_tol(R[2][2], 1.0, 1e-15);
     ck_assert_int_eq(jaco2_kin_frame(q, 2, p, R), 0);
-    ck_assert_double_eq_tol(p[2], 0.2755 + 0.41, 1e-12);
+    ck_assert_double_eq_tol(p[2], JACO2_D1_M + JACO2_D2_M, 1e-12);
     ck_assert_int_eq(jaco2_kin_frame(q, 7, p, R), -1);
     ck_assert_int_eq(jaco2_kin_frame(q, -1, p, R), -1);
     ck_assert_int_eq(jaco2_kin_frame(NULL, 1, p, R), -1);

@@ -2,8 +2,10 @@
 abort codes, PDO mapping, CiA 402 with BaseNode402, CSP under SYNC, the
 position limit, a fault and its reset."""
 import logging
+import os
 import signal
 import struct
+import sys
 import threading
 import time
 
@@ -12,7 +14,10 @@ import pytest
 from canopen.profiles.p402 import BaseNode402
 from canopen.sdo import SdoAbortedError
 
-from conftest import KIND, Raw, eds_path
+from conftest import KIND, ROOT, Raw, eds_path
+
+sys.path.insert(0, os.path.join(ROOT, "firmware", "od"))
+import jaco2_arm as arm  # noqa: E402  the arm's numbers (docs/arm.md)
 
 
 def remote(network, nid, cls=canopen.RemoteNode):
@@ -81,7 +86,9 @@ def test_eds_matches_the_node(network, nodes, nid):
 def test_node_specific_factory_limits(network, nodes):
     """Joints 2 and 3 carry the seed's own limits (EDS comment of the big kind)."""
     nodes.only(network, 2, 3)
-    for nid, (lo, hi) in {2: (50000, 310000), 3: (19000, 341000)}.items():
+    for nid in (2, 3):
+        lo, hi = arm.POS_MIN_MDEG[nid], arm.POS_MAX_MDEG[nid]
+        assert (lo, hi) != (arm.POS_MIN_MDEG[1], arm.POS_MAX_MDEG[1])   # not the kind's default
         node = remote(network, nid)
         assert node.sdo[0x607D][1].raw == lo
         assert node.sdo[0x607D][2].raw == hi
@@ -127,7 +134,7 @@ def test_sdo_reads_and_writes(network, nodes):
     assert node.sdo[0x1000].raw == 0x00020192
     assert node.sdo[0x1008].raw == "JACO2 small actuator (58 mm, joints 4-6)"   # segmented
     assert node.sdo[0x1018][2].raw == 2
-    assert node.sdo[0x6075].raw == 1600
+    assert node.sdo[0x6075].raw == arm.CURRENT_CAP_MA["small"]
     assert node.sdo[0x6502].raw == 0x81
     node.sdo[0x6073].raw = 800
     assert node.sdo[0x6073].raw == 800
@@ -146,8 +153,8 @@ ABORTS = [
     ("value too high", "dl", 0x6073, 0, struct.pack("<H", 1001), 0x06090031),
     ("value too low", "dl", 0x6007, 0, struct.pack("<h", -1), 0x06090032),
     ("value range", "dl", 0x1003, 0, b"\x02", 0x06090030),
-    ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", 10000001), 0x06090031),
-    ("min not below max", "dl", 0x607D, 1, struct.pack("<i", 10000000), 0x06090036),
+    ("position limit widened", "dl", 0x607D, 2, struct.pack("<i", arm.POS_MAX_MDEG[1] + 1), 0x06090031),
+    ("min not below max", "dl", 0x607D, 1, struct.pack("<i", arm.POS_MAX_MDEG[1]), 0x06090036),
 ]
 
 
@@ -344,7 +351,8 @@ def test_target_past_the_limit_stops_there(network, nodes):
         # It gets there (at 36 deg/s: 0.3 s on time; a loaded host runs slower) ...
         highest = 0
         deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and highest < 309500:
+        top = arm.POS_MAX_MDEG[2]
+        while time.monotonic() < deadline and highest < top - 500:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
         # ... and stays there: the demand never past 310 deg, the position
@@ -353,8 +361,8 @@ def test_target_past_the_limit_stops_there(network, nodes):
         while time.monotonic() < deadline:
             node.tpdo[2].wait_for_reception(timeout=0.5)
             highest = max(highest, node.tpdo[2]["Position actual value"].raw)
-        assert 309500 <= highest <= 310020
-        assert node.sdo[0x6062].raw == 310000
+        assert top - 500 <= highest <= top + 20
+        assert node.sdo[0x6062].raw == top
         assert node.sdo[0x6041].raw & 0x0800       # internal limit active
         node.rpdo[2]["Target position"].raw = 300000
         cleared = node.emcy.wait(0x0000, timeout=5.0)

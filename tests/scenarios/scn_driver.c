@@ -23,10 +23,13 @@
 #include <sys/socket.h>
 
 #include "canbus.h"
+#include "jaco2_arm.h"
 #include "jaco2_kin_c.h"
 
 #define PERIOD_NS 1000000ull
 #define DEG (3.14159265358979323846 / 180.0)
+/* A finger position (mdeg of its motor) in mm of travel. */
+#define MM_PER_MDEG (JACO2_FINGER_TRAVEL_MM / JACO2_FINGER_TRAVEL_MDEG)
 
 static canbus_t *bus;
 static uint64_t now_ns;
@@ -382,16 +385,16 @@ static void scn_finger(void)
     /* object at 10 mm (jaco2-sim --object 1:10): close finger 1 fully */
     start_and_enable(7, 1);
     sync_every_ms = 10;
-    pp_move(7, 6800000);
+    pp_move(7, JACO2_FINGER_TRAVEL_MDEG);
     wait_ms(2500);
-    double mm = rep[7].pos_mdeg / 1000.0 / 360.0;
-    int cur = rep[7].cur_pm; /* per mille of 1400 mA */
+    double mm = rep[7].pos_mdeg * MM_PER_MDEG;
+    int cur = rep[7].cur_pm; /* per mille of 0x6075, the finger's current cap */
     check(fabs(mm - 10.0) < 0.02, "finger 1 stopped on the object: %.3f mm (object at 10 mm)", mm);
     check(cur >= 950 && cur <= 1010, "finger 1 holds at its current cap: %d per mille of 1.4 A", cur);
     int32_t p1 = rep[7].pos_mdeg;
     wait_ms(1000);
     check(abs(rep[7].pos_mdeg - p1) < 100 && rep[7].cur_pm >= 950,
-          "finger 1 still holding 1 s later: %.3f mm, %d per mille", rep[7].pos_mdeg / 360000.0,
+          "finger 1 still holding 1 s later: %.3f mm, %d per mille", rep[7].pos_mdeg * MM_PER_MDEG,
           rep[7].cur_pm);
     check((rep[7].sw & 0x08) == 0, "no fault (statusword 0x%04X)", rep[7].sw);
 }
@@ -403,7 +406,7 @@ static void scn_thermal(void)
 {
     start_and_enable(7, 1);
     sync_every_ms = 50;
-    pp_move(7, 6800000);
+    pp_move(7, JACO2_FINGER_TRAVEL_MDEG);
     double t_derate = -1, t_fault = -1;
     int derate_min = 1000;
     for (unsigned i = 0; i < 900000 && t_fault < 0; i++) {
