@@ -167,7 +167,7 @@ int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
         int32_t lo = 0, hi = 0;
         fw_actuator_pos_limits(&act, &lo, &hi);
         /* Past the upper limit (joints with +-10000 deg: 90 deg up). */
-        int32_t far = hi < 10000000 ? hi + 20000 : 270000;
+        int32_t far = hi < JACO2_BIG_POS_MAX_MDEG ? hi + 20000 : 270000;
         int32_t back = finger ? 2000000 : 150000;
         uint32_t h = 2166136261u;
         int32_t peak_speed = 0, peak_current = 0;

@@ -29,6 +29,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 from telem_support import URL, Recorder, all_enabled, command, tail_of  # noqa: E402
+sys.path.insert(0, str(ROOT / "firmware" / "od"))
+import jaco2_arm as spec  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "socketcan:vcan0")
 # TELEM_SIM=PATH: the arm is jaco2-sim at PATH (nine node processes with the
@@ -38,9 +40,10 @@ SIM = os.environ.get("TELEM_SIM")
 SLOW = os.environ.get("TELEM_SLOW") == "1"
 T = 3.0 if SLOW else 1.0  # time scale of every wait
 
-SEED_SPEED_CAP_DEG_S = [36.0, 36.0, 36.0, 48.0, 48.0, 48.0]
-SEED_FINGER_CAP_MM_S = 30.0
-SEED_RATED_A = [1.5, 1.5, 1.5, 1.6, 1.6, 1.6, 1.4, 1.4, 1.4]
+# The nodes' factory caps (firmware/od/jaco2_arm.py, docs/arm.md).
+SEED_SPEED_CAP_DEG_S = [spec.SPEED_CAP_MDEG_S[spec.kind_of(n)] / 1000.0 for n in spec.JOINTS]
+SEED_FINGER_CAP_MM_S = float(spec.SEED_FINGER_MAX_MM_S)
+SEED_RATED_A = [spec.CURRENT_CAP_MA[spec.kind_of(n)] / 1000.0 for n in spec.NODES]
 
 
 class SimNode:
