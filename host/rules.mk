@@ -164,6 +164,6 @@ $(LCM_SAMPLE): $(HOST_OBJ)/tests/lcm_sample.o $(LCM_C_LIB)
 # meaningless. Not part of `all`.
 BENCH_FK     := $(BUILD)/bench/bench_fk
 
-$(BENCH_FK): tests/bench/bench_fk.cpp $(KIN_SRC) $(wildcard host/kin/*.hpp)
+$(BENCH_FK): tests/bench/bench_fk.cpp $(KIN_SRC) $(wildcard host/kin/*.hpp) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CXX) -std=c++17 $(WARN) -O2 -DNDEBUG $(HOST_INC) tests/bench/bench_fk.cpp $(KIN_SRC) $(KDL_LIBS) -o $@

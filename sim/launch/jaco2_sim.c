@@ -371,7 +371,7 @@ int main(int argc, char **argv)
             break;
         }
         case 'g':
-            if (parse_double(optarg, 0.0, 18.9, &fingers_mm) != 0)
+            if (parse_double(optarg, 0.0, JACO2_FINGER_TRAVEL_MM, &fingers_mm) != 0)
                 return bad("finger travel (0-18.9 mm)", optarg);
             break;
         case 'f': {
@@ -447,7 +447,7 @@ int main(int argc, char **argv)
                 return bad("object (F:MM, finger 1-3, 0-18.9 mm)", optarg);
             memcpy(buf, optarg, (size_t)(colon - optarg));
             buf[colon - optarg] = '\0';
-            if (parse_long(buf, 1, 3, &fnum) != 0 || parse_double(colon + 1, 0.0, 18.9, &mm) != 0)
+            if (parse_long(buf, 1, 3, &fnum) != 0 || parse_double(colon + 1, 0.0, JACO2_FINGER_TRAVEL_MM, &mm) != 0)
                 return bad("object (F:MM, finger 1-3, 0-18.9 mm)", optarg);
             object_mm[fnum - 1] = mm;
             break;
