@@ -425,7 +425,8 @@ static int parse_object(struct sim_config *c, const char *arg)
         return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
     memcpy(buf, arg, (size_t)(colon - arg));
     buf[colon - arg] = '\0';
-    if (parse_long(buf, 1, 3, &fnum) != 0 || parse_double(colon + 1, 0.0, 18.9, &mm) != 0)
+    if (parse_long(buf, 1, 3, &fnum) != 0 ||
+        parse_double(colon + 1, 0.0, JACO2_FINGER_TRAVEL_MM, &mm) != 0)
         return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
     c->object_mm[fnum - 1] = mm;
     return -1;
@@ -458,7 +459,7 @@ static int parse_option(struct sim_config *c, int opt, const char *arg)
         return -1;
     case 'p': return parse_pose(c, arg);
     case 'g':
-        if (parse_double(arg, 0.0, 18.9, &c->fingers_mm) != 0)
+        if (parse_double(arg, 0.0, JACO2_FINGER_TRAVEL_MM, &c->fingers_mm) != 0)
             return bad("finger travel (0-18.9 mm)", arg);
         return -1;
     case 'f': return parse_fault(c, arg);

@@ -25,9 +25,9 @@ endif
 ifneq ($(wildcard firmware/canopen/co_402.h),)
 ALL_TARGETS += $(TBIN)/scn_driver
 $(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(CAN_LIB) $(KIN_LIB) $(CAN_HDR) \
-                    host/kin/jaco2_kin_c.h
+                    host/kin/jaco2_kin_c.h $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(CAN_CFLAGS) -Ihost/kin $< $(CAN_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(CAN_CFLAGS) -Ihost/kin -I$(GEN) $< $(CAN_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
 endif
 
 # Its optimised build without sanitizers (build/opt/bin/jaco2-sim, for
