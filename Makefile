@@ -5,7 +5,8 @@
 #   make help    lists every target
 #
 # Build outputs go to build/, binaries to build/bin/. Each area keeps its own
-# rules in a fragment (firmware/firmware.mk, host/host.mk, ...), included below.
+# rules in a fragment (firmware/firmware.mk, host/rules.mk, ...), included below
+# in the order FRAGMENTS gives.
 
 SHELL        := /bin/bash
 .DEFAULT_GOAL := all
@@ -34,8 +35,10 @@ OPTFLAGS     := -g -O1
 FW_TICK_HZ   ?= 1000
 
 # Floating-point contraction is off on every target, so that the host build
-# and the Cortex-M4F build of the core compute bit-identical results.
-CFLAGS_FW    := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) -ffp-contract=off -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+# and the Cortex-M4F build of the core compute bit-identical results: every
+# build of the core (sanitized, optimised, ARM, benches) uses FW_FPFLAGS.
+FW_FPFLAGS   := -ffp-contract=off
+CFLAGS_FW    := -std=c11 $(WARN) $(OPTFLAGS) $(SAN) $(FW_FPFLAGS) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
                 -Ifirmware/include -Ifirmware/canopen -Ifirmware/node -I$(GEN)
 CXXFLAGS_HOST := -std=c++17 $(WARN) $(OPTFLAGS) $(SAN)
 LDFLAGS_SAN  := $(SAN)
@@ -56,10 +59,20 @@ ALL_TARGETS  :=
 UNIT_TESTS   :=
 
 # The reference plant's source list first: fragments read before sim/physics's use it.
-include sim/physics/ref_plant.mk
-include firmware/firmware.mk
-include tests/tests.mk
--include $(wildcard firmware/*/rules.mk host/rules.mk host/*/rules.mk sim/rules.mk sim/*/rules.mk)
+# Every fragment, in this order: make expands a rule's prerequisites when it
+# reads the rule, so a fragment may use the variables of the fragments above
+# it (the source lists, libraries and generated headers it depends on), never
+# of those below. A new fragment goes into this list (make stops otherwise).
+FRAGMENTS    := sim/physics/ref_plant.mk firmware/firmware.mk tests/tests.mk \
+                firmware/can/rules.mk firmware/core-bench/rules.mk firmware/od/rules.mk \
+                firmware/boards/linux-node/node.mk firmware/selftest/rules.mk \
+                host/rules.mk host/canopen/rules.mk host/telemetry/rules.mk \
+                sim/board/rules.mk sim/bus/rules.mk sim/launch/rules.mk sim/physics/rules.mk
+UNLISTED     := $(filter-out $(FRAGMENTS),$(shell find firmware host sim tests -name '*.mk'))
+ifneq ($(UNLISTED),)
+$(error Makefile: $(UNLISTED) not in FRAGMENTS; add it there, after the fragments it uses)
+endif
+include $(FRAGMENTS)
 
 # ---- the optimised build: what `make run` runs ------------------------------
 # build/opt/bin/: the programs of the main job (the host daemon and live view

@@ -41,7 +41,7 @@ $(FW_LIB): $(FW_OBJ)
 ARM_CC     := arm-none-eabi-gcc
 ARM_SIZE   := arm-none-eabi-size
 ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -ffp-contract=off \
+ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections $(FW_FPFLAGS) \
               $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core \
               -Ifirmware/canopen -Ifirmware/node -I$(GEN)
 ARM        := $(BUILD)/arm

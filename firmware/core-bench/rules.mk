@@ -6,7 +6,7 @@
 FWB_DIR   := $(BUILD)/bench/fwcore
 FWB_OBJ   := $(patsubst firmware/core/%.c,$(FWB_DIR)/%.o,$(FW_SRC))
 FWB_BIN   := $(BIN)/fw_tick_bench
-FWB_FLAGS := -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
+FWB_FLAGS := -std=c11 $(WARN) -g -O2 $(FW_FPFLAGS) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) \
              -Ifirmware/include -Ifirmware/core -I$(GEN)
 
 ALL_TARGETS += $(FWB_BIN)

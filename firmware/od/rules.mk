@@ -59,7 +59,6 @@ od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN)
 	cp $(OD_DOC_GEN) docs/protocol.md
 	cp $(ARMSPEC_DOC_GEN) docs/arm.md
 
-include firmware/boards/linux-node/node.mk
 
 # Cost of the CANopen layer per tick (tests/bench/bench_canopen.sh): the core
 # and the stack at -O2 without sanitizers (the objects of firmware/core-bench).
@@ -69,6 +68,6 @@ CO_BENCH_OBJ := $(patsubst firmware/core/%.c,$(BUILD)/bench/fwcore/%.o,$(FW_SRC)
 $(CO_BENCH_OBJ): $(OD_HDRS)
 $(CO_BENCH): tests/bench/co_tick_bench.c $(CO_BENCH_OBJ) $(REFPLANT_SRC) $(REFPLANT_HDR)
 	@mkdir -p $(@D)
-	$(CC) -std=c11 $(WARN) -g -O2 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include \
+	$(CC) -std=c11 $(WARN) -g -O2 $(FW_FPFLAGS) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include \
 	  -Ifirmware/canopen -I$(GEN) $(REFPLANT_INC) $< $(REFPLANT_SRC) $(CO_BENCH_OBJ) -lm -o $@
 ALL_TARGETS += $(CO_BENCH)

@@ -37,9 +37,8 @@ $(SIMPHYS_BENCH): tests/bench/bench_simphys.c $(SIMPHYS_SRC) $(SIMPHYS_HDR) $(AR
 	@mkdir -p $(@D)
 	$(CC) -std=c11 $(WARN) -O2 -Isim/physics -Ifirmware/include -I$(GEN) tests/bench/bench_simphys.c $(SIMPHYS_SRC) -lm -o $@
 
-# Cross-check against the host's kinematics (C++), once host/kin is in the
-# tree: tests/sim/test_phys_xkin.cpp linked with both libraries.
-ifneq ($(wildcard host/kin/jaco2_kin.hpp),)
+# Cross-check against the host's kinematics (C++): tests/sim/test_phys_xkin.cpp
+# linked with both libraries.
 SIMPHYS_XKIN := $(TBIN)/test_phys_xkin
 UNIT_TESTS   += $(SIMPHYS_XKIN)
 $(SIMPHYS_XKIN): tests/sim/test_phys_xkin.cpp tests/unit/unit.h $(SIMPHYS_HDR) $(SIMPHYS_LIB) \
@@ -47,4 +46,3 @@ $(SIMPHYS_XKIN): tests/sim/test_phys_xkin.cpp tests/unit/unit.h $(SIMPHYS_HDR) $
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) -Isim/physics -I$(GEN) -Ihost/kin -isystem /usr/include/eigen3 $(CHECK_CFLAGS) \
 	  -Itests/unit $< $(SIMPHYS_LIB) $(BUILD)/lib/libjaco2kin.a $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
-endif

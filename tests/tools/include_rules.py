@@ -39,10 +39,23 @@ ISO_C = {
 
 # (folders the rule is about, folders they may not include or link,
 #  system headers they may include: None = any)
+# The layers (docs/architecture.md): each uses only those below it.
+#   firmware/core, firmware/include   the control core and its HAL: nothing else
+#   firmware/canopen                  the CANopen stack: the core
+#   firmware/node                     the node loop: the stack and the core
+#   firmware/can                      the CAN library (Linux): the firmware's frame type only
+#   firmware/boards, sim              boards and the simulator: any firmware part, sim/
+#   host                              the host: the CAN library and generated headers
+BOARDS = "firmware/boards/"
 RULES = [
-    (["host/"], ["sim/"], None),
-    (["firmware/core/", "firmware/include/"], ["host/", "sim/"], ISO_C),
-    (["firmware/can/"], ["host/", "sim/"], None),
+    (["firmware/core/", "firmware/include/"],
+     ["host/", "sim/", "firmware/canopen/", "firmware/node/", "firmware/can/", BOARDS], ISO_C),
+    (["firmware/canopen/"], ["host/", "sim/", "firmware/node/", "firmware/can/", BOARDS], ISO_C),
+    (["firmware/node/"], ["host/", "sim/", "firmware/can/", BOARDS], ISO_C),
+    (["firmware/can/"], ["host/", "sim/", "firmware/core/", "firmware/canopen/", "firmware/node/",
+                         BOARDS], None),
+    (["firmware/boards/", "sim/"], ["host/"], None),
+    (["host/"], ["sim/", "firmware/core/", "firmware/canopen/", "firmware/node/", BOARDS], None),
 ]
 
 SOURCE_EXT = (".c", ".h", ".cpp", ".hpp", ".cc", ".hh")
@@ -106,6 +119,33 @@ def fragment_names(root, files, folders):
     return libs, own - elsewhere
 
 
+TEST_TARGET = re.compile(r'^\s*([^\t#=:][^=:]*?)\s*:(?!=)')
+
+
+def test_rule_lines(lines):
+    """The line numbers (from 1) of the rules that build a test program, a
+    target under $(TBIN) (tests/ may use every part): the rule's line, its
+    continuations and its recipe."""
+    tbin_vars = {"TBIN"}
+    for line in lines:
+        m = VAR_DEF.match(line)
+        if m and line.split("=", 1)[1].strip().startswith("$(TBIN)"):
+            tbin_vars.add(m.group(1))
+    out = set()
+    in_rule = cont = False
+    for n, line in enumerate(lines, 1):
+        if cont or (in_rule and line.startswith("\t")):
+            if in_rule:
+                out.add(n)
+        else:
+            m = TEST_TARGET.match(line)
+            in_rule = bool(m) and any("$(%s)" % v in m.group(1) for v in tbin_vars)
+            if in_rule:
+                out.add(n)
+        cont = line.rstrip().endswith("\\")
+    return out
+
+
 def check(root):
     """Returns [(rule text, [violations])] for the tree at root."""
     files = walk(root)
@@ -133,9 +173,13 @@ def check(root):
                     if cands and all(under(c, forbidden) for c in cands):
                         bad.append('%s:%d: includes "%s" = %s' % (f, n, name, " or ".join(cands)))
             elif f.endswith(".mk"):
+                lines = read_lines(root, f)
+                tests = test_rule_lines(lines)
                 for fb in forbidden:
                     libs, variables = fragment_names(root, files, [fb])
-                    for n, line in enumerate(read_lines(root, f), 1):
+                    for n, line in enumerate(lines, 1):
+                        if n in tests:
+                            continue
                         code = line.split("#", 1)[0]
                         hits = []
                         if re.search(r'(^|[\s=:(/-]I?)' + re.escape(fb), code):
@@ -160,10 +204,12 @@ PLANTED = {
     "firmware/can/d.c": '#include "k.hpp"\n#include "own.h"\n',
     "firmware/can/own.h": "\n",
     "host/k.hpp": "\n",
+    "sim/c/rules.mk": "T := $(TBIN)/t\n$(T): t.c host/x.h \\\n  $(B_LIB)\n\t$(CC) -Ihost/kin $< -o $@\nY := host/no\n",
 }
 EXPECTED = [
     "host/a.cpp:2:", "host/rules.mk:2: names libfake.a", "host/rules.mk:3: names $(FAKE_LIB)",
     "firmware/core/c.c:2: includes <unistd.h>", "firmware/can/d.c:1:",
+    "sim/c/rules.mk:5: names the folder host/",
 ]
 
 

@@ -1,4 +1,5 @@
-# firmware/boards/linux-node: build/bin/jaco2-node (included by firmware/od/rules.mk).
+# firmware/boards/linux-node: build/bin/jaco2-node (after firmware/od/rules.mk:
+# it uses $(OD_HDRS)).
 NODE_DIR  := firmware/boards/linux-node
 # The board's sources and the reference plant (sim/physics/ref_plant.mk).
 NODE_SRC  := $(wildcard $(NODE_DIR)/*.c) $(REFPLANT_SRC)
