@@ -139,7 +139,7 @@ static int32_t clamp16(int64_t v)
     return v > 32767 ? 32767 : (v < -32768 ? -32768 : (int32_t)v);
 }
 
-static int8_t mode(const co_402_t *d) { return (int8_t)d->node.od.ram.x6060_00; }
+static int8_t mode(const co_402_t *d) { return (int8_t)d->node.od.ram.modes_of_operation; }
 
 /* Speed cap of the core from 0x6080 (rpm of the output = 6000 mdeg/s). */
 static int32_t speed_cap_of_rpm(const co_402_t *d, uint32_t rpm)
@@ -153,10 +153,10 @@ static void enable(co_402_t *d)
 {
     if (fw_actuator_enable(&d->act, d->now_us) == FW_OK) {
         /* The drive holds where it is: the target object follows. */
-        d->node.od.ram.x607A_00 = (uint32_t)fw_actuator_position_mdeg(&d->act);
+        d->node.od.ram.target_position = (uint32_t)fw_actuator_position_mdeg(&d->act);
         d->pp_ack = false;
         d->state = CO_402_OPERATION_ENABLED;
-        (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.x6080_00));
+        (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.max_motor_speed_rpm));
     }
 }
 
@@ -168,7 +168,7 @@ static void power_off(co_402_t *d, co_402_state_t next)
 
 static void quick_stop(co_402_t *d)
 {
-    int16_t opt = (int16_t)d->node.od.ram.x605A_00;
+    int16_t opt = (int16_t)d->node.od.ram.quick_stop_option;
     if (opt == 0) {
         power_off(d, CO_402_SWITCH_ON_DISABLED);
         return;
@@ -234,7 +234,7 @@ static void apply_cw(co_402_t *d, uint16_t cw, bool reset_edge)
             /* 16: the drive goes on from where the stop left it (the core's
              * target is the stop point; the object follows, no jump). */
             int32_t at = fw_actuator_target_mdeg(&d->act);
-            d->node.od.ram.x607A_00 = (uint32_t)at;
+            d->node.od.ram.target_position = (uint32_t)at;
             /* ... which ends the core's hold (command timeout, following). */
             if (fw_actuator_set_target(&d->act, at, d->now_us) != FW_OK) {
                 d->cnt.targets_refused++;
@@ -272,7 +272,7 @@ static void pp_setpoint(co_402_t *d, uint16_t cw, uint16_t old)
     if ((old & 0x10u) != 0u) {
         return;                                   /* no rising edge */
     }
-    int64_t target = (int32_t)d->node.od.ram.x607A_00;
+    int64_t target = (int32_t)d->node.od.ram.target_position;
     if ((cw & 0x40u) != 0u) {
         target += fw_actuator_position_mdeg(&d->act);   /* relative */
     }
@@ -281,9 +281,9 @@ static void pp_setpoint(co_402_t *d, uint16_t cw, uint16_t old)
     } else if (target < INT32_MIN) {
         target = INT32_MIN;
     }
-    int32_t cap = speed_cap_of_rpm(d, d->node.od.ram.x6080_00);
-    int32_t pv = (int32_t)(d->node.od.ram.x6081_00 > (uint32_t)cap ? (uint32_t)cap
-                                                                   : d->node.od.ram.x6081_00);
+    int32_t cap = speed_cap_of_rpm(d, d->node.od.ram.max_motor_speed_rpm);
+    int32_t pv = (int32_t)(d->node.od.ram.profile_velocity > (uint32_t)cap ? (uint32_t)cap
+                                                                   : d->node.od.ram.profile_velocity);
     (void)fw_actuator_set_speed_cap(&d->act, pv);
     if (fw_actuator_set_target(&d->act, (int32_t)target, d->now_us) == FW_OK) {
         d->pp_ack = true;
@@ -300,7 +300,7 @@ static void sm_auto(co_402_t *d)
         d->state != CO_402_FAULT) {
         d->state = CO_402_FAULT_REACTION_ACTIVE;  /* 13 */
         d->reaction_stop = false;
-        int16_t opt = (int16_t)d->node.od.ram.x605E_00;
+        int16_t opt = (int16_t)d->node.od.ram.fault_reaction_option;
         if (faults == 0u && opt != 0 && fw_actuator_is_enabled(&d->act)) {
             fw_actuator_stop(&d->act);            /* the output may stay on: stop first */
             d->reaction_stop = true;
@@ -401,22 +401,22 @@ static void update_od(co_402_t *d)
 {
     co_od_ram_t *r = &d->node.od.ram;
     const fw_actuator_t *a = &d->act;
-    r->x6041_00 = co_402_statusword(d);
-    r->x6061_00 = r->x6060_00;
-    r->x6062_00 = (uint32_t)fw_actuator_reference_mdeg(a);
-    r->x6064_00 = (uint32_t)fw_actuator_position_mdeg(a);
-    r->x606C_00 = (uint32_t)fw_actuator_velocity_mdeg_s(a);
-    uint32_t rated = r->x6075_00 != 0u ? r->x6075_00 : 1u;
-    uint32_t rated_t = r->x6076_00 != 0u ? r->x6076_00 : 1u;
-    r->x6078_00 = (uint16_t)clamp16((int64_t)fw_actuator_current_mA(a) * 1000 / (int64_t)rated);
-    r->x6077_00 = (uint16_t)clamp16((int64_t)fw_actuator_torque_mNm(a) * 1000 / (int64_t)rated_t);
-    r->x2010_00 = (uint16_t)fw_actuator_winding_temp_dC(a);
-    r->x2011_00 = (uint16_t)clamp16((int64_t)fw_actuator_derated_cap_mA(a) * 1000 / (int64_t)rated);
+    r->statusword = co_402_statusword(d);
+    r->modes_display = r->modes_of_operation;
+    r->position_demand = (uint32_t)fw_actuator_reference_mdeg(a);
+    r->position_actual = (uint32_t)fw_actuator_position_mdeg(a);
+    r->velocity_actual = (uint32_t)fw_actuator_velocity_mdeg_s(a);
+    uint32_t rated = r->rated_current_mA != 0u ? r->rated_current_mA : 1u;
+    uint32_t rated_t = r->rated_torque_mNm != 0u ? r->rated_torque_mNm : 1u;
+    r->current_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_current_mA(a) * 1000 / (int64_t)rated);
+    r->torque_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_torque_mNm(a) * 1000 / (int64_t)rated_t);
+    r->temperature_dC = (uint16_t)fw_actuator_winding_temp_dC(a);
+    r->derated_cap_permille = (uint16_t)clamp16((int64_t)fw_actuator_derated_cap_mA(a) * 1000 / (int64_t)rated);
     int32_t acc[3];
     fw_actuator_accel_mm_s2(a, acc);
-    r->x2020_01 = (uint16_t)clamp16(acc[0]);
-    r->x2020_02 = (uint16_t)clamp16(acc[1]);
-    r->x2020_03 = (uint16_t)clamp16(acc[2]);
+    r->accel_x = (uint16_t)clamp16(acc[0]);
+    r->accel_y = (uint16_t)clamp16(acc[1]);
+    r->accel_z = (uint16_t)clamp16(acc[2]);
     uint32_t faults = fw_actuator_faults(a);
     uint16_t code = 0;
     if (faults != 0u) {
@@ -435,7 +435,7 @@ static void update_od(co_402_t *d)
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
     }
-    r->x603F_00 = code;
+    r->error_code = code;
 }
 
 /* ---- hooks of the node ---------------------------------------------------------- */
@@ -454,8 +454,8 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     case 0x607D: {
         const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
         int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
-        int32_t min = (int32_t)d->node.od.ram.x607D_01;
-        int32_t max = (int32_t)d->node.od.ram.x607D_02;
+        int32_t min = (int32_t)d->node.od.ram.pos_limit_min;
+        int32_t max = (int32_t)d->node.od.ram.pos_limit_max;
         if (e->sub == 1u) {
             if (sv < factory) {
                 return CO_SDO_AB_VALUE_LOW;       /* widening past the factory value */
@@ -479,7 +479,7 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     case 0x6080:
         return abort_of(fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, v)));
     case 0x6073: {
-        int64_t mA = (int64_t)d->node.od.ram.x6075_00 * v / 1000;
+        int64_t mA = (int64_t)d->node.od.ram.rated_current_mA * v / 1000;
         return abort_of(fw_actuator_set_current_cap(&d->act, (int32_t)mA));
     }
     case 0x2030:
@@ -496,7 +496,7 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
     co_402_t *d = ctx;
     switch (e->index) {
     case 0x6040: {
-        uint16_t cw = node->od.ram.x6040_00;
+        uint16_t cw = node->od.ram.controlword;
         uint16_t old = d->cw;
         bool edge = (cw & 0x80u) != 0u && (old & 0x80u) == 0u;
         d->cw = cw;
@@ -506,22 +506,22 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         break;
     }
     case 0x6060:
-        if (node->od.ram.x6060_00 == 0u) {
-            node->od.ram.x6060_00 = node->od.ram.x6061_00;   /* no mode change */
+        if (node->od.ram.modes_of_operation == 0u) {
+            node->od.ram.modes_of_operation = node->od.ram.modes_display;   /* no mode change */
             break;
         }
-        if (node->od.ram.x6061_00 == node->od.ram.x6060_00) {
+        if (node->od.ram.modes_display == node->od.ram.modes_of_operation) {
             break;   /* the same mode again (an RPDO that carries it): nothing changes */
         }
-        node->od.ram.x6061_00 = node->od.ram.x6060_00;
+        node->od.ram.modes_display = node->od.ram.modes_of_operation;
         d->pp_ack = false;
         if (mode(d) == CO_402_MODE_CSP) {
-            (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, node->od.ram.x6080_00));
+            (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, node->od.ram.max_motor_speed_rpm));
         }
         break;
     case 0x607A:
         if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
-            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.x607A_00, d->now_us) != FW_OK) {
+            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
                 d->cnt.targets_refused++;
             }
         }
@@ -538,7 +538,7 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
     (void)arg;
     switch (ev) {
     case CO_EV_HB_LOSS: {
-        int16_t opt = (int16_t)node->od.ram.x6007_00;
+        int16_t opt = (int16_t)node->od.ram.abort_connection_option;
         if (opt == 1) {
             d->comm_fault = true;
             d->comm_fault_code = CO_EMCY_HB_LOSS;
@@ -630,7 +630,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
         return rc;
     }
     /* The core's caps follow the factory values of the objects. */
-    (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.x6080_00));
+    (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.max_motor_speed_rpm));
     d->state = CO_402_SWITCH_ON_DISABLED;
     update_od(d);
     return CO_OK;

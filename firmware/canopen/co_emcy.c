@@ -15,7 +15,7 @@ void co_emcy_comm_reset(co_emcy_t *e)
     e->q_head = 0;
     e->q_len = 0;
     e->sent_once = false;
-    e->od->ram.x1001_00 = co_emcy_register(e);
+    e->od->ram.error_register = co_emcy_register(e);
 }
 
 void co_emcy_node_reset(co_emcy_t *e) { e->n_active = 0; }
@@ -58,7 +58,7 @@ static void emcy_queue(co_emcy_t *e, uint16_t code, uint8_t er, uint8_t mfr)
 
 void co_emcy_process(co_emcy_t *e)
 {
-    uint32_t cob = e->od->ram.x1014_00;
+    uint32_t cob = e->od->ram.cob_id_emcy;
     if ((cob & 0x80000000u) != 0u) {
         e->q_len = 0;   /* EMCY not valid: nothing is sent */
         return;
@@ -66,7 +66,7 @@ void co_emcy_process(co_emcy_t *e)
     if (!e->may_send) {
         return;
     }
-    uint32_t inhibit_us = (uint32_t)e->od->ram.x1015_00 * 100u;
+    uint32_t inhibit_us = (uint32_t)e->od->ram.emcy_inhibit_100us * 100u;
     while (e->q_len != 0u) {
         if (e->sent_once && e->now_us - e->last_tx_us < inhibit_us) {
             return;
@@ -99,20 +99,18 @@ co_err_t co_emcy_raise(co_emcy_t *e, uint16_t code, uint8_t er_bits, uint8_t mfr
     }
     /* History 0x1003: newest in sub 1. */
     co_od_ram_t *r = &e->od->ram;
-    uint32_t *h[CO_OD_ERROR_HISTORY] = {&r->x1003_01, &r->x1003_02, &r->x1003_03, &r->x1003_04,
-                                        &r->x1003_05, &r->x1003_06, &r->x1003_07, &r->x1003_08};
     for (unsigned i = CO_OD_ERROR_HISTORY - 1u; i > 0u; i--) {
-        *h[i] = *h[i - 1u];
+        r->error_field[i] = r->error_field[i - 1u];
     }
-    *h[0] = (uint32_t)code | ((uint32_t)mfr_code << 16);
-    if (r->x1003_00 < CO_OD_ERROR_HISTORY) {
-        r->x1003_00++;
+    r->error_field[0] = (uint32_t)code | ((uint32_t)mfr_code << 16);
+    if (r->error_count < CO_OD_ERROR_HISTORY) {
+        r->error_count++;
     }
     uint8_t er = co_emcy_register(e);
     if (rc != CO_OK) {
         er |= (uint8_t)(er_bits | 0x01u);
     }
-    r->x1001_00 = er;
+    r->error_register = er;
     emcy_queue(e, code, er, mfr_code);
     co_emcy_process(e);
     return rc;
@@ -125,7 +123,7 @@ void co_emcy_clear(co_emcy_t *e, uint16_t code)
             e->active[i] = e->active[e->n_active - 1u];
             e->n_active--;
             uint8_t er = co_emcy_register(e);
-            e->od->ram.x1001_00 = er;
+            e->od->ram.error_register = er;
             emcy_queue(e, CO_EMCY_NONE, er, 0);
             co_emcy_process(e);
             return;

@@ -107,7 +107,7 @@ unsigned co_hb_timeouts(co_hb_t *hb, uint32_t now_us)
 
 void co_hb_produce(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us)
 {
-    uint16_t period = hb->od->ram.x1017_00;
+    uint16_t period = hb->od->ram.producer_hb_ms;
     if (period != 0u && nmt != CO_NMT_BOOTUP &&
         now_us - hb->last_tx_us >= (uint32_t)period * 1000u) {
         co_frame_t f = {.id = COB_HB_BASE + hb->od->node_id, .len = 1, .data = {(uint8_t)nmt}};

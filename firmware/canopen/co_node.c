@@ -166,7 +166,7 @@ static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32
         return ((v & 0x7FFFF800u) != 0u || co_cob_restricted(v & 0x7FFu)) ? CO_SDO_AB_VALUE_RANGE
                                                                           : 0u;
     case 0x1014: {
-        uint32_t cur = node->od.ram.x1014_00;
+        uint32_t cur = node->od.ram.cob_id_emcy;
         if ((v & 0x7FFFF800u) != 0u) {
             return CO_SDO_AB_VALUE_RANGE;
         }
@@ -195,9 +195,8 @@ static void comm_written(co_node_t *node, const co_od_entry_t *e)
 {
     if (e->index == 0x1003u) {
         co_od_ram_t *r = &node->od.ram;
-        r->x1003_00 = 0;
-        r->x1003_01 = r->x1003_02 = r->x1003_03 = r->x1003_04 = 0;
-        r->x1003_05 = r->x1003_06 = r->x1003_07 = r->x1003_08 = 0;
+        r->error_count = 0;
+        memset(r->error_field, 0, sizeof r->error_field);
     } else if (e->index == 0x1016u && e->sub >= 1u) {
         co_hb_configure(&node->hb, e->sub - 1u);
         if (!co_hb_any_lost(&node->hb)) {
@@ -280,7 +279,7 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
         node->cnt.rx_ignored++;
         return;
     }
-    uint32_t sync = node->od.ram.x1005_00;
+    uint32_t sync = node->od.ram.cob_id_sync;
     if (id == (sync & 0x7FFu)) {
         if (f->len > 1u) {
             node->cnt.sync_bad_len++;

@@ -11,6 +11,7 @@ Standard library only; the output depends on nothing but the inputs (no dates),
 so a fresh generation can be compared byte for byte with the shipped copies.
 """
 import argparse
+import re
 import os
 import sys
 
@@ -64,6 +65,40 @@ def entries():
             raise SystemExit(f"gen_od: 0x{key[0]:04X}:{key[1]} has an unknown type")
         if s["pdo"] and s["access"] == "const":
             raise SystemExit(f"gen_od: 0x{key[0]:04X}:{key[1]} const objects are not mappable")
+    return out
+
+
+FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[([0-9]+)\])?$")
+
+
+def field_name(o, s):
+    """The C field of an entry in co_od_ram_t (jaco2_od.py's C_FIELDS)."""
+    return od.C_FIELDS.get((o["index"], s["sub"]), f"x{o['index']:04X}_{s['sub']:02X}")
+
+
+def array_fields(ents):
+    """Checks C_FIELDS against the objects: every key an entry, every name a
+    C identifier used once, an array's elements 0..n-1 of one type. Returns
+    {array name: n}."""
+    keys = {(o["index"], s["sub"]): (o, s) for o, s in ents}
+    seen, arrays = {}, {}
+    for key, name in od.C_FIELDS.items():
+        if key not in keys:
+            raise SystemExit(f"gen_od: C_FIELDS names 0x{key[0]:04X}:{key[1]}, no such entry")
+        m = FIELD.match(name)
+        if not m:
+            raise SystemExit(f"gen_od: C_FIELDS: '{name}' is not a C field")
+        if name in seen:
+            raise SystemExit(f"gen_od: C_FIELDS: '{name}' named twice")
+        seen[name] = key
+        if m.group(2) is not None:
+            arrays.setdefault(m.group(1), []).append((int(m.group(2)), keys[key][1]["type"]))
+    out = {}
+    for base, elems in arrays.items():
+        if base in seen or sorted(k for k, _ in elems) != list(range(len(elems))) or \
+                len({t for _, t in elems}) != 1:
+            raise SystemExit(f"gen_od: C_FIELDS: the array '{base}' is not 0..n-1 of one type")
+        out[base] = len(elems)
     return out
 
 
@@ -195,14 +230,24 @@ def gen_c(outdir):
     lines.append("/* Highest value of 0x2040 Command timeout, ms. */")
     lines.append(f"#define CO_OD_CMD_TIMEOUT_MAX_MS {od.CMD_TIMEOUT_MAX_MS}u")
     lines.append("")
-    lines.append("/* Storage of every non-constant entry of one node (field x<index>_<sub>). */")
+    lines.append("/* Storage of every entry of one node but the strings: the field of")
+    lines.append(" * jaco2_od.py's C_FIELDS, else x<index>_<sub>. */")
     lines.append("typedef struct co_od_ram {")
+    arrays = array_fields(ents)
     for o, s in ents:
         size = TYPES[s["type"]][1]
         if size == 0:
             continue
-        lines.append(f"    {CTYPE[size]} x{o['index']:04X}_{s['sub']:02X};"
-                     f"  /* {o['name']}: {s['name']} */")
+        name = field_name(o, s)
+        if "[" in name:
+            base, k = name[:-1].split("[")
+            if k != "0":
+                continue
+            lines.append(f"    {CTYPE[size]} {base}[{arrays[base]}];"
+                         f"  /* 0x{o['index']:04X}:{s['sub']}.. {o['name']} */")
+            continue
+        lines.append(f"    {CTYPE[size]} {name};"
+                     f"  /* 0x{o['index']:04X}:{s['sub']} {o['name']}: {s['name']} */")
     lines.append("} co_od_ram_t;")
     lines += ["", "#endif /* CO_OD_GEN_H */", ""]
     hdr = "\n".join(lines)
@@ -246,7 +291,7 @@ def gen_c(outdir):
             high = s["high"] if s["high"] is not None else hi
             rng = intern(ranges, (low, tuple(kind_value(high, k) for k in od.KINDS)))
             value = intern(values, tuple(d[0] for d in defs))
-            off = f"(uint16_t)offsetof(co_od_ram_t, x{o['index']:04X}_{s['sub']:02X})"
+            off = f"(uint16_t)offsetof(co_od_ram_t, {field_name(o, s)})"
         rows.append(f"    {{0x{o['index']:04X}u, 0x{s['sub']:02X}u, {cname}, "
                     f"{' | '.join(attr) or '0'}, {size}u, {off}, {rng}u, {value}u}},")
     if len(ranges) > 255 or len(values) > 255 or len(strings) > 255:

@@ -302,6 +302,49 @@ OBJECTS = [
         desc="bit 0 profile position, bit 7 cyclic synchronous position"),
 ]
 
+# The names of the entries in the firmware's storage (co_od_ram_t, generated):
+# (index, sub) -> C field; "name[k]" makes the subs one array (k from 0, one
+# type). An entry not named here is the field x<index>_<sub> (the PDO
+# parameters, read and written through the table only).
+C_FIELDS = {
+    (0x1001, 0): "error_register",
+    (0x1003, 0): "error_count",
+    **{(0x1003, i): f"error_field[{i - 1}]" for i in range(1, ERROR_HISTORY + 1)},
+    (0x1005, 0): "cob_id_sync",
+    (0x1014, 0): "cob_id_emcy",
+    (0x1015, 0): "emcy_inhibit_100us",
+    (0x1016, 0): "consumer_hb_count",
+    **{(0x1016, i): f"consumer_hb[{i - 1}]" for i in range(1, HB_CONSUMERS + 1)},
+    (0x1017, 0): "producer_hb_ms",
+    (0x2010, 0): "temperature_dC",
+    (0x2011, 0): "derated_cap_permille",
+    (0x2020, 1): "accel_x", (0x2020, 2): "accel_y", (0x2020, 3): "accel_z",
+    (0x2030, 0): "torque_zero",
+    (0x2040, 0): "cmd_timeout_ms",
+    (0x603F, 0): "error_code",
+    (0x6007, 0): "abort_connection_option",
+    (0x6040, 0): "controlword",
+    (0x6041, 0): "statusword",
+    (0x605A, 0): "quick_stop_option",
+    (0x605E, 0): "fault_reaction_option",
+    (0x6060, 0): "modes_of_operation",
+    (0x6061, 0): "modes_display",
+    (0x6062, 0): "position_demand",
+    (0x6064, 0): "position_actual",
+    (0x606C, 0): "velocity_actual",
+    (0x6073, 0): "max_current_permille",
+    (0x6075, 0): "rated_current_mA",
+    (0x6076, 0): "rated_torque_mNm",
+    (0x6077, 0): "torque_actual_permille",
+    (0x6078, 0): "current_actual_permille",
+    (0x607A, 0): "target_position",
+    (0x607D, 0): "pos_limit_count",
+    (0x607D, 1): "pos_limit_min",
+    (0x607D, 2): "pos_limit_max",
+    (0x6080, 0): "max_motor_speed_rpm",
+    (0x6081, 0): "profile_velocity",
+}
+
 # Classes of the EMCY codes: what the drive does, so that a master knows how to
 # react without a table of its own.
 #   fault  the drive faults (CiA 402 FAULT); only this joint is concerned

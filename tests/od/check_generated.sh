@@ -84,5 +84,26 @@ if grep -q '^DefaultValue=0x000006A4$' "$tmp/eds3/jaco2_small.eds" &&
 else
   fail=$((fail + 1)); echo "FAIL a changed number of jaco2_arm.py did not reach the EDS, the header and docs/arm.md"
 fi
+# The storage's field names (C_FIELDS): named entries become named fields, and
+# a name for an entry that does not exist, or a name used twice, is refused
+# with the entry or the name said.
+if grep -q '    uint32_t error_field\[8\];' "$tmp/c/co_od_gen.h" &&
+   grep -q 'offsetof(co_od_ram_t, max_motor_speed_rpm)' "$tmp/c/co_od_table.h"; then
+  pass=$((pass + 1)); echo "ok   C_FIELDS names the storage's fields (error_field[8], max_motor_speed_rpm)"
+else
+  fail=$((fail + 1)); echo "FAIL C_FIELDS did not name the storage's fields"
+fi
+cp firmware/od/jaco2_od.py "$tmp/jaco2_od.py"
+printf 'C_FIELDS[(0x6099, 0)] = "nothing"\n' >>"$tmp/jaco2_od.py"
+out=$(python3 "$tmp/gen_od.py" --c "$tmp/c4" 2>&1); rc=$?
+cp firmware/od/jaco2_od.py "$tmp/jaco2_od.py"
+printf 'C_FIELDS[(0x6062, 0)] = "statusword"\n' >>"$tmp/jaco2_od.py"
+out2=$(python3 "$tmp/gen_od.py" --c "$tmp/c5" 2>&1); rc2=$?
+if [ $rc -ne 0 ] && grep -q "C_FIELDS names 0x6099:0, no such entry" <<<"$out" &&
+   [ $rc2 -ne 0 ] && grep -q "'statusword' named twice" <<<"$out2"; then
+  pass=$((pass + 1)); echo "ok   a C_FIELDS name of no entry, or one used twice, is refused and named"
+else
+  fail=$((fail + 1)); echo "FAIL bad C_FIELDS: rc $rc '$out', rc $rc2 '$out2'"
+fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -155,12 +155,12 @@ START_TEST(od_factory_limits_equal_the_cores)
         start(id, 180000.0f);
         int32_t mn, mx;
         ck_assert_int_eq(fw_config_seed_limits(id, &mn, &mx), FW_OK);
-        ck_assert_int_eq((int32_t)d.node.od.ram.x607D_01, mn);
-        ck_assert_int_eq((int32_t)d.node.od.ram.x607D_02, mx);
+        ck_assert_int_eq((int32_t)d.node.od.ram.pos_limit_min, mn);
+        ck_assert_int_eq((int32_t)d.node.od.ram.pos_limit_max, mx);
         const fw_type_params_t *tp = fw_config_type_params(d.act.cfg.type);
-        ck_assert_int_eq((int32_t)d.node.od.ram.x6075_00, tp->current_cap_mA);
+        ck_assert_int_eq((int32_t)d.node.od.ram.rated_current_mA, tp->current_cap_mA);
         /* 0x6080 (rpm) never allows more than the core's cap, and is within 1 rpm of it. */
-        int64_t cap = (int64_t)d.node.od.ram.x6080_00 * 6000;
+        int64_t cap = (int64_t)d.node.od.ram.max_motor_speed_rpm * 6000;
         ck_assert_int_le(cap, tp->speed_cap_mdeg_s);
         ck_assert_int_gt(cap + 6000, tp->speed_cap_mdeg_s);
     }
@@ -171,9 +171,9 @@ START_TEST(boot_state_and_statusword)
 {
     start(1, 180000.0f);
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x4F, 0x40);
-    ck_assert_uint_eq(d.node.od.ram.x6061_00, 8);
-    ck_assert_int_eq((int32_t)d.node.od.ram.x6064_00, 180000);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x4F, 0x40);
+    ck_assert_uint_eq(d.node.od.ram.modes_display, 8);
+    ck_assert_int_eq((int32_t)d.node.od.ram.position_actual, 180000);
 }
 END_TEST
 
@@ -181,15 +181,15 @@ START_TEST(state_machine_walk)
 {
     start(1, 180000.0f);
     to_enabled();
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x27);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x27);
     ck_assert(pl.on);
     cw(0x07);   /* disable operation: 5 */
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCHED_ON);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x23);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x23);
     ck_assert(!pl.on);
     cw(0x06);   /* 6 */
     ck_assert_int_eq(co_402_state(&d), CO_402_READY_TO_SWITCH_ON);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x21);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x21);
     cw(0x00);   /* 7 */
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
     /* Switch on + enable operation at once from ready to switch on: 3 + 4. */
@@ -213,8 +213,8 @@ START_TEST(quick_stop_options)
 {
     start(1, 180000.0f);
     /* Factory values: heartbeat loss quick-stops, the quick stop holds. */
-    ck_assert_int_eq((int16_t)d.node.od.ram.x6007_00, 3);
-    ck_assert_int_eq((int16_t)d.node.od.ram.x605A_00, 6);
+    ck_assert_int_eq((int16_t)d.node.od.ram.abort_connection_option, 3);
+    ck_assert_int_eq((int16_t)d.node.od.ram.quick_stop_option, 6);
     ck_assert_uint_eq(sdo_w(0x605A, 0, 2, 2), 0);
     to_enabled();
     cw(0x0B);   /* quick stop, option 2: stop, then switch on disabled */
@@ -227,7 +227,7 @@ START_TEST(quick_stop_options)
     to_enabled();
     cw(0x0B);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x07);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x07);
     run_ms(400);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);   /* option 6 stays */
     cw(0x0F);   /* 16 */
@@ -258,7 +258,7 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     int32_t maxpos = 0, maxref = 0;
     for (int i = 0; i < 1000; i++) {
         run_ms(1);
-        int32_t p = (int32_t)d.node.od.ram.x6064_00, r = (int32_t)d.node.od.ram.x6062_00;
+        int32_t p = (int32_t)d.node.od.ram.position_actual, r = (int32_t)d.node.od.ram.position_demand;
         maxpos = p > maxpos ? p : maxpos;
         maxref = r > maxref ? r : maxref;
     }
@@ -266,12 +266,12 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
      * limit, the actual position stays within 20 mdeg of it. */
     ck_assert_int_le(maxref, JACO2_NODE2_POS_MAX_MDEG);
     ck_assert_int_le(maxpos, JACO2_NODE2_POS_MAX_MDEG + 20);
-    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, JACO2_NODE2_POS_MAX_MDEG - 1000);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);   /* clipped: not reached */
+    ck_assert_int_ge((int32_t)d.node.od.ram.position_actual, JACO2_NODE2_POS_MAX_MDEG - 1000);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_LIMIT, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & CO_402_SW_TARGET, 0);   /* clipped: not reached */
     ck_assert_int_eq(count_emcy(0x8612), 1);
     ck_assert(co_emcy_active(&d.node.emcy, 0x8612));
-    ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x20, 0);
+    ck_assert_uint_ne(d.node.od.ram.error_register & 0x20, 0);
     /* Back inside: the limit clears, EMCY 0x0000. */
     tgt = 300000;
     uint8_t r3[4] = {(uint8_t)tgt, (uint8_t)(tgt >> 8), (uint8_t)(tgt >> 16), (uint8_t)(tgt >> 24)};
@@ -280,7 +280,7 @@ START_TEST(csp_moves_under_sync_and_stops_at_the_limit)
     run_ms(1000);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8612));
     ck_assert_int_ge(count_emcy(0x0000), 1);
-    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, 301000);
+    ck_assert_int_lt((int32_t)d.node.od.ram.position_actual, 301000);
 }
 END_TEST
 
@@ -313,12 +313,12 @@ START_TEST(caps_and_manufacturer_objects)
     ck_assert_uint_eq(sdo_w(0x6060, 0, 3, 1), CO_SDO_AB_VALUE_RANGE);
     ck_assert_uint_eq(sdo_w(0x6060, 0, 1, 1), 0);
     run_ms(1);
-    ck_assert_uint_eq(d.node.od.ram.x6061_00, 1);
+    ck_assert_uint_eq(d.node.od.ram.modes_display, 1);
     /* No torque sensor on this HAL: zeroing is refused. */
     ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), CO_SDO_AB_STORE);
     ck_assert_uint_eq(sdo_w(0x2030, 0, 2, 1), CO_SDO_AB_VALUE_HIGH);
-    ck_assert_uint_eq(d.node.od.ram.x2011_00, 1000);
-    ck_assert_int_gt((int16_t)d.node.od.ram.x2010_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.derated_cap_permille, 1000);
+    ck_assert_int_gt((int16_t)d.node.od.ram.temperature_dC, 0);
 }
 END_TEST
 
@@ -330,22 +330,22 @@ START_TEST(profile_position_move)
     to_enabled();
     ck_assert_uint_eq(sdo_w(0x607A, 0, 190000, 4), 0);
     cw(0x1F);   /* new set-point */
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_OMS12, 0);
     ck_assert_uint_eq(sdo_w(0x6060, 0, 1, 1), 0);   /* the same mode again keeps the set-point */
     run_ms(1);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_OMS12, 0);
     ck_assert_int_le(fw_actuator_speed_cap_mdeg_s(&d.act), 20000);
     cw(0x0F);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_OMS12, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & CO_402_SW_OMS12, 0);
     run_ms(1500);
-    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 189500);
-    ck_assert_int_le((int32_t)d.node.od.ram.x6064_00, 190500);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_TARGET, 0);
+    ck_assert_int_ge((int32_t)d.node.od.ram.position_actual, 189500);
+    ck_assert_int_le((int32_t)d.node.od.ram.position_actual, 190500);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_TARGET, 0);
     /* Relative move of -5 deg. */
     ck_assert_uint_eq(sdo_w(0x607A, 0, (uint32_t)-5000, 4), 0);
     cw(0x5F);
     run_ms(1500);
-    ck_assert_int_le((int32_t)d.node.od.ram.x6064_00, 185600);
+    ck_assert_int_le((int32_t)d.node.od.ram.position_actual, 185600);
 }
 END_TEST
 
@@ -357,11 +357,11 @@ START_TEST(fault_and_reset)
     pl.encoder_fail = true;
     run_ms(20);
     ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x4F, 0x08);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x4F, 0x08);
     ck_assert(!pl.on);
     ck_assert_int_eq(count_emcy(0x7300), 1);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x7300);
-    ck_assert_uint_ne(d.node.od.ram.x1001_00 & 0x80, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x7300);
+    ck_assert_uint_ne(d.node.od.ram.error_register & 0x80, 0);
     /* Reset while the cause is there: stays in fault. */
     cw(0x00);
     cw(0x80);
@@ -375,8 +375,8 @@ START_TEST(fault_and_reset)
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
     run_ms(2);
     ck_assert_int_ge(count_emcy(0x0000), 1);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
-    ck_assert_uint_eq(d.node.od.ram.x1001_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_register, 0);
     to_enabled();
 }
 END_TEST
@@ -399,9 +399,9 @@ START_TEST(heartbeat_loss_reaction)
     run_ms(200);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
     ck_assert_int_eq(count_emcy(0x8130), 1);              /* the host is told */
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);    /* ... and 0x603F says why */
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & 0x6F, 0x07);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8130);    /* ... and 0x603F says why */
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_WARNING, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x07);
     int32_t stop = fw_actuator_target_mdeg(&d.act);
     ck_assert_int_lt(stop, 230000);                       /* stopped short, on the ramp */
     run_ms(2000);
@@ -409,30 +409,30 @@ START_TEST(heartbeat_loss_reaction)
     ck_assert(pl.on);
     ck_assert(fw_actuator_is_enabled(&d.act));
     ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), stop);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 200);   /* held */
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - stop), 200);   /* held */
     /* The heartbeat returns: the event clears, the drive keeps holding. */
     pl.ntx = 0;
     put(0x77F, 1, &hb);
     run_ms(2);
     ck_assert_int_eq(count_emcy(0x0000), 1);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8130));
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & CO_402_SW_WARNING, 0);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
     /* 16: enable operation goes on from the stop point, no jump. */
     cw(0x0F);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
-    ck_assert_int_eq((int32_t)d.node.od.ram.x607A_00, stop);
+    ck_assert_int_eq((int32_t)d.node.od.ram.target_position, stop);
     ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), stop);
     put(0x77F, 1, &hb);
     run_ms(300);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 200);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - stop), 200);
     ck_assert_uint_eq(sdo_w(0x607A, 0, 210000, 4), 0);    /* and takes the next target */
     put(0x77F, 1, &hb);
     run_ms(400);
     put(0x77F, 1, &hb);
     run_ms(400);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 210000), 500);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - 210000), 500);
 }
 END_TEST
 
@@ -462,7 +462,7 @@ START_TEST(heartbeat_loss_outside_operation_switches_nothing)
     put(0x77F, 1, &hb);
     run_ms(700);
     ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8130);
     put(0x77F, 1, &hb);
     cw(0x00);
     cw(0x80);
@@ -486,7 +486,7 @@ START_TEST(nmt_commands_leave_the_power_alone)
         run_ms(300);
         ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
         ck_assert(pl.on);
-        ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 200000), 200);
+        ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - 200000), 200);
     }
     /* A heartbeat loss, then a communication reset: the drive holds in quick
      * stop active, the loss is over (monitoring starts again). */
@@ -494,7 +494,7 @@ START_TEST(nmt_commands_leave_the_power_alone)
     put(0x77F, 1, &hb);
     run_ms(700);
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8130);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8130);
     pl.ntx = 0;
     uint8_t rc[2] = {0x82, 0};
     put(0, 2, rc);
@@ -503,7 +503,7 @@ START_TEST(nmt_commands_leave_the_power_alone)
     ck_assert(pl.on);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8130));
     ck_assert_int_eq(count_emcy(0x0000), 1);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
     /* Only the reset node switches off. */
     uint8_t rn[2] = {0x81, 0};
     put(0, 2, rn);
@@ -516,7 +516,7 @@ END_TEST
 START_TEST(command_timeout_object)
 {
     start(1, 180000.0f);
-    ck_assert_uint_eq(d.node.od.ram.x2040_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.cmd_timeout_ms, 0);
     ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 0);
     ck_assert_uint_eq(sdo_w(0x2040, 0, 60001, 2), CO_SDO_AB_VALUE_HIGH);
     ck_assert_uint_eq(sdo_w(0x2040, 0, 100, 4), CO_SDO_AB_LEN_HIGH);
@@ -534,7 +534,7 @@ START_TEST(command_timeout_object)
     uint8_t nmt[2] = {0x81, 1};
     put(0, 2, nmt);
     run_ms(2);
-    ck_assert_uint_eq(d.node.od.ram.x2040_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.cmd_timeout_ms, 0);
     ck_assert_uint_eq(fw_actuator_cmd_timeout_us(&d.act), 0);
 }
 END_TEST
@@ -572,14 +572,14 @@ START_TEST(command_timeout_stops_holds_and_resumes)
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
     ck_assert(pl.on);
     ck_assert_int_eq(count_emcy(0x8A00), 1);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8A00);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8A00);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_WARNING, 0);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_LIMIT, 0);
     ck_assert_int_eq(fw_actuator_ref_velocity_mdeg_s(&d.act), 0);
-    int32_t held = (int32_t)d.node.od.ram.x6064_00;
+    int32_t held = (int32_t)d.node.od.ram.position_actual;
     ck_assert_int_le(held, t + 1000);
     run_ms(1000);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - held), 200);   /* holding */
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - held), 200);   /* holding */
     /* A new target resumes. */
     csp_target(held + 2000);
     for (int k = 0; k < 50; k++) {
@@ -587,10 +587,10 @@ START_TEST(command_timeout_stops_holds_and_resumes)
         csp_target(held + 2000);
     }
     ck_assert_uint_eq(fw_actuator_limits(&d.act) & FW_LIMIT_CMD_TIMEOUT, 0);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - (held + 2000)), 300);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - (held + 2000)), 300);
     run_ms(30);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8A00));
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
 }
 END_TEST
 
@@ -618,7 +618,7 @@ START_TEST(rpdo_timeout_stops_and_holds)
         run_ms(20);
     }
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8250));
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 185000), 300);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - 185000), 300);
 }
 END_TEST
 
@@ -630,7 +630,7 @@ START_TEST(sag_past_the_limit_raises_an_event)
     pl.plant.load_mdeg_s2 = 200000.0;
     to_enabled();
     run_ms(500);
-    ck_assert_int_ge((int32_t)d.node.od.ram.x6064_00, 50800);
+    ck_assert_int_ge((int32_t)d.node.od.ram.position_actual, 50800);
     pl.ntx = 0;
     ck_assert_uint_eq(sdo_w(0x6073, 0, 100, 2), 0);   /* 150 mA: not enough */
     bool sent = false;
@@ -641,8 +641,8 @@ START_TEST(sag_past_the_limit_raises_an_event)
     ck_assert(sent);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* still driving */
     ck_assert(pl.on);
-    ck_assert_int_lt((int32_t)d.node.od.ram.x6064_00, JACO2_NODE2_POS_MIN_MDEG - CO_402_SAG_MARGIN_MDEG);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_WARNING, 0);
+    ck_assert_int_lt((int32_t)d.node.od.ram.position_actual, JACO2_NODE2_POS_MIN_MDEG - CO_402_SAG_MARGIN_MDEG);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_WARNING, 0);
     for (int i = 0; i < pl.ntx; i++) {
         if (pl.tx[i].id == 0x82u && pl.tx[i].data[0] == 0x13 && pl.tx[i].data[1] == 0x86) {
             ck_assert_uint_eq(pl.tx[i].data[3], 0);   /* below the minimum */
@@ -680,24 +680,24 @@ START_TEST(following_error_holds_in_quick_stop_active)
     ck_assert(pl.on);
     ck_assert_int_ne(pl.cmd_mA, 0);
     ck_assert_int_eq(count_emcy(0x8611), 1);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0x8611);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_OMS13, 0);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8611);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_OMS13, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & CO_402_SW_FAULT, 0);
     /* The cap back and enable operation: the drive goes on from where it
      * stopped (16) and climbs back to its stop point. */
     int32_t stop = fw_actuator_target_mdeg(&d.act);
     ck_assert_uint_eq(sdo_w(0x6073, 0, 1000, 2), 0);
     run_ms(1000);   /* still holding: back at the stop point */
     ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 500);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - stop), 500);
     cw(0x0F);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
-    ck_assert_int_eq((int32_t)d.node.od.ram.x607A_00, stop);
+    ck_assert_int_eq((int32_t)d.node.od.ram.target_position, stop);
     run_ms(1500);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - stop), 500);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - stop), 500);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8611));
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
 }
 END_TEST
 
@@ -717,14 +717,14 @@ START_TEST(finger_stall_is_not_a_fault)
     ck_assert_int_eq(count_emcy(0x2312), 1);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
     ck_assert(pl.on);
-    ck_assert_uint_eq(d.node.od.ram.x603F_00, 0);
-    ck_assert_uint_eq(d.node.od.ram.x6041_00 & CO_402_SW_FAULT, 0);
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0);
+    ck_assert_uint_eq(d.node.od.ram.statusword & CO_402_SW_FAULT, 0);
     ck_assert_int_le(abs(fw_actuator_current_cmd_mA(&d.act)), JACO2_FINGER_CURRENT_CAP_MA);
     /* ... and the next move is accepted. */
     pl.plant.frozen = false;
     ck_assert_uint_eq(sdo_w(0x607A, 0, 900000, 4), 0);
     run_ms(1500);
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x6064_00 - 900000), 5000);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - 900000), 5000);
 }
 END_TEST
 
@@ -767,7 +767,7 @@ START_TEST(reset_node_restarts_the_drive)
     run_ms(2);
     ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
     ck_assert(!pl.on);
-    ck_assert_uint_eq(d.node.od.ram.x6073_00, 1000);
+    ck_assert_uint_eq(d.node.od.ram.max_current_permille, 1000);
     ck_assert_int_eq(fw_actuator_current_cap_mA(&d.act) <= JACO2_BIG_CURRENT_CAP_MA, 1);
 }
 END_TEST
@@ -789,9 +789,9 @@ START_TEST(every_core_fault_has_its_emcy)
         run_ms(2);
         ck_assert_int_eq(co_402_state(&d), CO_402_FAULT);
         ck_assert_int_eq(count_emcy(map[i].code), 1);
-        ck_assert_uint_eq(d.node.od.ram.x603F_00, map[i].code);
-        ck_assert_uint_eq(d.node.od.ram.x1001_00, (uint8_t)(map[i].er | 0x01u));
-        ck_assert_uint_eq(d.node.od.ram.x1003_01 & 0xFFFFu, map[i].code);
+        ck_assert_uint_eq(d.node.od.ram.error_code, map[i].code);
+        ck_assert_uint_eq(d.node.od.ram.error_register, (uint8_t)(map[i].er | 0x01u));
+        ck_assert_uint_eq(d.node.od.ram.error_field[0] & 0xFFFFu, map[i].code);
     }
 }
 END_TEST
@@ -807,9 +807,9 @@ START_TEST(speed_cap_and_stall_limits_report)
     /* A long CSP move runs at the speed cap: bit 11, EMCY 0x8400, cleared at the end. */
     ck_assert_uint_eq(sdo_w(0x607A, 0, 200000, 4), 0);
     run_ms(300);
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & CO_402_SW_LIMIT, 0);
+    ck_assert_uint_ne(d.node.od.ram.statusword & CO_402_SW_LIMIT, 0);
     ck_assert(co_emcy_active(&d.node.emcy, 0x8400));
-    ck_assert_int_le(abs((int32_t)d.node.od.ram.x606C_00), JACO2_BIG_SPEED_CAP_MDEG_S + 2000);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.velocity_actual), JACO2_BIG_SPEED_CAP_MDEG_S + 2000);
     run_ms(1500);
     ck_assert(!co_emcy_active(&d.node.emcy, 0x8400));
     ck_assert_int_ge(count_emcy(0x0000), 1);
@@ -820,9 +820,9 @@ START_TEST(speed_cap_and_stall_limits_report)
     ck_assert(co_emcy_active(&d.node.emcy, 0x2311));
     ck_assert(co_emcy_active(&d.node.emcy, 0x2312));
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);   /* a limit, not a fault */
-    ck_assert_uint_ne(d.node.od.ram.x6041_00 & (CO_402_SW_LIMIT | CO_402_SW_WARNING),
+    ck_assert_uint_ne(d.node.od.ram.statusword & (CO_402_SW_LIMIT | CO_402_SW_WARNING),
                       0);
-    ck_assert_int_le(abs((int16_t)d.node.od.ram.x6078_00), 1000);   /* never past 0x6075 */
+    ck_assert_int_le(abs((int16_t)d.node.od.ram.current_actual_permille), 1000);   /* never past 0x6075 */
 }
 END_TEST
 

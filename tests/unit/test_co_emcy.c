@@ -36,9 +36,9 @@ START_TEST(test_raise_sends_and_records)
     ck_assert_uint_eq(f->data[0] | (f->data[1] << 8), CO_EMCY_OVER_TEMP);
     ck_assert_uint_eq(f->data[2], CO_EMCY_OVER_TEMP_ER | 0x01u);
     ck_assert_uint_eq(f->data[3], 7);
-    ck_assert_uint_eq(od.ram.x1001_00, CO_EMCY_OVER_TEMP_ER | 0x01u);
-    ck_assert_uint_eq(od.ram.x1003_00, 1);
-    ck_assert_uint_eq(od.ram.x1003_01, CO_EMCY_OVER_TEMP | (7u << 16));
+    ck_assert_uint_eq(od.ram.error_register, CO_EMCY_OVER_TEMP_ER | 0x01u);
+    ck_assert_uint_eq(od.ram.error_count, 1);
+    ck_assert_uint_eq(od.ram.error_field[0], CO_EMCY_OVER_TEMP | (7u << 16));
     ck_assert(co_emcy_active(&e, CO_EMCY_OVER_TEMP));
     /* raised again while active: nothing new */
     ck_assert_int_eq(co_emcy_raise(&e, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 7), CO_OK);
@@ -46,7 +46,7 @@ START_TEST(test_raise_sends_and_records)
     co_emcy_clear(&e, CO_EMCY_OVER_TEMP);
     f = fake_last(&bus, 0x084);
     ck_assert_uint_eq(f->data[0] | (f->data[1] << 8), 0x0000u);
-    ck_assert_uint_eq(od.ram.x1001_00, 0);
+    ck_assert_uint_eq(od.ram.error_register, 0);
     ck_assert_uint_eq(co_emcy_register(&e), 0);
 }
 END_TEST
@@ -54,7 +54,7 @@ END_TEST
 START_TEST(test_inhibit_time_and_nmt_gate)
 {
     up();
-    od.ram.x1015_00 = 100;   /* 10 ms */
+    od.ram.emcy_inhibit_100us = 100;   /* 10 ms */
     (void)co_emcy_raise(&e, 0x1000, 0x01, 0);
     (void)co_emcy_raise(&e, 0x2310, 0x02, 0);
     ck_assert_int_eq(fake_count(&bus, 0x084), 1);   /* the second waits */
@@ -78,7 +78,7 @@ END_TEST
 START_TEST(test_invalid_cob_sends_nothing)
 {
     up();
-    od.ram.x1014_00 |= 0x80000000u;
+    od.ram.cob_id_emcy |= 0x80000000u;
     (void)co_emcy_raise(&e, 0x1000, 0x01, 0);
     ck_assert_int_eq(bus.n, 0);
     ck_assert_uint_eq(e.q_len, 0);
@@ -94,7 +94,7 @@ START_TEST(test_full_list_counted_and_send_failure_counted)
     }
     ck_assert_int_eq(co_emcy_raise(&e, 0x2310, 0x02, 0), CO_ERR_FULL);
     ck_assert_uint_eq(e.dropped, 1);
-    ck_assert_uint_eq(od.ram.x1001_00 & 0x02u, 0x02u);   /* the register still shows it */
+    ck_assert_uint_eq(od.ram.error_register & 0x02u, 0x02u);   /* the register still shows it */
     bus.fail = 1;
     co_emcy_clear(&e, 0x1000);
     ck_assert_uint_eq(failed, 1);

@@ -19,7 +19,7 @@ static void up(uint32_t watch)
     memset(&bus, 0, sizeof bus);
     failed = 0;
     co_od_reset(&od, CO_OD_KIND_BIG, 2, 0x0000u, 0xFFFFu);
-    od.ram.x1016_01 = watch;
+    od.ram.consumer_hb[0] = watch;
     tx = (co_tx_t){.send = fake_send, .ctx = &bus, .failed = &failed};
     co_hb_init(&hb, &od, &tx);
     co_hb_comm_reset(&hb, 0);
@@ -33,7 +33,7 @@ START_TEST(test_bootup_and_producer)
     ck_assert_ptr_nonnull(f);
     ck_assert_uint_eq(f->len, 1);
     ck_assert_uint_eq(f->data[0], 0);
-    od.ram.x1017_00 = 100;
+    od.ram.producer_hb_ms = 100;
     fake_clear(&bus);
     co_hb_produce(&hb, CO_NMT_BOOTUP, 200000);   /* never in boot-up */
     ck_assert_int_eq(bus.n, 0);

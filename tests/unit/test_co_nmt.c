@@ -120,8 +120,8 @@ START_TEST(reset_communication_restores_comm_objects_only)
     ck_assert_ptr_nonnull(fake_last(&bus, 0x703));   /* boot-up again */
     ck_assert_uint_eq(fake_last(&bus, 0x703)->data[0], 0);
     ck_assert_int_eq(co_node_nmt(&node), CO_NMT_PRE_OPERATIONAL);
-    ck_assert_uint_eq(node.od.ram.x1017_00, 100);
-    ck_assert_uint_eq(node.od.ram.x6073_00, 500);
+    ck_assert_uint_eq(node.od.ram.producer_hb_ms, 100);
+    ck_assert_uint_eq(node.od.ram.max_current_permille, 500);
     ck_assert_int_eq(ev_count[CO_EV_RESET_COMM], 1);
 }
 END_TEST
@@ -130,7 +130,7 @@ START_TEST(reset_node_restores_everything)
 {
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x6073, 0, 500, 2, 20), 0);
     nmt(&node, CO_NMT_CS_RESET_NODE, 0, 40);
-    ck_assert_uint_eq(node.od.ram.x6073_00, 1000);
+    ck_assert_uint_eq(node.od.ram.max_current_permille, 1000);
     ck_assert_int_eq(ev_count[CO_EV_RESET_NODE], 1);
     ck_assert_int_eq(co_node_nmt(&node), CO_NMT_PRE_OPERATIONAL);
 }
@@ -162,7 +162,7 @@ START_TEST(heartbeat_consumer_loss_and_resume)
     em = fake_last(&bus, 0x83);
     ck_assert_ptr_nonnull(em);
     ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0x0000);
-    ck_assert_uint_eq(node.od.ram.x1001_00, 0);
+    ck_assert_uint_eq(node.od.ram.error_register, 0);
     /* A heartbeat of the wrong length is counted, not taken. */
     hb.len = 2;
     co_node_rx(&node, &hb, 4200000);
@@ -191,29 +191,29 @@ START_TEST(emcy_raise_history_and_clear)
     ck_assert_uint_eq(em->len, 8);
     ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0x4310);
     ck_assert_uint_eq(em->data[2], 0x09);
-    ck_assert_uint_eq(node.od.ram.x1001_00, 0x09);
-    ck_assert_uint_eq(node.od.ram.x1003_00, 1);
-    ck_assert_uint_eq(node.od.ram.x1003_01 & 0xFFFF, 0x4310);
+    ck_assert_uint_eq(node.od.ram.error_register, 0x09);
+    ck_assert_uint_eq(node.od.ram.error_count, 1);
+    ck_assert_uint_eq(node.od.ram.error_field[0] & 0xFFFF, 0x4310);
     /* The same error again: no new frame. */
     fake_clear(&bus);
     ck_assert_int_eq(co_emcy_raise(&node.emcy, CO_EMCY_OVER_TEMP, CO_EMCY_OVER_TEMP_ER, 0), CO_OK);
     ck_assert_int_eq(bus.n, 0);
     co_emcy_raise(&node.emcy, CO_EMCY_POS_LIMIT, CO_EMCY_POS_LIMIT_ER, 1);
-    ck_assert_uint_eq(node.od.ram.x1001_00, 0x29);
-    ck_assert_uint_eq(node.od.ram.x1003_01 & 0xFFFF, 0x8612);
-    ck_assert_uint_eq(node.od.ram.x1003_02 & 0xFFFF, 0x4310);
+    ck_assert_uint_eq(node.od.ram.error_register, 0x29);
+    ck_assert_uint_eq(node.od.ram.error_field[0] & 0xFFFF, 0x8612);
+    ck_assert_uint_eq(node.od.ram.error_field[1] & 0xFFFF, 0x4310);
     fake_clear(&bus);
     co_emcy_clear(&node.emcy, CO_EMCY_OVER_TEMP);
     em = fake_last(&bus, 0x83);
     ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0);
     ck_assert_uint_eq(em->data[2], 0x21);
     co_emcy_clear(&node.emcy, CO_EMCY_POS_LIMIT);
-    ck_assert_uint_eq(node.od.ram.x1001_00, 0);
+    ck_assert_uint_eq(node.od.ram.error_register, 0);
     /* 0x1003: write 0 clears, anything else is refused. */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1003, 0, 3, 1, 5), CO_SDO_AB_VALUE_RANGE);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1003, 0, 0, 1, 5), 0);
-    ck_assert_uint_eq(node.od.ram.x1003_00, 0);
-    ck_assert_uint_eq(node.od.ram.x1003_01, 0);
+    ck_assert_uint_eq(node.od.ram.error_count, 0);
+    ck_assert_uint_eq(node.od.ram.error_field[0], 0);
 }
 END_TEST
 

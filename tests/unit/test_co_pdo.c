@@ -41,7 +41,7 @@ static void sync_at(uint32_t now)
 
 START_TEST(no_pdo_before_operational)
 {
-    node.od.ram.x6064_00 = 1234;
+    node.od.ram.position_actual = 1234;
     fake_clear(&bus);
     sync_at(10);
     co_node_process(&node, 20);
@@ -52,7 +52,7 @@ END_TEST
 
 START_TEST(event_tpdo1_on_start_change_and_timer)
 {
-    node.od.ram.x6041_00 = 0x0250;
+    node.od.ram.statusword = 0x0250;
     fake_clear(&bus);
     nmt(&node, CO_NMT_CS_START, 4, 1000);
     co_node_process(&node, 1000);
@@ -64,7 +64,7 @@ START_TEST(event_tpdo1_on_start_change_and_timer)
     fake_clear(&bus);
     co_node_process(&node, 2000);
     ck_assert_int_eq(fake_count(&bus, 0x184), 0);   /* no change, no timer yet */
-    node.od.ram.x6041_00 = 0x0231;
+    node.od.ram.statusword = 0x0231;
     co_node_process(&node, 3000);
     ck_assert_int_eq(fake_count(&bus, 0x184), 1);   /* change */
     fake_clear(&bus);
@@ -78,8 +78,8 @@ END_TEST
 START_TEST(sync_tpdos)
 {
     nmt(&node, CO_NMT_CS_START, 4, 0);
-    node.od.ram.x6064_00 = (uint32_t)-5000;
-    node.od.ram.x606C_00 = 250;
+    node.od.ram.position_actual = (uint32_t)-5000;
+    node.od.ram.velocity_actual = 250;
     fake_clear(&bus);
     for (int i = 0; i < 20; i++) {
         sync_at((uint32_t)(1000 * (i + 1)));
@@ -110,14 +110,14 @@ START_TEST(rpdo_event_and_sync)
     nmt(&node, CO_NMT_CS_START, 4, 0);
     co_frame_t r1 = {.id = 0x204, .len = 3, .data = {0x06, 0x00, 0x01}};
     co_node_rx(&node, &r1, 10);
-    ck_assert_uint_eq(node.od.ram.x6040_00, 6);
-    ck_assert_uint_eq(node.od.ram.x6060_00, 1);
+    ck_assert_uint_eq(node.od.ram.controlword, 6);
+    ck_assert_uint_eq(node.od.ram.modes_of_operation, 1);
     ck_assert_int_eq(written_6040, 1);
     co_frame_t r2 = {.id = 0x304, .len = 4, .data = {0x10, 0x27, 0, 0}};
     co_node_rx(&node, &r2, 20);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);   /* waits for SYNC */
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);   /* waits for SYNC */
     sync_at(30);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 10000);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 10000);
 }
 END_TEST
 
@@ -127,7 +127,7 @@ START_TEST(rpdo_shorter_than_mapping_is_not_applied)
     fake_clear(&bus);
     co_frame_t r1 = {.id = 0x204, .len = 2, .data = {0x0F, 0x00}};
     co_node_rx(&node, &r1, 10);
-    ck_assert_uint_eq(node.od.ram.x6040_00, 0);
+    ck_assert_uint_eq(node.od.ram.controlword, 0);
     ck_assert_int_eq(written_6040, 0);
     ck_assert_uint_eq(node.cnt.rpdo_short, 1);
     const co_frame_t *em = fake_last(&bus, 0x84);
@@ -136,7 +136,7 @@ START_TEST(rpdo_shorter_than_mapping_is_not_applied)
     /* A good one clears it; a longer one is applied and counted. */
     co_frame_t ok = {.id = 0x204, .len = 8, .data = {0x06, 0x00, 0x08, 9, 9, 9, 9, 9}};
     co_node_rx(&node, &ok, 20);
-    ck_assert_uint_eq(node.od.ram.x6040_00, 6);
+    ck_assert_uint_eq(node.od.ram.controlword, 6);
     ck_assert_uint_eq(node.cnt.rpdo_long, 1);
     ck_assert(!co_emcy_active(&node.emcy, 0x8210));
 }
@@ -155,8 +155,8 @@ START_TEST(rpdo_remap_and_apply)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x00000204u, 4, 1), 0);
     co_frame_t r = {.id = 0x204, .len = 6, .data = {0x0F, 0, 0x20, 0x4E, 0, 0}};
     co_node_rx(&node, &r, 10);
-    ck_assert_uint_eq(node.od.ram.x6040_00, 0x0F);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 20000);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 20000);
 }
 END_TEST
 
@@ -189,8 +189,8 @@ START_TEST(remap_procedure_and_checks)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0x40000291u, 4, 1), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 3, 10, 2, 1), CO_SDO_AB_VALUE_RANGE);
     nmt(&node, CO_NMT_CS_START, 4, 2);
-    node.od.ram.x6041_00 = 0x1234;
-    node.od.ram.x6064_00 = 77;
+    node.od.ram.statusword = 0x1234;
+    node.od.ram.position_actual = 77;
     fake_clear(&bus);
     sync_at(10);
     ck_assert_int_eq(fake_count(&bus, 0x291), 0);
@@ -213,7 +213,7 @@ START_TEST(tpdo_inhibit_time)
     nmt(&node, CO_NMT_CS_START, 4, 0);
     fake_clear(&bus);
     for (uint32_t t = 0; t < 50000; t += 1000) {
-        node.od.ram.x6041_00 = (uint16_t)t;   /* changes every call */
+        node.od.ram.statusword = (uint16_t)t;   /* changes every call */
         co_node_process(&node, t);
     }
     ck_assert_int_eq(fake_count(&bus, 0x184), 5);
@@ -250,7 +250,7 @@ START_TEST(acyclic_synchronous_tpdo_sends_on_change_only)
     ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* first SYNC: sent */
     sync_at(2000);
     ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* nothing changed */
-    node.od.ram.x2010_00 = 420;
+    node.od.ram.temperature_dC = 420;
     co_node_process(&node, 2500);
     ck_assert_int_eq(fake_count(&bus, 0x384), 1);   /* waits for the SYNC */
     sync_at(3000);
@@ -276,7 +276,7 @@ START_TEST(sync_and_emcy_cob_id_checks)
     fake_clear(&bus);
     co_emcy_raise(&node.emcy, 0x1000, 1, 0);
     ck_assert_int_eq(fake_count(&bus, 0x84), 0);
-    ck_assert_uint_eq(node.od.ram.x1001_00, 1);     /* the register still says so */
+    ck_assert_uint_eq(node.od.ram.error_register, 1);     /* the register still says so */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1014, 0, 0x000000A4u, 4, 0), 0);
     co_emcy_raise(&node.emcy, 0x2310, 2, 0);
     ck_assert_int_eq(fake_count(&bus, 0xA4), 1);

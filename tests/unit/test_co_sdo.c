@@ -51,7 +51,7 @@ START_TEST(expedited_upload_and_download)
     /* Expedited without the size: the object's size is used. */
     const co_frame_t *r = req(0x22, 0x6073, 0, (const uint8_t[4]){0x2C, 0x01, 0, 0}, 4);
     ck_assert_uint_eq(r->data[0], 0x60);
-    ck_assert_uint_eq(node.od.ram.x6073_00, 300);
+    ck_assert_uint_eq(node.od.ram.max_current_permille, 300);
 }
 END_TEST
 
@@ -89,7 +89,7 @@ START_TEST(segmented_download)
     /* 4 bytes in one last segment: n = 3 unused bytes, c = 1, t = 0. */
     r = seg((uint8_t)(0x00u | (3u << 1) | 1u), (const uint8_t[7]){0x10, 0x27, 0, 0}, 2);
     ck_assert_uint_eq(r->data[0], 0x20);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 10000);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 10000);
     ck_assert_int_eq(node.sdo.state, CO_SDO_IDLE);
 }
 END_TEST
@@ -106,7 +106,7 @@ START_TEST(segmented_download_in_two_segments_checks_length)
     req(0x20, 0x607A, 0, NULL, 4);
     r = seg((uint8_t)(0x00u | (5u << 1) | 1u), (const uint8_t[7]){1, 2}, 5);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_LEN_LOW);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);
 }
 END_TEST
 
@@ -146,7 +146,7 @@ START_TEST(abort_codes)
     /* A segment with no transfer open. */
     r = seg(0x60, NULL, 1);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_COMMAND);
-    ck_assert_uint_eq(node.od.ram.x6073_00, 1000);
+    ck_assert_uint_eq(node.od.ram.max_current_permille, 1000);
 }
 END_TEST
 
@@ -161,7 +161,7 @@ START_TEST(toggle_bit_error)
     req(0x21, 0x607A, 0, (const uint8_t[4]){4, 0, 0, 0}, 4);
     r = seg((uint8_t)(0x10u | (3u << 1) | 1u), (const uint8_t[7]){1, 2, 3, 4}, 5);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_TOGGLE);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);
 }
 END_TEST
 
@@ -176,7 +176,7 @@ START_TEST(broken_off_transfer_times_out)
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_TIMEOUT);
     ck_assert_uint_eq(node.cnt.sdo_timeouts, 1);
     ck_assert_int_eq(node.sdo.state, CO_SDO_IDLE);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);
     /* The server works again. */
     uint32_t v;
     ck_assert_uint_eq(sdo_ul(&node, &bus, 0x1000, 0, &v, 3000000), 0);
@@ -196,7 +196,7 @@ START_TEST(request_while_another_is_in_flight)
     req(0x21, 0x607A, 0, (const uint8_t[4]){4, 0, 0, 0}, 4);
     r = req(0x23, 0x607A, 0, (const uint8_t[4]){1, 0, 0, 0}, 5);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_COMMAND);
-    ck_assert_int_eq((int32_t)node.od.ram.x607A_00, 0);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);
 }
 END_TEST
 
@@ -236,7 +236,7 @@ START_TEST(unknown_cob_ids_are_counted)
     f.id = 0x201;   /* RPDO1 in pre-operational */
     co_node_rx(&node, &f, 1);
     ck_assert_uint_eq(node.cnt.rx_ignored, before + 3);
-    ck_assert_uint_eq(node.od.ram.x6040_00, 0);
+    ck_assert_uint_eq(node.od.ram.controlword, 0);
 }
 END_TEST
 

@@ -180,7 +180,7 @@ START_TEST(test_rx_overflow_counted_and_reported)
     ck_assert_uint_eq(e->data[0] | (e->data[1] << 8), 0x0000u);
     ck_assert(!co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     /* in the error history */
-    ck_assert_uint_eq(loop.drive.node.od.ram.x1003_01 & 0xFFFFu, 0x8110u);
+    ck_assert_uint_eq(loop.drive.node.od.ram.error_field[0] & 0xFFFFu, 0x8110u);
 }
 END_TEST
 
