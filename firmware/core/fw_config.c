@@ -6,7 +6,7 @@
 
 #include <stddef.h>
 
-#include "fw_refplant.h"
+#include "jaco2_arm.h"
 
 /* The caps and limits are the arm's numbers (JACO2_* of jaco2_arm.h,
  * generated from firmware/od/jaco2_arm.py; docs/arm.md). The finger's speed
@@ -14,13 +14,13 @@
  * same value as 0x6080 (docs/decisions.md). The acceleration limits follow
  * from the speed caps: default cap / 0.25 s, highest cap / 0.05 s. */
 
-/* Reference plants (docs/firmware.md, fw_refplant.h): acceleration per mA
+/* Reference plants (docs/firmware.md, jaco2_arm.h): acceleration per mA
  * of current, in mdeg/s^2 per mA. The default gains place the velocity loop
  * at 150 rad/s and its integral zero at 30 rad/s on these plants; the
  * position loop at 20 /s; the feed-forward is the inverse plant gain. */
-#define BIG_ACC_PER_MA ((float)FW_REF_BIG_K_ACC)
-#define SMALL_ACC_PER_MA ((float)FW_REF_SMALL_K_ACC)
-#define FINGER_ACC_PER_MA ((float)FW_REF_FINGER_K_ACC)
+#define BIG_ACC_PER_MA ((float)JACO2_BIG_REF_K_ACC)
+#define SMALL_ACC_PER_MA ((float)JACO2_SMALL_REF_K_ACC)
+#define FINGER_ACC_PER_MA ((float)JACO2_FINGER_REF_K_ACC)
 #define VEL_BW_RAD_S 150.0f
 #define VEL_ZERO_RAD_S 30.0f
 #define POS_GAIN_1_S 20.0f

@@ -192,7 +192,7 @@ typedef struct fw_type_params {
     int32_t still_speed_mdeg_s;    /* |v| below this counts as still */
     int32_t torque_range_mNm;      /* |raw torque| beyond this = sensor fault */
     /* default control gains, tuned on the reference plant of the type
-     * (docs/firmware.md, fw_refplant.h, sim/physics/ref_plant.h) */
+     * (docs/firmware.md, jaco2_arm.h, sim/physics/ref_plant.h) */
     float kp_pos_1_s;              /* position loop: (mdeg/s) per mdeg */
     float kv_mA_per_mdeg_s;        /* velocity loop P */
     float ki_mA_per_mdeg;          /* velocity loop I: mA per (mdeg/s * s) */

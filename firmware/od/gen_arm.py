@@ -67,6 +67,12 @@ def gen_c(outdir):
           "/* The firmware's thermal defaults (a decision, docs/firmware.md). */"]
     for name, v in arm.THERMAL.items():
         L.append(f"#define JACO2_{name} {v}")
+    L += ["/* The reference plant the default gains are tuned on (a decision):",
+          " * dv/dt = k*i - v/tau - load (mdeg/s^2 per mA, s), torque = kt*i (mNm/mA). */",
+          f"#define JACO2_REF_TAU_S {c_double(float(arm.F(arm.REF_PLANT_TAU_S)))}"]
+    for k in arm.KINDS:
+        L += [f"#define JACO2_{UP[k]}_REF_K_ACC {c_double(arm.REF_PLANT_K_ACC[k])}",
+              f"#define JACO2_{UP[k]}_REF_KT {c_double(float(arm.F(arm.REF_PLANT_KT_MNM_PER_MA[k])))}"]
     L += ["", "/* ---- position limits (seed lines 82-102), mdeg ---- */",
           f"#define JACO2_FINGER_TRAVEL_UM {arm.FINGER_TRAVEL_UM}",
           f"#define JACO2_FINGER_TRAVEL_MDEG {arm.FINGER_TRAVEL_MDEG}",
@@ -153,6 +159,11 @@ def gen_doc(path):
          f"{arm.DERATE_START_C} degC (100 %) to {arm.SEED_MAX_TEMP_C} degC (0 %),",
          f"fault reset below {arm.SEED_MAX_TEMP_C - arm.TEMP_HYST_C} degC, winding time constant "
          f"{arm.THERMAL_TAU_S} s, steady rise {arm.THERMAL_RISE_C_PER_A2} degC per A².", "",
+         "Reference plant of each kind (decision; the plant the default gains are tuned on,",
+         "dv/dt = k·i − v/τ, torque = kt·i): k = " +
+         " / ".join(num(arm.REF_PLANT_K_ACC[k]) for k in K) + " mdeg/s² per mA, τ = " +
+         f"{arm.REF_PLANT_TAU_S} s, kt = " + " / ".join(str(arm.REF_PLANT_KT_MNM_PER_MA[k]) for k in K) +
+         " mNm per mA (" + ", ".join(K) + ").", "",
          "## Position limits (seed lines 82-102)", "",
          "| Node | Minimum (mdeg) | Maximum (mdeg) | Torque-zero pose (mdeg) |", "|---|---|---|---|"]
     for n in arm.NODES:

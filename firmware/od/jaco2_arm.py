@@ -103,6 +103,15 @@ DERATE_START_C = 70
 TEMP_HYST_C = 10
 THERMAL_TAU_S = 30
 THERMAL_RISE_C_PER_A2 = 8
+# The reference plant of each kind, the plant the firmware's default gains are
+# tuned on (docs/firmware.md, "Reference plants and default gains"; the plant
+# is sim/physics/ref_plant.c): dv/dt = k*i - v/tau - load, torque = kt*i.
+# k: output acceleration per mA, mdeg/s^2 per mA (10x the default
+# acceleration limit at the current cap); tau: viscous friction time
+# constant, s; kt: what its torque sensor reads per mA, mNm per mA.
+REF_PLANT_K_ACC = {"big": 1000, "small": 1500, "finger": 300000}
+REF_PLANT_TAU_S = "0.2"
+REF_PLANT_KT_MNM_PER_MA = {"big": 10, "small": 10, "finger": "0.5"}
 
 # ==== derived (never written by hand elsewhere) =================================
 MDEG_S_PER_RPM = 6000                       # 1 rpm = 360 deg / 60 s

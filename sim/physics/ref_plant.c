@@ -7,21 +7,21 @@ void sp_ref_plant_init(sp_ref_plant_t *p, fw_actuator_type_t type, double pos_md
 {
     switch (type) {
     case FW_TYPE_BIG:
-        p->k_acc = FW_REF_BIG_K_ACC;
-        p->kt_mNm_per_mA = FW_REF_BIG_KT;
+        p->k_acc = JACO2_BIG_REF_K_ACC;
+        p->kt_mNm_per_mA = JACO2_BIG_REF_KT;
         break;
     case FW_TYPE_SMALL:
-        p->k_acc = FW_REF_SMALL_K_ACC;
-        p->kt_mNm_per_mA = FW_REF_SMALL_KT;
+        p->k_acc = JACO2_SMALL_REF_K_ACC;
+        p->kt_mNm_per_mA = JACO2_SMALL_REF_KT;
         break;
     case FW_TYPE_FINGER:
     case FW_TYPE_COUNT:
     default:
-        p->k_acc = FW_REF_FINGER_K_ACC;
-        p->kt_mNm_per_mA = FW_REF_FINGER_KT;
+        p->k_acc = JACO2_FINGER_REF_K_ACC;
+        p->kt_mNm_per_mA = JACO2_FINGER_REF_KT;
         break;
     }
-    p->tau_s = FW_REF_TAU_S;
+    p->tau_s = JACO2_REF_TAU_S;
     p->pos_mdeg = pos_mdeg;
     p->vel_mdeg_s = 0.0;
     p->load_mdeg_s2 = 0.0;

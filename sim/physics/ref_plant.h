@@ -8,8 +8,8 @@
  *   dv/dt = k * i - v / tau - load,   dp/dt = v,   torque = kt * i
  *
  * p in mdeg, v in mdeg/s, i in mA; k, tau and kt per type from
- * firmware/include/fw_refplant.h (where fw_config.c takes the same k for
- * the default gains). Optional: a constant load, a wall the output cannot
+ * firmware/od/jaco2_arm.py (REF_PLANT_*, generated into jaco2_arm.h as
+ * JACO2_*_REF_*), where fw_config.c takes the same k for the default gains. Optional: a constant load, a wall the output cannot
  * pass from below, a frozen output (disconnected: nothing moves).
  *
  * Not the simulator's actuator physics (sim/physics/plant.h: motor, gears,
@@ -24,7 +24,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "fw_refplant.h"
+#include "jaco2_arm.h"
 #include "fw_types.h"
 
 #ifdef __cplusplus

@@ -6,5 +6,5 @@
 # the benches) compiles this list with its own flags. It is also part of
 # libsimphys (sim/physics/rules.mk), whose suite test_phys_refplant tests it.
 REFPLANT_SRC := sim/physics/ref_plant.c
-REFPLANT_HDR := sim/physics/ref_plant.h firmware/include/fw_refplant.h
+REFPLANT_HDR := sim/physics/ref_plant.h $(GEN)/jaco2_arm.h
 REFPLANT_INC := -I$(dir $(REFPLANT_SRC))

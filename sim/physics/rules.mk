@@ -1,6 +1,6 @@
 # sim/physics/: the simulated arm's physics (actuator plants, arm gravity,
 # inertia and accelerometers) and the firmware's reference plant (ref_plant.c,
-# whose numbers are in firmware/include/fw_refplant.h; its source list is
+# whose numbers are in firmware/od/jaco2_arm.py (REF_PLANT_*, generated into jaco2_arm.h); its source list is
 # sim/physics/ref_plant.mk) as a host static library, and its Check suites
 # tests/sim/test_phys_*.c (one program each, run by `make test`).
 SIMPHYS_SRC := $(wildcard sim/physics/*.c)

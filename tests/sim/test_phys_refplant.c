@@ -1,6 +1,6 @@
 /*
  * test_phys_refplant.c -- the reference plant (sim/physics/ref_plant.h):
- * each type's numbers from fw_refplant.h, the step response of
+ * each type's numbers from jaco2_arm.h, the step response of
  * dv/dt = k i - v / tau - load against its closed form, the wall, the frozen
  * output and the torque.
  */
@@ -13,14 +13,14 @@ static const fw_actuator_type_t types[3] = {FW_TYPE_BIG, FW_TYPE_SMALL, FW_TYPE_
 
 START_TEST(each_type_takes_its_numbers)
 {
-    const double k[3] = {FW_REF_BIG_K_ACC, FW_REF_SMALL_K_ACC, FW_REF_FINGER_K_ACC};
-    const double kt[3] = {FW_REF_BIG_KT, FW_REF_SMALL_KT, FW_REF_FINGER_KT};
+    const double k[3] = {JACO2_BIG_REF_K_ACC, JACO2_SMALL_REF_K_ACC, JACO2_FINGER_REF_K_ACC};
+    const double kt[3] = {JACO2_BIG_REF_KT, JACO2_SMALL_REF_KT, JACO2_FINGER_REF_KT};
     for (int t = 0; t < 3; t++) {
         sp_ref_plant_t p;
         sp_ref_plant_init(&p, types[t], 1234.0);
         ck_assert_double_eq(p.k_acc, k[t]);
         ck_assert_double_eq(p.kt_mNm_per_mA, kt[t]);
-        ck_assert_double_eq(p.tau_s, FW_REF_TAU_S);
+        ck_assert_double_eq(p.tau_s, JACO2_REF_TAU_S);
         ck_assert_double_eq(p.pos_mdeg, 1234.0);
         ck_assert_double_eq(p.vel_mdeg_s, 0.0);
         ck_assert(!p.frozen && !p.wall_on);

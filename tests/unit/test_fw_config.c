@@ -8,7 +8,7 @@
 #include <signal.h>
 
 #include "fw_config.h"
-#include "fw_refplant.h"
+#include "jaco2_arm.h"
 #include "unit.h"
 
 START_TEST(test_type_caps_from_seed)
@@ -51,11 +51,11 @@ START_TEST(test_type_caps_from_seed)
 }
 END_TEST
 
-/* The default gains come from the reference plant's k (fw_refplant.h): the
+/* The default gains come from the reference plant's k (jaco2_arm.h): the
  * feed-forward is 1/k, the velocity loop's P and I scale with 1/k. */
 START_TEST(test_gains_from_the_reference_plant)
 {
-    const double k[FW_TYPE_COUNT] = {FW_REF_BIG_K_ACC, FW_REF_SMALL_K_ACC, FW_REF_FINGER_K_ACC};
+    const double k[FW_TYPE_COUNT] = {JACO2_BIG_REF_K_ACC, JACO2_SMALL_REF_K_ACC, JACO2_FINGER_REF_K_ACC};
     const fw_type_params_t *b = fw_config_type_params(FW_TYPE_BIG);
     for (int t = 0; t < FW_TYPE_COUNT; t++) {
         const fw_type_params_t *p = fw_config_type_params((fw_actuator_type_t)t);
