@@ -46,6 +46,17 @@ typedef struct node {
     node_loop_t loop;
     fw_can_frame_t rx_buf[RXQ], tx_buf[TXQ];
     unsigned long tx_failed, tx_cut;
+    /* the simulation around it */
+    simshm_t *shm;
+    simshm_node_t *me;      /* its own slot in the segment */
+    sp_world_t w;           /* private copy: own plant authoritative, others mirrored */
+    sp_plant_t *pl;         /* its own plant, in w */
+    uint32_t period_us;
+    uint64_t period_ns, t;  /* bus time of the step */
+    int lockstep, verbose;
+    uint32_t applied;       /* faults applied, bit per entry */
+    uint32_t fail_mask;
+    int ambient_done;
 } node_t;
 
 static volatile sig_atomic_t stop_req;
@@ -84,11 +95,9 @@ static void usage(FILE *f, const char *prog)
                   prog);
 }
 
-int main(int argc, char **argv)
+/* The command line: -1 to go on, else the exit status. */
+static int parse_args(int argc, char **argv, long *fd, long *id, const char **spec, int *verbose)
 {
-    long fd = -1, id = -1;
-    const char *spec = NULL;
-    int verbose = 0;
     static const struct option opts[] = {{"shm-fd", required_argument, NULL, 'f'},
                                           {"id", required_argument, NULL, 'i'},
                                           {"bus", required_argument, NULL, 'b'},
@@ -100,76 +109,66 @@ int main(int argc, char **argv)
     while ((c = getopt_long(argc, argv, "f:i:b:vh", opts, NULL)) != -1) {
         switch (c) {
         case 'f':
-            fd = strtol(optarg, &end, 10);
-            if (*optarg == '\0' || *end != '\0' || fd < 0) {
+            *fd = strtol(optarg, &end, 10);
+            if (*optarg == '\0' || *end != '\0' || *fd < 0) {
                 (void)fprintf(stderr, "%s: bad descriptor '%s'\n", argv[0], optarg);
                 return 1;
             }
             break;
         case 'i':
-            id = strtol(optarg, &end, 10);
-            if (*optarg == '\0' || *end != '\0' || id < 1 || id > 9) {
+            *id = strtol(optarg, &end, 10);
+            if (*optarg == '\0' || *end != '\0' || *id < 1 || *id > 9) {
                 (void)fprintf(stderr, "%s: bad node ID '%s' (1-9)\n", argv[0], optarg);
                 return 1;
             }
             break;
-        case 'b': spec = optarg; break;
-        case 'v': verbose = 1; break;
+        case 'b': *spec = optarg; break;
+        case 'v': *verbose = 1; break;
         case 'h': usage(stdout, argv[0]); return 0;
         default: usage(stderr, argv[0]); return 1;
         }
     }
-    if (fd < 0 || id < 0 || spec == NULL || optind < argc) {
+    if (*fd < 0 || *id < 0 || *spec == NULL || optind < argc) {
         usage(stderr, argv[0]);
         return 1;
     }
+    return -1;
+}
+
+/* The launcher's shared segment behind fd, checked: it, or NULL. */
+static simshm_t *map_segment(const char *prog, long fd)
+{
     struct stat st;
     if (fstat((int)fd, &st) != 0 || (size_t)st.st_size < sizeof(simshm_t)) {
-        (void)fprintf(stderr, "%s: descriptor %ld is not the simulator's segment\n", argv[0], fd);
-        return 1;
+        (void)fprintf(stderr, "%s: descriptor %ld is not the simulator's segment\n", prog, fd);
+        return NULL;
     }
     simshm_t *shm = mmap(NULL, sizeof(simshm_t), PROT_READ | PROT_WRITE, MAP_SHARED, (int)fd, 0);
     if (shm == MAP_FAILED) {
         perror("jaco2-sim-node: mmap");
-        return 1;
+        return NULL;
     }
     (void)close((int)fd);
     if (shm->magic != SIMSHM_MAGIC || shm->version != SIMSHM_VERSION ||
         shm->size != sizeof(simshm_t)) {
-        (void)fprintf(stderr, "%s: segment of another version\n", argv[0]);
-        return 1;
+        (void)fprintf(stderr, "%s: segment of another version\n", prog);
+        return NULL;
     }
-    const unsigned k = (unsigned)id;
-    simshm_node_t *me = &shm->node[k - 1u];
-    const uint32_t period_us = shm->period_us;
-    const uint64_t period_ns = (uint64_t)period_us * 1000u;
+    return shm;
+}
 
-    static sp_world_t w; /* private copy: own plant authoritative, others mirrored */
-    w = shm->world0;
-    sp_plant_t *pl = sp_world_plant(&w, k);
-    (void)sp_plant_set_ambient(pl, me->ambient_C);
-    if (!isnan(me->object_rad))
-        (void)sp_plant_set_object(pl, true, me->object_rad);
-
-    static node_t n;
-    n.id = k;
-    if (sb_board_init(&n.board, &w, k, shm->seed * 31u + k) != SP_OK) {
-        (void)fprintf(stderr, "%s: node %u: board init failed\n", argv[0], k);
-        return 1;
-    }
-    fw_hal_t hal;
-    sb_board_hal(&n.board, &hal);
-    hal.ctx = &n; /* == &n.board */
-    hal.can_send = node_can_send;
-
+/* Opens the bus with this node's filters and a large receive buffer. 0, or -1. */
+static int open_bus(node_t *n, const char *spec)
+{
+    const unsigned k = n->id;
     char name[CANBUS_NAME_MAX];
     (void)snprintf(name, sizeof name, "node%u", k);
     struct canbus_opts bo = {.name = name, .lockstep = CANBUS_LS_WAKE_AT_T};
     char err[256];
-    n.bus = canbus_open(spec, &bo, err, sizeof err);
-    if (n.bus == NULL) {
+    n->bus = canbus_open(spec, &bo, err, sizeof err);
+    if (n->bus == NULL) {
         (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", k, err);
-        return 1;
+        return -1;
     }
     /* NMT, SYNC, every heartbeat, and whatever ends in this node's ID
      * (RPDOs, SDO requests) */
@@ -177,16 +176,176 @@ int main(int argc, char **argv)
                                 {0x080u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
                                 {0x700u, 0x780u | CAN_EFF_FLAG},
                                 {k, 0x07Fu | CAN_EFF_FLAG}};
-    if (canbus_set_filters(n.bus, flt, 4) != 0) {
-        (void)fprintf(stderr, "jaco2-sim-node %u: filters: %s\n", k, canbus_error(n.bus));
-        canbus_close(n.bus);
-        return 1;
+    if (canbus_set_filters(n->bus, flt, 4) != 0) {
+        (void)fprintf(stderr, "jaco2-sim-node %u: filters: %s\n", k, canbus_error(n->bus));
+        canbus_close(n->bus);
+        return -1;
     }
-
     /* room for the frames of a few periods even when this node runs late */
     int rcv = 1 << 20;
-    if (setsockopt(canbus_fd(n.bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
-        (void)setsockopt(canbus_fd(n.bus), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    if (setsockopt(canbus_fd(n->bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
+        (void)setsockopt(canbus_fd(n->bus), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    return 0;
+}
+
+/* The world, the board, the HAL, the bus and the node loop of node k. 0, or
+ * -1 with the problem printed. */
+static int setup(node_t *n, const char *prog, simshm_t *shm, unsigned k, const char *spec,
+                 fw_hal_t *hal)
+{
+    n->id = k;
+    n->shm = shm;
+    n->me = &shm->node[k - 1u];
+    n->period_us = shm->period_us;
+    n->period_ns = (uint64_t)n->period_us * 1000u;
+    n->w = shm->world0;
+    n->pl = sp_world_plant(&n->w, k);
+    (void)sp_plant_set_ambient(n->pl, n->me->ambient_C);
+    if (!isnan(n->me->object_rad))
+        (void)sp_plant_set_object(n->pl, true, n->me->object_rad);
+    n->ambient_done = isnan(n->me->ambient2_C);
+    if (sb_board_init(&n->board, &n->w, k, shm->seed * 31u + k) != SP_OK) {
+        (void)fprintf(stderr, "%s: node %u: board init failed\n", prog, k);
+        return -1;
+    }
+    sb_board_hal(&n->board, hal);
+    hal->ctx = n; /* == &n->board */
+    hal->can_send = node_can_send;
+    if (open_bus(n, spec) != 0)
+        return -1;
+    n->lockstep = canbus_is_lockstep(n->bus);
+    uint64_t t = canbus_time_ns(n->bus);
+    n->t = (t + n->period_ns - 1u) / n->period_ns * n->period_ns; /* on the period grid */
+    sb_board_set_time(&n->board, (uint32_t)(n->t / 1000u));
+    node_loop_cfg_t lcfg = {.node_id = (uint8_t)k, .hal = hal, .rx_buf = n->rx_buf,
+                            .rx_cap = RXQ, .tx_buf = n->tx_buf, .tx_cap = TXQ};
+    if (node_loop_init(&n->loop, &lcfg, (uint32_t)(n->t / 1000u)) != CO_OK) {
+        (void)fprintf(stderr, "jaco2-sim-node %u: the node could not start\n", k);
+        canbus_close(n->bus);
+        return -1;
+    }
+    return 0;
+}
+
+/* The scheduled faults and the environment of this node, at bus time t. */
+static void apply_schedule(node_t *n)
+{
+    const simshm_t *shm = n->shm;
+    for (uint32_t i = 0; i < shm->n_faults && i < SIMSHM_MAX_FAULTS; i++) {
+        const simshm_fault_t *f = &shm->fault[i];
+        if (f->node != n->id || (n->applied & (1u << i)) || n->t < shm->t0_ns + f->at_ns)
+            continue;
+        n->applied |= 1u << i;
+        if (f->kind == SIMSHM_FAULT_SENSOR) {
+            n->fail_mask |= f->arg;
+            sb_board_fail(&n->board, n->fail_mask);
+        } else if (f->kind == SIMSHM_FAULT_CUT) {
+            n->cut = 1;
+            node_loop_rx_flush(&n->loop);
+        }
+        if (n->verbose)
+            (void)fprintf(stderr, "jaco2-sim-node %u: fault %s applied at %.3f s\n", n->id,
+                          f->kind == SIMSHM_FAULT_CUT ? "cut" : "sensor", (double)n->t * 1e-9);
+    }
+    if (!n->ambient_done && n->t >= shm->t0_ns + n->me->ambient_at_ns) {
+        n->ambient_done = 1;
+        (void)sp_plant_set_ambient(n->pl, n->me->ambient2_C);
+    }
+}
+
+/* A joint's node: the arm from every joint's state after the last step,
+ * and its own plant's load from it. */
+static void mirror_arm(node_t *n, uint64_t step)
+{
+    const unsigned k = n->id;
+    if (k > SP_ARM_JOINTS)
+        return;
+    double pos[SP_ARM_JOINTS], vel[SP_ARM_JOINTS], acc[SP_ARM_JOINTS];
+    for (unsigned j = 0; j < SP_ARM_JOINTS; j++) {
+        simshm_slot_t s = {0};
+        /* lockstep: exactly the state after the last step; real time: the
+         * newest (another node may be ahead of this one) */
+        uint64_t upto = n->lockstep ? step - 1u : UINT64_MAX;
+        sp_plant_t *pj = &n->w.plant[j];
+        if (j + 1u == k || simshm_read(&n->shm->node[j], upto, &s) != 0) {
+            /* own joint, or a joint whose node never published */
+            s.pos_rad = pj->pos_rad;
+            s.vel_rad_s = pj->vel_rad_s;
+            s.acc_rad_s2 = pj->acc_rad_s2;
+        } else {
+            pj->pos_rad = s.pos_rad;
+            pj->vel_rad_s = s.vel_rad_s;
+            pj->acc_rad_s2 = s.acc_rad_s2;
+        }
+        pos[j] = s.pos_rad;
+        vel[j] = s.vel_rad_s;
+        acc[j] = s.acc_rad_s2;
+    }
+    (void)sp_arm_eval(&n->w.model, pos, vel, acc, &n->w.arm);
+    (void)sp_plant_set_load(n->pl, n->w.arm.inertia_kgm2[k - 1u],
+                            n->w.arm.gravity_Nm[k - 1u] + n->w.external_Nm[k - 1u]);
+}
+
+/* Says the step is done and waits for the next tick, pushing the frames
+ * received meanwhile into the RX queue. -1 to go on, else the exit status. */
+static int wait_next(node_t *n)
+{
+    if (canbus_done(n->bus, n->t + n->period_ns) != 0) {
+        (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", n->id, canbus_error(n->bus));
+        return 2;
+    }
+    struct canfd_frame f;
+    struct canbus_meta meta;
+    int r;
+    for (;;) {
+        r = canbus_recv(n->bus, &f, 200, &meta);
+        if (r > CANBUS_TICK) {
+            rx_push(n, &f, r);
+            continue;
+        }
+        if (r == 0 && !stop_req)
+            continue;
+        break;
+    }
+    if (r < 0) {
+        if (stop_req)
+            return 0;
+        if (n->verbose)
+            (void)fprintf(stderr, "jaco2-sim-node %u: bus lost: %s\n", n->id, canbus_error(n->bus));
+        return 2;
+    }
+    if (r == CANBUS_TICK)
+        n->t = meta.time_ns;
+    /* Off lockstep, a node running late gets its tick at once, before the
+     * frames waiting in its socket: take them now, or a node that stays
+     * behind would never see a frame. (Not in lockstep: what arrived at the
+     * same instant is read at the next step, whatever the order of the
+     * processes.) */
+    if (!n->lockstep) {
+        while ((r = canbus_recv(n->bus, &f, 0, &meta)) > CANBUS_TICK)
+            rx_push(n, &f, r);
+        if (r < 0 && !stop_req)
+            return 2;
+    }
+    return stop_req ? 0 : -1;
+}
+
+int main(int argc, char **argv)
+{
+    long fd = -1, id = -1;
+    const char *spec = NULL;
+    static node_t n;
+    int rc = parse_args(argc, argv, &fd, &id, &spec, &n.verbose);
+    if (rc >= 0)
+        return rc;
+    simshm_t *shm = map_segment(argv[0], fd);
+    if (shm == NULL)
+        return 1;
+    fw_hal_t hal;
+    if (setup(&n, argv[0], shm, (unsigned)id, spec, &hal) != 0)
+        return 1;
+    const unsigned k = n.id;
+    simshm_node_t *me = n.me;
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -194,142 +353,41 @@ int main(int argc, char **argv)
     (void)sigaction(SIGINT, &sa, NULL);
     (void)sigaction(SIGTERM, &sa, NULL);
 
-    uint64_t t = canbus_time_ns(n.bus);
-    t = (t + period_ns - 1u) / period_ns * period_ns; /* on the period grid */
-    sb_board_set_time(&n.board, (uint32_t)(t / 1000u));
-    node_loop_cfg_t lcfg = {.node_id = (uint8_t)k, .hal = &hal, .rx_buf = n.rx_buf,
-                            .rx_cap = RXQ, .tx_buf = n.tx_buf, .tx_cap = TXQ};
     co_402_t *d = &n.loop.drive;
-    if (node_loop_init(&n.loop, &lcfg, (uint32_t)(t / 1000u)) != CO_OK) {
-        (void)fprintf(stderr, "jaco2-sim-node %u: the node could not start\n", k);
-        canbus_close(n.bus);
-        return 1;
-    }
     atomic_store(&me->pid, (int32_t)getpid());
-    if (verbose)
+    if (n.verbose)
         (void)fprintf(stderr, "jaco2-sim-node %u: on %s, %s\n", k, spec,
                       co_402_state_name(co_402_state(d)));
-
-    const int lockstep = canbus_is_lockstep(n.bus);
-    uint32_t applied = 0; /* faults applied, bit per entry */
-    uint32_t fail_mask = 0;
-    int ambient_done = isnan(me->ambient2_C);
     co_402_state_t last = co_402_state(d);
-    int rc = 0;
-    while (!stop_req) {
-        const uint64_t step = t / period_ns + 1u; /* the same number in every node */
-        /* scheduled faults and environment, at bus time t */
-        for (uint32_t i = 0; i < shm->n_faults && i < SIMSHM_MAX_FAULTS; i++) {
-            const simshm_fault_t *f = &shm->fault[i];
-            if (f->node != k || (applied & (1u << i)) || t < shm->t0_ns + f->at_ns)
-                continue;
-            applied |= 1u << i;
-            if (f->kind == SIMSHM_FAULT_SENSOR) {
-                fail_mask |= f->arg;
-                sb_board_fail(&n.board, fail_mask);
-            } else if (f->kind == SIMSHM_FAULT_CUT) {
-                n.cut = 1;
-                node_loop_rx_flush(&n.loop);
-            }
-            if (verbose)
-                (void)fprintf(stderr, "jaco2-sim-node %u: fault %s applied at %.3f s\n", k,
-                              f->kind == SIMSHM_FAULT_CUT ? "cut" : "sensor", (double)t * 1e-9);
-        }
-        if (!ambient_done && t >= shm->t0_ns + me->ambient_at_ns) {
-            ambient_done = 1;
-            (void)sp_plant_set_ambient(pl, me->ambient2_C);
-        }
-        /* the arm from every joint's state after the last step */
-        if (k <= SP_ARM_JOINTS) {
-            double pos[SP_ARM_JOINTS], vel[SP_ARM_JOINTS], acc[SP_ARM_JOINTS];
-            for (unsigned j = 0; j < SP_ARM_JOINTS; j++) {
-                simshm_slot_t s = {0};
-                /* lockstep: exactly the state after the last step; real time:
-                 * the newest (another node may be ahead of this one) */
-                uint64_t upto = lockstep ? step - 1u : UINT64_MAX;
-                if (j + 1u == k || simshm_read(&shm->node[j], upto, &s) != 0) {
-                    /* own joint, or a joint whose node never published */
-                    const sp_plant_t *pj = &w.plant[j];
-                    s.pos_rad = pj->pos_rad;
-                    s.vel_rad_s = pj->vel_rad_s;
-                    s.acc_rad_s2 = pj->acc_rad_s2;
-                } else {
-                    w.plant[j].pos_rad = s.pos_rad;
-                    w.plant[j].vel_rad_s = s.vel_rad_s;
-                    w.plant[j].acc_rad_s2 = s.acc_rad_s2;
-                }
-                pos[j] = s.pos_rad;
-                vel[j] = s.vel_rad_s;
-                acc[j] = s.acc_rad_s2;
-            }
-            (void)sp_arm_eval(&w.model, pos, vel, acc, &w.arm);
-            (void)sp_plant_set_load(pl, w.arm.inertia_kgm2[k - 1u],
-                                    w.arm.gravity_Nm[k - 1u] + w.external_Nm[k - 1u]);
-        }
-        uint32_t now_us = (uint32_t)(t / 1000u);
+    rc = -1;
+    while (!stop_req && rc < 0) {
+        const uint64_t step = n.t / n.period_ns + 1u; /* the same number in every node */
+        apply_schedule(&n);
+        mirror_arm(&n, step);
+        uint32_t now_us = (uint32_t)(n.t / 1000u);
         sb_board_set_time(&n.board, now_us);
         node_loop_step(&n.loop, now_us);
-        sp_plant_step(pl, period_us);
-        simshm_publish(me, step, pl->pos_rad, pl->vel_rad_s, pl->acc_rad_s2);
+        sp_plant_step(n.pl, n.period_us);
+        simshm_publish(me, step, n.pl->pos_rad, n.pl->vel_rad_s, n.pl->acc_rad_s2);
         atomic_store(&me->steps, step);
         atomic_store(&me->state402, (uint32_t)co_402_state(d));
         atomic_store(&me->faults, fw_actuator_faults(&d->act));
-        if (verbose && co_402_state(d) != last) {
+        if (n.verbose && co_402_state(d) != last) {
             last = co_402_state(d);
             (void)fprintf(stderr, "jaco2-sim-node %u: %s at %.3f s\n", k, co_402_state_name(last),
-                          (double)t * 1e-9);
+                          (double)n.t * 1e-9);
         }
-
-        if (canbus_done(n.bus, t + period_ns) != 0) {
-            (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", k, canbus_error(n.bus));
-            rc = 2;
-            break;
-        }
-        struct canfd_frame f;
-        struct canbus_meta meta;
-        int r;
-        for (;;) {
-            r = canbus_recv(n.bus, &f, 200, &meta);
-            if (r > CANBUS_TICK) {
-                rx_push(&n, &f, r);
-                continue;
-            }
-            if (r == 0 && !stop_req)
-                continue;
-            break;
-        }
-        if (r < 0) {
-            if (!stop_req) {
-                if (verbose)
-                    (void)fprintf(stderr, "jaco2-sim-node %u: bus lost: %s\n", k,
-                                  canbus_error(n.bus));
-                rc = 2;
-            }
-            break;
-        }
-        if (r == CANBUS_TICK)
-            t = meta.time_ns;
-        /* Off lockstep, a node running late gets its tick at once, before the
-         * frames waiting in its socket: take them now, or a node that stays
-         * behind would never see a frame. (Not in lockstep: what arrived at
-         * the same instant is read at the next step, whatever the order of
-         * the processes.) */
-        if (!lockstep) {
-            while ((r = canbus_recv(n.bus, &f, 0, &meta)) > CANBUS_TICK)
-                rx_push(&n, &f, r);
-            if (r < 0 && !stop_req) {
-                rc = 2;
-                break;
-            }
-        }
+        rc = wait_next(&n);
     }
+    if (rc < 0)
+        rc = 0;
     fw_actuator_disable(&d->act);
     atomic_store(&me->pid, 0);
-    if (verbose)
+    if (n.verbose)
         (void)fprintf(stderr,
                       "jaco2-sim-node %u: stopped at %.3f s (rx overflow %u, tx failed %lu, "
                       "cut %lu)\n",
-                      k, (double)t * 1e-9, canq_lost(&n.loop.rxq), n.tx_failed, n.tx_cut);
+                      k, (double)n.t * 1e-9, canq_lost(&n.loop.rxq), n.tx_failed, n.tx_cut);
     canbus_close(n.bus);
     return rc;
 }
