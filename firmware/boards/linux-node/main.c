@@ -62,13 +62,18 @@ static uint32_t mono_us(void)
     return (uint32_t)((uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u);
 }
 
-int main(int argc, char **argv)
+/* What the command line asks for. */
+struct node_args {
+    const char *bus;
+    long id;
+    double pos_deg;
+    long tick_us;
+    int verbose;
+};
+
+/* The command line into a: -1 to go on, else the exit status. */
+static int parse_args(int argc, char **argv, struct node_args *a)
 {
-    const char *bus = NULL;
-    long id = -1;
-    double pos_deg = NAN;
-    long tick_us = 1000000 / FW_CFG_TICK_HZ;
-    int verbose = 0;
     static const struct option opts[] = {
         {"bus", required_argument, NULL, 'b'}, {"id", required_argument, NULL, 'i'},
         {"pos", required_argument, NULL, 'p'}, {"tick-us", required_argument, NULL, 't'},
@@ -78,29 +83,29 @@ int main(int argc, char **argv)
     char *end;
     while ((c = getopt_long(argc, argv, "b:i:p:t:vh", opts, NULL)) != -1) {
         switch (c) {
-        case 'b': bus = optarg; break;
+        case 'b': a->bus = optarg; break;
         case 'i':
-            id = strtol(optarg, &end, 10);
-            if (*optarg == '\0' || *end != '\0' || id < 1 || id > 9) {
+            a->id = strtol(optarg, &end, 10);
+            if (*optarg == '\0' || *end != '\0' || a->id < 1 || a->id > 9) {
                 (void)fprintf(stderr, "%s: bad node ID '%s' (1-9)\n", argv[0], optarg);
                 return 1;
             }
             break;
         case 'p':
-            pos_deg = strtod(optarg, &end);
-            if (*optarg == '\0' || *end != '\0' || !isfinite(pos_deg)) {
+            a->pos_deg = strtod(optarg, &end);
+            if (*optarg == '\0' || *end != '\0' || !isfinite(a->pos_deg)) {
                 (void)fprintf(stderr, "%s: bad position '%s'\n", argv[0], optarg);
                 return 1;
             }
             break;
         case 't':
-            tick_us = strtol(optarg, &end, 10);
-            if (*optarg == '\0' || *end != '\0' || tick_us < 100 || tick_us > 100000) {
+            a->tick_us = strtol(optarg, &end, 10);
+            if (*optarg == '\0' || *end != '\0' || a->tick_us < 100 || a->tick_us > 100000) {
                 (void)fprintf(stderr, "%s: bad tick '%s' (100-100000 us)\n", argv[0], optarg);
                 return 1;
             }
             break;
-        case 'v': verbose = 1; break;
+        case 'v': a->verbose = 1; break;
         case 'h': usage(stdout, argv[0]); return 0;
         default: usage(stderr, argv[0]); return 1;
         }
@@ -110,27 +115,99 @@ int main(int argc, char **argv)
         usage(stderr, argv[0]);
         return 1;
     }
-    if (bus == NULL || id < 0) {
+    if (a->bus == NULL || a->id < 0) {
         (void)fprintf(stderr, "%s: --bus and --id are required\n", argv[0]);
         usage(stderr, argv[0]);
         return 1;
     }
-    if (strncmp(bus, "socketcan:", 10) != 0 || bus[10] == '\0') {
-        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME)\n", argv[0], bus);
+    if (strncmp(a->bus, "socketcan:", 10) != 0 || a->bus[10] == '\0') {
+        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME)\n", argv[0], a->bus);
         return 1;
     }
-    if (isnan(pos_deg)) {
-        pos_deg = id >= 7 ? 0.0 : 180.0;
+    if (isnan(a->pos_deg)) {
+        a->pos_deg = a->id >= 7 ? 0.0 : 180.0;
     }
+    return -1;
+}
 
+/* The socket reader: what fits in the RX queue (the rest waits in the socket
+ * for the next period). A failed read is counted. */
+static void read_socket(node_loop_t *loop, const fw_hal_t *hal, unsigned long *rx_errors)
+{
+    fw_can_frame_t f;
+    int got = 0;
+    while (node_loop_rx_free(loop) > 0u && (got = hal->can_receive(hal->ctx, &f)) > 0) {
+        (void)node_loop_rx(loop, &f);
+    }
+    if (got < 0) {
+        (*rx_errors)++;
+    }
+}
+
+/* Sleeps until the next period's start (next += tick). */
+static void wait_period(struct timespec *next, long tick_us)
+{
+    next->tv_nsec += tick_us * 1000;
+    while (next->tv_nsec >= 1000000000L) {
+        next->tv_nsec -= 1000000000L;
+        next->tv_sec++;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, next, NULL) == EINTR && !stop_req) {
+    }
+}
+
+/* The node on its socket until a signal stops it. */
+static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, plant_t *plant)
+{
+    co_402_t *node = &loop->drive;
+    struct timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    co_402_state_t last = co_402_state(node);
+    unsigned long rx_errors = 0;
+    while (!stop_req) {
+        if (fault_toggle) {
+            fault_toggle = 0;
+            plant->encoder_fail = !plant->encoder_fail;
+            if (a->verbose) {
+                (void)fprintf(stderr, "jaco2-node %ld: encoder %s\n", a->id,
+                        plant->encoder_fail ? "failing" : "back");
+            }
+        }
+        sp_ref_plant_step(&plant->ref, plant->on ? plant->cmd_mA : 0, (double)a->tick_us * 1e-6);
+        read_socket(loop, hal, &rx_errors);
+        node_loop_step(loop, mono_us());
+        if (a->verbose && co_402_state(node) != last) {
+            last = co_402_state(node);
+            (void)fprintf(stderr, "jaco2-node %ld: %s\n", a->id, co_402_state_name(last));
+        }
+        wait_period(&next, a->tick_us);
+    }
+    fw_actuator_disable(&node->act);
+    if (a->verbose) {
+        (void)fprintf(stderr,
+                "jaco2-node %ld: stopped (tx failed %u, rx ignored %u, rx errors %lu, "
+                "rx lost %u, tx lost %u)\n", a->id, loop->cnt.tx_failed,
+                node->node.cnt.rx_ignored, rx_errors, canq_lost(&loop->rxq),
+                canq_lost(&loop->txq));
+    }
+}
+
+int main(int argc, char **argv)
+{
+    struct node_args a = {.bus = NULL, .id = -1, .pos_deg = NAN,
+                          .tick_us = 1000000 / FW_CFG_TICK_HZ, .verbose = 0};
+    int rc = parse_args(argc, argv, &a);
+    if (rc >= 0) {
+        return rc;
+    }
     hal_socketcan_t can;
-    if (hal_socketcan_open(&can, bus + 10) != 0) {
+    if (hal_socketcan_open(&can, a.bus + 10) != 0) {
         return 1;   /* perror printed */
     }
     plant_t plant = {.on = false};
     fw_actuator_type_t type = FW_TYPE_BIG;
-    (void)fw_config_node_type((uint8_t)id, &type); /* id checked above */
-    sp_ref_plant_init(&plant.ref, type, pos_deg * 1000.0);
+    (void)fw_config_node_type((uint8_t)a.id, &type); /* id checked above */
+    sp_ref_plant_init(&plant.ref, type, a.pos_deg * 1000.0);
     fw_hal_t hal;
     hal_socketcan_fill(&hal, &can, &plant);
 
@@ -146,62 +223,18 @@ int main(int argc, char **argv)
      * queue, its TX queue drains into the socket. */
     static fw_can_frame_t rx_buf[256], tx_buf[64];
     static node_loop_t loop;   /* one instance, owned here */
-    node_loop_cfg_t lcfg = {.node_id = (uint8_t)id, .hal = &hal, .rx_buf = rx_buf,
+    node_loop_cfg_t lcfg = {.node_id = (uint8_t)a.id, .hal = &hal, .rx_buf = rx_buf,
                             .rx_cap = 256, .tx_buf = tx_buf, .tx_cap = 64};
-    co_402_t *node = &loop.drive;
     if (node_loop_init(&loop, &lcfg, mono_us()) != CO_OK) {
-        (void)fprintf(stderr, "%s: node %ld could not start\n", argv[0], id);
+        (void)fprintf(stderr, "%s: node %ld could not start\n", argv[0], a.id);
         hal_socketcan_close(&can);
         return 1;
     }
-    if (verbose) {
-        (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", id, bus + 10,
-                co_402_state_name(co_402_state(node)));
+    if (a.verbose) {
+        (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus + 10,
+                co_402_state_name(co_402_state(&loop.drive)));
     }
-    struct timespec next;
-    clock_gettime(CLOCK_MONOTONIC, &next);
-    co_402_state_t last = co_402_state(node);
-    unsigned long rx_errors = 0;
-    while (!stop_req) {
-        if (fault_toggle) {
-            fault_toggle = 0;
-            plant.encoder_fail = !plant.encoder_fail;
-            if (verbose) {
-                (void)fprintf(stderr, "jaco2-node %ld: encoder %s\n", id,
-                        plant.encoder_fail ? "failing" : "back");
-            }
-        }
-        sp_ref_plant_step(&plant.ref, plant.on ? plant.cmd_mA : 0, (double)tick_us * 1e-6);
-        /* The socket reader: what fits in the RX queue (the rest waits in
-         * the socket for the next period). */
-        fw_can_frame_t f;
-        int got = 0;
-        while (node_loop_rx_free(&loop) > 0u && (got = hal.can_receive(hal.ctx, &f)) > 0) {
-            (void)node_loop_rx(&loop, &f);
-        }
-        if (got < 0) {
-            rx_errors++;
-        }
-        node_loop_step(&loop, mono_us());
-        if (verbose && co_402_state(node) != last) {
-            last = co_402_state(node);
-            (void)fprintf(stderr, "jaco2-node %ld: %s\n", id, co_402_state_name(last));
-        }
-        next.tv_nsec += tick_us * 1000;
-        while (next.tv_nsec >= 1000000000L) {
-            next.tv_nsec -= 1000000000L;
-            next.tv_sec++;
-        }
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR && !stop_req) {
-        }
-    }
-    fw_actuator_disable(&node->act);
+    run(&a, &loop, &hal, &plant);
     hal_socketcan_close(&can);
-    if (verbose) {
-        (void)fprintf(stderr,
-                "jaco2-node %ld: stopped (tx failed %u, rx ignored %u, rx errors %lu, "
-                "rx lost %u, tx lost %u)\n", id, loop.cnt.tx_failed, node->node.cnt.rx_ignored,
-                rx_errors, canq_lost(&loop.rxq), canq_lost(&loop.txq));
-    }
     return 0;
 }
