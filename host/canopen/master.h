@@ -356,6 +356,8 @@ private:
      * timers are late now, or it stalled within the nodes' host watch time. */
     bool own_silence(int64_t now) const;
     void on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now);
+    bool tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, int64_t now);
+    void on_drive_change(NodeState &n, DriveState before, int64_t now);
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);
     void do_cycle(int64_t now);

@@ -145,42 +145,27 @@ void Master::store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw)
     }
 }
 
-void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now)
+/* Plausibility, before anything is stored: a statusword that changes the
+ * drive's state is believed when the next TPDO agrees, and a position farther
+ * from the last one than the node can move in the time between is dropped (a
+ * frame corrupted on the wire, which the CRC missed, must not stop the arm nor
+ * set a target). A real change costs one TPDO period. */
+bool Master::tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, int64_t now)
 {
-    if (!n.pdo_configured) {
-        stats_.pdo_unconfigured++;
-        return;
-    }
-    const PdoDef &d = kPdoSet.tpdo[num - 1];
-    if (!d.enabled) {
-        stats_.pdo_unconfigured++;
-        return;
-    }
-    const size_t bytes = pdo_bytes(d);
-    if (f.can_dlc < bytes) {
-        stats_.pdo_short++;
-        return;
-    }
-    /* Plausibility, before anything is stored: a statusword that changes the
-     * drive's state is believed when the next TPDO agrees, and a position
-     * farther from the last one than the node can move in the time between is
-     * dropped (a frame corrupted on the wire, which the CRC missed, must not
-     * stop the arm nor set a target). A real change costs one TPDO period. */
+    if (!n.have_state) return true;
     size_t off = 0;
-    bool has_sw = false;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
         const size_t nb = e.bits / 8u;
         const uint32_t raw = sign_extend(get_le(&f.data[off], nb), e.bits);
         off += nb;
-        if (!n.have_state) continue;
         if (e.index == 0x6041) {
             const DriveState seen = drive_state(static_cast<uint16_t>(raw));
             if (seen != n.drive && (!n.tpdo_pending || n.pending_drive != seen)) {
                 n.tpdo_pending = true;
                 n.pending_drive = seen;
                 stats_.tpdo_unconfirmed++;
-                return;
+                return false;
             }
         } else if (e.index == 0x6064 && n.limits_read && n.last_position_us != 0) {
             /* from the last position taken (not the last TPDO of any number), so
@@ -192,11 +177,31 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
             const int64_t jump = static_cast<int64_t>(static_cast<int32_t>(raw)) - n.position_mdeg;
             if (jump > reach || jump < -reach) {
                 stats_.tpdo_implausible++;
-                return;
+                return false;
             }
         }
     }
-    off = 0;
+    return true;
+}
+
+void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now)
+{
+    if (!n.pdo_configured) {
+        stats_.pdo_unconfigured++;
+        return;
+    }
+    const PdoDef &d = kPdoSet.tpdo[num - 1];
+    if (!d.enabled) {
+        stats_.pdo_unconfigured++;
+        return;
+    }
+    if (f.can_dlc < pdo_bytes(d)) {
+        stats_.pdo_short++;
+        return;
+    }
+    if (!tpdo_plausible(n, d, f, now)) return;
+    size_t off = 0;
+    bool has_sw = false;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
         const size_t nb = e.bits / 8u;
@@ -212,7 +217,13 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
     n.tpdo_pending = false;
     const DriveState before = n.drive;
     n.drive = drive_state(n.statusword);
-    if (n.drive == before) return;
+    if (n.drive != before) on_drive_change(n, before, now);
+}
+
+/* A drive's state changed (its statusword, believed): report it, and react
+ * to a drive that stopped on its own or faulted. */
+void Master::on_drive_change(NodeState &n, DriveState before, int64_t now)
+{
     if (n.drive == DriveState::operation_enabled) {
         post(EventType::drive_enabled, n.id, 0, 0, "node %u operation enabled (mode %d)", n.id,
              n.mode_display);
