@@ -78,6 +78,8 @@ static void count_stuff(const uint8_t *bits, uint32_t n, int after_last,
     }
 }
 
+/* One pass over the frame's fields in the order they go on the wire (ISO
+ * 11898-1): kept in one piece so that it reads like the frame format. */
 int canbits_frame(const struct canfd_frame *f, int is_fd, struct canbits *out)
 {
     struct bitbuf bb;

@@ -10,6 +10,8 @@
 
 namespace jaco2::kin {
 
+/* The arm's model written out as one table (DH rows, frames, masses), in
+ * the order of docs/kinematics.md: long, as a table is. */
 Model make_model()
 {
     Model m{};

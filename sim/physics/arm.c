@@ -210,6 +210,9 @@ sp_err_t sp_arm_fk(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
 
 static void zaxis(const sp_arm_pose_t *f, double z[3]) { v3(z, f->r[0][2], f->r[1][2], f->r[2][2]); }
 
+/* The outward pass over the chain and the inward pass of the loads, as one
+ * recursion (docs/simulation.md): one piece, as the two passes share their
+ * frames. */
 sp_err_t sp_arm_eval(const sp_arm_model_t *m, const double Q[SP_ARM_JOINTS],
                      const double vel[SP_ARM_JOINTS], const double acc[SP_ARM_JOINTS],
                      sp_arm_state_t *s)

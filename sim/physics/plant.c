@@ -42,6 +42,8 @@ const char *sp_type_name(sp_type_t type)
 
 /* ---- parameters ----------------------------------------------------------- */
 
+/* One table of numbers per actuator type, each with its source (docs/simulation.md):
+ * long, as a table is; nothing in it branches but the type. */
 sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p)
 {
     if (p == NULL)
@@ -324,6 +326,9 @@ double sp_plant_resistance_ohm(const sp_plant_t *pl)
     return r > rmin ? r : rmin;
 }
 
+/* One integration sub-step, in the order the model needs (current, torques,
+ * friction, motion, end stops, heat, sensors): one piece, as the order is
+ * the model. */
 static void substep(sp_plant_t *pl, double h, double k_cur)
 {
     const sp_plant_params_t *p = &pl->p;
