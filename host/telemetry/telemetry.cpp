@@ -237,71 +237,50 @@ bool lcm_url_ok(const char *url)
 
 StatusBuilder::StatusBuilder() : model_(kin::make_model()), rated_(Rated::seed()) {}
 
-void StatusBuilder::build(const Master &m, const motion::Arm &arm, int64_t utime_us,
-                          int64_t now_us, arm_status_t &s)
+void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion::AxisLimits &lim,
+                              int64_t now_us, arm_status_t &s)
 {
-    s = arm_status_t{};
-    s.utime = utime_us;
-    s.sync_count = m.stats().sync_sent;
-    s.cycle_period_us = static_cast<int32_t>(m.config().sync_period_us);
-    for (std::size_t i = 0; i < kJoints; i++) {
-        s.joint_drive_state[i] = arm_status_t::DRIVE_STATE_UNKNOWN;
-        s.joint_position_deg[i] = 180.0;
-    }
-    for (std::size_t i = 0; i < kFingers; i++)
-        s.finger_drive_state[i] = arm_status_t::DRIVE_STATE_UNKNOWN;
-    for (std::size_t i = 0; i < kNodes; i++) {
-        s.node_nmt_state[i] = arm_status_t::NMT_LOST;
-        s.node_heartbeat_age_ms[i] = -1;
-    }
-
     const double mm_per_mdeg = 1.0 / (1000.0 * model_.finger.motor_deg_per_mm);
-    for (std::size_t k = 0; k < m.node_count(); k++) {
-        const NodeState &n = m.node_at(k);
-        const std::size_t slot = node_slot(n.id);
-        if (slot >= kNodes) continue;
-        const motion::AxisLimits lim = arm.limits(k);
-        const double cur_A = n.current_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
-        const double cap_A = n.derated_cap_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
-        const bool faulted =
-            n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active;
-        const int32_t fault =
-            faulted && n.have_state ? (n.error_code != 0 ? n.error_code : n.last_emcy.code) : 0;
-        const int32_t limits = limits_.update(slot, n, lim);
-        s.node_nmt_state[slot] = lcm_nmt_state(n);
-        s.node_heartbeat_age_ms[slot] =
-            n.last_heartbeat_us > 0 ? static_cast<int32_t>((now_us - n.last_heartbeat_us) / 1000)
-                                    : -1;
-        if (slot < kJoints) {
-            const std::size_t j = slot;
-            s.joint_position_deg[j] = n.position_mdeg * 1e-3;
-            s.joint_velocity_deg_s[j] = n.velocity_mdeg_s * 1e-3;
-            s.joint_current_A[j] = cur_A;
-            s.joint_torque_Nm[j] = n.torque_permille * 1e-3 * rated_.torque_mNm[slot] * 1e-3;
-            s.joint_temperature_degC[j] = n.temperature_dC * 0.1;
-            s.joint_speed_cap_deg_s[j] = lim.vmax_mdeg_s * 1e-3;
-            s.joint_current_cap_A[j] = cap_A;
-            for (std::size_t a = 0; a < 3; a++) s.joint_accel_m_s2[j][a] = n.accel_mm_s2[a] * 1e-3;
-            s.joint_drive_state[j] = lcm_drive_state(n);
-            s.joint_statusword[j] = static_cast<int16_t>(n.statusword);
-            s.joint_active_limits[j] = limits;
-            s.joint_fault_code[j] = fault;
-        } else {
-            const std::size_t f = slot - kJoints;
-            s.finger_position_mm[f] = n.position_mdeg * mm_per_mdeg;
-            s.finger_velocity_mm_s[f] = n.velocity_mdeg_s * mm_per_mdeg;
-            s.finger_current_A[f] = cur_A;
-            s.finger_temperature_degC[f] = n.temperature_dC * 0.1;
-            s.finger_speed_cap_mm_s[f] = lim.vmax_mdeg_s * mm_per_mdeg;
-            s.finger_current_cap_A[f] = cap_A;
-            s.finger_drive_state[f] = lcm_drive_state(n);
-            s.finger_statusword[f] = static_cast<int16_t>(n.statusword);
-            s.finger_active_limits[f] = limits;
-            s.finger_fault_code[f] = fault;
-        }
+    const double cur_A = n.current_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
+    const double cap_A = n.derated_cap_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
+    const bool faulted = n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active;
+    const int32_t fault =
+        faulted && n.have_state ? (n.error_code != 0 ? n.error_code : n.last_emcy.code) : 0;
+    const int32_t limits = limits_.update(slot, n, lim);
+    s.node_nmt_state[slot] = lcm_nmt_state(n);
+    s.node_heartbeat_age_ms[slot] =
+        n.last_heartbeat_us > 0 ? static_cast<int32_t>((now_us - n.last_heartbeat_us) / 1000) : -1;
+    if (slot < kJoints) {
+        const std::size_t j = slot;
+        s.joint_position_deg[j] = n.position_mdeg * 1e-3;
+        s.joint_velocity_deg_s[j] = n.velocity_mdeg_s * 1e-3;
+        s.joint_current_A[j] = cur_A;
+        s.joint_torque_Nm[j] = n.torque_permille * 1e-3 * rated_.torque_mNm[slot] * 1e-3;
+        s.joint_temperature_degC[j] = n.temperature_dC * 0.1;
+        s.joint_speed_cap_deg_s[j] = lim.vmax_mdeg_s * 1e-3;
+        s.joint_current_cap_A[j] = cap_A;
+        for (std::size_t a = 0; a < 3; a++) s.joint_accel_m_s2[j][a] = n.accel_mm_s2[a] * 1e-3;
+        s.joint_drive_state[j] = lcm_drive_state(n);
+        s.joint_statusword[j] = static_cast<int16_t>(n.statusword);
+        s.joint_active_limits[j] = limits;
+        s.joint_fault_code[j] = fault;
+        return;
     }
+    const std::size_t f = slot - kJoints;
+    s.finger_position_mm[f] = n.position_mdeg * mm_per_mdeg;
+    s.finger_velocity_mm_s[f] = n.velocity_mdeg_s * mm_per_mdeg;
+    s.finger_current_A[f] = cur_A;
+    s.finger_temperature_degC[f] = n.temperature_dC * 0.1;
+    s.finger_speed_cap_mm_s[f] = lim.vmax_mdeg_s * mm_per_mdeg;
+    s.finger_current_cap_A[f] = cap_A;
+    s.finger_drive_state[f] = lcm_drive_state(n);
+    s.finger_statusword[f] = static_cast<int16_t>(n.statusword);
+    s.finger_active_limits[f] = limits;
+    s.finger_fault_code[f] = fault;
+}
 
-    /* Host models at the published pose. */
+void StatusBuilder::fill_models(arm_status_t &s)
+{
     kin::Vector6d q_deg;
     for (std::size_t j = 0; j < kJoints; j++) q_deg[static_cast<Eigen::Index>(j)] = s.joint_position_deg[j];
     kin::forward_kinematics(model_, data_, kin::rad_from_deg(q_deg));
@@ -321,6 +300,31 @@ void StatusBuilder::build(const Master &m, const motion::Arm &arm, int64_t utime
     s.ee_quaternion_xyzw[1] = q.y();
     s.ee_quaternion_xyzw[2] = q.z();
     s.ee_quaternion_xyzw[3] = q.w();
+}
+
+void StatusBuilder::build(const Master &m, const motion::Arm &arm, int64_t utime_us,
+                          int64_t now_us, arm_status_t &s)
+{
+    s = arm_status_t{};
+    s.utime = utime_us;
+    s.sync_count = m.stats().sync_sent;
+    s.cycle_period_us = static_cast<int32_t>(m.config().sync_period_us);
+    for (std::size_t i = 0; i < kJoints; i++) {
+        s.joint_drive_state[i] = arm_status_t::DRIVE_STATE_UNKNOWN;
+        s.joint_position_deg[i] = 180.0;
+    }
+    for (std::size_t i = 0; i < kFingers; i++)
+        s.finger_drive_state[i] = arm_status_t::DRIVE_STATE_UNKNOWN;
+    for (std::size_t i = 0; i < kNodes; i++) {
+        s.node_nmt_state[i] = arm_status_t::NMT_LOST;
+        s.node_heartbeat_age_ms[i] = -1;
+    }
+    for (std::size_t k = 0; k < m.node_count(); k++) {
+        const NodeState &n = m.node_at(k);
+        const std::size_t slot = node_slot(n.id);
+        if (slot < kNodes) fill_node(n, slot, arm.limits(k), now_us, s);
+    }
+    fill_models(s); /* at the published pose */
 
     const canopen::MasterStats &st = m.stats();
     /* the master's wire time with exact stuffing, never above 100 % */

@@ -121,6 +121,12 @@ public:
     const kin::Model &model() const { return model_; }
 
 private:
+    /* One node's fields of the status (slot: 0..5 joints, 6..8 fingers). */
+    void fill_node(const canopen::NodeState &n, std::size_t slot, const motion::AxisLimits &lim,
+                   int64_t now_us, jaco2::arm_status_t &s);
+    /* The host's models at the published pose: gravity torques, expected
+     * accelerometers, the end effector's pose. */
+    void fill_models(jaco2::arm_status_t &s);
     kin::Model model_;
     kin::Data data_;
     Rated rated_;
