@@ -543,50 +543,55 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     return r;
 }
 
-static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
-                      struct canbus_meta *meta)
+/* SocketCAN: a frame, 0 on timeout, or -errno. */
+static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
+                          struct canbus_meta *meta)
 {
-    if (bus->kind == CANBUS_SOCKETCAN) {
-        struct pollfd p = {.fd = bus->fd, .events = POLLIN};
-        for (;;) {
-            /* timeout 0 (a node's HAL, every tick): one non-blocking read
-             * and no poll, one system call when nothing is waiting */
-            int r = timeout_ns == 0 ? 1 : poll_ns(&p, timeout_ns);
-            if (r < 0 && errno == EINTR)
-                continue;
-            if (r < 0) {
-                int e = errno;
-                seterr(bus->err, sizeof(bus->err), "%s: poll: %s", bus->spec, strerror(e));
-                return -e;
-            }
-            if (r == 0)
-                return 0;
-            memset(out, 0, sizeof(*out));
-            ssize_t n = recv(bus->fd, out, sizeof(*out), MSG_DONTWAIT);
-            if (n < 0 && errno == EINTR)
-                continue;
-            if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-                if (timeout_ns == 0)
-                    return 0;
-                continue; /* readable, then taken by no one else: poll again */
-            }
-            if (n < 0) {
-                int e = errno;
-                seterr(bus->err, sizeof(bus->err), "%s: read: %s", bus->spec, strerror(e));
-                return -e;
-            }
-            if (n != CAN_MTU && n != CANFD_MTU) {
-                seterr(bus->err, sizeof(bus->err), "%s: read: incomplete frame (%zd bytes)",
-                       bus->spec, n);
-                return -EPROTO;
-            }
-            if (meta) {
-                meta->time_ns = realtime_ns();
-                meta->from = 0;
-            }
-            return (int)n;
+    struct pollfd p = {.fd = bus->fd, .events = POLLIN};
+    for (;;) {
+        /* timeout 0 (a node's HAL, every tick): one non-blocking read
+         * and no poll, one system call when nothing is waiting */
+        int r = timeout_ns == 0 ? 1 : poll_ns(&p, timeout_ns);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0) {
+            int e = errno;
+            seterr(bus->err, sizeof(bus->err), "%s: poll: %s", bus->spec, strerror(e));
+            return -e;
         }
+        if (r == 0)
+            return 0;
+        memset(out, 0, sizeof(*out));
+        ssize_t n = recv(bus->fd, out, sizeof(*out), MSG_DONTWAIT);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            if (timeout_ns == 0)
+                return 0;
+            continue; /* readable, then taken by no one else: poll again */
+        }
+        if (n < 0) {
+            int e = errno;
+            seterr(bus->err, sizeof(bus->err), "%s: read: %s", bus->spec, strerror(e));
+            return -e;
+        }
+        if (n != CAN_MTU && n != CANFD_MTU) {
+            seterr(bus->err, sizeof(bus->err), "%s: read: incomplete frame (%zd bytes)",
+                   bus->spec, n);
+            return -EPROTO;
+        }
+        if (meta) {
+            meta->time_ns = realtime_ns();
+            meta->from = 0;
+        }
+        return (int)n;
     }
+}
+
+/* The simulated bus: a frame, CANBUS_TICK, 0 on timeout, or -errno. */
+static int recv_sim(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
+                    struct canbus_meta *meta)
+{
     uint8_t buf[SBP_MSG_MAX];
     uint64_t deadline = timeout_ns < 0 ? 0 : mono_ns() + (uint64_t)timeout_ns;
     for (;;) {
@@ -639,6 +644,13 @@ static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns
             continue;
         }
     }
+}
+
+static int recv_inner(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
+                      struct canbus_meta *meta)
+{
+    return bus->kind == CANBUS_SOCKETCAN ? recv_socketcan(bus, out, timeout_ns, meta)
+                                         : recv_sim(bus, out, timeout_ns, meta);
 }
 
 /* The tick of canbus_done() comes from the bus only for lockstep
