@@ -477,8 +477,9 @@ static uint32_t check_following(fw_actuator_t *act, float err, float amax, uint3
     return act->following_hold ? FW_LIMIT_FOLLOWING : 0u;
 }
 
-/* Position/velocity control -> current command within the cap; stall at the
- * cap, not moving, for stall_time. Sets the output; the limit bits. */
+/* Position/velocity control -> current command within the cap (the caller
+ * sets the output to it); stall at the cap, not moving, for stall_time. The
+ * limit bits. */
 static uint32_t control_output(fw_actuator_t *act, float err, uint32_t now_us)
 {
     uint32_t lim = 0u;

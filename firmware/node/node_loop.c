@@ -85,11 +85,14 @@ static void report_overrun(node_loop_t *loop)
     loop->rx_lost_seen = rx;
     loop->tx_lost_seen = tx;
     if (which != 0u) {
+        /* once per overrun: further losses while it lasts are counted, not
+         * sent again (nor put in 0x1003 again when the active list is full) */
         if (!loop->overrun) {
             loop->cnt.overruns++;
+            loop->overrun = true;
+            (void)co_emcy_raise(&loop->drive.node.emcy, CO_EMCY_CAN_OVERRUN, CO_EMCY_CAN_OVERRUN_ER,
+                                which);
         }
-        loop->overrun = true;
-        (void)co_emcy_raise(&loop->drive.node.emcy, CO_EMCY_CAN_OVERRUN, CO_EMCY_CAN_OVERRUN_ER, which);
     } else if (loop->overrun) {
         loop->overrun = false;
         co_emcy_clear(&loop->drive.node.emcy, CO_EMCY_CAN_OVERRUN);

@@ -41,9 +41,10 @@
  * Overrun. A frame the RX queue cannot take (node_loop_rx returns false) or
  * the TX queue cannot take (after one drain to make room) is counted
  * (canq_lost of either queue, node_loop_counters_t) and reported: at the
- * start of the next step the drive raises EMCY 0x8110 CAN overrun (byte 3:
- * 1 receive, 2 transmit, 3 both; error register bit 4, communication); the
- * first step without a new loss clears it (EMCY 0x0000). A lost frame is
+ * start of the next step the drive raises EMCY 0x8110 CAN overrun, once per
+ * overrun (byte 3: which queue lost frames in that step, 1 receive, 2
+ * transmit, 3 both; error register bit 4, communication); the first step
+ * without a new loss clears it (EMCY 0x0000). A lost frame is
  * ordinary CAN life for the protocol (heartbeat and RPDO deadlines catch a
  * loss that lasts), so 0x8110 is of the class "limit": nothing stops.
  *

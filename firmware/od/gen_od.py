@@ -241,7 +241,7 @@ def gen_c(outdir):
         name = field_name(o, s)
         if "[" in name:
             base, k = name[:-1].split("[")
-            if k != "0":
+            if int(k) != 0:
                 continue
             lines.append(f"    {CTYPE[size]} {base}[{arrays[base]}];"
                          f"  /* 0x{o['index']:04X}:{s['sub']}.. {o['name']} */")

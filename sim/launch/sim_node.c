@@ -341,17 +341,17 @@ int main(int argc, char **argv)
     simshm_t *shm = map_segment(argv[0], fd);
     if (shm == NULL)
         return 1;
-    fw_hal_t hal;
-    if (setup(&n, argv[0], shm, (unsigned)id, spec, &hal) != 0)
-        return 1;
-    const unsigned k = n.id;
-    simshm_node_t *me = n.me;
-
+    /* before the bus and the node start: a stop meanwhile ends cleanly too */
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_stop;
     (void)sigaction(SIGINT, &sa, NULL);
     (void)sigaction(SIGTERM, &sa, NULL);
+    fw_hal_t hal;
+    if (setup(&n, argv[0], shm, (unsigned)id, spec, &hal) != 0)
+        return 1;
+    const unsigned k = n.id;
+    simshm_node_t *me = n.me;
 
     co_402_t *d = &n.loop.drive;
     atomic_store(&me->pid, (int32_t)getpid());

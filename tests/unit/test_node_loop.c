@@ -172,6 +172,18 @@ START_TEST(test_rx_overflow_counted_and_reported)
     ck_assert_uint_eq(e->data[3], NODE_LOOP_LOST_RX);
     ck_assert(co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     ck_assert_uint_eq(loop.cnt.overruns, 1);
+    /* more losses while it lasts: counted, not reported again */
+    for (unsigned i = 0; i < RXN + 3u; i++) {
+        (void)node_loop_rx(&loop, &other);
+    }
+    ck_assert_uint_eq(canq_lost(&loop.rxq), 5);
+    const uint8_t history = loop.drive.node.od.ram.error_count;
+    b.n_sent = 0;
+    step();
+    ck_assert_int_eq(count_id(0x080u + ID), 0);
+    ck_assert_uint_eq(loop.drive.node.od.ram.error_count, history);
+    ck_assert_uint_eq(loop.cnt.overruns, 1);
+    ck_assert(co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     /* a step without loss clears it: EMCY 0x0000 */
     b.n_sent = 0;
     step();
@@ -181,6 +193,34 @@ START_TEST(test_rx_overflow_counted_and_reported)
     ck_assert(!co_emcy_active(&loop.drive.node.emcy, CO_EMCY_CAN_OVERRUN));
     /* in the error history */
     ck_assert_uint_eq(loop.drive.node.od.ram.error_field[0] & 0xFFFFu, 0x8110u);
+}
+END_TEST
+
+/* With the active list full the overrun cannot become active: it is still
+ * sent once per overrun, not at every step that loses frames. */
+START_TEST(test_overrun_sent_once_when_the_active_list_is_full)
+{
+    up();
+    for (unsigned i = 0; i < CO_CFG_EMCY_ACTIVE; i++) {
+        (void)co_emcy_raise(&loop.drive.node.emcy, (uint16_t)(0xFF00u + i), 0x80u, 0);
+    }
+    fw_can_frame_t other = frame(0x700u + 33u, 1, 0x05, 0);
+    int sent = 0;
+    for (int round = 0; round < 3; round++) {
+        for (unsigned i = 0; i < RXN + 1u; i++) {
+            (void)node_loop_rx(&loop, &other);
+        }
+        b.n_sent = 0;
+        step();
+        for (int k = 0; k < b.n_sent; k++) {
+            if (b.sent[k].id == 0x080u + ID && (b.sent[k].data[0] | (b.sent[k].data[1] << 8)) == 0x8110u) {
+                sent++;
+            }
+        }
+    }
+    ck_assert_uint_eq(canq_lost(&loop.rxq), 3);
+    ck_assert_int_eq(sent, 1);
+    ck_assert_uint_eq(loop.cnt.overruns, 1);
 }
 END_TEST
 
@@ -275,6 +315,7 @@ static Suite *node_loop_suite(void)
     tcase_add_test(tc, test_bootup_reaches_board);
     tcase_add_test(tc, test_frame_in_reaches_stack_tpdo_out_reaches_board);
     tcase_add_test(tc, test_rx_overflow_counted_and_reported);
+    tcase_add_test(tc, test_overrun_sent_once_when_the_active_list_is_full);
     tcase_add_test(tc, test_busy_board_keeps_frames_in_order);
     tcase_add_test(tc, test_tx_overflow_counted_and_reported);
     tcase_add_test(tc, test_failed_transmit_counted);
