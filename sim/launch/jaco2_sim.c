@@ -37,6 +37,10 @@
 #include "world.h"
 
 #define PROG "jaco2-sim"
+/* The finger travel as text, from the one source (jaco2_arm.h). */
+#define STR_(x) #x
+#define STR(x) STR_(x)
+#define TRAVEL_MM STR(JACO2_FINGER_TRAVEL_MM)
 
 static void usage(FILE *f)
 {
@@ -55,7 +59,7 @@ static void usage(FILE *f)
         "  -c, --clock <clock>      real (default) or lockstep (virtual time, sim bus\n"
         "                           only; deterministic: same options, same frames)\n"
         "  -p, --pose <q1,...,q6>   initial joint angles in degrees (default 180 x 6)\n"
-        "  -g, --fingers <mm>       initial finger opening travel 0-18.9 mm (default 0)\n"
+        "  -g, --fingers <mm>       initial finger opening travel 0-" TRAVEL_MM " mm (default 0)\n"
         "  -f, --fault <fault>      inject a fault (repeatable):\n"
         "                             sensor:NODE:KIND[+KIND...][@SEC]  KIND: encoder,\n"
         "                               current, temp, accel, torque, nvm\n"
@@ -422,12 +426,12 @@ static int parse_object(struct sim_config *c, const char *arg)
     char buf[64];
     const char *colon = strchr(arg, ':');
     if (colon == NULL || (size_t)(colon - arg) >= sizeof buf)
-        return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
+        return bad("object (F:MM, finger 1-3, 0-" TRAVEL_MM " mm)", arg);
     memcpy(buf, arg, (size_t)(colon - arg));
     buf[colon - arg] = '\0';
     if (parse_long(buf, 1, 3, &fnum) != 0 ||
         parse_double(colon + 1, 0.0, JACO2_FINGER_TRAVEL_MM, &mm) != 0)
-        return bad("object (F:MM, finger 1-3, 0-18.9 mm)", arg);
+        return bad("object (F:MM, finger 1-3, 0-" TRAVEL_MM " mm)", arg);
     c->object_mm[fnum - 1] = mm;
     return -1;
 }
@@ -460,7 +464,7 @@ static int parse_option(struct sim_config *c, int opt, const char *arg)
     case 'p': return parse_pose(c, arg);
     case 'g':
         if (parse_double(arg, 0.0, JACO2_FINGER_TRAVEL_MM, &c->fingers_mm) != 0)
-            return bad("finger travel (0-18.9 mm)", arg);
+            return bad("finger travel (0-" TRAVEL_MM " mm)", arg);
         return -1;
     case 'f': return parse_fault(c, arg);
     case 'a': return parse_ambient(c, arg);
