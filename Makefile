@@ -84,7 +84,7 @@ include $(FRAGMENTS)
 # sanitized builds; make_run, scenarios --vcan and telemetry --sim these.
 OPT_BUILD    := $(BUILD)/opt
 OPT_BIN      := $(OPT_BUILD)/bin
-OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus $(if $(wildcard firmware/canopen/co_402.h),jaco2-sim jaco2-sim-node)
+OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus jaco2-sim jaco2-sim-node
 .PHONY: opt opt-programs
 ifeq ($(OPT_SUBMAKE),)
 ALL_TARGETS  += opt

@@ -149,7 +149,8 @@ def gen_doc(path):
          f"| maximum temperature | {' | '.join(str(arm.SEED_MAX_TEMP_C) for _ in K)} | degC | seed |",
          f"| rated torque | {' | '.join(num(arm.RATED_TORQUE_MNM[k]) for k in K)} | mNm (0x6076) | "
          "decision (not in the seed) |", "",
-         f"Fingers: the seed gives 30 mm/s; through its 18.9 mm = 6800 deg of the finger motor that is",
+         f"Fingers: the seed gives 30 mm/s; through its {arm.SEED_FINGER_TRAVEL_MM} mm = "
+         f"{arm.SEED_FINGER_TRAVEL_DEG} deg of the finger motor that is",
          f"{num(int(arm.FINGER_30MM_S_MDEG_S))} mdeg/s. The cap is the largest whole rpm not above it,",
          f"{arm.SPEED_CAP_RPM['finger']} rpm = {num(arm.SPEED_CAP_MDEG_S['finger'])} mdeg/s "
          f"({float(arm.F(arm.SPEED_CAP_MDEG_S['finger']) / arm.FINGER_MOTOR_DEG_PER_MM / 1000):.3f} mm/s), "

@@ -11,7 +11,7 @@ Nothing about an object is written anywhere else by hand. Standard library only.
 
 Units (the contract tools and tests rely on): positions and 0x607D in 0.001 deg
 of the actuator's output (fingers: of the finger motor, 0 ... 6800 deg =
-0 ... 18.9 mm; docs/arm.md); velocities in 0.001 deg/s; 0x6080 in rpm of the output (fingers:
+the finger travel, docs/arm.md); velocities in 0.001 deg/s; 0x6080 in rpm of the output (fingers:
 of the finger motor); 0x6075 in mA; 0x6073, 0x6078 and 0x2011 in per mille of
 0x6075; 0x6077 in per mille of 0x6076 (mNm).
 

@@ -47,8 +47,8 @@ struct Request {
  * recover, status, up) with its operands. False when the operands are not the
  * subcommand's (the master's own parser then names the problem).
  * `joint N DEG` for N 7..9 is finger N-6 at DEG degrees of its motor, as the
- * master's `joint` takes it (converted to mm by the seed's 6800 deg per
- * 18.9 mm). speed is each cap's fraction (the master's --speed). */
+ * master's `joint` takes it (converted to mm by the seed's 6800 deg over
+ * JACO2_FINGER_TRAVEL_MM). speed is each cap's fraction (the master's --speed). */
 bool make_request(const std::string &sub, const std::vector<std::string> &operands, double speed,
                   const kin::Model &model, Request &out);
 

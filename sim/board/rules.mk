@@ -1,7 +1,6 @@
 # sim/board/: the firmware core's HAL on the simulated physics, as a host
 # static library, and its closed-loop Check suites tests/sim/test_board_*.c
-# (firmware core + board + physics). Built once the core's HAL exists.
-ifneq ($(wildcard firmware/include/fw_hal.h),)
+# (firmware core + board + physics).
 SIMBOARD_SRC := $(wildcard sim/board/*.c)
 SIMBOARD_OBJ := $(patsubst sim/board/%.c,$(OBJ)/simboard/%.o,$(SIMBOARD_SRC))
 SIMBOARD_LIB := $(BUILD)/lib/libsimboard.a
@@ -27,4 +26,3 @@ $(TBIN)/test_board_%: tests/sim/test_board_%.c tests/unit/unit.h $(SIMBOARD_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_SIMBOARD) $(CHECK_CFLAGS) -Itests/unit $< $(SIMBOARD_LIB) \
 	  $(BUILD)/lib/libsimphys.a $(BUILD)/lib/libfwcore.a $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
-endif

@@ -1,6 +1,5 @@
 # sim/launch/: build/bin/jaco2-sim (the launcher) and build/bin/jaco2-sim-node
 # (one node: firmware core + CANopen stack on the simulated board and physics).
-ifneq ($(wildcard firmware/canopen/co_402.h),)
 SIMLAUNCH_CFLAGS := $(filter-out -std=c11,$(CFLAGS_FW)) -std=gnu11 -Isim/physics -Isim/board \
                     $(CAN_INC) -Isim/launch
 SIMLAUNCH_DEP := $(wildcard sim/launch/*.h sim/board/*.h sim/physics/*.h \
@@ -18,17 +17,14 @@ $(BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
                   $(BUILD)/lib/libsimphys.a $(CAN_LIB) | $(BIN)/jaco2-sim-node $(BIN)/jaco2-bus
 	@mkdir -p $(@D)
 	$(CC) $(SIMLAUNCH_CFLAGS) $< $(BUILD)/lib/libsimphys.a $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@
-endif
 
 # The integration scenarios' CANopen driver (tests/scenarios/), a lockstep
 # participant on the sim bus; predictions from the host's kinematics.
-ifneq ($(wildcard firmware/canopen/co_402.h),)
 ALL_TARGETS += $(TBIN)/scn_driver
 $(TBIN)/scn_driver: tests/scenarios/scn_driver.c $(CAN_LIB) $(KIN_LIB) $(CAN_HDR) \
                     host/kin/jaco2_kin_c.h $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CAN_CFLAGS) -Ihost/kin -I$(GEN) $< $(CAN_LIB) $(KIN_LIB) -lstdc++ -lm $(LDFLAGS_SAN) -o $@
-endif
 
 # Its optimised build without sanitizers (build/opt/bin/jaco2-sim, for
 # real-time runs on slow machines: docs/simulation.md, section 6) is these

@@ -10,7 +10,7 @@
  *   - position, velocity, acceleration of the *output* in rad, rad/s,
  *     rad/s^2, signed like the arm's own angles (the seed's positive
  *     direction, Figure 5). A finger's output is the finger motor's shaft:
- *     0 .. 6800 deg of it close the finger over 0 .. 18.9 mm.
+ *     0 .. 6800 deg of it close the finger over its travel (JACO2_FINGER_TRAVEL_MM).
  *   - torques at the output in N*m, positive in the positive direction;
  *   - current in A (positive current drives the position up), temperatures
  *     in degC, time steps in microseconds.
@@ -84,7 +84,7 @@ typedef enum sp_type {
 /* "big", "small", "finger"; "?" outside the enum. */
 const char *sp_type_name(sp_type_t type);
 
-/* Finger travel (seed): 0..18.9 mm over 0..6800 deg of the finger motor. */
+/* Finger travel (seed): 0..JACO2_FINGER_TRAVEL_MM over 0..6800 deg of the finger motor. */
 #define SP_FINGER_TRAVEL_MM JACO2_FINGER_TRAVEL_MM
 #define SP_FINGER_TRAVEL_DEG JACO2_FINGER_TRAVEL_DEG
 
@@ -164,7 +164,7 @@ sp_err_t sp_plant_default_params(sp_type_t type, sp_plant_params_t *p);
 /* Defaults of one node of the arm, node_id 1..9 (1-6 joints, 7-9 fingers):
  * the type's defaults plus the node's own mechanical stops (joint 2:
  * 45..315 deg, joint 3: 14..346 deg, 5 deg beyond the seed's software
- * limits; fingers: 0.25 mm beyond 0 and 18.9 mm) and its own torque-sensor
+ * limits; fingers: 0.25 mm beyond 0 and their travel) and its own torque-sensor
  * offset. SP_ERR_NULL, SP_ERR_RANGE for another node_id. */
 sp_err_t sp_plant_params_for_node(unsigned node_id, sp_plant_params_t *p);
 

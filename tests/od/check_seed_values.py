@@ -3,7 +3,7 @@
 
 What it does: takes the distinctive figures from firmware/od/jaco2_arm.py
 itself (the lengths, the masses of 0.57 kg and more, the position limits of
-joints 2 and 3 and the finger travel in mdeg, the speed caps in mdeg/s, the
+joints 2 and 3 and the finger travel in mm, um and mdeg, the speed caps in mdeg/s, the
 fingers' 30 mm/s in mdeg/s and the seed's rounded 10 800 deg/s, the current
 caps in mA on a line that says mA, A, cap or current), spells each one the
 ways code and docs write it (310000, 310000.0, 310000u, 310 000; 0.41,
@@ -47,8 +47,9 @@ ALLOWED = {
     "tests/host/test_cli.sh": (("length",), "forward kinematics of a pose computed by hand"),
     "tests/host/test_cli_args.cpp": (("length",), "JSON of a pose's forward kinematics, by hand"),
     "tests/host/test_kin.cpp": (("length",), "forward kinematics of a pose computed by hand"),
-    "tests/host/lcm_sample.cpp": (("length",), "sample message data"),
-    "tests/host/test_lcmtypes.py": (("length",), "sample message data"),
+    "tests/host/lcm_sample.cpp": (("length", "finger travel"), "sample message data"),
+    "tests/host/test_lcmtypes.py": (("length", "finger travel"), "sample message data"),
+    "tests/host/test_telemetry.cpp": (("finger travel",), "expected finger openings computed by hand"),
     "tests/unit/test_fw_thermal.c": (("length",), "a derating factor of 0.41, not a length"),
     "tests/sim/test_bus_bits.c": (("small speed",), "48 000 ns of a frame's bits, not a speed"),
 }
@@ -80,6 +81,8 @@ def figures():
         for x in (arm.POS_MIN_MDEG[n], arm.POS_MAX_MDEG[n]):
             if abs(x) > 100000:                     # 50 000 and 19 000 are too common
                 out.append((int_pattern(x), None, f"position limit of node {n} (mdeg)"))
+    out.append((dec_pattern(arm.SEED_FINGER_TRAVEL_MM), None, "finger travel (mm)"))
+    out.append((int_pattern(arm.FINGER_TRAVEL_UM), None, "finger travel (um)"))
     out.append((int_pattern(int(arm.FINGER_30MM_S_MDEG_S)), None, "the fingers' 30 mm/s in mdeg/s"))
     out.append((int_pattern(arm.SPEED_CAP_MDEG_S["finger"]), None, "finger speed cap (mdeg/s)"))
     out.append((int_pattern(arm.SPEED_CAP_MDEG_S["finger"] // 1000), None, "finger speed cap (deg/s)"))

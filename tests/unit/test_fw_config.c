@@ -82,7 +82,7 @@ START_TEST(test_node_types_and_limits)
         ck_assert_int_eq(mn, lo[n - 1]);
         ck_assert_int_eq(mx, hi[n - 1]);
         ck_assert_int_lt(mn, mx);
-        if (n >= 7) { /* a finger: its whole travel, 0 mm ... 18.9 mm */
+        if (n >= 7) { /* a finger: its whole travel, 0 mm ... JACO2_FINGER_TRAVEL_MM */
             ck_assert_int_eq(mn, 0);
             ck_assert_int_eq(mx, (int32_t)(JACO2_FINGER_TRAVEL_DEG * 1000.0));
             ck_assert_int_eq(FW_FINGER_TRAVEL_UM, (int32_t)(JACO2_FINGER_TRAVEL_MM * 1000.0 + 0.5));
