@@ -87,6 +87,21 @@ __attribute__((noinline)) void ref_copy(fw_actuator_t *dst, const fw_actuator_t 
     memcpy(dst, src, sizeof(*dst));
 }
 
+/* The HAL of the bench: the reference plant behind every sensor. */
+static fw_hal_t bench_hal(bench_hal_t *bh)
+{
+    fw_hal_t hal = {0};
+    hal.ctx = bh;
+    hal.encoder_read = enc;
+    hal.current_read = cur;
+    hal.temperature_read = temp;
+    hal.accel_read = accel;
+    hal.torque_read = torque;
+    hal.output_set = out_set;
+    hal.output_enable = out_enable;
+    return hal;
+}
+
 static int usage(void)
 {
     (void)fprintf(stderr, "usage: fw_tick_bench big|small|finger|copy N\n"
@@ -128,15 +143,7 @@ int main(int argc, char **argv)
     (void)fw_config_node_type(node, &type); /* node 2, 5 or 8 */
     sp_ref_plant_init(&bh.plant, type, (double)a);
     bh.noise = 1u;
-    fw_hal_t hal = {0};
-    hal.ctx = &bh;
-    hal.encoder_read = enc;
-    hal.current_read = cur;
-    hal.temperature_read = temp;
-    hal.accel_read = accel;
-    hal.torque_read = torque;
-    hal.output_set = out_set;
-    hal.output_enable = out_enable;
+    const fw_hal_t hal = bench_hal(&bh);
 
     fw_actuator_cfg_t cfg;
     static fw_actuator_t act;

@@ -118,10 +118,80 @@ static void put_i(line_t *l, int32_t v)
     }
 }
 
+/* What one node's run leaves to report. */
+typedef struct node_result {
+    int32_t peak_speed, peak_current;
+    uint32_t hash;
+    bool ok;
+} node_result_t;
+
+static int32_t max_abs(int32_t peak, int32_t v)
+{
+    return v < 0 ? (-v > peak ? -v : peak) : (v > peak ? v : peak);
+}
+
+/* Drives node's actuator on the reference plant for ticks: out past its
+ * upper limit, then back. */
+static void run_node(fw_actuator_t *act, const fw_actuator_cfg_t *cfg, plant_t *plant,
+                     uint32_t ticks, node_result_t *r)
+{
+    const double dt_s = 1.0 / (double)FW_CFG_TICK_HZ;
+    const bool finger = cfg->type == FW_TYPE_FINGER;
+    uint32_t now = 1000u;
+    int32_t lo = 0, hi = 0;
+    fw_actuator_pos_limits(act, &lo, &hi);
+    /* Past the upper limit (joints with +-10000 deg: 90 deg up). */
+    int32_t far = hi < JACO2_BIG_POS_MAX_MDEG ? hi + 20000 : 270000;
+    int32_t back = finger ? 2000000 : 150000;
+    uint32_t h = 2166136261u;
+    int32_t peak_speed = 0, peak_current = 0;
+    bool outside = false;
+    for (uint32_t t = 0; t < ticks; t++) {
+        if (t % 100u == 0u) {
+            (void)fw_actuator_set_target(act, t < (ticks * 2u) / 3u ? far : back, now);
+        }
+        fw_actuator_tick(act, now);
+        sp_ref_plant_step(&plant->ref, plant->on ? plant->cmd_mA : 0, dt_s);
+        now += 1000000u / FW_CFG_TICK_HZ;
+        int32_t pos = fw_actuator_position_mdeg(act);
+        int32_t i = fw_actuator_current_cmd_mA(act);
+        h = fnv1a(fnv1a(h, pos), i);
+        peak_speed = max_abs(peak_speed, fw_actuator_ref_velocity_mdeg_s(act));
+        peak_current = max_abs(peak_current, i);
+        outside = outside || pos < lo - 500 || pos > hi + 500;
+    }
+    r->peak_speed = peak_speed;
+    r->peak_current = peak_current;
+    r->hash = h;
+    r->ok = !outside && peak_speed <= fw_actuator_speed_cap_mdeg_s(act) &&
+            peak_current <= cfg->current_cap_mA && fw_actuator_faults(act) == 0u;
+}
+
+static void emit_result(uint8_t node, const fw_actuator_t *act, const node_result_t *r,
+                        fw_scenario_emit_fn emit, void *user)
+{
+    line_t l = {.n = 0};
+    put_s(&l, "node ");
+    put_u(&l, node, 10u);
+    put_s(&l, ": pos_mdeg=");
+    put_i(&l, fw_actuator_position_mdeg(act));
+    put_s(&l, " peak_speed_mdeg_s=");
+    put_i(&l, r->peak_speed);
+    put_s(&l, " peak_current_mA=");
+    put_i(&l, r->peak_current);
+    put_s(&l, " limits=0x");
+    put_u(&l, fw_actuator_limits(act), 16u);
+    put_s(&l, " faults=0x");
+    put_u(&l, fw_actuator_faults(act), 16u);
+    put_s(&l, " hash=");
+    put_u(&l, r->hash, 16u);
+    put_s(&l, r->ok ? " ok" : " BROKEN");
+    emit(user, l.buf);
+}
+
 int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
 {
     int broken = 0;
-    const double dt_s = 1.0 / (double)FW_CFG_TICK_HZ;
     for (uint8_t node = 1; node <= 9u; node++) {
         fw_actuator_cfg_t cfg;
         (void)fw_actuator_config_default(&cfg, node);
@@ -141,9 +211,9 @@ int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
             .output_enable = p_enable,
         };
         fw_actuator_t act;
-        uint32_t now = 1000u;
-        line_t l = {.n = 0};
+        const uint32_t now = 1000u;
         if (fw_actuator_init(&act, &cfg, &hal, now) != FW_OK || fw_actuator_enable(&act, now) != FW_OK) {
+            line_t l = {.n = 0};
             put_s(&l, "node ");
             put_u(&l, node, 10u);
             put_s(&l, ": init/enable refused");
@@ -151,48 +221,10 @@ int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
             broken++;
             continue;
         }
-        int32_t lo = 0, hi = 0;
-        fw_actuator_pos_limits(&act, &lo, &hi);
-        /* Past the upper limit (joints with +-10000 deg: 90 deg up). */
-        int32_t far = hi < JACO2_BIG_POS_MAX_MDEG ? hi + 20000 : 270000;
-        int32_t back = finger ? 2000000 : 150000;
-        uint32_t h = 2166136261u;
-        int32_t peak_speed = 0, peak_current = 0;
-        bool outside = false;
-        for (uint32_t t = 0; t < ticks; t++) {
-            if (t % 100u == 0u) {
-                (void)fw_actuator_set_target(&act, t < (ticks * 2u) / 3u ? far : back, now);
-            }
-            fw_actuator_tick(&act, now);
-            sp_ref_plant_step(&plant.ref, plant.on ? plant.cmd_mA : 0, dt_s);
-            now += 1000000u / FW_CFG_TICK_HZ;
-            int32_t pos = fw_actuator_position_mdeg(&act);
-            int32_t v = fw_actuator_ref_velocity_mdeg_s(&act);
-            int32_t i = fw_actuator_current_cmd_mA(&act);
-            h = fnv1a(fnv1a(h, pos), i);
-            peak_speed = v < 0 ? (-v > peak_speed ? -v : peak_speed) : (v > peak_speed ? v : peak_speed);
-            peak_current = i < 0 ? (-i > peak_current ? -i : peak_current) : (i > peak_current ? i : peak_current);
-            outside = outside || pos < lo - 500 || pos > hi + 500;
-        }
-        bool ok = !outside && peak_speed <= fw_actuator_speed_cap_mdeg_s(&act) &&
-                  peak_current <= cfg.current_cap_mA && fw_actuator_faults(&act) == 0u;
-        broken += ok ? 0 : 1;
-        put_s(&l, "node ");
-        put_u(&l, node, 10u);
-        put_s(&l, ": pos_mdeg=");
-        put_i(&l, fw_actuator_position_mdeg(&act));
-        put_s(&l, " peak_speed_mdeg_s=");
-        put_i(&l, peak_speed);
-        put_s(&l, " peak_current_mA=");
-        put_i(&l, peak_current);
-        put_s(&l, " limits=0x");
-        put_u(&l, fw_actuator_limits(&act), 16u);
-        put_s(&l, " faults=0x");
-        put_u(&l, fw_actuator_faults(&act), 16u);
-        put_s(&l, " hash=");
-        put_u(&l, h, 16u);
-        put_s(&l, ok ? " ok" : " BROKEN");
-        emit(user, l.buf);
+        node_result_t r;
+        run_node(&act, &cfg, &plant, ticks, &r);
+        broken += r.ok ? 0 : 1;
+        emit_result(node, &act, &r, emit, user);
     }
     return broken;
 }
