@@ -8,6 +8,7 @@
 #   tests/bench/bench_canopen.sh [TICKS]     (default 20000 = 20 s of control)
 set -u
 cd "$(dirname "$0")/../.."
+. tests/bench/lib.sh
 N=${1:-20000}
 BIN=build/bin/co_tick_bench
 command -v valgrind >/dev/null || { echo "bench_canopen: valgrind not installed (apt-get install valgrind)"; exit 1; }
@@ -28,3 +29,8 @@ awk -v a="$node" -v c="$core" -v n="$N" 'BEGIN {
 }'
 grep -h "frames sent" "$out/log.co_402_tick"
 echo "(over $N ticks; build/bin/co_tick_bench, valgrind $(valgrind --version | sed 's/valgrind-//'))"
+n_node=$(( node / N )) n_core=$(( core / N ))
+bench_row "node tick, CANopen + core, 1 kHz CSP (instructions)" "<= 1500" "$n_node" \
+  "core alone $n_core" "$(goal_ratio "$n_node" 1500 le)"
+bench_row "core tick inside the node tick (instructions)" "<= 500" "$n_core" \
+  "node tick $n_node" "$(goal_ratio "$n_core" 500 le)"

@@ -9,6 +9,7 @@
 #   tests/bench/bench_fw_tick.sh [TICKS]     (default 20000 = 20 s of control)
 set -u
 cd "$(dirname "$0")/../.."
+. tests/bench/lib.sh
 N=${1:-20000}
 BIN=build/bin/fw_tick_bench
 command -v valgrind >/dev/null || { echo "bench_fw_tick: valgrind not installed (apt-get install valgrind)"; exit 1; }
@@ -30,5 +31,7 @@ for t in big small finger; do
   ir=$(ir_of "$t" fw_actuator_tick) || exit 1
   awk -v a="$ir" -v n="$N" -v r="$ref" -v t="$t" \
     'BEGIN { printf "%-6s  %7.0f instructions per tick  (%5.1f x the reference)  over %d ticks\n", t, a / n, a / r, n }'
+  bench_row "core tick, PP moves on the reference plant, $t (instructions)" "-" "$(( ir / N ))" \
+    "memcpy of an instance $ref_per" "-"
 done
 echo "(at ${FW_TICK_HZ:-1000} Hz; build/bin/fw_tick_bench, valgrind $(valgrind --version | sed 's/valgrind-//'))"
