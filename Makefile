@@ -67,7 +67,8 @@ FRAGMENTS    := sim/physics/ref_plant.mk firmware/firmware.mk tests/tests.mk \
                 firmware/can/rules.mk firmware/core-bench/rules.mk firmware/od/rules.mk \
                 firmware/boards/linux-node/node.mk firmware/selftest/rules.mk \
                 host/rules.mk host/canopen/rules.mk host/telemetry/rules.mk \
-                sim/board/rules.mk sim/bus/rules.mk sim/launch/rules.mk sim/physics/rules.mk
+                sim/board/rules.mk sim/bus/rules.mk sim/launch/rules.mk sim/physics/rules.mk \
+                tests/fuzz/rules.mk
 UNLISTED     := $(filter-out $(FRAGMENTS),$(shell find firmware host sim tests -name '*.mk'))
 ifneq ($(UNLISTED),)
 $(error Makefile: $(UNLISTED) not in FRAGMENTS; add it there, after the fragments it uses)
@@ -97,7 +98,7 @@ opt-programs: $(addprefix $(BIN)/,$(OPT_PROGRAMS))
 	@echo "make opt: $(BIN) holds $(OPT_PROGRAMS) (-O2, no sanitizers)"
 endif
 
-.PHONY: help all deps test run bench faults faults-load firmware-arm lint clean distclean
+.PHONY: help all deps test run bench fuzz faults faults-load firmware-arm lint clean distclean
 
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
@@ -107,7 +108,8 @@ help:
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
-	@echo "make bench         benchmarks (figures, never pass/fail)"
+	@echo "make bench         benchmarks (figures, never pass/fail): one table"
+	@echo "make fuzz          every libFuzzer harness for FUZZ_SECONDS (60) each (tests/fuzz)"
 	@echo "make faults        the fault campaign at 20 seeds, 100 bring-ups at 5 % frame loss:"
 	@echo "                   table in build/faults/table.md"
 	@echo "make faults-load   100 fault-free real-time runs under CPU load (~13 min): same table"

@@ -14,6 +14,7 @@ DEB_PKGS=(
   qemu-system-x86 busybox-static cpio xz-utils zstd binutils  # the vcan runner's guest (docs/vcan.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm  # Cortex-M4F build
   cppcheck clang-tidy valgrind               # lint, benchmarks
+  clang-14 libclang-rt-14-dev                # make fuzz: libFuzzer (tests/fuzz)
   python3 python3-venv                       # the project's virtualenv
   default-jre-headless                       # lcm-spy
   openjdk-17-jdk-headless                    # javac: the LCM types jar for lcm-spy

@@ -1,0 +1,89 @@
+# tests/fuzz/: a libFuzzer harness per parser (tests/fuzz/README.md). Each
+# harness fuzz_NAME.c (or .cpp) is built twice:
+#   - $(TBIN)/fuzz_NAME_replay: gcc with the test build's sanitizers and
+#     tests/fuzz/replay.c as main -- `make test` (suite fuzz_replay) runs it
+#     over the checked-in corpus tests/fuzz/corpus/NAME and every past finding
+#     tests/fuzz/findings/NAME;
+#   - $(BUILD)/fuzz/fuzz_NAME: clang with -fsanitize=fuzzer,address,undefined,
+#     for `make fuzz` only (tests/fuzz/run.sh).
+# The sources each harness needs are the libraries' own source lists, so the
+# two builds compile the same code.
+FUZZ_DIR     := $(BUILD)/fuzz
+FUZZ_CC      := clang-14
+FUZZ_CXX     := clang++-14
+FUZZ_SAN     := -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1
+FUZZ_C_NAMES := node canlog sbc
+FUZZ_CXX_NAMES := master
+FUZZ_NAMES   := $(FUZZ_C_NAMES) $(FUZZ_CXX_NAMES)
+FUZZ_REPLAYS := $(patsubst %,$(TBIN)/fuzz_%_replay,$(FUZZ_NAMES))
+FUZZ_BINS    := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_NAMES))
+FUZZ_REPLAY_OBJ := $(OBJ)/fuzz/replay.o
+FUZZ_HDR     := tests/fuzz/fuzz_input.h
+
+ALL_TARGETS  += $(FUZZ_REPLAYS)
+
+# What each harness links besides itself: the sanitized libraries for the
+# replay build, their sources for the fuzzer build.
+FUZZ_node_LIBS   := $(FW_LIB)
+FUZZ_node_SRC    := $(FW_SRC) $(FWCO_SRC) $(FWNODE_SRC) $(REFPLANT_SRC)
+FUZZ_node_CFLAGS := -std=c11 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core \
+                    -Ifirmware/canopen -Ifirmware/node -I$(GEN) $(REFPLANT_INC)
+FUZZ_canlog_LIBS   := $(CAN_LIB)
+FUZZ_canlog_SRC    := $(CAN_SRC)
+FUZZ_canlog_CFLAGS := -std=gnu11 $(CAN_INC) -Ifirmware/include
+FUZZ_sbc_LIBS      := $(SIMBUS_LIB) $(CAN_LIB)
+FUZZ_sbc_SRC       := $(SIMBUS_SRC) $(CAN_SRC)
+FUZZ_sbc_CFLAGS    := -std=gnu11 $(CAN_INC) -Ifirmware/include -Isim/bus
+FUZZ_master_LIBS   := $(MASTER_LIB) $(CAN_LIB)
+FUZZ_master_SRC    := $(MASTER_SRC) $(MASTER_TSUP) $(CAN_SRC)
+FUZZ_master_CFLAGS := -std=c++17 -Ihost $(CAN_INC) -Ifirmware/include -I$(GEN) -Itests/host/support
+
+# each harness's libraries (replay) and sources (fuzzer) as prerequisites
+$(foreach n,$(FUZZ_NAMES),$(eval $(TBIN)/fuzz_$(n)_replay: $(FUZZ_$(n)_LIBS)))
+$(foreach n,$(FUZZ_NAMES),$(eval $(FUZZ_DIR)/fuzz_$(n): $(FUZZ_$(n)_SRC)))
+FUZZ_DEPS := $(FUZZ_HDR) $(FW_GEN) $(FW_HDRS) $(CAN_HDR) tests/fuzz/rules.mk
+
+$(FUZZ_REPLAY_OBJ): tests/fuzz/replay.c tests/fuzz/rules.mk
+	@mkdir -p $(@D)
+	$(CC) -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) -c $< -o $@
+
+$(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.c $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(OPTFLAGS) $(SAN) $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz \
+	  $< $(FUZZ_REPLAY_OBJ) $(if $(filter node,$*),$(REFPLANT_SRC)) $(FUZZ_$*_LIBS) -lm \
+	  $(LDFLAGS_SAN) -o $@
+
+$(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(MASTER_HDR) \
+                       $(MASTER_THDR) $(OD_HOST_HDR) $(ARMSPEC_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(WARN) $(OPTFLAGS) $(SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(MASTER_TSUP) \
+	  $(FUZZ_REPLAY_OBJ) $(FUZZ_$*_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_SAN) $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(FUZZ_$*_SRC) -lm -o $@
+
+# C++ harnesses: the code under test (the master's sources) instrumented for
+# the fuzzer, the test rig (fake nodes and bus) and the C library only
+# sanitized, so that the fuzzer's coverage and time go to the master.
+FUZZ_NOCOV := $(MASTER_TSUP) host/canopen/fake_bus.cpp
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.cpp $(FUZZ_DEPS) $(MASTER_HDR) $(MASTER_THDR) \
+                    $(OD_HOST_HDR) $(ARMSPEC_HDR)
+	@rm -rf $(@D)/obj-$* && mkdir -p $(@D)/obj-$*
+	for c in $(filter %.c,$(FUZZ_$*_SRC)); do \
+	  $(FUZZ_CC) -fsanitize=address,undefined -g -O1 -std=gnu11 $(CAN_INC) -Ifirmware/include \
+	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .c).o || exit 1; done
+	for c in $(filter $(FUZZ_NOCOV),$(FUZZ_$*_SRC)); do \
+	  $(FUZZ_CXX) -fsanitize=address,undefined -g -O1 $(FUZZ_$*_CFLAGS) \
+	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .cpp).o || exit 1; done
+	for c in $(filter-out $(FUZZ_NOCOV),$(filter %.cpp,$(FUZZ_$*_SRC))); do \
+	  $(FUZZ_CXX) -fsanitize=fuzzer-no-link,address,undefined -g -O1 $(FUZZ_$*_CFLAGS) \
+	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .cpp).o || exit 1; done
+	$(FUZZ_CXX) $(FUZZ_SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(@D)/obj-$*/*.o -lm -o $@
+
+.PHONY: fuzz fuzz-build
+fuzz-build: $(FUZZ_BINS)
+fuzz:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory fuzz-build
+	@tests/fuzz/run.sh

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# make fuzz: runs each libFuzzer harness (build/fuzz/fuzz_NAME, built by
+# `make fuzz-build`) for a set time, starting from its checked-in corpus
+# (tests/fuzz/corpus/NAME; what it learns goes to build/fuzz/work/NAME, the
+# checked-in corpus is left as it is), and prints one line per harness:
+# executions, executions per second, coverage (edges, features), corpus size
+# and findings (crashes, sanitizer reports, leaks, time-outs; each kept in
+# build/fuzz/findings/NAME/). Exits 1 when anything was found.
+#
+#   tests/fuzz/run.sh [-t SECONDS] [NAME ...]     (default 60 s each, every harness)
+#   FUZZ_SECONDS=600 make fuzz
+#
+# A finding, once fixed, goes to tests/fuzz/findings/NAME/ so that `make test`
+# replays it (tests/fuzz/README.md).
+set -u
+cd "$(dirname "$0")/../.."
+secs=${FUZZ_SECONDS:-60}
+names=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    -t) [ $# -ge 2 ] || { echo "fuzz: -t needs a number of seconds"; exit 2; }; secs=$2; shift 2 ;;
+    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "fuzz: unknown option '$1' (-t SECONDS, harness names)"; exit 2 ;;
+    *) names+=("$1"); shift ;;
+  esac
+done
+[[ $secs =~ ^[0-9]+$ ]] && [ "$secs" -ge 1 ] || { echo "fuzz: SECONDS must be a whole number >= 1 (got '$secs')"; exit 2; }
+if [ ${#names[@]} -eq 0 ]; then
+  for b in build/fuzz/fuzz_*; do [ -x "$b" ] && [ -f "$b" ] && names+=("${b##*/fuzz_}"); done
+fi
+[ ${#names[@]} -gt 0 ] || { echo "fuzz: no harness built: run make fuzz-build (or make fuzz)"; exit 2; }
+found_any=0
+printf '%-8s %12s %10s %8s %8s %8s %9s\n' harness execs execs/s edges features corpus findings
+for n in "${names[@]}"; do
+  bin=build/fuzz/fuzz_$n
+  [ -x "$bin" ] || { echo "fuzz: no $bin (harnesses: ls tests/fuzz/fuzz_*; make fuzz-build)"; exit 2; }
+  work=build/fuzz/work/$n art=build/fuzz/findings/$n/ log=build/fuzz/$n.log
+  mkdir -p "$work" "$art" "tests/fuzz/corpus/$n"
+  before=$(find "$art" -type f | wc -l)
+  "$bin" -max_total_time="$secs" -print_final_stats=1 -artifact_prefix="$art" -timeout=10 \
+    -rss_limit_mb=2048 "$work" "tests/fuzz/corpus/$n" >"$log" 2>&1
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
+  cov=$(grep -aoE 'cov: [0-9]+ ft: [0-9]+ corp: [0-9]+' "$log" | tail -1)
+  edges=$(awk '{ print $2 }' <<<"$cov") feat=$(awk '{ print $4 }' <<<"$cov") corp=$(awk '{ print $6 }' <<<"$cov")
+  found=$(( $(find "$art" -type f | wc -l) - before ))
+  [ "$found" -gt 0 ] && found_any=1
+  printf '%-8s %12s %10s %8s %8s %8s %9s\n' "$n" "${execs:-?}" "${rate:-?}" "${edges:-?}" \
+    "${feat:-?}" "${corp:-?}" "$found"
+  if [ "$found" -gt 0 ]; then
+    grep -a -m3 -E 'ERROR|runtime error|SUMMARY' "$log" | sed 's/^/    | /'
+    echo "    findings in $art (reproduce: $bin FILE; log $log)"
+  fi
+done
+echo "($secs s per harness; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
+exit $found_any
