@@ -98,7 +98,7 @@ opt-programs: $(addprefix $(BIN)/,$(OPT_PROGRAMS))
 	@echo "make opt: $(BIN) holds $(OPT_PROGRAMS) (-O2, no sanitizers)"
 endif
 
-.PHONY: help all deps test run bench fuzz faults faults-load firmware-arm lint clean distclean
+.PHONY: help all deps test run bench soak fuzz faults faults-load firmware-arm lint clean distclean
 
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
@@ -109,6 +109,8 @@ help:
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
 	@echo "make bench         benchmarks (figures, never pass/fail): one table"
+	@echo "make soak          nine nodes + host at the highest rate the bus allows, an hour:"
+	@echo "                   statuses per SYNC, late cycles, RSS and descriptors (SOAK_SECONDS)"
 	@echo "make fuzz          every libFuzzer harness for FUZZ_SECONDS (60) each (tests/fuzz)"
 	@echo "make faults        the fault campaign at 20 seeds, 100 bring-ups at 5 % frame loss:"
 	@echo "                   table in build/faults/table.md"
@@ -140,6 +142,14 @@ bench:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all
 	@tests/bench/run.sh
+
+# The whole system at the highest SYNC rate the bus allows for SOAK_SECONDS
+# (an hour): figures only (tests/bench/soak.sh).
+SOAK_SECONDS ?= 3600
+soak:
+	@.ci/deps.sh
+	@$(MAKE) --no-print-directory all
+	@tests/bench/soak.sh $(SOAK_SECONDS)
 
 faults:
 	@.ci/deps.sh
