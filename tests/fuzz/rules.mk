@@ -12,7 +12,7 @@ FUZZ_DIR     := $(BUILD)/fuzz
 FUZZ_CC      := clang-14
 FUZZ_CXX     := clang++-14
 FUZZ_SAN     := -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1
-FUZZ_C_NAMES := node canlog sbc
+FUZZ_C_NAMES := node canlog canbus sbc
 FUZZ_CXX_NAMES := master
 FUZZ_NAMES   := $(FUZZ_C_NAMES) $(FUZZ_CXX_NAMES)
 FUZZ_REPLAYS := $(patsubst %,$(TBIN)/fuzz_%_replay,$(FUZZ_NAMES))
@@ -31,6 +31,9 @@ FUZZ_node_CFLAGS := -std=c11 -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -
 FUZZ_canlog_LIBS   := $(CAN_LIB)
 FUZZ_canlog_SRC    := $(CAN_SRC)
 FUZZ_canlog_CFLAGS := -std=gnu11 $(CAN_INC) -Ifirmware/include
+FUZZ_canbus_LIBS   := $(CAN_LIB)
+FUZZ_canbus_SRC    := $(CAN_SRC)
+FUZZ_canbus_CFLAGS := -std=gnu11 $(CAN_INC) -Ifirmware/include -pthread
 FUZZ_sbc_LIBS      := $(SIMBUS_LIB) $(CAN_LIB)
 FUZZ_sbc_SRC       := $(SIMBUS_SRC) $(CAN_SRC)
 FUZZ_sbc_CFLAGS    := -std=gnu11 $(CAN_INC) -Ifirmware/include -Isim/bus
