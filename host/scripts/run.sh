@@ -167,7 +167,7 @@ fi
 echo "  host daemon          $OPT/jaco2 telemetry --bus $bus --accept-commands   (bring-up, SYNC 100 Hz, LCM)"
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $OPT/jaco2 monitor $plain"
-echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT, JACO2_COMMAND"
+echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT; commands on the daemon's own channel (docs/telemetry.md)"
 echo "                       (make spy decodes them; logs in $tmp)"
 if [ "${VCAN_ROUTE:-}" = qemu ]; then
 	echo "  commands             only inside the guest: its LCM (ttl=0) does not leave it"

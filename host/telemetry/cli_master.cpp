@@ -216,8 +216,10 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
     const std::string who = daemon_name(link.status());
     c.seq = telemetry::wall_us();
     c.utime = c.seq;
-    if (!link.send(c)) {
-        std::fprintf(stderr, "%s: could not send the command on LCM %s\n", prog, a.url.c_str());
+    std::string why;
+    if (!link.send(c, why)) {
+        std::fprintf(stderr, "%s: could not send the command to %s on LCM %s: %s\n", prog, who.c_str(),
+                     a.url.c_str(), why.c_str());
         return kExitFailure;
     }
     std::fprintf(stderr, "%s: command %lld sent to %s\n", prog, static_cast<long long>(c.seq),

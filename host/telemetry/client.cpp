@@ -1,5 +1,6 @@
 /* client.cpp -- the command line as a client of a running daemon (client.hpp). */
 #include "client.hpp"
+#include "command_channel.hpp"
 
 #include "cli.hpp"
 
@@ -253,7 +254,19 @@ bool DaemonLink::look(int ms)
     return have_status_;
 }
 
-bool DaemonLink::send(const command_t &c) { return lcm_.publish(kChannelCommand, &c) == 0; }
+bool DaemonLink::send(const command_t &c, std::string &err)
+{
+    std::string channel;
+    if (!read_command_channel(status_.host_pid, channel, err)) {
+        err = "the daemon's command channel: " + err;
+        return false;
+    }
+    if (lcm_.publish(channel, &c) != 0) {
+        err = "LCM could not send on " + channel;
+        return false;
+    }
+    return true;
+}
 
 void DaemonLink::handle(int ms)
 {

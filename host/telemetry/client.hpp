@@ -98,8 +98,10 @@ public:
     /* Waits up to ms for a status; true (and status() filled) when one came. */
     bool look(int ms);
     const jaco2::arm_status_t &status() const { return status_; }
-    /* Sends c on JACO2_COMMAND; false if LCM could not. */
-    bool send(const jaco2::command_t &c);
+    /* Sends c on the command channel of the daemon heard (its run's own,
+     * read from command_channel_file(its pid)); false, err saying why, when
+     * that file cannot be read or LCM could not send. */
+    bool send(const jaco2::command_t &c, std::string &err);
     /* Handles what arrives within ms; events are queued for next_event(). */
     void handle(int ms);
     bool next_event(jaco2::event_t &e);

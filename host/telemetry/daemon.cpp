@@ -1,8 +1,9 @@
 /*
  * daemon.cpp -- `jaco2 telemetry`: brings the arm up with the CANopen master,
  * runs the SYNC cycle and publishes the arm on LCM (docs/telemetry.md):
- * JACO2_STATUS at every SYNC, JACO2_EVENT as things happen; listens on
- * JACO2_COMMAND only with --accept-commands, and answers every command with
+ * JACO2_STATUS at every SYNC, JACO2_EVENT as things happen; takes commands
+ * only with --accept-commands, on its run's own channel (command_channel.hpp;
+ * what comes on JACO2_COMMAND is refused), and answers every command with
  * events carrying its seq: refused, or accepted and later done or failed
  * (docs/telemetry.md, "Commands"). The `jaco2` command line finds the daemon
  * by its status (host_pid, host_bus, host_accepts_commands) and commands the
@@ -14,6 +15,7 @@
  */
 #include "telemetry.hpp"
 #include "client.hpp"
+#include "command_channel.hpp"
 
 #include "canopen/canbus_bus.h"
 #include "canopen/master_cli.h"
@@ -67,10 +69,11 @@ void usage()
                  "  -n, --nodes N          nodes 1..N (default 9)\n"
                  "  -u, --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL, else\n"
                  "                         udpm://239.255.76.67:7667?ttl=0: stays on this machine)\n"
-                 "  -c, --accept-commands  carry out jaco2.command_t from JACO2_COMMAND: what\n"
-                 "                         `jaco2 joint 2 150` and the other arm commands send\n"
-                 "                         when they see this daemon (off by default: LCM then\n"
-                 "                         only publishes, and they refuse)\n"
+                 "  -c, --accept-commands  carry out jaco2.command_t: what `jaco2 joint 2 150`\n"
+                 "                         and the other arm commands send when they see this\n"
+                 "                         daemon, on this run's own channel, named in a file of\n"
+                 "                         its user only (what comes on JACO2_COMMAND is refused;\n"
+                 "                         off by default: LCM then only publishes, and they refuse)\n"
                  "      --bitrate BPS      the bus bitrate for the load figure (default 1000000)\n"
                  "  -d, --duration SEC     stop after SEC seconds (default: until Ctrl-C)\n"
                  "      --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
@@ -178,11 +181,24 @@ public:
      * UBSan on a misaligned object inside lcm-cpp-impl.hpp): decodes one
      * command_t and queues it; a message that does not decode, or one more
      * than the queue holds, is answered with a refusal. */
-    static void on_command(const lcm_recv_buf_t *rbuf, const char *, void *user)
+    /* The run's own command channel (command_channel.hpp): commands come
+     * there; JACO2_COMMAND is listened to only to refuse what comes on it. */
+    void set_channel(const std::string &channel) { channel_ = channel; }
+
+    static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     {
         auto *d = static_cast<Daemon *>(user);
         jaco2::command_t c;
-        if (!telemetry::decode_message(rbuf, c)) {
+        const bool decoded = telemetry::decode_message(rbuf, c);
+        if (d->channel_.empty() || channel == nullptr || d->channel_ != channel) {
+            d->host_event(jaco2::event_t::KIND_REFUSED, decoded ? c.seq : 0,
+                          "refused: command %lld on %s: this daemon takes commands only on its run's own "
+                          "channel, named in %s (readable by its user only; `jaco2 joint ...` finds it)",
+                          decoded ? static_cast<long long>(c.seq) : 0LL, channel ? channel : "?",
+                          telemetry::command_channel_file(static_cast<int32_t>(getpid())).c_str());
+            return;
+        }
+        if (!decoded) {
             d->host_event(jaco2::event_t::KIND_REFUSED, 0,
                           "refused: a JACO2_COMMAND message of %u bytes is not a jaco2.command_t",
                           rbuf->data_size);
@@ -366,6 +382,7 @@ private:
     bool quiet_;
     std::string bus_;
     bool accept_;
+    std::string channel_;
     telemetry::StatusBuilder builder_;
     telemetry::EventMapper mapper_;
     jaco2::arm_status_t status_{};
@@ -538,6 +555,27 @@ bool serve(const DaemonConfig &c, Master &m, Daemon &d, lcm::LCM &lcm)
     return up;
 }
 
+/* Draws the run's command channel and subscribes to it and to
+ * JACO2_COMMAND (whose commands are refused); false, message printed, when
+ * either fails. */
+bool take_commands(lcm::LCM &lcm, Daemon &d, int32_t pid)
+{
+    std::string channel, err;
+    if (!telemetry::create_command_channel(pid, channel, err)) {
+        std::fprintf(stderr, "jaco2 telemetry: --accept-commands: %s\n", err.c_str());
+        return false;
+    }
+    d.set_channel(channel);
+    for (const char *ch : {channel.c_str(), telemetry::kChannelCommand}) {
+        if (lcm_subscribe(lcm.getUnderlyingLCM(), ch, &Daemon::on_command, &d) == nullptr) {
+            std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", ch);
+            telemetry::remove_command_channel(pid);
+            return false;
+        }
+    }
+    return true;
+}
+
 /* LCM, the bus, the master, the daemon: set up, serve, leave the arm holding. */
 int run_daemon(const DaemonConfig &c)
 {
@@ -581,17 +619,16 @@ int run_daemon(const DaemonConfig &c)
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, c.quiet, telemetry::canonical_bus(c.bus_spec), c.accept);
     d.builder().set_bitrate(c.bitrate);
-    if (c.accept &&
-        lcm_subscribe(lcm.getUnderlyingLCM(), telemetry::kChannelCommand, &Daemon::on_command, &d) ==
-            nullptr) {
-        std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", telemetry::kChannelCommand);
-        return kExitFailure;
-    }
+    const int32_t pid = static_cast<int32_t>(getpid());
+    if (c.accept && !take_commands(lcm, d, pid)) return kExitFailure;
     std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
+                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s%s\n",
                  c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate, c.url,
-                 c.accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
+                 c.accept ? "accepted on this run's own channel, named in "
+                          : "off (--accept-commands turns them on)",
+                 c.accept ? telemetry::command_channel_file(pid).c_str() : "");
     const bool up = serve(c, m, d, lcm);
+    if (c.accept) telemetry::remove_command_channel(pid);
     if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
     std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
                  static_cast<unsigned long long>(d.published()),

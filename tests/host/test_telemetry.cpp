@@ -6,9 +6,12 @@
  * telemetry_cli_daemon (tests/telemetry/test_cli_daemon.py).
  */
 #include "client.hpp"
+#include "command_channel.hpp"
 #include "unit.h"
 
 #include <cstdlib>
+#include <fstream>
+#include <sys/stat.h>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -144,6 +147,53 @@ START_TEST(event_and_status_json)
 }
 END_TEST
 
+/* The daemon's own command channel (issue 14: a fault reset over LCM
+ * re-enabled the arm from any local sender): a fresh random name in a file
+ * of mode 0600 in a directory of mode 0700, read back as written; a file or
+ * directory others can read is refused by name. */
+START_TEST(command_channel_is_private)
+{
+    char dir[] = "/tmp/cmdch.XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    ck_assert_int_eq(setenv("XDG_RUNTIME_DIR", dir, 1), 0);
+    const int32_t pid = 4242;
+    const std::string file = tel::command_channel_file(pid);
+    const std::string want = std::string(dir) + "/jaco2/telemetry-4242.channel";
+    ck_assert_str_eq(file.c_str(), want.c_str());
+    std::string a, b, err;
+    ck_assert_msg(tel::create_command_channel(pid, a, err), "%s", err.c_str());
+    ck_assert_msg(tel::command_channel_ok(a), "%s", a.c_str());
+    ck_assert(a != tel::kChannelCommand);
+    struct stat st {};
+    ck_assert_int_eq(stat(file.c_str(), &st), 0);
+    ck_assert_uint_eq(st.st_mode & 0777u, 0600u);
+    ck_assert_int_eq(stat((std::string(dir) + "/jaco2").c_str(), &st), 0);
+    ck_assert_uint_eq(st.st_mode & 0777u, 0700u);
+    ck_assert_msg(tel::read_command_channel(pid, b, err), "%s", err.c_str());
+    ck_assert_str_eq(a.c_str(), b.c_str());
+    /* a second run draws another name, replacing the file */
+    ck_assert(tel::create_command_channel(pid, b, err));
+    ck_assert(a != b);
+    /* readable by others: refused */
+    ck_assert_int_eq(chmod(file.c_str(), 0644), 0);
+    ck_assert(!tel::read_command_channel(pid, b, err));
+    ck_assert_msg(err.find("it must be mode 0600") != std::string::npos, "%s", err.c_str());
+    ck_assert_int_eq(chmod(file.c_str(), 0600), 0);
+    { std::ofstream(file) << "JACO2_COMMAND\n"; }
+    ck_assert(!tel::read_command_channel(pid, b, err));
+    ck_assert_msg(err.find("holds no command channel") != std::string::npos, "%s", err.c_str());
+    ck_assert_int_eq(chmod((std::string(dir) + "/jaco2").c_str(), 0755), 0);
+    ck_assert(!tel::create_command_channel(pid, b, err));
+    ck_assert_msg(err.find("not a directory of mode 0700") != std::string::npos, "%s", err.c_str());
+    ck_assert(!tel::command_channel_ok("JACO2_COMMAND_0123456789abcdef0123456789ABCDEF"));
+    tel::remove_command_channel(pid);
+    ck_assert_int_ne(stat(file.c_str(), &st), 0);
+    ck_assert_int_eq(rmdir((std::string(dir) + "/jaco2").c_str()), 0);
+    ck_assert_int_eq(rmdir(dir), 0);
+    unsetenv("XDG_RUNTIME_DIR");
+}
+END_TEST
+
 static Suite *telemetry_client_suite(void)
 {
     Suite *s = suite_create("telemetry_client");
@@ -152,6 +202,7 @@ static Suite *telemetry_client_suite(void)
     tcase_add_test(tc, other_requests_and_bad_operands);
     tcase_add_test(tc, bus_specs_compare_resolved);
     tcase_add_test(tc, event_and_status_json);
+    tcase_add_test(tc, command_channel_is_private);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -3,6 +3,7 @@
 status. Imported by test_telemetry_e2e.py, test_cli_daemon.py and the fault
 campaign (tests/faults/campaign.py)."""
 import collections
+import os
 import pathlib
 import sys
 import threading
@@ -32,7 +33,7 @@ class Recorder:
         self.stop = False
         self.lc.subscribe("JACO2_STATUS", self._on_status)
         self.lc.subscribe("JACO2_EVENT", self._on_event)
-        self.lc.subscribe("JACO2_COMMAND", self._on_command)
+        self.lc.subscribe("JACO2_COMMAND.*", self._on_command)
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -87,8 +88,27 @@ class Recorder:
             time.sleep(0.02)
         return pred()
 
+    def command_channel(self):
+        """The command channel of the daemon heard last (its run's own, named
+        in a file of its pid: host/telemetry/command_channel.hpp)."""
+        s = self.wait_for(self.latest, 30)
+        assert s is not None, "no daemon heard: its command channel is unknown"
+        return command_channel(s.host_pid)
+
     def publish(self, c):
-        self.lc.publish("JACO2_COMMAND", c.encode())
+        self.lc.publish(self.command_channel(), c.encode())
+
+
+def command_channel_file(pid):
+    """Where the daemon of pid names its command channel (as
+    host/telemetry/command_channel.cpp puts it)."""
+    xdg = os.environ.get("XDG_RUNTIME_DIR", "")
+    d = xdg + "/jaco2" if xdg.startswith("/") else "/tmp/jaco2-%d" % os.geteuid()
+    return "%s/telemetry-%d.channel" % (d, pid)
+
+
+def command_channel(pid):
+    return pathlib.Path(command_channel_file(pid)).read_text().strip()
 
 
 def tail_of(path, n=3000):

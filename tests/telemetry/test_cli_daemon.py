@@ -30,7 +30,8 @@ import time
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from telem_support import BIN, ROOT, URL, Recorder, all_enabled, command, tail_of  # noqa: E402
+from telem_support import (BIN, ROOT, URL, Recorder, all_enabled, command,  # noqa: E402
+                           command_channel_file, tail_of)
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 
 BUS = os.environ.get("TELEM_BUS", "")
@@ -196,7 +197,7 @@ def test_out_of_range_and_malformed_commands_are_refused_by_name(arm):
     assert [e.kind for e in ev] == [event_t.KIND_REFUSED] and "[50, 310]" in ev[0].text
     # a message that is no command_t: refused with a reason, the daemon carries on
     t1 = time.monotonic()
-    rec.lc.publish("JACO2_COMMAND", b"\x01\x02not a command")
+    rec.lc.publish(rec.command_channel(), b"\x01\x02not a command")
     bad = rec.wait_for(lambda: [e for e in rec.events_since(t1) if e.kind == event_t.KIND_REFUSED], 10)
     assert bad and "is not a jaco2.command_t" in bad[0].text, [e.text for e in rec.events_since(t1)]
     assert abs(joint_deg(rec, 2) - before) < 0.5
@@ -211,6 +212,20 @@ def test_recover_through_the_daemon(arm):
                                  if e.command_seq == 301 and e.kind == event_t.KIND_DONE], 10)
     assert done, [e.text for e in rec.events_since(t0)]
     assert rec.wait_for(lambda: not all_enabled(rec.latest()), 10)
+    # a fault reset from any sender on the well-known channel is refused, by
+    # name, and re-enables nothing: commands go on the run's own channel,
+    # named in a file of the daemon's user only (issue 14)
+    path = command_channel_file(rec.latest().host_pid)
+    assert os.stat(path).st_mode & 0o777 == 0o600, oct(os.stat(path).st_mode)
+    assert os.stat(os.path.dirname(path)).st_mode & 0o777 == 0o700
+    t1 = time.monotonic()
+    rec.lc.publish("JACO2_COMMAND", command(302, command_t.KIND_FAULT_RESET).encode())
+    ref = rec.wait_for(lambda: [e for e in rec.events_since(t1) if e.command_seq == 302], 10)
+    assert [e.kind for e in ref] == [event_t.KIND_REFUSED], [e.text for e in ref]
+    assert "on JACO2_COMMAND" in ref[0].text and "run's own channel, named in %s" % path in ref[0].text, \
+        ref[0].text
+    time.sleep(2)
+    assert not all_enabled(rec.latest()), "a fault reset on JACO2_COMMAND re-enabled the arm"
     # a stopped arm refuses a move, and says why
     rc, out, err = jaco2("joint", "2", "150")
     assert rc == 2 and "not running" in err, (rc, out, err)
