@@ -38,6 +38,7 @@ struct canbus {
     int nonblock;      /* opts.nonblock: sends never wait */
     uint64_t tick_at;  /* local ticks: when canbus_recv() says CANBUS_TICK */
     int tick_pending;
+    uint64_t refused;  /* received messages refused as malformed (canbus_refused()) */
     char spec[CANBUS_PATH_MAX + 16];
     char err[256];
 };
@@ -125,15 +126,11 @@ int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
     return 0;
 }
 
-int canbus_check_frame(const void *frame, size_t size, int fd_capable,
-                       char *err, size_t errlen)
+/* The size and length of a frame: classic at most 8 bytes, FD (on an FD
+ * bus) a DLC length up to 64 and no remote frame. 0 or -EINVAL, why in err. */
+static int check_kind_len(const struct canfd_frame *f, size_t size, int fd_capable,
+                          char *err, size_t errlen)
 {
-    struct canbits bits;
-    const struct canfd_frame *f = frame;
-    if (!frame) {
-        seterr(err, errlen, "no frame");
-        return -EINVAL;
-    }
     if (size == CAN_MTU) {
         if (f->len > CAN_MAX_DLEN) {
             seterr(err, errlen, "classic frame with %u data bytes (at most 8)", f->len);
@@ -162,6 +159,20 @@ int canbus_check_frame(const void *frame, size_t size, int fd_capable,
                size, (int)CAN_MTU, (int)CANFD_MTU);
         return -EINVAL;
     }
+    return 0;
+}
+
+int canbus_check_frame(const void *frame, size_t size, int fd_capable,
+                       char *err, size_t errlen)
+{
+    struct canbits bits;
+    const struct canfd_frame *f = frame;
+    if (!frame) {
+        seterr(err, errlen, "no frame");
+        return -EINVAL;
+    }
+    if (check_kind_len(f, size, fd_capable, err, errlen) != 0)
+        return -EINVAL;
     if (f->can_id & CAN_ERR_FLAG) {
         seterr(err, errlen, "error frames cannot be sent");
         return -EINVAL;
@@ -505,6 +516,7 @@ enum canbus_kind canbus_kind(const canbus_t *bus) { return bus->kind; }
 int canbus_is_lockstep(const canbus_t *bus) { return bus->lockstep_bus; }
 uint32_t canbus_client_id(const canbus_t *bus) { return bus->client_id; }
 const char *canbus_error(const canbus_t *bus) { return bus->err; }
+uint64_t canbus_refused(const canbus_t *bus) { return bus->refused; }
 
 uint64_t canbus_time_ns(const canbus_t *bus)
 {
@@ -580,6 +592,13 @@ static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeou
                    bus->spec, n);
             return -EPROTO;
         }
+        char why[160];
+        if (check_kind_len(out, (size_t)n, bus->fd_capable, why, sizeof(why)) != 0) {
+            /* refused and counted, never passed on; the reading goes on */
+            bus->refused++;
+            seterr(bus->err, sizeof(bus->err), "%s: read: frame refused: %s", bus->spec, why);
+            continue;
+        }
         if (meta) {
             meta->time_ns = realtime_ns();
             meta->from = 0;
@@ -611,7 +630,8 @@ static int recv_sim(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
         struct sbp_hdr h;
         char why[160];
         if (sbp_check_msg(buf, (size_t)r, bus->fd_capable, &h, why, sizeof(why)) != 0) {
-            /* refused, the connection goes on; the reason stays in canbus_error() */
+            /* refused and counted, the connection goes on; the reason stays in canbus_error() */
+            bus->refused++;
             seterr(bus->err, sizeof(bus->err), "%s: malformed message from the bus refused: %s",
                    bus->spec, why);
             continue;

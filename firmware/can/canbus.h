@@ -170,6 +170,14 @@ uint32_t canbus_client_id(const canbus_t *bus);
 /* The last error of this handle, in words ("" if none). */
 const char *canbus_error(const canbus_t *bus);
 
+/* How many received messages canbus_recv() refused as malformed (sim: a
+ * header's length that is not the bytes received, a frame message of the
+ * wrong size, a frame no bus carries: classic over 8 bytes, FD not a DLC
+ * length up to 64 or on a bus without FD; socketcan: a frame whose length
+ * is not one of its kind). Each is reported in canbus_error(), never passed
+ * on; the connection goes on. */
+uint64_t canbus_refused(const canbus_t *bus);
+
 /*
  * Checks a frame for `size` and the bus's FD capability, without I/O.
  * Returns 0 or -EINVAL with the reason in err.

@@ -26,12 +26,15 @@ $(CAN_LIB): $(CAN_OBJ)
 	rm -f $@
 	ar rcs $@ $^
 
-# Check suites of the library's own additions (tests/can/test_*.c); its
-# transport, logs and bit lengths are tested with the bus (tests/sim/test_bus_*).
+# Check suites of the library's own additions and of its client side of the
+# simulated bus's protocol (tests/can/test_*.c, against the fake bus of
+# tests/can/fake_peer.c); its logs and bit lengths are tested with the bus
+# (tests/sim/test_bus_*).
 CAN_TSRC   := $(wildcard tests/can/test_*.c)
 CAN_TESTS  := $(patsubst tests/can/%.c,$(TBIN)/%,$(CAN_TSRC))
+CAN_TSUPP  := tests/can/fake_peer.c
 UNIT_TESTS += $(CAN_TESTS)
 
-$(CAN_TESTS): $(TBIN)/%: tests/can/%.c $(CAN_LIB) $(CAN_HDR) tests/unit/unit.h
+$(CAN_TESTS): $(TBIN)/%: tests/can/%.c $(CAN_TSUPP) tests/can/fake_peer.h $(CAN_LIB) $(CAN_HDR) tests/unit/unit.h
 	@mkdir -p $(@D)
-	$(CC) $(CAN_CFLAGS) $(CHECK_CFLAGS) -Itests/unit $< $(CAN_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(CAN_CFLAGS) $(CHECK_CFLAGS) -Itests/unit -Itests/can $< $(CAN_TSUPP) $(CAN_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@

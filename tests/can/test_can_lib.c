@@ -10,13 +10,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include "can_fw.h"
 #include "canbus.h"
+#include "fake_peer.h"
 #include "simbus_proto.h"
 #include "unit.h"
 
@@ -128,58 +127,34 @@ END_TEST
 
 /* A simulated bus that welcomes one client and then reads nothing until
  * the write end of the pipe `rel` closes; the connection's queue fills up. */
-static pid_t deaf_bus(const char *path, const int rel[2])
+static pid_t deaf_bus(const struct fake_peer *p, const int rel[2])
 {
-    int l = socket(AF_UNIX, SOCK_SEQPACKET, 0);
-    ck_assert_int_ge(l, 0);
-    struct sockaddr_un a;
-    memset(&a, 0, sizeof a);
-    a.sun_family = AF_UNIX;
-    strncpy(a.sun_path, path, sizeof a.sun_path - 1);
-    ck_assert_int_eq(bind(l, (struct sockaddr *)&a, sizeof a), 0);
-    ck_assert_int_eq(listen(l, 1), 0);
     pid_t pid = fork();
     ck_assert_int_ge(pid, 0);
     if (pid == 0) {
         close(rel[1]);
-        uint8_t in[SBP_MSG_MAX], out[sizeof(struct sbp_hdr) + sizeof(struct sbp_welcome)];
-        int c = accept(l, NULL, NULL);
-        if (c < 0 || recv(c, in, sizeof in, 0) <= 0)
-            _exit(1);
-        struct sbp_hdr h;
-        memset(&h, 0, sizeof h);
-        h.type = SBP_WELCOME;
-        h.len = sizeof(struct sbp_welcome);
-        struct sbp_welcome w;
-        memset(&w, 0, sizeof w);
-        w.version = SBP_VERSION;
-        w.client_id = 1;
-        w.bitrate = 1000000;
-        memcpy(out, &h, sizeof h);
-        memcpy(out + sizeof h, &w, sizeof w);
-        if (send(c, out, sizeof out, MSG_NOSIGNAL) != (ssize_t)sizeof out)
+        int c = fake_peer_accept(p->listen_fd);
+        if (c < 0 || fake_peer_welcome(c, 0) != 0)
             _exit(1);
         char b;
         while (read(rel[0], &b, 1) > 0) {
         }
         _exit(0);
     }
-    close(l);
     return pid;
 }
 
 START_TEST(nonblocking_send)
 {
-    char dir[] = "/tmp/can-lib.XXXXXX", path[128], spec[160], err[256];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/bus.sock", dir);
-    snprintf(spec, sizeof spec, "sim:%s", path);
+    struct fake_peer p;
+    char err[256];
+    fake_peer_listen(&p, "can-lib");
     int rel[2];
     ck_assert_int_eq(pipe(rel), 0);
-    pid_t pid = deaf_bus(path, rel);
+    pid_t pid = deaf_bus(&p, rel);
     close(rel[0]);
     const struct canbus_opts o = {.name = "nonblock", .nonblock = 1};
-    canbus_t *b = canbus_open(spec, &o, err, sizeof err);
+    canbus_t *b = canbus_open(p.spec, &o, err, sizeof err);
     ck_assert_msg(b != NULL, "%s", err);
     struct can_frame f;
     memset(&f, 0, sizeof f);
@@ -196,8 +171,7 @@ START_TEST(nonblocking_send)
     int st = 0;
     ck_assert_int_eq(waitpid(pid, &st, 0), pid);
     ck_assert(WIFEXITED(st) && WEXITSTATUS(st) == 0);
-    unlink(path);
-    rmdir(dir);
+    fake_peer_remove(&p);
 }
 END_TEST
 

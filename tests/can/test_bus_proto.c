@@ -3,19 +3,20 @@
  * (firmware/can/canbus.c) against a fake bus that sends hand-made messages:
  * every length a message carries is checked against the bytes that came
  * and the frame's kind; a bad message is refused with its reason in
- * canbus_error() (or the answer of canbus_open()/canbus_ctl()), nothing
- * past it is read, and the connection goes on.
+ * canbus_error() (or the answer of canbus_open()/canbus_ctl()) and counted
+ * (canbus_refused()), nothing past it is read, and the connection goes on.
+ * The fake bus is tests/can/fake_peer.c.
  */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include "canbus.h"
+#include "fake_peer.h"
 #include "simbus_proto.h"
 #include "unit.h"
 
@@ -36,66 +37,30 @@ struct script {
     struct raw msg[SCRIPT_MAX];
 };
 
-static char dir[64], path[128], spec[160];
-
-static void raw_send(int fd, const struct raw *m)
-{
-    static uint8_t buf[SBP_MSG_MAX];
-    struct sbp_hdr h;
-    memset(&h, 0, sizeof(h));
-    h.type = m->type;
-    h.flags = m->flags;
-    h.len = m->len;
-    memcpy(buf, &h, sizeof(h));
-    memcpy(buf + sizeof(h), m->body, m->n);
-    ck_assert_int_eq(send(fd, buf, sizeof(h) + m->n, MSG_NOSIGNAL), (ssize_t)(sizeof(h) + m->n));
-}
+static struct fake_peer peer;
+static const char *spec = peer.spec, *path = peer.path;
 
 /* The fake bus: answers one connection with the script, then waits for
  * the client to go. Returns its pid. */
 static pid_t fake_bus(const struct script *sc)
 {
-    strcpy(dir, "/tmp/bus-proto.XXXXXX");
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof(path), "%s/bus.sock", dir);
-    snprintf(spec, sizeof(spec), "sim:%s", path);
-    int l = socket(AF_UNIX, SOCK_SEQPACKET, 0);
-    ck_assert_int_ge(l, 0);
-    struct sockaddr_un a;
-    memset(&a, 0, sizeof(a));
-    a.sun_family = AF_UNIX;
-    strncpy(a.sun_path, path, sizeof(a.sun_path) - 1);
-    ck_assert_int_eq(bind(l, (struct sockaddr *)&a, sizeof(a)), 0);
-    ck_assert_int_eq(listen(l, 1), 0);
+    fake_peer_listen(&peer, "bus-proto");
     pid_t pid = fork();
     ck_assert_int_ge(pid, 0);
     if (pid == 0) {
-        int c = accept(l, NULL, NULL);
-        uint8_t in[SBP_MSG_MAX];
-        if (c < 0 || recv(c, in, sizeof(in), 0) <= 0)
+        int c = fake_peer_accept(peer.listen_fd);
+        if (c < 0 || (sc->welcome && fake_peer_welcome(c, sc->fd_bus) != 0))
             _exit(1);
-        if (sc->welcome) {
-            struct raw w;
-            memset(&w, 0, sizeof(w));
-            struct sbp_welcome wb;
-            memset(&wb, 0, sizeof(wb));
-            wb.version = SBP_VERSION;
-            wb.client_id = 3;
-            wb.fd = sc->fd_bus ? 1u : 0u;
-            wb.bitrate = 1000000;
-            w.type = SBP_WELCOME;
-            w.len = sizeof(wb);
-            w.n = sizeof(wb);
-            memcpy(w.body, &wb, sizeof(wb));
-            raw_send(c, &w);
+        for (int i = 0; i < sc->nmsg; i++) {
+            const struct raw *m = &sc->msg[i];
+            if (fake_peer_send(c, m->type, m->flags, m->len, m->body, m->n) != 0)
+                _exit(1);
         }
-        for (int i = 0; i < sc->nmsg; i++)
-            raw_send(c, &sc->msg[i]);
+        uint8_t in[SBP_MSG_MAX];
         while (recv(c, in, sizeof(in), 0) > 0) {
         }
         _exit(0);
     }
-    close(l);
     return pid;
 }
 
@@ -105,8 +70,7 @@ static void fake_done(pid_t pid)
     int st = 0;
     ck_assert_int_eq(waitpid(pid, &st, 0), pid);
     ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "fake bus status %d", st);
-    unlink(path);
-    rmdir(dir);
+    fake_peer_remove(&peer);
 }
 
 static void add_frame(struct script *sc, int fd, canid_t id, uint8_t len)
@@ -165,6 +129,7 @@ static void expect_refused_then_good(int fd_bus, const char *why)
     ck_assert_msg(strstr(canbus_error(b), "malformed message from the bus refused") &&
                       strstr(canbus_error(b), why),
                   "error '%s' lacks '%s'", canbus_error(b), why);
+    ck_assert_uint_eq(canbus_refused(b), 1); /* counted, once */
     canbus_close(b);
     fake_done(pid);
 }
@@ -227,6 +192,7 @@ START_TEST(error_text_is_reported_with_its_own_length)
     struct canfd_frame f;
     ck_assert_int_eq(canbus_recv(b, &f, 5000, NULL), CAN_MTU);
     ck_assert_ptr_nonnull(strstr(canbus_error(b), "the bus refused: frame refused: nope"));
+    ck_assert_uint_eq(canbus_refused(b), 0); /* an honest message is no malformed one */
     canbus_close(b);
     fake_done(pid);
 }
