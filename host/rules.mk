@@ -13,7 +13,7 @@
 EIGEN_INC    := -isystem /usr/include/eigen3
 # $(GEN): the generated header of the node's codes (jaco2_od_host.hpp, made by
 # firmware/od/rules.mk from firmware/od/jaco2_od.py).
-HOST_INC     := -Ihost/kin -Ihost/cli -I$(GEN) $(EIGEN_INC)
+HOST_INC     := -Ihost -Ihost/kin -Ihost/cli -I$(GEN) $(EIGEN_INC)
 HOST_CXXFLAGS := $(CXXFLAGS_HOST) -MMD -MP $(HOST_INC)
 HOST_OBJ     := $(OBJ)/host
 

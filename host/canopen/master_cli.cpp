@@ -4,6 +4,7 @@
 #include "arm.h"
 #include "canbus_bus.h"
 #include "master.h"
+#include "text.h"
 
 #include <getopt.h>
 
@@ -70,25 +71,13 @@ void usage(const char *prog)
                  prog, prog, prog, prog);
 }
 
-void json_string(const char *s)
-{
-    std::putchar('"');
-    for (; *s; s++) {
-        if (*s == '"' || *s == '\\') std::printf("\\%c", *s);
-        else if (static_cast<unsigned char>(*s) < 0x20) std::printf("\\u%04x", *s);
-        else std::putchar(*s);
-    }
-    std::putchar('"');
-}
-
 void print_event(const Event &e, void *)
 {
     std::printf("{\"utime\": %lld, \"event\": \"%s\", \"node\": %u, \"code\": %u, "
                 "\"error_register\": %u, \"text\": ",
                 static_cast<long long>(e.time_us), event_type_text(e.type), e.node, e.code,
                 e.error_register);
-    json_string(e.text);
-    std::printf("}\n");
+    std::printf("%s}\n", jaco2::text::json_string(e.text).c_str());
     std::fflush(stdout);
 }
 
@@ -115,14 +104,6 @@ void print_status(const Master &m)
                 static_cast<long long>(s.max_sync_lateness_us), s.sdo_retries, s.host_stalls,
                 s.bus_load_percent, m.halted() ? "true" : "false");
     std::fflush(stdout);
-}
-
-bool parse_double(const char *s, double &v)
-{
-    char *end = nullptr;
-    errno = 0;
-    v = std::strtod(s, &end);
-    return errno == 0 && end != s && *end == '\0' && std::isfinite(v);
 }
 
 /* Keeps the cycle running for sec seconds (sec < 0: until a signal). */
@@ -169,7 +150,7 @@ bool master_option_value(int letter, const char *text, double &value, char *err,
     for (const NumericOption &o : kNumeric) {
         if (o.letter != letter) continue;
         double v = 0;
-        const bool number = parse_double(text, v);
+        const bool number = jaco2::text::parse_number(text, v);
         const bool in = v >= o.lo && v <= o.hi && !(o.lo_open && v <= o.lo);
         if (number && (in || (o.zero_off && v == 0)) && !(o.integer && v != std::floor(v))) {
             value = v;
@@ -261,14 +242,14 @@ bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
             return false;
         }
         for (int i = 0; i < 6; i++)
-            if (!parse_double(args[i], cfg.q[i])) {
+            if (!jaco2::text::parse_number(args[i], cfg.q[i])) {
                 std::fprintf(stderr, "%s: move: '%s' is not an angle\n", prog, args[i]);
                 return false;
             }
     } else if (!std::strcmp(cmd, "joint")) {
         double id = 0;
-        if (nargs != 2 || !parse_double(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
-            !parse_double(args[1], cfg.joint_deg)) {
+        if (nargs != 2 || !jaco2::text::parse_number(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
+            !jaco2::text::parse_number(args[1], cfg.joint_deg)) {
             std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees\n", prog);
             return false;
         }

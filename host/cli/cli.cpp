@@ -63,21 +63,6 @@ std::string command_names()
     return s;
 }
 
-bool parse_number(const char *text, double &value)
-{
-    if (text == nullptr || *text == '\0') {
-        return false;
-    }
-    errno = 0;
-    char *end = nullptr;
-    const double v = std::strtod(text, &end);
-    if (end == text || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
-        return false;
-    }
-    value = v;
-    return true;
-}
-
 bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs &out,
                       std::string &error)
 {

@@ -12,6 +12,7 @@
 #ifndef JACO2_CLI_HPP
 #define JACO2_CLI_HPP
 
+#include "canopen/text.h"
 #include "jaco2_kin.hpp"
 
 #include <cstddef>
@@ -60,9 +61,8 @@ struct JointArgs {
 bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs &out,
                       std::string &error);
 
-/* Parses one finite number; false if `text` is empty, has trailing
- * characters, is not finite or overflows. */
-bool parse_number(const char *text, double &value);
+/* Parses one finite number: the host's one parser (canopen/text.h). */
+using jaco2::text::parse_number;
 
 /* "joint 2 at 20 deg is outside its software limits [50, 310] deg", or ""
  * when every joint is within its limits. */

@@ -2,6 +2,7 @@
 #include "client.hpp"
 #include "command_channel.hpp"
 
+#include "canopen/text.h"
 #include "cli.hpp"
 
 #include <cmath>
@@ -21,23 +22,7 @@ namespace {
 /* A finite number, nothing trailing: the command line's own parser. */
 bool number(const std::string &s, double &v) { return cli::parse_number(s.c_str(), v); }
 
-void json_text(std::string &out, const std::string &s)
-{
-    out += '"';
-    for (char ch : s) {
-        if (ch == '"' || ch == '\\') {
-            out += '\\';
-            out += ch;
-        } else if (static_cast<unsigned char>(ch) < 0x20) {
-            char b[8];
-            std::snprintf(b, sizeof b, "\\u%04x", ch);
-            out += b;
-        } else {
-            out += ch;
-        }
-    }
-    out += '"';
-}
+void json_text(std::string &out, const std::string &s) { out += jaco2::text::json_string(s); }
 
 std::string num(double v, const char *fmt = "%.3f")
 {

@@ -19,6 +19,7 @@
 
 #include "canopen/canbus_bus.h"
 #include "canopen/master_cli.h"
+#include "canopen/text.h"
 #include "cli.hpp"
 
 #include <getopt.h>
@@ -99,16 +100,6 @@ void usage()
                  "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
 }
 
-void print_json_string(const std::string &s)
-{
-    std::putchar('"');
-    for (char ch : s) {
-        if (ch == '"' || ch == '\\') std::printf("\\%c", ch);
-        else std::putchar(ch);
-    }
-    std::putchar('"');
-}
-
 /* How a move's end is judged (KIND_DONE): every axis it moves within this of
  * its goal once the trajectory has ended, or this long after the end (then
  * the answer names the axes that are short: an object, a limit). */
@@ -155,8 +146,7 @@ public:
                     "\"text\": ",
                     static_cast<long long>(ev.utime), ev.kind, ev.node_id, ev.emcy_error_code,
                     static_cast<long long>(ev.command_seq));
-        print_json_string(ev.text);
-        std::printf("}\n");
+        std::printf("%s}\n", jaco2::text::json_string(ev.text).c_str());
         std::fflush(stdout);
     }
 

@@ -3,6 +3,8 @@
  * (host/cli/cli.hpp): the subcommand table, the argument parser, the limits
  * message and the JSON.
  */
+#include "canopen/master_cli.h"
+#include "canopen/text.h"
 #include "cli.hpp"
 #include "unit.h"
 
@@ -68,6 +70,33 @@ START_TEST(numbers_strict)
     ck_assert(!cli::parse_number("inf", v));
     ck_assert(!cli::parse_number("1e999", v));
     ck_assert(!cli::parse_number(" ", v));
+    ck_assert(!cli::parse_number("1e-999", v));   /* out of range too */
+    ck_assert(!cli::parse_number(nullptr, v));
+    ck_assert(v == 100.0);                         /* untouched by every refusal */
+}
+END_TEST
+
+/* The host has one number parser and one JSON string writer (canopen/text.h;
+ * issue 14: master_cli, the daemon and the client each had their own, the
+ * daemon's letting control characters through into its JSON lines). The
+ * master's options take their numbers from the same parser. */
+START_TEST(one_parser_and_one_json_writer)
+{
+    double v = 0.0;
+    char err[200] = {};
+    ck_assert(jaco2::canopen::master_option_value('s', "0.5", v, err, sizeof err) && v == 0.5);
+    for (const char *bad : {"", "0.5x", "nan", "1e-999", " "}) {
+        ck_assert_msg(!jaco2::canopen::master_option_value('s', bad, v, err, sizeof err), "%s", bad);
+        ck_assert_msg(std::strstr(err, "--speed '") != nullptr && std::strstr(err, "expected (0, 1]"),
+                      "%s", err);
+        ck_assert(cli::parse_number(bad, v) == false);
+    }
+    ck_assert(jaco2::text::json_string("plain") == std::string("\"plain\""));
+    ck_assert(jaco2::text::json_string("a\"b\\c") == std::string("\"a\\\"b\\\\c\""));
+    ck_assert(jaco2::text::json_string("line\nnext\t\x01\x1f\x7f") ==
+              std::string("\"line\\u000anext\\u0009\\u0001\\u001f\\u007f\""));
+    ck_assert(jaco2::text::json_string("") == std::string("\"\""));
+    ck_assert(jaco2::text::json_string("\xc2\xb0" "C") == std::string("\"\xc2\xb0" "C\""));  /* UTF-8 as it is */
 }
 END_TEST
 
@@ -165,6 +194,7 @@ static Suite *cli_args_suite(void)
     TCase *tc = tcase_create("cli_args");
     tcase_add_test(tc, table_lists_and_finds);
     tcase_add_test(tc, numbers_strict);
+    tcase_add_test(tc, one_parser_and_one_json_writer);
     tcase_add_test(tc, parses_degrees_and_radians);
     tcase_add_test(tc, bad_arguments_are_named);
     tcase_add_test(tc, limits_message_names_joint_and_range);
