@@ -1,6 +1,8 @@
 /* client.cpp -- the command line as a client of a running daemon (client.hpp). */
 #include "client.hpp"
+#include "command_channel.hpp"
 
+#include "canopen/text.h"
 #include "cli.hpp"
 
 #include <cmath>
@@ -20,23 +22,7 @@ namespace {
 /* A finite number, nothing trailing: the command line's own parser. */
 bool number(const std::string &s, double &v) { return cli::parse_number(s.c_str(), v); }
 
-void json_text(std::string &out, const std::string &s)
-{
-    out += '"';
-    for (char ch : s) {
-        if (ch == '"' || ch == '\\') {
-            out += '\\';
-            out += ch;
-        } else if (static_cast<unsigned char>(ch) < 0x20) {
-            char b[8];
-            std::snprintf(b, sizeof b, "\\u%04x", ch);
-            out += b;
-        } else {
-            out += ch;
-        }
-    }
-    out += '"';
-}
+void json_text(std::string &out, const std::string &s) { out += jaco2::text::json_string(s); }
 
 std::string num(double v, const char *fmt = "%.3f")
 {
@@ -253,7 +239,19 @@ bool DaemonLink::look(int ms)
     return have_status_;
 }
 
-bool DaemonLink::send(const command_t &c) { return lcm_.publish(kChannelCommand, &c) == 0; }
+bool DaemonLink::send(const command_t &c, std::string &err)
+{
+    std::string channel;
+    if (!read_command_channel(status_.host_pid, channel, err)) {
+        err = "the daemon's command channel: " + err;
+        return false;
+    }
+    if (lcm_.publish(channel, &c) != 0) {
+        err = "LCM could not send on " + channel;
+        return false;
+    }
+    return true;
+}
 
 void DaemonLink::handle(int ms)
 {
