@@ -773,6 +773,62 @@ START_TEST(reset_node_restarts_the_drive)
 END_TEST
 
 
+/* Issue 14: after an NMT reset node, what the OD says is what the drive does.
+ * 0x607D narrowed over SDO, reset node: the object and the core are back at
+ * the factory range (a target past the narrowed maximum but within the
+ * factory one is followed, one past the factory maximum is held there), and
+ * a new narrowing acts on both again. */
+START_TEST(reset_node_brings_the_od_and_the_drive_back_to_factory)
+{
+    start(2, 180000.0f);
+    const int32_t narrow = 200000;
+    ck_assert_uint_eq(sdo_w(0x607D, 2, (uint32_t)narrow, 4), 0);
+    ck_assert_uint_eq(sdo_w(0x6080, 0, 2, 4), 0);
+    ck_assert_int_eq(fw_actuator_speed_cap_mdeg_s(&d.act), 2 * 6000);
+    int32_t mn, mx;
+    fw_actuator_pos_limits(&d.act, &mn, &mx);
+    ck_assert_int_eq(mx, narrow);
+    uint8_t rn[2] = {0x81, 2};
+    put(0, 2, rn);
+    run_ms(2);
+    /* the drive restarts switched off, as every reset node does */
+    ck_assert_int_eq(co_402_state(&d), CO_402_SWITCH_ON_DISABLED);
+    uint8_t buf[4];
+    size_t n = 0;
+    ck_assert_uint_eq(co_node_read(&d.node, co_od_find(0x607D, 2, NULL), buf, sizeof buf, &n), 0);
+    ck_assert_int_eq((int32_t)co_od_decode(buf, n), JACO2_NODE2_POS_MAX_MDEG);
+    fw_actuator_pos_limits(&d.act, &mn, &mx);
+    ck_assert_int_eq(mn, JACO2_NODE2_POS_MIN_MDEG);
+    ck_assert_int_eq(mx, JACO2_NODE2_POS_MAX_MDEG);
+    /* 0x6080 (rpm of the output = 6000 mdeg/s) as the core's speed cap */
+    ck_assert_uint_eq(co_node_read(&d.node, co_od_find(0x6080, 0, NULL), buf, sizeof buf, &n), 0);
+    ck_assert_uint_ne(co_od_decode(buf, n), 2);
+    ck_assert_int_eq(fw_actuator_speed_cap_mdeg_s(&d.act), (int32_t)co_od_decode(buf, n) * 6000);
+    uint8_t start_all[2] = {1, 0};
+    put(0, 2, start_all);
+    run_ms(1);
+    to_enabled();
+    const int32_t past_narrow = narrow + 40000;   /* within the factory range */
+    for (int k = 0; k < 300; k++) {
+        csp_target(past_narrow);
+        run_ms(10);
+    }
+    ck_assert_int_eq(fw_actuator_effective_target_mdeg(&d.act), past_narrow);
+    ck_assert_int_le(abs((int32_t)d.node.od.ram.position_actual - past_narrow), 1000);
+    ck_assert(!co_emcy_active(&d.node.emcy, 0x8612));
+    /* past the factory maximum: held at it, as the OD says */
+    csp_target(JACO2_NODE2_POS_MAX_MDEG + 20000);
+    run_ms(10);
+    ck_assert_int_eq(fw_actuator_effective_target_mdeg(&d.act), JACO2_NODE2_POS_MAX_MDEG);
+    /* narrowing again acts on both */
+    cw(0x06);
+    ck_assert_uint_eq(sdo_w(0x607D, 2, (uint32_t)(past_narrow + 10000), 4), 0);
+    fw_actuator_pos_limits(&d.act, &mn, &mx);
+    ck_assert_int_eq(mx, past_narrow + 10000);
+    ck_assert_int_eq((int32_t)d.node.od.ram.pos_limit_max, past_narrow + 10000);
+}
+END_TEST
+
 START_TEST(every_core_fault_has_its_emcy)
 {
     static const struct { uint32_t bit; uint16_t code; uint8_t er; } map[] = {
@@ -935,6 +991,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, following_error_holds_in_quick_stop_active);
     tcase_add_test(t, bad_frames_do_not_move);
     tcase_add_test(t, reset_node_restarts_the_drive);
+    tcase_add_test(t, reset_node_brings_the_od_and_the_drive_back_to_factory);
     tcase_add_test(t, every_core_fault_has_its_emcy);
     tcase_add_test(t, speed_cap_and_stall_limits_report);
     tcase_add_test(t, random_frames_keep_the_invariants);
