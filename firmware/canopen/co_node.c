@@ -1,14 +1,16 @@
-/* co_node.c -- CiA 301 node: NMT slave, heartbeat, SYNC, object access
- * with the communication objects' checks (see co_node.h). SDO server in
- * co_sdo.c, PDOs in co_pdo.c, the EMCY producer in co_emcy.c. */
-#include <string.h>
+/* co_node.c -- CiA 301 node: the NMT slave and the wiring of its services
+ * (see co_node.h): object access in co_access.c, SDO server in co_sdo.c,
+ * PDOs in co_pdo.c, SYNC in co_sync.c, heartbeat in co_hb.c, EMCY in
+ * co_emcy.c. */
+#include "co_node.h"
 
-#include "co_internal.h"
+#include <string.h>
 
 #define COB_NMT       0x000u
 #define COB_HB_BASE   0x700u
 #define COB_SDO_RX    0x600u
-#define COB_SDO_TX    0x580u
+
+static void comm_written(void *ctx, const co_od_entry_t *e);
 
 static void app_event(co_node_t *node, co_event_t ev, uint32_t arg)
 {
@@ -16,8 +18,6 @@ static void app_event(co_node_t *node, co_event_t ev, uint32_t arg)
         node->cfg.app.event(node->cfg.app.ctx, node, ev, arg);
     }
 }
-
-void co_node_send(co_node_t *node, const co_frame_t *frame) { co_tx_send(&node->tx, frame); }
 
 /* Time and NMT state as the EMCY producer needs them. */
 static void set_time(co_node_t *node, uint32_t now_us)
@@ -32,18 +32,13 @@ static void assign_nmt(co_node_t *node, co_nmt_state_t s)
     node->emcy.may_send = s != CO_NMT_STOPPED && s != CO_NMT_BOOTUP;
 }
 
-bool co_cob_restricted(uint32_t id)
-{
-    return CO_COB_RESTRICTED(id);  /* jaco2_od.py RESTRICTED_CAN_IDS */
-}
-
 /* ---- communication reset / boot-up ------------------------------------------ */
 static void set_nmt(co_node_t *node, co_nmt_state_t s)
 {
     co_nmt_state_t old = node->nmt;
     assign_nmt(node, s);
     if (s == CO_NMT_OPERATIONAL && old != CO_NMT_OPERATIONAL) {
-        co_pdo_start(node);
+        co_pdo_start(&node->pdo);
     }
     if (s != old) {
         app_event(node, CO_EV_NMT_STATE, (uint32_t)s);
@@ -52,8 +47,8 @@ static void set_nmt(co_node_t *node, co_nmt_state_t s)
 
 static void comm_init(co_node_t *node)
 {
-    co_sdo_init(node);
-    co_pdo_init(node);
+    co_sdo_reset(&node->sdo);
+    co_pdo_reset(&node->pdo);
     co_hb_comm_reset(&node->hb, node->now_us);
     co_emcy_comm_reset(&node->emcy);
     /* Monitoring starts again with the next heartbeat: a loss seen before a
@@ -80,6 +75,10 @@ co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us
     node->tx = (co_tx_t){.send = cfg->send, .ctx = cfg->send_ctx, .failed = &node->cnt.tx_failed};
     co_emcy_init(&node->emcy, &node->od, &node->tx);
     co_hb_init(&node->hb, &node->od, &node->tx);
+    co_access_init(&node->access, &node->od, &node->hb, &node->cfg.app, node, comm_written, node);
+    co_sdo_init(&node->sdo, &node->access, &node->tx, cfg->node_id);
+    co_pdo_init(&node->pdo, &node->od, &node->access, &node->emcy, &node->tx);
+    co_sync_init(&node->sync, &node->od, &node->pdo);
     set_time(node, now_us);
     co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
     bootup(node);
@@ -156,43 +155,10 @@ static void hb_process(co_node_t *node)
     co_hb_produce(&node->hb, node->nmt, node->now_us);
 }
 
-/* ---- object access ---------------------------------------------------------------- */
-static uint32_t comm_check_write(co_node_t *node, const co_od_entry_t *e, uint32_t v)
+/* ---- object access: what a write to a communication object changes ------------------ */
+static void comm_written(void *ctx, const co_od_entry_t *e)
 {
-    switch (e->index) {
-    case 0x1003:
-        return v == 0u ? 0u : CO_SDO_AB_VALUE_RANGE;
-    case 0x1005:  /* a consumer only, 11-bit IDs; not an ID CiA 301 restricts */
-        return ((v & 0x7FFFF800u) != 0u || co_cob_restricted(v & 0x7FFu)) ? CO_SDO_AB_VALUE_RANGE
-                                                                          : 0u;
-    case 0x1014: {
-        uint32_t cur = node->od.ram.cob_id_emcy;
-        if ((v & 0x7FFFF800u) != 0u) {
-            return CO_SDO_AB_VALUE_RANGE;
-        }
-        if ((v & 0x80000000u) == 0u) {
-            if ((cur & 0x80000000u) == 0u && (cur & 0x7FFu) != (v & 0x7FFu)) {
-                return CO_SDO_AB_VALUE_RANGE;  /* change the ID while not valid only */
-            }
-            if (co_cob_restricted(v & 0x7FFu)) {
-                return CO_SDO_AB_VALUE_RANGE;
-            }
-        }
-        return 0;
-    }
-    case 0x1016:
-        return co_hb_check_write(&node->hb, e->sub, v);
-    default:
-        break;
-    }
-    if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
-        return co_pdo_check_write(node, e, v);
-    }
-    return 0;
-}
-
-static void comm_written(co_node_t *node, const co_od_entry_t *e)
-{
+    co_node_t *node = ctx;
     if (e->index == 0x1003u) {
         co_od_ram_t *r = &node->od.ram;
         r->error_count = 0;
@@ -205,59 +171,22 @@ static void comm_written(co_node_t *node, const co_od_entry_t *e)
     } else if (e->index == 0x1017u) {
         node->hb.last_tx_us = node->now_us;
     } else if (e->index >= 0x1400u && e->index <= 0x1BFFu) {
-        co_pdo_written(node, e);
+        co_pdo_written(&node->pdo, e);
     }
 }
 
 uint32_t co_node_read(co_node_t *node, const co_od_entry_t *e, uint8_t *buf, size_t cap,
                       size_t *len)
 {
-    *len = 0;
-    if ((e->attr & CO_OD_ATTR_R) == 0u) {
-        return CO_SDO_AB_WRITE_ONLY;
-    }
-    size_t n = co_od_read(&node->od, e, buf, cap);
-    if (n == 0u) {
-        return CO_SDO_AB_GENERAL;
-    }
-    *len = n;
-    return 0;
+    return co_access_read(&node->access, e, buf, cap, len);
 }
 
 uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *data, size_t len)
 {
-    if ((e->attr & CO_OD_ATTR_W) == 0u || e->offset == CO_OD_NO_RAM) {
-        return CO_SDO_AB_READ_ONLY;
-    }
-    if (len > e->size) {
-        return CO_SDO_AB_LEN_HIGH;
-    }
-    if (len < e->size) {
-        return CO_SDO_AB_LEN_LOW;
-    }
-    uint32_t v = co_od_decode(data, len);
-    uint32_t ab = co_od_check_range(&node->od, e, v);
-    if (ab == 0u) {
-        if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
-            ab = comm_check_write(node, e, v);
-        } else if (node->cfg.app.check_write != NULL) {
-            ab = node->cfg.app.check_write(node->cfg.app.ctx, node, e, v);
-        }
-    }
-    if (ab != 0u) {
-        return ab;
-    }
-    co_od_set(&node->od, e, v);
-    if (e->index >= 0x1000u && e->index <= 0x1FFFu) {
-        comm_written(node, e);
-    }
-    if (node->cfg.app.written != NULL) {
-        node->cfg.app.written(node->cfg.app.ctx, node, e);
-    }
-    return 0;
+    return co_access_write(&node->access, e, data, len);
 }
 
-/* ---- dispatch -------------------------------------------------------------------- */
+/* ---- dispatch ----------------------------------------------------------------------- */
 void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
 {
     set_time(node, now_us);
@@ -279,28 +208,21 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
         node->cnt.rx_ignored++;
         return;
     }
-    uint32_t sync = node->od.ram.cob_id_sync;
-    if (id == (sync & 0x7FFu)) {
-        if (f->len > 1u) {
-            node->cnt.sync_bad_len++;
-            return;
-        }
-        if (node->nmt == CO_NMT_OPERATIONAL) {
-            co_pdo_sync(node);
+    bool operational = node->nmt == CO_NMT_OPERATIONAL;
+    if (co_sync_is(&node->sync, id)) {
+        if (co_sync_rx(&node->sync, f, operational, now_us)) {
             app_event(node, CO_EV_SYNC, 0);
         }
         return;
     }
     if (id == COB_SDO_RX + node->od.node_id) {
-        co_sdo_rx(node, f);
+        co_sdo_rx(&node->sdo, f, now_us);
         return;
     }
-    if (node->nmt == CO_NMT_OPERATIONAL) {
-        unsigned n;
-        if (co_pdo_rpdo_of(node, id, &n)) {
-            co_pdo_rx(node, n, f);
-            return;
-        }
+    unsigned n;
+    if (operational && co_pdo_rpdo_of(&node->pdo, id, &n)) {
+        co_pdo_rx(&node->pdo, n, f, now_us);
+        return;
     }
     node->cnt.rx_ignored++;
 }
@@ -309,9 +231,14 @@ void co_node_process(co_node_t *node, uint32_t now_us)
 {
     set_time(node, now_us);
     hb_process(node);
-    co_sdo_process(node);
+    co_sdo_process(&node->sdo, now_us);
     if (node->nmt == CO_NMT_OPERATIONAL) {
-        co_pdo_process(node);
+        unsigned lost = co_pdo_process(&node->pdo, now_us);
+        for (unsigned n = 0; lost != 0u; n++, lost >>= 1) {
+            if ((lost & 1u) != 0u) {
+                app_event(node, CO_EV_RPDO_TIMEOUT, n);
+            }
+        }
     }
     co_emcy_process(&node->emcy);
 }

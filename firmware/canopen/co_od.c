@@ -86,20 +86,6 @@ void co_od_reset(co_od_t *od, uint8_t kind, uint8_t node_id, uint16_t first, uin
     }
 }
 
-uint32_t co_od_get(const co_od_t *od, const co_od_entry_t *e)
-{
-    if (e->offset == CO_OD_NO_RAM) {
-        return 0;
-    }
-    const uint8_t *p = (const uint8_t *)&od->ram + e->offset;
-    switch (e->size) {
-    case 1: return *p;
-    case 2: { uint16_t v; memcpy(&v, p, sizeof v); return v; }
-    case 4: { uint32_t v; memcpy(&v, p, sizeof v); return v; }
-    default: return 0;
-    }
-}
-
 int64_t co_od_to_int(const co_od_entry_t *e, uint32_t value)
 {
     switch (e->type) {

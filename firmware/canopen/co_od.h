@@ -18,6 +18,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "co_od_gen.h"
 
@@ -101,8 +102,21 @@ int64_t co_od_high(const co_od_entry_t *e, uint8_t kind);
 uint32_t co_od_factory(const co_od_entry_t *e, uint8_t kind, uint8_t node_id);
 
 /* Raw value of a numeric entry as a bit pattern, zero-extended (0 for a
- * string); and as a sign-extended integer for the signed types. */
-uint32_t co_od_get(const co_od_t *od, const co_od_entry_t *e);
+ * string); and as a sign-extended integer for the signed types. (co_od_get
+ * is inline: a TPDO packs its entries through it every SYNC.) */
+static inline uint32_t co_od_get(const co_od_t *od, const co_od_entry_t *e)
+{
+    if (e->offset == CO_OD_NO_RAM) {
+        return 0;
+    }
+    const uint8_t *p = (const uint8_t *)&od->ram + e->offset;
+    switch (e->size) {
+    case 1: return *p;
+    case 2: { uint16_t v; memcpy(&v, p, sizeof v); return v; }
+    case 4: { uint32_t v; memcpy(&v, p, sizeof v); return v; }
+    default: return 0;
+    }
+}
 int64_t co_od_get_int(const co_od_t *od, const co_od_entry_t *e);
 /* Stores a numeric value (truncated to the entry's size); no checks. */
 void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value);

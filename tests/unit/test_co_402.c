@@ -751,8 +751,8 @@ START_TEST(bad_frames_do_not_move)
     run_ms(50);
     ck_assert_int_eq(fw_actuator_target_mdeg(&d.act), before);
     ck_assert_int_eq(co_402_state(&d), CO_402_OPERATION_ENABLED);
-    ck_assert_uint_eq(d.node.cnt.rpdo_short, 2);
-    ck_assert_uint_eq(d.node.cnt.sdo_bad_len, 1);
+    ck_assert_uint_eq(d.node.pdo.cnt.rpdo_short, 2);
+    ck_assert_uint_eq(d.node.sdo.cnt.bad_len, 1);
     ck_assert_uint_eq(d.cnt.rx_not_classic, 1);
 }
 END_TEST

@@ -101,7 +101,7 @@ START_TEST(sync_tpdos)
     s.len = 2;
     co_node_rx(&node, &s, 31000);
     ck_assert_int_eq(fake_count(&bus, 0x284), 1);
-    ck_assert_uint_eq(node.cnt.sync_bad_len, 1);
+    ck_assert_uint_eq(node.sync.bad_len, 1);
 }
 END_TEST
 
@@ -129,7 +129,7 @@ START_TEST(rpdo_shorter_than_mapping_is_not_applied)
     co_node_rx(&node, &r1, 10);
     ck_assert_uint_eq(node.od.ram.controlword, 0);
     ck_assert_int_eq(written_6040, 0);
-    ck_assert_uint_eq(node.cnt.rpdo_short, 1);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_short, 1);
     const co_frame_t *em = fake_last(&bus, 0x84);
     ck_assert_ptr_nonnull(em);
     ck_assert_uint_eq(em->data[0] | (em->data[1] << 8), 0x8210);
@@ -137,7 +137,7 @@ START_TEST(rpdo_shorter_than_mapping_is_not_applied)
     co_frame_t ok = {.id = 0x204, .len = 8, .data = {0x06, 0x00, 0x08, 9, 9, 9, 9, 9}};
     co_node_rx(&node, &ok, 20);
     ck_assert_uint_eq(node.od.ram.controlword, 6);
-    ck_assert_uint_eq(node.cnt.rpdo_long, 1);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_long, 1);
     ck_assert(!co_emcy_active(&node.emcy, 0x8210));
 }
 END_TEST

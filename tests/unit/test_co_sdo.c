@@ -174,7 +174,7 @@ START_TEST(broken_off_transfer_times_out)
     co_node_process(&node, 1000 + CO_CFG_SDO_TIMEOUT_US + 1000);
     const co_frame_t *r = fake_last(&bus, 0x581);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_TIMEOUT);
-    ck_assert_uint_eq(node.cnt.sdo_timeouts, 1);
+    ck_assert_uint_eq(node.sdo.cnt.timeouts, 1);
     ck_assert_int_eq(node.sdo.state, CO_SDO_IDLE);
     ck_assert_int_eq((int32_t)node.od.ram.target_position, 0);
     /* The server works again. */
@@ -189,7 +189,7 @@ START_TEST(request_while_another_is_in_flight)
     const co_frame_t *r = req(0x40, 0x1000, 0, NULL, 2);
     ck_assert_uint_eq(abort_of(r), CO_SDO_AB_COMMAND);
     ck_assert_uint_eq(r->data[1] | (r->data[2] << 8), 0x1008);   /* the open one is aborted */
-    ck_assert_uint_eq(node.cnt.sdo_interrupted, 1);
+    ck_assert_uint_eq(node.sdo.cnt.interrupted, 1);
     uint32_t v;
     ck_assert_uint_eq(sdo_ul(&node, &bus, 0x1000, 0, &v, 3), 0);
     /* And during a download. */
@@ -218,7 +218,7 @@ START_TEST(wrong_length_frames_are_counted_not_answered)
         co_node_rx(&node, &f, 1);
         ck_assert_int_eq(fake_count(&bus, 0x581), 0);
     }
-    ck_assert_uint_eq(node.cnt.sdo_bad_len, 8);
+    ck_assert_uint_eq(node.sdo.cnt.bad_len, 8);
     co_frame_t f = frame8(0x601, 0x40, 0x00, 0x10, 0, 0, 0, 0, 0);
     f.len = 9;   /* not a classic frame */
     co_node_rx(&node, &f, 1);

@@ -1,0 +1,107 @@
+/*
+ * co_pdo.h -- the PDOs of a CiA 301 node: CO_N_PDO TPDOs and CO_N_PDO RPDOs,
+ * their parameters resolved from the OD (0x1400-0x1BFF; the writes to them
+ * are checked by co_access.c), synchronous and event-driven transmission with
+ * inhibit and event times, RPDO deadline monitoring.
+ *
+ * One co_pdo_t per node, inside its co_node_t (node->pdo). It holds only the
+ * PDOs' state, its counters, the node's objects (TPDOs read them), the node's
+ * object access (an RPDO's values go through it, all or nothing), the EMCY
+ * producer (0x8210 a short RPDO, 0x8250 an RPDO timeout) and the node's way
+ * out. It reports RPDO timeouts to the caller (co_pdo_process) and leaves the
+ * NMT state to the node: rx, sync and process are called when operational.
+ * Not re-entrant; no heap; O(CO_N_PDO x mapped entries) per call.
+ */
+#ifndef CO_PDO_H
+#define CO_PDO_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "co_access.h"
+#include "co_emcy.h"
+#include "co_od.h"
+#include "co_types.h"
+
+#define CO_N_PDO 4u
+
+/* A PDO's parameters as the OD holds them, resolved when they change (so a
+ * tick needs no look-up). */
+typedef struct co_pdo_cfg {
+    uint32_t cob;          /* 0x14xx/0x18xx sub 1 */
+    uint8_t type;          /* sub 2 */
+    uint16_t inhibit;      /* sub 3 (TPDO), 100 us */
+    uint16_t event_ms;     /* sub 5 */
+    uint8_t n;             /* mapped entries resolved */
+    uint8_t len;           /* their bytes */
+    const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
+} co_pdo_cfg_t;
+
+typedef struct co_tpdo {
+    co_pdo_cfg_t cfg;
+    uint8_t sync_count;
+    bool pending;          /* an event waits for the inhibit time / the next SYNC */
+    bool sent_once;
+    uint8_t last_len;
+    uint8_t last[8];
+    uint32_t last_tx_us;
+} co_tpdo_t;
+
+typedef struct co_rpdo {
+    co_pdo_cfg_t cfg;
+    bool sync_pending;     /* received, to be applied on the next SYNC */
+    uint8_t sync_len;
+    uint8_t sync_data[8];
+    bool monitoring;       /* event timer armed by a first reception */
+    bool timed_out;
+    uint32_t last_rx_us;
+} co_rpdo_t;
+
+/* Anomalies, counted (never a silent drop). */
+typedef struct co_pdo_counters {
+    uint32_t rpdo_short;   /* shorter than its mapping: not applied, EMCY 0x8210 */
+    uint32_t rpdo_long;    /* longer than its mapping: applied */
+    uint32_t rpdo_refused; /* a mapped value refused by the range or the app */
+} co_pdo_counters_t;
+
+typedef struct co_pdo {
+    const co_od_t *od;
+    co_access_t *access;
+    co_emcy_t *emcy;
+    const co_tx_t *tx;
+    co_tpdo_t tpdo[CO_N_PDO];
+    co_rpdo_t rpdo[CO_N_PDO];
+    co_pdo_counters_t cnt;
+} co_pdo_t;
+
+/* Binds the PDOs to the node's objects, access, EMCY producer and way out;
+ * counters zero. Call co_pdo_reset before use. */
+void co_pdo_init(co_pdo_t *p, const co_od_t *od, co_access_t *access, co_emcy_t *emcy,
+                 const co_tx_t *tx);
+
+/* Communication reset: every PDO's state cleared, its parameters from the OD. */
+void co_pdo_reset(co_pdo_t *p);
+
+/* Entering operational: event-driven TPDOs go out, RPDO monitoring waits for
+ * a first reception. */
+void co_pdo_start(co_pdo_t *p);
+
+/* A PDO communication or mapping entry (0x1400-0x1BFF) was written: that PDO
+ * starts again from its parameters. */
+void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e);
+
+/* The valid RPDO received on identifier id, if any. */
+bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n);
+
+/* RPDO n received at now_us (applied now, or at the next SYNC when
+ * synchronous). */
+void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
+
+/* A SYNC at now_us: synchronous TPDOs sent, received synchronous RPDOs applied. */
+void co_pdo_sync(co_pdo_t *p, uint32_t now_us);
+
+/* Event-driven TPDOs and RPDO deadlines at now_us; returns the RPDOs that
+ * timed out now (bit n = RPDO n; EMCY 0x8250 raised). */
+unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us);
+
+#endif /* CO_PDO_H */
