@@ -78,6 +78,12 @@ static void emcy_update(co_402_t *d)
 {
     uint32_t faults = fw_actuator_faults(&d->act);
     uint32_t limits = fw_actuator_limits(&d->act) | sag_bits(d);
+    if ((faults | limits | d->emcy_on) == 0u) {
+        /* Nothing wanted, nothing raised (the usual tick): every entry is
+         * stable, as the loop below would find. */
+        memset(d->emcy_stable, 0, sizeof d->emcy_stable);
+        return;
+    }
     for (unsigned i = 0; i < N_MAP; i++) {
         const emcy_map_t *m = &emcy_table[i];
         uint32_t hit = (m->fault ? faults : limits) & m->bits;
@@ -649,7 +655,7 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
     co_node_rx(&d->node, &cf, now_us);
 }
 
-void co_402_tick(co_402_t *d, uint32_t now_us)
+void co_402_process(co_402_t *d, uint32_t now_us)
 {
     d->now_us = now_us;
     if (d->hal.can_receive != NULL) {

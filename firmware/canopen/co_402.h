@@ -4,13 +4,16 @@
  *
  *   co_402_t d;                       // owned by the caller (board, simulator)
  *   co_402_init(&d, node_id, &hal, now_us);   // node 1..9; boot-up is sent
- *   every control tick:  co_402_tick(&d, now_us);
+ *   every control tick:  co_402_process(&d, now_us);
  *
- * co_402_tick() takes the received frames from the HAL (hal.can_receive),
+ * co_402_process() takes the received frames from the HAL (hal.can_receive),
  * runs the actuator's tick, the drive state machine and the EMCY mapping,
  * refreshes the objects the node reports, then the node's timers (heartbeat,
  * TPDOs). Frames go out through hal.can_send. A board that receives frames
  * some other way may call co_402_rx() instead (and leave can_receive NULL).
+ * Like the node's services, the drive is an object: its state (co_402_t: the
+ * node it owns, the actuator, the state machine), _init, _rx and _process
+ * with the time passed in.
  *
  * What the objects mean (units: docs/protocol.md, generated with the object
  * dictionary):
@@ -159,7 +162,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
 void co_402_rx(co_402_t *d, const fw_can_frame_t *frame, uint32_t now_us);
 
 /* One control tick (see the top of this file). */
-void co_402_tick(co_402_t *d, uint32_t now_us);
+void co_402_process(co_402_t *d, uint32_t now_us);
 
 co_402_state_t co_402_state(const co_402_t *d);
 /* The statusword as it is reported. */

@@ -198,7 +198,7 @@ uint32_t co_access_write(co_access_t *a, const co_od_entry_t *e, const uint8_t *
         return ab;
     }
     co_od_set(a->od, e, v);
-    if (is_comm(e)) {
+    if (is_comm(e) && a->comm_written != NULL) {
         a->comm_written(a->comm_ctx, e);
     }
     if (a->app->written != NULL) {

@@ -32,7 +32,7 @@ typedef struct co_access {
     const co_app_t *app;           /* check_write, written */
     struct co_node *owner;         /* handed to the application's hooks */
     /* A communication object was stored (the node's wiring reconfigures
-     * the service using it). */
+     * the service using it); may be NULL. */
     void (*comm_written)(void *ctx, const co_od_entry_t *e);
     void *comm_ctx;
 } co_access_t;

@@ -17,12 +17,12 @@
  * only what it needs; it owns them, routes each frame by its COB-ID to the
  * one it is for and runs their timers. Who uses whom (no circle):
  *
- *     co_node --> co_sdo ----> co_access --> co_od, co_hb (0x1016 check),
- *         |                      ^            co_app (the application's hooks)
- *         +-----> co_sync --> co_pdo --> co_emcy
- *         +-----> co_hb, co_emcy, co_app (events)
+ *     co_node --> co_sdo  --> co_access --> co_od, co_hb (0x1016), co_app (hooks)
+ *        |        co_sync --> co_pdo --> co_access, co_emcy
+ *        |        co_pdo, co_hb, co_emcy
+ *        +------> co_app (events)
  *
- * (co_pdo --> co_access: an RPDO's values are written as the bus would.) A
+ * SDO downloads and RPDO values are written through co_access alike. A
  * write to a communication object comes back to the node through
  * co_access_t.comm_written (a function the node gives it), and the node
  * tells the service concerned (PDO parameters, heartbeat, error history).

@@ -26,6 +26,12 @@ static bool any_rpdo_timed_out(const co_pdo_t *p)
     return false;
 }
 
+/* A numeric entry in RAM (what tpdo_pack and rpdo_apply handle). */
+static bool packable(const co_od_entry_t *e)
+{
+    return e->offset != CO_OD_NO_RAM && (e->size == 1u || e->size == 2u || e->size == 4u);
+}
+
 /* Resolves the parameters of one PDO from the OD. */
 static void compile(co_pdo_t *p, bool tx, unsigned n)
 {
@@ -42,7 +48,7 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
         uint32_t m = get(p, map, i);
         const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
-        if (e == NULL || e->offset == CO_OD_NO_RAM || e->size > 4u || len + e->size > 8u) {
+        if (e == NULL || !packable(e) || len + e->size > 8u) {
             break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
         c->map[c->n++] = e;
@@ -120,9 +126,15 @@ static size_t tpdo_pack(const co_pdo_t *p, unsigned n, uint8_t out[8])
     for (uint8_t i = 0; i < c->n; i++) {
         const co_od_entry_t *e = c->map[i];
         uint32_t v = co_od_get(p->od, e);
-        for (uint8_t b = 0; b < e->size; b++) {
-            out[len++] = (uint8_t)(v >> (8u * b));
+        out[len] = (uint8_t)v;
+        if (e->size >= 2u) {
+            out[len + 1u] = (uint8_t)(v >> 8);
         }
+        if (e->size == 4u) {
+            out[len + 2u] = (uint8_t)(v >> 16);
+            out[len + 3u] = (uint8_t)(v >> 24);
+        }
+        len += e->size;
     }
     return len;
 }

@@ -108,6 +108,6 @@ void node_loop_step(node_loop_t *loop, uint32_t now_us)
         loop->cnt.rx_frames++;
         co_402_rx(&loop->drive, &f, now_us);
     }
-    co_402_tick(&loop->drive, now_us);
+    co_402_process(&loop->drive, now_us);
     node_loop_tx_drain(loop);
 }

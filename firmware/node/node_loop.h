@@ -8,7 +8,7 @@
  * A frame's way:
  *   receive interrupt / socket reader --node_loop_rx()--> RX queue
  *   node_loop_step(): RX queue --> co_402_rx() --> services --> OD --> core
- *                     co_402_tick(): core --> OD --> TPDOs, heartbeat, EMCY
+ *                     co_402_process(): core --> OD --> TPDOs, heartbeat, EMCY
  *                     --> TX queue --> hal.can_send() --> bus
  *
  *   static fw_can_frame_t rx[64], tx[32];     // the board chooses the depths
@@ -114,7 +114,7 @@ void node_loop_rx_flush(node_loop_t *loop);
 
 /* One control period at now_us: reports the frames lost since the last step
  * (EMCY 0x8110), hands every frame waiting in the RX queue to the stack
- * (co_402_rx), runs the drive's tick (co_402_tick: the core, the state
+ * (co_402_rx), runs the drive's tick (co_402_process: the core, the state
  * machine, the node's timers and TPDOs), and drains the TX queue into
  * hal.can_send. Cost: the drive's tick plus O(frames in + frames out). */
 void node_loop_step(node_loop_t *loop, uint32_t now_us);

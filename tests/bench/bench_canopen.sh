@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Cost of the CANopen layer per control tick of one node in cyclic
 # synchronous position at 1 kHz (SYNC + RPDO in, synchronous TPDOs out every
-# tick): instructions inside co_402_tick (the whole node: CANopen + the core)
+# tick): instructions inside co_402_process (the whole node: CANopen + the core)
 # against those inside fw_actuator_tick (the core alone), counted by
 # valgrind --tool=callgrind in the same run. A figure, never pass/fail.
 #
@@ -19,12 +19,12 @@ ir_of() {
     "$BIN" "$N" >"$out/log.$1" 2>&1 || { cat "$out/log.$1" >&2; return 1; }
   awk '/^summary:/ { print $2 }' "$out/cg.$1"
 }
-node=$(ir_of co_402_tick) || exit 1
+node=$(ir_of co_402_process) || exit 1
 core=$(ir_of fw_actuator_tick) || exit 1
 awk -v a="$node" -v c="$core" -v n="$N" 'BEGIN {
   printf "node tick (CANopen + core): %7.0f instructions per tick\n", a / n
   printf "core tick alone:            %7.0f instructions per tick\n", c / n
   printf "CANopen layer:              %7.0f instructions per tick (%.2f x the core tick)\n", (a - c) / n, (a - c) / c
 }'
-grep -h "frames sent" "$out/log.co_402_tick"
+grep -h "frames sent" "$out/log.co_402_process"
 echo "(over $N ticks; build/bin/co_tick_bench, valgrind $(valgrind --version | sed 's/valgrind-//'))"

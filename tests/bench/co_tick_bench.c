@@ -1,9 +1,9 @@
 /*
- * co_tick_bench.c -- one JACO2 node (co_402_tick: the firmware core behind
+ * co_tick_bench.c -- one JACO2 node (co_402_process: the firmware core behind
  * its CANopen stack) driven as in cyclic synchronous position at 1 kHz: every
  * tick receives SYNC + RPDO2 (target) and sends the synchronous TPDOs. Run
  * under valgrind --tool=callgrind by tests/bench/bench_canopen.sh, which
- * compares the instructions inside co_402_tick with those inside
+ * compares the instructions inside co_402_process with those inside
  * fw_actuator_tick (the part of the tick that is the core's own).
  *
  *   co_tick_bench N      N ticks (a node 4, small actuator, on the
@@ -87,10 +87,10 @@ int main(int argc, char **argv)
     }
     uint8_t start[2] = {1, 4};
     frame(&b, 0, 2, start);
-    co_402_tick(&d, now += 1000);
+    co_402_process(&d, now += 1000);
     for (uint16_t cw = 6; cw <= 15; cw = (uint16_t)(cw == 6 ? 7 : 15)) {
         sdo_w16(&b, 0x6040, cw);
-        co_402_tick(&d, now += 1000);
+        co_402_process(&d, now += 1000);
         if (cw == 15) {
             break;
         }
@@ -103,7 +103,7 @@ int main(int argc, char **argv)
         frame(&b, 0x80, 0, NULL);     /* taken second */
         frame(&b, 0x304, 4, t);       /* taken first */
         sp_ref_plant_step(&b.plant, b.on ? b.out : 0, 0.001);
-        co_402_tick(&d, now += 1000);
+        co_402_process(&d, now += 1000);
     }
     printf("state %s, %lu frames sent, checksum %08x, position %d mdeg\n",
            co_402_state_name(co_402_state(&d)), b.tx, b.sum, fw_actuator_position_mdeg(&d.act));

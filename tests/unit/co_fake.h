@@ -117,4 +117,30 @@ static inline void node_up(co_node_t *n, fake_bus_t *b, uint8_t id, uint8_t kind
     ck_assert_int_eq(co_node_init(n, &cfg, 0), CO_OK);
 }
 
+/* A node's services without a co_node_t, for the suites that test one
+ * alone: the OD of node id, the heartbeat, the EMCY producer (allowed to
+ * send) and the object access over them (no application), frames into b. */
+typedef struct fake_services {
+    co_od_t od;
+    co_hb_t hb;
+    co_emcy_t emcy;
+    co_access_t acc;
+    co_tx_t tx;
+    uint32_t failed;       /* frames the fake bus refused */
+} fake_services_t;
+
+static inline void services_up(fake_services_t *s, fake_bus_t *b, uint8_t id, uint8_t kind,
+                               void (*comm_written)(void *ctx, const co_od_entry_t *e))
+{
+    static const co_app_t no_app = {0};
+    memset(b, 0, sizeof *b);
+    memset(s, 0, sizeof *s);
+    s->tx = (co_tx_t){.send = fake_send, .ctx = b, .failed = &s->failed};
+    co_od_reset(&s->od, kind, id, 0x0000u, 0xFFFFu);
+    co_hb_init(&s->hb, &s->od, &s->tx);
+    co_emcy_init(&s->emcy, &s->od, &s->tx);
+    s->emcy.may_send = true;
+    co_access_init(&s->acc, &s->od, &s->hb, &no_app, NULL, comm_written, NULL);
+}
+
 #endif /* CO_FAKE_H */

@@ -64,7 +64,7 @@ static void run_ms(uint32_t ms)
     for (uint32_t i = 0; i < ms; i++) {
         sp_ref_plant_step(&pl.plant, pl.on ? pl.cmd_mA : 0, 0.001);
         now += 1000;
-        co_402_tick(&d, now);
+        co_402_process(&d, now);
     }
 }
 

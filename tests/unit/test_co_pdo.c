@@ -325,6 +325,47 @@ START_TEST(restricted_cob_ids_refused_on_every_writable_cob_id)
 }
 END_TEST
 
+/* The PDOs and the SYNC consumer as objects alone: an OD, the object access,
+ * the EMCY producer and a way out; no co_node_t (the NMT state is the
+ * caller's: "operational" is passed in). */
+START_TEST(pdos_and_sync_alone)
+{
+    static fake_services_t sv;
+    static co_pdo_t pdo;
+    static co_sync_t sync;
+    services_up(&sv, &bus, 4, CO_OD_KIND_SMALL, NULL);
+    co_pdo_init(&pdo, &sv.od, &sv.acc, &sv.emcy, &sv.tx);
+    co_pdo_reset(&pdo);
+    co_pdo_start(&pdo);
+    co_sync_init(&sync, &sv.od, &pdo);
+    ck_assert(co_sync_is(&sync, 0x80));
+    ck_assert(!co_sync_is(&sync, 0x81));
+    /* RPDO2 (0x304): the target, applied at the next SYNC */
+    unsigned n = 99;
+    ck_assert(co_pdo_rpdo_of(&pdo, 0x304, &n));
+    co_frame_t r = {.id = 0x304, .len = 4, .data = {0x40, 0xE2, 0x01, 0x00}};   /* 123456 */
+    co_pdo_rx(&pdo, n, &r, 100);
+    ck_assert_uint_ne(sv.od.ram.target_position, 123456u);
+    co_frame_t s0 = {.id = 0x80, .len = 0};
+    fake_clear(&bus);
+    ck_assert(!co_sync_rx(&sync, &s0, false, 200));   /* not operational: nothing */
+    ck_assert_int_eq(bus.n, 0);
+    ck_assert(co_sync_rx(&sync, &s0, true, 300));
+    ck_assert_uint_eq(sv.od.ram.target_position, 123456u);
+    ck_assert_int_eq(fake_count(&bus, 0x284), 1);      /* synchronous TPDO2 */
+    co_frame_t s2 = {.id = 0x80, .len = 2};
+    ck_assert(!co_sync_rx(&sync, &s2, true, 400));
+    ck_assert_uint_eq(sync.bad_len, 1);
+    /* a short RPDO: not applied, counted, EMCY 0x8210 */
+    r.len = 2;
+    co_pdo_rx(&pdo, n, &r, 500);
+    ck_assert_uint_eq(pdo.cnt.rpdo_short, 1);
+    ck_assert(co_emcy_active(&sv.emcy, 0x8210));
+    ck_assert_uint_eq(co_pdo_process(&pdo, 600), 0);
+    ck_assert_uint_eq(sv.failed, 0);
+}
+END_TEST
+
 static Suite *co_pdo_suite(void)
 {
     Suite *s = suite_create("co_pdo");
@@ -342,6 +383,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
     tcase_add_test(t, restricted_cob_ids_refused_on_every_writable_cob_id);
+    tcase_add_test(t, pdos_and_sync_alone);
     suite_add_tcase(s, t);
     return s;
 }

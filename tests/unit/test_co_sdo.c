@@ -254,6 +254,63 @@ START_TEST(every_readable_entry_answers)
 }
 END_TEST
 
+/* The server as an object alone: only an OD, the object access over it and a
+ * way out; no co_node_t. What a write to a communication object changes is
+ * told through the access's comm_written. */
+static const co_od_entry_t *alone_written;
+static void alone_comm_written(void *ctx, const co_od_entry_t *e)
+{
+    (void)ctx;
+    alone_written = e;
+}
+
+START_TEST(server_alone_on_an_object_access)
+{
+    static fake_services_t sv;
+    static co_sdo_t sdo;
+    services_up(&sv, &bus, 5, CO_OD_KIND_SMALL, alone_comm_written);
+    co_sdo_init(&sdo, &sv.acc, &sv.tx, 5);
+    alone_written = NULL;
+    /* download 0x1017 = 250 ms (expedited, 2 bytes) */
+    co_frame_t f = frame8(0x605, 0x2B, 0x17, 0x10, 0, 250, 0, 0, 0);
+    fake_clear(&bus);
+    co_sdo_rx(&sdo, &f, 10);
+    const co_frame_t *r = fake_last(&bus, 0x585);
+    ck_assert_ptr_nonnull(r);
+    ck_assert_uint_eq(r->data[0], 0x60);
+    ck_assert_uint_eq(sv.od.ram.producer_hb_ms, 250);
+    ck_assert_ptr_nonnull(alone_written);
+    ck_assert_uint_eq(alone_written->index, 0x1017);
+    /* a refused one: nothing stored, nothing told, the abort counted */
+    alone_written = NULL;
+    f = frame8(0x605, 0x2F, 0x05, 0x10, 0, 0x02, 0x06, 0, 0);   /* 0x1005 = 0x602 */
+    fake_clear(&bus);
+    co_sdo_rx(&sdo, &f, 20);
+    r = fake_last(&bus, 0x585);
+    ck_assert_ptr_nonnull(r);
+    ck_assert_uint_eq(abort_of(r), CO_SDO_AB_LEN_LOW);
+    f = frame8(0x605, 0x23, 0x05, 0x10, 0, 0x02, 0x06, 0, 0);
+    fake_clear(&bus);
+    co_sdo_rx(&sdo, &f, 30);
+    ck_assert_uint_eq(abort_of(fake_last(&bus, 0x585)), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sv.od.ram.cob_id_sync, 0x80u);
+    ck_assert_ptr_null(alone_written);
+    ck_assert_uint_eq(sdo.cnt.aborts, 2);
+    /* a segmented upload left open times out in co_sdo_process */
+    f = frame8(0x605, 0x40, 0x08, 0x10, 0, 0, 0, 0, 0);
+    fake_clear(&bus);
+    co_sdo_rx(&sdo, &f, 40);
+    ck_assert_uint_eq(fake_last(&bus, 0x585)->data[0], 0x41);
+    co_sdo_process(&sdo, 40 + CO_CFG_SDO_TIMEOUT_US);
+    ck_assert_int_eq(sdo.state, CO_SDO_UPLOAD);
+    co_sdo_process(&sdo, 41 + CO_CFG_SDO_TIMEOUT_US);
+    ck_assert_int_eq(sdo.state, CO_SDO_IDLE);
+    ck_assert_uint_eq(sdo.cnt.timeouts, 1);
+    ck_assert_uint_eq(abort_of(fake_last(&bus, 0x585)), CO_SDO_AB_TIMEOUT);
+    ck_assert_uint_eq(sv.failed, 0);
+}
+END_TEST
+
 static Suite *co_sdo_suite(void)
 {
     Suite *s = suite_create("co_sdo");
@@ -272,6 +329,7 @@ static Suite *co_sdo_suite(void)
     tcase_add_test(t, wrong_length_frames_are_counted_not_answered);
     tcase_add_test(t, unknown_cob_ids_are_counted);
     tcase_add_test(t, every_readable_entry_answers);
+    tcase_add_test(t, server_alone_on_an_object_access);
     suite_add_tcase(s, t);
     return s;
 }
