@@ -124,7 +124,7 @@ static void tick(void)
 {
     sp_ref_plant_step(&plant.ref, plant.on ? plant.out_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
     now_us += 1000000u / FW_CFG_TICK_HZ;
-    co_402_tick(&node, now_us);
+    co_402_process(&node, now_us);
 }
 
 static void sdo_download(uint8_t id, uint16_t index, uint8_t sub, uint32_t v, uint8_t size)
