@@ -1,0 +1,286 @@
+"""The jaco2sim interface: frames both ways against the C clients, filters,
+python-can's logger and player, python-canopen's SDO, and its answers to bad
+input."""
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+from typing import List
+
+import can
+import canopen
+import pytest
+from canopen.sdo import SdoAbortedError
+
+import jaco2_arm as arm  # noqa: E402  the arm's numbers (firmware/od, on sys.path)
+import jaco2_od  # noqa: E402  the SDO abort codes
+from conftest import BIN, EDS_DIR, PYTHON, Bus, wait_for_client
+
+ABORT = {name: code for name, code, *_ in jaco2_od.SDO_ABORTS}
+ANY = dict(interface="jaco2sim")
+
+FRAMES = [
+    can.Message(arbitration_id=0x123, data=bytes.fromhex("DEADBEEF"), is_extended_id=False),
+    can.Message(arbitration_id=0x1ABCDEF, data=b"\x01\x02", is_extended_id=True),
+    can.Message(arbitration_id=0x7FF, is_remote_frame=True, dlc=3, is_extended_id=False),
+    can.Message(arbitration_id=0x042, data=bytes(range(12)), is_fd=True, bitrate_switch=True,
+                is_extended_id=False),
+    can.Message(arbitration_id=0x1F00042, data=bytes(range(64)), is_fd=True,
+                error_state_indicator=True, is_extended_id=True),
+    can.Message(arbitration_id=0x321, data=b"", is_fd=True, is_extended_id=False),
+]
+# the same frames in the bus's candump log (firmware/can/canlog.c writes it)
+LOGGED = ["123#DEADBEEF", "01ABCDEF#0102", "7FF#R3",
+          "042##1" + bytes(range(12)).hex().upper(),
+          "01F00042##2" + bytes(range(64)).hex().upper(), "321##0"]
+
+
+def recv_n(bus: can.BusABC, n: int, timeout: float = 5.0) -> List[can.Message]:
+    out: List[can.Message] = []
+    deadline = time.monotonic() + timeout
+    while len(out) < n and time.monotonic() < deadline:
+        msg = bus.recv(0.2)
+        if msg is not None:
+            out.append(msg)
+    return out
+
+
+def same_frame(a: can.Message, b: can.Message) -> bool:
+    return (a.arbitration_id, a.is_extended_id, a.is_remote_frame, a.is_fd, a.bitrate_switch,
+            a.error_state_indicator, a.dlc, bytes(a.data)) == \
+           (b.arbitration_id, b.is_extended_id, b.is_remote_frame, b.is_fd, b.bitrate_switch,
+            b.error_state_indicator, b.dlc, bytes(b.data))
+
+
+TEST_IDS = [{"can_id": m.arbitration_id, "can_mask": 0x1FFFFFFF, "extended": m.is_extended_id}
+            for m in FRAMES]
+
+
+# ---- (a) frames -----------------------------------------------------------------------
+def test_classic_and_fd_frames_between_two_clients(fd_bus: Bus) -> None:
+    with can.Bus(channel=fd_bus.path, **ANY) as tx, \
+            can.Bus(channel=f"sim:{fd_bus.path}", can_filters=TEST_IDS, **ANY) as rx:
+        assert tx.protocol == can.CanProtocol.CAN_FD
+        t0 = time.time()
+        for m in FRAMES:
+            tx.send(m)
+        got = recv_n(rx, len(FRAMES))
+    assert len(got) == len(FRAMES)
+    for sent, came in zip(FRAMES, got):
+        assert same_frame(sent, came), f"{sent} came as {came}"
+        assert came.is_rx and t0 - 1 < came.timestamp < time.time() + 1  # the bus's wall clock
+    assert [g.timestamp for g in got] == sorted(g.timestamp for g in got)
+    # the bus itself read them so: its candump log, written by the C library
+    logged = [line.split()[2] for line in fd_bus.log_lines()]
+    for text in LOGGED:
+        assert text in logged
+
+
+def test_frames_through_the_c_bridge(fd_bus: Bus) -> None:
+    """The C client (jaco2-bus-bridge) takes our frames off one bus and puts
+    them on another: both sides of the encoding against canbus.c."""
+    other = Bus("-D", "5000000")
+    bridge = subprocess.Popen([str(BIN / "jaco2-bus-bridge"), "-1", f"sim:{fd_bus.path}",
+                               f"sim:{other.path}"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE)
+    try:
+        wait_for_client(other, "bridge")
+        with can.Bus(channel=fd_bus.path, **ANY) as tx, \
+                can.Bus(channel=other.path, can_filters=TEST_IDS, **ANY) as rx:
+            time.sleep(0.2)  # the bridge's side on fd_bus too
+            for m in FRAMES:
+                tx.send(m)
+            got = recv_n(rx, len(FRAMES))
+        assert [str(m.arbitration_id) for m in got] == [str(m.arbitration_id) for m in FRAMES]
+        for sent, came in zip(FRAMES, got):
+            assert same_frame(sent, came), f"{sent} came as {came}"
+    finally:
+        bridge.send_signal(signal.SIGTERM)
+        bridge.wait(timeout=10)
+        assert other.stop() == 0
+
+
+def test_own_frames_and_filters_on_the_bus(fd_bus: Bus) -> None:
+    """The filters go to the bus: it delivers this client only what passes."""
+    with can.Bus(channel=fd_bus.path, receive_own_messages=True, name="filtered",
+                 can_filters=[{"can_id": 0x5A0, "can_mask": 0x7F0, "extended": False}],
+                 **ANY) as me:
+        me.send(can.Message(arbitration_id=0x5A1, data=b"\x01", is_extended_id=False))
+        me.send(can.Message(arbitration_id=0x5B1, data=b"\x02", is_extended_id=False))
+        me.send(can.Message(arbitration_id=0x5A2, data=b"\x03", is_extended_id=True))
+        got = recv_n(me, 3, timeout=1.0)
+        mine = [line for line in fd_bus.ctl("stats").stdout.splitlines() if "filtered" in line]
+    assert [(m.arbitration_id, m.is_rx) for m in got] == [(0x5A1, False)]
+    assert len(mine) == 1 and " tx 3 " in mine[0] and " rx 1 " in mine[0], mine
+
+
+# ---- (b) python-canopen -------------------------------------------------------------
+@pytest.fixture
+def network(arm: Bus):
+    net = canopen.Network()
+    net.connect(channel=arm.path, **ANY)
+    yield net
+    net.disconnect()
+
+
+def test_canopen_reads_and_writes_objects(network: canopen.Network) -> None:
+    node = network.add_node(1, str(EDS_DIR / "jaco2_big.eds"))
+    node.sdo.RESPONSE_TIMEOUT = 5.0
+    od = node.object_dictionary
+    assert node.sdo[0x1000].raw == od[0x1000].default
+    assert node.sdo[0x1018][1].raw == od[0x1018][1].default   # vendor ID
+    assert node.sdo[0x1018][2].raw == od[0x1018][2].default   # product code
+    pos = node.sdo[0x6064].raw
+    assert arm.POS_MIN_MDEG[1] <= pos <= arm.POS_MAX_MDEG[1]
+    lo, hi = node.sdo[0x607D][1].raw, node.sdo[0x607D][2].raw
+    assert (lo, hi) == (arm.POS_MIN_MDEG[1], arm.POS_MAX_MDEG[1])
+    node.sdo[0x607D][2].raw = hi - 1000                       # narrower: allowed
+    try:
+        assert node.sdo[0x607D][2].raw == hi - 1000
+    finally:
+        node.sdo[0x607D][2].raw = hi
+    assert node.sdo[0x607D][2].raw == hi
+    with pytest.raises(SdoAbortedError) as e:                # wider than the joint: refused
+        node.sdo[0x607D][2].raw = hi + 1
+    assert e.value.code == ABORT["VALUE_HIGH"]
+    with pytest.raises(SdoAbortedError) as e:
+        node.sdo.download(0x1000, 0, b"\x01\x00\x00\x00")
+    assert e.value.code == ABORT["READ_ONLY"]
+
+
+# ---- (c) can.logger and can.player -----------------------------------------------------
+def test_logger_logs_frames(arm: Bus, tmp_path: Path) -> None:
+    out = tmp_path / "heartbeats.log"
+    logger = subprocess.Popen([PYTHON, "-m", "can.logger", "-i", "jaco2sim", "-c", arm.path,
+                               "-f", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True)
+    try:
+        wait_for_client(arm, f"python-can-{logger.pid}")
+        with can.Bus(channel=arm.path, **ANY) as tx:
+            for m in FRAMES:
+                tx.send(m)
+        time.sleep(1.0)  # ten heartbeats of each node (0x1017: 100 ms)
+    finally:
+        logger.send_signal(signal.SIGINT)
+        text, _ = logger.communicate(timeout=20)
+    assert logger.returncode == 0, text
+    frames = [line.split()[2] for line in out.read_text().splitlines()]
+    for text in LOGGED:
+        # python-can's writer leaves the DLC of a remote frame out
+        assert (text[:-1] if text.endswith("#R3") else text) in frames
+    beats = {f.split("#")[0] for f in frames if f.endswith("#05") or f.endswith("#7F")}
+    assert {f"{0x700 + n:03X}" for n in range(1, 10)} <= beats
+
+
+def test_player_replays_a_log(fd_bus: Bus, tmp_path: Path) -> None:
+    """A log in the format jaco2-bus -L writes (candump's), replayed."""
+    log = tmp_path / "replay.log"
+    log.write_text("".join(f"({1000 + 0.01 * i:.6f}) sim0 {text}\n"
+                           for i, text in enumerate(LOGGED)))
+    with can.Bus(channel=fd_bus.path, can_filters=TEST_IDS, **ANY) as rx:
+        run = subprocess.run([PYTHON, "-m", "can.player", "-i", "jaco2sim", "-c", fd_bus.path,
+                              str(log)], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0, run.stdout + run.stderr
+        got = recv_n(rx, len(FRAMES))
+    assert len(got) == len(FRAMES), f"{got} {run.stdout} {run.stderr}"
+    for sent, came in zip(FRAMES, got):
+        assert same_frame(sent, came), f"{sent} came as {came}"
+
+
+# ---- bad input ------------------------------------------------------------------------
+def init_error(**kwargs) -> str:
+    with pytest.raises(can.CanInitializationError) as e:
+        can.Bus(**ANY, **kwargs)
+    return str(e.value)
+
+
+def test_missing_socket(tmp_path: Path) -> None:
+    path = str(tmp_path / "nobus")
+    msg = init_error(channel=path)
+    assert path in msg and "no such socket" in msg and f"build/bin/jaco2-bus {path}" in msg
+
+
+def test_not_a_socket(tmp_path: Path) -> None:
+    f = tmp_path / "file"
+    f.write_text("x")
+    msg = init_error(channel=str(f))
+    assert str(f) in msg and "not a socket" in msg
+    msg = init_error(channel=str(tmp_path))
+    assert str(tmp_path) in msg and "a directory" in msg
+
+
+def test_a_socket_that_is_no_bus(tmp_path: Path) -> None:
+    stream = tmp_path / "stream"
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.bind(str(stream))
+    s.listen()
+    stale = tmp_path / "stale"
+    t = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    t.bind(str(stale))   # bound, nobody listening: a bus that is gone
+    try:
+        msg = init_error(channel=str(stream))
+        assert str(stream) in msg and "not a jaco2-bus" in msg
+        msg = init_error(channel=str(stale))
+        assert str(stale) in msg and "nobody serves it" in msg
+    finally:
+        s.close()
+        t.close()
+
+
+def test_bad_channels() -> None:
+    assert "give the socket path" in init_error(channel="")
+    assert "1 to 107 bytes" in init_error(channel="/tmp/" + "x" * 200)
+
+
+def test_a_lockstep_bus_is_refused() -> None:
+    bus = Bus("--lockstep")
+    try:
+        msg = init_error(channel=bus.path)
+        assert bus.path in msg and "lockstep" in msg and "real time only" in msg
+    finally:
+        assert bus.stop() == 0
+
+
+def test_options_the_bus_cannot_meet(classic_bus: Bus, fd_bus: Bus) -> None:
+    assert "classic CAN only" in init_error(channel=classic_bus.path, fd=True)
+    msg = init_error(channel=classic_bus.path, bitrate=500000)
+    assert "500000" in msg and "1000000" in msg
+    msg = init_error(channel=fd_bus.path, data_bitrate=2000000)
+    assert "2000000" in msg and "5000000" in msg
+
+
+@pytest.mark.parametrize("msg,why", [
+    (can.Message(arbitration_id=0x42, data=bytes(8), is_fd=True), "classic bus"),
+    (can.Message(arbitration_id=0x800, data=b"", is_extended_id=False), "11 bits"),
+    (can.Message(arbitration_id=0x1, is_error_frame=True), "error frames"),
+])
+def test_frames_a_classic_bus_refuses(classic_bus: Bus, msg: can.Message, why: str) -> None:
+    with can.Bus(channel=classic_bus.path, **ANY) as bus:
+        with pytest.raises(can.CanOperationError) as e:
+            bus.send(msg)
+    assert why in str(e.value) and classic_bus.path in str(e.value)
+
+
+def test_fd_lengths_refused(fd_bus: Bus) -> None:
+    with can.Bus(channel=fd_bus.path, **ANY) as bus:
+        with pytest.raises(can.CanOperationError) as e:
+            bus.send(can.Message(arbitration_id=0x42, data=bytes(13), is_fd=True))
+        assert "13 data bytes" in str(e.value) and "12, 16" in str(e.value)
+        with pytest.raises(can.CanOperationError) as e:
+            bus.send(can.Message(arbitration_id=0x42, data=bytes(9), is_extended_id=False,
+                                 check=False))
+        assert "at most 8" in str(e.value)
+
+
+def test_the_bus_going_away() -> None:
+    bus = Bus()
+    with can.Bus(channel=bus.path, **ANY) as client:
+        assert bus.stop() == 0
+        with pytest.raises(can.CanOperationError) as e:
+            client.recv(5)
+    assert "went away" in str(e.value)
+    assert os.path.basename(bus.path) in str(e.value)
