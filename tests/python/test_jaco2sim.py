@@ -4,12 +4,15 @@ input."""
 from __future__ import annotations
 
 import os
+import pty
+import re
+import select
 import signal
 import socket
 import subprocess
 import time
 from pathlib import Path
-from typing import List
+from typing import List, Tuple
 
 import can
 import canopen
@@ -18,7 +21,7 @@ from canopen.sdo import SdoAbortedError
 
 import jaco2_arm as arm  # noqa: E402  the arm's numbers (firmware/od, on sys.path)
 import jaco2_od  # noqa: E402  the SDO abort codes
-from conftest import BIN, EDS_DIR, PYTHON, Bus, wait_for_client
+from conftest import BIN, EDS_DIR, PYTHON, ROOT, Bus, wait_for_client
 
 ABORT = {name: code for name, code, *_ in jaco2_od.SDO_ABORTS}
 ANY = dict(interface="jaco2sim")
@@ -191,6 +194,26 @@ def test_player_replays_a_log(fd_bus: Bus, tmp_path: Path) -> None:
         assert same_frame(sent, came), f"{sent} came as {came}"
 
 
+def test_viewer_shows_frames(arm: Bus) -> None:
+    """can.viewer under a pseudo-terminal: the nodes' heartbeats show, q quits."""
+    pid, fd = pty.fork()
+    if pid == 0:
+        os.environ["TERM"] = "xterm"
+        os.execv(PYTHON, [PYTHON, "-m", "can.viewer", "-i", "jaco2sim", "-c", arm.path])
+    screen = b""
+    try:
+        deadline = time.monotonic() + 30
+        while b"0x701" not in screen and time.monotonic() < deadline:
+            if select.select([fd], [], [], 0.2)[0]:
+                screen += os.read(fd, 65536)
+        os.write(fd, b"q")
+        _, status = os.waitpid(pid, 0)
+    finally:
+        os.close(fd)
+    assert b"0x701" in screen
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+
+
 # ---- bad input ------------------------------------------------------------------------
 def init_error(**kwargs) -> str:
     with pytest.raises(can.CanInitializationError) as e:
@@ -284,3 +307,34 @@ def test_the_bus_going_away() -> None:
             client.recv(5)
     assert "went away" in str(e.value)
     assert os.path.basename(bus.path) in str(e.value)
+
+
+# ---- the docs ---------------------------------------------------------------------------
+def doc_blocks() -> List[Tuple[str, str]]:
+    """(language, text) of the fenced blocks of docs/simbus.md's python-can section."""
+    text = (ROOT / "docs" / "simbus.md").read_text()
+    start = text.index("\n## python-can")
+    section = text[start:text.index("\n## ", start + 1)]
+    return re.findall(r"^```(\w+)\n(.*?)^```$", section, re.M | re.S)
+
+
+def test_the_docs_commands_work_as_written(tmp_path: Path) -> None:
+    blocks = doc_blocks()
+    assert [lang for lang, _ in blocks] == ["sh", "python"]
+    script = ["set -e", "trap 'kill $(jobs -p) 2>/dev/null || true' EXIT"]
+    for lang, body in blocks:
+        body = body.replace("/tmp/jaco2.bus", str(tmp_path / "bus")) \
+                   .replace("/tmp/jaco2-run.log", str(tmp_path / "run.log"))
+        if lang == "sh":
+            # the one line a user ends with Ctrl-C gets its Ctrl-C after 3 s
+            script += [f"timeout --foreground --preserve-status -s INT 3 {line}" if "Ctrl-C" in line else line
+                       for line in body.splitlines()]
+        else:
+            script.append(f"build/venv/bin/python - <<'PY'\n{body}PY")
+    script += ["kill %2 %1", "wait"]
+    run = subprocess.run(["bash", "-c", "\n".join(script)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=180)
+    assert run.returncode == 0, run.stdout + run.stderr
+    logged = (tmp_path / "run.log").read_text().splitlines()
+    assert any(" 701#" in line for line in logged)   # node 1's heartbeat
+    assert "0x20192" in run.stdout                   # 0x1000 of node 1 over SDO
