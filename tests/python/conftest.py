@@ -6,7 +6,6 @@ on real buses (build/bin/jaco2-bus, real-time clock) with the simulated arm
 """
 from __future__ import annotations
 
-import os
 import shutil
 import signal
 import subprocess

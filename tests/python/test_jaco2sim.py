@@ -179,8 +179,11 @@ def test_logger_logs_frames(arm: Bus, tmp_path: Path) -> None:
     assert {f"{0x700 + n:03X}" for n in range(1, 10)} <= beats
 
 
-def test_player_replays_a_log(fd_bus: Bus, tmp_path: Path) -> None:
-    """A log in the format jaco2-bus -L writes (candump's), replayed."""
+def test_player_replays_a_log(arm: Bus, tmp_path: Path) -> None:
+    """A log in the format jaco2-bus -L writes (candump's), replayed onto the
+    arm's bus: with the nodes' frames coming in, which can.player never reads,
+    its last frame was lost when it closed the connection (shutdown())."""
+    fd_bus = arm
     log = tmp_path / "replay.log"
     log.write_text("".join(f"({1000 + 0.01 * i:.6f}) sim0 {text}\n"
                            for i, text in enumerate(LOGGED)))
@@ -254,9 +257,10 @@ def test_a_socket_that_is_no_bus(tmp_path: Path) -> None:
         t.close()
 
 
-def test_bad_channels() -> None:
+def test_bad_channels_and_names(fd_bus: Bus) -> None:
     assert "give the socket path" in init_error(channel="")
     assert "1 to 107 bytes" in init_error(channel="/tmp/" + "x" * 200)
+    assert "at most 31 bytes" in init_error(channel=fd_bus.path, name="n" * 32)
 
 
 def test_a_lockstep_bus_is_refused() -> None:
@@ -327,8 +331,8 @@ def test_the_docs_commands_work_as_written(tmp_path: Path) -> None:
                    .replace("/tmp/jaco2-run.log", str(tmp_path / "run.log"))
         if lang == "sh":
             # the one line a user ends with Ctrl-C gets its Ctrl-C after 3 s
-            script += [f"timeout --foreground --preserve-status -s INT 3 {line}" if "Ctrl-C" in line else line
-                       for line in body.splitlines()]
+            ctrl_c = "timeout --foreground --preserve-status -s INT 3 "
+            script += [ctrl_c + line if "Ctrl-C" in line else line for line in body.splitlines()]
         else:
             script.append(f"build/venv/bin/python - <<'PY'\n{body}PY")
     script += ["kill %2 %1", "wait"]

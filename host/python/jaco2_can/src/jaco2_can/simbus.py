@@ -85,7 +85,7 @@ def _welcome(sock: socket.socket, path: str, name: str, recv_own: bool) -> "prot
     """Says hello as a passive node client; the bus's welcome."""
     hello = proto.Hello(version=proto.VERSION, role=int(proto.Role.NODE),
                         lockstep=int(proto.Lockstep.NONE), recv_own=int(recv_own),
-                        name=name.encode()[:proto.NAME_MAX - 1])
+                        name=name.encode())
     sock.sendall(proto.pack_msg(proto.MsgType.HELLO, proto.HELLO.pack(*hello)))
     deadline = time.monotonic() + WELCOME_TIMEOUT_S
     while True:
@@ -129,10 +129,13 @@ class Jaco2SimBus(can.BusABC):
         self._path = _path_of(channel)
         self.channel = channel
         self.channel_info = f"jaco2sim {self._path}"
+        name = name or f"python-can-{os.getpid()}"
+        if len(name.encode()) >= proto.NAME_MAX:
+            raise _not_a_bus(self._path, f"client name {name!r} too long (at most "
+                                         f"{proto.NAME_MAX - 1} bytes)")
         self._sock = _connect(self._path)
         try:
-            self._welcome = _welcome(self._sock, self._path, name or f"python-can-{os.getpid()}",
-                                     receive_own_messages)
+            self._welcome = _welcome(self._sock, self._path, name, receive_own_messages)
             self._check_welcome(fd, bitrate, data_bitrate)
         except (OSError, can.CanInitializationError) as e:
             self._sock.close()
@@ -208,8 +211,9 @@ class Jaco2SimBus(can.BusABC):
         """Hands the filters to the bus (CAN_RAW_FILTER's meaning), which then
         sends only what passes; more than the bus takes are applied here."""
         if filters is not None and len(filters) > proto.FILTER_MAX:
-            self._bus_filters = False
             filters = None  # the bus delivers everything, python-can filters
+        if filters is None and not self._bus_filters:
+            return  # the bus delivers everything already
         raw = b"".join(proto.CAN_FILTER.pack(*f) for f in _kernel_filters(filters))
         with self._send_lock:
             self._sock.send(proto.pack_msg(proto.MsgType.FILTER, raw))
