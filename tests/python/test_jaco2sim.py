@@ -330,8 +330,8 @@ def test_the_docs_commands_work_as_written(tmp_path: Path) -> None:
         body = body.replace("/tmp/jaco2.bus", str(tmp_path / "bus")) \
                    .replace("/tmp/jaco2-run.log", str(tmp_path / "run.log"))
         if lang == "sh":
-            # the one line a user ends with Ctrl-C gets its Ctrl-C after 3 s
-            ctrl_c = "timeout --foreground --preserve-status -s INT 3 "
+            # the one line a user ends with Ctrl-C gets its Ctrl-C after 5 s
+            ctrl_c = "timeout --foreground --preserve-status -s INT 5 "
             script += [ctrl_c + line if "Ctrl-C" in line else line for line in body.splitlines()]
         else:
             script.append(f"build/venv/bin/python - <<'PY'\n{body}PY")
