@@ -88,18 +88,24 @@ def classic_bus() -> Iterator[Bus]:
 @pytest.fixture(scope="session")
 def arm(fd_bus: Bus) -> Iterator[Bus]:
     """jaco2-sim (nine nodes, real time) on the FD bus, once its nodes have booted."""
+    err = fd_bus.dir / "sim.err"
     with can.Bus(interface="jaco2sim", channel=fd_bus.path,
                  can_filters=[{"can_id": 0x700, "can_mask": 0x780, "extended": False}]) as watch:
         sim = subprocess.Popen([str(SIM), "--bus", f"sim:{fd_bus.path}"],
-                               stdout=subprocess.DEVNULL, stderr=open(fd_bus.dir / "sim.err", "w"))
-        booted = set()
-        deadline = time.monotonic() + 30
-        while booted != set(range(1, 10)) and time.monotonic() < deadline:
-            msg = watch.recv(0.5)
-            if msg is not None and bytes(msg.data) == b"\x00":
-                booted.add(msg.arbitration_id - 0x700)
-            assert sim.poll() is None, f"jaco2-sim exited: {(fd_bus.dir / 'sim.err').read_text()}"
-    assert booted == set(range(1, 10)), f"boot-ups seen: {sorted(booted)}"
+                               stdout=subprocess.DEVNULL, stderr=open(err, "w"))
+        try:
+            booted = set()
+            deadline = time.monotonic() + 30
+            while booted != set(range(1, 10)) and time.monotonic() < deadline:
+                msg = watch.recv(0.5)
+                if msg is not None and bytes(msg.data) == b"\x00":
+                    booted.add(msg.arbitration_id - 0x700)
+                assert sim.poll() is None, f"jaco2-sim exited: {err.read_text()}"
+            assert booted == set(range(1, 10)), f"boot-ups seen: {sorted(booted)}"
+        except BaseException:
+            sim.kill()
+            sim.wait()
+            raise
     yield fd_bus
     sim.send_signal(signal.SIGTERM)
-    assert sim.wait(timeout=20) == 0, (fd_bus.dir / "sim.err").read_text()
+    assert sim.wait(timeout=20) == 0, err.read_text()

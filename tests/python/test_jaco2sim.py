@@ -336,9 +336,16 @@ def test_the_docs_commands_work_as_written(tmp_path: Path) -> None:
         else:
             script.append(f"build/venv/bin/python - <<'PY'\n{body}PY")
     script += ["kill %2 %1", "wait"]
-    run = subprocess.run(["bash", "-c", "\n".join(script)], cwd=ROOT, capture_output=True,
-                         text=True, timeout=180)
-    assert run.returncode == 0, run.stdout + run.stderr
+    # a session of its own: on a time-out the bus and the arm it started go too
+    proc = subprocess.Popen(["bash", "-c", "\n".join(script)], cwd=ROOT, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=180)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+    assert proc.returncode == 0, out + err
     logged = (tmp_path / "run.log").read_text().splitlines()
-    assert any(" 701#" in line for line in logged)   # node 1's heartbeat
-    assert "0x20192" in run.stdout                   # 0x1000 of node 1 over SDO
+    assert any(" 701#" in line for line in logged), out + err   # node 1's heartbeat
+    assert "0x20192" in out, out + err                          # 0x1000 of node 1 over SDO
