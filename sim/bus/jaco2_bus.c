@@ -805,7 +805,10 @@ static void conn_read(struct server *s, struct conn *c, uint64_t now)
             return;
         }
         ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT);
-        if (n < 0 && errno == EINTR)
+        /* A client that closed with deliveries unread in its socket resets
+         * the connection; the messages it sent before are still queued here:
+         * the error is reported once, read on (EOF follows them). */
+        if (n < 0 && (errno == EINTR || errno == ECONNRESET))
             continue;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
             return;

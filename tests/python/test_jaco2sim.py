@@ -121,6 +121,27 @@ def test_own_frames_and_filters_on_the_bus(fd_bus: Bus) -> None:
     assert len(mine) == 1 and " tx 3 " in mine[0] and " rx 1 " in mine[0], mine
 
 
+def test_a_sender_that_closes_with_frames_unread(fd_bus: Bus) -> None:
+    """A client that sends frames and closes at once while deliveries sit
+    unread in its socket (the kernel then resets the connection): the bus
+    still takes every frame it had sent (sim/bus/jaco2_bus.c reads on after
+    the reset). The plain close bypasses the interface's careful shutdown."""
+    with can.Bus(channel=fd_bus.path, name="noisy", **ANY) as noisy, \
+            can.Bus(channel=fd_bus.path, can_filters=[{"can_id": 0x6E0, "can_mask": 0x7F0,
+                                                        "extended": False}], **ANY) as rx:
+        quick = can.Bus(channel=fd_bus.path, name="quick", **ANY)
+        for k in range(5):  # deliveries for quick, which it never reads
+            noisy.send(can.Message(arbitration_id=0x100 + k, data=b"\x00", is_extended_id=False))
+        time.sleep(0.3)
+        for k in range(10):
+            quick.send(can.Message(arbitration_id=0x6E0 + k % 8, data=bytes([k]),
+                                   is_extended_id=False))
+        quick._sock.close()  # no SHUT_WR, no draining: the reset case
+        got = recv_n(rx, 10, timeout=3.0)
+        quick.shutdown()  # the interface's own bookkeeping (its socket is closed already)
+    assert [m.data[0] for m in got] == list(range(10)), got
+
+
 # ---- (b) python-canopen -------------------------------------------------------------
 @pytest.fixture
 def network(arm: Bus):
