@@ -13,7 +13,7 @@ FUZZ_CC      := clang-14
 FUZZ_CXX     := clang++-14
 FUZZ_SAN     := -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1
 FUZZ_C_NAMES := node canlog canbus sbc
-FUZZ_CXX_NAMES := master
+FUZZ_CXX_NAMES := master text
 FUZZ_NAMES   := $(FUZZ_C_NAMES) $(FUZZ_CXX_NAMES)
 FUZZ_REPLAYS := $(patsubst %,$(TBIN)/fuzz_%_replay,$(FUZZ_NAMES))
 FUZZ_BINS    := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_NAMES))
@@ -40,6 +40,9 @@ FUZZ_sbc_CFLAGS    := -std=gnu11 $(CAN_INC) -Ifirmware/include -Isim/bus
 FUZZ_master_LIBS   := $(MASTER_LIB) $(CAN_LIB)
 FUZZ_master_SRC    := $(MASTER_SRC) $(MASTER_TSUP) $(CAN_SRC)
 FUZZ_master_CFLAGS := -std=c++17 -Ihost $(CAN_INC) -Ifirmware/include -I$(GEN) -Itests/host/support
+FUZZ_text_LIBS     := $(MASTER_LIB) $(CAN_LIB)
+FUZZ_text_SRC      := $(MASTER_SRC) $(CAN_SRC)
+FUZZ_text_CFLAGS   := $(FUZZ_master_CFLAGS)
 
 # each harness's libraries (replay) and sources (fuzzer) as prerequisites
 $(foreach n,$(FUZZ_NAMES),$(eval $(TBIN)/fuzz_$(n)_replay: $(FUZZ_$(n)_LIBS)))
