@@ -8,11 +8,15 @@ FW_SRC   := $(wildcard firmware/core/*.c)
 # queues (firmware/node), in the same archive.
 FWCO_SRC := $(wildcard firmware/canopen/*.c)
 FWNODE_SRC := $(wildcard firmware/node/*.c)
+# The HAL checks a board runs on itself, and the line builder they and the
+# self-test scenario report with (firmware/selftest), in the same archive.
+FWCHECK_SRC := firmware/selftest/hal_check.c firmware/selftest/line.c
 FW_HDRS  := $(wildcard firmware/include/*.h firmware/core/*.h firmware/canopen/*.h \
-              firmware/node/*.h)
+              firmware/node/*.h firmware/selftest/*.h)
 FW_OBJ   := $(patsubst firmware/core/%.c,$(OBJ)/fw/%.o,$(FW_SRC)) \
             $(patsubst firmware/canopen/%.c,$(OBJ)/fw/%.o,$(FWCO_SRC)) \
-            $(patsubst firmware/node/%.c,$(OBJ)/fw/%.o,$(FWNODE_SRC))
+            $(patsubst firmware/node/%.c,$(OBJ)/fw/%.o,$(FWNODE_SRC)) \
+            $(patsubst firmware/selftest/%.c,$(OBJ)/fw/%.o,$(FWCHECK_SRC))
 FW_LIB   := $(BUILD)/lib/libfwcore.a
 # Generated headers/sources the core needs (the object dictionary fragment adds
 # to this); every core object waits for them.
@@ -31,6 +35,10 @@ $(OBJ)/fw/%.o: firmware/canopen/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 $(OBJ)/fw/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_FW) -c $< -o $@
+
+$(OBJ)/fw/%.o: firmware/selftest/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_FW) -Ifirmware/selftest -c $< -o $@
 
 $(FW_LIB): $(FW_OBJ)
 	@mkdir -p $(@D)
@@ -51,7 +59,8 @@ ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC)) \
 ARM_BOARD  := firmware/boards/qemu-mps2
 # The board, and the core's scenario its main runs (firmware/selftest) on the
 # reference plant (sim/physics/ref_plant.mk).
-ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c $(REFPLANT_SRC)
+ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c firmware/selftest/line.c \
+              $(REFPLANT_SRC)
 ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf
 

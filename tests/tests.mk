@@ -9,7 +9,7 @@ UNIT_SUPP  := $(wildcard tests/unit/support/*.c)
 
 $(TBIN)/test_%: tests/unit/test_%.c $(UNIT_HELP) $(REFPLANT_SRC) $(REFPLANT_HDR) $(FW_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS_FW) $(CHECK_CFLAGS) -Ifirmware/core -Itests/unit $(REFPLANT_INC) $< $(UNIT_SUPP) \
+	$(CC) $(CFLAGS_FW) $(CHECK_CFLAGS) -Ifirmware/core -Ifirmware/selftest -Itests/unit $(REFPLANT_INC) $< $(UNIT_SUPP) \
 	  $(REFPLANT_SRC) $(FW_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # Programs the non-unit suites run (tests/suites.txt).

@@ -5,6 +5,7 @@
 #include <stddef.h>
 
 #include "fw_actuator.h"
+#include "line.h"
 #include "ref_plant.h"
 
 /* The reference plant of the actuator's type (sim/physics/ref_plant.h)
@@ -79,45 +80,6 @@ static uint32_t fnv1a(uint32_t h, int32_t v)
     return h;
 }
 
-/* Appends text or a decimal number to a line buffer (no C library). */
-typedef struct line {
-    char buf[160];
-    size_t n;
-} line_t;
-
-static void put_s(line_t *l, const char *s)
-{
-    while (*s != '\0' && l->n + 1u < sizeof l->buf) {
-        l->buf[l->n++] = *s++;
-    }
-    l->buf[l->n] = '\0';
-}
-
-static void put_u(line_t *l, uint32_t v, unsigned base)
-{
-    char tmp[12];
-    unsigned k = 0;
-    do {
-        uint32_t d = v % base;
-        tmp[k++] = (char)(d < 10u ? '0' + d : 'a' + (d - 10u));
-        v /= base;
-    } while (v != 0u && k < sizeof tmp);
-    while (k > 0u && l->n + 1u < sizeof l->buf) {
-        l->buf[l->n++] = tmp[--k];
-    }
-    l->buf[l->n] = '\0';
-}
-
-static void put_i(line_t *l, int32_t v)
-{
-    if (v < 0) {
-        put_s(l, "-");
-        put_u(l, 0u - (uint32_t)v, 10u);
-    } else {
-        put_u(l, (uint32_t)v, 10u);
-    }
-}
-
 /* What one node's run leaves to report. */
 typedef struct node_result {
     int32_t peak_speed, peak_current;
@@ -171,21 +133,21 @@ static void emit_result(uint8_t node, const fw_actuator_t *act, const node_resul
                         fw_scenario_emit_fn emit, void *user)
 {
     line_t l = {.n = 0};
-    put_s(&l, "node ");
-    put_u(&l, node, 10u);
-    put_s(&l, ": pos_mdeg=");
-    put_i(&l, fw_actuator_position_mdeg(act));
-    put_s(&l, " peak_speed_mdeg_s=");
-    put_i(&l, r->peak_speed);
-    put_s(&l, " peak_current_mA=");
-    put_i(&l, r->peak_current);
-    put_s(&l, " limits=0x");
-    put_u(&l, fw_actuator_limits(act), 16u);
-    put_s(&l, " faults=0x");
-    put_u(&l, fw_actuator_faults(act), 16u);
-    put_s(&l, " hash=");
-    put_u(&l, r->hash, 16u);
-    put_s(&l, r->ok ? " ok" : " BROKEN");
+    line_put_s(&l, "node ");
+    line_put_u(&l, node, 10u);
+    line_put_s(&l, ": pos_mdeg=");
+    line_put_i(&l, fw_actuator_position_mdeg(act));
+    line_put_s(&l, " peak_speed_mdeg_s=");
+    line_put_i(&l, r->peak_speed);
+    line_put_s(&l, " peak_current_mA=");
+    line_put_i(&l, r->peak_current);
+    line_put_s(&l, " limits=0x");
+    line_put_u(&l, fw_actuator_limits(act), 16u);
+    line_put_s(&l, " faults=0x");
+    line_put_u(&l, fw_actuator_faults(act), 16u);
+    line_put_s(&l, " hash=");
+    line_put_u(&l, r->hash, 16u);
+    line_put_s(&l, r->ok ? " ok" : " BROKEN");
     emit(user, l.buf);
 }
 
@@ -214,9 +176,9 @@ int fw_scenario_run(uint32_t ticks, fw_scenario_emit_fn emit, void *user)
         const uint32_t now = 1000u;
         if (fw_actuator_init(&act, &cfg, &hal, now) != FW_OK || fw_actuator_enable(&act, now) != FW_OK) {
             line_t l = {.n = 0};
-            put_s(&l, "node ");
-            put_u(&l, node, 10u);
-            put_s(&l, ": init/enable refused");
+            line_put_s(&l, "node ");
+            line_put_u(&l, node, 10u);
+            line_put_s(&l, ": init/enable refused");
             emit(user, l.buf);
             broken++;
             continue;

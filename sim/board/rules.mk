@@ -24,5 +24,5 @@ UNIT_TESTS     += $(SIMBOARD_TESTS)
 $(TBIN)/test_board_%: tests/sim/test_board_%.c tests/unit/unit.h $(SIMBOARD_LIB) \
                       $(BUILD)/lib/libsimphys.a $(BUILD)/lib/libfwcore.a
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS_SIMBOARD) $(CHECK_CFLAGS) -Itests/unit $< $(SIMBOARD_LIB) \
+	$(CC) $(CFLAGS_SIMBOARD) $(CHECK_CFLAGS) -Itests/unit -Ifirmware/selftest $< $(SIMBOARD_LIB) \
 	  $(BUILD)/lib/libsimphys.a $(BUILD)/lib/libfwcore.a $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
