@@ -103,6 +103,7 @@ def gen_c(outdir):
     for name, (v, line, what) in arm.SEED_LENGTHS_M.items():
         L.append(f"#define JACO2_{name.upper()}_M {v}  /* {what} */")
     L.append(f"#define JACO2_WRIST_ANGLE_DEG {c_double(arm.SEED_WRIST_ANGLE_DEG)}  /* aa */")
+    L.append(f"#define JACO2_WRIST_SA_S2A {c_double(arm.WRIST_SA_S2A)}  /* sin(aa) / sin(2 aa) */")
     for name in ("d4b", "d5b", "d6b"):
         L.append(f"#define JACO2_{name.upper()}_M {c_double(Lm[name])}")
     L.append("/* Classic DH rows 1..6 (alpha rad, a m, d m). */")

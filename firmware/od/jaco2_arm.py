@@ -170,12 +170,16 @@ THERMAL = {"DERATE_START_DC": DERATE_START_C * 10, "TEMP_HYST_DC": TEMP_HYST_C *
            "THERMAL_RISE_DC_PER_A2": THERMAL_RISE_C_PER_A2 * 10}
 
 
+# sa/s2a = sin(aa) / sin(2 aa), the factor of the alternate parameters: the
+# distance along a wrist axis per unit of D4 or D5 (seed lines 136-142).
+WRIST_SA_S2A = math.sin(math.radians(SEED_WRIST_ANGLE_DEG)) / math.sin(math.radians(2 * SEED_WRIST_ANGLE_DEG))
+
+
 def lengths():
     """The seed's lengths and the alternate parameters, exact where possible:
     {name: float metres}."""
     L = {k: float(F(v[0])) for k, v in SEED_LENGTHS_M.items()}
-    aa = math.radians(SEED_WRIST_ANGLE_DEG)
-    w = math.sin(aa) / math.sin(2 * aa)
+    w = WRIST_SA_S2A
     L["d4b"] = L["D3"] + w * L["D4"]
     L["d5b"] = w * L["D4"] + w * L["D5"]
     L["d6b"] = w * L["D5"] + L["D6"]

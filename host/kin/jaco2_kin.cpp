@@ -24,38 +24,28 @@ Model make_model()
     m.D6_m = JACO2_D6_M;  /* wrist to centre of the hand */
     m.e2_m = JACO2_E2_M;  /* joint 3-4 lateral offset */
 
-    /* Seed, "Alternate parameters". */
-    m.aa_rad = JACO2_WRIST_ANGLE_DEG * kPi / 180.0;
-    const double sa = std::sin(m.aa_rad);
-    const double s2a = std::sin(2.0 * m.aa_rad);
-    m.d4b_m = m.D3_m + sa / s2a * m.D4_m;
-    m.d5b_m = sa / s2a * m.D4_m + sa / s2a * m.D5_m;
-    m.d6b_m = sa / s2a * m.D5_m + m.D6_m;
+    /* Seed, "Alternate parameters" (the generator computes them). */
+    m.aa_rad = JACO2_WRIST_ANGLE_DEG * kDegToRad;
+    m.d4b_m = JACO2_D4B_M;
+    m.d5b_m = JACO2_D5B_M;
+    m.d6b_m = JACO2_D6B_M;
     m.hand_com_from_joint6_m = JACO2_HAND_COM_FROM_J6_M;
 
-    /* Seed, "Classic DH parameters", read as classic (distal) DH:
-     * alpha_i, a_i in the columns the seed heads alpha(i-1), a(i-1). Rows 4
-     * and 5 print alpha = 2*pi; it is 2*aa = 60 degrees (docs/decisions.md). */
-    m.dh = {{
-        {kPi / 2.0, 0.0, m.D1_m},
-        {kPi, m.D2_m, 0.0},
-        {kPi / 2.0, 0.0, -m.e2_m},
-        {2.0 * m.aa_rad, 0.0, -m.d4b_m},
-        {2.0 * m.aa_rad, 0.0, -m.d5b_m},
-        {kPi, 0.0, -m.d6b_m},
-    }};
-
-    /* Seed: Q1(JACO2) = -Q1(DH), Q2(JACO2) = Q2(DH) + 90, Q3(JACO2) = Q3(DH) - 90,
-     * Q4(JACO2) = Q4(DH), Q5(JACO2) = Q5(DH) + 180, Q6(JACO2) = Q6(DH) - 90;
-     * solved for the DH angle: q_dh = sign * q_arm + offset. */
-    m.angle_map = {{
-        {-1.0, 0.0},
-        {1.0, -90.0 * kDegToRad},
-        {1.0, 90.0 * kDegToRad},
-        {1.0, 0.0},
-        {1.0, -180.0 * kDegToRad},
-        {1.0, 90.0 * kDegToRad},
-    }};
+    /* Seed, "Classic DH parameters", read as classic (distal) DH (alpha_i,
+     * a_i in the columns the seed heads alpha(i-1), a(i-1)); rows 4 and 5
+     * print alpha = 2*pi, it is 2*aa = 60 degrees (docs/decisions.md). The
+     * rows and the angle conversion are jaco2_arm.h's. The seed's conversion
+     * Q(JACO2) = sign * Q(DH) + offset, solved for the DH angle (sign is +-1):
+     * q_dh = sign * q_arm - sign * offset. */
+    static const double kAlpha[] = JACO2_DH_ALPHA_RAD_BY_JOINT;
+    static const double kA[] = JACO2_DH_A_M_BY_JOINT;
+    static const double kD[] = JACO2_DH_D_M_BY_JOINT;
+    static const double kSign[] = JACO2_ANGLE_SIGN_BY_JOINT;
+    static const double kOffset_deg[] = JACO2_ANGLE_OFFSET_DEG_BY_JOINT;
+    for (std::size_t j = 0; j < kNumJoints; ++j) {
+        m.dh[j] = DhRow(kAlpha[j], kA[j], kD[j]);
+        m.angle_map[j] = {kSign[j], -kSign[j] * kOffset_deg[j] * kDegToRad};
+    }
 
     /* Seed: software position limits and "Maximum Command/sec" (big actuators
      * 1-3: 36 deg/s, small actuators 4-6: 48 deg/s). */
@@ -80,7 +70,7 @@ Model make_model()
      *   W5 on joint 5's axis, sa/s2a*D4 from the origin of frame 4,
      *   W6 on joint 6's axis, sa/s2a*D5 from the origin of frame 5,
      *   the hand's centre of mass 8.5 cm beyond W6 along joint 6's axis. */
-    const double w = sa / s2a;
+    const double w = JACO2_WRIST_SA_S2A;
     m.masses = {{
         {"m0", JACO2_M0_KG, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},
         {"m1", JACO2_M1_KG, 0, Eigen::Vector3d(0.0, 0.0, 0.5 * m.D1_m)},

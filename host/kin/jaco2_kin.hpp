@@ -2,9 +2,11 @@
  * jaco2_kin.hpp -- kinematics and statics of the JACO2 6-DOF arm.
  *
  * Every number comes from the vendor's advanced specification guide (the
- * seed): lengths D1..D6 and e2, the 30-degree wrist angle aa, the classic DH
- * table, the conversion between DH angles and the arm's own angles, the
- * module masses m0..m6 and mH, the joint limits and the speed caps. The
+ * seed) through the one source of the arm's numbers (firmware/od/jaco2_arm.py,
+ * generated into jaco2_arm.h; make_model() writes none itself): lengths
+ * D1..D6 and e2, the 30-degree wrist angle aa, the classic DH table, the
+ * conversion between DH angles and the arm's own angles, the module masses
+ * m0..m6 and mH, the joint limits and the speed caps. The
  * reasoning behind every choice the seed leaves open (the misprinted alpha of
  * rows 4 and 5, which DH convention, where each centre of mass sits, which
  * frame an accelerometer reads in) is in docs/kinematics.md and

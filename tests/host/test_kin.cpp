@@ -137,6 +137,16 @@ START_TEST(model_has_seed_numbers)
     /* Seed's table rows 4 and 5: alpha is 2*aa = 60 deg (decisions.md). */
     ck_assert_double_eq_tol(m.dh[3].alpha_rad(), kin::kPi / 3.0, 1e-12);
     ck_assert_double_eq_tol(m.dh[4].alpha_rad(), kin::kPi / 3.0, 1e-12);
+    /* The whole table (alpha, a, d), row by row as the seed writes it,
+     * against the lengths above (make_model takes it from jaco2_arm.h). */
+    const double want[6][3] = {{kin::kPi / 2.0, 0.0, L.D1},  {kin::kPi, L.D2, 0.0},
+                               {kin::kPi / 2.0, 0.0, -L.e2}, {kin::kPi / 3.0, 0.0, -L.d4b},
+                               {kin::kPi / 3.0, 0.0, -L.d5b}, {kin::kPi, 0.0, -L.d6b}};
+    for (std::size_t i = 0; i < kin::kNumJoints; ++i) {
+        ck_assert_double_eq_tol(m.dh[i].alpha_rad(), want[i][0], 1e-12);
+        ck_assert_double_eq_tol(m.dh[i].a_m(), want[i][1], 1e-12);
+        ck_assert_double_eq_tol(m.dh[i].d_m(), want[i][2], 1e-12);
+    }
     double total = 0.0;
     for (const kin::PointMass &pm : m.masses) {
         total += pm.mass_kg;
