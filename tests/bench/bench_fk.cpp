@@ -2,8 +2,17 @@
  * bench_fk.cpp -- forward kinematics of host/kin against orocos KDL built
  * from the same DH chain, in the same run, same poses, same optimisation
  * (-O2, no sanitizers: timing an instrumented build says nothing). Prints
- * nanoseconds per call and the ratio; also the largest disagreement between
- * the two, so a fast wrong answer cannot pass unseen. Never fails on speed.
+ * nanoseconds per call and the ratio KDL/ours of each run, the median of
+ * the runs and their range; first the largest disagreement between the two
+ * over every frame and the Jacobian, so a fast wrong answer cannot pass
+ * unseen. Never fails on speed.
+ *
+ * Fairness: both sides get the same 1024 poses in the same order, each
+ * timed loop consumes a result of every call into a checksum that is
+ * printed, and the functions timed live in other translation units (no
+ * link-time optimisation), so no call can be dropped. Each run times the
+ * five loops one after the other, so a ratio compares timings taken within
+ * a few milliseconds of each other on this shared machine.
  */
 #include "jaco2_kin.hpp"
 
@@ -15,6 +24,7 @@
 #include <kdl/jntarray.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +38,26 @@ namespace {
 
 constexpr std::size_t kPoses = 1024;
 
+/* What one run measures, ns per call. */
+enum Loop { kOursFk, kKdlFkTool, kKdlFkAll, kOursFkJ, kKdlFkJ, kLoops };
+
+struct Peer {
+    KDL::Chain chain;
+    KDL::ChainFkSolverPos_recursive fk;
+    KDL::ChainJntToJacSolver jac;
+    explicit Peer(const KDL::Chain &c) : chain(c), fk(chain), jac(chain) {}
+};
+
+KDL::Chain kdl_chain(const kin::Model &model)
+{
+    KDL::Chain chain;
+    for (const kin::DhRow &r : model.dh) {
+        chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
+                                      KDL::Frame::DH(r.a_m(), r.alpha_rad(), r.d_m(), 0.0)));
+    }
+    return chain;
+}
+
 double now_ns()
 {
     return static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -35,23 +65,114 @@ double now_ns()
                                    .count());
 }
 
+/* ns per call of body(pose index) over iters calls. */
+template <typename Body> double time_loop(long iters, Body body)
+{
+    const double t0 = now_ns();
+    for (long n = 0; n < iters; ++n) {
+        body(static_cast<std::size_t>(n) % kPoses);
+    }
+    return (now_ns() - t0) / static_cast<double>(iters);
+}
+
+/* Largest |ours - KDL| over every pose: positions and rotations of frames
+ * 1..6, and the tool Jacobian (KDL differentiates by DH angles, ours by the
+ * arm's: a column flips with the angle map's sign). */
+void agreement(const kin::Model &model, Peer &peer, const std::vector<kin::Vector6d> &q_arm,
+               const std::vector<KDL::JntArray> &q_kdl)
+{
+    double dp = 0.0, dr = 0.0, dj = 0.0;
+    kin::Data data;
+    std::vector<KDL::Frame> frames(kin::kNumJoints);
+    KDL::Jacobian J(6);
+    for (std::size_t i = 0; i < q_arm.size(); ++i) {
+        kin::forward_kinematics(model, data, q_arm[i]);
+        kin::tool_jacobian(model, data);
+        peer.fk.JntToCart(q_kdl[i], frames);
+        peer.jac.JntToJac(q_kdl[i], J);
+        for (std::size_t f = 0; f < kin::kNumJoints; ++f) {
+            const Eigen::Isometry3d &X = data.X_Bi[f + 1];
+            for (int r = 0; r < 3; ++r) {
+                dp = std::max(dp, std::fabs(frames[f].p(r) - X.translation()(r)));
+                for (int c = 0; c < 3; ++c) {
+                    dr = std::max(dr, std::fabs(frames[f].M(r, c) - X.linear()(r, c)));
+                }
+            }
+        }
+        for (unsigned r = 0; r < 6; ++r) {
+            for (unsigned c = 0; c < 6; ++c) {
+                const double s = model.angle_map[c].sign;
+                dj = std::max(dj, std::fabs(s * J(r, c) - data.J_BT(static_cast<Eigen::Index>(r),
+                                                                    static_cast<Eigen::Index>(c))));
+            }
+        }
+    }
+    std::printf("agreement with KDL, %zu poses, frames 1-6: position %.2g m, rotation %.2g, "
+                "Jacobian %.2g\n",
+                q_arm.size(), dp, dr, dj);
+}
+
+/* One run: the five loops, ns per call each. */
+std::array<double, kLoops> run_once(const kin::Model &model, Peer &peer, long iters,
+                                    const std::vector<kin::Vector6d> &q_arm,
+                                    const std::vector<KDL::JntArray> &q_kdl, double &sink)
+{
+    std::array<double, kLoops> t{};
+    kin::Data data;
+    KDL::Frame f;
+    std::vector<KDL::Frame> frames(kin::kNumJoints);
+    KDL::Jacobian J(6);
+    t[kOursFk] = time_loop(iters, [&](std::size_t i) {
+        kin::forward_kinematics(model, data, q_arm[i]);
+        sink += data.X_BT.translation()(0) + data.X_Bi[3].translation()(2);
+    });
+    t[kKdlFkTool] = time_loop(iters, [&](std::size_t i) {
+        peer.fk.JntToCart(q_kdl[i], f);
+        sink += f.p(0);
+    });
+    t[kKdlFkAll] = time_loop(iters, [&](std::size_t i) {
+        peer.fk.JntToCart(q_kdl[i], frames);
+        sink += frames[5].p(0) + frames[2].p(2);
+    });
+    t[kOursFkJ] = time_loop(iters, [&](std::size_t i) {
+        kin::forward_kinematics(model, data, q_arm[i]);
+        kin::tool_jacobian(model, data);
+        sink += data.J_BT(0, 0) + data.X_BT.translation()(0);
+    });
+    t[kKdlFkJ] = time_loop(iters, [&](std::size_t i) {
+        peer.fk.JntToCart(q_kdl[i], f);
+        peer.jac.JntToJac(q_kdl[i], J);
+        sink += J(0, 0) + f.p(0);
+    });
+    return t;
+}
+
+/* Median, smallest and largest of v (sorted in place). */
+void print_ratio(const char *what, double ours_ns, double kdl_ns, std::vector<double> &v)
+{
+    std::sort(v.begin(), v.end());
+    std::printf("%-34s ours %6.1f ns   KDL %7.1f ns   KDL/ours %5.2f (runs %.2f .. %.2f)\n", what,
+                ours_ns, kdl_ns, v[v.size() / 2], v.front(), v.back());
+}
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
 } // namespace
 
 int main(int argc, char **argv)
 {
     const long iters = argc > 1 ? std::atol(argv[1]) : 200000;
-    if (iters <= 0) {
-        std::fprintf(stderr, "usage: bench_fk [ITERATIONS > 0]\n");
+    const int runs = argc > 2 ? std::atoi(argv[2]) : 9;
+    if (iters <= 0 || runs <= 0) {
+        std::fprintf(stderr, "usage: bench_fk [ITERATIONS > 0 [RUNS > 0]]\n");
         return 1;
     }
     const kin::Model model = kin::make_model();
-    KDL::Chain chain;
-    for (const kin::DhRow &r : model.dh) {
-        chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
-                                      KDL::Frame::DH(r.a_m(), r.alpha_rad(), r.d_m(), 0.0)));
-    }
-    KDL::ChainFkSolverPos_recursive kdl_fk(chain);
-    KDL::ChainJntToJacSolver kdl_jac(chain);
+    Peer peer(kdl_chain(model));
 
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> u(-kin::kPi, kin::kPi);
@@ -66,77 +187,25 @@ int main(int argc, char **argv)
             q_kdl[i](j) = qdh(static_cast<Eigen::Index>(j));
         }
     }
+    agreement(model, peer, q_arm, q_kdl);
 
-    /* Agreement first. */
-    double max_dp = 0.0, max_dr = 0.0, max_dj = 0.0;
-    kin::Data data;
-    KDL::Frame f;
-    KDL::Jacobian J(6);
-    for (std::size_t i = 0; i < kPoses; ++i) {
-        kin::forward_kinematics(model, data, q_arm[i]);
-        kin::tool_jacobian(model, data);
-        kdl_fk.JntToCart(q_kdl[i], f);
-        kdl_jac.JntToJac(q_kdl[i], J);
-        for (int r = 0; r < 3; ++r) {
-            max_dp = std::max(max_dp, std::fabs(f.p(r) - data.X_BT.translation()(r)));
-            for (int c = 0; c < 3; ++c) {
-                max_dr = std::max(max_dr, std::fabs(f.M(r, c) - data.X_BT.linear()(r, c)));
-            }
-        }
-        /* KDL differentiates by DH angles; ours by the arm's (column 1 flips). */
-        for (unsigned r = 0; r < 6; ++r) {
-            for (unsigned c = 0; c < 6; ++c) {
-                const double s = model.angle_map[c].sign;
-                max_dj = std::max(max_dj, std::fabs(s * J(r, c) - data.J_BT(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c))));
-            }
-        }
-    }
-
-    double best_ours = 1e300, best_kdl = 1e300, best_ours_j = 1e300, best_kdl_j = 1e300;
+    std::array<std::vector<double>, kLoops> ns;
+    std::vector<double> r_tool, r_all, r_j;
     double sink = 0.0;
-    for (int rep = 0; rep < 5; ++rep) {
-        double t0 = now_ns();
-        for (long n = 0; n < iters; ++n) {
-            kin::forward_kinematics(model, data, q_arm[static_cast<std::size_t>(n) % kPoses]);
-            sink += data.X_BT.translation()(0);
+    for (int rep = 0; rep < runs; ++rep) {
+        const std::array<double, kLoops> t = run_once(model, peer, iters, q_arm, q_kdl, sink);
+        for (std::size_t k = 0; k < kLoops; ++k) {
+            ns[k].push_back(t[k]);
         }
-        double t1 = now_ns();
-        best_ours = std::min(best_ours, (t1 - t0) / static_cast<double>(iters));
-
-        t0 = now_ns();
-        for (long n = 0; n < iters; ++n) {
-            kdl_fk.JntToCart(q_kdl[static_cast<std::size_t>(n) % kPoses], f);
-            sink += f.p(0);
-        }
-        t1 = now_ns();
-        best_kdl = std::min(best_kdl, (t1 - t0) / static_cast<double>(iters));
-
-        t0 = now_ns();
-        for (long n = 0; n < iters; ++n) {
-            kin::forward_kinematics(model, data, q_arm[static_cast<std::size_t>(n) % kPoses]);
-            kin::tool_jacobian(model, data);
-            sink += data.J_BT(0, 0);
-        }
-        t1 = now_ns();
-        best_ours_j = std::min(best_ours_j, (t1 - t0) / static_cast<double>(iters));
-
-        t0 = now_ns();
-        for (long n = 0; n < iters; ++n) {
-            const KDL::JntArray &q = q_kdl[static_cast<std::size_t>(n) % kPoses];
-            kdl_fk.JntToCart(q, f);
-            kdl_jac.JntToJac(q, J);
-            sink += J(0, 0) + f.p(0);
-        }
-        t1 = now_ns();
-        best_kdl_j = std::min(best_kdl_j, (t1 - t0) / static_cast<double>(iters));
+        r_tool.push_back(t[kKdlFkTool] / t[kOursFk]);
+        r_all.push_back(t[kKdlFkAll] / t[kOursFk]);
+        r_j.push_back(t[kKdlFkJ] / t[kOursFkJ]);
     }
-
-    std::printf("poses %zu, iterations %ld, best of 5 runs (checksum %.3f)\n", kPoses, iters, sink);
-    std::printf("agreement with KDL: position %.2g m, rotation %.2g, Jacobian %.2g\n", max_dp, max_dr,
-                max_dj);
-    std::printf("fk (all 7 frames + tool)   ours %7.1f ns/call   KDL %7.1f ns/call   KDL/ours %.2f\n",
-                best_ours, best_kdl, best_kdl / best_ours);
-    std::printf("fk + tool Jacobian         ours %7.1f ns/call   KDL %7.1f ns/call   KDL/ours %.2f\n",
-                best_ours_j, best_kdl_j, best_kdl_j / best_ours_j);
+    std::printf("poses %zu, %ld calls per loop, %d runs; ns/call: median of the runs; KDL/ours: "
+                "median of the runs' ratios (checksum %.3f)\n",
+                kPoses, iters, runs, sink);
+    print_ratio("fk, all frames / KDL tool frame", median(ns[kOursFk]), median(ns[kKdlFkTool]), r_tool);
+    print_ratio("fk, all frames / KDL all frames", median(ns[kOursFk]), median(ns[kKdlFkAll]), r_all);
+    print_ratio("fk + tool Jacobian", median(ns[kOursFkJ]), median(ns[kKdlFkJ]), r_j);
     return 0;
 }

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Forward kinematics (and FK + Jacobian) of host/kin against orocos KDL built
 # from the same DH chain, timed in the same run: prints ns/call and the ratio
-# KDL/ours (> 1: ours is faster). A figure, never pass/fail.
-#   tests/bench/bench_fk.sh [ITERATIONS]
+# KDL/ours (> 1: ours is faster), the median of RUNS runs and their range. A
+# figure, never pass/fail.
+#   tests/bench/bench_fk.sh [ITERATIONS [RUNS]]   (defaults 200000 and 9)
 set -u
 cd "$(dirname "$0")/../.."
 make -s --no-print-directory build/bench/bench_fk || exit 1
-build/bench/bench_fk "${1:-200000}"
+build/bench/bench_fk "${1:-200000}" "${2:-9}"
