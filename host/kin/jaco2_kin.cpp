@@ -5,6 +5,8 @@
 #include "jaco2_kin.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "jaco2_arm.h"
 
@@ -132,16 +134,38 @@ constexpr double kPio2Lo = 2.0222662487959506e-21;
 constexpr double kTwoOverPi = 0.6366197723675814;
 /* Beyond this the reduction above loses digits: the C library takes over. */
 constexpr double kReduceMax = 1.0e5;
-} // namespace
+/* 1.5 * 2^52. Adding it to a double below 2^51 in magnitude rounds that to
+ * a whole number k (to nearest, ties to even: what nearbyint() does in the
+ * default rounding mode) and leaves k + 2^51 in the low bits of the sum's
+ * mantissa, so the low two bits are k mod 4. */
+constexpr double kRoundShift = 6755399441055744.0;
+/* |cos alpha| or |sin alpha| below this: alpha is taken as an exact multiple
+ * of a quarter turn (pi/2 and pi are not doubles; their cosine and sine come
+ * out as 6e-17 and 1.2e-16). Treating them as 0 moves a frame by less than
+ * 1e-15 of its size. */
+constexpr double kExactTurn = 1.0e-15;
 
-void sin_cos(double x, double &s, double &c)
+std::uint64_t bits_of(double x)
 {
-    if (!(std::fabs(x) < kReduceMax)) { /* and NaN */
-        s = std::sin(x);
-        c = std::cos(x);
-        return;
-    }
-    const double k = std::nearbyint(x * kTwoOverPi);
+    std::uint64_t b;
+    std::memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+double double_of(std::uint64_t b)
+{
+    double x;
+    std::memcpy(&x, &b, sizeof x);
+    return x;
+}
+
+/* sin_cos() for |x| < kReduceMax: no branch and no library call, so the six
+ * of one pose run side by side in the processor. */
+inline void sin_cos_reduced(double x, double &s, double &c)
+{
+    const double t = x * kTwoOverPi + kRoundShift;
+    const double k = t - kRoundShift;
+    const std::uint64_t q = bits_of(t); /* low two bits: the quadrant k mod 4 */
     const double r = ((x - k * kPio2Hi) - k * kPio2Mid) - k * kPio2Lo;
     const double r2 = r * r;
     /* Taylor series on |r| <= pi/4: the first term left out is below
@@ -162,68 +186,182 @@ void sin_cos(double x, double &s, double &c)
                                 r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))));
     const double sr = r + r * r2 * ps;
     const double cr = (1.0 - 0.5 * r2) + r2 * r2 * pc;
-    switch (static_cast<long>(k) & 3) {
-    case 0: s = sr; c = cr; break;
-    case 1: s = cr; c = -sr; break;
-    case 2: s = -sr; c = -cr; break;
-    default: s = -cr; c = sr; break;
+    /* Quadrants 0..3: (sin, cos) = (sr, cr), (cr, -sr), (-sr, -cr), (-cr, sr):
+     * swap the two in odd quadrants (a mask), then set the sign bits. */
+    const std::uint64_t odd = std::uint64_t{0} - (q & 1U);
+    const std::uint64_t bs = bits_of(sr), bc = bits_of(cr);
+    s = double_of(((bs & ~odd) | (bc & odd)) ^ ((q & 2U) << 62));
+    c = double_of(((bc & ~odd) | (bs & odd)) ^ (((q + 1U) & 2U) << 62));
+}
+
+/* sin and cos of the six DH angles; the library's for an angle outside the
+ * reduction's range (and NaN), which the first loop computed wrongly. */
+void sin_cos6(const Vector6d &th, double s[kNumJoints], double c[kNumJoints])
+{
+    for (std::size_t i = 0; i < kNumJoints; ++i) {
+        sin_cos_reduced(th(static_cast<Eigen::Index>(i)), s[i], c[i]);
     }
+    for (std::size_t i = 0; i < kNumJoints; ++i) {
+        const double x = th(static_cast<Eigen::Index>(i));
+        if (!(std::fabs(x) < kReduceMax)) {
+            s[i] = std::sin(x);
+            c[i] = std::cos(x);
+        }
+    }
+}
+
+/* A 3-vector as three named doubles: the helpers below are written out
+ * component by component, so that the compiler keeps every value of the
+ * chain in a register (arrays and loops over 3 stayed in memory at -O2). */
+struct V3 {
+    double x, y, z;
+};
+
+/* a u + b v */
+inline V3 comb(double a, const V3 &u, double b, const V3 &v)
+{
+    return {a * u.x + b * v.x, a * u.y + b * v.y, a * u.z + b * v.z};
+}
+
+inline V3 scale(double a, const V3 &u) { return {a * u.x, a * u.y, a * u.z}; }
+
+/* p + a u + b v */
+inline V3 add_comb(const V3 &p, double a, const V3 &u, double b, const V3 &v)
+{
+    return {p.x + a * u.x + b * v.x, p.y + a * u.y + b * v.y, p.z + a * u.z + b * v.z};
+}
+
+/* The 3x4 part of a pose: the columns x, y, z of its rotation and its
+ * origin p. */
+struct Frame34 {
+    V3 x, y, z, p;
+};
+
+/* Writes f into X's 3x4 part (Eigen stores the 4x4 matrix by columns); the
+ * last row, 0 0 0 1, is Data's constructor's and never changes. */
+inline void store(const Frame34 &f, Eigen::Isometry3d &X)
+{
+    double *m = X.data();
+    m[0] = f.x.x, m[1] = f.x.y, m[2] = f.x.z;
+    m[4] = f.y.x, m[5] = f.y.y, m[6] = f.y.z;
+    m[8] = f.z.x, m[9] = f.z.y, m[10] = f.z.z;
+    m[12] = f.p.x, m[13] = f.p.y, m[14] = f.p.z;
+}
+
+/* Frame 1 in frame 0: Rz(theta) Tz(d) Tx(a) Rx(alpha) multiplied out,
+ * theta given by its sine st and cosine ct. */
+inline Frame34 dh_first(const DhRow &row, double st, double ct)
+{
+    const double ca = row.cos_alpha(), sa = row.sin_alpha();
+    return Frame34{{ct, st, 0.0},
+                   {-st * ca, ct * ca, sa},
+                   {st * sa, -ct * sa, ca},
+                   {row.a_m() * ct, row.a_m() * st, row.d_m()}};
+}
+
+/* Frame i from frame i-1 (f): f * Rz(theta) Tz(d) Tx(a) Rx(alpha) by
+ * columns, without the zeros and ones of a 4x4 product:
+ *   x' = ct x + st y,   u = ct y - st x          (Rz(theta))
+ *   p' = p + d z + a x'                          (Tz(d), Tx(a))
+ *   y' = ca u + sa z,   z' = ca z - sa u         (Rx(alpha))
+ * and with alpha a quarter turn (ca = 0, sa = +-1) y' = sa z, z' = -sa u,
+ * a half turn or none (sa = 0, ca = +-1) y' = ca u, z' = ca z: 18 or 24
+ * multiplications for the rotation against 27 + 36 of two 3x3 products.
+ * The row's turn() is the same at every call: its branch is predicted. */
+inline Frame34 dh_step(const Frame34 &f, const DhRow &row, double st, double ct)
+{
+    Frame34 n;
+    n.x = comb(ct, f.x, st, f.y);
+    const V3 u = comb(ct, f.y, -st, f.x);
+    n.p = add_comb(f.p, row.d_m(), f.z, row.a_m(), n.x);
+    const double ca = row.cos_alpha(), sa = row.sin_alpha();
+    switch (row.turn()) {
+    case DhRow::Turn::kQuarter:
+        n.y = scale(sa, f.z);
+        n.z = scale(-sa, u);
+        break;
+    case DhRow::Turn::kHalf:
+        n.y = scale(ca, u);
+        n.z = scale(ca, f.z);
+        break;
+    case DhRow::Turn::kGeneral:
+    default:
+        n.y = comb(ca, u, sa, f.z);
+        n.z = comb(ca, f.z, -sa, u);
+        break;
+    }
+    return n;
+}
+
+const Frame34 kIdentity34{{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}, {0.0, 0.0, 0.0}};
+
+} // namespace
+
+void sin_cos(double x, double &s, double &c)
+{
+    if (!(std::fabs(x) < kReduceMax)) { /* and NaN */
+        s = std::sin(x);
+        c = std::cos(x);
+        return;
+    }
+    sin_cos_reduced(x, s, c);
 }
 
 DhRow::DhRow(double alpha_rad, double a_m, double d_m)
     : alpha_rad_(alpha_rad), a_m_(a_m), d_m_(d_m), cos_alpha_(std::cos(alpha_rad)),
-      sin_alpha_(std::sin(alpha_rad))
+      sin_alpha_(std::sin(alpha_rad)), turn_(Turn::kGeneral)
 {
+    if (std::fabs(cos_alpha_) < kExactTurn) {
+        cos_alpha_ = 0.0;
+        sin_alpha_ = sin_alpha_ > 0.0 ? 1.0 : -1.0;
+        turn_ = Turn::kQuarter;
+    } else if (std::fabs(sin_alpha_) < kExactTurn) {
+        sin_alpha_ = 0.0;
+        cos_alpha_ = cos_alpha_ > 0.0 ? 1.0 : -1.0;
+        turn_ = Turn::kHalf;
+    }
 }
 
 Eigen::Isometry3d dh_transform(const DhRow &row, double theta_rad)
 {
-    const double ct = std::cos(theta_rad), st = std::sin(theta_rad);
-    const double ca = row.cos_alpha(), sa = row.sin_alpha();
-    /* Rz(theta) Tz(d) Tx(a) Rx(alpha), multiplied out. */
+    double st, ct;
+    sin_cos(theta_rad, st, ct);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    Eigen::Matrix3d R;
-    R << ct, -st * ca, st * sa,
-         st, ct * ca, -ct * sa,
-         0.0, sa, ca;
-    X.linear() = R;
-    X.translation() = Eigen::Vector3d(row.a_m() * ct, row.a_m() * st, row.d_m());
+    store(dh_first(row, st, ct), X);
     return X;
+}
+
+Data::Data()
+{
+    q_arm_rad.setZero();
+    q_dh_rad.setZero();
+    for (Eigen::Isometry3d &X : X_Bi) {
+        X.setIdentity();
+    }
+    X_BT.setIdentity();
+    J_BT.setZero();
+    tau_g_Nm.setZero();
+    for (Eigen::Vector3d &a : accel_at_rest_m_s2) {
+        a.setZero();
+    }
 }
 
 void forward_kinematics(const Model &model, Data &data, const Vector6d &q_arm_rad)
 {
     data.q_arm_rad = q_arm_rad;
     data.q_dh_rad = dh_from_arm(model, q_arm_rad);
-    data.X_Bi[0] = Eigen::Isometry3d::Identity();
-    /* X_Bi[i+1] = X_Bi[i] * Rz(theta) Tz(d) Tx(a) Rx(alpha), by columns and
-     * without the zeros and ones of the full product: with x, y, z the
-     * columns of X_Bi[i]'s rotation,
-     *   x' = ct x + st y,   u = -st x + ct y          (after Rz(theta))
-     *   y' = ca u + sa z,   z' = -sa u + ca z         (after Rx(alpha))
-     *   p' = p + d z + a x'
-     * 24 multiplications per joint for the rotation and 6 for the position,
-     * against 36 + 9 of a general product; one sin_cos() per joint. */
-    Eigen::Vector3d x(1.0, 0.0, 0.0), y(0.0, 1.0, 0.0), z(0.0, 0.0, 1.0), p(0.0, 0.0, 0.0);
-    for (std::size_t i = 0; i < kNumJoints; ++i) {
-        const DhRow &r = model.dh[i];
-        const double th = data.q_dh_rad(static_cast<Eigen::Index>(i));
-        double st, ct;
-        sin_cos(th, st, ct);
-        const Eigen::Vector3d xn = ct * x + st * y;
-        const Eigen::Vector3d u = ct * y - st * x;
-        p += r.d_m() * z + r.a_m() * xn;
-        y = r.cos_alpha() * u + r.sin_alpha() * z;
-        z = r.cos_alpha() * z - r.sin_alpha() * u;
-        x = xn;
-        Eigen::Isometry3d &X = data.X_Bi[i + 1];
-        X.matrix().setIdentity();
-        X.linear().col(0) = x;
-        X.linear().col(1) = y;
-        X.linear().col(2) = z;
-        X.translation() = p;
+    /* One sin_cos per joint, all six first (they do not depend on each
+     * other), then the chain; only the 3x4 parts are written. */
+    double s[kNumJoints], c[kNumJoints];
+    sin_cos6(data.q_dh_rad, s, c);
+    store(kIdentity34, data.X_Bi[0]);
+    Frame34 f = dh_first(model.dh[0], s[0], c[0]);
+    store(f, data.X_Bi[1]);
+    for (std::size_t i = 1; i < kNumJoints; ++i) {
+        f = dh_step(f, model.dh[i], s[i], c[i]);
+        store(f, data.X_Bi[i + 1]);
     }
-    data.X_BT = data.X_Bi[kNumJoints];
+    store(f, data.X_BT);
 }
 
 void tool_jacobian(const Model &model, Data &data)

@@ -64,10 +64,16 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /* One row of the classic DH table: the transform from frame i-1 to frame i is
  * Rz(theta_i) * Tz(d_i) * Tx(a_i) * Rx(alpha_i), theta_i the DH joint angle.
  * The row keeps cos and sin of its constant alpha (forward_kinematics()
- * needs them every call); its fields are set only through the constructor,
- * so they cannot disagree. */
+ * needs them every call) and what kind of turn alpha is: an alpha within
+ * 1e-15 of a multiple of pi/2 (the table's pi/2 and pi) is taken as exact,
+ * its cos and sin as 0 and +-1, and forward_kinematics() leaves out the
+ * products by 0. Its fields are set only through the constructor, so they
+ * cannot disagree. */
 class DhRow {
 public:
+    /* kQuarter: cos alpha = 0, sin alpha = +-1; kHalf: sin alpha = 0,
+     * cos alpha = +-1 (a half turn or none); kGeneral: any other alpha. */
+    enum class Turn { kGeneral, kQuarter, kHalf };
     DhRow() = default;
     DhRow(double alpha_rad, double a_m, double d_m);
     double alpha_rad() const { return alpha_rad_; }
@@ -75,6 +81,7 @@ public:
     double d_m() const { return d_m_; }
     double cos_alpha() const { return cos_alpha_; }
     double sin_alpha() const { return sin_alpha_; }
+    Turn turn() const { return turn_; }
 
 private:
     double alpha_rad_ = 0.0;
@@ -82,6 +89,7 @@ private:
     double d_m_ = 0.0;
     double cos_alpha_ = 1.0;
     double sin_alpha_ = 0.0;
+    Turn turn_ = Turn::kHalf;
 };
 
 /* q_dh = sign * q_arm + offset (and q_arm = sign * (q_dh - offset), sign is
@@ -143,8 +151,11 @@ struct Model {
 };
 
 /* The per-call workspace. Fields are valid after the call named beside them
- * (each of the later calls needs forward_kinematics() of the same q first). */
+ * (each of the later calls needs forward_kinematics() of the same q first).
+ * The constructor sets every pose to the identity: forward_kinematics()
+ * writes only their 3x4 parts, the last row 0 0 0 1 stays. */
 struct Data {
+    Data();
     Vector6d q_arm_rad;                        /* forward_kinematics() */
     Vector6d q_dh_rad;                         /* forward_kinematics() */
     /* X_Bi[i]: pose of DH frame i in B, i = 0..6 (X_Bi[0] is the identity). */

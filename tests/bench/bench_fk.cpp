@@ -10,9 +10,10 @@
  * Fairness: both sides get the same 1024 poses in the same order, each
  * timed loop consumes a result of every call into a checksum that is
  * printed, and the functions timed live in other translation units (no
- * link-time optimisation), so no call can be dropped. Each run times the
- * five loops one after the other, so a ratio compares timings taken within
- * a few milliseconds of each other on this shared machine.
+ * link-time optimisation), so no call can be dropped. A run alternates the
+ * five loops pass by pass (run_once()), so a ratio compares timings taken
+ * within milliseconds of each other on this shared machine, and the time is
+ * the thread's CPU time, not the wall clock's.
  */
 #include "jaco2_kin.hpp"
 
@@ -25,12 +26,13 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <vector>
+
+#include <time.h>
 
 namespace kin = jaco2::kin;
 
@@ -58,21 +60,29 @@ KDL::Chain kdl_chain(const kin::Model &model)
     return chain;
 }
 
+/* This thread's CPU time: a pass that the scheduler interrupts (five
+ * sessions share two cores) is not charged the time it waited. */
 double now_ns()
 {
-    return static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                   std::chrono::steady_clock::now().time_since_epoch())
-                                   .count());
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
 }
 
-/* ns per call of body(pose index) over iters calls. */
-template <typename Body> double time_loop(long iters, Body body)
+/* ns per call of body(pose) over one pass over the poses. */
+template <typename Body> double time_pass(Body body)
 {
     const double t0 = now_ns();
-    for (long n = 0; n < iters; ++n) {
-        body(static_cast<std::size_t>(n) % kPoses);
+    for (std::size_t i = 0; i < kPoses; ++i) {
+        body(i);
     }
-    return (now_ns() - t0) / static_cast<double>(iters);
+    return (now_ns() - t0) / static_cast<double>(kPoses);
+}
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
 }
 
 /* Largest |ours - KDL| over every pose: positions and rotations of frames
@@ -112,39 +122,49 @@ void agreement(const kin::Model &model, Peer &peer, const std::vector<kin::Vecto
                 q_arm.size(), dp, dr, dj);
 }
 
-/* One run: the five loops, ns per call each. */
-std::array<double, kLoops> run_once(const kin::Model &model, Peer &peer, long iters,
+/* One run: `passes` times the five loops one after the other, one pass
+ * over the poses each (0.1 to 2 ms), so that the two sides of a ratio are
+ * timed under the same load of this shared machine; each loop's figure is
+ * the median of its passes (a pass that the scheduler interrupted does not
+ * count more than any other). ns per call. */
+std::array<double, kLoops> run_once(const kin::Model &model, Peer &peer, int passes,
                                     const std::vector<kin::Vector6d> &q_arm,
                                     const std::vector<KDL::JntArray> &q_kdl, double &sink)
 {
-    std::array<double, kLoops> t{};
+    std::array<std::vector<double>, kLoops> t;
     kin::Data data;
     KDL::Frame f;
     std::vector<KDL::Frame> frames(kin::kNumJoints);
     KDL::Jacobian J(6);
-    t[kOursFk] = time_loop(iters, [&](std::size_t i) {
-        kin::forward_kinematics(model, data, q_arm[i]);
-        sink += data.X_BT.translation()(0) + data.X_Bi[3].translation()(2);
-    });
-    t[kKdlFkTool] = time_loop(iters, [&](std::size_t i) {
-        peer.fk.JntToCart(q_kdl[i], f);
-        sink += f.p(0);
-    });
-    t[kKdlFkAll] = time_loop(iters, [&](std::size_t i) {
-        peer.fk.JntToCart(q_kdl[i], frames);
-        sink += frames[5].p(0) + frames[2].p(2);
-    });
-    t[kOursFkJ] = time_loop(iters, [&](std::size_t i) {
-        kin::forward_kinematics(model, data, q_arm[i]);
-        kin::tool_jacobian(model, data);
-        sink += data.J_BT(0, 0) + data.X_BT.translation()(0);
-    });
-    t[kKdlFkJ] = time_loop(iters, [&](std::size_t i) {
-        peer.fk.JntToCart(q_kdl[i], f);
-        peer.jac.JntToJac(q_kdl[i], J);
-        sink += J(0, 0) + f.p(0);
-    });
-    return t;
+    for (int n = 0; n < passes; ++n) {
+        t[kOursFk].push_back(time_pass([&](std::size_t i) {
+            kin::forward_kinematics(model, data, q_arm[i]);
+            sink += data.X_BT.translation()(0) + data.X_Bi[3].translation()(2);
+        }));
+        t[kKdlFkTool].push_back(time_pass([&](std::size_t i) {
+            peer.fk.JntToCart(q_kdl[i], f);
+            sink += f.p(0);
+        }));
+        t[kKdlFkAll].push_back(time_pass([&](std::size_t i) {
+            peer.fk.JntToCart(q_kdl[i], frames);
+            sink += frames[5].p(0) + frames[2].p(2);
+        }));
+        t[kOursFkJ].push_back(time_pass([&](std::size_t i) {
+            kin::forward_kinematics(model, data, q_arm[i]);
+            kin::tool_jacobian(model, data);
+            sink += data.J_BT(0, 0) + data.X_BT.translation()(0);
+        }));
+        t[kKdlFkJ].push_back(time_pass([&](std::size_t i) {
+            peer.fk.JntToCart(q_kdl[i], f);
+            peer.jac.JntToJac(q_kdl[i], J);
+            sink += J(0, 0) + f.p(0);
+        }));
+    }
+    std::array<double, kLoops> m{};
+    for (std::size_t k = 0; k < kLoops; ++k) {
+        m[k] = median(t[k]);
+    }
+    return m;
 }
 
 /* Median, smallest and largest of v (sorted in place). */
@@ -155,20 +175,14 @@ void print_ratio(const char *what, double ours_ns, double kdl_ns, std::vector<do
                 ours_ns, kdl_ns, v[v.size() / 2], v.front(), v.back());
 }
 
-double median(std::vector<double> v)
-{
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-}
-
 } // namespace
 
 int main(int argc, char **argv)
 {
-    const long iters = argc > 1 ? std::atol(argv[1]) : 200000;
+    const int passes = argc > 1 ? std::atoi(argv[1]) : 100;
     const int runs = argc > 2 ? std::atoi(argv[2]) : 9;
-    if (iters <= 0 || runs <= 0) {
-        std::fprintf(stderr, "usage: bench_fk [ITERATIONS > 0 [RUNS > 0]]\n");
+    if (passes <= 0 || runs <= 0) {
+        std::fprintf(stderr, "usage: bench_fk [PASSES > 0 [RUNS > 0]]\n");
         return 1;
     }
     const kin::Model model = kin::make_model();
@@ -193,7 +207,7 @@ int main(int argc, char **argv)
     std::vector<double> r_tool, r_all, r_j;
     double sink = 0.0;
     for (int rep = 0; rep < runs; ++rep) {
-        const std::array<double, kLoops> t = run_once(model, peer, iters, q_arm, q_kdl, sink);
+        const std::array<double, kLoops> t = run_once(model, peer, passes, q_arm, q_kdl, sink);
         for (std::size_t k = 0; k < kLoops; ++k) {
             ns[k].push_back(t[k]);
         }
@@ -201,9 +215,9 @@ int main(int argc, char **argv)
         r_all.push_back(t[kKdlFkAll] / t[kOursFk]);
         r_j.push_back(t[kKdlFkJ] / t[kOursFkJ]);
     }
-    std::printf("poses %zu, %ld calls per loop, %d runs; ns/call: median of the runs; KDL/ours: "
+    std::printf("poses %zu, %d runs of %d passes over them; ns/call: median of the runs; KDL/ours: "
                 "median of the runs' ratios (checksum %.3f)\n",
-                kPoses, iters, runs, sink);
+                kPoses, runs, passes, sink);
     print_ratio("fk, all frames / KDL tool frame", median(ns[kOursFk]), median(ns[kKdlFkTool]), r_tool);
     print_ratio("fk, all frames / KDL all frames", median(ns[kOursFk]), median(ns[kKdlFkAll]), r_all);
     print_ratio("fk + tool Jacobian", median(ns[kOursFkJ]), median(ns[kKdlFkJ]), r_j);

@@ -3,22 +3,29 @@
  * differences of FK, orthonormal rotations, angle round trips, gravity
  * torques against finite differences of the potential energy), the poses
  * derived by hand in docs/kinematics.md, the seed's gravity-free poses, and
- * agreement with orocos KDL built from the same DH table.
+ * agreement with orocos KDL built from the same DH table (every frame and
+ * the Jacobian, the C interface too, over poses at the limits, on the
+ * quadrant boundaries, over many turns and at random).
  */
 #include "jaco2_arm.h"
 #include "jaco2_kin.hpp"
+#include "jaco2_kin_c.h"
 #include "unit.h"
 
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/frames.hpp>
+#include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
 
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
 #include <random>
+#include <vector>
 
 using jaco2::kin::Data;
 using jaco2::kin::Model;
@@ -591,31 +598,160 @@ END_TEST
 
 /* ---- An independent peer: orocos KDL from the same DH table --------------- */
 
-START_TEST(fk_agrees_with_kdl)
+namespace {
+
+KDL::Chain kdl_chain(const Model &m)
 {
-    const Model m = kin::make_model();
     KDL::Chain chain;
     for (const kin::DhRow &r : m.dh) {
         chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
                                       KDL::Frame::DH(r.a_m(), r.alpha_rad(), r.d_m(), 0.0)));
     }
-    KDL::ChainFkSolverPos_recursive solver(chain);
+    return chain;
+}
+
+/* Poses (the arm's angles, degrees) where a fast sin/cos or a product that
+ * leaves out zeros could go wrong, then random ones: every joint at each of
+ * its limits; whole multiples of 45 degrees (sin_cos's quadrant boundaries
+ * and the zeros of sin and cos), exact and 1e-9 degrees either side, over
+ * several turns; random over the whole range (+-10000 degrees, DH angles up
+ * to 178 rad) and within +-1000 degrees; angles beyond sin_cos's reduction
+ * (|q| >= 1e5 rad, where the C library's is used). */
+std::vector<Vector6d> hard_poses_deg(const Model &m, std::mt19937 &rng)
+{
+    std::vector<Vector6d> out;
+    for (std::size_t j = 0; j < kin::kNumJoints; ++j) {
+        for (double lim : {m.limits[j].min_deg, m.limits[j].max_deg}) {
+            Vector6d q = random_pose_deg(rng);
+            q(static_cast<Eigen::Index>(j)) = lim;
+            out.push_back(q);
+            out.push_back(Vector6d::Constant(lim));
+        }
+    }
+    std::uniform_int_distribution<int> eighth(-80, 80);
+    for (int n = 0; n < 400; ++n) {
+        for (double e : {0.0, 1e-9, -1e-9}) {
+            Vector6d q;
+            for (Eigen::Index j = 0; j < 6; ++j) {
+                q(j) = 45.0 * eighth(rng) + e;
+            }
+            out.push_back(q);
+        }
+    }
+    std::uniform_real_distribution<double> wide(-10000.0, 10000.0);
+    for (int n = 0; n < 1000; ++n) {
+        Vector6d q = random_pose_deg(rng);
+        for (Eigen::Index j : {0, 3, 4, 5}) {
+            q(j) = wide(rng);
+        }
+        out.push_back(q);
+        out.push_back(random_pose_deg(rng));
+    }
+    for (double huge_rad : {1.0e5, -2.5e5, 3.0e7}) {
+        Vector6d q = random_pose_deg(rng);
+        q(3) = huge_rad * kin::kRadToDeg;
+        q(5) = -huge_rad * kin::kRadToDeg;
+        out.push_back(q);
+    }
+    return out;
+}
+
+/* Largest |ours - KDL| over frames 0..6 (positions and rotations) of q,
+ * and of the tool Jacobian (KDL differentiates by DH angles, ours by the
+ * arm's: a column flips with the angle map's sign). */
+double kdl_difference(const Model &m, KDL::ChainFkSolverPos_recursive &fk,
+                      KDL::ChainJntToJacSolver &jac, const Vector6d &q_arm_rad, const Data &d)
+{
+    const Vector6d qdh = kin::dh_from_arm(m, q_arm_rad);
+    KDL::JntArray jq(6);
+    for (unsigned i = 0; i < 6; ++i) {
+        jq(i) = qdh(static_cast<Eigen::Index>(i));
+    }
+    std::vector<KDL::Frame> frames(kin::kNumJoints);
+    KDL::Jacobian J(6);
+    ck_assert_int_ge(fk.JntToCart(jq, frames), 0);
+    ck_assert_int_ge(jac.JntToJac(jq, J), 0);
+    frames.insert(frames.begin(), KDL::Frame::Identity());
+    double e = 0.0;
+    for (std::size_t f = 0; f <= kin::kNumJoints; ++f) {
+        const Eigen::Matrix4d &X = d.X_Bi[f].matrix();
+        for (int r = 0; r < 3; ++r) {
+            e = std::max(e, std::fabs(frames[f].p(r) - X(r, 3)));
+            for (int c = 0; c < 3; ++c) {
+                e = std::max(e, std::fabs(frames[f].M(r, c) - X(r, c)));
+            }
+        }
+        /* Only the 3x4 part is computed: the last row must stay 0 0 0 1. */
+        e = std::max(e, (X.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff());
+    }
+    e = std::max(e, (d.X_BT.matrix() - d.X_Bi[kin::kNumJoints].matrix()).cwiseAbs().maxCoeff());
+    for (unsigned r = 0; r < 6; ++r) {
+        for (unsigned c = 0; c < 6; ++c) {
+            const double sj = J(r, c) * m.angle_map[c].sign;
+            e = std::max(e, std::fabs(sj - d.J_BT(static_cast<Eigen::Index>(r),
+                                                 static_cast<Eigen::Index>(c))));
+        }
+    }
+    return e;
+}
+
+} // namespace
+
+/* Every frame and the tool Jacobian agree with KDL's to 1e-12 over the hard
+ * and the random poses; one Data reused from pose to pose, as a caller does. */
+START_TEST(fk_and_jacobian_agree_with_kdl)
+{
+    const Model m = kin::make_model();
+    const KDL::Chain chain = kdl_chain(m);
+    KDL::ChainFkSolverPos_recursive fk(chain);
+    KDL::ChainJntToJacSolver jac(chain);
     std::mt19937 rng(31);
-    for (int n = 0; n < kRandomPoses; ++n) {
-        const Vector6d q = kin::rad_from_deg(random_pose_deg(rng));
-        const Data d = fk_deg(m, kin::deg_from_rad(q));
+    const std::vector<Vector6d> poses = hard_poses_deg(m, rng);
+    ck_assert_uint_gt(poses.size(), 3000);
+    Data d;
+    for (std::size_t n = 0; n < poses.size(); ++n) {
+        const Vector6d q = kin::rad_from_deg(poses[n]);
+        kin::forward_kinematics(m, d, q);
+        kin::tool_jacobian(m, d);
+        const double e = kdl_difference(m, fk, jac, q, d);
+        ck_assert_msg(e < 1e-12, "pose %zu (%.9g %.9g %.9g %.9g %.9g %.9g deg): off KDL by %.3g", n,
+                      poses[n](0), poses[n](1), poses[n](2), poses[n](3), poses[n](4), poses[n](5), e);
+    }
+}
+END_TEST
+
+/* The C interface (jaco2_kin_c.h) gives the same frames and tool pose as
+ * KDL, over the same poses. */
+START_TEST(c_interface_agrees_with_kdl)
+{
+    const Model m = kin::make_model();
+    const KDL::Chain chain = kdl_chain(m);
+    KDL::ChainFkSolverPos_recursive fk(chain);
+    std::mt19937 rng(37);
+    for (const Vector6d &q_deg : hard_poses_deg(m, rng)) {
+        const Vector6d q = kin::rad_from_deg(q_deg);
         const Vector6d qdh = kin::dh_from_arm(m, q);
         KDL::JntArray jq(6);
         for (unsigned i = 0; i < 6; ++i) {
             jq(i) = qdh(static_cast<Eigen::Index>(i));
         }
-        KDL::Frame f;
-        ck_assert_int_ge(solver.JntToCart(jq, f), 0);
-        for (int r = 0; r < 3; ++r) {
-            ck_assert_double_eq_tol(f.p(r), d.X_BT.translation()(r), 1e-12);
-            for (int c = 0; c < 3; ++c) {
-                ck_assert_double_eq_tol(f.M(r, c), d.X_BT.linear()(r, c), 1e-12);
+        std::vector<KDL::Frame> frames(kin::kNumJoints);
+        ck_assert_int_ge(fk.JntToCart(jq, frames), 0);
+        for (int i = 1; i <= 6; ++i) {
+            double p[3], R[3][3];
+            ck_assert_int_eq(jaco2_kin_frame(q.data(), i, p, R), 0);
+            const KDL::Frame &F = frames[static_cast<std::size_t>(i - 1)];
+            for (int r = 0; r < 3; ++r) {
+                ck_assert_double_eq_tol(p[r], F.p(r), 1e-12);
+                for (int c = 0; c < 3; ++c) {
+                    ck_assert_double_eq_tol(R[r][c], F.M(r, c), 1e-12);
+                }
             }
+        }
+        double p_BT[3];
+        ck_assert_int_eq(jaco2_kin_at_rest(q.data(), p_BT, nullptr, nullptr, nullptr), 0);
+        for (int r = 0; r < 3; ++r) {
+            ck_assert_double_eq_tol(p_BT[r], frames[5].p(r), 1e-12);
         }
     }
 }
@@ -646,7 +782,8 @@ static Suite *kin_suite(void)
     tcase_add_test(tc, gravity_at_dh_figure_pose_by_hand);
     tcase_add_test(tc, torque_zero_pose_limits_perpendicular_torques);
     tcase_add_test(tc, accelerometers_read_gravity_up);
-    tcase_add_test(tc, fk_agrees_with_kdl);
+    tcase_add_test(tc, fk_and_jacobian_agree_with_kdl);
+    tcase_add_test(tc, c_interface_agrees_with_kdl);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -1,7 +1,9 @@
 /*
  * test_kin_c.c -- Check suite of the C interface to the arm model
  * (host/kin/jaco2_kin_c.h), compiled as C11 like the simulator that uses it.
- * The values are those derived by hand in docs/kinematics.md.
+ * The values are those derived by hand in docs/kinematics.md; whole turns
+ * of the joints that turn over many change no frame. (tests/host/test_kin.cpp
+ * holds the C interface against orocos KDL.)
  */
 #include "jaco2_arm.h"
 #include "jaco2_kin_c.h"
@@ -56,12 +58,69 @@ START_TEST(frames_and_nulls)
 }
 END_TEST
 
+/* A small random generator of its own (xorshift64), so the poses are the
+ * same on every C library. Uniform on [lo, hi). */
+static double uniform(unsigned long long *state, double lo, double hi)
+{
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    return lo + (hi - lo) * (double)(*state >> 11) / 9007199254740992.0;
+}
+
+/* Largest difference between the frames 0..6 at q and at q2. */
+static double frames_difference(const double q[6], const double q2[6])
+{
+    double e = 0.0;
+    for (int i = 0; i <= 6; ++i) {
+        double p[3], R[3][3], p2[3], R2[3][3];
+        ck_assert_int_eq(jaco2_kin_frame(q, i, p, R), 0);
+        ck_assert_int_eq(jaco2_kin_frame(q2, i, p2, R2), 0);
+        for (int r = 0; r < 3; ++r) {
+            e = fmax(e, fabs(p[r] - p2[r]));
+            for (int c = 0; c < 3; ++c) {
+                e = fmax(e, fabs(R[r][c] - R2[r][c]));
+            }
+        }
+    }
+    return e;
+}
+
+/* Wrap-around: whole turns added to joints 1, 4, 5, 6 (which turn over many,
+ * +-10000 degrees) leave every frame where it was, to 1e-12, over random
+ * poses and at the limits of each joint. */
+START_TEST(whole_turns_change_no_frame)
+{
+    static const long lo_mdeg[] = JACO2_POS_MIN_MDEG_BY_NODE;
+    static const long hi_mdeg[] = JACO2_POS_MAX_MDEG_BY_NODE;
+    unsigned long long state = 0x9e3779b97f4a7c15ULL;
+    for (int n = 0; n < 2000; ++n) {
+        double q[6], q2[6];
+        for (int j = 0; j < 6; ++j) {
+            const double lo = fmax((double)lo_mdeg[j] / 1000.0, -1000.0);
+            const double hi = fmin((double)hi_mdeg[j] / 1000.0, 1000.0);
+            q[j] = uniform(&state, lo, hi) * DEG;
+        }
+        if (n < 12) { /* joint n/2 at its lower, then upper limit */
+            q[n / 2] = (double)(n % 2 ? hi_mdeg[n / 2] : lo_mdeg[n / 2]) / 1000.0 * DEG;
+        }
+        for (int j = 0; j < 6; ++j) {
+            const int turns = (j == 1 || j == 2) ? 0 : (int)uniform(&state, -25.0, 25.0);
+            q2[j] = q[j] + turns * 360.0 * DEG;
+        }
+        const double e = frames_difference(q, q2);
+        ck_assert_msg(e < 1e-12, "pose %d: whole turns moved a frame by %.3g", n, e);
+    }
+}
+END_TEST
+
 static Suite *kin_c_suite(void)
 {
     Suite *s = suite_create("kin_c");
     TCase *tc = tcase_create("kin_c");
     tcase_add_test(tc, dh_figure_pose);
     tcase_add_test(tc, frames_and_nulls);
+    tcase_add_test(tc, whole_turns_change_no_frame);
     suite_add_tcase(s, tc);
     return s;
 }
