@@ -33,9 +33,12 @@
  * positive direction. Angles are not wrapped: joints 1, 4, 5, 6 turn over
  * many turns (limits of +-10000 degrees) and trigonometry does not care.
  *
- * Cost: forward_kinematics() is 6 DH transforms and products, about 0.27 us
- * at -O2 on this project's machine (1.2-1.3x faster than orocos KDL on the
- * same chain; tool_jacobian() adds a few ns; `make bench`). Nothing
+ * Cost: forward_kinematics() is six branch-free sin_cos() and six DH steps
+ * written out by columns (the zeros of the quarter- and half-turn alphas
+ * left out, only the 3x4 parts written): about 80 ns at -O2 on this
+ * project's machine for all seven frames, ~6x orocos KDL on the same chain;
+ * tool_jacobian() adds ~12 ns, FK + Jacobian ~20x KDL's
+ * (tests/bench/bench_fk.sh, docs/performance.md "Kinematics"). Nothing
  * allocates. Thread safety: treat a Model as constant after make_model() and
  * share it freely; a Data belongs to one caller at a time.
  */
@@ -233,8 +236,9 @@ double potential_energy_J(const Model &model, const Data &data);
 
 /* sin(x) and cos(x) at once: a reduction by pi/2 in three parts and Taylor
  * series on [-pi/4, pi/4], within 2 ulp of std::sin and std::cos for
- * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond; on slowly
- * varying arguments about 17 ns against the library's 22 ns here. */
+ * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond. Below 1e5 it
+ * has no branch and calls nothing (the quadrant selects by bit masks), so
+ * forward_kinematics() runs its six side by side. */
 void sin_cos(double x, double &s, double &c);
 
 /* The classic DH transform of one row for the DH joint angle theta. */

@@ -167,12 +167,14 @@ std::array<double, kLoops> run_once(const kin::Model &model, Peer &peer, int pas
     return m;
 }
 
-/* Median, smallest and largest of v (sorted in place). */
-void print_ratio(const char *what, double ours_ns, double kdl_ns, std::vector<double> &v)
+/* Prints the median, smallest and largest of the runs' ratios v (sorted in
+ * place); returns the median. */
+double print_ratio(const char *what, double ours_ns, double kdl_ns, std::vector<double> &v)
 {
     std::sort(v.begin(), v.end());
     std::printf("%-34s ours %6.1f ns   KDL %7.1f ns   KDL/ours %5.2f (runs %.2f .. %.2f)\n", what,
                 ours_ns, kdl_ns, v[v.size() / 2], v.front(), v.back());
+    return v[v.size() / 2];
 }
 
 } // namespace
@@ -218,8 +220,13 @@ int main(int argc, char **argv)
     std::printf("poses %zu, %d runs of %d passes over them; ns/call: median of the runs; KDL/ours: "
                 "median of the runs' ratios (checksum %.3f)\n",
                 kPoses, runs, passes, sink);
-    print_ratio("fk, all frames / KDL tool frame", median(ns[kOursFk]), median(ns[kKdlFkTool]), r_tool);
-    print_ratio("fk, all frames / KDL all frames", median(ns[kOursFk]), median(ns[kKdlFkAll]), r_all);
-    print_ratio("fk + tool Jacobian", median(ns[kOursFkJ]), median(ns[kKdlFkJ]), r_j);
+    const double fk_ns = median(ns[kOursFk]), fkj_ns = median(ns[kOursFkJ]);
+    const double tool = print_ratio("fk, all frames / KDL tool frame", fk_ns, median(ns[kKdlFkTool]), r_tool);
+    const double all = print_ratio("fk, all frames / KDL all frames", fk_ns, median(ns[kKdlFkAll]), r_all);
+    const double fkj = print_ratio("fk + tool Jacobian", fkj_ns, median(ns[kKdlFkJ]), r_j);
+    /* For bench_fk.sh's rows: the FK ratio is the smaller of the two. */
+    std::printf("figures: fk_x %.2f fk_ns %.1f kdl_fk_ns %.1f fkj_x %.2f fkj_ns %.1f kdl_fkj_ns %.1f\n",
+                std::min(tool, all), fk_ns, tool <= all ? median(ns[kKdlFkTool]) : median(ns[kKdlFkAll]),
+                fkj, fkj_ns, median(ns[kKdlFkJ]));
     return 0;
 }

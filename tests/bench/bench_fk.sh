@@ -7,5 +7,20 @@
 #   tests/bench/bench_fk.sh [PASSES [RUNS]]   (defaults 100 and 9)
 set -u
 cd "$(dirname "$0")/../.."
+# make bench's table takes rows from tests/bench/lib.sh's bench_row; where
+# that is absent the rows are printed.
+if [ -f tests/bench/lib.sh ]; then
+  . tests/bench/lib.sh
+else
+  bench_row() { printf 'row: %s | %s | %s | %s | %s\n' "$@"; }
+fi
 make -s --no-print-directory build/bench/bench_fk || exit 1
-build/bench/bench_fk "${1:-100}" "${2:-9}"
+out=$(build/bench/bench_fk "${1:-100}" "${2:-9}") || { printf '%s\n' "$out"; exit 1; }
+printf '%s\n' "$out" | grep -v '^figures:'
+read -r fk_x fk_ns kdl_fk_ns fkj_x fkj_ns kdl_fkj_ns < <(printf '%s\n' "$out" |
+  awk '/^figures:/ { print $3, $5, $7, $9, $11, $13 }')
+ratio() { awk -v m="$1" -v g="$2" 'BEGIN { printf "%.2f", m / g }'; }
+bench_row "FK, all 7 frames, against orocos KDL (x faster)" ">= 5x" "${fk_x}x (${fk_ns} ns)" \
+  "KDL ${kdl_fk_ns} ns" "$(ratio "$fk_x" 5)"
+bench_row "FK + tool Jacobian against orocos KDL (x faster)" ">= 10x" "${fkj_x}x (${fkj_ns} ns)" \
+  "KDL ${kdl_fkj_ns} ns" "$(ratio "$fkj_x" 10)"
