@@ -4,6 +4,7 @@
  */
 #include "jaco2_kin.hpp"
 
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -139,6 +140,8 @@ constexpr double kReduceMax = 1.0e5;
  * default rounding mode) and leaves k + 2^51 in the low bits of the sum's
  * mantissa, so the low two bits are k mod 4. */
 constexpr double kRoundShift = 6755399441055744.0;
+static_assert(FLT_EVAL_METHOD == 0, "sin_cos() rounds by adding kRoundShift: doubles must be "
+                                    "evaluated as doubles (not x87 extended precision)");
 /* |cos alpha| or |sin alpha| below this: alpha is taken as an exact multiple
  * of a quarter turn (pi/2 and pi are not doubles; their cosine and sine come
  * out as 6e-17 and 1.2e-16). Treating them as 0 moves a frame by less than
@@ -266,7 +269,8 @@ inline Frame34 dh_first(const DhRow &row, double st, double ct)
  *   y' = ca u + sa z,   z' = ca z - sa u         (Rx(alpha))
  * and with alpha a quarter turn (ca = 0, sa = +-1) y' = sa z, z' = -sa u,
  * a half turn or none (sa = 0, ca = +-1) y' = ca u, z' = ca z: 18 or 24
- * multiplications for the rotation against 27 + 36 of two 3x3 products.
+ * multiplications for the rotation and 6 for the origin, against 27 + 9 of
+ * the product of two general poses (and those of building the DH transform).
  * The row's turn() is the same at every call: its branch is predicted. */
 inline Frame34 dh_step(const Frame34 &f, const DhRow &row, double st, double ct)
 {
