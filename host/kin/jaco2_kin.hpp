@@ -2,9 +2,11 @@
  * jaco2_kin.hpp -- kinematics and statics of the JACO2 6-DOF arm.
  *
  * Every number comes from the vendor's advanced specification guide (the
- * seed): lengths D1..D6 and e2, the 30-degree wrist angle aa, the classic DH
- * table, the conversion between DH angles and the arm's own angles, the
- * module masses m0..m6 and mH, the joint limits and the speed caps. The
+ * seed) through the one source of the arm's numbers (firmware/od/jaco2_arm.py,
+ * generated into jaco2_arm.h; make_model() writes none itself): lengths
+ * D1..D6 and e2, the 30-degree wrist angle aa, the classic DH table, the
+ * conversion between DH angles and the arm's own angles, the module masses
+ * m0..m6 and mH, the joint limits and the speed caps. The
  * reasoning behind every choice the seed leaves open (the misprinted alpha of
  * rows 4 and 5, which DH convention, where each centre of mass sits, which
  * frame an accelerometer reads in) is in docs/kinematics.md and
@@ -31,9 +33,12 @@
  * positive direction. Angles are not wrapped: joints 1, 4, 5, 6 turn over
  * many turns (limits of +-10000 degrees) and trigonometry does not care.
  *
- * Cost: forward_kinematics() is 6 DH transforms and products, about 0.27 us
- * at -O2 on this project's machine (1.2-1.3x faster than orocos KDL on the
- * same chain; tool_jacobian() adds a few ns; `make bench`). Nothing
+ * Cost: forward_kinematics() is six branch-free sin_cos() and six DH steps
+ * written out by columns (the zeros of the quarter- and half-turn alphas
+ * left out, only the 3x4 parts written): about 80 ns at -O2 on this
+ * project's machine for all seven frames, ~6x orocos KDL on the same chain;
+ * tool_jacobian() adds ~12 ns, FK + Jacobian ~20x KDL's
+ * (tests/bench/bench_fk.sh, docs/performance.md "Kinematics"). Nothing
  * allocates. Thread safety: treat a Model as constant after make_model() and
  * share it freely; a Data belongs to one caller at a time.
  */
@@ -62,10 +67,16 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /* One row of the classic DH table: the transform from frame i-1 to frame i is
  * Rz(theta_i) * Tz(d_i) * Tx(a_i) * Rx(alpha_i), theta_i the DH joint angle.
  * The row keeps cos and sin of its constant alpha (forward_kinematics()
- * needs them every call); its fields are set only through the constructor,
- * so they cannot disagree. */
+ * needs them every call) and what kind of turn alpha is: an alpha within
+ * 1e-15 of a multiple of pi/2 (the table's pi/2 and pi) is taken as exact,
+ * its cos and sin as 0 and +-1, and forward_kinematics() leaves out the
+ * products by 0. Its fields are set only through the constructor, so they
+ * cannot disagree. */
 class DhRow {
 public:
+    /* kQuarter: cos alpha = 0, sin alpha = +-1; kHalf: sin alpha = 0,
+     * cos alpha = +-1 (a half turn or none); kGeneral: any other alpha. */
+    enum class Turn { kGeneral, kQuarter, kHalf };
     DhRow() = default;
     DhRow(double alpha_rad, double a_m, double d_m);
     double alpha_rad() const { return alpha_rad_; }
@@ -73,6 +84,7 @@ public:
     double d_m() const { return d_m_; }
     double cos_alpha() const { return cos_alpha_; }
     double sin_alpha() const { return sin_alpha_; }
+    Turn turn() const { return turn_; }
 
 private:
     double alpha_rad_ = 0.0;
@@ -80,6 +92,7 @@ private:
     double d_m_ = 0.0;
     double cos_alpha_ = 1.0;
     double sin_alpha_ = 0.0;
+    Turn turn_ = Turn::kHalf;
 };
 
 /* q_dh = sign * q_arm + offset (and q_arm = sign * (q_dh - offset), sign is
@@ -141,8 +154,11 @@ struct Model {
 };
 
 /* The per-call workspace. Fields are valid after the call named beside them
- * (each of the later calls needs forward_kinematics() of the same q first). */
+ * (each of the later calls needs forward_kinematics() of the same q first).
+ * The constructor sets every pose to the identity: forward_kinematics()
+ * writes only their 3x4 parts, the last row 0 0 0 1 stays. */
 struct Data {
+    Data();
     Vector6d q_arm_rad;                        /* forward_kinematics() */
     Vector6d q_dh_rad;                         /* forward_kinematics() */
     /* X_Bi[i]: pose of DH frame i in B, i = 0..6 (X_Bi[0] is the identity). */
@@ -220,8 +236,9 @@ double potential_energy_J(const Model &model, const Data &data);
 
 /* sin(x) and cos(x) at once: a reduction by pi/2 in three parts and Taylor
  * series on [-pi/4, pi/4], within 2 ulp of std::sin and std::cos for
- * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond; on slowly
- * varying arguments about 17 ns against the library's 22 ns here. */
+ * |x| < 1e5 (tests/host/test_kin.cpp), the C library's beyond. Below 1e5 it
+ * has no branch and calls nothing (the quadrant selects by bit masks), so
+ * forward_kinematics() runs its six side by side. */
 void sin_cos(double x, double &s, double &c);
 
 /* The classic DH transform of one row for the DH joint angle theta. */
