@@ -2,8 +2,10 @@
 """Generates the object dictionary's products from firmware/od/jaco2_od.py.
 
     gen_od.py --c DIR        C header of the firmware: DIR/co_od_gen.h
-    gen_od.py --host DIR     C++ header of the host: DIR/jaco2_od_host.hpp (EMCY
+    gen_od.py --host DIR     C++ headers of the host: DIR/jaco2_od_host.hpp (EMCY
                              table with classes, error register bits, SDO aborts)
+                             and DIR/jaco2_pdo_map.hpp (the master's PDO maps)
+    gen_od.py --dcf DIR      one DCF per map and node: DIR/<map>/jaco2_node<N>.dcf
     gen_od.py --eds DIR      one EDS file per actuator kind: DIR/jaco2_<kind>.eds
     gen_od.py --doc FILE     docs/protocol.md (from firmware/od/protocol.md.in)
 
@@ -196,6 +198,111 @@ def gen_host(outdir):
     write(os.path.join(outdir, "jaco2_od_host.hpp"), "\n".join(L))
 
 
+# ---- the master's PDO maps (jaco2_pdo.py) ----------------------------------------
+def master_maps():
+    """{name: dict(title, rpdo, tpdo)}; a PDO is None or dict(ttype, bytes,
+    entries=[(index, sub, bits, offset, object, sub-object)]). Checked: every
+    entry a mappable object (RPDOs: writable), at most PDO_MAX_ENTRIES entries
+    and 8 bytes, transmission type 1..240, the default map named."""
+    ents = {(o["index"], s["sub"]): (o, s) for o, s in entries()}
+    out = {}
+    for name, m in od.MASTER_PDO_MAPS.items():
+        res = dict(title=m["title"])
+        for dirn in ("rpdo", "tpdo"):
+            if len(m[dirn]) != 4:
+                raise SystemExit(f"gen_od: map {name}: {dirn} needs 4 PDOs")
+            res[dirn] = [resolve_pdo(ents, f"map {name} {dirn.upper()}{n + 1}", p, dirn == "rpdo")
+                         for n, p in enumerate(m[dirn])]
+        out[name] = res
+    if od.MASTER_PDO_DEFAULT not in out:
+        raise SystemExit(f"gen_od: the default map {od.MASTER_PDO_DEFAULT!r} is not defined")
+    return out
+
+
+def resolve_pdo(ents, what, p, rx):
+    if p is None:
+        return None
+    ttype, keys = p
+    if not 1 <= ttype <= 240:
+        raise SystemExit(f"gen_od: {what}: transmission type {ttype} is not 1..240")
+    if not keys or len(keys) > od.PDO_MAX_ENTRIES:
+        raise SystemExit(f"gen_od: {what}: 1..{od.PDO_MAX_ENTRIES} entries needed")
+    res, off = [], 0
+    for key in keys:
+        if key not in ents:
+            raise SystemExit(f"gen_od: {what}: 0x{key[0]:04X}:{key[1]} does not exist")
+        o, s = ents[key]
+        if not s["pdo"] or (rx and s["access"] not in ("rw", "wo")):
+            raise SystemExit(f"gen_od: {what}: 0x{key[0]:04X}:{key[1]} cannot be mapped "
+                             f"to {'an RPDO' if rx else 'a TPDO'}")
+        size = TYPES[s["type"]][1]
+        res.append((key[0], key[1], 8 * size, off, o, s))
+        off += size
+    if off > 8:
+        raise SystemExit(f"gen_od: {what}: {off} bytes, a classic frame holds 8")
+    return dict(ttype=ttype, bytes=off, entries=res)
+
+
+def pdo_def_cpp(p):
+    if p is None:
+        return "PdoMapDef{false, 0, 0, 0, {}}"
+    es = ", ".join(f"PdoMapEntry{{0x{i:04X}, {sub}, {bits}, {off}}}"
+                   for i, sub, bits, off, _o, _s in p["entries"])
+    return f"PdoMapDef{{true, {p['ttype']}, {len(p['entries'])}, {p['bytes']}, {{{{{es}}}}}}}"
+
+
+def gen_pdo_host(outdir):
+    maps = master_maps()
+    L = [f"/* {BANNER}. */",
+         "/* The PDO maps the host's master writes into every node at bring-up",
+         " * (firmware/od/jaco2_pdo.py): what it configures, how it decodes each TPDO",
+         " * (entry sizes, byte offsets) and what its frame budget counts. */",
+         "#ifndef JACO2_PDO_MAP_HPP", "#define JACO2_PDO_MAP_HPP", "",
+         "#include <array>", "#include <cstddef>", "#include <cstdint>", "",
+         "namespace jaco2::od {", "",
+         f"constexpr size_t kPdoMaxEntries = {od.PDO_MAX_ENTRIES};", "",
+         "/* One mapped object: its place in the frame (offset, bytes). */",
+         "struct PdoMapEntry {", "    uint16_t index;", "    uint8_t sub;",
+         "    uint8_t bits;", "    uint8_t offset;   /* byte offset in the frame */", "};", "",
+         "struct PdoMapDef {", "    bool enabled;",
+         "    uint8_t ttype;    /* 1..240: every n-th SYNC (TPDO) / applied on SYNC (RPDO) */",
+         "    uint8_t count;", "    uint8_t bytes;    /* the frame's length */",
+         "    std::array<PdoMapEntry, kPdoMaxEntries> e;", "};", "",
+         "struct PdoMap {", "    const char *name;", "    const char *title;",
+         "    std::array<PdoMapDef, 4> rpdo;", "    std::array<PdoMapDef, 4> tpdo;", "};", ""]
+    for name, m in maps.items():
+        L.append(f"inline constexpr PdoMap kPdoMap_{name} = {{")
+        L.append(f"    {c_string(name)}, {c_string(m['title'])},")
+        for dirn in ("rpdo", "tpdo"):
+            L.append("    {{")
+            L += [f"        {pdo_def_cpp(p)}," for p in m[dirn]]
+            L.append("    }},")
+        L.append("};")
+    L += ["", "/* Every map, the default first. */", "inline constexpr const PdoMap *kPdoMaps[] = {"]
+    order = [od.MASTER_PDO_DEFAULT] + [n for n in maps if n != od.MASTER_PDO_DEFAULT]
+    L += [f"    &kPdoMap_{n}," for n in order]
+    L += ["};", f"inline constexpr size_t kNPdoMaps = {len(maps)};",
+          f"inline constexpr const PdoMap &kPdoMapDefault = kPdoMap_{od.MASTER_PDO_DEFAULT};", "",
+          "}  // namespace jaco2::od", "", "#endif", ""]
+    write(os.path.join(outdir, "jaco2_pdo_map.hpp"), "\n".join(L))
+
+
+def map_param_values(m, node):
+    """{(index, sub): value} the master writes for map m into node."""
+    v = {}
+    for dirn, comm, mapi, cob0 in (("rpdo", 0x1400, 0x1600, 0x200), ("tpdo", 0x1800, 0x1A00, 0x180)):
+        for n, p in enumerate(m[dirn]):
+            cob = cob0 + 0x100 * n + node + (0x40000000 if dirn == "tpdo" else 0)
+            v[(comm + n, 1)] = cob | (0 if p else 0x80000000)
+            if p is None:
+                continue
+            v[(comm + n, 2)] = p["ttype"]
+            v[(mapi + n, 0)] = len(p["entries"])
+            for k, (i, sub, bits, *_rest) in enumerate(p["entries"]):
+                v[(mapi + n, k + 1)] = (i << 16) | (sub << 8) | bits
+    return v
+
+
 def gen_c(outdir):
     ents = entries()
     lines = [f"/* {BANNER}. */",
@@ -344,53 +451,107 @@ def eds_value(s, kind):
 def gen_eds(outdir):
     os.makedirs(outdir, exist_ok=True)
     for kind in od.KINDS:
-        L = []
-        L += ["[FileInfo]", f"FileName=jaco2_{kind}.eds", "FileVersion=1", "FileRevision=0",
-              "EDSVersion=4.0", f"Description={od.KIND_TITLES[kind]}",
-              "CreationTime=12:00AM", "CreationDate=12-14-2026",
-              "CreatedBy=firmware/od/gen_od.py", "ModificationTime=12:00AM",
-              "ModificationDate=12-14-2026", "ModifiedBy=firmware/od/gen_od.py", ""]
-        L += ["[DeviceInfo]", f"VendorName={od.VENDOR_NAME}",
-              f"VendorNumber=0x{od.VENDOR_ID:08X}", f"ProductName={od.KIND_TITLES[kind]}",
-              f"ProductNumber=0x{od.PRODUCT_CODE[kind]:08X}",
-              f"RevisionNumber=0x{od.REVISION:08X}", f"OrderCode=jaco2-{kind}"]
-        for rate in (10, 20, 50, 125, 250, 500, 800, 1000):
-            L.append(f"BaudRate_{rate}={1 if rate in (125, 250, 500, 1000) else 0}")
-        L += ["SimpleBootUpMaster=0", "SimpleBootUpSlave=1", "Granularity=8",
-              "DynamicChannelsSupported=0", "GroupMessaging=0",
-              f"NrOfRXPDO={len(od.RPDO_DEFAULT)}", f"NrOfTXPDO={len(od.TPDO_DEFAULT)}",
-              "LSS_Supported=0", ""]
-        L += ["[DummyUsage]"] + [f"Dummy000{i}=0" for i in range(1, 8)] + [""]
-        comments = [BANNER,
-                    f"Node IDs {', '.join(str(n) for n in od.KIND_NODES[kind])}. Units: docs/protocol.md.",
-                    "Node-specific factory values: "
-                    + (", ".join(f"node {n} 0x{i:04X}:{s} = {v}"
-                                 for (n, i, s), v in sorted(od.NODE_DEFAULTS.items())
-                                 if n in od.KIND_NODES[kind]) or "none")]
-        L += ["[Comments]", f"Lines={len(comments)}"]
-        L += [f"Line{i + 1}={c}" for i, c in enumerate(comments)] + [""]
-        objs = sorted(od.OBJECTS, key=lambda o: o["index"])
-        mand = [o for o in objs if o["index"] in (0x1000, 0x1001, 0x1018)]
-        opt = [o for o in objs if o["index"] not in (0x1000, 0x1001, 0x1018)
-               and not 0x2000 <= o["index"] < 0x6000]
-        manu = [o for o in objs if 0x2000 <= o["index"] < 0x6000]
-        for title, group in (("MandatoryObjects", mand), ("OptionalObjects", opt),
-                             ("ManufacturerObjects", manu)):
-            L += [f"[{title}]", f"SupportedObjects={len(group)}"]
-            L += [f"{i + 1}=0x{o['index']:04X}" for i, o in enumerate(group)] + [""]
-        for o in objs:
-            if o["otype"] == "VAR":
-                L += [f"[{o['index']:04X}]"] + eds_var(o["subs"][0], kind) + [""]
-            else:
-                L += [f"[{o['index']:04X}]", f"ParameterName={o['name']}",
-                      f"ObjectType=0x{OTYPE_CODE[o['otype']]:X}",
-                      f"SubNumber=0x{len(o['subs']):X}", ""]
-                for s in o["subs"]:
-                    L += [f"[{o['index']:04X}sub{s['sub']:X}]"] + eds_var(s, kind) + [""]
-        write(os.path.join(outdir, f"jaco2_{kind}.eds"), "\n".join(L))
+        write(os.path.join(outdir, f"jaco2_{kind}.eds"), "\n".join(eds_lines(kind)))
 
 
-def eds_var(s, kind):
+def gen_dcf(outdir):
+    """One DCF (CiA 306) per map and node: the kind's EDS, with the node's
+    commissioning and, for every entry, the value in force after the master's
+    bring-up with that map (ParameterValue)."""
+    for name, m in master_maps().items():
+        os.makedirs(os.path.join(outdir, name), exist_ok=True)
+        for kind in od.KINDS:
+            for node in od.KIND_NODES[kind]:
+                text = "\n".join(eds_lines(kind, dcf=(node, name, map_param_values(m, node))))
+                write(os.path.join(outdir, name, f"jaco2_node{node}.dcf"), text)
+
+
+def eds_file_info(kind, dcf):
+    fname = f"jaco2_node{dcf[0]}.dcf" if dcf else f"jaco2_{kind}.eds"
+    desc = od.KIND_TITLES[kind] + (f", node {dcf[0]}, PDO map {dcf[1]}" if dcf else "")
+    return ["[FileInfo]", f"FileName={fname}", "FileVersion=1", "FileRevision=0",
+            "EDSVersion=4.0", f"Description={desc}",
+            "CreationTime=12:00AM", "CreationDate=12-14-2026",
+            "CreatedBy=firmware/od/gen_od.py", "ModificationTime=12:00AM",
+            "ModificationDate=12-14-2026", "ModifiedBy=firmware/od/gen_od.py", ""]
+
+
+def eds_comments(kind, dcf):
+    comments = [BANNER,
+                f"Node IDs {', '.join(str(n) for n in od.KIND_NODES[kind])}. Units: docs/protocol.md.",
+                "Node-specific factory values: "
+                + (", ".join(f"node {n} 0x{i:04X}:{s} = {v}"
+                             for (n, i, s), v in sorted(od.NODE_DEFAULTS.items())
+                             if n in od.KIND_NODES[kind]) or "none")]
+    if dcf:
+        comments.append(f"ParameterValue: in force after the host's bring-up with PDO map "
+                        f"{dcf[1]} (firmware/od/jaco2_pdo.py); DefaultValue: the factory value.")
+    else:
+        comments.append("DefaultValue: the factory value. The PDO map the host's master "
+                        "configures: firmware/od/dcf/<map>/jaco2_node<N>.dcf.")
+    return ["[Comments]", f"Lines={len(comments)}"] + \
+        [f"Line{i + 1}={c}" for i, c in enumerate(comments)] + [""]
+
+
+def eds_lines(kind, dcf=None):
+    """The EDS of one kind; dcf = (node, map name, {(index, sub): value}) makes
+    it the DCF of that node."""
+    L = eds_file_info(kind, dcf)
+    L += ["[DeviceInfo]", f"VendorName={od.VENDOR_NAME}",
+          f"VendorNumber=0x{od.VENDOR_ID:08X}", f"ProductName={od.KIND_TITLES[kind]}",
+          f"ProductNumber=0x{od.PRODUCT_CODE[kind]:08X}",
+          f"RevisionNumber=0x{od.REVISION:08X}", f"OrderCode=jaco2-{kind}"]
+    for rate in (10, 20, 50, 125, 250, 500, 800, 1000):
+        L.append(f"BaudRate_{rate}={1 if rate in (125, 250, 500, 1000) else 0}")
+    L += ["SimpleBootUpMaster=0", "SimpleBootUpSlave=1", "Granularity=8",
+          "DynamicChannelsSupported=0", "GroupMessaging=0",
+          f"NrOfRXPDO={len(od.RPDO_DEFAULT)}", f"NrOfTXPDO={len(od.TPDO_DEFAULT)}",
+          "LSS_Supported=0", ""]
+    if dcf:
+        L += ["[DeviceComissioning]", f"NodeID={dcf[0]}", f"NodeName=jaco2-node{dcf[0]}",
+              "Baudrate=1000", "NetNumber=1", "NetworkName=jaco2", "CANopenManager=0", ""]
+    L += ["[DummyUsage]"] + [f"Dummy000{i}=0" for i in range(1, 8)] + [""]
+    L += eds_comments(kind, dcf)
+    objs = sorted(od.OBJECTS, key=lambda o: o["index"])
+    mand = [o for o in objs if o["index"] in (0x1000, 0x1001, 0x1018)]
+    opt = [o for o in objs if o["index"] not in (0x1000, 0x1001, 0x1018)
+           and not 0x2000 <= o["index"] < 0x6000]
+    manu = [o for o in objs if 0x2000 <= o["index"] < 0x6000]
+    for title, group in (("MandatoryObjects", mand), ("OptionalObjects", opt),
+                         ("ManufacturerObjects", manu)):
+        L += [f"[{title}]", f"SupportedObjects={len(group)}"]
+        L += [f"{i + 1}=0x{o['index']:04X}" for i, o in enumerate(group)] + [""]
+    for o in objs:
+        if o["otype"] == "VAR":
+            L += [f"[{o['index']:04X}]"] + eds_var(o, o["subs"][0], kind, dcf) + [""]
+        else:
+            L += [f"[{o['index']:04X}]", f"ParameterName={o['name']}",
+                  f"ObjectType=0x{OTYPE_CODE[o['otype']]:X}",
+                  f"SubNumber=0x{len(o['subs']):X}", ""]
+            for s in o["subs"]:
+                L += [f"[{o['index']:04X}sub{s['sub']:X}]"] + eds_var(o, s, kind, dcf) + [""]
+    return L
+
+
+def dcf_value(o, s, kind, dcf):
+    """The ParameterValue of an entry in node dcf[0]: the map's, else the
+    node's factory value ($NODEID resolved)."""
+    node, _name, params = dcf
+    key = (o["index"], s["sub"])
+    if key in params:
+        v = params[key]
+    elif (node,) + key in od.NODE_DEFAULTS:
+        v = od.NODE_DEFAULTS[(node,) + key]
+    else:
+        v = kind_value(s["default"], kind)
+        if isinstance(v, od.NodeId):
+            v = v.offset + node
+    if isinstance(v, str):
+        return v
+    return f"0x{v:08X}" if s["type"] == od.UNSIGNED32 else str(v)
+
+
+def eds_var(o, s, kind, dcf=None):
     name = s["name"]
     access = s["access"]
     out = [f"ParameterName={name}", "ObjectType=0x7",
@@ -400,6 +561,9 @@ def eds_var(s, kind):
         out.insert(4, f"LowLimit={s['low']}")
     if s["high"] is not None:
         out.insert(5 if s["low"] is not None else 4, f"HighLimit={kind_value(s['high'], kind)}")
+    if dcf and access == "rw":
+        out.insert(out.index(f"DefaultValue={eds_value(s, kind)}") + 1,
+                   f"ParameterValue={dcf_value(o, s, kind, dcf)}")
     return out
 
 
@@ -459,6 +623,7 @@ def gen_doc(path):
         pdo.append(f"| TPDO{n + 1} | 0x{p['cob']:03X} + node ID | {'yes' if p['valid'] else 'no'} | "
                    f"{tt} | {maps(p['map'])} |")
     text = (tmpl.replace("@BANNER@", BANNER)
+            .replace("@MASTER_PDOS@", master_maps_doc())
             .replace("@OBJECTS@", "\n".join(rows))
             .replace("@NODE_DEFAULTS@", "\n".join(nd))
             .replace("@EMCY@", "\n".join(emcy))
@@ -466,6 +631,40 @@ def gen_doc(path):
             .replace("@RESTRICTED@", "\n".join(restricted))
             .replace("@PDOS@", "\n".join(pdo)))
     write(path, text)
+
+
+def master_maps_doc():
+    """The maps of jaco2_pdo.py as tables: per PDO its COB-ID, transmission
+    type, frame length and each entry with its byte offset."""
+    out = []
+    for name, m in master_maps().items():
+        dflt = " (the default)" if name == od.MASTER_PDO_DEFAULT else ""
+        out += [f"**Map `{name}`**{dflt}: {m['title']}.", "",
+                "| PDO | COB-ID | Transmission | Bytes | Mapping (byte offset: object, bits) |",
+                "|---|---|---|---|---|"]
+        for dirn, cob0 in (("rpdo", 0x200), ("tpdo", 0x180)):
+            for n, p in enumerate(m[dirn]):
+                pdo = f"{dirn.upper()}{n + 1}"
+                cob = f"0x{cob0 + 0x100 * n:03X} + node ID"
+                if p is None:
+                    out.append(f"| {pdo} | {cob} | disabled (bit 31) | - | - |")
+                    continue
+                tt = ("every SYNC" if p["ttype"] == 1 else f"every {ordinal(p['ttype'])} SYNC") \
+                    if dirn == "tpdo" else "applied at the next SYNC"
+                ents = ", ".join(f"{off}: 0x{i:04X}:{sub} {doc_name(o, s)} ({bits})"
+                                 for i, sub, bits, off, o, s in p["entries"])
+                out.append(f"| {pdo} | {cob} | {p['ttype']}: {tt} | {p['bytes']} | {ents} |")
+        out.append("")
+    return "\n".join(out).rstrip("\n")
+
+
+def ordinal(n):
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
+def doc_name(o, s):
+    return o["name"] if o["otype"] == "VAR" else f"{o['name']} {s['name']}"
 
 
 def write(path, text):
@@ -484,13 +683,17 @@ def main():
     ap.add_argument("--eds", metavar="DIR")
     ap.add_argument("--doc", metavar="FILE")
     ap.add_argument("--host", metavar="DIR")
+    ap.add_argument("--dcf", metavar="DIR")
     a = ap.parse_args()
-    if not (a.c or a.eds or a.doc or a.host):
-        ap.error("nothing to generate (give --c, --eds, --doc or --host)")
+    if not (a.c or a.eds or a.doc or a.host or a.dcf):
+        ap.error("nothing to generate (give --c, --eds, --doc, --host or --dcf)")
     if a.c:
         gen_c(a.c)
     if a.host:
         gen_host(a.host)
+        gen_pdo_host(a.host)
+    if a.dcf:
+        gen_dcf(a.dcf)
     if a.eds:
         gen_eds(a.eds)
     if a.doc:

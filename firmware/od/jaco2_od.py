@@ -25,6 +25,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import jaco2_arm as arm  # noqa: E402
+import jaco2_pdo as pdo  # noqa: E402
 
 KINDS = arm.KINDS                           # index = co_od_kind_t
 KIND_TITLES = {
@@ -126,6 +127,9 @@ TPDO_DEFAULT = [
               _map(0x1001, 0, 8)]),
 ]
 PDO_MAX_ENTRIES = 8
+# The maps the host's master writes at bring-up (firmware/od/jaco2_pdo.py).
+MASTER_PDO_MAPS = pdo.MAPS
+MASTER_PDO_DEFAULT = pdo.DEFAULT_MAP
 
 
 def _mapping_record(index, name, subs):

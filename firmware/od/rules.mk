@@ -4,7 +4,9 @@
 # codes (build/gen/jaco2_od_host.hpp: EMCY table with classes, error register
 # bits, SDO aborts; included by host/canopen/protocol.h), the EDS files and docs/protocol.md
 # (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
-# docs/protocol.md must equal them: suite od_generated, `make od-update`).
+# docs/protocol.md must equal them: suite od_generated, `make od-update`), and
+# from the master's PDO maps (firmware/od/jaco2_pdo.py) the host's
+# build/gen/jaco2_pdo_map.hpp and one DCF per map and node (firmware/od/dcf/).
 # The arm's numbers (firmware/od/jaco2_arm.py, which jaco2_od.py reads too)
 # give build/gen/jaco2_arm.h (JACO2_* macros for C and C++: firmware, host,
 # simulator, tests) and docs/arm.md (shipped, compared the same way).
@@ -14,7 +16,7 @@ ARMSPEC_SRC := firmware/od/jaco2_arm.py firmware/od/gen_arm.py firmware/od/gen_o
 ARMSPEC_HDR := $(GEN)/jaco2_arm.h
 ARMSPEC_DOC_GEN := $(GEN)/od/arm.md
 OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in \
-              firmware/od/jaco2_arm.py
+              firmware/od/jaco2_arm.py firmware/od/jaco2_pdo.py
 OD_HDRS    := $(GEN)/co_od_gen.h $(GEN)/co_od_table.h $(ARMSPEC_HDR)
 OD_KINDS   := big small finger
 OD_EDS_GEN := $(patsubst %,$(GEN)/od/eds/jaco2_%.eds,$(OD_KINDS))
@@ -40,22 +42,32 @@ $(GEN)/co_od_gen.h: $(OD_SRC)
 	@mkdir -p $(@D)
 	$(OD_PY) firmware/od/gen_od.py --c $(GEN)
 
-# The host's header; host/rules.mk puts $(GEN) on the host's include path.
-OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp
-$(OD_HOST_HDR): $(OD_SRC)
-	@mkdir -p $(@D)
+# The host's headers: the node's codes (jaco2_od_host.hpp, included by
+# host/canopen/protocol.h) and the master's PDO maps (jaco2_pdo_map.hpp, by
+# host/canopen/master.h); host/rules.mk puts $(GEN) on the host's include path.
+OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp $(GEN)/jaco2_pdo_map.hpp
+$(OD_HOST_HDR) &: $(OD_SRC)
+	@mkdir -p $(GEN)
 	$(OD_PY) firmware/od/gen_od.py --host $(GEN)
+
+# One DCF per map of jaco2_pdo.py and node (shipped: firmware/od/dcf/).
+OD_DCF_STAMP := $(GEN)/od/dcf/.stamp
+$(OD_DCF_STAMP): $(OD_SRC)
+	rm -rf $(GEN)/od/dcf && mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_od.py --dcf $(GEN)/od/dcf
+	@touch $@
 
 $(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC)
 	@mkdir -p $(GEN)/od/eds
 	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
 
-ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN)
+ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP)
 
 .PHONY: od-update
-od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN)
+od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP)
 	@mkdir -p firmware/od/eds docs
 	cp $(OD_EDS_GEN) firmware/od/eds/
+	rm -rf firmware/od/dcf && cp -r $(GEN)/od/dcf firmware/od/dcf && rm -f firmware/od/dcf/.stamp
 	cp $(OD_DOC_GEN) docs/protocol.md
 	cp $(ARMSPEC_DOC_GEN) docs/arm.md
 

@@ -30,6 +30,8 @@
 #include "protocol.h"
 #include "sdo_client.h"
 
+#include "jaco2_pdo_map.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -37,7 +39,7 @@
 namespace jaco2::canopen {
 
 constexpr size_t kMaxNodes = 9;
-constexpr size_t kPdoMaxEntries = 8;
+constexpr size_t kPdoMaxEntries = od::kPdoMaxEntries;
 constexpr size_t kEventQueue = 64;
 constexpr size_t kTextLen = 200;
 /* 0x6080 is in rpm of the output: 1 rpm = 360 deg / 60 s, in mdeg/s. */
@@ -48,24 +50,14 @@ enum class NodeKind : uint8_t { big_joint, small_joint, finger };
 NodeKind node_kind(uint8_t node_id);
 const char *node_kind_text(NodeKind k);
 
-struct PdoEntry {
-    uint16_t index;
-    uint8_t sub;
-    uint8_t bits;
-};
-
-struct PdoDef {
-    bool enabled;
-    uint8_t ttype;   /* 1..240: every n-th SYNC (TPDO) / applied on SYNC (RPDO) */
-    uint8_t count;
-    std::array<PdoEntry, kPdoMaxEntries> e;
-};
-
-/* What the master maps on every node (docs/host.md, "PDO mapping"). */
-struct PdoSet {
-    std::array<PdoDef, 4> rpdo;
-    std::array<PdoDef, 4> tpdo;
-};
+/* The master's PDO maps are generated from firmware/od/jaco2_pdo.py
+ * (build/gen/jaco2_pdo_map.hpp; docs/protocol.md, "PDO map the master
+ * configures"): an entry's size and byte offset, a PDO's length and
+ * transmission type, for what the master writes, decodes and budgets. */
+using PdoEntry = od::PdoMapEntry;
+using PdoDef = od::PdoMapDef;
+using PdoSet = od::PdoMap;
+/* What the master maps on every node: od::kPdoMapDefault. */
 const PdoSet &master_pdo_set();
 
 enum class EventType : uint8_t {

@@ -13,29 +13,9 @@ namespace jaco2::canopen {
 
 namespace {
 
-constexpr PdoEntry E(uint16_t index, uint8_t sub, uint8_t bits) { return PdoEntry{index, sub, bits}; }
-
-/* The master's mapping (docs/host.md). Both directions synchronous. */
-const PdoSet kPdoSet = {
-    {{
-        /* RPDO1: controlword + target position, applied at the next SYNC */
-        PdoDef{true, 1, 2, {{E(0x6040, 0, 16), E(0x607A, 0, 32)}}},
-        PdoDef{false, 1, 0, {}},
-        PdoDef{false, 1, 0, {}},
-        PdoDef{false, 1, 0, {}},
-    }},
-    {{
-        /* TPDO1: statusword, mode display, position actual -- every SYNC */
-        PdoDef{true, 1, 3, {{E(0x6041, 0, 16), E(0x6061, 0, 8), E(0x6064, 0, 32)}}},
-        /* TPDO2: velocity actual, current actual, torque actual -- every SYNC */
-        PdoDef{true, 1, 3, {{E(0x606C, 0, 32), E(0x6078, 0, 16), E(0x6077, 0, 16)}}},
-        /* TPDO3: temperature, derated cap, error code, error register -- every 10th */
-        PdoDef{true, 10, 4,
-               {{E(0x2010, 0, 16), E(0x2011, 0, 16), E(0x603F, 0, 16), E(0x1001, 0, 8)}}},
-        /* TPDO4: accelerometer X, Y, Z -- every 10th SYNC */
-        PdoDef{true, 10, 3, {{E(0x2020, 1, 16), E(0x2020, 2, 16), E(0x2020, 3, 16)}}},
-    }},
-};
+/* The master's mapping: generated from firmware/od/jaco2_pdo.py (docs/protocol.md,
+ * "PDO map the master configures"). Both directions synchronous. */
+const PdoSet &kPdoSet = od::kPdoMapDefault;
 
 /* A TPDO position farther from the last one taken than the node's speed cap
  * (0x6080, read at bring-up) covers in the time between, times this, plus
@@ -46,13 +26,6 @@ constexpr int64_t kReachFactor = 2;
 constexpr int64_t kReachSlackMdeg = 1000;
 /* The time the reach covers at most (no overflow below). */
 constexpr int64_t kReachMaxUs = 10000000;
-
-size_t pdo_bytes(const PdoDef &d)
-{
-    size_t bytes = 0;
-    for (size_t k = 0; k < d.count; k++) bytes += d.e[k].bits / 8u;
-    return bytes;
-}
 
 uint32_t sign_extend(uint32_t raw, unsigned bits)
 {
@@ -87,7 +60,7 @@ FrameBudget frame_budget(const MasterConfig &cfg)
         for (const PdoDef &d : dir ? kPdoSet.tpdo : kPdoSet.rpdo)
             if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
                 pdo += static_cast<double>(
-                           canbits_worst_bits(static_cast<uint8_t>(pdo_bytes(d)), 0)) /
+                           canbits_worst_bits(d.bytes, 0)) /
                        d.ttype;
     const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
     /* per second: the heartbeats, every frame exact (operational) */
@@ -153,12 +126,9 @@ void Master::store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw)
 bool Master::tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, int64_t now)
 {
     if (!n.have_state) return true;
-    size_t off = 0;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
-        const size_t nb = e.bits / 8u;
-        const uint32_t raw = sign_extend(get_le(&f.data[off], nb), e.bits);
-        off += nb;
+        const uint32_t raw = sign_extend(get_le(&f.data[e.offset], e.bits / 8u), e.bits);
         if (e.index == 0x6041) {
             const DriveState seen = drive_state(static_cast<uint16_t>(raw));
             if (seen != n.drive && (!n.tpdo_pending || n.pending_drive != seen)) {
@@ -195,20 +165,17 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         stats_.pdo_unconfigured++;
         return;
     }
-    if (f.can_dlc < pdo_bytes(d)) {
+    if (f.can_dlc < d.bytes) {
         stats_.pdo_short++;
         return;
     }
     if (!tpdo_plausible(n, d, f, now)) return;
-    size_t off = 0;
     bool has_sw = false;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
-        const size_t nb = e.bits / 8u;
-        store(n, e.index, e.sub, sign_extend(get_le(&f.data[off], nb), e.bits));
+        store(n, e.index, e.sub, sign_extend(get_le(&f.data[e.offset], e.bits / 8u), e.bits));
         if (e.index == 0x6041) has_sw = true;
         if (e.index == 0x6064) n.last_position_us = now;
-        off += nb;
     }
     n.tpdo_count++;
     n.last_tpdo_us = now;
@@ -257,16 +224,14 @@ bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
     const NodeState &n = nodes_[i];
     f = can_frame{};
     f.can_id = kCobRpdo1 + 0x100u * (num - 1) + n.id;
-    size_t off = 0;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
         uint32_t v = 0;
         if (e.index == 0x6040) v = n.controlword;
         else if (e.index == 0x607A) v = static_cast<uint32_t>(n.target_mdeg);
-        put_le(&f.data[off], v, e.bits / 8u);
-        off += e.bits / 8u;
+        put_le(&f.data[e.offset], v, e.bits / 8u);
     }
-    f.can_dlc = static_cast<uint8_t>(off);
+    f.can_dlc = d.bytes;
     return true;
 }
 

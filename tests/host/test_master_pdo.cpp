@@ -21,29 +21,31 @@ struct W {
     uint32_t value;
 };
 
-/* The sequence docs/host.md promises, written out by hand for node n. */
-std::vector<W> expected_writes(uint8_t n)
+/* The sequence docs/host.md promises for node n, built here from the
+ * generated map (build/gen/jaco2_pdo_map.hpp, from firmware/od/jaco2_pdo.py),
+ * not from the master's code. */
+std::vector<W> expected_writes(uint8_t n, const jaco2::od::PdoMap &m)
 {
     std::vector<W> w;
-    auto pdo = [&](uint16_t comm, uint16_t map, uint32_t cob, uint8_t tt,
-                   std::vector<uint32_t> entries) {
-        w.push_back({comm, 1, cob | 0x80000000u});
-        if (entries.empty()) return;
-        w.push_back({comm, 2, tt});
-        w.push_back({map, 0, 0});
-        for (size_t k = 0; k < entries.size(); k++)
-            w.push_back({map, static_cast<uint8_t>(k + 1), entries[k]});
-        w.push_back({map, 0, static_cast<uint32_t>(entries.size())});
-        w.push_back({comm, 1, cob});
-    };
-    pdo(0x1400, 0x1600, 0x200u + n, 1, {0x60400010, 0x607A0020});
-    pdo(0x1401, 0x1601, 0x300u + n, 1, {});
-    pdo(0x1402, 0x1602, 0x400u + n, 1, {});
-    pdo(0x1403, 0x1603, 0x500u + n, 1, {});
-    pdo(0x1800, 0x1A00, 0x40000180u + n, 1, {0x60410010, 0x60610008, 0x60640020});
-    pdo(0x1801, 0x1A01, 0x40000280u + n, 1, {0x606C0020, 0x60780010, 0x60770010});
-    pdo(0x1802, 0x1A02, 0x40000380u + n, 10, {0x20100010, 0x20110010, 0x603F0010, 0x10010008});
-    pdo(0x1803, 0x1A03, 0x40000480u + n, 10, {0x20200110, 0x20200210, 0x20200310});
+    for (unsigned dir = 0; dir < 2; dir++) {
+        const bool tx = dir == 1;
+        for (unsigned p = 0; p < 4; p++) {
+            const jaco2::od::PdoMapDef &d = tx ? m.tpdo[p] : m.rpdo[p];
+            const auto comm = static_cast<uint16_t>((tx ? 0x1800 : 0x1400) + p);
+            const auto map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + p);
+            const uint32_t cob = (tx ? 0x40000180u : 0x200u) + 0x100u * p + n;
+            w.push_back({comm, 1, cob | 0x80000000u});
+            if (!d.enabled) continue;
+            w.push_back({comm, 2, d.ttype});
+            w.push_back({map, 0, 0});
+            for (uint8_t k = 0; k < d.count; k++)
+                w.push_back({map, static_cast<uint8_t>(k + 1),
+                             static_cast<uint32_t>(d.e[k].index) << 16 |
+                                 static_cast<uint32_t>(d.e[k].sub) << 8 | d.e[k].bits});
+            w.push_back({map, 0, d.count});
+            w.push_back({comm, 1, cob});
+        }
+    }
     return w;
 }
 
@@ -54,7 +56,12 @@ START_TEST(configuration_writes_in_order)
     Rig r({5});
     char err[256] = {};
     ck_assert_msg(r.m().configure_pdos(5, err, sizeof err), "%s", err);
-    const auto want = expected_writes(5);
+    const auto want = expected_writes(5, jaco2::od::kPdoMapDefault);
+    /* the master's map is the generated one, and the generated one is the
+     * source's (tests/od/check_generated.sh): TPDO1 carries 0x6064 at byte 3 */
+    ck_assert_ptr_eq(&master_pdo_set(), &jaco2::od::kPdoMapDefault);
+    ck_assert_uint_eq(jaco2::od::kPdoMapDefault.tpdo[0].e[2].index, 0x6064);
+    ck_assert_uint_eq(jaco2::od::kPdoMapDefault.tpdo[0].e[2].offset, 3);
     const auto &got = r.node(5).writes;
     ck_assert_uint_eq(got.size(), want.size());
     for (size_t i = 0; i < want.size(); i++) {
@@ -132,7 +139,7 @@ START_TEST(short_tpdo_is_counted_not_used)
     ck_assert(r.m().configure_pdos(2, err, sizeof err));
     can_frame f{};
     f.can_id = 0x182;
-    f.can_dlc = 5;   /* the mapping needs 7 */
+    f.can_dlc = static_cast<uint8_t>(master_pdo_set().tpdo[0].bytes - 2);   /* 7 needed */
     f.data[0] = 0x27;
     r.bus.inject(f);
     r.m().pump(1000);
@@ -140,7 +147,7 @@ START_TEST(short_tpdo_is_counted_not_used)
     ck_assert(!r.m().find(2)->have_state);
     /* a TPDO before the master mapped the node is not trusted either */
     Rig r2({2});
-    f.can_dlc = 7;
+    f.can_dlc = master_pdo_set().tpdo[0].bytes;
     r2.bus.inject(f);
     r2.m().pump(1000);
     ck_assert_uint_eq(r2.m().stats().pdo_unconfigured, 1);

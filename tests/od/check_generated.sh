@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The shipped products of the object dictionary (firmware/od/eds/*.eds,
-# docs/protocol.md) and of the arm's numbers (docs/arm.md) must equal a fresh
-# generation from firmware/od/jaco2_od.py and firmware/od/jaco2_arm.py, and
+# docs/protocol.md), of the master's PDO maps (firmware/od/dcf/, from
+# firmware/od/jaco2_pdo.py) and of the arm's numbers (docs/arm.md) must equal a
+# fresh generation from firmware/od/jaco2_od.py and firmware/od/jaco2_arm.py, and
 # the build's generated headers (build/gen/) must not be stale.
 # `make od-update` refreshes the shipped copies. Prints "N passed, N failed".
 set -u
@@ -11,7 +12,7 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0
 fail=0
 if ! python3 firmware/od/gen_od.py --eds "$tmp/eds" --doc "$tmp/protocol.md" --c "$tmp/c" \
-     --host "$tmp/host" || ! python3 firmware/od/gen_arm.py --c "$tmp/c" --doc "$tmp/arm.md"; then
+     --host "$tmp/host" --dcf "$tmp/dcf" || ! python3 firmware/od/gen_arm.py --c "$tmp/c" --doc "$tmp/arm.md"; then
   echo "od: the generator failed"
   echo "0 passed, 1 failed"
   exit 1
@@ -28,12 +29,22 @@ for k in big small finger; do
   check "$tmp/eds/jaco2_$k.eds" "firmware/od/eds/jaco2_$k.eds"
 done
 check "$tmp/protocol.md" docs/protocol.md
+# The DCFs: the same files (none missing, none left over), each equal.
+if [ "$(cd "$tmp/dcf" && find . -name '*.dcf' | sort)" = \
+     "$(cd firmware/od/dcf 2>/dev/null && find . -name '*.dcf' | sort)" ]; then
+  pass=$((pass + 1)); echo "ok   firmware/od/dcf holds one DCF per map and node, no other"
+else
+  fail=$((fail + 1)); echo "FAIL firmware/od/dcf lacks or has extra DCF files (run: make od-update)"
+fi
+for f in $(cd "$tmp/dcf" && find . -name '*.dcf' | sort); do
+  check "$tmp/dcf/$f" "firmware/od/dcf/${f#./}"
+done
 check "$tmp/arm.md" docs/arm.md
 # The headers the build compiled against are those the sources give now (make
 # regenerates them; a stale one would mean a build that skipped the rule).
-for h in co_od_gen.h co_od_table.h jaco2_od_host.hpp jaco2_arm.h; do
+for h in co_od_gen.h co_od_table.h jaco2_od_host.hpp jaco2_pdo_map.hpp jaco2_arm.h; do
   if [ -f "build/gen/$h" ]; then
-    check "$tmp/$( [ "$h" = jaco2_od_host.hpp ] && echo host || echo c)/$h" "build/gen/$h"
+    check "$tmp/$(case "$h" in *.hpp) echo host ;; *) echo c ;; esac)/$h" "build/gen/$h"
   fi
 done
 # The generated C header says it is generated.
@@ -67,7 +78,8 @@ else
 fi
 # A change of the source shows: the check can fail.
 sed 's/0x00020192/0x00020193/' firmware/od/jaco2_od.py >"$tmp/jaco2_od.py"
-cp firmware/od/gen_od.py firmware/od/protocol.md.in firmware/od/jaco2_arm.py "$tmp/"
+cp firmware/od/gen_od.py firmware/od/protocol.md.in firmware/od/jaco2_arm.py \
+   firmware/od/jaco2_pdo.py "$tmp/"
 python3 "$tmp/gen_od.py" --eds "$tmp/eds2" >/dev/null
 if ! cmp -s "$tmp/eds2/jaco2_big.eds" firmware/od/eds/jaco2_big.eds; then
   pass=$((pass + 1)); echo "ok   a changed source gives a different EDS"
@@ -104,6 +116,38 @@ if [ $rc -ne 0 ] && grep -q "C_FIELDS names 0x6099:0, no such entry" <<<"$out" &
   pass=$((pass + 1)); echo "ok   a C_FIELDS name of no entry, or one used twice, is refused and named"
 else
   fail=$((fail + 1)); echo "FAIL bad C_FIELDS: rc $rc '$out', rc $rc2 '$out2'"
+fi
+# The master's PDO map: no hand-kept table in the host (it includes the
+# generated one), and a change of jaco2_pdo.py reaches the host's header, the
+# DCFs and docs/protocol.md.
+if grep -rqE 'PdoDef\{|PdoEntry\{|PdoMapEntry\{' host/; then
+  fail=$((fail + 1)); echo "FAIL a PDO map is written by hand under host/ (firmware/od/jaco2_pdo.py is its source)"
+else
+  pass=$((pass + 1)); echo "ok   the master's PDO map comes from jaco2_pdo.py only"
+fi
+cp firmware/od/jaco2_od.py "$tmp/jaco2_od.py"
+sed 's/(10, \[(0x2020, 1)/(20, [(0x2020, 1)/' firmware/od/jaco2_pdo.py >"$tmp/jaco2_pdo.py"
+python3 "$tmp/gen_od.py" --host "$tmp/h6" --dcf "$tmp/dcf6" --doc "$tmp/protocol6.md" >/dev/null
+if grep -q 'PdoMapDef{true, 20, 3, 6, {{PdoMapEntry{0x2020, 1, 16, 0}' "$tmp/h6/jaco2_pdo_map.hpp" &&
+   grep -A7 '^\[1803sub2\]' "$tmp/dcf6/standard/jaco2_node4.dcf" | grep -q '^ParameterValue=20$' &&
+   grep -q '| TPDO4 | 0x480 + node ID | 20: every 20th SYNC |' "$tmp/protocol6.md"; then
+  pass=$((pass + 1)); echo "ok   a changed map of jaco2_pdo.py reaches the host header, the DCF and docs/protocol.md"
+else
+  fail=$((fail + 1)); echo "FAIL a changed map of jaco2_pdo.py did not reach the host header, the DCF and docs/protocol.md"
+fi
+# A map the node cannot take is refused, naming the PDO and the reason.
+sed 's/(0x6041, 0), (0x6061, 0), (0x6064, 0)/(0x6041, 0), (0x1000, 0), (0x6064, 0)/' \
+  firmware/od/jaco2_pdo.py >"$tmp/jaco2_pdo.py"
+out=$(python3 "$tmp/gen_od.py" --host "$tmp/h7" 2>&1); rc=$?
+sed 's/(0x606C, 0), (0x6078, 0), (0x6077, 0)/(0x606C, 0), (0x6078, 0), (0x6077, 0), (0x6041, 0)/' \
+  firmware/od/jaco2_pdo.py >"$tmp/jaco2_pdo.py"
+out2=$(python3 "$tmp/gen_od.py" --host "$tmp/h8" 2>&1); rc2=$?
+cp firmware/od/jaco2_pdo.py "$tmp/jaco2_pdo.py"
+if [ $rc -ne 0 ] && grep -q "map standard TPDO1: 0x1000:0 cannot be mapped to a TPDO" <<<"$out" &&
+   [ $rc2 -ne 0 ] && grep -q "map standard TPDO2: 10 bytes, a classic frame holds 8" <<<"$out2"; then
+  pass=$((pass + 1)); echo "ok   an unmappable object or an overlong PDO in a map is refused and named"
+else
+  fail=$((fail + 1)); echo "FAIL bad map: rc $rc '$out', rc $rc2 '$out2'"
 fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

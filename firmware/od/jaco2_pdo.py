@@ -1,0 +1,41 @@
+"""The PDO maps the host's master configures at bring-up: the one source.
+
+The node boots with the default map of the object dictionary (jaco2_od.py,
+RPDO_DEFAULT / TPDO_DEFAULT: the EDS files' DefaultValue). At bring-up the
+host's master writes one of the maps below into every node over SDO
+(docs/host.md, "Bring-up"). firmware/od/gen_od.py turns them into
+  - build/gen/jaco2_pdo_map.hpp: the master's tables (what it writes, how it
+    decodes each TPDO: entry sizes and byte offsets, what its frame budget
+    counts),
+  - one DCF per node and map (firmware/od/dcf/<map>/jaco2_node<N>.dcf, shipped:
+    the EDS with ParameterValue = the value in force after bring-up),
+  - the "PDO map the master configures" table of docs/protocol.md.
+Nothing about these maps is written anywhere else by hand.
+
+A map: title, then rpdo and tpdo, four each; a PDO is None (disabled: COB-ID
+with bit 31) or (transmission type, [(index, sub), ...]). The entries' sizes
+come from the objects' types in jaco2_od.py. Transmission type 1..240: the
+TPDO is sent at every n-th SYNC; an RPDO is applied at the next SYNC.
+"""
+
+MAPS = {
+    "standard": dict(
+        title="every SYNC: state, position, velocity, current, torque; "
+              "every 10th: temperature, derating, error, accelerometer",
+        rpdo=[
+            (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
+            None,
+            None,
+            None,
+        ],
+        tpdo=[
+            (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0)]),   # statusword, mode, position
+            (1, [(0x606C, 0), (0x6078, 0), (0x6077, 0)]),   # velocity, current, torque
+            (10, [(0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0)]),  # thermal, error
+            (10, [(0x2020, 1), (0x2020, 2), (0x2020, 3)]),  # accelerometer
+        ],
+    ),
+}
+
+# The map the master configures unless told otherwise.
+DEFAULT_MAP = "standard"
