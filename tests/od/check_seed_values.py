@@ -9,7 +9,7 @@ caps in mA on a line that says mA, A, cap or current), spells each one the
 ways code and docs write it (310000, 310000.0, 310000u, 310 000; 0.41,
 0.4100), and looks for them in every file git knows of (tracked or new, not
 ignored). It fails, naming file:line and the figure, for any hit outside the
-source, the files generated from it (docs/arm.md, docs/protocol.md, the EDS
+source, the files generated from it (docs/arm.md, docs/protocol.md, the EDS and DCF
 files) and the seed itself.
 
 What it does not catch: figures too common to tell from other numbers (the
@@ -35,7 +35,7 @@ import jaco2_arm as arm  # noqa: E402
 
 SOURCE = "firmware/od/jaco2_arm.py"
 # Generated from the source (and shipped), or the seed itself.
-PRODUCTS = ("docs/arm.md", "docs/protocol.md", "firmware/od/eds/")
+PRODUCTS = ("docs/arm.md", "docs/protocol.md", "firmware/od/eds/", "firmware/od/dcf/")
 SKIP_EXT = (".png", ".jpg", ".svg", ".pdf", ".gz", ".jar", ".log")
 MARKER = "seed-value:"
 # Files that quote the seed's figures for a stated reason, and which figures
