@@ -15,7 +15,16 @@ Nothing about these maps is written anywhere else by hand.
 A map: title, then rpdo and tpdo, four each; a PDO is None (disabled: COB-ID
 with bit 31) or (transmission type, [(index, sub), ...]). The entries' sizes
 come from the objects' types in jaco2_od.py. Transmission type 1..240: the
-TPDO is sent at every n-th SYNC; an RPDO is applied at the next SYNC.
+TPDO is sent at every n-th SYNC; an RPDO is sent by the master at every n-th
+SYNC and applied by the node at the next one.
+
+The master configures the default map when its frame budget fits the SYNC
+rate (docs/host.md, "Frame budget", gives the highest rate of each), else the
+first other map that fits. "fast" is made for 400 Hz on 1 Mbit/s: status and
+position every SYNC (400 Hz), the target every 2nd (200 Hz), velocity, current
+and torque every 4th (100 Hz), temperature, accelerometer, derating, error and
+mode every 40th (10 Hz). A field sent at a lower rate keeps its last value in
+the master (and in the LCM status) until the next one.
 """
 
 MAPS = {
@@ -33,6 +42,23 @@ MAPS = {
             (1, [(0x606C, 0), (0x6078, 0), (0x6077, 0)]),   # velocity, current, torque
             (10, [(0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0)]),  # thermal, error
             (10, [(0x2020, 1), (0x2020, 2), (0x2020, 3)]),  # accelerometer
+        ],
+    ),
+    "fast": dict(
+        title="for SYNC rates the standard map does not fit: every SYNC state and position; "
+              "every 2nd the target; every 4th velocity, current, torque; every 40th "
+              "temperature, accelerometer, derating, error, mode",
+        rpdo=[
+            (2, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
+            None,
+            None,
+            None,
+        ],
+        tpdo=[
+            (1, [(0x6041, 0), (0x6064, 0)]),                  # statusword, position
+            (4, [(0x606C, 0), (0x6078, 0), (0x6077, 0)]),     # velocity, current, torque
+            (40, [(0x2010, 0), (0x2020, 1), (0x2020, 2), (0x2020, 3)]),  # temp, accel
+            (40, [(0x2011, 0), (0x603F, 0), (0x1001, 0), (0x6061, 0)]),  # derating, error, mode
         ],
     ),
 }

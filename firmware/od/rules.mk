@@ -16,7 +16,10 @@ ARMSPEC_SRC := firmware/od/jaco2_arm.py firmware/od/gen_arm.py firmware/od/gen_o
 ARMSPEC_HDR := $(GEN)/jaco2_arm.h
 ARMSPEC_DOC_GEN := $(GEN)/od/arm.md
 OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in \
-              firmware/od/jaco2_arm.py firmware/od/jaco2_pdo.py
+              firmware/od/jaco2_arm.py
+# The master's PDO maps: the host's header, the DCFs and docs/protocol.md only
+# (the firmware's tables do not depend on them).
+OD_PDO_SRC := firmware/od/jaco2_pdo.py
 OD_HDRS    := $(GEN)/co_od_gen.h $(GEN)/co_od_table.h $(ARMSPEC_HDR)
 OD_KINDS   := big small finger
 OD_EDS_GEN := $(patsubst %,$(GEN)/od/eds/jaco2_%.eds,$(OD_KINDS))
@@ -46,18 +49,18 @@ $(GEN)/co_od_gen.h: $(OD_SRC)
 # host/canopen/protocol.h) and the master's PDO maps (jaco2_pdo_map.hpp, by
 # host/canopen/master.h); host/rules.mk puts $(GEN) on the host's include path.
 OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp $(GEN)/jaco2_pdo_map.hpp
-$(OD_HOST_HDR) &: $(OD_SRC)
+$(OD_HOST_HDR) &: $(OD_SRC) $(OD_PDO_SRC)
 	@mkdir -p $(GEN)
 	$(OD_PY) firmware/od/gen_od.py --host $(GEN)
 
 # One DCF per map of jaco2_pdo.py and node (shipped: firmware/od/dcf/).
 OD_DCF_STAMP := $(GEN)/od/dcf/.stamp
-$(OD_DCF_STAMP): $(OD_SRC)
+$(OD_DCF_STAMP): $(OD_SRC) $(OD_PDO_SRC)
 	rm -rf $(GEN)/od/dcf && mkdir -p $(@D)
 	$(OD_PY) firmware/od/gen_od.py --dcf $(GEN)/od/dcf
 	@touch $@
 
-$(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC)
+$(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC) $(OD_PDO_SRC)
 	@mkdir -p $(GEN)/od/eds
 	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
 

@@ -62,7 +62,8 @@ const char *event_type_text(EventType t)
 }
 
 Master::Master(Bus &bus, Clock &clock, const MasterConfig &cfg)
-    : bus_(bus), clock_(clock), cfg_(cfg), sdo_(*this, cfg.sdo_timeout_us)
+    : bus_(bus), clock_(clock), cfg_(cfg), pdo_(&master_pdo_set(cfg)),
+      sdo_(*this, cfg.sdo_timeout_us)
 {
     if (cfg_.count > kMaxNodes) cfg_.count = kMaxNodes;
     for (size_t i = 0; i < cfg_.count; i++) {

@@ -59,6 +59,13 @@ using PdoDef = od::PdoMapDef;
 using PdoSet = od::PdoMap;
 /* What the master maps on every node: od::kPdoMapDefault. */
 const PdoSet &master_pdo_set();
+struct MasterConfig;
+/* The map the master configures for cfg: cfg.pdo_map if set, else the
+ * default when its frame budget
+ * fits at cfg's SYNC rate and bitrate, else the first other map of
+ * od::kPdoMaps that fits; when none fits, the one with the highest rate
+ * within kMaxLoadPercent (frame_budget_ok() then refuses the rate). */
+const PdoSet &master_pdo_set(const MasterConfig &cfg);
 
 enum class EventType : uint8_t {
     bootup,          /* a node sent its boot-up message */
@@ -165,6 +172,9 @@ struct MasterConfig {
     int32_t cmd_timeout_ms = -1;
     /* Bus bitrate for the frame budget and the load figure. */
     uint32_t bitrate_bps = 1000000;
+    /* The PDO map to configure (one of od::kPdoMaps); nullptr: picked by the
+     * SYNC rate (master_pdo_set()). */
+    const od::PdoMap *pdo_map = nullptr;
     /* Listen this many host-heartbeat periods (x10) for another master before
      * bring-up; 0 = do not listen. */
     uint16_t listen_tenths = 25;
@@ -174,7 +184,7 @@ struct MasterConfig {
 uint16_t master_cmd_timeout_ms(const MasterConfig &cfg);
 
 /* The bus time of the SYNC cycle the master configures (docs/host.md, "Frame
- * budget"): every RPDO and TPDO of master_pdo_set() at its transmission type
+ * budget"): every RPDO and TPDO of master_pdo_set(cfg) at its transmission type
  * for cfg.count nodes, the SYNC, and the heartbeats (nodes' and the master's)
  * that fall into one cycle, averaged over the PDOs' common period. Frames whose
  * every bit is known (SYNC, heartbeats in operational) count with their exact
@@ -186,9 +196,12 @@ struct FrameBudget {
     double load_percent = 0;        /* bits_per_cycle * rate / bitrate */
     double rate_hz = 0;
     uint32_t max_rate_hz = 0;       /* the highest whole rate within kMaxLoadPercent */
+    const PdoSet *map = nullptr;    /* the map counted */
 };
 constexpr double kMaxLoadPercent = 90.0;
 FrameBudget frame_budget(const MasterConfig &cfg);
+/* The same for a given map. */
+FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map);
 /* False, with "the cycle needs N bits = X % of 1 Mbit/s at R Hz; the highest
  * rate within 90 % is M Hz" in err, when the budget exceeds 90 %. */
 bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap);
@@ -257,14 +270,17 @@ public:
     void set_heartbeat_producer(bool on) { hb_producer_on_ = on; }
 
     /* ---- PDO ---- */
-    /* Writes master_pdo_set() into the node over SDO (the node must be in
+    /* Writes pdo_map() into the node over SDO (the node must be in
      * pre-operational). The order per PDO: COB-ID with bit 31 (disabled),
      * transmission type, mapping count 0, each mapping entry, mapping count,
      * COB-ID without bit 31. Unused PDOs are left disabled. */
     bool configure_pdos(uint8_t node, char *err, size_t cap);
     /* The SDO writes of configure_pdos() for node, in order; returns how many
      * (at most cap). */
-    static size_t pdo_config_ops(uint8_t node, SdoOp *out, size_t cap);
+    static size_t pdo_config_ops(uint8_t node, SdoOp *out, size_t cap,
+                                 const PdoSet &set = od::kPdoMapDefault);
+    /* The map this master configures (master_pdo_set(cfg)). */
+    const PdoSet &pdo_map() const { return *pdo_; }
     /* Runs one expedited transfer on each of n distinct nodes at the same
      * time (one request per node, answers collected together); results[k]
      * gets each outcome. Timeouts and bad answers are aborted as the
@@ -375,6 +391,7 @@ private:
     Bus &bus_;
     Clock &clock_;
     MasterConfig cfg_;
+    const PdoSet *pdo_;
     SdoClient sdo_;
     std::array<NodeState, kMaxNodes> nodes_{};
     MasterStats stats_{};

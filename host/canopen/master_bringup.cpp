@@ -237,7 +237,7 @@ bool Master::configure_nodes(char *err, size_t cap)
         l[k++] = SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms};
         /* command timeout: no new command for this long = controlled stop, hold */
         l[k++] = SdoOp{0x2040, 0, false, 2, master_cmd_timeout_ms(cfg_)};
-        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1);
+        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1, *pdo_);
         l[k++] = SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)};
         count = k;
     }
@@ -446,8 +446,9 @@ bool Master::bring_up(char *err, size_t cap)
         return false;
     }
     armed_ = true;
-    post(EventType::bringup_ok, 0, 0, 0, "bring-up done: %zu nodes operation enabled in CSP",
-         cfg_.count);
+    post(EventType::bringup_ok, 0, 0, 0,
+         "bring-up done: %zu nodes operation enabled in CSP (PDO map %s)", cfg_.count,
+         pdo_->name);
     return true;
 }
 

@@ -147,8 +147,14 @@ void Master::do_cycle(int64_t now)
         step_drive(n);
         if (n.lost || n.nmt != NmtState::operational || !n.pdo_configured || !n.have_state)
             continue;
-        can_frame f{};
-        if (encode_rpdo(i, 1, f)) (void)send(f);
+        for (unsigned num = 1; num <= 4; num++) {
+            /* an RPDO of transmission type n goes out at every n-th SYNC (the
+             * node applies it at the next one) */
+            const unsigned every = pdo_->rpdo[num - 1].ttype;
+            can_frame f{};
+            if (every > 1 && stats_.sync_sent % every != 0) continue;
+            if (encode_rpdo(i, num, f)) (void)send(f);
+        }
     }
     (void)send(sync_frame());
     stats_.sync_sent++;

@@ -13,10 +13,6 @@ namespace jaco2::canopen {
 
 namespace {
 
-/* The master's mapping: generated from firmware/od/jaco2_pdo.py (docs/protocol.md,
- * "PDO map the master configures"). Both directions synchronous. */
-const PdoSet &kPdoSet = od::kPdoMapDefault;
-
 /* A TPDO position farther from the last one taken than the node's speed cap
  * (0x6080, read at bring-up) covers in the time between, times this, plus
  * kReachSlackMdeg, is a corrupted frame: the factor covers the jitter of the
@@ -36,7 +32,25 @@ uint32_t sign_extend(uint32_t raw, unsigned bits)
 
 }  // namespace
 
-const PdoSet &master_pdo_set() { return kPdoSet; }
+/* The master's maps: generated from firmware/od/jaco2_pdo.py (docs/protocol.md,
+ * "PDO map the master configures"). Both directions synchronous. */
+const PdoSet &master_pdo_set() { return od::kPdoMapDefault; }
+
+const PdoSet &master_pdo_set(const MasterConfig &cfg)
+{
+    if (cfg.pdo_map) return *cfg.pdo_map;
+    const PdoSet *best = &od::kPdoMapDefault;
+    uint32_t best_rate = 0;
+    for (const PdoSet *m : od::kPdoMaps) {   /* the default first */
+        const FrameBudget b = frame_budget(cfg, *m);
+        if (b.load_percent <= kMaxLoadPercent) return *m;
+        if (b.max_rate_hz > best_rate) {
+            best = m;
+            best_rate = b.max_rate_hz;
+        }
+    }
+    return *best;
+}
 
 uint32_t frame_wire_bits(const can_frame &f)
 {
@@ -49,15 +63,18 @@ uint32_t frame_wire_bits(const can_frame &f)
     return b.total_bits;
 }
 
-FrameBudget frame_budget(const MasterConfig &cfg)
+FrameBudget frame_budget(const MasterConfig &cfg) { return frame_budget(cfg, master_pdo_set(cfg)); }
+
+FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map)
 {
     FrameBudget b;
+    b.map = &map;
     const size_t count = cfg.count < kMaxNodes ? cfg.count : kMaxNodes;
     /* per cycle, independent of the rate: PDOs (averaged over their
      * transmission types) and the SYNC */
     double pdo = 0;
     for (unsigned dir = 0; dir < 2; dir++)
-        for (const PdoDef &d : dir ? kPdoSet.tpdo : kPdoSet.rpdo)
+        for (const PdoDef &d : dir ? map.tpdo : map.rpdo)
             if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
                 pdo += static_cast<double>(
                            canbits_worst_bits(d.bytes, 0)) /
@@ -160,7 +177,7 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         stats_.pdo_unconfigured++;
         return;
     }
-    const PdoDef &d = kPdoSet.tpdo[num - 1];
+    const PdoDef &d = pdo_->tpdo[num - 1];
     if (!d.enabled) {
         stats_.pdo_unconfigured++;
         return;
@@ -219,7 +236,7 @@ void Master::on_drive_change(NodeState &n, DriveState before, int64_t now)
 bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
 {
     if (num < 1 || num > 4 || i >= cfg_.count) return false;
-    const PdoDef &d = kPdoSet.rpdo[num - 1];
+    const PdoDef &d = pdo_->rpdo[num - 1];
     if (!d.enabled) return false;
     const NodeState &n = nodes_[i];
     f = can_frame{};
@@ -235,7 +252,7 @@ bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
     return true;
 }
 
-size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap)
+size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet &set)
 {
     size_t k = 0;
     auto add = [&](uint16_t index, uint8_t sub, uint8_t size, uint32_t value) {
@@ -251,7 +268,7 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap)
     for (unsigned dir = 0; dir < 2; dir++) {
         const bool tx = dir == 1;
         for (unsigned p = 0; p < 4; p++) {
-            const PdoDef &d = tx ? kPdoSet.tpdo[p] : kPdoSet.rpdo[p];
+            const PdoDef &d = tx ? set.tpdo[p] : set.rpdo[p];
             const uint16_t comm = static_cast<uint16_t>((tx ? 0x1800 : 0x1400) + p);
             const uint16_t map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + p);
             uint32_t cob = (tx ? kCobTpdo1 : kCobRpdo1) + 0x100u * p + node;
@@ -279,7 +296,7 @@ bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
     }
     n->pdo_configured = false;
     std::array<SdoOp, 64> ops{};
-    const size_t count = pdo_config_ops(node, ops.data(), ops.size());
+    const size_t count = pdo_config_ops(node, ops.data(), ops.size(), *pdo_);
     for (size_t k = 0; k < count && k < ops.size(); k++) {
         uint8_t b[4];
         put_le(b, ops[k].value, ops[k].size);

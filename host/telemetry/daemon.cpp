@@ -587,15 +587,22 @@ int run_daemon(const DaemonConfig &c)
         std::fprintf(stderr, "jaco2 telemetry: cannot subscribe to %s\n", telemetry::kChannelCommand);
         return kExitFailure;
     }
+    const canopen::FrameBudget budget = canopen::frame_budget(cfg);
     std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s\n",
-                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate, c.url,
+                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
+                 "of the bus), LCM %s, commands %s\n",
+                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate,
+                 m.pdo_map().name, budget.load_percent, c.url,
                  c.accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
     const bool up = serve(c, m, d, lcm);
+    const double load = m.stats().bus_load_percent;   /* of the last second served */
+    const uint32_t syncs = m.stats().sync_sent;
     if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
-    std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
+    std::fprintf(stderr,
+                 "jaco2 telemetry: stopped (%llu status messages, %llu events published; %u SYNCs "
+                 "sent, bus load %.1f %%)\n",
                  static_cast<unsigned long long>(d.published()),
-                 static_cast<unsigned long long>(d.events()));
+                 static_cast<unsigned long long>(d.events()), syncs, load);
     return up ? kExitOk : kExitFailure;
 }
 

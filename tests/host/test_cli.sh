@@ -134,7 +134,7 @@ check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its softw
 # the frame budget is judged before LCM or the bus is opened: the rate is
 # refused, not the bus
 check_usage "telemetry --rate 500 refused before the bus" 1 \
-  '^jaco2 telemetry: --rate 500: the cycle needs 3654 bits = 182.7 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 245 Hz$' \
+  '^jaco2 telemetry: --rate 500: the cycle needs 1975 bits = 98.8 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 455 Hz$' \
   telemetry --rate 500 --bus /nonexistent
 
 rm -f /tmp/jaco2_cli_err.$$

@@ -132,6 +132,65 @@ START_TEST(tpdos_are_decoded_per_the_mapping)
 }
 END_TEST
 
+/* Nine nodes at 400 Hz: the master picks the fast map (its budget, and the
+ * standard map's overrun, are test_master_safety's), writes exactly it, sends
+ * RPDO1 at every 2nd SYNC, and decodes the TPDOs that come at every 4th and
+ * 40th SYNC by the generated offsets; between two, a field keeps its value. */
+START_TEST(fast_map_at_400_hz)
+{
+    MasterConfig cfg;
+    cfg.sync_period_us = 2500;
+    Rig r({1, 2, 3, 4, 5, 6, 7, 8, 9}, true, cfg);
+    const jaco2::od::PdoMap &fast = jaco2::od::kPdoMap_fast;
+    ck_assert_ptr_eq(&r.m().pdo_map(), &fast);
+    char err[256] = {};
+    r.m().pump(10000);
+    for (uint8_t id = 1; id <= 9; id++) ck_assert_msg(r.m().configure_pdos(id, err, sizeof err), "%s", err);
+    const auto want = expected_writes(5, fast);
+    const auto &got = r.node(5).writes;
+    ck_assert_uint_eq(got.size(), want.size());
+    for (size_t i = 0; i < want.size(); i++)
+        ck_assert_msg(got[i].index == want[i].index && got[i].sub == want[i].sub &&
+                          got[i].value == want[i].value,
+                      "write %zu: got 0x%04X:%02X = 0x%08X", i, got[i].index, got[i].sub,
+                      got[i].value);
+    fake::FakeNode &n = r.node(5);
+    n.position_mdeg = 4321;
+    n.set(0x6078, 0, 77);
+    n.set(0x6077, 0, static_cast<uint32_t>(-31) & 0xFFFF);
+    n.set(0x2010, 0, 456);
+    n.set(0x2020, 2, static_cast<uint32_t>(-1234) & 0xFFFF);
+    n.set(0x603F, 0, 0x8611);
+    r.m().nmt(NmtCommand::start, 0);
+    r.m().start_cycle();
+    r.m().pump(100000);   /* 40 SYNCs: TPDO3/4 once */
+    const NodeState *s = r.m().find(5);
+    ck_assert(s->have_state);
+    ck_assert_int_eq(s->position_mdeg, 4321);
+    ck_assert_int_eq(s->current_permille, 77);
+    ck_assert_int_eq(s->torque_permille, -31);
+    ck_assert_int_eq(s->temperature_dC, 456);
+    ck_assert_int_eq(s->accel_mm_s2[1], -1234);
+    ck_assert_uint_eq(s->error_code, 0x8611);
+    ck_assert_int_eq(s->mode_display, 8);
+    /* a lower-rate field keeps its value between its TPDOs */
+    n.set(0x2010, 0, 999);
+    r.bus.clear_log();
+    r.m().pump(25000);    /* 10 SYNCs: TPDO1 10, TPDO2 2 or 3, TPDO3/4 none */
+    ck_assert_int_eq(s->temperature_dC, 456);
+    /* RPDO1 of node 5 at every 2nd SYNC */
+    size_t syncs = 0, rpdos = 0;
+    for (size_t i = 0; i < r.bus.sent_count(); i++) {
+        if (r.bus.sent(i).can_id == 0x080) syncs++;
+        if (r.bus.sent(i).can_id == 0x205) rpdos++;
+    }
+    ck_assert_uint_ge(syncs, 9);
+    ck_assert_msg(rpdos * 2 >= syncs - 1 && rpdos * 2 <= syncs + 1, "%zu RPDOs, %zu SYNCs", rpdos,
+                  syncs);
+    ck_assert_uint_eq(r.m().stats().pdo_short, 0);
+}
+END_TEST
+
 START_TEST(short_tpdo_is_counted_not_used)
 {
     Rig r({2});
@@ -210,6 +269,7 @@ static Suite *master_pdo_suite(void)
     tcase_add_test(tc, configuration_writes_in_order);
     tcase_add_test(tc, configuration_failure_names_the_object);
     tcase_add_test(tc, tpdos_are_decoded_per_the_mapping);
+    tcase_add_test(tc, fast_map_at_400_hz);
     tcase_add_test(tc, short_tpdo_is_counted_not_used);
     tcase_add_test(tc, rpdo_encoding);
     tcase_add_test(tc, cycle_sends_rpdos_then_sync);

@@ -673,20 +673,27 @@ START_TEST(budget_of_the_default_map)
     ck_assert_uint_eq(b.max_rate_hz, 245);
     char err[256] = {};
     ck_assert(frame_budget_ok(cfg, err, sizeof err));
-    /* 500 Hz: 3642 + 5820 / 500 = 3653.64 bits -> 182.7 % */
+    /* 500 Hz with this map: 3642 + 5820 / 500 = 3653.64 bits -> 182.7 % */
     cfg.sync_period_us = 2000;
+    cfg.pdo_map = &jaco2::od::kPdoMapDefault;
     ck_assert(!frame_budget_ok(cfg, err, sizeof err));
     ck_assert_str_eq(err, "the cycle needs 3654 bits = 182.7 % of 1 Mbit/s at 500 Hz; the highest "
                           "rate within 90 % is 245 Hz");
-    /* 1000 Hz: 3647.82 bits -> 364.8 % */
+    /* picked by the rate, the fast map does not fit 500 Hz either (1963.5 +
+     * 11.64 bits = 98.8 %, budget_of_the_fast_map) */
+    cfg.pdo_map = nullptr;
+    ck_assert(!frame_budget_ok(cfg, err, sizeof err));
+    ck_assert_str_eq(err, "the cycle needs 1975 bits = 98.8 % of 1 Mbit/s at 500 Hz; the highest "
+                          "rate within 90 % is 455 Hz");
+    /* 1000 Hz: 1963.5 + 5.82 = 1969.32 bits -> 196.9 % */
     cfg.sync_period_us = 1000;
     ck_assert(!frame_budget_ok(cfg, err, sizeof err));
-    ck_assert_str_eq(err, "the cycle needs 3648 bits = 364.8 % of 1 Mbit/s at 1000 Hz; the "
-                          "highest rate within 90 % is 245 Hz");
+    ck_assert_str_eq(err, "the cycle needs 1969 bits = 196.9 % of 1 Mbit/s at 1000 Hz; the "
+                          "highest rate within 90 % is 455 Hz");
     /* bring-up refuses it before touching the bus */
     Rig r({1, 2, 3, 4, 5, 6, 7, 8, 9}, true, cfg);
     ck_assert(!r.m().bring_up(err, sizeof err));
-    ck_assert(std::strstr(err, "at 1000 Hz; the highest rate within 90 % is 245 Hz") != nullptr);
+    ck_assert(std::strstr(err, "at 1000 Hz; the highest rate within 90 % is 455 Hz") != nullptr);
     ck_assert_uint_eq(r.bus.sent_total(), 0);
     /* 500 kbit/s halves the room */
     cfg.sync_period_us = 10000;
@@ -694,6 +701,37 @@ START_TEST(budget_of_the_default_map)
     b = frame_budget(cfg);
     ck_assert_double_eq_tol(b.load_percent, 74.004, 1e-6);
     ck_assert_uint_eq(b.max_rate_hz, 121);   /* (450000 - 5820) / 3642 = 121.96 */
+}
+END_TEST
+
+START_TEST(budget_of_the_fast_map)
+{
+    /* The map for rates the standard one does not fit (firmware/od/jaco2_pdo.py):
+     *   RPDO1 6 bytes 115, every 2nd SYNC: 57.5 per cycle;
+     *   TPDO1 6 bytes 115, every SYNC; TPDO2 8 bytes 135, every 4th: 33.75;
+     *   TPDO3 8 bytes 135 and TPDO4 6 bytes 115, every 40th: 3.375 + 2.875;
+     *   per node 212.5, nine nodes 1912.5; + SYNC 51 = 1963.5 per cycle.
+     * At 400 Hz: + 5820 / 400 = 14.55 heartbeat bits = 1978.05 bits per
+     *   cycle = 79.122 % of 1 Mbit/s; (900000 - 5820) / 1963.5 = 455.4 Hz. */
+    MasterConfig cfg;
+    cfg.sync_period_us = 2500;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &jaco2::od::kPdoMap_fast);
+    FrameBudget b = frame_budget(cfg);
+    ck_assert_ptr_eq(b.map, &jaco2::od::kPdoMap_fast);
+    ck_assert_double_eq_tol(b.bits_per_cycle, 1978.05, 1e-6);
+    ck_assert_double_eq_tol(b.load_percent, 79.122, 1e-6);
+    ck_assert_uint_eq(b.max_rate_hz, 455);
+    char err[256] = {};
+    ck_assert(frame_budget_ok(cfg, err, sizeof err));
+    /* the standard map up to where it fits (245 Hz: 89.8 %), the fast one above */
+    cfg.sync_period_us = 4082;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &jaco2::od::kPdoMapDefault);
+    cfg.sync_period_us = 4065;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &jaco2::od::kPdoMap_fast);
+    /* fewer nodes: the standard map fits 400 Hz */
+    cfg.sync_period_us = 2500;
+    cfg.count = 4;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &jaco2::od::kPdoMapDefault);
 }
 END_TEST
 
@@ -773,6 +811,7 @@ static Suite *master_safety_suite(void)
     tcase_add_test(tc, command_timeout_is_written_at_bring_up);
     tcase_add_test(tc, exact_bits_of_the_known_frames);
     tcase_add_test(tc, budget_of_the_default_map);
+    tcase_add_test(tc, budget_of_the_fast_map);
     tcase_add_test(tc, load_figure_is_wire_time);
     tcase_add_test(tc, a_real_position_jump_is_taken_in_time);
     suite_add_tcase(s, tc);
