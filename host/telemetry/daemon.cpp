@@ -596,13 +596,12 @@ int run_daemon(const DaemonConfig &c)
                  c.accept ? "accepted on JACO2_COMMAND" : "off (--accept-commands turns them on)");
     const bool up = serve(c, m, d, lcm);
     const double load = m.stats().bus_load_percent;   /* of the last second served */
-    const uint32_t syncs = m.stats().sync_sent;
     if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
     std::fprintf(stderr,
                  "jaco2 telemetry: stopped (%llu status messages, %llu events published; %u SYNCs "
                  "sent, bus load %.1f %%)\n",
                  static_cast<unsigned long long>(d.published()),
-                 static_cast<unsigned long long>(d.events()), syncs, load);
+                 static_cast<unsigned long long>(d.events()), m.stats().sync_sent, load);
     return up ? kExitOk : kExitFailure;
 }
 

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The SYNC rate on classic CAN (docs/performance.md): jaco2-sim (nine node
+# processes with the arm's physics) on the simulated bus at 1 Mbit/s, then
+# `build/bin/jaco2 telemetry --rate RATE` for SECONDS, and an LCM subscriber
+# beside it. Prints the PDO map the master picked with its frame budget, the
+# SYNCs sent, the statuses published and received, and the bus load the
+# master measured (exact stuffed frames, wire time over the last second).
+# Figures only, never pass/fail.
+#   tests/bench/bench_pdo_rate.sh [RATE [SECONDS]]   (default 400 Hz, 20 s)
+# Runs in a network namespace of its own (unshare -n: lo up, the multicast
+# route), so that its LCM traffic stays apart from any other run.
+set -u
+cd "$(dirname "$0")/../.."
+RATE=${1:-400}
+SECS=${2:-20}
+JACO2=${JACO2:-build/bin/jaco2}
+SIM=build/opt/bin/jaco2-sim
+[ -x "$SIM" ] || SIM=build/bin/jaco2-sim
+if [ "${BENCH_RATE_INNER:-}" != 1 ]; then
+	exec env BENCH_RATE_INNER=1 JACO2="$JACO2" unshare -n "$0" "$RATE" "$SECS"
+fi
+ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "bench_pdo_rate: no network namespace"; exit 1; }
+T=$(mktemp -d /tmp/bench-rate.XXXXXX)
+trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$T"' EXIT
+"$SIM" --bus "sim:$T/bus" >"$T/sim.log" 2>&1 &
+for _ in $(seq 100); do grep -q "nine nodes" "$T/sim.log" && break; sleep 0.1; done
+# the subscriber: every JACO2_STATUS, and the bus load each one carries
+build/venv/bin/python - "$T/done" >"$T/sub.log" 2>&1 <<'PY' &
+import os, sys, time
+sys.path.insert(0, "build/gen/lcmtypes/python")
+import lcm
+from jaco2 import arm_status_t
+loads = []
+def on_status(_channel, data):
+    loads.append(arm_status_t.decode(data).bus_load_percent)
+lc = lcm.LCM("udpm://239.255.76.67:7667?ttl=0")
+lc.subscribe("JACO2_STATUS", on_status)
+end = None   # half a second after the daemon has gone (the file sys.argv[1])
+while end is None or time.time() < end:
+    lc.handle_timeout(100)
+    if end is None and os.path.exists(sys.argv[1]):
+        end = time.time() + 0.5
+steady = sorted(loads[len(loads) // 4:])   # after the first second of load figures
+med = steady[len(steady) // 2] if steady else float("nan")
+print("subscriber: %d statuses received; bus load in them: median %.1f %%, max %.1f %%"
+      % (len(loads), med, steady[-1] if steady else float("nan")))
+PY
+sub=$!
+"$JACO2" telemetry --bus "sim:$T/bus" --rate "$RATE" --duration "$SECS" >"$T/daemon.log" 2>&1
+touch "$T/done"
+wait "$sub"
+echo "jaco2 telemetry --rate $RATE for $SECS s, nine jaco2-sim nodes, simulated bus 1 Mbit/s:"
+sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/  PDO map \2, frame budget \3 % at \1 Hz (worst-case stuffing)/p' "$T/daemon.log"
+sed -n 's/^jaco2 telemetry: stopped (\(.*\))$/  \1/p' "$T/daemon.log"
+sed 's/^/  /' "$T/sub.log"
+echo "  EMCY 0x8A00 (command timeouts): $(grep -c '"code": 35328' "$T/daemon.log"), nodes lost: $(grep -c 'lost: no heartbeat' "$T/daemon.log"), master stalls: $(grep -c 'the master stalled' "$T/daemon.log")"
