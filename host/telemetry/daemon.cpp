@@ -611,18 +611,24 @@ int run_daemon(const DaemonConfig &c)
     d.builder().set_bitrate(c.bitrate);
     const int32_t pid = static_cast<int32_t>(getpid());
     if (c.accept && !take_commands(lcm, d, pid)) return kExitFailure;
+    const canopen::FrameBudget budget = canopen::frame_budget(cfg);
     std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, LCM %s, commands %s%s\n",
-                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate, c.url,
+                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
+                 "of the bus), LCM %s, commands %s%s\n",
+                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate,
+                 m.pdo_map().name, budget.load_percent, c.url,
                  c.accept ? "accepted on this run's own channel, named in "
                           : "off (--accept-commands turns them on)",
                  c.accept ? telemetry::command_channel_file(pid).c_str() : "");
     const bool up = serve(c, m, d, lcm);
+    const double load = m.stats().bus_load_percent;   /* of the last second served */
     if (c.accept) telemetry::remove_command_channel(pid);
     if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
-    std::fprintf(stderr, "jaco2 telemetry: stopped (%llu status messages, %llu events published)\n",
+    std::fprintf(stderr,
+                 "jaco2 telemetry: stopped (%llu status messages, %llu events published; %u SYNCs "
+                 "sent, bus load %.1f %%)\n",
                  static_cast<unsigned long long>(d.published()),
-                 static_cast<unsigned long long>(d.events()));
+                 static_cast<unsigned long long>(d.events()), m.stats().sync_sent, load);
     return up ? kExitOk : kExitFailure;
 }
 
