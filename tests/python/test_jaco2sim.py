@@ -179,7 +179,12 @@ def test_canopen_reads_and_writes_objects(network: canopen.Network) -> None:
 # ---- (c) can.logger and can.player -----------------------------------------------------
 def test_logger_logs_frames(arm: Bus, tmp_path: Path) -> None:
     out = tmp_path / "heartbeats.log"
-    logger = subprocess.Popen([PYTHON, "-m", "can.logger", "-i", "jaco2sim", "-c", arm.path,
+    # can.logger as `python -m can.logger` would run it, with a traceback of
+    # every thread on SIGUSR1: a logger that does not stop says where it is
+    run_logger = ("import faulthandler, runpy, signal, sys; faulthandler.register(signal.SIGUSR1); "
+                  "sys.argv = ['can.logger'] + sys.argv[1:]; "
+                  "runpy.run_module('can.logger', run_name='__main__')")
+    logger = subprocess.Popen([PYTHON, "-u", "-c", run_logger, "-i", "jaco2sim", "-c", arm.path,
                                "-f", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                               text=True)
     try:
@@ -190,7 +195,14 @@ def test_logger_logs_frames(arm: Bus, tmp_path: Path) -> None:
         time.sleep(1.0)  # ten heartbeats of each node (0x1017: 100 ms)
     finally:
         logger.send_signal(signal.SIGINT)
-        text, _ = logger.communicate(timeout=20)
+        try:
+            text, _ = logger.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            logger.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
+            logger.kill()
+            text, _ = logger.communicate()
+            pytest.fail(f"can.logger did not stop within 30 s of SIGINT; where it was:\n{text}")
     assert logger.returncode == 0, text
     frames = [line.split()[2] for line in out.read_text().splitlines()]
     for text in LOGGED:
