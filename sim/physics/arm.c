@@ -81,7 +81,8 @@ void sp_arm_model_default(sp_arm_model_t *m)
      * of the link that carries actuator i's housing) */
     v3(m->act_pos_m[0], 0.0, 0.0, SEED_D1 / 2.0); /* in the base, mid-height */
     v3(m->act_pos_m[1], 0.0, 0.0, 0.0);           /* shoulder = O1 */
-    v3(m->act_pos_m[2], 0.0, 0.0, 0.0);           /* elbow = O2 */
+    v3(m->act_pos_m[2], 0.0, 0.0, -SEED_E2);      /* elbow = O3, where the forearm axis
+                                                     meets joint 3's (docs/decisions.md) */
     v3(m->act_pos_m[3], 0.0, 0.0, -SEED_D3);      /* end of the forearm */
     v3(m->act_pos_m[4], 0.0, 0.0, -r4);           /* first wrist bend */
     v3(m->act_pos_m[5], 0.0, 0.0, -r5);           /* second wrist bend */

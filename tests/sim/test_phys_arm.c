@@ -151,12 +151,16 @@ END_TEST
 START_TEST(link_lengths_do_not_depend_on_pose)
 {
     /* the distances between consecutive actuator centres are the seed's
-     * lengths: D2 (shoulder-elbow), D4 and D5 across the 60-degree bends */
+     * lengths: D2 (shoulder-elbow) with the elbow's lateral offset e2 across
+     * it (actuator 3's centre is O3, docs/decisions.md), D3 (elbow-wrist),
+     * D4 and D5 across the 60-degree bends */
     double Q[6];
     for (int k = 0; k < 50; k++) {
         random_pose(Q);
         sp_arm_state_t s = eval(Q);
-        ck_assert_double_eq_tol(dist3(s.act_pos_m[1], s.act_pos_m[2]), M.D2, 1e-12);
+        ck_assert_double_eq_tol(dist3(s.act_pos_m[1], s.act_pos_m[2]),
+                                sqrt(M.D2 * M.D2 + M.e2 * M.e2), 1e-12);
+        ck_assert_double_eq_tol(dist3(s.act_pos_m[2], s.act_pos_m[3]), M.D3, 1e-12);
         ck_assert_double_eq_tol(dist3(s.act_pos_m[3], s.act_pos_m[4]), M.D4, 1e-12);
         ck_assert_double_eq_tol(dist3(s.act_pos_m[4], s.act_pos_m[5]), M.D5, 1e-12);
         ck_assert_double_eq_tol(dist3(s.act_pos_m[5], s.frame[6].p), M.D6, 1e-12);

@@ -86,7 +86,7 @@ START_TEST(same_tool_actuator_and_body_frames)
     sp_arm_model_default(&m);
     std::mt19937_64 rng(20261217u);
     std::uniform_real_distribution<double> u(-2.0 * M_PI, 2.0 * M_PI);
-    double e_tool = 0, e_act = 0, e_actpos = 0, e_c = 0, e_body = 0, e_j3 = 0;
+    double e_tool = 0, e_act = 0, e_actpos = 0, e_c = 0, e_body = 0;
     for (int k = 0; k < 2000; k++) {
         kin::Vector6d q;
         double Q[6];
@@ -98,27 +98,13 @@ START_TEST(same_tool_actuator_and_body_frames)
         /* the tool frame T is DH frame 6 */
         e_tool = std::fmax(e_tool, diff3(d.X_BT.translation(), s.frame[6].p));
         e_tool = std::fmax(e_tool, diff33(d.X_BT.linear(), s.frame[6].r));
-        /* Actuator 3's centre is the one point the two models place
-         * differently: the simulator at O2, the host (m3 at W3,
-         * docs/kinematics.md) at O3 = O2 - e2 z2, both on joint 3's axis z2.
-         * That axis stays horizontal (parallel to joint 2's), so no gravity
-         * torque and no potential energy sees it (the test above); the
-         * simulator's load inertia of joint 1 does. Held here at exactly
-         * e2 along z2 until the arm's numbers are one source. */
-        const Eigen::Vector3d z2(s.frame[2].r[0][2], s.frame[2].r[1][2], s.frame[2].r[2][2]);
-        const Eigen::Vector3d j3_host = kin::mass_position_B(mk, d, 3);
-        double j3_sim_shifted[3];
-        for (int r = 0; r < 3; r++)
-            j3_sim_shifted[r] = s.act_pos_m[2][r] - m.e2 * z2[r];
-        e_j3 = std::fmax(e_j3, diff3(j3_host, j3_sim_shifted));
         for (unsigned i = 0; i < 6; i++) {
             /* actuator frame A_i: its rotation, and its centre J_i on the
              * joint's axis, where module i (the host's mass m_i) sits */
             double r[3][3];
             sp_arm_actuator_rot(&m, &s, i, r);
             e_act = std::fmax(e_act, diff33(kin::actuator_rotation_B(mk, d, i), r));
-            if (i != 2)
-                e_actpos = std::fmax(e_actpos, diff3(kin::mass_position_B(mk, d, i + 1), s.act_pos_m[i]));
+            e_actpos = std::fmax(e_actpos, diff3(kin::mass_position_B(mk, d, i + 1), s.act_pos_m[i]));
         }
         /* the C interface (what C code such as tests/scenarios links) */
         for (int f = 0; f <= 6; f++) {
@@ -140,7 +126,6 @@ START_TEST(same_tool_actuator_and_body_frames)
     ck_assert_msg(e_c < 1e-12, "the C interface's frames differ by %g", e_c);
     ck_assert_msg(e_body < 1e-12, "body positions differ by %g m", e_body);
     ck_assert_msg(e_actpos < 1e-12, "actuator centres differ by %g m", e_actpos);
-    ck_assert_msg(e_j3 < 1e-12, "actuator 3's centre is not e2 along z2 apart: off by %g m", e_j3);
 }
 END_TEST
 
