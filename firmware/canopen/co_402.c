@@ -588,6 +588,42 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
     }
 }
 
+/* ---- LSS store configuration: 8 bytes of the HAL's storage after the core's
+ * calibration record: "LSS", version 1, node ID, bit timing index, and the two
+ * complemented as a check. ---------------------------------------------------------- */
+_Static_assert(CO_402_LSS_NVM_OFFSET + 8u <= FW_HAL_NVM_MIN_SIZE, "the LSS record must fit the HAL's storage");
+
+static void lss_record(uint8_t rec[8], uint8_t node_id, uint8_t bit_timing)
+{
+    const uint8_t r[8] = {'L', 'S', 'S', 1u, node_id, bit_timing, (uint8_t)~node_id,
+                          (uint8_t)~bit_timing};
+    memcpy(rec, r, sizeof r);
+}
+
+static int lss_store(void *ctx, uint8_t node_id, uint8_t bit_timing)
+{
+    co_402_t *d = ctx;
+    uint8_t rec[8];
+    lss_record(rec, node_id, bit_timing);
+    return d->hal.nvm_write(d->hal.ctx, CO_402_LSS_NVM_OFFSET, rec, sizeof rec) == FW_OK ? 0 : -1;
+}
+
+bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timing)
+{
+    uint8_t rec[8], want[8];
+    if (hal == NULL || hal->nvm_read == NULL ||
+        hal->nvm_read(hal->ctx, CO_402_LSS_NVM_OFFSET, rec, sizeof rec) != FW_OK) {
+        return false;
+    }
+    lss_record(want, rec[4], rec[5]);
+    if (memcmp(rec, want, sizeof rec) != 0) {
+        return false;
+    }
+    *node_id = rec[4];
+    *bit_timing = rec[5];
+    return true;
+}
+
 static int send_glue(void *ctx, const co_frame_t *f)
 {
     co_402_t *d = ctx;
@@ -628,7 +664,8 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     }
     co_node_cfg_t ncfg = {
         .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
-        .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event},
+        .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,
+                .lss_store = hal->nvm_write != NULL ? lss_store : NULL},
     };
     d->state = CO_402_NOT_READY;
     co_err_t rc = co_node_init(&d->node, &ncfg, now_us);

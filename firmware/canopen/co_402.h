@@ -149,6 +149,15 @@ typedef struct co_402 {
  * refusals of the core are returned as CO_ERR_ARG too. */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us);
 
+/* LSS store configuration (co_lss.h) writes the pending node ID and bit
+ * timing index into the HAL's storage (hal.nvm_write; without it the node
+ * answers "store not supported") at this offset, after the core's
+ * calibration record. A board's main reads them back before co_402_init:
+ * true and the values when a valid record is stored. The simulated boards
+ * take their node ID from the command line and do not. */
+#define CO_402_LSS_NVM_OFFSET 48u
+bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timing);
+
 /* The same, with the node's frames sent through tx(tx_ctx, frame) instead of
  * hal.can_send (which may then be NULL): the node loop (firmware/node) puts
  * them into its TX queue. tx returns FW_OK, or FW_ERR_HAL when the frame is

@@ -35,6 +35,10 @@ typedef struct co_app {
     void (*written)(void *ctx, struct co_node *node, const co_od_entry_t *e);
     /* An event; may be NULL. */
     void (*event)(void *ctx, struct co_node *node, co_event_t ev, uint32_t arg);
+    /* LSS store configuration (co_lss.h): keeps the pending node ID and bit
+     * timing index across power cycles; 0 or negative on a storage failure.
+     * NULL: the node answers "store not supported". */
+    int (*lss_store)(void *ctx, uint8_t node_id, uint8_t bit_timing);
 } co_app_t;
 
 #endif /* CO_APP_H */

@@ -1,7 +1,7 @@
 /* co_node.c -- CiA 301 node: the NMT slave and the wiring of its services
  * (see co_node.h): object access in co_access.c, SDO server in co_sdo.c,
  * PDOs in co_pdo.c, SYNC in co_sync.c, heartbeat in co_hb.c, EMCY in
- * co_emcy.c. */
+ * co_emcy.c, LSS in co_lss.c. */
 #include "co_node.h"
 
 #include <string.h>
@@ -81,24 +81,47 @@ co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us
     co_sync_init(&node->sync, &node->od, &node->pdo);
     set_time(node, now_us);
     co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
+    co_lss_init(&node->lss, &node->od, &node->tx, cfg->app.lss_store, cfg->app.ctx);
     bootup(node);
     return CO_OK;
 }
 
 co_nmt_state_t co_node_nmt(const co_node_t *node) { return node->nmt; }
 
+/* A reset: the node ID configured over LSS becomes the node's (CiA 305;
+ * before the application hears of the reset, so that it restarts with it),
+ * then the objects in [first, last] go back to their factory values for it;
+ * the serial number stays the board's (the LSS address). */
+static void take_pending_id(co_node_t *node)
+{
+    uint8_t id = co_lss_pending_id(&node->lss);
+    if (id != node->od.node_id) {
+        node->od.node_id = id;
+        node->cfg.node_id = id;
+        co_sdo_set_node_id(&node->sdo, id);
+    }
+}
+
+static void od_reset(co_node_t *node, uint16_t first, uint16_t last)
+{
+    co_od_reset(&node->od, node->od.kind, node->od.node_id, first, last);
+    (void)co_od_set_at(&node->od, 0x1018u, 4u, node->lss.addr[3]);
+}
+
 static void reset_comm(co_node_t *node)
 {
+    take_pending_id(node);
     app_event(node, CO_EV_RESET_COMM, 0);
-    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x1000u, 0x1FFFu);
+    od_reset(node, 0x1000u, 0x1FFFu);
     bootup(node);
 }
 
 static void reset_node(co_node_t *node)
 {
+    take_pending_id(node);
     app_event(node, CO_EV_RESET_NODE, 0);
     co_emcy_node_reset(&node->emcy);
-    co_od_reset(&node->od, node->od.kind, node->od.node_id, 0x0000u, 0xFFFFu);
+    od_reset(node, 0x0000u, 0xFFFFu);
     bootup(node);
 }
 
@@ -202,6 +225,10 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
     }
     if (id >= COB_HB_BASE + 1u && id <= COB_HB_BASE + 127u && id != COB_HB_BASE + node->od.node_id) {
         hb_rx(node, f);
+        return;
+    }
+    if (id == CO_LSS_COB_RX) {         /* LSS: in every NMT state (CiA 305) */
+        co_lss_rx(&node->lss, f);
         return;
     }
     if (node->nmt == CO_NMT_STOPPED || node->nmt == CO_NMT_BOOTUP) {

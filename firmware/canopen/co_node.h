@@ -1,7 +1,8 @@
 /*
  * co_node.h -- a CiA 301 CANopen slave: NMT, heartbeat producer and consumer,
  * SDO server (expedited and segmented), 4 TPDOs + 4 RPDOs, SYNC consumer,
- * EMCY producer with error register (0x1001) and history (0x1003).
+ * EMCY producer with error register (0x1001) and history (0x1003), LSS slave
+ * (CiA 305: node-ID and bit timing configuration, fast scan; co_lss.h).
  *
  * One co_node_t per node, owned by the caller (no heap, no globals); several
  * nodes may live in one process. Time is passed in as a free-running
@@ -19,8 +20,8 @@
  *
  *     co_node --> co_sdo  --> co_access --> co_od, co_hb (0x1016), co_app (hooks)
  *        |        co_sync --> co_pdo --> co_access, co_emcy
- *        |        co_pdo, co_hb, co_emcy
- *        +------> co_app (events)
+ *        |        co_pdo, co_hb, co_emcy, co_lss
+ *        +------> co_app (events, the LSS store hook)
  *
  * SDO downloads and RPDO values are written through co_access alike. A
  * write to a communication object comes back to the node through
@@ -48,6 +49,7 @@
 #include "co_app.h"
 #include "co_emcy.h"
 #include "co_hb.h"
+#include "co_lss.h"
 #include "co_od.h"
 #include "co_pdo.h"
 #include "co_sdo.h"
@@ -90,6 +92,7 @@ typedef struct co_node {
     co_sync_t sync;        /* the SYNC consumer (co_sync.h) */
     co_hb_t hb;            /* heartbeat producer and consumers (co_hb.h) */
     co_emcy_t emcy;        /* the EMCY producer (co_emcy.h) */
+    co_lss_t lss;          /* the LSS slave (co_lss.h) */
     uint32_t now_us;       /* time of the last call */
     co_counters_t cnt;
     co_tx_t tx;            /* cfg.send, counting into cnt.tx_failed */
@@ -101,7 +104,10 @@ typedef struct co_node {
 co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us);
 
 /* Processes one received frame (any identifier; frames for others are
- * counted as ignored). */
+ * counted as ignored). LSS requests (0x7E5) are served in every NMT state; a
+ * node ID configured over LSS becomes the node's at the next NMT reset
+ * communication or reset node (the objects' "$NODEID" values follow it;
+ * 0x1018:4, the serial number, stays the one of init). */
 void co_node_rx(co_node_t *node, const co_frame_t *frame, uint32_t now_us);
 
 /* Runs the timers: heartbeat, event-driven TPDOs, inhibit times, SDO

@@ -21,6 +21,8 @@ void co_sdo_init(co_sdo_t *s, co_access_t *access, const co_tx_t *tx, uint8_t no
     s->cob_tx = 0x580u + node_id;
 }
 
+void co_sdo_set_node_id(co_sdo_t *s, uint8_t node_id) { s->cob_tx = 0x580u + node_id; }
+
 void co_sdo_reset(co_sdo_t *s) { s->state = CO_SDO_IDLE; }
 
 static void sdo_send(co_sdo_t *s, const uint8_t d[8])

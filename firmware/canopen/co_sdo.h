@@ -62,6 +62,9 @@ typedef struct co_sdo {
  * zero. */
 void co_sdo_init(co_sdo_t *s, co_access_t *access, const co_tx_t *tx, uint8_t node_id);
 
+/* The node's ID changed (LSS, at a reset): the answers go to 0x580 + id. */
+void co_sdo_set_node_id(co_sdo_t *s, uint8_t node_id);
+
 /* Communication reset: an open transfer is dropped (not answered). */
 void co_sdo_reset(co_sdo_t *s);
 

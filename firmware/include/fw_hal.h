@@ -123,7 +123,8 @@ typedef struct fw_hal {
      * torque zero): a private area of at least FW_HAL_NVM_MIN_SIZE bytes
      * per instance, addressed from 0. FW_OK or FW_ERR_HAL. A write may
      * take milliseconds (flash); the core only writes on request
-     * (fw_actuator_calib_save()), never in the tick. */
+     * (fw_actuator_calib_save()), never in the tick. Offsets 0..39: the
+     * calibration record; 48..55: the LSS configuration (co_402.h). */
     fw_err_t (*nvm_read)(void *ctx, uint32_t offset, void *buf, size_t len);
     fw_err_t (*nvm_write)(void *ctx, uint32_t offset, const void *buf, size_t len);
 } fw_hal_t;

@@ -212,6 +212,13 @@ def gen_c(outdir):
     for i, k in enumerate(od.KINDS):
         lines.append(f"#define CO_OD_KIND_{k.upper():<8} {i}u")
     lines.append("")
+    lines.append("/* The node IDs of each kind, bit n = node ID n (LSS: the IDs a board may take). */")
+    masks = ", ".join(f"0x{sum(1 << n for n in od.KIND_NODES[k]):08X}u" for k in od.KINDS)
+    lines.append(f"#define CO_OD_KIND_NODE_MASKS {{{masks}}}")
+    lines.append("/* LSS bit timing table indexes (CiA 305) of the rates the node accepts, bit n = index n. */")
+    bt = sum(1 << i for i, r in od.LSS_BIT_TIMINGS.items() if r in od.BIT_RATES_KBIT)
+    lines.append(f"#define CO_OD_LSS_BIT_TIMINGS 0x{bt:04X}u")
+    lines.append("")
     lines.append("/* EMCY codes and the error register bits each one sets. */")
     for name, code, er, _cls, meaning, _src in emcy_rows():
         lines.append(f"#define CO_EMCY_{name:<14} 0x{code:04X}u  /* {meaning} */")
@@ -354,12 +361,12 @@ def gen_eds(outdir):
               f"VendorNumber=0x{od.VENDOR_ID:08X}", f"ProductName={od.KIND_TITLES[kind]}",
               f"ProductNumber=0x{od.PRODUCT_CODE[kind]:08X}",
               f"RevisionNumber=0x{od.REVISION:08X}", f"OrderCode=jaco2-{kind}"]
-        for rate in (10, 20, 50, 125, 250, 500, 800, 1000):
-            L.append(f"BaudRate_{rate}={1 if rate in (125, 250, 500, 1000) else 0}")
+        for rate in sorted(od.LSS_BIT_TIMINGS.values()):
+            L.append(f"BaudRate_{rate}={1 if rate in od.BIT_RATES_KBIT else 0}")
         L += ["SimpleBootUpMaster=0", "SimpleBootUpSlave=1", "Granularity=8",
               "DynamicChannelsSupported=0", "GroupMessaging=0",
               f"NrOfRXPDO={len(od.RPDO_DEFAULT)}", f"NrOfTXPDO={len(od.TPDO_DEFAULT)}",
-              "LSS_Supported=0", ""]
+              "LSS_Supported=1", ""]
         L += ["[DummyUsage]"] + [f"Dummy000{i}=0" for i in range(1, 8)] + [""]
         comments = [BANNER,
                     f"Node IDs {', '.join(str(n) for n in od.KIND_NODES[kind])}. Units: docs/protocol.md.",

@@ -37,6 +37,10 @@ PRODUCT_CODE = {"big": 1, "small": 2, "finger": 3}
 VENDOR_NAME = "JACO2 project"
 VENDOR_ID = 0x00000000          # no CiA vendor ID assigned
 REVISION = 0x00010000           # major 1, minor 0
+# LSS (CiA 305): the bit timing table (index -> kbit/s; 5 is reserved, 9 is
+# automatic detection) and the rates a node accepts (the EDS's BaudRate_*).
+LSS_BIT_TIMINGS = {0: 1000, 1: 800, 2: 500, 3: 250, 4: 125, 6: 50, 7: 20, 8: 10}
+BIT_RATES_KBIT = (125, 250, 500, 1000)
 SW_VERSION = "1.0.0"
 HW_VERSION = "any (HAL)"
 
@@ -231,7 +235,8 @@ OBJECTS = [
         var(2, "Product code", UNSIGNED32, "ro", dict(PRODUCT_CODE)),
         var(3, "Revision number", UNSIGNED32, "ro", REVISION),
         var(4, "Serial number", UNSIGNED32, "ro", NodeId(0),
-            desc="the node ID on simulated boards"),
+            desc="simulated boards: the node ID the board booted with, kept when LSS "
+                 "gives the node another ID"),
     ]),
     RECORD(0x1200, "SDO server parameter", [
         var(1, "COB-ID client to server", UNSIGNED32, "ro", NodeId(0x600)),
