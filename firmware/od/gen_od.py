@@ -465,7 +465,11 @@ def gen_doc(path):
         tt = f"{p['ttype']}" + (f", event timer {p['event']} ms" if p["event"] else "")
         pdo.append(f"| TPDO{n + 1} | 0x{p['cob']:03X} + node ID | {'yes' if p['valid'] else 'no'} | "
                    f"{tt} | {maps(p['map'])} |")
+    bts = sorted((i, r) for i, r in od.LSS_BIT_TIMINGS.items() if r in od.BIT_RATES_KBIT)
+    lss_bt = (", ".join(str(i) for i, _ in bts) + " ("
+              + ", ".join(str(r) for _, r in bts) + " kbit/s")
     text = (tmpl.replace("@BANNER@", BANNER)
+            .replace("@LSS_BIT_TIMINGS@", lss_bt)
             .replace("@OBJECTS@", "\n".join(rows))
             .replace("@NODE_DEFAULTS@", "\n".join(nd))
             .replace("@EMCY@", "\n".join(emcy))

@@ -42,6 +42,7 @@ typedef struct node {
     sb_board_t board; /* first: the HAL's ctx is the board, and the node */
     canbus_t *bus;
     unsigned id;
+    unsigned filter_id;     /* the node ID the bus filters are for (LSS may change it) */
     int cut;
     node_loop_t loop;
     fw_can_frame_t rx_buf[RXQ], tx_buf[TXQ];
@@ -157,6 +158,23 @@ static simshm_t *map_segment(const char *prog, long fd)
     return shm;
 }
 
+/* The node's filters: NMT, SYNC, every heartbeat, LSS, and whatever ends in
+ * its node ID (RPDOs, SDO requests). Again when LSS gave it another ID. */
+static int set_filters(node_t *n, unsigned node_id)
+{
+    struct can_filter flt[5] = {{0x000u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+                                {0x080u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+                                {0x700u, 0x780u | CAN_EFF_FLAG},
+                                {CO_LSS_COB_RX, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+                                {node_id, 0x07Fu | CAN_EFF_FLAG}};
+    if (canbus_set_filters(n->bus, flt, 5) != 0) {
+        (void)fprintf(stderr, "jaco2-sim-node %u: filters: %s\n", n->id, canbus_error(n->bus));
+        return -1;
+    }
+    n->filter_id = node_id;
+    return 0;
+}
+
 /* Opens the bus with this node's filters and a large receive buffer. 0, or -1. */
 static int open_bus(node_t *n, const char *spec)
 {
@@ -170,14 +188,7 @@ static int open_bus(node_t *n, const char *spec)
         (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", k, err);
         return -1;
     }
-    /* NMT, SYNC, every heartbeat, and whatever ends in this node's ID
-     * (RPDOs, SDO requests) */
-    struct can_filter flt[4] = {{0x000u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
-                                {0x080u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
-                                {0x700u, 0x780u | CAN_EFF_FLAG},
-                                {k, 0x07Fu | CAN_EFF_FLAG}};
-    if (canbus_set_filters(n->bus, flt, 4) != 0) {
-        (void)fprintf(stderr, "jaco2-sim-node %u: filters: %s\n", k, canbus_error(n->bus));
+    if (set_filters(n, k) != 0) {
         canbus_close(n->bus);
         return -1;
     }
@@ -367,6 +378,10 @@ int main(int argc, char **argv)
         uint32_t now_us = (uint32_t)(n.t / 1000u);
         sb_board_set_time(&n.board, now_us);
         node_loop_step(&n.loop, now_us);
+        if (d->node.od.node_id != n.filter_id && set_filters(&n, d->node.od.node_id) != 0) {
+            rc = 1;
+            break;
+        }
         sp_plant_step(n.pl, n.period_us);
         simshm_publish(me, step, n.pl->pos_rad, n.pl->vel_rad_s, n.pl->acc_rad_s2);
         atomic_store(&me->steps, step);
