@@ -3,7 +3,9 @@
  * within and outside the node's kind, the pending ID taking effect at reset. */
 #include <check.h>
 
+#include "co_402.h"
 #include "co_fake.h"
+#include "support/fake_hal.h"
 #include "unit.h"
 
 #define RX 0x7E5u
@@ -311,6 +313,63 @@ START_TEST(fast_scan_mismatch_and_bad_arguments)
 }
 END_TEST
 
+/* ---- the drive's store hook: the HAL's storage ------------------------------------- */
+static co_402_t drive;
+static fake_hal_t fh;
+static fw_can_frame_t last_tx;
+
+static fw_err_t drive_tx(void *ctx, const fw_can_frame_t *f)
+{
+    (void)ctx;
+    last_tx = *f;
+    return FW_OK;
+}
+
+/* One LSS request to the drive; the answer's byte 1 or -1 when none. */
+static int drive_lss(uint8_t b0, uint8_t b1)
+{
+    fw_can_frame_t f = {.id = RX, .len = 8, .data = {b0, b1}};
+    memset(&last_tx, 0, sizeof last_tx);
+    co_402_rx(&drive, &f, 1000);
+    return last_tx.id == TX ? last_tx.data[1] : -1;
+}
+
+static void drive_up(bool storage)
+{
+    fake_hal_init(&fh, 0);
+    fw_hal_t hal = fake_hal_table(&fh, storage);
+    ck_assert_int_eq(co_402_init_tx(&drive, 5, &hal, drive_tx, NULL, 0), CO_OK);
+    ck_assert_int_eq(drive_lss(CO_LSS_SWITCH_GLOBAL, 1), -1);
+}
+
+START_TEST(drive_stores_in_the_hal_storage)
+{
+    drive_up(true);
+    ck_assert_int_eq(drive_lss(CO_LSS_CONF_NODE_ID, 6), CO_LSS_OK);
+    ck_assert_int_eq(drive_lss(CO_LSS_STORE, 0), CO_LSS_OK);
+    fw_hal_t hal = fake_hal_table(&fh, true);
+    uint8_t id = 0, bt = 0xFF;
+    ck_assert(co_402_lss_stored(&hal, &id, &bt));
+    ck_assert_uint_eq(id, 6);
+    ck_assert_uint_eq(bt, 0);
+    ck_assert_uint_eq(fh.nvm[0], 0);                    /* the calibration record untouched */
+    fh.nvm[CO_402_LSS_NVM_OFFSET + 4u] ^= 1u;           /* a changed byte: no record */
+    ck_assert(!co_402_lss_stored(&hal, &id, &bt));
+    fh.nvm_rc = FW_ERR_HAL;
+    ck_assert_int_eq(drive_lss(CO_LSS_STORE, 0), CO_LSS_ERR_MEDIA);
+}
+END_TEST
+
+START_TEST(drive_without_storage_cannot_store)
+{
+    drive_up(false);
+    ck_assert_int_eq(drive_lss(CO_LSS_STORE, 0), CO_LSS_ERR_RANGE);
+    fw_hal_t hal = fake_hal_table(&fh, false);
+    uint8_t id = 0, bt = 0;
+    ck_assert(!co_402_lss_stored(&hal, &id, &bt));
+}
+END_TEST
+
 static Suite *co_lss_suite(void)
 {
     Suite *s = suite_create("co_lss");
@@ -328,6 +387,8 @@ static Suite *co_lss_suite(void)
     tcase_add_test(t, identify_remote_slave_ranges);
     tcase_add_test(t, fast_scan_bit_by_bit);
     tcase_add_test(t, fast_scan_mismatch_and_bad_arguments);
+    tcase_add_test(t, drive_stores_in_the_hal_storage);
+    tcase_add_test(t, drive_without_storage_cannot_store);
     suite_add_tcase(s, t);
     return s;
 }
