@@ -319,6 +319,13 @@ def gen_c(outdir):
     for i, k in enumerate(od.KINDS):
         lines.append(f"#define CO_OD_KIND_{k.upper():<8} {i}u")
     lines.append("")
+    lines.append("/* The node IDs of each kind, bit n = node ID n (LSS: the IDs a board may take). */")
+    masks = ", ".join(f"0x{sum(1 << n for n in od.KIND_NODES[k]):08X}u" for k in od.KINDS)
+    lines.append(f"#define CO_OD_KIND_NODE_MASKS {{{masks}}}")
+    lines.append("/* LSS bit timing table indexes (CiA 305) of the rates the node accepts, bit n = index n. */")
+    bt = sum(1 << i for i, r in od.LSS_BIT_TIMINGS.items() if r in od.BIT_RATES_KBIT)
+    lines.append(f"#define CO_OD_LSS_BIT_TIMINGS 0x{bt:04X}u")
+    lines.append("")
     lines.append("/* EMCY codes and the error register bits each one sets. */")
     for name, code, er, _cls, meaning, _src in emcy_rows():
         lines.append(f"#define CO_EMCY_{name:<14} 0x{code:04X}u  /* {meaning} */")
@@ -501,12 +508,12 @@ def eds_lines(kind, dcf=None):
           f"VendorNumber=0x{od.VENDOR_ID:08X}", f"ProductName={od.KIND_TITLES[kind]}",
           f"ProductNumber=0x{od.PRODUCT_CODE[kind]:08X}",
           f"RevisionNumber=0x{od.REVISION:08X}", f"OrderCode=jaco2-{kind}"]
-    for rate in (10, 20, 50, 125, 250, 500, 800, 1000):
-        L.append(f"BaudRate_{rate}={1 if rate in (125, 250, 500, 1000) else 0}")
+    for rate in sorted(od.LSS_BIT_TIMINGS.values()):
+        L.append(f"BaudRate_{rate}={1 if rate in od.BIT_RATES_KBIT else 0}")
     L += ["SimpleBootUpMaster=0", "SimpleBootUpSlave=1", "Granularity=8",
           "DynamicChannelsSupported=0", "GroupMessaging=0",
           f"NrOfRXPDO={len(od.RPDO_DEFAULT)}", f"NrOfTXPDO={len(od.TPDO_DEFAULT)}",
-          "LSS_Supported=0", ""]
+          "LSS_Supported=1", ""]
     if dcf:
         L += ["[DeviceComissioning]", f"NodeID={dcf[0]}", f"NodeName=jaco2-node{dcf[0]}",
               "Baudrate=1000", "NetNumber=1", "NetworkName=jaco2", "CANopenManager=0", ""]
@@ -622,8 +629,12 @@ def gen_doc(path):
         tt = f"{p['ttype']}" + (f", event timer {p['event']} ms" if p["event"] else "")
         pdo.append(f"| TPDO{n + 1} | 0x{p['cob']:03X} + node ID | {'yes' if p['valid'] else 'no'} | "
                    f"{tt} | {maps(p['map'])} |")
+    bts = sorted((i, r) for i, r in od.LSS_BIT_TIMINGS.items() if r in od.BIT_RATES_KBIT)
+    lss_bt = (", ".join(str(i) for i, _ in bts) + " ("
+              + ", ".join(str(r) for _, r in bts) + " kbit/s")
     text = (tmpl.replace("@BANNER@", BANNER)
             .replace("@MASTER_PDOS@", master_maps_doc())
+            .replace("@LSS_BIT_TIMINGS@", lss_bt)
             .replace("@OBJECTS@", "\n".join(rows))
             .replace("@NODE_DEFAULTS@", "\n".join(nd))
             .replace("@EMCY@", "\n".join(emcy))
