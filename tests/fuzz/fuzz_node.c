@@ -11,7 +11,7 @@
  * not a rebuild. The rest of the input is a sequence of operations: any
  * frame (identifier, flags, length up to 255 as a driver might hand it),
  * a frame of one of the node's services (NMT, SYNC, RPDO 1-4, SDO, heartbeat
- * of the host), an SDO download or upload of one of the objects that matter
+ * of the host, LSS), an SDO download or upload of one of the objects that matter
  * (communication, mapping, CiA 402, limits, the project's own), a segmented
  * download, control ticks, a jump in time (timeouts), a sensor failing.
  *
@@ -27,7 +27,8 @@
  *   - the node still answers its SDO server: NMT to pre-operational, an SDO
  *     abort (ending any transfer left open), then an upload of 0x1000 is
  *     answered on 0x580 + node with the device type (whatever the input
- *     wrote to the COB-IDs of SYNC, EMCY or the PDOs).
+ *     wrote to the COB-IDs of SYNC, EMCY or the PDOs; the node's ID as it is
+ *     then, LSS may have changed it).
  */
 #include <stdbool.h>
 #include <stdint.h>
@@ -191,10 +192,10 @@ static const uint16_t objects[] = {
 static void op_service_frame(fz_in_t *in, uint8_t id)
 {
     static const uint32_t base[] = {0x000u, 0x080u, 0x200u, 0x300u, 0x400u, 0x500u,
-                                    0x600u, 0x700u, 0x580u, 0x180u};
+                                    0x600u, 0x700u, 0x580u, 0x180u, 0x7E5u};
     unsigned b = fz_pick(in, (unsigned)(sizeof base / sizeof base[0]));
     uint32_t cob = base[b];
-    if (b >= 2u && b != 7u) {
+    if (b >= 2u && b != 7u && b != 10u) { /* 0x7E5: LSS, one identifier for all */
         cob += id;
     } else if (b == 7u) {
         cob += fz_pick(in, 2u) ? id : 0x7Fu; /* a heartbeat: the host's, or our own */
@@ -257,9 +258,18 @@ static void op_any_frame(fz_in_t *in)
 static void check(unsigned k)
 {
     const fw_actuator_cfg_t *c = &factory[k];
+    /* a node LSS gave another ID of its kind may enforce that ID's factory
+     * range (after a reset) or its own (before): the envelope of the two */
+    int32_t fmin = c->pos_min_mdeg, fmax = c->pos_max_mdeg;
+    fw_actuator_cfg_t now_cfg;
+    if (node.node.od.node_id != node_ids[k] &&
+        fw_actuator_config_default(&now_cfg, node.node.od.node_id) == FW_OK) {
+        fmin = now_cfg.pos_min_mdeg < fmin ? now_cfg.pos_min_mdeg : fmin;
+        fmax = now_cfg.pos_max_mdeg > fmax ? now_cfg.pos_max_mdeg : fmax;
+    }
     int32_t lo = 0, hi = 0;
     fw_actuator_pos_limits(&node.act, &lo, &hi);
-    if (lo < c->pos_min_mdeg || hi > c->pos_max_mdeg || lo > hi) {
+    if (lo < fmin || hi > fmax || lo > hi) {
         fz_fail("a position limit wider than the factory's");
     }
     if (fw_actuator_speed_cap_mdeg_s(&node.act) > c->speed_cap_mdeg_s) {
@@ -272,8 +282,11 @@ static void check(unsigned k)
     }
 }
 
-static void check_end(uint8_t id)
+static void check_end(void)
 {
+    /* the node's ID now: LSS may have given it another of its kind */
+    const uint8_t id = node.node.od.node_id;
+    sdo_answer_cob = 0x580u + id;
     int32_t lo = 0, hi = 0;
     fw_actuator_pos_limits(&node.act, &lo, &hi);
     if ((int32_t)co_od_get_at(&node.node.od, 0x607Du, 1u) != lo ||
@@ -335,6 +348,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         check(k);
     }
-    check_end(id);
+    check_end();
     return 0;
 }
