@@ -179,9 +179,13 @@ def test_canopen_reads_and_writes_objects(network: canopen.Network) -> None:
 # ---- (c) can.logger and can.player -----------------------------------------------------
 def test_logger_logs_frames(arm: Bus, tmp_path: Path) -> None:
     out = tmp_path / "heartbeats.log"
-    # can.logger as `python -m can.logger` would run it, with a traceback of
-    # every thread on SIGUSR1: a logger that does not stop says where it is
+    # can.logger as `python -m can.logger` would run it, with Ctrl-C's
+    # KeyboardInterrupt whatever this suite was started with (a shell's
+    # background job starts its children with SIGINT ignored, and Python then
+    # leaves it ignored), and a traceback of every thread on SIGUSR1: a logger
+    # that does not stop says where it is
     run_logger = ("import faulthandler, runpy, signal, sys; faulthandler.register(signal.SIGUSR1); "
+                  "signal.signal(signal.SIGINT, signal.default_int_handler); "
                   "sys.argv = ['can.logger'] + sys.argv[1:]; "
                   "runpy.run_module('can.logger', run_name='__main__')")
     logger = subprocess.Popen([PYTHON, "-u", "-c", run_logger, "-i", "jaco2sim", "-c", arm.path,
