@@ -63,4 +63,4 @@ map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z]*\) (budget \([0-9.]*\) %
 bench_row "classic CAN at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
   ">= 400 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
   "PDO map ${map:-?}" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
-    'BEGIN { printf "%.2f", s > 0 ? (g / s) * (r / 400) : 0 }')"
+    'BEGIN { printf "%.2f", (s > 0 ? (g / s) * (r / 400) : 0) }')"
