@@ -91,22 +91,14 @@ void run_ops(fake::Rig &r, fz_in_t *in)
  * before it: the price of speed here. */
 fake::Rig *armed_rig()
 {
-    static fake::Rig *r = nullptr;
-    if (r == nullptr) {
-        r = new fake::Rig();
-        if (!r->bus.attach(checker)) fz_fail("no room for the checker on the fake bus");
-        r->node(2).position_mdeg = 180000;
-        r->node(3).position_mdeg = 180000;
-        char err[256] = {};
-        if (!r->m().bring_up(err, sizeof err)) fz_fail("the rig's nodes always come up");
-        drain(*r);
-    }
+    auto *r = new fake::Rig();
+    if (!r->bus.attach(checker)) fz_fail("no room for the checker on the fake bus");
+    r->node(2).position_mdeg = 180000;
+    r->node(3).position_mdeg = 180000;
+    char err[256] = {};
+    if (!r->m().bring_up(err, sizeof err)) fz_fail("the rig's nodes always come up");
+    drain(*r);
     return r;
-}
-
-void drop_armed_rig(fake::Rig *r)
-{
-    delete r;
 }
 
 }  // namespace
@@ -137,7 +129,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     drain(*r);
     const bool well = !r->m().halted() && r->m().all_enabled();
     if (!well && (!r->m().recover(err, sizeof err) || !r->m().all_enabled())) {
-        drop_armed_rig(r);
+        delete r; /* brought up anew by the next input */
         r = nullptr;
     } else {
         drain(*r);
