@@ -52,6 +52,15 @@ LCM_SP       := $(firstword $(wildcard $(VENV)/lib/python3*/site-packages))
 LCM_CFLAGS   := -I$(LCM_SP)/include
 LCM_LIBS     := $(LCM_SP)/lib/liblcm.a $(shell pkg-config --libs glib-2.0 2>/dev/null) -lpthread
 LCM_GEN      := $(LCM_SP)/bin/lcm-gen
+# Goals that build host code need LCM from the venv: before `make deps` has
+# made it, say so instead of failing on a missing lcm/lcm.h. These goals run
+# .ci/deps.sh themselves first, or need no LCM.
+DEPS_FREE_GOALS := help deps test run bench soak fuzz faults faults-load firmware-arm lint clean distclean
+ifeq ($(LCM_SP),)
+ifneq ($(filter-out $(DEPS_FREE_GOALS),$(or $(MAKECMDGOALS),all)),)
+$(error no virtualenv at $(VENV), so no LCM to build against: run `make deps` first (as root it installs the Debian packages too; `make test` and `make run` do it themselves), then make $(or $(MAKECMDGOALS),all) again)
+endif
+endif
 
 # Filled in by the fragments: binaries that `make all` builds, unit-test
 # programs (each one is a suite of `make test`).

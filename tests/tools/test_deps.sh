@@ -51,5 +51,16 @@ check "pip failure: exits 1" test $rc -eq 1
 check "pip failure: names the requirements file" grep -q "pip could not install the packages of $tmp/req.txt" <<<"$out"
 check "pip failure: leaves no stamp (next run retries)" test ! -f "$tmp/venv/.requirements"
 
+# 4. A build goal before `make deps` (no venv, so no LCM): one line naming
+# `make deps` instead of a compiler error on a missing lcm/lcm.h; goals that
+# install first, or need no LCM, still start.
+out=$(make --no-print-directory VENV="$tmp/no-venv" all 2>&1); rc=$?
+echo "$out"
+check "make all before deps: fails" test $rc -ne 0
+check "make all before deps: names make deps" grep -q 'no virtualenv at .*run `make deps` first' <<<"$out"
+check "make all before deps: no compiler ran" bash -c '! grep -q "lcm/lcm.h" <<<"$1"' _ "$out"
+out=$(make --no-print-directory VENV="$tmp/no-venv" help 2>&1); rc=$?
+check "make help before deps: works" test $rc -eq 0
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
