@@ -17,9 +17,10 @@ JACO2=${JACO2:-build/bin/jaco2}
 SIM=build/opt/bin/jaco2-sim
 [ -x "$SIM" ] || SIM=build/bin/jaco2-sim
 if [ "${BENCH_RATE_INNER:-}" != 1 ]; then
-	exec env BENCH_RATE_INNER=1 JACO2="$JACO2" unshare -n "$0" "$RATE" "$SECS"
+	. tests/tools/netns.sh
+	netns_run env BENCH_RATE_INNER=1 JACO2="$JACO2" "$0" "$RATE" "$SECS"
+	exit
 fi
-ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "bench_pdo_rate: no network namespace"; exit 1; }
 T=$(mktemp -d /tmp/bench-rate.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$T"' EXIT
 "$SIM" --bus "sim:$T/bus" >"$T/sim.log" 2>&1 &

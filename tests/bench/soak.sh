@@ -15,7 +15,7 @@ cd "$(dirname "$0")/../.."
 S=${1:-3600}
 [[ $S =~ ^[0-9]+$ ]] && [ "$S" -ge 15 ] || { echo "soak: SECONDS must be a whole number >= 15 (got '$S')"; exit 2; }
 make --no-print-directory -s opt >/dev/null || { echo "soak: make opt failed"; exit 1; }
-command -v unshare >/dev/null || { echo "soak: unshare (util-linux) needed for a private network namespace"; exit 1; }
+. tests/tools/netns.sh
 T=$(mktemp -d /tmp/soak.XXXXXX)
 trap 'rm -rf "$T"' EXIT
 URL="udpm://239.255.76.67:7667?ttl=0"
@@ -24,8 +24,7 @@ R=$(build/opt/bin/jaco2 telemetry -b "sim:$T/none" --rate 1000 -d 1 2>&1 |
     sed -n 's/.*the highest rate within 90 % is \([0-9]*\) Hz.*/\1/p')
 [ -n "$R" ] || R=1000 # 1 kHz fits
 echo "soak: $S s at $R Hz SYNC (the highest rate within 90 % of the bus), nine nodes with physics + host"
-unshare -rn bash -c '
-  ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
+netns_run bash -c '
   T=$1 S=$2 R=$3 URL=$4
   build/opt/bin/jaco2-sim -v -b sim:$T/bus -u $((S + 8)) >$T/sim.log 2>&1 & sim=$!
   for _ in $(seq 400); do [ -S $T/bus ] && break; sleep 0.02; done

@@ -13,6 +13,7 @@
 set -u
 cd "$(dirname "$0")/../.."
 ROOT=$(pwd -P)
+. tests/tools/netns.sh
 PYTEST=(build/venv/bin/python -m pytest -q -p no:cacheprovider tests/telemetry/test_telemetry_e2e.py)
 
 if [ "${1:-}" = "--inner-vcan" ]; then
@@ -30,19 +31,18 @@ fi
 if [ "${1:-}" = "--sim" ]; then
 	sim=build/opt/bin/jaco2-sim
 	[ -x "$sim" ] || sim=build/bin/jaco2-sim
-	exec unshare -n bash -c '
-	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "telemetry_e2e: could not set up lo in a network namespace"; exit 1; }
+	netns_run bash -c '
 	  d=$(mktemp -d /tmp/telem_e2e.XXXXXX)
 	  echo "@@ $0"
 	  TELEM_BUS=sim:$d/bus TELEM_SIM=$1 "${@:2}"; rc=$?
 	  rm -rf "$d"; exit $rc
 	' "${label:-telemetry_e2e: jaco2-sim (physics) on the simulated bus, jaco2 telemetry, Python LCM subscriber}" \
 	  "$ROOT/$sim" "${PYTEST[@]}"
+	exit
 fi
 
 if build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then
-	exec unshare -n bash -c '
-	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "telemetry_e2e: could not set up lo in a network namespace"; exit 1; }
+	netns_run bash -c '
 	  d=$(mktemp -d /tmp/telem_e2e.XXXXXX)
 	  build/bin/jaco2-bus "$d/bus" >"$d/bus.log" 2>&1 & bp=$!
 	  for _ in $(seq 50); do [ -S "$d/bus" ] && break; sleep 0.1; done
@@ -50,5 +50,6 @@ if build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then
 	  TELEM_BUS=sim:$d/bus "$@"; rc=$?
 	  kill $bp 2>/dev/null; wait $bp 2>/dev/null; rm -rf "$d"; exit $rc
 	' telem "${PYTEST[@]}"
+	exit
 fi
 exec env VCAN_SMP="${VCAN_SMP:-2}" tests/vcan/run.sh --timeout 600 -- "$ROOT/tests/telemetry/run.sh" --inner-vcan

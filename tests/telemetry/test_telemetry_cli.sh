@@ -6,7 +6,9 @@
 set -u
 cd "$(dirname "$0")/../.."
 if [ "${1:-}" != "--inner" ]; then
-	exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$0" --inner' "$0"
+	. tests/tools/netns.sh
+	netns_run "$0" --inner
+	exit
 fi
 export ASAN_OPTIONS=detect_leaks=0
 J=build/bin/jaco2
