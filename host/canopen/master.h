@@ -27,6 +27,7 @@
 #define JACO2_CANOPEN_MASTER_H
 
 #include "bus.h"
+#include "latency.h"
 #include "protocol.h"
 #include "sdo_client.h"
 
@@ -214,6 +215,11 @@ struct MasterStats {
     uint32_t pdo_short = 0;          /* a TPDO shorter than its mapping */
     uint32_t pdo_unconfigured = 0;   /* a TPDO from a node the master did not map */
     uint32_t sync_sent = 0;
+    /* SYNC cycles whose every-SYNC TPDOs (transmission type 1) all came in
+     * from every node expected to answer, and those where the next SYNC
+     * came first (a node late or silent) */
+    uint32_t cycles_complete = 0;
+    uint32_t cycles_incomplete = 0;
     uint32_t cycles_late = 0;        /* a SYNC more than one period late */
     int64_t max_sync_lateness_us = 0;
     uint64_t bits_tx = 0, bits_rx = 0;  /* estimated on-wire bits (bus load) */
@@ -236,12 +242,20 @@ struct MasterStats {
 
 class Master;
 
-/* Called at every SYNC, before the RPDOs go out: the place to set targets.
- * It must not call SDO services or pump (it runs inside pump). */
+/* on_cycle: called at every SYNC, before the RPDOs go out: the place to set
+ * targets. on_cycle_data: called once per cycle, as soon as the every-SYNC
+ * TPDOs answering the last SYNC are all in (the cycle's data is complete: the
+ * place to publish it); not called for a cycle the next SYNC overtook.
+ * Neither may call SDO services or pump (they run inside pump). */
 class CycleHook {
 public:
     virtual ~CycleHook() = default;
     virtual void on_cycle(Master &m, int64_t now_us) = 0;
+    virtual void on_cycle_data(Master &m, int64_t now_us)
+    {
+        (void)m;
+        (void)now_us;
+    }
 };
 
 class Master final : public SdoTransport {
@@ -294,6 +308,10 @@ public:
     void stop_cycle() { cycling_ = false; }
     bool cycling() const { return cycling_; }
     void set_cycle_hook(CycleHook *h) { hook_ = h; }
+    /* When the last SYNC went out (the clock's us), and the time from a SYNC to
+     * the last every-SYNC TPDO answering it, per complete cycle. */
+    int64_t last_sync_us() const { return cycle_sync_us_; }
+    const LatencyHistogram &cycle_latency() const { return cycle_latency_; }
 
     /* ---- drives ---- */
     /* Sets the CSP target of node index i (0.001 deg). Only honoured while the
@@ -369,6 +387,7 @@ private:
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);
     void do_cycle(int64_t now);
+    void note_cycle_tpdo(size_t i, unsigned num, int64_t now);
     void step_drive(NodeState &n);
     void pump_core(int64_t deadline_us, const bool *stop);
     bool probe_nodes(char *err, size_t cap);
@@ -401,6 +420,14 @@ private:
     bool cycling_ = false;
     int64_t next_sync_us_ = 0;
     CycleHook *hook_ = nullptr;
+    /* the cycle under way: when its SYNC went out, whether its data is still
+     * awaited, the TPDOs sent at every SYNC (bit n-1: TPDO n), those seen per
+     * node since the SYNC */
+    int64_t cycle_sync_us_ = 0;
+    bool cycle_open_ = false;
+    uint8_t cycle_want_ = 0;
+    std::array<uint8_t, kMaxNodes> cycle_seen_{};
+    LatencyHistogram cycle_latency_;
 
     bool armed_ = false;
     bool halted_ = false;

@@ -196,12 +196,36 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
     }
     n.tpdo_count++;
     n.last_tpdo_us = now;
-    if (!has_sw) return;
-    n.have_state = true;
-    n.tpdo_pending = false;
-    const DriveState before = n.drive;
-    n.drive = drive_state(n.statusword);
-    if (n.drive != before) on_drive_change(n, before, now);
+    if (has_sw) {
+        n.have_state = true;
+        n.tpdo_pending = false;
+        const DriveState before = n.drive;
+        n.drive = drive_state(n.statusword);
+        if (n.drive != before) on_drive_change(n, before, now);
+    }
+    note_cycle_tpdo(static_cast<size_t>(&n - nodes_.data()), num, now);
+}
+
+/* TPDO num of node index i is in: when every node expected to answer the
+ * SYNC (present, not lost, operational, its PDOs configured) has sent each
+ * TPDO of transmission type 1 since it, the cycle's data is complete. (A TPDO
+ * that answers the SYNC before, come after the next one, counts for the new
+ * cycle: the data then is one period old, as it would be without this.) */
+void Master::note_cycle_tpdo(size_t i, unsigned num, int64_t now)
+{
+    if (!cycle_open_ || i >= cfg_.count) return;
+    cycle_seen_[i] = static_cast<uint8_t>(cycle_seen_[i] | (1u << (num - 1)));
+    if ((cycle_seen_[i] & cycle_want_) != cycle_want_) return;
+    for (size_t k = 0; k < cfg_.count; k++) {
+        const NodeState &o = nodes_[k];
+        const bool expected =
+            o.present && !o.lost && o.nmt == NmtState::operational && o.pdo_configured;
+        if (expected && (cycle_seen_[k] & cycle_want_) != cycle_want_) return;
+    }
+    cycle_open_ = false;
+    stats_.cycles_complete++;
+    cycle_latency_.add(now - cycle_sync_us_);
+    if (hook_) hook_->on_cycle_data(*this, now);
 }
 
 /* A drive's state changed (its statusword, believed): report it, and react

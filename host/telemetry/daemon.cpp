@@ -123,9 +123,26 @@ public:
     uint64_t published() const { return published_; }
     uint64_t events() const { return events_; }
 
+    /* A status for every SYNC cycle: published as soon as the cycle's data is
+     * in (on_cycle_data), or, when the next SYNC comes first (a node late or
+     * silent), with what there is just before that SYNC goes out. */
     void on_cycle(Master &m, int64_t now_us) override
     {
         arm_.on_cycle(m, now_us);
+        if (!cycle_published_) publish_status(m, now_us);
+        cycle_published_ = false;
+    }
+    void on_cycle_data(Master &m, int64_t now_us) override
+    {
+        publish_status(m, now_us);
+        cycle_published_ = true;
+        publish_latency_.add(m.clock().now_us() - m.last_sync_us());
+    }
+    /* SYNC to the status on LCM, per cycle whose data came in complete */
+    const canopen::LatencyHistogram &publish_latency() const { return publish_latency_; }
+
+    void publish_status(Master &m, int64_t now_us)
+    {
         const int64_t ut = wall_us();
         builder_.build(m, arm_, ut, now_us, status_);
         status_.host_pid = static_cast<int32_t>(getpid());
@@ -381,6 +398,8 @@ private:
     Move move_;
     int64_t seq_ = 0;
     uint64_t published_ = 0, events_ = 0;
+    bool cycle_published_ = false;
+    canopen::LatencyHistogram publish_latency_;
 };
 
 /* What `jaco2 telemetry` is asked to do, checked before LCM or the bus. */
@@ -566,6 +585,24 @@ bool take_commands(lcm::LCM &lcm, Daemon &d, int32_t pid)
     return true;
 }
 
+/* The SYNC cycle's latency (docs/host.md, "Cycle latency"): from the SYNC to
+ * the cycle's last every-SYNC TPDO in and to its status on LCM, beside the
+ * wire time of a cycle's frames measured in the same run (the load figure of
+ * the last second over the SYNC rate). */
+void print_cycle_latency(const Master &m, const Daemon &d, double rate)
+{
+    const canopen::LatencyHistogram &in = m.cycle_latency(), &out = d.publish_latency();
+    if (in.count() == 0) return;
+    std::fprintf(stderr,
+                 "jaco2 telemetry: cycle latency from SYNC: data in p50 %lld us, p99 %lld us; "
+                 "status published p50 %lld us, p99 %lld us, max %lld us; wire time of a cycle "
+                 "%.0f us; %u cycles complete, %u overtaken by the next SYNC\n",
+                 static_cast<long long>(in.percentile(50)), static_cast<long long>(in.percentile(99)),
+                 static_cast<long long>(out.percentile(50)), static_cast<long long>(out.percentile(99)),
+                 static_cast<long long>(out.max()), m.stats().bus_load_percent / 100.0 * 1e6 / rate,
+                 m.stats().cycles_complete, m.stats().cycles_incomplete);
+}
+
 /* LCM, the bus, the master, the daemon: set up, serve, leave the arm holding. */
 int run_daemon(const DaemonConfig &c)
 {
@@ -629,6 +666,7 @@ int run_daemon(const DaemonConfig &c)
                  "sent, bus load %.1f %%)\n",
                  static_cast<unsigned long long>(d.published()),
                  static_cast<unsigned long long>(d.events()), m.stats().sync_sent, load);
+    print_cycle_latency(m, d, c.rate);
     return up ? kExitOk : kExitFailure;
 }
 

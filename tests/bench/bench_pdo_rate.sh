@@ -53,6 +53,7 @@ wait "$sub"
 echo "jaco2 telemetry --rate $RATE for $SECS s, nine jaco2-sim nodes, simulated bus 1 Mbit/s:"
 sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/  PDO map \2, frame budget \3 % at \1 Hz (worst-case stuffing)/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: stopped (\(.*\))$/  \1/p' "$T/daemon.log"
+sed -n 's/^jaco2 telemetry: cycle latency from SYNC: \(.*\)$/  cycle latency from SYNC: \1/p' "$T/daemon.log"
 sed 's/^/  /' "$T/sub.log"
 echo "  EMCY 0x8A00 (command timeouts): $(grep -c '"code": 35328' "$T/daemon.log"), nodes lost: $(grep -c 'lost: no heartbeat' "$T/daemon.log"), master stalls: $(grep -c 'the master stalled' "$T/daemon.log")"
 # make bench's row: a status for every SYNC at RATE, the load within 90 %
@@ -65,3 +66,12 @@ bench_row "classic CAN at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 9
   ">= 400 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
   "PDO map ${map:-?}" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
     'BEGIN { printf "%.2f", (s > 0 ? (g / s) * (r / 400) : 0) }')"
+# and the host's cycle latency: SYNC to the status on LCM, against the wire
+# time of the cycle's frames measured in the same run plus 200 us
+lat=$(sed -n 's/^jaco2 telemetry: cycle latency from SYNC: //p' "$T/daemon.log")
+p50=$(sed -n 's/.*status published p50 \([0-9]*\) us.*/\1/p' <<<"$lat")
+p99=$(sed -n 's/.*status published p50 [0-9]* us, p99 \([0-9]*\) us.*/\1/p' <<<"$lat")
+wire=$(sed -n 's/.*wire time of a cycle \([0-9]*\) us.*/\1/p' <<<"$lat")
+bench_row "host cycle latency at $RATE Hz: SYNC to status on LCM, p99" "<= wire time + 200 us" \
+  "p50 ${p50:-?} us, p99 ${p99:-?} us" "wire time of a cycle ${wire:-?} us" \
+  "$(awk -v p="${p99:-0}" -v w="${wire:-0}" 'BEGIN { printf "%.2f", (p > 0 ? (w + 200) / p : 0) }')"

@@ -262,6 +262,81 @@ START_TEST(cycle_sends_rpdos_then_sync)
 }
 END_TEST
 
+namespace {
+/* Counts the hook's calls and the cycle each on_cycle_data belongs to. */
+struct CountingHook final : CycleHook {
+    unsigned cycles = 0, data = 0, data_twice = 0;
+    uint32_t last_data_sync = UINT32_MAX;
+    void on_cycle(Master &, int64_t) override { cycles++; }
+    void on_cycle_data(Master &m, int64_t) override
+    {
+        data++;
+        if (m.stats().sync_sent == last_data_sync) data_twice++;
+        last_data_sync = m.stats().sync_sent;
+    }
+};
+}  // namespace
+
+START_TEST(cycle_data_once_per_sync_when_every_tpdo_is_in)
+{
+    Rig r({1, 2});
+    CountingHook h;
+    char err[256] = {};
+    r.m().pump(10000);
+    ck_assert(r.m().configure_pdos(1, err, sizeof err));
+    ck_assert(r.m().configure_pdos(2, err, sizeof err));
+    r.m().nmt(NmtCommand::start, 0);
+    r.m().set_cycle_hook(&h);
+    r.m().start_cycle();
+    r.m().pump(200000);
+    const MasterStats &st = r.m().stats();
+    /* both nodes answer every SYNC at once: every cycle complete, its data
+     * hook called once, its latency recorded */
+    ck_assert_uint_ge(st.sync_sent, 10);
+    ck_assert_uint_eq(h.data_twice, 0);
+    ck_assert_msg(st.cycles_complete + 1 >= st.sync_sent, "%u complete of %u SYNCs",
+                  st.cycles_complete, st.sync_sent);
+    ck_assert_uint_eq(h.data, st.cycles_complete);
+    ck_assert_uint_eq(r.m().cycle_latency().count(), st.cycles_complete);
+    ck_assert_uint_eq(st.cycles_incomplete, 0);
+    /* node 2 falls silent: its cycles stay open until the next SYNC overtakes
+     * them (no data hook), until the master has declared it lost; then the
+     * cycles of node 1 alone complete again */
+    r.node(2).alive = false;
+    const unsigned data_before = h.data;
+    const uint32_t syncs_before = st.sync_sent;
+    r.m().pump(100000);
+    ck_assert_uint_gt(st.cycles_incomplete, 0);
+    ck_assert_uint_lt(h.data - data_before, st.sync_sent - syncs_before);
+    r.m().pump(1000000);
+    ck_assert(r.m().find(2)->lost);
+    const uint32_t incomplete = st.cycles_incomplete;
+    const unsigned data_lost = h.data;
+    r.m().pump(100000);
+    ck_assert_uint_eq(st.cycles_incomplete, incomplete);
+    ck_assert_uint_gt(h.data, data_lost);
+    ck_assert_uint_eq(h.data_twice, 0);
+    r.m().set_cycle_hook(nullptr);
+}
+END_TEST
+
+START_TEST(latency_histogram_percentiles)
+{
+    LatencyHistogram h;
+    ck_assert_int_eq(h.percentile(50), 0);
+    for (int i = 1; i <= 100; i++) h.add(i * 10);   /* 10 .. 1000 us */
+    ck_assert_uint_eq(h.count(), 100);
+    ck_assert_int_eq(h.percentile(50), 500);
+    ck_assert_int_eq(h.percentile(99), 990);
+    ck_assert_int_eq(h.percentile(100), 1000);
+    ck_assert_int_eq(h.max(), 1000);
+    h.add(-3);                 /* a clock step backwards counts as 0 */
+    h.add(10'000'000);         /* past the last bin: the top edge */
+    ck_assert_int_eq(h.percentile(100), LatencyHistogram::kMaxUs);
+    ck_assert_int_eq(h.max(), 10'000'000);
+}
+END_TEST
+
 static Suite *master_pdo_suite(void)
 {
     Suite *s = suite_create("master_pdo");
@@ -273,6 +348,8 @@ static Suite *master_pdo_suite(void)
     tcase_add_test(tc, short_tpdo_is_counted_not_used);
     tcase_add_test(tc, rpdo_encoding);
     tcase_add_test(tc, cycle_sends_rpdos_then_sync);
+    tcase_add_test(tc, cycle_data_once_per_sync_when_every_tpdo_is_in);
+    tcase_add_test(tc, latency_histogram_percentiles);
     suite_add_tcase(s, tc);
     return s;
 }
