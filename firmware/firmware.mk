@@ -57,12 +57,19 @@ ARM_OBJ    := $(patsubst firmware/core/%.c,$(ARM)/obj/%.o,$(FW_SRC)) \
               $(patsubst firmware/canopen/%.c,$(ARM)/obj/%.o,$(FWCO_SRC)) \
               $(patsubst firmware/node/%.c,$(ARM)/obj/%.o,$(FWNODE_SRC))
 ARM_BOARD  := firmware/boards/qemu-mps2
-# The board, and the core's scenario its main runs (firmware/selftest) on the
-# reference plant (sim/physics/ref_plant.mk).
-ARM_BSRC   := $(wildcard $(ARM_BOARD)/*.c) firmware/selftest/fw_scenario.c firmware/selftest/line.c \
-              $(REFPLANT_SRC)
+# Two images of the board. fw-mps2-an386.elf: the core's scenario
+# (firmware/selftest) on the reference plant (sim/physics/ref_plant.mk).
+# fw-mps2-an386-node.elf: the whole node (node_main.c) on the reference plant,
+# SLCAN (firmware/can/slcan.c, portable) on UART0.
+ARM_BCOMMON := $(ARM_BOARD)/startup.c $(ARM_BOARD)/semihost.c
+ARM_BSRC   := $(ARM_BCOMMON) $(ARM_BOARD)/main.c firmware/selftest/fw_scenario.c \
+              firmware/selftest/line.c $(REFPLANT_SRC)
+ARM_NSRC   := $(ARM_BCOMMON) $(ARM_BOARD)/node_main.c $(ARM_BOARD)/cmsdk_uart.c \
+              $(ARM_BOARD)/byteq.c firmware/can/slcan.c $(REFPLANT_SRC)
 ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
+ARM_NOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_NSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf
+ARM_NODE_ELF := $(ARM)/fw-mps2-an386-node.elf
 
 $(ARM)/obj/%.o: firmware/core/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
@@ -76,9 +83,13 @@ $(ARM)/obj/%.o: firmware/node/%.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 
-$(ARM)/board/%.o: $(ARM_BOARD)/%.c $(FW_HDRS) $(FW_GEN)
+$(ARM)/board/%.o: $(ARM_BOARD)/%.c $(wildcard $(ARM_BOARD)/*.h) $(FW_HDRS) $(FW_GEN) firmware/can/slcan.h $(REFPLANT_HDR)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -c $< -o $@
+	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/selftest -Ifirmware/can $(REFPLANT_INC) -c $< -o $@
+
+$(ARM)/board/slcan.o: firmware/can/slcan.c firmware/can/slcan.h firmware/include/fw_hal.h
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Ifirmware/can -c $< -o $@
 
 $(ARM)/board/%.o: firmware/selftest/%.c $(wildcard firmware/include/*.h firmware/selftest/*.h) $(REFPLANT_HDR) $(FW_GEN)
 	@mkdir -p $(@D)
@@ -99,8 +110,14 @@ $(ARM_ELF): $(ARM_BOBJ) $(ARM)/libfwcore.a $(ARM_BOARD)/mps2-an386.ld
 	$(ARM_CC) $(ARM_CPU) -nostartfiles -specs=nano.specs -specs=nosys.specs -T $(ARM_BOARD)/mps2-an386.ld \
 	  -Wl,--gc-sections -Wl,-Map,$(ARM)/fw.map $(ARM_BOBJ) $(ARM)/libfwcore.a -lm -o $@
 
+$(ARM_NODE_ELF): $(ARM_NOBJ) $(ARM)/libfwcore.a $(ARM_BOARD)/mps2-an386.ld
+	$(ARM_CC) $(ARM_CPU) -nostartfiles -specs=nano.specs -specs=nosys.specs -T $(ARM_BOARD)/mps2-an386.ld \
+	  -Wl,--gc-sections -Wl,-Map,$(ARM)/fw-node.map $(ARM_NOBJ) $(ARM)/libfwcore.a -lm -o $@
+
 .PHONY: firmware-arm-build
-firmware-arm-build: $(ARM)/libfwcore.a $(ARM_ELF)
+firmware-arm-build: $(ARM)/libfwcore.a $(ARM_ELF) $(ARM_NODE_ELF)
 
 firmware-arm: firmware-arm-build
 	@tests/tools/arm_size.sh $(ARM)/libfwcore.a $(ARM_ELF)
+	@echo "the node image (the whole node, SLCAN on UART0; docs/porting.md):"
+	@$(ARM_SIZE) $(ARM_NODE_ELF) | sed 's/^/  /'

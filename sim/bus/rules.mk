@@ -7,7 +7,7 @@ SIMBUS_SRC    := sim/bus/simbus_core.c
 SIMBUS_OBJ    := $(patsubst sim/bus/%.c,$(OBJ)/simbus/%.o,$(SIMBUS_SRC))
 SIMBUS_HDR    := $(wildcard sim/bus/*.h) $(CAN_HDR)
 
-ALL_TARGETS += $(SIMBUS_LIB) $(BIN)/jaco2-bus $(BIN)/jaco2-bus-bridge
+ALL_TARGETS += $(SIMBUS_LIB) $(BIN)/jaco2-bus $(BIN)/jaco2-bus-bridge $(BIN)/jaco2-slcan-bridge
 
 $(OBJ)/simbus/%.o: sim/bus/%.c $(SIMBUS_HDR)
 	@mkdir -p $(@D)
@@ -25,6 +25,12 @@ $(BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_LIB) $(CAN_LIB) $(SIMBUS_HDR)
 $(BIN)/jaco2-bus-bridge: sim/bus/bridge.c $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(SIMBUS_CFLAGS) $< $(CAN_LIB) $(LDFLAGS_SAN) -o $@
+
+# The SLCAN bridge: an SLCAN device (the qemu image's UART, a Lawicel adapter)
+# on a bus; the protocol is firmware/can/slcan.h, in CAN_LIB.
+$(BIN)/jaco2-slcan-bridge: sim/bus/slcan_bridge.c $(CAN_LIB) $(SIMBUS_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(SIMBUS_CFLAGS) -Ifirmware/include $< $(CAN_LIB) $(LDFLAGS_SAN) -o $@
 
 # Check suites: tests/sim/test_bus*.c (the bus core, and firmware/can's
 # transport, bit lengths and logs) against libsimbus.a and libjaco2can.a.

@@ -8,11 +8,9 @@
 
 #include "can_fw.h"
 
-int hal_socketcan_open(hal_socketcan_t *h, const char *ifname)
+int hal_socketcan_open(hal_socketcan_t *h, const char *spec)
 {
     memset(h, 0, sizeof *h);
-    char spec[CANBUS_PATH_MAX + 16]; /* long enough for the parser to refuse a long name */
-    (void)snprintf(spec, sizeof spec, "socketcan:%s", ifname);
     /* Classic frames only (the core's); sends never wait on the bus. */
     const struct canbus_opts o = {.name = "jaco2-node", .no_fd = 1, .nonblock = 1};
     char err[256];

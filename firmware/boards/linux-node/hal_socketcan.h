@@ -26,8 +26,9 @@ typedef struct hal_socketcan {
     unsigned long tx_errors;
 } hal_socketcan_t;
 
-/* Opens the bus socketcan:IFNAME; 0, or -1 after saying on stderr what failed. */
-int hal_socketcan_open(hal_socketcan_t *h, const char *ifname);
+/* Opens the bus socketcan:IFNAME or sim:PATH (the simulated bus, real time);
+ * 0, or -1 after saying on stderr what failed. */
+int hal_socketcan_open(hal_socketcan_t *h, const char *spec);
 void hal_socketcan_close(hal_socketcan_t *h);
 /* Fills the core's HAL table with this board's functions. */
 void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant);

@@ -3,6 +3,7 @@
  * CANopen CiA 301/402 stack) on a Linux SocketCAN bus, on the reference plant.
  *
  *   jaco2-node --bus socketcan:vcan0 --id 3
+ *   jaco2-node --bus sim:/tmp/jaco2.bus --id 3   (the simulated bus, real time)
  *
  * SIGINT/SIGTERM stop it cleanly; SIGUSR1 toggles an encoder failure of the
  * plant (to exercise faults from the outside). Exit status 0 after a clean
@@ -30,14 +31,15 @@ static void on_usr1(int sig) { (void)sig; fault_toggle = 1; }
 static void usage(FILE *f, const char *prog)
 {
     (void)fprintf(f,
-            "Usage: %s --bus socketcan:IFNAME --id N [options]\n"
+            "Usage: %s --bus socketcan:IFNAME|sim:PATH --id N [options]\n"
             "\n"
             "One JACO2 actuator node: the firmware core with its CANopen (CiA 301 + 402)\n"
             "stack, on a minimal board (no physics: the output accelerates with the\n"
             "commanded current).\n"
             "\n"
             "Options:\n"
-            "  -b, --bus BUS      the bus: socketcan:IFNAME (vcan0, can0 ...)\n"
+            "  -b, --bus BUS      the bus: socketcan:IFNAME (vcan0, can0 ...), or sim:PATH\n"
+            "                     (the simulated bus; one node of a mixed arm, docs/porting.md)\n"
             "  -i, --id N         node ID: 1-6 joints 1-6, 7-9 fingers 1-3\n"
             "  -p, --pos DEG      start position of the output in degrees\n"
             "                     (default 180; fingers 0)\n"
@@ -120,8 +122,10 @@ static int parse_args(int argc, char **argv, struct node_args *a)
         usage(stderr, argv[0]);
         return 1;
     }
-    if (strncmp(a->bus, "socketcan:", 10) != 0 || a->bus[10] == '\0') {
-        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME)\n", argv[0], a->bus);
+    if (!((strncmp(a->bus, "socketcan:", 10) == 0 && a->bus[10] != '\0') ||
+          (strncmp(a->bus, "sim:", 4) == 0 && a->bus[4] != '\0'))) {
+        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME or sim:PATH)\n",
+                argv[0], a->bus);
         return 1;
     }
     if (isnan(a->pos_deg)) {
@@ -201,7 +205,7 @@ int main(int argc, char **argv)
         return rc;
     }
     hal_socketcan_t can;
-    if (hal_socketcan_open(&can, a.bus + 10) != 0) {
+    if (hal_socketcan_open(&can, a.bus) != 0) {
         return 1;   /* perror printed */
     }
     plant_t plant = {.on = false};
@@ -231,7 +235,7 @@ int main(int argc, char **argv)
         return 1;
     }
     if (a.verbose) {
-        (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus + 10,
+        (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus,
                 co_402_state_name(co_402_state(&loop.drive)));
     }
     run(&a, &loop, &hal, &plant);

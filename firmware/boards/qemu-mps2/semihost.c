@@ -2,6 +2,7 @@
 #include "semihost.h"
 
 #define SYS_WRITE0        0x04u
+#define SYS_GET_CMDLINE   0x15u
 #define SYS_EXIT_EXTENDED 0x20u
 #define ADP_STOPPED_APPLICATION_EXIT 0x20026u
 
@@ -32,6 +33,19 @@ void semihost_put_i32(int32_t v)
         *--p = '-';
     }
     semihost_puts(p);
+}
+
+int semihost_cmdline(char *buf, uint32_t cap)
+{
+    if (cap < 2u) {
+        return -1;
+    }
+    uint32_t block[2] = {(uint32_t)(uintptr_t)buf, cap - 1u};
+    if (semihost_call(SYS_GET_CMDLINE, block) != 0u) {
+        return -1;
+    }
+    buf[block[1] < cap ? block[1] : cap - 1u] = '\0';
+    return 0;
 }
 
 void semihost_exit(int status)

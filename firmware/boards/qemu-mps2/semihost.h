@@ -12,6 +12,10 @@
 void semihost_puts(const char *s);
 /* Writes a signed decimal integer. */
 void semihost_put_i32(int32_t v);
+/* The command line qemu passes (-semihosting-config ...,arg=A,arg=B: "A B")
+ * into buf (NUL-terminated, at most cap - 1 characters): 0, or -1 when
+ * there is none. */
+int semihost_cmdline(char *buf, uint32_t cap);
 /* Ends the run; qemu exits with `status` (SYS_EXIT_EXTENDED). Never returns. */
 __attribute__((noreturn)) void semihost_exit(int status);
 

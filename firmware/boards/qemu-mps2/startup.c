@@ -16,6 +16,9 @@ int main(void);
 void Reset_Handler(void);
 void Fault_Handler(void);
 void Default_Handler(void);
+/* What an image defines of these replaces the default handler. */
+void SysTick_Handler(void) __attribute__((weak, alias("Default_Handler")));
+void Uart0Rx_Handler(void) __attribute__((weak, alias("Default_Handler")));
 
 static size_t words_between(const uint32_t *begin, const uint32_t *end)
 {
@@ -54,8 +57,11 @@ void Default_Handler(void)
 
 typedef void (*vector_fn)(void);
 
+/* External interrupts of mps2-an386 in the table (qemu's NVIC has 32). */
+#define BOARD_IRQS 32
+
 __attribute__((section(".isr_vector"), used))
-static const vector_fn vectors[16] = {
+static const vector_fn vectors[16 + BOARD_IRQS] = {
     /* The initial stack pointer: the hardware reads word 0 as an address. */
     (vector_fn)(uintptr_t)board_stack_top, /* NOLINT(performance-no-int-to-ptr) */
     Reset_Handler,
@@ -69,5 +75,7 @@ static const vector_fn vectors[16] = {
     Default_Handler, /* DebugMonitor */
     0,
     Default_Handler, /* PendSV */
-    Default_Handler, /* SysTick */
+    SysTick_Handler,
+    Uart0Rx_Handler, /* IRQ 0: UART0 receive */
+    [17 ... 16 + BOARD_IRQS - 1] = Default_Handler,
 };
