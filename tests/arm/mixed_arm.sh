@@ -21,7 +21,7 @@ cd "$(dirname "$0")/../.."
 N=${1:-3}
 GOAL=170
 ELF=build/arm/fw-mps2-an386-node.elf
-PY=build/venv/bin/python
+PY=${PY:-build/venv/bin/python}  # PY=...: another venv with tests/requirements.txt
 # The optimised node where it is built (eight sanitized nodes at 1 kHz fall
 # behind on a loaded machine), else the sanitized one.
 NODE=build/opt/bin/jaco2-node
@@ -132,6 +132,26 @@ hbt=$(sed -n 's/.*heartbeat time 0x1017 *image (node [0-9]*): *\([0-9]*\).*/\1/p
 grep " $hb#" "$TMP/bus.log" | sed -n 's/^(\([0-9.]*\)).*/\1/p' | tail -n 100 >"$TMP/hb.t"
 awk -v want="${hbt:-0}" 'NR == 1 { a = $1 } { b = $1; n = NR }
 	END { if (n > 1 && want > 0) printf "@@ the image'"'"'s heartbeat on the bus: %.1f ms mean over %d periods (0x1017: %d ms)\n", (b - a) * 1000 / (n - 1), n - 1, want }' "$TMP/hb.t"
+# 7. python-can's own slcan interface on a second image's UART (a pty), no
+#    bridge: the image is an SLCAN adapter as python-can and slcand see one
+if "$PY" -c 'import serial' 2>/dev/null; then
+	qemu-system-arm -M mps2-an386 -nographic -monitor none \
+		-semihosting-config "enable=on,target=native,arg=fw,arg=id=5" -kernel "$ELF" \
+		-serial pty >"$TMP/qemu-pty.log" 2>&1 &
+	PIDS+=($!)
+	wait_for 60 "$TMP/qemu-pty.log" "node 5 up"
+	pty=$(sed -n 's|.*redirected to \(/dev/pts/[0-9]*\).*|\1|p' "$TMP/qemu-pty.log")
+	if [ -n "$pty" ] && timeout 120 env PYTHONDONTWRITEBYTECODE=1 "$PY" tests/arm/pycan_slcan.py \
+		"$pty" 5 >"$TMP/pycan.log" 2>&1; then
+		cat "$TMP/pycan.log"
+		ok "python-can's slcan interface on the image's UART ($pty): V, N, an SDO upload"
+	else
+		bad "python-can's slcan interface on the image's UART (${pty:-no pty})" "$TMP/pycan.log"
+	fi
+else
+	echo "skip python-can's slcan interface: no pyserial in $PY (tests/requirements.txt; make deps)"
+fi
+
 kill "$BRIDGE" 2>/dev/null && wait "$BRIDGE" 2>/dev/null
 sed 's/^/     /' "$TMP/bridge.log"
 echo "$pass passed, $fail failed"
