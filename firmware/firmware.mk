@@ -65,7 +65,8 @@ ARM_BCOMMON := $(ARM_BOARD)/startup.c $(ARM_BOARD)/semihost.c
 ARM_BSRC   := $(ARM_BCOMMON) $(ARM_BOARD)/main.c firmware/selftest/fw_scenario.c \
               firmware/selftest/line.c $(REFPLANT_SRC)
 ARM_NSRC   := $(ARM_BCOMMON) $(ARM_BOARD)/node_main.c $(ARM_BOARD)/cmsdk_uart.c \
-              $(ARM_BOARD)/byteq.c firmware/can/slcan.c $(REFPLANT_SRC)
+              $(ARM_BOARD)/byteq.c firmware/can/slcan.c firmware/selftest/hal_check.c \
+              firmware/selftest/line.c $(REFPLANT_SRC)
 ARM_BOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_BSRC)))
 ARM_NOBJ   := $(patsubst %.c,$(ARM)/board/%.o,$(notdir $(ARM_NSRC)))
 ARM_ELF    := $(ARM)/fw-mps2-an386.elf

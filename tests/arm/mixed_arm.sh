@@ -9,7 +9,8 @@
 #   tests/arm/mixed_arm.sh [N]
 #
 # Checks: the image's footprint and no heap (tests/tools/arm_size.sh); the
-# image answers on its UART and its heartbeat reaches the bus; bring-up (nine
+# image answers on its UART and its heartbeat reaches the bus; the HAL checks
+# it ran on itself (semihosting argument `check`); bring-up (nine
 # drives operation enabled); joint N moved to the goal (within 1 deg, as the
 # master and the image's 0x6064 read it); the image's OD read by
 # python-canopen agrees with its EDS and with a Linux node of its type.
@@ -74,7 +75,7 @@ PIDS+=($!)
 end=$((SECONDS + 30))
 until build/bin/jaco2-bus ctl "$BUS" time >/dev/null 2>&1 || [ $SECONDS -ge $end ]; do sleep 0.1; done
 qemu-system-arm -M mps2-an386 -nographic -monitor none \
-	-semihosting-config "enable=on,target=native,arg=fw,arg=id=$N" -kernel "$ELF" \
+	-semihosting-config "enable=on,target=native,arg=fw,arg=id=$N,arg=check" -kernel "$ELF" \
 	-serial "unix:$TMP/serial,server=on,wait=off" >"$TMP/qemu.log" 2>&1 &
 PIDS+=($!)
 build/bin/jaco2-slcan-bridge -N "$N" -w 60 "unix:$TMP/serial" "sim:$BUS" >"$TMP/bridge.log" 2>&1 &
@@ -86,6 +87,14 @@ if wait_for 60 "$TMP/qemu.log" "node $N up" && wait_for 60 "$TMP/bus.log" " $hb#
 else
 	bad "the image did not come up on the bus" "$TMP/qemu.log"
 	sed 's/^/     | /' "$TMP/bridge.log"
+fi
+# the HAL checks the image ran on itself before its node started (`check`)
+grep '^qemu-mps2 node: hal check' "$TMP/qemu.log" | sed 's/^qemu-mps2 node: /  /'
+if grep -q '^qemu-mps2 node: hal check: [0-9]* passed, 0 failed' "$TMP/qemu.log" &&
+	! grep -q '^qemu-mps2 node: hal check: FAIL' "$TMP/qemu.log"; then
+	ok "the image's HAL checks (firmware/selftest/hal_check.h) on the Cortex-M4F: none failed"
+else
+	bad "the image's HAL checks" "$TMP/qemu.log"
 fi
 for id in 1 2 3 4 5 6 7 8 9; do
 	[ "$id" = "$N" ] && continue

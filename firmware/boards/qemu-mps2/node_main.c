@@ -26,13 +26,16 @@
  * interrupt is ever masked.
  *
  * The node ID: `id=N` on the semihosting command line (qemu's
- * -semihosting-config ...,arg=...), else the build's QEMU_NODE_ID (1).
+ * -semihosting-config ...,arg=...), else the build's QEMU_NODE_ID (1);
+ * `check` there runs the HAL checks (firmware/selftest/hal_check.h) first
+ * and prints their lines.
  */
 #include <string.h>
 
 #include "byteq.h"
 #include "cmsdk_uart.h"
 #include "fw_config.h"
+#include "hal_check.h"
 #include "node_loop.h"
 #include "ref_plant.h"
 #include "semihost.h"
@@ -254,20 +257,53 @@ static void uart_drain(board_t *b)
     }
 }
 
-/* `id=N` (N 1..9) on the semihosting command line, else the build's. */
-static uint8_t node_id_from_cmdline(void)
+/* What the semihosting command line asks for: `id=N` (N 1..9, else the
+ * build's QEMU_NODE_ID) and `check` (run the HAL checks first). */
+typedef struct board_args {
+    uint8_t id;
+    bool check;
+} board_args_t;
+
+static board_args_t board_args(void)
 {
+    board_args_t a = {.id = QEMU_NODE_ID, .check = false};
     char cmd[128];
     if (semihost_cmdline(cmd, sizeof cmd) != 0) {
-        return QEMU_NODE_ID;
+        return a;
     }
     for (const char *p = cmd; *p != '\0'; p++) {
-        if ((p == cmd || p[-1] == ' ') && strncmp(p, "id=", 3) == 0 && p[3] >= '1' &&
-            p[3] <= '9' && (p[4] == '\0' || p[4] == ' ')) {
-            return (uint8_t)(p[3] - '0');
+        if (p != cmd && p[-1] != ' ') {
+            continue; /* only at the start of a word */
+        }
+        if (strncmp(p, "id=", 3) == 0 && p[3] >= '1' && p[3] <= '9' &&
+            (p[4] == '\0' || p[4] == ' ')) {
+            a.id = (uint8_t)(p[3] - '0');
+        } else if (strncmp(p, "check", 5) == 0 && (p[5] == '\0' || p[5] == ' ')) {
+            a.check = true;
         }
     }
-    return QEMU_NODE_ID;
+    return a;
+}
+
+static void emit_line(void *user, const char *line)
+{
+    (void)user;
+    semihost_puts("qemu-mps2 node: hal check: ");
+    semihost_puts(line);
+    semihost_puts("\n");
+}
+
+/* docs/porting.md, step 3: the HAL checks on this board, before the node runs. */
+static void hal_check(const fw_hal_t *hal, uint8_t id)
+{
+    fw_hal_check_result_t r = fw_hal_check(hal, id, emit_line, NULL);
+    semihost_puts("qemu-mps2 node: hal check: ");
+    semihost_put_i32((int32_t)r.passed);
+    semihost_puts(" passed, ");
+    semihost_put_i32((int32_t)r.failed);
+    semihost_puts(" failed, ");
+    semihost_put_i32((int32_t)r.skipped);
+    semihost_puts(" skipped\n");
 }
 
 static void start_interrupts(void)
@@ -284,7 +320,8 @@ static void start_interrupts(void)
 int main(void)
 {
     board_t *b = &board;
-    const uint8_t id = node_id_from_cmdline();
+    const board_args_t args = board_args();
+    const uint8_t id = args.id;
     fw_actuator_type_t type = FW_TYPE_BIG;
     (void)fw_config_node_type(id, &type);
     sp_ref_plant_init(&b->plant, type, id >= 7u ? 0.0 : 180000.0);
@@ -300,6 +337,9 @@ int main(void)
 
     fw_hal_t hal;
     hal_fill(&hal, b);
+    if (args.check) {
+        hal_check(&hal, id);
+    }
     node_loop_cfg_t cfg = {.node_id = id, .hal = &hal, .rx_buf = b->rx_buf, .rx_cap = 64,
                            .tx_buf = b->tx_buf, .tx_cap = 32};
     b->next_step_us = FW_CFG_TICK_US;
