@@ -6,7 +6,8 @@
  *
  *   jaco2-slcan-bridge unix:/tmp/fw-node3.serial sim:/tmp/jaco2.bus
  *
- * It opens the channel (C, S8, O), then copies both ways: each frame of the
+ * It ends any half line in the device ('\r'), opens the channel (C, S8, O),
+ * then copies both ways: each frame of the
  * bus that passes the filters as its t/T/r/R line to the device, each
  * t/T/r/R line of the device as a frame onto the bus. The filters are the
  * device's acceptance filter: a serial line carries a few thousand frames a
@@ -293,10 +294,33 @@ static int pump_bus(struct bridge *b)
     return 0;
 }
 
+/* A '\r' first ends whatever half line an earlier client left in the device
+ * (a bridge killed mid-line); its answer, and anything else the device had
+ * queued for the old client, is read and dropped for 200 ms. */
+static int flush_device(struct bridge *b)
+{
+    if (write_all(b->dev, "\r", 1) != 0)
+        return -1;
+    struct timespec t0, now;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (;;) {
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        long ms = (now.tv_sec - t0.tv_sec) * 1000L + (now.tv_nsec - t0.tv_nsec) / 1000000L;
+        if (ms >= 200)
+            return 0;
+        struct pollfd p = {.fd = b->dev, .events = POLLIN};
+        if (poll(&p, 1, (int)(200 - ms)) > 0) {
+            char buf[256];
+            if (read(b->dev, buf, sizeof buf) <= 0)
+                return -1;
+        }
+    }
+}
+
 static int run(struct bridge *b)
 {
     static const char open_channel[] = "C\rS8\rO\r";
-    if (write_all(b->dev, open_channel, sizeof open_channel - 1) != 0) {
+    if (flush_device(b) != 0 || write_all(b->dev, open_channel, sizeof open_channel - 1) != 0) {
         perror("jaco2-slcan-bridge: write to the device");
         return 1;
     }

@@ -14,7 +14,9 @@
 # drives operation enabled); joint N moved to the goal (within 1 deg, as the
 # master and the image's 0x6064 read it); the image's OD read by
 # python-canopen agrees with its EDS and with a Linux node of its type.
-# Measured, not asserted (a slow machine may run qemu late): the image's
+# Lost communication: the bridge is cut while the master holds the arm; the
+# master names node N and the rest hold, the image stops and holds on its own
+# (read back through a new bridge, whose lines the image all takes). Measured, not asserted (a slow machine may run qemu late): the image's
 # heartbeat period on the bus against its 0x1017, in wall time.
 # Timeouts are generous (a loaded machine); no timing is asserted.
 set -u
@@ -141,7 +143,37 @@ hbt=$(sed -n 's/.*heartbeat time 0x1017 *image (node [0-9]*): *\([0-9]*\).*/\1/p
 grep " $hb#" "$TMP/bus.log" | sed -n 's/^(\([0-9.]*\)).*/\1/p' | tail -n 100 >"$TMP/hb.t"
 awk -v want="${hbt:-0}" 'NR == 1 { a = $1 } { b = $1; n = NR }
 	END { if (n > 1 && want > 0) printf "@@ the image'"'"'s heartbeat on the bus: %.1f ms mean over %d periods (0x1017: %d ms)\n", (b - a) * 1000 / (n - 1), n - 1, want }' "$TMP/hb.t"
-# 7. python-can's own slcan interface on a second image's UART (a pty), no
+# 7. lost communication: the bridge goes away while the master holds the
+#    arm; the master names node N and the rest hold; the image, cut off,
+#    stops on its own (its 0x1016 watch of the host) and holds, powered;
+#    read back through a new bridge
+MASTER up --hold 60 >"$TMP/cut.log" 2>&1 &
+mpid=$!
+wait_for 120 "$TMP/cut.log" '"bringup_ok"\|"bringup_failed"'
+sleep 0.5
+kill "$BRIDGE" 2>/dev/null
+wait "$BRIDGE" 2>/dev/null
+wait "$mpid"
+rc=$?
+if [ $rc = 2 ] && grep -q "\"event\": \"node_lost\", \"node\": $N," "$TMP/cut.log" &&
+	grep -q "\"event\": \"hold\", \"node\": $N, .*hold (quick stop active, powered): node $N lost" "$TMP/cut.log"; then
+	ok "bridge cut: the master lost node $N, the others hold"
+else
+	bad "bridge cut (master exit status $rc)" "$TMP/cut.log"
+fi
+sleep 5 # beyond the image's watch of the host (4 s)
+build/bin/jaco2-slcan-bridge -N "$N" -w 60 "unix:$TMP/serial" "sim:$BUS" >>"$TMP/bridge.log" 2>&1 &
+BRIDGE=$!
+PIDS+=($!)
+if timeout 120 env PYTHONDONTWRITEBYTECODE=1 "$PY" tests/arm/read_held.py "$BUS" "$N" \
+	"firmware/od/eds/$eds.eds" "$GOAL" >"$TMP/held.log" 2>&1; then
+	cat "$TMP/held.log"
+	ok "the image cut off stopped and holds at $GOAL deg, powered (quick stop active, 0x8130)"
+else
+	bad "the image after the cut" "$TMP/held.log"
+fi
+
+# 8. python-can's own slcan interface on a second image's UART (a pty), no
 #    bridge: the image is an SLCAN adapter as python-can and slcand see one
 if "$PY" -c 'import serial' 2>/dev/null; then
 	qemu-system-arm -M mps2-an386 -nographic -monitor none \
@@ -163,5 +195,12 @@ fi
 
 kill "$BRIDGE" 2>/dev/null && wait "$BRIDGE" 2>/dev/null
 sed 's/^/     /' "$TMP/bridge.log"
+# Both bridges' closing counts: no line refused by the image, the second
+# bridge's included (it ends the half line the first one left, then opens).
+if [ "$(grep -c ' 0 refused by the device (BELL)' "$TMP/bridge.log")" = 2 ]; then
+	ok "the image refused no line of either bridge"
+else
+	bad "the image refused lines (BELL)" "$TMP/bridge.log"
+fi
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
