@@ -36,8 +36,9 @@ export ASAN_OPTIONS=detect_leaks=0
 export LCM_DEFAULT_URL="udpm://239.255.76.67:$((20000 + RANDOM % 20000))?ttl=0"
 # The master's timeouts for a loaded machine (the defaults are 350, 500 and
 # 200 ms; the master's own suites test those).
+# --cmd-timeout too (0x2040, default 50 ms): a starved qemu reads its RPDOs late.
 MASTER() { timeout 300 build/bin/jaco2 "$1" "${@:2}" --bus "sim:$BUS" --hb-timeout 3000 \
-	--watch-host 4000 --sdo-timeout 1000 --speed 0.5; }
+	--watch-host 4000 --sdo-timeout 1000 --cmd-timeout 2000 --speed 0.5; }
 pass=0
 fail=0
 PIDS=()
@@ -114,7 +115,7 @@ else
 fi
 
 # 4. move joint N
-if MASTER joint "$N" "$GOAL" --hold 1 >"$TMP/move.log" 2>&1; then
+if MASTER joint "$N" "$GOAL" --hold 3 >"$TMP/move.log" 2>&1; then
 	p=$(field "$TMP/move.log" "$N" position_deg)
 	q=$(field "$TMP/move.log" "$N" target_deg)
 	if near "$q" "$GOAL" 0.0005 && near "$p" "$GOAL" 1.0; then
@@ -195,6 +196,7 @@ fi
 
 kill "$BRIDGE" 2>/dev/null && wait "$BRIDGE" 2>/dev/null
 sed 's/^/     /' "$TMP/bridge.log"
+grep 'control periods' "$TMP/qemu.log" | tail -n 1 | sed 's/^qemu-mps2 node: /@@ the image: /'
 # Both bridges' closing counts: no line refused by the image, the second
 # bridge's included (it ends the half line the first one left, then opens).
 if [ "$(grep -c ' 0 refused by the device (BELL)' "$TMP/bridge.log")" = 2 ]; then

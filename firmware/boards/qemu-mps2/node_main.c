@@ -21,7 +21,8 @@
  *     periods) runs the periods it missed, up to BOARD_CATCH_UP_MAX; beyond
  *     that the node's time jumps ahead and the periods are counted lost.
  *   main loop: the two queues onto UART0, whole lines only, answers first;
- *     then WFI until the next interrupt.
+ *     every 10 000 periods a line of counters on the console; then WFI
+ *     until the next interrupt.
  * The queues are single-producer single-consumer and lock-free; no
  * interrupt is ever masked.
  *
@@ -30,6 +31,7 @@
  * `check` there runs the HAL checks (firmware/selftest/hal_check.h) first
  * and prints their lines.
  */
+#include <stdatomic.h>
 #include <string.h>
 
 #include "byteq.h"
@@ -92,8 +94,8 @@ typedef struct board {
     uint32_t clock_cycles;             /* SysTick: cycles not yet counted in now_us */
     uint32_t now_us;                   /* SysTick: the node's time */
     uint32_t next_step_us;             /* SysTick: when the next period is due */
-    uint32_t steps;                    /* SysTick: control periods run */
-    uint32_t steps_lost;               /* SysTick: periods skipped beyond the catch-up */
+    atomic_uint_least32_t steps;       /* SysTick: control periods run */
+    atomic_uint_least32_t steps_lost;  /* SysTick: periods skipped beyond the catch-up */
     uint32_t answers_lost;             /* UART RX: answers the queue could not take */
 } board_t;
 
@@ -173,7 +175,7 @@ static void control_step(board_t *b, uint32_t t_us)
 {
     sp_ref_plant_step(&b->plant, b->stage_on ? b->cmd_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
     node_loop_step(&b->loop, t_us);
-    b->steps++;
+    atomic_store(&b->steps, atomic_load(&b->steps) + 1u);
 }
 
 void SysTick_Handler(void)
@@ -189,7 +191,7 @@ void SysTick_Handler(void)
     }
     if ((int32_t)(now - b->next_step_us) >= 0) {
         const uint32_t behind = (now - b->next_step_us) / FW_CFG_TICK_US + 1u;
-        b->steps_lost += behind;
+        atomic_store(&b->steps_lost, atomic_load(&b->steps_lost) + behind);
         b->next_step_us += behind * FW_CFG_TICK_US;
     }
 }
@@ -306,8 +308,37 @@ static void hal_check(const fw_hal_t *hal, uint8_t id)
     semihost_puts(" skipped\n");
 }
 
-static void start_interrupts(void)
+/* Every BOARD_REPORT_STEPS periods, one line on the console (main loop; the
+ * counters are atomics or the queues' own). */
+#define BOARD_REPORT_STEPS 10000u
+
+static void report(board_t *b, uint32_t *reported)
 {
+    const uint32_t steps = atomic_load(&b->steps);
+    if (steps - *reported < BOARD_REPORT_STEPS) {
+        return;
+    }
+    *reported = steps;
+    semihost_puts("qemu-mps2 node: ");
+    semihost_put_i32((int32_t)steps);
+    semihost_puts(" control periods, ");
+    semihost_put_i32((int32_t)atomic_load(&b->steps_lost));
+    semihost_puts(" skipped; frames lost: RX queue ");
+    semihost_put_i32((int32_t)canq_lost(&b->loop.rxq));
+    semihost_puts(", TX queue ");
+    semihost_put_i32((int32_t)canq_lost(&b->loop.txq));
+    semihost_puts("\n");
+}
+
+/* The clock from 0 at the first period's start, then the interrupts. */
+static void start_interrupts(board_t *b)
+{
+    b->now_us = 0;
+    b->next_step_us = FW_CFG_TICK_US;
+    *TIMER0_RELOAD = 0xFFFFFFFFu;
+    *TIMER0_VALUE = 0xFFFFFFFFu;
+    *TIMER0_CTRL = 0x1u; /* enable, no interrupt */
+    b->clock_last = *TIMER0_VALUE;
     cmsdk_uart_init(CMSDK_UART0_BASE, BOARD_UART_BAUDDIV, true);
     NVIC_IPR[CMSDK_UART0_RX_IRQ] = PRIO_UART_RX;
     *NVIC_ISER0 = 1u << CMSDK_UART0_RX_IRQ;
@@ -330,10 +361,6 @@ int main(void)
     slcan_rx_init(&b->line);
     byteq_init(&b->lines_out, b->lines_buf, sizeof b->lines_buf);
     byteq_init(&b->answers, b->answers_buf, sizeof b->answers_buf);
-    *TIMER0_RELOAD = 0xFFFFFFFFu;
-    *TIMER0_VALUE = 0xFFFFFFFFu;
-    *TIMER0_CTRL = 0x1u; /* enable, no interrupt */
-    b->clock_last = *TIMER0_VALUE;
 
     fw_hal_t hal;
     hal_fill(&hal, b);
@@ -342,7 +369,6 @@ int main(void)
     }
     node_loop_cfg_t cfg = {.node_id = id, .hal = &hal, .rx_buf = b->rx_buf, .rx_cap = 64,
                            .tx_buf = b->tx_buf, .tx_cap = 32};
-    b->next_step_us = FW_CFG_TICK_US;
     if (node_loop_init(&b->loop, &cfg, 0u) != CO_OK) {
         semihost_puts("qemu-mps2 node: node_loop_init refused the configuration\n");
         return 1;
@@ -350,9 +376,11 @@ int main(void)
     semihost_puts("qemu-mps2 node: node ");
     semihost_put_i32(id);
     semihost_puts(" up (SysTick 1 kHz, SLCAN on UART0)\n");
-    start_interrupts();
+    start_interrupts(b);
+    uint32_t reported = 0;
     for (;;) {
         uart_drain(b);
+        report(b, &reported);
         __asm__ volatile("wfi");
     }
 }
