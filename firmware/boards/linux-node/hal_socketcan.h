@@ -1,7 +1,7 @@
 /*
  * hal_socketcan.h -- the linux-node board's HAL: CAN through the project's
- * CAN library on a SocketCAN interface (firmware/can/canbus.h; classic
- * frames, sends that never wait), the sensors and output through the node's
+ * CAN library on a SocketCAN interface or the simulated bus
+ * (firmware/can/canbus.h; classic frames, sends that never wait), the sensors and output through the node's
  * plant: the reference plant of its type (sim/physics/ref_plant.h) behind a
  * power stage. Its torque sensor reads kt times the current; no temperature
  * sensor (the core's thermal model runs alone) and no accelerometer.
