@@ -19,8 +19,9 @@ int hal_socketcan_open(hal_socketcan_t *h, const char *spec)
         int e = errno;
         (void)fprintf(stderr, "jaco2-node: %s\n", err);
         if (e == EAFNOSUPPORT) {
-            (void)fprintf(stderr, "jaco2-node: it needs SocketCAN; on the simulated bus run "
-                          "the simulated arm instead (build/bin/jaco2-sim; docs/vcan.md)\n");
+            (void)fprintf(stderr, "jaco2-node: without SocketCAN, give it the simulated bus "
+                          "(--bus sim:PATH, a jaco2-bus serving PATH), or run the simulated "
+                          "arm (build/bin/jaco2-sim; docs/vcan.md)\n");
         }
         return -1;
     }
