@@ -195,7 +195,8 @@ pids+=($!)
 
 margs=($plain)
 [ -n "$duration" ] && margs+=(--duration "$duration")
-"$OPT/jaco2" monitor "${margs[@]}" &
+# <&0: the view takes keys from this terminal (a background job would get /dev/null)
+"$OPT/jaco2" monitor "${margs[@]}" <&0 &
 mon=$!
 pids+=($mon)
 wait "$mon"

@@ -5,13 +5,21 @@
  * path. The build directory is this program's own path less bin/jaco2
  * (ROOT/build/bin/jaco2, or the optimised ROOT/build/opt/bin/jaco2), the
  * project's root the first directory above it that holds the view's script.
+ *
+ * The view sends the arm's commands on the daemon's own command channel. It
+ * learns that channel from this program, so that the rule of where the file
+ * is and what it must hold stays in command_channel.cpp alone: the view runs
+ * `jaco2 monitor --command-channel-of PID` (this program's path in
+ * $JACO2_BIN), which prints the channel, or names the problem and exits 2.
  */
 #include "cli.hpp"
+#include "command_channel.hpp"
 
 #include <unistd.h>
 
 #include <cerrno>
 #include <climits>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -22,6 +30,21 @@ namespace jaco2::cli {
 
 int cmd_monitor(int argc, char **argv)
 {
+    if (argc == 3 && std::strcmp(argv[1], "--command-channel-of") == 0) {
+        double pid = 0;
+        std::string channel, err;
+        if (!parse_number(argv[2], pid) || pid < 1 || pid > INT32_MAX || pid != static_cast<int32_t>(pid)) {
+            std::fprintf(stderr, "jaco2 monitor: --command-channel-of takes a daemon's pid, not '%s'\n",
+                         argv[2]);
+            return kExitUsage;
+        }
+        if (!telemetry::read_command_channel(static_cast<int32_t>(pid), channel, err)) {
+            std::fprintf(stderr, "jaco2 monitor: %s\n", err.c_str());
+            return kExitFailure;
+        }
+        std::printf("%s\n", channel.c_str());
+        return 0;
+    }
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     if (n <= 0) {
@@ -48,6 +71,7 @@ int cmd_monitor(int argc, char **argv)
     const char *old = std::getenv("PYTHONPATH");
     const std::string path = old != nullptr && *old != '\0' ? types + ":" + old : types;
     setenv("PYTHONPATH", path.c_str(), 1);
+    setenv("JACO2_BIN", std::string(exe, static_cast<std::size_t>(n)).c_str(), 1);
     std::vector<std::string> all{py, script};
     for (int i = 1; i < argc; i++) all.emplace_back(argv[i]);
     std::vector<char *> av;

@@ -1,0 +1,444 @@
+"""Suite "monitor_tui": `jaco2 monitor` (host/telemetry/jaco2_monitor.py) on a
+pseudo-terminal of 80x24, read back through a terminal emulator (pyte).
+
+A stand-in daemon in this process publishes jaco2.arm_status_t with the
+fields each test needs (host_pid = this process) and names its command
+channel in the file the real daemon writes, under a private
+$XDG_RUNTIME_DIR; the view finds that channel through `jaco2 monitor
+--command-channel-of PID` and what it sends is read back on LCM here.
+Run by tests/telemetry/test_monitor.sh in a network namespace of its own.
+"""
+import fcntl
+import os
+import pathlib
+import re
+import secrets
+import select
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import termios
+import threading
+import time
+
+import pyte
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+JACO2 = str(ROOT / "build" / "bin" / "jaco2")
+sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
+sys.path.insert(0, str(ROOT / "host" / "telemetry"))
+
+import lcm  # noqa: E402
+from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+import jaco2_monitor as mon  # noqa: E402
+
+URL = "udpm://239.255.76.67:7667?ttl=0"
+W, H = 80, 24
+S = arm_status_t
+
+
+def make_status(**over):
+    s = arm_status_t()
+    s.utime = int(time.time() * 1e6)
+    s.sync_count = 1000
+    s.cycle_period_us = 10000
+    s.joint_position_deg = [180.0, 170.0, 160.0, 150.0, 140.0, 130.0]
+    s.joint_current_cap_A = [1.4] * 6
+    s.joint_speed_cap_deg_s = [36.0] * 6
+    s.joint_temperature_degC = [25.0] * 6
+    s.joint_drive_state = [S.DRIVE_STATE_OPERATION_ENABLED] * 6
+    s.finger_position_mm = [1.0, 2.0, 3.0]
+    s.finger_current_cap_A = [0.5] * 3
+    s.finger_speed_cap_mm_s = [30.0] * 3
+    s.finger_temperature_degC = [25.0] * 3
+    s.finger_drive_state = [S.DRIVE_STATE_OPERATION_ENABLED] * 3
+    s.node_nmt_state = [S.NMT_OPERATIONAL] * 9
+    s.node_heartbeat_age_ms = [20] * 9
+    s.ee_quaternion_xyzw = [0.0, 0.0, 0.0, 1.0]
+    s.ee_position_m = [0.01, 0.2595, 0.877]
+    s.bus_load_percent = 31.5
+    s.host_pid = os.getpid()
+    s.host_bus = "sim:/tmp/bus"
+    s.host_accepts_commands = True
+    for k, v in over.items():
+        setattr(s, k, v)
+    return s
+
+
+def make_event(kind, text, seq=0, node=0, utime=None):
+    e = event_t()
+    e.utime = utime or int(time.time() * 1e6)
+    e.kind, e.node_id, e.text, e.command_seq = kind, node, text, seq
+    e.emcy_data = bytes(5)  # the generated encoder writes what it is given: five bytes
+    return e
+
+
+class Daemon:
+    """Publishes a status every 20 ms; records what comes on JACO2_COMMAND*."""
+
+    def __init__(self, runtime_dir, status):
+        self.lc = lcm.LCM(URL)
+        self.status = status
+        self.commands = []
+        self.lock = threading.Lock()
+        self.channel = "JACO2_COMMAND_" + secrets.token_hex(16)
+        d = runtime_dir / "jaco2"
+        d.mkdir(mode=0o700)
+        f = d / ("telemetry-%d.channel" % os.getpid())
+        f.write_text(self.channel + "\n")
+        f.chmod(0o600)
+        self.lc.subscribe("JACO2_COMMAND.*", self._on_command)
+        self.stop = False
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_command(self, ch, data):
+        with self.lock:
+            self.commands.append((ch, command_t.decode(data)))
+
+    def _run(self):
+        next_t = 0.0
+        while not self.stop:
+            if time.monotonic() >= next_t and self.status is not None:
+                self.status.utime = int(time.time() * 1e6)
+                self.status.sync_count += 1
+                self.lc.publish("JACO2_STATUS", self.status.encode())
+                next_t = time.monotonic() + 0.02
+            self.lc.handle_timeout(5)
+
+    def event(self, e):
+        self.lc.publish("JACO2_EVENT", e.encode())
+
+    def wait_command(self, timeout=10.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                if self.commands:
+                    return self.commands.pop(0)
+            time.sleep(0.02)
+        raise AssertionError("no command_t arrived on JACO2_COMMAND* within %g s" % timeout)
+
+    def close(self):
+        self.stop = True
+        self.thread.join()
+
+
+class Term:
+    """The monitor on a pseudo-terminal of W x H, its screen in pyte."""
+
+    def __init__(self, args, env):
+        self.master, slave = os.openpty()
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", H, W, 0, 0))
+        self.screen = pyte.Screen(W, H)
+        self.stream = pyte.ByteStream(self.screen)
+        self.raw = bytearray()
+        self.proc = subprocess.Popen([JACO2, "monitor", "--lcm-url", URL] + args, stdin=slave,
+                                     stdout=slave, stderr=slave, env=env, start_new_session=True,
+                                     preexec_fn=lambda: fcntl.ioctl(0, termios.TIOCSCTTY, 0))
+        os.close(slave)
+
+    def pump(self, seconds=0.05):
+        r, _, _ = select.select([self.master], [], [], seconds)
+        if r:
+            try:
+                data = os.read(self.master, 65536)
+            except OSError:  # the monitor has gone: the slave side closed
+                return
+            self.raw += data
+            self.stream.feed(data)
+
+    def lines(self):
+        return self.screen.display
+
+    def text(self):
+        return "\n".join(self.lines())
+
+    def wait(self, pred, timeout=15.0, what="the screen"):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.pump()
+            if pred(self):
+                return
+        raise AssertionError("%s did not show up within %g s; screen:\n%s" % (what, timeout, self.text()))
+
+    def wait_text(self, text, timeout=15.0):
+        """Waits for text on the screen (a status line on two rows read as one)."""
+        self.wait(lambda t: text in " ".join(line.rstrip() for line in t.lines()), timeout, repr(text))
+
+    def keys(self, data):
+        os.write(self.master, data)
+
+    def row_of(self, name):
+        for y, line in enumerate(self.lines()):
+            if line[1:4].rstrip() == name:
+                return y
+        raise AssertionError("no row %s; screen:\n%s" % (name, self.text()))
+
+    def colour_of(self, y, text):
+        """The foreground colour of the first character of text in row y."""
+        x = self.lines()[y].index(text)
+        return self.screen.buffer[y][x].fg
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.keys(b"q")
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        os.close(self.master)
+
+
+@pytest.fixture
+def env():
+    e = dict(os.environ)
+    rt = tempfile.mkdtemp(prefix="mon", dir="/tmp")   # short: the messages that name it fit
+    e.update(TERM="linux", XDG_RUNTIME_DIR=rt, LC_ALL="C.UTF-8", PYTHONDONTWRITEBYTECODE="1")
+    e.pop("LCM_DEFAULT_URL", None)
+    yield e
+    shutil.rmtree(rt)
+
+
+@pytest.fixture
+def daemon(env):
+    d = Daemon(pathlib.Path(env["XDG_RUNTIME_DIR"]), make_status())
+    yield d
+    d.close()
+
+
+@pytest.fixture
+def term(env):
+    made = []
+
+    def start(*args):
+        t = Term(list(args), env)
+        made.append(t)
+        return t
+    yield start
+    for t in made:
+        t.close()
+
+
+# ---- the layout, without a terminal ------------------------------------------------------
+
+def test_every_row_is_80_columns_even_at_extreme_values():
+    s = make_status(joint_position_deg=[-359.99, 359.99, 0.0, 12345.678, 50.0, 310.0],
+                    joint_torque_Nm=[-10.0] * 6, joint_gravity_torque_Nm=[-10.0] * 6,
+                    joint_accel_m_s2=[[-9.9, 1, 1]] * 6, joint_accel_expected_m_s2=[[9.9, 1, 1]] * 6,
+                    joint_velocity_deg_s=[-99.9, 99.9, 1e6, 0.0, 0.0, 0.0],
+                    joint_temperature_degC=[-40.0, 150.0, 25.0, 25.0, 25.0, 25.0],
+                    joint_active_limits=[31] * 6, joint_fault_code=[0xFFFF] * 6,
+                    joint_drive_state=[S.DRIVE_STATE_FAULT_REACTION_ACTIVE] * 6,
+                    node_nmt_state=[S.NMT_PRE_OPERATIONAL] * 9)
+    for i in range(9):
+        row = "".join(t for t, _ in mon.axis_cells(s, i, 123456.0, 1.0, i == 0))
+        assert len(row) <= W, (i, row)
+    header = "".join(mon.cell(n, c[0]) for n, c in enumerate(mon.COLUMNS))
+    assert len(header) == mon.TABLE_WIDTH == W
+    assert len(mon.detail_line(s, 0)) <= W and len(mon.detail_line(s, 6)) <= W
+    assert len(mon.pose_line(s)) <= W
+
+
+# ---- on a pseudo-terminal ----------------------------------------------------------------
+
+def test_screen_shows_all_joints_and_fingers_at_80x24_nothing_wrapped(daemon, term):
+    daemon.status.joint_active_limits = [0, 0, S.LIMIT_POSITION_MAX | S.LIMIT_SPEED | S.LIMIT_CURRENT
+                                         | S.LIMIT_THERMAL, 0, 0, 0]
+    t = term()
+    t.wait_text("hand  x 0.0100")
+    lines = t.lines()
+    for k, name in enumerate(["J1", "J2", "J3", "J4", "J5", "J6"]):
+        assert lines[2 + k][1:3] == name, t.text()
+        assert "%.2f" % daemon.status.joint_position_deg[k] in lines[2 + k]
+    for k, name in enumerate(["F1", "F2", "F3"]):
+        assert lines[9 + k][1:3] == name, t.text()
+    assert lines[2][0] == ">"                       # J1 selected
+    assert lines[4].rstrip().endswith("max spd cur thm"), lines[4]   # the last column whole
+    assert "pos deg" in lines[1] and "pos mm" in lines[8]
+    assert "bus  load 31.5 %" in lines[14] and "stale: -" in lines[14]
+    assert lines[H - 1].rstrip().endswith("? help"), lines[H - 1]
+    assert "pid %d" % os.getpid() in lines[0] and "STALE" not in t.text()
+    # curses never writes past column 80: nothing wrapped onto the next row
+    assert all(len(line) == W for line in lines)
+    assert t.screen.cursor.y < H
+
+
+def test_a_fault_is_red_a_limit_yellow_a_stale_node_magenta(daemon, term):
+    daemon.status.joint_drive_state = [4, 4, S.DRIVE_STATE_FAULT, 4, 4, 4]
+    daemon.status.joint_fault_code = [0, 0, 0x2310, 0, 0, 0]
+    daemon.status.joint_active_limits = [0, S.LIMIT_SPEED, 0, 0, 0, 0]
+    daemon.status.node_heartbeat_age_ms = [20, 20, 20, 20, 5000, 20, 20, 20, 20]
+    t = term()
+    t.wait_text("stale: J5")
+    y3, y2, y5 = t.row_of("J3"), t.row_of("J2"), t.row_of("J5")
+    assert "FAULT" in t.lines()[y3] and "0x2310" in t.lines()[y3]
+    assert t.colour_of(y3, "FAULT") == "red" and t.colour_of(y3, "0x2310") == "red"
+    assert t.colour_of(y2, "spd") == "brown"        # pyte's name of ANSI yellow (33)
+    assert t.colour_of(t.row_of("J1"), "enabled") == "green"
+    assert "5.02" in t.lines()[y5] or "5.0" in t.lines()[y5]
+    assert t.colour_of(y5, t.lines()[y5][58:64].strip()) == "magenta"
+    assert t.colour_of(t.row_of("J4"), t.lines()[t.row_of("J4")][58:64].strip()) == "default"
+
+
+def test_keys_send_the_commands_on_the_daemons_channel(daemon, term):
+    t = term("--step", "5", "--move-speed", "0.5")
+    t.wait_text("cmds on")
+    t.keys(b"s")
+    ch, c = daemon.wait_command()
+    assert ch == daemon.channel and c.kind == command_t.KIND_STOP
+    t.wait_text("stop: sent to daemon pid %d (command %d)" % (os.getpid(), c.seq))
+    daemon.event(make_event(event_t.KIND_DONE, "command %d (stop) done: every drive quick-stopped" % c.seq,
+                            seq=c.seq))
+    t.wait_text("stop: command %d (stop) done" % c.seq)
+
+    t.keys(b"r")
+    ch, c = daemon.wait_command()
+    assert c.kind == command_t.KIND_FAULT_RESET
+
+    t.keys(b"jj")                                   # J3
+    t.wait(lambda t: t.lines()[4][0] == ">", what="J3 selected")
+    t.keys(b"\x1b[C")                               # right: jog +5
+    ch, c = daemon.wait_command()
+    assert c.kind == command_t.KIND_MOVE_JOINTS and list(c.joint_mask) == [0, 0, 1, 0, 0, 0]
+    assert c.joint_target_deg[2] == pytest.approx(165.0) and c.speed_fraction == 0.5
+    t.keys(b"\x1b[C")                               # again, before the first arrived: adds up
+    ch, c2 = daemon.wait_command()
+    assert c2.joint_target_deg[2] == pytest.approx(170.0) and c2.seq > c.seq
+    daemon.event(make_event(event_t.KIND_FAILED, "failed: replaced by command %d" % c2.seq, seq=c.seq))
+    daemon.event(make_event(event_t.KIND_DONE, "done", seq=c2.seq))
+    t.wait_text("jog J3 to 170.00 deg: done")
+    t.keys(b"\x1b[D")                               # left: from where it is (160)
+    ch, c = daemon.wait_command()
+    assert c.joint_target_deg[2] == pytest.approx(155.0)
+
+    t.keys(b"m")
+    t.wait_text("move J3 to (deg; Enter sends, Esc cancels):")
+    t.keys(b"150.5\r")
+    ch, c = daemon.wait_command()
+    assert c.kind == command_t.KIND_MOVE_JOINTS and c.joint_target_deg[2] == 150.5
+    assert list(c.joint_mask) == [0, 0, 1, 0, 0, 0]
+
+    t.keys(b"kkkk")                                 # J3 -> J2 -> J1 -> F3 -> F2
+    t.wait(lambda t: t.lines()[10][0] == ">", what="F2 selected")
+    t.keys(b"\x1b[C")
+    ch, c = daemon.wait_command()
+    assert c.kind == command_t.KIND_MOVE_FINGERS and list(c.finger_mask) == [0, 1, 0]
+    assert c.finger_target_mm[1] == pytest.approx(3.0)
+
+    t.keys(b"mabc\r")
+    t.wait_text("move F2: 'abc' is not a number; nothing sent")
+    t.keys(b"?")
+    t.wait_text("keys (commands go to the daemon")
+    t.keys(b"x")
+    t.wait(lambda t: "keys (commands go" not in t.text(), what="help closed")
+    time.sleep(0.3)
+    with daemon.lock:
+        assert daemon.commands == []
+    t.keys(b"q")
+    assert t.proc.wait(timeout=10) == 0
+
+
+def test_without_a_daemon_that_takes_commands_a_key_says_so_and_sends_nothing(daemon, term):
+    daemon.status.host_accepts_commands = False
+    t = term()
+    t.wait_text("cmds off")
+    for k in (b"s", b"r", b"\x1b[C"):
+        t.keys(k)
+        t.wait_text("daemon pid %d takes no commands (start it with --accept-commands); nothing sent" % os.getpid())
+    daemon.status = None                            # the daemon goes quiet
+    t.wait_text("STALE", timeout=10)
+    t.keys(b"s")
+    t.wait_text("the daemon is silent (last status")
+    time.sleep(0.3)
+    with daemon.lock:
+        assert daemon.commands == []
+
+
+def test_a_channel_file_others_can_read_is_refused_by_name(env, daemon, term):
+    f = pathlib.Path(env["XDG_RUNTIME_DIR"]) / "jaco2" / ("telemetry-%d.channel" % os.getpid())
+    f.chmod(0o644)
+    t = term()
+    t.wait_text("cmds on")
+    t.keys(b"s")
+    t.wait_text("command channel: %s: not this user's, or readable by others (it must be mode 0600); "
+                "nothing sent" % f)
+    time.sleep(0.3)
+    with daemon.lock:
+        assert daemon.commands == []
+
+
+def test_no_status_at_all(env, term):
+    t = term()
+    t.wait_text("waiting for JACO2_STATUS")
+    t.keys(b"s")
+    t.wait_text("no daemon heard on udpm://")
+
+
+def write_log(path, t0_us, seconds=2.0, hz=50):
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    n = int(seconds * hz)
+    for k in range(n):
+        ts = t0_us + int(k * 1e6 / hz)
+        s = make_status(utime=ts, sync_count=k, host_pid=1,
+                        joint_position_deg=[100.0 + k * 0.1] + [180.0] * 5)
+        log.write_event(ts, "JACO2_STATUS", s.encode())
+        if k == n // 2:
+            e = make_event(event_t.KIND_EMCY, "node 4 EMCY in the log", node=4, utime=ts)
+            e.emcy_error_code = 0x4210
+            log.write_event(ts, "JACO2_EVENT", e.encode())
+    log.write_event(t0_us + int(n * 1e6 / hz), "OTHER_CHANNEL", b"ignored")
+    log.close()
+    return n
+
+
+def test_replay_of_a_recorded_log_is_not_stale(env, term, tmp_path):
+    path = tmp_path / "run.lcm"
+    n = write_log(path, int((time.time() - 3600) * 1e6))   # recorded an hour ago
+    t = term("--replay", str(path), "--speed", "4")
+    t.wait_text("replay run.lcm x4 (ended)", timeout=20)
+    t.wait_text("sync %d" % (n - 1))
+    txt = t.text()
+    assert "STALE" not in txt and "stale: -" in txt, txt
+    assert "%.2f" % (100.0 + (n - 1) * 0.1) in t.lines()[2]
+    assert "EMCY        node 4 0x4210: node 4 EMCY in the log" in txt
+    assert re.search(r"\b50 Hz\b", t.lines()[0]), t.lines()[0]   # the log's own rate
+    t.keys(b"s")
+    t.wait_text("replay: no daemon to command; nothing sent")
+
+
+def test_replay_plain_lines(env, tmp_path):
+    path = tmp_path / "run.lcm"
+    n = write_log(path, int((time.time() - 3600) * 1e6))
+    r = subprocess.run([JACO2, "monitor", "--replay", str(path), "--speed", "10", "--period", "0.5"],
+                       capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    status = [ln for ln in lines if ln.startswith("status ")]
+    assert len(status) >= 4 and "STALE" not in r.stdout, r.stdout
+    assert status[-1].startswith("status sync=%d rate=50Hz joints_deg=[%.2f 180.00" % (n - 1, 100 + (n - 1) * 0.1))
+    assert sum(ln.startswith("event ") and "EMCY" in ln and "0x4210" in ln for ln in lines) == 1
+    assert lines[-1] == "jaco2 monitor: stopped after %d status messages, 1 events" % n
+
+
+def test_replay_of_no_log_or_not_a_log(env, tmp_path):
+    r = subprocess.run([JACO2, "monitor", "--replay", str(tmp_path / "none.lcm")],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 1 and "no such readable file" in r.stderr, r.stderr
+    bad = tmp_path / "bad.lcm"
+    bad.write_bytes(b"this is not an LCM log\n" * 10)
+    r = subprocess.run([JACO2, "monitor", "--replay", str(bad), "--plain"],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 2 and "no JACO2_STATUS in" in r.stderr, (r.returncode, r.stderr)
+
+
+def test_command_channel_of_names_the_problem(env, daemon):
+    r = subprocess.run([JACO2, "monitor", "--command-channel-of", "99999999"],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 2 and "telemetry-99999999.channel: No such file" in r.stderr, r.stderr
+    r = subprocess.run([JACO2, "monitor", "--command-channel-of", "x1"],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 1 and "takes a daemon's pid" in r.stderr, r.stderr
