@@ -135,7 +135,7 @@ class LiveSource:
     def wall_until_due(self):
         return None
 
-    def pump(self, readable):
+    def pump(self, readable, _before=None):
         """Handles every message waiting (none blocks)."""
         while readable:
             self.lc.handle()
@@ -178,11 +178,15 @@ class ReplaySource:
             return None
         return max(0.0, (self.next.timestamp / 1e6 - self.now()) / self.speed)
 
-    def pump(self, _readable):
+    def pump(self, _readable, before=None):
+        """Takes every message due; before(t) is called with each one's log
+        time t before it is taken."""
         now = self.now()
         while self.next is not None and self.next.timestamp / 1e6 <= now:
             ev, self.next = self.next, self._read()
             self.last = ev.timestamp / 1e6
+            if before is not None:
+                before(self.last)
             if ev.channel in (CH_STATUS, CH_EVENT):
                 self.on_message(ev.channel, ev.data, self.last)
         if self.next is None:
@@ -206,6 +210,7 @@ class State:
         self.times = collections.deque(maxlen=200)
         self.events = collections.deque(maxlen=100)
         self.new_events = []
+        self.event_count = 0
         self.pids = {}
         self.history = [collections.deque(maxlen=history) for _ in range(JOINTS + FINGERS)]
 
@@ -225,6 +230,7 @@ class State:
         else:
             self.events.append(e)
             self.new_events.append(e)
+            self.event_count += 1
 
     def rate(self):
         t = self.times
@@ -273,6 +279,7 @@ class Commander:
         self.channels = {}   # daemon pid -> its channel
         self.pending = {}    # seq -> (label, axis or None, target or None)
         self.last_seq = 0
+        self.last_answered = False
 
     def refuse_reason(self, state):
         if self.source.replay:
@@ -323,15 +330,22 @@ class Commander:
             c.finger_target_mm[axis - JOINTS], c.finger_mask[axis - JOINTS] = target, True
         self.source.lc.publish(ch, c.encode())
         self.pending[c.seq] = (label, axis, target)
+        self.last_answered = False
         return "%s: sent to daemon pid %d (command %d)" % (label, pid, c.seq), True
 
     def answer(self, e):
-        """The status line for an event that answers one of ours, else None."""
+        """The status line for an event that answers one of ours, else None:
+        the newest command's answers, an older one's only while the newest
+        has none yet (a stop's "done" stays, not the move it ended)."""
         if e.command_seq not in self.pending:
             return None
         label = self.pending[e.command_seq][0]
         if e.kind in (event_t.KIND_DONE, event_t.KIND_FAILED, event_t.KIND_REFUSED):
             del self.pending[e.command_seq]
+        if e.command_seq == self.last_seq:
+            self.last_answered = True
+        elif self.last_answered:
+            return None
         return "%s: %s" % (label, e.text)
 
     def jog_base(self, axis, position):
@@ -536,7 +550,8 @@ class Ui:
         now = self.source.now()
         s = self.state.status
         if s is None:
-            self.put(0, 0, "JACO2 monitor: waiting for JACO2_STATUS (%s) ..." % self.source.describe(), "head")
+            self.put(0, 0, "JACO2 monitor: waiting for JACO2_STATUS (%s) ..." % self.source.describe(),
+                     "head")
         else:
             self.draw_status(s, now, h, w)
         self.draw_bottom(h, w)
@@ -747,15 +762,39 @@ def run_curses(scr, curses_mod, args, source, state):
     return 0
 
 
+class PlainPrinter:
+    """The plain lines: every event as it comes, a summary once per period of
+    the source's clock. A replay calls it with each message's log time before
+    the message is taken, so that it prints the same lines however fast or
+    loaded the machine is."""
+
+    def __init__(self, args, source, state):
+        self.args, self.source, self.state = args, source, state
+        self.next_line = (source.t0 if source.replay else source.now()) + args.period
+        self.printed = 0   # the status count at the last summary
+
+    def __call__(self, now, force=False):
+        st = self.state
+        for e in st.new_events:
+            print("event " + event_line(e), flush=True)
+        st.new_events.clear()
+        if now < self.next_line and not (force and st.count != self.printed):
+            return
+        self.next_line = now + self.args.period
+        self.printed = st.count
+        if st.status is not None:
+            print(summary_line(st.status, st.rate(), st.age(now), self.args.stale, st.publishers(now)),
+                  flush=True)
+
+
 def run_plain(args, source, state):
     """One summary line per period (of the source's clock), every event as it comes."""
-    period = args.period
     if not args.once:
         print("jaco2 monitor: %s (JACO2_STATUS, JACO2_EVENT), a line every %g s"
-              % ("playing " + source.path if source.replay else "listening on " + source.url, period),
+              % ("playing " + source.path if source.replay else "listening on " + source.url, args.period),
               flush=True)
     start = time.monotonic()
-    next_line = source.now() + period
+    printer = PlainPrinter(args, source, state)
     src_fd = source.fileno()
     rc = 0
     while not Stop.now:
@@ -767,22 +806,16 @@ def run_plain(args, source, state):
             rc = 2
             break
         r = wait(source, [src_fd] if src_fd is not None else [],
-                 min(0.05, (next_line - source.now()) / getattr(source, "speed", 1.0)))
-        source.pump(src_fd in r)
-        for e in state.new_events:
-            if not args.once:
-                print("event " + event_line(e), flush=True)
-        state.new_events.clear()
-        s = state.status
-        if s is not None and args.once:
-            print(summary_line(s, 0.0, state.age(source.now()), args.stale))
-            break
-        now = source.now()
-        if now >= next_line or (source.ended and s is not None):
-            next_line = now + period
-            if s is not None:
-                print(summary_line(s, state.rate(), state.age(now), args.stale, state.publishers(now)),
-                      flush=True)
+                 min(0.05, (printer.next_line - source.now()) / getattr(source, "speed", 1.0)))
+        if args.once:
+            source.pump(src_fd in r)
+            if state.status is not None:
+                print(summary_line(state.status, 0.0, state.age(source.now()), args.stale))
+                break
+        else:
+            source.pump(src_fd in r, printer if source.replay else None)
+            if not source.replay or source.ended:
+                printer(source.now(), force=source.ended)
         if source.ended:
             if state.count == 0:
                 sys.stderr.write("jaco2 monitor: no JACO2_STATUS in %s\n" % source.path)
@@ -790,7 +823,7 @@ def run_plain(args, source, state):
             break
     if not args.once:
         print("jaco2 monitor: stopped after %d status messages, %d events"
-              % (state.count, len(state.events)), flush=True)
+              % (state.count, state.event_count), flush=True)
     return rc
 
 
@@ -802,27 +835,31 @@ def parse_args(argv):
                     "(q quit, s stop, r fault reset, up/down or j/k select, left/right jog, m move to, "
                     "? help); else plain lines.",
         epilog="examples:\n  jaco2 monitor\n  jaco2 monitor --plain --period 0.5\n"
-               "  jaco2 monitor --once --timeout 5\n  jaco2 monitor --replay run.lcm --speed 4\n",
+               "  jaco2 monitor --once --timeout 5\n"
+               "  lcm-logger -f /tmp/arm.lcm   (record, in the project: build/venv/bin/lcm-logger)\n"
+               "  jaco2 monitor --replay /tmp/arm.lcm --speed 4\n",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--lcm-url", default=os.environ.get("LCM_DEFAULT_URL") or DEFAULT_URL,
+    ap.add_argument("--lcm-url", metavar="URL", default=os.environ.get("LCM_DEFAULT_URL") or DEFAULT_URL,
                     help="LCM URL (default $LCM_DEFAULT_URL, else %s)" % DEFAULT_URL)
     ap.add_argument("--replay", metavar="FILE",
                     help="play an LCM log (lcm-logger's) at its recorded pace instead of listening")
-    ap.add_argument("--speed", type=float, default=1.0,
+    ap.add_argument("--speed", metavar="X", type=float, default=1.0,
                     help="with --replay: play this many times faster than recorded (default 1)")
     ap.add_argument("--plain", action="store_true",
                     help="plain lines even on a terminal (the default without one)")
-    ap.add_argument("--period", type=float, default=None,
+    ap.add_argument("--period", metavar="SEC", type=float, default=None,
                     help="seconds between summary lines / screen refreshes (default 1; 0.2 on a terminal)")
     ap.add_argument("--once", action="store_true", help="print the first status and exit")
-    ap.add_argument("--duration", type=float, default=0, help="stop after this many seconds")
-    ap.add_argument("--timeout", type=float, default=0,
+    ap.add_argument("--duration", metavar="SEC", type=float, default=0, help="stop after this many seconds")
+    ap.add_argument("--timeout", metavar="SEC", type=float, default=0,
                     help="exit 2 when no status arrived within this many seconds")
-    ap.add_argument("--stale", type=float, default=1.0,
+    ap.add_argument("--stale", metavar="SEC", type=float, default=1.0,
                     help="data older than this many seconds is marked stale (default 1)")
-    ap.add_argument("--step", type=float, default=5.0, help="a joint's jog step, deg (default 5)")
-    ap.add_argument("--finger-step", type=float, default=1.0, help="a finger's jog step, mm (default 1)")
-    ap.add_argument("--move-speed", type=float, default=1.0,
+    ap.add_argument("--step", metavar="DEG", type=float, default=5.0,
+                    help="a joint's jog step, deg (default 5)")
+    ap.add_argument("--finger-step", metavar="MM", type=float, default=1.0,
+                    help="a finger's jog step, mm (default 1)")
+    ap.add_argument("--move-speed", metavar="F", type=float, default=1.0,
                     help="the moves' fraction of every speed cap, (0, 1] (default 1, as jaco2 joint)")
     try:
         args = ap.parse_args(argv)

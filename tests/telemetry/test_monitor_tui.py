@@ -315,6 +315,17 @@ def test_keys_send_the_commands_on_the_daemons_channel(daemon, term):
     ch, c = daemon.wait_command()
     assert c.joint_target_deg[2] == pytest.approx(155.0)
 
+    t.keys(b"\x1b[C")                               # a jog, then a stop that ends it:
+    ch, c = daemon.wait_command()
+    t.keys(b"s")
+    ch, c2 = daemon.wait_command()
+    assert c.kind == command_t.KIND_MOVE_JOINTS and c2.kind == command_t.KIND_STOP
+    daemon.event(make_event(event_t.KIND_DONE, "stop done here", seq=c2.seq))
+    daemon.event(make_event(event_t.KIND_FAILED, "jog failed: the arm stopped", seq=c.seq))
+    daemon.event(make_event(event_t.KIND_INFO, "a later event"))
+    t.wait_text("a later event")
+    assert "stop: stop done here" in t.text() and "jog failed" not in t.lines()[H - 2]
+
     t.keys(b"m")
     t.wait_text("move J3 to (deg; Enter sends, Esc cancels):")
     t.keys(b"150.5\r")
@@ -348,7 +359,8 @@ def test_without_a_daemon_that_takes_commands_a_key_says_so_and_sends_nothing(da
     t.wait_text("cmds off")
     for k in (b"s", b"r", b"\x1b[C"):
         t.keys(k)
-        t.wait_text("daemon pid %d takes no commands (start it with --accept-commands); nothing sent" % os.getpid())
+        t.wait_text("daemon pid %d takes no commands (start it with --accept-commands); nothing sent"
+                    % os.getpid())
     daemon.status = None                            # the daemon goes quiet
     t.wait_text("STALE", timeout=10)
     t.keys(b"s")
@@ -411,15 +423,23 @@ def test_replay_of_a_recorded_log_is_not_stale(env, term, tmp_path):
 
 
 def test_replay_plain_lines(env, tmp_path):
+    """A line per 0.5 s of the log's time, the same at any speed (and load)."""
     path = tmp_path / "run.lcm"
     n = write_log(path, int((time.time() - 3600) * 1e6))
-    r = subprocess.run([JACO2, "monitor", "--replay", str(path), "--speed", "10", "--period", "0.5"],
-                       capture_output=True, text=True, env=env, timeout=60)
-    assert r.returncode == 0, r.stderr
-    lines = r.stdout.splitlines()
+    out = []
+    for speed in ("10", "100"):
+        r = subprocess.run([JACO2, "monitor", "--replay", str(path), "--speed", speed, "--period", "0.5"],
+                           capture_output=True, text=True, env=env, timeout=60)
+        assert r.returncode == 0, r.stderr
+        out.append(r.stdout)
+    assert out[0] == out[1]
+    lines = out[0].splitlines()
     status = [ln for ln in lines if ln.startswith("status ")]
-    assert len(status) >= 4 and "STALE" not in r.stdout, r.stdout
-    assert status[-1].startswith("status sync=%d rate=50Hz joints_deg=[%.2f 180.00" % (n - 1, 100 + (n - 1) * 0.1))
+    assert len(status) == 4 and "STALE" not in out[0], out[0]
+    syncs = [int(re.match(r"status sync=(\d+)", ln).group(1)) for ln in status]
+    assert [round(x / 25) for x in syncs[:3]] == [1, 2, 3] and syncs[3] == n - 1, syncs   # 50 Hz
+    assert status[-1].startswith("status sync=%d rate=50Hz joints_deg=[%.2f 180.00"
+                                 % (n - 1, 100 + (n - 1) * 0.1))
     assert sum(ln.startswith("event ") and "EMCY" in ln and "0x4210" in ln for ln in lines) == 1
     assert lines[-1] == "jaco2 monitor: stopped after %d status messages, 1 events" % n
 
