@@ -885,10 +885,16 @@ def open_source(args, state):
                              "writes)\n" % args.replay)
             return None
         try:
-            return ReplaySource(args.replay, args.speed, state.on_message)
+            src = ReplaySource(args.replay, args.speed, state.on_message)
         except (IOError, OSError, ValueError) as e:
-            sys.stderr.write("jaco2 monitor: --replay %s: not an LCM log: %s\n" % (args.replay, e))
+            src, why = None, str(e)
+        else:
+            why = "" if src.next is not None else "no LCM event could be read from it"
+        if why:
+            sys.stderr.write("jaco2 monitor: --replay %s: not an LCM log (%s); lcm-logger writes one\n"
+                             % (args.replay, why))
             return None
+        return src
     try:
         return LiveSource(args.lcm_url, state.on_message)
     except Exception as e:  # lcm raises RuntimeError / IOError

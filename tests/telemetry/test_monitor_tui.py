@@ -15,6 +15,7 @@ import re
 import secrets
 import select
 import shutil
+import signal
 import struct
 import subprocess
 import sys
@@ -156,12 +157,24 @@ class Term:
     def text(self):
         return "\n".join(self.lines())
 
+    def settle(self, quiet=0.1, most=2.0):
+        """Reads until the monitor has written nothing for quiet seconds: the
+        end of a frame (a read can end halfway through one)."""
+        end = time.monotonic() + most
+        while time.monotonic() < end:
+            n = len(self.raw)
+            self.pump(quiet)
+            if len(self.raw) == n:
+                return
+
     def wait(self, pred, timeout=15.0, what="the screen"):
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             self.pump()
             if pred(self):
-                return
+                self.settle()
+                if pred(self):
+                    return
         raise AssertionError("%s did not show up within %g s; screen:\n%s" % (what, timeout, self.text()))
 
     def wait_text(self, text, timeout=15.0):
@@ -265,6 +278,18 @@ def test_screen_shows_all_joints_and_fingers_at_80x24_nothing_wrapped(daemon, te
     # curses never writes past column 80: nothing wrapped onto the next row
     assert all(len(line) == W for line in lines)
     assert t.screen.cursor.y < H
+
+
+def test_a_larger_terminal_shows_history_and_ctrl_c_ends_it(daemon, term):
+    t = term()
+    t.wait_text("hand  x 0.0100")
+    assert "history" not in t.text()
+    t.screen.resize(30, 120)
+    fcntl.ioctl(t.master, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 120, 0, 0))
+    os.killpg(t.proc.pid, signal.SIGWINCH)
+    t.wait(lambda t: "history" in t.lines()[1] and t.lines()[29].startswith("q quit"), what="120x30")
+    t.keys(b"\x03")                                 # Ctrl-C: SIGINT from the terminal
+    assert t.proc.wait(timeout=10) == 0
 
 
 def test_a_fault_is_red_a_limit_yellow_a_stale_node_magenta(daemon, term):
@@ -452,7 +477,14 @@ def test_replay_of_no_log_or_not_a_log(env, tmp_path):
     bad.write_bytes(b"this is not an LCM log\n" * 10)
     r = subprocess.run([JACO2, "monitor", "--replay", str(bad), "--plain"],
                        capture_output=True, text=True, env=env, timeout=30)
-    assert r.returncode == 2 and "no JACO2_STATUS in" in r.stderr, (r.returncode, r.stderr)
+    assert r.returncode == 1 and "not an LCM log (no LCM event could be read from it)" in r.stderr, r
+    other = tmp_path / "other.lcm"                  # a log without a status
+    log = lcm.EventLog(str(other), "w", overwrite=True)
+    log.write_event(int(time.time() * 1e6), "OTHER", b"x")
+    log.close()
+    r = subprocess.run([JACO2, "monitor", "--replay", str(other), "--plain"],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 2 and "no JACO2_STATUS in %s" % other in r.stderr, r
 
 
 def test_command_channel_of_names_the_problem(env, daemon):
@@ -462,3 +494,29 @@ def test_command_channel_of_names_the_problem(env, daemon):
     r = subprocess.run([JACO2, "monitor", "--command-channel-of", "x1"],
                        capture_output=True, text=True, env=env, timeout=30)
     assert r.returncode == 1 and "takes a daemon's pid" in r.stderr, r.stderr
+
+
+def test_plain_lines_live_as_other_suites_read_them(env, daemon):
+    """--plain (and no terminal): what make run's tests grep for."""
+    daemon.status.joint_fault_code = [0, 0x2310, 0, 0, 0, 0]
+    daemon.status.node_nmt_state = [5, 5, 5, 5, 5, 5, 5, 5, S.NMT_LOST]
+    p = subprocess.Popen([JACO2, "monitor", "--lcm-url", URL, "--plain", "--period", "0.3",
+                          "--duration", "2.5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(0.8)
+    daemon.event(make_event(event_t.KIND_NODE_LOST, "node 9 (finger 3) lost", node=9))
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("jaco2 monitor: listening on %s" % URL)
+    status = [ln for ln in lines if ln.startswith("status ")]
+    assert len(status) >= 3, out
+    assert re.match(r"status sync=\d+ rate=\d+Hz joints_deg=\[180.00 170.00 160.00 150.00 140.00 130.00\] "
+                    r"fingers_mm=\[1.00 2.00 3.00\] temp_max_C=25.0 current_cap_min_A=0.50 enabled=9/9 "
+                    r"limits=- faults=J2:0x2310 lost=9 ee_m=\[0.0100 0.2595 0.8770\] bus_load=31.5%$",
+                    status[-1]), status[-1]
+    assert any(re.match(r"event \d\d:\d\d:\d\d\.\d{3} NODE_LOST   node 9: node 9 \(finger 3\) lost$", ln)
+               for ln in lines), out
+    assert re.match(r"jaco2 monitor: stopped after \d+ status messages, 1 events$", lines[-1])
+    r = subprocess.run([JACO2, "monitor", "--lcm-url", URL, "--once", "--timeout", "10"],
+                       capture_output=True, text=True, env=env, timeout=30)
+    assert r.returncode == 0 and r.stdout.startswith("status sync=") and r.stdout.count("\n") == 1, r
