@@ -567,18 +567,23 @@ class Ui:
         self.c.doupdate()
 
     def header_segments(self, s, now):
+        """Live: JACO2, the status, the daemon, the URL. A replay: REPLAY, its
+        speed and log time first (what matters there), the file's name last."""
+        src = self.source
         age = self.state.age(now)
-        stale = age > self.args.stale
-        segs = [("JACO2  sync %d  %.0f Hz  status %.2f s " % (s.sync_count, self.state.rate(), age), None)]
-        if stale:
+        segs = [("REPLAY x%g%s %s " % (src.speed, " (ended)" if src.ended else "",
+                                       time.strftime("%H:%M:%S", time.localtime(now))), "head")
+                if src.replay else ("JACO2 ", None)]
+        segs.append((" sync %d  %.0f Hz  status %.2f s " % (s.sync_count, self.state.rate(), age), None))
+        if age > self.args.stale:
             segs.append(("STALE ", "stale"))
         segs.append((" pid %d " % s.host_pid, None))
-        segs.append(("cmds on" if s.host_accepts_commands else "cmds off",
-                     "ok" if s.host_accepts_commands else None))
-        src = self.source.describe()
-        if self.source.replay:
-            src += " " + time.strftime("%H:%M:%S", time.localtime(now))
-        segs.append(("  " + src, None))
+        if src.replay:
+            segs.append((" " + os.path.basename(src.path), None))
+        else:
+            segs.append(("cmds on" if s.host_accepts_commands else "cmds off",
+                         "ok" if s.host_accepts_commands else None))
+            segs.append(("  " + src.url, None))
         return segs
 
     def draw_status(self, s, now, h, w):

@@ -436,7 +436,8 @@ def test_replay_of_a_recorded_log_is_not_stale(env, term, tmp_path):
     path = tmp_path / "run.lcm"
     n = write_log(path, int((time.time() - 3600) * 1e6))   # recorded an hour ago
     t = term("--replay", str(path), "--speed", "4")
-    t.wait_text("replay run.lcm x4 (ended)", timeout=20)
+    t.wait_text("REPLAY x4 (ended)", timeout=20)
+    assert t.lines()[0].rstrip().endswith(" run.lcm"), t.lines()[0]
     t.wait_text("sync %d" % (n - 1))
     txt = t.text()
     assert "STALE" not in txt and "stale: -" in txt, txt
@@ -501,11 +502,13 @@ def test_plain_lines_live_as_other_suites_read_them(env, daemon):
     daemon.status.joint_fault_code = [0, 0x2310, 0, 0, 0, 0]
     daemon.status.node_nmt_state = [5, 5, 5, 5, 5, 5, 5, 5, S.NMT_LOST]
     p = subprocess.Popen([JACO2, "monitor", "--lcm-url", URL, "--plain", "--period", "0.3",
-                          "--duration", "2.5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(0.8)
+                          "--duration", "2.5"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    head = [p.stdout.readline(), p.stdout.readline()]   # listening, then a status: it hears
     daemon.event(make_event(event_t.KIND_NODE_LOST, "node 9 (finger 3) lost", node=9))
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err
+    out = "".join(head) + out
     lines = out.splitlines()
     assert lines[0].startswith("jaco2 monitor: listening on %s" % URL)
     status = [ln for ln in lines if ln.startswith("status ")]
