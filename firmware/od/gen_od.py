@@ -3,7 +3,8 @@
 
     gen_od.py --c DIR        C header of the firmware: DIR/co_od_gen.h
     gen_od.py --host DIR     C++ headers of the host: DIR/jaco2_od_host.hpp (EMCY
-                             table with classes, error register bits, SDO aborts)
+                             table with classes, error register bits, SDO aborts,
+                             every entry's type, access, range and unit)
                              and DIR/jaco2_pdo_map.hpp (the master's PDO maps)
     gen_od.py --dcf DIR      one DCF per map and node: DIR/<map>/jaco2_node<N>.dcf
     gen_od.py --eds DIR      one EDS file per actuator kind: DIR/jaco2_<kind>.eds
@@ -191,11 +192,50 @@ def gen_host(outdir):
     L.append("namespace abort {")
     for name, code, *_ in abort_rows(node_only=False):
         L.append(f"constexpr uint32_t {name.lower()} = 0x{code:08X};")
-    L += ["}  // namespace abort", "",
-          f"/* Highest value of 0x2040 Command timeout, ms. */",
+    L += ["}  // namespace abort", ""]
+    L += host_entries()
+    L += [f"/* Highest value of 0x2040 Command timeout, ms. */",
           f"constexpr uint16_t kCmdTimeoutMaxMs = {od.CMD_TIMEOUT_MAX_MS};", "",
           "}  // namespace jaco2::od", "", "#endif", ""]
     write(os.path.join(outdir, "jaco2_od_host.hpp"), "\n".join(L))
+
+
+def host_entries():
+    """The entries of the dictionary for the host's SDO tools (`jaco2 sdo`):
+    type, access, range and unit of every sub-object; the range per kind
+    (index of od.KINDS) and the product code (0x1018:2) that names a kind."""
+    L = ["/* Types of the entries (CiA 301 data type codes). */",
+         "enum class OdType : uint16_t {"]
+    L += [f"    {TYPES[t][2].lower()} = 0x{t:04X}," for t in TYPES]
+    L += ["};", "",
+          "/* One sub-object of the dictionary: its object's name and its own,",
+          " * type, size in bytes (0: a string), access (ro, wo, rw, const), the",
+          " * values a write may take per kind (the entry's limits, else its type's),",
+          " * and unit (\"\" when none). */",
+          "struct OdEntry {", "    uint16_t index;", "    uint8_t sub;",
+          "    const char *object;", "    const char *name;", "    OdType type;",
+          "    const char *type_name;", "    uint8_t size;", "    const char *access;",
+          f"    int64_t low[{len(od.KINDS)}];", f"    int64_t high[{len(od.KINDS)}];",
+          "    const char *unit;", "};", "",
+          "inline constexpr OdEntry kOdEntries[] = {"]
+    for o, s in entries():
+        tlo, thi = type_range(s["type"]) if TYPES[s["type"]][1] else (0, 0)
+        lo = [tlo if s["low"] is None else kind_value(s["low"], k) for k in od.KINDS]
+        hi = [thi if s["high"] is None else kind_value(s["high"], k) for k in od.KINDS]
+        c = TYPES[s["type"]]
+        L.append(f"    {{0x{o['index']:04X}, {s['sub']}, {c_string(o['name'])}, "
+                 f"{c_string(s['name'])}, OdType::{c[2].lower()}, {c_string(c[2])}, {c[1]}, "
+                 f"{c_string(s['access'])}, {{{', '.join(f'{v}LL' for v in lo)}}}, "
+                 f"{{{', '.join(f'{v}LL' for v in hi)}}}, {c_string(s['unit'])}}},")
+    L += ["};", f"inline constexpr size_t kNOdEntries = {len(entries())};", "",
+          "/* The kinds of node (index = the kind of OdEntry::low/high), their",
+          " * product code (0x1018:2) and title (0x1008). */",
+          f"inline constexpr size_t kNKinds = {len(od.KINDS)};",
+          "inline constexpr const char *kKindNames[] = {"
+          + ", ".join(c_string(k) for k in od.KINDS) + "};",
+          "inline constexpr uint32_t kKindProductCodes[] = {"
+          + ", ".join(str(od.PRODUCT_CODE[k]) for k in od.KINDS) + "};", ""]
+    return L
 
 
 # ---- the master's PDO maps (jaco2_pdo.py) ----------------------------------------

@@ -38,6 +38,10 @@ const Command kCommands[] = {
     {"telemetry", "[--bus SPEC] [--lcm-url URL] [--accept-commands]",
      "the host daemon: bring-up, SYNC cycle, arm status and events on LCM", cmd_telemetry},
     {"monitor", "[--once] [--lcm-url URL]", "live terminal view of the LCM telemetry", cmd_monitor},
+    {"sdo", "read|write NODE INDEX:SUB [VALUE] [--bus SPEC] [--raw]",
+     "read or write one object of a node (SDO), with its name, type and unit", cmd_sdo},
+    {"scan", "[--bus SPEC] [--ids A-B] [--sdo-timeout MS]",
+     "find the nodes on the bus: ID, NMT state, device name, identity", cmd_scan},
 };
 const std::size_t kNumCommands = sizeof kCommands / sizeof kCommands[0];
 
@@ -134,6 +138,103 @@ bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs 
         return false;
     }
     return true;
+}
+
+namespace {
+
+const OptSpec *find_spec(const OptSpec *specs, std::size_t n, const std::string &name)
+{
+    for (std::size_t i = 0; i < n; i++) {
+        if (name == specs[i].name ||
+            (specs[i].letter != 0 && name.size() == 2 && name[0] == '-' && name[1] == specs[i].letter)) {
+            return &specs[i];
+        }
+    }
+    return nullptr;
+}
+
+bool is_operand(const char *a)
+{
+    return a[0] != '-' || a[1] == '\0' || (a[1] >= '0' && a[1] <= '9') || a[1] == '.';
+}
+
+} // namespace
+
+std::string ParsedArgs::get(const char *name, const std::string &fallback) const
+{
+    std::string v = fallback;
+    for (const auto &o : options) {
+        if (o.first == name) {
+            v = o.second;
+        }
+    }
+    return v;
+}
+
+bool ParsedArgs::has(const char *name) const
+{
+    for (const auto &o : options) {
+        if (o.first == name) {
+            return true;
+        }
+    }
+    return false;
+}
+
+bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t nspecs,
+                ParsedArgs &out, std::string &error)
+{
+    out = ParsedArgs{};
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--") {
+            for (int k = i + 1; k < argc; ++k) {
+                out.operands.emplace_back(argv[k]);
+            }
+            break;
+        }
+        if (is_operand(argv[i])) {
+            out.operands.push_back(a);
+            continue;
+        }
+        if (a == "-h" || a == "--help") {
+            out.help = true;
+            continue;
+        }
+        const bool lng = a.rfind("--", 0) == 0;
+        const std::size_t eq = lng ? a.find('=') : std::string::npos;
+        const std::string name = lng ? a.substr(0, eq) : a.substr(0, 2);
+        const OptSpec *o = find_spec(specs, nspecs, name);
+        if (o == nullptr) {
+            error = "unknown option '" + name + "'";
+            return false;
+        }
+        const bool inl = lng ? eq != std::string::npos : a.size() > 2;
+        std::string value = inl ? a.substr(lng ? eq + 1 : 2) : "";
+        if (!o->takes_value) {
+            if (inl) {
+                error = name + " takes no value";
+                return false;
+            }
+        } else if (!inl) {
+            if (i + 1 >= argc || !is_operand(argv[i + 1])) {
+                error = name + " needs a value: " + name + " VALUE or " + name + (lng ? "=" : "") +
+                        "VALUE";
+                return false;
+            }
+            value = argv[++i];
+        }
+        out.options.emplace_back(o->name, value);
+    }
+    return true;
+}
+
+std::string bus_open_hint(const char *spec, const char *why)
+{
+    return std::string("cannot open the bus ") + spec + ": " + why +
+           ". Give the bus with --bus: sim:PATH for the simulated arm (start one with "
+           "`build/bin/jaco2-sim --bus sim:PATH`, or `make run`), socketcan:IFNAME for a CAN "
+           "interface (`ip link add dev vcan0 type vcan && ip link set up vcan0` makes vcan0)";
 }
 
 std::string json_number(double v)

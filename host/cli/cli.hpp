@@ -14,9 +14,13 @@
 
 #include "canopen/text.h"
 #include "jaco2_kin.hpp"
+#include "jaco2_od_host.hpp"
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace jaco2::cli {
 
@@ -86,6 +90,74 @@ std::string accel_json(const kin::Data &data);
  * rounding noise of the trigonometry, a picometre or a nano-degree here)
  * and -0 print as 0. */
 std::string json_number(double v);
+
+/* ---- options of the bus commands (sdo, scan): one small parser ---------- */
+
+/* An option: its long name ("--bus"), its short letter (0: none), whether
+ * it takes a value. */
+struct OptSpec {
+    const char *name;
+    char letter;
+    bool takes_value;
+};
+
+struct ParsedArgs {
+    std::vector<std::pair<std::string, std::string>> options; /* long name, value ("" for a flag) */
+    std::vector<std::string> operands;
+    bool help = false; /* -h / --help */
+    /* The value of option `name` ("--bus"), or fallback when not given
+     * (the last one counts). */
+    std::string get(const char *name, const std::string &fallback) const;
+    bool has(const char *name) const;
+};
+
+/* Parses argv[1..argc-1]: `--name VALUE`, `--name=VALUE`, `-x VALUE`, `-xVALUE`,
+ * flags, `--` (the rest are operands); a negative number is an operand.
+ * false with the problem in error ("unknown option '--fly'", "--bus needs a
+ * value: --bus VALUE or --bus=VALUE"). */
+bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t nspecs,
+                ParsedArgs &out, std::string &error);
+
+/* What to say when a bus cannot be opened: "cannot open the bus SPEC: WHY;
+ * start a simulated arm with `jaco2-sim --bus sim:PATH` ..." */
+std::string bus_open_hint(const char *spec, const char *why);
+
+/* ---- the object dictionary (cli_od.cpp; the generated table) --------- */
+
+/* The entry index:sub of the generated table, or nullptr. */
+const od::OdEntry *od_find(uint16_t index, uint8_t sub);
+/* "0x1017:00 Producer heartbeat time", "0x1018:02 Identity object: Product
+ * code", "0x5000:00 (not in the JACO2 object dictionary)". */
+std::string od_label(uint16_t index, uint8_t sub);
+/* 1..127; false with the problem in error. */
+bool parse_node_id(const char *text, uint8_t &node, std::string &error);
+/* "0x6064:0", "6064:00", "0x1018:0x02", "1017" (sub 0): the index in hex,
+ * the sub-index decimal or 0x hex. */
+bool parse_od_address(const char *text, uint16_t &index, uint8_t &sub, std::string &error);
+/* A value read: "100 ms (0x0064)", "-5 0.001 deg", "\"JACO2 ...\"", or the
+ * raw bytes "[2 bytes: 64 00]" for an unknown entry or a size that differs
+ * from the entry's. */
+std::string od_value_text(const od::OdEntry *e, const uint8_t *buf, std::size_t len);
+std::string od_raw_text(const uint8_t *buf, std::size_t len);
+/* The kind (index of od::kKindNames) of a product code (0x1018:2), or -1. */
+int od_kind_of_product(uint32_t product_code);
+/* Whether e's range differs between kinds (then a write reads 0x1018:2). */
+bool od_range_depends_on_kind(const od::OdEntry &e);
+/* "" when a read may go out, else why not (a write-only entry). */
+std::string od_read_refusal(uint16_t index, uint8_t sub);
+/* The bytes of writing `value` to e on a node of `kind` (-1: unknown, the
+ * first kind's range); false, with the problem and the abort code the node
+ * would send in error, when e is read-only or the value is outside e's range
+ * or not a number. */
+bool od_encode(const od::OdEntry &e, int kind, const char *value, uint8_t *buf, std::size_t cap,
+               std::size_t &len, std::string &error);
+/* "C8 00", "c800", "C8:00" into bytes; false with the problem in error. */
+bool od_parse_raw(const char *text, uint8_t *buf, std::size_t cap, std::size_t &len,
+                  std::string &error);
+
+/* `jaco2 sdo` and `jaco2 scan` (cli_sdo.cpp). */
+int cmd_sdo(int argc, char **argv);
+int cmd_scan(int argc, char **argv);
 
 /* The subcommands of this file set (cli_kin.cpp). */
 int cmd_fk(int argc, char **argv);

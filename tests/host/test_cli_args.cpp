@@ -47,7 +47,7 @@ START_TEST(table_lists_and_finds)
     ck_assert_ptr_null(cli::find_command("fly"));
     ck_assert_ptr_null(cli::find_command(""));
     ASSERT_STR(cli::command_names(), "fk, gravity, accel, up, status, move, joint, reset, fingers, "
-                                     "zero-torque, recover, telemetry, monitor");
+                                     "zero-torque, recover, telemetry, monitor, sdo, scan");
     ck_assert_ptr_nonnull(cli::find_command("telemetry"));
     ck_assert_ptr_nonnull(cli::find_command("monitor"));
     for (std::size_t i = 0; i < cli::kNumCommands; ++i) {
@@ -188,6 +188,95 @@ START_TEST(json_has_the_documented_fields)
 }
 END_TEST
 
+START_TEST(od_addresses_and_values)
+{
+    uint16_t index = 0;
+    uint8_t sub = 0, node = 0;
+    std::string err;
+    ck_assert(cli::parse_od_address("0x6064:0", index, sub, err) && index == 0x6064 && sub == 0);
+    ck_assert(cli::parse_od_address("1018:2", index, sub, err) && index == 0x1018 && sub == 2);
+    ck_assert(cli::parse_od_address("0x1018:0x04", index, sub, err) && sub == 4);
+    ck_assert(cli::parse_od_address("1017", index, sub, err) && index == 0x1017 && sub == 0);
+    ck_assert(!cli::parse_od_address("0x10000:0", index, sub, err));
+    ck_assert(!cli::parse_od_address("0x1018:256", index, sub, err));
+    ck_assert(!cli::parse_od_address(":1", index, sub, err));
+    ck_assert(!cli::parse_od_address("-1:1", index, sub, err));
+    ck_assert(cli::parse_node_id("9", node, err) && node == 9);
+    ck_assert(!cli::parse_node_id("0", node, err) && !cli::parse_node_id("128", node, err));
+    ck_assert(!cli::parse_node_id("1.5", node, err));
+    /* the table holds what firmware/od/jaco2_od.py says */
+    const jaco2::od::OdEntry *e = cli::od_find(0x1017, 0);
+    ck_assert_ptr_nonnull(e);
+    ck_assert_str_eq(e->unit, "ms");
+    ck_assert_str_eq(e->access, "rw");
+    ck_assert_ptr_null(cli::od_find(0x5000, 0));
+    const uint8_t v[2] = {0x64, 0x00};
+    ASSERT_STR(cli::od_value_text(e, v, 2), "100 ms (0x0064)");
+    ASSERT_STR(cli::od_value_text(e, v, 1), "[1 byte: 64]"); /* a size the entry does not have */
+    const uint8_t neg[4] = {0xFF, 0xFF, 0xFF, 0xFF};
+    ASSERT_STR(cli::od_value_text(cli::od_find(0x6064, 0), neg, 4), "-1 0.001 deg");
+    ASSERT_STR(cli::od_label(0x1018, 2), "0x1018:02 Identity object: Product code");
+}
+END_TEST
+
+START_TEST(od_writes_checked)
+{
+    uint8_t buf[8];
+    std::size_t len = 0;
+    std::string err;
+    const jaco2::od::OdEntry &hb = *cli::od_find(0x1017, 0);
+    ck_assert(cli::od_encode(hb, -1, "0x1F4", buf, sizeof buf, len, err));
+    ck_assert(len == 2 && buf[0] == 0xF4 && buf[1] == 0x01);
+    ck_assert(!cli::od_encode(hb, -1, "65536", buf, sizeof buf, len, err));
+    ck_assert_msg(err.find("0x06090031") != std::string::npos, "%s", err.c_str());
+    ck_assert(!cli::od_encode(hb, -1, "-1", buf, sizeof buf, len, err));
+    ck_assert_msg(err.find("0x06090032") != std::string::npos, "%s", err.c_str());
+    ck_assert(!cli::od_encode(hb, -1, "1e3", buf, sizeof buf, len, err));
+    ck_assert(!cli::od_encode(*cli::od_find(0x6041, 0), -1, "1", buf, sizeof buf, len, err));
+    ck_assert_msg(err.find("0x06010002") != std::string::npos, "%s", err.c_str());
+    /* 0x6080's range is the kind's speed cap */
+    const jaco2::od::OdEntry &speed = *cli::od_find(0x6080, 0);
+    ck_assert(cli::od_range_depends_on_kind(speed));
+    ck_assert(!cli::od_range_depends_on_kind(hb));
+    const int finger = cli::od_kind_of_product(3);
+    ck_assert_int_eq(finger, 2);
+    ck_assert_int_eq(cli::od_kind_of_product(99), -1);
+    ck_assert(cli::od_encode(speed, finger, "100", buf, sizeof buf, len, err));
+    ck_assert(!cli::od_encode(speed, cli::od_kind_of_product(1), "100", buf, sizeof buf, len, err));
+    ck_assert(cli::od_parse_raw("C8 00", buf, sizeof buf, len, err) && len == 2 && buf[0] == 0xC8);
+    ck_assert(!cli::od_parse_raw("C8 0", buf, sizeof buf, len, err));
+    ck_assert(!cli::od_parse_raw("zz", buf, sizeof buf, len, err));
+    ck_assert(!cli::od_parse_raw("", buf, sizeof buf, len, err));
+    ck_assert(cli::od_read_refusal(0x1017, 0).empty());
+    ck_assert(cli::od_read_refusal(0x2030, 0).find("0x06010001") != std::string::npos);
+}
+END_TEST
+
+START_TEST(option_parser_both_forms)
+{
+    const cli::OptSpec specs[] = {{"--bus", 'b', true}, {"--raw", 0, false}};
+    std::vector<std::string> w = {"sdo", "read", "--bus=sim:/x", "-1", "--raw", "-bsim:/y", "--", "--z"};
+    std::vector<char *> argv;
+    for (std::string &s : w) argv.push_back(s.data());
+    cli::ParsedArgs a;
+    std::string err;
+    ck_assert(cli::parse_args(static_cast<int>(argv.size()), argv.data(), specs, 2, a, err));
+    ASSERT_STR(a.get("--bus", ""), "sim:/y");
+    ck_assert(a.has("--raw"));
+    ck_assert_int_eq(static_cast<int>(a.operands.size()), 3); /* read, -1, --z */
+    std::vector<std::string> w2 = {"sdo", "--bus"};
+    std::vector<char *> argv2;
+    for (std::string &s : w2) argv2.push_back(s.data());
+    ck_assert(!cli::parse_args(2, argv2.data(), specs, 2, a, err));
+    ASSERT_STR(err, "--bus needs a value: --bus VALUE or --bus=VALUE");
+    std::vector<std::string> w3 = {"sdo", "--raw=1"};
+    std::vector<char *> argv3;
+    for (std::string &s : w3) argv3.push_back(s.data());
+    ck_assert(!cli::parse_args(2, argv3.data(), specs, 2, a, err));
+    ASSERT_STR(err, "--raw takes no value");
+}
+END_TEST
+
 static Suite *cli_args_suite(void)
 {
     Suite *s = suite_create("cli_args");
@@ -199,6 +288,9 @@ static Suite *cli_args_suite(void)
     tcase_add_test(tc, bad_arguments_are_named);
     tcase_add_test(tc, limits_message_names_joint_and_range);
     tcase_add_test(tc, json_has_the_documented_fields);
+    tcase_add_test(tc, od_addresses_and_values);
+    tcase_add_test(tc, od_writes_checked);
+    tcase_add_test(tc, option_parser_both_forms);
     suite_add_tcase(s, tc);
     return s;
 }
