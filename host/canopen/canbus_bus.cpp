@@ -38,6 +38,25 @@ bool take_classic(int r, const canfd_frame &in, can_frame &f, uint32_t &fd_dropp
 
 CanbusPort::~CanbusPort() { close_port(); }
 
+namespace {
+
+/* What to do next, after the transport's reason in err: how to start a
+ * simulated arm on a sim: bus, how to make a vcan. */
+void advise(const char *spec, char *err, size_t cap)
+{
+    const size_t n = std::strlen(err);
+    if (std::strncmp(spec, "sim:", 4) == 0)
+        std::snprintf(err + n, cap - n,
+                      "; start the simulated arm and its bus with `build/bin/jaco2-sim --bus %s` "
+                      "(or `make run`), or give another bus with --bus", spec);
+    else if (std::strncmp(spec, "socketcan:", 10) == 0 && std::strstr(err, "SocketCAN") == nullptr)
+        std::snprintf(err + n, cap - n,
+                      "; a virtual one: `ip link add dev %s type vcan && ip link set up %s` "
+                      "(root), or the simulated bus: --bus sim:PATH", spec + 10, spec + 10);
+}
+
+}  // namespace
+
 bool CanbusPort::open_port(const char *spec, const char *client_name, int lockstep, char *err,
                            size_t cap)
 {
@@ -48,6 +67,7 @@ bool CanbusPort::open_port(const char *spec, const char *client_name, int lockst
     o.recv_own = 0;
     o.no_fd = 1;
     bus_ = canbus_open(spec, &o, err, cap);
+    if (bus_ == nullptr) advise(spec, err, cap);
     return bus_ != nullptr;
 }
 

@@ -22,9 +22,9 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-void usage(const char *prog)
+void usage(const char *prog, std::FILE *out)
 {
-    std::fprintf(stderr,
+    std::fprintf(out,
                  "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n"
                  "\n"
                  "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
@@ -220,12 +220,15 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
         case 'W': cfg.watch_ms = v; break;
         case 'C': cfg.cmd_timeout_ms = v; break;
         case 'K': cfg.lockstep = v != 0; break;
-        case 'h': usage(cfg.prog); return 0;
-        default: usage(cfg.prog); return 1;
+        case 'h': usage(cfg.prog, stdout); return 0;
+        default:
+            std::fprintf(stderr, "%s: the options are listed by %s --help\n", cfg.prog, cfg.prog);
+            return 1;
         }
     }
     if (optind >= argc) {
-        usage(cfg.prog);
+        std::fprintf(stderr, "%s: missing COMMAND: up, status, move, joint, reset, fingers or "
+                             "zero-torque, after the options (%s --help)\n", cfg.prog, cfg.prog);
         return 1;
     }
     return -1;
@@ -262,8 +265,8 @@ bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
         cfg.close = !std::strcmp(args[0], "close");
     } else if (std::strcmp(cmd, "up") && std::strcmp(cmd, "status") && std::strcmp(cmd, "reset") &&
                std::strcmp(cmd, "zero-torque")) {
-        std::fprintf(stderr, "%s: unknown command '%s'\n", prog, cmd);
-        usage(prog);
+        std::fprintf(stderr, "%s: unknown command '%s': expected up, status, move, joint, reset, "
+                             "fingers or zero-torque (%s --help)\n", prog, cmd, prog);
         return false;
     } else if (nargs != 0) {
         std::fprintf(stderr, "%s: %s takes no arguments\n", prog, cmd);

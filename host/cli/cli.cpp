@@ -229,14 +229,6 @@ bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t n
     return true;
 }
 
-std::string bus_open_hint(const char *spec, const char *why)
-{
-    return std::string("cannot open the bus ") + spec + ": " + why +
-           ". Give the bus with --bus: sim:PATH for the simulated arm (start one with "
-           "`build/bin/jaco2-sim --bus sim:PATH`, or `make run`), socketcan:IFNAME for a CAN "
-           "interface (`ip link add dev vcan0 type vcan && ip link set up vcan0` makes vcan0)";
-}
-
 std::string json_number(double v)
 {
     if (std::fabs(v) < 1e-12) {

@@ -118,10 +118,6 @@ struct ParsedArgs {
 bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t nspecs,
                 ParsedArgs &out, std::string &error);
 
-/* What to say when a bus cannot be opened: "cannot open the bus SPEC: WHY;
- * start a simulated arm with `jaco2-sim --bus sim:PATH` ..." */
-std::string bus_open_hint(const char *spec, const char *why);
-
 /* ---- the object dictionary (cli_od.cpp; the generated table) --------- */
 
 /* The entry index:sub of the generated table, or nullptr. */

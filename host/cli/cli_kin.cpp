@@ -13,7 +13,7 @@ namespace {
 
 void usage(const char *name, const char *what, bool frames)
 {
-    std::fprintf(stderr,
+    std::fprintf(stdout,
                  "Usage: jaco2 %s --deg Q1 Q2 Q3 Q4 Q5 Q6 [options]\n"
                  "       jaco2 %s --rad Q1 Q2 Q3 Q4 Q5 Q6 [options]\n"
                  "\n"

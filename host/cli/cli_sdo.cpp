@@ -12,6 +12,7 @@
 #include "canopen/protocol.h"
 #include "canopen/sdo_client.h"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
@@ -119,9 +120,9 @@ bool option_ms(const char *prog, const ParsedArgs &a, const char *name, double l
 
 bool open_bus(const char *prog, const std::string &spec, co::CanbusBus &bus)
 {
-    char err[256] = {};
+    char err[512] = {};
     if (bus.open(spec.c_str(), "jaco2-sdo", err, sizeof err)) return true;
-    std::fprintf(stderr, "%s: %s\n", prog, bus_open_hint(spec.c_str(), err).c_str());
+    std::fprintf(stderr, "%s: %s\n", prog, err);
     return false;
 }
 
@@ -364,9 +365,12 @@ void scan_line(co::SdoClient &c, const DirectTransport &t, uint8_t id, bool sdo_
         std::printf("  (no SDO answer)\n");
         return;
     }
+    /* each read tried twice: a late machine loses one answer now and then */
     uint32_t ident[4] = {};
     bool have[4] = {};
-    for (uint8_t s = 1; s <= 4; s++) have[s - 1] = c.read_u32(id, 0x1018, s, ident[s - 1]).ok();
+    for (uint8_t s = 1; s <= 4; s++)
+        have[s - 1] = c.read_u32(id, 0x1018, s, ident[s - 1]).ok() ||
+                      c.read_u32(id, 0x1018, s, ident[s - 1]).ok();
     std::printf("  0x%08" PRIX32, type);
     for (int i = 0; i < 4; i++) {
         if (have[i]) std::printf("  0x%08" PRIX32, ident[i]);
@@ -374,7 +378,8 @@ void scan_line(co::SdoClient &c, const DirectTransport &t, uint8_t id, bool sdo_
     }
     uint8_t name[kMaxValue];
     std::size_t len = 0;
-    const bool named = c.upload(id, 0x1008, 0, name, sizeof name - 1, len).ok();
+    const bool named = c.upload(id, 0x1008, 0, name, sizeof name - 1, len).ok() ||
+                       c.upload(id, 0x1008, 0, name, sizeof name - 1, len).ok();
     std::printf("  %s\n", named ? std::string(reinterpret_cast<char *>(name), len).c_str() : "-");
 }
 
@@ -426,7 +431,7 @@ int cmd_scan(int argc, char **argv)
         }
     }
     t.listen(static_cast<int64_t>(probe_ms * 1000.0));
-    co::SdoClient c(t, static_cast<int64_t>(probe_ms * 1000.0));
+    co::SdoClient c(t, static_cast<int64_t>(std::max(probe_ms, kDefaultSdoTimeoutMs) * 1000.0));
     std::printf("%3s  %-16s  %-10s  %-10s  %-10s  %-10s  %-10s  %s\n", "ID", "NMT", "DEVICE TYPE",
                 "VENDOR", "PRODUCT", "REVISION", "SERIAL", "NAME");
     unsigned found = 0;

@@ -281,7 +281,7 @@ int command_through(const char *prog, telemetry::DaemonLink &link, jaco2::comman
 int help(const std::string &prog, const char *command, const Args &a)
 {
     const Command *row = find_command(command);
-    std::fprintf(stderr,
+    std::fprintf(stdout,
                  "Usage: %s %s [options]\n"
                  "  %s\n"
                  "\n"

@@ -51,7 +51,7 @@ using telemetry::wall_us;
 
 void usage()
 {
-    std::fprintf(stderr,
+    std::fprintf(stdout,
                  "Usage: jaco2 telemetry [options]\n"
                  "\n"
                  "The host daemon: brings the arm up with the CANopen master (boot-up, identity,\n"

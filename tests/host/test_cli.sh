@@ -37,6 +37,18 @@ check_usage() {
   ok "$name"
 }
 
+# check_help NAME STDOUT_PATTERN ARGS... : help on stdout, nothing on stderr, exit 0.
+check_help() {
+  local name=$1 pat=$2; shift 2
+  local out err rc
+  out=$("$J" "$@" 2>/tmp/jaco2_cli_err.$$); rc=$?
+  err=$(cat /tmp/jaco2_cli_err.$$)
+  if [ $rc -ne 0 ]; then bad "$name: exit $rc, want 0 ($err)"; return; fi
+  if [ -n "$err" ]; then bad "$name: printed on stderr: $err"; return; fi
+  if ! grep -qE -- "$pat" <<<"$out"; then bad "$name: stdout lacks /$pat/: $out"; return; fi
+  ok "$name"
+}
+
 c=0.8660254037844386
 # Reset pose [180]*6 (docs/kinematics.md, pose A).
 check_json "fk reset position" 'near(d["position_m"], [0.0, 0.2595142, 0.8769725])' \
@@ -72,9 +84,17 @@ check_json "accel joint 1 reads -g (its z_A points down)" 'near(d["accel_at_rest
 check_json "--ignore-limits computes anyway" 'len(d["position_m"]) == 3' \
   fk --deg 180 20 180 180 180 180 --ignore-limits
 
-check_usage "--help on stderr with examples" 0 '^Examples:' --help
-check_usage "fk --help on stderr with examples" 0 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
-check_usage "no arguments" 1 '^Usage: jaco2 SUBCOMMAND'
+check_help "--help on stdout with examples" '^Examples:' --help
+check_help "help on stdout" '^Usage: jaco2 SUBCOMMAND' help
+check_help "fk --help on stdout with examples" 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
+check_help "help fk = fk --help" 'jaco2 fk --deg 180 270 90 180 180 0' help fk
+# every subcommand of the table: --help and `help CMD`, on stdout, exit 0
+for cmd in $("$J" --help | sed -n 's/^  \([a-z][a-z-]*\) .*/\1/p' | sort -u); do
+  check_help "$cmd --help on stdout" "[Uu]sage: .*$cmd" "$cmd" --help
+  check_help "help $cmd on stdout" "[Uu]sage: .*$cmd" help "$cmd"
+done
+check_usage "no arguments" 1 '^jaco2: missing SUBCOMMAND \(available: fk, .*; jaco2 --help\)$'
+check_usage "help of an unknown subcommand" 1 "unknown subcommand 'fly'" help fly
 check_usage "unknown subcommand lists the available" 1 "unknown subcommand 'fly' \\(available: fk, gravity, accel, up, status" fly
 check_usage "five angles" 1 'expected 6 joint angles after --deg, got 5' fk --deg 1 2 3 4 5
 check_usage "seven angles" 1 "unexpected number '7'" fk --deg 180 180 180 180 180 180 7
@@ -83,12 +103,12 @@ check_usage "nan refused" 1 "joint 1 angle 'nan' is not a finite number" fk --de
 check_usage "no angles" 1 'missing joint angles' fk
 check_usage "unknown option" 1 "unknown option '--fast'" fk --fast --deg 1 2 3 4 5 6
 # The arm's commands: their options are checked before LCM or a bus is touched.
-check_usage "--help names recover" 0 'recover +\[--bus SPEC\]' --help
-check_usage "--help shows a command through the daemon" 0 '^  jaco2 joint 2 150$' --help
-check_usage "joint --help: through a daemon, then the master's options" 0 \
+check_help "--help names recover" 'recover +\[--bus SPEC\]' --help
+check_help "--help shows a command through the daemon" '^  jaco2 joint 2 150$' --help
+check_help "joint --help: through a daemon, then the master's options" \
   'through it and this never opens the bus' joint --help
-check_usage "joint --help has the master's usage too" 0 '--watch-host MS' joint --help
-check_usage "recover --help says what it is without a daemon" 0 'recover. is then the bring-up' recover --help
+check_help "joint --help has the master's usage too" '--watch-host MS' joint --help
+check_help "recover --help says what it is without a daemon" 'recover. is then the bring-up' recover --help
 check_usage "--timeout not a number" 1 "--timeout 'soon': expected seconds > 0" joint 2 150 --timeout soon
 check_usage "--timeout zero" 1 "--timeout '0': expected seconds > 0" joint 2 150 --timeout=0
 check_usage "--lcm-url of another scheme" 1 "LCM URL 'http://x': expected udpm://" joint 2 150 --lcm-url http://x

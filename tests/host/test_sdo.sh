@@ -5,33 +5,48 @@
 # before they go out (range, read-only) and by the node (--raw) with their
 # abort codes named, an unknown object, a node that does not answer, and
 # scan finding the nine nodes. Prints "N passed, N failed".
+#
+#   tests/host/test_sdo.sh           the simulated bus (what tests/suites.txt runs)
+#   tests/host/test_sdo.sh --vcan    the same on a real vcan0 (tests/vcan/run.sh)
 set -u
 cd "$(dirname "$0")/../.."
+if [ "${1:-}" = "--vcan" ]; then
+	exec tests/vcan/run.sh --timeout 900 -- tests/host/test_sdo.sh --inner-vcan
+fi
 J=${JACO2:-build/bin/jaco2}
 SIM=build/bin/jaco2-sim
 export ASAN_OPTIONS=detect_leaks=0
 TMP=$(mktemp -d /tmp/host_sdo.XXXXXX)
+BUS="sim:$TMP/bus"
+# under qemu (the vcan route without a native vcan) everything runs late
+SLOW=1
+if [ "${1:-}" = "--inner-vcan" ]; then
+	BUS=socketcan:vcan0
+	[ "${VCAN_ROUTE:-}" = qemu ] && SLOW=10
+fi
 pass=0
 fail=0
 ok()  { pass=$((pass + 1)); echo "ok   $1"; }
 bad() { fail=$((fail + 1)); echo "FAIL $1"; }
 
-"$SIM" --bus "sim:$TMP/bus" >"$TMP/sim.log" 2>&1 &
+"$SIM" --bus "$BUS" >"$TMP/sim.log" 2>&1 &
 SIM_PID=$!
 trap 'kill $SIM_PID 2>/dev/null; wait $SIM_PID 2>/dev/null; rm -rf "$TMP"' EXIT
-BUS="sim:$TMP/bus"
 # the nine nodes answer once they have booted
-for _ in $(seq 100); do
+for _ in $(seq $((100 * SLOW))); do
 	"$J" sdo read 9 0x1000 --bus "$BUS" --sdo-timeout 100 >/dev/null 2>&1 && break
 	sleep 0.2
 done
+echo "@@ host_sdo: jaco2-sim on $BUS"
 
 # run NAME WANT_RC STDOUT_PATTERN STDERR_PATTERN ARGS... : exit status, and
 # both patterns (an empty pattern: that stream must be empty).
 run() {
 	local name=$1 want=$2 opat=$3 epat=$4 out err rc
 	shift 4
-	out=$(timeout 60 "$J" "$@" 2>"$TMP/err"); rc=$?
+	# a slow route gets a longer answer timeout (unless the case sets one)
+	[ "$SLOW" -gt 1 ] && [ "$1" = sdo ] && ! grep -q -- --sdo-timeout <<<"$*" && set -- "$@" --sdo-timeout $((500 * SLOW))
+	out=$(timeout $((60 * SLOW)) "$J" "$@" 2>"$TMP/err"); rc=$?
 	err=$(cat "$TMP/err")
 	if [ $rc -ne "$want" ]; then bad "$name: exit $rc, want $want (out: $out; err: $err)"; return; fi
 	if [ -n "$opat" ]; then grep -qE -- "$opat" <<<"$out" || { bad "$name: stdout lacks /$opat/: $out"; return; }
@@ -93,11 +108,11 @@ run "not a number" 1 '' "'fast' is not a whole number \(decimal, or hex after 0x
 run "missing VALUE" 1 '' 'write takes NODE INDEX:SUB VALUE, got 2 arguments' sdo write 1 0x1017:0 --bus "$BUS"
 run "neither read nor write" 1 '' "expected read or write, got 'get'" sdo get 1 0x1000
 run "bus that is not there: which, and how to start one" 2 '' \
-	"cannot open the bus sim:$TMP/none: .*start one with .build/bin/jaco2-sim --bus sim:PATH" \
+	"sim:$TMP/none: connect: No such file or directory .*; start the simulated arm and its bus with .build/bin/jaco2-sim --bus sim:$TMP/none." \
 	sdo read 1 0x1000 --bus "sim:$TMP/none"
 
 # scan: the nine nodes, their NMT state and identity
-out=$(timeout 60 "$J" scan --bus "$BUS" 2>"$TMP/err"); rc=$?
+out=$(timeout $((60 * SLOW)) "$J" scan --bus "$BUS" --sdo-timeout $((300 * SLOW)) 2>"$TMP/err"); rc=$?
 rows=$(grep -cE '^ +[1-9]  pre-operational +0x00020192  0x00000000  0x0000000[123]  0x00010000  0x0000000[1-9]  JACO2 (big|small|finger) actuator' <<<"$out")
 if [ $rc -eq 0 ] && [ "$rows" = 9 ] && grep -q "^9 nodes answered on $BUS (IDs 1-127)$" <<<"$out" &&
 	[ "$(grep -c 'finger actuator' <<<"$out")" = 3 ]; then
@@ -105,7 +120,7 @@ if [ $rc -eq 0 ] && [ "$rows" = 9 ] && grep -q "^9 nodes answered on $BUS (IDs 1
 else
 	bad "scan: exit $rc, $rows rows: $out $(cat "$TMP/err")"
 fi
-run "scan of a range" 0 '^3 nodes answered on .* \(IDs 4-6\)$' '' scan --bus "$BUS" --ids 4-6 --sdo-timeout 200
+run "scan of a range" 0 '^3 nodes answered on .* \(IDs 4-6\)$' '' scan --bus "$BUS" --ids 4-6 --sdo-timeout $((300 * SLOW))
 run "scan where nobody answers: exit 2, says what to do" 2 '^0 nodes answered' \
 	'no node answered on .* \(IDs 20-30\): is the arm on this bus and powered\?' \
 	scan --bus "$BUS" --ids 20-30 --listen 0 --sdo-timeout 50

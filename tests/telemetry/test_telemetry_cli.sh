@@ -21,7 +21,8 @@ expect() { # NAME WANT_RC STDERR_PATTERN ARGS...
 	if [ $rc -ne "$want" ]; then bad "$name: exit $rc, want $want ($err)"; return; fi
 	grep -qE -- "$pat" <<<"$err" && ok "$name" || bad "$name: no /$pat/ in: $err"
 }
-expect "telemetry --help"            0 "Usage: jaco2 telemetry"           telemetry --help
+out=$(timeout 20 "$J" telemetry --help 2>/dev/null); rc=$?
+[ $rc = 0 ] && grep -q "^Usage: jaco2 telemetry" <<<"$out" && ok "telemetry --help on stdout" || bad "telemetry --help: exit $rc: $out"
 expect "telemetry --rate 0"          1 "--rate '0': expected 1..1000 Hz"  telemetry --rate 0
 expect "telemetry --rate abc"        1 "--rate 'abc'"                     telemetry --rate abc
 expect "telemetry --nodes 10"        1 "--nodes '10': expected 1..9"      telemetry --nodes 10
