@@ -46,9 +46,10 @@ void usage(const char *prog, std::FILE *out)
                  "  -r, --rate HZ         SYNC rate (default 100)\n"
                  "  -n, --nodes N         nodes 1..N (default 9)\n"
                  "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"
-                 "  -T, --hb-timeout MS   a node is lost after MS without heartbeat (default 350)\n"
+                 "  -T, --heartbeat-timeout MS\n"
+                 "                        a node is lost after MS without heartbeat (default 350)\n"
                  "  -S, --sdo-timeout MS  SDO answer timeout (default 200)\n"
-                 "  -W, --watch-host MS   nodes stop and hold after MS without the host's\n"
+                 "  -W, --host-watch MS   nodes stop and hold after MS without the host's\n"
                  "                        heartbeat (their 0x1016; default 500)\n"
                  "  -C, --cmd-timeout MS  nodes stop and hold after MS without a new command\n"
                  "                        (their 0x2040; 0 = off; default 5 SYNC periods,\n"
@@ -128,13 +129,29 @@ const NumericOption kNumeric[] = {
     {'n', "--nodes", 1, 9, false, false, true, "nodes"},
     {'H', "--hold", 0, kMaxHoldS, false, false, false, "s"},
     {'s', "--speed", 0, 1, true, false, false, "of every speed cap"},
-    {'T', "--hb-timeout", 150, 60000, false, false, false, "ms"},
+    {'T', "--heartbeat-timeout", 150, 60000, false, false, false, "ms"},
     {'S', "--sdo-timeout", 10, 60000, false, false, false, "ms"},
-    {'W', "--watch-host", 200, 60000, false, false, false, "ms"},
+    {'W', "--host-watch", 200, 60000, false, false, false, "ms"},
     {'C', "--cmd-timeout", 10, 60000, false, true, true, "ms"},
 };
 
 }  // namespace
+
+namespace {
+
+const char *const kRenamed[][2] = {
+    {"--hb-timeout", "--heartbeat-timeout"},
+    {"--watch-host", "--host-watch"},
+};
+
+}  // namespace
+
+const char *option_renamed_to(const char *old_name)
+{
+    for (const auto &r : kRenamed)
+        if (std::strcmp(r[0], old_name) == 0) return r[1];
+    return nullptr;
+}
 
 bool master_option_value(int letter, const char *text, double &value, char *err, std::size_t errlen)
 {
@@ -193,9 +210,12 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
                                   {"nodes", required_argument, nullptr, 'n'},
                                   {"hold", required_argument, nullptr, 'H'},
                                   {"speed", required_argument, nullptr, 's'},
-                                  {"hb-timeout", required_argument, nullptr, 'T'},
+                                  {"heartbeat-timeout", required_argument, nullptr, 'T'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
-                                  {"watch-host", required_argument, nullptr, 'W'},
+                                  {"host-watch", required_argument, nullptr, 'W'},
+                                  /* the old spellings: refused, naming the new */
+                                  {"hb-timeout", optional_argument, nullptr, 'O'},
+                                  {"watch-host", optional_argument, nullptr, 'O'},
                                   {"cmd-timeout", required_argument, nullptr, 'C'},
                                   {"clock", required_argument, nullptr, 'K'},
                                   {"help", no_argument, nullptr, 'h'},
@@ -205,6 +225,13 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
     while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:C:h", opts, nullptr)) != -1) {
         double v = 0;
         char why[160];
+        if (c == 'O') {
+            std::string old = argv[optind - 1];
+            old = old.substr(0, old.find('='));
+            std::fprintf(stderr, "%s: %s is now %s (the same value; %s --help)\n", cfg.prog,
+                         old.c_str(), option_renamed_to(old.c_str()), cfg.prog);
+            return 1;
+        }
         if (c != 'b' && c != 'h' && c != '?' && !master_option_value(c, optarg, v, why, sizeof why)) {
             std::fprintf(stderr, "%s: %s\n", cfg.prog, why);
             return 1;

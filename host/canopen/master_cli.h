@@ -31,6 +31,12 @@ constexpr double kMaxHoldS = 1e6;
 bool master_option_value(int letter, const char *text, double &value, char *err,
                          std::size_t errlen);
 
+/* Options of the jaco2 commands that were renamed so that one thing has one
+ * name in every command (docs/host.md, "Options"): the new long name of an
+ * old one ("--hb-timeout" -> "--heartbeat-timeout"), or nullptr. The old
+ * spellings are refused with a message that names the new one. */
+const char *option_renamed_to(const char *old_name);
+
 /* How a master ends its run: every drive to quick stop active (unless the arm
  * already holds), three cycles so that it goes out, and one line on out:
  * "PROG: the arm holds at 1: 180.0, 2: 150.0, ... deg: drives powered in quick

@@ -34,8 +34,8 @@ struct MasterOption {
 };
 const MasterOption kMasterOptions[] = {
     {"-b", "--bus", 'b'},         {"-r", "--rate", 'r'},        {"-n", "--nodes", 'n'},
-    {"-H", "--hold", 'H'},        {"-s", "--speed", 's'},       {"-T", "--hb-timeout", 'T'},
-    {"-S", "--sdo-timeout", 'S'}, {"-W", "--watch-host", 'W'},  {"-C", "--cmd-timeout", 'C'},
+    {"-H", "--hold", 'H'},        {"-s", "--speed", 's'},       {"-T", "--heartbeat-timeout", 'T'},
+    {"-S", "--sdo-timeout", 'S'}, {"-W", "--host-watch", 'W'},  {"-C", "--cmd-timeout", 'C'},
     {"--clock", "--clock", 'K'},  {"-h", "--help", 0},
 };
 
@@ -135,6 +135,7 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
             a.wait = false;
             continue;
         }
+        if (name == "-u") name = kOptUrl; /* as jaco2 telemetry -u */
         if (name == kOptUrl || name == kOptTimeout) {
             if (!inl && !take_value(prog, argc, argv, i, name, value)) return false;
             if (name == kOptUrl) {
@@ -153,6 +154,11 @@ bool parse(const char *prog, int argc, char **argv, Args &a)
             continue;
         }
         const MasterOption *o = master_option(name);
+        if (o == nullptr && canopen::option_renamed_to(name.c_str()) != nullptr) {
+            std::fprintf(stderr, "%s: %s is now %s (the same value; %s --help)\n", prog, name.c_str(),
+                         canopen::option_renamed_to(name.c_str()), prog);
+            return false;
+        }
         if (o == nullptr) {
             std::fprintf(stderr, "%s: unknown option '%s' (%s --help)\n", prog, s.c_str(), prog);
             return false;
@@ -298,7 +304,7 @@ int help(const std::string &prog, const char *command, const Args &a)
                  "With --bus naming another bus than the daemon's, this is that bus's master.\n"
                  "\n"
                  "Options through a daemon:\n"
-                 "      --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else %s)\n"
+                 "  -u, --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else %s)\n"
                  "      --no-wait       return once the daemon has accepted the command\n"
                  "      --timeout SEC   wait at most SEC for the end (default %g)\n"
                  "\n"

@@ -77,12 +77,12 @@ void usage()
                  "                         off by default: LCM then only publishes, and they refuse)\n"
                  "      --bitrate BPS      the bus bitrate for the load figure (default 1000000)\n"
                  "  -d, --duration SEC     stop after SEC seconds (default: until Ctrl-C)\n"
-                 "      --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
-                 "      --heartbeat-timeout MS\n"
+                 "  -S, --sdo-timeout MS   SDO answer timeout (default 200; more on a slow machine)\n"
+                 "  -T, --heartbeat-timeout MS\n"
                  "                         a node is lost after this much silence (default 350)\n"
-                 "      --host-watch MS    the nodes' watch of the host's heartbeat (0x1016;\n"
+                 "  -W, --host-watch MS    the nodes' watch of the host's heartbeat (0x1016;\n"
                  "                         default 500)\n"
-                 "      --cmd-timeout MS   the nodes stop and hold after MS without a new target\n"
+                 "  -C, --cmd-timeout MS   the nodes stop and hold after MS without a new target\n"
                  "                         (their 0x2040; 0 = off; default 5 SYNC periods, >= 50)\n"
                  "      --clock real|lockstep\n"
                  "                         lockstep: the host is a participant of the simulated\n"
@@ -413,7 +413,7 @@ const NumericOption kNumeric[] = {
      "150..60000 ms (the nodes beat every 100 ms)", &DaemonConfig::hb_ms},
     {'W', "--host-watch", 200, 60000, false, false, "200..60000 ms (the host beats every 100 ms)",
      &DaemonConfig::watch_ms},
-    {'K', "--cmd-timeout", 10, 60000, true, true, "0 (off) or 10..60000 ms", &DaemonConfig::cmd_ms},
+    {'C', "--cmd-timeout", 10, 60000, true, true, "0 (off) or 10..60000 ms", &DaemonConfig::cmd_ms},
 };
 
 /* One numeric option's value into cfg: true, or false with the problem printed. */
@@ -445,14 +445,18 @@ int parse_daemon_options(int argc, char **argv, DaemonConfig &cfg)
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
                                   {"heartbeat-timeout", required_argument, nullptr, 'T'},
                                   {"host-watch", required_argument, nullptr, 'W'},
-                                  {"clock", required_argument, nullptr, 'C'},
-                                  {"cmd-timeout", required_argument, nullptr, 'K'},
+                                  {"clock", required_argument, nullptr, 'K'},
+                                  {"cmd-timeout", required_argument, nullptr, 'C'},
+                                  /* the old spellings of the master's: refused, naming the new */
+                                  {"hb-timeout", optional_argument, nullptr, 'O'},
+                                  {"watch-host", optional_argument, nullptr, 'O'},
                                   {"help", no_argument, nullptr, 'h'},
                                   {nullptr, 0, nullptr, 0}};
     optind = 1;
     opterr = 0;
     int c;
-    while ((c = getopt_long(argc, argv, ":b:r:n:u:cd:qh", opts, nullptr)) != -1) {
+    /* the short letters are the master's (jaco2 up ...): -S -T -W -C */
+    while ((c = getopt_long(argc, argv, ":b:r:n:u:cd:qhS:T:W:C:", opts, nullptr)) != -1) {
         const NumericOption *num = nullptr;
         for (const NumericOption &o : kNumeric)
             if (o.letter == c) num = &o;
@@ -465,7 +469,14 @@ int parse_daemon_options(int argc, char **argv, DaemonConfig &cfg)
         case 'u': cfg.url = optarg; break;
         case 'c': cfg.accept = true; break;
         case 'q': cfg.quiet = true; break;
-        case 'C':
+        case 'O': {
+            std::string old = argv[optind - 1];
+            old = old.substr(0, old.find('='));
+            std::fprintf(stderr, "jaco2 telemetry: %s is now %s (the same value; jaco2 telemetry --help)\n",
+                         old.c_str(), canopen::option_renamed_to(old.c_str()));
+            return kExitUsage;
+        }
+        case 'K':
             if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
                 std::fprintf(stderr, "jaco2 telemetry: --clock '%s': expected real or lockstep\n",
                              optarg);

@@ -23,7 +23,7 @@ NODE=build/bin/jaco2-node
 # with 4 s, SDO timeout 1 s, moves at half the caps. (The defaults are 350 ms,
 # 500 ms, 200 ms and 95 %; the Check suites test those.)
 MASTER_BIN=build/bin/jaco2-master-demo
-MASTER() { "$MASTER_BIN" --hb-timeout 3000 --watch-host 4000 --sdo-timeout 1000 --speed 0.5 "$@"; }
+MASTER() { "$MASTER_BIN" --heartbeat-timeout 3000 --host-watch 4000 --sdo-timeout 1000 --speed 0.5 "$@"; }
 TMP=$(mktemp -d /tmp/e2e_master.XXXXXX)
 export ASAN_OPTIONS=detect_leaks=0
 pass=0

@@ -107,7 +107,7 @@ check_help "--help names recover" 'recover +\[--bus SPEC\]' --help
 check_help "--help shows a command through the daemon" '^  jaco2 joint 2 150$' --help
 check_help "joint --help: through a daemon, then the master's options" \
   'through it and this never opens the bus' joint --help
-check_help "joint --help has the master's usage too" '--watch-host MS' joint --help
+check_help "joint --help has the master's usage too" '--host-watch MS' joint --help
 check_help "recover --help says what it is without a daemon" 'recover. is then the bring-up' recover --help
 check_usage "--timeout not a number" 1 "--timeout 'soon': expected seconds > 0" joint 2 150 --timeout soon
 check_usage "--timeout zero" 1 "--timeout '0': expected seconds > 0" joint 2 150 --timeout=0
@@ -124,9 +124,9 @@ check_usage "--hold=-1 is out of range" 1 "--hold '-1': expected 0\.\.1000000 s"
 check_usage "--speed 5 names its range" 1 "--speed '5': expected \(0, 1\] of every speed cap" \
   joint 2 150 --speed 5
 check_usage "-s0 names its range" 1 "--speed '0': expected \(0, 1\]" joint 2 150 -s0
-check_usage "-T 100 names its range" 1 "--hb-timeout '100': expected 150\.\.60000 ms" up -T 100
+check_usage "-T 100 names its range" 1 "--heartbeat-timeout '100': expected 150\.\.60000 ms" up -T 100
 check_usage "-S 5 names its range" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" up -S 5
-check_usage "-W 1e9 names its range" 1 "--watch-host '1e9': expected 200\.\.60000 ms" up -W 1e9
+check_usage "-W 1e9 names its range" 1 "--host-watch '1e9': expected 200\.\.60000 ms" up -W 1e9
 check_usage "-r 0 names its range" 1 "--rate '0': expected 1\.\.1000 Hz" status -r 0
 check_usage "-n 3.5 is not a whole number" 1 "--nodes '3.5': expected a whole number 1\.\.9" status -n 3.5
 check_usage "-C 5 names its range" 1 "--cmd-timeout '5': expected a whole number 0 \(off\) or 10\.\.60000 ms" up -C 5
@@ -140,12 +140,29 @@ check_usage "-s at the end: a missing value, said how to give one" 1 "-s needs a
 check_usage "--no-wait takes no value" 1 "--no-wait takes no value" joint 2 150 --no-wait=1
 # Accepted in both forms: the command gets as far as the (absent) bus (exit 2).
 for form in "--speed 0.5 -T 300 -S 100 -W 500 -H 1 -r 50 -n 9 -C 0 --clock real --bus" \
-            "--speed=0.5 --hb-timeout=300 --sdo-timeout=100 --watch-host=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \
+            "--speed=0.5 --heartbeat-timeout=300 --sdo-timeout=100 --host-watch=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \
             "-s0.5 -T300 -S100 -W500 -H1 -r50 -n9 -C0 -b"; do
   # shellcheck disable=SC2086
   check_usage "options with values accepted: ${form%% *} ..." 2 "sim:/nonexistent/bus: connect: No such file" \
     joint 2 150 $form sim:/nonexistent/bus --lcm-url memq://
 done
+# One name for one thing in every command (docs/host.md, "Options"): the
+# master's old spellings are refused, naming the new one; the daemon takes the
+# master's short letters.
+check_usage "--hb-timeout is refused, naming --heartbeat-timeout" 1 \
+  '^jaco2 up: --hb-timeout is now --heartbeat-timeout \(the same value; jaco2 up --help\)$' up --hb-timeout 300
+check_usage "--watch-host= is refused, naming --host-watch" 1 '--watch-host is now --host-watch' \
+  joint 2 150 --watch-host=500
+check_usage "telemetry --hb-timeout is refused, naming --heartbeat-timeout" 1 \
+  '^jaco2 telemetry: --hb-timeout is now --heartbeat-timeout' telemetry --hb-timeout 300
+check_usage "telemetry -T names --heartbeat-timeout" 1 "--heartbeat-timeout '100': expected 150\.\.60000 ms" telemetry -T 100
+check_usage "telemetry -W names --host-watch" 1 "--host-watch '1e9'" telemetry -W1e9
+check_usage "telemetry -C names --cmd-timeout" 1 "--cmd-timeout '5': expected 0 \(off\) or 10\.\.60000 ms" telemetry -C 5
+check_usage "telemetry -S names --sdo-timeout" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" telemetry -S 5
+check_usage "arm commands take -u for --lcm-url as telemetry does" 1 "LCM URL 'http://x'" joint 2 150 -u http://x
+if out=$(build/bin/jaco2-master-demo --watch-host 500 up 2>&1); [ $? = 1 ] && grep -q -- '--watch-host is now --host-watch' <<<"$out"; then
+  ok "jaco2-master-demo refuses --watch-host, naming --host-watch"
+else bad "jaco2-master-demo --watch-host: $out"; fi
 check_usage "recover takes no arguments" 1 'jaco2 recover: recover takes no arguments' recover now
 check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its software limits \[50, 310\] deg' \
   fk --deg 180 20 180 180 180 180
