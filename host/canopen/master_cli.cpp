@@ -24,8 +24,14 @@ void on_signal(int) { g_stop = 1; }
 
 void usage(const char *prog, std::FILE *out)
 {
+    /* under `jaco2 CMD --help` (prog "jaco2 CMD"): the options come before or
+     * after the arguments, and the examples are jaco2's */
+    const bool jaco2 = std::strncmp(prog, "jaco2 ", 6) == 0;
+    if (jaco2)
+        std::fprintf(out, "Usage: jaco2 COMMAND [ARGS] [options]   (options before or after)\n");
+    else
+        std::fprintf(out, "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n", prog);
     std::fprintf(out,
-                 "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n"
                  "\n"
                  "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
                  "device type and identity checks, heartbeats, PDOs, CiA 402 to operation\n"
@@ -65,11 +71,16 @@ void usage(const char *prog, std::FILE *out)
                  "highest rate that fits. On exit every drive is left in quick stop active:\n"
                  "stopped, powered, holding; the next master takes over without a jump.\n"
                  "\n"
-                 "Examples:\n"
-                 "  %s --bus socketcan:vcan0 up\n"
-                 "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
-                 "  %s --hold 1 joint 2 120\n",
-                 prog, prog, prog, prog);
+                 "Examples:\n");
+    if (jaco2)
+        std::fprintf(out, "  jaco2 up --bus socketcan:vcan0\n"
+                          "  jaco2 move 180 180 180 0 0 180 -b sim:/tmp/jaco2-bus.sock\n"
+                          "  jaco2 joint 2 120 --hold 1 --bus sim:/tmp/jaco2-bus.sock\n");
+    else
+        std::fprintf(out, "  %s --bus socketcan:vcan0 up\n"
+                          "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
+                          "  %s --hold 1 joint 2 120\n",
+                     prog, prog, prog);
 }
 
 void print_event(const Event &e, void *)

@@ -1,0 +1,295 @@
+#!/usr/bin/env python3
+"""Suite "host_examples": every `jaco2 ...` command the project shows is run,
+so that no example rots.
+
+Where the commands come from (found here, never listed by hand):
+  - the "Examples:" block of `jaco2 --help` and of `jaco2 CMD --help` for
+    every subcommand of `jaco2 --help`;
+  - README.md and docs/*.md: every line of a fenced block that starts with
+    `jaco2 ` or `build/bin/jaco2 `, and every inline `jaco2 ...` span.
+
+How each runs, on the simulated arm (build/bin/jaco2-sim, a sim bus of its
+own in a temporary directory; this script runs in a network namespace of its
+own, tests/host/test_examples.sh, so that LCM stays inside):
+  - `jaco2 telemetry` without a bus gets the arm's (its default is
+    socketcan:vcan0, which this machine may not have);
+  - a span that is only a name (`jaco2 recover`), or holds a placeholder
+    (NODE, COMMAND, `...`, `|`, `[`), is checked to name a subcommand
+    (`jaco2 CMD --help` exits 0); a span that is output (`jaco2 joint:
+    refused ...`) is skipped;
+  - every bus in a command (sim:/tmp/jaco2-bus.sock, sim:PATH, socketcan:vcan0
+    ...) becomes the simulated arm's bus: the same command on another bus;
+    `--duration N` is cut to 3 s and `--hold N` to 1 s;
+  - a command that names a bus, or does not touch the arm, runs with no
+    daemon (the arm's commands are then the master themselves); one that
+    gives no bus runs beside `jaco2 telemetry --accept-commands` on the arm,
+    as the docs show it (make run); `--clock lockstep` runs on a lockstep
+    simulated arm of its own (jaco2-sim -c lockstep -H 1);
+  - a command that runs until Ctrl-C (telemetry without --duration, monitor
+    without --once, up as the master without --hold) must still be running
+    after 4 s and stop on SIGINT; every other command must exit 0, except the
+    few that the docs show refused (EXPECT below).
+Prints "N passed, N failed".
+"""
+import glob
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+os.chdir(ROOT)
+J = "build/bin/jaco2"
+# the optimised simulator when built (less load on a shared machine)
+SIM = "build/opt/bin/jaco2-sim" if os.access("build/opt/bin/jaco2-sim", os.X_OK) else "build/bin/jaco2-sim"
+# A loaded machine can stall the daemon's cycle for hundreds of ms; the arm then
+# holds (quick stop) as it must. A command that failed for that reason alone
+# is tried once more after `jaco2 recover`.
+HOST_LATE = re.compile(r"the master stalled|host late|lost \(no heartbeat")
+ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0")
+# Commands the docs show refused, and the exit status they show.
+EXPECT = {"jaco2 joint 2 320": 2}
+PLACEHOLDER = re.compile(r"\.\.\.|…|\||\[|\b[A-Z][A-Z0-9_:]{2,}\b")
+BUS = re.compile(r"(sim:[^\s'\"]+|socketcan:[A-Za-z0-9_]+)")
+
+passed = failed = 0
+
+
+def ok(name):
+    global passed
+    passed += 1
+    print(f"ok   {name}", flush=True)
+
+
+def bad(name, detail=""):
+    global failed
+    failed += 1
+    print(f"FAIL {name}" + (f": {detail[-1500:]}" if detail else ""), flush=True)
+
+
+def help_examples():
+    """(source, command) of every Examples: block of the help texts."""
+    out = subprocess.run([J, "--help"], capture_output=True, text=True, env=ENV).stdout
+    cmds = sorted(set(re.findall(r"^  ([a-z][a-z-]*) ", out, re.M)))
+    texts = [("jaco2 --help", out)]
+    for c in cmds:
+        texts.append((f"jaco2 {c} --help",
+                      subprocess.run([J, c, "--help"], capture_output=True, text=True, env=ENV).stdout))
+    found = []
+    for src, text in texts:
+        block = False
+        for line in text.splitlines():
+            if re.match(r"^[Ee]xamples:", line):
+                block = True
+                continue
+            if block and not line.strip():
+                block = False
+            m = re.match(r"^\s+(jaco2 .*)$", line) if block else None
+            if m:
+                found.append((src, m.group(1)))
+    return cmds, found
+
+
+def doc_commands():
+    """(source, command, fenced) of README.md and docs/*.md."""
+    found = []
+    for f in ["README.md"] + sorted(glob.glob("docs/*.md")):
+        fence = False
+        for n, line in enumerate(open(f, encoding="utf-8"), 1):
+            if line.lstrip().startswith("```"):
+                fence = not fence
+                continue
+            if fence:
+                t = re.sub(r"^\$ ", "", line.strip())
+                if re.match(r"(build/bin/)?jaco2 ", t):
+                    found.append((f"{f}:{n}", t, True))
+            else:
+                for m in re.finditer(r"`((?:build/bin/)?jaco2 [^`]*)`", line):
+                    found.append((f"{f}:{n}", m.group(1), False))
+    return found
+
+
+def strip_comment(cmd):
+    return re.sub(r"\s+#.*$", "", cmd).strip()
+
+
+def normal(cmd):
+    """The command as jaco2 ... with its words, comment dropped."""
+    cmd = strip_comment(cmd)
+    return re.sub(r"^build/bin/jaco2 ", "jaco2 ", cmd)
+
+
+def runs_forever(words):
+    sub = words[1] if len(words) > 1 else ""
+    if sub == "telemetry":
+        return not any(w.startswith("--duration") or w == "-d" for w in words)
+    if sub == "monitor":
+        return not any(w in ("--once",) or w.startswith("--duration") for w in words)
+    if sub == "up":
+        return not any(w.startswith("--hold") or w.startswith("-H") for w in words)
+    return False
+
+
+def adapt(words, bus):
+    """The bus rewritten, durations cut."""
+    out = []
+    i = 0
+    while i < len(words):
+        w = BUS.sub(bus, words[i])
+        if w in ("--duration", "-d", "--hold", "-H") and i + 1 < len(words):
+            out += [w, "3" if w in ("--duration", "-d") else "1"]
+            i += 2
+            continue
+        m = re.match(r"^(--duration|--hold)=", w)
+        if m:
+            w = m.group(1) + ("=3" if m.group(1) == "--duration" else "=1")
+        out.append(w)
+        i += 1
+    return out
+
+
+class Arm:
+    """jaco2-sim on a sim bus of its own (lockstep: waiting for one host)."""
+
+    def __init__(self, tmp, name, lockstep=False):
+        self.bus = f"sim:{tmp}/{name}"
+        args = [SIM, "--bus", self.bus] + (["-c", "lockstep", "-H", "1"] if lockstep else [])
+        self.log = open(f"{tmp}/{name}.log", "w")
+        self.p = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT, env=ENV)
+        if not lockstep:
+            for _ in range(150):
+                r = subprocess.run([J, "sdo", "read", "9", "0x1000", "--bus", self.bus, "--sdo-timeout", "100"],
+                                   capture_output=True, env=ENV)
+                if r.returncode == 0:
+                    break
+                time.sleep(0.2)
+        else:
+            for _ in range(150):
+                if os.path.exists(self.bus[4:]):
+                    break
+                time.sleep(0.1)
+
+    def stop(self):
+        self.p.send_signal(signal.SIGTERM)
+        try:
+            self.p.wait(20)
+        except subprocess.TimeoutExpired:
+            self.p.kill()
+            self.p.wait()
+        self.log.close()
+
+
+def run_one(src, cmd, words, bus, retry=True):
+    argv = [J] + adapt(words, bus)[1:]
+    name = f"{src}: {cmd}"
+    forever = runs_forever(words)
+    want = EXPECT.get(cmd, 0)
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=ENV,
+                         start_new_session=True)
+    try:
+        out, _ = p.communicate(timeout=4 if forever else 180)
+        if forever:
+            bad(name, f"ended (exit {p.returncode}) before Ctrl-C: {out}")
+        elif p.returncode != want and retry and HOST_LATE.search(out):
+            print(f"     (the host was late: {cmd} again after jaco2 recover)", flush=True)
+            subprocess.run([J, "recover", "--bus", bus], capture_output=True, env=ENV, timeout=120)
+            run_one(src, cmd, words, bus, retry=False)
+        elif p.returncode != want:
+            bad(name, f"exit {p.returncode}, want {want}: {out}")
+        else:
+            ok(name)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGINT)
+        try:
+            out, _ = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            out, _ = p.communicate()
+        if forever and p.returncode in (0, 130, -signal.SIGINT):
+            ok(name + "  (ran until Ctrl-C)")
+        else:
+            bad(name, f"did not end (exit {p.returncode} after SIGINT): {out}")
+
+
+def main():
+    cmds, examples = help_examples()
+    shown = [(s, c, True) for s, c in examples] + doc_commands()
+    seen = set()
+    runnable = []  # (src, cmd, words)
+    for src, raw, full in shown:
+        cmd = normal(raw)
+        words = shlex.split(cmd)
+        sub = words[1] if len(words) > 1 else ""
+        if sub.endswith(":"):
+            continue  # output of a command (`jaco2 joint: refused ...`), not a command
+        if PLACEHOLDER.search(BUS.sub("sim:X", cmd)) or (not full and len(words) == 2):
+            if ("name", sub) in seen:
+                continue
+            seen.add(("name", sub))
+            subs = sub.split("|")  # `jaco2 up|move|joint ...`: each one
+            good = all(c in cmds or c in ("help", "--help", "-h") for c in subs) and all(
+                subprocess.run([J] + ([c, "--help"] if c in cmds else [c]), capture_output=True,
+                               env=ENV).returncode == 0 for c in subs)
+            if good:
+                ok(f"{src}: `{cmd}` names a subcommand")
+            else:
+                bad(f"{src}: `{cmd}`", f"jaco2 {sub} is no subcommand ({', '.join(cmds)})")
+            continue
+        if cmd in seen:
+            continue
+        seen.add(cmd)
+        if sub == "telemetry" and not BUS.search(cmd):
+            words = words + ["--bus", "sim:X"]  # its default is socketcan:vcan0
+        runnable.append((src, cmd, words))
+
+    tmp = tempfile.mkdtemp(prefix="host_examples.")
+    arm = Arm(tmp, "bus")
+    try:
+        # 1. no daemon: what names a bus, and what touches no arm
+        daemon_side = []
+        for src, cmd, words in runnable:
+            if "lockstep" in words or "--clock=lockstep" in words:
+                continue
+            if BUS.search(" ".join(words)) or words[1] in ("fk", "gravity", "accel", "help", "--help", "sdo", "scan"):
+                run_one(src, cmd, words, arm.bus)
+            else:
+                daemon_side.append((src, cmd, words))
+        # 2. beside the daemon of make run
+        log = open(f"{tmp}/daemon.log", "w")
+        d = subprocess.Popen([J, "telemetry", "--bus", arm.bus, "--accept-commands",
+                              "--heartbeat-timeout", "2000", "--host-watch", "3000"],
+                             stdout=log, stderr=subprocess.STDOUT, env=ENV)
+        for _ in range(60):  # `jaco2 up` beside a daemon: are its drives all enabled?
+            try:
+                if subprocess.run([J, "up"], capture_output=True, env=ENV, timeout=30).returncode == 0:
+                    break
+            except subprocess.TimeoutExpired:
+                pass
+            time.sleep(0.5)
+        else:
+            bad("the daemon beside which the commands run came up", open(f"{tmp}/daemon.log").read())
+        for src, cmd, words in daemon_side:
+            run_one(src, cmd, words, arm.bus)
+        d.send_signal(signal.SIGINT)
+        d.wait(60)
+        log.close()
+        # 3. --clock lockstep: a lockstep arm each
+        for src, cmd, words in runnable:
+            if "lockstep" in words or "--clock=lockstep" in words:
+                ls = Arm(tmp, f"ls{len(cmd)}", lockstep=True)
+                run_one(src, cmd, words, ls.bus)
+                ls.stop()
+    finally:
+        arm.stop()
+        subprocess.run(["rm", "-rf", tmp])
+    print(f"@@ host_examples: {len(runnable)} commands run, {len(seen) - len(runnable)} names checked")
+    print(f"{passed} passed, {failed} failed")
+    return 0 if failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Suite "host_examples": tests/host/test_examples.py (every jaco2 command of
+# the help texts, README.md and docs/*.md run on the simulated arm) in a
+# network namespace of its own: lo up with the multicast route, so that the
+# LCM of its daemon stays inside (ttl=0).
+set -u
+cd "$(dirname "$0")/../.."
+exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "host_examples: could not set up lo in a network namespace"; exit 1; }
+  exec python3 tests/host/test_examples.py'
