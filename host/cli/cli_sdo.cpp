@@ -104,6 +104,23 @@ private:
     can_frame sdo_answer_[co::kMaxNodeId + 1] = {};
 };
 
+/* The options into a: -1 to go on, else the exit status (0 after the help
+ * on stdout, 1 after the problem on stderr). */
+int parse_or_help(const char *prog, int argc, char **argv, const OptSpec *specs, std::size_t n,
+                  void (*usage)(std::FILE *), ParsedArgs &a)
+{
+    std::string err;
+    if (!parse_args(argc, argv, specs, n, a, err)) {
+        std::fprintf(stderr, "%s: %s (%s --help)\n", prog, err.c_str(), prog);
+        return kExitUsage;
+    }
+    if (a.help) {
+        usage(stdout);
+        return kExitOk;
+    }
+    return -1;
+}
+
 /* A number option in [lo, hi]; false with the problem printed. */
 bool option_ms(const char *prog, const ParsedArgs &a, const char *name, double lo, double hi,
                double &v)
@@ -265,14 +282,9 @@ int cmd_sdo(int argc, char **argv)
     const char *prog = "jaco2 sdo";
     ParsedArgs a;
     std::string err;
-    if (!parse_args(argc, argv, kSdoOpts, sizeof kSdoOpts / sizeof kSdoOpts[0], a, err)) {
-        std::fprintf(stderr, "%s: %s (%s --help)\n", prog, err.c_str(), prog);
-        return kExitUsage;
-    }
-    if (a.help) {
-        sdo_usage(stdout);
-        return kExitOk;
-    }
+    const int rc =
+        parse_or_help(prog, argc, argv, kSdoOpts, sizeof kSdoOpts / sizeof kSdoOpts[0], sdo_usage, a);
+    if (rc >= 0) return rc;
     const std::vector<std::string> &op = a.operands;
     const bool read = !op.empty() && op[0] == "read", write = !op.empty() && op[0] == "write";
     if (!read && !write) {
@@ -389,15 +401,9 @@ int cmd_scan(int argc, char **argv)
 {
     const char *prog = "jaco2 scan";
     ParsedArgs a;
-    std::string err;
-    if (!parse_args(argc, argv, kScanOpts, sizeof kScanOpts / sizeof kScanOpts[0], a, err)) {
-        std::fprintf(stderr, "%s: %s (%s --help)\n", prog, err.c_str(), prog);
-        return kExitUsage;
-    }
-    if (a.help) {
-        scan_usage(stdout);
-        return kExitOk;
-    }
+    const int rc = parse_or_help(prog, argc, argv, kScanOpts, sizeof kScanOpts / sizeof kScanOpts[0],
+                                 scan_usage, a);
+    if (rc >= 0) return rc;
     if (!a.operands.empty()) {
         std::fprintf(stderr, "%s: unexpected argument '%s' (%s --help)\n", prog,
                      a.operands[0].c_str(), prog);
