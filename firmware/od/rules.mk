@@ -2,7 +2,8 @@
 # its generator. make builds from it the C tables of the firmware
 # (build/gen/co_od_gen.h, co_od_table.h), the host's C++ header of the node's
 # codes (build/gen/jaco2_od_host.hpp: EMCY table with classes, error register
-# bits, SDO aborts; included by host/canopen/protocol.h), the EDS files and docs/protocol.md
+# bits, SDO aborts, every entry's type, access, range and unit for `jaco2 sdo`;
+# included by host/canopen/protocol.h), the EDS files and docs/protocol.md
 # (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
 # docs/protocol.md must equal them: suite od_generated, `make od-update`), and
 # from the master's PDO maps (firmware/od/jaco2_pdo.py) the host's
