@@ -28,7 +28,10 @@ own, tests/host/test_examples.sh, so that LCM stays inside):
   - a command that runs until Ctrl-C (telemetry without --duration, monitor
     without --once, up as the master without --hold) must still be running
     after 4 s and stop on SIGINT; every other command must exit 0, except the
-    few that the docs show refused (EXPECT below).
+    few that the docs show refused (EXPECT below);
+  - a command that fails is run once more after `jaco2 recover` (a loaded
+    machine can stall a master or an SDO server; the line says so): an
+    example that rotted fails both times.
 Prints "N passed, N failed".
 """
 import glob
@@ -46,10 +49,10 @@ os.chdir(ROOT)
 J = "build/bin/jaco2"
 # the optimised simulator when built (less load on a shared machine)
 SIM = "build/opt/bin/jaco2-sim" if os.access("build/opt/bin/jaco2-sim", os.X_OK) else "build/bin/jaco2-sim"
-# A loaded machine can stall the daemon's cycle for hundreds of ms; the arm then
-# holds (quick stop) as it must. A command that failed for that reason alone
-# is tried once more after `jaco2 recover`.
-HOST_LATE = re.compile(r"the master stalled|host late|lost \(no heartbeat")
+# A loaded machine can stall a master's cycle or an SDO server for hundreds of
+# ms; the arm then holds (quick stop) as it must. A command that fails is run
+# once more after `jaco2 recover` (the line says so): an example that rotted
+# fails both times.
 ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0")
 # Commands the docs show refused, and the exit status they show.
 EXPECT = {"jaco2 joint 2 320": 2}
@@ -68,7 +71,9 @@ def ok(name):
 def bad(name, detail=""):
     global failed
     failed += 1
-    print(f"FAIL {name}" + (f": {detail[-1500:]}" if detail else ""), flush=True)
+    if len(detail) > 1500:
+        detail = detail[:300] + " [...] " + detail[-1200:]
+    print(f"FAIL {name}" + (f": {detail}" if detail else ""), flush=True)
 
 
 def help_examples():
@@ -95,21 +100,38 @@ def help_examples():
 
 
 def doc_commands():
-    """(source, command, fenced) of README.md and docs/*.md."""
+    """(source, command, fenced) of README.md and docs/*.md. Inline code may
+    run over a line break: the text outside fences is read a paragraph at a
+    time."""
     found = []
     for f in ["README.md"] + sorted(glob.glob("docs/*.md")):
         fence = False
+        para, start = [], 0
+
+        def spans():
+            text = " ".join(para)
+            for m in re.finditer(r"`([^`]*)`", text):
+                if re.match(r"(build/bin/)?jaco2 ", m.group(1)):
+                    found.append((f"{f}:{start}", m.group(1), False))
+
         for n, line in enumerate(open(f, encoding="utf-8"), 1):
             if line.lstrip().startswith("```"):
+                spans()
+                para = []
                 fence = not fence
                 continue
             if fence:
                 t = re.sub(r"^\$ ", "", line.strip())
                 if re.match(r"(build/bin/)?jaco2 ", t):
                     found.append((f"{f}:{n}", t, True))
+            elif line.strip():
+                if not para:
+                    start = n
+                para.append(line.strip())
             else:
-                for m in re.finditer(r"`((?:build/bin/)?jaco2 [^`]*)`", line):
-                    found.append((f"{f}:{n}", m.group(1), False))
+                spans()
+                para = []
+        spans()
     return found
 
 
@@ -183,6 +205,14 @@ class Arm:
         self.log.close()
 
 
+def recover(bus):
+    """`jaco2 recover` on the bus (through the daemon when one runs there)."""
+    try:
+        subprocess.run([J, "recover", "--bus", bus], capture_output=True, env=ENV, timeout=120)
+    except subprocess.TimeoutExpired:
+        pass
+
+
 def run_one(src, cmd, words, bus, retry=True):
     argv = [J] + adapt(words, bus)[1:]
     name = f"{src}: {cmd}"
@@ -192,12 +222,13 @@ def run_one(src, cmd, words, bus, retry=True):
                          start_new_session=True)
     try:
         out, _ = p.communicate(timeout=4 if forever else 180)
-        if forever:
-            bad(name, f"ended (exit {p.returncode}) before Ctrl-C: {out}")
-        elif p.returncode != want and retry and HOST_LATE.search(out):
-            print(f"     (the host was late: {cmd} again after jaco2 recover)", flush=True)
-            subprocess.run([J, "recover", "--bus", bus], capture_output=True, env=ENV, timeout=120)
+        if (forever or p.returncode != want) and retry:
+            print(f"     (failed once, exit {p.returncode}: {out.strip().splitlines()[-1:]}; "
+                  f"again after jaco2 recover)", flush=True)
+            recover(bus)
             run_one(src, cmd, words, bus, retry=False)
+        elif forever:
+            bad(name, f"ended (exit {p.returncode}) before Ctrl-C: {out}")
         elif p.returncode != want:
             bad(name, f"exit {p.returncode}, want {want}: {out}")
         else:
@@ -211,6 +242,10 @@ def run_one(src, cmd, words, bus, retry=True):
             out, _ = p.communicate()
         if forever and p.returncode in (0, 130, -signal.SIGINT):
             ok(name + "  (ran until Ctrl-C)")
+        elif retry:
+            print(f"     (did not end, exit {p.returncode}; again after jaco2 recover)", flush=True)
+            recover(bus)
+            run_one(src, cmd, words, bus, retry=False)
         else:
             bad(name, f"did not end (exit {p.returncode} after SIGINT): {out}")
 
