@@ -279,25 +279,25 @@ bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
     const char *cmd = cfg.cmd;
     if (!std::strcmp(cmd, "move")) {
         if (nargs != 6) {
-            std::fprintf(stderr, "%s: move needs six angles in degrees\n", prog);
+            std::fprintf(stderr, "%s: move needs six angles in degrees (move 180 180 180 180 180 180; %s --help)\n", prog, prog);
             return false;
         }
         for (int i = 0; i < 6; i++)
             if (!jaco2::text::parse_number(args[i], cfg.q[i])) {
-                std::fprintf(stderr, "%s: move: '%s' is not an angle\n", prog, args[i]);
+                std::fprintf(stderr, "%s: move: '%s' is not an angle (a number of degrees)\n", prog, args[i]);
                 return false;
             }
     } else if (!std::strcmp(cmd, "joint")) {
         double id = 0;
         if (nargs != 2 || !jaco2::text::parse_number(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
             !jaco2::text::parse_number(args[1], cfg.joint_deg)) {
-            std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees\n", prog);
+            std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees (joint 2 150; %s --help)\n", prog, prog);
             return false;
         }
         cfg.joint_id = static_cast<long>(id);
     } else if (!std::strcmp(cmd, "fingers")) {
         if (nargs != 1 || (std::strcmp(args[0], "open") && std::strcmp(args[0], "close"))) {
-            std::fprintf(stderr, "%s: fingers needs open or close\n", prog);
+            std::fprintf(stderr, "%s: fingers needs open or close (fingers open)\n", prog);
             return false;
         }
         cfg.close = !std::strcmp(args[0], "close");
@@ -307,7 +307,7 @@ bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
                              "fingers or zero-torque (%s --help)\n", prog, cmd, prog);
         return false;
     } else if (nargs != 0) {
-        std::fprintf(stderr, "%s: %s takes no arguments\n", prog, cmd);
+        std::fprintf(stderr, "%s: %s takes no arguments (%s --help)\n", prog, cmd, prog);
         return false;
     }
     return true;
@@ -380,7 +380,8 @@ int run_master(const CliConfig &c)
     jaco2::motion::Arm arm(m, c.speed);
     int rc = 0;
     if (!m.bring_up(err, sizeof err)) {
-        std::fprintf(stderr, "%s: bring-up failed: %s\n", prog, err);
+        std::fprintf(stderr, "%s: bring-up failed: %s (`jaco2 scan --bus %s` lists the nodes that "
+                             "answer and their state)\n", prog, err, c.bus_spec);
         return 2;
     }
     if (!do_command(c, m, arm, err, sizeof err)) {
