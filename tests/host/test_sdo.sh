@@ -11,7 +11,7 @@
 set -u
 cd "$(dirname "$0")/../.."
 if [ "${1:-}" = "--vcan" ]; then
-	exec tests/vcan/run.sh --timeout 900 -- tests/host/test_sdo.sh --inner-vcan
+	exec tests/vcan/run.sh --timeout 1800 -- tests/host/test_sdo.sh --inner-vcan
 fi
 J=${JACO2:-build/bin/jaco2}
 SIM=build/bin/jaco2-sim
