@@ -22,10 +22,16 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-void usage(const char *prog)
+void usage(const char *prog, std::FILE *out)
 {
-    std::fprintf(stderr,
-                 "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n"
+    /* under `jaco2 CMD --help` (prog "jaco2 CMD"): the options come before or
+     * after the arguments, and the examples are jaco2's */
+    const bool jaco2 = std::strncmp(prog, "jaco2 ", 6) == 0;
+    if (jaco2)
+        std::fprintf(out, "Usage: jaco2 COMMAND [ARGS] [options]   (options before or after)\n");
+    else
+        std::fprintf(out, "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n", prog);
+    std::fprintf(out,
                  "\n"
                  "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
                  "device type and identity checks, heartbeats, PDOs, CiA 402 to operation\n"
@@ -46,9 +52,10 @@ void usage(const char *prog)
                  "  -r, --rate HZ         SYNC rate (default 100)\n"
                  "  -n, --nodes N         nodes 1..N (default 9)\n"
                  "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"
-                 "  -T, --hb-timeout MS   a node is lost after MS without heartbeat (default 350)\n"
+                 "  -T, --heartbeat-timeout MS\n"
+                 "                        a node is lost after MS without heartbeat (default 350)\n"
                  "  -S, --sdo-timeout MS  SDO answer timeout (default 200)\n"
-                 "  -W, --watch-host MS   nodes stop and hold after MS without the host's\n"
+                 "  -W, --host-watch MS   nodes stop and hold after MS without the host's\n"
                  "                        heartbeat (their 0x1016; default 500)\n"
                  "  -C, --cmd-timeout MS  nodes stop and hold after MS without a new command\n"
                  "                        (their 0x2040; 0 = off; default 5 SYNC periods,\n"
@@ -64,11 +71,16 @@ void usage(const char *prog)
                  "highest rate that fits. On exit every drive is left in quick stop active:\n"
                  "stopped, powered, holding; the next master takes over without a jump.\n"
                  "\n"
-                 "Examples:\n"
-                 "  %s --bus socketcan:vcan0 up\n"
-                 "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
-                 "  %s --hold 1 joint 2 120\n",
-                 prog, prog, prog, prog);
+                 "Examples:\n");
+    if (jaco2)
+        std::fprintf(out, "  jaco2 up --bus socketcan:vcan0\n"
+                          "  jaco2 move 180 180 180 0 0 180 -b sim:/tmp/jaco2-bus.sock\n"
+                          "  jaco2 joint 2 120 --hold 1 --bus sim:/tmp/jaco2-bus.sock\n");
+    else
+        std::fprintf(out, "  %s --bus socketcan:vcan0 up\n"
+                          "  %s -b sim:/tmp/jaco2-bus.sock move 180 180 180 0 0 180\n"
+                          "  %s --hold 1 joint 2 120\n",
+                     prog, prog, prog);
 }
 
 void print_event(const Event &e, void *)
@@ -128,13 +140,29 @@ const NumericOption kNumeric[] = {
     {'n', "--nodes", 1, 9, false, false, true, "nodes"},
     {'H', "--hold", 0, kMaxHoldS, false, false, false, "s"},
     {'s', "--speed", 0, 1, true, false, false, "of every speed cap"},
-    {'T', "--hb-timeout", 150, 60000, false, false, false, "ms"},
+    {'T', "--heartbeat-timeout", 150, 60000, false, false, false, "ms"},
     {'S', "--sdo-timeout", 10, 60000, false, false, false, "ms"},
-    {'W', "--watch-host", 200, 60000, false, false, false, "ms"},
+    {'W', "--host-watch", 200, 60000, false, false, false, "ms"},
     {'C', "--cmd-timeout", 10, 60000, false, true, true, "ms"},
 };
 
 }  // namespace
+
+namespace {
+
+const char *const kRenamed[][2] = {
+    {"--hb-timeout", "--heartbeat-timeout"},
+    {"--watch-host", "--host-watch"},
+};
+
+}  // namespace
+
+const char *option_renamed_to(const char *old_name)
+{
+    for (const auto &r : kRenamed)
+        if (std::strcmp(r[0], old_name) == 0) return r[1];
+    return nullptr;
+}
 
 bool master_option_value(int letter, const char *text, double &value, char *err, std::size_t errlen)
 {
@@ -193,9 +221,12 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
                                   {"nodes", required_argument, nullptr, 'n'},
                                   {"hold", required_argument, nullptr, 'H'},
                                   {"speed", required_argument, nullptr, 's'},
-                                  {"hb-timeout", required_argument, nullptr, 'T'},
+                                  {"heartbeat-timeout", required_argument, nullptr, 'T'},
                                   {"sdo-timeout", required_argument, nullptr, 'S'},
-                                  {"watch-host", required_argument, nullptr, 'W'},
+                                  {"host-watch", required_argument, nullptr, 'W'},
+                                  /* the old spellings: refused, naming the new */
+                                  {"hb-timeout", optional_argument, nullptr, 'O'},
+                                  {"watch-host", optional_argument, nullptr, 'O'},
                                   {"cmd-timeout", required_argument, nullptr, 'C'},
                                   {"clock", required_argument, nullptr, 'K'},
                                   {"help", no_argument, nullptr, 'h'},
@@ -205,6 +236,13 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
     while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:C:h", opts, nullptr)) != -1) {
         double v = 0;
         char why[160];
+        if (c == 'O') {
+            std::string old = argv[optind - 1];
+            old = old.substr(0, old.find('='));
+            std::fprintf(stderr, "%s: %s is now %s (the same value; %s --help)\n", cfg.prog,
+                         old.c_str(), option_renamed_to(old.c_str()), cfg.prog);
+            return 1;
+        }
         if (c != 'b' && c != 'h' && c != '?' && !master_option_value(c, optarg, v, why, sizeof why)) {
             std::fprintf(stderr, "%s: %s\n", cfg.prog, why);
             return 1;
@@ -220,12 +258,15 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
         case 'W': cfg.watch_ms = v; break;
         case 'C': cfg.cmd_timeout_ms = v; break;
         case 'K': cfg.lockstep = v != 0; break;
-        case 'h': usage(cfg.prog); return 0;
-        default: usage(cfg.prog); return 1;
+        case 'h': usage(cfg.prog, stdout); return 0;
+        default:
+            std::fprintf(stderr, "%s: the options are listed by %s --help\n", cfg.prog, cfg.prog);
+            return 1;
         }
     }
     if (optind >= argc) {
-        usage(cfg.prog);
+        std::fprintf(stderr, "%s: missing COMMAND: up, status, move, joint, reset, fingers or "
+                             "zero-torque, after the options (%s --help)\n", cfg.prog, cfg.prog);
         return 1;
     }
     return -1;
@@ -238,35 +279,35 @@ bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
     const char *cmd = cfg.cmd;
     if (!std::strcmp(cmd, "move")) {
         if (nargs != 6) {
-            std::fprintf(stderr, "%s: move needs six angles in degrees\n", prog);
+            std::fprintf(stderr, "%s: move needs six angles in degrees (move 180 180 180 180 180 180; %s --help)\n", prog, prog);
             return false;
         }
         for (int i = 0; i < 6; i++)
             if (!jaco2::text::parse_number(args[i], cfg.q[i])) {
-                std::fprintf(stderr, "%s: move: '%s' is not an angle\n", prog, args[i]);
+                std::fprintf(stderr, "%s: move: '%s' is not an angle (a number of degrees)\n", prog, args[i]);
                 return false;
             }
     } else if (!std::strcmp(cmd, "joint")) {
         double id = 0;
         if (nargs != 2 || !jaco2::text::parse_number(args[0], id) || id < 1 || id > 9 || id != std::floor(id) ||
             !jaco2::text::parse_number(args[1], cfg.joint_deg)) {
-            std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees\n", prog);
+            std::fprintf(stderr, "%s: joint needs N (1-9) and an angle in degrees (joint 2 150; %s --help)\n", prog, prog);
             return false;
         }
         cfg.joint_id = static_cast<long>(id);
     } else if (!std::strcmp(cmd, "fingers")) {
         if (nargs != 1 || (std::strcmp(args[0], "open") && std::strcmp(args[0], "close"))) {
-            std::fprintf(stderr, "%s: fingers needs open or close\n", prog);
+            std::fprintf(stderr, "%s: fingers needs open or close (fingers open)\n", prog);
             return false;
         }
         cfg.close = !std::strcmp(args[0], "close");
     } else if (std::strcmp(cmd, "up") && std::strcmp(cmd, "status") && std::strcmp(cmd, "reset") &&
                std::strcmp(cmd, "zero-torque")) {
-        std::fprintf(stderr, "%s: unknown command '%s'\n", prog, cmd);
-        usage(prog);
+        std::fprintf(stderr, "%s: unknown command '%s': expected up, status, move, joint, reset, "
+                             "fingers or zero-torque (%s --help)\n", prog, cmd, prog);
         return false;
     } else if (nargs != 0) {
-        std::fprintf(stderr, "%s: %s takes no arguments\n", prog, cmd);
+        std::fprintf(stderr, "%s: %s takes no arguments (%s --help)\n", prog, cmd, prog);
         return false;
     }
     return true;
@@ -339,7 +380,8 @@ int run_master(const CliConfig &c)
     jaco2::motion::Arm arm(m, c.speed);
     int rc = 0;
     if (!m.bring_up(err, sizeof err)) {
-        std::fprintf(stderr, "%s: bring-up failed: %s\n", prog, err);
+        std::fprintf(stderr, "%s: bring-up failed: %s (`jaco2 scan --bus %s` lists the nodes that "
+                             "answer and their state)\n", prog, err, c.bus_spec);
         return 2;
     }
     if (!do_command(c, m, arm, err, sizeof err)) {

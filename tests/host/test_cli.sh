@@ -37,6 +37,18 @@ check_usage() {
   ok "$name"
 }
 
+# check_help NAME STDOUT_PATTERN ARGS... : help on stdout, nothing on stderr, exit 0.
+check_help() {
+  local name=$1 pat=$2; shift 2
+  local out err rc
+  out=$("$J" "$@" 2>/tmp/jaco2_cli_err.$$); rc=$?
+  err=$(cat /tmp/jaco2_cli_err.$$)
+  if [ $rc -ne 0 ]; then bad "$name: exit $rc, want 0 ($err)"; return; fi
+  if [ -n "$err" ]; then bad "$name: printed on stderr: $err"; return; fi
+  if ! grep -qE -- "$pat" <<<"$out"; then bad "$name: stdout lacks /$pat/: $out"; return; fi
+  ok "$name"
+}
+
 c=0.8660254037844386
 # Reset pose [180]*6 (docs/kinematics.md, pose A).
 check_json "fk reset position" 'near(d["position_m"], [0.0, 0.2595142, 0.8769725])' \
@@ -72,9 +84,17 @@ check_json "accel joint 1 reads -g (its z_A points down)" 'near(d["accel_at_rest
 check_json "--ignore-limits computes anyway" 'len(d["position_m"]) == 3' \
   fk --deg 180 20 180 180 180 180 --ignore-limits
 
-check_usage "--help on stderr with examples" 0 '^Examples:' --help
-check_usage "fk --help on stderr with examples" 0 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
-check_usage "no arguments" 1 '^Usage: jaco2 SUBCOMMAND'
+check_help "--help on stdout with examples" '^Examples:' --help
+check_help "help on stdout" '^Usage: jaco2 SUBCOMMAND' help
+check_help "fk --help on stdout with examples" 'jaco2 fk --deg 180 270 90 180 180 0' fk --help
+check_help "help fk = fk --help" 'jaco2 fk --deg 180 270 90 180 180 0' help fk
+# every subcommand of the table: --help and `help CMD`, on stdout, exit 0
+for cmd in $("$J" --help | sed -n 's/^  \([a-z][a-z-]*\) .*/\1/p' | sort -u); do
+  check_help "$cmd --help on stdout" "[Uu]sage: .*$cmd" "$cmd" --help
+  check_help "help $cmd on stdout" "[Uu]sage: .*$cmd" help "$cmd"
+done
+check_usage "no arguments" 1 '^jaco2: missing SUBCOMMAND \(available: fk, .*; jaco2 --help\)$'
+check_usage "help of an unknown subcommand" 1 "unknown subcommand 'fly'" help fly
 check_usage "unknown subcommand lists the available" 1 "unknown subcommand 'fly' \\(available: fk, gravity, accel, up, status" fly
 check_usage "five angles" 1 'expected 6 joint angles after --deg, got 5' fk --deg 1 2 3 4 5
 check_usage "seven angles" 1 "unexpected number '7'" fk --deg 180 180 180 180 180 180 7
@@ -83,12 +103,12 @@ check_usage "nan refused" 1 "joint 1 angle 'nan' is not a finite number" fk --de
 check_usage "no angles" 1 'missing joint angles' fk
 check_usage "unknown option" 1 "unknown option '--fast'" fk --fast --deg 1 2 3 4 5 6
 # The arm's commands: their options are checked before LCM or a bus is touched.
-check_usage "--help names recover" 0 'recover +\[--bus SPEC\]' --help
-check_usage "--help shows a command through the daemon" 0 '^  jaco2 joint 2 150$' --help
-check_usage "joint --help: through a daemon, then the master's options" 0 \
+check_help "--help names recover" 'recover +\[--bus SPEC\]' --help
+check_help "--help shows a command through the daemon" '^  jaco2 joint 2 150$' --help
+check_help "joint --help: through a daemon, then the master's options" \
   'through it and this never opens the bus' joint --help
-check_usage "joint --help has the master's usage too" 0 '--watch-host MS' joint --help
-check_usage "recover --help says what it is without a daemon" 0 'recover. is then the bring-up' recover --help
+check_help "joint --help has the master's usage too" '--host-watch MS' joint --help
+check_help "recover --help says what it is without a daemon" 'recover. is then the bring-up' recover --help
 check_usage "--timeout not a number" 1 "--timeout 'soon': expected seconds > 0" joint 2 150 --timeout soon
 check_usage "--timeout zero" 1 "--timeout '0': expected seconds > 0" joint 2 150 --timeout=0
 check_usage "--lcm-url of another scheme" 1 "LCM URL 'http://x': expected udpm://" joint 2 150 --lcm-url http://x
@@ -104,9 +124,9 @@ check_usage "--hold=-1 is out of range" 1 "--hold '-1': expected 0\.\.1000000 s"
 check_usage "--speed 5 names its range" 1 "--speed '5': expected \(0, 1\] of every speed cap" \
   joint 2 150 --speed 5
 check_usage "-s0 names its range" 1 "--speed '0': expected \(0, 1\]" joint 2 150 -s0
-check_usage "-T 100 names its range" 1 "--hb-timeout '100': expected 150\.\.60000 ms" up -T 100
+check_usage "-T 100 names its range" 1 "--heartbeat-timeout '100': expected 150\.\.60000 ms" up -T 100
 check_usage "-S 5 names its range" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" up -S 5
-check_usage "-W 1e9 names its range" 1 "--watch-host '1e9': expected 200\.\.60000 ms" up -W 1e9
+check_usage "-W 1e9 names its range" 1 "--host-watch '1e9': expected 200\.\.60000 ms" up -W 1e9
 check_usage "-r 0 names its range" 1 "--rate '0': expected 1\.\.1000 Hz" status -r 0
 check_usage "-n 3.5 is not a whole number" 1 "--nodes '3.5': expected a whole number 1\.\.9" status -n 3.5
 check_usage "-C 5 names its range" 1 "--cmd-timeout '5': expected a whole number 0 \(off\) or 10\.\.60000 ms" up -C 5
@@ -120,12 +140,29 @@ check_usage "-s at the end: a missing value, said how to give one" 1 "-s needs a
 check_usage "--no-wait takes no value" 1 "--no-wait takes no value" joint 2 150 --no-wait=1
 # Accepted in both forms: the command gets as far as the (absent) bus (exit 2).
 for form in "--speed 0.5 -T 300 -S 100 -W 500 -H 1 -r 50 -n 9 -C 0 --clock real --bus" \
-            "--speed=0.5 --hb-timeout=300 --sdo-timeout=100 --watch-host=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \
+            "--speed=0.5 --heartbeat-timeout=300 --sdo-timeout=100 --host-watch=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \
             "-s0.5 -T300 -S100 -W500 -H1 -r50 -n9 -C0 -b"; do
   # shellcheck disable=SC2086
   check_usage "options with values accepted: ${form%% *} ..." 2 "sim:/nonexistent/bus: connect: No such file" \
     joint 2 150 $form sim:/nonexistent/bus --lcm-url memq://
 done
+# One name for one thing in every command (docs/host.md, "Options"): the
+# master's old spellings are refused, naming the new one; the daemon takes the
+# master's short letters.
+check_usage "--hb-timeout is refused, naming --heartbeat-timeout" 1 \
+  '^jaco2 up: --hb-timeout is now --heartbeat-timeout \(the same value; jaco2 up --help\)$' up --hb-timeout 300
+check_usage "--watch-host= is refused, naming --host-watch" 1 '--watch-host is now --host-watch' \
+  joint 2 150 --watch-host=500
+check_usage "telemetry --hb-timeout is refused, naming --heartbeat-timeout" 1 \
+  '^jaco2 telemetry: --hb-timeout is now --heartbeat-timeout' telemetry --hb-timeout 300
+check_usage "telemetry -T names --heartbeat-timeout" 1 "--heartbeat-timeout '100': expected 150\.\.60000 ms" telemetry -T 100
+check_usage "telemetry -W names --host-watch" 1 "--host-watch '1e9'" telemetry -W1e9
+check_usage "telemetry -C names --cmd-timeout" 1 "--cmd-timeout '5': expected 0 \(off\) or 10\.\.60000 ms" telemetry -C 5
+check_usage "telemetry -S names --sdo-timeout" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" telemetry -S 5
+check_usage "arm commands take -u for --lcm-url as telemetry does" 1 "LCM URL 'http://x'" joint 2 150 -u http://x
+if out=$(build/bin/jaco2-master-demo --watch-host 500 up 2>&1); [ $? = 1 ] && grep -q -- '--watch-host is now --host-watch' <<<"$out"; then
+  ok "jaco2-master-demo refuses --watch-host, naming --host-watch"
+else bad "jaco2-master-demo --watch-host: $out"; fi
 check_usage "recover takes no arguments" 1 'jaco2 recover: recover takes no arguments' recover now
 check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its software limits \[50, 310\] deg' \
   fk --deg 180 20 180 180 180 180
