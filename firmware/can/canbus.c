@@ -39,6 +39,8 @@ struct canbus {
     uint64_t tick_at;  /* local ticks: when canbus_recv() says CANBUS_TICK */
     int tick_pending;
     uint64_t refused;  /* received messages refused as malformed (canbus_refused()) */
+    int piped;         /* in-process: messages through pipe, no descriptor */
+    struct canbus_pipe pipe;
     char spec[CANBUS_PATH_MAX + 16];
     char err[256];
 };
@@ -243,13 +245,11 @@ static int open_socketcan(struct canbus *b, const char *ifname,
 /* ---- simulated bus ------------------------------------------------------ */
 
 /* send_msg() with send(2)'s flags (MSG_DONTWAIT: -EAGAIN when full). */
-static int send_msg_flags(int fd, int msgflags, uint8_t type, uint8_t flags, uint32_t epoch,
-                          uint64_t t, const void *payload, size_t len)
+/* One message into buf (SBP_MSG_MAX bytes): its size. */
+static size_t build_msg(uint8_t *buf, uint8_t type, uint8_t flags, uint32_t epoch, uint64_t t,
+                        const void *payload, size_t len)
 {
-    uint8_t buf[SBP_MSG_MAX];
     struct sbp_hdr h;
-    if (len > SBP_TEXT_MAX)
-        return -EMSGSIZE;
     memset(&h, 0, sizeof(h));
     h.type = type;
     h.flags = flags;
@@ -259,8 +259,18 @@ static int send_msg_flags(int fd, int msgflags, uint8_t type, uint8_t flags, uin
     memcpy(buf, &h, sizeof(h));
     if (len)
         memcpy(buf + sizeof(h), payload, len);
+    return sizeof(h) + len;
+}
+
+static int send_msg_flags(int fd, int msgflags, uint8_t type, uint8_t flags, uint32_t epoch,
+                          uint64_t t, const void *payload, size_t len)
+{
+    uint8_t buf[SBP_MSG_MAX];
+    if (len > SBP_TEXT_MAX)
+        return -EMSGSIZE;
+    size_t n = build_msg(buf, type, flags, epoch, t, payload, len);
     for (;;) {
-        ssize_t r = send(fd, buf, sizeof(h) + len, MSG_NOSIGNAL | msgflags);
+        ssize_t r = send(fd, buf, n, MSG_NOSIGNAL | msgflags);
         if (r >= 0)
             return 0;
         if (errno != EINTR)
@@ -272,6 +282,18 @@ static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
                     uint64_t t, const void *payload, size_t len)
 {
     return send_msg_flags(fd, 0, type, flags, epoch, t, payload, len);
+}
+
+/* A message of this handle to the bus: through its socket or its pipe. */
+static int bus_msg(canbus_t *bus, int msgflags, uint8_t type, uint8_t flags, uint64_t t,
+                   const void *payload, size_t len)
+{
+    if (!bus->piped)
+        return send_msg_flags(bus->fd, msgflags, type, flags, bus->epoch, t, payload, len);
+    uint8_t buf[SBP_MSG_MAX];
+    if (len > SBP_TEXT_MAX)
+        return -EMSGSIZE;
+    return bus->pipe.send(bus->pipe.ctx, buf, build_msg(buf, type, flags, bus->epoch, t, payload, len));
 }
 
 /* poll() with a timeout in ns (< 0: forever). */
@@ -431,6 +453,23 @@ static int sim_connect(const char *path, uint32_t role, const struct canbus_opts
     }
 }
 
+/* The bus's welcome into b: 0, or -EPROTO (another protocol version). */
+static int sim_welcomed(struct canbus *b, const struct sbp_welcome *w, const struct canbus_opts *o,
+                        char *err, size_t errlen)
+{
+    if (w->version != SBP_VERSION) {
+        seterr(err, errlen, "%s: bus speaks protocol version %u, this client %u", b->spec,
+               w->version, SBP_VERSION);
+        return -EPROTO;
+    }
+    b->fd_capable = w->fd != 0;
+    b->lockstep_bus = w->lockstep != 0;
+    b->ls = o->lockstep;
+    b->client_id = w->client_id;
+    b->time_ns = w->time_ns;
+    return 0;
+}
+
 /* canbus_open() without errno: *e is the cause when NULL is returned. */
 static canbus_t *open_bus(const char *spec, const struct canbus_opts *opts,
                           char *err, size_t errlen, int *e)
@@ -474,20 +513,13 @@ static canbus_t *open_bus(const char *spec, const struct canbus_opts *opts,
         free(b);
         return NULL;
     }
-    if (w.version != SBP_VERSION) {
+    if (sim_welcomed(b, &w, &o, err, errlen) != 0) {
         *e = EPROTO;
-        seterr(err, errlen, "%s: bus speaks protocol version %u, this client %u", spec,
-               w.version, SBP_VERSION);
         close(s);
         free(b);
         return NULL;
     }
     b->fd = s;
-    b->fd_capable = w.fd != 0;
-    b->lockstep_bus = w.lockstep != 0;
-    b->ls = o.lockstep;
-    b->client_id = w.client_id;
-    b->time_ns = w.time_ns;
     return b;
 }
 
@@ -501,12 +533,81 @@ canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
     return b;
 }
 
+/* The hello through a pipe, and the welcome it answers at once: 0, or -1. */
+static int pipe_hello(struct canbus *b, const struct canbus_opts *o, struct sbp_welcome *w,
+                      char *err, size_t errlen)
+{
+    struct sbp_hello h;
+    memset(&h, 0, sizeof(h));
+    h.version = SBP_VERSION;
+    h.role = SBP_ROLE_NODE;
+    h.lockstep = (uint32_t)o->lockstep;
+    h.recv_own = o->recv_own ? 1u : 0u;
+    if (o->name && *o->name)
+        strncpy(h.name, o->name, sizeof(h.name) - 1);
+    uint8_t buf[SBP_MSG_MAX];
+    int r = b->pipe.send(b->pipe.ctx, buf, build_msg(buf, SBP_HELLO, 0, 0, 0, &h, sizeof(h)));
+    while (r >= 0) {
+        r = b->pipe.recv(b->pipe.ctx, buf, sizeof(buf));
+        if (r <= 0)
+            break;
+        struct sbp_hdr hd;
+        char why[160];
+        if ((size_t)r < sizeof(hd) || sbp_check_msg(buf, (size_t)r, 1, &hd, why, sizeof(why)) != 0)
+            break;
+        if (hd.type == SBP_ERROR) {
+            seterr(err, errlen, "%s: refused: %.*s", b->spec, (int)hd.len,
+                   (const char *)buf + sizeof(hd));
+            return -1;
+        }
+        if (hd.type == SBP_WELCOME && hd.len >= sizeof(*w)) {
+            memcpy(w, buf + sizeof(hd), sizeof(*w));
+            return 0;
+        }
+    }
+    seterr(err, errlen, "%s: no welcome from the bus (%s)", b->spec,
+           r < 0 ? strerror(-r) : "nothing answered the hello");
+    return -1;
+}
+
+canbus_t *canbus_open_pipe(const struct canbus_pipe *pipe, const struct canbus_opts *opts,
+                           char *err, size_t errlen)
+{
+    struct canbus_opts o;
+    memset(&o, 0, sizeof(o));
+    if (opts)
+        o = *opts;
+    if (!pipe || !pipe->send || !pipe->recv || (o.name && strlen(o.name) >= CANBUS_NAME_MAX)) {
+        seterr(err, errlen, "pipe: %s", pipe ? "client name too long" : "no pipe");
+        return NULL;
+    }
+    struct canbus *b = calloc(1, sizeof(*b));
+    if (!b) {
+        seterr(err, errlen, "pipe: out of memory");
+        return NULL;
+    }
+    b->kind = CANBUS_SIM;
+    b->fd = -1;
+    b->piped = 1;
+    b->pipe = *pipe;
+    (void)snprintf(b->spec, sizeof(b->spec), "pipe:%s", o.name ? o.name : "");
+    struct sbp_welcome w;
+    if (pipe_hello(b, &o, &w, err, errlen) != 0 || sim_welcomed(b, &w, &o, err, errlen) != 0) {
+        b->piped = 0; /* never joined: nothing to close */
+        canbus_close(b);
+        return NULL;
+    }
+    return b;
+}
+
 void canbus_close(canbus_t *bus)
 {
     if (!bus)
         return;
     if (bus->fd >= 0)
         close(bus->fd);
+    if (bus->piped && bus->pipe.close)
+        bus->pipe.close(bus->pipe.ctx);
     free(bus);
 }
 
@@ -548,8 +649,8 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     struct canfd_frame f;
     memset(&f, 0, sizeof(f));
     memcpy(&f, frame, size);
-    int r = send_msg_flags(bus->fd, bus->nonblock ? MSG_DONTWAIT : 0, SBP_FRAME,
-                           size == CANFD_MTU ? SBP_F_FD : 0, bus->epoch, 0, &f, size);
+    int r = bus_msg(bus, bus->nonblock ? MSG_DONTWAIT : 0, SBP_FRAME,
+                    size == CANFD_MTU ? SBP_F_FD : 0, 0, &f, size);
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
     return r;
@@ -619,7 +720,10 @@ static int recv_sim(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
             uint64_t now = mono_ns();
             left = now >= deadline ? 0 : (int64_t)(deadline - now);
         }
-        int r = recv_msg_ns(bus->fd, buf, sizeof(buf), left);
+        int r = bus->piped ? bus->pipe.recv(bus->pipe.ctx, buf, sizeof(buf))
+                           : recv_msg_ns(bus->fd, buf, sizeof(buf), left);
+        if (r > 0 && (size_t)r < sizeof(struct sbp_hdr))
+            r = -EPROTO;
         if (r == 0)
             return 0;
         if (r < 0) {
@@ -742,7 +846,7 @@ int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n)
         }
         return 0;
     }
-    int r = send_msg(bus->fd, SBP_FILTER, 0, bus->epoch, 0, f, n * sizeof(*f));
+    int r = bus_msg(bus, 0, SBP_FILTER, 0, 0, f, n * sizeof(*f));
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
     return r;
@@ -755,7 +859,7 @@ int canbus_done(canbus_t *bus, uint64_t until_ns)
         bus->tick_pending = 1;
         return 0;
     }
-    int r = send_msg(bus->fd, SBP_DONE, 0, bus->epoch, until_ns, NULL, 0);
+    int r = bus_msg(bus, 0, SBP_DONE, 0, until_ns, NULL, 0);
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
     return r;

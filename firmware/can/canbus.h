@@ -95,7 +95,7 @@ canbus_t *canbus_open(const char *spec, const struct canbus_opts *opts,
                       char *err, size_t errlen);
 void canbus_close(canbus_t *bus);
 
-/* A descriptor that polls readable when canbus_recv() has something. */
+/* A descriptor that polls readable when canbus_recv() has something (-1 on a pipe). */
 int canbus_fd(const canbus_t *bus);
 
 /* Whether the bus carries CAN FD frames (sim: configured; socketcan: MTU). */
@@ -166,6 +166,31 @@ uint64_t canbus_time_ns(const canbus_t *bus);
 
 /* This client's number on the sim bus (0 on socketcan). */
 uint32_t canbus_client_id(const canbus_t *bus);
+
+/*
+ * An in-process transport to the simulated bus (jaco2-sim --one-process: the
+ * bus server and its node clients in one process). The messages are those
+ * of simbus_proto.h, byte for byte, handed over by calls instead of a
+ * socket. send: one message to the bus, 0 or a negative errno; recv: the
+ * next message for this client into buf (its size), 0 when none waits (a
+ * pipe never blocks: canbus_recv() on it returns 0 at once then), or a
+ * negative errno (-EPIPE: the bus is gone); close: the client leaves.
+ */
+struct canbus_pipe {
+    void *ctx;
+    int (*send)(void *ctx, const void *msg, size_t len);
+    int (*recv)(void *ctx, void *buf, size_t cap);
+    void (*close)(void *ctx);
+};
+
+/*
+ * canbus_open() on a pipe: the hello and welcome of the sim bus through it
+ * (the bus must answer the hello within the send call). The handle is a
+ * sim bus handle (canbus_kind() CANBUS_SIM) without a descriptor
+ * (canbus_fd() -1). The pipe is copied. NULL with the reason in err.
+ */
+canbus_t *canbus_open_pipe(const struct canbus_pipe *pipe, const struct canbus_opts *opts,
+                           char *err, size_t errlen);
 
 /* The last error of this handle, in words ("" if none). */
 const char *canbus_error(const canbus_t *bus);

@@ -32,6 +32,7 @@
 #include "canbus.h"
 #include "canlog.h"
 #include "simbus_core.h"
+#include "simbus_embed.h"
 #include "simbus_proto.h"
 
 #define MAX_CONNS (SBC_MAX_CLIENTS + 16)
@@ -69,6 +70,7 @@ struct conn {
     uint32_t nfilters;
     struct can_filter filters[CANBUS_FILTER_MAX];
     uint64_t rx, rx_overflow;
+    int local;        /* an in-process client (simbus_embed.h): no socket */
 };
 
 struct server {
@@ -93,6 +95,7 @@ struct server {
     int quit;
     const char *path;
     uint64_t seed;
+    const struct jaco2_bus_hooks *hooks; /* in-process clients (simbus_embed.h) */
 };
 
 static uint64_t clock_ns(clockid_t id)
@@ -151,6 +154,8 @@ static void conn_throttle(struct server *s, struct conn *c, int on)
 
 static void conn_flush(struct server *s, struct conn *c)
 {
+    if (c->local)
+        return; /* its client takes the queue itself (local_recv) */
     while (c->q_len) {
         struct slot *sl = &c->q[c->q_head];
         ssize_t r = send(c->fd, sl->buf, sl->len, MSG_DONTWAIT | MSG_NOSIGNAL);
@@ -1280,9 +1285,12 @@ static void serve(struct server *s)
         if (s->lockstep) {
             if (!s->started && s->participants_seen >= s->wait_clients)
                 s->started = 1;
-            for (int k = 0; k < 4096 && !s->quit && all_waiting(s); k++)
+            for (int k = 0; k < 4096 && !s->quit && all_waiting(s); k++) {
                 if (!lockstep_step(s))
                     break;
+                if (s->hooks)
+                    s->hooks->run(s->hooks->ctx); /* the in-process clients' turn */
+            }
         } else {
             realtime_step(s);
         }
@@ -1318,7 +1326,75 @@ static void finish(struct server *s)
     sbc_free(&s->core);
 }
 
-int main(int argc, char **argv)
+/* ---- in-process clients (simbus_embed.h) ------------------------------------------ */
+
+struct local_end {
+    struct server *s;
+    int slot;
+};
+
+static int local_send(void *ctx, const void *msg, size_t n)
+{
+    struct local_end *e = ctx;
+    struct conn *c = &e->s->c[e->slot];
+    if (!c->used)
+        return -EPIPE;
+    if (n < sizeof(struct sbp_hdr) || n > SBP_MSG_MAX)
+        return -EINVAL;
+    handle_msg(e->s, c, msg, n, core_now(e->s));
+    return 0;
+}
+
+static int local_recv(void *ctx, void *buf, size_t cap)
+{
+    struct local_end *e = ctx;
+    struct conn *c = &e->s->c[e->slot];
+    if (!c->used)
+        return -EPIPE;
+    if (c->q_len == 0)
+        return 0;
+    const struct slot *sl = &c->q[c->q_head];
+    size_t n = sl->len < cap ? sl->len : cap;
+    memcpy(buf, sl->buf, n);
+    c->q_head = (c->q_head + 1u) % c->q_cap;
+    c->q_len--;
+    return (int)n;
+}
+
+static void local_close(void *ctx)
+{
+    struct local_end *e = ctx;
+    if (e->s->c[e->slot].used)
+        conn_close(e->s, &e->s->c[e->slot]);
+    free(e);
+}
+
+int jaco2_bus_local(struct server *s, struct canbus_pipe *out)
+{
+    int slot = -1;
+    for (int i = 0; i < MAX_CONNS && slot < 0; i++)
+        if (!s->c[i].used)
+            slot = i;
+    struct local_end *e = slot < 0 ? NULL : malloc(sizeof(*e));
+    if (!e)
+        return -ENOSPC;
+    struct conn *c = &s->c[slot];
+    memset(c, 0, sizeof(*c));
+    c->used = 1;
+    c->local = 1;
+    c->fd = -1;
+    c->core_id = -1;
+    e->s = s;
+    e->slot = slot;
+    out->ctx = e;
+    out->send = local_send;
+    out->recv = local_recv;
+    out->close = local_close;
+    return 0;
+}
+
+/* The bus's program: options, setup, serving, the closing line. */
+int jaco2_bus_main(int argc, char **argv, const struct jaco2_bus_hooks *hooks)
 {
     static struct server srv;
     struct server *s = &srv;
@@ -1344,7 +1420,22 @@ int main(int argc, char **argv)
             s->cfg.fd ? "CAN FD" : "classic CAN", s->cfg.bitrate,
             s->cfg.fd ? (s->cfg.dbitrate != s->cfg.bitrate ? " (data phase faster)" : " (no BRS speed-up)") : "",
             s->lockstep ? "lockstep" : "real-time");
+    if (hooks && hooks->start(hooks->ctx, s) != 0) {
+        finish(s);
+        return 1;
+    }
+    s->hooks = hooks;
+    if (!s->started && s->participants_seen >= s->wait_clients)
+        s->started = 1;
+    if (hooks)
+        hooks->run(hooks->ctx); /* their first step, before any tick */
     serve(s);
+    if (hooks)
+        hooks->stop(hooks->ctx);
     finish(s);
     return 0;
 }
+
+#ifndef JACO2_BUS_EMBED
+int main(int argc, char **argv) { return jaco2_bus_main(argc, argv, NULL); }
+#endif

@@ -22,6 +22,13 @@ $(BIN)/jaco2-bus: sim/bus/jaco2_bus.c $(SIMBUS_LIB) $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(SIMBUS_CFLAGS) $< $(SIMBUS_LIB) $(CAN_LIB) $(LDFLAGS_SAN) -o $@
 
+# The bus's server without its main(), for the programs that run it with
+# in-process clients (simbus_embed.h: jaco2-sim-node --all).
+SIMBUS_EMBED_OBJ := $(OBJ)/simbus/jaco2_bus_embed.o
+$(SIMBUS_EMBED_OBJ): sim/bus/jaco2_bus.c $(SIMBUS_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(SIMBUS_CFLAGS) -DJACO2_BUS_EMBED -c $< -o $@
+
 $(BIN)/jaco2-bus-bridge: sim/bus/bridge.c $(CAN_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(SIMBUS_CFLAGS) $< $(CAN_LIB) $(LDFLAGS_SAN) -o $@

@@ -76,6 +76,9 @@ static void usage(FILE *f)
         "  -H, --hosts <n>          lockstep: hold time at 0 until n more participants\n"
         "                           (the host, a scenario driver) have joined (default 0)\n"
         "  -u, --until <sec>        stop after sec seconds of bus time\n"
+        "      --one-process        lockstep: the nine nodes and the bus in one process\n"
+        "                           (the same frames, several times faster; a node is\n"
+        "                           then no process of its own to kill)\n"
         "  -v, --verbose            report each node's state changes\n"
         "  -h, --help               this text\n"
         "\n"
@@ -307,7 +310,7 @@ static const char *const bus_fault_name[] = {"drop", "corrupt"};
 struct sim_config {
     const char *bus_spec, *log_path;
     long rate, hosts;
-    int lockstep, verbose;
+    int lockstep, verbose, one_process;
     double pose_deg[SP_ARM_JOINTS];
     double fingers_mm, ambient, until_s;
     double bus_fault_pct[N_BUS_FAULTS];
@@ -488,6 +491,7 @@ static int parse_option(struct sim_config *c, int opt, const char *arg)
             return bad("until (seconds > 0)", arg);
         return -1;
     case 'v': c->verbose = 1; return -1;
+    case 'O': c->one_process = 1; return -1;
     case 'h': usage(stderr); return 0;
     default: usage(stderr); return 1;
     }
@@ -519,6 +523,11 @@ static int check_config(struct sim_config *c)
         (void)fprintf(stderr, PROG ": --hosts only means something with --clock lockstep\n");
         return 1;
     }
+    if (c->one_process && !c->lockstep) {
+        (void)fprintf(stderr, PROG ": --one-process needs --clock lockstep (in real time each "
+                              "node keeps its own timer in its own process)\n");
+        return 1;
+    }
     return -1;
 }
 
@@ -532,7 +541,7 @@ static int parse_args(int argc, char **argv, struct sim_config *c)
         {"log", required_argument, NULL, 'L'},     {"seed", required_argument, NULL, 's'},
         {"hosts", required_argument, NULL, 'H'},   {"until", required_argument, NULL, 'u'},
         {"verbose", no_argument, NULL, 'v'},       {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        {"one-process", no_argument, NULL, 'O'},   {NULL, 0, NULL, 0}};
     int opt;
     while ((opt = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:vh", opts, NULL)) != -1) {
         int rc = parse_option(c, opt, optarg);
@@ -623,15 +632,25 @@ static simshm_t *make_segment(const struct sim_config *c, int *mfd)
     return shm;
 }
 
-/* Starts jaco2-bus on the sim path and waits for it to answer: 0, or -1. */
-static int spawn_bus(const struct sim_config *c, const sigset_t *oldmask)
+/* Starts jaco2-bus on the sim path (--one-process: jaco2-sim-node --all,
+ * the bus with the nine nodes in it) and waits for it to answer: 0, or -1. */
+static int spawn_bus(const struct sim_config *c, int mfd, const sigset_t *oldmask)
 {
     char reply[256];
-    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48];
-    exe_path(busbin, sizeof busbin, "jaco2-bus");
-    char *bargv[24];
+    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48], fdbuf[16];
+    exe_path(busbin, sizeof busbin, c->one_process ? "jaco2-sim-node" : "jaco2-bus");
+    char *bargv[32];
     unsigned a = 0;
     bargv[a++] = busbin;
+    if (c->one_process) {
+        (void)snprintf(fdbuf, sizeof fdbuf, "%d", mfd);
+        bargv[a++] = (char *)"--shm-fd";
+        bargv[a++] = fdbuf;
+        bargv[a++] = (char *)"--all";
+        if (c->verbose)
+            bargv[a++] = (char *)"--verbose";
+        bargv[a++] = (char *)"--"; /* the bus's options follow */
+    }
     if (c->lockstep) {
         bargv[a++] = (char *)"--lockstep";
         (void)snprintf(nbuf, sizeof nbuf, "%ld", (long)SP_WORLD_NODES + c->hosts);
@@ -661,6 +680,8 @@ static int spawn_bus(const struct sim_config *c, const sigset_t *oldmask)
     bus_pid = spawn(bargv, oldmask);
     if (bus_pid < 0)
         return -1;
+    if (c->one_process)
+        return 0; /* nothing waits to join it: it may be done before it would answer */
     double t0 = mono_s();
     while (canbus_ctl(c->spec.target, "time", reply, sizeof reply) != 0) {
         int st;
@@ -711,18 +732,24 @@ static int use_running_bus(const struct sim_config *c)
 
 /* The simulated bus: the one serving the path, or one started here
  * (*own_bus). SocketCAN needs nothing. 0, or -1. */
-static int start_bus(const struct sim_config *c, const sigset_t *oldmask, int *own_bus)
+static int start_bus(const struct sim_config *c, int mfd, const sigset_t *oldmask, int *own_bus)
 {
     *own_bus = 0;
     if (!c->is_sim)
         return 0;
     char reply[256];
     if (canbus_ctl(c->spec.target, "time", reply, sizeof reply) == 0) {
+        if (c->one_process) {
+            (void)fprintf(stderr, PROG ": --one-process starts the bus itself, but one already "
+                                  "serves %s: stop it, or leave --one-process out\n",
+                          c->spec.target);
+            return -1;
+        }
         if (c->verbose)
             (void)fprintf(stderr, PROG ": using the bus already serving %s\n", c->spec.target);
         return use_running_bus(c);
     }
-    if (spawn_bus(c, oldmask) != 0)
+    if (spawn_bus(c, mfd, oldmask) != 0)
         return -1;
     *own_bus = 1;
     return 0;
@@ -839,7 +866,7 @@ static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own
                 rc = 1;
             stop = 1;
         }
-        if (nodes_alive() == 0 && !stop) {
+        if (nodes_alive() == 0 && !stop && !c->one_process) {
             (void)fprintf(stderr, PROG ": every node has ended\n");
             rc = 1;
             stop = 1;
@@ -885,7 +912,7 @@ int main(int argc, char **argv)
     (void)signal(SIGPIPE, SIG_IGN);
 
     int own_bus;
-    if (start_bus(c, &oldmask, &own_bus) != 0)
+    if (start_bus(c, mfd, &oldmask, &own_bus) != 0)
         return 1;
     struct logger lg;
     if (open_logger(c, own_bus, &lg) != 0) {
@@ -893,7 +920,10 @@ int main(int argc, char **argv)
         return 1;
     }
     double wall0 = mono_s();
-    if (start_nodes(c, mfd, &oldmask) != 0) {
+    if (c->one_process)
+        (void)fprintf(stderr, PROG ": nine nodes on %s (lockstep clock, %ld Hz), in one process "
+                              "with the bus, pid %d\n", c->bus_spec, c->rate, (int)bus_pid);
+    else if (start_nodes(c, mfd, &oldmask) != 0) {
         stop_all(c->verbose);
         return 1;
     }

@@ -8,10 +8,11 @@ SIMLAUNCH_DEP := $(wildcard sim/launch/*.h sim/board/*.h sim/physics/*.h \
 ALL_TARGETS += $(BIN)/jaco2-sim $(BIN)/jaco2-sim-node
 
 $(BIN)/jaco2-sim-node: sim/launch/sim_node.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
-                       $(BUILD)/lib/libsimphys.a $(FW_LIB) $(CAN_LIB)
+                       $(BUILD)/lib/libsimphys.a $(FW_LIB) $(CAN_LIB) $(SIMBUS_EMBED_OBJ) \
+                       $(SIMBUS_LIB) $(SIMBUS_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(SIMLAUNCH_CFLAGS) $< $(SIMBOARD_LIB) $(BUILD)/lib/libsimphys.a $(FW_LIB) \
-	  $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@
+	$(CC) $(SIMLAUNCH_CFLAGS) -Isim/bus $< $(SIMBUS_EMBED_OBJ) $(SIMBOARD_LIB) \
+	  $(BUILD)/lib/libsimphys.a $(FW_LIB) $(SIMBUS_LIB) $(CAN_LIB) -lm $(LDFLAGS_SAN) -o $@
 
 $(BIN)/jaco2-sim: sim/launch/jaco2_sim.c $(SIMLAUNCH_DEP) $(SIMBOARD_LIB) \
                   $(BUILD)/lib/libsimphys.a $(CAN_LIB) | $(BIN)/jaco2-sim-node $(BIN)/jaco2-bus

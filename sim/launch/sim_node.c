@@ -4,6 +4,12 @@
  * board (sim/board) of its own actuator's physics, on a bus of canbus.h.
  *
  *   jaco2-sim-node --shm-fd FD --id N --bus SPEC [--verbose]
+ *   jaco2-sim-node --shm-fd FD --all [--verbose] -- JACO2-BUS-OPTIONS... PATH
+ *
+ * --all (jaco2-sim --one-process, lockstep): the nine nodes in this one
+ * process, with the bus they are on (jaco2-bus's server with its options,
+ * simbus_embed.h): the nodes are in-process clients, stepped in turn at each
+ * lockstep time point, and only the other clients (host, ctl) use sockets.
  *
  * FD is the launcher's shared segment (simshm.h). Each control period the
  * node reads every joint's state of the last step from the segment,
@@ -32,6 +38,7 @@
 #include "canbus.h"
 #include "node_loop.h"
 #include "sim_board.h"
+#include "simbus_embed.h"
 #include "simshm.h"
 #include "world.h"
 
@@ -58,6 +65,7 @@ typedef struct node {
     uint32_t applied;       /* faults applied, bit per entry */
     uint32_t fail_mask;
     int ambient_done;
+    co_402_state_t last;    /* the state last reported (--verbose) */
 } node_t;
 
 static volatile sig_atomic_t stop_req;
@@ -92,22 +100,27 @@ static void usage(FILE *f, const char *prog)
 {
     (void)fprintf(f,
                   "Usage: %s --shm-fd FD --id N --bus SPEC [--verbose]\n"
-                  "One node of the simulated arm; started by jaco2-sim (see jaco2-sim --help).\n",
-                  prog);
+                  "       %s --shm-fd FD --all [--verbose] -- JACO2-BUS-OPTIONS... PATH\n"
+                  "One node of the simulated arm; or (--all) all nine in one process with the\n"
+                  "bus they are on (jaco2-sim --one-process). Started by jaco2-sim (see\n"
+                  "jaco2-sim --help).\n",
+                  prog, prog);
 }
 
 /* The command line: -1 to go on, else the exit status. */
-static int parse_args(int argc, char **argv, long *fd, long *id, const char **spec, int *verbose)
+static int parse_args(int argc, char **argv, long *fd, long *id, const char **spec, int *verbose,
+                      int *all)
 {
     static const struct option opts[] = {{"shm-fd", required_argument, NULL, 'f'},
                                           {"id", required_argument, NULL, 'i'},
                                           {"bus", required_argument, NULL, 'b'},
+                                          {"all", no_argument, NULL, 'a'},
                                           {"verbose", no_argument, NULL, 'v'},
                                           {"help", no_argument, NULL, 'h'},
                                           {NULL, 0, NULL, 0}};
     int c;
     char *end;
-    while ((c = getopt_long(argc, argv, "f:i:b:vh", opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, "+f:i:b:avh", opts, NULL)) != -1) {
         switch (c) {
         case 'f':
             *fd = strtol(optarg, &end, 10);
@@ -124,12 +137,14 @@ static int parse_args(int argc, char **argv, long *fd, long *id, const char **sp
             }
             break;
         case 'b': *spec = optarg; break;
+        case 'a': *all = 1; break;
         case 'v': *verbose = 1; break;
         case 'h': usage(stdout, argv[0]); return 0;
         default: usage(stderr, argv[0]); return 1;
         }
     }
-    if (*fd < 0 || *id < 0 || *spec == NULL || optind < argc) {
+    if (*all ? (*fd < 0 || *id >= 0 || *spec != NULL)
+             : (*fd < 0 || *id < 0 || *spec == NULL || optind < argc)) {
         usage(stderr, argv[0]);
         return 1;
     }
@@ -175,15 +190,17 @@ static int set_filters(node_t *n, unsigned node_id)
     return 0;
 }
 
-/* Opens the bus with this node's filters and a large receive buffer. 0, or -1. */
-static int open_bus(node_t *n, const char *spec)
+/* Opens the bus (spec, or the in-process bus's pipe) with this node's
+ * filters and a large receive buffer. 0, or -1. */
+static int open_bus(node_t *n, const char *spec, const struct canbus_pipe *pipe)
 {
     const unsigned k = n->id;
     char name[CANBUS_NAME_MAX];
     (void)snprintf(name, sizeof name, "node%u", k);
     struct canbus_opts bo = {.name = name, .lockstep = CANBUS_LS_WAKE_AT_T};
     char err[256];
-    n->bus = canbus_open(spec, &bo, err, sizeof err);
+    n->bus = pipe ? canbus_open_pipe(pipe, &bo, err, sizeof err)
+                  : canbus_open(spec, &bo, err, sizeof err);
     if (n->bus == NULL) {
         (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", k, err);
         return -1;
@@ -194,7 +211,8 @@ static int open_bus(node_t *n, const char *spec)
     }
     /* room for the frames of a few periods even when this node runs late */
     int rcv = 1 << 20;
-    if (setsockopt(canbus_fd(n->bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
+    if (pipe == NULL &&
+        setsockopt(canbus_fd(n->bus), SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0)
         (void)setsockopt(canbus_fd(n->bus), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
     return 0;
 }
@@ -202,7 +220,7 @@ static int open_bus(node_t *n, const char *spec)
 /* The world, the board, the HAL, the bus and the node loop of node k. 0, or
  * -1 with the problem printed. */
 static int setup(node_t *n, const char *prog, simshm_t *shm, unsigned k, const char *spec,
-                 fw_hal_t *hal)
+                 const struct canbus_pipe *pipe, fw_hal_t *hal)
 {
     n->id = k;
     n->shm = shm;
@@ -222,7 +240,7 @@ static int setup(node_t *n, const char *prog, simshm_t *shm, unsigned k, const c
     sb_board_hal(&n->board, hal);
     hal->ctx = n; /* == &n->board */
     hal->can_send = node_can_send;
-    if (open_bus(n, spec) != 0)
+    if (open_bus(n, spec, pipe) != 0)
         return -1;
     n->lockstep = canbus_is_lockstep(n->bus);
     uint64_t t = canbus_time_ns(n->bus);
@@ -341,17 +359,176 @@ static int wait_next(node_t *n)
     return stop_req ? 0 : -1;
 }
 
+/* The node runs: its process (or, in one process, itself) is on record. */
+static void node_started(node_t *n, const char *where)
+{
+    atomic_store(&n->me->pid, (int32_t)getpid());
+    n->last = co_402_state(&n->loop.drive);
+    if (n->verbose)
+        (void)fprintf(stderr, "jaco2-sim-node %u: on %s, %s\n", n->id, where,
+                      co_402_state_name(n->last));
+}
+
+/* One control period at bus time n->t: the schedule, the arm, the node
+ * loop's step, the plant's step, published. -1 to go on, else the exit
+ * status. */
+static int node_step(node_t *n)
+{
+    co_402_t *d = &n->loop.drive;
+    const uint64_t step = n->t / n->period_ns + 1u; /* the same number in every node */
+    apply_schedule(n);
+    mirror_arm(n, step);
+    uint32_t now_us = (uint32_t)(n->t / 1000u);
+    sb_board_set_time(&n->board, now_us);
+    node_loop_step(&n->loop, now_us);
+    if (d->node.od.node_id != n->filter_id && set_filters(n, d->node.od.node_id) != 0)
+        return 1;
+    sp_plant_step(n->pl, n->period_us);
+    simshm_publish(n->me, step, n->pl->pos_rad, n->pl->vel_rad_s, n->pl->acc_rad_s2);
+    atomic_store(&n->me->steps, step);
+    atomic_store(&n->me->state402, (uint32_t)co_402_state(d));
+    atomic_store(&n->me->faults, fw_actuator_faults(&d->act));
+    if (n->verbose && co_402_state(d) != n->last) {
+        n->last = co_402_state(d);
+        (void)fprintf(stderr, "jaco2-sim-node %u: %s at %.3f s\n", n->id,
+                      co_402_state_name(n->last), (double)n->t * 1e-9);
+    }
+    return -1;
+}
+
+/* Output off, off the record, off the bus. */
+static void node_end(node_t *n)
+{
+    fw_actuator_disable(&n->loop.drive.act);
+    atomic_store(&n->me->pid, 0);
+    if (n->verbose)
+        (void)fprintf(stderr,
+                      "jaco2-sim-node %u: stopped at %.3f s (rx overflow %u, tx failed %lu, "
+                      "cut %lu)\n",
+                      n->id, (double)n->t * 1e-9, canq_lost(&n->loop.rxq), n->tx_failed,
+                      n->tx_cut);
+    canbus_close(n->bus);
+    n->bus = NULL;
+}
+
+/* ---- one process: the nine nodes and the bus (jaco2-sim --one-process) ---- */
+
+/* The nine nodes of one process, clients of the bus in it (simbus_embed.h). */
+struct one_process {
+    const char *prog;
+    simshm_t *shm;
+    int verbose;
+    node_t node[SP_WORLD_NODES];
+    fw_hal_t hal[SP_WORLD_NODES];
+    int pending[SP_WORLD_NODES]; /* a step to run: the first, or a tick came */
+};
+
+static int op_start(void *ctx, struct server *bus)
+{
+    struct one_process *op = ctx;
+    for (unsigned k = 1; k <= SP_WORLD_NODES; k++) {
+        node_t *n = &op->node[k - 1u];
+        struct canbus_pipe pipe;
+        n->verbose = op->verbose;
+        if (jaco2_bus_local(bus, &pipe) != 0) {
+            (void)fprintf(stderr, "%s: node %u: no room on the bus\n", op->prog, k);
+            return -1;
+        }
+        if (setup(n, op->prog, op->shm, k, NULL, &pipe, &op->hal[k - 1u]) != 0)
+            return -1;
+        node_started(n, "the bus in this process");
+        op->pending[k - 1u] = 1;
+    }
+    return 0;
+}
+
+/* A node that cannot go on leaves the bus; the others go on (as a node
+ * process's end would be). */
+static void op_lost(struct one_process *op, node_t *n, int rc)
+{
+    if (rc == 2)
+        (void)fprintf(stderr, "jaco2-sim-node %u: %s\n", n->id, canbus_error(n->bus));
+    (void)fprintf(stderr, "%s: node %u ended (status %d); the others go on\n", op->prog, n->id,
+                  rc);
+    node_end(n);
+}
+
+/* Every node: the frames and the tick waiting for it, and its step when a
+ * tick came (the order of wait_next(): frames first, the tick last). */
+static void op_run(void *ctx)
+{
+    struct one_process *op = ctx;
+    for (unsigned i = 0; i < SP_WORLD_NODES; i++) {
+        node_t *n = &op->node[i];
+        struct canfd_frame f;
+        struct canbus_meta meta;
+        while (n->bus != NULL) {
+            if (op->pending[i]) {
+                op->pending[i] = 0;
+                int rc = node_step(n);
+                if (rc < 0 && canbus_done(n->bus, n->t + n->period_ns) != 0)
+                    rc = 2;
+                if (rc >= 0) {
+                    op_lost(op, n, rc);
+                    break;
+                }
+            }
+            int r = canbus_recv(n->bus, &f, 0, &meta);
+            if (r == 0)
+                break;
+            if (r > CANBUS_TICK) {
+                rx_push(n, &f, r);
+            } else if (r == CANBUS_TICK) {
+                n->t = meta.time_ns;
+                op->pending[i] = 1;
+            } else {
+                op_lost(op, n, 2);
+            }
+        }
+    }
+}
+
+static void op_stop(void *ctx)
+{
+    struct one_process *op = ctx;
+    for (unsigned i = 0; i < SP_WORLD_NODES; i++)
+        if (op->node[i].bus != NULL)
+            node_end(&op->node[i]);
+}
+
+/* The bus with its options (argv[optind...], jaco2-bus's) and the nine
+ * nodes in it: jaco2-bus's exit status. */
+static int one_process(const char *prog, simshm_t *shm, int verbose, int argc, char **argv)
+{
+    static struct one_process op;
+    op.prog = prog;
+    op.shm = shm;
+    op.verbose = verbose;
+    static char *bargv[64];
+    int bargc = 0;
+    bargv[bargc++] = (char *)"jaco2-bus";
+    for (int i = optind; i < argc && bargc < 63; i++)
+        bargv[bargc++] = argv[i];
+    bargv[bargc] = NULL;
+    optind = 0; /* the bus parses its own options */
+    const struct jaco2_bus_hooks hooks = {&op, op_start, op_run, op_stop};
+    return jaco2_bus_main(bargc, bargv, &hooks);
+}
+
 int main(int argc, char **argv)
 {
     long fd = -1, id = -1;
     const char *spec = NULL;
     static node_t n;
-    int rc = parse_args(argc, argv, &fd, &id, &spec, &n.verbose);
+    int all = 0;
+    int rc = parse_args(argc, argv, &fd, &id, &spec, &n.verbose, &all);
     if (rc >= 0)
         return rc;
     simshm_t *shm = map_segment(argv[0], fd);
     if (shm == NULL)
         return 1;
+    if (all)
+        return one_process(argv[0], shm, n.verbose, argc, argv);
     /* before the bus and the node start: a stop meanwhile ends cleanly too */
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -359,50 +536,17 @@ int main(int argc, char **argv)
     (void)sigaction(SIGINT, &sa, NULL);
     (void)sigaction(SIGTERM, &sa, NULL);
     fw_hal_t hal;
-    if (setup(&n, argv[0], shm, (unsigned)id, spec, &hal) != 0)
+    if (setup(&n, argv[0], shm, (unsigned)id, spec, NULL, &hal) != 0)
         return 1;
-    const unsigned k = n.id;
-    simshm_node_t *me = n.me;
-
-    co_402_t *d = &n.loop.drive;
-    atomic_store(&me->pid, (int32_t)getpid());
-    if (n.verbose)
-        (void)fprintf(stderr, "jaco2-sim-node %u: on %s, %s\n", k, spec,
-                      co_402_state_name(co_402_state(d)));
-    co_402_state_t last = co_402_state(d);
+    node_started(&n, spec);
     rc = -1;
     while (!stop_req && rc < 0) {
-        const uint64_t step = n.t / n.period_ns + 1u; /* the same number in every node */
-        apply_schedule(&n);
-        mirror_arm(&n, step);
-        uint32_t now_us = (uint32_t)(n.t / 1000u);
-        sb_board_set_time(&n.board, now_us);
-        node_loop_step(&n.loop, now_us);
-        if (d->node.od.node_id != n.filter_id && set_filters(&n, d->node.od.node_id) != 0) {
-            rc = 1;
-            break;
-        }
-        sp_plant_step(n.pl, n.period_us);
-        simshm_publish(me, step, n.pl->pos_rad, n.pl->vel_rad_s, n.pl->acc_rad_s2);
-        atomic_store(&me->steps, step);
-        atomic_store(&me->state402, (uint32_t)co_402_state(d));
-        atomic_store(&me->faults, fw_actuator_faults(&d->act));
-        if (n.verbose && co_402_state(d) != last) {
-            last = co_402_state(d);
-            (void)fprintf(stderr, "jaco2-sim-node %u: %s at %.3f s\n", k, co_402_state_name(last),
-                          (double)n.t * 1e-9);
-        }
-        rc = wait_next(&n);
+        rc = node_step(&n);
+        if (rc < 0)
+            rc = wait_next(&n);
     }
     if (rc < 0)
         rc = 0;
-    fw_actuator_disable(&d->act);
-    atomic_store(&me->pid, 0);
-    if (n.verbose)
-        (void)fprintf(stderr,
-                      "jaco2-sim-node %u: stopped at %.3f s (rx overflow %u, tx failed %lu, "
-                      "cut %lu)\n",
-                      k, (double)n.t * 1e-9, canq_lost(&n.loop.rxq), n.tx_failed, n.tx_cut);
-    canbus_close(n.bus);
+    node_end(&n);
     return rc;
 }
