@@ -320,16 +320,20 @@ static int recv_msg_ns(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns)
 {
     struct pollfd p = {.fd = fd, .events = POLLIN};
     for (;;) {
-        int r = poll_ns(&p, timeout_ns);
+        /* no timeout, or none to wait: recv() alone, one system call a
+         * message instead of two (a lockstep participant's every wake-up) */
+        int r = timeout_ns > 0 ? poll_ns(&p, timeout_ns) : 1;
         if (r < 0 && errno == EINTR)
             continue;
         if (r < 0)
             return -errno;
         if (r == 0)
             return 0;
-        ssize_t n = recv(fd, buf, cap, 0);
+        ssize_t n = recv(fd, buf, cap, timeout_ns == 0 ? MSG_DONTWAIT : 0);
         if (n < 0 && errno == EINTR)
             continue;
+        if (n < 0 && timeout_ns == 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+            return 0;
         if (n < 0)
             return -errno;
         if (n == 0)

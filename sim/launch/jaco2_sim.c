@@ -171,6 +171,7 @@ static uint32_t sensor_mask(const char *kinds)
 /* ---- processes ----------------------------------------------------------- */
 
 static pid_t node_pid[SP_WORLD_NODES];
+static unsigned nodes_bus_gone; /* nodes that ended because the bus went away */
 static pid_t bus_pid;
 static char exe_dir[PATH_MAX];
 
@@ -242,6 +243,7 @@ static int reap(int verbose, int stopping, int *bus_status)
                 node_pid[k] = 0;
                 /* status 2: the bus went away (its end is reported with it) */
                 int bus_gone = WIFEXITED(status) && WEXITSTATUS(status) == 2;
+                nodes_bus_gone += (unsigned)bus_gone;
                 if (!stopping && !bus_gone)
                     (void)fprintf(stderr, PROG ": node %u (pid %d) %s; the others go on\n",
                                   k + 1u, (int)p, how);
@@ -848,6 +850,7 @@ static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own
                      struct logger *lg, double wall0)
 {
     int rc = 0, bus_status = 0, stop = 0;
+    double bus_gone_at = 0.0;
     while (!stop) {
         struct pollfd pfd[2] = {{sfd, POLLIN, 0}, {lg->bus ? canbus_fd(lg->bus) : -1, POLLIN, 0}};
         (void)poll(pfd, 2, 200);
@@ -866,6 +869,12 @@ static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own
                 rc = 1;
             stop = 1;
         }
+        /* every node saw the bus go (--until): its end is reaped soon */
+        int bus_ending = nodes_bus_gone == SP_WORLD_NODES && bus_pid > 0;
+        if (bus_ending && bus_gone_at == 0.0)
+            bus_gone_at = mono_s();
+        if (bus_ending && mono_s() - bus_gone_at < 5.0)
+            continue;
         if (nodes_alive() == 0 && !stop && !c->one_process) {
             (void)fprintf(stderr, PROG ": every node has ended\n");
             rc = 1;

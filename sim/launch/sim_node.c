@@ -45,6 +45,16 @@
 #define RXQ 512u /* frames of a few periods even when this node runs late */
 #define TXQ 64u
 
+/* One process (--all): the last arm evaluated, for the joint nodes after
+ * the first at a step; they evaluate the same inputs with the same model
+ * (every node's is world0's), so it is the state each would compute, bit
+ * for bit. */
+typedef struct arm_memo {
+    int valid;
+    double in[3][SP_ARM_JOINTS]; /* positions, rates, accelerations */
+    sp_arm_state_t arm;
+} arm_memo_t;
+
 typedef struct node {
     sb_board_t board; /* first: the HAL's ctx is the board, and the node */
     canbus_t *bus;
@@ -66,6 +76,7 @@ typedef struct node {
     uint32_t fail_mask;
     int ambient_done;
     co_402_state_t last;    /* the state last reported (--verbose) */
+    arm_memo_t *memo;       /* one process: shared by the nodes; else NULL */
 } node_t;
 
 static volatile sig_atomic_t stop_req;
@@ -310,7 +321,20 @@ static void mirror_arm(node_t *n, uint64_t step)
         vel[j] = s.vel_rad_s;
         acc[j] = s.acc_rad_s2;
     }
-    (void)sp_arm_eval(&n->w.model, pos, vel, acc, &n->w.arm);
+    arm_memo_t *m = n->memo;
+    if (m != NULL && m->valid && memcmp(m->in[0], pos, sizeof pos) == 0 &&
+        memcmp(m->in[1], vel, sizeof vel) == 0 && memcmp(m->in[2], acc, sizeof acc) == 0) {
+        n->w.arm = m->arm;
+    } else {
+        sp_err_t e = sp_arm_eval(&n->w.model, pos, vel, acc, &n->w.arm);
+        if (m != NULL) {
+            m->valid = e == SP_OK;
+            memcpy(m->in[0], pos, sizeof pos);
+            memcpy(m->in[1], vel, sizeof vel);
+            memcpy(m->in[2], acc, sizeof acc);
+            m->arm = n->w.arm;
+        }
+    }
     (void)sp_plant_set_load(n->pl, n->w.arm.inertia_kgm2[k - 1u],
                             n->w.arm.gravity_Nm[k - 1u] + n->w.external_Nm[k - 1u]);
 }
@@ -421,6 +445,7 @@ struct one_process {
     node_t node[SP_WORLD_NODES];
     fw_hal_t hal[SP_WORLD_NODES];
     int pending[SP_WORLD_NODES]; /* a step to run: the first, or a tick came */
+    arm_memo_t memo;
 };
 
 static int op_start(void *ctx, struct server *bus)
@@ -430,6 +455,7 @@ static int op_start(void *ctx, struct server *bus)
         node_t *n = &op->node[k - 1u];
         struct canbus_pipe pipe;
         n->verbose = op->verbose;
+        n->memo = &op->memo;
         if (jaco2_bus_local(bus, &pipe) != 0) {
             (void)fprintf(stderr, "%s: node %u: no room on the bus\n", op->prog, k);
             return -1;
