@@ -383,6 +383,20 @@ static int sbp_check_msg(const uint8_t *buf, size_t n, int fd_capable, struct sb
     return 0;
 }
 
+/* The hello of a client of `role` with these options (no name: "pid<PID>"). */
+static void make_hello(struct sbp_hello *h, uint32_t role, const struct canbus_opts *o)
+{
+    memset(h, 0, sizeof(*h));
+    h->version = SBP_VERSION;
+    h->role = role;
+    h->lockstep = (uint32_t)o->lockstep;
+    h->recv_own = o->recv_own ? 1u : 0u;
+    if (o->name && *o->name)
+        strncpy(h->name, o->name, sizeof(h->name) - 1);
+    else
+        (void)snprintf(h->name, sizeof(h->name), "pid%ld", (long)getpid());
+}
+
 static int sim_connect(const char *path, uint32_t role, const struct canbus_opts *o,
                        struct sbp_welcome *w, char *err, size_t errlen)
 {
@@ -404,15 +418,7 @@ static int sim_connect(const char *path, uint32_t role, const struct canbus_opts
         return -e;
     }
     struct sbp_hello h;
-    memset(&h, 0, sizeof(h));
-    h.version = SBP_VERSION;
-    h.role = role;
-    h.lockstep = (uint32_t)o->lockstep;
-    h.recv_own = o->recv_own ? 1u : 0u;
-    if (o->name && *o->name)
-        strncpy(h.name, o->name, sizeof(h.name) - 1);
-    else
-        (void)snprintf(h.name, sizeof(h.name), "pid%ld", (long)getpid());
+    make_hello(&h, role, o);
     int r = send_msg(s, SBP_HELLO, 0, 0, 0, &h, sizeof(h));
     if (r < 0) {
         seterr(err, errlen, "sim:%s: send: %s", path, strerror(-r));
@@ -542,13 +548,7 @@ static int pipe_hello(struct canbus *b, const struct canbus_opts *o, struct sbp_
                       char *err, size_t errlen)
 {
     struct sbp_hello h;
-    memset(&h, 0, sizeof(h));
-    h.version = SBP_VERSION;
-    h.role = SBP_ROLE_NODE;
-    h.lockstep = (uint32_t)o->lockstep;
-    h.recv_own = o->recv_own ? 1u : 0u;
-    if (o->name && *o->name)
-        strncpy(h.name, o->name, sizeof(h.name) - 1);
+    make_hello(&h, SBP_ROLE_NODE, o);
     uint8_t buf[SBP_MSG_MAX];
     int r = b->pipe.send(b->pipe.ctx, buf, build_msg(buf, SBP_HELLO, 0, 0, 0, &h, sizeof(h)));
     while (r >= 0) {

@@ -47,12 +47,12 @@ ok() { echo "ok: $*"; npass=$((npass + 1)); }
 ko() { echo "FAIL: $*"; fail=1; nfail=$((nfail + 1)); }
 
 # One lockstep bring-up: jaco2-sim until 5 s of bus time, the daemon joining.
-ls_run() {  # DIR SEED -> DIR/bus.log, DIR/sim.log; prints the wall time
+ls_run() {  # DIR SEED [--one-process] -> DIR/bus.log, DIR/sim.log; prints the wall time
 	unshare -n bash -c '
 	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
-	  d=$1 seed=$2
+	  d=$1 seed=$2 one=$3
 	  build/bin/jaco2-sim -b sim:$d/bus -c lockstep -H 1 -u 5 -s $seed -L $d/bus.log \
-	    -p 180,230,120,180,120,180 >$d/sim.log 2>&1 & sp=$!
+	    -p 180,230,120,180,120,180 $one >$d/sim.log 2>&1 & sp=$!
 	  for _ in $(seq 200); do [ -S $d/bus ] && break; sleep 0.05; done
 	  t0=$(date +%s%N)
 	  build/bin/jaco2 telemetry -b sim:$d/bus --clock lockstep -q \
@@ -61,13 +61,14 @@ ls_run() {  # DIR SEED -> DIR/bus.log, DIR/sim.log; prints the wall time
 	  t1=$(date +%s%N)
 	  kill $dp 2>/dev/null; wait $dp 2>/dev/null
 	  echo $(( (t1 - t0) / 1000000 ))
-	' ls "$1" "$2"
+	' ls "$1" "$2" "${3:-}"
 }
 
 if [ "$check" = 1 ]; then
 	T=$(mktemp -d /tmp/faults_ls.XXXXXX)
 	mkdir -p "$T/a" "$T/b" "$T/c"
-	wa=$(ls_run "$T/a" 1); wb=$(ls_run "$T/b" 1); ls_run "$T/c" 2 >/dev/null
+	# a and c: the nine nodes and the bus in one process; b: a process per node
+	wa=$(ls_run "$T/a" 1 --one-process); wb=$(ls_run "$T/b" 1); ls_run "$T/c" 2 --one-process >/dev/null
 	last_ts() { tail -1 "$1" | sed 's/^(\([0-9.]*\)).*/\1/'; }
 	upto() { awk -v t="$2" '{ s = substr($1, 2, length($1) - 2) + 0; if (s < t) print }' "$1"; }
 	te=$(printf '%s\n%s\n' "$(last_ts "$T/a/bus.log")" "$(last_ts "$T/b/bus.log")" | sort -g | head -1)
@@ -78,14 +79,14 @@ if [ "$check" = 1 ]; then
 	nsync=$(grep -c ' 080#' "$T/a.cut")
 	nen=$(grep -o ' 20[1-9]#0F00' "$T/a.cut" | sort -u | wc -l)
 	if [ "$n" -gt 5000 ] && [ "$nsync" -gt 100 ] && [ "$nen" = 9 ] && cmp -s "$T/a.cut" "$T/b.cut"; then
-		ok "lockstep host: two bring-ups with seed 1 give byte-identical bus logs ($n frames, $nsync SYNC, 9 drives enabled, up to $te s)"
+		ok "lockstep host: two bring-ups with seed 1 (one process, a process per node) give byte-identical bus logs ($n frames, $nsync SYNC, 9 drives enabled, up to $te s)"
 	else
 		ko "lockstep host: two seed-1 runs differ or are short ($n frames, $nsync SYNC, $nen drives enabled, up to $te s): $(cmp "$T/a.cut" "$T/b.cut" 2>&1)"
 	fi
 	if ! cmp -s "$T/a.cut" "$T/c.cut"; then ok "lockstep host: seed 2 gives another log"
 	else ko "lockstep host: seed 2 gave the same log as seed 1"; fi
 	rtf=$(awk -v w="$wa" 'BEGIN { printf "%.2f", 5000 / w }')
-	echo "@@ faults: lockstep host: 5.000 s of bus time in $wa / $wb ms of real time (${rtf}x real time)"
+	echo "@@ faults: lockstep host: 5.000 s of bus time in $wa ms (one process, ${rtf}x real time) / $wb ms (a process per node) of real time"
 	rm -rf "$T"
 fi
 

@@ -31,6 +31,10 @@ SIM=build/bin/jaco2-sim
 # sanitizers, since nine sanitized 1 kHz nodes do not keep up there
 [ "$mode" = vcan ] && SIM=build/opt/bin/jaco2-sim
 DRV=build/tests/scn_driver
+# lockstep: the nine nodes and the bus in one process (jaco2-sim
+# --one-process, the same frames, faster); the determinism checks run the
+# other mode too and compare. The process handling below needs a process per node.
+ONE=--one-process
 launched=()
 cleanup() {
 	for p in "${launched[@]}"; do kill "$p" 2>/dev/null; done
@@ -66,7 +70,7 @@ run_scn() {
 	else
 		bus=sim:$T/$name.bus
 		# shellcheck disable=SC2046
-		$SIM -b "$bus" -c lockstep -H 1 -L "$log" $(opts_of "$scn") "$@" 2>"$T/$name.err" &
+		$SIM -b "$bus" -c lockstep -H 1 -L "$log" $(opts_of "$scn") ${ONE:+$ONE} "$@" 2>"$T/$name.err" &
 		sim_pid=$!
 		for _ in $(seq 200); do [ -S "$T/$name.bus" ] && break; sleep 0.05; done
 	fi
@@ -97,10 +101,11 @@ for s in $SCENARIOS; do
 done
 
 if [ "$mode" = sim ]; then
-	# two lockstep runs of the same scenario: byte-identical frame logs;
-	# another seed: different (the sensors' noise reaches the PDOs)
+	# two lockstep runs of the same scenario, one in one process and one with
+	# a process per node: byte-identical frame logs; another seed: different
+	# (the sensors' noise reaches the PDOs)
 	run_scn det1 torque "$T/det1.log" -s 7 >/dev/null
-	run_scn det2 torque "$T/det2.log" -s 7 >/dev/null
+	ONE='' run_scn det2 torque "$T/det2.log" -s 7 >/dev/null
 	run_scn det3 torque "$T/det3.log" -s 8 >/dev/null
 	# After the driver has left, the nine nodes go on in lockstep until the
 	# launcher stops them, a real-time moment: compare what both logs hold,
@@ -114,7 +119,7 @@ if [ "$mode" = sim ]; then
 	n1=$(wc -l <"$T/det1.cut")
 	host_end=$(grep -n ' 6[0-9A-F][0-9A-F]#' "$T/det1.log" | tail -1 | cut -d: -f1)
 	if [ "$n1" -gt 1000 ] && [ "$n1" -ge "${host_end:-999999}" ] && cmp -s "$T/det1.cut" "$T/det2.cut"; then
-		ok "two lockstep runs (seed 7) give byte-identical logs ($n1 frames up to ${te} s, the scenario's last request at line $host_end)"
+		ok "two lockstep runs (seed 7; one process, a process per node) give byte-identical logs ($n1 frames up to ${te} s, the scenario's last request at line $host_end)"
 	else
 		ko "two lockstep runs differ or are short ($n1 frames up to $te s, last request at line ${host_end:-?}): $(cmp "$T/det1.cut" "$T/det2.cut" 2>&1)"
 	fi
@@ -124,9 +129,10 @@ if [ "$mode" = sim ]; then
 		ko "seed 8 gave the same log as seed 7"
 	fi
 	# the bus loses a share of frames (seeded, from the start): the log holds
-	# what was delivered; the same seed loses the same frames
+	# what was delivered; the same seed loses the same frames (in both modes)
 	for r in 1 2; do
-		$SIM -b "sim:$T/drop$r.bus" -c lockstep -u 2 -f drop:50 -s 3 -L "$T/drop$r.log" 2>"$T/drop$r.err"
+		o=; [ $r = 1 ] && o=$ONE
+		$SIM -b "sim:$T/drop$r.bus" -c lockstep -u 2 -f drop:50 -s 3 -L "$T/drop$r.log" $o 2>"$T/drop$r.err"
 	done
 	nd=$(wc -l <"$T/drop1.log")
 	if [ "$nd" -ge 60 ] && [ "$nd" -le 120 ] && cmp -s "$T/drop1.log" "$T/drop2.log"; then
@@ -138,7 +144,8 @@ if [ "$mode" = sim ]; then
 	# bit errors: each hit frame is sent again, so every heartbeat arrives,
 	# later; the same seed gives the same log
 	for r in 1 2; do
-		$SIM -b "sim:$T/err$r.bus" -c lockstep -u 2 -f corrupt:20 -s 3 -L "$T/err$r.log" 2>"$T/err$r.err"
+		o=; [ $r = 1 ] && o=$ONE
+		$SIM -b "sim:$T/err$r.bus" -c lockstep -u 2 -f corrupt:20 -s 3 -L "$T/err$r.log" $o 2>"$T/err$r.err"
 	done
 	ne=$(wc -l <"$T/err1.log")
 	if [ "$ne" -ge 175 ] && cmp -s "$T/err1.log" "$T/err2.log" && ! cmp -s "$T/err1.log" "$T/drop1.log"; then
@@ -285,6 +292,15 @@ check_bad "bad fault" -b sim:/tmp/x -f cut:12
 check_bad "bad rate" -b sim:/tmp/x -r 7
 check_bad "not possible" -b sim:/tmp/x -p 180,20,180,180,180,180
 check_bad "unrecognized option" -b sim:/tmp/x --frobnicate
+check_bad "one-process needs --clock lockstep" -b sim:/tmp/x --one-process
+if [ "$mode" = sim ]; then
+	build/bin/jaco2-bus --lockstep "$T/busy.bus" 2>/dev/null &
+	bp=$!
+	launched+=("$bp")
+	for _ in $(seq 100); do [ -S "$T/busy.bus" ] && break; sleep 0.05; done
+	check_bad "one already serves" -b "sim:$T/busy.bus" -c lockstep --one-process
+	kill "$bp" 2>/dev/null
+fi
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
