@@ -801,8 +801,58 @@ static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, siz
     }
 }
 
+#define READ_BATCH 16
+
+/* Lockstep: conn_read() with recvmmsg(), READ_BATCH messages a call, and
+ * no call that finds nothing when a batch came short (epoll is
+ * level-triggered: what comes later is reported again). A participant's
+ * turn is a frame or two and its DONE: one system call instead of three.
+ * (No throttle: lockstep never holds a client back.) */
+static void conn_read_batch(struct server *s, struct conn *c, uint64_t now)
+{
+    static uint8_t buf[READ_BATCH][SBP_MSG_MAX + 1];
+    struct mmsghdr mm[READ_BATCH];
+    struct iovec iov[READ_BATCH];
+    for (int k = 0; k < 256 / READ_BATCH && c->used; k++) {
+        memset(mm, 0, sizeof(mm));
+        for (int i = 0; i < READ_BATCH; i++) {
+            iov[i].iov_base = buf[i];
+            iov[i].iov_len = sizeof(buf[i]);
+            mm[i].msg_hdr.msg_iov = &iov[i];
+            mm[i].msg_hdr.msg_iovlen = 1;
+        }
+        int n = recvmmsg(c->fd, mm, READ_BATCH, MSG_DONTWAIT, NULL);
+        if (n < 0 && (errno == EINTR || errno == ECONNRESET))
+            continue; /* as in conn_read() */
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+            return;
+        if (n <= 0) {
+            conn_close(s, c);
+            return;
+        }
+        for (int i = 0; i < n && c->used; i++) {
+            size_t len = mm[i].msg_len;
+            if (len == 0) { /* end of the connection */
+                conn_close(s, c);
+                return;
+            }
+            if (len < sizeof(struct sbp_hdr) || len > SBP_MSG_MAX) {
+                send_text(c, SBP_ERROR, "malformed message of %zu bytes", len);
+                continue;
+            }
+            handle_msg(s, c, buf[i], len, now);
+        }
+        if (n < READ_BATCH)
+            return;
+    }
+}
+
 static void conn_read(struct server *s, struct conn *c, uint64_t now)
 {
+    if (s->lockstep) {
+        conn_read_batch(s, c, now);
+        return;
+    }
     uint8_t buf[SBP_MSG_MAX + 1];
     for (int k = 0; k < 256 && c->used; k++) {
         if (queue_full(s, c)) {

@@ -228,10 +228,6 @@ class Run:
         args = [str(sim_bin), "-b", "sim:%s" % self.bus, "-s", str(self.seed)]
         if self.lockstep:
             args += ["-c", "lockstep", "-H", "1", "-u", "60"]
-            # the nine nodes and the bus in one process (the same frames,
-            # faster) unless a node process is killed or the bus is separate
-            if self.sc.get("bus_args") is None and self.sc.get("action") != "kill_node_mid_move":
-                args += ["--one-process"]
         if self.sc.get("bus_args") is not None:
             bus_args = [str(sim_bin.parent / "jaco2-bus"), "-s", str(self.seed), "-L", str(self.log)]
             if self.lockstep:
@@ -260,8 +256,6 @@ class Run:
             for line in self.tail("sim.log", 100000).splitlines():
                 if "nine nodes" in line and ", pids " in line:
                     self.pids = [int(x) for x in line.split(", pids ", 1)[1].split()]
-                elif "nine nodes" in line and "in one process with the bus, pid " in line:
-                    self.pids = [int(line.rsplit(" pid ", 1)[1])] * 9
             if self.pids:
                 break
             self.check_alive()
