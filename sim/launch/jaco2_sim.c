@@ -7,7 +7,9 @@
  * The launcher creates the segment, starts the simulated bus (sim:PATH with
  * nothing serving PATH yet), starts the nodes, logs frames where the bus
  * cannot, and supervises: a node that dies is reported and the others go
- * on; SIGINT/SIGTERM (or --until) stop every process it started.
+ * on; SIGINT/SIGTERM (or --until) stop every process it started. With
+ * --one-process (lockstep) it starts one process instead of the bus and the
+ * nodes: jaco2-sim-node --all, the bus with the nine nodes in it.
  * docs/simulation.md, section 6.
  */
 #define _GNU_SOURCE
