@@ -7,7 +7,9 @@
  * The launcher creates the segment, starts the simulated bus (sim:PATH with
  * nothing serving PATH yet), starts the nodes, logs frames where the bus
  * cannot, and supervises: a node that dies is reported and the others go
- * on; SIGINT/SIGTERM (or --until) stop every process it started.
+ * on; SIGINT/SIGTERM (or --until) stop every process it started. With
+ * --one-process (lockstep) it starts one process instead of the bus and the
+ * nodes: jaco2-sim-node --all, the bus with the nine nodes in it.
  * docs/simulation.md, section 6.
  */
 #define _GNU_SOURCE
@@ -76,6 +78,9 @@ static void usage(FILE *f)
         "  -H, --hosts <n>          lockstep: hold time at 0 until n more participants\n"
         "                           (the host, a scenario driver) have joined (default 0)\n"
         "  -u, --until <sec>        stop after sec seconds of bus time\n"
+        "      --one-process        lockstep: the nine nodes and the bus in one process\n"
+        "                           (the same frames, several times faster; a node is\n"
+        "                           then no process of its own to kill)\n"
         "  -v, --verbose            report each node's state changes\n"
         "  -h, --help               this text\n"
         "\n"
@@ -168,6 +173,7 @@ static uint32_t sensor_mask(const char *kinds)
 /* ---- processes ----------------------------------------------------------- */
 
 static pid_t node_pid[SP_WORLD_NODES];
+static unsigned nodes_bus_gone; /* nodes that ended because the bus went away */
 static pid_t bus_pid;
 static char exe_dir[PATH_MAX];
 
@@ -239,6 +245,7 @@ static int reap(int verbose, int stopping, int *bus_status)
                 node_pid[k] = 0;
                 /* status 2: the bus went away (its end is reported with it) */
                 int bus_gone = WIFEXITED(status) && WEXITSTATUS(status) == 2;
+                nodes_bus_gone += (unsigned)bus_gone;
                 if (!stopping && !bus_gone)
                     (void)fprintf(stderr, PROG ": node %u (pid %d) %s; the others go on\n",
                                   k + 1u, (int)p, how);
@@ -307,7 +314,7 @@ static const char *const bus_fault_name[] = {"drop", "corrupt"};
 struct sim_config {
     const char *bus_spec, *log_path;
     long rate, hosts;
-    int lockstep, verbose;
+    int lockstep, verbose, one_process;
     double pose_deg[SP_ARM_JOINTS];
     double fingers_mm, ambient, until_s;
     double bus_fault_pct[N_BUS_FAULTS];
@@ -488,6 +495,7 @@ static int parse_option(struct sim_config *c, int opt, const char *arg)
             return bad("until (seconds > 0)", arg);
         return -1;
     case 'v': c->verbose = 1; return -1;
+    case 'O': c->one_process = 1; return -1;
     case 'h': usage(stderr); return 0;
     default: usage(stderr); return 1;
     }
@@ -519,6 +527,11 @@ static int check_config(struct sim_config *c)
         (void)fprintf(stderr, PROG ": --hosts only means something with --clock lockstep\n");
         return 1;
     }
+    if (c->one_process && !c->lockstep) {
+        (void)fprintf(stderr, PROG ": --one-process needs --clock lockstep (in real time each "
+                              "node keeps its own timer in its own process)\n");
+        return 1;
+    }
     return -1;
 }
 
@@ -532,7 +545,7 @@ static int parse_args(int argc, char **argv, struct sim_config *c)
         {"log", required_argument, NULL, 'L'},     {"seed", required_argument, NULL, 's'},
         {"hosts", required_argument, NULL, 'H'},   {"until", required_argument, NULL, 'u'},
         {"verbose", no_argument, NULL, 'v'},       {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        {"one-process", no_argument, NULL, 'O'},   {NULL, 0, NULL, 0}};
     int opt;
     while ((opt = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:vh", opts, NULL)) != -1) {
         int rc = parse_option(c, opt, optarg);
@@ -623,15 +636,25 @@ static simshm_t *make_segment(const struct sim_config *c, int *mfd)
     return shm;
 }
 
-/* Starts jaco2-bus on the sim path and waits for it to answer: 0, or -1. */
-static int spawn_bus(const struct sim_config *c, const sigset_t *oldmask)
+/* Starts jaco2-bus on the sim path (--one-process: jaco2-sim-node --all,
+ * the bus with the nine nodes in it) and waits for it to answer: 0, or -1. */
+static int spawn_bus(const struct sim_config *c, int mfd, const sigset_t *oldmask)
 {
     char reply[256];
-    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48];
-    exe_path(busbin, sizeof busbin, "jaco2-bus");
-    char *bargv[24];
+    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48], fdbuf[16];
+    exe_path(busbin, sizeof busbin, c->one_process ? "jaco2-sim-node" : "jaco2-bus");
+    char *bargv[32];
     unsigned a = 0;
     bargv[a++] = busbin;
+    if (c->one_process) {
+        (void)snprintf(fdbuf, sizeof fdbuf, "%d", mfd);
+        bargv[a++] = (char *)"--shm-fd";
+        bargv[a++] = fdbuf;
+        bargv[a++] = (char *)"--all";
+        if (c->verbose)
+            bargv[a++] = (char *)"--verbose";
+        bargv[a++] = (char *)"--"; /* the bus's options follow */
+    }
     if (c->lockstep) {
         bargv[a++] = (char *)"--lockstep";
         (void)snprintf(nbuf, sizeof nbuf, "%ld", (long)SP_WORLD_NODES + c->hosts);
@@ -661,6 +684,8 @@ static int spawn_bus(const struct sim_config *c, const sigset_t *oldmask)
     bus_pid = spawn(bargv, oldmask);
     if (bus_pid < 0)
         return -1;
+    if (c->one_process)
+        return 0; /* nothing waits to join it: it may be done before it would answer */
     double t0 = mono_s();
     while (canbus_ctl(c->spec.target, "time", reply, sizeof reply) != 0) {
         int st;
@@ -711,18 +736,24 @@ static int use_running_bus(const struct sim_config *c)
 
 /* The simulated bus: the one serving the path, or one started here
  * (*own_bus). SocketCAN needs nothing. 0, or -1. */
-static int start_bus(const struct sim_config *c, const sigset_t *oldmask, int *own_bus)
+static int start_bus(const struct sim_config *c, int mfd, const sigset_t *oldmask, int *own_bus)
 {
     *own_bus = 0;
     if (!c->is_sim)
         return 0;
     char reply[256];
     if (canbus_ctl(c->spec.target, "time", reply, sizeof reply) == 0) {
+        if (c->one_process) {
+            (void)fprintf(stderr, PROG ": --one-process starts the bus itself, but one already "
+                                  "serves %s: stop it, or leave --one-process out\n",
+                          c->spec.target);
+            return -1;
+        }
         if (c->verbose)
             (void)fprintf(stderr, PROG ": using the bus already serving %s\n", c->spec.target);
         return use_running_bus(c);
     }
-    if (spawn_bus(c, oldmask) != 0)
+    if (spawn_bus(c, mfd, oldmask) != 0)
         return -1;
     *own_bus = 1;
     return 0;
@@ -821,6 +852,7 @@ static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own
                      struct logger *lg, double wall0)
 {
     int rc = 0, bus_status = 0, stop = 0;
+    double bus_gone_at = 0.0;
     while (!stop) {
         struct pollfd pfd[2] = {{sfd, POLLIN, 0}, {lg->bus ? canbus_fd(lg->bus) : -1, POLLIN, 0}};
         (void)poll(pfd, 2, 200);
@@ -839,7 +871,13 @@ static int supervise(const struct sim_config *c, simshm_t *shm, int sfd, int own
                 rc = 1;
             stop = 1;
         }
-        if (nodes_alive() == 0 && !stop) {
+        /* every node saw the bus go (--until): its end is reaped soon */
+        int bus_ending = nodes_bus_gone == SP_WORLD_NODES && bus_pid > 0;
+        if (bus_ending && bus_gone_at == 0.0)
+            bus_gone_at = mono_s();
+        if (bus_ending && mono_s() - bus_gone_at < 5.0)
+            continue;
+        if (nodes_alive() == 0 && !stop && !c->one_process) {
             (void)fprintf(stderr, PROG ": every node has ended\n");
             rc = 1;
             stop = 1;
@@ -885,7 +923,7 @@ int main(int argc, char **argv)
     (void)signal(SIGPIPE, SIG_IGN);
 
     int own_bus;
-    if (start_bus(c, &oldmask, &own_bus) != 0)
+    if (start_bus(c, mfd, &oldmask, &own_bus) != 0)
         return 1;
     struct logger lg;
     if (open_logger(c, own_bus, &lg) != 0) {
@@ -893,7 +931,10 @@ int main(int argc, char **argv)
         return 1;
     }
     double wall0 = mono_s();
-    if (start_nodes(c, mfd, &oldmask) != 0) {
+    if (c->one_process)
+        (void)fprintf(stderr, PROG ": nine nodes on %s (lockstep clock, %ld Hz), in one process "
+                              "with the bus, pid %d\n", c->bus_spec, c->rate, (int)bus_pid);
+    else if (start_nodes(c, mfd, &oldmask) != 0) {
         stop_all(c->verbose);
         return 1;
     }
