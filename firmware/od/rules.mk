@@ -6,7 +6,9 @@
 # (into build/gen/od/; the shipped copies firmware/od/eds/*.eds and
 # docs/protocol.md must equal them: suite od_generated, `make od-update`), and
 # from the master's PDO maps (firmware/od/jaco2_pdo.py) the host's
-# build/gen/jaco2_pdo_map.hpp and one DCF per map and node (firmware/od/dcf/).
+# build/gen/jaco2_pdo_map.hpp and one DCF per map and node (firmware/od/dcf/),
+# and with the physical units (firmware/od/jaco2_units.py) one DBC per map
+# (firmware/od/dbc/, gen_dbc.py) and the host's build/gen/jaco2_units.hpp.
 # The arm's numbers (firmware/od/jaco2_arm.py, which jaco2_od.py reads too)
 # give build/gen/jaco2_arm.h (JACO2_* macros for C and C++: firmware, host,
 # simulator, tests) and docs/arm.md (shipped, compared the same way).
@@ -16,7 +18,7 @@ ARMSPEC_SRC := firmware/od/jaco2_arm.py firmware/od/gen_arm.py firmware/od/gen_o
 ARMSPEC_HDR := $(GEN)/jaco2_arm.h
 ARMSPEC_DOC_GEN := $(GEN)/od/arm.md
 OD_SRC     := firmware/od/jaco2_od.py firmware/od/gen_od.py firmware/od/protocol.md.in \
-              firmware/od/jaco2_arm.py
+              firmware/od/jaco2_arm.py firmware/od/jaco2_units.py
 # The master's PDO maps: the host's header, the DCFs and docs/protocol.md only
 # (the firmware's tables do not depend on them).
 OD_PDO_SRC := firmware/od/jaco2_pdo.py
@@ -48,7 +50,7 @@ $(GEN)/co_od_gen.h: $(OD_SRC)
 # The host's headers: the node's codes (jaco2_od_host.hpp, included by
 # host/canopen/protocol.h) and the master's PDO maps (jaco2_pdo_map.hpp, by
 # host/canopen/master.h); host/rules.mk puts $(GEN) on the host's include path.
-OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp $(GEN)/jaco2_pdo_map.hpp
+OD_HOST_HDR := $(GEN)/jaco2_od_host.hpp $(GEN)/jaco2_pdo_map.hpp $(GEN)/jaco2_units.hpp
 $(OD_HOST_HDR) &: $(OD_SRC) $(OD_PDO_SRC)
 	@mkdir -p $(GEN)
 	$(OD_PY) firmware/od/gen_od.py --host $(GEN)
@@ -60,17 +62,25 @@ $(OD_DCF_STAMP): $(OD_SRC) $(OD_PDO_SRC)
 	$(OD_PY) firmware/od/gen_od.py --dcf $(GEN)/od/dcf
 	@touch $@
 
+# One DBC per map of jaco2_pdo.py (shipped: firmware/od/dbc/).
+OD_DBC_STAMP := $(GEN)/od/dbc/.stamp
+$(OD_DBC_STAMP): $(OD_SRC) $(OD_PDO_SRC) firmware/od/gen_dbc.py
+	rm -rf $(GEN)/od/dbc && mkdir -p $(@D)
+	$(OD_PY) firmware/od/gen_od.py --dbc $(GEN)/od/dbc
+	@touch $@
+
 $(OD_EDS_GEN) $(OD_DOC_GEN) &: $(OD_SRC) $(OD_PDO_SRC)
 	@mkdir -p $(GEN)/od/eds
 	$(OD_PY) firmware/od/gen_od.py --eds $(GEN)/od/eds --doc $(OD_DOC_GEN)
 
-ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP)
+ALL_TARGETS += $(OD_HDRS) $(OD_HOST_HDR) $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP) $(OD_DBC_STAMP)
 
 .PHONY: od-update
-od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP)
+od-update: $(OD_EDS_GEN) $(OD_DOC_GEN) $(ARMSPEC_DOC_GEN) $(OD_DCF_STAMP) $(OD_DBC_STAMP)
 	@mkdir -p firmware/od/eds docs
 	cp $(OD_EDS_GEN) firmware/od/eds/
 	rm -rf firmware/od/dcf && cp -r $(GEN)/od/dcf firmware/od/dcf && rm -f firmware/od/dcf/.stamp
+	rm -rf firmware/od/dbc && cp -r $(GEN)/od/dbc firmware/od/dbc && rm -f firmware/od/dbc/.stamp
 	cp $(OD_DOC_GEN) docs/protocol.md
 	cp $(ARMSPEC_DOC_GEN) docs/arm.md
 

@@ -5,6 +5,7 @@
 #include "canbus_bus.h"
 #include "master.h"
 #include "text.h"
+#include "jaco2_units.hpp"
 
 #include <getopt.h>
 
@@ -91,9 +92,10 @@ void print_status(const Master &m)
                     "\"current_permille\": %d, \"torque_permille\": %d, \"temperature_C\": %.1f, "
                     "\"derated_cap_permille\": %u, \"error_code\": %u, \"lost\": %s}",
                     i ? ", " : "", n.id, nmt_state_text(n.nmt), drive_state_text(n.drive),
-                    n.statusword, n.mode_display, n.target_mdeg / 1000.0, n.position_mdeg / 1000.0,
-                    n.velocity_mdeg_s / 1000.0, n.current_permille, n.torque_permille,
-                    n.temperature_dC / 10.0, n.derated_cap_permille, n.error_code,
+                    n.statusword, n.mode_display, n.target_mdeg * units::deg.factor,
+                    n.position_mdeg * units::deg.factor, n.velocity_mdeg_s * units::deg_s.factor,
+                    n.current_permille, n.torque_permille, n.temperature_dC * units::degC.factor,
+                    n.derated_cap_permille, n.error_code,
                     n.lost ? "true" : "false");
     }
     const MasterStats &s = m.stats();
@@ -378,7 +380,7 @@ void master_exit_holding(Master &m, const char *prog, std::FILE *out)
     std::fprintf(out, "%s: the arm holds at", prog);
     for (size_t i = 0; i < m.node_count(); i++)
         std::fprintf(out, "%s %u: %.1f", i ? "," : "", m.node_at(i).id,
-                     m.node_at(i).position_mdeg / 1000.0);
+                     m.node_at(i).position_mdeg * units::deg.factor);
     std::fprintf(out, " deg: drives powered in quick stop active; the next master takes over "
                       "with no jump\n");
 }

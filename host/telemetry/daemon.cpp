@@ -21,6 +21,7 @@
 #include "canopen/master_cli.h"
 #include "canopen/text.h"
 #include "cli.hpp"
+#include "jaco2_units.hpp"
 
 #include <getopt.h>
 #include <lcm/lcm-cpp.hpp>
@@ -232,7 +233,7 @@ public:
             if (!move_.moves[i]) continue;
             const canopen::NodeState &n = m_.node_at(i);
             const bool finger = i >= telemetry::kJoints;
-            const double scale = finger ? 1000.0 * builder_.model().finger.motor_deg_per_mm : 1000.0;
+            const double scale = 1.0 / (finger ? units::finger_mm.factor : units::deg.factor);
             const double at = n.position_mdeg / scale, goal = move_.goal[i] / scale;
             const double tol = finger ? kArrivedFinger_mm : kArrivedJoint_mdeg / scale;
             char b[120];

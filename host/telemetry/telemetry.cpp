@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "jaco2_arm.h"
+#include "jaco2_units.hpp"
 
 namespace jaco2::telemetry {
 
@@ -240,9 +241,10 @@ StatusBuilder::StatusBuilder() : model_(kin::make_model()), rated_(Rated::seed()
 void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion::AxisLimits &lim,
                               int64_t now_us, arm_status_t &s)
 {
-    const double mm_per_mdeg = 1.0 / (1000.0 * model_.finger.motor_deg_per_mm);
-    const double cur_A = n.current_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
-    const double cap_A = n.derated_cap_permille * 1e-3 * rated_.current_mA[slot] * 1e-3;
+    /* The nodes' units in physical ones: firmware/od/jaco2_units.py (the DBC's too). */
+    const double A_per_permille = units::permille.factor * rated_.current_mA[slot] * units::A.factor;
+    const double cur_A = n.current_permille * A_per_permille;
+    const double cap_A = n.derated_cap_permille * A_per_permille;
     const bool faulted = n.drive == DriveState::fault || n.drive == DriveState::fault_reaction_active;
     const int32_t fault =
         faulted && n.have_state ? (n.error_code != 0 ? n.error_code : n.last_emcy.code) : 0;
@@ -252,14 +254,15 @@ void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion
         n.last_heartbeat_us > 0 ? static_cast<int32_t>((now_us - n.last_heartbeat_us) / 1000) : -1;
     if (slot < kJoints) {
         const std::size_t j = slot;
-        s.joint_position_deg[j] = n.position_mdeg * 1e-3;
-        s.joint_velocity_deg_s[j] = n.velocity_mdeg_s * 1e-3;
+        s.joint_position_deg[j] = n.position_mdeg * units::deg.factor;
+        s.joint_velocity_deg_s[j] = n.velocity_mdeg_s * units::deg_s.factor;
         s.joint_current_A[j] = cur_A;
-        s.joint_torque_Nm[j] = n.torque_permille * 1e-3 * rated_.torque_mNm[slot] * 1e-3;
-        s.joint_temperature_degC[j] = n.temperature_dC * 0.1;
-        s.joint_speed_cap_deg_s[j] = lim.vmax_mdeg_s * 1e-3;
+        s.joint_torque_Nm[j] =
+            n.torque_permille * units::permille.factor * rated_.torque_mNm[slot] * units::Nm.factor;
+        s.joint_temperature_degC[j] = n.temperature_dC * units::degC.factor;
+        s.joint_speed_cap_deg_s[j] = lim.vmax_mdeg_s * units::deg_s.factor;
         s.joint_current_cap_A[j] = cap_A;
-        for (std::size_t a = 0; a < 3; a++) s.joint_accel_m_s2[j][a] = n.accel_mm_s2[a] * 1e-3;
+        for (std::size_t a = 0; a < 3; a++) s.joint_accel_m_s2[j][a] = n.accel_mm_s2[a] * units::m_s2.factor;
         s.joint_drive_state[j] = lcm_drive_state(n);
         s.joint_statusword[j] = static_cast<int16_t>(n.statusword);
         s.joint_active_limits[j] = limits;
@@ -267,11 +270,11 @@ void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion
         return;
     }
     const std::size_t f = slot - kJoints;
-    s.finger_position_mm[f] = n.position_mdeg * mm_per_mdeg;
-    s.finger_velocity_mm_s[f] = n.velocity_mdeg_s * mm_per_mdeg;
+    s.finger_position_mm[f] = n.position_mdeg * units::finger_mm.factor;
+    s.finger_velocity_mm_s[f] = n.velocity_mdeg_s * units::finger_mm_s.factor;
     s.finger_current_A[f] = cur_A;
-    s.finger_temperature_degC[f] = n.temperature_dC * 0.1;
-    s.finger_speed_cap_mm_s[f] = lim.vmax_mdeg_s * mm_per_mdeg;
+    s.finger_temperature_degC[f] = n.temperature_dC * units::degC.factor;
+    s.finger_speed_cap_mm_s[f] = lim.vmax_mdeg_s * units::finger_mm_s.factor;
     s.finger_current_cap_A[f] = cap_A;
     s.finger_drive_state[f] = lcm_drive_state(n);
     s.finger_statusword[f] = static_cast<int16_t>(n.statusword);
@@ -454,11 +457,12 @@ std::string check_command(const command_t &c, const motion::Arm &arm, const kin:
             any = true;
             const double v = c.joint_target_deg[j];
             const motion::AxisLimits lim = arm.limits(j);
-            if (!std::isfinite(v) || v * 1000.0 < lim.min_mdeg || v * 1000.0 > lim.max_mdeg) {
+            if (!std::isfinite(v) || v / units::deg.factor < lim.min_mdeg ||
+                v / units::deg.factor > lim.max_mdeg) {
                 std::snprintf(b, sizeof b,
                               "command %lld: joint %zu target %g deg is outside [%g, %g] deg",
-                              static_cast<long long>(c.seq), j + 1, v, lim.min_mdeg * 1e-3,
-                              lim.max_mdeg * 1e-3);
+                              static_cast<long long>(c.seq), j + 1, v, lim.min_mdeg * units::deg.factor,
+                              lim.max_mdeg * units::deg.factor);
                 return b;
             }
         }
@@ -496,7 +500,7 @@ motion::Targets command_goal(const command_t &c, const motion::Arm &arm, const k
     motion::Targets g = arm.commanded();
     if (c.kind == command_t::KIND_MOVE_JOINTS) {
         for (std::size_t j = 0; j < kJoints && j < g.size(); j++)
-            if (c.joint_mask[j]) g[j] = c.joint_target_deg[j] * 1000.0;
+            if (c.joint_mask[j]) g[j] = c.joint_target_deg[j] / units::deg.factor;
     } else if (c.kind == command_t::KIND_MOVE_FINGERS) {
         for (std::size_t f = 0; f < kFingers && kJoints + f < g.size(); f++)
             if (c.finger_mask[f])

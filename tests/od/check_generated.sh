@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The shipped products of the object dictionary (firmware/od/eds/*.eds,
 # docs/protocol.md), of the master's PDO maps (firmware/od/dcf/, from
-# firmware/od/jaco2_pdo.py) and of the arm's numbers (docs/arm.md) must equal a
+# firmware/od/jaco2_pdo.py), the DBC files (firmware/od/dbc/, with the units of
+# firmware/od/jaco2_units.py) and of the arm's numbers (docs/arm.md) must equal a
 # fresh generation from firmware/od/jaco2_od.py and firmware/od/jaco2_arm.py, and
 # the build's generated headers (build/gen/) must not be stale.
 # `make od-update` refreshes the shipped copies. Prints "N passed, N failed".
@@ -12,7 +13,7 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0
 fail=0
 if ! python3 firmware/od/gen_od.py --eds "$tmp/eds" --doc "$tmp/protocol.md" --c "$tmp/c" \
-     --host "$tmp/host" --dcf "$tmp/dcf" || ! python3 firmware/od/gen_arm.py --c "$tmp/c" --doc "$tmp/arm.md"; then
+     --host "$tmp/host" --dcf "$tmp/dcf" --dbc "$tmp/dbc" || ! python3 firmware/od/gen_arm.py --c "$tmp/c" --doc "$tmp/arm.md"; then
   echo "od: the generator failed"
   echo "0 passed, 1 failed"
   exit 1
@@ -39,10 +40,19 @@ fi
 for f in $(cd "$tmp/dcf" && find . -name '*.dcf' | sort); do
   check "$tmp/dcf/$f" "firmware/od/dcf/${f#./}"
 done
+# The DBC files: one per map, none left over, each equal.
+if [ "$(cd "$tmp/dbc" && ls)" = "$(cd firmware/od/dbc 2>/dev/null && ls)" ]; then
+  pass=$((pass + 1)); echo "ok   firmware/od/dbc holds one DBC per map, no other"
+else
+  fail=$((fail + 1)); echo "FAIL firmware/od/dbc lacks or has extra DBC files (run: make od-update)"
+fi
+for f in $(cd "$tmp/dbc" && ls); do
+  check "$tmp/dbc/$f" "firmware/od/dbc/$f"
+done
 check "$tmp/arm.md" docs/arm.md
 # The headers the build compiled against are those the sources give now (make
 # regenerates them; a stale one would mean a build that skipped the rule).
-for h in co_od_gen.h co_od_table.h jaco2_od_host.hpp jaco2_pdo_map.hpp jaco2_arm.h; do
+for h in co_od_gen.h co_od_table.h jaco2_od_host.hpp jaco2_pdo_map.hpp jaco2_units.hpp jaco2_arm.h; do
   if [ -f "build/gen/$h" ]; then
     check "$tmp/$(case "$h" in *.hpp) echo host ;; *) echo c ;; esac)/$h" "build/gen/$h"
   fi
@@ -79,7 +89,7 @@ fi
 # A change of the source shows: the check can fail.
 sed 's/0x00020192/0x00020193/' firmware/od/jaco2_od.py >"$tmp/jaco2_od.py"
 cp firmware/od/gen_od.py firmware/od/protocol.md.in firmware/od/jaco2_arm.py \
-   firmware/od/jaco2_pdo.py "$tmp/"
+   firmware/od/jaco2_pdo.py firmware/od/jaco2_units.py firmware/od/gen_dbc.py "$tmp/"
 python3 "$tmp/gen_od.py" --eds "$tmp/eds2" >/dev/null
 if ! cmp -s "$tmp/eds2/jaco2_big.eds" firmware/od/eds/jaco2_big.eds; then
   pass=$((pass + 1)); echo "ok   a changed source gives a different EDS"
@@ -148,6 +158,37 @@ if [ $rc -ne 0 ] && grep -q "map standard TPDO1: 0x1000:0 cannot be mapped to a 
   pass=$((pass + 1)); echo "ok   an unmappable object or an overlong PDO in a map is refused and named"
 else
   fail=$((fail + 1)); echo "FAIL bad map: rc $rc '$out', rc $rc2 '$out2'"
+fi
+# The physical units: one table (jaco2_units.py). The host converts with the
+# generated factors (no hand-kept 1e-3 / 0.1 in its status and commands), and a
+# changed factor reaches the host's header, the DBC and the EDS.
+if grep -nE '(\*|/) *(1e-3|0\.001|1000\.0|0\.1|10\.0)\b' host/telemetry/telemetry.cpp |
+     grep -vE 'motor_deg_per_mm' | grep -q .; then
+  fail=$((fail + 1)); echo "FAIL host/telemetry/telemetry.cpp scales a raw unit by hand (use jaco2_units.hpp):"
+  grep -nE '(\*|/) *(1e-3|0\.001|1000\.0|0\.1|10\.0)\b' host/telemetry/telemetry.cpp | head -5
+else
+  pass=$((pass + 1)); echo "ok   the host's status scales the raw units with jaco2_units.hpp only"
+fi
+cp firmware/od/jaco2_od.py firmware/od/jaco2_pdo.py firmware/od/gen_dbc.py "$tmp/"
+sed 's/("degC", "0.1 degC", "\\u00b0C", F(1, 10))/("degC", "0.1 degC", "\\u00b0C", F(1, 100))/' \
+  firmware/od/jaco2_units.py >"$tmp/jaco2_units.py"
+python3 "$tmp/gen_od.py" --host "$tmp/h9" --dbc "$tmp/dbc9" --eds "$tmp/eds9" >/dev/null
+cp firmware/od/jaco2_units.py "$tmp/jaco2_units.py"
+if grep -q 'Scale degC{"0.1 degC", "degC", 0.01}' "$tmp/h9/jaco2_units.hpp" &&
+   iconv -f cp1252 -t utf-8 "$tmp/dbc9/jaco2_standard.dbc" | grep -q 'SG_ Temperature : 0|16@1- (0.01,0) .* "°C"' &&
+   grep -A12 '^\[2010\]' "$tmp/eds9/jaco2_big.eds" | grep -q '^Factor=0.01$'; then
+  pass=$((pass + 1)); echo "ok   a changed factor of jaco2_units.py reaches the host header, the DBC and the EDS"
+else
+  fail=$((fail + 1)); echo "FAIL a changed factor of jaco2_units.py did not reach the host header, the DBC and the EDS"
+fi
+# A raw unit the table lacks is refused, naming the object and the unit.
+sed 's/unit="0.1 degC"/unit="0.01 degC"/' firmware/od/jaco2_od.py >"$tmp/jaco2_od.py"
+out=$(python3 "$tmp/gen_od.py" --dbc "$tmp/dbc10" 2>&1); rc=$?
+cp firmware/od/jaco2_od.py "$tmp/jaco2_od.py"
+if [ $rc -ne 0 ] && grep -q "Temperature: unit '0.01 degC' is not in firmware/od/jaco2_units.py" <<<"$out"; then
+  pass=$((pass + 1)); echo "ok   a raw unit missing from jaco2_units.py is refused and named"
+else
+  fail=$((fail + 1)); echo "FAIL unknown unit: rc $rc '$out'"
 fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
