@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Suite "dbc_decode": the shipped DBC decodes a run's candump log into the
+# values the host publishes on LCM (tests/dbc/decode_vs_lcm.py): jaco2-sim in
+# lockstep with its candump log, `jaco2 telemetry --clock lockstep` on LCM,
+# in a network namespace of its own (lo up, the multicast route, ttl=0); once
+# at the default SYNC rate (PDO map standard), once at 400 Hz (map fast).
+#   tests/dbc/run.sh [--rate HZ] [--dbc FILE]   one run with these options
+set -u
+cd "$(dirname "$0")/../.."
+for b in build/bin/jaco2 build/bin/jaco2-sim build/bin/jaco2-bus build/venv/bin/cantools; do
+	[ -x "$b" ] || { echo "dbc_decode: $b is missing (make all)"; exit 1; }
+done
+one() {
+	unshare -n bash -c '
+	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "dbc_decode: could not set up lo in a network namespace"; exit 1; }
+	  d=$(mktemp -d /tmp/dbc_decode.XXXXXX)
+	  PYTHONDONTWRITEBYTECODE=1 build/venv/bin/python tests/dbc/decode_vs_lcm.py "$d" "$@"; rc=$?
+	  [ $rc -eq 0 ] && rm -rf "$d" || echo "dbc_decode: the run is kept in $d"
+	  exit $rc
+	' dbc "$@"
+}
+# The example of docs/protocol.md ("Decoding the bus: the DBC files"), as
+# written but in a folder of its own: joint 2 is moved to 190 deg, the decoded
+# line must say so in deg.
+doc_example() {
+	local block
+	block=$(awk '/<!-- dbc-example/ { on = 1; next } on && /^```sh/ { inb = 1; next }
+	             inb && /^```/ { exit } inb { print }' docs/protocol.md)
+	[ -n "$block" ] || { echo "FAIL docs/protocol.md has no dbc-example block"; return 1; }
+	unshare -n bash -c '
+	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
+	  d=$(mktemp -d /tmp/dbc_doc.XXXXXX)
+	  out=$(bash -c "${1//\/tmp\/jaco2-dbc/$d/jaco2-dbc}" 2>"$d/err"); rc=$?
+	  echo "$out"
+	  v=$(sed -nE "s/.* :: TPDO1_node2\(Statusword: [0-9]+, Modes_of_operation_display: 8, Position_actual_value: ([0-9.]+) deg\)$/\1/p" <<<"$out")
+	  if [ $rc -eq 0 ] && [ -n "$v" ] && awk -v v="$v" "BEGIN { exit !(v > 189.5 && v < 190.5) }"; then
+	    echo "ok   the example of docs/protocol.md runs as written: joint 2 at 190 deg, decoded"; rm -rf "$d"; exit 0
+	  fi
+	  echo "FAIL the example of docs/protocol.md (exit $rc): $(tail -5 "$d/err")"; exit 1
+	' doc "$block"
+}
+if [ $# -gt 0 ]; then one "$@"; exit; fi
+rc=0
+echo "@@ dbc_decode: the example of docs/protocol.md"
+doc_example || rc=1
+echo "@@ dbc_decode: SYNC 100 Hz (PDO map standard)"
+one --rate 100 || rc=1
+echo "@@ dbc_decode: SYNC 400 Hz (PDO map fast)"
+one --rate 400 || rc=1
+exit $rc
