@@ -12,7 +12,8 @@
  * Units: the master keeps the nodes' own units (0.001 deg, per mille of the
  * rated current 0x6075 / rated torque 0x6076, 0.1 degC, mm/s^2); the LCM
  * types carry SI-ish units named in every field (_deg, _A, _Nm, _degC,
- * _m_s2). The rated values are the nodes' own (read over SDO after the
+ * _m_s2), converted with the factors of build/gen/jaco2_units.hpp (from
+ * firmware/od/jaco2_units.py, as the DBC files). The rated values are the nodes' own (read over SDO after the
  * bring-up, Rated::read()), the factory values (jaco2_arm.h) until then.
  */
 #ifndef JACO2_TELEMETRY_HPP
