@@ -40,11 +40,19 @@ doc_example() {
 	' doc "$block"
 }
 if [ $# -gt 0 ]; then one "$@"; exit; fi
-rc=0
+rc=0 pass=0 fail=0
+count() {  # adds a run's closing "N passed, N failed" to the totals
+	local p f
+	read -r p f < <(sed -nE 's/^([0-9]+) passed, ([0-9]+) failed$/\1 \2/p' "$1" | tail -1)
+	pass=$((pass + ${p:-0})); fail=$((fail + ${f:-1}))
+}
+log=$(mktemp)
 echo "@@ dbc_decode: the example of docs/protocol.md"
-doc_example || rc=1
+if doc_example; then pass=$((pass + 1)); else fail=$((fail + 1)); rc=1; fi
 echo "@@ dbc_decode: SYNC 100 Hz (PDO map standard)"
-one --rate 100 || rc=1
+one --rate 100 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
 echo "@@ dbc_decode: SYNC 400 Hz (PDO map fast)"
-one --rate 400 || rc=1
+one --rate 400 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
+rm -f "$log"
+echo "dbc_decode: $pass passed, $fail failed"
 exit $rc
