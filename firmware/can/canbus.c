@@ -18,6 +18,7 @@
 #include <sys/un.h>
 #include <time.h>
 #include <unistd.h>
+#include <linux/can/error.h>
 #include <linux/can/raw.h>
 
 #include "canbits.h"
@@ -39,6 +40,7 @@ struct canbus {
     uint64_t tick_at;  /* local ticks: when canbus_recv() says CANBUS_TICK */
     int tick_pending;
     uint64_t refused;  /* received messages refused as malformed (canbus_refused()) */
+    struct canbus_errstate es; /* the controller's state (canbus_err_state()) */
     char spec[CANBUS_PATH_MAX + 16];
     char err[256];
 };
@@ -225,6 +227,10 @@ static int open_socketcan(struct canbus *b, const char *ifname,
         int one = 1;
         setsockopt(s, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &one, sizeof(one));
     }
+    /* the controller's state changes come as error frames (canbus_err_frame()) */
+    can_err_mask_t errs = CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_RESTARTED;
+    setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errs, sizeof(errs));
+    b->es.known = 1;
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof(addr));
     addr.can_family = AF_CAN;
@@ -336,6 +342,11 @@ static int sbp_check_msg(const uint8_t *buf, size_t n, int fd_capable, struct sb
     if (h->len != body) {
         seterr(why, whylen, "message of type %u says %u bytes follow its header, %zu came",
                h->type, h->len, body);
+        return -EPROTO;
+    }
+    if (h->type == SBP_ERRSTATE && body != sizeof(struct sbp_errstate)) {
+        seterr(why, whylen, "controller state message of %zu bytes, expected %zu", body,
+               sizeof(struct sbp_errstate));
         return -EPROTO;
     }
     if (h->type == SBP_FRAME) {
@@ -517,6 +528,49 @@ int canbus_is_lockstep(const canbus_t *bus) { return bus->lockstep_bus; }
 uint32_t canbus_client_id(const canbus_t *bus) { return bus->client_id; }
 const char *canbus_error(const canbus_t *bus) { return bus->err; }
 uint64_t canbus_refused(const canbus_t *bus) { return bus->refused; }
+void canbus_err_state(const canbus_t *bus, struct canbus_errstate *out) { *out = bus->es; }
+
+const char *canbus_err_state_name(enum canbus_err_state s)
+{
+    switch (s) {
+    case CANBUS_ERR_ACTIVE: return "error active";
+    case CANBUS_ERR_PASSIVE: return "error passive";
+    case CANBUS_ERR_BUS_OFF: return "bus-off";
+    }
+    return "unknown";
+}
+
+int canbus_err_frame(struct canbus_errstate *st, const struct can_frame *f)
+{
+    if ((f->can_id & CAN_ERR_FLAG) == 0)
+        return 0;
+    struct canbus_errstate o = *st;
+    canid_t cls = f->can_id & CAN_ERR_MASK;
+    if (cls & CAN_ERR_CNT) {
+        st->tec = f->data[6];
+        st->rec = f->data[7];
+    }
+    if (cls & CAN_ERR_CRTL) {
+        if (f->data[1] & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE))
+            st->state = CANBUS_ERR_PASSIVE;
+        else if (f->data[1] & CAN_ERR_CRTL_ACTIVE)
+            st->state = CANBUS_ERR_ACTIVE;
+    }
+    if (cls & CAN_ERR_BUSOFF) {
+        st->state = CANBUS_ERR_BUS_OFF;
+        st->bus_off_count++;
+    }
+    if (cls & CAN_ERR_RESTARTED) {
+        st->state = CANBUS_ERR_ACTIVE;
+        st->tec = 0;
+        st->rec = 0;
+    }
+    st->known = 1;
+    if (o.state != st->state || o.tec != st->tec || o.rec != st->rec ||
+        o.bus_off_count != st->bus_off_count)
+        st->changes++;
+    return 1;
+}
 
 uint64_t canbus_time_ns(const canbus_t *bus)
 {
@@ -592,6 +646,8 @@ static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeou
                    bus->spec, n);
             return -EPROTO;
         }
+        if (n == CAN_MTU && canbus_err_frame(&bus->es, (const struct can_frame *)out))
+            continue; /* the controller's state, kept (canbus_err_state()) */
         char why[160];
         if (check_kind_len(out, (size_t)n, bus->fd_capable, why, sizeof(why)) != 0) {
             /* refused and counted, never passed on; the reading goes on */
@@ -605,6 +661,29 @@ static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeou
         }
         return (int)n;
     }
+}
+
+/* The bus's SBP_ERRSTATE (its size checked): this client's controller state;
+ * a state the protocol does not know is refused, the last one kept. */
+static void take_errstate(canbus_t *bus, const uint8_t *body)
+{
+    struct sbp_errstate m;
+    memcpy(&m, body, sizeof(m));
+    if (m.state > SBP_ERR_BUS_OFF) {
+        bus->refused++;
+        seterr(bus->err, sizeof(bus->err), "%s: controller state %u from the bus refused "
+               "(0 error active, 1 error passive, 2 bus-off)", bus->spec, m.state);
+        return;
+    }
+    struct canbus_errstate *e = &bus->es;
+    if (!e->known || (uint32_t)e->state != m.state || e->tec != m.tec || e->rec != m.rec ||
+        e->bus_off_count != m.bus_off_count)
+        e->changes++;
+    e->known = 1;
+    e->state = (enum canbus_err_state)m.state;
+    e->tec = m.tec;
+    e->rec = m.rec;
+    e->bus_off_count = m.bus_off_count;
 }
 
 /* The simulated bus: a frame, CANBUS_TICK, 0 on timeout, or -errno. */
@@ -663,6 +742,8 @@ static int recv_sim(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
                    (int)h.len, (const char *)buf + sizeof(h));
             continue;
         }
+        if (h.type == SBP_ERRSTATE)
+            take_errstate(bus, buf + sizeof(h));
     }
 }
 

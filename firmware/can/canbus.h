@@ -167,6 +167,46 @@ uint64_t canbus_time_ns(const canbus_t *bus);
 /* This client's number on the sim bus (0 on socketcan). */
 uint32_t canbus_client_id(const canbus_t *bus);
 
+/*
+ * The CAN controller's fault confinement (ISO 11898-1) as the transport
+ * reports it. sim: the bus tells each client its own (simbus_proto.h,
+ * SBP_ERRSTATE; `known` once it has, an older bus never does). socketcan:
+ * the kernel's error frames (CAN_RAW_ERR_FILTER: controller problems,
+ * bus-off, restarted), read and kept here, never passed on as frames;
+ * `known` from the open (a vcan never reports anything: error active).
+ * Counters are those last reported (socketcan: where the driver sends
+ * them, CAN_ERR_CNT). bus_off_count counts every bus-off seen, so that a
+ * bus-off that ended between two looks is not missed; changes counts
+ * every report that changed something.
+ */
+enum canbus_err_state {
+    CANBUS_ERR_ACTIVE = 0,
+    CANBUS_ERR_PASSIVE = 1,
+    CANBUS_ERR_BUS_OFF = 2,
+};
+
+struct canbus_errstate {
+    int known;
+    enum canbus_err_state state;
+    uint32_t tec, rec;
+    uint32_t bus_off_count;
+    uint32_t changes;
+};
+
+void canbus_err_state(const canbus_t *bus, struct canbus_errstate *out);
+const char *canbus_err_state_name(enum canbus_err_state s);
+
+/*
+ * Takes a SocketCAN error frame (can_id with CAN_ERR_FLAG, <linux/can/error.h>)
+ * into *st: CAN_ERR_BUSOFF: bus-off; CAN_ERR_RESTARTED: error active,
+ * counters 0; CAN_ERR_CRTL: error passive (data[1] RX/TX_PASSIVE) or
+ * back to active (CAN_ERR_CRTL_ACTIVE); CAN_ERR_CNT: the counters in
+ * data[6], data[7]. Returns 1 for an error frame (taken), 0 for any
+ * other frame (st unchanged). Pure: the socketcan path uses it, and tests
+ * feed it frames a vcan cannot make.
+ */
+int canbus_err_frame(struct canbus_errstate *st, const struct can_frame *f);
+
 /* The last error of this handle, in words ("" if none). */
 const char *canbus_error(const canbus_t *bus);
 

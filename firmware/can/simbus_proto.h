@@ -22,6 +22,9 @@ enum sbp_type {
     SBP_REPLY = 7,   /* s->c: its answer, text ("error: ..." on failure) */
     SBP_ERROR = 8,   /* s->c: a message was refused, text */
     SBP_FILTER = 9,  /* c->s: receive filters, n x struct can_filter */
+    SBP_ERRSTATE = 10, /* s->c: this client's controller state, struct
+                          sbp_errstate (after the welcome and when it
+                          changes; a client may ignore it) */
 };
 
 #define SBP_F_FD 0x01u /* SBP_FRAME: the frame is a CAN FD frame */
@@ -56,6 +59,21 @@ struct sbp_welcome {
     uint32_t dbitrate;
     uint64_t time_ns;  /* bus time now */
 };
+
+/* SBP_ERRSTATE: the fault confinement of the client it is sent to (ISO
+ * 11898-1), as its CAN controller would report it. Sent after the welcome,
+ * then when the state changes, when it goes bus-off, and when a counter
+ * has moved by SBP_ERRSTATE_STEP or more since the last one, or to 0. */
+enum sbp_err_state { SBP_ERR_ACTIVE = 0, SBP_ERR_PASSIVE = 1, SBP_ERR_BUS_OFF = 2 };
+#define SBP_ERRSTATE_STEP 8u
+
+struct sbp_errstate {
+    uint32_t state;         /* enum sbp_err_state */
+    uint32_t tec;           /* transmit error counter */
+    uint32_t rec;           /* receive error counter */
+    uint32_t bus_off_count; /* times it went bus-off since it connected */
+};
+_Static_assert(sizeof(struct sbp_errstate) == 16, "sbp_errstate layout");
 
 #define SBP_TEXT_MAX 8192
 #define SBP_MSG_MAX (sizeof(struct sbp_hdr) + SBP_TEXT_MAX)

@@ -69,6 +69,8 @@ struct conn {
     uint32_t nfilters;
     struct can_filter filters[CANBUS_FILTER_MAX];
     uint64_t rx, rx_overflow;
+    int told;         /* an SBP_ERRSTATE was sent: the last one in `said` */
+    struct sbp_errstate said;
 };
 
 struct server {
@@ -267,6 +269,43 @@ static void on_deliver(void *ctx, const struct sbc_delivery *d)
             wake(c, &h);
         c->rx++;
         conn_queue(s, c, &h, &d->fr.f);
+    }
+}
+
+/* ---- controller states ------------------------------------------------------ */
+
+static uint32_t moved(uint32_t a, uint32_t b) { return a > b ? a - b : b - a; }
+
+/* Tells each node client its controller state (SBP_ERRSTATE) when it has
+ * changed as simbus_proto.h says; queued after the deliveries up to `now`
+ * and before a lockstep tick of `now`, so a node reads it in order. */
+static void tell_err_states(struct server *s, uint64_t now)
+{
+    for (int i = 0; i < MAX_CONNS; i++) {
+        struct conn *c = &s->c[i];
+        if (!c->used || !c->hello || c->role != SBP_ROLE_NODE || c->core_id < 0)
+            continue;
+        const struct sbc_client *k = &s->core.clients[c->core_id];
+        struct sbp_errstate e;
+        memset(&e, 0, sizeof(e));
+        e.state = (uint32_t)sbc_client_err_state(&s->core, c->core_id, now);
+        e.tec = k->tec;
+        e.rec = k->rec;
+        e.bus_off_count = (uint32_t)k->bus_off_count;
+        const struct sbp_errstate *o = &c->said;
+        if (c->told && e.state == o->state && e.bus_off_count == o->bus_off_count &&
+            moved(e.tec, o->tec) < SBP_ERRSTATE_STEP && moved(e.rec, o->rec) < SBP_ERRSTATE_STEP &&
+            (e.tec != 0 || o->tec == 0) && (e.rec != 0 || o->rec == 0))
+            continue;
+        struct sbp_hdr h;
+        memset(&h, 0, sizeof(h));
+        h.type = SBP_ERRSTATE;
+        h.len = sizeof(e);
+        h.time_ns = shown_time(s, now);
+        h.epoch = c->epoch;
+        conn_queue(s, c, &h, &e);
+        c->said = e;
+        c->told = 1;
     }
 }
 
@@ -471,6 +510,48 @@ static void ctl_txerr(struct server *s, struct conn *cc, int argc, char **argv, 
               (double)ppm / 10000.0);
 }
 
+/* stuck, unstuck */
+static void ctl_stuck(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    const char *c0 = argv[0];
+    int ids[MAX_CONNS];
+    if (argc != 2) {
+        send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
+        return;
+    }
+    int n = named_clients(s, cc, argv[1], ids);
+    if (n == 0)
+        return;
+    int on = c0[0] == 's';
+    sbc_stuck(&s->core, s->c[ids[0]].core_id, on, now);
+    send_text(cc, SBP_REPLY, "ok %s %s%s", c0, s->c[ids[0]].name,
+              on ? ": the bus reads dominant, no frame gets through" : "");
+}
+
+static void ctl_babble(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
+{
+    int ids[MAX_CONNS];
+    uint64_t hz = 0, id = 0x001;
+    if ((argc != 3 && argc != 4) || parse_u64(argv[2], &hz) != 0 || hz > 100000u ||
+        (argc == 4 && (parse_u64(argv[3], &id) != 0 || id > CAN_SFF_MASK))) {
+        send_text(cc, SBP_REPLY, "error: usage: babble NAME|#ID HZ [CAN_ID] (HZ 0..100000, "
+                                 "0 stops it; 100000 or more: back to back; CAN_ID 0..0x7FF, "
+                                 "default 0x001)");
+        return;
+    }
+    int n = named_clients(s, cc, argv[1], ids);
+    if (n == 0)
+        return;
+    uint64_t period = hz == 0 ? SBC_NEVER : hz >= 100000u ? 0 : NS / hz;
+    for (int i = 0; i < n; i++)
+        sbc_babble(&s->core, s->c[ids[i]].core_id, period, (uint32_t)id, now);
+    if (hz == 0)
+        send_text(cc, SBP_REPLY, "ok babble %d client%s stopped", n, n == 1 ? "" : "s");
+    else
+        send_text(cc, SBP_REPLY, "ok babble %d client%s 0x%03" PRIX64 " at %" PRIu64 " Hz%s", n,
+                  n == 1 ? "" : "s", id, hz, period == 0 ? " (back to back)" : "");
+}
+
 static void ctl_delay(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
 {
     (void)now;
@@ -520,14 +601,16 @@ static void ctl_clear(struct server *s, struct conn *cc, int argc, char **argv, 
 {
     (void)argc;
     (void)argv;
-    (void)now;
     struct sbc_faults *f = &s->core.faults;
     f->drop_ppm = 0;
     f->corrupt_ppm = 0;
     f->garble_ppm = 0;
     f->delay_ns = 0;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
         s->core.clients[i].tx_error_ppm = 0;
+        sbc_babble(&s->core, i, SBC_NEVER, 0, now);
+    }
+    sbc_stuck(&s->core, s->core.faults.stuck_client, 0, now);
     for (int i = 0; i < MAX_CONNS; i++)
         if (s->c[i].used && s->c[i].cut) {
             s->c[i].cut = 0;
@@ -558,6 +641,9 @@ static const struct ctl_cmd {
     {"corrupt", "PCT [SEED]", "a bit error in PCT % of frames: error frame, sent again", ctl_rate},
     {"garble", "PCT [SEED]", "flip one bit in PCT % of frames, the CRC missing it", ctl_rate},
     {"txerr", "NAME|#ID PCT", "a bit error in PCT % of that client's frames", ctl_txerr},
+    {"stuck", "NAME|#ID", "its transceiver stuck dominant: no frame gets through", ctl_stuck},
+    {"unstuck", "NAME|#ID", "release it", ctl_stuck},
+    {"babble", "NAME|#ID HZ [ID]", "it floods the bus with ID (0x001) at HZ (0: stop)", ctl_babble},
     {"delay", "US", "deliver every frame US microseconds late", ctl_delay},
     {"cut", "NAME|#ID", "cut a client off the bus", ctl_cut},
     {"uncut", "NAME|#ID", "reconnect it", ctl_cut},
@@ -853,7 +939,11 @@ static int can_advance(const struct server *s)
 static int lockstep_step(struct server *s)
 {
     sbc_run(&s->core, s->tv, 1, on_deliver, s);
+    tell_err_states(s, s->tv);
     uint64_t next = sbc_next_event(&s->core);
+    uint64_t rec = sbc_next_recovery(&s->core);
+    if (rec < next)
+        next = rec;
     for (int i = 0; i < MAX_CONNS; i++)
         if (is_participant(&s->c[i]) && s->c[i].until < next)
             next = s->c[i].until;
@@ -869,6 +959,7 @@ static int lockstep_step(struct server *s)
     }
     s->tv = next;
     sbc_run(&s->core, s->tv, 0, on_deliver, s);
+    tell_err_states(s, s->tv);
     for (int i = 0; i < MAX_CONNS; i++) {
         struct conn *c = &s->c[i];
         if (is_participant(c) && c->waiting && c->until <= s->tv) {
@@ -956,7 +1047,8 @@ static void usage(void)
             "  -x, --exit-idle         exit when the last client has left\n"
             "  -h, --help              this text\n\n"
             "Control commands (%s ctl PATH help): load, stats, clients, time,\n"
-            "drop, corrupt, garble, txerr, delay, cut, uncut, seed, clear, quit.\n\n"
+            "drop, corrupt, garble, txerr, stuck, unstuck, babble, delay, cut, uncut, seed, clear,\n"
+            "quit.\n\n"
             "Examples:\n\n"
             "  %s /tmp/jaco2.bus &\n"
             "  %s --lockstep --clients 10 --log run.log --until 5 /tmp/jaco2.bus\n"
@@ -1250,11 +1342,15 @@ static void realtime_step(struct server *s)
 {
     uint64_t now = core_now(s);
     sbc_run(&s->core, now, 1, on_deliver, s);
+    tell_err_states(s, now);
     for (int i = 0; i < MAX_CONNS; i++)
         if (s->c[i].used && s->c[i].throttled && !queue_full(s, &s->c[i]))
             conn_throttle(s, &s->c[i], 0);
     print_load_lines(s, now);
     uint64_t next = sbc_next_event(&s->core);
+    uint64_t rec = sbc_next_recovery(&s->core);
+    if (rec < next)
+        next = rec;
     if (s->print_load) {
         uint64_t w = (now - s->core.t0) / NS + 1;
         uint64_t tb = s->core.t0 + w * NS;

@@ -30,6 +30,88 @@ void sbc_set_seed(struct sbc *b, uint64_t seed)
     b->faults.rng = seed;
 }
 
+static uint64_t bit_ns(const struct sbc *b, uint32_t bits)
+{
+    return canbits_ns(bits, 0, b->cfg.bitrate, b->cfg.dbitrate);
+}
+
+/* Client w goes bus-off: its queue is lost; it recovers at `until`
+ * (SBC_NEVER: when a stuck bus is released). */
+static void go_bus_off(struct sbc *b, struct sbc_client *w, uint64_t until)
+{
+    w->bus_off = 1;
+    w->bus_off_count++;
+    b->tot.bus_off++;
+    w->bus_off_until = until;
+    b->tot.bus_off_discarded += w->q_len;
+    w->q_len = 0;
+    w->q_head = 0;
+    w->babble_pending = 0;
+    if (w->closing) {
+        free(w->q);
+        memset(w, 0, sizeof(*w));
+    }
+}
+
+/* The counters of a stuck-dominant bus up to `now` (sbc_stuck()). */
+static void stuck_advance(struct sbc *b, uint64_t now)
+{
+    struct sbc_faults *f = &b->faults;
+    if (!f->stuck || f->stuck_settled || now <= f->stuck_since)
+        return;
+    uint64_t due = (now - f->stuck_since) / bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    while (f->stuck_periods < due) {
+        f->stuck_periods++;
+        int moved = 0;
+        for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+            struct sbc_client *c = &b->clients[i];
+            if (!c->used || c->cut || c->bus_off)
+                continue;
+            if (c->q_len) {
+                c->tx_errors++;
+                c->tec = (uint16_t)(c->tec + SBC_STUCK_STEP);
+                moved = 1;
+                if (c->tec > SBC_BUS_OFF_ABOVE)
+                    go_bus_off(b, c, SBC_NEVER);
+            } else if (c->rec < 255u) {
+                c->rx_errors++;
+                c->rec = (uint16_t)(c->rec + SBC_STUCK_STEP > 255u ? 255u : c->rec + SBC_STUCK_STEP);
+                moved = 1;
+            }
+        }
+        if (!moved) {
+            f->stuck_settled = 1;
+            f->stuck_periods = due;
+        }
+    }
+}
+
+void sbc_stuck(struct sbc *b, int id, int on, uint64_t now)
+{
+    struct sbc_faults *f = &b->faults;
+    stuck_advance(b, now);
+    if (on) {
+        f->stuck_client = id;
+        if (f->stuck)
+            return;
+        f->stuck = 1;
+        f->stuck_since = now;
+        f->stuck_periods = 0;
+        f->stuck_settled = 0;
+        return;
+    }
+    if (!f->stuck)
+        return;
+    f->stuck = 0;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (c->used && c->bus_off && c->bus_off_until == SBC_NEVER)
+            c->bus_off_until = now + bit_ns(b, SBC_RECOVERY_BITS);
+    }
+    if (b->busy_until < now)
+        b->busy_until = now;
+}
+
 /* A bus-off client whose recovery time has passed is error active again. */
 static void recover_due(struct sbc_client *c, uint64_t now)
 {
@@ -44,6 +126,7 @@ enum sbc_err_state sbc_client_err_state(struct sbc *b, int id, uint64_t now)
 {
     if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
         return SBC_ERROR_ACTIVE;
+    stuck_advance(b, now);
     struct sbc_client *c = &b->clients[id];
     recover_due(c, now);
     if (c->bus_off)
@@ -128,6 +211,7 @@ void sbc_client_cut(struct sbc *b, int id, int cut)
         b->tot.cut_discarded += c->q_len;
         c->q_len = 0;
         c->q_head = 0;
+        c->babble_pending = 0;
     }
 }
 
@@ -148,6 +232,7 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
         b->tot.cut_discarded++;
         return 0;
     }
+    stuck_advance(b, now);
     recover_due(c, now);
     if (c->bus_off) {
         /* a controller in bus-off sends nothing until it has recovered */
@@ -187,7 +272,59 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
     slot->t_submit = now;
     slot->seq = b->seq++;
     c->q_len++;
+    if (b->faults.stuck && b->faults.stuck_settled && now > b->faults.stuck_since) {
+        /* a new transmitter on the stuck bus: its counter moves from now */
+        b->faults.stuck_settled = 0;
+        b->faults.stuck_periods = (now - b->faults.stuck_since) / bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    }
     return 0;
+}
+
+/* Keeps one babble frame waiting in each babbling client's queue. */
+static void babble_refill(struct sbc *b)
+{
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (!c->used || !c->babble_on || c->babble_pending || c->cut || c->closing)
+            continue;
+        if (c->babble_next + c->babble_period_ns < b->busy_until)
+            c->babble_next = b->busy_until; /* no burst to catch up after a pause */
+        uint64_t t = c->babble_next;
+        struct canfd_frame f;
+        memset(&f, 0, sizeof(f));
+        f.can_id = c->babble_id;
+        f.len = 8;
+        memset(f.data, 0xBB, 8);
+        uint32_t before = c->q_len;
+        if (sbc_submit(b, i, &f, 0, t) != 0 || c->q_len == before)
+            continue; /* bus-off or full: tried again at the next run */
+        c->q[(c->q_head + c->q_len - 1u) % c->q_cap].babble = 1;
+        c->babble_pending = 1;
+        c->babbled++;
+        c->babble_next = t + c->babble_period_ns;
+    }
+}
+
+void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint64_t now)
+{
+    if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
+        return;
+    struct sbc_client *c = &b->clients[id];
+    if (period_ns == SBC_NEVER) {
+        c->babble_on = 0;
+        return;
+    }
+    c->babble_on = 1;
+    c->babble_period_ns = period_ns;
+    c->babble_id = can_id;
+    c->babble_next = now;
+    /* a babble frame waiting for a later time of the old rate goes now */
+    for (uint32_t k = 0; k < c->q_len; k++) {
+        struct sbc_frame *q = &c->q[(c->q_head + k) % c->q_cap];
+        if (q->babble && q->t_submit > now)
+            q->t_submit = now;
+    }
+    babble_refill(b);
 }
 
 uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd)
@@ -217,6 +354,8 @@ static uint64_t earliest_head(const struct sbc *b)
 
 static uint64_t arbitration_time(const struct sbc *b)
 {
+    if (b->faults.stuck)
+        return SBC_NEVER; /* a dominant bus: nothing gets through */
     uint64_t h = earliest_head(b);
     if (h == SBC_NEVER)
         return SBC_NEVER;
@@ -228,6 +367,20 @@ uint64_t sbc_next_event(const struct sbc *b)
     uint64_t t = arbitration_time(b);
     if (b->dl_len && b->dl[0].t < t)
         t = b->dl[0].t;
+    return t;
+}
+
+uint64_t sbc_next_recovery(const struct sbc *b)
+{
+    uint64_t t = SBC_NEVER;
+    const struct sbc_faults *f = &b->faults;
+    if (f->stuck && !f->stuck_settled)
+        t = f->stuck_since + (f->stuck_periods + 1u) * bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        const struct sbc_client *c = &b->clients[i];
+        if (c->used && c->bus_off && c->bus_off_until < t)
+            t = c->bus_off_until;
+    }
     return t;
 }
 
@@ -376,20 +529,8 @@ static void error_frame(struct sbc *b, int wi, uint64_t t, const struct canbits 
     w->tx_errors++;
     w->tec = (uint16_t)(w->tec + SBC_TEC_ERROR);
     count_receivers(b, wi, 1);
-    if (w->tec > SBC_BUS_OFF_ABOVE) {
-        w->bus_off = 1;
-        w->bus_off_count++;
-        b->tot.bus_off++;
-        w->bus_off_until = end + canbits_ns(SBC_RECOVERY_BITS, 0, b->cfg.bitrate,
-                                            b->cfg.dbitrate);
-        b->tot.bus_off_discarded += w->q_len;
-        w->q_len = 0;
-        w->q_head = 0;
-        if (w->closing) {
-            free(w->q);
-            memset(w, 0, sizeof(*w));
-        }
-    }
+    if (w->tec > SBC_BUS_OFF_ABOVE)
+        go_bus_off(b, w, end + bit_ns(b, SBC_RECOVERY_BITS));
 }
 
 static void arbitrate(struct sbc *b, uint64_t t)
@@ -426,6 +567,8 @@ static void arbitrate(struct sbc *b, uint64_t t)
     memset(&d, 0, sizeof(d));
     d.fr = w->q[w->q_head];
     d.bits = bits;
+    if (d.fr.babble)
+        w->babble_pending = 0;
     w->q_head = (w->q_head + 1u) % w->q_cap;
     w->q_len--;
     w->tx++;
@@ -462,7 +605,9 @@ static void arbitrate(struct sbc *b, uint64_t t)
 void sbc_run(struct sbc *b, uint64_t now, int arbitrate_now,
              sbc_deliver_fn deliver, void *ctx)
 {
+    stuck_advance(b, now);
     for (;;) {
+        babble_refill(b);
         uint64_t td = b->dl_len ? b->dl[0].t : SBC_NEVER;
         uint64_t ta = arbitration_time(b);
         if (td != SBC_NEVER && td <= ta) {

@@ -49,6 +49,7 @@ struct sbc_frame {
     struct canfd_frame f;
     uint8_t fd;
     uint8_t client;
+    uint8_t babble;   /* queued by sbc_babble(), not by the client */
     uint64_t t_submit;
     uint64_t seq;
 };
@@ -77,6 +78,9 @@ enum sbc_err_state { SBC_ERROR_ACTIVE = 0, SBC_ERROR_PASSIVE = 1, SBC_BUS_OFF = 
 #define SBC_ERROR_FRAME_BITS 20u
 /* End of frame: a bit error cannot hit its 7 recessive bits. */
 #define SBC_EOF_BITS 7u
+/* Stuck dominant: a counter moves every 8 dominant bits. */
+#define SBC_STUCK_PERIOD_BITS 8u
+#define SBC_STUCK_STEP 8u
 
 struct sbc_window {
     uint64_t index;   /* window number: (t - t0) / 1 s */
@@ -116,6 +120,13 @@ struct sbc_client {
     uint8_t bus_off;
     uint64_t bus_off_until;  /* bus time its recovery ends */
     uint64_t tx_errors, rx_errors, bus_off_count;
+    /* babbling: the controller floods the bus with one frame (sbc_babble()) */
+    uint64_t babble_period_ns;  /* 0: not babbling */
+    uint64_t babble_next;       /* submit time of its next babble frame */
+    uint32_t babble_id;
+    uint8_t babble_on;
+    uint8_t babble_pending;     /* a babble frame waits in its queue */
+    uint64_t babbled;           /* babble frames queued */
 };
 
 struct sbc_faults {
@@ -124,6 +135,12 @@ struct sbc_faults {
     uint32_t garble_ppm;   /* share of frames delivered with one bit flipped */
     uint64_t delay_ns;     /* added to every delivery */
     uint64_t rng;          /* splitmix64 state */
+    /* a stuck-dominant transceiver (sbc_stuck()): the bus reads dominant */
+    uint8_t stuck;
+    int stuck_client;
+    uint64_t stuck_since;
+    uint64_t stuck_periods; /* 8-bit periods of dominant counted so far */
+    uint8_t stuck_settled;  /* no counter moves any more */
 };
 
 typedef void (*sbc_deliver_fn)(void *ctx, const struct sbc_delivery *d);
@@ -170,6 +187,10 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
 /* Time of the next thing to happen, or SBC_NEVER. */
 uint64_t sbc_next_event(const struct sbc *b);
 
+/* The earliest end of a bus-off recovery still to come, or SBC_NEVER (the
+ * server looks at the clients' states then, to tell them). */
+uint64_t sbc_next_recovery(const struct sbc *b);
+
 /*
  * Runs the bus up to `now`: deliveries with t <= now (deliver() for each,
  * in order) and arbitration rounds at t < now, and at t == now too if
@@ -189,6 +210,24 @@ void sbc_set_seed(struct sbc *b, uint64_t seed);
  * time has passed ends here: counters 0, error active). */
 enum sbc_err_state sbc_client_err_state(struct sbc *b, int id, uint64_t now);
 const char *sbc_err_state_name(enum sbc_err_state s);
+
+/*
+ * A stuck-dominant transceiver at client `id` from `now` (on != 0) until it
+ * is released (on == 0). While it lasts the bus reads dominant: no frame
+ * gets through (frames under way are destroyed), and, as ISO 11898-1 says
+ * of dominant bits after an error flag, every 8 bit times each client with
+ * a frame to send counts a transmit error (TEC + 8: bus-off past 255, its
+ * queue lost) and each other one a receive error (REC + 8, up to 255:
+ * error passive). A bus-off client's recovery (128 x 11 recessive bits)
+ * starts only when the bus is released. The stuck client is counted like
+ * the others (its controller sees the same dominant bus).
+ */
+void sbc_stuck(struct sbc *b, int id, int on, uint64_t now);
+
+/* Client `id` babbles: from `now`, a frame with identifier `can_id` (8 data
+ * bytes 0xBB) queued every period_ns (0: back to back, a frame always
+ * waiting), besides what it sends itself; period_ns == SBC_NEVER stops it. */
+void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint64_t now);
 
 /* Arbitration field of a frame as a number: lower wins (exposed for tests). */
 uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd);

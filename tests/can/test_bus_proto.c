@@ -15,6 +15,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <linux/can/error.h>
+
 #include "canbus.h"
 #include "fake_peer.h"
 #include "simbus_proto.h"
@@ -163,6 +165,7 @@ static const struct bad_case {
     /* the whole buffer full of text without a NUL, and a length of 0xFFFF:
      * printing by the header's length would read past the buffer */
     {0, 0, 0, 1, SBP_ERROR, 0xFFFF, SBP_TEXT_MAX, 0, "says 65535 bytes follow its header, 8192 came"},
+    {0, 0, 0, 1, SBP_ERRSTATE, 12, 12, 0, "controller state message of 12 bytes, expected 16"},
 };
 
 START_TEST(bad_message_refused_then_the_good_frame)
@@ -247,6 +250,97 @@ START_TEST(ctl_short_reply_is_not_an_error)
 }
 END_TEST
 
+static void add_errstate(struct script *k, uint32_t state, uint32_t tec, uint32_t rec,
+                         uint32_t bus_offs)
+{
+    struct raw *m = &k->msg[k->nmsg++];
+    struct sbp_errstate e = {.state = state, .tec = tec, .rec = rec, .bus_off_count = bus_offs};
+    m->type = SBP_ERRSTATE;
+    m->len = sizeof(e);
+    m->n = sizeof(e);
+    memcpy(m->body, &e, sizeof(e));
+}
+
+/* The bus's word on this client's controller: kept, read by
+ * canbus_err_state(); never a frame; a state the protocol lacks refused. */
+START_TEST(controller_state_from_the_bus_is_kept)
+{
+    script_reset(0);
+    add_errstate(&sc, SBP_ERR_PASSIVE, 136, 3, 0);
+    add_errstate(&sc, 7, 0, 0, 0);
+    add_errstate(&sc, SBP_ERR_BUS_OFF, 256, 0, 1);
+    add_frame(&sc, 0, 0x123, 2);
+    pid_t pid = fake_bus(&sc);
+    canbus_t *b = canbus_open(spec, NULL, err, sizeof(err));
+    ck_assert_msg(b != NULL, "open: %s", err);
+    struct canbus_errstate e;
+    canbus_err_state(b, &e);
+    ck_assert_int_eq(e.known, 0); /* the bus has not said yet */
+    struct canfd_frame f;
+    ck_assert_int_eq(canbus_recv(b, &f, 5000, NULL), CAN_MTU);
+    ck_assert_uint_eq(f.can_id, 0x123);
+    canbus_err_state(b, &e);
+    ck_assert_int_eq(e.known, 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_BUS_OFF);
+    ck_assert_uint_eq(e.tec, 256);
+    ck_assert_uint_eq(e.bus_off_count, 1);
+    ck_assert_uint_eq(e.changes, 2);
+    ck_assert_uint_eq(canbus_refused(b), 1);
+    ck_assert_ptr_nonnull(strstr(canbus_error(b), "controller state 7 from the bus refused"));
+    ck_assert_str_eq(canbus_err_state_name(e.state), "bus-off");
+    canbus_close(b);
+    fake_done(pid);
+}
+END_TEST
+
+static struct can_frame err_frame(canid_t cls, uint8_t d1, uint8_t tec, uint8_t rec)
+{
+    struct can_frame f;
+    memset(&f, 0, sizeof(f));
+    f.can_id = CAN_ERR_FLAG | cls;
+    f.len = CAN_ERR_DLC;
+    f.data[1] = d1;
+    f.data[6] = tec;
+    f.data[7] = rec;
+    return f;
+}
+
+/* SocketCAN's error frames (a vcan never makes them): passive, bus-off,
+ * restarted, back to active; an ordinary frame is no error frame. */
+START_TEST(socketcan_error_frames_give_the_state)
+{
+    struct canbus_errstate e;
+    memset(&e, 0, sizeof(e));
+    struct can_frame f = err_frame(0, 0, 0, 0);
+    f.can_id = 0x123;
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 0);
+    ck_assert_int_eq(e.known, 0);
+    f = err_frame(CAN_ERR_CRTL | CAN_ERR_CNT, CAN_ERR_CRTL_TX_PASSIVE, 128, 2);
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_PASSIVE);
+    ck_assert_uint_eq(e.tec, 128);
+    ck_assert_uint_eq(e.rec, 2);
+    f = err_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING, 0, 0); /* a warning: no change */
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_PASSIVE);
+    f = err_frame(CAN_ERR_BUSOFF, 0, 0, 0);
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_BUS_OFF);
+    ck_assert_uint_eq(e.bus_off_count, 1);
+    f = err_frame(CAN_ERR_RESTARTED, 0, 0, 0);
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_ACTIVE);
+    ck_assert_uint_eq(e.tec, 0);
+    f = err_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE, 0, 0);
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    f = err_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE, 0, 0);
+    ck_assert_int_eq(canbus_err_frame(&e, &f), 1);
+    ck_assert_int_eq(e.state, CANBUS_ERR_ACTIVE);
+    ck_assert_int_eq(e.known, 1);
+    ck_assert_uint_eq(e.changes, 5); /* the warning changed nothing */
+}
+END_TEST
+
 static Suite *bus_proto_suite(void)
 {
     Suite *s = suite_create("bus_proto");
@@ -259,6 +353,8 @@ static Suite *bus_proto_suite(void)
     tcase_add_test(t, welcome_with_a_lying_length_is_refused);
     tcase_add_test(t, ctl_reply_longer_than_received_is_not_read);
     tcase_add_test(t, ctl_short_reply_is_not_an_error);
+    tcase_add_test(t, controller_state_from_the_bus_is_kept);
+    tcase_add_test(t, socketcan_error_frames_give_the_state);
     suite_add_tcase(s, t);
     return s;
 }

@@ -142,6 +142,27 @@ def test_a_sender_that_closes_with_frames_unread(fd_bus: Bus) -> None:
     assert [m.data[0] for m in got] == list(range(10)), got
 
 
+def test_bus_state_as_the_bus_tells_it(classic_bus: Bus) -> None:
+    """python-can's bus state is the controller state the bus tells this client
+    (SBP_ERRSTATE): its transmitter failing every attempt (txerr 100) takes it
+    bus-off (ERROR), the bus-off count says so; recovered it is ACTIVE again."""
+    with can.Bus(channel=classic_bus.path, name="pystate", **ANY) as bus:
+        bus.recv(0.2)
+        assert bus.state == can.BusState.ACTIVE
+        assert bus.error_state is not None and bus.error_state.tec == 0
+        assert classic_bus.ctl("txerr", "pystate", "100").returncode == 0
+        try:
+            bus.send(can.Message(arbitration_id=0x5B0, data=b"\x01", is_extended_id=False))
+            deadline = time.monotonic() + 5
+            while (bus.error_state.bus_off_count == 0 or bus.state != can.BusState.ACTIVE) \
+                    and time.monotonic() < deadline:
+                bus.recv(0.1)
+        finally:
+            classic_bus.ctl("txerr", "pystate", "0")
+        assert bus.error_state.bus_off_count == 1, bus.error_state
+        assert bus.state == can.BusState.ACTIVE and bus.error_state.tec == 0
+
+
 # ---- (b) python-canopen -------------------------------------------------------------
 @pytest.fixture
 def network(arm: Bus):

@@ -14,6 +14,7 @@ import tempfile
 
 HDR = struct.Struct("=BBHIQII")  # type flags len epoch time_ns from pad: 24 bytes
 HELLO, WELCOME, FRAME, DONE, TICK, CTL, REPLY, ERROR = range(1, 9)
+ERRSTATE = 10  # the bus's word on this client's controller state: not an answer
 
 
 def msg(mtype, payload=b"", flags=0, length=None):
@@ -33,9 +34,11 @@ def connect(path, version=1):
 
 
 def answer(s):
-    data = s.recv(9000)
-    t, _f, n, *_ = HDR.unpack_from(data)
-    return t, data[HDR.size:HDR.size + n].decode(errors="replace")
+    while True:
+        data = s.recv(9000)
+        t, _f, n, *_ = HDR.unpack_from(data)
+        if t != ERRSTATE:
+            return t, data[HDR.size:HDR.size + n].decode(errors="replace")
 
 
 def other_user_ctl(path):

@@ -186,6 +186,49 @@ st5=$("$BUS" ctl "$T/rt.sock" stats)
 expect "txerr 100: the client went bus-off" grep -qE " bus_off [1-9][0-9]* bus_off_discarded [1-9]" <<<"$st5"
 expect "txerr 100: the other client's 50 frames all arrived" test "$(grep -c ' sim0 430#' "$T/rt.log")" = 50
 expect "txerr 100: fewer than the failing client's 400 frames arrived" test "$(grep -c ' sim0 450#' "$T/rt.log")" -lt 400
+# the bus tells the failing client its controller state: each frame after the
+# fault takes it bus-off; recovered (told after 128 x 11 bit times of a silent
+# bus, by the bus's own timer) it ends error active with its counters at 0
+"$TR" -b "sim:$T/rt.sock" -n eoff -i 0x470 -c 6 -p 250000 -w 600 2>"$T/eoff.err" &
+ep=$!
+for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' eoff' && break; sleep 0.01; done
+"$BUS" ctl "$T/rt.sock" txerr eoff 100 >/dev/null
+wait "$ep"
+expect "txerr 100: the client is told its bus-offs, then its recovery" \
+	grep -qE "^eoff: controller error active tec 0 rec 0 bus-offs [1-5]$" "$T/eoff.err"
+"$BUS" ctl "$T/rt.sock" clear >/dev/null
+
+# a stuck-dominant transceiver: nothing gets through while it lasts, the sender
+# goes bus-off (told), released it recovers and its later frames arrive
+"$TR" -b "sim:$T/rt.sock" -n st1 -i 0x480 -c 40 -p 20000 -w 300 2>"$T/st1.err" &
+sp=$!
+for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' st1' && break; sleep 0.01; done
+expect "stuck: answered" grep -q "^ok stuck st1: the bus reads dominant" <<<"$("$BUS" ctl "$T/rt.sock" stuck st1)"
+sleep 0.3
+n_stuck=$(grep -c ' sim0 480#' "$T/rt.log")
+sleep 0.2
+n_still=$(grep -c ' sim0 480#' "$T/rt.log")
+"$BUS" ctl "$T/rt.sock" unstuck st1 >/dev/null
+wait "$sp"
+n_after=$(grep -c ' sim0 480#' "$T/rt.log")
+expect "stuck: no frame while it lasts ($n_stuck, $n_still)" test "$n_stuck" = "$n_still"
+expect "stuck: frames again after the release ($n_after of 40)" test "$n_after" -gt "$n_still" -a "$n_after" -lt 40
+expect "stuck: the sender was bus-off and is told its recovery" \
+	grep -qE "^st1: controller error active tec 0 rec 0 bus-offs [1-9]" "$T/st1.err"
+# a babbling client floods the bus with its identifier at its rate
+"$TR" -b "sim:$T/rt.sock" -n bab -c 0 -w 1200 2>/dev/null &
+bb=$!
+for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' bab' && break; sleep 0.01; done
+expect "babble: answered" grep -q "^ok babble 1 client 0x001 at 1000 Hz" <<<"$("$BUS" ctl "$T/rt.sock" babble bab 1000)"
+sleep 0.4
+"$BUS" ctl "$T/rt.sock" babble bab 0 >/dev/null
+n_bab=$(grep -c ' sim0 001#BBBBBBBBBBBBBBBB' "$T/rt.log")
+sleep 0.1
+n_bab2=$(grep -c ' sim0 001#BBBBBBBBBBBBBBBB' "$T/rt.log")
+expect "babble: about 1000 frames a second ($n_bab in 0.4 s)" test "$n_bab" -gt 100 -a "$n_bab" -lt 1000
+expect "babble 0 stops it" test "$((n_bab2 - n_bab))" -le 1
+expect "babble: bad rate refused" grep -q "error: usage: babble" <<<"$("$BUS" ctl "$T/rt.sock" babble bab fast 2>&1)"
+kill "$bb" 2>/dev/null; wait "$bb" 2>/dev/null
 "$BUS" ctl "$T/rt.sock" clear >/dev/null
 
 # backpressure: a sender faster than the wire blocks instead of losing frames

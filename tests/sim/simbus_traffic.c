@@ -17,7 +17,8 @@
  * prints received frames (candump log lines) on stdout. -x N: ping mode:
  * N round trips ID -> (responder) -> ID+1, round-trip times on stdout.
  * -F ID:MASK (hex, repeatable) receives only matching frames (canbus_set_filters).
- * Closing line on stderr: "sent N received M replied R".
+ * Closing line on stderr: "sent N received M replied R", then, where the bus
+ * has told it, "controller STATE tec T rec R bus-offs N".
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -335,6 +336,11 @@ int main(int argc, char **argv)
     fflush(stdout);
     if (!c.quiet)
         fprintf(stderr, "%s: sent %ld received %ld replied %ld\n", c.name, sent, received, replied);
+    struct canbus_errstate es;
+    canbus_err_state(b, &es);
+    if (!c.quiet && es.known)
+        fprintf(stderr, "%s: controller %s tec %u rec %u bus-offs %u\n", c.name,
+                canbus_err_state_name(es.state), es.tec, es.rec, es.bus_off_count);
     canbus_close(b);
     return rc;
 }

@@ -303,8 +303,10 @@ START_TEST(failing_transmitter_goes_passive_then_bus_off_and_recovers)
     ck_assert_uint_eq(B.clients[b].rec, 32); /* a transmitter's REC stays */
     /* recovery: 1408 bit times at 1 Mbit/s after the last error frame */
     uint64_t back = off + SBC_RECOVERY_BITS * 1000u;
+    ck_assert_uint_eq(sbc_next_recovery(&B), back); /* the server wakes then to tell it */
     ck_assert_int_eq(sbc_client_err_state(&B, a, back - 1), SBC_BUS_OFF);
     ck_assert_int_eq(sbc_client_err_state(&B, a, back), SBC_ERROR_ACTIVE);
+    ck_assert_uint_eq(sbc_next_recovery(&B), SBC_NEVER);
     ck_assert_uint_eq(B.clients[a].tec, 0);
     B.clients[a].tx_error_ppm = 0;
     sbc_submit(&B, a, &f, 0, back);
@@ -320,6 +322,78 @@ START_TEST(failing_transmitter_goes_passive_then_bus_off_and_recovers)
     ck_assert_int_eq(R.n, 3);
     ck_assert_uint_eq(B.clients[b].rec, SBC_REC_PASSIVE_BACK);
     ck_assert_int_eq(sbc_client_err_state(&B, b, B.busy_until), SBC_ERROR_ACTIVE);
+}
+END_TEST
+
+/* A stuck-dominant transceiver: nothing gets through; the client with a
+ * frame to send counts 8 per 8 dominant bits to bus-off, the idle one 8 per
+ * 8 on its REC to error passive; released, the bus-off recovers 128 x 11
+ * bit times later and frames go again. */
+START_TEST(stuck_dominant_stops_every_frame)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b"), s = sbc_client_add(&B, "s");
+    sbc_stuck(&B, s, 1, 0);
+    struct canfd_frame f = fr(0x100, 8, 1);
+    sbc_submit(&B, a, &f, 0, 0);
+    /* the server wakes at each 8-bit period while counters move */
+    ck_assert_uint_eq(sbc_next_recovery(&B), 8000u);
+    sbc_run(&B, 16 * 8000u, 1, on_d, &R);
+    ck_assert_uint_eq(B.clients[a].tec, 128);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, 16 * 8000u), SBC_ERROR_PASSIVE);
+    ck_assert_int_eq(sbc_client_err_state(&B, b, 16 * 8000u), SBC_ERROR_PASSIVE);
+    uint64_t t = 100 * 8000u;
+    sbc_run(&B, t, 1, on_d, &R);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, t), SBC_BUS_OFF);
+    ck_assert_uint_eq(B.clients[b].rec, 255);
+    ck_assert_uint_eq(B.clients[s].rec, 255);
+    ck_assert_uint_eq(sbc_next_recovery(&B), SBC_NEVER); /* settled; no recovery while stuck */
+    ck_assert_uint_eq(sbc_next_event(&B), SBC_NEVER);
+    /* a new transmitter on the stuck bus goes bus-off from its submit on */
+    struct canfd_frame g = fr(0x200, 1, 2);
+    sbc_submit(&B, b, &g, 0, t);
+    sbc_run(&B, t + 40 * 8000u, 1, on_d, &R);
+    ck_assert_int_eq(sbc_client_err_state(&B, b, t + 40 * 8000u), SBC_BUS_OFF);
+    ck_assert_int_eq(R.n, 0);
+    /* released: recovery 1408 us later, then frames go */
+    uint64_t rel = 2000000u;
+    sbc_stuck(&B, s, 0, rel);
+    ck_assert_uint_eq(sbc_next_recovery(&B), rel + SBC_RECOVERY_BITS * 1000u);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, rel + SBC_RECOVERY_BITS * 1000u), SBC_ERROR_ACTIVE);
+    sbc_submit(&B, a, &f, 0, rel + SBC_RECOVERY_BITS * 1000u);
+    run_all();
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(B.clients[a].bus_off_count, 1);
+}
+END_TEST
+
+/* A babbling client: its high-priority frame at its rate; back to back it
+ * starves every other identifier. */
+START_TEST(babbling_client_floods_the_bus)
+{
+    int a = sbc_client_add(&B, "a"), b = sbc_client_add(&B, "b");
+    sbc_babble(&B, a, 1000000u, 0x001, 0); /* 1 kHz */
+    struct canfd_frame f = fr(0x100, 8, 1);
+    sbc_submit(&B, b, &f, 0, 0);
+    for (int k = 0; k < 100000 && sbc_next_event(&B) <= 10000000u; k++)
+        sbc_run(&B, sbc_next_event(&B), 1, on_d, &R);
+    int n1 = 0, n100 = 0;
+    for (int i = 0; i < R.n; i++) {
+        n1 += R.d[i].fr.f.can_id == 0x001;
+        n100 += R.d[i].fr.f.can_id == 0x100;
+    }
+    ck_assert_int_eq(n1, 10); /* sent at 0, 1, ..., 9 ms: delivered by 10 ms */
+    ck_assert_int_eq(n100, 1);
+    /* back to back: b's frame waits for ever */
+    memset(&R, 0, sizeof(R));
+    sbc_babble(&B, a, 0, 0x001, 10000000u);
+    sbc_submit(&B, b, &f, 0, 10000000u);
+    sbc_run(&B, 20000000u, 1, on_d, &R);
+    ck_assert_int_gt(R.n, 60);
+    for (int i = 0; i < R.n; i++)
+        ck_assert_uint_eq(R.d[i].fr.f.can_id, 0x001);
+    sbc_babble(&B, a, SBC_NEVER, 0, 20000000u);
+    run_all();
+    ck_assert_uint_eq(R.d[R.n - 1].fr.f.can_id, 0x100); /* stopped: b gets through */
 }
 END_TEST
 
@@ -475,6 +549,8 @@ static Suite *bus_core_suite(void)
     tcase_add_test(t, garble_flips_one_bit);
     tcase_add_test(t, bit_errors_are_retransmitted);
     tcase_add_test(t, failing_transmitter_goes_passive_then_bus_off_and_recovers);
+    tcase_add_test(t, stuck_dominant_stops_every_frame);
+    tcase_add_test(t, babbling_client_floods_the_bus);
     tcase_add_test(t, bit_errors_are_seeded);
     tcase_add_test(t, delay_moves_delivery);
     tcase_add_test(t, cut_client_never_transmits);

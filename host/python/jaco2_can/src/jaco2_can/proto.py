@@ -261,6 +261,8 @@ MSG_MAX = PROTO_H.define("SBP_MSG_MAX")
 HDR, Hdr = PROTO_H.struct("sbp_hdr")
 HELLO, Hello = PROTO_H.struct("sbp_hello")
 WELCOME, Welcome = PROTO_H.struct("sbp_welcome")
+ERRSTATE, Errstate = PROTO_H.struct("sbp_errstate")
+ErrState = _prefixed_enum(PROTO_H.enum("sbp_err_state"), "SBP_ERR_", "ErrState")
 
 
 def pack_msg(mtype: int, payload: bytes = b"", flags: int = 0, epoch: int = 0,

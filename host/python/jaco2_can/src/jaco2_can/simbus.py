@@ -146,6 +146,9 @@ class Jaco2SimBus(can.BusABC):
         self._bus_filters = False
         self._send_lock = threading.Lock()
         self.last_bus_error: Optional[str] = None
+        #: this client's controller state as the bus last told it
+        #: (SBP_ERRSTATE: state, tec, rec, bus_off_count); None until it has
+        self.error_state: Optional["proto.Errstate"] = None
         super().__init__(channel, can_filters=can_filters, **kwargs)
 
     def _check_welcome(self, fd: Optional[bool], bitrate: Optional[int],
@@ -170,6 +173,15 @@ class Jaco2SimBus(can.BusABC):
                                    f"(set by jaco2-bus -D; leave data_bitrate out)")
 
     # --- python-can's interface -----------------------------------------------------
+
+    @property
+    def state(self) -> can.BusState:
+        """The controller state the bus told (read as frames are received):
+        ACTIVE (also before the bus has said), PASSIVE, ERROR (bus-off)."""
+        e = self.error_state
+        if e is None or e.state == proto.ErrState.ACTIVE:
+            return can.BusState.ACTIVE
+        return can.BusState.PASSIVE if e.state == proto.ErrState.PASSIVE else can.BusState.ERROR
 
     def fileno(self) -> int:
         return self._sock.fileno()
@@ -289,6 +301,12 @@ class Jaco2SimBus(can.BusABC):
         if hdr.type == proto.MsgType.ERROR:
             self.last_bus_error = body.decode(errors="replace")
             LOG.warning("jaco2sim %s: the bus refused: %s", self._path, self.last_bus_error)
+            return None
+        if hdr.type == proto.MsgType.ERRSTATE:
+            if len(body) != proto.ERRSTATE.size:
+                return self._refused(f"controller state message of {len(body)} bytes, "
+                                     f"expected {proto.ERRSTATE.size}")
+            self.error_state = proto.Errstate._make(proto.ERRSTATE.unpack(body))
             return None
         if hdr.type != proto.MsgType.FRAME:
             return None  # welcome, tick, reply: nothing for python-can
