@@ -49,3 +49,18 @@ void can_fw_from_frame(const struct canfd_frame *in, size_t size, fw_can_frame_t
     out->len = in->len <= max ? in->len : max;
     memcpy(out->data, in->data, out->len);
 }
+
+fw_err_t can_fw_status(const canbus_t *bus, fw_can_status_t *out)
+{
+    struct canbus_errstate e;
+    canbus_err_state(bus, &e);
+    if (!e.known)
+        return FW_ERR_HAL;
+    out->state = e.state == CANBUS_ERR_BUS_OFF  ? (uint8_t)FW_CAN_BUS_OFF
+                 : e.state == CANBUS_ERR_PASSIVE ? (uint8_t)FW_CAN_ERROR_PASSIVE
+                                                 : (uint8_t)FW_CAN_ERROR_ACTIVE;
+    out->tec = (uint16_t)(e.tec > 0xFFFFu ? 0xFFFFu : e.tec);
+    out->rec = (uint16_t)(e.rec > 0xFFFFu ? 0xFFFFu : e.rec);
+    out->bus_off_count = e.bus_off_count;
+    return FW_OK;
+}

@@ -12,6 +12,7 @@
 #include <stddef.h>
 #include <linux/can.h>
 
+#include "canbus.h"
 #include "fw_hal.h"
 
 #ifdef __cplusplus
@@ -34,6 +35,13 @@ size_t can_fw_to_frame(const fw_can_frame_t *in, struct canfd_frame *out);
  * most 8 for a classic frame, 64 for an FD frame.
  */
 void can_fw_from_frame(const struct canfd_frame *in, size_t size, fw_can_frame_t *out);
+
+/*
+ * The transport's word on the controller (canbus_err_state()) as the HAL's
+ * can_status gives it: FW_OK and *out, or FW_ERR_HAL while the transport
+ * has not said (an older simulated bus). Counters above 0xFFFF are cut.
+ */
+fw_err_t can_fw_status(const canbus_t *bus, fw_can_status_t *out);
 
 #ifdef __cplusplus
 }

@@ -184,6 +184,17 @@ static void quick_stop(co_402_t *d)
     d->state = CO_402_QUICK_STOP_ACTIVE;
 }
 
+/* Communication lost (bus-off): a controlled stop on the ramp, then hold,
+ * powered, in quick stop active whatever 0x605A says (the safety rule:
+ * lost communication never lets a joint go limp); enable operation takes
+ * it back (transition 16). */
+static void hold(co_402_t *d)
+{
+    fw_actuator_stop(&d->act);
+    d->qs_stay = true;
+    d->state = CO_402_QUICK_STOP_ACTIVE;
+}
+
 static bool stopped(const co_402_t *d)
 {
     return fw_actuator_ref_velocity_mdeg_s(&d->act) == 0;
@@ -558,6 +569,11 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
         }
         break;
     }
+    case CO_EV_BUS_OFF:
+        if (d->state == CO_402_OPERATION_ENABLED) {
+            hold(d);
+        }
+        break;
     case CO_EV_RPDO_TIMEOUT:
         /* The master's PDOs stay away: a controlled stop, then hold, powered;
          * the next target goes on (EMCY 0x8250 from the node). */

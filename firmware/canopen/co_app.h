@@ -19,7 +19,9 @@ typedef enum co_event {
     CO_EV_HB_LOSS,         /* arg: node ID whose heartbeat stayed away */
     CO_EV_HB_RESUMED,      /* arg: node ID */
     CO_EV_RPDO_TIMEOUT,    /* arg: RPDO number 0..3 */
-    CO_EV_SYNC             /* a SYNC was processed (after PDOs) */
+    CO_EV_SYNC,            /* a SYNC was processed (after PDOs) */
+    CO_EV_BUS_OFF          /* the CAN controller went bus-off: communication lost
+                              (told before 0x1029 sub 1 changes the NMT state) */
 } co_event_t;
 
 struct co_node;

@@ -178,6 +178,54 @@ static void hb_process(co_node_t *node)
     co_hb_produce(&node->hb, node->nmt, node->now_us);
 }
 
+/* ---- the CAN controller: error passive, bus-off, recovery --------------------------- */
+
+/* A communication error (bus-off): the drive hears it first (it stops and
+ * holds), then 0x1029 sub 1 sets the NMT state. */
+static void comm_error(co_node_t *node)
+{
+    app_event(node, CO_EV_BUS_OFF, 0);
+    uint8_t behaviour = node->od.ram.error_behaviour_comm;
+    if (behaviour == 0u && node->nmt == CO_NMT_OPERATIONAL) {
+        set_nmt(node, CO_NMT_PRE_OPERATIONAL);
+    } else if (behaviour == 2u) {
+        set_nmt(node, CO_NMT_STOPPED);
+    }
+}
+
+void co_node_can_status(co_node_t *node, const fw_can_status_t *st, uint32_t now_us)
+{
+    set_time(node, now_us);
+    co_node_can_t *c = &node->can;
+    if (!c->seen) {
+        c->seen = true;
+        c->bus_offs = st->bus_off_count;
+    }
+    uint32_t offs = st->bus_off_count - c->bus_offs;
+    bool off_now = st->state == FW_CAN_BUS_OFF;
+    if (!c->off && (off_now || offs != 0u)) {
+        c->off = true;
+        comm_error(node);
+    }
+    if (c->off && !off_now) {
+        c->off = false;
+        c->bus_offs = st->bus_off_count;
+        c->recoveries++;
+        uint8_t n = offs > 255u ? 255u : (offs == 0u ? 1u : (uint8_t)offs);
+        (void)co_emcy_raise(&node->emcy, CO_EMCY_BUS_OFF_RECOVERED, CO_EMCY_BUS_OFF_RECOVERED_ER,
+                            n);
+        co_emcy_clear(&node->emcy, CO_EMCY_BUS_OFF_RECOVERED);
+    }
+    bool passive = co_emcy_active(&node->emcy, CO_EMCY_CAN_PASSIVE);
+    if (st->state == FW_CAN_ERROR_PASSIVE && !passive) {
+        uint8_t which = (uint8_t)((st->tec >= FW_CAN_PASSIVE_AT ? 1u : 0u) |
+                                  (st->rec >= FW_CAN_PASSIVE_AT ? 2u : 0u));
+        (void)co_emcy_raise(&node->emcy, CO_EMCY_CAN_PASSIVE, CO_EMCY_CAN_PASSIVE_ER, which);
+    } else if (st->state == FW_CAN_ERROR_ACTIVE && passive) {
+        co_emcy_clear(&node->emcy, CO_EMCY_CAN_PASSIVE);
+    }
+}
+
 /* ---- object access: what a write to a communication object changes ------------------ */
 static void comm_written(void *ctx, const co_od_entry_t *e)
 {

@@ -55,6 +55,7 @@
 #include "co_sdo.h"
 #include "co_sync.h"
 #include "co_types.h"
+#include "fw_hal.h"
 
 /* NMT command specifiers. */
 #define CO_NMT_CS_START      0x01u
@@ -82,6 +83,14 @@ typedef struct co_counters {
     uint32_t tx_failed;        /* the send function refused a frame */
 } co_counters_t;
 
+/* What the node has seen of its CAN controller (co_node_can_status()). */
+typedef struct co_node_can {
+    bool seen;             /* a status was given */
+    bool off;              /* in a bus-off (or one was counted) not yet recovered */
+    uint32_t bus_offs;     /* the controller's bus-off count when last recovered */
+    uint32_t recoveries;   /* EMCY 0x8140 raised */
+} co_node_can_t;
+
 typedef struct co_node {
     co_od_t od;
     co_node_cfg_t cfg;
@@ -96,6 +105,7 @@ typedef struct co_node {
     uint32_t now_us;       /* time of the last call */
     co_counters_t cnt;
     co_tx_t tx;            /* cfg.send, counting into cnt.tx_failed */
+    co_node_can_t can;     /* the CAN controller's state as last given */
 } co_node_t;
 
 /* Initialises the node: objects to factory values, boot-up message sent, NMT
@@ -116,6 +126,24 @@ void co_node_rx(co_node_t *node, const co_frame_t *frame, uint32_t now_us);
 void co_node_process(co_node_t *node, uint32_t now_us);
 
 co_nmt_state_t co_node_nmt(const co_node_t *node);
+
+/*
+ * The CAN controller's error state (the board's HAL can_status; the node
+ * loop gives it every step). CiA 301's reactions:
+ *  - error passive: EMCY 0x8120 (error register bit 4; byte 3: 1 the
+ *    transmit, 2 the receive counter at 128 or more), cleared (EMCY 0x0000)
+ *    when error active again;
+ *  - bus-off (the state, or a bus-off count higher than at the last
+ *    recovery: one that ended between two calls): communication is lost:
+ *    the application hears CO_EV_BUS_OFF (the drive stops and holds), then
+ *    0x1029 sub 1 applies (0 pre-operational if operational, 1 no change,
+ *    2 stopped);
+ *  - back from bus-off: EMCY 0x8140 (byte 3: the bus-offs since the last
+ *    recovery, at most 255), cleared at once (an event: 0x1003 keeps it).
+ * The first call takes the controller's bus-off count as it is (bus-offs
+ * before the node started are not this node's).
+ */
+void co_node_can_status(co_node_t *node, const fw_can_status_t *st, uint32_t now_us);
 
 /* Reads or writes an entry as the bus would (all checks, hooks, side
  * effects: co_access_read/co_access_write on node->access); returns 0 or the

@@ -17,7 +17,7 @@
  * Mandatory functions (fw_actuator_init() asserts they are set):
  *   encoder_read, current_read, output_set, output_enable.
  * Optional functions (NULL = not fitted): temperature_read, accel_read,
- * torque_read, can_send, can_receive, time_us, nvm_read/nvm_write. Without a temperature sensor the thermal model runs
+ * torque_read, can_send, can_receive, can_status, time_us, nvm_read/nvm_write. Without a temperature sensor the thermal model runs
  * on its own from the configured ambient (fw_thermal_params_t); without an
  * accelerometer or torque sensor those readings stay 0 and the related
  * commands are refused with FW_ERR_NO_HAL.
@@ -56,6 +56,21 @@ typedef struct fw_can_frame {
     uint8_t len;
     uint8_t data[FW_CAN_FD_MAX_LEN];
 } fw_can_frame_t;
+
+/* ---- the CAN controller's error state (ISO 11898-1 fault confinement) --- */
+
+#define FW_CAN_ERROR_ACTIVE 0u  /* both error counters below 128 */
+#define FW_CAN_ERROR_PASSIVE 1u /* a counter at 128 or more */
+#define FW_CAN_BUS_OFF 2u       /* the transmit counter passed 255: off the bus */
+#define FW_CAN_PASSIVE_AT 128u  /* error passive from this count on */
+
+typedef struct fw_can_status {
+    uint8_t state;          /* FW_CAN_ERROR_ACTIVE, FW_CAN_ERROR_PASSIVE, FW_CAN_BUS_OFF */
+    uint16_t tec;           /* transmit error counter, as last reported */
+    uint16_t rec;           /* receive error counter */
+    uint32_t bus_off_count; /* bus-offs since the controller started (wraps): a bus-off
+                               that ended between two reads still counts */
+} fw_can_status_t;
 
 /* ---- the HAL table ----------------------------------------------------- */
 
@@ -127,6 +142,13 @@ typedef struct fw_hal {
      * calibration record; 48..55: the LSS configuration (co_402.h). */
     fw_err_t (*nvm_read)(void *ctx, uint32_t offset, void *buf, size_t len);
     fw_err_t (*nvm_write)(void *ctx, uint32_t offset, const void *buf, size_t len);
+
+    /* The CAN controller's error state (its status register, or what the
+     * driver last reported): FW_OK and *st, or FW_ERR_HAL when it cannot
+     * say now (nothing is changed then). Optional: NULL = not known; the
+     * node then raises no EMCY 0x8120 / 0x8140 and never reacts to a
+     * bus-off (firmware/node/node_loop.h calls it once per step). */
+    fw_err_t (*can_status)(void *ctx, fw_can_status_t *st);
 } fw_hal_t;
 
 /* Smallest storage area the core needs per instance (bytes). */

@@ -99,9 +99,21 @@ static void report_overrun(node_loop_t *loop)
     }
 }
 
+/* The CAN controller's state, where the board knows it, to the node. */
+static void watch_controller(node_loop_t *loop, uint32_t now_us)
+{
+    fw_can_status_t st;
+    if (loop->board.can_status == NULL ||
+        loop->board.can_status(loop->board.ctx, &st) != FW_OK) {
+        return;
+    }
+    co_node_can_status(&loop->drive.node, &st, now_us);
+}
+
 void node_loop_step(node_loop_t *loop, uint32_t now_us)
 {
     report_overrun(loop);
+    watch_controller(loop, now_us);
     fw_can_frame_t f;
     /* What is queued now: frames that arrive meanwhile wait for the next step. */
     for (uint32_t n = canq_count(&loop->rxq); n > 0u && canq_pop(&loop->rxq, &f); n--) {

@@ -48,6 +48,12 @@
  * ordinary CAN life for the protocol (heartbeat and RPDO deadlines catch a
  * loss that lasts), so 0x8110 is of the class "limit": nothing stops.
  *
+ * The CAN controller's state. Where the board fills hal.can_status, each
+ * step gives it to the node first (co_node_can_status(): EMCY 0x8120 while
+ * error passive, after a bus-off the drive's hold, 0x1029 sub 1 and EMCY
+ * 0x8140 once recovered); a board that leaves it NULL (or whose call fails)
+ * gives nothing, and the node reacts to nothing.
+ *
  * Pure C11: no OS header, no heap, no global; time is passed in.
  */
 #ifndef NODE_LOOP_H

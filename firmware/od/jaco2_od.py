@@ -234,6 +234,11 @@ OBJECTS = [
                  "with the first heartbeat received")
         for i in range(1, HB_CONSUMERS + 1)]),
     VAR(0x1017, "Producer heartbeat time", UNSIGNED16, "rw", 100, unit="ms"),
+    ARRAY(0x1029, "Error behaviour", [
+        var(1, "Communication error", UNSIGNED8, "rw", 0, low=0, high=2,
+            desc="NMT state after a bus-off: 0 pre-operational (if operational), 1 no "
+                 "change, 2 stopped; the drive stops and holds, powered, in every case"),
+    ]),
     RECORD(0x1018, "Identity object", [
         var(1, "Vendor-ID", UNSIGNED32, "ro", VENDOR_ID),
         var(2, "Product code", UNSIGNED32, "ro", dict(PRODUCT_CODE)),
@@ -325,6 +330,8 @@ C_FIELDS = {
     (0x1016, 0): "consumer_hb_count",
     **{(0x1016, i): f"consumer_hb[{i - 1}]" for i in range(1, HB_CONSUMERS + 1)},
     (0x1017, 0): "producer_hb_ms",
+    (0x1029, 0): "error_behaviour_count",
+    (0x1029, 1): "error_behaviour_comm",
     (0x2010, 0): "temperature_dC",
     (0x2011, 0): "derated_cap_permille",
     (0x2020, 1): "accel_x", (0x2020, 2): "accel_y", (0x2020, 3): "accel_z",
@@ -381,8 +388,14 @@ EMCY = [
      "core faults encoder, current_sensor, temp_sensor, accel, torque_sensor"),
     ("CAN_OVERRUN", 0x8110, 0x10, "limit", "CAN overrun, frames lost (byte 3: 1 receive "
      "queue, 2 transmit queue, 3 both)", "node loop firmware/node (RX or TX queue full)"),
+    ("CAN_PASSIVE", 0x8120, 0x10, "limit", "CAN in error passive mode (the controller's "
+     "error counter at 128 or more; byte 3: 1 transmit, 2 receive counter)",
+     "the CAN controller's state (HAL can_status); 0x0000 when error active again"),
     ("HB_LOSS", 0x8130, 0x10, "comm", "Heartbeat error: quick stop, holding (0x6007)",
      "heartbeat consumer 0x1016"),
+    ("BUS_OFF_RECOVERED", 0x8140, 0x10, "comm", "Recovered from bus-off: the drive stopped "
+     "and holds, 0x1029 sub 1 applied (byte 3: bus-offs since the last, up to 255)",
+     "the CAN controller's state (HAL can_status): back from bus-off"),
     ("PDO_LENGTH", 0x8210, 0x10, "limit", "PDO not processed due to length error",
      "RPDO shorter than its mapping"),
     ("RPDO_TIMEOUT", 0x8250, 0x10, "comm", "RPDO timeout", "RPDO event timer (0x140x sub 5)"),

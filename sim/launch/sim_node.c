@@ -79,6 +79,12 @@ static fw_err_t node_can_send(void *ctx, const fw_can_frame_t *fr)
     return FW_OK;
 }
 
+/* The controller's state as the simulated bus tells it (canbus.h). */
+static fw_err_t node_can_status(void *ctx, fw_can_status_t *st)
+{
+    return can_fw_status(((node_t *)ctx)->bus, st);
+}
+
 static void rx_push(node_t *n, const struct canfd_frame *f, int size)
 {
     if (n->cut)
@@ -222,6 +228,7 @@ static int setup(node_t *n, const char *prog, simshm_t *shm, unsigned k, const c
     sb_board_hal(&n->board, hal);
     hal->ctx = n; /* == &n->board */
     hal->can_send = node_can_send;
+    hal->can_status = node_can_status;
     if (open_bus(n, spec) != 0)
         return -1;
     n->lockstep = canbus_is_lockstep(n->bus);

@@ -62,6 +62,12 @@ static int can_receive(void *ctx, fw_can_frame_t *f)
     return 1;
 }
 
+/* The controller's state from the kernel's error frames (canbus.h). */
+static fw_err_t can_status(void *ctx, fw_can_status_t *st)
+{
+    return can_fw_status(((hal_socketcan_t *)ctx)->bus, st);
+}
+
 /* The plant side of the HAL. */
 static fw_err_t encoder_read(void *ctx, int32_t *pos)
 {
@@ -97,6 +103,7 @@ void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant)
     hal->ctx = h;
     hal->can_send = can_send;
     hal->can_receive = can_receive;
+    hal->can_status = can_status;
     hal->encoder_read = encoder_read;
     hal->current_read = current_read;
     hal->torque_read = torque_read;
