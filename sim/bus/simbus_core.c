@@ -46,7 +46,6 @@ static void go_bus_off(struct sbc *b, struct sbc_client *w, uint64_t until)
     b->tot.bus_off_discarded += w->q_len;
     w->q_len = 0;
     w->q_head = 0;
-    w->babble_pending = 0;
     if (w->closing) {
         free(w->q);
         memset(w, 0, sizeof(*w));
@@ -211,7 +210,6 @@ void sbc_client_cut(struct sbc *b, int id, int cut)
         b->tot.cut_discarded += c->q_len;
         c->q_len = 0;
         c->q_head = 0;
-        c->babble_pending = 0;
     }
 }
 
@@ -280,31 +278,6 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
     return 0;
 }
 
-/* Keeps one babble frame waiting in each babbling client's queue. */
-static void babble_refill(struct sbc *b)
-{
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
-        struct sbc_client *c = &b->clients[i];
-        if (!c->used || !c->babble_on || c->babble_pending || c->cut || c->closing)
-            continue;
-        if (c->babble_next + c->babble_period_ns < b->busy_until)
-            c->babble_next = b->busy_until; /* no burst to catch up after a pause */
-        uint64_t t = c->babble_next;
-        struct canfd_frame f;
-        memset(&f, 0, sizeof(f));
-        f.can_id = c->babble_id;
-        f.len = 8;
-        memset(f.data, 0xBB, 8);
-        uint32_t before = c->q_len;
-        if (sbc_submit(b, i, &f, 0, t) != 0 || c->q_len == before)
-            continue; /* bus-off or full: tried again at the next run */
-        c->q[(c->q_head + c->q_len - 1u) % c->q_cap].babble = 1;
-        c->babble_pending = 1;
-        c->babbled++;
-        c->babble_next = t + c->babble_period_ns;
-    }
-}
-
 void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint64_t now)
 {
     if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
@@ -316,15 +289,28 @@ void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint
     }
     c->babble_on = 1;
     c->babble_period_ns = period_ns;
-    c->babble_id = can_id;
     c->babble_next = now;
-    /* a babble frame waiting for a later time of the old rate goes now */
-    for (uint32_t k = 0; k < c->q_len; k++) {
-        struct sbc_frame *q = &c->q[(c->q_head + k) % c->q_cap];
-        if (q->babble && q->t_submit > now)
-            q->t_submit = now;
-    }
-    babble_refill(b);
+    memset(&c->babble_frame, 0, sizeof(c->babble_frame));
+    c->babble_frame.f.can_id = can_id & CAN_SFF_MASK;
+    c->babble_frame.f.len = 8;
+    memset(c->babble_frame.f.data, 0xBB, 8);
+    c->babble_frame.client = (uint8_t)id;
+    c->babble_frame.babble = 1;
+}
+
+/* The frame client i would send at t: its babble frame when one is due
+ * (the flood comes before its own frames), else its queue's head if
+ * submitted by then; NULL if none. */
+static const struct sbc_frame *head_at(const struct sbc *b, int i, uint64_t t)
+{
+    const struct sbc_client *c = &b->clients[i];
+    if (!c->used || c->bus_off)
+        return NULL;
+    if (c->babble_on && !c->cut && c->babble_next <= t)
+        return &c->babble_frame;
+    if (c->q_len && c->q[c->q_head].t_submit <= t)
+        return &c->q[c->q_head];
+    return NULL;
 }
 
 uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd)
@@ -348,6 +334,8 @@ static uint64_t earliest_head(const struct sbc *b)
         const struct sbc_client *c = &b->clients[i];
         if (c->used && c->q_len && c->q[c->q_head].t_submit < t)
             t = c->q[c->q_head].t_submit;
+        if (c->used && c->babble_on && !c->cut && !c->bus_off && c->babble_next < t)
+            t = c->babble_next;
     }
     return t;
 }
@@ -438,11 +426,10 @@ static int dl_push(struct sbc *b, const struct sbc_delivery *d)
     return 0;
 }
 
-/* Does client a's head beat client c's head (a is the current best)? */
-static int beats(const struct sbc *b, int cand, int best)
+/* Does client cand's frame x beat client best's frame y? */
+static int beats(const struct sbc *b, int cand, const struct sbc_frame *x, int best,
+                 const struct sbc_frame *y)
 {
-    const struct sbc_frame *x = &b->clients[cand].q[b->clients[cand].q_head];
-    const struct sbc_frame *y = &b->clients[best].q[b->clients[best].q_head];
     uint64_t kx = sbc_arbitration_key(&x->f, x->fd);
     uint64_t ky = sbc_arbitration_key(&y->f, y->fd);
     if (kx != ky)
@@ -536,23 +523,22 @@ static void error_frame(struct sbc *b, int wi, uint64_t t, const struct canbits 
 static void arbitrate(struct sbc *b, uint64_t t)
 {
     int best = -1;
+    const struct sbc_frame *win = NULL;
     for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
-        struct sbc_client *c = &b->clients[i];
-        if (!c->used || !c->q_len || c->q[c->q_head].t_submit > t)
-            continue;
-        if (best < 0 || beats(b, i, best))
+        const struct sbc_frame *h = head_at(b, i, t);
+        if (h && (best < 0 || beats(b, i, h, best, win))) {
             best = i;
+            win = h;
+        }
     }
     if (best < 0)
         return;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
-        struct sbc_client *c = &b->clients[i];
-        if (i != best && c->used && c->q_len && c->q[c->q_head].t_submit <= t)
-            c->lost_arbitration++;
-    }
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+        if (i != best && head_at(b, i, t))
+            b->clients[i].lost_arbitration++;
     struct sbc_client *w = &b->clients[best];
     struct canbits bits;
-    canbits_frame(&w->q[w->q_head].f, w->q[w->q_head].fd, &bits);
+    canbits_frame(&win->f, win->fd, &bits);
     uint64_t dur = canbits_ns(bits.nominal_bits, bits.data_bits,
                               b->cfg.bitrate, b->cfg.dbitrate);
     if (bit_error(b, w)) {
@@ -565,12 +551,18 @@ static void arbitrate(struct sbc *b, uint64_t t)
 
     struct sbc_delivery d;
     memset(&d, 0, sizeof(d));
-    d.fr = w->q[w->q_head];
+    d.fr = *win;
     d.bits = bits;
-    if (d.fr.babble)
-        w->babble_pending = 0;
-    w->q_head = (w->q_head + 1u) % w->q_cap;
-    w->q_len--;
+    if (win->babble) {
+        /* the next one at its rate, never a burst to catch up */
+        w->babble_next = (w->babble_next > t ? w->babble_next : t) + w->babble_period_ns;
+        w->babbled++;
+        d.fr.seq = b->seq++;
+        d.fr.t_submit = t;
+    } else {
+        w->q_head = (w->q_head + 1u) % w->q_cap;
+        w->q_len--;
+    }
     w->tx++;
     if (w->closing && w->q_len == 0) {
         free(w->q);
@@ -607,7 +599,6 @@ void sbc_run(struct sbc *b, uint64_t now, int arbitrate_now,
 {
     stuck_advance(b, now);
     for (;;) {
-        babble_refill(b);
         uint64_t td = b->dl_len ? b->dl[0].t : SBC_NEVER;
         uint64_t ta = arbitration_time(b);
         if (td != SBC_NEVER && td <= ta) {

@@ -49,7 +49,7 @@ struct sbc_frame {
     struct canfd_frame f;
     uint8_t fd;
     uint8_t client;
-    uint8_t babble;   /* queued by sbc_babble(), not by the client */
+    uint8_t babble;   /* sbc_babble()'s flood, not a frame the client queued */
     uint64_t t_submit;
     uint64_t seq;
 };
@@ -122,11 +122,10 @@ struct sbc_client {
     uint64_t tx_errors, rx_errors, bus_off_count;
     /* babbling: the controller floods the bus with one frame (sbc_babble()) */
     uint64_t babble_period_ns;  /* 0: not babbling */
-    uint64_t babble_next;       /* submit time of its next babble frame */
-    uint32_t babble_id;
+    uint64_t babble_next;       /* when its next babble frame is due */
+    struct sbc_frame babble_frame;
     uint8_t babble_on;
-    uint8_t babble_pending;     /* a babble frame waits in its queue */
-    uint64_t babbled;           /* babble frames queued */
+    uint64_t babbled;           /* babble frames sent */
 };
 
 struct sbc_faults {
@@ -225,8 +224,9 @@ const char *sbc_err_state_name(enum sbc_err_state s);
 void sbc_stuck(struct sbc *b, int id, int on, uint64_t now);
 
 /* Client `id` babbles: from `now`, a frame with identifier `can_id` (8 data
- * bytes 0xBB) queued every period_ns (0: back to back, a frame always
- * waiting), besides what it sends itself; period_ns == SBC_NEVER stops it. */
+ * bytes 0xBB) due every period_ns (0: back to back, one always due); a due
+ * babble frame goes before the client's own queue (its controller floods
+ * the bus), which gets the gaps. period_ns == SBC_NEVER stops it. */
 void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint64_t now);
 
 /* Arbitration field of a frame as a number: lower wins (exposed for tests). */

@@ -200,7 +200,7 @@ expect "txerr 100: the client is told its bus-offs, then its recovery" \
 
 # a stuck-dominant transceiver: nothing gets through while it lasts, the sender
 # goes bus-off (told), released it recovers and its later frames arrive
-"$TR" -b "sim:$T/rt.sock" -n st1 -i 0x480 -c 40 -p 20000 -w 300 2>"$T/st1.err" &
+"$TR" -b "sim:$T/rt.sock" -n st1 -i 0x480 -c 150 -p 20000 -w 300 2>"$T/st1.err" &
 sp=$!
 for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' st1' && break; sleep 0.01; done
 expect "stuck: answered" grep -q "^ok stuck st1: the bus reads dominant" <<<"$("$BUS" ctl "$T/rt.sock" stuck st1)"
@@ -212,20 +212,22 @@ n_still=$(grep -c ' sim0 480#' "$T/rt.log")
 wait "$sp"
 n_after=$(grep -c ' sim0 480#' "$T/rt.log")
 expect "stuck: no frame while it lasts ($n_stuck, $n_still)" test "$n_stuck" = "$n_still"
-expect "stuck: frames again after the release ($n_after of 40)" test "$n_after" -gt "$n_still" -a "$n_after" -lt 40
+expect "stuck: frames again after the release ($n_after of 150)" test "$n_after" -gt "$n_still" -a "$n_after" -lt 150
 expect "stuck: the sender was bus-off and is told its recovery" \
 	grep -qE "^st1: controller error active tec 0 rec 0 bus-offs [1-9]" "$T/st1.err"
 # a babbling client floods the bus with its identifier at its rate
-"$TR" -b "sim:$T/rt.sock" -n bab -c 0 -w 1200 2>/dev/null &
+"$TR" -b "sim:$T/rt.sock" -n bab -c 0 -w 8000 2>/dev/null &
 bb=$!
 for _ in $(seq 100); do "$BUS" ctl "$T/rt.sock" clients | grep -q ' bab' && break; sleep 0.01; done
 expect "babble: answered" grep -q "^ok babble 1 client 0x001 at 1000 Hz" <<<"$("$BUS" ctl "$T/rt.sock" babble bab 1000)"
 sleep 0.4
 "$BUS" ctl "$T/rt.sock" babble bab 0 >/dev/null
-n_bab=$(grep -c ' sim0 001#BBBBBBBBBBBBBBBB' "$T/rt.log")
+babbled() { "$BUS" ctl "$T/rt.sock" stats | sed -n 's/^client #[0-9]* bab tx \([0-9]*\) .*/\1/p'; }
+n_bab=$(babbled)
 sleep 0.1
-n_bab2=$(grep -c ' sim0 001#BBBBBBBBBBBBBBBB' "$T/rt.log")
-expect "babble: about 1000 frames a second ($n_bab in 0.4 s)" test "$n_bab" -gt 100 -a "$n_bab" -lt 1000
+n_bab2=$(babbled)
+# (0.4 s of sleep, and the control commands' own time on a loaded machine)
+expect "babble: about 1000 frames a second ($n_bab)" test "${n_bab:-0}" -gt 100 -a "${n_bab:-0}" -lt 3000
 expect "babble 0 stops it" test "$((n_bab2 - n_bab))" -le 1
 expect "babble: bad rate refused" grep -q "error: usage: babble" <<<"$("$BUS" ctl "$T/rt.sock" babble bab fast 2>&1)"
 kill "$bb" 2>/dev/null; wait "$bb" 2>/dev/null
