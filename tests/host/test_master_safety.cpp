@@ -214,6 +214,48 @@ START_TEST(a_following_error_at_rest_holds_the_arm)
 }
 END_TEST
 
+/* One node's error passive (EMCY 0x8120) is that node's: reported by name,
+ * per node, never a stop (issue 14 item 3); its end (0x0000) likewise. */
+START_TEST(one_nodes_error_passive_is_reported_never_a_stop)
+{
+    Rig r;
+    up(r);
+    emcy(r, 5, 0x8120, 0x11);
+    r.m().pump(30000);
+    emcy(r, 5, 0x0000, 0x00);
+    r.m().pump(30000);
+    ck_assert_msg(!r.m().halted(), "%s", r.m().halt_reason());
+    ck_assert(r.m().all_enabled());
+    const std::string ev = r.drain_events();
+    ck_assert_msg(ev.find("emcy: node 5 EMCY 0x8120 CAN in error passive mode") != std::string::npos,
+                  "%s", ev.c_str());
+    ck_assert(ev.find("hold:") == std::string::npos);
+    jaco2::motion::Arm arm(r.m());
+    char err[256] = {};
+    ck_assert_msg(arm.move_axis_deg(1, 10.0, err, sizeof err), "%s", err);
+}
+END_TEST
+
+/* A node back from bus-off (EMCY 0x8140) stopped and holds on its own (it
+ * lost communication): the others hold, named, until recover(). */
+START_TEST(a_node_back_from_bus_off_holds_the_others)
+{
+    Rig r;
+    up(r);
+    emcy(r, 4, 0x8140, 0x11);
+    r.m().pump(100000);
+    ck_assert(r.m().halted());
+    ck_assert_msg(std::string(r.m().halt_reason()).find("node 4 stopped on its own: EMCY 0x8140 "
+                                                        "Recovered from bus-off") == 0,
+                  "%s", r.m().halt_reason());
+    for (auto &n : r.nodes)
+        if (n->id != 4) ck_assert(n->drive == DriveState::quick_stop_active);
+    char err[256] = {};
+    ck_assert_msg(r.m().recover(err, sizeof err), "%s", err);
+    ck_assert(r.m().all_enabled());
+}
+END_TEST
+
 START_TEST(a_heartbeat_loss_heard_while_the_master_beats_holds_the_arm)
 {
     /* the master was there: node 7 did not hear it, a bus problem */
@@ -790,6 +832,8 @@ static Suite *master_safety_suite(void)
     tcase_add_test(tc, command_and_rpdo_timeouts_are_reported_the_move_goes_on);
     tcase_add_test(tc, a_following_error_at_rest_holds_the_arm);
     tcase_add_test(tc, a_heartbeat_loss_heard_while_the_master_beats_holds_the_arm);
+    tcase_add_test(tc, one_nodes_error_passive_is_reported_never_a_stop);
+    tcase_add_test(tc, a_node_back_from_bus_off_holds_the_others);
     tcase_add_test(tc, a_heartbeat_loss_after_the_masters_own_stall_is_taken_back);
     tcase_add_test(tc, quick_stop_active_on_its_own_without_an_emcy_holds_the_arm);
     tcase_add_test(tc, an_unknown_emcy_code_is_reported_never_a_stop);
