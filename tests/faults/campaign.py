@@ -343,7 +343,17 @@ class Run:
     def act_txerr(self):
         # a node's transmitter fails from the event to the recovery: every
         # attempt of it a bit error, so it goes bus-off again and again
-        self.ctl("txerr", "node%d" % S.TXERR_NODE, "100")
+        self.ctl("txerr", "node%d" % S.TXERR_NODE, str(self.sc.get("txerr_pct", 100)))
+        self.t_event = self.now()
+
+    def act_stuck(self):
+        # a node's transceiver stuck dominant from the event to the recovery
+        self.ctl("stuck", "node%d" % S.STUCK_NODE)
+        self.t_event = self.now()
+
+    def act_babble(self):
+        # a node's controller floods the bus back to back from the event to the recovery
+        self.ctl("babble", "node%d" % S.BABBLE_NODE, "100000", "0x%03X" % S.BABBLE_ID)
         self.t_event = self.now()
 
     def act_lower_current_cap(self):
@@ -453,6 +463,10 @@ class Run:
         self.t_recover = self.now()
         if self.sc["action"] == "txerr":
             self.ctl("txerr", "node%d" % S.TXERR_NODE, "0")
+        if self.sc["action"] == "stuck":
+            self.ctl("unstuck", "node%d" % S.STUCK_NODE)
+        if self.sc["action"] == "babble":
+            self.ctl("babble", "node%d" % S.BABBLE_NODE, "0")
         if self.sc["action"] == "lower_current_cap":
             sdo_write(self.bus, 2, 0x6073, 0, 1000, 2)  # the cap back to the rated current
         self.mono_recover = time.monotonic()

@@ -43,6 +43,10 @@ HOLD_DEG = 1.0         # no joint moves more than this after the stop ends
 LIMIT_DEG = 0.5        # no joint past its software limit by more than this
 OBSERVE_S = 3.0        # watched after the event before the recovery
 TXERR_NODE = 5         # the node whose transmitter fails (joint 5: loaded by gravity at POSE)
+TXERR_SOME_PCT = 20    # a failing share above 1 in 9: the counter creeps to bus-off
+STUCK_NODE = 3         # the node whose transceiver is stuck dominant
+BABBLE_NODE = 9        # the node that babbles
+BABBLE_ID = 0x001      # ... with this identifier (CiA 301 reserved: no node takes it)
 FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
 
 ALL = 0
@@ -96,8 +100,30 @@ SCENARIOS = [
     # it lost and holds the others; node 5 itself holds (it hears the master
     # between its bus-offs); when the fault is gone the recovery brings it back
     dict(name="node 5 transmitter fails (bus-off)", clock="lockstep", sim_args=[],
-         action="txerr", let_go=(), gone=(), emcy=[], lcm=[("KIND_NODE_LOST", 5)],
-         next_move={1: 5.0}),
+         action="txerr", let_go=(), gone=(), emcy=[(5, "BUS_OFF_RECOVERED")],
+         lcm=[("KIND_NODE_LOST", 5)], next_move={1: 5.0}),
+    # node 5's transmitter fails one attempt in TXERR_SOME_PCT: its transmit
+    # counter creeps up (8 up per error, 1 down per frame) past 128 -- error
+    # passive, told by EMCY 0x8120 (a limit: no stop) -- and past 255: bus-off;
+    # the node stops and holds by itself, recovers, says 0x8140, and the
+    # master holds the others; the cycle repeats until the fault is gone
+    dict(name="node 5 bit errors 20 % (passive, bus-off, recovery)", clock="lockstep",
+         sim_args=[], action="txerr", txerr_pct=TXERR_SOME_PCT, let_go=(), gone=(),
+         emcy=[(5, "CAN_PASSIVE"), (5, "BUS_OFF_RECOVERED")],
+         lcm=[("KIND_EMCY", 5, "CAN_PASSIVE"), ("KIND_EMCY", 5, "BUS_OFF_RECOVERED"),
+              ("KIND_QUICK_STOP", None)], next_move={1: 5.0}),
+    # node 3's transceiver stuck dominant: no frame gets through, every node
+    # (and the host) with something to send goes bus-off, every drive stops
+    # and holds by itself; released, every node recovers and says 0x8140
+    dict(name="node 3 transceiver stuck dominant", clock="lockstep", sim_args=[],
+         action="stuck", let_go=(), gone=(), emcy=[(ALL, "BUS_OFF_RECOVERED")],
+         lcm=[("KIND_NODE_LOST", None)], next_move={1: 5.0}),
+    # node 9 babbles 0x001 back to back: it wins every arbitration, the other
+    # nodes' frames and the host's starve: the nodes lose the host heartbeat
+    # and hold (0x8130, sent once the babbling stops), the master loses them
+    dict(name="node 9 babbles 0x001", clock="lockstep", sim_args=[],
+         action="babble", let_go=(), gone=(), emcy=[(ALL, "HB_LOSS")],
+         lcm=[("KIND_NODE_LOST", None)], next_move={1: 5.0}),
     dict(name="command past a limit", clock="lockstep", sim_args=[],
          action="move_past_limit", let_go=(), gone=(),
          emcy=[], lcm=[("KIND_REFUSED", 0)], enabled="always", next_move={1: 5.0}),
