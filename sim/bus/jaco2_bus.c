@@ -510,17 +510,24 @@ static void ctl_txerr(struct server *s, struct conn *cc, int argc, char **argv, 
               (double)ppm / 10000.0);
 }
 
+/* A command of one argument, NAME|#ID: the clients it names into ids, or 0
+ * with the usage or the error sent. */
+static int one_named(struct server *s, struct conn *cc, int argc, char **argv,
+                     int ids[MAX_CONNS])
+{
+    if (argc != 2) {
+        send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", argv[0]);
+        return 0;
+    }
+    return named_clients(s, cc, argv[1], ids);
+}
+
 /* stuck, unstuck */
 static void ctl_stuck(struct server *s, struct conn *cc, int argc, char **argv, uint64_t now)
 {
     const char *c0 = argv[0];
     int ids[MAX_CONNS];
-    if (argc != 2) {
-        send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
-        return;
-    }
-    int n = named_clients(s, cc, argv[1], ids);
-    if (n == 0)
+    if (one_named(s, cc, argc, argv, ids) == 0)
         return;
     int on = c0[0] == 's';
     sbc_stuck(&s->core, s->c[ids[0]].core_id, on, now);
@@ -570,11 +577,7 @@ static void ctl_cut(struct server *s, struct conn *cc, int argc, char **argv, ui
     (void)now;
     const char *c0 = argv[0];
     int ids[MAX_CONNS];
-    if (argc != 2) {
-        send_text(cc, SBP_REPLY, "error: usage: %s NAME|#ID", c0);
-        return;
-    }
-    int n = named_clients(s, cc, argv[1], ids);
+    int n = one_named(s, cc, argc, argv, ids);
     if (n == 0)
         return;
     int cut = c0[0] == 'c';
