@@ -27,6 +27,8 @@ if not SIM.exists():
 EDS_DIR = ROOT / "firmware" / "od" / "eds"
 PYTHON = sys.executable
 sys.path.insert(0, str(ROOT / "firmware" / "od"))
+# this tree's interface, also where the venv's editable install is another checkout's
+sys.path.insert(0, str(ROOT / "host" / "python" / "jaco2_can" / "src"))
 
 
 class Bus:
