@@ -30,6 +30,87 @@ void sbc_set_seed(struct sbc *b, uint64_t seed)
     b->faults.rng = seed;
 }
 
+static uint64_t bit_ns(const struct sbc *b, uint32_t bits)
+{
+    return canbits_ns(bits, 0, b->cfg.bitrate, b->cfg.dbitrate);
+}
+
+/* Client w goes bus-off: its queue is lost; it recovers at `until`
+ * (SBC_NEVER: when a stuck bus is released). */
+static void go_bus_off(struct sbc *b, struct sbc_client *w, uint64_t until)
+{
+    w->bus_off = 1;
+    w->bus_off_count++;
+    b->tot.bus_off++;
+    w->bus_off_until = until;
+    b->tot.bus_off_discarded += w->q_len;
+    w->q_len = 0;
+    w->q_head = 0;
+    if (w->closing) {
+        free(w->q);
+        memset(w, 0, sizeof(*w));
+    }
+}
+
+/* The counters of a stuck-dominant bus up to `now` (sbc_stuck()). */
+static void stuck_advance(struct sbc *b, uint64_t now)
+{
+    struct sbc_faults *f = &b->faults;
+    if (!f->stuck || f->stuck_settled || now <= f->stuck_since)
+        return;
+    uint64_t due = (now - f->stuck_since) / bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    while (f->stuck_periods < due) {
+        f->stuck_periods++;
+        int moved = 0;
+        for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+            struct sbc_client *c = &b->clients[i];
+            if (!c->used || c->cut || c->bus_off)
+                continue;
+            if (c->q_len) {
+                c->tx_errors++;
+                c->tec = (uint16_t)(c->tec + SBC_STUCK_STEP);
+                moved = 1;
+                if (c->tec > SBC_BUS_OFF_ABOVE)
+                    go_bus_off(b, c, SBC_NEVER);
+            } else if (c->rec < 255u) {
+                c->rx_errors++;
+                c->rec = (uint16_t)(c->rec + SBC_STUCK_STEP > 255u ? 255u : c->rec + SBC_STUCK_STEP);
+                moved = 1;
+            }
+        }
+        if (!moved) {
+            f->stuck_settled = 1;
+            f->stuck_periods = due;
+        }
+    }
+}
+
+void sbc_stuck(struct sbc *b, int id, int on, uint64_t now)
+{
+    struct sbc_faults *f = &b->faults;
+    stuck_advance(b, now);
+    if (on) {
+        f->stuck_client = id;
+        if (f->stuck)
+            return;
+        f->stuck = 1;
+        f->stuck_since = now;
+        f->stuck_periods = 0;
+        f->stuck_settled = 0;
+        return;
+    }
+    if (!f->stuck)
+        return;
+    f->stuck = 0;
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        struct sbc_client *c = &b->clients[i];
+        if (c->used && c->bus_off && c->bus_off_until == SBC_NEVER)
+            c->bus_off_until = now + bit_ns(b, SBC_RECOVERY_BITS);
+    }
+    if (b->busy_until < now)
+        b->busy_until = now;
+}
+
 /* A bus-off client whose recovery time has passed is error active again. */
 static void recover_due(struct sbc_client *c, uint64_t now)
 {
@@ -44,6 +125,7 @@ enum sbc_err_state sbc_client_err_state(struct sbc *b, int id, uint64_t now)
 {
     if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
         return SBC_ERROR_ACTIVE;
+    stuck_advance(b, now);
     struct sbc_client *c = &b->clients[id];
     recover_due(c, now);
     if (c->bus_off)
@@ -148,6 +230,7 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
         b->tot.cut_discarded++;
         return 0;
     }
+    stuck_advance(b, now);
     recover_due(c, now);
     if (c->bus_off) {
         /* a controller in bus-off sends nothing until it has recovered */
@@ -187,7 +270,47 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
     slot->t_submit = now;
     slot->seq = b->seq++;
     c->q_len++;
+    if (b->faults.stuck && b->faults.stuck_settled && now > b->faults.stuck_since) {
+        /* a new transmitter on the stuck bus: its counter moves from now */
+        b->faults.stuck_settled = 0;
+        b->faults.stuck_periods = (now - b->faults.stuck_since) / bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    }
     return 0;
+}
+
+void sbc_babble(struct sbc *b, int id, uint64_t period_ns, uint32_t can_id, uint64_t now)
+{
+    if (id < 0 || id >= SBC_MAX_CLIENTS || !b->clients[id].used)
+        return;
+    struct sbc_client *c = &b->clients[id];
+    if (period_ns == SBC_NEVER) {
+        c->babble_on = 0;
+        return;
+    }
+    c->babble_on = 1;
+    c->babble_period_ns = period_ns;
+    c->babble_next = now;
+    memset(&c->babble_frame, 0, sizeof(c->babble_frame));
+    c->babble_frame.f.can_id = can_id & CAN_SFF_MASK;
+    c->babble_frame.f.len = 8;
+    memset(c->babble_frame.f.data, 0xBB, 8);
+    c->babble_frame.client = (uint8_t)id;
+    c->babble_frame.babble = 1;
+}
+
+/* The frame client i would send at t: its babble frame when one is due
+ * (the flood comes before its own frames), else its queue's head if
+ * submitted by then; NULL if none. */
+static const struct sbc_frame *head_at(const struct sbc *b, int i, uint64_t t)
+{
+    const struct sbc_client *c = &b->clients[i];
+    if (!c->used || c->bus_off)
+        return NULL;
+    if (c->babble_on && !c->cut && c->babble_next <= t)
+        return &c->babble_frame;
+    if (c->q_len && c->q[c->q_head].t_submit <= t)
+        return &c->q[c->q_head];
+    return NULL;
 }
 
 uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd)
@@ -211,12 +334,16 @@ static uint64_t earliest_head(const struct sbc *b)
         const struct sbc_client *c = &b->clients[i];
         if (c->used && c->q_len && c->q[c->q_head].t_submit < t)
             t = c->q[c->q_head].t_submit;
+        if (c->used && c->babble_on && !c->cut && !c->bus_off && c->babble_next < t)
+            t = c->babble_next;
     }
     return t;
 }
 
 static uint64_t arbitration_time(const struct sbc *b)
 {
+    if (b->faults.stuck)
+        return SBC_NEVER; /* a dominant bus: nothing gets through */
     uint64_t h = earliest_head(b);
     if (h == SBC_NEVER)
         return SBC_NEVER;
@@ -228,6 +355,20 @@ uint64_t sbc_next_event(const struct sbc *b)
     uint64_t t = arbitration_time(b);
     if (b->dl_len && b->dl[0].t < t)
         t = b->dl[0].t;
+    return t;
+}
+
+uint64_t sbc_next_recovery(const struct sbc *b)
+{
+    uint64_t t = SBC_NEVER;
+    const struct sbc_faults *f = &b->faults;
+    if (f->stuck && !f->stuck_settled)
+        t = f->stuck_since + (f->stuck_periods + 1u) * bit_ns(b, SBC_STUCK_PERIOD_BITS);
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+        const struct sbc_client *c = &b->clients[i];
+        if (c->used && c->bus_off && c->bus_off_until < t)
+            t = c->bus_off_until;
+    }
     return t;
 }
 
@@ -285,11 +426,10 @@ static int dl_push(struct sbc *b, const struct sbc_delivery *d)
     return 0;
 }
 
-/* Does client a's head beat client c's head (a is the current best)? */
-static int beats(const struct sbc *b, int cand, int best)
+/* Does client cand's frame x beat client best's frame y? */
+static int beats(const struct sbc *b, int cand, const struct sbc_frame *x, int best,
+                 const struct sbc_frame *y)
 {
-    const struct sbc_frame *x = &b->clients[cand].q[b->clients[cand].q_head];
-    const struct sbc_frame *y = &b->clients[best].q[b->clients[best].q_head];
     uint64_t kx = sbc_arbitration_key(&x->f, x->fd);
     uint64_t ky = sbc_arbitration_key(&y->f, y->fd);
     if (kx != ky)
@@ -376,42 +516,29 @@ static void error_frame(struct sbc *b, int wi, uint64_t t, const struct canbits 
     w->tx_errors++;
     w->tec = (uint16_t)(w->tec + SBC_TEC_ERROR);
     count_receivers(b, wi, 1);
-    if (w->tec > SBC_BUS_OFF_ABOVE) {
-        w->bus_off = 1;
-        w->bus_off_count++;
-        b->tot.bus_off++;
-        w->bus_off_until = end + canbits_ns(SBC_RECOVERY_BITS, 0, b->cfg.bitrate,
-                                            b->cfg.dbitrate);
-        b->tot.bus_off_discarded += w->q_len;
-        w->q_len = 0;
-        w->q_head = 0;
-        if (w->closing) {
-            free(w->q);
-            memset(w, 0, sizeof(*w));
-        }
-    }
+    if (w->tec > SBC_BUS_OFF_ABOVE)
+        go_bus_off(b, w, end + bit_ns(b, SBC_RECOVERY_BITS));
 }
 
 static void arbitrate(struct sbc *b, uint64_t t)
 {
     int best = -1;
+    const struct sbc_frame *win = NULL;
     for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
-        struct sbc_client *c = &b->clients[i];
-        if (!c->used || !c->q_len || c->q[c->q_head].t_submit > t)
-            continue;
-        if (best < 0 || beats(b, i, best))
+        const struct sbc_frame *h = head_at(b, i, t);
+        if (h && (best < 0 || beats(b, i, h, best, win))) {
             best = i;
+            win = h;
+        }
     }
     if (best < 0)
         return;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
-        struct sbc_client *c = &b->clients[i];
-        if (i != best && c->used && c->q_len && c->q[c->q_head].t_submit <= t)
-            c->lost_arbitration++;
-    }
+    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+        if (i != best && head_at(b, i, t))
+            b->clients[i].lost_arbitration++;
     struct sbc_client *w = &b->clients[best];
     struct canbits bits;
-    canbits_frame(&w->q[w->q_head].f, w->q[w->q_head].fd, &bits);
+    canbits_frame(&win->f, win->fd, &bits);
     uint64_t dur = canbits_ns(bits.nominal_bits, bits.data_bits,
                               b->cfg.bitrate, b->cfg.dbitrate);
     if (bit_error(b, w)) {
@@ -424,10 +551,18 @@ static void arbitrate(struct sbc *b, uint64_t t)
 
     struct sbc_delivery d;
     memset(&d, 0, sizeof(d));
-    d.fr = w->q[w->q_head];
+    d.fr = *win;
     d.bits = bits;
-    w->q_head = (w->q_head + 1u) % w->q_cap;
-    w->q_len--;
+    if (win->babble) {
+        /* the next one at its rate, never a burst to catch up */
+        w->babble_next = (w->babble_next > t ? w->babble_next : t) + w->babble_period_ns;
+        w->babbled++;
+        d.fr.seq = b->seq++;
+        d.fr.t_submit = t;
+    } else {
+        w->q_head = (w->q_head + 1u) % w->q_cap;
+        w->q_len--;
+    }
     w->tx++;
     if (w->closing && w->q_len == 0) {
         free(w->q);
@@ -462,6 +597,7 @@ static void arbitrate(struct sbc *b, uint64_t t)
 void sbc_run(struct sbc *b, uint64_t now, int arbitrate_now,
              sbc_deliver_fn deliver, void *ctx)
 {
+    stuck_advance(b, now);
     for (;;) {
         uint64_t td = b->dl_len ? b->dl[0].t : SBC_NEVER;
         uint64_t ta = arbitration_time(b);
