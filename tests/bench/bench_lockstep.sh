@@ -16,7 +16,7 @@ cd "$(dirname "$0")/../.."
 . tests/bench/lib.sh
 S=${1:-10}
 make --no-print-directory -s opt >/dev/null || { echo "bench_lockstep: make opt failed"; exit 1; }
-command -v unshare >/dev/null || { echo "bench_lockstep: unshare (util-linux) needed for a private network namespace"; exit 1; }
+. tests/tools/netns.sh
 T=$(mktemp -d /tmp/bench_lockstep.XXXXXX)
 trap 'rm -rf "$T"' EXIT
 
@@ -25,8 +25,7 @@ trap 'rm -rf "$T"' EXIT
 # of the run (user + system, from bash's `times`), in ms.
 run() {
   mkdir -p "$1"
-  unshare -rn bash -c '
-    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
+  netns_run bash -c '
     d=$1 hosts=$2 s=$3 mode=$4
     t0=$(date +%s%N)
     build/opt/bin/jaco2-sim -b sim:$d/bus -c lockstep -H $hosts -u $s -s 1 -L $d/bus.log $mode \

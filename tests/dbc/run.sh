@@ -7,12 +7,12 @@
 #   tests/dbc/run.sh [--rate HZ] [--dbc FILE]   one run with these options
 set -u
 cd "$(dirname "$0")/../.."
+. tests/tools/netns.sh
 for b in build/bin/jaco2 build/bin/jaco2-sim build/bin/jaco2-bus build/venv/bin/cantools; do
 	[ -x "$b" ] || { echo "dbc_decode: $b is missing (make all)"; exit 1; }
 done
 one() {
-	unshare -n bash -c '
-	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "dbc_decode: could not set up lo in a network namespace"; exit 1; }
+	netns_run bash -c '
 	  d=$(mktemp -d /tmp/dbc_decode.XXXXXX)
 	  PYTHONDONTWRITEBYTECODE=1 build/venv/bin/python tests/dbc/decode_vs_lcm.py "$d" "$@"; rc=$?
 	  [ $rc -eq 0 ] && rm -rf "$d" || echo "dbc_decode: the run is kept in $d"
@@ -27,8 +27,7 @@ doc_example() {
 	block=$(awk '/<!-- dbc-example/ { on = 1; next } on && /^```sh/ { inb = 1; next }
 	             inb && /^```/ { exit } inb { print }' docs/protocol.md)
 	[ -n "$block" ] || { echo "FAIL docs/protocol.md has no dbc-example block"; return 1; }
-	unshare -n bash -c '
-	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
+	netns_run bash -c '
 	  d=$(mktemp -d /tmp/dbc_doc.XXXXXX)
 	  out=$(bash -c "${1//\/tmp\/jaco2-dbc/$d/jaco2-dbc}" 2>"$d/err"); rc=$?
 	  echo "$out"

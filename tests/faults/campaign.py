@@ -947,8 +947,10 @@ def main():
                 d = out / ("%s.s%d" % (re.sub(r"[^a-z0-9]+", "_", n.lower()).strip("_"), seed))
                 subprocess.run(["rm", "-rf", str(d)])
                 d.mkdir(parents=True)
-                script = ('ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"')
-                p = subprocess.Popen(["unshare", "-n", "bash", "-c", script, "faults",
+                # its own network namespace (tests/tools/netns.sh)
+                netns = pathlib.Path(__file__).resolve().parents[1] / "tools" / "netns.sh"
+                script = '. "$0" && netns_run "$@"'
+                p = subprocess.Popen(["bash", "-c", script, str(netns),
                                       sys.executable, __file__, "--child", n, str(seed), str(d)],
                                      stdout=open(d / "child.log", "w"), stderr=subprocess.STDOUT)
                 active.append((p, n, seed, d))

@@ -19,6 +19,7 @@
 #   --bringup and --load are 5 and 3 unless given, 0 when --only is
 set -u
 cd "$(dirname "$0")/../.."
+. tests/tools/netns.sh
 seeds=3 bringup="" load="" burners=() jobs=${FAULTS_JOBS:-2} table="" check=1
 only=() all=()
 while [ $# -gt 0 ]; do
@@ -48,8 +49,7 @@ ko() { echo "FAIL: $*"; fail=1; nfail=$((nfail + 1)); }
 
 # One lockstep bring-up: jaco2-sim until 5 s of bus time, the daemon joining.
 ls_run() {  # DIR SEED [--one-process] -> DIR/bus.log, DIR/sim.log; prints the wall time
-	unshare -n bash -c '
-	  ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 1
+	netns_run bash -c '
 	  d=$1 seed=$2 one=$3
 	  build/bin/jaco2-sim -b sim:$d/bus -c lockstep -H 1 -u 5 -s $seed -L $d/bus.log \
 	    -p 180,230,120,180,120,180 $one >$d/sim.log 2>&1 & sp=$!

@@ -5,5 +5,5 @@
 # LCM of its daemon stays inside (ttl=0).
 set -u
 cd "$(dirname "$0")/../.."
-exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo || { echo "host_examples: could not set up lo in a network namespace"; exit 1; }
-  exec python3 tests/host/test_examples.py'
+. tests/tools/netns.sh
+netns_run python3 tests/host/test_examples.py
