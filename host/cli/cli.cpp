@@ -38,6 +38,7 @@ const Command kCommands[] = {
     {"telemetry", "[--bus SPEC] [--lcm-url URL] [--accept-commands]",
      "the host daemon: bring-up, SYNC cycle, arm status and events on LCM", cmd_telemetry},
     {"monitor", "[--once] [--lcm-url URL]", "live terminal view of the LCM telemetry", cmd_monitor},
+    {"plot", "RUN [--out DIR]", "PNG plots of a make run folder (build/runs/latest)", cmd_plot},
 };
 const std::size_t kNumCommands = sizeof kCommands / sizeof kCommands[0];
 

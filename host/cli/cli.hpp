@@ -95,6 +95,7 @@ int cmd_accel(int argc, char **argv);
 /* The host's daemon and live view (host/telemetry/daemon.cpp, cli_monitor.cpp). */
 int cmd_telemetry(int argc, char **argv);
 int cmd_monitor(int argc, char **argv);
+int cmd_plot(int argc, char **argv);
 /* The arm's commands (host/telemetry/cli_master.cpp): through a running daemon
  * when one is heard on LCM, else the CANopen master itself (master_cli()). */
 int cmd_up(int argc, char **argv);

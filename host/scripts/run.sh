@@ -14,17 +14,27 @@
 #
 # It runs the optimised builds of build/opt/bin (make opt; -O2, no
 # sanitizers: an instrumented daemon grows without bound over a long run).
-# It says what it runs. Ctrl-C (SIGINT) or SIGTERM stops everything it started
-# and leaves nothing running. LCM stays on this machine (ttl=0) unless
+# It says what it runs. LCM stays on this machine (ttl=0) unless
 # LCM_DEFAULT_URL says otherwise. The daemon takes commands
 # (--accept-commands): from another terminal of this machine, the arm's
 # commands (build/bin/jaco2 joint 2 150, ... recover) go through it.
 #
-#   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain]
+# Every run keeps a run folder, named at the start and in the closing line:
+# build/runs/<UTC date-time>/ (build/runs/latest links to the newest), or
+# --run-dir DIR / RUN_DIR=DIR. It holds can.log (candump format, every frame
+# of the bus), telemetry.lcm (LCM log of every message of the run's LCM),
+# events.jsonl (the daemon's events, one JSON a line), run.json (what ran,
+# when, the daemon's pid) and logs/ (each process's output);
+# `jaco2 plot FOLDER` draws it. Ctrl-C (SIGINT) stops everything it started
+# and exits 0 with the closing line; SIGTERM the same, status 143. Nothing is
+# left running, nothing in /tmp (the bus socket's directory goes at exit).
 #
-# Environment: RUN_BUS_PATH (sim bus socket, default a fresh directory under
-# /tmp), VCAN_SMP (qemu route CPUs, default 2), RUN_QEMU_TIMEOUT (default 86400 s),
-# RUN_TELEMETRY_ARGS (more options for the daemon, e.g. --heartbeat-timeout 2000).
+#   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain] [--run-dir DIR]
+#
+# Environment: RUN_DIR (the run folder), RUN_BUS_PATH (sim bus socket, default
+# a fresh directory under /tmp), VCAN_SMP (qemu route CPUs, default 2),
+# RUN_QEMU_TIMEOUT (default 86400 s), RUN_TELEMETRY_ARGS (more options for the
+# daemon, e.g. --heartbeat-timeout 2000).
 set -u
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
 cd "$ROOT"
@@ -36,17 +46,21 @@ route=""
 duration=""
 plain=""
 inner=""
+run_dir=${RUN_DIR:-}
 while [ $# -gt 0 ]; do
 	case "$1" in
 	--route) route=${2:-}; shift 2 ;;
 	--duration) duration=${2:-}; shift 2 ;;
 	--plain) plain=--plain; shift ;;
+	--run-dir)
+		[ -n "${2:-}" ] || { echo "run.sh: --run-dir needs a folder" >&2; exit 1; }
+		run_dir=$2; shift 2 ;;
 	--inner) inner=1; shift ;;
 	-h | --help)
-		sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'
+		sed -n '2,/^set -u$/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'
 		exit 0
 		;;
-	*) echo "run.sh: unknown argument '$1' (--route vcan|sim|qemu, --duration SEC, --plain)" >&2; exit 1 ;;
+	*) echo "run.sh: unknown argument '$1' (--route vcan|sim|qemu, --duration SEC, --plain, --run-dir DIR)" >&2; exit 1 ;;
 	esac
 done
 case "$route" in "" | vcan | sim | qemu) ;; *) echo "run.sh: --route '$route': expected vcan, sim or qemu" >&2; exit 1 ;; esac
@@ -61,6 +75,8 @@ for b in jaco2 jaco2-node jaco2-bus; do
 		exit 2
 	fi
 done
+# The LCM logger of the lcm python package (build/venv, make deps).
+LCM_LOGGER=$(ls "$ROOT"/build/venv/lib/python3*/site-packages/bin/lcm-logger 2>/dev/null | head -n 1)
 
 # The simulated arm: jaco2-sim (physics, nine nodes at 1 kHz) where built,
 # else the nine minimal jaco2-node.
@@ -84,55 +100,135 @@ if [ -z "$route" ]; then
 	fi
 fi
 
+# ---- the run folder ----------------------------------------------------------
+# Given (--run-dir, RUN_DIR): that folder, new or empty. Else a new
+# build/runs/<UTC time>/ and build/runs/latest pointing at it; inside a
+# vcan runner whose host files are read-only (the qemu guest): $VCAN_OUT/run,
+# which the outer run.sh moves into its own run folder.
+stamp=$(date -u +%Y%m%d-%H%M%S)
+latest=""
+if [ -z "$run_dir" ]; then
+	if [ -n "$inner" ] && [ -n "${VCAN_OUT:-}" ] && ! [ -w "$ROOT/build" ]; then
+		run_dir=$VCAN_OUT/run
+	else
+		run_dir=$ROOT/build/runs/$stamp
+		latest=$ROOT/build/runs/latest
+		n=1
+		while [ -e "$run_dir" ]; do run_dir=$ROOT/build/runs/$stamp-$n; n=$((n + 1)); done
+	fi
+fi
+if [ -e "$run_dir" ] && [ -n "$(ls -A "$run_dir" 2>/dev/null)" ]; then
+	echo "run.sh: run folder $run_dir exists and is not empty: name a new one (--run-dir DIR or RUN_DIR)" >&2
+	exit 1
+fi
+if ! mkdir -p "$run_dir/logs" 2>/dev/null; then
+	echo "run.sh: cannot create the run folder $run_dir: name a writable one (--run-dir DIR or RUN_DIR)" >&2
+	exit 1
+fi
+run_dir=$(cd "$run_dir" && pwd -P)
+if [ -n "$latest" ]; then
+	ln -sfn "$(basename "$run_dir")" "$latest.new" && mv -Tf "$latest.new" "$latest"
+fi
+# What ran (jaco2 plot reads the daemon's pid: LCM on this machine may carry
+# other runs' messages too). Written at the start, completed at the end.
+write_meta() { # STOPPED_UTC EXIT
+	{
+		printf '{"started_utc": "%s", "route": "%s", "bus": "%s", "lcm_url": "%s",\n' \
+			"$started" "$route${VCAN_ROUTE:+ ($VCAN_ROUTE runner)}" "${bus:-}" "${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"
+		printf ' "daemon_pid": %s, "arm": "%s",\n' "${daemon_pid:-0}" "${SIM:-jaco2-node x9}"
+		printf ' "files": {"can": "can.log", "lcm": "telemetry.lcm", "events": "events.jsonl", "logs": "logs/"},\n'
+		printf ' "stopped_utc": "%s", "exit": %s}\n' "$1" "${2:-null}"
+	} >"$run_dir/run.json"
+}
+started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+bus=""
+daemon_pid=""
+write_meta "" ""
+
 if [ "$route" = qemu ] && [ -z "$inner" ]; then
 	echo "make run: this kernel has no SocketCAN (no vcan0) and no node program here takes a sim: bus,"
 	echo "  so the arm runs on a real vcan0 inside Debian's kernel under qemu (tests/vcan/run.sh)."
 	echo "  Ctrl-C stops the guest and everything in it."
+	echo "  run folder           $run_dir   (kept; jaco2 plot draws it)"
 	args=(--inner --route vcan --plain)
 	[ -n "$duration" ] && args+=(--duration "$duration")
-	env VCAN_SMP="${VCAN_SMP:-2}" "$ROOT/tests/vcan/run.sh" --timeout "${RUN_QEMU_TIMEOUT:-86400}" \
-		--env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}" &
+	# The guest writes its run folder into the runner's directory, made here
+	# under ours: guest/<id>/run/, moved up when the guest has stopped.
+	env VCAN_SMP="${VCAN_SMP:-2}" VCAN_OUT_BASE="$run_dir/guest" "$ROOT/tests/vcan/run.sh" \
+		--timeout "${RUN_QEMU_TIMEOUT:-86400}" --env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}" &
 	runner=$!
+	collect_guest() {
+		local g
+		for g in "$run_dir"/guest/*/run; do
+			[ -d "$g" ] || continue
+			cp -a "$g"/. "$run_dir"/ 2>/dev/null
+			[ -f "$g/../console.log" ] && cp "$g/../console.log" "$run_dir/logs/qemu-console.log"
+		done
+		rm -rf "$run_dir/guest"
+	}
 	stop_guest() {
-		trap - INT TERM
+		trap '' INT TERM
 		# the runner stops qemu, the guest and all in it (TERM: a background job of
 		# this script starts with SIGINT ignored)
 		kill -TERM "$runner" 2>/dev/null
 		wait "$runner" 2>/dev/null
-		echo "make run: stopped; the qemu guest and everything in it are gone, nothing left running."
+		collect_guest
+		echo "make run: stopped; the qemu guest and everything in it are gone, nothing left running. Run folder: $run_dir"
 		exit "$1"
 	}
-	trap 'stop_guest 130' INT
+	trap 'stop_guest 0' INT
 	trap 'stop_guest 143' TERM
 	wait "$runner"
 	rc=$?
-	echo "make run: the guest has stopped (status $rc); nothing left running."
+	collect_guest
+	echo "make run: the guest has stopped (status $rc); nothing left running. Run folder: $run_dir"
 	exit $rc
 fi
 
 # ---- from here on: every process is ours, started below --------------------
-pids=()
+# Only the bus socket lives in /tmp (a Unix socket path must be short).
+arm_pids=()    # the simulated arm (and the sim bus, stopped last)
+host_pids=()   # the daemon and the live view: stopped first (the daemon
+               # quick-stops the drives and says so on LCM)
+rec_pids=()    # the recorders: stopped after the daemon, to keep its last words
+bus_pid=""
 tmp=$(mktemp -d /tmp/jaco2-run.XXXXXX)
-cleanup() {
-	trap - INT TERM EXIT
+# TERM, then up to 3 s to stop cleanly, then KILL.
+stop_all() { # PID...
 	local p left
-	for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-	# up to 3 s to stop cleanly (the daemon quick-stops the drives first)
+	[ $# -gt 0 ] || return 0
+	for p in "$@"; do kill -TERM "$p" 2>/dev/null; done
 	for _ in $(seq 30); do
 		left=0
-		for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && left=1; done
+		for p in "$@"; do kill -0 "$p" 2>/dev/null && left=1; done
 		[ $left = 0 ] && break
 		sleep 0.1
 	done
-	for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
+	for p in "$@"; do kill -KILL "$p" 2>/dev/null; done
+}
+finish_rc=""
+cleanup() {
+	local rc=$?
+	[ -n "$finish_rc" ] && rc=$finish_rc
+	# A second Ctrl-C or a TERM to the whole group must not cut this short.
+	trap '' INT TERM
+	trap - EXIT
+	stop_all "${host_pids[@]}"
+	sleep 0.2 # the daemon's last events reach the LCM logger
+	stop_all "${arm_pids[@]}" "${rec_pids[@]}"
+	stop_all $bus_pid
 	wait 2>/dev/null
 	[ -n "$created_vcan" ] && ip link del vcan0 2>/dev/null
 	rm -rf "$tmp"
-	echo "make run: stopped; nothing left running."
+	write_meta "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$rc"
+	echo "make run: stopped; nothing left running. Run folder: $run_dir"
+	echo "  (plots: $BIN/jaco2 plot $run_dir)"
+	exit "$rc"
 }
 trap cleanup EXIT
-trap 'exit 130' INT
-trap 'exit 143' TERM
+# Ctrl-C is how the operator ends a run: status 0 (make prints no error).
+trap 'finish_rc=0; exit 0' INT
+trap 'finish_rc=143; exit 143' TERM
 
 case "$route" in
 vcan)
@@ -140,15 +236,23 @@ vcan)
 	ip link set vcan0 up 2>/dev/null
 	bus=socketcan:vcan0
 	what="vcan0 (SocketCAN${created_vcan:+, created for this run}${VCAN_ROUTE:+, inside the $VCAN_ROUTE runner})"
+	if command -v candump >/dev/null; then
+		candump -L vcan0 >"$run_dir/can.log" 2>"$run_dir/logs/candump.log" &
+		rec_pids+=($!)
+		canlog="candump -L vcan0 > $run_dir/can.log"
+	else
+		canlog="none: candump is not installed (apt-get install can-utils)"
+	fi
 	;;
 sim)
 	sock=${RUN_BUS_PATH:-$tmp/jaco2.bus}
-	"$BUSBIN" "$sock" >"$tmp/bus.log" 2>&1 &
-	pids+=($!)
+	"$BUSBIN" --log "$run_dir/can.log" "$sock" >"$run_dir/logs/jaco2-bus.log" 2>&1 &
+	bus_pid=$!
 	for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
-	[ -S "$sock" ] || { echo "run.sh: jaco2-bus did not open $sock:"; cat "$tmp/bus.log"; exit 2; }
+	[ -S "$sock" ] || { echo "run.sh: jaco2-bus did not open $sock:"; cat "$run_dir/logs/jaco2-bus.log"; exit 2; }
 	bus=sim:$sock
 	what="the simulated bus jaco2-bus $sock (1 Mbit/s, bit-accurate timing)"
+	canlog="jaco2-bus --log $run_dir/can.log"
 	;;
 esac
 
@@ -159,6 +263,7 @@ if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
 fi
 
 echo "make run: the JACO2 arm, simulated, on $what"
+echo "  run folder           $run_dir   (kept; jaco2 plot draws it)"
 if [ -n "$SIM" ]; then
 	echo "  simulated arm        $SIM --bus $bus   (nine node processes, IDs 1-6 joints, 7-9 fingers, physics)"
 else
@@ -168,21 +273,33 @@ echo "  host daemon          $OPT/jaco2 telemetry --bus $bus --accept-commands  
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $OPT/jaco2 monitor $plain"
 echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT; commands on the daemon's own channel (docs/telemetry.md)"
-echo "                       (make spy decodes them; logs in $tmp)"
+echo "                       (make spy decodes them)"
 if [ "${VCAN_ROUTE:-}" = qemu ]; then
 	echo "  commands             only inside the guest: its LCM (ttl=0) does not leave it"
 else
 	echo "  commands             from another terminal of this machine: $BIN/jaco2 joint 2 150"
 fi
+echo "  recorded             bus: $canlog"
+if [ -n "$LCM_LOGGER" ]; then
+	echo "                       LCM: lcm-logger $run_dir/telemetry.lcm; events: $run_dir/events.jsonl"
+else
+	echo "                       LCM: none: lcm-logger is missing (make deps installs build/venv); events: $run_dir/events.jsonl"
+fi
+echo "  temporary            $tmp   (removed at exit)"
 echo
 
+# The LCM logger first: it hears the bring-up from its first event.
+if [ -n "$LCM_LOGGER" ]; then
+	"$LCM_LOGGER" --quiet --force --flush-interval=200 "$run_dir/telemetry.lcm" >"$run_dir/logs/lcm-logger.log" 2>&1 &
+	rec_pids+=($!)
+fi
 if [ -n "$SIM" ]; then
-	"$SIM" --bus "$bus" >"$tmp/sim.log" 2>&1 &
-	pids+=($!)
+	"$SIM" --bus "$bus" >"$run_dir/logs/jaco2-sim.log" 2>&1 &
+	arm_pids+=($!)
 else
 	for id in 1 2 3 4 5 6 7 8 9; do
-		"$OPT/jaco2-node" --bus "$bus" --id "$id" >"$tmp/node$id.log" 2>&1 &
-		pids+=($!)
+		"$OPT/jaco2-node" --bus "$bus" --id "$id" >"$run_dir/logs/jaco2-node-$id.log" 2>&1 &
+		arm_pids+=($!)
 	done
 fi
 sleep 0.3
@@ -190,12 +307,15 @@ sleep 0.3
 targs=()
 [ "${VCAN_ROUTE:-}" = qemu ] && targs+=(--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000)
 targs+=(${RUN_TELEMETRY_ARGS:-})
-"$OPT/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" >"$tmp/telemetry.log" 2>&1 &
-pids+=($!)
+"$OPT/jaco2" telemetry --bus "$bus" --accept-commands "${targs[@]}" \
+	>"$run_dir/events.jsonl" 2>"$run_dir/logs/jaco2-telemetry.log" &
+daemon_pid=$!
+host_pids+=($daemon_pid)
+write_meta "" ""
 
 margs=($plain)
 [ -n "$duration" ] && margs+=(--duration "$duration")
 "$OPT/jaco2" monitor "${margs[@]}" &
 mon=$!
-pids+=($mon)
+host_pids+=($mon)
 wait "$mon"

@@ -1,8 +1,9 @@
 /*
- * cli_monitor.cpp -- `jaco2 monitor [ARGS]`: the live terminal view of the
- * telemetry, host/telemetry/jaco2_monitor.py, run with the project's Python
- * (build/venv) and the generated LCM types (build/gen/lcmtypes/python) on its
- * path. The build directory is this program's own path less bin/jaco2
+ * cli_monitor.cpp -- the jaco2 commands written in Python, run with the
+ * project's Python (build/venv) and the generated LCM types
+ * (build/gen/lcmtypes/python) on its path:
+ *   `jaco2 monitor [ARGS]`  the live terminal view, host/telemetry/jaco2_monitor.py;
+ *   `jaco2 plot RUN [ARGS]` PNG plots of a make run folder, host/telemetry/jaco2_plot.py. The build directory is this program's own path less bin/jaco2
  * (ROOT/build/bin/jaco2, or the optimised ROOT/build/opt/bin/jaco2), the
  * project's root the first directory above it that holds the view's script.
  */
@@ -20,12 +21,15 @@
 
 namespace jaco2::cli {
 
-int cmd_monitor(int argc, char **argv)
+namespace {
+
+/* Runs host/telemetry/<file> in place of this process: only returns on failure. */
+int exec_python(const char *what, const char *file, int argc, char **argv)
 {
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     if (n <= 0) {
-        std::perror("jaco2 monitor: readlink /proc/self/exe");
+        std::fprintf(stderr, "jaco2 %s: readlink /proc/self/exe: %s\n", what, std::strerror(errno));
         return kExitFailure;
     }
     const auto up = [](const std::string &p) {
@@ -33,15 +37,15 @@ int cmd_monitor(int argc, char **argv)
         return slash == std::string::npos || slash == 0 ? std::string("/") : p.substr(0, slash);
     };
     const std::string build = up(up(std::string(exe, static_cast<std::size_t>(n))));
-    const char *kScript = "/host/telemetry/jaco2_monitor.py";
+    const std::string rel = std::string("/host/telemetry/") + file;
     std::string root = up(build);
-    for (int k = 0; k < 3 && root != "/" && access((root + kScript).c_str(), R_OK) != 0; k++)
+    for (int k = 0; k < 3 && root != "/" && access((root + rel).c_str(), R_OK) != 0; k++)
         root = up(root);
     const std::string py = root + "/build/venv/bin/python";
-    const std::string script = root + kScript;
+    const std::string script = root + rel;
     const std::string types = build + "/gen/lcmtypes/python";
     if (access(py.c_str(), X_OK) != 0 || access(script.c_str(), R_OK) != 0) {
-        std::fprintf(stderr, "jaco2 monitor: needs %s and %s (make deps; make all)\n", py.c_str(),
+        std::fprintf(stderr, "jaco2 %s: needs %s and %s (make deps; make all)\n", what, py.c_str(),
                      script.c_str());
         return kExitFailure;
     }
@@ -54,8 +58,20 @@ int cmd_monitor(int argc, char **argv)
     for (std::string &s : all) av.push_back(&s[0]);
     av.push_back(nullptr);
     execv(py.c_str(), av.data());
-    std::fprintf(stderr, "jaco2 monitor: exec %s: %s\n", py.c_str(), std::strerror(errno));
+    std::fprintf(stderr, "jaco2 %s: exec %s: %s\n", what, py.c_str(), std::strerror(errno));
     return kExitFailure;
+}
+
+} // namespace
+
+int cmd_monitor(int argc, char **argv)
+{
+    return exec_python("monitor", "jaco2_monitor.py", argc, argv);
+}
+
+int cmd_plot(int argc, char **argv)
+{
+    return exec_python("plot", "jaco2_plot.py", argc, argv);
 }
 
 }  // namespace jaco2::cli

@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Suite "make_run": host/scripts/run.sh (what `make run` runs) started in the
 # background in a session of its own, on the bus it picks; checks that the
-# live view shows telemetry of nine enabled drives, sends SIGINT (Ctrl-C),
-# and checks that it exits and that no process of its session is left.
-# Then the same with SIGTERM. Where this kernel has no vcan, run.sh goes
-# through qemu: one SIGINT run here (the guest must go), then both signals
-# again inside the guest (tests/vcan/run.sh), where run.sh starts the nodes,
-# the daemon and the view itself. Prints "N passed, N failed".
+# live view shows telemetry of nine enabled drives, sends SIGINT (Ctrl-C: to
+# its process group, as a terminal does), and checks that it exits with
+# status 0 and its closing line, that no process of its session is left and
+# nothing of it in /tmp, and that its run folder (named at the start and at
+# the exit) holds the bus's candump log, the LCM log, the daemon's events and
+# each process's log, none empty. Then the same with SIGTERM to its process
+# group. Where this kernel has no vcan, run.sh goes through qemu: one SIGINT
+# run here (the guest must go), then both signals again inside the guest
+# (tests/vcan/run.sh), where run.sh starts the nodes, the daemon and the view
+# itself. Prints "N passed, N failed".
 set -u
 cd "$(dirname "$0")/../.."
 pass=0
@@ -19,11 +23,43 @@ WAIT_UP=${MAKE_RUN_WAIT:-300}
 
 left() { ps -o pid=,args= -s "$1" 2>/dev/null; }
 
+# The run folder of a stopped run: named at the start and at the exit, holds
+# every record, none empty; nothing of the run left in /tmp.
+check_folder() { # SIGNAL LOG RUNDIR
+	local sig=$1 log=$2 dir=$3 f missing="" tmpdir pid
+	grep -q "^  run folder  *$dir " "$log" && ok "$sig: names its run folder at the start" ||
+		bad "$sig: the start does not name the run folder $dir" "$log"
+	grep -q "Run folder: $dir\$" "$log" && ok "$sig: names its run folder in the closing line" ||
+		bad "$sig: the closing line does not name the run folder $dir" "$log"
+	for f in can.log telemetry.lcm events.jsonl run.json logs/jaco2-telemetry.log logs/lcm-logger.log; do
+		[ -s "$dir/$f" ] || missing="$missing $f"
+	done
+	[ -s "$dir/logs/jaco2-sim.log" ] || [ -s "$dir/logs/jaco2-node-1.log" ] || missing="$missing logs/<arm>.log"
+	[ -z "$missing" ] && ok "$sig: the run folder holds can.log, telemetry.lcm, events.jsonl, run.json, logs/ ($(du -sk "$dir" | cut -f1) kB)" ||
+		bad "$sig: missing or empty in $dir:$missing" "$log"
+	# can.log in candump format, the LCM log a log (its magic first), events JSON
+	if grep -qE '^\([0-9]+\.[0-9]{6}\) [a-z0-9]+ [0-9A-F]{3}#' "$dir/can.log" &&
+		[ "$(head -c 4 "$dir/telemetry.lcm" | od -An -tx1 | tr -d ' ')" = eda1da01 ] &&
+		grep -q '^{"utime": ' "$dir/events.jsonl"; then
+		ok "$sig: can.log is candump format, telemetry.lcm an LCM log, events.jsonl JSON lines"
+	else
+		bad "$sig: a record of $dir is not in its format" "$dir/events.jsonl"
+	fi
+	tmpdir=$(sed -n 's/^  temporary  *\(\/tmp\/[^ ]*\) .*/\1/p' "$log")
+	pid=$(sed -n 's/.*"daemon_pid": \([0-9]*\).*/\1/p' "$dir/run.json")
+	if [ -n "$tmpdir" ] && [ ! -e "$tmpdir" ] && [ -n "$pid" ] &&
+		[ ! -e "/tmp/jaco2-$(id -u)/telemetry-$pid.channel" ]; then
+		ok "$sig: nothing left in /tmp ($tmpdir and the daemon's channel file are gone)"
+	else
+		bad "$sig: left in /tmp: '${tmpdir:-no temporary folder named}' or /tmp/jaco2-$(id -u)/telemetry-${pid:-?}.channel" "$log"
+	fi
+}
+
 one_run() { # SIGNAL
-	local sig=$1 log=$TMP/run-$1.log sid t rc
+	local sig=$1 log=$TMP/run-$1.log dir=$TMP/run-$1 sid t rc
 	# In a session of its own, with SIGINT as a terminal's Ctrl-C finds it (a
 	# shell's background job would start with SIGINT ignored).
-	python3 -c 'import os, signal, sys
+	RUN_DIR=$dir python3 -c 'import os, signal, sys
 signal.signal(signal.SIGINT, signal.SIG_DFL)
 os.setsid()
 os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </dev/null &
@@ -39,7 +75,8 @@ os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </
 	else
 		bad "$sig: no telemetry of nine enabled drives within ${WAIT_UP} s" "$log"
 	fi
-	kill -s "$sig" "$sid" 2>/dev/null
+	# to the process group, as a terminal's Ctrl-C (run.sh leads its session)
+	kill -s "$sig" -- -"$sid" 2>/dev/null
 	t=0
 	while kill -0 "$sid" 2>/dev/null && [ $t -lt 300 ]; do sleep 0.1; t=$((t + 1)); done
 	if kill -0 "$sid" 2>/dev/null; then
@@ -48,7 +85,10 @@ os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </
 	else
 		wait "$sid" 2>/dev/null
 		rc=$?
-		ok "$sig: run.sh exited (status $rc) $((t / 10)).$((t % 10)) s after the signal"
+		local want=143
+		[ "$sig" = INT ] && want=0
+		[ "$rc" = "$want" ] && ok "$sig: run.sh exited with status $rc $((t / 10)).$((t % 10)) s after the signal" ||
+			bad "$sig: run.sh exited with status $rc, not $want" "$log"
 	fi
 	sleep 0.5
 	if [ -z "$(left "$sid")" ]; then
@@ -59,6 +99,7 @@ os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </
 	fi
 	grep -q 'nothing left running' "$log" && ok "$sig: says it stopped everything" ||
 		bad "$sig: no closing message" "$log"
+	check_folder "$sig" "$log" "$dir"
 }
 
 if [ "${1:-}" = "--inner" ] || ip link show vcan0 >/dev/null 2>&1 ||
