@@ -38,6 +38,28 @@
 set -u
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
 cd "$ROOT"
+# Under make on a terminal (make run), Ctrl-C would reach make too, and make
+# ends itself by SIGINT once its recipe is done, whatever the recipe's
+# status. So this script takes the terminal in a process group of its own:
+# Ctrl-C reaches it and what it started, make sees it exit 0 and exits 0.
+# The terminal goes back to make's group at the end.
+if [ -t 0 ] && [ -n "${MAKELEVEL:-}" ] && [ -z "${RUN_TTY_PGRP:-}" ]; then
+	exec python3 -c 'import os, signal, sys
+signal.signal(signal.SIGTTOU, signal.SIG_IGN)
+os.environ["RUN_TTY_PGRP"] = str(os.tcgetpgrp(0))
+os.setpgid(0, 0)
+os.tcsetpgrp(0, os.getpgrp())
+signal.signal(signal.SIGTTOU, signal.SIG_DFL)
+signal.signal(signal.SIGINT, signal.SIG_DFL)
+os.execv(sys.argv[1], sys.argv[1:])' "$0" "$@"
+fi
+give_tty_back() {
+	[ -n "${RUN_TTY_PGRP:-}" ] && [ -t 0 ] && python3 -c 'import os, signal, sys
+signal.signal(signal.SIGTTOU, signal.SIG_IGN)
+os.tcsetpgrp(0, int(sys.argv[1]))' "$RUN_TTY_PGRP" 2>/dev/null
+	return 0
+}
+trap give_tty_back EXIT
 BIN=$ROOT/build/bin     # the operator's jaco2 (what the docs show)
 OPT=$ROOT/build/opt/bin # what runs here: optimised, not instrumented
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0}
@@ -174,14 +196,17 @@ if [ "$route" = qemu ] && [ -z "$inner" ]; then
 		wait "$runner" 2>/dev/null
 		collect_guest
 		echo "make run: stopped; the qemu guest and everything in it are gone, nothing left running. Run folder: $run_dir"
+		give_tty_back
 		exit "$1"
 	}
 	trap 'stop_guest 0' INT
 	trap 'stop_guest 143' TERM
+	trap 'stop_guest 129' HUP
 	wait "$runner"
 	rc=$?
 	collect_guest
 	echo "make run: the guest has stopped (status $rc); nothing left running. Run folder: $run_dir"
+	give_tty_back
 	exit $rc
 fi
 
@@ -211,7 +236,7 @@ cleanup() {
 	local rc=$?
 	[ -n "$finish_rc" ] && rc=$finish_rc
 	# A second Ctrl-C or a TERM to the whole group must not cut this short.
-	trap '' INT TERM
+	trap '' INT TERM HUP
 	trap - EXIT
 	stop_all "${host_pids[@]}"
 	sleep 0.2 # the daemon's last events reach the LCM logger
@@ -223,12 +248,14 @@ cleanup() {
 	write_meta "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$rc"
 	echo "make run: stopped; nothing left running. Run folder: $run_dir"
 	echo "  (plots: $BIN/jaco2 plot $run_dir)"
+	give_tty_back
 	exit "$rc"
 }
 trap cleanup EXIT
 # Ctrl-C is how the operator ends a run: status 0 (make prints no error).
 trap 'finish_rc=0; exit 0' INT
 trap 'finish_rc=143; exit 143' TERM
+trap 'finish_rc=129; exit 129' HUP
 
 case "$route" in
 vcan)

@@ -51,9 +51,10 @@ DRIVE_STATE = {getattr(arm_status_t, n): n[len("DRIVE_STATE_"):].replace("_", " 
                for n in dir(arm_status_t) if n.startswith("DRIVE_STATE_")}
 # Colours: limits from the one source in LIMIT_COLOR, drawn without
 # antialiasing (tests look for these pixels); what is in force in CAP_COLOR.
-LIMIT_COLOR = "#d62728"
+LIMIT_COLOR = "#cc0000"  # in no line colour of matplotlib's cycle
 CAP_COLOR = "#ff7f0e"
-EVENT_STYLE = {"EMCY": ("#d62728", "x"), "FAULT": ("#8b0000", "X"), "FAULT_RESET": ("#2ca02c", "o"),
+EVENT_STYLE = {"EMCY": ("#d62728", "x"), "EMCY_RESET": ("#98df8a", "x"),
+               "FAULT": ("#8b0000", "X"), "FAULT_RESET": ("#2ca02c", "o"),
                "NODE_LOST": ("#ff7f0e", "v"), "NODE_BACK": ("#2ca02c", "^"),
                "NODE_RESET": ("#1f77b4", "s"), "QUICK_STOP": ("#9467bd", "D"),
                "REFUSED": ("#7f7f7f", "1"), "INFO": ("#bcbd22", "."), "ACCEPTED": ("#17becf", ">"),
@@ -168,6 +169,8 @@ def load_run(run):
     if events is None:
         events = [(e.utime, event_name(e.kind), e.node_id, e.emcy_error_code & 0xFFFF, e.text)
                   for e in lcm_events]
+    # An EMCY of code 0 says an error went away (CiA 301): not an error mark.
+    events = [(u, "EMCY_RESET" if k == "EMCY" and c == 0 else k, n, c, x) for u, k, n, c, x in events]
     t0 = statuses[0].utime
     can_t, can_n = read_can_rate(os.path.join(run, "can.log"), t0)
     return {"t0": t0, "t": [(s.utime - t0) / 1e6 for s in statuses], "s": statuses,

@@ -57,6 +57,7 @@ check_folder() { # SIGNAL LOG RUNDIR
 
 one_run() { # SIGNAL
 	local sig=$1 log=$TMP/run-$1.log dir=$TMP/run-$1 sid t rc
+	: >"$log"
 	# In a session of its own, with SIGINT as a terminal's Ctrl-C finds it (a
 	# shell's background job would start with SIGINT ignored).
 	RUN_DIR=$dir python3 -c 'import os, signal, sys
@@ -102,12 +103,56 @@ os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </
 	check_folder "$sig" "$log" "$dir"
 }
 
+# make run on a terminal: make (a makefile of one recipe, run.sh, as the
+# project's `run`) under a pseudo-terminal, Ctrl-C typed once telemetry
+# shows: make must exit 0, with run.sh's closing line and no make error.
+tty_run() {
+	local log=$TMP/tty.log dir=$TMP/run-tty res pid
+	printf 'run:\n\t@%s/host/scripts/run.sh --plain\n' "$(pwd -P)" >"$TMP/Makefile"
+	RUN_DIR=$dir python3 -c '
+import os, pty, select, sys, time
+pid, fd = pty.fork()
+if pid == 0:
+    os.execvp("make", ["make", "--no-print-directory", "-f", sys.argv[1], "run"])
+out, typed, end = b"", None, time.time() + float(sys.argv[2])
+while time.time() < end:
+    if select.select([fd], [], [], 0.2)[0]:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        out += chunk
+    if typed is None and b"enabled=9/9" in out:
+        os.write(fd, b"\x03")   # Ctrl-C, as typed
+        typed = time.time()
+        end = typed + 30
+sys.stdout.write(out.decode("utf-8", "replace"))
+_, st = os.waitpid(pid, 0)
+print("\n@@ typed=%s make-status=%d" % (typed is not None, os.waitstatus_to_exitcode(st)))
+' "$TMP/Makefile" "$WAIT_UP" >"$log" 2>&1 </dev/null
+	res=$(sed -n 's/^@@ typed=\(.*\) make-status=\(.*\)$/\1 \2/p' "$log")
+	if [ "$res" = "True 0" ] && grep -q 'Run folder: ' "$log" && ! grep -q 'make: \*\*\*' "$log"; then
+		ok "make on a terminal, Ctrl-C: make exits 0, run.sh's closing line, no make error"
+	else
+		bad "make on a terminal, Ctrl-C: typed, make's status = '$res' (want 'True 0'), a closing line, no 'make: ***'" "$log"
+	fi
+	pid=$(sed -n 's/.*"daemon_pid": \([0-9]*\).*/\1/p' "$dir/run.json" 2>/dev/null)
+	if [ -n "$pid" ] && [ "$pid" != 0 ] && ! kill -0 "$pid" 2>/dev/null; then
+		ok "make on a terminal, Ctrl-C: the daemon (pid $pid) is gone"
+	else
+		bad "make on a terminal, Ctrl-C: daemon pid '${pid:-none}' still running or never started" "$log"
+	fi
+}
+
 if [ "${1:-}" = "--inner" ] || ip link show vcan0 >/dev/null 2>&1 ||
 	build/bin/jaco2-node --help 2>&1 | grep -q 'sim:'; then
 	[ "${1:-}" = "--inner" ] && prefix="in the ${VCAN_ROUTE:-?} guest: " || prefix=""
 	echo "@@ make_run: ${prefix}host/scripts/run.sh started, telemetry checked, stopped by SIGINT and by SIGTERM"
 	one_run INT
 	one_run TERM
+	[ "${1:-}" = "--inner" ] || tty_run
 	echo "$pass passed, $fail failed"
 	[ $fail = 0 ]
 	exit
@@ -116,6 +161,7 @@ fi
 # it is built, else qemu); inside the guest it takes the guest's vcan0.
 echo "@@ make_run: run.sh on the route it picks here (its 'ok INT' line names the bus) stopped by SIGINT; then on vcan0 inside the qemu guest, SIGINT and SIGTERM"
 one_run INT
+tty_run
 outer_pass=$pass outer_fail=$fail
 inner=$TMP/inner.log
 env VCAN_SMP="${VCAN_SMP:-2}" tests/vcan/run.sh --timeout 900 -- "$(pwd -P)/tests/telemetry/test_make_run.sh" --inner 2>&1 |
