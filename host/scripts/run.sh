@@ -45,12 +45,13 @@ cd "$ROOT"
 # The terminal goes back to make's group at the end.
 if [ -t 0 ] && [ -n "${MAKELEVEL:-}" ] && [ -z "${RUN_TTY_PGRP:-}" ]; then
 	exec python3 -c 'import os, signal, sys
-signal.signal(signal.SIGTTOU, signal.SIG_IGN)
 os.environ["RUN_TTY_PGRP"] = str(os.tcgetpgrp(0))
-os.setpgid(0, 0)
-os.tcsetpgrp(0, os.getpgrp())
-signal.signal(signal.SIGTTOU, signal.SIG_DFL)
-signal.signal(signal.SIGINT, signal.SIG_DFL)
+if os.tcgetpgrp(0) == os.getpgrp():  # not when make runs in the background
+    signal.signal(signal.SIGTTOU, signal.SIG_IGN)
+    os.setpgid(0, 0)
+    os.tcsetpgrp(0, os.getpgrp())
+    signal.signal(signal.SIGTTOU, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 os.execv(sys.argv[1], sys.argv[1:])' "$0" "$@"
 fi
 give_tty_back() {

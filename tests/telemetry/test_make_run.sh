@@ -17,6 +17,7 @@ pass=0
 fail=0
 ok()  { pass=$((pass + 1)); echo "ok   $1"; }
 bad() { fail=$((fail + 1)); echo "FAIL $1"; [ -n "${2:-}" ] && tail -n 30 "$2" | sed 's/^/     | /'; }
+. tests/telemetry/session.sh
 TMP=$(mktemp -d /tmp/make_run.XXXXXX)
 trap 'rm -rf "$TMP"' EXIT
 WAIT_UP=${MAKE_RUN_WAIT:-300}
@@ -57,13 +58,7 @@ check_folder() { # SIGNAL LOG RUNDIR
 
 one_run() { # SIGNAL
 	local sig=$1 log=$TMP/run-$1.log dir=$TMP/run-$1 sid t rc
-	: >"$log"
-	# In a session of its own, with SIGINT as a terminal's Ctrl-C finds it (a
-	# shell's background job would start with SIGINT ignored).
-	RUN_DIR=$dir python3 -c 'import os, signal, sys
-signal.signal(signal.SIGINT, signal.SIG_DFL)
-os.setsid()
-os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$log" 2>&1 </dev/null &
+	RUN_DIR=$dir in_session "$log" host/scripts/run.sh --plain
 	sid=$!
 	t=0
 	while [ $t -lt "$WAIT_UP" ] && kill -0 "$sid" 2>/dev/null; do

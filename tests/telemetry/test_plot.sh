@@ -14,6 +14,7 @@ pass=0
 fail=0
 ok()  { pass=$((pass + 1)); echo "ok   $1"; }
 bad() { fail=$((fail + 1)); echo "FAIL $1"; [ -n "${2:-}" ] && tail -n 20 "$2" | sed 's/^/     | /'; }
+. tests/telemetry/session.sh
 TMP=$(mktemp -d /tmp/plot_test.XXXXXX)
 trap 'rm -rf "$TMP"' EXIT
 J=build/bin/jaco2
@@ -29,10 +30,7 @@ fi
 # A private LCM port: this run's daemon, logger, view and commands only.
 export LCM_DEFAULT_URL="udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"
 run=$TMP/run
-RUN_DIR=$run python3 -c 'import os, signal, sys
-signal.signal(signal.SIGINT, signal.SIG_DFL)
-os.setsid()
-os.execv(sys.argv[1], sys.argv[1:])' host/scripts/run.sh --plain >"$TMP/run.log" 2>&1 </dev/null &
+RUN_DIR=$run in_session "$TMP/run.log" host/scripts/run.sh --plain
 sid=$!
 t=0
 while [ $t -lt 120 ] && kill -0 "$sid" 2>/dev/null && ! grep -q '^status sync=.* enabled=9/9 ' "$TMP/run.log"; do
