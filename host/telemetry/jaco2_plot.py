@@ -178,8 +178,18 @@ def load_run(run):
             "can_t": can_t, "can_n": can_n, "meta": meta}
 
 
-def series(run, field, i):
-    return [getattr(s, field)[i] for s in run["s"]]
+def series(run, field, i, known_only=True):
+    """FIELD[i] of every status; NaN (a gap) while that drive's state is unknown
+    (no PDO of it yet, or lost), unless known_only is False."""
+    if not known_only or field.endswith("_drive_state"):
+        return [getattr(s, field)[i] for s in run["s"]]
+    state = "finger_drive_state" if field.startswith("finger_") else "joint_drive_state"
+    unknown = arm_status_t.DRIVE_STATE_UNKNOWN
+    return [float("nan") if getattr(s, state)[i] == unknown else getattr(s, field)[i] for s in run["s"]]
+
+
+def finite(values):
+    return [v for v in values if v == v]
 
 
 def limit_line(ax, y, label=None):
@@ -188,6 +198,7 @@ def limit_line(ax, y, label=None):
 
 def position_limits(ax, lo, hi, data):
     """Draw the limits within a turn of the data; name the others in the title."""
+    data = finite(data) or [0.0]
     dmin, dmax = min(data), max(data)
     off = []
     for y, label in ((lo, "min"), (hi, "max")):
@@ -257,18 +268,24 @@ def plot_currents(run):
                    lambda k: arm.CURRENT_CAP_MA[k] / 1000, "A")
     for i, ax in enumerate(fig.axes):
         bits = series(run, "joint_active_limits", i)
-        derated = [b & arm_status_t.LIMIT_THERMAL != 0 for b in bits]
+        derated = [b == b and int(b) & arm_status_t.LIMIT_THERMAL != 0 for b in bits]
         ax.fill_between(run["t"], 0, 1, where=derated, transform=ax.get_xaxis_transform(),
                         color=CAP_COLOR, alpha=0.15, lw=0)
     return fig
 
 
+def reported(values):
+    """Temperatures: the status holds exactly 0.0 until a drive's first PDO
+    with its temperature (during the bring-up); a gap, not a plunge to 0."""
+    return [float("nan") if v == 0.0 else v for v in values]
+
+
 def plot_temperatures(run):
     fig, ax = plt.subplots(figsize=(10, 4.5))
     for i, name in enumerate(JOINT_NAMES):
-        ax.plot(run["t"], series(run, "joint_temperature_degC", i), lw=1.2, label=name)
+        ax.plot(run["t"], reported(series(run, "joint_temperature_degC", i)), lw=1.2, label=name)
     for i, name in enumerate(FINGER_NAMES):
-        ax.plot(run["t"], series(run, "finger_temperature_degC", i), lw=1, ls="-.", label=name)
+        ax.plot(run["t"], reported(series(run, "finger_temperature_degC", i)), lw=1, ls="-.", label=name)
     limit_line(ax, arm.DERATE_START_C, "derating starts")
     limit_line(ax, arm.SEED_MAX_TEMP_C, "maximum (caps at 0)")
     ax.set_title("Temperatures (degC): derating from %d degC, none left at %d degC"

@@ -111,8 +111,8 @@ import sys
 sys.path.insert(0, "host/telemetry"); sys.path.insert(0, "build/gen/lcmtypes/python")
 import jaco2_plot
 r = jaco2_plot.load_run(sys.argv[1])
-q = jaco2_plot.series(r, "joint_position_deg", 1)
-f = jaco2_plot.series(r, "finger_position_mm", 0)
+q = jaco2_plot.finite(jaco2_plot.series(r, "joint_position_deg", 1))
+f = jaco2_plot.finite(jaco2_plot.series(r, "finger_position_mm", 0))
 sys.exit(0 if min(q) < 161 and max(q) > 179 and max(f) > 10 else 1)
 EOF
 then ok "the plotted data holds the moves (joint 2 from 180 to 160, finger 1 closed)"
