@@ -175,19 +175,24 @@ if [ "$route" = qemu ] && [ -z "$inner" ]; then
 	echo "  run folder           $run_dir   (kept; jaco2 plot draws it)"
 	args=(--inner --route vcan --plain)
 	[ -n "$duration" ] && args+=(--duration "$duration")
-	# The guest writes its run folder into the runner's directory, made here
-	# under ours: guest/<id>/run/, moved up when the guest has stopped.
-	env VCAN_SMP="${VCAN_SMP:-2}" VCAN_OUT_BASE="$run_dir/guest" "$ROOT/tests/vcan/run.sh" \
+	# The guest writes its run folder into the runner's directory (kept:
+	# --keep), made under a base of this run's own in build/vcan-out (the
+	# guest binds it at its host path, which must not be under its tmpfs
+	# /tmp): <base>/<id>/run/, copied into ours when the guest has stopped.
+	mkdir -p "$ROOT/build/vcan-out"
+	guest_base=$(mktemp -d "$ROOT/build/vcan-out/make-run.XXXXXX") ||
+		{ echo "run.sh: cannot create a directory in $ROOT/build/vcan-out" >&2; exit 2; }
+	env VCAN_SMP="${VCAN_SMP:-2}" VCAN_OUT_BASE="$guest_base" "$ROOT/tests/vcan/run.sh" --keep \
 		--timeout "${RUN_QEMU_TIMEOUT:-86400}" --env ASAN_OPTIONS -- "$ROOT/host/scripts/run.sh" "${args[@]}" &
 	runner=$!
 	collect_guest() {
 		local g
-		for g in "$run_dir"/guest/*/run; do
+		for g in "$guest_base"/*/run; do
 			[ -d "$g" ] || continue
 			cp -a "$g"/. "$run_dir"/ 2>/dev/null
 			[ -f "$g/../console.log" ] && cp "$g/../console.log" "$run_dir/logs/qemu-console.log"
 		done
-		rm -rf "$run_dir/guest"
+		rm -rf "$guest_base"
 	}
 	stop_guest() {
 		trap '' INT TERM
