@@ -271,7 +271,8 @@ def test_make_run_prints_a_command_that_works(arm):
     log = os.path.join(arm.tmp, "run.log")
     # the daemon's timeouts as the fixture's: a false "node lost" on a loaded
     # machine is not this test's subject
-    env = dict(ENV, RUN_TELEMETRY_ARGS="--heartbeat-timeout 2000 --host-watch 3000")
+    env = dict(ENV, RUN_TELEMETRY_ARGS="--heartbeat-timeout 2000 --host-watch 3000",
+               RUN_DIR=os.path.join(arm.tmp, "run"))  # its run folder: not in build/runs
     run = subprocess.Popen([sys.executable, "-c", "import os, signal, sys\n"
                             "signal.signal(signal.SIGINT, signal.SIG_DFL)\nos.setsid()\n"
                             "os.execv(sys.argv[1], sys.argv[1:])",
