@@ -42,6 +42,7 @@ const Command kCommands[] = {
      "read or write one object of a node (SDO), with its name, type and unit", cmd_sdo},
     {"scan", "[--bus SPEC] [--ids A-B] [--sdo-timeout MS]",
      "find the nodes on the bus: ID, NMT state, device name, identity", cmd_scan},
+    {"plot", "RUN [--out DIR]", "PNG plots of a make run folder (build/runs/latest)", cmd_plot},
 };
 const std::size_t kNumCommands = sizeof kCommands / sizeof kCommands[0];
 
