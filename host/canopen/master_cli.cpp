@@ -10,6 +10,7 @@
 #include <getopt.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -84,12 +85,19 @@ void usage(const char *prog, std::FILE *out)
                      prog, prog, prog);
 }
 
+/* The JSON event line of every jaco2 command (docs/telemetry.md, "Events"):
+ * utime on the wall clock (microseconds since the epoch, as LCM's), event,
+ * node, code, then what this kind of event adds; here the master's own clock
+ * (clock_us: monotonic, or the bus's time in lockstep) and the EMCY's error
+ * register. */
 void print_event(const Event &e, void *)
 {
+    const auto wall = std::chrono::duration_cast<std::chrono::microseconds>(
+        std::chrono::system_clock::now().time_since_epoch());
     std::printf("{\"utime\": %lld, \"event\": \"%s\", \"node\": %u, \"code\": %u, "
-                "\"error_register\": %u, \"text\": ",
-                static_cast<long long>(e.time_us), event_type_text(e.type), e.node, e.code,
-                e.error_register);
+                "\"clock_us\": %lld, \"error_register\": %u, \"text\": ",
+                static_cast<long long>(wall.count()), event_type_text(e.type), e.node, e.code,
+                static_cast<long long>(e.time_us), e.error_register);
     std::printf("%s}\n", jaco2::text::json_string(e.text).c_str());
     std::fflush(stdout);
 }

@@ -160,11 +160,8 @@ public:
         lcm_.publish(telemetry::kChannelEvent, &ev);
         events_++;
         if (quiet_) return;
-        std::printf("{\"utime\": %lld, \"kind\": %d, \"node\": %d, \"code\": %d, \"command_seq\": %lld, "
-                    "\"text\": ",
-                    static_cast<long long>(ev.utime), ev.kind, ev.node_id, ev.emcy_error_code,
-                    static_cast<long long>(ev.command_seq));
-        std::printf("%s}\n", jaco2::text::json_string(ev.text).c_str());
+        /* the JSON event line every jaco2 command prints (docs/telemetry.md) */
+        std::printf("%s\n", telemetry::event_json(ev).c_str());
         std::fflush(stdout);
     }
 

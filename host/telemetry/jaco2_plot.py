@@ -126,11 +126,12 @@ def read_events_json(path):
                 e = json.loads(line)
             except ValueError:
                 continue
-            kind = e.get("kind", e.get("event"))
+            # the one JSON event line (docs/telemetry.md, "One JSON event line")
+            kind = e.get("event")
             if "utime" not in e or kind is None:
                 continue
-            out.append((int(e["utime"]), event_name(kind), int(e.get("node", e.get("node_id", 0))),
-                        int(e.get("code", e.get("emcy_error_code", 0)) or 0), str(e.get("text", ""))))
+            out.append((int(e["utime"]), event_name(kind), int(e.get("node", 0)),
+                        int(e.get("code", 0) or 0), str(e.get("text", ""))))
     return out
 
 
