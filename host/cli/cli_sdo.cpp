@@ -441,17 +441,24 @@ int cmd_scan(int argc, char **argv)
     std::printf("%3s  %-16s  %-10s  %-10s  %-10s  %-10s  %-10s  %s\n", "ID", "NMT", "DEVICE TYPE",
                 "VENDOR", "PRODUCT", "REVISION", "SERIAL", "NAME");
     unsigned found = 0;
+    std::string heard_only;  /* heartbeats but no SDO answer (the host's own: a master) */
     for (unsigned u = lo; u <= hi; u++) {
         const uint8_t id = static_cast<uint8_t>(u);
         can_frame f = t.answer(id);
         const bool sdo_ok = t.answered(id) && co::sdo_expedited_answer(f, probe[id]).ok();
         if (!sdo_ok && !t.heard(id)) continue;
-        found++;
+        if (sdo_ok) {
+            found++;
+        } else {
+            heard_only += (heard_only.empty() ? "" : ", ") + std::to_string(u) +
+                          (id == co::kHostNodeId ? " (the host's ID: a master's heartbeat)" : "");
+        }
         scan_line(c, t, id, sdo_ok, probe[id].value);
     }
-    std::printf("%u node%s answered on %s (IDs %u-%u)\n", found, found == 1 ? "" : "s", spec.c_str(),
-                lo, hi);
-    if (found == 0) {
+    std::printf("%u node%s answered on %s (IDs %u-%u)%s%s\n", found, found == 1 ? "" : "s",
+                spec.c_str(), lo, hi, heard_only.empty() ? "" : "; heartbeat only: ",
+                heard_only.c_str());
+    if (found == 0 && heard_only.empty()) {
         std::fprintf(stderr,
                      "%s: no node answered on %s (IDs %u-%u): is the arm on this bus and powered? "
                      "A simulated arm: `build/bin/jaco2-sim --bus sim:PATH`, then "

@@ -32,7 +32,7 @@
 #   host/scripts/run.sh [--route vcan|sim|qemu] [--duration SEC] [--plain] [--run-dir DIR]
 #
 # Environment: RUN_DIR (the run folder), RUN_BUS_PATH (sim bus socket, default
-# a fresh directory under /tmp), VCAN_SMP (qemu route CPUs, default 2),
+# a fresh directory under /tmp; given without --route, it picks the sim route), VCAN_SMP (qemu route CPUs, default 2),
 # RUN_QEMU_TIMEOUT (default 86400 s), RUN_TELEMETRY_ARGS (more options for the
 # daemon, e.g. --heartbeat-timeout 2000).
 set -u
@@ -110,6 +110,9 @@ node_has_sim() { [ -n "$SIM" ] || "$OPT/jaco2-node" --help 2>&1 | grep -q 'sim:'
 have_vcan() { ip link show vcan0 >/dev/null 2>&1; }
 
 created_vcan=""
+if [ -z "$route" ] && [ -n "${RUN_BUS_PATH:-}" ]; then
+	route=sim # a simulated bus was named: that one, even where vcan0 exists
+fi
 if [ -z "$route" ]; then
 	if have_vcan; then
 		route=vcan

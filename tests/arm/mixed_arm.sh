@@ -37,8 +37,8 @@ export LCM_DEFAULT_URL="udpm://239.255.76.67:$((20000 + RANDOM % 20000))?ttl=0"
 # The master's timeouts for a loaded machine (the defaults are 350, 500 and
 # 200 ms; the master's own suites test those).
 # --cmd-timeout too (0x2040, default 50 ms): a starved qemu reads its RPDOs late.
-MASTER() { timeout 300 build/bin/jaco2 "$1" "${@:2}" --bus "sim:$BUS" --hb-timeout 3000 \
-	--watch-host 4000 --sdo-timeout 1000 --cmd-timeout 2000 --speed 0.5; }
+MASTER() { timeout 300 build/bin/jaco2 "$1" "${@:2}" --bus "sim:$BUS" --heartbeat-timeout 3000 \
+	--host-watch 4000 --sdo-timeout 1000 --cmd-timeout 2000 --speed 0.5; }
 pass=0
 fail=0
 PIDS=()

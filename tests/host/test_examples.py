@@ -14,8 +14,9 @@ own, tests/host/test_examples.sh, so that LCM stays inside):
   - `jaco2 telemetry` without a bus gets the arm's (its default is
     socketcan:vcan0, which this machine may not have);
   - a span that is only a name (`jaco2 recover`), or holds a placeholder
-    (NODE, COMMAND, `...`, `|`, `[`), is checked to name a subcommand
-    (`jaco2 CMD --help` exits 0); a span that is output (`jaco2 joint:
+    (NODE, COMMAND, `...`, `|`, `[`), or reads a recording (RECORDING below),
+    is checked to name a subcommand (`jaco2 CMD --help` exits 0); output
+    redirections are dropped; a span that is output (`jaco2 joint:
     refused ...`) is skipped;
   - every bus in a command (sim:/tmp/jaco2-bus.sock, sim:PATH, socketcan:vcan0
     ...) becomes the simulated arm's bus: the same command on another bus;
@@ -56,6 +57,11 @@ SIM = "build/opt/bin/jaco2-sim" if os.access("build/opt/bin/jaco2-sim", os.X_OK)
 ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0")
 # Commands the docs show refused, and the exit status they show.
 EXPECT = {"jaco2 joint 2 320": 2}
+# Commands that read a recording (an LCM log, a make run folder) are checked
+# to name a subcommand here; the suites that make the recording run them as
+# written: readme_tour (jaco2 plot build/runs/latest), plot, monitor_tui
+# (--replay of a log it records).
+RECORDING = re.compile(r"/tmp/arm\.lcm|build/runs/latest")
 PLACEHOLDER = re.compile(r"\.\.\.|…|\||\[|\b[A-Z][A-Z0-9_:]{2,}\b")
 BUS = re.compile(r"(sim:[^\s'\"]+|socketcan:[A-Za-z0-9_]+)")
 
@@ -114,6 +120,7 @@ def doc_commands():
                 if re.match(r"(build/bin/)?jaco2 ", m.group(1)):
                     found.append((f"{f}:{start}", m.group(1), False))
 
+        held, held_at = "", 0  # a fenced line continued with a backslash
         for n, line in enumerate(open(f, encoding="utf-8"), 1):
             if line.lstrip().startswith("```"):
                 spans()
@@ -122,6 +129,11 @@ def doc_commands():
                 continue
             if fence:
                 t = re.sub(r"^\$ ", "", line.strip())
+                if held:
+                    t, n, held = held + " " + t, held_at, ""
+                if t.endswith("\\"):
+                    held, held_at = t[:-1].rstrip(), n
+                    continue
                 if re.match(r"(build/bin/)?jaco2 ", t):
                     found.append((f"{f}:{n}", t, True))
             elif line.strip():
@@ -140,8 +152,10 @@ def strip_comment(cmd):
 
 
 def normal(cmd):
-    """The command as jaco2 ... with its words, comment dropped."""
+    """The command as jaco2 ... with its words, comment and output
+    redirections (`>/dev/null`, `2>&1`) dropped."""
     cmd = strip_comment(cmd)
+    cmd = re.sub(r"\s+(?:[12]?>\s*/dev/null|2>&1)(?=\s|$)", "", cmd)
     return re.sub(r"^build/bin/jaco2 ", "jaco2 ", cmd)
 
 
@@ -261,7 +275,8 @@ def main():
         sub = words[1] if len(words) > 1 else ""
         if sub.endswith(":"):
             continue  # output of a command (`jaco2 joint: refused ...`), not a command
-        if PLACEHOLDER.search(BUS.sub("sim:X", cmd)) or (not full and len(words) == 2):
+        if PLACEHOLDER.search(BUS.sub("sim:X", cmd)) or (not full and len(words) == 2) or \
+                RECORDING.search(cmd):
             if ("name", sub) in seen:
                 continue
             seen.add(("name", sub))

@@ -31,6 +31,7 @@
  * `check` there runs the HAL checks (firmware/selftest/hal_check.h) first
  * and prints their lines.
  */
+#include <stdint.h> /* before stdatomic.h: newlib's needs its types */
 #include <stdatomic.h>
 #include <string.h>
 
