@@ -1,8 +1,10 @@
 """The LCM side of the soak (tests/bench/soak.sh): listens to JACO2_STATUS for
 SECONDS and prints one JSON line: statuses received, the span of their
 sync_count (the SYNCs the host sent meanwhile), statuses missing (gaps in
-sync_count), late cycles (two statuses' SYNC times more than 1.5 periods
-apart), the highest bus load published, and how many statuses said every
+sync_count), late cycles (two statuses more than 2 periods apart: a status
+goes out between its SYNC and the next, as soon as the cycle's data is in or
+just before the next SYNC, so on time two are at most 2 periods apart;
+docs/host.md, "Cycle latency"), the highest bus load published, and how many statuses said every
 drive was enabled.
 
     build/venv/bin/python tests/bench/soak_lcm.py URL SECONDS
@@ -43,7 +45,7 @@ class Tally:
         if self.last_utime is not None:
             gap = s.utime - self.last_utime
             self.worst_gap_us = max(self.worst_gap_us, gap)
-            if gap > 1.5 * s.cycle_period_us:
+            if gap > 2 * s.cycle_period_us:
                 self.late += 1
         self.last_utime = s.utime
         self.max_load = max(self.max_load, s.bus_load_percent)
