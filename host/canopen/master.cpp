@@ -70,6 +70,10 @@ Master::Master(Bus &bus, Clock &clock, const MasterConfig &cfg)
         nodes_[i].id = cfg_.ids[i];
         nodes_[i].kind = node_kind(cfg_.ids[i]);
     }
+    /* the TPDOs of the map sent at every SYNC (the cycle's data) */
+    for (unsigned num = 1; num <= 4; num++)
+        if (pdo_->tpdo[num - 1].enabled && pdo_->tpdo[num - 1].ttype == 1)
+            cycle_want_ = static_cast<uint8_t>(cycle_want_ | (1u << (num - 1)));
     next_hb_us_ = clock_.now_us();
     load_t_[0] = next_hb_us_;
     load_len_ = 1;

@@ -421,8 +421,8 @@ private:
     int64_t next_sync_us_ = 0;
     CycleHook *hook_ = nullptr;
     /* the cycle under way: when its SYNC went out, whether its data is still
-     * awaited, the TPDOs sent at every SYNC (bit n-1: TPDO n), those seen per
-     * node since the SYNC */
+     * awaited, the TPDOs the map sends at every SYNC (bit n-1: TPDO n; set
+     * once, by the constructor), those seen per node since the SYNC */
     int64_t cycle_sync_us_ = 0;
     bool cycle_open_ = false;
     uint8_t cycle_want_ = 0;

@@ -157,10 +157,6 @@ void Master::do_cycle(int64_t now)
         }
     }
     if (cycle_open_) stats_.cycles_incomplete++;
-    cycle_want_ = 0;
-    for (unsigned num = 1; num <= 4; num++)
-        if (pdo_->tpdo[num - 1].enabled && pdo_->tpdo[num - 1].ttype == 1)
-            cycle_want_ = static_cast<uint8_t>(cycle_want_ | (1u << (num - 1)));
     cycle_seen_.fill(0);
     cycle_sync_us_ = now;
     cycle_open_ = cycle_want_ != 0;
