@@ -24,9 +24,9 @@ one() {
 # line must say so in deg.
 doc_example() {
 	local block
-	block=$(awk '/<!-- dbc-example/ { on = 1; next } on && /^```sh/ { inb = 1; next }
+	block=$(awk '/<!-- run: suite dbc_decode/ { on = 1; next } on && /^```sh/ { inb = 1; next }
 	             inb && /^```/ { exit } inb { print }' docs/protocol.md)
-	[ -n "$block" ] || { echo "FAIL docs/protocol.md has no dbc-example block"; return 1; }
+	[ -n "$block" ] || { echo "FAIL docs/protocol.md has no block marked <!-- run: suite dbc_decode -->"; return 1; }
 	netns_run bash -c '
 	  d=$(mktemp -d /tmp/dbc_doc.XXXXXX)
 	  out=$(bash -c "${1//\/tmp\/jaco2-dbc/$d/jaco2-dbc}" 2>"$d/err"); rc=$?

@@ -152,10 +152,12 @@ def strip_comment(cmd):
 
 
 def normal(cmd):
-    """The command as jaco2 ... with its words, comment and output
-    redirections (`>/dev/null`, `2>&1`) dropped."""
+    """The command as jaco2 ... with its words, comment, output
+    redirections (`>/dev/null`, `2>&1`) and a trailing `&` (a daemon a doc
+    block starts in the background: run here as any command) dropped."""
     cmd = strip_comment(cmd)
     cmd = re.sub(r"\s+(?:[12]?>\s*/dev/null|2>&1)(?=\s|$)", "", cmd)
+    cmd = re.sub(r"\s+&$", "", cmd)
     return re.sub(r"^build/bin/jaco2 ", "jaco2 ", cmd)
 
 

@@ -142,6 +142,25 @@ expect_error "a run with an empty LCM log" 2 "holds no jaco2.arm_status_t" "$TMP
 expect_error "no RUN" 1 "required: RUN"
 [ ! -e "$TMP/notarun/plots" ] && ok "no plots folder made for a failed run" || bad "a failed run got a plots folder"
 
+# docs/telemetry.md's block (<!-- run: suite plot -->) as written, on this run:
+# build/runs/latest is this run's folder, /tmp this test's.
+block=$(awk '/<!-- run: suite plot -->/ { on = 1; next } on && /^```sh/ { inb = 1; next }
+             inb && /^```/ { exit } inb { print }' docs/telemetry.md)
+if [ -z "$block" ]; then
+	bad "docs/telemetry.md has no block marked <!-- run: suite plot -->"
+elif [ -z "$moved" ]; then
+	bad "docs/telemetry.md's plot commands: no run to plot"
+else
+	rm -rf "$run/plots"
+	(printf '%s\n' "$block" | sed -e "s#/tmp/#$TMP/#g" -e "s#build/runs/latest#$run#g" | bash -e) >"$TMP/doc.log" 2>&1
+	rc=$?
+	n1=$(ls "$run"/plots/*.png 2>/dev/null | wc -l)
+	n2=$(ls "$TMP"/plots/*.png 2>/dev/null | wc -l)
+	[ $rc = 0 ] && [ "$n1" = 7 ] && [ "$n2" = 7 ] &&
+		ok "docs/telemetry.md's plot commands as written: 7 PNGs in RUN/plots/, 7 in --out" ||
+		bad "docs/telemetry.md's plot commands: status $rc, $n1 and $n2 PNGs (want 7 and 7)" "$TMP/doc.log"
+fi
+
 if [ "${1:-}" = "--doc" ] && [ $fail = 0 ] && [ -n "$moved" ]; then
 	mkdir -p docs/img && $J plot "$run" --out "$TMP/doc" --dpi 64 >/dev/null &&
 		cp "$TMP/doc/velocities.png" docs/img/plot_velocities.png &&
