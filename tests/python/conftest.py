@@ -87,13 +87,12 @@ def classic_bus() -> Iterator[Bus]:
     assert bus.stop() == 0
 
 
-@pytest.fixture(scope="session")
-def arm(fd_bus: Bus) -> Iterator[Bus]:
-    """jaco2-sim (nine nodes, real time) on the FD bus, once its nodes have booted."""
-    err = fd_bus.dir / "sim.err"
-    with can.Bus(interface="jaco2sim", channel=fd_bus.path,
+def start_arm(bus: Bus, *options: str) -> subprocess.Popen:
+    """jaco2-sim (nine nodes, real time) on BUS, once its nodes have booted."""
+    err = bus.dir / "sim.err"
+    with can.Bus(interface="jaco2sim", channel=bus.path,
                  can_filters=[{"can_id": 0x700, "can_mask": 0x780, "extended": False}]) as watch:
-        sim = subprocess.Popen([str(SIM), "--bus", f"sim:{fd_bus.path}"],
+        sim = subprocess.Popen([str(SIM), "--bus", f"sim:{bus.path}", *options],
                                stdout=subprocess.DEVNULL, stderr=open(err, "w"))
         try:
             booted = set()
@@ -108,6 +107,17 @@ def arm(fd_bus: Bus) -> Iterator[Bus]:
             sim.kill()
             sim.wait()
             raise
-    yield fd_bus
+    return sim
+
+
+def stop_arm(bus: Bus, sim: subprocess.Popen) -> None:
     sim.send_signal(signal.SIGTERM)
-    assert sim.wait(timeout=20) == 0, err.read_text()
+    assert sim.wait(timeout=20) == 0, (bus.dir / "sim.err").read_text()
+
+
+@pytest.fixture(scope="session")
+def arm(fd_bus: Bus) -> Iterator[Bus]:
+    """jaco2-sim (nine nodes, real time) on the FD bus, once its nodes have booted."""
+    sim = start_arm(fd_bus)
+    yield fd_bus
+    stop_arm(fd_bus, sim)

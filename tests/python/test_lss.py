@@ -2,7 +2,8 @@
 nodes of jaco2-sim on the simulated bus: inquire, switch one node by its
 identity, configure node-ID (of its kind; of another kind: error 1), bit timing,
 store, identify remote slave, fast scan, and node IDs changed at a reset
-communication."""
+communication: at rest, and under load beside a master that holds the arm
+(the drives stay powered, the joints where they were)."""
 from __future__ import annotations
 
 import queue
@@ -121,3 +122,76 @@ def test_node_id_changes_at_reset_communication(network: canopen.Network) -> Non
     finally:
         assign(network, {2: 2, 3: 3})
     assert (n2.sdo[0x1018][4].raw, n3.sdo[0x1018][4].raw) == (2, 3)
+
+
+def powered(statusword: int) -> bool:
+    """CiA 402: operation enabled or quick stop active (the drive holds), no fault."""
+    return statusword & 0x0F == 0x07 and not statusword & 0x08
+
+
+def raw(node, index: int, sub: int = -1) -> int:
+    """An SDO upload beside a master: the master is an SDO client of the same
+    server channel (CiA 301 allows one at a time), so an answer meant for its
+    request can arrive first; such an exchange is tried again, up to 5 times."""
+    for attempt in range(5):
+        try:
+            return (node.sdo[index] if sub < 0 else node.sdo[index][sub]).raw
+        except canopen.SdoCommunicationError:
+            if attempt == 4:
+                raise
+            time.sleep(0.2)
+    raise AssertionError("unreachable")
+
+
+def test_id_swap_under_load_keeps_the_joints_powered() -> None:
+    """A master holds joint 2 at 150 deg against gravity (an arm of its own);
+    then the two big joints swap their node IDs through LSS and every node
+    resets communication. The drives stay powered and the joints where they
+    were: reset communication leaves the drive as it was (docs/firmware.md),
+    and a node that loses its master's RPDOs stops and holds (0x2040). A
+    joint 2 made limp there falls about 100 deg in the 2 s this waits."""
+    from conftest import BIN, start_arm, stop_arm
+    import signal
+    import subprocess
+    bus = Bus()
+    sim = start_arm(bus)
+    log = bus.dir / "master.out"
+    master = subprocess.Popen([str(BIN / "jaco2"), "joint", "2", "150", "--bus", f"sim:{bus.path}",
+                               "--hold", "600", "--heartbeat-timeout", "2000", "--sdo-timeout", "1000"],
+                              stdout=open(log, "w"), stderr=subprocess.STDOUT)
+    net = canopen.Network()
+    try:
+        deadline = time.monotonic() + 60
+        while '"bringup_ok"' not in log.read_text():   # its SDO exchanges are over then
+            assert master.poll() is None and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.1)
+        net.connect(channel=bus.path, **ANY)
+        net.lss.RESPONSE_TIMEOUT = 2.0
+        eds = str(EDS_DIR / "jaco2_big.eds")
+        n2, n3 = net.add_node(2, eds), net.add_node(3, eds)
+        for n in (n2, n3):
+            n.sdo.RESPONSE_TIMEOUT = 5.0
+        while abs(raw(n2, 0x6064) - 150000) > 500 or raw(n2, 0x606C) != 0:
+            assert master.poll() is None, log.read_text()
+            assert time.monotonic() < deadline + 60, "joint 2 did not reach 150 deg"
+            time.sleep(0.2)
+        time.sleep(0.5)
+        before = {2: raw(n2, 0x6064), 3: raw(n3, 0x6064)}
+        assert powered(raw(n2, 0x6041)) and powered(raw(n3, 0x6041))
+        assert raw(n2, 0x6077) != 0, "joint 2 holds no torque: not under load"
+        assign(net, {2: 3, 3: 2})                    # under load: the big joints swap IDs
+        time.sleep(2.0)
+        assert (raw(n2, 0x1018, 4), raw(n3, 0x1018, 4)) == (3, 2)
+        board2, board3 = n3, n2                      # the boards of serials 2 and 3, by their new IDs
+        for serial, node in ((2, board2), (3, board3)):
+            sw = raw(node, 0x6041)
+            assert powered(sw), f"the board of joint {serial} is not powered: statusword {sw:#06x}"
+            moved = abs(raw(node, 0x6064) - before[serial])
+            assert moved < 2000, f"joint {serial} moved {moved / 1000:.1f} deg"
+    finally:
+        if net.bus is not None:
+            net.disconnect()
+        master.send_signal(signal.SIGINT)
+        master.wait(timeout=20)
+        stop_arm(bus, sim)
+        bus.stop()
