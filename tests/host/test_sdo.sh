@@ -124,6 +124,27 @@ run "scan of a range" 0 '^3 nodes answered on .* \(IDs 4-6\)$' '' scan --bus "$B
 run "scan where nobody answers: exit 2, says what to do" 2 '^0 nodes answered' \
 	'no node answered on .* \(IDs 20-30\): is the arm on this bus and powered\?' \
 	scan --bus "$BUS" --ids 20-30 --listen 0 --sdo-timeout 50
+# A heartbeat with no SDO server behind it (the host's ID 127, as a master
+# sends): not counted as a node, named after the count.
+case $BUS in
+sim:*) hbif="interface='jaco2sim', channel='${BUS#sim:}'" ;;
+*) hbif="interface='socketcan', channel='${BUS#socketcan:}'" ;;
+esac
+build/venv/bin/python -c "
+import can, time
+with can.Bus($hbif) as b:
+    end = time.monotonic() + $((20 * SLOW))
+    while time.monotonic() < end:
+        b.send(can.Message(arbitration_id=0x77F, data=[0x05], is_extended_id=False))
+        time.sleep(0.05)
+" >"$TMP/hb.err" 2>&1 &
+hb=$!
+sleep 1
+run "scan beside a master's heartbeat: 127 not counted, named" 0 \
+	"^0 nodes answered on .* \(IDs 100-127\); heartbeat only: 127 \(the host's ID: a master's heartbeat\)$" '' \
+	scan --bus "$BUS" --ids 100-127 --sdo-timeout $((300 * SLOW))
+kill $hb 2>/dev/null
+wait $hb 2>/dev/null
 run "scan --ids bad" 1 '' "--ids '9-1': expected A-B" scan --ids 9-1
 run "scan --sdo-timeout bad" 1 '' "--sdo-timeout '0': expected 10\.\.60000 ms" scan --sdo-timeout=0
 
