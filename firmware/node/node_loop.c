@@ -110,16 +110,47 @@ static void watch_controller(node_loop_t *loop, uint32_t now_us)
     co_node_can_status(&loop->drive.node, &st, now_us);
 }
 
-void node_loop_step(node_loop_t *loop, uint32_t now_us)
+/* What is queued now, to the stack: frames that arrive meanwhile wait. */
+static void take_rx(node_loop_t *loop, uint32_t now_us)
 {
-    report_overrun(loop);
-    watch_controller(loop, now_us);
     fw_can_frame_t f;
-    /* What is queued now: frames that arrive meanwhile wait for the next step. */
     for (uint32_t n = canq_count(&loop->rxq); n > 0u && canq_pop(&loop->rxq, &f); n--) {
         loop->cnt.rx_frames++;
         co_402_rx(&loop->drive, &f, now_us);
     }
+}
+
+void node_loop_step(node_loop_t *loop, uint32_t now_us)
+{
+    report_overrun(loop);
+    watch_controller(loop, now_us);
+    take_rx(loop, now_us);
     co_402_process(&loop->drive, now_us);
     node_loop_tx_drain(loop);
+}
+
+void node_loop_service(node_loop_t *loop, uint32_t now_us)
+{
+    take_rx(loop, now_us);
+    node_loop_tx_drain(loop);
+}
+
+uint32_t node_loop_idle_us(const node_loop_t *loop, uint32_t now_us, uint32_t max_us)
+{
+    const co_402_t *d = &loop->drive;
+    co_402_state_t s = co_402_state(d);
+    if (co_node_nmt(&d->node) == CO_NMT_OPERATIONAL || fw_actuator_is_enabled(&d->act) ||
+        s == CO_402_OPERATION_ENABLED || s == CO_402_QUICK_STOP_ACTIVE ||
+        s == CO_402_FAULT_REACTION_ACTIVE || loop->overrun) {
+        return 0;
+    }
+    uint32_t period_us = (uint32_t)d->node.od.ram.producer_hb_ms * 1000u;
+    if (period_us != 0u) {
+        uint32_t since = now_us - d->node.hb.last_tx_us;
+        uint32_t left = since >= period_us ? 0u : period_us - since;
+        if (left < max_us) {
+            return left;
+        }
+    }
+    return max_us;
 }

@@ -18,6 +18,7 @@
  *   node_loop_init(&loop, &cfg, now_us);      // boot-up frame already sent
  *   receive interrupt:   node_loop_rx(&loop, &frame);
  *   every control period: node_loop_step(&loop, now_us);
+ *   a frame came in:     node_loop_service(&loop, now_us);   // SYNC, SDO answered now
  *
  * The board's HAL (fw_hal.h) is used as given, but for CAN: hal.can_send is
  * the transmit the TX queue drains into (FW_OK: taken; FW_ERR_BUSY: not now,
@@ -124,6 +125,27 @@ void node_loop_rx_flush(node_loop_t *loop);
  * machine, the node's timers and TPDOs), and drains the TX queue into
  * hal.can_send. Cost: the drive's tick plus O(frames in + frames out). */
 void node_loop_step(node_loop_t *loop, uint32_t now_us);
+
+/* Between two steps, at now_us (not earlier than the last step's time): hands
+ * every frame waiting in the RX queue to the stack now and drains the TX
+ * queue, without the drive's tick. A board calls it as soon as it has pushed
+ * a received frame (its main loop woken by the reception): a SYNC is
+ * answered on reception (CiA 301: the synchronous TPDOs, sampled from the
+ * drive's values of the last step, go out now, and the synchronous RPDOs
+ * received before it are applied now), an SDO request or NMT command at
+ * once, instead of at the next control period. Main loop. */
+void node_loop_service(node_loop_t *loop, uint32_t now_us);
+
+/* How long after now_us (the time of the last step) the board may wait
+ * before it runs the next step, running the steps it skipped then, each at
+ * its own time (a simulated plant catches up): 0 while every step must run on
+ * time (NMT operational: PDOs and their deadlines; the drive powered or
+ * stopping; an overrun being reported); else the time until the node's next
+ * heartbeat is due, at most max_us. Only what the node sends of its own
+ * accord (a heartbeat, an EMCY of an unpowered drive) can be late by it; a
+ * board that wakes at every received frame (node_loop_service) still answers
+ * at once. Main loop. */
+uint32_t node_loop_idle_us(const node_loop_t *loop, uint32_t now_us, uint32_t max_us);
 
 /* Drains the TX queue into hal.can_send (node_loop_step does it at its end;
  * a board may call it between steps). Main loop. */

@@ -14,9 +14,14 @@
  * FD is the launcher's shared segment (simshm.h). Each control period the
  * node reads every joint's state of the last step from the segment,
  * evaluates the arm, runs the node loop's step (firmware/node/node_loop.h:
- * the frames received during the period wait in its RX queue, as in a
- * controller's receive FIFO; the frames sent wait in its TX queue until the
- * step's end), steps its own plant and publishes it. SIGINT/SIGTERM: output off,
+ * the frames sent wait in its TX queue until the step's end), steps its own
+ * plant and publishes it. In lockstep the frames received during the period
+ * wait in its RX queue, as in a controller's receive FIFO, until the next
+ * step. In real time a received frame wakes the node at once: the steps due
+ * by then run, then the frame is answered (node_loop_service: a SYNC's
+ * TPDOs go out on reception); while its steps may wait (node_loop_idle_us:
+ * not operational, unpowered) the node sleeps up to 20 ms or until its next
+ * heartbeat and runs the steps due then at one wake-up, each at its own time. SIGINT/SIGTERM: output off,
  * exit 0. Exit 1 on bad arguments or when the bus cannot be opened; 2 when
  * the bus goes away.
  */
@@ -45,10 +50,10 @@
 #define RXQ 512u /* frames of a few periods even when this node runs late */
 #define TXQ 64u
 
-/* One process (--all): the last arm evaluated, for the joint nodes after
- * the first at a step; they evaluate the same inputs with the same model
- * (every node's is world0's), so it is the state each would compute, bit
- * for bit. */
+/* The last arm evaluated, and its inputs: the same inputs with the same
+ * model (every node's is world0's) give the same state, bit for bit, so it
+ * is taken again instead of evaluated (an arm at rest; in one process, --all,
+ * the joint nodes after the first at a step). */
 typedef struct arm_memo {
     int valid;
     double in[3][SP_ARM_JOINTS]; /* positions, rates, accelerations */
@@ -76,7 +81,8 @@ typedef struct node {
     uint32_t fail_mask;
     int ambient_done;
     co_402_state_t last;    /* the state last reported (--verbose) */
-    arm_memo_t *memo;       /* one process: shared by the nodes; else NULL */
+    arm_memo_t *memo;       /* one process: shared by the nodes; else own_memo */
+    arm_memo_t own_memo;
 } node_t;
 
 static volatile sig_atomic_t stop_req;
@@ -346,8 +352,8 @@ static void mirror_arm(node_t *n, uint64_t step)
                             n->w.arm.gravity_Nm[k - 1u] + n->w.external_Nm[k - 1u]);
 }
 
-/* Says the step is done and waits for the next tick, pushing the frames
- * received meanwhile into the RX queue. -1 to go on, else the exit status. */
+/* Lockstep: says the step is done and waits for the next tick, pushing the
+ * frames received meanwhile into the RX queue. -1 to go on, else the exit status. */
 static int wait_next(node_t *n)
 {
     if (canbus_done(n->bus, n->t + n->period_ns) != 0) {
@@ -376,18 +382,95 @@ static int wait_next(node_t *n)
     }
     if (r == CANBUS_TICK)
         n->t = meta.time_ns;
-    /* Off lockstep, a node running late gets its tick at once, before the
-     * frames waiting in its socket: take them now, or a node that stays
-     * behind would never see a frame. (Not in lockstep: what arrived at the
-     * same instant is read at the next step, whatever the order of the
-     * processes.) */
-    if (!n->lockstep) {
-        while ((r = canbus_recv(n->bus, &f, 0, &meta)) > CANBUS_TICK)
-            rx_push(n, &f, r);
-        if (r < 0 && !stop_req)
-            return 2;
-    }
+    /* (What arrived at the same instant is read at the next step, whatever
+     * the order of the processes. Off lockstep: rt_wait.) */
     return stop_req ? 0 : -1;
+}
+
+/* ---- real time (a process per node, off lockstep) ---- */
+
+/* At most this long between two wake-ups of a node whose steps may wait
+ * (node_loop_idle_us: not operational, unpowered): then it runs the steps
+ * due meanwhile, each at its own time, at one wake-up. */
+#define RT_IDLE_MAX_US 20000u
+
+static int node_step(node_t *n);
+
+/* Every step due by bus time now_ns (the time of each on the period grid):
+ * -1 to go on, else the exit status. */
+static int catch_up(node_t *n, uint64_t now_ns)
+{
+    while (n->t + n->period_ns <= now_ns && !stop_req) {
+        n->t += n->period_ns;
+        int rc = node_step(n);
+        if (rc >= 0)
+            return rc;
+    }
+    return -1;
+}
+
+/* Arms the one timer: the next period, or, while the node's steps may wait,
+ * its next heartbeat or RT_IDLE_MAX_US (whole periods). */
+static void rt_arm(node_t *n)
+{
+    uint32_t idle_us = node_loop_idle_us(&n->loop, (uint32_t)(n->t / 1000u), RT_IDLE_MAX_US);
+    uint64_t skip = idle_us / n->period_us;
+    (void)canbus_done(n->bus, n->t + (skip > 1u ? skip : 1u) * n->period_ns);
+}
+
+/* Frames came in (the first in f, size r) at bus time now: the steps due by
+ * then first, then every frame waiting, answered at once (node_loop_service:
+ * a SYNC's TPDOs go out on reception). -1 to go on, else the exit status. */
+static int rt_frames(node_t *n, struct canfd_frame *f, int r, uint64_t now)
+{
+    int rc = catch_up(n, now);
+    if (rc >= 0)
+        return rc;
+    struct canbus_meta meta;
+    do
+        rx_push(n, f, r);
+    while ((r = canbus_recv(n->bus, f, 0, &meta)) > CANBUS_TICK);
+    if (r < 0)
+        return stop_req ? 0 : 2;
+    node_loop_service(&n->loop, (uint32_t)((now > n->t ? now : n->t) / 1000u));
+    return r == CANBUS_TICK ? catch_up(n, meta.time_ns) : -1;
+}
+
+/* Waits for the next step in real time with one timer (rt_arm) and no
+ * polling; a received frame wakes the node at once (rt_frames). The steps
+ * due at a wake-up run then, each at its own time on the period grid. -1 to
+ * go on, else the exit status. */
+static int rt_wait(node_t *n)
+{
+    rt_arm(n);
+    struct canfd_frame f;
+    struct canbus_meta meta;
+    for (;;) {
+        int r = canbus_recv(n->bus, &f, 200, &meta);
+        if (r == 0 && !stop_req)
+            continue;
+        if (r < 0 || stop_req) {
+            if (!stop_req && n->verbose)
+                (void)fprintf(stderr, "jaco2-sim-node %u: bus lost: %s\n", n->id,
+                              canbus_error(n->bus));
+            return stop_req ? 0 : 2;
+        }
+        if (r == CANBUS_TICK) {
+            /* due, and the steps a late wake-up missed; then what waits in
+             * the socket (a node that stays behind still sees its frames) */
+            uint64_t now = canbus_time_ns(n->bus);
+            int rc = catch_up(n, now > meta.time_ns ? now : meta.time_ns);
+            if (rc >= 0)
+                return rc;
+            r = canbus_recv(n->bus, &f, 0, &meta);
+            return r > CANBUS_TICK ? rt_frames(n, &f, r, canbus_time_ns(n->bus))
+                                   : (r < 0 ? (stop_req ? 0 : 2) : -1);
+        }
+        int rc = rt_frames(n, &f, r, canbus_time_ns(n->bus));
+        if (rc >= 0)
+            return rc;
+        rt_arm(n); /* what the frames changed may end a wait */
+    }
 }
 
 /* The node runs: its process (or, in one process, itself) is on record. */
@@ -569,14 +652,22 @@ int main(int argc, char **argv)
     (void)sigaction(SIGINT, &sa, NULL);
     (void)sigaction(SIGTERM, &sa, NULL);
     fw_hal_t hal;
+    n.memo = &n.own_memo;
     if (setup(&n, argv[0], shm, (unsigned)id, spec, NULL, &hal) != 0)
         return 1;
     node_started(&n, spec);
     rc = -1;
-    while (!stop_req && rc < 0) {
+    rc = -1;
+    if (n.lockstep) {
+        while (!stop_req && rc < 0) {
+            rc = node_step(&n);
+            if (rc < 0)
+                rc = wait_next(&n);
+        }
+    } else {
         rc = node_step(&n);
-        if (rc < 0)
-            rc = wait_next(&n);
+        while (!stop_req && rc < 0)
+            rc = rt_wait(&n);
     }
     if (rc < 0)
         rc = 0;

@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <poll.h>
 #include <time.h>
 
 #include "hal_socketcan.h"
@@ -148,20 +149,42 @@ static void read_socket(node_loop_t *loop, const fw_hal_t *hal, unsigned long *r
     }
 }
 
-/* Sleeps until the next period's start (next += tick). */
-static void wait_period(struct timespec *next, long tick_us)
+/* Waits for the next period's start (next += tick), answering what comes in
+ * meanwhile at once (node_loop_service: a SYNC's TPDOs go out on
+ * reception): the bus's descriptor polled up to the absolute deadline. */
+static void wait_period(struct timespec *next, long tick_us, node_loop_t *loop,
+                        const fw_hal_t *hal, int fd, unsigned long *rx_errors)
 {
     next->tv_nsec += tick_us * 1000;
     while (next->tv_nsec >= 1000000000L) {
         next->tv_nsec -= 1000000000L;
         next->tv_sec++;
     }
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, next, NULL) == EINTR && !stop_req) {
+    while (!stop_req) {
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        int64_t left_ns = ((int64_t)next->tv_sec - (int64_t)now.tv_sec) * 1000000000 +
+                          (next->tv_nsec - now.tv_nsec);
+        if (left_ns <= 0) {
+            return;
+        }
+        if (fd < 0) {
+            (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, next, NULL);
+            continue;
+        }
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        struct timespec left = {.tv_sec = (time_t)(left_ns / 1000000000),
+                                .tv_nsec = (long)(left_ns % 1000000000)};
+        if (ppoll(&p, 1, &left, NULL) > 0) {
+            read_socket(loop, hal, rx_errors);
+            node_loop_service(loop, mono_us());
+        }
     }
 }
 
 /* The node on its socket until a signal stops it. */
-static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, plant_t *plant)
+static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, plant_t *plant,
+                int fd)
 {
     co_402_t *node = &loop->drive;
     struct timespec next;
@@ -184,7 +207,7 @@ static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *ha
             last = co_402_state(node);
             (void)fprintf(stderr, "jaco2-node %ld: %s\n", a->id, co_402_state_name(last));
         }
-        wait_period(&next, a->tick_us);
+        wait_period(&next, a->tick_us, loop, hal, fd, &rx_errors);
     }
     fw_actuator_disable(&node->act);
     if (a->verbose) {
@@ -238,7 +261,7 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus,
                 co_402_state_name(co_402_state(&loop.drive)));
     }
-    run(&a, &loop, &hal, &plant);
+    run(&a, &loop, &hal, &plant, canbus_fd(can.bus));
     hal_socketcan_close(&can);
     return 0;
 }
