@@ -74,10 +74,10 @@ static uint32_t sag_bits(const co_402_t *d)
     return 0;
 }
 
-static void emcy_update(co_402_t *d)
+static void emcy_update(co_402_t *d, uint32_t sag)
 {
     uint32_t faults = fw_actuator_faults(&d->act);
-    uint32_t limits = fw_actuator_limits(&d->act) | sag_bits(d);
+    uint32_t limits = fw_actuator_limits(&d->act) | sag;
     if ((faults | limits | d->emcy_on) == 0u) {
         /* Nothing wanted, nothing raised (the usual tick): every entry is
          * stable, as the loop below would find. */
@@ -354,7 +354,12 @@ static void sm_auto(co_402_t *d)
 }
 
 /* ---- statusword and reported objects ------------------------------------------ */
-uint16_t co_402_statusword(const co_402_t *d)
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag);
+
+uint16_t co_402_statusword(const co_402_t *d) { return statusword_of(d, sag_bits(d)); }
+
+/* The statusword with the sag bits (sag_bits()) already known. */
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
 {
     static const uint16_t base[] = {
         [CO_402_NOT_READY] = 0x0000,
@@ -377,7 +382,6 @@ uint16_t co_402_statusword(const co_402_t *d)
     if (limits != 0u) {
         sw |= CO_402_SW_LIMIT;
     }
-    uint32_t sag = sag_bits(d);
     if (sag != 0u) {
         sw |= CO_402_SW_LIMIT;
     }
@@ -414,26 +418,14 @@ uint16_t co_402_statusword(const co_402_t *d)
     return sw;
 }
 
-static void update_od(co_402_t *d)
+/* What a command may change at once: the statusword and the error code
+ * (the measured values change only at the core's tick). sag: sag_bits(). */
+static void update_status(co_402_t *d, uint32_t sag)
 {
     co_od_ram_t *r = &d->node.od.ram;
     const fw_actuator_t *a = &d->act;
-    r->statusword = co_402_statusword(d);
+    r->statusword = statusword_of(d, sag);
     r->modes_display = r->modes_of_operation;
-    r->position_demand = (uint32_t)fw_actuator_reference_mdeg(a);
-    r->position_actual = (uint32_t)fw_actuator_position_mdeg(a);
-    r->velocity_actual = (uint32_t)fw_actuator_velocity_mdeg_s(a);
-    uint32_t rated = r->rated_current_mA != 0u ? r->rated_current_mA : 1u;
-    uint32_t rated_t = r->rated_torque_mNm != 0u ? r->rated_torque_mNm : 1u;
-    r->current_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_current_mA(a) * 1000 / (int64_t)rated);
-    r->torque_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_torque_mNm(a) * 1000 / (int64_t)rated_t);
-    r->temperature_dC = (uint16_t)fw_actuator_winding_temp_dC(a);
-    r->derated_cap_permille = (uint16_t)clamp16((int64_t)fw_actuator_derated_cap_mA(a) * 1000 / (int64_t)rated);
-    int32_t acc[3];
-    fw_actuator_accel_mm_s2(a, acc);
-    r->accel_x = (uint16_t)clamp16(acc[0]);
-    r->accel_y = (uint16_t)clamp16(acc[1]);
-    r->accel_z = (uint16_t)clamp16(acc[2]);
     uint32_t faults = fw_actuator_faults(a);
     uint16_t code = 0;
     if (faults != 0u) {
@@ -453,6 +445,30 @@ static void update_od(co_402_t *d)
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
     }
     r->error_code = code;
+}
+
+/* Every reported object from the drive; returns the sag bits it used. */
+static uint32_t update_od(co_402_t *d)
+{
+    co_od_ram_t *r = &d->node.od.ram;
+    const fw_actuator_t *a = &d->act;
+    uint32_t sag = sag_bits(d);
+    update_status(d, sag);
+    r->position_demand = (uint32_t)fw_actuator_reference_mdeg(a);
+    r->position_actual = (uint32_t)fw_actuator_position_mdeg(a);
+    r->velocity_actual = (uint32_t)fw_actuator_velocity_mdeg_s(a);
+    uint32_t rated = r->rated_current_mA != 0u ? r->rated_current_mA : 1u;
+    uint32_t rated_t = r->rated_torque_mNm != 0u ? r->rated_torque_mNm : 1u;
+    r->current_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_current_mA(a) * 1000 / (int64_t)rated);
+    r->torque_actual_permille = (uint16_t)clamp16((int64_t)fw_actuator_torque_mNm(a) * 1000 / (int64_t)rated_t);
+    r->temperature_dC = (uint16_t)fw_actuator_winding_temp_dC(a);
+    r->derated_cap_permille = (uint16_t)clamp16((int64_t)fw_actuator_derated_cap_mA(a) * 1000 / (int64_t)rated);
+    int32_t acc[3];
+    fw_actuator_accel_mm_s2(a, acc);
+    r->accel_x = (uint16_t)clamp16(acc[0]);
+    r->accel_y = (uint16_t)clamp16(acc[1]);
+    r->accel_z = (uint16_t)clamp16(acc[2]);
+    return sag;
 }
 
 /* ---- hooks of the node ---------------------------------------------------------- */
@@ -546,7 +562,11 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
     default:
         break;
     }
-    update_od(d);
+    if (e->index == 0x607A) {
+        update_status(d, sag_bits(d));   /* a target changes no measured value */
+    } else {
+        (void)update_od(d);
+    }
 }
 
 static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
@@ -643,11 +663,11 @@ bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timin
 static int send_glue(void *ctx, const co_frame_t *f)
 {
     co_402_t *d = ctx;
-    fw_can_frame_t ff;
-    memset(&ff, 0, sizeof ff);
+    fw_can_frame_t ff;   /* a classic frame: the bytes past its 8 are unspecified */
     ff.id = f->id;
-    ff.len = f->len;
-    memcpy(ff.data, f->data, f->len <= 8u ? f->len : 8u);
+    ff.flags = 0;
+    ff.len = f->len <= 8u ? f->len : 8u;
+    memcpy(ff.data, f->data, sizeof f->data);
     return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
@@ -691,7 +711,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     /* The core's caps follow the factory values of the objects. */
     (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, d->node.od.ram.max_motor_speed_rpm));
     d->state = CO_402_SWITCH_ON_DISABLED;
-    update_od(d);
+    (void)update_od(d);
     return CO_OK;
 }
 
@@ -727,8 +747,7 @@ void co_402_process(co_402_t *d, uint32_t now_us)
     }
     fw_actuator_tick(&d->act, now_us);
     sm_auto(d);
-    update_od(d);
-    emcy_update(d);
+    emcy_update(d, update_od(d));
     co_node_process(&d->node, now_us);
 }
 

@@ -32,7 +32,29 @@ static bool packable(const co_od_entry_t *e)
     return e->offset != CO_OD_NO_RAM && (e->size == 1u || e->size == 2u || e->size == 4u);
 }
 
-/* Resolves the parameters of one PDO from the OD. */
+/* Which byte of a native size-byte number (1, 2, 4) in memory holds its
+ * bits 8j ... 8j+7 (the PDO's byte j: little-endian on the wire). */
+static unsigned native_byte(size_t size, unsigned j)
+{
+    const uint32_t v32 = 0x03020100u;
+    const uint16_t v16 = 0x0100u;
+    uint8_t b[4];
+    if (size == 4u) {
+        memcpy(b, &v32, sizeof v32);
+    } else {
+        memcpy(b, &v16, sizeof v16);
+    }
+    for (unsigned i = 0; i < size; i++) {
+        if (b[i] == j) {
+            return i;
+        }
+    }
+    return 0;
+}
+
+/* Resolves the parameters of one PDO from the OD: the entries, and where
+ * each byte of the PDO lies in the OD's RAM (tpdo_pack copies bytes, no
+ * look-up). */
 static void compile(co_pdo_t *p, bool tx, unsigned n)
 {
     co_pdo_cfg_t *c = tx ? &p->tpdo[n].cfg : &p->rpdo[n].cfg;
@@ -52,6 +74,9 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
             break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
         c->map[c->n++] = e;
+        for (unsigned j = 0; j < e->size; j++) {
+            c->src[len + j] = (uint16_t)(e->offset + native_byte(e->size, j));
+        }
         len += e->size;
     }
     c->len = (uint8_t)len;
@@ -118,25 +143,16 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
 }
 
 /* The mapped values, little-endian (co_od_read's encoding; the entries are
- * numeric, in RAM and fit 8 bytes: compile() saw to it). */
+ * numeric, in RAM and fit 8 bytes: compile() saw to it), byte by byte from
+ * the RAM through the table compile() made. */
 static size_t tpdo_pack(const co_pdo_t *p, unsigned n, uint8_t out[8])
 {
     const co_pdo_cfg_t *c = &p->tpdo[n].cfg;
-    size_t len = 0;
-    for (uint8_t i = 0; i < c->n; i++) {
-        const co_od_entry_t *e = c->map[i];
-        uint32_t v = co_od_get(p->od, e);
-        out[len] = (uint8_t)v;
-        if (e->size >= 2u) {
-            out[len + 1u] = (uint8_t)(v >> 8);
-        }
-        if (e->size == 4u) {
-            out[len + 2u] = (uint8_t)(v >> 16);
-            out[len + 3u] = (uint8_t)(v >> 24);
-        }
-        len += e->size;
+    const uint8_t *ram = (const uint8_t *)&p->od->ram;
+    for (unsigned k = 0; k < c->len; k++) {
+        out[k] = ram[c->src[k]];
     }
-    return len;
+    return c->len;
 }
 
 static void tpdo_send(co_pdo_t *p, unsigned n, const uint8_t *data, size_t len,

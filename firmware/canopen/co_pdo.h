@@ -35,6 +35,7 @@ typedef struct co_pdo_cfg {
     uint8_t n;             /* mapped entries resolved */
     uint8_t len;           /* their bytes */
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
+    uint16_t src[8];       /* byte k of the PDO is byte src[k] of the OD's RAM */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
