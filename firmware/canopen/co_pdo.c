@@ -160,9 +160,9 @@ static void tpdo_send(co_pdo_t *p, unsigned n, const uint8_t *data, size_t len,
 {
     co_tpdo_t *t = &p->tpdo[n];
     co_frame_t f = {.id = t->cfg.cob & 0x7FFu, .len = (uint8_t)len};
-    memcpy(f.data, data, len);
+    memcpy(f.data, data, sizeof f.data);   /* data: 8 bytes, the first len packed */
     co_tx_send(p->tx, &f);
-    memcpy(t->last, data, len);
+    memcpy(t->last, data, sizeof t->last);
     t->last_len = (uint8_t)len;
     t->last_tx_us = now_us;
     t->sent_once = true;
@@ -178,7 +178,14 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
     /* All or nothing: every value is checked before any is stored. */
     for (uint8_t i = 0; i < c.n; i++) {
         const co_od_entry_t *e = c.map[i];
-        uint32_t v = co_od_decode(&data[pos], e->size);
+        const uint8_t *b = &data[pos];
+        uint32_t v = b[0];   /* little-endian, 1, 2 or 4 bytes (compile()) */
+        if (e->size >= 2u) {
+            v |= (uint32_t)b[1] << 8;
+        }
+        if (e->size == 4u) {
+            v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+        }
         pos += e->size;
         if (co_access_check_mapped(p->access, e, v) != 0u) {
             p->cnt.rpdo_refused++;
@@ -228,7 +235,7 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u) {
             continue;
         }
-        uint8_t data[8];
+        uint8_t data[8] = {0};
         if (t->cfg.type == 0u) {
             size_t len = tpdo_pack(p, n, data);
             if (!t->sent_once || len != t->last_len || memcmp(data, t->last, len) != 0) {
@@ -259,7 +266,7 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u || t->cfg.type < 254u) {
             continue;
         }
-        uint8_t data[8];
+        uint8_t data[8] = {0};
         size_t len = tpdo_pack(p, n, data);
         uint32_t since = now_us - t->last_tx_us;
         uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
