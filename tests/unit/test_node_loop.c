@@ -307,6 +307,78 @@ START_TEST(test_rx_flush)
 }
 END_TEST
 
+/* CiA 301: synchronous TPDOs are sampled and sent on SYNC reception:
+ * node_loop_service() answers a SYNC between two steps, with the values of
+ * the last step, and without the drive's tick. */
+START_TEST(test_sync_answered_on_reception)
+{
+    up();
+    fw_can_frame_t start = frame(0x000, 2, CO_NMT_CS_START, ID);
+    ck_assert(node_loop_rx(&loop, &start));
+    step();
+    step();
+    uint32_t ticks = loop.drive.act.counters.ticks;
+    uint32_t pos = loop.drive.node.od.ram.position_actual;
+    b.n_sent = 0;
+    fw_can_frame_t sync = frame(0x080, 0, 0, 0);
+    ck_assert(node_loop_rx(&loop, &sync));
+    node_loop_service(&loop, now + 300);   /* 0.3 ms after the step, before the next */
+    ck_assert_int_eq(count_id(0x280u + ID), 1);
+    ck_assert_int_eq(count_id(0x380u + ID), 1);
+    ck_assert_uint_eq(canq_count(&loop.txq), 0);
+    ck_assert_uint_eq(loop.drive.act.counters.ticks, ticks);   /* no tick of the core */
+    const fw_can_frame_t *t = last_id(0x280u + ID);
+    uint32_t sent = (uint32_t)t->data[0] | (uint32_t)t->data[1] << 8 |
+                    (uint32_t)t->data[2] << 16 | (uint32_t)t->data[3] << 24;
+    ck_assert_uint_eq(sent, pos);                               /* the last step's sample */
+    /* the next step finds nothing left to answer */
+    step();
+    ck_assert_int_eq(count_id(0x280u + ID), 1);
+    /* an SDO request between steps is answered at once too */
+    fw_can_frame_t sdo = frame(0x600u + ID, 8, 0x40, 0x00);
+    sdo.data[2] = 0x10;
+    ck_assert(node_loop_rx(&loop, &sdo));
+    node_loop_service(&loop, now + 100);
+    ck_assert_ptr_nonnull(last_id(0x580u + ID));
+}
+END_TEST
+
+/* How long the steps may wait: not at all while operational or powered;
+ * else until the next heartbeat (0x1017, 100 ms), at most max_us. */
+START_TEST(test_idle_until_the_next_heartbeat)
+{
+    up();
+    step();
+    uint32_t hb = loop.drive.node.hb.last_tx_us;
+    uint32_t period = (uint32_t)loop.drive.node.od.ram.producer_hb_ms * 1000u;
+    ck_assert_uint_gt(period, 20000u);
+    ck_assert_uint_eq(node_loop_idle_us(&loop, hb, 20000u), 20000u);
+    ck_assert_uint_eq(node_loop_idle_us(&loop, hb + period - 5000u, 20000u), 5000u);
+    ck_assert_uint_eq(node_loop_idle_us(&loop, hb + period, 20000u), 0u);
+    loop.drive.node.od.ram.producer_hb_ms = 0;                  /* no heartbeat: max_us */
+    ck_assert_uint_eq(node_loop_idle_us(&loop, hb + period, 20000u), 20000u);
+    fw_can_frame_t start = frame(0x000, 2, CO_NMT_CS_START, ID);
+    ck_assert(node_loop_rx(&loop, &start));
+    step();
+    ck_assert_uint_eq(node_loop_idle_us(&loop, now, 20000u), 0u);   /* operational */
+    fw_can_frame_t preop = frame(0x000, 2, CO_NMT_CS_PREOP, ID);
+    ck_assert(node_loop_rx(&loop, &preop));
+    step();
+    ck_assert_uint_eq(node_loop_idle_us(&loop, now, 20000u), 20000u);
+    /* powered (operation enabled over SDO in pre-operational): every step on time */
+    static const uint16_t cw[] = {0x06, 0x07, 0x0F};
+    for (unsigned i = 0; i < 3; i++) {
+        fw_can_frame_t w = frame(0x600u + ID, 8, 0x2B, 0x40);
+        w.data[2] = 0x60;
+        w.data[4] = (uint8_t)cw[i];
+        ck_assert(node_loop_rx(&loop, &w));
+        step();
+    }
+    ck_assert_int_eq(co_402_state(&loop.drive), CO_402_OPERATION_ENABLED);
+    ck_assert_uint_eq(node_loop_idle_us(&loop, now, 20000u), 0u);
+}
+END_TEST
+
 static Suite *node_loop_suite(void)
 {
     Suite *s = suite_create("node_loop");
@@ -320,6 +392,8 @@ static Suite *node_loop_suite(void)
     tcase_add_test(tc, test_tx_overflow_counted_and_reported);
     tcase_add_test(tc, test_failed_transmit_counted);
     tcase_add_test(tc, test_rx_flush);
+    tcase_add_test(tc, test_sync_answered_on_reception);
+    tcase_add_test(tc, test_idle_until_the_next_heartbeat);
     suite_add_tcase(s, tc);
     return s;
 }
