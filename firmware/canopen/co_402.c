@@ -724,7 +724,9 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
         return;
     }
     co_frame_t cf = {.id = f->id, .len = f->len};
-    memcpy(cf.data, f->data, f->len);
+    for (unsigned i = 0; i < f->len; i++) {   /* at most 8: no library call */
+        cf.data[i] = f->data[i];
+    }
     co_node_rx(&d->node, &cf, now_us);
 }
 

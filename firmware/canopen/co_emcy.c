@@ -58,6 +58,9 @@ static void emcy_queue(co_emcy_t *e, uint16_t code, uint8_t er, uint8_t mfr)
 
 void co_emcy_process(co_emcy_t *e)
 {
+    if (e->q_len == 0u) {
+        return;   /* nothing queued (the usual tick) */
+    }
     uint32_t cob = e->od->ram.cob_id_emcy;
     if ((cob & 0x80000000u) != 0u) {
         e->q_len = 0;   /* EMCY not valid: nothing is sent */
