@@ -15,7 +15,10 @@
 # It runs the optimised builds of build/opt/bin (make opt; -O2, no
 # sanitizers: an instrumented daemon grows without bound over a long run).
 # It says what it runs. LCM stays on this machine (ttl=0) unless
-# LCM_DEFAULT_URL says otherwise. The daemon takes commands
+# LCM_DEFAULT_URL says otherwise. Every LCM message of the run carries its run
+# id (JACO2_RUN_ID, drawn here, 16 hex digits; in run.json): the live view
+# warns when another run publishes on the same URL, jaco2 plot keeps this
+# run's messages, and the daemon refuses commands for another run. The daemon takes commands
 # (--accept-commands): from another terminal of this machine, the arm's
 # commands (build/bin/jaco2 joint 2 150, ... recover) go through it.
 #
@@ -24,7 +27,7 @@
 # --run-dir DIR / RUN_DIR=DIR. It holds can.log (candump format, every frame
 # of the bus), telemetry.lcm (LCM log of every message of the run's LCM),
 # events.jsonl (the daemon's events, one JSON a line), run.json (what ran,
-# when, the daemon's pid) and logs/ (each process's output);
+# when, the daemon's pid, the run id) and logs/ (each process's output);
 # `jaco2 plot FOLDER` draws it. Ctrl-C (SIGINT) stops everything it started
 # and exits 0 with the closing line; SIGTERM the same, status 143. Nothing is
 # left running, nothing in /tmp (the bus socket's directory goes at exit).
@@ -98,6 +101,13 @@ for b in jaco2 jaco2-node jaco2-bus; do
 		exit 2
 	fi
 done
+# The LCM URL from its one source (host/telemetry/telemetry.hpp, or
+# $LCM_DEFAULT_URL), and this run's id: 64 random bits, never 0.
+LCM_URL=$("$OPT/jaco2" monitor --default-lcm-url)
+export JACO2_RUN_ID=${JACO2_RUN_ID:-}
+while [ -z "$JACO2_RUN_ID" ] || [ "$JACO2_RUN_ID" = 0000000000000000 ]; do
+	JACO2_RUN_ID=$(od -An -N8 -tx8 /dev/urandom | tr -d ' \n')
+done
 # The LCM logger of the lcm python package (build/venv, make deps).
 LCM_LOGGER=$(ls "$ROOT"/build/venv/lib/python3*/site-packages/bin/lcm-logger 2>/dev/null | head -n 1)
 
@@ -160,8 +170,8 @@ fi
 write_meta() { # STOPPED_UTC EXIT
 	{
 		printf '{"started_utc": "%s", "route": "%s", "bus": "%s", "lcm_url": "%s",\n' \
-			"$started" "$route${VCAN_ROUTE:+ ($VCAN_ROUTE runner)}" "${bus:-}" "${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"
-		printf ' "daemon_pid": %s, "arm": "%s",\n' "${daemon_pid:-0}" "${SIM:-jaco2-node x9}"
+			"$started" "$route${VCAN_ROUTE:+ ($VCAN_ROUTE runner)}" "${bus:-}" "$LCM_URL"
+		printf ' "daemon_pid": %s, "run_id": "%s", "arm": "%s",\n' "${daemon_pid:-0}" "$JACO2_RUN_ID" "${SIM:-jaco2-node x9}"
 		printf ' "files": {"can": "can.log", "lcm": "telemetry.lcm", "events": "events.jsonl", "logs": "logs/"},\n'
 		printf ' "stopped_utc": "%s", "exit": %s}\n' "$1" "${2:-null}"
 	} >"$run_dir/run.json"
@@ -292,9 +302,11 @@ sim)
 	;;
 esac
 
-# LCM needs a multicast route; say so rather than fail obscurely.
-if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
-	echo "run.sh: no route to 239.255.76.67 for LCM (as root: ip route add 224.0.0.0/4 dev lo)" >&2
+# LCM's udpm needs a multicast route; say so rather than fail obscurely.
+group=${LCM_URL#udpm://}
+group=${group%%[:?]*}
+if [ "$group" != "$LCM_URL" ] && ! ip route get "$group" >/dev/null 2>&1; then
+	echo "run.sh: no route to $group for LCM (as root: ip route add 224.0.0.0/4 dev lo)" >&2
 	exit 2
 fi
 
@@ -308,7 +320,8 @@ fi
 echo "  host daemon          $OPT/jaco2 telemetry --bus $bus --accept-commands   (bring-up, SYNC 100 Hz, LCM)"
 [ "${VCAN_ROUTE:-}" = qemu ] && echo "                       (--sdo-timeout 2000 --heartbeat-timeout 5000 --host-watch 10000: everything is emulated here)"
 echo "  live view            $OPT/jaco2 monitor $plain"
-echo "  LCM                  ${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}  channels JACO2_STATUS, JACO2_EVENT; commands on the daemon's own channel (docs/telemetry.md)"
+echo "  LCM                  $LCM_URL  channels JACO2_STATUS, JACO2_EVENT; commands on the daemon's own channel (docs/telemetry.md)"
+echo "  run id               $JACO2_RUN_ID   (in every LCM message of this run; run.json)"
 echo "                       (make spy decodes them)"
 if [ "${VCAN_ROUTE:-}" = qemu ]; then
 	echo "  commands             only inside the guest: its LCM (ttl=0) does not leave it"

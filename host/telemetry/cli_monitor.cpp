@@ -12,9 +12,13 @@
  * is and what it must hold stays in command_channel.cpp alone: the view runs
  * `jaco2 monitor --command-channel-of PID` (this program's path in
  * $JACO2_BIN), which prints the channel, or names the problem and exits 2.
+ * `jaco2 monitor --default-lcm-url` prints the LCM URL the project's programs
+ * use ($LCM_DEFAULT_URL, else LCM's own default, telemetry.hpp): the scripts
+ * and tests take it from here rather than writing it again.
  */
 #include "cli.hpp"
 #include "command_channel.hpp"
+#include "telemetry.hpp"
 
 #include <unistd.h>
 
@@ -34,6 +38,11 @@ namespace {
 /* Runs host/telemetry/<file> in place of this process: only returns on failure. */
 int exec_python(const char *what, const char *file, int argc, char **argv)
 {
+    if (argc == 2 && std::strcmp(argv[1], "--default-lcm-url") == 0) {
+        /* the one source of the URL (telemetry.hpp), for the scripts and tests */
+        std::printf("%s\n", telemetry::default_lcm_url());
+        return 0;
+    }
     if (argc == 3 && std::strcmp(argv[1], "--command-channel-of") == 0) {
         double pid = 0;
         std::string channel, err;
@@ -76,6 +85,7 @@ int exec_python(const char *what, const char *file, int argc, char **argv)
     const std::string path = old != nullptr && *old != '\0' ? types + ":" + old : types;
     setenv("PYTHONPATH", path.c_str(), 1);
     setenv("JACO2_BIN", std::string(exe, static_cast<std::size_t>(n)).c_str(), 1);
+    setenv("LCM_DEFAULT_URL", telemetry::default_lcm_url(), 1); /* the view shows which */
     std::vector<std::string> all{py, script};
     for (int i = 1; i < argc; i++) all.emplace_back(argv[i]);
     std::vector<char *> av;

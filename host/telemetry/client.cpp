@@ -140,7 +140,8 @@ std::string event_json(const event_t &e)
     json_text(s, event_kind_name(e.kind));
     s += ", \"node\": " + std::to_string(e.node_id) +
          ", \"code\": " + std::to_string(e.emcy_error_code & 0xFFFF) +
-         ", \"command_seq\": " + std::to_string(e.command_seq) + ", \"text\": ";
+         ", \"command_seq\": " + std::to_string(e.command_seq) + ", \"run_id\": \"" +
+         run_id_text(e.run_id) + "\", \"text\": ";
     json_text(s, e.text);
     return s + "}";
 }
@@ -160,6 +161,7 @@ std::string status_json(const arm_status_t &s)
     std::string o = "{\"daemon\": {\"pid\": " + std::to_string(s.host_pid) + ", \"bus\": ";
     json_text(o, s.host_bus);
     o += std::string(", \"accepts_commands\": ") + (s.host_accepts_commands ? "true" : "false") +
+         ", \"run_id\": \"" + run_id_text(s.run_id) + "\"" +
          ", \"utime\": " + std::to_string(s.utime) + ", \"sync_count\": " +
          std::to_string(s.sync_count) + "}, \"status\": [";
     for (std::size_t i = 0; i < kNodes; i++) {
@@ -184,7 +186,11 @@ std::string status_json(const arm_status_t &s)
             o += ", \"position_mm\": " + num(s.finger_position_mm[k]) + ", \"velocity_mm_s\": " +
                  num(s.finger_velocity_mm_s[k]) + ", \"current_A\": " + num(s.finger_current_A[k]) +
                  ", \"temperature_C\": " + num(s.finger_temperature_degC[k], "%.1f");
-        o += ", \"fault_code\": " + std::to_string(fault) + ", \"lost\": " +
+        o += ", \"fault_code\": " + std::to_string(fault) +
+             ", \"heartbeat_age_ms\": " + std::to_string(s.node_heartbeat_age_ms[i]) +
+             ", \"pdo_age_us\": " + std::to_string(s.node_pdo_age_us[i]) + ", \"can\": ";
+        json_text(o, can_state_name(s.node_can_state[i]));
+        o += ", \"bus_offs\": " + std::to_string(s.node_bus_off_count[i]) + ", \"lost\": " +
              (s.node_nmt_state[i] == arm_status_t::NMT_LOST ? "true" : "false") + "}";
     }
     return o + "], \"drives_enabled\": " + std::to_string(drives_enabled(s)) + "}";
@@ -214,6 +220,9 @@ void DaemonLink::on_status(const lcm_recv_buf_t *rbuf, const char *, void *user)
     auto *d = static_cast<DaemonLink *>(user);
     arm_status_t s;
     if (!decode_message(rbuf, s)) return;
+    /* the first run heard is the one spoken to: another daemon on this URL
+     * is not the one the command went to */
+    if (d->have_status_ && s.run_id != d->status_.run_id) return;
     d->status_ = s;
     d->have_status_ = true;
     d->last_heard_ms_ = monotonic_ms();
@@ -224,6 +233,7 @@ void DaemonLink::on_event(const lcm_recv_buf_t *rbuf, const char *, void *user)
     auto *d = static_cast<DaemonLink *>(user);
     event_t e;
     if (!decode_message(rbuf, e)) return;
+    if (d->have_status_ && e.run_id != d->status_.run_id) return;
     d->events_.push_back(e);
     d->last_heard_ms_ = monotonic_ms();
 }
@@ -239,8 +249,10 @@ bool DaemonLink::look(int ms)
     return have_status_;
 }
 
-bool DaemonLink::send(const command_t &c, std::string &err)
+bool DaemonLink::send(const command_t &cmd, std::string &err)
 {
+    command_t c = cmd;
+    c.run_id = status_.run_id; /* the run heard: the daemon refuses any other */
     std::string channel;
     if (!read_command_channel(status_.host_pid, channel, err)) {
         err = "the daemon's command channel: " + err;

@@ -62,7 +62,7 @@ std::string canonical_bus(const char *spec);
 std::string event_kind_name(int8_t kind);
 
 /* One event as a JSON line (no newline): utime, event, node, code,
- * command_seq, text. */
+ * command_seq, run_id (16 hex digits), text. */
 std::string event_json(const jaco2::event_t &e);
 
 /* `jaco2 status` through a daemon: the daemon (pid, bus, commands on) and
@@ -95,11 +95,15 @@ public:
     DaemonLink &operator=(const DaemonLink &) = delete;
 
     bool good() const { return ok_; }
-    /* Waits up to ms for a status; true (and status() filled) when one came. */
+    /* Waits up to ms for a status; true (and status() filled) when one came.
+     * The first run heard is the one this link speaks to from then on: the
+     * statuses and events of another run (another daemon on the URL) are
+     * dropped. */
     bool look(int ms);
     const jaco2::arm_status_t &status() const { return status_; }
-    /* Sends c on the command channel of the daemon heard (its run's own,
-     * read from command_channel_file(its pid)); false, err saying why, when
+    /* Sends c, with the run id of the daemon heard (the daemon refuses any
+     * other), on its command channel (its run's own, read from
+     * command_channel_file(its pid)); false, err saying why, when
      * that file cannot be read or LCM could not send. */
     bool send(const jaco2::command_t &c, std::string &err);
     /* Handles what arrives within ms; events are queued for next_event(). */

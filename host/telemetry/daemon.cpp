@@ -70,7 +70,7 @@ void usage()
                  "  -r, --rate HZ          SYNC rate, 1..1000 (default 100)\n"
                  "  -n, --nodes N          nodes 1..N (default 9)\n"
                  "  -u, --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL, else\n"
-                 "                         udpm://239.255.76.67:7667?ttl=0: stays on this machine)\n"
+                 "                         %s: stays on this machine)\n"
                  "  -c, --accept-commands  carry out jaco2.command_t: what `jaco2 joint 2 150`\n"
                  "                         and the other arm commands send when they see this\n"
                  "                         daemon, on this run's own channel, named in a file of\n"
@@ -93,12 +93,17 @@ void usage()
                  "  -q, --quiet            no event lines on stdout\n"
                  "  -h, --help             this text\n"
                  "\n"
+                 "Environment: JACO2_RUN_ID=HEX, the run id (1 to 16 hex digits; make run sets\n"
+                 "it), else one drawn at random; every message carries it, and commands must\n"
+                 "(docs/telemetry.md, \"Runs\").\n"
+                 "\n"
                  "Examples:\n"
                  "  jaco2 telemetry --bus socketcan:vcan0\n"
                  "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --accept-commands\n"
                  "      (then, from another terminal: jaco2 joint 2 150)\n"
                  "  jaco2 telemetry --bus sim:/tmp/jaco2.bus --clock lockstep --accept-commands\n"
-                 "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n");
+                 "  jaco2 telemetry -b socketcan:can0 --lcm-url 'udpm://239.255.76.67:7667?ttl=1'\n",
+                 telemetry::kDefaultLcmUrl);
 }
 
 /* How a move's end is judged (KIND_DONE): every axis it moves within this of
@@ -113,8 +118,8 @@ constexpr std::size_t kCommandQueue = 8;
 class Daemon final : public canopen::CycleHook {
 public:
     Daemon(Master &m, motion::Arm &arm, lcm::LCM &lcm, bool quiet, const std::string &bus,
-           bool accept)
-        : m_(m), arm_(arm), lcm_(lcm), quiet_(quiet), bus_(bus), accept_(accept)
+           bool accept, int64_t run_id)
+        : m_(m), arm_(arm), lcm_(lcm), quiet_(quiet), bus_(bus), accept_(accept), run_id_(run_id)
     {
         m_.set_cycle_hook(this); /* after the Arm's constructor: chained below */
         m_.set_event_sink(&Daemon::sink, this);
@@ -149,14 +154,16 @@ public:
         status_.host_pid = static_cast<int32_t>(getpid());
         status_.host_bus = bus_;
         status_.host_accepts_commands = accept_;
+        status_.run_id = run_id_;
         if (lcm_.publish(telemetry::kChannelStatus, &status_) == 0) published_++;
         std::array<jaco2::event_t, telemetry::kNodes> evs;
         const std::size_t n = mapper_.drive_changes(m, ut, evs);
         for (std::size_t i = 0; i < n; i++) publish_event(evs[i]);
     }
 
-    void publish_event(const jaco2::event_t &ev)
+    void publish_event(jaco2::event_t ev)
     {
+        ev.run_id = run_id_;
         lcm_.publish(telemetry::kChannelEvent, &ev);
         events_++;
         if (quiet_) return;
@@ -290,11 +297,33 @@ private:
         move_ = Move{};
     }
 
+    /* Re-enabling takes a fresh command only: a recover sent again as it
+     * was (this run's own LCM log played back) is no new request. False,
+     * refusal posted, for one not sent after the last recover taken. */
+    bool fresh_recover(const jaco2::command_t &c)
+    {
+        if (c.utime <= last_recover_utime_) {
+            host_event(jaco2::event_t::KIND_REFUSED, c.seq,
+                       "refused: command %lld: recover sent at %lld us, not after the last "
+                       "recover (%lld us): a message sent again (a replayed log?); send a new one",
+                       static_cast<long long>(c.seq), static_cast<long long>(c.utime),
+                       static_cast<long long>(last_recover_utime_));
+            return false;
+        }
+        last_recover_utime_ = c.utime;
+        return true;
+    }
+
     void run(const jaco2::command_t &c)
     {
         using jaco2::command_t;
         using jaco2::event_t;
         const long long seq = static_cast<long long>(c.seq);
+        const std::string run_why = telemetry::check_run_id(c, run_id_);
+        if (!run_why.empty()) {
+            host_event(event_t::KIND_REFUSED, c.seq, "refused: command %lld: %s", seq, run_why.c_str());
+            return;
+        }
         const std::string why = telemetry::check_command(c, arm_, builder_.model());
         if (!why.empty()) {
             host_event(event_t::KIND_REFUSED, c.seq, "refused: %s", why.c_str());
@@ -344,6 +373,7 @@ private:
             break;
         }
         case command_t::KIND_FAULT_RESET: {
+            if (!fresh_recover(c)) break;
             if (arm_.moving() && !m_.halted()) {
                 /* nothing to recover from, and the move would carry on after it */
                 host_event(event_t::KIND_REFUSED, c.seq,
@@ -373,11 +403,17 @@ private:
     static void sink(const Event &e, void *user)
     {
         auto *d = static_cast<Daemon *>(user);
-        if (e.type == EventType::emcy) {
-            if (e.node >= 1 && e.node <= telemetry::kNodes)
-                d->builder_.limits().on_emcy(static_cast<std::size_t>(e.node - 1u), e.code,
-                                             e.error_register);
+        const std::size_t slot = e.node >= 1 && e.node <= telemetry::kNodes
+                                     ? static_cast<std::size_t>(e.node - 1u)
+                                     : telemetry::kNodes;
+        if (e.type == EventType::emcy && slot < telemetry::kNodes) {
+            d->builder_.limits().on_emcy(slot, e.code, e.error_register);
+            const int k = d->m_.index_of(e.node); /* the master stored the frame before posting */
+            d->builder_.can().on_emcy(slot, e.code, e.error_register,
+                                      k >= 0 ? d->m_.node_at(static_cast<std::size_t>(k)).last_emcy.vendor
+                                             : nullptr);
         }
+        if (e.type == EventType::bootup) d->builder_.can().on_bootup(slot);
         d->publish_event(d->mapper_.map(d->m_, e, wall_us(), d->seq_));
     }
 
@@ -387,6 +423,8 @@ private:
     bool quiet_;
     std::string bus_;
     bool accept_;
+    int64_t run_id_;
+    int64_t last_recover_utime_ = 0;
     std::string channel_;
     telemetry::StatusBuilder builder_;
     telemetry::EventMapper mapper_;
@@ -622,6 +660,12 @@ int run_daemon(const DaemonConfig &c)
         std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", c.rate, err);
         return kExitUsage;
     }
+    int64_t run_id = 0;
+    std::string run_err;
+    if (!telemetry::run_id_for_daemon(run_id, run_err)) {
+        std::fprintf(stderr, "jaco2 telemetry: %s\n", run_err.c_str());
+        return kExitUsage;
+    }
     lcm::LCM lcm(c.url);
     if (!lcm.good()) {
         std::fprintf(stderr, "jaco2 telemetry: LCM on '%s' failed (a multicast route? "
@@ -653,16 +697,16 @@ int run_daemon(const DaemonConfig &c)
 
     Master m(*busp, *clockp, cfg);
     motion::Arm arm(m);
-    Daemon d(m, arm, lcm, c.quiet, telemetry::canonical_bus(c.bus_spec), c.accept);
+    Daemon d(m, arm, lcm, c.quiet, telemetry::canonical_bus(c.bus_spec), c.accept, run_id);
     d.builder().set_bitrate(c.bitrate);
     const int32_t pid = static_cast<int32_t>(getpid());
     if (c.accept && !take_commands(lcm, d, pid)) return kExitFailure;
     const canopen::FrameBudget budget = canopen::frame_budget(cfg);
     std::fprintf(stderr,
                  "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
-                 "of the bus), LCM %s, commands %s%s\n",
+                 "of the bus), LCM %s, run %s, commands %s%s\n",
                  c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate,
-                 m.pdo_map().name, budget.load_percent, c.url,
+                 m.pdo_map().name, budget.load_percent, c.url, telemetry::run_id_text(run_id).c_str(),
                  c.accept ? "accepted on this run's own channel, named in "
                           : "off (--accept-commands turns them on)",
                  c.accept ? telemetry::command_channel_file(pid).c_str() : "");

@@ -46,12 +46,13 @@ except ImportError as e:  # pragma: no cover - depends on the environment
     sys.stderr.write("jaco2 monitor: %s (run through build/bin/jaco2 monitor, after make all)\n" % e)
     sys.exit(2)
 
-DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 CH_STATUS, CH_EVENT = "JACO2_STATUS", "JACO2_EVENT"
 
 DRIVE = {-1: "unknown", 0: "not ready", 1: "sw-on dis", 2: "ready", 3: "switched on",
          4: "enabled", 5: "quick stop", 6: "fault react", 7: "FAULT"}
 NMT = {-1: "lost", 0: "boot-up", 4: "stopped", 5: "oper", 127: "pre-op"}
+# the CAN controller's state (node_can_state); error active shows as nothing
+CAN = {arm_status_t.CAN_STATE_ERROR_PASSIVE: "pasv", arm_status_t.CAN_STATE_BUS_OFF: "boff"}
 # KIND_EMCY = 1 -> "EMCY": from the generated type, so that a new kind shows by name
 EVENT_KIND = {getattr(event_t, n): n[len("KIND_"):] for n in dir(event_t) if n.startswith("KIND_")}
 S = arm_status_t
@@ -66,6 +67,16 @@ JOINTS, FINGERS = 6, 3
 def limits_text(bits, short=False):
     names = [LIMITS_SHORT[n] if short else n for b, n in LIMITS if bits & b]
     return (" " if short else ",").join(names) if names else "-"
+
+
+def run_text(run_id):
+    """A run id as every tool prints it: 16 hex digits."""
+    return "%016x" % (run_id & 0xFFFFFFFFFFFFFFFF)
+
+
+def publishers_text(pubs):
+    """(run id, pid) pairs as "run 0123456789abcdef pid 42, ..."."""
+    return ", ".join("run %s pid %d" % (run_text(r), p) for r, p in pubs)
 
 
 def fault_text(code):
@@ -99,18 +110,20 @@ def summary_line(s, rate_hz, age_s, stale_s, publishers=()):
     lims = [("J%d" % (i + 1), b) for i, b in enumerate(s.joint_active_limits) if b] + \
            [("F%d" % (i + 1), b) for i, b in enumerate(s.finger_active_limits) if b]
     lost = [str(i + 1) for i, n in enumerate(s.node_nmt_state) if n == S.NMT_LOST]
+    can = ["%d:%s" % (i + 1, CAN[c]) for i, c in enumerate(s.node_can_state) if c in CAN]
     p = s.ee_position_m
     stale = " STALE(last status %.1f s ago)" % age_s if age_s > stale_s else ""
     if len(publishers) > 1:
-        stale += " PUBLISHERS(pids %s)" % ",".join(str(x) for x in publishers)
+        stale += " PUBLISHERS(%s)" % ",".join("%s/%d" % (run_text(r), p) for r, p in publishers)
     return ("status sync=%d rate=%.0fHz joints_deg=[%s] fingers_mm=[%s] temp_max_C=%.1f "
-            "current_cap_min_A=%.2f enabled=%d/9 limits=%s faults=%s lost=%s "
-            "ee_m=[%.4f %.4f %.4f] bus_load=%.1f%%%s" % (
+            "current_cap_min_A=%.2f enabled=%d/9 limits=%s faults=%s lost=%s can=%s "
+            "ee_m=[%.4f %.4f %.4f] bus_load=%.1f%% run=%s%s" % (
                 s.sync_count, rate_hz, j, f, max(temps),
                 min(list(s.joint_current_cap_A) + list(s.finger_current_cap_A)), enabled,
                 ",".join("%s:%s" % (n, limits_text(b)) for n, b in lims) or "-",
                 ",".join("%s:%s" % (n, fault_text(c)) for n, c in faults) or "-",
-                ",".join(lost) or "-", p[0], p[1], p[2], s.bus_load_percent, stale))
+                ",".join(lost) or "-", ",".join(can) or "-", p[0], p[1], p[2], s.bus_load_percent,
+                run_text(s.run_id), stale))
 
 
 # ---- where the messages come from ---------------------------------------------------
@@ -121,8 +134,10 @@ class LiveSource:
     ended = False
 
     def __init__(self, url, on_message):
-        self.lc = lcm.LCM(url)
-        self.url = url
+        # no URL: LCM's own ($LCM_DEFAULT_URL, else its default, which stays on
+        # this machine); `jaco2 monitor` always passes the one it uses
+        self.lc = lcm.LCM(url) if url else lcm.LCM()
+        self.url = url or "LCM's default URL"
         for ch in (CH_STATUS, CH_EVENT):
             self.lc.subscribe(ch, lambda c, d: on_message(c, d, self.now()))
 
@@ -201,7 +216,7 @@ class ReplaySource:
 
 class State:
     """The latest status, when it came (on the source's clock), the rate, the
-    events, the publishers heard, and each axis's recent positions."""
+    events, the publishers heard (by run id), and each axis's recent positions."""
 
     def __init__(self, history=200):
         self.status = None
@@ -211,7 +226,7 @@ class State:
         self.events = collections.deque(maxlen=100)
         self.new_events = []
         self.event_count = 0
-        self.pids = {}
+        self.runs = {}   # run id -> (when last heard, its pid)
         self.history = [collections.deque(maxlen=history) for _ in range(JOINTS + FINGERS)]
 
     def on_message(self, channel, data, t):
@@ -226,7 +241,7 @@ class State:
             self.status, self.recv = s, t
             self.count += 1
             self.times.append(t)
-            self.pids[s.host_pid] = t
+            self.runs[s.run_id] = (t, s.host_pid)
         else:
             self.events.append(e)
             self.new_events.append(e)
@@ -244,9 +259,15 @@ class State:
         hb = self.status.node_heartbeat_age_ms[i]
         return None if hb < 0 else hb / 1000.0 + self.age(now)
 
+    def pdo_age(self, i, now):
+        """Seconds since node i+1's last TPDO, as of now; None if none yet."""
+        us = self.status.node_pdo_age_us[i]
+        return None if us < 0 else us / 1e6 + self.age(now)
+
     def publishers(self, now, window=2.0):
-        """The pids that published a status within the last window seconds."""
-        return sorted(p for p, t in self.pids.items() if now - t <= window)
+        """(run id, pid) of every run that published a status within the last
+        window seconds: more than one is two daemons on one LCM URL."""
+        return sorted((r, p) for r, (t, p) in self.runs.items() if now - t <= window)
 
     def sample_history(self):
         s = self.status
@@ -278,6 +299,7 @@ class Commander:
         self.source, self.stale_s, self.speed = source, stale_s, speed_fraction
         self.channels = {}   # daemon pid -> its channel
         self.pending = {}    # seq -> (label, axis or None, target or None)
+        self.sent_to = {}    # seq -> the run id it was sent to (its answers carry it)
         self.last_seq = 0
         self.last_answered = False
 
@@ -323,6 +345,7 @@ class Commander:
         c.utime = int(time.time() * 1e6)
         c.seq = self.last_seq = max(c.utime, self.last_seq + 1)
         c.kind = kind
+        c.run_id = state.status.run_id   # the run shown: the daemon refuses any other
         c.speed_fraction = self.speed
         if axis is not None and axis < JOINTS:
             c.joint_target_deg[axis], c.joint_mask[axis] = target, True
@@ -330,6 +353,7 @@ class Commander:
             c.finger_target_mm[axis - JOINTS], c.finger_mask[axis - JOINTS] = target, True
         self.source.lc.publish(ch, c.encode())
         self.pending[c.seq] = (label, axis, target)
+        self.sent_to[c.seq] = c.run_id
         self.last_answered = False
         return "%s: sent to daemon pid %d (command %d)" % (label, pid, c.seq), True
 
@@ -337,7 +361,7 @@ class Commander:
         """The status line for an event that answers one of ours, else None:
         the newest command's answers, an older one's only while the newest
         has none yet (a stop's "done" stays, not the move it ended)."""
-        if e.command_seq not in self.pending:
+        if e.command_seq not in self.pending or e.run_id != self.sent_to.get(e.command_seq):
             return None
         label = self.pending[e.command_seq][0]
         if e.kind in (event_t.KIND_DONE, event_t.KIND_FAILED, event_t.KIND_REFUSED):
@@ -371,14 +395,14 @@ def axis_unit(i):
 
 # ---- the screen ----------------------------------------------------------------------------
 
-NMT_SHORT = {-1: "lost", 0: "boot", 4: "stop", 5: "oper", 127: "preop"}
+NMT_SHORT = {-1: "lost", 0: "boot", 4: "stop", 5: "oper", 127: "pre"}
 DRIVE_SHORT = {**DRIVE, 3: "switch on", 6: "fault rct"}  # 10 characters at most
 # (joint title, finger title, width): numbers right-aligned, words left; 80 columns in all
-COLUMNS = [("", "", 3), ("pos deg", "pos mm", 8), ("deg/s", "mm/s", 7), ("cur A", "cur A", 6),
-           ("cap", "cap", 5), ("T C", "T C", 6), ("vcap", "vcap", 6), ("drive", "drive", 11),
-           ("nmt", "nmt", 6), ("age s", "age s", 6), ("limit/fault", "limit/fault", 16)]
+COLUMNS = [("", "", 3), ("pos deg", "pos mm", 8), ("deg/s", "mm/s", 6), ("cur A", "cur A", 6),
+           ("cap", "cap", 5), ("T C", "T C", 5), ("vcap", "vcap", 5), ("drive", "drive", 11),
+           ("nmt", "nmt", 5), ("hb", "hb", 5), ("pdo", "pdo", 5), ("limit/fault", "limit/fault", 16)]
 TABLE_WIDTH = sum(c[2] for c in COLUMNS)
-WORD_COLUMNS = {7, 8, 10}
+WORD_COLUMNS = {7, 8, 11}
 MIN_W, MIN_H = 80, 24
 EVENT_ATTR = {event_t.KIND_EMCY: "fault", event_t.KIND_FAULT: "fault", event_t.KIND_NODE_LOST: "fault",
               event_t.KIND_FAILED: "fault", event_t.KIND_REFUSED: "fault",
@@ -396,7 +420,10 @@ HELP = [
     "colours: red a fault or a lost node; yellow a limit in force (position",
     "  min/max, speed cap, current cap, thermal derating) or a quick stop;",
     "  magenta data older than --stale; green an enabled drive",
-    "age s: time since the node's last heartbeat (on the log's clock in a replay)",
+    "hb / pdo: seconds since the node's last heartbeat / PDO (the log's clock",
+    "  in a replay); pasv / boff in limit/fault: its CAN controller is error",
+    "  passive / bus-off (its EMCY 0x8120 / 0x8140 as the host saw them);",
+    "  bus-offs: the nodes that reported some (EMCY 0x8140), how many",
 ]
 
 
@@ -411,7 +438,16 @@ def cell(i, text):
     return (" " + text.ljust(w - 1)) if i in WORD_COLUMNS else text.rjust(w)
 
 
-def axis_cells(s, i, age, stale_s, selected):
+def temp_text(t):
+    """A temperature in 4 characters: 0.1 degC resolution between -10 and 100."""
+    return "%.1f" % t if -10 < t < 100 else "%.0f" % t
+
+
+def age_text(age):
+    return "-" if age is None else ("%.2f" % age if age < 10 else "%.0f" % min(age, 99999))
+
+
+def axis_cells(s, i, age, pdo_age, stale_s, selected):
     """One table row: (text, attribute name) per column."""
     j = i < JOINTS
     k = i if j else i - JOINTS
@@ -425,21 +461,24 @@ def axis_cells(s, i, age, stale_s, selected):
     thermal = S.LIMIT_THERMAL
     drive_attr = ("fault" if faulted else "limit" if drive == S.DRIVE_STATE_QUICK_STOP_ACTIVE
                   else "ok" if drive == S.DRIVE_STATE_OPERATION_ENABLED else None)
+    can = CAN.get(s.node_can_state[i], "")
     tail = " ".join(x for x in (fault_text(code) if code else "",
-                                limits_text(bits, short=True) if bits else "") if x) or "-"
-    age_text = "-" if age is None else ("%.2f" % age if age < 10 else "%.0f" % min(age, 99999))
+                                limits_text(bits, short=True) if bits else "", can) if x) or "-"
+    stale = (lambda a: "stale" if a is not None and a > stale_s else None)
     vals = [
         ((">" if selected else " ") + axis_name(i), "fault" if faulted else ("sel" if selected else None)),
         ("%.2f" % axis_position(s, i), lim(S.LIMIT_POSITION_MIN | S.LIMIT_POSITION_MAX)),
         ("%.1f" % pick(s.joint_velocity_deg_s, s.finger_velocity_mm_s), lim(S.LIMIT_SPEED)),
         ("%.2f" % pick(s.joint_current_A, s.finger_current_A), lim(S.LIMIT_CURRENT)),
         ("%.2f" % pick(s.joint_current_cap_A, s.finger_current_cap_A), lim(S.LIMIT_CURRENT | thermal)),
-        ("%.1f" % pick(s.joint_temperature_degC, s.finger_temperature_degC), lim(thermal)),
+        (temp_text(pick(s.joint_temperature_degC, s.finger_temperature_degC)), lim(thermal)),
         ("%.1f" % pick(s.joint_speed_cap_deg_s, s.finger_speed_cap_mm_s), lim(S.LIMIT_SPEED | thermal)),
         (DRIVE_SHORT.get(drive, "?"), drive_attr),
         (NMT_SHORT.get(nmt, "?"), "fault" if nmt == S.NMT_LOST else None),
-        (age_text, "stale" if age is not None and age > stale_s else None),
-        (tail, "fault" if code else ("limit" if bits else None)),
+        (age_text(age), stale(age)),
+        (age_text(pdo_age), stale(pdo_age)),
+        (tail, "fault" if code or s.node_can_state[i] == S.CAN_STATE_BUS_OFF
+         else ("limit" if bits or can else None)),
     ]
     return [(cell(c, t), a) for c, (t, a) in enumerate(vals)]
 
@@ -467,6 +506,12 @@ def detail_line(s, i):
             % (axis_name(i), s.finger_statusword[k] & 0xFFFF, s.finger_current_A[k],
                s.finger_current_cap_A[k], s.finger_speed_cap_mm_s[k],
                limits_text(s.finger_active_limits[k])))
+
+
+def bus_offs_text(s):
+    """The nodes that have reported bus-offs, with how many: "F1:2,J3:1"
+    (their state now is in the table: pasv / boff)."""
+    return ",".join("%s:%d" % (axis_name(i), n) for i, n in enumerate(s.node_bus_off_count) if n)
 
 
 def pose_line(s):
@@ -577,7 +622,9 @@ class Ui:
         segs.append((" sync %d  %.0f Hz  status %.2f s " % (s.sync_count, self.state.rate(), age), None))
         if age > self.args.stale:
             segs.append(("STALE ", "stale"))
-        segs.append((" pid %d " % s.host_pid, None))
+        # live, the run (its first 8 digits); a replay names its file instead
+        segs.append((" pid %d " % s.host_pid if src.replay else
+                     " pid %d run %s " % (s.host_pid, run_text(s.run_id)[:8]), None))
         if src.replay:
             segs.append((" " + os.path.basename(src.path), None))
         else:
@@ -594,7 +641,8 @@ class Ui:
             self.put(row, 0, text + (" history" if spark else ""), "head")
         for i in range(JOINTS + FINGERS):
             y = 2 + i + (1 if i >= JOINTS else 0)
-            x = self.put_segments(y, axis_cells(s, i, self.state.node_age(i, now), self.args.stale,
+            x = self.put_segments(y, axis_cells(s, i, self.state.node_age(i, now),
+                                                self.state.pdo_age(i, now), self.args.stale,
                                                 i == self.sel))
             if spark:
                 self.put(y, x + 1, sparkline(self.state.history[i], spark, self.blocks), "dim")
@@ -602,11 +650,15 @@ class Ui:
         self.put(13, 0, pose_line(s))
         lost = [axis_name(i) for i in range(JOINTS + FINGERS) if s.node_nmt_state[i] == S.NMT_LOST]
         stale = [axis_name(i) for i in range(JOINTS + FINGERS)
-                 if (self.state.node_age(i, now) or 0) > self.args.stale]
+                 if max(self.state.node_age(i, now) or 0, self.state.pdo_age(i, now) or 0)
+                 > self.args.stale]
         x = self.put(14, 0, "bus  load %.1f %%  rx %d  tx %d  errors %d   " % (
             s.bus_load_percent, s.bus_frames_rx, s.bus_frames_tx, s.bus_errors))
         x = self.put(14, x, "lost: %s  " % (",".join(lost) or "-"), "fault" if lost else None)
-        self.put(14, x, "stale: %s" % (",".join(stale) or "-"), "stale" if stale else None)
+        x = self.put(14, x, "stale: %s  " % (",".join(stale) or "-"), "stale" if stale else None)
+        offs = bus_offs_text(s)
+        if offs:
+            self.put(14, x, "bus-offs: %s" % offs, "limit")
         rows = max(0, h - 1 - len(self.bottom_lines(w)) - 15)
         for n, e in enumerate(list(self.state.events)[-rows:] if rows else []):
             self.put(15 + n, 0, event_line(e), EVENT_ATTR.get(e.kind))
@@ -624,10 +676,11 @@ class Ui:
         if self.message:
             return [(line, self.message_attr)
                     for line in textwrap.wrap(self.message, max(w, 10), break_on_hyphens=False)[:3]]
-        pids = self.state.publishers(now)
-        if len(pids) > 1:
-            return [("two publishers on JACO2_STATUS (pids %s): two daemons on this LCM URL"
-                     % ",".join(str(p) for p in pids), "fault")]
+        pubs = self.state.publishers(now)
+        if len(pubs) > 1:
+            text = ("two publishers on JACO2_STATUS (%s): two daemons on this LCM URL"
+                    % publishers_text(pubs))
+            return [(line, "fault") for line in textwrap.wrap(text, max(w, 10))[:3]]
         h = self.scr.getmaxyx()[0]
         if w < MIN_W or h < MIN_H:
             return [("terminal %dx%d: the view is made for %dx%d" % (w, h, MIN_W, MIN_H), "limit")]
@@ -844,8 +897,9 @@ def parse_args(argv):
                "  lcm-logger -f /tmp/arm.lcm   (record, in the project: build/venv/bin/lcm-logger)\n"
                "  jaco2 monitor --replay /tmp/arm.lcm --speed 4\n",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--lcm-url", metavar="URL", default=os.environ.get("LCM_DEFAULT_URL") or DEFAULT_URL,
-                    help="LCM URL (default $LCM_DEFAULT_URL, else %s)" % DEFAULT_URL)
+    ap.add_argument("--lcm-url", metavar="URL", default=os.environ.get("LCM_DEFAULT_URL") or None,
+                    help="LCM URL (default $LCM_DEFAULT_URL, else LCM's own default, which stays on "
+                         "this machine; `jaco2 monitor --default-lcm-url` prints it)")
     ap.add_argument("--replay", metavar="FILE",
                     help="play an LCM log (lcm-logger's) at its recorded pace instead of listening")
     ap.add_argument("--speed", metavar="X", type=float, default=1.0,

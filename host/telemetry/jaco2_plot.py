@@ -3,7 +3,8 @@
 
 Reads the run folder that `make run` keeps (host/scripts/run.sh): the LCM log
 telemetry.lcm (every jaco2.arm_status_t of the run's daemon; other runs'
-messages on the same LCM are left out by the daemon's pid in run.json),
+messages on the same LCM are left out by the run id in run.json, or in a
+folder from before run ids, by the daemon's pid),
 events.jsonl (the daemon's events; else the log's JACO2_EVENT) and can.log
 (the bus's frames, candump format: frames per second beside the load the
 daemon reports). Writes into --out (default RUN/plots):
@@ -14,7 +15,9 @@ daemon reports). Writes into --out (default RUN/plots):
                     (thermal derating), derated stretches shaded
   temperatures.png  joints and fingers, degC, derating start and maximum
   fingers.png       fingers 1-3, mm, with their travel
-  bus.png           bus load, %, and frames per second of can.log
+  bus.png           bus load, %, and frames per second of can.log; below,
+                    each node's PDO age (ms since its last TPDO) with the
+                    time its CAN controller was error passive or bus-off
   events.png        events per node (EMCY, faults, lost/back, quick stops,
                     commands) and every drive's CiA 402 state over time
 
@@ -84,8 +87,9 @@ def read_meta(run):
         raise NotARun("%s is not JSON (%s)" % (path, e))
 
 
-def read_lcm(path, daemon_pid):
-    """Statuses of the run's daemon and every event of the log, in log order."""
+def read_lcm(path, daemon_pid, run_id=None):
+    """Statuses and events of the run's daemon, in log order: those of run_id
+    (run.json's), else of the daemon's pid, else of the run heard most."""
     statuses, events = [], []
     try:
         log = lcm.EventLog(path, "r")
@@ -104,9 +108,21 @@ def read_lcm(path, daemon_pid):
         pass  # cut short (the logger was killed): what came before counts
     if not statuses:
         return statuses, events
-    pids = collections.Counter(s.host_pid for s in statuses)
-    pid = daemon_pid if daemon_pid in pids else pids.most_common(1)[0][0]
-    return [s for s in statuses if s.host_pid == pid], events
+    runs = collections.Counter(s.run_id for s in statuses)
+    if run_id not in runs:
+        pids = collections.Counter(s.host_pid for s in statuses)
+        pid = daemon_pid if daemon_pid in pids else pids.most_common(1)[0][0]
+        run_id = collections.Counter(s.run_id for s in statuses if s.host_pid == pid).most_common(1)[0][0]
+    return [s for s in statuses if s.run_id == run_id], [e for e in events if e.run_id == run_id]
+
+
+def meta_run_id(meta):
+    """run.json's run id (16 hex digits) as LCM's signed 64-bit value; None if absent."""
+    try:
+        v = int(str(meta.get("run_id", "")), 16)
+    except ValueError:
+        return None
+    return v - (1 << 64) if v >= 1 << 63 else v
 
 
 def event_name(kind):
@@ -162,7 +178,7 @@ def load_run(run):
         raise NotARun("%s is not a make run folder: it has no telemetry.lcm (make run writes "
                       "build/runs/<UTC time>/; build/runs/latest is the newest)" % run)
     meta = read_meta(run)
-    statuses, lcm_events = read_lcm(lcm_path, int(meta.get("daemon_pid") or 0))
+    statuses, lcm_events = read_lcm(lcm_path, int(meta.get("daemon_pid") or 0), meta_run_id(meta))
     if not statuses:
         raise NotARun("%s holds no jaco2.arm_status_t on JACO2_STATUS: the run stopped before its "
                       "daemon published (see %s)" % (lcm_path, os.path.join(run, "logs")))
@@ -310,7 +326,7 @@ def plot_fingers(run):
 
 
 def plot_bus(run):
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    fig, (ax, pa) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     ax.plot(run["t"], [s.bus_load_percent for s in run["s"]], lw=1.2, label="load (the daemon's, last second)")
     ax.set_ylim(0, 100)
     ax.set_ylabel("bus load, % of the bit time")
@@ -322,7 +338,30 @@ def plot_bus(run):
         tw.set_ylim(0, max(run["can_n"]) * 1.3)
         tw.legend(fontsize=7, loc="upper right")
     ax.legend(fontsize=7, loc="upper left")
+    plot_node_links(run, pa)
     return fig
+
+
+def plot_node_links(run, ax):
+    """Each node's PDO age (ms, log scale: a node whose PDOs stopped while its
+    heartbeats go on climbs) and the stretches its CAN controller was error
+    passive (yellow) or bus-off (red), as the host saw them."""
+    t = run["t"]
+    for i, name in enumerate(JOINT_NAMES + FINGER_NAMES):
+        age = [s.node_pdo_age_us[i] / 1000 if s.node_pdo_age_us[i] >= 0 else float("nan") for s in run["s"]]
+        ax.plot(t, [max(a, 0.01) for a in age], lw=0.8, label=name, ls="-" if i < 6 else "-.")
+        for state, color in ((arm_status_t.CAN_STATE_ERROR_PASSIVE, "#e6b800"),
+                             (arm_status_t.CAN_STATE_BUS_OFF, LIMIT_COLOR)):
+            on = [s.node_can_state[i] == state for s in run["s"]]
+            if any(on):
+                ax.fill_between(t, 0, 1, where=on, transform=ax.get_xaxis_transform(), color=color,
+                                alpha=0.15, step="post")
+    ax.set_yscale("log")
+    ax.set_ylabel("ms since the node's last PDO")
+    offs = {n: s for n, s in zip(JOINT_NAMES + FINGER_NAMES, run["s"][-1].node_bus_off_count) if s}
+    ax.set_title("PDO age per node; CAN error passive (yellow) / bus-off (red) shaded%s"
+                 % ("; bus-offs: " + ", ".join("%s %d" % kv for kv in offs.items()) if offs else ""))
+    ax.legend(fontsize=6, ncol=5, loc="upper right")
 
 
 def plot_events(run):

@@ -3,10 +3,15 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+
+#include <sys/random.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "jaco2_arm.h"
 #include "jaco2_units.hpp"
@@ -218,6 +223,16 @@ const char *nmt_state_name(int8_t v)
     return "lost";
 }
 
+const char *can_state_name(int8_t v)
+{
+    switch (v) {
+    case arm_status_t::CAN_STATE_ERROR_ACTIVE: return "error active";
+    case arm_status_t::CAN_STATE_ERROR_PASSIVE: return "error passive";
+    case arm_status_t::CAN_STATE_BUS_OFF: return "bus-off";
+    default: return "unknown";
+    }
+}
+
 /* ---- LCM URL --------------------------------------------------------------------- */
 
 const char *default_lcm_url()
@@ -234,6 +249,103 @@ bool lcm_url_ok(const char *url)
     return false;
 }
 
+/* ---- runs ------------------------------------------------------------------------ */
+
+int64_t new_run_id()
+{
+    uint64_t v = 0;
+    while (v == 0) {
+        if (getrandom(&v, sizeof v, 0) != static_cast<ssize_t>(sizeof v)) {
+            /* no entropy source: the clock and the pid, still one per run */
+            timespec ts{};
+            clock_gettime(CLOCK_REALTIME, &ts);
+            const uint64_t ns = static_cast<uint64_t>(ts.tv_sec) * UINT64_C(1000000000) +
+                                static_cast<uint64_t>(ts.tv_nsec);
+            v = ns * UINT64_C(0x9E3779B97F4A7C15) ^ static_cast<uint64_t>(getpid());
+        }
+    }
+    return static_cast<int64_t>(v);
+}
+
+bool parse_run_id(const char *text, int64_t &out)
+{
+    if (text == nullptr) return false;
+    if (text[0] == '0' && (text[1] == 'x' || text[1] == 'X')) text += 2;
+    const std::size_t n = std::strlen(text);
+    if (n == 0 || n > 16 || std::strspn(text, "0123456789abcdefABCDEF") != n) return false;
+    const uint64_t v = std::strtoull(text, nullptr, 16);
+    if (v == 0) return false;
+    out = static_cast<int64_t>(v);
+    return true;
+}
+
+std::string run_id_text(int64_t id)
+{
+    char b[20];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(static_cast<uint64_t>(id)));
+    return b;
+}
+
+bool run_id_for_daemon(int64_t &out, std::string &err)
+{
+    const char *env = std::getenv("JACO2_RUN_ID");
+    if (env == nullptr || *env == '\0') {
+        out = new_run_id();
+        return true;
+    }
+    if (parse_run_id(env, out)) return true;
+    err = std::string("$JACO2_RUN_ID '") + env + "': expected 1 to 16 hex digits, not all 0 (or unset it: "
+                                                 "the daemon then draws one)";
+    return false;
+}
+
+std::string check_run_id(const command_t &c, int64_t run)
+{
+    if (c.run_id == run) return "";
+    char b[240];
+    if (c.run_id == 0) {
+        if (c.kind == command_t::KIND_STOP) return "";
+        std::snprintf(b, sizeof b,
+                      "it carries no run id (0), and only a stop may come without one: set run_id "
+                      "to this run's, %s (arm_status_t.run_id; `jaco2 joint ...` does)",
+                      run_id_text(run).c_str());
+    } else {
+        std::snprintf(b, sizeof b,
+                      "it is for run %s, and this daemon is run %s (another run's command, or a "
+                      "replayed log)",
+                      run_id_text(c.run_id).c_str(), run_id_text(run).c_str());
+    }
+    return b;
+}
+
+/* ---- CAN controller state --------------------------------------------------------- */
+
+void CanStateTracker::on_emcy(std::size_t i, uint16_t code, uint8_t error_register,
+                              const uint8_t vendor[5])
+{
+    if (i >= kNodes) return;
+    constexpr uint8_t kErCommunication = 0x10;
+    if (code == od::emcy::can_passive) {
+        passive_[i] = true;
+    } else if (code == od::emcy::bus_off_recovered) {
+        passive_[i] = false;
+        bus_offs_[i] += vendor != nullptr && vendor[0] != 0 ? vendor[0] : 1;
+    } else if (code == od::emcy::none && (error_register & kErCommunication) == 0) {
+        passive_[i] = false;
+    }
+}
+
+void CanStateTracker::on_bootup(std::size_t i)
+{
+    if (i < kNodes) passive_[i] = false;
+}
+
+int8_t CanStateTracker::update(std::size_t i, const NodeState &n)
+{
+    if (i >= kNodes || !passive_[i]) return arm_status_t::CAN_STATE_ERROR_ACTIVE;
+    return n.lost ? arm_status_t::CAN_STATE_BUS_OFF : arm_status_t::CAN_STATE_ERROR_PASSIVE;
+}
+
 /* ---- status ---------------------------------------------------------------------- */
 
 StatusBuilder::StatusBuilder() : model_(kin::make_model()), rated_(Rated::seed()) {}
@@ -241,6 +353,7 @@ StatusBuilder::StatusBuilder() : model_(kin::make_model()), rated_(Rated::seed()
 void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion::AxisLimits &lim,
                               int64_t now_us, arm_status_t &s)
 {
+    if (slot >= kNodes) return; /* build() passes slots of 1..9 only */
     /* The nodes' units in physical ones: firmware/od/jaco2_units.py (the DBC's too). */
     const double A_per_permille = units::permille.factor * rated_.current_mA[slot] * units::A.factor;
     const double cur_A = n.current_permille * A_per_permille;
@@ -252,6 +365,10 @@ void StatusBuilder::fill_node(const NodeState &n, std::size_t slot, const motion
     s.node_nmt_state[slot] = lcm_nmt_state(n);
     s.node_heartbeat_age_ms[slot] =
         n.last_heartbeat_us > 0 ? static_cast<int32_t>((now_us - n.last_heartbeat_us) / 1000) : -1;
+    s.node_pdo_age_us[slot] =
+        n.tpdo_count > 0 ? static_cast<int32_t>(std::min<int64_t>(now_us - n.last_tpdo_us, INT32_MAX)) : -1;
+    s.node_can_state[slot] = can_.update(slot, n);
+    s.node_bus_off_count[slot] = can_.bus_offs(slot);
     if (slot < kJoints) {
         const std::size_t j = slot;
         s.joint_position_deg[j] = n.position_mdeg * units::deg.factor;
@@ -321,6 +438,7 @@ void StatusBuilder::build(const Master &m, const motion::Arm &arm, int64_t utime
     for (std::size_t i = 0; i < kNodes; i++) {
         s.node_nmt_state[i] = arm_status_t::NMT_LOST;
         s.node_heartbeat_age_ms[i] = -1;
+        s.node_pdo_age_us[i] = -1;
     }
     for (std::size_t k = 0; k < m.node_count(); k++) {
         const NodeState &n = m.node_at(k);

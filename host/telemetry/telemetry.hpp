@@ -38,12 +38,32 @@ namespace jaco2::telemetry {
 constexpr const char *kChannelStatus = "JACO2_STATUS";
 constexpr const char *kChannelEvent = "JACO2_EVENT";
 constexpr const char *kChannelCommand = "JACO2_COMMAND";
-/* Stays on the machine (ttl=0) unless the operator gives another URL. */
+/* The LCM URL when none is given: LCM's own default, which stays on the
+ * machine (ttl=0). Written here once: the programs of the project pass no
+ * URL (LCM then reads $LCM_DEFAULT_URL, else takes this one) or print it from
+ * here (`jaco2 monitor --default-lcm-url`, which the Python tools and the
+ * scripts ask). */
 constexpr const char *kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
 
 /* $LCM_DEFAULT_URL when set, else kDefaultLcmUrl (the daemon, the command
  * line and the monitor agree on it). */
 const char *default_lcm_url();
+
+/* ---- runs (docs/telemetry.md, "Runs") ---- */
+/* A fresh run id: 64 random bits, never 0. */
+int64_t new_run_id();
+/* 1 to 16 hex digits (an optional 0x), not 0: false otherwise. */
+bool parse_run_id(const char *text, int64_t &out);
+/* The run id as 16 lowercase hex digits (how every tool prints it). */
+std::string run_id_text(int64_t id);
+/* $JACO2_RUN_ID when set (make run sets it), else new_run_id(). False, with
+ * err naming the problem, when $JACO2_RUN_ID is set but no run id. */
+bool run_id_for_daemon(int64_t &out, std::string &err);
+/* The run id rule of the daemon of run `run` for command c: "" when it may
+ * be carried out, else why not. The command must carry this run's id;
+ * 0 (none) is taken for KIND_STOP only (a stop is always safe); another
+ * run's id is refused (a command for another run, or a replayed log). */
+std::string check_run_id(const jaco2::command_t &c, int64_t run);
 /* A provider LCM has: udpm://, tcpq://, memq:// or file://. */
 bool lcm_url_ok(const char *url);
 
@@ -86,6 +106,32 @@ private:
     std::array<int32_t, kNodes> emcy_bits_{};
 };
 
+/* The CAN controller state of each node as the host sees it
+ * (arm_status_t.node_can_state, CAN_STATE_*), from the node's EMCYs: 0x8120
+ * error passive; an error reset (0x0000) whose error register has no
+ * communication bit (0x10) left, error active again (while another
+ * communication error stands, the state stays passive: the reset names no
+ * code); 0x8140 back from bus-off, error active, its byte 3 added to the
+ * node's bus-off count; a boot-up, error active. A node in bus-off sends
+ * nothing: lost while error passive is shown as bus-off, and heard again
+ * without an 0x8140 as error passive again. */
+class CanStateTracker {
+public:
+    void on_emcy(std::size_t node_index, uint16_t code, uint8_t error_register,
+                 const uint8_t vendor[5]);
+    void on_bootup(std::size_t node_index);
+    /* The CAN_STATE_* of node index i now (lost: see above). */
+    int8_t update(std::size_t node_index, const canopen::NodeState &n);
+    int32_t bus_offs(std::size_t node_index) const
+    {
+        return node_index < kNodes ? bus_offs_[node_index] : 0;
+    }
+
+private:
+    std::array<bool, kNodes> passive_{};
+    std::array<int32_t, kNodes> bus_offs_{};
+};
+
 /* Bus load over a sliding window of about one second, from the master's own
  * count of on-wire bits (sent and received: on CAN every node sees every
  * frame). */
@@ -111,6 +157,7 @@ public:
 
     Rated &rated() { return rated_; }
     LimitTracker &limits() { return limits_; }
+    CanStateTracker &can() { return can_; }
     void set_bitrate(double bps) { load_ = BusLoad(bps); }
 
     /* The whole message for one SYNC. utime_us is wall-clock time (the LCM
@@ -132,6 +179,7 @@ private:
     kin::Data data_;
     Rated rated_;
     LimitTracker limits_;
+    CanStateTracker can_;
     BusLoad load_;
 };
 
@@ -144,6 +192,8 @@ int8_t lcm_nmt_state(canopen::NmtState s);
  * "operational"); "unknown" / "lost" for DRIVE_STATE_UNKNOWN / NMT_LOST. */
 const char *drive_state_name(int8_t lcm_drive);
 const char *nmt_state_name(int8_t lcm_nmt);
+/* "error active", "error passive", "bus-off" for a CAN_STATE_*; "unknown" else. */
+const char *can_state_name(int8_t lcm_can);
 
 /* Turns master events into event_t, and watches the drive states for the
  * ones the master does not post (a drive leaving FAULT). */

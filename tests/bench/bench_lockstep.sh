@@ -32,8 +32,7 @@ run() {
       >$d/sim.log 2>&1 & sp=$!
     if [ $hosts = 1 ]; then
       for _ in $(seq 400); do [ -S $d/bus ] && break; sleep 0.01; done
-      build/opt/bin/jaco2 telemetry -b sim:$d/bus --clock lockstep -q \
-        --lcm-url "udpm://239.255.76.67:7667?ttl=0" >$d/daemon.log 2>&1 & dp=$!
+      build/opt/bin/jaco2 telemetry -b sim:$d/bus --clock lockstep -q >$d/daemon.log 2>&1 & dp=$!
     fi
     wait $sp; rc=$?
     t1=$(date +%s%N)

@@ -34,7 +34,7 @@ from jaco2 import arm_status_t
 loads = []
 def on_status(_channel, data):
     loads.append(arm_status_t.decode(data).bus_load_percent)
-lc = lcm.LCM("udpm://239.255.76.67:7667?ttl=0")
+lc = lcm.LCM()   # the project's URL: LCM's default (netns_run clears $LCM_DEFAULT_URL)
 lc.subscribe("JACO2_STATUS", on_status)
 end = None   # half a second after the daemon has gone (the file sys.argv[1])
 while end is None or time.time() < end:

@@ -18,7 +18,7 @@ make --no-print-directory -s opt >/dev/null || { echo "soak: make opt failed"; e
 . tests/tools/netns.sh
 T=$(mktemp -d /tmp/soak.XXXXXX)
 trap 'rm -rf "$T"' EXIT
-URL="udpm://239.255.76.67:7667?ttl=0"
+URL=$(env -u LCM_DEFAULT_URL build/opt/bin/jaco2 monitor --default-lcm-url) # the project's (ttl=0)
 # The highest rate: what the daemon's frame budget names when asked for 1 kHz.
 R=$(build/opt/bin/jaco2 telemetry -b "sim:$T/none" --rate 1000 -d 1 2>&1 |
     sed -n 's/.*the highest rate within 90 % is \([0-9]*\) Hz.*/\1/p')

@@ -55,8 +55,7 @@ ls_run() {  # DIR SEED [--one-process] -> DIR/bus.log, DIR/sim.log; prints the w
 	    -p 180,230,120,180,120,180 $one >$d/sim.log 2>&1 & sp=$!
 	  for _ in $(seq 200); do [ -S $d/bus ] && break; sleep 0.05; done
 	  t0=$(date +%s%N)
-	  build/bin/jaco2 telemetry -b sim:$d/bus --clock lockstep -q \
-	    --lcm-url "udpm://239.255.76.67:7667?ttl=0" >$d/daemon.log 2>&1 & dp=$!
+	  build/bin/jaco2 telemetry -b sim:$d/bus --clock lockstep -q >$d/daemon.log 2>&1 & dp=$!
 	  wait $sp
 	  t1=$(date +%s%N)
 	  kill $dp 2>/dev/null; wait $dp 2>/dev/null

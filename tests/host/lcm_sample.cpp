@@ -81,7 +81,11 @@ template <typename S> void fill_status(S &s)
     for (int i = 0; i < 9; ++i) {
         s.node_nmt_state[i] = static_cast<int8_t>(i == 8 ? -1 : 5);
         s.node_heartbeat_age_ms[i] = 10 * i;
+        s.node_pdo_age_us[i] = i == 8 ? -1 : 1000 * i;
+        s.node_can_state[i] = static_cast<int8_t>(i == 3 ? 1 : i == 8 ? 2 : 0);
+        s.node_bus_off_count[i] = i == 8 ? 300 : 0;
     }
+    s.run_id = static_cast<int64_t>(0xFEDCBA9876543210ull); /* the sign bit set: unsigned in text */
     s.ee_position_m[0] = 0.41;
     s.ee_position_m[1] = 0.2595142;
     s.ee_position_m[2] = 0.0840275;
@@ -131,6 +135,7 @@ int main()
         std::memcpy(c.emcy_data, data, 5);
         std::memcpy(x.emcy_data, data, 5);
         c.command_seq = x.command_seq = 0;
+        c.run_id = x.run_id = 0x0123456789ABCDEF;
         char text[sizeof kText];
         std::memcpy(text, kText, sizeof kText);
         c.text = text;
@@ -147,6 +152,7 @@ int main()
         jaco2::command_t x{};
         c.utime = x.utime = 1700000001000000;
         c.seq = x.seq = 7;
+        c.run_id = x.run_id = -2;
         c.kind = x.kind = jaco2::command_t::KIND_MOVE_JOINTS;
         for (int i = 0; i < 6; ++i) {
             c.joint_target_deg[i] = x.joint_target_deg[i] = 90.0 + 10.0 * i;

@@ -54,7 +54,8 @@ SIM = "build/opt/bin/jaco2-sim" if os.access("build/opt/bin/jaco2-sim", os.X_OK)
 # ms; the arm then holds (quick stop) as it must. A command that fails is run
 # once more after `jaco2 recover` (the line says so): an example that rotted
 # fails both times.
-ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0")
+# the project's LCM URL, LCM's default (ttl=0), inside the suite's namespace
+ENV = {k: v for k, v in dict(os.environ, ASAN_OPTIONS="detect_leaks=0").items() if k != "LCM_DEFAULT_URL"}
 # Commands the docs show refused, and the exit status they show.
 EXPECT = {"jaco2 joint 2 320": 2}
 # Commands that read a recording (an LCM log, a make run folder) are checked

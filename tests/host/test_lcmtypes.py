@@ -125,6 +125,7 @@ def test_constants():
     assert (s.DRIVE_STATE_UNKNOWN, s.DRIVE_STATE_OPERATION_ENABLED, s.DRIVE_STATE_FAULT) == (-1, 4, 7)
     assert [s.LIMIT_POSITION_MIN, s.LIMIT_POSITION_MAX, s.LIMIT_SPEED, s.LIMIT_CURRENT, s.LIMIT_THERMAL] == [1, 2, 4, 8, 16]
     assert (s.NMT_LOST, s.NMT_OPERATIONAL, s.NMT_PRE_OPERATIONAL) == (-1, 5, 127)
+    assert (s.CAN_STATE_ERROR_ACTIVE, s.CAN_STATE_ERROR_PASSIVE, s.CAN_STATE_BUS_OFF) == (0, 1, 2)
     e = jaco2.event_t
     kinds = [e.KIND_EMCY, e.KIND_NODE_LOST, e.KIND_NODE_BACK, e.KIND_FAULT, e.KIND_FAULT_RESET,
              e.KIND_NODE_RESET, e.KIND_QUICK_STOP, e.KIND_REFUSED, e.KIND_INFO, e.KIND_ACCEPTED,
@@ -140,7 +141,8 @@ def test_array_sizes():
     s = jaco2.arm_status_t()
     assert len(s.joint_position_deg) == 6 and len(s.finger_position_mm) == 3
     assert len(s.joint_accel_m_s2) == 6 and all(len(r) == 3 for r in s.joint_accel_m_s2)
-    assert len(s.node_nmt_state) == 9
+    assert len(s.node_nmt_state) == 9 and len(s.node_pdo_age_us) == 9
+    assert len(s.node_can_state) == 9 and len(s.node_bus_off_count) == 9
     assert len(s.ee_position_m) == 3 and len(s.ee_quaternion_xyzw) == 4
 
 
@@ -173,6 +175,10 @@ def test_c_and_cxx_encode_what_python_decodes():
     assert s.finger_position_mm == pytest.approx([0.0, 6.3, 12.6])
     assert s.finger_current_cap_A == [1.4] * 3
     assert s.node_nmt_state == [5] * 8 + [-1] and s.node_heartbeat_age_ms[8] == 80
+    assert s.node_pdo_age_us == [1000 * i for i in range(8)] + [-1]
+    assert s.node_can_state == [0, 0, 0, s.CAN_STATE_ERROR_PASSIVE] + [0] * 4 + [s.CAN_STATE_BUS_OFF]
+    assert s.node_bus_off_count == [0] * 8 + [300]
+    assert s.run_id & 0xFFFFFFFFFFFFFFFF == 0xFEDCBA9876543210
     assert s.ee_position_m == [0.41, 0.2595142, 0.0840275] and s.ee_quaternion_xyzw == [0, 0, 0, 1.0]
     assert s.bus_load_percent == 37.5 and s.bus_frames_rx == 123456789012 and s.bus_errors == 3
     assert (s.host_pid, s.host_bus, s.host_accepts_commands) == (4242, "sim:/tmp/jaco2.bus", True)
@@ -181,9 +187,10 @@ def test_c_and_cxx_encode_what_python_decodes():
     assert (e.kind, e.node_id, e.emcy_error_code, e.error_register) == (e.KIND_FAULT, 3, 0x4310, 9)
     assert e.emcy_data == bytes([1, 2, 3, 0xFE, 0xFF])
     assert e.text == "node 3 (joint 3) fault: over-temperature 81.2 degC"
+    assert e.run_id == 0x0123456789ABCDEF
 
     c = decode(jaco2.command_t, rows["command_t"][0])
-    assert (c.seq, c.kind, c.speed_fraction) == (7, c.KIND_MOVE_JOINTS, 0.5)
+    assert (c.seq, c.kind, c.speed_fraction, c.run_id) == (7, c.KIND_MOVE_JOINTS, 0.5, -2)
     assert c.joint_target_deg == [90.0, 100.0, 110.0, 120.0, 130.0, 140.0]
     assert c.joint_mask == [True, False, True, False, True, False]
     assert c.finger_target_mm == [18.9] * 3 and c.finger_mask == [True] * 3
@@ -213,8 +220,9 @@ public class DecodeSample {
         event_t e = new event_t(hex(a[1]));
         command_t c = new command_t(hex(a[2]));
         out.println(s.utime + " " + s.joint_position_deg[5] + " " + s.joint_accel_m_s2[4][2]
-            + " " + s.node_nmt_state[8] + " " + s.bus_frames_rx);
-        out.println(e.node_id + " " + e.emcy_error_code + " " + e.text);
+            + " " + s.node_nmt_state[8] + " " + s.bus_frames_rx + " " + Long.toHexString(s.run_id)
+            + " " + s.node_can_state[8] + " " + s.node_pdo_age_us[7]);
+        out.println(e.node_id + " " + e.emcy_error_code + " " + Long.toHexString(e.run_id) + " " + e.text);
         out.println(c.seq + " " + c.joint_target_deg[5] + " " + c.joint_mask[1]);
     }
 }
@@ -237,6 +245,6 @@ def test_java_decodes_what_c_encodes(tmp_path):
     out = subprocess.run(["java", "-cp", cp, "DecodeSample"] + [rows[n][0].hex() for n in
                          ("arm_status_t", "event_t", "command_t")],
                          check=True, capture_output=True, text=True, encoding="utf-8").stdout.splitlines()
-    assert out[0] == "1700000000123456 185.0 4.2 -1 123456789012"
-    assert out[1] == "3 17168 node 3 (joint 3) fault: over-temperature 81.2 degC"
+    assert out[0] == "1700000000123456 185.0 4.2 -1 123456789012 fedcba9876543210 2 7000"
+    assert out[1] == "3 17168 123456789abcdef node 3 (joint 3) fault: over-temperature 81.2 degC"
     assert out[2] == "7 140.0 false"

@@ -117,16 +117,22 @@ START_TEST(event_and_status_json)
     e.utime = 5;
     e.kind = event_t::KIND_REFUSED;
     e.command_seq = 42;
+    e.run_id = -1;
     e.text = "refused: \"x\"";
     const std::string j = tel::event_json(e);
     ck_assert_msg(j == "{\"utime\": 5, \"event\": \"refused\", \"node\": 0, \"code\": 0, "
-                       "\"command_seq\": 42, \"text\": \"refused: \\\"x\\\"\"}",
+                       "\"command_seq\": 42, \"run_id\": \"ffffffffffffffff\", "
+                       "\"text\": \"refused: \\\"x\\\"\"}",
                   "%s", j.c_str());
 
     arm_status_t s{};
     s.host_pid = 77;
     s.host_bus = "sim:/tmp/b";
     s.host_accepts_commands = true;
+    s.run_id = 0x2a;
+    s.node_pdo_age_us[1] = 7000;
+    s.node_can_state[1] = arm_status_t::CAN_STATE_ERROR_PASSIVE;
+    s.node_bus_off_count[1] = 3;
     for (int i = 0; i < 6; i++) s.joint_drive_state[i] = arm_status_t::DRIVE_STATE_OPERATION_ENABLED;
     for (int i = 0; i < 3; i++) s.finger_drive_state[i] = arm_status_t::DRIVE_STATE_QUICK_STOP_ACTIVE;
     for (int i = 0; i < 9; i++) s.node_nmt_state[i] = arm_status_t::NMT_OPERATIONAL;
@@ -135,8 +141,11 @@ START_TEST(event_and_status_json)
     s.joint_position_deg[1] = 150.25;
     ck_assert_int_eq(tel::drives_enabled(s), 6);
     const std::string st = tel::status_json(s);
-    ck_assert_msg(has(st, "{\"daemon\": {\"pid\": 77, \"bus\": \"sim:/tmp/b\", \"accepts_commands\": true"),
+    ck_assert_msg(has(st, "{\"daemon\": {\"pid\": 77, \"bus\": \"sim:/tmp/b\", \"accepts_commands\": true, "
+                          "\"run_id\": \"000000000000002a\""),
                   "%s", st.c_str());
+    ck_assert_msg(has(st, "\"pdo_age_us\": 7000, \"can\": \"error passive\", \"bus_offs\": 3"), "%s",
+                  st.c_str());
     ck_assert_msg(has(st, "\"node\": 2, \"name\": \"joint 2\", \"nmt\": \"operational\", "
                           "\"drive\": \"operation enabled\", \"statusword\": 0, \"position_deg\": 150.250"),
                   "%s", st.c_str());
@@ -194,6 +203,84 @@ START_TEST(command_channel_is_private)
 }
 END_TEST
 
+/* Run ids (issue 12): drawn, never 0, printed as 16 hex digits and parsed
+ * back; the daemon's rule for a command's run id (issue 14: a recover from
+ * any local sender re-enabled the arm). */
+START_TEST(run_ids_and_the_command_rule)
+{
+    const int64_t a = tel::new_run_id(), b = tel::new_run_id();
+    ck_assert(a != 0 && b != 0 && a != b);
+    int64_t v = 0;
+    ck_assert(tel::parse_run_id(tel::run_id_text(a).c_str(), v) && v == a);
+    ck_assert(tel::parse_run_id("0xFEDCBA9876543210", v) && v == static_cast<int64_t>(0xFEDCBA9876543210ull));
+    same(tel::run_id_text(v), "fedcba9876543210");
+    ck_assert(tel::parse_run_id("1", v) && v == 1);
+    for (const char *bad : {"", "0", "0x", "00000", "12345678901234567", "12g4", "-1", " 1"})
+        ck_assert_msg(!tel::parse_run_id(bad, v), "%s", bad);
+    ck_assert_int_eq(setenv("JACO2_RUN_ID", "beef", 1), 0);
+    std::string err;
+    ck_assert(tel::run_id_for_daemon(v, err) && v == 0xbeef);
+    ck_assert_int_eq(setenv("JACO2_RUN_ID", "nope", 1), 0);
+    ck_assert(!tel::run_id_for_daemon(v, err) && has(err, "$JACO2_RUN_ID 'nope'"));
+    unsetenv("JACO2_RUN_ID");
+    ck_assert(tel::run_id_for_daemon(v, err) && v != 0);
+
+    const int64_t run = 0x1234;
+    command_t c{};
+    for (int8_t kind : {command_t::KIND_MOVE_JOINTS, command_t::KIND_FAULT_RESET, command_t::KIND_STOP}) {
+        c.kind = kind;
+        c.run_id = run;
+        same(tel::check_run_id(c, run), "");
+        c.run_id = run + 1;
+        ck_assert_msg(has(tel::check_run_id(c, run), "it is for run 0000000000001235, and this daemon "
+                                                     "is run 0000000000001234"),
+                      "%s", tel::check_run_id(c, run).c_str());
+        c.run_id = 0; /* none: a stop only */
+        ck_assert_int_eq(tel::check_run_id(c, run).empty(), kind == command_t::KIND_STOP);
+    }
+    c.kind = command_t::KIND_FAULT_RESET;
+    ck_assert_msg(has(tel::check_run_id(c, run), "carries no run id (0), and only a stop may come"),
+                  "%s", tel::check_run_id(c, run).c_str());
+}
+END_TEST
+
+/* The CAN controller state as the host sees it (issue 14 item 2, issue 12):
+ * from the node's EMCYs, bus-off inferred from silence while error passive. */
+START_TEST(can_state_from_emcy)
+{
+    namespace emcy = jaco2::od::emcy;
+    tel::CanStateTracker t;
+    jaco2::canopen::NodeState n;
+    const uint8_t none[5] = {}, two[5] = {2, 0, 0, 0, 0};
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_ACTIVE);
+    t.on_emcy(1, emcy::can_passive, 0x11, none);
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_PASSIVE);
+    ck_assert_int_eq(t.update(2, n), arm_status_t::CAN_STATE_ERROR_ACTIVE); /* only that node */
+    /* an error reset while another communication error stands: still passive */
+    t.on_emcy(1, emcy::none, 0x11, none);
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_PASSIVE);
+    n.lost = true; /* silent while passive: bus-off */
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_BUS_OFF);
+    n.lost = false;
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_PASSIVE);
+    t.on_emcy(1, emcy::bus_off_recovered, 0x11, two);
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_ACTIVE);
+    ck_assert_int_eq(t.bus_offs(1), 2);
+    t.on_emcy(1, emcy::bus_off_recovered, 0x11, none); /* no count given: one */
+    ck_assert_int_eq(t.bus_offs(1), 3);
+    t.on_emcy(1, emcy::can_passive, 0x11, none);
+    t.on_emcy(1, emcy::none, 0x01, none); /* error active again */
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_ACTIVE);
+    t.on_emcy(1, emcy::can_passive, 0x11, none);
+    t.on_bootup(1);
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_ACTIVE);
+    n.lost = true; /* lost while error active: no bus-off is claimed */
+    ck_assert_int_eq(t.update(1, n), arm_status_t::CAN_STATE_ERROR_ACTIVE);
+    same(tel::can_state_name(arm_status_t::CAN_STATE_BUS_OFF), "bus-off");
+    same(tel::can_state_name(9), "unknown");
+}
+END_TEST
+
 static Suite *telemetry_client_suite(void)
 {
     Suite *s = suite_create("telemetry_client");
@@ -203,6 +290,8 @@ static Suite *telemetry_client_suite(void)
     tcase_add_test(tc, bus_specs_compare_resolved);
     tcase_add_test(tc, event_and_status_json);
     tcase_add_test(tc, command_channel_is_private);
+    tcase_add_test(tc, run_ids_and_the_command_rule);
+    tcase_add_test(tc, can_state_from_emcy);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -4,12 +4,16 @@ library, kept on the machine (ttl=0, on lo, in the caller's network namespace).
 Run by tests/lcm/run.sh inside its own network namespace."""
 import os
 import subprocess
+import sys
 import time
 
 import lcm
 import pytest
 
-URL = os.environ.get("JACO2_LCM_URL", "udpm://239.255.76.67:7667?ttl=0")
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "telemetry"))
+from telem_support import project_lcm_url  # noqa: E402  (the URL's one source: telemetry.hpp)
+
+URL = os.environ.get("JACO2_LCM_URL") or project_lcm_url()
 ECHO = os.path.join(os.path.dirname(__file__), "..", "..", "build", "tests", "lcm_echo")
 
 

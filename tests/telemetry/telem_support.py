@@ -5,6 +5,7 @@ campaign (tests/faults/campaign.py)."""
 import collections
 import os
 import pathlib
+import subprocess
 import sys
 import threading
 import time
@@ -16,8 +17,22 @@ sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
 import lcm  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 
-# The suites run in a network namespace of their own: LCM on lo, ttl=0.
-URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+def project_lcm_url():
+    """The project's LCM URL from its one source (telemetry.hpp, printed by
+    `jaco2 monitor --default-lcm-url`), whatever $LCM_DEFAULT_URL says here:
+    the suites run in a network namespace of their own (tests/tools/netns.sh),
+    LCM on lo, ttl=0."""
+    env = dict(os.environ)
+    env.pop("LCM_DEFAULT_URL", None)
+    url = subprocess.run([str(BIN / "jaco2"), "monitor", "--default-lcm-url"], env=env,
+                         capture_output=True, text=True, check=True, timeout=30).stdout.strip()
+    assert url.startswith("udpm://") and "ttl=0" in url, url
+    return url
+
+
+URL = project_lcm_url()
 
 
 class Recorder:
@@ -95,8 +110,14 @@ class Recorder:
         assert s is not None, "no daemon heard: its command channel is unknown"
         return command_channel(s.host_pid)
 
-    def publish(self, c):
-        self.lc.publish(self.command_channel(), c.encode())
+    def publish(self, c, stamp=True):
+        """Sends c to the daemon heard last, on its command channel; stamp:
+        with that daemon's run id (as `jaco2 joint ...` sends), else with the
+        run id c has."""
+        channel = self.command_channel()
+        if stamp:
+            c.run_id = self.latest().run_id
+        self.lc.publish(channel, c.encode())
 
 
 def command_channel_file(pid):

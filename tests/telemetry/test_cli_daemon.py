@@ -207,7 +207,8 @@ def test_out_of_range_and_malformed_commands_are_refused_by_name(arm):
 def test_recover_through_the_daemon(arm):
     rec = arm.rec
     t0 = time.monotonic()
-    rec.publish(command(301, command_t.KIND_STOP))
+    # a stop without a run id (0) is taken: stopping is always safe (issue 14)
+    rec.publish(command(301, command_t.KIND_STOP), stamp=False)
     done = rec.wait_for(lambda: [e for e in rec.events_since(t0)
                                  if e.command_seq == 301 and e.kind == event_t.KIND_DONE], 10)
     assert done, [e.text for e in rec.events_since(t0)]
@@ -224,8 +225,26 @@ def test_recover_through_the_daemon(arm):
     assert [e.kind for e in ref] == [event_t.KIND_REFUSED], [e.text for e in ref]
     assert "on JACO2_COMMAND" in ref[0].text and "run's own channel, named in %s" % path in ref[0].text, \
         ref[0].text
+    # on the run's own channel, a fault reset without this run's id is refused too:
+    # none (0), another run's (a tool of another run, an older run's log played back)
+    run = rec.latest().run_id
+    t2 = time.monotonic()
+    rec.publish(command(303, command_t.KIND_FAULT_RESET), stamp=False)
+    c = command(304, command_t.KIND_FAULT_RESET)
+    c.run_id = run ^ 0x5A5A
+    rec.publish(c, stamp=False)
+
+    def both():
+        d = {e.command_seq: e for e in rec.events_since(t2) if e.command_seq in (303, 304)}
+        return d if len(d) == 2 else None
+    ref = rec.wait_for(both, 10)
+    assert ref and {e.kind for e in ref.values()} == {event_t.KIND_REFUSED}, ref
+    assert "carries no run id (0), and only a stop may come without one" in ref[303].text, ref[303].text
+    assert ("it is for run %016x, and this daemon is run %016x" % ((run ^ 0x5A5A) & (2**64 - 1), run & (2**64 - 1))
+            in ref[304].text), ref[304].text
+    assert all(e.run_id == run for e in ref.values())
     time.sleep(2)
-    assert not all_enabled(rec.latest()), "a fault reset on JACO2_COMMAND re-enabled the arm"
+    assert not all_enabled(rec.latest()), "a fault reset on JACO2_COMMAND or of another run re-enabled the arm"
     # a stopped arm refuses a move, and says why
     rc, out, err = jaco2("joint", "2", "150")
     assert rc == 2 and "not running" in err, (rc, out, err)
@@ -235,6 +254,14 @@ def test_recover_through_the_daemon(arm):
     mine = [a["event"] for a in got if a["command_seq"] == got[0]["command_seq"]]
     assert mine == ["accepted", "done"], out
     assert rec.wait_for(lambda: all_enabled(rec.latest()), 20)
+    # that recover sent again as it was (an LCM log of this run played back): refused
+    sent = [c for c in rec.commands if c.seq == got[0]["command_seq"]]
+    assert len(sent) == 1 and sent[0].run_id == run, [(c.seq, c.run_id) for c in rec.commands]
+    t3 = time.monotonic()
+    rec.lc.publish(rec.command_channel(), sent[0].encode())
+    again = rec.wait_for(lambda: [e for e in rec.events_since(t3) if e.command_seq == sent[0].seq], 10)
+    assert [e.kind for e in again] == [event_t.KIND_REFUSED] and "not after the last recover" in again[0].text, \
+        [e.text for e in again]
     # and the arm takes the next command
     rc, out, err = jaco2("joint", "2", "150")
     assert rc == 0, (rc, out, err)

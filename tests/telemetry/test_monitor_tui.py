@@ -31,12 +31,14 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 JACO2 = str(ROOT / "build" / "bin" / "jaco2")
 sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
 sys.path.insert(0, str(ROOT / "host" / "telemetry"))
+sys.path.insert(0, str(ROOT / "tests" / "telemetry"))
 
 import lcm  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
 import jaco2_monitor as mon  # noqa: E402
+from telem_support import URL  # noqa: E402  (the project's one URL, ttl=0)
 
-URL = "udpm://239.255.76.67:7667?ttl=0"
+RUN_ID = 0x0123456789ABCDEF
 W, H = 80, 24
 S = arm_status_t
 
@@ -58,6 +60,8 @@ def make_status(**over):
     s.finger_drive_state = [S.DRIVE_STATE_OPERATION_ENABLED] * 3
     s.node_nmt_state = [S.NMT_OPERATIONAL] * 9
     s.node_heartbeat_age_ms = [20] * 9
+    s.node_pdo_age_us = [4000] * 9
+    s.run_id = RUN_ID
     s.ee_quaternion_xyzw = [0.0, 0.0, 0.0, 1.0]
     s.ee_position_m = [0.01, 0.2595, 0.877]
     s.bus_load_percent = 31.5
@@ -71,6 +75,7 @@ def make_status(**over):
 
 def make_event(kind, text, seq=0, node=0, utime=None):
     e = event_t()
+    e.run_id = RUN_ID
     e.utime = utime or int(time.time() * 1e6)
     e.kind, e.node_id, e.text, e.command_seq = kind, node, text, seq
     e.emcy_data = bytes(5)  # the generated encoder writes what it is given: five bytes
@@ -80,17 +85,18 @@ def make_event(kind, text, seq=0, node=0, utime=None):
 class Daemon:
     """Publishes a status every 20 ms; records what comes on JACO2_COMMAND*."""
 
-    def __init__(self, runtime_dir, status):
+    def __init__(self, runtime_dir, status, channel_file=True):
         self.lc = lcm.LCM(URL)
         self.status = status
         self.commands = []
         self.lock = threading.Lock()
         self.channel = "JACO2_COMMAND_" + secrets.token_hex(16)
-        d = runtime_dir / "jaco2"
-        d.mkdir(mode=0o700)
-        f = d / ("telemetry-%d.channel" % os.getpid())
-        f.write_text(self.channel + "\n")
-        f.chmod(0o600)
+        if channel_file:
+            d = runtime_dir / "jaco2"
+            d.mkdir(mode=0o700)
+            f = d / ("telemetry-%d.channel" % os.getpid())
+            f.write_text(self.channel + "\n")
+            f.chmod(0o600)
         self.lc.subscribe("JACO2_COMMAND.*", self._on_command)
         self.stop = False
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -246,9 +252,10 @@ def test_every_row_is_80_columns_even_at_extreme_values():
                     joint_temperature_degC=[-40.0, 150.0, 25.0, 25.0, 25.0, 25.0],
                     joint_active_limits=[31] * 6, joint_fault_code=[0xFFFF] * 6,
                     joint_drive_state=[S.DRIVE_STATE_FAULT_REACTION_ACTIVE] * 6,
-                    node_nmt_state=[S.NMT_PRE_OPERATIONAL] * 9)
+                    node_nmt_state=[S.NMT_PRE_OPERATIONAL] * 9,
+                    node_can_state=[S.CAN_STATE_BUS_OFF] * 9, node_bus_off_count=[255] * 9)
     for i in range(9):
-        row = "".join(t for t, _ in mon.axis_cells(s, i, 123456.0, 1.0, i == 0))
+        row = "".join(t for t, _ in mon.axis_cells(s, i, 123456.0, 99999.9, 1.0, i == 0))
         assert len(row) <= W, (i, row)
     header = "".join(mon.cell(n, c[0]) for n, c in enumerate(mon.COLUMNS))
     assert len(header) == mon.TABLE_WIDTH == W
@@ -274,7 +281,10 @@ def test_screen_shows_all_joints_and_fingers_at_80x24_nothing_wrapped(daemon, te
     assert "pos deg" in lines[1] and "pos mm" in lines[8]
     assert "bus  load 31.5 %" in lines[14] and "stale: -" in lines[14]
     assert lines[H - 1].rstrip().endswith("? help"), lines[H - 1]
-    assert "pid %d" % os.getpid() in lines[0] and "STALE" not in t.text()
+    assert "pid %d run 01234567" % os.getpid() in lines[0] and "STALE" not in t.text()
+    assert "hb" in lines[1] and "pdo" in lines[1]
+    hb, pdo = (float(x) for x in lines[2][54:64].split())           # 20 ms, 4 ms + the status's age
+    assert 0.02 <= hb < 0.5 and 0 <= pdo < 0.5 and pdo < hb, lines[2]
     # curses never writes past column 80: nothing wrapped onto the next row
     assert all(len(line) == W for line in lines)
     assert t.screen.cursor.y < H
@@ -305,8 +315,41 @@ def test_a_fault_is_red_a_limit_yellow_a_stale_node_magenta(daemon, term):
     assert t.colour_of(y2, "spd") == "brown"        # pyte's name of ANSI yellow (33)
     assert t.colour_of(t.row_of("J1"), "enabled") == "green"
     assert "5.02" in t.lines()[y5] or "5.0" in t.lines()[y5]
-    assert t.colour_of(y5, t.lines()[y5][58:64].strip()) == "magenta"
-    assert t.colour_of(t.row_of("J4"), t.lines()[t.row_of("J4")][58:64].strip()) == "default"
+    assert t.colour_of(y5, t.lines()[y5][54:59].strip()) == "magenta"
+    assert t.colour_of(t.row_of("J4"), t.lines()[t.row_of("J4")][54:59].strip()) == "default"
+
+
+def test_pdos_stopped_while_heartbeats_go_on_and_the_can_state(daemon, term):
+    """Issue 12: a node whose PDOs stopped (heartbeat fresh) shows by its pdo
+    age; a CAN controller error passive / bus-off by pasv / boff."""
+    daemon.status.node_pdo_age_us = [4000, 4000, 4000, 7000000, 4000, 4000, 4000, 4000, 4000]
+    daemon.status.node_can_state = [0, S.CAN_STATE_ERROR_PASSIVE, 0, 0, 0, 0, S.CAN_STATE_BUS_OFF, 0, 0]
+    daemon.status.node_bus_off_count = [0] * 6 + [2, 0, 0]
+    t = term()
+    t.wait_text("stale: J4")
+    y4 = t.row_of("J4")
+    hb, pdo = t.lines()[y4][54:59].strip(), t.lines()[y4][59:64].strip()
+    assert float(hb) < 1.0 and float(pdo) >= 7.0, t.lines()[y4]
+    assert t.colour_of(y4, pdo) == "magenta" and t.colour_of(y4, hb) == "default"
+    y2 = t.row_of("J2")
+    assert t.lines()[y2].rstrip().endswith("pasv") and t.colour_of(y2, "pasv") == "brown"
+    yf = t.row_of("F1")
+    assert t.lines()[yf].rstrip().endswith("boff") and t.colour_of(yf, "boff") == "red"
+    t.wait_text("stale: J4  bus-offs: F1:2")        # on the bus line
+
+
+def test_two_runs_on_the_channel_are_named_by_run_id(env, daemon, term):
+    """Two publishers are told apart by their run id (here one process, one pid)."""
+    t = term()
+    t.wait_text("hand  x 0.0100")
+    assert "two publishers" not in t.text()
+    other = Daemon(pathlib.Path(env["XDG_RUNTIME_DIR"]), make_status(run_id=0x7EDCBA9876543210),
+                   channel_file=False)
+    try:
+        t.wait_text("two publishers on JACO2_STATUS (run 0123456789abcdef pid %d, run "
+                    "7edcba9876543210 pid %d): two daemons on this LCM URL" % (os.getpid(), os.getpid()))
+    finally:
+        other.close()
 
 
 def test_keys_send_the_commands_on_the_daemons_channel(daemon, term):
@@ -314,7 +357,7 @@ def test_keys_send_the_commands_on_the_daemons_channel(daemon, term):
     t.wait_text("cmds on")
     t.keys(b"s")
     ch, c = daemon.wait_command()
-    assert ch == daemon.channel and c.kind == command_t.KIND_STOP
+    assert ch == daemon.channel and c.kind == command_t.KIND_STOP and c.run_id == RUN_ID
     t.wait_text("stop: sent to daemon pid %d (command %d)" % (os.getpid(), c.seq))
     daemon.event(make_event(event_t.KIND_DONE, "command %d (stop) done: every drive quick-stopped" % c.seq,
                             seq=c.seq))
@@ -515,7 +558,8 @@ def test_plain_lines_live_as_other_suites_read_them(env, daemon):
     assert len(status) >= 3, out
     assert re.match(r"status sync=\d+ rate=\d+Hz joints_deg=\[180.00 170.00 160.00 150.00 140.00 130.00\] "
                     r"fingers_mm=\[1.00 2.00 3.00\] temp_max_C=25.0 current_cap_min_A=0.50 enabled=9/9 "
-                    r"limits=- faults=J2:0x2310 lost=9 ee_m=\[0.0100 0.2595 0.8770\] bus_load=31.5%$",
+                    r"limits=- faults=J2:0x2310 lost=9 can=- ee_m=\[0.0100 0.2595 0.8770\] bus_load=31.5%"
+                    r" run=0123456789abcdef$",
                     status[-1]), status[-1]
     assert any(re.match(r"event \d\d:\d\d:\d\d\.\d{3} NODE_LOST   node 9: node 9 \(finger 3\) lost$", ln)
                for ln in lines), out

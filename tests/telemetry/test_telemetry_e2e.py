@@ -173,6 +173,12 @@ def test_status_every_cycle_all_fields(arm):
     assert s.cycle_period_us == 10000
     assert list(s.node_nmt_state) == [arm_status_t.NMT_OPERATIONAL] * 9
     assert all(0 <= a < 1000 for a in s.node_heartbeat_age_ms), list(s.node_heartbeat_age_ms)
+    # every node's PDOs come every cycle here; its CAN controller error active, no bus-off
+    assert all(0 <= a < 1000000 for a in s.node_pdo_age_us), list(s.node_pdo_age_us)
+    assert list(s.node_can_state) == [arm_status_t.CAN_STATE_ERROR_ACTIVE] * 9
+    assert list(s.node_bus_off_count) == [0] * 9
+    # one run id, not 0, in every status of the run
+    assert s.run_id != 0 and {x.run_id for x in got} == {s.run_id}
     for j in range(6):
         assert s.joint_speed_cap_deg_s[j] == pytest.approx(SEED_SPEED_CAP_DEG_S[j], abs=1e-9)
         assert s.joint_current_cap_A[j] == pytest.approx(SEED_RATED_A[j], abs=1e-9)  # cold: no derating
@@ -205,7 +211,9 @@ def test_events_from_the_bring_up(arm):
     booted = {e.node_id for e in evs if e.kind == event_t.KIND_NODE_RESET}
     assert booted == set(range(1, 10)), "boot-up events of nodes %s" % sorted(booted)
     assert any(e.kind == event_t.KIND_INFO and e.node_id == 0 and "bring-up done" in e.text for e in evs)
+    run = arm.rec.latest().run_id
     for e in evs:
+        assert e.run_id == run, (e.run_id, run, e.text)   # the events carry the run's id
         assert e.text and all(32 <= ord(ch) < 127 for ch in e.text), repr(e.text)
         assert 0 <= e.node_id <= 9
         assert len(e.emcy_data) == 5

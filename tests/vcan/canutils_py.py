@@ -73,7 +73,7 @@ with can.Bus(interface="socketcan", channel="vcan0",
 
 # LCM on lo: needs the multicast route; ttl=0 keeps it on this machine.
 got = []
-lc = lcm.LCM("udpm://239.255.76.67:7667?ttl=0")
+lc = lcm.LCM()   # LCM's default URL, the project's (ttl=0: host/telemetry/telemetry.hpp)
 lc.subscribe("VCAN_SELFTEST", lambda channel, data: got.append((channel, data)))
 deadline = time.monotonic() + 10.0
 payload = b"vcan runner " + bytes(range(32))
