@@ -895,7 +895,8 @@ def parse_args(argv):
         epilog="examples:\n  jaco2 monitor\n  jaco2 monitor --plain --period 0.5\n"
                "  jaco2 monitor --once --timeout 5\n"
                "  lcm-logger -f /tmp/arm.lcm   (record, in the project: build/venv/bin/lcm-logger)\n"
-               "  jaco2 monitor --replay /tmp/arm.lcm --speed 4\n",
+               "  jaco2 monitor --replay /tmp/arm.lcm --speed 4\n"
+               "  jaco2 monitor --default-lcm-url\n",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--lcm-url", metavar="URL", default=os.environ.get("LCM_DEFAULT_URL") or None,
                     help="LCM URL (default $LCM_DEFAULT_URL, else LCM's own default, which stays on "

@@ -165,7 +165,7 @@ def runs_forever(words):
     if sub == "telemetry":
         return not any(w.startswith("--duration") or w == "-d" for w in words)
     if sub == "monitor":
-        return not any(w in ("--once",) or w.startswith("--duration") for w in words)
+        return not any(w in ("--once", "--default-lcm-url") or w.startswith("--duration") for w in words)
     if sub == "up":
         return not any(w.startswith("--hold") or w.startswith("-H") for w in words)
     return False
