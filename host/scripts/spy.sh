@@ -5,7 +5,7 @@
 # display this says so and exits 2 (after checking, headless, that lcm-spy's
 # type database finds every type).
 #
-#   host/scripts/spy.sh           lcm-spy on $LCM_DEFAULT_URL or the project's URL
+#   host/scripts/spy.sh           lcm-spy on $LCM_DEFAULT_URL or the project's URL (LCM's default)
 #   host/scripts/spy.sh --check   only the headless check (exit 1 if a type is missing)
 set -u
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)
@@ -14,7 +14,9 @@ SP=$(ls -d build/venv/lib/python3*/site-packages 2>/dev/null | head -n 1)
 SPY=$SP/bin/lcm-spy
 LCM_JAR=$SP/share/java/lcm.jar
 TYPES_JAR=build/gen/lcmtypes/jaco2_lcmtypes.jar
-URL=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
+# the URL the project's programs use ($LCM_DEFAULT_URL, else LCM's default: telemetry.hpp)
+URL=$(build/bin/jaco2 monitor --default-lcm-url 2>/dev/null) || URL=${LCM_DEFAULT_URL:-}
+[ -n "$URL" ] || URL="LCM's default URL"
 
 [ -x "$SPY" ] && [ -f "$LCM_JAR" ] || { echo "make spy: no lcm-spy in build/venv (make deps)" >&2; exit 2; }
 [ -f "$TYPES_JAR" ] || { echo "make spy: $TYPES_JAR is not built (make all)" >&2; exit 2; }
@@ -46,4 +48,5 @@ if [ -z "${DISPLAY:-}" ] && [ -z "${WAYLAND_DISPLAY:-}" ]; then
 	exit 2
 fi
 echo "make spy: lcm-spy on $URL with $TYPES_JAR ($(echo $types | tr '\n' ' '))"
-CLASSPATH=$ROOT/$TYPES_JAR${CLASSPATH:+:$CLASSPATH} exec "$SPY" --lcm-url="$URL"
+case "$URL" in *://*) url_arg=(--lcm-url="$URL") ;; *) url_arg=() ;; esac
+CLASSPATH=$ROOT/$TYPES_JAR${CLASSPATH:+:$CLASSPATH} exec "$SPY" "${url_arg[@]}"
