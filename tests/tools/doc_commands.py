@@ -58,8 +58,8 @@ PLACEHOLDER = re.compile(r"<|>|\{|\}|\*|…|\.\.\.|\||\[|^build/$")
 CAPITALS = re.compile(r"[A-Z][A-Z0-9_]{2,}")
 # What a run makes (make run, suite make_run): named by the docs, absent in a fresh tree.
 RUN_MADE = ("build/runs/",)
-ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0",
-           TERM="xterm", COLUMNS="80", LINES="24")
+# LCM: the default URL (ttl=0), inside the network namespace tests/tools/netns.sh made
+ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", TERM="xterm", COLUMNS="80", LINES="24")
 results = {"pass": 0, "fail": 0}
 
 
