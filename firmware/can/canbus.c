@@ -937,6 +937,21 @@ int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n)
     return r;
 }
 
+int canbus_set_wake_filters(canbus_t *bus, const struct can_filter *f, size_t n)
+{
+    if (n > CANBUS_FILTER_MAX || (n > 0 && !f)) {
+        seterr(bus->err, sizeof(bus->err), "%s: %zu wake filters, at most %d", bus->spec, n,
+               CANBUS_FILTER_MAX);
+        return -EINVAL;
+    }
+    if (bus->kind != CANBUS_SIM || !bus->lockstep_bus || bus->ls != CANBUS_LS_WAKE_ON_RX)
+        return 0;
+    int r = bus_msg(bus, 0, SBP_WAKE_FILTER, 0, 0, f, n * sizeof(*f));
+    if (r < 0)
+        seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
+    return r;
+}
+
 int canbus_done(canbus_t *bus, uint64_t until_ns)
 {
     if (local_ticks(bus)) {

@@ -158,6 +158,21 @@ int canbus_done(canbus_t *bus, uint64_t until_ns);
  */
 int canbus_set_filters(canbus_t *bus, const struct can_filter *f, size_t n);
 
+/*
+ * Wake filters of a CANBUS_LS_WAKE_ON_RX lockstep participant, with the
+ * meaning of canbus_set_filters(): of the frames it receives, only those
+ * passing them wake it; the others wait at the bus and come, in order and
+ * with their own times, before the next wake-up (a waking frame or the
+ * CANBUS_TICK of its canbus_done() time). n == 0: woken by no frame (as
+ * CANBUS_LS_WAKE_AT_T). Default (never called): woken by every frame.
+ * A client that needs some frames at once (answers) and the rest only at
+ * its next step (data) is woken once per step instead of once per frame.
+ * Elsewhere (SocketCAN, real-time sim bus, not a WAKE_ON_RX participant)
+ * it has no effect and returns 0. Returns 0; -EINVAL for n >
+ * CANBUS_FILTER_MAX; transport errors.
+ */
+int canbus_set_wake_filters(canbus_t *bus, const struct can_filter *f, size_t n);
+
 /* Whether a frame id passes the filters (the rule above; pure). */
 int canbus_filter_match(const struct can_filter *f, size_t n, canid_t id);
 

@@ -25,6 +25,9 @@ enum sbp_type {
     SBP_ERRSTATE = 10, /* s->c: this client's controller state, struct
                           sbp_errstate (after the welcome and when it
                           changes; a client may ignore it) */
+    SBP_WAKE_FILTER = 11, /* c->s: lockstep, CANBUS_LS_WAKE_ON_RX: the frames
+                             that wake this client, n x struct can_filter
+                             (default: every frame it receives) */
 };
 
 #define SBP_F_FD 0x01u /* SBP_FRAME: the frame is a CAN FD frame */

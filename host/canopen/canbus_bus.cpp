@@ -3,6 +3,7 @@
 #include "canbus_bus.h"
 
 #include "canbus.h"
+#include "protocol.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -114,6 +115,23 @@ BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
 
 /* ---- LockstepBus: a participant of the lockstep clock --------------------------- */
 
+namespace {
+
+/* The frames that wake the master (docs/simbus.md, "Wake filters"): all but
+ * the PDOs (function codes 0x180..0x500), which the master reads at its next
+ * wake-up, its SYNC or a timer, in order and with their own times: the
+ * master answers no PDO within its SYNC period, so a cycle is one wake-up
+ * instead of one per TPDO. Extended identifiers are no CANopen frames:
+ * they wake it. */
+constexpr canid_t kFnMask = 0x780;
+constexpr can_filter kWakeFilters[] = {
+    {kCobNmt, kFnMask},       {kCobSync, kFnMask},           {0x100, kFnMask} /* TIME */,
+    {kCobSdoTx, kFnMask},     {kCobSdoRx, kFnMask},          {0x680, kFnMask},
+    {kCobHeartbeat, kFnMask}, {0x780, kFnMask} /* LSS */,    {CAN_EFF_FLAG, CAN_EFF_FLAG},
+};
+
+}  // namespace
+
 bool LockstepBus::open(const char *spec, const char *client_name, char *err, size_t cap)
 {
     close();
@@ -132,6 +150,12 @@ bool LockstepBus::open(const char *spec, const char *client_name, char *err, siz
                       "%s: this simulated bus runs in real time, not lockstep "
                       "(start it with jaco2-sim -c lockstep -H 1, or jaco2-bus --lockstep)",
                       spec);
+        close();
+        return false;
+    }
+    if (canbus_set_wake_filters(bus_, kWakeFilters, sizeof kWakeFilters / sizeof kWakeFilters[0]) !=
+        0) {
+        std::snprintf(err, cap, "%s", canbus_error(bus_));
         close();
         return false;
     }

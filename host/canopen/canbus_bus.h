@@ -64,9 +64,11 @@ public:
 
 class LockstepBus final : public CanbusPort, public Clock {
 public:
-    /* Opens spec as a lockstep participant (woken by every frame). Refuses,
-     * with the reason in err, anything but a simulated bus running the
-     * lockstep clock. */
+    /* Opens spec as a lockstep participant, woken at its deadlines and by
+     * every frame but the PDOs (wake filters, docs/simbus.md): those wait
+     * for its next wake-up and are read then, each with its own time.
+     * Refuses, with the reason in err, anything but a simulated bus running
+     * the lockstep clock. */
     bool open(const char *spec, const char *client_name, char *err, size_t cap);
     void close();
 

@@ -11,7 +11,9 @@
  *
  * One thread. The master pumps the bus; at every SYNC its cycle hook (the
  * Arm's, chained here) samples the trajectory and this file publishes the
- * status. Between pumps of 2 ms the LCM socket is polled for commands.
+ * status. Between pumps of 2 ms the LCM socket is polled for commands
+ * (without --accept-commands the pumps are 50 ms: a lockstep host is then
+ * woken only by its timers, its SYNC, and the frames it answers).
  */
 #include "telemetry.hpp"
 #include "client.hpp"
@@ -562,7 +564,10 @@ bool serve(const DaemonConfig &c, Master &m, Daemon &d, lcm::LCM &lcm)
             }
             continue;
         }
-        m.pump(2000);
+        /* polls LCM for commands every 2 ms; nothing to poll: the master's
+         * own deadlines only (each pump's end is a wake-up in lockstep) */
+        const int64_t slice = c.accept ? 2000 : 50000;
+        m.pump(std::min(slice, end_us - clock.now_us()));
         if (c.accept) {
             (void)lcm.handleTimeout(0); /* never waits: in lockstep time stands meanwhile */
             d.run_pending();

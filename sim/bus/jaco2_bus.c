@@ -40,6 +40,7 @@
 #define OUTQ_MAX_RT (1u << 16)
 #define OUTQ_MAX_LS (1u << 20)
 #define NS 1000000000ull
+#define FLUSH_BATCH 64u /* messages per sendmmsg() */
 #define SPIN_NS 50000ull /* lockstep: yield-spin this long before sleeping */
 
 static const char *prg = "jaco2-bus";
@@ -69,6 +70,9 @@ struct conn {
     int filtered;     /* receive filters set (else: everything) */
     uint32_t nfilters;
     struct can_filter filters[CANBUS_FILTER_MAX];
+    int wake_filtered; /* lockstep WAKE_ON_RX: only frames passing wake[] wake it */
+    uint32_t nwake;
+    struct can_filter wake[CANBUS_FILTER_MAX];
     uint64_t rx, rx_overflow;
     int local;        /* an in-process client (simbus_embed.h): no socket */
     int told;         /* an SBP_ERRSTATE was sent: the last one in `said` */
@@ -154,13 +158,34 @@ static void conn_throttle(struct server *s, struct conn *c, int on)
     conn_epoll(s, c);
 }
 
+static int is_participant(const struct conn *c);
+
 static void conn_flush(struct server *s, struct conn *c)
 {
     if (c->local)
         return; /* its client takes the queue itself (local_recv) */
+    if (s->lockstep && c->waiting && is_participant(c)) {
+        /* a participant waiting for its wake-up reads nothing before it:
+         * its messages go out with the wake-up, in one go, instead of
+         * waking its process once per frame for nothing */
+        conn_watch(s, c, 0);
+        return;
+    }
+    /* up to FLUSH_BATCH messages a system call (a lockstep wake-up sends
+     * the frames of a whole step at once) */
+    struct mmsghdr mm[FLUSH_BATCH];
+    struct iovec iov[FLUSH_BATCH];
     while (c->q_len) {
-        struct slot *sl = &c->q[c->q_head];
-        ssize_t r = send(c->fd, sl->buf, sl->len, MSG_DONTWAIT | MSG_NOSIGNAL);
+        unsigned n = 0;
+        for (; n < FLUSH_BATCH && n < c->q_len; n++) {
+            struct slot *sl = &c->q[(c->q_head + n) % c->q_cap];
+            iov[n].iov_base = sl->buf;
+            iov[n].iov_len = sl->len;
+            memset(&mm[n], 0, sizeof(mm[n]));
+            mm[n].msg_hdr.msg_iov = &iov[n];
+            mm[n].msg_hdr.msg_iovlen = 1;
+        }
+        int r = sendmmsg(c->fd, mm, n, MSG_DONTWAIT | MSG_NOSIGNAL);
         if (r < 0) {
             if (errno == EINTR)
                 continue;
@@ -169,8 +194,10 @@ static void conn_flush(struct server *s, struct conn *c)
             c->q_len = 0; /* gone; the hang-up is handled by the poll loop */
             break;
         }
-        c->q_head = (c->q_head + 1u) % c->q_cap;
-        c->q_len--;
+        c->q_head = (c->q_head + (uint32_t)r) % c->q_cap;
+        c->q_len -= (uint32_t)r;
+        if ((unsigned)r < n)
+            break; /* the socket is full: the rest when it has room */
     }
     conn_watch(s, c, c->q_len != 0);
 }
@@ -270,7 +297,8 @@ static void on_deliver(void *ctx, const struct sbc_delivery *d)
         h.time_ns = t;
         h.from = d->fr.client;
         h.epoch = c->epoch;
-        if (s->lockstep && c->lockstep == CANBUS_LS_WAKE_ON_RX)
+        if (s->lockstep && c->lockstep == CANBUS_LS_WAKE_ON_RX &&
+            (!c->wake_filtered || canbus_filter_match(c->wake, c->nwake, d->fr.f.can_id)))
             wake(c, &h);
         c->rx++;
         conn_queue(s, c, &h, &d->fr.f);
@@ -810,6 +838,21 @@ static void handle_hello(struct server *s, struct conn *c, const uint8_t *p, siz
     conn_flush(s, c);
 }
 
+/* SBP_FILTER, SBP_WAKE_FILTER: n x struct can_filter into f, *n, *set. */
+static void take_filters(struct conn *c, const uint8_t *p, size_t len, const char *what,
+                         struct can_filter *f, uint32_t *n, int *set)
+{
+    if (c->role != SBP_ROLE_NODE || len % sizeof(struct can_filter) != 0 ||
+        len / sizeof(struct can_filter) > CANBUS_FILTER_MAX) {
+        send_text(c, SBP_ERROR, "%s message of %zu bytes: up to %d struct can_filter", what, len,
+                  CANBUS_FILTER_MAX);
+        return;
+    }
+    *n = (uint32_t)(len / sizeof(struct can_filter));
+    memcpy(f, p, len);
+    *set = 1;
+}
+
 static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, size_t n,
                        uint64_t now)
 {
@@ -861,15 +904,10 @@ static void handle_msg(struct server *s, struct conn *c, const uint8_t *buf, siz
         }
         break;
     case SBP_FILTER:
-        if (c->role != SBP_ROLE_NODE || len % sizeof(struct can_filter) != 0 ||
-            len / sizeof(struct can_filter) > CANBUS_FILTER_MAX) {
-            send_text(c, SBP_ERROR, "filter message of %zu bytes: up to %d struct can_filter",
-                      len, CANBUS_FILTER_MAX);
-            return;
-        }
-        c->nfilters = (uint32_t)(len / sizeof(struct can_filter));
-        memcpy(c->filters, p, len);
-        c->filtered = 1;
+        take_filters(c, p, len, "filter", c->filters, &c->nfilters, &c->filtered);
+        break;
+    case SBP_WAKE_FILTER:
+        take_filters(c, p, len, "wake filter", c->wake, &c->nwake, &c->wake_filtered);
         break;
     case SBP_CTL: {
         if (c->role != SBP_ROLE_CTL) {

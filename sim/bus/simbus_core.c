@@ -269,6 +269,7 @@ int sbc_submit(struct sbc *b, int id, const struct canfd_frame *f, int fd,
     slot->client = (uint8_t)id;
     slot->t_submit = now;
     slot->seq = b->seq++;
+    slot->bits = bits;
     c->q_len++;
     if (b->faults.stuck && b->faults.stuck_settled && now > b->faults.stuck_since) {
         /* a new transmitter on the stuck bus: its counter moves from now */
@@ -537,8 +538,9 @@ static void arbitrate(struct sbc *b, uint64_t t)
         if (i != best && head_at(b, i, t))
             b->clients[i].lost_arbitration++;
     struct sbc_client *w = &b->clients[best];
-    struct canbits bits;
-    canbits_frame(&win->f, win->fd, &bits);
+    struct canbits bits = win->bits;
+    if (win->babble)
+        canbits_frame(&win->f, win->fd, &bits);
     uint64_t dur = canbits_ns(bits.nominal_bits, bits.data_bits,
                               b->cfg.bitrate, b->cfg.dbitrate);
     if (bit_error(b, w)) {

@@ -52,6 +52,7 @@ struct sbc_frame {
     uint8_t babble;   /* sbc_babble()'s flood, not a frame the client queued */
     uint64_t t_submit;
     uint64_t seq;
+    struct canbits bits; /* its bits on the wire, counted once when queued */
 };
 
 struct sbc_delivery {

@@ -199,6 +199,34 @@ START_TEST(a_refused_hello_names_the_reason)
 }
 END_TEST
 
+START_TEST(wake_filters_go_to_the_bus_of_a_wake_on_rx_participant_only)
+{
+    const struct can_filter wf[2] = {{0x580, 0x780}, {0x700, 0x780}};
+    char err[256] = "";
+    canbus_t *b = open_node(err, sizeof(err)); /* WAKE_AT_T: woken by no frame anyway */
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(canbus_set_wake_filters(b, wf, 2), 0);
+    ck_assert_int_eq(fk.nsent, 1); /* the hello only */
+    canbus_close(b);
+
+    memset(&fk, 0, sizeof(fk));
+    fk.welcome = 1;
+    struct canbus_opts o = {.name = "host", .lockstep = CANBUS_LS_WAKE_ON_RX};
+    b = canbus_open_pipe(&pipe_end, &o, err, sizeof(err));
+    ck_assert_msg(b != NULL, "%s", err);
+    ck_assert_int_eq(canbus_set_wake_filters(b, wf, 2), 0);
+    ck_assert_int_eq(fk.nsent, 2);
+    struct sbp_hdr h = sent_hdr(1);
+    ck_assert_int_eq(h.type, SBP_WAKE_FILTER);
+    ck_assert_uint_eq(h.len, sizeof(wf));
+    ck_assert_int_eq(memcmp(fk.sent[1] + sizeof(h), wf, sizeof(wf)), 0);
+    ck_assert_int_eq(canbus_set_wake_filters(b, wf, CANBUS_FILTER_MAX + 1), -EINVAL);
+    ck_assert_msg(strstr(canbus_error(b), "wake filters, at most") != NULL, "%s", canbus_error(b));
+    ck_assert_int_eq(fk.nsent, 2);
+    canbus_close(b);
+}
+END_TEST
+
 static Suite *bus_pipe_suite(void)
 {
     Suite *s = suite_create("bus_pipe");
@@ -207,6 +235,7 @@ static Suite *bus_pipe_suite(void)
     tcase_add_test(t, frames_and_done_go_out_as_messages);
     tcase_add_test(t, what_waits_is_read_in_order_and_an_empty_pipe_never_blocks);
     tcase_add_test(t, a_refused_hello_names_the_reason);
+    tcase_add_test(t, wake_filters_go_to_the_bus_of_a_wake_on_rx_participant_only);
     suite_add_tcase(s, t);
     return s;
 }

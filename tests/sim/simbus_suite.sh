@@ -309,6 +309,19 @@ expect "lockstep: a WAKE_AT_T participant reads every frame at its ticks" grep -
 expect "lockstep: a WAKE_AT_T participant runs alongside ($(grep -c ' 700#' "$T/wt.log") of 10)" test "$(grep -c ' 700#' "$T/wt.log")" = 10
 "$TR" -b "sim:$T/wt.sock" -n x -c 0 2>/dev/null # nothing: the bus is gone
 
+# wake filters: a WAKE_ON_RX participant woken only by 0x7FF reads the
+# 0x100 frames of the other at its own 10 ms steps, so its answers (0x101)
+# go out at those steps, none before the first; it still gets all 100
+start_bus wf -l -n 2 -x -L "$T/wf.log"
+"$TR" -b "sim:$T/wf.sock" -L -n lazy -i 0x7F0 -c 10 -p 10000 -r 100:101 -W 7ff:7ff 2>"$T/lazy.err" &
+a=$!
+"$TR" -b "sim:$T/wf.sock" -L -n eager -i 0x100 -c 100 -p 1000 -w 10 -q
+wait "$a"; wait_pid "$wf_pid" 5
+first=$(grep -m1 ' 101#' "$T/wf.log" | sed 's/^(\([0-9.]*\)).*/\1/')
+expect "lockstep: wake filters: the lazy participant read every frame ($(cat "$T/lazy.err"))" grep -q "lazy: sent 10 received 100 replied 100" "$T/lazy.err"
+expect "lockstep: wake filters: its first answer at its first step, 10 ms (${first:-none})" \
+	awk -v t="${first:-0}" 'BEGIN { exit !(t >= 0.010 && t < 0.011) }'
+
 # arbitration and timing end to end: two nodes send at virtual time 0
 start_bus arb -l -n 2 -x -L "$T/arb.log"
 "$TR" -b "sim:$T/arb.sock" -L -n hi -i 0x200 -l 0 -c 1 -p 1000 -q &

@@ -17,6 +17,8 @@
  * prints received frames (candump log lines) on stdout. -x N: ping mode:
  * N round trips ID -> (responder) -> ID+1, round-trip times on stdout.
  * -F ID:MASK (hex, repeatable) receives only matching frames (canbus_set_filters).
+ * -W ID:MASK (hex, repeatable; with -L) is woken only by matching frames
+ * (canbus_set_wake_filters); the others are read at its next wake-up.
  * Closing line on stderr: "sent N received M replied R", then, where the bus
  * has told it, "controller STATE tec T rec R bus-offs N".
  */
@@ -55,8 +57,8 @@ struct cfg {
     long count, period_us, ids, len, linger_ms, ping;
     uint32_t id, reply_in, reply_out;
     int fd, brs, ext, lockstep, print, quiet, reply, wake_at_t;
-    struct can_filter filt[8];
-    size_t nfilt;
+    struct can_filter filt[8], wake[8];
+    size_t nfilt, nwake;
 };
 
 static long sent, received, replied;
@@ -256,6 +258,17 @@ static long num(const char *s, const char *what)
     return v;
 }
 
+/* -F and -W: one ID:MASK (hex) more into f[*n], at most 8. */
+static int add_filter(struct can_filter *f, size_t *n, char opt, const char *arg)
+{
+    if (*n >= 8 || sscanf(arg, "%" SCNx32 ":%" SCNx32, &f[*n].can_id, &f[*n].can_mask) != 2) {
+        fprintf(stderr, "simbus_traffic: bad -%c '%s' (ID:MASK in hex, at most 8)\n", opt, arg);
+        return -1;
+    }
+    (*n)++;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     struct cfg c;
@@ -267,7 +280,7 @@ int main(int argc, char **argv)
     c.name = "traffic";
     uint64_t seed = 1;
     int opt;
-    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:LAr:w:Px:qF:")) != -1) {
+    while ((opt = getopt(argc, argv, "b:n:c:p:i:k:l:fBes:LAr:w:Px:qF:W:")) != -1) {
         switch (opt) {
         case 'b': c.spec = optarg; break;
         case 'n': c.name = optarg; break;
@@ -294,12 +307,12 @@ int main(int argc, char **argv)
         case 'x': c.ping = num(optarg, "ping count"); break;
         case 'q': c.quiet = 1; break;
         case 'F':
-            if (c.nfilt >= 8 || sscanf(optarg, "%" SCNx32 ":%" SCNx32, &c.filt[c.nfilt].can_id,
-                                       &c.filt[c.nfilt].can_mask) != 2) {
-                fprintf(stderr, "simbus_traffic: bad -F '%s' (ID:MASK in hex, at most 8)\n", optarg);
+            if (add_filter(c.filt, &c.nfilt, 'F', optarg) != 0)
                 return 1;
-            }
-            c.nfilt++;
+            break;
+        case 'W':
+            if (add_filter(c.wake, &c.nwake, 'W', optarg) != 0)
+                return 1;
             break;
         default:
             fprintf(stderr, "simbus_traffic: see the comment at the top of tests/sim/simbus_traffic.c\n");
@@ -323,6 +336,10 @@ int main(int argc, char **argv)
         return 1;
     }
     if (c.nfilt && canbus_set_filters(b, c.filt, c.nfilt) != 0) {
+        fprintf(stderr, "simbus_traffic: %s\n", canbus_error(b));
+        return 1;
+    }
+    if (c.nwake && canbus_set_wake_filters(b, c.wake, c.nwake) != 0) {
         fprintf(stderr, "simbus_traffic: %s\n", canbus_error(b));
         return 1;
     }
