@@ -168,18 +168,50 @@ class Run:
         self.t_move = None
         self.mono_event = None
         self.rec = Recorder()
+        self.ctl_sk = None        # bus_ctl()'s control connection to the bus
 
     # -- time
     def now(self):
         """Bus time in seconds (lockstep: virtual; real time: CLOCK_REALTIME)."""
         if not self.lockstep:
             return time.time()
-        r = subprocess.run([str(BIN / "jaco2-bus"), "ctl", str(self.bus), "time"],
-                           capture_output=True, text=True, env=ENV)
-        m = re.search(r"time_ns (\d+)", r.stdout)
+        reply = self.bus_ctl("time")
+        m = re.search(r"time_ns (\d+)", reply)
         if not m:
-            raise Failed("jaco2-bus ctl time: %s%s" % (r.stdout, r.stderr))
+            raise Failed("jaco2-bus ctl time: %s" % reply)
         return int(m.group(1)) / 1e9
+
+    def bus_ctl(self, command):
+        """`jaco2-bus ctl PATH COMMAND` on one control connection kept open
+        (firmware/can/simbus_proto.h): its reply's text. A poll every 20 ms
+        that started a program each time took a good part of a core from the
+        simulation it waits for, and in lockstep the bus ran on meanwhile."""
+        import socket
+        import struct
+        hdr = struct.Struct("=BBHIQII")  # type flags len epoch time_ns from pad
+        try:
+            if self.ctl_sk is None:
+                sk = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+                sk.settimeout(10)
+                sk.connect(str(self.bus))
+                hello = struct.pack("=IIII32s", 1, 1, 0, 0, b"faults-ctl")  # role: control
+                sk.send(hdr.pack(1, 0, len(hello), 0, 0, 0, 0) + hello)
+                sk.recv(9000)  # the welcome
+                self.ctl_sk = sk
+            text = command.encode()
+            self.ctl_sk.send(hdr.pack(6, 0, len(text), 0, 0, 0, 0) + text)  # SBP_CTL
+            while True:
+                msg = self.ctl_sk.recv(9000)
+                if not msg:
+                    raise OSError("the bus closed the control connection")
+                if msg[0] in (7, 8):  # SBP_REPLY, SBP_ERROR
+                    return ("" if msg[0] == 7 else "error: ") + \
+                        msg[hdr.size:].decode(errors="replace")
+        except OSError as e:
+            if self.ctl_sk is not None:
+                self.ctl_sk.close()
+                self.ctl_sk = None
+            return "error: %s" % e
 
     def wait_bus(self, t, real_timeout=120.0):
         end = time.monotonic() + real_timeout
@@ -253,10 +285,10 @@ class Run:
             time.sleep(0.05)
         self.pids = None
         for _ in range(200):
-            for line in self.tail("sim.log", 100000).splitlines():
+            for line in self.tail("sim.log", 100000).split("\n")[:-1]:  # whole lines only
                 if "nine nodes" in line and ", pids " in line:
                     self.pids = [int(x) for x in line.split(", pids ", 1)[1].split()]
-            if self.pids:
+            if self.pids and len(self.pids) == 9:
                 break
             self.check_alive()
             time.sleep(0.05)
@@ -280,6 +312,8 @@ class Run:
 
     def close(self):
         self.rec.stop = True
+        if self.ctl_sk is not None:
+            self.ctl_sk.close()
         for p in reversed(self.procs):
             if p.poll() is None:
                 p.send_signal(signal.SIGTERM)
@@ -374,10 +408,9 @@ class Run:
                       0, 0, self.t_event)
 
     def ctl(self, *cmd):
-        r = subprocess.run([str(BIN / "jaco2-bus"), "ctl", str(self.bus)] + list(cmd),
-                           capture_output=True, text=True, env=ENV)
-        if r.returncode != 0:
-            raise Failed("jaco2-bus ctl %s: %s%s" % (" ".join(cmd), r.stdout, r.stderr))
+        reply = self.bus_ctl(" ".join(cmd))
+        if reply.startswith("error"):
+            raise Failed("jaco2-bus ctl %s: %s" % (" ".join(cmd), reply))
 
     def send(self, seq, kind, **kw):
         self.rec.publish(lcm_command(seq, getattr(command_t, kind), **kw))
