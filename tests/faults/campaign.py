@@ -164,6 +164,7 @@ class Run:
         self.sim = None
         self.t_event = None
         self.t_recover = None
+        self.t_reset = None
         self.fixed_time = any("{T}" in a for a in sc.get("sim_args", []))
         self.t_move = None
         self.mono_event = None
@@ -394,6 +395,9 @@ class Run:
             self.wait_up("bring-up (every drive operation enabled)", bus_s=S.EVENT_S + 10)
             if self.lockstep:  # (real time: moves of the loaded sim can trip sensor checks)
                 self.to_pose()
+            if sc.get("err_behaviour") is not None:
+                # the failing node's NMT state on a communication error
+                sdo_write(self.bus, S.TXERR_NODE, 0x1029, 1, sc["err_behaviour"], 1)
             t_up = self.now()
             if self.fixed_time:
                 if t_up >= S.EVENT_S - 0.4:
@@ -463,6 +467,10 @@ class Run:
         self.t_recover = self.now()
         if self.sc["action"] == "txerr":
             self.ctl("txerr", "node%d" % S.TXERR_NODE, "0")
+            if self.sc.get("nmt_after") is not None:
+                # the node recovers from bus-off by itself and tells its state
+                self.wait_bus(self.t_recover + S.NMT_AFTER_S)
+        self.t_reset = self.now()
         if self.sc["action"] == "stuck":
             self.ctl("unstuck", "node%d" % S.STUCK_NODE)
         if self.sc["action"] == "babble":
@@ -599,6 +607,8 @@ class Run:
                 self.fail("no EMCY 0x%04X (%s) on the bus from node(s) %s (seen after the event: %s)"
                           % (code, name, missing, sorted({"%d:%04X" % (n, c) for t, n, c in em
                                                     if t >= tev})), node, code, tev)
+        if sc.get("err_behaviour") is not None or sc.get("nmt_after") is not None:
+            self.judge_comm_error(frames, tev, t0)
         # LCM events
         evs = self.rec.events_since(self.mono_event)
         for want in sc["lcm"]:
@@ -633,6 +643,38 @@ class Run:
                     self.fail("finger current %.3f A above %.2f A" % (
                         abs(peak[1]) * cap / 1e6, cap / 1000.0), "node %d" % f, peak[1], peak[0])
         return worst
+
+    def judge_comm_error(self, frames, tev, t0):
+        """txerr with 0x1029: the write accepted before the event; once the fault
+        is gone, the failing node's heartbeat tells the state 0x1029 sub 1 asks
+        for, and where it still sends TPDOs (operational) its drive is powered."""
+        sc, n = self.sc, S.TXERR_NODE
+        v = sc.get("err_behaviour")
+        if v is not None:
+            want = bytes([0x60, 0x29, 0x10, 0x01])
+            answers = [d for t, cid, d in frames if cid == 0x580 + n and t < tev and len(d) == 8
+                       and d[1:4] == want[1:4]]
+            if not any(d[0] == 0x60 for d in answers):
+                self.fail("0x1029 sub 1 = %d not accepted before the event (answers %s)"
+                          % (v, [d.hex() for d in answers]), "node %d" % n, v, tev)
+        want_state = sc.get("nmt_after")
+        if want_state is None or self.t_recover is None or self.t_reset is None:
+            return
+        t1, t2 = self.t_recover - t0, self.t_reset - t0
+        states = [(t, d[0]) for t, cid, d in frames if cid == 0x700 + n and len(d) == 1 and t1 <= t < t2]
+        if not states or any(st != want_state for t, st in states):
+            self.fail("heartbeat after the bus-off: NMT state 0x%02X wanted, got %s"
+                      % (want_state, sorted({"0x%02X" % st for t, st in states}) or "none"),
+                      "node %d" % n, want_state, t1)
+        if want_state == 0x05:
+            sws = [(t, int.from_bytes(d[0:2], "little")) for t, cid, d in frames
+                   if cid == 0x180 + n and len(d) == 7 and t1 <= t < t2]
+            # operation enabled (0x0027) or quick stop active (0x0007) under mask 0x006F
+            limp = [(t, sw) for t, sw in sws if (sw & 0x6F) not in (0x27, 0x07)]
+            if not sws or limp:
+                self.fail("not powered after the bus-off (statuswords %s)"
+                          % ([("%.2f" % t, "0x%04X" % sw) for t, sw in (limp or sws)[:4]] or "none"),
+                          "node %d" % n, 0, t1)
 
 
 def enabled_from(frames, t0):

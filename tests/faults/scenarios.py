@@ -31,6 +31,9 @@ Fields of a scenario:
   enabled    "always": every drive must stay operation enabled throughout
              (a normal state, not a fault)
   next_move  the move after the recovery: {joint: delta_deg from POSE}
+  err_behaviour  (txerr) written to the failing node's 0x1029 sub 1 before the event
+  nmt_after  (txerr) the NMT state (heartbeat byte) the failing node tells once
+             the fault is gone, before the recovery command
   suite      False: only in `make faults` (run.sh --all), not in make test
 """
 
@@ -50,6 +53,8 @@ BABBLE_ID = 0x001      # ... with this identifier (CiA 301 reserved: no node tak
 FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
 
 ALL = 0
+NMT_AFTER_S = 0.5      # txerr with nmt_after: watched this long after the fault ends
+                       # (the node's heartbeat: 0x1017, 100 ms) before the recovery command
 
 SCENARIOS = [
     dict(name="finger on object", clock="lockstep", sim_args=["-o", "1:10"],
@@ -101,7 +106,21 @@ SCENARIOS = [
     # between its bus-offs); when the fault is gone the recovery brings it back
     dict(name="node 5 transmitter fails (bus-off)", clock="lockstep", sim_args=[],
          action="txerr", let_go=(), gone=(), emcy=[(5, "BUS_OFF_RECOVERED")],
-         lcm=[("KIND_NODE_LOST", 5)], next_move={1: 5.0}),
+         lcm=[("KIND_NODE_LOST", 5)], nmt_after=0x7F, next_move={1: 5.0}),
+    # the same with node 5's 0x1029 sub 1 (its NMT state on a communication
+    # error) written before the event: 1 no change (it stays operational, its
+    # TPDOs say it holds powered as soon as its frames get through), 2 stopped
+    # (no PDO, no SDO, no EMCY: the hold is judged on the position after the recovery).
+    # nmt_after: the state its heartbeat tells between the end of the fault
+    # and the recovery command (0 above, the default: pre-operational)
+    dict(name="node 5 bus-off, 0x1029 = 1 (no change)", clock="lockstep", sim_args=[],
+         action="txerr", err_behaviour=1, nmt_after=0x05, let_go=(), gone=(),
+         emcy=[(5, "BUS_OFF_RECOVERED")], lcm=[("KIND_NODE_LOST", 5)], next_move={1: 5.0}),
+    # stopped: no EMCY either (CiA 301), so no 0x8140 after the recovery; the
+    # master hears the state in the heartbeat (node 5 left operational)
+    dict(name="node 5 bus-off, 0x1029 = 2 (stopped)", clock="lockstep", sim_args=[],
+         action="txerr", err_behaviour=2, nmt_after=0x04, let_go=(), gone=(),
+         emcy=[], lcm=[("KIND_NODE_LOST", 5)], next_move={1: 5.0}),
     # node 5's transmitter fails one attempt in TXERR_SOME_PCT: its transmit
     # counter creeps up (8 up per error, 1 down per frame) past 128 -- error
     # passive, told by EMCY 0x8120 (a limit: no stop) -- and past 255: bus-off;
