@@ -85,6 +85,38 @@ static void stuck_advance(struct sbc *b, uint64_t now)
     }
 }
 
+/* The bus goes dominant at `now`: a frame still on the wire (its end of
+ * frame after `now`) is destroyed, as by a bit error: nobody receives it,
+ * its transmitter counts the error and it goes back to the head of its
+ * queue, to be sent again (a babble frame is simply gone). */
+static void destroy_under_way(struct sbc *b, uint64_t now)
+{
+    uint32_t k = 0;
+    for (uint32_t i = 0; i < b->dl_len; i++) {
+        const struct sbc_delivery *d = &b->dl[i];
+        if (d->t - b->faults.delay_ns <= now) {
+            b->dl[k++] = *d;
+            continue;
+        }
+        struct sbc_client *w = &b->clients[d->fr.client];
+        b->tot.error_frames++;
+        if (!w->used) {
+            b->tot.dropped++; /* its client is gone: nothing to send it again */
+            continue;
+        }
+        w->tx_errors++;
+        w->tec = (uint16_t)(w->tec + SBC_TEC_ERROR);
+        if (!d->fr.babble && w->q_len < w->q_cap) {
+            w->q_head = (w->q_head + w->q_cap - 1u) % w->q_cap;
+            w->q[w->q_head] = d->fr;
+            w->q_len++;
+        }
+        if (w->tec > SBC_BUS_OFF_ABOVE)
+            go_bus_off(b, w, SBC_NEVER);
+    }
+    b->dl_len = k;
+}
+
 void sbc_stuck(struct sbc *b, int id, int on, uint64_t now)
 {
     struct sbc_faults *f = &b->faults;
@@ -93,6 +125,7 @@ void sbc_stuck(struct sbc *b, int id, int on, uint64_t now)
         f->stuck_client = id;
         if (f->stuck)
             return;
+        destroy_under_way(b, now);
         f->stuck = 1;
         f->stuck_since = now;
         f->stuck_periods = 0;

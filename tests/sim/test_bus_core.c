@@ -366,6 +366,31 @@ START_TEST(stuck_dominant_stops_every_frame)
 }
 END_TEST
 
+/* The bus goes dominant while a frame is on the wire: that frame is
+ * destroyed (nobody receives it; its transmitter counts the error) and sent
+ * again once the bus is released. (Found by fuzz_sbc: it was delivered.) */
+START_TEST(stuck_destroys_the_frame_under_way)
+{
+    int a = sbc_client_add(&B, "a"), s = sbc_client_add(&B, "s");
+    struct canfd_frame f = fr(0x100, 8, 1);
+    sbc_submit(&B, a, &f, 0, 0);
+    sbc_run(&B, 10000u, 1, on_d, &R); /* on the wire from 0 for ~110 us */
+    ck_assert_int_eq(R.n, 0);
+    sbc_stuck(&B, s, 1, 10000u);
+    ck_assert_uint_eq(B.clients[a].tec, SBC_TEC_ERROR);
+    /* released after 20 periods of 8 dominant bits: error passive, not bus-off */
+    uint64_t rel = 10000u + 20u * 8000u;
+    sbc_run(&B, rel, 1, on_d, &R);
+    ck_assert_int_eq(R.n, 0);
+    sbc_stuck(&B, s, 0, rel);
+    ck_assert_int_eq(sbc_client_err_state(&B, a, rel), SBC_ERROR_PASSIVE);
+    run_all();
+    ck_assert_int_eq(R.n, 1);
+    ck_assert_uint_eq(R.d[0].fr.f.can_id, 0x100);
+    ck_assert_uint_ge(R.d[0].t_start, rel);
+}
+END_TEST
+
 /* A babbling client: its high-priority frame at its rate; back to back it
  * starves every other identifier. */
 START_TEST(babbling_client_floods_the_bus)
@@ -550,6 +575,7 @@ static Suite *bus_core_suite(void)
     tcase_add_test(t, bit_errors_are_retransmitted);
     tcase_add_test(t, failing_transmitter_goes_passive_then_bus_off_and_recovers);
     tcase_add_test(t, stuck_dominant_stops_every_frame);
+    tcase_add_test(t, stuck_destroys_the_frame_under_way);
     tcase_add_test(t, babbling_client_floods_the_bus);
     tcase_add_test(t, bit_errors_are_seeded);
     tcase_add_test(t, delay_moves_delivery);
