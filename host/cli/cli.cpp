@@ -116,6 +116,10 @@ bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs 
                     out.q_arm_rad(k) = v;
                     out.q_arm_deg(k) = v * kin::kRadToDeg;
                 }
+                if (!std::isfinite(out.q_arm_deg(k))) { /* --rad 1e308: no finite degrees */
+                    error = "joint " + std::to_string(n + 1) + " angle '" + t + "' rad is out of range";
+                    return false;
+                }
                 ++n;
             }
             if (n < 6) {

@@ -12,8 +12,8 @@ FUZZ_DIR     := $(BUILD)/fuzz
 FUZZ_CC      := clang-14
 FUZZ_CXX     := clang++-14
 FUZZ_SAN     := -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1
-FUZZ_C_NAMES := node canlog canbus sbc
-FUZZ_CXX_NAMES := master text
+FUZZ_C_NAMES := node canlog canbus sbc busproto
+FUZZ_CXX_NAMES := master text pose
 FUZZ_NAMES   := $(FUZZ_C_NAMES) $(FUZZ_CXX_NAMES)
 FUZZ_REPLAYS := $(patsubst %,$(TBIN)/fuzz_%_replay,$(FUZZ_NAMES))
 FUZZ_BINS    := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_NAMES))
@@ -37,6 +37,10 @@ FUZZ_canbus_CFLAGS := -std=gnu11 $(CAN_INC) -Ifirmware/include -pthread
 FUZZ_sbc_LIBS      := $(SIMBUS_LIB) $(CAN_LIB)
 FUZZ_sbc_SRC       := $(SIMBUS_SRC) $(CAN_SRC)
 FUZZ_sbc_CFLAGS    := -std=gnu11 $(CAN_INC) -Ifirmware/include -Isim/bus
+# busproto includes sim/bus/jaco2_bus.c (the server's own static functions)
+FUZZ_busproto_LIBS   := $(SIMBUS_LIB) $(CAN_LIB)
+FUZZ_busproto_SRC    := $(SIMBUS_SRC) $(CAN_SRC)
+FUZZ_busproto_CFLAGS := -std=gnu11 $(CAN_INC) -Ifirmware/include -Isim/bus -DJACO2_BUS_EMBED
 FUZZ_master_LIBS   := $(MASTER_LIB) $(CAN_LIB)
 FUZZ_master_SRC    := $(MASTER_SRC) $(MASTER_TSUP) $(CAN_SRC)
 FUZZ_master_CFLAGS := -std=c++17 -Ihost $(CAN_INC) -Ifirmware/include -I$(GEN) -Itests/host/support
@@ -44,9 +48,25 @@ FUZZ_text_LIBS     := $(MASTER_LIB) $(CAN_LIB)
 FUZZ_text_SRC      := $(MASTER_SRC) $(CAN_SRC)
 FUZZ_text_CFLAGS   := $(FUZZ_master_CFLAGS)
 
+# pose: host/cli/cli.cpp alone, not the whole command: its subcommand table
+# refers to every cmd_NAME, which a generated file of stubs stands in for
+# (one per `int cmd_NAME(int argc, char **argv);` of cli.hpp, so a new
+# subcommand needs nothing here).
+FUZZ_pose_LIBS     := $(KIN_LIB) $(MASTER_LIB)
+FUZZ_pose_SRC      := host/cli/cli.cpp $(KIN_SRC) host/canopen/text.cpp
+FUZZ_pose_CFLAGS   := -std=c++17 $(HOST_INC)
+FUZZ_POSE_STUBS    := $(OBJ)/fuzz/pose_stubs.cpp
+$(FUZZ_POSE_STUBS): host/cli/cli.hpp tests/fuzz/rules.mk
+	@mkdir -p $(@D)
+	{ echo '/* made by tests/fuzz/rules.mk: the subcommands, for fuzz_pose */'; \
+	  echo '#include "cli.hpp"'; echo 'namespace jaco2::cli {'; \
+	  sed -n 's/^int \(cmd_[a-z0-9_]*\)(int argc, char \*\*argv);$$/int \1(int, char **) { return 2; }/p' $<; \
+	  echo '}'; } >$@
+
 # each harness's libraries (replay) and sources (fuzzer) as prerequisites
 $(foreach n,$(FUZZ_NAMES),$(eval $(TBIN)/fuzz_$(n)_replay: $(FUZZ_$(n)_LIBS)))
 $(foreach n,$(FUZZ_NAMES),$(eval $(FUZZ_DIR)/fuzz_$(n): $(FUZZ_$(n)_SRC)))
+$(FUZZ_DIR)/fuzz_busproto $(TBIN)/fuzz_busproto_replay: sim/bus/jaco2_bus.c $(SIMBUS_HDR)
 FUZZ_DEPS := $(FUZZ_HDR) $(FW_GEN) $(FW_HDRS) $(CAN_HDR) tests/fuzz/rules.mk
 
 $(FUZZ_REPLAY_OBJ): tests/fuzz/replay.c tests/fuzz/rules.mk
@@ -68,6 +88,18 @@ $(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(M
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_SAN) $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(FUZZ_$*_SRC) -lm -o $@
+
+$(TBIN)/fuzz_pose_replay: tests/fuzz/fuzz_pose.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(FUZZ_POSE_STUBS) \
+                          host/cli/cli.cpp host/cli/cli.hpp $(OD_HOST_HDR) $(ARMSPEC_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(WARN) $(OPTFLAGS) $(SAN) $(FUZZ_pose_CFLAGS) -Itests/fuzz $< host/cli/cli.cpp \
+	  $(FUZZ_POSE_STUBS) $(FUZZ_REPLAY_OBJ) $(FUZZ_pose_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
+$(FUZZ_DIR)/fuzz_pose: tests/fuzz/fuzz_pose.cpp $(FUZZ_DEPS) $(FUZZ_POSE_STUBS) host/cli/cli.hpp \
+                       $(OD_HOST_HDR) $(ARMSPEC_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(FUZZ_SAN) $(FUZZ_pose_CFLAGS) -Itests/fuzz $< $(FUZZ_pose_SRC) $(FUZZ_POSE_STUBS) \
+	  -lm -o $@
 
 # C++ harnesses: the code under test (the master's sources) instrumented for
 # the fuzzer, the test rig (fake nodes and bus) and the C library only
