@@ -3,8 +3,9 @@
 # `make fuzz-build`) for a set time, starting from its checked-in corpus
 # (tests/fuzz/corpus/NAME; what it learns goes to build/fuzz/work/NAME, the
 # checked-in corpus is left as it is), and prints one line per harness:
-# executions, executions per second, coverage (edges, features), corpus size
-# and findings (crashes, sanitizer reports, leaks, time-outs; each kept in
+# executions, executions per second (of wall time, and of the CPU time the
+# harness got: on a shared machine the second is the one to compare),
+# coverage (edges, features), corpus size and findings (crashes, sanitizer reports, leaks, time-outs; each kept in
 # build/fuzz/findings/NAME/). Exits 1 when anything was found.
 #
 #   tests/fuzz/run.sh [-t SECONDS] [NAME ...]     (default 60 s each, every harness)
@@ -30,23 +31,26 @@ if [ ${#names[@]} -eq 0 ]; then
 fi
 [ ${#names[@]} -gt 0 ] || { echo "fuzz: no harness built: run make fuzz-build (or make fuzz)"; exit 2; }
 found_any=0
-printf '%-8s %12s %10s %8s %8s %8s %9s\n' harness execs execs/s edges features corpus findings
+printf '%-8s %12s %10s %10s %8s %8s %8s %9s\n' harness execs execs/s execs/cpu-s edges features \
+  corpus findings
 for n in "${names[@]}"; do
   bin=build/fuzz/fuzz_$n
   [ -x "$bin" ] || { echo "fuzz: no $bin (harnesses: ls tests/fuzz/fuzz_*; make fuzz-build)"; exit 2; }
   work=build/fuzz/work/$n art=build/fuzz/findings/$n/ log=build/fuzz/$n.log
   mkdir -p "$work" "$art" "tests/fuzz/corpus/$n"
   before=$(find "$art" -type f | wc -l)
-  "$bin" -max_total_time="$secs" -print_final_stats=1 -artifact_prefix="$art" -timeout=10 \
-    -rss_limit_mb=2048 "$work" "tests/fuzz/corpus/$n" >"$log" 2>&1
+  TIMEFORMAT='%U %S'
+  { time "$bin" -max_total_time="$secs" -print_final_stats=1 -artifact_prefix="$art" -timeout=10 \
+    -rss_limit_mb=2048 "$work" "tests/fuzz/corpus/$n" >"$log" 2>&1; } 2>"$log.cpu"
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
+  cpu_rate=$(awk -v e="${execs:-0}" '{ c = $1 + $2; if (c > 0) printf "%d", e / c; else print "?" }' "$log.cpu")
   cov=$(grep -aoE 'cov: [0-9]+ ft: [0-9]+ corp: [0-9]+' "$log" | tail -1)
   edges=$(awk '{ print $2 }' <<<"$cov") feat=$(awk '{ print $4 }' <<<"$cov") corp=$(awk '{ print $6 }' <<<"$cov")
   found=$(( $(find "$art" -type f | wc -l) - before ))
   [ "$found" -gt 0 ] && found_any=1
-  printf '%-8s %12s %10s %8s %8s %8s %9s\n' "$n" "${execs:-?}" "${rate:-?}" "${edges:-?}" \
-    "${feat:-?}" "${corp:-?}" "$found"
+  printf '%-8s %12s %10s %10s %8s %8s %8s %9s\n' "$n" "${execs:-?}" "${rate:-?}" "${cpu_rate:-?}" \
+    "${edges:-?}" "${feat:-?}" "${corp:-?}" "$found"
   if [ "$found" -gt 0 ]; then
     grep -a -m3 -E 'ERROR|runtime error|SUMMARY' "$log" | sed 's/^/    | /'
     echo "    findings in $art (reproduce: $bin FILE; log $log)"
