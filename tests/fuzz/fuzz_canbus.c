@@ -17,6 +17,7 @@
  * canbus_spec_parse) is terminated within its buffer.
  */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <pthread.h>
 #include <semaphore.h>
 #include <stdint.h>
@@ -81,11 +82,20 @@ static void send_welcome(int c, fz_in_t *in)
     (void)send(c, &m, sizeof m, MSG_NOSIGNAL);
 }
 
+/* sem_wait to the end: libFuzzer's timer (SIGALRM, -timeout) interrupts it,
+ * and an input that returned while the bus thread still read it was a
+ * use-after-free of the input (found by make fuzz on a loaded machine) */
+static void wait_for(sem_t *s)
+{
+    while (sem_wait(s) != 0 && errno == EINTR) {
+    }
+}
+
 static void *bus_thread(void *arg)
 {
     (void)arg;
     for (;;) {
-        (void)sem_wait(&go);
+        wait_for(&go);
         int c = accept(listener, NULL, NULL);
         if (c >= 0) {
             uint8_t hello[SBP_MSG_MAX];
@@ -206,7 +216,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     script_n = size;
     (void)sem_post(&go);
     client();
-    (void)sem_wait(&done);
+    wait_for(&done);
     specs(data, size);
     return 0;
 }

@@ -59,6 +59,8 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
             od_.push_back(V(static_cast<uint16_t>(0x1A00 + k), s, 4, true, 0));
         }
     }
+    for (std::size_t i = 0; i < od_.size(); i++) /* (the first of a pair, as a search would) */
+        where_.emplace(static_cast<uint32_t>(od_[i].index) << 8 | od_[i].sub, i);
     pending_boot_ = boot_now;
     if (!boot_now) {   /* already running when the host starts: heartbeats only */
         nmt = NmtState::preop;
@@ -68,9 +70,9 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
 
 Obj *FakeNode::obj(uint16_t index, uint8_t sub)
 {
-    for (auto &o : od_)
-        if (o.index == index && o.sub == sub) return &o;
-    return nullptr;
+    /* a lookup per mapped object of every PDO it sends: no linear search */
+    const auto it = where_.find(static_cast<uint32_t>(index) << 8 | sub);
+    return it == where_.end() ? nullptr : &od_[it->second];
 }
 
 uint32_t FakeNode::get(uint16_t index, uint8_t sub)

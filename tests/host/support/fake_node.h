@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace fake {
@@ -91,6 +92,7 @@ private:
     void apply_controlword(uint16_t cw);
 
     std::vector<Obj> od_;
+    std::unordered_map<uint32_t, std::size_t> where_; /* index << 8 | sub -> its place in od_ */
     int64_t now_ = 0;
     std::vector<std::pair<int64_t, can_frame>> late_;
     int64_t next_hb_ = 0;
