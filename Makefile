@@ -61,6 +61,12 @@ ifneq ($(filter-out $(DEPS_FREE_GOALS),$(or $(MAKECMDGOALS),all)),)
 $(error no virtualenv at $(VENV), so no LCM to build against: run `make deps` first (as root it installs the Debian packages too; `make test` and `make run` do it themselves), then make $(or $(MAKECMDGOALS),all) again)
 endif
 endif
+# The host commands' options are parsed by CLI11 (libcli11-dev, header-only).
+ifeq ($(wildcard /usr/include/CLI/CLI.hpp),)
+ifneq ($(filter-out $(DEPS_FREE_GOALS),$(or $(MAKECMDGOALS),all)),)
+$(error no CLI11 (/usr/include/CLI/CLI.hpp, Debian package libcli11-dev) for the host commands' options: run `make deps` first (as root it installs it; as another user it names the apt-get command), then make $(or $(MAKECMDGOALS),all) again)
+endif
+endif
 
 # Filled in by the fragments: binaries that `make all` builds, unit-test
 # programs (each one is a suite of `make test`).

@@ -9,6 +9,7 @@ DEB_PKGS=(
   gcc g++ make pkg-config
   check libsubunit-dev                       # C/C++ unit tests
   libeigen3-dev liborocos-kdl-dev            # kinematics, and a peer to compare with
+  libcli11-dev                               # the host commands' options (host/canopen/args.cpp)
   libglib2.0-dev                             # LCM's C library needs glib
   can-utils iproute2 util-linux kmod         # candump/cansend, ip, unshare
   qemu-system-x86 busybox-static cpio xz-utils zstd binutils  # the vcan runner's guest (docs/vcan.md)

@@ -1,13 +1,12 @@
 /* master_cli.cpp -- bring-up, moves, status and torque zero from the command line. */
 #include "master_cli.h"
 
+#include "args.h"
 #include "arm.h"
 #include "canbus_bus.h"
 #include "master.h"
 #include "text.h"
 #include "jaco2_units.hpp"
-
-#include <getopt.h>
 
 #include <cerrno>
 #include <chrono>
@@ -16,6 +15,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+#include <vector>
 
 namespace jaco2::canopen {
 
@@ -32,7 +33,7 @@ void usage(const char *prog, std::FILE *out)
     if (jaco2)
         std::fprintf(out, "Usage: jaco2 COMMAND [ARGS] [options]   (options before or after)\n");
     else
-        std::fprintf(out, "Usage: %s [options] COMMAND [ARGS]   (options before the command)\n", prog);
+        std::fprintf(out, "Usage: %s [options] COMMAND [ARGS] [options]\n", prog);
     std::fprintf(out,
                  "\n"
                  "The CANopen master of the JACO2 arm: brings the nine nodes up (boot-up,\n"
@@ -135,44 +136,39 @@ void hold(Master &m, double sec)
     while (!g_stop && m.clock().now_us() < end) m.pump(100000);
 }
 
-/* The numeric options: letter, long name, range [lo, hi] (lo excluded when
- * lo_open; 0 also allowed when zero_off), whole numbers only, unit. Every
- * value is checked here, before it becomes a time or a count. */
+/* The numeric options' ranges, by letter; every value is checked here,
+ * before it becomes a time or a count. */
 struct NumericOption {
     int letter;
     const char *name;
-    double lo, hi;
-    bool lo_open, zero_off, integer;
-    const char *unit;
+    args::Range range;
 };
 const NumericOption kNumeric[] = {
-    {'r', "--rate", 1, 1000, false, false, false, "Hz"},
-    {'n', "--nodes", 1, 9, false, false, true, "nodes"},
-    {'H', "--hold", 0, kMaxHoldS, false, false, false, "s"},
-    {'s', "--speed", 0, 1, true, false, false, "of every speed cap"},
-    {'T', "--heartbeat-timeout", 150, 60000, false, false, false, "ms"},
-    {'S', "--sdo-timeout", 10, 60000, false, false, false, "ms"},
-    {'W', "--host-watch", 200, 60000, false, false, false, "ms"},
-    {'C', "--cmd-timeout", 10, 60000, false, true, true, "ms"},
+    {'r', "--rate", {1, 1000, "Hz"}},
+    {'n', "--nodes", {1, 9, "nodes", false, false, true}},
+    {'H', "--hold", {0, kMaxHoldS, "s"}},
+    {'s', "--speed", {0, 1, "of every speed cap", true}},
+    {'T', "--heartbeat-timeout", {150, 60000, "ms", false, false, false, " (the nodes beat every 100 ms)"}},
+    {'S', "--sdo-timeout", {10, 60000, "ms"}},
+    {'W', "--host-watch", {200, 60000, "ms", false, false, false, " (the host beats every 100 ms)"}},
+    {'C', "--cmd-timeout", {10, 60000, "ms", false, true, true}},
 };
 
 }  // namespace
 
-namespace {
-
-const char *const kRenamed[][2] = {
-    {"--hb-timeout", "--heartbeat-timeout"},
-    {"--watch-host", "--host-watch"},
+const MasterOption kMasterOptions[] = {
+    {'b', "-b,--bus", "--bus"},
+    {'r', "-r,--rate", "--rate"},
+    {'n', "-n,--nodes", "--nodes"},
+    {'H', "-H,--hold", "--hold"},
+    {'s', "-s,--speed", "--speed"},
+    {'T', "-T,--heartbeat-timeout", "--heartbeat-timeout"},
+    {'S', "-S,--sdo-timeout", "--sdo-timeout"},
+    {'W', "-W,--host-watch", "--host-watch"},
+    {'C', "-C,--cmd-timeout", "--cmd-timeout"},
+    {'K', "--clock", "--clock"},
 };
-
-}  // namespace
-
-const char *option_renamed_to(const char *old_name)
-{
-    for (const auto &r : kRenamed)
-        if (std::strcmp(r[0], old_name) == 0) return r[1];
-    return nullptr;
-}
+const std::size_t kNumMasterOptions = sizeof kMasterOptions / sizeof kMasterOptions[0];
 
 bool master_option_value(int letter, const char *text, double &value, char *err, std::size_t errlen)
 {
@@ -187,22 +183,23 @@ bool master_option_value(int letter, const char *text, double &value, char *err,
     }
     for (const NumericOption &o : kNumeric) {
         if (o.letter != letter) continue;
-        double v = 0;
-        const bool number = jaco2::text::parse_number(text, v);
-        const bool in = v >= o.lo && v <= o.hi && !(o.lo_open && v <= o.lo);
-        if (number && (in || (o.zero_off && v == 0)) && !(o.integer && v != std::floor(v))) {
-            value = v;
-            return true;
-        }
-        char range[64];
-        std::snprintf(range, sizeof range, o.lo_open ? "(%.15g, %.15g]" : "%.15g..%.15g", o.lo, o.hi);
-        std::snprintf(err, errlen, "%s '%s': expected %s%s%s %s", o.name, text,
-                      o.integer ? "a whole number " : "", o.zero_off ? "0 (off) or " : "", range,
-                      o.unit);
+        std::string why;
+        if (args::check_number(o.name, text, o.range, value, why)) return true;
+        std::snprintf(err, errlen, "%s", why.c_str());
         return false;
     }
     std::snprintf(err, errlen, "-%c: not an option of the master", letter);
     return false;
+}
+
+args::Parser::Check master_option_check(int letter, double &out)
+{
+    return [letter, &out](const std::string &text, std::string &err) {
+        char why[320];
+        if (master_option_value(letter, text.c_str(), out, why, sizeof why)) return true;
+        err = why;
+        return false;
+    };
 }
 
 namespace {
@@ -210,7 +207,8 @@ namespace {
 /* What the command line asks for, checked before the bus is touched. */
 struct CliConfig {
     const char *prog = "jaco2-master-demo";
-    const char *bus_spec = "socketcan:vcan0";
+    std::string bus_spec_text = "socketcan:vcan0";
+    const char *bus_spec = "";    /* bus_spec_text's, once parsed */
     double rate = 100, hold_s = NAN;
     long nodes = 9;
     bool lockstep = false;
@@ -223,60 +221,41 @@ struct CliConfig {
     bool close = false;           /* fingers */
 };
 
-/* The options into cfg. -1: go on; otherwise the exit status (0 after --help). */
-int parse_options(int argc, char **argv, CliConfig &cfg)
+/* The options into cfg, the command and its arguments into words. -1: go
+ * on; otherwise the exit status (0 after --help). */
+int parse_options(int argc, char **argv, CliConfig &cfg, std::vector<std::string> &words)
 {
-    static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
-                                  {"rate", required_argument, nullptr, 'r'},
-                                  {"nodes", required_argument, nullptr, 'n'},
-                                  {"hold", required_argument, nullptr, 'H'},
-                                  {"speed", required_argument, nullptr, 's'},
-                                  {"heartbeat-timeout", required_argument, nullptr, 'T'},
-                                  {"sdo-timeout", required_argument, nullptr, 'S'},
-                                  {"host-watch", required_argument, nullptr, 'W'},
-                                  /* the old spellings: refused, naming the new */
-                                  {"hb-timeout", optional_argument, nullptr, 'O'},
-                                  {"watch-host", optional_argument, nullptr, 'O'},
-                                  {"cmd-timeout", required_argument, nullptr, 'C'},
-                                  {"clock", required_argument, nullptr, 'K'},
-                                  {"help", no_argument, nullptr, 'h'},
-                                  {nullptr, 0, nullptr, 0}};
-    optind = 1;
-    int c;
-    while ((c = getopt_long(argc, argv, "+b:r:n:H:s:T:S:W:C:h", opts, nullptr)) != -1) {
-        double v = 0;
-        char why[160];
-        if (c == 'O') {
-            std::string old = argv[optind - 1];
-            old = old.substr(0, old.find('='));
-            std::fprintf(stderr, "%s: %s is now %s (the same value; %s --help)\n", cfg.prog,
-                         old.c_str(), option_renamed_to(old.c_str()), cfg.prog);
-            return 1;
-        }
-        if (c != 'b' && c != 'h' && c != '?' && !master_option_value(c, optarg, v, why, sizeof why)) {
-            std::fprintf(stderr, "%s: %s\n", cfg.prog, why);
-            return 1;
-        }
-        switch (c) {
-        case 'b': cfg.bus_spec = optarg; break;
-        case 'r': cfg.rate = v; break;
-        case 'n': cfg.nodes = static_cast<long>(v); break;
-        case 'H': cfg.hold_s = v; break;
-        case 's': cfg.speed = v; break;
-        case 'T': cfg.hb_timeout_ms = v; break;
-        case 'S': cfg.sdo_timeout_ms = v; break;
-        case 'W': cfg.watch_ms = v; break;
-        case 'C': cfg.cmd_timeout_ms = v; break;
-        case 'K': cfg.lockstep = v != 0; break;
-        case 'h': usage(cfg.prog, stdout); return 0;
-        default:
-            std::fprintf(stderr, "%s: the options are listed by %s --help\n", cfg.prog, cfg.prog);
-            return 1;
+    args::Parser p;
+    std::string bus = cfg.bus_spec_text;
+    double v[kNumMasterOptions] = {};
+    std::string text[kNumMasterOptions];
+    for (std::size_t i = 0; i < kNumMasterOptions; i++) {
+        const MasterOption &o = kMasterOptions[i];
+        if (o.letter == 'b') p.text(o.names, bus);
+        else p.text(o.names, text[i], master_option_check(o.letter, v[i]));
+    }
+    const int rc = p.parse_or_help(cfg.prog, argc, argv, [&cfg] { usage(cfg.prog, stdout); });
+    if (rc >= 0) return rc;
+    cfg.bus_spec_text = bus;
+    for (std::size_t i = 0; i < kNumMasterOptions; i++) {
+        if (!p.given(kMasterOptions[i].name) || kMasterOptions[i].letter == 'b') continue;
+        switch (kMasterOptions[i].letter) {
+        case 'r': cfg.rate = v[i]; break;
+        case 'n': cfg.nodes = static_cast<long>(v[i]); break;
+        case 'H': cfg.hold_s = v[i]; break;
+        case 's': cfg.speed = v[i]; break;
+        case 'T': cfg.hb_timeout_ms = v[i]; break;
+        case 'S': cfg.sdo_timeout_ms = v[i]; break;
+        case 'W': cfg.watch_ms = v[i]; break;
+        case 'C': cfg.cmd_timeout_ms = v[i]; break;
+        case 'K': cfg.lockstep = v[i] != 0; break;
+        default: break;
         }
     }
-    if (optind >= argc) {
+    words = p.operands();
+    if (words.empty()) {
         std::fprintf(stderr, "%s: missing COMMAND: up, status, move, joint, reset, fingers or "
-                             "zero-torque, after the options (%s --help)\n", cfg.prog, cfg.prog);
+                             "zero-torque (%s --help)\n", cfg.prog, cfg.prog);
         return 1;
     }
     return -1;
@@ -284,9 +263,13 @@ int parse_options(int argc, char **argv, CliConfig &cfg)
 
 /* The command and its arguments into cfg: true, or false with the problem
  * printed. */
-bool parse_command(const char *prog, int nargs, char **args, CliConfig &cfg)
+bool parse_command(const char *prog, const std::vector<std::string> &words, CliConfig &cfg)
 {
     const char *cmd = cfg.cmd;
+    const int nargs = static_cast<int>(words.size()) - 1;
+    std::vector<const char *> argp;
+    for (std::size_t i = 1; i < words.size(); i++) argp.push_back(words[i].c_str());
+    const char *const *args = argp.data();
     if (!std::strcmp(cmd, "move")) {
         if (nargs != 6) {
             std::fprintf(stderr, "%s: move needs six angles in degrees (move 180 180 180 180 180 180; %s --help)\n", prog, prog);
@@ -412,11 +395,13 @@ int master_cli(int argc, char **argv)
 {
     CliConfig cfg;
     if (argc > 0) cfg.prog = argv[0];
-    const int rc = parse_options(argc, argv, cfg);
+    std::vector<std::string> words;
+    const int rc = parse_options(argc, argv, cfg, words);
     if (rc >= 0) return rc;
-    cfg.cmd = argv[optind];
+    cfg.cmd = words[0].c_str();
     /* Check the command's arguments before touching the bus. */
-    if (!parse_command(cfg.prog, argc - optind - 1, argv + optind + 1, cfg)) return 1;
+    if (!parse_command(cfg.prog, words, cfg)) return 1;
+    cfg.bus_spec = cfg.bus_spec_text.c_str();
     return run_master(cfg);
 }
 

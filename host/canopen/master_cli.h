@@ -10,6 +10,8 @@
 #ifndef JACO2_CANOPEN_MASTER_CLI_H
 #define JACO2_CANOPEN_MASTER_CLI_H
 
+#include "args.h"
+
 #include <cstddef>
 #include <cstdio>
 
@@ -31,11 +33,23 @@ constexpr double kMaxHoldS = 1e6;
 bool master_option_value(int letter, const char *text, double &value, char *err,
                          std::size_t errlen);
 
-/* Options of the jaco2 commands that were renamed so that one thing has one
- * name in every command (docs/host.md, "Options"): the new long name of an
- * old one ("--hb-timeout" -> "--heartbeat-timeout"), or nullptr. The old
- * spellings are refused with a message that names the new one. */
-const char *option_renamed_to(const char *old_name);
+/* The options of master_cli() that take a value: master_option_value()'s
+ * letter, the names for the parser (args.h), the long name. The `jaco2` arm
+ * commands take the same ones. */
+struct MasterOption {
+    int letter;
+    const char *names; /* "-b,--bus" */
+    const char *name;  /* "--bus" */
+};
+extern const MasterOption kMasterOptions[];
+extern const std::size_t kNumMasterOptions;
+
+/* A check of the parser (args.h) for the option of `letter`: its value into
+ * out. */
+args::Parser::Check master_option_check(int letter, double &out);
+
+/* The renamed options' table (docs/host.md, "Options"), in args.h. */
+using args::option_renamed_to;
 
 /* How a master ends its run: every drive to quick stop active (unless the arm
  * already holds), three cycles so that it goes out, and one line on out:

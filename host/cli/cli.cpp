@@ -4,6 +4,8 @@
  */
 #include "cli.hpp"
 
+#include "canopen/args.h"
+
 #include <Eigen/Geometry>
 
 #include <cerrno>
@@ -72,161 +74,62 @@ bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs 
                       std::string &error)
 {
     out = JointArgs{};
-    int i = 1;
-    while (i < argc) {
-        const std::string a = argv[i];
-        if (a == "-h" || a == "--help") {
-            out.help = true;
-            return true;
-        }
-        if (a == "--ignore-limits") {
-            out.ignore_limits = true;
-            ++i;
-            continue;
-        }
-        if (a == "--frames" && allow_frames) {
-            out.frames = true;
-            ++i;
-            continue;
-        }
-        if (a == "--deg" || a == "--rad") {
-            if (out.have_angles) {
-                error = "joint angles given twice (one --deg or --rad only)";
-                return false;
-            }
-            int n = 0;
-            while (n < 6 && i + 1 + n < argc) {
-                double v = 0.0;
-                const char *t = argv[i + 1 + n];
-                if (!parse_number(t, v)) {
-                    /* An option after fewer than six numbers is a count
-                     * problem; anything else is a bad number. */
-                    if (t[0] == '-' && t[1] == '-') {
-                        break;
-                    }
-                    error = "joint " + std::to_string(n + 1) + " angle '" + t +
-                            "' is not a finite number";
-                    return false;
-                }
-                const Eigen::Index k = static_cast<Eigen::Index>(n);
-                if (a == "--deg") {
-                    out.q_arm_deg(k) = v;
-                    out.q_arm_rad(k) = v * kin::kDegToRad;
-                } else {
-                    out.q_arm_rad(k) = v;
-                    out.q_arm_deg(k) = v * kin::kRadToDeg;
-                }
-                ++n;
-            }
-            if (n < 6) {
-                error = "expected 6 joint angles after " + a + ", got " + std::to_string(n);
-                return false;
-            }
-            out.have_angles = true;
-            i += 7;
-            continue;
-        }
-        double dummy = 0.0;
-        if (parse_number(a.c_str(), dummy)) {
-            error = "unexpected number '" + a + "' (six angles follow --deg or --rad, no more)";
-        } else {
-            error = "unknown option '" + a + "'";
-        }
+    args::Parser p;
+    std::vector<std::string> deg, rad;
+    p.values("--deg", deg);
+    p.values("--rad", rad);
+    p.flag("--ignore-limits", out.ignore_limits);
+    if (allow_frames) p.flag("--frames", out.frames);
+    const args::Result r = p.parse(argc, argv);
+    if (r == args::Result::help) {
+        out.help = true;
+        return true;
+    }
+    if (r == args::Result::error) {
+        error = p.error();
         return false;
     }
-    if (!out.have_angles) {
+    double dummy = 0.0;
+    if (!p.operands().empty()) {
+        const std::string &a = p.operands()[0];
+        error = parse_number(a.c_str(), dummy)
+                    ? "unexpected number '" + a + "' (six angles follow --deg or --rad, no more)"
+                    : "unexpected argument '" + a + "'";
+        return false;
+    }
+    const int given = p.occurrences("--deg") + p.occurrences("--rad");
+    if (given > 1) {
+        error = "joint angles given twice (one --deg or --rad only)";
+        return false;
+    }
+    if (given == 0) {
         error = "missing joint angles (--deg Q1 .. Q6 or --rad Q1 .. Q6)";
         return false;
     }
-    return true;
-}
-
-namespace {
-
-const OptSpec *find_spec(const OptSpec *specs, std::size_t n, const std::string &name)
-{
-    for (std::size_t i = 0; i < n; i++) {
-        if (name == specs[i].name ||
-            (specs[i].letter != 0 && name.size() == 2 && name[0] == '-' && name[1] == specs[i].letter)) {
-            return &specs[i];
-        }
-    }
-    return nullptr;
-}
-
-bool is_operand(const char *a)
-{
-    return a[0] != '-' || a[1] == '\0' || (a[1] >= '0' && a[1] <= '9') || a[1] == '.';
-}
-
-} // namespace
-
-std::string ParsedArgs::get(const char *name, const std::string &fallback) const
-{
-    std::string v = fallback;
-    for (const auto &o : options) {
-        if (o.first == name) {
-            v = o.second;
-        }
-    }
-    return v;
-}
-
-bool ParsedArgs::has(const char *name) const
-{
-    for (const auto &o : options) {
-        if (o.first == name) {
-            return true;
-        }
-    }
-    return false;
-}
-
-bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t nspecs,
-                ParsedArgs &out, std::string &error)
-{
-    out = ParsedArgs{};
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (a == "--") {
-            for (int k = i + 1; k < argc; ++k) {
-                out.operands.emplace_back(argv[k]);
-            }
-            break;
-        }
-        if (is_operand(argv[i])) {
-            out.operands.push_back(a);
-            continue;
-        }
-        if (a == "-h" || a == "--help") {
-            out.help = true;
-            continue;
-        }
-        const bool lng = a.rfind("--", 0) == 0;
-        const std::size_t eq = lng ? a.find('=') : std::string::npos;
-        const std::string name = lng ? a.substr(0, eq) : a.substr(0, 2);
-        const OptSpec *o = find_spec(specs, nspecs, name);
-        if (o == nullptr) {
-            error = "unknown option '" + name + "'";
+    const bool in_deg = p.given("--deg");
+    const std::vector<std::string> &q = in_deg ? deg : rad;
+    for (std::size_t n = 0; n < q.size() && n < 6; ++n) {
+        double v = 0.0;
+        if (!parse_number(q[n].c_str(), v)) {
+            error = "joint " + std::to_string(n + 1) + " angle '" + q[n] + "' is not a finite number";
             return false;
         }
-        const bool inl = lng ? eq != std::string::npos : a.size() > 2;
-        std::string value = inl ? a.substr(lng ? eq + 1 : 2) : "";
-        if (!o->takes_value) {
-            if (inl) {
-                error = name + " takes no value";
-                return false;
-            }
-        } else if (!inl) {
-            if (i + 1 >= argc || !is_operand(argv[i + 1])) {
-                error = name + " needs a value: " + name + " VALUE or " + name + (lng ? "=" : "") +
-                        "VALUE";
-                return false;
-            }
-            value = argv[++i];
-        }
-        out.options.emplace_back(o->name, value);
+        const Eigen::Index k = static_cast<Eigen::Index>(n);
+        out.q_arm_deg(k) = in_deg ? v : v * kin::kRadToDeg;
+        out.q_arm_rad(k) = in_deg ? v * kin::kDegToRad : v;
     }
+    if (q.size() > 6) {
+        error = parse_number(q[6].c_str(), dummy)
+                    ? "unexpected number '" + q[6] + "' (six angles follow --deg or --rad, no more)"
+                    : "unexpected argument '" + q[6] + "'";
+        return false;
+    }
+    if (q.size() < 6) {
+        error = std::string("expected 6 joint angles after ") + (in_deg ? "--deg" : "--rad") + ", got " +
+                std::to_string(q.size());
+        return false;
+    }
+    out.have_angles = true;
     return true;
 }
 

@@ -4,7 +4,8 @@
  * the JSON formatting.
  *
  * Adding a subcommand: write `int cmd_NAME(int argc, char **argv)` (argv[0]
- * is the subcommand's name, usage on stderr, exit status as returned) in a
+ * is the subcommand's name; its options parsed by canopen/args.h, help on
+ * stdout, problems on stderr, exit status as returned) in a
  * file of host/cli/, declare it here, and add one row to kCommands in
  * cli.cpp. The dispatcher, `jaco2 --help` and the "unknown subcommand"
  * message follow the table.
@@ -90,33 +91,6 @@ std::string accel_json(const kin::Data &data);
  * rounding noise of the trigonometry, a picometre or a nano-degree here)
  * and -0 print as 0. */
 std::string json_number(double v);
-
-/* ---- options of the bus commands (sdo, scan): one small parser ---------- */
-
-/* An option: its long name ("--bus"), its short letter (0: none), whether
- * it takes a value. */
-struct OptSpec {
-    const char *name;
-    char letter;
-    bool takes_value;
-};
-
-struct ParsedArgs {
-    std::vector<std::pair<std::string, std::string>> options; /* long name, value ("" for a flag) */
-    std::vector<std::string> operands;
-    bool help = false; /* -h / --help */
-    /* The value of option `name` ("--bus"), or fallback when not given
-     * (the last one counts). */
-    std::string get(const char *name, const std::string &fallback) const;
-    bool has(const char *name) const;
-};
-
-/* Parses argv[1..argc-1]: `--name VALUE`, `--name=VALUE`, `-x VALUE`, `-xVALUE`,
- * flags, `--` (the rest are operands); a negative number is an operand.
- * false with the problem in error ("unknown option '--fly'", "--bus needs a
- * value: --bus VALUE or --bus=VALUE"). */
-bool parse_args(int argc, char *const *argv, const OptSpec *specs, std::size_t nspecs,
-                ParsedArgs &out, std::string &error);
 
 /* ---- the object dictionary (cli_od.cpp; the generated table) --------- */
 

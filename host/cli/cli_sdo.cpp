@@ -8,6 +8,7 @@
  */
 #include "cli.hpp"
 
+#include "canopen/args.h"
 #include "canopen/canbus_bus.h"
 #include "canopen/protocol.h"
 #include "canopen/sdo_client.h"
@@ -104,36 +105,8 @@ private:
     can_frame sdo_answer_[co::kMaxNodeId + 1] = {};
 };
 
-/* The options into a: -1 to go on, else the exit status (0 after the help
- * on stdout, 1 after the problem on stderr). */
-int parse_or_help(const char *prog, int argc, char **argv, const OptSpec *specs, std::size_t n,
-                  void (*usage)(std::FILE *), ParsedArgs &a)
-{
-    std::string err;
-    if (!parse_args(argc, argv, specs, n, a, err)) {
-        std::fprintf(stderr, "%s: %s (%s --help)\n", prog, err.c_str(), prog);
-        return kExitUsage;
-    }
-    if (a.help) {
-        usage(stdout);
-        return kExitOk;
-    }
-    return -1;
-}
-
-/* A number option in [lo, hi]; false with the problem printed. */
-bool option_ms(const char *prog, const ParsedArgs &a, const char *name, double lo, double hi,
-               double &v)
-{
-    if (!a.has(name)) return true;
-    const std::string t = a.get(name, "");
-    if (!text::parse_number(t.c_str(), v) || v < lo || v > hi) {
-        std::fprintf(stderr, "%s: %s '%s': expected %g..%g ms (%s --help)\n", prog, name, t.c_str(),
-                     lo, hi, prog);
-        return false;
-    }
-    return true;
-}
+/* The SDO answer's timeout of sdo and scan, ms. */
+const args::Range kSdoTimeoutRange{10, 60000, "ms"};
 
 bool open_bus(const char *prog, const std::string &spec, co::CanbusBus &bus)
 {
@@ -184,9 +157,6 @@ void sdo_usage(std::FILE *out)
                  "  jaco2 sdo write 1 0x2040:0 --raw 'F4 01' --bus sim:/tmp/jaco2-bus.sock\n",
                  kDefaultBus, kDefaultSdoTimeoutMs);
 }
-
-const OptSpec kSdoOpts[] = {
-    {"--bus", 'b', true}, {"--sdo-timeout", 'S', true}, {"--raw", 0, false}};
 
 /* The client's failure on stderr; a node that did not answer is told how to
  * look for the nodes. */
@@ -280,12 +250,16 @@ int sdo_write(const char *prog, co::SdoClient &c, uint8_t node, uint16_t index, 
 int cmd_sdo(int argc, char **argv)
 {
     const char *prog = "jaco2 sdo";
-    ParsedArgs a;
-    std::string err;
-    const int rc =
-        parse_or_help(prog, argc, argv, kSdoOpts, sizeof kSdoOpts / sizeof kSdoOpts[0], sdo_usage, a);
+    std::string err, spec = kDefaultBus;
+    double timeout_ms = kDefaultSdoTimeoutMs;
+    bool raw = false;
+    args::Parser p;
+    p.text("-b,--bus", spec);
+    p.number("-S,--sdo-timeout", timeout_ms, kSdoTimeoutRange);
+    p.flag("--raw", raw);
+    const int rc = p.parse_or_help(prog, argc, argv, [] { sdo_usage(stdout); });
     if (rc >= 0) return rc;
-    const std::vector<std::string> &op = a.operands;
+    const std::vector<std::string> &op = p.operands();
     const bool read = !op.empty() && op[0] == "read", write = !op.empty() && op[0] == "write";
     if (!read && !write) {
         std::fprintf(stderr, "%s: expected read or write%s%s%s (%s --help)\n", prog,
@@ -302,19 +276,16 @@ int cmd_sdo(int argc, char **argv)
     }
     uint8_t node = 0, sub = 0;
     uint16_t index = 0;
-    double timeout_ms = kDefaultSdoTimeoutMs;
     if (!parse_node_id(op[1].c_str(), node, err) || !parse_od_address(op[2].c_str(), index, sub, err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return kExitUsage;
     }
-    if (!option_ms(prog, a, "--sdo-timeout", 10, 60000, timeout_ms)) return kExitUsage;
-    const bool raw = a.has("--raw");
     if (read && !raw && !od_read_refusal(index, sub).empty()) {
         std::fprintf(stderr, "%s: %s\n", prog, od_read_refusal(index, sub).c_str());
         return kExitUsage;
     }
     co::CanbusBus bus;
-    if (!open_bus(prog, a.get("--bus", kDefaultBus), bus)) return kExitFailure;
+    if (!open_bus(prog, spec, bus)) return kExitFailure;
     co::SteadyClock clock;
     DirectTransport t(bus, clock);
     co::SdoClient c(t, static_cast<int64_t>(timeout_ms * 1000.0));
@@ -353,11 +324,6 @@ void scan_usage(std::FILE *out)
                  "  jaco2 scan --bus socketcan:vcan0 --ids 1-9 --sdo-timeout 100\n",
                  kDefaultBus, kDefaultProbeTimeoutMs);
 }
-
-const OptSpec kScanOpts[] = {{"--bus", 'b', true},
-                             {"--ids", 0, true},
-                             {"--sdo-timeout", 'S', true},
-                             {"--listen", 0, true}};
 
 bool parse_ids(const std::string &t, uint8_t &lo, uint8_t &hi)
 {
@@ -400,26 +366,25 @@ void scan_line(co::SdoClient &c, const DirectTransport &t, uint8_t id, bool sdo_
 int cmd_scan(int argc, char **argv)
 {
     const char *prog = "jaco2 scan";
-    ParsedArgs a;
-    const int rc = parse_or_help(prog, argc, argv, kScanOpts, sizeof kScanOpts / sizeof kScanOpts[0],
-                                 scan_usage, a);
-    if (rc >= 0) return rc;
-    if (!a.operands.empty()) {
-        std::fprintf(stderr, "%s: unexpected argument '%s' (%s --help)\n", prog,
-                     a.operands[0].c_str(), prog);
-        return kExitUsage;
-    }
-    uint8_t lo = 1, hi = co::kMaxNodeId;
-    if (a.has("--ids") && !parse_ids(a.get("--ids", ""), lo, hi)) {
-        std::fprintf(stderr, "%s: --ids '%s': expected A-B with 1 <= A <= B <= 127, or one ID\n", prog,
-                     a.get("--ids", "").c_str());
-        return kExitUsage;
-    }
+    std::string spec = kDefaultBus, ids;
     double probe_ms = kDefaultProbeTimeoutMs, listen_ms = 300;
-    if (!option_ms(prog, a, "--sdo-timeout", 10, 60000, probe_ms) ||
-        !option_ms(prog, a, "--listen", 0, 60000, listen_ms))
+    uint8_t lo = 1, hi = co::kMaxNodeId;
+    args::Parser p;
+    p.text("-b,--bus", spec);
+    p.text("--ids", ids, [&lo, &hi](const std::string &t, std::string &why) {
+        if (parse_ids(t, lo, hi)) return true;
+        why = "--ids '" + t + "': expected A-B with 1 <= A <= B <= 127, or one ID";
+        return false;
+    });
+    p.number("-S,--sdo-timeout", probe_ms, kSdoTimeoutRange);
+    p.number("--listen", listen_ms, args::Range{0, 60000, "ms"});
+    const int rc = p.parse_or_help(prog, argc, argv, [] { scan_usage(stdout); });
+    if (rc >= 0) return rc;
+    if (!p.operands().empty()) {
+        std::fprintf(stderr, "%s: unexpected argument '%s' (%s --help)\n", prog,
+                     p.operands()[0].c_str(), prog);
         return kExitUsage;
-    const std::string spec = a.get("--bus", kDefaultBus);
+    }
     co::CanbusBus bus;
     if (!open_bus(prog, spec, bus)) return kExitFailure;
     co::SteadyClock clock;

@@ -87,6 +87,7 @@ while [ $# -gt 0 ]; do
 	esac
 done
 case "$route" in "" | vcan | sim | qemu) ;; *) echo "run.sh: --route '$route': expected vcan, sim or qemu" >&2; exit 1 ;; esac
+route_given=$route # the route asked for (--route), or "" when picked below
 if [ -n "$duration" ] && ! [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]]; then
 	echo "run.sh: --duration '$duration': expected seconds" >&2
 	exit 1
@@ -172,8 +173,14 @@ daemon_pid=""
 write_meta "" ""
 
 if [ "$route" = qemu ] && [ -z "$inner" ]; then
-	echo "make run: this kernel has no SocketCAN (no vcan0) and no node program here takes a sim: bus,"
-	echo "  so the arm runs on a real vcan0 inside Debian's kernel under qemu (tests/vcan/run.sh)."
+	if [ -n "$route_given" ]; then
+		echo "make run: --route qemu: the arm runs on a real vcan0 inside Debian's kernel under qemu"
+		echo "  (tests/vcan/run.sh), as asked; this machine's own bus is not used."
+	else
+		echo "make run: no vcan0 here and none could be made (no SocketCAN in this kernel, or not root),"
+		echo "  and no node program here takes a sim: bus, so the arm runs on a real vcan0 inside"
+		echo "  Debian's kernel under qemu (tests/vcan/run.sh)."
+	fi
 	echo "  Ctrl-C stops the guest and everything in it."
 	echo "  run folder           $run_dir   (kept; jaco2 plot draws it)"
 	args=(--inner --route vcan --plain)

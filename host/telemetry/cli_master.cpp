@@ -8,10 +8,12 @@
  * CANopen master beside it. When none is heard, the command is the master
  * itself (host/canopen/master_cli.h), as `jaco2-master-demo` is.
  *
- * Options may come before or after the arguments here
- * (`jaco2 move 170 190 170 10 -10 170 --bus sim:/tmp/jaco2.bus`); for
- * master_cli() they are moved in front of the command, where it wants them.
+ * Options may come before or after the arguments
+ * (`jaco2 move 170 190 170 10 -10 170 --bus sim:/tmp/jaco2.bus`); they are
+ * the master's own (master_cli.h, kMasterOptions) and the daemon path's, on
+ * the one parser (canopen/args.h), checked before LCM or a bus is touched.
  */
+#include "canopen/args.h"
 #include "canopen/master_cli.h"
 #include "cli.hpp"
 #include "client.hpp"
@@ -26,80 +28,12 @@ namespace jaco2::cli {
 
 namespace {
 
-/* Options of master_cli() that take a value, and whether each configures a
- * master of our own (all but the bus do). */
-struct MasterOption {
-    const char *shrt, *lng;
-    int letter; /* master_cli()'s getopt letter (its value's check); 0: no value */
-};
-const MasterOption kMasterOptions[] = {
-    {"-b", "--bus", 'b'},         {"-r", "--rate", 'r'},        {"-n", "--nodes", 'n'},
-    {"-H", "--hold", 'H'},        {"-s", "--speed", 's'},       {"-T", "--heartbeat-timeout", 'T'},
-    {"-S", "--sdo-timeout", 'S'}, {"-W", "--host-watch", 'W'},  {"-C", "--cmd-timeout", 'C'},
-    {"--clock", "--clock", 'K'},  {"-h", "--help", 0},
-};
-
 /* The options of the daemon path. */
-constexpr const char *kOptUrl = "--lcm-url";
-constexpr const char *kOptTimeout = "--timeout";
-constexpr const char *kOptNoWait = "--no-wait";
 constexpr double kDefaultTimeoutS = 600; /* as the master's own wait for a move */
 constexpr double kMaxTimeoutS = 1e6;     /* the longest --timeout, s */
 
-/* A negative number is an operand (an angle), not an option. */
-bool is_option(const char *a)
-{
-    if (a[0] != '-' || a[1] == '\0') return false;
-    return !((a[1] >= '0' && a[1] <= '9') || a[1] == '.');
-}
-
-/* "--bus=X" -> name "--bus", value "X"; "-bX" -> "-b", "X". */
-void split_option(const std::string &a, std::string &name, std::string &value, bool &inline_value)
-{
-    inline_value = false;
-    if (a.rfind("--", 0) == 0) {
-        const std::size_t eq = a.find('=');
-        name = a.substr(0, eq);
-        if (eq != std::string::npos) {
-            value = a.substr(eq + 1);
-            inline_value = true;
-        }
-    } else {
-        name = a.substr(0, 2);
-        if (a.size() > 2) {
-            value = a.substr(2);
-            inline_value = true;
-        }
-    }
-}
-
-/* The value of option `name` given as the next argument (argv[i + 1]; i
- * moves on to it); false, with a message that says how to give one, when
- * there is none or the next argument is another option. */
-bool take_value(const char *prog, int argc, char **argv, int &i, const std::string &name,
-                std::string &value)
-{
-    if (i + 1 >= argc || is_option(argv[i + 1]) || std::strcmp(argv[i + 1], "--") == 0) {
-        const bool lng = name.rfind("--", 0) == 0;
-        std::fprintf(stderr, "%s: %s needs a value%s%s%s: %s VALUE or %s%sVALUE (%s --help)\n", prog,
-                     name.c_str(), i + 1 < argc ? " (got '" : "", i + 1 < argc ? argv[i + 1] : "",
-                     i + 1 < argc ? "', an option)" : "", name.c_str(), name.c_str(),
-                     lng ? "=" : "", prog);
-        return false;
-    }
-    value = argv[++i];
-    return true;
-}
-
-const MasterOption *master_option(const std::string &name)
-{
-    for (const MasterOption &o : kMasterOptions)
-        if (name == o.shrt || name == o.lng) return &o;
-    return nullptr;
-}
-
 struct Args {
-    std::vector<std::string> master_opts;  /* for master_cli(), in order, with values */
+    std::vector<std::string> master_opts;  /* for master_cli(), with values */
     std::vector<std::string> operands;
     std::vector<std::string> own_master;   /* given options that configure a master of our own */
     std::string bus;                       /* --bus, when given */
@@ -110,91 +44,58 @@ struct Args {
     bool help = false;
 };
 
-/* Splits argv; false (message printed) on a bad option of the daemon path. */
-bool parse(const char *prog, int argc, char **argv, Args &a)
+/* The command line into a: -1 to go on, else the exit status (1 after the
+ * problem on stderr). Every value is checked before LCM or a bus is touched. */
+int parse(const char *prog, int argc, char **argv, Args &a)
 {
     a.url = telemetry::default_lcm_url();
-    for (int i = 1; i < argc; i++) {
-        const std::string s = argv[i];
-        if (s == "--") {
-            for (int k = i + 1; k < argc; k++) a.operands.emplace_back(argv[k]);
-            break;
-        }
-        if (!is_option(argv[i])) {
-            a.operands.push_back(s);
-            continue;
-        }
-        std::string name, value;
-        bool inl = false;
-        split_option(s, name, value, inl);
-        if (name == kOptNoWait) {
-            if (inl) {
-                std::fprintf(stderr, "%s: %s takes no value (%s --help)\n", prog, name.c_str(), prog);
-                return false;
-            }
-            a.wait = false;
-            continue;
-        }
-        if (name == "-u") name = kOptUrl; /* as jaco2 telemetry -u */
-        if (name == kOptUrl || name == kOptTimeout) {
-            if (!inl && !take_value(prog, argc, argv, i, name, value)) return false;
-            if (name == kOptUrl) {
-                if (!telemetry::lcm_url_ok(value.c_str())) {
-                    std::fprintf(stderr, "%s: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
-                                 prog, value.c_str());
-                    return false;
-                }
-                a.url = value;
-            } else if (!parse_number(value.c_str(), a.timeout_s) || a.timeout_s <= 0 ||
-                       a.timeout_s > kMaxTimeoutS) {
-                std::fprintf(stderr, "%s: --timeout '%s': expected seconds > 0, at most %.15g\n", prog,
-                             value.c_str(), kMaxTimeoutS);
-                return false;
-            }
-            continue;
-        }
-        const MasterOption *o = master_option(name);
-        if (o == nullptr && canopen::option_renamed_to(name.c_str()) != nullptr) {
-            std::fprintf(stderr, "%s: %s is now %s (the same value; %s --help)\n", prog, name.c_str(),
-                         canopen::option_renamed_to(name.c_str()), prog);
-            return false;
-        }
-        if (o == nullptr) {
-            std::fprintf(stderr, "%s: unknown option '%s' (%s --help)\n", prog, s.c_str(), prog);
-            return false;
-        }
-        if (std::strcmp(o->lng, "--help") == 0) {
-            if (inl) {
-                std::fprintf(stderr, "%s: %s takes no value (%s --help)\n", prog, name.c_str(), prog);
-                return false;
-            }
-            a.help = true;
-            continue;
-        }
-        if (!inl && !take_value(prog, argc, argv, i, name, value)) return false;
-        /* the value's range, before LCM or a bus is touched */
-        double v = 0;
-        char why[160];
-        if (std::strcmp(o->lng, "--bus") != 0 &&
-            !canopen::master_option_value(o->letter, value.c_str(), v, why, sizeof why)) {
-            std::fprintf(stderr, "%s: %s (%s --help)\n", prog, why, prog);
-            return false;
-        }
-        a.master_opts.push_back(std::string(o->lng) + "=" + value);
-        if (std::strcmp(o->lng, "--bus") == 0) a.bus = value;
-        else if (std::strcmp(o->lng, "--speed") == 0) a.speed = v; /* either way: the move's */
-        else a.own_master.emplace_back(o->lng);
+    args::Parser p;
+    bool no_wait = false;
+    double v[canopen::kNumMasterOptions] = {};
+    std::string text[canopen::kNumMasterOptions];
+    for (std::size_t i = 0; i < canopen::kNumMasterOptions; i++) {
+        const canopen::MasterOption &o = canopen::kMasterOptions[i];
+        if (o.letter == 'b') p.text(o.names, text[i]);
+        else p.text(o.names, text[i], canopen::master_option_check(o.letter, v[i]));
     }
-    return true;
+    p.text("-u,--lcm-url", a.url, [](const std::string &url, std::string &why) {
+        if (telemetry::lcm_url_ok(url.c_str())) return true;
+        why = "LCM URL '" + url + "': expected udpm://, tcpq://, memq:// or file://";
+        return false;
+    });
+    p.number("--timeout", a.timeout_s,
+             args::Range{0, kMaxTimeoutS, "s", true, false, false, "", "seconds > 0, at most 1000000"});
+    p.flag("--no-wait", no_wait);
+    const args::Result r = p.parse(argc, argv);
+    if (r == args::Result::help) {
+        a.help = true;
+        return -1;
+    }
+    if (r == args::Result::error) {
+        std::fprintf(stderr, "%s\n", p.message(prog).c_str());
+        return kExitUsage;
+    }
+    for (std::size_t i = 0; i < canopen::kNumMasterOptions; i++) {
+        const canopen::MasterOption &o = canopen::kMasterOptions[i];
+        if (!p.given(o.name)) continue;
+        a.master_opts.push_back(std::string(o.name) + "=" + text[i]);
+        if (o.letter == 'b') a.bus = text[i];
+        else if (o.letter == 's') a.speed = v[i]; /* either way: the move's */
+        else a.own_master.emplace_back(o.name);
+    }
+    a.wait = !no_wait;
+    a.operands = p.operands();
+    return -1;
 }
 
-/* The master itself: argv for master_cli() with the options in front. */
+/* The master itself: argv for master_cli(). */
 int as_master(const char *prog, const char *command, const Args &a)
 {
     std::vector<std::string> all{prog};
     all.insert(all.end(), a.master_opts.begin(), a.master_opts.end());
     if (a.help) all.emplace_back("--help");
     all.emplace_back(command);
+    all.emplace_back("--"); /* the operands as they came, after the options' end */
     all.insert(all.end(), a.operands.begin(), a.operands.end());
     std::vector<char *> av;
     for (std::string &s : all) av.push_back(&s[0]);
@@ -352,7 +253,8 @@ int run(const char *command, int argc, char **argv)
 {
     const std::string prog = std::string("jaco2 ") + command;
     Args a;
-    if (!parse(prog.c_str(), argc, argv, a)) return kExitUsage;
+    const int rc = parse(prog.c_str(), argc, argv, a);
+    if (rc >= 0) return rc;
     if (a.help) return help(prog, command, a);
 
     const kin::Model model = kin::make_model();

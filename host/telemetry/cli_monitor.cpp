@@ -14,6 +14,7 @@
  * $JACO2_BIN), which prints the channel, or names the problem and exits 2.
  */
 #include "cli.hpp"
+#include "canopen/args.h"
 #include "command_channel.hpp"
 
 #include <unistd.h>
@@ -34,16 +35,34 @@ namespace {
 /* Runs host/telemetry/<file> in place of this process: only returns on failure. */
 int exec_python(const char *what, const char *file, int argc, char **argv)
 {
-    if (argc == 3 && std::strcmp(argv[1], "--command-channel-of") == 0) {
-        double pid = 0;
-        std::string channel, err;
-        if (!parse_number(argv[2], pid) || pid < 1 || pid > INT32_MAX || pid != static_cast<int32_t>(pid)) {
-            std::fprintf(stderr, "jaco2 monitor: --command-channel-of takes a daemon's pid, not '%s'\n",
-                         argv[2]);
+    if (argc > 1 && std::strcmp(argv[1], "--command-channel-of") == 0) {
+        const char *prog = "jaco2 monitor";
+        std::string text, channel, err;
+        int32_t pid = 0;
+        args::Parser p;
+        p.text("--command-channel-of", text, [&pid](const std::string &t, std::string &why) {
+            double v = 0;
+            if (parse_number(t.c_str(), v) && v >= 1 && v <= INT32_MAX && v == static_cast<int32_t>(v)) {
+                pid = static_cast<int32_t>(v);
+                return true;
+            }
+            why = "--command-channel-of takes a daemon's pid (a whole number 1.." +
+                  std::to_string(INT32_MAX) + "), not '" + t + "'";
+            return false;
+        });
+        const int rc = p.parse_or_help(prog, argc, argv, [&] {
+            std::printf("Usage: jaco2 monitor --command-channel-of PID\n"
+                        "  prints the command channel of the daemon PID (the live view asks)\n"
+                        "jaco2 monitor [options]: the live view (jaco2 monitor --help)\n");
+        });
+        if (rc >= 0) return rc;
+        if (!p.operands().empty()) {
+            std::fprintf(stderr, "%s: unexpected argument '%s' (%s --help)\n", prog,
+                         p.operands()[0].c_str(), prog);
             return kExitUsage;
         }
-        if (!telemetry::read_command_channel(static_cast<int32_t>(pid), channel, err)) {
-            std::fprintf(stderr, "jaco2 monitor: %s\n", err.c_str());
+        if (!telemetry::read_command_channel(pid, channel, err)) {
+            std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
             return kExitFailure;
         }
         std::printf("%s\n", channel.c_str());

@@ -17,13 +17,13 @@
 #include "client.hpp"
 #include "command_channel.hpp"
 
+#include "canopen/args.h"
 #include "canopen/canbus_bus.h"
 #include "canopen/master_cli.h"
 #include "canopen/text.h"
 #include "cli.hpp"
 #include "jaco2_units.hpp"
 
-#include <getopt.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
@@ -404,124 +404,62 @@ private:
 struct DaemonConfig {
     const char *bus_spec = "socketcan:vcan0";
     const char *url = telemetry::default_lcm_url();
+    std::string bus, url_text; /* what bus_spec and url point into, once parsed */
     double rate = 100, nodes = 9, bitrate = 1e6, duration = -1, sdo_ms = 200, hb_ms = 350,
            watch_ms = 500;
     double cmd_ms = -1;   /* the master's default */
     bool accept = false, quiet = false, lockstep = false;
 };
 
-/* The numeric options: letter, name, range, whole numbers only, 0 also
- * allowed (off), what the error message says is expected. */
-struct NumericOption {
-    int letter;
-    const char *name;
-    double lo, hi;
-    bool integer, zero_off;
-    const char *expected;
-    double DaemonConfig::*field;
-};
-const NumericOption kNumeric[] = {
-    {'r', "--rate", 1, 1000, false, false, "1..1000 Hz", &DaemonConfig::rate},
-    {'n', "--nodes", 1, 9, true, false, "1..9", &DaemonConfig::nodes},
-    {'B', "--bitrate", 10000, 8e6, false, false, "10000..8000000 bit/s", &DaemonConfig::bitrate},
-    {'d', "--duration", 0, 1e7, false, false, "seconds >= 0", &DaemonConfig::duration},
-    {'S', "--sdo-timeout", 10, 60000, false, false, "10..60000 ms", &DaemonConfig::sdo_ms},
-    {'T', "--heartbeat-timeout", 150, 60000, false, false,
-     "150..60000 ms (the nodes beat every 100 ms)", &DaemonConfig::hb_ms},
-    {'W', "--host-watch", 200, 60000, false, false, "200..60000 ms (the host beats every 100 ms)",
-     &DaemonConfig::watch_ms},
-    {'C', "--cmd-timeout", 10, 60000, true, true, "0 (off) or 10..60000 ms", &DaemonConfig::cmd_ms},
-};
-
-/* One numeric option's value into cfg: true, or false with the problem printed. */
-bool numeric_option(const NumericOption &o, const char *text, DaemonConfig &cfg)
-{
-    double v = 0;
-    const bool ok = parse_number(text, v) &&
-                    ((v >= o.lo && v <= o.hi) || (o.zero_off && v == 0)) &&
-                    !(o.integer && v != std::floor(v));
-    if (!ok) {
-        std::fprintf(stderr, "jaco2 telemetry: %s '%s': expected %s\n", o.name, text, o.expected);
-        return false;
-    }
-    cfg.*o.field = v;
-    return true;
-}
-
-/* The command line into cfg. -1: go on; otherwise the exit status. */
+/* The command line into cfg. -1: go on; otherwise the exit status. The
+ * master's options (--rate, --nodes, the timeouts, --clock) are the
+ * master's, with its ranges (canopen/master_cli.h); the short letters too. */
 int parse_daemon_options(int argc, char **argv, DaemonConfig &cfg)
 {
-    static const option opts[] = {{"bus", required_argument, nullptr, 'b'},
-                                  {"rate", required_argument, nullptr, 'r'},
-                                  {"nodes", required_argument, nullptr, 'n'},
-                                  {"lcm-url", required_argument, nullptr, 'u'},
-                                  {"accept-commands", no_argument, nullptr, 'c'},
-                                  {"bitrate", required_argument, nullptr, 'B'},
-                                  {"duration", required_argument, nullptr, 'd'},
-                                  {"quiet", no_argument, nullptr, 'q'},
-                                  {"sdo-timeout", required_argument, nullptr, 'S'},
-                                  {"heartbeat-timeout", required_argument, nullptr, 'T'},
-                                  {"host-watch", required_argument, nullptr, 'W'},
-                                  {"clock", required_argument, nullptr, 'K'},
-                                  {"cmd-timeout", required_argument, nullptr, 'C'},
-                                  /* the old spellings of the master's: refused, naming the new */
-                                  {"hb-timeout", optional_argument, nullptr, 'O'},
-                                  {"watch-host", optional_argument, nullptr, 'O'},
-                                  {"help", no_argument, nullptr, 'h'},
-                                  {nullptr, 0, nullptr, 0}};
-    optind = 1;
-    opterr = 0;
-    int c;
-    /* the short letters are the master's (jaco2 up ...): -S -T -W -C */
-    while ((c = getopt_long(argc, argv, ":b:r:n:u:cd:qhS:T:W:C:", opts, nullptr)) != -1) {
-        const NumericOption *num = nullptr;
-        for (const NumericOption &o : kNumeric)
-            if (o.letter == c) num = &o;
-        if (num) {
-            if (!numeric_option(*num, optarg, cfg)) return kExitUsage;
-            continue;
-        }
-        switch (c) {
-        case 'b': cfg.bus_spec = optarg; break;
-        case 'u': cfg.url = optarg; break;
-        case 'c': cfg.accept = true; break;
-        case 'q': cfg.quiet = true; break;
-        case 'O': {
-            std::string old = argv[optind - 1];
-            old = old.substr(0, old.find('='));
-            std::fprintf(stderr, "jaco2 telemetry: %s is now %s (the same value; jaco2 telemetry --help)\n",
-                         old.c_str(), canopen::option_renamed_to(old.c_str()));
-            return kExitUsage;
-        }
-        case 'K':
-            if (std::strcmp(optarg, "lockstep") != 0 && std::strcmp(optarg, "real") != 0) {
-                std::fprintf(stderr, "jaco2 telemetry: --clock '%s': expected real or lockstep\n",
-                             optarg);
-                return kExitUsage;
-            }
-            cfg.lockstep = std::strcmp(optarg, "lockstep") == 0;
-            break;
-        case 'h': usage(); return kExitOk;
-        case ':':
-            std::fprintf(stderr, "jaco2 telemetry: %s needs a value (jaco2 telemetry --help)\n",
-                         argv[optind - 1]);
-            return kExitUsage;
-        default:
-            std::fprintf(stderr, "jaco2 telemetry: unknown option '%s' (jaco2 telemetry --help)\n",
-                         argv[optind - 1]);
-            return kExitUsage;
-        }
+    const char *prog = "jaco2 telemetry";
+    args::Parser p;
+    std::string bus = cfg.bus_spec, url = cfg.url, text[canopen::kNumMasterOptions];
+    double v[canopen::kNumMasterOptions] = {};
+    p.text("-b,--bus", bus);
+    for (std::size_t i = 0; i < canopen::kNumMasterOptions; i++) {
+        const canopen::MasterOption &o = canopen::kMasterOptions[i];
+        /* the daemon holds until stopped and moves at its own speed */
+        if (o.letter == 'b' || o.letter == 'H' || o.letter == 's') continue;
+        p.text(o.names, text[i], canopen::master_option_check(o.letter, v[i]));
     }
-    if (optind < argc) {
-        std::fprintf(stderr, "jaco2 telemetry: unexpected argument '%s' (jaco2 telemetry --help)\n",
-                     argv[optind]);
+    p.text("-u,--lcm-url", url, [](const std::string &u, std::string &why) {
+        if (telemetry::lcm_url_ok(u.c_str())) return true;
+        why = "LCM URL '" + u + "': expected udpm://, tcpq://, memq:// or file://";
+        return false;
+    });
+    p.flag("-c,--accept-commands", cfg.accept);
+    p.number("--bitrate", cfg.bitrate, args::Range{10000, 8e6, "bit/s"});
+    p.number("-d,--duration", cfg.duration, args::Range{0, 1e7, "s"});
+    p.flag("-q,--quiet", cfg.quiet);
+    const int rc = p.parse_or_help(prog, argc, argv, [] { usage(); });
+    if (rc >= 0) return rc;
+    if (!p.operands().empty()) {
+        std::fprintf(stderr, "%s: unexpected argument '%s' (%s --help)\n", prog,
+                     p.operands()[0].c_str(), prog);
         return kExitUsage;
     }
-    if (!telemetry::lcm_url_ok(cfg.url)) {
-        std::fprintf(stderr, "jaco2 telemetry: LCM URL '%s': expected udpm://, tcpq://, memq:// or file://\n",
-                     cfg.url);
-        return kExitUsage;
+    cfg.bus = bus;
+    cfg.url_text = url;
+    for (std::size_t i = 0; i < canopen::kNumMasterOptions; i++) {
+        if (!p.given(canopen::kMasterOptions[i].name)) continue;
+        switch (canopen::kMasterOptions[i].letter) {
+        case 'r': cfg.rate = v[i]; break;
+        case 'n': cfg.nodes = v[i]; break;
+        case 'T': cfg.hb_ms = v[i]; break;
+        case 'S': cfg.sdo_ms = v[i]; break;
+        case 'W': cfg.watch_ms = v[i]; break;
+        case 'C': cfg.cmd_ms = v[i]; break;
+        case 'K': cfg.lockstep = v[i] != 0; break;
+        default: break;
+        }
     }
+    cfg.bus_spec = cfg.bus.c_str();
+    cfg.url = cfg.url_text.c_str();
     return -1;
 }
 

@@ -146,6 +146,24 @@ for form in "--speed 0.5 -T 300 -S 100 -W 500 -H 1 -r 50 -n 9 -C 0 --clock real 
   check_usage "options with values accepted: ${form%% *} ..." 2 "sim:/nonexistent/bus: connect: No such file" \
     joint 2 150 $form sim:/nonexistent/bus --lcm-url memq://
 done
+# One parser for every command (host/canopen/args.h): the same forms and the
+# same words everywhere; a negative number is an operand, not an option.
+check_usage "a negative angle is an operand, options after it" 2 "sim:/nonexistent/bus: connect: No such file" \
+  move 180 180 180 180 -10 180 --bus sim:/nonexistent/bus --lcm-url memq://
+check_usage "-- ends the options" 1 "move: '--x' is not an angle" \
+  move --bus sim:/nonexistent/bus --lcm-url memq:// -- 180 180 180 180 180 --x
+check_usage "telemetry flag given a value" 1 "^jaco2 telemetry: --accept-commands takes no value \(jaco2 telemetry --help\)$" \
+  telemetry --accept-commands=yes
+check_usage "telemetry --duration out of range" 1 "--duration '-1': expected 0\.\.10000000 s" telemetry --duration=-1
+check_usage "telemetry -d without a value" 1 "-d needs a value: -d VALUE or -dVALUE" telemetry -d
+check_usage "sdo --sdo-timeout names its range" 1 "^jaco2 sdo: --sdo-timeout '5': expected 10\.\.60000 ms" \
+  sdo read 1 0x1008:0 -S 5
+check_usage "sdo unknown option" 1 "^jaco2 sdo: unknown option '--fly' \(jaco2 sdo --help\)$" sdo read 1 0x1008:0 --fly=2
+check_usage "scan --ids backwards" 1 "--ids '9-1': expected A-B with 1 <= A <= B <= 127" scan --ids=9-1
+check_usage "scan --listen names its range" 1 "--listen '1e6': expected 0\.\.60000 ms" scan --listen 1e6
+check_json "fk takes -.5 as a negative angle" 'len(d["position_m"]) == 3' fk --rad 3 4 1.5 -.5 3 0 --ignore-limits
+check_usage "telemetry --watch-host is refused, naming --host-watch" 1 \
+  "^jaco2 telemetry: --watch-host is now --host-watch \(the same value; jaco2 telemetry --help\)$" telemetry --watch-host=500
 # One name for one thing in every command (docs/host.md, "Options"): the
 # master's old spellings are refused, naming the new one; the daemon takes the
 # master's short letters.
@@ -157,7 +175,7 @@ check_usage "telemetry --hb-timeout is refused, naming --heartbeat-timeout" 1 \
   '^jaco2 telemetry: --hb-timeout is now --heartbeat-timeout' telemetry --hb-timeout 300
 check_usage "telemetry -T names --heartbeat-timeout" 1 "--heartbeat-timeout '100': expected 150\.\.60000 ms" telemetry -T 100
 check_usage "telemetry -W names --host-watch" 1 "--host-watch '1e9'" telemetry -W1e9
-check_usage "telemetry -C names --cmd-timeout" 1 "--cmd-timeout '5': expected 0 \(off\) or 10\.\.60000 ms" telemetry -C 5
+check_usage "telemetry -C names --cmd-timeout" 1 "--cmd-timeout '5': expected a whole number 0 \(off\) or 10\.\.60000 ms" telemetry -C 5
 check_usage "telemetry -S names --sdo-timeout" 1 "--sdo-timeout '5': expected 10\.\.60000 ms" telemetry -S 5
 check_usage "arm commands take -u for --lcm-url as telemetry does" 1 "LCM URL 'http://x'" joint 2 150 -u http://x
 if out=$(build/bin/jaco2-master-demo --watch-host 500 up 2>&1); [ $? = 1 ] && grep -q -- '--watch-host is now --host-watch' <<<"$out"; then

@@ -3,6 +3,7 @@
  * (host/cli/cli.hpp): the subcommand table, the argument parser, the limits
  * message and the JSON.
  */
+#include "canopen/args.h"
 #include "canopen/master_cli.h"
 #include "canopen/text.h"
 #include "cli.hpp"
@@ -252,28 +253,68 @@ START_TEST(od_writes_checked)
 }
 END_TEST
 
+/* Runs the one option parser (canopen/args.h) on a word list. */
+static jaco2::args::Result parse_words(jaco2::args::Parser &p, std::vector<std::string> words)
+{
+    std::vector<char *> argv;
+    for (std::string &s : words) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    return p.parse(static_cast<int>(words.size()), argv.data());
+}
+
 START_TEST(option_parser_both_forms)
 {
-    const cli::OptSpec specs[] = {{"--bus", 'b', true}, {"--raw", 0, false}};
-    std::vector<std::string> w = {"sdo", "read", "--bus=sim:/x", "-1", "--raw", "-bsim:/y", "--", "--z"};
-    std::vector<char *> argv;
-    for (std::string &s : w) argv.push_back(s.data());
-    cli::ParsedArgs a;
-    std::string err;
-    ck_assert(cli::parse_args(static_cast<int>(argv.size()), argv.data(), specs, 2, a, err));
-    ASSERT_STR(a.get("--bus", ""), "sim:/y");
-    ck_assert(a.has("--raw"));
-    ck_assert_int_eq(static_cast<int>(a.operands.size()), 3); /* read, -1, --z */
-    std::vector<std::string> w2 = {"sdo", "--bus"};
-    std::vector<char *> argv2;
-    for (std::string &s : w2) argv2.push_back(s.data());
-    ck_assert(!cli::parse_args(2, argv2.data(), specs, 2, a, err));
-    ASSERT_STR(err, "--bus needs a value: --bus VALUE or --bus=VALUE");
-    std::vector<std::string> w3 = {"sdo", "--raw=1"};
-    std::vector<char *> argv3;
-    for (std::string &s : w3) argv3.push_back(s.data());
-    ck_assert(!cli::parse_args(2, argv3.data(), specs, 2, a, err));
-    ASSERT_STR(err, "--raw takes no value");
+    namespace args = jaco2::args;
+    {
+        args::Parser p;
+        std::string bus;
+        bool raw = false;
+        double ms = 0;
+        p.text("-b,--bus", bus);
+        p.flag("--raw", raw);
+        p.number("-S,--sdo-timeout", ms, args::Range{10, 60000, "ms"});
+        ck_assert(parse_words(p, {"sdo", "read", "--bus=sim:/x", "-1", "--raw", "-bsim:/y", "-S", "20",
+                                  "-.5", "--", "--z"}) == args::Result::go);
+        ASSERT_STR(bus, "sim:/y"); /* the last one counts */
+        ck_assert(raw && ms == 20.0);
+        ck_assert_int_eq(p.occurrences("--bus"), 2);
+        const std::vector<std::string> &op = p.operands(); /* read, -1, -0.5, --z */
+        ck_assert_int_eq(static_cast<int>(op.size()), 4);
+        ASSERT_STR(op[1], "-1");
+        ASSERT_STR(op[3], "--z");
+    }
+    const struct {
+        std::vector<std::string> words;
+        const char *error;
+    } bad[] = {
+        {{"sdo", "--bus"}, "--bus needs a value: --bus VALUE or --bus=VALUE"},
+        {{"sdo", "-b"}, "-b needs a value: -b VALUE or -bVALUE"},
+        {{"sdo", "--bus", "--raw"}, "--bus needs a value (got '--raw', an option): --bus VALUE or --bus=VALUE"},
+        {{"sdo", "--raw=1"}, "--raw takes no value"},
+        {{"sdo", "--fly=3"}, "unknown option '--fly'"},
+        {{"sdo", "-x"}, "unknown option '-x'"},
+        {{"sdo", "-S", "5"}, "--sdo-timeout '5': expected 10..60000 ms"},
+        {{"sdo", "--sdo-timeout=1e9"}, "--sdo-timeout '1e9': expected 10..60000 ms"},
+        {{"sdo", "--hb-timeout", "300"}, "--hb-timeout is now --heartbeat-timeout"},
+    };
+    for (const auto &c : bad) {
+        args::Parser p;
+        std::string bus;
+        bool raw = false;
+        double ms = 0, hb = 0;
+        p.text("-b,--bus", bus);
+        p.flag("--raw", raw);
+        p.number("-S,--sdo-timeout", ms, args::Range{10, 60000, "ms"});
+        p.number("-T,--heartbeat-timeout", hb, args::Range{150, 60000, "ms"});
+        ck_assert(parse_words(p, c.words) == args::Result::error);
+        ck_assert_msg(p.error() == c.error, "%s: %s", c.words[1].c_str(), p.error().c_str());
+    }
+    {
+        args::Parser p;
+        bool raw = false;
+        p.flag("--raw", raw);
+        ck_assert(parse_words(p, {"sdo", "x", "-h", "--fly"}) == args::Result::help);
+    }
 }
 END_TEST
 

@@ -27,7 +27,7 @@ out=$(timeout 20 "$J" telemetry --help 2>/dev/null); rc=$?
 [ $rc = 0 ] && grep -q "^Usage: jaco2 telemetry" <<<"$out" && ok "telemetry --help on stdout" || bad "telemetry --help: exit $rc: $out"
 expect "telemetry --rate 0"          1 "--rate '0': expected 1..1000 Hz"  telemetry --rate 0
 expect "telemetry --rate abc"        1 "--rate 'abc'"                     telemetry --rate abc
-expect "telemetry --nodes 10"        1 "--nodes '10': expected 1..9"      telemetry --nodes 10
+expect "telemetry --nodes 10"        1 "--nodes '10': expected a whole number 1..9" telemetry --nodes 10
 expect "telemetry --host-watch 50"   1 "--host-watch '50'"                telemetry --host-watch 50
 expect "telemetry unknown option"    1 "unknown option '--fly'"           telemetry --fly
 expect "telemetry missing value"     1 "--bus needs a value"              telemetry --bus
