@@ -177,6 +177,17 @@ uint32_t canbits_worst_bits(uint8_t len, int extended)
     return stuffed + (stuffed - 1u) / 4u + CANBITS_TAIL_BITS;
 }
 
+int canbits_fd_worst_bits(uint8_t len, uint32_t *nominal, uint32_t *data)
+{
+    if (canbits_fd_dlc(len) < 0)
+        return -EINVAL;
+    uint32_t crc_bits = len > 16 ? 21u : 17u;
+    uint32_t crc_field = 4u + crc_bits + 1u + (4u + crc_bits - 1u) / 4u;
+    *nominal = 17u + 3u + CANBITS_TAIL_BITS;
+    *data = 7u + 10u * len + crc_field;
+    return 0;
+}
+
 uint64_t canbits_ns(uint32_t nbits, uint32_t dbits, uint32_t nominal_bps,
                     uint32_t data_bps)
 {

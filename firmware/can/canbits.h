@@ -78,6 +78,19 @@ uint64_t canbits_ns(uint32_t nbits, uint32_t dbits, uint32_t nominal_bps,
  */
 uint32_t canbits_worst_bits(uint8_t len, int extended);
 
+/*
+ * The most bits a base-format CAN FD data frame of `len` bytes (an FD
+ * length) with BRS can take, whatever its identifier and data: *nominal
+ * (SOF .. BRS, 17 bits, with at most 3 stuff bits before BRS, and the 13-bit
+ * tail: 33) and *data (ESI, DLC, data: 5 + 8 len bits, with at most one
+ * stuff bit per 4 from BRS on, 2 len + 2, and the fixed stuff count and
+ * CRC field, 27 or 32 bits: 7 + 10 len + 27|32). -EINVAL for a len that is
+ * no FD length. The same one-stuff-bit-per-4 argument as
+ * canbits_worst_bits(); a frame of the model is never longer
+ * (tests/sim/test_bus_bits.c).
+ */
+int canbits_fd_worst_bits(uint8_t len, uint32_t *nominal, uint32_t *data);
+
 /* CRC-15/CAN (poly 0x4599, init 0) over `n` bits, one bit per byte (0/1). */
 uint16_t canbits_crc15(const uint8_t *bits, size_t n);
 

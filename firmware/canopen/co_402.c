@@ -647,7 +647,10 @@ static int send_glue(void *ctx, const co_frame_t *f)
     memset(&ff, 0, sizeof ff);
     ff.id = f->id;
     ff.len = f->len;
-    memcpy(ff.data, f->data, f->len <= 8u ? f->len : 8u);
+    if (f->fd != 0u) {
+        ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
+    }
+    memcpy(ff.data, f->data, f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN);
     return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
@@ -682,6 +685,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
         .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
         .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,
                 .lss_store = hal->nvm_write != NULL ? lss_store : NULL},
+        .fd_bus = hal->can_fd != NULL && hal->can_fd(hal->ctx),
     };
     d->state = CO_402_NOT_READY;
     co_err_t rc = co_node_init(&d->node, &ncfg, now_us);
@@ -698,12 +702,18 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
 void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
 {
     d->now_us = now_us;
-    if ((f->flags & (FW_CAN_FLAG_EXT | FW_CAN_FLAG_RTR | FW_CAN_FLAG_FD | FW_CAN_FLAG_ERR)) != 0u ||
-        f->len > 8u) {
+    bool fd = (f->flags & FW_CAN_FLAG_FD) != 0u;
+    if ((f->flags & (FW_CAN_FLAG_EXT | FW_CAN_FLAG_RTR | FW_CAN_FLAG_ERR)) != 0u ||
+        f->len > (fd ? FW_CAN_FD_MAX_LEN : 8u)) {
         d->cnt.rx_not_classic++;
         return;
     }
-    co_frame_t cf = {.id = f->id, .len = f->len};
+    /* the first 8 bytes zeroed beyond len, as a classic frame's */
+    co_frame_t cf;
+    cf.id = f->id;
+    cf.len = f->len;
+    cf.fd = fd ? 1u : 0u;
+    memset(cf.data, 0, 8u);
     memcpy(cf.data, f->data, f->len);
     co_node_rx(&d->node, &cf, now_us);
 }

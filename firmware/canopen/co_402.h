@@ -119,7 +119,8 @@ typedef enum co_402_state {
 typedef struct co_402_counters {
     uint32_t targets_refused;   /* fw_actuator_set_target refused (CSP/PP) */
     uint32_t rx_errors;         /* hal.can_receive reported an error */
-    uint32_t rx_not_classic;    /* FD, extended, RTR or error frames */
+    uint32_t rx_not_classic;    /* extended, RTR or error frames, a length no frame has
+                                   (an FD frame goes to the node: its RPDOs take it) */
 } co_402_counters_t;
 
 typedef struct co_402 {

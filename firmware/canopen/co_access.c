@@ -72,7 +72,7 @@ static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob)
 
 /* A mapping entry (0x16xx, 0x1Axx) at index map of a PDO whose COB-ID is cob. */
 static uint32_t check_pdo_map(const co_od_t *od, uint16_t map, uint8_t sub, uint32_t v,
-                              uint32_t cob, bool tx)
+                              uint32_t cob, bool tx, uint32_t max_bits)
 {
     if ((cob & PDO_INVALID) == 0u) {
         return CO_SDO_AB_UNSUPPORTED;               /* set bit 31 of the COB-ID first */
@@ -86,7 +86,7 @@ static uint32_t check_pdo_map(const co_od_t *od, uint16_t map, uint8_t sub, uint
                 return ab;
             }
             bits += m & 0xFFu;
-            if (bits > 64u) {
+            if (bits > max_bits) {
                 return CO_SDO_AB_MAP_LEN;
             }
         }
@@ -98,7 +98,8 @@ static uint32_t check_pdo_map(const co_od_t *od, uint16_t map, uint8_t sub, uint
     return v == 0u ? 0u : check_map(v, tx);
 }
 
-static uint32_t check_pdo(const co_od_t *od, const co_od_entry_t *e, uint32_t v)
+/* A PDO holds 8 bytes on a classic bus, 64 on a CAN FD bus. */
+static uint32_t check_pdo(const co_od_t *od, const co_od_entry_t *e, uint32_t v, bool fd_bus)
 {
     uint16_t idx = e->index;
     bool comm = (idx >= RPDO_COMM && idx < RPDO_COMM + N_PDO) ||
@@ -114,7 +115,8 @@ static uint32_t check_pdo(const co_od_t *od, const co_od_entry_t *e, uint32_t v)
     if (!mapping) {
         return 0;
     }
-    return check_pdo_map(od, (uint16_t)((tx ? TPDO_MAP : RPDO_MAP) + n), e->sub, v, cob, tx);
+    return check_pdo_map(od, (uint16_t)((tx ? TPDO_MAP : RPDO_MAP) + n), e->sub, v, cob, tx,
+                         fd_bus ? 512u : 64u);
 }
 
 /* ---- the other communication objects ------------------------------------------------ */
@@ -151,7 +153,7 @@ static uint32_t check_comm(const co_access_t *a, const co_od_entry_t *e, uint32_
         break;
     }
     if (e->index >= RPDO_COMM && e->index <= 0x1BFFu) {
-        return check_pdo(a->od, e, v);
+        return check_pdo(a->od, e, v, a->fd_bus);
     }
     return 0;
 }

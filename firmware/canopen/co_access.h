@@ -35,6 +35,7 @@ typedef struct co_access {
      * the service using it); may be NULL. */
     void (*comm_written)(void *ctx, const co_od_entry_t *e);
     void *comm_ctx;
+    bool fd_bus;                   /* CAN FD bus: PDO mappings up to 64 bytes (else 8) */
 } co_access_t;
 
 /* Binds to the node's objects, heartbeat, application and wiring (app and

@@ -78,6 +78,8 @@ co_err_t co_node_init(co_node_t *node, const co_node_cfg_t *cfg, uint32_t now_us
     co_access_init(&node->access, &node->od, &node->hb, &node->cfg.app, node, comm_written, node);
     co_sdo_init(&node->sdo, &node->access, &node->tx, cfg->node_id);
     co_pdo_init(&node->pdo, &node->od, &node->access, &node->emcy, &node->tx);
+    node->access.fd_bus = cfg->fd_bus;
+    node->pdo.fd_bus = cfg->fd_bus;
     co_sync_init(&node->sync, &node->od, &node->pdo);
     set_time(node, now_us);
     co_od_reset(&node->od, cfg->kind, cfg->node_id, 0x0000u, 0xFFFFu);
@@ -263,8 +265,17 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
     set_time(node, now_us);
     node->cnt.rx_frames++;
     uint32_t id = f->id;
-    if (f->len > 8u || id > 0x7FFu) {
+    if (f->len > (f->fd != 0u ? CO_FRAME_MAX_LEN : 8u) || id > 0x7FFu) {
         node->cnt.rx_ignored++;
+        return;
+    }
+    if (f->fd != 0u) {                 /* CAN FD: RPDOs only, the rest stays classic */
+        unsigned n;
+        if (node->nmt == CO_NMT_OPERATIONAL && co_pdo_rpdo_of(&node->pdo, id, &n)) {
+            co_pdo_rx(&node->pdo, n, f, now_us);
+        } else {
+            node->cnt.rx_ignored++;
+        }
         return;
     }
     if (id == COB_NMT) {

@@ -70,6 +70,8 @@ typedef struct co_node_cfg {
     co_send_fn send;
     void *send_ctx;
     co_app_t app;          /* co_app.h */
+    bool fd_bus;           /* the bus carries CAN FD frames (the board's hal.can_fd):
+                              PDOs up to 64 bytes, sent as FD frames with BRS */
 } co_node_cfg_t;
 
 /* The node's own anomalies, counted (never a silent drop). The services

@@ -32,6 +32,22 @@ static bool packable(const co_od_entry_t *e)
     return e->offset != CO_OD_NO_RAM && (e->size == 1u || e->size == 2u || e->size == 4u);
 }
 
+/* The most bytes a PDO holds on this bus. */
+static size_t max_len(const co_pdo_t *p) { return p->fd_bus ? CO_FRAME_MAX_LEN : 8u; }
+
+/* The shortest CAN FD length that holds len bytes (ISO 11898-1 DLC 9..15:
+ * 12, 16, 20, 24, 32, 48, 64). */
+static size_t fd_len(size_t len)
+{
+    if (len <= 8u) {
+        return len;
+    }
+    if (len <= 24u) {
+        return (len + 3u) & ~(size_t)3u;
+    }
+    return len <= 32u ? 32u : len <= 48u ? 48u : 64u;
+}
+
 /* Resolves the parameters of one PDO from the OD. */
 static void compile(co_pdo_t *p, bool tx, unsigned n)
 {
@@ -48,7 +64,7 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
         uint32_t m = get(p, map, i);
         const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
-        if (e == NULL || !packable(e) || len + e->size > 8u) {
+        if (e == NULL || !packable(e) || len + e->size > max_len(p)) {
             break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
         c->map[c->n++] = e;
@@ -118,8 +134,8 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
 }
 
 /* The mapped values, little-endian (co_od_read's encoding; the entries are
- * numeric, in RAM and fit 8 bytes: compile() saw to it). */
-static size_t tpdo_pack(const co_pdo_t *p, unsigned n, uint8_t out[8])
+ * numeric, in RAM and fit the PDO: compile() saw to it). */
+static size_t tpdo_pack(const co_pdo_t *p, unsigned n, uint8_t out[CO_FRAME_MAX_LEN])
 {
     const co_pdo_cfg_t *c = &p->tpdo[n].cfg;
     size_t len = 0;
@@ -143,8 +159,12 @@ static void tpdo_send(co_pdo_t *p, unsigned n, const uint8_t *data, size_t len,
                       uint32_t now_us)
 {
     co_tpdo_t *t = &p->tpdo[n];
-    co_frame_t f = {.id = t->cfg.cob & 0x7FFu, .len = (uint8_t)len};
+    co_frame_t f;
+    f.id = t->cfg.cob & 0x7FFu;
+    f.fd = p->fd_bus ? 1u : 0u;
+    f.len = (uint8_t)(p->fd_bus ? fd_len(len) : len);
     memcpy(f.data, data, len);
+    memset(&f.data[len], 0, (size_t)f.len - len);   /* FD padding */
     co_tx_send(p->tx, &f);
     memcpy(t->last, data, len);
     t->last_len = (uint8_t)len;
@@ -197,7 +217,7 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
         }
     }
     if (r->cfg.type <= 240u) {
-        memcpy(r->sync_data, f->data, 8);
+        memcpy(r->sync_data, f->data, need);
         r->sync_len = f->len;
         r->sync_pending = true;
     } else {
@@ -212,7 +232,7 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u) {
             continue;
         }
-        uint8_t data[8];
+        uint8_t data[CO_FRAME_MAX_LEN];
         if (t->cfg.type == 0u) {
             size_t len = tpdo_pack(p, n, data);
             if (!t->sent_once || len != t->last_len || memcmp(data, t->last, len) != 0) {
@@ -243,7 +263,7 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u || t->cfg.type < 254u) {
             continue;
         }
-        uint8_t data[8];
+        uint8_t data[CO_FRAME_MAX_LEN];
         size_t len = tpdo_pack(p, n, data);
         uint32_t since = now_us - t->last_tx_us;
         uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;

@@ -10,6 +10,10 @@
  * producer (0x8210 a short RPDO, 0x8250 an RPDO timeout) and the node's way
  * out. It reports RPDO timeouts to the caller (co_pdo_process) and leaves the
  * NMT state to the node: rx, sync and process are called when operational.
+ * On a CAN FD bus (fd_bus, set by the node after co_pdo_init) a mapping may
+ * hold 64 bytes and every TPDO goes out as an FD frame with BRS, its length
+ * the mapped one rounded up to an FD length (zero padding); an RPDO is taken
+ * in either format.
  * Not re-entrant; no heap; O(CO_N_PDO x mapped entries) per call.
  */
 #ifndef CO_PDO_H
@@ -43,7 +47,7 @@ typedef struct co_tpdo {
     bool pending;          /* an event waits for the inhibit time / the next SYNC */
     bool sent_once;
     uint8_t last_len;
-    uint8_t last[8];
+    uint8_t last[CO_FRAME_MAX_LEN];
     uint32_t last_tx_us;
 } co_tpdo_t;
 
@@ -51,7 +55,7 @@ typedef struct co_rpdo {
     co_pdo_cfg_t cfg;
     bool sync_pending;     /* received, to be applied on the next SYNC */
     uint8_t sync_len;
-    uint8_t sync_data[8];
+    uint8_t sync_data[CO_FRAME_MAX_LEN];
     bool monitoring;       /* event timer armed by a first reception */
     bool timed_out;
     uint32_t last_rx_us;
@@ -72,6 +76,8 @@ typedef struct co_pdo {
     co_tpdo_t tpdo[CO_N_PDO];
     co_rpdo_t rpdo[CO_N_PDO];
     co_pdo_counters_t cnt;
+    bool fd_bus;           /* CAN FD bus: mappings up to 64 bytes, every PDO an FD
+                              frame with BRS (docs/protocol.md, "CAN FD") */
 } co_pdo_t;
 
 /* Binds the PDOs to the node's objects, access, EMCY producer and way out;

@@ -23,11 +23,15 @@ typedef enum co_nmt_state {
     CO_NMT_PRE_OPERATIONAL = 0x7F
 } co_nmt_state_t;
 
-/* A classic CAN frame, 11-bit identifier. */
+/* A CAN frame, 11-bit identifier: classic (len 0..8), or CAN FD with BRS
+ * (fd set: len one of the FD lengths up to 64; PDOs only, docs/protocol.md
+ * "CAN FD"). */
+#define CO_FRAME_MAX_LEN 64u
 typedef struct co_frame {
     uint32_t id;
     uint8_t len;
-    uint8_t data[8];
+    uint8_t fd;
+    uint8_t data[CO_FRAME_MAX_LEN];
 } co_frame_t;
 
 /* Sends one frame; returns 0 when queued, negative when it could not be. */

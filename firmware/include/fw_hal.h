@@ -149,6 +149,12 @@ typedef struct fw_hal {
      * node then raises no EMCY 0x8120 / 0x8140 and never reacts to a
      * bus-off (firmware/node/node_loop.h calls it once per step). */
     fw_err_t (*can_status)(void *ctx, fw_can_status_t *st);
+
+    /* Whether the CAN controller is on a CAN FD bus (FD frames enabled, a
+     * data bitrate set): the node then maps PDOs up to 64 bytes and sends
+     * every PDO as an FD frame with BRS (docs/protocol.md, "CAN FD").
+     * Asked once, when the node starts. Optional: NULL = classic CAN. */
+    bool (*can_fd)(void *ctx);
 } fw_hal_t;
 
 /* Smallest storage area the core needs per instance (bytes). */

@@ -45,6 +45,7 @@ class Dbc:
     def __init__(self, g):
         self.g, self.od = g, g.od
         self.messages, self.comments, self.values = [], [], []
+        self.fd_frames = []   # CAN-IDs of the messages sent as CAN FD frames
 
     def message(self, cob, name, length, sender, comment, signals):
         """signals: [(name, start bit, bits, signed, factor, unit, receivers, comment)]."""
@@ -64,12 +65,28 @@ class Dbc:
                            " ".join(f"{v} {quote(t)}" for v, t in pairs) + " ;")
 
     def text(self, nodes, node_comments, db_comment):
-        head = ["VERSION \"\"", "", "NS_ :", "\tCM_", "\tVAL_", "", "BS_:", "",
-                "BU_: " + " ".join(nodes), "", ""]
+        ns = ["\tCM_", "\tVAL_"] + (["\tBA_DEF_", "\tBA_DEF_DEF_", "\tBA_"] if self.fd_frames else [])
+        head = ["VERSION \"\"", "", "NS_ :"] + ns + ["", "BS_:", "",
+                                                   "BU_: " + " ".join(nodes), "", ""]
         tail = [f"CM_ {quote(db_comment)};"]
         tail += [f"CM_ BU_ {n} {quote(c)};" for n, c in node_comments]
         return "\n".join(head + ["\n\n".join(self.messages), ""] + tail + self.comments
-                         + self.values) + "\n"
+                         + self.attributes() + self.values) + "\n"
+
+    def attributes(self):
+        """A bus with CAN FD frames: the frame format of each message as
+        cantools and the usual tools read it (VFrameFormat, 14 = StandardCAN_FD;
+        the rest StandardCAN, the default)."""
+        if not self.fd_frames:
+            return []
+        formats = ["StandardCAN", "ExtendedCAN", "reserved", "J1939PG"] + ["reserved"] * 10 \
+            + ["StandardCAN_FD", "ExtendedCAN_FD"]
+        L = ['BA_DEF_  "BusType" STRING ;',
+             'BA_DEF_ BO_  "VFrameFormat" ENUM  ' + ",".join(quote(f) for f in formats) + ";",
+             'BA_DEF_DEF_  "BusType" "CAN FD";', 'BA_DEF_DEF_  "VFrameFormat" "StandardCAN";',
+             'BA_ "BusType" "CAN FD";']
+        fd = formats.index("StandardCAN_FD")
+        return L + [f'BA_ "VFrameFormat" BO_ {cob} {fd};' for cob in self.fd_frames]
 
 
 def node_of(n):
@@ -107,8 +124,11 @@ def add_pdos(db, g, name, m, n, host):
                 if dirn == "tpdo" else f"sent every {g.ordinal(p['ttype'])} SYNC, applied at the next"
             mname = f"{dirn.upper()}{k + 1}_node{n}"
             sigs = [pdo_signal(g, kind, *e, rx) for e in p["entries"]]
-            db.message(cob, mname, p["bytes"], sender,
-                       f"{dirn.upper()}{k + 1} of node {n} ({kind}), map {name}: {when}", sigs)
+            fd = ", a CAN FD frame (BRS)" if m["fd"] else ""
+            db.message(cob, mname, g.fd_frame_len(p["bytes"]) if m["fd"] else p["bytes"], sender,
+                       f"{dirn.upper()}{k + 1} of node {n} ({kind}), map {name}: {when}{fd}", sigs)
+            if m["fd"]:
+                db.fd_frames.append(cob)
             for i, sub, *_rest in p["entries"]:
                 if (i, sub) == (0x603F, 0):
                     db.value_table(cob, ident(g.doc_name(*_rest[2:])), emcy_pairs(od))

@@ -316,23 +316,27 @@ def master_maps():
     """{name: dict(title, rpdo, tpdo)}; a PDO is None or dict(ttype, bytes,
     entries=[(index, sub, bits, offset, object, sub-object)]). Checked: every
     entry a mappable object (RPDOs: writable), at most PDO_MAX_ENTRIES entries
-    and 8 bytes, transmission type 1..240, the default map named."""
+    and 8 bytes (64 in a map for CAN FD, fd=True), transmission type 1..240,
+    the default map named (a classic one)."""
     ents = {(o["index"], s["sub"]): (o, s) for o, s in entries()}
     out = {}
     for name, m in od.MASTER_PDO_MAPS.items():
-        res = dict(title=m["title"])
+        res = dict(title=m["title"], fd=bool(m.get("fd", False)))
         for dirn in ("rpdo", "tpdo"):
             if len(m[dirn]) != 4:
                 raise SystemExit(f"gen_od: map {name}: {dirn} needs 4 PDOs")
-            res[dirn] = [resolve_pdo(ents, f"map {name} {dirn.upper()}{n + 1}", p, dirn == "rpdo")
+            res[dirn] = [resolve_pdo(ents, f"map {name} {dirn.upper()}{n + 1}", p, dirn == "rpdo",
+                                     64 if res["fd"] else 8)
                          for n, p in enumerate(m[dirn])]
         out[name] = res
     if od.MASTER_PDO_DEFAULT not in out:
         raise SystemExit(f"gen_od: the default map {od.MASTER_PDO_DEFAULT!r} is not defined")
+    if out[od.MASTER_PDO_DEFAULT]["fd"]:
+        raise SystemExit("gen_od: the default map must fit a classic bus (fd=False)")
     return out
 
 
-def resolve_pdo(ents, what, p, rx):
+def resolve_pdo(ents, what, p, rx, max_bytes):
     if p is None:
         return None
     ttype, keys = p
@@ -351,17 +355,24 @@ def resolve_pdo(ents, what, p, rx):
         size = TYPES[s["type"]][1]
         res.append((key[0], key[1], 8 * size, off, o, s))
         off += size
-    if off > 8:
-        raise SystemExit(f"gen_od: {what}: {off} bytes, a classic frame holds 8")
+    if off > max_bytes:
+        raise SystemExit(f"gen_od: {what}: {off} bytes, a "
+                         f"{'CAN FD' if max_bytes > 8 else 'classic'} frame holds {max_bytes}")
     return dict(ttype=ttype, bytes=off, entries=res)
 
 
 def pdo_def_cpp(p):
     if p is None:
-        return "PdoMapDef{false, 0, 0, 0, {}}"
+        return "PdoMapDef{false, 0, 0, 0, 0, {}}"
     es = ", ".join(f"PdoMapEntry{{0x{i:04X}, {sub}, {bits}, {off}}}"
                    for i, sub, bits, off, _o, _s in p["entries"])
-    return f"PdoMapDef{{true, {p['ttype']}, {len(p['entries'])}, {p['bytes']}, {{{{{es}}}}}}}"
+    return (f"PdoMapDef{{true, {p['ttype']}, {len(p['entries'])}, {p['bytes']}, "
+            f"{fd_frame_len(p['bytes'])}, {{{{{es}}}}}}}")
+
+
+def fd_frame_len(n):
+    """The shortest CAN FD frame length (a DLC length) that holds n bytes."""
+    return next(x for x in (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64) if x >= n)
 
 
 def gen_pdo_host(outdir):
@@ -379,13 +390,15 @@ def gen_pdo_host(outdir):
          "    uint8_t bits;", "    uint8_t offset;   /* byte offset in the frame */", "};", "",
          "struct PdoMapDef {", "    bool enabled;",
          "    uint8_t ttype;    /* 1..240: every n-th SYNC (TPDO) / applied on SYNC (RPDO) */",
-         "    uint8_t count;", "    uint8_t bytes;    /* the frame's length */",
+         "    uint8_t count;", "    uint8_t bytes;    /* the mapped length (a classic frame's) */",
+         "    uint8_t fd_len;   /* the CAN FD frame's length: bytes rounded up to a DLC length */",
          "    std::array<PdoMapEntry, kPdoMaxEntries> e;", "};", "",
          "struct PdoMap {", "    const char *name;", "    const char *title;",
+         "    bool fd;          /* for a CAN FD bus only (PDOs up to 64 bytes) */",
          "    std::array<PdoMapDef, 4> rpdo;", "    std::array<PdoMapDef, 4> tpdo;", "};", ""]
     for name, m in maps.items():
         L.append(f"inline constexpr PdoMap kPdoMap_{name} = {{")
-        L.append(f"    {c_string(name)}, {c_string(m['title'])},")
+        L.append(f"    {c_string(name)}, {c_string(m['title'])}, {'true' if m['fd'] else 'false'},")
         for dirn in ("rpdo", "tpdo"):
             L.append("    {{")
             L += [f"        {pdo_def_cpp(p)}," for p in m[dirn]]
@@ -769,7 +782,8 @@ def master_maps_doc():
     type, frame length and each entry with its byte offset."""
     out = []
     for name, m in master_maps().items():
-        dflt = " (the default)" if name == od.MASTER_PDO_DEFAULT else ""
+        dflt = " (the default)" if name == od.MASTER_PDO_DEFAULT else \
+            " (CAN FD bus only)" if m["fd"] else ""
         out += [f"**Map `{name}`**{dflt}: {m['title']}.", "",
                 "| PDO | COB-ID | Transmission | Bytes | Mapping (byte offset: object, bits) |",
                 "|---|---|---|---|---|"]
@@ -784,7 +798,9 @@ def master_maps_doc():
                     if dirn == "tpdo" else "applied at the next SYNC"
                 ents = ", ".join(f"{off}: 0x{i:04X}:{sub} {doc_name(o, s)} ({bits})"
                                  for i, sub, bits, off, o, s in p["entries"])
-                out.append(f"| {pdo} | {cob} | {p['ttype']}: {tt} | {p['bytes']} | {ents} |")
+                nbytes = f"{p['bytes']} (CAN FD frame of {fd_frame_len(p['bytes'])}, BRS)" \
+                    if m["fd"] else f"{p['bytes']}"
+                out.append(f"| {pdo} | {cob} | {p['ttype']}: {tt} | {nbytes} | {ents} |")
         out.append("")
     return "\n".join(out).rstrip("\n")
 

@@ -131,7 +131,9 @@ TPDO_DEFAULT = [
          map=[_map(0x2020, 1, 16), _map(0x2020, 2, 16), _map(0x2020, 3, 16),
               _map(0x1001, 0, 8)]),
 ]
-PDO_MAX_ENTRIES = 8
+# Mapped objects per PDO: 16 (CiA 301 allows 64): a CAN FD PDO of the
+# master's `fd` map holds 13 (jaco2_pdo.py).
+PDO_MAX_ENTRIES = 16
 # The maps the host's master writes at bring-up (firmware/od/jaco2_pdo.py).
 MASTER_PDO_MAPS = pdo.MAPS
 MASTER_PDO_DEFAULT = pdo.DEFAULT_MAP
@@ -453,7 +455,8 @@ SDO_ABORTS = [
      "object cannot be mapped to the PDO"),
     ("MAP_LEN", 0x06040042,
      "The number and length of the objects to be mapped would exceed PDO length",
-     "number and length of the mapped objects exceed the PDO length"),
+     "number and length of the mapped objects exceed the PDO length: 8 bytes on a classic "
+     "bus, 64 on a CAN FD bus"),
     ("PARAM_INCOMPAT", 0x06040043, "General parameter incompatibility reason",
      "general parameter incompatibility (e.g. one node watched twice in 0x1016)"),
     ("INTERNAL_INCOMPAT", 0x06040047, "General internal incompatibility in the device", None),

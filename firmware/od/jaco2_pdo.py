@@ -25,6 +25,11 @@ position every SYNC (400 Hz), the target every 2nd (200 Hz), velocity, current
 and torque every 4th (100 Hz), temperature, accelerometer, derating, error and
 mode every 40th (10 Hz). A field sent at a lower rate keeps its last value in
 the master (and in the LCM status) until the next one.
+
+A map with fd=True is for a CAN FD bus only (a PDO may then hold up to 64
+bytes; the node refuses a mapping over 8 bytes on a classic bus, SDO abort
+0x06040042): the master picks it when its bus carries FD frames and never on
+a classic one. "fd" carries every field of a node in one TPDO every SYNC.
 """
 
 MAPS = {
@@ -59,6 +64,26 @@ MAPS = {
             (4, [(0x606C, 0), (0x6078, 0), (0x6077, 0)]),     # velocity, current, torque
             (40, [(0x2010, 0), (0x2020, 1), (0x2020, 2), (0x2020, 3)]),  # temp, accel
             (40, [(0x2011, 0), (0x603F, 0), (0x1001, 0), (0x6061, 0)]),  # derating, error, mode
+        ],
+    ),
+    "fd": dict(
+        title="every SYNC one TPDO with every field (state, mode, position, "
+              "velocity, current, torque, temperature, derating, error, accelerometer) "
+              "and the target",
+        fd=True,
+        rpdo=[
+            (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
+            None,
+            None,
+            None,
+        ],
+        tpdo=[
+            (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0), (0x606C, 0), (0x6078, 0),
+                 (0x6077, 0), (0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0),
+                 (0x2020, 1), (0x2020, 2), (0x2020, 3)]),   # 28 bytes: every field
+            None,
+            None,
+            None,
         ],
     ),
 }

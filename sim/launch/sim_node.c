@@ -104,6 +104,9 @@ static fw_err_t node_can_status(void *ctx, fw_can_status_t *st)
     return can_fw_status(((node_t *)ctx)->bus, st);
 }
 
+/* A CAN FD bus as the simulated bus's welcome says (jaco2-bus --dbitrate). */
+static bool node_can_fd(void *ctx) { return canbus_fd_capable(((node_t *)ctx)->bus) != 0; }
+
 static void rx_push(node_t *n, const struct canfd_frame *f, int size)
 {
     if (n->cut)
@@ -258,6 +261,7 @@ static int setup(node_t *n, const char *prog, simshm_t *shm, unsigned k, const c
     hal->ctx = n; /* == &n->board */
     hal->can_send = node_can_send;
     hal->can_status = node_can_status;
+    hal->can_fd = node_can_fd;
     if (open_bus(n, spec, pipe) != 0)
         return -1;
     n->lockstep = canbus_is_lockstep(n->bus);

@@ -179,9 +179,10 @@ START_TEST(remap_procedure_and_checks)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x60410010u, 4, 1), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 2, 0x60640020u, 4, 1), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 3, 0x606C0020u, 4, 1), 0);
-    /* 16 + 32 + 32 bits > 64: refused; 9 entries: too high. */
+    /* 16 + 32 + 32 bits > 64: refused (a classic bus); 17 entries: too high. */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 3, 1, 1), CO_SDO_AB_MAP_LEN);
-    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 9, 1, 1), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, CO_OD_PDO_MAX_ENTRIES + 1u, 1, 1),
+                      CO_SDO_AB_VALUE_HIGH);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 2, 1, 1), 0);
     /* Transmission types 241..253 refused; inhibit time writable while not valid. */
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 2, 252, 1, 1), CO_SDO_AB_VALUE_RANGE);
@@ -201,6 +202,127 @@ START_TEST(remap_procedure_and_checks)
     ck_assert_uint_eq(f->data[0] | (f->data[1] << 8), 0x1234);
     ck_assert_uint_eq(co_od_decode(&f->data[2], 4), 77);
     ck_assert_int_eq(fake_count(&bus, 0x284), 0);
+}
+END_TEST
+
+/* The `fd` map's TPDO1 (jaco2_pdo.py): 13 entries, 28 bytes. */
+static const uint32_t fd_tpdo1[] = {0x60410010u, 0x60610008u, 0x60640020u, 0x606C0020u,
+                                    0x60780010u, 0x60770010u, 0x20100010u, 0x20110010u,
+                                    0x603F0010u, 0x10010008u, 0x20200110u, 0x20200210u,
+                                    0x20200310u};
+#define FD_TPDO1_N (sizeof fd_tpdo1 / sizeof fd_tpdo1[0])
+
+/* TPDO1 of node 4 disabled, its mapping emptied and written with fd_tpdo1;
+ * the answer to sub 0 = 13. */
+static uint32_t map_fd_tpdo1(void)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0xC0000184u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 2, 1, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A00, 0, 0, 1, 0), 0);
+    for (uint8_t i = 0; i < FD_TPDO1_N; i++) {
+        ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A00, (uint8_t)(i + 1u), fd_tpdo1[i], 4, 0), 0);
+    }
+    return sdo_dl(&node, &bus, 0x1A00, 0, FD_TPDO1_N, 1, 0);
+}
+
+/* A node on a classic bus refuses a mapping over 8 bytes with 0x06040042
+ * and keeps its PDO as it was (classic frames). */
+START_TEST(classic_bus_refuses_a_mapping_over_8_bytes)
+{
+    ck_assert_uint_eq(map_fd_tpdo1(), CO_SDO_AB_MAP_LEN);
+    ck_assert_uint_eq(CO_SDO_AB_MAP_LEN, 0x06040042u);
+    uint32_t n = 99;
+    ck_assert_uint_eq(sdo_ul(&node, &bus, 0x1A00, 0, &n, 0), 0);
+    ck_assert_uint_eq(n, 0);   /* nothing mapped: the refused count was not stored */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A00, 0, 3, 1, 0), 0);  /* 2 + 1 + 4 bytes fit */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0x40000184u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    sync_at(1000);
+    const co_frame_t *f = fake_last(&bus, 0x184);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 7);
+    ck_assert_uint_eq(f->fd, 0);
+}
+END_TEST
+
+/* On a CAN FD bus the same mapping is taken, and TPDO1 goes out at every
+ * SYNC as an FD frame of 32 bytes (28 mapped, zero padding) with every
+ * field at its offset; SDO answers and the heartbeat stay classic. */
+START_TEST(fd_bus_maps_28_bytes_and_sends_fd_frames)
+{
+    co_app_t app = {.written = on_written, .event = on_event};
+    memset(&bus, 0, sizeof bus);
+    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
+                         .send_ctx = &bus, .app = app, .fd_bus = true};
+    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    ck_assert_uint_eq(map_fd_tpdo1(), 0);
+    const co_frame_t *a = fake_last(&bus, 0x584);
+    ck_assert_ptr_nonnull(a);
+    ck_assert_uint_eq(a->fd, 0);   /* the SDO answer: classic */
+    ck_assert_uint_eq(a->len, 8);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0x40000184u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    node.od.ram.statusword = 0x1237;
+    node.od.ram.position_actual = (uint32_t)-123456;
+    node.od.ram.velocity_actual = 4242;
+    node.od.ram.error_code = 0x8611;
+    fake_clear(&bus);
+    sync_at(1000);
+    sync_at(2000);
+    ck_assert_int_eq(fake_count(&bus, 0x184), 2);
+    const co_frame_t *f = fake_last(&bus, 0x184);
+    ck_assert_uint_eq(f->fd, 1);
+    ck_assert_uint_eq(f->len, 32);
+    ck_assert_uint_eq(co_od_decode(&f->data[0], 2), 0x1237);
+    ck_assert_int_eq((int32_t)co_od_decode(&f->data[3], 4), -123456);
+    ck_assert_int_eq((int32_t)co_od_decode(&f->data[7], 4), 4242);
+    ck_assert_uint_eq(co_od_decode(&f->data[19], 2), 0x8611);
+    for (unsigned i = 28; i < 32; i++) {
+        ck_assert_uint_eq(f->data[i], 0);
+    }
+    /* every PDO is an FD frame on this bus, a short one too (TPDO2, 8 bytes) */
+    f = fake_last(&bus, 0x284);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->fd, 1);
+    ck_assert_uint_eq(f->len, 8);
+    /* an RPDO as an FD frame is applied; an FD frame to the SDO server is not answered */
+    co_frame_t r = {.id = 0x204, .len = 3, .fd = 1, .data = {0x0F, 0x00, 0x08}};
+    co_node_rx(&node, &r, 3000);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+    uint32_t ignored = node.cnt.rx_ignored;
+    fake_clear(&bus);
+    co_frame_t sdo = {.id = 0x604, .len = 8, .fd = 1, .data = {0x40, 0x00, 0x10, 0x00}};
+    co_node_rx(&node, &sdo, 4000);
+    ck_assert_int_eq(fake_count(&bus, 0x584), 0);
+    ck_assert_uint_eq(node.cnt.rx_ignored, ignored + 1u);
+}
+END_TEST
+
+/* On an FD bus the limit is 64 bytes: 16 entries of 32 bits are 64 bytes
+ * (taken); the classic limit of 8 bytes does not apply. Over 64 cannot be
+ * written with 16 entries of at most 32 bits, so the check is the sum. */
+START_TEST(fd_bus_takes_64_bytes)
+{
+    memset(&bus, 0, sizeof bus);
+    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
+                         .send_ctx = &bus, .fd_bus = true};
+    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 0), CO_SDO_AB_UNSUPPORTED);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0xC0000284u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 0), 0);
+    for (uint8_t i = 1; i <= CO_OD_PDO_MAX_ENTRIES; i++) {
+        ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, i, 0x60640020u, 4, 0), 0);
+    }
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, CO_OD_PDO_MAX_ENTRIES, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0x40000284u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    sync_at(1000);
+    const co_frame_t *f = fake_last(&bus, 0x284);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 64);
+    ck_assert_uint_eq(f->fd, 1);
 }
 END_TEST
 
@@ -378,6 +500,9 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, rpdo_shorter_than_mapping_is_not_applied);
     tcase_add_test(t, rpdo_remap_and_apply);
     tcase_add_test(t, remap_procedure_and_checks);
+    tcase_add_test(t, classic_bus_refuses_a_mapping_over_8_bytes);
+    tcase_add_test(t, fd_bus_maps_28_bytes_and_sends_fd_frames);
+    tcase_add_test(t, fd_bus_takes_64_bytes);
     tcase_add_test(t, tpdo_inhibit_time);
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);

@@ -11,8 +11,9 @@
 int hal_socketcan_open(hal_socketcan_t *h, const char *spec)
 {
     memset(h, 0, sizeof *h);
-    /* Classic frames only (the core's); sends never wait on the bus. */
-    const struct canbus_opts o = {.name = "jaco2-node", .no_fd = 1, .nonblock = 1};
+    /* CAN FD where the interface's MTU allows it (CAN_RAW_FD_FRAMES: the
+     * node's PDOs then go out as FD frames); sends never wait on the bus. */
+    const struct canbus_opts o = {.name = "jaco2-node", .nonblock = 1};
     char err[256];
     h->bus = canbus_open(spec, &o, err, sizeof err);
     if (h->bus == NULL) {
@@ -67,6 +68,9 @@ static fw_err_t can_status(void *ctx, fw_can_status_t *st)
     return can_fw_status(((hal_socketcan_t *)ctx)->bus, st);
 }
 
+/* A CAN FD bus: the interface's MTU is CANFD_MTU and FD frames are on. */
+static bool can_fd(void *ctx) { return canbus_fd_capable(((hal_socketcan_t *)ctx)->bus) != 0; }
+
 /* The plant side of the HAL. */
 static fw_err_t encoder_read(void *ctx, int32_t *pos)
 {
@@ -103,6 +107,7 @@ void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant)
     hal->can_send = can_send;
     hal->can_receive = can_receive;
     hal->can_status = can_status;
+    hal->can_fd = can_fd;
     hal->encoder_read = encoder_read;
     hal->current_read = current_read;
     hal->torque_read = torque_read;
