@@ -7,7 +7,9 @@
  *   - CanbusBus (canbus_bus.h): the project's transport, "socketcan:IFNAME"
  *     or "sim:PATH";
  *   - FakeBus (fake_bus.h): in memory, with a simulated clock, for tests.
- * Frames are classic CAN, 11-bit identifiers, as struct can_frame.
+ * Frames are classic CAN, 11-bit identifiers, as struct can_frame; on a CAN FD
+ * bus (fd_capable()) the PDOs are CAN FD frames (struct canfd_frame, BRS:
+ * send_fd(), receive_any()). The FD calls' defaults are a classic bus's.
  *
  * Return codes of every Bus call: BusStatus::ok, or a specific failure.
  * No call allocates memory.
@@ -47,6 +49,29 @@ public:
     virtual BusStatus receive(can_frame &f, int64_t timeout_us) = 0;
     /* A descriptor that becomes readable when a frame is waiting, or -1. */
     virtual int fd() const = 0;
+    /* Whether the bus carries CAN FD frames. */
+    virtual bool fd_capable() const { return false; }
+    /* Queues one CAN FD frame (error on a classic bus). */
+    virtual BusStatus send_fd(const canfd_frame &f)
+    {
+        (void)f;
+        return BusStatus::error;
+    }
+    /* receive() of either kind: a classic frame fills f's first bytes (the
+     * layout of struct can_frame) with is_fd false. */
+    virtual BusStatus receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us)
+    {
+        can_frame c{};
+        const BusStatus s = receive(c, timeout_us);
+        is_fd = false;
+        if (s == BusStatus::ok) {
+            f = canfd_frame{};
+            f.can_id = c.can_id;
+            f.len = c.can_dlc <= 8 ? c.can_dlc : 8;
+            for (unsigned i = 0; i < f.len; i++) f.data[i] = c.data[i];
+        }
+        return s;
+    }
 };
 
 /* The system's monotonic clock (CLOCK_MONOTONIC). */

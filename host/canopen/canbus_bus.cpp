@@ -20,16 +20,24 @@ BusStatus send_status(int r)
     return BusStatus::error;
 }
 
-/* A received message of canbus_recv(): r is its answer. Classic frames go to
- * f (true); FD frames are counted. */
-bool take_classic(int r, const canfd_frame &in, can_frame &f, uint32_t &fd_dropped)
+/* A received message of canbus_recv(): r is its answer. A classic frame,
+ * or an FD frame where fd_ok, is taken (true, is_fd says which); an FD frame
+ * otherwise is counted. */
+bool take(int r, bool fd_ok, bool &is_fd, uint32_t &fd_dropped)
 {
-    if (r != static_cast<int>(CAN_MTU)) {
+    is_fd = r == static_cast<int>(CANFD_MTU);
+    if (is_fd && !fd_ok) {
         fd_dropped++;
         return false;
     }
-    std::memcpy(&f, &in, sizeof f);
     return true;
+}
+
+/* A received classic frame, from the FD frame's layout it was read in. */
+BusStatus to_classic(BusStatus s, const canfd_frame &in, can_frame &f)
+{
+    if (s == BusStatus::ok) std::memcpy(&f, &in, sizeof f);
+    return s;
 }
 
 }  // namespace
@@ -65,7 +73,9 @@ bool CanbusPort::open_port(const char *spec, const char *client_name, int lockst
     o.name = client_name;
     o.lockstep = static_cast<canbus_lockstep>(lockstep);
     o.recv_own = 0;
-    o.no_fd = 1;
+    /* CAN FD on the simulated bus where it carries it; a SocketCAN interface
+     * stays classic (its nodes do: docs/decisions.md, "CAN FD") */
+    o.no_fd = std::strncmp(spec, "socketcan:", 10) == 0 ? 1 : 0;
     bus_ = canbus_open(spec, &o, err, cap);
     if (bus_ == nullptr) advise(spec, err, cap);
     return bus_ != nullptr;
@@ -83,6 +93,14 @@ BusStatus CanbusPort::send(const can_frame &f)
     return send_status(canbus_send(bus_, &f, CAN_MTU));
 }
 
+BusStatus CanbusPort::send_fd(const canfd_frame &f)
+{
+    if (!bus_) return BusStatus::closed;
+    return send_status(canbus_send(bus_, &f, CANFD_MTU));
+}
+
+bool CanbusPort::fd_capable() const { return bus_ && canbus_fd_capable(bus_) != 0; }
+
 int CanbusPort::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
 
 const char *CanbusPort::error() const { return bus_ ? canbus_error(bus_) : "bus not open"; }
@@ -96,18 +114,29 @@ bool CanbusBus::open(const char *spec, const char *client_name, char *err, size_
 
 BusStatus CanbusBus::receive(can_frame &f, int64_t timeout_us)
 {
+    canfd_frame in{};
+    bool is_fd = false;
+    return to_classic(get(in, is_fd, timeout_us, false), in, f);
+}
+
+BusStatus CanbusBus::receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us)
+{
+    return get(f, is_fd, timeout_us, true);
+}
+
+BusStatus CanbusBus::get(canfd_frame &f, bool &is_fd, int64_t timeout_us, bool fd_ok)
+{
     if (!bus_) return BusStatus::closed;
     /* canbus_recv() waits in milliseconds: round up so that a short wait
      * does not become a busy poll. */
     int ms = timeout_us <= 0 ? 0 : static_cast<int>((timeout_us + 999) / 1000);
     for (;;) {
-        canfd_frame in{};
         canbus_meta meta{};
-        int r = canbus_recv(bus_, &in, ms, &meta);
+        int r = canbus_recv(bus_, &f, ms, &meta);
         if (r == 0 || r == CANBUS_TICK) return BusStatus::timeout;
         if (r == -EPIPE) return BusStatus::closed;
         if (r < 0) return r == -EINTR ? BusStatus::timeout : BusStatus::error;
-        if (take_classic(r, in, f, fd_dropped_)) return BusStatus::ok;
+        if (take(r, fd_ok, is_fd, fd_dropped_)) return BusStatus::ok;
         ms = 0;   /* do not wait again for the whole timeout */
     }
 }
@@ -160,6 +189,18 @@ BusStatus LockstepBus::gone(int64_t timeout_us)
 
 BusStatus LockstepBus::receive(can_frame &f, int64_t timeout_us)
 {
+    canfd_frame in{};
+    bool is_fd = false;
+    return to_classic(get(in, is_fd, timeout_us, false), in, f);
+}
+
+BusStatus LockstepBus::receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us)
+{
+    return get(f, is_fd, timeout_us, true);
+}
+
+BusStatus LockstepBus::get(canfd_frame &f, bool &is_fd, int64_t timeout_us, bool fd_ok)
+{
     if (!bus_) return BusStatus::closed;
     if (gone_) return gone(timeout_us);
     const bool wait = timeout_us > 0;
@@ -167,9 +208,8 @@ BusStatus LockstepBus::receive(can_frame &f, int64_t timeout_us)
     const uint64_t until = wait ? static_cast<uint64_t>(now_us() + timeout_us) * 1000u : 0;
     if (wait && canbus_done(bus_, until) != 0) return gone(timeout_us);
     for (;;) {
-        canfd_frame in{};
         canbus_meta meta{};
-        int r = canbus_recv(bus_, &in, wait ? -1 : 0, &meta);
+        int r = canbus_recv(bus_, &f, wait ? -1 : 0, &meta);
         if (r == 0) return BusStatus::timeout;   /* poll: nothing waiting */
         if (r == -EPIPE) return gone(timeout_us);
         if (r == -EINTR) {
@@ -184,7 +224,7 @@ BusStatus LockstepBus::receive(can_frame &f, int64_t timeout_us)
             if (canbus_done(bus_, until) != 0) return gone(timeout_us);
             continue;
         }
-        if (take_classic(r, in, f, fd_dropped_)) return BusStatus::ok;
+        if (take(r, fd_ok, is_fd, fd_dropped_)) return BusStatus::ok;
         /* an FD frame woke us: done again with the same time */
         if (wait && canbus_done(bus_, until) != 0) return gone(timeout_us);
     }

@@ -3,8 +3,11 @@
  * (firmware/can/canbus.h): "socketcan:IFNAME" (vcan0, can0, ...) or "sim:PATH"
  * (the simulated bus, jaco2-bus). The host needs no change but the bus name.
  *
- * Only classic frames reach the master: CAN FD frames on the bus are counted
- * and dropped. On a lockstep simulated bus a CanbusBus takes part as a
+ * receive() gives classic frames only (CAN FD frames are counted and
+ * dropped); receive_any() both kinds (the master on a CAN FD bus, whose PDOs
+ * are FD frames). CAN FD is on where the simulated bus carries it (its
+ * welcome); a SocketCAN interface stays classic for now (an FD-capable vcan
+ * is shared with classic tools; docs/decisions.md, "CAN FD"). On a lockstep simulated bus a CanbusBus takes part as a
  * non-holding client (CANBUS_LS_NONE): it runs on the system clock.
  *
  * LockstepBus is the Bus and the Clock of a master that is a lockstep
@@ -38,6 +41,8 @@ public:
 
     bool is_open() const { return bus_ != nullptr; }
     BusStatus send(const can_frame &f) override;
+    BusStatus send_fd(const canfd_frame &f) override;
+    bool fd_capable() const override;
     int fd() const override;
     /* The transport's last error in words. */
     const char *error() const;
@@ -60,6 +65,10 @@ public:
     void close() { close_port(); }
 
     BusStatus receive(can_frame &f, int64_t timeout_us) override;
+    BusStatus receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us) override;
+
+private:
+    BusStatus get(canfd_frame &f, bool &is_fd, int64_t timeout_us, bool fd_ok);
 };
 
 class LockstepBus final : public CanbusPort, public Clock {
@@ -74,6 +83,7 @@ public:
      * otherwise done until now + timeout_us, then the next frame or that
      * time (BusStatus::timeout, now_us() = that time exactly). */
     BusStatus receive(can_frame &f, int64_t timeout_us) override;
+    BusStatus receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us) override;
     /* The bus's virtual time (microseconds since the bus started). Once the
      * bus has gone away, time goes on by the timeouts asked for, so that a
      * master's timers still end (an exiting host's last pump). */
@@ -81,6 +91,7 @@ public:
 
 private:
     BusStatus gone(int64_t timeout_us);
+    BusStatus get(canfd_frame &f, bool &is_fd, int64_t timeout_us, bool fd_ok);
 
     bool gone_ = false;
     int64_t after_us_ = 0;

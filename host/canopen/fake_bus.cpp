@@ -2,6 +2,7 @@
 #include "fake_bus.h"
 
 #include <climits>
+#include <cstring>
 #include <ctime>
 
 namespace jaco2::canopen {
@@ -43,6 +44,32 @@ BusStatus FakeBus::send(const can_frame &f)
     return BusStatus::ok;
 }
 
+void FakePeer::on_frame_fd(FakeBus &bus, const canfd_frame &f)
+{
+    can_frame c{};
+    c.can_id = f.can_id;
+    c.can_dlc = f.len <= 8 ? f.len : 8;
+    std::memcpy(c.data, f.data, c.can_dlc);
+    on_frame(bus, c);
+}
+
+BusStatus FakeBus::send_fd(const canfd_frame &f)
+{
+    if (!fd_) return BusStatus::error;
+    if (fail_ != BusStatus::ok) return fail_;
+    can_frame c{};
+    c.can_id = f.can_id;
+    c.can_dlc = f.len <= 8 ? f.len : 8;
+    std::memcpy(c.data, f.data, c.can_dlc);
+    log_[sent_total_ % kLogCap] = c;
+    log_t_[sent_total_ % kLogCap] = now_;
+    sent_total_++;
+    sent_fd_total_++;
+    if (lose()) return BusStatus::ok;
+    for (size_t i = 0; i < npeers_; i++) peers_[i]->on_frame_fd(*this, f);
+    return BusStatus::ok;
+}
+
 const can_frame &FakeBus::sent(size_t i) const
 {
     size_t first = sent_total_ < kLogCap ? 0 : sent_total_ - kLogCap;
@@ -68,12 +95,22 @@ bool FakeBus::lose()
 
 void FakeBus::inject(const can_frame &f)
 {
+    canfd_frame ff{};
+    std::memcpy(&ff, &f, sizeof f);
+    queue(ff, false);
+}
+
+void FakeBus::inject_fd(const canfd_frame &f) { queue(f, true); }
+
+void FakeBus::queue(const canfd_frame &f, bool is_fd)
+{
     if (lose()) return;
     if (rx_len_ == kRxCap) {
         rx_overflow_++;
         return;
     }
     rx_[(rx_head_ + rx_len_) % kRxCap] = f;
+    rx_fd_[(rx_head_ + rx_len_) % kRxCap] = is_fd;
     rx_len_++;
 }
 
@@ -100,15 +137,30 @@ void FakeBus::advance(int64_t dt_us)
     while (now_ < t) run_peers_until(t);
 }
 
-BusStatus FakeBus::receive(can_frame &f, int64_t timeout_us)
+BusStatus FakeBus::receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us)
 {
     int64_t deadline = now_ + (timeout_us > 0 ? timeout_us : 0);
     while (rx_len_ == 0 && now_ < deadline) run_peers_until(deadline);
     if (rx_len_ == 0) return BusStatus::timeout;
     f = rx_[rx_head_];
+    is_fd = rx_fd_[rx_head_];
     rx_head_ = (rx_head_ + 1) % kRxCap;
     rx_len_--;
     return BusStatus::ok;
+}
+
+/* Classic frames only: an FD frame in the queue is passed over. */
+BusStatus FakeBus::receive(can_frame &f, int64_t timeout_us)
+{
+    canfd_frame ff{};
+    bool is_fd = false;
+    for (;;) {
+        BusStatus s = receive_any(ff, is_fd, timeout_us);
+        if (s != BusStatus::ok) return s;
+        if (is_fd) continue;
+        std::memcpy(&f, &ff, sizeof f);
+        return BusStatus::ok;
+    }
 }
 
 }  // namespace jaco2::canopen

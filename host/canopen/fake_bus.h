@@ -8,6 +8,10 @@
  * asked for, whichever is first) and lets the peers run. Time only moves inside
  * receive() and advance(), so a test is deterministic and runs in no real time.
  *
+ * CAN FD (set_fd(true)): the master's FD frames (send_fd) are logged like its
+ * classic ones (the first 8 bytes; sent_fd_total() counts them) and handed to
+ * the peers' on_frame_fd; a peer answers FD frames with inject_fd().
+ *
  * Capacities are fixed: the receive queue holds kRxCap frames (inject beyond
  * it counts an overflow), the log keeps the last kLogCap frames sent.
  */
@@ -29,6 +33,9 @@ public:
     virtual ~FakePeer() = default;
     /* A frame the master sent. */
     virtual void on_frame(FakeBus &bus, const can_frame &f) = 0;
+    /* A CAN FD frame the master sent; default: as a classic frame of its
+     * first 8 bytes. */
+    virtual void on_frame_fd(FakeBus &bus, const canfd_frame &f);
     /* The clock reached now_us (called at every advance). */
     virtual void on_time(FakeBus &bus, int64_t now_us) = 0;
     /* The next time this peer wants on_time(), or INT64_MAX. */
@@ -45,6 +52,13 @@ public:
     BusStatus receive(can_frame &f, int64_t timeout_us) override;
     int fd() const override { return -1; }
     int64_t now_us() override { return now_; }
+    bool fd_capable() const override { return fd_; }
+    BusStatus send_fd(const canfd_frame &f) override;
+    BusStatus receive_any(canfd_frame &f, bool &is_fd, int64_t timeout_us) override;
+    void set_fd(bool on) { fd_ = on; }
+    /* A CAN FD frame from the bus to the master. */
+    void inject_fd(const canfd_frame &f);
+    size_t sent_fd_total() const { return sent_fd_total_; }
 
     bool attach(FakePeer &p);
     /* A frame from the bus to the master (a peer's answer, or a test's). */
@@ -75,7 +89,11 @@ public:
 
 private:
     void run_peers_until(int64_t t);
-    std::array<can_frame, kRxCap> rx_{};
+    void queue(const canfd_frame &f, bool is_fd);
+    std::array<canfd_frame, kRxCap> rx_{};
+    std::array<bool, kRxCap> rx_fd_{};
+    bool fd_ = false;
+    size_t sent_fd_total_ = 0;
     size_t rx_head_ = 0, rx_len_ = 0, rx_overflow_ = 0;
     std::array<can_frame, kLogCap> log_{};
     std::array<int64_t, kLogCap> log_t_{};

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdarg>
+#include <cstring>
 #include <cstdio>
 #include <thread>
 
@@ -99,6 +100,27 @@ BusStatus Master::send(const can_frame &f)
         stats_.frames_tx++;
         stats_.bits_tx += frame_wire_bits(f);
         note_wire(f, clock_.now_us());
+    } else {
+        stats_.tx_errors++;
+    }
+    return s;
+}
+
+BusStatus Master::send_pdo(const can_frame &f)
+{
+    if (!cfg_.fd) return send(f);
+    canfd_frame ff{};
+    ff.can_id = f.can_id;
+    ff.len = f.can_dlc;
+    ff.flags = CANFD_BRS;
+    std::memcpy(ff.data, f.data, f.can_dlc <= 8 ? f.can_dlc : 8);
+    BusStatus s = bus_.send_fd(ff);
+    if (s == BusStatus::ok) {
+        stats_.frames_tx++;
+        const int64_t d = frame_wire_ns_fd(cfg_, ff);
+        stats_.bits_tx += static_cast<uint64_t>(d * (cfg_.bitrate_bps ? cfg_.bitrate_bps : 1000000) /
+                                                1000000000);
+        note_wire_ns(d, clock_.now_us());
     } else {
         stats_.tx_errors++;
     }
@@ -232,10 +254,40 @@ void Master::dispatch(const can_frame &f, int64_t now)
         return;
     }
     if (fn >= kCobTpdo1 && fn <= kCobTpdo1 + 0x300 && ((fn - kCobTpdo1) % 0x100) == 0) {
-        on_tpdo(*n, (fn - kCobTpdo1) / 0x100 + 1, f, now);
+        on_tpdo(*n, (fn - kCobTpdo1) / 0x100 + 1, f.data, f.can_dlc, now);
         return;
     }
     stats_.unknown_frames++;
+}
+
+void Master::dispatch_fd(const canfd_frame &f, int64_t now)
+{
+    stats_.frames_rx++;
+    const int64_t d = frame_wire_ns_fd(cfg_, f);
+    stats_.bits_rx += static_cast<uint64_t>(d * (cfg_.bitrate_bps ? cfg_.bitrate_bps : 1000000) /
+                                            1000000000);
+    note_wire_ns(d, now);
+    const uint32_t id = f.can_id & CAN_SFF_MASK;
+    const uint32_t fn = id & 0x780;
+    NodeState *n = (f.can_id & (CAN_EFF_FLAG | CAN_ERR_FLAG)) == 0 && (id & 0x7F) != 0
+                       ? find(static_cast<uint8_t>(id & 0x7F))
+                       : nullptr;
+    if (n && fn >= kCobTpdo1 && fn <= kCobTpdo1 + 0x300 && ((fn - kCobTpdo1) % 0x100) == 0) {
+        on_tpdo(*n, (fn - kCobTpdo1) / 0x100 + 1, f.data, f.len, now);
+        return;
+    }
+    stats_.unknown_frames++;   /* SDO, NMT, heartbeat, EMCY are classic frames */
+}
+
+void Master::take(const canfd_frame &f, bool is_fd, int64_t now)
+{
+    if (is_fd) {
+        dispatch_fd(f, now);
+        return;
+    }
+    can_frame c{};
+    std::memcpy(&c, &f, sizeof c);
+    dispatch(c, now);
 }
 
 /* ---- pumping -------------------------------------------------------------------- */
@@ -245,9 +297,10 @@ void Master::pump_core(int64_t deadline, const bool *stop)
     for (;;) {
         /* Every frame already waiting is read before the timers run: a master
          * that was late must not judge the nodes on stale silence. */
-        can_frame f{};
-        while (!(stop && *stop) && bus_.receive(f, 0) == BusStatus::ok)
-            dispatch(f, clock_.now_us());
+        canfd_frame f{};
+        bool is_fd = false;
+        while (!(stop && *stop) && bus_.receive_any(f, is_fd, 0) == BusStatus::ok)
+            take(f, is_fd, clock_.now_us());
         int64_t now = clock_.now_us();
         check_stall(now);
         run_timers(now);
@@ -256,9 +309,9 @@ void Master::pump_core(int64_t deadline, const bool *stop)
         const int64_t wake = std::min(deadline, due_us_);
         int64_t timeout = wake - now;
         if (timeout < 0) timeout = 0;
-        BusStatus s = bus_.receive(f, timeout);
+        BusStatus s = bus_.receive_any(f, is_fd, timeout);
         if (s == BusStatus::ok) {
-            dispatch(f, clock_.now_us());
+            take(f, is_fd, clock_.now_us());
         } else if (s != BusStatus::timeout) {
             /* a broken bus: do not spin; the timers will report lost nodes */
             stats_.rx_errors++;

@@ -173,6 +173,12 @@ struct MasterConfig {
     int32_t cmd_timeout_ms = -1;
     /* Bus bitrate for the frame budget and the load figure. */
     uint32_t bitrate_bps = 1000000;
+    /* The bus carries CAN FD (Bus::fd_capable(), set by who opens the bus):
+     * the maps for FD (od::PdoMap::fd) are taken first, every PDO is an FD
+     * frame with BRS, its data phase at data_bitrate_bps (docs/host.md,
+     * "Frame budget"). On a classic bus an FD map is never taken. */
+    bool fd = false;
+    uint32_t data_bitrate_bps = 5000000;
     /* The PDO map to configure (one of od::kPdoMaps); nullptr: picked by the
      * SYNC rate (master_pdo_set()). */
     const od::PdoMap *pdo_map = nullptr;
@@ -206,8 +212,16 @@ FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map);
 /* False, with "the cycle needs N bits = X % of 1 Mbit/s at R Hz; the highest
  * rate within 90 % is M Hz" in err, when the budget exceeds 90 %. */
 bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap);
+/* Before the bus is open (whether it carries CAN FD is not known yet): true
+ * when the rate fits on a classic bus or on a CAN FD one; false with the
+ * classic bus's reason (and the FD bus's figure) in err. The rate is
+ * checked again, frame_budget_ok(), once cfg.fd is the bus's. */
+bool frame_budget_ok_either(const MasterConfig &cfg, char *err, size_t cap);
 /* The exact on-wire bits of one classic frame (canbits_frame()). */
 uint32_t frame_wire_bits(const can_frame &f);
+/* The exact time on the wire of one CAN FD frame (BRS: the data phase at
+ * cfg.data_bitrate_bps), ns. */
+int64_t frame_wire_ns_fd(const MasterConfig &cfg, const canfd_frame &f);
 
 struct MasterStats {
     uint32_t frames_rx = 0, frames_tx = 0, tx_errors = 0, rx_errors = 0;
@@ -277,6 +291,8 @@ public:
     /* ---- CiA 301 services ---- */
     BusStatus nmt(NmtCommand cmd, uint8_t node);   /* node 0: all */
     BusStatus send(const can_frame &f);
+    /* A PDO: an FD frame with BRS on a CAN FD bus (cfg.fd), else classic. */
+    BusStatus send_pdo(const can_frame &f);
     /* Receives and dispatches frames and runs the timers until the clock reaches
      * now + duration_us. */
     void pump(int64_t duration_us);
@@ -365,6 +381,10 @@ public:
 
 private:
     void dispatch(const can_frame &f, int64_t now);
+    /* A CAN FD frame: a TPDO, or counted as unknown (the rest is classic). */
+    void dispatch_fd(const canfd_frame &f, int64_t now);
+    /* One received frame of either kind. */
+    void take(const canfd_frame &f, bool is_fd, int64_t now);
     void on_heartbeat(NodeState &n, uint8_t state, int64_t now);
     void on_emcy(NodeState &n, const Emcy &e);
     /* A drive stopped and holds on its own: an EMCY of class comm (code), or
@@ -381,8 +401,8 @@ private:
     /* The master itself was silent long enough for the nodes to notice: its
      * timers are late now, or it stalled within the nodes' host watch time. */
     bool own_silence(int64_t now) const;
-    void on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now);
-    bool tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, int64_t now);
+    void on_tpdo(NodeState &n, unsigned num, const uint8_t *data, uint8_t len, int64_t now);
+    bool tpdo_plausible(NodeState &n, const PdoDef &d, const uint8_t *data, int64_t now);
     void on_drive_change(NodeState &n, DriveState before, int64_t now);
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);
@@ -397,6 +417,7 @@ private:
                             size_t cap);
     void on_foreign(uint32_t id, const can_frame &f);
     void note_wire(const can_frame &f, int64_t now);
+    void note_wire_ns(int64_t d_ns, int64_t now);
     void check_stall(int64_t now);
     int64_t next_due() const;
     void stop_all(uint8_t cause, const char *why, EventType t, uint16_t code);

@@ -366,9 +366,9 @@ int run_master(const CliConfig &c)
 {
     const char *prog = c.prog;
     char err[kTextLen * 2] = {};
-    const MasterConfig cfg = master_config(c);
-    /* the frame budget, before touching the bus */
-    if (!frame_budget_ok(cfg, err, sizeof err)) {
+    MasterConfig cfg = master_config(c);
+    /* the frame budget, before touching the bus (again once it is open) */
+    if (!frame_budget_ok_either(cfg, err, sizeof err)) {
         std::fprintf(stderr, "%s: --rate %g: %s\n", prog, c.rate, err);
         return 1;
     }
@@ -383,6 +383,12 @@ int run_master(const CliConfig &c)
     }
     Bus &bus = c.lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
     Clock &clock = c.lockstep ? static_cast<Clock &>(ls_bus) : steady;
+    cfg.fd = bus.fd_capable();
+    if (!frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "%s: --rate %g on this %s bus: %s\n", prog, c.rate,
+                     cfg.fd ? "CAN FD" : "classic", err);
+        return 1;
+    }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     Master m(bus, clock, cfg);

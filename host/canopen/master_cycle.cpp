@@ -82,7 +82,11 @@ void Master::note_wire(const can_frame &f, int64_t now)
      * the one before: the timeline never overlaps, so the load is <= 100 %.
      * (The *_us_ members of the wire timeline hold nanoseconds.) */
     const uint32_t bps = cfg_.bitrate_bps ? cfg_.bitrate_bps : 1000000;
-    const int64_t d = static_cast<int64_t>(canbits_ns(frame_wire_bits(f), 0, bps, bps));
+    note_wire_ns(static_cast<int64_t>(canbits_ns(frame_wire_bits(f), 0, bps, bps)), now);
+}
+
+void Master::note_wire_ns(int64_t d, int64_t now)
+{
     const int64_t start = std::max(wire_free_us_, now * 1000 - d);
     wire_free_us_ = start + d;
     wire_busy_us_ += d;
@@ -153,7 +157,7 @@ void Master::do_cycle(int64_t now)
             const unsigned every = pdo_->rpdo[num - 1].ttype;
             can_frame f{};
             if (every > 1 && stats_.sync_sent % every != 0) continue;
-            if (encode_rpdo(i, num, f)) (void)send(f);
+            if (encode_rpdo(i, num, f)) (void)send_pdo(f);
         }
     }
     if (cycle_open_) stats_.cycles_incomplete++;
@@ -233,7 +237,7 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code
             if (!n.quick_stopped || n.lost || n.nmt != NmtState::operational || !n.pdo_configured)
                 continue;
             can_frame f{};
-            if (encode_rpdo(i, 1, f)) (void)send(f);
+            if (encode_rpdo(i, 1, f)) (void)send_pdo(f);
         }
         (void)send(sync_frame());
         stats_.sync_sent++;

@@ -41,14 +41,18 @@ const PdoSet &master_pdo_set(const MasterConfig &cfg)
     if (cfg.pdo_map) return *cfg.pdo_map;
     const PdoSet *best = &od::kPdoMapDefault;
     uint32_t best_rate = 0;
-    for (const PdoSet *m : od::kPdoMaps) {   /* the default first */
-        const FrameBudget b = frame_budget(cfg, *m);
-        if (b.load_percent <= kMaxLoadPercent) return *m;
-        if (b.max_rate_hz > best_rate) {
-            best = m;
-            best_rate = b.max_rate_hz;
+    /* on a CAN FD bus the FD maps first, then the classic ones (the default
+     * first); on a classic bus the classic ones only */
+    for (int pass = cfg.fd ? 0 : 1; pass < 2; pass++)
+        for (const PdoSet *m : od::kPdoMaps) {
+            if (m->fd != (pass == 0)) continue;
+            const FrameBudget b = frame_budget(cfg, *m);
+            if (b.load_percent <= kMaxLoadPercent) return *m;
+            if (b.max_rate_hz > best_rate) {
+                best = m;
+                best_rate = b.max_rate_hz;
+            }
         }
-    }
     return *best;
 }
 
@@ -63,6 +67,36 @@ uint32_t frame_wire_bits(const can_frame &f)
     return b.total_bits;
 }
 
+int64_t frame_wire_ns_fd(const MasterConfig &cfg, const canfd_frame &f)
+{
+    const uint32_t bps = cfg.bitrate_bps ? cfg.bitrate_bps : 1000000;
+    const uint32_t dbps = cfg.data_bitrate_bps ? cfg.data_bitrate_bps : bps;
+    canbits b{};
+    if (canbits_frame(&f, 1, &b) != 0) {
+        uint32_t nb = 0, db = 0;
+        if (canbits_fd_worst_bits(64, &nb, &db) == 0) b.nominal_bits = nb, b.data_bits = db;
+    }
+    return static_cast<int64_t>(canbits_ns(b.nominal_bits, b.data_bits, bps, dbps));
+}
+
+namespace {
+
+/* The worst-case length of one PDO of `bytes` in nominal bit times: a
+ * classic frame (canbits_worst_bits()), or on a CAN FD bus an FD frame with
+ * BRS of the FD length fd_len (canbits_fd_worst_bits(): the data phase's
+ * bits count bitrate / data bitrate each). */
+double pdo_worst_bits(const MasterConfig &cfg, uint8_t bytes, uint8_t fd_len)
+{
+    if (!cfg.fd) return canbits_worst_bits(bytes, 0);
+    uint32_t nb = 0, db = 0;
+    if (canbits_fd_worst_bits(fd_len, &nb, &db) != 0) return canbits_worst_bits(bytes, 0);
+    const double bps = cfg.bitrate_bps ? cfg.bitrate_bps : 1000000.0;
+    const double dbps = cfg.data_bitrate_bps ? cfg.data_bitrate_bps : bps;
+    return nb + db * bps / dbps;
+}
+
+}  // namespace
+
 FrameBudget frame_budget(const MasterConfig &cfg) { return frame_budget(cfg, master_pdo_set(cfg)); }
 
 FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map)
@@ -76,9 +110,7 @@ FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map)
     for (unsigned dir = 0; dir < 2; dir++)
         for (const PdoDef &d : dir ? map.tpdo : map.rpdo)
             if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
-                pdo += static_cast<double>(
-                           canbits_worst_bits(d.bytes, 0)) /
-                       d.ttype;
+                pdo += pdo_worst_bits(cfg, d.bytes, d.fd_len) / d.ttype;
     const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
     /* per second: the heartbeats, every frame exact (operational) */
     double hb = 0;
@@ -102,6 +134,7 @@ bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap)
 {
     const FrameBudget b = frame_budget(cfg);
     if (b.load_percent <= kMaxLoadPercent) return true;
+    if (err == nullptr || cap == 0) return false;
     char rate[32];
     if (cfg.bitrate_bps % 1000000 == 0)
         std::snprintf(rate, sizeof rate, "%u Mbit/s", cfg.bitrate_bps / 1000000);
@@ -112,6 +145,18 @@ bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap)
                   "%.0f %% is %u Hz",
                   b.bits_per_cycle, b.load_percent, rate, b.rate_hz, kMaxLoadPercent,
                   b.max_rate_hz);
+    return false;
+}
+
+bool frame_budget_ok_either(const MasterConfig &cfg, char *err, size_t cap)
+{
+    MasterConfig fd = cfg;
+    fd.fd = true;
+    if (frame_budget_ok(cfg, err, cap) || frame_budget_ok(fd, nullptr, 0)) return true;
+    const FrameBudget b = frame_budget(fd);
+    const size_t n = std::strlen(err);
+    std::snprintf(err + n, cap - n, "; on a CAN FD bus (%u Mbit/s data phase) %.1f %%, at most %u Hz",
+                  cfg.data_bitrate_bps / 1000000, b.load_percent, b.max_rate_hz);
     return false;
 }
 
@@ -140,12 +185,12 @@ void Master::store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw)
  * from the last one than the node can move in the time between is dropped (a
  * frame corrupted on the wire, which the CRC missed, must not stop the arm nor
  * set a target). A real change costs one TPDO period. */
-bool Master::tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, int64_t now)
+bool Master::tpdo_plausible(NodeState &n, const PdoDef &d, const uint8_t *data, int64_t now)
 {
     if (!n.have_state) return true;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
-        const uint32_t raw = sign_extend(get_le(&f.data[e.offset], e.bits / 8u), e.bits);
+        const uint32_t raw = sign_extend(get_le(&data[e.offset], e.bits / 8u), e.bits);
         if (e.index == 0x6041) {
             const DriveState seen = drive_state(static_cast<uint16_t>(raw));
             if (seen != n.drive && (!n.tpdo_pending || n.pending_drive != seen)) {
@@ -171,7 +216,7 @@ bool Master::tpdo_plausible(NodeState &n, const PdoDef &d, const can_frame &f, i
     return true;
 }
 
-void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now)
+void Master::on_tpdo(NodeState &n, unsigned num, const uint8_t *data, uint8_t len, int64_t now)
 {
     if (!n.pdo_configured) {
         stats_.pdo_unconfigured++;
@@ -182,15 +227,15 @@ void Master::on_tpdo(NodeState &n, unsigned num, const can_frame &f, int64_t now
         stats_.pdo_unconfigured++;
         return;
     }
-    if (f.can_dlc < d.bytes) {
+    if (len < d.bytes) {
         stats_.pdo_short++;
         return;
     }
-    if (!tpdo_plausible(n, d, f, now)) return;
+    if (!tpdo_plausible(n, d, data, now)) return;
     bool has_sw = false;
     for (size_t k = 0; k < d.count; k++) {
         const PdoEntry &e = d.e[k];
-        store(n, e.index, e.sub, sign_extend(get_le(&f.data[e.offset], e.bits / 8u), e.bits));
+        store(n, e.index, e.sub, sign_extend(get_le(&data[e.offset], e.bits / 8u), e.bits));
         if (e.index == 0x6041) has_sw = true;
         if (e.index == 0x6064) n.last_position_us = now;
     }

@@ -616,9 +616,9 @@ void print_cycle_latency(const Master &m, const Daemon &d, double rate)
 int run_daemon(const DaemonConfig &c)
 {
     /* The frame budget before LCM, the bus or any frame. */
-    const canopen::MasterConfig cfg = master_config(c);
+    canopen::MasterConfig cfg = master_config(c);
     char err[canopen::kTextLen * 2] = {};
-    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
+    if (!canopen::frame_budget_ok_either(cfg, err, sizeof err)) {
         std::fprintf(stderr, "jaco2 telemetry: --rate %g: %s\n", c.rate, err);
         return kExitUsage;
     }
@@ -651,6 +651,13 @@ int run_daemon(const DaemonConfig &c)
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
 
+    /* CAN FD where the bus carries it: the FD map, PDOs as FD frames */
+    cfg.fd = busp->fd_capable();
+    if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
+        std::fprintf(stderr, "jaco2 telemetry: --rate %g on %s: %s\n", c.rate,
+                     cfg.fd ? "this CAN FD bus" : "this classic bus", err);
+        return kExitUsage;
+    }
     Master m(*busp, *clockp, cfg);
     motion::Arm arm(m);
     Daemon d(m, arm, lcm, c.quiet, telemetry::canonical_bus(c.bus_spec), c.accept);
@@ -659,9 +666,10 @@ int run_daemon(const DaemonConfig &c)
     if (c.accept && !take_commands(lcm, d, pid)) return kExitFailure;
     const canopen::FrameBudget budget = canopen::frame_budget(cfg);
     std::fprintf(stderr,
-                 "jaco2 telemetry: bus %s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
+                 "jaco2 telemetry: bus %s%s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
                  "of the bus), LCM %s, commands %s%s\n",
-                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "", cfg.count, c.rate,
+                 c.bus_spec, c.lockstep ? " (lockstep clock)" : "",
+                 cfg.fd ? " (CAN FD, PDOs as FD frames)" : "", cfg.count, c.rate,
                  m.pdo_map().name, budget.load_percent, c.url,
                  c.accept ? "accepted on this run's own channel, named in "
                           : "off (--accept-commands turns them on)",

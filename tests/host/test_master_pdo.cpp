@@ -191,6 +191,79 @@ START_TEST(fast_map_at_400_hz)
 }
 END_TEST
 
+/* A CAN FD bus: the master takes the fd map (a classic bus never does),
+ * counts its budget with FD frames, writes the map, sends RPDO1 at every
+ * SYNC as an FD frame and takes the one FD TPDO of each node with every field
+ * at every SYNC. */
+START_TEST(fd_map_on_an_fd_bus)
+{
+    MasterConfig cfg;
+    cfg.sync_period_us = 2000;   /* 500 Hz */
+    const jaco2::od::PdoMap &fdm = jaco2::od::kPdoMap_fd;
+    ck_assert(fdm.fd);
+    ck_assert_ptr_ne(&master_pdo_set(cfg), &fdm);   /* classic bus: never */
+    cfg.fd = true;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &fdm);
+    const FrameBudget b = frame_budget(cfg);
+    /* per node: TPDO1 32 bytes worst 33 + 359/5 bit times, RPDO1 6 bytes 33 + 94/5 */
+    ck_assert_msg(b.bits_per_cycle > 9 * (33 + 359 / 5.0 + 33 + 94 / 5.0) &&
+                      b.bits_per_cycle < 9 * (33 + 359 / 5.0 + 33 + 94 / 5.0) + 100,
+                  "%.1f bits per cycle", b.bits_per_cycle);
+    ck_assert_double_le(b.load_percent, kMaxLoadPercent);
+    Rig r({1, 2, 3, 4, 5, 6, 7, 8, 9}, true, cfg);
+    r.bus.set_fd(true);
+    ck_assert_ptr_eq(&r.m().pdo_map(), &fdm);
+    char err[256] = {};
+    r.m().pump(10000);
+    for (uint8_t id = 1; id <= 9; id++) ck_assert_msg(r.m().configure_pdos(id, err, sizeof err), "%s", err);
+    const auto want = expected_writes(5, fdm);
+    const auto &got = r.node(5).writes;
+    ck_assert_uint_eq(got.size(), want.size());
+    for (size_t i = 0; i < want.size(); i++)
+        ck_assert(got[i].index == want[i].index && got[i].sub == want[i].sub &&
+                  got[i].value == want[i].value);
+    fake::FakeNode &n = r.node(5);
+    n.position_mdeg = -4321;
+    n.set(0x6078, 0, 77);
+    n.set(0x2010, 0, 456);
+    n.set(0x2011, 0, 800);
+    n.set(0x2020, 3, static_cast<uint32_t>(-1234) & 0xFFFF);
+    n.set(0x603F, 0, 0x8611);
+    r.m().nmt(NmtCommand::start, 0);
+    r.m().start_cycle();
+    r.m().pump(200000);   /* 100 SYNCs, heartbeats in operational */
+    const NodeState *s = r.m().find(5);
+    ck_assert(s->have_state);
+    ck_assert_int_eq(s->position_mdeg, -4321);
+    ck_assert_int_eq(s->current_permille, 77);
+    ck_assert_int_eq(s->temperature_dC, 456);
+    ck_assert_uint_eq(s->derated_cap_permille, 800);
+    ck_assert_int_eq(s->accel_mm_s2[2], -1234);
+    ck_assert_uint_eq(s->error_code, 0x8611);
+    ck_assert_int_eq(s->mode_display, 8);
+    /* every field every SYNC: a change is in at the next one */
+    n.set(0x2010, 0, 999);
+    const uint32_t before = s->tpdo_count;
+    r.bus.clear_log();
+    const size_t fd_before = r.bus.sent_fd_total();
+    r.m().pump(10000);   /* 5 SYNCs */
+    ck_assert_int_eq(s->temperature_dC, 999);
+    ck_assert_uint_ge(s->tpdo_count - before, 4);
+    ck_assert_uint_ge(n.tpdo_fd_sent, 10);
+    size_t syncs = 0, rpdos = 0;
+    for (size_t i = 0; i < r.bus.sent_count(); i++) {
+        if (r.bus.sent(i).can_id == 0x080) syncs++;
+        if (r.bus.sent(i).can_id == 0x205) rpdos++;
+    }
+    ck_assert_uint_ge(syncs, 4);
+    ck_assert_msg(rpdos >= syncs - 1 && rpdos <= syncs + 1, "%zu RPDOs, %zu SYNCs", rpdos, syncs);
+    /* the RPDOs are the FD frames the master sent (9 nodes each SYNC); SYNC stays classic */
+    ck_assert_uint_ge(r.bus.sent_fd_total() - fd_before, 9 * (syncs - 1));
+    ck_assert_uint_eq(r.m().stats().pdo_short, 0);
+    ck_assert(r.m().stats().cycles_complete >= 10);
+}
+END_TEST
+
 START_TEST(short_tpdo_is_counted_not_used)
 {
     Rig r({2});
@@ -345,6 +418,7 @@ static Suite *master_pdo_suite(void)
     tcase_add_test(tc, configuration_failure_names_the_object);
     tcase_add_test(tc, tpdos_are_decoded_per_the_mapping);
     tcase_add_test(tc, fast_map_at_400_hz);
+    tcase_add_test(tc, fd_map_on_an_fd_bus);
     tcase_add_test(tc, short_tpdo_is_counted_not_used);
     tcase_add_test(tc, rpdo_encoding);
     tcase_add_test(tc, cycle_sends_rpdos_then_sync);

@@ -138,7 +138,7 @@ fi
 cp firmware/od/jaco2_od.py "$tmp/jaco2_od.py"
 sed 's/(10, \[(0x2020, 1)/(20, [(0x2020, 1)/' firmware/od/jaco2_pdo.py >"$tmp/jaco2_pdo.py"
 python3 "$tmp/gen_od.py" --host "$tmp/h6" --dcf "$tmp/dcf6" --doc "$tmp/protocol6.md" >/dev/null
-if grep -q 'PdoMapDef{true, 20, 3, 6, {{PdoMapEntry{0x2020, 1, 16, 0}' "$tmp/h6/jaco2_pdo_map.hpp" &&
+if grep -q 'PdoMapDef{true, 20, 3, 6, 6, {{PdoMapEntry{0x2020, 1, 16, 0}' "$tmp/h6/jaco2_pdo_map.hpp" &&
    grep -A7 '^\[1803sub2\]' "$tmp/dcf6/standard/jaco2_node4.dcf" | grep -q '^ParameterValue=20$' &&
    grep -q '| TPDO4 | 0x480 + node ID | 20: every 20th SYNC |' "$tmp/protocol6.md"; then
   pass=$((pass + 1)); echo "ok   a changed map of jaco2_pdo.py reaches the host header, the DCF and docs/protocol.md"

@@ -216,6 +216,40 @@ START_TEST(worst_case_lengths)
 }
 END_TEST
 
+/* CAN FD with BRS: random frames of every FD length, and frames whose data
+ * is the worst pattern (runs of 4 after each stuff bit: 0x0F/0xF0 ...),
+ * never exceed canbits_fd_worst_bits() in either phase. */
+START_TEST(fd_worst_case_bounds)
+{
+    static const uint8_t lens[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+    uint32_t nb, db;
+    ck_assert_int_eq(canbits_fd_worst_bits(9, &nb, &db), -EINVAL);
+    ck_assert_int_eq(canbits_fd_worst_bits(32, &nb, &db), 0);
+    ck_assert_uint_eq(nb, 33);
+    ck_assert_uint_eq(db, 7u + 320u + 32u);
+    uint64_t s = 777;
+    for (int n = 0; n < 20000; n++) {
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        uint8_t len = lens[(s >> 33) % 16];
+        struct canfd_frame f;
+        memset(&f, 0, sizeof(f));
+        f.can_id = (uint32_t)(s >> 20) & CAN_SFF_MASK;
+        f.len = len;
+        f.flags = CANFD_BRS;
+        int pattern = n % 4 == 0;
+        for (int i = 0; i < len; i++) {
+            s = s * 6364136223846793005ull + 1442695040888963407ull;
+            f.data[i] = pattern ? (uint8_t)((i & 1) ? 0xF0u : 0x0Fu) : (uint8_t)(s >> 56);
+        }
+        struct canbits b;
+        ck_assert_int_eq(canbits_frame(&f, 1, &b), 0);
+        ck_assert_int_eq(canbits_fd_worst_bits(len, &nb, &db), 0);
+        ck_assert_uint_le(b.nominal_bits, nb);
+        ck_assert_uint_le(b.data_bits, db);
+    }
+}
+END_TEST
+
 START_TEST(bad_frames_refused)
 {
     struct canfd_frame f = frame(0x123, NULL, 0);
@@ -261,6 +295,7 @@ static Suite *bus_bits_suite(void)
     tcase_add_test(t, extended_all_zero);
     tcase_add_test(t, random_frames_within_canbusload_bounds);
     tcase_add_test(t, worst_case_lengths);
+    tcase_add_test(t, fd_worst_case_bounds);
     tcase_add_test(t, bad_frames_refused);
     tcase_add_test(t, durations);
     suite_add_tcase(s, t);

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "jaco2_arm.h"
+#include "jaco2_pdo_map.hpp"
 
 using namespace jaco2::canopen;
 
@@ -54,7 +55,7 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
         od_.push_back(V(static_cast<uint16_t>(0x1800 + k), 1, 4, true, 0xC0000000u | (0x180u + 0x100u * k + id)));
         od_.push_back(V(static_cast<uint16_t>(0x1800 + k), 2, 1, true, 255));
         od_.push_back(V(static_cast<uint16_t>(0x1A00 + k), 0, 1, true, 0));
-        for (uint8_t s = 1; s <= 8; s++) {
+        for (uint8_t s = 1; s <= jaco2::od::kPdoMaxEntries; s++) {
             od_.push_back(V(static_cast<uint16_t>(0x1600 + k), s, 4, true, 0));
             od_.push_back(V(static_cast<uint16_t>(0x1A00 + k), s, 4, true, 0));
         }
@@ -257,18 +258,35 @@ void FakeNode::on_sync(FakeBus &bus)
         if (cob & 0x80000000u) continue;
         uint32_t tt = get(comm, 2);
         if (tt == 0 || tt > 240 || (syncs % tt) != 0) continue;
-        can_frame f{};
+        canfd_frame f{};
         f.can_id = cob & 0x7FF;
         size_t off = 0;
         uint32_t n = get(map, 0);
-        for (uint8_t e = 1; e <= n; e++) {
+        for (uint8_t e = 1; e <= n && off + 4 <= sizeof f.data; e++) {
             uint32_t m = get(map, e);
             size_t nb = (m & 0xFF) / 8;
             put_le(&f.data[off], get(static_cast<uint16_t>(m >> 16), static_cast<uint8_t>(m >> 8)), nb);
             off += nb;
         }
-        f.can_dlc = static_cast<uint8_t>(off);
-        send(bus, f);
+        if (bus.fd_capable()) {   /* every PDO an FD frame (BRS), an FD length */
+            static const uint8_t kFdLens[] = {12, 16, 20, 24, 32, 48, 64};
+            size_t len = off;
+            for (uint8_t l : kFdLens)
+                if (len > 8 && len <= l) {
+                    len = l;
+                    break;
+                }
+            f.len = static_cast<uint8_t>(len);
+            f.flags = CANFD_BRS;
+            if (alive) bus.inject_fd(f);
+            tpdo_fd_sent++;
+            continue;
+        }
+        can_frame c{};
+        c.can_id = f.can_id;
+        c.can_dlc = static_cast<uint8_t>(off <= 8 ? off : 8);
+        std::memcpy(c.data, f.data, c.can_dlc);
+        send(bus, c);
     }
 }
 

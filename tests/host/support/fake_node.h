@@ -76,6 +76,7 @@ public:
     std::vector<uint16_t> controlwords;  /* every distinct controlword applied */
     std::vector<int32_t> targets;        /* every target applied at a SYNC while enabled */
     uint32_t syncs = 0;
+    uint32_t tpdo_fd_sent = 0;           /* TPDOs sent as CAN FD frames (an FD FakeBus) */
     uint32_t aborts_received = 0;
     uint32_t last_abort_code = 0;
     int32_t position_mdeg = 0;
