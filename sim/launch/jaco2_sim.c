@@ -81,6 +81,10 @@ static void usage(FILE *f)
         "      --one-process        lockstep: the nine nodes and the bus in one process\n"
         "                           (the same frames, several times faster; a node is\n"
         "                           then no process of its own to kill)\n"
+        "  -D, --dbitrate <bps>     a CAN FD bus (sim bus started here): this data\n"
+        "                           bitrate beside the 1 Mbit/s arbitration, e.g.\n"
+        "                           5000000; the nodes' and the host's PDOs are then\n"
+        "                           CAN FD frames (default: classic CAN)\n"
         "  -v, --verbose            report each node's state changes\n"
         "  -h, --help               this text\n"
         "\n"
@@ -93,7 +97,8 @@ static void usage(FILE *f)
         "  " PROG " --bus socketcan:vcan0 --pose 180,270,180,0,0,180 --log run.log\n"
         "  " PROG " -b sim:/tmp/b -c lockstep -H 1 -u 60 -s 7 -L a.log\n"
         "  " PROG " -b sim:/tmp/b -f sensor:3:encoder@2.5 -f cut:7@10 -f drop:5\n"
-        "  " PROG " -b sim:/tmp/b -o 1:10 -a 7:95@120\n",
+        "  " PROG " -b sim:/tmp/b -o 1:10 -a 7:95@120\n"
+        "  " PROG " -b sim:/tmp/b -D 5000000 -c lockstep -H 1   (CAN FD, 1/5 Mbit/s)\n",
         FW_CFG_TICK_HZ);
 }
 
@@ -314,6 +319,7 @@ static const char *const bus_fault_name[] = {"drop", "corrupt"};
 struct sim_config {
     const char *bus_spec, *log_path;
     long rate, hosts;
+    long dbitrate;           /* CAN FD data bitrate of the bus started here; 0: classic */
     int lockstep, verbose, one_process;
     double pose_deg[SP_ARM_JOINTS];
     double fingers_mm, ambient, until_s;
@@ -496,6 +502,10 @@ static int parse_option(struct sim_config *c, int opt, const char *arg)
         return -1;
     case 'v': c->verbose = 1; return -1;
     case 'O': c->one_process = 1; return -1;
+    case 'D':
+        if (parse_long(arg, 1000000, 15000000, &c->dbitrate) != 0)
+            return bad("dbitrate (1000000-15000000 bit/s)", arg);
+        return -1;
     case 'h': usage(stderr); return 0;
     default: usage(stderr); return 1;
     }
@@ -532,6 +542,12 @@ static int check_config(struct sim_config *c)
                               "node keeps its own timer in its own process)\n");
         return 1;
     }
+    if (c->dbitrate > 0 && !c->is_sim) {
+        (void)fprintf(stderr, PROG ": --dbitrate sets up the simulated bus (--bus sim:PATH); a "
+                              "SocketCAN interface is CAN FD by its MTU (ip link set %s mtu 72)\n",
+                      c->spec.target);
+        return 1;
+    }
     return -1;
 }
 
@@ -545,9 +561,10 @@ static int parse_args(int argc, char **argv, struct sim_config *c)
         {"log", required_argument, NULL, 'L'},     {"seed", required_argument, NULL, 's'},
         {"hosts", required_argument, NULL, 'H'},   {"until", required_argument, NULL, 'u'},
         {"verbose", no_argument, NULL, 'v'},       {"help", no_argument, NULL, 'h'},
-        {"one-process", no_argument, NULL, 'O'},   {NULL, 0, NULL, 0}};
+        {"one-process", no_argument, NULL, 'O'},   {"dbitrate", required_argument, NULL, 'D'},
+        {NULL, 0, NULL, 0}};
     int opt;
-    while ((opt = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:vh", opts, NULL)) != -1) {
+    while ((opt = getopt_long(argc, argv, "b:r:c:p:g:f:a:o:L:s:H:u:D:vh", opts, NULL)) != -1) {
         int rc = parse_option(c, opt, optarg);
         if (rc >= 0)
             return rc;
@@ -641,7 +658,8 @@ static simshm_t *make_segment(const struct sim_config *c, int *mfd)
 static int spawn_bus(const struct sim_config *c, int mfd, const sigset_t *oldmask)
 {
     char reply[256];
-    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48], fdbuf[16];
+    char busbin[PATH_MAX + 16], nbuf[32], ubuf[32], sbuf[32], dbuf[N_BUS_FAULTS][48], fdbuf[16],
+        dbr[32];
     exe_path(busbin, sizeof busbin, c->one_process ? "jaco2-sim-node" : "jaco2-bus");
     char *bargv[32];
     unsigned a = 0;
@@ -665,6 +683,11 @@ static int spawn_bus(const struct sim_config *c, int mfd, const sigset_t *oldmas
             bargv[a++] = (char *)"--until";
             bargv[a++] = ubuf;
         }
+    }
+    if (c->dbitrate > 0) {
+        (void)snprintf(dbr, sizeof dbr, "%ld", c->dbitrate);
+        bargv[a++] = (char *)"--dbitrate";
+        bargv[a++] = dbr;
     }
     (void)snprintf(sbuf, sizeof sbuf, "%llu", (unsigned long long)c->seed);
     bargv[a++] = (char *)"--seed";
@@ -751,6 +774,9 @@ static int start_bus(const struct sim_config *c, int mfd, const sigset_t *oldmas
         }
         if (c->verbose)
             (void)fprintf(stderr, PROG ": using the bus already serving %s\n", c->spec.target);
+        if (c->dbitrate > 0)
+            (void)fprintf(stderr, PROG ": the bus already serving %s keeps its own bit rates "
+                                  "(--dbitrate is for a bus started here)\n", c->spec.target);
         return use_running_bus(c);
     }
     if (spawn_bus(c, mfd, oldmask) != 0)

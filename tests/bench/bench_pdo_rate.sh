@@ -7,6 +7,8 @@
 # master measured (exact stuffed frames, wire time over the last second).
 # Figures only, never pass/fail.
 #   tests/bench/bench_pdo_rate.sh [RATE [SECONDS]]   (default 400 Hz, 20 s)
+# With BENCH_DBITRATE=BPS the bus is CAN FD (jaco2-sim -D BPS, 1 Mbit/s
+# arbitration; tests/bench/bench_fd_rate.sh), and the row is the FD one.
 # Runs in a network namespace of its own (unshare -n: lo up, the multicast
 # route), so that its LCM traffic stays apart from any other run.
 set -u
@@ -18,12 +20,13 @@ SIM=build/opt/bin/jaco2-sim
 [ -x "$SIM" ] || SIM=build/bin/jaco2-sim
 if [ "${BENCH_RATE_INNER:-}" != 1 ]; then
 	. tests/tools/netns.sh
-	netns_run env BENCH_RATE_INNER=1 JACO2="$JACO2" "$0" "$RATE" "$SECS"
+	netns_run env BENCH_RATE_INNER=1 JACO2="$JACO2" BENCH_DBITRATE="${BENCH_DBITRATE:-}" "$0" "$RATE" "$SECS"
 	exit
 fi
 T=$(mktemp -d /tmp/bench-rate.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$T"' EXIT
-"$SIM" --bus "sim:$T/bus" >"$T/sim.log" 2>&1 &
+DBR=${BENCH_DBITRATE:-}
+"$SIM" --bus "sim:$T/bus" ${DBR:+--dbitrate "$DBR"} >"$T/sim.log" 2>&1 &
 for _ in $(seq 100); do grep -q "nine nodes" "$T/sim.log" && break; sleep 0.1; done
 # the subscriber: every JACO2_STATUS, and the bus load each one carries
 build/venv/bin/python - "$T/done" >"$T/sub.log" 2>&1 <<'PY' &
@@ -50,7 +53,8 @@ sub=$!
 "$JACO2" telemetry --bus "sim:$T/bus" --rate "$RATE" --duration "$SECS" >"$T/daemon.log" 2>&1
 touch "$T/done"
 wait "$sub"
-echo "jaco2 telemetry --rate $RATE for $SECS s, nine jaco2-sim nodes, simulated bus 1 Mbit/s:"
+echo "jaco2 telemetry --rate $RATE for $SECS s, nine jaco2-sim nodes, simulated bus 1 Mbit/s${DBR:+ (CAN FD, data phase $DBR bit/s)}:"
+sed -n 's/^jaco2 telemetry: --rate .*: \(.*\)$/  refused: \1/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/  PDO map \2, frame budget \3 % at \1 Hz (worst-case stuffing)/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: stopped (\(.*\))$/  \1/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: cycle latency from SYNC: \(.*\)$/  cycle latency from SYNC: \1/p' "$T/daemon.log"
@@ -62,6 +66,13 @@ syncs=$(sed -n 's/.*; \([0-9]*\) SYNCs sent.*/\1/p' "$T/daemon.log")
 got=$(sed -n 's/^subscriber: \([0-9]*\) statuses received.*/\1/p' "$T/sub.log")
 maxload=$(sed -n 's/.*max \([0-9.]*\) %.*/\1/p' "$T/sub.log")
 map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/\1, budget \2 %/p' "$T/daemon.log")
+if [ -n "$DBR" ]; then
+  bench_row "CAN FD at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
+    ">= 1000 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
+    "PDO map ${map:-?}; 1/$((DBR / 1000000)) Mbit/s" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
+      'BEGIN { printf "%.2f", (s > 0 ? (g / s) * (r / 1000) : 0) }')"
+  exit 0
+fi
 bench_row "classic CAN at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
   ">= 400 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
   "PDO map ${map:-?}" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \

@@ -12,9 +12,13 @@ velocities, currents, current caps, torques, temperatures and accelerations of
 the joints, positions, velocities, currents and temperatures of the fingers,
 each within the resolution of its raw unit (the DBC's factor).
 
-  decode_vs_lcm.py DIR [--rate HZ] [--dbc FILE]
+  decode_vs_lcm.py DIR [--rate HZ] [--dbitrate BPS] [--dbc FILE]
 
 --rate: the daemon's SYNC rate (400 makes the master choose the map `fast`);
+--dbitrate: a CAN FD bus (jaco2-sim -D: 1 Mbit/s arbitration, this data
+bitrate): the master must take the map `fd`, every node's TPDO1 with every
+field is a CAN FD frame at every SYNC, and every SYNC of the run gets its
+status (sync_count without a gap);
 --dbc: decode with this file instead of the map's (to see the test fail on a
 wrong factor). Prints one line per check and "N passed, N failed".
 """
@@ -65,11 +69,13 @@ def wait_bus(bus, sim, t, real_s=180.0):
     return False
 
 
-def run_arm(d, rate):
+def run_arm(d, rate, dbitrate=0):
     """Brings the arm up, moves it, returns (statuses, the daemon's PDO map)."""
     bus, log = d / "bus", d / "bus.log"
+    fd = ["-D", str(dbitrate)] if dbitrate else []
     sim = subprocess.Popen([str(SIM), "-b", "sim:%s" % bus, "-c", "lockstep",
-                            "-H", "1", "-u", "%g" % BUS_S, "-s", "1", "-L", str(log), "-g", "4"],
+                            "-H", "1", "-u", "%g" % BUS_S, "-s", "1", "-L", str(log), "-g", "4"]
+                           + fd,
                            stdout=open(d / "sim.log", "w"), stderr=subprocess.STDOUT, env=ENV)
     for _ in range(200):
         if bus.exists():
@@ -106,7 +112,7 @@ def run_arm(d, rate):
 
 
 SIGNAL = re.compile(r"(\w+): (-?[0-9.e+-]+)(?: ([^,)]+))?")
-MESSAGE = re.compile(r"^\((\d+\.\d+)\) \S+ ([0-9A-F]{3})#[0-9A-F]* :: (\w+)\((.*)\)$")
+MESSAGE = re.compile(r"^\((\d+\.\d+)\) \S+ ([0-9A-F]{3})##?[0-9A-F]* :: (\w+)\((.*)\)$")
 
 
 def decode_log(dbc, log):
@@ -232,14 +238,51 @@ def units_given(frames):
     return out
 
 
+def fd_checks(d, pdo_map, statuses):
+    """On a CAN FD bus: the fd map, its TPDO1 an FD frame (candump '##', BRS)
+    of 32 bytes from every node at every SYNC, SDO/NMT/heartbeats classic, and
+    a status for every SYNC once the arm is up."""
+    check(pdo_map == "fd" and "CAN FD" in (d / "daemon.log").read_text(),
+          "the daemon is on a CAN FD bus and takes the map fd (took %s)" % pdo_map)
+    fd_tpdo = collections.Counter()
+    classic_fd, syncs = [], 0
+    for line in open(d / "bus.log"):
+        m = re.match(r"^\(\S+\) \S+ ([0-9A-F]{3})(##?)([0-9A-F]*)", line)
+        if not m:
+            continue
+        cid, fd, data = int(m.group(1), 16), m.group(2) == "##", m.group(3)
+        if cid == 0x80:
+            syncs += 1
+        if 0x181 <= cid <= 0x189 and fd and data[:1] == "1" and len(data) == 1 + 64:
+            fd_tpdo[cid - 0x180] += 1
+        if fd and not (0x181 <= cid <= 0x189 or 0x201 <= cid <= 0x209):
+            classic_fd.append(line.strip())
+    check(len(fd_tpdo) == 9 and min(fd_tpdo.values()) >= syncs * 0.8,
+          "every node's TPDO1 is a CAN FD frame of 32 bytes with BRS at (almost) every one of "
+          "%d SYNCs: %s" % (syncs, dict(fd_tpdo)))
+    check(not classic_fd, "SYNC, SDO, NMT, heartbeat, EMCY stay classic frames%s"
+          % (": FD " + str(classic_fd[:2]) if classic_fd else ""))
+    # the run's last SYNCs are left out: the bus stops at --until, a SYNC's
+    # TPDOs may then not come
+    up = [s for s in statuses if all_enabled(s)]
+    last = max((s.sync_count for s in up), default=0)
+    up = [s for s in up if s.sync_count <= last - 5]
+    gaps = [(a.sync_count, b.sync_count) for a, b in zip(up, up[1:]) if b.sync_count != a.sync_count + 1]
+    check(len(up) > 100 and not gaps, "a status for every SYNC once up: %d statuses, sync_count "
+          "%s..%s, %d gaps%s" % (len(up), up[0].sync_count if up else "-",
+                                 up[-1].sync_count if up else "-", len(gaps),
+                                 " (first %s)" % (gaps[:3],) if gaps else ""))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
     ap.add_argument("--rate", type=int, default=100)
+    ap.add_argument("--dbitrate", type=int, default=0)
     ap.add_argument("--dbc")
     a = ap.parse_args()
     d = pathlib.Path(a.dir)
-    statuses, pdo_map = run_arm(d, a.rate)
+    statuses, pdo_map = run_arm(d, a.rate, a.dbitrate)
     with open(d / "status.txt", "w") as f:  # for a run kept after a failure
         for s in statuses:
             f.write("%d %d %s %s\n" % (s.sync_count, s.utime, list(s.joint_position_deg),
@@ -259,8 +302,10 @@ def main():
           % (dbc.name, len(frames), nlog, r.returncode,
              "; not decoded: %s" % other[:3] if other else ""))
     names = collections.Counter(n.split("_node")[0] for _c, n, _s in frames if n)
-    check(all(names[k] > 0 for k in ("NMT_command", "SYNC", "TPDO1", "TPDO2", "RPDO1",
-                                     "SDO_request", "SDO_response", "Heartbeat")),
+    # the fd map has one TPDO (every field), the others two or more
+    need = ("NMT_command", "SYNC", "TPDO1", "RPDO1", "SDO_request", "SDO_response", "Heartbeat") \
+        + (() if pdo_map == "fd" else ("TPDO2",))
+    check(all(names[k] > 0 for k in need),
           "the log decodes into NMT, SYNC, TPDOs, RPDOs, SDO and heartbeats: %s" % dict(names))
     given = units_given(frames)
     want_units = {(sig, "joint"): u for _f, _m, sig, u in JOINT_FIELDS}
@@ -279,6 +324,8 @@ def main():
     loaded = [s for s in usable if abs(s.joint_current_A[1]) > 0.05 and abs(s.joint_torque_Nm[1]) > 0.5]
     check(moved and fmoved and loaded, "the run moved joint 1 (%d statuses), finger 1 (%d) and "
           "loaded joint 2 (%d)" % (len(moved), len(fmoved), len(loaded)))
+    if a.dbitrate:
+        fd_checks(d, pdo_map, statuses)
     n, bad, off = compare(statuses, states, db)
     check(n >= a.rate and not bad, "%d statuses agree with the decoded log at their SYNC (sync_count "
           "%+d): every joint's position, velocity, current, cap, torque, temperature, "

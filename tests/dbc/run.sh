@@ -4,7 +4,9 @@
 # lockstep with its candump log, `jaco2 telemetry --clock lockstep` on LCM,
 # in a network namespace of its own (lo up, the multicast route, ttl=0); once
 # at the default SYNC rate (PDO map standard), once at 400 Hz (map fast).
-#   tests/dbc/run.sh [--rate HZ] [--dbc FILE]   one run with these options
+# once on a CAN FD bus (1 Mbit/s arbitration, 5 Mbit/s data) at 500 Hz (map fd,
+# every field of every node in one FD TPDO at every SYNC).
+#   tests/dbc/run.sh [--rate HZ] [--dbitrate BPS] [--dbc FILE]   one run with these options
 set -u
 cd "$(dirname "$0")/../.."
 . tests/tools/netns.sh
@@ -52,6 +54,8 @@ echo "@@ dbc_decode: SYNC 100 Hz (PDO map standard)"
 one --rate 100 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
 echo "@@ dbc_decode: SYNC 400 Hz (PDO map fast)"
 one --rate 400 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
+echo "@@ dbc_decode: CAN FD 1/5 Mbit/s, SYNC 500 Hz (PDO map fd)"
+one --rate 500 --dbitrate 5000000 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
 rm -f "$log"
 echo "dbc_decode: $pass passed, $fail failed"
 exit $rc

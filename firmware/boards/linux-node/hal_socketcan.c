@@ -11,9 +11,10 @@
 int hal_socketcan_open(hal_socketcan_t *h, const char *spec)
 {
     memset(h, 0, sizeof *h);
-    /* CAN FD where the interface's MTU allows it (CAN_RAW_FD_FRAMES: the
-     * node's PDOs then go out as FD frames); sends never wait on the bus. */
-    const struct canbus_opts o = {.name = "jaco2-node", .nonblock = 1};
+    /* Classic frames: an FD-capable interface (vcan, MTU 72) is shared with
+     * classic tools, so CAN FD stays off here until it is asked for
+     * (docs/decisions.md, "CAN FD"); sends never wait on the bus. */
+    const struct canbus_opts o = {.name = "jaco2-node", .no_fd = 1, .nonblock = 1};
     char err[256];
     h->bus = canbus_open(spec, &o, err, sizeof err);
     if (h->bus == NULL) {
@@ -68,7 +69,7 @@ static fw_err_t can_status(void *ctx, fw_can_status_t *st)
     return can_fw_status(((hal_socketcan_t *)ctx)->bus, st);
 }
 
-/* A CAN FD bus: the interface's MTU is CANFD_MTU and FD frames are on. */
+/* A CAN FD bus: FD frames are on (CAN_RAW_FD_FRAMES; never with no_fd). */
 static bool can_fd(void *ctx) { return canbus_fd_capable(((hal_socketcan_t *)ctx)->bus) != 0; }
 
 /* The plant side of the HAL. */
