@@ -663,11 +663,14 @@ bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timin
 static int send_glue(void *ctx, const co_frame_t *f)
 {
     co_402_t *d = ctx;
-    fw_can_frame_t ff;   /* a classic frame: the bytes past its 8 are unspecified */
+    fw_can_frame_t ff;   /* the bytes past len are unspecified */
     ff.id = f->id;
     ff.flags = 0;
-    ff.len = f->len <= 8u ? f->len : 8u;
-    memcpy(ff.data, f->data, sizeof f->data);
+    if (f->fd != 0u) {
+        ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
+    }
+    ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
+    memcpy(ff.data, f->data, ff.len);
     return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
@@ -702,6 +705,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
         .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
         .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,
                 .lss_store = hal->nvm_write != NULL ? lss_store : NULL},
+        .fd_bus = hal->can_fd != NULL && hal->can_fd(hal->ctx),
     };
     d->state = CO_402_NOT_READY;
     co_err_t rc = co_node_init(&d->node, &ncfg, now_us);
@@ -718,15 +722,19 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
 void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
 {
     d->now_us = now_us;
-    if ((f->flags & (FW_CAN_FLAG_EXT | FW_CAN_FLAG_RTR | FW_CAN_FLAG_FD | FW_CAN_FLAG_ERR)) != 0u ||
-        f->len > 8u) {
+    bool fd = (f->flags & FW_CAN_FLAG_FD) != 0u;
+    if ((f->flags & (FW_CAN_FLAG_EXT | FW_CAN_FLAG_RTR | FW_CAN_FLAG_ERR)) != 0u ||
+        f->len > (fd ? FW_CAN_FD_MAX_LEN : 8u)) {
         d->cnt.rx_not_classic++;
         return;
     }
-    co_frame_t cf = {.id = f->id, .len = f->len};
-    for (unsigned i = 0; i < f->len; i++) {   /* at most 8: no library call */
-        cf.data[i] = f->data[i];
-    }
+    /* the first 8 bytes zeroed beyond len, as a classic frame's */
+    co_frame_t cf;
+    cf.id = f->id;
+    cf.len = f->len;
+    cf.fd = fd ? 1u : 0u;
+    memset(cf.data, 0, 8u);
+    memcpy(cf.data, f->data, f->len);
     co_node_rx(&d->node, &cf, now_us);
 }
 
