@@ -6,6 +6,8 @@
 
 #include <stddef.h>
 
+#include "fw_crc.h"
+
 /* nominal control period */
 #define DT_S (1.0f / (float)FW_CFG_TICK_HZ)
 /* cut-off of the velocity estimate (Hz) */
@@ -834,18 +836,6 @@ fw_err_t fw_actuator_zero_torque(fw_actuator_t *act)
 
 /* ---- calibration storage ------------------------------------------------- */
 
-static uint32_t crc32(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xFFFFFFFFu;
-    for (size_t k = 0; k < n; k++) {
-        c ^= p[k];
-        for (unsigned b = 0; b < 8u; b++) {
-            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-        }
-    }
-    return ~c;
-}
-
 static void put_u32(uint8_t *p, uint32_t v)
 {
     p[0] = (uint8_t)v;
@@ -888,13 +878,13 @@ static void calib_encode(const fw_accel_cal_t *cal, int32_t torque_offset, uint8
         rec[29u + i] = (uint8_t)cal->sign[i];
     }
     put_u32(&rec[32], (uint32_t)torque_offset);
-    put_u32(&rec[36], crc32(rec, 36u));
+    put_u32(&rec[36], fw_crc32(rec, 36u));
 }
 
 static bool calib_decode(const uint8_t rec[CALIB_LEN], fw_accel_cal_t *cal, int32_t *torque_offset)
 {
     if (get_u32(&rec[0]) != CALIB_MAGIC || rec[4] != CALIB_VERSION || rec[5] != 0u ||
-        rec[6] != CALIB_LEN || rec[7] != 0u || get_u32(&rec[36]) != crc32(rec, 36u)) {
+        rec[6] != CALIB_LEN || rec[7] != 0u || get_u32(&rec[36]) != fw_crc32(rec, 36u)) {
         return false;
     }
     for (unsigned i = 0; i < 3u; i++) {
