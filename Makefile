@@ -74,7 +74,8 @@ UNIT_TESTS   :=
 # of those below. A new fragment goes into this list (make stops otherwise).
 FRAGMENTS    := sim/physics/ref_plant.mk firmware/firmware.mk tests/tests.mk \
                 firmware/can/rules.mk firmware/core-bench/rules.mk firmware/od/rules.mk \
-                firmware/boards/linux-node/node.mk firmware/selftest/rules.mk \
+                firmware/boards/linux-node/node.mk firmware/boards/stm32g4/rules.mk \
+                firmware/selftest/rules.mk \
                 host/rules.mk host/canopen/rules.mk host/telemetry/rules.mk \
                 sim/board/rules.mk sim/bus/rules.mk sim/launch/rules.mk sim/physics/rules.mk \
                 tests/fuzz/rules.mk

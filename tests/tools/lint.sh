@@ -29,7 +29,7 @@ if [ ${#host_srcs[@]} -gt 0 ]; then
   clang-tidy --quiet "${host_srcs[@]}" -- -std=c11 -DFW_CFG_TICK_HZ=1000 "${inc[@]}" || tidy_ok=0
 fi
 if [ ${#arm_srcs[@]} -gt 0 ]; then
-  # The qemu board is Cortex-M code (inline asm): check it for that target.
+  # The qemu and STM32G4 boards are Cortex-M code (inline asm): check them for that target.
   clang-tidy --quiet "${arm_srcs[@]}" -- -std=c11 --target=arm-none-eabi -mcpu=cortex-m4 -mthumb \
     -mfloat-abi=hard -ffreestanding -nostdlibinc -isystem /usr/lib/arm-none-eabi/include \
     -DFW_CFG_TICK_HZ=1000 "${inc[@]}" || tidy_ok=0
