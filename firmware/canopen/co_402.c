@@ -501,6 +501,24 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     }
     case 0x2030:
         return abort_of(fw_actuator_zero_torque(&d->act));
+    case 0x1010:
+        /* CiA 301: a wrong signature is refused with 0x08000020; a flash
+         * erase may hold the loop for milliseconds: not while driving. */
+        if (e->sub != 1u || v != CO_OD_STORE_SIGNATURE) {
+            return CO_SDO_AB_STORE;
+        }
+        if (d->state == CO_402_OPERATION_ENABLED) {
+            return CO_SDO_AB_DEVICE_STATE;
+        }
+        return abort_of(fw_actuator_calib_save(&d->act));
+    case 0x1011:
+        if (e->sub != 1u || v != CO_OD_RESTORE_SIGNATURE) {
+            return CO_SDO_AB_STORE;
+        }
+        if (d->state == CO_402_OPERATION_ENABLED) {
+            return CO_SDO_AB_DEVICE_STATE;
+        }
+        return abort_of(fw_actuator_calib_clear(&d->act));
     case 0x2040:
         return abort_of(fw_actuator_set_cmd_timeout(&d->act, v * 1000u, d->now_us));
     default:
@@ -536,6 +554,12 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
             (void)fw_actuator_set_speed_cap(&d->act, speed_cap_of_rpm(d, node->od.ram.max_motor_speed_rpm));
         }
         break;
+    case 0x1010:
+    case 0x1011:
+        /* done (check_write); read back: 1, "on command" */
+        node->od.ram.store_all = 1u;
+        node->od.ram.restore_all = 1u;
+        break;
     case 0x607A:
         if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
             if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
@@ -547,6 +571,15 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         break;
     }
     update_od(d);
+}
+
+/* The stored calibration (0x1010), if the board has storage and it holds
+ * a valid record; else the defaults stay (nothing stored, or 0x1011). */
+static void load_calibration(co_402_t *d)
+{
+    if (d->hal.nvm_read != NULL) {
+        (void)fw_actuator_calib_load(&d->act);
+    }
 }
 
 static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
@@ -591,6 +624,7 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
             cfg = d->act.cfg;
         }
         (void)fw_actuator_init(&d->act, &cfg, &d->hal, d->now_us);   /* 0x6080: at enable */
+        load_calibration(d);
         d->state = CO_402_SWITCH_ON_DISABLED;
         d->cw = 0;
         d->comm_fault = false;
@@ -678,6 +712,7 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
         fw_actuator_init(&d->act, &cfg, hal, now_us) != FW_OK) {
         return CO_ERR_ARG;
     }
+    load_calibration(d);
     co_node_cfg_t ncfg = {
         .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
         .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,

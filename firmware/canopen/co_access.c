@@ -158,6 +158,9 @@ static uint32_t check_comm(const co_access_t *a, const co_od_entry_t *e, uint32_
 
 /* ---- access ------------------------------------------------------------------------- */
 static bool is_comm(const co_od_entry_t *e) { return e->index >= 0x1000u && e->index <= 0x1FFFu; }
+/* 0x1010 store, 0x1011 restore: communication objects whose writes the
+ * application checks and carries out (it owns the storage). */
+static bool is_app_comm(const co_od_entry_t *e) { return e->index == 0x1010u || e->index == 0x1011u; }
 
 uint32_t co_access_read(const co_access_t *a, const co_od_entry_t *e, uint8_t *buf, size_t cap,
                         size_t *len)
@@ -188,7 +191,7 @@ uint32_t co_access_write(co_access_t *a, const co_od_entry_t *e, const uint8_t *
     uint32_t v = co_od_decode(data, len);
     uint32_t ab = co_od_check_range(a->od, e, v);
     if (ab == 0u) {
-        if (is_comm(e)) {
+        if (is_comm(e) && !is_app_comm(e)) {
             ab = check_comm(a, e, v);
         } else if (a->app->check_write != NULL) {
             ab = a->app->check_write(a->app->ctx, a->owner, e, v);

@@ -914,6 +914,19 @@ fw_err_t fw_actuator_calib_save(fw_actuator_t *act)
     return FW_OK;
 }
 
+fw_err_t fw_actuator_calib_clear(fw_actuator_t *act)
+{
+    FW_ASSERT(act != NULL);
+    if (act->hal.nvm_write == NULL) {
+        return refuse(act, FW_ERR_NO_HAL);
+    }
+    const uint8_t zeros[CALIB_LEN] = {0};
+    if (act->hal.nvm_write(act->hal.ctx, 0u, zeros, sizeof(zeros)) != FW_OK) {
+        return refuse(act, FW_ERR_HAL);
+    }
+    return FW_OK;
+}
+
 fw_err_t fw_actuator_calib_load(fw_actuator_t *act)
 {
     FW_ASSERT(act != NULL);

@@ -258,6 +258,10 @@ fw_err_t fw_actuator_zero_torque(fw_actuator_t *act);
  * on a failed load the calibration in use is unchanged. */
 fw_err_t fw_actuator_calib_save(fw_actuator_t *act);
 fw_err_t fw_actuator_calib_load(fw_actuator_t *act);
+/* Drops the stored calibration (its record overwritten with zeros: the next
+ * load finds nothing valid, FW_ERR_NVM, and the defaults stay); the
+ * calibration in use is unchanged. FW_ERR_NO_HAL, FW_ERR_HAL as for save. */
+fw_err_t fw_actuator_calib_clear(fw_actuator_t *act);
 
 /* Tolerance of the torque-zero pose check. */
 #define FW_ACTUATOR_ZERO_POSE_TOL_MDEG 2000

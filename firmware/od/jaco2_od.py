@@ -207,6 +207,10 @@ ERROR_REGISTER_BITS = ("generic", "current", "voltage", "temperature", "communic
 HB_CONSUMERS = 4
 # 0x2040: the core's FW_CFG_CMD_TIMEOUT_MAX_US is 60 s.
 CMD_TIMEOUT_MAX_MS = 60000
+# CiA 301 signatures of 0x1010 (store) and 0x1011 (restore): "save" and "load"
+# as little-endian UNSIGNED32.
+STORE_SIGNATURE = int.from_bytes(b"save", "little")     # 0x65766173
+RESTORE_SIGNATURE = int.from_bytes(b"load", "little")   # 0x64616F6C
 HOST_NODE_ID = 0x7F      # the host's CANopen master (docs/decisions.md)
 ERROR_HISTORY = 8
 
@@ -225,6 +229,19 @@ OBJECTS = [
         {k: KIND_TITLES[k] for k in KINDS}),
     VAR(0x1009, "Manufacturer hardware version", VISIBLE_STRING, "const", HW_VERSION),
     VAR(0x100A, "Manufacturer software version", VISIBLE_STRING, "const", SW_VERSION),
+    ARRAY(0x1010, "Store parameters", [
+        var(1, "Save all parameters", UNSIGNED32, "rw", 1,
+            desc=f'write "save" (0x{STORE_SIGNATURE:08X}) to keep the torque zero (0x2030) and '
+                 "the accelerometer calibration in the board's storage; reads 1 (saves on "
+                 "command); another value 0x08000020, while operation enabled 0x08000022, "
+                 "without storage or when it fails 0x08000020"),
+    ]),
+    ARRAY(0x1011, "Restore default parameters", [
+        var(1, "Restore all default parameters", UNSIGNED32, "rw", 1,
+            desc=f'write "load" (0x{RESTORE_SIGNATURE:08X}): the stored torque zero and '
+                 "accelerometer calibration are dropped; the defaults apply from the next "
+                 "NMT reset node or power-on; reads 1; another value 0x08000020"),
+    ]),
     VAR(0x1014, "COB-ID EMCY", UNSIGNED32, "rw", NodeId(0x80),
         desc="bit 31 = EMCY not valid"),
     VAR(0x1015, "Inhibit time EMCY", UNSIGNED16, "rw", 0, unit="100 us"),
@@ -326,6 +343,10 @@ C_FIELDS = {
     (0x1003, 0): "error_count",
     **{(0x1003, i): f"error_field[{i - 1}]" for i in range(1, ERROR_HISTORY + 1)},
     (0x1005, 0): "cob_id_sync",
+    (0x1010, 0): "store_count",
+    (0x1010, 1): "store_all",
+    (0x1011, 0): "restore_count",
+    (0x1011, 1): "restore_all",
     (0x1014, 0): "cob_id_emcy",
     (0x1015, 0): "emcy_inhibit_100us",
     (0x1016, 0): "consumer_hb_count",

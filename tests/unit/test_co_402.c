@@ -54,7 +54,30 @@ static fw_err_t p_enc(void *ctx, int32_t *v)
     *v = (int32_t)p->plant.pos_mdeg;
     return FW_OK;
 }
-static fw_err_t p_torque(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA * 10; return FW_OK; }
+/* A reading that is not 0 at rest (the sensor's own offset), for 0x2030. */
+static int32_t torque_bias;
+static fw_err_t p_torque(void *ctx, int32_t *v)
+{
+    *v = ((plant_t *)ctx)->cmd_mA * 10 + torque_bias;
+    return FW_OK;
+}
+/* Storage that outlives start() (a board's flash across a restart). */
+static bool with_nvm;
+static uint8_t nvm[FW_HAL_NVM_MIN_SIZE];
+static fw_err_t p_nvm_read(void *ctx, uint32_t off, void *buf, size_t len)
+{
+    (void)ctx;
+    ck_assert_uint_le(off + len, sizeof nvm);
+    memcpy(buf, &nvm[off], len);
+    return FW_OK;
+}
+static fw_err_t p_nvm_write(void *ctx, uint32_t off, const void *buf, size_t len)
+{
+    (void)ctx;
+    ck_assert_uint_le(off + len, sizeof nvm);
+    memcpy(&nvm[off], buf, len);
+    return FW_OK;
+}
 static fw_err_t p_cur(void *ctx, int32_t *v) { *v = ((plant_t *)ctx)->cmd_mA; return FW_OK; }
 static void p_out(void *ctx, int32_t mA) { ((plant_t *)ctx)->cmd_mA = mA; }
 static void p_en(void *ctx, bool on) { ((plant_t *)ctx)->on = on; }
@@ -79,7 +102,9 @@ static void start(uint8_t id, float pos_mdeg)
     now = 1000;
     fw_hal_t hal = {.ctx = &pl, .can_send = p_send, .can_receive = p_recv, .encoder_read = p_enc,
                     .current_read = p_cur, .output_set = p_out, .output_enable = p_en,
-                    .torque_read = with_torque ? p_torque : NULL};
+                    .torque_read = with_torque ? p_torque : NULL,
+                    .nvm_read = with_nvm ? p_nvm_read : NULL,
+                    .nvm_write = with_nvm ? p_nvm_write : NULL};
     ck_assert_int_eq(co_402_init(&d, id, &hal, now), CO_OK);
     run_ms(2);
 }
@@ -965,6 +990,89 @@ START_TEST(torque_zero_only_when_still_and_at_the_pose)
 }
 END_TEST
 
+/* SDO expedited read through the bus: the value (the test fails on an abort). */
+static uint32_t sdo_r(uint16_t idx, uint8_t sub)
+{
+    uint8_t b[8] = {0x40, (uint8_t)idx, (uint8_t)(idx >> 8), sub, 0, 0, 0, 0};
+    pl.ntx = 0;
+    put(0x600u + d.node.od.node_id, 8, b);
+    run_ms(1);
+    for (int i = pl.ntx - 1; i >= 0; i--) {
+        if (pl.tx[i].id == 0x580u + d.node.od.node_id) {
+            ck_assert_uint_ne(pl.tx[i].data[0], 0x80);
+            return co_od_decode(&pl.tx[i].data[4], 4);
+        }
+    }
+    ck_abort_msg("no SDO answer");
+    return 0;
+}
+
+/* 0x1010 keeps the torque zero (0x2030) and the accelerometer calibration
+ * across a restart of the node and an NMT reset node; 0x1011 drops them at
+ * the next reset; wrong signatures, a drive in operation and a board without
+ * storage are refused; a record with a bad CRC gives the defaults. */
+START_TEST(store_and_restore_parameters)
+{
+    with_torque = true;
+    with_nvm = true;
+    memset(nvm, 0, sizeof nvm);
+    torque_bias = 1234;
+    start(1, 180000.0f);
+    run_ms(300);
+    ck_assert_uint_eq(sdo_r(0x1010, 1), 1);        /* saves on command */
+    ck_assert_uint_eq(sdo_r(0x1011, 1), 1);
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), 0);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 1234);
+    fw_accel_cal_t cal = *fw_actuator_accel_cal(&d.act);
+    cal.offset[0] = 17;
+    cal.gain[2] = 1.25f;
+    ck_assert_int_eq(fw_actuator_set_accel_cal(&d.act, &cal), FW_OK);
+    ck_assert_uint_eq(sdo_w(0x1010, 1, 0x65766174u, 4), CO_SDO_AB_STORE);   /* "tave" */
+    ck_assert_uint_eq(sdo_w(0x1010, 1, CO_OD_STORE_SIGNATURE, 4), 0);
+    ck_assert_uint_eq(sdo_r(0x1010, 1), 1);        /* not the signature */
+    /* a restart: the stored values come back */
+    start(1, 180000.0f);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 1234);
+    ck_assert_int_eq(fw_actuator_accel_cal(&d.act)->offset[0], 17);
+    ck_assert(fw_actuator_accel_cal(&d.act)->gain[2] == 1.25f);
+    /* NMT reset node: the same */
+    const uint8_t reset[2] = {0x81, 1};
+    put(0, 2, reset);
+    run_ms(5);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 1234);
+    /* in operation: refused, nothing written */
+    const uint8_t go[2] = {1, 0};
+    put(0, 2, go);
+    run_ms(2);
+    to_enabled();
+    ck_assert_uint_eq(sdo_w(0x1010, 1, CO_OD_STORE_SIGNATURE, 4), CO_SDO_AB_DEVICE_STATE);
+    ck_assert_uint_eq(sdo_w(0x1011, 1, CO_OD_RESTORE_SIGNATURE, 4), CO_SDO_AB_DEVICE_STATE);
+    cw(0x06);
+    /* 0x1011: the values in use stay until the next reset */
+    ck_assert_uint_eq(sdo_w(0x1011, 1, CO_OD_STORE_SIGNATURE, 4), CO_SDO_AB_STORE);
+    ck_assert_uint_eq(sdo_w(0x1011, 1, CO_OD_RESTORE_SIGNATURE, 4), 0);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 1234);
+    put(0, 2, reset);
+    run_ms(5);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 0);
+    ck_assert_int_eq(fw_actuator_accel_cal(&d.act)->offset[0], 0);
+    /* a corrupt record: the defaults */
+    run_ms(400);                                   /* still again, for the zero */
+    ck_assert_uint_eq(sdo_w(0x2030, 0, 1, 1), 0);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 1234);
+    ck_assert_uint_eq(sdo_w(0x1010, 1, CO_OD_STORE_SIGNATURE, 4), 0);
+    nvm[33] ^= 0x10;
+    start(1, 180000.0f);
+    ck_assert_int_eq(d.act.torque.offset_mNm, 0);
+    /* no storage on the board: 0x08000020 */
+    with_nvm = false;
+    start(1, 180000.0f);
+    ck_assert_uint_eq(sdo_w(0x1010, 1, CO_OD_STORE_SIGNATURE, 4), CO_SDO_AB_STORE);
+    with_torque = false;
+    torque_bias = 0;
+}
+END_TEST
+
 static Suite *co_402_suite(void)
 {
     Suite *s = suite_create("co_402");
@@ -996,6 +1104,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, speed_cap_and_stall_limits_report);
     tcase_add_test(t, random_frames_keep_the_invariants);
     tcase_add_test(t, torque_zero_only_when_still_and_at_the_pose);
+    tcase_add_test(t, store_and_restore_parameters);
     tcase_add_test(t, heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword);
     suite_add_tcase(s, t);
     return s;

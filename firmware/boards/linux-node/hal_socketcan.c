@@ -88,7 +88,7 @@ static fw_err_t current_read(void *ctx, int32_t *mA)
 static fw_err_t torque_read(void *ctx, int32_t *mNm)
 {
     const plant_t *p = ((hal_socketcan_t *)ctx)->plant;
-    *mNm = sp_ref_plant_torque_mNm(&p->ref, p->on ? p->cmd_mA : 0);
+    *mNm = sp_ref_plant_torque_mNm(&p->ref, p->on ? p->cmd_mA : 0) + p->torque_offset_mNm;
     return FW_OK;
 }
 

@@ -18,6 +18,7 @@ typedef struct plant {
     int32_t cmd_mA;    /* last command of the core */
     bool on;           /* power stage */
     bool encoder_fail; /* injected fault (SIGUSR1) */
+    int32_t torque_offset_mNm; /* the torque sensor's reading at rest (--torque-offset) */
 } plant_t;
 
 typedef struct hal_socketcan {

@@ -18,7 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
+#include "file_store.h"
 #include "hal_socketcan.h"
 #include "node_loop.h"
 
@@ -46,6 +48,10 @@ static void usage(FILE *f, const char *prog)
             "  -t, --tick-us US   control period in microseconds (default %d, the build's;\n"
             "                     the core's control assumes it: another period only\n"
             "                     for runs without motion, e.g. many nodes on a slow host)\n"
+            "  -s, --store FILE   parameter storage (0x1010 save, 0x1011 restore: the torque\n"
+            "                     zero and the accelerometer calibration) in FILE, kept\n"
+            "                     across restarts (default: none, 0x1010 answers 0x08000020)\n"
+            "  -z, --torque-offset MNM  the torque sensor reads MNM at rest (default 0)\n"
             "  -v, --verbose      print state changes on stderr\n"
             "  -h, --help         this text\n"
             "\n"
@@ -71,6 +77,8 @@ struct node_args {
     double pos_deg;
     long tick_us;
     int verbose;
+    const char *store;
+    long torque_offset;
 };
 
 /* The command line into a: -1 to go on, else the exit status. */
@@ -80,10 +88,11 @@ static int parse_args(int argc, char **argv, struct node_args *a)
         {"bus", required_argument, NULL, 'b'}, {"id", required_argument, NULL, 'i'},
         {"pos", required_argument, NULL, 'p'}, {"tick-us", required_argument, NULL, 't'},
         {"verbose", no_argument, NULL, 'v'},   {"help", no_argument, NULL, 'h'},
+        {"store", required_argument, NULL, 's'}, {"torque-offset", required_argument, NULL, 'z'},
         {NULL, 0, NULL, 0}};
     int c;
     char *end;
-    while ((c = getopt_long(argc, argv, "b:i:p:t:vh", opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, "b:i:p:t:s:z:vh", opts, NULL)) != -1) {
         switch (c) {
         case 'b': a->bus = optarg; break;
         case 'i':
@@ -104,6 +113,16 @@ static int parse_args(int argc, char **argv, struct node_args *a)
             a->tick_us = strtol(optarg, &end, 10);
             if (*optarg == '\0' || *end != '\0' || a->tick_us < 100 || a->tick_us > 100000) {
                 (void)fprintf(stderr, "%s: bad tick '%s' (100-100000 us)\n", argv[0], optarg);
+                return 1;
+            }
+            break;
+        case 's': a->store = optarg; break;
+        case 'z':
+            a->torque_offset = strtol(optarg, &end, 10);
+            if (*optarg == '\0' || *end != '\0' || a->torque_offset < -100000 ||
+                a->torque_offset > 100000) {
+                (void)fprintf(stderr, "%s: bad torque offset '%s' (-100000..100000 mNm)\n", argv[0],
+                              optarg);
                 return 1;
             }
             break;
@@ -132,6 +151,19 @@ static int parse_args(int argc, char **argv, struct node_args *a)
         a->pos_deg = a->id >= 7 ? 0.0 : 180.0;
     }
     return -1;
+}
+
+/* --store: the HAL's storage (one per process, as a board has one flash). */
+static nvstore_t store;
+static fw_err_t store_read(void *ctx, uint32_t off, void *buf, size_t len)
+{
+    (void)ctx;
+    return nvstore_read(&store, off, buf, len);
+}
+static fw_err_t store_write(void *ctx, uint32_t off, const void *buf, size_t len)
+{
+    (void)ctx;
+    return nvstore_write(&store, off, buf, len);
 }
 
 /* The socket reader: what fits in the RX queue (the rest waits in the socket
@@ -199,7 +231,8 @@ static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *ha
 int main(int argc, char **argv)
 {
     struct node_args a = {.bus = NULL, .id = -1, .pos_deg = NAN,
-                          .tick_us = 1000000 / FW_CFG_TICK_HZ, .verbose = 0};
+                          .tick_us = 1000000 / FW_CFG_TICK_HZ, .verbose = 0, .store = NULL,
+                          .torque_offset = 0};
     int rc = parse_args(argc, argv, &a);
     if (rc >= 0) {
         return rc;
@@ -208,12 +241,23 @@ int main(int argc, char **argv)
     if (hal_socketcan_open(&can, a.bus) != 0) {
         return 1;   /* perror printed */
     }
-    plant_t plant = {.on = false};
+    plant_t plant = {.on = false, .torque_offset_mNm = (int32_t)a.torque_offset};
     fw_actuator_type_t type = FW_TYPE_BIG;
     (void)fw_config_node_type((uint8_t)a.id, &type); /* id checked above */
     sp_ref_plant_init(&plant.ref, type, a.pos_deg * 1000.0);
     fw_hal_t hal;
     hal_socketcan_fill(&hal, &can, &plant);
+    int store_fd = -1;
+    if (a.store != NULL) {
+        if (file_store_open(&store, &store_fd, a.store) != 0) {
+            (void)fprintf(stderr, "%s: cannot open the parameter file '%s': %s\n", argv[0], a.store,
+                          strerror(errno));
+            hal_socketcan_close(&can);
+            return 1;
+        }
+        hal.nvm_read = store_read;
+        hal.nvm_write = store_write;
+    }
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -240,5 +284,8 @@ int main(int argc, char **argv)
     }
     run(&a, &loop, &hal, &plant);
     hal_socketcan_close(&can);
+    if (store_fd >= 0) {
+        (void)close(store_fd);
+    }
     return 0;
 }
