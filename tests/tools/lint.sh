@@ -22,7 +22,7 @@ fi
 echo "== clang-tidy ($(clang-tidy --version | grep -m1 -o 'version [0-9.]*'))"
 host_srcs=() arm_srcs=()
 for f in "${srcs[@]}"; do
-  case $f in firmware/boards/qemu-mps2/*) arm_srcs+=("$f") ;; *) host_srcs+=("$f") ;; esac
+  case $f in firmware/boards/qemu-mps2/*|firmware/boards/stm32g4/*) arm_srcs+=("$f") ;; *) host_srcs+=("$f") ;; esac
 done
 tidy_ok=1
 if [ ${#host_srcs[@]} -gt 0 ]; then

@@ -1,4 +1,5 @@
 /* file_store.c -- nvstore's slots in a file (file_store.h). */
+#define _GNU_SOURCE /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): pread, pwrite, fdatasync */
 #include "file_store.h"
 
 #include <fcntl.h>

@@ -126,7 +126,7 @@ static void write_filters(const fdcan_t *c, const fdcan_cfg_t *cfg)
 {
     for (uint32_t i = 0; i < cfg->n_filters; i++) {
         const fdcan_filter_t *f = &cfg->filters[i];
-        fdcan_wr(c->ram + FDCAN_RAM_FLS + 4u * i,
+        fdcan_wr(c->ram + FDCAN_RAM_FLS + (uintptr_t)(4u * i),
                  FDCAN_SFE(f->type, FDCAN_SFEC_FIFO0, f->id1, f->id2));
     }
     /* Without filters every standard frame goes to FIFO 0; with them what no
@@ -187,7 +187,7 @@ fw_err_t fdcan_send(fdcan_t *c, const fw_can_frame_t *f)
         return FW_ERR_BUSY;
     }
     const uint32_t pi = FDCAN_TXFQS_PI(q);
-    const uintptr_t e = c->ram + FDCAN_RAM_TXB + FDCAN_ELEM_BYTES * pi;
+    const uintptr_t e = c->ram + FDCAN_RAM_TXB + (uintptr_t)(FDCAN_ELEM_BYTES * pi);
     uint32_t w0 = (f->flags & FW_CAN_FLAG_EXT) != 0u ? FDCAN_E0_XTD | (f->id & FDCAN_E0_EXTID_MASK)
                                                      : (f->id & 0x7FFu) << FDCAN_E0_STDID_SHIFT;
     if (!fd && (f->flags & FW_CAN_FLAG_RTR) != 0u) {
@@ -289,7 +289,7 @@ void fdcan_isr_rx(fdcan_t *c)
         }
         const uint32_t gi = FDCAN_RXF0S_GI(s);
         fw_can_frame_t f;
-        read_element(c->ram + FDCAN_RAM_RF0 + FDCAN_ELEM_BYTES * gi, &f);
+        read_element(c->ram + FDCAN_RAM_RF0 + (uintptr_t)(FDCAN_ELEM_BYTES * gi), &f);
         wr(c, FDCAN_RXF0A, gi);
         if (c->rx(c->rx_ctx, &f)) {
             c->rx_frames++;
