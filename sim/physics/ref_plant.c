@@ -55,3 +55,45 @@ int32_t sp_ref_plant_torque_mNm(const sp_ref_plant_t *p, int32_t current_mA)
 {
     return (int32_t)(p->kt_mNm_per_mA * (double)current_mA);
 }
+
+int32_t sp_ref_stage_current_mA(const sp_ref_stage_t *s) { return s->on ? s->cmd_mA : 0; }
+
+void sp_ref_stage_step(sp_ref_stage_t *s, double dt_s)
+{
+    sp_ref_plant_step(&s->plant, sp_ref_stage_current_mA(s), dt_s);
+}
+
+static fw_err_t stage_encoder(void *ctx, int32_t *pos_mdeg)
+{
+    const sp_ref_stage_t *s = ctx;
+    if (s->encoder_fail) {
+        return FW_ERR_SENSOR;
+    }
+    *pos_mdeg = (int32_t)s->plant.pos_mdeg;
+    return FW_OK;
+}
+
+static fw_err_t stage_current(void *ctx, int32_t *mA)
+{
+    *mA = sp_ref_stage_current_mA(ctx);
+    return FW_OK;
+}
+
+static fw_err_t stage_torque(void *ctx, int32_t *mNm)
+{
+    const sp_ref_stage_t *s = ctx;
+    *mNm = sp_ref_plant_torque_mNm(&s->plant, sp_ref_stage_current_mA(s)) + s->torque_offset_mNm;
+    return FW_OK;
+}
+
+static void stage_output_set(void *ctx, int32_t mA) { ((sp_ref_stage_t *)ctx)->cmd_mA = mA; }
+static void stage_output_enable(void *ctx, bool on) { ((sp_ref_stage_t *)ctx)->on = on; }
+
+void sp_ref_stage_hal(fw_hal_t *hal)
+{
+    hal->encoder_read = stage_encoder;
+    hal->current_read = stage_current;
+    hal->torque_read = stage_torque;
+    hal->output_set = stage_output_set;
+    hal->output_enable = stage_output_enable;
+}

@@ -25,6 +25,7 @@
 #include <stdint.h>
 
 #include "jaco2_arm.h"
+#include "fw_hal.h"
 #include "fw_types.h"
 
 #ifdef __cplusplus
@@ -60,6 +61,37 @@ void sp_ref_plant_step(sp_ref_plant_t *p, int32_t current_mA, double dt_s);
 /* The output torque at current_mA (what a torque sensor reads), mNm,
  * truncated toward zero. */
 int32_t sp_ref_plant_torque_mNm(const sp_ref_plant_t *p, int32_t current_mA);
+
+/* ---- the plant behind a power stage, as a board's HAL sees it ----------- */
+
+/* The reference plant behind an ideal power stage: what the boards that run
+ * the node on the reference plant (qemu-mps2, stm32g4, linux-node) read and
+ * drive through their HAL. The current is the command while the stage is on
+ * and 0 while it is off; the torque sensor reads the plant's torque at that
+ * current plus its zero error; a failing encoder (a fault injected from
+ * outside) makes encoder_read fail. */
+typedef struct sp_ref_stage {
+    sp_ref_plant_t plant;
+    int32_t cmd_mA;            /* the core's last command (output_set) */
+    bool on;                   /* the power stage (output_enable) */
+    bool encoder_fail;         /* encoder_read answers FW_ERR_SENSOR */
+    int32_t torque_offset_mNm; /* the torque sensor's reading at rest */
+} sp_ref_stage_t;
+
+/* Sets hal's encoder_read, current_read, torque_read, output_set and
+ * output_enable to the stage's. hal->ctx must point at an sp_ref_stage_t or
+ * at a struct whose first member is one (C11 6.7.2.1: a pointer to a struct
+ * is a pointer to its first member); a board checks that with
+ * SP_REF_STAGE_FIRST(board_type, member). */
+void sp_ref_stage_hal(fw_hal_t *hal);
+#define SP_REF_STAGE_FIRST(type, member) \
+    _Static_assert(offsetof(type, member) == 0, "sp_ref_stage_hal: the stage must be the HAL context's first member")
+
+/* The current the stage puts through the plant, mA. */
+int32_t sp_ref_stage_current_mA(const sp_ref_stage_t *s);
+
+/* Advance the plant by dt_s seconds at the stage's current. */
+void sp_ref_stage_step(sp_ref_stage_t *s, double dt_s);
 
 #ifdef __cplusplus
 }

@@ -72,46 +72,15 @@ static fw_err_t can_status(void *ctx, fw_can_status_t *st)
 /* A CAN FD bus: FD frames are on (CAN_RAW_FD_FRAMES; never with no_fd). */
 static bool can_fd(void *ctx) { return canbus_fd_capable(((hal_socketcan_t *)ctx)->bus) != 0; }
 
-/* The plant side of the HAL. */
-static fw_err_t encoder_read(void *ctx, int32_t *pos)
-{
-    hal_socketcan_t *h = ctx;
-    if (h->plant->encoder_fail) {
-        return FW_ERR_SENSOR;
-    }
-    *pos = (int32_t)h->plant->ref.pos_mdeg;
-    return FW_OK;
-}
+SP_REF_STAGE_FIRST(hal_socketcan_t, stage);
 
-static fw_err_t current_read(void *ctx, int32_t *mA)
-{
-    hal_socketcan_t *h = ctx;
-    *mA = h->plant->on ? h->plant->cmd_mA : 0;
-    return FW_OK;
-}
-
-static fw_err_t torque_read(void *ctx, int32_t *mNm)
-{
-    const plant_t *p = ((hal_socketcan_t *)ctx)->plant;
-    *mNm = sp_ref_plant_torque_mNm(&p->ref, p->on ? p->cmd_mA : 0) + p->torque_offset_mNm;
-    return FW_OK;
-}
-
-static void output_set(void *ctx, int32_t mA) { ((hal_socketcan_t *)ctx)->plant->cmd_mA = mA; }
-static void output_enable(void *ctx, bool on) { ((hal_socketcan_t *)ctx)->plant->on = on; }
-
-void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant)
+void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h)
 {
     memset(hal, 0, sizeof *hal);
-    h->plant = plant;
     hal->ctx = h;
     hal->can_send = can_send;
     hal->can_receive = can_receive;
     hal->can_status = can_status;
     hal->can_fd = can_fd;
-    hal->encoder_read = encoder_read;
-    hal->current_read = current_read;
-    hal->torque_read = torque_read;
-    hal->output_set = output_set;
-    hal->output_enable = output_enable;
+    sp_ref_stage_hal(hal);
 }

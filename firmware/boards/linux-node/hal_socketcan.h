@@ -13,17 +13,9 @@
 #include "fw_hal.h"
 #include "ref_plant.h"
 
-typedef struct plant {
-    sp_ref_plant_t ref;
-    int32_t cmd_mA;    /* last command of the core */
-    bool on;           /* power stage */
-    bool encoder_fail; /* injected fault (SIGUSR1) */
-    int32_t torque_offset_mNm; /* the torque sensor's reading at rest (--torque-offset) */
-} plant_t;
-
 typedef struct hal_socketcan {
+    sp_ref_stage_t stage; /* first: the HAL's sensors and output (sp_ref_stage_hal) */
     canbus_t *bus;
-    plant_t *plant;
     unsigned long tx_errors;
 } hal_socketcan_t;
 
@@ -31,7 +23,8 @@ typedef struct hal_socketcan {
  * 0, or -1 after saying on stderr what failed. */
 int hal_socketcan_open(hal_socketcan_t *h, const char *spec);
 void hal_socketcan_close(hal_socketcan_t *h);
-/* Fills the core's HAL table with this board's functions. */
-void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h, plant_t *plant);
+/* Fills the core's HAL table with this board's functions: h's bus, and its
+ * stage for the sensors and the output (set h->stage up after the open). */
+void hal_socketcan_fill(fw_hal_t *hal, hal_socketcan_t *h);
 
 #endif

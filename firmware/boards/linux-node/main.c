@@ -215,7 +215,7 @@ static void wait_period(struct timespec *next, long tick_us, node_loop_t *loop,
 }
 
 /* The node on its socket until a signal stops it. */
-static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, plant_t *plant,
+static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, sp_ref_stage_t *plant,
                 int fd)
 {
     co_402_t *node = &loop->drive;
@@ -232,7 +232,7 @@ static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *ha
                         plant->encoder_fail ? "failing" : "back");
             }
         }
-        sp_ref_plant_step(&plant->ref, plant->on ? plant->cmd_mA : 0, (double)a->tick_us * 1e-6);
+        sp_ref_stage_step(plant, (double)a->tick_us * 1e-6);
         read_socket(loop, hal, &rx_errors);
         node_loop_step(loop, mono_us());
         if (a->verbose && co_402_state(node) != last) {
@@ -264,12 +264,13 @@ int main(int argc, char **argv)
     if (hal_socketcan_open(&can, a.bus) != 0) {
         return 1;   /* perror printed */
     }
-    plant_t plant = {.on = false, .torque_offset_mNm = (int32_t)a.torque_offset};
+    sp_ref_stage_t *plant = &can.stage; /* off, no command, no fault */
+    plant->torque_offset_mNm = (int32_t)a.torque_offset;
     fw_actuator_type_t type = FW_TYPE_BIG;
     (void)fw_config_node_type((uint8_t)a.id, &type); /* id checked above */
-    sp_ref_plant_init(&plant.ref, type, a.pos_deg * 1000.0);
+    sp_ref_plant_init(&plant->plant, type, a.pos_deg * 1000.0);
     fw_hal_t hal;
-    hal_socketcan_fill(&hal, &can, &plant);
+    hal_socketcan_fill(&hal, &can);
     int store_fd = -1;
     if (a.store != NULL) {
         if (file_store_open(&store, &store_fd, a.store) != 0) {
@@ -305,7 +306,7 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus,
                 co_402_state_name(co_402_state(&loop.drive)));
     }
-    run(&a, &loop, &hal, &plant, canbus_fd(can.bus));
+    run(&a, &loop, &hal, plant, canbus_fd(can.bus));
     hal_socketcan_close(&can);
     if (store_fd >= 0) {
         (void)close(store_fd);

@@ -78,12 +78,10 @@ void Uart0Rx_Handler(void);
 /* The board: everything the interrupts and the main loop share, in one
  * place. Who writes what is in the comment of each member. */
 typedef struct board {
+    sp_ref_stage_t stage;              /* first (sp_ref_stage_hal); SysTick */
     node_loop_t loop;                  /* SysTick; node_loop_rx from UART RX */
     fw_can_frame_t rx_buf[64];
     fw_can_frame_t tx_buf[32];
-    sp_ref_plant_t plant;              /* SysTick */
-    int32_t cmd_mA;                    /* SysTick (the core's output) */
-    bool stage_on;
     slcan_adapter_t slcan;             /* UART RX; `open` read by SysTick */
     slcan_rx_t line;                   /* UART RX */
     byteq_t lines_out;                 /* SysTick -> main: the node's frames */
@@ -104,28 +102,7 @@ static board_t board;
 
 /* ---- the HAL: the reference plant behind a power stage, SLCAN out -------- */
 
-static fw_err_t encoder_read(void *ctx, int32_t *pos_mdeg)
-{
-    *pos_mdeg = (int32_t)((board_t *)ctx)->plant.pos_mdeg;
-    return FW_OK;
-}
-
-static fw_err_t current_read(void *ctx, int32_t *mA)
-{
-    const board_t *b = ctx;
-    *mA = b->stage_on ? b->cmd_mA : 0;
-    return FW_OK;
-}
-
-static fw_err_t torque_read(void *ctx, int32_t *mNm)
-{
-    const board_t *b = ctx;
-    *mNm = sp_ref_plant_torque_mNm(&b->plant, b->stage_on ? b->cmd_mA : 0);
-    return FW_OK;
-}
-
-static void output_set(void *ctx, int32_t mA) { ((board_t *)ctx)->cmd_mA = mA; }
-static void output_enable(void *ctx, bool on) { ((board_t *)ctx)->stage_on = on; }
+SP_REF_STAGE_FIRST(board_t, stage);
 
 /* The TX queue's drain (SysTick): the frame as its SLCAN line. A closed
  * channel is a controller off the bus: the frame is lost (counted). */
@@ -148,11 +125,7 @@ static void hal_fill(fw_hal_t *hal, board_t *b)
     memset(hal, 0, sizeof *hal);
     hal->ctx = b;
     hal->can_send = can_send;
-    hal->encoder_read = encoder_read;
-    hal->current_read = current_read;
-    hal->torque_read = torque_read;
-    hal->output_set = output_set;
-    hal->output_enable = output_enable;
+    sp_ref_stage_hal(hal);
     /* time_us stays NULL: the clock is the SysTick context's (nothing of the
      * node calls it; the node's time is passed into every step). */
 }
@@ -174,7 +147,7 @@ static uint32_t clock_now_us(board_t *b)
 /* One control period at t_us: the plant, then the node. */
 static void control_step(board_t *b, uint32_t t_us)
 {
-    sp_ref_plant_step(&b->plant, b->stage_on ? b->cmd_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
+    sp_ref_stage_step(&b->stage, 1.0 / (double)FW_CFG_TICK_HZ);
     node_loop_step(&b->loop, t_us);
     atomic_store(&b->steps, atomic_load(&b->steps) + 1u);
 }
@@ -356,7 +329,7 @@ int main(void)
     const uint8_t id = args.id;
     fw_actuator_type_t type = FW_TYPE_BIG;
     (void)fw_config_node_type(id, &type);
-    sp_ref_plant_init(&b->plant, type, id >= 7u ? 0.0 : 180000.0);
+    sp_ref_plant_init(&b->stage.plant, type, id >= 7u ? 0.0 : 180000.0);
     const char serial[4] = {'J', 'C', '0', (char)('0' + id)};
     slcan_adapter_init(&b->slcan, BOARD_SLCAN_VERSION, serial);
     slcan_rx_init(&b->line);

@@ -62,14 +62,12 @@ void Fdcan1It0_Handler(void);
 void Fdcan1It1_Handler(void);
 
 typedef struct board {
+    sp_ref_stage_t stage;              /* first (sp_ref_stage_hal); main loop */
     node_loop_t loop;                 /* main loop; node_loop_rx from FDCAN IT0 */
     fw_can_frame_t rx_buf[64];
     fw_can_frame_t tx_buf[32];
     fdcan_t can;                      /* see fdcan.h for who touches what */
     nvstore_t store;                  /* main loop */
-    sp_ref_plant_t plant;             /* main loop */
-    int32_t cmd_mA;
-    bool stage_on;
     atomic_uint_least32_t ms;         /* SysTick: milliseconds since start */
     uint32_t ms_done;                 /* main loop: periods run */
     uint32_t periods_lost;            /* main loop: skipped beyond the catch-up */
@@ -79,28 +77,7 @@ typedef struct board {
 static board_t board;
 
 /* ---- the HAL --------------------------------------------------------------- */
-static fw_err_t encoder_read(void *ctx, int32_t *pos_mdeg)
-{
-    *pos_mdeg = (int32_t)((board_t *)ctx)->plant.pos_mdeg;
-    return FW_OK;
-}
-
-static fw_err_t current_read(void *ctx, int32_t *mA)
-{
-    const board_t *b = ctx;
-    *mA = b->stage_on ? b->cmd_mA : 0;
-    return FW_OK;
-}
-
-static fw_err_t torque_read(void *ctx, int32_t *mNm)
-{
-    const board_t *b = ctx;
-    *mNm = sp_ref_plant_torque_mNm(&b->plant, b->stage_on ? b->cmd_mA : 0);
-    return FW_OK;
-}
-
-static void output_set(void *ctx, int32_t mA) { ((board_t *)ctx)->cmd_mA = mA; }
-static void output_enable(void *ctx, bool on) { ((board_t *)ctx)->stage_on = on; }
+SP_REF_STAGE_FIRST(board_t, stage);
 
 static fw_err_t can_send(void *ctx, const fw_can_frame_t *f) { return fdcan_send(&((board_t *)ctx)->can, f); }
 
@@ -127,11 +104,7 @@ static void hal_fill(fw_hal_t *hal, board_t *b)
     hal->ctx = b;
     hal->can_send = can_send;
     hal->can_status = can_status;
-    hal->encoder_read = encoder_read;
-    hal->current_read = current_read;
-    hal->torque_read = torque_read;
-    hal->output_set = output_set;
-    hal->output_enable = output_enable;
+    sp_ref_stage_hal(hal);
     hal->nvm_read = nvm_read;
     hal->nvm_write = nvm_write;
 }
@@ -223,7 +196,7 @@ static void run_periods(board_t *b)
     uint32_t n = 0;
     while (b->ms_done != ms && n < BOARD_CATCH_UP_MAX) {
         b->ms_done++;
-        sp_ref_plant_step(&b->plant, b->stage_on ? b->cmd_mA : 0, 1.0 / (double)FW_CFG_TICK_HZ);
+        sp_ref_stage_step(&b->stage, 1.0 / (double)FW_CFG_TICK_HZ);
         node_loop_step(&b->loop, b->ms_done * (uint32_t)FW_CFG_TICK_US);
         n++;
     }
@@ -245,7 +218,7 @@ int main(void)
     const uint8_t id = STM32_NODE_ID;
     fw_actuator_type_t type = FW_TYPE_BIG;
     (void)fw_config_node_type(id, &type);
-    sp_ref_plant_init(&b->plant, type, id >= 7u ? 0.0 : 180000.0);
+    sp_ref_plant_init(&b->stage.plant, type, id >= 7u ? 0.0 : 180000.0);
     nvstore_ops_t ops;
     flash_store_ops(&ops);
     (void)nvstore_open(&b->store, &ops); /* none valid: the defaults */
