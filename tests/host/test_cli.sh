@@ -186,11 +186,22 @@ check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its softwa
   fk --deg 180 20 180 180 180 180
 check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its software limits \[19, 341\] deg' \
   gravity --deg 180 180 342 180 180 180
-# the frame budget is judged before LCM or the bus is opened: the rate is
-# refused, not the bus
-check_usage "telemetry --rate 500 refused before the bus" 1 \
-  '^jaco2 telemetry: --rate 500: the cycle needs 1975 bits = 98.8 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 455 Hz$' \
-  telemetry --rate 500 --bus /nonexistent
+# the frame budget is judged before LCM or the bus is opened: a rate no bus
+# carries (classic or CAN FD) is refused, not the missing bus
+check_usage "telemetry --rate 1000 refused before the bus" 1 \
+  '^jaco2 telemetry: --rate 1000: the cycle needs 1969 bits = 196\.9 % of 1 Mbit/s at 1000 Hz; the highest rate within 90 % is 455 Hz; on a CAN FD bus \(5 Mbit/s data phase\) 90\.6 %, at most 993 Hz$' \
+  telemetry --rate 1000 --bus sim:/nonexistent/bus
+# a rate only CAN FD carries, on a classic bus: refused once the bus says what it is
+cb=$(mktemp -d /tmp/jaco2_cli_bus.XXXXXX)
+build/bin/jaco2-bus "$cb/bus" >/dev/null 2>&1 &
+cbp=$!
+for _ in $(seq 100); do build/bin/jaco2-bus ctl "$cb/bus" time >/dev/null 2>&1 && break; sleep 0.1; done
+check_usage "telemetry --rate 500 on a classic bus: refused, naming the bus" 1 \
+  '^jaco2 telemetry: --rate 500 on this classic bus: the cycle needs 1975 bits = 98\.8 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 455 Hz$' \
+  telemetry --rate 500 --bus "sim:$cb/bus"
+kill $cbp 2>/dev/null
+wait $cbp 2>/dev/null
+rm -rf "$cb"
 
 rm -f /tmp/jaco2_cli_err.$$
 echo "@@ jaco2 fk reset: $("$J" fk --deg 180 180 180 180 180 180 | python3 -c 'import json,sys; print([round(v, 4) + 0.0 for v in json.load(sys.stdin)["position_m"]], "m")')"
