@@ -56,8 +56,9 @@ MARK = re.compile(r"<!-- (run: (?:here|vcan|long|suite [\w-]+)|tour: \w+)\b[^>]*
 PLACEHOLDER = re.compile(r"<|>|\{|\}|\*|…|\.\.\.|\||\[|^build/$")
 # A name in capitals (NAME, FILE) in a path that does not exist is a placeholder.
 CAPITALS = re.compile(r"[A-Z][A-Z0-9_]{2,}")
-# What a run makes (make run, suite make_run): named by the docs, absent in a fresh tree.
-RUN_MADE = ("build/runs/",)
+# What a run makes, named by the docs, absent in a fresh tree before it: make run's run
+# folders, make bench's programs and table, make faults' table.
+RUN_MADE = ("build/runs/", "build/bench/", "build/faults/")
 # LCM: the default URL (ttl=0), inside the network namespace tests/tools/netns.sh made
 ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", TERM="xterm", COLUMNS="80", LINES="24")
 results = {"pass": 0, "fail": 0}
@@ -134,7 +135,8 @@ def typed_ctrl_c(cmd, wait=5.0):
     if alive:
         os.write(fd, b"\x03")
         read(20.0)
-    if status is None:
+    hung = status is None
+    if hung:
         os.kill(pid, signal.SIGKILL)
         status = os.waitpid(pid, 0)[1]
     os.close(fd)
@@ -143,6 +145,8 @@ def typed_ctrl_c(cmd, wait=5.0):
         os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGINT
     if not alive:
         return False, f"ended before Ctrl-C (status {status})\n{text}"
+    if hung:
+        return False, f"did not end within 20 s of Ctrl-C (killed)\n{text}"
     return ended, f"after Ctrl-C: status {status}\n{text}"
 
 
@@ -165,6 +169,12 @@ def run_lines(where, cmds):
                 got.append((name, rc in (None, 0), "" if rc in (None, 0) else p.stdout.read().decode()))
             elif interrupt:
                 good, detail = typed_ctrl_c(local(code))
+                if not good and "did not end" in detail:
+                    # once more: a loaded machine has left a program deaf to Ctrl-C for
+                    # 20 s (python-can's can.logger, once); a line that hangs fails twice
+                    good, again = typed_ctrl_c(local(code))
+                    detail = detail + "\n(run once more)\n" + again
+                    name += "  (run twice: the first did not end on Ctrl-C)"
                 got.append((name, good, detail))
             else:  # output into a file: what the line leaves running must not hold a pipe open
                 with tempfile.TemporaryFile() as log:
