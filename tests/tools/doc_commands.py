@@ -114,6 +114,9 @@ def typed_ctrl_c(cmd, wait=5.0):
     when it still ran then and ended (0, or by the SIGINT) within 20 s."""
     pid, fd = pty.fork()
     if pid == 0:
+        # a user's terminal: SIGINT not ignored (a suite started in the background by a
+        # non-interactive shell inherits it ignored, and Python programs keep it so)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
         os.execvpe("bash", ["bash", "-c", cmd], ENV)
     fcntl.ioctl(fd, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
     out, status = b"", None
@@ -161,17 +164,20 @@ def run_lines(where, cmds):
         interrupt = "ctrl-c" in comment.lower()
         try:
             if code.endswith("&"):
+                # its output into a file: a pipe nobody reads would stop it once full
+                log = tempfile.TemporaryFile()
                 p = subprocess.Popen(["bash", "-c", local(code[:-1])], env=ENV, start_new_session=True,
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                                     stdout=log, stderr=subprocess.STDOUT)
                 started.append(p)
                 time.sleep(1.0)
                 rc = p.poll()
-                got.append((name, rc in (None, 0), "" if rc in (None, 0) else p.stdout.read().decode()))
+                log.seek(0)
+                got.append((name, rc in (None, 0), "" if rc in (None, 0) else log.read().decode(errors="replace")))
             elif interrupt:
                 good, detail = typed_ctrl_c(local(code))
                 if not good and "did not end" in detail:
-                    # once more: a loaded machine has left a program deaf to Ctrl-C for
-                    # 20 s (python-can's can.logger, once); a line that hangs fails twice
+                    # once more: a loaded machine can leave a program deaf to Ctrl-C
+                    # for a while; a line that hangs fails twice
                     good, again = typed_ctrl_c(local(code))
                     detail = detail + "\n(run once more)\n" + again
                     name += "  (run twice: the first did not end on Ctrl-C)"
