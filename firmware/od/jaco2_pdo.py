@@ -32,16 +32,19 @@ bytes; the node refuses a mapping over 8 bytes on a classic bus, SDO abort
 a classic one. "fd" carries every field of a node in one TPDO every SYNC.
 """
 
+# RPDO1 at every SYNC (controlword, target position): the standard and fd maps'
+RPDO_EVERY_SYNC = [
+    (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
+    None,
+    None,
+    None,
+]
+
 MAPS = {
     "standard": dict(
         title="every SYNC: state, position, velocity, current, torque; "
               "every 10th: temperature, derating, error, accelerometer",
-        rpdo=[
-            (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
-            None,
-            None,
-            None,
-        ],
+        rpdo=RPDO_EVERY_SYNC,
         tpdo=[
             (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0)]),   # statusword, mode, position
             (1, [(0x606C, 0), (0x6078, 0), (0x6077, 0)]),   # velocity, current, torque
@@ -71,12 +74,7 @@ MAPS = {
               "velocity, current, torque, temperature, derating, error, accelerometer) "
               "and the target",
         fd=True,
-        rpdo=[
-            (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
-            None,
-            None,
-            None,
-        ],
+        rpdo=RPDO_EVERY_SYNC,
         tpdo=[
             (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0), (0x606C, 0), (0x6078, 0),
                  (0x6077, 0), (0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0),

@@ -232,9 +232,9 @@ def check_suite(where, doc, name):
         check(f"{where}: run by suite {name}", False, f"tests/suites.txt has no suite {name}")
         return
     seen, names = set(), []
-    todo = list(scripts)
-    while todo:  # the suite's scripts and the project files they name, two levels deep
-        f = todo.pop()
+    pending = list(scripts)
+    while pending:  # the suite's scripts and the project files they name (up to 13 files)
+        f = pending.pop()
         if f in seen or len(seen) > 12:
             continue
         seen.add(f)
@@ -242,7 +242,7 @@ def check_suite(where, doc, name):
         names.append(text)
         for m in re.findall(r"(tests/[\w/.-]+\.(?:py|sh))", text):
             if os.path.isfile(m):
-                todo.append(m)
+                pending.append(m)
     glob_all = doc.startswith("docs/") and any('glob.glob("docs/*.md")' in t for t in names)
     check(f"{where}: run by suite {name} (its scripts read {doc})", any(doc in t for t in names) or glob_all,
           f"no script of suite {name} names {doc}: {', '.join(sorted(seen))}")
