@@ -11,7 +11,8 @@
 # summary; a suite that exits non-zero without counting a failure counts one.
 # Each result line starts with "[k/N mm:ss]": the suite's place and the time
 # since the start; on a terminal the suite running now is shown until it ends.
-# The summary names the slowest suites. The last line is the total,
+# The summary repeats the failing lines of each failed suite (up to four, for
+# a CI log read from its tail) and names the slowest suites. The last line is the total,
 # "N passed, N failed"; the exit status is 0 only when nothing failed.
 # --only runs just the suites named (a unit program by its file name), e.g.
 #   tests/run_suites.sh --only simbus,lint
@@ -126,6 +127,11 @@ done
 echo
 if [ ${#failed_suites[@]} -gt 0 ]; then
   echo "failed suites: ${failed_suites[*]} (logs in $logs/)"
+  # What failed, again at the end: a CI log is often read from its tail.
+  for name in "${failed_suites[@]}"; do
+    grep -aE '^ *(FAIL|not ok)\b|^FAILED |^E  +|:[FE]:|counted no test' "$logs/$name.log" |
+      head -n 4 | cut -c1-220 | sed "s/^ */    $name: /"
+  done
 fi
 if [ ${#durations[@]} -gt 1 ]; then
   echo "slowest suites: $(printf '%s\n' "${durations[@]}" | sort -rn | head -n 5 |

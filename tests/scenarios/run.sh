@@ -177,7 +177,13 @@ kill -KILL "$p3"
 sleep 0.5
 c1=$(grep -c ' 702#' "$T/kill.log")
 d1=$(grep -c ' 703#' "$T/kill.log")
-sleep 1.5
+# node 2 heartbeats on (within 1.5 s, up to 15 s where qemu holds the bus up)
+for _ in $(seq 150); do
+	sleep 0.1
+	c2=$(grep -c ' 702#' "$T/kill.log")
+	[ "$c2" -gt $((c1 + 2)) ] && break
+done
+sleep 0.3
 c2=$(grep -c ' 702#' "$T/kill.log")
 d2=$(grep -c ' 703#' "$T/kill.log")
 if [ "$(alive_count "$pids")" = 8 ] && kill -0 "$sp" 2>/dev/null && [ "$c2" -gt "$c1" ] && [ "$d2" = "$d1" ]; then
@@ -245,7 +251,11 @@ $SIM -b "$b" -L "$T/faults.log" -f sensor:4:encoder@0.5 -f cut:5@0.5 2>"$T/fault
 sp=$!
 launched+=("$sp")
 wait_pids "$T/faults.err"
-sleep 2
+# 2 s of heartbeats: node 6 sends 15 or more (up to 20 s where qemu runs slow)
+for _ in $(seq 200); do
+	sleep 0.1
+	[ "$(grep -c ' 706#' "$T/faults.log")" -ge 20 ] && break
+done
 kill -TERM "$sp"
 wait "$sp"
 if grep -q ' 084#0073' "$T/faults.log"; then

@@ -184,7 +184,7 @@ static void read_socket(node_loop_t *loop, const fw_hal_t *hal, unsigned long *r
 /* Waits for the next period's start (next += tick), answering what comes in
  * meanwhile at once (node_loop_service: a SYNC's TPDOs go out on
  * reception): the bus's descriptor polled up to the absolute deadline. */
-static void wait_period(struct timespec *next, long tick_us, node_loop_t *loop,
+static void wait_period(struct timespec *next, long tick_us, uint32_t t_us, node_loop_t *loop,
                         const fw_hal_t *hal, int fd, unsigned long *rx_errors)
 {
     next->tv_nsec += tick_us * 1000;
@@ -209,18 +209,24 @@ static void wait_period(struct timespec *next, long tick_us, node_loop_t *loop,
                                 .tv_nsec = (long)(left_ns % 1000000000)};
         if (ppoll(&p, 1, &left, NULL) > 0) {
             read_socket(loop, hal, rx_errors);
-            node_loop_service(loop, mono_us());
+            node_loop_service(loop, t_us);
         }
     }
 }
 
-/* The node on its socket until a signal stops it. */
+/* The node on its socket until a signal stops it. Its clock is its tick
+ * count (t_us, from t0_us), as an MCU's timer: the plant steps one period a
+ * tick, so the core must see one period a tick too. (With the wall clock, a
+ * late period's catch-up ticks, microseconds apart, read a whole period of
+ * motion as a velocity a hundred times too high: bursts at the current cap
+ * while holding, 0.2 deg of chatter under qemu.) */
 static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *hal, sp_ref_stage_t *plant,
-                int fd)
+                int fd, uint32_t t0_us)
 {
     co_402_t *node = &loop->drive;
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
+    uint32_t t_us = t0_us;
     co_402_state_t last = co_402_state(node);
     unsigned long rx_errors = 0;
     while (!stop_req) {
@@ -234,12 +240,13 @@ static void run(const struct node_args *a, node_loop_t *loop, const fw_hal_t *ha
         }
         sp_ref_stage_step(plant, (double)a->tick_us * 1e-6);
         read_socket(loop, hal, &rx_errors);
-        node_loop_step(loop, mono_us());
+        t_us += (uint32_t)a->tick_us;
+        node_loop_step(loop, t_us);
         if (a->verbose && co_402_state(node) != last) {
             last = co_402_state(node);
             (void)fprintf(stderr, "jaco2-node %ld: %s\n", a->id, co_402_state_name(last));
         }
-        wait_period(&next, a->tick_us, loop, hal, fd, &rx_errors);
+        wait_period(&next, a->tick_us, t_us, loop, hal, fd, &rx_errors);
     }
     fw_actuator_disable(&node->act);
     if (a->verbose) {
@@ -297,7 +304,8 @@ int main(int argc, char **argv)
     static node_loop_t loop;   /* one instance, owned here */
     node_loop_cfg_t lcfg = {.node_id = (uint8_t)a.id, .hal = &hal, .rx_buf = rx_buf,
                             .rx_cap = 256, .tx_buf = tx_buf, .tx_cap = 64};
-    if (node_loop_init(&loop, &lcfg, mono_us()) != CO_OK) {
+    const uint32_t t0_us = mono_us();
+    if (node_loop_init(&loop, &lcfg, t0_us) != CO_OK) {
         (void)fprintf(stderr, "%s: node %ld could not start\n", argv[0], a.id);
         hal_socketcan_close(&can);
         return 1;
@@ -306,7 +314,7 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "jaco2-node %ld on %s: %s\n", a.id, a.bus,
                 co_402_state_name(co_402_state(&loop.drive)));
     }
-    run(&a, &loop, &hal, plant, canbus_fd(can.bus));
+    run(&a, &loop, &hal, plant, canbus_fd(can.bus), t0_us);
     hal_socketcan_close(&can);
     if (store_fd >= 0) {
         (void)close(store_fd);
