@@ -39,6 +39,8 @@ $(HOST_OBJ)/%.o: host/%.cpp
 
 # The generated headers host code includes (firmware/od/rules.mk).
 $(KIN_OBJ) $(CLI_OBJ) $(HOST_OBJ)/cli/main.o: $(ARMSPEC_HDR) $(OD_HOST_HDR)
+# jaco2 sdo|scan name the bus's spec forms (CANBUS_SPEC_FORMS, firmware/can/canbus.h)
+$(HOST_OBJ)/cli/cli_sdo.o: HOST_CXXFLAGS += $(CAN_INC)
 
 $(KIN_LIB): $(KIN_OBJ)
 	@mkdir -p $(@D)

@@ -77,7 +77,7 @@ static uint64_t mono_ms(void)
 int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
                       size_t errlen)
 {
-    static const char expect[] = "expected socketcan:IFNAME or sim:PATH";
+    static const char expect[] = "expected " CANBUS_SPEC_FORMS;
     memset(out, 0, sizeof(*out));
     if (!spec || !*spec) {
         seterr(err, errlen, "empty bus spec: %s", expect);
@@ -91,9 +91,11 @@ int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
     size_t klen = (size_t)(colon - spec);
     const char *rest = colon + 1;
     size_t rlen = strlen(rest);
-    if (klen == 9 && strncmp(spec, "socketcan", 9) == 0) {
+    const int fd = klen == 12 && strncmp(spec, "socketcan-fd", 12) == 0;
+    if ((klen == 9 && strncmp(spec, "socketcan", 9) == 0) || fd) {
         if (rlen == 0) {
-            seterr(err, errlen, "bad bus spec '%s': missing interface name after 'socketcan:'", spec);
+            seterr(err, errlen, "bad bus spec '%s': missing interface name after '%.*s:'", spec,
+                   (int)klen, spec);
             return -EINVAL;
         }
         if (rlen >= CANBUS_IFNAME_MAX) {
@@ -110,6 +112,7 @@ int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
             }
         }
         out->kind = CANBUS_SOCKETCAN;
+        out->fd = fd;
     } else if (klen == 3 && strncmp(spec, "sim", 3) == 0) {
         if (rlen == 0) {
             seterr(err, errlen, "bad bus spec '%s': missing socket path after 'sim:'", spec);
@@ -195,7 +198,7 @@ int canbus_check_frame(const void *frame, size_t size, int fd_capable,
 
 /* ---- SocketCAN --------------------------------------------------------- */
 
-static int open_socketcan(struct canbus *b, const char *ifname,
+static int open_socketcan(struct canbus *b, const char *ifname, int want_fd,
                           const struct canbus_opts *o, char *err, size_t errlen)
 {
     int s = socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
@@ -220,10 +223,27 @@ static int open_socketcan(struct canbus *b, const char *ifname,
     memset(&ifr, 0, sizeof(ifr));
     strncpy(ifr.ifr_name, ifname, IFNAMSIZ - 1);
     int fdcap = 0;
-    if (ioctl(s, SIOCGIFMTU, &ifr) == 0 && ifr.ifr_mtu == CANFD_MTU && !o->no_fd) {
+    if (want_fd) {
         int one = 1;
-        if (setsockopt(s, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &one, sizeof(one)) == 0)
-            fdcap = 1;
+        int bad = 1;
+        if (o->no_fd)
+            seterr(err, errlen, "socketcan-fd:%s: this program carries classic frames only: "
+                   "use socketcan:%s", ifname, ifname);
+        else if (ioctl(s, SIOCGIFMTU, &ifr) != 0 || ifr.ifr_mtu != CANFD_MTU)
+            seterr(err, errlen, "socketcan-fd:%s: the interface carries classic frames only "
+                   "(MTU not 72): switch CAN FD on (a vcan: ip link set %s mtu 72; an adapter: "
+                   "ip link set %s type can bitrate 1000000 dbitrate 5000000 fd on) or use "
+                   "socketcan:%s", ifname, ifname, ifname, ifname);
+        else if (setsockopt(s, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &one, sizeof(one)) != 0)
+            seterr(err, errlen, "socketcan-fd:%s: CAN_RAW_FD_FRAMES: %s: use socketcan:%s",
+                   ifname, strerror(errno), ifname);
+        else
+            bad = 0;
+        if (bad) {
+            close(s);
+            return -EPROTONOSUPPORT;
+        }
+        fdcap = 1;
     }
     if (o->recv_own) {
         int one = 1;
@@ -519,7 +539,7 @@ static canbus_t *open_bus(const char *spec, const struct canbus_opts *opts,
     b->nonblock = o.nonblock != 0;
     (void)snprintf(b->spec, sizeof(b->spec), "%s", spec);
     if (sp.kind == CANBUS_SOCKETCAN) {
-        int r = open_socketcan(b, sp.target, &o, err, errlen);
+        int r = open_socketcan(b, sp.target, sp.fd, &o, err, errlen);
         if (r != 0) {
             *e = -r;
             free(b);

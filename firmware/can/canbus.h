@@ -3,9 +3,14 @@
  * host, tools) sends and receives CAN frames through it, on a SocketCAN
  * interface or on the simulated bus (build/bin/jaco2-bus), chosen by a spec:
  *
- *   socketcan:IFNAME   a SocketCAN raw socket on IFNAME (vcan0, can0 ...);
- *                      CAN FD is enabled where the interface's MTU allows
- *   sim:PATH           the simulated bus serving the Unix socket PATH
+ *   socketcan:IFNAME     a SocketCAN raw socket on IFNAME (vcan0, can0 ...),
+ *                        classic frames (tools on the same interface that
+ *                        read classic frames only see every frame)
+ *   socketcan-fd:IFNAME  the same with CAN FD frames on (CAN_RAW_FD_FRAMES);
+ *                        the interface must carry them (MTU 72: a vcan with
+ *                        `ip link set vcan0 mtu 72`, a can0 with `fd on`)
+ *   sim:PATH             the simulated bus serving the Unix socket PATH (FD
+ *                        where the bus was started with a data bitrate)
  *
  * Frames are the structs SocketCAN carries (<linux/can.h>): a classic frame
  * is a struct can_frame (CAN_MTU bytes), an FD frame a struct canfd_frame
@@ -51,14 +56,18 @@ enum canbus_kind { CANBUS_SOCKETCAN = 1, CANBUS_SIM = 2 };
 #define CANBUS_PATH_MAX 108 /* sizeof(sockaddr_un.sun_path) */
 #define CANBUS_IFNAME_MAX 16 /* IFNAMSIZ */
 
+/* The forms of a bus spec, for usage texts and messages. */
+#define CANBUS_SPEC_FORMS "socketcan:IFNAME, socketcan-fd:IFNAME or sim:PATH"
+
 struct canbus_spec {
     enum canbus_kind kind;
+    int fd;                       /* socketcan-fd: CAN FD frames asked for */
     char target[CANBUS_PATH_MAX]; /* interface name or socket path */
 };
 
 /*
  * Parses `spec` without any I/O. Returns 0, or -EINVAL with a message in
- * err (e.g. "bad bus spec 'foo': expected socketcan:IFNAME or sim:PATH").
+ * err (e.g. "bad bus spec 'foo': expected " CANBUS_SPEC_FORMS).
  */
 int canbus_spec_parse(const char *spec, struct canbus_spec *out, char *err,
                       size_t errlen);
@@ -76,7 +85,9 @@ struct canbus_opts {
                            are broken by name, so give distinct names */
     enum canbus_lockstep lockstep;
     int recv_own;       /* also receive the frames this handle sent */
-    int no_fd;          /* socketcan: do not enable CAN FD */
+    int no_fd;          /* refuse CAN FD: socketcan-fd fails, an FD sim bus
+                           is used with classic frames (a classic-only
+                           bridge such as SLCAN) */
     int nonblock;       /* canbus_send() never blocks: -EAGAIN when the
                            transport's queue is full (a node's HAL, whose
                            control period must not wait on the bus) */

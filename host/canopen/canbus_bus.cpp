@@ -58,10 +58,12 @@ void advise(const char *spec, char *err, size_t cap)
         std::snprintf(err + n, cap - n,
                       "; start the simulated arm and its bus with `build/bin/jaco2-sim --bus %s` "
                       "(or `make run`), or give another bus with --bus", spec);
-    else if (std::strncmp(spec, "socketcan:", 10) == 0 && std::strstr(err, "SocketCAN") == nullptr)
+    else if (std::strstr(err, "no such interface") != nullptr) {
+        const char *ifname = std::strchr(spec, ':') + 1;   /* a socketcan spec: parsed */
         std::snprintf(err + n, cap - n,
                       "; a virtual one: `ip link add dev %s type vcan && ip link set up %s` "
-                      "(root), or the simulated bus: --bus sim:PATH", spec + 10, spec + 10);
+                      "(root), or the simulated bus: --bus sim:PATH", ifname, ifname);
+    }
 }
 
 }  // namespace
@@ -74,9 +76,8 @@ bool CanbusPort::open_port(const char *spec, const char *client_name, int lockst
     o.name = client_name;
     o.lockstep = static_cast<canbus_lockstep>(lockstep);
     o.recv_own = 0;
-    /* CAN FD on the simulated bus where it carries it; a SocketCAN interface
-     * stays classic (its nodes do: docs/decisions.md, "CAN FD") */
-    o.no_fd = std::strncmp(spec, "socketcan:", 10) == 0 ? 1 : 0;
+    /* CAN FD on the simulated bus where it carries it, on SocketCAN where the
+     * spec asks for it (socketcan-fd:IFNAME; docs/decisions.md, "CAN FD") */
     bus_ = canbus_open(spec, &o, err, cap);
     if (bus_ == nullptr) advise(spec, err, cap);
     return bus_ != nullptr;

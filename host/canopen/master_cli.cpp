@@ -4,6 +4,7 @@
 #include "args.h"
 #include "arm.h"
 #include "canbus_bus.h"
+#include "canbus.h" // CANBUS_SPEC_FORMS
 #include "master.h"
 #include "text.h"
 #include "jaco2_units.hpp"
@@ -51,7 +52,8 @@ void usage(const char *prog, std::FILE *out)
                  "  zero-torque           the torque-sensor zero procedure\n"
                  "\n"
                  "Options:\n"
-                 "  -b, --bus SPEC        socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
+                 "  -b, --bus SPEC        " CANBUS_SPEC_FORMS "\n"
+                 "                        (default socketcan:vcan0)\n"
                  "  -r, --rate HZ         SYNC rate (default 100)\n"
                  "  -n, --nodes N         nodes 1..N (default 9)\n"
                  "  -s, --speed F         cruise at F (0..1] of every speed cap (default 0.95)\n"

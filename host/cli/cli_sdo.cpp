@@ -10,6 +10,7 @@
 
 #include "canopen/args.h"
 #include "canopen/canbus_bus.h"
+#include "canbus.h" // CANBUS_SPEC_FORMS
 #include "canopen/protocol.h"
 #include "canopen/sdo_client.h"
 
@@ -140,7 +141,8 @@ void sdo_usage(std::FILE *out)
                  "CiA 301 meaning (exit 2).\n"
                  "\n"
                  "Options:\n"
-                 "  -b, --bus SPEC        socketcan:IFNAME or sim:PATH (default %s)\n"
+                 "  -b, --bus SPEC        " CANBUS_SPEC_FORMS "\n"
+                 "                        (default %s)\n"
                  "  -S, --sdo-timeout MS  wait for each answer this long (default %g)\n"
                  "      --raw             read: print the bytes only; write: VALUE is the bytes\n"
                  "                        in hex, least significant first ('C8 00'), sent\n"
@@ -308,7 +310,8 @@ void scan_usage(std::FILE *out)
                  "Sends SDO requests only: no NMT command, no SYNC.\n"
                  "\n"
                  "Options:\n"
-                 "  -b, --bus SPEC        socketcan:IFNAME or sim:PATH (default %s)\n"
+                 "  -b, --bus SPEC        " CANBUS_SPEC_FORMS "\n"
+                 "                        (default %s)\n"
                  "      --ids A-B         the node IDs to ask (default 1-127)\n"
                  "  -S, --sdo-timeout MS  how long every ID has to answer (default %g)\n"
                  "      --listen MS       how long to listen for heartbeats first (default 300)\n"

@@ -140,6 +140,7 @@ std::string event_json(const event_t &e)
     json_text(s, event_kind_name(e.kind));
     s += ", \"node\": " + std::to_string(e.node_id) +
          ", \"code\": " + std::to_string(e.emcy_error_code & 0xFFFF) +
+         ", \"clock_us\": " + std::to_string(e.clock_us) +
          ", \"command_seq\": " + std::to_string(e.command_seq) + ", \"run_id\": \"" +
          run_id_text(e.run_id) + "\", \"text\": ";
     json_text(s, e.text);

@@ -21,6 +21,7 @@
 
 #include "canopen/args.h"
 #include "canopen/canbus_bus.h"
+#include "canbus.h" // CANBUS_SPEC_FORMS
 #include "canopen/master_cli.h"
 #include "canopen/text.h"
 #include "cli.hpp"
@@ -68,7 +69,8 @@ void usage()
                  "whose cycle needs more than 90 %% of the bus is refused.\n"
                  "\n"
                  "Options:\n"
-                 "  -b, --bus SPEC         socketcan:IFNAME or sim:PATH (default socketcan:vcan0)\n"
+                 "  -b, --bus SPEC         " CANBUS_SPEC_FORMS "\n"
+                 "                         (default socketcan:vcan0)\n"
                  "  -r, --rate HZ          SYNC rate, 1..1000 (default 100)\n"
                  "  -n, --nodes N          nodes 1..N (default 9)\n"
                  "  -u, --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL, else\n"
@@ -159,7 +161,7 @@ public:
         status_.run_id = run_id_;
         if (lcm_.publish(telemetry::kChannelStatus, &status_) == 0) published_++;
         std::array<jaco2::event_t, telemetry::kNodes> evs;
-        const std::size_t n = mapper_.drive_changes(m, ut, evs);
+        const std::size_t n = mapper_.drive_changes(m, ut, now_us, evs);
         for (std::size_t i = 0; i < n; i++) publish_event(evs[i]);
     }
 
@@ -185,6 +187,7 @@ public:
         va_end(ap);
         jaco2::event_t ev{};
         ev.utime = wall_us();
+        ev.clock_us = m_.clock().now_us();
         ev.kind = kind;
         ev.command_seq = seq;
         ev.text = telemetry::ascii(b);

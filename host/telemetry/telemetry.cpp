@@ -482,6 +482,7 @@ event_t EventMapper::map(const Master &m, const canopen::Event &e, int64_t utime
 {
     event_t ev{};
     ev.utime = utime_us;
+    ev.clock_us = e.time_us;
     ev.node_id = static_cast<int8_t>(e.node <= kNodes ? e.node : 0);
     ev.emcy_error_code = e.code;
     ev.error_register = e.error_register;
@@ -516,7 +517,7 @@ event_t EventMapper::map(const Master &m, const canopen::Event &e, int64_t utime
     return ev;
 }
 
-std::size_t EventMapper::drive_changes(const Master &m, int64_t utime_us,
+std::size_t EventMapper::drive_changes(const Master &m, int64_t utime_us, int64_t clock_us,
                                        std::array<event_t, kNodes> &out)
 {
     std::size_t count = 0;
@@ -533,6 +534,7 @@ std::size_t EventMapper::drive_changes(const Master &m, int64_t utime_us,
             event_t &ev = out[count++];
             ev = event_t{};
             ev.utime = utime_us;
+            ev.clock_us = clock_us;
             ev.kind = event_t::KIND_FAULT_RESET;
             ev.node_id = static_cast<int8_t>(n.id);
             char b[120];

@@ -205,8 +205,9 @@ public:
     jaco2::event_t map(const canopen::Master &m, const canopen::Event &e, int64_t utime_us,
                        int64_t command_seq) const;
     /* KIND_FAULT_RESET events for drives that left FAULT since the last
-     * call; returns how many were written into out (at most kNodes). */
-    std::size_t drive_changes(const canopen::Master &m, int64_t utime_us,
+     * call, seen at utime_us (wall) and clock_us (the master's clock);
+     * returns how many were written into out (at most kNodes). */
+    std::size_t drive_changes(const canopen::Master &m, int64_t utime_us, int64_t clock_us,
                               std::array<jaco2::event_t, kNodes> &out);
 
 private:

@@ -27,7 +27,8 @@ static void usage(const char *prg)
     fprintf(stderr,
             "%s - copy CAN frames between two buses, both ways.\n\n"
             "Usage: %s [options] <bus A> <bus B>\n"
-            "  (a bus is socketcan:IFNAME or sim:PATH; use CTRL-C to terminate)\n\n"
+            "  (a bus is " CANBUS_SPEC_FORMS ";\n"
+            "  use CTRL-C to terminate)\n\n"
             "Options:\n"
             "         -1           one way only: A to B\n"
             "         -n <name>    client name on a sim bus (default bridge)\n"

@@ -49,7 +49,7 @@ static void usage(FILE *f, const char *prg)
             "Usage: %s [options] <device> <bus>\n"
             "  device: unix:PATH (a Unix socket, e.g. qemu's -serial unix:PATH,server=on)\n"
             "          or a tty (/dev/ttyACM0, a pty of qemu's -serial pty)\n"
-            "  bus:    sim:PATH or socketcan:IFNAME\n\n"
+            "  bus:    sim:PATH or socketcan:IFNAME (SLCAN carries classic frames)\n\n"
             "Options:\n"
             "  -f <id>:<mask>  pass the bus's frames with (frame id & mask) == (id & mask)\n"
             "               to the device (hex, candump style; repeatable, up to %d)\n"

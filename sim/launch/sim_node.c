@@ -110,13 +110,12 @@ static fw_err_t node_can_status(void *ctx, fw_can_status_t *st)
     return can_fw_status(((node_t *)ctx)->bus, st);
 }
 
-/* A CAN FD bus as the simulated bus's welcome says (jaco2-bus --dbitrate).
- * A SocketCAN interface stays a classic bus for the PDOs even where its MTU
- * allows FD (vcan: classic tools share it; docs/decisions.md, "CAN FD"). */
+/* A CAN FD bus as the simulated bus's welcome says (jaco2-bus --dbitrate),
+ * or a SocketCAN interface opened as socketcan-fd:IFNAME (docs/decisions.md,
+ * "CAN FD"). */
 static bool node_can_fd(void *ctx)
 {
-    const canbus_t *bus = ((node_t *)ctx)->bus;
-    return canbus_kind(bus) == CANBUS_SIM && canbus_fd_capable(bus) != 0;
+    return canbus_fd_capable(((node_t *)ctx)->bus) != 0;
 }
 
 static void rx_push(node_t *n, const struct canfd_frame *f, int size)

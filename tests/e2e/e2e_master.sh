@@ -9,7 +9,8 @@
 # Scenarios: bring-up of nine nodes; a multi-joint move that ends within
 # 1 deg of its goal; a refused out-of-range target; a restart of the host
 # that moves nothing; a killed node that makes the rest hold with an event
-# naming it. Prints "N passed, N failed".
+# naming it; CAN FD on the vcan (socketcan-fd:vcan0), and socketcan-fd refused
+# on a classic interface. Prints "N passed, N failed".
 set -u
 cd "$(dirname "$0")/../.."
 if [ "${1:-}" != "--inner" ]; then
@@ -125,6 +126,33 @@ else
 	bad "node loss (rc=$rc)" "$TMP/kill.log"
 fi
 grep -h '"event": "hold"' "$TMP/kill.log" | head -n 1 | sed 's/^/@@ e2e_master: /' | cut -c1-160
+
+# 6. CAN FD on SocketCAN (socketcan-fd:vcan0, the vcan's MTU 72): the nine
+#    nodes and the master send their PDOs as FD frames, the master picks the
+#    fd map (every field in one TPDO), the arm comes up and reports
+stop_nodes
+BUS=socketcan-fd:vcan0
+start_nodes
+if MASTER --bus "$BUS" status >"$TMP/fd.log" 2>&1 &&
+	grep -q '"event": "bringup_ok".*(PDO map fd)' "$TMP/fd.log" &&
+	[ "$(grep '^{"status"' "$TMP/fd.log" | grep -o '"drive": "operation enabled"' | wc -l)" = 9 ] &&
+	near "$(pos "$TMP/fd.log" 2)" 180 1.0; then
+	ok "CAN FD on vcan0: nine nodes up on the fd map, joint 2 at $(pos "$TMP/fd.log" 2) deg"
+else
+	bad "CAN FD on vcan0" "$TMP/fd.log"
+fi
+
+# 7. socketcan-fd on an interface that carries classic frames only (MTU 16):
+#    refused, naming the fix
+#    (a vcan is made with MTU 72: set to 16, a classic-only interface)
+ip link add dev vcanc type vcan && ip link set vcanc mtu 16 && ip link set vcanc up
+timeout 120 "$NODE" --bus socketcan-fd:vcanc --id 1 >"$TMP/classic.log" 2>&1
+rc=$?
+if [ $rc = 1 ] && grep -q "socketcan-fd:vcanc: the interface carries classic frames only (MTU not 72).*ip link set vcanc mtu 72.*or use socketcan:vcanc" "$TMP/classic.log"; then
+	ok "socketcan-fd on a classic interface: refused, naming the fix"
+else
+	bad "socketcan-fd on a classic interface (rc=$rc)" "$TMP/classic.log"
+fi
 
 echo "e2e_master: $pass passed, $fail failed"
 [ $fail = 0 ]

@@ -168,6 +168,7 @@ class Run:
         self.fixed_time = any("{T}" in a for a in sc.get("sim_args", []))
         self.t_move = None
         self.mono_event = None
+        self.bus_event = None     # bus time the LCM events are taken from (fixed-time events)
         self.rec = Recorder()
         self.ctl_sk = None        # bus_ctl()'s control connection to the bus
 
@@ -436,7 +437,11 @@ class Run:
                 if t_up >= S.EVENT_S - 0.4:
                     raise Failed("bring-up and the move to the pose ended at %.2f s, too late "
                                  "for the event at %.2f s" % (t_up, S.EVENT_S))
-                # LCM events are taken from a little before the event on
+                # LCM events are taken from a little before the event on, by
+                # the master's clock (the bus's time): the campaign, not a
+                # lockstep participant, may see the bus there late (a loaded
+                # machine), after the event's first LCM events came in
+                self.bus_event = S.EVENT_S - 0.3
                 self.wait_bus(S.EVENT_S - 0.3)
                 self.mono_event = time.monotonic()
                 self.wait_bus(S.EVENT_S)
@@ -643,7 +648,8 @@ class Run:
         if sc.get("err_behaviour") is not None or sc.get("nmt_after") is not None:
             self.judge_comm_error(frames, tev, t0)
         # LCM events
-        evs = self.rec.events_since(self.mono_event)
+        evs = (self.rec.events_from_clock(self.bus_event) if self.bus_event is not None and
+               self.lockstep else self.rec.events_since(self.mono_event))
         for want in sc["lcm"]:
             kind, node = want[0], want[1]
             code = emcy_code(want[2]) if len(want) > 2 else None

@@ -127,6 +127,7 @@ int main()
         std::memset(&c, 0, sizeof c);
         jaco2::event_t x{};
         c.utime = x.utime = 1700000000999999;
+        c.clock_us = x.clock_us = 86400000123;
         c.kind = x.kind = jaco2::event_t::KIND_FAULT;
         c.node_id = x.node_id = 3;
         c.emcy_error_code = x.emcy_error_code = 0x4310;

@@ -188,6 +188,7 @@ def test_c_and_cxx_encode_what_python_decodes():
     assert e.emcy_data == bytes([1, 2, 3, 0xFE, 0xFF])
     assert e.text == "node 3 (joint 3) fault: over-temperature 81.2 degC"
     assert e.run_id == 0x0123456789ABCDEF
+    assert e.clock_us == 86400000123
 
     c = decode(jaco2.command_t, rows["command_t"][0])
     assert (c.seq, c.kind, c.speed_fraction, c.run_id) == (7, c.KIND_MOVE_JOINTS, 0.5, -2)

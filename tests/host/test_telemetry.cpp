@@ -115,13 +115,14 @@ START_TEST(event_and_status_json)
 
     event_t e{};
     e.utime = 5;
+    e.clock_us = 7;
     e.kind = event_t::KIND_REFUSED;
     e.command_seq = 42;
     e.run_id = -1;
     e.text = "refused: \"x\"";
     const std::string j = tel::event_json(e);
     ck_assert_msg(j == "{\"utime\": 5, \"event\": \"refused\", \"node\": 0, \"code\": 0, "
-                       "\"command_seq\": 42, \"run_id\": \"ffffffffffffffff\", "
+                       "\"clock_us\": 7, \"command_seq\": 42, \"run_id\": \"ffffffffffffffff\", "
                        "\"text\": \"refused: \\\"x\\\"\"}",
                   "%s", j.c_str());
 

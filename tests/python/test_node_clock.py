@@ -50,8 +50,11 @@ def test_a_held_up_node_never_reads_a_speed_past_its_cap() -> None:
     log = bus.dir / "master.out"
     try:
         time.sleep(0.5)
+        # timeouts for a loaded machine: the node held up is not lost (3 s)
         master = subprocess.Popen([str(BIN / "jaco2-master-demo"), "--bus", f"sim:{bus.path}",
-                                   "--speed", "0.5", "--hold", "1", "joint", "2", "250"],
+                                   "--heartbeat-timeout", "3000", "--host-watch", "4000",
+                                   "--sdo-timeout", "1000", "--speed", "0.5", "--hold", "1",
+                                   "joint", "2", "250"],
                                   stdout=open(log, "w"), stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 60
         while '"bringup_ok"' not in log.read_text():

@@ -18,7 +18,13 @@ START_TEST(good_specs)
     ck_assert_int_eq(canbus_spec_parse("socketcan:vcan0", &s, err, sizeof(err)), 0);
     ck_assert_int_eq(s.kind, CANBUS_SOCKETCAN);
     ck_assert_str_eq(s.target, "vcan0");
+    ck_assert_int_eq(s.fd, 0);
+    ck_assert_int_eq(canbus_spec_parse("socketcan-fd:vcan0", &s, err, sizeof(err)), 0);
+    ck_assert_int_eq(s.kind, CANBUS_SOCKETCAN);
+    ck_assert_int_eq(s.fd, 1);
+    ck_assert_str_eq(s.target, "vcan0");
     ck_assert_int_eq(canbus_spec_parse("sim:/tmp/jaco2.bus", &s, err, sizeof(err)), 0);
+    ck_assert_int_eq(s.fd, 0);
     ck_assert_int_eq(s.kind, CANBUS_SIM);
     ck_assert_str_eq(s.target, "/tmp/jaco2.bus");
     ck_assert_int_eq(canbus_spec_parse("sim:rel:with:colons", &s, err, sizeof(err)), 0);
@@ -40,7 +46,10 @@ START_TEST(bad_specs)
 {
     bad(NULL, "empty bus spec");
     bad("", "empty bus spec");
-    bad("vcan0", "expected socketcan:IFNAME or sim:PATH");
+    bad("vcan0", "expected socketcan:IFNAME, socketcan-fd:IFNAME or sim:PATH");
+    bad("socketcan-fd:", "missing interface name after 'socketcan-fd:'");
+    bad("socketcanfd:vcan0", "unknown transport 'socketcanfd'");
+    bad("socketcan-fd:a/b", "'/' not allowed");
     bad("can:vcan0", "unknown transport 'can'");
     bad("SocketCAN:vcan0", "unknown transport");
     bad("socketcan:", "missing interface name");

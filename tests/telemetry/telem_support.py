@@ -90,6 +90,12 @@ class Recorder:
         with self.lock:
             return [e for (t, e) in self.events if t >= t0]
 
+    def events_from_clock(self, t_s):
+        """Events the master saw at or after t_s seconds of its clock
+        (event_t.clock_us: the bus's time in lockstep), whenever they came."""
+        with self.lock:
+            return [e for (_, e) in self.events if e.clock_us >= t_s * 1e6]
+
     def events_between(self, t0, t1):
         with self.lock:
             return [e for (t, e) in self.events if t0 <= t < t1]

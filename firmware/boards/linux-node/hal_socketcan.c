@@ -11,10 +11,10 @@
 int hal_socketcan_open(hal_socketcan_t *h, const char *spec)
 {
     memset(h, 0, sizeof *h);
-    /* Classic frames: an FD-capable interface (vcan, MTU 72) is shared with
-     * classic tools, so CAN FD stays off here until it is asked for
-     * (docs/decisions.md, "CAN FD"); sends never wait on the bus. */
-    const struct canbus_opts o = {.name = "jaco2-node", .no_fd = 1, .nonblock = 1};
+    /* CAN FD where the spec asks for it (socketcan-fd:IFNAME) or the
+     * simulated bus carries it (docs/decisions.md, "CAN FD"); sends never
+     * wait on the bus. */
+    const struct canbus_opts o = {.name = "jaco2-node", .nonblock = 1};
     char err[256];
     h->bus = canbus_open(spec, &o, err, sizeof err);
     if (h->bus == NULL) {

@@ -1,7 +1,7 @@
 /*
  * hal_socketcan.h -- the linux-node board's HAL: CAN through the project's
  * CAN library on a SocketCAN interface or the simulated bus
- * (firmware/can/canbus.h; classic frames, sends that never wait), the sensors and output through the node's
+ * (firmware/can/canbus.h; classic or FD frames as the spec says, sends that never wait), the sensors and output through the node's
  * plant: the reference plant of its type (sim/physics/ref_plant.h) behind a
  * power stage. Its torque sensor reads kt times the current; no temperature
  * sensor (the core's thermal model runs alone) and no accelerometer.
@@ -19,7 +19,7 @@ typedef struct hal_socketcan {
     unsigned long tx_errors;
 } hal_socketcan_t;
 
-/* Opens the bus socketcan:IFNAME or sim:PATH (the simulated bus, real time);
+/* Opens the bus: a spec of canbus.h (CANBUS_SPEC_FORMS; sim: in real time);
  * 0, or -1 after saying on stderr what failed. */
 int hal_socketcan_open(hal_socketcan_t *h, const char *spec);
 void hal_socketcan_close(hal_socketcan_t *h);

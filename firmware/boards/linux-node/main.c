@@ -34,15 +34,17 @@ static void on_usr1(int sig) { (void)sig; fault_toggle = 1; }
 static void usage(FILE *f, const char *prog)
 {
     (void)fprintf(f,
-            "Usage: %s --bus socketcan:IFNAME|sim:PATH --id N [options]\n"
+            "Usage: %s --bus BUS --id N [options]\n"
             "\n"
             "One JACO2 actuator node: the firmware core with its CANopen (CiA 301 + 402)\n"
             "stack, on a minimal board (no physics: the output accelerates with the\n"
             "commanded current).\n"
             "\n"
             "Options:\n"
-            "  -b, --bus BUS      the bus: socketcan:IFNAME (vcan0, can0 ...), or sim:PATH\n"
-            "                     (the simulated bus; one node of a mixed arm, docs/porting.md)\n"
+            "  -b, --bus BUS      the bus: socketcan:IFNAME (vcan0, can0 ...),\n"
+            "                     socketcan-fd:IFNAME (the same, PDOs as CAN FD frames),\n"
+            "                     or sim:PATH (the simulated bus; one node of a mixed arm,\n"
+            "                     docs/porting.md)\n"
             "  -i, --id N         node ID: 1-6 joints 1-6, 7-9 fingers 1-3\n"
             "  -p, --pos DEG      start position of the output in degrees\n"
             "                     (default 180; fingers 0)\n"
@@ -142,10 +144,10 @@ static int parse_args(int argc, char **argv, struct node_args *a)
         usage(stderr, argv[0]);
         return 1;
     }
-    if (!((strncmp(a->bus, "socketcan:", 10) == 0 && a->bus[10] != '\0') ||
-          (strncmp(a->bus, "sim:", 4) == 0 && a->bus[4] != '\0'))) {
-        (void)fprintf(stderr, "%s: unsupported bus '%s' (socketcan:IFNAME or sim:PATH)\n",
-                argv[0], a->bus);
+    struct canbus_spec spec;
+    char why[256];
+    if (canbus_spec_parse(a->bus, &spec, why, sizeof why) != 0) {
+        (void)fprintf(stderr, "%s: %s\n", argv[0], why);
         return 1;
     }
     if (isnan(a->pos_deg)) {
