@@ -31,6 +31,7 @@ struct canbus {
     enum canbus_kind kind;
     int fd;
     int fd_capable;
+    uint32_t dbitrate; /* sim: the FD data phase's bit/s (0: unknown) */
     int lockstep_bus;
     enum canbus_lockstep ls;
     uint32_t epoch;
@@ -484,6 +485,7 @@ static int sim_welcomed(struct canbus *b, const struct sbp_welcome *w, const str
         return -EPROTO;
     }
     b->fd_capable = w->fd != 0;
+    b->dbitrate = w->fd != 0 ? w->dbitrate : 0u;
     b->lockstep_bus = w->lockstep != 0;
     b->ls = o->lockstep;
     b->client_id = w->client_id;
@@ -628,6 +630,7 @@ void canbus_close(canbus_t *bus)
 
 int canbus_fd(const canbus_t *bus) { return bus->fd; }
 int canbus_fd_capable(const canbus_t *bus) { return bus->fd_capable; }
+uint32_t canbus_data_bitrate(const canbus_t *bus) { return bus->dbitrate; }
 enum canbus_kind canbus_kind(const canbus_t *bus) { return bus->kind; }
 int canbus_is_lockstep(const canbus_t *bus) { return bus->lockstep_bus; }
 uint32_t canbus_client_id(const canbus_t *bus) { return bus->client_id; }

@@ -100,6 +100,9 @@ int canbus_fd(const canbus_t *bus);
 
 /* Whether the bus carries CAN FD frames (sim: configured; socketcan: MTU). */
 int canbus_fd_capable(const canbus_t *bus);
+/* The CAN FD data phase's bitrate (bit/s) the simulated bus announced, 0
+ * when not known (a classic bus, SocketCAN). */
+uint32_t canbus_data_bitrate(const canbus_t *bus);
 
 /* Bus kind, and (sim) whether the bus runs a lockstep clock. */
 enum canbus_kind canbus_kind(const canbus_t *bus);

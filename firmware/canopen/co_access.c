@@ -30,6 +30,15 @@ static uint32_t check_map(uint32_t m, bool tx)
     uint16_t index = (uint16_t)(m >> 16);
     uint8_t sub = (uint8_t)(m >> 8);
     uint8_t bits = (uint8_t)m;
+    if (index < 0x1000u) {
+        /* the data types: a dummy entry (CiA 301), in an RPDO only, INTEGER8 ..
+         * UNSIGNED32 (not BOOLEAN, a bit) */
+        const co_od_entry_t *d = tx ? NULL : co_od_dummy(index, sub);
+        if (d == NULL) {
+            return CO_SDO_AB_NO_MAP;
+        }
+        return bits == (uint32_t)d->size * 8u ? 0u : CO_SDO_AB_PARAM_INCOMPAT;
+    }
     const co_od_entry_t *e = co_od_find(index, sub, NULL);
     if (e == NULL) {
         return CO_SDO_AB_NO_OBJECT;

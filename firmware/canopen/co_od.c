@@ -118,6 +118,27 @@ void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value)
     }
 }
 
+const co_od_entry_t *co_od_dummy(uint16_t index, uint8_t sub)
+{
+    static const co_od_entry_t dummies[] = {
+        {CO_OD_INTEGER8, 0, CO_OD_INTEGER8, CO_OD_ATTR_RPDO, 1, CO_OD_NO_RAM, 0, 0},
+        {CO_OD_INTEGER16, 0, CO_OD_INTEGER16, CO_OD_ATTR_RPDO, 2, CO_OD_NO_RAM, 0, 0},
+        {CO_OD_INTEGER32, 0, CO_OD_INTEGER32, CO_OD_ATTR_RPDO, 4, CO_OD_NO_RAM, 0, 0},
+        {CO_OD_UNSIGNED8, 0, CO_OD_UNSIGNED8, CO_OD_ATTR_RPDO, 1, CO_OD_NO_RAM, 0, 0},
+        {CO_OD_UNSIGNED16, 0, CO_OD_UNSIGNED16, CO_OD_ATTR_RPDO, 2, CO_OD_NO_RAM, 0, 0},
+        {CO_OD_UNSIGNED32, 0, CO_OD_UNSIGNED32, CO_OD_ATTR_RPDO, 4, CO_OD_NO_RAM, 0, 0},
+    };
+    if (sub != 0u || index >= 16u || ((CO_OD_DUMMY_MASK >> index) & 1u) == 0u) {
+        return NULL;
+    }
+    for (size_t i = 0; i < sizeof dummies / sizeof dummies[0]; i++) {
+        if (dummies[i].index == index) {
+            return &dummies[i];
+        }
+    }
+    return NULL;
+}
+
 uint32_t co_od_get_at(const co_od_t *od, uint16_t index, uint8_t sub)
 {
     const co_od_entry_t *e = co_od_find(index, sub, NULL);

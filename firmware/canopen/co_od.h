@@ -94,6 +94,12 @@ const co_od_entry_t *co_od_find(uint16_t index, uint8_t sub, uint32_t *abort);
  * Precondition: kind < CO_OD_KINDS, 1 <= node_id <= 127. */
 void co_od_reset(co_od_t *od, uint8_t kind, uint8_t node_id, uint16_t first, uint16_t last);
 
+/* The dummy entry (CiA 301) an RPDO may map as index:0 -- a data type of
+ * CO_OD_DUMMY_MASK, INTEGER8 .. UNSIGNED32: its bytes are skipped -- or NULL.
+ * Its offset is CO_OD_NO_RAM, its attr CO_OD_ATTR_RPDO. */
+const co_od_entry_t *co_od_dummy(uint16_t index, uint8_t sub);
+static inline bool co_od_is_dummy(const co_od_entry_t *e) { return e->index < 0x1000u; }
+
 /* Lowest and highest value a write may set (kind: CO_OD_KIND_*). */
 int64_t co_od_low(const co_od_entry_t *e);
 int64_t co_od_high(const co_od_entry_t *e, uint8_t kind);

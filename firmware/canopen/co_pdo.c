@@ -1,6 +1,6 @@
 /* co_pdo.c -- 4 TPDOs and 4 RPDOs: mapping (checked per CiA 301 when written
- * over SDO), synchronous and event-driven transmission, RPDO deadline
- * monitoring (see co_pdo.h). */
+ * over SDO; an RPDO may map dummy entries, co_od_dummy()), synchronous and
+ * event-driven transmission, RPDO deadline monitoring (see co_pdo.h). */
 #include "co_pdo.h"
 
 #include <string.h>
@@ -86,13 +86,21 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
         uint32_t m = get(p, map, i);
         const co_od_entry_t *e = co_od_find((uint16_t)(m >> 16), (uint8_t)(m >> 8), NULL);
-        if (e == NULL || !packable(e) || len + e->size > max_len(p)) {
+        const co_od_entry_t *d = tx ? NULL : co_od_dummy((uint16_t)(m >> 16), (uint8_t)(m >> 8));
+        if (d == NULL && (e == NULL || !packable(e))) {
             break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
-        c->map[c->n++] = e;
-        for (unsigned j = 0; j < e->size; j++) {
-            c->src[len + j] = (uint16_t)(e->offset + native_byte(e->size, j));
+        if (len + (d != NULL ? d->size : e->size) > max_len(p)) {
+            break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
+        if (d != NULL) {
+            e = d;   /* a dummy: its bytes are skipped (RPDOs only, no src) */
+        } else {
+            for (unsigned j = 0; j < e->size; j++) {
+                c->src[len + j] = (uint16_t)(e->offset + native_byte(e->size, j));
+            }
+        }
+        c->map[c->n++] = e;
         len += e->size;
     }
     c->len = (uint8_t)len;
@@ -207,6 +215,9 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
             v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
         }
         pos += e->size;
+        if (co_od_is_dummy(e)) {
+            continue;   /* another node's bytes */
+        }
         if (co_access_check_mapped(p->access, e, v) != 0u) {
             p->cnt.rpdo_refused++;
             return;
@@ -214,7 +225,9 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
         vals[i] = v;
     }
     for (uint8_t i = 0; i < c.n; i++) {
-        co_access_store_mapped(p->access, c.map[i], vals[i]);
+        if (!co_od_is_dummy(c.map[i])) {
+            co_access_store_mapped(p->access, c.map[i], vals[i]);
+        }
     }
 }
 
@@ -227,8 +240,8 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
         (void)co_emcy_raise(p->emcy, CO_EMCY_PDO_LENGTH, CO_EMCY_PDO_LENGTH_ER, (uint8_t)(n + 1u));
         return;   /* not applied: nothing moves */
     }
-    if (f->len > need) {
-        p->cnt.rpdo_long++;
+    if (f->len > (f->fd ? fd_len(need) : need)) {
+        p->cnt.rpdo_long++;   /* not an FD frame's padding to its length */
     }
     co_emcy_clear(p->emcy, CO_EMCY_PDO_LENGTH);
     r->last_rx_us = now_us;

@@ -13,7 +13,9 @@
  * On a CAN FD bus (fd_bus, set by the node after co_pdo_init) a mapping may
  * hold 64 bytes and every TPDO goes out as an FD frame with BRS, its length
  * the mapped one rounded up to an FD length (zero padding); an RPDO is taken
- * in either format.
+ * in either format (an FD frame padded to the FD length of its mapping is not
+ * long). An RPDO's mapping may hold CiA 301 dummy entries (co_od_dummy(): the
+ * bytes of a PDO shared by several nodes that are another node's).
  * Not re-entrant; no heap; O(CO_N_PDO x mapped entries) per call.
  */
 #ifndef CO_PDO_H

@@ -116,7 +116,7 @@ def add_pdos(db, g, name, m, n, host):
     kind = node_kind(od, n)
     for dirn, defaults in (("tpdo", od.TPDO_DEFAULT), ("rpdo", od.RPDO_DEFAULT)):
         for k, p in enumerate(m[dirn]):
-            if p is None:
+            if p is None or p["shared"]:
                 continue
             cob = defaults[k]["cob"] + n
             sender, rx = (node_of(n), [host]) if dirn == "tpdo" else (host, [node_of(n)])
@@ -132,6 +132,30 @@ def add_pdos(db, g, name, m, n, host):
             for i, sub, *_rest in p["entries"]:
                 if (i, sub) == (0x603F, 0):
                     db.value_table(cob, ident(g.doc_name(*_rest[2:])), emcy_pairs(od))
+
+
+def add_shared_rpdos(db, g, name, m, host):
+    """A shared RPDO (jaco2_pdo.py): one message with every node's slot, its
+    signals named for the node (Controlword_node3)."""
+    od = g.od
+    for k, p in enumerate(m["rpdo"]):
+        if p is None or not p["shared"]:
+            continue
+        sigs = []
+        for slot, n in enumerate(od.arm.NODES):
+            for e in p["entries"]:
+                i, sub, bits, off, o, s = e
+                sg = pdo_signal(g, node_kind(od, n), i, sub, bits, p["bytes"] * slot + off, o, s,
+                                [node_of(n)])
+                sigs.append((f"{sg[0]}_node{n}",) + sg[1:7] + (f"node {n}: {sg[7]}",))
+        cob = g.pdo_src.SHARED_RPDO_COB
+        slots = len(od.arm.NODES)
+        db.message(cob, f"RPDO{k + 1}_shared", g.fd_frame_len(p["bytes"] * slots), host,
+                   f"RPDO{k + 1} of every node in one frame, map {name}: node N's slot at byte "
+                   f"{p['bytes']} (N - 1), the other slots dummy entries in its mapping; sent "
+                   f"every {g.ordinal(p['ttype'])} SYNC, applied at the next, a CAN FD frame (BRS)",
+                   sigs)
+        db.fd_frames.append(cob)
 
 
 def cob_of(g, index, sub=0):
@@ -183,6 +207,7 @@ def gen_dbc_map(g, name, m):
                    [s[:6] + ([me], s[7]) for s in sdo])
         db.message(hb + n, f"Heartbeat_node{n}", 1, me, f"Heartbeat (and boot-up) of node {n}",
                    [("NMT_state", 0, 7, False, 1, "", [host], "CiA 301 NMT state")])
+    add_shared_rpdos(db, g, name, m, host)
     db.message(hb + od.HOST_NODE_ID, "Heartbeat_host", 1, host,
                f"Heartbeat of the host's master (node ID {od.HOST_NODE_ID})",
                [("NMT_state", 0, 7, False, 1, "", everyone, "CiA 301 NMT state")])

@@ -134,6 +134,11 @@ TPDO_DEFAULT = [
 # Mapped objects per PDO: 16 (CiA 301 allows 64): a CAN FD PDO of the
 # master's `fd` map holds 13 (jaco2_pdo.py).
 PDO_MAX_ENTRIES = 16
+# The dummy objects an RPDO may map (CiA 301: the static data types INTEGER8 ..
+# UNSIGNED32 at their index, sub-index 0; the bytes they cover are skipped):
+# how each node of a shared RPDO skips the other nodes' slots (jaco2_pdo.py).
+# Not BOOLEAN (0x0001, one bit) and never in a TPDO: SDO abort 0x06040041.
+DUMMY_MAPPING = (INTEGER8, INTEGER16, INTEGER32, UNSIGNED8, UNSIGNED16, UNSIGNED32)
 # The maps the host's master writes at bring-up (firmware/od/jaco2_pdo.py).
 MASTER_PDO_MAPS = pdo.MAPS
 MASTER_PDO_DEFAULT = pdo.DEFAULT_MAP
@@ -473,7 +478,8 @@ SDO_ABORTS = [
     ("NO_OBJECT", 0x06020000, "Object does not exist in the object dictionary",
      "object does not exist"),
     ("NO_MAP", 0x06040041, "Object cannot be mapped to the PDO",
-     "object cannot be mapped to the PDO"),
+     "object cannot be mapped to the PDO (also a dummy entry in a TPDO, and the dummy "
+     "BOOLEAN 0x0001 or another data type than 0x0002-0x0007 in an RPDO)"),
     ("MAP_LEN", 0x06040042,
      "The number and length of the objects to be mapped would exceed PDO length",
      "number and length of the mapped objects exceed the PDO length: 8 bytes on a classic "

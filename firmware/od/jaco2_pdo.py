@@ -30,11 +30,35 @@ A map with fd=True is for a CAN FD bus only (a PDO may then hold up to 64
 bytes; the node refuses a mapping over 8 bytes on a classic bus, SDO abort
 0x06040042): the master picks it when its bus carries FD frames and never on
 a classic one. "fd" carries every field of a node in one TPDO every SYNC.
+
+An RPDO written (ttype, entries, SHARED) is one frame from the master for
+every node (CAN FD maps only): on COB-ID SHARED_RPDO_COB, a slot of the
+entries' bytes per node in the order of the master's nodes (node N of the arm:
+slot N - 1). Each node maps the whole frame: CiA 301 dummy entries (objects
+0x0005-0x0007, UNSIGNED8/16/32) over the other nodes' slots, its own entries
+in its slot; the master writes the same number of mapping entries into every
+node (a node's unused sub-indices 0). "fd_shared" is made for 1 kHz: every
+field of every node every SYNC in one TPDO each, every node's controlword and
+target in one RPDO (docs/decisions.md, "CAN FD").
 """
+
+# The shared RPDO's COB-ID: 0x200, the RPDO1 base (node ID 0 is no node).
+SHARED_RPDO_COB = 0x200
+SHARED = "shared"
 
 # RPDO1 at every SYNC (controlword, target position): the standard and fd maps'
 RPDO_EVERY_SYNC = [
     (1, [(0x6040, 0), (0x607A, 0)]),     # controlword, target position
+    None,
+    None,
+    None,
+]
+
+# TPDO1 with every field of a node every SYNC, the other TPDOs off: the fd maps'
+TPDO_EVERY_FIELD = [
+    (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0), (0x606C, 0), (0x6078, 0),
+         (0x6077, 0), (0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0),
+         (0x2020, 1), (0x2020, 2), (0x2020, 3)]),   # 28 bytes: every field
     None,
     None,
     None,
@@ -75,14 +99,19 @@ MAPS = {
               "and the target",
         fd=True,
         rpdo=RPDO_EVERY_SYNC,
-        tpdo=[
-            (1, [(0x6041, 0), (0x6061, 0), (0x6064, 0), (0x606C, 0), (0x6078, 0),
-                 (0x6077, 0), (0x2010, 0), (0x2011, 0), (0x603F, 0), (0x1001, 0),
-                 (0x2020, 1), (0x2020, 2), (0x2020, 3)]),   # 28 bytes: every field
+        tpdo=TPDO_EVERY_FIELD,
+    ),
+    "fd_shared": dict(
+        title="every SYNC one TPDO per node with every field, and one RPDO from the master "
+              "with every node's controlword and target",
+        fd=True,
+        rpdo=[
+            (1, [(0x6040, 0), (0x607A, 0)], SHARED),   # 6 bytes a node, 54 for nine
             None,
             None,
             None,
         ],
+        tpdo=TPDO_EVERY_FIELD,
     ),
 }
 

@@ -44,7 +44,7 @@ $(ARMSPEC_DOC_GEN): $(ARMSPEC_SRC)
 	$(OD_PY) firmware/od/gen_arm.py --doc $@
 
 $(GEN)/co_od_table.h: $(GEN)/co_od_gen.h
-$(GEN)/co_od_gen.h: $(OD_SRC)
+$(GEN)/co_od_gen.h: $(OD_SRC) $(OD_PDO_SRC)
 	@mkdir -p $(@D)
 	$(OD_PY) firmware/od/gen_od.py --c $(GEN)
 

@@ -51,6 +51,8 @@ public:
     virtual int fd() const = 0;
     /* Whether the bus carries CAN FD frames. */
     virtual bool fd_capable() const { return false; }
+    /* The CAN FD data phase's bitrate in bit/s, 0 when the bus does not say. */
+    virtual uint32_t data_bitrate_bps() const { return 0; }
     /* Queues one CAN FD frame (error on a classic bus). */
     virtual BusStatus send_fd(const canfd_frame &f)
     {

@@ -101,6 +101,7 @@ BusStatus CanbusPort::send_fd(const canfd_frame &f)
 }
 
 bool CanbusPort::fd_capable() const { return bus_ && canbus_fd_capable(bus_) != 0; }
+uint32_t CanbusPort::data_bitrate_bps() const { return bus_ ? canbus_data_bitrate(bus_) : 0u; }
 
 int CanbusPort::fd() const { return bus_ ? canbus_fd(bus_) : -1; }
 

@@ -43,6 +43,7 @@ public:
     BusStatus send(const can_frame &f) override;
     BusStatus send_fd(const canfd_frame &f) override;
     bool fd_capable() const override;
+    uint32_t data_bitrate_bps() const override;
     int fd() const override;
     /* The transport's last error in words. */
     const char *error() const;

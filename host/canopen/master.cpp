@@ -112,8 +112,13 @@ BusStatus Master::send_pdo(const can_frame &f)
     canfd_frame ff{};
     ff.can_id = f.can_id;
     ff.len = f.can_dlc;
-    ff.flags = CANFD_BRS;
     std::memcpy(ff.data, f.data, f.can_dlc <= 8 ? f.can_dlc : 8);
+    return send_pdo_fd(ff);
+}
+
+BusStatus Master::send_pdo_fd(canfd_frame ff)
+{
+    ff.flags = CANFD_BRS;
     BusStatus s = bus_.send_fd(ff);
     if (s == BusStatus::ok) {
         stats_.frames_tx++;

@@ -212,11 +212,24 @@ FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map);
 /* False, with "the cycle needs N bits = X % of 1 Mbit/s at R Hz; the highest
  * rate within 90 % is M Hz" in err, when the budget exceeds 90 %. */
 bool frame_budget_ok(const MasterConfig &cfg, char *err, size_t cap);
+/* The fastest CAN FD data phase the budget counts on before the bus names its
+ * own (Bus::data_bitrate_bps()): 8 Mbit/s, which CAN FD transceivers rated for
+ * it and the STM32G4's FDCAN run (docs/decisions.md, "CAN FD"). */
+constexpr uint32_t kFdFastDataBitrate = 8000000;
 /* Before the bus is open (whether it carries CAN FD is not known yet): true
- * when the rate fits on a classic bus or on a CAN FD one; false with the
- * classic bus's reason (and the FD bus's figure) in err. The rate is
- * checked again, frame_budget_ok(), once cfg.fd is the bus's. */
+ * when the rate fits on a classic bus or on a CAN FD one, its data phase at
+ * cfg.data_bitrate_bps or kFdFastDataBitrate; false with the classic bus's
+ * reason (and the FD bus's figures) in err. The rate is checked again,
+ * frame_budget_ok(), once cfg.fd and the data bitrate are the bus's. */
 bool frame_budget_ok_either(const MasterConfig &cfg, char *err, size_t cap);
+/* The mapping entries (index << 16 | sub << 8 | bits) of slot `slot` of a
+ * shared RPDO d over `slots` nodes into out (at most cap): CiA 301 dummy entries
+ * over the slots before (UNSIGNED32 0x0007, then UNSIGNED16 0x0006, UNSIGNED8
+ * 0x0005: gen_od.py's dummy_entries() is the same rule), d's entries, dummies
+ * over the slots after. Returns how many (possibly more than cap). */
+size_t shared_rpdo_mapping(const PdoDef &d, size_t slot, size_t slots, uint32_t *out, size_t cap);
+/* The shortest CAN FD length (a DLC length) that holds n bytes (n <= 64). */
+uint8_t fd_frame_len(size_t n);
 /* The exact on-wire bits of one classic frame (canbits_frame()). */
 uint32_t frame_wire_bits(const can_frame &f);
 /* The exact time on the wire of one CAN FD frame (BRS: the data phase at
@@ -293,6 +306,8 @@ public:
     BusStatus send(const can_frame &f);
     /* A PDO: an FD frame with BRS on a CAN FD bus (cfg.fd), else classic. */
     BusStatus send_pdo(const can_frame &f);
+    /* An FD PDO (with BRS; a CAN FD bus only). */
+    BusStatus send_pdo_fd(canfd_frame f);
     /* Receives and dispatches frames and runs the timers until the clock reaches
      * now + duration_us. */
     void pump(int64_t duration_us);
@@ -306,9 +321,14 @@ public:
      * COB-ID without bit 31. Unused PDOs are left disabled. */
     bool configure_pdos(uint8_t node, char *err, size_t cap);
     /* The SDO writes of configure_pdos() for node, in order; returns how many
-     * (at most cap). */
+     * (at most cap). A shared RPDO (PdoDef::shared_cob) maps the node's slot
+     * `slot` of `slots` (its index among the master's nodes) and CiA 301 dummy
+     * entries over the others (shared_rpdo_mapping()); every slot gets the same
+     * number of writes (unused mapping sub-indices 0), so that bring-up writes
+     * every node in step. */
     static size_t pdo_config_ops(uint8_t node, SdoOp *out, size_t cap,
-                                 const PdoSet &set = od::kPdoMapDefault);
+                                 const PdoSet &set = od::kPdoMapDefault, size_t slot = 0,
+                                 size_t slots = 1);
     /* The map this master configures (master_pdo_set(cfg)). */
     const PdoSet &pdo_map() const { return *pdo_; }
     /* Runs one expedited transfer on each of n distinct nodes at the same
@@ -316,8 +336,16 @@ public:
      * gets each outcome. Timeouts and bad answers are aborted as the
      * sequential client does. */
     void sdo_parallel(const uint8_t *nodes, SdoOp *ops, SdoResult *results, size_t n);
-    /* Encodes RPDO n (1..4) of node index i from its command; false if unmapped. */
+    /* Encodes RPDO n (1..4) of node index i from its command; false if unmapped
+     * or shared. */
     bool encode_rpdo(size_t i, unsigned n, can_frame &f) const;
+    /* Encodes shared RPDO n (1..4, PdoDef::shared_cob): every node's slot, in
+     * the order of the master's nodes, from its command; a node that would get
+     * no RPDO of its own (lost, not operational, not mapped, its state not
+     * known) gets quick stop and its last position. The frame's length is the
+     * FD length of the slots. False if RPDO n is not shared or no node takes it
+     * (none operational and mapped). */
+    bool encode_shared_rpdo(unsigned n, canfd_frame &f) const;
 
     /* ---- SYNC cycle ---- */
     void start_cycle();
@@ -403,6 +431,7 @@ private:
     bool own_silence(int64_t now) const;
     void on_tpdo(NodeState &n, unsigned num, const uint8_t *data, uint8_t len, int64_t now);
     bool tpdo_plausible(NodeState &n, const PdoDef &d, const uint8_t *data, int64_t now);
+    void send_shared_rpdos(bool by_type);
     void on_drive_change(NodeState &n, DriveState before, int64_t now);
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);

@@ -237,7 +237,7 @@ bool Master::configure_nodes(char *err, size_t cap)
         l[k++] = SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms};
         /* command timeout: no new command for this long = controlled stop, hold */
         l[k++] = SdoOp{0x2040, 0, false, 2, master_cmd_timeout_ms(cfg_)};
-        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1, *pdo_);
+        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1, *pdo_, i, cfg_.count);
         l[k++] = SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)};
         count = k;
     }

@@ -367,6 +367,7 @@ int run_master(const CliConfig &c)
     Bus &bus = c.lockstep ? static_cast<Bus &>(ls_bus) : rt_bus;
     Clock &clock = c.lockstep ? static_cast<Clock &>(ls_bus) : steady;
     cfg.fd = bus.fd_capable();
+    if (cfg.fd && bus.data_bitrate_bps() != 0) cfg.data_bitrate_bps = bus.data_bitrate_bps();
     if (!frame_budget_ok(cfg, err, sizeof err)) {
         std::fprintf(stderr, "%s: --rate %g on this %s bus: %s\n", prog, c.rate,
                      cfg.fd ? "CAN FD" : "classic", err);

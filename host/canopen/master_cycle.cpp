@@ -160,12 +160,25 @@ void Master::do_cycle(int64_t now)
             if (encode_rpdo(i, num, f)) (void)send_pdo(f);
         }
     }
+    send_shared_rpdos(true);
     if (cycle_open_) stats_.cycles_incomplete++;
     cycle_seen_.fill(0);
     cycle_sync_us_ = now;
     cycle_open_ = cycle_want_ != 0;
     (void)send(sync_frame());
     stats_.sync_sent++;
+}
+
+/* The shared RPDOs (one frame for every node), at their transmission type
+ * (by_type) or all now (a quick stop that does not wait for the next SYNC). */
+void Master::send_shared_rpdos(bool by_type)
+{
+    for (unsigned num = 1; num <= 4; num++) {
+        const unsigned every = pdo_->rpdo[num - 1].ttype;
+        if (by_type && every > 1 && stats_.sync_sent % every != 0) continue;
+        canfd_frame f{};
+        if (encode_shared_rpdo(num, f)) (void)send_pdo_fd(f);
+    }
 }
 
 void Master::start_cycle()
@@ -239,6 +252,7 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code
             can_frame f{};
             if (encode_rpdo(i, 1, f)) (void)send_pdo(f);
         }
+        send_shared_rpdos(false);
         (void)send(sync_frame());
         stats_.sync_sent++;
     }

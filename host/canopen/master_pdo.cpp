@@ -79,6 +79,33 @@ int64_t frame_wire_ns_fd(const MasterConfig &cfg, const canfd_frame &f)
     return static_cast<int64_t>(canbits_ns(b.nominal_bits, b.data_bits, bps, dbps));
 }
 
+uint8_t fd_frame_len(size_t n)
+{
+    static constexpr uint8_t kLens[] = {12, 16, 20, 24, 32, 48, 64};
+    if (n <= 8) return static_cast<uint8_t>(n);
+    for (uint8_t l : kLens)
+        if (n <= l) return l;
+    return 64;
+}
+
+size_t shared_rpdo_mapping(const PdoDef &d, size_t slot, size_t slots, uint32_t *out, size_t cap)
+{
+    size_t k = 0;
+    auto put = [&](uint32_t v) {
+        if (k < cap) out[k] = v;
+        k++;
+    };
+    auto dummies = [&](size_t bytes) {
+        for (; bytes >= 4; bytes -= 4) put(pdo_map_entry(0x0007, 0, 32));
+        for (; bytes >= 2; bytes -= 2) put(pdo_map_entry(0x0006, 0, 16));
+        if (bytes) put(pdo_map_entry(0x0005, 0, 8));
+    };
+    dummies(d.bytes * slot);
+    for (size_t m = 0; m < d.count; m++) put(pdo_map_entry(d.e[m].index, d.e[m].sub, d.e[m].bits));
+    dummies(slot + 1 < slots ? d.bytes * (slots - 1 - slot) : 0);
+    return k;
+}
+
 namespace {
 
 /* The worst-case length of one PDO of `bytes` in nominal bit times: a
@@ -106,12 +133,19 @@ FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map)
     const size_t count = cfg.count < kMaxNodes ? cfg.count : kMaxNodes;
     /* per cycle, independent of the rate: PDOs (averaged over their
      * transmission types) and the SYNC */
-    double pdo = 0;
+    double pdo = 0, shared = 0;   /* a node's PDOs; the shared RPDOs, one frame each */
     for (unsigned dir = 0; dir < 2; dir++)
-        for (const PdoDef &d : dir ? map.tpdo : map.rpdo)
-            if (d.enabled && d.ttype >= 1 && d.ttype <= 240)
+        for (const PdoDef &d : dir ? map.tpdo : map.rpdo) {
+            if (!d.enabled || d.ttype < 1 || d.ttype > 240) continue;
+            if (d.shared_cob) {
+                const size_t all = d.bytes * (count ? count : 1);
+                shared += pdo_worst_bits(cfg, static_cast<uint8_t>(all), fd_frame_len(all)) /
+                          d.ttype;
+            } else {
                 pdo += pdo_worst_bits(cfg, d.bytes, d.fd_len) / d.ttype;
-    const double fixed = static_cast<double>(count) * pdo + frame_wire_bits(sync_frame());
+            }
+        }
+    const double fixed = static_cast<double>(count) * pdo + shared + frame_wire_bits(sync_frame());
     /* per second: the heartbeats, every frame exact (operational) */
     double hb = 0;
     if (cfg.node_heartbeat_ms > 0)
@@ -152,11 +186,20 @@ bool frame_budget_ok_either(const MasterConfig &cfg, char *err, size_t cap)
 {
     MasterConfig fd = cfg;
     fd.fd = true;
-    if (frame_budget_ok(cfg, err, cap) || frame_budget_ok(fd, nullptr, 0)) return true;
-    const FrameBudget b = frame_budget(fd);
-    const size_t n = std::strlen(err);
-    std::snprintf(err + n, cap - n, "; on a CAN FD bus (%u Mbit/s data phase) %.1f %%, at most %u Hz",
-                  cfg.data_bitrate_bps / 1000000, b.load_percent, b.max_rate_hz);
+    MasterConfig fast = fd;
+    fast.data_bitrate_bps = std::max(cfg.data_bitrate_bps, kFdFastDataBitrate);
+    if (frame_budget_ok(cfg, err, cap) || frame_budget_ok(fd, nullptr, 0) ||
+        frame_budget_ok(fast, nullptr, 0))
+        return true;
+    for (const MasterConfig *c : {&fd, &fast}) {
+        if (c == &fast && fast.data_bitrate_bps == fd.data_bitrate_bps) break;
+        const FrameBudget b = frame_budget(*c);
+        const size_t n = std::strlen(err);
+        std::snprintf(err + n, cap - n,
+                      c == &fd ? "; on a CAN FD bus (%u Mbit/s data phase) %.1f %%, at most %u Hz"
+                               : "; with its data phase at %u Mbit/s %.1f %%, at most %u Hz",
+                      c->data_bitrate_bps / 1000000, b.load_percent, b.max_rate_hz);
+    }
     return false;
 }
 
@@ -306,7 +349,7 @@ bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
 {
     if (num < 1 || num > 4 || i >= cfg_.count) return false;
     const PdoDef &d = pdo_->rpdo[num - 1];
-    if (!d.enabled) return false;
+    if (!d.enabled || d.shared_cob) return false;
     const NodeState &n = nodes_[i];
     f = can_frame{};
     f.can_id = kCobRpdo1 + 0x100u * (num - 1) + n.id;
@@ -321,7 +364,34 @@ bool Master::encode_rpdo(size_t i, unsigned num, can_frame &f) const
     return true;
 }
 
-size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet &set)
+bool Master::encode_shared_rpdo(unsigned num, canfd_frame &f) const
+{
+    if (num < 1 || num > 4) return false;
+    const PdoDef &d = pdo_->rpdo[num - 1];
+    if (!d.enabled || !d.shared_cob || d.bytes * cfg_.count > sizeof f.data) return false;
+    f = canfd_frame{};
+    f.can_id = d.shared_cob;
+    bool taken = false;
+    for (size_t i = 0; i < cfg_.count; i++) {
+        const NodeState &n = nodes_[i];
+        const bool listens = !n.lost && n.nmt == NmtState::operational && n.pdo_configured;
+        const bool commanded = listens && n.have_state;
+        taken = taken || listens;
+        for (size_t k = 0; k < d.count; k++) {
+            const PdoEntry &e = d.e[k];
+            uint32_t v = 0;
+            if (e.index == 0x6040) v = commanded ? n.controlword : cw::quick_stop;
+            else if (e.index == 0x607A)
+                v = static_cast<uint32_t>(commanded ? n.target_mdeg : n.position_mdeg);
+            put_le(&f.data[d.bytes * i + e.offset], v, e.bits / 8u);
+        }
+    }
+    f.len = fd_frame_len(d.bytes * cfg_.count);
+    return taken;
+}
+
+size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet &set,
+                              size_t slot, size_t slots)
 {
     size_t k = 0;
     auto add = [&](uint16_t index, uint8_t sub, uint8_t size, uint32_t value) {
@@ -342,14 +412,26 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet
             const uint16_t map = static_cast<uint16_t>((tx ? 0x1A00 : 0x1600) + p);
             uint32_t cob = (tx ? kCobTpdo1 : kCobRpdo1) + 0x100u * p + node;
             if (tx) cob |= 0x40000000u;   /* no RTR */
+            if (!tx && d.enabled && d.shared_cob) cob = d.shared_cob;
             add(comm, 1, 4, cob | 0x80000000u);   /* disabled while changed */
             if (!d.enabled) continue;
             add(comm, 2, 1, d.ttype);
             add(map, 0, 1, 0);
-            for (uint8_t m = 0; m < d.count; m++)
-                add(map, static_cast<uint8_t>(m + 1), 4,
-                    pdo_map_entry(d.e[m].index, d.e[m].sub, d.e[m].bits));
-            add(map, 0, 1, d.count);
+            std::array<uint32_t, od::kPdoMaxEntries> ents{};
+            size_t n = d.count, writes = d.count;
+            if (d.shared_cob) {
+                n = shared_rpdo_mapping(d, slot, slots, ents.data(), ents.size());
+                for (size_t s = 0; s < slots; s++)
+                    writes = std::max(writes, shared_rpdo_mapping(d, s, slots, nullptr, 0));
+            } else {
+                for (size_t m = 0; m < d.count; m++)
+                    ents[m] = pdo_map_entry(d.e[m].index, d.e[m].sub, d.e[m].bits);
+            }
+            n = std::min(n, ents.size());
+            writes = std::min(writes, ents.size());
+            for (size_t m = 0; m < writes; m++)
+                add(map, static_cast<uint8_t>(m + 1), 4, m < n ? ents[m] : 0);
+            add(map, 0, 1, static_cast<uint32_t>(n));
             add(comm, 1, 4, cob);
         }
     }
@@ -365,7 +447,8 @@ bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
     }
     n->pdo_configured = false;
     std::array<SdoOp, 64> ops{};
-    const size_t count = pdo_config_ops(node, ops.data(), ops.size(), *pdo_);
+    const size_t count = pdo_config_ops(node, ops.data(), ops.size(), *pdo_,
+                                        static_cast<size_t>(n - nodes_.data()), cfg_.count);
     for (size_t k = 0; k < count && k < ops.size(); k++) {
         uint8_t b[4];
         put_le(b, ops[k].value, ops[k].size);

@@ -640,6 +640,7 @@ int run_daemon(const DaemonConfig &c)
 
     /* CAN FD where the bus carries it: the FD map, PDOs as FD frames */
     cfg.fd = busp->fd_capable();
+    if (cfg.fd && busp->data_bitrate_bps() != 0) cfg.data_bitrate_bps = busp->data_bitrate_bps();
     if (!canopen::frame_budget_ok(cfg, err, sizeof err)) {
         std::fprintf(stderr, "jaco2 telemetry: --rate %g on %s: %s\n", c.rate,
                      cfg.fd ? "this CAN FD bus" : "this classic bus", err);

@@ -205,16 +205,18 @@ static simshm_t *map_segment(const char *prog, long fd)
     return shm;
 }
 
-/* The node's filters: NMT, SYNC, every heartbeat, LSS, and whatever ends in
- * its node ID (RPDOs, SDO requests). Again when LSS gave it another ID. */
+/* The node's filters: NMT, SYNC, every heartbeat, LSS, whatever ends in its
+ * node ID (RPDOs, SDO requests) and the master's shared RPDO (CO_PDO_SHARED_COB,
+ * jaco2_pdo.py). Again when LSS gave it another ID. */
 static int set_filters(node_t *n, unsigned node_id)
 {
-    struct can_filter flt[5] = {{0x000u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+    struct can_filter flt[6] = {{0x000u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
                                 {0x080u, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
                                 {0x700u, 0x780u | CAN_EFF_FLAG},
                                 {CO_LSS_COB_RX, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
-                                {node_id, 0x07Fu | CAN_EFF_FLAG}};
-    if (canbus_set_filters(n->bus, flt, 5) != 0) {
+                                {node_id, 0x07Fu | CAN_EFF_FLAG},
+                                {CO_PDO_SHARED_COB, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG}};
+    if (canbus_set_filters(n->bus, flt, 6) != 0) {
         (void)fprintf(stderr, "jaco2-sim-node %u: filters: %s\n", n->id, canbus_error(n->bus));
         return -1;
     }

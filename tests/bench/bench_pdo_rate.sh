@@ -55,7 +55,7 @@ touch "$T/done"
 wait "$sub"
 echo "jaco2 telemetry --rate $RATE for $SECS s, nine jaco2-sim nodes, simulated bus 1 Mbit/s${DBR:+ (CAN FD, data phase $DBR bit/s)}:"
 sed -n 's/^jaco2 telemetry: --rate .*: \(.*\)$/  refused: \1/p' "$T/daemon.log"
-sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/  PDO map \2, frame budget \3 % at \1 Hz (worst-case stuffing)/p' "$T/daemon.log"
+sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z_]*\) (budget \([0-9.]*\) %.*/  PDO map \2, frame budget \3 % at \1 Hz (worst-case stuffing)/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: stopped (\(.*\))$/  \1/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: cycle latency from SYNC: \(.*\)$/  cycle latency from SYNC: \1/p' "$T/daemon.log"
 sed 's/^/  /' "$T/sub.log"
@@ -65,7 +65,7 @@ echo "  EMCY 0x8A00 (command timeouts): $(grep -c '"code": 35328' "$T/daemon.log
 syncs=$(sed -n 's/.*; \([0-9]*\) SYNCs sent.*/\1/p' "$T/daemon.log")
 got=$(sed -n 's/^subscriber: \([0-9]*\) statuses received.*/\1/p' "$T/sub.log")
 maxload=$(sed -n 's/.*max \([0-9.]*\) %.*/\1/p' "$T/sub.log")
-map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z]*\) (budget \([0-9.]*\) %.*/\1, budget \2 %/p' "$T/daemon.log")
+map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z_]*\) (budget \([0-9.]*\) %.*/\1, budget \2 %/p' "$T/daemon.log")
 if [ -n "$DBR" ]; then
   bench_row "CAN FD at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
     ">= 1000 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \

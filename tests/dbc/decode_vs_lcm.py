@@ -12,13 +12,15 @@ velocities, currents, current caps, torques, temperatures and accelerations of
 the joints, positions, velocities, currents and temperatures of the fingers,
 each within the resolution of its raw unit (the DBC's factor).
 
-  decode_vs_lcm.py DIR [--rate HZ] [--dbitrate BPS] [--dbc FILE]
+  decode_vs_lcm.py DIR [--rate HZ] [--dbitrate BPS] [--map NAME] [--dbc FILE]
 
 --rate: the daemon's SYNC rate (400 makes the master choose the map `fast`);
 --dbitrate: a CAN FD bus (jaco2-sim -D: 1 Mbit/s arbitration, this data
 bitrate): the master must take the map `fd`, every node's TPDO1 with every
 field is a CAN FD frame at every SYNC, and every SYNC of the run gets its
 status (sync_count without a gap);
+--map: the map the master must take on the CAN FD bus (default fd; fd_shared:
+one RPDO from the master for every node, 0x200, decoded slot by slot);
 --dbc: decode with this file instead of the map's (to see the test fail on a
 wrong factor). Prints one line per check and "N passed, N failed".
 """
@@ -238,14 +240,41 @@ def units_given(frames):
     return out
 
 
-def fd_checks(d, pdo_map, statuses):
-    """On a CAN FD bus: the fd map, its TPDO1 an FD frame (candump '##', BRS)
-    of 32 bytes from every node at every SYNC, SDO/NMT/heartbeats classic, and
-    a status for every SYNC once the arm is up."""
-    check(pdo_map == "fd" and "CAN FD" in (d / "daemon.log").read_text(),
-          "the daemon is on a CAN FD bus and takes the map fd (took %s)" % pdo_map)
+def shared_checks(frames, shared, own, syncs):
+    """The map fd_shared: one RPDO (0x200, 64 bytes) from the master at
+    (almost) every SYNC, no per-node RPDO, and each node's slot decoded with
+    its names: controlword 15 (operation enabled) and a target within 5 deg
+    (or mm) of the node's position decoded last before it."""
+    check(shared >= syncs * 0.8 and not own,
+          "one shared RPDO (0x200, a CAN FD frame of 64 bytes) at (almost) every one of %d SYNCs: "
+          "%d, per-node RPDOs %d" % (syncs, shared, own))
+    pos, bad, seen = {}, [], 0
+    for cid, name, sig in frames:
+        if name and name.startswith("TPDO1_node") and "Position_actual_value" in sig:
+            pos[int(name[len("TPDO1_node"):])] = sig["Position_actual_value"][0]
+        if name == "RPDO1_shared" and len(pos) == 9:
+            seen += 1
+            for n in range(1, 10):
+                cw = sig["Controlword_node%d" % n][0]
+                tgt = sig["Target_position_node%d" % n][0]
+                if cw == 15 and abs(tgt - pos[n]) > 5:
+                    bad.append((n, tgt, pos[n]))
+    last = [f for f in frames if f[1] == "RPDO1_shared"][-1:]
+    enabled = bool(last) and all(last[0][2]["Controlword_node%d" % n][0] == 15 for n in range(1, 10))
+    check(seen > 100 and enabled and not bad and len(last[0][2]) == 18,
+          "RPDO1_shared decodes into each node's controlword and target (18 signals, %d frames): "
+          "every node enabled at the end, targets beside the positions%s"
+          % (seen, "; %d far: %s" % (len(bad), bad[:3]) if bad else ""))
+
+
+def fd_checks(d, pdo_map, statuses, want_map, frames):
+    """On a CAN FD bus: the map want_map, its TPDO1 an FD frame (candump '##',
+    BRS) of 32 bytes from every node at every SYNC, SDO/NMT/heartbeats
+    classic, and a status for every SYNC once the arm is up."""
+    check(pdo_map == want_map and "CAN FD" in (d / "daemon.log").read_text(),
+          "the daemon is on a CAN FD bus and takes the map %s (took %s)" % (want_map, pdo_map))
     fd_tpdo = collections.Counter()
-    classic_fd, syncs = [], 0
+    classic_fd, syncs, shared, own = [], 0, 0, 0
     for line in open(d / "bus.log"):
         m = re.match(r"^\(\S+\) \S+ ([0-9A-F]{3})(##?)([0-9A-F]*)", line)
         if not m:
@@ -255,13 +284,17 @@ def fd_checks(d, pdo_map, statuses):
             syncs += 1
         if 0x181 <= cid <= 0x189 and fd and data[:1] == "1" and len(data) == 1 + 64:
             fd_tpdo[cid - 0x180] += 1
-        if fd and not (0x181 <= cid <= 0x189 or 0x201 <= cid <= 0x209):
+        shared += cid == 0x200 and fd and data[:1] == "1" and len(data) == 1 + 128
+        own += 0x201 <= cid <= 0x209
+        if fd and not (0x181 <= cid <= 0x189 or 0x200 <= cid <= 0x209):
             classic_fd.append(line.strip())
     check(len(fd_tpdo) == 9 and min(fd_tpdo.values()) >= syncs * 0.8,
           "every node's TPDO1 is a CAN FD frame of 32 bytes with BRS at (almost) every one of "
           "%d SYNCs: %s" % (syncs, dict(fd_tpdo)))
     check(not classic_fd, "SYNC, SDO, NMT, heartbeat, EMCY stay classic frames%s"
           % (": FD " + str(classic_fd[:2]) if classic_fd else ""))
+    if want_map == "fd_shared":
+        shared_checks(frames, shared, own, syncs)
     # the run's last SYNCs are left out: the bus stops at --until, a SYNC's
     # TPDOs may then not come
     up = [s for s in statuses if all_enabled(s)]
@@ -279,6 +312,7 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--rate", type=int, default=100)
     ap.add_argument("--dbitrate", type=int, default=0)
+    ap.add_argument("--map", default="fd")
     ap.add_argument("--dbc")
     a = ap.parse_args()
     d = pathlib.Path(a.dir)
@@ -303,8 +337,9 @@ def main():
              "; not decoded: %s" % other[:3] if other else ""))
     names = collections.Counter(n.split("_node")[0] for _c, n, _s in frames if n)
     # the fd map has one TPDO (every field), the others two or more
-    need = ("NMT_command", "SYNC", "TPDO1", "RPDO1", "SDO_request", "SDO_response", "Heartbeat") \
-        + (() if pdo_map == "fd" else ("TPDO2",))
+    need = ("NMT_command", "SYNC", "TPDO1", "RPDO1_shared" if pdo_map == "fd_shared" else "RPDO1",
+            "SDO_request", "SDO_response", "Heartbeat") \
+        + (() if pdo_map in ("fd", "fd_shared") else ("TPDO2",))
     check(all(names[k] > 0 for k in need),
           "the log decodes into NMT, SYNC, TPDOs, RPDOs, SDO and heartbeats: %s" % dict(names))
     given = units_given(frames)
@@ -325,7 +360,7 @@ def main():
     check(moved and fmoved and loaded, "the run moved joint 1 (%d statuses), finger 1 (%d) and "
           "loaded joint 2 (%d)" % (len(moved), len(fmoved), len(loaded)))
     if a.dbitrate:
-        fd_checks(d, pdo_map, statuses)
+        fd_checks(d, pdo_map, statuses, a.map, frames)
     n, bad, off = compare(statuses, states, db)
     check(n >= a.rate and not bad, "%d statuses agree with the decoded log at their SYNC (sync_count "
           "%+d): every joint's position, velocity, current, cap, torque, temperature, "

@@ -5,8 +5,9 @@
 # in a network namespace of its own (lo up, the multicast route, ttl=0); once
 # at the default SYNC rate (PDO map standard), once at 400 Hz (map fast).
 # once on a CAN FD bus (1 Mbit/s arbitration, 5 Mbit/s data) at 500 Hz (map fd,
-# every field of every node in one FD TPDO at every SYNC).
-#   tests/dbc/run.sh [--rate HZ] [--dbitrate BPS] [--dbc FILE]   one run with these options
+# every field of every node in one FD TPDO at every SYNC), once with an 8 Mbit/s
+# data phase at 1 kHz (map fd_shared: the same TPDOs, one RPDO for every node).
+#   tests/dbc/run.sh [--rate HZ] [--dbitrate BPS] [--map NAME] [--dbc FILE]   one run with these options
 set -u
 cd "$(dirname "$0")/../.."
 . tests/tools/netns.sh
@@ -56,6 +57,8 @@ echo "@@ dbc_decode: SYNC 400 Hz (PDO map fast)"
 one --rate 400 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
 echo "@@ dbc_decode: CAN FD 1/5 Mbit/s, SYNC 500 Hz (PDO map fd)"
 one --rate 500 --dbitrate 5000000 | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
+echo "@@ dbc_decode: CAN FD 1/8 Mbit/s, SYNC 1000 Hz (PDO map fd_shared)"
+one --rate 1000 --dbitrate 8000000 --map fd_shared | tee "$log"; [ "${PIPESTATUS[0]}" -eq 0 ] || rc=1; count "$log"
 rm -f "$log"
 echo "dbc_decode: $pass passed, $fail failed"
 exit $rc

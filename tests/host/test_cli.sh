@@ -187,10 +187,11 @@ check_usage "joint 2 below its limit" 1 'joint 2 at 20 deg is outside its softwa
 check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its software limits \[19, 341\] deg' \
   gravity --deg 180 180 342 180 180 180
 # the frame budget is judged before LCM or the bus is opened: a rate no bus
-# carries (classic or CAN FD) is refused, not the missing bus
-check_usage "telemetry --rate 1000 refused before the bus" 1 \
-  '^jaco2 telemetry: --rate 1000: the cycle needs 1969 bits = 196\.9 % of 1 Mbit/s at 1000 Hz; the highest rate within 90 % is 455 Hz; on a CAN FD bus \(5 Mbit/s data phase\) 90\.6 %, at most 993 Hz$' \
-  telemetry --rate 1000 --bus sim:/nonexistent/bus
+# carries (classic, or CAN FD with its data phase at 5 or 8 Mbit/s) is refused,
+# not the missing bus
+check_usage "telemetry --rate 1000 at 500 kbit/s refused before the bus" 1 \
+  '^jaco2 telemetry: --rate 1000: the cycle needs 1969 bits = 393\.9 % of 500 kbit/s at 1000 Hz; the highest rate within 90 % is 226 Hz; on a CAN FD bus \(5 Mbit/s data phase\) 149\.7 %, at most 597 Hz; with its data phase at 8 Mbit/s 126\.2 %, at most 710 Hz$' \
+  telemetry --rate 1000 --bitrate 500000 --bus sim:/nonexistent/bus
 # a rate only CAN FD carries, on a classic bus: refused once the bus says what it is
 cb=$(mktemp -d /tmp/jaco2_cli_bus.XXXXXX)
 build/bin/jaco2-bus "$cb/bus" >/dev/null 2>&1 &

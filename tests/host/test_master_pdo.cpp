@@ -264,6 +264,129 @@ START_TEST(fd_map_on_an_fd_bus)
 }
 END_TEST
 
+/* 1 kHz on CAN FD with every field of every node every SYNC: the map
+ * fd_shared (one FD TPDO per node, one shared RPDO from the master) fits 90 %
+ * with an 8 Mbit/s data phase, not with 5 Mbit/s; each node maps its slot of
+ * the shared frame between CiA 301 dummy entries (the writes are the DCFs':
+ * firmware/od/dcf/fd_shared/), every node the same number of writes; the
+ * master sends one RPDO for all nodes per SYNC and each applies its slot. */
+START_TEST(fd_shared_map_at_1khz)
+{
+    MasterConfig cfg;
+    cfg.sync_period_us = 1000;
+    cfg.fd = true;
+    const jaco2::od::PdoMap &sh = jaco2::od::kPdoMap_fd_shared;
+    ck_assert_uint_eq(sh.rpdo[0].shared_cob, 0x200);
+    /* 1/5 Mbit/s: nothing fits 1 kHz; the shared map's highest rate is under 800 Hz */
+    cfg.data_bitrate_bps = 5000000;
+    ck_assert(!frame_budget_ok(cfg, nullptr, 0));
+    FrameBudget b5 = frame_budget(cfg, sh);
+    /* 9 TPDOs of 32 bytes 33 + 359/5, one RPDO of 54 -> 64 bytes 33 + 679/5, SYNC 51 */
+    const double want5 = 9 * (33 + 359 / 5.0) + 33 + 679 / 5.0 + 51;
+    ck_assert_msg(b5.bits_per_cycle > want5 && b5.bits_per_cycle < want5 + 10, "%.1f", b5.bits_per_cycle);
+    ck_assert_uint_lt(b5.max_rate_hz, 800);
+    ck_assert_uint_gt(b5.max_rate_hz, frame_budget(cfg, jaco2::od::kPdoMap_fd).max_rate_hz);
+    /* 1/8 Mbit/s: fd_shared is taken and fits 1 kHz */
+    cfg.data_bitrate_bps = 8000000;
+    ck_assert_ptr_eq(&master_pdo_set(cfg), &sh);
+    const FrameBudget b = frame_budget(cfg);
+    const double want8 = 9 * (33 + 359 / 8.0) + 33 + 679 / 8.0 + 51;
+    ck_assert_msg(b.bits_per_cycle > want8 && b.bits_per_cycle < want8 + 10, "%.1f", b.bits_per_cycle);
+    ck_assert_double_le(b.load_percent, kMaxLoadPercent);
+    ck_assert_uint_ge(b.max_rate_hz, 1000);
+    /* the mapping of three slots, as the DCFs hold it */
+    std::array<SdoOp, 64> ops{};
+    const size_t n1 = Master::pdo_config_ops(1, ops.data(), ops.size(), sh, 0, 9);
+    auto map_of = [&](size_t n) {
+        std::vector<uint32_t> m;
+        for (size_t k = 0; k < n; k++)
+            if (ops[k].index == 0x1600 && ops[k].sub > 0) m.push_back(ops[k].value);
+        return m;
+    };
+    const uint32_t d32 = 0x00070020, d16 = 0x00060010, cwm = 0x60400010, tgt = 0x607A0020;
+    std::vector<uint32_t> want1 = {cwm, tgt};
+    for (int k = 0; k < 12; k++) want1.push_back(d32);
+    want1.push_back(0);   /* every node 15 writes: node 1 needs 14 entries */
+    ck_assert(map_of(n1) == want1);
+    const size_t n2 = Master::pdo_config_ops(2, ops.data(), ops.size(), sh, 1, 9);
+    ck_assert_uint_eq(n2, n1);
+    std::vector<uint32_t> want2 = {d32, d16, cwm, tgt};
+    for (int k = 0; k < 10; k++) want2.push_back(d32);
+    want2.push_back(d16);
+    ck_assert(map_of(n2) == want2);
+    ck_assert_uint_eq(ops[0].index, 0x1400);
+    ck_assert_uint_eq(ops[0].value, 0x80000200u);   /* the shared COB-ID, for every node */
+    const size_t n9 = Master::pdo_config_ops(9, ops.data(), ops.size(), sh, 8, 9);
+    ck_assert_uint_eq(n9, n1);
+    std::vector<uint32_t> want9(12, d32);
+    want9.push_back(cwm);
+    want9.push_back(tgt);
+    want9.push_back(0);
+    ck_assert(map_of(n9) == want9);
+    uint32_t count9 = 99;
+    for (size_t k = 0; k < n9; k++)
+        if (ops[k].index == 0x1600 && ops[k].sub == 0 && ops[k].value) count9 = ops[k].value;
+    ck_assert_uint_eq(count9, 14);
+    /* on the (fake) bus: one shared RPDO a SYNC, each node its own slot */
+    Rig r({1, 2, 3, 4, 5, 6, 7, 8, 9}, true, cfg);
+    r.bus.set_fd(true);
+    ck_assert_ptr_eq(&r.m().pdo_map(), &sh);
+    char err[256] = {};
+    r.m().pump(10000);
+    for (uint8_t id = 1; id <= 9; id++)
+        ck_assert_msg(r.m().configure_pdos(id, err, sizeof err), "%s", err);
+    ck_assert_uint_eq(r.node(9).get(0x1600, 0), 14);
+    ck_assert_uint_eq(r.node(9).get(0x1400, 1), 0x200);
+    r.node(5).position_mdeg = -4321;
+    r.node(5).set(0x2011, 0, 800);
+    r.m().nmt(NmtCommand::start, 0);
+    r.m().start_cycle();
+    r.m().pump(100000);   /* 100 SYNCs */
+    const NodeState *s5 = r.m().find(5);
+    ck_assert(s5->have_state);
+    ck_assert_int_eq(s5->position_mdeg, -4321);
+    ck_assert_uint_eq(s5->derated_cap_permille, 800);
+    r.bus.clear_log();
+    const size_t rx5 = r.node(5).rpdos_fd;
+    r.m().pump(10000);   /* 10 SYNCs */
+    size_t syncs = 0, shared = 0, own = 0;
+    for (size_t i = 0; i < r.bus.sent_count(); i++) {
+        const uint32_t id = r.bus.sent(i).can_id;
+        if (id == 0x080) syncs++;
+        if (id == 0x200) shared++;
+        if (id > 0x200 && id <= 0x209) own++;
+    }
+    ck_assert_uint_ge(syncs, 9);
+    ck_assert_msg(shared + 1 >= syncs && shared <= syncs + 1, "%zu shared RPDOs, %zu SYNCs", shared, syncs);
+    ck_assert_uint_eq(own, 0);
+    ck_assert_uint_ge(r.node(5).rpdos_fd - rx5, syncs - 1);
+    /* each node took its own slot: the controlword of its state machine and
+     * the target the master holds for it */
+    for (uint8_t id = 1; id <= 9; id++) {
+        const NodeState *s = r.m().find(id);
+        ck_assert_uint_eq(r.node(id).get(0x6040, 0), s->controlword);
+        ck_assert_uint_eq(r.node(id).get(0x607A, 0), static_cast<uint32_t>(s->target_mdeg));
+    }
+    /* the encoded frame: 9 slots of 6 bytes in a 64-byte FD frame */
+    canfd_frame f{};
+    ck_assert(r.m().encode_shared_rpdo(1, f));
+    ck_assert_uint_eq(f.can_id, 0x200);
+    ck_assert_uint_eq(f.len, 64);
+    r.m().node_at(6).target_mdeg = 123456;
+    ck_assert(r.m().encode_shared_rpdo(1, f));
+    ck_assert_uint_eq(get_le(&f.data[6 * 6 + 2], 4), 123456u);
+    ck_assert(!r.m().encode_shared_rpdo(2, f));   /* RPDO2 unused */
+    can_frame c{};
+    ck_assert(!r.m().encode_rpdo(0, 1, c));       /* no per-node RPDO1 */
+    /* a node the master lost gets quick stop and its last position in its slot */
+    r.m().node_at(3).lost = true;
+    ck_assert(r.m().encode_shared_rpdo(1, f));
+    ck_assert_uint_eq(get_le(&f.data[6 * 3], 2), 0x0002);
+    ck_assert_uint_eq(get_le(&f.data[6 * 3 + 2], 4), static_cast<uint32_t>(r.m().node_at(3).position_mdeg));
+    ck_assert_uint_eq(r.m().stats().pdo_short, 0);
+}
+END_TEST
+
 START_TEST(short_tpdo_is_counted_not_used)
 {
     Rig r({2});
@@ -419,6 +542,7 @@ static Suite *master_pdo_suite(void)
     tcase_add_test(tc, tpdos_are_decoded_per_the_mapping);
     tcase_add_test(tc, fast_map_at_400_hz);
     tcase_add_test(tc, fd_map_on_an_fd_bus);
+    tcase_add_test(tc, fd_shared_map_at_1khz);
     tcase_add_test(tc, short_tpdo_is_counted_not_used);
     tcase_add_test(tc, rpdo_encoding);
     tcase_add_test(tc, cycle_sends_rpdos_then_sync);

@@ -103,7 +103,7 @@ START_TEST(test_init_registers)
     ck_assert_uint_ne(cccr & FDCAN_CCCR_BRSE, 0);
     ck_assert_uint_eq(cccr & FDCAN_CCCR_DAR, 0);
     ck_assert_uint_eq(fm_reg(FDCAN_TXBC) & FDCAN_TXBC_TFQM, 0);      /* FIFO */
-    ck_assert_uint_eq(FDCAN_RXGFC_LSS_OF(fm_reg(FDCAN_RXGFC)), 6);
+    ck_assert_uint_eq(FDCAN_RXGFC_LSS_OF(fm_reg(FDCAN_RXGFC)), 7);   /* fdcan_canopen_filters(): 7 */
     ck_assert_uint_eq(fm_reg(FDCAN_ILE), 3);
     /* classic only: no FD bits */
     start(0u, true);
@@ -195,8 +195,8 @@ END_TEST
 START_TEST(test_rx_filters)
 {
     start(5000000u, true);
-    const uint32_t take[] = {0x000, 0x080, 0x100, 0x203, 0x303, 0x403, 0x503, 0x603, 0x701, 0x77F, 0x7E5};
-    const uint32_t drop[] = {0x001, 0x081, 0x183, 0x204, 0x604, 0x583, 0x700, 0x7E4};
+    const uint32_t take[] = {0x000, 0x080, 0x100, 0x203, 0x303, 0x403, 0x503, 0x603, 0x701, 0x77F, 0x7E5, 0x200};
+    const uint32_t drop[] = {0x001, 0x081, 0x183, 0x204, 0x604, 0x583, 0x700, 0x7E4, 0x201};
     for (unsigned i = 0; i < sizeof take / sizeof take[0]; i++) {
         fw_can_frame_t f = frame(take[i], 1, 0);
         ck_assert_msg(fm_receive(&f), "0x%03x should pass the filters", (unsigned)take[i]);

@@ -326,6 +326,106 @@ START_TEST(fd_bus_takes_64_bytes)
 }
 END_TEST
 
+/* The master's shared RPDO (jaco2_pdo.py, map fd_shared): node 4, slot 3 of
+ * 9 (6 bytes each), maps CiA 301 dummy entries over the other slots and its
+ * controlword and target in its own, on COB-ID 0x200 (the DCF's values,
+ * firmware/od/dcf/fd_shared/jaco2_node4.dcf). It applies its slot only, at
+ * the SYNC; a 64-byte frame (54 mapped, FD padding) is not "long"; a frame
+ * shorter than the mapping is not applied. */
+static const uint32_t shared_rpdo1_node4[] = {
+    0x00070020u, 0x00070020u, 0x00070020u, 0x00070020u, 0x00060010u,   /* slots 0-2 */
+    0x60400010u, 0x607A0020u,                                         /* slot 3 */
+    0x00070020u, 0x00070020u, 0x00070020u, 0x00070020u, 0x00070020u,  /* slots 4-8 */
+    0x00070020u, 0x00070020u, 0x00060010u};
+#define SHARED_N (sizeof shared_rpdo1_node4 / sizeof shared_rpdo1_node4[0])
+
+START_TEST(fd_bus_shared_rpdo_with_dummy_entries)
+{
+    co_app_t app = {.written = on_written, .event = on_event};
+    memset(&bus, 0, sizeof bus);
+    written_6040 = 0;
+    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
+                         .send_ctx = &bus, .app = app, .fd_bus = true};
+    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x80000200u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 2, 1, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 0, 1, 0), 0);
+    for (uint8_t i = 0; i < SHARED_N; i++) {
+        ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, (uint8_t)(i + 1u), shared_rpdo1_node4[i], 4, 0), 0);
+    }
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 16, 0, 4, 0), 0);   /* the unused one: 0 */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, SHARED_N, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x00000200u, 4, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_frame_t r = {.id = 0x200, .len = 64, .fd = 1};
+    memset(r.data, 0xFF, sizeof r.data);   /* the other nodes' slots */
+    const uint8_t mine[6] = {0x0F, 0x00, 0x20, 0x4E, 0x00, 0x00};   /* 0x000F, 20000 */
+    memcpy(&r.data[18], mine, sizeof mine);
+    node.od.ram.controlword = 0;
+    node.od.ram.target_position = 0;
+    co_node_rx(&node, &r, 1000);
+    ck_assert_uint_eq(node.od.ram.controlword, 0);   /* synchronous: at the next SYNC */
+    sync_at(1100);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 20000);
+    ck_assert_int_eq(written_6040, 1);   /* its own controlword only, no dummy written */
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_long, 0);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_refused, 0);
+    /* a frame shorter than the 54 mapped bytes: not applied */
+    co_frame_t shortf = r;
+    shortf.len = 48;
+    shortf.data[18] = 0x06;
+    co_node_rx(&node, &shortf, 2000);
+    sync_at(2100);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_short, 1);
+    /* the node's own RPDO1 ID is no longer its RPDO */
+    co_frame_t own = {.id = 0x204, .len = 6, .fd = 1, .data = {0x06, 0x00}};
+    co_node_rx(&node, &own, 3000);
+    sync_at(3100);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+}
+END_TEST
+
+/* Dummy entries: an RPDO only (0x06040041 in a TPDO), the data types
+ * INTEGER8 .. UNSIGNED32 at sub-index 0 only (0x06040041 for BOOLEAN, other
+ * types, another sub-index), of their type's length (0x06040043), counted
+ * in the PDO's length (0x06040042 past 8 bytes on a classic bus). */
+START_TEST(dummy_entries_checked)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0xC0000284u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 1, 0x00070020u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(CO_SDO_AB_NO_MAP, 0x06040041u);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x80000204u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 0, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00010001u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00080020u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00070120u, 4, 1), CO_SDO_AB_NO_MAP);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00070010u, 4, 1), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00020008u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00030010u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00050008u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 1, 0x00070020u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 2, 0x60400010u, 4, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 3, 0x00040020u, 4, 1), 0);
+    /* 4 + 2 + 4 bytes: over a classic PDO */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 3, 1, 1), CO_SDO_AB_MAP_LEN);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 2, 1, 1), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x00000204u, 4, 1), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    written_6040 = 0;
+    co_frame_t r = {.id = 0x204, .len = 6, .data = {0xAA, 0xBB, 0xCC, 0xDD, 0x06, 0x00}};
+    co_node_rx(&node, &r, 10);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x06);
+    ck_assert_int_eq(written_6040, 1);
+    /* an FD frame longer than the FD length of the mapping is long */
+    co_frame_t l = {.id = 0x204, .len = 12, .fd = 1, .data = {0, 0, 0, 0, 0x07, 0x00}};
+    co_node_rx(&node, &l, 20);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_long, 1);
+}
+END_TEST
+
 START_TEST(tpdo_inhibit_time)
 {
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0xC0000184u, 4, 0), 0);
@@ -503,6 +603,8 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, classic_bus_refuses_a_mapping_over_8_bytes);
     tcase_add_test(t, fd_bus_maps_28_bytes_and_sends_fd_frames);
     tcase_add_test(t, fd_bus_takes_64_bytes);
+    tcase_add_test(t, fd_bus_shared_rpdo_with_dummy_entries);
+    tcase_add_test(t, dummy_entries_checked);
     tcase_add_test(t, tpdo_inhibit_time);
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);

@@ -6,6 +6,7 @@
 
 #include <stddef.h>
 
+#include "co_od_gen.h"
 #include "fdcan_regs.h"
 
 /* ---- register access: the target's bus, or the host's model ------------- */
@@ -90,6 +91,7 @@ void fdcan_canopen_filters(uint8_t node_id, fdcan_filter_t *out, uint8_t *n)
         {FDCAN_SFT_DUAL, (uint16_t)(0x400u + id), (uint16_t)(0x500u + id)}, /* RPDO 3, 4 */
         {FDCAN_SFT_RANGE, 0x701u, 0x77Fu},                 /* heartbeats */
         {FDCAN_SFT_DUAL, 0x7E5u, 0x7E5u},                  /* LSS master */
+        {FDCAN_SFT_DUAL, CO_PDO_SHARED_COB, CO_PDO_SHARED_COB}, /* the master's shared RPDO */
     };
     for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
         out[i] = f[i];

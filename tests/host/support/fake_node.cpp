@@ -217,7 +217,17 @@ void FakeNode::apply_controlword(uint16_t cw)
     }
 }
 
-void FakeNode::on_rpdo(unsigned num, const can_frame &f)
+unsigned FakeNode::rpdo_of(uint32_t cob)
+{
+    for (unsigned k = 0; k < 4; k++) {
+        const uint32_t c = get(static_cast<uint16_t>(0x1400 + k), 1);
+        if (!(c & 0x80000000u) && (c & 0x7FFu) == cob) return k + 1;
+    }
+    return 0;
+}
+
+/* The mapped values, a CiA 301 dummy entry (index below 0x1000) skipped. */
+void FakeNode::on_rpdo(unsigned num, const uint8_t *data, size_t len)
 {
     const uint16_t comm = static_cast<uint16_t>(0x1400 + num - 1);
     const uint16_t map = static_cast<uint16_t>(0x1600 + num - 1);
@@ -227,11 +237,11 @@ void FakeNode::on_rpdo(unsigned num, const can_frame &f)
     for (uint8_t k = 1; k <= n; k++) {
         uint32_t e = get(map, k);
         size_t nb = (e & 0xFF) / 8;
-        if (off + nb > f.can_dlc) return;
-        uint32_t v = get_le(&f.data[off], nb);
+        if (off + nb > len) return;
+        uint32_t v = get_le(&data[off], nb);
         uint16_t index = static_cast<uint16_t>(e >> 16);
         uint8_t sub = static_cast<uint8_t>(e >> 8);
-        set(index, sub, v);
+        if (index >= 0x1000) set(index, sub, v);
         off += nb;
     }
 }
@@ -438,8 +448,18 @@ void FakeNode::on_frame(FakeBus &bus, const can_frame &f)
         if (nmt == NmtState::stopped) return;
         return sdo(bus, f);
     }
-    for (unsigned k = 0; k < 4; k++)
-        if (cob == 0x200u + 0x100u * k + id && nmt == NmtState::operational) on_rpdo(k + 1, f);
+    const unsigned k = rpdo_of(cob);
+    if (k && nmt == NmtState::operational) on_rpdo(k, f.data, f.can_dlc);
+}
+
+void FakeNode::on_frame_fd(FakeBus &bus, const canfd_frame &f)
+{
+    const unsigned k = rpdo_of(f.can_id & CAN_SFF_MASK);
+    if (!k) return FakePeer::on_frame_fd(bus, f);
+    if (alive && nmt == NmtState::operational) {
+        rpdos_fd++;
+        on_rpdo(k, f.data, f.len);
+    }
 }
 
 }  // namespace fake

@@ -45,6 +45,8 @@ public:
     explicit FakeNode(uint8_t id, bool boot_now = true);
 
     void on_frame(FakeBus &bus, const can_frame &f) override;
+    /* An FD frame: an RPDO of up to 64 bytes (a shared one too), else as classic. */
+    void on_frame_fd(FakeBus &bus, const canfd_frame &f) override;
     void on_time(FakeBus &bus, int64_t now_us) override;
     int64_t next_wake_us() const override;
 
@@ -75,6 +77,7 @@ public:
     jaco2::canopen::DriveState drive = jaco2::canopen::DriveState::switch_on_disabled;
     std::vector<SdoWrite> writes;
     std::vector<uint16_t> controlwords;  /* every distinct controlword applied */
+    size_t rpdos_fd = 0;                 /* RPDOs received as CAN FD frames */
     std::vector<int32_t> targets;        /* every target applied at a SYNC while enabled */
     uint32_t syncs = 0;
     uint32_t tpdo_fd_sent = 0;           /* TPDOs sent as CAN FD frames (an FD FakeBus) */
@@ -89,7 +92,9 @@ private:
     void sdo(FakeBus &bus, const can_frame &f);
     void sdo_abort(FakeBus &bus, uint16_t index, uint8_t sub, uint32_t code);
     void on_sync(FakeBus &bus);
-    void on_rpdo(unsigned num, const can_frame &f);
+    void on_rpdo(unsigned num, const uint8_t *data, size_t len);
+    /* The RPDO (1..4) valid on COB-ID cob, or 0. */
+    unsigned rpdo_of(uint32_t cob);
     void apply_controlword(uint16_t cw);
 
     std::vector<Obj> od_;
