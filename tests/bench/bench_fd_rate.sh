@@ -1,17 +1,20 @@
 #!/usr/bin/env bash
 # The SYNC rate on CAN FD (docs/performance.md): bench_pdo_rate.sh on the
-# simulated bus at 1 Mbit/s arbitration and 5 Mbit/s data (jaco2-sim
-# --dbitrate 5000000): the master takes the map fd (every field of a node in
-# one FD TPDO at every SYNC). The goal is 1 kHz; the fd map's worst-case
-# frame budget fits 90 % up to 612 Hz (docs/host.md, "CAN FD"), so the
-# default is 600 Hz and the ratio is statuses per SYNC times RATE / 1000. A
-# RATE the daemon refuses is replaced by the highest it names (then another
-# map may be taken: the row names it). Figures only, never pass/fail.
-#   tests/bench/bench_fd_rate.sh [RATE [SECONDS]]   (default 600 Hz, 20 s)
+# simulated bus at 1 Mbit/s arbitration and DBITRATE data (jaco2-sim
+# --dbitrate; default 8 Mbit/s): the master takes the map fd_shared (every
+# field of a node in one FD TPDO at every SYNC, one RPDO from the master for
+# every node). The goal is 1 kHz: its worst-case frame budget is 875.6 bit
+# times a cycle at 1/8 Mbit/s (87.6 %, at most 1 028 Hz); at 1/5 Mbit/s
+# 1 168.8 (at most 768 Hz; docs/host.md, "CAN FD"). The ratio is statuses
+# per SYNC times RATE / 1000. A RATE the daemon refuses before the bus is
+# replaced by the highest it names for the data phase (then another map may
+# be taken: the row names it). Figures only, never pass/fail.
+#   tests/bench/bench_fd_rate.sh [RATE [SECONDS [DBITRATE]]]   (default 1000 Hz, 20 s, 8000000)
 set -u
 cd "$(dirname "$0")/../.."
-RATE=${1:-600}
+RATE=${1:-1000}
 SECS=${2:-20}
+DBR=${3:-8000000}
 JACO2=${JACO2:-build/bin/jaco2}
 MAX=$("$JACO2" telemetry --bus sim:/nonexistent --rate "$RATE" --duration 1 2>&1 |
       sed -n 's/.*on a CAN FD bus.* at most \([0-9]*\) Hz.*/\1/p')
@@ -19,4 +22,4 @@ if [ -n "$MAX" ]; then
 	echo "bench_fd_rate: $RATE Hz is over 90 % of a CAN FD bus by the worst-case budget; at most $MAX Hz: measuring at $MAX Hz"
 	RATE=$MAX
 fi
-BENCH_DBITRATE=5000000 exec tests/bench/bench_pdo_rate.sh "$RATE" "$SECS"
+BENCH_DBITRATE=$DBR exec tests/bench/bench_pdo_rate.sh "$RATE" "$SECS"

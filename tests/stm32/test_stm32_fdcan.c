@@ -85,6 +85,11 @@ START_TEST(test_timing)
     /* no integer division: refused */
     ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 3000000u, 750u, true, &t), -1);
     ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 0u, 750u, true, &t), -1);
+    /* the 8 Mbit/s data phase of the map fd_shared at 1 kHz (docs/decisions.md,
+     * "CAN FD"): 10 quanta a bit from an 80 MHz kernel clock, none from 85 MHz */
+    ck_assert_int_eq(fdcan_timing(80000000u, 8000000u, 750u, true, &t), 0);
+    ck_assert_uint_eq(t.brp * (1u + t.seg1 + t.seg2), 10);
+    ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 8000000u, 750u, true, &t), -1);
 }
 END_TEST
 
