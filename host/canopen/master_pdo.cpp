@@ -79,6 +79,18 @@ int64_t frame_wire_ns_fd(const MasterConfig &cfg, const canfd_frame &f)
     return static_cast<int64_t>(canbits_ns(b.nominal_bits, b.data_bits, bps, dbps));
 }
 
+namespace {
+/* Every shared RPDO holds a slot for each of kMaxNodes nodes in one CAN FD frame. */
+constexpr bool shared_rpdos_fit()
+{
+    for (const PdoSet *m : od::kPdoMaps)
+        for (const PdoDef &d : m->rpdo)
+            if (d.enabled && d.shared_cob && d.bytes * kMaxNodes > 64) return false;
+    return true;
+}
+static_assert(shared_rpdos_fit(), "a shared RPDO of jaco2_pdo.py exceeds 64 bytes for kMaxNodes");
+}  // namespace
+
 uint8_t fd_frame_len(size_t n)
 {
     static constexpr uint8_t kLens[] = {12, 16, 20, 24, 32, 48, 64};
