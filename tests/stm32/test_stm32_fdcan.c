@@ -85,6 +85,11 @@ START_TEST(test_timing)
     /* no integer division: refused */
     ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 3000000u, 750u, true, &t), -1);
     ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 0u, 750u, true, &t), -1);
+    /* the 8 Mbit/s data phase of the map fd_shared at 1 kHz (docs/decisions.md,
+     * "CAN FD"): 10 quanta a bit from an 80 MHz kernel clock, none from 85 MHz */
+    ck_assert_int_eq(fdcan_timing(80000000u, 8000000u, 750u, true, &t), 0);
+    ck_assert_uint_eq(t.brp * (1u + t.seg1 + t.seg2), 10);
+    ck_assert_int_eq(fdcan_timing(KERNEL_HZ, 8000000u, 750u, true, &t), -1);
 }
 END_TEST
 
@@ -103,7 +108,7 @@ START_TEST(test_init_registers)
     ck_assert_uint_ne(cccr & FDCAN_CCCR_BRSE, 0);
     ck_assert_uint_eq(cccr & FDCAN_CCCR_DAR, 0);
     ck_assert_uint_eq(fm_reg(FDCAN_TXBC) & FDCAN_TXBC_TFQM, 0);      /* FIFO */
-    ck_assert_uint_eq(FDCAN_RXGFC_LSS_OF(fm_reg(FDCAN_RXGFC)), 6);
+    ck_assert_uint_eq(FDCAN_RXGFC_LSS_OF(fm_reg(FDCAN_RXGFC)), 7);   /* fdcan_canopen_filters(): 7 */
     ck_assert_uint_eq(fm_reg(FDCAN_ILE), 3);
     /* classic only: no FD bits */
     start(0u, true);
@@ -195,8 +200,8 @@ END_TEST
 START_TEST(test_rx_filters)
 {
     start(5000000u, true);
-    const uint32_t take[] = {0x000, 0x080, 0x100, 0x203, 0x303, 0x403, 0x503, 0x603, 0x701, 0x77F, 0x7E5};
-    const uint32_t drop[] = {0x001, 0x081, 0x183, 0x204, 0x604, 0x583, 0x700, 0x7E4};
+    const uint32_t take[] = {0x000, 0x080, 0x100, 0x203, 0x303, 0x403, 0x503, 0x603, 0x701, 0x77F, 0x7E5, 0x200};
+    const uint32_t drop[] = {0x001, 0x081, 0x183, 0x204, 0x604, 0x583, 0x700, 0x7E4, 0x201};
     for (unsigned i = 0; i < sizeof take / sizeof take[0]; i++) {
         fw_can_frame_t f = frame(take[i], 1, 0);
         ck_assert_msg(fm_receive(&f), "0x%03x should pass the filters", (unsigned)take[i]);
