@@ -704,7 +704,11 @@ static int send_glue(void *ctx, const co_frame_t *f)
         ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
     }
     ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
-    memcpy(ff.data, f->data, ff.len);
+    if (ff.len <= 8u) {
+        memcpy(ff.data, f->data, 8u);   /* a fixed size: no library call */
+    } else {
+        memcpy(ff.data, f->data, ff.len);
+    }
     return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
@@ -769,7 +773,13 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
     cf.len = f->len;
     cf.fd = fd ? 1u : 0u;
     memset(cf.data, 0, 8u);
-    memcpy(cf.data, f->data, f->len);
+    if (f->len <= 8u) {
+        for (uint8_t k = 0; k < f->len; k++) {   /* a classic frame: no library call */
+            cf.data[k] = f->data[k];
+        }
+    } else {
+        memcpy(cf.data, f->data, f->len);
+    }
     co_node_rx(&d->node, &cf, now_us);
 }
 

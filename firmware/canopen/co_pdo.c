@@ -32,26 +32,6 @@ static bool packable(const co_od_entry_t *e)
     return e->offset != CO_OD_NO_RAM && (e->size == 1u || e->size == 2u || e->size == 4u);
 }
 
-/* Which byte of a native size-byte number (1, 2, 4) in memory holds its
- * bits 8j ... 8j+7 (the PDO's byte j: little-endian on the wire). */
-static unsigned native_byte(size_t size, unsigned j)
-{
-    const uint32_t v32 = 0x03020100u;
-    const uint16_t v16 = 0x0100u;
-    uint8_t b[4];
-    if (size == 4u) {
-        memcpy(b, &v32, sizeof v32);
-    } else {
-        memcpy(b, &v16, sizeof v16);
-    }
-    for (unsigned i = 0; i < size; i++) {
-        if (b[i] == j) {
-            return i;
-        }
-    }
-    return 0;
-}
-
 /* The most bytes a PDO holds on this bus. */
 static size_t max_len(const co_pdo_t *p) { return p->fd_bus ? CO_FRAME_MAX_LEN : 8u; }
 
@@ -68,9 +48,8 @@ static size_t fd_len(size_t len)
     return len <= 32u ? 32u : len <= 48u ? 48u : 64u;
 }
 
-/* Resolves the parameters of one PDO from the OD: the entries, and where
- * each byte of the PDO lies in the OD's RAM (tpdo_pack copies bytes, no
- * look-up). */
+/* Resolves the parameters of one PDO from the OD: the entries, where each
+ * lies in the OD's RAM and its size (tpdo_pack reads them, no look-up). */
 static void compile(co_pdo_t *p, bool tx, unsigned n)
 {
     co_pdo_cfg_t *c = tx ? &p->tpdo[n].cfg : &p->rpdo[n].cfg;
@@ -89,10 +68,10 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
         if (e == NULL || !packable(e) || len + e->size > max_len(p)) {
             break;   /* cannot happen after the write checks; an unusable rest is dropped */
         }
-        c->map[c->n++] = e;
-        for (unsigned j = 0; j < e->size; j++) {
-            c->src[len + j] = (uint16_t)(e->offset + native_byte(e->size, j));
-        }
+        c->map[c->n] = e;
+        c->off[c->n] = e->offset;
+        c->size[c->n] = e->size;
+        c->n++;
         len += e->size;
     }
     c->len = (uint8_t)len;
@@ -158,32 +137,73 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
     }
 }
 
-/* The mapped values, little-endian (co_od_read's encoding; the entries are
- * numeric, in RAM and fit the PDO: compile() saw to it), byte by byte from
- * the RAM through the table compile() made. */
-static size_t tpdo_pack(const co_pdo_t *p, unsigned n, uint8_t out[CO_FRAME_MAX_LEN])
+/* The mapped values into out, little-endian (co_od_read's encoding; the
+ * entries are numeric, in RAM and fit the PDO: compile() saw to it), entry
+ * by entry from the RAM at the offsets compile() resolved. */
+static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *out)
 {
-    const co_pdo_cfg_t *c = &p->tpdo[n].cfg;
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
-    for (unsigned k = 0; k < c->len; k++) {
-        out[k] = ram[c->src[k]];
+    for (unsigned i = 0; i < c->n; i++) {
+        const uint8_t *v = ram + c->off[i];
+        if (c->size[i] == 4u) {
+            uint32_t w;
+            memcpy(&w, v, sizeof w);
+            out[0] = (uint8_t)w;
+            out[1] = (uint8_t)(w >> 8);
+            out[2] = (uint8_t)(w >> 16);
+            out[3] = (uint8_t)(w >> 24);
+        } else if (c->size[i] == 2u) {
+            uint16_t h;
+            memcpy(&h, v, sizeof h);
+            out[0] = (uint8_t)h;
+            out[1] = (uint8_t)(h >> 8);
+        } else {
+            out[0] = v[0];
+        }
+        out += c->size[i];
     }
-    return c->len;
 }
 
-static void tpdo_send(co_pdo_t *p, unsigned n, const uint8_t *data, size_t len,
-                      uint32_t now_us)
+/* TPDO n's frame: identifier, the mapped values, zeros past them (on a
+ * classic bus to 8 bytes, on CAN FD to the frame's FD length). */
+static void tpdo_frame(const co_pdo_t *p, unsigned n, co_frame_t *f)
+{
+    const co_pdo_cfg_t *c = &p->tpdo[n].cfg;
+    f->id = c->cob & 0x7FFu;
+    memset(f->data, 0, 8u);
+    if (p->fd_bus) {
+        f->fd = 1u;
+        f->len = (uint8_t)fd_len(c->len);
+        memset(f->data, 0, f->len);   /* FD padding */
+    } else {
+        f->fd = 0u;
+        f->len = c->len;
+    }
+    tpdo_pack(p, c, f->data);
+}
+
+/* The frame carries what TPDO t sent last (both zero past the values). */
+static bool tpdo_same(const co_tpdo_t *t, const co_frame_t *f)
+{
+    if (t->last_len != t->cfg.len) {
+        return false;
+    }
+    if (t->cfg.len <= 8u) {
+        return memcmp(f->data, t->last, 8u) == 0;   /* a fixed size: no library call */
+    }
+    return memcmp(f->data, t->last, t->cfg.len) == 0;
+}
+
+static void tpdo_send(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
 {
     co_tpdo_t *t = &p->tpdo[n];
-    co_frame_t f;
-    f.id = t->cfg.cob & 0x7FFu;
-    f.fd = p->fd_bus ? 1u : 0u;
-    f.len = (uint8_t)(p->fd_bus ? fd_len(len) : len);
-    memcpy(f.data, data, len);
-    memset(&f.data[len], 0, (size_t)f.len - len);   /* FD padding */
-    co_tx_send(p->tx, &f);
-    memcpy(t->last, data, len);
-    t->last_len = (uint8_t)len;
+    co_tx_send(p->tx, f);
+    if (t->cfg.len <= 8u) {
+        memcpy(t->last, f->data, 8u);
+    } else {
+        memcpy(t->last, f->data, t->cfg.len);
+    }
+    t->last_len = t->cfg.len;
     t->last_tx_us = now_us;
     t->sent_once = true;
     t->pending = false;
@@ -191,13 +211,16 @@ static void tpdo_send(co_pdo_t *p, unsigned n, const uint8_t *data, size_t len,
 
 static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
 {
-    /* A copy: the application's hook runs between the two passes. */
-    const co_pdo_cfg_t c = p->rpdo[n].cfg;
-    uint32_t vals[CO_OD_PDO_MAX_ENTRIES] = {0};
+    /* The entries copied: the application's hook runs between the two
+     * passes (and may change the mapping). */
+    const co_pdo_cfg_t *cfg = &p->rpdo[n].cfg;
+    const uint8_t count = cfg->n;
+    const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
+    uint32_t vals[CO_OD_PDO_MAX_ENTRIES];
     size_t pos = 0;
     /* All or nothing: every value is checked before any is stored. */
-    for (uint8_t i = 0; i < c.n; i++) {
-        const co_od_entry_t *e = c.map[i];
+    for (uint8_t i = 0; i < count; i++) {
+        const co_od_entry_t *e = cfg->map[i];
         const uint8_t *b = &data[pos];
         uint32_t v = b[0];   /* little-endian, 1, 2 or 4 bytes (compile()) */
         if (e->size >= 2u) {
@@ -211,10 +234,11 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
             p->cnt.rpdo_refused++;
             return;
         }
+        map[i] = e;
         vals[i] = v;
     }
-    for (uint8_t i = 0; i < c.n; i++) {
-        co_access_store_mapped(p->access, c.map[i], vals[i]);
+    for (uint8_t i = 0; i < count; i++) {
+        co_access_store_mapped(p->access, map[i], vals[i]);
     }
 }
 
@@ -255,17 +279,17 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u) {
             continue;
         }
-        uint8_t data[CO_FRAME_MAX_LEN];
+        co_frame_t f;
         if (t->cfg.type == 0u) {
-            size_t len = tpdo_pack(p, n, data);
-            if (!t->sent_once || len != t->last_len || memcmp(data, t->last, len) != 0) {
-                tpdo_send(p, n, data, len, now_us);
+            tpdo_frame(p, n, &f);
+            if (!t->sent_once || !tpdo_same(t, &f)) {
+                tpdo_send(p, n, &f, now_us);
             }
         } else if (t->cfg.type <= 240u) {
             if (++t->sync_count >= t->cfg.type) {
                 t->sync_count = 0;
-                size_t len = tpdo_pack(p, n, data);
-                tpdo_send(p, n, data, len, now_us);
+                tpdo_frame(p, n, &f);
+                tpdo_send(p, n, &f, now_us);
             }
         }
     }
@@ -286,16 +310,15 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
         if ((t->cfg.cob & PDO_INVALID) != 0u || t->cfg.type < 254u) {
             continue;
         }
-        uint8_t data[CO_FRAME_MAX_LEN];
-        size_t len = tpdo_pack(p, n, data);
+        co_frame_t f;
+        tpdo_frame(p, n, &f);
         uint32_t since = now_us - t->last_tx_us;
         uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
         uint32_t inhibit_us = (uint32_t)t->cfg.inhibit * 100u;
-        bool changed = !t->sent_once || t->pending || len != t->last_len ||
-                       memcmp(data, t->last, len) != 0;
+        bool changed = !t->sent_once || t->pending || !tpdo_same(t, &f);
         bool timer = event_us != 0u && since >= event_us;
         if ((changed || timer) && (!t->sent_once || since >= inhibit_us)) {
-            tpdo_send(p, n, data, len, now_us);
+            tpdo_send(p, n, &f, now_us);
         }
     }
     for (unsigned n = 0; n < CO_N_PDO; n++) {

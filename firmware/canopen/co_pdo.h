@@ -39,7 +39,8 @@ typedef struct co_pdo_cfg {
     uint8_t n;             /* mapped entries resolved */
     uint8_t len;           /* their bytes */
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
-    uint16_t src[CO_FRAME_MAX_LEN]; /* byte k of the PDO is byte src[k] of the OD's RAM */
+    uint16_t off[CO_OD_PDO_MAX_ENTRIES]; /* entry i: offset in the OD's RAM ... */
+    uint8_t size[CO_OD_PDO_MAX_ENTRIES]; /* ... and bytes (1, 2, 4): packed with no look-up */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {

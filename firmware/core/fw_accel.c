@@ -119,18 +119,6 @@ uint32_t fw_accel_update(fw_accel_t *acc, const int16_t raw[3])
     return acc->status;
 }
 
-static int32_t round_i32(float x)
-{
-    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
-}
-
-void fw_accel_read_mm_s2(const fw_accel_t *acc, int32_t out[3])
-{
-    FW_ASSERT(acc != NULL && out != NULL);
-    for (unsigned i = 0; i < 3u; i++) {
-        out[i] = round_i32(acc->filt_mm_s2[i]);
-    }
-}
 
 void fw_accel_read_m_s2(const fw_accel_t *acc, float out[3])
 {

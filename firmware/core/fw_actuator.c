@@ -25,10 +25,7 @@
 
 static float absf(float x) { return x < 0.0f ? -x : x; }
 
-static int32_t round_i32(float x)
-{
-    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
-}
+static int32_t round_i32(float x) { return fw_round_i32(x); }
 
 static int32_t abs_i32(int32_t x)
 {
@@ -953,58 +950,23 @@ fw_err_t fw_actuator_calib_load(fw_actuator_t *act)
 
 /* ---- getters ------------------------------------------------------------- */
 
-int32_t fw_actuator_position_mdeg(const fw_actuator_t *act) { return act->pos_mdeg; }
-int32_t fw_actuator_velocity_mdeg_s(const fw_actuator_t *act) { return round_i32(act->vel_mdeg_s); }
-int32_t fw_actuator_reference_mdeg(const fw_actuator_t *act) { return act->traj.pos_mdeg; }
 int32_t fw_actuator_ref_velocity_mdeg_s(const fw_actuator_t *act)
 {
     return round_i32(act->traj.vel_mdeg_s);
 }
-int32_t fw_actuator_target_mdeg(const fw_actuator_t *act) { return act->target_mdeg; }
-int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act)
-{
-    return act->eff_target_mdeg;
-}
-bool fw_actuator_target_reached(const fw_actuator_t *act)
-{
-    return act->enabled && act->traj.vel_mdeg_s == 0.0f && act->traj.frac_mdeg == 0.0f &&
-           act->traj.pos_mdeg == act->eff_target_mdeg;
-}
-int32_t fw_actuator_current_mA(const fw_actuator_t *act) { return act->current_mA; }
 int32_t fw_actuator_current_cmd_mA(const fw_actuator_t *act) { return act->current_cmd_mA; }
 int32_t fw_actuator_current_cap_mA(const fw_actuator_t *act) { return act->cap_mA; }
-int32_t fw_actuator_derated_cap_mA(const fw_actuator_t *act)
-{
-    return round_i32((float)act->type->current_cap_mA * act->thermal.factor);
-}
 uint16_t fw_actuator_derating_permille(const fw_actuator_t *act)
 {
     return (uint16_t)round_i32(act->thermal.factor * 1000.0f);
 }
-int32_t fw_actuator_torque_mNm(const fw_actuator_t *act) { return fw_torque_mNm(&act->torque); }
 int16_t fw_actuator_temperature_dC(const fw_actuator_t *act) { return act->thermal.sensor_dC; }
-int16_t fw_actuator_winding_temp_dC(const fw_actuator_t *act)
-{
-    return (int16_t)round_i32(act->thermal.winding_dC);
-}
-void fw_actuator_accel_mm_s2(const fw_actuator_t *act, int32_t out[3])
-{
-    fw_accel_read_mm_s2(&act->accel, out);
-}
-uint32_t fw_actuator_limits(const fw_actuator_t *act) { return act->limits_active; }
-uint32_t fw_actuator_faults(const fw_actuator_t *act) { return act->faults; }
-bool fw_actuator_is_enabled(const fw_actuator_t *act) { return act->enabled; }
 bool fw_actuator_is_still(const fw_actuator_t *act) { return act->still; }
 fw_err_t fw_actuator_last_refusal(const fw_actuator_t *act) { return act->last_refusal; }
 int32_t fw_actuator_speed_cap_mdeg_s(const fw_actuator_t *act) { return act->cfg.speed_cap_mdeg_s; }
 int32_t fw_actuator_accel_limit_mdeg_s2(const fw_actuator_t *act)
 {
     return act->cfg.accel_limit_mdeg_s2;
-}
-void fw_actuator_pos_limits(const fw_actuator_t *act, int32_t *min_mdeg, int32_t *max_mdeg)
-{
-    *min_mdeg = act->limits.min_mdeg;
-    *max_mdeg = act->limits.max_mdeg;
 }
 uint32_t fw_actuator_cmd_timeout_us(const fw_actuator_t *act) { return act->cfg.cmd_timeout_us; }
 const fw_thermal_params_t *fw_actuator_thermal_params(const fw_actuator_t *act)

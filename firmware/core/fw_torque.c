@@ -39,16 +39,6 @@ void fw_torque_fail(fw_torque_t *tq)
     tq->failed = true;
 }
 
-static int32_t round_i32(float x)
-{
-    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
-}
-
-int32_t fw_torque_mNm(const fw_torque_t *tq)
-{
-    FW_ASSERT(tq != NULL);
-    return round_i32(tq->filt_raw_mNm) - tq->offset_mNm;
-}
 
 fw_err_t fw_torque_zero(fw_torque_t *tq)
 {
@@ -56,7 +46,7 @@ fw_err_t fw_torque_zero(fw_torque_t *tq)
     if (tq->failed || !tq->primed) {
         return FW_ERR_SENSOR;
     }
-    tq->offset_mNm = round_i32(tq->filt_raw_mNm);
+    tq->offset_mNm = fw_round_i32(tq->filt_raw_mNm);
     return FW_OK;
 }
 

@@ -34,6 +34,7 @@
 #define FW_ACCEL_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "fw_types.h"
@@ -86,8 +87,15 @@ fw_err_t fw_accel_set_cal(fw_accel_t *acc, const fw_accel_cal_t *cal);
 /* Feed one raw sample. Returns the status bits (latched). */
 uint32_t fw_accel_update(fw_accel_t *acc, const int16_t raw[3]);
 
-/* Filtered reading in mm/s^2 (rounded), actuator frame. */
-void fw_accel_read_mm_s2(const fw_accel_t *acc, int32_t out[3]);
+/* Filtered reading in mm/s^2 (rounded), actuator frame; inline (read every
+ * tick). */
+static inline void fw_accel_read_mm_s2(const fw_accel_t *acc, int32_t out[3])
+{
+    FW_ASSERT(acc != NULL && out != NULL);
+    for (unsigned i = 0; i < 3u; i++) {
+        out[i] = fw_round_i32(acc->filt_mm_s2[i]);
+    }
+}
 
 /* Filtered reading in m/s^2, actuator frame. */
 void fw_accel_read_m_s2(const fw_accel_t *acc, float out[3]);

@@ -268,33 +268,82 @@ fw_err_t fw_actuator_calib_clear(fw_actuator_t *act);
 
 /* ---- state (getters; any context that owns the instance, O(1)) --------- */
 
-int32_t fw_actuator_position_mdeg(const fw_actuator_t *act);   /* measured */
-int32_t fw_actuator_velocity_mdeg_s(const fw_actuator_t *act); /* estimated */
-int32_t fw_actuator_reference_mdeg(const fw_actuator_t *act);  /* trajectory */
+/* The getters the protocol layer reads every tick are inline (no call:
+ * the node tick's budget, docs/firmware.md); the others are functions. */
+static inline int32_t fw_actuator_position_mdeg(const fw_actuator_t *act) /* measured */
+{
+    return act->pos_mdeg;
+}
+static inline int32_t fw_actuator_velocity_mdeg_s(const fw_actuator_t *act) /* estimated */
+{
+    return fw_round_i32(act->vel_mdeg_s);
+}
+static inline int32_t fw_actuator_reference_mdeg(const fw_actuator_t *act) /* trajectory */
+{
+    return act->traj.pos_mdeg;
+}
 int32_t fw_actuator_ref_velocity_mdeg_s(const fw_actuator_t *act);
-int32_t fw_actuator_target_mdeg(const fw_actuator_t *act);     /* as commanded */
-int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act); /* after the limits */
+static inline int32_t fw_actuator_target_mdeg(const fw_actuator_t *act) /* as commanded */
+{
+    return act->target_mdeg;
+}
+/* after the limits */
+static inline int32_t fw_actuator_effective_target_mdeg(const fw_actuator_t *act)
+{
+    return act->eff_target_mdeg;
+}
 /* Enabled, and the reference at rest on the effective target (the position
  * may still be settling: compare fw_actuator_position_mdeg() with a window
  * for CiA 402 "target reached"). */
-bool fw_actuator_target_reached(const fw_actuator_t *act);
-int32_t fw_actuator_current_mA(const fw_actuator_t *act);      /* measured */
+static inline bool fw_actuator_target_reached(const fw_actuator_t *act)
+{
+    return act->enabled && act->traj.vel_mdeg_s == 0.0f && act->traj.frac_mdeg == 0.0f &&
+           act->traj.pos_mdeg == act->eff_target_mdeg;
+}
+static inline int32_t fw_actuator_current_mA(const fw_actuator_t *act) /* measured */
+{
+    return act->current_mA;
+}
 int32_t fw_actuator_current_cmd_mA(const fw_actuator_t *act);  /* to the HAL */
 int32_t fw_actuator_current_cap_mA(const fw_actuator_t *act);  /* effective cap */
-int32_t fw_actuator_derated_cap_mA(const fw_actuator_t *act);  /* type cap x derating */
+/* type cap x derating */
+static inline int32_t fw_actuator_derated_cap_mA(const fw_actuator_t *act)
+{
+    return fw_round_i32((float)act->type->current_cap_mA * act->thermal.factor);
+}
 uint16_t fw_actuator_derating_permille(const fw_actuator_t *act); /* 1000 = none */
-int32_t fw_actuator_torque_mNm(const fw_actuator_t *act);
+static inline int32_t fw_actuator_torque_mNm(const fw_actuator_t *act)
+{
+    return fw_torque_mNm(&act->torque);
+}
 int16_t fw_actuator_temperature_dC(const fw_actuator_t *act);  /* sensor */
-int16_t fw_actuator_winding_temp_dC(const fw_actuator_t *act); /* estimate */
-void fw_actuator_accel_mm_s2(const fw_actuator_t *act, int32_t out[3]);
-uint32_t fw_actuator_limits(const fw_actuator_t *act);  /* FW_LIMIT_* */
-uint32_t fw_actuator_faults(const fw_actuator_t *act);  /* FW_FAULT_* */
-bool fw_actuator_is_enabled(const fw_actuator_t *act);
+static inline int16_t fw_actuator_winding_temp_dC(const fw_actuator_t *act) /* estimate */
+{
+    return (int16_t)fw_round_i32(act->thermal.winding_dC);
+}
+static inline void fw_actuator_accel_mm_s2(const fw_actuator_t *act, int32_t out[3])
+{
+    fw_accel_read_mm_s2(&act->accel, out);
+}
+static inline uint32_t fw_actuator_limits(const fw_actuator_t *act) /* FW_LIMIT_* */
+{
+    return act->limits_active;
+}
+static inline uint32_t fw_actuator_faults(const fw_actuator_t *act) /* FW_FAULT_* */
+{
+    return act->faults;
+}
+static inline bool fw_actuator_is_enabled(const fw_actuator_t *act) { return act->enabled; }
 bool fw_actuator_is_still(const fw_actuator_t *act);
 fw_err_t fw_actuator_last_refusal(const fw_actuator_t *act);
 int32_t fw_actuator_speed_cap_mdeg_s(const fw_actuator_t *act);
 int32_t fw_actuator_accel_limit_mdeg_s2(const fw_actuator_t *act);
-void fw_actuator_pos_limits(const fw_actuator_t *act, int32_t *min_mdeg, int32_t *max_mdeg);
+static inline void fw_actuator_pos_limits(const fw_actuator_t *act, int32_t *min_mdeg,
+                                          int32_t *max_mdeg)
+{
+    *min_mdeg = act->limits.min_mdeg;
+    *max_mdeg = act->limits.max_mdeg;
+}
 uint32_t fw_actuator_cmd_timeout_us(const fw_actuator_t *act);
 const fw_thermal_params_t *fw_actuator_thermal_params(const fw_actuator_t *act);
 const fw_accel_cal_t *fw_actuator_accel_cal(const fw_actuator_t *act);

@@ -12,6 +12,7 @@
 #define FW_TORQUE_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "fw_types.h"
@@ -38,8 +39,12 @@ bool fw_torque_update(fw_torque_t *tq, int32_t raw_mNm);
 /* Mark a failed read. */
 void fw_torque_fail(fw_torque_t *tq);
 
-/* Offset-corrected, filtered torque (mNm). */
-int32_t fw_torque_mNm(const fw_torque_t *tq);
+/* Offset-corrected, filtered torque (mNm); inline (read every tick). */
+static inline int32_t fw_torque_mNm(const fw_torque_t *tq)
+{
+    FW_ASSERT(tq != NULL);
+    return fw_round_i32(tq->filt_raw_mNm) - tq->offset_mNm;
+}
 
 /* Store the present filtered raw reading as offset. FW_ERR_SENSOR when the
  * sensor failed or no sample was seen yet. */

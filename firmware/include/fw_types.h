@@ -82,6 +82,12 @@ static inline int32_t fw_sub_sat_i32(int32_t a, int32_t b)
 
 /* Assertion for broken contracts. A build overrides it by defining
  * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
+/* x rounded half away from zero, for |x| within the int32 range. */
+static inline int32_t fw_round_i32(float x)
+{
+    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
+}
+
 #if !defined(FW_ASSERT)
 /* The default: trap (undefined instruction: HardFault on Cortex-M, SIGILL on
  * a host). fw_assert_trap_ does not return, so code after a failed FW_ASSERT
