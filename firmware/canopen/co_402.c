@@ -704,7 +704,7 @@ static int send_glue(void *ctx, const co_frame_t *f)
         ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
     }
     ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
-    if (ff.len <= 8u) {
+    if (f->len <= 8u) {
         memcpy(ff.data, f->data, 8u);   /* a fixed size: no library call */
     } else {
         memcpy(ff.data, f->data, ff.len);

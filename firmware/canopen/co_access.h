@@ -54,10 +54,11 @@ uint32_t co_access_read(const co_access_t *a, const co_od_entry_t *e, uint8_t *b
 uint32_t co_access_write(co_access_t *a, const co_od_entry_t *e, const uint8_t *data, size_t len);
 
 /* An RPDO's two passes (all or nothing): co_access_check_mapped vets one
- * mapped value (range, the application's check for 0x2000 and up; 0 or the
- * abort code), co_access_store_mapped stores a vetted one and tells the
- * application. */
-uint32_t co_access_check_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v);
+ * mapped value (range unless ranged is false: the entry's range is its
+ * type's whole range, co_od_full_range(); the application's check for 0x2000
+ * and up; 0 or the abort code), co_access_store_mapped stores a vetted one
+ * and tells the application. */
+uint32_t co_access_check_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v, bool ranged);
 void co_access_store_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v);
 
 /* Restricted CAN-IDs (CiA 301 7.3.5; jaco2_od.py RESTRICTED_CAN_IDS): no

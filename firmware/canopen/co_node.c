@@ -170,7 +170,7 @@ static void hb_rx(co_node_t *node, const co_frame_t *f)
 static void hb_process(co_node_t *node)
 {
     unsigned lost = co_hb_timeouts(&node->hb, node->now_us);
-    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+    for (unsigned i = 0; lost != 0u && i < CO_OD_HB_CONSUMERS; i++) {
         if ((lost & (1u << i)) != 0u) {
             uint8_t id = node->hb.slot[i].node_id;
             (void)co_emcy_raise(&node->emcy, CO_EMCY_HB_LOSS, CO_EMCY_HB_LOSS_ER, id);

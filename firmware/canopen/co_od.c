@@ -150,6 +150,26 @@ uint32_t co_od_check_range(const co_od_t *od, const co_od_entry_t *e, uint32_t v
     return 0;
 }
 
+bool co_od_full_range(const co_od_entry_t *e, uint8_t kind)
+{
+    int64_t lo;
+    int64_t hi;
+    switch (e->type) {
+    case CO_OD_INTEGER8: lo = INT8_MIN; hi = INT8_MAX; break;
+    case CO_OD_INTEGER16: lo = INT16_MIN; hi = INT16_MAX; break;
+    case CO_OD_INTEGER32: lo = INT32_MIN; hi = INT32_MAX; break;
+    case CO_OD_UNSIGNED8:
+    case CO_OD_BOOLEAN: lo = 0; hi = UINT8_MAX; break;
+    case CO_OD_UNSIGNED16: lo = 0; hi = UINT16_MAX; break;
+    case CO_OD_UNSIGNED32: lo = 0; hi = UINT32_MAX; break;
+    default: return false;
+    }
+    /* the size check of co_od_check_range: a value of size bytes passes */
+    return (e->size == 4u || (e->size == 1u && hi <= UINT8_MAX) ||
+            (e->size == 2u && hi <= UINT16_MAX)) &&
+           co_od_low(e) <= lo && co_od_high(e, kind) >= hi;
+}
+
 size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_t cap)
 {
     if (e->offset == CO_OD_NO_RAM) {

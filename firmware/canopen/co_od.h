@@ -129,6 +129,11 @@ bool co_od_set_at(co_od_t *od, uint16_t index, uint8_t sub, uint32_t value);
  * node's kind: 0, CO_SDO_AB_VALUE_LOW or CO_SDO_AB_VALUE_HIGH. */
 uint32_t co_od_check_range(const co_od_t *od, const co_od_entry_t *e, uint32_t value);
 
+/* True when co_od_check_range passes every value of e's size for the kind
+ * (its range is its type's whole range): a PDO resolving its mapping skips
+ * the check then. */
+bool co_od_full_range(const co_od_entry_t *e, uint8_t kind);
+
 /* Little-endian encoding of an entry's value into buf (cap bytes): returns the
  * number of bytes (0 when cap is too small). Strings give their length. */
 size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_t cap);

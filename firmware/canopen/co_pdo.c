@@ -71,10 +71,34 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
         c->map[c->n] = e;
         c->off[c->n] = e->offset;
         c->size[c->n] = e->size;
+        if (!co_od_full_range(e, p->od->kind)) {
+            c->ranged = (uint16_t)(c->ranged | (1u << c->n));
+        }
         c->n++;
         len += e->size;
     }
     c->len = (uint8_t)len;
+}
+
+/* The masks of co_pdo_t from the PDOs' parameters. */
+static void classify(co_pdo_t *p)
+{
+    p->tx_sync = 0;
+    p->tx_event = 0;
+    p->rx_watch = 0;
+    for (unsigned n = 0; n < CO_N_PDO; n++) {
+        const co_pdo_cfg_t *t = &p->tpdo[n].cfg;
+        const co_pdo_cfg_t *r = &p->rpdo[n].cfg;
+        if ((t->cob & PDO_INVALID) == 0u && t->type <= 240u) {
+            p->tx_sync |= (uint8_t)(1u << n);
+        }
+        if ((t->cob & PDO_INVALID) == 0u && t->type >= 254u) {
+            p->tx_event |= (uint8_t)(1u << n);
+        }
+        if ((r->cob & PDO_INVALID) == 0u && r->event_ms != 0u) {
+            p->rx_watch |= (uint8_t)(1u << n);
+        }
+    }
 }
 
 void co_pdo_init(co_pdo_t *p, const co_od_t *od, co_access_t *access, co_emcy_t *emcy,
@@ -91,10 +115,12 @@ void co_pdo_reset(co_pdo_t *p)
 {
     memset(p->tpdo, 0, sizeof p->tpdo);
     memset(p->rpdo, 0, sizeof p->rpdo);
+    p->rx_pending = 0;
     for (unsigned n = 0; n < CO_N_PDO; n++) {
         compile(p, true, n);
         compile(p, false, n);
     }
+    classify(p);
 }
 
 bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
@@ -116,8 +142,8 @@ void co_pdo_start(co_pdo_t *p)
         p->tpdo[n].pending = true;   /* event-driven TPDOs go out on entering operational */
         p->tpdo[n].sent_once = false;
         p->rpdo[n].monitoring = false;
-        p->rpdo[n].sync_pending = false;
     }
+    p->rx_pending = 0;
 }
 
 void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
@@ -130,29 +156,35 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
     } else {
         bool was = p->rpdo[n].timed_out;
         memset(&p->rpdo[n], 0, sizeof p->rpdo[n]);
+        p->rx_pending &= (uint8_t)~(1u << n);
         compile(p, false, n);
         if (was && !any_rpdo_timed_out(p)) {
             co_emcy_clear(p->emcy, CO_EMCY_RPDO_TIMEOUT);
         }
     }
+    classify(p);
 }
 
 /* The mapped values into out, little-endian (co_od_read's encoding; the
  * entries are numeric, in RAM and fit the PDO: compile() saw to it), entry
  * by entry from the RAM at the offsets compile() resolved. */
-static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *out)
+static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restrict out)
 {
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
-    for (unsigned i = 0; i < c->n; i++) {
-        const uint8_t *v = ram + c->off[i];
-        if (c->size[i] == 4u) {
+    const unsigned n = c->n;   /* locals: out may alias c (a byte pointer) */
+    const uint16_t *off = c->off;
+    const uint8_t *size = c->size;
+    for (unsigned i = 0; i < n; i++) {
+        const uint8_t *v = ram + off[i];
+        const unsigned sz = size[i];
+        if (sz == 4u) {
             uint32_t w;
             memcpy(&w, v, sizeof w);
             out[0] = (uint8_t)w;
             out[1] = (uint8_t)(w >> 8);
             out[2] = (uint8_t)(w >> 16);
             out[3] = (uint8_t)(w >> 24);
-        } else if (c->size[i] == 2u) {
+        } else if (sz == 2u) {
             uint16_t h;
             memcpy(&h, v, sizeof h);
             out[0] = (uint8_t)h;
@@ -160,7 +192,7 @@ static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *out)
         } else {
             out[0] = v[0];
         }
-        out += c->size[i];
+        out += sz;
     }
 }
 
@@ -230,7 +262,7 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
             v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
         }
         pos += e->size;
-        if (co_access_check_mapped(p->access, e, v) != 0u) {
+        if (co_access_check_mapped(p->access, e, v, (cfg->ranged & (1u << i)) != 0u) != 0u) {
             p->cnt.rpdo_refused++;
             return;
         }
@@ -266,7 +298,7 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
     if (r->cfg.type <= 240u) {
         memcpy(r->sync_data, f->data, need);
         r->sync_len = f->len;
-        r->sync_pending = true;
+        p->rx_pending |= (uint8_t)(1u << n);
     } else {
         rpdo_apply(p, n, f->data);
     }
@@ -275,29 +307,26 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
 void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
 {
     for (unsigned n = 0; n < CO_N_PDO; n++) {
-        co_tpdo_t *t = &p->tpdo[n];
-        if ((t->cfg.cob & PDO_INVALID) != 0u) {
-            continue;
+        if ((p->tx_sync & (1u << n)) == 0u) {
+            continue;   /* not valid, or not synchronous */
         }
+        co_tpdo_t *t = &p->tpdo[n];
         co_frame_t f;
         if (t->cfg.type == 0u) {
             tpdo_frame(p, n, &f);
             if (!t->sent_once || !tpdo_same(t, &f)) {
                 tpdo_send(p, n, &f, now_us);
             }
-        } else if (t->cfg.type <= 240u) {
-            if (++t->sync_count >= t->cfg.type) {
-                t->sync_count = 0;
-                tpdo_frame(p, n, &f);
-                tpdo_send(p, n, &f, now_us);
-            }
+        } else if (++t->sync_count >= t->cfg.type) {
+            t->sync_count = 0;
+            tpdo_frame(p, n, &f);
+            tpdo_send(p, n, &f, now_us);
         }
     }
-    for (unsigned n = 0; n < CO_N_PDO; n++) {
-        co_rpdo_t *r = &p->rpdo[n];
-        if (r->sync_pending) {
-            r->sync_pending = false;
-            rpdo_apply(p, n, r->sync_data);
+    for (unsigned n = 0; p->rx_pending != 0u && n < CO_N_PDO; n++) {
+        if ((p->rx_pending & (1u << n)) != 0u) {
+            p->rx_pending &= (uint8_t)~(1u << n);
+            rpdo_apply(p, n, p->rpdo[n].sync_data);
         }
     }
 }
@@ -305,10 +334,10 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
 unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
 {
     unsigned timed_out = 0;
-    for (unsigned n = 0; n < CO_N_PDO; n++) {
+    for (unsigned n = 0; p->tx_event != 0u && n < CO_N_PDO; n++) {
         co_tpdo_t *t = &p->tpdo[n];
-        if ((t->cfg.cob & PDO_INVALID) != 0u || t->cfg.type < 254u) {
-            continue;
+        if ((p->tx_event & (1u << n)) == 0u) {
+            continue;   /* not valid, or not event-driven */
         }
         co_frame_t f;
         tpdo_frame(p, n, &f);
@@ -321,11 +350,11 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
             tpdo_send(p, n, &f, now_us);
         }
     }
-    for (unsigned n = 0; n < CO_N_PDO; n++) {
+    for (unsigned n = 0; p->rx_watch != 0u && n < CO_N_PDO; n++) {
         co_rpdo_t *r = &p->rpdo[n];
         uint32_t event_us = (uint32_t)r->cfg.event_ms * 1000u;
-        if ((r->cfg.cob & PDO_INVALID) != 0u || event_us == 0u || !r->monitoring || r->timed_out) {
-            continue;
+        if ((p->rx_watch & (1u << n)) == 0u || !r->monitoring || r->timed_out) {
+            continue;   /* not valid, no deadline, or not armed */
         }
         if (now_us - r->last_rx_us > event_us) {
             r->timed_out = true;

@@ -41,6 +41,8 @@ typedef struct co_pdo_cfg {
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
     uint16_t off[CO_OD_PDO_MAX_ENTRIES]; /* entry i: offset in the OD's RAM ... */
     uint8_t size[CO_OD_PDO_MAX_ENTRIES]; /* ... and bytes (1, 2, 4): packed with no look-up */
+    uint16_t ranged;       /* bit i: entry i's range is narrower than its type's
+                              (an RPDO checks its value; else no check can refuse it) */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
@@ -55,7 +57,6 @@ typedef struct co_tpdo {
 
 typedef struct co_rpdo {
     co_pdo_cfg_t cfg;
-    bool sync_pending;     /* received, to be applied on the next SYNC */
     uint8_t sync_len;
     uint8_t sync_data[CO_FRAME_MAX_LEN];
     bool monitoring;       /* event timer armed by a first reception */
@@ -78,6 +79,12 @@ typedef struct co_pdo {
     co_tpdo_t tpdo[CO_N_PDO];
     co_rpdo_t rpdo[CO_N_PDO];
     co_pdo_counters_t cnt;
+    /* Which PDOs a SYNC or a tick looks at (bit n = PDO n), from their
+     * parameters when they change: a tick skips the others at no cost. */
+    uint8_t tx_sync;       /* TPDOs valid, transmission type 0..240 */
+    uint8_t tx_event;      /* TPDOs valid, type 254/255 */
+    uint8_t rx_watch;      /* RPDOs valid with an event timer (deadline) */
+    uint8_t rx_pending;    /* synchronous RPDOs received, to be applied on the next SYNC */
     bool fd_bus;           /* CAN FD bus: mappings up to 64 bytes, every PDO an FD
                               frame with BRS (docs/protocol.md, "CAN FD") */
 } co_pdo_t;

@@ -269,8 +269,8 @@ static uint32_t read_encoder(fw_actuator_t *act, uint32_t dt_us)
     const fw_hal_t *h = &act->hal;
     int32_t p = 0;
     bool ok = h->encoder_read(h->ctx, &p) == FW_OK;
+    const float dt_s = (float)dt_us * 1.0e-6f;
     if (ok && (act->faults & FW_FAULT_ENCODER) == 0u) {
-        const float dt_s = (float)dt_us * 1.0e-6f;
         const float max_step = 20.0f * (float)act->type->speed_cap_mdeg_s * dt_s + 100.0f;
         const float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
         ok = absf(step) <= max_step;
@@ -280,7 +280,7 @@ static uint32_t read_encoder(fw_actuator_t *act, uint32_t dt_us)
     if (ok) {
         act->prev_pos_mdeg = act->pos_mdeg;
         act->pos_mdeg = p;
-        const float dt = dt_us > 0u ? (float)dt_us * 1.0e-6f : DT_S;
+        const float dt = dt_us > 0u ? dt_s : DT_S;
         const float v_raw = (float)fw_sub_sat_i32(act->pos_mdeg, act->prev_pos_mdeg) / dt;
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
         act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
@@ -526,7 +526,10 @@ void fw_actuator_tick(fw_actuator_t *act, uint32_t now_us)
     act->counters.ticks++;
 
     /* sensors, thermal model, over-current: faults latch here */
-    latch(act, read_sensors(act, now_us, dt_us));
+    const uint32_t sensed = read_sensors(act, now_us, dt_us);
+    if ((sensed & ~act->faults & FW_FAULT_ALL) != 0u) {
+        latch(act, sensed);   /* (latch() itself does nothing without a fresh bit) */
+    }
 
     /* the current cap: the configured one, or the derated one when lower */
     uint32_t lim = 0u;

@@ -8,8 +8,6 @@
 
 #include <stddef.h>
 
-static int32_t max_i32(int32_t a, int32_t b) { return a > b ? a : b; }
-static int32_t min_i32(int32_t a, int32_t b) { return a < b ? a : b; }
 
 /* Effective limits: the present ones, or the ratchet on the side the
  * actuator is outside of (the ratchet only ever moves inward). */
@@ -49,37 +47,10 @@ fw_err_t fw_limits_set(fw_limits_t *lim, int32_t min_mdeg, int32_t max_mdeg, int
     return FW_OK;
 }
 
-void fw_limits_track(fw_limits_t *lim, int32_t pos_mdeg)
-{
-    FW_ASSERT(lim != NULL);
-    if (lim->hi_mdeg > lim->max_mdeg) {
-        /* above the range: the ratchet follows the actuator down */
-        lim->hi_mdeg = max_i32(lim->max_mdeg, min_i32(lim->hi_mdeg, pos_mdeg));
-    }
-    if (lim->lo_mdeg < lim->min_mdeg) {
-        lim->lo_mdeg = min_i32(lim->min_mdeg, max_i32(lim->lo_mdeg, pos_mdeg));
-    }
-}
-
 bool fw_limits_outside(const fw_limits_t *lim, int32_t pos_mdeg)
 {
     FW_ASSERT(lim != NULL);
     return pos_mdeg < lim->min_mdeg || pos_mdeg > lim->max_mdeg;
-}
-
-uint32_t fw_limits_clamp(const fw_limits_t *lim, int32_t target_mdeg, int32_t *out_mdeg)
-{
-    FW_ASSERT(lim != NULL && out_mdeg != NULL);
-    if (target_mdeg > lim->hi_mdeg) {
-        *out_mdeg = lim->hi_mdeg;
-        return FW_LIMIT_POS_MAX;
-    }
-    if (target_mdeg < lim->lo_mdeg) {
-        *out_mdeg = lim->lo_mdeg;
-        return FW_LIMIT_POS_MIN;
-    }
-    *out_mdeg = target_mdeg;
-    return 0u;
 }
 
 fw_err_t fw_limits_check_target(const fw_limits_t *lim, int32_t target_mdeg, int32_t pos_mdeg)

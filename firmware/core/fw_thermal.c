@@ -75,7 +75,7 @@ float fw_thermal_factor_at(const fw_thermal_params_t *p, float temp_dC)
     return (max - temp_dC) / (max - start);
 }
 
-static void evaluate(fw_thermal_t *th)
+static inline void evaluate(fw_thermal_t *th)
 {
     th->winding_dC = (float)th->sensor_dC + th->rise_dC;
     th->factor = fw_thermal_factor_at(&th->p, th->winding_dC);

@@ -34,12 +34,6 @@ void fw_traj_hold(fw_traj_t *tr)
     tr->acc_mdeg_s2 = 0.0f;
 }
 
-float fw_traj_offset_from(const fw_traj_t *tr, int32_t base_mdeg)
-{
-    FW_ASSERT(tr != NULL);
-    return (float)fw_sub_sat_i32(tr->pos_mdeg, base_mdeg) + tr->frac_mdeg;
-}
-
 static void land(fw_traj_t *tr, int32_t target_mdeg)
 {
     tr->pos_mdeg = target_mdeg;

@@ -14,8 +14,10 @@
 #ifndef FW_LIMITS_H
 #define FW_LIMITS_H
 
+#include <stddef.h>
 #include <stdint.h>
 
+#include "fw_fault.h"
 #include "fw_types.h"
 
 typedef struct fw_limits {
@@ -41,8 +43,21 @@ void fw_limits_init(fw_limits_t *lim, int32_t seed_min_mdeg, int32_t seed_max_md
 fw_err_t fw_limits_set(fw_limits_t *lim, int32_t min_mdeg, int32_t max_mdeg, int32_t pos_mdeg);
 
 /* Follow the actuator (call once per tick with the reference position):
- * moves a ratchet inward with it and drops the ratchet once inside. */
-void fw_limits_track(fw_limits_t *lim, int32_t pos_mdeg);
+ * moves a ratchet inward with it and drops the ratchet once inside. Inline
+ * (every tick), as fw_limits_clamp. */
+static inline void fw_limits_track(fw_limits_t *lim, int32_t pos_mdeg)
+{
+    FW_ASSERT(lim != NULL);
+    if (lim->hi_mdeg > lim->max_mdeg) {
+        /* above the range: the ratchet follows the actuator down */
+        const int32_t down = lim->hi_mdeg < pos_mdeg ? lim->hi_mdeg : pos_mdeg;
+        lim->hi_mdeg = lim->max_mdeg > down ? lim->max_mdeg : down;
+    }
+    if (lim->lo_mdeg < lim->min_mdeg) {
+        const int32_t up = lim->lo_mdeg > pos_mdeg ? lim->lo_mdeg : pos_mdeg;
+        lim->lo_mdeg = lim->min_mdeg < up ? lim->min_mdeg : up;
+    }
+}
 
 /* True when pos is outside the present [min, max]. */
 bool fw_limits_outside(const fw_limits_t *lim, int32_t pos_mdeg);
@@ -50,7 +65,21 @@ bool fw_limits_outside(const fw_limits_t *lim, int32_t pos_mdeg);
 /* Clip a target into the effective range. Writes the clipped value and
  * returns the limit bits (FW_LIMIT_POS_MIN / FW_LIMIT_POS_MAX from
  * fw_fault.h) of the side that clipped, 0 when the target was inside. */
-uint32_t fw_limits_clamp(const fw_limits_t *lim, int32_t target_mdeg, int32_t *out_mdeg);
+static inline uint32_t fw_limits_clamp(const fw_limits_t *lim, int32_t target_mdeg,
+                                       int32_t *out_mdeg)
+{
+    FW_ASSERT(lim != NULL && out_mdeg != NULL);
+    if (target_mdeg > lim->hi_mdeg) {
+        *out_mdeg = lim->hi_mdeg;
+        return FW_LIMIT_POS_MAX;
+    }
+    if (target_mdeg < lim->lo_mdeg) {
+        *out_mdeg = lim->lo_mdeg;
+        return FW_LIMIT_POS_MIN;
+    }
+    *out_mdeg = target_mdeg;
+    return 0u;
+}
 
 /* Would a target be refused because it leads further away from the range
  * while the actuator is outside (pos_mdeg above max and target above pos, or

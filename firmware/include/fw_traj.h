@@ -19,6 +19,7 @@
 #define FW_TRAJ_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "fw_types.h"
@@ -58,7 +59,11 @@ int32_t fw_traj_stop_point(const fw_traj_t *tr, float amax_mdeg_s2);
 void fw_traj_hold(fw_traj_t *tr);
 
 /* Reference position as a float offset from base_mdeg (exact for offsets
- * within +-2^24 mdeg). */
-float fw_traj_offset_from(const fw_traj_t *tr, int32_t base_mdeg);
+ * within +-2^24 mdeg). Inline: the tick takes it three times. */
+static inline float fw_traj_offset_from(const fw_traj_t *tr, int32_t base_mdeg)
+{
+    FW_ASSERT(tr != NULL);
+    return (float)fw_sub_sat_i32(tr->pos_mdeg, base_mdeg) + tr->frac_mdeg;
+}
 
 #endif /* FW_TRAJ_H */

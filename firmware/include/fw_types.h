@@ -67,17 +67,12 @@ typedef enum fw_actuator_type {
 /* "big", "small", "finger"; "?" outside the enum. */
 const char *fw_type_name(fw_actuator_type_t type);
 
-/* a - b, saturated at the int32 range (no 64-bit arithmetic: on a
- * Cortex-M4 a 64-bit conversion to float is a library call). */
+/* a - b, saturated at the int32 range (a 64-bit difference, an int32
+ * result: no 64-bit conversion to float, a library call on a Cortex-M4). */
 static inline int32_t fw_sub_sat_i32(int32_t a, int32_t b)
 {
-    if (b > 0 && a < INT32_MIN + b) {
-        return INT32_MIN;
-    }
-    if (b < 0 && a > INT32_MAX + b) {
-        return INT32_MAX;
-    }
-    return a - b;
+    const int64_t d = (int64_t)a - (int64_t)b;
+    return d > INT32_MAX ? INT32_MAX : (d < INT32_MIN ? INT32_MIN : (int32_t)d);
 }
 
 /* Assertion for broken contracts. A build overrides it by defining
