@@ -356,6 +356,23 @@ static void sm_auto(co_402_t *d)
 /* ---- statusword and reported objects ------------------------------------------ */
 static uint16_t statusword_of(const co_402_t *d, uint32_t sag);
 
+/* Bit 10 (target reached) of the statusword: running, at rest on the target
+ * as commanded (a target clipped at a limit is not reached; bit 11 says why). */
+static uint16_t target_bit(const co_402_t *d)
+{
+    if (d->state != CO_402_OPERATION_ENABLED && d->state != CO_402_QUICK_STOP_ACTIVE) {
+        return 0;
+    }
+    int64_t err = (int64_t)fw_actuator_target_mdeg(&d->act) - fw_actuator_position_mdeg(&d->act);
+    if (err < 0) {
+        err = -err;
+    }
+    return (err <= CO_402_TARGET_WINDOW_MDEG && fw_actuator_target_reached(&d->act) &&
+            fw_actuator_effective_target_mdeg(&d->act) == fw_actuator_target_mdeg(&d->act))
+               ? CO_402_SW_TARGET
+               : 0u;
+}
+
 uint16_t co_402_statusword(const co_402_t *d) { return statusword_of(d, sag_bits(d)); }
 
 /* The statusword with the sag bits (sag_bits()) already known. */
@@ -378,7 +395,6 @@ static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
     };
     uint16_t sw = (uint16_t)(base[d->state] | CO_402_SW_REMOTE);
     uint32_t limits = fw_actuator_limits(&d->act);
-    bool running = d->state == CO_402_OPERATION_ENABLED || d->state == CO_402_QUICK_STOP_ACTIVE;
     if (limits != 0u) {
         sw |= CO_402_SW_LIMIT;
     }
@@ -392,18 +408,7 @@ static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
         sag != 0u || co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
         sw |= CO_402_SW_WARNING;
     }
-    if (running) {
-        int64_t err = (int64_t)fw_actuator_target_mdeg(&d->act) - fw_actuator_position_mdeg(&d->act);
-        if (err < 0) {
-            err = -err;
-        }
-        /* Reached: at rest on the target as commanded (a target clipped at a
-         * limit is not reached; bit 11 says why). */
-        if (err <= CO_402_TARGET_WINDOW_MDEG && fw_actuator_target_reached(&d->act) &&
-            fw_actuator_effective_target_mdeg(&d->act) == fw_actuator_target_mdeg(&d->act)) {
-            sw |= CO_402_SW_TARGET;
-        }
-    }
+    sw |= target_bit(d);
     if (mode(d) == CO_402_MODE_CSP) {
         if (d->state == CO_402_OPERATION_ENABLED &&
             (limits & (FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE)) == 0u) {
@@ -445,6 +450,7 @@ static void update_status(co_402_t *d, uint32_t sag)
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
     }
     r->error_code = code;
+    d->status_fresh = true;
 }
 
 /* Every reported object from the drive; returns the sag bits it used. */
@@ -485,6 +491,7 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     case 0x605A:
         return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x607D: {
+        d->status_fresh = false;   /* the limits: the sag bits */
         const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
         int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
         int32_t min = (int32_t)d->node.od.ram.pos_limit_min;
@@ -586,8 +593,12 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
     default:
         break;
     }
-    if (e->index == 0x607A) {
-        update_status(d, sag_bits(d));   /* a target changes no measured value */
+    if (e->index == 0x607A && d->status_fresh) {
+        /* a target changes no measured value, and of the status only bit 10 */
+        node->od.ram.statusword =
+            (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
+    } else if (e->index == 0x607A) {
+        update_status(d, sag_bits(d));
     } else {
         (void)update_od(d);
     }
@@ -606,6 +617,7 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
 {
     co_402_t *d = ctx;
     (void)arg;
+    d->status_fresh = false;   /* an event may change what the status shows */
     switch (ev) {
     case CO_EV_HB_LOSS: {
         int16_t opt = (int16_t)node->od.ram.abort_connection_option;
@@ -800,6 +812,7 @@ void co_402_process(co_402_t *d, uint32_t now_us)
             co_402_rx(d, &f, now_us);
         }
     }
+    d->status_fresh = false;   /* the tick changes what the status shows (update_od) */
     fw_actuator_tick(&d->act, now_us);
     sm_auto(d);
     emcy_update(d, update_od(d));

@@ -134,6 +134,10 @@ typedef struct co_402 {
     bool reaction_stop;         /* fault reaction: controlled stop in progress */
     bool pp_ack;                /* PP: set-point acknowledged (bit 12) */
     bool qs_stay;               /* quick stop that stays in QSA once stopped */
+    bool status_fresh;          /* the OD's statusword and error code are what they
+                                   would be now (update_status ran; since then nothing
+                                   they show changed but the target): a target written
+                                   then updates the one bit it can change */
     uint32_t emcy_on;           /* EMCY table entries raised (bit per entry) */
     uint32_t emcy_want_since[CO_402_N_EMCY];
     uint8_t emcy_stable[CO_402_N_EMCY];

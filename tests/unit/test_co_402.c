@@ -944,6 +944,42 @@ START_TEST(random_frames_keep_the_invariants)
 END_TEST
 
 
+/* The statusword and error code in the OD are what the drive shows, also
+ * when a target arrives after an event that changed the drive (the
+ * heartbeat lost: quick stop) and before the next tick. (The drive then
+ * updates only bit 10 when nothing else can have changed: this checks it
+ * knows when something did.) */
+START_TEST(a_target_after_an_event_leaves_the_status_current)
+{
+    start(5, 180000.0f);
+    to_enabled();
+    uint8_t go[2] = {0x01, 0x00};
+    put(0x000, 2, go);   /* NMT start: the RPDOs count */
+    uint8_t hb = 0x05;
+    put(0x77F, 1, &hb);  /* the host's heartbeat, 500 ms watched */
+    run_ms(2);
+    ck_assert_int_eq(co_node_nmt(&d.node), CO_NMT_OPERATIONAL);
+    const uint8_t t[4] = {0x28, 0xC3, 0x02, 0x00};   /* 181 000 mdeg */
+    fw_can_frame_t target = {.id = 0x305, .len = 4, .data = {t[0], t[1], t[2], t[3]}};
+    fw_can_frame_t sync = {.id = 0x080, .len = 0};
+    co_402_rx(&d, &target, now);
+    co_402_rx(&d, &sync, now);   /* applied at the SYNC */
+    ck_assert_uint_eq(d.node.od.ram.statusword, co_402_statusword(&d));
+    int ms = 0;
+    while (co_402_state(&d) == CO_402_OPERATION_ENABLED && ms++ < 1000) {
+        run_ms(1);
+    }
+    ck_assert_int_eq(co_402_state(&d), CO_402_QUICK_STOP_ACTIVE);
+    /* the tick that lost the heartbeat made the objects before the loss */
+    ck_assert_uint_ne(d.node.od.ram.statusword, co_402_statusword(&d));
+    co_402_rx(&d, &target, now);
+    co_402_rx(&d, &sync, now);
+    ck_assert_uint_eq(d.node.od.ram.statusword, co_402_statusword(&d));
+    ck_assert_uint_eq(d.node.od.ram.statusword & 0x6F, 0x07);   /* quick stop active */
+    ck_assert_uint_eq(d.node.od.ram.error_code, 0x8130);
+}
+END_TEST
+
 START_TEST(heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword)
 {
     start(1, 180000.0f);
@@ -1106,6 +1142,7 @@ static Suite *co_402_suite(void)
     tcase_add_test(t, torque_zero_only_when_still_and_at_the_pose);
     tcase_add_test(t, store_and_restore_parameters);
     tcase_add_test(t, heartbeat_loss_quick_stop_is_not_undone_by_the_last_controlword);
+    tcase_add_test(t, a_target_after_an_event_leaves_the_status_current);
     suite_add_tcase(s, t);
     return s;
 }
