@@ -86,19 +86,6 @@ void co_od_reset(co_od_t *od, uint8_t kind, uint8_t node_id, uint16_t first, uin
     }
 }
 
-int64_t co_od_to_int(const co_od_entry_t *e, uint32_t value)
-{
-    switch (e->type) {
-    case CO_OD_INTEGER8: return (int8_t)(uint8_t)value;
-    case CO_OD_INTEGER16: return (int16_t)(uint16_t)value;
-    case CO_OD_INTEGER32: return (int32_t)value;
-    case CO_OD_UNSIGNED8: return (uint8_t)value;
-    case CO_OD_UNSIGNED16: return (uint16_t)value;
-    case CO_OD_BOOLEAN: return (uint8_t)value;
-    default: return value;
-    }
-}
-
 int64_t co_od_get_int(const co_od_t *od, const co_od_entry_t *e)
 {
     return co_od_to_int(e, co_od_get(od, e));

@@ -140,7 +140,19 @@ size_t co_od_read(const co_od_t *od, const co_od_entry_t *e, uint8_t *buf, size_
 
 /* Bit pattern from len little-endian bytes (len <= 4). */
 uint32_t co_od_decode(const uint8_t *buf, size_t len);
-/* Sign-extends a bit pattern of an entry's size when the type is signed. */
-int64_t co_od_to_int(const co_od_entry_t *e, uint32_t value);
+/* Sign-extends a bit pattern of an entry's size when the type is signed
+ * (inline: the drive's check of a written value takes it). */
+static inline int64_t co_od_to_int(const co_od_entry_t *e, uint32_t value)
+{
+    switch (e->type) {
+    case CO_OD_INTEGER8: return (int8_t)(uint8_t)value;
+    case CO_OD_INTEGER16: return (int16_t)(uint16_t)value;
+    case CO_OD_INTEGER32: return (int32_t)value;
+    case CO_OD_UNSIGNED8: return (uint8_t)value;
+    case CO_OD_UNSIGNED16: return (uint16_t)value;
+    case CO_OD_BOOLEAN: return (uint8_t)value;
+    default: return value;
+    }
+}
 
 #endif /* CO_OD_H */

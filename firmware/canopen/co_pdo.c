@@ -296,7 +296,11 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
         }
     }
     if (r->cfg.type <= 240u) {
-        memcpy(r->sync_data, f->data, need);
+        if (need <= 8u) {
+            memcpy(r->sync_data, f->data, 8u);   /* a fixed size: no library call */
+        } else {
+            memcpy(r->sync_data, f->data, need);
+        }
         r->sync_len = f->len;
         p->rx_pending |= (uint8_t)(1u << n);
     } else {
