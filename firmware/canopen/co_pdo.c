@@ -310,8 +310,9 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
 
 void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
 {
-    for (unsigned n = 0; n < CO_N_PDO; n++) {
-        if ((p->tx_sync & (1u << n)) == 0u) {
+    /* the masks change only with the parameters (classify()), never here */
+    for (unsigned n = 0, m = p->tx_sync; m != 0u; n++, m >>= 1) {
+        if ((m & 1u) == 0u) {
             continue;   /* not valid, or not synchronous */
         }
         co_tpdo_t *t = &p->tpdo[n];
@@ -338,9 +339,9 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
 unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
 {
     unsigned timed_out = 0;
-    for (unsigned n = 0; p->tx_event != 0u && n < CO_N_PDO; n++) {
+    for (unsigned n = 0, m = p->tx_event; m != 0u; n++, m >>= 1) {
         co_tpdo_t *t = &p->tpdo[n];
-        if ((p->tx_event & (1u << n)) == 0u) {
+        if ((m & 1u) == 0u) {
             continue;   /* not valid, or not event-driven */
         }
         co_frame_t f;
@@ -354,10 +355,10 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
             tpdo_send(p, n, &f, now_us);
         }
     }
-    for (unsigned n = 0; p->rx_watch != 0u && n < CO_N_PDO; n++) {
+    for (unsigned n = 0, m = p->rx_watch; m != 0u; n++, m >>= 1) {
         co_rpdo_t *r = &p->rpdo[n];
         uint32_t event_us = (uint32_t)r->cfg.event_ms * 1000u;
-        if ((p->rx_watch & (1u << n)) == 0u || !r->monitoring || r->timed_out) {
+        if ((m & 1u) == 0u || !r->monitoring || r->timed_out) {
             continue;   /* not valid, no deadline, or not armed */
         }
         if (now_us - r->last_rx_us > event_us) {
