@@ -4,6 +4,7 @@
 #include <string.h>
 
 #define COB_HB_BASE 0x700u
+_Static_assert(CO_OD_HB_CONSUMERS <= 8u, "co_hb_t.watching holds a bit per slot");
 
 void co_hb_init(co_hb_t *hb, co_od_t *od, const co_tx_t *tx)
 {
@@ -20,6 +21,7 @@ void co_hb_configure(co_hb_t *hb, unsigned slot)
     c->time_ms = (uint16_t)v;
     c->active = false;
     c->lost = false;
+    hb->watching &= (uint8_t)~(1u << slot);
 }
 
 void co_hb_comm_reset(co_hb_t *hb, uint32_t now_us)
@@ -79,6 +81,7 @@ unsigned co_hb_rx(co_hb_t *hb, uint8_t from, uint8_t len, uint32_t now_us)
             continue;
         }
         c->active = true;
+        hb->watching |= (uint8_t)(1u << i);
         c->last_us = now_us;
         if (c->lost) {
             c->lost = false;
@@ -91,13 +94,14 @@ unsigned co_hb_rx(co_hb_t *hb, uint8_t from, uint8_t len, uint32_t now_us)
 unsigned co_hb_timeouts(co_hb_t *hb, uint32_t now_us)
 {
     unsigned lost = 0;
-    for (unsigned i = 0; i < CO_OD_HB_CONSUMERS; i++) {
+    for (unsigned i = 0, m = hb->watching; m != 0u; i++, m >>= 1) {
         co_hb_consumer_t *c = &hb->slot[i];
-        if (!c->active || c->time_ms == 0u) {
-            continue;
+        if ((m & 1u) == 0u || c->time_ms == 0u) {
+            continue;   /* not active (m: the slots whose c->active is set) */
         }
         if (now_us - c->last_us > (uint32_t)c->time_ms * 1000u) {
             c->active = false;   /* monitoring resumes with the next heartbeat */
+            hb->watching &= (uint8_t)~(1u << i);
             c->lost = true;
             lost |= 1u << i;
         }

@@ -30,6 +30,7 @@ typedef struct co_hb {
     co_od_t *od;
     const co_tx_t *tx;
     co_hb_consumer_t slot[CO_OD_HB_CONSUMERS];
+    uint8_t watching;      /* bit i: slot i active (the timeouts look at these only) */
     uint32_t last_tx_us;   /* the producer's last heartbeat */
 } co_hb_t;
 

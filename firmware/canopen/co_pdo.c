@@ -10,6 +10,8 @@
 #define TPDO_MAP  0x1A00u
 #define RPDO_COMM 0x1400u
 #define RPDO_MAP  0x1600u
+_Static_assert(CO_N_PDO <= 8u, "co_pdo_t's masks hold a bit per PDO");
+_Static_assert(CO_OD_PDO_MAX_ENTRIES <= 16u, "co_pdo_cfg_t.ranged holds a bit per entry");
 
 static uint32_t get(const co_pdo_t *p, uint32_t index, uint8_t sub)
 {
@@ -196,11 +198,11 @@ static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restric
     }
 }
 
-/* TPDO n's frame: identifier, the mapped values, zeros past them (on a
+/* TPDO t's frame: identifier, the mapped values, zeros past them (on a
  * classic bus to 8 bytes, on CAN FD to the frame's FD length). */
-static void tpdo_frame(const co_pdo_t *p, unsigned n, co_frame_t *f)
+static void tpdo_frame(const co_pdo_t *p, const co_tpdo_t *t, co_frame_t *f)
 {
-    const co_pdo_cfg_t *c = &p->tpdo[n].cfg;
+    const co_pdo_cfg_t *c = &t->cfg;
     f->id = c->cob & 0x7FFu;
     memset(f->data, 0, 8u);
     if (p->fd_bus) {
@@ -226,9 +228,8 @@ static bool tpdo_same(const co_tpdo_t *t, const co_frame_t *f)
     return memcmp(f->data, t->last, t->cfg.len) == 0;
 }
 
-static void tpdo_send(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
+static void tpdo_send(const co_pdo_t *p, co_tpdo_t *t, const co_frame_t *f, uint32_t now_us)
 {
-    co_tpdo_t *t = &p->tpdo[n];
     co_tx_send(p->tx, f);
     if (t->cfg.len <= 8u) {
         memcpy(t->last, f->data, 8u);
@@ -318,14 +319,14 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
         co_tpdo_t *t = &p->tpdo[n];
         co_frame_t f;
         if (t->cfg.type == 0u) {
-            tpdo_frame(p, n, &f);
+            tpdo_frame(p, t, &f);
             if (!t->sent_once || !tpdo_same(t, &f)) {
-                tpdo_send(p, n, &f, now_us);
+                tpdo_send(p, t, &f, now_us);
             }
         } else if (++t->sync_count >= t->cfg.type) {
             t->sync_count = 0;
-            tpdo_frame(p, n, &f);
-            tpdo_send(p, n, &f, now_us);
+            tpdo_frame(p, t, &f);
+            tpdo_send(p, t, &f, now_us);
         }
     }
     for (unsigned n = 0; p->rx_pending != 0u && n < CO_N_PDO; n++) {
@@ -345,14 +346,14 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
             continue;   /* not valid, or not event-driven */
         }
         co_frame_t f;
-        tpdo_frame(p, n, &f);
+        tpdo_frame(p, t, &f);
         uint32_t since = now_us - t->last_tx_us;
         uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
         uint32_t inhibit_us = (uint32_t)t->cfg.inhibit * 100u;
         bool changed = !t->sent_once || t->pending || !tpdo_same(t, &f);
         bool timer = event_us != 0u && since >= event_us;
         if ((changed || timer) && (!t->sent_once || since >= inhibit_us)) {
-            tpdo_send(p, n, &f, now_us);
+            tpdo_send(p, t, &f, now_us);
         }
     }
     for (unsigned n = 0, m = p->rx_watch; m != 0u; n++, m >>= 1) {
