@@ -354,11 +354,11 @@ static void sm_auto(co_402_t *d)
 }
 
 /* ---- statusword and reported objects ------------------------------------------ */
-static uint16_t statusword_of(const co_402_t *d, uint32_t sag);
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag, bool hb_loss);
 
 /* Bit 10 (target reached) of the statusword: running, at rest on the target
  * as commanded (a target clipped at a limit is not reached; bit 11 says why). */
-static uint16_t target_bit(const co_402_t *d)
+static inline uint16_t target_bit(const co_402_t *d)
 {
     if (d->state != CO_402_OPERATION_ENABLED && d->state != CO_402_QUICK_STOP_ACTIVE) {
         return 0;
@@ -373,10 +373,13 @@ static uint16_t target_bit(const co_402_t *d)
                : 0u;
 }
 
-uint16_t co_402_statusword(const co_402_t *d) { return statusword_of(d, sag_bits(d)); }
+uint16_t co_402_statusword(const co_402_t *d)
+{
+    return statusword_of(d, sag_bits(d), co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS));
+}
 
-/* The statusword with the sag bits (sag_bits()) already known. */
-static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
+/* The statusword with the sag bits (sag_bits()) and the heartbeat loss already known. */
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag, bool hb_loss)
 {
     static const uint16_t base[] = {
         [CO_402_NOT_READY] = 0x0000,
@@ -405,7 +408,7 @@ static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
      * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
     if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT |
                    FW_LIMIT_FOLLOWING)) != 0u ||
-        sag != 0u || co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
+        sag != 0u || hb_loss) {
         sw |= CO_402_SW_WARNING;
     }
     sw |= target_bit(d);
@@ -429,7 +432,8 @@ static void update_status(co_402_t *d, uint32_t sag)
 {
     co_od_ram_t *r = &d->node.od.ram;
     const fw_actuator_t *a = &d->act;
-    r->statusword = statusword_of(d, sag);
+    const bool hb_loss = co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS);
+    r->statusword = statusword_of(d, sag, hb_loss);
     r->modes_display = r->modes_of_operation;
     uint32_t faults = fw_actuator_faults(a);
     uint16_t code = 0;
@@ -444,7 +448,7 @@ static void update_status(co_402_t *d, uint32_t sag)
         code = d->comm_fault_code;
     } else if ((fw_actuator_limits(a) & FW_LIMIT_FOLLOWING) != 0u) {
         code = CO_EMCY_FOLLOWING;   /* stopped and holding: it could not follow */
-    } else if (co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
+    } else if (hb_loss) {
         code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
