@@ -354,12 +354,32 @@ static void sm_auto(co_402_t *d)
 }
 
 /* ---- statusword and reported objects ------------------------------------------ */
-static uint16_t statusword_of(const co_402_t *d, uint32_t sag);
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag, bool hb_loss);
 
-uint16_t co_402_statusword(const co_402_t *d) { return statusword_of(d, sag_bits(d)); }
+/* Bit 10 (target reached) of the statusword: running, at rest on the target
+ * as commanded (a target clipped at a limit is not reached; bit 11 says why). */
+static inline uint16_t target_bit(const co_402_t *d)
+{
+    if (d->state != CO_402_OPERATION_ENABLED && d->state != CO_402_QUICK_STOP_ACTIVE) {
+        return 0;
+    }
+    int64_t err = (int64_t)fw_actuator_target_mdeg(&d->act) - fw_actuator_position_mdeg(&d->act);
+    if (err < 0) {
+        err = -err;
+    }
+    return (err <= CO_402_TARGET_WINDOW_MDEG && fw_actuator_target_reached(&d->act) &&
+            fw_actuator_effective_target_mdeg(&d->act) == fw_actuator_target_mdeg(&d->act))
+               ? CO_402_SW_TARGET
+               : 0u;
+}
 
-/* The statusword with the sag bits (sag_bits()) already known. */
-static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
+uint16_t co_402_statusword(const co_402_t *d)
+{
+    return statusword_of(d, sag_bits(d), co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS));
+}
+
+/* The statusword with the sag bits (sag_bits()) and the heartbeat loss already known. */
+static uint16_t statusword_of(const co_402_t *d, uint32_t sag, bool hb_loss)
 {
     static const uint16_t base[] = {
         [CO_402_NOT_READY] = 0x0000,
@@ -378,7 +398,6 @@ static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
     };
     uint16_t sw = (uint16_t)(base[d->state] | CO_402_SW_REMOTE);
     uint32_t limits = fw_actuator_limits(&d->act);
-    bool running = d->state == CO_402_OPERATION_ENABLED || d->state == CO_402_QUICK_STOP_ACTIVE;
     if (limits != 0u) {
         sw |= CO_402_SW_LIMIT;
     }
@@ -389,21 +408,10 @@ static uint16_t statusword_of(const co_402_t *d, uint32_t sag)
      * event (heartbeat lost: the quick stop of 0x6007 holds the drive). */
     if ((limits & (FW_LIMIT_DERATING | FW_LIMIT_STALL | FW_LIMIT_CMD_TIMEOUT |
                    FW_LIMIT_FOLLOWING)) != 0u ||
-        sag != 0u || co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
+        sag != 0u || hb_loss) {
         sw |= CO_402_SW_WARNING;
     }
-    if (running) {
-        int64_t err = (int64_t)fw_actuator_target_mdeg(&d->act) - fw_actuator_position_mdeg(&d->act);
-        if (err < 0) {
-            err = -err;
-        }
-        /* Reached: at rest on the target as commanded (a target clipped at a
-         * limit is not reached; bit 11 says why). */
-        if (err <= CO_402_TARGET_WINDOW_MDEG && fw_actuator_target_reached(&d->act) &&
-            fw_actuator_effective_target_mdeg(&d->act) == fw_actuator_target_mdeg(&d->act)) {
-            sw |= CO_402_SW_TARGET;
-        }
-    }
+    sw |= target_bit(d);
     if (mode(d) == CO_402_MODE_CSP) {
         if (d->state == CO_402_OPERATION_ENABLED &&
             (limits & (FW_LIMIT_POS_MIN | FW_LIMIT_POS_MAX | FW_LIMIT_OUTSIDE)) == 0u) {
@@ -424,7 +432,8 @@ static void update_status(co_402_t *d, uint32_t sag)
 {
     co_od_ram_t *r = &d->node.od.ram;
     const fw_actuator_t *a = &d->act;
-    r->statusword = statusword_of(d, sag);
+    const bool hb_loss = co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS);
+    r->statusword = statusword_of(d, sag, hb_loss);
     r->modes_display = r->modes_of_operation;
     uint32_t faults = fw_actuator_faults(a);
     uint16_t code = 0;
@@ -439,12 +448,13 @@ static void update_status(co_402_t *d, uint32_t sag)
         code = d->comm_fault_code;
     } else if ((fw_actuator_limits(a) & FW_LIMIT_FOLLOWING) != 0u) {
         code = CO_EMCY_FOLLOWING;   /* stopped and holding: it could not follow */
-    } else if (co_emcy_active(&d->node.emcy, CO_EMCY_HB_LOSS)) {
+    } else if (hb_loss) {
         code = CO_EMCY_HB_LOSS;     /* the reason of a quick stop by 0x6007 */
     } else if ((fw_actuator_limits(a) & FW_LIMIT_CMD_TIMEOUT) != 0u) {
         code = CO_EMCY_CMD_TIMEOUT; /* stopped and holding: no new target */
     }
     r->error_code = code;
+    d->status_fresh = true;
 }
 
 /* Every reported object from the drive; returns the sag bits it used. */
@@ -485,6 +495,7 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
     case 0x605A:
         return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x607D: {
+        d->status_fresh = false;   /* the limits: the sag bits */
         const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
         int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
         int32_t min = (int32_t)d->node.od.ram.pos_limit_min;
@@ -586,8 +597,12 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
     default:
         break;
     }
-    if (e->index == 0x607A) {
-        update_status(d, sag_bits(d));   /* a target changes no measured value */
+    if (e->index == 0x607A && d->status_fresh) {
+        /* a target changes no measured value, and of the status only bit 10 */
+        node->od.ram.statusword =
+            (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
+    } else if (e->index == 0x607A) {
+        update_status(d, sag_bits(d));
     } else {
         (void)update_od(d);
     }
@@ -606,6 +621,7 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
 {
     co_402_t *d = ctx;
     (void)arg;
+    d->status_fresh = false;   /* an event may change what the status shows */
     switch (ev) {
     case CO_EV_HB_LOSS: {
         int16_t opt = (int16_t)node->od.ram.abort_connection_option;
@@ -704,7 +720,11 @@ static int send_glue(void *ctx, const co_frame_t *f)
         ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
     }
     ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
-    memcpy(ff.data, f->data, ff.len);
+    if (f->len <= 8u) {
+        memcpy(ff.data, f->data, 8u);   /* a fixed size: no library call */
+    } else {
+        memcpy(ff.data, f->data, ff.len);
+    }
     return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
 }
 
@@ -769,7 +789,13 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
     cf.len = f->len;
     cf.fd = fd ? 1u : 0u;
     memset(cf.data, 0, 8u);
-    memcpy(cf.data, f->data, f->len);
+    if (f->len <= 8u) {
+        for (uint8_t k = 0; k < f->len; k++) {   /* a classic frame: no library call */
+            cf.data[k] = f->data[k];
+        }
+    } else {
+        memcpy(cf.data, f->data, f->len);
+    }
     co_node_rx(&d->node, &cf, now_us);
 }
 
@@ -790,6 +816,7 @@ void co_402_process(co_402_t *d, uint32_t now_us)
             co_402_rx(d, &f, now_us);
         }
     }
+    d->status_fresh = false;   /* the tick changes what the status shows (update_od) */
     fw_actuator_tick(&d->act, now_us);
     sm_auto(d);
     emcy_update(d, update_od(d));

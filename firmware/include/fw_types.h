@@ -67,21 +67,22 @@ typedef enum fw_actuator_type {
 /* "big", "small", "finger"; "?" outside the enum. */
 const char *fw_type_name(fw_actuator_type_t type);
 
-/* a - b, saturated at the int32 range (no 64-bit arithmetic: on a
- * Cortex-M4 a 64-bit conversion to float is a library call). */
+/* a - b, saturated at the int32 range (a 64-bit difference, an int32
+ * result: no 64-bit conversion to float, a library call on a Cortex-M4). */
 static inline int32_t fw_sub_sat_i32(int32_t a, int32_t b)
 {
-    if (b > 0 && a < INT32_MIN + b) {
-        return INT32_MIN;
-    }
-    if (b < 0 && a > INT32_MAX + b) {
-        return INT32_MAX;
-    }
-    return a - b;
+    const int64_t d = (int64_t)a - (int64_t)b;
+    return d > INT32_MAX ? INT32_MAX : (d < INT32_MIN ? INT32_MIN : (int32_t)d);
 }
 
 /* Assertion for broken contracts. A build overrides it by defining
  * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
+/* x rounded half away from zero, for |x| within the int32 range. */
+static inline int32_t fw_round_i32(float x)
+{
+    return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
+}
+
 #if !defined(FW_ASSERT)
 /* The default: trap (undefined instruction: HardFault on Cortex-M, SIGILL on
  * a host). fw_assert_trap_ does not return, so code after a failed FW_ASSERT
