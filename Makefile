@@ -119,6 +119,7 @@ endif
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
 	@echo "make test          install what is missing, build everything, run every suite"
+	@echo "                   (TEST_JOBS=N: N suites at a time, tests/run_suites.sh -j N)"
 	@echo "make all           build everything (host builds use ASan + UBSan; build/opt/bin: -O2)"
 	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
@@ -143,11 +144,13 @@ deps:
 all: $(ALL_TARGETS) $(UNIT_TESTS)
 
 # One line per suite, then the total. The suites are listed in tests/suites.txt
-# plus every unit-test program.
+# plus every unit-test program. TEST_JOBS suites at a time (tests/run_suites.sh
+# -j: the longest first, one @heavy suite at a time; docs/build.md).
+TEST_JOBS ?= 1
 test:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory all firmware-arm-build
-	@tests/run_suites.sh $(UNIT_TESTS)
+	@tests/run_suites.sh -j $(TEST_JOBS) $(UNIT_TESTS)
 
 run:
 	@.ci/deps.sh

@@ -48,11 +48,14 @@ check_folder() { # SIGNAL LOG RUNDIR
 	fi
 	tmpdir=$(sed -n 's/^  temporary  *\(\/tmp\/[^ ]*\) .*/\1/p' "$log")
 	pid=$(sed -n 's/.*"daemon_pid": \([0-9]*\).*/\1/p' "$dir/run.json")
+	# the channel file's folder as host/telemetry/command_channel.cpp names it
+	local chdir=/tmp/jaco2-$(id -u)
+	[[ ${XDG_RUNTIME_DIR:-} == /* ]] && chdir=$XDG_RUNTIME_DIR/jaco2
 	if [ -n "$tmpdir" ] && [ ! -e "$tmpdir" ] && [ -n "$pid" ] &&
-		[ ! -e "/tmp/jaco2-$(id -u)/telemetry-$pid.channel" ]; then
+		[ ! -e "$chdir/telemetry-$pid.channel" ]; then
 		ok "$sig: nothing left in /tmp ($tmpdir and the daemon's channel file are gone)"
 	else
-		bad "$sig: left in /tmp: '${tmpdir:-no temporary folder named}' or /tmp/jaco2-$(id -u)/telemetry-${pid:-?}.channel" "$log"
+		bad "$sig: left in /tmp: '${tmpdir:-no temporary folder named}' or $chdir/telemetry-${pid:-?}.channel" "$log"
 	fi
 }
 

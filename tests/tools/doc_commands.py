@@ -60,7 +60,10 @@ CAPITALS = re.compile(r"[A-Z][A-Z0-9_]{2,}")
 # folders, make bench's programs and table, make faults' table.
 RUN_MADE = ("build/runs/", "build/bench/", "build/faults/")
 # LCM: the default URL (ttl=0), inside the network namespace tests/tools/netns.sh made
-ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", TERM="xterm", COLUMNS="80", LINES="24")
+# A line that runs tests/run_suites.sh writes its logs here, not into the build/test-logs
+# of the make test this suite may be part of (whose suites run beside it with -j).
+ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=0", TERM="xterm", COLUMNS="80", LINES="24",
+           TEST_LOGS=os.path.join(TMP, "test-logs"))
 results = {"pass": 0, "fail": 0}
 
 

@@ -150,7 +150,11 @@ run_native() {
 	mkdir -p "$OUTBASE" || die "cannot create $OUTBASE"
 	run=$(mktemp -d "$OUTBASE/$(date +%H%M%S).XXXXXX") || die "cannot create a run directory in $OUTBASE"
 	echo "@@ vcan: route=native kernel=$(uname -r)"
-	local envs=(VCAN_ROUTE=native "VCAN_KERNEL=$(uname -r)" "VCAN_OUT=$run" "VCAN_ROOT=$ROOT")
+	# Its own pid namespace shares /tmp with the host: a daemon's files named
+	# by its pid (the command channel, in $XDG_RUNTIME_DIR/jaco2/) would meet
+	# those of another run's namespace with the same pids. A folder of its own.
+	mkdir -m 700 "$run/runtime" || die "cannot create $run/runtime"
+	local envs=(VCAN_ROUTE=native "VCAN_KERNEL=$(uname -r)" "VCAN_OUT=$run" "VCAN_ROOT=$ROOT" "XDG_RUNTIME_DIR=$run/runtime")
 	[ ${#ENV_SETS[@]} -gt 0 ] && envs+=("${ENV_SETS[@]}")
 	t0=$(now)
 	timeout -k 5 "$TIMEOUT" env "${envs[@]}" unshare --net --pid --fork --kill-child --mount-proc -- bash -c "$NATIVE_SETUP" vcan-native "$@" </dev/null
