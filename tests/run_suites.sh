@@ -23,9 +23,9 @@
 # suites it does not know first of all). A suite line may mark its suite after
 # the name: "@heavy" (it keeps a core busy the whole time, as a qemu guest
 # does: one heavy suite at a time, --heavy M: M) or "@alone" (run with no other suite: after
-# all the others). The lines still come in the list's order, each once its
-# suite has ended; the summary is the same. Each line's time is the suite's
-# start and "cpu" the CPU time of its processes.
+# all the others). Each suite's lines come whole once it has ended (k is
+# still its place in the list); the summary is the same. Each line's time is
+# the suite's start and "cpu" the CPU time of its processes.
 set -u
 cd "$(dirname "$0")/.."
 # TEST_LOGS: another folder for the logs (a suite that runs this script for
@@ -210,10 +210,9 @@ else
       printf '%s %d %d\n' "$w" "$k" "$k"
       k=$((k + 1))
     done | sort -k1,1gr -k2,2n)
-  declare -A pid_of=() started_tag=() ended=()
+  declare -A pid_of=() started_tag=()
   running=() # places k (in selected) of the suites running now
   heavy_running=0
-  next_print=0
   pending=("${order[@]}")
   status_line() {
     [ -t 1 ] || return 0
@@ -256,7 +255,8 @@ else
       if [ -f "$logs/.rc.${names[${selected[$k]}]}" ] && ! kill -0 "${pid_of[$k]}" 2>/dev/null; then
         wait "${pid_of[$k]}" 2>/dev/null
         count_suite "${selected[$k]}" "${started_tag[$k]}"
-        ended[$k]=1
+        cat "$logs/.line.${names[${selected[$k]}]}"
+        rm -f "$logs/.line.${names[${selected[$k]}]}"
         [[ ${marks[${selected[$k]}]} == *heavy* ]] && heavy_running=$((heavy_running - 1))
       elif ! kill -0 "${pid_of[$k]}" 2>/dev/null; then
         # ended without its result (killed): count it failed
@@ -268,11 +268,6 @@ else
     done
     running=("${still[@]}")
     [ -t 1 ] && printf '\033[K'
-    while [ "$next_print" -lt "$n_suites" ] && [ -n "${ended[$next_print]:-}" ]; do
-      cat "$logs/.line.${names[${selected[$next_print]}]}"
-      rm -f "$logs/.line.${names[${selected[$next_print]}]}"
-      next_print=$((next_print + 1))
-    done
   done
 fi
 
