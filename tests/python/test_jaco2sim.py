@@ -121,6 +121,20 @@ def test_own_frames_and_filters_on_the_bus(fd_bus: Bus) -> None:
     assert len(mine) == 1 and " tx 3 " in mine[0] and " rx 1 " in mine[0], mine
 
 
+def test_filters_set_with_frames_already_delivered(fd_bus: Bus) -> None:
+    """Frames the bus delivered before it took new filters (in the socket,
+    unread) are filtered too: only what passes the filters comes out."""
+    with can.Bus(channel=fd_bus.path, **ANY) as me, can.Bus(channel=fd_bus.path, **ANY) as other:
+        other.send(can.Message(arbitration_id=0x5C1, data=b"\x01", is_extended_id=False))
+        time.sleep(0.3)   # delivered into me's socket, not read
+        me.set_filters([{"can_id": 0x5C2, "can_mask": 0x7FF, "extended": False}])
+        time.sleep(0.3)   # the bus has the filters
+        other.send(can.Message(arbitration_id=0x5C2, data=b"\x02", is_extended_id=False))
+        got = recv_n(me, 1, timeout=2.0)
+        late = me.recv(0.3)
+    assert [m.arbitration_id for m in got] == [0x5C2] and late is None, (got, late)
+
+
 def test_a_sender_that_closes_with_frames_unread(fd_bus: Bus) -> None:
     """A client that sends frames and closes at once while deliveries sit
     unread in its socket (the kernel then resets the connection): the bus

@@ -217,7 +217,11 @@ class Jaco2SimBus(can.BusABC):
                                             f"(jaco2-bus stopped)")
             msg = self._unpack(packet)
             if msg is not None:
-                return msg, self._bus_filters
+                # python-can filters again: the bus filters from the moment it
+                # takes a FILTER message, and what it delivered before (already
+                # in the socket) must not pass for filtered (it cost a test a
+                # heartbeat among its frames)
+                return msg, False
 
     def _apply_filters(self, filters: Optional[CanFilters]) -> None:
         """Hands the filters to the bus (CAN_RAW_FILTER's meaning), which then
