@@ -22,7 +22,9 @@
  *   the data bitrate (the sample-point split of BRS and CRC delimiter is
  *   ignored: both count at the nominal rate).
  *
- * All functions are pure (no I/O, no state) and cost O(frame bits).
+ * All functions are pure (no I/O, no state) and cost O(frame bits): the
+ * bits are packed 64 to a word, the CRC goes a byte at a time and the stuff
+ * bits a run of five at a time (canbits.c).
  */
 #ifndef JACO2_CAN_CANBITS_H
 #define JACO2_CAN_CANBITS_H

@@ -26,6 +26,12 @@
 
 #define WELCOME_TIMEOUT_MS 5000
 #define CTL_TIMEOUT_MS 10000
+/* A lockstep participant on a socket (docs/simbus.md, "Cost of a step"):
+ * the messages of a wake-up read RX_BATCH at a time with one recvmmsg(),
+ * its frames sent with its DONE in one sendmmsg(). */
+#define RX_BATCH 32
+#define TX_BATCH 32
+#define TX_MSG (sizeof(struct sbp_hdr) + CANFD_MTU)
 
 struct canbus {
     enum canbus_kind kind;
@@ -45,6 +51,12 @@ struct canbus {
     struct canbus_errstate es; /* the controller's state (canbus_err_state()) */
     char spec[CANBUS_PATH_MAX + 16];
     char err[256];
+    int batched;       /* a lockstep participant on a socket: reads ahead, sends with DONE */
+    uint8_t *rx_buf;   /* RX_BATCH messages of SBP_MSG_MAX, read ahead, not yet taken */
+    unsigned rx_len[RX_BATCH], rx_n, rx_next;
+    uint8_t tx_buf[TX_BATCH][TX_MSG]; /* frames to go with the DONE */
+    size_t tx_len[TX_BATCH];
+    unsigned tx_n;
 };
 
 static void seterr(char *err, size_t errlen, const char *fmt, ...)
@@ -291,9 +303,16 @@ static int send_msg(int fd, uint8_t type, uint8_t flags, uint32_t epoch,
 }
 
 /* A message of this handle to the bus: through its socket or its pipe. */
+static int flush_tx(canbus_t *bus);
+
 static int bus_msg(canbus_t *bus, int msgflags, uint8_t type, uint8_t flags, uint64_t t,
                    const void *payload, size_t len)
 {
+    if (bus->tx_n) { /* the frames held back go first, in order */
+        int r = flush_tx(bus);
+        if (r < 0)
+            return r;
+    }
     if (!bus->piped)
         return send_msg_flags(bus->fd, msgflags, type, flags, bus->epoch, t, payload, len);
     uint8_t buf[SBP_MSG_MAX];
@@ -348,6 +367,107 @@ static int recv_msg_ns(int fd, uint8_t *buf, size_t cap, int64_t timeout_ns)
             return -EPROTO;
         return (int)n;
     }
+}
+
+/* A batched handle's held-back messages in one sendmmsg() (more if the
+ * socket takes fewer): 0, or -errno (they are dropped then). */
+static int flush_tx(canbus_t *bus)
+{
+    struct mmsghdr mm[TX_BATCH];
+    struct iovec iov[TX_BATCH];
+    unsigned n = bus->tx_n, done = 0;
+    bus->tx_n = 0;
+    memset(mm, 0, sizeof(mm));
+    for (unsigned i = 0; i < n; i++) {
+        iov[i].iov_base = bus->tx_buf[i];
+        iov[i].iov_len = bus->tx_len[i];
+        mm[i].msg_hdr.msg_iov = &iov[i];
+        mm[i].msg_hdr.msg_iovlen = 1;
+    }
+    while (done < n) {
+        int r = sendmmsg(bus->fd, mm + done, n - done, MSG_NOSIGNAL);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0)
+            return -errno;
+        done += (unsigned)r;
+    }
+    return 0;
+}
+
+/* Holds one message back for the next flush_tx() (first flushing a full
+ * batch): 0, or -errno. */
+static int hold_msg(canbus_t *bus, uint8_t type, uint8_t flags, uint64_t t, const void *payload,
+                    size_t len)
+{
+    if (bus->tx_n == TX_BATCH) {
+        int r = flush_tx(bus);
+        if (r < 0)
+            return r;
+    }
+    bus->tx_len[bus->tx_n] = build_msg(bus->tx_buf[bus->tx_n], type, flags, bus->epoch, t,
+                                       payload, len);
+    bus->tx_n++;
+    return 0;
+}
+
+/* recv_msg_ns() for a batched handle: the next message read ahead, or
+ * (none left) up to RX_BATCH at once -- waiting for the first only. The
+ * frames held back go out before it waits. */
+static int recv_ahead(canbus_t *bus, uint8_t *buf, size_t cap, int64_t timeout_ns)
+{
+    if (bus->rx_next == bus->rx_n) {
+        if (timeout_ns != 0 && bus->tx_n) {
+            int r = flush_tx(bus);
+            if (r < 0)
+                return r;
+        }
+        if (timeout_ns > 0) {
+            struct pollfd p = {.fd = bus->fd, .events = POLLIN};
+            int r;
+            while ((r = poll_ns(&p, timeout_ns)) < 0 && errno == EINTR)
+                ;
+            if (r < 0)
+                return -errno;
+            if (r == 0)
+                return 0;
+        }
+        struct mmsghdr mm[RX_BATCH];
+        struct iovec iov[RX_BATCH];
+        memset(mm, 0, sizeof(mm));
+        for (unsigned i = 0; i < RX_BATCH; i++) {
+            iov[i].iov_base = bus->rx_buf + (size_t)i * SBP_MSG_MAX;
+            iov[i].iov_len = SBP_MSG_MAX;
+            mm[i].msg_hdr.msg_iov = &iov[i];
+            mm[i].msg_hdr.msg_iovlen = 1;
+        }
+        int n;
+        while ((n = recvmmsg(bus->fd, mm, RX_BATCH, timeout_ns < 0 ? MSG_WAITFORONE : MSG_DONTWAIT,
+                             NULL)) < 0 && errno == EINTR)
+            ;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+            return 0;
+        if (n < 0)
+            return -errno;
+        if (n == 0)
+            return -EPIPE;
+        for (int i = 0; i < n; i++)
+            bus->rx_len[i] = mm[i].msg_len;
+        bus->rx_n = (unsigned)n;
+        bus->rx_next = 0;
+    }
+    unsigned i = bus->rx_next++;
+    size_t n = bus->rx_len[i];
+    if (n == 0) { /* the end of the connection */
+        bus->rx_next = bus->rx_n = 0;
+        return -EPIPE;
+    }
+    if (n < sizeof(struct sbp_hdr))
+        return -EPROTO;
+    if (n > cap)
+        n = cap;
+    memcpy(buf, bus->rx_buf + (size_t)i * SBP_MSG_MAX, n);
+    return (int)n;
 }
 
 static int recv_msg(int fd, uint8_t *buf, size_t cap, int timeout_ms)
@@ -541,6 +661,10 @@ static canbus_t *open_bus(const char *spec, const struct canbus_opts *opts,
         return NULL;
     }
     b->fd = s;
+    if (b->lockstep_bus && b->ls != CANBUS_LS_NONE && !b->nonblock) {
+        b->rx_buf = malloc((size_t)RX_BATCH * SBP_MSG_MAX);
+        b->batched = b->rx_buf != NULL; /* else one message a call, as other clients */
+    }
     return b;
 }
 
@@ -619,6 +743,9 @@ void canbus_close(canbus_t *bus)
 {
     if (!bus)
         return;
+    if (bus->tx_n)
+        (void)flush_tx(bus); /* what was sent reaches the bus, as unbatched */
+    free(bus->rx_buf);
     if (bus->fd >= 0)
         close(bus->fd);
     if (bus->piped && bus->pipe.close)
@@ -707,6 +834,12 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size)
     struct canfd_frame f;
     memset(&f, 0, sizeof(f));
     memcpy(&f, frame, size);
+    if (bus->batched) { /* time stands until this participant's DONE: it goes with it */
+        int r = hold_msg(bus, SBP_FRAME, size == CANFD_MTU ? SBP_F_FD : 0, 0, &f, size);
+        if (r < 0)
+            seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
+        return r;
+    }
     int r = bus_msg(bus, bus->nonblock ? MSG_DONTWAIT : 0, SBP_FRAME,
                     size == CANFD_MTU ? SBP_F_FD : 0, 0, &f, size);
     if (r < 0)
@@ -803,8 +936,9 @@ static int recv_sim(canbus_t *bus, struct canfd_frame *out, int64_t timeout_ns,
             uint64_t now = mono_ns();
             left = now >= deadline ? 0 : (int64_t)(deadline - now);
         }
-        int r = bus->piped ? bus->pipe.recv(bus->pipe.ctx, buf, sizeof(buf))
-                           : recv_msg_ns(bus->fd, buf, sizeof(buf), left);
+        int r = bus->piped     ? bus->pipe.recv(bus->pipe.ctx, buf, sizeof(buf))
+                : bus->batched ? recv_ahead(bus, buf, sizeof(buf), left)
+                               : recv_msg_ns(bus->fd, buf, sizeof(buf), left);
         if (r > 0 && (size_t)r < sizeof(struct sbp_hdr))
             r = -EPROTO;
         if (r == 0)
@@ -959,7 +1093,9 @@ int canbus_done(canbus_t *bus, uint64_t until_ns)
         bus->tick_pending = 1;
         return 0;
     }
-    int r = bus_msg(bus, 0, SBP_DONE, 0, until_ns, NULL, 0);
+    int r = bus->batched ? hold_msg(bus, SBP_DONE, 0, until_ns, NULL, 0) : 0;
+    if (r == 0)
+        r = bus->batched ? flush_tx(bus) : bus_msg(bus, 0, SBP_DONE, 0, until_ns, NULL, 0);
     if (r < 0)
         seterr(bus->err, sizeof(bus->err), "%s: send: %s", bus->spec, strerror(-r));
     return r;

@@ -98,8 +98,9 @@ BusStatus Master::send(const can_frame &f)
     BusStatus s = bus_.send(f);
     if (s == BusStatus::ok) {
         stats_.frames_tx++;
-        stats_.bits_tx += frame_wire_bits(f);
-        note_wire(f, clock_.now_us());
+        const uint32_t bits = frame_wire_bits(f); /* once a frame: its bits cost a pass */
+        stats_.bits_tx += bits;
+        note_wire(bits, clock_.now_us());
     } else {
         stats_.tx_errors++;
     }
@@ -186,8 +187,9 @@ void Master::dispatch(const can_frame &f, int64_t now)
 {
     stats_.frames_rx++;
     if ((f.can_id & CAN_ERR_FLAG) == 0) {
-        stats_.bits_rx += frame_wire_bits(f);
-        note_wire(f, now);
+        const uint32_t bits = frame_wire_bits(f);
+        stats_.bits_rx += bits;
+        note_wire(bits, now);
     }
     if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) {
         stats_.unknown_frames++;

@@ -416,7 +416,7 @@ private:
     bool nmt_confirmed_some(NmtCommand cmd, NmtState want, const bool *which, char *err,
                             size_t cap);
     void on_foreign(uint32_t id, const can_frame &f);
-    void note_wire(const can_frame &f, int64_t now);
+    void note_wire(uint32_t frame_bits, int64_t now);
     void note_wire_ns(int64_t d_ns, int64_t now);
     void check_stall(int64_t now);
     int64_t next_due() const;

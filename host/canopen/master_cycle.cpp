@@ -75,14 +75,14 @@ void Master::run_timers(int64_t now)
     }
 }
 
-void Master::note_wire(const can_frame &f, int64_t now)
+void Master::note_wire(uint32_t frame_bits, int64_t now)
 {
     /* Each frame occupies the wire for its exact length, ending when it was
      * seen or, when frames were seen together (read in a burst), right after
      * the one before: the timeline never overlaps, so the load is <= 100 %.
      * (The *_us_ members of the wire timeline hold nanoseconds.) */
     const uint32_t bps = cfg_.bitrate_bps ? cfg_.bitrate_bps : 1000000;
-    note_wire_ns(static_cast<int64_t>(canbits_ns(frame_wire_bits(f), 0, bps, bps)), now);
+    note_wire_ns(static_cast<int64_t>(canbits_ns(frame_bits, 0, bps, bps)), now);
 }
 
 void Master::note_wire_ns(int64_t d, int64_t now)

@@ -319,6 +319,12 @@ static void tell_err_states(struct server *s, uint64_t now)
         if (!c->used || !c->hello || c->role != SBP_ROLE_NODE || c->core_id < 0)
             continue;
         const struct sbc_client *k = &s->core.clients[c->core_id];
+        /* the common case, every step: counters as told, no bus-off to end
+         * and no stuck bus to count, so the state is as told too */
+        if (c->told && !k->bus_off && !s->core.faults.stuck && c->said.state != SBP_ERR_BUS_OFF &&
+            k->tec == c->said.tec && k->rec == c->said.rec &&
+            (uint32_t)k->bus_off_count == c->said.bus_off_count)
+            continue;
         struct sbp_errstate e;
         memset(&e, 0, sizeof(e));
         e.state = (uint32_t)sbc_client_err_state(&s->core, c->core_id, now);

@@ -213,6 +213,8 @@ int sbc_client_add(struct sbc *b, const char *name)
             continue;
         memset(c, 0, sizeof(*c));
         c->used = 1;
+        if (i + 1 > b->hi)
+            b->hi = i + 1;
         strncpy(c->name, name ? name : "", SBC_NAME_MAX - 1);
         return i;
     }
@@ -364,7 +366,7 @@ uint64_t sbc_arbitration_key(const struct canfd_frame *f, int fd)
 static uint64_t earliest_head(const struct sbc *b)
 {
     uint64_t t = SBC_NEVER;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+    for (int i = 0; i < b->hi; i++) {
         const struct sbc_client *c = &b->clients[i];
         if (c->used && c->q_len && c->q[c->q_head].t_submit < t)
             t = c->q[c->q_head].t_submit;
@@ -398,7 +400,7 @@ uint64_t sbc_next_recovery(const struct sbc *b)
     const struct sbc_faults *f = &b->faults;
     if (f->stuck && !f->stuck_settled)
         t = f->stuck_since + (f->stuck_periods + 1u) * bit_ns(b, SBC_STUCK_PERIOD_BITS);
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+    for (int i = 0; i < b->hi; i++) {
         const struct sbc_client *c = &b->clients[i];
         if (c->used && c->bus_off && c->bus_off_until < t)
             t = c->bus_off_until;
@@ -505,7 +507,7 @@ static int bit_error(struct sbc *b, const struct sbc_client *w)
  * or a good frame. */
 static void count_receivers(struct sbc *b, int tx, int error)
 {
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+    for (int i = 0; i < b->hi; i++) {
         struct sbc_client *c = &b->clients[i];
         if (i == tx || !c->used || c->cut || c->bus_off)
             continue;
@@ -558,7 +560,7 @@ static void arbitrate(struct sbc *b, uint64_t t)
 {
     int best = -1;
     const struct sbc_frame *win = NULL;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++) {
+    for (int i = 0; i < b->hi; i++) {
         const struct sbc_frame *h = head_at(b, i, t);
         if (h && (best < 0 || beats(b, i, h, best, win))) {
             best = i;
@@ -567,7 +569,7 @@ static void arbitrate(struct sbc *b, uint64_t t)
     }
     if (best < 0)
         return;
-    for (int i = 0; i < SBC_MAX_CLIENTS; i++)
+    for (int i = 0; i < b->hi; i++)
         if (i != best && head_at(b, i, t))
             b->clients[i].lost_arbitration++;
     struct sbc_client *w = &b->clients[best];

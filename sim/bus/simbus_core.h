@@ -156,6 +156,7 @@ struct sbc {
     uint32_t dl_len, dl_cap;
     struct sbc_window cur, last;
     struct sbc_totals tot;
+    int hi; /* 1 + the highest client slot ever taken: the bound of the per-frame loops */
 };
 
 #define SBC_BITRATE_MAX 1000000u   /* highest nominal bitrate, bit/s */
