@@ -76,6 +76,10 @@ def test_eds_matches_the_node(network, nodes, nid):
                 continue
             if var.index in LIVE or (var.pdo_mappable and var.access_type == "ro"):
                 continue
+            if var.index < 0x1000:
+                # [DummyUsage]: python-canopen adds the data types 0x0002-0x0007 that
+                # RPDOs may map as dummies; they are no objects the node serves
+                continue
             got = node.sdo.upload(var.index, var.subindex)
             want = var.encode_raw(var.default)
             assert got == want, f"0x{var.index:04X}:{var.subindex} node {nid}: {got!r} != {want!r}"

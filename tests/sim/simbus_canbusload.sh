@@ -99,7 +99,8 @@ echo "--- canbusload -e:"; grep vcan0 "$T/cbl.out" | grep -v ' 0%$' | head -12
 echo "--- jaco2-bus -S:"; grep -v ' 0.00%' "$T/bus.load" | head -12
 [ "${bus_frames:-0}" -eq 2300 ] && ok "the bus carried the 2300 frames" || ko "the bus carried ${bus_frames:-?} frames, not 2300"
 [ "$dump" -eq 2300 ] && ok "candump saw them all on vcan0" || ko "candump saw $dump frames"
-# the transport's socketcan side: receive filters, CAN FD on a 72-byte MTU
+# the transport's socketcan side: receive filters; CAN FD on a 72-byte MTU
+# with socketcan-fd:, refused with socketcan: (classic on any interface)
 build/tests/simbus_traffic -b socketcan:vcan0 -n sc -F 5A6:7FF -c 0 -w 8000 -P -q >"$T/sc.out" 2>&1 &
 scp=$!
 candump -L -n 1 vcan0,042:7FF >"$T/fd.log" 2>&1 &
@@ -114,7 +115,9 @@ done
 [ -r /proc/net/can/rcvlist_fil ] || sleep 2
 cansend vcan0 123#01
 cansend vcan0 5A6#02
-build/tests/simbus_traffic -b socketcan:vcan0 -n fdsend -i 0x42 -f -B -l 12 -c 1 -q
+build/tests/simbus_traffic -b socketcan:vcan0 -n fdclassic -i 0x42 -f -B -l 12 -c 1 -q >"$T/fdclassic.out" 2>&1
+fdclassic=$?
+build/tests/simbus_traffic -b socketcan-fd:vcan0 -n fdsend -i 0x42 -f -B -l 12 -c 1 -q
 wait "$scp"
 for _ in $(seq 30); do kill -0 "$fdp" 2>/dev/null || break; sleep 0.1; done
 kill "$fdp" 2>/dev/null
@@ -122,6 +125,9 @@ grep -q ' 5A6#02$' "$T/sc.out" && ! grep -q '123#01' "$T/sc.out" &&
 	ok "socketcan: the filter passes 5A6 and holds back 123" || ko "socketcan filter: $(cat "$T/sc.out")"
 grep -qE ' vcan0 042##[13579BDF]' "$T/fd.log" && ok "socketcan: a CAN FD frame with BRS goes out ($(cut -d' ' -f3 "$T/fd.log"))" ||
 	ko "socketcan FD: $(cat "$T/fd.log")"
+[ "$fdclassic" -ne 0 ] && grep -q 'socketcan:vcan0: send: CAN FD frame on a bus without CAN FD' "$T/fdclassic.out" &&
+	ok "socketcan: (classic) refuses to send a CAN FD frame, naming why" ||
+	ko "socketcan: sent or refused an FD frame wrongly (exit $fdclassic): $(cat "$T/fdclassic.out")"
 grep -q ' 5A5#C0FFEE$' "$T/watcher.out" && ok "bridge back: cansend on vcan0 reaches a sim client" ||
 	ko "bridge back: the cansend frame did not reach the sim bus: $(cat "$T/watcher.out")"
 [ "$cbl_frames" -eq "${bus_frames:-0}" ] && ok "canbusload counted the same frames ($cbl_frames)" ||

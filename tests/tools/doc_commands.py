@@ -291,7 +291,7 @@ def check_spans(doc):
         path = first.rstrip("/.,")
         named += 1
         exists = path in tracked or path in dirs or os.path.exists(path)
-        if not exists and not CAPITALS.search(path) and not path.startswith(RUN_MADE):
+        if not exists and not CAPITALS.search(path) and not (path.rstrip("/") + "/").startswith(RUN_MADE):
             bad.append(path)
     check(f"{doc}: the {named} paths it names exist", not bad, "missing: " + ", ".join(sorted(set(bad))))
     if targets:
