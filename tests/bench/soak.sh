@@ -19,9 +19,14 @@ make --no-print-directory -s opt >/dev/null || { echo "soak: make opt failed"; e
 T=$(mktemp -d /tmp/soak.XXXXXX)
 trap 'rm -rf "$T"' EXIT
 URL=$(env -u LCM_DEFAULT_URL build/opt/bin/jaco2 monitor --default-lcm-url) # the project's (ttl=0)
-# The highest rate: what the daemon's frame budget names when asked for 1 kHz.
-R=$(build/opt/bin/jaco2 telemetry -b "sim:$T/none" --rate 1000 -d 1 2>&1 |
+# The highest rate: what the daemon's frame budget names when asked for 1 kHz
+# on a classic bus like the soak's (an empty jaco2-bus; before a bus is known a
+# rate that an FD bus would carry passes)
+build/opt/bin/jaco2-bus "$T/probe" >/dev/null 2>&1 & probe=$!
+for _ in $(seq 400); do [ -S "$T/probe" ] && break; sleep 0.02; done
+R=$(build/opt/bin/jaco2 telemetry -b "sim:$T/probe" --rate 1000 -d 1 2>&1 |
     sed -n 's/.*the highest rate within 90 % is \([0-9]*\) Hz.*/\1/p')
+kill "$probe" 2>/dev/null; wait "$probe" 2>/dev/null
 [ -n "$R" ] || R=1000 # 1 kHz fits
 echo "soak: $S s at $R Hz SYNC (the highest rate within 90 % of the bus), nine nodes with physics + host"
 netns_run bash -c '
