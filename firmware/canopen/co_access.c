@@ -156,6 +156,8 @@ static uint32_t check_comm(const co_access_t *a, const co_od_entry_t *e, uint32_
                                                                           : 0u;
     case 0x1014:
         return check_emcy_cob(a->od->ram.cob_id_emcy, v);
+    case 0x1019:  /* 0 (no counter) or 2..240 (the range check: 240) */
+        return v == 1u ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x1016:
         return co_hb_check_write(a->hb, e->sub, v);
     default:

@@ -62,6 +62,7 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     c->type = (uint8_t)get(p, comm, 2);
     c->inhibit = tx ? (uint16_t)get(p, comm, 3) : 0u;
     c->event_ms = (uint16_t)get(p, comm, 5);
+    c->sync_start = tx ? (uint8_t)get(p, comm, 6) : 0u;
     uint32_t count = get(p, map, 0);
     size_t len = 0;
     for (uint8_t i = 1; i <= count && i <= CO_OD_PDO_MAX_ENTRIES; i++) {
@@ -148,6 +149,7 @@ void co_pdo_start(co_pdo_t *p)
 {
     for (unsigned n = 0; n < CO_N_PDO; n++) {
         p->tpdo[n].sync_count = 0;
+        p->tpdo[n].started = false;
         p->tpdo[n].pending = true;   /* event-driven TPDOs go out on entering operational */
         p->tpdo[n].sent_once = false;
         p->rpdo[n].monitoring = false;
@@ -322,7 +324,7 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
     }
 }
 
-void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
+void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us)
 {
     /* the masks change only with the parameters (classify()), never here */
     for (unsigned n = 0, m = p->tx_sync; m != 0u; n++, m >>= 1) {
@@ -334,6 +336,13 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
         if (t->cfg.type == 0u) {
             tpdo_frame(p, t, &f);
             if (!t->sent_once || !tpdo_same(t, &f)) {
+                tpdo_send(p, t, &f, now_us);
+            }
+        } else if (t->cfg.sync_start != 0u && counter != 0u && !t->started) {
+            if (counter == t->cfg.sync_start) {   /* its first SYNC */
+                t->started = true;
+                t->sync_count = 0;
+                tpdo_frame(p, t, &f);
                 tpdo_send(p, t, &f, now_us);
             }
         } else if (++t->sync_count >= t->cfg.type) {

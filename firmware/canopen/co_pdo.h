@@ -38,6 +38,7 @@ typedef struct co_pdo_cfg {
     uint8_t type;          /* sub 2 */
     uint16_t inhibit;      /* sub 3 (TPDO), 100 us */
     uint16_t event_ms;     /* sub 5 */
+    uint8_t sync_start;    /* sub 6 (TPDO): the SYNC counter value it starts at, 0 = none */
     uint8_t n;             /* mapped entries resolved */
     uint8_t len;           /* their bytes */
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
@@ -50,6 +51,7 @@ typedef struct co_pdo_cfg {
 typedef struct co_tpdo {
     co_pdo_cfg_t cfg;
     uint8_t sync_count;
+    bool started;          /* types 1-240 with a SYNC start value: its SYNC came */
     bool pending;          /* an event waits for the inhibit time / the next SYNC */
     bool sent_once;
     uint8_t last_len;
@@ -114,8 +116,12 @@ bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n);
  * synchronous). */
 void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
 
-/* A SYNC at now_us: synchronous TPDOs sent, received synchronous RPDOs applied. */
-void co_pdo_sync(co_pdo_t *p, uint32_t now_us);
+/* A SYNC at now_us, its counter (1-240; 0: a SYNC without one, or the node's
+ * 0x1019 is 0): synchronous TPDOs sent, received synchronous RPDOs applied.
+ * A TPDO of type n with a SYNC start value s (CiA 301) is sent first at the
+ * SYNC whose counter is s, then at every n-th; with no counter, or s 0, at
+ * every n-th SYNC from the start. */
+void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us);
 
 /* Event-driven TPDOs and RPDO deadlines at now_us; returns the RPDOs that
  * timed out now (bit n = RPDO n; EMCY 0x8250 raised). */

@@ -15,6 +15,8 @@ bool co_sync_rx(co_sync_t *s, const co_frame_t *f, bool operational, uint32_t no
     if (!operational) {
         return false;
     }
-    co_pdo_sync(s->pdo, now_us);
+    /* the counter, when the node expects one (0x1019 2..240) and it came */
+    uint8_t counter = (f->len == 1u && s->od->ram.sync_overflow >= 2u) ? f->data[0] : 0u;
+    co_pdo_sync(s->pdo, counter, now_us);
     return true;
 }

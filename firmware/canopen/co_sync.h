@@ -33,7 +33,9 @@ static inline bool co_sync_is(const co_sync_t *s, uint32_t id)
 
 /* A frame on the SYNC's identifier at now_us. When operational, the PDOs
  * are told and true is returned (the node then tells the application); a
- * frame of more than one byte is counted and ignored. */
+ * frame of more than one byte is counted and ignored. Its counter byte goes
+ * to the PDOs when 0x1019 is 2..240 (else a SYNC with or without one is the
+ * same SYNC: a master that sends counters nobody configured loses nothing). */
 bool co_sync_rx(co_sync_t *s, const co_frame_t *frame, bool operational, uint32_t now_us);
 
 #endif /* CO_SYNC_H */

@@ -120,8 +120,11 @@ def add_pdos(db, g, name, m, n, host):
                 continue
             cob = defaults[k]["cob"] + n
             sender, rx = (node_of(n), [host]) if dirn == "tpdo" else (host, [node_of(n)])
-            when = ("every SYNC" if p["ttype"] == 1 else f"every {g.ordinal(p['ttype'])} SYNC") \
-                if dirn == "tpdo" else f"sent every {g.ordinal(p['ttype'])} SYNC, applied at the next"
+            start = f" from counter {p['phase'][n] + 1}" \
+                if p["ttype"] > 1 and m["sync_overflow"] else ""
+            when = "every SYNC" if p["ttype"] == 1 else f"every {g.ordinal(p['ttype'])} SYNC{start}"
+            if dirn == "rpdo":
+                when = f"sent before {when}, applied at it"
             mname = f"{dirn.upper()}{k + 1}_node{n}"
             sigs = [pdo_signal(g, kind, *e, rx) for e in p["entries"]]
             fd = ", a CAN FD frame (BRS)" if m["fd"] else ""
@@ -183,7 +186,14 @@ def gen_dbc_map(g, name, m):
                [("Command_specifier", 0, 8, False, 1, "", everyone, ""),
                 ("Node_ID", 8, 8, False, 1, "", everyone, "0: every node")])
     sync = cob_of(g, 0x1005)
-    db.message(sync, "SYNC", 0, host, "SYNC from the host's master; the TPDOs answer it", [])
+    c = m["sync_overflow"]
+    if c:
+        db.message(sync, "SYNC", 1, host, "SYNC from the host's master; the TPDOs answer it",
+                   [("Counter", 0, 8, False, 1, "", everyone,
+                     f"1..{c} (0x1019): a PDO of type n goes at the SYNCs whose counter - 1 "
+                     "is its node's phase mod n")])
+    else:
+        db.message(sync, "SYNC", 0, host, "SYNC from the host's master; the TPDOs answer it", [])
     hb = restricted_base(od, "NMT error control")
     sdo_rx, sdo_tx = cob_of(g, 0x1200, 1), cob_of(g, 0x1200, 2)
     emcy = cob_of(g, 0x1014)

@@ -329,6 +329,7 @@ def master_maps():
             res[dirn] = [resolve_pdo(ents, f"map {name} {dirn.upper()}{n + 1}", p, dirn == "rpdo",
                                      64 if res["fd"] else 8)
                          for n, p in enumerate(m[dirn])]
+        res["sync_overflow"] = sync_plan(res, od.arm.NODES)
         out[name] = res
     if od.MASTER_PDO_DEFAULT not in out:
         raise SystemExit(f"gen_od: the default map {od.MASTER_PDO_DEFAULT!r} is not defined")
@@ -370,6 +371,37 @@ def resolve_pdo(ents, what, p, rx, max_bytes):
     return p
 
 
+def sync_plan(m, nodes):
+    """Spreads the PDOs sent at every n-th SYNC (n > 1) over the SYNCs, so that
+    no cycle carries them all at once: each PDO of each node gets a phase
+    (0 .. n - 1: it goes at the SYNCs whose counter - 1 is the phase mod n),
+    written as p["phase"] = {node: phase}. Greedy, heaviest PDOs first: a PDO
+    takes the phase whose heaviest cycle is lightest (worst-case stuffed bits,
+    55 + 10 per byte). The SYNC then carries a counter 1..C, C the least
+    common multiple of the types (0x1019 = C; the TPDOs' SYNC start value,
+    0x180x sub 6, is the phase + 1; the master sends an RPDO at its phase).
+    Returns C, or 0 when no PDO has a type over 1 or C would exceed 240 (the
+    PDOs then go at every n-th SYNC from the first, phase 0)."""
+    from math import lcm
+    pdos = [p for dirn in ("rpdo", "tpdo") for p in m[dirn] if p]
+    for p in pdos:
+        p["phase"] = {n: 0 for n in nodes}
+    types = sorted({p["ttype"] for p in pdos if p["ttype"] > 1 and not p["shared"]})
+    c = lcm(*types) if types else 0
+    if not 2 <= c <= 240:
+        return 0
+    load = [0] * c
+    items = [(55 + 10 * p["bytes"], k, n) for k, p in enumerate(pdos) if not p["shared"]
+             for n in nodes]
+    for bits, k, n in sorted(items, key=lambda it: (-it[0], it[1], it[2])):
+        t = pdos[k]["ttype"]
+        ph = min(range(t), key=lambda q: (max(load[q::t]), q))
+        pdos[k]["phase"][n] = ph
+        for i in range(ph, c, t):
+            load[i] += bits
+    return c
+
+
 def dummy_entries(n):
     """CiA 301 dummy mapping entries (index, sub, bits) over a gap of n
     bytes: UNSIGNED32 (0x0007), then UNSIGNED16 (0x0006), UNSIGNED8 (0x0005).
@@ -396,12 +428,13 @@ def shared_map_count(p, slots):
 
 def pdo_def_cpp(p):
     if p is None:
-        return "PdoMapDef{false, 0, 0, 0, 0, {}, 0}"
+        return "PdoMapDef{false, 0, 0, 0, 0, {}, 0, {}}"
+    phases = ", ".join(str(p["phase"].get(n, 0)) for n in range(len(od.arm.NODES) + 1))
     es = ", ".join(f"PdoMapEntry{{0x{i:04X}, {sub}, {bits}, {off}}}"
                    for i, sub, bits, off, _o, _s in p["entries"])
     return (f"PdoMapDef{{true, {p['ttype']}, {len(p['entries'])}, {p['bytes']}, "
             f"{fd_frame_len(p['bytes'])}, {{{{{es}}}}}, "
-            f"{f'0x{pdo_src.SHARED_RPDO_COB:03X}' if p['shared'] else 0}}}")
+            f"{f'0x{pdo_src.SHARED_RPDO_COB:03X}' if p['shared'] else 0}, {{{{{phases}}}}}}}")
 
 
 def fd_frame_len(n):
@@ -429,13 +462,20 @@ def gen_pdo_host(outdir):
          "    std::array<PdoMapEntry, kPdoMaxEntries> e;",
          "    uint16_t shared_cob; /* 0, or one RPDO for every node on this COB-ID: a slot of",
          "                            `bytes` per node, the entries' offsets within it */",
+         "    /* by node ID (1..): its phase, the SYNCs (counter - 1) it goes at mod ttype",
+         "       (gen_od.py's sync_plan(); 0 with no SYNC counter, sync_overflow 0) */",
+         f"    std::array<uint8_t, {len(od.arm.NODES) + 1}> phase;",
          "};", "",
          "struct PdoMap {", "    const char *name;", "    const char *title;",
          "    bool fd;          /* for a CAN FD bus only (PDOs up to 64 bytes) */",
+         "    /* 0x1019: the SYNC's counter runs 1..this (0: a SYNC without one), the",
+         "       TPDOs' SYNC start value (0x180x sub 6) is their phase + 1 */",
+         "    uint8_t sync_overflow;",
          "    std::array<PdoMapDef, 4> rpdo;", "    std::array<PdoMapDef, 4> tpdo;", "};", ""]
     for name, m in maps.items():
         L.append(f"inline constexpr PdoMap kPdoMap_{name} = {{")
-        L.append(f"    {c_string(name)}, {c_string(m['title'])}, {'true' if m['fd'] else 'false'},")
+        L.append(f"    {c_string(name)}, {c_string(m['title'])}, {'true' if m['fd'] else 'false'}, "
+                 f"{m['sync_overflow']},")
         for dirn in ("rpdo", "tpdo"):
             L.append("    {{")
             L += [f"        {pdo_def_cpp(p)}," for p in m[dirn]]
@@ -452,7 +492,7 @@ def gen_pdo_host(outdir):
 
 def map_param_values(m, node):
     """{(index, sub): value} the master writes for map m into node."""
-    v = {}
+    v = {(0x1019, 0): m["sync_overflow"]}
     for dirn, comm, mapi, cob0 in (("rpdo", 0x1400, 0x1600, 0x200), ("tpdo", 0x1800, 0x1A00, 0x180)):
         for n, p in enumerate(m[dirn]):
             cob = cob0 + 0x100 * n + node + (0x40000000 if dirn == "tpdo" else 0)
@@ -462,6 +502,8 @@ def map_param_values(m, node):
             if p is None:
                 continue
             v[(comm + n, 2)] = p["ttype"]
+            if dirn == "tpdo":
+                v[(comm + n, 6)] = p["phase"][node] + 1 if m["sync_overflow"] else 0
             ents = [e[:3] for e in p["entries"]]
             if p["shared"]:
                 slots = len(od.arm.NODES)

@@ -186,6 +186,9 @@ def _tpdo_objects():
                 desc="0 acyclic synchronous, 1-240 every n-th SYNC, 254/255 event driven"),
             var(3, "Inhibit time", UNSIGNED16, "rw", p["inhibit"], unit="100 us"),
             var(5, "Event timer", UNSIGNED16, "rw", p["event"], unit="ms"),
+            var(6, "SYNC start value", UNSIGNED8, "rw", 0, low=0, high=240,
+                desc="types 1-240: first sent at the SYNC whose counter is this value, "
+                     "then every n-th SYNC (0 = the counter is not used; 0x1019)"),
         ]))
     for n, p in enumerate(TPDO_DEFAULT):
         subs = [var(i + 1, f"Mapped object {i + 1}", UNSIGNED32, "rw",
@@ -259,6 +262,9 @@ OBJECTS = [
                  "with the first heartbeat received")
         for i in range(1, HB_CONSUMERS + 1)]),
     VAR(0x1017, "Producer heartbeat time", UNSIGNED16, "rw", 100, unit="ms"),
+    VAR(0x1019, "Synchronous counter overflow value", UNSIGNED8, "rw", 0, low=0, high=240,
+        desc="0: SYNC without a counter; 2-240: the SYNC carries a counter 1..this value, "
+             "which the TPDOs' SYNC start values (0x180x sub 6) use; 1 refused"),
     ARRAY(0x1029, "Error behaviour", [
         var(1, "Communication error", UNSIGNED8, "rw", 0, low=0, high=2,
             desc="NMT state after a bus-off: 0 pre-operational (if operational), 1 no "
@@ -350,6 +356,7 @@ C_FIELDS = {
     (0x1003, 0): "error_count",
     **{(0x1003, i): f"error_field[{i - 1}]" for i in range(1, ERROR_HISTORY + 1)},
     (0x1005, 0): "cob_id_sync",
+    (0x1019, 0): "sync_overflow",
     (0x1010, 0): "store_count",
     (0x1010, 1): "store_all",
     (0x1011, 0): "restore_count",

@@ -200,6 +200,9 @@ uint16_t master_cmd_timeout_ms(const MasterConfig &cfg);
  * bits). */
 struct FrameBudget {
     double bits_per_cycle = 0;      /* at cfg's SYNC rate */
+    /* the PDOs and SYNC of the heaviest cycle (no heartbeats): the PDOs of
+     * type n > 1 at their nodes' phases (the SYNC counter, 0x1019) */
+    double heaviest_cycle_bits = 0;
     double load_percent = 0;        /* bits_per_cycle * rate / bitrate */
     double rate_hz = 0;
     uint32_t max_rate_hz = 0;       /* the highest whole rate within kMaxLoadPercent */
@@ -269,10 +272,12 @@ struct MasterStats {
 
 class Master;
 
-/* on_cycle: called at every SYNC, before the RPDOs go out: the place to set
- * targets. on_cycle_data: called once per cycle, as soon as the every-SYNC
- * TPDOs answering the last SYNC are all in (the cycle's data is complete: the
- * place to publish it); not called for a cycle the next SYNC overtook.
+/* on_cycle: called once per SYNC cycle, before the RPDOs for the next SYNC go
+ * out: the place to set targets. That is right after on_cycle_data when the
+ * cycle's data is complete, else just before the next SYNC. on_cycle_data:
+ * called once per cycle, as soon as the every-SYNC TPDOs answering the last
+ * SYNC are all in (the cycle's data is complete: the place to publish it);
+ * not called for a cycle the next SYNC overtook.
  * Neither may call SDO services or pump (they run inside pump). */
 class CycleHook {
 public:
@@ -436,6 +441,9 @@ private:
     void store(NodeState &n, uint16_t index, uint8_t sub, uint32_t raw);
     void run_timers(int64_t now);
     void do_cycle(int64_t now);
+    void send_cycle_rpdos(int64_t now);
+    bool rpdo_due(const PdoDef &d, uint8_t id) const;
+    void send_sync();
     void note_cycle_tpdo(size_t i, unsigned num, int64_t now);
     void step_drive(NodeState &n);
     void pump_core(int64_t deadline_us, const bool *stop);
@@ -478,6 +486,9 @@ private:
     uint8_t cycle_want_ = 0;
     std::array<uint8_t, kMaxNodes> cycle_seen_{};
     LatencyHistogram cycle_latency_;
+    /* the SYNC (its number, stats_.sync_sent) whose RPDOs went out last */
+    uint32_t rpdos_for_sync_ = UINT32_MAX;
+    uint8_t sync_counter_ = 0;   /* the last SYNC's counter (0: none sent yet) */
 
     bool armed_ = false;
     bool halted_ = false;

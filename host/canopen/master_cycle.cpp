@@ -143,8 +143,28 @@ void Master::step_drive(NodeState &n)
     }
 }
 
-void Master::do_cycle(int64_t now)
+/* Whether RPDO d of node id (0: a shared RPDO) goes out for the next SYNC:
+ * every ttype-th, at the node's phase. The next SYNC's place in the counter's
+ * run (its counter - 1), or with no counter its number. */
+bool Master::rpdo_due(const PdoDef &d, uint8_t id) const
 {
+    if (d.ttype <= 1) return true;
+    const uint32_t slot = pdo_->sync_overflow > 0
+                              ? static_cast<uint32_t>(sync_counter_ % pdo_->sync_overflow)
+                              : stats_.sync_sent;
+    const uint8_t phase = id < d.phase.size() ? d.phase[id] : 0;
+    return slot % d.ttype == phase % d.ttype;
+}
+
+/* The RPDOs for the next SYNC (which the nodes apply at it): the hook sets
+ * its targets, each drive steps, and the RPDOs due at that SYNC go out. Sent
+ * as soon as the cycle's data is in (note_cycle_tpdo), so that they share the
+ * cycle's wire time after its TPDOs instead of holding up the next SYNC;
+ * else just before the next SYNC (do_cycle). Once per SYNC. */
+void Master::send_cycle_rpdos(int64_t now)
+{
+    if (rpdos_for_sync_ == stats_.sync_sent) return;
+    rpdos_for_sync_ = stats_.sync_sent;
     if (hook_) hook_->on_cycle(*this, now);
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
@@ -152,20 +172,35 @@ void Master::do_cycle(int64_t now)
         if (n.lost || n.nmt != NmtState::operational || !n.pdo_configured || !n.have_state)
             continue;
         for (unsigned num = 1; num <= 4; num++) {
-            /* an RPDO of transmission type n goes out at every n-th SYNC (the
-             * node applies it at the next one) */
-            const unsigned every = pdo_->rpdo[num - 1].ttype;
+            /* an RPDO of transmission type n goes out for every n-th SYNC,
+             * at the node's phase (jaco2_pdo_map.hpp) */
+            if (!rpdo_due(pdo_->rpdo[num - 1], n.id)) continue;
             can_frame f{};
-            if (every > 1 && stats_.sync_sent % every != 0) continue;
             if (encode_rpdo(i, num, f)) (void)send_pdo(f);
         }
     }
     send_shared_rpdos(true);
+}
+
+void Master::do_cycle(int64_t now)
+{
+    send_cycle_rpdos(now);   /* unless the cycle's data came in and sent them */
     if (cycle_open_) stats_.cycles_incomplete++;
     cycle_seen_.fill(0);
     cycle_sync_us_ = now;
     cycle_open_ = cycle_want_ != 0;
-    (void)send(sync_frame());
+    send_sync();
+}
+
+/* A SYNC, with the map's counter when it has one: 1, 2, .. sync_overflow, 1, .. */
+void Master::send_sync()
+{
+    uint8_t counter = 0;
+    if (pdo_->sync_overflow > 0) {
+        sync_counter_ = static_cast<uint8_t>(sync_counter_ % pdo_->sync_overflow + 1u);
+        counter = sync_counter_;
+    }
+    (void)send(sync_frame(counter));
     stats_.sync_sent++;
 }
 
@@ -174,8 +209,7 @@ void Master::do_cycle(int64_t now)
 void Master::send_shared_rpdos(bool by_type)
 {
     for (unsigned num = 1; num <= 4; num++) {
-        const unsigned every = pdo_->rpdo[num - 1].ttype;
-        if (by_type && every > 1 && stats_.sync_sent % every != 0) continue;
+        if (by_type && !rpdo_due(pdo_->rpdo[num - 1], 0)) continue;
         canfd_frame f{};
         if (encode_shared_rpdo(num, f)) (void)send_pdo_fd(f);
     }
@@ -253,8 +287,7 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code
             if (encode_rpdo(i, 1, f)) (void)send_pdo(f);
         }
         send_shared_rpdos(false);
-        (void)send(sync_frame());
-        stats_.sync_sent++;
+        send_sync();
     }
 }
 

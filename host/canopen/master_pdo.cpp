@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <numeric>
 
 namespace jaco2::canopen {
 
@@ -134,6 +135,53 @@ double pdo_worst_bits(const MasterConfig &cfg, uint8_t bytes, uint8_t fd_len)
     return nb + db * bps / dbps;
 }
 
+/* The SYNC's exact bits, averaged over its counter's run when it has one. */
+double sync_bits(const PdoSet &map)
+{
+    if (map.sync_overflow == 0) return frame_wire_bits(sync_frame());
+    double sum = 0;
+    for (unsigned c = 1; c <= map.sync_overflow; c++)
+        sum += frame_wire_bits(sync_frame(static_cast<uint8_t>(c)));
+    return sum / map.sync_overflow;
+}
+
+/* The PDOs and SYNC of the heaviest cycle: the PDOs of transmission type n
+ * at their nodes' phases (at every n-th SYNC from the first when the map has
+ * no SYNC counter), over the counter's run (or the types' common period). */
+double heaviest_cycle_bits(const MasterConfig &cfg, const PdoSet &map, size_t count)
+{
+    size_t run = map.sync_overflow;
+    if (run == 0) {
+        run = 1;
+        for (unsigned dir = 0; dir < 2; dir++)
+            for (const PdoDef &d : dir ? map.tpdo : map.rpdo)
+                if (d.enabled && d.ttype >= 1 && d.ttype <= 240) run = std::lcm(run, size_t{d.ttype});
+    }
+    double worst = 0;
+    for (size_t slot = 0; slot < run; slot++) {
+        double bits = map.sync_overflow
+                          ? frame_wire_bits(sync_frame(static_cast<uint8_t>(slot + 1)))
+                          : frame_wire_bits(sync_frame());
+        for (unsigned dir = 0; dir < 2; dir++)
+            for (const PdoDef &d : dir ? map.tpdo : map.rpdo) {
+                if (!d.enabled || d.ttype < 1 || d.ttype > 240) continue;
+                if (d.shared_cob) {
+                    const size_t all = d.bytes * (count ? count : 1);
+                    if (slot % d.ttype == 0)
+                        bits += pdo_worst_bits(cfg, static_cast<uint8_t>(all), fd_frame_len(all));
+                    continue;
+                }
+                for (size_t i = 0; i < count; i++) {
+                    const uint8_t id = cfg.ids[i];
+                    const size_t ph = map.sync_overflow && id < d.phase.size() ? d.phase[id] : 0;
+                    if (slot % d.ttype == ph % d.ttype) bits += pdo_worst_bits(cfg, d.bytes, d.fd_len);
+                }
+            }
+        worst = std::max(worst, bits);
+    }
+    return worst;
+}
+
 }  // namespace
 
 FrameBudget frame_budget(const MasterConfig &cfg) { return frame_budget(cfg, master_pdo_set(cfg)); }
@@ -157,7 +205,8 @@ FrameBudget frame_budget(const MasterConfig &cfg, const PdoSet &map)
                 pdo += pdo_worst_bits(cfg, d.bytes, d.fd_len) / d.ttype;
             }
         }
-    const double fixed = static_cast<double>(count) * pdo + shared + frame_wire_bits(sync_frame());
+    const double fixed = static_cast<double>(count) * pdo + shared + sync_bits(map);
+    b.heaviest_cycle_bits = heaviest_cycle_bits(cfg, map, count);
     /* per second: the heartbeats, every frame exact (operational) */
     double hb = 0;
     if (cfg.node_heartbeat_ms > 0)
@@ -326,6 +375,7 @@ void Master::note_cycle_tpdo(size_t i, unsigned num, int64_t now)
     stats_.cycles_complete++;
     cycle_latency_.add(now - cycle_sync_us_);
     if (hook_) hook_->on_cycle_data(*this, now);
+    send_cycle_rpdos(now);
 }
 
 /* A drive's state changed (its statusword, believed): report it, and react
@@ -416,6 +466,8 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet
         }
         k++;
     };
+    /* the SYNC's counter the TPDOs' start values count on (0: none) */
+    add(0x1019, 0, 1, set.sync_overflow);
     for (unsigned dir = 0; dir < 2; dir++) {
         const bool tx = dir == 1;
         for (unsigned p = 0; p < 4; p++) {
@@ -428,6 +480,11 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet
             add(comm, 1, 4, cob | 0x80000000u);   /* disabled while changed */
             if (!d.enabled) continue;
             add(comm, 2, 1, d.ttype);
+            if (tx) {
+                /* first sent at the SYNC whose counter is its phase + 1 (0: no counter) */
+                const uint8_t ph = node < d.phase.size() ? d.phase[node] : 0;
+                add(comm, 6, 1, set.sync_overflow ? ph + 1u : 0u);
+            }
             add(map, 0, 1, 0);
             std::array<uint32_t, od::kPdoMaxEntries> ents{};
             size_t n = d.count, writes = d.count;

@@ -28,11 +28,12 @@ can_frame nmt_frame(NmtCommand cmd, uint8_t node)
     return f;
 }
 
-can_frame sync_frame()
+can_frame sync_frame(uint8_t counter)
 {
     can_frame f{};
     f.can_id = kCobSync;
-    f.can_dlc = 0;
+    f.can_dlc = counter ? 1 : 0;
+    f.data[0] = counter;
     return f;
 }
 

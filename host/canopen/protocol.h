@@ -51,7 +51,8 @@ enum class NmtState : uint8_t {
 const char *nmt_state_text(NmtState s);
 /* node 0 addresses every node. */
 can_frame nmt_frame(NmtCommand cmd, uint8_t node);
-can_frame sync_frame();
+/* counter 1..240: the SYNC carries it (CiA 301, 0x1019); 0: no data. */
+can_frame sync_frame(uint8_t counter = 0);
 can_frame heartbeat_frame(uint8_t node, NmtState s);
 
 /* ---- SDO -------------------------------------------------------------------- */

@@ -658,10 +658,13 @@ int run_daemon(const DaemonConfig &c)
     const canopen::FrameBudget budget = canopen::frame_budget(cfg);
     std::fprintf(stderr,
                  "jaco2 telemetry: bus %s%s%s, %zu nodes, SYNC %.0f Hz, PDO map %s (budget %.1f %% "
-                 "of the bus), LCM %s, run %s, commands %s%s\n",
+                 "of the bus, its heaviest cycle %.1f %% of a period), LCM %s, run %s, commands "
+                 "%s%s\n",
                  c.bus_spec, c.lockstep ? " (lockstep clock)" : "",
                  cfg.fd ? " (CAN FD, PDOs as FD frames)" : "", cfg.count, c.rate,
-                 m.pdo_map().name, budget.load_percent, c.url, telemetry::run_id_text(run_id).c_str(),
+                 m.pdo_map().name, budget.load_percent,
+                 100.0 * budget.heaviest_cycle_bits * budget.rate_hz / cfg.bitrate_bps, c.url,
+                 telemetry::run_id_text(run_id).c_str(),
                  c.accept ? "accepted on this run's own channel, named in "
                           : "off (--accept-commands turns them on)",
                  c.accept ? telemetry::command_channel_file(pid).c_str() : "");

@@ -307,6 +307,44 @@ def fd_checks(d, pdo_map, statuses, want_map, frames):
                                  " (first %s)" % (gaps[:3],) if gaps else ""))
 
 
+def counter_checks(frames, db, pdo_map):
+    """A map with PDOs of type n > 1 (firmware/od/gen_od.py, sync_plan()):
+    every SYNC carries the counter, 1..C in turn, and each slower TPDO is
+    spread over the SYNCs -- between two SYNCs at most ceil(9 / n) of them,
+    and one more that spilled over from the cycle before (with no counter
+    every node's would come at the same SYNC, nine at once)."""
+    sync = db.get_message_by_name("SYNC")
+    sigs = [sg.name for sg in sync.signals]
+    check(sigs == ["Counter"], "the %s map's SYNC carries a counter (DBC: %s)" % (pdo_map, sigs))
+    if sigs != ["Counter"]:
+        return
+    run = int(re.search(r"1\.\.(\d+)", sync.signals[0].comment).group(1))
+    counters = [int(sig["Counter"][0]) for cid, _n, sig in frames if cid == sync.frame_id]
+    wrong = [(k, a, b) for k, (a, b) in enumerate(zip(counters, counters[1:])) if b != a % run + 1]
+    check(len(counters) > 100 and not wrong,
+          "%d SYNCs carry the counter 1..%d in turn%s" % (len(counters), run,
+                                                        "; out of turn: %s" % wrong[:3] if wrong else ""))
+    types = {}
+    for m in db.messages:
+        t = re.search(r"every (\d+)\w\w SYNC from counter", m.comment or "")
+        if m.name.startswith("TPDO") and t:
+            types[m.frame_id] = (m.name.split("_node")[0], int(t.group(1)))
+    per = collections.defaultdict(list)   # TPDO name -> how many in each window
+    window = collections.Counter()
+    for cid, _n, _sig in frames:
+        if cid == sync.frame_id:
+            for name, t in set(types.values()):
+                per[name].append(window[name])
+            window.clear()
+        elif cid in types:
+            window[types[cid][0]] += 1
+    tt = {name: t for name, t in types.values()}
+    over = {name: max(v) for name, v in per.items() if max(v) > -(-9 // tt[name]) + 1}
+    check(per and not over, "the slower TPDOs are spread over the SYNCs: at most %s between two "
+          "SYNCs%s" % ({name: max(v) for name, v in per.items()},
+                       "; too many: %s" % over if over else ""))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
@@ -361,6 +399,8 @@ def main():
           "loaded joint 2 (%d)" % (len(moved), len(fmoved), len(loaded)))
     if a.dbitrate:
         fd_checks(d, pdo_map, statuses, a.map, frames)
+    else:
+        counter_checks(frames, db, pdo_map)
     n, bad, off = compare(statuses, states, db)
     check(n >= a.rate and not bad, "%d statuses agree with the decoded log at their SYNC (sync_count "
           "%+d): every joint's position, velocity, current, cap, torque, temperature, "

@@ -190,7 +190,7 @@ check_usage "joint 3 above its limit" 1 'joint 3 at 342 deg is outside its softw
 # carries (classic, or CAN FD with its data phase at 5 or 8 Mbit/s) is refused,
 # not the missing bus
 check_usage "telemetry --rate 1000 at 500 kbit/s refused before the bus" 1 \
-  '^jaco2 telemetry: --rate 1000: the cycle needs 1969 bits = 393\.9 % of 500 kbit/s at 1000 Hz; the highest rate within 90 % is 226 Hz; on a CAN FD bus \(5 Mbit/s data phase\) 149\.7 %, at most 597 Hz; with its data phase at 8 Mbit/s 126\.2 %, at most 710 Hz$' \
+  '^jaco2 telemetry: --rate 1000: the cycle needs 1976 bits = 395\.2 % of 500 kbit/s at 1000 Hz; the highest rate within 90 % is 225 Hz; on a CAN FD bus \(5 Mbit/s data phase\) 151\.1 %, at most 592 Hz; with its data phase at 8 Mbit/s 126\.2 %, at most 710 Hz$' \
   telemetry --rate 1000 --bitrate 500000 --bus sim:/nonexistent/bus
 # a rate only CAN FD carries, on a classic bus: refused once the bus says what it is
 cb=$(mktemp -d /tmp/jaco2_cli_bus.XXXXXX)
@@ -198,7 +198,7 @@ build/bin/jaco2-bus "$cb/bus" >/dev/null 2>&1 &
 cbp=$!
 for _ in $(seq 100); do build/bin/jaco2-bus ctl "$cb/bus" time >/dev/null 2>&1 && break; sleep 0.1; done
 check_usage "telemetry --rate 500 on a classic bus: refused, naming the bus" 1 \
-  '^jaco2 telemetry: --rate 500 on this classic bus: the cycle needs 1975 bits = 98\.8 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 455 Hz$' \
+  '^jaco2 telemetry: --rate 500 on this classic bus: the cycle needs 1982 bits = 99\.1 % of 1 Mbit/s at 500 Hz; the highest rate within 90 % is 453 Hz$' \
   telemetry --rate 500 --bus "sim:$cb/bus"
 kill $cbp 2>/dev/null
 wait $cbp 2>/dev/null

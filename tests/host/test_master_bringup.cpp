@@ -27,8 +27,10 @@ START_TEST(nine_nodes_come_up)
         ck_assert_uint_eq(n->get(0x1016, 1), 0x007F01F4);
         ck_assert_uint_eq(n->get(0x6060, 0), 8);
         /* quick stop written before the cycle (holds nothing here: switch on
-         * disabled), then shutdown -> switch on -> enable operation */
-        const std::vector<uint16_t> want = {0x0002, 0x0000, 0x0006, 0x0007, 0x000F};
+         * disabled), then shutdown -> switch on -> enable operation (the
+         * RPDOs go out once each cycle's data is in, with the drive state it
+         * brought) */
+        const std::vector<uint16_t> want = {0x0002, 0x0006, 0x0007, 0x000F};
         ck_assert_uint_ge(n->controlwords.size(), want.size());
         for (size_t k = 0; k < want.size(); k++) ck_assert_uint_eq(n->controlwords[k], want[k]);
         /* the PDO writes of bring-up are those of configure_pdos(), in order */
@@ -38,7 +40,7 @@ START_TEST(nine_nodes_come_up)
         for (auto &w : n->writes)
             if (k < nops && w.index == ops[k].index && w.sub == ops[k].sub && w.value == ops[k].value) k++;
         ck_assert_uint_eq(k, nops);
-        ck_assert_uint_eq(nops, 43);
+        ck_assert_uint_eq(nops, 48);
         ck_assert_uint_eq(n->get(0x607A, 0), static_cast<uint32_t>(n->position_mdeg));
         const NodeState *s = r.m().find(n->id);
         ck_assert_uint_eq(s->device_type, 0x00020192);

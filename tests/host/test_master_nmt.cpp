@@ -164,9 +164,13 @@ START_TEST(sync_at_100_hz)
     r.m().start_cycle();
     r.m().pump(1000000);
     std::vector<int64_t> t;
+    /* the default map's counter (0x1019 = 10: TPDOs of types 1 and 10): each
+     * SYNC carries it, 1, 2, .. 10, 1, .. */
+    ck_assert_uint_eq(jaco2::od::kPdoMapDefault.sync_overflow, 10);
     for (size_t i = 0; i < r.bus.sent_count(); i++)
         if (r.bus.sent(i).can_id == 0x080) {
-            ck_assert_uint_eq(r.bus.sent(i).can_dlc, 0);
+            ck_assert_uint_eq(r.bus.sent(i).can_dlc, 1);
+            ck_assert_uint_eq(r.bus.sent(i).data[0], t.size() % 10 + 1);
             t.push_back(r.bus.sent_time_us(i));
         }
     ck_assert_uint_ge(t.size(), 100);

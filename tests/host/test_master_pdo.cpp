@@ -27,6 +27,7 @@ struct W {
 std::vector<W> expected_writes(uint8_t n, const jaco2::od::PdoMap &m)
 {
     std::vector<W> w;
+    w.push_back({0x1019, 0, m.sync_overflow});   /* the SYNC's counter, first */
     for (unsigned dir = 0; dir < 2; dir++) {
         const bool tx = dir == 1;
         for (unsigned p = 0; p < 4; p++) {
@@ -37,6 +38,7 @@ std::vector<W> expected_writes(uint8_t n, const jaco2::od::PdoMap &m)
             w.push_back({comm, 1, cob | 0x80000000u});
             if (!d.enabled) continue;
             w.push_back({comm, 2, d.ttype});
+            if (tx) w.push_back({comm, 6, m.sync_overflow ? d.phase[n] + 1u : 0u});
             w.push_back({map, 0, 0});
             for (uint8_t k = 0; k < d.count; k++)
                 w.push_back({map, static_cast<uint8_t>(k + 1),
@@ -173,18 +175,27 @@ START_TEST(fast_map_at_400_hz)
     ck_assert_int_eq(s->accel_mm_s2[1], -1234);
     ck_assert_uint_eq(s->error_code, 0x8611);
     ck_assert_int_eq(s->mode_display, 8);
-    /* a lower-rate field keeps its value between its TPDOs */
+    /* a lower-rate field keeps its value between its TPDOs, which come at
+     * the node's phase of the SYNC counter's run (1..40, 0x1019 = 40): node
+     * 5's TPDO3 (temperature) at the SYNC whose counter is its phase + 1.
+     * The first 40 SYNCs were one run; the next starts at counter 1. */
+    ck_assert_uint_eq(fast.sync_overflow, 40);
+    const unsigned ph = fast.tpdo[2].phase[5];
+    ck_assert_uint_ge(ph, 2);   /* spread: not every node's at the first SYNC */
+    ck_assert_uint_le(ph, 30);
     n.set(0x2010, 0, 999);
     r.bus.clear_log();
-    r.m().pump(25000);    /* 10 SYNCs: TPDO1 10, TPDO2 2 or 3, TPDO3/4 none */
+    r.m().pump(2500 * (ph - 1));
     ck_assert_int_eq(s->temperature_dC, 456);
+    r.m().pump(2500 * 3);
+    ck_assert_int_eq(s->temperature_dC, 999);
     /* RPDO1 of node 5 at every 2nd SYNC */
     size_t syncs = 0, rpdos = 0;
     for (size_t i = 0; i < r.bus.sent_count(); i++) {
         if (r.bus.sent(i).can_id == 0x080) syncs++;
         if (r.bus.sent(i).can_id == 0x205) rpdos++;
     }
-    ck_assert_uint_ge(syncs, 9);
+    ck_assert_uint_ge(syncs, ph + 1);
     ck_assert_msg(rpdos * 2 >= syncs - 1 && rpdos * 2 <= syncs + 1, "%zu RPDOs, %zu SYNCs", rpdos,
                   syncs);
     ck_assert_uint_eq(r.m().stats().pdo_short, 0);
@@ -314,8 +325,10 @@ START_TEST(fd_shared_map_at_1khz)
     for (int k = 0; k < 10; k++) want2.push_back(d32);
     want2.push_back(d16);
     ck_assert(map_of(n2) == want2);
-    ck_assert_uint_eq(ops[0].index, 0x1400);
-    ck_assert_uint_eq(ops[0].value, 0x80000200u);   /* the shared COB-ID, for every node */
+    ck_assert_uint_eq(ops[0].index, 0x1019);
+    ck_assert_uint_eq(ops[0].value, 0);   /* every PDO at every SYNC: no counter */
+    ck_assert_uint_eq(ops[1].index, 0x1400);
+    ck_assert_uint_eq(ops[1].value, 0x80000200u);   /* the shared COB-ID, for every node */
     const size_t n9 = Master::pdo_config_ops(9, ops.data(), ops.size(), sh, 8, 9);
     ck_assert_uint_eq(n9, n1);
     std::vector<uint32_t> want9(12, d32);

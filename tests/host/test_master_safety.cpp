@@ -702,47 +702,52 @@ START_TEST(budget_of_the_default_map)
     /* PDOs at their worst-case stuffed length 55 + 10 n (n data bytes):
      *   RPDO1 6 bytes 115, TPDO1 7 bytes 125, TPDO2 8 bytes 135 -- every SYNC;
      *   TPDO3 7 bytes 125, TPDO4 6 bytes 115 -- every 10th: 24 per cycle;
-     *   per node 375 + 24 = 399, nine nodes 3591; + SYNC 51 = 3642 per cycle.
+     *   per node 375 + 24 = 399, nine nodes 3591; + the SYNC with its counter
+     *   1..10 (0x1019 = 10, the types' period), exact: 59 58 58 58 58 59 59 58
+     *   58 57 = 582 bits over the run, 58.2 a cycle: 3649.2 per cycle.
      * Heartbeats, exact (state 05), every 100 ms: nodes 1..9 58 58 58 58 59 59
      *   58 58 57 = 523, host 59: 582 bits per 100 ms = 5820 bit/s, 58.2 per
      *   10 ms cycle.
-     * At 100 Hz: 3642 + 58.2 = 3700.2 bits per cycle = 37.002 % of 1 Mbit/s.
-     * Highest rate within 90 %: (900000 - 5820) / 3642 = 245.5 -> 245 Hz. */
+     * At 100 Hz: 3649.2 + 58.2 = 3707.4 bits per cycle = 37.074 % of 1 Mbit/s.
+     * Highest rate within 90 %: (900000 - 5820) / 3649.2 = 245.0 -> 245 Hz. */
     MasterConfig cfg;
     FrameBudget b = frame_budget(cfg);
-    ck_assert_double_eq_tol(b.bits_per_cycle, 3700.2, 1e-6);
-    ck_assert_double_eq_tol(b.load_percent, 37.002, 1e-6);
+    ck_assert_double_eq_tol(b.bits_per_cycle, 3707.4, 1e-6);
+    ck_assert_double_eq_tol(b.load_percent, 37.074, 1e-6);
+    /* its heaviest cycle: 3615 bits of PDOs (TPDO3 and TPDO4 of type 10 spread
+     * over the ten SYNCs of the counter's run) + the SYNC, 59: 3674 */
+    ck_assert_double_eq_tol(b.heaviest_cycle_bits, 3674, 1e-6);
     ck_assert_uint_eq(b.max_rate_hz, 245);
     char err[256] = {};
     ck_assert(frame_budget_ok(cfg, err, sizeof err));
-    /* 500 Hz with this map: 3642 + 5820 / 500 = 3653.64 bits -> 182.7 % */
+    /* 500 Hz with this map: 3649.2 + 5820 / 500 = 3660.84 bits -> 183.0 % */
     cfg.sync_period_us = 2000;
     cfg.pdo_map = &jaco2::od::kPdoMapDefault;
     ck_assert(!frame_budget_ok(cfg, err, sizeof err));
-    ck_assert_str_eq(err, "the cycle needs 3654 bits = 182.7 % of 1 Mbit/s at 500 Hz; the highest "
+    ck_assert_str_eq(err, "the cycle needs 3661 bits = 183.0 % of 1 Mbit/s at 500 Hz; the highest "
                           "rate within 90 % is 245 Hz");
-    /* picked by the rate, the fast map does not fit 500 Hz either (1963.5 +
-     * 11.64 bits = 98.8 %, budget_of_the_fast_map) */
+    /* picked by the rate, the fast map does not fit 500 Hz either (1970.175 +
+     * 11.64 bits = 99.1 %, budget_of_the_fast_map) */
     cfg.pdo_map = nullptr;
     ck_assert(!frame_budget_ok(cfg, err, sizeof err));
-    ck_assert_str_eq(err, "the cycle needs 1975 bits = 98.8 % of 1 Mbit/s at 500 Hz; the highest "
-                          "rate within 90 % is 455 Hz");
-    /* 1000 Hz: 1963.5 + 5.82 = 1969.32 bits -> 196.9 % */
+    ck_assert_str_eq(err, "the cycle needs 1982 bits = 99.1 % of 1 Mbit/s at 500 Hz; the highest "
+                          "rate within 90 % is 453 Hz");
+    /* 1000 Hz: 1970.175 + 5.82 = 1975.995 bits -> 197.6 % */
     cfg.sync_period_us = 1000;
     ck_assert(!frame_budget_ok(cfg, err, sizeof err));
-    ck_assert_str_eq(err, "the cycle needs 1969 bits = 196.9 % of 1 Mbit/s at 1000 Hz; the "
-                          "highest rate within 90 % is 455 Hz");
+    ck_assert_str_eq(err, "the cycle needs 1976 bits = 197.6 % of 1 Mbit/s at 1000 Hz; the "
+                          "highest rate within 90 % is 453 Hz");
     /* bring-up refuses it before touching the bus */
     Rig r({1, 2, 3, 4, 5, 6, 7, 8, 9}, true, cfg);
     ck_assert(!r.m().bring_up(err, sizeof err));
-    ck_assert(std::strstr(err, "at 1000 Hz; the highest rate within 90 % is 455 Hz") != nullptr);
+    ck_assert(std::strstr(err, "at 1000 Hz; the highest rate within 90 % is 453 Hz") != nullptr);
     ck_assert_uint_eq(r.bus.sent_total(), 0);
     /* 500 kbit/s halves the room */
     cfg.sync_period_us = 10000;
     cfg.bitrate_bps = 500000;
     b = frame_budget(cfg);
-    ck_assert_double_eq_tol(b.load_percent, 74.004, 1e-6);
-    ck_assert_uint_eq(b.max_rate_hz, 121);   /* (450000 - 5820) / 3642 = 121.96 */
+    ck_assert_double_eq_tol(b.load_percent, 74.148, 1e-6);
+    ck_assert_uint_eq(b.max_rate_hz, 121);   /* (450000 - 5820) / 3649.2 = 121.7 */
 }
 END_TEST
 
@@ -752,17 +757,26 @@ START_TEST(budget_of_the_fast_map)
      *   RPDO1 6 bytes 115, every 2nd SYNC: 57.5 per cycle;
      *   TPDO1 6 bytes 115, every SYNC; TPDO2 8 bytes 135, every 4th: 33.75;
      *   TPDO3 8 bytes 135 and TPDO4 6 bytes 115, every 40th: 3.375 + 2.875;
-     *   per node 212.5, nine nodes 1912.5; + SYNC 51 = 1963.5 per cycle.
-     * At 400 Hz: + 5820 / 400 = 14.55 heartbeat bits = 1978.05 bits per
-     *   cycle = 79.122 % of 1 Mbit/s; (900000 - 5820) / 1963.5 = 455.4 Hz. */
+     *   per node 212.5, nine nodes 1912.5; + the SYNC with its counter 1..40
+     *   (0x1019 = 40), exact: 2307 bits over the run, 57.675 a cycle:
+     *   1970.175 per cycle.
+     * At 400 Hz: + 5820 / 400 = 14.55 heartbeat bits = 1984.725 bits per
+     *   cycle = 79.389 % of 1 Mbit/s; (900000 - 5820) / 1970.175 = 453.9 Hz. */
     MasterConfig cfg;
     cfg.sync_period_us = 2500;
     ck_assert_ptr_eq(&master_pdo_set(cfg), &jaco2::od::kPdoMap_fast);
     FrameBudget b = frame_budget(cfg);
     ck_assert_ptr_eq(b.map, &jaco2::od::kPdoMap_fast);
-    ck_assert_double_eq_tol(b.bits_per_cycle, 1978.05, 1e-6);
-    ck_assert_double_eq_tol(b.load_percent, 79.122, 1e-6);
-    ck_assert_uint_eq(b.max_rate_hz, 455);
+    ck_assert_double_eq_tol(b.bits_per_cycle, 1984.725, 1e-6);
+    ck_assert_double_eq_tol(b.load_percent, 79.389, 1e-6);
+    ck_assert_uint_eq(b.max_rate_hz, 453);
+    /* The heaviest cycle: the PDOs of types 2, 4 and 40 at the nodes' phases
+     * (gen_od.py's sync_plan(), 0x180x sub 6) carry at most 2015 bits in one
+     * cycle (counters 1 and 7), + the SYNC with counter 1, 59 bits: 2074 bits,
+     * 83 % of a 2500 us period. All at the first SYNC of their type, the
+     * first cycle would carry 9 x (115 + 115 + 135 + 135 + 115) + 51 = 5586:
+     * more than two periods. */
+    ck_assert_double_eq_tol(b.heaviest_cycle_bits, 2074, 1e-6);
     char err[256] = {};
     ck_assert(frame_budget_ok(cfg, err, sizeof err));
     /* the standard map up to where it fits (245 Hz: 89.8 %), the fast one above */

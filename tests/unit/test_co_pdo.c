@@ -505,6 +505,52 @@ START_TEST(sync_and_emcy_cob_id_checks)
 }
 END_TEST
 
+static void sync_counter_at(uint8_t counter, uint32_t now)
+{
+    co_frame_t f = {.id = 0x80, .len = 1, .data = {counter}};
+    co_node_rx(&node, &f, now);
+}
+
+/* CiA 301's SYNC counter: with 0x1019 = 10 and TPDO4 (type 10) given the
+ * SYNC start value 4, TPDO4 goes first at the SYNC with counter 4, then at
+ * every 10th SYNC (counter 4 of each run); type 1 at every SYNC. With 0x1019
+ * 0 the counter byte is ignored and the start value does nothing. */
+START_TEST(sync_start_value_sets_a_tpdos_phase)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 1, 1, 0), CO_SDO_AB_VALUE_RANGE);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 241, 1, 0), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 241, 1, 0), CO_SDO_AB_VALUE_HIGH);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 10, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 4, 1, 0), 0);
+    uint32_t v = 0;
+    ck_assert_uint_eq(sdo_ul(&node, &bus, 0x1803, 6, &v, 0), 0);
+    ck_assert_uint_eq(v, 4);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    int at[25];
+    for (int i = 0; i < 25; i++) {
+        int before = fake_count(&bus, 0x484);
+        sync_counter_at((uint8_t)(i % 10 + 1), (uint32_t)(1000 * (i + 1)));
+        at[i] = fake_count(&bus, 0x484) - before;
+    }
+    for (int i = 0; i < 25; i++) {
+        ck_assert_msg(at[i] == (i % 10 == 3), "SYNC %d (counter %d): %d TPDO4", i, i % 10 + 1,
+                      at[i]);
+    }
+    ck_assert_int_eq(fake_count(&bus, 0x284), 25);
+    /* a node that expects no counter: every 10th SYNC from the start */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 0, 1, 0), 0);
+    nmt(&node, CO_NMT_CS_STOP, 4, 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    fake_clear(&bus);
+    for (int i = 0; i < 20; i++) {
+        int before = fake_count(&bus, 0x484);
+        sync_counter_at((uint8_t)(i % 10 + 1), (uint32_t)(40000 + 1000 * i));
+        ck_assert_int_eq(fake_count(&bus, 0x484) - before, i % 10 == 9);
+    }
+}
+END_TEST
+
 /* CiA 301's restricted CAN-IDs (the ends of every range, and IDs this
  * node uses itself: NMT, its SDO server, its heartbeat). */
 static const uint32_t restricted[] = {0x000, 0x001, 0x07F, 0x101, 0x180, 0x581, 0x584,
@@ -609,6 +655,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
+    tcase_add_test(t, sync_start_value_sets_a_tpdos_phase);
     tcase_add_test(t, restricted_cob_ids_refused_on_every_writable_cob_id);
     tcase_add_test(t, pdos_and_sync_alone);
     suite_add_tcase(s, t);

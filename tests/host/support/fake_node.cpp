@@ -30,6 +30,7 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
                                     : "JACO2 big actuator (75 mm, joints 1-3)"),
         V(0x1016, 1, 4, true, (0x7Fu << 16) | 500),
         V(0x1017, 0, 2, true, 100),
+        V(0x1019, 0, 1, true, 0),   /* SYNC counter overflow value */
         V(0x1018, 1, 4, false, 0), V(0x1018, 2, 4, false, product),
         V(0x1018, 3, 4, false, 0x00010000), V(0x1018, 4, 4, false, id),
         S(0x2100, 0, true, ""),   /* a test-only writable string */
@@ -54,6 +55,7 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
         od_.push_back(V(static_cast<uint16_t>(0x1600 + k), 0, 1, true, 0));
         od_.push_back(V(static_cast<uint16_t>(0x1800 + k), 1, 4, true, 0xC0000000u | (0x180u + 0x100u * k + id)));
         od_.push_back(V(static_cast<uint16_t>(0x1800 + k), 2, 1, true, 255));
+        od_.push_back(V(static_cast<uint16_t>(0x1800 + k), 6, 1, true, 0));   /* SYNC start value */
         od_.push_back(V(static_cast<uint16_t>(0x1A00 + k), 0, 1, true, 0));
         for (uint8_t s = 1; s <= jaco2::od::kPdoMaxEntries; s++) {
             od_.push_back(V(static_cast<uint16_t>(0x1600 + k), s, 4, true, 0));
@@ -246,9 +248,10 @@ void FakeNode::on_rpdo(unsigned num, const uint8_t *data, size_t len)
     }
 }
 
-void FakeNode::on_sync(FakeBus &bus)
+void FakeNode::on_sync(FakeBus &bus, uint8_t counter)
 {
     syncs++;
+    sync_counters.push_back(counter);
     if (nmt != NmtState::operational) return;
     apply_controlword(static_cast<uint16_t>(get(0x6040, 0)));
     int32_t before = position_mdeg;
@@ -269,7 +272,20 @@ void FakeNode::on_sync(FakeBus &bus)
         uint32_t cob = get(comm, 1);
         if (cob & 0x80000000u) continue;
         uint32_t tt = get(comm, 2);
-        if (tt == 0 || tt > 240 || (syncs % tt) != 0) continue;
+        if (tt == 0 || tt > 240) continue;
+        /* CiA 301: with a counter and a SYNC start value, first at the SYNC
+         * whose counter is the start value, then every tt-th */
+        const uint32_t start = get(comm, 6);
+        const bool counted = counter != 0 && get(0x1019, 0) >= 2 && start != 0;
+        if (counted && !tpdo_started_[k]) {
+            if (counter != start) continue;
+            tpdo_started_[k] = true;
+            tpdo_count_[k] = 0;
+        } else if (++tpdo_count_[k] < tt) {
+            continue;
+        } else {
+            tpdo_count_[k] = 0;
+        }
         canfd_frame f{};
         f.can_id = cob & 0x7FF;
         size_t off = 0;
@@ -431,7 +447,10 @@ void FakeNode::on_frame(FakeBus &bus, const can_frame &f)
     const uint32_t cob = f.can_id & CAN_SFF_MASK;
     if (cob == 0x000 && f.can_dlc == 2 && (f.data[1] == 0 || f.data[1] == id)) {
         switch (f.data[0]) {
-        case 0x01: nmt = NmtState::operational; break;
+        case 0x01:   /* the TPDOs count their SYNCs from here, as a node's do */
+            if (nmt != NmtState::operational) tpdo_started_.fill(false), tpdo_count_.fill(0);
+            nmt = NmtState::operational;
+            break;
         case 0x02: nmt = NmtState::stopped; break;
         case 0x80: nmt = NmtState::preop; break;
         case 0x81:
@@ -443,7 +462,7 @@ void FakeNode::on_frame(FakeBus &bus, const can_frame &f)
         }
         return;
     }
-    if (cob == 0x080 && f.can_dlc == 0) return on_sync(bus);
+    if (cob == 0x080 && f.can_dlc <= 1) return on_sync(bus, f.can_dlc ? f.data[0] : 0);
     if (cob == 0x600u + id && f.can_dlc == 8) {
         if (nmt == NmtState::stopped) return;
         return sdo(bus, f);

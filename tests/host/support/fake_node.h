@@ -15,6 +15,7 @@
 #include "canopen/fake_bus.h"
 #include "canopen/protocol.h"
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -80,6 +81,7 @@ public:
     size_t rpdos_fd = 0;                 /* RPDOs received as CAN FD frames */
     std::vector<int32_t> targets;        /* every target applied at a SYNC while enabled */
     uint32_t syncs = 0;
+    std::vector<uint8_t> sync_counters;   /* each SYNC's counter (0: none) */
     uint32_t tpdo_fd_sent = 0;           /* TPDOs sent as CAN FD frames (an FD FakeBus) */
     uint32_t aborts_received = 0;
     uint32_t last_abort_code = 0;
@@ -91,7 +93,9 @@ private:
     void bootup(FakeBus &bus);
     void sdo(FakeBus &bus, const can_frame &f);
     void sdo_abort(FakeBus &bus, uint16_t index, uint8_t sub, uint32_t code);
-    void on_sync(FakeBus &bus);
+    void on_sync(FakeBus &bus, uint8_t counter);
+    std::array<bool, 4> tpdo_started_{};    /* a start value's SYNC came */
+    std::array<uint32_t, 4> tpdo_count_{};  /* SYNCs since the TPDO last went */
     void on_rpdo(unsigned num, const uint8_t *data, size_t len);
     /* The RPDO (1..4) valid on COB-ID cob, or 0. */
     unsigned rpdo_of(uint32_t cob);
