@@ -25,13 +25,31 @@ static uint16_t crc15_step(uint16_t crc, unsigned bit)
     return (uint16_t)((((unsigned)crc << 1) & 0x7FFFu) ^ ((0u - top) & 0x4599u));
 }
 
-/* CRC-15/CAN a byte at a time: CRC15_BYTE(n) is the register after eight
+/* CRC-15/CAN a byte at a time: crc15_byte[n] is the register after eight
  * steps from n in its top 8 bits, computed by the compiler from the
- * polynomial (0x4599, as in crc15_step). */
+ * polynomial (0x4599, as in crc15_step). The steps are linear over GF(2):
+ * the entry of n is the XOR of the entries of its set bits, so only those
+ * eight are shifted through (CRC15_BIT). (Eight nested shifts written out for
+ * every entry made a 256-fold expression of each: clang-tidy spent minutes
+ * on that table alone.) */
 #define CRC15_SHIFT(c) ((((c) << 1) ^ ((((c) >> 14) & 1u) ? 0x4599u : 0u)) & 0x7FFFu)
-#define CRC15_BYTE(n)                                                                    \
+#define CRC15_SHIFT8(c)                                                                  \
     CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT(                                     \
-        CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT((unsigned)(n) << 7))))))))
+        CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT(CRC15_SHIFT((unsigned)(c) << 7))))))))
+enum {
+    CRC15_BIT0 = CRC15_SHIFT8(1u),
+    CRC15_BIT1 = CRC15_SHIFT8(2u),
+    CRC15_BIT2 = CRC15_SHIFT8(4u),
+    CRC15_BIT3 = CRC15_SHIFT8(8u),
+    CRC15_BIT4 = CRC15_SHIFT8(16u),
+    CRC15_BIT5 = CRC15_SHIFT8(32u),
+    CRC15_BIT6 = CRC15_SHIFT8(64u),
+    CRC15_BIT7 = CRC15_SHIFT8(128u)
+};
+#define CRC15_IF(n, b) ((((unsigned)(n) >> (b)) & 1u) * (unsigned)CRC15_BIT##b)
+#define CRC15_BYTE(n)                                                                    \
+    (CRC15_IF(n, 0) ^ CRC15_IF(n, 1) ^ CRC15_IF(n, 2) ^ CRC15_IF(n, 3) ^ CRC15_IF(n, 4) ^ \
+     CRC15_IF(n, 5) ^ CRC15_IF(n, 6) ^ CRC15_IF(n, 7))
 #define CRC15_2(n) CRC15_BYTE(n), CRC15_BYTE((n) + 1)
 #define CRC15_8(n) CRC15_2(n), CRC15_2((n) + 2), CRC15_2((n) + 4), CRC15_2((n) + 6)
 #define CRC15_32(n) CRC15_8(n), CRC15_8((n) + 8), CRC15_8((n) + 16), CRC15_8((n) + 24)
