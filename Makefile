@@ -119,7 +119,8 @@ endif
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
 	@echo "make test          install what is missing, build everything, run every suite"
-	@echo "                   (TEST_JOBS=N: N suites at a time, tests/run_suites.sh -j N)"
+	@echo "                   (TEST_JOBS=N: N suites at a time, tests/run_suites.sh -j N;"
+	@echo "                   the build before them: BUILD_JOBS jobs, default the cores)"
 	@echo "make all           build everything (host builds use ASan + UBSan; build/opt/bin: -O2)"
 	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
@@ -147,9 +148,12 @@ all: $(ALL_TARGETS) $(UNIT_TESTS)
 # plus every unit-test program. TEST_JOBS suites at a time (tests/run_suites.sh
 # -j: the longest first, one @heavy suite at a time; docs/build.md).
 TEST_JOBS ?= 1
+# The build before the suites runs BUILD_JOBS jobs at a time (the machine's
+# cores), unless make was given -j itself (its jobserver is used then).
+BUILD_JOBS ?= $(shell nproc 2>/dev/null || echo 1)
 test:
 	@.ci/deps.sh
-	@$(MAKE) --no-print-directory all firmware-arm-build
+	@$(MAKE) --no-print-directory $(if $(filter -j% --jobserver%,$(MAKEFLAGS)),,-j$(BUILD_JOBS)) all firmware-arm-build
 	@tests/run_suites.sh -j $(TEST_JOBS) $(UNIT_TESTS)
 
 run:
