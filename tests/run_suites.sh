@@ -28,6 +28,10 @@
 # the suite's start and "cpu" the CPU time of its processes.
 set -u
 cd "$(dirname "$0")/.."
+# Check's 4 s per test is a guard against a hang, not a speed limit: on a
+# loaded machine an exhaustive case under the sanitizers took longer (the
+# unit programs' test_bus_bits at load 17)
+export CK_TIMEOUT_MULTIPLIER=${CK_TIMEOUT_MULTIPLIER:-5}
 # TEST_LOGS: another folder for the logs (a suite that runs this script for
 # a doc's command line keeps it out of the logs of the run it is part of).
 logs=${TEST_LOGS:-build/test-logs}
