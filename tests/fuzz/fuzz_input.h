@@ -13,6 +13,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 /* A broken invariant: says which, then aborts (the fuzzer keeps the input). */
 static inline void fz_fail(const char *why)
@@ -49,11 +50,20 @@ static inline uint32_t fz_u32(fz_in_t *in)
     return lo | ((uint32_t)fz_u16(in) << 16);
 }
 
-/* Up to cap bytes into out (zeros past the end of the input). */
+/* Up to cap bytes into out (zeros past the end of the input). One copy, not
+ * a read per byte: the fuzzer traces every comparison of the harness too, and
+ * a harness that sends messages of hundreds of bytes spent a quarter of its
+ * time in the per-byte end-of-input test. */
 static inline void fz_bytes(fz_in_t *in, uint8_t *out, size_t cap)
 {
-    for (size_t i = 0; i < cap; i++) {
-        out[i] = fz_u8(in);
+    size_t n = cap < in->n ? cap : in->n;
+    if (n != 0u) {
+        memcpy(out, in->p, n);
+        in->p += n;
+        in->n -= n;
+    }
+    if (n < cap) {
+        memset(out + n, 0, cap - n);
     }
 }
 

@@ -101,6 +101,20 @@ fake::Rig *armed_rig()
     return r;
 }
 
+/* What the kept rig's nodes observed for the master's suites (every SDO
+ * write, controlword and target, growing with every SYNC) and the bus's log:
+ * nothing here reads them, and kept from input to input they would grow the
+ * process for ever. */
+void forget(fake::Rig &r)
+{
+    for (auto &n : r.nodes) {
+        n->writes.clear();
+        n->controlwords.clear();
+        n->targets.clear();
+    }
+    r.bus.clear_log();
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -119,6 +133,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     static fake::Rig *r = nullptr;
     if (r == nullptr) r = armed_rig();
+    forget(*r);
     run_ops(*r, &in);
     if (where == 2u) {
         /* frames in front of a node's answer to an SDO upload */

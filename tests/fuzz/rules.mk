@@ -53,7 +53,7 @@ FUZZ_text_CFLAGS   := $(FUZZ_master_CFLAGS)
 # (one per `int cmd_NAME(int argc, char **argv);` of cli.hpp, so a new
 # subcommand needs nothing here).
 FUZZ_pose_LIBS     := $(KIN_LIB) $(MASTER_LIB)
-FUZZ_pose_SRC      := host/cli/cli.cpp $(KIN_SRC) host/canopen/text.cpp
+FUZZ_pose_SRC      := host/cli/cli.cpp $(KIN_SRC) host/canopen/text.cpp host/canopen/args.cpp
 FUZZ_pose_CFLAGS   := -std=c++17 $(HOST_INC)
 FUZZ_POSE_STUBS    := $(OBJ)/fuzz/pose_stubs.cpp
 $(FUZZ_POSE_STUBS): host/cli/cli.hpp tests/fuzz/rules.mk
@@ -85,9 +85,27 @@ $(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(M
 	$(CXX) $(WARN) $(OPTFLAGS) $(SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(MASTER_TSUP) \
 	  $(FUZZ_REPLAY_OBJ) $(FUZZ_$*_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
+# C harnesses: each source compiled alone, with coverage and comparison
+# tracing (what libFuzzer's mutations learn from), except the test's own
+# plant (FUZZ_NOCOV: sanitized only, it is not under test) and the firmware
+# core's control code (FUZZ_NOCMP: coverage without comparison tracing; its
+# comparisons are of physical values every tick, and tracing them cost the
+# node harness half its time, 2026-12-18).
+FUZZ_NOCOV := $(REFPLANT_SRC)
+FUZZ_NOCMP := $(FW_SRC)
+FUZZ_C_FLAGS = -fno-sanitize-recover=all -g -O1 $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS)
-	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_SAN) $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(FUZZ_$*_SRC) -lm -o $@
+	@rm -rf $(@D)/obj-$* && mkdir -p $(@D)/obj-$*
+	for c in $(filter $(FUZZ_NOCOV),$(FUZZ_$*_SRC)); do \
+	  $(FUZZ_CC) -fsanitize=address,undefined $(FUZZ_C_FLAGS) \
+	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .c).o || exit 1; done
+	for c in $(filter $(FUZZ_NOCMP),$(FUZZ_$*_SRC)); do \
+	  $(FUZZ_CC) -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-coverage=trace-cmp \
+	    $(FUZZ_C_FLAGS) -c $$c -o $(@D)/obj-$*/$$(basename $$c .c).o || exit 1; done
+	for c in $(filter-out $(FUZZ_NOCOV) $(FUZZ_NOCMP),$(FUZZ_$*_SRC)); do \
+	  $(FUZZ_CC) -fsanitize=fuzzer-no-link,address,undefined $(FUZZ_C_FLAGS) \
+	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .c).o || exit 1; done
+	$(FUZZ_CC) $(FUZZ_SAN) $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(@D)/obj-$*/*.o -lm -o $@
 
 $(TBIN)/fuzz_pose_replay: tests/fuzz/fuzz_pose.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(FUZZ_POSE_STUBS) \
                           host/cli/cli.cpp host/cli/cli.hpp $(OD_HOST_HDR) $(ARMSPEC_HDR)
@@ -104,7 +122,7 @@ $(FUZZ_DIR)/fuzz_pose: tests/fuzz/fuzz_pose.cpp $(FUZZ_DEPS) $(FUZZ_POSE_STUBS) 
 # C++ harnesses: the code under test (the master's sources) instrumented for
 # the fuzzer, the test rig (fake nodes and bus) and the C library only
 # sanitized, so that the fuzzer's coverage and time go to the master.
-FUZZ_NOCOV := $(MASTER_TSUP) host/canopen/fake_bus.cpp
+FUZZ_NOCOV += $(MASTER_TSUP) host/canopen/fake_bus.cpp
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.cpp $(FUZZ_DEPS) $(MASTER_HDR) $(MASTER_THDR) \
                     $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@rm -rf $(@D)/obj-$* && mkdir -p $(@D)/obj-$*
