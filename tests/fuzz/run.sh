@@ -46,8 +46,9 @@ if [ ${#names[@]} -eq 0 ]; then
   for b in build/fuzz/fuzz_*; do [ -x "$b" ] && [ -f "$b" ] && names+=("${b##*/fuzz_}"); done
 fi
 [ ${#names[@]} -gt 0 ] || { echo "fuzz: no harness built: run make fuzz-build (or make fuzz)"; exit 2; }
-# -timeout is of wall time: at nice 19 on a loaded machine an input of a few
-# milliseconds once waited 10 s for the CPU and was reported as a time-out
+# -timeout and -report_slow_units are of wall time: at nice 19 on a loaded
+# machine an input of a few milliseconds once waited 10 s for the CPU and was
+# reported as a time-out (or kept as a slow unit among the findings)
 found_any=0
 printf '%-8s %12s %10s %10s %8s %8s %8s %9s\n' harness execs execs/s execs/cpu-s edges features \
   corpus findings
@@ -58,7 +59,7 @@ for n in "${names[@]}"; do
   mkdir -p "$work" "$art" "tests/fuzz/corpus/$n"
   before=$(find "$art" -type f | wc -l)
   TIMEFORMAT='%U %S'
-  { time "$bin" "${limit[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=60 \
+  { time "$bin" "${limit[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=60 -report_slow_units=60 \
     -rss_limit_mb=2048 "$work" "tests/fuzz/corpus/$n" >"$log" 2>&1; } 2>"$log.cpu"
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
