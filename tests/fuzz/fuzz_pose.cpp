@@ -82,6 +82,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             known += 7;
         } else if (a == "--ignore-limits" || a == "--frames") {
             known += 1;
+        } else if (a == "--" && i == argc - 1) {
+            known += 1; /* the end of the options, nothing after it (anything is refused) */
         }
     }
     if (known != argc - 1) fz_fail("accepted an argument the parser does not know");
