@@ -13,6 +13,15 @@
 _Static_assert(CO_N_PDO <= 8u, "co_pdo_t's masks hold a bit per PDO");
 _Static_assert(CO_OD_PDO_MAX_ENTRIES <= 16u, "co_pdo_cfg_t.ranged holds a bit per entry");
 
+/* On a little-endian machine a mapped value's bytes in the OD's RAM are its
+ * bytes in a PDO: tpdo_pack copies them as they lie (co_pdo_cfg_t.wide). */
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) && \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define RAM_IS_PDO_ORDER 1
+#else
+#define RAM_IS_PDO_ORDER 0
+#endif
+
 static uint32_t get(const co_pdo_t *p, uint32_t index, uint8_t sub)
 {
     return co_od_get_at(p->od, (uint16_t)index, sub);
@@ -83,10 +92,26 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
         if (d == NULL && !co_od_full_range(e, p->od->kind)) {
             c->ranged = (uint16_t)(c->ranged | (1u << c->n));
         }
+        if (d != NULL) {
+            c->dummy = (uint16_t)(c->dummy | (1u << c->n));
+        }
         c->n++;
         len += e->size;
     }
     c->len = (uint8_t)len;
+    /* 4 bytes copied per entry stay inside the RAM and, 3 past the values, inside the frame */
+    c->wide = RAM_IS_PDO_ORDER && len + 3u <= CO_FRAME_MAX_LEN;
+    for (unsigned i = 0; i < c->n; i++) {
+        if (c->dummy & (1u << i) || (size_t)c->off[i] + 4u > sizeof p->od->ram) {
+            c->wide = false;
+        }
+    }
+    if (tx) {
+        co_frame_t *f = &p->tpdo[n].frame;
+        f->id = c->cob & 0x7FFu;
+        f->fd = p->fd_bus ? 1u : 0u;
+        f->len = (uint8_t)(p->fd_bus ? fd_len(len) : len);
+    }
 }
 
 /* The masks of co_pdo_t from the PDOs' parameters. */
@@ -176,13 +201,24 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
 
 /* The mapped values into out, little-endian (co_od_read's encoding; the
  * entries are numeric, in RAM and fit the PDO: compile() saw to it), entry
- * by entry from the RAM at the offsets compile() resolved. */
+ * by entry from the RAM at the offsets compile() resolved. Past the values
+ * (c->len bytes) it may write 3 zero bytes (the wide copy): out has room. */
 static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restrict out)
 {
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
     const unsigned n = c->n;   /* locals: out may alias c (a byte pointer) */
     const uint16_t *off = c->off;
     const uint8_t *size = c->size;
+    if (c->wide) {
+        /* the bytes as they lie, 4 at a time: the next entry overwrites what
+         * an entry of 1 or 2 bytes copied too many, zeros the last one's */
+        for (unsigned i = 0; i < n; i++) {
+            memcpy(out, ram + off[i], 4u);
+            out += size[i];
+        }
+        memset(out, 0, 3u);
+        return;
+    }
     for (unsigned i = 0; i < n; i++) {
         const uint8_t *v = ram + off[i];
         const unsigned sz = size[i];
@@ -205,48 +241,35 @@ static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restric
     }
 }
 
-/* TPDO t's frame: identifier, the mapped values, zeros past them (on a
- * classic bus to 8 bytes, on CAN FD to the frame's FD length). */
-static void tpdo_frame(const co_pdo_t *p, const co_tpdo_t *t, co_frame_t *f)
+static void tpdo_sent(co_tpdo_t *t, uint32_t now_us)
 {
-    const co_pdo_cfg_t *c = &t->cfg;
-    f->id = c->cob & 0x7FFu;
-    memset(f->data, 0, 8u);
-    if (p->fd_bus) {
-        f->fd = 1u;
-        f->len = (uint8_t)fd_len(c->len);
-        memset(f->data, 0, f->len);   /* FD padding */
-    } else {
-        f->fd = 0u;
-        f->len = c->len;
-    }
-    tpdo_pack(p, c, f->data);
-}
-
-/* The frame carries what TPDO t sent last (both zero past the values). */
-static bool tpdo_same(const co_tpdo_t *t, const co_frame_t *f)
-{
-    if (t->last_len != t->cfg.len) {
-        return false;
-    }
-    if (t->cfg.len <= 8u) {
-        return memcmp(f->data, t->last, 8u) == 0;   /* a fixed size: no library call */
-    }
-    return memcmp(f->data, t->last, t->cfg.len) == 0;
-}
-
-static void tpdo_send(const co_pdo_t *p, co_tpdo_t *t, const co_frame_t *f, uint32_t now_us)
-{
-    co_tx_send(p->tx, f);
-    if (t->cfg.len <= 8u) {
-        memcpy(t->last, f->data, 8u);
-    } else {
-        memcpy(t->last, f->data, t->cfg.len);
-    }
-    t->last_len = t->cfg.len;
     t->last_tx_us = now_us;
     t->sent_once = true;
     t->pending = false;
+}
+
+/* TPDO t's values now into now (zeros past them to 8 bytes); true when
+ * they differ from those it sent last (its frame holds them). */
+static bool tpdo_changed(const co_pdo_t *p, const co_tpdo_t *t, uint8_t *restrict now)
+{
+    memset(now, 0, 8u);
+    tpdo_pack(p, &t->cfg, now);
+    if (t->cfg.len <= 8u) {
+        return memcmp(now, t->frame.data, 8u) != 0;   /* a fixed size: no library call */
+    }
+    return memcmp(now, t->frame.data, t->cfg.len) != 0;
+}
+
+/* Sends TPDO t with the values now (tpdo_changed()). */
+static void tpdo_send(const co_pdo_t *p, co_tpdo_t *t, const uint8_t *now, uint32_t now_us)
+{
+    if (t->cfg.len <= 8u) {
+        memcpy(t->frame.data, now, 8u);
+    } else {
+        memcpy(t->frame.data, now, t->cfg.len);
+    }
+    co_tx_send(p->tx, &t->frame);
+    tpdo_sent(t, now_us);
 }
 
 static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
@@ -261,16 +284,17 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
     /* All or nothing: every value is checked before any is stored. */
     for (uint8_t i = 0; i < count; i++) {
         const co_od_entry_t *e = cfg->map[i];
+        const unsigned size = cfg->size[i];
         const uint8_t *b = &data[pos];
         uint32_t v = b[0];   /* little-endian, 1, 2 or 4 bytes (compile()) */
-        if (e->size >= 2u) {
+        if (size >= 2u) {
             v |= (uint32_t)b[1] << 8;
         }
-        if (e->size == 4u) {
+        if (size == 4u) {
             v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
         }
-        pos += e->size;
-        if (co_od_is_dummy(e)) {
+        pos += size;
+        if ((cfg->dummy & (1u << i)) != 0u) {
             map[i] = NULL;   /* another node's bytes */
             continue;
         }
@@ -330,16 +354,16 @@ void co_pdo_sync(co_pdo_t *p, uint32_t now_us)
             continue;   /* not valid, or not synchronous */
         }
         co_tpdo_t *t = &p->tpdo[n];
-        co_frame_t f;
         if (t->cfg.type == 0u) {
-            tpdo_frame(p, t, &f);
-            if (!t->sent_once || !tpdo_same(t, &f)) {
-                tpdo_send(p, t, &f, now_us);
+            uint8_t now[CO_FRAME_MAX_LEN + 3u];   /* + what tpdo_pack may write past the values */
+            if (tpdo_changed(p, t, now) || !t->sent_once) {
+                tpdo_send(p, t, now, now_us);
             }
         } else if (++t->sync_count >= t->cfg.type) {
             t->sync_count = 0;
-            tpdo_frame(p, t, &f);
-            tpdo_send(p, t, &f, now_us);
+            tpdo_pack(p, &t->cfg, t->frame.data);   /* sent whatever it holds */
+            co_tx_send(p->tx, &t->frame);
+            tpdo_sent(t, now_us);
         }
     }
     for (unsigned n = 0; p->rx_pending != 0u && n < CO_N_PDO; n++) {
@@ -358,15 +382,14 @@ unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
         if ((m & 1u) == 0u) {
             continue;   /* not valid, or not event-driven */
         }
-        co_frame_t f;
-        tpdo_frame(p, t, &f);
         uint32_t since = now_us - t->last_tx_us;
         uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
         uint32_t inhibit_us = (uint32_t)t->cfg.inhibit * 100u;
-        bool changed = !t->sent_once || t->pending || !tpdo_same(t, &f);
+        uint8_t now[CO_FRAME_MAX_LEN + 3u];   /* + what tpdo_pack may write past the values */
+        bool changed = tpdo_changed(p, t, now) || !t->sent_once || t->pending;
         bool timer = event_us != 0u && since >= event_us;
         if ((changed || timer) && (!t->sent_once || since >= inhibit_us)) {
-            tpdo_send(p, t, &f, now_us);
+            tpdo_send(p, t, now, now_us);
         }
     }
     for (unsigned n = 0, m = p->rx_watch; m != 0u; n++, m >>= 1) {

@@ -45,6 +45,8 @@ typedef struct co_pdo_cfg {
     uint8_t size[CO_OD_PDO_MAX_ENTRIES]; /* ... and bytes (1, 2, 4): packed with no look-up */
     uint16_t ranged;       /* bit i: entry i's range is narrower than its type's
                               (an RPDO checks its value; else no check can refuse it) */
+    uint16_t dummy;        /* bit i: entry i is a dummy (RPDOs: another node's bytes) */
+    bool wide;             /* every entry may be copied as 4 bytes (co_pdo.c, tpdo_pack) */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
@@ -52,8 +54,9 @@ typedef struct co_tpdo {
     uint8_t sync_count;
     bool pending;          /* an event waits for the inhibit time / the next SYNC */
     bool sent_once;
-    uint8_t last_len;
-    uint8_t last[CO_FRAME_MAX_LEN];
+    /* The PDO's frame: identifier, length and format from the parameters
+     * (compile()), the values last sent, zeros past them. */
+    co_frame_t frame;
     uint32_t last_tx_us;
 } co_tpdo_t;
 
