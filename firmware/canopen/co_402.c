@@ -710,22 +710,11 @@ bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timin
     return true;
 }
 
+/* The node's frames are the HAL's (co_frame_t): they go out as they are. */
 static int send_glue(void *ctx, const co_frame_t *f)
 {
-    co_402_t *d = ctx;
-    fw_can_frame_t ff;   /* the bytes past len are unspecified */
-    ff.id = f->id;
-    ff.flags = 0;
-    if (f->fd != 0u) {
-        ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
-    }
-    ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
-    if (f->len <= 8u) {
-        memcpy(ff.data, f->data, 8u);   /* a fixed size: no library call */
-    } else {
-        memcpy(ff.data, f->data, ff.len);
-    }
-    return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
+    const co_402_t *d = ctx;
+    return d->tx(d->tx_ctx, f) == FW_OK ? 0 : -1;
 }
 
 /* ---- public ---------------------------------------------------------------------- */
@@ -783,20 +772,7 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
         d->cnt.rx_not_classic++;
         return;
     }
-    /* the first 8 bytes zeroed beyond len, as a classic frame's */
-    co_frame_t cf;
-    cf.id = f->id;
-    cf.len = f->len;
-    cf.fd = fd ? 1u : 0u;
-    memset(cf.data, 0, 8u);
-    if (f->len <= 8u) {
-        for (uint8_t k = 0; k < f->len; k++) {   /* a classic frame: no library call */
-            cf.data[k] = f->data[k];
-        }
-    } else {
-        memcpy(cf.data, f->data, f->len);
-    }
-    co_node_rx(&d->node, &cf, now_us);
+    co_node_rx(&d->node, f, now_us);   /* the HAL's frame is the stack's (co_frame_t) */
 }
 
 void co_402_process(co_402_t *d, uint32_t now_us)

@@ -265,11 +265,11 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
     set_time(node, now_us);
     node->cnt.rx_frames++;
     uint32_t id = f->id;
-    if (f->len > (f->fd != 0u ? CO_FRAME_MAX_LEN : 8u) || id > 0x7FFu) {
+    if (f->len > (co_frame_is_fd(f) ? CO_FRAME_MAX_LEN : 8u) || id > 0x7FFu) {
         node->cnt.rx_ignored++;
         return;
     }
-    if (f->fd != 0u) {                 /* CAN FD: RPDOs only, the rest stays classic */
+    if (co_frame_is_fd(f)) {           /* CAN FD: RPDOs only, the rest stays classic */
         unsigned n;
         if (node->nmt == CO_NMT_OPERATIONAL && co_pdo_rpdo_of(&node->pdo, id, &n)) {
             co_pdo_rx(&node->pdo, n, f, now_us);

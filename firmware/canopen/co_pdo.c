@@ -109,7 +109,7 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     if (tx) {
         co_frame_t *f = &p->tpdo[n].frame;
         f->id = c->cob & 0x7FFu;
-        f->fd = p->fd_bus ? 1u : 0u;
+        f->flags = p->fd_bus ? CO_FRAME_FD : 0u;
         f->len = (uint8_t)(p->fd_bus ? fd_len(len) : len);
     }
 }
@@ -321,7 +321,7 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
         (void)co_emcy_raise(p->emcy, CO_EMCY_PDO_LENGTH, CO_EMCY_PDO_LENGTH_ER, (uint8_t)(n + 1u));
         return;   /* not applied: nothing moves */
     }
-    if (f->len > (f->fd ? fd_len(need) : need)) {
+    if (f->len > (co_frame_is_fd(f) ? fd_len(need) : need)) {
         p->cnt.rpdo_long++;   /* not an FD frame's padding to its length */
     }
     co_emcy_clear(p->emcy, CO_EMCY_PDO_LENGTH);

@@ -5,7 +5,10 @@
 #ifndef CO_TYPES_H
 #define CO_TYPES_H
 
+#include <stdbool.h>
 #include <stdint.h>
+
+#include "fw_hal.h"
 
 /* Error codes of the functions below (0 is OK). */
 typedef enum co_err {
@@ -23,16 +26,18 @@ typedef enum co_nmt_state {
     CO_NMT_PRE_OPERATIONAL = 0x7F
 } co_nmt_state_t;
 
-/* A CAN frame, 11-bit identifier: classic (len 0..8), or CAN FD with BRS
- * (fd set: len one of the FD lengths up to 64; PDOs only, docs/protocol.md
- * "CAN FD"). */
-#define CO_FRAME_MAX_LEN 64u
-typedef struct co_frame {
-    uint32_t id;
-    uint8_t len;
-    uint8_t fd;
-    uint8_t data[CO_FRAME_MAX_LEN];
-} co_frame_t;
+/* A CAN frame: the HAL's, one type from the controller through every
+ * service and back (no copies between layers). 11-bit identifier: classic
+ * (len 0..8), or CAN FD with BRS (flags CO_FRAME_FD: len one of the FD
+ * lengths up to 64; PDOs only, docs/protocol.md "CAN FD"). The bytes past
+ * len are unspecified in a received frame (no service reads them), zero in
+ * the frames the node builds. */
+#define CO_FRAME_MAX_LEN FW_CAN_FD_MAX_LEN
+#define CO_FRAME_FD (FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS)
+typedef fw_can_frame_t co_frame_t;
+
+/* The frame is a CAN FD one. */
+static inline bool co_frame_is_fd(const co_frame_t *f) { return (f->flags & FW_CAN_FLAG_FD) != 0u; }
 
 /* Sends one frame; returns 0 when queued, negative when it could not be. */
 typedef int (*co_send_fn)(void *ctx, const co_frame_t *frame);

@@ -242,7 +242,7 @@ START_TEST(classic_bus_refuses_a_mapping_over_8_bytes)
     const co_frame_t *f = fake_last(&bus, 0x184);
     ck_assert_ptr_nonnull(f);
     ck_assert_uint_eq(f->len, 7);
-    ck_assert_uint_eq(f->fd, 0);
+    ck_assert(!co_frame_is_fd(f));
 }
 END_TEST
 
@@ -259,7 +259,7 @@ START_TEST(fd_bus_maps_28_bytes_and_sends_fd_frames)
     ck_assert_uint_eq(map_fd_tpdo1(), 0);
     const co_frame_t *a = fake_last(&bus, 0x584);
     ck_assert_ptr_nonnull(a);
-    ck_assert_uint_eq(a->fd, 0);   /* the SDO answer: classic */
+    ck_assert(!co_frame_is_fd(a));   /* the SDO answer: classic */
     ck_assert_uint_eq(a->len, 8);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1800, 1, 0x40000184u, 4, 0), 0);
     nmt(&node, CO_NMT_CS_START, 4, 0);
@@ -272,7 +272,7 @@ START_TEST(fd_bus_maps_28_bytes_and_sends_fd_frames)
     sync_at(2000);
     ck_assert_int_eq(fake_count(&bus, 0x184), 2);
     const co_frame_t *f = fake_last(&bus, 0x184);
-    ck_assert_uint_eq(f->fd, 1);
+    ck_assert_uint_eq(f->flags, CO_FRAME_FD);
     ck_assert_uint_eq(f->len, 32);
     ck_assert_uint_eq(co_od_decode(&f->data[0], 2), 0x1237);
     ck_assert_int_eq((int32_t)co_od_decode(&f->data[3], 4), -123456);
@@ -284,15 +284,15 @@ START_TEST(fd_bus_maps_28_bytes_and_sends_fd_frames)
     /* every PDO is an FD frame on this bus, a short one too (TPDO2, 8 bytes) */
     f = fake_last(&bus, 0x284);
     ck_assert_ptr_nonnull(f);
-    ck_assert_uint_eq(f->fd, 1);
+    ck_assert_uint_eq(f->flags, CO_FRAME_FD);
     ck_assert_uint_eq(f->len, 8);
     /* an RPDO as an FD frame is applied; an FD frame to the SDO server is not answered */
-    co_frame_t r = {.id = 0x204, .len = 3, .fd = 1, .data = {0x0F, 0x00, 0x08}};
+    co_frame_t r = {.id = 0x204, .len = 3, .flags = CO_FRAME_FD, .data = {0x0F, 0x00, 0x08}};
     co_node_rx(&node, &r, 3000);
     ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
     uint32_t ignored = node.cnt.rx_ignored;
     fake_clear(&bus);
-    co_frame_t sdo = {.id = 0x604, .len = 8, .fd = 1, .data = {0x40, 0x00, 0x10, 0x00}};
+    co_frame_t sdo = {.id = 0x604, .len = 8, .flags = CO_FRAME_FD, .data = {0x40, 0x00, 0x10, 0x00}};
     co_node_rx(&node, &sdo, 4000);
     ck_assert_int_eq(fake_count(&bus, 0x584), 0);
     ck_assert_uint_eq(node.cnt.rx_ignored, ignored + 1u);
@@ -322,7 +322,7 @@ START_TEST(fd_bus_takes_64_bytes)
     const co_frame_t *f = fake_last(&bus, 0x284);
     ck_assert_ptr_nonnull(f);
     ck_assert_uint_eq(f->len, 64);
-    ck_assert_uint_eq(f->fd, 1);
+    ck_assert_uint_eq(f->flags, CO_FRAME_FD);
 }
 END_TEST
 
@@ -357,7 +357,7 @@ START_TEST(fd_bus_shared_rpdo_with_dummy_entries)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, SHARED_N, 1, 0), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x00000200u, 4, 0), 0);
     nmt(&node, CO_NMT_CS_START, 4, 0);
-    co_frame_t r = {.id = 0x200, .len = 64, .fd = 1};
+    co_frame_t r = {.id = 0x200, .len = 64, .flags = CO_FRAME_FD};
     memset(r.data, 0xFF, sizeof r.data);   /* the other nodes' slots */
     const uint8_t mine[6] = {0x0F, 0x00, 0x20, 0x4E, 0x00, 0x00};   /* 0x000F, 20000 */
     memcpy(&r.data[18], mine, sizeof mine);
@@ -380,7 +380,7 @@ START_TEST(fd_bus_shared_rpdo_with_dummy_entries)
     ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
     ck_assert_uint_eq(node.pdo.cnt.rpdo_short, 1);
     /* the node's own RPDO1 ID is no longer its RPDO */
-    co_frame_t own = {.id = 0x204, .len = 6, .fd = 1, .data = {0x06, 0x00}};
+    co_frame_t own = {.id = 0x204, .len = 6, .flags = CO_FRAME_FD, .data = {0x06, 0x00}};
     co_node_rx(&node, &own, 3000);
     sync_at(3100);
     ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
@@ -420,7 +420,7 @@ START_TEST(dummy_entries_checked)
     ck_assert_uint_eq(node.od.ram.controlword, 0x06);
     ck_assert_int_eq(written_6040, 1);
     /* an FD frame longer than the FD length of the mapping is long */
-    co_frame_t l = {.id = 0x204, .len = 12, .fd = 1, .data = {0, 0, 0, 0, 0x07, 0x00}};
+    co_frame_t l = {.id = 0x204, .len = 12, .flags = CO_FRAME_FD, .data = {0, 0, 0, 0, 0x07, 0x00}};
     co_node_rx(&node, &l, 20);
     ck_assert_uint_eq(node.pdo.cnt.rpdo_long, 1);
 }
