@@ -486,15 +486,18 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
 {
     co_402_t *d = ctx;
     (void)node;
-    int64_t sv = co_od_to_int(e, v);
+    int64_t sv;   /* the value as its type reads it, where a case needs it */
     switch (e->index) {
     case 0x6060:
         /* 0: "no mode change" (a master's PDO that carries no mode). */
+        sv = co_od_to_int(e, v);
         return (sv == 0 || sv == CO_402_MODE_PP || sv == CO_402_MODE_CSP) ? 0u
                                                                            : CO_SDO_AB_VALUE_RANGE;
     case 0x605A:
+        sv = co_od_to_int(e, v);
         return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x607D: {
+        sv = co_od_to_int(e, v);
         d->status_fresh = false;   /* the limits: the sag bits */
         const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
         int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
@@ -593,19 +596,18 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
                 d->cnt.targets_refused++;
             }
         }
-        break;
+        if (d->status_fresh) {
+            /* a target changes no measured value, and of the status only bit 10 */
+            node->od.ram.statusword =
+                (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
+        } else {
+            update_status(d, sag_bits(d));
+        }
+        return;
     default:
         break;
     }
-    if (e->index == 0x607A && d->status_fresh) {
-        /* a target changes no measured value, and of the status only bit 10 */
-        node->od.ram.statusword =
-            (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
-    } else if (e->index == 0x607A) {
-        update_status(d, sag_bits(d));
-    } else {
-        (void)update_od(d);
-    }
+    (void)update_od(d);
 }
 
 /* The stored calibration (0x1010), if the board has storage and it holds

@@ -220,20 +220,3 @@ uint32_t co_access_write(co_access_t *a, const co_od_entry_t *e, const uint8_t *
     }
     return 0;
 }
-
-uint32_t co_access_check_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v, bool ranged)
-{
-    uint32_t ab = ranged ? co_od_check_range(a->od, e, v) : 0u;
-    if (ab == 0u && a->app->check_write != NULL && e->index >= 0x2000u) {
-        ab = a->app->check_write(a->app->ctx, a->owner, e, v);
-    }
-    return ab;
-}
-
-void co_access_store_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v)
-{
-    co_od_set(a->od, e, v);
-    if (a->app->written != NULL) {
-        a->app->written(a->app->ctx, a->owner, e);
-    }
-}

@@ -58,8 +58,23 @@ uint32_t co_access_write(co_access_t *a, const co_od_entry_t *e, const uint8_t *
  * type's whole range, co_od_full_range(); the application's check for 0x2000
  * and up; 0 or the abort code), co_access_store_mapped stores a vetted one
  * and tells the application. */
-uint32_t co_access_check_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v, bool ranged);
-void co_access_store_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v);
+static inline uint32_t co_access_check_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v,
+                                              bool ranged)
+{
+    uint32_t ab = ranged ? co_od_check_range(a->od, e, v) : 0u;
+    if (ab == 0u && a->app->check_write != NULL && e->index >= 0x2000u) {
+        ab = a->app->check_write(a->app->ctx, a->owner, e, v);
+    }
+    return ab;
+}
+
+static inline void co_access_store_mapped(co_access_t *a, const co_od_entry_t *e, uint32_t v)
+{
+    co_od_set(a->od, e, v);
+    if (a->app->written != NULL) {
+        a->app->written(a->app->ctx, a->owner, e);
+    }
+}
 
 /* Restricted CAN-IDs (CiA 301 7.3.5; jaco2_od.py RESTRICTED_CAN_IDS): no
  * COB-ID the node accepts (0x1005, 0x1014, PDO sub 1) may use one. */

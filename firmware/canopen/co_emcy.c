@@ -56,11 +56,8 @@ static void emcy_queue(co_emcy_t *e, uint16_t code, uint8_t er, uint8_t mfr)
     e->q_len++;
 }
 
-void co_emcy_process(co_emcy_t *e)
+void co_emcy_send_queued(co_emcy_t *e)
 {
-    if (e->q_len == 0u) {
-        return;   /* nothing queued (the usual tick) */
-    }
     uint32_t cob = e->od->ram.cob_id_emcy;
     if ((cob & 0x80000000u) != 0u) {
         e->q_len = 0;   /* EMCY not valid: nothing is sent */
@@ -119,7 +116,7 @@ co_err_t co_emcy_raise(co_emcy_t *e, uint16_t code, uint8_t er_bits, uint8_t mfr
     return rc;
 }
 
-void co_emcy_clear(co_emcy_t *e, uint16_t code)
+void co_emcy_clear_active(co_emcy_t *e, uint16_t code)
 {
     for (unsigned i = 0; i < e->n_active; i++) {
         if (e->active[i].code == code) {

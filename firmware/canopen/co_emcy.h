@@ -62,7 +62,13 @@ void co_emcy_comm_reset(co_emcy_t *e);
 void co_emcy_node_reset(co_emcy_t *e);
 
 /* Sends what the queue holds and the inhibit time allows (at e->now_us). */
-void co_emcy_process(co_emcy_t *e);
+void co_emcy_send_queued(co_emcy_t *e);
+static inline void co_emcy_process(co_emcy_t *e)
+{
+    if (e->q_len != 0u) {   /* nothing queued: the usual tick, no call */
+        co_emcy_send_queued(e);
+    }
+}
 
 /* An error appears: when not already active, it is added to the active list
  * and to 0x1003, the error register is updated and an EMCY frame
@@ -71,7 +77,13 @@ void co_emcy_process(co_emcy_t *e);
 co_err_t co_emcy_raise(co_emcy_t *e, uint16_t code, uint8_t er_bits, uint8_t mfr_code);
 /* An error disappears: removed from the active list, the error register
  * recomputed and EMCY 0x0000 queued with it. No-op when it was not active. */
-void co_emcy_clear(co_emcy_t *e, uint16_t code);
+void co_emcy_clear_active(co_emcy_t *e, uint16_t code);
+static inline void co_emcy_clear(co_emcy_t *e, uint16_t code)
+{
+    if (e->n_active != 0u) {   /* none active: the usual case, no call */
+        co_emcy_clear_active(e, code);
+    }
+}
 bool co_emcy_active(const co_emcy_t *e, uint16_t code);
 /* The error register: OR of the active errors' bits, bit 0 when any. */
 uint8_t co_emcy_register(const co_emcy_t *e);

@@ -109,13 +109,10 @@ unsigned co_hb_timeouts(co_hb_t *hb, uint32_t now_us)
     return lost;
 }
 
-void co_hb_produce(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us)
+/* The heartbeat co_hb_produce found due. */
+void co_hb_send(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us)
 {
-    uint16_t period = hb->od->ram.producer_hb_ms;
-    if (period != 0u && nmt != CO_NMT_BOOTUP &&
-        now_us - hb->last_tx_us >= (uint32_t)period * 1000u) {
-        co_frame_t f = {.id = COB_HB_BASE + hb->od->node_id, .len = 1, .data = {(uint8_t)nmt}};
-        co_tx_send(hb->tx, &f);
-        hb->last_tx_us = now_us;
-    }
+    co_frame_t f = {.id = COB_HB_BASE + hb->od->node_id, .len = 1, .data = {(uint8_t)nmt}};
+    co_tx_send(hb->tx, &f);
+    hb->last_tx_us = now_us;
 }

@@ -68,6 +68,14 @@ unsigned co_hb_timeouts(co_hb_t *hb, uint32_t now_us);
 
 /* The producer at now_us: a heartbeat with state nmt when 0x1017 is due (not
  * in boot-up). Producer's timer restart: hb->last_tx_us = now_us. */
-void co_hb_produce(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us);
+void co_hb_send(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us);
+static inline void co_hb_produce(co_hb_t *hb, co_nmt_state_t nmt, uint32_t now_us)
+{
+    uint16_t period = hb->od->ram.producer_hb_ms;
+    if (period != 0u && nmt != CO_NMT_BOOTUP &&
+        now_us - hb->last_tx_us >= (uint32_t)period * 1000u) {
+        co_hb_send(hb, nmt, now_us);
+    }
+}
 
 #endif /* CO_HB_H */

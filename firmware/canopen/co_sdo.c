@@ -227,10 +227,9 @@ void co_sdo_rx(co_sdo_t *s, const co_frame_t *f, uint32_t now_us)
     }
 }
 
-void co_sdo_process(co_sdo_t *s, uint32_t now_us)
+/* The transfer co_sdo_process found timed out: aborted. */
+void co_sdo_timeout(co_sdo_t *s)
 {
-    if (s->state != CO_SDO_IDLE && now_us - s->last_us > CO_CFG_SDO_TIMEOUT_US) {
-        s->cnt.timeouts++;
-        sdo_abort(s, s->index, s->sub, CO_SDO_AB_TIMEOUT);
-    }
+    s->cnt.timeouts++;
+    sdo_abort(s, s->index, s->sub, CO_SDO_AB_TIMEOUT);
 }

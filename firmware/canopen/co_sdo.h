@@ -72,6 +72,12 @@ void co_sdo_reset(co_sdo_t *s);
 void co_sdo_rx(co_sdo_t *s, const co_frame_t *frame, uint32_t now_us);
 
 /* The transfer's timeout at now_us (abort 0x05040000). */
-void co_sdo_process(co_sdo_t *s, uint32_t now_us);
+void co_sdo_timeout(co_sdo_t *s);
+static inline void co_sdo_process(co_sdo_t *s, uint32_t now_us)
+{
+    if (s->state != CO_SDO_IDLE && now_us - s->last_us > CO_CFG_SDO_TIMEOUT_US) {
+        co_sdo_timeout(s);
+    }
+}
 
 #endif /* CO_SDO_H */

@@ -5,16 +5,3 @@ void co_sync_init(co_sync_t *s, const co_od_t *od, co_pdo_t *pdo)
 {
     *s = (co_sync_t){.od = od, .pdo = pdo};
 }
-
-bool co_sync_rx(co_sync_t *s, const co_frame_t *f, bool operational, uint32_t now_us)
-{
-    if (f->len > 1u) {
-        s->bad_len++;
-        return false;
-    }
-    if (!operational) {
-        return false;
-    }
-    co_pdo_sync(s->pdo, now_us);
-    return true;
-}

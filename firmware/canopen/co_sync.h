@@ -34,6 +34,18 @@ static inline bool co_sync_is(const co_sync_t *s, uint32_t id)
 /* A frame on the SYNC's identifier at now_us. When operational, the PDOs
  * are told and true is returned (the node then tells the application); a
  * frame of more than one byte is counted and ignored. */
-bool co_sync_rx(co_sync_t *s, const co_frame_t *frame, bool operational, uint32_t now_us);
+static inline bool co_sync_rx(co_sync_t *s, const co_frame_t *frame, bool operational,
+                              uint32_t now_us)
+{
+    if (frame->len > 1u) {
+        s->bad_len++;
+        return false;
+    }
+    if (!operational) {
+        return false;
+    }
+    co_pdo_sync(s->pdo, now_us);
+    return true;
+}
 
 #endif /* CO_SYNC_H */
