@@ -32,16 +32,6 @@ uint8_t co_emcy_register(const co_emcy_t *e)
     return er;
 }
 
-bool co_emcy_active(const co_emcy_t *e, uint16_t code)
-{
-    for (unsigned i = 0; i < e->n_active; i++) {
-        if (e->active[i].code == code) {
-            return true;
-        }
-    }
-    return false;
-}
-
 static void emcy_queue(co_emcy_t *e, uint16_t code, uint8_t er, uint8_t mfr)
 {
     if (e->q_len >= CO_CFG_EMCY_QUEUE) {

@@ -84,7 +84,15 @@ static inline void co_emcy_clear(co_emcy_t *e, uint16_t code)
         co_emcy_clear_active(e, code);
     }
 }
-bool co_emcy_active(const co_emcy_t *e, uint16_t code);
+static inline bool co_emcy_active(const co_emcy_t *e, uint16_t code)
+{
+    for (unsigned i = 0; i < e->n_active; i++) {   /* none active: the usual case */
+        if (e->active[i].code == code) {
+            return true;
+        }
+    }
+    return false;
+}
 /* The error register: OR of the active errors' bits, bit 0 when any. */
 uint8_t co_emcy_register(const co_emcy_t *e);
 

@@ -91,20 +91,6 @@ int64_t co_od_get_int(const co_od_t *od, const co_od_entry_t *e)
     return co_od_to_int(e, co_od_get(od, e));
 }
 
-void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value)
-{
-    if (e->offset == CO_OD_NO_RAM) {
-        return;
-    }
-    uint8_t *p = (uint8_t *)&od->ram + e->offset;
-    switch (e->size) {
-    case 1: *p = (uint8_t)value; break;
-    case 2: { uint16_t v = (uint16_t)value; memcpy(p, &v, sizeof v); break; }
-    case 4: memcpy(p, &value, sizeof value); break;
-    default: break;
-    }
-}
-
 const co_od_entry_t *co_od_dummy(uint16_t index, uint8_t sub)
 {
     static const co_od_entry_t dummies[] = {

@@ -124,8 +124,21 @@ static inline uint32_t co_od_get(const co_od_t *od, const co_od_entry_t *e)
     }
 }
 int64_t co_od_get_int(const co_od_t *od, const co_od_entry_t *e);
-/* Stores a numeric value (truncated to the entry's size); no checks. */
-void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value);
+/* Stores a numeric value (truncated to the entry's size); no checks.
+ * (Inline: an RPDO stores its values through it every SYNC.) */
+static inline void co_od_set(co_od_t *od, const co_od_entry_t *e, uint32_t value)
+{
+    if (e->offset == CO_OD_NO_RAM) {
+        return;
+    }
+    uint8_t *p = (uint8_t *)&od->ram + e->offset;
+    switch (e->size) {
+    case 1: *p = (uint8_t)value; break;
+    case 2: { uint16_t v = (uint16_t)value; memcpy(p, &v, sizeof v); break; }
+    case 4: memcpy(p, &value, sizeof value); break;
+    default: break;
+    }
+}
 
 /* By index/sub: value, or 0 when absent. Set: false when absent. */
 uint32_t co_od_get_at(const co_od_t *od, uint16_t index, uint8_t sub);

@@ -157,18 +157,6 @@ void co_pdo_reset(co_pdo_t *p)
     classify(p);
 }
 
-bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
-{
-    for (unsigned i = 0; i < CO_N_PDO; i++) {
-        uint32_t cob = p->rpdo[i].cfg.cob;
-        if ((cob & PDO_INVALID) == 0u && (cob & 0x7FFu) == id) {
-            *n = i;
-            return true;
-        }
-    }
-    return false;
-}
-
 void co_pdo_start(co_pdo_t *p)
 {
     for (unsigned n = 0; n < CO_N_PDO; n++) {
@@ -203,7 +191,7 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
  * entries are numeric, in RAM and fit the PDO: compile() saw to it), entry
  * by entry from the RAM at the offsets compile() resolved. Past the values
  * (c->len bytes) it may write 3 zero bytes (the wide copy): out has room. */
-static void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restrict out)
+static inline void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restrict out)
 {
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
     const unsigned n = c->n;   /* locals: out may alias c (a byte pointer) */
@@ -250,7 +238,7 @@ static void tpdo_sent(co_tpdo_t *t, uint32_t now_us)
 
 /* TPDO t's values now into now (zeros past them to 8 bytes); true when
  * they differ from those it sent last (its frame holds them). */
-static bool tpdo_changed(const co_pdo_t *p, const co_tpdo_t *t, uint8_t *restrict now)
+static inline bool tpdo_changed(const co_pdo_t *p, const co_tpdo_t *t, uint8_t *restrict now)
 {
     memset(now, 0, 8u);
     tpdo_pack(p, &t->cfg, now);

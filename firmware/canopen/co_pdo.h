@@ -110,8 +110,19 @@ void co_pdo_start(co_pdo_t *p);
  * starts again from its parameters. */
 void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e);
 
-/* The valid RPDO received on identifier id, if any. */
-bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n);
+/* The valid RPDO received on identifier id, if any (inline: every frame
+ * a node takes in looks). */
+static inline bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
+{
+    for (unsigned i = 0; i < CO_N_PDO; i++) {
+        uint32_t cob = p->rpdo[i].cfg.cob;
+        if ((cob & 0x80000000u) == 0u && (cob & 0x7FFu) == id) {   /* bit 31: not valid */
+            *n = i;
+            return true;
+        }
+    }
+    return false;
+}
 
 /* RPDO n received at now_us (applied now, or at the next SYNC when
  * synchronous). */
