@@ -712,13 +712,6 @@ bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timin
     return true;
 }
 
-/* The node's frames are the HAL's (co_frame_t): they go out as they are. */
-static int send_glue(void *ctx, const co_frame_t *f)
-{
-    const co_402_t *d = ctx;
-    return d->tx(d->tx_ctx, f) == FW_OK ? 0 : -1;
-}
-
 /* ---- public ---------------------------------------------------------------------- */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us)
 {
@@ -738,8 +731,6 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     }
     memset(d, 0, sizeof *d);
     d->hal = *hal;
-    d->tx = tx;
-    d->tx_ctx = tx_ctx;
     d->now_us = now_us;
     fw_actuator_cfg_t cfg;
     if (fw_actuator_config_default(&cfg, node_id) != FW_OK ||
@@ -748,7 +739,8 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     }
     load_calibration(d);
     co_node_cfg_t ncfg = {
-        .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
+        /* the node's frames are the HAL's (co_frame_t): they go out as they are */
+        .node_id = node_id, .kind = kind, .send = tx, .send_ctx = tx_ctx,
         .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,
                 .lss_store = hal->nvm_write != NULL ? lss_store : NULL},
         .fd_bus = hal->can_fd != NULL && hal->can_fd(hal->ctx),

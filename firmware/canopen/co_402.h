@@ -143,9 +143,8 @@ typedef struct co_402 {
     uint8_t emcy_stable[CO_402_N_EMCY];
     uint32_t now_us;
     co_402_counters_t cnt;
-    /* Where the node's frames go: hal.can_send, or the node loop's TX queue. */
-    fw_err_t (*tx)(void *ctx, const fw_can_frame_t *frame);
-    void *tx_ctx;
+    /* Where the node's frames go (hal.can_send, or the node loop's TX
+     * queue): node.cfg.send and send_ctx. */
 } co_402_t;
 
 /* Initialises the actuator (fw_actuator_config_default(node_id)), the node

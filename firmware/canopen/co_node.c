@@ -260,6 +260,13 @@ uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *d
 }
 
 /* ---- dispatch ----------------------------------------------------------------------- */
+static void sync_rx(co_node_t *node, const co_frame_t *f, bool operational, uint32_t now_us)
+{
+    if (co_sync_rx(&node->sync, f, operational, now_us)) {
+        app_event(node, CO_EV_SYNC, 0);
+    }
+}
+
 void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
 {
     set_time(node, now_us);
@@ -277,6 +284,20 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
             node->cnt.rx_ignored++;
         }
         return;
+    }
+    unsigned n;
+    if (node->nmt == CO_NMT_OPERATIONAL) {
+        /* A cycle's frames first (SYNC, then RPDOs, as below): neither may
+         * use the COB-ID of NMT, a heartbeat, LSS or the SDO server (CiA 301
+         * restricts them; co_access refuses them for 0x1005 and the PDOs). */
+        if (co_sync_is(&node->sync, id)) {
+            sync_rx(node, f, true, now_us);
+            return;
+        }
+        if (co_pdo_rpdo_of(&node->pdo, id, &n)) {
+            co_pdo_rx(&node->pdo, n, f, now_us);
+            return;
+        }
     }
     if (id == COB_NMT) {
         nmt_rx(node, f);
@@ -296,16 +317,13 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
     }
     bool operational = node->nmt == CO_NMT_OPERATIONAL;
     if (co_sync_is(&node->sync, id)) {
-        if (co_sync_rx(&node->sync, f, operational, now_us)) {
-            app_event(node, CO_EV_SYNC, 0);
-        }
+        sync_rx(node, f, operational, now_us);
         return;
     }
     if (id == COB_SDO_RX + node->od.node_id) {
         co_sdo_rx(&node->sdo, f, now_us);
         return;
     }
-    unsigned n;
     if (operational && co_pdo_rpdo_of(&node->pdo, id, &n)) {
         co_pdo_rx(&node->pdo, n, f, now_us);
         return;

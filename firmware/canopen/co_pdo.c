@@ -260,12 +260,37 @@ static void tpdo_send(const co_pdo_t *p, co_tpdo_t *t, const uint8_t *now, uint3
     tpdo_sent(t, now_us);
 }
 
+/* A mapped value: little-endian, 1, 2 or 4 bytes (compile()). */
+static inline uint32_t rpdo_value(const uint8_t *b, unsigned size)
+{
+    uint32_t v = b[0];
+    if (size >= 2u) {
+        v |= (uint32_t)b[1] << 8;
+    }
+    if (size == 4u) {
+        v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+    }
+    return v;
+}
+
 static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
 {
-    /* The entries copied: the application's hook runs between the two
-     * passes (and may change the mapping). */
     const co_pdo_cfg_t *cfg = &p->rpdo[n].cfg;
     const uint8_t count = cfg->n;
+    if (count == 1u && cfg->dummy == 0u) {
+        /* One value (a CSP target): checked, then stored, as the passes
+         * below would */
+        const co_od_entry_t *e = cfg->map[0];
+        uint32_t v = rpdo_value(data, cfg->size[0]);
+        if (co_access_check_mapped(p->access, e, v, (cfg->ranged & 1u) != 0u) != 0u) {
+            p->cnt.rpdo_refused++;
+            return;
+        }
+        co_access_store_mapped(p->access, e, v);
+        return;
+    }
+    /* The entries copied: the application's hook runs between the two
+     * passes (and may change the mapping). */
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
     uint32_t vals[CO_OD_PDO_MAX_ENTRIES];
     size_t pos = 0;
@@ -273,14 +298,7 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
     for (uint8_t i = 0; i < count; i++) {
         const co_od_entry_t *e = cfg->map[i];
         const unsigned size = cfg->size[i];
-        const uint8_t *b = &data[pos];
-        uint32_t v = b[0];   /* little-endian, 1, 2 or 4 bytes (compile()) */
-        if (size >= 2u) {
-            v |= (uint32_t)b[1] << 8;
-        }
-        if (size == 4u) {
-            v |= (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-        }
+        uint32_t v = rpdo_value(&data[pos], size);
         pos += size;
         if ((cfg->dummy & (1u << i)) != 0u) {
             map[i] = NULL;   /* another node's bytes */

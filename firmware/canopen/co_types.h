@@ -39,8 +39,9 @@ typedef fw_can_frame_t co_frame_t;
 /* The frame is a CAN FD one. */
 static inline bool co_frame_is_fd(const co_frame_t *f) { return (f->flags & FW_CAN_FLAG_FD) != 0u; }
 
-/* Sends one frame; returns 0 when queued, negative when it could not be. */
-typedef int (*co_send_fn)(void *ctx, const co_frame_t *frame);
+/* Sends one frame: FW_OK when queued, a negative fw_err_t when it could not
+ * be (the HAL's can_send, fw_hal.h: a node's frames go to it directly). */
+typedef fw_err_t (*co_send_fn)(void *ctx, const co_frame_t *frame);
 
 /* The way out of a node, shared by its services: the send function of the
  * configuration and the node's counter of frames it refused. */
@@ -53,7 +54,7 @@ typedef struct co_tx {
 /* Sends one frame through tx; a refusal is counted in *tx->failed. */
 static inline void co_tx_send(const co_tx_t *tx, const co_frame_t *frame)
 {
-    if (tx->send(tx->ctx, frame) < 0) {
+    if (tx->send(tx->ctx, frame) != FW_OK) {
         (*tx->failed)++;
     }
 }

@@ -19,17 +19,17 @@ typedef struct fake_bus {
     int fail;            /* make the next sends fail */
 } fake_bus_t;
 
-static inline int fake_send(void *ctx, const co_frame_t *frame)
+static inline fw_err_t fake_send(void *ctx, const co_frame_t *frame)
 {
     fake_bus_t *b = ctx;
     if (b->fail > 0) {
         b->fail--;
-        return -1;
+        return FW_ERR_HAL;
     }
     if (b->n < FAKE_MAX) {
         b->f[b->n++] = *frame;
     }
-    return 0;
+    return FW_OK;
 }
 
 static inline void fake_clear(fake_bus_t *b) { b->n = 0; }
