@@ -559,6 +559,21 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
 static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
 {
     co_402_t *d = ctx;
+    if (e->index == 0x607A) {   /* a target: every cycle in CSP, first */
+        if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
+            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
+                d->cnt.targets_refused++;
+            }
+        }
+        if (d->status_fresh) {
+            /* a target changes no measured value, and of the status only bit 10 */
+            node->od.ram.statusword =
+                (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
+        } else {
+            update_status(d, sag_bits(d));
+        }
+        return;
+    }
     switch (e->index) {
     case 0x6040: {
         uint16_t cw = node->od.ram.controlword;
@@ -590,20 +605,6 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         node->od.ram.store_all = 1u;
         node->od.ram.restore_all = 1u;
         break;
-    case 0x607A:
-        if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
-            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
-                d->cnt.targets_refused++;
-            }
-        }
-        if (d->status_fresh) {
-            /* a target changes no measured value, and of the status only bit 10 */
-            node->od.ram.statusword =
-                (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
-        } else {
-            update_status(d, sag_bits(d));
-        }
-        return;
     default:
         break;
     }
@@ -624,6 +625,9 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
     co_402_t *d = ctx;
     (void)arg;
     d->status_fresh = false;   /* an event may change what the status shows */
+    if (ev == CO_EV_SYNC) {
+        return;   /* every cycle: nothing more to do (the cases below are rare) */
+    }
     switch (ev) {
     case CO_EV_HB_LOSS: {
         int16_t opt = (int16_t)node->od.ram.abort_connection_option;
