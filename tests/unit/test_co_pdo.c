@@ -105,6 +105,37 @@ START_TEST(sync_tpdos)
 }
 END_TEST
 
+/* A TPDO's bytes past its values are zero whatever lies beside the mapped
+ * objects in the OD's RAM (co_pdo.c copies them 4 bytes at a time), and a
+ * change beside them is no change of the TPDO. */
+START_TEST(tpdo_bytes_past_the_values_are_zero)
+{
+    node.od.ram.position_demand = 0xFFFFFFFFu;      /* beside 0x6061, TPDO1's last */
+    node.od.ram.quick_stop_option = 0xFFFFu;        /* beside 0x6041 */
+    nmt(&node, CO_NMT_CS_START, 4, 1000);
+    fake_clear(&bus);
+    co_node_process(&node, 1000);
+    const co_frame_t *f = fake_last(&bus, 0x184);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 3);
+    ck_assert_uint_eq(f->data[2], 8);   /* 0x6061, not its neighbour's byte */
+    for (unsigned i = 3; i < 8; i++) {
+        ck_assert_uint_eq(f->data[i], 0);
+    }
+    node.od.ram.position_demand = 0x12345678u;
+    fake_clear(&bus);
+    co_node_process(&node, 2000);
+    ck_assert_int_eq(fake_count(&bus, 0x184), 0);
+    for (int i = 0; i < 10; i++) {
+        sync_at((uint32_t)(3000 + 1000 * i));
+    }
+    f = fake_last(&bus, 0x484);   /* 0x2020 x, y, z and 0x1001: 7 bytes */
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->len, 7);
+    ck_assert_uint_eq(f->data[7], 0);
+}
+END_TEST
+
 START_TEST(rpdo_event_and_sync)
 {
     nmt(&node, CO_NMT_CS_START, 4, 0);
@@ -596,6 +627,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, no_pdo_before_operational);
     tcase_add_test(t, event_tpdo1_on_start_change_and_timer);
     tcase_add_test(t, sync_tpdos);
+    tcase_add_test(t, tpdo_bytes_past_the_values_are_zero);
     tcase_add_test(t, rpdo_event_and_sync);
     tcase_add_test(t, rpdo_shorter_than_mapping_is_not_applied);
     tcase_add_test(t, rpdo_remap_and_apply);
