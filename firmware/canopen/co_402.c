@@ -486,15 +486,18 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
 {
     co_402_t *d = ctx;
     (void)node;
-    int64_t sv = co_od_to_int(e, v);
+    int64_t sv;   /* the value as its type reads it, where a case needs it */
     switch (e->index) {
     case 0x6060:
         /* 0: "no mode change" (a master's PDO that carries no mode). */
+        sv = co_od_to_int(e, v);
         return (sv == 0 || sv == CO_402_MODE_PP || sv == CO_402_MODE_CSP) ? 0u
                                                                            : CO_SDO_AB_VALUE_RANGE;
     case 0x605A:
+        sv = co_od_to_int(e, v);
         return (sv == 3 || sv == 4) ? CO_SDO_AB_VALUE_RANGE : 0u;
     case 0x607D: {
+        sv = co_od_to_int(e, v);
         d->status_fresh = false;   /* the limits: the sag bits */
         const co_od_entry_t *fe = co_od_find(0x607D, e->sub, NULL);
         int32_t factory = (int32_t)co_od_factory(fe, d->node.od.kind, d->node.od.node_id);
@@ -556,6 +559,21 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
 static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
 {
     co_402_t *d = ctx;
+    if (e->index == 0x607A) {   /* a target: every cycle in CSP, first */
+        if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
+            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
+                d->cnt.targets_refused++;
+            }
+        }
+        if (d->status_fresh) {
+            /* a target changes no measured value, and of the status only bit 10 */
+            node->od.ram.statusword =
+                (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
+        } else {
+            update_status(d, sag_bits(d));
+        }
+        return;
+    }
     switch (e->index) {
     case 0x6040: {
         uint16_t cw = node->od.ram.controlword;
@@ -587,25 +605,10 @@ static void written(void *ctx, co_node_t *node, const co_od_entry_t *e)
         node->od.ram.store_all = 1u;
         node->od.ram.restore_all = 1u;
         break;
-    case 0x607A:
-        if (mode(d) == CO_402_MODE_CSP && d->state == CO_402_OPERATION_ENABLED) {
-            if (fw_actuator_set_target(&d->act, (int32_t)node->od.ram.target_position, d->now_us) != FW_OK) {
-                d->cnt.targets_refused++;
-            }
-        }
-        break;
     default:
         break;
     }
-    if (e->index == 0x607A && d->status_fresh) {
-        /* a target changes no measured value, and of the status only bit 10 */
-        node->od.ram.statusword =
-            (uint16_t)((node->od.ram.statusword & ~CO_402_SW_TARGET) | target_bit(d));
-    } else if (e->index == 0x607A) {
-        update_status(d, sag_bits(d));
-    } else {
-        (void)update_od(d);
-    }
+    (void)update_od(d);
 }
 
 /* The stored calibration (0x1010), if the board has storage and it holds
@@ -622,6 +625,9 @@ static void on_event(void *ctx, co_node_t *node, co_event_t ev, uint32_t arg)
     co_402_t *d = ctx;
     (void)arg;
     d->status_fresh = false;   /* an event may change what the status shows */
+    if (ev == CO_EV_SYNC) {
+        return;   /* every cycle: nothing more to do (the cases below are rare) */
+    }
     switch (ev) {
     case CO_EV_HB_LOSS: {
         int16_t opt = (int16_t)node->od.ram.abort_connection_option;
@@ -710,24 +716,6 @@ bool co_402_lss_stored(const fw_hal_t *hal, uint8_t *node_id, uint8_t *bit_timin
     return true;
 }
 
-static int send_glue(void *ctx, const co_frame_t *f)
-{
-    co_402_t *d = ctx;
-    fw_can_frame_t ff;   /* the bytes past len are unspecified */
-    ff.id = f->id;
-    ff.flags = 0;
-    if (f->fd != 0u) {
-        ff.flags = FW_CAN_FLAG_FD | FW_CAN_FLAG_BRS;
-    }
-    ff.len = f->len <= FW_CAN_FD_MAX_LEN ? f->len : FW_CAN_FD_MAX_LEN;
-    if (f->len <= 8u) {
-        memcpy(ff.data, f->data, 8u);   /* a fixed size: no library call */
-    } else {
-        memcpy(ff.data, f->data, ff.len);
-    }
-    return d->tx(d->tx_ctx, &ff) == FW_OK ? 0 : -1;
-}
-
 /* ---- public ---------------------------------------------------------------------- */
 co_err_t co_402_init(co_402_t *d, uint8_t node_id, const fw_hal_t *hal, uint32_t now_us)
 {
@@ -747,8 +735,6 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     }
     memset(d, 0, sizeof *d);
     d->hal = *hal;
-    d->tx = tx;
-    d->tx_ctx = tx_ctx;
     d->now_us = now_us;
     fw_actuator_cfg_t cfg;
     if (fw_actuator_config_default(&cfg, node_id) != FW_OK ||
@@ -757,7 +743,8 @@ co_err_t co_402_init_tx(co_402_t *d, uint8_t node_id, const fw_hal_t *hal,
     }
     load_calibration(d);
     co_node_cfg_t ncfg = {
-        .node_id = node_id, .kind = kind, .send = send_glue, .send_ctx = d,
+        /* the node's frames are the HAL's (co_frame_t): they go out as they are */
+        .node_id = node_id, .kind = kind, .send = tx, .send_ctx = tx_ctx,
         .app = {.ctx = d, .check_write = check_write, .written = written, .event = on_event,
                 .lss_store = hal->nvm_write != NULL ? lss_store : NULL},
         .fd_bus = hal->can_fd != NULL && hal->can_fd(hal->ctx),
@@ -783,20 +770,7 @@ void co_402_rx(co_402_t *d, const fw_can_frame_t *f, uint32_t now_us)
         d->cnt.rx_not_classic++;
         return;
     }
-    /* the first 8 bytes zeroed beyond len, as a classic frame's */
-    co_frame_t cf;
-    cf.id = f->id;
-    cf.len = f->len;
-    cf.fd = fd ? 1u : 0u;
-    memset(cf.data, 0, 8u);
-    if (f->len <= 8u) {
-        for (uint8_t k = 0; k < f->len; k++) {   /* a classic frame: no library call */
-            cf.data[k] = f->data[k];
-        }
-    } else {
-        memcpy(cf.data, f->data, f->len);
-    }
-    co_node_rx(&d->node, &cf, now_us);
+    co_node_rx(&d->node, f, now_us);   /* the HAL's frame is the stack's (co_frame_t) */
 }
 
 void co_402_process(co_402_t *d, uint32_t now_us)

@@ -46,6 +46,8 @@ typedef struct co_pdo_cfg {
     uint8_t size[CO_OD_PDO_MAX_ENTRIES]; /* ... and bytes (1, 2, 4): packed with no look-up */
     uint16_t ranged;       /* bit i: entry i's range is narrower than its type's
                               (an RPDO checks its value; else no check can refuse it) */
+    uint16_t dummy;        /* bit i: entry i is a dummy (RPDOs: another node's bytes) */
+    bool wide;             /* every entry may be copied as 4 bytes (co_pdo.c, tpdo_pack) */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
@@ -54,8 +56,9 @@ typedef struct co_tpdo {
     bool started;          /* types 1-240 with a SYNC start value: its SYNC came */
     bool pending;          /* an event waits for the inhibit time / the next SYNC */
     bool sent_once;
-    uint8_t last_len;
-    uint8_t last[CO_FRAME_MAX_LEN];
+    /* The PDO's frame: identifier, length and format from the parameters
+     * (compile()), the values last sent, zeros past them. */
+    co_frame_t frame;
     uint32_t last_tx_us;
 } co_tpdo_t;
 
@@ -109,8 +112,19 @@ void co_pdo_start(co_pdo_t *p);
  * starts again from its parameters. */
 void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e);
 
-/* The valid RPDO received on identifier id, if any. */
-bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n);
+/* The valid RPDO received on identifier id, if any (inline: every frame
+ * a node takes in looks). */
+static inline bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
+{
+    for (unsigned i = 0; i < CO_N_PDO; i++) {
+        uint32_t cob = p->rpdo[i].cfg.cob;
+        if ((cob & 0x80000000u) == 0u && (cob & 0x7FFu) == id) {   /* bit 31: not valid */
+            *n = i;
+            return true;
+        }
+    }
+    return false;
+}
 
 /* RPDO n received at now_us (applied now, or at the next SYNC when
  * synchronous). */

@@ -36,6 +36,20 @@ static inline bool co_sync_is(const co_sync_t *s, uint32_t id)
  * frame of more than one byte is counted and ignored. Its counter byte goes
  * to the PDOs when 0x1019 is 2..240 (else a SYNC with or without one is the
  * same SYNC: a master that sends counters nobody configured loses nothing). */
-bool co_sync_rx(co_sync_t *s, const co_frame_t *frame, bool operational, uint32_t now_us);
+static inline bool co_sync_rx(co_sync_t *s, const co_frame_t *frame, bool operational,
+                              uint32_t now_us)
+{
+    if (frame->len > 1u) {
+        s->bad_len++;
+        return false;
+    }
+    if (!operational) {
+        return false;
+    }
+    /* the counter, when the node expects one (0x1019 2..240) and it came */
+    uint8_t counter = (frame->len == 1u && s->od->ram.sync_overflow >= 2u) ? frame->data[0] : 0u;
+    co_pdo_sync(s->pdo, counter, now_us);
+    return true;
+}
 
 #endif /* CO_SYNC_H */
