@@ -368,7 +368,7 @@ void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us)
                 tpdo_send(p, t, now, now_us);
             }
         } else {
-            if (t->cfg.sync_start != 0u && counter != 0u && !t->started) {
+            if (counter != 0u && t->cfg.sync_start != 0u && !t->started) {
                 if (counter != t->cfg.sync_start) {
                     continue;   /* its first SYNC is yet to come */
                 }
