@@ -174,9 +174,16 @@ pids=$(pids_of "$T/kill.err")
 nine "$pids"
 p3=$(echo "$pids" | awk '{ print $3 }')
 kill -KILL "$p3"
-sleep 0.5
+# node 3's last heartbeats may reach the log late (a guest under TCG held
+# six of them, 0.6 s, past a fixed wait): its count is taken once node 2 has
+# sent three heartbeats without one more of node 3's
+d1=-1 c0=0
+for _ in $(seq 150); do
+	sleep 0.1
+	d=$(grep -c ' 703#' "$T/kill.log") c=$(grep -c ' 702#' "$T/kill.log")
+	if [ "$d" != "$d1" ]; then d1=$d c0=$c; elif [ "$c" -ge $((c0 + 3)) ]; then break; fi
+done
 c1=$(grep -c ' 702#' "$T/kill.log")
-d1=$(grep -c ' 703#' "$T/kill.log")
 # node 2 heartbeats on (within 1.5 s, up to 15 s where qemu holds the bus up)
 for _ in $(seq 150); do
 	sleep 0.1
