@@ -251,7 +251,6 @@ void FakeNode::on_rpdo(unsigned num, const uint8_t *data, size_t len)
 void FakeNode::on_sync(FakeBus &bus, uint8_t counter)
 {
     syncs++;
-    sync_counters.push_back(counter);
     if (nmt != NmtState::operational) return;
     apply_controlword(static_cast<uint16_t>(get(0x6040, 0)));
     int32_t before = position_mdeg;
@@ -448,7 +447,10 @@ void FakeNode::on_frame(FakeBus &bus, const can_frame &f)
     if (cob == 0x000 && f.can_dlc == 2 && (f.data[1] == 0 || f.data[1] == id)) {
         switch (f.data[0]) {
         case 0x01:   /* the TPDOs count their SYNCs from here, as a node's do */
-            if (nmt != NmtState::operational) tpdo_started_.fill(false), tpdo_count_.fill(0);
+            if (nmt != NmtState::operational) {
+                tpdo_started_.fill(false);
+                tpdo_count_.fill(0);
+            }
             nmt = NmtState::operational;
             break;
         case 0x02: nmt = NmtState::stopped; break;

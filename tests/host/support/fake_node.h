@@ -81,7 +81,6 @@ public:
     size_t rpdos_fd = 0;                 /* RPDOs received as CAN FD frames */
     std::vector<int32_t> targets;        /* every target applied at a SYNC while enabled */
     uint32_t syncs = 0;
-    std::vector<uint8_t> sync_counters;   /* each SYNC's counter (0: none) */
     uint32_t tpdo_fd_sent = 0;           /* TPDOs sent as CAN FD frames (an FD FakeBus) */
     uint32_t aborts_received = 0;
     uint32_t last_abort_code = 0;
