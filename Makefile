@@ -94,14 +94,16 @@ include $(FRAGMENTS)
 # ---- the optimised build: what `make run` runs ------------------------------
 # build/opt/bin/: the programs of the main job (the host daemon and live view
 # `jaco2`, the simulated arm `jaco2-sim` and its nodes, the minimal node
-# `jaco2-node`, the bus `jaco2-bus`) at -O2 without sanitizers, made by the
+# `jaco2-node`, the bus `jaco2-bus`, the master's command line
+# `jaco2-master-demo`) at -O2 without sanitizers, made by the
 # rules above in a make of their own (BUILD=build/opt, SAN empty): ASan's
 # quarantine grows a long-running process without bound, and nine sanitized
 # nodes at 1 kHz do not keep real time on a slow machine. The suites run the
-# sanitized builds; make_run, scenarios --vcan and telemetry --sim these.
+# sanitized builds; make_run, scenarios --vcan, e2e_master (in a qemu guest)
+# and telemetry --sim these.
 OPT_BUILD    := $(BUILD)/opt
 OPT_BIN      := $(OPT_BUILD)/bin
-OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus jaco2-sim jaco2-sim-node
+OPT_PROGRAMS := jaco2 jaco2-node jaco2-bus jaco2-sim jaco2-sim-node jaco2-master-demo
 .PHONY: opt opt-programs
 ifeq ($(OPT_SUBMAKE),)
 ALL_TARGETS  += opt

@@ -53,7 +53,8 @@ static uint32_t check_map(uint32_t m, bool tx)
 }
 
 /* A communication parameter (0x14xx, 0x18xx) of a PDO whose COB-ID is cob. */
-static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob)
+static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob, bool tx,
+                               uint8_t sync_overflow)
 {
     bool valid = (cob & PDO_INVALID) == 0u;
     switch (sub) {
@@ -74,6 +75,10 @@ static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob)
         return (v > 240u && v < 254u) ? CO_SDO_AB_VALUE_RANGE : 0u;  /* RTR types too */
     case 3:
         return valid ? CO_SDO_AB_VALUE_RANGE : 0u;  /* inhibit time: PDO not valid only */
+    case 6:
+        /* a TPDO's SYNC start value: with the counter on (0x1019 2..240) one the
+         * counter reaches; with it off any (unused until 0x1019 is set) */
+        return (tx && sync_overflow >= 2u && v > sync_overflow) ? CO_SDO_AB_PARAM_INCOMPAT : 0u;
     default:
         return 0;
     }
@@ -119,7 +124,7 @@ static uint32_t check_pdo(const co_od_t *od, const co_od_entry_t *e, uint32_t v,
     unsigned n = idx & 0x3u;
     uint32_t cob = co_od_get_at(od, (uint16_t)((tx ? TPDO_COMM : RPDO_COMM) + n), 1);
     if (comm) {
-        return check_pdo_comm(e->sub, v, cob);
+        return check_pdo_comm(e->sub, v, cob, tx, od->ram.sync_overflow);
     }
     if (!mapping) {
         return 0;
@@ -157,7 +162,16 @@ static uint32_t check_comm(const co_access_t *a, const co_od_entry_t *e, uint32_
     case 0x1014:
         return check_emcy_cob(a->od->ram.cob_id_emcy, v);
     case 0x1019:  /* 0 (no counter) or 2..240 (the range check: 240) */
-        return v == 1u ? CO_SDO_AB_VALUE_RANGE : 0u;
+        if (v == 1u) {
+            return CO_SDO_AB_VALUE_RANGE;
+        }
+        /* a counter every TPDO's SYNC start value lies within */
+        for (uint16_t n = 0; v != 0u && n < N_PDO; n++) {
+            if (co_od_get_at(a->od, (uint16_t)(TPDO_COMM + n), 6) > v) {
+                return CO_SDO_AB_PARAM_INCOMPAT;
+            }
+        }
+        return 0;
     case 0x1016:
         return co_hb_check_write(a->hb, e->sub, v);
     default:

@@ -321,12 +321,15 @@ public:
 
     /* ---- PDO ---- */
     /* Writes pdo_map() into the node over SDO (the node must be in
-     * pre-operational). The order per PDO: COB-ID with bit 31 (disabled),
-     * transmission type, mapping count 0, each mapping entry, mapping count,
-     * COB-ID without bit 31. Unused PDOs are left disabled. */
+     * pre-operational). First 0x1019 = 0 (the SYNC counter off: a node refuses
+     * a TPDO start value past its counter, and a counter below a start value it
+     * holds); then per PDO: COB-ID with bit 31 (disabled), transmission type,
+     * (a TPDO) its SYNC start value, mapping count 0, each mapping entry,
+     * mapping count, COB-ID without bit 31; last 0x1019 = the map's counter
+     * when it has one. Unused PDOs are left disabled. */
     bool configure_pdos(uint8_t node, char *err, size_t cap);
     /* The SDO writes of configure_pdos() for node, in order; returns how many
-     * (at most cap). A shared RPDO (PdoDef::shared_cob) maps the node's slot
+     * there are and writes at most cap of them (out may be null with cap 0). A shared RPDO (PdoDef::shared_cob) maps the node's slot
      * `slot` of `slots` (its index among the master's nodes) and CiA 301 dummy
      * entries over the others (shared_rpdo_mapping()); every slot gets the same
      * number of writes (unused mapping sub-indices 0), so that bring-up writes

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <vector>
 
 namespace jaco2::canopen {
 
@@ -224,22 +225,28 @@ bool Master::configure_nodes(char *err, size_t cap)
 {
     /* Every node gets the same list (values differ by node ID), so step k of
      * every list runs on all nodes at once. */
-    constexpr size_t kOps = 64;
-    std::array<std::array<SdoOp, kOps>, kMaxNodes> list{};
+    std::array<std::vector<SdoOp>, kMaxNodes> list{};
     size_t count = 0;
     for (size_t i = 0; i < cfg_.count; i++) {
         NodeState &n = nodes_[i];
         n.pdo_configured = false;
-        std::array<SdoOp, kOps> &l = list[i];
-        size_t k = 0;
-        l[k++] = SdoOp{0x1016, 1, false, 4,
-                       (static_cast<uint32_t>(kHostNodeId) << 16) | cfg_.node_watch_host_ms};
-        l[k++] = SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms};
+        std::vector<SdoOp> &l = list[i];
+        l.push_back(SdoOp{0x1016, 1, false, 4,
+                          (static_cast<uint32_t>(kHostNodeId) << 16) | cfg_.node_watch_host_ms});
+        l.push_back(SdoOp{0x1017, 0, false, 2, cfg_.node_heartbeat_ms});
         /* command timeout: no new command for this long = controlled stop, hold */
-        l[k++] = SdoOp{0x2040, 0, false, 2, master_cmd_timeout_ms(cfg_)};
-        k += pdo_config_ops(n.id, l.data() + k, kOps - k - 1, *pdo_, i, cfg_.count);
-        l[k++] = SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)};
-        count = k;
+        l.push_back(SdoOp{0x2040, 0, false, 2, master_cmd_timeout_ms(cfg_)});
+        const size_t k = l.size();
+        l.resize(k + pdo_config_ops(n.id, nullptr, 0, *pdo_, i, cfg_.count));
+        pdo_config_ops(n.id, l.data() + k, l.size() - k, *pdo_, i, cfg_.count);
+        l.push_back(SdoOp{0x6060, 0, false, 1, static_cast<uint8_t>(kModeCsp)});
+        if (i > 0 && l.size() != count) {
+            std::snprintf(err, cap, "PDO map: node %u needs %zu SDO writes, node %u %zu (the "
+                          "master writes them in lockstep, so the lists must be as long)",
+                          n.id, l.size(), nodes_[0].id, count);
+            return false;
+        }
+        count = l.size();
     }
     std::array<SdoOp, kMaxNodes> ops{};
     for (size_t k = 0; k < count; k++) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include <vector>
 
 namespace jaco2::canopen {
 
@@ -466,8 +467,10 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet
         }
         k++;
     };
-    /* the SYNC's counter the TPDOs' start values count on (0: none) */
-    add(0x1019, 0, 1, set.sync_overflow);
+    /* the SYNC's counter off while the TPDOs' start values change (a node
+     * refuses a counter below a start value it holds, and a start value past
+     * the counter), on again once they are written */
+    add(0x1019, 0, 1, 0);
     for (unsigned dir = 0; dir < 2; dir++) {
         const bool tx = dir == 1;
         for (unsigned p = 0; p < 4; p++) {
@@ -504,6 +507,8 @@ size_t Master::pdo_config_ops(uint8_t node, SdoOp *out, size_t cap, const PdoSet
             add(comm, 1, 4, cob);
         }
     }
+    /* the counter the TPDOs' start values count on (0: none) */
+    if (set.sync_overflow) add(0x1019, 0, 1, set.sync_overflow);
     return k;
 }
 
@@ -515,10 +520,10 @@ bool Master::configure_pdos(uint8_t node, char *err, size_t cap)
         return false;
     }
     n->pdo_configured = false;
-    std::array<SdoOp, 64> ops{};
-    const size_t count = pdo_config_ops(node, ops.data(), ops.size(), *pdo_,
-                                        static_cast<size_t>(n - nodes_.data()), cfg_.count);
-    for (size_t k = 0; k < count && k < ops.size(); k++) {
+    const size_t slot = static_cast<size_t>(n - nodes_.data());
+    std::vector<SdoOp> ops(pdo_config_ops(node, nullptr, 0, *pdo_, slot, cfg_.count));
+    const size_t count = pdo_config_ops(node, ops.data(), ops.size(), *pdo_, slot, cfg_.count);
+    for (size_t k = 0; k < count; k++) {
         uint8_t b[4];
         put_le(b, ops[k].value, ops[k].size);
         SdoResult r = sdo_.download(node, ops[k].index, ops[k].sub, b, ops[k].size);

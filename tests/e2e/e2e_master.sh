@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end: nine jaco2-node processes (the firmware core and its CANopen
 # stack) on a real vcan0, brought up and driven by the host's CANopen master
-# (build/bin/jaco2-master-demo). Runs itself through tests/vcan/run.sh.
+# (build/opt/bin/jaco2-master-demo). Runs itself through tests/vcan/run.sh.
 #
 #   tests/e2e/e2e_master.sh            (what tests/suites.txt runs)
 #   tests/e2e/e2e_master.sh --inner    (already on a vcan0)
@@ -18,12 +18,16 @@ if [ "${1:-}" != "--inner" ]; then
 fi
 
 BUS=socketcan:vcan0
-NODE=build/bin/jaco2-node
+# The optimised builds (build/opt/bin, no sanitizers): under qemu TCG the
+# sanitized nodes and master made this suite 213 s against 159 (and 73 with
+# the checks below in one awk per log); the sanitized ones run the same code
+# on the simulated bus in the other suites (sim_scenarios, host_examples, faults).
+NODE=build/opt/bin/jaco2-node
 # Under qemu TCG on a loaded machine the guest's processes run late by
 # hundreds of ms, at times seconds: node lost after 3 s, nodes watch the host
 # with 4 s, SDO timeout 1 s, moves at half the caps. (The defaults are 350 ms,
 # 500 ms, 200 ms and 95 %; the Check suites test those.)
-MASTER_BIN=build/bin/jaco2-master-demo
+MASTER_BIN=build/opt/bin/jaco2-master-demo
 MASTER() { "$MASTER_BIN" --heartbeat-timeout 3000 --host-watch 4000 --sdo-timeout 1000 --speed 0.5 "$@"; }
 TMP=$(mktemp -d /tmp/e2e_master.XXXXXX)
 export ASAN_OPTIONS=detect_leaks=0
@@ -40,7 +44,7 @@ start_nodes() {
 		"$NODE" --bus "$BUS" --id "$id" >"$TMP/node$id.log" 2>&1 &
 		PIDS[$id]=$!
 	done
-	sleep 1
+	pause 1
 }
 stop_nodes() {
 	local id
@@ -50,15 +54,53 @@ stop_nodes() {
 }
 trap 'stop_nodes; rm -rf "$TMP"' EXIT
 
-# position_deg of node N in the last status line of a log (no Python: its
-# start-up alone takes many seconds under qemu TCG)
-pos() { field "$1" "$2" position_deg; }
-tgt() { field "$1" "$2" target_deg; }
-field() { grep '^{"status"' "$1" | tail -n 1 | grep -o "\"node\": $2, [^}]*" |
-	sed -n "s/.*\"$3\": \([-0-9.]*\).*/\1/p"; }
-near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d <= t) }'; }
-now() { date +%s.%N; }
-took() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f s", b - a }'; }
+# Every process started in the guest costs about half a second under qemu
+# TCG (its binary and libraries translated anew): the checks read a log once,
+# in one awk, and time with bash's own clock. (Six joints checked with a
+# grep, sed and awk pipeline each took about 30 s.)
+# status LOG: "NODE TARGET_DEG POSITION_DEG" for every node of the log's last
+# status line (no Python: its start-up alone takes many seconds there)
+status() {
+	awk '/^\{"status"/ { line = $0 }
+	     END { n = split(line, part, /"node": /)
+	           for (i = 2; i <= n; i++) {
+	             t = p = ""
+	             if (match(part[i], /"target_deg": [-0-9.]+/)) t = substr(part[i], RSTART + 14, RLENGTH - 14)
+	             if (match(part[i], /"position_deg": [-0-9.]+/)) p = substr(part[i], RSTART + 16, RLENGTH - 16)
+	             print part[i] + 0, t, p } }' "$1"
+}
+# read_status LOG: TGT[n] and POS[n] of every node in the log's last status line
+declare -A TGT POS
+read_status() {
+	TGT=() POS=()
+	local id t p
+	while read -r id t p; do TGT[$id]=$t POS[$id]=$p; done < <(status "$1")
+}
+# near A B TOL: |A - B| <= TOL, both numbers with up to 3 decimals (what the
+# status lines print), in bash's integers
+mdeg() {
+	local v=$1 sign=1 int frac
+	[[ $v =~ ^-?[0-9]+(\.[0-9]{1,3})?$ ]] || return 1
+	[[ $v == -* ]] && sign=-1 v=${v#-}
+	int=${v%%.*} frac=000
+	[[ $v == *.* ]] && frac=${v#*.}000
+	echo $((sign * (10#$int * 1000 + 10#${frac:0:3})))
+}
+near() {
+	local a b t
+	a=$(mdeg "$1") && b=$(mdeg "$2") && t=$(mdeg "$3") || return 1
+	local d=$((a - b))
+	((d < 0)) && d=$((-d))
+	((d <= t))
+}
+now() { echo "$EPOCHREALTIME"; }
+took() {
+	local us=$((${EPOCHREALTIME/[.,]/} - ${1/[.,]/}))
+	printf '%d.%d s' $((us / 1000000)) $((us / 100000 % 10))
+}
+# pause S: a sleep without a process (a read that times out on a pipe nobody writes)
+exec {PAUSE_FD}<> <(:)
+pause() { read -r -t "$1" -u "$PAUSE_FD" _; }
 
 echo "@@ e2e_master: nine jaco2-node on vcan0, host master at 100 Hz"
 start_nodes
@@ -79,10 +121,10 @@ t=$(now)
 if MASTER --bus "$BUS" --hold 5 move 177 183 177 183 177 183 >"$TMP/move.log" 2>&1; then
 	good=1
 	i=1
+	read_status "$TMP/move.log"
 	for g in 177 183 177 183 177 183; do
-		p=$(pos "$TMP/move.log" $i)
-		q=$(tgt "$TMP/move.log" $i)
-		near "$q" "$g" 0.0005 || { good=0; echo "     joint $i target $q, goal $g"; }
+		q=${TGT[$i]:-} p=${POS[$i]:-}
+		near "$q" "$g" 0 || { good=0; echo "     joint $i target $q, goal $g"; }
 		near "$p" "$g" 1.0 || { good=0; echo "     joint $i at $p, goal $g"; }
 		i=$((i + 1))
 	done
@@ -104,9 +146,13 @@ fi
 MASTER --bus "$BUS" status >"$TMP/r1.log" 2>&1
 MASTER --bus "$BUS" --hold 0.5 status >"$TMP/r2.log" 2>&1
 good=1
+read_status "$TMP/r1.log"
+declare -A BEFORE
+for i in 1 2 3 4 5 6; do BEFORE[$i]=${POS[$i]:-}; done
+read_status "$TMP/r2.log"
 for i in 1 2 3 4 5 6; do
-	a=$(pos "$TMP/r1.log" $i) && b=$(pos "$TMP/r2.log" $i) || { good=0; break; }
-	near "$a" "$b" 0.2 || { good=0; echo "     joint $i: $a then $b"; }
+	a=${BEFORE[$i]} b=${POS[$i]:-}
+	near "$a" "$b" 0.2 || { good=0; echo "     joint $i: '$a' then '$b'"; }
 done
 if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else bad "host restart" "$TMP/r2.log"; fi
 
@@ -114,8 +160,12 @@ if [ $good = 1 ]; then ok "host restart: no joint moved more than 0.2 deg"; else
 MASTER --bus "$BUS" --hold 10 up >"$TMP/kill.log" 2>&1 &
 mpid=$!
 end=$((SECONDS + 120))
-while [ $SECONDS -lt $end ] && ! grep -q '"bringup_ok"\|"bringup_failed"' "$TMP/kill.log"; do sleep 0.2; done
-sleep 0.5
+while [ $SECONDS -lt $end ]; do
+	log=$(<"$TMP/kill.log")
+	[[ $log == *'"bringup_ok"'* || $log == *'"bringup_failed"'* ]] && break
+	pause 0.2
+done
+pause 0.5
 if kill -9 "${PIDS[4]}"; then echo "     node 4 (pid ${PIDS[4]}) killed"; else echo "     kill of node 4 (pid ${PIDS[4]}) failed"; fi
 wait "$mpid"
 rc=$?
@@ -136,8 +186,8 @@ start_nodes
 if MASTER --bus "$BUS" status >"$TMP/fd.log" 2>&1 &&
 	grep -q '"event": "bringup_ok".*(PDO map fd)' "$TMP/fd.log" &&
 	[ "$(grep '^{"status"' "$TMP/fd.log" | grep -o '"drive": "operation enabled"' | wc -l)" = 9 ] &&
-	near "$(pos "$TMP/fd.log" 2)" 180 1.0; then
-	ok "CAN FD on vcan0: nine nodes up on the fd map, joint 2 at $(pos "$TMP/fd.log" 2) deg"
+	read_status "$TMP/fd.log" && near "${POS[2]:-}" 180 1.0; then
+	ok "CAN FD on vcan0: nine nodes up on the fd map, joint 2 at ${POS[2]} deg"
 else
 	bad "CAN FD on vcan0" "$TMP/fd.log"
 fi

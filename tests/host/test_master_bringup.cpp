@@ -40,7 +40,7 @@ START_TEST(nine_nodes_come_up)
         for (auto &w : n->writes)
             if (k < nops && w.index == ops[k].index && w.sub == ops[k].sub && w.value == ops[k].value) k++;
         ck_assert_uint_eq(k, nops);
-        ck_assert_uint_eq(nops, 48);
+        ck_assert_uint_eq(nops, 49);   /* 0x1019 = 0 first and = 10 last */
         ck_assert_uint_eq(n->get(0x607A, 0), static_cast<uint32_t>(n->position_mdeg));
         const NodeState *s = r.m().find(n->id);
         ck_assert_uint_eq(s->device_type, 0x00020192);

@@ -27,7 +27,7 @@ struct W {
 std::vector<W> expected_writes(uint8_t n, const jaco2::od::PdoMap &m)
 {
     std::vector<W> w;
-    w.push_back({0x1019, 0, m.sync_overflow});   /* the SYNC's counter, first */
+    w.push_back({0x1019, 0, 0});   /* the SYNC's counter off while the start values change */
     for (unsigned dir = 0; dir < 2; dir++) {
         const bool tx = dir == 1;
         for (unsigned p = 0; p < 4; p++) {
@@ -48,6 +48,7 @@ std::vector<W> expected_writes(uint8_t n, const jaco2::od::PdoMap &m)
             w.push_back({comm, 1, cob});
         }
     }
+    if (m.sync_overflow) w.push_back({0x1019, 0, m.sync_overflow});   /* and on, last */
     return w;
 }
 

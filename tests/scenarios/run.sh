@@ -5,8 +5,9 @@
 #
 #   tests/scenarios/run.sh            sim bus, lockstep clock (the scenarios,
 #                                     determinism, speed) + process handling
-#   tests/scenarios/run.sh --vcan     the same scenarios on a real vcan0
-#                                     (through tests/vcan/run.sh), real time
+#   tests/scenarios/run.sh --vcan     the same scenarios but thermal on a
+#                                     real vcan0 (through tests/vcan/run.sh),
+#                                     real time
 #   tests/scenarios/run.sh --inner    (what --vcan runs inside the runner)
 #   SCENARIOS="hold speed" tests/scenarios/run.sh    a subset
 #
@@ -85,7 +86,16 @@ run_scn() {
 	return $rc
 }
 
-SCENARIOS=${SCENARIOS:-hold speed finger thermal limit torque}
+# On the vcan every scenario but thermal: its heat takes 60-100 s to reach
+# the fault whatever the room (the air's 200 degC is jaco2-sim's most, the
+# winding's time constant the rest), all of it real time under qemu TCG, and
+# nothing in it depends on the bus; the lockstep run checks it
+# (SCENARIOS=thermal tests/scenarios/run.sh --vcan runs it there too).
+if [ "$mode" = vcan ]; then
+	SCENARIOS=${SCENARIOS:-hold speed finger limit torque}
+else
+	SCENARIOS=${SCENARIOS:-hold speed finger thermal limit torque}
+fi
 for s in $SCENARIOS; do
 	t0=$(date +%s.%N)
 	if run_scn "$s" "$s" "$T/$s.log"; then

@@ -582,6 +582,25 @@ START_TEST(sync_start_value_sets_a_tpdos_phase)
 }
 END_TEST
 
+/* A start value the counter never reaches would keep its TPDO off the bus
+ * for good: with the counter on, a start value past it is refused, and so is
+ * a counter below a start value held; with it off (0x1019 = 0) any start
+ * value is taken, so a master switches it off, writes the PDOs, and on. */
+START_TEST(sync_start_value_never_past_the_counter)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 10, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 11, 1, 0), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(co_od_get_at(&node.od, 0x1803, 6), 0);   /* unchanged */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 10, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 9, 1, 0), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(co_od_get_at(&node.od, 0x1019, 0), 10);   /* unchanged */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 0, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 40, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 39, 1, 0), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 40, 1, 0), 0);
+}
+END_TEST
+
 /* CiA 301's restricted CAN-IDs (the ends of every range, and IDs this
  * node uses itself: NMT, its SDO server, its heartbeat). */
 static const uint32_t restricted[] = {0x000, 0x001, 0x07F, 0x101, 0x180, 0x581, 0x584,
@@ -688,6 +707,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
     tcase_add_test(t, sync_start_value_sets_a_tpdos_phase);
+    tcase_add_test(t, sync_start_value_never_past_the_counter);
     tcase_add_test(t, restricted_cob_ids_refused_on_every_writable_cob_id);
     tcase_add_test(t, pdos_and_sync_alone);
     suite_add_tcase(s, t);
