@@ -262,6 +262,14 @@ class Run:
         args = [str(sim_bin), "-b", "sim:%s" % self.bus, "-s", str(self.seed)]
         if self.lockstep:
             args += ["-c", "lockstep", "-H", "1", "-u", "60"]
+        # In lockstep the nine nodes and the bus run in one process (the same
+        # frames as a process per node, byte for byte: the suites sim_scenarios
+        # and faults check it; about four times less CPU) unless the scenario
+        # kills a node's process or brings a bus of its own.
+        self.one_process = (self.lockstep and self.sc.get("bus_args") is None
+                            and self.sc.get("action") != "kill_node_mid_move")
+        if self.one_process:
+            args += ["--one-process"]
         if self.sc.get("bus_args") is not None:
             bus_args = [str(sim_bin.parent / "jaco2-bus"), "-s", str(self.seed), "-L", str(self.log)]
             if self.lockstep:
@@ -286,15 +294,18 @@ class Run:
             self.check_alive()
             time.sleep(0.05)
         self.pids = None
+        want = 1 if self.one_process else 9
         for _ in range(200):
             for line in self.tail("sim.log", 100000).split("\n")[:-1]:  # whole lines only
                 if "nine nodes" in line and ", pids " in line:
                     self.pids = [int(x) for x in line.split(", pids ", 1)[1].split()]
-            if self.pids and len(self.pids) == 9:
+                elif "nine nodes" in line and "in one process with the bus, pid " in line:
+                    self.pids = [int(line.rsplit("pid ", 1)[1])]
+            if self.pids and len(self.pids) == want:
                 break
             self.check_alive()
             time.sleep(0.05)
-        if not self.pids or len(self.pids) != 9:
+        if not self.pids or len(self.pids) != want:
             raise Failed("jaco2-sim did not start nine nodes: " + self.tail("sim.log"))
 
     def start_daemon(self, tag):
@@ -347,8 +358,11 @@ class Run:
         self.daemon.send_signal(signal.SIGCONT)
 
     def act_kill_host(self, sig=signal.SIGKILL):
-        self.daemon.send_signal(sig)
+        # the bus time before the signal: once the host has gone, lockstep no
+        # longer waits on it and the bus (its nodes in one process) runs
+        # seconds ahead before a reply to "time" comes back
         self.t_event = self.now()
+        self.daemon.send_signal(sig)
         try:
             self.daemon.wait(30)
         except subprocess.TimeoutExpired:
