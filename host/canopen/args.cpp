@@ -53,6 +53,22 @@ struct Opt {
     bool inline_value = false;
     bool has_next = false;
     std::string next;
+    /* a flag's first occurrence given a value ("--raw"), whichever came last */
+    std::string valued;
+
+    /* What a parse found, forgotten before the next one. */
+    void forget()
+    {
+        raw.clear();
+        raw_values.clear();
+        raw_flag = false;
+        occurrences = 0;
+        spelled.clear();
+        inline_value = false;
+        has_next = false;
+        next.clear();
+        valued.clear();
+    }
 };
 
 /* A word that is an option (or "--"), not an operand: a negative number is an operand. */
@@ -108,6 +124,23 @@ struct Parser::Impl {
     std::deque<Opt> opts; /* stable addresses: CLI11 holds pointers into them */
     std::vector<std::string> operands;
     std::string error, hint;
+    /* CLI11's parser of opts, made by the first parse (and again when an
+     * option came after it): a parser used again does not build it again
+     * (making a CLI::App is most of a short command line's time) */
+    std::unique_ptr<CLI::App> cli11;
+    std::size_t bound = 0; /* how many of opts cli11 knows */
+
+    CLI::App &cli()
+    {
+        if (!cli11 || bound != opts.size()) {
+            cli11 = std::make_unique<CLI::App>();
+            cli11->allow_extras(true);
+            cli11->set_help_flag("-h,--help");
+            bind(*cli11);
+            bound = opts.size();
+        }
+        return *cli11;
+    }
 
     Opt &add(Kind kind, const char *names)
     {
@@ -151,6 +184,7 @@ struct Parser::Impl {
             o->inline_value = lng ? w[i].find('=') != std::string::npos : w[i].size() > 2;
             o->has_next = i + 1 < w.size();
             o->next = o->has_next ? w[i + 1] : "";
+            if (o->kind == Kind::flag && lng && o->inline_value && o->valued.empty()) o->valued = o->spelled;
             const bool takes = o->kind == Kind::text || o->kind == Kind::number || o->kind == Kind::renamed;
             if (takes && !o->inline_value && o->has_next && !option_like(w[i + 1])) i++;
         }
@@ -198,7 +232,7 @@ struct Parser::Impl {
     {
         if (o.occurrences == 0) return true;
         if (o.kind == Kind::flag) {
-            if (o.inline_value && o.spelled.rfind("--", 0) == 0) return fail(o.spelled + " takes no value");
+            if (!o.valued.empty()) return fail(o.valued + " takes no value"); /* even if given again without */
             *o.flag_out = o.raw_flag;
             return true;
         }
@@ -253,6 +287,8 @@ Result Parser::parse(int argc, char *const *argv)
     Impl &m = *impl_;
     m.operands.clear();
     m.error.clear();
+    m.hint.clear();
+    for (Opt &o : m.opts) o.forget();
     /* the old names of the options this command has: refused, naming the new */
     for (const auto &r : kRenamed) {
         bool has_new = false, has_old = false;
@@ -273,10 +309,7 @@ Result Parser::parse(int argc, char *const *argv)
     }
     m.note(words);
 
-    CLI::App app;
-    app.allow_extras(true);
-    app.set_help_flag("-h,--help");
-    m.bind(app);
+    CLI::App &app = m.cli();
     std::vector<std::string> all{argc > 0 ? argv[0] : "jaco2"};
     all.insert(all.end(), words.begin(), words.end());
     std::vector<const char *> av;

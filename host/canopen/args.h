@@ -71,7 +71,9 @@ public:
 
     /* Parses argv[1..argc-1] (argv[0] is the command's name): Result::help
      * for -h/--help; Result::error with the problem in error(); else
-     * Result::go with the operands in operands(). */
+     * Result::go with the operands in operands(). A parser parses again and
+     * again, each parse from nothing (the options' targets are written only
+     * for the options given: a caller resets them before). */
     Result parse(int argc, char *const *argv);
 
     const std::string &error() const;

@@ -138,6 +138,8 @@ check_usage "--hold followed by another option: a missing value, named" 1 \
 check_usage "-s at the end: a missing value, said how to give one" 1 "-s needs a value: -s VALUE or -sVALUE" \
   joint 2 150 -s
 check_usage "--no-wait takes no value" 1 "--no-wait takes no value" joint 2 150 --no-wait=1
+check_usage "--frames given a value, then again without: still refused" 1 "--frames takes no value" \
+  fk --deg 0 180 180 0 0 0 --frames=1 --frames
 # Accepted in both forms: the command gets as far as the (absent) bus (exit 2).
 for form in "--speed 0.5 -T 300 -S 100 -W 500 -H 1 -r 50 -n 9 -C 0 --clock real --bus" \
             "--speed=0.5 --heartbeat-timeout=300 --sdo-timeout=100 --host-watch=500 --hold=1 --rate=50 --nodes=9 --cmd-timeout=0 --clock=real --bus" \

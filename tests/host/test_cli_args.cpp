@@ -291,6 +291,8 @@ START_TEST(option_parser_both_forms)
         {{"sdo", "-b"}, "-b needs a value: -b VALUE or -bVALUE"},
         {{"sdo", "--bus", "--raw"}, "--bus needs a value (got '--raw', an option): --bus VALUE or --bus=VALUE"},
         {{"sdo", "--raw=1"}, "--raw takes no value"},
+        {{"sdo", "--raw=1", "--raw"}, "--raw takes no value"}, /* not only the last one */
+        {{"sdo", "--raw=", "--raw", "--raw"}, "--raw takes no value"},
         {{"sdo", "--fly=3"}, "unknown option '--fly'"},
         {{"sdo", "-x"}, "unknown option '-x'"},
         {{"sdo", "-S", "5"}, "--sdo-timeout '5': expected 10..60000 ms"},
@@ -318,6 +320,43 @@ START_TEST(option_parser_both_forms)
 }
 END_TEST
 
+/* One parser parses again and again, each parse from nothing: what the one
+ * before found (occurrences, a refusal, operands) does not carry over. */
+START_TEST(option_parser_parses_again)
+{
+    namespace args = jaco2::args;
+    args::Parser p;
+    std::string bus;
+    bool raw = false;
+    std::vector<std::string> deg;
+    p.text("-b,--bus", bus);
+    p.flag("--raw", raw);
+    p.values("--deg", deg);
+    ck_assert(parse_words(p, {"sdo", "--raw=1", "--raw"}) == args::Result::error);
+    ASSERT_STR(p.error(), "--raw takes no value");
+    ck_assert(parse_words(p, {"sdo", "--raw", "--bus", "sim:/x", "--deg", "1", "2", "op"}) == args::Result::go);
+    ck_assert(raw);
+    ASSERT_STR(bus, "sim:/x");
+    ck_assert_int_eq(static_cast<int>(deg.size()), 3); /* 1 2 op: every value up to the next option */
+    ck_assert_int_eq(p.occurrences("--raw"), 1);
+    raw = false;
+    bus.clear();
+    deg.clear();
+    ck_assert(parse_words(p, {"sdo", "read"}) == args::Result::go);
+    ck_assert(!raw && bus.empty() && deg.empty());
+    ck_assert_int_eq(p.occurrences("--raw"), 0);
+    ck_assert_int_eq(p.occurrences("--bus"), 0);
+    ck_assert_int_eq(static_cast<int>(p.operands().size()), 1);
+    ASSERT_STR(p.operands()[0], "read");
+    ck_assert(parse_words(p, {"sdo", "-h"}) == args::Result::help);
+    ck_assert(parse_words(p, {"sdo", "--fly"}) == args::Result::error);
+    ASSERT_STR(p.error(), "unknown option '--fly'");
+    ck_assert(parse_words(p, {"sdo", "--deg", "5"}) == args::Result::go);
+    ck_assert_int_eq(static_cast<int>(deg.size()), 1);
+    ck_assert(p.error().empty());
+}
+END_TEST
+
 static Suite *cli_args_suite(void)
 {
     Suite *s = suite_create("cli_args");
@@ -332,6 +371,7 @@ static Suite *cli_args_suite(void)
     tcase_add_test(tc, od_addresses_and_values);
     tcase_add_test(tc, od_writes_checked);
     tcase_add_test(tc, option_parser_both_forms);
+    tcase_add_test(tc, option_parser_parses_again);
     suite_add_tcase(s, tc);
     return s;
 }
