@@ -70,17 +70,44 @@ std::string command_names()
     return s;
 }
 
+namespace {
+
+/* The pose options' parser (with --frames or without), made once a thread
+ * and parsed again for every call: the options' values land here. */
+struct JointParser {
+    explicit JointParser(bool allow_frames)
+    {
+        p.values("--deg", deg);
+        p.values("--rad", rad);
+        p.flag("--ignore-limits", ignore_limits);
+        if (allow_frames) p.flag("--frames", frames);
+    }
+    args::Result parse(int argc, char *const *argv)
+    {
+        deg.clear();
+        rad.clear();
+        ignore_limits = false;
+        frames = false;
+        return p.parse(argc, argv);
+    }
+    args::Parser p;
+    std::vector<std::string> deg, rad;
+    bool ignore_limits = false, frames = false;
+};
+
+}  // namespace
+
 bool parse_joint_args(int argc, char *const *argv, bool allow_frames, JointArgs &out,
                       std::string &error)
 {
     out = JointArgs{};
-    args::Parser p;
-    std::vector<std::string> deg, rad;
-    p.values("--deg", deg);
-    p.values("--rad", rad);
-    p.flag("--ignore-limits", out.ignore_limits);
-    if (allow_frames) p.flag("--frames", out.frames);
-    const args::Result r = p.parse(argc, argv);
+    thread_local JointParser with_frames(true), without_frames(false);
+    JointParser &jp = allow_frames ? with_frames : without_frames;
+    const args::Result r = jp.parse(argc, argv);
+    const args::Parser &p = jp.p;
+    const std::vector<std::string> &deg = jp.deg, &rad = jp.rad;
+    out.ignore_limits = jp.ignore_limits;
+    out.frames = jp.frames;
     if (r == args::Result::help) {
         out.help = true;
         return true;
