@@ -19,6 +19,9 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <new>
+#include <vector>
 
 #include "canopen/fake_bus.h"
 #include "canopen/master.h"
@@ -31,6 +34,7 @@ extern "C" {
 namespace {
 
 using jaco2::canopen::Event;
+using jaco2::canopen::Master;
 
 /* Sees every frame the master sends. */
 class Checker final : public jaco2::canopen::FakePeer {
@@ -83,37 +87,54 @@ void run_ops(fake::Rig &r, fz_in_t *in)
     }
 }
 
-/* The armed master, brought up once and kept from input to input (a bring-up
- * costs hundreds of frames; the master cannot be copied, its SDO client
- * refers to it): every input ends with a recovery, and a master that does not
- * recover is brought up anew. An input that fails is replayed from a fresh
- * bring-up (replay.c, one process per run), where it may need the inputs
- * before it: the price of speed here. */
-fake::Rig *armed_rig()
-{
-    auto *r = new fake::Rig();
-    if (!r->bus.attach(checker)) fz_fail("no room for the checker on the fake bus");
-    r->node(2).position_mdeg = 180000;
-    r->node(3).position_mdeg = 180000;
-    char err[256] = {};
-    if (!r->m().bring_up(err, sizeof err)) fz_fail("the rig's nodes always come up");
-    drain(*r);
-    return r;
-}
-
-/* What the kept rig's nodes observed for the master's suites (every SDO
- * write, controlword and target, growing with every SYNC) and the bus's log:
- * nothing here reads them, and kept from input to input they would grow the
- * process for ever. */
-void forget(fake::Rig &r)
-{
-    for (auto &n : r.nodes) {
-        n->writes.clear();
-        n->controlwords.clear();
-        n->targets.clear();
+/* A rig made once and the state every input starts from: copies of its bus,
+ * its nodes and its master as they were once made ready (a master that has
+ * not brought the arm up, or one brought up: a bring-up costs hundreds of
+ * frames). restore() puts the copies back, everything the rig holds (what
+ * its nodes observed, their OD, the bus's queue, log and clock, the
+ * master's state), so that an input runs the same alone as after any
+ * other: a finding replays (replay.c, one process per input) as it failed.
+ *
+ * The master cannot be assigned (it holds its bus and clock by reference)
+ * and its SDO client refers to it: the copy is made of the rig's master
+ * (its SDO client refers to the rig's master, not to the copy, which never
+ * runs), and restore() makes the rig's master anew in its own place from
+ * the copy (the master the SDO client refers to, again). */
+class Kept {
+public:
+    explicit Kept(bool armed)
+    {
+        if (!rig_.bus.attach(checker)) fz_fail("no room for the checker on the fake bus");
+        if (armed) {
+            rig_.node(2).position_mdeg = 180000;
+            rig_.node(3).position_mdeg = 180000;
+            char err[256] = {};
+            if (!rig_.m().bring_up(err, sizeof err)) fz_fail("the rig's nodes always come up");
+            drain(rig_);
+        }
+        bus0_ = rig_.bus;
+        for (auto &n : rig_.nodes) nodes0_.push_back(*n);
+        master0_ = std::make_unique<Master>(rig_.m());
     }
-    r.bus.clear_log();
-}
+    Kept(const Kept &) = delete;
+    Kept &operator=(const Kept &) = delete;
+
+    fake::Rig &restore()
+    {
+        rig_.bus = bus0_;
+        for (size_t i = 0; i < nodes0_.size(); i++) *rig_.nodes[i] = nodes0_[i];
+        Master *m = rig_.master.release();
+        m->~Master();
+        rig_.master.reset(new (m) Master(*master0_));
+        return rig_;
+    }
+
+private:
+    fake::Rig rig_;
+    jaco2::canopen::FakeBus bus0_;
+    std::vector<fake::FakeNode> nodes0_;
+    std::unique_ptr<Master> master0_;
+};
 
 }  // namespace
 
@@ -121,33 +142,29 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     fz_in_t in = {data, size};
     const unsigned where = fz_pick(&in, 3u);
-    char err[256] = {};
     if (where == 0u) {
         /* a master that has not brought the arm up: frames from nowhere */
-        fake::Rig r;
-        if (!r.bus.attach(checker)) fz_fail("no room for the checker on the fake bus");
+        static Kept *fresh = new Kept(false);
+        fake::Rig &r = fresh->restore();
         run_ops(r, &in);
         r.m().pump(2000);
         drain(r);
         return 0;
     }
-    static fake::Rig *r = nullptr;
-    if (r == nullptr) r = armed_rig();
-    forget(*r);
-    run_ops(*r, &in);
+    static Kept *armed = new Kept(true);
+    fake::Rig &r = armed->restore();
+    run_ops(r, &in);
     if (where == 2u) {
         /* frames in front of a node's answer to an SDO upload */
         uint32_t v = 0;
-        (void)r->m().sdo().read_u32(static_cast<uint8_t>(1u + fz_pick(&in, 9u)), 0x1000, 0, v);
+        (void)r.m().sdo().read_u32(static_cast<uint8_t>(1u + fz_pick(&in, 9u)), 0x1000, 0, v);
     }
-    r->m().pump(2000);
-    drain(*r);
-    const bool well = !r->m().halted() && r->m().all_enabled();
-    if (!well && (!r->m().recover(err, sizeof err) || !r->m().all_enabled())) {
-        delete r; /* brought up anew by the next input */
-        r = nullptr;
-    } else {
-        drain(*r);
+    r.m().pump(2000);
+    drain(r);
+    if (r.m().halted() || !r.m().all_enabled()) {
+        char err[256] = {};
+        (void)r.m().recover(err, sizeof err);
+        drain(r);
     }
     return 0;
 }

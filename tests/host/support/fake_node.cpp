@@ -62,8 +62,18 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
             od_.push_back(V(static_cast<uint16_t>(0x1A00 + k), s, 4, true, 0));
         }
     }
-    for (std::size_t i = 0; i < od_.size(); i++) /* (the first of a pair, as a search would) */
-        where_.emplace(static_cast<uint32_t>(od_[i].index) << 8 | od_[i].sub, i);
+    auto where = std::make_shared<Index>();
+    for (std::size_t i = 0; i < od_.size(); i++) {
+        uint8_t &row = where->row[od_[i].index];
+        if (row == 0) {
+            where->places.emplace_back();
+            where->places.back().fill(0);
+            row = static_cast<uint8_t>(where->places.size()); /* (fewer than 256 indexes) */
+        }
+        uint16_t &at = where->places[row - 1u][od_[i].sub];
+        if (at == 0) at = static_cast<uint16_t>(i + 1); /* the first of a pair, as a search would */
+    }
+    where_ = std::move(where);
     pending_boot_ = boot_now;
     if (!boot_now) {   /* already running when the host starts: heartbeats only */
         nmt = NmtState::preop;
@@ -74,8 +84,9 @@ FakeNode::FakeNode(uint8_t node_id, bool boot_now) : id(node_id)
 Obj *FakeNode::obj(uint16_t index, uint8_t sub)
 {
     /* a lookup per mapped object of every PDO it sends: no linear search */
-    const auto it = where_.find(static_cast<uint32_t>(index) << 8 | sub);
-    return it == where_.end() ? nullptr : &od_[it->second];
+    const uint8_t row = where_->row[index];
+    const uint16_t at = row != 0 ? where_->places[row - 1u][sub] : 0;
+    return at != 0 ? &od_[at - 1u] : nullptr;
 }
 
 uint32_t FakeNode::get(uint16_t index, uint8_t sub)

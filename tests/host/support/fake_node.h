@@ -17,8 +17,8 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace fake {
@@ -101,7 +101,18 @@ private:
     void apply_controlword(uint16_t cw);
 
     std::vector<Obj> od_;
-    std::unordered_map<uint32_t, std::size_t> where_; /* index << 8 | sub -> its place in od_ */
+    /* Where each object is in od_: row[index] is 0 (no such index) or the
+     * row (1..) of index in places, places[row - 1][sub] 0 (no such sub) or
+     * the object's place + 1. Two reads a look-up (every PDO sent or
+     * received looks up each of its mapped objects, every frame on the bus
+     * the RPDOs' COB-IDs). Made by the constructor, never changed (od_
+     * neither grows nor shrinks), shared by the node's copies: a copy, or a
+     * node reset to one (node = copy), costs no index. */
+    struct Index {
+        std::vector<uint8_t> row = std::vector<uint8_t>(0x10000, 0);
+        std::vector<std::array<uint16_t, 256>> places;
+    };
+    std::shared_ptr<const Index> where_;
     int64_t now_ = 0;
     std::vector<std::pair<int64_t, can_frame>> late_;
     int64_t next_hb_ = 0;
