@@ -5,10 +5,18 @@
  * HELLO of any version, role, lockstep mode and name; frames of any size,
  * flags and contents; DONE, filters; control commands (every one of
  * ctl_cmds, with arguments naming the connected clients, numbers, or any
- * text); any other message of any length. Connections are socketpairs the
- * harness holds the other end of; they open and close at any time, and the
- * bus runs its lockstep time points (lockstep_step: deliveries, controller
- * states, ticks) in between. Lockstep only, so that a run depends on its
+ * text); any other message of any length. Connections open and close at
+ * any time, and the bus runs its lockstep time points (lockstep_step:
+ * deliveries, controller states, ticks) in between.
+ *
+ * A connection is a socketpair the harness holds the other end of: one per
+ * peer, made once and kept from input to input (a socketpair made and
+ * closed per connection was a third of the harness's time). The bus gets a
+ * descriptor of its own of the pair's bus end (dup), which it closes when
+ * it lets the connection go; the pair stays, its peer end drained after
+ * every operation (the bus's end never holds anything: the harness hands
+ * the bus its messages directly), so that the next connection on it starts
+ * empty. Lockstep only, so that a run depends on its
  * input alone (a real-time bus reads the clock).
  *
  * jaco2_bus.c is included (built with -DJACO2_BUS_EMBED: no main()), so the
@@ -23,9 +31,12 @@
  *   - a welcome and a controller state have their structure's size; a
  *     frame is one this bus may carry (classic <= 8 bytes; FD only on an
  *     FD bus, a DLC length), from a client that exists;
- *   - a connection refused (bad hello) is closed by the bus.
+ *   - a connection the bus lets go of (a refused hello, a close) has its
+ *     descriptor closed by the bus.
  */
 #include "jaco2_bus.c" /* first: it asks for _GNU_SOURCE */
+
+#include <poll.h>
 
 #include "fuzz_input.h"
 
@@ -34,10 +45,14 @@
 static struct server srv;
 
 struct peer {
-    int fd;     /* the harness's end, -1: none */
+    int open;   /* a connection of the bus on it */
+    int fd;     /* the pair's peer end (the harness's), kept */
+    int bus;    /* the pair's bus end, kept */
     int slot;   /* the bus's connection slot */
-    int bus_fd; /* the bus's end */
+    int bus_fd; /* the bus's descriptor of the bus end (a dup of bus) */
 };
+
+static struct peer peers[FZ_CONNS];
 
 static int fd_len_ok(uint8_t len)
 {
@@ -74,70 +89,115 @@ static void check_frame(const struct sbp_hdr *h, const uint8_t *p, size_t len)
     }
 }
 
-/* Everything the bus sent to one client so far. */
-static void drain(struct peer *pe)
+/* One message the bus sent to a client (n: its length, MSG_TRUNC). */
+static void check_msg(const uint8_t *buf, size_t cap, size_t n)
 {
-    static uint8_t buf[SBP_MSG_MAX + 64];
+    if (n > cap || n < sizeof(struct sbp_hdr)) {
+        fz_fail("a message longer than SBP_MSG_MAX or shorter than its header");
+    }
+    struct sbp_hdr h;
+    memcpy(&h, buf, sizeof h);
+    const uint8_t *p = buf + sizeof h;
+    size_t len = n - sizeof h;
+    if (h.len != len) {
+        fz_fail("a message whose header says another length");
+    }
+    switch (h.type) {
+    case SBP_REPLY:
+    case SBP_ERROR: check_text(p, len); break;
+    case SBP_WELCOME:
+        if (len != sizeof(struct sbp_welcome)) {
+            fz_fail("a welcome of the wrong size");
+        }
+        break;
+    case SBP_ERRSTATE:
+        if (len != sizeof(struct sbp_errstate)) {
+            fz_fail("a controller state of the wrong size");
+        }
+        break;
+    case SBP_FRAME: check_frame(&h, p, len); break;
+    case SBP_TICK:
+        if (len != 0u) {
+            fz_fail("a tick with a payload");
+        }
+        break;
+    default: fz_fail("a message type the bus does not send");
+    }
+}
+
+/* Everything the bus sent to one client so far: DRAIN_BATCH messages a
+ * system call, until fewer came than asked for (the queue is empty). */
+#define DRAIN_BATCH 16
+static void drain(struct peer *p)
+{
+    static uint8_t buf[DRAIN_BATCH][SBP_MSG_MAX + 64];
+    struct mmsghdr mm[DRAIN_BATCH];
+    struct iovec iov[DRAIN_BATCH];
     for (;;) {
-        ssize_t n = recv(pe->fd, buf, sizeof buf, MSG_DONTWAIT | MSG_TRUNC);
+        for (unsigned k = 0; k < DRAIN_BATCH; k++) {
+            iov[k].iov_base = buf[k];
+            iov[k].iov_len = sizeof buf[k];
+            memset(&mm[k], 0, sizeof mm[k]);
+            mm[k].msg_hdr.msg_iov = &iov[k];
+            mm[k].msg_hdr.msg_iovlen = 1;
+        }
+        int n = recvmmsg(p->fd, mm, DRAIN_BATCH, MSG_DONTWAIT | MSG_TRUNC, NULL);
         if (n <= 0) {
             return;
         }
-        if ((size_t)n > sizeof buf || (size_t)n < sizeof(struct sbp_hdr)) {
-            fz_fail("a message longer than SBP_MSG_MAX or shorter than its header");
+        for (int k = 0; k < n; k++) {
+            check_msg(buf[k], sizeof buf[k], mm[k].msg_len);
         }
-        struct sbp_hdr h;
-        memcpy(&h, buf, sizeof h);
-        const uint8_t *p = buf + sizeof h;
-        size_t len = (size_t)n - sizeof h;
-        if (h.len != len) {
-            fz_fail("a message whose header says another length");
+        if (n < DRAIN_BATCH) {
+            return;
         }
-        switch (h.type) {
-        case SBP_REPLY:
-        case SBP_ERROR: check_text(p, len); break;
-        case SBP_WELCOME:
-            if (len != sizeof(struct sbp_welcome)) {
-                fz_fail("a welcome of the wrong size");
-            }
-            break;
-        case SBP_ERRSTATE:
-            if (len != sizeof(struct sbp_errstate)) {
-                fz_fail("a controller state of the wrong size");
-            }
-            break;
-        case SBP_FRAME: check_frame(&h, p, len); break;
-        case SBP_TICK:
-            if (len != 0u) {
-                fz_fail("a tick with a payload");
-            }
-            break;
-        default: fz_fail("a message type the bus does not send");
+    }
+}
+
+/* What the bus sent to every client: one poll for all, then the clients
+ * that have something. */
+static void drain_all(void)
+{
+    struct pollfd pf[FZ_CONNS];
+    for (int i = 0; i < FZ_CONNS; i++) {
+        pf[i].fd = peers[i].fd;
+        pf[i].events = POLLIN;
+        pf[i].revents = 0;
+    }
+    if (poll(pf, FZ_CONNS, 0) <= 0) {
+        return;
+    }
+    for (int i = 0; i < FZ_CONNS; i++) {
+        if (pf[i].revents != 0) {
+            drain(&peers[i]);
         }
     }
 }
 
 /* A new client: what accept_all() does with a connection. */
-static void conn_open(struct peer *pe)
+static void conn_open(struct peer *p)
 {
-    int sv[2];
     int slot = -1;
     for (int i = 0; i < MAX_CONNS && slot < 0; i++) {
         if (!srv.c[i].used) {
             slot = i;
         }
     }
-    if (slot < 0 || socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, sv) != 0) {
+    if (slot < 0) {
         return;
+    }
+    int fd = fcntl(p->bus, F_DUPFD_CLOEXEC, 0);
+    if (fd < 0) {
+        fz_fail("dup of a connection's bus end");
     }
     struct conn *c = &srv.c[slot];
     memset(c, 0, sizeof *c);
     c->used = 1;
-    c->fd = sv[0];
+    c->fd = fd;
     c->core_id = -1;
-    pe->fd = sv[1];
-    pe->slot = slot;
-    pe->bus_fd = sv[0];
+    p->open = 1;
+    p->slot = slot;
+    p->bus_fd = fd;
 }
 
 /* One message as conn_read() takes it: the length check, then handle_msg(). */
@@ -283,22 +343,41 @@ static void fz_server_init(fz_in_t *in)
     srv.cfg = srv.core.cfg;
 }
 
+/* The peers' socketpairs, made once. */
+static void peers_init(void)
+{
+    static int made;
+    if (made) {
+        return;
+    }
+    for (int i = 0; i < FZ_CONNS; i++) {
+        int sv[2];
+        if (socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, sv) != 0) {
+            fz_fail("the harness's socketpairs");
+        }
+        peers[i].bus = sv[0];
+        peers[i].fd = sv[1];
+    }
+    made = 1;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static uint8_t buf[SBP_MSG_MAX];
     fz_in_t in = {data, size};
-    struct peer pe[FZ_CONNS];
+    peers_init();
     for (int i = 0; i < FZ_CONNS; i++) {
-        pe[i].fd = -1;
-        pe[i].slot = -1;
+        peers[i].open = 0;
+        peers[i].slot = -1;
+        peers[i].bus_fd = -1;
     }
     fz_server_init(&in);
     unsigned ops = 0;
     while (fz_more(&in) && ops++ < 512u && !srv.quit) {
-        struct peer *p = &pe[fz_pick(&in, FZ_CONNS)];
+        struct peer *p = &peers[fz_pick(&in, FZ_CONNS)];
         unsigned op = fz_pick(&in, 8u);
-        if (op == 0u || p->fd < 0) {
-            if (p->fd < 0) {
+        if (op == 0u || !p->open) {
+            if (!p->open) {
                 conn_open(p);
             }
             continue;
@@ -325,20 +404,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             break;
         }
+        drain_all();
         for (int i = 0; i < FZ_CONNS; i++) {
-            if (pe[i].fd < 0) {
+            if (!peers[i].open) {
                 continue;
             }
-            drain(&pe[i]);
-            const struct conn *c = &srv.c[pe[i].slot];
-            if (!c->used || c->fd != pe[i].bus_fd) {
-                /* the bus closed it (a refused hello, op 5): its end reads EOF */
-                uint8_t b;
-                if (recv(pe[i].fd, &b, 1u, MSG_DONTWAIT) != 0) {
+            const struct conn *c = &srv.c[peers[i].slot];
+            if (!c->used || c->fd != peers[i].bus_fd) {
+                /* the bus let it go (a refused hello, op 5): its descriptor is closed */
+                if (fcntl(peers[i].bus_fd, F_GETFD) != -1 || errno != EBADF) {
                     fz_fail("a connection the bus let go of is still open");
                 }
-                close(pe[i].fd);
-                pe[i].fd = -1;
+                peers[i].open = 0;
             }
         }
     }
@@ -347,10 +424,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             conn_close(&srv, &srv.c[i]);
         }
     }
+    drain_all();
     for (int i = 0; i < FZ_CONNS; i++) {
-        if (pe[i].fd >= 0) {
-            drain(&pe[i]);
-            close(pe[i].fd);
+        if (peers[i].open && fcntl(peers[i].bus_fd, F_GETFD) != -1) {
+            fz_fail("a connection the bus closed is still open");
         }
     }
     sbc_free(&srv.core);
