@@ -8,8 +8,11 @@
  * canbus_done() between frames on a lockstep bus. A second part parses the
  * input as bus specs (canbus_spec_parse).
  *
- * The fake bus is a thread of this process serving a listening socket made
- * once (LLVMFuzzerInitialize): one connection per input, no fork.
+ * The fake bus is a thread of this process serving a listening socket, both
+ * made once (LLVMFuzzerInitialize) and kept from input to input: one
+ * connection per input (canbus_open's own), no fork. The thread waits in
+ * accept() for the input's client and sends what the input says in one
+ * system call (sendmmsg).
  *
  * Checks, beside the sanitizers (fz_fail otherwise): a frame handed over is
  * one the bus may carry (classic <= 8 bytes; FD only on an FD bus, a DLC
@@ -34,15 +37,29 @@
 
 static char spec[160];
 static int listener = -1;
-static sem_t go, done;
+static sem_t done; /* the bus thread is through with the input */
 static const uint8_t *script;
 static size_t script_n;
 static int welcome_fd; /* what the input's welcome said */
 
-/* One message from the input: type, flags, claimed length, then the bytes. */
-static void send_message(int c, fz_in_t *in)
+/* What the bus sends on one connection: the welcome (or anything in its
+ * place) and up to 64 messages, each in a buffer of its own, sent at once. */
+#define FZ_MSGS 65
+static uint8_t out_buf[FZ_MSGS][SBP_MSG_MAX];
+static struct iovec out_iov[FZ_MSGS];
+static unsigned out_n;
+
+static void out_add(size_t len)
 {
-    static uint8_t buf[SBP_MSG_MAX];
+    out_iov[out_n].iov_base = out_buf[out_n];
+    out_iov[out_n].iov_len = len;
+    out_n++;
+}
+
+/* One message from the input: type, flags, claimed length, then the bytes. */
+static void send_message(fz_in_t *in)
+{
+    uint8_t *buf = out_buf[out_n];
     struct sbp_hdr h;
     memset(&h, 0, sizeof h);
     h.type = (uint8_t)(1u + fz_pick(in, 10u));
@@ -61,10 +78,10 @@ static void send_message(int c, fz_in_t *in)
     }
     memcpy(buf, &h, sizeof h);
     fz_bytes(in, buf + sizeof h, n);
-    (void)send(c, buf, sizeof h + n, MSG_NOSIGNAL);
+    out_add(sizeof h + n);
 }
 
-static void send_welcome(int c, fz_in_t *in)
+static void send_welcome(fz_in_t *in)
 {
     struct {
         struct sbp_hdr h;
@@ -79,7 +96,31 @@ static void send_welcome(int c, fz_in_t *in)
     m.w.fd = fz_u8(in) & 1u;
     m.w.bitrate = 1000000u;
     welcome_fd = (int)m.w.fd;
-    (void)send(c, &m, sizeof m, MSG_NOSIGNAL);
+    memcpy(out_buf[out_n], &m, sizeof m);
+    out_add(sizeof m);
+}
+
+/* Every message out_buf holds, as the bus would send them: one packet each
+ * (up to what the socket takes; the rest when the client has read some). */
+static void send_all(int c)
+{
+    struct mmsghdr mm[FZ_MSGS];
+    memset(mm, 0, sizeof mm);
+    for (unsigned k = 0; k < out_n; k++) {
+        mm[k].msg_hdr.msg_iov = &out_iov[k];
+        mm[k].msg_hdr.msg_iovlen = 1;
+    }
+    unsigned sent = 0;
+    while (sent < out_n) {
+        int r = sendmmsg(c, mm + sent, out_n - sent, MSG_NOSIGNAL);
+        if (r <= 0) {
+            if (r < 0 && errno == EINTR) {
+                continue;
+            }
+            break; /* the client is gone */
+        }
+        sent += (unsigned)r;
+    }
 }
 
 /* sem_wait to the end: libFuzzer's timer (SIGALRM, -timeout) interrupts it,
@@ -95,25 +136,27 @@ static void *bus_thread(void *arg)
 {
     (void)arg;
     for (;;) {
-        wait_for(&go);
-        int c = accept(listener, NULL, NULL);
-        if (c >= 0) {
-            uint8_t hello[SBP_MSG_MAX];
-            fz_in_t in = {script, script_n};
-            if (recv(c, hello, sizeof hello, 0) > 0) {
-                if (fz_pick(&in, 8u) != 0u) {
-                    send_welcome(c, &in);
-                }
-                unsigned k = 0;
-                while (fz_more(&in) && k++ < 64u) {
-                    send_message(c, &in);
-                }
-            }
-            (void)shutdown(c, SHUT_WR);
-            while (recv(c, hello, sizeof hello, 0) > 0) {
-            }
-            (void)close(c);
+        int c = accept(listener, NULL, NULL); /* the input's client (canbus_open) */
+        if (c < 0) {
+            continue; /* EINTR (libFuzzer's timer) */
         }
+        uint8_t hello[SBP_MSG_MAX];
+        fz_in_t in = {script, script_n};
+        out_n = 0;
+        if (recv(c, hello, sizeof hello, 0) > 0) {
+            if (fz_pick(&in, 8u) != 0u) {
+                send_welcome(&in);
+            }
+            unsigned k = 0;
+            while (fz_more(&in) && k++ < 64u) {
+                send_message(&in);
+            }
+            send_all(c);
+        }
+        (void)shutdown(c, SHUT_WR);
+        while (recv(c, hello, sizeof hello, 0) > 0) {
+        }
+        (void)close(c);
         (void)sem_post(&done);
     }
     return NULL;
@@ -137,7 +180,6 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
         listen(listener, 4) != 0) {
         fz_fail("the fake bus's socket");
     }
-    (void)sem_init(&go, 0, 0);
     (void)sem_init(&done, 0, 0);
     pthread_t t;
     if (pthread_create(&t, NULL, bus_thread, NULL) != 0) {
@@ -214,8 +256,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     script = data;
     script_n = size;
-    (void)sem_post(&go);
-    client();
+    client(); /* canbus_open connects: the thread takes the input (script) from there */
     wait_for(&done);
     specs(data, size);
     return 0;
