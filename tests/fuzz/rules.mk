@@ -87,12 +87,14 @@ $(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(M
 
 # C harnesses: each source compiled alone, with coverage and comparison
 # tracing (what libFuzzer's mutations learn from), except the test's own
-# plant (FUZZ_NOCOV: sanitized only, it is not under test) and the firmware
-# core's control code (FUZZ_NOCMP: coverage without comparison tracing; its
-# comparisons are of physical values every tick, and tracing them cost the
-# node harness half its time, 2026-12-18).
+# plant (FUZZ_NOCOV: sanitized only, it is not under test), the firmware
+# core's control code and the CAN library's bit counter (FUZZ_NOCMP:
+# coverage without comparison tracing; the core compares physical values
+# every tick, and tracing them cost the node harness half its time;
+# canbits.c counts every frame's stuffed bits one by one, traced a quarter
+# of the sbc harness's time, 2026-12-18).
 FUZZ_NOCOV := $(REFPLANT_SRC)
-FUZZ_NOCMP := $(FW_SRC)
+FUZZ_NOCMP := $(FW_SRC) firmware/can/canbits.c
 FUZZ_C_FLAGS = -fno-sanitize-recover=all -g -O1 $(FW_FPFLAGS) $(FUZZ_$*_CFLAGS) -Itests/fuzz
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS)
 	@rm -rf $(@D)/obj-$* && mkdir -p $(@D)/obj-$*
@@ -121,16 +123,17 @@ $(FUZZ_DIR)/fuzz_pose: tests/fuzz/fuzz_pose.cpp $(FUZZ_DEPS) $(FUZZ_POSE_STUBS) 
 
 # C++ harnesses: the code under test (the master's sources) instrumented for
 # the fuzzer, the test rig (fake nodes and bus) and the C library only
-# sanitized, so that the fuzzer's coverage and time go to the master.
+# sanitized, and at -O2 (no coverage there for inlining to hide), so that
+# the fuzzer's coverage and time go to the master.
 FUZZ_NOCOV += $(MASTER_TSUP) host/canopen/fake_bus.cpp
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.cpp $(FUZZ_DEPS) $(MASTER_HDR) $(MASTER_THDR) \
                     $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@rm -rf $(@D)/obj-$* && mkdir -p $(@D)/obj-$*
 	for c in $(filter %.c,$(FUZZ_$*_SRC)); do \
-	  $(FUZZ_CC) -fsanitize=address,undefined -g -O1 -std=gnu11 $(CAN_INC) -Ifirmware/include \
+	  $(FUZZ_CC) -fsanitize=address,undefined -g -O2 -std=gnu11 $(CAN_INC) -Ifirmware/include \
 	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .c).o || exit 1; done
 	for c in $(filter $(FUZZ_NOCOV),$(FUZZ_$*_SRC)); do \
-	  $(FUZZ_CXX) -fsanitize=address,undefined -g -O1 $(FUZZ_$*_CFLAGS) \
+	  $(FUZZ_CXX) -fsanitize=address,undefined -g -O2 $(FUZZ_$*_CFLAGS) \
 	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .cpp).o || exit 1; done
 	for c in $(filter-out $(FUZZ_NOCOV),$(filter %.cpp,$(FUZZ_$*_SRC))); do \
 	  $(FUZZ_CXX) -fsanitize=fuzzer-no-link,address,undefined -g -O1 $(FUZZ_$*_CFLAGS) \
