@@ -486,6 +486,9 @@ static uint32_t check_write(void *ctx, co_node_t *node, const co_od_entry_t *e, 
 {
     co_402_t *d = ctx;
     (void)node;
+    if (e->index == 0x607A) {
+        return 0;   /* the target, every cycle in CSP: any value (the core clips it) */
+    }
     int64_t sv;   /* the value as its type reads it, where a case needs it */
     switch (e->index) {
     case 0x6060:

@@ -84,6 +84,8 @@ static inline void co_emcy_clear(co_emcy_t *e, uint16_t code)
         co_emcy_clear_active(e, code);
     }
 }
+/* Whether any error is active (none: co_emcy_clear has nothing to do). */
+static inline bool co_emcy_any(const co_emcy_t *e) { return e->n_active != 0u; }
 static inline bool co_emcy_active(const co_emcy_t *e, uint16_t code)
 {
     for (unsigned i = 0; i < e->n_active; i++) {   /* none active: the usual case */

@@ -169,7 +169,7 @@ static void hb_rx(co_node_t *node, const co_frame_t *f)
 
 static void hb_process(co_node_t *node)
 {
-    unsigned lost = co_hb_timeouts(&node->hb, node->now_us);
+    unsigned lost = node->hb.watching != 0u ? co_hb_timeouts(&node->hb, node->now_us) : 0u;
     for (unsigned i = 0; lost != 0u && i < CO_OD_HB_CONSUMERS; i++) {
         if ((lost & (1u << i)) != 0u) {
             uint8_t id = node->hb.slot[i].node_id;
@@ -260,9 +260,10 @@ uint32_t co_node_write(co_node_t *node, const co_od_entry_t *e, const uint8_t *d
 }
 
 /* ---- dispatch ----------------------------------------------------------------------- */
-static void sync_rx(co_node_t *node, const co_frame_t *f, bool operational, uint32_t now_us)
+/* A SYNC when operational. */
+static void sync_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
 {
-    if (co_sync_rx(&node->sync, f, operational, now_us)) {
+    if (co_sync_rx(&node->sync, f, true, now_us)) {
         app_event(node, CO_EV_SYNC, 0);
     }
 }
@@ -291,7 +292,7 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
          * use the COB-ID of NMT, a heartbeat, LSS or the SDO server (CiA 301
          * restricts them; co_access refuses them for 0x1005 and the PDOs). */
         if (co_sync_is(&node->sync, id)) {
-            sync_rx(node, f, true, now_us);
+            sync_rx(node, f, now_us);
             return;
         }
         if (co_pdo_rpdo_of(&node->pdo, id, &n)) {
@@ -315,17 +316,13 @@ void co_node_rx(co_node_t *node, const co_frame_t *f, uint32_t now_us)
         node->cnt.rx_ignored++;
         return;
     }
-    bool operational = node->nmt == CO_NMT_OPERATIONAL;
+    /* pre-operational (operational: SYNC and RPDOs above) */
     if (co_sync_is(&node->sync, id)) {
-        sync_rx(node, f, operational, now_us);
+        (void)co_sync_rx(&node->sync, f, false, now_us);   /* a long one counted */
         return;
     }
     if (id == COB_SDO_RX + node->od.node_id) {
         co_sdo_rx(&node->sdo, f, now_us);
-        return;
-    }
-    if (operational && co_pdo_rpdo_of(&node->pdo, id, &n)) {
-        co_pdo_rx(&node->pdo, n, f, now_us);
         return;
     }
     node->cnt.rx_ignored++;

@@ -100,11 +100,22 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
         len += e->size;
     }
     c->len = (uint8_t)len;
-    /* 4 bytes copied per entry stay inside the RAM and, 3 past the values, inside the frame */
-    c->wide = RAM_IS_PDO_ORDER && len + 3u <= CO_FRAME_MAX_LEN;
-    for (unsigned i = 0; i < c->n; i++) {
-        if (c->dummy & (1u << i) || (size_t)c->off[i] + 4u > sizeof p->od->ram) {
-            c->wide = false;
+    c->inhibit_us = (uint32_t)c->inhibit * 100u;
+    c->event_us = (uint32_t)c->event_ms * 1000u;
+    /* A TPDO's runs: 8 bytes copied per run stay inside the RAM and, 8 past
+     * the values (the zeros after them), inside the frame. */
+    c->wide = tx && RAM_IS_PDO_ORDER && len + 8u <= CO_FRAME_MAX_LEN;
+    for (unsigned i = 0; c->wide && i < c->n; i++) {
+        unsigned k = c->nrun;
+        if (k != 0u && c->off[i] == c->run_off[k - 1u] + c->run_len[k - 1u] &&
+            c->run_len[k - 1u] + c->size[i] <= 8u) {
+            c->run_len[k - 1u] = (uint8_t)(c->run_len[k - 1u] + c->size[i]);   /* the next in RAM */
+        } else if ((size_t)c->off[i] + 8u <= sizeof p->od->ram) {
+            c->run_off[k] = c->off[i];
+            c->run_len[k] = c->size[i];
+            c->nrun++;
+        } else {
+            c->wide = false;   /* too near the RAM's end: entry by entry */
         }
     }
     if (tx) {
@@ -190,25 +201,30 @@ void co_pdo_written(co_pdo_t *p, const co_od_entry_t *e)
 }
 
 /* The mapped values into out, little-endian (co_od_read's encoding; the
- * entries are numeric, in RAM and fit the PDO: compile() saw to it), entry
- * by entry from the RAM at the offsets compile() resolved. Past the values
- * (c->len bytes) it may write 3 zero bytes (the wide copy): out has room. */
+ * entries are numeric, in RAM and fit the PDO: compile() saw to it), from
+ * the RAM at the offsets compile() resolved, and zeros past them to at least
+ * 8 bytes: run by run when wide (out has room for 8 bytes past the values),
+ * else entry by entry. */
 static inline void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *restrict out)
 {
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
-    const unsigned n = c->n;   /* locals: out may alias c (a byte pointer) */
-    const uint16_t *off = c->off;
-    const uint8_t *size = c->size;
     if (c->wide) {
-        /* the bytes as they lie, 4 at a time: the next entry overwrites what
-         * an entry of 1 or 2 bytes copied too many, zeros the last one's */
+        const unsigned n = c->nrun;   /* locals: out may alias c (a byte pointer) */
+        const uint16_t *off = c->run_off;
+        const uint8_t *len = c->run_len;
+        /* 8 bytes as they lie for each run: the next run overwrites what
+         * one copied too many, the zeros the last one's */
         for (unsigned i = 0; i < n; i++) {
-            memcpy(out, ram + off[i], 4u);
-            out += size[i];
+            memcpy(out, ram + off[i], 8u);
+            out += len[i];
         }
-        memset(out, 0, 3u);
+        memset(out, 0, 8u);
         return;
     }
+    const unsigned n = c->n;
+    const uint16_t *off = c->off;
+    const uint8_t *size = c->size;
+    memset(out, 0, 8u);
     for (unsigned i = 0; i < n; i++) {
         const uint8_t *v = ram + off[i];
         const unsigned sz = size[i];
@@ -238,19 +254,17 @@ static void tpdo_sent(co_tpdo_t *t, uint32_t now_us)
     t->pending = false;
 }
 
-/* TPDO t's values now into now (zeros past them to 8 bytes); true when
- * they differ from those it sent last (its frame holds them). */
-static inline bool tpdo_changed(const co_pdo_t *p, const co_tpdo_t *t, uint8_t *restrict now)
+/* Whether the values now (tpdo_pack()) differ from those TPDO t sent last
+ * (its frame holds them, zeros past them). */
+static inline bool tpdo_differs(const co_tpdo_t *t, const uint8_t *now)
 {
-    memset(now, 0, 8u);
-    tpdo_pack(p, &t->cfg, now);
     if (t->cfg.len <= 8u) {
         return memcmp(now, t->frame.data, 8u) != 0;   /* a fixed size: no library call */
     }
     return memcmp(now, t->frame.data, t->cfg.len) != 0;
 }
 
-/* Sends TPDO t with the values now (tpdo_changed()). */
+/* Sends TPDO t with the values now (tpdo_pack()). */
 static void tpdo_send(const co_pdo_t *p, co_tpdo_t *t, const uint8_t *now, uint32_t now_us)
 {
     if (t->cfg.len <= 8u) {
@@ -275,20 +289,25 @@ static inline uint32_t rpdo_value(const uint8_t *b, unsigned size)
     return v;
 }
 
+/* A mapping of one value and no dummy (a CSP target): checked, then
+ * stored, as rpdo_apply's passes would (inline: every SYNC in CSP). */
+static inline void rpdo_apply_one(co_pdo_t *p, const co_pdo_cfg_t *cfg, const uint8_t *data)
+{
+    const co_od_entry_t *e = cfg->map[0];
+    uint32_t v = rpdo_value(data, cfg->size[0]);
+    if (co_access_check_mapped(p->access, e, v, (cfg->ranged & 1u) != 0u) != 0u) {
+        p->cnt.rpdo_refused++;
+        return;
+    }
+    co_access_store_mapped(p->access, e, v);
+}
+
 static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
 {
     const co_pdo_cfg_t *cfg = &p->rpdo[n].cfg;
     const uint8_t count = cfg->n;
     if (count == 1u && cfg->dummy == 0u) {
-        /* One value (a CSP target): checked, then stored, as the passes
-         * below would */
-        const co_od_entry_t *e = cfg->map[0];
-        uint32_t v = rpdo_value(data, cfg->size[0]);
-        if (co_access_check_mapped(p->access, e, v, (cfg->ranged & 1u) != 0u) != 0u) {
-            p->cnt.rpdo_refused++;
-            return;
-        }
-        co_access_store_mapped(p->access, e, v);
+        rpdo_apply_one(p, cfg, data);
         return;
     }
     /* The entries copied: the application's hook runs between the two
@@ -320,7 +339,7 @@ static void rpdo_apply(co_pdo_t *p, unsigned n, const uint8_t *data)
     }
 }
 
-void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
+void co_pdo_rx_frame(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
 {
     co_rpdo_t *r = &p->rpdo[n];
     size_t need = r->cfg.len;
@@ -357,14 +376,15 @@ void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_us)
 void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us)
 {
     /* the masks change only with the parameters (classify()), never here */
-    for (unsigned n = 0, m = p->tx_sync; m != 0u; n++, m >>= 1) {
+    co_tpdo_t *t = p->tpdo;
+    for (unsigned m = p->tx_sync; m != 0u; t++, m >>= 1) {
         if ((m & 1u) == 0u) {
             continue;   /* not valid, or not synchronous */
         }
-        co_tpdo_t *t = &p->tpdo[n];
         if (t->cfg.type == 0u) {
-            uint8_t now[CO_FRAME_MAX_LEN + 3u];   /* + what tpdo_pack may write past the values */
-            if (tpdo_changed(p, t, now) || !t->sent_once) {
+            uint8_t now[CO_FRAME_MAX_LEN];
+            tpdo_pack(p, &t->cfg, now);
+            if (tpdo_differs(t, now) || !t->sent_once) {
                 tpdo_send(p, t, now, now_us);
             }
         } else {
@@ -386,7 +406,12 @@ void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us)
     for (unsigned n = 0; p->rx_pending != 0u && n < CO_N_PDO; n++) {
         if ((p->rx_pending & (1u << n)) != 0u) {
             p->rx_pending &= (uint8_t)~(1u << n);
-            rpdo_apply(p, n, p->rpdo[n].sync_data);
+            const co_rpdo_t *r = &p->rpdo[n];
+            if (r->cfg.n == 1u && r->cfg.dummy == 0u) {
+                rpdo_apply_one(p, &r->cfg, r->sync_data);
+            } else {
+                rpdo_apply(p, n, r->sync_data);
+            }
         }
     }
 }
@@ -394,28 +419,28 @@ void co_pdo_sync(co_pdo_t *p, uint8_t counter, uint32_t now_us)
 unsigned co_pdo_process(co_pdo_t *p, uint32_t now_us)
 {
     unsigned timed_out = 0;
-    for (unsigned n = 0, m = p->tx_event; m != 0u; n++, m >>= 1) {
-        co_tpdo_t *t = &p->tpdo[n];
+    co_tpdo_t *t = p->tpdo;
+    for (unsigned m = p->tx_event; m != 0u; t++, m >>= 1) {
         if ((m & 1u) == 0u) {
             continue;   /* not valid, or not event-driven */
         }
         uint32_t since = now_us - t->last_tx_us;
-        uint32_t event_us = (uint32_t)t->cfg.event_ms * 1000u;
-        uint32_t inhibit_us = (uint32_t)t->cfg.inhibit * 100u;
-        uint8_t now[CO_FRAME_MAX_LEN + 3u];   /* + what tpdo_pack may write past the values */
-        bool changed = tpdo_changed(p, t, now) || !t->sent_once || t->pending;
-        bool timer = event_us != 0u && since >= event_us;
-        if ((changed || timer) && (!t->sent_once || since >= inhibit_us)) {
+        if (t->sent_once && since < t->cfg.inhibit_us) {
+            continue;   /* inhibited: what changed goes when the time is over */
+        }
+        uint8_t now[CO_FRAME_MAX_LEN];
+        tpdo_pack(p, &t->cfg, now);
+        bool due = !t->sent_once || t->pending || (t->cfg.event_us != 0u && since >= t->cfg.event_us);
+        if (due || tpdo_differs(t, now)) {
             tpdo_send(p, t, now, now_us);
         }
     }
     for (unsigned n = 0, m = p->rx_watch; m != 0u; n++, m >>= 1) {
         co_rpdo_t *r = &p->rpdo[n];
-        uint32_t event_us = (uint32_t)r->cfg.event_ms * 1000u;
         if ((m & 1u) == 0u || !r->monitoring || r->timed_out) {
             continue;   /* not valid, no deadline, or not armed */
         }
-        if (now_us - r->last_rx_us > event_us) {
+        if (now_us - r->last_rx_us > r->cfg.event_us) {
             r->timed_out = true;
             (void)co_emcy_raise(p->emcy, CO_EMCY_RPDO_TIMEOUT, CO_EMCY_RPDO_TIMEOUT_ER,
                                 (uint8_t)(n + 1u));

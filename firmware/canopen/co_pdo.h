@@ -23,6 +23,7 @@
 
 #include <stdbool.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "co_access.h"
 #include "co_emcy.h"
@@ -38,6 +39,8 @@ typedef struct co_pdo_cfg {
     uint8_t type;          /* sub 2 */
     uint16_t inhibit;      /* sub 3 (TPDO), 100 us */
     uint16_t event_ms;     /* sub 5 */
+    uint32_t inhibit_us;   /* the two in us (a tick compares, no product) */
+    uint32_t event_us;
     uint8_t sync_start;    /* sub 6 (TPDO): the SYNC counter value it starts at, 0 = none */
     uint8_t n;             /* mapped entries resolved */
     uint8_t len;           /* their bytes */
@@ -47,7 +50,13 @@ typedef struct co_pdo_cfg {
     uint16_t ranged;       /* bit i: entry i's range is narrower than its type's
                               (an RPDO checks its value; else no check can refuse it) */
     uint16_t dummy;        /* bit i: entry i is a dummy (RPDOs: another node's bytes) */
-    bool wide;             /* every entry may be copied as 4 bytes (co_pdo.c, tpdo_pack) */
+    bool wide;             /* packed as runs, 8 bytes copied per run (co_pdo.c, tpdo_pack) */
+    /* TPDO, wide: the entries as runs that lie one after another in the
+     * OD's RAM, in the mapping's order, each 8 bytes at most (a run of
+     * entries is one copy). */
+    uint8_t nrun;
+    uint16_t run_off[CO_OD_PDO_MAX_ENTRIES];
+    uint8_t run_len[CO_OD_PDO_MAX_ENTRIES];
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
@@ -127,8 +136,25 @@ static inline bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
 }
 
 /* RPDO n received at now_us (applied now, or at the next SYNC when
- * synchronous). */
-void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
+ * synchronous). Inline: a cycle's RPDO -- synchronous, of its mapping's
+ * length on a classic bus, with nothing to clear (no EMCY active, no
+ * timeout) -- is kept for the SYNC here, as co_pdo_rx_frame would;
+ * co_pdo_rx_frame takes every other. */
+void co_pdo_rx_frame(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
+static inline void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us)
+{
+    co_rpdo_t *r = &p->rpdo[n];
+    if (frame->len == r->cfg.len && frame->len <= 8u && r->cfg.type <= 240u && !r->timed_out &&
+        !co_emcy_any(p->emcy)) {
+        r->last_rx_us = now_us;
+        r->monitoring = true;
+        memcpy(r->sync_data, frame->data, 8u);
+        r->sync_len = frame->len;
+        p->rx_pending |= (uint8_t)(1u << n);
+        return;
+    }
+    co_pdo_rx_frame(p, n, frame, now_us);
+}
 
 /* A SYNC at now_us, its counter (1-240; 0: a SYNC without one, or the node's
  * 0x1019 is 0): synchronous TPDOs sent, received synchronous RPDOs applied.

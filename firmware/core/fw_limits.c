@@ -52,15 +52,3 @@ bool fw_limits_outside(const fw_limits_t *lim, int32_t pos_mdeg)
     FW_ASSERT(lim != NULL);
     return pos_mdeg < lim->min_mdeg || pos_mdeg > lim->max_mdeg;
 }
-
-fw_err_t fw_limits_check_target(const fw_limits_t *lim, int32_t target_mdeg, int32_t pos_mdeg)
-{
-    FW_ASSERT(lim != NULL);
-    if (pos_mdeg > lim->max_mdeg && target_mdeg > pos_mdeg) {
-        return FW_ERR_AWAY;
-    }
-    if (pos_mdeg < lim->min_mdeg && target_mdeg < pos_mdeg) {
-        return FW_ERR_AWAY;
-    }
-    return FW_OK;
-}

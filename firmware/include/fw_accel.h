@@ -92,9 +92,10 @@ uint32_t fw_accel_update(fw_accel_t *acc, const int16_t raw[3]);
 static inline void fw_accel_read_mm_s2(const fw_accel_t *acc, int32_t out[3])
 {
     FW_ASSERT(acc != NULL && out != NULL);
-    for (unsigned i = 0; i < 3u; i++) {
-        out[i] = fw_round_i32(acc->filt_mm_s2[i]);
-    }
+    /* one statement per axis: inlined, the three stay in registers */
+    out[0] = fw_round_i32(acc->filt_mm_s2[0]);
+    out[1] = fw_round_i32(acc->filt_mm_s2[1]);
+    out[2] = fw_round_i32(acc->filt_mm_s2[2]);
 }
 
 /* Filtered reading in m/s^2, actuator frame. */

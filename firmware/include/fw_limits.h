@@ -83,7 +83,19 @@ static inline uint32_t fw_limits_clamp(const fw_limits_t *lim, int32_t target_md
 
 /* Would a target be refused because it leads further away from the range
  * while the actuator is outside (pos_mdeg above max and target above pos, or
- * the mirror)? FW_ERR_AWAY then, FW_OK otherwise. */
-fw_err_t fw_limits_check_target(const fw_limits_t *lim, int32_t target_mdeg, int32_t pos_mdeg);
+ * the mirror)? FW_ERR_AWAY then, FW_OK otherwise. Inline: a CSP target
+ * comes every cycle. */
+static inline fw_err_t fw_limits_check_target(const fw_limits_t *lim, int32_t target_mdeg,
+                                              int32_t pos_mdeg)
+{
+    FW_ASSERT(lim != NULL);
+    if (pos_mdeg > lim->max_mdeg && target_mdeg > pos_mdeg) {
+        return FW_ERR_AWAY;
+    }
+    if (pos_mdeg < lim->min_mdeg && target_mdeg < pos_mdeg) {
+        return FW_ERR_AWAY;
+    }
+    return FW_OK;
+}
 
 #endif /* FW_LIMITS_H */

@@ -39,14 +39,47 @@ static void sync_at(uint32_t now)
     co_node_rx(&node, &f, now);
 }
 
+/* Node 4 on a CAN FD bus, with this file's hooks or none. */
+static void fd_node_up(bool hooks)
+{
+    memset(&bus, 0, sizeof bus);
+    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
+                         .send_ctx = &bus, .fd_bus = true};
+    if (hooks) {
+        cfg.app = (co_app_t){.written = on_written, .event = on_event};
+    }
+    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+}
+
+/* PDO comm (0x14xx, 0x18xx) valid on cob with the n entries of map, written
+ * over SDO as CiA 301 has it (not valid first, the count 0 while mapping). */
+static void remap(uint16_t comm, uint32_t cob, const uint32_t *map, uint8_t n)
+{
+    const uint16_t mapping = (uint16_t)(comm + 0x200u);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, comm, 1, cob | 0x80000000u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, mapping, 0, 0, 1, 0), 0);
+    for (uint8_t i = 0; i < n; i++) {
+        ck_assert_uint_eq(sdo_dl(&node, &bus, mapping, (uint8_t)(i + 1u), map[i], 4, 0), 0);
+    }
+    ck_assert_uint_eq(sdo_dl(&node, &bus, mapping, 0, n, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, comm, 1, cob, 4, 0), 0);
+}
+
 START_TEST(no_pdo_before_operational)
 {
     node.od.ram.position_actual = 1234;
     fake_clear(&bus);
+    uint32_t ignored = node.cnt.rx_ignored;
     sync_at(10);
     co_node_process(&node, 20);
     ck_assert_int_eq(fake_count(&bus, 0x184), 0);
     ck_assert_int_eq(fake_count(&bus, 0x284), 0);
+    /* the SYNC consumer's, pre-operational too: not ignored, a long one counted */
+    ck_assert_uint_eq(node.cnt.rx_ignored, ignored);
+    co_frame_t s = {.id = 0x80, .len = 2};
+    co_node_rx(&node, &s, 30);
+    ck_assert_uint_eq(node.sync.bad_len, 1);
+    ck_assert_uint_eq(node.cnt.rx_ignored, ignored);
 }
 END_TEST
 
@@ -106,8 +139,8 @@ START_TEST(sync_tpdos)
 END_TEST
 
 /* A TPDO's bytes past its values are zero whatever lies beside the mapped
- * objects in the OD's RAM (co_pdo.c copies them 4 bytes at a time), and a
- * change beside them is no change of the TPDO. */
+ * objects in the OD's RAM (co_pdo.c copies 8 bytes for each run of adjacent
+ * entries), and a change beside them is no change of the TPDO. */
 START_TEST(tpdo_bytes_past_the_values_are_zero)
 {
     node.od.ram.position_demand = 0xFFFFFFFFu;      /* beside 0x6061, TPDO1's last */
@@ -282,11 +315,7 @@ END_TEST
  * field at its offset; SDO answers and the heartbeat stay classic. */
 START_TEST(fd_bus_maps_28_bytes_and_sends_fd_frames)
 {
-    co_app_t app = {.written = on_written, .event = on_event};
-    memset(&bus, 0, sizeof bus);
-    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
-                         .send_ctx = &bus, .app = app, .fd_bus = true};
-    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    fd_node_up(true);
     ck_assert_uint_eq(map_fd_tpdo1(), 0);
     const co_frame_t *a = fake_last(&bus, 0x584);
     ck_assert_ptr_nonnull(a);
@@ -335,10 +364,7 @@ END_TEST
  * written with 16 entries of at most 32 bits, so the check is the sum. */
 START_TEST(fd_bus_takes_64_bytes)
 {
-    memset(&bus, 0, sizeof bus);
-    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
-                         .send_ctx = &bus, .fd_bus = true};
-    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    fd_node_up(false);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 0), CO_SDO_AB_UNSUPPORTED);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1801, 1, 0xC0000284u, 4, 0), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1A01, 0, 0, 1, 0), 0);
@@ -357,6 +383,76 @@ START_TEST(fd_bus_takes_64_bytes)
 }
 END_TEST
 
+/* On an FD bus, a TPDO of entries that lie one after another in the OD's
+ * RAM (0x6062, 0x6064, 0x606C: 12 bytes; 0x2010, 0x2011; 0x2020 sub 1-3)
+ * with others between them: every value in its place, zeros past them to
+ * the FD length (co_pdo.c copies the runs of adjacent entries, at most 8
+ * bytes a run). */
+static const uint32_t adjacent_tpdo2[] = {
+    0x60620020u, 0x60640020u, 0x606C0020u, 0x60410010u, 0x20100010u,
+    0x20110010u, 0x10010008u, 0x20200110u, 0x20200210u, 0x20200310u};
+#define ADJACENT_N (sizeof adjacent_tpdo2 / sizeof adjacent_tpdo2[0])
+
+START_TEST(fd_tpdo_of_entries_adjacent_in_ram)
+{
+    fd_node_up(false);
+    remap(0x1801, 0x40000284u, adjacent_tpdo2, ADJACENT_N);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_od_ram_t *r = &node.od.ram;
+    r->position_demand = 0x14131211u;
+    r->position_actual = 0x24232221u;
+    r->velocity_actual = 0x34333231u;
+    r->statusword = 0x4241u;
+    r->temperature_dC = 0x5251u;
+    r->derated_cap_permille = 0x6261u;
+    r->error_register = 0x71u;
+    r->accel_x = 0x8281u;
+    r->accel_y = 0x9291u;
+    r->accel_z = 0xA2A1u;
+    fake_clear(&bus);
+    sync_at(1000);
+    const co_frame_t *f = fake_last(&bus, 0x284);
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(f->flags, CO_FRAME_FD);
+    ck_assert_uint_eq(f->len, 32);   /* 25 bytes mapped */
+    size_t pos = 0;
+    for (unsigned i = 0; i < ADJACENT_N; i++) {
+        const co_od_entry_t *e =
+            co_od_find((uint16_t)(adjacent_tpdo2[i] >> 16), (uint8_t)(adjacent_tpdo2[i] >> 8), NULL);
+        ck_assert_ptr_nonnull(e);
+        uint8_t want[4];
+        ck_assert_uint_eq(co_od_read(&node.od, e, want, sizeof want), e->size);
+        ck_assert_mem_eq(&f->data[pos], want, e->size);
+        pos += e->size;
+    }
+    ck_assert_uint_eq(pos, 25);
+    for (; pos < 32; pos++) {
+        ck_assert_uint_eq(f->data[pos], 0);
+    }
+}
+END_TEST
+
+/* On an FD bus, a synchronous RPDO of 12 bytes (an FD length: a frame of
+ * exactly its mapping, dummy entries in it) is kept whole for the SYNC. */
+START_TEST(fd_bus_sync_rpdo_of_12_bytes)
+{
+    fd_node_up(true);
+    static const uint32_t map[] = {0x607A0020u, 0x00070020u, 0x60400010u, 0x60600008u, 0x00050008u};
+    remap(0x1401, 0x304u, map, sizeof map / sizeof map[0]);
+    ck_assert_uint_eq(node.pdo.rpdo[1].cfg.len, 12);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_frame_t r = {.id = 0x304, .len = 12, .flags = CO_FRAME_FD,
+                    .data = {0x20, 0x4E, 0, 0, 0xFF, 0xFF, 0xFF, 0xFF, 0x0F, 0x00, 0x08, 0xFF}};
+    co_node_rx(&node, &r, 1000);
+    ck_assert_uint_eq(node.od.ram.target_position, 0);   /* synchronous: at the next SYNC */
+    sync_at(1100);
+    ck_assert_int_eq((int32_t)node.od.ram.target_position, 20000);
+    ck_assert_uint_eq(node.od.ram.controlword, 0x0F);
+    ck_assert_uint_eq(node.od.ram.modes_of_operation, 8);
+    ck_assert_uint_eq(node.pdo.cnt.rpdo_long, 0);
+}
+END_TEST
+
 /* The master's shared RPDO (jaco2_pdo.py, map fd_shared): node 4, slot 3 of
  * 9 (6 bytes each), maps CiA 301 dummy entries over the other slots and its
  * controlword and target in its own, on COB-ID 0x200 (the DCF's values,
@@ -372,12 +468,8 @@ static const uint32_t shared_rpdo1_node4[] = {
 
 START_TEST(fd_bus_shared_rpdo_with_dummy_entries)
 {
-    co_app_t app = {.written = on_written, .event = on_event};
-    memset(&bus, 0, sizeof bus);
     written_6040 = 0;
-    co_node_cfg_t cfg = {.node_id = 4, .kind = CO_OD_KIND_SMALL, .send = fake_send,
-                         .send_ctx = &bus, .app = app, .fd_bus = true};
-    ck_assert_int_eq(co_node_init(&node, &cfg, 0), CO_OK);
+    fd_node_up(true);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 1, 0x80000200u, 4, 0), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1400, 2, 1, 1, 0), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1600, 0, 0, 1, 0), 0);
@@ -491,6 +583,38 @@ START_TEST(rpdo_deadline_raises_emcy_once)
 }
 END_TEST
 
+
+/* The synchronous RPDO (RPDO2, the target) as the asynchronous one above: a
+ * short frame raises 0x8210 and a good one clears it; after its deadline
+ * (0x8250) the next one clears the timeout; both are kept for the SYNC. */
+START_TEST(sync_rpdo_clears_short_and_deadline_emcy)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1401, 5, 50, 2, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    co_frame_t shrt = {.id = 0x304, .len = 2, .data = {0x10, 0x27}};
+    co_node_rx(&node, &shrt, 1000);
+    ck_assert(co_emcy_active(&node.emcy, 0x8210));
+    co_frame_t r2 = {.id = 0x304, .len = 4, .data = {0x10, 0x27, 0, 0}};   /* 10000 */
+    co_node_rx(&node, &r2, 2000);
+    ck_assert(!co_emcy_active(&node.emcy, 0x8210));
+    ck_assert_uint_eq(node.od.ram.target_position, 0);   /* waits for SYNC */
+    sync_at(3000);
+    ck_assert_uint_eq(node.od.ram.target_position, 10000);
+    for (uint32_t t = 3000; t < 200000; t += 1000) {
+        co_node_process(&node, t);
+    }
+    ck_assert_int_eq(ev_rpdo_timeout, 1);
+    ck_assert(co_emcy_active(&node.emcy, 0x8250));
+    ck_assert(node.pdo.rpdo[1].timed_out);
+    r2.data[0] = 0x20;   /* 20000 */
+    r2.data[1] = 0x4E;
+    co_node_rx(&node, &r2, 200000);
+    ck_assert(!co_emcy_active(&node.emcy, 0x8250));
+    ck_assert(!node.pdo.rpdo[1].timed_out);
+    sync_at(201000);
+    ck_assert_uint_eq(node.od.ram.target_position, 20000);
+}
+END_TEST
 
 START_TEST(acyclic_synchronous_tpdo_sends_on_change_only)
 {
@@ -700,10 +824,13 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, classic_bus_refuses_a_mapping_over_8_bytes);
     tcase_add_test(t, fd_bus_maps_28_bytes_and_sends_fd_frames);
     tcase_add_test(t, fd_bus_takes_64_bytes);
+    tcase_add_test(t, fd_tpdo_of_entries_adjacent_in_ram);
+    tcase_add_test(t, fd_bus_sync_rpdo_of_12_bytes);
     tcase_add_test(t, fd_bus_shared_rpdo_with_dummy_entries);
     tcase_add_test(t, dummy_entries_checked);
     tcase_add_test(t, tpdo_inhibit_time);
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
+    tcase_add_test(t, sync_rpdo_clears_short_and_deadline_emcy);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
     tcase_add_test(t, sync_start_value_sets_a_tpdos_phase);
