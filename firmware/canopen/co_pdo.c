@@ -69,8 +69,8 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
     memset(c, 0, sizeof *c);
     c->cob = get(p, comm, 1);
     c->type = (uint8_t)get(p, comm, 2);
-    c->inhibit = tx ? (uint16_t)get(p, comm, 3) : 0u;
-    c->event_ms = (uint16_t)get(p, comm, 5);
+    c->inhibit_us = tx ? (uint32_t)(uint16_t)get(p, comm, 3) * 100u : 0u;
+    c->event_us = (uint32_t)(uint16_t)get(p, comm, 5) * 1000u;
     c->sync_start = tx ? (uint8_t)get(p, comm, 6) : 0u;
     uint32_t count = get(p, map, 0);
     size_t len = 0;
@@ -100,22 +100,24 @@ static void compile(co_pdo_t *p, bool tx, unsigned n)
         len += e->size;
     }
     c->len = (uint8_t)len;
-    c->inhibit_us = (uint32_t)c->inhibit * 100u;
-    c->event_us = (uint32_t)c->event_ms * 1000u;
-    /* A TPDO's runs: 8 bytes copied per run stay inside the RAM and, 8 past
-     * the values (the zeros after them), inside the frame. */
+    /* A TPDO's runs (in place of its entries, run k <= entry i): 8 bytes
+     * copied per run stay inside the RAM and, 8 past the values (the zeros
+     * after them), inside the frame; else it stays entry by entry. */
     c->wide = tx && RAM_IS_PDO_ORDER && len + 8u <= CO_FRAME_MAX_LEN;
     for (unsigned i = 0; c->wide && i < c->n; i++) {
-        unsigned k = c->nrun;
-        if (k != 0u && c->off[i] == c->run_off[k - 1u] + c->run_len[k - 1u] &&
-            c->run_len[k - 1u] + c->size[i] <= 8u) {
-            c->run_len[k - 1u] = (uint8_t)(c->run_len[k - 1u] + c->size[i]);   /* the next in RAM */
-        } else if ((size_t)c->off[i] + 8u <= sizeof p->od->ram) {
-            c->run_off[k] = c->off[i];
-            c->run_len[k] = c->size[i];
-            c->nrun++;
+        if ((size_t)c->off[i] + 8u > sizeof p->od->ram) {
+            c->wide = false;   /* too near the RAM's end */
+        }
+    }
+    for (unsigned i = 0; c->wide && i < c->n; i++) {
+        const unsigned k = c->nrun;
+        if (k != 0u && c->off[i] == c->off[k - 1u] + c->size[k - 1u] &&
+            c->size[k - 1u] + c->size[i] <= 8u) {
+            c->size[k - 1u] = (uint8_t)(c->size[k - 1u] + c->size[i]);   /* the next in RAM */
         } else {
-            c->wide = false;   /* too near the RAM's end: entry by entry */
+            c->off[k] = c->off[i];
+            c->size[k] = c->size[i];
+            c->nrun++;
         }
     }
     if (tx) {
@@ -141,7 +143,7 @@ static void classify(co_pdo_t *p)
         if ((t->cob & PDO_INVALID) == 0u && t->type >= 254u) {
             p->tx_event |= (uint8_t)(1u << n);
         }
-        if ((r->cob & PDO_INVALID) == 0u && r->event_ms != 0u) {
+        if ((r->cob & PDO_INVALID) == 0u && r->event_us != 0u) {
             p->rx_watch |= (uint8_t)(1u << n);
         }
     }
@@ -210,8 +212,8 @@ static inline void tpdo_pack(const co_pdo_t *p, const co_pdo_cfg_t *c, uint8_t *
     const uint8_t *ram = (const uint8_t *)&p->od->ram;
     if (c->wide) {
         const unsigned n = c->nrun;   /* locals: out may alias c (a byte pointer) */
-        const uint16_t *off = c->run_off;
-        const uint8_t *len = c->run_len;
+        const uint16_t *off = c->off;
+        const uint8_t *len = c->size;
         /* 8 bytes as they lie for each run: the next run overwrites what
          * one copied too many, the zeros the last one's */
         for (unsigned i = 0; i < n; i++) {

@@ -37,26 +37,23 @@
 typedef struct co_pdo_cfg {
     uint32_t cob;          /* 0x14xx/0x18xx sub 1 */
     uint8_t type;          /* sub 2 */
-    uint16_t inhibit;      /* sub 3 (TPDO), 100 us */
-    uint16_t event_ms;     /* sub 5 */
-    uint32_t inhibit_us;   /* the two in us (a tick compares, no product) */
-    uint32_t event_us;
+    uint32_t inhibit_us;   /* sub 3 (TPDO, 100 us) in us */
+    uint32_t event_us;     /* sub 5 (ms) in us */
     uint8_t sync_start;    /* sub 6 (TPDO): the SYNC counter value it starts at, 0 = none */
     uint8_t n;             /* mapped entries resolved */
     uint8_t len;           /* their bytes */
     const co_od_entry_t *map[CO_OD_PDO_MAX_ENTRIES];
-    uint16_t off[CO_OD_PDO_MAX_ENTRIES]; /* entry i: offset in the OD's RAM ... */
-    uint8_t size[CO_OD_PDO_MAX_ENTRIES]; /* ... and bytes (1, 2, 4): packed with no look-up */
+    /* Entry i: offset in the OD's RAM and bytes (1, 2, 4), packed with no
+     * look-up. A wide TPDO holds runs here instead: nrun of them, each the
+     * entries that lie one after another in RAM in the mapping's order, up
+     * to 8 bytes (a run is one copy). */
+    uint16_t off[CO_OD_PDO_MAX_ENTRIES];
+    uint8_t size[CO_OD_PDO_MAX_ENTRIES];
+    uint8_t nrun;
     uint16_t ranged;       /* bit i: entry i's range is narrower than its type's
                               (an RPDO checks its value; else no check can refuse it) */
     uint16_t dummy;        /* bit i: entry i is a dummy (RPDOs: another node's bytes) */
-    bool wide;             /* packed as runs, 8 bytes copied per run (co_pdo.c, tpdo_pack) */
-    /* TPDO, wide: the entries as runs that lie one after another in the
-     * OD's RAM, in the mapping's order, each 8 bytes at most (a run of
-     * entries is one copy). */
-    uint8_t nrun;
-    uint16_t run_off[CO_OD_PDO_MAX_ENTRIES];
-    uint8_t run_len[CO_OD_PDO_MAX_ENTRIES];
+    bool wide;             /* TPDO packed as runs, 8 bytes copied per run (co_pdo.c, tpdo_pack) */
 } co_pdo_cfg_t;
 
 typedef struct co_tpdo {
