@@ -121,8 +121,9 @@ endif
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
 	@echo "make test          install what is missing, build everything, run every suite"
-	@echo "                   (TEST_JOBS=N: N suites at a time, tests/run_suites.sh -j N;"
-	@echo "                   the build before them: BUILD_JOBS jobs, default the cores)"
+	@echo "                   (TEST_JOBS=N: N suites at a time, default 2 with 2 cores or more,"
+	@echo "                   tests/run_suites.sh -j N; the build before them: BUILD_JOBS jobs,"
+	@echo "                   default the cores)"
 	@echo "make all           build everything (host builds use ASan + UBSan; build/opt/bin: -O2)"
 	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
@@ -148,12 +149,15 @@ deps:
 all: $(ALL_TARGETS) $(UNIT_TESTS)
 
 # One line per suite, then the total. The suites are listed in tests/suites.txt
-# plus every unit-test program. TEST_JOBS suites at a time (tests/run_suites.sh
-# -j: the longest first, one @heavy suite at a time; docs/build.md).
-TEST_JOBS ?= 1
-# The build before the suites runs BUILD_JOBS jobs at a time (the machine's
-# cores), unless make was given -j itself (its jobserver is used then).
+# plus every unit-test program. The build before the suites runs BUILD_JOBS
+# jobs at a time (the machine's cores), unless make was given -j itself (its
+# jobserver is used then). TEST_JOBS suites at a time (tests/run_suites.sh -j:
+# the longest first, one @heavy suite at a time; docs/build.md): two where
+# there are two cores or more, so that the light suites run on one core while a
+# qemu guest or the fault campaign keeps the other busy (docs/performance.md,
+# "make test"), one on a single core.
 BUILD_JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+TEST_JOBS ?= $(if $(filter 1,$(BUILD_JOBS)),1,2)
 test:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory $(if $(filter -j% --jobserver%,$(MAKEFLAGS)),,-j$(BUILD_JOBS)) all firmware-arm-build
