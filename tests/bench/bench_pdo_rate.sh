@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The SYNC rate on classic CAN (docs/performance.md): jaco2-sim (nine node
 # processes with the arm's physics) on the simulated bus at 1 Mbit/s, then
-# `build/bin/jaco2 telemetry --rate RATE` for SECONDS, and an LCM subscriber
+# `jaco2 telemetry --rate RATE` for SECONDS, and an LCM subscriber
 # beside it. Prints the PDO map the master picked with its frame budget, the
 # SYNCs sent, the statuses published and received, and the bus load the
 # master measured (exact stuffed frames, wire time over the last second).
@@ -15,7 +15,11 @@ set -u
 cd "$(dirname "$0")/../.."
 RATE=${1:-400}
 SECS=${2:-20}
-JACO2=${JACO2:-build/bin/jaco2}
+# The daemon make run runs, optimised (build/opt/bin; JACO2=build/bin/jaco2:
+# the sanitized one), as the simulated arm: its latency is the product's,
+# ASan's and UBSan's checks are not.
+JACO2=${JACO2:-build/opt/bin/jaco2}
+[ -x "$JACO2" ] || JACO2=build/bin/jaco2
 SIM=build/opt/bin/jaco2-sim
 [ -x "$SIM" ] || SIM=build/bin/jaco2-sim
 if [ "${BENCH_RATE_INNER:-}" != 1 ]; then
@@ -84,5 +88,5 @@ p50=$(sed -n 's/.*status published p50 \([0-9]*\) us.*/\1/p' <<<"$lat")
 p99=$(sed -n 's/.*status published p50 [0-9]* us, p99 \([0-9]*\) us.*/\1/p' <<<"$lat")
 wire=$(sed -n 's/.*wire time of a cycle \([0-9]*\) us.*/\1/p' <<<"$lat")
 bench_row "host cycle latency at $RATE Hz: SYNC to status on LCM, p99" "<= wire time + 200 us" \
-  "p50 ${p50:-?} us, p99 ${p99:-?} us" "wire time of a cycle ${wire:-?} us" \
+  "p50 ${p50:-?} us, p99 ${p99:-?} us ($JACO2)" "wire time of a cycle ${wire:-?} us" \
   "$(awk -v p="${p99:-0}" -v w="${wire:-0}" 'BEGIN { printf "%.2f", (p > 0 ? (w + 200) / p : 0) }')"

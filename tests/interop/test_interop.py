@@ -231,9 +231,17 @@ def test_pdo_mapping_read_and_change(network, nodes):
     assert node.sdo[0x1A03][2].raw == 0x60640020
     assert node.sdo[0x1803][2].raw == 2
     node.nmt.state = "OPERATIONAL"
-    network.sync.transmit()
-    network.sync.transmit()
-    assert node.tpdo[4].wait_for_reception(timeout=5.0) is not None
+    # python-canopen's wait_for_reception() waits for a TPDO that comes after
+    # the call: with two SYNCs sent first, a TPDO4 that came before the call
+    # was missed. TPDO4 goes at every second SYNC: one SYNC, then a wait, until
+    # it has come.
+    got = None
+    for _ in range(20):
+        network.sync.transmit()
+        got = node.tpdo[4].wait_for_reception(timeout=0.5)
+        if got is not None:
+            break
+    assert got is not None, "no TPDO4 after 20 SYNCs"
     assert node.tpdo[4]["Position actual value"].raw == 0
     # The standard checks.
     with pytest.raises(SdoAbortedError) as e:
