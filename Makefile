@@ -156,8 +156,9 @@ all: $(ALL_TARGETS) $(UNIT_TESTS)
 # there are two cores or more, so that the light suites run on one core while a
 # qemu guest or the fault campaign keeps the other busy (docs/performance.md,
 # "make test"), one on a single core.
-BUILD_JOBS ?= $(shell nproc 2>/dev/null || echo 1)
-TEST_JOBS ?= $(if $(filter 1,$(BUILD_JOBS)),1,2)
+NPROC      := $(shell nproc 2>/dev/null || echo 1)
+BUILD_JOBS ?= $(NPROC)
+TEST_JOBS  ?= $(if $(filter 1,$(NPROC)),1,2)
 test:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory $(if $(filter -j% --jobserver%,$(MAKEFLAGS)),,-j$(BUILD_JOBS)) all firmware-arm-build

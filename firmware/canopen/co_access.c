@@ -52,8 +52,16 @@ static uint32_t check_map(uint32_t m, bool tx)
     return 0;
 }
 
-/* A communication parameter (0x14xx, 0x18xx) of a PDO whose COB-ID is cob. */
-static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob, bool tx,
+/* A TPDO's SYNC start value the SYNC counter never reaches (the counter on,
+ * 0x1019 2..240, and the start value past it) would keep the TPDO off the bus. */
+static bool start_past_counter(bool tx, uint32_t start, uint8_t sync_overflow)
+{
+    return tx && sync_overflow >= 2u && start > sync_overflow;
+}
+
+/* A communication parameter (0x14xx, 0x18xx) of a PDO whose COB-ID is cob and
+ * (a TPDO) whose SYNC start value is start. */
+static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob, bool tx, uint32_t start,
                                uint8_t sync_overflow)
 {
     bool valid = (cob & PDO_INVALID) == 0u;
@@ -69,6 +77,9 @@ static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob, bool tx,
             if (co_cob_restricted(v & 0x7FFu)) {
                 return CO_SDO_AB_VALUE_RANGE;
             }
+            if (start_past_counter(tx, start, sync_overflow)) {
+                return CO_SDO_AB_PARAM_INCOMPAT;  /* valid with a start value never reached */
+            }
         }
         return 0;
     case 2:
@@ -78,7 +89,7 @@ static uint32_t check_pdo_comm(uint8_t sub, uint32_t v, uint32_t cob, bool tx,
     case 6:
         /* a TPDO's SYNC start value: with the counter on (0x1019 2..240) one the
          * counter reaches; with it off any (unused until 0x1019 is set) */
-        return (tx && sync_overflow >= 2u && v > sync_overflow) ? CO_SDO_AB_PARAM_INCOMPAT : 0u;
+        return start_past_counter(tx, v, sync_overflow) ? CO_SDO_AB_PARAM_INCOMPAT : 0u;
     default:
         return 0;
     }
@@ -124,7 +135,8 @@ static uint32_t check_pdo(const co_od_t *od, const co_od_entry_t *e, uint32_t v,
     unsigned n = idx & 0x3u;
     uint32_t cob = co_od_get_at(od, (uint16_t)((tx ? TPDO_COMM : RPDO_COMM) + n), 1);
     if (comm) {
-        return check_pdo_comm(e->sub, v, cob, tx, od->ram.sync_overflow);
+        uint32_t start = tx ? co_od_get_at(od, (uint16_t)(TPDO_COMM + n), 6) : 0u;
+        return check_pdo_comm(e->sub, v, cob, tx, start, od->ram.sync_overflow);
     }
     if (!mapping) {
         return 0;
@@ -165,9 +177,12 @@ static uint32_t check_comm(const co_access_t *a, const co_od_entry_t *e, uint32_
         if (v == 1u) {
             return CO_SDO_AB_VALUE_RANGE;
         }
-        /* a counter every TPDO's SYNC start value lies within */
+        /* a counter every valid TPDO's SYNC start value lies within (an invalid
+         * one's is checked when it is made valid) */
         for (uint16_t n = 0; v != 0u && n < N_PDO; n++) {
-            if (co_od_get_at(a->od, (uint16_t)(TPDO_COMM + n), 6) > v) {
+            uint16_t comm = (uint16_t)(TPDO_COMM + n);
+            if ((co_od_get_at(a->od, comm, 1) & PDO_INVALID) == 0u &&
+                start_past_counter(true, co_od_get_at(a->od, comm, 6), (uint8_t)v)) {
                 return CO_SDO_AB_PARAM_INCOMPAT;
             }
         }

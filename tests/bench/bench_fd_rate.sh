@@ -15,8 +15,10 @@ cd "$(dirname "$0")/../.."
 RATE=${1:-1000}
 SECS=${2:-20}
 DBR=${3:-8000000}
-JACO2=${JACO2:-build/opt/bin/jaco2}
-[ -x "$JACO2" ] || JACO2=build/bin/jaco2
+if [ -z "${JACO2:-}" ]; then
+	JACO2=build/opt/bin/jaco2
+	[ -x "$JACO2" ] || JACO2=build/bin/jaco2
+fi
 MAX=$("$JACO2" telemetry --bus sim:/nonexistent --rate "$RATE" --duration 1 2>&1 |
       sed -n 's/.*on a CAN FD bus.* at most \([0-9]*\) Hz.*/\1/p')
 if [ -n "$MAX" ]; then

@@ -18,8 +18,10 @@ SECS=${2:-20}
 # The daemon make run runs, optimised (build/opt/bin; JACO2=build/bin/jaco2:
 # the sanitized one), as the simulated arm: its latency is the product's,
 # ASan's and UBSan's checks are not.
-JACO2=${JACO2:-build/opt/bin/jaco2}
-[ -x "$JACO2" ] || JACO2=build/bin/jaco2
+if [ -z "${JACO2:-}" ]; then
+	JACO2=build/opt/bin/jaco2
+	[ -x "$JACO2" ] || JACO2=build/bin/jaco2
+fi
 SIM=build/opt/bin/jaco2-sim
 [ -x "$SIM" ] || SIM=build/bin/jaco2-sim
 if [ "${BENCH_RATE_INNER:-}" != 1 ]; then
@@ -73,14 +75,14 @@ map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z_]*\) (budget \([0-9.]*\) 
 if [ -n "$DBR" ]; then
   bench_row "CAN FD at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
     ">= 1000 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
-    "PDO map ${map:-?}; 1/$((DBR / 1000000)) Mbit/s" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
-      'BEGIN { printf "%.2f", (s > 0 ? (g / s) * (r / 1000) : 0) }')"
+    "PDO map ${map:-?}; 1/$((DBR / 1000000)) Mbit/s" "$(ratio_fmt "$(awk -v g="${got:-0}" -v s="${syncs:-0}" \
+      -v r="$RATE" 'BEGIN { printf "%.9g", (s > 0 ? (g / s) * (r / 1000) : 0) }')")"
   exit 0
 fi
 bench_row "classic CAN at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \
   ">= 400 Hz, every SYNC" "${got:-0} of ${syncs:-?} SYNCs, load max ${maxload:-?} %" \
-  "PDO map ${map:-?}" "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
-    'BEGIN { printf "%.2f", (s > 0 ? (g / s) * (r / 400) : 0) }')"
+  "PDO map ${map:-?}" "$(ratio_fmt "$(awk -v g="${got:-0}" -v s="${syncs:-0}" -v r="$RATE" \
+    'BEGIN { printf "%.9g", (s > 0 ? (g / s) * (r / 400) : 0) }')")"
 # and the host's cycle latency: SYNC to the status on LCM, against the wire
 # time of the cycle's frames measured in the same run plus 200 us
 lat=$(sed -n 's/^jaco2 telemetry: cycle latency from SYNC: //p' "$T/daemon.log")
@@ -89,4 +91,4 @@ p99=$(sed -n 's/.*status published p50 [0-9]* us, p99 \([0-9]*\) us.*/\1/p' <<<"
 wire=$(sed -n 's/.*wire time of a cycle \([0-9]*\) us.*/\1/p' <<<"$lat")
 bench_row "host cycle latency at $RATE Hz: SYNC to status on LCM, p99" "<= wire time + 200 us" \
   "p50 ${p50:-?} us, p99 ${p99:-?} us ($JACO2)" "wire time of a cycle ${wire:-?} us" \
-  "$(awk -v p="${p99:-0}" -v w="${wire:-0}" 'BEGIN { printf "%.2f", (p > 0 ? (w + 200) / p : 0) }')"
+  "$(ratio_fmt "$(awk -v p="${p99:-0}" -v w="${wire:-0}" 'BEGIN { printf "%.9g", (p > 0 ? (w + 200) / p : 0) }')")"

@@ -18,9 +18,20 @@ bench_row() {
   fi
 }
 
+# ratio_fmt X [DIGITS]: X with DIGITS decimals (default 2), rounded, except
+# that a ratio below 1 never reads 1 or more (18701 of 18702 SYNCs is 0.99,
+# not 1.00: ">= 1" is "the goal is met").
+ratio_fmt() {
+  awk -v x="$1" -v d="${2:-2}" 'BEGIN {
+    s = sprintf("%." d "f", x)
+    if (x < 1 && s + 0 >= 1) s = sprintf("%." d "f", 1 - 10 ^ -d)
+    print s }'
+}
 # goal_ratio MEASURED GOAL le|ge -> measured over goal as ">= 1 is met".
 goal_ratio() {
-  awk -v m="$1" -v g="$2" -v d="$3" 'BEGIN {
+  local r
+  r=$(awk -v m="$1" -v g="$2" -v d="$3" 'BEGIN {
     if (m <= 0 || g <= 0) { print "-"; exit }
-    printf "%.2f", d == "le" ? g / m : m / g }'
+    printf "%.9g", d == "le" ? g / m : m / g }')
+  if [ "$r" = - ]; then echo -; else ratio_fmt "$r"; fi
 }

@@ -92,5 +92,5 @@ if [ -n "${BENCH_ROWS:-}" ] || [ "${SOAK_ROW:-}" = 1 ]; then
   . tests/bench/lib.sh
   bench_row "soak ${S} s at $R Hz: LCM statuses per SYNC sent" "every SYNC, flat memory" \
     "$rec of $span, $missing missing, $late late, RSS +$growth kB" "frames lost in the nodes $lost" \
-    "$(awk -v r="$rec" -v s="$span" 'BEGIN { printf "%.3f", s ? r / s : 0 }')"
+    "$(ratio_fmt "$(awk -v r="$rec" -v s="$span" 'BEGIN { printf "%.9g", s ? r / s : 0 }')" 3)"
 fi

@@ -58,13 +58,13 @@ trap 'stop_nodes; rm -rf "$TMP"' EXIT
 # TCG (its binary and libraries translated anew): the checks read a log once,
 # in one awk, and time with bash's own clock. (Six joints checked with a
 # grep, sed and awk pipeline each took about 30 s.)
-# status LOG: "NODE TARGET_DEG POSITION_DEG" for every node of the log's last
+# status LOG: "NODE TARGET_DEG POSITION_DEG" ("?" where missing) for every node of the last
 # status line (no Python: its start-up alone takes many seconds there)
 status() {
 	awk '/^\{"status"/ { line = $0 }
 	     END { n = split(line, part, /"node": /)
 	           for (i = 2; i <= n; i++) {
-	             t = p = ""
+	             t = p = "?"
 	             if (match(part[i], /"target_deg": [-0-9.]+/)) t = substr(part[i], RSTART + 14, RLENGTH - 14)
 	             if (match(part[i], /"position_deg": [-0-9.]+/)) p = substr(part[i], RSTART + 16, RLENGTH - 16)
 	             print part[i] + 0, t, p } }' "$1"

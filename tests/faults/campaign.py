@@ -1,6 +1,7 @@
 """The fault campaign (docs/safety.md): each scenario of tests/faults/scenarios.py
-driven through the real binaries -- build/bin/jaco2-sim (nine node processes
-with the arm's physics) on the simulated bus, the host daemon
+driven through the real binaries -- build/bin/jaco2-sim (the nine nodes with
+the arm's physics: in lockstep in one process with the bus, a process per node
+where a scenario kills one or brings its own bus) on the simulated bus, the host daemon
 `jaco2 telemetry --accept-commands` (--clock lockstep where the scenario is
 lockstep), LCM in a network namespace of its own (ttl=0), the jaco2 command
 line -- and judged from the bus's candump log (TPDO1 positions: the
@@ -265,9 +266,11 @@ class Run:
         # In lockstep the nine nodes and the bus run in one process (the same
         # frames as a process per node, byte for byte: the suites sim_scenarios
         # and faults check it; about four times less CPU) unless the scenario
-        # kills a node's process or brings a bus of its own.
+        # needs a process per node (node_processes: it kills one) or brings a
+        # bus of its own. (The event times are read before each action: a
+        # one-process bus runs on fast while the campaign waits for a reply.)
         self.one_process = (self.lockstep and self.sc.get("bus_args") is None
-                            and self.sc.get("action") != "kill_node_mid_move")
+                            and not self.sc.get("node_processes"))
         if self.one_process:
             args += ["--one-process"]
         if self.sc.get("bus_args") is not None:
@@ -387,29 +390,31 @@ class Run:
                   joints={1: s.joint_position_deg[0] + 30.0, 4: s.joint_position_deg[3] + 30.0})
         t0 = self.now()
         self.wait_bus(t0 + 0.4)
+        if self.one_process:
+            raise Failed("the scenario kills a node's process: it needs node_processes=True")
         os.kill(self.pids[0], signal.SIGKILL)
         self.t_event = self.now()
 
     def act_txerr(self):
         # a node's transmitter fails from the event to the recovery: every
         # attempt of it a bit error, so it goes bus-off again and again
-        self.ctl("txerr", "node%d" % S.TXERR_NODE, str(self.sc.get("txerr_pct", 100)))
         self.t_event = self.now()
+        self.ctl("txerr", "node%d" % S.TXERR_NODE, str(self.sc.get("txerr_pct", 100)))
 
     def act_stuck(self):
         # a node's transceiver stuck dominant from the event to the recovery
-        self.ctl("stuck", "node%d" % S.STUCK_NODE)
         self.t_event = self.now()
+        self.ctl("stuck", "node%d" % S.STUCK_NODE)
 
     def act_babble(self):
         # a node's controller floods the bus back to back from the event to the recovery
-        self.ctl("babble", "node%d" % S.BABBLE_NODE, "100000", "0x%03X" % S.BABBLE_ID)
         self.t_event = self.now()
+        self.ctl("babble", "node%d" % S.BABBLE_NODE, "100000", "0x%03X" % S.BABBLE_ID)
 
     def act_lower_current_cap(self):
         # 0x6073 (per mille of 0x6075) of joint 2 lowered below what its load needs
-        sdo_write(self.bus, 2, 0x6073, 0, S.LOWERED_CAP_PERMILLE, 2)
         self.t_event = self.now()
+        sdo_write(self.bus, 2, 0x6073, 0, S.LOWERED_CAP_PERMILLE, 2)
 
     def act_one_shot(self):
         # the command line is its own master; it exits when the move is done

@@ -15,6 +15,8 @@ Fields of a scenario:
              command line with --clock lockstep: deterministic per seed up to
              the campaign's own commands) or "real" (real time)
   sim_args   extra jaco2-sim options; "{T}" is replaced by EVENT_S
+  node_processes  True: a process per node (the scenario kills one); else in
+             lockstep the nine nodes run in one process with the bus
   bus_args   if given, the campaign starts jaco2-bus itself with these options
              (jaco2-sim uses the bus it finds)
   action     what campaign.py does at EVENT_S (see Run.act_* there)
@@ -89,7 +91,7 @@ SCENARIOS = [
          sim_args=["-f", "sensor:3:temp@{T}"], action="wait",
          let_go=(3,), gone=(3,),
          emcy=[(3, "SENSOR")], lcm=[("KIND_EMCY", 3, "SENSOR"), ("KIND_FAULT", 3)], next_move={1: 5.0}),
-    dict(name="node killed mid-move", clock="lockstep", sim_args=[],
+    dict(name="node killed mid-move", clock="lockstep", sim_args=[], node_processes=True,
          action="kill_node_mid_move", let_go=(1,), gone=(1,),
          emcy=[], lcm=[("KIND_NODE_LOST", 1)], next_move={4: 5.0}),
     dict(name="frame loss 5 %", clock="lockstep", sim_args=["-f", "drop:5"],

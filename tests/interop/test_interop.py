@@ -233,15 +233,15 @@ def test_pdo_mapping_read_and_change(network, nodes):
     node.nmt.state = "OPERATIONAL"
     # python-canopen's wait_for_reception() waits for a TPDO that comes after
     # the call: with two SYNCs sent first, a TPDO4 that came before the call
-    # was missed. TPDO4 goes at every second SYNC: one SYNC, then a wait, until
-    # it has come.
-    got = None
+    # was missed. TPDO4 goes at every second SYNC: one SYNC at a time, until
+    # the PDO's time stamp (set on every reception) says it came.
+    before = node.tpdo[4].timestamp
     for _ in range(20):
         network.sync.transmit()
-        got = node.tpdo[4].wait_for_reception(timeout=0.5)
-        if got is not None:
+        node.tpdo[4].wait_for_reception(timeout=0.5)
+        if node.tpdo[4].timestamp != before:
             break
-    assert got is not None, "no TPDO4 after 20 SYNCs"
+    assert node.tpdo[4].timestamp != before, "no TPDO4 after 20 SYNCs"
     assert node.tpdo[4]["Position actual value"].raw == 0
     # The standard checks.
     with pytest.raises(SdoAbortedError) as e:

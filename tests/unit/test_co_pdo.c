@@ -708,8 +708,9 @@ END_TEST
 
 /* A start value the counter never reaches would keep its TPDO off the bus
  * for good: with the counter on, a start value past it is refused, and so is
- * a counter below a start value held; with it off (0x1019 = 0) any start
- * value is taken, so a master switches it off, writes the PDOs, and on. */
+ * a counter below a valid TPDO's start value, and making valid a TPDO whose
+ * start value is past the counter; with it off (0x1019 = 0) any start value
+ * is taken, so a master switches it off, writes the PDOs, and on. */
 START_TEST(sync_start_value_never_past_the_counter)
 {
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 10, 1, 0), 0);
@@ -722,6 +723,15 @@ START_TEST(sync_start_value_never_past_the_counter)
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 40, 1, 0), 0);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 39, 1, 0), CO_SDO_AB_PARAM_INCOMPAT);
     ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 40, 1, 0), 0);
+    /* an invalid TPDO's start value waits until it is made valid */
+    uint32_t cob = co_od_get_at(&node.od, 0x1803, 1);
+    ck_assert_uint_eq(cob & 0x80000000u, 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 1, cob | 0x80000000u, 4, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1019, 0, 10, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 1, cob, 4, 0), CO_SDO_AB_PARAM_INCOMPAT);
+    ck_assert_uint_eq(co_od_get_at(&node.od, 0x1803, 1), cob | 0x80000000u);   /* still invalid */
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 6, 4, 1, 0), 0);
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1803, 1, cob, 4, 0), 0);
 }
 END_TEST
 
