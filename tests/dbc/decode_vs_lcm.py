@@ -2,8 +2,8 @@
 own): the shipped DBC (firmware/od/dbc/jaco2_<map>.dbc) decodes a run's
 candump log into the physical values the host publishes on LCM.
 
-The rig: build/bin/jaco2-sim in lockstep (-c lockstep -H 1, the nodes in one
-process) with its candump log (-L), the host daemon `jaco2 telemetry --clock lockstep --accept-commands`
+The rig: build/bin/jaco2-sim in lockstep (-c lockstep -H 1) with its candump
+log (-L), the host daemon `jaco2 telemetry --clock lockstep --accept-commands`
 publishing on LCM (ttl=0), a recorder of JACO2_STATUS (tests/telemetry/
 telem_support.py). Joints 1 and 2 and finger 1 are moved, then the log is
 decoded with `cantools decode --single-line` (the CLI, as a user would) and
@@ -75,9 +75,10 @@ def run_arm(d, rate, dbitrate=0):
     """Brings the arm up, moves it, returns (statuses, the daemon's PDO map)."""
     bus, log = d / "bus", d / "bus.log"
     fd = ["-D", str(dbitrate)] if dbitrate else []
-    # the nine nodes and the bus in one process: the frames a process per node
-    # sends, byte for byte (suite sim_scenarios checks it), for less CPU
-    sim = subprocess.Popen([str(SIM), "-b", "sim:%s" % bus, "-c", "lockstep", "--one-process",
+    # a process per node: with the nodes in one process the lockstep ran about
+    # twice as fast and the LCM statuses came in bursts the Python recorder,
+    # on a loaded machine, lost some of (a gap of 7 at 1 kHz, twice)
+    sim = subprocess.Popen([str(SIM), "-b", "sim:%s" % bus, "-c", "lockstep",
                             "-H", "1", "-u", "%g" % BUS_S, "-s", "1", "-L", str(log), "-g", "4"]
                            + fd,
                            stdout=open(d / "sim.log", "w"), stderr=subprocess.STDOUT, env=ENV)
