@@ -30,7 +30,12 @@ WARN         := -Wall -Wextra -Werror -Wconversion -Wsign-conversion \
 # rules again with SAN empty and OPTFLAGS at -O2.
 SAN          := -fsanitize=address,undefined -fno-sanitize-recover=all \
                 -fno-omit-frame-pointer
-OPTFLAGS     := -g -O1
+# Debug information: line tables (-g1) by default, what a sanitizer's report,
+# a backtrace and perf need (function, file and line); `make DEBUGFLAGS=-g ...`
+# for gdb's variables. Full -g made the C++ compilations about a third slower
+# (host/canopen/args.cpp with CLI11: 27 s against 18 s; docs/performance.md).
+DEBUGFLAGS   ?= -g1
+OPTFLAGS     := $(DEBUGFLAGS) -O1
 # Control rate of the firmware core (ticks per second), set per build.
 FW_TICK_HZ   ?= 1000
 
@@ -109,7 +114,7 @@ ifeq ($(OPT_SUBMAKE),)
 ALL_TARGETS  += opt
 opt:
 	@$(MAKE) --no-print-directory OPT_SUBMAKE=1 BUILD=$(OPT_BUILD) VENV=$(VENV) CACHE=$(CACHE) \
-	  SAN= OPTFLAGS="-g -O2 -Wno-stringop-truncation" opt-programs
+	  SAN= OPTFLAGS="$(DEBUGFLAGS) -O2 -Wno-stringop-truncation" opt-programs
 $(addprefix $(OPT_BIN)/,$(OPT_PROGRAMS)): opt
 else
 opt-programs: $(addprefix $(BIN)/,$(OPT_PROGRAMS))
@@ -121,9 +126,9 @@ endif
 help:
 	@echo "make run           the main job: simulated arm, host, LCM telemetry, live view"
 	@echo "make test          install what is missing, build everything, run every suite"
-	@echo "                   (TEST_JOBS=N: N suites at a time, default 2 with 2 cores or more,"
-	@echo "                   tests/run_suites.sh -j N; the build before them: BUILD_JOBS jobs,"
-	@echo "                   default the cores)"
+	@echo "                   (TEST_JOBS=N: up to N suites at a time within the cores, default"
+	@echo "                   3 with 2 cores or more, tests/run_suites.sh -j N; the build before"
+	@echo "                   them: BUILD_JOBS jobs, default the cores; DEBUGFLAGS=-g for gdb)"
 	@echo "make all           build everything (host builds use ASan + UBSan; build/opt/bin: -O2)"
 	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
@@ -151,14 +156,15 @@ all: $(ALL_TARGETS) $(UNIT_TESTS)
 # One line per suite, then the total. The suites are listed in tests/suites.txt
 # plus every unit-test program. The build before the suites runs BUILD_JOBS
 # jobs at a time (the machine's cores), unless make was given -j itself (its
-# jobserver is used then). TEST_JOBS suites at a time (tests/run_suites.sh -j:
-# the longest first, one @heavy suite at a time; docs/build.md): two where
-# there are two cores or more, so that the light suites run on one core while a
-# qemu guest or the fault campaign keeps the other busy (docs/performance.md,
-# "make test"), one on a single core.
+# jobserver is used then). Up to TEST_JOBS suites at a time (tests/run_suites.sh
+# -j: the longest first, one @heavy suite at a time, within the cores: a heavy
+# or @cpu suite takes one, any other half of one; docs/build.md): three where
+# there are two cores or more, so that two light suites, which mostly wait, run
+# on one core while a qemu guest or the fault campaign keeps the other busy
+# (docs/performance.md, "make test"), one on a single core.
 NPROC      := $(shell nproc 2>/dev/null || echo 1)
 BUILD_JOBS ?= $(NPROC)
-TEST_JOBS  ?= $(if $(filter 1,$(NPROC)),1,2)
+TEST_JOBS  ?= $(if $(filter 1,$(NPROC)),1,3)
 test:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory $(if $(filter -j% --jobserver%,$(MAKEFLAGS)),,-j$(BUILD_JOBS)) all firmware-arm-build

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every suite of the project and adds up the results.
 #
-#   tests/run_suites.sh [-j N [--heavy M]] [--only NAME[,NAME...]] [UNIT_TEST_PROGRAM ...]
+#   tests/run_suites.sh [-j N [--heavy M] [--cores C]] [--only NAME[,NAME...]] [UNIT_TEST_PROGRAM ...]
 #
 # Suites are the unit-test programs given as arguments plus the lines of
 # tests/suites.txt ("name  command ...", '#' starts a comment). Each suite's
@@ -22,10 +22,16 @@
 # longest first, by their times in the last run (build/test-logs/durations.txt;
 # suites it does not know first of all). A suite line may mark its suite after
 # the name: "@heavy" (it keeps a core busy the whole time, as a qemu guest
-# does: one heavy suite at a time, --heavy M: M) or "@alone" (run with no other suite: after
-# all the others). Each suite's lines come whole once it has ended (k is
-# still its place in the list); the summary is the same. Each line's time is
-# the suite's start and "cpu" the CPU time of its processes.
+# does: one heavy suite at a time, --heavy M: M), "@cpu" (it keeps a core busy
+# too, but is no guest: clang-tidy, a lockstep run) or "@alone" (run with no
+# other suite: after all the others). The cores (--cores C, default: nproc)
+# bound what runs beside what: a heavy or cpu suite takes a core, any other
+# half of one (it mostly waits on real time, but its nodes and host need the
+# CPU when they wake), and a suite starts only while its share fits in the C
+# cores: on two, a heavy suite runs beside one cpu suite or beside two others,
+# never beside a cpu suite and a third. Each suite's lines come whole once it
+# has ended (k is still its place in the list); the summary is the same. Each
+# line's time is the suite's start and "cpu" the CPU time of its processes.
 set -u
 cd "$(dirname "$0")/.."
 # Check's 4 s per test is a guard against a hang, not a speed limit: on a
@@ -35,6 +41,10 @@ export CK_TIMEOUT_MULTIPLIER=${CK_TIMEOUT_MULTIPLIER:-5}
 # TEST_LOGS: another folder for the logs (a suite that runs this script for
 # a doc's command line keeps it out of the logs of the run it is part of).
 logs=${TEST_LOGS:-build/test-logs}
+# SUITES_FILE: another list of suites (tests/tools/test_run_suites.sh tries the
+# scheduling on suites of its own).
+suites_file=${SUITES_FILE:-tests/suites.txt}
+[ -r "$suites_file" ] || { echo "run_suites: SUITES_FILE '$suites_file': no such file to read" >&2; exit 2; }
 mkdir -p "$logs"
 total_pass=0
 total_fail=0
@@ -42,6 +52,7 @@ failed_suites=()
 only=""
 jobs=1
 heavy_max=1
+cores=$(nproc 2>/dev/null || echo 1)
 while [ $# -gt 0 ]; do
   case $1 in
   --only)
@@ -51,6 +62,7 @@ while [ $# -gt 0 ]; do
     ;;
   -j | --jobs) jobs=${2:-}; shift 2 || shift ;;
   --heavy) heavy_max=${2:-}; shift 2 || shift ;;
+  --cores) cores=${2:-}; shift 2 || shift ;;
   -j* | --jobs=*) jobs=${1#-j}; jobs=${jobs#--jobs=}; shift ;;
   *) break ;;
   esac
@@ -59,6 +71,8 @@ done
   { echo "run_suites: -j wants how many suites may run at a time (1 or more), not '$jobs'" >&2; exit 2; }
 [[ $heavy_max =~ ^[1-9][0-9]*$ ]] ||
   { echo "run_suites: --heavy wants how many @heavy suites may run at a time (1 or more), not '$heavy_max'" >&2; exit 2; }
+[[ $cores =~ ^[1-9][0-9]*$ ]] ||
+  { echo "run_suites: --cores wants how many cores the suites may keep busy (1 or more), not '$cores'" >&2; exit 2; }
 n_progs=$#
 start=$(date +%s.%N)
 durations=() # "seconds name" of every suite run
@@ -66,7 +80,7 @@ durations=() # "seconds name" of every suite run
 # The suites in order: the unit programs, then the lines of tests/suites.txt.
 names=()
 cmds=()
-marks=() # " heavy", " alone" or ""
+marks=() # " heavy", " cpu", " alone" or ""
 for prog in "$@"; do
   names+=("$(basename "$prog")")
   cmds+=("$prog")
@@ -77,22 +91,22 @@ while read -r name cmd; do
   [[ -z ${name:-} || $name == \#* ]] && continue
   # A name twice (a merge that kept both copies of a line) would run twice.
   if [ -n "${seen_suite[$name]:-}" ]; then
-    echo "run_suites: suite '$name' is listed twice in tests/suites.txt; running it once"
+    echo "run_suites: suite '$name' is listed twice in $suites_file; running it once"
     continue
   fi
   seen_suite[$name]=1
   mark=""
   while [[ $cmd =~ ^@([a-z]+)[[:space:]]+(.*)$ ]]; do
     case ${BASH_REMATCH[1]} in
-    heavy | alone) mark+=" ${BASH_REMATCH[1]}" ;;
-    *) echo "run_suites: suite '$name': unknown mark @${BASH_REMATCH[1]} in tests/suites.txt (@heavy or @alone)" >&2; exit 2 ;;
+    heavy | cpu | alone) mark+=" ${BASH_REMATCH[1]}" ;;
+    *) echo "run_suites: suite '$name': unknown mark @${BASH_REMATCH[1]} in $suites_file (@heavy, @cpu or @alone)" >&2; exit 2 ;;
     esac
     cmd=${BASH_REMATCH[2]}
   done
   names+=("$name")
   cmds+=("$cmd")
   marks+=("$mark")
-done <tests/suites.txt
+done <"$suites_file"
 
 selected=()
 for i in "${!names[@]}"; do
@@ -217,6 +231,8 @@ else
   declare -A pid_of=() started_tag=()
   running=() # places k (in selected) of the suites running now
   heavy_running=0
+  halves=0 # the cores the running suites keep busy, in halves (share_of)
+  share_of() { [[ $1 == *heavy* || $1 == *cpu* ]] && echo 2 || echo 1; }
   pending=("${order[@]}")
   status_line() {
     [ -t 1 ] || return 0
@@ -226,8 +242,8 @@ else
   }
   while [ ${#pending[@]} -gt 0 ] || [ ${#running[@]} -gt 0 ]; do
     # Start what may start: in the order above, at most $jobs at a time, one
-    # heavy suite at a time, an alone suite with nothing else (once all the
-    # others are done).
+    # heavy suite at a time, within the cores, an alone suite with nothing
+    # else (once all the others are done).
     rest=()
     for k in "${pending[@]}"; do
       i=${selected[$k]}
@@ -235,6 +251,8 @@ else
       ok=1
       [ ${#running[@]} -lt "$jobs" ] || ok=0
       [[ $m == *heavy* && $heavy_running -ge $heavy_max ]] && ok=0
+      # within the cores; a suite with nothing beside it always starts
+      [ ${#running[@]} -gt 0 ] && [ $((halves + $(share_of "$m"))) -gt $((2 * cores)) ] && ok=0
       if [[ $m == *alone* ]]; then
         [ ${#running[@]} -eq 0 ] || ok=0
         for kk in "${pending[@]}"; do [[ ${marks[${selected[$kk]}]} == *alone* ]] || ok=0; done
@@ -246,6 +264,7 @@ else
         pid_of[$k]=$!
         if [[ $m == *alone* ]]; then running+=("A$k"); else running+=("$k"); fi
         [[ $m == *heavy* ]] && heavy_running=$((heavy_running + 1))
+        halves=$((halves + $(share_of "$m")))
       else
         rest+=("$k")
       fi
@@ -262,6 +281,7 @@ else
         cat "$logs/.line.${names[${selected[$k]}]}"
         rm -f "$logs/.line.${names[${selected[$k]}]}"
         [[ ${marks[${selected[$k]}]} == *heavy* ]] && heavy_running=$((heavy_running - 1))
+        halves=$((halves - $(share_of "${marks[${selected[$k]}]}")))
       elif ! kill -0 "${pid_of[$k]}" 2>/dev/null; then
         # ended without its result (killed): count it failed
         echo "1 0.0 0.0" >"$logs/.rc.${names[${selected[$k]}]}"

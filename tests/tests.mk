@@ -18,10 +18,10 @@ ALL_TARGETS += $(patsubst tests/vcan/%.c,$(TBIN)/%,$(TOOL_SRC))
 
 $(TBIN)/%: tests/vcan/%.c
 	@mkdir -p $(@D)
-	$(CC) -std=gnu11 $(WARN) -g -O1 $(SAN) $< $(LDFLAGS_SAN) -o $@
+	$(CC) -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) $< $(LDFLAGS_SAN) -o $@
 
 # The C side of the LCM smoke test.
 ALL_TARGETS += $(TBIN)/lcm_echo
 $(TBIN)/lcm_echo: tests/lcm/lcm_echo.c
 	@mkdir -p $(@D)
-	$(CC) -std=gnu11 $(WARN) -g -O1 $(SAN) $(LCM_CFLAGS) $< $(LCM_LIBS) $(LDFLAGS_SAN) -o $@
+	$(CC) -std=gnu11 $(WARN) $(OPTFLAGS) $(SAN) $(LCM_CFLAGS) $< $(LCM_LIBS) $(LDFLAGS_SAN) -o $@

@@ -7,9 +7,12 @@ What it reads (nothing is listed by hand here):
     ```text for output and diagrams (```c, ```python ... for code). A ```sh
     block is preceded by a marker line that says who runs it:
       <!-- run: here -->        this suite, line by line (below);
-      <!-- run: vcan -->        this suite, line by line, inside one guest of
-                                the vcan runner (tests/vcan/run.sh), for
-                                lines on vcan0;
+      <!-- run: vcan -->        line by line inside one guest of the vcan
+                                runner (tests/vcan/run.sh), for lines on
+                                vcan0: suite doc_commands_vcan (--vcan), a
+                                heavy suite of its own, so that the rest of
+                                this one, which mostly waits, runs beside
+                                other suites;
       <!-- run: suite NAME -->  the suite NAME of tests/suites.txt, whose
                                 scripts read this document's blocks (they
                                 must name the document);
@@ -30,7 +33,9 @@ whose comment says "Ctrl-C" runs on an 80x24 pseudo-terminal, must still run
 after 5 s, and must end (0, or by the SIGINT) when Ctrl-C is typed; every other line must exit 0 within 180 s. What a block
 started is stopped when the block ends. Prints "N passed, N failed".
 
-  python3 tests/tools/doc_commands.py TMPDIR      (tests/tools/test_doc_commands.sh)
+  python3 tests/tools/doc_commands.py TMPDIR          all but the vcan blocks
+  python3 tests/tools/doc_commands.py TMPDIR --vcan   the vcan blocks, in a guest
+  (both through tests/tools/test_doc_commands.sh [--vcan])
 """
 import fcntl
 import glob
@@ -51,6 +56,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 os.chdir(ROOT)
 TMP = sys.argv[1] if len(sys.argv) > 1 else "/tmp/doc_commands"
 GUEST = "--guest" in sys.argv  # inside the vcan guest: run the blocks of the file given
+VCAN = "--vcan" in sys.argv  # suite doc_commands_vcan: start that guest, nothing else
+VCAN_SUITE = "doc_commands_vcan"
 DOCS = ["README.md"] + sorted(glob.glob("docs/*.md"))
 MARK = re.compile(r"<!-- (run: (?:here|vcan|long|suite [\w-]+)|tour: \w+)\b[^>]*-->")
 PLACEHOLDER = re.compile(r"<|>|\{|\}|\*|…|\.\.\.|\||\[|^build/$")
@@ -299,6 +306,14 @@ def check_spans(doc):
         check(f"{doc}: make targets it names ({' '.join(sorted(targets))})", p.returncode == 0, p.stderr)
 
 
+def run_guest(vcan):
+    """The vcan blocks, all in one guest of the vcan runner."""
+    p = subprocess.run(["tests/vcan/run.sh", "--timeout", "600", "--", "python3", "tests/tools/doc_commands.py",
+                        "/tmp/doc_commands", "--guest"], capture_output=True, text=True, timeout=900)
+    print(p.stdout, end="")
+    check(f"the {vcan} vcan blocks in one vcan guest", p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:])
+
+
 def main():
     os.makedirs(TMP, exist_ok=True)
     if GUEST:  # one vcan guest runs every `run: vcan` block
@@ -308,6 +323,13 @@ def main():
                     for name, good, detail in run_lines(doc, commands(lines)):
                         check(name, good, detail)
         print(f"doc_commands (vcan guest): {results['pass']} passed, {results['fail']} failed")
+        sys.exit(1 if results["fail"] else 0)
+    if VCAN:
+        vcan = sum(1 for doc in DOCS for _, _, marker, _ in blocks(doc) if marker == "run: vcan")
+        check(f"the docs have vcan blocks (<!-- run: vcan -->) for suite {VCAN_SUITE} to run", vcan > 0)
+        if vcan:
+            run_guest(vcan)
+        print(f"doc_commands (vcan): {results['pass']} passed, {results['fail']} failed")
         sys.exit(1 if results["fail"] else 0)
     vcan = 0
     for doc in DOCS:
@@ -336,10 +358,8 @@ def main():
                 check_suite(where, doc, marker.split()[2])
         check_spans(doc)
     if vcan:
-        p = subprocess.run(["tests/vcan/run.sh", "--timeout", "600", "--", "python3", "tests/tools/doc_commands.py",
-                            "/tmp/doc_commands", "--guest"], capture_output=True, text=True, timeout=900)
-        print(p.stdout, end="")
-        check(f"the {vcan} vcan blocks in one vcan guest", p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:])
+        check(f"the {vcan} vcan blocks: run by suite {VCAN_SUITE} (tests/suites.txt)",
+              suite_scripts(VCAN_SUITE) is not None, f"tests/suites.txt has no suite {VCAN_SUITE}")
     print(f"doc_commands: {results['pass']} passed, {results['fail']} failed")
     sys.exit(1 if results["fail"] else 0)
 
