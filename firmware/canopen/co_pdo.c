@@ -354,23 +354,13 @@ void co_pdo_rx_frame(co_pdo_t *p, unsigned n, const co_frame_t *f, uint32_t now_
         p->cnt.rpdo_long++;   /* not an FD frame's padding to its length */
     }
     co_emcy_clear(p->emcy, CO_EMCY_PDO_LENGTH);
-    r->last_rx_us = now_us;
-    r->monitoring = true;
     if (r->timed_out) {
         r->timed_out = false;
         if (!any_rpdo_timed_out(p)) {
             co_emcy_clear(p->emcy, CO_EMCY_RPDO_TIMEOUT);
         }
     }
-    if (r->cfg.type <= 240u) {
-        if (need <= 8u) {
-            memcpy(r->sync_data, f->data, 8u);   /* a fixed size: no library call */
-        } else {
-            memcpy(r->sync_data, f->data, need);
-        }
-        r->sync_len = f->len;
-        p->rx_pending |= (uint8_t)(1u << n);
-    } else {
+    if (!co_pdo_rx_store(p, n, f, need, now_us)) {
         rpdo_apply(p, n, f->data);
     }
 }

@@ -132,22 +132,52 @@ static inline bool co_pdo_rpdo_of(const co_pdo_t *p, uint32_t id, unsigned *n)
     return false;
 }
 
+/* RPDO n's frame f, at now_us, taken (its length checked, EMCY 0x8210 and an
+ * RPDO timeout cleared: co_pdo_rx_frame): its event timer restarts; a
+ * synchronous one (types 0-240) is kept for the next SYNC -- a fixed 8-byte
+ * copy for a mapping of up to 8 bytes, no library call -- and true returned;
+ * false: an event-driven one, for the caller to apply now. need is the
+ * mapping's length, r->cfg.len (co_pdo_rx passes the frame's, which it found
+ * equal to it and at most 8: the compiler then drops the test). The one store
+ * of both co_pdo_rx's fast path and co_pdo_rx_frame. */
+static inline bool co_pdo_rx_store(co_pdo_t *p, unsigned n, const co_frame_t *f, size_t need,
+                                   uint32_t now_us)
+{
+    co_rpdo_t *r = &p->rpdo[n];
+    r->last_rx_us = now_us;
+    r->monitoring = true;
+    if (r->cfg.type > 240u) {
+        return false;
+    }
+    if (need <= 8u) {
+        memcpy(r->sync_data, f->data, 8u);
+    } else {
+        memcpy(r->sync_data, f->data, need);
+    }
+    r->sync_len = f->len;
+    p->rx_pending |= (uint8_t)(1u << n);
+    return true;
+}
+
 /* RPDO n received at now_us (applied now, or at the next SYNC when
  * synchronous). Inline: a cycle's RPDO -- synchronous, of its mapping's
- * length on a classic bus, with nothing to clear (no EMCY active, no
- * timeout) -- is kept for the SYNC here, as co_pdo_rx_frame would;
- * co_pdo_rx_frame takes every other. */
+ * length on a classic bus, with nothing to clear -- is stored here
+ * (co_pdo_rx_store), as co_pdo_rx_frame would; co_pdo_rx_frame takes every
+ * other.
+ * "Nothing to clear": no EMCY active (so no 0x8210 to clear) and the RPDO
+ * not timed out. The second is not implied by the first: an RPDO timeout
+ * raised while CO_CFG_EMCY_ACTIVE errors were active found no room in the
+ * active list (CO_ERR_FULL), so once those errors clear no EMCY is active
+ * while timed_out still holds; taken here, the RPDO would stay timed out
+ * and its deadline disarmed for good (co_pdo_process skips it).
+ * co_pdo_rx_frame ends the timeout (test_co_pdo: timeout_with_the_emcy_list_full). */
 void co_pdo_rx_frame(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
 static inline void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us)
 {
-    co_rpdo_t *r = &p->rpdo[n];
+    const co_rpdo_t *r = &p->rpdo[n];
     if (frame->len == r->cfg.len && frame->len <= 8u && r->cfg.type <= 240u && !r->timed_out &&
         !co_emcy_any(p->emcy)) {
-        r->last_rx_us = now_us;
-        r->monitoring = true;
-        memcpy(r->sync_data, frame->data, 8u);
-        r->sync_len = frame->len;
-        p->rx_pending |= (uint8_t)(1u << n);
+        (void)co_pdo_rx_store(p, n, frame, frame->len, now_us);
         return;
     }
     co_pdo_rx_frame(p, n, frame, now_us);

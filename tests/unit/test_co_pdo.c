@@ -584,6 +584,16 @@ START_TEST(rpdo_deadline_raises_emcy_once)
 END_TEST
 
 
+/* A SYNC at t that applies the kept target, then ticks to t_end with no RPDO. */
+static void sync_then_silence(uint32_t t, uint32_t t_end, uint32_t target)
+{
+    sync_at(t);
+    ck_assert_uint_eq(node.od.ram.target_position, target);
+    for (uint32_t u = t; u < t_end; u += 1000) {
+        co_node_process(&node, u);
+    }
+}
+
 /* The synchronous RPDO (RPDO2, the target) as the asynchronous one above: a
  * short frame raises 0x8210 and a good one clears it; after its deadline
  * (0x8250) the next one clears the timeout; both are kept for the SYNC. */
@@ -598,11 +608,7 @@ START_TEST(sync_rpdo_clears_short_and_deadline_emcy)
     co_node_rx(&node, &r2, 2000);
     ck_assert(!co_emcy_active(&node.emcy, 0x8210));
     ck_assert_uint_eq(node.od.ram.target_position, 0);   /* waits for SYNC */
-    sync_at(3000);
-    ck_assert_uint_eq(node.od.ram.target_position, 10000);
-    for (uint32_t t = 3000; t < 200000; t += 1000) {
-        co_node_process(&node, t);
-    }
+    sync_then_silence(3000, 200000, 10000);
     ck_assert_int_eq(ev_rpdo_timeout, 1);
     ck_assert(co_emcy_active(&node.emcy, 0x8250));
     ck_assert(node.pdo.rpdo[1].timed_out);
@@ -613,6 +619,40 @@ START_TEST(sync_rpdo_clears_short_and_deadline_emcy)
     ck_assert(!node.pdo.rpdo[1].timed_out);
     sync_at(201000);
     ck_assert_uint_eq(node.od.ram.target_position, 20000);
+}
+END_TEST
+
+/* An RPDO timeout that found the EMCY active list full (no 0x8250 active):
+ * once the other errors clear, no EMCY is active but the RPDO is still timed
+ * out; its next frame ends the timeout (co_pdo_rx's fast path does not take
+ * it), so the deadline is armed again and a second loss stops the drive
+ * again. */
+START_TEST(timeout_with_the_emcy_list_full)
+{
+    ck_assert_uint_eq(sdo_dl(&node, &bus, 0x1401, 5, 50, 2, 0), 0);
+    nmt(&node, CO_NMT_CS_START, 4, 0);
+    for (uint16_t i = 0; i < CO_CFG_EMCY_ACTIVE; i++) {
+        ck_assert_int_eq(co_emcy_raise(&node.emcy, (uint16_t)(0xFF00u + i), 0x80, 0), CO_OK);
+    }
+    co_frame_t r2 = {.id = 0x304, .len = 4, .data = {0x10, 0x27, 0, 0}};   /* 10000 */
+    co_node_rx(&node, &r2, 1000);
+    uint32_t dropped = node.emcy.dropped;
+    for (uint32_t t = 1000; t < 100000; t += 1000) {
+        co_node_process(&node, t);
+    }
+    ck_assert_int_eq(ev_rpdo_timeout, 1);
+    ck_assert(node.pdo.rpdo[1].timed_out);
+    ck_assert(!co_emcy_active(&node.emcy, 0x8250));   /* no room for it */
+    ck_assert_uint_eq(node.emcy.dropped, dropped + 1u);
+    for (uint16_t i = 0; i < CO_CFG_EMCY_ACTIVE; i++) {
+        co_emcy_clear(&node.emcy, (uint16_t)(0xFF00u + i));
+    }
+    ck_assert(!co_emcy_any(&node.emcy));
+    co_node_rx(&node, &r2, 100000);
+    ck_assert(!node.pdo.rpdo[1].timed_out);
+    sync_then_silence(101000, 200000, 10000);
+    ck_assert_int_eq(ev_rpdo_timeout, 2);
+    ck_assert(co_emcy_active(&node.emcy, 0x8250));
 }
 END_TEST
 
@@ -841,6 +881,7 @@ static Suite *co_pdo_suite(void)
     tcase_add_test(t, tpdo_inhibit_time);
     tcase_add_test(t, rpdo_deadline_raises_emcy_once);
     tcase_add_test(t, sync_rpdo_clears_short_and_deadline_emcy);
+    tcase_add_test(t, timeout_with_the_emcy_list_full);
     tcase_add_test(t, acyclic_synchronous_tpdo_sends_on_change_only);
     tcase_add_test(t, sync_and_emcy_cob_id_checks);
     tcase_add_test(t, sync_start_value_sets_a_tpdos_phase);
