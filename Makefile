@@ -55,7 +55,7 @@ LCM_GEN      := $(LCM_SP)/bin/lcm-gen
 # Goals that build host code need LCM from the venv: before `make deps` has
 # made it, say so instead of failing on a missing lcm/lcm.h. These goals run
 # .ci/deps.sh themselves first, or need no LCM.
-DEPS_FREE_GOALS := help deps test run bench soak fuzz faults faults-load firmware-arm lint clean distclean
+DEPS_FREE_GOALS := help deps test run bench soak fuzz faults faults-load firmware-arm doc-sizes lint clean distclean
 ifeq ($(LCM_SP),)
 ifneq ($(filter-out $(DEPS_FREE_GOALS),$(or $(MAKECMDGOALS),all)),)
 $(error no virtualenv at $(VENV), so no LCM to build against: run `make deps` first (as root it installs the Debian packages too; `make test` and `make run` do it themselves), then make $(or $(MAKECMDGOALS),all) again)
@@ -128,6 +128,7 @@ help:
 	@echo "make opt           the optimised programs make run runs (build/opt/bin)"
 	@echo "make deps          install what is missing (Debian packages, the project's venv)"
 	@echo "make firmware-arm  cross-compile firmware/core for Cortex-M4F and print its size"
+	@echo "make doc-sizes     write the Cortex-M4F sizes the build measures into docs/*.md"
 	@echo "make lint          cppcheck and clang-tidy on firmware/"
 	@echo "make bench         benchmarks (figures, never pass/fail): one table"
 	@echo "make soak          nine nodes + host at the highest rate the bus allows, an hour:"

@@ -49,7 +49,8 @@ $(FW_LIB): $(FW_OBJ)
 ARM_CC     := arm-none-eabi-gcc
 ARM_SIZE   := arm-none-eabi-size
 ARM_CPU    := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections $(FW_FPFLAGS) \
+# -fstack-usage: each object's stack frames beside it (NAME.su; docs/firmware.md).
+ARM_CFLAGS := -std=c11 $(WARN) -Os -g -ffunction-sections -fdata-sections -fstack-usage $(FW_FPFLAGS) \
               $(ARM_CPU) -DFW_CFG_TICK_HZ=$(FW_TICK_HZ) -Ifirmware/include -Ifirmware/core \
               -Ifirmware/canopen -Ifirmware/node -I$(GEN)
 ARM        := $(BUILD)/arm
@@ -118,7 +119,22 @@ $(ARM_NODE_ELF): $(ARM_NOBJ) $(ARM)/libfwcore.a $(ARM_BOARD)/mps2-an386.ld
 .PHONY: firmware-arm-build
 firmware-arm-build: $(ARM)/libfwcore.a $(ARM_ELF) $(ARM_NODE_ELF)
 
+# The types' sizes on the Cortex-M4F, as objects of those types (never linked).
+ARM_PROBE := $(ARM)/probe/arm_sizeof.o
+$(ARM_PROBE): tests/tools/arm_sizeof.c $(FW_HDRS) $(FW_GEN) firmware/firmware.mk
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+firmware-arm-build: $(ARM_PROBE)
+
 firmware-arm: firmware-arm-build
 	@tests/tools/arm_size.sh $(ARM)/libfwcore.a $(ARM_ELF)
 	@echo "the node image (the whole node, SLCAN on UART0; docs/porting.md):"
 	@$(ARM_SIZE) $(ARM_NODE_ELF) | sed 's/^/  /'
+	@echo "the figures of the docs (tests/tools/doc_sizes.py; make doc-sizes writes them there):"
+	@python3 tests/tools/doc_sizes.py --list
+
+# The Cortex-M4F sizes in README.md and docs/*.md (marked spans) rewritten
+# from the build; suite doc_sizes fails while one differs.
+.PHONY: doc-sizes
+doc-sizes: firmware-arm-build
+	python3 tests/tools/doc_sizes.py --update
