@@ -167,9 +167,10 @@ static inline bool co_pdo_rx_store(co_pdo_t *p, unsigned n, const co_frame_t *f,
  * "Nothing to clear": no EMCY active (so no 0x8210 to clear) and the RPDO
  * not timed out. The second is not implied by the first: an RPDO timeout
  * raised while CO_CFG_EMCY_ACTIVE errors were active found no room in the
- * active list (CO_ERR_FULL), so once those errors clear no EMCY is active
- * while timed_out still holds; taken here, the RPDO would stay timed out
- * and its deadline disarmed for good (co_pdo_process skips it).
+ * active list (CO_ERR_FULL), and the application may clear 0x8250 itself
+ * (co_node.h); either way no EMCY may be active while timed_out holds.
+ * Taken here, such an RPDO would stay timed out with its deadline disarmed
+ * for good (co_pdo_process skips it: a second loss would stop nothing);
  * co_pdo_rx_frame ends the timeout (test_co_pdo: timeout_with_the_emcy_list_full). */
 void co_pdo_rx_frame(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us);
 static inline void co_pdo_rx(co_pdo_t *p, unsigned n, const co_frame_t *frame, uint32_t now_us)
