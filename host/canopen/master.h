@@ -447,6 +447,7 @@ private:
     void send_cycle_rpdos(int64_t now);
     bool rpdo_due(const PdoDef &d, uint8_t id) const;
     void send_sync();
+    void open_cycle(int64_t now);
     void note_cycle_tpdo(size_t i, unsigned num, int64_t now);
     void step_drive(NodeState &n);
     void pump_core(int64_t deadline_us, const bool *stop);

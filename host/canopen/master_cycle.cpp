@@ -185,6 +185,14 @@ void Master::send_cycle_rpdos(int64_t now)
 void Master::do_cycle(int64_t now)
 {
     send_cycle_rpdos(now);   /* unless the cycle's data came in and sent them */
+    open_cycle(now);
+}
+
+/* A new SYNC cycle: the one it overtakes counted incomplete if its data is
+ * not all in, then the SYNC. Every SYNC the master sends goes out here, so
+ * that each is a cycle of its own (its data, its hook calls). */
+void Master::open_cycle(int64_t now)
+{
     if (cycle_open_) stats_.cycles_incomplete++;
     cycle_seen_.fill(0);
     cycle_sync_us_ = now;
@@ -277,8 +285,16 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code
              len ? list : "(none)", why);
     else
         post(t, cause, code, 0, "quick stop of nodes %s: %s", len ? list : "(none)", why);
-    /* Send the quick stop now rather than at the next SYNC. */
+    /* Send the quick stop now rather than at the next SYNC. That SYNC is a
+     * cycle like any other: the cycle it overtakes has its on_cycle first (a
+     * status for that SYNC; not again when this runs inside on_cycle), and
+     * these RPDOs are the ones for it. */
     if (cycling_) {
+        const int64_t now = clock_.now_us();
+        if (rpdos_for_sync_ != stats_.sync_sent) {
+            rpdos_for_sync_ = stats_.sync_sent;
+            if (hook_) hook_->on_cycle(*this, now);
+        }
         for (size_t i = 0; i < cfg_.count; i++) {
             NodeState &n = nodes_[i];
             if (!n.quick_stopped || n.lost || n.nmt != NmtState::operational || !n.pdo_configured)
@@ -287,7 +303,7 @@ void Master::stop_all(uint8_t cause, const char *why, EventType t, uint16_t code
             if (encode_rpdo(i, 1, f)) (void)send_pdo(f);
         }
         send_shared_rpdos(false);
-        send_sync();
+        open_cycle(now);
     }
 }
 

@@ -135,11 +135,12 @@ public:
 
     /* A status for every SYNC cycle: published as soon as the cycle's data is
      * in (on_cycle_data), or, when the next SYNC comes first (a node late or
-     * silent), with what there is just before that SYNC goes out. */
+     * silent), with what there is just before that SYNC goes out. None before
+     * the first SYNC (no cycle yet): a status per SYNC sent, and no other. */
     void on_cycle(Master &m, int64_t now_us) override
     {
         arm_.on_cycle(m, now_us);
-        if (!cycle_published_) publish_status(m, now_us);
+        if (!cycle_published_ && m.stats().sync_sent > 0) publish_status(m, now_us);
         cycle_published_ = false;
     }
     void on_cycle_data(Master &m, int64_t now_us) override
@@ -147,6 +148,14 @@ public:
         publish_status(m, now_us);
         cycle_published_ = true;
         publish_latency_.add(m.clock().now_us() - m.last_sync_us());
+    }
+    /* The status of the last SYNC when the run ends before its cycle closed
+     * (no next SYNC comes to close it): with what there is, so that every
+     * SYNC sent has its status. */
+    void close_last_cycle(Master &m)
+    {
+        if (m.stats().sync_sent > 0 && status_.sync_count != m.stats().sync_sent)
+            publish_status(m, m.clock().now_us());
     }
     /* SYNC to the status on LCM, per cycle whose data came in complete */
     const canopen::LatencyHistogram &publish_latency() const { return publish_latency_; }
@@ -671,7 +680,10 @@ int run_daemon(const DaemonConfig &c)
     const bool up = serve(c, m, d, lcm);
     const double load = m.stats().bus_load_percent;   /* of the last second served */
     if (c.accept) telemetry::remove_command_channel(pid);
-    if (m.cycling()) canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
+    if (m.cycling()) {
+        canopen::master_exit_holding(m, "jaco2 telemetry", stderr);
+        d.close_last_cycle(m);
+    }
     std::fprintf(stderr,
                  "jaco2 telemetry: stopped (%llu status messages, %llu events published; %u SYNCs "
                  "sent, bus load %.1f %%)\n",

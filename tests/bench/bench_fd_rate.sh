@@ -10,10 +10,11 @@
 # replaced by the highest it names for the data phase (then another map may
 # be taken: the row names it). Figures only, never pass/fail.
 #   tests/bench/bench_fd_rate.sh [RATE [SECONDS [DBITRATE]]]   (default 1000 Hz, 20 s, 8000000)
+# (BENCH_RATE_SECONDS=S: the default SECONDS; bench_pdo_rate.sh)
 set -u
 cd "$(dirname "$0")/../.."
 RATE=${1:-1000}
-SECS=${2:-20}
+SECS=${2:-${BENCH_RATE_SECONDS:-20}}
 DBR=${3:-8000000}
 if [ -z "${JACO2:-}" ]; then
 	JACO2=build/opt/bin/jaco2

@@ -3,10 +3,14 @@
 # processes with the arm's physics) on the simulated bus at 1 Mbit/s, then
 # `jaco2 telemetry --rate RATE` for SECONDS, and an LCM subscriber
 # beside it. Prints the PDO map the master picked with its frame budget, the
-# SYNCs sent, the statuses published and received, and the bus load the
-# master measured (exact stuffed frames, wire time over the last second).
+# SYNCs sent, the statuses published and received, how many of the SYNCs had
+# their status on LCM and the sync_count of those that did not
+# (tests/bench/lcm_statuses.py), and the bus load the master measured (exact
+# stuffed frames, wire time over the last second).
 # Figures only, never pass/fail.
 #   tests/bench/bench_pdo_rate.sh [RATE [SECONDS]]   (default 400 Hz, 20 s)
+# BENCH_RATE_SECONDS=S: the default SECONDS, also of bench_fd_rate.sh (the
+# issue's figure is 60 s: BENCH_RATE_SECONDS=60 make bench).
 # With BENCH_DBITRATE=BPS the bus is CAN FD (jaco2-sim -D BPS, 1 Mbit/s
 # arbitration; tests/bench/bench_fd_rate.sh), and the row is the FD one.
 # Runs in a network namespace of its own (unshare -n: lo up, the multicast
@@ -14,7 +18,7 @@
 set -u
 cd "$(dirname "$0")/../.."
 RATE=${1:-400}
-SECS=${2:-20}
+SECS=${2:-${BENCH_RATE_SECONDS:-20}}
 # The daemon make run runs, optimised (build/opt/bin; JACO2=build/bin/jaco2:
 # the sanitized one), as the simulated arm: its latency is the product's,
 # ASan's and UBSan's checks are not.
@@ -34,28 +38,13 @@ trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$T"' EXIT
 DBR=${BENCH_DBITRATE:-}
 "$SIM" --bus "sim:$T/bus" ${DBR:+--dbitrate "$DBR"} >"$T/sim.log" 2>&1 &
 for _ in $(seq 100); do grep -q "nine nodes" "$T/sim.log" && break; sleep 0.1; done
-# the subscriber: every JACO2_STATUS, and the bus load each one carries
-build/venv/bin/python - "$T/done" >"$T/sub.log" 2>&1 <<'PY' &
-import os, sys, time
-sys.path.insert(0, "build/gen/lcmtypes/python")
-import lcm
-from jaco2 import arm_status_t
-loads = []
-def on_status(_channel, data):
-    loads.append(arm_status_t.decode(data).bus_load_percent)
-lc = lcm.LCM()   # the project's URL: LCM's default (netns_run clears $LCM_DEFAULT_URL)
-lc.subscribe("JACO2_STATUS", on_status)
-end = None   # half a second after the daemon has gone (the file sys.argv[1])
-while end is None or time.time() < end:
-    lc.handle_timeout(100)
-    if end is None and os.path.exists(sys.argv[1]):
-        end = time.time() + 0.5
-steady = sorted(loads[len(loads) // 4:])   # after the first second of load figures
-med = steady[len(steady) // 2] if steady else float("nan")
-print("subscriber: %d statuses received; bus load in them: median %.1f %%, max %.1f %%"
-      % (len(loads), med, steady[-1] if steady else float("nan")))
-PY
+# the subscriber: every JACO2_STATUS until the daemon has gone, against the
+# SYNCs it sent (tests/bench/lcm_statuses.py), on the project's URL
+URL=$("$JACO2" monitor --default-lcm-url)
+build/venv/bin/python tests/bench/lcm_statuses.py "$URL" --until "$T/done" \
+  --daemon-log "$T/daemon.log" >"$T/sub.json" 2>"$T/sub.log" &
 sub=$!
+for _ in $(seq 200); do [ -e "$T/done.listening" ] && break; sleep 0.05; done
 "$JACO2" telemetry --bus "sim:$T/bus" --rate "$RATE" --duration "$SECS" >"$T/daemon.log" 2>&1
 touch "$T/done"
 wait "$sub"
@@ -65,12 +54,27 @@ sed -n 's/^jaco2 telemetry: bus .*SYNC \([0-9]*\) Hz, PDO map \([a-z_]*\) (budge
 sed -n 's/^jaco2 telemetry: stopped (\(.*\))$/  \1/p' "$T/daemon.log"
 sed -n 's/^jaco2 telemetry: cycle latency from SYNC: \(.*\)$/  cycle latency from SYNC: \1/p' "$T/daemon.log"
 sed 's/^/  /' "$T/sub.log"
+python3 - "$T/sub.json" "$T/sub.row" >"$T/sub.txt" <<'PY'
+import json, sys
+try:
+    s = json.load(open(sys.argv[1]))
+except (OSError, ValueError):
+    s = {}
+print(f"subscriber: {s.get('received', 0)} statuses received; {s.get('with_status', 0)} of the "
+      f"{s.get('syncs', '?')} SYNCs sent had theirs, {s.get('missing', '?')} missing; "
+      f"bus load in them: median {s.get('median_load_percent')} %, max {s.get('max_load_percent')} %")
+if s.get("missing_syncs"):
+    print("  the SYNCs without a status (sync_count, the first 20): "
+          + " ".join(str(k) for k in s["missing_syncs"]))
+with open(sys.argv[2], "w") as row:   # for the row below
+    print(s.get("with_status", 0), s.get("max_load_percent"), file=row)
+PY
+sed 's/^/  /' "$T/sub.txt"
 echo "  EMCY 0x8A00 (command timeouts): $(grep -c '"code": 35328' "$T/daemon.log"), nodes lost: $(grep -c 'lost: no heartbeat' "$T/daemon.log"), master stalls: $(grep -c 'the master stalled' "$T/daemon.log")"
 # make bench's row: a status for every SYNC at RATE, the load within 90 %
 . tests/bench/lib.sh
 syncs=$(sed -n 's/.*; \([0-9]*\) SYNCs sent.*/\1/p' "$T/daemon.log")
-got=$(sed -n 's/^subscriber: \([0-9]*\) statuses received.*/\1/p' "$T/sub.log")
-maxload=$(sed -n 's/.*max \([0-9.]*\) %.*/\1/p' "$T/sub.log")
+read -r got maxload <"$T/sub.row"
 map=$(sed -n 's/^jaco2 telemetry: bus .*PDO map \([a-z_]*\) (budget \([0-9.]*\) %.*/\1, budget \2 %/p' "$T/daemon.log")
 if [ -n "$DBR" ]; then
   bench_row "CAN FD at $RATE Hz for $SECS s: LCM statuses per SYNC (load <= 90 %)" \

@@ -3,8 +3,9 @@
 # long time -- nine node processes with physics (build/opt/bin/jaco2-sim, real
 # time, the simulated 1 Mbit/s bus) and the host daemon (`jaco2 telemetry
 # --rate R`, R the highest rate its frame budget accepts within 90 %), in a
-# network namespace of its own (LCM stays in it). Prints LCM statuses against
-# SYNCs sent, statuses missing, late cycles, the bus's frames and load, frames
+# network namespace of its own (LCM stays in it). Prints the SYNCs sent in
+# the window that had their status on LCM, the missing ones (their
+# sync_count; tests/bench/lcm_statuses.py), late cycles, the bus's frames and load, frames
 # the nodes' queues lost, and the RSS and open descriptors of every process at
 # the start and at the end. The optimised builds, as `make run` runs them.
 # A benchmark: figures only, never pass/fail.
@@ -36,7 +37,7 @@ netns_run bash -c '
   build/opt/bin/jaco2 telemetry -b sim:$T/bus --rate $R -q -d $((S + 4)) --lcm-url "$URL" \
     >$T/daemon.log 2>&1 & dm=$!
   sleep 4 # bring-up
-  build/venv/bin/python tests/bench/soak_lcm.py "$URL" $S >$T/lcm.json & lp=$!
+  build/venv/bin/python tests/bench/lcm_statuses.py "$URL" $S >$T/lcm.json & lp=$!
   pids="$sim $(pgrep -P $sim | tr "\n" " ")$dm"
   sample() { # where
     for p in $pids; do
@@ -69,10 +70,15 @@ for line in read("proc.txt").split("\n"):
     f = line.split()
     if len(f) == 5:
         rows.setdefault(f[1], {"name": f[2]})[f[0]] = (int(f[3]), int(f[4]))
-rec, span = lcm.get("received", 0), lcm.get("sync_span", 0)
-print(f"LCM statuses received {rec} for {span} SYNCs sent ({100.0 * rec / span if span else 0:.3f} %); "
+rec, span = lcm.get("with_status", 0), lcm.get("syncs", 0)
+print(f"LCM statuses for {rec} of the {span} SYNCs sent in the window "
+      f"({lcm.get('first_sync', '?')} .. {lcm.get('last_sync', '?')}; "
+      f"{100.0 * rec / span if span else 0:.3f} %, {lcm.get('received', 0)} received); "
       f"missing {lcm.get('missing', '?')}, late cycles {lcm.get('late', '?')} "
       f"(worst gap {lcm.get('worst_gap_ms', '?')} ms), highest load published {lcm.get('max_load_percent', '?')} %")
+if lcm.get("missing_syncs"):
+    print("the SYNCs without a status (sync_count, the first 20): "
+          + " ".join(str(k) for k in lcm["missing_syncs"]))
 if pub:
     print(f"the daemon published {pub.group(1)} statuses in all")
 if bus:

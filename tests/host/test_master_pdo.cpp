@@ -485,12 +485,11 @@ struct CountingHook final : CycleHook {
         last_data_sync = m.stats().sync_sent;
     }
 };
-}  // namespace
 
-START_TEST(cycle_data_once_per_sync_when_every_tpdo_is_in)
+/* Nodes 1 and 2 configured and operational, hook h set, the cycle running
+ * for run_us. */
+void cycle_two_nodes(Rig &r, CycleHook &h, int64_t run_us)
 {
-    Rig r({1, 2});
-    CountingHook h;
     char err[256] = {};
     r.m().pump(10000);
     ck_assert(r.m().configure_pdos(1, err, sizeof err));
@@ -498,7 +497,15 @@ START_TEST(cycle_data_once_per_sync_when_every_tpdo_is_in)
     r.m().nmt(NmtCommand::start, 0);
     r.m().set_cycle_hook(&h);
     r.m().start_cycle();
-    r.m().pump(200000);
+    r.m().pump(run_us);
+}
+}  // namespace
+
+START_TEST(cycle_data_once_per_sync_when_every_tpdo_is_in)
+{
+    Rig r({1, 2});
+    CountingHook h;
+    cycle_two_nodes(r, h, 200000);
     const MasterStats &st = r.m().stats();
     /* both nodes answer every SYNC at once: every cycle complete, its data
      * hook called once, its latency recorded */
@@ -526,6 +533,39 @@ START_TEST(cycle_data_once_per_sync_when_every_tpdo_is_in)
     ck_assert_uint_eq(st.cycles_incomplete, incomplete);
     ck_assert_uint_gt(h.data, data_lost);
     ck_assert_uint_eq(h.data_twice, 0);
+    r.m().set_cycle_hook(nullptr);
+}
+END_TEST
+
+namespace {
+/* The SYNCs sent at each on_cycle: the cycle each call closes. */
+struct SyncLog final : CycleHook {
+    std::vector<uint32_t> at;
+    void on_cycle(Master &m, int64_t) override { at.push_back(m.stats().sync_sent); }
+};
+}  // namespace
+
+START_TEST(quick_stop_sync_closes_the_cycle_it_overtakes)
+{
+    Rig r({1, 2});
+    SyncLog h;
+    cycle_two_nodes(r, h, 100000);
+    /* node 2 silent: every cycle stays open until a SYNC overtakes it, here
+     * the quick stop's, sent between two of the cycle's */
+    r.node(2).alive = false;
+    r.m().pump(35000);
+    const uint32_t before = r.m().stats().sync_sent;
+    const uint32_t incomplete = r.m().stats().cycles_incomplete;
+    r.m().quick_stop_all(0, "test");
+    ck_assert_uint_eq(r.m().stats().sync_sent, before + 1);
+    ck_assert_uint_eq(r.m().stats().cycles_incomplete, incomplete + 1);
+    r.m().pump(35000);
+    /* on_cycle once for every SYNC but the last, in order (the first before
+     * SYNC 1): none skipped by the quick stop's */
+    ck_assert_uint_gt(r.m().stats().sync_sent, before + 2);
+    ck_assert_uint_eq(h.at.size(), r.m().stats().sync_sent);
+    for (size_t i = 0; i < h.at.size(); i++)
+        ck_assert_msg(h.at[i] == i, "on_cycle %zu at SYNC %u", i, h.at[i]);
     r.m().set_cycle_hook(nullptr);
 }
 END_TEST
@@ -561,6 +601,7 @@ static Suite *master_pdo_suite(void)
     tcase_add_test(tc, rpdo_encoding);
     tcase_add_test(tc, cycle_sends_rpdos_then_sync);
     tcase_add_test(tc, cycle_data_once_per_sync_when_every_tpdo_is_in);
+    tcase_add_test(tc, quick_stop_sync_closes_the_cycle_it_overtakes);
     tcase_add_test(tc, latency_histogram_percentiles);
     suite_add_tcase(s, tc);
     return s;
