@@ -93,14 +93,9 @@ near() {
 	((d < 0)) && d=$((-d))
 	((d <= t))
 }
-now() { echo "$EPOCHREALTIME"; }
-took() {
-	local us=$((${EPOCHREALTIME/[.,]/} - ${1/[.,]/}))
-	printf '%d.%d s' $((us / 1000000)) $((us / 100000 % 10))
-}
-# pause S: a sleep without a process (a read that times out on a pipe nobody writes)
-exec {PAUSE_FD}<> <(:)
-pause() { read -r -t "$1" -u "$PAUSE_FD" _; }
+# now, since and pause without a process
+. tests/tools/clock.sh
+took() { echo "$(since "$1") s"; }
 
 echo "@@ e2e_master: nine jaco2-node on vcan0, host master at 100 Hz"
 start_nodes

@@ -60,17 +60,9 @@ die() {
 	exit "$RC_RUNNER"
 }
 
-# Time in microseconds, and a difference in seconds, without a process (the
-# wait loop below runs them several times a second).
-now() { echo "${EPOCHREALTIME//[.,]/}"; }
-elapsed() {
-	local d=$((($2 - $1) / 100000))
-	echo "$((d / 10)).$((d % 10))"
-}
-# A pause without a process: a read that times out on a pipe nobody writes.
-exec {PAUSE_FD}<> <(:)
-# (no redirection here: a trap that runs while read waits would inherit it)
-pause() { read -r -t "$1" -u "$PAUSE_FD" _; }
+# now, elapsed and pause without a process (the wait loop below runs them
+# several times a second)
+. "$ROOT/tests/tools/clock.sh"
 # The guest's line "booted <kernel>" in the status file, or nothing.
 booted_kernel() {
 	local w k
