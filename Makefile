@@ -27,8 +27,10 @@ WARN         := -Wall -Wextra -Werror -Wconversion -Wsign-conversion \
                 -Wdouble-promotion -Wshadow
 # Every host build of the project is instrumented: the suites run what is built.
 # The optimised build of what `make run` runs (build/opt/, below) is the same
-# rules again with SAN empty and OPTFLAGS at -O2.
-SAN          := -fsanitize=address,undefined -fno-sanitize-recover=all \
+# rules again with SAN empty and OPTFLAGS at -O2. float-cast-overflow: a float
+# past an integer's range converted (undefined in C), which gcc's "undefined"
+# leaves out (clang's fuzzing builds have it).
+SAN          := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
                 -fno-omit-frame-pointer
 # Debug information: line tables (-g1) by default, what a sanitizer's report,
 # a backtrace and perf need (function, file and line); `make DEBUGFLAGS=-g ...`

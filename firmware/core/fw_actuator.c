@@ -270,9 +270,11 @@ static uint32_t read_encoder(fw_actuator_t *act, uint32_t dt_us)
     int32_t p = 0;
     bool ok = h->encoder_read(h->ctx, &p) == FW_OK;
     const float dt_s = (float)dt_us * 1.0e-6f;
-    if (ok && (act->faults & FW_FAULT_ENCODER) == 0u) {
-        const float max_step = 20.0f * (float)act->type->speed_cap_mdeg_s * dt_s + 100.0f;
-        const float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
+    /* the largest step a motion makes in dt: 20 times the speed cap, and noise */
+    const float max_step = 20.0f * (float)act->type->speed_cap_mdeg_s * dt_s + 100.0f;
+    float step = (float)fw_sub_sat_i32(p, act->pos_mdeg);
+    const bool checked = (act->faults & FW_FAULT_ENCODER) == 0u;
+    if (ok && checked) {
         ok = absf(step) <= max_step;
     }
     const uint32_t faults =
@@ -280,8 +282,15 @@ static uint32_t read_encoder(fw_actuator_t *act, uint32_t dt_us)
     if (ok) {
         act->prev_pos_mdeg = act->pos_mdeg;
         act->pos_mdeg = p;
+        /* With the encoder fault latched every read is taken unchecked (the
+         * position followed): its velocity no more than the largest step, or
+         * a jump of the encoder would make an estimate past any range (past
+         * int32 in 0x606C: a conversion undefined in C). */
+        if (!checked) {
+            step = step > max_step ? max_step : (step < -max_step ? -max_step : step);
+        }
         const float dt = dt_us > 0u ? dt_s : DT_S;
-        const float v_raw = (float)fw_sub_sat_i32(act->pos_mdeg, act->prev_pos_mdeg) / dt;
+        const float v_raw = step / dt;
         act->vel_mdeg_s += act->vel_alpha * (v_raw - act->vel_mdeg_s);
         act->vel_slow_mdeg_s += act->vel_slow_alpha * (v_raw - act->vel_slow_mdeg_s);
     }

@@ -75,14 +75,17 @@ static inline int32_t fw_sub_sat_i32(int32_t a, int32_t b)
     return d > INT32_MAX ? INT32_MAX : (d < INT32_MIN ? INT32_MIN : (int32_t)d);
 }
 
-/* Assertion for broken contracts. A build overrides it by defining
- * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
-/* x rounded half away from zero, for |x| within the int32 range. */
+/* x rounded half away from zero, for |x| within the int32 range (a float
+ * past it converted to int32 is undefined in C; the callers' values are
+ * bounded where they are made: the velocity estimate by the encoder's step
+ * check, the sensors by their integer readings). */
 static inline int32_t fw_round_i32(float x)
 {
     return (int32_t)(x < 0.0f ? x - 0.5f : x + 0.5f);
 }
 
+/* Assertion for broken contracts. A build overrides it by defining
+ * FW_ASSERT(cond) itself (-D'FW_ASSERT(c)=...' or a prefix header). */
 #if !defined(FW_ASSERT)
 /* The default: trap (undefined instruction: HardFault on Cortex-M, SIGILL on
  * a host). fw_assert_trap_ does not return, so code after a failed FW_ASSERT

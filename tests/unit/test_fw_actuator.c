@@ -695,6 +695,34 @@ START_TEST(test_encoder_jump_faults)
 }
 END_TEST
 
+START_TEST(test_encoder_jumps_while_faulted_keep_the_velocity_bounded)
+{
+    /* with the encoder fault latched every read is taken (the position
+     * followed): jumps across the int32 range must not take the velocity
+     * estimate past the largest step a motion makes in a tick (before, it
+     * reached 1e12 mdeg/s, and 0x606C its conversion to int32, undefined) */
+    setup_node(4, 0, true);
+    fake_hal_run(&fk, &act, 10);
+    fk.plant_on = false;
+    fk.pos_mdeg = 5000000;
+    fake_hal_run(&fk, &act, FW_ACTUATOR_SENSOR_FAIL_TICKS);
+    ck_assert(fw_actuator_faults(&act) & FW_FAULT_ENCODER);
+    const float dt = 1.0f / (float)FW_CFG_TICK_HZ;
+    const float bound = 20.0f * (float)act.type->speed_cap_mdeg_s + 100.0f / dt;
+    const int32_t jumps[] = {INT32_MIN, INT32_MAX, -2000000000, 2000000000, 0, INT32_MAX};
+    for (size_t i = 0; i < sizeof jumps / sizeof jumps[0]; i++) {
+        fk.pos_mdeg = jumps[i];
+        fake_hal_step(&fk, &act);
+        ck_assert_int_eq(fw_actuator_position_mdeg(&act), jumps[i]);   /* followed */
+        ck_assert_msg(act.vel_mdeg_s <= bound && act.vel_mdeg_s >= -bound,
+                      "jump to %d: velocity %g mdeg/s past %g", (int)jumps[i], (double)act.vel_mdeg_s,
+                      (double)bound);
+        const int32_t v = fw_actuator_velocity_mdeg_s(&act);
+        ck_assert(v <= (int32_t)bound && v >= -(int32_t)bound);
+    }
+}
+END_TEST
+
 START_TEST(test_over_current_faults)
 {
     setup_node(5, 0, true);
@@ -1108,6 +1136,7 @@ static Suite *fw_actuator_suite(void)
     tcase_add_test(tc, test_limit_is_not_a_fault);
     tcase_add_test(tc, test_encoder_failure);
     tcase_add_test(tc, test_encoder_jump_faults);
+    tcase_add_test(tc, test_encoder_jumps_while_faulted_keep_the_velocity_bounded);
     tcase_add_test(tc, test_over_current_faults);
     tcase_add_test(tc, test_temp_sensor_failure);
     tcase_add_test(tc, test_accel_through_hal_and_stuck_fault);
