@@ -140,6 +140,8 @@ help:
 	@echo "                   statuses per SYNC, late cycles, RSS and descriptors (SOAK_SECONDS)"
 	@echo "make fuzz          every libFuzzer harness for FUZZ_SECONDS (60) each (tests/fuzz),"
 	@echo "                   or for FUZZ_RUNS executions each (FUZZ_RUNS=50000000: the goal)"
+	@echo "                   (FUZZ_LEDGER=1: merged into the corpora and counted in tests/fuzz/ledger.tsv,"
+	@echo "                   FUZZ_IDLE=1: on idle CPU only); make fuzz-commit: commits what it added"
 	@echo "make faults        the fault campaign at 20 seeds, 100 bring-ups at 5 % frame loss:"
 	@echo "                   table in build/faults/table.md"
 	@echo "make faults-load   100 fault-free real-time runs under CPU load (~13 min): same table"

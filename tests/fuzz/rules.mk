@@ -140,8 +140,11 @@ $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.cpp $(FUZZ_DEPS) $(MASTER_HDR) $(MASTER_TH
 	    -c $$c -o $(@D)/obj-$*/$$(basename $$c .cpp).o || exit 1; done
 	$(FUZZ_CXX) $(FUZZ_SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(@D)/obj-$*/*.o -lm -o $@
 
-.PHONY: fuzz fuzz-build
+.PHONY: fuzz fuzz-build fuzz-commit
 fuzz-build: $(FUZZ_BINS)
+# what a campaign of run.sh --ledger added (ledger lines, merged inputs) as a commit
+fuzz-commit:
+	@tests/fuzz/ledger_commit.sh
 fuzz:
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory fuzz-build

@@ -3,18 +3,26 @@
 # `make fuzz-build`) for a set time or a set number of executions, starting
 # from its checked-in corpus
 # (tests/fuzz/corpus/NAME; what it learns goes to build/fuzz/work/NAME, the
-# checked-in corpus is left as it is), and prints one line per harness:
+# checked-in corpus is left as it is unless --ledger), and prints one line per harness:
 # executions, executions per second (of wall time, and of the CPU time the
 # harness got: on a shared machine the second is the one to compare),
 # coverage (edges, features), corpus size and findings (crashes, sanitizer reports, leaks, time-outs; each kept in
-# build/fuzz/findings/NAME/). Exits 1 when anything was found.
+# build/fuzz/findings/NAME/), then from the ledger (tests/fuzz/ledger.tsv) the
+# executions counted so far, the open findings and whether the goal (50 M
+# executions, no open finding) is met. Exits 1 when anything was found.
 #
-#   tests/fuzz/run.sh [-t SECONDS] [-n EXECS] [NAME ...]
+#   tests/fuzz/run.sh [-t SECONDS] [-n EXECS] [--ledger] [--idle] [NAME ...]
 #                      (default 60 s each, every harness; -n: EXECS executions
 #                      each, however long they take, e.g. -n 50000000; -n and
 #                      -t together: whichever comes first)
+#     --ledger  (FUZZ_LEDGER=1) merge what the run learned into the checked-in
+#               corpus (libFuzzer -merge=1) and append a line per harness to
+#               tests/fuzz/ledger.tsv (tests/fuzz/README.md, "The ledger")
+#     --idle    (FUZZ_IDLE=1) the harnesses on idle CPU only: chrt --idle 0,
+#               nice 19; time-outs of 600 s (of wall time) instead of 60
 #   FUZZ_SECONDS=600 make fuzz
 #   FUZZ_RUNS=50000000 make fuzz
+#   FUZZ_LEDGER=1 FUZZ_IDLE=1 FUZZ_SECONDS=3600 make fuzz
 #
 # A finding, once fixed, goes to tests/fuzz/findings/NAME/ so that `make test`
 # replays it (tests/fuzz/README.md).
@@ -23,13 +31,18 @@ cd "$(dirname "$0")/../.."
 secs=${FUZZ_SECONDS:-60}
 runs=${FUZZ_RUNS:-}
 t_given=
+ledger=${FUZZ_LEDGER:-} idle=${FUZZ_IDLE:-}
+[ "$ledger" = 0 ] && ledger=
+[ "$idle" = 0 ] && idle=
 names=()
 while [ $# -gt 0 ]; do
   case $1 in
     -t) [ $# -ge 2 ] || { echo "fuzz: -t needs a number of seconds"; exit 2; }; secs=$2; t_given=1; shift 2 ;;
     -n) [ $# -ge 2 ] || { echo "fuzz: -n needs a number of executions"; exit 2; }; runs=$2; shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
-    -*) echo "fuzz: unknown option '$1' (-t SECONDS, -n EXECS, harness names)"; exit 2 ;;
+    --ledger) ledger=1; shift ;;
+    --idle) idle=1; shift ;;
+    -h|--help) sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "fuzz: unknown option '$1' (-t SECONDS, -n EXECS, --ledger, --idle, harness names)"; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
 done
@@ -48,32 +61,81 @@ fi
 [ ${#names[@]} -gt 0 ] || { echo "fuzz: no harness built: run make fuzz-build (or make fuzz)"; exit 2; }
 # -timeout and -report_slow_units are of wall time: at nice 19 on a loaded
 # machine an input of a few milliseconds once waited 10 s for the CPU and was
-# reported as a time-out (or kept as a slow unit among the findings)
-found_any=0
-printf '%-8s %12s %10s %10s %8s %8s %8s %9s\n' harness execs execs/s execs/cpu-s edges features \
-  corpus findings
+# reported as a time-out (or kept as a slow unit among the findings); on idle
+# CPU only (--idle) a harness may get none for minutes while others run
+tmo=60 pre=()
+[ -n "$idle" ] && tmo=600 pre=(chrt --idle 0 nice -n 19)
+LEDGER=${FUZZ_LEDGER_FILE:-tests/fuzz/ledger.tsv}
+ledger_py() { python3 tests/fuzz/ledger.py "$@"; }
+if [ -n "$ledger" ]; then
+  head=$(git rev-parse --short=12 HEAD 2>/dev/null) ||
+    { echo "fuzz: --ledger needs a git checkout (each line names its commit)"; exit 2; }
+  ledger_py check "$LEDGER" >/dev/null || exit 2
+fi
+found_any=0 appended=0
+row='%-8s %12s %10s %10s %8s %8s %8s %9s %14s %5s %6s\n'
+printf "$row" harness execs execs/s execs/cpu-s edges features corpus findings counted open goal
 for n in "${names[@]}"; do
   bin=build/fuzz/fuzz_$n
   [ -x "$bin" ] || { echo "fuzz: no $bin (harnesses: ls tests/fuzz/fuzz_*; make fuzz-build)"; exit 2; }
   work=build/fuzz/work/$n art=build/fuzz/findings/$n/ log=build/fuzz/$n.log
-  mkdir -p "$work" "$art" "tests/fuzz/corpus/$n"
-  before=$(find "$art" -type f | wc -l)
+  corpus=tests/fuzz/corpus/$n
+  mkdir -p "$work" "$art" "$corpus"
+  # one run of a harness at a time (in this tree): two from the same corpus
+  # would both claim to continue it
+  exec {lock}>"build/fuzz/$n.lock"
+  flock -n "$lock" || { echo "fuzz: $n is being fuzzed by another run.sh in this tree (build/fuzz/$n.lock)"; exit 2; }
+  if [ -n "$ledger" ]; then
+    src=$(ls tests/fuzz/fuzz_"$n".c tests/fuzz/fuzz_"$n".cpp 2>/dev/null | head -1)
+    [ -n "$src" ] || { echo "fuzz: --ledger: no tests/fuzz/fuzz_$n.c or .cpp (the harness's source)"; exit 2; }
+    start=$(ledger_py digest "$corpus") || exit 2
+  fi
+  before=$(find "$art" -type f | sort)
   TIMEFORMAT='%U %S'
-  { time "$bin" "${limit[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=60 -report_slow_units=60 \
-    -rss_limit_mb=2048 "$work" "tests/fuzz/corpus/$n" >"$log" 2>&1; } 2>"$log.cpu"
+  { time "${pre[@]}" "$bin" "${limit[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=$tmo \
+    -report_slow_units=$tmo -rss_limit_mb=2048 "$work" "$corpus" >"$log" 2>&1; } 2>"$log.cpu"
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+  # a crash ends the run before the final stats: its last status line then
+  [ -n "$execs" ] || execs=$(grep -aoE '^#[0-9]+' "$log" | tail -1 | tr -d '#')
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
   cpu_rate=$(awk -v e="${execs:-0}" '{ c = $1 + $2; if (c > 0) printf "%d", e / c; else print "?" }' "$log.cpu")
   cov=$(grep -aoE 'cov: [0-9]+ ft: [0-9]+ corp: [0-9]+' "$log" | tail -1)
   edges=$(awk '{ print $2 }' <<<"$cov") feat=$(awk '{ print $4 }' <<<"$cov") corp=$(awk '{ print $6 }' <<<"$cov")
-  found=$(( $(find "$art" -type f | wc -l) - before ))
+  new=$(comm -13 <(echo "$before") <(find "$art" -type f | sort) | grep -v '^$')
+  found=$(grep -c . <<<"$new")
   [ "$found" -gt 0 ] && found_any=1
-  printf '%-8s %12s %10s %10s %8s %8s %8s %9s\n' "$n" "${execs:-?}" "${rate:-?}" "${cpu_rate:-?}" \
-    "${edges:-?}" "${feat:-?}" "${corp:-?}" "$found"
+  if [ -n "$ledger" ]; then
+    # what the run learned into the checked-in corpus: only the inputs that
+    # add coverage to it (libFuzzer keeps the corpus's own files)
+    if "${pre[@]}" "$bin" -merge=1 -timeout=$tmo -rss_limit_mb=2048 "$corpus" "$work" >"$log.merge" 2>&1; then
+      commit=$head
+      [ -n "$(git status --porcelain --untracked-files=no -- . ":!$corpus" ":!$LEDGER" 2>/dev/null)" ] &&
+        commit=$head+
+      ids=$(if [ -n "$new" ]; then sha1sum $new | awk '{ print $1 }' | sort -u | paste -sd,; fi)
+      ledger_py append "$LEDGER" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$commit" "$n" \
+        "$(git hash-object "$src" | cut -c1-12)" "${execs:-0}" "$(awk '{ printf "%.1f", $1 + $2 }' "$log.cpu")" \
+        "$found" "${edges:-0}" "${feat:-0}" "$start" "$(ledger_py digest "$corpus")" \
+        "$(find "$corpus" -type f | wc -l)" "${ids:--}" || exit 2
+      appended=$((appended + 1))
+    else
+      echo "    $n: merging into $corpus failed, the run is not in the ledger:"
+      tail -3 "$log.merge" | sed 's/^/    | /'
+      found_any=1
+    fi
+  fi
+  read -r counted open goal < <(ledger_py total "$LEDGER" "$n") || exit 2
+  printf "$row" "$n" "${execs:-?}" "${rate:-?}" "${cpu_rate:-?}" "${edges:-?}" "${feat:-?}" "${corp:-?}" \
+    "$found" "$counted" "$open" "$goal"
   if [ "$found" -gt 0 ]; then
     grep -a -m3 -E 'ERROR|runtime error|SUMMARY' "$log" | sed 's/^/    | /'
     echo "    findings in $art (reproduce: $bin FILE; log $log)"
   fi
+  exec {lock}>&-
 done
-echo "($what per harness; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
+if [ -n "$ledger" ]; then
+  inl="in $LEDGER: +$appended, what they learned merged into tests/fuzz/corpus/"
+else
+  inl="counted, open, goal: $LEDGER without this run (--ledger adds it)"
+fi
+echo "($what per harness${idle:+, on idle CPU}; $inl; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
 exit $found_any
