@@ -11,10 +11,14 @@
 # executions counted so far, the open findings and whether the goal (50 M
 # executions, no open finding) is met. Exits 1 when anything was found.
 #
-#   tests/fuzz/run.sh [-t SECONDS] [-n EXECS] [--ledger] [--idle] [NAME ...]
+#   tests/fuzz/run.sh [-t SECONDS] [-n EXECS] [--until TIME] [--ledger] [--idle] [NAME ...]
 #                      (default 60 s each, every harness; -n: EXECS executions
 #                      each, however long they take, e.g. -n 50000000; -n and
 #                      -t together: whichever comes first)
+#     --until   TIME (UTC, as date -d reads it: 18:25) the run ends by: each
+#               harness gets at most an equal share of the time left for it
+#               and those after it (less 60 s for its merge with --ledger),
+#               so that one that ends early (-n) leaves its time to the rest
 #     --ledger  (FUZZ_LEDGER=1) merge what the run learned into the checked-in
 #               corpus (libFuzzer -merge=1) and append a line per harness to
 #               tests/fuzz/ledger.tsv (tests/fuzz/README.md, "The ledger")
@@ -30,7 +34,7 @@ set -u
 cd "$(dirname "$0")/../.."
 secs=${FUZZ_SECONDS:-60}
 runs=${FUZZ_RUNS:-}
-t_given=
+t_given= until= end=
 ledger=${FUZZ_LEDGER:-} idle=${FUZZ_IDLE:-}
 [ "$ledger" = 0 ] && ledger=
 [ "$idle" = 0 ] && idle=
@@ -39,21 +43,29 @@ while [ $# -gt 0 ]; do
   case $1 in
     -t) [ $# -ge 2 ] || { echo "fuzz: -t needs a number of seconds"; exit 2; }; secs=$2; t_given=1; shift 2 ;;
     -n) [ $# -ge 2 ] || { echo "fuzz: -n needs a number of executions"; exit 2; }; runs=$2; shift 2 ;;
+    --until) [ $# -ge 2 ] || { echo "fuzz: --until needs a time (UTC, e.g. 18:25)"; exit 2; }; until=$2; shift 2 ;;
     --ledger) ledger=1; shift ;;
     --idle) idle=1; shift ;;
-    -h|--help) sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
-    -*) echo "fuzz: unknown option '$1' (-t SECONDS, -n EXECS, --ledger, --idle, harness names)"; exit 2 ;;
+    -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "fuzz: unknown option '$1' (-t SECONDS, -n EXECS, --until TIME, --ledger, --idle, harness names)"; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
 done
 [[ $secs =~ ^[0-9]+$ ]] && [ "$secs" -ge 1 ] || { echo "fuzz: SECONDS must be a whole number >= 1 (got '$secs')"; exit 2; }
+limit=() what= tmax=
 if [ -n "$runs" ]; then
   [[ $runs =~ ^[0-9]+$ ]] && [ "$runs" -ge 1 ] ||
     { echo "fuzz: EXECS (-n, FUZZ_RUNS) must be a whole number >= 1 (got '$runs')"; exit 2; }
   limit=(-runs="$runs") what="$runs executions"
-  [ -n "$t_given" ] && limit+=(-max_total_time="$secs") what="$what or $secs s"
-else
-  limit=(-max_total_time="$secs") what="$secs s"
+fi
+# a time limit: -t's (the default's when neither -n nor --until is given)
+if [ -n "$t_given" ] || { [ -z "$runs" ] && [ -z "$until" ]; }; then
+  tmax=$secs what="${what:+$what or }$secs s"
+fi
+if [ -n "$until" ]; then
+  end=$(date -u -d "$until" +%s 2>/dev/null) || { echo "fuzz: --until '$until' is not a time date -d reads"; exit 2; }
+  [ "$end" -gt "$(date +%s)" ] || { echo "fuzz: --until '$until' ($(date -u -d "@$end" +%H:%M:%S) UTC) is past"; exit 2; }
+  what="${what:+$what per harness, }all until $(date -u -d "@$end" +%H:%M:%S) UTC"
 fi
 if [ ${#names[@]} -eq 0 ]; then
   for b in build/fuzz/fuzz_*; do [ -x "$b" ] && [ -f "$b" ] && names+=("${b##*/fuzz_}"); done
@@ -75,6 +87,8 @@ fi
 found_any=0 appended=0
 row='%-8s %12s %10s %10s %8s %8s %8s %9s %14s %5s %6s\n'
 printf "$row" harness execs execs/s execs/cpu-s edges features corpus findings counted open goal
+left=${#names[@]} reserve=0
+[ -n "$ledger" ] && reserve=60 # for a merge, of seconds on idle CPU
 for n in "${names[@]}"; do
   bin=build/fuzz/fuzz_$n
   [ -x "$bin" ] || { echo "fuzz: no $bin (harnesses: ls tests/fuzz/fuzz_*; make fuzz-build)"; exit 2; }
@@ -90,9 +104,17 @@ for n in "${names[@]}"; do
     [ -n "$src" ] || { echo "fuzz: --ledger: no tests/fuzz/fuzz_$n.c or .cpp (the harness's source)"; exit 2; }
     start=$(ledger_py digest "$corpus") || exit 2
   fi
+  lim=("${limit[@]}") t=$tmax
+  if [ -n "$end" ]; then
+    share=$(( (end - $(date +%s)) / left - reserve ))
+    [ "$share" -ge 10 ] || { echo "fuzz: $n and after it: not run, under 10 s each left before --until $until"; break; }
+    [ -z "$t" ] || [ "$share" -lt "$t" ] && t=$share
+  fi
+  [ -n "$t" ] && lim+=(-max_total_time="$t")
+  left=$((left - 1))
   before=$(find "$art" -type f | sort)
   TIMEFORMAT='%U %S'
-  { time "${pre[@]}" "$bin" "${limit[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=$tmo \
+  { time "${pre[@]}" "$bin" "${lim[@]}" -print_final_stats=1 -artifact_prefix="$art" -timeout=$tmo \
     -report_slow_units=$tmo -rss_limit_mb=2048 "$work" "$corpus" >"$log" 2>&1; } 2>"$log.cpu"
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   # a crash ends the run before the final stats: its last status line then
@@ -137,5 +159,6 @@ if [ -n "$ledger" ]; then
 else
   inl="counted, open, goal: $LEDGER without this run (--ledger adds it)"
 fi
-echo "($what per harness${idle:+, on idle CPU}; $inl; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
+[ -n "$end" ] || what="$what per harness"
+echo "($what${idle:+, on idle CPU}; $inl; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
 exit $found_any
