@@ -77,6 +77,25 @@ fi
 # CPU only (--idle) a harness may get none for minutes while others run
 tmo=60 pre=()
 [ -n "$idle" ] && tmo=600 pre=(chrt --idle 0 nice -n 19)
+# The kernel shares the CPU between sessions (autogroups) before a task's
+# policy counts: harnesses under chrt --idle in a session of their own still
+# took one of two cores from a compilation in another (two g++ at once: 43 s
+# each, against 19). With --idle, in a session without a terminal (setsid, as
+# in tests/fuzz/README.md), run.sh puts its session's group at nice 19 too,
+# and back at its exit; in a terminal's session it leaves the group alone,
+# since that would slow the terminal's other work, and says so.
+if [ -n "$idle" ] && [ -w /proc/self/autogroup ]; then
+  if [ "$(ps -o tty= -p $$ | tr -d ' ')" = "?" ]; then
+    ag_was=$(sed -n 's/.* nice *//p' /proc/self/autogroup)
+    if echo 19 >/proc/self/autogroup; then
+      trap 'echo "${ag_was:-0}" >/proc/self/autogroup 2>/dev/null' EXIT
+    else
+      echo "fuzz: --idle: could not put this session's CPU group at nice 19 (/proc/self/autogroup)"
+    fi
+  else
+    echo "fuzz: --idle: in a terminal's session the harnesses compete with its other work as an equal (the kernel's autogroups); start run.sh with setsid for idle CPU only"
+  fi
+fi
 LEDGER=${FUZZ_LEDGER_FILE:-tests/fuzz/ledger.tsv}
 ledger_py() { python3 tests/fuzz/ledger.py "$@"; }
 if [ -n "$ledger" ]; then
