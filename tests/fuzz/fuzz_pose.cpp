@@ -80,6 +80,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (a == "--deg" || a == "--rad") {
             i += 6;
             known += 7;
+        } else if (a.rfind("--deg=", 0) == 0 || a.rfind("--rad=", 0) == 0) {
+            i += 5; /* the first angle given with the option, five after it */
+            known += 6;
         } else if (a == "--ignore-limits" || a == "--frames") {
             known += 1;
         } else if (a == "--" && i == argc - 1) {
