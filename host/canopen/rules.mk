@@ -9,6 +9,8 @@ MASTER_HDR   := $(wildcard host/canopen/*.h)
 MASTER_TSRC  := $(wildcard tests/host/test_master_*.cpp)
 MASTER_TSUP  := $(wildcard tests/host/support/*.cpp)
 MASTER_THDR  := $(wildcard tests/host/support/*.h)
+# compiled once for the Check suites and the fuzz replays that link them
+MASTER_TSUP_OBJ := $(patsubst tests/host/support/%.cpp,$(OBJ)/host/tests/support/%.o,$(MASTER_TSUP))
 MASTER_TESTS := $(patsubst tests/host/%.cpp,$(TBIN)/%,$(MASTER_TSRC))
 
 ALL_TARGETS += $(MASTER_LIB)
@@ -24,10 +26,15 @@ $(MASTER_LIB): $(MASTER_OBJ)
 	rm -f $@
 	ar rcs $@ $^
 
-$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_CANLIB) tests/unit/unit.h $(OD_HOST_HDR) $(ARMSPEC_HDR)
+$(MASTER_TSUP_OBJ): $(OBJ)/host/tests/support/%.o: tests/host/support/%.cpp $(MASTER_THDR) $(MASTER_HDR) \
+                    $(CAN_HDR) $(OD_HOST_HDR) $(ARMSPEC_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS_HOST) -Ihost $(CAN_INC) -Ifirmware/include -I$(GEN) -Itests/host/support -c $< -o $@
+
+$(TBIN)/test_master_%: tests/host/test_master_%.cpp $(MASTER_TSUP_OBJ) $(MASTER_THDR) $(MASTER_LIB) $(MASTER_CANLIB) tests/unit/unit.h $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS_HOST) $(CHECK_CFLAGS) -Ihost -I$(GEN) -Itests/unit -Itests/host/support $< \
-	  $(MASTER_TSUP) $(MASTER_LIB) $(MASTER_CANLIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+	  $(MASTER_TSUP_OBJ) $(MASTER_LIB) $(MASTER_CANLIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # A small command-line entry point of the master (bring-up, moves, status,
 # torque zero) on any bus; the same code is callable as master_cli().

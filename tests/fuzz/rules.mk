@@ -80,9 +80,9 @@ $(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.c $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS)
 	  $(LDFLAGS_SAN) -o $@
 
 $(TBIN)/fuzz_%_replay: tests/fuzz/fuzz_%.cpp $(FUZZ_REPLAY_OBJ) $(FUZZ_DEPS) $(MASTER_HDR) \
-                       $(MASTER_THDR) $(OD_HOST_HDR) $(ARMSPEC_HDR)
+                       $(MASTER_THDR) $(MASTER_TSUP_OBJ) $(OD_HOST_HDR) $(ARMSPEC_HDR)
 	@mkdir -p $(@D)
-	$(CXX) $(WARN) $(OPTFLAGS) $(SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(MASTER_TSUP) \
+	$(CXX) $(WARN) $(OPTFLAGS) $(SAN) $(FUZZ_$*_CFLAGS) -Itests/fuzz $< $(MASTER_TSUP_OBJ) \
 	  $(FUZZ_REPLAY_OBJ) $(FUZZ_$*_LIBS) -lm $(LDFLAGS_SAN) -o $@
 
 # C harnesses: each source compiled alone, with coverage and comparison
