@@ -17,11 +17,8 @@ latency"), the worst gap, the bus load in the statuses (median after the
 first quarter, max).
 
 A status lost here rather than by the daemon is not hidden either, but made
-unlikely: LCM keeps up to 30 messages for a slow handler and drops the
-next silently (lcm_subscription_t's queue), 30 ms at 1 kHz, and the kernel's
-receive buffer is net.core.rmem_default (208 kB, about 90 statuses) unless
-the URL asks more: this subscriber asks for a queue of 60 s at 1 kHz and a
-4 MiB buffer (recv_buf_size, within net.core.rmem_max).
+unlikely: the subscriber listens as tests/telemetry/lcm_listen.py says (a
+queue of 60 s at 1 kHz, a 4 MiB receive buffer).
 """
 import json
 import os
@@ -32,12 +29,12 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
+sys.path.insert(0, str(ROOT / "tests" / "telemetry"))
 
 import lcm  # noqa: E402
 from jaco2 import arm_status_t  # noqa: E402
+from lcm_listen import subscribe, with_recv_buf  # noqa: E402
 
-QUEUE = 60000            # statuses LCM may hold for this handler
-RECV_BUF = 4 * 1024 * 1024
 SHOW_MISSING = 20
 
 
@@ -88,12 +85,6 @@ class Tally:
                 "max_load_percent": round(steady[-1], 1) if steady else None}
 
 
-def with_recv_buf(url):
-    if "recv_buf_size=" in url:
-        return url
-    return url + ("&" if "?" in url else "?") + "recv_buf_size=%d" % RECV_BUF
-
-
 def main():
     args = sys.argv[1:]
     if len(args) == 2:
@@ -104,7 +95,7 @@ def main():
         sys.exit("usage: lcm_statuses.py URL SECONDS | URL --until FILE --daemon-log LOG")
     lc = lcm.LCM(with_recv_buf(url))
     t = Tally()
-    lc.subscribe("JACO2_STATUS", t.on_status).set_queue_capacity(QUEUE)
+    subscribe(lc, "JACO2_STATUS", t.on_status)
     if until is not None:
         pathlib.Path(until + ".listening").touch()   # the daemon may start
     end = None if seconds is None else time.monotonic() + seconds

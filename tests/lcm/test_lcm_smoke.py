@@ -12,6 +12,7 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "telemetry"))
 from telem_support import project_lcm_url  # noqa: E402  (the URL's one source: telemetry.hpp)
+import lcm_listen  # noqa: E402
 
 URL = os.environ.get("JACO2_LCM_URL") or project_lcm_url()
 ECHO = os.path.join(os.path.dirname(__file__), "..", "..", "build", "tests", "lcm_echo")
@@ -69,3 +70,40 @@ def test_c_library_answers_python():
 def test_bad_url_is_refused():
     with pytest.raises(Exception):
         lcm.LCM("nosuchprovider://nowhere")
+
+
+def _burst_behind_a_stalled_handler(listen):
+    """500 messages of 400 bytes published at once while the handler sleeps
+    0.3 s on the first: how many the listener gets (listen: True for
+    lcm_listen's queue and receive buffer, False for LCM's defaults)."""
+    rx = lcm.LCM(lcm_listen.with_recv_buf(URL) if listen else URL)
+    got = []
+
+    def handler(_ch, data):
+        if not got:
+            time.sleep(0.3)
+        got.append(data)
+    if listen:
+        sub = lcm_listen.subscribe(rx, "JACO2_SMOKE_BURST", handler)
+    else:
+        sub = rx.subscribe("JACO2_SMOKE_BURST", handler)
+    tx = lcm.LCM(URL)
+    for k in range(500):
+        tx.publish("JACO2_SMOKE_BURST", k.to_bytes(4, "little") + bytes(396))
+    deadline = time.monotonic() + 5
+    while len(got) < 500 and time.monotonic() < deadline:
+        rx.handle_timeout(100)
+    rx.unsubscribe(sub)
+    return [int.from_bytes(d[:4], "little") for d in got]
+
+
+def test_lcm_defaults_drop_a_burst_behind_a_slow_handler():
+    # why the suites listen through lcm_listen: with LCM's queue of 30 a
+    # handler that stalls loses messages silently
+    got = _burst_behind_a_stalled_handler(listen=False)
+    assert len(got) < 500
+
+
+def test_a_listener_of_lcm_listen_keeps_the_whole_burst():
+    # the suites' Recorder and the benches listen so: every message, in order
+    assert _burst_behind_a_stalled_handler(listen=True) == list(range(500))

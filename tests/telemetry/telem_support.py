@@ -16,6 +16,7 @@ sys.path.insert(0, str(ROOT / "build" / "gen" / "lcmtypes" / "python"))
 
 import lcm  # noqa: E402
 from jaco2 import arm_status_t, command_t, event_t  # noqa: E402
+from lcm_listen import subscribe, with_recv_buf  # noqa: E402
 
 
 
@@ -36,19 +37,21 @@ URL = project_lcm_url()
 
 
 class Recorder:
-    """Every message of the three channels, decoded, with its arrival time."""
+    """Every message of the three channels, decoded, with its arrival time
+    (queue and receive buffer of lcm_listen.py: a status the recorder lacks
+    is one the daemon did not publish)."""
 
     def __init__(self, keep=5000):
         """keep: how many statuses are kept (the newest)."""
-        self.lc = lcm.LCM(URL)
+        self.lc = lcm.LCM(with_recv_buf(URL))
         self.status = collections.deque(maxlen=keep)
         self.events = []
         self.commands = []
         self.lock = threading.Lock()
         self.stop = False
-        self.lc.subscribe("JACO2_STATUS", self._on_status)
-        self.lc.subscribe("JACO2_EVENT", self._on_event)
-        self.lc.subscribe("JACO2_COMMAND.*", self._on_command)
+        subscribe(self.lc, "JACO2_STATUS", self._on_status)
+        subscribe(self.lc, "JACO2_EVENT", self._on_event)
+        subscribe(self.lc, "JACO2_COMMAND.*", self._on_command)
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
