@@ -1,6 +1,8 @@
 """Our nodes against the `canopen` package: EDS, NMT, heartbeat, SDO and its
 abort codes, PDO mapping, CiA 402 with BaseNode402, CSP under SYNC, the
-position limit, a fault and its reset."""
+position limit, a fault and its reset. Every test on the simulated bus; those
+marked vcan on a real SocketCAN bus too (conftest.py): raw SDO frames, PDO
+mapping, CSP under SYNC, the heartbeat's loss, nine nodes at once."""
 import logging
 import os
 import signal
@@ -179,6 +181,7 @@ def _abort(frame):
     return struct.unpack_from("<I", frame, 4)[0]
 
 
+@pytest.mark.vcan
 def test_sdo_protocol_aborts(network, nodes):
     nodes.only(network, 6)
     raw = Raw(network, 6)
@@ -209,6 +212,7 @@ def test_sdo_protocol_aborts(network, nodes):
 
 
 # ---- PDO mapping -------------------------------------------------------------------------
+@pytest.mark.vcan
 def test_pdo_mapping_read_and_change(network, nodes):
     nodes.only(network, 9)
     node = remote(network, 9)
@@ -327,6 +331,7 @@ def test_base_node_402_enable_and_back(network, nodes, nid, caplog):
     node.nmt.state = "PRE-OPERATIONAL"
 
 
+@pytest.mark.vcan
 def test_csp_move_under_sync(network, nodes):
     nodes.only(network, 4)
     node = drive(network, 4)
@@ -406,6 +411,7 @@ def test_fault_and_reset(network, nodes):
     node.nmt.state = "PRE-OPERATIONAL"
 
 
+@pytest.mark.vcan
 def test_heartbeat_loss_stops_and_holds_the_drive(network, nodes):
     """Factory 0x6007 = 3, 0x605A = 6: the drive quick-stops and holds, powered,
     says why (EMCY 0x8130, 0x603F), and enable operation goes on (16)."""
@@ -490,6 +496,7 @@ def test_torque_zero_refused_unless_still(network, nodes):
 
 
 # ---- the whole arm on one bus ----------------------------------------------------------------
+@pytest.mark.vcan
 def test_nine_nodes_share_the_bus(network, nodes):
     """All nine at once. No motion here, so the nodes tick every 10 ms: nine
     sanitized 1 kHz loops under qemu (TCG) on this machine starve each other."""

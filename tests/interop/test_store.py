@@ -14,7 +14,7 @@ import canopen
 import pytest
 from canopen.sdo import SdoAbortedError
 
-from conftest import CHANNEL, NODE_BIN, ROOT, eds_path
+from conftest import NODE_BIN, ROOT, eds_path
 
 sys.path.insert(0, os.path.join(ROOT, "firmware", "od"))
 import jaco2_od as od  # noqa: E402  the signatures' one source
@@ -28,7 +28,7 @@ LOAD = od.RESTORE_SIGNATURE
 class Node:
     """One jaco2-node process of its own (the session's nodes are stopped)."""
 
-    def __init__(self, network, *extra):
+    def __init__(self, network, bus, *extra):
         self.network = network
         booted = []
 
@@ -37,7 +37,7 @@ class Node:
                 booted.append(can_id)
 
         network.subscribe(0x700 + NID, on_boot)
-        self.proc = subprocess.Popen([NODE_BIN, "--bus", f"socketcan:{CHANNEL}", "--id", str(NID),
+        self.proc = subprocess.Popen([NODE_BIN, "--bus", bus, "--id", str(NID),
                                       "--torque-offset", str(OFFSET_MNM), *extra],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         deadline = time.monotonic() + 20
@@ -62,7 +62,7 @@ class Node:
 def test_torque_zero_survives_a_restart(network, nodes, tmp_path):
     nodes.only(network)                     # no other node 1 on the bus
     store = str(tmp_path / "node1.params")
-    n = Node(network, "--store", store)
+    n = Node(network, nodes.bus, "--store", store)
     assert n.od.sdo[0x1010][1].raw == 1     # saves on command
     assert n.od.sdo[0x1011][1].raw == 1
     raw = n.torque_permille()
@@ -77,7 +77,7 @@ def test_torque_zero_survives_a_restart(network, nodes, tmp_path):
     n.stop()
     assert os.path.getsize(store) > 0
 
-    n = Node(network, "--store", store)     # a restart: the zero is kept
+    n = Node(network, nodes.bus, "--store", store)     # a restart: the zero is kept
     assert n.torque_permille() == 0
     with pytest.raises(SdoAbortedError) as e:
         n.od.sdo[0x1011][1].raw = SAVE
@@ -86,11 +86,11 @@ def test_torque_zero_survives_a_restart(network, nodes, tmp_path):
     assert n.torque_permille() == 0
     n.stop()
 
-    n = Node(network, "--store", store)
+    n = Node(network, nodes.bus, "--store", store)
     assert n.torque_permille() == raw       # the default: no zero
     n.stop()
 
-    n = Node(network)                       # no storage on this board
+    n = Node(network, nodes.bus)            # no storage on this board
     with pytest.raises(SdoAbortedError) as e:
         n.od.sdo[0x1010][1].raw = SAVE
     assert e.value.code == 0x08000020
