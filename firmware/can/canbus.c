@@ -37,6 +37,7 @@ struct canbus {
     enum canbus_kind kind;
     int fd;
     int fd_capable;
+    int kstamp; /* socketcan: SO_TIMESTAMPNS is on, each frame carries its kernel time */
     uint32_t dbitrate; /* sim: the FD data phase's bit/s (0: unknown) */
     int lockstep_bus;
     enum canbus_lockstep ls;
@@ -73,11 +74,16 @@ static void seterr(char *err, size_t errlen, const char *fmt, ...)
     va_end(ap);
 }
 
+static uint64_t ns_of(const struct timespec *ts)
+{
+    return (uint64_t)ts->tv_sec * 1000000000u + (uint64_t)ts->tv_nsec;
+}
+
 static uint64_t realtime_ns(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    return ns_of(&ts);
 }
 
 static uint64_t mono_ms(void)
@@ -262,6 +268,11 @@ static int open_socketcan(struct canbus *b, const char *ifname, int want_fd,
         int one = 1;
         setsockopt(s, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &one, sizeof(one));
     }
+    /* each frame's time is the kernel's, when it reached the socket
+     * (SO_TIMESTAMPNS; recv_socketcan()), not when a loaded reader got to it;
+     * where the kernel refuses, the time of the read */
+    int stamp = 1;
+    b->kstamp = setsockopt(s, SOL_SOCKET, SO_TIMESTAMPNS, &stamp, sizeof(stamp)) == 0;
     /* the controller's state changes come as error frames (canbus_err_frame()) */
     can_err_mask_t errs = CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_RESTARTED;
     setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errs, sizeof(errs));
@@ -356,7 +367,7 @@ static uint64_t mono_ns(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    return ns_of(&ts);
 }
 
 /* Reads one message within timeout_ns (< 0: forever). >0 size, 0 timeout.
@@ -889,7 +900,17 @@ static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeou
         if (r == 0)
             return 0;
         memset(out, 0, sizeof(*out));
-        ssize_t n = recv(bus->fd, out, sizeof(*out), MSG_DONTWAIT);
+        struct iovec iov = {.iov_base = out, .iov_len = sizeof(*out)};
+        union {
+            struct cmsghdr align;
+            char buf[CMSG_SPACE(sizeof(struct timespec))];
+        } ctl;
+        struct msghdr mh = {.msg_iov = &iov, .msg_iovlen = 1};
+        if (bus->kstamp) {
+            mh.msg_control = ctl.buf;
+            mh.msg_controllen = sizeof(ctl.buf);
+        }
+        ssize_t n = recvmsg(bus->fd, &mh, MSG_DONTWAIT);
         if (n < 0 && errno == EINTR)
             continue;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
@@ -917,7 +938,16 @@ static int recv_socketcan(canbus_t *bus, struct canfd_frame *out, int64_t timeou
             continue;
         }
         if (meta) {
-            meta->time_ns = realtime_ns();
+            meta->time_ns = 0;
+            for (struct cmsghdr *c = CMSG_FIRSTHDR(&mh); c; c = CMSG_NXTHDR(&mh, c))
+                if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS &&
+                    c->cmsg_len >= CMSG_LEN(sizeof(struct timespec))) {
+                    struct timespec ts;
+                    memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+                    meta->time_ns = ns_of(&ts);
+                }
+            if (meta->time_ns == 0)
+                meta->time_ns = realtime_ns();
             meta->from = 0;
         }
         return (int)n;

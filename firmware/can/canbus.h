@@ -133,7 +133,9 @@ int canbus_send(canbus_t *bus, const void *frame, size_t size);
 
 struct canbus_meta {
     uint64_t time_ns;  /* bus time of the event: sim lockstep: virtual ns
-                          since the bus started; otherwise CLOCK_REALTIME ns */
+                          since the bus started; otherwise CLOCK_REALTIME ns
+                          (socketcan: when the frame reached the socket, the
+                          kernel's time stamp, not when it was read) */
     uint32_t from;     /* sim: sender's client number; socketcan: 0 */
 };
 

@@ -38,3 +38,10 @@ UNIT_TESTS += $(CAN_TESTS)
 $(CAN_TESTS): $(TBIN)/%: tests/can/%.c $(CAN_TSUPP) tests/can/fake_peer.h $(CAN_LIB) $(CAN_HDR) tests/unit/unit.h
 	@mkdir -p $(@D)
 	$(CC) $(CAN_CFLAGS) $(CHECK_CFLAGS) -Itests/unit -Itests/can $< $(CAN_TSUPP) $(CAN_LIB) $(CHECK_LIBS) -lm $(LDFLAGS_SAN) -o $@
+
+# The library on a real vcan (suite vcan, in the guest): what only a real
+# SocketCAN shows (tests/can/vcan_canbus.c: the kernel's receive times).
+ALL_TARGETS += $(TBIN)/vcan_canbus
+$(TBIN)/vcan_canbus: tests/can/vcan_canbus.c $(CAN_LIB) $(CAN_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CAN_CFLAGS) $< $(CAN_LIB) $(LDFLAGS_SAN) -o $@

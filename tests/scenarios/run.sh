@@ -184,9 +184,14 @@ pids=$(pids_of "$T/kill.err")
 nine "$pids"
 p3=$(echo "$pids" | awk '{ print $3 }')
 kill -KILL "$p3"
+tk=$EPOCHREALTIME
 # node 3's last heartbeats may reach the log late (a guest under TCG held
-# six of them, 0.6 s, past a fixed wait): its count is taken once node 2 has
-# sent three heartbeats without one more of node 3's
+# six of them, 0.6 s, past a fixed wait; with two CPUs a frame waits in its
+# CPU's queue while the other CPU's frames pass): its count is taken once
+# node 2 has sent three heartbeats without one more of node 3's, and "silent"
+# means none stamped after the kill (the log's times are the bus's, on
+# SocketCAN the kernel's when the frame reached the logger's socket)
+after_kill() { awk -v t="$tk" -v id=" $1#" 'index($0, id) { s = substr($1, 2, length($1) - 2) + 0; if (s > t) n++ } END { print n + 0 }' "$T/kill.log"; }
 d1=-1 c0=0
 for _ in $(seq 150); do
 	sleep 0.1
@@ -203,10 +208,11 @@ done
 sleep 0.3
 c2=$(grep -c ' 702#' "$T/kill.log")
 d2=$(grep -c ' 703#' "$T/kill.log")
-if [ "$(alive_count "$pids")" = 8 ] && kill -0 "$sp" 2>/dev/null && [ "$c2" -gt "$c1" ] && [ "$d2" = "$d1" ]; then
-	ok "node 3 killed: 8 nodes and the launcher go on, node 2 still heartbeats ($c1 -> $c2), node 3 is silent"
+late3=$(after_kill 703) late2=$(after_kill 702)
+if [ "$(alive_count "$pids")" = 8 ] && kill -0 "$sp" 2>/dev/null && [ "$c2" -gt "$c1" ] && [ "$late2" -gt 0 ] && [ "$late3" = 0 ]; then
+	ok "node 3 killed: 8 nodes and the launcher go on, node 2 still heartbeats ($c1 -> $c2, $late2 sent after the kill), node 3 is silent (none after the kill; $d1 -> $d2 logged)"
 else
-	ko "after killing node 3: $(alive_count "$pids") nodes alive, heartbeats of 2: $c1 -> $c2, of 3: $d1 -> $d2"
+	ko "after killing node 3: $(alive_count "$pids") nodes alive, heartbeats of 2: $c1 -> $c2 ($late2 after the kill), of 3: $d1 -> $d2 ($late3 after the kill)"
 fi
 if grep -q 'node 3 (pid [0-9]*) killed by signal 9.*; the others go on' "$T/kill.err"; then
 	ok "the launcher reports the killed node"

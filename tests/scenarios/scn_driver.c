@@ -317,8 +317,13 @@ static void speed_case(int node, int32_t from, int32_t to, double cap_deg_s)
     uint64_t last = 0;
     double dist = fabs((double)(to - from)) / 1000.0;
     unsigned budget = (unsigned)(dist / cap_deg_s * 1000.0) + 6000; /* slack for a late node */
-    for (unsigned i = 0; i < budget; i++) {
+    /* until it has arrived and been still there for 300 ms (of the driver's
+     * clock: a node running late reports its arrival late), or the budget */
+    unsigned still = 0;
+    for (unsigned i = 0; i < budget && still < 300; i++) {
         step();
+        still = abs(rep[node].pos_mdeg - to) <= 50 && abs(rep[node].vel_mdeg_s) <= 100 ? still + 1u
+                                                                                     : 0u;
         if (rep[node].t2_ns != last && n < 4000) {
             last = rep[node].t2_ns;
             ts[n] = (double)last * 1e-9;
