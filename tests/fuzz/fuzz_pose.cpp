@@ -80,6 +80,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (a == "--deg" || a == "--rad") {
             i += 6;
             known += 7;
+        } else if (a == "--deg=" || a == "--rad=") {
+            i += 6; /* nothing attached: the six angles after it, as for --deg */
+            known += 7;
         } else if (a.rfind("--deg=", 0) == 0 || a.rfind("--rad=", 0) == 0) {
             i += 5; /* the first angle given with the option, five after it */
             known += 6;
