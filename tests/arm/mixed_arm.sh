@@ -148,12 +148,17 @@ awk -v want="${hbt:-0}" 'NR == 1 { a = $1 } { b = $1; n = NR }
 #    arm; the master names node N and the rest hold; the image, cut off,
 #    stops on its own (its 0x1016 watch of the host) and holds, powered;
 #    read back through a new bridge
+#    (the master holds the rest until stopped: once it has said so, it is
+#    stopped as a user would, SIGTERM, and exits 2, a node lost)
 MASTER up --hold 60 >"$TMP/cut.log" 2>&1 &
 mpid=$!
 wait_for 120 "$TMP/cut.log" '"bringup_ok"\|"bringup_failed"'
 sleep 0.5
 kill "$BRIDGE" 2>/dev/null
 wait "$BRIDGE" 2>/dev/null
+cut_at=$SECONDS
+wait_for 60 "$TMP/cut.log" "\"event\": \"hold\", \"node\": $N, "
+pkill -TERM -f "^build/bin/jaco2 up --hold 60 --bus sim:$BUS " # not its timeout
 wait "$mpid"
 rc=$?
 if [ $rc = 2 ] && grep -q "\"event\": \"node_lost\", \"node\": $N," "$TMP/cut.log" &&
@@ -162,7 +167,7 @@ if [ $rc = 2 ] && grep -q "\"event\": \"node_lost\", \"node\": $N," "$TMP/cut.lo
 else
 	bad "bridge cut (master exit status $rc)" "$TMP/cut.log"
 fi
-sleep 5 # beyond the image's watch of the host (4 s)
+sleep $((cut_at + 5 - SECONDS > 0 ? cut_at + 5 - SECONDS : 0)) # 5 s after the cut: beyond the image's watch of the host (4 s)
 build/bin/jaco2-slcan-bridge -N "$N" -w 60 "unix:$TMP/serial" "sim:$BUS" >>"$TMP/bridge.log" 2>&1 &
 BRIDGE=$!
 PIDS+=($!)
