@@ -162,6 +162,15 @@ while [ $SECONDS -lt $end ]; do
 done
 pause 0.5
 if kill -9 "${PIDS[4]}"; then echo "     node 4 (pid ${PIDS[4]}) killed"; else echo "     kill of node 4 (pid ${PIDS[4]}) failed"; fi
+# the master holds the rest until its --hold ends or it is stopped: once it
+# has said so, stopped as a user would (SIGTERM), it exits 2 (a node lost)
+end=$((SECONDS + 60))
+while [ $SECONDS -lt $end ]; do
+	log=$(<"$TMP/kill.log")
+	[[ $log == *'"event": "hold", "node": 4,'* ]] && break
+	pause 0.2
+done
+pkill -TERM -f "^$MASTER_BIN .*--hold 10 up\$"
 wait "$mpid"
 rc=$?
 if [ $rc = 2 ] && grep -q '"event": "node_lost", "node": 4' "$TMP/kill.log" &&
