@@ -39,17 +39,31 @@ while [ $t -lt 120 ] && kill -0 "$sid" 2>/dev/null && ! grep -q '^status sync=.*
 done
 moved=""
 if grep -q '^status sync=.* enabled=9/9 ' "$TMP/run.log"; then
-	moves=0
-	$J joint 2 160 --timeout 60 >"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
-	$J fingers close --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
-	$J joint 3 200 --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
-	sleep 1
+	do_moves() {
+		moves=0
+		$J joint 2 160 --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
+		$J fingers close --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
+		$J joint 3 200 --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
+		sleep 1
+	}
+	stalled() { grep -q 'master stalled\|host late' "$TMP/moves.log" "$run/events.jsonl"; }
+	do_moves
+	again=""
+	if [ $moves != 3 ] && stalled; then
+		# The safety rule at work: a host too late for its SYNC stops the arm.
+		# A loaded machine: once more after `jaco2 recover`, as a user would.
+		echo "note $moves of 3 moves finished: the master stalled (this machine is loaded); once more after jaco2 recover"
+		grep -m 2 'stalled' "$TMP/moves.log" "$run/events.jsonl" | cut -c1-200 | sed 's/^/     | /'
+		: >"$TMP/moves.log"
+		$J recover --timeout 60 >>"$TMP/moves.log" 2>&1
+		do_moves
+		again=" (the second time, after a stall and jaco2 recover)"
+	fi
 	if [ $moves = 3 ]; then
 		moved=1
-		ok "a run on its own LCM ($LCM_DEFAULT_URL): joint 2 to 160, fingers closed, joint 3 to 200"
-	elif grep -q 'master stalled\|host late' "$TMP/moves.log" "$run/events.jsonl"; then
-		# The safety rule at work: a host too late for its SYNC stops the arm.
-		echo "note $moves of 3 moves finished: this machine is too loaded (the master stalled; see below); plots without them"
+		ok "a run on its own LCM ($LCM_DEFAULT_URL): joint 2 to 160, fingers closed, joint 3 to 200$again"
+	elif stalled; then
+		echo "note $moves of 3 moves finished again: this machine is too loaded (the master stalled; see below); plots without them"
 		grep -m 2 'stalled' "$TMP/moves.log" "$run/events.jsonl" | cut -c1-200 | sed 's/^/     | /'
 	else
 		bad "the moves did not all finish ($moves of 3)" "$TMP/moves.log"
