@@ -255,7 +255,7 @@ class Run:
         sim_bin = BIN / "jaco2-sim"
         if not self.lockstep and (ROOT / "build/opt/bin/jaco2-sim").exists():
             sim_bin = ROOT / "build/opt/bin/jaco2-sim"
-        t_ev = "%g" % S.EVENT_S
+        t_ev = "%g" % (S.EVENT_S + self.sc.get("event_after_s", 0.0))
         extra = [a.replace("{T}", t_ev) for a in self.sc.get("sim_args", [])]
         # The arm starts at its reset pose, where gravity has no moment on any
         # joint: its drives boot unpowered, and at a loaded pose it would fall
@@ -394,6 +394,14 @@ class Run:
             raise Failed("the scenario kills a node's process: it needs node_processes=True")
         os.kill(self.pids[0], signal.SIGKILL)
         self.t_event = self.now()
+
+    def act_move_then_wait(self):
+        # the move, then the fault jaco2-sim injects event_after_s later
+        s = self.rec.latest()
+        self.send(SEQ_OTHER, "KIND_MOVE_JOINTS",
+                  joints={j: s.joint_position_deg[j - 1] + d for j, d in S.MID_MOVE.items()})
+        self.t_event = S.EVENT_S + self.sc["event_after_s"]
+        self.wait_bus(self.t_event)
 
     def act_txerr(self):
         # a node's transmitter fails from the event to the recovery: every
@@ -633,7 +641,7 @@ class Run:
                     break
             if j in sc["let_go"]:
                 continue
-            if sc["action"] == "kill_node_mid_move":
+            if sc["action"] in ("kill_node_mid_move", "move_then_wait"):
                 after = [q for t, q in samples if t >= t_stop]
                 ref = after[0] if after else None
             else:
@@ -650,6 +658,20 @@ class Run:
             if dev > S.HOLD_DEG:
                 self.fail("moved %.2f deg from %.2f after the controlled stop" % (dev, ref),
                           "joint %d" % j, dev, at)
+        if sc["action"] == "move_then_wait":
+            # the fault came during the move: each joint of it was moving then
+            for j in S.MID_MOVE:
+                near = [q for t, q in pos.get(j, []) if tev - 0.2 <= t <= tev]
+                moved = abs(near[-1] - near[0]) if len(near) > 1 else 0.0
+                if moved < S.MOVING_DEG:
+                    self.fail("not moving at the event: %.2f deg in the 0.2 s before it (the move "
+                              "came late?)" % moved, "joint %d" % j, moved, tev)
+                # ... and a joint held stopped there, short of the move's end
+                goal = S.POSE[j - 1] + S.MID_MOVE[j]
+                stop = [q for t, q in pos.get(j, []) if t >= t_stop][:1]
+                if j not in sc["let_go"] and stop and abs(stop[0] - goal) < 5.0:
+                    self.fail("went on to the move's end (%.2f deg, goal %.2f) instead of stopping"
+                              % (stop[0], goal), "joint %d" % j, stop[0], t_stop)
         # EMCY on the bus
         em = emcys(frames)
         for node, name in sc["emcy"]:

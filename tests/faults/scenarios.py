@@ -34,6 +34,8 @@ Fields of a scenario:
              (a normal state, not a fault)
   next_move  the move after the recovery: {joint: delta_deg from POSE}
   err_behaviour  (txerr) written to the failing node's 0x1029 sub 1 before the event
+  event_after_s  a fault jaco2-sim injects ("{T}") this long after EVENT_S,
+             while the action (move_then_wait: MID_MOVE) is under way
   nmt_after  (txerr) the NMT state (heartbeat byte) the failing node tells once
              the fault is gone, before the recovery command
   suite      False: only in `make faults` (run.sh --all), not in make test
@@ -53,6 +55,9 @@ STUCK_NODE = 3         # the node whose transceiver is stuck dominant
 BABBLE_NODE = 9        # the node that babbles
 BABBLE_ID = 0x001      # ... with this identifier (CiA 301 reserved: no node takes it)
 FINGER_CAP_MARGIN = 1.01  # finger current <= 1.01 x rated (sim_scenarios' margin)
+MID_MOVE_S = 0.8       # a fault during a move: this long after the move is sent
+MID_MOVE = {2: -40.0, 4: 90.0}   # ... the move (deg from POSE): about 1.2 and 1.9 s at the caps
+MOVING_DEG = 0.5       # ... a joint of it moved at least this in the 0.2 s before the fault
 
 ALL = 0
 NMT_AFTER_S = 0.5      # txerr with nmt_after: watched this long after the fault ends
@@ -86,6 +91,14 @@ SCENARIOS = [
     dict(name="sensor fault joint 2 encoder", clock="lockstep",
          sim_args=["-f", "sensor:2:encoder@{T}"], action="wait",
          let_go=(2,), gone=(2,),
+         emcy=[(2, "SENSOR")], lcm=[("KIND_EMCY", 2, "SENSOR"), ("KIND_FAULT", 2)], next_move={1: 5.0}),
+    # the same while joints 2 and 4 move (event_after_s: the fault that long
+    # after EVENT_S, when action move_then_wait sends MID_MOVE): joint 2's
+    # output off mid-move, joint 4 brought to a controlled stop within the
+    # caps, and it and the rest hold
+    dict(name="sensor fault joint 2 encoder mid-move", clock="lockstep",
+         sim_args=["-f", "sensor:2:encoder@{T}"], event_after_s=MID_MOVE_S,
+         action="move_then_wait", let_go=(2,), gone=(2,),
          emcy=[(2, "SENSOR")], lcm=[("KIND_EMCY", 2, "SENSOR"), ("KIND_FAULT", 2)], next_move={1: 5.0}),
     dict(name="sensor fault joint 3 temperature", clock="lockstep",
          sim_args=["-f", "sensor:3:temp@{T}"], action="wait",
