@@ -75,12 +75,13 @@ def run_arm(d, rate, dbitrate=0):
     """Brings the arm up, moves it, returns (statuses, the daemon's PDO map)."""
     bus, log = d / "bus", d / "bus.log"
     fd = ["-D", str(dbitrate)] if dbitrate else []
-    # a process per node: with the nodes in one process the lockstep ran about
-    # twice as fast and the LCM statuses came in bursts the Python recorder,
-    # on a loaded machine, lost some of (a gap of 7 at 1 kHz, twice)
+    # the nine nodes in one process with the bus (--one-process: the same
+    # frames, about twice as fast); its LCM statuses come in bursts, which the
+    # recorder keeps (tests/telemetry/lcm_listen.py: LCM's default queue of 30
+    # once lost 7 at 1 kHz on a loaded machine)
     sim = subprocess.Popen([str(SIM), "-b", "sim:%s" % bus, "-c", "lockstep",
-                            "-H", "1", "-u", "%g" % BUS_S, "-s", "1", "-L", str(log), "-g", "4"]
-                           + fd,
+                            "-H", "1", "-u", "%g" % BUS_S, "-s", "1", "-L", str(log), "-g", "4",
+                            "--one-process"] + fd,
                            stdout=open(d / "sim.log", "w"), stderr=subprocess.STDOUT, env=ENV)
     for _ in range(200):
         if bus.exists():
@@ -196,13 +197,16 @@ def compare(statuses, states, db):
     [(sync_count, node, signal, lcm, dbc values)], offset): the offset between
     the status's sync_count and the log's SYNC number is the one most statuses
     agree with, and then must hold for all."""
+    # each signal's factor, looked up once (asked for every status, node and signal)
+    scales = {}
+    for m in db.messages:
+        if m.name.startswith("TPDO") and "_node" in m.name:
+            node = int(m.name.rsplit("_node", 1)[1])
+            for sg in m.signals:
+                scales.setdefault((node, sg.name), abs(sg.scale))
+
     def factor(node, sig):
-        msgs = [m for m in db.messages if m.name.endswith("_node%d" % node) and m.name.startswith("TPDO")]
-        for m in msgs:
-            for s in m.signals:
-                if s.name == sig:
-                    return abs(s.scale)
-        return None
+        return scales.get((node, sig))
 
     def mismatches(s, st):
         bad = []
