@@ -171,10 +171,14 @@ all: $(ALL_TARGETS) $(UNIT_TESTS)
 NPROC      := $(shell nproc 2>/dev/null || echo 1)
 BUILD_JOBS ?= $(NPROC)
 TEST_JOBS  ?= $(if $(filter 1,$(NPROC)),1,3)
+# Its times (the build's, the suites', the whole) go to
+# build/test-logs/make_test.txt for make bench's row (tests/bench/bench_make_test.sh).
 test:
+	@mkdir -p $(BUILD)/test-logs && date +%s.%N >$(BUILD)/test-logs/.make_test_start
 	@.ci/deps.sh
 	@$(MAKE) --no-print-directory $(if $(filter -j% --jobserver%,$(MAKEFLAGS)),,-j$(BUILD_JOBS)) all firmware-arm-build
-	@tests/run_suites.sh -j $(TEST_JOBS) $(UNIT_TESTS)
+	@MAKE_TEST_START=$$(cat $(BUILD)/test-logs/.make_test_start) MAKE_TEST_BUILT=$$(date +%s.%N) \
+	  tests/run_suites.sh -j $(TEST_JOBS) $(UNIT_TESTS)
 
 run:
 	@.ci/deps.sh

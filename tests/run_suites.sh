@@ -316,4 +316,21 @@ if [ ${#durations[@]} -gt 1 ]; then
     awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }') (total $(elapsed))"
 fi
 echo "$total_pass passed, $total_fail failed"
+# Run by make test (MAKE_TEST_START, MAKE_TEST_BUILT: when it began and when
+# its build was done, s since the epoch): its times, for make bench's row
+# (tests/bench/bench_make_test.sh), in $logs/make_test.txt.
+if [ -n "${MAKE_TEST_START:-}" ] && [ -n "${MAKE_TEST_BUILT:-}" ]; then
+  {
+    echo "date $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+    echo "commit $(git rev-parse --short=12 HEAD 2>/dev/null || echo -)$( [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ] && echo +)"
+    awk -v a="$MAKE_TEST_START" -v b="$MAKE_TEST_BUILT" -v c="$EPOCHREALTIME" \
+      'BEGIN { printf "build_s %.1f\nsuites_s %.1f\ntotal_s %.1f\n", b - a, c - b, c - a }'
+    echo "passed $total_pass"
+    echo "failed $total_fail"
+    echo "suites ${#selected[@]}"
+    echo "jobs $jobs"
+    echo "cores $cores"
+    echo "load $(cut -d' ' -f1-3 /proc/loadavg)"
+  } >"$logs/make_test.txt"
+fi
 [ "$total_fail" -eq 0 ]

@@ -64,8 +64,9 @@ PLACEHOLDER = re.compile(r"<|>|\{|\}|\*|…|\.\.\.|\||\[|^build/$")
 # A name in capitals (NAME, FILE) in a path that does not exist is a placeholder.
 CAPITALS = re.compile(r"[A-Z][A-Z0-9_]{2,}")
 # What a run makes, named by the docs, absent in a fresh tree before it: make run's run
-# folders, make bench's programs and table, make faults' table.
-RUN_MADE = ("build/runs/", "build/bench/", "build/faults/")
+# folders, make bench's programs and table, make faults' table, make test's times (written
+# when its suites end).
+RUN_MADE = ("build/runs/", "build/bench/", "build/faults/", "build/test-logs/make_test.txt")
 # LCM: the default URL (ttl=0), inside the network namespace tests/tools/netns.sh made
 # A line that runs tests/run_suites.sh writes its logs here, not into the build/test-logs
 # of the make test this suite may be part of (whose suites run beside it with -j).

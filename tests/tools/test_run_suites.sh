@@ -57,6 +57,23 @@ check "-j 3 --cores 2: one heavy suite at a time (most: $heavy)" test "$heavy" -
 check "-j 3 --cores 2: within two cores, 4 halves (most: $halves)" test "$halves" -le 4
 check "-j 3 --cores 2: the alone suite with nothing beside it" test "$company" -eq 0
 
+# run by make test: its times recorded for make bench (tests/bench/bench_make_test.sh)
+rm -f "$T/rec" "$T/logs/make_test.txt"
+t0=$(awk -v t="$EPOCHREALTIME" 'BEGIN { printf "%.3f", t - 5 }')
+MAKE_TEST_START=$t0 MAKE_TEST_BUILT=$(awk -v t="$EPOCHREALTIME" 'BEGIN { printf "%.3f", t - 2 }') \
+	SUITES_FILE="$T/suites.txt" TEST_LOGS="$T/logs" tests/run_suites.sh -j 3 --cores 2 >/dev/null 2>&1
+rec_ok() {
+	awk '$1 == "build_s" { b = $2 } $1 == "suites_s" { s = $2 } $1 == "total_s" { t = $2 }
+	     $1 == "passed" { p = $2 } $1 == "failed" { f = $2 }
+	     END { exit !(b >= 2.9 && b < 3.1 && s > 2 && t >= b + s - 0.2 && t <= b + s + 0.2 && p == 26 && f == 0) }' "$T/logs/make_test.txt"
+}
+check "run by make test: its times in make_test.txt (build 3 s, the suites', their sum; 26 passed)" rec_ok
+row=$(BENCH_ROWS= tests/bench/bench_make_test.sh "$T/logs/make_test.txt" | sed -n 's/^row: //p')
+check "bench_make_test reads the record into a row of the table (goal 600 s, ratio > 1)" \
+	test "$(cut -f2 <<<"$row")" = "<= 600 s" -a "$(awk -F'\t' '{ print ($5 > 1) }' <<<"$row")" = 1
+SUITES_FILE="$T/suites.txt" TEST_LOGS="$T/logs2" tests/run_suites.sh -j 3 --cores 2 >/dev/null 2>&1
+check "run by itself: no make_test.txt" test ! -e "$T/logs2/make_test.txt"
+
 rm -f "$T/rec"
 SUITES_FILE="$T/suites.txt" TEST_LOGS="$T/logs" tests/run_suites.sh -j 3 --cores 1 >/dev/null 2>&1
 read -r most heavy halves company runs < <(replay "$T/rec")
