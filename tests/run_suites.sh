@@ -41,6 +41,10 @@ export CK_TIMEOUT_MULTIPLIER=${CK_TIMEOUT_MULTIPLIER:-5}
 # TEST_LOGS: another folder for the logs (a suite that runs this script for
 # a doc's command line keeps it out of the logs of the run it is part of).
 logs=${TEST_LOGS:-build/test-logs}
+# make test's start and the end of its build (the record at the end), for
+# this run only: a suite that runs this script again must not write one
+make_test_start=${MAKE_TEST_START:-} make_test_built=${MAKE_TEST_BUILT:-}
+unset MAKE_TEST_START MAKE_TEST_BUILT
 # SUITES_FILE: another list of suites (tests/tools/test_run_suites.sh tries the
 # scheduling on suites of its own).
 suites_file=${SUITES_FILE:-tests/suites.txt}
@@ -319,11 +323,11 @@ echo "$total_pass passed, $total_fail failed"
 # Run by make test (MAKE_TEST_START, MAKE_TEST_BUILT: when it began and when
 # its build was done, s since the epoch): its times, for make bench's row
 # (tests/bench/bench_make_test.sh), in $logs/make_test.txt.
-if [ -n "${MAKE_TEST_START:-}" ] && [ -n "${MAKE_TEST_BUILT:-}" ]; then
+if [ -n "$make_test_start" ] && [ -n "$make_test_built" ]; then
   {
     echo "date $(date -u +%Y-%m-%dT%H:%M:%SZ)"
     echo "commit $(git rev-parse --short=12 HEAD 2>/dev/null || echo -)$( [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ] && echo +)"
-    awk -v a="$MAKE_TEST_START" -v b="$MAKE_TEST_BUILT" -v c="$EPOCHREALTIME" \
+    awk -v a="$make_test_start" -v b="$make_test_built" -v c="$EPOCHREALTIME" \
       'BEGIN { printf "build_s %.1f\nsuites_s %.1f\ntotal_s %.1f\n", b - a, c - b, c - a }'
     echo "passed $total_pass"
     echo "failed $total_fail"
