@@ -20,7 +20,8 @@ and values derived from the seed's (the forward kinematics of a pose, d4b).
 ALLOWED below names the files that may quote some figures, each with its
 reason (a test's expected value computed by hand, sample data, a
 coincidence, the record of the decisions); a line may carry
-`seed-value: <reason>` for the same purpose.
+`seed-value: <reason>` for the same purpose, and the lines between the
+bench-table markers (MEASURED) are measured figures, not quoted ones.
 
 Prints one line per hit and "N passed, N failed"; exit status 0 when clean.
 """
@@ -38,6 +39,11 @@ SOURCE = "firmware/od/jaco2_arm.py"
 PRODUCTS = ("docs/arm.md", "docs/protocol.md", "firmware/od/eds/", "firmware/od/dcf/")
 SKIP_EXT = (".png", ".jpg", ".svg", ".pdf", ".gz", ".jar", ".log")
 MARKER = "seed-value:"
+# Measured figures a program writes between these markers (make bench's
+# table, tests/bench/run.sh --doc): counts of SYNCs and frames, never a
+# seed value, whatever number they happen to be (18 900 SYNCs, the finger's
+# travel in um).
+MEASURED = ("<!-- bench-table begin -->", "<!-- bench-table end -->")
 # Files that quote the seed's figures for a stated reason, and which figures
 # (prefixes of the "what" of figures()) they may quote.
 ALLOWED = {
@@ -118,8 +124,12 @@ def main():
         except (UnicodeDecodeError, OSError):
             continue
         checked += 1
+        measured = False
         for no, line in enumerate(lines, 1):
-            if MARKER in line:
+            if MEASURED[0] in line or MEASURED[1] in line:
+                measured = MEASURED[0] in line
+                continue
+            if MARKER in line or measured:
                 continue
             allowed = ALLOWED.get(path, ((), ""))[0]
             for rx, only, what in figs:
