@@ -86,6 +86,20 @@ read -r most heavy halves company runs < <(replay "$T/rec")
 check "-j 4 --cores 4 --heavy 2: two heavy suites side by side (most: $heavy), 4 at a time ($most)" \
 	test "$heavy" -eq 2 -a "$most" -eq 4
 
+# tests/vcan/each.sh (several programs in one vcan guest): their closing lines
+# summed; a program that exits non-zero with none failed, or prints no closing
+# line, is a failure
+printf '#!/bin/sh\necho "3 passed, 0 failed"\n' >"$T/p_ok"
+printf '#!/bin/sh\necho "3 passed, 0 failed"; exit 1\n' >"$T/p_exit"
+printf '#!/bin/sh\necho nothing\n' >"$T/p_none"
+chmod +x "$T/p_ok" "$T/p_exit" "$T/p_none"
+out=$(tests/vcan/each.sh "$T/p_ok" "$T/p_ok"); rc=$?
+check "each.sh: two programs' counts summed (6 passed, 0 failed), exit 0" \
+	test $rc -eq 0 -a "$(tail -n 1 <<<"$out")" = "6 passed, 0 failed"
+out=$(tests/vcan/each.sh "$T/p_ok" "$T/p_exit" "$T/p_none"); rc=$?
+check "each.sh: a non-zero exit with none failed and a missing closing line count as failures" \
+	test $rc -ne 0 -a "$(tail -n 1 <<<"$out")" = "6 passed, 2 failed"
+
 # Wrong options and lists: a message that names the problem, exit 2.
 refuses() { # WHAT PATTERN COMMAND...
 	local what=$1 pat=$2 msg rc

@@ -15,11 +15,15 @@ for prog in "$@"; do
 	rm -f "$out"
 	if [[ $line =~ ([0-9]+)\ passed,\ ([0-9]+)\ failed ]]; then
 		pass=$((pass + BASH_REMATCH[1])) fail=$((fail + BASH_REMATCH[2]))
+		if [ "$st" -ne 0 ] && [ "${BASH_REMATCH[2]}" -eq 0 ]; then
+			echo "FAIL $prog exited $st with none failed"
+			fail=$((fail + 1))
+		fi
 	else
 		echo "FAIL $prog printed no closing line \"N passed, N failed\""
 		fail=$((fail + 1))
 	fi
-	[ "$st" -eq 0 ] || { rc=1; [ -n "$line" ] || true; }
+	[ "$st" -eq 0 ] || rc=1
 done
 echo "$pass passed, $fail failed"
 [ "$rc" -eq 0 ] && [ "$fail" -eq 0 ]
