@@ -46,23 +46,30 @@ if grep -q '^status sync=.* enabled=9/9 ' "$TMP/run.log"; then
 		$J joint 3 200 --timeout 60 >>"$TMP/moves.log" 2>&1 && moves=$((moves + 1))
 		sleep 1
 	}
-	stalled() { grep -q 'master stalled\|host late' "$TMP/moves.log" "$run/events.jsonl"; }
+	# a stall since line $1 of the run's events (the moves' own output, cleared before a retry)
+	stalled() {
+		{ cat "$TMP/moves.log"; tail -n +"$1" "$run/events.jsonl" 2>/dev/null; } | grep -q 'master stalled\|host late'
+	}
 	do_moves
 	again=""
-	if [ $moves != 3 ] && stalled; then
+	if [ $moves != 3 ] && stalled 1; then
 		# The safety rule at work: a host too late for its SYNC stops the arm.
 		# A loaded machine: once more after `jaco2 recover`, as a user would.
 		echo "note $moves of 3 moves finished: the master stalled (this machine is loaded); once more after jaco2 recover"
 		grep -m 2 'stalled' "$TMP/moves.log" "$run/events.jsonl" | cut -c1-200 | sed 's/^/     | /'
 		: >"$TMP/moves.log"
-		$J recover --timeout 60 >>"$TMP/moves.log" 2>&1
-		do_moves
+		since=$(($(wc -l <"$run/events.jsonl") + 1))
+		if $J recover --timeout 60 >>"$TMP/moves.log" 2>&1; then
+			do_moves
+		else
+			bad "jaco2 recover after the stall failed (status $?)" "$TMP/moves.log"
+		fi
 		again=" (the second time, after a stall and jaco2 recover)"
 	fi
 	if [ $moves = 3 ]; then
 		moved=1
 		ok "a run on its own LCM ($LCM_DEFAULT_URL): joint 2 to 160, fingers closed, joint 3 to 200$again"
-	elif stalled; then
+	elif [ -n "$again" ] && stalled "$since"; then
 		echo "note $moves of 3 moves finished again: this machine is too loaded (the master stalled; see below); plots without them"
 		grep -m 2 'stalled' "$TMP/moves.log" "$run/events.jsonl" | cut -c1-200 | sed 's/^/     | /'
 	else
