@@ -308,6 +308,13 @@ Result Parser::parse(int argc, char *const *argv)
         else words.emplace_back(normalised(argv[i]));
     }
     m.note(words);
+    /* CLI11 reads "[]" and "{}" as an empty list and drops them: a stray one
+     * would vanish unnoticed (the fuzzer's find: fk --deg 1 2 1 0 0 0 []) */
+    for (const std::string &w : words)
+        if (w == "[]" || w == "{}") {
+            m.fail("unexpected argument '" + w + "'");
+            return Result::error;
+        }
 
     CLI::App &app = m.cli();
     std::vector<std::string> all{argc > 0 ? argv[0] : "jaco2"};

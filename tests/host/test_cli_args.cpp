@@ -138,6 +138,11 @@ START_TEST(bad_arguments_are_named)
     ASSERT_STR(e, "joint angles given twice (one --deg or --rad only)");
     ck_assert(!parse({"fk", "--verbose", "--deg", "1", "2", "3", "4", "5", "6"}, a, e));
     ASSERT_STR(e, "unknown option '--verbose'");
+    /* CLI11's empty-list tokens, which it would drop unseen */
+    ck_assert(!parse({"fk", "--deg", "1", "2", "3", "4", "5", "6", "[]"}, a, e));
+    ASSERT_STR(e, "unexpected argument '[]'");
+    ck_assert(!parse({"fk", "--deg", "{}", "1", "2", "3", "4", "5", "6"}, a, e));
+    ASSERT_STR(e, "unexpected argument '{}'");
     /* --frames only where the subcommand takes it. */
     ck_assert(!parse({"gravity", "--frames", "--deg", "1", "2", "3", "4", "5", "6"}, a, e, false));
     ASSERT_STR(e, "unknown option '--frames'");
