@@ -14,7 +14,8 @@ cd "$(dirname "$0")/../.."
 . tests/bench/lib.sh
 rec=${1:-build/test-logs/make_test.txt}
 figure="make test on this machine, the same suites (wall, s)"
-goal="<= 600 s"
+GOAL_S=600   # issue 11: make test within 10 minutes
+goal="<= $GOAL_S s"
 if [ ! -f "$rec" ]; then
   echo "bench_make_test: no $rec: run make test first (it writes the record)"
   bench_row "$figure" "$goal" "not measured: no make test record ($rec)" "-" "-"
@@ -33,7 +34,7 @@ if [ "${failed:-1}" != 0 ]; then
   ratio=-
   what="$total s, but $failed failed: not a figure for the goal"
 else
-  ratio=$(goal_ratio "$total" 600 le)
+  ratio=$(goal_ratio "$total" "$GOAL_S" le)
   what="$total s (build $build s, suites $suites s; $passed passed in $n suites)"
 fi
 bench_row "$figure" "$goal" "$what" "the last make test of this tree: $(val date), commit $(val commit), $(val jobs) at a time on $(val cores) cores, load $(val load) at its end" "$ratio"
